@@ -132,9 +132,10 @@ fn the_newton_euler_velocity_terms_equal_the_differentiated_lagrangian() {
         for k in 0..5 {
             let q: Vec<f64> = (0..n).map(|i| 0.4 * ((k * n + i) as f64).sin()).collect();
             let qd: Vec<f64> = (0..n).map(|i| 1.3 * ((k + 2 * i) as f64).cos()).collect();
-            for i in 0..n {
-                let a = eval(&d, d.velocity_terms[i], &q, &qd);
-                let b = eval(&d, lagrangian_velocity_terms[i], &q, &qd);
+            let pairs = d.velocity_terms.iter().zip(&lagrangian_velocity_terms);
+            for (i, (&recursion, &lagrange)) in pairs.enumerate() {
+                let a = eval(&d, recursion, &q, &qd);
+                let b = eval(&d, lagrange, &q, &qd);
                 assert!(
                     (a - b).abs() <= 1e-9 * (1.0 + a.abs()),
                     "C[{i}]: recursion {a}, Lagrangian {b}"
@@ -162,10 +163,11 @@ fn the_composite_body_mass_matrix_equals_the_hessian_of_the_kinetic_energy() {
             let q: Vec<f64> = (0..n)
                 .map(|i| 0.7 * ((3 * k * n + i) as f64).cos())
                 .collect();
-            for i in 0..n {
-                for j in 0..n {
-                    let a = eval(&d, d.mass_matrix[i][j], &q, &q);
-                    let b = eval(&d, lagrangian_mass_matrix[i][j], &q, &q);
+            let rows = d.mass_matrix.iter().zip(&lagrangian_mass_matrix);
+            for (i, (composite, lagrange)) in rows.enumerate() {
+                for (j, (&x, &y)) in composite.iter().zip(lagrange).enumerate() {
+                    let a = eval(&d, x, &q, &q);
+                    let b = eval(&d, y, &q, &q);
                     assert!(
                         (a - b).abs() <= 1e-9 * (1.0 + a.abs()),
                         "H[{i}][{j}]: composite {a}, Lagrangian {b}"
