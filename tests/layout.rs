@@ -322,7 +322,6 @@ const OVER_THE_LIMIT: &[(&str, usize)] = &[
     ("xtask/lab/src/run/constrained.rs::simulate", 215),
     ("xtask/lab/src/run/mod.rs::simulate", 176),
     ("xtask/lab/src/scenario/mod.rs::resolve", 155),
-    ("codegen/src/skeleton.rs::at", 154),
 ];
 
 /// Whether a file is machine-written: its first line is a `@generated` banner.

@@ -98,6 +98,25 @@ pub struct Skeleton {
     pub frames: Vec<FrameMark>,
 }
 
+/// The platform's pose at `q` (its position, then its Euler angles in the model's order), or
+/// the inertial frame for a fixed base.
+fn base_pose(model: &Model, q: &[f64]) -> Pose {
+    let Some(platform) = &model.platform else {
+        return Pose {
+            origin: [0.0; 3],
+            rotation: IDENTITY,
+        };
+    };
+    let mut rotation = IDENTITY;
+    for (k, axis) in platform.euler_order.0.iter().enumerate() {
+        rotation = mul(&rotation, &turn(axis.unit(), q[3 + k]));
+    }
+    Pose {
+        origin: [q[0], q[1], q[2]],
+        rotation,
+    }
+}
+
 /// The skeleton of `model` at the coordinates `q` (in the generated code's order), with the
 /// road at height `road[i]` under corner `i` (zero for corners beyond `road`'s length).
 ///
@@ -110,22 +129,7 @@ pub fn at(model: &Model, q: &[f64], road: &[f64]) -> Skeleton {
         q.len(),
         model.dof()
     );
-    let base = match &model.platform {
-        Some(platform) => {
-            let mut rotation = IDENTITY;
-            for (k, axis) in platform.euler_order.0.iter().enumerate() {
-                rotation = mul(&rotation, &turn(axis.unit(), q[3 + k]));
-            }
-            Pose {
-                origin: [q[0], q[1], q[2]],
-                rotation,
-            }
-        }
-        None => Pose {
-            origin: [0.0; 3],
-            rotation: IDENTITY,
-        },
-    };
+    let base = base_pose(model, q);
     let mut skeleton = Skeleton {
         platform: model.platform.as_ref().map(|_| base),
         platform_box: Vec::new(),
