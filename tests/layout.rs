@@ -318,7 +318,6 @@ const OVER_THE_LIMIT: &[(&str, usize)] = &[
     ("codegen/src/python.rs", 1155),
     ("codegen/src/standalone.rs", 934),
     ("codegen/src/urdf.rs", 995),
-    ("xtask/lab/src/pictures/plot.rs::line_plot_against", 157),
     ("xtask/lab/src/run/constrained.rs::simulate", 215),
     ("xtask/lab/src/run/mod.rs::simulate", 176),
     ("xtask/lab/src/scenario/mod.rs::resolve", 155),

@@ -191,45 +191,7 @@ pub fn line_plot_against(
         _ => Vec::new(),
     };
     let same_as = coincident(series);
-    // The legend: each curve's sample (over its reference's band when it has one), then what
-    // band and line stand for.
-    let mut legend: Vec<Entry> = series
-        .iter()
-        .enumerate()
-        .map(|(k, s)| {
-            let compared = pairs.iter().any(|&(j, _)| j == k);
-            let mut samples = if compared {
-                vec![Sample::Solid(band(k)), Sample::Solid(line(k))]
-            } else {
-                vec![Sample::Solid(line(k))]
-            };
-            let label = match same_as[k] {
-                Some(j) => {
-                    samples = vec![Sample::Dashed(line(k))];
-                    format!("{} (dashed, on {})", s.label, series[j].label)
-                }
-                None => s.label.to_string(),
-            };
-            (label, samples)
-        })
-        .collect();
-    if !pairs.is_empty() {
-        let grey = RGBColor(110, 110, 110);
-        legend.push((
-            "reference".into(),
-            vec![Sample::Solid(grey.mix(0.3).stroke_width(7))],
-        ));
-        legend.push(("ours".into(), vec![Sample::Solid(grey.stroke_width(2))]));
-    }
-    if !undefined.is_empty() {
-        legend.push((
-            "undefined".into(),
-            vec![Sample::Solid(UNDEFINED.stroke_width(12))],
-        ));
-    }
-    if legend.len() < 2 {
-        legend.clear();
-    }
+    let legend = legend(series, &pairs, &same_as, !undefined.is_empty());
     let legend_rows = legend_rows(&legend, WIDTH - 110);
     let header = 40 + 24 * legend_rows.len() as u32;
     let plot_height = 460 + header;
@@ -302,6 +264,55 @@ pub fn line_plot_against(
     }
     root.present().map_err(draw)?;
     Ok(())
+}
+
+/// The legend: each curve's sample (over its reference's band when it has one, dashed when it
+/// lies on another curve), then what band, line and the shading of `undefined` stand for;
+/// nothing for a single curve.
+fn legend(
+    series: &[Series],
+    pairs: &[(usize, &Series)],
+    same_as: &[Option<usize>],
+    undefined: bool,
+) -> Vec<Entry> {
+    let mut legend: Vec<Entry> = series
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let compared = pairs.iter().any(|&(j, _)| j == k);
+            let mut samples = if compared {
+                vec![Sample::Solid(band(k)), Sample::Solid(line(k))]
+            } else {
+                vec![Sample::Solid(line(k))]
+            };
+            let label = match same_as[k] {
+                Some(j) => {
+                    samples = vec![Sample::Dashed(line(k))];
+                    format!("{} (dashed, on {})", s.label, series[j].label)
+                }
+                None => s.label.to_string(),
+            };
+            (label, samples)
+        })
+        .collect();
+    if !pairs.is_empty() {
+        let grey = RGBColor(110, 110, 110);
+        legend.push((
+            "reference".into(),
+            vec![Sample::Solid(grey.mix(0.3).stroke_width(7))],
+        ));
+        legend.push(("ours".into(), vec![Sample::Solid(grey.stroke_width(2))]));
+    }
+    if undefined {
+        legend.push((
+            "undefined".into(),
+            vec![Sample::Solid(UNDEFINED.stroke_width(12))],
+        ));
+    }
+    if legend.len() < 2 {
+        legend.clear();
+    }
+    legend
 }
 
 /// A legend entry: the label and the line styles drawn over each other as its sample.
