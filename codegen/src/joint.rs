@@ -78,6 +78,16 @@ impl JointKind {
         }
     }
 
+    /// `unit` (a quantity per unit of translation along the axis) for the joint's slide: as it
+    /// is for a prismatic joint, times the pitch for a helical one, zero for a revolute one
+    /// (which [`JointKind::along`] never asks for).
+    pub fn slid<T: Linear>(self, arena: &mut Arena, unit: T) -> T {
+        match self.slide() {
+            Some(1.0) => unit,
+            by => unit.scaled(arena, by.unwrap_or(0.0)),
+        }
+    }
+
     /// What the joint's motion subspace makes of a quantity linear in it: `turning` (the part
     /// of a unit rotation about the axis) where the joint turns, plus `sliding` (the part of a
     /// unit translation along it) times [`JointKind::slide`] where it slides. Each part is
@@ -89,13 +99,9 @@ impl JointKind {
         sliding: impl FnOnce(&mut Arena) -> T,
     ) -> T {
         let turned = self.turns().then(|| turning(arena));
-        let slid = self.slide().map(|by| {
+        let slid = self.slide().map(|_| {
             let unit = sliding(arena);
-            if by == 1.0 {
-                unit
-            } else {
-                unit.scaled(arena, by)
-            }
+            self.slid(arena, unit)
         });
         match (turned, slid) {
             (Some(t), Some(s)) => t.plus(arena, &s),

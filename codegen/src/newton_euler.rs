@@ -219,12 +219,8 @@ fn outward(
         if joint.kind.turns() {
             angular = vector::add(arena, &angular, &driven);
         }
-        if let Some(by) = joint.kind.slide() {
-            let slid = if by == 1.0 {
-                driven
-            } else {
-                driven.map(|c| arena.scale(c, by))
-            };
+        if joint.kind.slide().is_some() {
+            let slid = joint.kind.slid(arena, driven);
             linear = vector::add(arena, &linear, &slid);
         }
     }

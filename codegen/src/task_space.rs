@@ -23,7 +23,6 @@
 use crate::expr::{Arena, Id, Symbol};
 use crate::kinematics::Kinematics;
 // A joint's column entry goes to its coordinate's, times its multiplier: `J = J_full S`.
-use crate::joint::Linear;
 use crate::model::{FrameBody, Model};
 use crate::newton_euler::project;
 use crate::params::Parameters;
@@ -295,12 +294,8 @@ fn world_motion(arena: &mut Arena, kin: &Kinematics, poses: &[(Matrix, Vector)])
                 next.omega = vector::add(arena, &up.omega, &rate);
                 next.alpha = vector::add(arena, &up.alpha, &turning);
             }
-            if let Some(by) = joint.kind.slide() {
-                let (rate, turning) = if by == 1.0 {
-                    (rate, turning)
-                } else {
-                    (rate.scaled(arena, by), turning.scaled(arena, by))
-                };
+            if joint.kind.slide().is_some() {
+                let (rate, turning) = joint.kind.slid(arena, (rate, turning));
                 next.velocity = vector::add(arena, &origin.velocity, &rate);
                 let coriolis = vector::add(arena, &turning, &turning);
                 next.acceleration = vector::add(arena, &origin.acceleration, &coriolis);

@@ -238,63 +238,54 @@ impl Expr {
         }
     }
 
+    /// Every node of the expression, itself first, then its operands left to right.
+    fn visit(&self, f: &mut dyn FnMut(&Expr)) {
+        f(self);
+        match self {
+            Expr::Atom(_) => {}
+            Expr::Paren(inner) | Expr::Neg(inner) => inner.visit(f),
+            Expr::Binary(_, l, r) => {
+                l.visit(f);
+                r.visit(f);
+            }
+            Expr::Call(_, args) => args.iter().for_each(|a| a.visit(f)),
+        }
+    }
+
     /// Every atom, left to right.
     fn for_each_atom(&self, f: &mut dyn FnMut(&Atom)) {
-        match self {
-            Expr::Atom(atom) => f(atom),
-            Expr::Paren(inner) | Expr::Neg(inner) => inner.for_each_atom(f),
-            Expr::Binary(_, l, r) => {
-                l.for_each_atom(f);
-                r.for_each_atom(f);
+        self.visit(&mut |e| {
+            if let Expr::Atom(atom) = e {
+                f(atom);
             }
-            Expr::Call(_, args) => args.iter().for_each(|a| a.for_each_atom(f)),
-        }
+        });
     }
 
     /// Adds its operations: one per binary operator, a multiplication and an addition per
     /// multiply-add (rounded once), one transcendental per sine, cosine or `tanh`, two per
     /// `sincos`. A negation is free (a sign flip the compiler folds into its user).
     fn count(&self, ops: &mut OpCount) {
-        match self {
-            Expr::Atom(_) => {}
-            Expr::Paren(inner) | Expr::Neg(inner) => inner.count(ops),
-            Expr::Binary(op, l, r) => {
-                match op {
-                    Op::Add | Op::Sub => ops.add += 1,
-                    Op::Mul => ops.mul += 1,
-                    Op::Div => ops.div += 1,
-                }
-                l.count(ops);
-                r.count(ops);
+        self.visit(&mut |e| match e {
+            Expr::Binary(Op::Add | Op::Sub, ..) => ops.add += 1,
+            Expr::Binary(Op::Mul, ..) => ops.mul += 1,
+            Expr::Binary(Op::Div, ..) => ops.div += 1,
+            Expr::Call(Func::MulAdd, _) => {
+                ops.add += 1;
+                ops.mul += 1;
             }
-            Expr::Call(func, args) => {
-                match func {
-                    Func::MulAdd => {
-                        ops.add += 1;
-                        ops.mul += 1;
-                    }
-                    Func::Sin | Func::Cos | Func::Tanh => ops.trig += 1,
-                    Func::Sincos => ops.trig += 2,
-                }
-                args.iter().for_each(|a| a.count(ops));
-            }
-        }
+            Expr::Call(Func::Sin | Func::Cos | Func::Tanh, _) => ops.trig += 1,
+            Expr::Call(Func::Sincos, _) => ops.trig += 2,
+            _ => {}
+        });
     }
 
     /// Every function of `crate::math` it calls.
     fn for_each_call(&self, f: &mut dyn FnMut(Func)) {
-        match self {
-            Expr::Atom(_) => {}
-            Expr::Paren(inner) | Expr::Neg(inner) => inner.for_each_call(f),
-            Expr::Binary(_, l, r) => {
-                l.for_each_call(f);
-                r.for_each_call(f);
-            }
-            Expr::Call(func, args) => {
+        self.visit(&mut |e| {
+            if let Expr::Call(func, _) = e {
                 f(*func);
-                args.iter().for_each(|a| a.for_each_call(f));
             }
-        }
+        });
     }
 }
 
@@ -544,20 +535,8 @@ pub(super) fn count_ops(body: &[Statement], dof: usize) -> OpCount {
                 }
                 value.count(&mut ops);
             }
-            Statement::Scope { body, .. } => {
-                let inner = count_ops(body, dof);
-                ops.add += inner.add;
-                ops.mul += inner.mul;
-                ops.div += inner.div;
-                ops.trig += inner.trig;
-            }
-            Statement::ColumnLoop(body) => {
-                let inner = count_ops(body, dof);
-                ops.add += dof * inner.add;
-                ops.mul += dof * inner.mul;
-                ops.div += dof * inner.div;
-                ops.trig += dof * inner.trig;
-            }
+            Statement::Scope { body, .. } => ops.add_times(count_ops(body, dof), 1),
+            Statement::ColumnLoop(body) => ops.add_times(count_ops(body, dof), dof),
         }
     }
     ops

@@ -54,6 +54,14 @@ impl OpCount {
     pub fn arithmetic(&self) -> usize {
         self.add + self.mul + self.div
     }
+
+    /// Adds `times` times the operations of `other` (a loop's body).
+    pub(crate) fn add_times(&mut self, other: OpCount, times: usize) {
+        self.add += times * other.add;
+        self.mul += times * other.mul;
+        self.div += times * other.div;
+        self.trig += times * other.trig;
+    }
 }
 
 impl fmt::Display for OpCount {
