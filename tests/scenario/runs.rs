@@ -169,3 +169,67 @@ fn sample_times_are_on_the_output_grid() {
         assert!(!line.contains("0000000"), "{line}");
     }
 }
+
+#[test]
+fn a_controller_with_a_rate_ticks_on_its_clock_and_its_forces_hold_between_ticks() {
+    use std::cell::Cell;
+    use std::ops::ControlFlow;
+
+    // Ticks every 0.03 s, samples every 0.05 s: they meet at 0.15 s, 0.3 s and 0.45 s.
+    let (period, interval, duration) = (0.03, 0.05, 0.5);
+    let last_tick = Cell::new(f64::NAN);
+    let outside = Cell::new(0usize);
+    let mut sim = Simulator::<TwoPuma, _, 12, 4>::new(
+        two_puma::Params::default(),
+        std::array::from_fn(|_| None),
+        std::array::from_fn(|_| Road::Flat),
+        |t: f64, _: &State<12>| {
+            // Every evaluation lies between the last tick and the next one.
+            let since = t - last_tick.get();
+            if !(since >= -1e-12 && since <= period + 1e-12) {
+                outside.set(outside.get() + 1);
+            }
+            Applied::NONE
+        },
+    );
+    let mut ticks = Vec::new();
+    let mut seen_at_samples = Vec::new();
+    let clock = generated::runtime::Ticks {
+        period,
+        on_tick: |t: f64, _: &State<12>| {
+            last_tick.set(t);
+            ticks.push(t);
+        },
+    };
+    sim.run_with_ticks(
+        Integrator::Adaptive {
+            tolerance: 1e-8,
+            max_step: 0.01,
+        },
+        0.0,
+        lively_start(),
+        duration,
+        interval,
+        clock,
+        |sample| {
+            seen_at_samples.push((sample.t, last_tick.get()));
+            ControlFlow::Continue(())
+        },
+        |_| {},
+    )
+    .unwrap();
+    assert_eq!(
+        outside.get(),
+        0,
+        "evaluations outside their tick's interval"
+    );
+    let expected: Vec<f64> = (0..=16).map(|k| k as f64 * period).collect();
+    assert_eq!(ticks.len(), expected.len(), "{ticks:?}");
+    for (tick, want) in ticks.iter().zip(&expected) {
+        assert!((tick - want).abs() < 1e-12, "{ticks:?}");
+    }
+    // A tick at a sample's time comes before the sample.
+    for (t, tick) in seen_at_samples {
+        assert!(tick <= t + 1e-12 && t - tick < period - 1e-9, "{t} {tick}");
+    }
+}

@@ -98,7 +98,8 @@ pub enum SimError {
         /// Its value, rad.
         value: f64,
     },
-    /// `run` was asked for a duration or an output interval that is not positive and finite.
+    /// `run` was asked for a duration or an output interval that is not positive and finite, or
+    /// a controller's tick period that is not positive.
     InvalidRun,
     /// A state, force or acceleration is not finite.
     NotFinite {
@@ -180,7 +181,7 @@ impl fmt::Display for SimError {
             SimError::Constraint(error) => write!(f, "constrained dynamics: {error}"),
             SimError::InvalidRun => write!(
                 f,
-                "a run needs a finite duration >= 0 and a finite output interval > 0"
+                "a run needs a finite duration >= 0, a finite output interval > 0 and a tick period > 0"
             ),
             SimError::EulerSingularity { t, angle, value } => write!(
                 f,
@@ -487,16 +488,49 @@ where
         state: State<N>,
         duration: f64,
         interval: f64,
+        observe: impl FnMut(&Sample<N>) -> ControlFlow<()>,
+        on_event: impl FnMut(ContactEvent),
+    ) -> Result<Run<N>, SimError> {
+        let ticks = Ticks {
+            period: f64::INFINITY,
+            on_tick: |_: f64, _: &State<N>| {},
+        };
+        self.run_with_ticks(
+            integrator, t0, state, duration, interval, ticks, observe, on_event,
+        )
+    }
+
+    /// [`Simulator::run_with_events`] for a controller that acts at a rate: `ticks.on_tick`
+    /// is called at `t0` (before anything else is evaluated) and every `ticks.period` after,
+    /// the integration stopping at each, so that forces it sets for [`Simulator::forces`] to
+    /// apply (through a cell both share) hold exactly from one tick to the next. A tick at a
+    /// sample's time (within a billionth of the period) comes before the sample is evaluated.
+    #[allow(clippy::too_many_arguments)]
+    pub fn run_with_ticks(
+        &mut self,
+        integrator: Integrator,
+        t0: f64,
+        state: State<N>,
+        duration: f64,
+        interval: f64,
+        mut ticks: Ticks<impl FnMut(f64, &State<N>)>,
         mut observe: impl FnMut(&Sample<N>) -> ControlFlow<()>,
         mut on_event: impl FnMut(ContactEvent),
     ) -> Result<Run<N>, SimError> {
-        if !(duration.is_finite() && duration >= 0.0 && interval.is_finite() && interval > 0.0) {
+        let usable = duration.is_finite() && duration >= 0.0 && interval.is_finite();
+        if !(usable && interval > 0.0 && ticks.period > 0.0) {
             return Err(SimError::InvalidRun);
         }
         let mut stepper = Stepper::new(integrator).with_horizon(t0, t0 + duration);
         let mut t = t0;
         let mut state = state;
         self.enforce(t, &mut state);
+        let period = ticks.period;
+        let mut ticked = 0u64;
+        if period.is_finite() {
+            (ticks.on_tick)(t, &state);
+            ticked = 1;
+        }
         self.settle_contacts(t, &state);
         // Samples on the grid t0 + k interval up to the duration (never past it), and one at
         // the end when the duration is not a multiple of the interval.
@@ -504,13 +538,39 @@ where
         let end = t0 + duration;
         let last_on_grid = t0 + interval * on_grid as f64;
         let extra = usize::from(end - last_on_grid > 1e-9 * interval);
+        let tick_time = |ticked: u64| {
+            if period.is_finite() {
+                t0 + ticked as f64 * period
+            } else {
+                f64::INFINITY
+            }
+        };
+        let close = if period.is_finite() {
+            1e-9 * period
+        } else {
+            0.0
+        };
         for k in 0..=on_grid + extra {
             let target = if k > on_grid {
                 end
             } else {
                 (t0 + interval * k as f64).min(end)
             };
-            self.advance_with_events(&mut stepper, &mut t, &mut state, target, &mut on_event)?;
+            // To the sample, stopping at every tick on the way.
+            loop {
+                let tick = tick_time(ticked);
+                let stop = if tick < target - close { tick } else { target };
+                self.advance_with_events(&mut stepper, &mut t, &mut state, stop, &mut on_event)?;
+                if stop >= target {
+                    break;
+                }
+                (ticks.on_tick)(t, &state);
+                ticked += 1;
+            }
+            if tick_time(ticked) <= t + close {
+                (ticks.on_tick)(t, &state);
+                ticked += 1;
+            }
             let evaluation = self.evaluate(t, &state)?;
             let sample = Sample {
                 t,
@@ -527,6 +587,15 @@ where
             steps: stepper.steps(),
         })
     }
+}
+
+/// The clock of a controller that acts at a rate ([`Simulator::run_with_ticks`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Ticks<T> {
+    /// Time from one tick to the next, s: positive; infinite for none at all.
+    pub period: f64,
+    /// Called at each tick with the time and the state.
+    pub on_tick: T,
 }
 
 /// One output sample of a run.
