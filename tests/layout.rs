@@ -318,9 +318,8 @@ const OVER_THE_LIMIT: &[(&str, usize)] = &[
     ("codegen/src/python.rs", 1155),
     ("codegen/src/standalone.rs", 934),
     ("codegen/src/urdf.rs", 995),
-    ("xtask/lab/src/run/constrained.rs::simulate", 215),
-    ("xtask/lab/src/run/mod.rs::simulate", 176),
-    ("xtask/lab/src/scenario/mod.rs::resolve", 155),
+    ("xtask/lab/src/run/constrained.rs::simulate", 184),
+    ("xtask/lab/src/run/mod.rs::simulate", 171),
 ];
 
 /// Whether a file is machine-written: its first line is a `@generated` banner.

@@ -179,7 +179,15 @@ fn constraint_mistakes_are_located() {
                 let end = text.find("[controller]").unwrap();
                 format!("{}{}", &text[..start], &text[end..])
             },
-            "the `carry` controller needs the [[constraint]]",
+            "the `carry` controller drives a closed chain: it needs the [[constraint]] tables that close its loops (the controllers that drive a tree: `turn`)",
+        ),
+        (
+            {
+                let turn = std::fs::read_to_string(root.join("models/two_puma.tip.toml")).unwrap();
+                let table = &turn[turn.find("[controller]").unwrap()..];
+                format!("{}{table}", &text[..text.find("[controller]").unwrap()])
+            },
+            "the `turn` controller drives a tree: a scenario with [[constraint]] tables takes a controller that drives a closed chain: `carry`",
         ),
     ];
     for (broken, message) in cases {

@@ -1,7 +1,7 @@
 //! Running a scenario whose `[[constraint]]` tables close kinematic loops (two hands on one
 //! object): the runtime's constrained forward dynamics, integrated with the scenario's
 //! integrator, `q` and `qd` projected back onto the constraints after every output interval, and
-//! the loop closed by the scenario's controller (`[controller] kind = "carry"`, see
+//! the loop closed by the scenario's controller (one that drives a closed chain, such as
 //! [`crate::controllers::carry`]) or its applied forces.
 
 use std::cell::RefCell;
@@ -18,8 +18,7 @@ use generated::runtime::{
 use generated::{Kinematics, Parameters, generalized_forces};
 
 use super::report::{KEPT_ROWS, Report, TimeGrid, applied, csv_line, unique_columns};
-use crate::controllers::ControllerSpec;
-use crate::controllers::carry::{Carry, CarryReport};
+use crate::controllers::{Controller, Measured, Moment};
 use crate::scenario::{Resolved, Start};
 
 /// Position errors below this are left to the Baumgarte terms; above, [`project`] corrects.
@@ -39,42 +38,33 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
         (at.map(|h| h.0), at.map(|h| h.1))
     };
     let free: [bool; N] = std::array::from_fn(|i| scenario.prescribed[i].is_none());
-    let (mut state, holding, constraints) = initial_state::<M, N, R, F>(&params, scenario)?;
-    enforce(&scenario.prescribed, 0.0, &mut state);
-    let initial = state.q.to_vec();
-    check_rank::<M, N, R, F>(&params, &state, scenario, &constraints)?;
-    let rates = state.qd;
-    project_free::<M, N, R, F>(
-        &params,
-        &mut state.q,
-        &mut state.qd,
-        &constraints,
-        &free,
-        PROJECTION_TOLERANCE,
-        10,
-    )
-    .context("putting the initial state on the constraints")?;
-    let mut warnings = Vec::new();
-    if let Some(warning) = changed_rates::<M, N, R, F>(&rates, &state.qd, scenario) {
-        warnings.push(warning);
-    }
-    let mut controller = match &scenario.controller {
-        Some(ControllerSpec::Carry(spec)) => {
-            Some(Carry::<N>::new::<M, R, F>(spec, &params, &state.q).map_err(anyhow::Error::msg)?)
-        }
-        Some(ControllerSpec::Turn(_)) | None => None,
+    let Beginning {
+        mut state,
+        initial,
+        holding,
+        constraints,
+        mut warnings,
+    } = start::<M, N, R, F>(&params, scenario)?;
+    let mut controller: Option<Box<dyn Controller<M, N, R, F>>> = match &scenario.controller {
+        Some(spec) => Some(
+            spec.build::<M, N, R, F>(&params, &state.q)
+                .map_err(anyhow::Error::msg)?,
+        ),
+        None => None,
     };
-    // The controller at one of its ticks: its forces, held until the next tick, and its report.
-    // Without a controller the arms are held by the forces that held them at the start.
-    let tick = |controller: &Option<Carry<N>>,
-                t: f64,
-                y: &State<N>|
-     -> Result<(Applied<N>, CarryReport)> {
+    // The controller's forces at `(t, y)`: at one of its ticks (held until the next) or at
+    // every evaluation. Without a controller the arms are held by the forces that held them at
+    // the start.
+    let control = |controller: &Option<Box<dyn Controller<M, N, R, F>>>,
+                   t: f64,
+                   y: &State<N>|
+     -> Result<Applied<N>> {
         let Some(c) = controller else {
-            return Ok((holding, CarryReport::default()));
+            return Ok(holding);
         };
         let (road, road_rate) = road_at(t);
-        c.control::<M, R, F>(&params, t, &y.q, &y.qd, &road, &road_rate, &constraints)
+        let now = Moment::new(&params, t, y, (&road, &road_rate), &constraints);
+        c.control(&now)
             .map_err(|e| anyhow::anyhow!("the simulation stopped at t = {t} s: {e}"))
     };
     let stabilization = scenario
@@ -83,16 +73,17 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
         .map(|c| c.stabilization)
         .unwrap_or(generated::runtime::Stabilization::NONE);
     // A controller evaluated at every stage of the integrator rather than held.
-    let continuous = controller.as_ref().is_some_and(Carry::continuous);
+    let continuous = controller.as_ref().is_some_and(|c| c.rate().is_none());
     // The constrained dynamics at `(t, y)` with the prescribed coordinates on their
     // trajectories: the result, the forces the prescribed coordinates need, and the state as
     // evaluated; its buffers kept from one evaluation to the next.
     let workspace = RefCell::new(ConstrainedWorkspace::<N, F>::new());
-    let evaluate = |controller: &Option<Carry<N>>, held: &Applied<N>, t: f64, y: &State<N>| {
+    let evaluate = |controller: &Option<Box<dyn Controller<M, N, R, F>>>,
+                    held: &Applied<N>,
+                    t: f64,
+                    y: &State<N>| {
         let held = if continuous {
-            tick(controller, t, y)
-                .map_err(|e| StepError::Controller(e.to_string()))?
-                .0
+            control(controller, t, y).map_err(|e| StepError::Controller(e.to_string()))?
         } else {
             *held
         };
@@ -102,14 +93,17 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
             .map_err(|e| StepError::Sim(SimError::from(e)))
     };
     // The controller's period; without one (or continuous), no ticks.
-    let period = match &controller {
-        Some(c) if !continuous => 1.0 / c.rate(),
-        _ => f64::INFINITY,
+    let period = match controller.as_ref().and_then(|c| c.rate()) {
+        Some(rate) => 1.0 / rate,
+        None => f64::INFINITY,
     };
-    let mut held = tick(&controller, 0.0, &state)?;
+    let mut held = control(&controller, 0.0, &state)?;
     let mut ticks = 0u64;
 
-    let columns = columns::<M, N, R, F>(scenario, controller.is_some());
+    let mut columns = columns::<M, N, R, F>(scenario);
+    if let Some(c) = &controller {
+        columns.extend(c.columns().iter().map(|c| c.to_string()));
+    }
     unique_columns(&columns)?;
     if let Some(out) = csv.as_mut() {
         writeln!(out, "{}", columns.join(","))?;
@@ -134,15 +128,14 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
                     target
                 };
                 let mut derivative = |t: f64, y: &State<N>| {
-                    evaluate(&controller, &held.0, t, y)
-                        .map(|(c, _, y)| State { q: y.qd, qd: c.qdd })
+                    evaluate(&controller, &held, t, y).map(|(c, _, y)| State { q: y.qd, qd: c.qdd })
                 };
                 stepper
                     .advance(&mut derivative, &mut t, &mut state, end)
                     .map_err(|e: StepError| anyhow::anyhow!("the simulation stopped: {e}"))?;
                 enforce(&scenario.prescribed, t, &mut state);
                 if end < target {
-                    held = tick(&controller, t, &state)?;
+                    held = control(&controller, t, &state)?;
                     ticks += 1;
                 }
             }
@@ -159,16 +152,13 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
                 5,
             )?;
         }
-        // The controller ticks at the sample (always when continuous); between two ticks the
-        // report is what it would see now, its forces those of its last tick.
-        let report = if continuous || ticks as f64 * period <= t + 1e-9 * period {
-            held = tick(&controller, t, &state)?;
+        // The controller ticks at the sample (always when continuous); between two ticks its
+        // forces are those of its last tick.
+        if continuous || ticks as f64 * period <= t + 1e-9 * period {
+            held = control(&controller, t, &state)?;
             ticks += 1;
-            held.1
-        } else {
-            tick(&controller, t, &state)?.1
-        };
-        let (constrained, prescribed_forces, _) = evaluate(&controller, &held.0, t, &state)
+        }
+        let (constrained, prescribed_forces, _) = evaluate(&controller, &held, t, &state)
             .map_err(|e| anyhow::anyhow!("the simulation stopped: {e}"))?;
         let (translation, rotation, _) =
             constraint_errors::<M, N, R, F>(&params, &state.q, &state.qd, &constraints)?;
@@ -177,43 +167,20 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
         row.extend_from_slice(&state.q);
         row.extend_from_slice(&state.qd);
         row.extend((0..N).filter(|&i| !free[i]).map(|i| prescribed_forces[i]));
-        let (mut position, mut frame_rotation) = ([[0.0; 3]; F], [[[0.0; 3]; 3]; F]);
-        M::frame_poses(&params, &state.q, &mut position, &mut frame_rotation);
-        row.extend(position.iter().flatten());
-        let (road, road_rate) = road_at(t);
-        let mut loads = [0.0; R];
-        M::wheel_loads(&params, &state.q, &state.qd, &road, &road_rate, &mut loads);
-        row.extend(loads);
-        let mut first_row = 0;
-        let mut squeeze = 0.0;
-        for (spec, c) in scenario.constraints.iter().zip(&constraints) {
-            let lambda = &constrained.lambda[first_row..first_row + c.kind.rows()];
-            let mut wrench = [0.0; 6];
-            wrench[..lambda.len()].copy_from_slice(lambda);
-            let between: [f64; 3] =
-                std::array::from_fn(|i| position[spec.b][i] - position[spec.a][i]);
-            let length = (between.iter().map(|x| x * x).sum::<f64>())
-                .sqrt()
-                .max(1e-12);
-            squeeze = (0..3).map(|i| wrench[i] * between[i] / length).sum();
-            row.extend(wrench);
-            row.push(squeeze);
-            first_row += c.kind.rows();
-        }
+        let road = road_at(t);
+        let sample = Sampled::<M, N, R, F>::at(&params, scenario, &constraints, &state, &road);
+        let squeezes = sample.row(&mut row, &constrained.lambda);
         row.extend([translation, rotation]);
-        if controller.is_some() {
-            let e = &report.object_error;
-            let r = &report.object_rotation_error;
-            row.extend(e);
-            row.push((r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt());
-            row.push((report.path_error[0].powi(2) + report.path_error[1].powi(2)).sqrt());
-            row.push(report.squeeze_command);
-            row.extend(report.reference);
-        }
-        if let Some(c) = controller.as_mut()
-            && k > 0
-        {
-            c.measure(squeeze, scenario.interval);
+        if let Some(c) = controller.as_mut() {
+            let now = Moment::new(&params, t, &state, (&road.0, &road.1), &constraints);
+            let measured = Measured {
+                dt: if k > 0 { scenario.interval } else { 0.0 },
+                squeezes: &squeezes,
+            };
+            let values = c
+                .sample(&now, &measured)
+                .map_err(|e| anyhow::anyhow!("the simulation stopped at t = {t} s: {e}"))?;
+            row.extend(values);
         }
         if let Some(out) = csv.as_mut() {
             out.write_all(csv_line(&row).as_bytes())
@@ -240,6 +207,114 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
         steps: stepper.steps(),
         wall: start.elapsed(),
     })
+}
+
+/// How a constrained run begins.
+struct Beginning<const N: usize> {
+    /// The state on the constraints.
+    state: State<N>,
+    /// The coordinates before they were put on the constraints, as the report gives them.
+    initial: Vec<f64>,
+    /// The forces that hold the state.
+    holding: Applied<N>,
+    /// The constraints as placed.
+    constraints: Vec<Constraint>,
+    /// A warning when the projection changed the rates.
+    warnings: Vec<String>,
+}
+
+/// The state a run starts from, on the constraints: [`initial_state`], the prescribed
+/// coordinates on their trajectories, the rank checked, the state projected.
+fn start<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize>(
+    params: &M::Params,
+    scenario: &Resolved<N, R>,
+) -> Result<Beginning<N>> {
+    let free: [bool; N] = std::array::from_fn(|i| scenario.prescribed[i].is_none());
+    let (mut state, holding, constraints) = initial_state::<M, N, R, F>(params, scenario)?;
+    enforce(&scenario.prescribed, 0.0, &mut state);
+    let initial = state.q.to_vec();
+    check_rank::<M, N, R, F>(params, &state, scenario, &constraints)?;
+    let rates = state.qd;
+    project_free::<M, N, R, F>(
+        params,
+        &mut state.q,
+        &mut state.qd,
+        &constraints,
+        &free,
+        PROJECTION_TOLERANCE,
+        10,
+    )
+    .context("putting the initial state on the constraints")?;
+    let warnings = changed_rates::<M, N, R, F>(&rates, &state.qd, scenario)
+        .into_iter()
+        .collect();
+    Ok(Beginning {
+        state,
+        initial,
+        holding,
+        constraints,
+        warnings,
+    })
+}
+
+/// What a sample of a constrained run shows of the machine: the frames' positions, the wheel
+/// loads, and each constraint's wrench and squeeze.
+struct Sampled<'a, M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize> {
+    scenario: &'a Resolved<N, R>,
+    constraints: &'a [Constraint],
+    position: [[f64; 3]; F],
+    loads: [f64; R],
+    model: std::marker::PhantomData<M>,
+}
+
+impl<'a, M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize>
+    Sampled<'a, M, N, R, F>
+{
+    /// The machine at `state` on `road` (heights and rates).
+    fn at(
+        params: &M::Params,
+        scenario: &'a Resolved<N, R>,
+        constraints: &'a [Constraint],
+        state: &State<N>,
+        (road, road_rate): &([f64; R], [f64; R]),
+    ) -> Self {
+        let (mut position, mut rotation) = ([[0.0; 3]; F], [[[0.0; 3]; 3]; F]);
+        M::frame_poses(params, &state.q, &mut position, &mut rotation);
+        let mut loads = [0.0; R];
+        M::wheel_loads(params, &state.q, &state.qd, road, road_rate, &mut loads);
+        Sampled {
+            scenario,
+            constraints,
+            position,
+            loads,
+            model: std::marker::PhantomData,
+        }
+    }
+
+    /// Adds its columns to `row`, the constraints' forces `lambda` read in their order; each
+    /// constraint's squeeze, its force along the line from frame `a` to frame `b`.
+    fn row(&self, row: &mut Vec<f64>, lambda: &[f64]) -> Vec<f64> {
+        row.extend(self.position.iter().flatten());
+        row.extend(self.loads);
+        let mut first_row = 0;
+        let mut squeezes = Vec::with_capacity(self.constraints.len());
+        for (spec, c) in self.scenario.constraints.iter().zip(self.constraints) {
+            let lambda = &lambda[first_row..first_row + c.kind.rows()];
+            let mut wrench = [0.0; 6];
+            wrench[..lambda.len()].copy_from_slice(lambda);
+            let between: [f64; 3] =
+                std::array::from_fn(|i| self.position[spec.b][i] - self.position[spec.a][i]);
+            let length = (between.iter().map(|x| x * x).sum::<f64>())
+                .sqrt()
+                .max(1e-12);
+            let squeeze = (0..3).map(|i| wrench[i] * between[i] / length).sum();
+            row.extend(wrench);
+            row.push(squeeze);
+            squeezes.push(squeeze);
+            first_row += c.kind.rows();
+        }
+        squeezes
+    }
 }
 
 /// The constrained dynamics at `(t, y)` under the scenario's forces and `held` (the
@@ -479,11 +554,10 @@ fn placed<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize
 }
 
 /// The CSV columns of a constrained run: those of an unconstrained one (the prescribed
-/// coordinates' forces included), then per constraint its wrench on frame `b` and the squeeze, the constraint errors,
-/// and the controller's errors and commands.
+/// coordinates' forces included), then per constraint its wrench on frame `b` and the squeeze,
+/// and the constraint errors; the controller's columns follow.
 fn columns<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize>(
     scenario: &Resolved<N, R>,
-    controller: bool,
 ) -> Vec<String> {
     let mut columns = vec!["t".to_string()];
     columns.extend(M::COORDINATES.iter().map(|c| c.to_string()));
@@ -503,20 +577,5 @@ fn columns<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usiz
         );
     }
     columns.extend(["constraint_error_position", "constraint_error_rotation"].map(String::from));
-    if controller {
-        columns.extend(
-            [
-                "object_error_x",
-                "object_error_y",
-                "object_error_z",
-                "object_error_angle",
-                "path_error",
-                "squeeze_command",
-                "path_x",
-                "path_y",
-            ]
-            .map(String::from),
-        );
-    }
     columns
 }

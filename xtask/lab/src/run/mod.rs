@@ -1,26 +1,24 @@
 //! Running a scenario on a generated model: the initial state, the integration, the samples.
-
 //!
-//! Rooms: [`report`] (what a run gives), [`table`] (a reference CSV) and [`constrained`] (runs
-//! with closed loops); the figures of a run are [`crate::pictures::figures`].
+//! Rooms: [`report`] (what a run gives), [`table`] (a reference CSV), [`constrained`] (runs
+//! with closed loops) and `controlled` (a plain run's controller); the figures of a run are [`crate::pictures::figures`].
 
 use std::io::{IsTerminal as _, Write as _};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow};
-use generated::runtime::{Applied, Simulator, State, static_equilibrium};
+use generated::runtime::{Applied, Simulator, State, Ticks, static_equilibrium};
 use generated::{Dynamics, Kinematics, ModelVisitor, Parameters};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use std::cell::RefCell;
-use std::rc::Rc;
 
-use crate::controllers::ControllerSpec;
-use crate::controllers::turn::Turn;
 use crate::scenario::{Resolved, Scenario, Start};
+use controlled::Controlled;
 
 pub mod constrained;
+mod controlled;
 pub mod report;
 pub mod support;
 pub mod table;
@@ -97,26 +95,15 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
         params.set(name, *value);
     }
     let forces = scenario.forces.clone();
-    let turn: Rc<RefCell<Option<Turn<N>>>> = Rc::new(RefCell::new(None));
-    let (control, control_params, control_road) =
-        (turn.clone(), params.clone(), scenario.road.clone());
+    // The controller, built once the initial state is known.
+    let controlled = Controlled::<M, N, R, F>::new(params.clone(), scenario.road.clone());
     let mut sim = Simulator::<M, _, N, R>::new(
         params,
         scenario.prescribed.clone(),
         scenario.road.clone(),
-        move |t, state: &State<N>| {
+        |t, state: &State<N>| {
             let mut out = applied::<N>(&forces, t);
-            if let Some(turn) = control.borrow().as_ref() {
-                let road: [(f64, f64); R] =
-                    std::array::from_fn(|i| control_road[i].height_and_rate(t));
-                let (heights, rates) = (road.map(|h| h.0), road.map(|h| h.1));
-                let by_controller = turn.applied::<M, R, F>(
-                    &control_params,
-                    t,
-                    &state.q,
-                    &state.qd,
-                    (&heights, &rates),
-                );
+            if let Some(by_controller) = controlled.forces(t, state) {
                 for (o, x) in out.joint.iter_mut().zip(by_controller.joint) {
                     *o += x;
                 }
@@ -131,11 +118,14 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
         sim.contact = [contact; R];
     }
     let initial = initial_state(&mut sim, scenario)?;
-    if let Some(ControllerSpec::Turn(spec)) = &scenario.controller {
-        let controller =
-            Turn::new::<M, R, F>(spec, &sim.params, &initial.q).map_err(anyhow::Error::msg)?;
-        *turn.borrow_mut() = Some(controller);
+    if let Some(spec) = &scenario.controller {
+        let built = spec.build::<M, N, R, F>(&sim.params, &initial.q);
+        controlled.set(built.map_err(anyhow::Error::msg)?);
     }
+    let ticks = Ticks {
+        period: controlled.period(),
+        on_tick: |t: f64, state: &State<N>| controlled.tick(t, state),
+    };
 
     let mut columns = vec!["t".to_string()];
     columns.extend(M::COORDINATES.iter().map(|c| c.to_string()));
@@ -152,9 +142,7 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
         columns.extend(["x", "y", "z"].map(|axis| format!("{frame}_{axis}")));
     }
     columns.extend(support::columns(&M::CORNER_NAMES));
-    if turn.borrow().is_some() {
-        columns.extend(["swing_progress", "swing_rate", "predicted_force_angle"].map(String::from));
-    }
+    columns.extend(controlled.columns());
     unique_columns(&columns)?;
     let (params, road) = (sim.params.clone(), scenario.road.clone());
     let linear = sim
@@ -168,6 +156,7 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
         scenario.interval,
     );
     let events = RefCell::new(Vec::new());
+    let mut previous = 0.0;
 
     let grid = TimeGrid::new(scenario.duration, scenario.interval);
     let samples = (scenario.duration / scenario.interval).ceil() as u64;
@@ -184,12 +173,13 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
     let mut rows = Vec::with_capacity((samples as usize + 1).min(KEPT_ROWS));
     let start = Instant::now();
     let run = sim
-        .run_with_events(
+        .run_with_ticks(
             scenario.integrator,
             0.0,
             initial,
             scenario.duration,
             scenario.interval,
+            ticks,
             |sample| {
                 let mut row = Vec::with_capacity(columns.len());
                 let t = grid.round(sample.t);
@@ -220,10 +210,10 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
                     &heights,
                     &loads,
                 ));
-                if let Some(turn) = turn.borrow().as_ref() {
-                    turn.supervise::<M, R, F>(&params, sample.t, q, qd, (&heights, &rates));
-                    let clock = *turn.clock.borrow();
-                    row.extend([clock.progress, clock.rate, clock.predicted]);
+                let dt = sample.t - std::mem::replace(&mut previous, sample.t);
+                let road_now = (&heights, &rates);
+                if let Some(values) = controlled.sample(sample.t, &sample.state, road_now, dt) {
+                    row.extend(values);
                 }
                 if let Some(out) = csv.as_mut()
                     && written.is_ok()
@@ -236,7 +226,7 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
                 index += 1;
                 bar.inc(1);
                 report_progress(quiet_progress, sample.t, scenario.duration, &mut reported);
-                if watch.tipped.is_some() {
+                if watch.tipped.is_some() || controlled.failure().is_some() {
                     std::ops::ControlFlow::Break(())
                 } else {
                     std::ops::ControlFlow::Continue(())
@@ -246,6 +236,9 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
         )
         .map_err(|e| anyhow!("the simulation stopped: {e}"))?;
     bar.finish_and_clear();
+    if let Some(e) = controlled.failure() {
+        return Err(anyhow!("the simulation stopped {e}"));
+    }
     written.context("writing the CSV")?;
     watch.events.append(&mut events.borrow_mut());
     if let Some(out) = csv.as_mut() {

@@ -173,7 +173,7 @@ mod raw;
 
 use raw::*;
 
-use crate::controllers::ControllerSpec;
+use crate::controllers::{ControllerSpec, Drives, Mismatch, kinds_driving};
 
 impl Scenario {
     /// Reads and parses a scenario file.
@@ -354,37 +354,7 @@ impl Scenario {
         }
         let constraints = self.constraints(frames)?;
         let controller = match &raw.controller {
-            Some(c) => {
-                c.get_ref()
-                    .check()
-                    .map_err(|message| self.error(c.span(), message))?;
-                if let ControllerSpec::Carry(carry) = c.get_ref() {
-                    let ticks = duration * carry.rate;
-                    if ticks > MAX_TICKS {
-                        return Err(self.error(
-                            c.span(),
-                            format!(
-                                "the controller's `rate` of {} Hz over {duration} s is {ticks:.1e} ticks, more than a run takes ({MAX_TICKS:e}): every tick stops the integrator; lower the rate",
-                                carry.rate
-                            ),
-                        ));
-                    }
-                }
-                let carry = matches!(c.get_ref(), ControllerSpec::Carry(_));
-                if carry && constraints.is_empty() {
-                    return Err(self.error(
-                        c.span(),
-                        "the `carry` controller needs the [[constraint]] that closes the loop between the two hands",
-                    ));
-                }
-                if !carry && !constraints.is_empty() {
-                    return Err(self.error(
-                        c.span(),
-                        "the `turn` controller drives a tree: a scenario with [[constraint]] tables takes the `carry` controller",
-                    ));
-                }
-                Some(c.get_ref().clone())
-            }
+            Some(c) => Some(self.controller(c, duration, &constraints)?),
             None => None,
         };
         let contact = self.contact()?;
@@ -406,6 +376,50 @@ impl Scenario {
             contact,
             stability,
         })
+    }
+
+    /// The `[controller]` table, checked: its values, its rate against the run's length, and
+    /// what it drives against the scenario's constraints.
+    fn controller(
+        &self,
+        table: &Spanned<ControllerSpec>,
+        duration: f64,
+        constraints: &[ConstraintSpec],
+    ) -> Result<ControllerSpec, ScenarioError> {
+        let (controller, span) = (table.get_ref(), table.span());
+        let kind = controller.kind();
+        controller
+            .check()
+            .map_err(|message| self.error(span.clone(), message))?;
+        if let Some(rate) = controller.rate() {
+            let ticks = duration * rate;
+            if ticks > MAX_TICKS {
+                return Err(self.error(
+                    span,
+                    format!(
+                        "the controller's `rate` of {rate} Hz over {duration} s is {ticks:.1e} ticks, more than a run takes ({MAX_TICKS:e}): every tick stops the integrator; lower the rate"
+                    ),
+                ));
+            }
+        }
+        let closed = !constraints.is_empty();
+        match controller.drives() {
+            Drives::ClosedChain if !closed => Err(self.error(
+                span,
+                format!(
+                    "the `{kind}` controller drives a closed chain: it needs the [[constraint]] tables that close its loops (the controllers that drive a tree: {})",
+                    kinds_driving(Drives::Tree)
+                ),
+            )),
+            Drives::Tree if closed => Err(self.error(
+                span,
+                format!(
+                    "the `{kind}` controller drives a tree: a scenario with [[constraint]] tables takes a controller that drives a closed chain: {}",
+                    kinds_driving(Drives::ClosedChain)
+                ),
+            )),
+            _ => Ok(controller.clone()),
+        }
     }
 
     /// Refuses unilateral corners, the scenario's or the model file's, in a run with
@@ -508,88 +522,32 @@ impl Scenario {
         Ok(Some(StabilityWarning { measure, threshold }))
     }
 
-    /// Checks the scenario against what the model is beyond its names: the `turn` controller's
-    /// coordinates, and the constraints against the bodies of the model's frames (a constraint
+    /// Checks the scenario against what the model is beyond its names: the controller's task
+    /// ([`ControllerSpec::check_model`]), and the constraints against the bodies of the model's frames (a constraint
     /// between two frames of one rigid body, the platform and the arms' mounts on it or one link
     /// with everything fixed to it, holds nothing, and its rows are zero). Frame names the model
     /// does not have are left to [`Scenario::resolve`].
     pub fn check_against(&self, model: &codegen::Model) -> Result<(), ScenarioError> {
-        if let Some(controller) = &self.raw.controller
-            && let ControllerSpec::Turn(turn) = controller.get_ref()
-        {
-            self.check_turn(turn, controller.span(), model)?;
+        if let Some(controller) = &self.raw.controller {
+            let span = controller.span();
+            controller
+                .get_ref()
+                .check_model(model)
+                .map_err(|mismatch| match mismatch {
+                    Mismatch::Refused(message) => self.error(span, message),
+                    Mismatch::Unknown {
+                        message,
+                        name,
+                        names,
+                    } => self.unknown(
+                        span,
+                        message,
+                        &name,
+                        &names.iter().map(String::as_str).collect::<Vec<_>>(),
+                    ),
+                })?;
         }
         self.check_constraint_bodies(model)
-    }
-
-    /// The `turn` controller drives a platform: its `heading` is the platform's angle about
-    /// the vertical, and its swing moves arm coordinates.
-    fn check_turn(
-        &self,
-        turn: &crate::controllers::turn::TurnSpec,
-        span: Range<usize>,
-        model: &codegen::Model,
-    ) -> Result<(), ScenarioError> {
-        let Some(platform) = &model.platform else {
-            return Err(self.error(
-                span,
-                format!(
-                    "the `turn` controller drives a platform along a path, and model `{}` has none (its arms stand on the ground)",
-                    model.name
-                ),
-            ));
-        };
-        let angles = &platform.coordinate_names[3..];
-        let axes = platform.euler_order.0;
-        let about_z = axes
-            .iter()
-            .position(|a| *a == codegen::model::Axis::Z)
-            .map(|i| angles[i].as_str())
-            .unwrap_or_default();
-        if turn.heading != about_z {
-            let what = match angles.iter().position(|a| *a == turn.heading) {
-                Some(i) => format!(
-                    "the platform's angle about {}",
-                    ["x", "y", "z"][axes[i] as usize]
-                ),
-                None if model.coordinate_names().contains(&turn.heading) => {
-                    "not one of the platform's angles".to_string()
-                }
-                None => "not a coordinate of the model".to_string(),
-            };
-            return Err(self.error(
-                span,
-                format!(
-                    "the turn's `heading = \"{}\"` is {what}: the heading is the platform's angle about the vertical, `{about_z}`",
-                    turn.heading
-                ),
-            ));
-        }
-        let names = model.coordinate_names();
-        for name in &turn.swing.coordinates {
-            match names.iter().position(|n| n == name) {
-                Some(i) if i < 6 => {
-                    return Err(self.error(
-                        span,
-                        format!(
-                            "the swing's `coordinates` name `{name}`, a platform coordinate: the swing moves the arms' coordinates, and the controller drives the platform along the path"
-                        ),
-                    ));
-                }
-                Some(_) => {}
-                None => {
-                    return Err(self.unknown(
-                        span,
-                        format!(
-                            "the swing's `coordinates` name `{name}`, which the model does not have"
-                        ),
-                        name,
-                        &names.iter().map(String::as_str).collect::<Vec<_>>(),
-                    ));
-                }
-            }
-        }
-        Ok(())
     }
 
     fn check_constraint_bodies(&self, model: &codegen::Model) -> Result<(), ScenarioError> {

@@ -24,7 +24,8 @@ use generated::runtime::{
     frame_kinematics_of, rotation_vector, solve,
 };
 
-use super::{Carry, CarryReport, add3 as add, cross3, norm3, sub3};
+use super::vector3::{add3 as add, cross3, norm3, sub3};
+use super::{Carry, CarryReport};
 
 /// Why the computed law found no torques.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -21,13 +21,22 @@
 //!   held until the next (zero-order hold), which is also what keeps a stiff law from making the
 //!   integrator crawl.
 
+use std::cell::Cell;
+
 use generated::Kinematics;
 use generated::runtime::{Applied, Constraint, rotation_vector};
 
 pub mod computed;
+mod vector3;
 
 use computed::{ComputedError, computed};
 use serde::Deserialize;
+
+use super::{Controller, Drives, Measured, Moment, Task};
+use vector3::{
+    add3, cross3, mat_mul_transpose3, mat_mul3, mat_transpose_mul3, mul3, norm3, sub3,
+    transpose_mul3, yaw_rotation,
+};
 
 /// The task of `[controller] kind = "carry"`: drive the path, hold the object, squeeze it.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
@@ -112,9 +121,15 @@ fn default_squeeze_gain() -> f64 {
     20.0
 }
 
-impl CarrySpec {
+impl Task for CarrySpec {
+    const DRIVES: Drives = Drives::ClosedChain;
+
+    fn rate(&self) -> Option<f64> {
+        (!self.continuous).then_some(self.rate)
+    }
+
     /// The values are usable: positive lengths and speed, gains not negative.
-    pub fn check(&self) -> Result<(), String> {
+    fn check(&self) -> Result<(), String> {
         let CarrySpec {
             straight,
             radius,
@@ -143,6 +158,14 @@ impl CarrySpec {
             return Err("the controller's gains must not be negative".into());
         }
         Ok(())
+    }
+
+    fn build<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize>(
+        &self,
+        params: &M::Params,
+        q0: &[f64; N],
+    ) -> Result<Box<dyn Controller<M, N, R, F>>, String> {
+        Ok(Box::new(Carry::new::<M, R, F>(self, params, q0)?))
     }
 }
 
@@ -245,6 +268,17 @@ pub struct Carry<const N: usize> {
     /// Integral of the squeeze error, N s, and the last measured squeeze, N.
     integral: f64,
     measured: f64,
+    /// The law's last evaluation: where, and its report (a sample at a tick asks again).
+    last: Cell<Option<Evaluated<N>>>,
+}
+
+/// Where the law was evaluated and what it reported there.
+#[derive(Clone, Copy, Debug)]
+struct Evaluated<const N: usize> {
+    t: f64,
+    q: [f64; N],
+    qd: [f64; N],
+    report: CarryReport,
 }
 
 /// What the controller reports at a sample, for the CSV.
@@ -341,22 +375,13 @@ impl<const N: usize> Carry<N> {
             yaw_inertia: h[3][3],
             integral: 0.0,
             measured: *squeeze,
+            last: Cell::new(None),
         })
     }
 
     /// The path the platform follows.
     pub fn path(&self) -> &Path {
         &self.path
-    }
-
-    /// The controller's rate, Hz.
-    pub fn rate(&self) -> f64 {
-        self.rate
-    }
-
-    /// Whether it is evaluated at every stage of the integrator rather than at its rate.
-    pub fn continuous(&self) -> bool {
-        self.continuous
     }
 
     /// The platform's wrench at `(t, q, qd)` (the path's computed-force law; no vertical force,
@@ -404,7 +429,7 @@ impl<const N: usize> Carry<N> {
 
     /// Takes the squeeze measured at an output sample (`dt` after the previous one) into the
     /// integral of its error.
-    pub fn measure(&mut self, squeeze: f64, dt: f64) {
+    fn measure(&mut self, squeeze: f64, dt: f64) {
         self.measured = squeeze;
         self.integral += (self.squeeze_command - squeeze) * dt;
     }
@@ -412,7 +437,7 @@ impl<const N: usize> Carry<N> {
     /// The applied forces at `(t, q, qd)`: the platform wrench and every arm joint's torque, by
     /// the controller's law; `constraints` are the loop's (the computed law inverts them).
     #[allow(clippy::too_many_arguments)]
-    pub fn control<M: Kinematics<N, R, F>, const R: usize, const F: usize>(
+    fn control_and_report<M: Kinematics<N, R, F>, const R: usize, const F: usize>(
         &self,
         p: &M::Params,
         t: f64,
@@ -525,49 +550,81 @@ impl<const N: usize> Carry<N> {
     }
 }
 
-pub(super) fn yaw_rotation(yaw: f64) -> [[f64; 3]; 3] {
-    let (s, c) = yaw.sin_cos();
-    [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
+impl<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize> Controller<M, N, R, F>
+    for Carry<N>
+{
+    fn rate(&self) -> Option<f64> {
+        (!self.continuous).then_some(self.rate)
+    }
+
+    fn control(&self, now: &Moment<'_, M::Params, N, R>) -> Result<Applied<N>, String> {
+        let (applied, report) = self.control_at::<M, R, F>(now)?;
+        self.last.set(Some(Evaluated {
+            t: now.t,
+            q: *now.q,
+            qd: *now.qd,
+            report,
+        }));
+        Ok(applied)
+    }
+
+    fn columns(&self) -> &'static [&'static str] {
+        &[
+            "object_error_x",
+            "object_error_y",
+            "object_error_z",
+            "object_error_angle",
+            "path_error",
+            "squeeze_command",
+            "path_x",
+            "path_y",
+        ]
+    }
+
+    /// The report of the law at `now` (its tick's when it ticked there), then the squeeze
+    /// measured on the loop's (last) constraint into the integral of its error.
+    fn sample(
+        &mut self,
+        now: &Moment<'_, M::Params, N, R>,
+        measured: &Measured<'_>,
+    ) -> Result<Vec<f64>, String> {
+        let report = match self.last.get() {
+            Some(last) if last.t == now.t && last.q == *now.q && last.qd == *now.qd => last.report,
+            _ => self.control_at::<M, R, F>(now)?.1,
+        };
+        if measured.dt > 0.0
+            && let Some(squeeze) = measured.squeezes.last()
+        {
+            self.measure(*squeeze, measured.dt);
+        }
+        let (e, r) = (&report.object_error, &report.object_rotation_error);
+        let mut values = e.to_vec();
+        values.push((r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt());
+        values.push((report.path_error[0].powi(2) + report.path_error[1].powi(2)).sqrt());
+        values.push(report.squeeze_command);
+        values.extend(report.reference);
+        Ok(values)
+    }
 }
 
-pub(super) fn add3(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-
-pub(super) fn sub3(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-pub(super) fn norm3(a: &[f64; 3]) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
-}
-
-pub(super) fn cross3(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-pub(super) fn mul3(m: &[[f64; 3]; 3], v: &[f64; 3]) -> [f64; 3] {
-    std::array::from_fn(|i| (0..3).map(|k| m[i][k] * v[k]).sum())
-}
-
-fn transpose_mul3(m: &[[f64; 3]; 3], v: &[f64; 3]) -> [f64; 3] {
-    std::array::from_fn(|i| (0..3).map(|k| m[k][i] * v[k]).sum())
-}
-
-fn mat_mul3(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
-    std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
-}
-
-fn mat_transpose_mul3(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
-    std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| a[k][i] * b[k][j]).sum()))
-}
-
-pub(super) fn mat_mul_transpose3(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
-    std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[j][k]).sum()))
+impl<const N: usize> Carry<N> {
+    /// The law at `now`: its forces and its report.
+    fn control_at<M: Kinematics<N, R, F>, const R: usize, const F: usize>(
+        &self,
+        now: &Moment<'_, M::Params, N, R>,
+    ) -> Result<(Applied<N>, CarryReport), String> {
+        let Moment {
+            params,
+            t,
+            q,
+            qd,
+            road,
+            road_rate,
+            constraints,
+        } = *now;
+        self.control_and_report::<M, R, F>(params, t, q, qd, road, road_rate, constraints)
+            .map_err(|e| e.to_string())
+    }
 }
 
 #[cfg(test)]

@@ -16,14 +16,15 @@
 //!   swing goes on at full speed above twice the threshold, stops at the threshold, and is
 //!   taken back below it. Without it the clock runs at 1: the task as planned.
 
-use std::cell::RefCell;
-use std::rc::Rc;
-
 use generated::Kinematics;
 use generated::runtime::{Applied, stability};
 use serde::Deserialize;
 
-use super::carry::PathPoint;
+use super::{Controller, Drives, Measured, Mismatch, Moment, Task};
+
+mod path;
+
+pub use path::{MAX_PATH_LENGTH, PATH_STEP, SmoothPath};
 
 /// The task of `[controller] kind = "turn"`.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
@@ -95,9 +96,14 @@ fn default_arm_gains() -> [f64; 2] {
     [400.0, 40.0]
 }
 
-impl TurnSpec {
-    /// The values are usable.
-    pub fn check(&self) -> Result<(), String> {
+impl Task for TurnSpec {
+    const DRIVES: Drives = Drives::Tree;
+
+    fn rate(&self) -> Option<f64> {
+        None
+    }
+
+    fn check(&self) -> Result<(), String> {
         if !(self.straight >= 0.0 && self.radius > 0.0 && self.arc >= 0.0 && self.speed > 0.0) {
             return Err("the path needs straight >= 0, radius > 0, arc >= 0 and speed > 0".into());
         }
@@ -152,13 +158,76 @@ impl TurnSpec {
         }
         Ok(())
     }
+
+    /// The turn drives a platform: its `heading` is the platform's angle about the vertical,
+    /// and its swing moves arm coordinates.
+    fn check_model(&self, model: &codegen::Model) -> Result<(), Mismatch> {
+        let Some(platform) = &model.platform else {
+            return Err(Mismatch::Refused(format!(
+                "the `turn` controller drives a platform along a path, and model `{}` has none (its arms stand on the ground)",
+                model.name
+            )));
+        };
+        let angles = &platform.coordinate_names[3..];
+        let axes = platform.euler_order.0;
+        let about_z = axes
+            .iter()
+            .position(|a| *a == codegen::model::Axis::Z)
+            .map(|i| angles[i].as_str())
+            .unwrap_or_default();
+        if self.heading != about_z {
+            let what = match angles.iter().position(|a| *a == self.heading) {
+                Some(i) => format!(
+                    "the platform's angle about {}",
+                    ["x", "y", "z"][axes[i] as usize]
+                ),
+                None if model.coordinate_names().contains(&self.heading) => {
+                    "not one of the platform's angles".to_string()
+                }
+                None => "not a coordinate of the model".to_string(),
+            };
+            return Err(Mismatch::Refused(format!(
+                "the turn's `heading = \"{}\"` is {what}: the heading is the platform's angle about the vertical, `{about_z}`",
+                self.heading
+            )));
+        }
+        let names = model.coordinate_names();
+        for name in &self.swing.coordinates {
+            match names.iter().position(|n| n == name) {
+                Some(i) if i < 6 => {
+                    return Err(Mismatch::Refused(format!(
+                        "the swing's `coordinates` name `{name}`, a platform coordinate: the swing moves the arms' coordinates, and the controller drives the platform along the path"
+                    )));
+                }
+                Some(_) => {}
+                None => {
+                    return Err(Mismatch::Unknown {
+                        message: format!(
+                            "the swing's `coordinates` name `{name}`, which the model does not have"
+                        ),
+                        name: name.clone(),
+                        names,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn build<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize>(
+        &self,
+        params: &M::Params,
+        q0: &[f64; N],
+    ) -> Result<Box<dyn Controller<M, N, R, F>>, String> {
+        Ok(Box::new(Turn::new::<M, R, F>(self, params, q0)?))
+    }
 }
 
 /// How fast the supervisor changes the swing's rate, 1/s²: from full speed to a stop in 0.25 s.
 const RATE_SLEW: f64 = 4.0;
 
-/// The progress clock and the supervisor's last decision, shared by the force law (between
-/// samples) and the supervisor (at samples).
+/// The progress clock and the supervisor's last decision: set by the supervisor at samples, read
+/// by the force law between them.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Clock {
     /// Progress time at `at`, s.
@@ -194,8 +263,7 @@ pub struct Turn<const N: usize> {
     swing_duration: f64,
     supervisor: Option<KeepWheelsDown>,
     total_mass: f64,
-    /// Shared with the supervisor.
-    pub clock: Rc<RefCell<Clock>>,
+    clock: Clock,
 }
 
 impl<const N: usize> Turn<N> {
@@ -235,12 +303,12 @@ impl<const N: usize> Turn<N> {
             swing_duration: spec.swing.duration,
             supervisor: spec.keep_wheels_down,
             total_mass: M::total_mass(p),
-            clock: Rc::new(RefCell::new(Clock {
+            clock: Clock {
                 progress: 0.0,
                 rate: 1.0,
                 at: 0.0,
                 predicted: f64::NAN,
-            })),
+            },
         })
     }
 
@@ -318,34 +386,21 @@ impl<const N: usize> Turn<N> {
         applied
     }
 
-    /// The forces at `(t, q, qd)` with the clock as the supervisor last set it.
-    pub fn applied<M: Kinematics<N, R, F>, const R: usize, const F: usize>(
-        &self,
-        p: &M::Params,
-        t: f64,
-        q: &[f64; N],
-        qd: &[f64; N],
-        road: (&[f64; R], &[f64; R]),
-    ) -> Applied<N> {
-        let clock = self.clock.borrow().now(t);
-        self.command::<M, R, F>(p, t, clock, q, qd, road.0, road.1)
-    }
-
     /// The supervisor at an output sample: the clock moves on to `t`; then (when it is on) its
     /// rate is set from the margin predicted `look_ahead` further on the swing: the arms put
     /// where the swing would have them then, moving at full speed, the platform as it is, the
     /// accelerations from the generated forward dynamics under the planned command.
-    pub fn supervise<M: Kinematics<N, R, F>, const R: usize, const F: usize>(
-        &self,
+    fn supervise<M: Kinematics<N, R, F>, const R: usize, const F: usize>(
+        &mut self,
         p: &M::Params,
         t: f64,
         q: &[f64; N],
         qd: &[f64; N],
         road: (&[f64; R], &[f64; R]),
     ) {
-        let (progress, _) = self.clock.borrow().now(t);
+        let (progress, _) = self.clock.now(t);
         let Some(supervisor) = self.supervisor else {
-            *self.clock.borrow_mut() = Clock {
+            self.clock = Clock {
                 progress,
                 rate: 1.0,
                 at: t,
@@ -376,10 +431,7 @@ impl<const N: usize> Turn<N> {
         };
         // The rate changes smoothly (a swing jerked to a stop shakes the machine) and the
         // clock does not run back past the swing's start.
-        let (previous, since) = {
-            let clock = self.clock.borrow();
-            (clock.rate, t - clock.at)
-        };
+        let (previous, since) = (self.clock.rate, t - self.clock.at);
         let step = RATE_SLEW * since;
         let rate = rate.clamp(previous - step, previous + step);
         let rate = if progress <= self.swing_start && rate < 0.0 {
@@ -387,7 +439,7 @@ impl<const N: usize> Turn<N> {
         } else {
             rate
         };
-        *self.clock.borrow_mut() = Clock {
+        self.clock = Clock {
             progress,
             rate,
             at: t,
@@ -396,196 +448,40 @@ impl<const N: usize> Turn<N> {
     }
 }
 
-/// A straight, an arc to the left whose curvature ramps up linearly over `transition` metres
-/// and down again (clothoids), and a straight, driven at constant speed from the origin. The
-/// heading is the integral of the curvature; the position the integral of the heading's
-/// direction, tabulated at [`PATH_STEP`] by Simpson's rule and interpolated.
-#[derive(Clone, Debug)]
-pub struct SmoothPath {
-    speed: f64,
-    straight: f64,
-    transition: f64,
-    /// Length of the arc at full curvature, m.
-    full: f64,
-    curvature: f64,
-    /// Positions at every PATH_STEP of arc length.
-    table: Vec<[f64; 2]>,
-}
-
-/// The arc length between two tabulated points of a [`SmoothPath`], m.
-pub const PATH_STEP: f64 = 1e-3;
-
-/// The longest path a turn takes to the end of its arc, m: a million tabulated points.
-pub const MAX_PATH_LENGTH: f64 = 1e3;
-
-impl SmoothPath {
-    /// The path of a turn task.
-    pub fn new(spec: &TurnSpec) -> Self {
-        let angle = spec.arc.to_radians();
-        // The ramps turn by κ t / 2 each: κ (full + t) = angle with full = R angle - t.
-        let length = spec.radius * angle;
-        let curvature = if length > 0.0 { angle / length } else { 0.0 };
-        let mut path = SmoothPath {
-            speed: spec.speed,
-            straight: spec.straight,
-            transition: spec.transition,
-            full: (length - spec.transition).max(0.0),
-            curvature,
-            table: Vec::new(),
-        };
-        let total = path.curve_end() + 1.0;
-        let steps = (total / PATH_STEP).ceil() as usize;
-        let mut position = [0.0, 0.0];
-        path.table.push(position);
-        for k in 0..steps {
-            let s = k as f64 * PATH_STEP;
-            let direction = |s: f64| {
-                let (sin, cos) = path.heading_at(s).0.sin_cos();
-                [cos, sin]
-            };
-            let (a, m, b) = (
-                direction(s),
-                direction(s + 0.5 * PATH_STEP),
-                direction(s + PATH_STEP),
-            );
-            for i in 0..2 {
-                position[i] += PATH_STEP * (a[i] + 4.0 * m[i] + b[i]) / 6.0;
-            }
-            path.table.push(position);
-        }
-        path
+impl<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize> Controller<M, N, R, F>
+    for Turn<N>
+{
+    fn rate(&self) -> Option<f64> {
+        None
     }
 
-    fn curve_end(&self) -> f64 {
-        self.straight + 2.0 * self.transition + self.full
+    /// The forces at `now` with the clock as the supervisor last set it.
+    fn control(&self, now: &Moment<'_, M::Params, N, R>) -> Result<Applied<N>, String> {
+        let clock = self.clock.now(now.t);
+        Ok(self.command::<M, R, F>(
+            now.params,
+            now.t,
+            clock,
+            now.q,
+            now.qd,
+            now.road,
+            now.road_rate,
+        ))
     }
 
-    /// Heading, curvature and the curvature's derivative in arc length at arc length `s`.
-    fn heading_at(&self, s: f64) -> (f64, f64, f64) {
-        let (k, t) = (self.curvature, self.transition);
-        let u = s - self.straight;
-        if u <= 0.0 {
-            return (0.0, 0.0, 0.0);
-        }
-        let ramp = if t > 0.0 { k / t } else { 0.0 };
-        if u < t {
-            return (0.5 * ramp * u * u, ramp * u, ramp);
-        }
-        let entered = 0.5 * k * t;
-        if u < t + self.full {
-            return (entered + k * (u - t), k, 0.0);
-        }
-        let w = u - t - self.full;
-        let turned = entered + k * self.full;
-        if w < t {
-            return (turned + k * w - 0.5 * ramp * w * w, k - ramp * w, -ramp);
-        }
-        (turned + entered, 0.0, 0.0)
+    fn columns(&self) -> &'static [&'static str] {
+        &["swing_progress", "swing_rate", "predicted_force_angle"]
     }
 
-    /// The reference at time `t`.
-    pub fn at(&self, t: f64) -> PathPoint {
-        let v = self.speed;
-        let s = v * t;
-        let (heading, curvature, change) = self.heading_at(s);
-        let (sin, cos) = heading.sin_cos();
-        let end = self.table.len() - 1;
-        let position = if s < end as f64 * PATH_STEP {
-            let k = (s / PATH_STEP).floor() as usize;
-            let f = s / PATH_STEP - k as f64;
-            let (a, b) = (self.table[k], self.table[k + 1]);
-            [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])]
-        } else {
-            let beyond = s - end as f64 * PATH_STEP;
-            [
-                self.table[end][0] + beyond * cos,
-                self.table[end][1] + beyond * sin,
-            ]
-        };
-        PathPoint {
-            position,
-            velocity: [v * cos, v * sin],
-            acceleration: [-v * v * curvature * sin, v * v * curvature * cos],
-            heading: [heading, v * curvature, v * v * change],
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn spec(transition: f64) -> TurnSpec {
-        TurnSpec {
-            heading: "yaw".into(),
-            straight: 2.0,
-            radius: 3.0,
-            arc: 120.0,
-            speed: 3.0,
-            road_depth: 0.5,
-            transition,
-            swing: Swing {
-                coordinates: vec![],
-                to: vec![],
-                start: 0.0,
-                duration: 1.0,
-            },
-            platform_gains: [4.0, 4.0],
-            arm_gains: [400.0, 40.0],
-            keep_wheels_down: None,
-        }
-    }
-
-    /// Without ramps the path is the carry controller's, which has a closed form.
-    #[test]
-    fn without_ramps_the_path_is_the_straight_arc_straight() {
-        let smooth = SmoothPath::new(&spec(0.0));
-        let exact = super::super::carry::Path {
-            straight: 2.0,
-            radius: 3.0,
-            arc: 120f64.to_radians(),
-            speed: 3.0,
-        };
-        for k in 0..60 {
-            let t = 0.05 * k as f64;
-            let (a, b) = (smooth.at(t), exact.at(t));
-            for i in 0..2 {
-                assert!(
-                    (a.position[i] - b.position[i]).abs() < 1e-8,
-                    "t = {t}: {:?} {:?}",
-                    a.position,
-                    b.position
-                );
-                assert!((a.velocity[i] - b.velocity[i]).abs() < 1e-12);
-            }
-            assert!((a.heading[0] - b.heading[0]).abs() < 1e-12);
-        }
-    }
-
-    /// With ramps the heading turns by the whole angle, and velocity and heading are the time
-    /// derivatives of position and heading.
-    #[test]
-    fn with_ramps_the_path_is_smooth_and_turns_by_its_angle() {
-        let path = SmoothPath::new(&spec(1.5));
-        let end = path.at(10.0);
-        assert!((end.heading[0] - 120f64.to_radians()).abs() < 1e-12);
-        let dt = 1e-6;
-        for k in 0..80 {
-            let t = 0.037 * k as f64;
-            let (a, b) = (path.at(t), path.at(t + dt));
-            for i in 0..2 {
-                let rate = (b.position[i] - a.position[i]) / dt;
-                // Linear interpolation between points PATH_STEP apart: a chord, off by κ PATH_STEP / 2.
-                assert!(
-                    (rate - a.velocity[i]).abs() < 1e-3,
-                    "t = {t}: {rate} {}",
-                    a.velocity[i]
-                );
-                let acceleration = (b.velocity[i] - a.velocity[i]) / dt;
-                assert!((acceleration - a.acceleration[i]).abs() < 1e-3, "t = {t}");
-            }
-            let turn = (b.heading[0] - a.heading[0]) / dt;
-            assert!((turn - a.heading[1]).abs() < 1e-5, "t = {t}");
-        }
+    /// The supervisor moves the clock on, then its columns say where it is.
+    fn sample(
+        &mut self,
+        now: &Moment<'_, M::Params, N, R>,
+        _: &Measured<'_>,
+    ) -> Result<Vec<f64>, String> {
+        let road = (now.road, now.road_rate);
+        self.supervise::<M, R, F>(now.params, now.t, now.q, now.qd, road);
+        let clock = self.clock;
+        Ok(vec![clock.progress, clock.rate, clock.predicted])
     }
 }
