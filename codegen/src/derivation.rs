@@ -1,7 +1,7 @@
 //! The derivation: everything a model's generated code is made of, assembled in one arena
-//! (paper eq. 33 and what is built on it). The energies come from [`crate::lagrange`], the
-//! recursions from [`crate::composite`] and [`crate::newton_euler`], the task space,
-//! derivatives and regressor from their modules; [`derive`] puts them together in the order the
+//! (paper eq. 33 and what is built on it). The energies come from `lagrange`, the
+//! recursions from `composite` and `newton_euler`, the task space,
+//! derivatives and regressor from their modules; [`derive()`] puts them together in the order the
 //! emitted code needs. Lagrange's equations themselves, which differentiate the kinetic energy
 //! once per coordinate, are the recursions' cross-check: [`lagrangian`] adds them on request.
 

@@ -3,44 +3,51 @@
 //! eq. 33).
 //!
 //! The data flows one way: [`model`] parses and validates the model file (arms may come from
-//! [`urdf`]), [`kinematics`] builds frames and velocities as expressions of the symbolic engine
-//! [`expr`], [`lagrange`] forms the energies and differentiates them with [`diff`] (with
-//! [`composite`] and [`newton_euler`] giving H and C by the recursions that share the most), and
+//! `urdf`), `kinematics` builds frames and velocities as expressions of the symbolic engine
+//! [`expr`], `lagrange` forms the energies and differentiates them with [`diff`] (with
+//! `composite` and `newton_euler` giving H and C by the recursions that share the most), and
 //! [`emit`] writes the Rust source; [`workspace`] knows where files live and when they are stale.
+//!
+//! The public API is what the xtask, the lab and the tests use: [`generate`] and its reports,
+//! the [`Model`] and its errors ([`diagnostic`]), the [`derivation`] and its numeric [`check`]
+//! that the tests take term by term, the symbolic engine ([`expr`], [`diff`]), [`emit`]'s
+//! reports, the [`standalone`] crate writer, [`skeleton`] for the pictures, [`naming`],
+//! [`params`] and [`workspace`]'s files. The stages between (the kinematics, the recursions, the
+//! URDF import, the joints) are the crate's own and may change shape without a caller noticing.
 
 #![warn(missing_docs)]
 
-pub mod base_parameters;
+pub(crate) mod base_parameters;
 pub mod check;
-pub mod composite;
+pub(crate) mod composite;
 pub mod derivation;
 pub mod diagnostic;
 pub mod diff;
-pub mod drive_train;
+pub(crate) mod drive_train;
 pub mod emit;
 pub mod expr;
-pub mod foreign_names;
-pub mod joint;
-pub mod kinematics;
-pub mod lagrange;
-pub mod linearization;
+pub(crate) mod foreign_names;
+pub(crate) mod joint;
+pub(crate) mod kinematics;
+pub(crate) mod lagrange;
+pub(crate) mod linearization;
 pub mod model;
 pub mod naming;
-pub mod newton_euler;
+pub(crate) mod newton_euler;
 pub mod params;
-pub mod python;
-pub mod regressor;
-pub mod rigid;
+pub(crate) mod python;
+pub(crate) mod regressor;
+pub(crate) mod rigid;
 pub mod skeleton;
 pub mod standalone;
-pub mod task_space;
-pub mod urdf;
-pub mod urdf_platform;
-pub mod urdf_text;
+pub(crate) mod task_space;
+pub(crate) mod urdf;
+pub(crate) mod urdf_platform;
+pub(crate) mod urdf_text;
 /// The rules of parameter values, shared with the generated crate (one file, included).
 #[path = "../../generated/src/values.rs"]
-pub mod values;
-pub mod vector;
+pub(crate) mod values;
+pub(crate) mod vector;
 pub mod workspace;
 
 use std::time::{Duration, Instant};

@@ -5,7 +5,7 @@
 //! anything is generated.
 //!
 //! The poses are composed frame by frame, numerically, by the same conventions as
-//! [`crate::kinematics`] (a joint frame's rotation is its fixed placement times the joint's turn;
+//! `kinematics` (a joint frame's rotation is its fixed placement times the joint's turn;
 //! the platform's orientation is its intrinsic Euler sequence): an independent second reading of
 //! the model, which the tests compare with the generated `frame_poses`.
 

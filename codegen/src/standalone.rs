@@ -559,7 +559,7 @@ pub use models::{name}::*;
     )
 }
 
-/// What [`write`] did, or would do under `--check`.
+/// What [`write()`] did, or would do under `--check`.
 #[derive(Clone, Debug, Default)]
 pub struct Outcome {
     /// Files written (or, under `--check`, stale or missing).
@@ -571,7 +571,7 @@ pub struct Outcome {
     pub removed: Vec<String>,
 }
 
-/// Why [`write`] wrote nothing.
+/// Why [`write()`] wrote nothing.
 #[derive(Debug, thiserror::Error)]
 pub enum WriteError {
     /// Generated files were edited by hand.

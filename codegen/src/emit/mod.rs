@@ -3,9 +3,9 @@
 //! Each function is scheduled on its own: the nodes its outputs need, in id order (a valid
 //! evaluation order, see [`crate::expr`]); a node used more than once becomes one `let`
 //! temporary, a node used once is written inline where it is used. A function is written as a
-//! list of statements of the IR ([`ir`]), on which the passes after the schedule work (stores,
+//! list of statements of the IR (`ir`), on which the passes after the schedule work (stores,
 //! scopes, multiply-adds, operation counts); it is printed once, in its final layout
-//! ([`text`]). The few items around the functions (`Params`, constants, trait impls) are built
+//! (`text`). The few items around the functions (`Params`, constants, trait impls) are built
 //! as tokens and formatted by prettyplease. Both are in-process and deterministic: the same
 //! model gives the same bytes on every run. (Formatting everything through syn and prettyplease
 //! took two thirds of the generator's time.)
