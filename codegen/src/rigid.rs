@@ -177,6 +177,38 @@ pub const MAX_ANGLE: f64 = 4.0 * std::f64::consts::PI;
 /// The 3x3 identity.
 pub const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
+/// The sine and cosine of `angle`, exact (0 and ±1) at the multiples of π/2 as a file writes
+/// them (within a few units in the last place, about 1e-15 rad: `1.5707963267948966` is π/2
+/// rounded to f64, whose cosine would be 6.1e-17). A fixed rotation by a quarter turn then stays a signed
+/// permutation, and every product with its zeros folds out of the generated code. An angle
+/// written to fewer digits (`1.5708`) is not a quarter turn and keeps its value, as Pinocchio
+/// reads it.
+pub(crate) fn sin_cos(angle: f64) -> (f64, f64) {
+    let quarters = (angle / std::f64::consts::FRAC_PI_2).round();
+    let off = angle - quarters * std::f64::consts::FRAC_PI_2;
+    if off.abs() > 4.0 * f64::EPSILON * angle.abs().max(1.0) {
+        return angle.sin_cos();
+    }
+    match (quarters as i64).rem_euclid(4) {
+        0 => (0.0, 1.0),
+        1 => (1.0, 0.0),
+        2 => (0.0, -1.0),
+        _ => (-1.0, 0.0),
+    }
+}
+
+/// The rotation of URDF's (and the model file's) roll-pitch-yaw, `Rz(yaw) Ry(pitch) Rx(roll)`,
+/// with [`sin_cos`]: exactly the identity for zero angles, a signed permutation for quarter
+/// turns.
+pub(crate) fn rpy(a: &[f64; 3]) -> Mat3 {
+    let ((sr, cr), (sp, cp), (sy, cy)) = (sin_cos(a[0]), sin_cos(a[1]), sin_cos(a[2]));
+    [
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ]
+}
+
 /// `m v`.
 pub(crate) fn mat_vec(m: &Mat3, v: &Vec3) -> Vec3 {
     std::array::from_fn(|i| (0..3).map(|k| m[i][k] * v[k]).sum())
@@ -185,4 +217,65 @@ pub(crate) fn mat_vec(m: &Mat3, v: &Vec3) -> Vec3 {
 /// `a b`.
 pub(crate) fn mat_mul(a: &Mat3, b: &Mat3) -> Mat3 {
     std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::{FRAC_PI_2, PI};
+
+    #[test]
+    fn quarter_turns_have_an_exact_sine_and_cosine() {
+        for k in -8i32..=8 {
+            let angle = f64::from(k) * FRAC_PI_2;
+            let (s, c) = sin_cos(angle);
+            let want = [(0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0)][k.rem_euclid(4) as usize];
+            assert_eq!((s, c), want, "{k} quarter turns");
+            // Never further from the f64 functions than their rounding.
+            let (fs, fc) = angle.sin_cos();
+            assert!((s - fs).abs() < 1e-14 && (c - fc).abs() < 1e-14, "{k}");
+        }
+        // As files write them: f64's π/2, π and -π/2.
+        assert_eq!(sin_cos(1.5707963267948966), (1.0, 0.0));
+        assert_eq!(sin_cos(PI), (0.0, -1.0));
+        assert_eq!(sin_cos(-1.5707963267948966), (-1.0, 0.0));
+    }
+
+    #[test]
+    fn other_angles_keep_their_value() {
+        for angle in [1.5708, 1.57079632679, FRAC_PI_2 + 1e-12, 0.3, -2.0, 1e-12] {
+            assert_eq!(sin_cos(angle), angle.sin_cos(), "{angle}");
+        }
+        // Below a few units in the last place of a quarter turn, an angle is none.
+        assert_eq!(sin_cos(1e-16), (0.0, 1.0));
+    }
+
+    #[test]
+    fn a_rotation_by_quarter_turns_is_a_signed_permutation() {
+        let r = rpy(&[FRAC_PI_2, -FRAC_PI_2, PI]);
+        for row in &r {
+            assert!(row.iter().all(|x| [-1.0, 0.0, 1.0].contains(x)), "{r:?}");
+            assert_eq!(row.iter().filter(|x| **x != 0.0).count(), 1, "{r:?}");
+        }
+        // The same rotation as the f64 functions give, to their rounding.
+        let (sr, cr, sp, cp, sy, cy) = (
+            FRAC_PI_2.sin(),
+            FRAC_PI_2.cos(),
+            (-FRAC_PI_2).sin(),
+            (-FRAC_PI_2).cos(),
+            PI.sin(),
+            PI.cos(),
+        );
+        let plain = [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ];
+        for i in 0..3 {
+            for j in 0..3 {
+                assert!((r[i][j] - plain[i][j]).abs() < 1e-15);
+            }
+        }
+        assert_eq!(rpy(&[0.0; 3]), IDENTITY);
+    }
 }

@@ -15,7 +15,9 @@
 use std::collections::{BTreeMap, HashMap, HashSet};
 use std::path::Path;
 
-use crate::rigid::{Drive, IDENTITY, Joint, JointKind, Link, LinkPlacement, Mat3, Vec3};
+use crate::rigid::{
+    Drive, IDENTITY, Joint, JointKind, Link, LinkPlacement, Mat3, Vec3, rpy, sin_cos,
+};
 
 /// What the arm's model does with the mass of the URDF base link and of the links fixed to it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -699,7 +701,7 @@ pub(crate) fn motion(joint: &urdf_rs::Joint, value: f64) -> Result<(Mat3, Vec3),
 
 /// The rotation by `angle` about the unit `axis` (Rodrigues' formula).
 fn axis_rotation(axis: &Vec3, angle: f64) -> Mat3 {
-    let (s, c) = angle.sin_cos();
+    let (s, c) = sin_cos(angle);
     let [x, y, z] = *axis;
     let t = 1.0 - c;
     [
@@ -930,26 +932,6 @@ fn check_tree(robot: &urdf_rs::Robot) -> Result<(), String> {
         }
     }
     Ok(())
-}
-
-/// URDF's roll-pitch-yaw: `Rz(yaw) Ry(pitch) Rx(roll)`; exactly the identity for zero angles.
-pub(crate) fn rpy(a: &[f64; 3]) -> Mat3 {
-    if *a == [0.0; 3] {
-        return IDENTITY;
-    }
-    let (sr, cr, sp, cp, sy, cy) = (
-        a[0].sin(),
-        a[0].cos(),
-        a[1].sin(),
-        a[1].cos(),
-        a[2].sin(),
-        a[2].cos(),
-    );
-    [
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ]
 }
 
 fn mul(r: &Mat3, v: &Vec3) -> Vec3 {

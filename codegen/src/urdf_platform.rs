@@ -86,7 +86,7 @@ pub fn body(
     walk.down(&mut out, link, (IDENTITY, [0.0; 3]), None)?;
     let mut at = (IDENTITY, [0.0; 3]);
     for joint in above {
-        let origin = (urdf::rpy(&joint.origin.rpy.0), joint.origin.xyz.0);
+        let origin = (crate::rigid::rpy(&joint.origin.rpy.0), joint.origin.xyz.0);
         at = urdf::compose(&at, &inverse(&origin));
         walk.down(&mut out, &joint.parent.link, at, Some(&joint.name))?;
     }

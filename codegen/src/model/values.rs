@@ -196,7 +196,8 @@ pub(super) fn euler_order(value: &Spanned<String>) -> Result<EulerOrder, Located
     }
 }
 
-/// The rotation `Rz(yaw) Ry(pitch) Rx(roll)` of URDF's roll-pitch-yaw, identity when absent.
+/// The rotation `Rz(yaw) Ry(pitch) Rx(roll)` of URDF's roll-pitch-yaw ([`crate::rigid::rpy`]),
+/// identity when absent.
 pub(super) fn rotation(rpy: Option<&RawVec3>) -> Result<Mat3, Located> {
     let Some(rpy) = rpy else { return Ok(IDENTITY) };
     let [r, p, y] = finite_vec(rpy, "roll-pitch-yaw")?;
@@ -208,10 +209,5 @@ pub(super) fn rotation(rpy: Option<&RawVec3>) -> Result<Mat3, Located> {
             ),
         );
     }
-    let (sr, cr, sp, cp, sy, cy) = (r.sin(), r.cos(), p.sin(), p.cos(), y.sin(), y.cos());
-    Ok([
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ])
+    Ok(crate::rigid::rpy(&[r, p, y]))
 }

@@ -627,3 +627,60 @@ fn others_locked_holds_every_joint_beside_the_paths_at_zero() {
         mass_matrix_and_gravity(&others, &q)
     );
 }
+
+/// The float literals of a generated file's code (its comments and docs aside).
+fn literals(source: &str) -> Vec<f64> {
+    let mut out = Vec::new();
+    for line in source.lines() {
+        let code = line.split("//").next().unwrap_or_default();
+        let bytes = code.as_bytes();
+        let mut i = 0;
+        while i < bytes.len() {
+            let starts = bytes[i].is_ascii_digit()
+                && (i == 0 || !(bytes[i - 1].is_ascii_alphanumeric() || bytes[i - 1] == b'_'));
+            if !starts {
+                i += 1;
+                continue;
+            }
+            let end = (i..bytes.len())
+                .find(|&j| !(bytes[j].is_ascii_digit() || matches!(bytes[j], b'.' | b'e' | b'-')))
+                .unwrap_or(bytes.len());
+            if let Ok(x) = code[i..end].parse::<f64>() {
+                out.push(x);
+            }
+            i = end;
+        }
+    }
+    out
+}
+
+#[test]
+fn quarter_turns_written_to_full_precision_fold_out_of_the_code() {
+    // TIAGo++'s and the Panda's files write their quarter turns as 1.5707963267948966, whose
+    // cosine in f64 is 6.1e-17: the import takes it as the exact 0, so no such noise reaches
+    // the generated code (before, TIAGo++'s dynamics.rs held 2667 of them).
+    let generated = models().join("../generated/src/models");
+    for model in ["tiago_dual_platform", "panda_platform"] {
+        for file in ["dynamics.rs", "kinematics.rs"] {
+            let path = generated.join(model).join(file);
+            let source = std::fs::read_to_string(&path).unwrap();
+            let all = literals(&source);
+            assert!(
+                all.len() > 1000,
+                "{}: {} literals",
+                path.display(),
+                all.len()
+            );
+            let noise: Vec<&f64> = all
+                .iter()
+                .filter(|x| **x != 0.0 && x.abs() < 1e-12)
+                .collect();
+            assert!(noise.is_empty(), "{}: {noise:?}", path.display());
+        }
+    }
+    // The scan sees such a literal where there is one, and not names or comments.
+    assert_eq!(
+        literals("let t1 = 0.00000000000000006123233995736766 * t0 + 2.5e-3; // 1e-30"),
+        [0.00000000000000006123233995736766, 2.5e-3]
+    );
+}

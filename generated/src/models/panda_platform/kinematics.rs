@@ -6,18 +6,18 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 138 fields of `Params`, structural zeros folded
 // Operation counts:
-//   frame_poses                   151 add   257 mul   0 div  20 sin/cos
-//   frame_jacobians               234 add   355 mul   0 div  20 sin/cos
-//   frame_velocities              202 add   334 mul   0 div  20 sin/cos
-//   frame_bias_accelerations      330 add   501 mul   0 div  20 sin/cos
-//   frame_kinematics              446 add   611 mul   0 div  20 sin/cos
-//   center_of_mass                720 add   844 mul  41 div  20 sin/cos
-//   centroidal_angular_momentum  1812 add  2200 mul   3 div  20 sin/cos
+//   frame_poses                    97 add   167 mul   0 div  20 sin/cos
+//   frame_jacobians               180 add   265 mul   0 div  20 sin/cos
+//   frame_velocities              148 add   244 mul   0 div  20 sin/cos
+//   frame_bias_accelerations      276 add   411 mul   0 div  20 sin/cos
+//   frame_kinematics              392 add   521 mul   0 div  20 sin/cos
+//   center_of_mass                666 add   754 mul  41 div  20 sin/cos
+//   centroidal_angular_momentum  1638 add  2020 mul   3 div  20 sin/cos
 //   corner_points                  40 add    50 mul   0 div   6 sin/cos
-//   balance_terms                1991 add  2342 mul  41 div  20 sin/cos
+//   balance_terms                1817 add  2162 mul  41 div  20 sin/cos
 //   total_mass                     10 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                    48 add    61 mul   0 div   4 sin/cos
-// Content sha256: d6cba7d9317d0cd0544689dbfcd9aae53e926ce5e265a0770093d103d05eacd9
+// Content sha256: 8372806da7d28551cfb5e0080f32adac46468c602b282d8d0e3075b21d60880a
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -65,100 +65,31 @@ pub fn frame_poses(
     let t12 = mul_add(t11, s_arm_panda_joint1, t10 * c_arm_panda_joint1);
     let t13 = mul_add(t10, -s_arm_panda_joint1, t11 * c_arm_panda_joint1);
     let (s_arm_panda_joint2, c_arm_panda_joint2) = sincos(arm_panda_joint2);
-    let t14 = mul_add(
-        s_arm_panda_joint2,
-        -t4,
-        mul_add(
-            0.00000000000000006123233995736766 * t13,
-            s_arm_panda_joint2,
-            t12 * c_arm_panda_joint2,
-        ),
-    );
-    let t15 = mul_add(
-        c_arm_panda_joint2,
-        -t4,
-        mul_add(
-            0.00000000000000006123233995736766 * t13,
-            c_arm_panda_joint2,
-            -t12 * s_arm_panda_joint2,
-        ),
-    );
-    let t16 = mul_add(0.00000000000000006123233995736766, t4, t13);
+    let t14 = mul_add(s_arm_panda_joint2, -t4, t12 * c_arm_panda_joint2);
+    let t15 = mul_add(c_arm_panda_joint2, -t4, -t12 * s_arm_panda_joint2);
     let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
-    let t17 = mul_add(
-        0.00000000000000006123233995736766 * t15,
-        s_arm_panda_joint3,
-        mul_add(t16, s_arm_panda_joint3, t14 * c_arm_panda_joint3),
-    );
-    let t18 = mul_add(
-        0.00000000000000006123233995736766 * t15,
-        c_arm_panda_joint3,
-        mul_add(t14, -s_arm_panda_joint3, t16 * c_arm_panda_joint3),
-    );
-    let t19 = mul_add(0.00000000000000006123233995736766, t16, -t15);
+    let t16 = mul_add(t13, s_arm_panda_joint3, t14 * c_arm_panda_joint3);
+    let t17 = mul_add(t14, -s_arm_panda_joint3, t13 * c_arm_panda_joint3);
     let (s_arm_panda_joint4, c_arm_panda_joint4) = sincos(arm_panda_joint4);
-    let t20 = mul_add(
-        0.00000000000000006123233995736766 * t18,
-        s_arm_panda_joint4,
-        mul_add(t19, s_arm_panda_joint4, t17 * c_arm_panda_joint4),
-    );
-    let t21 = mul_add(
-        0.00000000000000006123233995736766 * t18,
-        c_arm_panda_joint4,
-        mul_add(t17, -s_arm_panda_joint4, t19 * c_arm_panda_joint4),
-    );
-    let t22 = mul_add(0.00000000000000006123233995736766, t19, -t18);
+    let t18 = mul_add(t15, -s_arm_panda_joint4, t16 * c_arm_panda_joint4);
+    let t19 = mul_add(t15, -c_arm_panda_joint4, -t16 * s_arm_panda_joint4);
     let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
-    let t23 = mul_add(
-        t22,
-        -s_arm_panda_joint5,
-        mul_add(
-            0.00000000000000006123233995736766 * t21,
-            s_arm_panda_joint5,
-            t20 * c_arm_panda_joint5,
-        ),
-    );
-    let t24 = mul_add(
-        t22,
-        -c_arm_panda_joint5,
-        mul_add(
-            0.00000000000000006123233995736766 * t21,
-            c_arm_panda_joint5,
-            -t20 * s_arm_panda_joint5,
-        ),
-    );
-    let t25 = mul_add(0.00000000000000006123233995736766, t22, t21);
+    let t20 = mul_add(t17, s_arm_panda_joint5, t18 * c_arm_panda_joint5);
+    let t21 = mul_add(t18, -s_arm_panda_joint5, t17 * c_arm_panda_joint5);
     let (s_arm_panda_joint6, c_arm_panda_joint6) = sincos(arm_panda_joint6);
-    let t26 = mul_add(
-        0.00000000000000006123233995736766 * t24,
-        s_arm_panda_joint6,
-        mul_add(t25, s_arm_panda_joint6, t23 * c_arm_panda_joint6),
-    );
-    let t27 = mul_add(
-        0.00000000000000006123233995736766 * t24,
-        c_arm_panda_joint6,
-        mul_add(t23, -s_arm_panda_joint6, t25 * c_arm_panda_joint6),
-    );
-    let t28 = mul_add(0.00000000000000006123233995736766, t25, -t24);
+    let t22 = mul_add(t19, s_arm_panda_joint6, t20 * c_arm_panda_joint6);
+    let t23 = mul_add(t20, -s_arm_panda_joint6, t19 * c_arm_panda_joint6);
     let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
-    let t29 = mul_add(
-        0.00000000000000006123233995736766 * t27,
-        s_arm_panda_joint7,
-        mul_add(t28, s_arm_panda_joint7, t26 * c_arm_panda_joint7),
-    );
-    let t30 = mul_add(
-        0.00000000000000006123233995736766 * t27,
-        c_arm_panda_joint7,
-        mul_add(t26, -s_arm_panda_joint7, t28 * c_arm_panda_joint7),
-    );
-    let t31 = mul_add(0.00000000000000006123233995736766, t28, -t27);
-    rotation[0][2][2] = t31;
-    rotation[1][2][2] = t31;
-    let t32 = mul_add(
-        t26,
+    let t24 = mul_add(t21, -s_arm_panda_joint7, t22 * c_arm_panda_joint7);
+    let t25 = mul_add(t21, -c_arm_panda_joint7, -t22 * s_arm_panda_joint7);
+    let t26 = -t23;
+    rotation[0][2][2] = t26;
+    rotation[1][2][2] = t26;
+    let t27 = mul_add(
+        t22,
         p.arm_panda_joint7_origin_x,
         mul_add(
-            t17,
+            t16,
             p.arm_panda_joint4_origin_x,
             mul_add(
                 t15,
@@ -170,214 +101,76 @@ pub fn frame_poses(
                 ),
             ),
         )
-            + mul_add(t21, p.arm_panda_joint5_origin_y, t20 * p.arm_panda_joint5_origin_x),
+            + mul_add(t19, p.arm_panda_joint5_origin_y, t18 * p.arm_panda_joint5_origin_x),
     );
-    position[0][2] = mul_add(t31, p.tcp_position_z, t32);
+    position[0][2] = mul_add(t23, -p.tcp_position_z, t27);
     position[1][2] = mul_add(
-        t31,
-        p.right_finger_position_z,
-        t32
+        t23,
+        -p.right_finger_position_z,
+        t27
             + mul_add(
-                t31,
-                p.arm_panda_finger_joint2_origin_z,
+                t23,
+                -p.arm_panda_finger_joint2_origin_z,
                 mul_add(
-                    0.7071067811865476 * t30,
+                    0.7071067811865476 * t25,
                     -arm_panda_finger_joint1,
-                    -0.7071067811865475 * t29 * arm_panda_finger_joint1,
+                    -0.7071067811865475 * t24 * arm_panda_finger_joint1,
                 ),
             ),
     );
-    let t33 = mul_add(0.7071067811865475, -t30, 0.7071067811865476 * t29);
-    rotation[0][2][0] = t33;
-    rotation[1][2][0] = t33;
-    let t34 = mul_add(0.7071067811865476, t30, 0.7071067811865475 * t29);
-    rotation[0][2][1] = t34;
-    rotation[1][2][1] = t34;
-    let t35 = mul_add(0.955336489125606, t6, -0.29552020666133955 * t1);
-    let t36 = mul_add(0.29552020666133955, -t6, -0.955336489125606 * t1);
-    let t37 = mul_add(0.955336489125606, t8, 0.29552020666133955 * t0);
-    let t38 = mul_add(0.29552020666133955, -t8, 0.955336489125606 * t0);
-    let t39 = mul_add(s_arm_panda_joint1, t36, c_arm_panda_joint1 * t35);
-    let t40 = mul_add(s_arm_panda_joint1, -t35, c_arm_panda_joint1 * t36);
-    let t41 = mul_add(s_arm_panda_joint1, t38, c_arm_panda_joint1 * t37);
-    let t42 = mul_add(s_arm_panda_joint1, -t37, c_arm_panda_joint1 * t38);
-    let t43 = mul_add(
-        t7,
-        -s_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t40,
-            c_arm_panda_joint2 * t39,
-        ),
-    );
-    let t44 = mul_add(
-        t7,
-        -c_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t40,
-            -s_arm_panda_joint2 * t39,
-        ),
-    );
-    let t45 = mul_add(0.00000000000000006123233995736766, t7, t40);
-    let t46 = mul_add(
-        t9,
-        -s_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t42,
-            c_arm_panda_joint2 * t41,
-        ),
-    );
-    let t47 = mul_add(
-        t9,
-        -c_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t42,
-            -s_arm_panda_joint2 * t41,
-        ),
-    );
-    let t48 = mul_add(0.00000000000000006123233995736766, t9, t42);
-    let t49 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t44,
-        mul_add(s_arm_panda_joint3, t45, c_arm_panda_joint3 * t43),
-    );
-    let t50 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t44,
-        mul_add(s_arm_panda_joint3, -t43, c_arm_panda_joint3 * t45),
-    );
-    let t51 = mul_add(0.00000000000000006123233995736766, t45, -t44);
-    let t52 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t47,
-        mul_add(s_arm_panda_joint3, t48, c_arm_panda_joint3 * t46),
-    );
-    let t53 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t47,
-        mul_add(s_arm_panda_joint3, -t46, c_arm_panda_joint3 * t48),
-    );
-    let t54 = mul_add(0.00000000000000006123233995736766, t48, -t47);
-    let t55 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t50,
-        mul_add(s_arm_panda_joint4, t51, c_arm_panda_joint4 * t49),
-    );
-    let t56 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t50,
-        mul_add(s_arm_panda_joint4, -t49, c_arm_panda_joint4 * t51),
-    );
-    let t57 = mul_add(0.00000000000000006123233995736766, t51, -t50);
-    let t58 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t53,
-        mul_add(s_arm_panda_joint4, t54, c_arm_panda_joint4 * t52),
-    );
-    let t59 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t53,
-        mul_add(s_arm_panda_joint4, -t52, c_arm_panda_joint4 * t54),
-    );
-    let t60 = mul_add(0.00000000000000006123233995736766, t54, -t53);
-    let t61 = mul_add(
-        s_arm_panda_joint5,
-        -t57,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t56,
-            c_arm_panda_joint5 * t55,
-        ),
-    );
-    let t62 = mul_add(
-        c_arm_panda_joint5,
-        -t57,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t56,
-            -s_arm_panda_joint5 * t55,
-        ),
-    );
-    let t63 = mul_add(0.00000000000000006123233995736766, t57, t56);
+    let t28 = mul_add(0.7071067811865475, -t25, 0.7071067811865476 * t24);
+    rotation[0][2][0] = t28;
+    rotation[1][2][0] = t28;
+    let t29 = mul_add(0.7071067811865476, t25, 0.7071067811865475 * t24);
+    rotation[0][2][1] = t29;
+    rotation[1][2][1] = t29;
+    let t30 = mul_add(0.955336489125606, t6, -0.29552020666133955 * t1);
+    let t31 = mul_add(0.29552020666133955, -t6, -0.955336489125606 * t1);
+    let t32 = mul_add(0.955336489125606, t8, 0.29552020666133955 * t0);
+    let t33 = mul_add(0.29552020666133955, -t8, 0.955336489125606 * t0);
+    let t34 = mul_add(s_arm_panda_joint1, t31, c_arm_panda_joint1 * t30);
+    let t35 = mul_add(s_arm_panda_joint1, -t30, c_arm_panda_joint1 * t31);
+    let t36 = mul_add(s_arm_panda_joint1, t33, c_arm_panda_joint1 * t32);
+    let t37 = mul_add(s_arm_panda_joint1, -t32, c_arm_panda_joint1 * t33);
+    let t38 = mul_add(t7, -s_arm_panda_joint2, c_arm_panda_joint2 * t34);
+    let t39 = mul_add(t7, -c_arm_panda_joint2, -s_arm_panda_joint2 * t34);
+    let t40 = mul_add(t9, -s_arm_panda_joint2, c_arm_panda_joint2 * t36);
+    let t41 = mul_add(t9, -c_arm_panda_joint2, -s_arm_panda_joint2 * t36);
+    let t42 = mul_add(s_arm_panda_joint3, t35, c_arm_panda_joint3 * t38);
+    let t43 = mul_add(s_arm_panda_joint3, -t38, c_arm_panda_joint3 * t35);
+    let t44 = mul_add(s_arm_panda_joint3, t37, c_arm_panda_joint3 * t40);
+    let t45 = mul_add(s_arm_panda_joint3, -t40, c_arm_panda_joint3 * t37);
+    let t46 = mul_add(s_arm_panda_joint4, -t39, c_arm_panda_joint4 * t42);
+    let t47 = mul_add(c_arm_panda_joint4, -t39, -s_arm_panda_joint4 * t42);
+    let t48 = mul_add(s_arm_panda_joint4, -t41, c_arm_panda_joint4 * t44);
+    let t49 = mul_add(c_arm_panda_joint4, -t41, -s_arm_panda_joint4 * t44);
+    let t50 = mul_add(s_arm_panda_joint5, t43, c_arm_panda_joint5 * t46);
+    let t51 = mul_add(s_arm_panda_joint5, -t46, c_arm_panda_joint5 * t43);
+    let t52 = mul_add(s_arm_panda_joint5, t45, c_arm_panda_joint5 * t48);
+    let t53 = mul_add(s_arm_panda_joint5, -t48, c_arm_panda_joint5 * t45);
+    let t54 = mul_add(s_arm_panda_joint6, t47, c_arm_panda_joint6 * t50);
+    let t55 = mul_add(s_arm_panda_joint6, -t50, c_arm_panda_joint6 * t47);
+    let t56 = mul_add(s_arm_panda_joint6, t49, c_arm_panda_joint6 * t52);
+    let t57 = mul_add(s_arm_panda_joint6, -t52, c_arm_panda_joint6 * t49);
+    let t58 = mul_add(s_arm_panda_joint7, -t51, c_arm_panda_joint7 * t54);
+    let t59 = mul_add(c_arm_panda_joint7, -t51, -s_arm_panda_joint7 * t54);
+    let t60 = -t55;
+    rotation[0][0][2] = t60;
+    rotation[1][0][2] = t60;
+    let t61 = mul_add(s_arm_panda_joint7, -t53, c_arm_panda_joint7 * t56);
+    let t62 = mul_add(c_arm_panda_joint7, -t53, -s_arm_panda_joint7 * t56);
+    let t63 = -t57;
+    rotation[0][1][2] = t63;
+    rotation[1][1][2] = t63;
     let t64 = mul_add(
-        s_arm_panda_joint5,
-        -t60,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t59,
-            c_arm_panda_joint5 * t58,
-        ),
-    );
-    let t65 = mul_add(
-        c_arm_panda_joint5,
-        -t60,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t59,
-            -s_arm_panda_joint5 * t58,
-        ),
-    );
-    let t66 = mul_add(0.00000000000000006123233995736766, t60, t59);
-    let t67 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t62,
-        mul_add(s_arm_panda_joint6, t63, c_arm_panda_joint6 * t61),
-    );
-    let t68 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t62,
-        mul_add(s_arm_panda_joint6, -t61, c_arm_panda_joint6 * t63),
-    );
-    let t69 = mul_add(0.00000000000000006123233995736766, t63, -t62);
-    let t70 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t65,
-        mul_add(s_arm_panda_joint6, t66, c_arm_panda_joint6 * t64),
-    );
-    let t71 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t65,
-        mul_add(s_arm_panda_joint6, -t64, c_arm_panda_joint6 * t66),
-    );
-    let t72 = mul_add(0.00000000000000006123233995736766, t66, -t65);
-    let t73 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t68,
-        mul_add(s_arm_panda_joint7, t69, c_arm_panda_joint7 * t67),
-    );
-    let t74 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t68,
-        mul_add(s_arm_panda_joint7, -t67, c_arm_panda_joint7 * t69),
-    );
-    let t75 = mul_add(0.00000000000000006123233995736766, t69, -t68);
-    rotation[0][0][2] = t75;
-    rotation[1][0][2] = t75;
-    let t76 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t71,
-        mul_add(s_arm_panda_joint7, t72, c_arm_panda_joint7 * t70),
-    );
-    let t77 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t71,
-        mul_add(s_arm_panda_joint7, -t70, c_arm_panda_joint7 * t72),
-    );
-    let t78 = mul_add(0.00000000000000006123233995736766, t72, -t71);
-    rotation[0][1][2] = t78;
-    rotation[1][1][2] = t78;
-    let t79 = mul_add(
         p.arm_panda_joint7_origin_x,
-        t67,
+        t54,
         mul_add(
             p.arm_panda_joint4_origin_x,
-            t49,
+            t42,
             mul_add(
                 p.arm_panda_joint3_origin_y,
-                t44,
+                t39,
                 mul_add(
                     t7,
                     p.arm_panda_joint1_origin_z,
@@ -385,32 +178,32 @@ pub fn frame_poses(
                 ),
             ),
         )
-            + mul_add(p.arm_panda_joint5_origin_y, t56, p.arm_panda_joint5_origin_x * t55),
+            + mul_add(p.arm_panda_joint5_origin_y, t47, p.arm_panda_joint5_origin_x * t46),
     );
-    position[0][0] = mul_add(t75, p.tcp_position_z, t79);
+    position[0][0] = mul_add(t55, -p.tcp_position_z, t64);
     position[1][0] = mul_add(
-        t75,
-        p.right_finger_position_z,
-        t79
+        t55,
+        -p.right_finger_position_z,
+        t64
             + mul_add(
                 p.arm_panda_finger_joint2_origin_z,
-                t75,
+                -t55,
                 mul_add(
                     0.7071067811865476 * arm_panda_finger_joint1,
-                    -t74,
-                    -0.7071067811865475 * arm_panda_finger_joint1 * t73,
+                    -t59,
+                    -0.7071067811865475 * arm_panda_finger_joint1 * t58,
                 ),
             ),
     );
-    let t80 = mul_add(
+    let t65 = mul_add(
         p.arm_panda_joint7_origin_x,
-        t70,
+        t56,
         mul_add(
             p.arm_panda_joint4_origin_x,
-            t52,
+            t44,
             mul_add(
                 p.arm_panda_joint3_origin_y,
-                t47,
+                t41,
                 mul_add(
                     t9,
                     p.arm_panda_joint1_origin_z,
@@ -418,35 +211,35 @@ pub fn frame_poses(
                 ),
             ),
         )
-            + mul_add(p.arm_panda_joint5_origin_y, t59, p.arm_panda_joint5_origin_x * t58),
+            + mul_add(p.arm_panda_joint5_origin_y, t49, p.arm_panda_joint5_origin_x * t48),
     );
-    position[0][1] = mul_add(t78, p.tcp_position_z, t80);
+    position[0][1] = mul_add(t57, -p.tcp_position_z, t65);
     position[1][1] = mul_add(
-        t78,
-        p.right_finger_position_z,
-        t80
+        t57,
+        -p.right_finger_position_z,
+        t65
             + mul_add(
                 p.arm_panda_finger_joint2_origin_z,
-                t78,
+                -t57,
                 mul_add(
                     0.7071067811865476 * arm_panda_finger_joint1,
-                    -t77,
-                    -0.7071067811865475 * arm_panda_finger_joint1 * t76,
+                    -t62,
+                    -0.7071067811865475 * arm_panda_finger_joint1 * t61,
                 ),
             ),
     );
-    let t81 = mul_add(0.7071067811865475, -t74, 0.7071067811865476 * t73);
-    rotation[0][0][0] = t81;
-    rotation[1][0][0] = t81;
-    let t82 = mul_add(0.7071067811865476, t74, 0.7071067811865475 * t73);
-    rotation[0][0][1] = t82;
-    rotation[1][0][1] = t82;
-    let t83 = mul_add(0.7071067811865475, -t77, 0.7071067811865476 * t76);
-    rotation[0][1][0] = t83;
-    rotation[1][1][0] = t83;
-    let t84 = mul_add(0.7071067811865476, t77, 0.7071067811865475 * t76);
-    rotation[0][1][1] = t84;
-    rotation[1][1][1] = t84;
+    let t66 = mul_add(0.7071067811865475, -t59, 0.7071067811865476 * t58);
+    rotation[0][0][0] = t66;
+    rotation[1][0][0] = t66;
+    let t67 = mul_add(0.7071067811865476, t59, 0.7071067811865475 * t58);
+    rotation[0][0][1] = t67;
+    rotation[1][0][1] = t67;
+    let t68 = mul_add(0.7071067811865475, -t62, 0.7071067811865476 * t61);
+    rotation[0][1][0] = t68;
+    rotation[1][1][0] = t68;
+    let t69 = mul_add(0.7071067811865476, t62, 0.7071067811865475 * t61);
+    rotation[0][1][1] = t69;
+    rotation[1][1][1] = t69;
 }
 
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
@@ -558,471 +351,273 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let (s_arm_panda_joint1, c_arm_panda_joint1) = sincos(arm_panda_joint1);
     let t15 = mul_add(t14, s_arm_panda_joint1, t13 * c_arm_panda_joint1);
     let t16 = mul_add(t13, -s_arm_panda_joint1, t14 * c_arm_panda_joint1);
+    jacobian[0][5][7] = t16;
+    jacobian[1][5][7] = t16;
     let t17 = mul_add(
         p.arm_panda_joint1_origin_z,
         t6,
         z + mul_add(p.arm_mount_x, -t7, p.arm_mount_z * t6),
     );
     let (s_arm_panda_joint2, c_arm_panda_joint2) = sincos(arm_panda_joint2);
-    let t18 = mul_add(
-        s_arm_panda_joint2,
-        -t6,
-        mul_add(
-            0.00000000000000006123233995736766 * t16,
-            s_arm_panda_joint2,
-            t15 * c_arm_panda_joint2,
-        ),
-    );
-    let t19 = mul_add(
-        c_arm_panda_joint2,
-        -t6,
-        mul_add(
-            0.00000000000000006123233995736766 * t16,
-            c_arm_panda_joint2,
-            -t15 * s_arm_panda_joint2,
-        ),
-    );
-    let t20 = mul_add(0.00000000000000006123233995736766, t12, t16);
-    jacobian[0][5][7] = t20;
-    jacobian[1][5][7] = t20;
+    let t18 = mul_add(s_arm_panda_joint2, -t6, t15 * c_arm_panda_joint2);
+    let t19 = mul_add(c_arm_panda_joint2, -t6, -t15 * s_arm_panda_joint2);
     let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
-    let t21 = mul_add(
-        0.00000000000000006123233995736766 * t19,
-        s_arm_panda_joint3,
-        mul_add(t20, s_arm_panda_joint3, t18 * c_arm_panda_joint3),
-    );
-    let t22 = mul_add(
-        0.00000000000000006123233995736766 * t19,
-        c_arm_panda_joint3,
-        mul_add(t18, -s_arm_panda_joint3, t20 * c_arm_panda_joint3),
-    );
-    let t23 = mul_add(0.00000000000000006123233995736766, t20, -t19);
-    jacobian[0][5][8] = t23;
-    jacobian[1][5][8] = t23;
-    let t24 = mul_add(t19, p.arm_panda_joint3_origin_y, t17);
+    let t20 = mul_add(t16, s_arm_panda_joint3, t18 * c_arm_panda_joint3);
+    let t21 = mul_add(t18, -s_arm_panda_joint3, t16 * c_arm_panda_joint3);
+    let t22 = -t19;
+    jacobian[0][5][8] = t22;
+    jacobian[1][5][8] = t22;
+    let t23 = mul_add(t19, p.arm_panda_joint3_origin_y, t17);
     let (s_arm_panda_joint4, c_arm_panda_joint4) = sincos(arm_panda_joint4);
-    let t25 = mul_add(
-        0.00000000000000006123233995736766 * t22,
-        s_arm_panda_joint4,
-        mul_add(t23, s_arm_panda_joint4, t21 * c_arm_panda_joint4),
-    );
-    let t26 = mul_add(
-        0.00000000000000006123233995736766 * t22,
-        c_arm_panda_joint4,
-        mul_add(t21, -s_arm_panda_joint4, t23 * c_arm_panda_joint4),
-    );
-    let t27 = mul_add(0.00000000000000006123233995736766, t23, -t22);
-    jacobian[0][5][9] = t27;
-    jacobian[1][5][9] = t27;
-    let t28 = mul_add(t21, p.arm_panda_joint4_origin_x, t24);
+    let t24 = mul_add(t19, -s_arm_panda_joint4, t20 * c_arm_panda_joint4);
+    let t25 = mul_add(t19, -c_arm_panda_joint4, -t20 * s_arm_panda_joint4);
+    jacobian[0][5][10] = t25;
+    jacobian[1][5][10] = t25;
+    let t26 = -t21;
+    jacobian[0][5][9] = t26;
+    jacobian[1][5][9] = t26;
+    let t27 = mul_add(t20, p.arm_panda_joint4_origin_x, t23);
     let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
-    let t29 = mul_add(
-        t27,
-        -s_arm_panda_joint5,
-        mul_add(
-            0.00000000000000006123233995736766 * t26,
-            s_arm_panda_joint5,
-            t25 * c_arm_panda_joint5,
-        ),
-    );
-    let t30 = mul_add(
-        t27,
-        -c_arm_panda_joint5,
-        mul_add(
-            0.00000000000000006123233995736766 * t26,
-            c_arm_panda_joint5,
-            -t25 * s_arm_panda_joint5,
-        ),
-    );
-    let t31 = mul_add(0.00000000000000006123233995736766, t27, t26);
-    jacobian[0][5][10] = t31;
-    jacobian[1][5][10] = t31;
-    let t32 = t28 + mul_add(t26, p.arm_panda_joint5_origin_y, t25 * p.arm_panda_joint5_origin_x);
+    let t28 = mul_add(t21, s_arm_panda_joint5, t24 * c_arm_panda_joint5);
+    let t29 = mul_add(t24, -s_arm_panda_joint5, t21 * c_arm_panda_joint5);
+    let t30 = t27 + mul_add(t25, p.arm_panda_joint5_origin_y, t24 * p.arm_panda_joint5_origin_x);
     let (s_arm_panda_joint6, c_arm_panda_joint6) = sincos(arm_panda_joint6);
-    let t33 = mul_add(
-        0.00000000000000006123233995736766 * t30,
-        s_arm_panda_joint6,
-        mul_add(t31, s_arm_panda_joint6, t29 * c_arm_panda_joint6),
-    );
-    let t34 = mul_add(
-        0.00000000000000006123233995736766 * t30,
-        c_arm_panda_joint6,
-        mul_add(t29, -s_arm_panda_joint6, t31 * c_arm_panda_joint6),
-    );
-    let t35 = mul_add(0.00000000000000006123233995736766, t31, -t30);
-    jacobian[0][5][11] = t35;
-    jacobian[1][5][11] = t35;
+    let t31 = mul_add(t25, s_arm_panda_joint6, t28 * c_arm_panda_joint6);
+    let t32 = mul_add(t28, -s_arm_panda_joint6, t25 * c_arm_panda_joint6);
+    let t33 = -t29;
+    jacobian[0][5][11] = t33;
+    jacobian[1][5][11] = t33;
     let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
-    let t36 = mul_add(
-        0.00000000000000006123233995736766 * t34,
-        s_arm_panda_joint7,
-        mul_add(t35, s_arm_panda_joint7, t33 * c_arm_panda_joint7),
-    );
-    let t37 = mul_add(
-        0.00000000000000006123233995736766 * t34,
-        c_arm_panda_joint7,
-        mul_add(t33, -s_arm_panda_joint7, t35 * c_arm_panda_joint7),
-    );
-    jacobian[1][2][13] = -mul_add(0.7071067811865476, t37, 0.7071067811865475 * t36);
-    let t38 = mul_add(0.00000000000000006123233995736766, t35, -t34);
-    jacobian[0][5][12] = t38;
-    jacobian[1][5][12] = t38;
-    let t39 = mul_add(t33, p.arm_panda_joint7_origin_x, t32);
-    let t40 = mul_add(0.955336489125606, t8, -0.29552020666133955 * t0);
-    let t41 = mul_add(0.29552020666133955, -t8, -0.955336489125606 * t0);
-    let t42 = mul_add(0.955336489125606, t10, 0.29552020666133955 * t5);
-    let t43 = mul_add(0.29552020666133955, -t10, 0.955336489125606 * t5);
+    let t34 = mul_add(t29, -s_arm_panda_joint7, t31 * c_arm_panda_joint7);
+    let t35 = mul_add(t29, -c_arm_panda_joint7, -t31 * s_arm_panda_joint7);
+    jacobian[1][2][13] = -mul_add(0.7071067811865476, t35, 0.7071067811865475 * t34);
+    let t36 = -t32;
+    jacobian[0][5][12] = t36;
+    jacobian[1][5][12] = t36;
+    let t37 = mul_add(t31, p.arm_panda_joint7_origin_x, t30);
+    let t38 = mul_add(0.955336489125606, t8, -0.29552020666133955 * t0);
+    let t39 = mul_add(0.29552020666133955, -t8, -0.955336489125606 * t0);
+    let t40 = mul_add(0.955336489125606, t10, 0.29552020666133955 * t5);
+    let t41 = mul_add(0.29552020666133955, -t10, 0.955336489125606 * t5);
+    let t42 = mul_add(s_arm_panda_joint1, t39, c_arm_panda_joint1 * t38);
+    let t43 = mul_add(s_arm_panda_joint1, -t38, c_arm_panda_joint1 * t39);
+    jacobian[0][3][7] = t43;
+    jacobian[1][3][7] = t43;
     let t44 = mul_add(s_arm_panda_joint1, t41, c_arm_panda_joint1 * t40);
     let t45 = mul_add(s_arm_panda_joint1, -t40, c_arm_panda_joint1 * t41);
-    let t46 = mul_add(s_arm_panda_joint1, t43, c_arm_panda_joint1 * t42);
-    let t47 = mul_add(s_arm_panda_joint1, -t42, c_arm_panda_joint1 * t43);
-    let t48 = mul_add(
+    jacobian[0][4][7] = t45;
+    jacobian[1][4][7] = t45;
+    let t46 = mul_add(
         t9,
         p.arm_panda_joint1_origin_z,
         x + mul_add(t9, p.arm_mount_z, t8 * p.arm_mount_x),
     );
-    let t49 = mul_add(
+    let t47 = mul_add(
         t11,
         p.arm_panda_joint1_origin_z,
         y + mul_add(t11, p.arm_mount_z, t10 * p.arm_mount_x),
     );
-    let t50 = mul_add(
-        t9,
-        -s_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t45,
-            c_arm_panda_joint2 * t44,
-        ),
-    );
-    let t51 = mul_add(
-        t9,
-        -c_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t45,
-            -s_arm_panda_joint2 * t44,
-        ),
-    );
-    let t52 = mul_add(0.00000000000000006123233995736766, t9, t45);
-    jacobian[0][3][7] = t52;
-    jacobian[1][3][7] = t52;
-    let t53 = mul_add(
-        t11,
-        -s_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t47,
-            c_arm_panda_joint2 * t46,
-        ),
-    );
-    let t54 = mul_add(
-        t11,
-        -c_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t47,
-            -s_arm_panda_joint2 * t46,
-        ),
-    );
-    let t55 = mul_add(0.00000000000000006123233995736766, t11, t47);
-    jacobian[0][4][7] = t55;
-    jacobian[1][4][7] = t55;
-    let t56 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t51,
-        mul_add(s_arm_panda_joint3, t52, c_arm_panda_joint3 * t50),
-    );
-    let t57 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t51,
-        mul_add(s_arm_panda_joint3, -t50, c_arm_panda_joint3 * t52),
-    );
-    let t58 = mul_add(0.00000000000000006123233995736766, t52, -t51);
-    jacobian[0][3][8] = t58;
-    jacobian[1][3][8] = t58;
-    let t59 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t54,
-        mul_add(s_arm_panda_joint3, t55, c_arm_panda_joint3 * t53),
-    );
-    let t60 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t54,
-        mul_add(s_arm_panda_joint3, -t53, c_arm_panda_joint3 * t55),
-    );
-    let t61 = mul_add(0.00000000000000006123233995736766, t55, -t54);
-    jacobian[0][4][8] = t61;
-    jacobian[1][4][8] = t61;
-    let t62 = mul_add(p.arm_panda_joint3_origin_y, t51, t48);
-    let t63 = mul_add(p.arm_panda_joint3_origin_y, t54, t49);
-    let t64 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t57,
-        mul_add(s_arm_panda_joint4, t58, c_arm_panda_joint4 * t56),
-    );
-    let t65 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t57,
-        mul_add(s_arm_panda_joint4, -t56, c_arm_panda_joint4 * t58),
-    );
-    let t66 = mul_add(0.00000000000000006123233995736766, t58, -t57);
-    jacobian[0][3][9] = t66;
-    jacobian[1][3][9] = t66;
-    let t67 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t60,
-        mul_add(s_arm_panda_joint4, t61, c_arm_panda_joint4 * t59),
-    );
-    let t68 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t60,
-        mul_add(s_arm_panda_joint4, -t59, c_arm_panda_joint4 * t61),
-    );
-    let t69 = mul_add(0.00000000000000006123233995736766, t61, -t60);
-    jacobian[0][4][9] = t69;
-    jacobian[1][4][9] = t69;
-    let t70 = mul_add(p.arm_panda_joint4_origin_x, t56, t62);
-    let t71 = mul_add(p.arm_panda_joint4_origin_x, t59, t63);
-    let t72 = mul_add(
-        s_arm_panda_joint5,
-        -t66,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t65,
-            c_arm_panda_joint5 * t64,
-        ),
-    );
-    let t73 = mul_add(
-        c_arm_panda_joint5,
-        -t66,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t65,
-            -s_arm_panda_joint5 * t64,
-        ),
-    );
-    let t74 = mul_add(0.00000000000000006123233995736766, t66, t65);
-    jacobian[0][3][10] = t74;
-    jacobian[1][3][10] = t74;
-    let t75 = mul_add(
-        s_arm_panda_joint5,
-        -t69,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t68,
-            c_arm_panda_joint5 * t67,
-        ),
-    );
-    let t76 = mul_add(
-        c_arm_panda_joint5,
-        -t69,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t68,
-            -s_arm_panda_joint5 * t67,
-        ),
-    );
-    let t77 = mul_add(0.00000000000000006123233995736766, t69, t68);
-    jacobian[0][4][10] = t77;
-    jacobian[1][4][10] = t77;
-    let t78 = t70 + mul_add(p.arm_panda_joint5_origin_y, t65, p.arm_panda_joint5_origin_x * t64);
-    let t79 = t71 + mul_add(p.arm_panda_joint5_origin_y, t68, p.arm_panda_joint5_origin_x * t67);
-    let t80 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t73,
-        mul_add(s_arm_panda_joint6, t74, c_arm_panda_joint6 * t72),
-    );
-    let t81 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t73,
-        mul_add(s_arm_panda_joint6, -t72, c_arm_panda_joint6 * t74),
-    );
-    let t82 = mul_add(0.00000000000000006123233995736766, t74, -t73);
-    jacobian[0][3][11] = t82;
-    jacobian[1][3][11] = t82;
-    let t83 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t76,
-        mul_add(s_arm_panda_joint6, t77, c_arm_panda_joint6 * t75),
-    );
-    let t84 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t76,
-        mul_add(s_arm_panda_joint6, -t75, c_arm_panda_joint6 * t77),
-    );
-    let t85 = mul_add(0.00000000000000006123233995736766, t77, -t76);
-    jacobian[0][4][11] = t85;
-    jacobian[1][4][11] = t85;
-    let t86 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t81,
-        mul_add(s_arm_panda_joint7, t82, c_arm_panda_joint7 * t80),
-    );
-    let t87 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t81,
-        mul_add(s_arm_panda_joint7, -t80, c_arm_panda_joint7 * t82),
-    );
-    jacobian[1][0][13] = -mul_add(0.7071067811865476, t87, 0.7071067811865475 * t86);
-    let t88 = mul_add(0.00000000000000006123233995736766, t82, -t81);
-    jacobian[0][3][12] = t88;
-    jacobian[1][3][12] = t88;
-    let t89 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t84,
-        mul_add(s_arm_panda_joint7, t85, c_arm_panda_joint7 * t83),
-    );
-    let t90 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t84,
-        mul_add(s_arm_panda_joint7, -t83, c_arm_panda_joint7 * t85),
-    );
-    jacobian[1][1][13] = -mul_add(0.7071067811865476, t90, 0.7071067811865475 * t89);
-    let t91 = mul_add(0.00000000000000006123233995736766, t85, -t84);
-    jacobian[0][4][12] = t91;
-    jacobian[1][4][12] = t91;
-    let t92 = mul_add(p.arm_panda_joint7_origin_x, t80, t78);
-    let t93 = mul_add(p.arm_panda_joint7_origin_x, t83, t79);
-    let t94 = mul_add(t88, p.tcp_position_z, t92);
-    let t95 = mul_add(t91, p.tcp_position_z, t93);
-    let t96 = mul_add(t38, p.tcp_position_z, t39);
-    let t97 = -t92 + t94;
-    let t98 = -t93 + t95;
-    jacobian[0][2][12] = mul_add(t91, -t97, t88 * t98);
-    let t99 = -t39 + t96;
-    jacobian[0][0][12] = mul_add(t38, -t98, t91 * t99);
-    jacobian[0][1][12] = mul_add(t88, -t99, t38 * t97);
-    let t100 = -t78 + t94;
-    let t101 = -t79 + t95;
-    jacobian[0][2][10] = mul_add(t77, -t100, t74 * t101);
-    jacobian[0][2][11] = mul_add(t85, -t100, t82 * t101);
-    let t102 = -t32 + t96;
-    jacobian[0][0][10] = mul_add(t31, -t101, t77 * t102);
-    jacobian[0][0][11] = mul_add(t35, -t101, t85 * t102);
-    jacobian[0][1][10] = mul_add(t74, -t102, t31 * t100);
-    jacobian[0][1][11] = mul_add(t82, -t102, t35 * t100);
-    let t103 = -t70 + t94;
-    let t104 = -t71 + t95;
-    jacobian[0][2][9] = mul_add(t69, -t103, t66 * t104);
-    let t105 = -t28 + t96;
-    jacobian[0][0][9] = mul_add(t27, -t104, t69 * t105);
-    jacobian[0][1][9] = mul_add(t66, -t105, t27 * t103);
-    let t106 = -t62 + t94;
-    let t107 = -t63 + t95;
-    jacobian[0][2][8] = mul_add(t61, -t106, t58 * t107);
-    let t108 = -t24 + t96;
-    jacobian[0][0][8] = mul_add(t23, -t107, t61 * t108);
-    jacobian[0][1][8] = mul_add(t58, -t108, t23 * t106);
-    let t109 = -t48 + t94;
-    let t110 = -t49 + t95;
-    jacobian[0][2][6] = mul_add(t11, -t109, t9 * t110);
-    jacobian[0][2][7] = mul_add(t55, -t109, t52 * t110);
-    let t111 = -t17 + t96;
-    jacobian[0][0][6] = mul_add(t110, -t6, t11 * t111);
-    jacobian[0][0][7] = mul_add(t20, -t110, t55 * t111);
-    jacobian[0][1][6] = mul_add(t9, -t111, t109 * t6);
-    jacobian[0][1][7] = mul_add(t52, -t111, t20 * t109);
-    let t112 = -x + t94;
-    jacobian[0][1][3] = t112;
-    let t113 = -y + t95;
-    jacobian[0][0][3] = -t113;
-    jacobian[0][2][4] = mul_add(s_yaw, -t112, c_yaw * t113);
-    jacobian[0][2][5] = mul_add(t113, -t0, -t112 * t1);
-    let t114 = -z + t96;
-    jacobian[0][0][4] = s_yaw * t114;
-    jacobian[0][0][5] = mul_add(s_roll, -t113, t114 * t1);
-    jacobian[0][1][4] = -c_yaw * t114;
-    jacobian[0][1][5] = mul_add(t114, t0, s_roll * t112);
-    let t115 = mul_add(
-        t88,
-        p.right_finger_position_z,
-        t92
+    let t48 = mul_add(t9, -s_arm_panda_joint2, c_arm_panda_joint2 * t42);
+    let t49 = mul_add(t9, -c_arm_panda_joint2, -s_arm_panda_joint2 * t42);
+    let t50 = mul_add(t11, -s_arm_panda_joint2, c_arm_panda_joint2 * t44);
+    let t51 = mul_add(t11, -c_arm_panda_joint2, -s_arm_panda_joint2 * t44);
+    let t52 = mul_add(s_arm_panda_joint3, t43, c_arm_panda_joint3 * t48);
+    let t53 = mul_add(s_arm_panda_joint3, -t48, c_arm_panda_joint3 * t43);
+    let t54 = -t49;
+    jacobian[0][3][8] = t54;
+    jacobian[1][3][8] = t54;
+    let t55 = mul_add(s_arm_panda_joint3, t45, c_arm_panda_joint3 * t50);
+    let t56 = mul_add(s_arm_panda_joint3, -t50, c_arm_panda_joint3 * t45);
+    let t57 = -t51;
+    jacobian[0][4][8] = t57;
+    jacobian[1][4][8] = t57;
+    let t58 = mul_add(p.arm_panda_joint3_origin_y, t49, t46);
+    let t59 = mul_add(p.arm_panda_joint3_origin_y, t51, t47);
+    let t60 = mul_add(s_arm_panda_joint4, -t49, c_arm_panda_joint4 * t52);
+    let t61 = mul_add(c_arm_panda_joint4, -t49, -s_arm_panda_joint4 * t52);
+    jacobian[0][3][10] = t61;
+    jacobian[1][3][10] = t61;
+    let t62 = -t53;
+    jacobian[0][3][9] = t62;
+    jacobian[1][3][9] = t62;
+    let t63 = mul_add(s_arm_panda_joint4, -t51, c_arm_panda_joint4 * t55);
+    let t64 = mul_add(c_arm_panda_joint4, -t51, -s_arm_panda_joint4 * t55);
+    jacobian[0][4][10] = t64;
+    jacobian[1][4][10] = t64;
+    let t65 = -t56;
+    jacobian[0][4][9] = t65;
+    jacobian[1][4][9] = t65;
+    let t66 = mul_add(p.arm_panda_joint4_origin_x, t52, t58);
+    let t67 = mul_add(p.arm_panda_joint4_origin_x, t55, t59);
+    let t68 = mul_add(s_arm_panda_joint5, t53, c_arm_panda_joint5 * t60);
+    let t69 = mul_add(s_arm_panda_joint5, -t60, c_arm_panda_joint5 * t53);
+    let t70 = mul_add(s_arm_panda_joint5, t56, c_arm_panda_joint5 * t63);
+    let t71 = mul_add(s_arm_panda_joint5, -t63, c_arm_panda_joint5 * t56);
+    let t72 = t66 + mul_add(p.arm_panda_joint5_origin_y, t61, p.arm_panda_joint5_origin_x * t60);
+    let t73 = t67 + mul_add(p.arm_panda_joint5_origin_y, t64, p.arm_panda_joint5_origin_x * t63);
+    let t74 = mul_add(s_arm_panda_joint6, t61, c_arm_panda_joint6 * t68);
+    let t75 = mul_add(s_arm_panda_joint6, -t68, c_arm_panda_joint6 * t61);
+    let t76 = -t69;
+    jacobian[0][3][11] = t76;
+    jacobian[1][3][11] = t76;
+    let t77 = mul_add(s_arm_panda_joint6, t64, c_arm_panda_joint6 * t70);
+    let t78 = mul_add(s_arm_panda_joint6, -t70, c_arm_panda_joint6 * t64);
+    let t79 = -t71;
+    jacobian[0][4][11] = t79;
+    jacobian[1][4][11] = t79;
+    let t80 = mul_add(s_arm_panda_joint7, -t69, c_arm_panda_joint7 * t74);
+    let t81 = mul_add(c_arm_panda_joint7, -t69, -s_arm_panda_joint7 * t74);
+    jacobian[1][0][13] = -mul_add(0.7071067811865476, t81, 0.7071067811865475 * t80);
+    let t82 = -t75;
+    jacobian[0][3][12] = t82;
+    jacobian[1][3][12] = t82;
+    let t83 = mul_add(s_arm_panda_joint7, -t71, c_arm_panda_joint7 * t77);
+    let t84 = mul_add(c_arm_panda_joint7, -t71, -s_arm_panda_joint7 * t77);
+    jacobian[1][1][13] = -mul_add(0.7071067811865476, t84, 0.7071067811865475 * t83);
+    let t85 = -t78;
+    jacobian[0][4][12] = t85;
+    jacobian[1][4][12] = t85;
+    let t86 = mul_add(p.arm_panda_joint7_origin_x, t74, t72);
+    let t87 = mul_add(p.arm_panda_joint7_origin_x, t77, t73);
+    let t88 = mul_add(t75, -p.tcp_position_z, t86);
+    let t89 = mul_add(t78, -p.tcp_position_z, t87);
+    let t90 = mul_add(t32, -p.tcp_position_z, t37);
+    let t91 = -t86 + t88;
+    let t92 = -t87 + t89;
+    jacobian[0][2][12] = mul_add(t78, t91, -t75 * t92);
+    let t93 = -t37 + t90;
+    jacobian[0][0][12] = mul_add(t32, t92, -t78 * t93);
+    jacobian[0][1][12] = mul_add(t75, t93, -t32 * t91);
+    let t94 = -t72 + t88;
+    let t95 = -t73 + t89;
+    jacobian[0][2][10] = mul_add(t64, -t94, t61 * t95);
+    jacobian[0][2][11] = mul_add(t71, t94, -t69 * t95);
+    let t96 = -t30 + t90;
+    jacobian[0][0][10] = mul_add(t25, -t95, t64 * t96);
+    jacobian[0][0][11] = mul_add(t29, t95, -t71 * t96);
+    jacobian[0][1][10] = mul_add(t61, -t96, t25 * t94);
+    jacobian[0][1][11] = mul_add(t69, t96, -t29 * t94);
+    let t97 = -t66 + t88;
+    let t98 = -t67 + t89;
+    jacobian[0][2][9] = mul_add(t56, t97, -t53 * t98);
+    let t99 = -t27 + t90;
+    jacobian[0][0][9] = mul_add(t21, t98, -t56 * t99);
+    jacobian[0][1][9] = mul_add(t53, t99, -t21 * t97);
+    let t100 = -t58 + t88;
+    let t101 = -t59 + t89;
+    jacobian[0][2][8] = mul_add(t51, t100, -t49 * t101);
+    let t102 = -t23 + t90;
+    jacobian[0][0][8] = mul_add(t19, t101, -t51 * t102);
+    jacobian[0][1][8] = mul_add(t49, t102, -t19 * t100);
+    let t103 = -t46 + t88;
+    let t104 = -t47 + t89;
+    jacobian[0][2][6] = mul_add(t11, -t103, t9 * t104);
+    jacobian[0][2][7] = mul_add(t45, -t103, t43 * t104);
+    let t105 = -t17 + t90;
+    jacobian[0][0][6] = mul_add(t104, -t6, t11 * t105);
+    jacobian[0][0][7] = mul_add(t16, -t104, t45 * t105);
+    jacobian[0][1][6] = mul_add(t9, -t105, t103 * t6);
+    jacobian[0][1][7] = mul_add(t43, -t105, t16 * t103);
+    let t106 = -x + t88;
+    jacobian[0][1][3] = t106;
+    let t107 = -y + t89;
+    jacobian[0][0][3] = -t107;
+    jacobian[0][2][4] = mul_add(s_yaw, -t106, c_yaw * t107);
+    jacobian[0][2][5] = mul_add(t107, -t0, -t106 * t1);
+    let t108 = -z + t90;
+    jacobian[0][0][4] = s_yaw * t108;
+    jacobian[0][0][5] = mul_add(s_roll, -t107, t108 * t1);
+    jacobian[0][1][4] = -c_yaw * t108;
+    jacobian[0][1][5] = mul_add(t108, t0, s_roll * t106);
+    let t109 = mul_add(
+        t75,
+        -p.right_finger_position_z,
+        t86
             + mul_add(
                 p.arm_panda_finger_joint2_origin_z,
-                t88,
+                -t75,
                 mul_add(
                     0.7071067811865476 * arm_panda_finger_joint1,
-                    -t87,
-                    -0.7071067811865475 * arm_panda_finger_joint1 * t86,
+                    -t81,
+                    -0.7071067811865475 * arm_panda_finger_joint1 * t80,
                 ),
             ),
     );
-    let t116 = mul_add(
-        t91,
-        p.right_finger_position_z,
-        t93
+    let t110 = mul_add(
+        t78,
+        -p.right_finger_position_z,
+        t87
             + mul_add(
                 p.arm_panda_finger_joint2_origin_z,
-                t91,
+                -t78,
                 mul_add(
                     0.7071067811865476 * arm_panda_finger_joint1,
-                    -t90,
-                    -0.7071067811865475 * arm_panda_finger_joint1 * t89,
+                    -t84,
+                    -0.7071067811865475 * arm_panda_finger_joint1 * t83,
                 ),
             ),
     );
-    let t117 = mul_add(
-        t38,
-        p.right_finger_position_z,
-        t39
+    let t111 = mul_add(
+        t32,
+        -p.right_finger_position_z,
+        t37
             + mul_add(
-                t38,
-                p.arm_panda_finger_joint2_origin_z,
+                t32,
+                -p.arm_panda_finger_joint2_origin_z,
                 mul_add(
-                    0.7071067811865476 * t37,
+                    0.7071067811865476 * t35,
                     -arm_panda_finger_joint1,
-                    -0.7071067811865475 * t36 * arm_panda_finger_joint1,
+                    -0.7071067811865475 * t34 * arm_panda_finger_joint1,
                 ),
             ),
     );
-    let t118 = -t92 + t115;
-    let t119 = -t93 + t116;
-    jacobian[1][2][12] = mul_add(t91, -t118, t88 * t119);
-    let t120 = -t39 + t117;
-    jacobian[1][0][12] = mul_add(t38, -t119, t91 * t120);
-    jacobian[1][1][12] = mul_add(t88, -t120, t38 * t118);
-    let t121 = -t78 + t115;
-    let t122 = -t79 + t116;
-    jacobian[1][2][10] = mul_add(t77, -t121, t74 * t122);
-    jacobian[1][2][11] = mul_add(t85, -t121, t82 * t122);
-    let t123 = -t32 + t117;
-    jacobian[1][0][10] = mul_add(t31, -t122, t77 * t123);
-    jacobian[1][0][11] = mul_add(t35, -t122, t85 * t123);
-    jacobian[1][1][10] = mul_add(t74, -t123, t31 * t121);
-    jacobian[1][1][11] = mul_add(t82, -t123, t35 * t121);
-    let t124 = -t70 + t115;
-    let t125 = -t71 + t116;
-    jacobian[1][2][9] = mul_add(t69, -t124, t66 * t125);
-    let t126 = -t28 + t117;
-    jacobian[1][0][9] = mul_add(t27, -t125, t69 * t126);
-    jacobian[1][1][9] = mul_add(t66, -t126, t27 * t124);
-    let t127 = -t62 + t115;
-    let t128 = -t63 + t116;
-    jacobian[1][2][8] = mul_add(t61, -t127, t58 * t128);
-    let t129 = -t24 + t117;
-    jacobian[1][0][8] = mul_add(t23, -t128, t61 * t129);
-    jacobian[1][1][8] = mul_add(t58, -t129, t23 * t127);
-    let t130 = -t48 + t115;
-    let t131 = -t49 + t116;
-    jacobian[1][2][6] = mul_add(t11, -t130, t9 * t131);
-    jacobian[1][2][7] = mul_add(t55, -t130, t52 * t131);
-    let t132 = -t17 + t117;
-    jacobian[1][0][6] = mul_add(t131, -t6, t11 * t132);
-    jacobian[1][0][7] = mul_add(t20, -t131, t55 * t132);
-    jacobian[1][1][6] = mul_add(t9, -t132, t130 * t6);
-    jacobian[1][1][7] = mul_add(t52, -t132, t20 * t130);
-    let t133 = -x + t115;
-    jacobian[1][1][3] = t133;
-    let t134 = -y + t116;
-    jacobian[1][0][3] = -t134;
-    jacobian[1][2][4] = mul_add(s_yaw, -t133, c_yaw * t134);
-    jacobian[1][2][5] = mul_add(t134, -t0, -t133 * t1);
-    let t135 = -z + t117;
-    jacobian[1][0][4] = s_yaw * t135;
-    jacobian[1][0][5] = mul_add(s_roll, -t134, t135 * t1);
-    jacobian[1][1][4] = -c_yaw * t135;
-    jacobian[1][1][5] = mul_add(t135, t0, s_roll * t133);
+    let t112 = -t86 + t109;
+    let t113 = -t87 + t110;
+    jacobian[1][2][12] = mul_add(t78, t112, -t75 * t113);
+    let t114 = -t37 + t111;
+    jacobian[1][0][12] = mul_add(t32, t113, -t78 * t114);
+    jacobian[1][1][12] = mul_add(t75, t114, -t32 * t112);
+    let t115 = -t72 + t109;
+    let t116 = -t73 + t110;
+    jacobian[1][2][10] = mul_add(t64, -t115, t61 * t116);
+    jacobian[1][2][11] = mul_add(t71, t115, -t69 * t116);
+    let t117 = -t30 + t111;
+    jacobian[1][0][10] = mul_add(t25, -t116, t64 * t117);
+    jacobian[1][0][11] = mul_add(t29, t116, -t71 * t117);
+    jacobian[1][1][10] = mul_add(t61, -t117, t25 * t115);
+    jacobian[1][1][11] = mul_add(t69, t117, -t29 * t115);
+    let t118 = -t66 + t109;
+    let t119 = -t67 + t110;
+    jacobian[1][2][9] = mul_add(t56, t118, -t53 * t119);
+    let t120 = -t27 + t111;
+    jacobian[1][0][9] = mul_add(t21, t119, -t56 * t120);
+    jacobian[1][1][9] = mul_add(t53, t120, -t21 * t118);
+    let t121 = -t58 + t109;
+    let t122 = -t59 + t110;
+    jacobian[1][2][8] = mul_add(t51, t121, -t49 * t122);
+    let t123 = -t23 + t111;
+    jacobian[1][0][8] = mul_add(t19, t122, -t51 * t123);
+    jacobian[1][1][8] = mul_add(t49, t123, -t19 * t121);
+    let t124 = -t46 + t109;
+    let t125 = -t47 + t110;
+    jacobian[1][2][6] = mul_add(t11, -t124, t9 * t125);
+    jacobian[1][2][7] = mul_add(t45, -t124, t43 * t125);
+    let t126 = -t17 + t111;
+    jacobian[1][0][6] = mul_add(t125, -t6, t11 * t126);
+    jacobian[1][0][7] = mul_add(t16, -t125, t45 * t126);
+    jacobian[1][1][6] = mul_add(t9, -t126, t124 * t6);
+    jacobian[1][1][7] = mul_add(t43, -t126, t16 * t124);
+    let t127 = -x + t109;
+    jacobian[1][1][3] = t127;
+    let t128 = -y + t110;
+    jacobian[1][0][3] = -t128;
+    jacobian[1][2][4] = mul_add(s_yaw, -t127, c_yaw * t128);
+    jacobian[1][2][5] = mul_add(t128, -t0, -t127 * t1);
+    let t129 = -z + t111;
+    jacobian[1][0][4] = s_yaw * t129;
+    jacobian[1][0][5] = mul_add(s_roll, -t128, t129 * t1);
+    jacobian[1][1][4] = -c_yaw * t129;
+    jacobian[1][1][5] = mul_add(t129, t0, s_roll * t127);
 }
 
 /// `[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.
@@ -1081,372 +676,162 @@ pub fn frame_velocities(
     let t16 = mul_add(t10, -s_arm_panda_joint1, t11 * c_arm_panda_joint1);
     let t17 = p.arm_panda_joint1_origin_z * t4;
     let (s_arm_panda_joint2, c_arm_panda_joint2) = sincos(arm_panda_joint2);
-    let t18 = mul_add(
-        s_arm_panda_joint2,
-        -t4,
-        mul_add(
-            0.00000000000000006123233995736766 * t16,
-            s_arm_panda_joint2,
-            t15 * c_arm_panda_joint2,
-        ),
-    );
-    let t19 = mul_add(
-        c_arm_panda_joint2,
-        -t4,
-        mul_add(
-            0.00000000000000006123233995736766 * t16,
-            c_arm_panda_joint2,
-            -t15 * s_arm_panda_joint2,
-        ),
-    );
-    let t20 = mul_add(0.00000000000000006123233995736766, t4, t16);
-    let t21 = t19 * p.arm_panda_joint3_origin_y;
+    let t18 = mul_add(s_arm_panda_joint2, -t4, t15 * c_arm_panda_joint2);
+    let t19 = mul_add(c_arm_panda_joint2, -t4, -t15 * s_arm_panda_joint2);
+    let t20 = t19 * p.arm_panda_joint3_origin_y;
     let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
-    let t22 = mul_add(
-        0.00000000000000006123233995736766 * t19,
-        s_arm_panda_joint3,
-        mul_add(t20, s_arm_panda_joint3, t18 * c_arm_panda_joint3),
-    );
-    let t23 = mul_add(
-        0.00000000000000006123233995736766 * t19,
-        c_arm_panda_joint3,
-        mul_add(t18, -s_arm_panda_joint3, t20 * c_arm_panda_joint3),
-    );
-    let t24 = mul_add(0.00000000000000006123233995736766, t20, -t19);
-    let t25 = t22 * p.arm_panda_joint4_origin_x;
+    let t21 = mul_add(t16, s_arm_panda_joint3, t18 * c_arm_panda_joint3);
+    let t22 = mul_add(t18, -s_arm_panda_joint3, t16 * c_arm_panda_joint3);
+    let t23 = t21 * p.arm_panda_joint4_origin_x;
     let (s_arm_panda_joint4, c_arm_panda_joint4) = sincos(arm_panda_joint4);
-    let t26 = mul_add(
-        0.00000000000000006123233995736766 * t23,
-        s_arm_panda_joint4,
-        mul_add(t24, s_arm_panda_joint4, t22 * c_arm_panda_joint4),
-    );
-    let t27 = mul_add(
-        0.00000000000000006123233995736766 * t23,
-        c_arm_panda_joint4,
-        mul_add(t22, -s_arm_panda_joint4, t24 * c_arm_panda_joint4),
-    );
-    let t28 = mul_add(0.00000000000000006123233995736766, t24, -t23);
+    let t24 = mul_add(t19, -s_arm_panda_joint4, t21 * c_arm_panda_joint4);
+    let t25 = mul_add(t19, -c_arm_panda_joint4, -t21 * s_arm_panda_joint4);
     let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
-    let t29 = mul_add(
-        t28,
-        -s_arm_panda_joint5,
-        mul_add(
-            0.00000000000000006123233995736766 * t27,
-            s_arm_panda_joint5,
-            t26 * c_arm_panda_joint5,
-        ),
-    );
-    let t30 = mul_add(
-        t28,
-        -c_arm_panda_joint5,
-        mul_add(
-            0.00000000000000006123233995736766 * t27,
-            c_arm_panda_joint5,
-            -t26 * s_arm_panda_joint5,
-        ),
-    );
-    let t31 = mul_add(0.00000000000000006123233995736766, t28, t27);
-    let t32 = mul_add(t27, p.arm_panda_joint5_origin_y, t26 * p.arm_panda_joint5_origin_x);
+    let t26 = mul_add(t22, s_arm_panda_joint5, t24 * c_arm_panda_joint5);
+    let t27 = mul_add(t24, -s_arm_panda_joint5, t22 * c_arm_panda_joint5);
+    let t28 = mul_add(t25, p.arm_panda_joint5_origin_y, t24 * p.arm_panda_joint5_origin_x);
     let (s_arm_panda_joint6, c_arm_panda_joint6) = sincos(arm_panda_joint6);
-    let t33 = mul_add(
-        0.00000000000000006123233995736766 * t30,
-        s_arm_panda_joint6,
-        mul_add(t31, s_arm_panda_joint6, t29 * c_arm_panda_joint6),
-    );
-    let t34 = mul_add(
-        0.00000000000000006123233995736766 * t30,
-        c_arm_panda_joint6,
-        mul_add(t29, -s_arm_panda_joint6, t31 * c_arm_panda_joint6),
-    );
-    let t35 = mul_add(0.00000000000000006123233995736766, t31, -t30);
-    let t36 = t33 * p.arm_panda_joint7_origin_x;
+    let t29 = mul_add(t25, s_arm_panda_joint6, t26 * c_arm_panda_joint6);
+    let t30 = mul_add(t26, -s_arm_panda_joint6, t25 * c_arm_panda_joint6);
+    let t31 = t29 * p.arm_panda_joint7_origin_x;
     let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
-    let t37 = mul_add(
-        0.00000000000000006123233995736766 * t34,
-        s_arm_panda_joint7,
-        mul_add(t35, s_arm_panda_joint7, t33 * c_arm_panda_joint7),
-    );
-    let t38 = mul_add(
-        0.00000000000000006123233995736766 * t34,
-        c_arm_panda_joint7,
-        mul_add(t33, -s_arm_panda_joint7, t35 * c_arm_panda_joint7),
-    );
-    let t39 = mul_add(0.00000000000000006123233995736766, t35, -t34);
-    let t40 = mul_add(
-        t39,
-        p.arm_panda_finger_joint2_origin_z,
+    let t32 = mul_add(t27, -s_arm_panda_joint7, t29 * c_arm_panda_joint7);
+    let t33 = mul_add(t27, -c_arm_panda_joint7, -t29 * s_arm_panda_joint7);
+    let t34 = mul_add(
+        t30,
+        -p.arm_panda_finger_joint2_origin_z,
         mul_add(
-            0.7071067811865476 * t38,
+            0.7071067811865476 * t33,
             -arm_panda_finger_joint1,
-            -0.7071067811865475 * t37 * arm_panda_finger_joint1,
+            -0.7071067811865475 * t32 * arm_panda_finger_joint1,
         ),
     );
-    let t41 = mul_add(0.955336489125606, t6, -0.29552020666133955 * t1);
-    let t42 = mul_add(0.29552020666133955, -t6, -0.955336489125606 * t1);
-    let t43 = mul_add(0.955336489125606, t8, 0.29552020666133955 * t0);
-    let t44 = mul_add(0.29552020666133955, -t8, 0.955336489125606 * t0);
-    let t45 = mul_add(t7, p.arm_mount_z, t6 * p.arm_mount_x);
-    let t46 = mul_add(t9, p.arm_mount_z, t8 * p.arm_mount_x);
-    let t47 = mul_add(s_arm_panda_joint1, t42, c_arm_panda_joint1 * t41);
-    let t48 = mul_add(s_arm_panda_joint1, -t41, c_arm_panda_joint1 * t42);
-    let t49 = mul_add(s_arm_panda_joint1, t44, c_arm_panda_joint1 * t43);
-    let t50 = mul_add(s_arm_panda_joint1, -t43, c_arm_panda_joint1 * t44);
-    let t51 = mul_add(
-        t7,
-        -s_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t48,
-            c_arm_panda_joint2 * t47,
-        ),
-    );
-    let t52 = mul_add(
-        t7,
-        -c_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t48,
-            -s_arm_panda_joint2 * t47,
-        ),
-    );
-    let t53 = p.arm_panda_joint3_origin_y * t52;
-    let t54 = mul_add(0.00000000000000006123233995736766, t7, t48);
-    let t55 = mul_add(
-        t9,
-        -s_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t50,
-            c_arm_panda_joint2 * t49,
-        ),
-    );
-    let t56 = mul_add(
-        t9,
-        -c_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t50,
-            -s_arm_panda_joint2 * t49,
-        ),
-    );
-    let t57 = p.arm_panda_joint3_origin_y * t56;
-    let t58 = mul_add(0.00000000000000006123233995736766, t9, t50);
-    let t59 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t52,
-        mul_add(s_arm_panda_joint3, t54, c_arm_panda_joint3 * t51),
-    );
-    let t60 = p.arm_panda_joint4_origin_x * t59;
-    let t61 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t52,
-        mul_add(s_arm_panda_joint3, -t51, c_arm_panda_joint3 * t54),
-    );
-    let t62 = mul_add(0.00000000000000006123233995736766, t54, -t52);
-    let t63 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t56,
-        mul_add(s_arm_panda_joint3, t58, c_arm_panda_joint3 * t55),
-    );
-    let t64 = p.arm_panda_joint4_origin_x * t63;
-    let t65 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t56,
-        mul_add(s_arm_panda_joint3, -t55, c_arm_panda_joint3 * t58),
-    );
-    let t66 = mul_add(0.00000000000000006123233995736766, t58, -t56);
-    let t67 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t61,
-        mul_add(s_arm_panda_joint4, t62, c_arm_panda_joint4 * t59),
-    );
-    let t68 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t61,
-        mul_add(s_arm_panda_joint4, -t59, c_arm_panda_joint4 * t62),
-    );
-    let t69 = mul_add(0.00000000000000006123233995736766, t62, -t61);
-    let t70 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t65,
-        mul_add(s_arm_panda_joint4, t66, c_arm_panda_joint4 * t63),
-    );
-    let t71 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t65,
-        mul_add(s_arm_panda_joint4, -t63, c_arm_panda_joint4 * t66),
-    );
-    let t72 = mul_add(0.00000000000000006123233995736766, t66, -t65);
-    let t73 = mul_add(
-        s_arm_panda_joint5,
-        -t69,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t68,
-            c_arm_panda_joint5 * t67,
-        ),
-    );
-    let t74 = mul_add(
-        c_arm_panda_joint5,
-        -t69,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t68,
-            -s_arm_panda_joint5 * t67,
-        ),
-    );
-    let t75 = mul_add(0.00000000000000006123233995736766, t69, t68);
-    let t76 = mul_add(
-        s_arm_panda_joint5,
-        -t72,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t71,
-            c_arm_panda_joint5 * t70,
-        ),
-    );
+    let t35 = mul_add(0.955336489125606, t6, -0.29552020666133955 * t1);
+    let t36 = mul_add(0.29552020666133955, -t6, -0.955336489125606 * t1);
+    let t37 = mul_add(0.955336489125606, t8, 0.29552020666133955 * t0);
+    let t38 = mul_add(0.29552020666133955, -t8, 0.955336489125606 * t0);
+    let t39 = mul_add(t7, p.arm_mount_z, t6 * p.arm_mount_x);
+    let t40 = mul_add(t9, p.arm_mount_z, t8 * p.arm_mount_x);
+    let t41 = mul_add(s_arm_panda_joint1, t36, c_arm_panda_joint1 * t35);
+    let t42 = mul_add(s_arm_panda_joint1, -t35, c_arm_panda_joint1 * t36);
+    let t43 = mul_add(s_arm_panda_joint1, t38, c_arm_panda_joint1 * t37);
+    let t44 = mul_add(s_arm_panda_joint1, -t37, c_arm_panda_joint1 * t38);
+    let t45 = mul_add(t7, -s_arm_panda_joint2, c_arm_panda_joint2 * t41);
+    let t46 = mul_add(t7, -c_arm_panda_joint2, -s_arm_panda_joint2 * t41);
+    let t47 = p.arm_panda_joint3_origin_y * t46;
+    let t48 = mul_add(t9, -s_arm_panda_joint2, c_arm_panda_joint2 * t43);
+    let t49 = mul_add(t9, -c_arm_panda_joint2, -s_arm_panda_joint2 * t43);
+    let t50 = p.arm_panda_joint3_origin_y * t49;
+    let t51 = mul_add(s_arm_panda_joint3, t42, c_arm_panda_joint3 * t45);
+    let t52 = p.arm_panda_joint4_origin_x * t51;
+    let t53 = mul_add(s_arm_panda_joint3, -t45, c_arm_panda_joint3 * t42);
+    let t54 = mul_add(s_arm_panda_joint3, t44, c_arm_panda_joint3 * t48);
+    let t55 = p.arm_panda_joint4_origin_x * t54;
+    let t56 = mul_add(s_arm_panda_joint3, -t48, c_arm_panda_joint3 * t44);
+    let t57 = mul_add(s_arm_panda_joint4, -t46, c_arm_panda_joint4 * t51);
+    let t58 = mul_add(c_arm_panda_joint4, -t46, -s_arm_panda_joint4 * t51);
+    let t59 = mul_add(s_arm_panda_joint4, -t49, c_arm_panda_joint4 * t54);
+    let t60 = mul_add(c_arm_panda_joint4, -t49, -s_arm_panda_joint4 * t54);
+    let t61 = mul_add(s_arm_panda_joint5, t53, c_arm_panda_joint5 * t57);
+    let t62 = mul_add(s_arm_panda_joint5, -t57, c_arm_panda_joint5 * t53);
+    let t63 = mul_add(s_arm_panda_joint5, t56, c_arm_panda_joint5 * t59);
+    let t64 = mul_add(s_arm_panda_joint5, -t59, c_arm_panda_joint5 * t56);
+    let t65 = mul_add(p.arm_panda_joint5_origin_y, t58, p.arm_panda_joint5_origin_x * t57);
+    let t66 = mul_add(p.arm_panda_joint5_origin_y, t60, p.arm_panda_joint5_origin_x * t59);
+    let t67 = mul_add(s_arm_panda_joint6, t58, c_arm_panda_joint6 * t61);
+    let t68 = p.arm_panda_joint7_origin_x * t67;
+    let t69 = mul_add(s_arm_panda_joint6, -t61, c_arm_panda_joint6 * t58);
+    let t70 = mul_add(s_arm_panda_joint6, t60, c_arm_panda_joint6 * t63);
+    let t71 = p.arm_panda_joint7_origin_x * t70;
+    let t72 = mul_add(s_arm_panda_joint6, -t63, c_arm_panda_joint6 * t60);
+    let t73 = mul_add(s_arm_panda_joint7, -t62, c_arm_panda_joint7 * t67);
+    let t74 = mul_add(c_arm_panda_joint7, -t62, -s_arm_panda_joint7 * t67);
+    let t75 = mul_add(s_arm_panda_joint7, -t64, c_arm_panda_joint7 * t70);
+    let t76 = mul_add(c_arm_panda_joint7, -t64, -s_arm_panda_joint7 * t70);
     let t77 = mul_add(
-        c_arm_panda_joint5,
+        p.arm_panda_finger_joint2_origin_z,
+        -t69,
+        mul_add(
+            0.7071067811865476 * arm_panda_finger_joint1,
+            -t74,
+            -0.7071067811865475 * arm_panda_finger_joint1 * t73,
+        ),
+    );
+    let t78 = mul_add(
+        p.arm_panda_finger_joint2_origin_z,
         -t72,
         mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t71,
-            -s_arm_panda_joint5 * t70,
-        ),
-    );
-    let t78 = mul_add(0.00000000000000006123233995736766, t72, t71);
-    let t79 = mul_add(p.arm_panda_joint5_origin_y, t68, p.arm_panda_joint5_origin_x * t67);
-    let t80 = mul_add(p.arm_panda_joint5_origin_y, t71, p.arm_panda_joint5_origin_x * t70);
-    let t81 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t74,
-        mul_add(s_arm_panda_joint6, t75, c_arm_panda_joint6 * t73),
-    );
-    let t82 = p.arm_panda_joint7_origin_x * t81;
-    let t83 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t74,
-        mul_add(s_arm_panda_joint6, -t73, c_arm_panda_joint6 * t75),
-    );
-    let t84 = mul_add(0.00000000000000006123233995736766, t75, -t74);
-    let t85 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t77,
-        mul_add(s_arm_panda_joint6, t78, c_arm_panda_joint6 * t76),
-    );
-    let t86 = p.arm_panda_joint7_origin_x * t85;
-    let t87 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t77,
-        mul_add(s_arm_panda_joint6, -t76, c_arm_panda_joint6 * t78),
-    );
-    let t88 = mul_add(0.00000000000000006123233995736766, t78, -t77);
-    let t89 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t83,
-        mul_add(s_arm_panda_joint7, t84, c_arm_panda_joint7 * t81),
-    );
-    let t90 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t83,
-        mul_add(s_arm_panda_joint7, -t81, c_arm_panda_joint7 * t84),
-    );
-    let t91 = mul_add(0.00000000000000006123233995736766, t84, -t83);
-    let t92 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t87,
-        mul_add(s_arm_panda_joint7, t88, c_arm_panda_joint7 * t85),
-    );
-    let t93 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t87,
-        mul_add(s_arm_panda_joint7, -t85, c_arm_panda_joint7 * t88),
-    );
-    let t94 = mul_add(0.00000000000000006123233995736766, t88, -t87);
-    let t95 = mul_add(
-        p.arm_panda_finger_joint2_origin_z,
-        t91,
-        mul_add(
             0.7071067811865476 * arm_panda_finger_joint1,
-            -t90,
-            -0.7071067811865475 * arm_panda_finger_joint1 * t89,
+            -t76,
+            -0.7071067811865475 * arm_panda_finger_joint1 * t75,
         ),
     );
-    let t96 = mul_add(
-        p.arm_panda_finger_joint2_origin_z,
-        t94,
-        mul_add(
-            0.7071067811865476 * arm_panda_finger_joint1,
-            -t93,
-            -0.7071067811865475 * arm_panda_finger_joint1 * t92,
-        ),
-    );
-    let t97 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
-    let t98 = mul_add(pitch_dot, t0, s_yaw * roll_dot);
-    let t99 = mul_add(s_roll, pitch_dot, yaw_dot);
-    let t100 = mul_add(arm_panda_joint2_dot, t54, mul_add(t7, arm_panda_joint1_dot, t97));
-    let t101 = mul_add(arm_panda_joint2_dot, t58, mul_add(t9, arm_panda_joint1_dot, t98));
-    let t102 = mul_add(arm_panda_joint2_dot, t20, mul_add(arm_panda_joint1_dot, t4, t99));
-    let t103 = mul_add(arm_panda_joint3_dot, t62, t100);
-    let t104 = mul_add(arm_panda_joint3_dot, t66, t101);
-    let t105 = mul_add(arm_panda_joint3_dot, t24, t102);
-    let t106 = mul_add(arm_panda_joint4_dot, t69, t103);
-    let t107 = mul_add(arm_panda_joint4_dot, t72, t104);
-    let t108 = mul_add(arm_panda_joint4_dot, t28, t105);
-    let t109 = mul_add(arm_panda_joint6_dot, t84, mul_add(arm_panda_joint5_dot, t75, t106));
-    let t110 = mul_add(arm_panda_joint6_dot, t88, mul_add(arm_panda_joint5_dot, t78, t107));
-    let t111 = mul_add(arm_panda_joint6_dot, t35, mul_add(arm_panda_joint5_dot, t31, t108));
-    let t112 = (((((x_dot + mul_add(t46, -t99, t12 * t98)) + mul_add(t99, -t14, t17 * t98))
-                    + mul_add(t102, -t57, t101 * t21))
-                + mul_add(t105, -t64, t104 * t25))
-            + mul_add(t80, -t108, t32 * t107))
-        + mul_add(t111, -t86, t110 * t36);
-    let t113 = (((((y_dot + mul_add(t12, -t97, t45 * t99)) + mul_add(t17, -t97, t99 * t13))
-                    + mul_add(t100, -t21, t102 * t53))
-                + mul_add(t103, -t25, t105 * t60))
-            + mul_add(t32, -t106, t79 * t108))
-        + mul_add(t109, -t36, t111 * t82);
-    let t114 = (((((z_dot + mul_add(t45, -t98, t46 * t97)) + mul_add(t98, -t13, t97 * t14))
-                    + mul_add(t101, -t53, t100 * t57))
-                + mul_add(t104, -t60, t103 * t64))
-            + mul_add(t79, -t107, t80 * t106))
-        + mul_add(t110, -t82, t109 * t86);
-    let t115 = mul_add(arm_panda_joint7_dot, t91, t109);
-    velocity[0][3] = t115;
-    velocity[1][3] = t115;
-    let t116 = t39 * t115;
-    let t117 = t94 * t115;
-    let t118 = mul_add(arm_panda_joint7_dot, t94, t110);
-    velocity[0][4] = t118;
-    velocity[1][4] = t118;
-    let t119 = t39 * t118;
-    let t120 = t91 * t118;
-    velocity[0][2] = t114 + mul_add(p.tcp_position_z, -t120, p.tcp_position_z * t117);
+    let t79 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
+    let t80 = mul_add(pitch_dot, t0, s_yaw * roll_dot);
+    let t81 = mul_add(s_roll, pitch_dot, yaw_dot);
+    let t82 = mul_add(arm_panda_joint2_dot, t42, mul_add(t7, arm_panda_joint1_dot, t79));
+    let t83 = mul_add(arm_panda_joint2_dot, t44, mul_add(t9, arm_panda_joint1_dot, t80));
+    let t84 = mul_add(t16, arm_panda_joint2_dot, mul_add(arm_panda_joint1_dot, t4, t81));
+    let t85 = mul_add(arm_panda_joint3_dot, -t46, t82);
+    let t86 = mul_add(arm_panda_joint3_dot, -t49, t83);
+    let t87 = mul_add(t19, -arm_panda_joint3_dot, t84);
+    let t88 = mul_add(arm_panda_joint4_dot, -t53, t85);
+    let t89 = mul_add(arm_panda_joint4_dot, -t56, t86);
+    let t90 = mul_add(t22, -arm_panda_joint4_dot, t87);
+    let t91 = mul_add(arm_panda_joint6_dot, -t62, mul_add(arm_panda_joint5_dot, t58, t88));
+    let t92 = mul_add(arm_panda_joint6_dot, -t64, mul_add(arm_panda_joint5_dot, t60, t89));
+    let t93 = mul_add(t27, -arm_panda_joint6_dot, mul_add(t25, arm_panda_joint5_dot, t90));
+    let t94 = (((((x_dot + mul_add(t40, -t81, t12 * t80)) + mul_add(t81, -t14, t17 * t80))
+                    + mul_add(t84, -t50, t83 * t20))
+                + mul_add(t87, -t55, t86 * t23))
+            + mul_add(t66, -t90, t28 * t89))
+        + mul_add(t93, -t71, t92 * t31);
+    let t95 = (((((y_dot + mul_add(t12, -t79, t39 * t81)) + mul_add(t17, -t79, t81 * t13))
+                    + mul_add(t82, -t20, t84 * t47))
+                + mul_add(t85, -t23, t87 * t52))
+            + mul_add(t28, -t88, t65 * t90))
+        + mul_add(t91, -t31, t93 * t68);
+    let t96 = (((((z_dot + mul_add(t39, -t80, t40 * t79)) + mul_add(t80, -t13, t79 * t14))
+                    + mul_add(t83, -t47, t82 * t50))
+                + mul_add(t86, -t52, t85 * t55))
+            + mul_add(t65, -t89, t66 * t88))
+        + mul_add(t92, -t68, t91 * t71);
+    let t97 = mul_add(arm_panda_joint7_dot, -t69, t91);
+    velocity[0][3] = t97;
+    velocity[1][3] = t97;
+    let t98 = t30 * t97;
+    let t99 = t72 * t97;
+    let t100 = mul_add(arm_panda_joint7_dot, -t72, t92);
+    velocity[0][4] = t100;
+    velocity[1][4] = t100;
+    let t101 = t30 * t100;
+    let t102 = t69 * t100;
+    velocity[0][2] = t96 + mul_add(p.tcp_position_z, t102, -p.tcp_position_z * t99);
     velocity[1][2] = mul_add(
         -arm_panda_finger_joint1_dot,
-        mul_add(0.7071067811865476, t38, 0.7071067811865475 * t37),
-        t114 + mul_add(t95, -t118, t96 * t115),
+        mul_add(0.7071067811865476, t33, 0.7071067811865475 * t32),
+        t96 + mul_add(t77, -t100, t78 * t97),
     )
-        + mul_add(p.right_finger_position_z, -t120, p.right_finger_position_z * t117);
-    let t121 = mul_add(arm_panda_joint7_dot, t39, t111);
-    velocity[0][5] = t121;
-    velocity[1][5] = t121;
-    let t122 = t91 * t121;
-    velocity[0][1] = t113 + mul_add(p.tcp_position_z, -t116, p.tcp_position_z * t122);
+        + mul_add(p.right_finger_position_z, t102, -p.right_finger_position_z * t99);
+    let t103 = mul_add(t30, -arm_panda_joint7_dot, t93);
+    velocity[0][5] = t103;
+    velocity[1][5] = t103;
+    let t104 = t69 * t103;
+    velocity[0][1] = t95 + mul_add(p.tcp_position_z, t98, -p.tcp_position_z * t104);
     velocity[1][1] = mul_add(
         -arm_panda_finger_joint1_dot,
-        mul_add(0.7071067811865476, t93, 0.7071067811865475 * t92),
-        t113 + mul_add(t40, -t115, t95 * t121),
+        mul_add(0.7071067811865476, t76, 0.7071067811865475 * t75),
+        t95 + mul_add(t34, -t97, t77 * t103),
     )
-        + mul_add(p.right_finger_position_z, -t116, p.right_finger_position_z * t122);
-    let t123 = t94 * t121;
-    velocity[0][0] = t112 + mul_add(p.tcp_position_z, -t123, p.tcp_position_z * t119);
+        + mul_add(p.right_finger_position_z, t98, -p.right_finger_position_z * t104);
+    let t105 = t72 * t103;
+    velocity[0][0] = t94 + mul_add(p.tcp_position_z, t105, -p.tcp_position_z * t101);
     velocity[1][0] = mul_add(
         -arm_panda_finger_joint1_dot,
-        mul_add(0.7071067811865476, t90, 0.7071067811865475 * t89),
-        t112 + mul_add(t96, -t121, t40 * t118),
+        mul_add(0.7071067811865476, t74, 0.7071067811865475 * t73),
+        t94 + mul_add(t78, -t103, t34 * t100),
     )
-        + mul_add(p.right_finger_position_z, -t123, p.right_finger_position_z * t119);
+        + mul_add(p.right_finger_position_z, t105, -p.right_finger_position_z * t101);
 }
 
 /// Bias acceleration `J̇ qd` of every named frame: the classical linear acceleration of its origin and its angular acceleration when `qdd = 0`, inertial axes, so that `[a; α] = J qdd + J̇ qd`.
@@ -1506,463 +891,253 @@ pub fn frame_bias_accelerations(
     let t20 = mul_add(t14, s_arm_panda_joint1, t13 * c_arm_panda_joint1);
     let t21 = mul_add(t13, -s_arm_panda_joint1, t14 * c_arm_panda_joint1);
     let t22 = p.arm_panda_joint1_origin_z * t7;
+    let t23 = t21 * arm_panda_joint2_dot;
     let (s_arm_panda_joint2, c_arm_panda_joint2) = sincos(arm_panda_joint2);
-    let t23 = mul_add(
-        s_arm_panda_joint2,
-        -t7,
-        mul_add(
-            0.00000000000000006123233995736766 * t21,
-            s_arm_panda_joint2,
-            t20 * c_arm_panda_joint2,
-        ),
-    );
-    let t24 = mul_add(
-        c_arm_panda_joint2,
-        -t7,
-        mul_add(
-            0.00000000000000006123233995736766 * t21,
-            c_arm_panda_joint2,
-            -t20 * s_arm_panda_joint2,
-        ),
-    );
-    let t25 = mul_add(0.00000000000000006123233995736766, t7, t21);
-    let t26 = arm_panda_joint2_dot * t25;
-    let t27 = t24 * p.arm_panda_joint3_origin_y;
+    let t24 = mul_add(s_arm_panda_joint2, -t7, t20 * c_arm_panda_joint2);
+    let t25 = mul_add(c_arm_panda_joint2, -t7, -t20 * s_arm_panda_joint2);
+    let t26 = t25 * arm_panda_joint3_dot;
+    let t27 = t25 * p.arm_panda_joint3_origin_y;
     let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
-    let t28 = mul_add(
-        0.00000000000000006123233995736766 * t24,
-        s_arm_panda_joint3,
-        mul_add(t25, s_arm_panda_joint3, t23 * c_arm_panda_joint3),
-    );
-    let t29 = mul_add(
-        0.00000000000000006123233995736766 * t24,
-        c_arm_panda_joint3,
-        mul_add(t23, -s_arm_panda_joint3, t25 * c_arm_panda_joint3),
-    );
-    let t30 = mul_add(0.00000000000000006123233995736766, t25, -t24);
-    let t31 = arm_panda_joint3_dot * t30;
-    let t32 = t28 * p.arm_panda_joint4_origin_x;
+    let t28 = mul_add(t21, s_arm_panda_joint3, t24 * c_arm_panda_joint3);
+    let t29 = mul_add(t24, -s_arm_panda_joint3, t21 * c_arm_panda_joint3);
+    let t30 = t29 * arm_panda_joint4_dot;
+    let t31 = t28 * p.arm_panda_joint4_origin_x;
     let (s_arm_panda_joint4, c_arm_panda_joint4) = sincos(arm_panda_joint4);
-    let t33 = mul_add(
-        0.00000000000000006123233995736766 * t29,
-        s_arm_panda_joint4,
-        mul_add(t30, s_arm_panda_joint4, t28 * c_arm_panda_joint4),
-    );
-    let t34 = mul_add(
-        0.00000000000000006123233995736766 * t29,
-        c_arm_panda_joint4,
-        mul_add(t28, -s_arm_panda_joint4, t30 * c_arm_panda_joint4),
-    );
-    let t35 = mul_add(0.00000000000000006123233995736766, t30, -t29);
-    let t36 = arm_panda_joint4_dot * t35;
+    let t32 = mul_add(t25, -s_arm_panda_joint4, t28 * c_arm_panda_joint4);
+    let t33 = mul_add(t25, -c_arm_panda_joint4, -t28 * s_arm_panda_joint4);
+    let t34 = t33 * arm_panda_joint5_dot;
     let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
-    let t37 = mul_add(
-        t35,
-        -s_arm_panda_joint5,
-        mul_add(
-            0.00000000000000006123233995736766 * t34,
-            s_arm_panda_joint5,
-            t33 * c_arm_panda_joint5,
-        ),
-    );
-    let t38 = mul_add(
-        t35,
-        -c_arm_panda_joint5,
-        mul_add(
-            0.00000000000000006123233995736766 * t34,
-            c_arm_panda_joint5,
-            -t33 * s_arm_panda_joint5,
-        ),
-    );
-    let t39 = mul_add(0.00000000000000006123233995736766, t35, t34);
-    let t40 = arm_panda_joint5_dot * t39;
-    let t41 = mul_add(t34, p.arm_panda_joint5_origin_y, t33 * p.arm_panda_joint5_origin_x);
+    let t35 = mul_add(t29, s_arm_panda_joint5, t32 * c_arm_panda_joint5);
+    let t36 = mul_add(t32, -s_arm_panda_joint5, t29 * c_arm_panda_joint5);
+    let t37 = mul_add(t33, p.arm_panda_joint5_origin_y, t32 * p.arm_panda_joint5_origin_x);
+    let t38 = t36 * arm_panda_joint6_dot;
     let (s_arm_panda_joint6, c_arm_panda_joint6) = sincos(arm_panda_joint6);
-    let t42 = mul_add(
-        0.00000000000000006123233995736766 * t38,
-        s_arm_panda_joint6,
-        mul_add(t39, s_arm_panda_joint6, t37 * c_arm_panda_joint6),
-    );
-    let t43 = mul_add(
-        0.00000000000000006123233995736766 * t38,
-        c_arm_panda_joint6,
-        mul_add(t37, -s_arm_panda_joint6, t39 * c_arm_panda_joint6),
-    );
-    let t44 = mul_add(0.00000000000000006123233995736766, t39, -t38);
-    let t45 = arm_panda_joint6_dot * t44;
-    let t46 = t42 * p.arm_panda_joint7_origin_x;
+    let t39 = mul_add(t33, s_arm_panda_joint6, t35 * c_arm_panda_joint6);
+    let t40 = mul_add(t35, -s_arm_panda_joint6, t33 * c_arm_panda_joint6);
+    let t41 = t40 * arm_panda_joint7_dot;
+    let t42 = t39 * p.arm_panda_joint7_origin_x;
     let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
-    let t47 = mul_add(
-        0.00000000000000006123233995736766 * t43,
-        s_arm_panda_joint7,
-        mul_add(t44, s_arm_panda_joint7, t42 * c_arm_panda_joint7),
-    );
-    let t48 = mul_add(
-        0.00000000000000006123233995736766 * t43,
-        c_arm_panda_joint7,
-        mul_add(t42, -s_arm_panda_joint7, t44 * c_arm_panda_joint7),
-    );
-    let t49 = mul_add(0.00000000000000006123233995736766, t44, -t43);
-    let t50 = arm_panda_joint7_dot * t49;
-    let t51 = arm_panda_finger_joint1_dot * mul_add(
+    let t43 = mul_add(t36, -s_arm_panda_joint7, t39 * c_arm_panda_joint7);
+    let t44 = mul_add(t36, -c_arm_panda_joint7, -t39 * s_arm_panda_joint7);
+    let t45 = arm_panda_finger_joint1_dot * mul_add(
         0.7071067811865476,
-        t48,
-        0.7071067811865475 * t47,
+        t44,
+        0.7071067811865475 * t43,
     );
-    let t52 = mul_add(
-        t49,
-        p.arm_panda_finger_joint2_origin_z,
+    let t46 = mul_add(
+        t40,
+        -p.arm_panda_finger_joint2_origin_z,
         mul_add(
-            0.7071067811865476 * t48,
+            0.7071067811865476 * t44,
             -arm_panda_finger_joint1,
-            -0.7071067811865475 * t47 * arm_panda_finger_joint1,
+            -0.7071067811865475 * t43 * arm_panda_finger_joint1,
         ),
     );
-    let t53 = mul_add(0.955336489125606, t9, -0.29552020666133955 * t3);
-    let t54 = mul_add(0.29552020666133955, -t9, -0.955336489125606 * t3);
-    let t55 = mul_add(0.955336489125606, t11, 0.29552020666133955 * t2);
-    let t56 = mul_add(0.29552020666133955, -t11, 0.955336489125606 * t2);
-    let t57 = mul_add(t10, p.arm_mount_z, t9 * p.arm_mount_x);
-    let t58 = mul_add(t12, p.arm_mount_z, t11 * p.arm_mount_x);
-    let t59 = mul_add(s_arm_panda_joint1, t54, c_arm_panda_joint1 * t53);
-    let t60 = mul_add(s_arm_panda_joint1, -t53, c_arm_panda_joint1 * t54);
-    let t61 = mul_add(s_arm_panda_joint1, t56, c_arm_panda_joint1 * t55);
-    let t62 = mul_add(s_arm_panda_joint1, -t55, c_arm_panda_joint1 * t56);
-    let t63 = mul_add(
-        t10,
-        -s_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t60,
-            c_arm_panda_joint2 * t59,
-        ),
-    );
-    let t64 = mul_add(
-        t10,
-        -c_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t60,
-            -s_arm_panda_joint2 * t59,
-        ),
-    );
+    let t47 = mul_add(0.955336489125606, t9, -0.29552020666133955 * t3);
+    let t48 = mul_add(0.29552020666133955, -t9, -0.955336489125606 * t3);
+    let t49 = mul_add(0.955336489125606, t11, 0.29552020666133955 * t2);
+    let t50 = mul_add(0.29552020666133955, -t11, 0.955336489125606 * t2);
+    let t51 = mul_add(t10, p.arm_mount_z, t9 * p.arm_mount_x);
+    let t52 = mul_add(t12, p.arm_mount_z, t11 * p.arm_mount_x);
+    let t53 = mul_add(s_arm_panda_joint1, t48, c_arm_panda_joint1 * t47);
+    let t54 = mul_add(s_arm_panda_joint1, -t47, c_arm_panda_joint1 * t48);
+    let t55 = arm_panda_joint2_dot * t54;
+    let t56 = mul_add(s_arm_panda_joint1, t50, c_arm_panda_joint1 * t49);
+    let t57 = mul_add(s_arm_panda_joint1, -t49, c_arm_panda_joint1 * t50);
+    let t58 = arm_panda_joint2_dot * t57;
+    let t59 = mul_add(t10, -s_arm_panda_joint2, c_arm_panda_joint2 * t53);
+    let t60 = mul_add(t10, -c_arm_panda_joint2, -s_arm_panda_joint2 * t53);
+    let t61 = p.arm_panda_joint3_origin_y * t60;
+    let t62 = arm_panda_joint3_dot * t60;
+    let t63 = mul_add(t12, -s_arm_panda_joint2, c_arm_panda_joint2 * t56);
+    let t64 = mul_add(t12, -c_arm_panda_joint2, -s_arm_panda_joint2 * t56);
     let t65 = p.arm_panda_joint3_origin_y * t64;
-    let t66 = mul_add(0.00000000000000006123233995736766, t10, t60);
-    let t67 = arm_panda_joint2_dot * t66;
-    let t68 = mul_add(
-        t12,
-        -s_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t62,
-            c_arm_panda_joint2 * t61,
-        ),
+    let t66 = arm_panda_joint3_dot * t64;
+    let t67 = mul_add(s_arm_panda_joint3, t54, c_arm_panda_joint3 * t59);
+    let t68 = p.arm_panda_joint4_origin_x * t67;
+    let t69 = mul_add(s_arm_panda_joint3, -t59, c_arm_panda_joint3 * t54);
+    let t70 = arm_panda_joint4_dot * t69;
+    let t71 = mul_add(s_arm_panda_joint3, t57, c_arm_panda_joint3 * t63);
+    let t72 = p.arm_panda_joint4_origin_x * t71;
+    let t73 = mul_add(s_arm_panda_joint3, -t63, c_arm_panda_joint3 * t57);
+    let t74 = arm_panda_joint4_dot * t73;
+    let t75 = mul_add(s_arm_panda_joint4, -t60, c_arm_panda_joint4 * t67);
+    let t76 = mul_add(c_arm_panda_joint4, -t60, -s_arm_panda_joint4 * t67);
+    let t77 = arm_panda_joint5_dot * t76;
+    let t78 = mul_add(s_arm_panda_joint4, -t64, c_arm_panda_joint4 * t71);
+    let t79 = mul_add(c_arm_panda_joint4, -t64, -s_arm_panda_joint4 * t71);
+    let t80 = arm_panda_joint5_dot * t79;
+    let t81 = mul_add(s_arm_panda_joint5, t69, c_arm_panda_joint5 * t75);
+    let t82 = mul_add(s_arm_panda_joint5, -t75, c_arm_panda_joint5 * t69);
+    let t83 = arm_panda_joint6_dot * t82;
+    let t84 = mul_add(s_arm_panda_joint5, t73, c_arm_panda_joint5 * t78);
+    let t85 = mul_add(s_arm_panda_joint5, -t78, c_arm_panda_joint5 * t73);
+    let t86 = arm_panda_joint6_dot * t85;
+    let t87 = mul_add(p.arm_panda_joint5_origin_y, t76, p.arm_panda_joint5_origin_x * t75);
+    let t88 = mul_add(p.arm_panda_joint5_origin_y, t79, p.arm_panda_joint5_origin_x * t78);
+    let t89 = mul_add(s_arm_panda_joint6, t76, c_arm_panda_joint6 * t81);
+    let t90 = p.arm_panda_joint7_origin_x * t89;
+    let t91 = mul_add(s_arm_panda_joint6, -t81, c_arm_panda_joint6 * t76);
+    let t92 = arm_panda_joint7_dot * t91;
+    let t93 = mul_add(s_arm_panda_joint6, t79, c_arm_panda_joint6 * t84);
+    let t94 = p.arm_panda_joint7_origin_x * t93;
+    let t95 = mul_add(s_arm_panda_joint6, -t84, c_arm_panda_joint6 * t79);
+    let t96 = arm_panda_joint7_dot * t95;
+    let t97 = mul_add(s_arm_panda_joint7, -t82, c_arm_panda_joint7 * t89);
+    let t98 = mul_add(c_arm_panda_joint7, -t82, -s_arm_panda_joint7 * t89);
+    let t99 = mul_add(s_arm_panda_joint7, -t85, c_arm_panda_joint7 * t93);
+    let t100 = mul_add(c_arm_panda_joint7, -t85, -s_arm_panda_joint7 * t93);
+    let t101 = arm_panda_finger_joint1_dot * mul_add(
+        0.7071067811865476,
+        t98,
+        0.7071067811865475 * t97,
     );
-    let t69 = mul_add(
-        t12,
-        -c_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t62,
-            -s_arm_panda_joint2 * t61,
-        ),
+    let t102 = arm_panda_finger_joint1_dot * mul_add(
+        0.7071067811865476,
+        t100,
+        0.7071067811865475 * t99,
     );
-    let t70 = p.arm_panda_joint3_origin_y * t69;
-    let t71 = mul_add(0.00000000000000006123233995736766, t12, t62);
-    let t72 = arm_panda_joint2_dot * t71;
-    let t73 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t64,
-        mul_add(s_arm_panda_joint3, t66, c_arm_panda_joint3 * t63),
-    );
-    let t74 = p.arm_panda_joint4_origin_x * t73;
-    let t75 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t64,
-        mul_add(s_arm_panda_joint3, -t63, c_arm_panda_joint3 * t66),
-    );
-    let t76 = mul_add(0.00000000000000006123233995736766, t66, -t64);
-    let t77 = arm_panda_joint3_dot * t76;
-    let t78 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t69,
-        mul_add(s_arm_panda_joint3, t71, c_arm_panda_joint3 * t68),
-    );
-    let t79 = p.arm_panda_joint4_origin_x * t78;
-    let t80 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t69,
-        mul_add(s_arm_panda_joint3, -t68, c_arm_panda_joint3 * t71),
-    );
-    let t81 = mul_add(0.00000000000000006123233995736766, t71, -t69);
-    let t82 = arm_panda_joint3_dot * t81;
-    let t83 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t75,
-        mul_add(s_arm_panda_joint4, t76, c_arm_panda_joint4 * t73),
-    );
-    let t84 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t75,
-        mul_add(s_arm_panda_joint4, -t73, c_arm_panda_joint4 * t76),
-    );
-    let t85 = mul_add(0.00000000000000006123233995736766, t76, -t75);
-    let t86 = arm_panda_joint4_dot * t85;
-    let t87 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t80,
-        mul_add(s_arm_panda_joint4, t81, c_arm_panda_joint4 * t78),
-    );
-    let t88 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t80,
-        mul_add(s_arm_panda_joint4, -t78, c_arm_panda_joint4 * t81),
-    );
-    let t89 = mul_add(0.00000000000000006123233995736766, t81, -t80);
-    let t90 = arm_panda_joint4_dot * t89;
-    let t91 = mul_add(
-        s_arm_panda_joint5,
-        -t85,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t84,
-            c_arm_panda_joint5 * t83,
-        ),
-    );
-    let t92 = mul_add(
-        c_arm_panda_joint5,
-        -t85,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t84,
-            -s_arm_panda_joint5 * t83,
-        ),
-    );
-    let t93 = mul_add(0.00000000000000006123233995736766, t85, t84);
-    let t94 = arm_panda_joint5_dot * t93;
-    let t95 = mul_add(
-        s_arm_panda_joint5,
-        -t89,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t88,
-            c_arm_panda_joint5 * t87,
-        ),
-    );
-    let t96 = mul_add(
-        c_arm_panda_joint5,
-        -t89,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t88,
-            -s_arm_panda_joint5 * t87,
-        ),
-    );
-    let t97 = mul_add(0.00000000000000006123233995736766, t89, t88);
-    let t98 = arm_panda_joint5_dot * t97;
-    let t99 = mul_add(p.arm_panda_joint5_origin_y, t84, p.arm_panda_joint5_origin_x * t83);
-    let t100 = mul_add(p.arm_panda_joint5_origin_y, t88, p.arm_panda_joint5_origin_x * t87);
-    let t101 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t92,
-        mul_add(s_arm_panda_joint6, t93, c_arm_panda_joint6 * t91),
-    );
-    let t102 = p.arm_panda_joint7_origin_x * t101;
     let t103 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t92,
-        mul_add(s_arm_panda_joint6, -t91, c_arm_panda_joint6 * t93),
-    );
-    let t104 = mul_add(0.00000000000000006123233995736766, t93, -t92);
-    let t105 = arm_panda_joint6_dot * t104;
-    let t106 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t96,
-        mul_add(s_arm_panda_joint6, t97, c_arm_panda_joint6 * t95),
-    );
-    let t107 = p.arm_panda_joint7_origin_x * t106;
-    let t108 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t96,
-        mul_add(s_arm_panda_joint6, -t95, c_arm_panda_joint6 * t97),
-    );
-    let t109 = mul_add(0.00000000000000006123233995736766, t97, -t96);
-    let t110 = arm_panda_joint6_dot * t109;
-    let t111 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t103,
-        mul_add(s_arm_panda_joint7, t104, c_arm_panda_joint7 * t101),
-    );
-    let t112 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t103,
-        mul_add(s_arm_panda_joint7, -t101, c_arm_panda_joint7 * t104),
-    );
-    let t113 = mul_add(0.00000000000000006123233995736766, t104, -t103);
-    let t114 = arm_panda_joint7_dot * t113;
-    let t115 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t108,
-        mul_add(s_arm_panda_joint7, t109, c_arm_panda_joint7 * t106),
-    );
-    let t116 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t108,
-        mul_add(s_arm_panda_joint7, -t106, c_arm_panda_joint7 * t109),
-    );
-    let t117 = mul_add(0.00000000000000006123233995736766, t109, -t108);
-    let t118 = arm_panda_joint7_dot * t117;
-    let t119 = arm_panda_finger_joint1_dot * mul_add(
-        0.7071067811865476,
-        t112,
-        0.7071067811865475 * t111,
-    );
-    let t120 = arm_panda_finger_joint1_dot * mul_add(
-        0.7071067811865476,
-        t116,
-        0.7071067811865475 * t115,
-    );
-    let t121 = mul_add(
         p.arm_panda_finger_joint2_origin_z,
-        t113,
+        -t91,
         mul_add(
             0.7071067811865476 * arm_panda_finger_joint1,
-            -t112,
-            -0.7071067811865475 * arm_panda_finger_joint1 * t111,
+            -t98,
+            -0.7071067811865475 * arm_panda_finger_joint1 * t97,
         ),
     );
-    let t122 = mul_add(
+    let t104 = mul_add(
         p.arm_panda_finger_joint2_origin_z,
-        t117,
+        -t95,
         mul_add(
             0.7071067811865476 * arm_panda_finger_joint1,
-            -t116,
-            -0.7071067811865475 * arm_panda_finger_joint1 * t115,
+            -t100,
+            -0.7071067811865475 * arm_panda_finger_joint1 * t99,
         ),
     );
-    let t123 = pitch_dot * t2;
-    let t124 = pitch_dot * t3;
-    let t125 = mul_add(t124, t1, t123 * t0);
-    let t126 = t0 - t124;
-    let t127 = t1 + t123;
-    let t128 = yaw_dot + t6;
-    let t129 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t123, t1 * t6));
-    let t130 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t124, -t0 * t6));
-    let t131 = mul_add(t58, -t128, t15 * t127);
-    let t132 = mul_add(t15, -t126, t57 * t128);
-    let t133 = mul_add(t57, -t127, t58 * t126);
-    let t134 = mul_add(t128, -t19, t22 * t127);
-    let t135 = mul_add(t22, -t126, t128 * t18);
-    let t136 = mul_add(t127, -t18, t126 * t19);
-    let t137 = arm_panda_joint1_dot * t7;
-    let t138 = t126 + t16;
-    let t139 = t127 + t17;
-    let t140 = t128 + t137;
-    let t141 = t138 + t67;
-    let t142 = t139 + t72;
-    let t143 = t140 + t26;
-    let t144 = (t129 + mul_add(t128, -t17, t127 * t137)) + mul_add(t140, -t72, t139 * t26);
-    let t145 = (t130 + mul_add(t126, -t137, t128 * t16)) + mul_add(t138, -t26, t140 * t67);
-    let t146 = (t125 + mul_add(t127, -t16, t126 * t17)) + mul_add(t139, -t67, t138 * t72);
-    let t147 = mul_add(t143, -t70, t142 * t27);
-    let t148 = mul_add(t141, -t27, t143 * t65);
-    let t149 = mul_add(t142, -t65, t141 * t70);
+    let t105 = pitch_dot * t2;
+    let t106 = pitch_dot * t3;
+    let t107 = mul_add(t106, t1, t105 * t0);
+    let t108 = t0 - t106;
+    let t109 = t1 + t105;
+    let t110 = yaw_dot + t6;
+    let t111 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t105, t1 * t6));
+    let t112 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t106, -t0 * t6));
+    let t113 = mul_add(t52, -t110, t15 * t109);
+    let t114 = mul_add(t15, -t108, t51 * t110);
+    let t115 = mul_add(t51, -t109, t52 * t108);
+    let t116 = mul_add(t110, -t19, t22 * t109);
+    let t117 = mul_add(t22, -t108, t110 * t18);
+    let t118 = mul_add(t109, -t18, t108 * t19);
+    let t119 = arm_panda_joint1_dot * t7;
+    let t120 = t108 + t16;
+    let t121 = t109 + t17;
+    let t122 = t110 + t119;
+    let t123 = t120 + t55;
+    let t124 = t121 + t58;
+    let t125 = t122 + t23;
+    let t126 = (t111 + mul_add(t110, -t17, t109 * t119)) + mul_add(t122, -t58, t121 * t23);
+    let t127 = (t112 + mul_add(t108, -t119, t110 * t16)) + mul_add(t120, -t23, t122 * t55);
+    let t128 = (t107 + mul_add(t109, -t16, t108 * t17)) + mul_add(t121, -t55, t120 * t58);
+    let t129 = mul_add(t125, -t65, t124 * t27);
+    let t130 = mul_add(t123, -t27, t125 * t61);
+    let t131 = mul_add(t124, -t61, t123 * t65);
+    let t132 = t123 - t62;
+    let t133 = t124 - t66;
+    let t134 = t125 - t26;
+    let t135 = t126 + mul_add(t125, t66, -t124 * t26);
+    let t136 = t127 + mul_add(t123, t26, -t125 * t62);
+    let t137 = t128 + mul_add(t124, t62, -t123 * t66);
+    let t138 = mul_add(t134, -t72, t133 * t31);
+    let t139 = mul_add(t132, -t31, t134 * t68);
+    let t140 = mul_add(t133, -t68, t132 * t72);
+    let t141 = t132 - t70;
+    let t142 = t133 - t74;
+    let t143 = t134 - t30;
+    let t144 = t135 + mul_add(t134, t74, -t133 * t30);
+    let t145 = t136 + mul_add(t132, t30, -t134 * t70);
+    let t146 = t137 + mul_add(t133, t70, -t132 * t74);
+    let t147 = mul_add(t88, -t143, t37 * t142);
+    let t148 = mul_add(t37, -t141, t87 * t143);
+    let t149 = mul_add(t87, -t142, t88 * t141);
     let t150 = t141 + t77;
-    let t151 = t142 + t82;
-    let t152 = t143 + t31;
-    let t153 = t144 + mul_add(t143, -t82, t142 * t31);
-    let t154 = t145 + mul_add(t141, -t31, t143 * t77);
-    let t155 = t146 + mul_add(t142, -t77, t141 * t82);
-    let t156 = mul_add(t152, -t79, t151 * t32);
-    let t157 = mul_add(t150, -t32, t152 * t74);
-    let t158 = mul_add(t151, -t74, t150 * t79);
-    let t159 = t150 + t86;
-    let t160 = t151 + t90;
-    let t161 = t152 + t36;
-    let t162 = t153 + mul_add(t152, -t90, t151 * t36);
-    let t163 = t154 + mul_add(t150, -t36, t152 * t86);
-    let t164 = t155 + mul_add(t151, -t86, t150 * t90);
-    let t165 = mul_add(t100, -t161, t41 * t160);
-    let t166 = mul_add(t41, -t159, t99 * t161);
-    let t167 = mul_add(t99, -t160, t100 * t159);
-    let t168 = t159 + t94;
-    let t169 = t160 + t98;
-    let t170 = t161 + t40;
-    let t171 = t168 + t105;
-    let t172 = t169 + t110;
-    let t173 = t170 + t45;
-    let t174 = (t162 + mul_add(t161, -t98, t160 * t40)) + mul_add(t170, -t110, t169 * t45);
-    let t175 = (t163 + mul_add(t159, -t40, t161 * t94)) + mul_add(t168, -t45, t170 * t105);
-    let t176 = (t164 + mul_add(t160, -t94, t159 * t98)) + mul_add(t169, -t105, t168 * t110);
-    let t177 = mul_add(t173, -t107, t172 * t46);
-    let t178 = mul_add(t171, -t46, t173 * t102);
-    let t179 = mul_add(t172, -t102, t171 * t107);
-    let t180 = (((((mul_add(t58, -t125, t15 * t130) + mul_add(t128, -t132, t127 * t133))
-                        + (mul_add(t125, -t19, t22 * t130) + mul_add(t128, -t135, t127 * t136)))
-                    + (mul_add(t146, -t70, t145 * t27) + mul_add(t143, -t148, t142 * t149)))
-                + (mul_add(t155, -t79, t154 * t32) + mul_add(t152, -t157, t151 * t158)))
-            + (mul_add(t100, -t164, t41 * t163) + mul_add(t161, -t166, t160 * t167)))
-        + (mul_add(t176, -t107, t175 * t46) + mul_add(t173, -t178, t172 * t179));
-    let t181 = (((((mul_add(t15, -t129, t57 * t125) + mul_add(t126, -t133, t128 * t131))
-                        + (mul_add(t22, -t129, t125 * t18) + mul_add(t126, -t136, t128 * t134)))
-                    + (mul_add(t144, -t27, t146 * t65) + mul_add(t141, -t149, t143 * t147)))
-                + (mul_add(t153, -t32, t155 * t74) + mul_add(t150, -t158, t152 * t156)))
-            + (mul_add(t41, -t162, t99 * t164) + mul_add(t159, -t167, t161 * t165)))
-        + (mul_add(t174, -t46, t176 * t102) + mul_add(t171, -t179, t173 * t177));
-    let t182 = (((((mul_add(t57, -t130, t58 * t129) + mul_add(t127, -t131, t126 * t132))
-                        + (mul_add(t130, -t18, t129 * t19) + mul_add(t127, -t134, t126 * t135)))
-                    + (mul_add(t145, -t65, t144 * t70) + mul_add(t142, -t147, t141 * t148)))
-                + (mul_add(t154, -t74, t153 * t79) + mul_add(t151, -t156, t150 * t157)))
-            + (mul_add(t99, -t163, t100 * t162) + mul_add(t160, -t165, t159 * t166)))
-        + (mul_add(t175, -t102, t174 * t107) + mul_add(t172, -t177, t171 * t178));
-    let t183 = t171 + t114;
-    let t184 = t172 + t118;
-    let t185 = t173 + t50;
-    let t186 = t174 + mul_add(t173, -t118, t172 * t50);
-    bias[0][3] = t186;
-    bias[1][3] = t186;
-    let t187 = t175 + mul_add(t171, -t50, t173 * t114);
-    bias[0][4] = t187;
-    bias[1][4] = t187;
-    let t188 = t176 + mul_add(t172, -t114, t171 * t118);
-    bias[0][5] = t188;
-    bias[1][5] = t188;
-    let t189 = mul_add(t122, -t185, t52 * t184);
-    let t190 = mul_add(t52, -t183, t121 * t185);
-    let t191 = mul_add(t121, -t184, t122 * t183);
-    let t192 = t49 * p.tcp_position_z;
-    let t193 = t113 * p.tcp_position_z;
-    let t194 = t117 * p.tcp_position_z;
-    let t195 = mul_add(t185, -t194, t184 * t192);
-    let t196 = mul_add(t183, -t192, t185 * t193);
-    bias[0][2] = t182 + (mul_add(t187, -t193, t186 * t194) + mul_add(t184, -t195, t183 * t196));
-    let t197 = mul_add(t184, -t193, t183 * t194);
-    bias[0][0] = t180 + (mul_add(t188, -t194, t187 * t192) + mul_add(t185, -t196, t184 * t197));
-    bias[0][1] = t181 + (mul_add(t186, -t192, t188 * t193) + mul_add(t183, -t197, t185 * t195));
-    let t198 = t49 * p.right_finger_position_z;
-    let t199 = t113 * p.right_finger_position_z;
-    let t200 = t117 * p.right_finger_position_z;
-    let t201 = mul_add(t185, -t200, t184 * t198);
-    let t202 = mul_add(t183, -t198, t185 * t199);
+    let t151 = t142 + t80;
+    let t152 = t143 + t34;
+    let t153 = t150 - t83;
+    let t154 = t151 - t86;
+    let t155 = t152 - t38;
+    let t156 = (t144 + mul_add(t143, -t80, t142 * t34)) + mul_add(t152, t86, -t151 * t38);
+    let t157 = (t145 + mul_add(t141, -t34, t143 * t77)) + mul_add(t150, t38, -t152 * t83);
+    let t158 = (t146 + mul_add(t142, -t77, t141 * t80)) + mul_add(t151, t83, -t150 * t86);
+    let t159 = mul_add(t155, -t94, t154 * t42);
+    let t160 = mul_add(t153, -t42, t155 * t90);
+    let t161 = mul_add(t154, -t90, t153 * t94);
+    let t162 = (((((mul_add(t52, -t107, t15 * t112) + mul_add(t110, -t114, t109 * t115))
+                        + (mul_add(t107, -t19, t22 * t112) + mul_add(t110, -t117, t109 * t118)))
+                    + (mul_add(t128, -t65, t127 * t27) + mul_add(t125, -t130, t124 * t131)))
+                + (mul_add(t137, -t72, t136 * t31) + mul_add(t134, -t139, t133 * t140)))
+            + (mul_add(t88, -t146, t37 * t145) + mul_add(t143, -t148, t142 * t149)))
+        + (mul_add(t158, -t94, t157 * t42) + mul_add(t155, -t160, t154 * t161));
+    let t163 = (((((mul_add(t15, -t111, t51 * t107) + mul_add(t108, -t115, t110 * t113))
+                        + (mul_add(t22, -t111, t107 * t18) + mul_add(t108, -t118, t110 * t116)))
+                    + (mul_add(t126, -t27, t128 * t61) + mul_add(t123, -t131, t125 * t129)))
+                + (mul_add(t135, -t31, t137 * t68) + mul_add(t132, -t140, t134 * t138)))
+            + (mul_add(t37, -t144, t87 * t146) + mul_add(t141, -t149, t143 * t147)))
+        + (mul_add(t156, -t42, t158 * t90) + mul_add(t153, -t161, t155 * t159));
+    let t164 = (((((mul_add(t51, -t112, t52 * t111) + mul_add(t109, -t113, t108 * t114))
+                        + (mul_add(t112, -t18, t111 * t19) + mul_add(t109, -t116, t108 * t117)))
+                    + (mul_add(t127, -t61, t126 * t65) + mul_add(t124, -t129, t123 * t130)))
+                + (mul_add(t136, -t68, t135 * t72) + mul_add(t133, -t138, t132 * t139)))
+            + (mul_add(t87, -t145, t88 * t144) + mul_add(t142, -t147, t141 * t148)))
+        + (mul_add(t157, -t90, t156 * t94) + mul_add(t154, -t159, t153 * t160));
+    let t165 = t153 - t92;
+    let t166 = t154 - t96;
+    let t167 = t155 - t41;
+    let t168 = t156 + mul_add(t155, t96, -t154 * t41);
+    bias[0][3] = t168;
+    bias[1][3] = t168;
+    let t169 = t157 + mul_add(t153, t41, -t155 * t92);
+    bias[0][4] = t169;
+    bias[1][4] = t169;
+    let t170 = t158 + mul_add(t154, t92, -t153 * t96);
+    bias[0][5] = t170;
+    bias[1][5] = t170;
+    let t171 = mul_add(t104, -t167, t46 * t166);
+    let t172 = mul_add(t46, -t165, t103 * t167);
+    let t173 = mul_add(t103, -t166, t104 * t165);
+    let t174 = t40 * p.tcp_position_z;
+    let t175 = t91 * p.tcp_position_z;
+    let t176 = t95 * p.tcp_position_z;
+    let t177 = mul_add(t167, t176, -t166 * t174);
+    let t178 = mul_add(t165, t174, -t167 * t175);
+    bias[0][2] = t164 + (mul_add(t169, t175, -t168 * t176) + mul_add(t166, -t177, t165 * t178));
+    let t179 = mul_add(t166, t175, -t165 * t176);
+    bias[0][0] = t162 + (mul_add(t170, t176, -t169 * t174) + mul_add(t167, -t178, t166 * t179));
+    bias[0][1] = t163 + (mul_add(t168, t174, -t170 * t175) + mul_add(t165, -t179, t167 * t177));
+    let t180 = t40 * p.right_finger_position_z;
+    let t181 = t91 * p.right_finger_position_z;
+    let t182 = t95 * p.right_finger_position_z;
+    let t183 = mul_add(t167, t182, -t166 * t180);
+    let t184 = mul_add(t165, t180, -t167 * t181);
     bias[1][2] = mul_add(
         2.0,
-        mul_add(t184, t119, -t183 * t120),
-        t182 + (mul_add(t121, -t187, t122 * t186) + mul_add(t184, -t189, t183 * t190)),
+        mul_add(t166, t101, -t165 * t102),
+        t164 + (mul_add(t103, -t169, t104 * t168) + mul_add(t166, -t171, t165 * t172)),
     )
-        + (mul_add(t187, -t199, t186 * t200) + mul_add(t184, -t201, t183 * t202));
-    let t203 = mul_add(t184, -t199, t183 * t200);
+        + (mul_add(t169, t181, -t168 * t182) + mul_add(t166, -t183, t165 * t184));
+    let t185 = mul_add(t166, t181, -t165 * t182);
     bias[1][0] = mul_add(
         2.0,
-        mul_add(t185, t120, -t184 * t51),
-        t180 + (mul_add(t122, -t188, t52 * t187) + mul_add(t185, -t190, t184 * t191)),
+        mul_add(t167, t102, -t166 * t45),
+        t162 + (mul_add(t104, -t170, t46 * t169) + mul_add(t167, -t172, t166 * t173)),
     )
-        + (mul_add(t188, -t200, t187 * t198) + mul_add(t185, -t202, t184 * t203));
+        + (mul_add(t170, t182, -t169 * t180) + mul_add(t167, -t184, t166 * t185));
     bias[1][1] = mul_add(
         2.0,
-        mul_add(t183, t51, -t185 * t119),
-        t181 + (mul_add(t52, -t186, t121 * t188) + mul_add(t183, -t191, t185 * t189)),
+        mul_add(t165, t45, -t167 * t101),
+        t163 + (mul_add(t46, -t168, t103 * t170) + mul_add(t165, -t173, t167 * t171)),
     )
-        + (mul_add(t186, -t198, t188 * t199) + mul_add(t183, -t203, t185 * t201));
+        + (mul_add(t168, t180, -t170 * t181) + mul_add(t165, -t185, t167 * t183));
 }
 
 /// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
@@ -2101,636 +1276,438 @@ pub fn frame_kinematics(
     let (s_arm_panda_joint1, c_arm_panda_joint1) = sincos(arm_panda_joint1);
     let t23 = mul_add(t17, s_arm_panda_joint1, t16 * c_arm_panda_joint1);
     let t24 = mul_add(t16, -s_arm_panda_joint1, t17 * c_arm_panda_joint1);
+    jacobian[0][5][7] = t24;
+    jacobian[1][5][7] = t24;
     let t25 = p.arm_panda_joint1_origin_z * t9;
     let t26 = (z + t18) + t25;
+    let t27 = t24 * arm_panda_joint2_dot;
     let (s_arm_panda_joint2, c_arm_panda_joint2) = sincos(arm_panda_joint2);
-    let t27 = mul_add(
-        s_arm_panda_joint2,
-        -t9,
-        mul_add(
-            0.00000000000000006123233995736766 * t24,
-            s_arm_panda_joint2,
-            t23 * c_arm_panda_joint2,
-        ),
-    );
-    let t28 = mul_add(
-        c_arm_panda_joint2,
-        -t9,
-        mul_add(
-            0.00000000000000006123233995736766 * t24,
-            c_arm_panda_joint2,
-            -t23 * s_arm_panda_joint2,
-        ),
-    );
-    let t29 = mul_add(0.00000000000000006123233995736766, t15, t24);
-    jacobian[0][5][7] = t29;
-    jacobian[1][5][7] = t29;
-    let t30 = arm_panda_joint2_dot * t29;
-    let t31 = t28 * p.arm_panda_joint3_origin_y;
+    let t28 = mul_add(s_arm_panda_joint2, -t9, t23 * c_arm_panda_joint2);
+    let t29 = mul_add(c_arm_panda_joint2, -t9, -t23 * s_arm_panda_joint2);
+    let t30 = t29 * arm_panda_joint3_dot;
+    let t31 = t29 * p.arm_panda_joint3_origin_y;
     let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
-    let t32 = mul_add(
-        0.00000000000000006123233995736766 * t28,
-        s_arm_panda_joint3,
-        mul_add(t29, s_arm_panda_joint3, t27 * c_arm_panda_joint3),
-    );
-    let t33 = mul_add(
-        0.00000000000000006123233995736766 * t28,
-        c_arm_panda_joint3,
-        mul_add(t27, -s_arm_panda_joint3, t29 * c_arm_panda_joint3),
-    );
-    let t34 = mul_add(0.00000000000000006123233995736766, t29, -t28);
+    let t32 = mul_add(t24, s_arm_panda_joint3, t28 * c_arm_panda_joint3);
+    let t33 = mul_add(t28, -s_arm_panda_joint3, t24 * c_arm_panda_joint3);
+    let t34 = -t29;
     jacobian[0][5][8] = t34;
     jacobian[1][5][8] = t34;
-    let t35 = arm_panda_joint3_dot * t34;
-    let t36 = t26 + t31;
+    let t35 = t26 + t31;
+    let t36 = t33 * arm_panda_joint4_dot;
     let t37 = t32 * p.arm_panda_joint4_origin_x;
     let (s_arm_panda_joint4, c_arm_panda_joint4) = sincos(arm_panda_joint4);
-    let t38 = mul_add(
-        0.00000000000000006123233995736766 * t33,
-        s_arm_panda_joint4,
-        mul_add(t34, s_arm_panda_joint4, t32 * c_arm_panda_joint4),
-    );
-    let t39 = mul_add(
-        0.00000000000000006123233995736766 * t33,
-        c_arm_panda_joint4,
-        mul_add(t32, -s_arm_panda_joint4, t34 * c_arm_panda_joint4),
-    );
-    let t40 = mul_add(0.00000000000000006123233995736766, t34, -t33);
+    let t38 = mul_add(t29, -s_arm_panda_joint4, t32 * c_arm_panda_joint4);
+    let t39 = mul_add(t29, -c_arm_panda_joint4, -t32 * s_arm_panda_joint4);
+    jacobian[0][5][10] = t39;
+    jacobian[1][5][10] = t39;
+    let t40 = -t33;
     jacobian[0][5][9] = t40;
     jacobian[1][5][9] = t40;
-    let t41 = arm_panda_joint4_dot * t40;
-    let t42 = t36 + t37;
+    let t41 = t35 + t37;
+    let t42 = t39 * arm_panda_joint5_dot;
     let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
-    let t43 = mul_add(
-        t40,
-        -s_arm_panda_joint5,
-        mul_add(
-            0.00000000000000006123233995736766 * t39,
-            s_arm_panda_joint5,
-            t38 * c_arm_panda_joint5,
-        ),
-    );
-    let t44 = mul_add(
-        t40,
-        -c_arm_panda_joint5,
-        mul_add(
-            0.00000000000000006123233995736766 * t39,
-            c_arm_panda_joint5,
-            -t38 * s_arm_panda_joint5,
-        ),
-    );
-    let t45 = mul_add(0.00000000000000006123233995736766, t40, t39);
-    jacobian[0][5][10] = t45;
-    jacobian[1][5][10] = t45;
-    let t46 = arm_panda_joint5_dot * t45;
-    let t47 = mul_add(t39, p.arm_panda_joint5_origin_y, t38 * p.arm_panda_joint5_origin_x);
-    let t48 = t42 + t47;
+    let t43 = mul_add(t33, s_arm_panda_joint5, t38 * c_arm_panda_joint5);
+    let t44 = mul_add(t38, -s_arm_panda_joint5, t33 * c_arm_panda_joint5);
+    let t45 = mul_add(t39, p.arm_panda_joint5_origin_y, t38 * p.arm_panda_joint5_origin_x);
+    let t46 = t41 + t45;
+    let t47 = t44 * arm_panda_joint6_dot;
     let (s_arm_panda_joint6, c_arm_panda_joint6) = sincos(arm_panda_joint6);
-    let t49 = mul_add(
-        0.00000000000000006123233995736766 * t44,
-        s_arm_panda_joint6,
-        mul_add(t45, s_arm_panda_joint6, t43 * c_arm_panda_joint6),
-    );
-    let t50 = mul_add(
-        0.00000000000000006123233995736766 * t44,
-        c_arm_panda_joint6,
-        mul_add(t43, -s_arm_panda_joint6, t45 * c_arm_panda_joint6),
-    );
-    let t51 = mul_add(0.00000000000000006123233995736766, t45, -t44);
-    jacobian[0][5][11] = t51;
-    jacobian[1][5][11] = t51;
-    let t52 = arm_panda_joint6_dot * t51;
-    let t53 = t49 * p.arm_panda_joint7_origin_x;
+    let t48 = mul_add(t39, s_arm_panda_joint6, t43 * c_arm_panda_joint6);
+    let t49 = mul_add(t43, -s_arm_panda_joint6, t39 * c_arm_panda_joint6);
+    let t50 = -t44;
+    jacobian[0][5][11] = t50;
+    jacobian[1][5][11] = t50;
+    let t51 = t49 * arm_panda_joint7_dot;
+    let t52 = t48 * p.arm_panda_joint7_origin_x;
     let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
-    let t54 = mul_add(
-        0.00000000000000006123233995736766 * t50,
-        s_arm_panda_joint7,
-        mul_add(t51, s_arm_panda_joint7, t49 * c_arm_panda_joint7),
-    );
-    let t55 = mul_add(
-        0.00000000000000006123233995736766 * t50,
-        c_arm_panda_joint7,
-        mul_add(t49, -s_arm_panda_joint7, t51 * c_arm_panda_joint7),
-    );
-    let t56 = mul_add(0.00000000000000006123233995736766, t51, -t50);
-    rotation[0][2][2] = t56;
-    rotation[1][2][2] = t56;
-    jacobian[0][5][12] = t56;
-    jacobian[1][5][12] = t56;
-    let t57 = arm_panda_joint7_dot * t56;
-    let t58 = t48 + t53;
-    let t59 = mul_add(0.7071067811865475, -t55, 0.7071067811865476 * t54);
-    rotation[0][2][0] = t59;
-    rotation[1][2][0] = t59;
-    let t60 = mul_add(0.7071067811865476, t55, 0.7071067811865475 * t54);
-    rotation[0][2][1] = t60;
-    rotation[1][2][1] = t60;
-    jacobian[1][2][13] = -t60;
-    let t61 = arm_panda_finger_joint1_dot * t60;
-    let t62 = mul_add(
-        t56,
-        p.arm_panda_finger_joint2_origin_z,
+    let t53 = mul_add(t44, -s_arm_panda_joint7, t48 * c_arm_panda_joint7);
+    let t54 = mul_add(t44, -c_arm_panda_joint7, -t48 * s_arm_panda_joint7);
+    let t55 = -t49;
+    rotation[0][2][2] = t55;
+    rotation[1][2][2] = t55;
+    jacobian[0][5][12] = t55;
+    jacobian[1][5][12] = t55;
+    let t56 = t46 + t52;
+    let t57 = mul_add(0.7071067811865475, -t54, 0.7071067811865476 * t53);
+    rotation[0][2][0] = t57;
+    rotation[1][2][0] = t57;
+    let t58 = mul_add(0.7071067811865476, t54, 0.7071067811865475 * t53);
+    rotation[0][2][1] = t58;
+    rotation[1][2][1] = t58;
+    jacobian[1][2][13] = -t58;
+    let t59 = arm_panda_finger_joint1_dot * t58;
+    let t60 = mul_add(
+        t49,
+        -p.arm_panda_finger_joint2_origin_z,
         mul_add(
-            0.7071067811865476 * t55,
+            0.7071067811865476 * t54,
             -arm_panda_finger_joint1,
-            -0.7071067811865475 * t54 * arm_panda_finger_joint1,
+            -0.7071067811865475 * t53 * arm_panda_finger_joint1,
         ),
     );
-    let t63 = mul_add(0.955336489125606, t11, -0.29552020666133955 * t2);
-    let t64 = mul_add(0.29552020666133955, -t11, -0.955336489125606 * t2);
-    let t65 = mul_add(0.955336489125606, t13, 0.29552020666133955 * t7);
-    let t66 = mul_add(0.29552020666133955, -t13, 0.955336489125606 * t7);
-    let t67 = mul_add(t12, p.arm_mount_z, t11 * p.arm_mount_x);
-    let t68 = mul_add(t14, p.arm_mount_z, t13 * p.arm_mount_x);
-    let t69 = mul_add(s_arm_panda_joint1, t64, c_arm_panda_joint1 * t63);
-    let t70 = mul_add(s_arm_panda_joint1, -t63, c_arm_panda_joint1 * t64);
-    let t71 = mul_add(s_arm_panda_joint1, t66, c_arm_panda_joint1 * t65);
-    let t72 = mul_add(s_arm_panda_joint1, -t65, c_arm_panda_joint1 * t66);
-    let t73 = (x + t67) + t21;
-    let t74 = (y + t68) + t22;
-    let t75 = mul_add(
-        t12,
-        -s_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t70,
-            c_arm_panda_joint2 * t69,
-        ),
-    );
-    let t76 = mul_add(
-        t12,
-        -c_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t70,
-            -s_arm_panda_joint2 * t69,
-        ),
-    );
+    let t61 = mul_add(0.955336489125606, t11, -0.29552020666133955 * t2);
+    let t62 = mul_add(0.29552020666133955, -t11, -0.955336489125606 * t2);
+    let t63 = mul_add(0.955336489125606, t13, 0.29552020666133955 * t7);
+    let t64 = mul_add(0.29552020666133955, -t13, 0.955336489125606 * t7);
+    let t65 = mul_add(t12, p.arm_mount_z, t11 * p.arm_mount_x);
+    let t66 = mul_add(t14, p.arm_mount_z, t13 * p.arm_mount_x);
+    let t67 = mul_add(s_arm_panda_joint1, t62, c_arm_panda_joint1 * t61);
+    let t68 = mul_add(s_arm_panda_joint1, -t61, c_arm_panda_joint1 * t62);
+    jacobian[0][3][7] = t68;
+    jacobian[1][3][7] = t68;
+    let t69 = arm_panda_joint2_dot * t68;
+    let t70 = mul_add(s_arm_panda_joint1, t64, c_arm_panda_joint1 * t63);
+    let t71 = mul_add(s_arm_panda_joint1, -t63, c_arm_panda_joint1 * t64);
+    jacobian[0][4][7] = t71;
+    jacobian[1][4][7] = t71;
+    let t72 = arm_panda_joint2_dot * t71;
+    let t73 = (x + t65) + t21;
+    let t74 = (y + t66) + t22;
+    let t75 = mul_add(t12, -s_arm_panda_joint2, c_arm_panda_joint2 * t67);
+    let t76 = mul_add(t12, -c_arm_panda_joint2, -s_arm_panda_joint2 * t67);
     let t77 = p.arm_panda_joint3_origin_y * t76;
-    let t78 = mul_add(0.00000000000000006123233995736766, t12, t70);
-    jacobian[0][3][7] = t78;
-    jacobian[1][3][7] = t78;
-    let t79 = arm_panda_joint2_dot * t78;
-    let t80 = mul_add(
-        t14,
-        -s_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t72,
-            c_arm_panda_joint2 * t71,
-        ),
-    );
-    let t81 = mul_add(
-        t14,
-        -c_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t72,
-            -s_arm_panda_joint2 * t71,
-        ),
-    );
-    let t82 = p.arm_panda_joint3_origin_y * t81;
-    let t83 = mul_add(0.00000000000000006123233995736766, t14, t72);
-    jacobian[0][4][7] = t83;
-    jacobian[1][4][7] = t83;
-    let t84 = arm_panda_joint2_dot * t83;
-    let t85 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t76,
-        mul_add(s_arm_panda_joint3, t78, c_arm_panda_joint3 * t75),
-    );
-    let t86 = p.arm_panda_joint4_origin_x * t85;
-    let t87 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t76,
-        mul_add(s_arm_panda_joint3, -t75, c_arm_panda_joint3 * t78),
-    );
-    let t88 = mul_add(0.00000000000000006123233995736766, t78, -t76);
-    jacobian[0][3][8] = t88;
-    jacobian[1][3][8] = t88;
-    let t89 = arm_panda_joint3_dot * t88;
-    let t90 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t81,
-        mul_add(s_arm_panda_joint3, t83, c_arm_panda_joint3 * t80),
-    );
-    let t91 = p.arm_panda_joint4_origin_x * t90;
-    let t92 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t81,
-        mul_add(s_arm_panda_joint3, -t80, c_arm_panda_joint3 * t83),
-    );
-    let t93 = mul_add(0.00000000000000006123233995736766, t83, -t81);
-    jacobian[0][4][8] = t93;
-    jacobian[1][4][8] = t93;
-    let t94 = arm_panda_joint3_dot * t93;
-    let t95 = t73 + t77;
-    let t96 = t74 + t82;
-    let t97 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t87,
-        mul_add(s_arm_panda_joint4, t88, c_arm_panda_joint4 * t85),
-    );
-    let t98 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t87,
-        mul_add(s_arm_panda_joint4, -t85, c_arm_panda_joint4 * t88),
-    );
-    let t99 = mul_add(0.00000000000000006123233995736766, t88, -t87);
-    jacobian[0][3][9] = t99;
-    jacobian[1][3][9] = t99;
-    let t100 = arm_panda_joint4_dot * t99;
-    let t101 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t92,
-        mul_add(s_arm_panda_joint4, t93, c_arm_panda_joint4 * t90),
-    );
-    let t102 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t92,
-        mul_add(s_arm_panda_joint4, -t90, c_arm_panda_joint4 * t93),
-    );
-    let t103 = mul_add(0.00000000000000006123233995736766, t93, -t92);
-    jacobian[0][4][9] = t103;
-    jacobian[1][4][9] = t103;
-    let t104 = arm_panda_joint4_dot * t103;
-    let t105 = t95 + t86;
-    let t106 = t96 + t91;
-    let t107 = mul_add(
-        s_arm_panda_joint5,
-        -t99,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t98,
-            c_arm_panda_joint5 * t97,
-        ),
-    );
-    let t108 = mul_add(
-        c_arm_panda_joint5,
-        -t99,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t98,
-            -s_arm_panda_joint5 * t97,
-        ),
-    );
-    let t109 = mul_add(0.00000000000000006123233995736766, t99, t98);
-    jacobian[0][3][10] = t109;
-    jacobian[1][3][10] = t109;
-    let t110 = arm_panda_joint5_dot * t109;
-    let t111 = mul_add(
-        s_arm_panda_joint5,
-        -t103,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t102,
-            c_arm_panda_joint5 * t101,
-        ),
-    );
-    let t112 = mul_add(
-        c_arm_panda_joint5,
-        -t103,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t102,
-            -s_arm_panda_joint5 * t101,
-        ),
-    );
-    let t113 = mul_add(0.00000000000000006123233995736766, t103, t102);
-    jacobian[0][4][10] = t113;
-    jacobian[1][4][10] = t113;
-    let t114 = arm_panda_joint5_dot * t113;
-    let t115 = mul_add(p.arm_panda_joint5_origin_y, t98, p.arm_panda_joint5_origin_x * t97);
-    let t116 = mul_add(p.arm_panda_joint5_origin_y, t102, p.arm_panda_joint5_origin_x * t101);
-    let t117 = t105 + t115;
-    let t118 = t106 + t116;
-    let t119 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t108,
-        mul_add(s_arm_panda_joint6, t109, c_arm_panda_joint6 * t107),
-    );
-    let t120 = p.arm_panda_joint7_origin_x * t119;
-    let t121 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t108,
-        mul_add(s_arm_panda_joint6, -t107, c_arm_panda_joint6 * t109),
-    );
-    let t122 = mul_add(0.00000000000000006123233995736766, t109, -t108);
-    jacobian[0][3][11] = t122;
-    jacobian[1][3][11] = t122;
-    let t123 = arm_panda_joint6_dot * t122;
-    let t124 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t112,
-        mul_add(s_arm_panda_joint6, t113, c_arm_panda_joint6 * t111),
-    );
-    let t125 = p.arm_panda_joint7_origin_x * t124;
-    let t126 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t112,
-        mul_add(s_arm_panda_joint6, -t111, c_arm_panda_joint6 * t113),
-    );
-    let t127 = mul_add(0.00000000000000006123233995736766, t113, -t112);
-    jacobian[0][4][11] = t127;
-    jacobian[1][4][11] = t127;
-    let t128 = arm_panda_joint6_dot * t127;
-    let t129 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t121,
-        mul_add(s_arm_panda_joint7, t122, c_arm_panda_joint7 * t119),
-    );
-    let t130 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t121,
-        mul_add(s_arm_panda_joint7, -t119, c_arm_panda_joint7 * t122),
-    );
-    let t131 = mul_add(0.00000000000000006123233995736766, t122, -t121);
-    rotation[0][0][2] = t131;
-    rotation[1][0][2] = t131;
-    jacobian[0][3][12] = t131;
-    jacobian[1][3][12] = t131;
-    let t132 = arm_panda_joint7_dot * t131;
-    let t133 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t126,
-        mul_add(s_arm_panda_joint7, t127, c_arm_panda_joint7 * t124),
-    );
-    let t134 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t126,
-        mul_add(s_arm_panda_joint7, -t124, c_arm_panda_joint7 * t127),
-    );
-    let t135 = mul_add(0.00000000000000006123233995736766, t127, -t126);
-    rotation[0][1][2] = t135;
-    rotation[1][1][2] = t135;
-    jacobian[0][4][12] = t135;
-    jacobian[1][4][12] = t135;
-    let t136 = arm_panda_joint7_dot * t135;
-    let t137 = t117 + t120;
-    let t138 = t118 + t125;
-    let t139 = mul_add(0.7071067811865475, -t130, 0.7071067811865476 * t129);
-    rotation[0][0][0] = t139;
-    rotation[1][0][0] = t139;
-    let t140 = mul_add(0.7071067811865476, t130, 0.7071067811865475 * t129);
-    rotation[0][0][1] = t140;
-    rotation[1][0][1] = t140;
-    jacobian[1][0][13] = -t140;
-    let t141 = arm_panda_finger_joint1_dot * t140;
-    let t142 = mul_add(0.7071067811865475, -t134, 0.7071067811865476 * t133);
-    rotation[0][1][0] = t142;
-    rotation[1][1][0] = t142;
-    let t143 = mul_add(0.7071067811865476, t134, 0.7071067811865475 * t133);
-    rotation[0][1][1] = t143;
-    rotation[1][1][1] = t143;
-    jacobian[1][1][13] = -t143;
-    let t144 = arm_panda_finger_joint1_dot * t143;
-    let t145 = mul_add(
+    let t78 = arm_panda_joint3_dot * t76;
+    let t79 = mul_add(t14, -s_arm_panda_joint2, c_arm_panda_joint2 * t70);
+    let t80 = mul_add(t14, -c_arm_panda_joint2, -s_arm_panda_joint2 * t70);
+    let t81 = p.arm_panda_joint3_origin_y * t80;
+    let t82 = arm_panda_joint3_dot * t80;
+    let t83 = mul_add(s_arm_panda_joint3, t68, c_arm_panda_joint3 * t75);
+    let t84 = p.arm_panda_joint4_origin_x * t83;
+    let t85 = mul_add(s_arm_panda_joint3, -t75, c_arm_panda_joint3 * t68);
+    let t86 = arm_panda_joint4_dot * t85;
+    let t87 = -t76;
+    jacobian[0][3][8] = t87;
+    jacobian[1][3][8] = t87;
+    let t88 = mul_add(s_arm_panda_joint3, t71, c_arm_panda_joint3 * t79);
+    let t89 = p.arm_panda_joint4_origin_x * t88;
+    let t90 = mul_add(s_arm_panda_joint3, -t79, c_arm_panda_joint3 * t71);
+    let t91 = arm_panda_joint4_dot * t90;
+    let t92 = -t80;
+    jacobian[0][4][8] = t92;
+    jacobian[1][4][8] = t92;
+    let t93 = t73 + t77;
+    let t94 = t74 + t81;
+    let t95 = mul_add(s_arm_panda_joint4, -t76, c_arm_panda_joint4 * t83);
+    let t96 = mul_add(c_arm_panda_joint4, -t76, -s_arm_panda_joint4 * t83);
+    jacobian[0][3][10] = t96;
+    jacobian[1][3][10] = t96;
+    let t97 = arm_panda_joint5_dot * t96;
+    let t98 = -t85;
+    jacobian[0][3][9] = t98;
+    jacobian[1][3][9] = t98;
+    let t99 = mul_add(s_arm_panda_joint4, -t80, c_arm_panda_joint4 * t88);
+    let t100 = mul_add(c_arm_panda_joint4, -t80, -s_arm_panda_joint4 * t88);
+    jacobian[0][4][10] = t100;
+    jacobian[1][4][10] = t100;
+    let t101 = arm_panda_joint5_dot * t100;
+    let t102 = -t90;
+    jacobian[0][4][9] = t102;
+    jacobian[1][4][9] = t102;
+    let t103 = t93 + t84;
+    let t104 = t94 + t89;
+    let t105 = mul_add(s_arm_panda_joint5, t85, c_arm_panda_joint5 * t95);
+    let t106 = mul_add(s_arm_panda_joint5, -t95, c_arm_panda_joint5 * t85);
+    let t107 = arm_panda_joint6_dot * t106;
+    let t108 = mul_add(s_arm_panda_joint5, t90, c_arm_panda_joint5 * t99);
+    let t109 = mul_add(s_arm_panda_joint5, -t99, c_arm_panda_joint5 * t90);
+    let t110 = arm_panda_joint6_dot * t109;
+    let t111 = mul_add(p.arm_panda_joint5_origin_y, t96, p.arm_panda_joint5_origin_x * t95);
+    let t112 = mul_add(p.arm_panda_joint5_origin_y, t100, p.arm_panda_joint5_origin_x * t99);
+    let t113 = t103 + t111;
+    let t114 = t104 + t112;
+    let t115 = mul_add(s_arm_panda_joint6, t96, c_arm_panda_joint6 * t105);
+    let t116 = p.arm_panda_joint7_origin_x * t115;
+    let t117 = mul_add(s_arm_panda_joint6, -t105, c_arm_panda_joint6 * t96);
+    let t118 = arm_panda_joint7_dot * t117;
+    let t119 = -t106;
+    jacobian[0][3][11] = t119;
+    jacobian[1][3][11] = t119;
+    let t120 = mul_add(s_arm_panda_joint6, t100, c_arm_panda_joint6 * t108);
+    let t121 = p.arm_panda_joint7_origin_x * t120;
+    let t122 = mul_add(s_arm_panda_joint6, -t108, c_arm_panda_joint6 * t100);
+    let t123 = arm_panda_joint7_dot * t122;
+    let t124 = -t109;
+    jacobian[0][4][11] = t124;
+    jacobian[1][4][11] = t124;
+    let t125 = mul_add(s_arm_panda_joint7, -t106, c_arm_panda_joint7 * t115);
+    let t126 = mul_add(c_arm_panda_joint7, -t106, -s_arm_panda_joint7 * t115);
+    let t127 = -t117;
+    rotation[0][0][2] = t127;
+    rotation[1][0][2] = t127;
+    jacobian[0][3][12] = t127;
+    jacobian[1][3][12] = t127;
+    let t128 = mul_add(s_arm_panda_joint7, -t109, c_arm_panda_joint7 * t120);
+    let t129 = mul_add(c_arm_panda_joint7, -t109, -s_arm_panda_joint7 * t120);
+    let t130 = -t122;
+    rotation[0][1][2] = t130;
+    rotation[1][1][2] = t130;
+    jacobian[0][4][12] = t130;
+    jacobian[1][4][12] = t130;
+    let t131 = t113 + t116;
+    let t132 = t114 + t121;
+    let t133 = mul_add(0.7071067811865475, -t126, 0.7071067811865476 * t125);
+    rotation[0][0][0] = t133;
+    rotation[1][0][0] = t133;
+    let t134 = mul_add(0.7071067811865476, t126, 0.7071067811865475 * t125);
+    rotation[0][0][1] = t134;
+    rotation[1][0][1] = t134;
+    jacobian[1][0][13] = -t134;
+    let t135 = arm_panda_finger_joint1_dot * t134;
+    let t136 = mul_add(0.7071067811865475, -t129, 0.7071067811865476 * t128);
+    rotation[0][1][0] = t136;
+    rotation[1][1][0] = t136;
+    let t137 = mul_add(0.7071067811865476, t129, 0.7071067811865475 * t128);
+    rotation[0][1][1] = t137;
+    rotation[1][1][1] = t137;
+    jacobian[1][1][13] = -t137;
+    let t138 = arm_panda_finger_joint1_dot * t137;
+    let t139 = mul_add(
         p.arm_panda_finger_joint2_origin_z,
-        t131,
+        -t117,
         mul_add(
             0.7071067811865476 * arm_panda_finger_joint1,
-            -t130,
-            -0.7071067811865475 * arm_panda_finger_joint1 * t129,
+            -t126,
+            -0.7071067811865475 * arm_panda_finger_joint1 * t125,
         ),
     );
-    let t146 = mul_add(
+    let t140 = mul_add(
         p.arm_panda_finger_joint2_origin_z,
-        t135,
+        -t122,
         mul_add(
             0.7071067811865476 * arm_panda_finger_joint1,
-            -t134,
-            -0.7071067811865475 * arm_panda_finger_joint1 * t133,
+            -t129,
+            -0.7071067811865475 * arm_panda_finger_joint1 * t128,
         ),
     );
-    let t147 = pitch_dot * t3;
-    let t148 = pitch_dot * t2;
-    let t149 = mul_add(t148, t1, t147 * t0);
-    let t150 = t0 - t148;
-    let t151 = t1 + t147;
-    let t152 = yaw_dot + t8;
-    let t153 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t147, t1 * t8));
-    let t154 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t148, -t0 * t8));
-    let t155 = mul_add(t68, -t152, t18 * t151);
-    let t156 = mul_add(t18, -t150, t67 * t152);
-    let t157 = mul_add(t67, -t151, t68 * t150);
-    let t158 = mul_add(t152, -t22, t25 * t151);
-    let t159 = mul_add(t25, -t150, t152 * t21);
-    let t160 = mul_add(t151, -t21, t150 * t22);
-    let t161 = arm_panda_joint1_dot * t9;
-    let t162 = t150 + t19;
-    let t163 = t151 + t20;
-    let t164 = t152 + t161;
-    let t165 = t162 + t79;
-    let t166 = t163 + t84;
-    let t167 = t164 + t30;
-    let t168 = (t153 + mul_add(t152, -t20, t151 * t161)) + mul_add(t164, -t84, t163 * t30);
-    let t169 = (t154 + mul_add(t150, -t161, t152 * t19)) + mul_add(t162, -t30, t164 * t79);
-    let t170 = (t149 + mul_add(t151, -t19, t150 * t20)) + mul_add(t163, -t79, t162 * t84);
-    let t171 = mul_add(t167, -t82, t166 * t31);
-    let t172 = mul_add(t165, -t31, t167 * t77);
-    let t173 = mul_add(t166, -t77, t165 * t82);
-    let t174 = t165 + t89;
-    let t175 = t166 + t94;
-    let t176 = t167 + t35;
-    let t177 = t168 + mul_add(t167, -t94, t166 * t35);
-    let t178 = t169 + mul_add(t165, -t35, t167 * t89);
-    let t179 = t170 + mul_add(t166, -t89, t165 * t94);
-    let t180 = mul_add(t176, -t91, t175 * t37);
-    let t181 = mul_add(t174, -t37, t176 * t86);
-    let t182 = mul_add(t175, -t86, t174 * t91);
-    let t183 = t174 + t100;
-    let t184 = t175 + t104;
-    let t185 = t176 + t41;
-    let t186 = t177 + mul_add(t176, -t104, t175 * t41);
-    let t187 = t178 + mul_add(t174, -t41, t176 * t100);
-    let t188 = t179 + mul_add(t175, -t100, t174 * t104);
-    let t189 = mul_add(t116, -t185, t47 * t184);
-    let t190 = mul_add(t47, -t183, t115 * t185);
-    let t191 = mul_add(t115, -t184, t116 * t183);
-    let t192 = t183 + t110;
-    let t193 = t184 + t114;
-    let t194 = t185 + t46;
-    let t195 = t192 + t123;
-    let t196 = t193 + t128;
-    let t197 = t194 + t52;
-    let t198 = (t186 + mul_add(t185, -t114, t184 * t46)) + mul_add(t194, -t128, t193 * t52);
-    let t199 = (t187 + mul_add(t183, -t46, t185 * t110)) + mul_add(t192, -t52, t194 * t123);
-    let t200 = (t188 + mul_add(t184, -t110, t183 * t114)) + mul_add(t193, -t123, t192 * t128);
-    let t201 = mul_add(t197, -t125, t196 * t53);
-    let t202 = mul_add(t195, -t53, t197 * t120);
-    let t203 = mul_add(t196, -t120, t195 * t125);
-    let t204 = (((((mul_add(t68, -t149, t18 * t154) + mul_add(t152, -t156, t151 * t157))
-                        + (mul_add(t149, -t22, t25 * t154) + mul_add(t152, -t159, t151 * t160)))
-                    + (mul_add(t170, -t82, t169 * t31) + mul_add(t167, -t172, t166 * t173)))
-                + (mul_add(t179, -t91, t178 * t37) + mul_add(t176, -t181, t175 * t182)))
-            + (mul_add(t116, -t188, t47 * t187) + mul_add(t185, -t190, t184 * t191)))
-        + (mul_add(t200, -t125, t199 * t53) + mul_add(t197, -t202, t196 * t203));
-    let t205 = (((((mul_add(t18, -t153, t67 * t149) + mul_add(t150, -t157, t152 * t155))
-                        + (mul_add(t25, -t153, t149 * t21) + mul_add(t150, -t160, t152 * t158)))
-                    + (mul_add(t168, -t31, t170 * t77) + mul_add(t165, -t173, t167 * t171)))
-                + (mul_add(t177, -t37, t179 * t86) + mul_add(t174, -t182, t176 * t180)))
-            + (mul_add(t47, -t186, t115 * t188) + mul_add(t183, -t191, t185 * t189)))
-        + (mul_add(t198, -t53, t200 * t120) + mul_add(t195, -t203, t197 * t201));
-    let t206 = (((((mul_add(t67, -t154, t68 * t153) + mul_add(t151, -t155, t150 * t156))
-                        + (mul_add(t154, -t21, t153 * t22) + mul_add(t151, -t158, t150 * t159)))
-                    + (mul_add(t169, -t77, t168 * t82) + mul_add(t166, -t171, t165 * t172)))
-                + (mul_add(t178, -t86, t177 * t91) + mul_add(t175, -t180, t174 * t181)))
-            + (mul_add(t115, -t187, t116 * t186) + mul_add(t184, -t189, t183 * t190)))
-        + (mul_add(t199, -t120, t198 * t125) + mul_add(t196, -t201, t195 * t202));
-    let t207 = t195 + t132;
-    let t208 = t196 + t136;
-    let t209 = t197 + t57;
-    let t210 = t198 + mul_add(t197, -t136, t196 * t57);
-    bias[0][3] = t210;
-    bias[1][3] = t210;
-    let t211 = t199 + mul_add(t195, -t57, t197 * t132);
-    bias[0][4] = t211;
-    bias[1][4] = t211;
-    let t212 = t200 + mul_add(t196, -t132, t195 * t136);
-    bias[0][5] = t212;
-    bias[1][5] = t212;
-    let t213 = mul_add(t146, -t209, t62 * t208);
-    let t214 = mul_add(t62, -t207, t145 * t209);
-    let t215 = mul_add(t145, -t208, t146 * t207);
-    let t216 = t56 * p.tcp_position_z;
-    let t217 = t131 * p.tcp_position_z;
-    let t218 = t135 * p.tcp_position_z;
-    let t219 = t137 + t217;
-    position[0][0] = t219;
-    let t220 = t138 + t218;
-    position[0][1] = t220;
-    let t221 = t58 + t216;
-    position[0][2] = t221;
-    let t222 = mul_add(t209, -t218, t208 * t216);
-    let t223 = mul_add(t207, -t216, t209 * t217);
-    bias[0][2] = t206 + (mul_add(t211, -t217, t210 * t218) + mul_add(t208, -t222, t207 * t223));
-    let t224 = mul_add(t208, -t217, t207 * t218);
-    bias[0][0] = t204 + (mul_add(t212, -t218, t211 * t216) + mul_add(t209, -t223, t208 * t224));
-    bias[0][1] = t205 + (mul_add(t210, -t216, t212 * t217) + mul_add(t207, -t224, t209 * t222));
-    let t225 = -t137 + t219;
-    let t226 = -t138 + t220;
-    jacobian[0][2][12] = mul_add(t135, -t225, t131 * t226);
-    let t227 = -t58 + t221;
-    jacobian[0][0][12] = mul_add(t56, -t226, t135 * t227);
-    jacobian[0][1][12] = mul_add(t131, -t227, t56 * t225);
-    let t228 = -t117 + t219;
-    let t229 = -t118 + t220;
-    jacobian[0][2][10] = mul_add(t113, -t228, t109 * t229);
-    jacobian[0][2][11] = mul_add(t127, -t228, t122 * t229);
-    let t230 = -t48 + t221;
-    jacobian[0][0][10] = mul_add(t45, -t229, t113 * t230);
-    jacobian[0][0][11] = mul_add(t51, -t229, t127 * t230);
-    jacobian[0][1][10] = mul_add(t109, -t230, t45 * t228);
-    jacobian[0][1][11] = mul_add(t122, -t230, t51 * t228);
-    let t231 = -t105 + t219;
-    let t232 = -t106 + t220;
-    jacobian[0][2][9] = mul_add(t103, -t231, t99 * t232);
-    let t233 = -t42 + t221;
-    jacobian[0][0][9] = mul_add(t40, -t232, t103 * t233);
-    jacobian[0][1][9] = mul_add(t99, -t233, t40 * t231);
-    let t234 = -t95 + t219;
-    let t235 = -t96 + t220;
-    jacobian[0][2][8] = mul_add(t93, -t234, t88 * t235);
-    let t236 = -t36 + t221;
-    jacobian[0][0][8] = mul_add(t34, -t235, t93 * t236);
-    jacobian[0][1][8] = mul_add(t88, -t236, t34 * t234);
-    let t237 = -t73 + t219;
-    let t238 = -t74 + t220;
-    jacobian[0][2][6] = mul_add(t14, -t237, t12 * t238);
-    jacobian[0][2][7] = mul_add(t83, -t237, t78 * t238);
-    let t239 = -t26 + t221;
-    jacobian[0][0][6] = mul_add(t238, -t9, t14 * t239);
-    jacobian[0][0][7] = mul_add(t29, -t238, t83 * t239);
-    jacobian[0][1][6] = mul_add(t12, -t239, t237 * t9);
-    jacobian[0][1][7] = mul_add(t78, -t239, t29 * t237);
-    let t240 = -x + t219;
-    jacobian[0][1][3] = t240;
-    let t241 = -y + t220;
-    jacobian[0][0][3] = -t241;
-    jacobian[0][2][4] = mul_add(s_yaw, -t240, c_yaw * t241);
-    jacobian[0][2][5] = mul_add(t241, -t2, -t240 * t3);
-    let t242 = -z + t221;
-    jacobian[0][0][4] = s_yaw * t242;
-    jacobian[0][0][5] = mul_add(s_roll, -t241, t242 * t3);
-    jacobian[0][1][4] = -c_yaw * t242;
-    jacobian[0][1][5] = mul_add(t242, t2, s_roll * t240);
-    let t243 = t56 * p.right_finger_position_z;
-    let t244 = t131 * p.right_finger_position_z;
-    let t245 = t135 * p.right_finger_position_z;
-    let t246 = (t137 + t145) + t244;
-    position[1][0] = t246;
-    let t247 = (t138 + t146) + t245;
-    position[1][1] = t247;
-    let t248 = (t58 + t62) + t243;
-    position[1][2] = t248;
-    let t249 = mul_add(t209, -t245, t208 * t243);
-    let t250 = mul_add(t207, -t243, t209 * t244);
+    let t141 = pitch_dot * t3;
+    let t142 = pitch_dot * t2;
+    let t143 = mul_add(t142, t1, t141 * t0);
+    let t144 = t0 - t142;
+    let t145 = t1 + t141;
+    let t146 = yaw_dot + t8;
+    let t147 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t141, t1 * t8));
+    let t148 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t142, -t0 * t8));
+    let t149 = mul_add(t66, -t146, t18 * t145);
+    let t150 = mul_add(t18, -t144, t65 * t146);
+    let t151 = mul_add(t65, -t145, t66 * t144);
+    let t152 = mul_add(t146, -t22, t25 * t145);
+    let t153 = mul_add(t25, -t144, t146 * t21);
+    let t154 = mul_add(t145, -t21, t144 * t22);
+    let t155 = arm_panda_joint1_dot * t9;
+    let t156 = t144 + t19;
+    let t157 = t145 + t20;
+    let t158 = t146 + t155;
+    let t159 = t156 + t69;
+    let t160 = t157 + t72;
+    let t161 = t158 + t27;
+    let t162 = (t147 + mul_add(t146, -t20, t145 * t155)) + mul_add(t158, -t72, t157 * t27);
+    let t163 = (t148 + mul_add(t144, -t155, t146 * t19)) + mul_add(t156, -t27, t158 * t69);
+    let t164 = (t143 + mul_add(t145, -t19, t144 * t20)) + mul_add(t157, -t69, t156 * t72);
+    let t165 = mul_add(t161, -t81, t160 * t31);
+    let t166 = mul_add(t159, -t31, t161 * t77);
+    let t167 = mul_add(t160, -t77, t159 * t81);
+    let t168 = t159 - t78;
+    let t169 = t160 - t82;
+    let t170 = t161 - t30;
+    let t171 = t162 + mul_add(t161, t82, -t160 * t30);
+    let t172 = t163 + mul_add(t159, t30, -t161 * t78);
+    let t173 = t164 + mul_add(t160, t78, -t159 * t82);
+    let t174 = mul_add(t170, -t89, t169 * t37);
+    let t175 = mul_add(t168, -t37, t170 * t84);
+    let t176 = mul_add(t169, -t84, t168 * t89);
+    let t177 = t168 - t86;
+    let t178 = t169 - t91;
+    let t179 = t170 - t36;
+    let t180 = t171 + mul_add(t170, t91, -t169 * t36);
+    let t181 = t172 + mul_add(t168, t36, -t170 * t86);
+    let t182 = t173 + mul_add(t169, t86, -t168 * t91);
+    let t183 = mul_add(t112, -t179, t45 * t178);
+    let t184 = mul_add(t45, -t177, t111 * t179);
+    let t185 = mul_add(t111, -t178, t112 * t177);
+    let t186 = t177 + t97;
+    let t187 = t178 + t101;
+    let t188 = t179 + t42;
+    let t189 = t186 - t107;
+    let t190 = t187 - t110;
+    let t191 = t188 - t47;
+    let t192 = (t180 + mul_add(t179, -t101, t178 * t42)) + mul_add(t188, t110, -t187 * t47);
+    let t193 = (t181 + mul_add(t177, -t42, t179 * t97)) + mul_add(t186, t47, -t188 * t107);
+    let t194 = (t182 + mul_add(t178, -t97, t177 * t101)) + mul_add(t187, t107, -t186 * t110);
+    let t195 = mul_add(t191, -t121, t190 * t52);
+    let t196 = mul_add(t189, -t52, t191 * t116);
+    let t197 = mul_add(t190, -t116, t189 * t121);
+    let t198 = (((((mul_add(t66, -t143, t18 * t148) + mul_add(t146, -t150, t145 * t151))
+                        + (mul_add(t143, -t22, t25 * t148) + mul_add(t146, -t153, t145 * t154)))
+                    + (mul_add(t164, -t81, t163 * t31) + mul_add(t161, -t166, t160 * t167)))
+                + (mul_add(t173, -t89, t172 * t37) + mul_add(t170, -t175, t169 * t176)))
+            + (mul_add(t112, -t182, t45 * t181) + mul_add(t179, -t184, t178 * t185)))
+        + (mul_add(t194, -t121, t193 * t52) + mul_add(t191, -t196, t190 * t197));
+    let t199 = (((((mul_add(t18, -t147, t65 * t143) + mul_add(t144, -t151, t146 * t149))
+                        + (mul_add(t25, -t147, t143 * t21) + mul_add(t144, -t154, t146 * t152)))
+                    + (mul_add(t162, -t31, t164 * t77) + mul_add(t159, -t167, t161 * t165)))
+                + (mul_add(t171, -t37, t173 * t84) + mul_add(t168, -t176, t170 * t174)))
+            + (mul_add(t45, -t180, t111 * t182) + mul_add(t177, -t185, t179 * t183)))
+        + (mul_add(t192, -t52, t194 * t116) + mul_add(t189, -t197, t191 * t195));
+    let t200 = (((((mul_add(t65, -t148, t66 * t147) + mul_add(t145, -t149, t144 * t150))
+                        + (mul_add(t148, -t21, t147 * t22) + mul_add(t145, -t152, t144 * t153)))
+                    + (mul_add(t163, -t77, t162 * t81) + mul_add(t160, -t165, t159 * t166)))
+                + (mul_add(t172, -t84, t171 * t89) + mul_add(t169, -t174, t168 * t175)))
+            + (mul_add(t111, -t181, t112 * t180) + mul_add(t178, -t183, t177 * t184)))
+        + (mul_add(t193, -t116, t192 * t121) + mul_add(t190, -t195, t189 * t196));
+    let t201 = t189 - t118;
+    let t202 = t190 - t123;
+    let t203 = t191 - t51;
+    let t204 = t192 + mul_add(t191, t123, -t190 * t51);
+    bias[0][3] = t204;
+    bias[1][3] = t204;
+    let t205 = t193 + mul_add(t189, t51, -t191 * t118);
+    bias[0][4] = t205;
+    bias[1][4] = t205;
+    let t206 = t194 + mul_add(t190, t118, -t189 * t123);
+    bias[0][5] = t206;
+    bias[1][5] = t206;
+    let t207 = mul_add(t140, -t203, t60 * t202);
+    let t208 = mul_add(t60, -t201, t139 * t203);
+    let t209 = mul_add(t139, -t202, t140 * t201);
+    let t210 = t49 * p.tcp_position_z;
+    let t211 = t117 * p.tcp_position_z;
+    let t212 = t122 * p.tcp_position_z;
+    let t213 = t131 - t211;
+    position[0][0] = t213;
+    let t214 = t132 - t212;
+    position[0][1] = t214;
+    let t215 = t56 - t210;
+    position[0][2] = t215;
+    let t216 = mul_add(t203, t212, -t202 * t210);
+    let t217 = mul_add(t201, t210, -t203 * t211);
+    bias[0][2] = t200 + (mul_add(t205, t211, -t204 * t212) + mul_add(t202, -t216, t201 * t217));
+    let t218 = mul_add(t202, t211, -t201 * t212);
+    bias[0][0] = t198 + (mul_add(t206, t212, -t205 * t210) + mul_add(t203, -t217, t202 * t218));
+    bias[0][1] = t199 + (mul_add(t204, t210, -t206 * t211) + mul_add(t201, -t218, t203 * t216));
+    let t219 = -t131 + t213;
+    let t220 = -t132 + t214;
+    jacobian[0][2][12] = mul_add(t122, t219, -t117 * t220);
+    let t221 = -t56 + t215;
+    jacobian[0][0][12] = mul_add(t49, t220, -t122 * t221);
+    jacobian[0][1][12] = mul_add(t117, t221, -t49 * t219);
+    let t222 = -t113 + t213;
+    let t223 = -t114 + t214;
+    jacobian[0][2][10] = mul_add(t100, -t222, t96 * t223);
+    jacobian[0][2][11] = mul_add(t109, t222, -t106 * t223);
+    let t224 = -t46 + t215;
+    jacobian[0][0][10] = mul_add(t39, -t223, t100 * t224);
+    jacobian[0][0][11] = mul_add(t44, t223, -t109 * t224);
+    jacobian[0][1][10] = mul_add(t96, -t224, t39 * t222);
+    jacobian[0][1][11] = mul_add(t106, t224, -t44 * t222);
+    let t225 = -t103 + t213;
+    let t226 = -t104 + t214;
+    jacobian[0][2][9] = mul_add(t90, t225, -t85 * t226);
+    let t227 = -t41 + t215;
+    jacobian[0][0][9] = mul_add(t33, t226, -t90 * t227);
+    jacobian[0][1][9] = mul_add(t85, t227, -t33 * t225);
+    let t228 = -t93 + t213;
+    let t229 = -t94 + t214;
+    jacobian[0][2][8] = mul_add(t80, t228, -t76 * t229);
+    let t230 = -t35 + t215;
+    jacobian[0][0][8] = mul_add(t29, t229, -t80 * t230);
+    jacobian[0][1][8] = mul_add(t76, t230, -t29 * t228);
+    let t231 = -t73 + t213;
+    let t232 = -t74 + t214;
+    jacobian[0][2][6] = mul_add(t14, -t231, t12 * t232);
+    jacobian[0][2][7] = mul_add(t71, -t231, t68 * t232);
+    let t233 = -t26 + t215;
+    jacobian[0][0][6] = mul_add(t232, -t9, t14 * t233);
+    jacobian[0][0][7] = mul_add(t24, -t232, t71 * t233);
+    jacobian[0][1][6] = mul_add(t12, -t233, t231 * t9);
+    jacobian[0][1][7] = mul_add(t68, -t233, t24 * t231);
+    let t234 = -x + t213;
+    jacobian[0][1][3] = t234;
+    let t235 = -y + t214;
+    jacobian[0][0][3] = -t235;
+    jacobian[0][2][4] = mul_add(s_yaw, -t234, c_yaw * t235);
+    jacobian[0][2][5] = mul_add(t235, -t2, -t234 * t3);
+    let t236 = -z + t215;
+    jacobian[0][0][4] = s_yaw * t236;
+    jacobian[0][0][5] = mul_add(s_roll, -t235, t236 * t3);
+    jacobian[0][1][4] = -c_yaw * t236;
+    jacobian[0][1][5] = mul_add(t236, t2, s_roll * t234);
+    let t237 = t49 * p.right_finger_position_z;
+    let t238 = t117 * p.right_finger_position_z;
+    let t239 = t122 * p.right_finger_position_z;
+    let t240 = (t131 + t139) - t238;
+    position[1][0] = t240;
+    let t241 = (t132 + t140) - t239;
+    position[1][1] = t241;
+    let t242 = (t56 + t60) - t237;
+    position[1][2] = t242;
+    let t243 = mul_add(t203, t239, -t202 * t237);
+    let t244 = mul_add(t201, t237, -t203 * t238);
     bias[1][2] = mul_add(
         2.0,
-        mul_add(t208, t141, -t207 * t144),
-        t206 + (mul_add(t145, -t211, t146 * t210) + mul_add(t208, -t213, t207 * t214)),
+        mul_add(t202, t135, -t201 * t138),
+        t200 + (mul_add(t139, -t205, t140 * t204) + mul_add(t202, -t207, t201 * t208)),
     )
-        + (mul_add(t211, -t244, t210 * t245) + mul_add(t208, -t249, t207 * t250));
-    let t251 = mul_add(t208, -t244, t207 * t245);
+        + (mul_add(t205, t238, -t204 * t239) + mul_add(t202, -t243, t201 * t244));
+    let t245 = mul_add(t202, t238, -t201 * t239);
     bias[1][0] = mul_add(
         2.0,
-        mul_add(t209, t144, -t208 * t61),
-        t204 + (mul_add(t146, -t212, t62 * t211) + mul_add(t209, -t214, t208 * t215)),
+        mul_add(t203, t138, -t202 * t59),
+        t198 + (mul_add(t140, -t206, t60 * t205) + mul_add(t203, -t208, t202 * t209)),
     )
-        + (mul_add(t212, -t245, t211 * t243) + mul_add(t209, -t250, t208 * t251));
+        + (mul_add(t206, t239, -t205 * t237) + mul_add(t203, -t244, t202 * t245));
     bias[1][1] = mul_add(
         2.0,
-        mul_add(t207, t61, -t209 * t141),
-        t205 + (mul_add(t62, -t210, t145 * t212) + mul_add(t207, -t215, t209 * t213)),
+        mul_add(t201, t59, -t203 * t135),
+        t199 + (mul_add(t60, -t204, t139 * t206) + mul_add(t201, -t209, t203 * t207)),
     )
-        + (mul_add(t210, -t243, t212 * t244) + mul_add(t207, -t251, t209 * t249));
-    let t252 = -t137 + t246;
-    let t253 = -t138 + t247;
-    jacobian[1][2][12] = mul_add(t135, -t252, t131 * t253);
-    let t254 = -t58 + t248;
-    jacobian[1][0][12] = mul_add(t56, -t253, t135 * t254);
-    jacobian[1][1][12] = mul_add(t131, -t254, t56 * t252);
-    let t255 = -t117 + t246;
-    let t256 = -t118 + t247;
-    jacobian[1][2][10] = mul_add(t113, -t255, t109 * t256);
-    jacobian[1][2][11] = mul_add(t127, -t255, t122 * t256);
-    let t257 = -t48 + t248;
-    jacobian[1][0][10] = mul_add(t45, -t256, t113 * t257);
-    jacobian[1][0][11] = mul_add(t51, -t256, t127 * t257);
-    jacobian[1][1][10] = mul_add(t109, -t257, t45 * t255);
-    jacobian[1][1][11] = mul_add(t122, -t257, t51 * t255);
-    let t258 = -t105 + t246;
-    let t259 = -t106 + t247;
-    jacobian[1][2][9] = mul_add(t103, -t258, t99 * t259);
-    let t260 = -t42 + t248;
-    jacobian[1][0][9] = mul_add(t40, -t259, t103 * t260);
-    jacobian[1][1][9] = mul_add(t99, -t260, t40 * t258);
-    let t261 = -t95 + t246;
-    let t262 = -t96 + t247;
-    jacobian[1][2][8] = mul_add(t93, -t261, t88 * t262);
-    let t263 = -t36 + t248;
-    jacobian[1][0][8] = mul_add(t34, -t262, t93 * t263);
-    jacobian[1][1][8] = mul_add(t88, -t263, t34 * t261);
-    let t264 = -t73 + t246;
-    let t265 = -t74 + t247;
-    jacobian[1][2][6] = mul_add(t14, -t264, t12 * t265);
-    jacobian[1][2][7] = mul_add(t83, -t264, t78 * t265);
-    let t266 = -t26 + t248;
-    jacobian[1][0][6] = mul_add(t265, -t9, t14 * t266);
-    jacobian[1][0][7] = mul_add(t29, -t265, t83 * t266);
-    jacobian[1][1][6] = mul_add(t12, -t266, t264 * t9);
-    jacobian[1][1][7] = mul_add(t78, -t266, t29 * t264);
-    let t267 = -x + t246;
-    jacobian[1][1][3] = t267;
-    let t268 = -y + t247;
-    jacobian[1][0][3] = -t268;
-    jacobian[1][2][4] = mul_add(s_yaw, -t267, c_yaw * t268);
-    jacobian[1][2][5] = mul_add(t268, -t2, -t267 * t3);
-    let t269 = -z + t248;
-    jacobian[1][0][4] = s_yaw * t269;
-    jacobian[1][0][5] = mul_add(s_roll, -t268, t269 * t3);
-    jacobian[1][1][4] = -c_yaw * t269;
-    jacobian[1][1][5] = mul_add(t269, t2, s_roll * t267);
+        + (mul_add(t204, t237, -t206 * t238) + mul_add(t201, -t245, t203 * t243));
+    let t246 = -t131 + t240;
+    let t247 = -t132 + t241;
+    jacobian[1][2][12] = mul_add(t122, t246, -t117 * t247);
+    let t248 = -t56 + t242;
+    jacobian[1][0][12] = mul_add(t49, t247, -t122 * t248);
+    jacobian[1][1][12] = mul_add(t117, t248, -t49 * t246);
+    let t249 = -t113 + t240;
+    let t250 = -t114 + t241;
+    jacobian[1][2][10] = mul_add(t100, -t249, t96 * t250);
+    jacobian[1][2][11] = mul_add(t109, t249, -t106 * t250);
+    let t251 = -t46 + t242;
+    jacobian[1][0][10] = mul_add(t39, -t250, t100 * t251);
+    jacobian[1][0][11] = mul_add(t44, t250, -t109 * t251);
+    jacobian[1][1][10] = mul_add(t96, -t251, t39 * t249);
+    jacobian[1][1][11] = mul_add(t106, t251, -t44 * t249);
+    let t252 = -t103 + t240;
+    let t253 = -t104 + t241;
+    jacobian[1][2][9] = mul_add(t90, t252, -t85 * t253);
+    let t254 = -t41 + t242;
+    jacobian[1][0][9] = mul_add(t33, t253, -t90 * t254);
+    jacobian[1][1][9] = mul_add(t85, t254, -t33 * t252);
+    let t255 = -t93 + t240;
+    let t256 = -t94 + t241;
+    jacobian[1][2][8] = mul_add(t80, t255, -t76 * t256);
+    let t257 = -t35 + t242;
+    jacobian[1][0][8] = mul_add(t29, t256, -t80 * t257);
+    jacobian[1][1][8] = mul_add(t76, t257, -t29 * t255);
+    let t258 = -t73 + t240;
+    let t259 = -t74 + t241;
+    jacobian[1][2][6] = mul_add(t14, -t258, t12 * t259);
+    jacobian[1][2][7] = mul_add(t71, -t258, t68 * t259);
+    let t260 = -t26 + t242;
+    jacobian[1][0][6] = mul_add(t259, -t9, t14 * t260);
+    jacobian[1][0][7] = mul_add(t24, -t259, t71 * t260);
+    jacobian[1][1][6] = mul_add(t12, -t260, t258 * t9);
+    jacobian[1][1][7] = mul_add(t68, -t260, t24 * t258);
+    let t261 = -x + t240;
+    jacobian[1][1][3] = t261;
+    let t262 = -y + t241;
+    jacobian[1][0][3] = -t262;
+    jacobian[1][2][4] = mul_add(s_yaw, -t261, c_yaw * t262);
+    jacobian[1][2][5] = mul_add(t262, -t2, -t261 * t3);
+    let t263 = -z + t242;
+    jacobian[1][0][4] = s_yaw * t263;
+    jacobian[1][0][5] = mul_add(s_roll, -t262, t263 * t3);
+    jacobian[1][1][4] = -c_yaw * t263;
+    jacobian[1][1][5] = mul_add(t263, t2, s_roll * t261);
 }
 
 /// Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).
@@ -2807,657 +1784,447 @@ pub fn center_of_mass(
     let t22 = mul_add(t13, -s_arm_panda_joint1, t14 * c_arm_panda_joint1);
     let t23 = p.arm_panda_joint1_origin_z * t7;
     let t24 = t16 + t23;
+    let t25 = t22 * arm_panda_joint2_dot;
     let (s_arm_panda_joint2, c_arm_panda_joint2) = sincos(arm_panda_joint2);
-    let t25 = mul_add(
-        s_arm_panda_joint2,
-        -t7,
-        mul_add(
-            0.00000000000000006123233995736766 * t22,
-            s_arm_panda_joint2,
-            t21 * c_arm_panda_joint2,
-        ),
-    );
-    let t26 = mul_add(
-        c_arm_panda_joint2,
-        -t7,
-        mul_add(
-            0.00000000000000006123233995736766 * t22,
-            c_arm_panda_joint2,
-            -t21 * s_arm_panda_joint2,
-        ),
-    );
-    let t27 = mul_add(0.00000000000000006123233995736766, t7, t22);
-    let t28 = arm_panda_joint2_dot * t27;
-    let t29 = t26 * p.arm_panda_joint3_origin_y;
+    let t26 = mul_add(s_arm_panda_joint2, -t7, t21 * c_arm_panda_joint2);
+    let t27 = mul_add(c_arm_panda_joint2, -t7, -t21 * s_arm_panda_joint2);
+    let t28 = t27 * arm_panda_joint3_dot;
+    let t29 = t27 * p.arm_panda_joint3_origin_y;
     let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
-    let t30 = mul_add(
-        0.00000000000000006123233995736766 * t26,
-        s_arm_panda_joint3,
-        mul_add(t27, s_arm_panda_joint3, t25 * c_arm_panda_joint3),
-    );
-    let t31 = mul_add(
-        0.00000000000000006123233995736766 * t26,
-        c_arm_panda_joint3,
-        mul_add(t25, -s_arm_panda_joint3, t27 * c_arm_panda_joint3),
-    );
-    let t32 = mul_add(0.00000000000000006123233995736766, t27, -t26);
-    let t33 = arm_panda_joint3_dot * t32;
-    let t34 = t24 + t29;
-    let t35 = p.arm_panda_joint2_mass + p.arm_panda_joint3_mass;
-    let t36 = t30 * p.arm_panda_joint4_origin_x;
+    let t30 = mul_add(t22, s_arm_panda_joint3, t26 * c_arm_panda_joint3);
+    let t31 = mul_add(t26, -s_arm_panda_joint3, t22 * c_arm_panda_joint3);
+    let t32 = t24 + t29;
+    let t33 = p.arm_panda_joint2_mass + p.arm_panda_joint3_mass;
+    let t34 = t31 * arm_panda_joint4_dot;
+    let t35 = t30 * p.arm_panda_joint4_origin_x;
     let (s_arm_panda_joint4, c_arm_panda_joint4) = sincos(arm_panda_joint4);
-    let t37 = mul_add(
-        0.00000000000000006123233995736766 * t31,
-        s_arm_panda_joint4,
-        mul_add(t32, s_arm_panda_joint4, t30 * c_arm_panda_joint4),
-    );
-    let t38 = mul_add(
-        0.00000000000000006123233995736766 * t31,
-        c_arm_panda_joint4,
-        mul_add(t30, -s_arm_panda_joint4, t32 * c_arm_panda_joint4),
-    );
-    let t39 = mul_add(0.00000000000000006123233995736766, t32, -t31);
-    let t40 = arm_panda_joint4_dot * t39;
-    let t41 = t34 + t36;
+    let t36 = mul_add(t27, -s_arm_panda_joint4, t30 * c_arm_panda_joint4);
+    let t37 = mul_add(t27, -c_arm_panda_joint4, -t30 * s_arm_panda_joint4);
+    let t38 = t32 + t35;
+    let t39 = t37 * arm_panda_joint5_dot;
     let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
-    let t42 = mul_add(
-        t39,
-        -s_arm_panda_joint5,
-        mul_add(
-            0.00000000000000006123233995736766 * t38,
-            s_arm_panda_joint5,
-            t37 * c_arm_panda_joint5,
-        ),
-    );
-    let t43 = mul_add(
-        t39,
-        -c_arm_panda_joint5,
-        mul_add(
-            0.00000000000000006123233995736766 * t38,
-            c_arm_panda_joint5,
-            -t37 * s_arm_panda_joint5,
-        ),
-    );
-    let t44 = mul_add(0.00000000000000006123233995736766, t39, t38);
-    let t45 = arm_panda_joint5_dot * t44;
-    let t46 = mul_add(t38, p.arm_panda_joint5_origin_y, t37 * p.arm_panda_joint5_origin_x);
-    let t47 = t41 + t46;
-    let t48 = p.arm_panda_joint4_mass + p.arm_panda_joint5_mass;
+    let t40 = mul_add(t31, s_arm_panda_joint5, t36 * c_arm_panda_joint5);
+    let t41 = mul_add(t36, -s_arm_panda_joint5, t31 * c_arm_panda_joint5);
+    let t42 = mul_add(t37, p.arm_panda_joint5_origin_y, t36 * p.arm_panda_joint5_origin_x);
+    let t43 = t38 + t42;
+    let t44 = p.arm_panda_joint4_mass + p.arm_panda_joint5_mass;
+    let t45 = t41 * arm_panda_joint6_dot;
     let (s_arm_panda_joint6, c_arm_panda_joint6) = sincos(arm_panda_joint6);
-    let t49 = mul_add(
-        0.00000000000000006123233995736766 * t43,
-        s_arm_panda_joint6,
-        mul_add(t44, s_arm_panda_joint6, t42 * c_arm_panda_joint6),
-    );
-    let t50 = mul_add(
-        0.00000000000000006123233995736766 * t43,
-        c_arm_panda_joint6,
-        mul_add(t42, -s_arm_panda_joint6, t44 * c_arm_panda_joint6),
-    );
-    let t51 = mul_add(0.00000000000000006123233995736766, t44, -t43);
-    let t52 = arm_panda_joint6_dot * t51;
-    let t53 = t49 * p.arm_panda_joint7_origin_x;
+    let t46 = mul_add(t37, s_arm_panda_joint6, t40 * c_arm_panda_joint6);
+    let t47 = mul_add(t40, -s_arm_panda_joint6, t37 * c_arm_panda_joint6);
+    let t48 = t47 * arm_panda_joint7_dot;
+    let t49 = t46 * p.arm_panda_joint7_origin_x;
     let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
-    let t54 = mul_add(
-        0.00000000000000006123233995736766 * t50,
-        s_arm_panda_joint7,
-        mul_add(t51, s_arm_panda_joint7, t49 * c_arm_panda_joint7),
-    );
+    let t50 = mul_add(t41, -s_arm_panda_joint7, t46 * c_arm_panda_joint7);
+    let t51 = mul_add(t41, -c_arm_panda_joint7, -t46 * s_arm_panda_joint7);
+    let t52 = t43 + t49;
+    let t53 = mul_add(0.7071067811865476, t51, 0.7071067811865475 * t50);
+    let t54 = arm_panda_finger_joint1_dot * t53;
     let t55 = mul_add(
-        0.00000000000000006123233995736766 * t50,
-        c_arm_panda_joint7,
-        mul_add(t49, -s_arm_panda_joint7, t51 * c_arm_panda_joint7),
-    );
-    let t56 = mul_add(0.00000000000000006123233995736766, t51, -t50);
-    let t57 = arm_panda_joint7_dot * t56;
-    let t58 = t47 + t53;
-    let t59 = mul_add(0.7071067811865476, t55, 0.7071067811865475 * t54);
-    let t60 = arm_panda_finger_joint1_dot * t59;
-    let t61 = mul_add(
-        0.7071067811865476 * t55,
+        0.7071067811865476 * t51,
         arm_panda_finger_joint1,
-        0.7071067811865475 * t54 * arm_panda_finger_joint1,
+        0.7071067811865475 * t50 * arm_panda_finger_joint1,
     );
-    let t62 = mul_add(t56, p.arm_panda_finger_joint1_origin_z, t61);
-    let t63 = p.arm_panda_joint7_mass + p.arm_panda_finger_joint1_mass;
-    let t64 = mul_add(t56, p.arm_panda_finger_joint2_origin_z, -t61);
-    let t65 = p.arm_panda_joint6_mass + p.arm_panda_finger_joint2_mass;
-    let t66 = mul_add(0.955336489125606, t9, -0.29552020666133955 * t3);
-    let t67 = mul_add(0.29552020666133955, -t9, -0.955336489125606 * t3);
-    let t68 = mul_add(0.955336489125606, t11, 0.29552020666133955 * t2);
-    let t69 = mul_add(0.29552020666133955, -t11, 0.955336489125606 * t2);
-    let t70 = mul_add(t10, p.arm_mount_z, t9 * p.arm_mount_x);
-    let t71 = mul_add(t12, p.arm_mount_z, t11 * p.arm_mount_x);
-    let t72 = x + t70;
-    let t73 = y + t71;
-    let t74 = mul_add(s_arm_panda_joint1, t67, c_arm_panda_joint1 * t66);
-    let t75 = mul_add(s_arm_panda_joint1, -t66, c_arm_panda_joint1 * t67);
-    let t76 = mul_add(s_arm_panda_joint1, t69, c_arm_panda_joint1 * t68);
-    let t77 = mul_add(s_arm_panda_joint1, -t68, c_arm_panda_joint1 * t69);
-    let t78 = t72 + t19;
-    let t79 = t73 + t20;
-    let t80 = mul_add(
-        t10,
-        -s_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t75,
-            c_arm_panda_joint2 * t74,
-        ),
-    );
-    let t81 = mul_add(
-        t10,
-        -c_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t75,
-            -s_arm_panda_joint2 * t74,
-        ),
-    );
+    let t56 = mul_add(-t47, p.arm_panda_finger_joint1_origin_z, t55);
+    let t57 = p.arm_panda_joint7_mass + p.arm_panda_finger_joint1_mass;
+    let t58 = mul_add(-t47, p.arm_panda_finger_joint2_origin_z, -t55);
+    let t59 = p.arm_panda_joint6_mass + p.arm_panda_finger_joint2_mass;
+    let t60 = mul_add(0.955336489125606, t9, -0.29552020666133955 * t3);
+    let t61 = mul_add(0.29552020666133955, -t9, -0.955336489125606 * t3);
+    let t62 = mul_add(0.955336489125606, t11, 0.29552020666133955 * t2);
+    let t63 = mul_add(0.29552020666133955, -t11, 0.955336489125606 * t2);
+    let t64 = mul_add(t10, p.arm_mount_z, t9 * p.arm_mount_x);
+    let t65 = mul_add(t12, p.arm_mount_z, t11 * p.arm_mount_x);
+    let t66 = x + t64;
+    let t67 = y + t65;
+    let t68 = mul_add(s_arm_panda_joint1, t61, c_arm_panda_joint1 * t60);
+    let t69 = mul_add(s_arm_panda_joint1, -t60, c_arm_panda_joint1 * t61);
+    let t70 = arm_panda_joint2_dot * t69;
+    let t71 = mul_add(s_arm_panda_joint1, t63, c_arm_panda_joint1 * t62);
+    let t72 = mul_add(s_arm_panda_joint1, -t62, c_arm_panda_joint1 * t63);
+    let t73 = arm_panda_joint2_dot * t72;
+    let t74 = t66 + t19;
+    let t75 = t67 + t20;
+    let t76 = mul_add(t10, -s_arm_panda_joint2, c_arm_panda_joint2 * t68);
+    let t77 = mul_add(t10, -c_arm_panda_joint2, -s_arm_panda_joint2 * t68);
+    let t78 = p.arm_panda_joint3_origin_y * t77;
+    let t79 = arm_panda_joint3_dot * t77;
+    let t80 = mul_add(t12, -s_arm_panda_joint2, c_arm_panda_joint2 * t71);
+    let t81 = mul_add(t12, -c_arm_panda_joint2, -s_arm_panda_joint2 * t71);
     let t82 = p.arm_panda_joint3_origin_y * t81;
-    let t83 = mul_add(0.00000000000000006123233995736766, t10, t75);
-    let t84 = arm_panda_joint2_dot * t83;
-    let t85 = mul_add(
-        t12,
-        -s_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t77,
-            c_arm_panda_joint2 * t76,
-        ),
-    );
-    let t86 = mul_add(
-        t12,
-        -c_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t77,
-            -s_arm_panda_joint2 * t76,
-        ),
-    );
-    let t87 = p.arm_panda_joint3_origin_y * t86;
-    let t88 = mul_add(0.00000000000000006123233995736766, t12, t77);
-    let t89 = arm_panda_joint2_dot * t88;
-    let t90 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t81,
-        mul_add(s_arm_panda_joint3, t83, c_arm_panda_joint3 * t80),
-    );
-    let t91 = p.arm_panda_joint4_origin_x * t90;
-    let t92 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t81,
-        mul_add(s_arm_panda_joint3, -t80, c_arm_panda_joint3 * t83),
-    );
-    let t93 = mul_add(0.00000000000000006123233995736766, t83, -t81);
-    let t94 = arm_panda_joint3_dot * t93;
-    let t95 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t86,
-        mul_add(s_arm_panda_joint3, t88, c_arm_panda_joint3 * t85),
-    );
-    let t96 = p.arm_panda_joint4_origin_x * t95;
-    let t97 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t86,
-        mul_add(s_arm_panda_joint3, -t85, c_arm_panda_joint3 * t88),
-    );
-    let t98 = mul_add(0.00000000000000006123233995736766, t88, -t86);
-    let t99 = arm_panda_joint3_dot * t98;
-    let t100 = t78 + t82;
-    let t101 = t79 + t87;
-    let t102 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t92,
-        mul_add(s_arm_panda_joint4, t93, c_arm_panda_joint4 * t90),
-    );
-    let t103 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t92,
-        mul_add(s_arm_panda_joint4, -t90, c_arm_panda_joint4 * t93),
-    );
-    let t104 = mul_add(0.00000000000000006123233995736766, t93, -t92);
-    let t105 = arm_panda_joint4_dot * t104;
-    let t106 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t97,
-        mul_add(s_arm_panda_joint4, t98, c_arm_panda_joint4 * t95),
-    );
-    let t107 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t97,
-        mul_add(s_arm_panda_joint4, -t95, c_arm_panda_joint4 * t98),
-    );
-    let t108 = mul_add(0.00000000000000006123233995736766, t98, -t97);
-    let t109 = arm_panda_joint4_dot * t108;
-    let t110 = t100 + t91;
-    let t111 = t101 + t96;
-    let t112 = mul_add(
-        s_arm_panda_joint5,
-        -t104,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t103,
-            c_arm_panda_joint5 * t102,
-        ),
-    );
-    let t113 = mul_add(
-        c_arm_panda_joint5,
-        -t104,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t103,
-            -s_arm_panda_joint5 * t102,
-        ),
-    );
-    let t114 = mul_add(0.00000000000000006123233995736766, t104, t103);
-    let t115 = arm_panda_joint5_dot * t114;
-    let t116 = mul_add(
-        s_arm_panda_joint5,
-        -t108,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t107,
-            c_arm_panda_joint5 * t106,
-        ),
-    );
-    let t117 = mul_add(
-        c_arm_panda_joint5,
-        -t108,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t107,
-            -s_arm_panda_joint5 * t106,
-        ),
-    );
-    let t118 = mul_add(0.00000000000000006123233995736766, t108, t107);
-    let t119 = arm_panda_joint5_dot * t118;
-    let t120 = mul_add(p.arm_panda_joint5_origin_y, t103, p.arm_panda_joint5_origin_x * t102);
-    let t121 = mul_add(p.arm_panda_joint5_origin_y, t107, p.arm_panda_joint5_origin_x * t106);
-    let t122 = t110 + t120;
-    let t123 = t111 + t121;
-    let t124 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t113,
-        mul_add(s_arm_panda_joint6, t114, c_arm_panda_joint6 * t112),
-    );
-    let t125 = p.arm_panda_joint7_origin_x * t124;
-    let t126 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t113,
-        mul_add(s_arm_panda_joint6, -t112, c_arm_panda_joint6 * t114),
-    );
-    let t127 = mul_add(0.00000000000000006123233995736766, t114, -t113);
-    let t128 = arm_panda_joint6_dot * t127;
-    let t129 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t117,
-        mul_add(s_arm_panda_joint6, t118, c_arm_panda_joint6 * t116),
-    );
-    let t130 = p.arm_panda_joint7_origin_x * t129;
-    let t131 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t117,
-        mul_add(s_arm_panda_joint6, -t116, c_arm_panda_joint6 * t118),
-    );
-    let t132 = mul_add(0.00000000000000006123233995736766, t118, -t117);
-    let t133 = arm_panda_joint6_dot * t132;
-    let t134 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t126,
-        mul_add(s_arm_panda_joint7, t127, c_arm_panda_joint7 * t124),
-    );
-    let t135 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t126,
-        mul_add(s_arm_panda_joint7, -t124, c_arm_panda_joint7 * t127),
-    );
-    let t136 = mul_add(0.00000000000000006123233995736766, t127, -t126);
-    let t137 = arm_panda_joint7_dot * t136;
-    let t138 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t131,
-        mul_add(s_arm_panda_joint7, t132, c_arm_panda_joint7 * t129),
-    );
-    let t139 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t131,
-        mul_add(s_arm_panda_joint7, -t129, c_arm_panda_joint7 * t132),
-    );
-    let t140 = mul_add(0.00000000000000006123233995736766, t132, -t131);
-    let t141 = arm_panda_joint7_dot * t140;
-    let t142 = t122 + t125;
-    let t143 = t123 + t130;
-    let t144 = mul_add(0.7071067811865476, t135, 0.7071067811865475 * t134);
-    let t145 = arm_panda_finger_joint1_dot * t144;
-    let t146 = mul_add(0.7071067811865476, t139, 0.7071067811865475 * t138);
-    let t147 = arm_panda_finger_joint1_dot * t146;
-    let t148 = mul_add(
+    let t83 = arm_panda_joint3_dot * t81;
+    let t84 = mul_add(s_arm_panda_joint3, t69, c_arm_panda_joint3 * t76);
+    let t85 = p.arm_panda_joint4_origin_x * t84;
+    let t86 = mul_add(s_arm_panda_joint3, -t76, c_arm_panda_joint3 * t69);
+    let t87 = arm_panda_joint4_dot * t86;
+    let t88 = mul_add(s_arm_panda_joint3, t72, c_arm_panda_joint3 * t80);
+    let t89 = p.arm_panda_joint4_origin_x * t88;
+    let t90 = mul_add(s_arm_panda_joint3, -t80, c_arm_panda_joint3 * t72);
+    let t91 = arm_panda_joint4_dot * t90;
+    let t92 = t74 + t78;
+    let t93 = t75 + t82;
+    let t94 = mul_add(s_arm_panda_joint4, -t77, c_arm_panda_joint4 * t84);
+    let t95 = mul_add(c_arm_panda_joint4, -t77, -s_arm_panda_joint4 * t84);
+    let t96 = arm_panda_joint5_dot * t95;
+    let t97 = mul_add(s_arm_panda_joint4, -t81, c_arm_panda_joint4 * t88);
+    let t98 = mul_add(c_arm_panda_joint4, -t81, -s_arm_panda_joint4 * t88);
+    let t99 = arm_panda_joint5_dot * t98;
+    let t100 = t92 + t85;
+    let t101 = t93 + t89;
+    let t102 = mul_add(s_arm_panda_joint5, t86, c_arm_panda_joint5 * t94);
+    let t103 = mul_add(s_arm_panda_joint5, -t94, c_arm_panda_joint5 * t86);
+    let t104 = arm_panda_joint6_dot * t103;
+    let t105 = mul_add(s_arm_panda_joint5, t90, c_arm_panda_joint5 * t97);
+    let t106 = mul_add(s_arm_panda_joint5, -t97, c_arm_panda_joint5 * t90);
+    let t107 = arm_panda_joint6_dot * t106;
+    let t108 = mul_add(p.arm_panda_joint5_origin_y, t95, p.arm_panda_joint5_origin_x * t94);
+    let t109 = mul_add(p.arm_panda_joint5_origin_y, t98, p.arm_panda_joint5_origin_x * t97);
+    let t110 = t100 + t108;
+    let t111 = t101 + t109;
+    let t112 = mul_add(s_arm_panda_joint6, t95, c_arm_panda_joint6 * t102);
+    let t113 = p.arm_panda_joint7_origin_x * t112;
+    let t114 = mul_add(s_arm_panda_joint6, -t102, c_arm_panda_joint6 * t95);
+    let t115 = arm_panda_joint7_dot * t114;
+    let t116 = mul_add(s_arm_panda_joint6, t98, c_arm_panda_joint6 * t105);
+    let t117 = p.arm_panda_joint7_origin_x * t116;
+    let t118 = mul_add(s_arm_panda_joint6, -t105, c_arm_panda_joint6 * t98);
+    let t119 = arm_panda_joint7_dot * t118;
+    let t120 = mul_add(s_arm_panda_joint7, -t103, c_arm_panda_joint7 * t112);
+    let t121 = mul_add(c_arm_panda_joint7, -t103, -s_arm_panda_joint7 * t112);
+    let t122 = mul_add(s_arm_panda_joint7, -t106, c_arm_panda_joint7 * t116);
+    let t123 = mul_add(c_arm_panda_joint7, -t106, -s_arm_panda_joint7 * t116);
+    let t124 = t110 + t113;
+    let t125 = t111 + t117;
+    let t126 = mul_add(0.7071067811865476, t121, 0.7071067811865475 * t120);
+    let t127 = arm_panda_finger_joint1_dot * t126;
+    let t128 = mul_add(0.7071067811865476, t123, 0.7071067811865475 * t122);
+    let t129 = arm_panda_finger_joint1_dot * t128;
+    let t130 = mul_add(
         0.7071067811865476 * arm_panda_finger_joint1,
-        t135,
-        0.7071067811865475 * arm_panda_finger_joint1 * t134,
+        t121,
+        0.7071067811865475 * arm_panda_finger_joint1 * t120,
     );
-    let t149 = mul_add(p.arm_panda_finger_joint1_origin_z, t136, t148);
-    let t150 = mul_add(
+    let t131 = mul_add(-p.arm_panda_finger_joint1_origin_z, t114, t130);
+    let t132 = mul_add(
         0.7071067811865476 * arm_panda_finger_joint1,
-        t139,
-        0.7071067811865475 * arm_panda_finger_joint1 * t138,
+        t123,
+        0.7071067811865475 * arm_panda_finger_joint1 * t122,
     );
-    let t151 = mul_add(p.arm_panda_finger_joint1_origin_z, t140, t150);
-    let t152 = mul_add(p.arm_panda_finger_joint2_origin_z, t136, -t148);
-    let t153 = mul_add(p.arm_panda_finger_joint2_origin_z, t140, -t150);
-    let t154 = pitch_dot * t2;
-    let t155 = pitch_dot * t3;
-    let t156 = mul_add(t155, t1, t154 * t0);
-    let t157 = t0 - t155;
-    let t158 = t1 + t154;
-    let t159 = yaw_dot + t6;
-    let t160 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t154, t1 * t6));
-    let t161 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t155, -t0 * t6));
-    let t162 = mul_add(t71, -t159, t15 * t158);
-    let t163 = mul_add(t15, -t157, t70 * t159);
-    let t164 = mul_add(t70, -t158, t71 * t157);
-    let t165 = mul_add(t71, -t156, t15 * t161) + mul_add(t159, -t163, t158 * t164);
-    let t166 = mul_add(t15, -t160, t70 * t156) + mul_add(t157, -t164, t159 * t162);
-    let t167 = mul_add(t70, -t161, t71 * t160) + mul_add(t158, -t162, t157 * t163);
-    let t168 = mul_add(t159, -t20, t23 * t158);
-    let t169 = mul_add(t23, -t157, t159 * t19);
-    let t170 = mul_add(t158, -t19, t157 * t20);
-    let t171 = t165 + (mul_add(t156, -t20, t23 * t161) + mul_add(t159, -t169, t158 * t170));
-    let t172 = t166 + (mul_add(t23, -t160, t156 * t19) + mul_add(t157, -t170, t159 * t168));
-    let t173 = t167 + (mul_add(t161, -t19, t160 * t20) + mul_add(t158, -t168, t157 * t169));
-    let t174 = arm_panda_joint1_dot * t7;
-    let t175 = t157 + t17;
-    let t176 = t158 + t18;
-    let t177 = t159 + t174;
-    let t178 = t160 + mul_add(t159, -t18, t158 * t174);
-    let t179 = t161 + mul_add(t157, -t174, t159 * t17);
-    let t180 = t156 + mul_add(t158, -t17, t157 * t18);
-    let t181 = t175 + t84;
-    let t182 = t176 + t89;
-    let t183 = t177 + t28;
-    let t184 = t178 + mul_add(t177, -t89, t176 * t28);
-    let t185 = t179 + mul_add(t175, -t28, t177 * t84);
-    let t186 = t180 + mul_add(t176, -t84, t175 * t89);
-    let t187 = mul_add(t183, -t87, t182 * t29);
-    let t188 = mul_add(t181, -t29, t183 * t82);
-    let t189 = mul_add(t182, -t82, t181 * t87);
-    let t190 = t171 + (mul_add(t186, -t87, t185 * t29) + mul_add(t183, -t188, t182 * t189));
-    let t191 = t172 + (mul_add(t184, -t29, t186 * t82) + mul_add(t181, -t189, t183 * t187));
-    let t192 = t173 + (mul_add(t185, -t82, t184 * t87) + mul_add(t182, -t187, t181 * t188));
-    let t193 = t181 + t94;
-    let t194 = t182 + t99;
-    let t195 = t183 + t33;
-    let t196 = t184 + mul_add(t183, -t99, t182 * t33);
-    let t197 = t185 + mul_add(t181, -t33, t183 * t94);
-    let t198 = t186 + mul_add(t182, -t94, t181 * t99);
-    let t199 = mul_add(t195, -t96, t194 * t36);
-    let t200 = mul_add(t193, -t36, t195 * t91);
-    let t201 = mul_add(t194, -t91, t193 * t96);
-    let t202 = t190 + (mul_add(t198, -t96, t197 * t36) + mul_add(t195, -t200, t194 * t201));
-    let t203 = t191 + (mul_add(t196, -t36, t198 * t91) + mul_add(t193, -t201, t195 * t199));
-    let t204 = t192 + (mul_add(t197, -t91, t196 * t96) + mul_add(t194, -t199, t193 * t200));
-    let t205 = t193 + t105;
-    let t206 = t194 + t109;
-    let t207 = t195 + t40;
-    let t208 = t196 + mul_add(t195, -t109, t194 * t40);
-    let t209 = t197 + mul_add(t193, -t40, t195 * t105);
-    let t210 = t198 + mul_add(t194, -t105, t193 * t109);
-    let t211 = mul_add(t121, -t207, t46 * t206);
-    let t212 = mul_add(t46, -t205, t120 * t207);
-    let t213 = mul_add(t120, -t206, t121 * t205);
-    let t214 = t202 + (mul_add(t121, -t210, t46 * t209) + mul_add(t207, -t212, t206 * t213));
-    let t215 = t203 + (mul_add(t46, -t208, t120 * t210) + mul_add(t205, -t213, t207 * t211));
-    let t216 = t204 + (mul_add(t120, -t209, t121 * t208) + mul_add(t206, -t211, t205 * t212));
-    let t217 = t205 + t115;
-    let t218 = t206 + t119;
-    let t219 = t207 + t45;
-    let t220 = t208 + mul_add(t207, -t119, t206 * t45);
-    let t221 = t209 + mul_add(t205, -t45, t207 * t115);
-    let t222 = t210 + mul_add(t206, -t115, t205 * t119);
-    let t223 = t217 + t128;
-    let t224 = t218 + t133;
-    let t225 = t219 + t52;
-    let t226 = t220 + mul_add(t219, -t133, t218 * t52);
-    let t227 = t221 + mul_add(t217, -t52, t219 * t128);
-    let t228 = t222 + mul_add(t218, -t128, t217 * t133);
-    let t229 = mul_add(t225, -t130, t224 * t53);
-    let t230 = mul_add(t223, -t53, t225 * t125);
-    let t231 = mul_add(t224, -t125, t223 * t130);
-    let t232 = t214 + (mul_add(t228, -t130, t227 * t53) + mul_add(t225, -t230, t224 * t231));
-    let t233 = t215 + (mul_add(t226, -t53, t228 * t125) + mul_add(t223, -t231, t225 * t229));
-    let t234 = t216 + (mul_add(t227, -t125, t226 * t130) + mul_add(t224, -t229, t223 * t230));
-    let t235 = t223 + t137;
-    let t236 = t224 + t141;
-    let t237 = t225 + t57;
-    let t238 = t226 + mul_add(t225, -t141, t224 * t57);
-    let t239 = t227 + mul_add(t223, -t57, t225 * t137);
-    let t240 = t228 + mul_add(t224, -t137, t223 * t141);
-    let t241 = mul_add(t151, -t237, t62 * t236);
-    let t242 = mul_add(t62, -t235, t149 * t237);
-    let t243 = mul_add(t149, -t236, t151 * t235);
-    let t244 = mul_add(t237, -t147, t236 * t60);
-    let t245 = mul_add(t235, -t60, t237 * t145);
-    let t246 = mul_add(t236, -t145, t235 * t147);
-    let t247 = mul_add(t153, -t237, t64 * t236);
-    let t248 = mul_add(t64, -t235, t152 * t237);
-    let t249 = mul_add(t152, -t236, t153 * t235);
-    let t250 = mul_add(
+    let t133 = mul_add(-p.arm_panda_finger_joint1_origin_z, t118, t132);
+    let t134 = mul_add(-p.arm_panda_finger_joint2_origin_z, t114, -t130);
+    let t135 = mul_add(-p.arm_panda_finger_joint2_origin_z, t118, -t132);
+    let t136 = pitch_dot * t2;
+    let t137 = pitch_dot * t3;
+    let t138 = mul_add(t137, t1, t136 * t0);
+    let t139 = t0 - t137;
+    let t140 = t1 + t136;
+    let t141 = yaw_dot + t6;
+    let t142 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t136, t1 * t6));
+    let t143 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t137, -t0 * t6));
+    let t144 = mul_add(t65, -t141, t15 * t140);
+    let t145 = mul_add(t15, -t139, t64 * t141);
+    let t146 = mul_add(t64, -t140, t65 * t139);
+    let t147 = mul_add(t65, -t138, t15 * t143) + mul_add(t141, -t145, t140 * t146);
+    let t148 = mul_add(t15, -t142, t64 * t138) + mul_add(t139, -t146, t141 * t144);
+    let t149 = mul_add(t64, -t143, t65 * t142) + mul_add(t140, -t144, t139 * t145);
+    let t150 = mul_add(t141, -t20, t23 * t140);
+    let t151 = mul_add(t23, -t139, t141 * t19);
+    let t152 = mul_add(t140, -t19, t139 * t20);
+    let t153 = t147 + (mul_add(t138, -t20, t23 * t143) + mul_add(t141, -t151, t140 * t152));
+    let t154 = t148 + (mul_add(t23, -t142, t138 * t19) + mul_add(t139, -t152, t141 * t150));
+    let t155 = t149 + (mul_add(t143, -t19, t142 * t20) + mul_add(t140, -t150, t139 * t151));
+    let t156 = arm_panda_joint1_dot * t7;
+    let t157 = t139 + t17;
+    let t158 = t140 + t18;
+    let t159 = t141 + t156;
+    let t160 = t142 + mul_add(t141, -t18, t140 * t156);
+    let t161 = t143 + mul_add(t139, -t156, t141 * t17);
+    let t162 = t138 + mul_add(t140, -t17, t139 * t18);
+    let t163 = t157 + t70;
+    let t164 = t158 + t73;
+    let t165 = t159 + t25;
+    let t166 = t160 + mul_add(t159, -t73, t158 * t25);
+    let t167 = t161 + mul_add(t157, -t25, t159 * t70);
+    let t168 = t162 + mul_add(t158, -t70, t157 * t73);
+    let t169 = mul_add(t165, -t82, t164 * t29);
+    let t170 = mul_add(t163, -t29, t165 * t78);
+    let t171 = mul_add(t164, -t78, t163 * t82);
+    let t172 = t153 + (mul_add(t168, -t82, t167 * t29) + mul_add(t165, -t170, t164 * t171));
+    let t173 = t154 + (mul_add(t166, -t29, t168 * t78) + mul_add(t163, -t171, t165 * t169));
+    let t174 = t155 + (mul_add(t167, -t78, t166 * t82) + mul_add(t164, -t169, t163 * t170));
+    let t175 = t163 - t79;
+    let t176 = t164 - t83;
+    let t177 = t165 - t28;
+    let t178 = t166 + mul_add(t165, t83, -t164 * t28);
+    let t179 = t167 + mul_add(t163, t28, -t165 * t79);
+    let t180 = t168 + mul_add(t164, t79, -t163 * t83);
+    let t181 = mul_add(t177, -t89, t176 * t35);
+    let t182 = mul_add(t175, -t35, t177 * t85);
+    let t183 = mul_add(t176, -t85, t175 * t89);
+    let t184 = t172 + (mul_add(t180, -t89, t179 * t35) + mul_add(t177, -t182, t176 * t183));
+    let t185 = t173 + (mul_add(t178, -t35, t180 * t85) + mul_add(t175, -t183, t177 * t181));
+    let t186 = t174 + (mul_add(t179, -t85, t178 * t89) + mul_add(t176, -t181, t175 * t182));
+    let t187 = t175 - t87;
+    let t188 = t176 - t91;
+    let t189 = t177 - t34;
+    let t190 = t178 + mul_add(t177, t91, -t176 * t34);
+    let t191 = t179 + mul_add(t175, t34, -t177 * t87);
+    let t192 = t180 + mul_add(t176, t87, -t175 * t91);
+    let t193 = mul_add(t109, -t189, t42 * t188);
+    let t194 = mul_add(t42, -t187, t108 * t189);
+    let t195 = mul_add(t108, -t188, t109 * t187);
+    let t196 = t184 + (mul_add(t109, -t192, t42 * t191) + mul_add(t189, -t194, t188 * t195));
+    let t197 = t185 + (mul_add(t42, -t190, t108 * t192) + mul_add(t187, -t195, t189 * t193));
+    let t198 = t186 + (mul_add(t108, -t191, t109 * t190) + mul_add(t188, -t193, t187 * t194));
+    let t199 = t187 + t96;
+    let t200 = t188 + t99;
+    let t201 = t189 + t39;
+    let t202 = t190 + mul_add(t189, -t99, t188 * t39);
+    let t203 = t191 + mul_add(t187, -t39, t189 * t96);
+    let t204 = t192 + mul_add(t188, -t96, t187 * t99);
+    let t205 = t199 - t104;
+    let t206 = t200 - t107;
+    let t207 = t201 - t45;
+    let t208 = t202 + mul_add(t201, t107, -t200 * t45);
+    let t209 = t203 + mul_add(t199, t45, -t201 * t104);
+    let t210 = t204 + mul_add(t200, t104, -t199 * t107);
+    let t211 = mul_add(t207, -t117, t206 * t49);
+    let t212 = mul_add(t205, -t49, t207 * t113);
+    let t213 = mul_add(t206, -t113, t205 * t117);
+    let t214 = t196 + (mul_add(t210, -t117, t209 * t49) + mul_add(t207, -t212, t206 * t213));
+    let t215 = t197 + (mul_add(t208, -t49, t210 * t113) + mul_add(t205, -t213, t207 * t211));
+    let t216 = t198 + (mul_add(t209, -t113, t208 * t117) + mul_add(t206, -t211, t205 * t212));
+    let t217 = t205 - t115;
+    let t218 = t206 - t119;
+    let t219 = t207 - t48;
+    let t220 = t208 + mul_add(t207, t119, -t206 * t48);
+    let t221 = t209 + mul_add(t205, t48, -t207 * t115);
+    let t222 = t210 + mul_add(t206, t115, -t205 * t119);
+    let t223 = mul_add(t133, -t219, t56 * t218);
+    let t224 = mul_add(t56, -t217, t131 * t219);
+    let t225 = mul_add(t131, -t218, t133 * t217);
+    let t226 = mul_add(t219, -t129, t218 * t54);
+    let t227 = mul_add(t217, -t54, t219 * t127);
+    let t228 = mul_add(t218, -t127, t217 * t129);
+    let t229 = mul_add(t135, -t219, t58 * t218);
+    let t230 = mul_add(t58, -t217, t134 * t219);
+    let t231 = mul_add(t134, -t218, t135 * t217);
+    let t232 = mul_add(
         t10,
         p.arm_base_com_z,
-        mul_add(p.arm_base_com_y, t67, p.arm_base_com_x * t66),
+        mul_add(p.arm_base_com_y, t61, p.arm_base_com_x * t60),
     );
-    let t251 = mul_add(
+    let t233 = mul_add(
         t12,
         p.arm_base_com_z,
-        mul_add(p.arm_base_com_y, t69, p.arm_base_com_x * t68),
+        mul_add(p.arm_base_com_y, t63, p.arm_base_com_x * t62),
     );
-    let t252 = mul_add(
+    let t234 = mul_add(
         p.arm_base_com_z,
         t7,
         mul_add(t14, p.arm_base_com_y, t13 * p.arm_base_com_x),
     );
-    let t253 = mul_add(t159, -t251, t158 * t252);
-    let t254 = mul_add(t157, -t252, t159 * t250);
-    let t255 = mul_add(t158, -t250, t157 * t251);
-    let t256 = mul_add(
+    let t235 = mul_add(t141, -t233, t140 * t234);
+    let t236 = mul_add(t139, -t234, t141 * t232);
+    let t237 = mul_add(t140, -t232, t139 * t233);
+    let t238 = mul_add(
         t10,
         p.arm_panda_joint1_com_z,
-        mul_add(p.arm_panda_joint1_com_y, t75, p.arm_panda_joint1_com_x * t74),
+        mul_add(p.arm_panda_joint1_com_y, t69, p.arm_panda_joint1_com_x * t68),
     );
-    let t257 = mul_add(
+    let t239 = mul_add(
         t12,
         p.arm_panda_joint1_com_z,
-        mul_add(p.arm_panda_joint1_com_y, t77, p.arm_panda_joint1_com_x * t76),
+        mul_add(p.arm_panda_joint1_com_y, t72, p.arm_panda_joint1_com_x * t71),
     );
-    let t258 = mul_add(
+    let t240 = mul_add(
         p.arm_panda_joint1_com_z,
         t7,
         mul_add(t22, p.arm_panda_joint1_com_y, t21 * p.arm_panda_joint1_com_x),
     );
-    let t259 = p.arm_panda_joint1_mass * (t78 + t256);
-    let t260 = p.arm_panda_joint1_mass * (t79 + t257);
-    let t261 = p.arm_panda_joint1_mass * (t24 + t258);
-    let t262 = mul_add(t177, -t257, t176 * t258);
-    let t263 = mul_add(t175, -t258, t177 * t256);
-    let t264 = mul_add(t176, -t256, t175 * t257);
-    let t265 = mul_add(
+    let t241 = p.arm_panda_joint1_mass * (t74 + t238);
+    let t242 = p.arm_panda_joint1_mass * (t75 + t239);
+    let t243 = p.arm_panda_joint1_mass * (t24 + t240);
+    let t244 = mul_add(t159, -t239, t158 * t240);
+    let t245 = mul_add(t157, -t240, t159 * t238);
+    let t246 = mul_add(t158, -t238, t157 * t239);
+    let t247 = mul_add(
         p.arm_panda_joint2_com_z,
-        t83,
+        t69,
+        mul_add(p.arm_panda_joint2_com_y, t77, p.arm_panda_joint2_com_x * t76),
+    );
+    let t248 = mul_add(
+        p.arm_panda_joint2_com_z,
+        t72,
         mul_add(p.arm_panda_joint2_com_y, t81, p.arm_panda_joint2_com_x * t80),
     );
-    let t266 = mul_add(
+    let t249 = mul_add(
+        t22,
         p.arm_panda_joint2_com_z,
-        t88,
-        mul_add(p.arm_panda_joint2_com_y, t86, p.arm_panda_joint2_com_x * t85),
+        mul_add(t27, p.arm_panda_joint2_com_y, t26 * p.arm_panda_joint2_com_x),
     );
-    let t267 = mul_add(
+    let t250 = mul_add(t165, -t248, t164 * t249);
+    let t251 = mul_add(t163, -t249, t165 * t247);
+    let t252 = mul_add(t164, -t247, t163 * t248);
+    let t253 = mul_add(
+        p.arm_panda_joint3_com_z,
+        -t77,
+        mul_add(p.arm_panda_joint3_com_y, t86, p.arm_panda_joint3_com_x * t84),
+    );
+    let t254 = mul_add(
+        p.arm_panda_joint3_com_z,
+        -t81,
+        mul_add(p.arm_panda_joint3_com_y, t90, p.arm_panda_joint3_com_x * t88),
+    );
+    let t255 = mul_add(
         t27,
-        p.arm_panda_joint2_com_z,
-        mul_add(t26, p.arm_panda_joint2_com_y, t25 * p.arm_panda_joint2_com_x),
-    );
-    let t268 = mul_add(t183, -t266, t182 * t267);
-    let t269 = mul_add(t181, -t267, t183 * t265);
-    let t270 = mul_add(t182, -t265, t181 * t266);
-    let t271 = mul_add(
-        p.arm_panda_joint3_com_z,
-        t93,
-        mul_add(p.arm_panda_joint3_com_y, t92, p.arm_panda_joint3_com_x * t90),
-    );
-    let t272 = mul_add(
-        p.arm_panda_joint3_com_z,
-        t98,
-        mul_add(p.arm_panda_joint3_com_y, t97, p.arm_panda_joint3_com_x * t95),
-    );
-    let t273 = mul_add(
-        t32,
-        p.arm_panda_joint3_com_z,
+        -p.arm_panda_joint3_com_z,
         mul_add(t31, p.arm_panda_joint3_com_y, t30 * p.arm_panda_joint3_com_x),
     );
-    let t274 = p.arm_panda_joint3_mass * (t100 + t271);
-    let t275 = mul_add(p.arm_panda_joint2_mass, t78 + t265, t274);
-    let t276 = p.arm_panda_joint3_mass * (t101 + t272);
-    let t277 = mul_add(p.arm_panda_joint2_mass, t79 + t266, t276);
-    let t278 = p.arm_panda_joint3_mass * (t34 + t273);
-    let t279 = mul_add(p.arm_panda_joint2_mass, t24 + t267, t278);
-    let t280 = mul_add(t195, -t272, t194 * t273);
-    let t281 = mul_add(t193, -t273, t195 * t271);
-    let t282 = mul_add(t194, -t271, t193 * t272);
-    let t283 = mul_add(
+    let t256 = p.arm_panda_joint3_mass * (t92 + t253);
+    let t257 = mul_add(p.arm_panda_joint2_mass, t74 + t247, t256);
+    let t258 = p.arm_panda_joint3_mass * (t93 + t254);
+    let t259 = mul_add(p.arm_panda_joint2_mass, t75 + t248, t258);
+    let t260 = p.arm_panda_joint3_mass * (t32 + t255);
+    let t261 = mul_add(p.arm_panda_joint2_mass, t24 + t249, t260);
+    let t262 = mul_add(t177, -t254, t176 * t255);
+    let t263 = mul_add(t175, -t255, t177 * t253);
+    let t264 = mul_add(t176, -t253, t175 * t254);
+    let t265 = mul_add(
         p.arm_panda_joint4_com_z,
-        t104,
-        mul_add(p.arm_panda_joint4_com_y, t103, p.arm_panda_joint4_com_x * t102),
+        -t86,
+        mul_add(p.arm_panda_joint4_com_y, t95, p.arm_panda_joint4_com_x * t94),
+    );
+    let t266 = mul_add(
+        p.arm_panda_joint4_com_z,
+        -t90,
+        mul_add(p.arm_panda_joint4_com_y, t98, p.arm_panda_joint4_com_x * t97),
+    );
+    let t267 = mul_add(
+        t31,
+        -p.arm_panda_joint4_com_z,
+        mul_add(t37, p.arm_panda_joint4_com_y, t36 * p.arm_panda_joint4_com_x),
+    );
+    let t268 = mul_add(t189, -t266, t188 * t267);
+    let t269 = mul_add(t187, -t267, t189 * t265);
+    let t270 = mul_add(t188, -t265, t187 * t266);
+    let t271 = mul_add(
+        p.arm_panda_joint5_com_z,
+        t95,
+        mul_add(p.arm_panda_joint5_com_y, t103, p.arm_panda_joint5_com_x * t102),
+    );
+    let t272 = mul_add(
+        p.arm_panda_joint5_com_z,
+        t98,
+        mul_add(p.arm_panda_joint5_com_y, t106, p.arm_panda_joint5_com_x * t105),
+    );
+    let t273 = mul_add(
+        t37,
+        p.arm_panda_joint5_com_z,
+        mul_add(t41, p.arm_panda_joint5_com_y, t40 * p.arm_panda_joint5_com_x),
+    );
+    let t274 = p.arm_panda_joint5_mass * (t110 + t271);
+    let t275 = mul_add(p.arm_panda_joint4_mass, t100 + t265, t274);
+    let t276 = p.arm_panda_joint5_mass * (t111 + t272);
+    let t277 = mul_add(p.arm_panda_joint4_mass, t101 + t266, t276);
+    let t278 = p.arm_panda_joint5_mass * (t43 + t273);
+    let t279 = mul_add(p.arm_panda_joint4_mass, t38 + t267, t278);
+    let t280 = mul_add(t201, -t272, t200 * t273);
+    let t281 = mul_add(t199, -t273, t201 * t271);
+    let t282 = mul_add(t200, -t271, t199 * t272);
+    let t283 = mul_add(
+        p.arm_panda_joint6_com_z,
+        -t103,
+        mul_add(p.arm_panda_joint6_com_y, t114, p.arm_panda_joint6_com_x * t112),
     );
     let t284 = mul_add(
-        p.arm_panda_joint4_com_z,
-        t108,
-        mul_add(p.arm_panda_joint4_com_y, t107, p.arm_panda_joint4_com_x * t106),
+        p.arm_panda_joint6_com_z,
+        -t106,
+        mul_add(p.arm_panda_joint6_com_y, t118, p.arm_panda_joint6_com_x * t116),
     );
     let t285 = mul_add(
-        t39,
-        p.arm_panda_joint4_com_z,
-        mul_add(t38, p.arm_panda_joint4_com_y, t37 * p.arm_panda_joint4_com_x),
+        t41,
+        -p.arm_panda_joint6_com_z,
+        mul_add(t47, p.arm_panda_joint6_com_y, t46 * p.arm_panda_joint6_com_x),
     );
     let t286 = mul_add(t207, -t284, t206 * t285);
     let t287 = mul_add(t205, -t285, t207 * t283);
     let t288 = mul_add(t206, -t283, t205 * t284);
     let t289 = mul_add(
-        p.arm_panda_joint5_com_z,
-        t114,
-        mul_add(p.arm_panda_joint5_com_y, t113, p.arm_panda_joint5_com_x * t112),
+        p.arm_panda_joint7_com_z,
+        -t114,
+        mul_add(p.arm_panda_joint7_com_y, t121, p.arm_panda_joint7_com_x * t120),
     );
     let t290 = mul_add(
-        p.arm_panda_joint5_com_z,
-        t118,
-        mul_add(p.arm_panda_joint5_com_y, t117, p.arm_panda_joint5_com_x * t116),
+        p.arm_panda_joint7_com_z,
+        -t118,
+        mul_add(p.arm_panda_joint7_com_y, t123, p.arm_panda_joint7_com_x * t122),
     );
     let t291 = mul_add(
-        t44,
-        p.arm_panda_joint5_com_z,
-        mul_add(t43, p.arm_panda_joint5_com_y, t42 * p.arm_panda_joint5_com_x),
+        t47,
+        -p.arm_panda_joint7_com_z,
+        mul_add(t51, p.arm_panda_joint7_com_y, t50 * p.arm_panda_joint7_com_x),
     );
-    let t292 = p.arm_panda_joint5_mass * (t122 + t289);
-    let t293 = mul_add(p.arm_panda_joint4_mass, t110 + t283, t292);
-    let t294 = p.arm_panda_joint5_mass * (t123 + t290);
-    let t295 = mul_add(p.arm_panda_joint4_mass, t111 + t284, t294);
-    let t296 = p.arm_panda_joint5_mass * (t47 + t291);
-    let t297 = mul_add(p.arm_panda_joint4_mass, t41 + t285, t296);
-    let t298 = mul_add(t219, -t290, t218 * t291);
-    let t299 = mul_add(t217, -t291, t219 * t289);
-    let t300 = mul_add(t218, -t289, t217 * t290);
-    let t301 = mul_add(
-        p.arm_panda_joint6_com_z,
-        t127,
-        mul_add(p.arm_panda_joint6_com_y, t126, p.arm_panda_joint6_com_x * t124),
-    );
-    let t302 = mul_add(
-        p.arm_panda_joint6_com_z,
-        t132,
-        mul_add(p.arm_panda_joint6_com_y, t131, p.arm_panda_joint6_com_x * t129),
-    );
-    let t303 = mul_add(
-        t51,
-        p.arm_panda_joint6_com_z,
-        mul_add(t50, p.arm_panda_joint6_com_y, t49 * p.arm_panda_joint6_com_x),
-    );
-    let t304 = mul_add(t225, -t302, t224 * t303);
-    let t305 = mul_add(t223, -t303, t225 * t301);
-    let t306 = mul_add(t224, -t301, t223 * t302);
-    let t307 = mul_add(
-        p.arm_panda_joint7_com_z,
-        t136,
-        mul_add(p.arm_panda_joint7_com_y, t135, p.arm_panda_joint7_com_x * t134),
-    );
-    let t308 = mul_add(
-        p.arm_panda_joint7_com_z,
-        t140,
-        mul_add(p.arm_panda_joint7_com_y, t139, p.arm_panda_joint7_com_x * t138),
-    );
-    let t309 = mul_add(
-        t56,
-        p.arm_panda_joint7_com_z,
-        mul_add(t55, p.arm_panda_joint7_com_y, t54 * p.arm_panda_joint7_com_x),
-    );
-    let t310 = mul_add(t237, -t308, t236 * t309);
-    let t311 = mul_add(t235, -t309, t237 * t307);
-    let t312 = mul_add(t236, -t307, t235 * t308);
-    let t313 = mul_add(
+    let t292 = mul_add(t219, -t290, t218 * t291);
+    let t293 = mul_add(t217, -t291, t219 * t289);
+    let t294 = mul_add(t218, -t289, t217 * t290);
+    let t295 = mul_add(
         p.arm_panda_finger_joint1_mass,
-        t142 + t149,
-        p.arm_panda_joint7_mass * (t142 + t307),
+        t124 + t131,
+        p.arm_panda_joint7_mass * (t124 + t289),
     );
-    let t314 = mul_add(
+    let t296 = mul_add(
         p.arm_panda_finger_joint1_mass,
-        t143 + t151,
-        p.arm_panda_joint7_mass * (t143 + t308),
+        t125 + t133,
+        p.arm_panda_joint7_mass * (t125 + t290),
     );
-    let t315 = mul_add(
-        t58 + t62,
+    let t297 = mul_add(
+        t52 + t56,
         p.arm_panda_finger_joint1_mass,
-        p.arm_panda_joint7_mass * (t58 + t309),
+        p.arm_panda_joint7_mass * (t52 + t291),
     );
-    let t316 = p.arm_panda_finger_joint2_mass * (t142 + t152);
-    let t317 = mul_add(p.arm_panda_joint6_mass, t122 + t301, t316);
-    let t318 = p.arm_panda_finger_joint2_mass * (t143 + t153);
-    let t319 = mul_add(p.arm_panda_joint6_mass, t123 + t302, t318);
-    let t320 = (t58 + t64) * p.arm_panda_finger_joint2_mass;
-    let t321 = mul_add(p.arm_panda_joint6_mass, t47 + t303, t320);
-    let t322 = p.platform_mass + p.arm_base_mass + p.arm_panda_joint1_mass + t63 + t65 + t48 + t35;
-    com_jacobian[0][13] = p.arm_panda_finger_joint1_mass * t144 / t322
-        - p.arm_panda_finger_joint2_mass * t144 / t322;
-    com_jacobian[1][13] = p.arm_panda_finger_joint1_mass * t146 / t322
-        - p.arm_panda_finger_joint2_mass * t146 / t322;
-    com_jacobian[2][13] = t59 * p.arm_panda_finger_joint1_mass / t322
-        - t59 * p.arm_panda_finger_joint2_mass / t322;
+    let t298 = p.arm_panda_finger_joint2_mass * (t124 + t134);
+    let t299 = mul_add(p.arm_panda_joint6_mass, t110 + t283, t298);
+    let t300 = p.arm_panda_finger_joint2_mass * (t125 + t135);
+    let t301 = mul_add(p.arm_panda_joint6_mass, t111 + t284, t300);
+    let t302 = (t52 + t58) * p.arm_panda_finger_joint2_mass;
+    let t303 = mul_add(p.arm_panda_joint6_mass, t43 + t285, t302);
+    let t304 = p.platform_mass + p.arm_base_mass + p.arm_panda_joint1_mass + t57 + t59 + t44 + t33;
+    com_jacobian[0][13] = p.arm_panda_finger_joint1_mass * t126 / t304
+        - p.arm_panda_finger_joint2_mass * t126 / t304;
+    com_jacobian[1][13] = p.arm_panda_finger_joint1_mass * t128 / t304
+        - p.arm_panda_finger_joint2_mass * t128 / t304;
+    com_jacobian[2][13] = t53 * p.arm_panda_finger_joint1_mass / t304
+        - t53 * p.arm_panda_finger_joint2_mass / t304;
     com_bias[0] = (mul_add(
             p.arm_panda_joint3_mass,
-            t190 + (mul_add(t198, -t272, t197 * t273) + mul_add(t195, -t281, t194 * t282)),
+            t172 + (mul_add(t180, -t254, t179 * t255) + mul_add(t177, -t263, t176 * t264)),
             mul_add(
                 p.arm_panda_joint2_mass,
-                t171 + (mul_add(t186, -t266, t185 * t267) + mul_add(t183, -t269, t182 * t270)),
+                t153 + (mul_add(t168, -t248, t167 * t249) + mul_add(t165, -t251, t164 * t252)),
                 mul_add(
                     p.arm_panda_joint1_mass,
-                    t171 + (mul_add(t180, -t257, t179 * t258) + mul_add(t177, -t263, t176 * t264)),
-                    p.arm_base_mass * (t165
-                            + (mul_add(t156, -t251, t161 * t252)
-                                    + mul_add(t159, -t254, t158 * t255))),
+                    t153 + (mul_add(t162, -t239, t161 * t240) + mul_add(t159, -t245, t158 * t246)),
+                    p.arm_base_mass * (t147
+                            + (mul_add(t138, -t233, t143 * t234)
+                                    + mul_add(t141, -t236, t140 * t237))),
                 ),
             ),
         )
             + mul_add(
                 p.arm_panda_joint7_mass,
-                t232 + (mul_add(t240, -t308, t239 * t309) + mul_add(t237, -t311, t236 * t312)),
+                t214 + (mul_add(t222, -t290, t221 * t291) + mul_add(t219, -t293, t218 * t294)),
                 mul_add(
                     p.arm_panda_joint6_mass,
-                    t214 + (mul_add(t228, -t302, t227 * t303) + mul_add(t225, -t305, t224 * t306)),
+                    t196 + (mul_add(t210, -t284, t209 * t285) + mul_add(t207, -t287, t206 * t288)),
                     mul_add(
                         p.arm_panda_joint5_mass,
-                        t214
-                            + (mul_add(t222, -t290, t221 * t291)
-                                    + mul_add(t219, -t299, t218 * t300)),
-                        p.arm_panda_joint4_mass * (t202
-                                + (mul_add(t210, -t284, t209 * t285)
-                                        + mul_add(t207, -t287, t206 * t288))),
+                        t196
+                            + (mul_add(t204, -t272, t203 * t273)
+                                    + mul_add(t201, -t281, t200 * t282)),
+                        p.arm_panda_joint4_mass * (t184
+                                + (mul_add(t192, -t266, t191 * t267)
+                                        + mul_add(t189, -t269, t188 * t270))),
                     ),
                 ),
             )
@@ -3465,44 +2232,44 @@ pub fn center_of_mass(
                 p.arm_panda_finger_joint2_mass,
                 mul_add(
                     2.0,
-                    -t244,
-                    t232 + (mul_add(t153, -t240, t64 * t239) + mul_add(t237, -t248, t236 * t249)),
+                    -t226,
+                    t214 + (mul_add(t135, -t222, t58 * t221) + mul_add(t219, -t230, t218 * t231)),
                 ),
                 p.arm_panda_finger_joint1_mass * mul_add(
                     2.0,
-                    t244,
-                    t232 + (mul_add(t151, -t240, t62 * t239) + mul_add(t237, -t242, t236 * t243)),
+                    t226,
+                    t214 + (mul_add(t133, -t222, t56 * t221) + mul_add(t219, -t224, t218 * t225)),
                 ),
-            )) / t322;
+            )) / t304;
     com_bias[1] = (mul_add(
             p.arm_panda_joint3_mass,
-            t191 + (mul_add(t196, -t273, t198 * t271) + mul_add(t193, -t282, t195 * t280)),
+            t173 + (mul_add(t178, -t255, t180 * t253) + mul_add(t175, -t264, t177 * t262)),
             mul_add(
                 p.arm_panda_joint2_mass,
-                t172 + (mul_add(t184, -t267, t186 * t265) + mul_add(t181, -t270, t183 * t268)),
+                t154 + (mul_add(t166, -t249, t168 * t247) + mul_add(t163, -t252, t165 * t250)),
                 mul_add(
                     p.arm_panda_joint1_mass,
-                    t172 + (mul_add(t178, -t258, t180 * t256) + mul_add(t175, -t264, t177 * t262)),
-                    p.arm_base_mass * (t166
-                            + (mul_add(t160, -t252, t156 * t250)
-                                    + mul_add(t157, -t255, t159 * t253))),
+                    t154 + (mul_add(t160, -t240, t162 * t238) + mul_add(t157, -t246, t159 * t244)),
+                    p.arm_base_mass * (t148
+                            + (mul_add(t142, -t234, t138 * t232)
+                                    + mul_add(t139, -t237, t141 * t235))),
                 ),
             ),
         )
             + mul_add(
                 p.arm_panda_joint7_mass,
-                t233 + (mul_add(t238, -t309, t240 * t307) + mul_add(t235, -t312, t237 * t310)),
+                t215 + (mul_add(t220, -t291, t222 * t289) + mul_add(t217, -t294, t219 * t292)),
                 mul_add(
                     p.arm_panda_joint6_mass,
-                    t215 + (mul_add(t226, -t303, t228 * t301) + mul_add(t223, -t306, t225 * t304)),
+                    t197 + (mul_add(t208, -t285, t210 * t283) + mul_add(t205, -t288, t207 * t286)),
                     mul_add(
                         p.arm_panda_joint5_mass,
-                        t215
-                            + (mul_add(t220, -t291, t222 * t289)
-                                    + mul_add(t217, -t300, t219 * t298)),
-                        p.arm_panda_joint4_mass * (t203
-                                + (mul_add(t208, -t285, t210 * t283)
-                                        + mul_add(t205, -t288, t207 * t286))),
+                        t197
+                            + (mul_add(t202, -t273, t204 * t271)
+                                    + mul_add(t199, -t282, t201 * t280)),
+                        p.arm_panda_joint4_mass * (t185
+                                + (mul_add(t190, -t267, t192 * t265)
+                                        + mul_add(t187, -t270, t189 * t268))),
                     ),
                 ),
             )
@@ -3510,44 +2277,44 @@ pub fn center_of_mass(
                 p.arm_panda_finger_joint2_mass,
                 mul_add(
                     2.0,
-                    -t245,
-                    t233 + (mul_add(t64, -t238, t152 * t240) + mul_add(t235, -t249, t237 * t247)),
+                    -t227,
+                    t215 + (mul_add(t58, -t220, t134 * t222) + mul_add(t217, -t231, t219 * t229)),
                 ),
                 p.arm_panda_finger_joint1_mass * mul_add(
                     2.0,
-                    t245,
-                    t233 + (mul_add(t62, -t238, t149 * t240) + mul_add(t235, -t243, t237 * t241)),
+                    t227,
+                    t215 + (mul_add(t56, -t220, t131 * t222) + mul_add(t217, -t225, t219 * t223)),
                 ),
-            )) / t322;
+            )) / t304;
     com_bias[2] = (mul_add(
             p.arm_panda_joint3_mass,
-            t192 + (mul_add(t197, -t271, t196 * t272) + mul_add(t194, -t280, t193 * t281)),
+            t174 + (mul_add(t179, -t253, t178 * t254) + mul_add(t176, -t262, t175 * t263)),
             mul_add(
                 p.arm_panda_joint2_mass,
-                t173 + (mul_add(t185, -t265, t184 * t266) + mul_add(t182, -t268, t181 * t269)),
+                t155 + (mul_add(t167, -t247, t166 * t248) + mul_add(t164, -t250, t163 * t251)),
                 mul_add(
                     p.arm_panda_joint1_mass,
-                    t173 + (mul_add(t179, -t256, t178 * t257) + mul_add(t176, -t262, t175 * t263)),
-                    p.arm_base_mass * (t167
-                            + (mul_add(t161, -t250, t160 * t251)
-                                    + mul_add(t158, -t253, t157 * t254))),
+                    t155 + (mul_add(t161, -t238, t160 * t239) + mul_add(t158, -t244, t157 * t245)),
+                    p.arm_base_mass * (t149
+                            + (mul_add(t143, -t232, t142 * t233)
+                                    + mul_add(t140, -t235, t139 * t236))),
                 ),
             ),
         )
             + mul_add(
                 p.arm_panda_joint7_mass,
-                t234 + (mul_add(t239, -t307, t238 * t308) + mul_add(t236, -t310, t235 * t311)),
+                t216 + (mul_add(t221, -t289, t220 * t290) + mul_add(t218, -t292, t217 * t293)),
                 mul_add(
                     p.arm_panda_joint6_mass,
-                    t216 + (mul_add(t227, -t301, t226 * t302) + mul_add(t224, -t304, t223 * t305)),
+                    t198 + (mul_add(t209, -t283, t208 * t284) + mul_add(t206, -t286, t205 * t287)),
                     mul_add(
                         p.arm_panda_joint5_mass,
-                        t216
-                            + (mul_add(t221, -t289, t220 * t290)
-                                    + mul_add(t218, -t298, t217 * t299)),
-                        p.arm_panda_joint4_mass * (t204
-                                + (mul_add(t209, -t283, t208 * t284)
-                                        + mul_add(t206, -t286, t205 * t287))),
+                        t198
+                            + (mul_add(t203, -t271, t202 * t272)
+                                    + mul_add(t200, -t280, t199 * t281)),
+                        p.arm_panda_joint4_mass * (t186
+                                + (mul_add(t191, -t265, t190 * t266)
+                                        + mul_add(t188, -t268, t187 * t269))),
                     ),
                 ),
             )
@@ -3555,84 +2322,84 @@ pub fn center_of_mass(
                 p.arm_panda_finger_joint2_mass,
                 mul_add(
                     2.0,
-                    -t246,
-                    t234 + (mul_add(t152, -t239, t153 * t238) + mul_add(t236, -t247, t235 * t248)),
+                    -t228,
+                    t216 + (mul_add(t134, -t221, t135 * t220) + mul_add(t218, -t229, t217 * t230)),
                 ),
                 p.arm_panda_finger_joint1_mass * mul_add(
                     2.0,
-                    t246,
-                    t234 + (mul_add(t149, -t239, t151 * t238) + mul_add(t236, -t241, t235 * t242)),
+                    t228,
+                    t216 + (mul_add(t131, -t221, t133 * t220) + mul_add(t218, -t223, t217 * t224)),
                 ),
-            )) / t322;
-    let t323 = mul_add(p.arm_base_mass, t72 + t250, mul_add(x, p.platform_mass, t259)) + t313
-        + (t317 + t293 + t275);
-    com[0] = t323 / t322;
-    let t324 = mul_add(p.arm_base_mass, t73 + t251, mul_add(y, p.platform_mass, t260)) + t314
-        + (t319 + t295 + t277);
-    com[1] = t324 / t322;
-    let t325 = mul_add(p.arm_base_mass, t16 + t252, mul_add(z, p.platform_mass, t261)) + t315
-        + (t321 + t297 + t279);
-    com[2] = t325 / t322;
-    let t326 = mul_add(x, -t322, t323);
-    com_jacobian[1][3] = t326 / t322;
-    let t327 = mul_add(y, -t322, t324);
-    com_jacobian[0][3] = -t327 / t322;
-    com_jacobian[2][4] = mul_add(s_yaw, -t326, c_yaw * t327) / t322;
-    com_jacobian[2][5] = mul_add(t327, -t3, -t326 * t2) / t322;
-    let t328 = mul_add(z, -t322, t325);
-    com_jacobian[0][4] = s_yaw * t328 / t322;
-    com_jacobian[0][5] = mul_add(s_roll, -t327, t328 * t2) / t322;
-    com_jacobian[1][4] = -c_yaw * t328 / t322;
-    com_jacobian[1][5] = mul_add(t328, t3, s_roll * t326) / t322;
-    let t329 = p.arm_panda_joint1_mass + t63 + t65 + t48 + t35;
-    let t330 = mul_add(t78, -t329, t259 + t313 + t317 + t293 + t275);
-    let t331 = mul_add(t79, -t329, t260 + t314 + t319 + t295 + t277);
-    com_jacobian[2][6] = mul_add(t12, -t330, t10 * t331) / t322;
-    let t332 = mul_add(t24, -t329, t261 + t315 + t321 + t297 + t279);
-    com_jacobian[0][6] = mul_add(t331, -t7, t12 * t332) / t322;
-    com_jacobian[1][6] = mul_add(t10, -t332, t330 * t7) / t322;
-    let t333 = t63 + t65 + t48 + t35;
-    let t334 = mul_add(t78, -t333, t313 + t317 + t293 + t275);
-    let t335 = mul_add(t79, -t333, t314 + t319 + t295 + t277);
-    com_jacobian[2][7] = mul_add(t88, -t334, t83 * t335) / t322;
-    let t336 = mul_add(t24, -t333, t315 + t321 + t297 + t279);
-    com_jacobian[0][7] = mul_add(t27, -t335, t88 * t336) / t322;
-    com_jacobian[1][7] = mul_add(t83, -t336, t27 * t334) / t322;
-    let t337 = p.arm_panda_joint3_mass + t63 + t65 + t48;
-    let t338 = mul_add(t100, -t337, t274 + t313 + t317 + t293);
-    let t339 = mul_add(t101, -t337, t276 + t314 + t319 + t295);
-    com_jacobian[2][8] = mul_add(t98, -t338, t93 * t339) / t322;
-    let t340 = mul_add(t34, -t337, t278 + t315 + t321 + t297);
-    com_jacobian[0][8] = mul_add(t32, -t339, t98 * t340) / t322;
-    com_jacobian[1][8] = mul_add(t93, -t340, t32 * t338) / t322;
-    let t341 = t63 + t65 + t48;
-    let t342 = mul_add(t110, -t341, t313 + t317 + t293);
-    let t343 = mul_add(t111, -t341, t314 + t319 + t295);
-    com_jacobian[2][9] = mul_add(t108, -t342, t104 * t343) / t322;
-    let t344 = mul_add(t41, -t341, t315 + t321 + t297);
-    com_jacobian[0][9] = mul_add(t39, -t343, t108 * t344) / t322;
-    com_jacobian[1][9] = mul_add(t104, -t344, t39 * t342) / t322;
-    let t345 = p.arm_panda_joint5_mass + t63 + t65;
-    let t346 = mul_add(t122, -t345, t292 + t313 + t317);
-    let t347 = mul_add(t123, -t345, t294 + t314 + t319);
-    com_jacobian[2][10] = mul_add(t118, -t346, t114 * t347) / t322;
-    let t348 = mul_add(t47, -t345, t296 + t315 + t321);
-    com_jacobian[0][10] = mul_add(t44, -t347, t118 * t348) / t322;
-    com_jacobian[1][10] = mul_add(t114, -t348, t44 * t346) / t322;
-    let t349 = t63 + t65;
-    let t350 = mul_add(t122, -t349, t313 + t317);
-    let t351 = mul_add(t123, -t349, t314 + t319);
-    com_jacobian[2][11] = mul_add(t132, -t350, t127 * t351) / t322;
-    let t352 = mul_add(t47, -t349, t315 + t321);
-    com_jacobian[0][11] = mul_add(t51, -t351, t132 * t352) / t322;
-    com_jacobian[1][11] = mul_add(t127, -t352, t51 * t350) / t322;
-    let t353 = p.arm_panda_finger_joint2_mass + t63;
-    let t354 = mul_add(t142, -t353, t316 + t313);
-    let t355 = mul_add(t143, -t353, t318 + t314);
-    com_jacobian[2][12] = mul_add(t140, -t354, t136 * t355) / t322;
-    let t356 = mul_add(t58, -t353, t320 + t315);
-    com_jacobian[0][12] = mul_add(t56, -t355, t140 * t356) / t322;
-    com_jacobian[1][12] = mul_add(t136, -t356, t56 * t354) / t322;
+            )) / t304;
+    let t305 = mul_add(p.arm_base_mass, t66 + t232, mul_add(x, p.platform_mass, t241)) + t295
+        + (t299 + t275 + t257);
+    com[0] = t305 / t304;
+    let t306 = mul_add(p.arm_base_mass, t67 + t233, mul_add(y, p.platform_mass, t242)) + t296
+        + (t301 + t277 + t259);
+    com[1] = t306 / t304;
+    let t307 = mul_add(p.arm_base_mass, t16 + t234, mul_add(z, p.platform_mass, t243)) + t297
+        + (t303 + t279 + t261);
+    com[2] = t307 / t304;
+    let t308 = mul_add(x, -t304, t305);
+    com_jacobian[1][3] = t308 / t304;
+    let t309 = mul_add(y, -t304, t306);
+    com_jacobian[0][3] = -t309 / t304;
+    com_jacobian[2][4] = mul_add(s_yaw, -t308, c_yaw * t309) / t304;
+    com_jacobian[2][5] = mul_add(t309, -t3, -t308 * t2) / t304;
+    let t310 = mul_add(z, -t304, t307);
+    com_jacobian[0][4] = s_yaw * t310 / t304;
+    com_jacobian[0][5] = mul_add(s_roll, -t309, t310 * t2) / t304;
+    com_jacobian[1][4] = -c_yaw * t310 / t304;
+    com_jacobian[1][5] = mul_add(t310, t3, s_roll * t308) / t304;
+    let t311 = p.arm_panda_joint1_mass + t57 + t59 + t44 + t33;
+    let t312 = mul_add(t74, -t311, t241 + t295 + t299 + t275 + t257);
+    let t313 = mul_add(t75, -t311, t242 + t296 + t301 + t277 + t259);
+    com_jacobian[2][6] = mul_add(t12, -t312, t10 * t313) / t304;
+    let t314 = mul_add(t24, -t311, t243 + t297 + t303 + t279 + t261);
+    com_jacobian[0][6] = mul_add(t313, -t7, t12 * t314) / t304;
+    com_jacobian[1][6] = mul_add(t10, -t314, t312 * t7) / t304;
+    let t315 = t57 + t59 + t44 + t33;
+    let t316 = mul_add(t74, -t315, t295 + t299 + t275 + t257);
+    let t317 = mul_add(t75, -t315, t296 + t301 + t277 + t259);
+    com_jacobian[2][7] = mul_add(t72, -t316, t69 * t317) / t304;
+    let t318 = mul_add(t24, -t315, t297 + t303 + t279 + t261);
+    com_jacobian[0][7] = mul_add(t22, -t317, t72 * t318) / t304;
+    com_jacobian[1][7] = mul_add(t69, -t318, t22 * t316) / t304;
+    let t319 = p.arm_panda_joint3_mass + t57 + t59 + t44;
+    let t320 = mul_add(t92, -t319, t256 + t295 + t299 + t275);
+    let t321 = mul_add(t93, -t319, t258 + t296 + t301 + t277);
+    com_jacobian[2][8] = mul_add(t81, t320, -t77 * t321) / t304;
+    let t322 = mul_add(t32, -t319, t260 + t297 + t303 + t279);
+    com_jacobian[0][8] = mul_add(t27, t321, -t81 * t322) / t304;
+    com_jacobian[1][8] = mul_add(t77, t322, -t27 * t320) / t304;
+    let t323 = t57 + t59 + t44;
+    let t324 = mul_add(t100, -t323, t295 + t299 + t275);
+    let t325 = mul_add(t101, -t323, t296 + t301 + t277);
+    com_jacobian[2][9] = mul_add(t90, t324, -t86 * t325) / t304;
+    let t326 = mul_add(t38, -t323, t297 + t303 + t279);
+    com_jacobian[0][9] = mul_add(t31, t325, -t90 * t326) / t304;
+    com_jacobian[1][9] = mul_add(t86, t326, -t31 * t324) / t304;
+    let t327 = p.arm_panda_joint5_mass + t57 + t59;
+    let t328 = mul_add(t110, -t327, t274 + t295 + t299);
+    let t329 = mul_add(t111, -t327, t276 + t296 + t301);
+    com_jacobian[2][10] = mul_add(t98, -t328, t95 * t329) / t304;
+    let t330 = mul_add(t43, -t327, t278 + t297 + t303);
+    com_jacobian[0][10] = mul_add(t37, -t329, t98 * t330) / t304;
+    com_jacobian[1][10] = mul_add(t95, -t330, t37 * t328) / t304;
+    let t331 = t57 + t59;
+    let t332 = mul_add(t110, -t331, t295 + t299);
+    let t333 = mul_add(t111, -t331, t296 + t301);
+    com_jacobian[2][11] = mul_add(t106, t332, -t103 * t333) / t304;
+    let t334 = mul_add(t43, -t331, t297 + t303);
+    com_jacobian[0][11] = mul_add(t41, t333, -t106 * t334) / t304;
+    com_jacobian[1][11] = mul_add(t103, t334, -t41 * t332) / t304;
+    let t335 = p.arm_panda_finger_joint2_mass + t57;
+    let t336 = mul_add(t124, -t335, t298 + t295);
+    let t337 = mul_add(t125, -t335, t300 + t296);
+    com_jacobian[2][12] = mul_add(t118, t336, -t114 * t337) / t304;
+    let t338 = mul_add(t52, -t335, t302 + t297);
+    com_jacobian[0][12] = mul_add(t47, t337, -t118 * t338) / t304;
+    com_jacobian[1][12] = mul_add(t114, t338, -t47 * t336) / t304;
 }
 
 /// Angular momentum of the whole system about its centre of mass, inertial axes: `L_G = momentum_jacobian qd` (`A_G`, 3 x N, the angular rows of Pinocchio's centroidal momentum matrix) and `momentum_bias = Ȧ_G qd`, so that `L̇_G = A_G qdd + Ȧ_G qd`: with the centre of mass's acceleration, the net wrench on the system that the stability measures weigh.
@@ -3714,153 +2481,83 @@ pub fn centroidal_angular_momentum(
     let t29 = p.arm_panda_joint1_mass * p.arm_panda_joint1_com_x;
     let t30 = p.arm_panda_joint1_mass * p.arm_panda_joint1_com_y;
     let t31 = p.arm_panda_joint1_mass * p.arm_panda_joint1_com_z;
+    let t32 = t26 * arm_panda_joint2_dot;
     let (s_arm_panda_joint2, c_arm_panda_joint2) = sincos(arm_panda_joint2);
-    let t32 = mul_add(
-        s_arm_panda_joint2,
-        -t7,
-        mul_add(
-            0.00000000000000006123233995736766 * t26,
-            s_arm_panda_joint2,
-            t25 * c_arm_panda_joint2,
-        ),
-    );
-    let t33 = mul_add(
-        c_arm_panda_joint2,
-        -t7,
-        mul_add(
-            0.00000000000000006123233995736766 * t26,
-            c_arm_panda_joint2,
-            -t25 * s_arm_panda_joint2,
-        ),
-    );
-    let t34 = mul_add(0.00000000000000006123233995736766, t7, t26);
-    let t35 = arm_panda_joint2_dot * t34;
-    let t36 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_x;
-    let t37 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_y;
-    let t38 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_z;
-    let t39 = t33 * p.arm_panda_joint3_origin_y;
+    let t33 = mul_add(s_arm_panda_joint2, -t7, t25 * c_arm_panda_joint2);
+    let t34 = mul_add(c_arm_panda_joint2, -t7, -t25 * s_arm_panda_joint2);
+    let t35 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_x;
+    let t36 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_y;
+    let t37 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_z;
+    let t38 = t34 * arm_panda_joint3_dot;
+    let t39 = t34 * p.arm_panda_joint3_origin_y;
     let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
-    let t40 = mul_add(
-        0.00000000000000006123233995736766 * t33,
-        s_arm_panda_joint3,
-        mul_add(t34, s_arm_panda_joint3, t32 * c_arm_panda_joint3),
-    );
-    let t41 = mul_add(
-        0.00000000000000006123233995736766 * t33,
-        c_arm_panda_joint3,
-        mul_add(t32, -s_arm_panda_joint3, t34 * c_arm_panda_joint3),
-    );
-    let t42 = mul_add(0.00000000000000006123233995736766, t34, -t33);
-    let t43 = arm_panda_joint3_dot * t42;
-    let t44 = t28 + t39;
-    let t45 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_x;
-    let t46 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_y;
-    let t47 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_z;
-    let t48 = t40 * p.arm_panda_joint4_origin_x;
+    let t40 = mul_add(t26, s_arm_panda_joint3, t33 * c_arm_panda_joint3);
+    let t41 = mul_add(t33, -s_arm_panda_joint3, t26 * c_arm_panda_joint3);
+    let t42 = t28 + t39;
+    let t43 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_x;
+    let t44 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_y;
+    let t45 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_z;
+    let t46 = t41 * arm_panda_joint4_dot;
+    let t47 = t40 * p.arm_panda_joint4_origin_x;
     let (s_arm_panda_joint4, c_arm_panda_joint4) = sincos(arm_panda_joint4);
-    let t49 = mul_add(
-        0.00000000000000006123233995736766 * t41,
-        s_arm_panda_joint4,
-        mul_add(t42, s_arm_panda_joint4, t40 * c_arm_panda_joint4),
-    );
-    let t50 = mul_add(
-        0.00000000000000006123233995736766 * t41,
-        c_arm_panda_joint4,
-        mul_add(t40, -s_arm_panda_joint4, t42 * c_arm_panda_joint4),
-    );
-    let t51 = mul_add(0.00000000000000006123233995736766, t42, -t41);
-    let t52 = arm_panda_joint4_dot * t51;
-    let t53 = t44 + t48;
-    let t54 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_x;
-    let t55 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_y;
-    let t56 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_z;
-    let t57 = p.arm_panda_joint5_origin_y * p.arm_panda_joint5_origin_y;
+    let t48 = mul_add(t34, -s_arm_panda_joint4, t40 * c_arm_panda_joint4);
+    let t49 = mul_add(t34, -c_arm_panda_joint4, -t40 * s_arm_panda_joint4);
+    let t50 = t42 + t47;
+    let t51 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_x;
+    let t52 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_y;
+    let t53 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_z;
+    let t54 = t49 * arm_panda_joint5_dot;
+    let t55 = p.arm_panda_joint5_origin_y * p.arm_panda_joint5_origin_y;
     let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
-    let t58 = mul_add(
-        t51,
-        -s_arm_panda_joint5,
-        mul_add(
-            0.00000000000000006123233995736766 * t50,
-            s_arm_panda_joint5,
-            t49 * c_arm_panda_joint5,
-        ),
-    );
-    let t59 = mul_add(
-        t51,
-        -c_arm_panda_joint5,
-        mul_add(
-            0.00000000000000006123233995736766 * t50,
-            c_arm_panda_joint5,
-            -t49 * s_arm_panda_joint5,
-        ),
-    );
-    let t60 = mul_add(0.00000000000000006123233995736766, t51, t50);
-    let t61 = arm_panda_joint5_dot * t60;
-    let t62 = mul_add(t50, p.arm_panda_joint5_origin_y, t49 * p.arm_panda_joint5_origin_x);
-    let t63 = t53 + t62;
-    let t64 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_x;
-    let t65 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_y;
-    let t66 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_z;
+    let t56 = mul_add(t41, s_arm_panda_joint5, t48 * c_arm_panda_joint5);
+    let t57 = mul_add(t48, -s_arm_panda_joint5, t41 * c_arm_panda_joint5);
+    let t58 = mul_add(t49, p.arm_panda_joint5_origin_y, t48 * p.arm_panda_joint5_origin_x);
+    let t59 = t50 + t58;
+    let t60 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_x;
+    let t61 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_y;
+    let t62 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_z;
+    let t63 = t57 * arm_panda_joint6_dot;
     let (s_arm_panda_joint6, c_arm_panda_joint6) = sincos(arm_panda_joint6);
-    let t67 = mul_add(
-        0.00000000000000006123233995736766 * t59,
-        s_arm_panda_joint6,
-        mul_add(t60, s_arm_panda_joint6, t58 * c_arm_panda_joint6),
-    );
-    let t68 = mul_add(
-        0.00000000000000006123233995736766 * t59,
-        c_arm_panda_joint6,
-        mul_add(t58, -s_arm_panda_joint6, t60 * c_arm_panda_joint6),
-    );
-    let t69 = mul_add(0.00000000000000006123233995736766, t60, -t59);
-    let t70 = arm_panda_joint6_dot * t69;
-    let t71 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_x;
-    let t72 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_y;
-    let t73 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_z;
-    let t74 = t67 * p.arm_panda_joint7_origin_x;
+    let t64 = mul_add(t49, s_arm_panda_joint6, t56 * c_arm_panda_joint6);
+    let t65 = mul_add(t56, -s_arm_panda_joint6, t49 * c_arm_panda_joint6);
+    let t66 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_x;
+    let t67 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_y;
+    let t68 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_z;
+    let t69 = t65 * arm_panda_joint7_dot;
+    let t70 = t64 * p.arm_panda_joint7_origin_x;
     let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
-    let t75 = mul_add(
-        0.00000000000000006123233995736766 * t68,
-        s_arm_panda_joint7,
-        mul_add(t69, s_arm_panda_joint7, t67 * c_arm_panda_joint7),
-    );
-    let t76 = mul_add(
-        0.00000000000000006123233995736766 * t68,
-        c_arm_panda_joint7,
-        mul_add(t67, -s_arm_panda_joint7, t69 * c_arm_panda_joint7),
-    );
-    let t77 = mul_add(0.00000000000000006123233995736766, t69, -t68);
-    let t78 = arm_panda_joint7_dot * t77;
-    let t79 = t63 + t74;
-    let t80 = p.arm_panda_joint7_mass * p.arm_panda_joint7_com_x;
-    let t81 = p.arm_panda_joint7_mass * p.arm_panda_joint7_com_y;
-    let t82 = p.arm_panda_joint7_mass * p.arm_panda_joint7_com_z;
-    let t83 = arm_panda_finger_joint1 * arm_panda_finger_joint1;
-    let t84 = p.arm_panda_finger_joint1_origin_z * p.arm_panda_finger_joint1_origin_z;
-    let t85 = mul_add(0.7071067811865475, -t76, 0.7071067811865476 * t75);
-    let t86 = mul_add(0.7071067811865476, t76, 0.7071067811865475 * t75);
-    let t87 = arm_panda_finger_joint1_dot * t86;
-    let t88 = mul_add(
-        0.7071067811865476 * t76,
+    let t71 = mul_add(t57, -s_arm_panda_joint7, t64 * c_arm_panda_joint7);
+    let t72 = mul_add(t57, -c_arm_panda_joint7, -t64 * s_arm_panda_joint7);
+    let t73 = t59 + t70;
+    let t74 = p.arm_panda_joint7_mass * p.arm_panda_joint7_com_x;
+    let t75 = p.arm_panda_joint7_mass * p.arm_panda_joint7_com_y;
+    let t76 = p.arm_panda_joint7_mass * p.arm_panda_joint7_com_z;
+    let t77 = arm_panda_finger_joint1 * arm_panda_finger_joint1;
+    let t78 = p.arm_panda_finger_joint1_origin_z * p.arm_panda_finger_joint1_origin_z;
+    let t79 = mul_add(0.7071067811865475, -t72, 0.7071067811865476 * t71);
+    let t80 = mul_add(0.7071067811865476, t72, 0.7071067811865475 * t71);
+    let t81 = arm_panda_finger_joint1_dot * t80;
+    let t82 = mul_add(
+        0.7071067811865476 * t72,
         arm_panda_finger_joint1,
-        0.7071067811865475 * t75 * arm_panda_finger_joint1,
+        0.7071067811865475 * t71 * arm_panda_finger_joint1,
     );
-    let t89 = mul_add(t77, p.arm_panda_finger_joint1_origin_z, t88);
-    let t90 = t79 + t89;
-    let t91 = arm_panda_finger_joint1 * p.arm_panda_finger_joint1_mass;
-    let t92 = t86 * p.arm_panda_finger_joint1_mass;
-    let t93 = p.arm_panda_finger_joint2_origin_z * p.arm_panda_finger_joint2_origin_z;
-    let t94 = mul_add(t77, p.arm_panda_finger_joint2_origin_z, -t88);
-    let t95 = t79 + t94;
-    let t96 = arm_panda_finger_joint1 * p.arm_panda_finger_joint2_mass;
-    let t97 = t86 * p.arm_panda_finger_joint2_mass;
-    let t98 = p.arm_panda_joint7_mass + p.arm_panda_finger_joint2_mass;
-    let t99 = p.arm_base_mass * mul_add(
+    let t83 = mul_add(-t65, p.arm_panda_finger_joint1_origin_z, t82);
+    let t84 = t73 + t83;
+    let t85 = arm_panda_finger_joint1 * p.arm_panda_finger_joint1_mass;
+    let t86 = t80 * p.arm_panda_finger_joint1_mass;
+    let t87 = p.arm_panda_finger_joint2_origin_z * p.arm_panda_finger_joint2_origin_z;
+    let t88 = mul_add(-t65, p.arm_panda_finger_joint2_origin_z, -t82);
+    let t89 = t73 + t88;
+    let t90 = arm_panda_finger_joint1 * p.arm_panda_finger_joint2_mass;
+    let t91 = t80 * p.arm_panda_finger_joint2_mass;
+    let t92 = p.arm_panda_joint7_mass + p.arm_panda_finger_joint2_mass;
+    let t93 = p.arm_base_mass * mul_add(
         p.arm_base_com_z,
         p.arm_base_com_z,
         mul_add(p.arm_base_com_y, p.arm_base_com_y, p.arm_base_com_x * p.arm_base_com_x),
     );
-    let t100 = p.arm_panda_joint1_mass * mul_add(
+    let t94 = p.arm_panda_joint1_mass * mul_add(
         p.arm_panda_joint1_com_z,
         p.arm_panda_joint1_com_z,
         mul_add(
@@ -3869,7 +2566,7 @@ pub fn centroidal_angular_momentum(
             p.arm_panda_joint1_com_x * p.arm_panda_joint1_com_x,
         ),
     );
-    let t101 = p.arm_panda_joint2_mass * mul_add(
+    let t95 = p.arm_panda_joint2_mass * mul_add(
         p.arm_panda_joint2_com_z,
         p.arm_panda_joint2_com_z,
         mul_add(
@@ -3878,7 +2575,7 @@ pub fn centroidal_angular_momentum(
             p.arm_panda_joint2_com_x * p.arm_panda_joint2_com_x,
         ),
     );
-    let t102 = p.arm_panda_joint3_mass * mul_add(
+    let t96 = p.arm_panda_joint3_mass * mul_add(
         p.arm_panda_joint3_com_z,
         p.arm_panda_joint3_com_z,
         mul_add(
@@ -3887,7 +2584,7 @@ pub fn centroidal_angular_momentum(
             p.arm_panda_joint3_com_x * p.arm_panda_joint3_com_x,
         ),
     );
-    let t103 = p.arm_panda_joint4_mass * mul_add(
+    let t97 = p.arm_panda_joint4_mass * mul_add(
         p.arm_panda_joint4_com_z,
         p.arm_panda_joint4_com_z,
         mul_add(
@@ -3896,7 +2593,7 @@ pub fn centroidal_angular_momentum(
             p.arm_panda_joint4_com_x * p.arm_panda_joint4_com_x,
         ),
     );
-    let t104 = p.arm_panda_joint5_mass * mul_add(
+    let t98 = p.arm_panda_joint5_mass * mul_add(
         p.arm_panda_joint5_com_z,
         p.arm_panda_joint5_com_z,
         mul_add(
@@ -3905,7 +2602,7 @@ pub fn centroidal_angular_momentum(
             p.arm_panda_joint5_com_x * p.arm_panda_joint5_com_x,
         ),
     );
-    let t105 = p.arm_panda_joint6_mass * mul_add(
+    let t99 = p.arm_panda_joint6_mass * mul_add(
         p.arm_panda_joint6_com_z,
         p.arm_panda_joint6_com_z,
         mul_add(
@@ -3914,7 +2611,7 @@ pub fn centroidal_angular_momentum(
             p.arm_panda_joint6_com_x * p.arm_panda_joint6_com_x,
         ),
     );
-    let t106 = p.arm_panda_joint7_mass * mul_add(
+    let t100 = p.arm_panda_joint7_mass * mul_add(
         p.arm_panda_joint7_com_z,
         p.arm_panda_joint7_com_z,
         mul_add(
@@ -3923,1899 +2620,1625 @@ pub fn centroidal_angular_momentum(
             p.arm_panda_joint7_com_x * p.arm_panda_joint7_com_x,
         ),
     );
-    let t107 = t83;
-    let t108 = p.arm_panda_finger_joint2_mass * (t93 + t107);
-    let t109 = p.arm_panda_finger_joint2_origin_z * t96;
-    let t110 = p.arm_panda_finger_joint1_mass * (t107 + t84);
-    let t111 = p.arm_panda_finger_joint1_origin_z * t91;
-    let t112 = ((mul_add(p.arm_panda_joint7_com_x, -t80, p.arm_panda_joint7_inertia_xx) + t106)
+    let t101 = t77;
+    let t102 = p.arm_panda_finger_joint2_mass * (t87 + t101);
+    let t103 = p.arm_panda_finger_joint2_origin_z * t90;
+    let t104 = p.arm_panda_finger_joint1_mass * (t101 + t78);
+    let t105 = p.arm_panda_finger_joint1_origin_z * t85;
+    let t106 = ((mul_add(p.arm_panda_joint7_com_x, -t74, p.arm_panda_joint7_inertia_xx) + t100)
             + mul_add(
                 0.4999999999999999 * p.arm_panda_finger_joint2_mass,
-                -t83,
+                -t77,
                 mul_add(
                     0.4999999999999999,
                     p.arm_panda_finger_joint2_inertia_yy,
                     0.5000000000000001 * p.arm_panda_finger_joint2_inertia_xx,
                 )
-                    + t108,
+                    + t102,
             ))
         + mul_add(
             0.4999999999999999 * p.arm_panda_finger_joint1_mass,
-            -t83,
+            -t77,
             mul_add(
                 0.4999999999999999,
                 p.arm_panda_finger_joint1_inertia_yy,
                 0.5000000000000001 * p.arm_panda_finger_joint1_inertia_xx,
             )
-                + t110,
+                + t104,
         );
-    let t113 = s_arm_panda_joint7 * t112;
-    let t114 = (mul_add(p.arm_panda_joint7_com_y, -t80, p.arm_panda_joint7_inertia_xy)
+    let t107 = (mul_add(p.arm_panda_joint7_com_y, -t74, p.arm_panda_joint7_inertia_xy)
             + mul_add(
                 0.5 * p.arm_panda_finger_joint2_mass,
-                -t83,
+                -t77,
                 -0.5 * (p.arm_panda_finger_joint2_inertia_xx - p.arm_panda_finger_joint2_inertia_yy),
             ))
         + mul_add(
             0.5 * p.arm_panda_finger_joint1_mass,
-            -t83,
+            -t77,
             -0.5 * (p.arm_panda_finger_joint1_inertia_xx - p.arm_panda_finger_joint1_inertia_yy),
         );
-    let t115 = mul_add(
+    let t108 = mul_add(
         0.7071067811865475,
-        -t111,
+        -t105,
         mul_add(
             0.7071067811865475,
-            t109,
-            mul_add(p.arm_panda_joint7_com_z, -t80, p.arm_panda_joint7_inertia_xz),
+            t103,
+            mul_add(p.arm_panda_joint7_com_z, -t74, p.arm_panda_joint7_inertia_xz),
         ),
     );
-    let t116 = s_arm_panda_joint7 * t115;
-    let t117 = (mul_add(p.arm_panda_joint7_com_y, -t81, p.arm_panda_joint7_inertia_yy + t106)
+    let t109 = (mul_add(p.arm_panda_joint7_com_y, -t75, p.arm_panda_joint7_inertia_yy + t100)
             + mul_add(
                 0.5000000000000001 * p.arm_panda_finger_joint2_mass,
-                -t83,
+                -t77,
                 mul_add(
                     0.5000000000000001,
                     p.arm_panda_finger_joint2_inertia_yy,
                     0.4999999999999999 * p.arm_panda_finger_joint2_inertia_xx,
                 )
-                    + t108,
+                    + t102,
             ))
         + mul_add(
             0.5000000000000001 * p.arm_panda_finger_joint1_mass,
-            -t83,
+            -t77,
             mul_add(
                 0.5000000000000001,
                 p.arm_panda_finger_joint1_inertia_yy,
                 0.4999999999999999 * p.arm_panda_finger_joint1_inertia_xx,
             )
-                + t110,
+                + t104,
         );
-    let t118 = c_arm_panda_joint7 * t117;
-    let t119 = mul_add(
+    let t110 = mul_add(
         0.7071067811865476,
-        -t111,
+        -t105,
         mul_add(
             0.7071067811865476,
-            t109,
-            mul_add(p.arm_panda_joint7_com_z, -t81, p.arm_panda_joint7_inertia_yz),
+            t103,
+            mul_add(p.arm_panda_joint7_com_z, -t75, p.arm_panda_joint7_inertia_yz),
         ),
     );
-    let t120 = c_arm_panda_joint7 * t119;
-    let t121 = (mul_add(p.arm_panda_joint7_com_z, -t82, p.arm_panda_joint7_inertia_zz + t106)
+    let t111 = (mul_add(p.arm_panda_joint7_com_z, -t76, p.arm_panda_joint7_inertia_zz + t100)
             + mul_add(
                 p.arm_panda_finger_joint2_mass,
-                -t93,
-                p.arm_panda_finger_joint2_inertia_zz + t108,
+                -t87,
+                p.arm_panda_finger_joint2_inertia_zz + t102,
             ))
         + mul_add(
             p.arm_panda_finger_joint1_mass,
-            -t84,
-            p.arm_panda_finger_joint1_inertia_zz + t110,
+            -t78,
+            p.arm_panda_finger_joint1_inertia_zz + t104,
         );
-    let t122 = p.arm_panda_finger_joint1_mass + (t98);
-    let t123 = p.arm_panda_joint7_origin_x * t122;
-    let t124 = mul_add(0.7071067811865475, t91, mul_add(0.7071067811865475, -t96, t80));
-    let t125 = s_arm_panda_joint7 * t124;
-    let t126 = mul_add(0.7071067811865476, t91, mul_add(0.7071067811865476, -t96, t81));
-    let t127 = c_arm_panda_joint7 * t126;
-    let t128 = mul_add(
+    let t112 = p.arm_panda_finger_joint1_mass + (t92);
+    let t113 = p.arm_panda_joint7_origin_x * t112;
+    let t114 = mul_add(0.7071067811865475, t85, mul_add(0.7071067811865475, -t90, t74));
+    let t115 = mul_add(0.7071067811865476, t85, mul_add(0.7071067811865476, -t90, t75));
+    let t116 = mul_add(
         p.arm_panda_finger_joint1_origin_z,
         p.arm_panda_finger_joint1_mass,
-        mul_add(p.arm_panda_finger_joint2_origin_z, p.arm_panda_finger_joint2_mass, t82),
+        mul_add(p.arm_panda_finger_joint2_origin_z, p.arm_panda_finger_joint2_mass, t76),
     );
-    let t129 = mul_add(s_arm_panda_joint7, -t126, c_arm_panda_joint7 * t124);
-    let t130 = mul_add(0.00000000000000006123233995736766, t125 + t127, -t128);
-    let t131 = mul_add(0.00000000000000006123233995736766, t128, t125) + t127;
-    let t132 = s_arm_panda_joint7 * t114;
-    let t133 = mul_add(c_arm_panda_joint7, t112, -t132);
-    let t134 = s_arm_panda_joint7 * t133;
-    let t135 = c_arm_panda_joint7 * t114;
-    let t136 = mul_add(s_arm_panda_joint7, -t117, t135);
-    let t137 = c_arm_panda_joint7 * t136;
-    let t138 = mul_add(s_arm_panda_joint7, -t119, c_arm_panda_joint7 * t115);
-    let t139 = s_arm_panda_joint7 * mul_add(0.00000000000000006123233995736766, t135 + t113, -t115);
-    let t140 = c_arm_panda_joint7 * mul_add(0.00000000000000006123233995736766, t132 + t118, -t119);
-    let t141 = mul_add(0.00000000000000006123233995736766, t116 + t120, -t121);
-    let t142 = mul_add(2.0 * p.arm_panda_joint7_origin_x, t129, p.arm_panda_joint7_origin_x * t123);
-    let t143 = (mul_add(p.arm_panda_joint6_com_x, -t71, p.arm_panda_joint6_inertia_xx) + t105)
-        + mul_add(s_arm_panda_joint7, -t136, c_arm_panda_joint7 * t133);
-    let t144 = s_arm_panda_joint6 * t143;
-    let t145 = mul_add(p.arm_panda_joint6_com_y, -t71, p.arm_panda_joint6_inertia_xy)
+    let t117 = mul_add(s_arm_panda_joint7, -t115, c_arm_panda_joint7 * t114);
+    let t118 = mul_add(c_arm_panda_joint7, t115, s_arm_panda_joint7 * t114);
+    let t119 = s_arm_panda_joint7 * t107;
+    let t120 = mul_add(c_arm_panda_joint7, t106, -t119);
+    let t121 = c_arm_panda_joint7 * t107;
+    let t122 = mul_add(s_arm_panda_joint7, -t109, t121);
+    let t123 = mul_add(2.0 * p.arm_panda_joint7_origin_x, t117, p.arm_panda_joint7_origin_x * t113);
+    let t124 = (mul_add(p.arm_panda_joint6_com_x, -t66, p.arm_panda_joint6_inertia_xx) + t99)
+        + mul_add(s_arm_panda_joint7, -t122, c_arm_panda_joint7 * t120);
+    let t125 = mul_add(p.arm_panda_joint6_com_y, -t66, p.arm_panda_joint6_inertia_xy)
         + mul_add(
             p.arm_panda_joint7_origin_x,
-            -t130,
-            mul_add(0.00000000000000006123233995736766, t134 + t137, -t138),
+            t116,
+            -mul_add(s_arm_panda_joint7, -t110, c_arm_panda_joint7 * t108),
         );
-    let t146 = mul_add(p.arm_panda_joint6_com_z, -t71, p.arm_panda_joint6_inertia_xz)
+    let t126 = mul_add(p.arm_panda_joint6_com_z, -t66, p.arm_panda_joint6_inertia_xz)
         + mul_add(
             p.arm_panda_joint7_origin_x,
-            -t131,
-            mul_add(0.00000000000000006123233995736766, t138, t134) + t137,
+            -t118,
+            mul_add(c_arm_panda_joint7, t122, s_arm_panda_joint7 * t120),
         );
-    let t147 = s_arm_panda_joint6 * t146;
-    let t148 = mul_add(p.arm_panda_joint6_com_y, -t72, p.arm_panda_joint6_inertia_yy + t105)
-        + (mul_add(0.00000000000000006123233995736766, t139 + t140, -t141) + t142);
-    let t149 = c_arm_panda_joint6 * t148;
-    let t150 = mul_add(p.arm_panda_joint6_com_z, -t72, p.arm_panda_joint6_inertia_yz)
-        + (mul_add(0.00000000000000006123233995736766, t141, t139) + t140);
-    let t151 = c_arm_panda_joint6 * t150;
-    let t152 = mul_add(p.arm_panda_joint6_com_z, -t73, p.arm_panda_joint6_inertia_zz + t105)
+    let t127 = mul_add(p.arm_panda_joint6_com_y, -t67, p.arm_panda_joint6_inertia_yy + t99)
+        + (t111 + t123);
+    let t128 = mul_add(p.arm_panda_joint6_com_z, -t67, p.arm_panda_joint6_inertia_yz)
+        + mul_add(c_arm_panda_joint7, -t110, -s_arm_panda_joint7 * t108);
+    let t129 = mul_add(p.arm_panda_joint6_com_z, -t68, p.arm_panda_joint6_inertia_zz + t99)
         + (mul_add(
                 c_arm_panda_joint7,
-                mul_add(0.00000000000000006123233995736766, t119, t132) + t118,
-                mul_add(
-                    s_arm_panda_joint7,
-                    mul_add(0.00000000000000006123233995736766, t115, t135) + t113,
-                    0.00000000000000006123233995736766 * (mul_add(
-                            0.00000000000000006123233995736766,
-                            t121,
-                            t116,
-                        )
-                            + t120),
-                ),
+                mul_add(c_arm_panda_joint7, t109, t119),
+                s_arm_panda_joint7 * mul_add(s_arm_panda_joint7, t106, t121),
             )
-                + t142);
-    let t153 = t71 + (t129 + t123);
-    let t154 = s_arm_panda_joint6 * t153;
-    let t155 = t72 + t130;
-    let t156 = c_arm_panda_joint6 * t155;
-    let t157 = t73 + t131;
-    let t158 = s_arm_panda_joint6 * t145;
-    let t159 = mul_add(c_arm_panda_joint6, t143, -t158);
-    let t160 = s_arm_panda_joint6 * t159;
-    let t161 = c_arm_panda_joint6 * t145;
-    let t162 = mul_add(s_arm_panda_joint6, -t148, t161);
-    let t163 = c_arm_panda_joint6 * t162;
-    let t164 = mul_add(s_arm_panda_joint6, -t150, c_arm_panda_joint6 * t146);
-    let t165 = s_arm_panda_joint6 * mul_add(0.00000000000000006123233995736766, t161 + t144, -t146);
-    let t166 = c_arm_panda_joint6 * mul_add(0.00000000000000006123233995736766, t158 + t149, -t150);
-    let t167 = mul_add(0.00000000000000006123233995736766, t147 + t151, -t152);
-    let t168 = (mul_add(p.arm_panda_joint5_com_x, -t64, p.arm_panda_joint5_inertia_xx) + t104)
-        + mul_add(s_arm_panda_joint6, -t162, c_arm_panda_joint6 * t159);
-    let t169 = s_arm_panda_joint5 * t168;
-    let t170 = mul_add(p.arm_panda_joint5_com_y, -t64, p.arm_panda_joint5_inertia_xy)
-        + mul_add(0.00000000000000006123233995736766, t160 + t163, -t164);
-    let t171 = mul_add(p.arm_panda_joint5_com_z, -t64, p.arm_panda_joint5_inertia_xz)
-        + (mul_add(0.00000000000000006123233995736766, t164, t160) + t163);
-    let t172 = s_arm_panda_joint5 * t171;
-    let t173 = mul_add(p.arm_panda_joint5_com_y, -t65, p.arm_panda_joint5_inertia_yy + t104)
-        + mul_add(0.00000000000000006123233995736766, t165 + t166, -t167);
-    let t174 = c_arm_panda_joint5 * t173;
-    let t175 = mul_add(p.arm_panda_joint5_com_z, -t65, p.arm_panda_joint5_inertia_yz)
-        + (mul_add(0.00000000000000006123233995736766, t167, t165) + t166);
-    let t176 = c_arm_panda_joint5 * t175;
-    let t177 = mul_add(p.arm_panda_joint5_com_z, -t66, p.arm_panda_joint5_inertia_zz + t104)
+                + t123);
+    let t130 = t66 + (t117 + t113);
+    let t131 = t67 - t116;
+    let t132 = t68 + t118;
+    let t133 = s_arm_panda_joint6 * t125;
+    let t134 = mul_add(c_arm_panda_joint6, t124, -t133);
+    let t135 = c_arm_panda_joint6 * t125;
+    let t136 = mul_add(s_arm_panda_joint6, -t127, t135);
+    let t137 = (mul_add(p.arm_panda_joint5_com_x, -t60, p.arm_panda_joint5_inertia_xx) + t98)
+        + mul_add(s_arm_panda_joint6, -t136, c_arm_panda_joint6 * t134);
+    let t138 = mul_add(p.arm_panda_joint5_com_y, -t60, p.arm_panda_joint5_inertia_xy)
+        - mul_add(s_arm_panda_joint6, -t128, c_arm_panda_joint6 * t126);
+    let t139 = mul_add(p.arm_panda_joint5_com_z, -t60, p.arm_panda_joint5_inertia_xz)
+        + mul_add(c_arm_panda_joint6, t136, s_arm_panda_joint6 * t134);
+    let t140 = mul_add(p.arm_panda_joint5_com_y, -t61, p.arm_panda_joint5_inertia_yy + t98) + t129;
+    let t141 = mul_add(p.arm_panda_joint5_com_z, -t61, p.arm_panda_joint5_inertia_yz)
+        + mul_add(c_arm_panda_joint6, -t128, -s_arm_panda_joint6 * t126);
+    let t142 = mul_add(p.arm_panda_joint5_com_z, -t62, p.arm_panda_joint5_inertia_zz + t98)
         + mul_add(
             c_arm_panda_joint6,
-            mul_add(0.00000000000000006123233995736766, t150, t158) + t149,
-            mul_add(
-                s_arm_panda_joint6,
-                mul_add(0.00000000000000006123233995736766, t146, t161) + t144,
-                0.00000000000000006123233995736766 * (mul_add(
-                        0.00000000000000006123233995736766,
-                        t152,
-                        t147,
-                    )
-                        + t151),
-            ),
+            mul_add(c_arm_panda_joint6, t127, t133),
+            s_arm_panda_joint6 * mul_add(s_arm_panda_joint6, t124, t135),
         );
-    let t178 = p.arm_panda_joint5_mass + (p.arm_panda_joint6_mass + t122);
-    let t179 = p.arm_panda_joint5_origin_x * t178;
-    let t180 = t64 + mul_add(s_arm_panda_joint6, -t155, c_arm_panda_joint6 * t153);
-    let t181 = s_arm_panda_joint5 * t180;
-    let t182 = t65 + mul_add(0.00000000000000006123233995736766, t154 + t156, -t157);
-    let t183 = c_arm_panda_joint5 * t182;
-    let t184 = t66 + (mul_add(0.00000000000000006123233995736766, t157, t154) + t156);
-    let t185 = mul_add(s_arm_panda_joint5, -t182, c_arm_panda_joint5 * t180);
-    let t186 = mul_add(0.00000000000000006123233995736766, t181 + t183, t184);
-    let t187 = mul_add(0.00000000000000006123233995736766, t184, -t181) - t183;
-    let t188 = s_arm_panda_joint5 * t170;
-    let t189 = mul_add(c_arm_panda_joint5, t168, -t188);
-    let t190 = s_arm_panda_joint5 * t189;
-    let t191 = c_arm_panda_joint5 * t170;
-    let t192 = mul_add(s_arm_panda_joint5, -t173, t191);
-    let t193 = c_arm_panda_joint5 * t192;
-    let t194 = mul_add(s_arm_panda_joint5, -t175, c_arm_panda_joint5 * t171);
-    let t195 = s_arm_panda_joint5 * mul_add(0.00000000000000006123233995736766, t191 + t169, t171);
-    let t196 = c_arm_panda_joint5 * mul_add(0.00000000000000006123233995736766, t188 + t174, t175);
-    let t197 = mul_add(0.00000000000000006123233995736766, t172 + t176, t177);
-    let t198 = p.arm_panda_joint5_origin_x * t185;
-    let t199 = p.arm_panda_joint5_origin_y * t186;
-    let t200 = mul_add(
+    let t143 = p.arm_panda_joint5_mass + (p.arm_panda_joint6_mass + t112);
+    let t144 = p.arm_panda_joint5_origin_x * t143;
+    let t145 = t60 + mul_add(s_arm_panda_joint6, -t131, c_arm_panda_joint6 * t130);
+    let t146 = t61 - t132;
+    let t147 = t62 + mul_add(c_arm_panda_joint6, t131, s_arm_panda_joint6 * t130);
+    let t148 = mul_add(s_arm_panda_joint5, -t146, c_arm_panda_joint5 * t145);
+    let t149 = mul_add(c_arm_panda_joint5, -t146, -s_arm_panda_joint5 * t145);
+    let t150 = s_arm_panda_joint5 * t138;
+    let t151 = mul_add(c_arm_panda_joint5, t137, -t150);
+    let t152 = c_arm_panda_joint5 * t138;
+    let t153 = mul_add(s_arm_panda_joint5, -t140, t152);
+    let t154 = p.arm_panda_joint5_origin_x * t148;
+    let t155 = p.arm_panda_joint5_origin_y * t147;
+    let t156 = mul_add(
         2.0,
-        t198 + t199,
-        t178 * mul_add(p.arm_panda_joint5_origin_x, p.arm_panda_joint5_origin_x, t57),
+        t154 + t155,
+        t143 * mul_add(p.arm_panda_joint5_origin_x, p.arm_panda_joint5_origin_x, t55),
     );
-    let t201 = (mul_add(p.arm_panda_joint4_com_x, -t54, p.arm_panda_joint4_inertia_xx) + t103)
+    let t157 = (mul_add(p.arm_panda_joint4_com_x, -t51, p.arm_panda_joint4_inertia_xx) + t97)
         + (mul_add(
                 2.0,
-                -t198,
+                -t154,
                 mul_add(
                     p.arm_panda_joint5_origin_x,
-                    -t179,
-                    mul_add(s_arm_panda_joint5, -t192, c_arm_panda_joint5 * t189),
+                    -t144,
+                    mul_add(s_arm_panda_joint5, -t153, c_arm_panda_joint5 * t151),
                 ),
             )
-                + t200);
-    let t202 = s_arm_panda_joint4 * t201;
-    let t203 = mul_add(p.arm_panda_joint4_com_y, -t54, p.arm_panda_joint4_inertia_xy)
+                + t156);
+    let t158 = mul_add(p.arm_panda_joint4_com_y, -t51, p.arm_panda_joint4_inertia_xy)
         + mul_add(
             p.arm_panda_joint5_origin_y,
-            -t185,
+            -t148,
             mul_add(
                 p.arm_panda_joint5_origin_x,
-                -t186,
+                -t147,
                 mul_add(
                     p.arm_panda_joint5_origin_y,
-                    -t179,
-                    mul_add(0.00000000000000006123233995736766, t190 + t193, t194),
+                    -t144,
+                    mul_add(s_arm_panda_joint5, -t141, c_arm_panda_joint5 * t139),
                 ),
             ),
         );
-    let t204 = mul_add(p.arm_panda_joint4_com_z, -t54, p.arm_panda_joint4_inertia_xz)
+    let t159 = mul_add(p.arm_panda_joint4_com_z, -t51, p.arm_panda_joint4_inertia_xz)
         + mul_add(
             p.arm_panda_joint5_origin_x,
-            -t187,
-            mul_add(0.00000000000000006123233995736766, t194, -t190) - t193,
+            -t149,
+            mul_add(c_arm_panda_joint5, -t153, -s_arm_panda_joint5 * t151),
         );
-    let t205 = s_arm_panda_joint4 * t204;
-    let t206 = mul_add(p.arm_panda_joint4_com_y, -t55, p.arm_panda_joint4_inertia_yy + t103)
-        + (mul_add(
-                2.0,
-                -t199,
-                mul_add(t178, -t57, mul_add(0.00000000000000006123233995736766, t195 + t196, t197)),
-            )
-                + t200);
-    let t207 = c_arm_panda_joint4 * t206;
-    let t208 = mul_add(p.arm_panda_joint4_com_z, -t55, p.arm_panda_joint4_inertia_yz)
+    let t160 = mul_add(p.arm_panda_joint4_com_y, -t52, p.arm_panda_joint4_inertia_yy + t97)
+        + (mul_add(2.0, -t155, mul_add(t143, -t55, t142)) + t156);
+    let t161 = mul_add(p.arm_panda_joint4_com_z, -t52, p.arm_panda_joint4_inertia_yz)
         + mul_add(
             p.arm_panda_joint5_origin_y,
-            -t187,
-            mul_add(0.00000000000000006123233995736766, t197, -t195) - t196,
+            -t149,
+            mul_add(c_arm_panda_joint5, -t141, -s_arm_panda_joint5 * t139),
         );
-    let t209 = c_arm_panda_joint4 * t208;
-    let t210 = mul_add(p.arm_panda_joint4_com_z, -t56, p.arm_panda_joint4_inertia_zz + t103)
+    let t162 = mul_add(p.arm_panda_joint4_com_z, -t53, p.arm_panda_joint4_inertia_zz + t97)
         + (mul_add(
                 c_arm_panda_joint5,
-                -(mul_add(0.00000000000000006123233995736766, t175, -t188) - t174),
-                mul_add(
-                    s_arm_panda_joint5,
-                    -(mul_add(0.00000000000000006123233995736766, t171, -t191) - t169),
-                    0.00000000000000006123233995736766 * (mul_add(
-                            0.00000000000000006123233995736766,
-                            t177,
-                            -t172,
-                        )
-                            - t176),
-                ),
+                -mul_add(c_arm_panda_joint5, -t140, -t150),
+                -s_arm_panda_joint5 * mul_add(s_arm_panda_joint5, -t137, -t152),
             )
-                + t200);
-    let t211 = p.arm_panda_joint4_mass + t178;
-    let t212 = p.arm_panda_joint4_origin_x * t211;
-    let t213 = t54 + (t185 + t179);
-    let t214 = s_arm_panda_joint4 * t213;
-    let t215 = t55 + mul_add(p.arm_panda_joint5_origin_y, t178, t186);
-    let t216 = c_arm_panda_joint4 * t215;
-    let t217 = t56 + t187;
-    let t218 = mul_add(s_arm_panda_joint4, -t215, c_arm_panda_joint4 * t213);
-    let t219 = mul_add(0.00000000000000006123233995736766, t214 + t216, -t217);
-    let t220 = mul_add(0.00000000000000006123233995736766, t217, t214) + t216;
-    let t221 = s_arm_panda_joint4 * t203;
-    let t222 = mul_add(c_arm_panda_joint4, t201, -t221);
-    let t223 = s_arm_panda_joint4 * t222;
-    let t224 = c_arm_panda_joint4 * t203;
-    let t225 = mul_add(s_arm_panda_joint4, -t206, t224);
-    let t226 = c_arm_panda_joint4 * t225;
-    let t227 = mul_add(s_arm_panda_joint4, -t208, c_arm_panda_joint4 * t204);
-    let t228 = s_arm_panda_joint4 * mul_add(0.00000000000000006123233995736766, t224 + t202, -t204);
-    let t229 = c_arm_panda_joint4 * mul_add(0.00000000000000006123233995736766, t221 + t207, -t208);
-    let t230 = mul_add(0.00000000000000006123233995736766, t205 + t209, -t210);
-    let t231 = mul_add(2.0 * p.arm_panda_joint4_origin_x, t218, p.arm_panda_joint4_origin_x * t212);
-    let t232 = (mul_add(p.arm_panda_joint3_com_x, -t45, p.arm_panda_joint3_inertia_xx) + t102)
-        + mul_add(s_arm_panda_joint4, -t225, c_arm_panda_joint4 * t222);
-    let t233 = s_arm_panda_joint3 * t232;
-    let t234 = mul_add(p.arm_panda_joint3_com_y, -t45, p.arm_panda_joint3_inertia_xy)
+                + t156);
+    let t163 = p.arm_panda_joint4_mass + t143;
+    let t164 = p.arm_panda_joint4_origin_x * t163;
+    let t165 = t51 + (t148 + t144);
+    let t166 = t52 + mul_add(p.arm_panda_joint5_origin_y, t143, t147);
+    let t167 = t53 + t149;
+    let t168 = mul_add(s_arm_panda_joint4, -t166, c_arm_panda_joint4 * t165);
+    let t169 = mul_add(c_arm_panda_joint4, t166, s_arm_panda_joint4 * t165);
+    let t170 = s_arm_panda_joint4 * t158;
+    let t171 = mul_add(c_arm_panda_joint4, t157, -t170);
+    let t172 = c_arm_panda_joint4 * t158;
+    let t173 = mul_add(s_arm_panda_joint4, -t160, t172);
+    let t174 = mul_add(2.0 * p.arm_panda_joint4_origin_x, t168, p.arm_panda_joint4_origin_x * t164);
+    let t175 = (mul_add(p.arm_panda_joint3_com_x, -t43, p.arm_panda_joint3_inertia_xx) + t96)
+        + mul_add(s_arm_panda_joint4, -t173, c_arm_panda_joint4 * t171);
+    let t176 = mul_add(p.arm_panda_joint3_com_y, -t43, p.arm_panda_joint3_inertia_xy)
         + mul_add(
             p.arm_panda_joint4_origin_x,
-            -t219,
-            mul_add(0.00000000000000006123233995736766, t223 + t226, -t227),
+            t167,
+            -mul_add(s_arm_panda_joint4, -t161, c_arm_panda_joint4 * t159),
         );
-    let t235 = mul_add(p.arm_panda_joint3_com_z, -t45, p.arm_panda_joint3_inertia_xz)
+    let t177 = mul_add(p.arm_panda_joint3_com_z, -t43, p.arm_panda_joint3_inertia_xz)
         + mul_add(
             p.arm_panda_joint4_origin_x,
-            -t220,
-            mul_add(0.00000000000000006123233995736766, t227, t223) + t226,
+            -t169,
+            mul_add(c_arm_panda_joint4, t173, s_arm_panda_joint4 * t171),
         );
-    let t236 = s_arm_panda_joint3 * t235;
-    let t237 = mul_add(p.arm_panda_joint3_com_y, -t46, p.arm_panda_joint3_inertia_yy + t102)
-        + (mul_add(0.00000000000000006123233995736766, t228 + t229, -t230) + t231);
-    let t238 = c_arm_panda_joint3 * t237;
-    let t239 = mul_add(p.arm_panda_joint3_com_z, -t46, p.arm_panda_joint3_inertia_yz)
-        + (mul_add(0.00000000000000006123233995736766, t230, t228) + t229);
-    let t240 = c_arm_panda_joint3 * t239;
-    let t241 = mul_add(p.arm_panda_joint3_com_z, -t47, p.arm_panda_joint3_inertia_zz + t102)
+    let t178 = mul_add(p.arm_panda_joint3_com_y, -t44, p.arm_panda_joint3_inertia_yy + t96)
+        + (t162 + t174);
+    let t179 = mul_add(p.arm_panda_joint3_com_z, -t44, p.arm_panda_joint3_inertia_yz)
+        + mul_add(c_arm_panda_joint4, -t161, -s_arm_panda_joint4 * t159);
+    let t180 = mul_add(p.arm_panda_joint3_com_z, -t45, p.arm_panda_joint3_inertia_zz + t96)
         + (mul_add(
                 c_arm_panda_joint4,
-                mul_add(0.00000000000000006123233995736766, t208, t221) + t207,
-                mul_add(
-                    s_arm_panda_joint4,
-                    mul_add(0.00000000000000006123233995736766, t204, t224) + t202,
-                    0.00000000000000006123233995736766 * (mul_add(
-                            0.00000000000000006123233995736766,
-                            t210,
-                            t205,
-                        )
-                            + t209),
-                ),
+                mul_add(c_arm_panda_joint4, t160, t170),
+                s_arm_panda_joint4 * mul_add(s_arm_panda_joint4, t157, t172),
             )
-                + t231);
-    let t242 = p.arm_panda_joint3_mass + t211;
-    let t243 = p.arm_panda_joint3_origin_y * t242;
-    let t244 = t45 + (t218 + t212);
-    let t245 = s_arm_panda_joint3 * t244;
-    let t246 = t46 + t219;
-    let t247 = c_arm_panda_joint3 * t246;
-    let t248 = t47 + t220;
-    let t249 = mul_add(s_arm_panda_joint3, -t246, c_arm_panda_joint3 * t244);
-    let t250 = mul_add(0.00000000000000006123233995736766, t245 + t247, -t248);
-    let t251 = mul_add(0.00000000000000006123233995736766, t248, t245) + t247;
-    let t252 = s_arm_panda_joint3 * t234;
-    let t253 = mul_add(c_arm_panda_joint3, t232, -t252);
-    let t254 = s_arm_panda_joint3 * t253;
-    let t255 = c_arm_panda_joint3 * t234;
-    let t256 = mul_add(s_arm_panda_joint3, -t237, t255);
-    let t257 = c_arm_panda_joint3 * t256;
-    let t258 = mul_add(s_arm_panda_joint3, -t239, c_arm_panda_joint3 * t235);
-    let t259 = s_arm_panda_joint3 * mul_add(0.00000000000000006123233995736766, t255 + t233, -t235);
-    let t260 = c_arm_panda_joint3 * mul_add(0.00000000000000006123233995736766, t252 + t238, -t239);
-    let t261 = mul_add(0.00000000000000006123233995736766, t236 + t240, -t241);
-    let t262 = mul_add(2.0 * p.arm_panda_joint3_origin_y, t250, p.arm_panda_joint3_origin_y * t243);
-    let t263 = (mul_add(p.arm_panda_joint2_com_x, -t36, p.arm_panda_joint2_inertia_xx) + t101)
-        + (mul_add(s_arm_panda_joint3, -t256, c_arm_panda_joint3 * t253) + t262);
-    let t264 = s_arm_panda_joint2 * t263;
-    let t265 = mul_add(p.arm_panda_joint2_com_y, -t36, p.arm_panda_joint2_inertia_xy)
+                + t174);
+    let t181 = p.arm_panda_joint3_mass + t163;
+    let t182 = p.arm_panda_joint3_origin_y * t181;
+    let t183 = t43 + (t168 + t164);
+    let t184 = t44 - t167;
+    let t185 = t45 + t169;
+    let t186 = mul_add(s_arm_panda_joint3, -t184, c_arm_panda_joint3 * t183);
+    let t187 = mul_add(c_arm_panda_joint3, t184, s_arm_panda_joint3 * t183);
+    let t188 = s_arm_panda_joint3 * t176;
+    let t189 = mul_add(c_arm_panda_joint3, t175, -t188);
+    let t190 = c_arm_panda_joint3 * t176;
+    let t191 = mul_add(s_arm_panda_joint3, -t178, t190);
+    let t192 = mul_add(
+        2.0 * p.arm_panda_joint3_origin_y,
+        -t185,
+        p.arm_panda_joint3_origin_y * t182,
+    );
+    let t193 = (mul_add(p.arm_panda_joint2_com_x, -t35, p.arm_panda_joint2_inertia_xx) + t95)
+        + (mul_add(s_arm_panda_joint3, -t191, c_arm_panda_joint3 * t189) + t192);
+    let t194 = mul_add(p.arm_panda_joint2_com_y, -t35, p.arm_panda_joint2_inertia_xy)
         + mul_add(
             p.arm_panda_joint3_origin_y,
-            -t249,
-            mul_add(0.00000000000000006123233995736766, t254 + t257, -t258),
+            -t186,
+            -mul_add(s_arm_panda_joint3, -t179, c_arm_panda_joint3 * t177),
         );
-    let t266 = mul_add(p.arm_panda_joint2_com_z, -t36, p.arm_panda_joint2_inertia_xz)
-        + (mul_add(0.00000000000000006123233995736766, t258, t254) + t257);
-    let t267 = s_arm_panda_joint2 * t266;
-    let t268 = mul_add(p.arm_panda_joint2_com_y, -t37, p.arm_panda_joint2_inertia_yy + t101)
-        + mul_add(0.00000000000000006123233995736766, t259 + t260, -t261);
-    let t269 = c_arm_panda_joint2 * t268;
-    let t270 = mul_add(p.arm_panda_joint2_com_z, -t37, p.arm_panda_joint2_inertia_yz)
+    let t195 = mul_add(p.arm_panda_joint2_com_z, -t35, p.arm_panda_joint2_inertia_xz)
+        + mul_add(c_arm_panda_joint3, t191, s_arm_panda_joint3 * t189);
+    let t196 = mul_add(p.arm_panda_joint2_com_y, -t36, p.arm_panda_joint2_inertia_yy + t95) + t180;
+    let t197 = mul_add(p.arm_panda_joint2_com_z, -t36, p.arm_panda_joint2_inertia_yz)
         + mul_add(
             p.arm_panda_joint3_origin_y,
-            -t251,
-            mul_add(0.00000000000000006123233995736766, t261, t259) + t260,
+            -t187,
+            mul_add(c_arm_panda_joint3, -t179, -s_arm_panda_joint3 * t177),
         );
-    let t271 = c_arm_panda_joint2 * t270;
-    let t272 = mul_add(p.arm_panda_joint2_com_z, -t38, p.arm_panda_joint2_inertia_zz + t101)
+    let t198 = mul_add(p.arm_panda_joint2_com_z, -t37, p.arm_panda_joint2_inertia_zz + t95)
         + (mul_add(
                 c_arm_panda_joint3,
-                mul_add(0.00000000000000006123233995736766, t239, t252) + t238,
-                mul_add(
-                    s_arm_panda_joint3,
-                    mul_add(0.00000000000000006123233995736766, t235, t255) + t233,
-                    0.00000000000000006123233995736766 * (mul_add(
-                            0.00000000000000006123233995736766,
-                            t241,
-                            t236,
-                        )
-                            + t240),
-                ),
+                mul_add(c_arm_panda_joint3, t178, t188),
+                s_arm_panda_joint3 * mul_add(s_arm_panda_joint3, t175, t190),
             )
-                + t262);
-    let t273 = t36 + t249;
-    let t274 = s_arm_panda_joint2 * t273;
-    let t275 = t37 + (t250 + t243);
-    let t276 = c_arm_panda_joint2 * t275;
-    let t277 = t38 + t251;
-    let t278 = s_arm_panda_joint2 * t265;
-    let t279 = mul_add(c_arm_panda_joint2, t263, -t278);
-    let t280 = s_arm_panda_joint2 * t279;
-    let t281 = c_arm_panda_joint2 * t265;
-    let t282 = mul_add(s_arm_panda_joint2, -t268, t281);
-    let t283 = c_arm_panda_joint2 * t282;
-    let t284 = mul_add(s_arm_panda_joint2, -t270, c_arm_panda_joint2 * t266);
-    let t285 = s_arm_panda_joint2 * mul_add(0.00000000000000006123233995736766, t281 + t264, t266);
-    let t286 = c_arm_panda_joint2 * mul_add(0.00000000000000006123233995736766, t278 + t269, t270);
-    let t287 = mul_add(0.00000000000000006123233995736766, t267 + t271, t272);
-    let t288 = (mul_add(p.arm_panda_joint1_com_x, -t29, p.arm_panda_joint1_inertia_xx) + t100)
-        + mul_add(s_arm_panda_joint2, -t282, c_arm_panda_joint2 * t279);
-    let t289 = mul_add(p.arm_panda_joint1_com_y, -t29, p.arm_panda_joint1_inertia_xy)
-        + mul_add(0.00000000000000006123233995736766, t280 + t283, t284);
-    let t290 = mul_add(p.arm_panda_joint1_com_z, -t29, p.arm_panda_joint1_inertia_xz)
-        + (mul_add(0.00000000000000006123233995736766, t284, -t280) - t283);
-    let t291 = mul_add(p.arm_panda_joint1_com_y, -t30, p.arm_panda_joint1_inertia_yy + t100)
-        + mul_add(0.00000000000000006123233995736766, t285 + t286, t287);
-    let t292 = mul_add(p.arm_panda_joint1_com_z, -t30, p.arm_panda_joint1_inertia_yz)
-        + (mul_add(0.00000000000000006123233995736766, t287, -t285) - t286);
-    let t293 = mul_add(p.arm_panda_joint1_com_z, -t31, p.arm_panda_joint1_inertia_zz + t100)
+                + t192);
+    let t199 = t35 + t186;
+    let t200 = t36 + (-t185 + t182);
+    let t201 = t37 + t187;
+    let t202 = s_arm_panda_joint2 * t194;
+    let t203 = mul_add(c_arm_panda_joint2, t193, -t202);
+    let t204 = c_arm_panda_joint2 * t194;
+    let t205 = mul_add(s_arm_panda_joint2, -t196, t204);
+    let t206 = (mul_add(p.arm_panda_joint1_com_x, -t29, p.arm_panda_joint1_inertia_xx) + t94)
+        + mul_add(s_arm_panda_joint2, -t205, c_arm_panda_joint2 * t203);
+    let t207 = mul_add(p.arm_panda_joint1_com_y, -t29, p.arm_panda_joint1_inertia_xy)
+        + mul_add(s_arm_panda_joint2, -t197, c_arm_panda_joint2 * t195);
+    let t208 = mul_add(p.arm_panda_joint1_com_z, -t29, p.arm_panda_joint1_inertia_xz)
+        + mul_add(c_arm_panda_joint2, -t205, -s_arm_panda_joint2 * t203);
+    let t209 = mul_add(p.arm_panda_joint1_com_y, -t30, p.arm_panda_joint1_inertia_yy + t94) + t198;
+    let t210 = mul_add(p.arm_panda_joint1_com_z, -t30, p.arm_panda_joint1_inertia_yz)
+        + mul_add(c_arm_panda_joint2, -t197, -s_arm_panda_joint2 * t195);
+    let t211 = mul_add(p.arm_panda_joint1_com_z, -t31, p.arm_panda_joint1_inertia_zz + t94)
         + mul_add(
             c_arm_panda_joint2,
-            -(mul_add(0.00000000000000006123233995736766, t270, -t278) - t269),
-            mul_add(
-                s_arm_panda_joint2,
-                -(mul_add(0.00000000000000006123233995736766, t266, -t281) - t264),
-                0.00000000000000006123233995736766 * (mul_add(
-                        0.00000000000000006123233995736766,
-                        t272,
-                        -t267,
-                    )
-                        - t271),
-            ),
+            -mul_add(c_arm_panda_joint2, -t196, -t202),
+            -s_arm_panda_joint2 * mul_add(s_arm_panda_joint2, -t193, -t204),
         );
-    let t294 = p.arm_panda_joint1_mass + (p.arm_panda_joint2_mass + t242);
-    let t295 = p.arm_panda_joint1_origin_z * t294;
-    let t296 = t29 + mul_add(s_arm_panda_joint2, -t275, c_arm_panda_joint2 * t273);
-    let t297 = t30 + mul_add(0.00000000000000006123233995736766, t274 + t276, t277);
-    let t298 = t31 + (mul_add(0.00000000000000006123233995736766, t277, -t274) - t276);
-    let t299 = mul_add(s_arm_panda_joint1, -t297, c_arm_panda_joint1 * t296);
-    let t300 = mul_add(c_arm_panda_joint1, t297, s_arm_panda_joint1 * t296);
-    let t301 = s_arm_panda_joint1 * t289;
-    let t302 = mul_add(c_arm_panda_joint1, t288, -t301);
-    let t303 = c_arm_panda_joint1 * t289;
-    let t304 = mul_add(s_arm_panda_joint1, -t291, t303);
-    let t305 = mul_add(2.0 * p.arm_panda_joint1_origin_z, t298, p.arm_panda_joint1_origin_z * t295);
-    let t306 = (mul_add(p.arm_base_com_x, -t18, p.arm_base_inertia_xx) + t99)
-        + (mul_add(s_arm_panda_joint1, -t304, c_arm_panda_joint1 * t302) + t305);
-    let t307 = mul_add(p.arm_base_com_y, -t18, p.arm_base_inertia_xy)
-        + mul_add(c_arm_panda_joint1, t304, s_arm_panda_joint1 * t302);
-    let t308 = mul_add(p.arm_base_com_z, -t18, p.arm_base_inertia_xz)
+    let t212 = p.arm_panda_joint1_mass + (p.arm_panda_joint2_mass + t181);
+    let t213 = p.arm_panda_joint1_origin_z * t212;
+    let t214 = t29 + mul_add(s_arm_panda_joint2, -t200, c_arm_panda_joint2 * t199);
+    let t215 = t30 + t201;
+    let t216 = t31 + mul_add(c_arm_panda_joint2, -t200, -s_arm_panda_joint2 * t199);
+    let t217 = mul_add(s_arm_panda_joint1, -t215, c_arm_panda_joint1 * t214);
+    let t218 = mul_add(c_arm_panda_joint1, t215, s_arm_panda_joint1 * t214);
+    let t219 = s_arm_panda_joint1 * t207;
+    let t220 = mul_add(c_arm_panda_joint1, t206, -t219);
+    let t221 = c_arm_panda_joint1 * t207;
+    let t222 = mul_add(s_arm_panda_joint1, -t209, t221);
+    let t223 = mul_add(2.0 * p.arm_panda_joint1_origin_z, t216, p.arm_panda_joint1_origin_z * t213);
+    let t224 = (mul_add(p.arm_base_com_x, -t18, p.arm_base_inertia_xx) + t93)
+        + (mul_add(s_arm_panda_joint1, -t222, c_arm_panda_joint1 * t220) + t223);
+    let t225 = mul_add(p.arm_base_com_y, -t18, p.arm_base_inertia_xy)
+        + mul_add(c_arm_panda_joint1, t222, s_arm_panda_joint1 * t220);
+    let t226 = mul_add(p.arm_base_com_z, -t18, p.arm_base_inertia_xz)
         + mul_add(
             p.arm_panda_joint1_origin_z,
-            -t299,
-            mul_add(s_arm_panda_joint1, -t292, c_arm_panda_joint1 * t290),
+            -t217,
+            mul_add(s_arm_panda_joint1, -t210, c_arm_panda_joint1 * t208),
         );
-    let t309 = mul_add(p.arm_base_com_y, -t19, p.arm_base_inertia_yy + t99)
+    let t227 = mul_add(p.arm_base_com_y, -t19, p.arm_base_inertia_yy + t93)
         + (mul_add(
                 c_arm_panda_joint1,
-                mul_add(c_arm_panda_joint1, t291, t301),
-                s_arm_panda_joint1 * mul_add(s_arm_panda_joint1, t288, t303),
+                mul_add(c_arm_panda_joint1, t209, t219),
+                s_arm_panda_joint1 * mul_add(s_arm_panda_joint1, t206, t221),
             )
-                + t305);
-    let t310 = mul_add(p.arm_base_com_z, -t19, p.arm_base_inertia_yz)
+                + t223);
+    let t228 = mul_add(p.arm_base_com_z, -t19, p.arm_base_inertia_yz)
         + mul_add(
             p.arm_panda_joint1_origin_z,
-            -t300,
-            mul_add(c_arm_panda_joint1, t292, s_arm_panda_joint1 * t290),
+            -t218,
+            mul_add(c_arm_panda_joint1, t210, s_arm_panda_joint1 * t208),
         );
-    let t311 = p.arm_base_mass + t294;
-    let t312 = p.arm_mount_x * t311;
-    let t313 = t18 + t299;
-    let t314 = t19 + t300;
-    let t315 = t20 + (t298 + t295);
-    let t316 = mul_add(0.29552020666133955, -t314, 0.955336489125606 * t313);
-    let t317 = mul_add(0.955336489125606, t314, 0.29552020666133955 * t313);
-    let t318 = 0.29552020666133955 * t307;
-    let t319 = mul_add(0.955336489125606, t306, -t318);
-    let t320 = 0.955336489125606 * t307;
-    let t321 = mul_add(0.29552020666133955, -t309, t320);
-    let t322 = p.arm_mount_x * t316;
-    let t323 = p.arm_mount_z * t315;
-    let t324 = mul_add(2.0, t322 + t323, t311 * mul_add(p.arm_mount_x, p.arm_mount_x, t13));
-    let t325 = mul_add(
+    let t229 = p.arm_base_mass + t212;
+    let t230 = p.arm_mount_x * t229;
+    let t231 = t18 + t217;
+    let t232 = t19 + t218;
+    let t233 = t20 + (t216 + t213);
+    let t234 = mul_add(0.29552020666133955, -t232, 0.955336489125606 * t231);
+    let t235 = mul_add(0.955336489125606, t232, 0.29552020666133955 * t231);
+    let t236 = 0.29552020666133955 * t225;
+    let t237 = mul_add(0.955336489125606, t224, -t236);
+    let t238 = 0.955336489125606 * t225;
+    let t239 = mul_add(0.29552020666133955, -t227, t238);
+    let t240 = p.arm_mount_x * t234;
+    let t241 = p.arm_mount_z * t233;
+    let t242 = mul_add(2.0, t240 + t241, t229 * mul_add(p.arm_mount_x, p.arm_mount_x, t13));
+    let t243 = mul_add(
         p.arm_mount_x,
-        -t317,
-        mul_add(0.955336489125606, t321, 0.29552020666133955 * t319),
+        -t235,
+        mul_add(0.955336489125606, t239, 0.29552020666133955 * t237),
     );
-    let t326 = mul_add(
+    let t244 = mul_add(
         p.arm_mount_z,
-        -t316,
+        -t234,
         mul_add(
             p.arm_mount_x,
-            -t315,
+            -t233,
             mul_add(
                 p.arm_mount_z,
-                -t312,
-                mul_add(0.29552020666133955, -t310, 0.955336489125606 * t308),
+                -t230,
+                mul_add(0.29552020666133955, -t228, 0.955336489125606 * t226),
             ),
         ),
     );
-    let t327 = mul_add(
+    let t245 = mul_add(
         p.arm_mount_z,
-        -t317,
-        mul_add(0.955336489125606, t310, 0.29552020666133955 * t308),
+        -t235,
+        mul_add(0.955336489125606, t228, 0.29552020666133955 * t226),
     );
-    let t328 = t316 + t312;
-    let t329 = mul_add(p.arm_mount_z, t311, t315);
-    let t330 = p.platform_inertia_xx
+    let t246 = t234 + t230;
+    let t247 = mul_add(p.arm_mount_z, t229, t233);
+    let t248 = p.platform_inertia_xx
         + (mul_add(
                 2.0,
-                -t322,
+                -t240,
                 mul_add(
                     p.arm_mount_x,
-                    -t312,
-                    mul_add(0.29552020666133955, -t321, 0.955336489125606 * t319),
+                    -t230,
+                    mul_add(0.29552020666133955, -t239, 0.955336489125606 * t237),
                 ),
             )
-                + t324);
-    let t331 = p.platform_inertia_yy
+                + t242);
+    let t249 = p.platform_inertia_yy
         + (mul_add(
                 0.955336489125606,
-                mul_add(0.955336489125606, t309, t318),
-                0.29552020666133955 * mul_add(0.29552020666133955, t306, t320),
+                mul_add(0.955336489125606, t227, t236),
+                0.29552020666133955 * mul_add(0.29552020666133955, t224, t238),
             )
-                + t324);
-    let t332 = p.platform_inertia_zz
+                + t242);
+    let t250 = p.platform_inertia_zz
         + (mul_add(
                 2.0,
-                -t323,
+                -t241,
                 mul_add(
-                    t311,
+                    t229,
                     -t13,
-                    mul_add(p.arm_base_com_z, -t20, p.arm_base_inertia_zz + t99) + t293,
+                    mul_add(p.arm_base_com_z, -t20, p.arm_base_inertia_zz + t93) + t211,
                 ),
             )
-                + t324);
-    let t333 = mul_add(s_pitch, t329, c_pitch * t328);
-    let t334 = mul_add(s_pitch, -t328, c_pitch * t329);
-    let t335 = s_pitch * t326;
-    let t336 = mul_add(c_pitch, t330, t335);
-    let t337 = mul_add(s_pitch, t327, c_pitch * t325);
-    let t338 = c_pitch * t326;
-    let t339 = mul_add(s_pitch, t332, t338);
-    let t340 = mul_add(s_pitch, -t325, c_pitch * t327);
-    let t341 = mul_add(s_pitch, t339, c_pitch * t336);
-    let t342 = mul_add(s_pitch, -t336, c_pitch * t339);
-    let t343 = mul_add(
+                + t242);
+    let t251 = mul_add(s_pitch, t247, c_pitch * t246);
+    let t252 = mul_add(s_pitch, -t246, c_pitch * t247);
+    let t253 = s_pitch * t244;
+    let t254 = mul_add(c_pitch, t248, t253);
+    let t255 = mul_add(s_pitch, t245, c_pitch * t243);
+    let t256 = c_pitch * t244;
+    let t257 = mul_add(s_pitch, t250, t256);
+    let t258 = mul_add(s_pitch, -t243, c_pitch * t245);
+    let t259 = mul_add(s_pitch, t257, c_pitch * t254);
+    let t260 = mul_add(s_pitch, -t254, c_pitch * t257);
+    let t261 = mul_add(
         s_pitch,
-        -mul_add(s_pitch, -t330, t338),
-        c_pitch * mul_add(c_pitch, t332, -t335),
+        -mul_add(s_pitch, -t248, t256),
+        c_pitch * mul_add(c_pitch, t250, -t253),
     );
-    let t344 = mul_add(s_roll, -t334, c_roll * t317);
-    let t345 = s_roll * t317;
-    let t346 = mul_add(c_roll, t334, t345);
-    let t347 = c_yaw * t346;
-    let t348 = s_yaw * t346;
-    let t349 = s_roll * t340;
-    let t350 = c_roll * t340;
-    let t351 = mul_add(c_roll, t342, s_roll * t337);
-    let t352 = s_roll * t331;
-    let t353 = mul_add(c_roll, mul_add(s_roll, -t343, t350), s_roll * mul_add(c_roll, t331, -t349));
-    let t354 = c_yaw * t333;
-    let t355 = mul_add(s_yaw, -t344, t354);
-    let t356 = s_yaw * t333;
-    let t357 = mul_add(c_yaw, t344, t356);
-    let t358 = mul_add(0.955336489125606, t9, -0.29552020666133955 * t3);
-    let t359 = mul_add(0.29552020666133955, -t9, -0.955336489125606 * t3);
-    let t360 = mul_add(0.955336489125606, t11, 0.29552020666133955 * t2);
-    let t361 = mul_add(0.29552020666133955, -t11, 0.955336489125606 * t2);
-    let t362 = mul_add(t10, p.arm_mount_z, t9 * p.arm_mount_x);
-    let t363 = mul_add(t12, p.arm_mount_z, t11 * p.arm_mount_x);
-    let t364 = x + t362;
-    let t365 = y + t363;
-    let t366 = mul_add(s_arm_panda_joint1, t359, c_arm_panda_joint1 * t358);
-    let t367 = mul_add(s_arm_panda_joint1, -t358, c_arm_panda_joint1 * t359);
-    let t368 = mul_add(s_arm_panda_joint1, t361, c_arm_panda_joint1 * t360);
-    let t369 = mul_add(s_arm_panda_joint1, -t360, c_arm_panda_joint1 * t361);
-    let t370 = t364 + t23;
-    let t371 = t365 + t24;
-    let t372 = mul_add(
-        t10,
-        -s_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t367,
-            c_arm_panda_joint2 * t366,
-        ),
-    );
-    let t373 = mul_add(
-        t10,
-        -c_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t367,
-            -s_arm_panda_joint2 * t366,
-        ),
-    );
-    let t374 = p.arm_panda_joint3_origin_y * t373;
-    let t375 = mul_add(0.00000000000000006123233995736766, t10, t367);
-    let t376 = arm_panda_joint2_dot * t375;
-    let t377 = mul_add(
-        t12,
-        -s_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t369,
-            c_arm_panda_joint2 * t368,
-        ),
-    );
-    let t378 = mul_add(
-        t12,
-        -c_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t369,
-            -s_arm_panda_joint2 * t368,
-        ),
-    );
-    let t379 = p.arm_panda_joint3_origin_y * t378;
-    let t380 = mul_add(0.00000000000000006123233995736766, t12, t369);
-    let t381 = arm_panda_joint2_dot * t380;
-    let t382 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t373,
-        mul_add(s_arm_panda_joint3, t375, c_arm_panda_joint3 * t372),
-    );
-    let t383 = p.arm_panda_joint4_origin_x * t382;
-    let t384 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t373,
-        mul_add(s_arm_panda_joint3, -t372, c_arm_panda_joint3 * t375),
-    );
-    let t385 = mul_add(0.00000000000000006123233995736766, t375, -t373);
-    let t386 = arm_panda_joint3_dot * t385;
-    let t387 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t378,
-        mul_add(s_arm_panda_joint3, t380, c_arm_panda_joint3 * t377),
-    );
-    let t388 = p.arm_panda_joint4_origin_x * t387;
-    let t389 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t378,
-        mul_add(s_arm_panda_joint3, -t377, c_arm_panda_joint3 * t380),
-    );
-    let t390 = mul_add(0.00000000000000006123233995736766, t380, -t378);
-    let t391 = arm_panda_joint3_dot * t390;
-    let t392 = t370 + t374;
-    let t393 = t371 + t379;
-    let t394 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t384,
-        mul_add(s_arm_panda_joint4, t385, c_arm_panda_joint4 * t382),
-    );
-    let t395 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t384,
-        mul_add(s_arm_panda_joint4, -t382, c_arm_panda_joint4 * t385),
-    );
-    let t396 = mul_add(0.00000000000000006123233995736766, t385, -t384);
-    let t397 = arm_panda_joint4_dot * t396;
-    let t398 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t389,
-        mul_add(s_arm_panda_joint4, t390, c_arm_panda_joint4 * t387),
-    );
-    let t399 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t389,
-        mul_add(s_arm_panda_joint4, -t387, c_arm_panda_joint4 * t390),
-    );
-    let t400 = mul_add(0.00000000000000006123233995736766, t390, -t389);
-    let t401 = arm_panda_joint4_dot * t400;
-    let t402 = t392 + t383;
-    let t403 = t393 + t388;
-    let t404 = mul_add(
-        s_arm_panda_joint5,
-        -t396,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t395,
-            c_arm_panda_joint5 * t394,
-        ),
-    );
-    let t405 = mul_add(
-        c_arm_panda_joint5,
-        -t396,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t395,
-            -s_arm_panda_joint5 * t394,
-        ),
-    );
-    let t406 = mul_add(0.00000000000000006123233995736766, t396, t395);
-    let t407 = arm_panda_joint5_dot * t406;
-    let t408 = mul_add(
-        s_arm_panda_joint5,
-        -t400,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t399,
-            c_arm_panda_joint5 * t398,
-        ),
-    );
-    let t409 = mul_add(
-        c_arm_panda_joint5,
-        -t400,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t399,
-            -s_arm_panda_joint5 * t398,
-        ),
-    );
-    let t410 = mul_add(0.00000000000000006123233995736766, t400, t399);
-    let t411 = arm_panda_joint5_dot * t410;
-    let t412 = mul_add(p.arm_panda_joint5_origin_y, t395, p.arm_panda_joint5_origin_x * t394);
-    let t413 = mul_add(p.arm_panda_joint5_origin_y, t399, p.arm_panda_joint5_origin_x * t398);
-    let t414 = t402 + t412;
-    let t415 = t403 + t413;
-    let t416 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t405,
-        mul_add(s_arm_panda_joint6, t406, c_arm_panda_joint6 * t404),
-    );
-    let t417 = p.arm_panda_joint7_origin_x * t416;
-    let t418 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t405,
-        mul_add(s_arm_panda_joint6, -t404, c_arm_panda_joint6 * t406),
-    );
-    let t419 = mul_add(0.00000000000000006123233995736766, t406, -t405);
-    let t420 = arm_panda_joint6_dot * t419;
-    let t421 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t409,
-        mul_add(s_arm_panda_joint6, t410, c_arm_panda_joint6 * t408),
-    );
-    let t422 = p.arm_panda_joint7_origin_x * t421;
-    let t423 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t409,
-        mul_add(s_arm_panda_joint6, -t408, c_arm_panda_joint6 * t410),
-    );
-    let t424 = mul_add(0.00000000000000006123233995736766, t410, -t409);
-    let t425 = arm_panda_joint6_dot * t424;
-    let t426 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t418,
-        mul_add(s_arm_panda_joint7, t419, c_arm_panda_joint7 * t416),
-    );
-    let t427 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t418,
-        mul_add(s_arm_panda_joint7, -t416, c_arm_panda_joint7 * t419),
-    );
-    let t428 = mul_add(0.00000000000000006123233995736766, t419, -t418);
-    let t429 = arm_panda_joint7_dot * t428;
-    let t430 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t423,
-        mul_add(s_arm_panda_joint7, t424, c_arm_panda_joint7 * t421),
-    );
-    let t431 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t423,
-        mul_add(s_arm_panda_joint7, -t421, c_arm_panda_joint7 * t424),
-    );
-    let t432 = mul_add(0.00000000000000006123233995736766, t424, -t423);
-    let t433 = arm_panda_joint7_dot * t432;
-    let t434 = t414 + t417;
-    let t435 = t415 + t422;
-    let t436 = mul_add(0.7071067811865475, -t427, 0.7071067811865476 * t426);
-    let t437 = mul_add(0.7071067811865476, t427, 0.7071067811865475 * t426);
-    let t438 = arm_panda_finger_joint1_dot * t437;
-    let t439 = p.arm_panda_finger_joint1_mass * t437;
-    let t440 = p.arm_panda_finger_joint2_mass * t437;
-    let t441 = mul_add(0.7071067811865475, -t431, 0.7071067811865476 * t430);
-    let t442 = mul_add(0.7071067811865476, t431, 0.7071067811865475 * t430);
-    let t443 = arm_panda_finger_joint1_dot * t442;
-    let t444 = p.arm_panda_finger_joint1_mass * t442;
-    let t445 = p.arm_panda_finger_joint2_mass * t442;
-    let t446 = mul_add(
+    let t262 = mul_add(s_roll, -t252, c_roll * t235);
+    let t263 = s_roll * t235;
+    let t264 = mul_add(c_roll, t252, t263);
+    let t265 = c_yaw * t264;
+    let t266 = s_yaw * t264;
+    let t267 = s_roll * t258;
+    let t268 = c_roll * t258;
+    let t269 = mul_add(c_roll, t260, s_roll * t255);
+    let t270 = s_roll * t249;
+    let t271 = mul_add(c_roll, mul_add(s_roll, -t261, t268), s_roll * mul_add(c_roll, t249, -t267));
+    let t272 = c_yaw * t251;
+    let t273 = mul_add(s_yaw, -t262, t272);
+    let t274 = s_yaw * t251;
+    let t275 = mul_add(c_yaw, t262, t274);
+    let t276 = mul_add(0.955336489125606, t9, -0.29552020666133955 * t3);
+    let t277 = mul_add(0.29552020666133955, -t9, -0.955336489125606 * t3);
+    let t278 = mul_add(0.955336489125606, t11, 0.29552020666133955 * t2);
+    let t279 = mul_add(0.29552020666133955, -t11, 0.955336489125606 * t2);
+    let t280 = mul_add(t10, p.arm_mount_z, t9 * p.arm_mount_x);
+    let t281 = mul_add(t12, p.arm_mount_z, t11 * p.arm_mount_x);
+    let t282 = x + t280;
+    let t283 = y + t281;
+    let t284 = mul_add(s_arm_panda_joint1, t277, c_arm_panda_joint1 * t276);
+    let t285 = mul_add(s_arm_panda_joint1, -t276, c_arm_panda_joint1 * t277);
+    let t286 = arm_panda_joint2_dot * t285;
+    let t287 = mul_add(s_arm_panda_joint1, t279, c_arm_panda_joint1 * t278);
+    let t288 = mul_add(s_arm_panda_joint1, -t278, c_arm_panda_joint1 * t279);
+    let t289 = arm_panda_joint2_dot * t288;
+    let t290 = t282 + t23;
+    let t291 = t283 + t24;
+    let t292 = mul_add(t10, -s_arm_panda_joint2, c_arm_panda_joint2 * t284);
+    let t293 = mul_add(t10, -c_arm_panda_joint2, -s_arm_panda_joint2 * t284);
+    let t294 = p.arm_panda_joint3_origin_y * t293;
+    let t295 = arm_panda_joint3_dot * t293;
+    let t296 = mul_add(t12, -s_arm_panda_joint2, c_arm_panda_joint2 * t287);
+    let t297 = mul_add(t12, -c_arm_panda_joint2, -s_arm_panda_joint2 * t287);
+    let t298 = p.arm_panda_joint3_origin_y * t297;
+    let t299 = arm_panda_joint3_dot * t297;
+    let t300 = mul_add(s_arm_panda_joint3, t285, c_arm_panda_joint3 * t292);
+    let t301 = p.arm_panda_joint4_origin_x * t300;
+    let t302 = mul_add(s_arm_panda_joint3, -t292, c_arm_panda_joint3 * t285);
+    let t303 = arm_panda_joint4_dot * t302;
+    let t304 = mul_add(s_arm_panda_joint3, t288, c_arm_panda_joint3 * t296);
+    let t305 = p.arm_panda_joint4_origin_x * t304;
+    let t306 = mul_add(s_arm_panda_joint3, -t296, c_arm_panda_joint3 * t288);
+    let t307 = arm_panda_joint4_dot * t306;
+    let t308 = t290 + t294;
+    let t309 = t291 + t298;
+    let t310 = mul_add(s_arm_panda_joint4, -t293, c_arm_panda_joint4 * t300);
+    let t311 = mul_add(c_arm_panda_joint4, -t293, -s_arm_panda_joint4 * t300);
+    let t312 = arm_panda_joint5_dot * t311;
+    let t313 = mul_add(s_arm_panda_joint4, -t297, c_arm_panda_joint4 * t304);
+    let t314 = mul_add(c_arm_panda_joint4, -t297, -s_arm_panda_joint4 * t304);
+    let t315 = arm_panda_joint5_dot * t314;
+    let t316 = t308 + t301;
+    let t317 = t309 + t305;
+    let t318 = mul_add(s_arm_panda_joint5, t302, c_arm_panda_joint5 * t310);
+    let t319 = mul_add(s_arm_panda_joint5, -t310, c_arm_panda_joint5 * t302);
+    let t320 = arm_panda_joint6_dot * t319;
+    let t321 = mul_add(s_arm_panda_joint5, t306, c_arm_panda_joint5 * t313);
+    let t322 = mul_add(s_arm_panda_joint5, -t313, c_arm_panda_joint5 * t306);
+    let t323 = arm_panda_joint6_dot * t322;
+    let t324 = mul_add(p.arm_panda_joint5_origin_y, t311, p.arm_panda_joint5_origin_x * t310);
+    let t325 = mul_add(p.arm_panda_joint5_origin_y, t314, p.arm_panda_joint5_origin_x * t313);
+    let t326 = t316 + t324;
+    let t327 = t317 + t325;
+    let t328 = mul_add(s_arm_panda_joint6, t311, c_arm_panda_joint6 * t318);
+    let t329 = p.arm_panda_joint7_origin_x * t328;
+    let t330 = mul_add(s_arm_panda_joint6, -t318, c_arm_panda_joint6 * t311);
+    let t331 = arm_panda_joint7_dot * t330;
+    let t332 = mul_add(s_arm_panda_joint6, t314, c_arm_panda_joint6 * t321);
+    let t333 = p.arm_panda_joint7_origin_x * t332;
+    let t334 = mul_add(s_arm_panda_joint6, -t321, c_arm_panda_joint6 * t314);
+    let t335 = arm_panda_joint7_dot * t334;
+    let t336 = mul_add(s_arm_panda_joint7, -t319, c_arm_panda_joint7 * t328);
+    let t337 = mul_add(c_arm_panda_joint7, -t319, -s_arm_panda_joint7 * t328);
+    let t338 = mul_add(s_arm_panda_joint7, -t322, c_arm_panda_joint7 * t332);
+    let t339 = mul_add(c_arm_panda_joint7, -t322, -s_arm_panda_joint7 * t332);
+    let t340 = t326 + t329;
+    let t341 = t327 + t333;
+    let t342 = mul_add(0.7071067811865475, -t337, 0.7071067811865476 * t336);
+    let t343 = mul_add(0.7071067811865476, t337, 0.7071067811865475 * t336);
+    let t344 = arm_panda_finger_joint1_dot * t343;
+    let t345 = p.arm_panda_finger_joint1_mass * t343;
+    let t346 = p.arm_panda_finger_joint2_mass * t343;
+    let t347 = mul_add(0.7071067811865475, -t339, 0.7071067811865476 * t338);
+    let t348 = mul_add(0.7071067811865476, t339, 0.7071067811865475 * t338);
+    let t349 = arm_panda_finger_joint1_dot * t348;
+    let t350 = p.arm_panda_finger_joint1_mass * t348;
+    let t351 = p.arm_panda_finger_joint2_mass * t348;
+    let t352 = mul_add(
         0.7071067811865476 * arm_panda_finger_joint1,
-        t427,
-        0.7071067811865475 * arm_panda_finger_joint1 * t426,
+        t337,
+        0.7071067811865475 * arm_panda_finger_joint1 * t336,
     );
-    let t447 = mul_add(p.arm_panda_finger_joint1_origin_z, t428, t446);
-    let t448 = mul_add(
+    let t353 = mul_add(-p.arm_panda_finger_joint1_origin_z, t330, t352);
+    let t354 = mul_add(
         0.7071067811865476 * arm_panda_finger_joint1,
-        t431,
-        0.7071067811865475 * arm_panda_finger_joint1 * t430,
+        t339,
+        0.7071067811865475 * arm_panda_finger_joint1 * t338,
     );
-    let t449 = mul_add(p.arm_panda_finger_joint1_origin_z, t432, t448);
-    let t450 = t434 + t447;
-    let t451 = t435 + t449;
-    let t452 = mul_add(p.arm_panda_finger_joint2_origin_z, t428, -t446);
-    let t453 = mul_add(p.arm_panda_finger_joint2_origin_z, t432, -t448);
-    let t454 = t434 + t452;
-    let t455 = t435 + t453;
-    let t456 = pitch_dot * t2;
-    let t457 = pitch_dot * t3;
-    let t458 = mul_add(t457, t1, t456 * t0);
-    let t459 = t0 - t457;
-    let t460 = t1 + t456;
-    let t461 = mul_add(s_roll, pitch_dot, yaw_dot);
-    let t462 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t456, t5 * t6));
-    let t463 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t457, -t4 * t6));
-    let t464 = mul_add(t363, -t461, t16 * t460);
-    let t465 = mul_add(t16, -t459, t362 * t461);
-    let t466 = mul_add(t362, -t460, t363 * t459);
-    let t467 = mul_add(t363, -t458, t16 * t463) + mul_add(t461, -t465, t460 * t466);
-    let t468 = mul_add(t16, -t462, t362 * t458) + mul_add(t459, -t466, t461 * t464);
-    let t469 = mul_add(t362, -t463, t363 * t462) + mul_add(t460, -t464, t459 * t465);
-    let t470 = mul_add(t461, -t24, t27 * t460);
-    let t471 = mul_add(t27, -t459, t461 * t23);
-    let t472 = mul_add(t460, -t23, t459 * t24);
-    let t473 = t467 + (mul_add(t458, -t24, t27 * t463) + mul_add(t461, -t471, t460 * t472));
-    let t474 = t468 + (mul_add(t27, -t462, t458 * t23) + mul_add(t459, -t472, t461 * t470));
-    let t475 = t469 + (mul_add(t463, -t23, t462 * t24) + mul_add(t460, -t470, t459 * t471));
-    let t476 = arm_panda_joint1_dot * t7;
-    let t477 = t459 + t21;
-    let t478 = t460 + t22;
-    let t479 = t461 + t476;
-    let t480 = t462 + mul_add(t461, -t22, t460 * t476);
-    let t481 = t463 + mul_add(t459, -t476, t461 * t21);
-    let t482 = t458 + mul_add(t460, -t21, t459 * t22);
-    let t483 = t477 + t376;
-    let t484 = t478 + t381;
-    let t485 = t479 + t35;
-    let t486 = t480 + mul_add(t479, -t381, t478 * t35);
-    let t487 = t481 + mul_add(t477, -t35, t479 * t376);
-    let t488 = t482 + mul_add(t478, -t376, t477 * t381);
-    let t489 = mul_add(t485, -t379, t484 * t39);
-    let t490 = mul_add(t483, -t39, t485 * t374);
-    let t491 = mul_add(t484, -t374, t483 * t379);
-    let t492 = t473 + (mul_add(t488, -t379, t487 * t39) + mul_add(t485, -t490, t484 * t491));
-    let t493 = t474 + (mul_add(t486, -t39, t488 * t374) + mul_add(t483, -t491, t485 * t489));
-    let t494 = t475 + (mul_add(t487, -t374, t486 * t379) + mul_add(t484, -t489, t483 * t490));
-    let t495 = t483 + t386;
-    let t496 = t484 + t391;
-    let t497 = t485 + t43;
-    let t498 = t486 + mul_add(t485, -t391, t484 * t43);
-    let t499 = t487 + mul_add(t483, -t43, t485 * t386);
-    let t500 = t488 + mul_add(t484, -t386, t483 * t391);
-    let t501 = mul_add(t497, -t388, t496 * t48);
-    let t502 = mul_add(t495, -t48, t497 * t383);
-    let t503 = mul_add(t496, -t383, t495 * t388);
-    let t504 = t492 + (mul_add(t500, -t388, t499 * t48) + mul_add(t497, -t502, t496 * t503));
-    let t505 = t493 + (mul_add(t498, -t48, t500 * t383) + mul_add(t495, -t503, t497 * t501));
-    let t506 = t494 + (mul_add(t499, -t383, t498 * t388) + mul_add(t496, -t501, t495 * t502));
-    let t507 = t495 + t397;
-    let t508 = t496 + t401;
-    let t509 = t497 + t52;
-    let t510 = t498 + mul_add(t497, -t401, t496 * t52);
-    let t511 = t499 + mul_add(t495, -t52, t497 * t397);
-    let t512 = t500 + mul_add(t496, -t397, t495 * t401);
-    let t513 = mul_add(t413, -t509, t62 * t508);
-    let t514 = mul_add(t62, -t507, t412 * t509);
-    let t515 = mul_add(t412, -t508, t413 * t507);
-    let t516 = t504 + (mul_add(t413, -t512, t62 * t511) + mul_add(t509, -t514, t508 * t515));
-    let t517 = t505 + (mul_add(t62, -t510, t412 * t512) + mul_add(t507, -t515, t509 * t513));
-    let t518 = t506 + (mul_add(t412, -t511, t413 * t510) + mul_add(t508, -t513, t507 * t514));
-    let t519 = t507 + t407;
-    let t520 = t508 + t411;
-    let t521 = t509 + t61;
-    let t522 = t510 + mul_add(t509, -t411, t508 * t61);
-    let t523 = t511 + mul_add(t507, -t61, t509 * t407);
-    let t524 = t512 + mul_add(t508, -t407, t507 * t411);
-    let t525 = t519 + t420;
-    let t526 = t520 + t425;
-    let t527 = t521 + t70;
-    let t528 = t522 + mul_add(t521, -t425, t520 * t70);
-    let t529 = t523 + mul_add(t519, -t70, t521 * t420);
-    let t530 = t524 + mul_add(t520, -t420, t519 * t425);
-    let t531 = mul_add(t527, -t422, t526 * t74);
-    let t532 = mul_add(t525, -t74, t527 * t417);
-    let t533 = mul_add(t526, -t417, t525 * t422);
-    let t534 = t516 + (mul_add(t530, -t422, t529 * t74) + mul_add(t527, -t532, t526 * t533));
-    let t535 = t517 + (mul_add(t528, -t74, t530 * t417) + mul_add(t525, -t533, t527 * t531));
-    let t536 = t518 + (mul_add(t529, -t417, t528 * t422) + mul_add(t526, -t531, t525 * t532));
-    let t537 = t525 + t429;
-    let t538 = t526 + t433;
-    let t539 = t527 + t78;
-    let t540 = t528 + mul_add(t527, -t433, t526 * t78);
-    let t541 = t529 + mul_add(t525, -t78, t527 * t429);
-    let t542 = t530 + mul_add(t526, -t429, t525 * t433);
-    let t543 = mul_add(t449, -t539, t89 * t538);
-    let t544 = mul_add(t89, -t537, t447 * t539);
-    let t545 = mul_add(t447, -t538, t449 * t537);
-    let t546 = mul_add(t539, -t443, t538 * t87);
-    let t547 = mul_add(t537, -t87, t539 * t438);
-    let t548 = mul_add(t538, -t438, t537 * t443);
-    let t549 = mul_add(
+    let t355 = mul_add(-p.arm_panda_finger_joint1_origin_z, t334, t354);
+    let t356 = t340 + t353;
+    let t357 = t341 + t355;
+    let t358 = mul_add(-p.arm_panda_finger_joint2_origin_z, t330, -t352);
+    let t359 = mul_add(-p.arm_panda_finger_joint2_origin_z, t334, -t354);
+    let t360 = t340 + t358;
+    let t361 = t341 + t359;
+    let t362 = pitch_dot * t2;
+    let t363 = pitch_dot * t3;
+    let t364 = mul_add(t363, t1, t362 * t0);
+    let t365 = t0 - t363;
+    let t366 = t1 + t362;
+    let t367 = mul_add(s_roll, pitch_dot, yaw_dot);
+    let t368 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t362, t5 * t6));
+    let t369 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t363, -t4 * t6));
+    let t370 = mul_add(t281, -t367, t16 * t366);
+    let t371 = mul_add(t16, -t365, t280 * t367);
+    let t372 = mul_add(t280, -t366, t281 * t365);
+    let t373 = mul_add(t281, -t364, t16 * t369) + mul_add(t367, -t371, t366 * t372);
+    let t374 = mul_add(t16, -t368, t280 * t364) + mul_add(t365, -t372, t367 * t370);
+    let t375 = mul_add(t280, -t369, t281 * t368) + mul_add(t366, -t370, t365 * t371);
+    let t376 = mul_add(t367, -t24, t27 * t366);
+    let t377 = mul_add(t27, -t365, t367 * t23);
+    let t378 = mul_add(t366, -t23, t365 * t24);
+    let t379 = t373 + (mul_add(t364, -t24, t27 * t369) + mul_add(t367, -t377, t366 * t378));
+    let t380 = t374 + (mul_add(t27, -t368, t364 * t23) + mul_add(t365, -t378, t367 * t376));
+    let t381 = t375 + (mul_add(t369, -t23, t368 * t24) + mul_add(t366, -t376, t365 * t377));
+    let t382 = arm_panda_joint1_dot * t7;
+    let t383 = t365 + t21;
+    let t384 = t366 + t22;
+    let t385 = t367 + t382;
+    let t386 = t368 + mul_add(t367, -t22, t366 * t382);
+    let t387 = t369 + mul_add(t365, -t382, t367 * t21);
+    let t388 = t364 + mul_add(t366, -t21, t365 * t22);
+    let t389 = t383 + t286;
+    let t390 = t384 + t289;
+    let t391 = t385 + t32;
+    let t392 = t386 + mul_add(t385, -t289, t384 * t32);
+    let t393 = t387 + mul_add(t383, -t32, t385 * t286);
+    let t394 = t388 + mul_add(t384, -t286, t383 * t289);
+    let t395 = mul_add(t391, -t298, t390 * t39);
+    let t396 = mul_add(t389, -t39, t391 * t294);
+    let t397 = mul_add(t390, -t294, t389 * t298);
+    let t398 = t379 + (mul_add(t394, -t298, t393 * t39) + mul_add(t391, -t396, t390 * t397));
+    let t399 = t380 + (mul_add(t392, -t39, t394 * t294) + mul_add(t389, -t397, t391 * t395));
+    let t400 = t381 + (mul_add(t393, -t294, t392 * t298) + mul_add(t390, -t395, t389 * t396));
+    let t401 = t389 - t295;
+    let t402 = t390 - t299;
+    let t403 = t391 - t38;
+    let t404 = t392 + mul_add(t391, t299, -t390 * t38);
+    let t405 = t393 + mul_add(t389, t38, -t391 * t295);
+    let t406 = t394 + mul_add(t390, t295, -t389 * t299);
+    let t407 = mul_add(t403, -t305, t402 * t47);
+    let t408 = mul_add(t401, -t47, t403 * t301);
+    let t409 = mul_add(t402, -t301, t401 * t305);
+    let t410 = t398 + (mul_add(t406, -t305, t405 * t47) + mul_add(t403, -t408, t402 * t409));
+    let t411 = t399 + (mul_add(t404, -t47, t406 * t301) + mul_add(t401, -t409, t403 * t407));
+    let t412 = t400 + (mul_add(t405, -t301, t404 * t305) + mul_add(t402, -t407, t401 * t408));
+    let t413 = t401 - t303;
+    let t414 = t402 - t307;
+    let t415 = t403 - t46;
+    let t416 = t404 + mul_add(t403, t307, -t402 * t46);
+    let t417 = t405 + mul_add(t401, t46, -t403 * t303);
+    let t418 = t406 + mul_add(t402, t303, -t401 * t307);
+    let t419 = mul_add(t325, -t415, t58 * t414);
+    let t420 = mul_add(t58, -t413, t324 * t415);
+    let t421 = mul_add(t324, -t414, t325 * t413);
+    let t422 = t410 + (mul_add(t325, -t418, t58 * t417) + mul_add(t415, -t420, t414 * t421));
+    let t423 = t411 + (mul_add(t58, -t416, t324 * t418) + mul_add(t413, -t421, t415 * t419));
+    let t424 = t412 + (mul_add(t324, -t417, t325 * t416) + mul_add(t414, -t419, t413 * t420));
+    let t425 = t413 + t312;
+    let t426 = t414 + t315;
+    let t427 = t415 + t54;
+    let t428 = t416 + mul_add(t415, -t315, t414 * t54);
+    let t429 = t417 + mul_add(t413, -t54, t415 * t312);
+    let t430 = t418 + mul_add(t414, -t312, t413 * t315);
+    let t431 = t425 - t320;
+    let t432 = t426 - t323;
+    let t433 = t427 - t63;
+    let t434 = t428 + mul_add(t427, t323, -t426 * t63);
+    let t435 = t429 + mul_add(t425, t63, -t427 * t320);
+    let t436 = t430 + mul_add(t426, t320, -t425 * t323);
+    let t437 = mul_add(t433, -t333, t432 * t70);
+    let t438 = mul_add(t431, -t70, t433 * t329);
+    let t439 = mul_add(t432, -t329, t431 * t333);
+    let t440 = t422 + (mul_add(t436, -t333, t435 * t70) + mul_add(t433, -t438, t432 * t439));
+    let t441 = t423 + (mul_add(t434, -t70, t436 * t329) + mul_add(t431, -t439, t433 * t437));
+    let t442 = t424 + (mul_add(t435, -t329, t434 * t333) + mul_add(t432, -t437, t431 * t438));
+    let t443 = t431 - t331;
+    let t444 = t432 - t335;
+    let t445 = t433 - t69;
+    let t446 = t434 + mul_add(t433, t335, -t432 * t69);
+    let t447 = t435 + mul_add(t431, t69, -t433 * t331);
+    let t448 = t436 + mul_add(t432, t331, -t431 * t335);
+    let t449 = mul_add(t355, -t445, t83 * t444);
+    let t450 = mul_add(t83, -t443, t353 * t445);
+    let t451 = mul_add(t353, -t444, t355 * t443);
+    let t452 = mul_add(t445, -t349, t444 * t81);
+    let t453 = mul_add(t443, -t81, t445 * t344);
+    let t454 = mul_add(t444, -t344, t443 * t349);
+    let t455 = mul_add(
         2.0,
-        t546,
-        t534 + (mul_add(t449, -t542, t89 * t541) + mul_add(t539, -t544, t538 * t545)),
+        t452,
+        t440 + (mul_add(t355, -t448, t83 * t447) + mul_add(t445, -t450, t444 * t451)),
     );
-    let t550 = mul_add(
+    let t456 = mul_add(
         2.0,
-        t547,
-        t535 + (mul_add(t89, -t540, t447 * t542) + mul_add(t537, -t545, t539 * t543)),
+        t453,
+        t441 + (mul_add(t83, -t446, t353 * t448) + mul_add(t443, -t451, t445 * t449)),
     );
-    let t551 = mul_add(
+    let t457 = mul_add(
         2.0,
-        t548,
-        t536 + (mul_add(t447, -t541, t449 * t540) + mul_add(t538, -t543, t537 * t544)),
+        t454,
+        t442 + (mul_add(t353, -t447, t355 * t446) + mul_add(t444, -t449, t443 * t450)),
     );
-    let t552 = mul_add(t453, -t539, t94 * t538);
-    let t553 = mul_add(t94, -t537, t452 * t539);
-    let t554 = mul_add(t452, -t538, t453 * t537);
-    let t555 = mul_add(
+    let t458 = mul_add(t359, -t445, t88 * t444);
+    let t459 = mul_add(t88, -t443, t358 * t445);
+    let t460 = mul_add(t358, -t444, t359 * t443);
+    let t461 = mul_add(
         2.0,
-        -t546,
-        t534 + (mul_add(t453, -t542, t94 * t541) + mul_add(t539, -t553, t538 * t554)),
+        -t452,
+        t440 + (mul_add(t359, -t448, t88 * t447) + mul_add(t445, -t459, t444 * t460)),
     );
-    let t556 = mul_add(
+    let t462 = mul_add(
         2.0,
-        -t547,
-        t535 + (mul_add(t94, -t540, t452 * t542) + mul_add(t537, -t554, t539 * t552)),
+        -t453,
+        t441 + (mul_add(t88, -t446, t358 * t448) + mul_add(t443, -t460, t445 * t458)),
     );
-    let t557 = mul_add(
+    let t463 = mul_add(
         2.0,
-        -t548,
-        t536 + (mul_add(t452, -t541, t453 * t540) + mul_add(t538, -t552, t537 * t553)),
+        -t454,
+        t442 + (mul_add(t358, -t447, t359 * t446) + mul_add(t444, -t458, t443 * t459)),
     );
-    let t558 = mul_add(
+    let t464 = mul_add(
         t10,
         p.arm_base_com_z,
-        mul_add(p.arm_base_com_y, t359, p.arm_base_com_x * t358),
+        mul_add(p.arm_base_com_y, t277, p.arm_base_com_x * t276),
     );
-    let t559 = mul_add(
+    let t465 = mul_add(
         t12,
         p.arm_base_com_z,
-        mul_add(p.arm_base_com_y, t361, p.arm_base_com_x * t360),
+        mul_add(p.arm_base_com_y, t279, p.arm_base_com_x * t278),
     );
-    let t560 = mul_add(
+    let t466 = mul_add(
         p.arm_base_com_z,
         t7,
         mul_add(t15, p.arm_base_com_y, t14 * p.arm_base_com_x),
     );
-    let t561 = t364 + t558;
-    let t562 = t365 + t559;
-    let t563 = t17 + t560;
-    let t564 = mul_add(t461, -t559, t460 * t560);
-    let t565 = mul_add(t459, -t560, t461 * t558);
-    let t566 = mul_add(t460, -t558, t459 * t559);
-    let t567 = t467 + (mul_add(t458, -t559, t463 * t560) + mul_add(t461, -t565, t460 * t566));
-    let t568 = t468 + (mul_add(t462, -t560, t458 * t558) + mul_add(t459, -t566, t461 * t564));
-    let t569 = t469 + (mul_add(t463, -t558, t462 * t559) + mul_add(t460, -t564, t459 * t565));
-    let t570 = mul_add(
+    let t467 = t282 + t464;
+    let t468 = t283 + t465;
+    let t469 = t17 + t466;
+    let t470 = mul_add(t367, -t465, t366 * t466);
+    let t471 = mul_add(t365, -t466, t367 * t464);
+    let t472 = mul_add(t366, -t464, t365 * t465);
+    let t473 = t373 + (mul_add(t364, -t465, t369 * t466) + mul_add(t367, -t471, t366 * t472));
+    let t474 = t374 + (mul_add(t368, -t466, t364 * t464) + mul_add(t365, -t472, t367 * t470));
+    let t475 = t375 + (mul_add(t369, -t464, t368 * t465) + mul_add(t366, -t470, t365 * t471));
+    let t476 = mul_add(
         t10,
         p.arm_panda_joint1_com_z,
-        mul_add(p.arm_panda_joint1_com_y, t367, p.arm_panda_joint1_com_x * t366),
+        mul_add(p.arm_panda_joint1_com_y, t285, p.arm_panda_joint1_com_x * t284),
     );
-    let t571 = mul_add(
+    let t477 = mul_add(
         t12,
         p.arm_panda_joint1_com_z,
-        mul_add(p.arm_panda_joint1_com_y, t369, p.arm_panda_joint1_com_x * t368),
+        mul_add(p.arm_panda_joint1_com_y, t288, p.arm_panda_joint1_com_x * t287),
     );
-    let t572 = mul_add(
+    let t478 = mul_add(
         p.arm_panda_joint1_com_z,
         t7,
         mul_add(t26, p.arm_panda_joint1_com_y, t25 * p.arm_panda_joint1_com_x),
     );
-    let t573 = t370 + t570;
-    let t574 = t371 + t571;
-    let t575 = t28 + t572;
-    let t576 = mul_add(t479, -t571, t478 * t572);
-    let t577 = mul_add(t477, -t572, t479 * t570);
-    let t578 = mul_add(t478, -t570, t477 * t571);
-    let t579 = t473 + (mul_add(t482, -t571, t481 * t572) + mul_add(t479, -t577, t478 * t578));
-    let t580 = t474 + (mul_add(t480, -t572, t482 * t570) + mul_add(t477, -t578, t479 * t576));
-    let t581 = t475 + (mul_add(t481, -t570, t480 * t571) + mul_add(t478, -t576, t477 * t577));
-    let t582 = mul_add(
+    let t479 = t290 + t476;
+    let t480 = t291 + t477;
+    let t481 = t28 + t478;
+    let t482 = mul_add(t385, -t477, t384 * t478);
+    let t483 = mul_add(t383, -t478, t385 * t476);
+    let t484 = mul_add(t384, -t476, t383 * t477);
+    let t485 = t379 + (mul_add(t388, -t477, t387 * t478) + mul_add(t385, -t483, t384 * t484));
+    let t486 = t380 + (mul_add(t386, -t478, t388 * t476) + mul_add(t383, -t484, t385 * t482));
+    let t487 = t381 + (mul_add(t387, -t476, t386 * t477) + mul_add(t384, -t482, t383 * t483));
+    let t488 = mul_add(
         p.arm_panda_joint2_com_z,
-        t375,
-        mul_add(p.arm_panda_joint2_com_y, t373, p.arm_panda_joint2_com_x * t372),
+        t285,
+        mul_add(p.arm_panda_joint2_com_y, t293, p.arm_panda_joint2_com_x * t292),
     );
-    let t583 = mul_add(
+    let t489 = mul_add(
         p.arm_panda_joint2_com_z,
-        t380,
-        mul_add(p.arm_panda_joint2_com_y, t378, p.arm_panda_joint2_com_x * t377),
+        t288,
+        mul_add(p.arm_panda_joint2_com_y, t297, p.arm_panda_joint2_com_x * t296),
     );
-    let t584 = mul_add(
+    let t490 = mul_add(
+        t26,
+        p.arm_panda_joint2_com_z,
+        mul_add(t34, p.arm_panda_joint2_com_y, t33 * p.arm_panda_joint2_com_x),
+    );
+    let t491 = t290 + t488;
+    let t492 = t291 + t489;
+    let t493 = t28 + t490;
+    let t494 = mul_add(t391, -t489, t390 * t490);
+    let t495 = mul_add(t389, -t490, t391 * t488);
+    let t496 = mul_add(t390, -t488, t389 * t489);
+    let t497 = t379 + (mul_add(t394, -t489, t393 * t490) + mul_add(t391, -t495, t390 * t496));
+    let t498 = t380 + (mul_add(t392, -t490, t394 * t488) + mul_add(t389, -t496, t391 * t494));
+    let t499 = t381 + (mul_add(t393, -t488, t392 * t489) + mul_add(t390, -t494, t389 * t495));
+    let t500 = mul_add(
+        p.arm_panda_joint3_com_z,
+        -t293,
+        mul_add(p.arm_panda_joint3_com_y, t302, p.arm_panda_joint3_com_x * t300),
+    );
+    let t501 = mul_add(
+        p.arm_panda_joint3_com_z,
+        -t297,
+        mul_add(p.arm_panda_joint3_com_y, t306, p.arm_panda_joint3_com_x * t304),
+    );
+    let t502 = mul_add(
         t34,
-        p.arm_panda_joint2_com_z,
-        mul_add(t33, p.arm_panda_joint2_com_y, t32 * p.arm_panda_joint2_com_x),
-    );
-    let t585 = t370 + t582;
-    let t586 = t371 + t583;
-    let t587 = t28 + t584;
-    let t588 = mul_add(t485, -t583, t484 * t584);
-    let t589 = mul_add(t483, -t584, t485 * t582);
-    let t590 = mul_add(t484, -t582, t483 * t583);
-    let t591 = t473 + (mul_add(t488, -t583, t487 * t584) + mul_add(t485, -t589, t484 * t590));
-    let t592 = t474 + (mul_add(t486, -t584, t488 * t582) + mul_add(t483, -t590, t485 * t588));
-    let t593 = t475 + (mul_add(t487, -t582, t486 * t583) + mul_add(t484, -t588, t483 * t589));
-    let t594 = mul_add(
-        p.arm_panda_joint3_com_z,
-        t385,
-        mul_add(p.arm_panda_joint3_com_y, t384, p.arm_panda_joint3_com_x * t382),
-    );
-    let t595 = mul_add(
-        p.arm_panda_joint3_com_z,
-        t390,
-        mul_add(p.arm_panda_joint3_com_y, t389, p.arm_panda_joint3_com_x * t387),
-    );
-    let t596 = mul_add(
-        t42,
-        p.arm_panda_joint3_com_z,
+        -p.arm_panda_joint3_com_z,
         mul_add(t41, p.arm_panda_joint3_com_y, t40 * p.arm_panda_joint3_com_x),
     );
-    let t597 = t392 + t594;
-    let t598 = t393 + t595;
-    let t599 = t44 + t596;
-    let t600 = mul_add(t497, -t595, t496 * t596);
-    let t601 = mul_add(t495, -t596, t497 * t594);
-    let t602 = mul_add(t496, -t594, t495 * t595);
-    let t603 = t492 + (mul_add(t500, -t595, t499 * t596) + mul_add(t497, -t601, t496 * t602));
-    let t604 = t493 + (mul_add(t498, -t596, t500 * t594) + mul_add(t495, -t602, t497 * t600));
-    let t605 = t494 + (mul_add(t499, -t594, t498 * t595) + mul_add(t496, -t600, t495 * t601));
-    let t606 = mul_add(
+    let t503 = t308 + t500;
+    let t504 = t309 + t501;
+    let t505 = t42 + t502;
+    let t506 = mul_add(t403, -t501, t402 * t502);
+    let t507 = mul_add(t401, -t502, t403 * t500);
+    let t508 = mul_add(t402, -t500, t401 * t501);
+    let t509 = t398 + (mul_add(t406, -t501, t405 * t502) + mul_add(t403, -t507, t402 * t508));
+    let t510 = t399 + (mul_add(t404, -t502, t406 * t500) + mul_add(t401, -t508, t403 * t506));
+    let t511 = t400 + (mul_add(t405, -t500, t404 * t501) + mul_add(t402, -t506, t401 * t507));
+    let t512 = mul_add(
         p.arm_panda_joint4_com_z,
-        t396,
-        mul_add(p.arm_panda_joint4_com_y, t395, p.arm_panda_joint4_com_x * t394),
+        -t302,
+        mul_add(p.arm_panda_joint4_com_y, t311, p.arm_panda_joint4_com_x * t310),
+    );
+    let t513 = mul_add(
+        p.arm_panda_joint4_com_z,
+        -t306,
+        mul_add(p.arm_panda_joint4_com_y, t314, p.arm_panda_joint4_com_x * t313),
+    );
+    let t514 = mul_add(
+        t41,
+        -p.arm_panda_joint4_com_z,
+        mul_add(t49, p.arm_panda_joint4_com_y, t48 * p.arm_panda_joint4_com_x),
+    );
+    let t515 = t316 + t512;
+    let t516 = t317 + t513;
+    let t517 = t50 + t514;
+    let t518 = mul_add(t415, -t513, t414 * t514);
+    let t519 = mul_add(t413, -t514, t415 * t512);
+    let t520 = mul_add(t414, -t512, t413 * t513);
+    let t521 = t410 + (mul_add(t418, -t513, t417 * t514) + mul_add(t415, -t519, t414 * t520));
+    let t522 = t411 + (mul_add(t416, -t514, t418 * t512) + mul_add(t413, -t520, t415 * t518));
+    let t523 = t412 + (mul_add(t417, -t512, t416 * t513) + mul_add(t414, -t518, t413 * t519));
+    let t524 = mul_add(
+        p.arm_panda_joint5_com_z,
+        t311,
+        mul_add(p.arm_panda_joint5_com_y, t319, p.arm_panda_joint5_com_x * t318),
+    );
+    let t525 = mul_add(
+        p.arm_panda_joint5_com_z,
+        t314,
+        mul_add(p.arm_panda_joint5_com_y, t322, p.arm_panda_joint5_com_x * t321),
+    );
+    let t526 = mul_add(
+        t49,
+        p.arm_panda_joint5_com_z,
+        mul_add(t57, p.arm_panda_joint5_com_y, t56 * p.arm_panda_joint5_com_x),
+    );
+    let t527 = t326 + t524;
+    let t528 = t327 + t525;
+    let t529 = t59 + t526;
+    let t530 = mul_add(t427, -t525, t426 * t526);
+    let t531 = mul_add(t425, -t526, t427 * t524);
+    let t532 = mul_add(t426, -t524, t425 * t525);
+    let t533 = t422 + (mul_add(t430, -t525, t429 * t526) + mul_add(t427, -t531, t426 * t532));
+    let t534 = t423 + (mul_add(t428, -t526, t430 * t524) + mul_add(t425, -t532, t427 * t530));
+    let t535 = t424 + (mul_add(t429, -t524, t428 * t525) + mul_add(t426, -t530, t425 * t531));
+    let t536 = mul_add(
+        p.arm_panda_joint6_com_z,
+        -t319,
+        mul_add(p.arm_panda_joint6_com_y, t330, p.arm_panda_joint6_com_x * t328),
+    );
+    let t537 = mul_add(
+        p.arm_panda_joint6_com_z,
+        -t322,
+        mul_add(p.arm_panda_joint6_com_y, t334, p.arm_panda_joint6_com_x * t332),
+    );
+    let t538 = mul_add(
+        t57,
+        -p.arm_panda_joint6_com_z,
+        mul_add(t65, p.arm_panda_joint6_com_y, t64 * p.arm_panda_joint6_com_x),
+    );
+    let t539 = t326 + t536;
+    let t540 = t327 + t537;
+    let t541 = t59 + t538;
+    let t542 = mul_add(t433, -t537, t432 * t538);
+    let t543 = mul_add(t431, -t538, t433 * t536);
+    let t544 = mul_add(t432, -t536, t431 * t537);
+    let t545 = t422 + (mul_add(t436, -t537, t435 * t538) + mul_add(t433, -t543, t432 * t544));
+    let t546 = t423 + (mul_add(t434, -t538, t436 * t536) + mul_add(t431, -t544, t433 * t542));
+    let t547 = t424 + (mul_add(t435, -t536, t434 * t537) + mul_add(t432, -t542, t431 * t543));
+    let t548 = mul_add(
+        p.arm_panda_joint7_com_z,
+        -t330,
+        mul_add(p.arm_panda_joint7_com_y, t337, p.arm_panda_joint7_com_x * t336),
+    );
+    let t549 = mul_add(
+        p.arm_panda_joint7_com_z,
+        -t334,
+        mul_add(p.arm_panda_joint7_com_y, t339, p.arm_panda_joint7_com_x * t338),
+    );
+    let t550 = mul_add(
+        t65,
+        -p.arm_panda_joint7_com_z,
+        mul_add(t72, p.arm_panda_joint7_com_y, t71 * p.arm_panda_joint7_com_x),
+    );
+    let t551 = t340 + t548;
+    let t552 = t341 + t549;
+    let t553 = t73 + t550;
+    let t554 = mul_add(t445, -t549, t444 * t550);
+    let t555 = mul_add(t443, -t550, t445 * t548);
+    let t556 = mul_add(t444, -t548, t443 * t549);
+    let t557 = t440 + (mul_add(t448, -t549, t447 * t550) + mul_add(t445, -t555, t444 * t556));
+    let t558 = t441 + (mul_add(t446, -t550, t448 * t548) + mul_add(t443, -t556, t445 * t554));
+    let t559 = t442 + (mul_add(t447, -t548, t446 * t549) + mul_add(t444, -t554, t443 * t555));
+    let t560 = p.platform_mass + p.arm_base_mass + p.arm_panda_joint1_mass + p.arm_panda_joint2_mass
+        + p.arm_panda_joint3_mass + p.arm_panda_joint4_mass + p.arm_panda_joint5_mass
+        + p.arm_panda_joint6_mass + p.arm_panda_finger_joint1_mass + t92;
+    let t561 = (mul_add(
+            p.arm_panda_joint2_mass,
+            t491,
+            mul_add(
+                p.arm_panda_joint1_mass,
+                t479,
+                mul_add(p.arm_base_mass, t467, x * p.platform_mass),
+            ),
+        )
+            + mul_add(
+                p.arm_panda_joint6_mass,
+                t539,
+                mul_add(
+                    p.arm_panda_joint5_mass,
+                    t527,
+                    mul_add(p.arm_panda_joint4_mass, t515, p.arm_panda_joint3_mass * t503),
+                ),
+            )
+            + mul_add(
+                p.arm_panda_finger_joint2_mass,
+                t360,
+                mul_add(p.arm_panda_finger_joint1_mass, t356, p.arm_panda_joint7_mass * t551),
+            )) / t560;
+    let t562 = (mul_add(
+            p.arm_panda_joint2_mass,
+            t492,
+            mul_add(
+                p.arm_panda_joint1_mass,
+                t480,
+                mul_add(p.arm_base_mass, t468, y * p.platform_mass),
+            ),
+        )
+            + mul_add(
+                p.arm_panda_joint6_mass,
+                t540,
+                mul_add(
+                    p.arm_panda_joint5_mass,
+                    t528,
+                    mul_add(p.arm_panda_joint4_mass, t516, p.arm_panda_joint3_mass * t504),
+                ),
+            )
+            + mul_add(
+                p.arm_panda_finger_joint2_mass,
+                t361,
+                mul_add(p.arm_panda_finger_joint1_mass, t357, p.arm_panda_joint7_mass * t552),
+            )) / t560;
+    let t563 = (mul_add(
+            p.arm_panda_joint2_mass,
+            t493,
+            mul_add(
+                p.arm_panda_joint1_mass,
+                t481,
+                mul_add(p.arm_base_mass, t469, z * p.platform_mass),
+            ),
+        )
+            + mul_add(
+                p.arm_panda_joint6_mass,
+                t541,
+                mul_add(
+                    p.arm_panda_joint5_mass,
+                    t529,
+                    mul_add(p.arm_panda_joint4_mass, t517, p.arm_panda_joint3_mass * t505),
+                ),
+            )
+            + mul_add(
+                t89,
+                p.arm_panda_finger_joint2_mass,
+                mul_add(t84, p.arm_panda_finger_joint1_mass, p.arm_panda_joint7_mass * t553),
+            )) / t560;
+    let t564 = p.platform_inertia_xx * mul_add(t367, -t8, mul_add(t11, t366, t9 * t365));
+    let t565 = p.platform_inertia_yy * mul_add(t365, -t3, mul_add(s_roll, t367, t366 * t2));
+    let t566 = mul_add(t367, t7, mul_add(t12, t366, t10 * t365));
+    let t567 = p.platform_inertia_zz * t566;
+    let t568 = mul_add(t3, -t565, mul_add(t10, t567, t9 * t564));
+    let t569 = mul_add(t12, t567, mul_add(t2, t565, t11 * t564));
+    let t570 = mul_add(t8, -t564, mul_add(t7, t567, s_roll * t565));
+    let t571 = p.platform_inertia_xx * mul_add(t364, -t8, mul_add(t11, t369, t9 * t368));
+    let t572 = p.platform_inertia_yy * mul_add(t368, -t3, mul_add(s_roll, t364, t369 * t2));
+    let t573 = mul_add(t364, t7, mul_add(t12, t369, t10 * t368));
+    let t574 = p.platform_inertia_zz * t573;
+    let t575 = x - t561;
+    let t576 = y - t562;
+    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t261, t267), s_roll * (t268 + t270))
+        + mul_add(t275, t576, t273 * t575);
+    momentum_jacobian[2][4] = t269 + mul_add(t575, -t265, -t576 * t266);
+    let t577 = z - t563;
+    momentum_jacobian[0][3] = mul_add(t273, -t577, mul_add(s_yaw, -t271, c_yaw * t269));
+    momentum_jacobian[1][3] = mul_add(t275, -t577, mul_add(c_yaw, t271, s_yaw * t269));
+    let t578 = mul_add(t14, t367, mul_add(t278, t366, t276 * t365));
+    let t579 = mul_add(t15, t367, mul_add(t279, t366, t277 * t365));
+    let t580 = mul_add(
+        p.arm_base_inertia_xz,
+        t566,
+        mul_add(p.arm_base_inertia_xy, t579, p.arm_base_inertia_xx * t578),
+    );
+    let t581 = mul_add(
+        p.arm_base_inertia_yz,
+        t566,
+        mul_add(p.arm_base_inertia_yy, t579, p.arm_base_inertia_xy * t578),
+    );
+    let t582 = mul_add(
+        p.arm_base_inertia_zz,
+        t566,
+        mul_add(p.arm_base_inertia_yz, t579, p.arm_base_inertia_xz * t578),
+    );
+    let t583 = mul_add(t10, t582, mul_add(t277, t581, t276 * t580));
+    let t584 = mul_add(t12, t582, mul_add(t279, t581, t278 * t580));
+    let t585 = mul_add(t582, t7, mul_add(t15, t581, t14 * t580));
+    let t586 = mul_add(t14, t364, mul_add(t278, t369, t276 * t368));
+    let t587 = mul_add(t15, t364, mul_add(t279, t369, t277 * t368));
+    let t588 = mul_add(
+        p.arm_base_inertia_xz,
+        t573,
+        mul_add(p.arm_base_inertia_xy, t587, p.arm_base_inertia_xx * t586),
+    );
+    let t589 = mul_add(
+        p.arm_base_inertia_yz,
+        t573,
+        mul_add(p.arm_base_inertia_yy, t587, p.arm_base_inertia_xy * t586),
+    );
+    let t590 = mul_add(
+        p.arm_base_inertia_zz,
+        t573,
+        mul_add(p.arm_base_inertia_yz, t587, p.arm_base_inertia_xz * t586),
+    );
+    let t591 = t467 - t561;
+    let t592 = t468 - t562;
+    let t593 = t469 - t563;
+    let t594 = mul_add(t25, t385, mul_add(t287, t384, t284 * t383));
+    let t595 = mul_add(t26, t385, mul_add(t288, t384, t285 * t383));
+    let t596 = mul_add(t385, t7, mul_add(t12, t384, t10 * t383));
+    let t597 = mul_add(
+        p.arm_panda_joint1_inertia_xz,
+        t596,
+        mul_add(p.arm_panda_joint1_inertia_xy, t595, p.arm_panda_joint1_inertia_xx * t594),
+    );
+    let t598 = mul_add(
+        p.arm_panda_joint1_inertia_yz,
+        t596,
+        mul_add(p.arm_panda_joint1_inertia_yy, t595, p.arm_panda_joint1_inertia_xy * t594),
+    );
+    let t599 = mul_add(
+        p.arm_panda_joint1_inertia_zz,
+        t596,
+        mul_add(p.arm_panda_joint1_inertia_yz, t595, p.arm_panda_joint1_inertia_xz * t594),
+    );
+    let t600 = mul_add(t10, t599, mul_add(t285, t598, t284 * t597));
+    let t601 = mul_add(t12, t599, mul_add(t288, t598, t287 * t597));
+    let t602 = mul_add(t599, t7, mul_add(t26, t598, t25 * t597));
+    let t603 = mul_add(t25, t388, mul_add(t287, t387, t284 * t386));
+    let t604 = mul_add(t26, t388, mul_add(t288, t387, t285 * t386));
+    let t605 = mul_add(t388, t7, mul_add(t12, t387, t10 * t386));
+    let t606 = mul_add(
+        p.arm_panda_joint1_inertia_xz,
+        t605,
+        mul_add(p.arm_panda_joint1_inertia_xy, t604, p.arm_panda_joint1_inertia_xx * t603),
     );
     let t607 = mul_add(
-        p.arm_panda_joint4_com_z,
-        t400,
-        mul_add(p.arm_panda_joint4_com_y, t399, p.arm_panda_joint4_com_x * t398),
+        p.arm_panda_joint1_inertia_yz,
+        t605,
+        mul_add(p.arm_panda_joint1_inertia_yy, t604, p.arm_panda_joint1_inertia_xy * t603),
     );
     let t608 = mul_add(
-        t51,
-        p.arm_panda_joint4_com_z,
-        mul_add(t50, p.arm_panda_joint4_com_y, t49 * p.arm_panda_joint4_com_x),
+        p.arm_panda_joint1_inertia_zz,
+        t605,
+        mul_add(p.arm_panda_joint1_inertia_yz, t604, p.arm_panda_joint1_inertia_xz * t603),
     );
-    let t609 = t402 + t606;
-    let t610 = t403 + t607;
-    let t611 = t53 + t608;
-    let t612 = mul_add(t509, -t607, t508 * t608);
-    let t613 = mul_add(t507, -t608, t509 * t606);
-    let t614 = mul_add(t508, -t606, t507 * t607);
-    let t615 = t504 + (mul_add(t512, -t607, t511 * t608) + mul_add(t509, -t613, t508 * t614));
-    let t616 = t505 + (mul_add(t510, -t608, t512 * t606) + mul_add(t507, -t614, t509 * t612));
-    let t617 = t506 + (mul_add(t511, -t606, t510 * t607) + mul_add(t508, -t612, t507 * t613));
-    let t618 = mul_add(
-        p.arm_panda_joint5_com_z,
-        t406,
-        mul_add(p.arm_panda_joint5_com_y, t405, p.arm_panda_joint5_com_x * t404),
+    let t609 = t479 - t561;
+    let t610 = t480 - t562;
+    let t611 = t481 - t563;
+    let t612 = mul_add(t33, t391, mul_add(t296, t390, t292 * t389));
+    let t613 = mul_add(t34, t391, mul_add(t297, t390, t293 * t389));
+    let t614 = mul_add(t26, t391, mul_add(t288, t390, t285 * t389));
+    let t615 = mul_add(
+        p.arm_panda_joint2_inertia_xz,
+        t614,
+        mul_add(p.arm_panda_joint2_inertia_xy, t613, p.arm_panda_joint2_inertia_xx * t612),
     );
-    let t619 = mul_add(
-        p.arm_panda_joint5_com_z,
-        t410,
-        mul_add(p.arm_panda_joint5_com_y, t409, p.arm_panda_joint5_com_x * t408),
+    let t616 = mul_add(
+        p.arm_panda_joint2_inertia_yz,
+        t614,
+        mul_add(p.arm_panda_joint2_inertia_yy, t613, p.arm_panda_joint2_inertia_xy * t612),
     );
-    let t620 = mul_add(
-        t60,
-        p.arm_panda_joint5_com_z,
-        mul_add(t59, p.arm_panda_joint5_com_y, t58 * p.arm_panda_joint5_com_x),
+    let t617 = mul_add(
+        p.arm_panda_joint2_inertia_zz,
+        t614,
+        mul_add(p.arm_panda_joint2_inertia_yz, t613, p.arm_panda_joint2_inertia_xz * t612),
     );
-    let t621 = t414 + t618;
-    let t622 = t415 + t619;
-    let t623 = t63 + t620;
-    let t624 = mul_add(t521, -t619, t520 * t620);
-    let t625 = mul_add(t519, -t620, t521 * t618);
-    let t626 = mul_add(t520, -t618, t519 * t619);
-    let t627 = t516 + (mul_add(t524, -t619, t523 * t620) + mul_add(t521, -t625, t520 * t626));
-    let t628 = t517 + (mul_add(t522, -t620, t524 * t618) + mul_add(t519, -t626, t521 * t624));
-    let t629 = t518 + (mul_add(t523, -t618, t522 * t619) + mul_add(t520, -t624, t519 * t625));
-    let t630 = mul_add(
-        p.arm_panda_joint6_com_z,
-        t419,
-        mul_add(p.arm_panda_joint6_com_y, t418, p.arm_panda_joint6_com_x * t416),
+    let t618 = mul_add(t285, t617, mul_add(t293, t616, t292 * t615));
+    let t619 = mul_add(t288, t617, mul_add(t297, t616, t296 * t615));
+    let t620 = mul_add(t26, t617, mul_add(t34, t616, t33 * t615));
+    let t621 = mul_add(t33, t394, mul_add(t296, t393, t292 * t392));
+    let t622 = mul_add(t34, t394, mul_add(t297, t393, t293 * t392));
+    let t623 = mul_add(t26, t394, mul_add(t288, t393, t285 * t392));
+    let t624 = mul_add(
+        p.arm_panda_joint2_inertia_xz,
+        t623,
+        mul_add(p.arm_panda_joint2_inertia_xy, t622, p.arm_panda_joint2_inertia_xx * t621),
     );
-    let t631 = mul_add(
-        p.arm_panda_joint6_com_z,
-        t424,
-        mul_add(p.arm_panda_joint6_com_y, t423, p.arm_panda_joint6_com_x * t421),
+    let t625 = mul_add(
+        p.arm_panda_joint2_inertia_yz,
+        t623,
+        mul_add(p.arm_panda_joint2_inertia_yy, t622, p.arm_panda_joint2_inertia_xy * t621),
     );
-    let t632 = mul_add(
-        t69,
-        p.arm_panda_joint6_com_z,
-        mul_add(t68, p.arm_panda_joint6_com_y, t67 * p.arm_panda_joint6_com_x),
+    let t626 = mul_add(
+        p.arm_panda_joint2_inertia_zz,
+        t623,
+        mul_add(p.arm_panda_joint2_inertia_yz, t622, p.arm_panda_joint2_inertia_xz * t621),
     );
-    let t633 = t414 + t630;
-    let t634 = t415 + t631;
-    let t635 = t63 + t632;
-    let t636 = mul_add(t527, -t631, t526 * t632);
-    let t637 = mul_add(t525, -t632, t527 * t630);
-    let t638 = mul_add(t526, -t630, t525 * t631);
-    let t639 = t516 + (mul_add(t530, -t631, t529 * t632) + mul_add(t527, -t637, t526 * t638));
-    let t640 = t517 + (mul_add(t528, -t632, t530 * t630) + mul_add(t525, -t638, t527 * t636));
-    let t641 = t518 + (mul_add(t529, -t630, t528 * t631) + mul_add(t526, -t636, t525 * t637));
+    let t627 = t491 - t561;
+    let t628 = t492 - t562;
+    let t629 = t493 - t563;
+    let t630 = mul_add(t40, t403, mul_add(t304, t402, t300 * t401));
+    let t631 = mul_add(t41, t403, mul_add(t306, t402, t302 * t401));
+    let t632 = mul_add(t34, -t403, mul_add(t297, -t402, -t293 * t401));
+    let t633 = mul_add(
+        p.arm_panda_joint3_inertia_xz,
+        t632,
+        mul_add(p.arm_panda_joint3_inertia_xy, t631, p.arm_panda_joint3_inertia_xx * t630),
+    );
+    let t634 = mul_add(
+        p.arm_panda_joint3_inertia_yz,
+        t632,
+        mul_add(p.arm_panda_joint3_inertia_yy, t631, p.arm_panda_joint3_inertia_xy * t630),
+    );
+    let t635 = mul_add(
+        p.arm_panda_joint3_inertia_zz,
+        t632,
+        mul_add(p.arm_panda_joint3_inertia_yz, t631, p.arm_panda_joint3_inertia_xz * t630),
+    );
+    let t636 = mul_add(t293, -t635, mul_add(t302, t634, t300 * t633));
+    let t637 = mul_add(t297, -t635, mul_add(t306, t634, t304 * t633));
+    let t638 = mul_add(t34, -t635, mul_add(t41, t634, t40 * t633));
+    let t639 = mul_add(t40, t406, mul_add(t304, t405, t300 * t404));
+    let t640 = mul_add(t41, t406, mul_add(t306, t405, t302 * t404));
+    let t641 = mul_add(t34, -t406, mul_add(t297, -t405, -t293 * t404));
     let t642 = mul_add(
-        p.arm_panda_joint7_com_z,
-        t428,
-        mul_add(p.arm_panda_joint7_com_y, t427, p.arm_panda_joint7_com_x * t426),
+        p.arm_panda_joint3_inertia_xz,
+        t641,
+        mul_add(p.arm_panda_joint3_inertia_xy, t640, p.arm_panda_joint3_inertia_xx * t639),
     );
     let t643 = mul_add(
-        p.arm_panda_joint7_com_z,
-        t432,
-        mul_add(p.arm_panda_joint7_com_y, t431, p.arm_panda_joint7_com_x * t430),
+        p.arm_panda_joint3_inertia_yz,
+        t641,
+        mul_add(p.arm_panda_joint3_inertia_yy, t640, p.arm_panda_joint3_inertia_xy * t639),
     );
     let t644 = mul_add(
-        t77,
-        p.arm_panda_joint7_com_z,
-        mul_add(t76, p.arm_panda_joint7_com_y, t75 * p.arm_panda_joint7_com_x),
+        p.arm_panda_joint3_inertia_zz,
+        t641,
+        mul_add(p.arm_panda_joint3_inertia_yz, t640, p.arm_panda_joint3_inertia_xz * t639),
     );
-    let t645 = t434 + t642;
-    let t646 = t435 + t643;
-    let t647 = t79 + t644;
-    let t648 = mul_add(t539, -t643, t538 * t644);
-    let t649 = mul_add(t537, -t644, t539 * t642);
-    let t650 = mul_add(t538, -t642, t537 * t643);
-    let t651 = t534 + (mul_add(t542, -t643, t541 * t644) + mul_add(t539, -t649, t538 * t650));
-    let t652 = t535 + (mul_add(t540, -t644, t542 * t642) + mul_add(t537, -t650, t539 * t648));
-    let t653 = t536 + (mul_add(t541, -t642, t540 * t643) + mul_add(t538, -t648, t537 * t649));
-    let t654 = p.platform_mass + p.arm_base_mass + p.arm_panda_joint1_mass + p.arm_panda_joint2_mass
-        + p.arm_panda_joint3_mass + p.arm_panda_joint4_mass + p.arm_panda_joint5_mass
-        + p.arm_panda_joint6_mass + p.arm_panda_finger_joint1_mass + t98;
-    let t655 = (mul_add(
-            p.arm_panda_joint2_mass,
-            t585,
-            mul_add(
-                p.arm_panda_joint1_mass,
-                t573,
-                mul_add(p.arm_base_mass, t561, x * p.platform_mass),
-            ),
-        )
-            + mul_add(
-                p.arm_panda_joint6_mass,
-                t633,
-                mul_add(
-                    p.arm_panda_joint5_mass,
-                    t621,
-                    mul_add(p.arm_panda_joint4_mass, t609, p.arm_panda_joint3_mass * t597),
-                ),
-            )
-            + mul_add(
-                p.arm_panda_finger_joint2_mass,
-                t454,
-                mul_add(p.arm_panda_finger_joint1_mass, t450, p.arm_panda_joint7_mass * t645),
-            )) / t654;
-    let t656 = (mul_add(
-            p.arm_panda_joint2_mass,
-            t586,
-            mul_add(
-                p.arm_panda_joint1_mass,
-                t574,
-                mul_add(p.arm_base_mass, t562, y * p.platform_mass),
-            ),
-        )
-            + mul_add(
-                p.arm_panda_joint6_mass,
-                t634,
-                mul_add(
-                    p.arm_panda_joint5_mass,
-                    t622,
-                    mul_add(p.arm_panda_joint4_mass, t610, p.arm_panda_joint3_mass * t598),
-                ),
-            )
-            + mul_add(
-                p.arm_panda_finger_joint2_mass,
-                t455,
-                mul_add(p.arm_panda_finger_joint1_mass, t451, p.arm_panda_joint7_mass * t646),
-            )) / t654;
-    let t657 = (mul_add(
-            p.arm_panda_joint2_mass,
-            t587,
-            mul_add(
-                p.arm_panda_joint1_mass,
-                t575,
-                mul_add(p.arm_base_mass, t563, z * p.platform_mass),
-            ),
-        )
-            + mul_add(
-                p.arm_panda_joint6_mass,
-                t635,
-                mul_add(
-                    p.arm_panda_joint5_mass,
-                    t623,
-                    mul_add(p.arm_panda_joint4_mass, t611, p.arm_panda_joint3_mass * t599),
-                ),
-            )
-            + mul_add(
-                t95,
-                p.arm_panda_finger_joint2_mass,
-                mul_add(t90, p.arm_panda_finger_joint1_mass, p.arm_panda_joint7_mass * t647),
-            )) / t654;
-    let t658 = p.platform_inertia_xx * mul_add(t461, -t8, mul_add(t11, t460, t9 * t459));
-    let t659 = p.platform_inertia_yy * mul_add(t459, -t3, mul_add(s_roll, t461, t460 * t2));
-    let t660 = mul_add(t461, t7, mul_add(t12, t460, t10 * t459));
-    let t661 = p.platform_inertia_zz * t660;
-    let t662 = mul_add(t3, -t659, mul_add(t10, t661, t9 * t658));
-    let t663 = mul_add(t12, t661, mul_add(t2, t659, t11 * t658));
-    let t664 = mul_add(t8, -t658, mul_add(t7, t661, s_roll * t659));
-    let t665 = p.platform_inertia_xx * mul_add(t458, -t8, mul_add(t11, t463, t9 * t462));
-    let t666 = p.platform_inertia_yy * mul_add(t462, -t3, mul_add(s_roll, t458, t463 * t2));
-    let t667 = mul_add(t458, t7, mul_add(t12, t463, t10 * t462));
-    let t668 = p.platform_inertia_zz * t667;
-    let t669 = x - t655;
-    let t670 = y - t656;
-    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t343, t349), s_roll * (t350 + t352))
-        + mul_add(t357, t670, t355 * t669);
-    momentum_jacobian[2][4] = t351 + mul_add(t669, -t347, -t670 * t348);
-    let t671 = z - t657;
-    momentum_jacobian[0][3] = mul_add(t355, -t671, mul_add(s_yaw, -t353, c_yaw * t351));
-    momentum_jacobian[1][3] = mul_add(t357, -t671, mul_add(c_yaw, t353, s_yaw * t351));
-    let t672 = mul_add(t14, t461, mul_add(t360, t460, t358 * t459));
-    let t673 = mul_add(t15, t461, mul_add(t361, t460, t359 * t459));
-    let t674 = mul_add(
-        p.arm_base_inertia_xz,
-        t660,
-        mul_add(p.arm_base_inertia_xy, t673, p.arm_base_inertia_xx * t672),
+    let t645 = t503 - t561;
+    let t646 = t504 - t562;
+    let t647 = t505 - t563;
+    let t648 = mul_add(t48, t415, mul_add(t313, t414, t310 * t413));
+    let t649 = mul_add(t49, t415, mul_add(t314, t414, t311 * t413));
+    let t650 = mul_add(t41, -t415, mul_add(t306, -t414, -t302 * t413));
+    let t651 = mul_add(
+        p.arm_panda_joint4_inertia_xz,
+        t650,
+        mul_add(p.arm_panda_joint4_inertia_xy, t649, p.arm_panda_joint4_inertia_xx * t648),
     );
-    let t675 = mul_add(
-        p.arm_base_inertia_yz,
-        t660,
-        mul_add(p.arm_base_inertia_yy, t673, p.arm_base_inertia_xy * t672),
+    let t652 = mul_add(
+        p.arm_panda_joint4_inertia_yz,
+        t650,
+        mul_add(p.arm_panda_joint4_inertia_yy, t649, p.arm_panda_joint4_inertia_xy * t648),
     );
-    let t676 = mul_add(
-        p.arm_base_inertia_zz,
-        t660,
-        mul_add(p.arm_base_inertia_yz, t673, p.arm_base_inertia_xz * t672),
+    let t653 = mul_add(
+        p.arm_panda_joint4_inertia_zz,
+        t650,
+        mul_add(p.arm_panda_joint4_inertia_yz, t649, p.arm_panda_joint4_inertia_xz * t648),
     );
-    let t677 = mul_add(t10, t676, mul_add(t359, t675, t358 * t674));
-    let t678 = mul_add(t12, t676, mul_add(t361, t675, t360 * t674));
-    let t679 = mul_add(t676, t7, mul_add(t15, t675, t14 * t674));
-    let t680 = mul_add(t14, t458, mul_add(t360, t463, t358 * t462));
-    let t681 = mul_add(t15, t458, mul_add(t361, t463, t359 * t462));
-    let t682 = mul_add(
-        p.arm_base_inertia_xz,
-        t667,
-        mul_add(p.arm_base_inertia_xy, t681, p.arm_base_inertia_xx * t680),
+    let t654 = mul_add(t302, -t653, mul_add(t311, t652, t310 * t651));
+    let t655 = mul_add(t306, -t653, mul_add(t314, t652, t313 * t651));
+    let t656 = mul_add(t41, -t653, mul_add(t49, t652, t48 * t651));
+    let t657 = mul_add(t48, t418, mul_add(t313, t417, t310 * t416));
+    let t658 = mul_add(t49, t418, mul_add(t314, t417, t311 * t416));
+    let t659 = mul_add(t41, -t418, mul_add(t306, -t417, -t302 * t416));
+    let t660 = mul_add(
+        p.arm_panda_joint4_inertia_xz,
+        t659,
+        mul_add(p.arm_panda_joint4_inertia_xy, t658, p.arm_panda_joint4_inertia_xx * t657),
     );
-    let t683 = mul_add(
-        p.arm_base_inertia_yz,
-        t667,
-        mul_add(p.arm_base_inertia_yy, t681, p.arm_base_inertia_xy * t680),
+    let t661 = mul_add(
+        p.arm_panda_joint4_inertia_yz,
+        t659,
+        mul_add(p.arm_panda_joint4_inertia_yy, t658, p.arm_panda_joint4_inertia_xy * t657),
     );
-    let t684 = mul_add(
-        p.arm_base_inertia_zz,
-        t667,
-        mul_add(p.arm_base_inertia_yz, t681, p.arm_base_inertia_xz * t680),
+    let t662 = mul_add(
+        p.arm_panda_joint4_inertia_zz,
+        t659,
+        mul_add(p.arm_panda_joint4_inertia_yz, t658, p.arm_panda_joint4_inertia_xz * t657),
     );
-    let t685 = t561 - t655;
-    let t686 = t562 - t656;
-    let t687 = t563 - t657;
-    let t688 = mul_add(t25, t479, mul_add(t368, t478, t366 * t477));
-    let t689 = mul_add(t26, t479, mul_add(t369, t478, t367 * t477));
-    let t690 = mul_add(t479, t7, mul_add(t12, t478, t10 * t477));
-    let t691 = mul_add(
-        p.arm_panda_joint1_inertia_xz,
-        t690,
-        mul_add(p.arm_panda_joint1_inertia_xy, t689, p.arm_panda_joint1_inertia_xx * t688),
+    let t663 = t515 - t561;
+    let t664 = t516 - t562;
+    let t665 = t517 - t563;
+    let t666 = mul_add(t56, t427, mul_add(t321, t426, t318 * t425));
+    let t667 = mul_add(t57, t427, mul_add(t322, t426, t319 * t425));
+    let t668 = mul_add(t49, t427, mul_add(t314, t426, t311 * t425));
+    let t669 = mul_add(
+        p.arm_panda_joint5_inertia_xz,
+        t668,
+        mul_add(p.arm_panda_joint5_inertia_xy, t667, p.arm_panda_joint5_inertia_xx * t666),
     );
-    let t692 = mul_add(
-        p.arm_panda_joint1_inertia_yz,
-        t690,
-        mul_add(p.arm_panda_joint1_inertia_yy, t689, p.arm_panda_joint1_inertia_xy * t688),
+    let t670 = mul_add(
+        p.arm_panda_joint5_inertia_yz,
+        t668,
+        mul_add(p.arm_panda_joint5_inertia_yy, t667, p.arm_panda_joint5_inertia_xy * t666),
     );
-    let t693 = mul_add(
-        p.arm_panda_joint1_inertia_zz,
-        t690,
-        mul_add(p.arm_panda_joint1_inertia_yz, t689, p.arm_panda_joint1_inertia_xz * t688),
+    let t671 = mul_add(
+        p.arm_panda_joint5_inertia_zz,
+        t668,
+        mul_add(p.arm_panda_joint5_inertia_yz, t667, p.arm_panda_joint5_inertia_xz * t666),
     );
-    let t694 = mul_add(t10, t693, mul_add(t367, t692, t366 * t691));
-    let t695 = mul_add(t12, t693, mul_add(t369, t692, t368 * t691));
-    let t696 = mul_add(t693, t7, mul_add(t26, t692, t25 * t691));
-    let t697 = mul_add(t25, t482, mul_add(t368, t481, t366 * t480));
-    let t698 = mul_add(t26, t482, mul_add(t369, t481, t367 * t480));
-    let t699 = mul_add(t482, t7, mul_add(t12, t481, t10 * t480));
-    let t700 = mul_add(
-        p.arm_panda_joint1_inertia_xz,
-        t699,
-        mul_add(p.arm_panda_joint1_inertia_xy, t698, p.arm_panda_joint1_inertia_xx * t697),
+    let t672 = mul_add(t311, t671, mul_add(t319, t670, t318 * t669));
+    let t673 = mul_add(t314, t671, mul_add(t322, t670, t321 * t669));
+    let t674 = mul_add(t49, t671, mul_add(t57, t670, t56 * t669));
+    let t675 = mul_add(t56, t430, mul_add(t321, t429, t318 * t428));
+    let t676 = mul_add(t57, t430, mul_add(t322, t429, t319 * t428));
+    let t677 = mul_add(t49, t430, mul_add(t314, t429, t311 * t428));
+    let t678 = mul_add(
+        p.arm_panda_joint5_inertia_xz,
+        t677,
+        mul_add(p.arm_panda_joint5_inertia_xy, t676, p.arm_panda_joint5_inertia_xx * t675),
     );
-    let t701 = mul_add(
-        p.arm_panda_joint1_inertia_yz,
-        t699,
-        mul_add(p.arm_panda_joint1_inertia_yy, t698, p.arm_panda_joint1_inertia_xy * t697),
+    let t679 = mul_add(
+        p.arm_panda_joint5_inertia_yz,
+        t677,
+        mul_add(p.arm_panda_joint5_inertia_yy, t676, p.arm_panda_joint5_inertia_xy * t675),
     );
-    let t702 = mul_add(
-        p.arm_panda_joint1_inertia_zz,
-        t699,
-        mul_add(p.arm_panda_joint1_inertia_yz, t698, p.arm_panda_joint1_inertia_xz * t697),
+    let t680 = mul_add(
+        p.arm_panda_joint5_inertia_zz,
+        t677,
+        mul_add(p.arm_panda_joint5_inertia_yz, t676, p.arm_panda_joint5_inertia_xz * t675),
     );
-    let t703 = t573 - t655;
-    let t704 = t574 - t656;
-    let t705 = t575 - t657;
-    let t706 = mul_add(t32, t485, mul_add(t377, t484, t372 * t483));
-    let t707 = mul_add(t33, t485, mul_add(t378, t484, t373 * t483));
-    let t708 = mul_add(t34, t485, mul_add(t380, t484, t375 * t483));
+    let t681 = t527 - t561;
+    let t682 = t528 - t562;
+    let t683 = t529 - t563;
+    let t684 = mul_add(t64, t433, mul_add(t332, t432, t328 * t431));
+    let t685 = mul_add(t65, t433, mul_add(t334, t432, t330 * t431));
+    let t686 = mul_add(t57, -t433, mul_add(t322, -t432, -t319 * t431));
+    let t687 = mul_add(
+        p.arm_panda_joint6_inertia_xz,
+        t686,
+        mul_add(p.arm_panda_joint6_inertia_xy, t685, p.arm_panda_joint6_inertia_xx * t684),
+    );
+    let t688 = mul_add(
+        p.arm_panda_joint6_inertia_yz,
+        t686,
+        mul_add(p.arm_panda_joint6_inertia_yy, t685, p.arm_panda_joint6_inertia_xy * t684),
+    );
+    let t689 = mul_add(
+        p.arm_panda_joint6_inertia_zz,
+        t686,
+        mul_add(p.arm_panda_joint6_inertia_yz, t685, p.arm_panda_joint6_inertia_xz * t684),
+    );
+    let t690 = mul_add(t319, -t689, mul_add(t330, t688, t328 * t687));
+    let t691 = mul_add(t322, -t689, mul_add(t334, t688, t332 * t687));
+    let t692 = mul_add(t57, -t689, mul_add(t65, t688, t64 * t687));
+    let t693 = mul_add(t64, t436, mul_add(t332, t435, t328 * t434));
+    let t694 = mul_add(t65, t436, mul_add(t334, t435, t330 * t434));
+    let t695 = mul_add(t57, -t436, mul_add(t322, -t435, -t319 * t434));
+    let t696 = mul_add(
+        p.arm_panda_joint6_inertia_xz,
+        t695,
+        mul_add(p.arm_panda_joint6_inertia_xy, t694, p.arm_panda_joint6_inertia_xx * t693),
+    );
+    let t697 = mul_add(
+        p.arm_panda_joint6_inertia_yz,
+        t695,
+        mul_add(p.arm_panda_joint6_inertia_yy, t694, p.arm_panda_joint6_inertia_xy * t693),
+    );
+    let t698 = mul_add(
+        p.arm_panda_joint6_inertia_zz,
+        t695,
+        mul_add(p.arm_panda_joint6_inertia_yz, t694, p.arm_panda_joint6_inertia_xz * t693),
+    );
+    let t699 = t539 - t561;
+    let t700 = t540 - t562;
+    let t701 = t541 - t563;
+    let t702 = mul_add(t71, t445, mul_add(t338, t444, t336 * t443));
+    let t703 = mul_add(t72, t445, mul_add(t339, t444, t337 * t443));
+    let t704 = mul_add(t65, -t445, mul_add(t334, -t444, -t330 * t443));
+    let t705 = p.arm_panda_finger_joint1_inertia_zz * t704;
+    let t706 = p.arm_panda_finger_joint2_inertia_zz * t704;
+    let t707 = mul_add(
+        p.arm_panda_joint7_inertia_xz,
+        t704,
+        mul_add(p.arm_panda_joint7_inertia_xy, t703, p.arm_panda_joint7_inertia_xx * t702),
+    );
+    let t708 = mul_add(
+        p.arm_panda_joint7_inertia_yz,
+        t704,
+        mul_add(p.arm_panda_joint7_inertia_yy, t703, p.arm_panda_joint7_inertia_xy * t702),
+    );
     let t709 = mul_add(
-        p.arm_panda_joint2_inertia_xz,
-        t708,
-        mul_add(p.arm_panda_joint2_inertia_xy, t707, p.arm_panda_joint2_inertia_xx * t706),
+        p.arm_panda_joint7_inertia_zz,
+        t704,
+        mul_add(p.arm_panda_joint7_inertia_yz, t703, p.arm_panda_joint7_inertia_xz * t702),
     );
-    let t710 = mul_add(
-        p.arm_panda_joint2_inertia_yz,
-        t708,
-        mul_add(p.arm_panda_joint2_inertia_yy, t707, p.arm_panda_joint2_inertia_xy * t706),
-    );
-    let t711 = mul_add(
-        p.arm_panda_joint2_inertia_zz,
-        t708,
-        mul_add(p.arm_panda_joint2_inertia_yz, t707, p.arm_panda_joint2_inertia_xz * t706),
-    );
-    let t712 = mul_add(t375, t711, mul_add(t373, t710, t372 * t709));
-    let t713 = mul_add(t380, t711, mul_add(t378, t710, t377 * t709));
-    let t714 = mul_add(t34, t711, mul_add(t33, t710, t32 * t709));
-    let t715 = mul_add(t32, t488, mul_add(t377, t487, t372 * t486));
-    let t716 = mul_add(t33, t488, mul_add(t378, t487, t373 * t486));
-    let t717 = mul_add(t34, t488, mul_add(t380, t487, t375 * t486));
+    let t710 = mul_add(t330, -t709, mul_add(t337, t708, t336 * t707));
+    let t711 = mul_add(t334, -t709, mul_add(t339, t708, t338 * t707));
+    let t712 = mul_add(t65, -t709, mul_add(t72, t708, t71 * t707));
+    let t713 = mul_add(t71, t448, mul_add(t338, t447, t336 * t446));
+    let t714 = mul_add(t72, t448, mul_add(t339, t447, t337 * t446));
+    let t715 = mul_add(t65, -t448, mul_add(t334, -t447, -t330 * t446));
+    let t716 = p.arm_panda_finger_joint1_inertia_zz * t715;
+    let t717 = p.arm_panda_finger_joint2_inertia_zz * t715;
     let t718 = mul_add(
-        p.arm_panda_joint2_inertia_xz,
-        t717,
-        mul_add(p.arm_panda_joint2_inertia_xy, t716, p.arm_panda_joint2_inertia_xx * t715),
+        p.arm_panda_joint7_inertia_xz,
+        t715,
+        mul_add(p.arm_panda_joint7_inertia_xy, t714, p.arm_panda_joint7_inertia_xx * t713),
     );
     let t719 = mul_add(
-        p.arm_panda_joint2_inertia_yz,
-        t717,
-        mul_add(p.arm_panda_joint2_inertia_yy, t716, p.arm_panda_joint2_inertia_xy * t715),
+        p.arm_panda_joint7_inertia_yz,
+        t715,
+        mul_add(p.arm_panda_joint7_inertia_yy, t714, p.arm_panda_joint7_inertia_xy * t713),
     );
     let t720 = mul_add(
-        p.arm_panda_joint2_inertia_zz,
-        t717,
-        mul_add(p.arm_panda_joint2_inertia_yz, t716, p.arm_panda_joint2_inertia_xz * t715),
-    );
-    let t721 = t585 - t655;
-    let t722 = t586 - t656;
-    let t723 = t587 - t657;
-    let t724 = mul_add(t40, t497, mul_add(t387, t496, t382 * t495));
-    let t725 = mul_add(t41, t497, mul_add(t389, t496, t384 * t495));
-    let t726 = mul_add(t42, t497, mul_add(t390, t496, t385 * t495));
-    let t727 = mul_add(
-        p.arm_panda_joint3_inertia_xz,
-        t726,
-        mul_add(p.arm_panda_joint3_inertia_xy, t725, p.arm_panda_joint3_inertia_xx * t724),
-    );
-    let t728 = mul_add(
-        p.arm_panda_joint3_inertia_yz,
-        t726,
-        mul_add(p.arm_panda_joint3_inertia_yy, t725, p.arm_panda_joint3_inertia_xy * t724),
-    );
-    let t729 = mul_add(
-        p.arm_panda_joint3_inertia_zz,
-        t726,
-        mul_add(p.arm_panda_joint3_inertia_yz, t725, p.arm_panda_joint3_inertia_xz * t724),
-    );
-    let t730 = mul_add(t385, t729, mul_add(t384, t728, t382 * t727));
-    let t731 = mul_add(t390, t729, mul_add(t389, t728, t387 * t727));
-    let t732 = mul_add(t42, t729, mul_add(t41, t728, t40 * t727));
-    let t733 = mul_add(t40, t500, mul_add(t387, t499, t382 * t498));
-    let t734 = mul_add(t41, t500, mul_add(t389, t499, t384 * t498));
-    let t735 = mul_add(t42, t500, mul_add(t390, t499, t385 * t498));
-    let t736 = mul_add(
-        p.arm_panda_joint3_inertia_xz,
-        t735,
-        mul_add(p.arm_panda_joint3_inertia_xy, t734, p.arm_panda_joint3_inertia_xx * t733),
-    );
-    let t737 = mul_add(
-        p.arm_panda_joint3_inertia_yz,
-        t735,
-        mul_add(p.arm_panda_joint3_inertia_yy, t734, p.arm_panda_joint3_inertia_xy * t733),
-    );
-    let t738 = mul_add(
-        p.arm_panda_joint3_inertia_zz,
-        t735,
-        mul_add(p.arm_panda_joint3_inertia_yz, t734, p.arm_panda_joint3_inertia_xz * t733),
-    );
-    let t739 = t597 - t655;
-    let t740 = t598 - t656;
-    let t741 = t599 - t657;
-    let t742 = mul_add(t49, t509, mul_add(t398, t508, t394 * t507));
-    let t743 = mul_add(t50, t509, mul_add(t399, t508, t395 * t507));
-    let t744 = mul_add(t51, t509, mul_add(t400, t508, t396 * t507));
-    let t745 = mul_add(
-        p.arm_panda_joint4_inertia_xz,
-        t744,
-        mul_add(p.arm_panda_joint4_inertia_xy, t743, p.arm_panda_joint4_inertia_xx * t742),
-    );
-    let t746 = mul_add(
-        p.arm_panda_joint4_inertia_yz,
-        t744,
-        mul_add(p.arm_panda_joint4_inertia_yy, t743, p.arm_panda_joint4_inertia_xy * t742),
-    );
-    let t747 = mul_add(
-        p.arm_panda_joint4_inertia_zz,
-        t744,
-        mul_add(p.arm_panda_joint4_inertia_yz, t743, p.arm_panda_joint4_inertia_xz * t742),
-    );
-    let t748 = mul_add(t396, t747, mul_add(t395, t746, t394 * t745));
-    let t749 = mul_add(t400, t747, mul_add(t399, t746, t398 * t745));
-    let t750 = mul_add(t51, t747, mul_add(t50, t746, t49 * t745));
-    let t751 = mul_add(t49, t512, mul_add(t398, t511, t394 * t510));
-    let t752 = mul_add(t50, t512, mul_add(t399, t511, t395 * t510));
-    let t753 = mul_add(t51, t512, mul_add(t400, t511, t396 * t510));
-    let t754 = mul_add(
-        p.arm_panda_joint4_inertia_xz,
-        t753,
-        mul_add(p.arm_panda_joint4_inertia_xy, t752, p.arm_panda_joint4_inertia_xx * t751),
-    );
-    let t755 = mul_add(
-        p.arm_panda_joint4_inertia_yz,
-        t753,
-        mul_add(p.arm_panda_joint4_inertia_yy, t752, p.arm_panda_joint4_inertia_xy * t751),
-    );
-    let t756 = mul_add(
-        p.arm_panda_joint4_inertia_zz,
-        t753,
-        mul_add(p.arm_panda_joint4_inertia_yz, t752, p.arm_panda_joint4_inertia_xz * t751),
-    );
-    let t757 = t609 - t655;
-    let t758 = t610 - t656;
-    let t759 = t611 - t657;
-    let t760 = mul_add(t58, t521, mul_add(t408, t520, t404 * t519));
-    let t761 = mul_add(t59, t521, mul_add(t409, t520, t405 * t519));
-    let t762 = mul_add(t60, t521, mul_add(t410, t520, t406 * t519));
-    let t763 = mul_add(
-        p.arm_panda_joint5_inertia_xz,
-        t762,
-        mul_add(p.arm_panda_joint5_inertia_xy, t761, p.arm_panda_joint5_inertia_xx * t760),
-    );
-    let t764 = mul_add(
-        p.arm_panda_joint5_inertia_yz,
-        t762,
-        mul_add(p.arm_panda_joint5_inertia_yy, t761, p.arm_panda_joint5_inertia_xy * t760),
-    );
-    let t765 = mul_add(
-        p.arm_panda_joint5_inertia_zz,
-        t762,
-        mul_add(p.arm_panda_joint5_inertia_yz, t761, p.arm_panda_joint5_inertia_xz * t760),
-    );
-    let t766 = mul_add(t406, t765, mul_add(t405, t764, t404 * t763));
-    let t767 = mul_add(t410, t765, mul_add(t409, t764, t408 * t763));
-    let t768 = mul_add(t60, t765, mul_add(t59, t764, t58 * t763));
-    let t769 = mul_add(t58, t524, mul_add(t408, t523, t404 * t522));
-    let t770 = mul_add(t59, t524, mul_add(t409, t523, t405 * t522));
-    let t771 = mul_add(t60, t524, mul_add(t410, t523, t406 * t522));
-    let t772 = mul_add(
-        p.arm_panda_joint5_inertia_xz,
-        t771,
-        mul_add(p.arm_panda_joint5_inertia_xy, t770, p.arm_panda_joint5_inertia_xx * t769),
-    );
-    let t773 = mul_add(
-        p.arm_panda_joint5_inertia_yz,
-        t771,
-        mul_add(p.arm_panda_joint5_inertia_yy, t770, p.arm_panda_joint5_inertia_xy * t769),
-    );
-    let t774 = mul_add(
-        p.arm_panda_joint5_inertia_zz,
-        t771,
-        mul_add(p.arm_panda_joint5_inertia_yz, t770, p.arm_panda_joint5_inertia_xz * t769),
-    );
-    let t775 = t621 - t655;
-    let t776 = t622 - t656;
-    let t777 = t623 - t657;
-    let t778 = mul_add(t67, t527, mul_add(t421, t526, t416 * t525));
-    let t779 = mul_add(t68, t527, mul_add(t423, t526, t418 * t525));
-    let t780 = mul_add(t69, t527, mul_add(t424, t526, t419 * t525));
-    let t781 = mul_add(
-        p.arm_panda_joint6_inertia_xz,
-        t780,
-        mul_add(p.arm_panda_joint6_inertia_xy, t779, p.arm_panda_joint6_inertia_xx * t778),
-    );
-    let t782 = mul_add(
-        p.arm_panda_joint6_inertia_yz,
-        t780,
-        mul_add(p.arm_panda_joint6_inertia_yy, t779, p.arm_panda_joint6_inertia_xy * t778),
-    );
-    let t783 = mul_add(
-        p.arm_panda_joint6_inertia_zz,
-        t780,
-        mul_add(p.arm_panda_joint6_inertia_yz, t779, p.arm_panda_joint6_inertia_xz * t778),
-    );
-    let t784 = mul_add(t419, t783, mul_add(t418, t782, t416 * t781));
-    let t785 = mul_add(t424, t783, mul_add(t423, t782, t421 * t781));
-    let t786 = mul_add(t69, t783, mul_add(t68, t782, t67 * t781));
-    let t787 = mul_add(t67, t530, mul_add(t421, t529, t416 * t528));
-    let t788 = mul_add(t68, t530, mul_add(t423, t529, t418 * t528));
-    let t789 = mul_add(t69, t530, mul_add(t424, t529, t419 * t528));
-    let t790 = mul_add(
-        p.arm_panda_joint6_inertia_xz,
-        t789,
-        mul_add(p.arm_panda_joint6_inertia_xy, t788, p.arm_panda_joint6_inertia_xx * t787),
-    );
-    let t791 = mul_add(
-        p.arm_panda_joint6_inertia_yz,
-        t789,
-        mul_add(p.arm_panda_joint6_inertia_yy, t788, p.arm_panda_joint6_inertia_xy * t787),
-    );
-    let t792 = mul_add(
-        p.arm_panda_joint6_inertia_zz,
-        t789,
-        mul_add(p.arm_panda_joint6_inertia_yz, t788, p.arm_panda_joint6_inertia_xz * t787),
-    );
-    let t793 = t633 - t655;
-    let t794 = t634 - t656;
-    let t795 = t635 - t657;
-    let t796 = mul_add(t75, t539, mul_add(t430, t538, t426 * t537));
-    let t797 = mul_add(t76, t539, mul_add(t431, t538, t427 * t537));
-    let t798 = mul_add(t77, t539, mul_add(t432, t538, t428 * t537));
-    let t799 = p.arm_panda_finger_joint1_inertia_zz * t798;
-    let t800 = p.arm_panda_finger_joint2_inertia_zz * t798;
-    let t801 = mul_add(
-        p.arm_panda_joint7_inertia_xz,
-        t798,
-        mul_add(p.arm_panda_joint7_inertia_xy, t797, p.arm_panda_joint7_inertia_xx * t796),
-    );
-    let t802 = mul_add(
-        p.arm_panda_joint7_inertia_yz,
-        t798,
-        mul_add(p.arm_panda_joint7_inertia_yy, t797, p.arm_panda_joint7_inertia_xy * t796),
-    );
-    let t803 = mul_add(
         p.arm_panda_joint7_inertia_zz,
-        t798,
-        mul_add(p.arm_panda_joint7_inertia_yz, t797, p.arm_panda_joint7_inertia_xz * t796),
+        t715,
+        mul_add(p.arm_panda_joint7_inertia_yz, t714, p.arm_panda_joint7_inertia_xz * t713),
     );
-    let t804 = mul_add(t428, t803, mul_add(t427, t802, t426 * t801));
-    let t805 = mul_add(t432, t803, mul_add(t431, t802, t430 * t801));
-    let t806 = mul_add(t77, t803, mul_add(t76, t802, t75 * t801));
-    let t807 = mul_add(t75, t542, mul_add(t430, t541, t426 * t540));
-    let t808 = mul_add(t76, t542, mul_add(t431, t541, t427 * t540));
-    let t809 = mul_add(t77, t542, mul_add(t432, t541, t428 * t540));
-    let t810 = p.arm_panda_finger_joint1_inertia_zz * t809;
-    let t811 = p.arm_panda_finger_joint2_inertia_zz * t809;
-    let t812 = mul_add(
-        p.arm_panda_joint7_inertia_xz,
-        t809,
-        mul_add(p.arm_panda_joint7_inertia_xy, t808, p.arm_panda_joint7_inertia_xx * t807),
-    );
-    let t813 = mul_add(
-        p.arm_panda_joint7_inertia_yz,
-        t809,
-        mul_add(p.arm_panda_joint7_inertia_yy, t808, p.arm_panda_joint7_inertia_xy * t807),
-    );
-    let t814 = mul_add(
-        p.arm_panda_joint7_inertia_zz,
-        t809,
-        mul_add(p.arm_panda_joint7_inertia_yz, t808, p.arm_panda_joint7_inertia_xz * t807),
-    );
-    let t815 = t645 - t655;
-    let t816 = t646 - t656;
-    let t817 = t647 - t657;
-    let t818 = mul_add(t85, t539, mul_add(t441, t538, t436 * t537));
-    let t819 = p.arm_panda_finger_joint1_inertia_xx * t818;
-    let t820 = p.arm_panda_finger_joint2_inertia_xx * t818;
-    let t821 = mul_add(t86, t539, mul_add(t442, t538, t437 * t537));
-    let t822 = p.arm_panda_finger_joint1_inertia_yy * t821;
-    let t823 = p.arm_panda_finger_joint2_inertia_yy * t821;
-    let t824 = mul_add(t428, t799, mul_add(t437, t822, t436 * t819));
-    let t825 = mul_add(t432, t799, mul_add(t442, t822, t441 * t819));
-    let t826 = mul_add(t77, t799, mul_add(t86, t822, t85 * t819));
-    let t827 = mul_add(t85, t542, mul_add(t441, t541, t436 * t540));
-    let t828 = p.arm_panda_finger_joint1_inertia_xx * t827;
-    let t829 = p.arm_panda_finger_joint2_inertia_xx * t827;
-    let t830 = mul_add(t86, t542, mul_add(t442, t541, t437 * t540));
-    let t831 = p.arm_panda_finger_joint1_inertia_yy * t830;
-    let t832 = p.arm_panda_finger_joint2_inertia_yy * t830;
-    let t833 = t450 - t655;
-    let t834 = t451 - t656;
-    let t835 = t90 - t657;
-    let t836 = mul_add(t428, t800, mul_add(t437, t823, t436 * t820));
-    let t837 = mul_add(t432, t800, mul_add(t442, t823, t441 * t820));
-    let t838 = mul_add(t77, t800, mul_add(t86, t823, t85 * t820));
-    let t839 = t454 - t655;
-    let t840 = t455 - t656;
-    momentum_jacobian[2][13] = mul_add(t834, -t439, t833 * t444)
-        + mul_add(t840, t440, -t839 * t445);
-    momentum_bias[2] = mul_add(t8, -t665, mul_add(t7, t668, s_roll * t666))
-        + mul_add(t460, -t662, t459 * t663) + mul_add(t684, t7, mul_add(t15, t683, t14 * t682))
-        + mul_add(t460, -t677, t459 * t678)
+    let t721 = t551 - t561;
+    let t722 = t552 - t562;
+    let t723 = t553 - t563;
+    let t724 = mul_add(t79, t445, mul_add(t347, t444, t342 * t443));
+    let t725 = p.arm_panda_finger_joint1_inertia_xx * t724;
+    let t726 = p.arm_panda_finger_joint2_inertia_xx * t724;
+    let t727 = mul_add(t80, t445, mul_add(t348, t444, t343 * t443));
+    let t728 = p.arm_panda_finger_joint1_inertia_yy * t727;
+    let t729 = p.arm_panda_finger_joint2_inertia_yy * t727;
+    let t730 = mul_add(t330, -t705, mul_add(t343, t728, t342 * t725));
+    let t731 = mul_add(t334, -t705, mul_add(t348, t728, t347 * t725));
+    let t732 = mul_add(t65, -t705, mul_add(t80, t728, t79 * t725));
+    let t733 = mul_add(t79, t448, mul_add(t347, t447, t342 * t446));
+    let t734 = p.arm_panda_finger_joint1_inertia_xx * t733;
+    let t735 = p.arm_panda_finger_joint2_inertia_xx * t733;
+    let t736 = mul_add(t80, t448, mul_add(t348, t447, t343 * t446));
+    let t737 = p.arm_panda_finger_joint1_inertia_yy * t736;
+    let t738 = p.arm_panda_finger_joint2_inertia_yy * t736;
+    let t739 = t356 - t561;
+    let t740 = t357 - t562;
+    let t741 = t84 - t563;
+    let t742 = mul_add(t330, -t706, mul_add(t343, t729, t342 * t726));
+    let t743 = mul_add(t334, -t706, mul_add(t348, t729, t347 * t726));
+    let t744 = mul_add(t65, -t706, mul_add(t80, t729, t79 * t726));
+    let t745 = t360 - t561;
+    let t746 = t361 - t562;
+    momentum_jacobian[2][13] = mul_add(t740, -t345, t739 * t350)
+        + mul_add(t746, t346, -t745 * t351);
+    momentum_bias[2] = mul_add(t8, -t571, mul_add(t7, t574, s_roll * t572))
+        + mul_add(t366, -t568, t365 * t569) + mul_add(t590, t7, mul_add(t15, t589, t14 * t588))
+        + mul_add(t366, -t583, t365 * t584)
         + mul_add(
             p.arm_panda_joint1_mass,
-            mul_add(t579, -t704, t580 * t703),
+            mul_add(t485, -t610, t486 * t609),
             mul_add(
                 p.arm_base_mass,
-                mul_add(t567, -t686, t568 * t685),
-                mul_add(t702, t7, mul_add(t26, t701, t25 * t700)),
+                mul_add(t473, -t592, t474 * t591),
+                mul_add(t608, t7, mul_add(t26, t607, t25 * t606)),
             )
-                + mul_add(t478, -t694, t477 * t695),
+                + mul_add(t384, -t600, t383 * t601),
         )
         + (mul_add(
                 p.arm_panda_joint2_mass,
-                mul_add(t591, -t722, t592 * t721),
-                mul_add(t34, t720, mul_add(t33, t719, t32 * t718))
-                    + mul_add(t484, -t712, t483 * t713),
+                mul_add(t497, -t628, t498 * t627),
+                mul_add(t26, t626, mul_add(t34, t625, t33 * t624))
+                    + mul_add(t390, -t618, t389 * t619),
             )
-                + mul_add(t42, t738, mul_add(t41, t737, t40 * t736)))
+                + mul_add(t34, -t644, mul_add(t41, t643, t40 * t642)))
         + (mul_add(
                 p.arm_panda_joint3_mass,
-                mul_add(t603, -t740, t604 * t739),
-                mul_add(t496, -t730, t495 * t731),
+                mul_add(t509, -t646, t510 * t645),
+                mul_add(t402, -t636, t401 * t637),
             )
-                + mul_add(t51, t756, mul_add(t50, t755, t49 * t754))
-                + mul_add(t508, -t748, t507 * t749))
+                + mul_add(t41, -t662, mul_add(t49, t661, t48 * t660))
+                + mul_add(t414, -t654, t413 * t655))
         + mul_add(
             p.arm_panda_joint5_mass,
-            mul_add(t627, -t776, t628 * t775),
+            mul_add(t533, -t682, t534 * t681),
             mul_add(
                 p.arm_panda_joint4_mass,
-                mul_add(t615, -t758, t616 * t757),
-                mul_add(t60, t774, mul_add(t59, t773, t58 * t772)),
+                mul_add(t521, -t664, t522 * t663),
+                mul_add(t49, t680, mul_add(t57, t679, t56 * t678)),
             )
-                + mul_add(t520, -t766, t519 * t767),
+                + mul_add(t426, -t672, t425 * t673),
         )
         + (mul_add(
                 p.arm_panda_joint6_mass,
-                mul_add(t639, -t794, t640 * t793),
-                mul_add(t69, t792, mul_add(t68, t791, t67 * t790))
-                    + mul_add(t526, -t784, t525 * t785),
+                mul_add(t545, -t700, t546 * t699),
+                mul_add(t57, -t698, mul_add(t65, t697, t64 * t696))
+                    + mul_add(t432, -t690, t431 * t691),
             )
-                + mul_add(t77, t814, mul_add(t76, t813, t75 * t812)))
+                + mul_add(t65, -t720, mul_add(t72, t719, t71 * t718)))
         + (mul_add(
                 p.arm_panda_joint7_mass,
-                mul_add(t651, -t816, t652 * t815),
-                mul_add(t538, -t804, t537 * t805),
+                mul_add(t557, -t722, t558 * t721),
+                mul_add(t444, -t710, t443 * t711),
             )
-                + mul_add(t77, t810, mul_add(t86, t831, t85 * t828))
-                + mul_add(t538, -t824, t537 * t825))
+                + mul_add(t65, -t716, mul_add(t80, t737, t79 * t734))
+                + mul_add(t444, -t730, t443 * t731))
         + mul_add(
             p.arm_panda_finger_joint2_mass,
-            mul_add(t555, -t840, t556 * t839),
+            mul_add(t461, -t746, t462 * t745),
             mul_add(
                 p.arm_panda_finger_joint1_mass,
-                mul_add(t549, -t834, t550 * t833),
-                mul_add(t77, t811, mul_add(t86, t832, t85 * t829)),
+                mul_add(t455, -t740, t456 * t739),
+                mul_add(t65, -t717, mul_add(t80, t738, t79 * t735)),
             )
-                + mul_add(t538, -t836, t537 * t837),
+                + mul_add(t444, -t742, t443 * t743),
         );
-    let t841 = t95 - t657;
-    momentum_jacobian[0][13] = mul_add(t835, -t444, t834 * t92) + mul_add(t841, t445, -t840 * t97);
-    momentum_jacobian[1][13] = mul_add(t833, -t92, t835 * t439) + mul_add(t839, t97, -t841 * t440);
-    momentum_bias[0] = mul_add(t3, -t666, mul_add(t10, t668, t9 * t665))
-        + mul_add(t461, -t663, t460 * t664) + mul_add(t10, t684, mul_add(t359, t683, t358 * t682))
-        + mul_add(t461, -t678, t460 * t679)
+    let t747 = t89 - t563;
+    momentum_jacobian[0][13] = mul_add(t741, -t350, t740 * t86) + mul_add(t747, t351, -t746 * t91);
+    momentum_jacobian[1][13] = mul_add(t739, -t86, t741 * t345) + mul_add(t745, t91, -t747 * t346);
+    momentum_bias[0] = mul_add(t3, -t572, mul_add(t10, t574, t9 * t571))
+        + mul_add(t367, -t569, t366 * t570) + mul_add(t10, t590, mul_add(t277, t589, t276 * t588))
+        + mul_add(t367, -t584, t366 * t585)
         + mul_add(
             p.arm_panda_joint1_mass,
-            mul_add(t580, -t705, t581 * t704),
+            mul_add(t486, -t611, t487 * t610),
             mul_add(
                 p.arm_base_mass,
-                mul_add(t568, -t687, t569 * t686),
-                mul_add(t10, t702, mul_add(t367, t701, t366 * t700)),
+                mul_add(t474, -t593, t475 * t592),
+                mul_add(t10, t608, mul_add(t285, t607, t284 * t606)),
             )
-                + mul_add(t479, -t695, t478 * t696),
+                + mul_add(t385, -t601, t384 * t602),
         )
         + (mul_add(
                 p.arm_panda_joint2_mass,
-                mul_add(t592, -t723, t593 * t722),
-                mul_add(t375, t720, mul_add(t373, t719, t372 * t718))
-                    + mul_add(t485, -t713, t484 * t714),
+                mul_add(t498, -t629, t499 * t628),
+                mul_add(t285, t626, mul_add(t293, t625, t292 * t624))
+                    + mul_add(t391, -t619, t390 * t620),
             )
-                + mul_add(t385, t738, mul_add(t384, t737, t382 * t736)))
+                + mul_add(t293, -t644, mul_add(t302, t643, t300 * t642)))
         + (mul_add(
                 p.arm_panda_joint3_mass,
-                mul_add(t604, -t741, t605 * t740),
-                mul_add(t497, -t731, t496 * t732),
+                mul_add(t510, -t647, t511 * t646),
+                mul_add(t403, -t637, t402 * t638),
             )
-                + mul_add(t396, t756, mul_add(t395, t755, t394 * t754))
-                + mul_add(t509, -t749, t508 * t750))
+                + mul_add(t302, -t662, mul_add(t311, t661, t310 * t660))
+                + mul_add(t415, -t655, t414 * t656))
         + mul_add(
             p.arm_panda_joint5_mass,
-            mul_add(t628, -t777, t629 * t776),
+            mul_add(t534, -t683, t535 * t682),
             mul_add(
                 p.arm_panda_joint4_mass,
-                mul_add(t616, -t759, t617 * t758),
-                mul_add(t406, t774, mul_add(t405, t773, t404 * t772)),
+                mul_add(t522, -t665, t523 * t664),
+                mul_add(t311, t680, mul_add(t319, t679, t318 * t678)),
             )
-                + mul_add(t521, -t767, t520 * t768),
+                + mul_add(t427, -t673, t426 * t674),
         )
         + (mul_add(
                 p.arm_panda_joint6_mass,
-                mul_add(t640, -t795, t641 * t794),
-                mul_add(t419, t792, mul_add(t418, t791, t416 * t790))
-                    + mul_add(t527, -t785, t526 * t786),
+                mul_add(t546, -t701, t547 * t700),
+                mul_add(t319, -t698, mul_add(t330, t697, t328 * t696))
+                    + mul_add(t433, -t691, t432 * t692),
             )
-                + mul_add(t428, t814, mul_add(t427, t813, t426 * t812)))
+                + mul_add(t330, -t720, mul_add(t337, t719, t336 * t718)))
         + (mul_add(
                 p.arm_panda_joint7_mass,
-                mul_add(t652, -t817, t653 * t816),
-                mul_add(t539, -t805, t538 * t806),
+                mul_add(t558, -t723, t559 * t722),
+                mul_add(t445, -t711, t444 * t712),
             )
-                + mul_add(t428, t810, mul_add(t437, t831, t436 * t828))
-                + mul_add(t539, -t825, t538 * t826))
+                + mul_add(t330, -t716, mul_add(t343, t737, t342 * t734))
+                + mul_add(t445, -t731, t444 * t732))
         + mul_add(
             p.arm_panda_finger_joint2_mass,
-            mul_add(t556, -t841, t557 * t840),
+            mul_add(t462, -t747, t463 * t746),
             mul_add(
                 p.arm_panda_finger_joint1_mass,
-                mul_add(t550, -t835, t551 * t834),
-                mul_add(t428, t811, mul_add(t437, t832, t436 * t829)),
+                mul_add(t456, -t741, t457 * t740),
+                mul_add(t330, -t717, mul_add(t343, t738, t342 * t735)),
             )
-                + mul_add(t539, -t837, t538 * t838),
+                + mul_add(t445, -t743, t444 * t744),
         );
-    momentum_bias[1] = mul_add(t12, t668, mul_add(t2, t666, t11 * t665))
-        + mul_add(t459, -t664, t461 * t662) + mul_add(t12, t684, mul_add(t361, t683, t360 * t682))
-        + mul_add(t459, -t679, t461 * t677)
+    momentum_bias[1] = mul_add(t12, t574, mul_add(t2, t572, t11 * t571))
+        + mul_add(t365, -t570, t367 * t568) + mul_add(t12, t590, mul_add(t279, t589, t278 * t588))
+        + mul_add(t365, -t585, t367 * t583)
         + mul_add(
             p.arm_panda_joint1_mass,
-            mul_add(t581, -t703, t579 * t705),
+            mul_add(t487, -t609, t485 * t611),
             mul_add(
                 p.arm_base_mass,
-                mul_add(t569, -t685, t567 * t687),
-                mul_add(t12, t702, mul_add(t369, t701, t368 * t700)),
+                mul_add(t475, -t591, t473 * t593),
+                mul_add(t12, t608, mul_add(t288, t607, t287 * t606)),
             )
-                + mul_add(t477, -t696, t479 * t694),
+                + mul_add(t383, -t602, t385 * t600),
         )
         + (mul_add(
                 p.arm_panda_joint2_mass,
-                mul_add(t593, -t721, t591 * t723),
-                mul_add(t380, t720, mul_add(t378, t719, t377 * t718))
-                    + mul_add(t483, -t714, t485 * t712),
+                mul_add(t499, -t627, t497 * t629),
+                mul_add(t288, t626, mul_add(t297, t625, t296 * t624))
+                    + mul_add(t389, -t620, t391 * t618),
             )
-                + mul_add(t390, t738, mul_add(t389, t737, t387 * t736)))
+                + mul_add(t297, -t644, mul_add(t306, t643, t304 * t642)))
         + (mul_add(
                 p.arm_panda_joint3_mass,
-                mul_add(t605, -t739, t603 * t741),
-                mul_add(t495, -t732, t497 * t730),
+                mul_add(t511, -t645, t509 * t647),
+                mul_add(t401, -t638, t403 * t636),
             )
-                + mul_add(t400, t756, mul_add(t399, t755, t398 * t754))
-                + mul_add(t507, -t750, t509 * t748))
+                + mul_add(t306, -t662, mul_add(t314, t661, t313 * t660))
+                + mul_add(t413, -t656, t415 * t654))
         + mul_add(
             p.arm_panda_joint5_mass,
-            mul_add(t629, -t775, t627 * t777),
+            mul_add(t535, -t681, t533 * t683),
             mul_add(
                 p.arm_panda_joint4_mass,
-                mul_add(t617, -t757, t615 * t759),
-                mul_add(t410, t774, mul_add(t409, t773, t408 * t772)),
+                mul_add(t523, -t663, t521 * t665),
+                mul_add(t314, t680, mul_add(t322, t679, t321 * t678)),
             )
-                + mul_add(t519, -t768, t521 * t766),
+                + mul_add(t425, -t674, t427 * t672),
         )
         + (mul_add(
                 p.arm_panda_joint6_mass,
-                mul_add(t641, -t793, t639 * t795),
-                mul_add(t424, t792, mul_add(t423, t791, t421 * t790))
-                    + mul_add(t525, -t786, t527 * t784),
+                mul_add(t547, -t699, t545 * t701),
+                mul_add(t322, -t698, mul_add(t334, t697, t332 * t696))
+                    + mul_add(t431, -t692, t433 * t690),
             )
-                + mul_add(t432, t814, mul_add(t431, t813, t430 * t812)))
+                + mul_add(t334, -t720, mul_add(t339, t719, t338 * t718)))
         + (mul_add(
                 p.arm_panda_joint7_mass,
-                mul_add(t653, -t815, t651 * t817),
-                mul_add(t537, -t806, t539 * t804),
+                mul_add(t559, -t721, t557 * t723),
+                mul_add(t443, -t712, t445 * t710),
             )
-                + mul_add(t432, t810, mul_add(t442, t831, t441 * t828))
-                + mul_add(t537, -t826, t539 * t824))
+                + mul_add(t334, -t716, mul_add(t348, t737, t347 * t734))
+                + mul_add(t443, -t732, t445 * t730))
         + mul_add(
             p.arm_panda_finger_joint2_mass,
-            mul_add(t557, -t839, t555 * t841),
+            mul_add(t463, -t745, t461 * t747),
             mul_add(
                 p.arm_panda_finger_joint1_mass,
-                mul_add(t551, -t833, t549 * t835),
-                mul_add(t432, t811, mul_add(t442, t832, t441 * t829)),
+                mul_add(t457, -t739, t455 * t741),
+                mul_add(t334, -t717, mul_add(t348, t738, t347 * t735)),
             )
-                + mul_add(t537, -t838, t539 * t836),
+                + mul_add(t443, -t744, t445 * t742),
         );
-    let t842 = t317 * t3;
-    let t843 = t317 * t2;
-    let t844 = mul_add(
+    let t748 = t235 * t3;
+    let t749 = t235 * t2;
+    let t750 = mul_add(
         s_yaw,
-        -(mul_add(t334, t5, t354) - t842),
-        c_yaw * mul_add(t334, -t4, t356 + t843),
+        -(mul_add(t252, t5, t272) - t748),
+        c_yaw * mul_add(t252, -t4, t274 + t749),
     );
-    momentum_jacobian[0][4] = mul_add(t337, -t3, mul_add(t342, t5, c_yaw * t341))
-        + mul_add(t671, t347, t670 * t844);
-    momentum_jacobian[1][4] = mul_add(t342, -t4, mul_add(t337, t2, s_yaw * t341))
-        + mul_add(t669, -t844, t671 * t348);
-    let t845 = mul_add(t10, t329, mul_add(t9, t328, -t842));
-    let t846 = mul_add(t12, t329, mul_add(t11, t328, t843));
-    let t847 = mul_add(t328, -t8, mul_add(t329, t7, t345));
-    let t848 = mul_add(s_roll, -t846, t847 * t2);
-    let t849 = mul_add(t847, t3, s_roll * t845);
-    momentum_jacobian[2][5] = mul_add(t325, -t8, mul_add(t327, t7, t352))
-        + mul_add(t670, -t848, t669 * t849);
-    let t850 = mul_add(t846, -t3, -t845 * t2);
-    momentum_jacobian[0][5] = mul_add(t331, -t3, mul_add(t10, t327, t9 * t325))
-        + mul_add(t671, -t849, t670 * t850);
-    momentum_jacobian[1][5] = mul_add(t12, t327, mul_add(t331, t2, t11 * t325))
-        + mul_add(t669, -t850, t671 * t848);
-    let t851 = mul_add(t10, t298, mul_add(t297, t367, t296 * t366));
-    let t852 = mul_add(t12, t298, mul_add(t297, t369, t296 * t368));
-    let t853 = mul_add(t298, t7, mul_add(t26, t297, t25 * t296));
-    let t854 = t370 - t655;
-    let t855 = t371 - t656;
-    let t856 = t28 - t657;
-    let t857 = mul_add(t852, -t7, t12 * t853);
-    let t858 = mul_add(t10, -t853, t851 * t7);
-    momentum_jacobian[2][6] = mul_add(t293, t7, mul_add(t26, t292, t25 * t290))
-        + mul_add(t855, -t857, t854 * t858);
-    let t859 = mul_add(t12, -t851, t10 * t852);
-    momentum_jacobian[0][6] = mul_add(t10, t293, mul_add(t292, t367, t290 * t366))
-        + mul_add(t856, -t858, t855 * t859);
-    momentum_jacobian[1][6] = mul_add(t12, t293, mul_add(t292, t369, t290 * t368))
-        + mul_add(t854, -t859, t856 * t857);
-    let t860 = mul_add(t277, t375, mul_add(t275, t373, t273 * t372));
-    let t861 = mul_add(t277, t380, mul_add(t275, t378, t273 * t377));
-    let t862 = mul_add(t34, t277, mul_add(t33, t275, t32 * t273));
-    let t863 = mul_add(t34, -t861, t380 * t862);
-    let t864 = mul_add(t375, -t862, t34 * t860);
-    momentum_jacobian[2][7] = mul_add(t34, t272, mul_add(t33, t270, t32 * t266))
-        + mul_add(t855, -t863, t854 * t864);
-    let t865 = mul_add(t380, -t860, t375 * t861);
-    momentum_jacobian[0][7] = mul_add(t272, t375, mul_add(t270, t373, t266 * t372))
-        + mul_add(t856, -t864, t855 * t865);
-    momentum_jacobian[1][7] = mul_add(t272, t380, mul_add(t270, t378, t266 * t377))
-        + mul_add(t854, -t865, t856 * t863);
-    let t866 = mul_add(t248, t385, mul_add(t246, t384, t244 * t382));
-    let t867 = mul_add(t248, t390, mul_add(t246, t389, t244 * t387));
-    let t868 = mul_add(t42, t248, mul_add(t41, t246, t40 * t244));
-    let t869 = t392 - t655;
-    let t870 = t393 - t656;
-    let t871 = t44 - t657;
-    let t872 = mul_add(t42, -t867, t390 * t868);
-    let t873 = mul_add(t385, -t868, t42 * t866);
-    momentum_jacobian[2][8] = mul_add(t42, t241, mul_add(t41, t239, t40 * t235))
-        + mul_add(t870, -t872, t869 * t873);
-    let t874 = mul_add(t390, -t866, t385 * t867);
-    momentum_jacobian[0][8] = mul_add(t241, t385, mul_add(t239, t384, t235 * t382))
-        + mul_add(t871, -t873, t870 * t874);
-    momentum_jacobian[1][8] = mul_add(t241, t390, mul_add(t239, t389, t235 * t387))
-        + mul_add(t869, -t874, t871 * t872);
-    let t875 = mul_add(t217, t396, mul_add(t215, t395, t213 * t394));
-    let t876 = mul_add(t217, t400, mul_add(t215, t399, t213 * t398));
-    let t877 = mul_add(t51, t217, mul_add(t50, t215, t49 * t213));
-    let t878 = t402 - t655;
-    let t879 = t403 - t656;
-    let t880 = t53 - t657;
-    let t881 = mul_add(t51, -t876, t400 * t877);
-    let t882 = mul_add(t396, -t877, t51 * t875);
-    momentum_jacobian[2][9] = mul_add(t51, t210, mul_add(t50, t208, t49 * t204))
-        + mul_add(t879, -t881, t878 * t882);
-    let t883 = mul_add(t400, -t875, t396 * t876);
-    momentum_jacobian[0][9] = mul_add(t210, t396, mul_add(t208, t395, t204 * t394))
-        + mul_add(t880, -t882, t879 * t883);
-    momentum_jacobian[1][9] = mul_add(t210, t400, mul_add(t208, t399, t204 * t398))
-        + mul_add(t878, -t883, t880 * t881);
-    let t884 = mul_add(t184, t406, mul_add(t182, t405, t180 * t404));
-    let t885 = mul_add(t184, t410, mul_add(t182, t409, t180 * t408));
-    let t886 = mul_add(t60, t184, mul_add(t59, t182, t58 * t180));
-    let t887 = t414 - t655;
-    let t888 = t415 - t656;
-    let t889 = t63 - t657;
-    let t890 = mul_add(t60, -t885, t410 * t886);
-    let t891 = mul_add(t406, -t886, t60 * t884);
-    momentum_jacobian[2][10] = mul_add(t60, t177, mul_add(t59, t175, t58 * t171))
-        + mul_add(t888, -t890, t887 * t891);
-    let t892 = mul_add(t410, -t884, t406 * t885);
-    momentum_jacobian[0][10] = mul_add(t177, t406, mul_add(t175, t405, t171 * t404))
-        + mul_add(t889, -t891, t888 * t892);
-    momentum_jacobian[1][10] = mul_add(t177, t410, mul_add(t175, t409, t171 * t408))
-        + mul_add(t887, -t892, t889 * t890);
-    let t893 = mul_add(t157, t419, mul_add(t155, t418, t153 * t416));
-    let t894 = mul_add(t157, t424, mul_add(t155, t423, t153 * t421));
-    let t895 = mul_add(t69, t157, mul_add(t68, t155, t67 * t153));
-    let t896 = mul_add(t69, -t894, t424 * t895);
-    let t897 = mul_add(t419, -t895, t69 * t893);
-    momentum_jacobian[2][11] = mul_add(t69, t152, mul_add(t68, t150, t67 * t146))
-        + mul_add(t888, -t896, t887 * t897);
-    let t898 = mul_add(t424, -t893, t419 * t894);
-    momentum_jacobian[0][11] = mul_add(t152, t419, mul_add(t150, t418, t146 * t416))
-        + mul_add(t889, -t897, t888 * t898);
-    momentum_jacobian[1][11] = mul_add(t152, t424, mul_add(t150, t423, t146 * t421))
-        + mul_add(t887, -t898, t889 * t896);
-    let t899 = mul_add(t128, t428, mul_add(t126, t427, t124 * t426));
-    let t900 = mul_add(t128, t432, mul_add(t126, t431, t124 * t430));
-    let t901 = mul_add(t77, t128, mul_add(t76, t126, t75 * t124));
-    let t902 = t434 - t655;
-    let t903 = t435 - t656;
-    let t904 = t79 - t657;
-    let t905 = mul_add(t77, -t900, t432 * t901);
-    let t906 = mul_add(t428, -t901, t77 * t899);
-    momentum_jacobian[2][12] = mul_add(t77, t121, mul_add(t76, t119, t75 * t115))
-        + mul_add(t903, -t905, t902 * t906);
-    let t907 = mul_add(t432, -t899, t428 * t900);
-    momentum_jacobian[0][12] = mul_add(t121, t428, mul_add(t119, t427, t115 * t426))
-        + mul_add(t904, -t906, t903 * t907);
-    momentum_jacobian[1][12] = mul_add(t121, t432, mul_add(t119, t431, t115 * t430))
-        + mul_add(t902, -t907, t904 * t905);
+    momentum_jacobian[0][4] = mul_add(t255, -t3, mul_add(t260, t5, c_yaw * t259))
+        + mul_add(t577, t265, t576 * t750);
+    momentum_jacobian[1][4] = mul_add(t260, -t4, mul_add(t255, t2, s_yaw * t259))
+        + mul_add(t575, -t750, t577 * t266);
+    let t751 = mul_add(t10, t247, mul_add(t9, t246, -t748));
+    let t752 = mul_add(t12, t247, mul_add(t11, t246, t749));
+    let t753 = mul_add(t246, -t8, mul_add(t247, t7, t263));
+    let t754 = mul_add(s_roll, -t752, t753 * t2);
+    let t755 = mul_add(t753, t3, s_roll * t751);
+    momentum_jacobian[2][5] = mul_add(t243, -t8, mul_add(t245, t7, t270))
+        + mul_add(t576, -t754, t575 * t755);
+    let t756 = mul_add(t752, -t3, -t751 * t2);
+    momentum_jacobian[0][5] = mul_add(t249, -t3, mul_add(t10, t245, t9 * t243))
+        + mul_add(t577, -t755, t576 * t756);
+    momentum_jacobian[1][5] = mul_add(t12, t245, mul_add(t249, t2, t11 * t243))
+        + mul_add(t575, -t756, t577 * t754);
+    let t757 = mul_add(t10, t216, mul_add(t215, t285, t214 * t284));
+    let t758 = mul_add(t12, t216, mul_add(t215, t288, t214 * t287));
+    let t759 = mul_add(t216, t7, mul_add(t26, t215, t25 * t214));
+    let t760 = t290 - t561;
+    let t761 = t291 - t562;
+    let t762 = t28 - t563;
+    let t763 = mul_add(t758, -t7, t12 * t759);
+    let t764 = mul_add(t10, -t759, t757 * t7);
+    momentum_jacobian[2][6] = mul_add(t211, t7, mul_add(t26, t210, t25 * t208))
+        + mul_add(t761, -t763, t760 * t764);
+    let t765 = mul_add(t12, -t757, t10 * t758);
+    momentum_jacobian[0][6] = mul_add(t10, t211, mul_add(t210, t285, t208 * t284))
+        + mul_add(t762, -t764, t761 * t765);
+    momentum_jacobian[1][6] = mul_add(t12, t211, mul_add(t210, t288, t208 * t287))
+        + mul_add(t760, -t765, t762 * t763);
+    let t766 = mul_add(t201, t285, mul_add(t200, t293, t199 * t292));
+    let t767 = mul_add(t201, t288, mul_add(t200, t297, t199 * t296));
+    let t768 = mul_add(t26, t201, mul_add(t34, t200, t33 * t199));
+    let t769 = mul_add(t26, -t767, t288 * t768);
+    let t770 = mul_add(t285, -t768, t26 * t766);
+    momentum_jacobian[2][7] = mul_add(t26, t198, mul_add(t34, t197, t33 * t195))
+        + mul_add(t761, -t769, t760 * t770);
+    let t771 = mul_add(t288, -t766, t285 * t767);
+    momentum_jacobian[0][7] = mul_add(t198, t285, mul_add(t197, t293, t195 * t292))
+        + mul_add(t762, -t770, t761 * t771);
+    momentum_jacobian[1][7] = mul_add(t198, t288, mul_add(t197, t297, t195 * t296))
+        + mul_add(t760, -t771, t762 * t769);
+    let t772 = mul_add(t185, -t293, mul_add(t184, t302, t183 * t300));
+    let t773 = mul_add(t185, -t297, mul_add(t184, t306, t183 * t304));
+    let t774 = mul_add(t34, -t185, mul_add(t41, t184, t40 * t183));
+    let t775 = t308 - t561;
+    let t776 = t309 - t562;
+    let t777 = t42 - t563;
+    let t778 = mul_add(t34, t773, -t297 * t774);
+    let t779 = mul_add(t293, t774, -t34 * t772);
+    momentum_jacobian[2][8] = mul_add(t34, -t180, mul_add(t41, t179, t40 * t177))
+        + mul_add(t776, -t778, t775 * t779);
+    let t780 = mul_add(t297, t772, -t293 * t773);
+    momentum_jacobian[0][8] = mul_add(t180, -t293, mul_add(t179, t302, t177 * t300))
+        + mul_add(t777, -t779, t776 * t780);
+    momentum_jacobian[1][8] = mul_add(t180, -t297, mul_add(t179, t306, t177 * t304))
+        + mul_add(t775, -t780, t777 * t778);
+    let t781 = mul_add(t167, -t302, mul_add(t166, t311, t165 * t310));
+    let t782 = mul_add(t167, -t306, mul_add(t166, t314, t165 * t313));
+    let t783 = mul_add(t41, -t167, mul_add(t49, t166, t48 * t165));
+    let t784 = t316 - t561;
+    let t785 = t317 - t562;
+    let t786 = t50 - t563;
+    let t787 = mul_add(t41, t782, -t306 * t783);
+    let t788 = mul_add(t302, t783, -t41 * t781);
+    momentum_jacobian[2][9] = mul_add(t41, -t162, mul_add(t49, t161, t48 * t159))
+        + mul_add(t785, -t787, t784 * t788);
+    let t789 = mul_add(t306, t781, -t302 * t782);
+    momentum_jacobian[0][9] = mul_add(t162, -t302, mul_add(t161, t311, t159 * t310))
+        + mul_add(t786, -t788, t785 * t789);
+    momentum_jacobian[1][9] = mul_add(t162, -t306, mul_add(t161, t314, t159 * t313))
+        + mul_add(t784, -t789, t786 * t787);
+    let t790 = mul_add(t147, t311, mul_add(t146, t319, t145 * t318));
+    let t791 = mul_add(t147, t314, mul_add(t146, t322, t145 * t321));
+    let t792 = mul_add(t49, t147, mul_add(t57, t146, t56 * t145));
+    let t793 = t326 - t561;
+    let t794 = t327 - t562;
+    let t795 = t59 - t563;
+    let t796 = mul_add(t49, -t791, t314 * t792);
+    let t797 = mul_add(t311, -t792, t49 * t790);
+    momentum_jacobian[2][10] = mul_add(t49, t142, mul_add(t57, t141, t56 * t139))
+        + mul_add(t794, -t796, t793 * t797);
+    let t798 = mul_add(t314, -t790, t311 * t791);
+    momentum_jacobian[0][10] = mul_add(t142, t311, mul_add(t141, t319, t139 * t318))
+        + mul_add(t795, -t797, t794 * t798);
+    momentum_jacobian[1][10] = mul_add(t142, t314, mul_add(t141, t322, t139 * t321))
+        + mul_add(t793, -t798, t795 * t796);
+    let t799 = mul_add(t132, -t319, mul_add(t131, t330, t130 * t328));
+    let t800 = mul_add(t132, -t322, mul_add(t131, t334, t130 * t332));
+    let t801 = mul_add(t57, -t132, mul_add(t65, t131, t64 * t130));
+    let t802 = mul_add(t57, t800, -t322 * t801);
+    let t803 = mul_add(t319, t801, -t57 * t799);
+    momentum_jacobian[2][11] = mul_add(t57, -t129, mul_add(t65, t128, t64 * t126))
+        + mul_add(t794, -t802, t793 * t803);
+    let t804 = mul_add(t322, t799, -t319 * t800);
+    momentum_jacobian[0][11] = mul_add(t129, -t319, mul_add(t128, t330, t126 * t328))
+        + mul_add(t795, -t803, t794 * t804);
+    momentum_jacobian[1][11] = mul_add(t129, -t322, mul_add(t128, t334, t126 * t332))
+        + mul_add(t793, -t804, t795 * t802);
+    let t805 = mul_add(t116, -t330, mul_add(t115, t337, t114 * t336));
+    let t806 = mul_add(t116, -t334, mul_add(t115, t339, t114 * t338));
+    let t807 = mul_add(t65, -t116, mul_add(t72, t115, t71 * t114));
+    let t808 = t340 - t561;
+    let t809 = t341 - t562;
+    let t810 = t73 - t563;
+    let t811 = mul_add(t65, t806, -t334 * t807);
+    let t812 = mul_add(t330, t807, -t65 * t805);
+    momentum_jacobian[2][12] = mul_add(t65, -t111, mul_add(t72, t110, t71 * t108))
+        + mul_add(t809, -t811, t808 * t812);
+    let t813 = mul_add(t334, t805, -t330 * t806);
+    momentum_jacobian[0][12] = mul_add(t111, -t330, mul_add(t110, t337, t108 * t336))
+        + mul_add(t810, -t812, t809 * t813);
+    momentum_jacobian[1][12] = mul_add(t111, -t334, mul_add(t110, t339, t108 * t338))
+        + mul_add(t808, -t813, t810 * t811);
 }
 
 /// Each suspension corner's upper point in the inertial frame, m. Its spring-damper is vertical: the wheel touches the road straight below it, at the road's height.
@@ -5929,2455 +4352,2007 @@ pub fn balance_terms(
     points: &mut [[f64; 3]; CORNERS],
     gravity: &mut [f64; 3],
 ) {
-    let (
-        t77, t78, t79, t81, t118, t122, t124, t429, t430, t431, t433, t434, t435, t687, t960, t961,
-        t962, t963, t964,
-    ) = {
-        // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
-        com_jacobian[0][0] = 1.0;
-        com_jacobian[0][1] = 0.0;
-        com_jacobian[0][2] = 0.0;
-        com_jacobian[1][0] = 0.0;
-        com_jacobian[1][1] = 1.0;
-        com_jacobian[1][2] = 0.0;
-        com_jacobian[2][0] = 0.0;
-        com_jacobian[2][1] = 0.0;
-        com_jacobian[2][2] = 1.0;
-        com_jacobian[2][3] = 0.0;
-        momentum_jacobian[0][0] = 0.0;
-        momentum_jacobian[0][1] = 0.0;
-        momentum_jacobian[0][2] = 0.0;
-        momentum_jacobian[1][0] = 0.0;
-        momentum_jacobian[1][1] = 0.0;
-        momentum_jacobian[1][2] = 0.0;
-        momentum_jacobian[2][0] = 0.0;
-        momentum_jacobian[2][1] = 0.0;
-        momentum_jacobian[2][2] = 0.0;
-        gravity[0] = 0.0;
-        gravity[1] = 0.0;
-        gravity[2] = p.gravity_z;
-        let x = q[0];
-        let y = q[1];
-        let z = q[2];
-        let yaw = q[3];
-        let roll = q[4];
-        let pitch = q[5];
-        let arm_panda_joint1 = q[6];
-        let arm_panda_joint2 = q[7];
-        let arm_panda_joint3 = q[8];
-        let arm_panda_joint4 = q[9];
-        let arm_panda_joint5 = q[10];
-        let arm_panda_joint6 = q[11];
-        let arm_panda_joint7 = q[12];
-        let arm_panda_finger_joint1 = q[13];
-        let yaw_dot = qd[3];
-        let roll_dot = qd[4];
-        let pitch_dot = qd[5];
-        let arm_panda_joint1_dot = qd[6];
-        let arm_panda_joint2_dot = qd[7];
-        let arm_panda_joint3_dot = qd[8];
-        let arm_panda_joint4_dot = qd[9];
-        let arm_panda_joint5_dot = qd[10];
-        let arm_panda_joint6_dot = qd[11];
-        let arm_panda_joint7_dot = qd[12];
-        let arm_panda_finger_joint1_dot = qd[13];
-        let (s_yaw, c_yaw) = sincos(yaw);
-        let t0 = c_yaw * roll_dot;
-        let t1 = s_yaw * roll_dot;
-        let (s_roll, c_roll) = sincos(roll);
-        let t2 = c_yaw * c_roll;
-        let t3 = s_yaw * c_roll;
-        let t4 = c_yaw * s_roll;
-        let t5 = s_yaw * s_roll;
-        let t6 = roll_dot * pitch_dot;
-        let (s_pitch, c_pitch) = sincos(pitch);
-        let t7 = c_roll * c_pitch;
-        let t8 = c_roll * s_pitch;
-        points[0][2] = z
+    com_jacobian[0][0] = 1.0;
+    com_jacobian[0][1] = 0.0;
+    com_jacobian[0][2] = 0.0;
+    com_jacobian[1][0] = 0.0;
+    com_jacobian[1][1] = 1.0;
+    com_jacobian[1][2] = 0.0;
+    com_jacobian[2][0] = 0.0;
+    com_jacobian[2][1] = 0.0;
+    com_jacobian[2][2] = 1.0;
+    com_jacobian[2][3] = 0.0;
+    momentum_jacobian[0][0] = 0.0;
+    momentum_jacobian[0][1] = 0.0;
+    momentum_jacobian[0][2] = 0.0;
+    momentum_jacobian[1][0] = 0.0;
+    momentum_jacobian[1][1] = 0.0;
+    momentum_jacobian[1][2] = 0.0;
+    momentum_jacobian[2][0] = 0.0;
+    momentum_jacobian[2][1] = 0.0;
+    momentum_jacobian[2][2] = 0.0;
+    gravity[0] = 0.0;
+    gravity[1] = 0.0;
+    gravity[2] = p.gravity_z;
+    let x = q[0];
+    let y = q[1];
+    let z = q[2];
+    let yaw = q[3];
+    let roll = q[4];
+    let pitch = q[5];
+    let arm_panda_joint1 = q[6];
+    let arm_panda_joint2 = q[7];
+    let arm_panda_joint3 = q[8];
+    let arm_panda_joint4 = q[9];
+    let arm_panda_joint5 = q[10];
+    let arm_panda_joint6 = q[11];
+    let arm_panda_joint7 = q[12];
+    let arm_panda_finger_joint1 = q[13];
+    let yaw_dot = qd[3];
+    let roll_dot = qd[4];
+    let pitch_dot = qd[5];
+    let arm_panda_joint1_dot = qd[6];
+    let arm_panda_joint2_dot = qd[7];
+    let arm_panda_joint3_dot = qd[8];
+    let arm_panda_joint4_dot = qd[9];
+    let arm_panda_joint5_dot = qd[10];
+    let arm_panda_joint6_dot = qd[11];
+    let arm_panda_joint7_dot = qd[12];
+    let arm_panda_finger_joint1_dot = qd[13];
+    let (s_yaw, c_yaw) = sincos(yaw);
+    let t0 = c_yaw * roll_dot;
+    let t1 = s_yaw * roll_dot;
+    let (s_roll, c_roll) = sincos(roll);
+    let t2 = c_yaw * c_roll;
+    let t3 = s_yaw * c_roll;
+    let t4 = c_yaw * s_roll;
+    let t5 = s_yaw * s_roll;
+    let t6 = roll_dot * pitch_dot;
+    let (s_pitch, c_pitch) = sincos(pitch);
+    let t7 = c_roll * c_pitch;
+    let t8 = c_roll * s_pitch;
+    points[0][2] = z
+        + mul_add(
+            p.front_left_point_x,
+            -t8,
+            mul_add(p.front_left_point_z, t7, s_roll * p.front_left_point_y),
+        );
+    points[1][2] = z
+        + mul_add(
+            p.front_right_point_x,
+            -t8,
+            mul_add(p.front_right_point_z, t7, s_roll * p.front_right_point_y),
+        );
+    points[2][2] = z
+        + mul_add(
+            p.rear_left_point_x,
+            -t8,
+            mul_add(p.rear_left_point_z, t7, s_roll * p.rear_left_point_y),
+        );
+    points[3][2] = z
+        + mul_add(
+            p.rear_right_point_x,
+            -t8,
+            mul_add(p.rear_right_point_z, t7, s_roll * p.rear_right_point_y),
+        );
+    let t9 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, t5, c_yaw * s_pitch);
+    points[0][0] = x
+        + mul_add(
+            p.front_left_point_y,
+            -t3,
+            mul_add(t10, p.front_left_point_z, t9 * p.front_left_point_x),
+        );
+    points[1][0] = x
+        + mul_add(
+            p.front_right_point_y,
+            -t3,
+            mul_add(t10, p.front_right_point_z, t9 * p.front_right_point_x),
+        );
+    points[2][0] = x
+        + mul_add(
+            p.rear_left_point_y,
+            -t3,
+            mul_add(t10, p.rear_left_point_z, t9 * p.rear_left_point_x),
+        );
+    points[3][0] = x
+        + mul_add(
+            p.rear_right_point_y,
+            -t3,
+            mul_add(t10, p.rear_right_point_z, t9 * p.rear_right_point_x),
+        );
+    let t11 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
+    points[0][1] = y
+        + mul_add(
+            t12,
+            p.front_left_point_z,
+            mul_add(p.front_left_point_y, t2, t11 * p.front_left_point_x),
+        );
+    points[1][1] = y
+        + mul_add(
+            t12,
+            p.front_right_point_z,
+            mul_add(p.front_right_point_y, t2, t11 * p.front_right_point_x),
+        );
+    points[2][1] = y
+        + mul_add(
+            t12,
+            p.rear_left_point_z,
+            mul_add(p.rear_left_point_y, t2, t11 * p.rear_left_point_x),
+        );
+    points[3][1] = y
+        + mul_add(
+            t12,
+            p.rear_right_point_z,
+            mul_add(p.rear_right_point_y, t2, t11 * p.rear_right_point_x),
+        );
+    let t13 = p.arm_mount_z * p.arm_mount_z;
+    let t14 = mul_add(0.955336489125606, -t8, 0.29552020666133955 * s_roll);
+    let t15 = mul_add(0.29552020666133955, t8, 0.955336489125606 * s_roll);
+    let t16 = mul_add(p.arm_mount_x, -t8, p.arm_mount_z * t7);
+    let t17 = z + t16;
+    let t18 = p.arm_base_mass * p.arm_base_com_x;
+    let t19 = p.arm_base_mass * p.arm_base_com_y;
+    let t20 = p.arm_base_mass * p.arm_base_com_z;
+    let t21 = t10 * arm_panda_joint1_dot;
+    let t22 = t12 * arm_panda_joint1_dot;
+    let t23 = t10 * p.arm_panda_joint1_origin_z;
+    let t24 = t12 * p.arm_panda_joint1_origin_z;
+    let (s_arm_panda_joint1, c_arm_panda_joint1) = sincos(arm_panda_joint1);
+    let t25 = mul_add(t15, s_arm_panda_joint1, t14 * c_arm_panda_joint1);
+    let t26 = mul_add(t14, -s_arm_panda_joint1, t15 * c_arm_panda_joint1);
+    let t27 = p.arm_panda_joint1_origin_z * t7;
+    let t28 = t17 + t27;
+    let t29 = p.arm_panda_joint1_mass * p.arm_panda_joint1_com_x;
+    let t30 = p.arm_panda_joint1_mass * p.arm_panda_joint1_com_y;
+    let t31 = p.arm_panda_joint1_mass * p.arm_panda_joint1_com_z;
+    let t32 = t26 * arm_panda_joint2_dot;
+    let (s_arm_panda_joint2, c_arm_panda_joint2) = sincos(arm_panda_joint2);
+    let t33 = mul_add(s_arm_panda_joint2, -t7, t25 * c_arm_panda_joint2);
+    let t34 = mul_add(c_arm_panda_joint2, -t7, -t25 * s_arm_panda_joint2);
+    let t35 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_x;
+    let t36 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_y;
+    let t37 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_z;
+    let t38 = t34 * arm_panda_joint3_dot;
+    let t39 = t34 * p.arm_panda_joint3_origin_y;
+    let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
+    let t40 = mul_add(t26, s_arm_panda_joint3, t33 * c_arm_panda_joint3);
+    let t41 = mul_add(t33, -s_arm_panda_joint3, t26 * c_arm_panda_joint3);
+    let t42 = t28 + t39;
+    let t43 = p.arm_panda_joint2_mass + p.arm_panda_joint3_mass;
+    let t44 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_x;
+    let t45 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_y;
+    let t46 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_z;
+    let t47 = t41 * arm_panda_joint4_dot;
+    let t48 = t40 * p.arm_panda_joint4_origin_x;
+    let (s_arm_panda_joint4, c_arm_panda_joint4) = sincos(arm_panda_joint4);
+    let t49 = mul_add(t34, -s_arm_panda_joint4, t40 * c_arm_panda_joint4);
+    let t50 = mul_add(t34, -c_arm_panda_joint4, -t40 * s_arm_panda_joint4);
+    let t51 = t42 + t48;
+    let t52 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_x;
+    let t53 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_y;
+    let t54 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_z;
+    let t55 = t50 * arm_panda_joint5_dot;
+    let t56 = p.arm_panda_joint5_origin_y * p.arm_panda_joint5_origin_y;
+    let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
+    let t57 = mul_add(t41, s_arm_panda_joint5, t49 * c_arm_panda_joint5);
+    let t58 = mul_add(t49, -s_arm_panda_joint5, t41 * c_arm_panda_joint5);
+    let t59 = mul_add(t50, p.arm_panda_joint5_origin_y, t49 * p.arm_panda_joint5_origin_x);
+    let t60 = t51 + t59;
+    let t61 = p.arm_panda_joint4_mass + p.arm_panda_joint5_mass;
+    let t62 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_x;
+    let t63 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_y;
+    let t64 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_z;
+    let t65 = t58 * arm_panda_joint6_dot;
+    let (s_arm_panda_joint6, c_arm_panda_joint6) = sincos(arm_panda_joint6);
+    let t66 = mul_add(t50, s_arm_panda_joint6, t57 * c_arm_panda_joint6);
+    let t67 = mul_add(t57, -s_arm_panda_joint6, t50 * c_arm_panda_joint6);
+    let t68 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_x;
+    let t69 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_y;
+    let t70 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_z;
+    let t71 = t67 * arm_panda_joint7_dot;
+    let t72 = t66 * p.arm_panda_joint7_origin_x;
+    let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
+    let t73 = mul_add(t58, -s_arm_panda_joint7, t66 * c_arm_panda_joint7);
+    let t74 = mul_add(t58, -c_arm_panda_joint7, -t66 * s_arm_panda_joint7);
+    let t75 = t60 + t72;
+    let t76 = p.arm_panda_joint7_mass * p.arm_panda_joint7_com_x;
+    let t77 = p.arm_panda_joint7_mass * p.arm_panda_joint7_com_y;
+    let t78 = p.arm_panda_joint7_mass * p.arm_panda_joint7_com_z;
+    let t79 = arm_panda_finger_joint1 * arm_panda_finger_joint1;
+    let t80 = p.arm_panda_finger_joint1_origin_z * p.arm_panda_finger_joint1_origin_z;
+    let t81 = mul_add(0.7071067811865475, -t74, 0.7071067811865476 * t73);
+    let t82 = mul_add(0.7071067811865476, t74, 0.7071067811865475 * t73);
+    let t83 = arm_panda_finger_joint1_dot * t82;
+    let t84 = mul_add(
+        0.7071067811865476 * t74,
+        arm_panda_finger_joint1,
+        0.7071067811865475 * t73 * arm_panda_finger_joint1,
+    );
+    let t85 = mul_add(-t67, p.arm_panda_finger_joint1_origin_z, t84);
+    let t86 = t75 + t85;
+    let t87 = arm_panda_finger_joint1 * p.arm_panda_finger_joint1_mass;
+    let t88 = t82 * p.arm_panda_finger_joint1_mass;
+    let t89 = p.arm_panda_joint6_mass + p.arm_panda_finger_joint1_mass;
+    let t90 = p.arm_panda_finger_joint2_origin_z * p.arm_panda_finger_joint2_origin_z;
+    let t91 = mul_add(-t67, p.arm_panda_finger_joint2_origin_z, -t84);
+    let t92 = t75 + t91;
+    let t93 = arm_panda_finger_joint1 * p.arm_panda_finger_joint2_mass;
+    let t94 = t82 * p.arm_panda_finger_joint2_mass;
+    let t95 = p.arm_panda_joint7_mass + p.arm_panda_finger_joint2_mass;
+    let t96 = p.arm_base_mass * mul_add(
+        p.arm_base_com_z,
+        p.arm_base_com_z,
+        mul_add(p.arm_base_com_y, p.arm_base_com_y, p.arm_base_com_x * p.arm_base_com_x),
+    );
+    let t97 = p.arm_panda_joint1_mass * mul_add(
+        p.arm_panda_joint1_com_z,
+        p.arm_panda_joint1_com_z,
+        mul_add(
+            p.arm_panda_joint1_com_y,
+            p.arm_panda_joint1_com_y,
+            p.arm_panda_joint1_com_x * p.arm_panda_joint1_com_x,
+        ),
+    );
+    let t98 = p.arm_panda_joint2_mass * mul_add(
+        p.arm_panda_joint2_com_z,
+        p.arm_panda_joint2_com_z,
+        mul_add(
+            p.arm_panda_joint2_com_y,
+            p.arm_panda_joint2_com_y,
+            p.arm_panda_joint2_com_x * p.arm_panda_joint2_com_x,
+        ),
+    );
+    let t99 = p.arm_panda_joint3_mass * mul_add(
+        p.arm_panda_joint3_com_z,
+        p.arm_panda_joint3_com_z,
+        mul_add(
+            p.arm_panda_joint3_com_y,
+            p.arm_panda_joint3_com_y,
+            p.arm_panda_joint3_com_x * p.arm_panda_joint3_com_x,
+        ),
+    );
+    let t100 = p.arm_panda_joint4_mass * mul_add(
+        p.arm_panda_joint4_com_z,
+        p.arm_panda_joint4_com_z,
+        mul_add(
+            p.arm_panda_joint4_com_y,
+            p.arm_panda_joint4_com_y,
+            p.arm_panda_joint4_com_x * p.arm_panda_joint4_com_x,
+        ),
+    );
+    let t101 = p.arm_panda_joint5_mass * mul_add(
+        p.arm_panda_joint5_com_z,
+        p.arm_panda_joint5_com_z,
+        mul_add(
+            p.arm_panda_joint5_com_y,
+            p.arm_panda_joint5_com_y,
+            p.arm_panda_joint5_com_x * p.arm_panda_joint5_com_x,
+        ),
+    );
+    let t102 = p.arm_panda_joint6_mass * mul_add(
+        p.arm_panda_joint6_com_z,
+        p.arm_panda_joint6_com_z,
+        mul_add(
+            p.arm_panda_joint6_com_y,
+            p.arm_panda_joint6_com_y,
+            p.arm_panda_joint6_com_x * p.arm_panda_joint6_com_x,
+        ),
+    );
+    let t103 = p.arm_panda_joint7_mass * mul_add(
+        p.arm_panda_joint7_com_z,
+        p.arm_panda_joint7_com_z,
+        mul_add(
+            p.arm_panda_joint7_com_y,
+            p.arm_panda_joint7_com_y,
+            p.arm_panda_joint7_com_x * p.arm_panda_joint7_com_x,
+        ),
+    );
+    let t104 = t79;
+    let t105 = p.arm_panda_finger_joint2_mass * (t90 + t104);
+    let t106 = p.arm_panda_finger_joint2_origin_z * t93;
+    let t107 = p.arm_panda_finger_joint1_mass * (t104 + t80);
+    let t108 = p.arm_panda_finger_joint1_origin_z * t87;
+    let t109 = ((mul_add(p.arm_panda_joint7_com_x, -t76, p.arm_panda_joint7_inertia_xx) + t103)
             + mul_add(
-                p.front_left_point_x,
-                -t8,
-                mul_add(p.front_left_point_z, t7, s_roll * p.front_left_point_y),
-            );
-        points[1][2] = z
-            + mul_add(
-                p.front_right_point_x,
-                -t8,
-                mul_add(p.front_right_point_z, t7, s_roll * p.front_right_point_y),
-            );
-        points[2][2] = z
-            + mul_add(
-                p.rear_left_point_x,
-                -t8,
-                mul_add(p.rear_left_point_z, t7, s_roll * p.rear_left_point_y),
-            );
-        points[3][2] = z
-            + mul_add(
-                p.rear_right_point_x,
-                -t8,
-                mul_add(p.rear_right_point_z, t7, s_roll * p.rear_right_point_y),
-            );
-        let t9 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
-        let t10 = mul_add(c_pitch, t5, c_yaw * s_pitch);
-        points[0][0] = x
-            + mul_add(
-                p.front_left_point_y,
-                -t3,
-                mul_add(t10, p.front_left_point_z, t9 * p.front_left_point_x),
-            );
-        points[1][0] = x
-            + mul_add(
-                p.front_right_point_y,
-                -t3,
-                mul_add(t10, p.front_right_point_z, t9 * p.front_right_point_x),
-            );
-        points[2][0] = x
-            + mul_add(
-                p.rear_left_point_y,
-                -t3,
-                mul_add(t10, p.rear_left_point_z, t9 * p.rear_left_point_x),
-            );
-        points[3][0] = x
-            + mul_add(
-                p.rear_right_point_y,
-                -t3,
-                mul_add(t10, p.rear_right_point_z, t9 * p.rear_right_point_x),
-            );
-        let t11 = mul_add(s_pitch, t4, s_yaw * c_pitch);
-        let t12 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
-        points[0][1] = y
-            + mul_add(
-                t12,
-                p.front_left_point_z,
-                mul_add(p.front_left_point_y, t2, t11 * p.front_left_point_x),
-            );
-        points[1][1] = y
-            + mul_add(
-                t12,
-                p.front_right_point_z,
-                mul_add(p.front_right_point_y, t2, t11 * p.front_right_point_x),
-            );
-        points[2][1] = y
-            + mul_add(
-                t12,
-                p.rear_left_point_z,
-                mul_add(p.rear_left_point_y, t2, t11 * p.rear_left_point_x),
-            );
-        points[3][1] = y
-            + mul_add(
-                t12,
-                p.rear_right_point_z,
-                mul_add(p.rear_right_point_y, t2, t11 * p.rear_right_point_x),
-            );
-        let t13 = p.arm_mount_z * p.arm_mount_z;
-        let t14 = mul_add(0.955336489125606, -t8, 0.29552020666133955 * s_roll);
-        let t15 = mul_add(0.29552020666133955, t8, 0.955336489125606 * s_roll);
-        let t16 = mul_add(p.arm_mount_x, -t8, p.arm_mount_z * t7);
-        let t17 = z + t16;
-        let t18 = p.arm_base_mass * p.arm_base_com_x;
-        let t19 = p.arm_base_mass * p.arm_base_com_y;
-        let t20 = p.arm_base_mass * p.arm_base_com_z;
-        let t21 = t10 * arm_panda_joint1_dot;
-        let t22 = t12 * arm_panda_joint1_dot;
-        let t23 = t10 * p.arm_panda_joint1_origin_z;
-        let t24 = t12 * p.arm_panda_joint1_origin_z;
-        let (s_arm_panda_joint1, c_arm_panda_joint1) = sincos(arm_panda_joint1);
-        let t25 = mul_add(t15, s_arm_panda_joint1, t14 * c_arm_panda_joint1);
-        let t26 = mul_add(t14, -s_arm_panda_joint1, t15 * c_arm_panda_joint1);
-        let t27 = p.arm_panda_joint1_origin_z * t7;
-        let t28 = t17 + t27;
-        let t29 = p.arm_panda_joint1_mass * p.arm_panda_joint1_com_x;
-        let t30 = p.arm_panda_joint1_mass * p.arm_panda_joint1_com_y;
-        let t31 = p.arm_panda_joint1_mass * p.arm_panda_joint1_com_z;
-        let (s_arm_panda_joint2, c_arm_panda_joint2) = sincos(arm_panda_joint2);
-        let t32 = mul_add(
-            s_arm_panda_joint2,
-            -t7,
-            mul_add(
-                0.00000000000000006123233995736766 * t26,
-                s_arm_panda_joint2,
-                t25 * c_arm_panda_joint2,
-            ),
-        );
-        let t33 = mul_add(
-            c_arm_panda_joint2,
-            -t7,
-            mul_add(
-                0.00000000000000006123233995736766 * t26,
-                c_arm_panda_joint2,
-                -t25 * s_arm_panda_joint2,
-            ),
-        );
-        let t34 = mul_add(0.00000000000000006123233995736766, t7, t26);
-        let t35 = arm_panda_joint2_dot * t34;
-        let t36 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_x;
-        let t37 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_y;
-        let t38 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_z;
-        let t39 = t33 * p.arm_panda_joint3_origin_y;
-        let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
-        let t40 = mul_add(
-            0.00000000000000006123233995736766 * t33,
-            s_arm_panda_joint3,
-            mul_add(t34, s_arm_panda_joint3, t32 * c_arm_panda_joint3),
-        );
-        let t41 = mul_add(
-            0.00000000000000006123233995736766 * t33,
-            c_arm_panda_joint3,
-            mul_add(t32, -s_arm_panda_joint3, t34 * c_arm_panda_joint3),
-        );
-        let t42 = mul_add(0.00000000000000006123233995736766, t34, -t33);
-        let t43 = arm_panda_joint3_dot * t42;
-        let t44 = t28 + t39;
-        let t45 = p.arm_panda_joint2_mass + p.arm_panda_joint3_mass;
-        let t46 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_x;
-        let t47 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_y;
-        let t48 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_z;
-        let t49 = t40 * p.arm_panda_joint4_origin_x;
-        let (s_arm_panda_joint4, c_arm_panda_joint4) = sincos(arm_panda_joint4);
-        let t50 = mul_add(
-            0.00000000000000006123233995736766 * t41,
-            s_arm_panda_joint4,
-            mul_add(t42, s_arm_panda_joint4, t40 * c_arm_panda_joint4),
-        );
-        let t51 = mul_add(
-            0.00000000000000006123233995736766 * t41,
-            c_arm_panda_joint4,
-            mul_add(t40, -s_arm_panda_joint4, t42 * c_arm_panda_joint4),
-        );
-        let t52 = mul_add(0.00000000000000006123233995736766, t42, -t41);
-        let t53 = arm_panda_joint4_dot * t52;
-        let t54 = t44 + t49;
-        let t55 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_x;
-        let t56 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_y;
-        let t57 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_z;
-        let t58 = p.arm_panda_joint5_origin_y * p.arm_panda_joint5_origin_y;
-        let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
-        let t59 = mul_add(
-            t52,
-            -s_arm_panda_joint5,
-            mul_add(
-                0.00000000000000006123233995736766 * t51,
-                s_arm_panda_joint5,
-                t50 * c_arm_panda_joint5,
-            ),
-        );
-        let t60 = mul_add(
-            t52,
-            -c_arm_panda_joint5,
-            mul_add(
-                0.00000000000000006123233995736766 * t51,
-                c_arm_panda_joint5,
-                -t50 * s_arm_panda_joint5,
-            ),
-        );
-        let t61 = mul_add(0.00000000000000006123233995736766, t52, t51);
-        let t62 = arm_panda_joint5_dot * t61;
-        let t63 = mul_add(t51, p.arm_panda_joint5_origin_y, t50 * p.arm_panda_joint5_origin_x);
-        let t64 = t54 + t63;
-        let t65 = p.arm_panda_joint4_mass + p.arm_panda_joint5_mass;
-        let t66 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_x;
-        let t67 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_y;
-        let t68 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_z;
-        let (s_arm_panda_joint6, c_arm_panda_joint6) = sincos(arm_panda_joint6);
-        let t69 = mul_add(
-            0.00000000000000006123233995736766 * t60,
-            s_arm_panda_joint6,
-            mul_add(t61, s_arm_panda_joint6, t59 * c_arm_panda_joint6),
-        );
-        let t70 = mul_add(
-            0.00000000000000006123233995736766 * t60,
-            c_arm_panda_joint6,
-            mul_add(t59, -s_arm_panda_joint6, t61 * c_arm_panda_joint6),
-        );
-        let t71 = mul_add(0.00000000000000006123233995736766, t61, -t60);
-        let t72 = arm_panda_joint6_dot * t71;
-        let t73 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_x;
-        let t74 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_y;
-        let t75 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_z;
-        let t76 = t69 * p.arm_panda_joint7_origin_x;
-        let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
-        let t77 = mul_add(
-            0.00000000000000006123233995736766 * t70,
-            s_arm_panda_joint7,
-            mul_add(t71, s_arm_panda_joint7, t69 * c_arm_panda_joint7),
-        );
-        let t78 = mul_add(
-            0.00000000000000006123233995736766 * t70,
-            c_arm_panda_joint7,
-            mul_add(t69, -s_arm_panda_joint7, t71 * c_arm_panda_joint7),
-        );
-        let t79 = mul_add(0.00000000000000006123233995736766, t71, -t70);
-        let t80 = arm_panda_joint7_dot * t79;
-        let t81 = t64 + t76;
-        let t82 = p.arm_panda_joint7_mass * p.arm_panda_joint7_com_x;
-        let t83 = p.arm_panda_joint7_mass * p.arm_panda_joint7_com_y;
-        let t84 = p.arm_panda_joint7_mass * p.arm_panda_joint7_com_z;
-        let t85 = arm_panda_finger_joint1 * arm_panda_finger_joint1;
-        let t86 = p.arm_panda_finger_joint1_origin_z * p.arm_panda_finger_joint1_origin_z;
-        let t87 = mul_add(0.7071067811865475, -t78, 0.7071067811865476 * t77);
-        let t88 = mul_add(0.7071067811865476, t78, 0.7071067811865475 * t77);
-        let t89 = arm_panda_finger_joint1_dot * t88;
-        let t90 = mul_add(
-            0.7071067811865476 * t78,
-            arm_panda_finger_joint1,
-            0.7071067811865475 * t77 * arm_panda_finger_joint1,
-        );
-        let t91 = mul_add(t79, p.arm_panda_finger_joint1_origin_z, t90);
-        let t92 = t81 + t91;
-        let t93 = arm_panda_finger_joint1 * p.arm_panda_finger_joint1_mass;
-        let t94 = t88 * p.arm_panda_finger_joint1_mass;
-        let t95 = p.arm_panda_joint6_mass + p.arm_panda_finger_joint1_mass;
-        let t96 = p.arm_panda_finger_joint2_origin_z * p.arm_panda_finger_joint2_origin_z;
-        let t97 = mul_add(t79, p.arm_panda_finger_joint2_origin_z, -t90);
-        let t98 = t81 + t97;
-        let t99 = arm_panda_finger_joint1 * p.arm_panda_finger_joint2_mass;
-        let t100 = t88 * p.arm_panda_finger_joint2_mass;
-        let t101 = p.arm_panda_joint7_mass + p.arm_panda_finger_joint2_mass;
-        let t102 = p.arm_base_mass * mul_add(
-            p.arm_base_com_z,
-            p.arm_base_com_z,
-            mul_add(p.arm_base_com_y, p.arm_base_com_y, p.arm_base_com_x * p.arm_base_com_x),
-        );
-        let t103 = p.arm_panda_joint1_mass * mul_add(
-            p.arm_panda_joint1_com_z,
-            p.arm_panda_joint1_com_z,
-            mul_add(
-                p.arm_panda_joint1_com_y,
-                p.arm_panda_joint1_com_y,
-                p.arm_panda_joint1_com_x * p.arm_panda_joint1_com_x,
-            ),
-        );
-        let t104 = p.arm_panda_joint2_mass * mul_add(
-            p.arm_panda_joint2_com_z,
-            p.arm_panda_joint2_com_z,
-            mul_add(
-                p.arm_panda_joint2_com_y,
-                p.arm_panda_joint2_com_y,
-                p.arm_panda_joint2_com_x * p.arm_panda_joint2_com_x,
-            ),
-        );
-        let t105 = p.arm_panda_joint3_mass * mul_add(
-            p.arm_panda_joint3_com_z,
-            p.arm_panda_joint3_com_z,
-            mul_add(
-                p.arm_panda_joint3_com_y,
-                p.arm_panda_joint3_com_y,
-                p.arm_panda_joint3_com_x * p.arm_panda_joint3_com_x,
-            ),
-        );
-        let t106 = p.arm_panda_joint4_mass * mul_add(
-            p.arm_panda_joint4_com_z,
-            p.arm_panda_joint4_com_z,
-            mul_add(
-                p.arm_panda_joint4_com_y,
-                p.arm_panda_joint4_com_y,
-                p.arm_panda_joint4_com_x * p.arm_panda_joint4_com_x,
-            ),
-        );
-        let t107 = p.arm_panda_joint5_mass * mul_add(
-            p.arm_panda_joint5_com_z,
-            p.arm_panda_joint5_com_z,
-            mul_add(
-                p.arm_panda_joint5_com_y,
-                p.arm_panda_joint5_com_y,
-                p.arm_panda_joint5_com_x * p.arm_panda_joint5_com_x,
-            ),
-        );
-        let t108 = p.arm_panda_joint6_mass * mul_add(
-            p.arm_panda_joint6_com_z,
-            p.arm_panda_joint6_com_z,
-            mul_add(
-                p.arm_panda_joint6_com_y,
-                p.arm_panda_joint6_com_y,
-                p.arm_panda_joint6_com_x * p.arm_panda_joint6_com_x,
-            ),
-        );
-        let t109 = p.arm_panda_joint7_mass * mul_add(
-            p.arm_panda_joint7_com_z,
-            p.arm_panda_joint7_com_z,
-            mul_add(
-                p.arm_panda_joint7_com_y,
-                p.arm_panda_joint7_com_y,
-                p.arm_panda_joint7_com_x * p.arm_panda_joint7_com_x,
-            ),
-        );
-        let t110 = t85;
-        let t111 = p.arm_panda_finger_joint2_mass * (t96 + t110);
-        let t112 = p.arm_panda_finger_joint2_origin_z * t99;
-        let t113 = p.arm_panda_finger_joint1_mass * (t110 + t86);
-        let t114 = p.arm_panda_finger_joint1_origin_z * t93;
-        let t115 = ((mul_add(p.arm_panda_joint7_com_x, -t82, p.arm_panda_joint7_inertia_xx) + t109)
-                + mul_add(
-                    0.4999999999999999 * p.arm_panda_finger_joint2_mass,
-                    -t85,
-                    mul_add(
-                        0.4999999999999999,
-                        p.arm_panda_finger_joint2_inertia_yy,
-                        0.5000000000000001 * p.arm_panda_finger_joint2_inertia_xx,
-                    )
-                        + t111,
-                ))
-            + mul_add(
-                0.4999999999999999 * p.arm_panda_finger_joint1_mass,
-                -t85,
+                0.4999999999999999 * p.arm_panda_finger_joint2_mass,
+                -t79,
                 mul_add(
                     0.4999999999999999,
-                    p.arm_panda_finger_joint1_inertia_yy,
-                    0.5000000000000001 * p.arm_panda_finger_joint1_inertia_xx,
+                    p.arm_panda_finger_joint2_inertia_yy,
+                    0.5000000000000001 * p.arm_panda_finger_joint2_inertia_xx,
                 )
-                    + t113,
-            );
-        let t116 = s_arm_panda_joint7 * t115;
-        let t117 = (mul_add(p.arm_panda_joint7_com_y, -t82, p.arm_panda_joint7_inertia_xy)
-                + mul_add(
-                    0.5 * p.arm_panda_finger_joint2_mass,
-                    -t85,
-                    -0.5 * (p.arm_panda_finger_joint2_inertia_xx
-                            - p.arm_panda_finger_joint2_inertia_yy),
-                ))
-            + mul_add(
-                0.5 * p.arm_panda_finger_joint1_mass,
-                -t85,
-                -0.5 * (p.arm_panda_finger_joint1_inertia_xx - p.arm_panda_finger_joint1_inertia_yy),
-            );
-        let t118 = mul_add(
-            0.7071067811865475,
-            -t114,
+                    + t105,
+            ))
+        + mul_add(
+            0.4999999999999999 * p.arm_panda_finger_joint1_mass,
+            -t79,
             mul_add(
-                0.7071067811865475,
-                t112,
-                mul_add(p.arm_panda_joint7_com_z, -t82, p.arm_panda_joint7_inertia_xz),
-            ),
+                0.4999999999999999,
+                p.arm_panda_finger_joint1_inertia_yy,
+                0.5000000000000001 * p.arm_panda_finger_joint1_inertia_xx,
+            )
+                + t107,
         );
-        let t119 = s_arm_panda_joint7 * t118;
-        let t120 = (mul_add(p.arm_panda_joint7_com_y, -t83, p.arm_panda_joint7_inertia_yy + t109)
-                + mul_add(
-                    0.5000000000000001 * p.arm_panda_finger_joint2_mass,
-                    -t85,
-                    mul_add(
-                        0.5000000000000001,
-                        p.arm_panda_finger_joint2_inertia_yy,
-                        0.4999999999999999 * p.arm_panda_finger_joint2_inertia_xx,
-                    )
-                        + t111,
-                ))
+    let t110 = (mul_add(p.arm_panda_joint7_com_y, -t76, p.arm_panda_joint7_inertia_xy)
             + mul_add(
-                0.5000000000000001 * p.arm_panda_finger_joint1_mass,
-                -t85,
+                0.5 * p.arm_panda_finger_joint2_mass,
+                -t79,
+                -0.5 * (p.arm_panda_finger_joint2_inertia_xx - p.arm_panda_finger_joint2_inertia_yy),
+            ))
+        + mul_add(
+            0.5 * p.arm_panda_finger_joint1_mass,
+            -t79,
+            -0.5 * (p.arm_panda_finger_joint1_inertia_xx - p.arm_panda_finger_joint1_inertia_yy),
+        );
+    let t111 = mul_add(
+        0.7071067811865475,
+        -t108,
+        mul_add(
+            0.7071067811865475,
+            t106,
+            mul_add(p.arm_panda_joint7_com_z, -t76, p.arm_panda_joint7_inertia_xz),
+        ),
+    );
+    let t112 = (mul_add(p.arm_panda_joint7_com_y, -t77, p.arm_panda_joint7_inertia_yy + t103)
+            + mul_add(
+                0.5000000000000001 * p.arm_panda_finger_joint2_mass,
+                -t79,
                 mul_add(
                     0.5000000000000001,
-                    p.arm_panda_finger_joint1_inertia_yy,
-                    0.4999999999999999 * p.arm_panda_finger_joint1_inertia_xx,
+                    p.arm_panda_finger_joint2_inertia_yy,
+                    0.4999999999999999 * p.arm_panda_finger_joint2_inertia_xx,
                 )
-                    + t113,
-            );
-        let t121 = c_arm_panda_joint7 * t120;
-        let t122 = mul_add(
-            0.7071067811865476,
-            -t114,
+                    + t105,
+            ))
+        + mul_add(
+            0.5000000000000001 * p.arm_panda_finger_joint1_mass,
+            -t79,
             mul_add(
-                0.7071067811865476,
-                t112,
-                mul_add(p.arm_panda_joint7_com_z, -t83, p.arm_panda_joint7_inertia_yz),
-            ),
+                0.5000000000000001,
+                p.arm_panda_finger_joint1_inertia_yy,
+                0.4999999999999999 * p.arm_panda_finger_joint1_inertia_xx,
+            )
+                + t107,
         );
-        let t123 = c_arm_panda_joint7 * t122;
-        let t124 = (mul_add(p.arm_panda_joint7_com_z, -t84, p.arm_panda_joint7_inertia_zz + t109)
-                + mul_add(
-                    p.arm_panda_finger_joint2_mass,
-                    -t96,
-                    p.arm_panda_finger_joint2_inertia_zz + t111,
-                ))
+    let t113 = mul_add(
+        0.7071067811865476,
+        -t108,
+        mul_add(
+            0.7071067811865476,
+            t106,
+            mul_add(p.arm_panda_joint7_com_z, -t77, p.arm_panda_joint7_inertia_yz),
+        ),
+    );
+    let t114 = (mul_add(p.arm_panda_joint7_com_z, -t78, p.arm_panda_joint7_inertia_zz + t103)
             + mul_add(
-                p.arm_panda_finger_joint1_mass,
-                -t86,
-                p.arm_panda_finger_joint1_inertia_zz + t113,
-            );
-        let t125 = p.arm_panda_finger_joint1_mass + (t101);
-        let t126 = p.arm_panda_joint7_origin_x * t125;
-        let t127 = mul_add(0.7071067811865475, t93, mul_add(0.7071067811865475, -t99, t82));
-        let t128 = s_arm_panda_joint7 * t127;
-        let t129 = mul_add(0.7071067811865476, t93, mul_add(0.7071067811865476, -t99, t83));
-        let t130 = c_arm_panda_joint7 * t129;
-        let t131 = mul_add(
-            p.arm_panda_finger_joint1_origin_z,
+                p.arm_panda_finger_joint2_mass,
+                -t90,
+                p.arm_panda_finger_joint2_inertia_zz + t105,
+            ))
+        + mul_add(
             p.arm_panda_finger_joint1_mass,
-            mul_add(p.arm_panda_finger_joint2_origin_z, p.arm_panda_finger_joint2_mass, t84),
+            -t80,
+            p.arm_panda_finger_joint1_inertia_zz + t107,
         );
-        let t132 = mul_add(s_arm_panda_joint7, -t129, c_arm_panda_joint7 * t127);
-        let t133 = mul_add(0.00000000000000006123233995736766, t128 + t130, -t131);
-        let t134 = mul_add(0.00000000000000006123233995736766, t131, t128) + t130;
-        let t135 = s_arm_panda_joint7 * t117;
-        let t136 = mul_add(c_arm_panda_joint7, t115, -t135);
-        let t137 = s_arm_panda_joint7 * t136;
-        let t138 = c_arm_panda_joint7 * t117;
-        let t139 = mul_add(s_arm_panda_joint7, -t120, t138);
-        let t140 = c_arm_panda_joint7 * t139;
-        let t141 = mul_add(s_arm_panda_joint7, -t122, c_arm_panda_joint7 * t118);
-        let t142 = s_arm_panda_joint7 * mul_add(
-            0.00000000000000006123233995736766,
-            t138 + t116,
-            -t118,
+    let t115 = p.arm_panda_finger_joint1_mass + (t95);
+    let t116 = p.arm_panda_joint7_origin_x * t115;
+    let t117 = mul_add(0.7071067811865475, t87, mul_add(0.7071067811865475, -t93, t76));
+    let t118 = mul_add(0.7071067811865476, t87, mul_add(0.7071067811865476, -t93, t77));
+    let t119 = mul_add(
+        p.arm_panda_finger_joint1_origin_z,
+        p.arm_panda_finger_joint1_mass,
+        mul_add(p.arm_panda_finger_joint2_origin_z, p.arm_panda_finger_joint2_mass, t78),
+    );
+    let t120 = mul_add(s_arm_panda_joint7, -t118, c_arm_panda_joint7 * t117);
+    let t121 = mul_add(c_arm_panda_joint7, t118, s_arm_panda_joint7 * t117);
+    let t122 = s_arm_panda_joint7 * t110;
+    let t123 = mul_add(c_arm_panda_joint7, t109, -t122);
+    let t124 = c_arm_panda_joint7 * t110;
+    let t125 = mul_add(s_arm_panda_joint7, -t112, t124);
+    let t126 = mul_add(2.0 * p.arm_panda_joint7_origin_x, t120, p.arm_panda_joint7_origin_x * t116);
+    let t127 = (mul_add(p.arm_panda_joint6_com_x, -t68, p.arm_panda_joint6_inertia_xx) + t102)
+        + mul_add(s_arm_panda_joint7, -t125, c_arm_panda_joint7 * t123);
+    let t128 = mul_add(p.arm_panda_joint6_com_y, -t68, p.arm_panda_joint6_inertia_xy)
+        + mul_add(
+            p.arm_panda_joint7_origin_x,
+            t119,
+            -mul_add(s_arm_panda_joint7, -t113, c_arm_panda_joint7 * t111),
         );
-        let t143 = c_arm_panda_joint7 * mul_add(
-            0.00000000000000006123233995736766,
-            t135 + t121,
-            -t122,
+    let t129 = mul_add(p.arm_panda_joint6_com_z, -t68, p.arm_panda_joint6_inertia_xz)
+        + mul_add(
+            p.arm_panda_joint7_origin_x,
+            -t121,
+            mul_add(c_arm_panda_joint7, t125, s_arm_panda_joint7 * t123),
         );
-        let t144 = mul_add(0.00000000000000006123233995736766, t119 + t123, -t124);
-        let t145 = mul_add(
-            2.0 * p.arm_panda_joint7_origin_x,
-            t132,
-            p.arm_panda_joint7_origin_x * t126,
+    let t130 = mul_add(p.arm_panda_joint6_com_y, -t69, p.arm_panda_joint6_inertia_yy + t102)
+        + (t114 + t126);
+    let t131 = mul_add(p.arm_panda_joint6_com_z, -t69, p.arm_panda_joint6_inertia_yz)
+        + mul_add(c_arm_panda_joint7, -t113, -s_arm_panda_joint7 * t111);
+    let t132 = mul_add(p.arm_panda_joint6_com_z, -t70, p.arm_panda_joint6_inertia_zz + t102)
+        + (mul_add(
+                c_arm_panda_joint7,
+                mul_add(c_arm_panda_joint7, t112, t122),
+                s_arm_panda_joint7 * mul_add(s_arm_panda_joint7, t109, t124),
+            )
+                + t126);
+    let t133 = t68 + (t120 + t116);
+    let t134 = t69 - t119;
+    let t135 = t70 + t121;
+    let t136 = s_arm_panda_joint6 * t128;
+    let t137 = mul_add(c_arm_panda_joint6, t127, -t136);
+    let t138 = c_arm_panda_joint6 * t128;
+    let t139 = mul_add(s_arm_panda_joint6, -t130, t138);
+    let t140 = (mul_add(p.arm_panda_joint5_com_x, -t62, p.arm_panda_joint5_inertia_xx) + t101)
+        + mul_add(s_arm_panda_joint6, -t139, c_arm_panda_joint6 * t137);
+    let t141 = mul_add(p.arm_panda_joint5_com_y, -t62, p.arm_panda_joint5_inertia_xy)
+        - mul_add(s_arm_panda_joint6, -t131, c_arm_panda_joint6 * t129);
+    let t142 = mul_add(p.arm_panda_joint5_com_z, -t62, p.arm_panda_joint5_inertia_xz)
+        + mul_add(c_arm_panda_joint6, t139, s_arm_panda_joint6 * t137);
+    let t143 = mul_add(p.arm_panda_joint5_com_y, -t63, p.arm_panda_joint5_inertia_yy + t101) + t132;
+    let t144 = mul_add(p.arm_panda_joint5_com_z, -t63, p.arm_panda_joint5_inertia_yz)
+        + mul_add(c_arm_panda_joint6, -t131, -s_arm_panda_joint6 * t129);
+    let t145 = mul_add(p.arm_panda_joint5_com_z, -t64, p.arm_panda_joint5_inertia_zz + t101)
+        + mul_add(
+            c_arm_panda_joint6,
+            mul_add(c_arm_panda_joint6, t130, t136),
+            s_arm_panda_joint6 * mul_add(s_arm_panda_joint6, t127, t138),
         );
-        let t146 = (mul_add(p.arm_panda_joint6_com_x, -t73, p.arm_panda_joint6_inertia_xx) + t108)
-            + mul_add(s_arm_panda_joint7, -t139, c_arm_panda_joint7 * t136);
-        let t147 = s_arm_panda_joint6 * t146;
-        let t148 = mul_add(p.arm_panda_joint6_com_y, -t73, p.arm_panda_joint6_inertia_xy)
-            + mul_add(
-                p.arm_panda_joint7_origin_x,
-                -t133,
-                mul_add(0.00000000000000006123233995736766, t137 + t140, -t141),
-            );
-        let t149 = mul_add(p.arm_panda_joint6_com_z, -t73, p.arm_panda_joint6_inertia_xz)
-            + mul_add(
-                p.arm_panda_joint7_origin_x,
-                -t134,
-                mul_add(0.00000000000000006123233995736766, t141, t137) + t140,
-            );
-        let t150 = s_arm_panda_joint6 * t149;
-        let t151 = mul_add(p.arm_panda_joint6_com_y, -t74, p.arm_panda_joint6_inertia_yy + t108)
-            + (mul_add(0.00000000000000006123233995736766, t142 + t143, -t144) + t145);
-        let t152 = c_arm_panda_joint6 * t151;
-        let t153 = mul_add(p.arm_panda_joint6_com_z, -t74, p.arm_panda_joint6_inertia_yz)
-            + (mul_add(0.00000000000000006123233995736766, t144, t142) + t143);
-        let t154 = c_arm_panda_joint6 * t153;
-        let t155 = mul_add(p.arm_panda_joint6_com_z, -t75, p.arm_panda_joint6_inertia_zz + t108)
-            + (mul_add(
-                    c_arm_panda_joint7,
-                    mul_add(0.00000000000000006123233995736766, t122, t135) + t121,
-                    mul_add(
-                        s_arm_panda_joint7,
-                        mul_add(0.00000000000000006123233995736766, t118, t138) + t116,
-                        0.00000000000000006123233995736766 * (mul_add(
-                                0.00000000000000006123233995736766,
-                                t124,
-                                t119,
-                            )
-                                + t123),
-                    ),
-                )
-                    + t145);
-        let t156 = t73 + (t132 + t126);
-        let t157 = s_arm_panda_joint6 * t156;
-        let t158 = t74 + t133;
-        let t159 = c_arm_panda_joint6 * t158;
-        let t160 = t75 + t134;
-        let t161 = s_arm_panda_joint6 * t148;
-        let t162 = mul_add(c_arm_panda_joint6, t146, -t161);
-        let t163 = s_arm_panda_joint6 * t162;
-        let t164 = c_arm_panda_joint6 * t148;
-        let t165 = mul_add(s_arm_panda_joint6, -t151, t164);
-        let t166 = c_arm_panda_joint6 * t165;
-        let t167 = mul_add(s_arm_panda_joint6, -t153, c_arm_panda_joint6 * t149);
-        let t168 = s_arm_panda_joint6 * mul_add(
-            0.00000000000000006123233995736766,
-            t164 + t147,
-            -t149,
-        );
-        let t169 = c_arm_panda_joint6 * mul_add(
-            0.00000000000000006123233995736766,
-            t161 + t152,
-            -t153,
-        );
-        let t170 = mul_add(0.00000000000000006123233995736766, t150 + t154, -t155);
-        let t171 = (mul_add(p.arm_panda_joint5_com_x, -t66, p.arm_panda_joint5_inertia_xx) + t107)
-            + mul_add(s_arm_panda_joint6, -t165, c_arm_panda_joint6 * t162);
-        let t172 = s_arm_panda_joint5 * t171;
-        let t173 = mul_add(p.arm_panda_joint5_com_y, -t66, p.arm_panda_joint5_inertia_xy)
-            + mul_add(0.00000000000000006123233995736766, t163 + t166, -t167);
-        let t174 = mul_add(p.arm_panda_joint5_com_z, -t66, p.arm_panda_joint5_inertia_xz)
-            + (mul_add(0.00000000000000006123233995736766, t167, t163) + t166);
-        let t175 = s_arm_panda_joint5 * t174;
-        let t176 = mul_add(p.arm_panda_joint5_com_y, -t67, p.arm_panda_joint5_inertia_yy + t107)
-            + mul_add(0.00000000000000006123233995736766, t168 + t169, -t170);
-        let t177 = c_arm_panda_joint5 * t176;
-        let t178 = mul_add(p.arm_panda_joint5_com_z, -t67, p.arm_panda_joint5_inertia_yz)
-            + (mul_add(0.00000000000000006123233995736766, t170, t168) + t169);
-        let t179 = c_arm_panda_joint5 * t178;
-        let t180 = mul_add(p.arm_panda_joint5_com_z, -t68, p.arm_panda_joint5_inertia_zz + t107)
-            + mul_add(
-                c_arm_panda_joint6,
-                mul_add(0.00000000000000006123233995736766, t153, t161) + t152,
-                mul_add(
-                    s_arm_panda_joint6,
-                    mul_add(0.00000000000000006123233995736766, t149, t164) + t147,
-                    0.00000000000000006123233995736766 * (mul_add(
-                            0.00000000000000006123233995736766,
-                            t155,
-                            t150,
-                        )
-                            + t154),
-                ),
-            );
-        let t181 = p.arm_panda_joint5_mass + (p.arm_panda_joint6_mass + t125);
-        let t182 = p.arm_panda_joint5_origin_x * t181;
-        let t183 = t66 + mul_add(s_arm_panda_joint6, -t158, c_arm_panda_joint6 * t156);
-        let t184 = s_arm_panda_joint5 * t183;
-        let t185 = t67 + mul_add(0.00000000000000006123233995736766, t157 + t159, -t160);
-        let t186 = c_arm_panda_joint5 * t185;
-        let t187 = t68 + (mul_add(0.00000000000000006123233995736766, t160, t157) + t159);
-        let t188 = mul_add(s_arm_panda_joint5, -t185, c_arm_panda_joint5 * t183);
-        let t189 = mul_add(0.00000000000000006123233995736766, t184 + t186, t187);
-        let t190 = mul_add(0.00000000000000006123233995736766, t187, -t184) - t186;
-        let t191 = s_arm_panda_joint5 * t173;
-        let t192 = mul_add(c_arm_panda_joint5, t171, -t191);
-        let t193 = s_arm_panda_joint5 * t192;
-        let t194 = c_arm_panda_joint5 * t173;
-        let t195 = mul_add(s_arm_panda_joint5, -t176, t194);
-        let t196 = c_arm_panda_joint5 * t195;
-        let t197 = mul_add(s_arm_panda_joint5, -t178, c_arm_panda_joint5 * t174);
-        let t198 = s_arm_panda_joint5 * mul_add(
-            0.00000000000000006123233995736766,
-            t194 + t172,
-            t174,
-        );
-        let t199 = c_arm_panda_joint5 * mul_add(
-            0.00000000000000006123233995736766,
-            t191 + t177,
-            t178,
-        );
-        let t200 = mul_add(0.00000000000000006123233995736766, t175 + t179, t180);
-        let t201 = p.arm_panda_joint5_origin_x * t188;
-        let t202 = p.arm_panda_joint5_origin_y * t189;
-        let t203 = mul_add(
-            2.0,
-            t201 + t202,
-            t181 * mul_add(p.arm_panda_joint5_origin_x, p.arm_panda_joint5_origin_x, t58),
-        );
-        let t204 = (mul_add(p.arm_panda_joint4_com_x, -t55, p.arm_panda_joint4_inertia_xx) + t106)
-            + (mul_add(
-                    2.0,
-                    -t201,
-                    mul_add(
-                        p.arm_panda_joint5_origin_x,
-                        -t182,
-                        mul_add(s_arm_panda_joint5, -t195, c_arm_panda_joint5 * t192),
-                    ),
-                )
-                    + t203);
-        let t205 = s_arm_panda_joint4 * t204;
-        let t206 = mul_add(p.arm_panda_joint4_com_y, -t55, p.arm_panda_joint4_inertia_xy)
-            + mul_add(
-                p.arm_panda_joint5_origin_y,
-                -t188,
+    let t146 = p.arm_panda_joint5_mass + (p.arm_panda_joint6_mass + t115);
+    let t147 = p.arm_panda_joint5_origin_x * t146;
+    let t148 = t62 + mul_add(s_arm_panda_joint6, -t134, c_arm_panda_joint6 * t133);
+    let t149 = t63 - t135;
+    let t150 = t64 + mul_add(c_arm_panda_joint6, t134, s_arm_panda_joint6 * t133);
+    let t151 = mul_add(s_arm_panda_joint5, -t149, c_arm_panda_joint5 * t148);
+    let t152 = mul_add(c_arm_panda_joint5, -t149, -s_arm_panda_joint5 * t148);
+    let t153 = s_arm_panda_joint5 * t141;
+    let t154 = mul_add(c_arm_panda_joint5, t140, -t153);
+    let t155 = c_arm_panda_joint5 * t141;
+    let t156 = mul_add(s_arm_panda_joint5, -t143, t155);
+    let t157 = p.arm_panda_joint5_origin_x * t151;
+    let t158 = p.arm_panda_joint5_origin_y * t150;
+    let t159 = mul_add(
+        2.0,
+        t157 + t158,
+        t146 * mul_add(p.arm_panda_joint5_origin_x, p.arm_panda_joint5_origin_x, t56),
+    );
+    let t160 = (mul_add(p.arm_panda_joint4_com_x, -t52, p.arm_panda_joint4_inertia_xx) + t100)
+        + (mul_add(
+                2.0,
+                -t157,
                 mul_add(
                     p.arm_panda_joint5_origin_x,
-                    -t189,
-                    mul_add(
-                        p.arm_panda_joint5_origin_y,
-                        -t182,
-                        mul_add(0.00000000000000006123233995736766, t193 + t196, t197),
-                    ),
+                    -t147,
+                    mul_add(s_arm_panda_joint5, -t156, c_arm_panda_joint5 * t154),
                 ),
-            );
-        let t207 = mul_add(p.arm_panda_joint4_com_z, -t55, p.arm_panda_joint4_inertia_xz)
-            + mul_add(
+            )
+                + t159);
+    let t161 = mul_add(p.arm_panda_joint4_com_y, -t52, p.arm_panda_joint4_inertia_xy)
+        + mul_add(
+            p.arm_panda_joint5_origin_y,
+            -t151,
+            mul_add(
                 p.arm_panda_joint5_origin_x,
-                -t190,
-                mul_add(0.00000000000000006123233995736766, t197, -t193) - t196,
-            );
-        let t208 = s_arm_panda_joint4 * t207;
-        let t209 = mul_add(p.arm_panda_joint4_com_y, -t56, p.arm_panda_joint4_inertia_yy + t106)
-            + (mul_add(
-                    2.0,
-                    -t202,
-                    mul_add(
-                        t181,
-                        -t58,
-                        mul_add(0.00000000000000006123233995736766, t198 + t199, t200),
-                    ),
-                )
-                    + t203);
-        let t210 = c_arm_panda_joint4 * t209;
-        let t211 = mul_add(p.arm_panda_joint4_com_z, -t56, p.arm_panda_joint4_inertia_yz)
-            + mul_add(
-                p.arm_panda_joint5_origin_y,
-                -t190,
-                mul_add(0.00000000000000006123233995736766, t200, -t198) - t199,
-            );
-        let t212 = c_arm_panda_joint4 * t211;
-        let t213 = mul_add(p.arm_panda_joint4_com_z, -t57, p.arm_panda_joint4_inertia_zz + t106)
-            + (mul_add(
-                    c_arm_panda_joint5,
-                    -(mul_add(0.00000000000000006123233995736766, t178, -t191) - t177),
-                    mul_add(
-                        s_arm_panda_joint5,
-                        -(mul_add(0.00000000000000006123233995736766, t174, -t194) - t172),
-                        0.00000000000000006123233995736766 * (mul_add(
-                                0.00000000000000006123233995736766,
-                                t180,
-                                -t175,
-                            )
-                                - t179),
-                    ),
-                )
-                    + t203);
-        let t214 = p.arm_panda_joint4_mass + t181;
-        let t215 = p.arm_panda_joint4_origin_x * t214;
-        let t216 = t55 + (t188 + t182);
-        let t217 = s_arm_panda_joint4 * t216;
-        let t218 = t56 + mul_add(p.arm_panda_joint5_origin_y, t181, t189);
-        let t219 = c_arm_panda_joint4 * t218;
-        let t220 = t57 + t190;
-        let t221 = mul_add(s_arm_panda_joint4, -t218, c_arm_panda_joint4 * t216);
-        let t222 = mul_add(0.00000000000000006123233995736766, t217 + t219, -t220);
-        let t223 = mul_add(0.00000000000000006123233995736766, t220, t217) + t219;
-        let t224 = s_arm_panda_joint4 * t206;
-        let t225 = mul_add(c_arm_panda_joint4, t204, -t224);
-        let t226 = s_arm_panda_joint4 * t225;
-        let t227 = c_arm_panda_joint4 * t206;
-        let t228 = mul_add(s_arm_panda_joint4, -t209, t227);
-        let t229 = c_arm_panda_joint4 * t228;
-        let t230 = mul_add(s_arm_panda_joint4, -t211, c_arm_panda_joint4 * t207);
-        let t231 = s_arm_panda_joint4 * mul_add(
-            0.00000000000000006123233995736766,
-            t227 + t205,
-            -t207,
-        );
-        let t232 = c_arm_panda_joint4 * mul_add(
-            0.00000000000000006123233995736766,
-            t224 + t210,
-            -t211,
-        );
-        let t233 = mul_add(0.00000000000000006123233995736766, t208 + t212, -t213);
-        let t234 = mul_add(
-            2.0 * p.arm_panda_joint4_origin_x,
-            t221,
-            p.arm_panda_joint4_origin_x * t215,
-        );
-        let t235 = (mul_add(p.arm_panda_joint3_com_x, -t46, p.arm_panda_joint3_inertia_xx) + t105)
-            + mul_add(s_arm_panda_joint4, -t228, c_arm_panda_joint4 * t225);
-        let t236 = s_arm_panda_joint3 * t235;
-        let t237 = mul_add(p.arm_panda_joint3_com_y, -t46, p.arm_panda_joint3_inertia_xy)
-            + mul_add(
-                p.arm_panda_joint4_origin_x,
-                -t222,
-                mul_add(0.00000000000000006123233995736766, t226 + t229, -t230),
-            );
-        let t238 = mul_add(p.arm_panda_joint3_com_z, -t46, p.arm_panda_joint3_inertia_xz)
-            + mul_add(
-                p.arm_panda_joint4_origin_x,
-                -t223,
-                mul_add(0.00000000000000006123233995736766, t230, t226) + t229,
-            );
-        let t239 = s_arm_panda_joint3 * t238;
-        let t240 = mul_add(p.arm_panda_joint3_com_y, -t47, p.arm_panda_joint3_inertia_yy + t105)
-            + (mul_add(0.00000000000000006123233995736766, t231 + t232, -t233) + t234);
-        let t241 = c_arm_panda_joint3 * t240;
-        let t242 = mul_add(p.arm_panda_joint3_com_z, -t47, p.arm_panda_joint3_inertia_yz)
-            + (mul_add(0.00000000000000006123233995736766, t233, t231) + t232);
-        let t243 = c_arm_panda_joint3 * t242;
-        let t244 = mul_add(p.arm_panda_joint3_com_z, -t48, p.arm_panda_joint3_inertia_zz + t105)
-            + (mul_add(
-                    c_arm_panda_joint4,
-                    mul_add(0.00000000000000006123233995736766, t211, t224) + t210,
-                    mul_add(
-                        s_arm_panda_joint4,
-                        mul_add(0.00000000000000006123233995736766, t207, t227) + t205,
-                        0.00000000000000006123233995736766 * (mul_add(
-                                0.00000000000000006123233995736766,
-                                t213,
-                                t208,
-                            )
-                                + t212),
-                    ),
-                )
-                    + t234);
-        let t245 = p.arm_panda_joint3_mass + t214;
-        let t246 = p.arm_panda_joint3_origin_y * t245;
-        let t247 = t46 + (t221 + t215);
-        let t248 = s_arm_panda_joint3 * t247;
-        let t249 = t47 + t222;
-        let t250 = c_arm_panda_joint3 * t249;
-        let t251 = t48 + t223;
-        let t252 = mul_add(s_arm_panda_joint3, -t249, c_arm_panda_joint3 * t247);
-        let t253 = mul_add(0.00000000000000006123233995736766, t248 + t250, -t251);
-        let t254 = mul_add(0.00000000000000006123233995736766, t251, t248) + t250;
-        let t255 = s_arm_panda_joint3 * t237;
-        let t256 = mul_add(c_arm_panda_joint3, t235, -t255);
-        let t257 = s_arm_panda_joint3 * t256;
-        let t258 = c_arm_panda_joint3 * t237;
-        let t259 = mul_add(s_arm_panda_joint3, -t240, t258);
-        let t260 = c_arm_panda_joint3 * t259;
-        let t261 = mul_add(s_arm_panda_joint3, -t242, c_arm_panda_joint3 * t238);
-        let t262 = s_arm_panda_joint3 * mul_add(
-            0.00000000000000006123233995736766,
-            t258 + t236,
-            -t238,
-        );
-        let t263 = c_arm_panda_joint3 * mul_add(
-            0.00000000000000006123233995736766,
-            t255 + t241,
-            -t242,
-        );
-        let t264 = mul_add(0.00000000000000006123233995736766, t239 + t243, -t244);
-        let t265 = mul_add(
-            2.0 * p.arm_panda_joint3_origin_y,
-            t253,
-            p.arm_panda_joint3_origin_y * t246,
-        );
-        let t266 = (mul_add(p.arm_panda_joint2_com_x, -t36, p.arm_panda_joint2_inertia_xx) + t104)
-            + (mul_add(s_arm_panda_joint3, -t259, c_arm_panda_joint3 * t256) + t265);
-        let t267 = s_arm_panda_joint2 * t266;
-        let t268 = mul_add(p.arm_panda_joint2_com_y, -t36, p.arm_panda_joint2_inertia_xy)
-            + mul_add(
-                p.arm_panda_joint3_origin_y,
-                -t252,
-                mul_add(0.00000000000000006123233995736766, t257 + t260, -t261),
-            );
-        let t269 = mul_add(p.arm_panda_joint2_com_z, -t36, p.arm_panda_joint2_inertia_xz)
-            + (mul_add(0.00000000000000006123233995736766, t261, t257) + t260);
-        let t270 = s_arm_panda_joint2 * t269;
-        let t271 = mul_add(p.arm_panda_joint2_com_y, -t37, p.arm_panda_joint2_inertia_yy + t104)
-            + mul_add(0.00000000000000006123233995736766, t262 + t263, -t264);
-        let t272 = c_arm_panda_joint2 * t271;
-        let t273 = mul_add(p.arm_panda_joint2_com_z, -t37, p.arm_panda_joint2_inertia_yz)
-            + mul_add(
-                p.arm_panda_joint3_origin_y,
-                -t254,
-                mul_add(0.00000000000000006123233995736766, t264, t262) + t263,
-            );
-        let t274 = c_arm_panda_joint2 * t273;
-        let t275 = mul_add(p.arm_panda_joint2_com_z, -t38, p.arm_panda_joint2_inertia_zz + t104)
-            + (mul_add(
-                    c_arm_panda_joint3,
-                    mul_add(0.00000000000000006123233995736766, t242, t255) + t241,
-                    mul_add(
-                        s_arm_panda_joint3,
-                        mul_add(0.00000000000000006123233995736766, t238, t258) + t236,
-                        0.00000000000000006123233995736766 * (mul_add(
-                                0.00000000000000006123233995736766,
-                                t244,
-                                t239,
-                            )
-                                + t243),
-                    ),
-                )
-                    + t265);
-        let t276 = t36 + t252;
-        let t277 = s_arm_panda_joint2 * t276;
-        let t278 = t37 + (t253 + t246);
-        let t279 = c_arm_panda_joint2 * t278;
-        let t280 = t38 + t254;
-        let t281 = s_arm_panda_joint2 * t268;
-        let t282 = mul_add(c_arm_panda_joint2, t266, -t281);
-        let t283 = s_arm_panda_joint2 * t282;
-        let t284 = c_arm_panda_joint2 * t268;
-        let t285 = mul_add(s_arm_panda_joint2, -t271, t284);
-        let t286 = c_arm_panda_joint2 * t285;
-        let t287 = mul_add(s_arm_panda_joint2, -t273, c_arm_panda_joint2 * t269);
-        let t288 = s_arm_panda_joint2 * mul_add(
-            0.00000000000000006123233995736766,
-            t284 + t267,
-            t269,
-        );
-        let t289 = c_arm_panda_joint2 * mul_add(
-            0.00000000000000006123233995736766,
-            t281 + t272,
-            t273,
-        );
-        let t290 = mul_add(0.00000000000000006123233995736766, t270 + t274, t275);
-        let t291 = (mul_add(p.arm_panda_joint1_com_x, -t29, p.arm_panda_joint1_inertia_xx) + t103)
-            + mul_add(s_arm_panda_joint2, -t285, c_arm_panda_joint2 * t282);
-        let t292 = mul_add(p.arm_panda_joint1_com_y, -t29, p.arm_panda_joint1_inertia_xy)
-            + mul_add(0.00000000000000006123233995736766, t283 + t286, t287);
-        let t293 = mul_add(p.arm_panda_joint1_com_z, -t29, p.arm_panda_joint1_inertia_xz)
-            + (mul_add(0.00000000000000006123233995736766, t287, -t283) - t286);
-        let t294 = mul_add(p.arm_panda_joint1_com_y, -t30, p.arm_panda_joint1_inertia_yy + t103)
-            + mul_add(0.00000000000000006123233995736766, t288 + t289, t290);
-        let t295 = mul_add(p.arm_panda_joint1_com_z, -t30, p.arm_panda_joint1_inertia_yz)
-            + (mul_add(0.00000000000000006123233995736766, t290, -t288) - t289);
-        let t296 = mul_add(p.arm_panda_joint1_com_z, -t31, p.arm_panda_joint1_inertia_zz + t103)
-            + mul_add(
-                c_arm_panda_joint2,
-                -(mul_add(0.00000000000000006123233995736766, t273, -t281) - t272),
+                -t150,
                 mul_add(
-                    s_arm_panda_joint2,
-                    -(mul_add(0.00000000000000006123233995736766, t269, -t284) - t267),
-                    0.00000000000000006123233995736766 * (mul_add(
-                            0.00000000000000006123233995736766,
-                            t275,
-                            -t270,
-                        )
-                            - t274),
+                    p.arm_panda_joint5_origin_y,
+                    -t147,
+                    mul_add(s_arm_panda_joint5, -t144, c_arm_panda_joint5 * t142),
                 ),
-            );
-        let t297 = p.arm_panda_joint1_mass + (p.arm_panda_joint2_mass + t245);
-        let t298 = p.arm_panda_joint1_origin_z * t297;
-        let t299 = t29 + mul_add(s_arm_panda_joint2, -t278, c_arm_panda_joint2 * t276);
-        let t300 = t30 + mul_add(0.00000000000000006123233995736766, t277 + t279, t280);
-        let t301 = t31 + (mul_add(0.00000000000000006123233995736766, t280, -t277) - t279);
-        let t302 = mul_add(s_arm_panda_joint1, -t300, c_arm_panda_joint1 * t299);
-        let t303 = mul_add(c_arm_panda_joint1, t300, s_arm_panda_joint1 * t299);
-        let t304 = s_arm_panda_joint1 * t292;
-        let t305 = mul_add(c_arm_panda_joint1, t291, -t304);
-        let t306 = c_arm_panda_joint1 * t292;
-        let t307 = mul_add(s_arm_panda_joint1, -t294, t306);
-        let t308 = mul_add(
-            2.0 * p.arm_panda_joint1_origin_z,
-            t301,
-            p.arm_panda_joint1_origin_z * t298,
+            ),
         );
-        let t309 = (mul_add(p.arm_base_com_x, -t18, p.arm_base_inertia_xx) + t102)
-            + (mul_add(s_arm_panda_joint1, -t307, c_arm_panda_joint1 * t305) + t308);
-        let t310 = mul_add(p.arm_base_com_y, -t18, p.arm_base_inertia_xy)
-            + mul_add(c_arm_panda_joint1, t307, s_arm_panda_joint1 * t305);
-        let t311 = mul_add(p.arm_base_com_z, -t18, p.arm_base_inertia_xz)
-            + mul_add(
-                p.arm_panda_joint1_origin_z,
-                -t302,
-                mul_add(s_arm_panda_joint1, -t295, c_arm_panda_joint1 * t293),
-            );
-        let t312 = mul_add(p.arm_base_com_y, -t19, p.arm_base_inertia_yy + t102)
-            + (mul_add(
-                    c_arm_panda_joint1,
-                    mul_add(c_arm_panda_joint1, t294, t304),
-                    s_arm_panda_joint1 * mul_add(s_arm_panda_joint1, t291, t306),
-                )
-                    + t308);
-        let t313 = mul_add(p.arm_base_com_z, -t19, p.arm_base_inertia_yz)
-            + mul_add(
-                p.arm_panda_joint1_origin_z,
-                -t303,
-                mul_add(c_arm_panda_joint1, t295, s_arm_panda_joint1 * t293),
-            );
-        let t314 = p.arm_base_mass + t297;
-        let t315 = p.arm_mount_x * t314;
-        let t316 = t18 + t302;
-        let t317 = t19 + t303;
-        let t318 = t20 + (t301 + t298);
-        let t319 = mul_add(0.29552020666133955, -t317, 0.955336489125606 * t316);
-        let t320 = mul_add(0.955336489125606, t317, 0.29552020666133955 * t316);
-        let t321 = 0.29552020666133955 * t310;
-        let t322 = mul_add(0.955336489125606, t309, -t321);
-        let t323 = 0.955336489125606 * t310;
-        let t324 = mul_add(0.29552020666133955, -t312, t323);
-        let t325 = p.arm_mount_x * t319;
-        let t326 = p.arm_mount_z * t318;
-        let t327 = mul_add(2.0, t325 + t326, t314 * mul_add(p.arm_mount_x, p.arm_mount_x, t13));
-        let t328 = mul_add(
+    let t162 = mul_add(p.arm_panda_joint4_com_z, -t52, p.arm_panda_joint4_inertia_xz)
+        + mul_add(
+            p.arm_panda_joint5_origin_x,
+            -t152,
+            mul_add(c_arm_panda_joint5, -t156, -s_arm_panda_joint5 * t154),
+        );
+    let t163 = mul_add(p.arm_panda_joint4_com_y, -t53, p.arm_panda_joint4_inertia_yy + t100)
+        + (mul_add(2.0, -t158, mul_add(t146, -t56, t145)) + t159);
+    let t164 = mul_add(p.arm_panda_joint4_com_z, -t53, p.arm_panda_joint4_inertia_yz)
+        + mul_add(
+            p.arm_panda_joint5_origin_y,
+            -t152,
+            mul_add(c_arm_panda_joint5, -t144, -s_arm_panda_joint5 * t142),
+        );
+    let t165 = mul_add(p.arm_panda_joint4_com_z, -t54, p.arm_panda_joint4_inertia_zz + t100)
+        + (mul_add(
+                c_arm_panda_joint5,
+                -mul_add(c_arm_panda_joint5, -t143, -t153),
+                -s_arm_panda_joint5 * mul_add(s_arm_panda_joint5, -t140, -t155),
+            )
+                + t159);
+    let t166 = p.arm_panda_joint4_mass + t146;
+    let t167 = p.arm_panda_joint4_origin_x * t166;
+    let t168 = t52 + (t151 + t147);
+    let t169 = t53 + mul_add(p.arm_panda_joint5_origin_y, t146, t150);
+    let t170 = t54 + t152;
+    let t171 = mul_add(s_arm_panda_joint4, -t169, c_arm_panda_joint4 * t168);
+    let t172 = mul_add(c_arm_panda_joint4, t169, s_arm_panda_joint4 * t168);
+    let t173 = s_arm_panda_joint4 * t161;
+    let t174 = mul_add(c_arm_panda_joint4, t160, -t173);
+    let t175 = c_arm_panda_joint4 * t161;
+    let t176 = mul_add(s_arm_panda_joint4, -t163, t175);
+    let t177 = mul_add(2.0 * p.arm_panda_joint4_origin_x, t171, p.arm_panda_joint4_origin_x * t167);
+    let t178 = (mul_add(p.arm_panda_joint3_com_x, -t44, p.arm_panda_joint3_inertia_xx) + t99)
+        + mul_add(s_arm_panda_joint4, -t176, c_arm_panda_joint4 * t174);
+    let t179 = mul_add(p.arm_panda_joint3_com_y, -t44, p.arm_panda_joint3_inertia_xy)
+        + mul_add(
+            p.arm_panda_joint4_origin_x,
+            t170,
+            -mul_add(s_arm_panda_joint4, -t164, c_arm_panda_joint4 * t162),
+        );
+    let t180 = mul_add(p.arm_panda_joint3_com_z, -t44, p.arm_panda_joint3_inertia_xz)
+        + mul_add(
+            p.arm_panda_joint4_origin_x,
+            -t172,
+            mul_add(c_arm_panda_joint4, t176, s_arm_panda_joint4 * t174),
+        );
+    let t181 = mul_add(p.arm_panda_joint3_com_y, -t45, p.arm_panda_joint3_inertia_yy + t99)
+        + (t165 + t177);
+    let t182 = mul_add(p.arm_panda_joint3_com_z, -t45, p.arm_panda_joint3_inertia_yz)
+        + mul_add(c_arm_panda_joint4, -t164, -s_arm_panda_joint4 * t162);
+    let t183 = mul_add(p.arm_panda_joint3_com_z, -t46, p.arm_panda_joint3_inertia_zz + t99)
+        + (mul_add(
+                c_arm_panda_joint4,
+                mul_add(c_arm_panda_joint4, t163, t173),
+                s_arm_panda_joint4 * mul_add(s_arm_panda_joint4, t160, t175),
+            )
+                + t177);
+    let t184 = p.arm_panda_joint3_mass + t166;
+    let t185 = p.arm_panda_joint3_origin_y * t184;
+    let t186 = t44 + (t171 + t167);
+    let t187 = t45 - t170;
+    let t188 = t46 + t172;
+    let t189 = mul_add(s_arm_panda_joint3, -t187, c_arm_panda_joint3 * t186);
+    let t190 = mul_add(c_arm_panda_joint3, t187, s_arm_panda_joint3 * t186);
+    let t191 = s_arm_panda_joint3 * t179;
+    let t192 = mul_add(c_arm_panda_joint3, t178, -t191);
+    let t193 = c_arm_panda_joint3 * t179;
+    let t194 = mul_add(s_arm_panda_joint3, -t181, t193);
+    let t195 = mul_add(
+        2.0 * p.arm_panda_joint3_origin_y,
+        -t188,
+        p.arm_panda_joint3_origin_y * t185,
+    );
+    let t196 = (mul_add(p.arm_panda_joint2_com_x, -t35, p.arm_panda_joint2_inertia_xx) + t98)
+        + (mul_add(s_arm_panda_joint3, -t194, c_arm_panda_joint3 * t192) + t195);
+    let t197 = mul_add(p.arm_panda_joint2_com_y, -t35, p.arm_panda_joint2_inertia_xy)
+        + mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t189,
+            -mul_add(s_arm_panda_joint3, -t182, c_arm_panda_joint3 * t180),
+        );
+    let t198 = mul_add(p.arm_panda_joint2_com_z, -t35, p.arm_panda_joint2_inertia_xz)
+        + mul_add(c_arm_panda_joint3, t194, s_arm_panda_joint3 * t192);
+    let t199 = mul_add(p.arm_panda_joint2_com_y, -t36, p.arm_panda_joint2_inertia_yy + t98) + t183;
+    let t200 = mul_add(p.arm_panda_joint2_com_z, -t36, p.arm_panda_joint2_inertia_yz)
+        + mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t190,
+            mul_add(c_arm_panda_joint3, -t182, -s_arm_panda_joint3 * t180),
+        );
+    let t201 = mul_add(p.arm_panda_joint2_com_z, -t37, p.arm_panda_joint2_inertia_zz + t98)
+        + (mul_add(
+                c_arm_panda_joint3,
+                mul_add(c_arm_panda_joint3, t181, t191),
+                s_arm_panda_joint3 * mul_add(s_arm_panda_joint3, t178, t193),
+            )
+                + t195);
+    let t202 = t35 + t189;
+    let t203 = t36 + (-t188 + t185);
+    let t204 = t37 + t190;
+    let t205 = s_arm_panda_joint2 * t197;
+    let t206 = mul_add(c_arm_panda_joint2, t196, -t205);
+    let t207 = c_arm_panda_joint2 * t197;
+    let t208 = mul_add(s_arm_panda_joint2, -t199, t207);
+    let t209 = (mul_add(p.arm_panda_joint1_com_x, -t29, p.arm_panda_joint1_inertia_xx) + t97)
+        + mul_add(s_arm_panda_joint2, -t208, c_arm_panda_joint2 * t206);
+    let t210 = mul_add(p.arm_panda_joint1_com_y, -t29, p.arm_panda_joint1_inertia_xy)
+        + mul_add(s_arm_panda_joint2, -t200, c_arm_panda_joint2 * t198);
+    let t211 = mul_add(p.arm_panda_joint1_com_z, -t29, p.arm_panda_joint1_inertia_xz)
+        + mul_add(c_arm_panda_joint2, -t208, -s_arm_panda_joint2 * t206);
+    let t212 = mul_add(p.arm_panda_joint1_com_y, -t30, p.arm_panda_joint1_inertia_yy + t97) + t201;
+    let t213 = mul_add(p.arm_panda_joint1_com_z, -t30, p.arm_panda_joint1_inertia_yz)
+        + mul_add(c_arm_panda_joint2, -t200, -s_arm_panda_joint2 * t198);
+    let t214 = mul_add(p.arm_panda_joint1_com_z, -t31, p.arm_panda_joint1_inertia_zz + t97)
+        + mul_add(
+            c_arm_panda_joint2,
+            -mul_add(c_arm_panda_joint2, -t199, -t205),
+            -s_arm_panda_joint2 * mul_add(s_arm_panda_joint2, -t196, -t207),
+        );
+    let t215 = p.arm_panda_joint1_mass + (p.arm_panda_joint2_mass + t184);
+    let t216 = p.arm_panda_joint1_origin_z * t215;
+    let t217 = t29 + mul_add(s_arm_panda_joint2, -t203, c_arm_panda_joint2 * t202);
+    let t218 = t30 + t204;
+    let t219 = t31 + mul_add(c_arm_panda_joint2, -t203, -s_arm_panda_joint2 * t202);
+    let t220 = mul_add(s_arm_panda_joint1, -t218, c_arm_panda_joint1 * t217);
+    let t221 = mul_add(c_arm_panda_joint1, t218, s_arm_panda_joint1 * t217);
+    let t222 = s_arm_panda_joint1 * t210;
+    let t223 = mul_add(c_arm_panda_joint1, t209, -t222);
+    let t224 = c_arm_panda_joint1 * t210;
+    let t225 = mul_add(s_arm_panda_joint1, -t212, t224);
+    let t226 = mul_add(2.0 * p.arm_panda_joint1_origin_z, t219, p.arm_panda_joint1_origin_z * t216);
+    let t227 = (mul_add(p.arm_base_com_x, -t18, p.arm_base_inertia_xx) + t96)
+        + (mul_add(s_arm_panda_joint1, -t225, c_arm_panda_joint1 * t223) + t226);
+    let t228 = mul_add(p.arm_base_com_y, -t18, p.arm_base_inertia_xy)
+        + mul_add(c_arm_panda_joint1, t225, s_arm_panda_joint1 * t223);
+    let t229 = mul_add(p.arm_base_com_z, -t18, p.arm_base_inertia_xz)
+        + mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t220,
+            mul_add(s_arm_panda_joint1, -t213, c_arm_panda_joint1 * t211),
+        );
+    let t230 = mul_add(p.arm_base_com_y, -t19, p.arm_base_inertia_yy + t96)
+        + (mul_add(
+                c_arm_panda_joint1,
+                mul_add(c_arm_panda_joint1, t212, t222),
+                s_arm_panda_joint1 * mul_add(s_arm_panda_joint1, t209, t224),
+            )
+                + t226);
+    let t231 = mul_add(p.arm_base_com_z, -t19, p.arm_base_inertia_yz)
+        + mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t221,
+            mul_add(c_arm_panda_joint1, t213, s_arm_panda_joint1 * t211),
+        );
+    let t232 = p.arm_base_mass + t215;
+    let t233 = p.arm_mount_x * t232;
+    let t234 = t18 + t220;
+    let t235 = t19 + t221;
+    let t236 = t20 + (t219 + t216);
+    let t237 = mul_add(0.29552020666133955, -t235, 0.955336489125606 * t234);
+    let t238 = mul_add(0.955336489125606, t235, 0.29552020666133955 * t234);
+    let t239 = 0.29552020666133955 * t228;
+    let t240 = mul_add(0.955336489125606, t227, -t239);
+    let t241 = 0.955336489125606 * t228;
+    let t242 = mul_add(0.29552020666133955, -t230, t241);
+    let t243 = p.arm_mount_x * t237;
+    let t244 = p.arm_mount_z * t236;
+    let t245 = mul_add(2.0, t243 + t244, t232 * mul_add(p.arm_mount_x, p.arm_mount_x, t13));
+    let t246 = mul_add(
+        p.arm_mount_x,
+        -t238,
+        mul_add(0.955336489125606, t242, 0.29552020666133955 * t240),
+    );
+    let t247 = mul_add(
+        p.arm_mount_z,
+        -t237,
+        mul_add(
             p.arm_mount_x,
-            -t320,
-            mul_add(0.955336489125606, t324, 0.29552020666133955 * t322),
-        );
-        let t329 = mul_add(
-            p.arm_mount_z,
-            -t319,
+            -t236,
             mul_add(
-                p.arm_mount_x,
-                -t318,
+                p.arm_mount_z,
+                -t233,
+                mul_add(0.29552020666133955, -t231, 0.955336489125606 * t229),
+            ),
+        ),
+    );
+    let t248 = mul_add(
+        p.arm_mount_z,
+        -t238,
+        mul_add(0.955336489125606, t231, 0.29552020666133955 * t229),
+    );
+    let t249 = t237 + t233;
+    let t250 = mul_add(p.arm_mount_z, t232, t236);
+    let t251 = p.platform_inertia_xx
+        + (mul_add(
+                2.0,
+                -t243,
                 mul_add(
-                    p.arm_mount_z,
-                    -t315,
-                    mul_add(0.29552020666133955, -t313, 0.955336489125606 * t311),
-                ),
-            ),
-        );
-        let t330 = mul_add(
-            p.arm_mount_z,
-            -t320,
-            mul_add(0.955336489125606, t313, 0.29552020666133955 * t311),
-        );
-        let t331 = t319 + t315;
-        let t332 = mul_add(p.arm_mount_z, t314, t318);
-        let t333 = p.platform_inertia_xx
-            + (mul_add(
-                    2.0,
-                    -t325,
-                    mul_add(
-                        p.arm_mount_x,
-                        -t315,
-                        mul_add(0.29552020666133955, -t324, 0.955336489125606 * t322),
-                    ),
-                )
-                    + t327);
-        let t334 = p.platform_inertia_yy
-            + (mul_add(
-                    0.955336489125606,
-                    mul_add(0.955336489125606, t312, t321),
-                    0.29552020666133955 * mul_add(0.29552020666133955, t309, t323),
-                )
-                    + t327);
-        let t335 = p.platform_inertia_zz
-            + (mul_add(
-                    2.0,
-                    -t326,
-                    mul_add(
-                        t314,
-                        -t13,
-                        mul_add(p.arm_base_com_z, -t20, p.arm_base_inertia_zz + t102) + t296,
-                    ),
-                )
-                    + t327);
-        let t336 = mul_add(s_pitch, t332, c_pitch * t331);
-        let t337 = mul_add(s_pitch, -t331, c_pitch * t332);
-        let t338 = s_pitch * t329;
-        let t339 = mul_add(c_pitch, t333, t338);
-        let t340 = mul_add(s_pitch, t330, c_pitch * t328);
-        let t341 = c_pitch * t329;
-        let t342 = mul_add(s_pitch, t335, t341);
-        let t343 = mul_add(s_pitch, -t328, c_pitch * t330);
-        let t344 = mul_add(s_pitch, t342, c_pitch * t339);
-        let t345 = mul_add(s_pitch, -t339, c_pitch * t342);
-        let t346 = mul_add(
-            s_pitch,
-            -mul_add(s_pitch, -t333, t341),
-            c_pitch * mul_add(c_pitch, t335, -t338),
-        );
-        let t347 = mul_add(s_roll, -t337, c_roll * t320);
-        let t348 = s_roll * t320;
-        let t349 = mul_add(c_roll, t337, t348);
-        let t350 = c_yaw * t349;
-        let t351 = s_yaw * t349;
-        let t352 = s_roll * t343;
-        let t353 = c_roll * t343;
-        let t354 = mul_add(c_roll, t345, s_roll * t340);
-        let t355 = s_roll * t334;
-        let t356 = mul_add(
-            c_roll,
-            mul_add(s_roll, -t346, t353),
-            s_roll * mul_add(c_roll, t334, -t352),
-        );
-        let t357 = c_yaw * t336;
-        let t358 = mul_add(s_yaw, -t347, t357);
-        let t359 = s_yaw * t336;
-        let t360 = mul_add(c_yaw, t347, t359);
-        let t361 = mul_add(0.955336489125606, t9, -0.29552020666133955 * t3);
-        let t362 = mul_add(0.29552020666133955, -t9, -0.955336489125606 * t3);
-        let t363 = mul_add(0.955336489125606, t11, 0.29552020666133955 * t2);
-        let t364 = mul_add(0.29552020666133955, -t11, 0.955336489125606 * t2);
-        let t365 = mul_add(t10, p.arm_mount_z, t9 * p.arm_mount_x);
-        let t366 = mul_add(t12, p.arm_mount_z, t11 * p.arm_mount_x);
-        let t367 = x + t365;
-        let t368 = y + t366;
-        let t369 = mul_add(s_arm_panda_joint1, t362, c_arm_panda_joint1 * t361);
-        let t370 = mul_add(s_arm_panda_joint1, -t361, c_arm_panda_joint1 * t362);
-        let t371 = mul_add(s_arm_panda_joint1, t364, c_arm_panda_joint1 * t363);
-        let t372 = mul_add(s_arm_panda_joint1, -t363, c_arm_panda_joint1 * t364);
-        let t373 = t367 + t23;
-        let t374 = t368 + t24;
-        let t375 = mul_add(
-            t10,
-            -s_arm_panda_joint2,
-            mul_add(
-                0.00000000000000006123233995736766 * s_arm_panda_joint2,
-                t370,
-                c_arm_panda_joint2 * t369,
-            ),
-        );
-        let t376 = mul_add(
-            t10,
-            -c_arm_panda_joint2,
-            mul_add(
-                0.00000000000000006123233995736766 * c_arm_panda_joint2,
-                t370,
-                -s_arm_panda_joint2 * t369,
-            ),
-        );
-        let t377 = p.arm_panda_joint3_origin_y * t376;
-        let t378 = mul_add(0.00000000000000006123233995736766, t10, t370);
-        let t379 = arm_panda_joint2_dot * t378;
-        let t380 = mul_add(
-            t12,
-            -s_arm_panda_joint2,
-            mul_add(
-                0.00000000000000006123233995736766 * s_arm_panda_joint2,
-                t372,
-                c_arm_panda_joint2 * t371,
-            ),
-        );
-        let t381 = mul_add(
-            t12,
-            -c_arm_panda_joint2,
-            mul_add(
-                0.00000000000000006123233995736766 * c_arm_panda_joint2,
-                t372,
-                -s_arm_panda_joint2 * t371,
-            ),
-        );
-        let t382 = p.arm_panda_joint3_origin_y * t381;
-        let t383 = mul_add(0.00000000000000006123233995736766, t12, t372);
-        let t384 = arm_panda_joint2_dot * t383;
-        let t385 = mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint3,
-            t376,
-            mul_add(s_arm_panda_joint3, t378, c_arm_panda_joint3 * t375),
-        );
-        let t386 = p.arm_panda_joint4_origin_x * t385;
-        let t387 = mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint3,
-            t376,
-            mul_add(s_arm_panda_joint3, -t375, c_arm_panda_joint3 * t378),
-        );
-        let t388 = mul_add(0.00000000000000006123233995736766, t378, -t376);
-        let t389 = arm_panda_joint3_dot * t388;
-        let t390 = mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint3,
-            t381,
-            mul_add(s_arm_panda_joint3, t383, c_arm_panda_joint3 * t380),
-        );
-        let t391 = p.arm_panda_joint4_origin_x * t390;
-        let t392 = mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint3,
-            t381,
-            mul_add(s_arm_panda_joint3, -t380, c_arm_panda_joint3 * t383),
-        );
-        let t393 = mul_add(0.00000000000000006123233995736766, t383, -t381);
-        let t394 = arm_panda_joint3_dot * t393;
-        let t395 = t373 + t377;
-        let t396 = t374 + t382;
-        let t397 = mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint4,
-            t387,
-            mul_add(s_arm_panda_joint4, t388, c_arm_panda_joint4 * t385),
-        );
-        let t398 = mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint4,
-            t387,
-            mul_add(s_arm_panda_joint4, -t385, c_arm_panda_joint4 * t388),
-        );
-        let t399 = mul_add(0.00000000000000006123233995736766, t388, -t387);
-        let t400 = arm_panda_joint4_dot * t399;
-        let t401 = mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint4,
-            t392,
-            mul_add(s_arm_panda_joint4, t393, c_arm_panda_joint4 * t390),
-        );
-        let t402 = mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint4,
-            t392,
-            mul_add(s_arm_panda_joint4, -t390, c_arm_panda_joint4 * t393),
-        );
-        let t403 = mul_add(0.00000000000000006123233995736766, t393, -t392);
-        let t404 = arm_panda_joint4_dot * t403;
-        let t405 = t395 + t386;
-        let t406 = t396 + t391;
-        let t407 = mul_add(
-            s_arm_panda_joint5,
-            -t399,
-            mul_add(
-                0.00000000000000006123233995736766 * s_arm_panda_joint5,
-                t398,
-                c_arm_panda_joint5 * t397,
-            ),
-        );
-        let t408 = mul_add(
-            c_arm_panda_joint5,
-            -t399,
-            mul_add(
-                0.00000000000000006123233995736766 * c_arm_panda_joint5,
-                t398,
-                -s_arm_panda_joint5 * t397,
-            ),
-        );
-        let t409 = mul_add(0.00000000000000006123233995736766, t399, t398);
-        let t410 = arm_panda_joint5_dot * t409;
-        let t411 = mul_add(
-            s_arm_panda_joint5,
-            -t403,
-            mul_add(
-                0.00000000000000006123233995736766 * s_arm_panda_joint5,
-                t402,
-                c_arm_panda_joint5 * t401,
-            ),
-        );
-        let t412 = mul_add(
-            c_arm_panda_joint5,
-            -t403,
-            mul_add(
-                0.00000000000000006123233995736766 * c_arm_panda_joint5,
-                t402,
-                -s_arm_panda_joint5 * t401,
-            ),
-        );
-        let t413 = mul_add(0.00000000000000006123233995736766, t403, t402);
-        let t414 = arm_panda_joint5_dot * t413;
-        let t415 = mul_add(p.arm_panda_joint5_origin_y, t398, p.arm_panda_joint5_origin_x * t397);
-        let t416 = mul_add(p.arm_panda_joint5_origin_y, t402, p.arm_panda_joint5_origin_x * t401);
-        let t417 = t405 + t415;
-        let t418 = t406 + t416;
-        let t419 = mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint6,
-            t408,
-            mul_add(s_arm_panda_joint6, t409, c_arm_panda_joint6 * t407),
-        );
-        let t420 = p.arm_panda_joint7_origin_x * t419;
-        let t421 = mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint6,
-            t408,
-            mul_add(s_arm_panda_joint6, -t407, c_arm_panda_joint6 * t409),
-        );
-        let t422 = mul_add(0.00000000000000006123233995736766, t409, -t408);
-        let t423 = arm_panda_joint6_dot * t422;
-        let t424 = mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint6,
-            t412,
-            mul_add(s_arm_panda_joint6, t413, c_arm_panda_joint6 * t411),
-        );
-        let t425 = p.arm_panda_joint7_origin_x * t424;
-        let t426 = mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint6,
-            t412,
-            mul_add(s_arm_panda_joint6, -t411, c_arm_panda_joint6 * t413),
-        );
-        let t427 = mul_add(0.00000000000000006123233995736766, t413, -t412);
-        let t428 = arm_panda_joint6_dot * t427;
-        let t429 = mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint7,
-            t421,
-            mul_add(s_arm_panda_joint7, t422, c_arm_panda_joint7 * t419),
-        );
-        let t430 = mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint7,
-            t421,
-            mul_add(s_arm_panda_joint7, -t419, c_arm_panda_joint7 * t422),
-        );
-        let t431 = mul_add(0.00000000000000006123233995736766, t422, -t421);
-        let t432 = arm_panda_joint7_dot * t431;
-        let t433 = mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint7,
-            t426,
-            mul_add(s_arm_panda_joint7, t427, c_arm_panda_joint7 * t424),
-        );
-        let t434 = mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint7,
-            t426,
-            mul_add(s_arm_panda_joint7, -t424, c_arm_panda_joint7 * t427),
-        );
-        let t435 = mul_add(0.00000000000000006123233995736766, t427, -t426);
-        let t436 = arm_panda_joint7_dot * t435;
-        let t437 = t417 + t420;
-        let t438 = t418 + t425;
-        let t439 = mul_add(0.7071067811865475, -t430, 0.7071067811865476 * t429);
-        let t440 = mul_add(0.7071067811865476, t430, 0.7071067811865475 * t429);
-        let t441 = p.arm_panda_finger_joint1_mass * t440;
-        let t442 = p.arm_panda_finger_joint2_mass * t440;
-        let t443 = arm_panda_finger_joint1_dot * t440;
-        let t444 = mul_add(0.7071067811865475, -t434, 0.7071067811865476 * t433);
-        let t445 = mul_add(0.7071067811865476, t434, 0.7071067811865475 * t433);
-        let t446 = p.arm_panda_finger_joint1_mass * t445;
-        let t447 = p.arm_panda_finger_joint2_mass * t445;
-        let t448 = arm_panda_finger_joint1_dot * t445;
-        let t449 = mul_add(
-            0.7071067811865476 * arm_panda_finger_joint1,
-            t430,
-            0.7071067811865475 * arm_panda_finger_joint1 * t429,
-        );
-        let t450 = mul_add(p.arm_panda_finger_joint1_origin_z, t431, t449);
-        let t451 = mul_add(
-            0.7071067811865476 * arm_panda_finger_joint1,
-            t434,
-            0.7071067811865475 * arm_panda_finger_joint1 * t433,
-        );
-        let t452 = mul_add(p.arm_panda_finger_joint1_origin_z, t435, t451);
-        let t453 = t437 + t450;
-        let t454 = t438 + t452;
-        let t455 = mul_add(p.arm_panda_finger_joint2_origin_z, t431, -t449);
-        let t456 = mul_add(p.arm_panda_finger_joint2_origin_z, t435, -t451);
-        let t457 = t437 + t455;
-        let t458 = t438 + t456;
-        let t459 = pitch_dot * t2;
-        let t460 = pitch_dot * t3;
-        let t461 = mul_add(t460, t1, t459 * t0);
-        let t462 = t0 - t460;
-        let t463 = t1 + t459;
-        let t464 = mul_add(s_roll, pitch_dot, yaw_dot);
-        let t465 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t459, t5 * t6));
-        let t466 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t460, -t4 * t6));
-        let t467 = mul_add(t366, -t464, t16 * t463);
-        let t468 = mul_add(t16, -t462, t365 * t464);
-        let t469 = mul_add(t365, -t463, t366 * t462);
-        let t470 = mul_add(t366, -t461, t16 * t466) + mul_add(t464, -t468, t463 * t469);
-        let t471 = mul_add(t16, -t465, t365 * t461) + mul_add(t462, -t469, t464 * t467);
-        let t472 = mul_add(t365, -t466, t366 * t465) + mul_add(t463, -t467, t462 * t468);
-        let t473 = mul_add(t464, -t24, t27 * t463);
-        let t474 = mul_add(t27, -t462, t464 * t23);
-        let t475 = mul_add(t463, -t23, t462 * t24);
-        let t476 = t470 + (mul_add(t461, -t24, t27 * t466) + mul_add(t464, -t474, t463 * t475));
-        let t477 = t471 + (mul_add(t27, -t465, t461 * t23) + mul_add(t462, -t475, t464 * t473));
-        let t478 = t472 + (mul_add(t466, -t23, t465 * t24) + mul_add(t463, -t473, t462 * t474));
-        let t479 = arm_panda_joint1_dot * t7;
-        let t480 = t462 + t21;
-        let t481 = t463 + t22;
-        let t482 = t464 + t479;
-        let t483 = t465 + mul_add(t464, -t22, t463 * t479);
-        let t484 = t466 + mul_add(t462, -t479, t464 * t21);
-        let t485 = t461 + mul_add(t463, -t21, t462 * t22);
-        let t486 = t480 + t379;
-        let t487 = t481 + t384;
-        let t488 = t482 + t35;
-        let t489 = t483 + mul_add(t482, -t384, t481 * t35);
-        let t490 = t484 + mul_add(t480, -t35, t482 * t379);
-        let t491 = t485 + mul_add(t481, -t379, t480 * t384);
-        let t492 = mul_add(t488, -t382, t487 * t39);
-        let t493 = mul_add(t486, -t39, t488 * t377);
-        let t494 = mul_add(t487, -t377, t486 * t382);
-        let t495 = t476 + (mul_add(t491, -t382, t490 * t39) + mul_add(t488, -t493, t487 * t494));
-        let t496 = t477 + (mul_add(t489, -t39, t491 * t377) + mul_add(t486, -t494, t488 * t492));
-        let t497 = t478 + (mul_add(t490, -t377, t489 * t382) + mul_add(t487, -t492, t486 * t493));
-        let t498 = t486 + t389;
-        let t499 = t487 + t394;
-        let t500 = t488 + t43;
-        let t501 = t489 + mul_add(t488, -t394, t487 * t43);
-        let t502 = t490 + mul_add(t486, -t43, t488 * t389);
-        let t503 = t491 + mul_add(t487, -t389, t486 * t394);
-        let t504 = mul_add(t500, -t391, t499 * t49);
-        let t505 = mul_add(t498, -t49, t500 * t386);
-        let t506 = mul_add(t499, -t386, t498 * t391);
-        let t507 = t495 + (mul_add(t503, -t391, t502 * t49) + mul_add(t500, -t505, t499 * t506));
-        let t508 = t496 + (mul_add(t501, -t49, t503 * t386) + mul_add(t498, -t506, t500 * t504));
-        let t509 = t497 + (mul_add(t502, -t386, t501 * t391) + mul_add(t499, -t504, t498 * t505));
-        let t510 = t498 + t400;
-        let t511 = t499 + t404;
-        let t512 = t500 + t53;
-        let t513 = t501 + mul_add(t500, -t404, t499 * t53);
-        let t514 = t502 + mul_add(t498, -t53, t500 * t400);
-        let t515 = t503 + mul_add(t499, -t400, t498 * t404);
-        let t516 = mul_add(t416, -t512, t63 * t511);
-        let t517 = mul_add(t63, -t510, t415 * t512);
-        let t518 = mul_add(t415, -t511, t416 * t510);
-        let t519 = t507 + (mul_add(t416, -t515, t63 * t514) + mul_add(t512, -t517, t511 * t518));
-        let t520 = t508 + (mul_add(t63, -t513, t415 * t515) + mul_add(t510, -t518, t512 * t516));
-        let t521 = t509 + (mul_add(t415, -t514, t416 * t513) + mul_add(t511, -t516, t510 * t517));
-        let t522 = t510 + t410;
-        let t523 = t511 + t414;
-        let t524 = t512 + t62;
-        let t525 = t513 + mul_add(t512, -t414, t511 * t62);
-        let t526 = t514 + mul_add(t510, -t62, t512 * t410);
-        let t527 = t515 + mul_add(t511, -t410, t510 * t414);
-        let t528 = t522 + t423;
-        let t529 = t523 + t428;
-        let t530 = t524 + t72;
-        let t531 = t525 + mul_add(t524, -t428, t523 * t72);
-        let t532 = t526 + mul_add(t522, -t72, t524 * t423);
-        let t533 = t527 + mul_add(t523, -t423, t522 * t428);
-        let t534 = mul_add(t530, -t425, t529 * t76);
-        let t535 = mul_add(t528, -t76, t530 * t420);
-        let t536 = mul_add(t529, -t420, t528 * t425);
-        let t537 = t519 + (mul_add(t533, -t425, t532 * t76) + mul_add(t530, -t535, t529 * t536));
-        let t538 = t520 + (mul_add(t531, -t76, t533 * t420) + mul_add(t528, -t536, t530 * t534));
-        let t539 = t521 + (mul_add(t532, -t420, t531 * t425) + mul_add(t529, -t534, t528 * t535));
-        let t540 = t528 + t432;
-        let t541 = t529 + t436;
-        let t542 = t530 + t80;
-        let t543 = t531 + mul_add(t530, -t436, t529 * t80);
-        let t544 = t532 + mul_add(t528, -t80, t530 * t432);
-        let t545 = t533 + mul_add(t529, -t432, t528 * t436);
-        let t546 = mul_add(t452, -t542, t91 * t541);
-        let t547 = mul_add(t91, -t540, t450 * t542);
-        let t548 = mul_add(t450, -t541, t452 * t540);
-        let t549 = mul_add(t542, -t448, t541 * t89);
-        let t550 = mul_add(t540, -t89, t542 * t443);
-        let t551 = mul_add(t541, -t443, t540 * t448);
-        let t552 = mul_add(
-            2.0,
-            t549,
-            t537 + (mul_add(t452, -t545, t91 * t544) + mul_add(t542, -t547, t541 * t548)),
-        );
-        let t553 = mul_add(
-            2.0,
-            t550,
-            t538 + (mul_add(t91, -t543, t450 * t545) + mul_add(t540, -t548, t542 * t546)),
-        );
-        let t554 = mul_add(
-            2.0,
-            t551,
-            t539 + (mul_add(t450, -t544, t452 * t543) + mul_add(t541, -t546, t540 * t547)),
-        );
-        let t555 = mul_add(t456, -t542, t97 * t541);
-        let t556 = mul_add(t97, -t540, t455 * t542);
-        let t557 = mul_add(t455, -t541, t456 * t540);
-        let t558 = mul_add(
-            2.0,
-            -t549,
-            t537 + (mul_add(t456, -t545, t97 * t544) + mul_add(t542, -t556, t541 * t557)),
-        );
-        let t559 = mul_add(
-            2.0,
-            -t550,
-            t538 + (mul_add(t97, -t543, t455 * t545) + mul_add(t540, -t557, t542 * t555)),
-        );
-        let t560 = mul_add(
-            2.0,
-            -t551,
-            t539 + (mul_add(t455, -t544, t456 * t543) + mul_add(t541, -t555, t540 * t556)),
-        );
-        let t561 = mul_add(
-            t10,
-            p.arm_base_com_z,
-            mul_add(p.arm_base_com_y, t362, p.arm_base_com_x * t361),
-        );
-        let t562 = mul_add(
-            t12,
-            p.arm_base_com_z,
-            mul_add(p.arm_base_com_y, t364, p.arm_base_com_x * t363),
-        );
-        let t563 = mul_add(
-            p.arm_base_com_z,
-            t7,
-            mul_add(t15, p.arm_base_com_y, t14 * p.arm_base_com_x),
-        );
-        let t564 = t367 + t561;
-        let t565 = t368 + t562;
-        let t566 = t17 + t563;
-        let t567 = mul_add(t464, -t562, t463 * t563);
-        let t568 = mul_add(t462, -t563, t464 * t561);
-        let t569 = mul_add(t463, -t561, t462 * t562);
-        let t570 = t470 + (mul_add(t461, -t562, t466 * t563) + mul_add(t464, -t568, t463 * t569));
-        let t571 = t471 + (mul_add(t465, -t563, t461 * t561) + mul_add(t462, -t569, t464 * t567));
-        let t572 = t472 + (mul_add(t466, -t561, t465 * t562) + mul_add(t463, -t567, t462 * t568));
-        let t573 = mul_add(
-            t10,
-            p.arm_panda_joint1_com_z,
-            mul_add(p.arm_panda_joint1_com_y, t370, p.arm_panda_joint1_com_x * t369),
-        );
-        let t574 = mul_add(
-            t12,
-            p.arm_panda_joint1_com_z,
-            mul_add(p.arm_panda_joint1_com_y, t372, p.arm_panda_joint1_com_x * t371),
-        );
-        let t575 = mul_add(
-            p.arm_panda_joint1_com_z,
-            t7,
-            mul_add(t26, p.arm_panda_joint1_com_y, t25 * p.arm_panda_joint1_com_x),
-        );
-        let t576 = t373 + t573;
-        let t577 = t374 + t574;
-        let t578 = t28 + t575;
-        let t579 = p.arm_panda_joint1_mass * t576;
-        let t580 = p.arm_panda_joint1_mass * t577;
-        let t581 = p.arm_panda_joint1_mass * t578;
-        let t582 = mul_add(t482, -t574, t481 * t575);
-        let t583 = mul_add(t480, -t575, t482 * t573);
-        let t584 = mul_add(t481, -t573, t480 * t574);
-        let t585 = t476 + (mul_add(t485, -t574, t484 * t575) + mul_add(t482, -t583, t481 * t584));
-        let t586 = t477 + (mul_add(t483, -t575, t485 * t573) + mul_add(t480, -t584, t482 * t582));
-        let t587 = t478 + (mul_add(t484, -t573, t483 * t574) + mul_add(t481, -t582, t480 * t583));
-        let t588 = mul_add(
-            p.arm_panda_joint2_com_z,
-            t378,
-            mul_add(p.arm_panda_joint2_com_y, t376, p.arm_panda_joint2_com_x * t375),
-        );
-        let t589 = mul_add(
-            p.arm_panda_joint2_com_z,
-            t383,
-            mul_add(p.arm_panda_joint2_com_y, t381, p.arm_panda_joint2_com_x * t380),
-        );
-        let t590 = mul_add(
-            t34,
-            p.arm_panda_joint2_com_z,
-            mul_add(t33, p.arm_panda_joint2_com_y, t32 * p.arm_panda_joint2_com_x),
-        );
-        let t591 = t373 + t588;
-        let t592 = t374 + t589;
-        let t593 = t28 + t590;
-        let t594 = mul_add(t488, -t589, t487 * t590);
-        let t595 = mul_add(t486, -t590, t488 * t588);
-        let t596 = mul_add(t487, -t588, t486 * t589);
-        let t597 = t476 + (mul_add(t491, -t589, t490 * t590) + mul_add(t488, -t595, t487 * t596));
-        let t598 = t477 + (mul_add(t489, -t590, t491 * t588) + mul_add(t486, -t596, t488 * t594));
-        let t599 = t478 + (mul_add(t490, -t588, t489 * t589) + mul_add(t487, -t594, t486 * t595));
-        let t600 = mul_add(
-            p.arm_panda_joint3_com_z,
-            t388,
-            mul_add(p.arm_panda_joint3_com_y, t387, p.arm_panda_joint3_com_x * t385),
-        );
-        let t601 = mul_add(
-            p.arm_panda_joint3_com_z,
-            t393,
-            mul_add(p.arm_panda_joint3_com_y, t392, p.arm_panda_joint3_com_x * t390),
-        );
-        let t602 = mul_add(
-            t42,
-            p.arm_panda_joint3_com_z,
-            mul_add(t41, p.arm_panda_joint3_com_y, t40 * p.arm_panda_joint3_com_x),
-        );
-        let t603 = t395 + t600;
-        let t604 = t396 + t601;
-        let t605 = t44 + t602;
-        let t606 = p.arm_panda_joint3_mass * t603;
-        let t607 = mul_add(p.arm_panda_joint2_mass, t591, t606);
-        let t608 = p.arm_panda_joint3_mass * t604;
-        let t609 = mul_add(p.arm_panda_joint2_mass, t592, t608);
-        let t610 = p.arm_panda_joint3_mass * t605;
-        let t611 = mul_add(p.arm_panda_joint2_mass, t593, t610);
-        let t612 = mul_add(t500, -t601, t499 * t602);
-        let t613 = mul_add(t498, -t602, t500 * t600);
-        let t614 = mul_add(t499, -t600, t498 * t601);
-        let t615 = t495 + (mul_add(t503, -t601, t502 * t602) + mul_add(t500, -t613, t499 * t614));
-        let t616 = t496 + (mul_add(t501, -t602, t503 * t600) + mul_add(t498, -t614, t500 * t612));
-        let t617 = t497 + (mul_add(t502, -t600, t501 * t601) + mul_add(t499, -t612, t498 * t613));
-        let t618 = mul_add(
-            p.arm_panda_joint4_com_z,
-            t399,
-            mul_add(p.arm_panda_joint4_com_y, t398, p.arm_panda_joint4_com_x * t397),
-        );
-        let t619 = mul_add(
-            p.arm_panda_joint4_com_z,
-            t403,
-            mul_add(p.arm_panda_joint4_com_y, t402, p.arm_panda_joint4_com_x * t401),
-        );
-        let t620 = mul_add(
-            t52,
-            p.arm_panda_joint4_com_z,
-            mul_add(t51, p.arm_panda_joint4_com_y, t50 * p.arm_panda_joint4_com_x),
-        );
-        let t621 = t405 + t618;
-        let t622 = t406 + t619;
-        let t623 = t54 + t620;
-        let t624 = mul_add(t512, -t619, t511 * t620);
-        let t625 = mul_add(t510, -t620, t512 * t618);
-        let t626 = mul_add(t511, -t618, t510 * t619);
-        let t627 = t507 + (mul_add(t515, -t619, t514 * t620) + mul_add(t512, -t625, t511 * t626));
-        let t628 = t508 + (mul_add(t513, -t620, t515 * t618) + mul_add(t510, -t626, t512 * t624));
-        let t629 = t509 + (mul_add(t514, -t618, t513 * t619) + mul_add(t511, -t624, t510 * t625));
-        let t630 = mul_add(
-            p.arm_panda_joint5_com_z,
-            t409,
-            mul_add(p.arm_panda_joint5_com_y, t408, p.arm_panda_joint5_com_x * t407),
-        );
-        let t631 = mul_add(
-            p.arm_panda_joint5_com_z,
-            t413,
-            mul_add(p.arm_panda_joint5_com_y, t412, p.arm_panda_joint5_com_x * t411),
-        );
-        let t632 = mul_add(
-            t61,
-            p.arm_panda_joint5_com_z,
-            mul_add(t60, p.arm_panda_joint5_com_y, t59 * p.arm_panda_joint5_com_x),
-        );
-        let t633 = t417 + t630;
-        let t634 = t418 + t631;
-        let t635 = t64 + t632;
-        let t636 = p.arm_panda_joint5_mass * t633;
-        let t637 = mul_add(p.arm_panda_joint4_mass, t621, t636);
-        let t638 = p.arm_panda_joint5_mass * t634;
-        let t639 = mul_add(p.arm_panda_joint4_mass, t622, t638);
-        let t640 = p.arm_panda_joint5_mass * t635;
-        let t641 = mul_add(p.arm_panda_joint4_mass, t623, t640);
-        let t642 = mul_add(t524, -t631, t523 * t632);
-        let t643 = mul_add(t522, -t632, t524 * t630);
-        let t644 = mul_add(t523, -t630, t522 * t631);
-        let t645 = t519 + (mul_add(t527, -t631, t526 * t632) + mul_add(t524, -t643, t523 * t644));
-        let t646 = t520 + (mul_add(t525, -t632, t527 * t630) + mul_add(t522, -t644, t524 * t642));
-        let t647 = t521 + (mul_add(t526, -t630, t525 * t631) + mul_add(t523, -t642, t522 * t643));
-        let t648 = mul_add(
-            p.arm_panda_joint6_com_z,
-            t422,
-            mul_add(p.arm_panda_joint6_com_y, t421, p.arm_panda_joint6_com_x * t419),
-        );
-        let t649 = mul_add(
-            p.arm_panda_joint6_com_z,
-            t427,
-            mul_add(p.arm_panda_joint6_com_y, t426, p.arm_panda_joint6_com_x * t424),
-        );
-        let t650 = mul_add(
-            t71,
-            p.arm_panda_joint6_com_z,
-            mul_add(t70, p.arm_panda_joint6_com_y, t69 * p.arm_panda_joint6_com_x),
-        );
-        let t651 = t417 + t648;
-        let t652 = t418 + t649;
-        let t653 = t64 + t650;
-        let t654 = mul_add(t530, -t649, t529 * t650);
-        let t655 = mul_add(t528, -t650, t530 * t648);
-        let t656 = mul_add(t529, -t648, t528 * t649);
-        let t657 = t519 + (mul_add(t533, -t649, t532 * t650) + mul_add(t530, -t655, t529 * t656));
-        let t658 = t520 + (mul_add(t531, -t650, t533 * t648) + mul_add(t528, -t656, t530 * t654));
-        let t659 = t521 + (mul_add(t532, -t648, t531 * t649) + mul_add(t529, -t654, t528 * t655));
-        let t660 = mul_add(
-            p.arm_panda_joint7_com_z,
-            t431,
-            mul_add(p.arm_panda_joint7_com_y, t430, p.arm_panda_joint7_com_x * t429),
-        );
-        let t661 = mul_add(
-            p.arm_panda_joint7_com_z,
-            t435,
-            mul_add(p.arm_panda_joint7_com_y, t434, p.arm_panda_joint7_com_x * t433),
-        );
-        let t662 = mul_add(
-            t79,
-            p.arm_panda_joint7_com_z,
-            mul_add(t78, p.arm_panda_joint7_com_y, t77 * p.arm_panda_joint7_com_x),
-        );
-        let t663 = t437 + t660;
-        let t664 = t438 + t661;
-        let t665 = t81 + t662;
-        let t666 = mul_add(t542, -t661, t541 * t662);
-        let t667 = mul_add(t540, -t662, t542 * t660);
-        let t668 = mul_add(t541, -t660, t540 * t661);
-        let t669 = t537 + (mul_add(t545, -t661, t544 * t662) + mul_add(t542, -t667, t541 * t668));
-        let t670 = t538 + (mul_add(t543, -t662, t545 * t660) + mul_add(t540, -t668, t542 * t666));
-        let t671 = t539 + (mul_add(t544, -t660, t543 * t661) + mul_add(t541, -t666, t540 * t667));
-        let t672 = mul_add(p.arm_panda_finger_joint1_mass, t453, p.arm_panda_joint7_mass * t663);
-        let t673 = mul_add(p.arm_panda_finger_joint1_mass, t454, p.arm_panda_joint7_mass * t664);
-        let t674 = mul_add(t92, p.arm_panda_finger_joint1_mass, p.arm_panda_joint7_mass * t665);
-        let t675 = p.arm_panda_finger_joint2_mass * t457;
-        let t676 = mul_add(p.arm_panda_joint6_mass, t651, t675);
-        let t677 = p.arm_panda_finger_joint2_mass * t458;
-        let t678 = mul_add(p.arm_panda_joint6_mass, t652, t677);
-        let t679 = t98 * p.arm_panda_finger_joint2_mass;
-        let t680 = mul_add(p.arm_panda_joint6_mass, t653, t679);
-        let t681 = p.platform_mass + p.arm_base_mass + p.arm_panda_joint1_mass + t101 + t95 + t65
-            + t45;
-        com_jacobian[0][13] = t441 / t681 - t442 / t681;
-        com_jacobian[1][13] = t446 / t681 - t447 / t681;
-        com_jacobian[2][13] = t94 / t681 - t100 / t681;
-        com_bias[0] = (mul_add(
-                p.arm_panda_joint3_mass,
-                t615,
-                mul_add(
-                    p.arm_panda_joint2_mass,
-                    t597,
-                    mul_add(p.arm_panda_joint1_mass, t585, p.arm_base_mass * t570),
+                    p.arm_mount_x,
+                    -t233,
+                    mul_add(0.29552020666133955, -t242, 0.955336489125606 * t240),
                 ),
             )
-                + mul_add(
-                    p.arm_panda_joint7_mass,
-                    t669,
-                    mul_add(
-                        p.arm_panda_joint6_mass,
-                        t657,
-                        mul_add(p.arm_panda_joint5_mass, t645, p.arm_panda_joint4_mass * t627),
-                    ),
-                )
-                + mul_add(
-                    p.arm_panda_finger_joint2_mass,
-                    t558,
-                    p.arm_panda_finger_joint1_mass * t552,
-                )) / t681;
-        com_bias[1] = (mul_add(
-                p.arm_panda_joint3_mass,
-                t616,
+                + t245);
+    let t252 = p.platform_inertia_yy
+        + (mul_add(
+                0.955336489125606,
+                mul_add(0.955336489125606, t230, t239),
+                0.29552020666133955 * mul_add(0.29552020666133955, t227, t241),
+            )
+                + t245);
+    let t253 = p.platform_inertia_zz
+        + (mul_add(
+                2.0,
+                -t244,
                 mul_add(
-                    p.arm_panda_joint2_mass,
-                    t598,
-                    mul_add(p.arm_panda_joint1_mass, t586, p.arm_base_mass * t571),
+                    t232,
+                    -t13,
+                    mul_add(p.arm_base_com_z, -t20, p.arm_base_inertia_zz + t96) + t214,
                 ),
             )
-                + mul_add(
-                    p.arm_panda_joint7_mass,
-                    t670,
-                    mul_add(
-                        p.arm_panda_joint6_mass,
-                        t658,
-                        mul_add(p.arm_panda_joint5_mass, t646, p.arm_panda_joint4_mass * t628),
-                    ),
-                )
-                + mul_add(
-                    p.arm_panda_finger_joint2_mass,
-                    t559,
-                    p.arm_panda_finger_joint1_mass * t553,
-                )) / t681;
-        com_bias[2] = (mul_add(
-                p.arm_panda_joint3_mass,
-                t617,
-                mul_add(
-                    p.arm_panda_joint2_mass,
-                    t599,
-                    mul_add(p.arm_panda_joint1_mass, t587, p.arm_base_mass * t572),
-                ),
-            )
-                + mul_add(
-                    p.arm_panda_joint7_mass,
-                    t671,
-                    mul_add(
-                        p.arm_panda_joint6_mass,
-                        t659,
-                        mul_add(p.arm_panda_joint5_mass, t647, p.arm_panda_joint4_mass * t629),
-                    ),
-                )
-                + mul_add(
-                    p.arm_panda_finger_joint2_mass,
-                    t560,
-                    p.arm_panda_finger_joint1_mass * t554,
-                )) / t681;
-        let t682 = mul_add(p.arm_base_mass, t564, mul_add(x, p.platform_mass, t579)) + t672
-            + (t676 + t637 + t607);
-        let t683 = mul_add(p.arm_base_mass, t565, mul_add(y, p.platform_mass, t580)) + t673
-            + (t678 + t639 + t609);
-        let t684 = mul_add(p.arm_base_mass, t566, mul_add(z, p.platform_mass, t581)) + t674
-            + (t680 + t641 + t611);
-        let t685 = t682 / t681;
-        com[0] = t685;
-        let t686 = t683 / t681;
-        com[1] = t686;
-        let t687 = t684 / t681;
-        com[2] = t687;
-        let t688 = mul_add(x, -t681, t682);
-        com_jacobian[1][3] = t688 / t681;
-        let t689 = mul_add(y, -t681, t683);
-        com_jacobian[0][3] = -t689 / t681;
-        com_jacobian[2][4] = mul_add(s_yaw, -t688, c_yaw * t689) / t681;
-        com_jacobian[2][5] = mul_add(t689, -t3, -t688 * t2) / t681;
-        let t690 = mul_add(z, -t681, t684);
-        com_jacobian[0][4] = s_yaw * t690 / t681;
-        com_jacobian[0][5] = mul_add(s_roll, -t689, t690 * t2) / t681;
-        com_jacobian[1][4] = -c_yaw * t690 / t681;
-        com_jacobian[1][5] = mul_add(t690, t3, s_roll * t688) / t681;
-        let t691 = p.arm_panda_joint1_mass + t101 + t95 + t65 + t45;
-        let t692 = mul_add(t373, -t691, t579 + t672 + t676 + t637 + t607);
-        let t693 = mul_add(t374, -t691, t580 + t673 + t678 + t639 + t609);
-        com_jacobian[2][6] = mul_add(t12, -t692, t10 * t693) / t681;
-        let t694 = mul_add(t28, -t691, t581 + t674 + t680 + t641 + t611);
-        com_jacobian[0][6] = mul_add(t693, -t7, t12 * t694) / t681;
-        com_jacobian[1][6] = mul_add(t10, -t694, t692 * t7) / t681;
-        let t695 = t101 + t95 + t65 + t45;
-        let t696 = mul_add(t373, -t695, t672 + t676 + t637 + t607);
-        let t697 = mul_add(t374, -t695, t673 + t678 + t639 + t609);
-        com_jacobian[2][7] = mul_add(t383, -t696, t378 * t697) / t681;
-        let t698 = mul_add(t28, -t695, t674 + t680 + t641 + t611);
-        com_jacobian[0][7] = mul_add(t34, -t697, t383 * t698) / t681;
-        com_jacobian[1][7] = mul_add(t378, -t698, t34 * t696) / t681;
-        let t699 = p.arm_panda_joint3_mass + t101 + t95 + t65;
-        let t700 = mul_add(t395, -t699, t606 + t672 + t676 + t637);
-        let t701 = mul_add(t396, -t699, t608 + t673 + t678 + t639);
-        com_jacobian[2][8] = mul_add(t393, -t700, t388 * t701) / t681;
-        let t702 = mul_add(t44, -t699, t610 + t674 + t680 + t641);
-        com_jacobian[0][8] = mul_add(t42, -t701, t393 * t702) / t681;
-        com_jacobian[1][8] = mul_add(t388, -t702, t42 * t700) / t681;
-        let t703 = t101 + t95 + t65;
-        let t704 = mul_add(t405, -t703, t672 + t676 + t637);
-        let t705 = mul_add(t406, -t703, t673 + t678 + t639);
-        com_jacobian[2][9] = mul_add(t403, -t704, t399 * t705) / t681;
-        let t706 = mul_add(t54, -t703, t674 + t680 + t641);
-        com_jacobian[0][9] = mul_add(t52, -t705, t403 * t706) / t681;
-        com_jacobian[1][9] = mul_add(t399, -t706, t52 * t704) / t681;
-        let t707 = p.arm_panda_joint5_mass + t101 + t95;
-        let t708 = mul_add(t417, -t707, t636 + t672 + t676);
-        let t709 = mul_add(t418, -t707, t638 + t673 + t678);
-        com_jacobian[2][10] = mul_add(t413, -t708, t409 * t709) / t681;
-        let t710 = mul_add(t64, -t707, t640 + t674 + t680);
-        com_jacobian[0][10] = mul_add(t61, -t709, t413 * t710) / t681;
-        com_jacobian[1][10] = mul_add(t409, -t710, t61 * t708) / t681;
-        let t711 = t101 + t95;
-        let t712 = mul_add(t417, -t711, t672 + t676);
-        let t713 = mul_add(t418, -t711, t673 + t678);
-        com_jacobian[2][11] = mul_add(t427, -t712, t422 * t713) / t681;
-        let t714 = mul_add(t64, -t711, t674 + t680);
-        com_jacobian[0][11] = mul_add(t71, -t713, t427 * t714) / t681;
-        com_jacobian[1][11] = mul_add(t422, -t714, t71 * t712) / t681;
-        let t715 = p.arm_panda_finger_joint1_mass + t101;
-        let t716 = mul_add(t437, -t715, t675 + t672);
-        let t717 = mul_add(t438, -t715, t677 + t673);
-        com_jacobian[2][12] = mul_add(t435, -t716, t431 * t717) / t681;
-        let t718 = mul_add(t81, -t715, t679 + t674);
-        com_jacobian[0][12] = mul_add(t79, -t717, t435 * t718) / t681;
-        com_jacobian[1][12] = mul_add(t431, -t718, t79 * t716) / t681;
-        let t719 = p.platform_inertia_xx * mul_add(t464, -t8, mul_add(t11, t463, t9 * t462));
-        let t720 = p.platform_inertia_yy * mul_add(t462, -t3, mul_add(s_roll, t464, t463 * t2));
-        let t721 = mul_add(t464, t7, mul_add(t12, t463, t10 * t462));
-        let t722 = p.platform_inertia_zz * t721;
-        let t723 = mul_add(t3, -t720, mul_add(t10, t722, t9 * t719));
-        let t724 = mul_add(t12, t722, mul_add(t2, t720, t11 * t719));
-        let t725 = mul_add(t8, -t719, mul_add(t7, t722, s_roll * t720));
-        let t726 = p.platform_inertia_xx * mul_add(t461, -t8, mul_add(t11, t466, t9 * t465));
-        let t727 = p.platform_inertia_yy * mul_add(t465, -t3, mul_add(s_roll, t461, t466 * t2));
-        let t728 = mul_add(t461, t7, mul_add(t12, t466, t10 * t465));
-        let t729 = p.platform_inertia_zz * t728;
-        let t730 = x - t685;
-        let t731 = y - t686;
-        momentum_jacobian[2][3] = mul_add(
-            c_roll,
-            mul_add(c_roll, t346, t352),
-            s_roll * (t353 + t355),
+                + t245);
+    let t254 = mul_add(s_pitch, t250, c_pitch * t249);
+    let t255 = mul_add(s_pitch, -t249, c_pitch * t250);
+    let t256 = s_pitch * t247;
+    let t257 = mul_add(c_pitch, t251, t256);
+    let t258 = mul_add(s_pitch, t248, c_pitch * t246);
+    let t259 = c_pitch * t247;
+    let t260 = mul_add(s_pitch, t253, t259);
+    let t261 = mul_add(s_pitch, -t246, c_pitch * t248);
+    let t262 = mul_add(s_pitch, t260, c_pitch * t257);
+    let t263 = mul_add(s_pitch, -t257, c_pitch * t260);
+    let t264 = mul_add(
+        s_pitch,
+        -mul_add(s_pitch, -t251, t259),
+        c_pitch * mul_add(c_pitch, t253, -t256),
+    );
+    let t265 = mul_add(s_roll, -t255, c_roll * t238);
+    let t266 = s_roll * t238;
+    let t267 = mul_add(c_roll, t255, t266);
+    let t268 = c_yaw * t267;
+    let t269 = s_yaw * t267;
+    let t270 = s_roll * t261;
+    let t271 = c_roll * t261;
+    let t272 = mul_add(c_roll, t263, s_roll * t258);
+    let t273 = s_roll * t252;
+    let t274 = mul_add(c_roll, mul_add(s_roll, -t264, t271), s_roll * mul_add(c_roll, t252, -t270));
+    let t275 = c_yaw * t254;
+    let t276 = mul_add(s_yaw, -t265, t275);
+    let t277 = s_yaw * t254;
+    let t278 = mul_add(c_yaw, t265, t277);
+    let t279 = mul_add(0.955336489125606, t9, -0.29552020666133955 * t3);
+    let t280 = mul_add(0.29552020666133955, -t9, -0.955336489125606 * t3);
+    let t281 = mul_add(0.955336489125606, t11, 0.29552020666133955 * t2);
+    let t282 = mul_add(0.29552020666133955, -t11, 0.955336489125606 * t2);
+    let t283 = mul_add(t10, p.arm_mount_z, t9 * p.arm_mount_x);
+    let t284 = mul_add(t12, p.arm_mount_z, t11 * p.arm_mount_x);
+    let t285 = x + t283;
+    let t286 = y + t284;
+    let t287 = mul_add(s_arm_panda_joint1, t280, c_arm_panda_joint1 * t279);
+    let t288 = mul_add(s_arm_panda_joint1, -t279, c_arm_panda_joint1 * t280);
+    let t289 = arm_panda_joint2_dot * t288;
+    let t290 = mul_add(s_arm_panda_joint1, t282, c_arm_panda_joint1 * t281);
+    let t291 = mul_add(s_arm_panda_joint1, -t281, c_arm_panda_joint1 * t282);
+    let t292 = arm_panda_joint2_dot * t291;
+    let t293 = t285 + t23;
+    let t294 = t286 + t24;
+    let t295 = mul_add(t10, -s_arm_panda_joint2, c_arm_panda_joint2 * t287);
+    let t296 = mul_add(t10, -c_arm_panda_joint2, -s_arm_panda_joint2 * t287);
+    let t297 = p.arm_panda_joint3_origin_y * t296;
+    let t298 = arm_panda_joint3_dot * t296;
+    let t299 = mul_add(t12, -s_arm_panda_joint2, c_arm_panda_joint2 * t290);
+    let t300 = mul_add(t12, -c_arm_panda_joint2, -s_arm_panda_joint2 * t290);
+    let t301 = p.arm_panda_joint3_origin_y * t300;
+    let t302 = arm_panda_joint3_dot * t300;
+    let t303 = mul_add(s_arm_panda_joint3, t288, c_arm_panda_joint3 * t295);
+    let t304 = p.arm_panda_joint4_origin_x * t303;
+    let t305 = mul_add(s_arm_panda_joint3, -t295, c_arm_panda_joint3 * t288);
+    let t306 = arm_panda_joint4_dot * t305;
+    let t307 = mul_add(s_arm_panda_joint3, t291, c_arm_panda_joint3 * t299);
+    let t308 = p.arm_panda_joint4_origin_x * t307;
+    let t309 = mul_add(s_arm_panda_joint3, -t299, c_arm_panda_joint3 * t291);
+    let t310 = arm_panda_joint4_dot * t309;
+    let t311 = t293 + t297;
+    let t312 = t294 + t301;
+    let t313 = mul_add(s_arm_panda_joint4, -t296, c_arm_panda_joint4 * t303);
+    let t314 = mul_add(c_arm_panda_joint4, -t296, -s_arm_panda_joint4 * t303);
+    let t315 = arm_panda_joint5_dot * t314;
+    let t316 = mul_add(s_arm_panda_joint4, -t300, c_arm_panda_joint4 * t307);
+    let t317 = mul_add(c_arm_panda_joint4, -t300, -s_arm_panda_joint4 * t307);
+    let t318 = arm_panda_joint5_dot * t317;
+    let t319 = t311 + t304;
+    let t320 = t312 + t308;
+    let t321 = mul_add(s_arm_panda_joint5, t305, c_arm_panda_joint5 * t313);
+    let t322 = mul_add(s_arm_panda_joint5, -t313, c_arm_panda_joint5 * t305);
+    let t323 = arm_panda_joint6_dot * t322;
+    let t324 = mul_add(s_arm_panda_joint5, t309, c_arm_panda_joint5 * t316);
+    let t325 = mul_add(s_arm_panda_joint5, -t316, c_arm_panda_joint5 * t309);
+    let t326 = arm_panda_joint6_dot * t325;
+    let t327 = mul_add(p.arm_panda_joint5_origin_y, t314, p.arm_panda_joint5_origin_x * t313);
+    let t328 = mul_add(p.arm_panda_joint5_origin_y, t317, p.arm_panda_joint5_origin_x * t316);
+    let t329 = t319 + t327;
+    let t330 = t320 + t328;
+    let t331 = mul_add(s_arm_panda_joint6, t314, c_arm_panda_joint6 * t321);
+    let t332 = p.arm_panda_joint7_origin_x * t331;
+    let t333 = mul_add(s_arm_panda_joint6, -t321, c_arm_panda_joint6 * t314);
+    let t334 = arm_panda_joint7_dot * t333;
+    let t335 = mul_add(s_arm_panda_joint6, t317, c_arm_panda_joint6 * t324);
+    let t336 = p.arm_panda_joint7_origin_x * t335;
+    let t337 = mul_add(s_arm_panda_joint6, -t324, c_arm_panda_joint6 * t317);
+    let t338 = arm_panda_joint7_dot * t337;
+    let t339 = mul_add(s_arm_panda_joint7, -t322, c_arm_panda_joint7 * t331);
+    let t340 = mul_add(c_arm_panda_joint7, -t322, -s_arm_panda_joint7 * t331);
+    let t341 = mul_add(s_arm_panda_joint7, -t325, c_arm_panda_joint7 * t335);
+    let t342 = mul_add(c_arm_panda_joint7, -t325, -s_arm_panda_joint7 * t335);
+    let t343 = t329 + t332;
+    let t344 = t330 + t336;
+    let t345 = mul_add(0.7071067811865475, -t340, 0.7071067811865476 * t339);
+    let t346 = mul_add(0.7071067811865476, t340, 0.7071067811865475 * t339);
+    let t347 = p.arm_panda_finger_joint1_mass * t346;
+    let t348 = p.arm_panda_finger_joint2_mass * t346;
+    let t349 = arm_panda_finger_joint1_dot * t346;
+    let t350 = mul_add(0.7071067811865475, -t342, 0.7071067811865476 * t341);
+    let t351 = mul_add(0.7071067811865476, t342, 0.7071067811865475 * t341);
+    let t352 = p.arm_panda_finger_joint1_mass * t351;
+    let t353 = p.arm_panda_finger_joint2_mass * t351;
+    let t354 = arm_panda_finger_joint1_dot * t351;
+    let t355 = mul_add(
+        0.7071067811865476 * arm_panda_finger_joint1,
+        t340,
+        0.7071067811865475 * arm_panda_finger_joint1 * t339,
+    );
+    let t356 = mul_add(-p.arm_panda_finger_joint1_origin_z, t333, t355);
+    let t357 = mul_add(
+        0.7071067811865476 * arm_panda_finger_joint1,
+        t342,
+        0.7071067811865475 * arm_panda_finger_joint1 * t341,
+    );
+    let t358 = mul_add(-p.arm_panda_finger_joint1_origin_z, t337, t357);
+    let t359 = t343 + t356;
+    let t360 = t344 + t358;
+    let t361 = mul_add(-p.arm_panda_finger_joint2_origin_z, t333, -t355);
+    let t362 = mul_add(-p.arm_panda_finger_joint2_origin_z, t337, -t357);
+    let t363 = t343 + t361;
+    let t364 = t344 + t362;
+    let t365 = pitch_dot * t2;
+    let t366 = pitch_dot * t3;
+    let t367 = mul_add(t366, t1, t365 * t0);
+    let t368 = t0 - t366;
+    let t369 = t1 + t365;
+    let t370 = mul_add(s_roll, pitch_dot, yaw_dot);
+    let t371 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t365, t5 * t6));
+    let t372 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t366, -t4 * t6));
+    let t373 = mul_add(t284, -t370, t16 * t369);
+    let t374 = mul_add(t16, -t368, t283 * t370);
+    let t375 = mul_add(t283, -t369, t284 * t368);
+    let t376 = mul_add(t284, -t367, t16 * t372) + mul_add(t370, -t374, t369 * t375);
+    let t377 = mul_add(t16, -t371, t283 * t367) + mul_add(t368, -t375, t370 * t373);
+    let t378 = mul_add(t283, -t372, t284 * t371) + mul_add(t369, -t373, t368 * t374);
+    let t379 = mul_add(t370, -t24, t27 * t369);
+    let t380 = mul_add(t27, -t368, t370 * t23);
+    let t381 = mul_add(t369, -t23, t368 * t24);
+    let t382 = t376 + (mul_add(t367, -t24, t27 * t372) + mul_add(t370, -t380, t369 * t381));
+    let t383 = t377 + (mul_add(t27, -t371, t367 * t23) + mul_add(t368, -t381, t370 * t379));
+    let t384 = t378 + (mul_add(t372, -t23, t371 * t24) + mul_add(t369, -t379, t368 * t380));
+    let t385 = arm_panda_joint1_dot * t7;
+    let t386 = t368 + t21;
+    let t387 = t369 + t22;
+    let t388 = t370 + t385;
+    let t389 = t371 + mul_add(t370, -t22, t369 * t385);
+    let t390 = t372 + mul_add(t368, -t385, t370 * t21);
+    let t391 = t367 + mul_add(t369, -t21, t368 * t22);
+    let t392 = t386 + t289;
+    let t393 = t387 + t292;
+    let t394 = t388 + t32;
+    let t395 = t389 + mul_add(t388, -t292, t387 * t32);
+    let t396 = t390 + mul_add(t386, -t32, t388 * t289);
+    let t397 = t391 + mul_add(t387, -t289, t386 * t292);
+    let t398 = mul_add(t394, -t301, t393 * t39);
+    let t399 = mul_add(t392, -t39, t394 * t297);
+    let t400 = mul_add(t393, -t297, t392 * t301);
+    let t401 = t382 + (mul_add(t397, -t301, t396 * t39) + mul_add(t394, -t399, t393 * t400));
+    let t402 = t383 + (mul_add(t395, -t39, t397 * t297) + mul_add(t392, -t400, t394 * t398));
+    let t403 = t384 + (mul_add(t396, -t297, t395 * t301) + mul_add(t393, -t398, t392 * t399));
+    let t404 = t392 - t298;
+    let t405 = t393 - t302;
+    let t406 = t394 - t38;
+    let t407 = t395 + mul_add(t394, t302, -t393 * t38);
+    let t408 = t396 + mul_add(t392, t38, -t394 * t298);
+    let t409 = t397 + mul_add(t393, t298, -t392 * t302);
+    let t410 = mul_add(t406, -t308, t405 * t48);
+    let t411 = mul_add(t404, -t48, t406 * t304);
+    let t412 = mul_add(t405, -t304, t404 * t308);
+    let t413 = t401 + (mul_add(t409, -t308, t408 * t48) + mul_add(t406, -t411, t405 * t412));
+    let t414 = t402 + (mul_add(t407, -t48, t409 * t304) + mul_add(t404, -t412, t406 * t410));
+    let t415 = t403 + (mul_add(t408, -t304, t407 * t308) + mul_add(t405, -t410, t404 * t411));
+    let t416 = t404 - t306;
+    let t417 = t405 - t310;
+    let t418 = t406 - t47;
+    let t419 = t407 + mul_add(t406, t310, -t405 * t47);
+    let t420 = t408 + mul_add(t404, t47, -t406 * t306);
+    let t421 = t409 + mul_add(t405, t306, -t404 * t310);
+    let t422 = mul_add(t328, -t418, t59 * t417);
+    let t423 = mul_add(t59, -t416, t327 * t418);
+    let t424 = mul_add(t327, -t417, t328 * t416);
+    let t425 = t413 + (mul_add(t328, -t421, t59 * t420) + mul_add(t418, -t423, t417 * t424));
+    let t426 = t414 + (mul_add(t59, -t419, t327 * t421) + mul_add(t416, -t424, t418 * t422));
+    let t427 = t415 + (mul_add(t327, -t420, t328 * t419) + mul_add(t417, -t422, t416 * t423));
+    let t428 = t416 + t315;
+    let t429 = t417 + t318;
+    let t430 = t418 + t55;
+    let t431 = t419 + mul_add(t418, -t318, t417 * t55);
+    let t432 = t420 + mul_add(t416, -t55, t418 * t315);
+    let t433 = t421 + mul_add(t417, -t315, t416 * t318);
+    let t434 = t428 - t323;
+    let t435 = t429 - t326;
+    let t436 = t430 - t65;
+    let t437 = t431 + mul_add(t430, t326, -t429 * t65);
+    let t438 = t432 + mul_add(t428, t65, -t430 * t323);
+    let t439 = t433 + mul_add(t429, t323, -t428 * t326);
+    let t440 = mul_add(t436, -t336, t435 * t72);
+    let t441 = mul_add(t434, -t72, t436 * t332);
+    let t442 = mul_add(t435, -t332, t434 * t336);
+    let t443 = t425 + (mul_add(t439, -t336, t438 * t72) + mul_add(t436, -t441, t435 * t442));
+    let t444 = t426 + (mul_add(t437, -t72, t439 * t332) + mul_add(t434, -t442, t436 * t440));
+    let t445 = t427 + (mul_add(t438, -t332, t437 * t336) + mul_add(t435, -t440, t434 * t441));
+    let t446 = t434 - t334;
+    let t447 = t435 - t338;
+    let t448 = t436 - t71;
+    let t449 = t437 + mul_add(t436, t338, -t435 * t71);
+    let t450 = t438 + mul_add(t434, t71, -t436 * t334);
+    let t451 = t439 + mul_add(t435, t334, -t434 * t338);
+    let t452 = mul_add(t358, -t448, t85 * t447);
+    let t453 = mul_add(t85, -t446, t356 * t448);
+    let t454 = mul_add(t356, -t447, t358 * t446);
+    let t455 = mul_add(t448, -t354, t447 * t83);
+    let t456 = mul_add(t446, -t83, t448 * t349);
+    let t457 = mul_add(t447, -t349, t446 * t354);
+    let t458 = mul_add(
+        2.0,
+        t455,
+        t443 + (mul_add(t358, -t451, t85 * t450) + mul_add(t448, -t453, t447 * t454)),
+    );
+    let t459 = mul_add(
+        2.0,
+        t456,
+        t444 + (mul_add(t85, -t449, t356 * t451) + mul_add(t446, -t454, t448 * t452)),
+    );
+    let t460 = mul_add(
+        2.0,
+        t457,
+        t445 + (mul_add(t356, -t450, t358 * t449) + mul_add(t447, -t452, t446 * t453)),
+    );
+    let t461 = mul_add(t362, -t448, t91 * t447);
+    let t462 = mul_add(t91, -t446, t361 * t448);
+    let t463 = mul_add(t361, -t447, t362 * t446);
+    let t464 = mul_add(
+        2.0,
+        -t455,
+        t443 + (mul_add(t362, -t451, t91 * t450) + mul_add(t448, -t462, t447 * t463)),
+    );
+    let t465 = mul_add(
+        2.0,
+        -t456,
+        t444 + (mul_add(t91, -t449, t361 * t451) + mul_add(t446, -t463, t448 * t461)),
+    );
+    let t466 = mul_add(
+        2.0,
+        -t457,
+        t445 + (mul_add(t361, -t450, t362 * t449) + mul_add(t447, -t461, t446 * t462)),
+    );
+    let t467 = mul_add(
+        t10,
+        p.arm_base_com_z,
+        mul_add(p.arm_base_com_y, t280, p.arm_base_com_x * t279),
+    );
+    let t468 = mul_add(
+        t12,
+        p.arm_base_com_z,
+        mul_add(p.arm_base_com_y, t282, p.arm_base_com_x * t281),
+    );
+    let t469 = mul_add(
+        p.arm_base_com_z,
+        t7,
+        mul_add(t15, p.arm_base_com_y, t14 * p.arm_base_com_x),
+    );
+    let t470 = t285 + t467;
+    let t471 = t286 + t468;
+    let t472 = t17 + t469;
+    let t473 = mul_add(t370, -t468, t369 * t469);
+    let t474 = mul_add(t368, -t469, t370 * t467);
+    let t475 = mul_add(t369, -t467, t368 * t468);
+    let t476 = t376 + (mul_add(t367, -t468, t372 * t469) + mul_add(t370, -t474, t369 * t475));
+    let t477 = t377 + (mul_add(t371, -t469, t367 * t467) + mul_add(t368, -t475, t370 * t473));
+    let t478 = t378 + (mul_add(t372, -t467, t371 * t468) + mul_add(t369, -t473, t368 * t474));
+    let t479 = mul_add(
+        t10,
+        p.arm_panda_joint1_com_z,
+        mul_add(p.arm_panda_joint1_com_y, t288, p.arm_panda_joint1_com_x * t287),
+    );
+    let t480 = mul_add(
+        t12,
+        p.arm_panda_joint1_com_z,
+        mul_add(p.arm_panda_joint1_com_y, t291, p.arm_panda_joint1_com_x * t290),
+    );
+    let t481 = mul_add(
+        p.arm_panda_joint1_com_z,
+        t7,
+        mul_add(t26, p.arm_panda_joint1_com_y, t25 * p.arm_panda_joint1_com_x),
+    );
+    let t482 = t293 + t479;
+    let t483 = t294 + t480;
+    let t484 = t28 + t481;
+    let t485 = p.arm_panda_joint1_mass * t482;
+    let t486 = p.arm_panda_joint1_mass * t483;
+    let t487 = p.arm_panda_joint1_mass * t484;
+    let t488 = mul_add(t388, -t480, t387 * t481);
+    let t489 = mul_add(t386, -t481, t388 * t479);
+    let t490 = mul_add(t387, -t479, t386 * t480);
+    let t491 = t382 + (mul_add(t391, -t480, t390 * t481) + mul_add(t388, -t489, t387 * t490));
+    let t492 = t383 + (mul_add(t389, -t481, t391 * t479) + mul_add(t386, -t490, t388 * t488));
+    let t493 = t384 + (mul_add(t390, -t479, t389 * t480) + mul_add(t387, -t488, t386 * t489));
+    let t494 = mul_add(
+        p.arm_panda_joint2_com_z,
+        t288,
+        mul_add(p.arm_panda_joint2_com_y, t296, p.arm_panda_joint2_com_x * t295),
+    );
+    let t495 = mul_add(
+        p.arm_panda_joint2_com_z,
+        t291,
+        mul_add(p.arm_panda_joint2_com_y, t300, p.arm_panda_joint2_com_x * t299),
+    );
+    let t496 = mul_add(
+        t26,
+        p.arm_panda_joint2_com_z,
+        mul_add(t34, p.arm_panda_joint2_com_y, t33 * p.arm_panda_joint2_com_x),
+    );
+    let t497 = t293 + t494;
+    let t498 = t294 + t495;
+    let t499 = t28 + t496;
+    let t500 = mul_add(t394, -t495, t393 * t496);
+    let t501 = mul_add(t392, -t496, t394 * t494);
+    let t502 = mul_add(t393, -t494, t392 * t495);
+    let t503 = t382 + (mul_add(t397, -t495, t396 * t496) + mul_add(t394, -t501, t393 * t502));
+    let t504 = t383 + (mul_add(t395, -t496, t397 * t494) + mul_add(t392, -t502, t394 * t500));
+    let t505 = t384 + (mul_add(t396, -t494, t395 * t495) + mul_add(t393, -t500, t392 * t501));
+    let t506 = mul_add(
+        p.arm_panda_joint3_com_z,
+        -t296,
+        mul_add(p.arm_panda_joint3_com_y, t305, p.arm_panda_joint3_com_x * t303),
+    );
+    let t507 = mul_add(
+        p.arm_panda_joint3_com_z,
+        -t300,
+        mul_add(p.arm_panda_joint3_com_y, t309, p.arm_panda_joint3_com_x * t307),
+    );
+    let t508 = mul_add(
+        t34,
+        -p.arm_panda_joint3_com_z,
+        mul_add(t41, p.arm_panda_joint3_com_y, t40 * p.arm_panda_joint3_com_x),
+    );
+    let t509 = t311 + t506;
+    let t510 = t312 + t507;
+    let t511 = t42 + t508;
+    let t512 = p.arm_panda_joint3_mass * t509;
+    let t513 = mul_add(p.arm_panda_joint2_mass, t497, t512);
+    let t514 = p.arm_panda_joint3_mass * t510;
+    let t515 = mul_add(p.arm_panda_joint2_mass, t498, t514);
+    let t516 = p.arm_panda_joint3_mass * t511;
+    let t517 = mul_add(p.arm_panda_joint2_mass, t499, t516);
+    let t518 = mul_add(t406, -t507, t405 * t508);
+    let t519 = mul_add(t404, -t508, t406 * t506);
+    let t520 = mul_add(t405, -t506, t404 * t507);
+    let t521 = t401 + (mul_add(t409, -t507, t408 * t508) + mul_add(t406, -t519, t405 * t520));
+    let t522 = t402 + (mul_add(t407, -t508, t409 * t506) + mul_add(t404, -t520, t406 * t518));
+    let t523 = t403 + (mul_add(t408, -t506, t407 * t507) + mul_add(t405, -t518, t404 * t519));
+    let t524 = mul_add(
+        p.arm_panda_joint4_com_z,
+        -t305,
+        mul_add(p.arm_panda_joint4_com_y, t314, p.arm_panda_joint4_com_x * t313),
+    );
+    let t525 = mul_add(
+        p.arm_panda_joint4_com_z,
+        -t309,
+        mul_add(p.arm_panda_joint4_com_y, t317, p.arm_panda_joint4_com_x * t316),
+    );
+    let t526 = mul_add(
+        t41,
+        -p.arm_panda_joint4_com_z,
+        mul_add(t50, p.arm_panda_joint4_com_y, t49 * p.arm_panda_joint4_com_x),
+    );
+    let t527 = t319 + t524;
+    let t528 = t320 + t525;
+    let t529 = t51 + t526;
+    let t530 = mul_add(t418, -t525, t417 * t526);
+    let t531 = mul_add(t416, -t526, t418 * t524);
+    let t532 = mul_add(t417, -t524, t416 * t525);
+    let t533 = t413 + (mul_add(t421, -t525, t420 * t526) + mul_add(t418, -t531, t417 * t532));
+    let t534 = t414 + (mul_add(t419, -t526, t421 * t524) + mul_add(t416, -t532, t418 * t530));
+    let t535 = t415 + (mul_add(t420, -t524, t419 * t525) + mul_add(t417, -t530, t416 * t531));
+    let t536 = mul_add(
+        p.arm_panda_joint5_com_z,
+        t314,
+        mul_add(p.arm_panda_joint5_com_y, t322, p.arm_panda_joint5_com_x * t321),
+    );
+    let t537 = mul_add(
+        p.arm_panda_joint5_com_z,
+        t317,
+        mul_add(p.arm_panda_joint5_com_y, t325, p.arm_panda_joint5_com_x * t324),
+    );
+    let t538 = mul_add(
+        t50,
+        p.arm_panda_joint5_com_z,
+        mul_add(t58, p.arm_panda_joint5_com_y, t57 * p.arm_panda_joint5_com_x),
+    );
+    let t539 = t329 + t536;
+    let t540 = t330 + t537;
+    let t541 = t60 + t538;
+    let t542 = p.arm_panda_joint5_mass * t539;
+    let t543 = mul_add(p.arm_panda_joint4_mass, t527, t542);
+    let t544 = p.arm_panda_joint5_mass * t540;
+    let t545 = mul_add(p.arm_panda_joint4_mass, t528, t544);
+    let t546 = p.arm_panda_joint5_mass * t541;
+    let t547 = mul_add(p.arm_panda_joint4_mass, t529, t546);
+    let t548 = mul_add(t430, -t537, t429 * t538);
+    let t549 = mul_add(t428, -t538, t430 * t536);
+    let t550 = mul_add(t429, -t536, t428 * t537);
+    let t551 = t425 + (mul_add(t433, -t537, t432 * t538) + mul_add(t430, -t549, t429 * t550));
+    let t552 = t426 + (mul_add(t431, -t538, t433 * t536) + mul_add(t428, -t550, t430 * t548));
+    let t553 = t427 + (mul_add(t432, -t536, t431 * t537) + mul_add(t429, -t548, t428 * t549));
+    let t554 = mul_add(
+        p.arm_panda_joint6_com_z,
+        -t322,
+        mul_add(p.arm_panda_joint6_com_y, t333, p.arm_panda_joint6_com_x * t331),
+    );
+    let t555 = mul_add(
+        p.arm_panda_joint6_com_z,
+        -t325,
+        mul_add(p.arm_panda_joint6_com_y, t337, p.arm_panda_joint6_com_x * t335),
+    );
+    let t556 = mul_add(
+        t58,
+        -p.arm_panda_joint6_com_z,
+        mul_add(t67, p.arm_panda_joint6_com_y, t66 * p.arm_panda_joint6_com_x),
+    );
+    let t557 = t329 + t554;
+    let t558 = t330 + t555;
+    let t559 = t60 + t556;
+    let t560 = mul_add(t436, -t555, t435 * t556);
+    let t561 = mul_add(t434, -t556, t436 * t554);
+    let t562 = mul_add(t435, -t554, t434 * t555);
+    let t563 = t425 + (mul_add(t439, -t555, t438 * t556) + mul_add(t436, -t561, t435 * t562));
+    let t564 = t426 + (mul_add(t437, -t556, t439 * t554) + mul_add(t434, -t562, t436 * t560));
+    let t565 = t427 + (mul_add(t438, -t554, t437 * t555) + mul_add(t435, -t560, t434 * t561));
+    let t566 = mul_add(
+        p.arm_panda_joint7_com_z,
+        -t333,
+        mul_add(p.arm_panda_joint7_com_y, t340, p.arm_panda_joint7_com_x * t339),
+    );
+    let t567 = mul_add(
+        p.arm_panda_joint7_com_z,
+        -t337,
+        mul_add(p.arm_panda_joint7_com_y, t342, p.arm_panda_joint7_com_x * t341),
+    );
+    let t568 = mul_add(
+        t67,
+        -p.arm_panda_joint7_com_z,
+        mul_add(t74, p.arm_panda_joint7_com_y, t73 * p.arm_panda_joint7_com_x),
+    );
+    let t569 = t343 + t566;
+    let t570 = t344 + t567;
+    let t571 = t75 + t568;
+    let t572 = mul_add(t448, -t567, t447 * t568);
+    let t573 = mul_add(t446, -t568, t448 * t566);
+    let t574 = mul_add(t447, -t566, t446 * t567);
+    let t575 = t443 + (mul_add(t451, -t567, t450 * t568) + mul_add(t448, -t573, t447 * t574));
+    let t576 = t444 + (mul_add(t449, -t568, t451 * t566) + mul_add(t446, -t574, t448 * t572));
+    let t577 = t445 + (mul_add(t450, -t566, t449 * t567) + mul_add(t447, -t572, t446 * t573));
+    let t578 = mul_add(p.arm_panda_finger_joint1_mass, t359, p.arm_panda_joint7_mass * t569);
+    let t579 = mul_add(p.arm_panda_finger_joint1_mass, t360, p.arm_panda_joint7_mass * t570);
+    let t580 = mul_add(t86, p.arm_panda_finger_joint1_mass, p.arm_panda_joint7_mass * t571);
+    let t581 = p.arm_panda_finger_joint2_mass * t363;
+    let t582 = mul_add(p.arm_panda_joint6_mass, t557, t581);
+    let t583 = p.arm_panda_finger_joint2_mass * t364;
+    let t584 = mul_add(p.arm_panda_joint6_mass, t558, t583);
+    let t585 = t92 * p.arm_panda_finger_joint2_mass;
+    let t586 = mul_add(p.arm_panda_joint6_mass, t559, t585);
+    let t587 = p.platform_mass + p.arm_base_mass + p.arm_panda_joint1_mass + t95 + t89 + t61 + t43;
+    com_jacobian[0][13] = t347 / t587 - t348 / t587;
+    com_jacobian[1][13] = t352 / t587 - t353 / t587;
+    com_jacobian[2][13] = t88 / t587 - t94 / t587;
+    com_bias[0] = (mul_add(
+            p.arm_panda_joint3_mass,
+            t521,
+            mul_add(
+                p.arm_panda_joint2_mass,
+                t503,
+                mul_add(p.arm_panda_joint1_mass, t491, p.arm_base_mass * t476),
+            ),
         )
-            + mul_add(t360, t731, t358 * t730);
-        momentum_jacobian[2][4] = t354 + mul_add(t730, -t350, -t731 * t351);
-        let t732 = z - t687;
-        momentum_jacobian[0][3] = mul_add(t358, -t732, mul_add(s_yaw, -t356, c_yaw * t354));
-        momentum_jacobian[1][3] = mul_add(t360, -t732, mul_add(c_yaw, t356, s_yaw * t354));
-        let t733 = mul_add(t14, t464, mul_add(t363, t463, t361 * t462));
-        let t734 = mul_add(t15, t464, mul_add(t364, t463, t362 * t462));
-        let t735 = mul_add(
-            p.arm_base_inertia_xz,
-            t721,
-            mul_add(p.arm_base_inertia_xy, t734, p.arm_base_inertia_xx * t733),
-        );
-        let t736 = mul_add(
-            p.arm_base_inertia_yz,
-            t721,
-            mul_add(p.arm_base_inertia_yy, t734, p.arm_base_inertia_xy * t733),
-        );
-        let t737 = mul_add(
-            p.arm_base_inertia_zz,
-            t721,
-            mul_add(p.arm_base_inertia_yz, t734, p.arm_base_inertia_xz * t733),
-        );
-        let t738 = mul_add(t10, t737, mul_add(t362, t736, t361 * t735));
-        let t739 = mul_add(t12, t737, mul_add(t364, t736, t363 * t735));
-        let t740 = mul_add(t737, t7, mul_add(t15, t736, t14 * t735));
-        let t741 = mul_add(t14, t461, mul_add(t363, t466, t361 * t465));
-        let t742 = mul_add(t15, t461, mul_add(t364, t466, t362 * t465));
-        let t743 = mul_add(
-            p.arm_base_inertia_xz,
-            t728,
-            mul_add(p.arm_base_inertia_xy, t742, p.arm_base_inertia_xx * t741),
-        );
-        let t744 = mul_add(
-            p.arm_base_inertia_yz,
-            t728,
-            mul_add(p.arm_base_inertia_yy, t742, p.arm_base_inertia_xy * t741),
-        );
-        let t745 = mul_add(
-            p.arm_base_inertia_zz,
-            t728,
-            mul_add(p.arm_base_inertia_yz, t742, p.arm_base_inertia_xz * t741),
-        );
-        let t746 = t564 - t685;
-        let t747 = t565 - t686;
-        let t748 = t566 - t687;
-        let t749 = mul_add(t25, t482, mul_add(t371, t481, t369 * t480));
-        let t750 = mul_add(t26, t482, mul_add(t372, t481, t370 * t480));
-        let t751 = mul_add(t482, t7, mul_add(t12, t481, t10 * t480));
-        let t752 = mul_add(
-            p.arm_panda_joint1_inertia_xz,
-            t751,
-            mul_add(p.arm_panda_joint1_inertia_xy, t750, p.arm_panda_joint1_inertia_xx * t749),
-        );
-        let t753 = mul_add(
-            p.arm_panda_joint1_inertia_yz,
-            t751,
-            mul_add(p.arm_panda_joint1_inertia_yy, t750, p.arm_panda_joint1_inertia_xy * t749),
-        );
-        let t754 = mul_add(
-            p.arm_panda_joint1_inertia_zz,
-            t751,
-            mul_add(p.arm_panda_joint1_inertia_yz, t750, p.arm_panda_joint1_inertia_xz * t749),
-        );
-        let t755 = mul_add(t10, t754, mul_add(t370, t753, t369 * t752));
-        let t756 = mul_add(t12, t754, mul_add(t372, t753, t371 * t752));
-        let t757 = mul_add(t754, t7, mul_add(t26, t753, t25 * t752));
-        let t758 = mul_add(t25, t485, mul_add(t371, t484, t369 * t483));
-        let t759 = mul_add(t26, t485, mul_add(t372, t484, t370 * t483));
-        let t760 = mul_add(t485, t7, mul_add(t12, t484, t10 * t483));
-        let t761 = mul_add(
-            p.arm_panda_joint1_inertia_xz,
-            t760,
-            mul_add(p.arm_panda_joint1_inertia_xy, t759, p.arm_panda_joint1_inertia_xx * t758),
-        );
-        let t762 = mul_add(
-            p.arm_panda_joint1_inertia_yz,
-            t760,
-            mul_add(p.arm_panda_joint1_inertia_yy, t759, p.arm_panda_joint1_inertia_xy * t758),
-        );
-        let t763 = mul_add(
-            p.arm_panda_joint1_inertia_zz,
-            t760,
-            mul_add(p.arm_panda_joint1_inertia_yz, t759, p.arm_panda_joint1_inertia_xz * t758),
-        );
-        let t764 = t576 - t685;
-        let t765 = t577 - t686;
-        let t766 = t578 - t687;
-        let t767 = mul_add(t32, t488, mul_add(t380, t487, t375 * t486));
-        let t768 = mul_add(t33, t488, mul_add(t381, t487, t376 * t486));
-        let t769 = mul_add(t34, t488, mul_add(t383, t487, t378 * t486));
-        let t770 = mul_add(
-            p.arm_panda_joint2_inertia_xz,
-            t769,
-            mul_add(p.arm_panda_joint2_inertia_xy, t768, p.arm_panda_joint2_inertia_xx * t767),
-        );
-        let t771 = mul_add(
-            p.arm_panda_joint2_inertia_yz,
-            t769,
-            mul_add(p.arm_panda_joint2_inertia_yy, t768, p.arm_panda_joint2_inertia_xy * t767),
-        );
-        let t772 = mul_add(
-            p.arm_panda_joint2_inertia_zz,
-            t769,
-            mul_add(p.arm_panda_joint2_inertia_yz, t768, p.arm_panda_joint2_inertia_xz * t767),
-        );
-        let t773 = mul_add(t378, t772, mul_add(t376, t771, t375 * t770));
-        let t774 = mul_add(t383, t772, mul_add(t381, t771, t380 * t770));
-        let t775 = mul_add(t34, t772, mul_add(t33, t771, t32 * t770));
-        let t776 = mul_add(t32, t491, mul_add(t380, t490, t375 * t489));
-        let t777 = mul_add(t33, t491, mul_add(t381, t490, t376 * t489));
-        let t778 = mul_add(t34, t491, mul_add(t383, t490, t378 * t489));
-        let t779 = mul_add(
-            p.arm_panda_joint2_inertia_xz,
-            t778,
-            mul_add(p.arm_panda_joint2_inertia_xy, t777, p.arm_panda_joint2_inertia_xx * t776),
-        );
-        let t780 = mul_add(
-            p.arm_panda_joint2_inertia_yz,
-            t778,
-            mul_add(p.arm_panda_joint2_inertia_yy, t777, p.arm_panda_joint2_inertia_xy * t776),
-        );
-        let t781 = mul_add(
-            p.arm_panda_joint2_inertia_zz,
-            t778,
-            mul_add(p.arm_panda_joint2_inertia_yz, t777, p.arm_panda_joint2_inertia_xz * t776),
-        );
-        let t782 = t591 - t685;
-        let t783 = t592 - t686;
-        let t784 = t593 - t687;
-        let t785 = mul_add(t40, t500, mul_add(t390, t499, t385 * t498));
-        let t786 = mul_add(t41, t500, mul_add(t392, t499, t387 * t498));
-        let t787 = mul_add(t42, t500, mul_add(t393, t499, t388 * t498));
-        let t788 = mul_add(
-            p.arm_panda_joint3_inertia_xz,
-            t787,
-            mul_add(p.arm_panda_joint3_inertia_xy, t786, p.arm_panda_joint3_inertia_xx * t785),
-        );
-        let t789 = mul_add(
-            p.arm_panda_joint3_inertia_yz,
-            t787,
-            mul_add(p.arm_panda_joint3_inertia_yy, t786, p.arm_panda_joint3_inertia_xy * t785),
-        );
-        let t790 = mul_add(
-            p.arm_panda_joint3_inertia_zz,
-            t787,
-            mul_add(p.arm_panda_joint3_inertia_yz, t786, p.arm_panda_joint3_inertia_xz * t785),
-        );
-        let t791 = mul_add(t388, t790, mul_add(t387, t789, t385 * t788));
-        let t792 = mul_add(t393, t790, mul_add(t392, t789, t390 * t788));
-        let t793 = mul_add(t42, t790, mul_add(t41, t789, t40 * t788));
-        let t794 = mul_add(t40, t503, mul_add(t390, t502, t385 * t501));
-        let t795 = mul_add(t41, t503, mul_add(t392, t502, t387 * t501));
-        let t796 = mul_add(t42, t503, mul_add(t393, t502, t388 * t501));
-        let t797 = mul_add(
-            p.arm_panda_joint3_inertia_xz,
-            t796,
-            mul_add(p.arm_panda_joint3_inertia_xy, t795, p.arm_panda_joint3_inertia_xx * t794),
-        );
-        let t798 = mul_add(
-            p.arm_panda_joint3_inertia_yz,
-            t796,
-            mul_add(p.arm_panda_joint3_inertia_yy, t795, p.arm_panda_joint3_inertia_xy * t794),
-        );
-        let t799 = mul_add(
-            p.arm_panda_joint3_inertia_zz,
-            t796,
-            mul_add(p.arm_panda_joint3_inertia_yz, t795, p.arm_panda_joint3_inertia_xz * t794),
-        );
-        let t800 = t603 - t685;
-        let t801 = t604 - t686;
-        let t802 = t605 - t687;
-        let t803 = mul_add(t50, t512, mul_add(t401, t511, t397 * t510));
-        let t804 = mul_add(t51, t512, mul_add(t402, t511, t398 * t510));
-        let t805 = mul_add(t52, t512, mul_add(t403, t511, t399 * t510));
-        let t806 = mul_add(
-            p.arm_panda_joint4_inertia_xz,
-            t805,
-            mul_add(p.arm_panda_joint4_inertia_xy, t804, p.arm_panda_joint4_inertia_xx * t803),
-        );
-        let t807 = mul_add(
-            p.arm_panda_joint4_inertia_yz,
-            t805,
-            mul_add(p.arm_panda_joint4_inertia_yy, t804, p.arm_panda_joint4_inertia_xy * t803),
-        );
-        let t808 = mul_add(
-            p.arm_panda_joint4_inertia_zz,
-            t805,
-            mul_add(p.arm_panda_joint4_inertia_yz, t804, p.arm_panda_joint4_inertia_xz * t803),
-        );
-        let t809 = mul_add(t399, t808, mul_add(t398, t807, t397 * t806));
-        let t810 = mul_add(t403, t808, mul_add(t402, t807, t401 * t806));
-        let t811 = mul_add(t52, t808, mul_add(t51, t807, t50 * t806));
-        let t812 = mul_add(t50, t515, mul_add(t401, t514, t397 * t513));
-        let t813 = mul_add(t51, t515, mul_add(t402, t514, t398 * t513));
-        let t814 = mul_add(t52, t515, mul_add(t403, t514, t399 * t513));
-        let t815 = mul_add(
-            p.arm_panda_joint4_inertia_xz,
-            t814,
-            mul_add(p.arm_panda_joint4_inertia_xy, t813, p.arm_panda_joint4_inertia_xx * t812),
-        );
-        let t816 = mul_add(
-            p.arm_panda_joint4_inertia_yz,
-            t814,
-            mul_add(p.arm_panda_joint4_inertia_yy, t813, p.arm_panda_joint4_inertia_xy * t812),
-        );
-        let t817 = mul_add(
-            p.arm_panda_joint4_inertia_zz,
-            t814,
-            mul_add(p.arm_panda_joint4_inertia_yz, t813, p.arm_panda_joint4_inertia_xz * t812),
-        );
-        let t818 = t621 - t685;
-        let t819 = t622 - t686;
-        let t820 = t623 - t687;
-        let t821 = mul_add(t59, t524, mul_add(t411, t523, t407 * t522));
-        let t822 = mul_add(t60, t524, mul_add(t412, t523, t408 * t522));
-        let t823 = mul_add(t61, t524, mul_add(t413, t523, t409 * t522));
-        let t824 = mul_add(
-            p.arm_panda_joint5_inertia_xz,
-            t823,
-            mul_add(p.arm_panda_joint5_inertia_xy, t822, p.arm_panda_joint5_inertia_xx * t821),
-        );
-        let t825 = mul_add(
-            p.arm_panda_joint5_inertia_yz,
-            t823,
-            mul_add(p.arm_panda_joint5_inertia_yy, t822, p.arm_panda_joint5_inertia_xy * t821),
-        );
-        let t826 = mul_add(
-            p.arm_panda_joint5_inertia_zz,
-            t823,
-            mul_add(p.arm_panda_joint5_inertia_yz, t822, p.arm_panda_joint5_inertia_xz * t821),
-        );
-        let t827 = mul_add(t409, t826, mul_add(t408, t825, t407 * t824));
-        let t828 = mul_add(t413, t826, mul_add(t412, t825, t411 * t824));
-        let t829 = mul_add(t61, t826, mul_add(t60, t825, t59 * t824));
-        let t830 = mul_add(t59, t527, mul_add(t411, t526, t407 * t525));
-        let t831 = mul_add(t60, t527, mul_add(t412, t526, t408 * t525));
-        let t832 = mul_add(t61, t527, mul_add(t413, t526, t409 * t525));
-        let t833 = mul_add(
-            p.arm_panda_joint5_inertia_xz,
-            t832,
-            mul_add(p.arm_panda_joint5_inertia_xy, t831, p.arm_panda_joint5_inertia_xx * t830),
-        );
-        let t834 = mul_add(
-            p.arm_panda_joint5_inertia_yz,
-            t832,
-            mul_add(p.arm_panda_joint5_inertia_yy, t831, p.arm_panda_joint5_inertia_xy * t830),
-        );
-        let t835 = mul_add(
-            p.arm_panda_joint5_inertia_zz,
-            t832,
-            mul_add(p.arm_panda_joint5_inertia_yz, t831, p.arm_panda_joint5_inertia_xz * t830),
-        );
-        let t836 = t633 - t685;
-        let t837 = t634 - t686;
-        let t838 = t635 - t687;
-        let t839 = mul_add(t69, t530, mul_add(t424, t529, t419 * t528));
-        let t840 = mul_add(t70, t530, mul_add(t426, t529, t421 * t528));
-        let t841 = mul_add(t71, t530, mul_add(t427, t529, t422 * t528));
-        let t842 = mul_add(
-            p.arm_panda_joint6_inertia_xz,
-            t841,
-            mul_add(p.arm_panda_joint6_inertia_xy, t840, p.arm_panda_joint6_inertia_xx * t839),
-        );
-        let t843 = mul_add(
-            p.arm_panda_joint6_inertia_yz,
-            t841,
-            mul_add(p.arm_panda_joint6_inertia_yy, t840, p.arm_panda_joint6_inertia_xy * t839),
-        );
-        let t844 = mul_add(
-            p.arm_panda_joint6_inertia_zz,
-            t841,
-            mul_add(p.arm_panda_joint6_inertia_yz, t840, p.arm_panda_joint6_inertia_xz * t839),
-        );
-        let t845 = mul_add(t422, t844, mul_add(t421, t843, t419 * t842));
-        let t846 = mul_add(t427, t844, mul_add(t426, t843, t424 * t842));
-        let t847 = mul_add(t71, t844, mul_add(t70, t843, t69 * t842));
-        let t848 = mul_add(t69, t533, mul_add(t424, t532, t419 * t531));
-        let t849 = mul_add(t70, t533, mul_add(t426, t532, t421 * t531));
-        let t850 = mul_add(t71, t533, mul_add(t427, t532, t422 * t531));
-        let t851 = mul_add(
-            p.arm_panda_joint6_inertia_xz,
-            t850,
-            mul_add(p.arm_panda_joint6_inertia_xy, t849, p.arm_panda_joint6_inertia_xx * t848),
-        );
-        let t852 = mul_add(
-            p.arm_panda_joint6_inertia_yz,
-            t850,
-            mul_add(p.arm_panda_joint6_inertia_yy, t849, p.arm_panda_joint6_inertia_xy * t848),
-        );
-        let t853 = mul_add(
-            p.arm_panda_joint6_inertia_zz,
-            t850,
-            mul_add(p.arm_panda_joint6_inertia_yz, t849, p.arm_panda_joint6_inertia_xz * t848),
-        );
-        let t854 = t651 - t685;
-        let t855 = t652 - t686;
-        let t856 = t653 - t687;
-        let t857 = mul_add(t77, t542, mul_add(t433, t541, t429 * t540));
-        let t858 = mul_add(t78, t542, mul_add(t434, t541, t430 * t540));
-        let t859 = mul_add(t79, t542, mul_add(t435, t541, t431 * t540));
-        let t860 = p.arm_panda_finger_joint1_inertia_zz * t859;
-        let t861 = p.arm_panda_finger_joint2_inertia_zz * t859;
-        let t862 = mul_add(
-            p.arm_panda_joint7_inertia_xz,
-            t859,
-            mul_add(p.arm_panda_joint7_inertia_xy, t858, p.arm_panda_joint7_inertia_xx * t857),
-        );
-        let t863 = mul_add(
-            p.arm_panda_joint7_inertia_yz,
-            t859,
-            mul_add(p.arm_panda_joint7_inertia_yy, t858, p.arm_panda_joint7_inertia_xy * t857),
-        );
-        let t864 = mul_add(
-            p.arm_panda_joint7_inertia_zz,
-            t859,
-            mul_add(p.arm_panda_joint7_inertia_yz, t858, p.arm_panda_joint7_inertia_xz * t857),
-        );
-        let t865 = mul_add(t431, t864, mul_add(t430, t863, t429 * t862));
-        let t866 = mul_add(t435, t864, mul_add(t434, t863, t433 * t862));
-        let t867 = mul_add(t79, t864, mul_add(t78, t863, t77 * t862));
-        let t868 = mul_add(t77, t545, mul_add(t433, t544, t429 * t543));
-        let t869 = mul_add(t78, t545, mul_add(t434, t544, t430 * t543));
-        let t870 = mul_add(t79, t545, mul_add(t435, t544, t431 * t543));
-        let t871 = p.arm_panda_finger_joint1_inertia_zz * t870;
-        let t872 = p.arm_panda_finger_joint2_inertia_zz * t870;
-        let t873 = mul_add(
-            p.arm_panda_joint7_inertia_xz,
-            t870,
-            mul_add(p.arm_panda_joint7_inertia_xy, t869, p.arm_panda_joint7_inertia_xx * t868),
-        );
-        let t874 = mul_add(
-            p.arm_panda_joint7_inertia_yz,
-            t870,
-            mul_add(p.arm_panda_joint7_inertia_yy, t869, p.arm_panda_joint7_inertia_xy * t868),
-        );
-        let t875 = mul_add(
-            p.arm_panda_joint7_inertia_zz,
-            t870,
-            mul_add(p.arm_panda_joint7_inertia_yz, t869, p.arm_panda_joint7_inertia_xz * t868),
-        );
-        let t876 = t663 - t685;
-        let t877 = t664 - t686;
-        let t878 = t665 - t687;
-        let t879 = mul_add(t87, t542, mul_add(t444, t541, t439 * t540));
-        let t880 = p.arm_panda_finger_joint1_inertia_xx * t879;
-        let t881 = p.arm_panda_finger_joint2_inertia_xx * t879;
-        let t882 = mul_add(t88, t542, mul_add(t445, t541, t440 * t540));
-        let t883 = p.arm_panda_finger_joint1_inertia_yy * t882;
-        let t884 = p.arm_panda_finger_joint2_inertia_yy * t882;
-        let t885 = mul_add(t431, t860, mul_add(t440, t883, t439 * t880));
-        let t886 = mul_add(t435, t860, mul_add(t445, t883, t444 * t880));
-        let t887 = mul_add(t79, t860, mul_add(t88, t883, t87 * t880));
-        let t888 = mul_add(t87, t545, mul_add(t444, t544, t439 * t543));
-        let t889 = p.arm_panda_finger_joint1_inertia_xx * t888;
-        let t890 = p.arm_panda_finger_joint2_inertia_xx * t888;
-        let t891 = mul_add(t88, t545, mul_add(t445, t544, t440 * t543));
-        let t892 = p.arm_panda_finger_joint1_inertia_yy * t891;
-        let t893 = p.arm_panda_finger_joint2_inertia_yy * t891;
-        let t894 = t453 - t685;
-        let t895 = t454 - t686;
-        let t896 = t92 - t687;
-        let t897 = mul_add(t431, t861, mul_add(t440, t884, t439 * t881));
-        let t898 = mul_add(t435, t861, mul_add(t445, t884, t444 * t881));
-        let t899 = mul_add(t79, t861, mul_add(t88, t884, t87 * t881));
-        let t900 = t457 - t685;
-        let t901 = t458 - t686;
-        momentum_jacobian[2][13] = mul_add(t895, -t441, t894 * t446)
-            + mul_add(t901, t442, -t900 * t447);
-        momentum_bias[2] = mul_add(t8, -t726, mul_add(t7, t729, s_roll * t727))
-            + mul_add(t463, -t723, t462 * t724) + mul_add(t745, t7, mul_add(t15, t744, t14 * t743))
-            + mul_add(t463, -t738, t462 * t739)
             + mul_add(
-                p.arm_panda_joint1_mass,
-                mul_add(t585, -t765, t586 * t764),
+                p.arm_panda_joint7_mass,
+                t575,
                 mul_add(
-                    p.arm_base_mass,
-                    mul_add(t570, -t747, t571 * t746),
-                    mul_add(t763, t7, mul_add(t26, t762, t25 * t761)),
-                )
-                    + mul_add(t481, -t755, t480 * t756),
-            )
-            + (mul_add(
-                    p.arm_panda_joint2_mass,
-                    mul_add(t597, -t783, t598 * t782),
-                    mul_add(t34, t781, mul_add(t33, t780, t32 * t779))
-                        + mul_add(t487, -t773, t486 * t774),
-                )
-                    + mul_add(t42, t799, mul_add(t41, t798, t40 * t797)))
-            + (mul_add(
-                    p.arm_panda_joint3_mass,
-                    mul_add(t615, -t801, t616 * t800),
-                    mul_add(t499, -t791, t498 * t792),
-                )
-                    + mul_add(t52, t817, mul_add(t51, t816, t50 * t815))
-                    + mul_add(t511, -t809, t510 * t810))
-            + mul_add(
-                p.arm_panda_joint5_mass,
-                mul_add(t645, -t837, t646 * t836),
-                mul_add(
-                    p.arm_panda_joint4_mass,
-                    mul_add(t627, -t819, t628 * t818),
-                    mul_add(t61, t835, mul_add(t60, t834, t59 * t833)),
-                )
-                    + mul_add(t523, -t827, t522 * t828),
-            )
-            + (mul_add(
                     p.arm_panda_joint6_mass,
-                    mul_add(t657, -t855, t658 * t854),
-                    mul_add(t71, t853, mul_add(t70, t852, t69 * t851))
-                        + mul_add(t529, -t845, t528 * t846),
-                )
-                    + mul_add(t79, t875, mul_add(t78, t874, t77 * t873)))
-            + (mul_add(
-                    p.arm_panda_joint7_mass,
-                    mul_add(t669, -t877, t670 * t876),
-                    mul_add(t541, -t865, t540 * t866),
-                )
-                    + mul_add(t79, t871, mul_add(t88, t892, t87 * t889))
-                    + mul_add(t541, -t885, t540 * t886))
-            + mul_add(
-                p.arm_panda_finger_joint2_mass,
-                mul_add(t558, -t901, t559 * t900),
-                mul_add(
-                    p.arm_panda_finger_joint1_mass,
-                    mul_add(t552, -t895, t553 * t894),
-                    mul_add(t79, t872, mul_add(t88, t893, t87 * t890)),
-                )
-                    + mul_add(t541, -t897, t540 * t898),
-            );
-        let t902 = t98 - t687;
-        momentum_jacobian[0][13] = mul_add(t896, -t446, t895 * t94)
-            + mul_add(t902, t447, -t901 * t100);
-        momentum_jacobian[1][13] = mul_add(t894, -t94, t896 * t441)
-            + mul_add(t900, t100, -t902 * t442);
-        momentum_bias[0] = mul_add(t3, -t727, mul_add(t10, t729, t9 * t726))
-            + mul_add(t464, -t724, t463 * t725)
-            + mul_add(t10, t745, mul_add(t362, t744, t361 * t743))
-            + mul_add(t464, -t739, t463 * t740)
-            + mul_add(
-                p.arm_panda_joint1_mass,
-                mul_add(t586, -t766, t587 * t765),
-                mul_add(
-                    p.arm_base_mass,
-                    mul_add(t571, -t748, t572 * t747),
-                    mul_add(t10, t763, mul_add(t370, t762, t369 * t761)),
-                )
-                    + mul_add(t482, -t756, t481 * t757),
+                    t563,
+                    mul_add(p.arm_panda_joint5_mass, t551, p.arm_panda_joint4_mass * t533),
+                ),
             )
-            + (mul_add(
-                    p.arm_panda_joint2_mass,
-                    mul_add(t598, -t784, t599 * t783),
-                    mul_add(t378, t781, mul_add(t376, t780, t375 * t779))
-                        + mul_add(t488, -t774, t487 * t775),
-                )
-                    + mul_add(t388, t799, mul_add(t387, t798, t385 * t797)))
-            + (mul_add(
-                    p.arm_panda_joint3_mass,
-                    mul_add(t616, -t802, t617 * t801),
-                    mul_add(t500, -t792, t499 * t793),
-                )
-                    + mul_add(t399, t817, mul_add(t398, t816, t397 * t815))
-                    + mul_add(t512, -t810, t511 * t811))
-            + mul_add(
-                p.arm_panda_joint5_mass,
-                mul_add(t646, -t838, t647 * t837),
-                mul_add(
-                    p.arm_panda_joint4_mass,
-                    mul_add(t628, -t820, t629 * t819),
-                    mul_add(t409, t835, mul_add(t408, t834, t407 * t833)),
-                )
-                    + mul_add(t524, -t828, t523 * t829),
-            )
-            + (mul_add(
-                    p.arm_panda_joint6_mass,
-                    mul_add(t658, -t856, t659 * t855),
-                    mul_add(t422, t853, mul_add(t421, t852, t419 * t851))
-                        + mul_add(t530, -t846, t529 * t847),
-                )
-                    + mul_add(t431, t875, mul_add(t430, t874, t429 * t873)))
-            + (mul_add(
-                    p.arm_panda_joint7_mass,
-                    mul_add(t670, -t878, t671 * t877),
-                    mul_add(t542, -t866, t541 * t867),
-                )
-                    + mul_add(t431, t871, mul_add(t440, t892, t439 * t889))
-                    + mul_add(t542, -t886, t541 * t887))
-            + mul_add(
-                p.arm_panda_finger_joint2_mass,
-                mul_add(t559, -t902, t560 * t901),
-                mul_add(
-                    p.arm_panda_finger_joint1_mass,
-                    mul_add(t553, -t896, t554 * t895),
-                    mul_add(t431, t872, mul_add(t440, t893, t439 * t890)),
-                )
-                    + mul_add(t542, -t898, t541 * t899),
-            );
-        momentum_bias[1] = mul_add(t12, t729, mul_add(t2, t727, t11 * t726))
-            + mul_add(t462, -t725, t464 * t723)
-            + mul_add(t12, t745, mul_add(t364, t744, t363 * t743))
-            + mul_add(t462, -t740, t464 * t738)
-            + mul_add(
-                p.arm_panda_joint1_mass,
-                mul_add(t587, -t764, t585 * t766),
-                mul_add(
-                    p.arm_base_mass,
-                    mul_add(t572, -t746, t570 * t748),
-                    mul_add(t12, t763, mul_add(t372, t762, t371 * t761)),
-                )
-                    + mul_add(t480, -t757, t482 * t755),
-            )
-            + (mul_add(
-                    p.arm_panda_joint2_mass,
-                    mul_add(t599, -t782, t597 * t784),
-                    mul_add(t383, t781, mul_add(t381, t780, t380 * t779))
-                        + mul_add(t486, -t775, t488 * t773),
-                )
-                    + mul_add(t393, t799, mul_add(t392, t798, t390 * t797)))
-            + (mul_add(
-                    p.arm_panda_joint3_mass,
-                    mul_add(t617, -t800, t615 * t802),
-                    mul_add(t498, -t793, t500 * t791),
-                )
-                    + mul_add(t403, t817, mul_add(t402, t816, t401 * t815))
-                    + mul_add(t510, -t811, t512 * t809))
-            + mul_add(
-                p.arm_panda_joint5_mass,
-                mul_add(t647, -t836, t645 * t838),
-                mul_add(
-                    p.arm_panda_joint4_mass,
-                    mul_add(t629, -t818, t627 * t820),
-                    mul_add(t413, t835, mul_add(t412, t834, t411 * t833)),
-                )
-                    + mul_add(t522, -t829, t524 * t827),
-            )
-            + (mul_add(
-                    p.arm_panda_joint6_mass,
-                    mul_add(t659, -t854, t657 * t856),
-                    mul_add(t427, t853, mul_add(t426, t852, t424 * t851))
-                        + mul_add(t528, -t847, t530 * t845),
-                )
-                    + mul_add(t435, t875, mul_add(t434, t874, t433 * t873)))
-            + (mul_add(
-                    p.arm_panda_joint7_mass,
-                    mul_add(t671, -t876, t669 * t878),
-                    mul_add(t540, -t867, t542 * t865),
-                )
-                    + mul_add(t435, t871, mul_add(t445, t892, t444 * t889))
-                    + mul_add(t540, -t887, t542 * t885))
-            + mul_add(
-                p.arm_panda_finger_joint2_mass,
-                mul_add(t560, -t900, t558 * t902),
-                mul_add(
-                    p.arm_panda_finger_joint1_mass,
-                    mul_add(t554, -t894, t552 * t896),
-                    mul_add(t435, t872, mul_add(t445, t893, t444 * t890)),
-                )
-                    + mul_add(t540, -t899, t542 * t897),
-            );
-        let t903 = t320 * t3;
-        let t904 = t320 * t2;
-        let t905 = mul_add(
-            s_yaw,
-            -(mul_add(t337, t5, t357) - t903),
-            c_yaw * mul_add(t337, -t4, t359 + t904),
-        );
-        momentum_jacobian[0][4] = mul_add(t340, -t3, mul_add(t345, t5, c_yaw * t344))
-            + mul_add(t732, t350, t731 * t905);
-        momentum_jacobian[1][4] = mul_add(t345, -t4, mul_add(t340, t2, s_yaw * t344))
-            + mul_add(t730, -t905, t732 * t351);
-        let t906 = mul_add(t10, t332, mul_add(t9, t331, -t903));
-        let t907 = mul_add(t12, t332, mul_add(t11, t331, t904));
-        let t908 = mul_add(t331, -t8, mul_add(t332, t7, t348));
-        let t909 = mul_add(s_roll, -t907, t908 * t2);
-        let t910 = mul_add(t908, t3, s_roll * t906);
-        momentum_jacobian[2][5] = mul_add(t328, -t8, mul_add(t330, t7, t355))
-            + mul_add(t731, -t909, t730 * t910);
-        let t911 = mul_add(t907, -t3, -t906 * t2);
-        momentum_jacobian[0][5] = mul_add(t334, -t3, mul_add(t10, t330, t9 * t328))
-            + mul_add(t732, -t910, t731 * t911);
-        momentum_jacobian[1][5] = mul_add(t12, t330, mul_add(t334, t2, t11 * t328))
-            + mul_add(t730, -t911, t732 * t909);
-        let t912 = mul_add(t10, t301, mul_add(t300, t370, t299 * t369));
-        let t913 = mul_add(t12, t301, mul_add(t300, t372, t299 * t371));
-        let t914 = mul_add(t301, t7, mul_add(t26, t300, t25 * t299));
-        let t915 = t373 - t685;
-        let t916 = t374 - t686;
-        let t917 = t28 - t687;
-        let t918 = mul_add(t913, -t7, t12 * t914);
-        let t919 = mul_add(t10, -t914, t912 * t7);
-        momentum_jacobian[2][6] = mul_add(t296, t7, mul_add(t26, t295, t25 * t293))
-            + mul_add(t916, -t918, t915 * t919);
-        let t920 = mul_add(t12, -t912, t10 * t913);
-        momentum_jacobian[0][6] = mul_add(t10, t296, mul_add(t295, t370, t293 * t369))
-            + mul_add(t917, -t919, t916 * t920);
-        momentum_jacobian[1][6] = mul_add(t12, t296, mul_add(t295, t372, t293 * t371))
-            + mul_add(t915, -t920, t917 * t918);
-        let t921 = mul_add(t280, t378, mul_add(t278, t376, t276 * t375));
-        let t922 = mul_add(t280, t383, mul_add(t278, t381, t276 * t380));
-        let t923 = mul_add(t34, t280, mul_add(t33, t278, t32 * t276));
-        let t924 = mul_add(t34, -t922, t383 * t923);
-        let t925 = mul_add(t378, -t923, t34 * t921);
-        momentum_jacobian[2][7] = mul_add(t34, t275, mul_add(t33, t273, t32 * t269))
-            + mul_add(t916, -t924, t915 * t925);
-        let t926 = mul_add(t383, -t921, t378 * t922);
-        momentum_jacobian[0][7] = mul_add(t275, t378, mul_add(t273, t376, t269 * t375))
-            + mul_add(t917, -t925, t916 * t926);
-        momentum_jacobian[1][7] = mul_add(t275, t383, mul_add(t273, t381, t269 * t380))
-            + mul_add(t915, -t926, t917 * t924);
-        let t927 = mul_add(t251, t388, mul_add(t249, t387, t247 * t385));
-        let t928 = mul_add(t251, t393, mul_add(t249, t392, t247 * t390));
-        let t929 = mul_add(t42, t251, mul_add(t41, t249, t40 * t247));
-        let t930 = t395 - t685;
-        let t931 = t396 - t686;
-        let t932 = t44 - t687;
-        let t933 = mul_add(t42, -t928, t393 * t929);
-        let t934 = mul_add(t388, -t929, t42 * t927);
-        momentum_jacobian[2][8] = mul_add(t42, t244, mul_add(t41, t242, t40 * t238))
-            + mul_add(t931, -t933, t930 * t934);
-        let t935 = mul_add(t393, -t927, t388 * t928);
-        momentum_jacobian[0][8] = mul_add(t244, t388, mul_add(t242, t387, t238 * t385))
-            + mul_add(t932, -t934, t931 * t935);
-        momentum_jacobian[1][8] = mul_add(t244, t393, mul_add(t242, t392, t238 * t390))
-            + mul_add(t930, -t935, t932 * t933);
-        let t936 = mul_add(t220, t399, mul_add(t218, t398, t216 * t397));
-        let t937 = mul_add(t220, t403, mul_add(t218, t402, t216 * t401));
-        let t938 = mul_add(t52, t220, mul_add(t51, t218, t50 * t216));
-        let t939 = t405 - t685;
-        let t940 = t406 - t686;
-        let t941 = t54 - t687;
-        let t942 = mul_add(t52, -t937, t403 * t938);
-        let t943 = mul_add(t399, -t938, t52 * t936);
-        momentum_jacobian[2][9] = mul_add(t52, t213, mul_add(t51, t211, t50 * t207))
-            + mul_add(t940, -t942, t939 * t943);
-        let t944 = mul_add(t403, -t936, t399 * t937);
-        momentum_jacobian[0][9] = mul_add(t213, t399, mul_add(t211, t398, t207 * t397))
-            + mul_add(t941, -t943, t940 * t944);
-        momentum_jacobian[1][9] = mul_add(t213, t403, mul_add(t211, t402, t207 * t401))
-            + mul_add(t939, -t944, t941 * t942);
-        let t945 = mul_add(t187, t409, mul_add(t185, t408, t183 * t407));
-        let t946 = mul_add(t187, t413, mul_add(t185, t412, t183 * t411));
-        let t947 = mul_add(t61, t187, mul_add(t60, t185, t59 * t183));
-        let t948 = t417 - t685;
-        let t949 = t418 - t686;
-        let t950 = t64 - t687;
-        let t951 = mul_add(t61, -t946, t413 * t947);
-        let t952 = mul_add(t409, -t947, t61 * t945);
-        momentum_jacobian[2][10] = mul_add(t61, t180, mul_add(t60, t178, t59 * t174))
-            + mul_add(t949, -t951, t948 * t952);
-        let t953 = mul_add(t413, -t945, t409 * t946);
-        momentum_jacobian[0][10] = mul_add(t180, t409, mul_add(t178, t408, t174 * t407))
-            + mul_add(t950, -t952, t949 * t953);
-        momentum_jacobian[1][10] = mul_add(t180, t413, mul_add(t178, t412, t174 * t411))
-            + mul_add(t948, -t953, t950 * t951);
-        let t954 = mul_add(t160, t422, mul_add(t158, t421, t156 * t419));
-        let t955 = mul_add(t160, t427, mul_add(t158, t426, t156 * t424));
-        let t956 = mul_add(t71, t160, mul_add(t70, t158, t69 * t156));
-        let t957 = mul_add(t71, -t955, t427 * t956);
-        let t958 = mul_add(t422, -t956, t71 * t954);
-        momentum_jacobian[2][11] = mul_add(t71, t155, mul_add(t70, t153, t69 * t149))
-            + mul_add(t949, -t957, t948 * t958);
-        let t959 = mul_add(t427, -t954, t422 * t955);
-        momentum_jacobian[0][11] = mul_add(t155, t422, mul_add(t153, t421, t149 * t419))
-            + mul_add(t950, -t958, t949 * t959);
-        momentum_jacobian[1][11] = mul_add(t155, t427, mul_add(t153, t426, t149 * t424))
-            + mul_add(t948, -t959, t950 * t957);
-        let t960 = mul_add(t131, t431, mul_add(t129, t430, t127 * t429));
-        let t961 = mul_add(t131, t435, mul_add(t129, t434, t127 * t433));
-        let t962 = mul_add(t79, t131, mul_add(t78, t129, t77 * t127));
-        let t963 = t437 - t685;
-        let t964 = t438 - t686;
-        (
-            t77, t78, t79, t81, t118, t122, t124, t429, t430, t431, t433, t434, t435, t687, t960,
-            t961, t962, t963, t964,
+            + mul_add(p.arm_panda_finger_joint2_mass, t464, p.arm_panda_finger_joint1_mass * t458)) / t587;
+    com_bias[1] = (mul_add(
+            p.arm_panda_joint3_mass,
+            t522,
+            mul_add(
+                p.arm_panda_joint2_mass,
+                t504,
+                mul_add(p.arm_panda_joint1_mass, t492, p.arm_base_mass * t477),
+            ),
         )
-    };
-    let t965 = t81 - t687;
-    let t966 = mul_add(t79, -t961, t435 * t962);
-    let t967 = mul_add(t431, -t962, t79 * t960);
-    momentum_jacobian[2][12] = mul_add(t79, t124, mul_add(t78, t122, t77 * t118))
-        + mul_add(t964, -t966, t963 * t967);
-    let t968 = mul_add(t435, -t960, t431 * t961);
-    momentum_jacobian[0][12] = mul_add(t124, t431, mul_add(t122, t430, t118 * t429))
-        + mul_add(t965, -t967, t964 * t968);
-    momentum_jacobian[1][12] = mul_add(t124, t435, mul_add(t122, t434, t118 * t433))
-        + mul_add(t963, -t968, t965 * t966);
+            + mul_add(
+                p.arm_panda_joint7_mass,
+                t576,
+                mul_add(
+                    p.arm_panda_joint6_mass,
+                    t564,
+                    mul_add(p.arm_panda_joint5_mass, t552, p.arm_panda_joint4_mass * t534),
+                ),
+            )
+            + mul_add(p.arm_panda_finger_joint2_mass, t465, p.arm_panda_finger_joint1_mass * t459)) / t587;
+    com_bias[2] = (mul_add(
+            p.arm_panda_joint3_mass,
+            t523,
+            mul_add(
+                p.arm_panda_joint2_mass,
+                t505,
+                mul_add(p.arm_panda_joint1_mass, t493, p.arm_base_mass * t478),
+            ),
+        )
+            + mul_add(
+                p.arm_panda_joint7_mass,
+                t577,
+                mul_add(
+                    p.arm_panda_joint6_mass,
+                    t565,
+                    mul_add(p.arm_panda_joint5_mass, t553, p.arm_panda_joint4_mass * t535),
+                ),
+            )
+            + mul_add(p.arm_panda_finger_joint2_mass, t466, p.arm_panda_finger_joint1_mass * t460)) / t587;
+    let t588 = mul_add(p.arm_base_mass, t470, mul_add(x, p.platform_mass, t485)) + t578
+        + (t582 + t543 + t513);
+    let t589 = mul_add(p.arm_base_mass, t471, mul_add(y, p.platform_mass, t486)) + t579
+        + (t584 + t545 + t515);
+    let t590 = mul_add(p.arm_base_mass, t472, mul_add(z, p.platform_mass, t487)) + t580
+        + (t586 + t547 + t517);
+    let t591 = t588 / t587;
+    com[0] = t591;
+    let t592 = t589 / t587;
+    com[1] = t592;
+    let t593 = t590 / t587;
+    com[2] = t593;
+    let t594 = mul_add(x, -t587, t588);
+    com_jacobian[1][3] = t594 / t587;
+    let t595 = mul_add(y, -t587, t589);
+    com_jacobian[0][3] = -t595 / t587;
+    com_jacobian[2][4] = mul_add(s_yaw, -t594, c_yaw * t595) / t587;
+    com_jacobian[2][5] = mul_add(t595, -t3, -t594 * t2) / t587;
+    let t596 = mul_add(z, -t587, t590);
+    com_jacobian[0][4] = s_yaw * t596 / t587;
+    com_jacobian[0][5] = mul_add(s_roll, -t595, t596 * t2) / t587;
+    com_jacobian[1][4] = -c_yaw * t596 / t587;
+    com_jacobian[1][5] = mul_add(t596, t3, s_roll * t594) / t587;
+    let t597 = p.arm_panda_joint1_mass + t95 + t89 + t61 + t43;
+    let t598 = mul_add(t293, -t597, t485 + t578 + t582 + t543 + t513);
+    let t599 = mul_add(t294, -t597, t486 + t579 + t584 + t545 + t515);
+    com_jacobian[2][6] = mul_add(t12, -t598, t10 * t599) / t587;
+    let t600 = mul_add(t28, -t597, t487 + t580 + t586 + t547 + t517);
+    com_jacobian[0][6] = mul_add(t599, -t7, t12 * t600) / t587;
+    com_jacobian[1][6] = mul_add(t10, -t600, t598 * t7) / t587;
+    let t601 = t95 + t89 + t61 + t43;
+    let t602 = mul_add(t293, -t601, t578 + t582 + t543 + t513);
+    let t603 = mul_add(t294, -t601, t579 + t584 + t545 + t515);
+    com_jacobian[2][7] = mul_add(t291, -t602, t288 * t603) / t587;
+    let t604 = mul_add(t28, -t601, t580 + t586 + t547 + t517);
+    com_jacobian[0][7] = mul_add(t26, -t603, t291 * t604) / t587;
+    com_jacobian[1][7] = mul_add(t288, -t604, t26 * t602) / t587;
+    let t605 = p.arm_panda_joint3_mass + t95 + t89 + t61;
+    let t606 = mul_add(t311, -t605, t512 + t578 + t582 + t543);
+    let t607 = mul_add(t312, -t605, t514 + t579 + t584 + t545);
+    com_jacobian[2][8] = mul_add(t300, t606, -t296 * t607) / t587;
+    let t608 = mul_add(t42, -t605, t516 + t580 + t586 + t547);
+    com_jacobian[0][8] = mul_add(t34, t607, -t300 * t608) / t587;
+    com_jacobian[1][8] = mul_add(t296, t608, -t34 * t606) / t587;
+    let t609 = t95 + t89 + t61;
+    let t610 = mul_add(t319, -t609, t578 + t582 + t543);
+    let t611 = mul_add(t320, -t609, t579 + t584 + t545);
+    com_jacobian[2][9] = mul_add(t309, t610, -t305 * t611) / t587;
+    let t612 = mul_add(t51, -t609, t580 + t586 + t547);
+    com_jacobian[0][9] = mul_add(t41, t611, -t309 * t612) / t587;
+    com_jacobian[1][9] = mul_add(t305, t612, -t41 * t610) / t587;
+    let t613 = p.arm_panda_joint5_mass + t95 + t89;
+    let t614 = mul_add(t329, -t613, t542 + t578 + t582);
+    let t615 = mul_add(t330, -t613, t544 + t579 + t584);
+    com_jacobian[2][10] = mul_add(t317, -t614, t314 * t615) / t587;
+    let t616 = mul_add(t60, -t613, t546 + t580 + t586);
+    com_jacobian[0][10] = mul_add(t50, -t615, t317 * t616) / t587;
+    com_jacobian[1][10] = mul_add(t314, -t616, t50 * t614) / t587;
+    let t617 = t95 + t89;
+    let t618 = mul_add(t329, -t617, t578 + t582);
+    let t619 = mul_add(t330, -t617, t579 + t584);
+    com_jacobian[2][11] = mul_add(t325, t618, -t322 * t619) / t587;
+    let t620 = mul_add(t60, -t617, t580 + t586);
+    com_jacobian[0][11] = mul_add(t58, t619, -t325 * t620) / t587;
+    com_jacobian[1][11] = mul_add(t322, t620, -t58 * t618) / t587;
+    let t621 = p.arm_panda_finger_joint1_mass + t95;
+    let t622 = mul_add(t343, -t621, t581 + t578);
+    let t623 = mul_add(t344, -t621, t583 + t579);
+    com_jacobian[2][12] = mul_add(t337, t622, -t333 * t623) / t587;
+    let t624 = mul_add(t75, -t621, t585 + t580);
+    com_jacobian[0][12] = mul_add(t67, t623, -t337 * t624) / t587;
+    com_jacobian[1][12] = mul_add(t333, t624, -t67 * t622) / t587;
+    let t625 = p.platform_inertia_xx * mul_add(t370, -t8, mul_add(t11, t369, t9 * t368));
+    let t626 = p.platform_inertia_yy * mul_add(t368, -t3, mul_add(s_roll, t370, t369 * t2));
+    let t627 = mul_add(t370, t7, mul_add(t12, t369, t10 * t368));
+    let t628 = p.platform_inertia_zz * t627;
+    let t629 = mul_add(t3, -t626, mul_add(t10, t628, t9 * t625));
+    let t630 = mul_add(t12, t628, mul_add(t2, t626, t11 * t625));
+    let t631 = mul_add(t8, -t625, mul_add(t7, t628, s_roll * t626));
+    let t632 = p.platform_inertia_xx * mul_add(t367, -t8, mul_add(t11, t372, t9 * t371));
+    let t633 = p.platform_inertia_yy * mul_add(t371, -t3, mul_add(s_roll, t367, t372 * t2));
+    let t634 = mul_add(t367, t7, mul_add(t12, t372, t10 * t371));
+    let t635 = p.platform_inertia_zz * t634;
+    let t636 = x - t591;
+    let t637 = y - t592;
+    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t264, t270), s_roll * (t271 + t273))
+        + mul_add(t278, t637, t276 * t636);
+    momentum_jacobian[2][4] = t272 + mul_add(t636, -t268, -t637 * t269);
+    let t638 = z - t593;
+    momentum_jacobian[0][3] = mul_add(t276, -t638, mul_add(s_yaw, -t274, c_yaw * t272));
+    momentum_jacobian[1][3] = mul_add(t278, -t638, mul_add(c_yaw, t274, s_yaw * t272));
+    let t639 = mul_add(t14, t370, mul_add(t281, t369, t279 * t368));
+    let t640 = mul_add(t15, t370, mul_add(t282, t369, t280 * t368));
+    let t641 = mul_add(
+        p.arm_base_inertia_xz,
+        t627,
+        mul_add(p.arm_base_inertia_xy, t640, p.arm_base_inertia_xx * t639),
+    );
+    let t642 = mul_add(
+        p.arm_base_inertia_yz,
+        t627,
+        mul_add(p.arm_base_inertia_yy, t640, p.arm_base_inertia_xy * t639),
+    );
+    let t643 = mul_add(
+        p.arm_base_inertia_zz,
+        t627,
+        mul_add(p.arm_base_inertia_yz, t640, p.arm_base_inertia_xz * t639),
+    );
+    let t644 = mul_add(t10, t643, mul_add(t280, t642, t279 * t641));
+    let t645 = mul_add(t12, t643, mul_add(t282, t642, t281 * t641));
+    let t646 = mul_add(t643, t7, mul_add(t15, t642, t14 * t641));
+    let t647 = mul_add(t14, t367, mul_add(t281, t372, t279 * t371));
+    let t648 = mul_add(t15, t367, mul_add(t282, t372, t280 * t371));
+    let t649 = mul_add(
+        p.arm_base_inertia_xz,
+        t634,
+        mul_add(p.arm_base_inertia_xy, t648, p.arm_base_inertia_xx * t647),
+    );
+    let t650 = mul_add(
+        p.arm_base_inertia_yz,
+        t634,
+        mul_add(p.arm_base_inertia_yy, t648, p.arm_base_inertia_xy * t647),
+    );
+    let t651 = mul_add(
+        p.arm_base_inertia_zz,
+        t634,
+        mul_add(p.arm_base_inertia_yz, t648, p.arm_base_inertia_xz * t647),
+    );
+    let t652 = t470 - t591;
+    let t653 = t471 - t592;
+    let t654 = t472 - t593;
+    let t655 = mul_add(t25, t388, mul_add(t290, t387, t287 * t386));
+    let t656 = mul_add(t26, t388, mul_add(t291, t387, t288 * t386));
+    let t657 = mul_add(t388, t7, mul_add(t12, t387, t10 * t386));
+    let t658 = mul_add(
+        p.arm_panda_joint1_inertia_xz,
+        t657,
+        mul_add(p.arm_panda_joint1_inertia_xy, t656, p.arm_panda_joint1_inertia_xx * t655),
+    );
+    let t659 = mul_add(
+        p.arm_panda_joint1_inertia_yz,
+        t657,
+        mul_add(p.arm_panda_joint1_inertia_yy, t656, p.arm_panda_joint1_inertia_xy * t655),
+    );
+    let t660 = mul_add(
+        p.arm_panda_joint1_inertia_zz,
+        t657,
+        mul_add(p.arm_panda_joint1_inertia_yz, t656, p.arm_panda_joint1_inertia_xz * t655),
+    );
+    let t661 = mul_add(t10, t660, mul_add(t288, t659, t287 * t658));
+    let t662 = mul_add(t12, t660, mul_add(t291, t659, t290 * t658));
+    let t663 = mul_add(t660, t7, mul_add(t26, t659, t25 * t658));
+    let t664 = mul_add(t25, t391, mul_add(t290, t390, t287 * t389));
+    let t665 = mul_add(t26, t391, mul_add(t291, t390, t288 * t389));
+    let t666 = mul_add(t391, t7, mul_add(t12, t390, t10 * t389));
+    let t667 = mul_add(
+        p.arm_panda_joint1_inertia_xz,
+        t666,
+        mul_add(p.arm_panda_joint1_inertia_xy, t665, p.arm_panda_joint1_inertia_xx * t664),
+    );
+    let t668 = mul_add(
+        p.arm_panda_joint1_inertia_yz,
+        t666,
+        mul_add(p.arm_panda_joint1_inertia_yy, t665, p.arm_panda_joint1_inertia_xy * t664),
+    );
+    let t669 = mul_add(
+        p.arm_panda_joint1_inertia_zz,
+        t666,
+        mul_add(p.arm_panda_joint1_inertia_yz, t665, p.arm_panda_joint1_inertia_xz * t664),
+    );
+    let t670 = t482 - t591;
+    let t671 = t483 - t592;
+    let t672 = t484 - t593;
+    let t673 = mul_add(t33, t394, mul_add(t299, t393, t295 * t392));
+    let t674 = mul_add(t34, t394, mul_add(t300, t393, t296 * t392));
+    let t675 = mul_add(t26, t394, mul_add(t291, t393, t288 * t392));
+    let t676 = mul_add(
+        p.arm_panda_joint2_inertia_xz,
+        t675,
+        mul_add(p.arm_panda_joint2_inertia_xy, t674, p.arm_panda_joint2_inertia_xx * t673),
+    );
+    let t677 = mul_add(
+        p.arm_panda_joint2_inertia_yz,
+        t675,
+        mul_add(p.arm_panda_joint2_inertia_yy, t674, p.arm_panda_joint2_inertia_xy * t673),
+    );
+    let t678 = mul_add(
+        p.arm_panda_joint2_inertia_zz,
+        t675,
+        mul_add(p.arm_panda_joint2_inertia_yz, t674, p.arm_panda_joint2_inertia_xz * t673),
+    );
+    let t679 = mul_add(t288, t678, mul_add(t296, t677, t295 * t676));
+    let t680 = mul_add(t291, t678, mul_add(t300, t677, t299 * t676));
+    let t681 = mul_add(t26, t678, mul_add(t34, t677, t33 * t676));
+    let t682 = mul_add(t33, t397, mul_add(t299, t396, t295 * t395));
+    let t683 = mul_add(t34, t397, mul_add(t300, t396, t296 * t395));
+    let t684 = mul_add(t26, t397, mul_add(t291, t396, t288 * t395));
+    let t685 = mul_add(
+        p.arm_panda_joint2_inertia_xz,
+        t684,
+        mul_add(p.arm_panda_joint2_inertia_xy, t683, p.arm_panda_joint2_inertia_xx * t682),
+    );
+    let t686 = mul_add(
+        p.arm_panda_joint2_inertia_yz,
+        t684,
+        mul_add(p.arm_panda_joint2_inertia_yy, t683, p.arm_panda_joint2_inertia_xy * t682),
+    );
+    let t687 = mul_add(
+        p.arm_panda_joint2_inertia_zz,
+        t684,
+        mul_add(p.arm_panda_joint2_inertia_yz, t683, p.arm_panda_joint2_inertia_xz * t682),
+    );
+    let t688 = t497 - t591;
+    let t689 = t498 - t592;
+    let t690 = t499 - t593;
+    let t691 = mul_add(t40, t406, mul_add(t307, t405, t303 * t404));
+    let t692 = mul_add(t41, t406, mul_add(t309, t405, t305 * t404));
+    let t693 = mul_add(t34, -t406, mul_add(t300, -t405, -t296 * t404));
+    let t694 = mul_add(
+        p.arm_panda_joint3_inertia_xz,
+        t693,
+        mul_add(p.arm_panda_joint3_inertia_xy, t692, p.arm_panda_joint3_inertia_xx * t691),
+    );
+    let t695 = mul_add(
+        p.arm_panda_joint3_inertia_yz,
+        t693,
+        mul_add(p.arm_panda_joint3_inertia_yy, t692, p.arm_panda_joint3_inertia_xy * t691),
+    );
+    let t696 = mul_add(
+        p.arm_panda_joint3_inertia_zz,
+        t693,
+        mul_add(p.arm_panda_joint3_inertia_yz, t692, p.arm_panda_joint3_inertia_xz * t691),
+    );
+    let t697 = mul_add(t296, -t696, mul_add(t305, t695, t303 * t694));
+    let t698 = mul_add(t300, -t696, mul_add(t309, t695, t307 * t694));
+    let t699 = mul_add(t34, -t696, mul_add(t41, t695, t40 * t694));
+    let t700 = mul_add(t40, t409, mul_add(t307, t408, t303 * t407));
+    let t701 = mul_add(t41, t409, mul_add(t309, t408, t305 * t407));
+    let t702 = mul_add(t34, -t409, mul_add(t300, -t408, -t296 * t407));
+    let t703 = mul_add(
+        p.arm_panda_joint3_inertia_xz,
+        t702,
+        mul_add(p.arm_panda_joint3_inertia_xy, t701, p.arm_panda_joint3_inertia_xx * t700),
+    );
+    let t704 = mul_add(
+        p.arm_panda_joint3_inertia_yz,
+        t702,
+        mul_add(p.arm_panda_joint3_inertia_yy, t701, p.arm_panda_joint3_inertia_xy * t700),
+    );
+    let t705 = mul_add(
+        p.arm_panda_joint3_inertia_zz,
+        t702,
+        mul_add(p.arm_panda_joint3_inertia_yz, t701, p.arm_panda_joint3_inertia_xz * t700),
+    );
+    let t706 = t509 - t591;
+    let t707 = t510 - t592;
+    let t708 = t511 - t593;
+    let t709 = mul_add(t49, t418, mul_add(t316, t417, t313 * t416));
+    let t710 = mul_add(t50, t418, mul_add(t317, t417, t314 * t416));
+    let t711 = mul_add(t41, -t418, mul_add(t309, -t417, -t305 * t416));
+    let t712 = mul_add(
+        p.arm_panda_joint4_inertia_xz,
+        t711,
+        mul_add(p.arm_panda_joint4_inertia_xy, t710, p.arm_panda_joint4_inertia_xx * t709),
+    );
+    let t713 = mul_add(
+        p.arm_panda_joint4_inertia_yz,
+        t711,
+        mul_add(p.arm_panda_joint4_inertia_yy, t710, p.arm_panda_joint4_inertia_xy * t709),
+    );
+    let t714 = mul_add(
+        p.arm_panda_joint4_inertia_zz,
+        t711,
+        mul_add(p.arm_panda_joint4_inertia_yz, t710, p.arm_panda_joint4_inertia_xz * t709),
+    );
+    let t715 = mul_add(t305, -t714, mul_add(t314, t713, t313 * t712));
+    let t716 = mul_add(t309, -t714, mul_add(t317, t713, t316 * t712));
+    let t717 = mul_add(t41, -t714, mul_add(t50, t713, t49 * t712));
+    let t718 = mul_add(t49, t421, mul_add(t316, t420, t313 * t419));
+    let t719 = mul_add(t50, t421, mul_add(t317, t420, t314 * t419));
+    let t720 = mul_add(t41, -t421, mul_add(t309, -t420, -t305 * t419));
+    let t721 = mul_add(
+        p.arm_panda_joint4_inertia_xz,
+        t720,
+        mul_add(p.arm_panda_joint4_inertia_xy, t719, p.arm_panda_joint4_inertia_xx * t718),
+    );
+    let t722 = mul_add(
+        p.arm_panda_joint4_inertia_yz,
+        t720,
+        mul_add(p.arm_panda_joint4_inertia_yy, t719, p.arm_panda_joint4_inertia_xy * t718),
+    );
+    let t723 = mul_add(
+        p.arm_panda_joint4_inertia_zz,
+        t720,
+        mul_add(p.arm_panda_joint4_inertia_yz, t719, p.arm_panda_joint4_inertia_xz * t718),
+    );
+    let t724 = t527 - t591;
+    let t725 = t528 - t592;
+    let t726 = t529 - t593;
+    let t727 = mul_add(t57, t430, mul_add(t324, t429, t321 * t428));
+    let t728 = mul_add(t58, t430, mul_add(t325, t429, t322 * t428));
+    let t729 = mul_add(t50, t430, mul_add(t317, t429, t314 * t428));
+    let t730 = mul_add(
+        p.arm_panda_joint5_inertia_xz,
+        t729,
+        mul_add(p.arm_panda_joint5_inertia_xy, t728, p.arm_panda_joint5_inertia_xx * t727),
+    );
+    let t731 = mul_add(
+        p.arm_panda_joint5_inertia_yz,
+        t729,
+        mul_add(p.arm_panda_joint5_inertia_yy, t728, p.arm_panda_joint5_inertia_xy * t727),
+    );
+    let t732 = mul_add(
+        p.arm_panda_joint5_inertia_zz,
+        t729,
+        mul_add(p.arm_panda_joint5_inertia_yz, t728, p.arm_panda_joint5_inertia_xz * t727),
+    );
+    let t733 = mul_add(t314, t732, mul_add(t322, t731, t321 * t730));
+    let t734 = mul_add(t317, t732, mul_add(t325, t731, t324 * t730));
+    let t735 = mul_add(t50, t732, mul_add(t58, t731, t57 * t730));
+    let t736 = mul_add(t57, t433, mul_add(t324, t432, t321 * t431));
+    let t737 = mul_add(t58, t433, mul_add(t325, t432, t322 * t431));
+    let t738 = mul_add(t50, t433, mul_add(t317, t432, t314 * t431));
+    let t739 = mul_add(
+        p.arm_panda_joint5_inertia_xz,
+        t738,
+        mul_add(p.arm_panda_joint5_inertia_xy, t737, p.arm_panda_joint5_inertia_xx * t736),
+    );
+    let t740 = mul_add(
+        p.arm_panda_joint5_inertia_yz,
+        t738,
+        mul_add(p.arm_panda_joint5_inertia_yy, t737, p.arm_panda_joint5_inertia_xy * t736),
+    );
+    let t741 = mul_add(
+        p.arm_panda_joint5_inertia_zz,
+        t738,
+        mul_add(p.arm_panda_joint5_inertia_yz, t737, p.arm_panda_joint5_inertia_xz * t736),
+    );
+    let t742 = t539 - t591;
+    let t743 = t540 - t592;
+    let t744 = t541 - t593;
+    let t745 = mul_add(t66, t436, mul_add(t335, t435, t331 * t434));
+    let t746 = mul_add(t67, t436, mul_add(t337, t435, t333 * t434));
+    let t747 = mul_add(t58, -t436, mul_add(t325, -t435, -t322 * t434));
+    let t748 = mul_add(
+        p.arm_panda_joint6_inertia_xz,
+        t747,
+        mul_add(p.arm_panda_joint6_inertia_xy, t746, p.arm_panda_joint6_inertia_xx * t745),
+    );
+    let t749 = mul_add(
+        p.arm_panda_joint6_inertia_yz,
+        t747,
+        mul_add(p.arm_panda_joint6_inertia_yy, t746, p.arm_panda_joint6_inertia_xy * t745),
+    );
+    let t750 = mul_add(
+        p.arm_panda_joint6_inertia_zz,
+        t747,
+        mul_add(p.arm_panda_joint6_inertia_yz, t746, p.arm_panda_joint6_inertia_xz * t745),
+    );
+    let t751 = mul_add(t322, -t750, mul_add(t333, t749, t331 * t748));
+    let t752 = mul_add(t325, -t750, mul_add(t337, t749, t335 * t748));
+    let t753 = mul_add(t58, -t750, mul_add(t67, t749, t66 * t748));
+    let t754 = mul_add(t66, t439, mul_add(t335, t438, t331 * t437));
+    let t755 = mul_add(t67, t439, mul_add(t337, t438, t333 * t437));
+    let t756 = mul_add(t58, -t439, mul_add(t325, -t438, -t322 * t437));
+    let t757 = mul_add(
+        p.arm_panda_joint6_inertia_xz,
+        t756,
+        mul_add(p.arm_panda_joint6_inertia_xy, t755, p.arm_panda_joint6_inertia_xx * t754),
+    );
+    let t758 = mul_add(
+        p.arm_panda_joint6_inertia_yz,
+        t756,
+        mul_add(p.arm_panda_joint6_inertia_yy, t755, p.arm_panda_joint6_inertia_xy * t754),
+    );
+    let t759 = mul_add(
+        p.arm_panda_joint6_inertia_zz,
+        t756,
+        mul_add(p.arm_panda_joint6_inertia_yz, t755, p.arm_panda_joint6_inertia_xz * t754),
+    );
+    let t760 = t557 - t591;
+    let t761 = t558 - t592;
+    let t762 = t559 - t593;
+    let t763 = mul_add(t73, t448, mul_add(t341, t447, t339 * t446));
+    let t764 = mul_add(t74, t448, mul_add(t342, t447, t340 * t446));
+    let t765 = mul_add(t67, -t448, mul_add(t337, -t447, -t333 * t446));
+    let t766 = p.arm_panda_finger_joint1_inertia_zz * t765;
+    let t767 = p.arm_panda_finger_joint2_inertia_zz * t765;
+    let t768 = mul_add(
+        p.arm_panda_joint7_inertia_xz,
+        t765,
+        mul_add(p.arm_panda_joint7_inertia_xy, t764, p.arm_panda_joint7_inertia_xx * t763),
+    );
+    let t769 = mul_add(
+        p.arm_panda_joint7_inertia_yz,
+        t765,
+        mul_add(p.arm_panda_joint7_inertia_yy, t764, p.arm_panda_joint7_inertia_xy * t763),
+    );
+    let t770 = mul_add(
+        p.arm_panda_joint7_inertia_zz,
+        t765,
+        mul_add(p.arm_panda_joint7_inertia_yz, t764, p.arm_panda_joint7_inertia_xz * t763),
+    );
+    let t771 = mul_add(t333, -t770, mul_add(t340, t769, t339 * t768));
+    let t772 = mul_add(t337, -t770, mul_add(t342, t769, t341 * t768));
+    let t773 = mul_add(t67, -t770, mul_add(t74, t769, t73 * t768));
+    let t774 = mul_add(t73, t451, mul_add(t341, t450, t339 * t449));
+    let t775 = mul_add(t74, t451, mul_add(t342, t450, t340 * t449));
+    let t776 = mul_add(t67, -t451, mul_add(t337, -t450, -t333 * t449));
+    let t777 = p.arm_panda_finger_joint1_inertia_zz * t776;
+    let t778 = p.arm_panda_finger_joint2_inertia_zz * t776;
+    let t779 = mul_add(
+        p.arm_panda_joint7_inertia_xz,
+        t776,
+        mul_add(p.arm_panda_joint7_inertia_xy, t775, p.arm_panda_joint7_inertia_xx * t774),
+    );
+    let t780 = mul_add(
+        p.arm_panda_joint7_inertia_yz,
+        t776,
+        mul_add(p.arm_panda_joint7_inertia_yy, t775, p.arm_panda_joint7_inertia_xy * t774),
+    );
+    let t781 = mul_add(
+        p.arm_panda_joint7_inertia_zz,
+        t776,
+        mul_add(p.arm_panda_joint7_inertia_yz, t775, p.arm_panda_joint7_inertia_xz * t774),
+    );
+    let t782 = t569 - t591;
+    let t783 = t570 - t592;
+    let t784 = t571 - t593;
+    let t785 = mul_add(t81, t448, mul_add(t350, t447, t345 * t446));
+    let t786 = p.arm_panda_finger_joint1_inertia_xx * t785;
+    let t787 = p.arm_panda_finger_joint2_inertia_xx * t785;
+    let t788 = mul_add(t82, t448, mul_add(t351, t447, t346 * t446));
+    let t789 = p.arm_panda_finger_joint1_inertia_yy * t788;
+    let t790 = p.arm_panda_finger_joint2_inertia_yy * t788;
+    let t791 = mul_add(t333, -t766, mul_add(t346, t789, t345 * t786));
+    let t792 = mul_add(t337, -t766, mul_add(t351, t789, t350 * t786));
+    let t793 = mul_add(t67, -t766, mul_add(t82, t789, t81 * t786));
+    let t794 = mul_add(t81, t451, mul_add(t350, t450, t345 * t449));
+    let t795 = p.arm_panda_finger_joint1_inertia_xx * t794;
+    let t796 = p.arm_panda_finger_joint2_inertia_xx * t794;
+    let t797 = mul_add(t82, t451, mul_add(t351, t450, t346 * t449));
+    let t798 = p.arm_panda_finger_joint1_inertia_yy * t797;
+    let t799 = p.arm_panda_finger_joint2_inertia_yy * t797;
+    let t800 = t359 - t591;
+    let t801 = t360 - t592;
+    let t802 = t86 - t593;
+    let t803 = mul_add(t333, -t767, mul_add(t346, t790, t345 * t787));
+    let t804 = mul_add(t337, -t767, mul_add(t351, t790, t350 * t787));
+    let t805 = mul_add(t67, -t767, mul_add(t82, t790, t81 * t787));
+    let t806 = t363 - t591;
+    let t807 = t364 - t592;
+    momentum_jacobian[2][13] = mul_add(t801, -t347, t800 * t352)
+        + mul_add(t807, t348, -t806 * t353);
+    momentum_bias[2] = mul_add(t8, -t632, mul_add(t7, t635, s_roll * t633))
+        + mul_add(t369, -t629, t368 * t630) + mul_add(t651, t7, mul_add(t15, t650, t14 * t649))
+        + mul_add(t369, -t644, t368 * t645)
+        + mul_add(
+            p.arm_panda_joint1_mass,
+            mul_add(t491, -t671, t492 * t670),
+            mul_add(
+                p.arm_base_mass,
+                mul_add(t476, -t653, t477 * t652),
+                mul_add(t669, t7, mul_add(t26, t668, t25 * t667)),
+            )
+                + mul_add(t387, -t661, t386 * t662),
+        )
+        + (mul_add(
+                p.arm_panda_joint2_mass,
+                mul_add(t503, -t689, t504 * t688),
+                mul_add(t26, t687, mul_add(t34, t686, t33 * t685))
+                    + mul_add(t393, -t679, t392 * t680),
+            )
+                + mul_add(t34, -t705, mul_add(t41, t704, t40 * t703)))
+        + (mul_add(
+                p.arm_panda_joint3_mass,
+                mul_add(t521, -t707, t522 * t706),
+                mul_add(t405, -t697, t404 * t698),
+            )
+                + mul_add(t41, -t723, mul_add(t50, t722, t49 * t721))
+                + mul_add(t417, -t715, t416 * t716))
+        + mul_add(
+            p.arm_panda_joint5_mass,
+            mul_add(t551, -t743, t552 * t742),
+            mul_add(
+                p.arm_panda_joint4_mass,
+                mul_add(t533, -t725, t534 * t724),
+                mul_add(t50, t741, mul_add(t58, t740, t57 * t739)),
+            )
+                + mul_add(t429, -t733, t428 * t734),
+        )
+        + (mul_add(
+                p.arm_panda_joint6_mass,
+                mul_add(t563, -t761, t564 * t760),
+                mul_add(t58, -t759, mul_add(t67, t758, t66 * t757))
+                    + mul_add(t435, -t751, t434 * t752),
+            )
+                + mul_add(t67, -t781, mul_add(t74, t780, t73 * t779)))
+        + (mul_add(
+                p.arm_panda_joint7_mass,
+                mul_add(t575, -t783, t576 * t782),
+                mul_add(t447, -t771, t446 * t772),
+            )
+                + mul_add(t67, -t777, mul_add(t82, t798, t81 * t795))
+                + mul_add(t447, -t791, t446 * t792))
+        + mul_add(
+            p.arm_panda_finger_joint2_mass,
+            mul_add(t464, -t807, t465 * t806),
+            mul_add(
+                p.arm_panda_finger_joint1_mass,
+                mul_add(t458, -t801, t459 * t800),
+                mul_add(t67, -t778, mul_add(t82, t799, t81 * t796)),
+            )
+                + mul_add(t447, -t803, t446 * t804),
+        );
+    let t808 = t92 - t593;
+    momentum_jacobian[0][13] = mul_add(t802, -t352, t801 * t88) + mul_add(t808, t353, -t807 * t94);
+    momentum_jacobian[1][13] = mul_add(t800, -t88, t802 * t347) + mul_add(t806, t94, -t808 * t348);
+    momentum_bias[0] = mul_add(t3, -t633, mul_add(t10, t635, t9 * t632))
+        + mul_add(t370, -t630, t369 * t631) + mul_add(t10, t651, mul_add(t280, t650, t279 * t649))
+        + mul_add(t370, -t645, t369 * t646)
+        + mul_add(
+            p.arm_panda_joint1_mass,
+            mul_add(t492, -t672, t493 * t671),
+            mul_add(
+                p.arm_base_mass,
+                mul_add(t477, -t654, t478 * t653),
+                mul_add(t10, t669, mul_add(t288, t668, t287 * t667)),
+            )
+                + mul_add(t388, -t662, t387 * t663),
+        )
+        + (mul_add(
+                p.arm_panda_joint2_mass,
+                mul_add(t504, -t690, t505 * t689),
+                mul_add(t288, t687, mul_add(t296, t686, t295 * t685))
+                    + mul_add(t394, -t680, t393 * t681),
+            )
+                + mul_add(t296, -t705, mul_add(t305, t704, t303 * t703)))
+        + (mul_add(
+                p.arm_panda_joint3_mass,
+                mul_add(t522, -t708, t523 * t707),
+                mul_add(t406, -t698, t405 * t699),
+            )
+                + mul_add(t305, -t723, mul_add(t314, t722, t313 * t721))
+                + mul_add(t418, -t716, t417 * t717))
+        + mul_add(
+            p.arm_panda_joint5_mass,
+            mul_add(t552, -t744, t553 * t743),
+            mul_add(
+                p.arm_panda_joint4_mass,
+                mul_add(t534, -t726, t535 * t725),
+                mul_add(t314, t741, mul_add(t322, t740, t321 * t739)),
+            )
+                + mul_add(t430, -t734, t429 * t735),
+        )
+        + (mul_add(
+                p.arm_panda_joint6_mass,
+                mul_add(t564, -t762, t565 * t761),
+                mul_add(t322, -t759, mul_add(t333, t758, t331 * t757))
+                    + mul_add(t436, -t752, t435 * t753),
+            )
+                + mul_add(t333, -t781, mul_add(t340, t780, t339 * t779)))
+        + (mul_add(
+                p.arm_panda_joint7_mass,
+                mul_add(t576, -t784, t577 * t783),
+                mul_add(t448, -t772, t447 * t773),
+            )
+                + mul_add(t333, -t777, mul_add(t346, t798, t345 * t795))
+                + mul_add(t448, -t792, t447 * t793))
+        + mul_add(
+            p.arm_panda_finger_joint2_mass,
+            mul_add(t465, -t808, t466 * t807),
+            mul_add(
+                p.arm_panda_finger_joint1_mass,
+                mul_add(t459, -t802, t460 * t801),
+                mul_add(t333, -t778, mul_add(t346, t799, t345 * t796)),
+            )
+                + mul_add(t448, -t804, t447 * t805),
+        );
+    momentum_bias[1] = mul_add(t12, t635, mul_add(t2, t633, t11 * t632))
+        + mul_add(t368, -t631, t370 * t629) + mul_add(t12, t651, mul_add(t282, t650, t281 * t649))
+        + mul_add(t368, -t646, t370 * t644)
+        + mul_add(
+            p.arm_panda_joint1_mass,
+            mul_add(t493, -t670, t491 * t672),
+            mul_add(
+                p.arm_base_mass,
+                mul_add(t478, -t652, t476 * t654),
+                mul_add(t12, t669, mul_add(t291, t668, t290 * t667)),
+            )
+                + mul_add(t386, -t663, t388 * t661),
+        )
+        + (mul_add(
+                p.arm_panda_joint2_mass,
+                mul_add(t505, -t688, t503 * t690),
+                mul_add(t291, t687, mul_add(t300, t686, t299 * t685))
+                    + mul_add(t392, -t681, t394 * t679),
+            )
+                + mul_add(t300, -t705, mul_add(t309, t704, t307 * t703)))
+        + (mul_add(
+                p.arm_panda_joint3_mass,
+                mul_add(t523, -t706, t521 * t708),
+                mul_add(t404, -t699, t406 * t697),
+            )
+                + mul_add(t309, -t723, mul_add(t317, t722, t316 * t721))
+                + mul_add(t416, -t717, t418 * t715))
+        + mul_add(
+            p.arm_panda_joint5_mass,
+            mul_add(t553, -t742, t551 * t744),
+            mul_add(
+                p.arm_panda_joint4_mass,
+                mul_add(t535, -t724, t533 * t726),
+                mul_add(t317, t741, mul_add(t325, t740, t324 * t739)),
+            )
+                + mul_add(t428, -t735, t430 * t733),
+        )
+        + (mul_add(
+                p.arm_panda_joint6_mass,
+                mul_add(t565, -t760, t563 * t762),
+                mul_add(t325, -t759, mul_add(t337, t758, t335 * t757))
+                    + mul_add(t434, -t753, t436 * t751),
+            )
+                + mul_add(t337, -t781, mul_add(t342, t780, t341 * t779)))
+        + (mul_add(
+                p.arm_panda_joint7_mass,
+                mul_add(t577, -t782, t575 * t784),
+                mul_add(t446, -t773, t448 * t771),
+            )
+                + mul_add(t337, -t777, mul_add(t351, t798, t350 * t795))
+                + mul_add(t446, -t793, t448 * t791))
+        + mul_add(
+            p.arm_panda_finger_joint2_mass,
+            mul_add(t466, -t806, t464 * t808),
+            mul_add(
+                p.arm_panda_finger_joint1_mass,
+                mul_add(t460, -t800, t458 * t802),
+                mul_add(t337, -t778, mul_add(t351, t799, t350 * t796)),
+            )
+                + mul_add(t446, -t805, t448 * t803),
+        );
+    let t809 = t238 * t3;
+    let t810 = t238 * t2;
+    let t811 = mul_add(
+        s_yaw,
+        -(mul_add(t255, t5, t275) - t809),
+        c_yaw * mul_add(t255, -t4, t277 + t810),
+    );
+    momentum_jacobian[0][4] = mul_add(t258, -t3, mul_add(t263, t5, c_yaw * t262))
+        + mul_add(t638, t268, t637 * t811);
+    momentum_jacobian[1][4] = mul_add(t263, -t4, mul_add(t258, t2, s_yaw * t262))
+        + mul_add(t636, -t811, t638 * t269);
+    let t812 = mul_add(t10, t250, mul_add(t9, t249, -t809));
+    let t813 = mul_add(t12, t250, mul_add(t11, t249, t810));
+    let t814 = mul_add(t249, -t8, mul_add(t250, t7, t266));
+    let t815 = mul_add(s_roll, -t813, t814 * t2);
+    let t816 = mul_add(t814, t3, s_roll * t812);
+    momentum_jacobian[2][5] = mul_add(t246, -t8, mul_add(t248, t7, t273))
+        + mul_add(t637, -t815, t636 * t816);
+    let t817 = mul_add(t813, -t3, -t812 * t2);
+    momentum_jacobian[0][5] = mul_add(t252, -t3, mul_add(t10, t248, t9 * t246))
+        + mul_add(t638, -t816, t637 * t817);
+    momentum_jacobian[1][5] = mul_add(t12, t248, mul_add(t252, t2, t11 * t246))
+        + mul_add(t636, -t817, t638 * t815);
+    let t818 = mul_add(t10, t219, mul_add(t218, t288, t217 * t287));
+    let t819 = mul_add(t12, t219, mul_add(t218, t291, t217 * t290));
+    let t820 = mul_add(t219, t7, mul_add(t26, t218, t25 * t217));
+    let t821 = t293 - t591;
+    let t822 = t294 - t592;
+    let t823 = t28 - t593;
+    let t824 = mul_add(t819, -t7, t12 * t820);
+    let t825 = mul_add(t10, -t820, t818 * t7);
+    momentum_jacobian[2][6] = mul_add(t214, t7, mul_add(t26, t213, t25 * t211))
+        + mul_add(t822, -t824, t821 * t825);
+    let t826 = mul_add(t12, -t818, t10 * t819);
+    momentum_jacobian[0][6] = mul_add(t10, t214, mul_add(t213, t288, t211 * t287))
+        + mul_add(t823, -t825, t822 * t826);
+    momentum_jacobian[1][6] = mul_add(t12, t214, mul_add(t213, t291, t211 * t290))
+        + mul_add(t821, -t826, t823 * t824);
+    let t827 = mul_add(t204, t288, mul_add(t203, t296, t202 * t295));
+    let t828 = mul_add(t204, t291, mul_add(t203, t300, t202 * t299));
+    let t829 = mul_add(t26, t204, mul_add(t34, t203, t33 * t202));
+    let t830 = mul_add(t26, -t828, t291 * t829);
+    let t831 = mul_add(t288, -t829, t26 * t827);
+    momentum_jacobian[2][7] = mul_add(t26, t201, mul_add(t34, t200, t33 * t198))
+        + mul_add(t822, -t830, t821 * t831);
+    let t832 = mul_add(t291, -t827, t288 * t828);
+    momentum_jacobian[0][7] = mul_add(t201, t288, mul_add(t200, t296, t198 * t295))
+        + mul_add(t823, -t831, t822 * t832);
+    momentum_jacobian[1][7] = mul_add(t201, t291, mul_add(t200, t300, t198 * t299))
+        + mul_add(t821, -t832, t823 * t830);
+    let t833 = mul_add(t188, -t296, mul_add(t187, t305, t186 * t303));
+    let t834 = mul_add(t188, -t300, mul_add(t187, t309, t186 * t307));
+    let t835 = mul_add(t34, -t188, mul_add(t41, t187, t40 * t186));
+    let t836 = t311 - t591;
+    let t837 = t312 - t592;
+    let t838 = t42 - t593;
+    let t839 = mul_add(t34, t834, -t300 * t835);
+    let t840 = mul_add(t296, t835, -t34 * t833);
+    momentum_jacobian[2][8] = mul_add(t34, -t183, mul_add(t41, t182, t40 * t180))
+        + mul_add(t837, -t839, t836 * t840);
+    let t841 = mul_add(t300, t833, -t296 * t834);
+    momentum_jacobian[0][8] = mul_add(t183, -t296, mul_add(t182, t305, t180 * t303))
+        + mul_add(t838, -t840, t837 * t841);
+    momentum_jacobian[1][8] = mul_add(t183, -t300, mul_add(t182, t309, t180 * t307))
+        + mul_add(t836, -t841, t838 * t839);
+    let t842 = mul_add(t170, -t305, mul_add(t169, t314, t168 * t313));
+    let t843 = mul_add(t170, -t309, mul_add(t169, t317, t168 * t316));
+    let t844 = mul_add(t41, -t170, mul_add(t50, t169, t49 * t168));
+    let t845 = t319 - t591;
+    let t846 = t320 - t592;
+    let t847 = t51 - t593;
+    let t848 = mul_add(t41, t843, -t309 * t844);
+    let t849 = mul_add(t305, t844, -t41 * t842);
+    momentum_jacobian[2][9] = mul_add(t41, -t165, mul_add(t50, t164, t49 * t162))
+        + mul_add(t846, -t848, t845 * t849);
+    let t850 = mul_add(t309, t842, -t305 * t843);
+    momentum_jacobian[0][9] = mul_add(t165, -t305, mul_add(t164, t314, t162 * t313))
+        + mul_add(t847, -t849, t846 * t850);
+    momentum_jacobian[1][9] = mul_add(t165, -t309, mul_add(t164, t317, t162 * t316))
+        + mul_add(t845, -t850, t847 * t848);
+    let t851 = mul_add(t150, t314, mul_add(t149, t322, t148 * t321));
+    let t852 = mul_add(t150, t317, mul_add(t149, t325, t148 * t324));
+    let t853 = mul_add(t50, t150, mul_add(t58, t149, t57 * t148));
+    let t854 = t329 - t591;
+    let t855 = t330 - t592;
+    let t856 = t60 - t593;
+    let t857 = mul_add(t50, -t852, t317 * t853);
+    let t858 = mul_add(t314, -t853, t50 * t851);
+    momentum_jacobian[2][10] = mul_add(t50, t145, mul_add(t58, t144, t57 * t142))
+        + mul_add(t855, -t857, t854 * t858);
+    let t859 = mul_add(t317, -t851, t314 * t852);
+    momentum_jacobian[0][10] = mul_add(t145, t314, mul_add(t144, t322, t142 * t321))
+        + mul_add(t856, -t858, t855 * t859);
+    momentum_jacobian[1][10] = mul_add(t145, t317, mul_add(t144, t325, t142 * t324))
+        + mul_add(t854, -t859, t856 * t857);
+    let t860 = mul_add(t135, -t322, mul_add(t134, t333, t133 * t331));
+    let t861 = mul_add(t135, -t325, mul_add(t134, t337, t133 * t335));
+    let t862 = mul_add(t58, -t135, mul_add(t67, t134, t66 * t133));
+    let t863 = mul_add(t58, t861, -t325 * t862);
+    let t864 = mul_add(t322, t862, -t58 * t860);
+    momentum_jacobian[2][11] = mul_add(t58, -t132, mul_add(t67, t131, t66 * t129))
+        + mul_add(t855, -t863, t854 * t864);
+    let t865 = mul_add(t325, t860, -t322 * t861);
+    momentum_jacobian[0][11] = mul_add(t132, -t322, mul_add(t131, t333, t129 * t331))
+        + mul_add(t856, -t864, t855 * t865);
+    momentum_jacobian[1][11] = mul_add(t132, -t325, mul_add(t131, t337, t129 * t335))
+        + mul_add(t854, -t865, t856 * t863);
+    let t866 = mul_add(t119, -t333, mul_add(t118, t340, t117 * t339));
+    let t867 = mul_add(t119, -t337, mul_add(t118, t342, t117 * t341));
+    let t868 = mul_add(t67, -t119, mul_add(t74, t118, t73 * t117));
+    let t869 = t343 - t591;
+    let t870 = t344 - t592;
+    let t871 = t75 - t593;
+    let t872 = mul_add(t67, t867, -t337 * t868);
+    let t873 = mul_add(t333, t868, -t67 * t866);
+    momentum_jacobian[2][12] = mul_add(t67, -t114, mul_add(t74, t113, t73 * t111))
+        + mul_add(t870, -t872, t869 * t873);
+    let t874 = mul_add(t337, t866, -t333 * t867);
+    momentum_jacobian[0][12] = mul_add(t114, -t333, mul_add(t113, t340, t111 * t339))
+        + mul_add(t871, -t873, t870 * t874);
+    momentum_jacobian[1][12] = mul_add(t114, -t337, mul_add(t113, t342, t111 * t341))
+        + mul_add(t869, -t874, t871 * t872);
 }
 
 /// Total mass of the platform and every link, kg.

@@ -8,7 +8,7 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 270 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, each file with the operation counts of its own
-// Content sha256: 4a9a6e2651f91ff602e7257bc75c1ac3c7f485710715fe1f214fc1551d9ada66
+// Content sha256: 0063e20c9ca227f5e6f69a14adb87e586ccb29ab7517125b0b15714d213e9b7d
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `tiago_dual_platform` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -623,7 +623,7 @@ impl Default for Params {
             platform_inertia_xy: 0.0005396109704584367,
             platform_inertia_xz: 0.1221542706255821,
             platform_inertia_yy: 4.395412511579028,
-            platform_inertia_yz: 0.017051295820561023,
+            platform_inertia_yz: 0.01705129582056102,
             platform_inertia_zz: 2.8430242163791455,
             front_left_point_x: 0.16065268563710045,
             front_left_point_y: 0.10297319673036895,
@@ -767,14 +767,14 @@ impl Default for Params {
             upper_arm_left_7_joint_damping: 1.0,
             upper_arm_left_7_joint_friction: 1.0,
             upper_arm_left_7_joint_mass: 1.4664519999999988,
-            upper_arm_left_7_joint_com_x: -0.0011409982282028514,
-            upper_arm_left_7_joint_com_y: -0.001025231806330169,
+            upper_arm_left_7_joint_com_x: -0.0011409982282028477,
+            upper_arm_left_7_joint_com_y: -0.00102523180633017,
             upper_arm_left_7_joint_com_z: -0.11167347762754597,
             upper_arm_left_7_joint_inertia_xx: 0.04641223422365921,
-            upper_arm_left_7_joint_inertia_xy: -0.00006714954151142923,
-            upper_arm_left_7_joint_inertia_xz: -0.000230136123604714,
+            upper_arm_left_7_joint_inertia_xy: -0.00006714954151142914,
+            upper_arm_left_7_joint_inertia_xz: -0.00023013612360471355,
             upper_arm_left_7_joint_inertia_yy: 0.04550052171235019,
-            upper_arm_left_7_joint_inertia_yz: -0.00010081017617584395,
+            upper_arm_left_7_joint_inertia_yz: -0.0001008101761758443,
             upper_arm_left_7_joint_inertia_zz: 0.0372461980722153,
             upper_arm_right_1_joint_origin_x: 0.02556,
             upper_arm_right_1_joint_origin_y: -0.19,
@@ -864,14 +864,14 @@ impl Default for Params {
             upper_arm_right_7_joint_damping: 1.0,
             upper_arm_right_7_joint_friction: 1.0,
             upper_arm_right_7_joint_mass: 1.4664519999999988,
-            upper_arm_right_7_joint_com_x: 0.001419142374755203,
-            upper_arm_right_7_joint_com_y: 0.0021561776939154143,
+            upper_arm_right_7_joint_com_x: 0.0014191423747552069,
+            upper_arm_right_7_joint_com_y: 0.002156177693915406,
             upper_arm_right_7_joint_com_z: 0.10921924806848973,
             upper_arm_right_7_joint_inertia_xx: 0.04721394215470836,
-            upper_arm_right_7_joint_inertia_xy: -0.0000440319143553792,
-            upper_arm_right_7_joint_inertia_xz: -0.0002673058675002304,
-            upper_arm_right_7_joint_inertia_yy: 0.04631089612034204,
-            upper_arm_right_7_joint_inertia_yz: -0.00011037597119577463,
+            upper_arm_right_7_joint_inertia_xy: -0.00004403191435537902,
+            upper_arm_right_7_joint_inertia_xz: -0.00026730586750023106,
+            upper_arm_right_7_joint_inertia_yy: 0.046310896120342046,
+            upper_arm_right_7_joint_inertia_yz: -0.00011037597119577395,
             upper_arm_right_7_joint_inertia_zz: 0.03724221686916814,
             front_left_stiffness: 15000.0,
             front_left_damping: 600.0,

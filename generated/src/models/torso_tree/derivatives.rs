@@ -7,10 +7,10 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 65 fields of `Params`, structural zeros folded
 // Operation counts:
-//   inverse_dynamics_derivatives  3052 add  3992 mul   0 div  14 sin/cos
-//   forward_dynamics_derivatives  6930 add  8278 mul  11 div  14 sin/cos
+//   inverse_dynamics_derivatives  2677 add  3521 mul   0 div  14 sin/cos
+//   forward_dynamics_derivatives  6537 add  7791 mul  11 div  14 sin/cos
 //   suspension_derivatives         132 add   255 mul   0 div   4 sin/cos
-// Content sha256: a1e9965495e5708674f38e1c08c8b5b8e086d16a83f084c7f3d16a03c5de4d91
+// Content sha256: 934e77199ffe6f6f9df0932cc994cfd674bfbbda79b9437b902cac0b85636e6f
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -34,36 +34,26 @@ pub fn inverse_dynamics_derivatives(
 ) {
     let (
         pitch_dot, torso_lift_dot, left_shoulder_dot, left_elbow_dot, right_shoulder_dot,
-        right_elbow_dot, s_yaw, c_yaw, s_roll, c_roll, t0, t1, t2, t3, t4, s_pitch, c_pitch, t5, t8,
-        t9, t12, w_platform_x, t14, t15, t16, t17, w_platform_z, t18, t19, t20, t21, w_platform_y,
-        t22, t23, t24, t25, t26, t27, t28, t29, t30, t31, t32, t61, t63, t64, t66, t67, t68, t69,
-        t70, t71, t72, t73, t74, t75, t76, t77, t78, t79, t80, t81, t82, t83, t84, t89, t90, t91,
-        t92, t96, s_left_shoulder, c_left_shoulder, t97, w_left_shoulder_x, t98, w_left_shoulder_y,
-        w_left_shoulder_z, t99, t100, t101, t102, t103, t104, t105, t106, t107, t108, t109, t110,
-        t111, t112, t113, t114, t115, t116, s_left_elbow, c_left_elbow, t118, t119, t122,
-        w_left_elbow_x, t123, w_left_elbow_y, w_left_elbow_z, t124, t125, t126, t127, t128, t129,
-        t130, t131, t132, t133, t134, t135, t136, t137, t138, t139, t140, t141, t142, t143, t144,
-        t147, t148, t149, t150, t152, s_right_shoulder, c_right_shoulder, t153, w_right_shoulder_x,
-        t154, w_right_shoulder_y, w_right_shoulder_z, t155, t156, t157, t158, t159, t160, t161,
-        t162, t163, t164, t165, t166, t167, t168, t169, t170, t171, t172, s_right_elbow,
-        c_right_elbow, t174, t175, t178, w_right_elbow_x, t179, w_right_elbow_y, w_right_elbow_z,
-        t180, t181, t182, t183, t184, t185, t186, t187, t188, t189, t190, t191, t192, t193, t194,
-        t195, t196, t197, t198, t200, t202, t205, t208, t349, t350, t351, t352, t353, t355, t357,
-        t358, t359, t360, t361, t363, t365, t366, t367, t368, t369, t371, t373, t374, t375, t376,
-        t377, t379, t385, t386, t387, t390, t391, t392, t393, t395, t396, t397, t398, t399, t400,
-        t401, t402, t403, t404, t405, t406, t407, t408, t409, t410, t411, t412, t413, t425, t429,
-        t441, t442, t445, t446, t450, t451, t453, t454, t462, t463, t466, t467, t471, t472, t474,
-        t475, t496, t497, t498, t499, t501, t502, t503, t504, t511, t512, t514, t515, t517, t518,
-        t519, t520, t524, t525, t526, t527, t529, t530, t531, t532, t539, t540, t542, t543, t545,
-        t546, t547, t548, t552, t553, t567, t568, t569, t570, t581, t582, t583, t584, t585, t586,
-        t587, t588, t589, t590, t591, t592, t593, t594, t595, t596, t657, t661, t662, t665, t671,
-        t674, t678, t680, t688, t692, t699, t709, t711, t717, t721, t727, t771, t772, t773, t774,
-        t777, t778, t780, t783, t788, t789, t791, t794, t800, t801, t802, t803, t804, t805, t806,
-        t807, t808, t809, t810, t811, t812, t813, t814, t815, t816, t817, t818, t819, t820, t821,
-        t822, t823, t824, t825, t826, t827, t830, t832, t835, t836, t837, t839, t846, t847, t852,
-        t853, t855, t856, t858, t859, t865, t866, t871, t872, t874, t875, t877, t878, t881, t882,
-        t883, t884, t885, t888, t890, t891, t892, t893, t894, t897, t898, t900, t901, t902, t903,
-        t904, t905,
+        right_elbow_dot, s_yaw, c_yaw, s_roll, c_roll, t0, t1, t2, s_pitch, c_pitch, t6, t9, t10,
+        t13, w_platform_x, t15, t16, t17, w_platform_z, t19, t20, w_platform_y, t22, t24, t25, t26,
+        t27, t28, t29, t30, t31, t60, t62, t63, t65, t66, t67, t68, t69, t70, t71, t72, t73, t74,
+        t75, t76, t77, t78, t79, t80, t81, t83, t84, t85, t87, t88, t89, t90, s_left_shoulder,
+        c_left_shoulder, t91, t92, w_left_shoulder_x, w_left_shoulder_z, t95, t96, t97, t98, t99,
+        t100, t101, t102, t103, t104, t105, t106, t107, t108, t109, t110, t111, t112, s_left_elbow,
+        c_left_elbow, t114, t115, w_left_elbow_x, w_left_elbow_y, w_left_elbow_z, t120, t121, t122,
+        t123, t124, t125, t126, t127, t128, t129, t130, t131, t132, t133, t134, t135, t136, t137,
+        t138, t140, t141, t142, t144, t145, t146, t147, s_right_shoulder, c_right_shoulder, t148,
+        t149, w_right_shoulder_x, w_right_shoulder_y, w_right_shoulder_z, t152, t153, t154, t155,
+        t156, t157, t158, t159, t160, t161, t162, t163, t164, t165, t166, t167, t168, t169,
+        s_right_elbow, c_right_elbow, t171, t172, t175, t176, w_right_elbow_x, t177, t178,
+        w_right_elbow_y, w_right_elbow_z, t179, t180, t181, t182, t183, t184, t185, t186, t187,
+        t188, t189, t190, t191, t192, t193, t194, t195, t196, t316, t318, t320, t322, t324, t326,
+        t328, t330, t332, t334, t336, t338, t340, t342, t344, t346, t354, t357, t358, t359, t366,
+        t367, t368, t369, t370, t404, t405, t413, t414, t417, t418, t422, t423, t425, t426, t447,
+        t448, t449, t450, t452, t453, t454, t455, t462, t463, t465, t466, t468, t469, t470, t471,
+        t477, t478, t479, t480, t589, t593, t594, t597, t602, t606, t612, t616, t621, t624, t630,
+        t632, t636, t640, t645, t659, t684, t685, t686, t687, t688, t709, t711, t713, t715, t807,
+        t808, t809, t810, t866, t867, t872, t898, t900, t902, t903, t904, t905,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
         dtau_dq[0][0] = 0.0;
@@ -206,1204 +196,1017 @@ pub fn inverse_dynamics_derivatives(
         let t0 = yaw_dot * c_roll;
         let t1 = roll_dot * c_roll;
         let t2 = roll_dot * s_roll;
-        let t3 = t0;
-        let t4 = c_roll * pitch_dot;
+        let t3 = c_yaw * s_roll;
+        let t4 = s_yaw * s_roll;
+        let t5 = c_roll * pitch_dot;
         let (s_pitch, c_pitch) = sincos(pitch);
-        let t5 = c_roll * c_pitch;
-        let t6 = s_roll * c_pitch;
-        let t7 = roll_dot * c_pitch;
-        let t8 = pitch_dot * c_pitch;
-        let t9 = c_roll * s_pitch;
-        let t10 = s_roll * s_pitch;
-        let t11 = roll_dot * s_pitch;
-        let t12 = pitch_dot * s_pitch;
-        let t13 = t5;
-        let w_platform_x = mul_add(yaw_dot, -t9, t7);
+        let t6 = c_roll * c_pitch;
+        let t7 = s_roll * c_pitch;
+        let t8 = roll_dot * c_pitch;
+        let t9 = pitch_dot * c_pitch;
+        let t10 = c_roll * s_pitch;
+        let t11 = s_roll * s_pitch;
+        let t12 = roll_dot * s_pitch;
+        let t13 = pitch_dot * s_pitch;
+        let w_platform_x = mul_add(s_pitch, -t0, t8);
         let t14 = w_platform_x * w_platform_x;
         let t15 = s_pitch * w_platform_x;
         let t16 = s_roll * w_platform_x;
         let t17 = c_pitch * w_platform_x;
-        let w_platform_z = mul_add(yaw_dot, t5, t11);
+        let w_platform_z = mul_add(c_pitch, t0, t12);
         let t18 = w_platform_x * w_platform_z;
         let t19 = c_pitch * w_platform_z;
         let t20 = s_roll * w_platform_z;
-        let t21 = s_pitch * w_platform_z;
         let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
-        let t22 = w_platform_x * w_platform_y;
-        let t23 = s_pitch * w_platform_y;
-        let t24 = w_platform_z * w_platform_y;
-        let t25 = c_pitch * w_platform_y;
-        let t26 = w_platform_x * p.platform_inertia_xx;
-        let t27 = w_platform_z * p.platform_inertia_xx;
-        let t28 = w_platform_x * p.platform_inertia_yy;
-        let t29 = w_platform_z * p.platform_inertia_yy;
-        let t30 = w_platform_y * p.platform_inertia_yy;
-        let t31 = w_platform_z * p.platform_inertia_zz;
-        let t32 = w_platform_x * p.platform_inertia_zz;
-        let t33 = s_pitch * p.front_left_point_x;
-        let t34 = c_roll * p.front_left_point_x;
-        let t35 = c_roll * p.front_left_point_y;
-        let t36 = c_pitch * p.front_left_point_z;
-        let t37 = c_roll * p.front_left_point_z;
-        let t38 = p.front_left_point_z * t5;
-        let t39 = p.front_left_point_x * t9;
-        let t40 = s_pitch * p.front_right_point_x;
-        let t41 = c_roll * p.front_right_point_x;
-        let t42 = c_roll * p.front_right_point_y;
-        let t43 = c_pitch * p.front_right_point_z;
-        let t44 = c_roll * p.front_right_point_z;
-        let t45 = p.front_right_point_z * t5;
-        let t46 = p.front_right_point_x * t9;
-        let t47 = s_pitch * p.rear_left_point_x;
-        let t48 = c_roll * p.rear_left_point_x;
-        let t49 = c_roll * p.rear_left_point_y;
-        let t50 = c_pitch * p.rear_left_point_z;
-        let t51 = c_roll * p.rear_left_point_z;
-        let t52 = p.rear_left_point_z * t5;
-        let t53 = p.rear_left_point_x * t9;
-        let t54 = s_pitch * p.rear_right_point_x;
-        let t55 = c_roll * p.rear_right_point_x;
-        let t56 = c_roll * p.rear_right_point_y;
-        let t57 = c_pitch * p.rear_right_point_z;
-        let t58 = c_roll * p.rear_right_point_z;
-        let t59 = p.rear_right_point_z * t5;
-        let t60 = p.rear_right_point_x * t9;
-        let t61 = w_platform_y * p.torso_mount_x;
-        let t62 = w_platform_x * p.torso_mount_x;
-        let t63 = w_platform_y * p.torso_mount_z;
-        let t64 = w_platform_z * p.torso_mount_z;
-        let t65 = p.torso_mount_z * p.torso_mount_z;
-        let t66 = mul_add(w_platform_x, -p.torso_mount_z, w_platform_z * p.torso_mount_x);
-        let t67 = torso_lift + p.torso_lift_origin_z;
-        let t68 = w_platform_y * t67;
-        let t69 = w_platform_z * t67;
-        let t70 = w_platform_x * t67;
-        let t71 = p.torso_lift_mass * p.torso_lift_com_z;
-        let t72 = w_platform_y * p.torso_lift_com_z;
-        let t73 = w_platform_z * p.torso_lift_com_z;
-        let t74 = w_platform_x * p.torso_lift_com_z;
-        let t75 = w_platform_x * p.torso_lift_inertia_xx;
-        let t76 = w_platform_z * p.torso_lift_inertia_xx;
-        let t77 = w_platform_x * p.torso_lift_inertia_yy;
-        let t78 = w_platform_z * p.torso_lift_inertia_yy;
-        let t79 = w_platform_y * p.torso_lift_inertia_yy;
-        let t80 = w_platform_z * p.torso_lift_inertia_zz;
-        let t81 = w_platform_x * p.torso_lift_inertia_zz;
-        let t82 = w_platform_x * p.left_mount_y;
-        let t83 = w_platform_x * p.left_mount_z;
-        let t84 = w_platform_z * p.left_mount_z;
-        let t85 = p.left_mount_z * p.left_mount_z;
-        let t86 = 0.00000000000000006123233995736766 * w_platform_y;
-        let t87 = -w_platform_z + t86;
-        let t88 = 0.00000000000000006123233995736766 * w_platform_z;
-        let t89 = w_platform_y * p.left_mount_z;
-        let t90 = w_platform_z * p.left_mount_y;
-        let t91 = t89 - t90;
-        let t92 = t82;
-        let t93 = 0.00000000000000006123233995736766 * s_roll;
-        let t94 = t93 - t13;
-        let t95 = 0.00000000000000006123233995736766 * t13;
-        let t96 = s_roll + t95;
+        let t21 = w_platform_x * w_platform_y;
+        let t22 = s_pitch * w_platform_y;
+        let t23 = w_platform_z * w_platform_y;
+        let t24 = c_pitch * w_platform_y;
+        let t25 = w_platform_x * p.platform_inertia_xx;
+        let t26 = w_platform_z * p.platform_inertia_xx;
+        let t27 = w_platform_x * p.platform_inertia_yy;
+        let t28 = w_platform_z * p.platform_inertia_yy;
+        let t29 = w_platform_y * p.platform_inertia_yy;
+        let t30 = w_platform_z * p.platform_inertia_zz;
+        let t31 = w_platform_x * p.platform_inertia_zz;
+        let t32 = s_pitch * p.front_left_point_x;
+        let t33 = c_roll * p.front_left_point_x;
+        let t34 = c_roll * p.front_left_point_y;
+        let t35 = c_pitch * p.front_left_point_z;
+        let t36 = c_roll * p.front_left_point_z;
+        let t37 = p.front_left_point_z * t6;
+        let t38 = p.front_left_point_x * t10;
+        let t39 = s_pitch * p.front_right_point_x;
+        let t40 = c_roll * p.front_right_point_x;
+        let t41 = c_roll * p.front_right_point_y;
+        let t42 = c_pitch * p.front_right_point_z;
+        let t43 = c_roll * p.front_right_point_z;
+        let t44 = p.front_right_point_z * t6;
+        let t45 = p.front_right_point_x * t10;
+        let t46 = s_pitch * p.rear_left_point_x;
+        let t47 = c_roll * p.rear_left_point_x;
+        let t48 = c_roll * p.rear_left_point_y;
+        let t49 = c_pitch * p.rear_left_point_z;
+        let t50 = c_roll * p.rear_left_point_z;
+        let t51 = p.rear_left_point_z * t6;
+        let t52 = p.rear_left_point_x * t10;
+        let t53 = s_pitch * p.rear_right_point_x;
+        let t54 = c_roll * p.rear_right_point_x;
+        let t55 = c_roll * p.rear_right_point_y;
+        let t56 = c_pitch * p.rear_right_point_z;
+        let t57 = c_roll * p.rear_right_point_z;
+        let t58 = p.rear_right_point_z * t6;
+        let t59 = p.rear_right_point_x * t10;
+        let t60 = w_platform_y * p.torso_mount_x;
+        let t61 = w_platform_x * p.torso_mount_x;
+        let t62 = w_platform_y * p.torso_mount_z;
+        let t63 = w_platform_z * p.torso_mount_z;
+        let t64 = p.torso_mount_z * p.torso_mount_z;
+        let t65 = mul_add(w_platform_x, -p.torso_mount_z, w_platform_z * p.torso_mount_x);
+        let t66 = torso_lift + p.torso_lift_origin_z;
+        let t67 = w_platform_y * t66;
+        let t68 = w_platform_z * t66;
+        let t69 = w_platform_x * t66;
+        let t70 = p.torso_lift_mass * p.torso_lift_com_z;
+        let t71 = w_platform_y * p.torso_lift_com_z;
+        let t72 = w_platform_z * p.torso_lift_com_z;
+        let t73 = w_platform_x * p.torso_lift_com_z;
+        let t74 = w_platform_x * p.torso_lift_inertia_xx;
+        let t75 = w_platform_z * p.torso_lift_inertia_xx;
+        let t76 = w_platform_x * p.torso_lift_inertia_yy;
+        let t77 = w_platform_z * p.torso_lift_inertia_yy;
+        let t78 = w_platform_y * p.torso_lift_inertia_yy;
+        let t79 = w_platform_z * p.torso_lift_inertia_zz;
+        let t80 = w_platform_x * p.torso_lift_inertia_zz;
+        let t81 = s_pitch * p.left_mount_y;
+        let t82 = c_pitch * p.left_mount_y;
+        let t83 = w_platform_x * p.left_mount_y;
+        let t84 = w_platform_x * p.left_mount_z;
+        let t85 = w_platform_z * p.left_mount_z;
+        let t86 = p.left_mount_z * p.left_mount_z;
+        let t87 = w_platform_y * p.left_mount_z;
+        let t88 = w_platform_z * p.left_mount_y;
+        let t89 = t87 - t88;
+        let t90 = t83;
         let (s_left_shoulder, c_left_shoulder) = sincos(left_shoulder);
-        let t97 = w_platform_x * c_left_shoulder;
-        let w_left_shoulder_x = mul_add(t87, s_left_shoulder, t97);
-        let t98 = w_platform_x * s_left_shoulder;
-        let w_left_shoulder_y = mul_add(t87, c_left_shoulder, -t98);
-        let w_left_shoulder_z = (t88 + w_platform_y) + left_shoulder_dot;
-        let t99 = mul_add(c_left_shoulder, -t9, t94 * s_left_shoulder);
-        let t100 = mul_add(t94, c_left_shoulder, s_left_shoulder * t9);
-        let t101 = p.left_shoulder_mass * p.left_shoulder_com_x;
-        let t102 = w_left_shoulder_x * p.left_shoulder_com_x;
-        let t103 = w_left_shoulder_y * p.left_shoulder_com_x;
-        let t104 = w_left_shoulder_z * p.left_shoulder_com_x;
-        let t105 = w_left_shoulder_x * p.left_shoulder_inertia_xx;
-        let t106 = w_left_shoulder_y * p.left_shoulder_inertia_xx;
-        let t107 = w_left_shoulder_z * p.left_shoulder_inertia_xx;
-        let t108 = w_left_shoulder_y * p.left_shoulder_inertia_yy;
-        let t109 = w_left_shoulder_x * p.left_shoulder_inertia_yy;
-        let t110 = w_left_shoulder_z * p.left_shoulder_inertia_yy;
-        let t111 = w_left_shoulder_z * p.left_shoulder_inertia_zz;
-        let t112 = w_left_shoulder_x * p.left_shoulder_inertia_zz;
-        let t113 = w_left_shoulder_y * p.left_shoulder_inertia_zz;
-        let t114 = w_left_shoulder_z * p.left_elbow_origin_x;
-        let t115 = w_left_shoulder_y * p.left_elbow_origin_x;
-        let t116 = w_left_shoulder_x * p.left_elbow_origin_x;
+        let t91 = w_platform_y * c_left_shoulder;
+        let t92 = w_platform_y * s_left_shoulder;
+        let t93 = w_platform_x * c_left_shoulder;
+        let w_left_shoulder_x = mul_add(w_platform_z, -s_left_shoulder, t93);
+        let t94 = w_platform_x * s_left_shoulder;
+        let w_left_shoulder_y = mul_add(w_platform_z, -c_left_shoulder, -t94);
+        let w_left_shoulder_z = w_platform_y + left_shoulder_dot;
+        let t95 = mul_add(s_left_shoulder, -t6, -c_left_shoulder * t10);
+        let t96 = mul_add(c_left_shoulder, -t6, s_left_shoulder * t10);
+        let t97 = p.left_shoulder_mass * p.left_shoulder_com_x;
+        let t98 = w_left_shoulder_y * p.left_shoulder_com_x;
+        let t99 = w_left_shoulder_x * p.left_shoulder_com_x;
+        let t100 = w_left_shoulder_z * p.left_shoulder_com_x;
+        let t101 = w_left_shoulder_x * p.left_shoulder_inertia_xx;
+        let t102 = w_left_shoulder_y * p.left_shoulder_inertia_xx;
+        let t103 = w_left_shoulder_z * p.left_shoulder_inertia_xx;
+        let t104 = w_left_shoulder_y * p.left_shoulder_inertia_yy;
+        let t105 = w_left_shoulder_x * p.left_shoulder_inertia_yy;
+        let t106 = w_left_shoulder_z * p.left_shoulder_inertia_yy;
+        let t107 = w_left_shoulder_z * p.left_shoulder_inertia_zz;
+        let t108 = w_left_shoulder_x * p.left_shoulder_inertia_zz;
+        let t109 = w_left_shoulder_y * p.left_shoulder_inertia_zz;
+        let t110 = w_left_shoulder_y * p.left_elbow_origin_x;
+        let t111 = w_left_shoulder_z * p.left_elbow_origin_x;
+        let t112 = w_left_shoulder_x * p.left_elbow_origin_x;
         let (s_left_elbow, c_left_elbow) = sincos(left_elbow);
-        let t117 = c_left_elbow * c_left_elbow;
-        let t118 = c_left_shoulder * s_left_elbow;
-        let t119 = s_left_shoulder * s_left_elbow;
-        let t120 = c_left_elbow * s_left_elbow;
-        let t121 = s_left_elbow * s_left_elbow;
-        let t122 = w_left_shoulder_y * s_left_elbow;
-        let w_left_elbow_x = mul_add(w_left_shoulder_x, c_left_elbow, t122);
-        let t123 = w_left_shoulder_y * c_left_elbow;
-        let w_left_elbow_y = mul_add(w_left_shoulder_x, -s_left_elbow, t123);
+        let t113 = c_left_elbow * c_left_elbow;
+        let t114 = c_left_shoulder * s_left_elbow;
+        let t115 = s_left_shoulder * s_left_elbow;
+        let t116 = c_left_elbow * s_left_elbow;
+        let t117 = s_left_elbow * s_left_elbow;
+        let t118 = w_left_shoulder_y * s_left_elbow;
+        let w_left_elbow_x = mul_add(w_left_shoulder_x, c_left_elbow, t118);
+        let t119 = w_left_shoulder_y * c_left_elbow;
+        let w_left_elbow_y = mul_add(w_left_shoulder_x, -s_left_elbow, t119);
         let w_left_elbow_z = w_left_shoulder_z + left_elbow_dot;
-        let t124 = mul_add(t100, s_left_elbow, t99 * c_left_elbow);
-        let t125 = mul_add(t99, -s_left_elbow, t100 * c_left_elbow);
-        let t126 = c_left_elbow * p.left_elbow_mass;
-        let t127 = s_left_elbow * p.left_elbow_mass;
-        let t128 = p.left_elbow_origin_x * p.left_elbow_mass;
-        let t129 = p.left_elbow_mass * p.left_elbow_com_x;
-        let t130 = w_left_elbow_y * p.left_elbow_com_x;
-        let t131 = w_left_elbow_x * p.left_elbow_com_x;
-        let t132 = w_left_elbow_z * p.left_elbow_com_x;
-        let t133 = w_left_elbow_x * p.left_elbow_inertia_xx;
-        let t134 = w_left_elbow_y * p.left_elbow_inertia_xx;
-        let t135 = w_left_elbow_z * p.left_elbow_inertia_xx;
-        let t136 = w_left_elbow_y * p.left_elbow_inertia_yy;
-        let t137 = w_left_elbow_x * p.left_elbow_inertia_yy;
-        let t138 = w_left_elbow_z * p.left_elbow_inertia_yy;
-        let t139 = w_left_elbow_z * p.left_elbow_inertia_zz;
-        let t140 = w_left_elbow_x * p.left_elbow_inertia_zz;
-        let t141 = w_left_elbow_y * p.left_elbow_inertia_zz;
-        let t142 = w_platform_x * p.right_mount_y;
-        let t143 = w_platform_x * p.right_mount_z;
-        let t144 = w_platform_z * p.right_mount_z;
-        let t145 = p.right_mount_z * p.right_mount_z;
-        let t146 = w_platform_z + t86;
-        let t147 = w_platform_y * p.right_mount_z;
-        let t148 = w_platform_z * p.right_mount_y;
-        let t149 = t147 - t148;
-        let t150 = t142;
-        let t151 = t93 + t13;
-        let t152 = -s_roll + t95;
+        let t120 = mul_add(t96, s_left_elbow, t95 * c_left_elbow);
+        let t121 = mul_add(t95, -s_left_elbow, t96 * c_left_elbow);
+        let t122 = c_left_elbow * p.left_elbow_mass;
+        let t123 = s_left_elbow * p.left_elbow_mass;
+        let t124 = p.left_elbow_origin_x * p.left_elbow_mass;
+        let t125 = p.left_elbow_mass * p.left_elbow_com_x;
+        let t126 = w_left_elbow_y * p.left_elbow_com_x;
+        let t127 = w_left_elbow_x * p.left_elbow_com_x;
+        let t128 = w_left_elbow_z * p.left_elbow_com_x;
+        let t129 = w_left_elbow_x * p.left_elbow_inertia_xx;
+        let t130 = w_left_elbow_y * p.left_elbow_inertia_xx;
+        let t131 = w_left_elbow_z * p.left_elbow_inertia_xx;
+        let t132 = w_left_elbow_y * p.left_elbow_inertia_yy;
+        let t133 = w_left_elbow_x * p.left_elbow_inertia_yy;
+        let t134 = w_left_elbow_z * p.left_elbow_inertia_yy;
+        let t135 = w_left_elbow_z * p.left_elbow_inertia_zz;
+        let t136 = w_left_elbow_x * p.left_elbow_inertia_zz;
+        let t137 = w_left_elbow_y * p.left_elbow_inertia_zz;
+        let t138 = s_pitch * p.right_mount_y;
+        let t139 = c_pitch * p.right_mount_y;
+        let t140 = w_platform_x * p.right_mount_y;
+        let t141 = w_platform_x * p.right_mount_z;
+        let t142 = w_platform_z * p.right_mount_z;
+        let t143 = p.right_mount_z * p.right_mount_z;
+        let t144 = w_platform_y * p.right_mount_z;
+        let t145 = w_platform_z * p.right_mount_y;
+        let t146 = t144 - t145;
+        let t147 = t140;
         let (s_right_shoulder, c_right_shoulder) = sincos(right_shoulder);
-        let t153 = w_platform_x * c_right_shoulder;
-        let w_right_shoulder_x = mul_add(t146, s_right_shoulder, t153);
-        let t154 = w_platform_x * s_right_shoulder;
-        let w_right_shoulder_y = mul_add(t146, c_right_shoulder, -t154);
-        let w_right_shoulder_z = (t88 - w_platform_y) + right_shoulder_dot;
-        let t155 = mul_add(c_right_shoulder, -t9, t151 * s_right_shoulder);
-        let t156 = mul_add(t151, c_right_shoulder, s_right_shoulder * t9);
-        let t157 = p.right_shoulder_mass * p.right_shoulder_com_x;
-        let t158 = w_right_shoulder_x * p.right_shoulder_com_x;
-        let t159 = w_right_shoulder_y * p.right_shoulder_com_x;
-        let t160 = w_right_shoulder_z * p.right_shoulder_com_x;
-        let t161 = w_right_shoulder_x * p.right_shoulder_inertia_xx;
-        let t162 = w_right_shoulder_y * p.right_shoulder_inertia_xx;
-        let t163 = w_right_shoulder_z * p.right_shoulder_inertia_xx;
-        let t164 = w_right_shoulder_y * p.right_shoulder_inertia_yy;
-        let t165 = w_right_shoulder_x * p.right_shoulder_inertia_yy;
-        let t166 = w_right_shoulder_z * p.right_shoulder_inertia_yy;
-        let t167 = w_right_shoulder_z * p.right_shoulder_inertia_zz;
-        let t168 = w_right_shoulder_x * p.right_shoulder_inertia_zz;
-        let t169 = w_right_shoulder_y * p.right_shoulder_inertia_zz;
-        let t170 = w_right_shoulder_z * p.right_elbow_origin_x;
-        let t171 = w_right_shoulder_y * p.right_elbow_origin_x;
-        let t172 = w_right_shoulder_x * p.right_elbow_origin_x;
+        let t148 = w_platform_y * c_right_shoulder;
+        let t149 = w_platform_y * s_right_shoulder;
+        let t150 = w_platform_x * c_right_shoulder;
+        let w_right_shoulder_x = mul_add(w_platform_z, s_right_shoulder, t150);
+        let t151 = w_platform_x * s_right_shoulder;
+        let w_right_shoulder_y = mul_add(w_platform_z, c_right_shoulder, -t151);
+        let w_right_shoulder_z = -w_platform_y + right_shoulder_dot;
+        let t152 = mul_add(c_right_shoulder, -t10, s_right_shoulder * t6);
+        let t153 = mul_add(c_right_shoulder, t6, s_right_shoulder * t10);
+        let t154 = p.right_shoulder_mass * p.right_shoulder_com_x;
+        let t155 = w_right_shoulder_y * p.right_shoulder_com_x;
+        let t156 = w_right_shoulder_x * p.right_shoulder_com_x;
+        let t157 = w_right_shoulder_z * p.right_shoulder_com_x;
+        let t158 = w_right_shoulder_x * p.right_shoulder_inertia_xx;
+        let t159 = w_right_shoulder_y * p.right_shoulder_inertia_xx;
+        let t160 = w_right_shoulder_z * p.right_shoulder_inertia_xx;
+        let t161 = w_right_shoulder_y * p.right_shoulder_inertia_yy;
+        let t162 = w_right_shoulder_x * p.right_shoulder_inertia_yy;
+        let t163 = w_right_shoulder_z * p.right_shoulder_inertia_yy;
+        let t164 = w_right_shoulder_z * p.right_shoulder_inertia_zz;
+        let t165 = w_right_shoulder_x * p.right_shoulder_inertia_zz;
+        let t166 = w_right_shoulder_y * p.right_shoulder_inertia_zz;
+        let t167 = w_right_shoulder_y * p.right_elbow_origin_x;
+        let t168 = w_right_shoulder_z * p.right_elbow_origin_x;
+        let t169 = w_right_shoulder_x * p.right_elbow_origin_x;
         let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
-        let t173 = c_right_elbow * c_right_elbow;
-        let t174 = c_right_shoulder * s_right_elbow;
-        let t175 = s_right_shoulder * s_right_elbow;
-        let t176 = c_right_elbow * s_right_elbow;
-        let t177 = s_right_elbow * s_right_elbow;
-        let t178 = w_right_shoulder_y * s_right_elbow;
-        let w_right_elbow_x = mul_add(w_right_shoulder_x, c_right_elbow, t178);
-        let t179 = w_right_shoulder_y * c_right_elbow;
-        let w_right_elbow_y = mul_add(w_right_shoulder_x, -s_right_elbow, t179);
+        let t170 = c_right_elbow * c_right_elbow;
+        let t171 = c_right_shoulder * s_right_elbow;
+        let t172 = s_right_shoulder * s_right_elbow;
+        let t173 = c_right_elbow * s_right_elbow;
+        let t174 = s_right_elbow * s_right_elbow;
+        let t175 = w_right_shoulder_x * c_right_elbow;
+        let t176 = w_right_shoulder_y * s_right_elbow;
+        let w_right_elbow_x = t175 + t176;
+        let t177 = w_right_shoulder_y * c_right_elbow;
+        let t178 = w_right_shoulder_x * s_right_elbow;
+        let w_right_elbow_y = t177 - t178;
         let w_right_elbow_z = w_right_shoulder_z + right_elbow_dot;
-        let t180 = mul_add(t156, s_right_elbow, t155 * c_right_elbow);
-        let t181 = mul_add(t155, -s_right_elbow, t156 * c_right_elbow);
-        let t182 = c_right_elbow * p.right_elbow_mass;
-        let t183 = s_right_elbow * p.right_elbow_mass;
-        let t184 = p.right_elbow_origin_x * p.right_elbow_mass;
-        let t185 = p.right_elbow_mass * p.right_elbow_com_x;
-        let t186 = w_right_elbow_y * p.right_elbow_com_x;
-        let t187 = w_right_elbow_x * p.right_elbow_com_x;
-        let t188 = w_right_elbow_z * p.right_elbow_com_x;
-        let t189 = w_right_elbow_x * p.right_elbow_inertia_xx;
-        let t190 = w_right_elbow_y * p.right_elbow_inertia_xx;
-        let t191 = w_right_elbow_z * p.right_elbow_inertia_xx;
-        let t192 = w_right_elbow_y * p.right_elbow_inertia_yy;
-        let t193 = w_right_elbow_x * p.right_elbow_inertia_yy;
-        let t194 = w_right_elbow_z * p.right_elbow_inertia_yy;
-        let t195 = w_right_elbow_z * p.right_elbow_inertia_zz;
-        let t196 = w_right_elbow_x * p.right_elbow_inertia_zz;
-        let t197 = w_right_elbow_y * p.right_elbow_inertia_zz;
-        let t198 = p.front_left_point_y * p.front_left_stiffness;
-        let t199 = p.front_left_stiffness * (-(z
-                    + (mul_add(s_roll, p.front_left_point_y, t38) - t39))
+        let t179 = mul_add(t153, s_right_elbow, t152 * c_right_elbow);
+        let t180 = mul_add(t152, -s_right_elbow, t153 * c_right_elbow);
+        let t181 = c_right_elbow * p.right_elbow_mass;
+        let t182 = s_right_elbow * p.right_elbow_mass;
+        let t183 = p.right_elbow_origin_x * p.right_elbow_mass;
+        let t184 = p.right_elbow_mass * p.right_elbow_com_x;
+        let t185 = w_right_elbow_y * p.right_elbow_com_x;
+        let t186 = w_right_elbow_x * p.right_elbow_com_x;
+        let t187 = w_right_elbow_z * p.right_elbow_com_x;
+        let t188 = w_right_elbow_x * p.right_elbow_inertia_xx;
+        let t189 = w_right_elbow_y * p.right_elbow_inertia_xx;
+        let t190 = w_right_elbow_z * p.right_elbow_inertia_xx;
+        let t191 = w_right_elbow_y * p.right_elbow_inertia_yy;
+        let t192 = w_right_elbow_x * p.right_elbow_inertia_yy;
+        let t193 = w_right_elbow_z * p.right_elbow_inertia_yy;
+        let t194 = w_right_elbow_z * p.right_elbow_inertia_zz;
+        let t195 = w_right_elbow_x * p.right_elbow_inertia_zz;
+        let t196 = w_right_elbow_y * p.right_elbow_inertia_zz;
+        let t197 = p.front_left_point_y * p.front_left_stiffness;
+        let t198 = p.front_left_stiffness * (-(z
+                    + (mul_add(s_roll, p.front_left_point_y, t37) - t38))
                 + p.front_left_free_length + h_front_left);
-        let t200 = t1;
-        let t201 = p.front_left_damping * (hd_front_left
+        let t199 = p.front_left_damping * (hd_front_left
                 - (z_dot
                         + (mul_add(
                                 p.front_left_point_y,
                                 t1,
-                                mul_add(pitch_dot * p.front_left_point_z, -t9, -t2 * t36),
+                                mul_add(pitch_dot * p.front_left_point_z, -t10, -t2 * t35),
                             )
-                                - mul_add(t2, -t33, pitch_dot * p.front_left_point_x * t5))));
-        let t202 = p.front_right_point_y * p.front_right_stiffness;
-        let t203 = p.front_right_stiffness * (-(z
-                    + (mul_add(s_roll, p.front_right_point_y, t45) - t46))
+                                - mul_add(t2, -t32, pitch_dot * p.front_left_point_x * t6))));
+        let t200 = p.front_right_point_y * p.front_right_stiffness;
+        let t201 = p.front_right_stiffness * (-(z
+                    + (mul_add(s_roll, p.front_right_point_y, t44) - t45))
                 + p.front_right_free_length + h_front_right);
-        let t204 = p.front_right_damping * (hd_front_right
+        let t202 = p.front_right_damping * (hd_front_right
                 - (z_dot
                         + (mul_add(
                                 p.front_right_point_y,
                                 t1,
-                                mul_add(pitch_dot * p.front_right_point_z, -t9, -t2 * t43),
+                                mul_add(pitch_dot * p.front_right_point_z, -t10, -t2 * t42),
                             )
-                                - mul_add(t2, -t40, pitch_dot * p.front_right_point_x * t5))));
-        let t205 = p.rear_left_point_y * p.rear_left_stiffness;
-        let t206 = p.rear_left_stiffness * (-(z + (mul_add(s_roll, p.rear_left_point_y, t52) - t53))
+                                - mul_add(t2, -t39, pitch_dot * p.front_right_point_x * t6))));
+        let t203 = p.rear_left_point_y * p.rear_left_stiffness;
+        let t204 = p.rear_left_stiffness * (-(z + (mul_add(s_roll, p.rear_left_point_y, t51) - t52))
                 + p.rear_left_free_length + h_rear_left);
-        let t207 = p.rear_left_damping * (hd_rear_left
+        let t205 = p.rear_left_damping * (hd_rear_left
                 - (z_dot
                         + (mul_add(
                                 p.rear_left_point_y,
                                 t1,
-                                mul_add(pitch_dot * p.rear_left_point_z, -t9, -t2 * t50),
+                                mul_add(pitch_dot * p.rear_left_point_z, -t10, -t2 * t49),
                             )
-                                - mul_add(t2, -t47, pitch_dot * p.rear_left_point_x * t5))));
-        let t208 = p.rear_right_point_y * p.rear_right_stiffness;
-        let t209 = p.rear_right_stiffness * (-(z
-                    + (mul_add(s_roll, p.rear_right_point_y, t59) - t60))
+                                - mul_add(t2, -t46, pitch_dot * p.rear_left_point_x * t6))));
+        let t206 = p.rear_right_point_y * p.rear_right_stiffness;
+        let t207 = p.rear_right_stiffness * (-(z
+                    + (mul_add(s_roll, p.rear_right_point_y, t58) - t59))
                 + p.rear_right_free_length + h_rear_right);
-        let t210 = p.rear_right_damping * (hd_rear_right
+        let t208 = p.rear_right_damping * (hd_rear_right
                 - (z_dot
                         + (mul_add(
                                 p.rear_right_point_y,
                                 t1,
-                                mul_add(pitch_dot * p.rear_right_point_z, -t9, -t2 * t57),
+                                mul_add(pitch_dot * p.rear_right_point_z, -t10, -t2 * t56),
                             )
-                                - mul_add(t2, -t54, pitch_dot * p.rear_right_point_x * t5))));
-        let t211 = p.torso_lift_com_z * t71;
-        let t212 = p.left_shoulder_com_x * t101;
-        let t213 = p.left_elbow_com_x * t129;
-        let t214 = p.left_elbow_inertia_yy + t213;
-        let t215 = p.left_elbow_inertia_zz + t213;
-        dtau_dqdd[8][8] = t215;
-        let t216 = p.right_shoulder_com_x * t157;
-        let t217 = p.right_elbow_com_x * t185;
-        let t218 = p.right_elbow_inertia_yy + t217;
-        let t219 = p.right_elbow_inertia_zz + t217;
-        dtau_dqdd[10][10] = t219;
-        let t220 = c_right_elbow * t185;
-        let t221 = s_right_elbow * t185;
-        let t222 = p.right_elbow_origin_x * t220;
-        let t223 = mul_add(
+                                - mul_add(t2, -t53, pitch_dot * p.rear_right_point_x * t6))));
+        let t209 = p.torso_lift_com_z * t70;
+        let t210 = p.left_shoulder_com_x * t97;
+        let t211 = p.left_elbow_com_x * t125;
+        let t212 = p.left_elbow_inertia_yy + t211;
+        let t213 = p.left_elbow_inertia_zz + t211;
+        dtau_dqdd[8][8] = t213;
+        let t214 = p.right_shoulder_com_x * t154;
+        let t215 = p.right_elbow_com_x * t184;
+        let t216 = p.right_elbow_inertia_yy + t215;
+        let t217 = p.right_elbow_inertia_zz + t215;
+        dtau_dqdd[10][10] = t217;
+        let t218 = c_right_elbow * t184;
+        let t219 = s_right_elbow * t184;
+        let t220 = p.right_elbow_origin_x * t218;
+        let t221 = mul_add(
             p.right_elbow_origin_x,
-            -t221,
-            mul_add(t218, -t176, p.right_elbow_inertia_xx * t176),
+            -t219,
+            mul_add(t216, -t173, p.right_elbow_inertia_xx * t173),
         );
-        let t224 = mul_add(2.0, t222, p.right_elbow_origin_x * t184);
-        let t225 = p.right_shoulder_inertia_xx
-            + mul_add(t218, t177, p.right_elbow_inertia_xx * t173);
-        let t226 = (p.right_shoulder_inertia_yy + t216)
-            + (mul_add(t218, t173, p.right_elbow_inertia_xx * t177) + t224);
-        let t227 = (p.right_shoulder_inertia_zz + t216) + (t219 + t224);
-        dtau_dqdd[9][9] = t227;
-        let t228 = p.right_shoulder_mass + p.right_elbow_mass;
-        let t229 = p.right_mount_y * t228;
-        let t230 = t157 + (t220 + t184);
-        let t231 = s_right_shoulder * t221;
-        let t232 = mul_add(c_right_shoulder, t230, -t231);
-        dtau_dqdd[6][9] = t232;
-        dtau_dqdd[9][6] = t232;
-        let t233 = c_right_shoulder * t221;
-        let t234 = mul_add(s_right_shoulder, t230, t233);
-        let t235 = p.right_mount_y * t234;
-        let t236 = s_right_shoulder * t223;
-        let t237 = mul_add(c_right_shoulder, t225, -t236);
-        let t238 = c_right_shoulder * t223;
-        let t239 = mul_add(s_right_shoulder, -t226, t238);
-        let t240 = mul_add(c_right_shoulder, t239, s_right_shoulder * t237);
-        let t241 = mul_add(
-            c_right_shoulder,
-            mul_add(c_right_shoulder, t226, t236),
-            s_right_shoulder * mul_add(s_right_shoulder, t225, t238),
-        );
-        let t242 = 0.00000000000000006123233995736766 * t227;
-        let t243 = p.right_mount_z * t234;
-        let t244 = t235;
-        let t245 = mul_add(
-            2.0,
-            mul_add(0.00000000000000006123233995736766, t235, t243),
-            t228 * mul_add(p.right_mount_y, p.right_mount_y, t145),
-        );
-        let t246 = p.right_mount_y * t232;
-        let t247 = p.right_mount_z * t232;
-        let t248 = c_left_elbow * t129;
-        let t249 = s_left_elbow * t129;
-        let t250 = p.left_elbow_origin_x * t248;
-        let t251 = mul_add(
+        let t222 = mul_add(2.0, t220, p.right_elbow_origin_x * t183);
+        let t223 = p.right_shoulder_inertia_xx
+            + mul_add(t216, t174, p.right_elbow_inertia_xx * t170);
+        let t224 = (p.right_shoulder_inertia_yy + t214)
+            + (mul_add(t216, t170, p.right_elbow_inertia_xx * t174) + t222);
+        let t225 = (p.right_shoulder_inertia_zz + t214) + (t217 + t222);
+        dtau_dqdd[9][9] = t225;
+        let t226 = p.right_shoulder_mass + p.right_elbow_mass;
+        let t227 = p.right_mount_y * t226;
+        let t228 = t154 + (t218 + t183);
+        let t229 = s_right_shoulder * t219;
+        let t230 = mul_add(c_right_shoulder, t228, -t229);
+        dtau_dqdd[6][9] = t230;
+        dtau_dqdd[9][6] = t230;
+        let t231 = c_right_shoulder * t219;
+        let t232 = mul_add(s_right_shoulder, t228, t231);
+        let t233 = s_right_shoulder * t221;
+        let t234 = mul_add(c_right_shoulder, t223, -t233);
+        let t235 = c_right_shoulder * t221;
+        let t236 = mul_add(s_right_shoulder, -t224, t235);
+        let t237 = t226 * mul_add(p.right_mount_y, p.right_mount_y, t143);
+        let t238 = mul_add(2.0 * p.right_mount_z, t232, t237);
+        let t239 = c_left_elbow * t125;
+        let t240 = s_left_elbow * t125;
+        let t241 = p.left_elbow_origin_x * t239;
+        let t242 = mul_add(
             p.left_elbow_origin_x,
-            -t249,
-            mul_add(t214, -t120, p.left_elbow_inertia_xx * t120),
+            -t240,
+            mul_add(t212, -t116, p.left_elbow_inertia_xx * t116),
         );
-        let t252 = mul_add(2.0, t250, p.left_elbow_origin_x * t128);
-        let t253 = p.left_shoulder_inertia_xx + mul_add(t214, t121, p.left_elbow_inertia_xx * t117);
-        let t254 = (p.left_shoulder_inertia_yy + t212)
-            + (mul_add(t214, t117, p.left_elbow_inertia_xx * t121) + t252);
-        let t255 = (p.left_shoulder_inertia_zz + t212) + (t215 + t252);
-        dtau_dqdd[7][7] = t255;
-        let t256 = p.left_shoulder_mass + p.left_elbow_mass;
-        let t257 = p.left_mount_y * t256;
-        let t258 = t101 + (t248 + t128);
-        let t259 = s_left_shoulder * t249;
-        let t260 = mul_add(c_left_shoulder, t258, -t259);
-        let dtau_dqdd_6_7 = -t260;
+        let t243 = mul_add(2.0, t241, p.left_elbow_origin_x * t124);
+        let t244 = p.left_shoulder_inertia_xx + mul_add(t212, t117, p.left_elbow_inertia_xx * t113);
+        let t245 = (p.left_shoulder_inertia_yy + t210)
+            + (mul_add(t212, t113, p.left_elbow_inertia_xx * t117) + t243);
+        let t246 = (p.left_shoulder_inertia_zz + t210) + (t213 + t243);
+        dtau_dqdd[7][7] = t246;
+        let t247 = p.left_shoulder_mass + p.left_elbow_mass;
+        let t248 = p.left_mount_y * t247;
+        let t249 = t97 + (t239 + t124);
+        let t250 = s_left_shoulder * t240;
+        let t251 = mul_add(c_left_shoulder, t249, -t250);
+        let dtau_dqdd_6_7 = -t251;
         dtau_dqdd[6][7] = dtau_dqdd_6_7;
         dtau_dqdd[7][6] = dtau_dqdd_6_7;
-        let t261 = c_left_shoulder * t249;
-        let t262 = mul_add(s_left_shoulder, t258, t261);
-        let t263 = p.left_mount_y * t262;
-        let t264 = s_left_shoulder * t251;
-        let t265 = mul_add(c_left_shoulder, t253, -t264);
-        let t266 = c_left_shoulder * t251;
-        let t267 = mul_add(s_left_shoulder, -t254, t266);
-        let t268 = mul_add(c_left_shoulder, t267, s_left_shoulder * t265);
-        let t269 = mul_add(
-            c_left_shoulder,
-            mul_add(c_left_shoulder, t254, t264),
-            s_left_shoulder * mul_add(s_left_shoulder, t253, t266),
-        );
-        let t270 = 0.00000000000000006123233995736766 * t255;
-        let t271 = t263;
-        let t272 = p.left_mount_z * t262;
-        let t273 = mul_add(
-            2.0,
-            mul_add(0.00000000000000006123233995736766, t263, -t272),
-            t256 * mul_add(p.left_mount_y, p.left_mount_y, t85),
-        );
-        let t274 = p.left_mount_y * t260;
-        let t275 = p.left_mount_z * t260;
-        let t276 = (p.torso_lift_mass + t228) + t256;
-        let dtau_dqdd_2_6 = t276 * t5;
+        let t252 = c_left_shoulder * t240;
+        let t253 = mul_add(s_left_shoulder, t249, t252);
+        let t254 = s_left_shoulder * t242;
+        let t255 = mul_add(c_left_shoulder, t244, -t254);
+        let t256 = c_left_shoulder * t242;
+        let t257 = mul_add(s_left_shoulder, -t245, t256);
+        let t258 = t247 * mul_add(p.left_mount_y, p.left_mount_y, t86);
+        let t259 = mul_add(2.0 * p.left_mount_z, -t253, t258);
+        let t260 = (p.torso_lift_mass + t226) + t247;
+        let dtau_dqdd_2_6 = t260 * t6;
         dtau_dqdd[2][6] = dtau_dqdd_2_6;
         dtau_dqdd[6][2] = dtau_dqdd_2_6;
-        dtau_dqdd[6][6] = t276;
-        let t277 = p.torso_mount_x * t276;
-        let t278 = s_pitch * t276;
-        let t279 = t67 * t276;
-        let t280 = t232 + t260;
-        let t281 = mul_add(0.00000000000000006123233995736766, t234, t229)
-            + mul_add(0.00000000000000006123233995736766, t262, t257);
-        let dtau_dqdd_4_6 = c_pitch * t281;
+        dtau_dqdd[6][6] = t260;
+        let t261 = p.torso_mount_x * t260;
+        let t262 = s_pitch * t260;
+        let t263 = t66 * t260;
+        let t264 = t230 + t251;
+        let t265 = t227 + t248;
+        let dtau_dqdd_4_6 = c_pitch * t265;
         dtau_dqdd[4][6] = dtau_dqdd_4_6;
         dtau_dqdd[6][4] = dtau_dqdd_4_6;
-        let t282 = (t71 + mul_add(p.right_mount_z, t228, t234))
-            + mul_add(p.left_mount_z, t256, -t262);
-        let t283 = mul_add(2.0 * t67, t282, t67 * t279);
-        let t284 = t282 + t279;
-        let t285 = p.torso_mount_x * t280;
-        let t286 = p.torso_mount_z * t284;
-        let t287 = mul_add(2.0, t285 + t286, t276 * mul_add(p.torso_mount_x, p.torso_mount_x, t65));
-        let t288 = mul_add(
+        let t266 = (t70 + mul_add(p.right_mount_z, t226, t232))
+            + mul_add(p.left_mount_z, t247, -t253);
+        let t267 = mul_add(2.0 * t66, t266, t66 * t263);
+        let t268 = t266 + t263;
+        let t269 = p.torso_mount_x * t264;
+        let t270 = p.torso_mount_z * t268;
+        let t271 = mul_add(2.0, t269 + t270, t260 * mul_add(p.torso_mount_x, p.torso_mount_x, t64));
+        let t272 = mul_add(
             p.torso_mount_x,
-            -t281,
-            mul_add(0.00000000000000006123233995736766, t240, -t246)
-                + mul_add(0.00000000000000006123233995736766, t268, -t274),
+            -t265,
+            mul_add(p.left_mount_y, -t251, -p.right_mount_y * t230),
         );
-        let t289 = mul_add(
+        let t273 = mul_add(
             p.torso_mount_z,
-            -t280,
+            -t264,
             mul_add(
                 p.torso_mount_x,
-                -t284,
+                -t268,
                 mul_add(
                     p.torso_mount_z,
-                    -t277,
-                    mul_add(t67, -t280, (t240 - t247) + (-t268 - t275)),
+                    -t261,
+                    mul_add(
+                        t66,
+                        -t264,
+                        mul_add(
+                            p.right_mount_z,
+                            -t230,
+                            mul_add(c_right_shoulder, t236, s_right_shoulder * t234),
+                        )
+                            + mul_add(
+                                p.left_mount_z,
+                                -t251,
+                                -mul_add(c_left_shoulder, t257, s_left_shoulder * t255),
+                            ),
+                    ),
                 ),
             ),
         );
-        let t290 = mul_add(
+        let t274 = mul_add(
             p.torso_mount_z,
-            -t281,
+            -t265,
             mul_add(
-                t67,
-                -t281,
-                mul_add(
-                    p.right_mount_z,
-                    -t229,
-                    mul_add(
-                        0.00000000000000006123233995736766,
-                        -t243,
-                        mul_add(0.00000000000000006123233995736766, t241, -t242),
-                    )
-                        - t244,
-                )
-                    + mul_add(
-                        p.left_mount_z,
-                        -t257,
-                        mul_add(
-                            0.00000000000000006123233995736766,
-                            -t272,
-                            mul_add(0.00000000000000006123233995736766, -t269, t270) + t271,
-                        ),
-                    ),
+                t66,
+                -t265,
+                mul_add(p.right_mount_y, -t232, -p.right_mount_z * t227)
+                    + mul_add(p.left_mount_y, t253, -p.left_mount_z * t248),
             ),
         );
-        let t291 = t280 + t277;
-        let t292 = mul_add(p.torso_mount_z, t276, t284);
-        let t293 = p.platform_inertia_xx
+        let t275 = t264 + t261;
+        let t276 = mul_add(p.torso_mount_z, t260, t268);
+        let t277 = p.platform_inertia_xx
             + (mul_add(
                     2.0,
-                    -t285,
+                    -t269,
                     mul_add(
                         p.torso_mount_x,
-                        -t277,
-                        (((p.torso_lift_inertia_xx + t211)
-                                    + (mul_add(s_right_shoulder, -t239, c_right_shoulder * t237)
-                                            + t245))
-                                + (mul_add(s_left_shoulder, -t267, c_left_shoulder * t265) + t273))
-                            + t283,
+                        -t261,
+                        (((p.torso_lift_inertia_xx + t209)
+                                    + (mul_add(s_right_shoulder, -t236, c_right_shoulder * t234)
+                                            + t238))
+                                + (mul_add(s_left_shoulder, -t257, c_left_shoulder * t255) + t259))
+                            + t267,
                     ),
                 )
-                    + t287);
-        let t294 = p.platform_inertia_yy
-            + (((((p.torso_lift_inertia_yy + t211)
-                                + (mul_add(
-                                        0.00000000000000012246467991473532,
-                                        -t244,
-                                        mul_add(
-                                            p.right_mount_y,
-                                            -t229,
-                                            mul_add(
-                                                0.000000000000000000000000000000003749399456654644,
-                                                t241,
-                                                t227,
-                                            ),
-                                        ),
-                                    )
-                                        + t245))
-                            + (mul_add(
-                                    0.00000000000000012246467991473532,
-                                    -t271,
-                                    mul_add(
-                                        p.left_mount_y,
-                                        -t257,
-                                        mul_add(
-                                            0.000000000000000000000000000000003749399456654644,
-                                            t269,
-                                            t255,
-                                        ),
-                                    ),
-                                )
-                                    + t273))
-                        + t283)
-                    + t287);
-        dtau_dqdd[5][5] = t294;
-        let t295 = p.platform_inertia_zz
+                    + t271);
+        let t278 = p.platform_inertia_yy
+            + (((((p.torso_lift_inertia_yy + t209)
+                                + (mul_add(p.right_mount_y, -t227, t225) + t238))
+                            + (mul_add(p.left_mount_y, -t248, t246) + t259))
+                        + t267)
+                    + t271);
+        dtau_dqdd[5][5] = t278;
+        let t279 = p.platform_inertia_zz
             + (mul_add(
                     2.0,
-                    -t286,
+                    -t270,
                     mul_add(
-                        t276,
-                        -t65,
+                        t260,
+                        -t64,
                         (p.torso_lift_inertia_zz
-                                + (mul_add(
-                                        2.0,
-                                        -t243,
-                                        mul_add(
-                                            t228,
-                                            -t145,
-                                            mul_add(
-                                                0.000000000000000000000000000000003749399456654644,
-                                                t227,
-                                                t241,
-                                            ),
-                                        ),
-                                    )
-                                        + t245))
-                            + (mul_add(
-                                    2.0,
-                                    t272,
+                                + mul_add(
+                                    t226,
+                                    -t143,
                                     mul_add(
-                                        t256,
-                                        -t85,
-                                        mul_add(
-                                            0.000000000000000000000000000000003749399456654644,
-                                            t255,
-                                            t269,
-                                        ),
-                                    ),
+                                        c_right_shoulder,
+                                        mul_add(c_right_shoulder, t224, t233),
+                                        s_right_shoulder * mul_add(s_right_shoulder, t223, t235),
+                                    )
+                                        + t237,
+                                ))
+                            + mul_add(
+                                t247,
+                                -t86,
+                                mul_add(
+                                    c_left_shoulder,
+                                    mul_add(c_left_shoulder, t245, t254),
+                                    s_left_shoulder * mul_add(s_left_shoulder, t244, t256),
                                 )
-                                    + t273),
+                                    + t258,
+                            ),
                     ),
                 )
-                    + t287);
-        let t296 = p.platform_mass + t276;
-        dtau_dqdd[0][0] = t296;
-        dtau_dqdd[1][1] = t296;
-        dtau_dqdd[2][2] = t296;
-        let t297 = mul_add(s_pitch, t292, c_pitch * t291);
-        let t298 = mul_add(s_pitch, -t291, c_pitch * t292);
-        let t299 = s_pitch * t289;
-        let t300 = mul_add(c_pitch, t293, t299);
-        let t301 = mul_add(s_pitch, t290, c_pitch * t288);
-        dtau_dqdd[4][5] = t301;
-        dtau_dqdd[5][4] = t301;
-        let t302 = c_pitch * t289;
-        let t303 = mul_add(s_pitch, t295, t302);
-        let dtau_dqdd_3_4 = mul_add(c_roll, mul_add(s_pitch, -t300, c_pitch * t303), s_roll * t301);
+                    + t271);
+        let t280 = p.platform_mass + t260;
+        dtau_dqdd[0][0] = t280;
+        dtau_dqdd[1][1] = t280;
+        dtau_dqdd[2][2] = t280;
+        let t281 = mul_add(s_pitch, t276, c_pitch * t275);
+        let t282 = mul_add(s_pitch, -t275, c_pitch * t276);
+        let t283 = s_pitch * t273;
+        let t284 = mul_add(c_pitch, t277, t283);
+        let t285 = mul_add(s_pitch, t274, c_pitch * t272);
+        dtau_dqdd[4][5] = t285;
+        dtau_dqdd[5][4] = t285;
+        let t286 = c_pitch * t273;
+        let t287 = mul_add(s_pitch, t279, t286);
+        let dtau_dqdd_3_4 = mul_add(c_roll, mul_add(s_pitch, -t284, c_pitch * t287), s_roll * t285);
         dtau_dqdd[3][4] = dtau_dqdd_3_4;
         dtau_dqdd[4][3] = dtau_dqdd_3_4;
-        dtau_dqdd[4][4] = mul_add(s_pitch, t303, c_pitch * t300);
-        let t304 = mul_add(s_pitch, -t288, c_pitch * t290);
-        let t305 = mul_add(s_roll, -t298, c_roll * t281);
-        let dtau_dqdd_0_3 = mul_add(c_yaw, -t305, -s_yaw * t297);
+        dtau_dqdd[4][4] = mul_add(s_pitch, t287, c_pitch * t284);
+        let t288 = mul_add(s_pitch, -t272, c_pitch * t274);
+        let t289 = mul_add(s_roll, -t282, c_roll * t265);
+        let dtau_dqdd_0_3 = mul_add(c_yaw, -t289, -s_yaw * t281);
         dtau_dqdd[0][3] = dtau_dqdd_0_3;
         dtau_dqdd[3][0] = dtau_dqdd_0_3;
-        let dtau_dqdd_1_3 = mul_add(s_yaw, -t305, c_yaw * t297);
+        let dtau_dqdd_1_3 = mul_add(s_yaw, -t289, c_yaw * t281);
         dtau_dqdd[1][3] = dtau_dqdd_1_3;
         dtau_dqdd[3][1] = dtau_dqdd_1_3;
-        dtau_dqdd[2][4] = t305;
-        dtau_dqdd[4][2] = t305;
-        let t306 = mul_add(s_roll, t294, c_roll * t304);
+        dtau_dqdd[2][4] = t289;
+        dtau_dqdd[4][2] = t289;
+        let t290 = mul_add(s_roll, t278, c_roll * t288);
         dtau_dqdd[3][3] = mul_add(
             c_roll,
             mul_add(
                 c_roll,
                 mul_add(
                     s_pitch,
-                    -mul_add(s_pitch, -t293, t302),
-                    c_pitch * mul_add(c_pitch, t295, -t299),
+                    -mul_add(s_pitch, -t277, t286),
+                    c_pitch * mul_add(c_pitch, t279, -t283),
                 ),
-                s_roll * t304,
+                s_roll * t288,
             ),
-            s_roll * t306,
+            s_roll * t290,
         );
-        dtau_dqdd[3][5] = t306;
-        dtau_dqdd[5][3] = t306;
-        let t307 = mul_add(c_roll, -t298, -s_roll * t281);
-        let dtau_dqdd_0_4 = -s_yaw * t307;
+        dtau_dqdd[3][5] = t290;
+        dtau_dqdd[5][3] = t290;
+        let t291 = mul_add(c_roll, -t282, -s_roll * t265);
+        let dtau_dqdd_0_4 = -s_yaw * t291;
         dtau_dqdd[0][4] = dtau_dqdd_0_4;
         dtau_dqdd[4][0] = dtau_dqdd_0_4;
-        let dtau_dqdd_1_4 = c_yaw * t307;
+        let dtau_dqdd_1_4 = c_yaw * t291;
         dtau_dqdd[1][4] = dtau_dqdd_1_4;
         dtau_dqdd[4][1] = dtau_dqdd_1_4;
-        let t308 = -t297;
-        let dtau_dqdd_2_5 = c_roll * t308;
-        dtau_dqdd[2][5] = dtau_dqdd_2_5;
-        dtau_dqdd[5][2] = dtau_dqdd_2_5;
-        let t309 = s_roll * t308;
-        let dtau_dqdd_0_5 = mul_add(s_yaw, t309, c_yaw * t298);
+        let t292 = -t281;
+        let dtau_dqdd_0_5 = mul_add(t292, t4, c_yaw * t282);
         dtau_dqdd[0][5] = dtau_dqdd_0_5;
         dtau_dqdd[5][0] = dtau_dqdd_0_5;
-        let dtau_dqdd_1_5 = mul_add(c_yaw, -t309, s_yaw * t298);
+        let dtau_dqdd_1_5 = mul_add(t292, -t3, s_yaw * t282);
         dtau_dqdd[1][5] = dtau_dqdd_1_5;
         dtau_dqdd[5][1] = dtau_dqdd_1_5;
-        let t310 = -t291;
-        let dtau_dqdd_3_6 = mul_add(t281, -t9, s_roll * t310);
+        let dtau_dqdd_2_5 = c_roll * t292;
+        dtau_dqdd[2][5] = dtau_dqdd_2_5;
+        dtau_dqdd[5][2] = dtau_dqdd_2_5;
+        let t293 = -t275;
+        let dtau_dqdd_3_6 = mul_add(t265, -t10, s_roll * t293);
         dtau_dqdd[3][6] = dtau_dqdd_3_6;
         dtau_dqdd[6][3] = dtau_dqdd_3_6;
-        dtau_dqdd[5][6] = t310;
-        dtau_dqdd[6][5] = t310;
-        let t311 = t276 * t6;
-        let dtau_dqdd_0_6 = mul_add(s_yaw, t311, c_yaw * t278);
+        dtau_dqdd[5][6] = t293;
+        dtau_dqdd[6][5] = t293;
+        let t294 = t260 * t7;
+        let dtau_dqdd_0_6 = mul_add(s_yaw, t294, c_yaw * t262);
         dtau_dqdd[0][6] = dtau_dqdd_0_6;
         dtau_dqdd[6][0] = dtau_dqdd_0_6;
-        let dtau_dqdd_1_6 = mul_add(c_yaw, -t311, s_yaw * t278);
+        let dtau_dqdd_1_6 = mul_add(c_yaw, -t294, s_yaw * t262);
         dtau_dqdd[1][6] = dtau_dqdd_1_6;
         dtau_dqdd[6][1] = dtau_dqdd_1_6;
-        let t312 = -t262;
-        let t313 = p.torso_mount_x * t260;
-        let t314 = mul_add(
-            0.00000000000000006123233995736766 * p.torso_mount_z,
-            -t260,
-            mul_add(
-                0.00000000000000006123233995736766 * t67,
-                -t260,
-                mul_add(0.00000000000000006123233995736766, -t275, -t274),
-            ),
-        );
-        let t315 = mul_add(t67, t312, mul_add(p.left_mount_z, t312, t255))
-            + mul_add(p.torso_mount_z, t312, t313);
-        dtau_dqdd[5][7] = t315;
-        dtau_dqdd[7][5] = t315;
-        let t316 = mul_add(
-            0.00000000000000006123233995736766,
-            t313,
-            mul_add(p.left_mount_y, -t312, t270),
-        );
-        let dtau_dqdd_3_7 = mul_add(c_roll, mul_add(s_pitch, -t314, c_pitch * t316), s_roll * t315);
-        dtau_dqdd[3][7] = dtau_dqdd_3_7;
-        dtau_dqdd[7][3] = dtau_dqdd_3_7;
-        let dtau_dqdd_4_7 = mul_add(s_pitch, t316, c_pitch * t314);
+        let t295 = -t253;
+        let dtau_dqdd_4_7 = mul_add(t295, -t81, -t251 * t82);
         dtau_dqdd[4][7] = dtau_dqdd_4_7;
         dtau_dqdd[7][4] = dtau_dqdd_4_7;
-        let t317 = mul_add(s_pitch, -t260, c_pitch * t312);
-        let t318 = mul_add(c_pitch, -t260, -s_pitch * t312);
-        let dtau_dqdd_2_7 = mul_add(
-            0.00000000000000006123233995736766 * s_roll,
-            t260,
-            c_roll * t318,
-        );
-        dtau_dqdd[2][7] = dtau_dqdd_2_7;
-        dtau_dqdd[7][2] = dtau_dqdd_2_7;
-        let t319 = mul_add(s_roll, -t318, 0.00000000000000006123233995736766 * c_roll * t260);
-        let dtau_dqdd_0_7 = mul_add(s_yaw, -t319, c_yaw * t317);
+        let t296 = mul_add(t66, t295, mul_add(p.left_mount_z, t295, t246))
+            + mul_add(p.torso_mount_x, t251, p.torso_mount_z * t295);
+        let dtau_dqdd_3_7 = mul_add(c_roll, mul_add(t295, -t82, t251 * t81), s_roll * t296);
+        dtau_dqdd[3][7] = dtau_dqdd_3_7;
+        dtau_dqdd[7][3] = dtau_dqdd_3_7;
+        dtau_dqdd[5][7] = t296;
+        dtau_dqdd[7][5] = t296;
+        let t297 = mul_add(s_pitch, -t251, c_pitch * t295);
+        let t298 = mul_add(c_pitch, -t251, -s_pitch * t295);
+        let dtau_dqdd_0_7 = mul_add(t298, t4, c_yaw * t297);
         dtau_dqdd[0][7] = dtau_dqdd_0_7;
         dtau_dqdd[7][0] = dtau_dqdd_0_7;
-        let dtau_dqdd_1_7 = mul_add(c_yaw, t319, s_yaw * t317);
+        let dtau_dqdd_1_7 = mul_add(t298, -t3, s_yaw * t297);
         dtau_dqdd[1][7] = dtau_dqdd_1_7;
         dtau_dqdd[7][1] = dtau_dqdd_1_7;
-        let t320 = t215 + t250;
-        dtau_dqdd[7][8] = t320;
-        dtau_dqdd[8][7] = t320;
-        let t321 = mul_add(s_left_shoulder, -t248, -t261);
-        let t322 = mul_add(c_left_shoulder, t248, -t259);
-        let dtau_dqdd_6_8 = -t322;
-        dtau_dqdd[6][8] = dtau_dqdd_6_8;
-        dtau_dqdd[8][6] = dtau_dqdd_6_8;
-        let t323 = p.torso_mount_x * t322;
-        let t324 = mul_add(
-            0.00000000000000006123233995736766 * p.torso_mount_z,
-            -t322,
-            mul_add(
-                0.00000000000000006123233995736766 * t67,
-                -t322,
-                mul_add(
-                    0.00000000000000006123233995736766 * p.left_mount_z,
-                    -t322,
-                    -p.left_mount_y * t322,
-                ),
-            ),
-        );
-        let t325 = mul_add(t67, t321, mul_add(p.left_mount_z, t321, t320))
-            + mul_add(p.torso_mount_z, t321, t323);
-        dtau_dqdd[5][8] = t325;
-        dtau_dqdd[8][5] = t325;
-        let t326 = mul_add(
-            0.00000000000000006123233995736766,
-            t323,
-            mul_add(p.left_mount_y, -t321, 0.00000000000000006123233995736766 * t320),
-        );
-        let dtau_dqdd_3_8 = mul_add(c_roll, mul_add(s_pitch, -t324, c_pitch * t326), s_roll * t325);
-        dtau_dqdd[3][8] = dtau_dqdd_3_8;
-        dtau_dqdd[8][3] = dtau_dqdd_3_8;
-        let dtau_dqdd_4_8 = mul_add(s_pitch, t326, c_pitch * t324);
+        let dtau_dqdd_2_7 = c_roll * t298;
+        dtau_dqdd[2][7] = dtau_dqdd_2_7;
+        dtau_dqdd[7][2] = dtau_dqdd_2_7;
+        let t299 = t213 + t241;
+        dtau_dqdd[7][8] = t299;
+        dtau_dqdd[8][7] = t299;
+        let t300 = mul_add(s_left_shoulder, -t239, -t252);
+        let t301 = mul_add(c_left_shoulder, t239, -t250);
+        let dtau_dqdd_4_8 = mul_add(t300, -t81, -t301 * t82);
         dtau_dqdd[4][8] = dtau_dqdd_4_8;
         dtau_dqdd[8][4] = dtau_dqdd_4_8;
-        let t327 = mul_add(s_pitch, -t322, c_pitch * t321);
-        let t328 = mul_add(c_pitch, -t322, -s_pitch * t321);
-        let dtau_dqdd_2_8 = mul_add(
-            0.00000000000000006123233995736766 * s_roll,
-            t322,
-            c_roll * t328,
-        );
-        dtau_dqdd[2][8] = dtau_dqdd_2_8;
-        dtau_dqdd[8][2] = dtau_dqdd_2_8;
-        let t329 = mul_add(s_roll, -t328, 0.00000000000000006123233995736766 * c_roll * t322);
-        let dtau_dqdd_0_8 = mul_add(s_yaw, -t329, c_yaw * t327);
+        let dtau_dqdd_6_8 = -t301;
+        dtau_dqdd[6][8] = dtau_dqdd_6_8;
+        dtau_dqdd[8][6] = dtau_dqdd_6_8;
+        let t302 = mul_add(t66, t300, mul_add(p.left_mount_z, t300, t299))
+            + mul_add(p.torso_mount_x, t301, p.torso_mount_z * t300);
+        let dtau_dqdd_3_8 = mul_add(c_roll, mul_add(t300, -t82, t301 * t81), s_roll * t302);
+        dtau_dqdd[3][8] = dtau_dqdd_3_8;
+        dtau_dqdd[8][3] = dtau_dqdd_3_8;
+        dtau_dqdd[5][8] = t302;
+        dtau_dqdd[8][5] = t302;
+        let t303 = mul_add(s_pitch, -t301, c_pitch * t300);
+        let t304 = mul_add(c_pitch, -t301, -s_pitch * t300);
+        let dtau_dqdd_0_8 = mul_add(t304, t4, c_yaw * t303);
         dtau_dqdd[0][8] = dtau_dqdd_0_8;
         dtau_dqdd[8][0] = dtau_dqdd_0_8;
-        let dtau_dqdd_1_8 = mul_add(c_yaw, t329, s_yaw * t327);
+        let dtau_dqdd_1_8 = mul_add(t304, -t3, s_yaw * t303);
         dtau_dqdd[1][8] = dtau_dqdd_1_8;
         dtau_dqdd[8][1] = dtau_dqdd_1_8;
-        let t330 = -t234;
-        let t331 = p.torso_mount_x * t232;
-        let t332 = mul_add(
-            0.00000000000000006123233995736766 * p.torso_mount_z,
-            -t232,
-            mul_add(
-                0.00000000000000006123233995736766 * t67,
-                -t232,
-                mul_add(0.00000000000000006123233995736766, -t247, t246),
-            ),
-        );
-        let t333 = mul_add(t67, t330, mul_add(p.right_mount_z, t330, -t227))
-            + mul_add(p.torso_mount_z, t330, -t331);
-        dtau_dqdd[5][9] = t333;
-        dtau_dqdd[9][5] = t333;
-        let t334 = mul_add(
-            0.00000000000000006123233995736766,
-            t331,
-            mul_add(p.right_mount_y, -t330, t242),
-        );
-        let dtau_dqdd_3_9 = mul_add(c_roll, mul_add(s_pitch, -t332, c_pitch * t334), s_roll * t333);
-        dtau_dqdd[3][9] = dtau_dqdd_3_9;
-        dtau_dqdd[9][3] = dtau_dqdd_3_9;
-        let dtau_dqdd_4_9 = mul_add(s_pitch, t334, c_pitch * t332);
+        let dtau_dqdd_2_8 = c_roll * t304;
+        dtau_dqdd[2][8] = dtau_dqdd_2_8;
+        dtau_dqdd[8][2] = dtau_dqdd_2_8;
+        let t305 = -t232;
+        let dtau_dqdd_4_9 = mul_add(t305, -t138, t230 * t139);
         dtau_dqdd[4][9] = dtau_dqdd_4_9;
         dtau_dqdd[9][4] = dtau_dqdd_4_9;
-        let t335 = mul_add(s_pitch, t232, c_pitch * t330);
-        let t336 = mul_add(s_pitch, -t330, c_pitch * t232);
-        let dtau_dqdd_2_9 = mul_add(
-            0.00000000000000006123233995736766 * s_roll,
-            t232,
-            c_roll * t336,
-        );
-        dtau_dqdd[2][9] = dtau_dqdd_2_9;
-        dtau_dqdd[9][2] = dtau_dqdd_2_9;
-        let t337 = mul_add(s_roll, -t336, 0.00000000000000006123233995736766 * c_roll * t232);
-        let dtau_dqdd_0_9 = mul_add(s_yaw, -t337, c_yaw * t335);
+        let t306 = mul_add(t66, t305, mul_add(p.right_mount_z, t305, -t225))
+            + mul_add(p.torso_mount_x, -t230, p.torso_mount_z * t305);
+        let dtau_dqdd_3_9 = mul_add(c_roll, mul_add(t305, -t139, -t230 * t138), s_roll * t306);
+        dtau_dqdd[3][9] = dtau_dqdd_3_9;
+        dtau_dqdd[9][3] = dtau_dqdd_3_9;
+        dtau_dqdd[5][9] = t306;
+        dtau_dqdd[9][5] = t306;
+        let t307 = mul_add(s_pitch, t230, c_pitch * t305);
+        let t308 = mul_add(s_pitch, -t305, c_pitch * t230);
+        let dtau_dqdd_0_9 = mul_add(t308, t4, c_yaw * t307);
         dtau_dqdd[0][9] = dtau_dqdd_0_9;
         dtau_dqdd[9][0] = dtau_dqdd_0_9;
-        let dtau_dqdd_1_9 = mul_add(c_yaw, t337, s_yaw * t335);
+        let dtau_dqdd_1_9 = mul_add(t308, -t3, s_yaw * t307);
         dtau_dqdd[1][9] = dtau_dqdd_1_9;
         dtau_dqdd[9][1] = dtau_dqdd_1_9;
-        let t338 = t219 + t222;
-        dtau_dqdd[9][10] = t338;
-        dtau_dqdd[10][9] = t338;
-        let t339 = mul_add(s_right_shoulder, -t220, -t233);
-        let t340 = mul_add(c_right_shoulder, t220, -t231);
-        dtau_dqdd[6][10] = t340;
-        dtau_dqdd[10][6] = t340;
-        let t341 = p.torso_mount_x * t340;
-        let t342 = mul_add(
-            0.00000000000000006123233995736766 * p.torso_mount_z,
-            -t340,
-            mul_add(
-                0.00000000000000006123233995736766 * t67,
-                -t340,
-                mul_add(
-                    0.00000000000000006123233995736766 * p.right_mount_z,
-                    -t340,
-                    p.right_mount_y * t340,
-                ),
-            ),
-        );
-        let t343 = mul_add(t67, t339, mul_add(p.right_mount_z, t339, -t338))
-            + mul_add(p.torso_mount_z, t339, -t341);
-        dtau_dqdd[5][10] = t343;
-        dtau_dqdd[10][5] = t343;
-        let t344 = mul_add(
-            0.00000000000000006123233995736766,
-            t341,
-            mul_add(p.right_mount_y, -t339, 0.00000000000000006123233995736766 * t338),
-        );
-        let dtau_dqdd_3_10 = mul_add(
-            c_roll,
-            mul_add(s_pitch, -t342, c_pitch * t344),
-            s_roll * t343,
-        );
-        dtau_dqdd[3][10] = dtau_dqdd_3_10;
-        dtau_dqdd[10][3] = dtau_dqdd_3_10;
-        let dtau_dqdd_4_10 = mul_add(s_pitch, t344, c_pitch * t342);
+        let dtau_dqdd_2_9 = c_roll * t308;
+        dtau_dqdd[2][9] = dtau_dqdd_2_9;
+        dtau_dqdd[9][2] = dtau_dqdd_2_9;
+        let t309 = t217 + t220;
+        dtau_dqdd[9][10] = t309;
+        dtau_dqdd[10][9] = t309;
+        let t310 = mul_add(s_right_shoulder, -t218, -t231);
+        let t311 = mul_add(c_right_shoulder, t218, -t229);
+        let dtau_dqdd_4_10 = mul_add(t310, -t138, t311 * t139);
         dtau_dqdd[4][10] = dtau_dqdd_4_10;
         dtau_dqdd[10][4] = dtau_dqdd_4_10;
-        let t345 = mul_add(s_pitch, t340, c_pitch * t339);
-        let t346 = mul_add(s_pitch, -t339, c_pitch * t340);
-        let dtau_dqdd_2_10 = mul_add(
-            0.00000000000000006123233995736766 * s_roll,
-            t340,
-            c_roll * t346,
-        );
-        dtau_dqdd[2][10] = dtau_dqdd_2_10;
-        dtau_dqdd[10][2] = dtau_dqdd_2_10;
-        let t347 = mul_add(s_roll, -t346, 0.00000000000000006123233995736766 * c_roll * t340);
-        let dtau_dqdd_0_10 = mul_add(s_yaw, -t347, c_yaw * t345);
+        dtau_dqdd[6][10] = t311;
+        dtau_dqdd[10][6] = t311;
+        let t312 = mul_add(t66, t310, mul_add(p.right_mount_z, t310, -t309))
+            + mul_add(p.torso_mount_x, -t311, p.torso_mount_z * t310);
+        let dtau_dqdd_3_10 = mul_add(c_roll, mul_add(t310, -t139, -t311 * t138), s_roll * t312);
+        dtau_dqdd[3][10] = dtau_dqdd_3_10;
+        dtau_dqdd[10][3] = dtau_dqdd_3_10;
+        dtau_dqdd[5][10] = t312;
+        dtau_dqdd[10][5] = t312;
+        let t313 = mul_add(s_pitch, t311, c_pitch * t310);
+        let t314 = mul_add(s_pitch, -t310, c_pitch * t311);
+        let dtau_dqdd_0_10 = mul_add(t314, t4, c_yaw * t313);
         dtau_dqdd[0][10] = dtau_dqdd_0_10;
         dtau_dqdd[10][0] = dtau_dqdd_0_10;
-        let dtau_dqdd_1_10 = mul_add(c_yaw, t347, s_yaw * t345);
+        let dtau_dqdd_1_10 = mul_add(t314, -t3, s_yaw * t313);
         dtau_dqdd[1][10] = dtau_dqdd_1_10;
         dtau_dqdd[10][1] = dtau_dqdd_1_10;
-        let t348 = p.rear_right_point_x * t10;
-        let t349 = p.rear_right_damping * t348;
-        let t350 = p.rear_right_point_x * t5;
-        let t351 = p.rear_right_damping * t350;
-        let t352 = p.rear_right_point_z * t9;
-        let t353 = p.rear_right_damping * t352;
-        let t354 = p.rear_right_point_z * t6;
-        let t355 = p.rear_right_damping * t354;
-        let t356 = p.rear_left_point_x * t10;
-        let t357 = p.rear_left_damping * t356;
-        let t358 = p.rear_left_point_x * t5;
-        let t359 = p.rear_left_damping * t358;
-        let t360 = p.rear_left_point_z * t9;
-        let t361 = p.rear_left_damping * t360;
-        let t362 = p.rear_left_point_z * t6;
-        let t363 = p.rear_left_damping * t362;
-        let t364 = p.front_right_point_x * t10;
-        let t365 = p.front_right_damping * t364;
-        let t366 = p.front_right_point_x * t5;
-        let t367 = p.front_right_damping * t366;
-        let t368 = p.front_right_point_z * t9;
-        let t369 = p.front_right_damping * t368;
-        let t370 = p.front_right_point_z * t6;
-        let t371 = p.front_right_damping * t370;
-        let t372 = p.front_left_point_x * t10;
-        let t373 = p.front_left_damping * t372;
-        let t374 = p.front_left_point_x * t5;
-        let t375 = p.front_left_damping * t374;
-        let t376 = p.front_left_point_z * t9;
-        let t377 = p.front_left_damping * t376;
-        dtau_dqd[5][2] = -t351 - t353 - t359 - t361 - t367 - t369 - t375 - t377;
-        let t378 = p.front_left_point_z * t6;
-        let t379 = p.front_left_damping * t378;
-        let t380 = pitch_dot * w_platform_x;
-        let t381 = w_platform_x * t66;
-        let t382 = t67 * t14;
-        let t383 = p.left_mount_y * t22;
-        let t384 = p.left_mount_z * t14;
-        let t385 = left_shoulder_dot * w_left_shoulder_y;
-        let t386 = w_left_shoulder_y * t115;
-        let t387 = left_elbow_dot * w_left_elbow_y;
-        let t388 = p.right_mount_y * t22;
-        let t389 = p.right_mount_z * t14;
-        let t390 = right_shoulder_dot * w_right_shoulder_y;
-        let t391 = w_right_shoulder_y * t171;
-        let t392 = right_elbow_dot * w_right_elbow_y;
-        let t393 = p.platform_inertia_yy * t22;
-        let t394 = p.torso_lift_com_z * t14;
-        let t395 = p.torso_lift_inertia_yy * t22;
-        let t396 = w_left_shoulder_y * t103;
-        let t397 = t105;
-        let t398 = t108;
-        let t399 = w_left_shoulder_y * t111;
-        let t400 = w_left_elbow_y * t130;
-        let t401 = t133;
-        let t402 = t136;
-        let t403 = w_left_elbow_y * t139;
-        let t404 = w_right_shoulder_y * t159;
-        let t405 = t161;
-        let t406 = t164;
-        let t407 = w_right_shoulder_y * t167;
-        let t408 = w_right_elbow_y * t186;
-        let t409 = t189;
-        let t410 = t192;
-        let t411 = w_right_elbow_y * t195;
-        let t412 = mul_add(t199, t34, mul_add(t203, t41, mul_add(t206, t48, t209 * t55)));
-        let t413 = mul_add(t199, -t37, mul_add(t203, -t44, mul_add(t206, -t51, -t209 * t58)));
-        let t414 = mul_add(
+        let dtau_dqdd_2_10 = c_roll * t314;
+        dtau_dqdd[2][10] = dtau_dqdd_2_10;
+        dtau_dqdd[10][2] = dtau_dqdd_2_10;
+        let t315 = p.rear_right_point_x * t11;
+        let t316 = p.rear_right_damping * t315;
+        let t317 = p.rear_right_point_x * t6;
+        let t318 = p.rear_right_damping * t317;
+        let t319 = p.rear_right_point_z * t10;
+        let t320 = p.rear_right_damping * t319;
+        let t321 = p.rear_right_point_z * t7;
+        let t322 = p.rear_right_damping * t321;
+        let t323 = p.rear_left_point_x * t11;
+        let t324 = p.rear_left_damping * t323;
+        let t325 = p.rear_left_point_x * t6;
+        let t326 = p.rear_left_damping * t325;
+        let t327 = p.rear_left_point_z * t10;
+        let t328 = p.rear_left_damping * t327;
+        let t329 = p.rear_left_point_z * t7;
+        let t330 = p.rear_left_damping * t329;
+        let t331 = p.front_right_point_x * t11;
+        let t332 = p.front_right_damping * t331;
+        let t333 = p.front_right_point_x * t6;
+        let t334 = p.front_right_damping * t333;
+        let t335 = p.front_right_point_z * t10;
+        let t336 = p.front_right_damping * t335;
+        let t337 = p.front_right_point_z * t7;
+        let t338 = p.front_right_damping * t337;
+        let t339 = p.front_left_point_x * t11;
+        let t340 = p.front_left_damping * t339;
+        let t341 = p.front_left_point_x * t6;
+        let t342 = p.front_left_damping * t341;
+        let t343 = p.front_left_point_z * t10;
+        let t344 = p.front_left_damping * t343;
+        dtau_dqd[5][2] = -t318 - t320 - t326 - t328 - t334 - t336 - t342 - t344;
+        let t345 = p.front_left_point_z * t7;
+        let t346 = p.front_left_damping * t345;
+        let t347 = pitch_dot * w_platform_x;
+        let t348 = w_platform_x * t65;
+        let t349 = t66 * t14;
+        let t350 = p.left_mount_y * t21;
+        let t351 = p.left_mount_z * t14;
+        let t352 = left_shoulder_dot * w_left_shoulder_y;
+        let t353 = w_left_shoulder_y * t110;
+        let t354 = left_elbow_dot * w_left_elbow_y;
+        let t355 = p.right_mount_y * t21;
+        let t356 = p.right_mount_z * t14;
+        let t357 = right_shoulder_dot * w_right_shoulder_y;
+        let t358 = w_right_shoulder_y * t167;
+        let t359 = right_elbow_dot * w_right_elbow_y;
+        let t360 = p.platform_inertia_yy * t21;
+        let t361 = p.torso_lift_com_z * t14;
+        let t362 = p.torso_lift_inertia_yy * t21;
+        let t363 = w_left_shoulder_y * t98;
+        let t364 = w_left_shoulder_y * t107;
+        let t365 = w_left_elbow_y * t126;
+        let t366 = w_left_elbow_y * t135;
+        let t367 = w_right_shoulder_y * t155;
+        let t368 = w_right_shoulder_y * t164;
+        let t369 = w_right_elbow_y * t185;
+        let t370 = w_right_elbow_y * t194;
+        let t371 = mul_add(t198, t33, mul_add(t201, t40, mul_add(t204, t47, t207 * t54)));
+        let t372 = mul_add(t198, -t36, mul_add(t201, -t43, mul_add(t204, -t50, -t207 * t57)));
+        let t373 = mul_add(
             p.front_left_point_y,
-            -t199,
+            -t198,
             mul_add(
                 p.front_right_point_y,
-                -t203,
-                mul_add(p.rear_left_point_y, -t206, -p.rear_right_point_y * t209),
+                -t201,
+                mul_add(p.rear_left_point_y, -t204, -p.rear_right_point_y * t207),
             ),
         );
-        let t415 = mul_add(t199, t33, mul_add(t203, t40, mul_add(t206, t47, t209 * t54)))
-            - mul_add(t199, t36, mul_add(t203, t43, mul_add(t206, t50, t209 * t57)));
-        let t416 = -p.gravity_z + z_ddot;
-        let t417 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
-        let t418 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
-        let t419 = mul_add(s_roll, yaw_ddot, roll_dot * t0);
-        let t420 = mul_add(c_roll, yaw_ddot, -yaw_dot * t2);
-        let t421 = mul_add(s_roll, t416, c_roll * t418);
-        let t422 = mul_add(s_roll, -t418, c_roll * t416);
-        let t423 = mul_add(s_pitch, -t420, c_pitch * roll_ddot);
-        let t424 = mul_add(c_pitch, t420, s_pitch * roll_ddot);
-        let t425 = mul_add(-pitch_dot, w_platform_z, t423);
-        let t426 = t380 + t424;
-        let t427 = mul_add(s_pitch, -t422, c_pitch * t417);
-        let t428 = mul_add(c_pitch, t422, s_pitch * t417);
-        let t429 = t419 + pitch_ddot;
-        let t430 = mul_add(
+        let t374 = mul_add(t198, t32, mul_add(t201, t39, mul_add(t204, t46, t207 * t53)))
+            - mul_add(t198, t35, mul_add(t201, t42, mul_add(t204, t49, t207 * t56)));
+        let t375 = -p.gravity_z + z_ddot;
+        let t376 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+        let t377 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+        let t378 = mul_add(s_roll, yaw_ddot, roll_dot * t0);
+        let t379 = mul_add(c_roll, yaw_ddot, -yaw_dot * t2);
+        let t380 = mul_add(s_roll, t375, c_roll * t377);
+        let t381 = mul_add(s_roll, -t377, c_roll * t375);
+        let t382 = mul_add(s_pitch, -t379, c_pitch * roll_ddot);
+        let t383 = mul_add(c_pitch, t379, s_pitch * roll_ddot);
+        let t384 = mul_add(-pitch_dot, w_platform_z, t382);
+        let t385 = t347 + t383;
+        let t386 = mul_add(s_pitch, -t381, c_pitch * t376);
+        let t387 = mul_add(c_pitch, t381, s_pitch * t376);
+        let t388 = t378 + pitch_ddot;
+        let t389 = mul_add(
             2.0 * w_platform_y,
             torso_lift_dot,
             mul_add(
-                t67,
+                t66,
                 t18,
                 mul_add(
-                    t67,
-                    t429,
-                    mul_add(w_platform_y, -t61, -w_platform_z * t66)
-                        + mul_add(p.torso_mount_z, t429, t427),
+                    t66,
+                    t388,
+                    mul_add(w_platform_y, -t60, -w_platform_z * t65)
+                        + mul_add(p.torso_mount_z, t388, t386),
                 ),
             ),
         );
-        let t431 = mul_add(
+        let t390 = mul_add(
             -2.0 * w_platform_x,
             torso_lift_dot,
             mul_add(
-                t67,
-                t24,
+                t66,
+                t23,
                 mul_add(
-                    t67,
-                    -t425,
-                    mul_add(p.torso_mount_x, t22, p.torso_mount_z * t24)
-                        + (t421 + mul_add(p.torso_mount_z, -t425, p.torso_mount_x * t426)),
+                    t66,
+                    -t384,
+                    mul_add(p.torso_mount_x, t21, p.torso_mount_z * t23)
+                        + (t380 + mul_add(p.torso_mount_z, -t384, p.torso_mount_x * t385)),
                 ),
             ),
         );
-        let t432 = (mul_add(-w_platform_y, t68, -t382)
-                + (mul_add(w_platform_y, -t63, t381) + mul_add(p.torso_mount_x, -t429, t428)))
+        let t391 = (mul_add(-w_platform_y, t67, -t349)
+                + (mul_add(w_platform_y, -t62, t348) + mul_add(p.torso_mount_x, -t388, t387)))
             + torso_lift_ddot;
-        let t433 = mul_add(p.left_mount_z, t18, t383)
-            + (t430 + mul_add(p.left_mount_y, -t426, p.left_mount_z * t429));
-        let t434 = mul_add(p.left_mount_y, -t14, w_platform_z * t91)
-            + mul_add(p.left_mount_z, -t425, t431);
-        let t435 = mul_add(-w_platform_y, t91, -t384) + mul_add(p.left_mount_y, t425, t432);
-        let t436 = 0.00000000000000006123233995736766 * t429;
-        let t437 = -t426 + t436;
-        let t438 = 0.00000000000000006123233995736766 * t426;
-        let t439 = mul_add(0.00000000000000006123233995736766, t434, -t435);
-        let t440 = mul_add(0.00000000000000006123233995736766, t435, t434);
-        let t441 = mul_add(s_left_shoulder, t437, c_left_shoulder * t425);
-        let t442 = mul_add(s_left_shoulder, -t425, c_left_shoulder * t437);
-        let t443 = t385 + t441;
-        let t444 = mul_add(-left_shoulder_dot, w_left_shoulder_x, t442);
-        let t445 = mul_add(s_left_shoulder, t439, c_left_shoulder * t433);
-        let t446 = mul_add(s_left_shoulder, -t433, c_left_shoulder * t439);
-        let t447 = (t438 + t429) + left_shoulder_ddot;
-        let t448 = mul_add(-w_left_shoulder_z, t114, -t386) + t445;
-        let t449 = mul_add(w_left_shoulder_x, t115, mul_add(p.left_elbow_origin_x, t447, t446));
-        let t450 = mul_add(s_left_elbow, t444, c_left_elbow * t443);
-        let t451 = mul_add(s_left_elbow, -t443, c_left_elbow * t444);
-        let t452 = mul_add(-left_elbow_dot, w_left_elbow_x, t451);
-        let t453 = mul_add(s_left_elbow, t449, c_left_elbow * t448);
-        let t454 = mul_add(s_left_elbow, -t448, c_left_elbow * t449);
-        let t455 = t447 + left_elbow_ddot;
-        let t456 = mul_add(p.right_mount_z, t18, t388)
-            + (t430 + mul_add(p.right_mount_y, -t426, p.right_mount_z * t429));
-        let t457 = mul_add(p.right_mount_y, -t14, w_platform_z * t149)
-            + mul_add(p.right_mount_z, -t425, t431);
-        let t458 = mul_add(-w_platform_y, t149, -t389) + mul_add(p.right_mount_y, t425, t432);
-        let t459 = t426 + t436;
-        let t460 = mul_add(0.00000000000000006123233995736766, t457, t458);
-        let t461 = mul_add(0.00000000000000006123233995736766, t458, -t457);
-        let t462 = mul_add(s_right_shoulder, t459, c_right_shoulder * t425);
-        let t463 = mul_add(s_right_shoulder, -t425, c_right_shoulder * t459);
-        let t464 = t390 + t462;
-        let t465 = mul_add(-right_shoulder_dot, w_right_shoulder_x, t463);
-        let t466 = mul_add(s_right_shoulder, t460, c_right_shoulder * t456);
-        let t467 = mul_add(s_right_shoulder, -t456, c_right_shoulder * t460);
-        let t468 = (t438 - t429) + right_shoulder_ddot;
-        let t469 = mul_add(-w_right_shoulder_z, t170, -t391) + t466;
-        let t470 = mul_add(w_right_shoulder_x, t171, mul_add(p.right_elbow_origin_x, t468, t467));
-        let t471 = mul_add(s_right_elbow, t465, c_right_elbow * t464);
-        let t472 = mul_add(s_right_elbow, -t464, c_right_elbow * t465);
-        let t473 = mul_add(-right_elbow_dot, w_right_elbow_x, t472);
-        let t474 = mul_add(s_right_elbow, t470, c_right_elbow * t469);
-        let t475 = mul_add(s_right_elbow, -t469, c_right_elbow * t470);
-        let t476 = t468 + right_elbow_ddot;
-        let t477 = p.platform_mass * t427;
-        let t478 = mul_add(p.torso_lift_com_z, t18, mul_add(p.torso_lift_com_z, t429, t430));
-        let t479 = mul_add(p.torso_lift_com_z, t24, mul_add(p.torso_lift_com_z, -t425, t431));
-        let t480 = mul_add(w_left_shoulder_y, t102, mul_add(p.left_shoulder_com_x, t447, t446));
-        let t481 = mul_add(w_left_shoulder_z, t102, mul_add(p.left_shoulder_com_x, -t444, t440));
-        let t482 = mul_add(-w_left_elbow_z, t132, -t400) + t453;
-        let t483 = mul_add(w_left_elbow_x, t130, mul_add(p.left_elbow_com_x, t455, t454));
-        let t484 = mul_add(
+        let t392 = mul_add(p.left_mount_z, t18, t350)
+            + (t389 + mul_add(p.left_mount_y, -t385, p.left_mount_z * t388));
+        let t393 = mul_add(p.left_mount_y, -t14, w_platform_z * t89)
+            + mul_add(p.left_mount_z, -t384, t390);
+        let t394 = mul_add(-w_platform_y, t89, -t351) + mul_add(p.left_mount_y, t384, t391);
+        let t395 = mul_add(s_left_shoulder, -t385, c_left_shoulder * t384);
+        let t396 = mul_add(c_left_shoulder, -t385, -s_left_shoulder * t384);
+        let t397 = t352 + t395;
+        let t398 = mul_add(-left_shoulder_dot, w_left_shoulder_x, t396);
+        let t399 = mul_add(s_left_shoulder, -t394, c_left_shoulder * t392);
+        let t400 = mul_add(c_left_shoulder, -t394, -s_left_shoulder * t392);
+        let t401 = t388 + left_shoulder_ddot;
+        let t402 = mul_add(-w_left_shoulder_z, t111, -t353) + t399;
+        let t403 = mul_add(w_left_shoulder_x, t110, mul_add(p.left_elbow_origin_x, t401, t400));
+        let t404 = mul_add(s_left_elbow, t398, c_left_elbow * t397);
+        let t405 = mul_add(s_left_elbow, -t397, c_left_elbow * t398);
+        let t406 = mul_add(-left_elbow_dot, w_left_elbow_x, t405);
+        let t407 = mul_add(s_left_elbow, t403, c_left_elbow * t402);
+        let t408 = mul_add(s_left_elbow, -t402, c_left_elbow * t403);
+        let t409 = t401 + left_elbow_ddot;
+        let t410 = mul_add(p.right_mount_z, t18, t355)
+            + (t389 + mul_add(p.right_mount_y, -t385, p.right_mount_z * t388));
+        let t411 = mul_add(p.right_mount_y, -t14, w_platform_z * t146)
+            + mul_add(p.right_mount_z, -t384, t390);
+        let t412 = mul_add(-w_platform_y, t146, -t356) + mul_add(p.right_mount_y, t384, t391);
+        let t413 = mul_add(s_right_shoulder, t385, c_right_shoulder * t384);
+        let t414 = mul_add(s_right_shoulder, -t384, c_right_shoulder * t385);
+        let t415 = t357 + t413;
+        let t416 = mul_add(-right_shoulder_dot, w_right_shoulder_x, t414);
+        let t417 = mul_add(s_right_shoulder, t412, c_right_shoulder * t410);
+        let t418 = mul_add(s_right_shoulder, -t410, c_right_shoulder * t412);
+        let t419 = -t388 + right_shoulder_ddot;
+        let t420 = mul_add(-w_right_shoulder_z, t168, -t358) + t417;
+        let t421 = mul_add(w_right_shoulder_x, t167, mul_add(p.right_elbow_origin_x, t419, t418));
+        let t422 = mul_add(s_right_elbow, t416, c_right_elbow * t415);
+        let t423 = mul_add(s_right_elbow, -t415, c_right_elbow * t416);
+        let t424 = mul_add(-right_elbow_dot, w_right_elbow_x, t423);
+        let t425 = mul_add(s_right_elbow, t421, c_right_elbow * t420);
+        let t426 = mul_add(s_right_elbow, -t420, c_right_elbow * t421);
+        let t427 = t419 + right_elbow_ddot;
+        let t428 = p.platform_mass * t386;
+        let t429 = mul_add(p.torso_lift_com_z, t18, mul_add(p.torso_lift_com_z, t388, t389));
+        let t430 = mul_add(p.torso_lift_com_z, t23, mul_add(p.torso_lift_com_z, -t384, t390));
+        let t431 = mul_add(w_left_shoulder_x, t98, mul_add(p.left_shoulder_com_x, t401, t400));
+        let t432 = mul_add(w_left_shoulder_z, t99, mul_add(p.left_shoulder_com_x, -t398, t393));
+        let t433 = mul_add(-w_left_elbow_z, t128, -t365) + t407;
+        let t434 = mul_add(w_left_elbow_x, t126, mul_add(p.left_elbow_com_x, t409, t408));
+        let t435 = mul_add(
             w_left_elbow_z,
-            t131,
+            t127,
             mul_add(
                 p.left_elbow_com_x,
-                -t452,
-                mul_add(w_left_shoulder_x, t114, mul_add(p.left_elbow_origin_x, -t444, t440)),
+                -t406,
+                mul_add(w_left_shoulder_x, t111, mul_add(p.left_elbow_origin_x, -t398, t393)),
             ),
         );
-        let t485 = mul_add(
+        let t436 = mul_add(
             p.left_elbow_inertia_xx,
-            t387 + t450,
-            mul_add(w_left_elbow_z, -t136, t403),
+            t354 + t404,
+            mul_add(w_left_elbow_z, -t132, t366),
         );
-        let t486 = mul_add(
-            -t484,
-            t129,
+        let t437 = mul_add(
+            -t435,
+            t125,
             mul_add(
                 p.left_elbow_inertia_yy,
-                t452,
-                mul_add(w_left_elbow_x, -t139, w_left_elbow_z * t133),
+                t406,
+                mul_add(w_left_elbow_x, -t135, w_left_elbow_z * t129),
             ),
         );
-        let t487 = mul_add(
-            t483,
-            t129,
+        let t438 = mul_add(
+            t434,
+            t125,
             mul_add(
                 p.left_elbow_inertia_zz,
-                t455,
-                mul_add(w_left_elbow_y, -t133, w_left_elbow_x * t136),
+                t409,
+                mul_add(w_left_elbow_y, -t129, w_left_elbow_x * t132),
             ),
         );
-        tau[8] = t487;
-        let t488 = mul_add(w_right_shoulder_y, t158, mul_add(p.right_shoulder_com_x, t468, t467));
-        let t489 = mul_add(w_right_shoulder_z, t158, mul_add(p.right_shoulder_com_x, -t465, t461));
-        let t490 = mul_add(-w_right_elbow_z, t188, -t408) + t474;
-        let t491 = mul_add(w_right_elbow_x, t186, mul_add(p.right_elbow_com_x, t476, t475));
-        let t492 = mul_add(
+        tau[8] = t438;
+        let t439 = mul_add(w_right_shoulder_x, t155, mul_add(p.right_shoulder_com_x, t419, t418));
+        let t440 = mul_add(w_right_shoulder_z, t156, mul_add(p.right_shoulder_com_x, -t416, -t411));
+        let t441 = mul_add(-w_right_elbow_z, t187, -t369) + t425;
+        let t442 = mul_add(w_right_elbow_x, t185, mul_add(p.right_elbow_com_x, t427, t426));
+        let t443 = mul_add(
             w_right_elbow_z,
-            t187,
+            t186,
             mul_add(
                 p.right_elbow_com_x,
-                -t473,
-                mul_add(w_right_shoulder_x, t170, mul_add(p.right_elbow_origin_x, -t465, t461)),
+                -t424,
+                mul_add(w_right_shoulder_x, t168, mul_add(p.right_elbow_origin_x, -t416, -t411)),
             ),
         );
-        let t493 = mul_add(
+        let t444 = mul_add(
             p.right_elbow_inertia_xx,
-            t392 + t471,
-            mul_add(w_right_elbow_z, -t192, t411),
+            t359 + t422,
+            mul_add(w_right_elbow_z, -t191, t370),
         );
-        let t494 = mul_add(
-            -t492,
-            t185,
+        let t445 = mul_add(
+            -t443,
+            t184,
             mul_add(
                 p.right_elbow_inertia_yy,
-                t473,
-                mul_add(w_right_elbow_x, -t195, w_right_elbow_z * t189),
+                t424,
+                mul_add(w_right_elbow_x, -t194, w_right_elbow_z * t188),
             ),
         );
-        let t495 = mul_add(
-            t491,
-            t185,
+        let t446 = mul_add(
+            t442,
+            t184,
             mul_add(
                 p.right_elbow_inertia_zz,
-                t476,
-                mul_add(w_right_elbow_y, -t189, w_right_elbow_x * t192),
+                t427,
+                mul_add(w_right_elbow_y, -t188, w_right_elbow_x * t191),
             ),
         );
-        tau[10] = t495;
-        let t496 = t490 * t182;
-        let t497 = t491 * t183;
-        let t498 = t490 * t183;
-        let t499 = t491 * t182;
-        let t500 = t498 + t499;
-        let t501 = c_right_elbow * t493;
-        let t502 = s_right_elbow * t494;
-        let t503 = s_right_elbow * t493;
-        let t504 = c_right_elbow * t494;
-        let t505 = mul_add(
+        tau[10] = t446;
+        let t447 = t441 * t181;
+        let t448 = t442 * t182;
+        let t449 = t441 * t182;
+        let t450 = t442 * t181;
+        let t451 = t449 + t450;
+        let t452 = c_right_elbow * t444;
+        let t453 = s_right_elbow * t445;
+        let t454 = s_right_elbow * t444;
+        let t455 = c_right_elbow * t445;
+        let t456 = mul_add(
             p.right_shoulder_mass,
-            mul_add(-w_right_shoulder_z, t160, -t404) + t466,
-            t496 - t497,
+            mul_add(-w_right_shoulder_z, t157, -t367) + t417,
+            t447 - t448,
         );
-        let t506 = mul_add(p.right_shoulder_mass, t488, t500);
-        let t507 = mul_add(p.right_elbow_mass, t492, p.right_shoulder_mass * t489);
-        let t508 = mul_add(
+        let t457 = mul_add(p.right_shoulder_mass, t439, t451);
+        let t458 = mul_add(p.right_elbow_mass, t443, p.right_shoulder_mass * t440);
+        let t459 = mul_add(
             p.right_shoulder_inertia_xx,
-            t464,
-            mul_add(w_right_shoulder_z, -t164, t407),
+            t415,
+            mul_add(w_right_shoulder_z, -t161, t368),
         )
-            + (t501 - t502);
-        let t509 = mul_add(
-            -t489,
-            t157,
+            + (t452 - t453);
+        let t460 = mul_add(
+            -t440,
+            t154,
             mul_add(
                 p.right_shoulder_inertia_yy,
-                t465,
-                mul_add(w_right_shoulder_x, -t167, w_right_shoulder_z * t161),
+                t416,
+                mul_add(w_right_shoulder_x, -t164, w_right_shoulder_z * t158),
             ),
         )
-            + mul_add(t492, -t184, t503 + t504);
-        let t510 = mul_add(
-            t488,
-            t157,
+            + mul_add(t443, -t183, t454 + t455);
+        let t461 = mul_add(
+            t439,
+            t154,
             mul_add(
                 p.right_shoulder_inertia_zz,
-                t468,
-                mul_add(w_right_shoulder_y, -t161, w_right_shoulder_x * t164),
+                t419,
+                mul_add(w_right_shoulder_y, -t158, w_right_shoulder_x * t161),
             ),
         )
-            + mul_add(p.right_elbow_origin_x, t500, t495);
-        tau[9] = t510;
-        let t511 = c_right_shoulder * t505;
-        let t512 = s_right_shoulder * t506;
-        let t513 = t511 - t512;
-        let t514 = s_right_shoulder * t505;
-        let t515 = c_right_shoulder * t506;
-        let t516 = t514 + t515;
-        let t517 = c_right_shoulder * t508;
-        let t518 = s_right_shoulder * t509;
-        let t519 = s_right_shoulder * t508;
-        let t520 = c_right_shoulder * t509;
-        let t521 = t519 + t520;
-        let t522 = mul_add(0.00000000000000006123233995736766, t516, -t507);
-        let t523 = mul_add(0.00000000000000006123233995736766, t507, t516);
-        let t524 = t482 * t126;
-        let t525 = t483 * t127;
-        let t526 = t482 * t127;
-        let t527 = t483 * t126;
-        let t528 = t526 + t527;
-        let t529 = c_left_elbow * t485;
-        let t530 = s_left_elbow * t486;
-        let t531 = s_left_elbow * t485;
-        let t532 = c_left_elbow * t486;
-        let t533 = mul_add(
+            + mul_add(p.right_elbow_origin_x, t451, t446);
+        tau[9] = t461;
+        let t462 = c_right_shoulder * t456;
+        let t463 = s_right_shoulder * t457;
+        let t464 = t462 - t463;
+        let t465 = s_right_shoulder * t456;
+        let t466 = c_right_shoulder * t457;
+        let t467 = t465 + t466;
+        let t468 = c_right_shoulder * t459;
+        let t469 = s_right_shoulder * t460;
+        let t470 = s_right_shoulder * t459;
+        let t471 = c_right_shoulder * t460;
+        let t472 = t433 * t122;
+        let t473 = t434 * t123;
+        let t474 = t433 * t123;
+        let t475 = t434 * t122;
+        let t476 = t474 + t475;
+        let t477 = c_left_elbow * t436;
+        let t478 = s_left_elbow * t437;
+        let t479 = s_left_elbow * t436;
+        let t480 = c_left_elbow * t437;
+        let t481 = mul_add(
             p.left_shoulder_mass,
-            mul_add(-w_left_shoulder_z, t104, -t396) + t445,
-            t524 - t525,
+            mul_add(-w_left_shoulder_z, t100, -t363) + t399,
+            t472 - t473,
         );
-        let t534 = mul_add(p.left_shoulder_mass, t480, t528);
-        let t535 = mul_add(p.left_elbow_mass, t484, p.left_shoulder_mass * t481);
-        let t536 = mul_add(
+        let t482 = mul_add(p.left_shoulder_mass, t431, t476);
+        let t483 = mul_add(p.left_elbow_mass, t435, p.left_shoulder_mass * t432);
+        let t484 = mul_add(
             p.left_shoulder_inertia_xx,
-            t443,
-            mul_add(w_left_shoulder_z, -t108, t399),
+            t397,
+            mul_add(w_left_shoulder_z, -t104, t364),
         )
-            + (t529 - t530);
-        let t537 = mul_add(
-            -t481,
-            t101,
+            + (t477 - t478);
+        let t485 = mul_add(
+            -t432,
+            t97,
             mul_add(
                 p.left_shoulder_inertia_yy,
-                t444,
-                mul_add(w_left_shoulder_x, -t111, w_left_shoulder_z * t105),
+                t398,
+                mul_add(w_left_shoulder_x, -t107, w_left_shoulder_z * t101),
             ),
         )
-            + mul_add(t484, -t128, t531 + t532);
-        let t538 = mul_add(
-            t480,
-            t101,
+            + mul_add(t435, -t124, t479 + t480);
+        let t486 = mul_add(
+            t431,
+            t97,
             mul_add(
                 p.left_shoulder_inertia_zz,
-                t447,
-                mul_add(w_left_shoulder_y, -t105, w_left_shoulder_x * t108),
+                t401,
+                mul_add(w_left_shoulder_y, -t101, w_left_shoulder_x * t104),
             ),
         )
-            + mul_add(p.left_elbow_origin_x, t528, t487);
-        tau[7] = t538;
-        let t539 = c_left_shoulder * t533;
-        let t540 = s_left_shoulder * t534;
-        let t541 = t539 - t540;
-        let t542 = s_left_shoulder * t533;
-        let t543 = c_left_shoulder * t534;
-        let t544 = t542 + t543;
-        let t545 = c_left_shoulder * t536;
-        let t546 = s_left_shoulder * t537;
-        let t547 = s_left_shoulder * t536;
-        let t548 = c_left_shoulder * t537;
-        let t549 = t547 + t548;
-        let t550 = mul_add(0.00000000000000006123233995736766, t544, t535);
-        let t551 = mul_add(0.00000000000000006123233995736766, t535, -t544);
-        let t552 = mul_add(p.torso_lift_mass, t478, t513) + t541;
-        let t553 = mul_add(p.torso_lift_mass, t479, t522) + t550;
-        let t554 = mul_add(p.torso_lift_mass, mul_add(-w_platform_y, t72, -t394) + t432, t523)
-            + t551;
-        tau[6] = t554;
-        let t555 = t477 + t552;
-        let t556 = mul_add(p.platform_mass, t421, t553);
-        let t557 = mul_add(p.platform_mass, t428, t554);
-        let t558 = mul_add(
+            + mul_add(p.left_elbow_origin_x, t476, t438);
+        tau[7] = t486;
+        let t487 = c_left_shoulder * t481;
+        let t488 = s_left_shoulder * t482;
+        let t489 = t487 - t488;
+        let t490 = s_left_shoulder * t481;
+        let t491 = c_left_shoulder * t482;
+        let t492 = t490 + t491;
+        let t493 = c_left_shoulder * t484;
+        let t494 = s_left_shoulder * t485;
+        let t495 = s_left_shoulder * t484;
+        let t496 = c_left_shoulder * t485;
+        let t497 = mul_add(p.torso_lift_mass, t429, t464) + t489;
+        let t498 = mul_add(p.torso_lift_mass, t430, -t458) + t483;
+        let t499 = mul_add(p.torso_lift_mass, mul_add(-w_platform_y, t71, -t361) + t391, t467)
+            - t492;
+        tau[6] = t499;
+        let t500 = t428 + t497;
+        let t501 = mul_add(p.platform_mass, t380, t498);
+        let t502 = mul_add(p.platform_mass, t387, t499);
+        let t503 = mul_add(
             p.platform_inertia_xx,
-            t425,
-            mul_add(p.platform_inertia_yy, -t24, p.platform_inertia_zz * t24),
+            t384,
+            mul_add(p.platform_inertia_yy, -t23, p.platform_inertia_zz * t23),
         )
             + mul_add(
                 p.torso_mount_z,
-                -t553,
+                -t498,
                 mul_add(
-                    t67,
-                    -t553,
+                    t66,
+                    -t498,
                     (mul_add(
-                            -t479,
-                            t71,
+                            -t430,
+                            t70,
                             mul_add(
                                 p.torso_lift_inertia_xx,
-                                t425,
+                                t384,
                                 mul_add(
                                     p.torso_lift_inertia_yy,
-                                    -t24,
-                                    p.torso_lift_inertia_zz * t24,
+                                    -t23,
+                                    p.torso_lift_inertia_zz * t23,
                                 ),
                             ),
                         )
-                            + ((t517 - t518)
-                                    + mul_add(p.right_mount_z, -t522, p.right_mount_y * t523)))
-                        + ((t545 - t546) + mul_add(p.left_mount_z, -t550, p.left_mount_y * t551)),
+                            + ((t468 - t469)
+                                    + mul_add(p.right_mount_z, t458, p.right_mount_y * t467)))
+                        + ((t493 - t494) + mul_add(p.left_mount_y, -t492, -p.left_mount_z * t483)),
                 ),
             );
-        let t559 = mul_add(
+        let t504 = mul_add(
             p.platform_inertia_yy,
-            t429,
+            t388,
             mul_add(p.platform_inertia_zz, -t18, p.platform_inertia_xx * t18),
         )
             + (mul_add(
-                    t67,
-                    t552,
+                    t66,
+                    t497,
                     (mul_add(
-                            t478,
-                            t71,
+                            t429,
+                            t70,
                             mul_add(
                                 p.torso_lift_inertia_yy,
-                                t429,
+                                t388,
                                 mul_add(
                                     p.torso_lift_inertia_zz,
                                     -t18,
@@ -1411,2310 +1214,1978 @@ pub fn inverse_dynamics_derivatives(
                                 ),
                             ),
                         )
-                            + mul_add(
-                                p.right_mount_z,
-                                t513,
-                                mul_add(0.00000000000000006123233995736766, t521, -t510),
-                            ))
-                        + mul_add(
-                            p.left_mount_z,
-                            t541,
-                            mul_add(0.00000000000000006123233995736766, t549, t538),
-                        ),
+                            + mul_add(p.right_mount_z, t464, -t461))
+                        + mul_add(p.left_mount_z, t489, t486),
                 )
-                    + mul_add(p.torso_mount_x, -t554, p.torso_mount_z * t552));
-        tau[5] = (mul_add(t360, t207, mul_add(t358, t207, mul_add(t352, t210, t350 * t210)))
-                + mul_add(t376, t201, mul_add(t374, t201, mul_add(t368, t204, t366 * t204))))
-            + mul_add(s_pitch, -t413, c_pitch * t412) + t559;
-        let t560 = mul_add(p.platform_inertia_zz, t426, mul_add(p.platform_inertia_xx, -t22, t393))
+                    + mul_add(p.torso_mount_x, -t499, p.torso_mount_z * t497));
+        tau[5] = (mul_add(t327, t205, mul_add(t325, t205, mul_add(t319, t208, t317 * t208)))
+                + mul_add(t343, t199, mul_add(t341, t199, mul_add(t335, t202, t333 * t202))))
+            + mul_add(s_pitch, -t372, c_pitch * t371) + t504;
+        let t505 = mul_add(p.platform_inertia_zz, t385, mul_add(p.platform_inertia_xx, -t21, t360))
             + mul_add(
                 p.torso_mount_x,
-                t553,
+                t498,
                 (mul_add(
                         p.torso_lift_inertia_zz,
-                        t426,
-                        mul_add(p.torso_lift_inertia_xx, -t22, t395),
+                        t385,
+                        mul_add(p.torso_lift_inertia_xx, -t21, t362),
                     )
-                        + mul_add(
-                            p.right_mount_y,
-                            -t513,
-                            mul_add(0.00000000000000006123233995736766, t510, t521),
-                        ))
-                    + mul_add(
-                        p.left_mount_y,
-                        -t541,
-                        mul_add(0.00000000000000006123233995736766, t538, -t549),
-                    ),
+                        + mul_add(p.right_mount_y, -t464, t470 + t471))
+                    + mul_add(p.left_mount_y, -t489, -(t495 + t496)),
             );
-        let t561 = c_pitch * t555;
-        let t562 = s_pitch * t557;
-        let t563 = t561 + t562;
-        let t564 = c_pitch * t557;
-        let t565 = s_pitch * t555;
-        let t566 = t564 - t565;
-        let t567 = c_pitch * t558;
-        let t568 = s_pitch * t560;
-        tau[4] = (mul_add(t378, t201, mul_add(t370, t204, mul_add(t362, t207, t354 * t210)))
-                - mul_add(t207, t49, mul_add(t356, t207, mul_add(t210, t56, t348 * t210)))
-                - mul_add(t201, t35, mul_add(t372, t201, mul_add(t204, t42, t364 * t204))))
-            + mul_add(s_roll, -t415, c_roll * t414) + (t567 + t568);
-        let t569 = c_pitch * t560;
-        let t570 = s_pitch * t558;
-        let t571 = t569 - t570;
-        tau[3] = mul_add(c_roll, t571, s_roll * t559);
-        let t572 = c_roll * t556;
-        let t573 = s_roll * t566;
-        let t574 = t572 - t573;
-        let t575 = s_roll * t556;
-        let t576 = c_roll * t566;
-        tau[2] = (-t210 - t207 - t204 - t201) + (-t209 - t206 - t203 - t199) + (t575 + t576);
-        let t577 = c_yaw * t563;
-        let t578 = s_yaw * t574;
-        tau[0] = t577 - t578;
-        let t579 = s_yaw * t563;
-        let t580 = c_yaw * t574;
-        tau[1] = t579 + t580;
-        let t581 = p.rear_right_stiffness * t54;
-        let t582 = p.rear_left_stiffness * t47;
-        let t583 = p.front_right_stiffness * t40;
-        let t584 = p.front_left_stiffness * t33;
-        let t585 = p.rear_right_stiffness * t57;
-        let t586 = p.rear_left_stiffness * t50;
-        let t587 = p.front_right_stiffness * t43;
-        let t588 = p.front_left_stiffness * t36;
+        let t506 = c_pitch * t500;
+        let t507 = s_pitch * t502;
+        let t508 = t506 + t507;
+        let t509 = c_pitch * t502;
+        let t510 = s_pitch * t500;
+        let t511 = t509 - t510;
+        let t512 = c_pitch * t503;
+        let t513 = s_pitch * t505;
+        tau[4] = (mul_add(t345, t199, mul_add(t337, t202, mul_add(t329, t205, t321 * t208)))
+                - mul_add(t205, t48, mul_add(t323, t205, mul_add(t208, t55, t315 * t208)))
+                - mul_add(t199, t34, mul_add(t339, t199, mul_add(t202, t41, t331 * t202))))
+            + mul_add(s_roll, -t374, c_roll * t373) + (t512 + t513);
+        let t514 = c_pitch * t505;
+        let t515 = s_pitch * t503;
+        let t516 = t514 - t515;
+        tau[3] = mul_add(c_roll, t516, s_roll * t504);
+        let t517 = c_roll * t501;
+        let t518 = s_roll * t511;
+        let t519 = t517 - t518;
+        let t520 = s_roll * t501;
+        let t521 = c_roll * t511;
+        tau[2] = (-t208 - t205 - t202 - t199) + (-t207 - t204 - t201 - t198) + (t520 + t521);
+        let t522 = c_yaw * t508;
+        let t523 = s_yaw * t519;
+        tau[0] = t522 - t523;
+        let t524 = s_yaw * t508;
+        let t525 = c_yaw * t519;
+        tau[1] = t524 + t525;
+        let t526 = p.rear_right_stiffness * t53;
+        let t527 = p.rear_left_stiffness * t46;
+        let t528 = p.front_right_stiffness * t39;
+        let t529 = p.front_left_stiffness * t32;
+        let t530 = p.rear_right_stiffness * t56;
+        let t531 = p.rear_left_stiffness * t49;
+        let t532 = p.front_right_stiffness * t42;
+        let t533 = p.front_left_stiffness * t35;
         dtau_dq[4][2] = mul_add(
             s_roll,
-            -(-t581 - t582 - t583 - t584 + t585 + t586 + t587 + t588),
-            c_roll * (t208 + t205 + t202 + t198),
+            -(-t526 - t527 - t528 - t529 + t530 + t531 + t532 + t533),
+            c_roll * (t206 + t203 + t200 + t197),
         );
-        let t589 = p.rear_right_stiffness * t55;
-        let t590 = p.rear_left_stiffness * t48;
-        let t591 = p.front_right_stiffness * t41;
-        let t592 = p.front_left_stiffness * t34;
-        let t593 = p.rear_right_stiffness * t58;
-        let t594 = p.rear_left_stiffness * t51;
-        let t595 = p.front_right_stiffness * t44;
-        let t596 = p.front_left_stiffness * t37;
+        let t534 = p.rear_right_stiffness * t54;
+        let t535 = p.rear_left_stiffness * t47;
+        let t536 = p.front_right_stiffness * t40;
+        let t537 = p.front_left_stiffness * t33;
+        let t538 = p.rear_right_stiffness * t57;
+        let t539 = p.rear_left_stiffness * t50;
+        let t540 = p.front_right_stiffness * t43;
+        let t541 = p.front_left_stiffness * t36;
         dtau_dq[5][2] = mul_add(
             s_pitch,
-            -(t593 + t594 + t595 + t596),
-            c_pitch * (-t589 - t590 - t591 - t592),
+            -(t538 + t539 + t540 + t541),
+            c_pitch * (-t534 - t535 - t536 - t537),
         );
-        let t597 = -t417;
-        let t598 = c_roll * t597;
-        let t599 = mul_add(t597, t10, c_pitch * t418);
-        let t600 = t598;
-        let t601 = 0.00000000000000006123233995736766 * t600;
-        let t602 = mul_add(t597, -t6, s_pitch * t418);
-        let t603 = t601 + t602;
-        let t604 = mul_add(s_right_shoulder, t603, c_right_shoulder * t599);
-        let t605 = mul_add(s_right_shoulder, -t599, c_right_shoulder * t603);
-        let t606 = mul_add(s_right_elbow, t605, c_right_elbow * t604);
-        let t607 = mul_add(s_right_elbow, -t604, c_right_elbow * t605);
-        let t608 = mul_add(p.right_shoulder_mass, t604, mul_add(t607, -t183, t606 * t182));
-        let t609 = mul_add(t607, t182, t606 * t183);
-        let t610 = mul_add(p.right_shoulder_mass, t605, t609);
-        let t611 = mul_add(s_right_shoulder, -t610, c_right_shoulder * t608);
-        let t612 = t601 - t602;
-        let t613 = mul_add(s_left_shoulder, t612, c_left_shoulder * t599);
-        let t614 = mul_add(s_left_shoulder, -t599, c_left_shoulder * t612);
-        let t615 = mul_add(s_left_elbow, t614, c_left_elbow * t613);
-        let t616 = mul_add(s_left_elbow, -t613, c_left_elbow * t614);
-        let t617 = mul_add(p.left_shoulder_mass, t613, mul_add(t616, -t127, t615 * t126));
-        let t618 = mul_add(t616, t126, t615 * t127);
-        let t619 = mul_add(p.left_shoulder_mass, t614, t618);
-        let t620 = mul_add(s_left_shoulder, -t619, c_left_shoulder * t617);
-        let t621 = mul_add(p.torso_lift_mass, t599, t611) + t620;
-        let t622 = mul_add(p.platform_mass, t599, t621);
-        let t623 = 0.00000000000000006123233995736766 * t602;
-        let t624 = -t600 + t623;
-        let t625 = mul_add(p.right_elbow_mass, t624, p.right_shoulder_mass * t624);
-        let t626 = mul_add(c_right_shoulder, t610, s_right_shoulder * t608);
-        let t627 = mul_add(0.00000000000000006123233995736766, t625, t626);
-        let t628 = t600 + t623;
-        let t629 = mul_add(p.left_elbow_mass, t628, p.left_shoulder_mass * t628);
-        let t630 = mul_add(c_left_shoulder, t619, s_left_shoulder * t617);
-        let t631 = mul_add(0.00000000000000006123233995736766, t629, -t630);
-        let t632 = mul_add(p.torso_lift_mass, t602, t627) + t631;
-        dtau_dq[6][3] = t632;
-        let t633 = mul_add(p.platform_mass, t602, t632);
-        let t634 = mul_add(s_pitch, t633, c_pitch * t622);
-        let t635 = mul_add(0.00000000000000006123233995736766, t626, -t625);
-        let t636 = mul_add(0.00000000000000006123233995736766, t630, t629);
-        let t637 = mul_add(p.torso_lift_mass, t598, t635) + t636;
-        let t638 = mul_add(p.platform_mass, t598, t637);
-        let t639 = mul_add(s_pitch, -t622, c_pitch * t633);
-        dtau_dq[2][3] = mul_add(c_roll, t639, s_roll * t638);
-        let t640 = mul_add(s_roll, -t639, c_roll * t638);
-        dtau_dq[0][3] = mul_add(c_yaw, t634, -t579) - mul_add(s_yaw, t640, t580);
-        dtau_dq[1][3] = mul_add(s_yaw, t634, t577) + mul_add(c_yaw, t640, -t578);
-        let t641 = t607 * t185;
-        dtau_dq[10][3] = t641;
-        let t642 = mul_add(t605, t157, mul_add(p.right_elbow_origin_x, t609, t641));
-        dtau_dq[9][3] = t642;
-        let t643 = t624 * t185;
-        let t644 = mul_add(-t624, t157, mul_add(t624, -t184, -c_right_elbow * t643));
-        let t645 = mul_add(c_right_shoulder, t644, t643 * t175);
-        let t646 = t616 * t129;
-        dtau_dq[8][3] = t646;
-        let t647 = mul_add(t614, t101, mul_add(p.left_elbow_origin_x, t618, t646));
-        dtau_dq[7][3] = t647;
-        let t648 = t628 * t129;
-        let t649 = mul_add(-t628, t101, mul_add(t628, -t128, -c_left_elbow * t648));
-        let t650 = mul_add(c_left_shoulder, t649, t648 * t119);
-        let t651 = mul_add(
-            t67,
-            t621,
-            mul_add(
-                t599,
-                t71,
-                mul_add(
-                    p.right_mount_z,
-                    t611,
-                    mul_add(0.00000000000000006123233995736766, t645, -t642),
-                ),
-            )
-                + mul_add(
-                    p.left_mount_z,
-                    t620,
-                    mul_add(0.00000000000000006123233995736766, t650, t647),
-                ),
+        let t542 = -t376;
+        let t543 = c_roll * t542;
+        let t544 = mul_add(t542, t11, c_pitch * t377);
+        let t545 = mul_add(t542, -t7, s_pitch * t377);
+        let t546 = mul_add(s_right_shoulder, t545, c_right_shoulder * t544);
+        let t547 = mul_add(s_right_shoulder, -t544, c_right_shoulder * t545);
+        let t548 = mul_add(s_right_elbow, t547, c_right_elbow * t546);
+        let t549 = mul_add(s_right_elbow, -t546, c_right_elbow * t547);
+        let t550 = mul_add(p.right_shoulder_mass, t546, mul_add(t549, -t182, t548 * t181));
+        let t551 = mul_add(t549, t181, t548 * t182);
+        let t552 = mul_add(p.right_shoulder_mass, t547, t551);
+        let t553 = mul_add(s_right_shoulder, -t552, c_right_shoulder * t550);
+        let t554 = mul_add(s_left_shoulder, -t545, c_left_shoulder * t544);
+        let t555 = mul_add(c_left_shoulder, -t545, -s_left_shoulder * t544);
+        let t556 = mul_add(s_left_elbow, t555, c_left_elbow * t554);
+        let t557 = mul_add(s_left_elbow, -t554, c_left_elbow * t555);
+        let t558 = mul_add(p.left_shoulder_mass, t554, mul_add(t557, -t123, t556 * t122));
+        let t559 = mul_add(t557, t122, t556 * t123);
+        let t560 = mul_add(p.left_shoulder_mass, t555, t559);
+        let t561 = mul_add(s_left_shoulder, -t560, c_left_shoulder * t558);
+        let t562 = mul_add(p.torso_lift_mass, t544, t553) + t561;
+        let t563 = mul_add(p.platform_mass, t544, t562);
+        let t564 = mul_add(c_right_shoulder, t552, s_right_shoulder * t550);
+        let t565 = mul_add(c_left_shoulder, t560, s_left_shoulder * t558);
+        let t566 = mul_add(p.torso_lift_mass, t545, t564) - t565;
+        dtau_dq[6][3] = t566;
+        let t567 = mul_add(p.platform_mass, t545, t566);
+        let t568 = mul_add(s_pitch, t567, c_pitch * t563);
+        let t569 = mul_add(p.right_elbow_mass, -t543, -p.right_shoulder_mass * t543);
+        let t570 = mul_add(p.left_elbow_mass, t543, p.left_shoulder_mass * t543);
+        let t571 = mul_add(p.torso_lift_mass, t543, -t569) + t570;
+        let t572 = mul_add(p.platform_mass, t543, t571);
+        let t573 = mul_add(s_pitch, -t563, c_pitch * t567);
+        dtau_dq[2][3] = mul_add(c_roll, t573, s_roll * t572);
+        let t574 = mul_add(s_roll, -t573, c_roll * t572);
+        dtau_dq[0][3] = mul_add(c_yaw, t568, -t524) - mul_add(s_yaw, t574, t525);
+        dtau_dq[1][3] = mul_add(s_yaw, t568, t522) + mul_add(c_yaw, t574, -t523);
+        let t575 = t549 * t184;
+        dtau_dq[10][3] = t575;
+        let t576 = mul_add(t547, t154, mul_add(p.right_elbow_origin_x, t551, t575));
+        dtau_dq[9][3] = t576;
+        let t577 = t557 * t125;
+        dtau_dq[8][3] = t577;
+        let t578 = mul_add(t555, t97, mul_add(p.left_elbow_origin_x, t559, t577));
+        dtau_dq[7][3] = t578;
+        let t579 = mul_add(
+            t66,
+            t562,
+            mul_add(t544, t70, mul_add(p.right_mount_z, t553, -t576))
+                + mul_add(p.left_mount_z, t561, t578),
         )
-            + mul_add(p.torso_mount_x, -t632, p.torso_mount_z * t621);
-        dtau_dq[5][3] = t651;
-        let t652 = mul_add(
+            + mul_add(p.torso_mount_x, -t566, p.torso_mount_z * t562);
+        dtau_dq[5][3] = t579;
+        let t580 = t184 * t543;
+        let t581 = mul_add(t154, t543, mul_add(t183, t543, c_right_elbow * t580));
+        let t582 = t125 * t543;
+        let t583 = mul_add(-t97, t543, mul_add(t124, -t543, -c_left_elbow * t582));
+        let t584 = mul_add(
             p.torso_mount_x,
-            t637,
-            mul_add(p.right_mount_y, -t611, mul_add(0.00000000000000006123233995736766, t642, t645))
-                + mul_add(
-                    p.left_mount_y,
-                    -t620,
-                    mul_add(0.00000000000000006123233995736766, t647, -t650),
-                ),
+            t571,
+            mul_add(p.right_mount_y, -t553, mul_add(c_right_shoulder, t581, -t580 * t172))
+                + mul_add(p.left_mount_y, -t561, -mul_add(c_left_shoulder, t583, t582 * t115)),
         );
-        let t653 = mul_add(
+        let t585 = mul_add(
             p.torso_mount_z,
-            -t637,
+            -t571,
             mul_add(
-                t67,
-                -t637,
+                t66,
+                -t571,
                 mul_add(
-                    -t71,
-                    t598,
-                    mul_add(s_right_shoulder, -t644, t643 * t174)
-                        + mul_add(p.right_mount_z, -t635, p.right_mount_y * t627),
+                    -t70,
+                    t543,
+                    mul_add(s_right_shoulder, -t581, -t580 * t171)
+                        + mul_add(p.right_mount_z, t569, p.right_mount_y * t564),
                 )
-                    + (mul_add(s_left_shoulder, -t649, t648 * t118)
-                            + mul_add(p.left_mount_z, -t636, p.left_mount_y * t631)),
+                    + (mul_add(s_left_shoulder, -t583, t582 * t114)
+                            + mul_add(p.left_mount_y, -t565, -p.left_mount_z * t570)),
             ),
         );
-        dtau_dq[3][3] = mul_add(c_roll, mul_add(s_pitch, -t653, c_pitch * t652), s_roll * t651);
-        dtau_dq[4][3] = mul_add(s_pitch, t652, c_pitch * t653);
-        let t654 = -t421;
-        let t655 = c_pitch * t654;
-        let t656 = s_pitch * t654;
-        let t657 = yaw_dot * t10;
-        let t658 = w_platform_z * t657;
-        let t659 = w_platform_x * t657;
-        let t660 = w_platform_y * t657;
-        let t661 = t73;
-        let t662 = yaw_dot * t6;
-        let t663 = w_platform_x * t662;
-        let t664 = w_platform_y * t662;
-        let t665 = t69;
-        let t666 = mul_add(p.torso_mount_z, -t657, -p.torso_mount_x * t662);
-        let t667 = mul_add(
+        dtau_dq[3][3] = mul_add(c_roll, mul_add(s_pitch, -t585, c_pitch * t584), s_roll * t579);
+        dtau_dq[4][3] = mul_add(s_pitch, t584, c_pitch * t585);
+        let t586 = -t380;
+        let t587 = c_pitch * t586;
+        let t588 = s_pitch * t586;
+        let t589 = yaw_dot * t11;
+        let t590 = w_platform_z * t589;
+        let t591 = w_platform_x * t589;
+        let t592 = w_platform_y * t589;
+        let t593 = t72;
+        let t594 = yaw_dot * t7;
+        let t595 = w_platform_x * t594;
+        let t596 = w_platform_y * t594;
+        let t597 = t68;
+        let t598 = mul_add(p.torso_mount_z, -t589, -p.torso_mount_x * t594);
+        let t599 = mul_add(
             2.0 * torso_lift_dot,
             t0,
-            mul_add(t67, -t663, t67 * t658)
+            mul_add(t66, -t595, t66 * t590)
                 + mul_add(
-                    t67,
-                    t420,
-                    mul_add(2.0 * t0, -t61, -mul_add(t66, -t662, w_platform_z * t666))
-                        + mul_add(p.torso_mount_z, t420, -t656),
+                    t66,
+                    t379,
+                    mul_add(2.0 * t0, -t60, -mul_add(t65, -t594, w_platform_z * t598))
+                        + mul_add(p.torso_mount_z, t379, -t588),
                 ),
         );
-        let t668 = mul_add(p.torso_lift_com_z, -t663, p.torso_lift_com_z * t658)
-            + mul_add(p.torso_lift_com_z, t420, t667);
-        let t669 = 0.00000000000000006123233995736766 * t662;
-        let t670 = -t3 - t669;
-        let t671 = 0.00000000000000006123233995736766 * t3;
-        let t672 = t671 - t662;
-        let t673 = mul_add(s_right_shoulder, -t657, c_right_shoulder * t672);
-        let t674 = t144;
-        let t675 = -t419;
-        let t676 = mul_add(c_pitch, t675, pitch_dot * t657);
-        let t677 = (mul_add(t0, t142, p.right_mount_y * t660)
-                + mul_add(p.right_mount_z, -t663, p.right_mount_z * t658))
-            + (t667 + mul_add(p.right_mount_y, -t676, p.right_mount_z * t420));
-        let t678 = p.right_mount_z * t0;
-        let t679 = mul_add(p.right_mount_y, t662, t678);
-        let t680 = t62;
-        let t681 = mul_add(s_pitch, -t675, pitch_dot * t662);
-        let t682 = mul_add(
-            -2.0 * torso_lift_dot,
-            t657,
-            mul_add(t67, -t664, t0 * t69)
-                + mul_add(
-                    t67,
-                    -t681,
-                    (mul_add(p.torso_mount_z, -t664, t0 * t64) + mul_add(t0, t62, t657 * t61))
-                        + (t422 + mul_add(p.torso_mount_z, -t681, p.torso_mount_x * t676)),
-                ),
-        );
-        let t683 = mul_add(2.0 * p.right_mount_y, -t659, mul_add(t149, -t662, w_platform_z * t679))
-            + mul_add(p.right_mount_z, -t681, t682);
-        let t684 = (-2.0 * mul_add(t67, t659, t0 * t68))
-            + (mul_add(2.0 * t0, -t63, mul_add(w_platform_x, t666, t66 * t657))
-                    + mul_add(p.torso_mount_x, -t420, t655));
-        let t685 = mul_add(2.0 * p.right_mount_z, -t659, -mul_add(w_platform_y, t679, t149 * t0))
-            + mul_add(p.right_mount_y, t681, t684);
-        let t686 = mul_add(0.00000000000000006123233995736766, t683, t685);
-        let t687 = mul_add(s_right_shoulder, t686, c_right_shoulder * t677);
-        let t688 = 2.0 * t188;
-        let t689 = mul_add(s_right_shoulder, t672, c_right_shoulder * t657);
-        let t690 = mul_add(s_right_elbow, -t689, c_right_elbow * t673);
-        let t691 = t687 + (-2.0 * mul_add(t673, t171, t670 * t170));
-        let t692 = t172;
-        let t693 = mul_add(s_right_shoulder, -t677, c_right_shoulder * t686);
-        let t694 = 0.00000000000000006123233995736766 * t676;
-        let t695 = -t420 + t694;
-        let t696 = mul_add(t673, t172, t689 * t171) + mul_add(p.right_elbow_origin_x, t695, t693);
-        let t697 = (-2.0 * mul_add(t690, t186, t670 * t188))
-            + mul_add(s_right_elbow, t696, c_right_elbow * t691);
-        let t698 = mul_add(s_right_elbow, t673, c_right_elbow * t689);
-        let t699 = t187;
-        let t700 = mul_add(t690, t187, t698 * t186)
+        let t600 = mul_add(p.torso_lift_com_z, -t595, p.torso_lift_com_z * t590)
+            + mul_add(p.torso_lift_com_z, t379, t599);
+        let t601 = mul_add(s_right_shoulder, -t589, -c_right_shoulder * t594);
+        let t602 = t142;
+        let t603 = -t378;
+        let t604 = mul_add(c_pitch, t603, pitch_dot * t589);
+        let t605 = (mul_add(t0, t140, p.right_mount_y * t592)
+                + mul_add(p.right_mount_z, -t595, p.right_mount_z * t590))
+            + (t599 + mul_add(p.right_mount_y, -t604, p.right_mount_z * t379));
+        let t606 = p.right_mount_z * t0;
+        let t607 = mul_add(p.right_mount_y, t594, t606);
+        let t608 = (-2.0 * mul_add(t66, t591, t0 * t67))
+            + (mul_add(2.0 * t0, -t62, mul_add(w_platform_x, t598, t65 * t589))
+                    + mul_add(p.torso_mount_x, -t379, t587));
+        let t609 = mul_add(s_pitch, -t603, pitch_dot * t594);
+        let t610 = mul_add(2.0 * p.right_mount_z, -t591, -mul_add(w_platform_y, t607, t146 * t0))
+            + mul_add(p.right_mount_y, t609, t608);
+        let t611 = mul_add(s_right_shoulder, t610, c_right_shoulder * t605);
+        let t612 = 2.0 * t187;
+        let t613 = mul_add(s_right_shoulder, -t594, c_right_shoulder * t589);
+        let t614 = mul_add(s_right_elbow, -t613, c_right_elbow * t601);
+        let t615 = t611 + (2.0 * mul_add(t601, -t167, t0 * t168));
+        let t616 = t169;
+        let t617 = mul_add(s_right_shoulder, -t605, c_right_shoulder * t610);
+        let t618 = mul_add(t601, t169, t613 * t167) + mul_add(p.right_elbow_origin_x, -t379, t617);
+        let t619 = (2.0 * mul_add(t614, -t185, t0 * t187))
+            + mul_add(s_right_elbow, t618, c_right_elbow * t615);
+        let t620 = mul_add(s_right_elbow, t601, c_right_elbow * t613);
+        let t621 = t186;
+        let t622 = mul_add(t614, t186, t620 * t185)
             + mul_add(
                 p.right_elbow_com_x,
-                t695,
-                mul_add(s_right_elbow, -t691, c_right_elbow * t696),
+                -t379,
+                mul_add(s_right_elbow, -t615, c_right_elbow * t618),
             );
-        let t701 = mul_add(
+        let t623 = mul_add(
             p.right_shoulder_mass,
-            (-2.0 * mul_add(t673, t159, t670 * t160)) + t687,
-            mul_add(t700, -t183, t697 * t182),
+            (2.0 * mul_add(t601, -t155, t0 * t157)) + t611,
+            mul_add(t622, -t182, t619 * t181),
         );
-        let t702 = mul_add(t673, t158, t689 * t159) + mul_add(p.right_shoulder_com_x, t695, t693);
-        let t703 = mul_add(t700, t182, t697 * t183);
-        let t704 = mul_add(p.right_shoulder_mass, t702, t703);
-        let t705 = mul_add(s_right_shoulder, -t704, c_right_shoulder * t701);
-        let t706 = t3 - t669;
-        let t707 = t671 + t662;
-        let t708 = mul_add(s_left_shoulder, -t657, c_left_shoulder * t707);
-        let t709 = t84;
-        let t710 = (mul_add(t0, t82, p.left_mount_y * t660)
-                + mul_add(p.left_mount_z, -t663, p.left_mount_z * t658))
-            + (t667 + mul_add(p.left_mount_y, -t676, p.left_mount_z * t420));
-        let t711 = p.left_mount_z * t0;
-        let t712 = mul_add(p.left_mount_y, t662, t711);
-        let t713 = mul_add(2.0 * p.left_mount_y, -t659, mul_add(t91, -t662, w_platform_z * t712))
-            + mul_add(p.left_mount_z, -t681, t682);
-        let t714 = mul_add(2.0 * p.left_mount_z, -t659, -mul_add(w_platform_y, t712, t91 * t0))
-            + mul_add(p.left_mount_y, t681, t684);
-        let t715 = mul_add(0.00000000000000006123233995736766, t713, -t714);
-        let t716 = mul_add(s_left_shoulder, t715, c_left_shoulder * t710);
-        let t717 = 2.0 * t132;
-        let t718 = mul_add(s_left_shoulder, t707, c_left_shoulder * t657);
-        let t719 = mul_add(s_left_elbow, -t718, c_left_elbow * t708);
-        let t720 = t716 + (-2.0 * mul_add(t708, t115, t706 * t114));
-        let t721 = t116;
-        let t722 = mul_add(s_left_shoulder, -t710, c_left_shoulder * t715);
-        let t723 = t420 + t694;
-        let t724 = mul_add(t708, t116, t718 * t115) + mul_add(p.left_elbow_origin_x, t723, t722);
-        let t725 = (-2.0 * mul_add(t719, t130, t706 * t132))
-            + mul_add(s_left_elbow, t724, c_left_elbow * t720);
-        let t726 = mul_add(s_left_elbow, t708, c_left_elbow * t718);
-        let t727 = t131;
-        let t728 = mul_add(t719, t131, t726 * t130)
-            + mul_add(p.left_elbow_com_x, t723, mul_add(s_left_elbow, -t720, c_left_elbow * t724));
-        let t729 = mul_add(
+        let t624 = t156;
+        let t625 = mul_add(t601, t156, t613 * t155) + mul_add(p.right_shoulder_com_x, -t379, t617);
+        let t626 = mul_add(t622, t181, t619 * t182);
+        let t627 = mul_add(p.right_shoulder_mass, t625, t626);
+        let t628 = mul_add(s_right_shoulder, -t627, c_right_shoulder * t623);
+        let t629 = mul_add(c_left_shoulder, t594, -s_left_shoulder * t589);
+        let t630 = t85;
+        let t631 = (mul_add(t0, t83, p.left_mount_y * t592)
+                + mul_add(p.left_mount_z, -t595, p.left_mount_z * t590))
+            + (t599 + mul_add(p.left_mount_y, -t604, p.left_mount_z * t379));
+        let t632 = p.left_mount_z * t0;
+        let t633 = mul_add(p.left_mount_y, t594, t632);
+        let t634 = mul_add(2.0 * p.left_mount_z, -t591, -mul_add(w_platform_y, t633, t89 * t0))
+            + mul_add(p.left_mount_y, t609, t608);
+        let t635 = mul_add(s_left_shoulder, -t634, c_left_shoulder * t631);
+        let t636 = 2.0 * t128;
+        let t637 = mul_add(s_left_shoulder, t594, c_left_shoulder * t589);
+        let t638 = mul_add(s_left_elbow, -t637, c_left_elbow * t629);
+        let t639 = t635 + (-2.0 * mul_add(t629, t110, t0 * t111));
+        let t640 = t112;
+        let t641 = mul_add(c_left_shoulder, -t634, -s_left_shoulder * t631);
+        let t642 = mul_add(t629, t112, t637 * t110) + mul_add(p.left_elbow_origin_x, t379, t641);
+        let t643 = (-2.0 * mul_add(t638, t126, t0 * t128))
+            + mul_add(s_left_elbow, t642, c_left_elbow * t639);
+        let t644 = mul_add(s_left_elbow, t629, c_left_elbow * t637);
+        let t645 = t127;
+        let t646 = mul_add(t638, t127, t644 * t126)
+            + mul_add(p.left_elbow_com_x, t379, mul_add(s_left_elbow, -t639, c_left_elbow * t642));
+        let t647 = mul_add(
             p.left_shoulder_mass,
-            (-2.0 * mul_add(t708, t103, t706 * t104)) + t716,
-            mul_add(t728, -t127, t725 * t126),
+            (-2.0 * mul_add(t629, t98, t0 * t100)) + t635,
+            mul_add(t646, -t123, t643 * t122),
         );
-        let t730 = mul_add(t708, t102, t718 * t103) + mul_add(p.left_shoulder_com_x, t723, t722);
-        let t731 = mul_add(t728, t126, t725 * t127);
-        let t732 = mul_add(p.left_shoulder_mass, t730, t731);
-        let t733 = mul_add(s_left_shoulder, -t732, c_left_shoulder * t729);
-        let t734 = mul_add(p.torso_lift_mass, t668, t705) + t733;
-        let t735 = mul_add(-p.platform_mass, t656, t734);
-        let t736 = mul_add(0.00000000000000006123233995736766, t685, -t683);
-        let t737 = 0.00000000000000006123233995736766 * t420;
-        let t738 = t737 + t676;
-        let t739 = mul_add(
+        let t648 = mul_add(t629, t99, t637 * t98) + mul_add(p.left_shoulder_com_x, t379, t641);
+        let t649 = mul_add(t646, t122, t643 * t123);
+        let t650 = mul_add(p.left_shoulder_mass, t648, t649);
+        let t651 = mul_add(s_left_shoulder, -t650, c_left_shoulder * t647);
+        let t652 = mul_add(p.torso_lift_mass, t600, t628) + t651;
+        let t653 = mul_add(-p.platform_mass, t588, t652);
+        let t654 = mul_add(c_right_shoulder, t627, s_right_shoulder * t623);
+        let t655 = mul_add(c_left_shoulder, t650, s_left_shoulder * t647);
+        let t656 = mul_add(
+            p.torso_lift_mass,
+            t608 + (-2.0 * mul_add(p.torso_lift_com_z, t591, t0 * t71)),
+            t654,
+        )
+            - t655;
+        dtau_dq[6][4] = t656;
+        let t657 = mul_add(p.platform_mass, t587, t656);
+        let t658 = mul_add(s_pitch, t657, c_pitch * t653);
+        let t659 = t61;
+        let t660 = mul_add(
+            -2.0 * torso_lift_dot,
+            t589,
+            mul_add(t66, -t596, t0 * t68)
+                + mul_add(
+                    t66,
+                    -t609,
+                    (mul_add(p.torso_mount_z, -t596, t0 * t63) + mul_add(t0, t61, t589 * t60))
+                        + (t381 + mul_add(p.torso_mount_z, -t609, p.torso_mount_x * t604)),
+                ),
+        );
+        let t661 = mul_add(p.torso_lift_com_z, -t596, t0 * t72)
+            + mul_add(p.torso_lift_com_z, -t609, t660);
+        let t662 = mul_add(2.0 * p.right_mount_y, -t591, mul_add(t146, -t594, w_platform_z * t607))
+            + mul_add(p.right_mount_z, -t609, t660);
+        let t663 = mul_add(
             -right_shoulder_dot,
-            t689,
-            mul_add(s_right_shoulder, -t681, c_right_shoulder * t738),
+            t613,
+            mul_add(s_right_shoulder, -t609, c_right_shoulder * t604),
         );
-        let t740 = mul_add(t670, t158, t689 * t160) + mul_add(p.right_shoulder_com_x, -t739, t736);
-        let t741 = mul_add(
+        let t664 = mul_add(t0, -t156, t613 * t157) + mul_add(p.right_shoulder_com_x, -t663, -t662);
+        let t665 = mul_add(
             right_shoulder_dot,
-            t673,
-            mul_add(s_right_shoulder, t738, c_right_shoulder * t681),
+            t601,
+            mul_add(s_right_shoulder, t604, c_right_shoulder * t609),
         );
-        let t742 = mul_add(
+        let t666 = mul_add(
             -right_elbow_dot,
-            t698,
-            mul_add(s_right_elbow, -t741, c_right_elbow * t739),
+            t620,
+            mul_add(s_right_elbow, -t665, c_right_elbow * t663),
         );
-        let t743 = mul_add(t670, t187, t698 * t188)
+        let t667 = mul_add(t0, -t186, t620 * t187)
             + mul_add(
                 p.right_elbow_com_x,
-                -t742,
-                mul_add(t670, t172, t689 * t170) + mul_add(p.right_elbow_origin_x, -t739, t736),
+                -t666,
+                mul_add(t0, -t169, t613 * t168) + mul_add(p.right_elbow_origin_x, -t663, -t662),
             );
-        let t744 = mul_add(p.right_elbow_mass, t743, p.right_shoulder_mass * t740);
-        let t745 = mul_add(c_right_shoulder, t704, s_right_shoulder * t701);
-        let t746 = mul_add(0.00000000000000006123233995736766, t744, t745);
-        let t747 = mul_add(0.00000000000000006123233995736766, t714, t713);
-        let t748 = t737 - t676;
-        let t749 = mul_add(
+        let t668 = mul_add(p.right_elbow_mass, t667, p.right_shoulder_mass * t664);
+        let t669 = mul_add(2.0 * p.left_mount_y, -t591, mul_add(t89, -t594, w_platform_z * t633))
+            + mul_add(p.left_mount_z, -t609, t660);
+        let t670 = mul_add(
             -left_shoulder_dot,
-            t718,
-            mul_add(s_left_shoulder, -t681, c_left_shoulder * t748),
+            t637,
+            mul_add(c_left_shoulder, -t604, -s_left_shoulder * t609),
         );
-        let t750 = mul_add(t706, t102, t718 * t104) + mul_add(p.left_shoulder_com_x, -t749, t747);
-        let t751 = mul_add(
+        let t671 = mul_add(t0, t99, t637 * t100) + mul_add(p.left_shoulder_com_x, -t670, t669);
+        let t672 = mul_add(
             left_shoulder_dot,
-            t708,
-            mul_add(s_left_shoulder, t748, c_left_shoulder * t681),
+            t629,
+            mul_add(s_left_shoulder, -t604, c_left_shoulder * t609),
         );
-        let t752 = mul_add(
+        let t673 = mul_add(
             -left_elbow_dot,
-            t726,
-            mul_add(s_left_elbow, -t751, c_left_elbow * t749),
+            t644,
+            mul_add(s_left_elbow, -t672, c_left_elbow * t670),
         );
-        let t753 = mul_add(t706, t131, t726 * t132)
+        let t674 = mul_add(t0, t127, t644 * t128)
             + mul_add(
                 p.left_elbow_com_x,
-                -t752,
-                mul_add(t706, t116, t718 * t114) + mul_add(p.left_elbow_origin_x, -t749, t747),
+                -t673,
+                mul_add(t0, t112, t637 * t111) + mul_add(p.left_elbow_origin_x, -t670, t669),
             );
-        let t754 = mul_add(p.left_elbow_mass, t753, p.left_shoulder_mass * t750);
-        let t755 = mul_add(c_left_shoulder, t732, s_left_shoulder * t729);
-        let t756 = mul_add(0.00000000000000006123233995736766, t754, -t755);
-        let t757 = mul_add(
-            p.torso_lift_mass,
-            t684 + (-2.0 * mul_add(p.torso_lift_com_z, t659, t0 * t72)),
-            t746,
-        )
-            + t756;
-        dtau_dq[6][4] = t757;
-        let t758 = mul_add(p.platform_mass, t655, t757);
-        let t759 = mul_add(s_pitch, t758, c_pitch * t735);
-        let t760 = mul_add(p.torso_lift_com_z, -t664, t0 * t73)
-            + mul_add(p.torso_lift_com_z, -t681, t682);
-        let t761 = mul_add(0.00000000000000006123233995736766, t745, -t744);
-        let t762 = mul_add(0.00000000000000006123233995736766, t755, t754);
-        let t763 = mul_add(p.torso_lift_mass, t760, t761) + t762;
-        let t764 = mul_add(p.platform_mass, t422, t763);
-        let t765 = mul_add(s_pitch, -t735, c_pitch * t758);
-        let t766 = mul_add(c_roll, t764, -t575) - mul_add(s_roll, t765, t576);
-        dtau_dq[0][4] = mul_add(s_yaw, -t766, c_yaw * t759);
-        dtau_dq[1][4] = mul_add(c_yaw, t766, s_yaw * t759);
-        let t767 = mul_add(
+        let t675 = mul_add(p.left_elbow_mass, t674, p.left_shoulder_mass * t671);
+        let t676 = mul_add(p.torso_lift_mass, t661, -t668) + t675;
+        let t677 = mul_add(p.platform_mass, t381, t676);
+        let t678 = mul_add(s_pitch, -t653, c_pitch * t657);
+        let t679 = mul_add(c_roll, t677, -t520) - mul_add(s_roll, t678, t521);
+        dtau_dq[0][4] = mul_add(s_yaw, -t679, c_yaw * t658);
+        dtau_dq[1][4] = mul_add(c_yaw, t679, s_yaw * t658);
+        let t680 = mul_add(
             -p.rear_right_point_y,
             t2,
-            mul_add(s_roll * p.rear_right_point_z, t12, -c_roll * p.rear_right_point_z * t7),
+            mul_add(s_roll * p.rear_right_point_z, t13, -c_roll * p.rear_right_point_z * t8),
         )
-            - mul_add(c_roll * p.rear_right_point_x, -t11, -s_roll * p.rear_right_point_x * t8);
-        let t768 = mul_add(
+            - mul_add(c_roll * p.rear_right_point_x, -t12, -s_roll * p.rear_right_point_x * t9);
+        let t681 = mul_add(
             -p.rear_left_point_y,
             t2,
-            mul_add(s_roll * p.rear_left_point_z, t12, -c_roll * p.rear_left_point_z * t7),
+            mul_add(s_roll * p.rear_left_point_z, t13, -c_roll * p.rear_left_point_z * t8),
         )
-            - mul_add(c_roll * p.rear_left_point_x, -t11, -s_roll * p.rear_left_point_x * t8);
-        let t769 = mul_add(
+            - mul_add(c_roll * p.rear_left_point_x, -t12, -s_roll * p.rear_left_point_x * t9);
+        let t682 = mul_add(
             -p.front_right_point_y,
             t2,
-            mul_add(s_roll * p.front_right_point_z, t12, -c_roll * p.front_right_point_z * t7),
+            mul_add(s_roll * p.front_right_point_z, t13, -c_roll * p.front_right_point_z * t8),
         )
-            - mul_add(c_roll * p.front_right_point_x, -t11, -s_roll * p.front_right_point_x * t8);
-        let t770 = mul_add(
+            - mul_add(c_roll * p.front_right_point_x, -t12, -s_roll * p.front_right_point_x * t9);
+        let t683 = mul_add(
             -p.front_left_point_y,
             t2,
-            mul_add(s_roll * p.front_left_point_z, t12, -c_roll * p.front_left_point_z * t7),
+            mul_add(s_roll * p.front_left_point_z, t13, -c_roll * p.front_left_point_z * t8),
         )
-            - mul_add(c_roll * p.front_left_point_x, -t11, -s_roll * p.front_left_point_x * t8);
-        let t771 = t348 - t354 + t56;
-        let t772 = t356 - t362 + t49;
-        let t773 = t364 - t370 + t42;
-        let t774 = t372 - t378 + t35;
+            - mul_add(c_roll * p.front_left_point_x, -t12, -s_roll * p.front_left_point_x * t9);
+        let t684 = t315 - t321 + t55;
+        let t685 = t323 - t329 + t48;
+        let t686 = t331 - t337 + t41;
+        let t687 = t339 - t345 + t34;
         dtau_dq[2][4] = mul_add(
             p.front_left_damping,
-            t770,
+            t683,
             mul_add(
                 p.front_right_damping,
-                t769,
-                mul_add(p.rear_left_damping, t768, p.rear_right_damping * t767),
+                t682,
+                mul_add(p.rear_left_damping, t681, p.rear_right_damping * t680),
             ),
         )
             + mul_add(
                 p.front_left_stiffness,
-                t774,
+                t687,
                 mul_add(
                     p.front_right_stiffness,
-                    t773,
-                    mul_add(p.rear_left_stiffness, t772, p.rear_right_stiffness * t771),
+                    t686,
+                    mul_add(p.rear_left_stiffness, t685, p.rear_right_stiffness * t684),
                 ),
             )
-            + (mul_add(s_roll, t764, t572) + mul_add(c_roll, t765, -t573));
-        let t775 = mul_add(
-            t700,
-            t185,
+            + (mul_add(s_roll, t677, t517) + mul_add(c_roll, t678, -t518));
+        let t688 = t162;
+        let t689 = mul_add(
+            t622,
+            t184,
             mul_add(
                 p.right_elbow_inertia_zz,
-                t695,
-                mul_add(t690, t193, t698 * t192) - mul_add(t690, t189, t698 * t190),
+                -t379,
+                mul_add(t614, t192, t620 * t191) - mul_add(t614, t188, t620 * t189),
             ),
         );
-        dtau_dq[10][4] = t775;
-        let t776 = mul_add(
-            t702,
-            t157,
+        dtau_dq[10][4] = t689;
+        let t690 = mul_add(
+            t625,
+            t154,
             mul_add(
                 p.right_shoulder_inertia_zz,
-                t695,
-                mul_add(t673, t165, t689 * t164) - mul_add(t673, t161, t689 * t162),
+                -t379,
+                mul_add(t601, t162, t613 * t161) - mul_add(t601, t158, t613 * t159),
             ),
         )
-            + mul_add(p.right_elbow_origin_x, t703, t775);
-        dtau_dq[9][4] = t776;
-        let t777 = t169;
-        let t778 = t197;
-        let t779 = mul_add(
-            p.right_elbow_inertia_xx,
-            mul_add(right_elbow_dot, t690, mul_add(s_right_elbow, t739, c_right_elbow * t741)),
-            mul_add(t670, t197, t690 * t195) - mul_add(t670, t192, t690 * t194),
-        );
-        let t780 = t196;
-        let t781 = mul_add(
-            -t743,
-            t185,
-            mul_add(
-                p.right_elbow_inertia_yy,
-                t742,
-                mul_add(t670, t189, t698 * t191) - mul_add(t670, t196, t698 * t195),
-            ),
-        );
-        let t782 = mul_add(
-            p.right_shoulder_inertia_xx,
-            t741,
-            mul_add(t670, t169, t673 * t167) - mul_add(t670, t164, t673 * t166),
-        )
-            + mul_add(s_right_elbow, -t781, c_right_elbow * t779);
-        let t783 = t168;
-        let t784 = mul_add(
-            -t740,
-            t157,
-            mul_add(
-                p.right_shoulder_inertia_yy,
-                t739,
-                mul_add(t670, t161, t689 * t163) - mul_add(t670, t168, t689 * t167),
-            ),
-        )
-            + mul_add(t743, -t184, mul_add(c_right_elbow, t781, s_right_elbow * t779));
-        let t785 = mul_add(c_right_shoulder, t784, s_right_shoulder * t782);
-        let t786 = mul_add(
-            t728,
-            t129,
+            + mul_add(p.right_elbow_origin_x, t626, t689);
+        dtau_dq[9][4] = t690;
+        let t691 = mul_add(
+            t646,
+            t125,
             mul_add(
                 p.left_elbow_inertia_zz,
-                t723,
-                mul_add(t719, t137, t726 * t136) - mul_add(t719, t133, t726 * t134),
+                t379,
+                mul_add(t638, t133, t644 * t132) - mul_add(t638, t129, t644 * t130),
             ),
         );
-        dtau_dq[8][4] = t786;
-        let t787 = mul_add(
-            t730,
-            t101,
+        dtau_dq[8][4] = t691;
+        let t692 = mul_add(
+            t648,
+            t97,
             mul_add(
                 p.left_shoulder_inertia_zz,
-                t723,
-                mul_add(t708, t109, t718 * t108) - mul_add(t708, t105, t718 * t106),
+                t379,
+                mul_add(t629, t105, t637 * t104) - mul_add(t629, t101, t637 * t102),
             ),
         )
-            + mul_add(p.left_elbow_origin_x, t731, t786);
-        dtau_dq[7][4] = t787;
-        let t788 = t113;
-        let t789 = t141;
-        let t790 = mul_add(
-            p.left_elbow_inertia_xx,
-            mul_add(left_elbow_dot, t719, mul_add(s_left_elbow, t749, c_left_elbow * t751)),
-            mul_add(t706, t141, t719 * t139) - mul_add(t706, t136, t719 * t138),
-        );
-        let t791 = t140;
-        let t792 = mul_add(
-            -t753,
-            t129,
-            mul_add(
-                p.left_elbow_inertia_yy,
-                t752,
-                mul_add(t706, t133, t726 * t135) - mul_add(t706, t140, t726 * t139),
-            ),
-        );
-        let t793 = mul_add(
-            p.left_shoulder_inertia_xx,
-            t751,
-            mul_add(t706, t113, t708 * t111) - mul_add(t706, t108, t708 * t110),
-        )
-            + mul_add(s_left_elbow, -t792, c_left_elbow * t790);
-        let t794 = t112;
-        let t795 = mul_add(
-            -t750,
-            t101,
-            mul_add(
-                p.left_shoulder_inertia_yy,
-                t749,
-                mul_add(t706, t105, t718 * t107) - mul_add(t706, t112, t718 * t111),
-            ),
-        )
-            + mul_add(t753, -t128, mul_add(c_left_elbow, t792, s_left_elbow * t790));
-        let t796 = mul_add(c_left_shoulder, t795, s_left_shoulder * t793);
-        let t797 = mul_add(
+            + mul_add(p.left_elbow_origin_x, t649, t691);
+        dtau_dq[7][4] = t692;
+        let t693 = mul_add(
             p.platform_inertia_yy,
-            t420,
-            mul_add(p.platform_inertia_xx, -t663, p.platform_inertia_xx * t658)
-                - mul_add(p.platform_inertia_zz, -t663, p.platform_inertia_zz * t658),
+            t379,
+            mul_add(p.platform_inertia_xx, -t595, p.platform_inertia_xx * t590)
+                - mul_add(p.platform_inertia_zz, -t595, p.platform_inertia_zz * t590),
         )
             + (mul_add(
-                    t67,
-                    t734,
+                    t66,
+                    t652,
                     (mul_add(
-                            t668,
-                            t71,
+                            t600,
+                            t70,
                             mul_add(
                                 p.torso_lift_inertia_yy,
-                                t420,
+                                t379,
                                 mul_add(
                                     p.torso_lift_inertia_xx,
-                                    -t663,
-                                    p.torso_lift_inertia_xx * t658,
+                                    -t595,
+                                    p.torso_lift_inertia_xx * t590,
                                 )
                                     - mul_add(
                                         p.torso_lift_inertia_zz,
-                                        -t663,
-                                        p.torso_lift_inertia_zz * t658,
+                                        -t595,
+                                        p.torso_lift_inertia_zz * t590,
                                     ),
                             ),
                         )
-                            + mul_add(
-                                p.right_mount_z,
-                                t705,
-                                mul_add(0.00000000000000006123233995736766, t785, -t776),
-                            ))
-                        + mul_add(
-                            p.left_mount_z,
-                            t733,
-                            mul_add(0.00000000000000006123233995736766, t796, t787),
-                        ),
+                            + mul_add(p.right_mount_z, t628, -t690))
+                        + mul_add(p.left_mount_z, t651, t692),
                 )
-                    + mul_add(p.torso_mount_x, -t757, p.torso_mount_z * t734));
-        let t798 = mul_add(
+                    + mul_add(p.torso_mount_x, -t656, p.torso_mount_z * t652));
+        let t694 = mul_add(
+            p.right_elbow_inertia_xx,
+            mul_add(right_elbow_dot, t614, mul_add(s_right_elbow, t663, c_right_elbow * t665)),
+            mul_add(t0, -t196, t614 * t194) - mul_add(t0, -t191, t614 * t193),
+        );
+        let t695 = mul_add(
+            -t667,
+            t184,
+            mul_add(
+                p.right_elbow_inertia_yy,
+                t666,
+                mul_add(t0, -t188, t620 * t190) - mul_add(t0, -t195, t620 * t194),
+            ),
+        );
+        let t696 = mul_add(
+            p.right_shoulder_inertia_xx,
+            t665,
+            mul_add(t0, -t166, t601 * t164) - mul_add(t0, -t161, t601 * t163),
+        )
+            + mul_add(s_right_elbow, -t695, c_right_elbow * t694);
+        let t697 = mul_add(
+            -t664,
+            t154,
+            mul_add(
+                p.right_shoulder_inertia_yy,
+                t663,
+                mul_add(t0, -t158, t613 * t160) - mul_add(t0, -t165, t613 * t164),
+            ),
+        )
+            + mul_add(t667, -t183, mul_add(c_right_elbow, t695, s_right_elbow * t694));
+        let t698 = mul_add(
+            p.left_elbow_inertia_xx,
+            mul_add(left_elbow_dot, t638, mul_add(s_left_elbow, t670, c_left_elbow * t672)),
+            mul_add(t0, t137, t638 * t135) - mul_add(t0, t132, t638 * t134),
+        );
+        let t699 = mul_add(
+            -t674,
+            t125,
+            mul_add(
+                p.left_elbow_inertia_yy,
+                t673,
+                mul_add(t0, t129, t644 * t131) - mul_add(t0, t136, t644 * t135),
+            ),
+        );
+        let t700 = mul_add(
+            p.left_shoulder_inertia_xx,
+            t672,
+            mul_add(t0, t109, t629 * t107) - mul_add(t0, t104, t629 * t106),
+        )
+            + mul_add(s_left_elbow, -t699, c_left_elbow * t698);
+        let t701 = mul_add(
+            -t671,
+            t97,
+            mul_add(
+                p.left_shoulder_inertia_yy,
+                t670,
+                mul_add(t0, t101, t637 * t103) - mul_add(t0, t108, t637 * t107),
+            ),
+        )
+            + mul_add(t674, -t124, mul_add(c_left_elbow, t699, s_left_elbow * t698));
+        let t702 = mul_add(
             p.platform_inertia_zz,
-            t676,
-            mul_add(t0, t28, p.platform_inertia_yy * t660)
-                - mul_add(t0, t26, p.platform_inertia_xx * t660),
+            t604,
+            mul_add(t0, t27, p.platform_inertia_yy * t592)
+                - mul_add(t0, t25, p.platform_inertia_xx * t592),
         )
             + mul_add(
                 p.torso_mount_x,
-                t763,
+                t676,
                 (mul_add(
                         p.torso_lift_inertia_zz,
-                        t676,
-                        mul_add(t0, t77, p.torso_lift_inertia_yy * t660)
-                            - mul_add(t0, t75, p.torso_lift_inertia_xx * t660),
+                        t604,
+                        mul_add(t0, t76, p.torso_lift_inertia_yy * t592)
+                            - mul_add(t0, t74, p.torso_lift_inertia_xx * t592),
                     )
                         + mul_add(
                             p.right_mount_y,
-                            -t705,
-                            mul_add(0.00000000000000006123233995736766, t776, t785),
+                            -t628,
+                            mul_add(c_right_shoulder, t697, s_right_shoulder * t696),
                         ))
                     + mul_add(
                         p.left_mount_y,
-                        -t733,
-                        mul_add(0.00000000000000006123233995736766, t787, -t796),
+                        -t651,
+                        -mul_add(c_left_shoulder, t701, s_left_shoulder * t700),
                     ),
             );
-        let t799 = mul_add(
+        let t703 = mul_add(
             p.platform_inertia_xx,
-            t681,
-            mul_add(p.platform_inertia_zz, -t664, t0 * t31)
-                - mul_add(p.platform_inertia_yy, -t664, t0 * t29),
+            t609,
+            mul_add(p.platform_inertia_zz, -t596, t0 * t30)
+                - mul_add(p.platform_inertia_yy, -t596, t0 * t28),
         )
             + mul_add(
                 p.torso_mount_z,
-                -t763,
+                -t676,
                 mul_add(
-                    t67,
-                    -t763,
+                    t66,
+                    -t676,
                     (mul_add(
-                            -t760,
-                            t71,
+                            -t661,
+                            t70,
                             mul_add(
                                 p.torso_lift_inertia_xx,
-                                t681,
-                                mul_add(p.torso_lift_inertia_zz, -t664, t0 * t80)
-                                    - mul_add(p.torso_lift_inertia_yy, -t664, t0 * t78),
+                                t609,
+                                mul_add(p.torso_lift_inertia_zz, -t596, t0 * t79)
+                                    - mul_add(p.torso_lift_inertia_yy, -t596, t0 * t77),
                             ),
                         )
-                            + (mul_add(s_right_shoulder, -t784, c_right_shoulder * t782)
-                                    + mul_add(p.right_mount_z, -t761, p.right_mount_y * t746)))
-                        + (mul_add(s_left_shoulder, -t795, c_left_shoulder * t793)
-                                + mul_add(p.left_mount_z, -t762, p.left_mount_y * t756)),
+                            + (mul_add(s_right_shoulder, -t697, c_right_shoulder * t696)
+                                    + mul_add(p.right_mount_z, t668, p.right_mount_y * t654)))
+                        + (mul_add(s_left_shoulder, -t701, c_left_shoulder * t700)
+                                + mul_add(p.left_mount_y, -t655, -p.left_mount_z * t675)),
                 ),
             );
-        dtau_dq[3][4] = mul_add(s_roll, t797, c_roll * t559)
-            + mul_add(c_roll, mul_add(s_pitch, -t799, c_pitch * t798), -s_roll * t571);
-        let t800 = t59 * t210;
-        let t801 = t52 * t207;
-        let t802 = t45 * t204;
-        let t803 = t38 * t201;
-        let t804 = t60 * t210;
-        let t805 = p.rear_right_damping * t56;
-        let t806 = t53 * t207;
-        let t807 = p.rear_left_damping * t49;
-        let t808 = t46 * t204;
-        let t809 = p.front_right_damping * t42;
-        let t810 = t39 * t201;
-        let t811 = p.front_left_damping * t35;
-        dtau_dq[4][4] = (mul_add(t767, -t355, t800) + mul_add(t768, -t363, t801)
-                + mul_add(t769, -t371, t802) + mul_add(t770, -t379, t803)
-                - mul_add(t767, -t349, t804)
-                - mul_add(t767, -t805, -s_roll * p.rear_right_point_y * t210)
-                - mul_add(t768, -t357, t806)
-                - mul_add(t768, -t807, -s_roll * p.rear_left_point_y * t207)
-                - mul_add(t769, -t365, t808)
-                - mul_add(t769, -t809, -s_roll * p.front_right_point_y * t204)
-                - mul_add(t770, -t373, t810)
-                - mul_add(t770, -t811, -s_roll * p.front_left_point_y * t201))
+        dtau_dq[3][4] = mul_add(s_roll, t693, c_roll * t504)
+            + mul_add(c_roll, mul_add(s_pitch, -t703, c_pitch * t702), -s_roll * t516);
+        let t704 = t58 * t208;
+        let t705 = t51 * t205;
+        let t706 = t44 * t202;
+        let t707 = t37 * t199;
+        let t708 = t59 * t208;
+        let t709 = p.rear_right_damping * t55;
+        let t710 = t52 * t205;
+        let t711 = p.rear_left_damping * t48;
+        let t712 = t45 * t202;
+        let t713 = p.front_right_damping * t41;
+        let t714 = t38 * t199;
+        let t715 = p.front_left_damping * t34;
+        dtau_dq[4][4] = (mul_add(t680, -t322, t704) + mul_add(t681, -t330, t705)
+                + mul_add(t682, -t338, t706) + mul_add(t683, -t346, t707)
+                - mul_add(t680, -t316, t708)
+                - mul_add(t680, -t709, -s_roll * p.rear_right_point_y * t208)
+                - mul_add(t681, -t324, t710)
+                - mul_add(t681, -t711, -s_roll * p.rear_left_point_y * t205)
+                - mul_add(t682, -t332, t712)
+                - mul_add(t682, -t713, -s_roll * p.front_right_point_y * t202)
+                - mul_add(t683, -t340, t714)
+                - mul_add(t683, -t715, -s_roll * p.front_left_point_y * t199))
             + (mul_add(
                     s_roll,
-                    -t414,
+                    -t373,
                     c_roll * mul_add(
-                        t774,
-                        t198,
-                        mul_add(t773, t202, mul_add(t772, t205, t771 * t208)),
+                        t687,
+                        t197,
+                        mul_add(t686, t200, mul_add(t685, t203, t684 * t206)),
                     ),
                 )
                     - mul_add(
                         s_roll,
                         mul_add(
-                            t584,
-                            -t774,
-                            mul_add(t583, -t773, mul_add(t582, -t772, -t581 * t771)),
+                            t529,
+                            -t687,
+                            mul_add(t528, -t686, mul_add(t527, -t685, -t526 * t684)),
                         )
                             + mul_add(
-                                t588,
-                                t774,
-                                mul_add(t587, t773, mul_add(t586, t772, t585 * t771)),
+                                t533,
+                                t687,
+                                mul_add(t532, t686, mul_add(t531, t685, t530 * t684)),
                             ),
-                        c_roll * t415,
+                        c_roll * t374,
                     ))
-            + mul_add(s_pitch, t798, c_pitch * t799);
-        dtau_dqd[4][2] = -t355 - t363 - t371 - t379 + t349 + t805 + t357 + t807 + t365 + t809 + t373
-            + t811;
-        let t812 = p.rear_right_point_x * t6 * t210;
-        let t813 = p.rear_right_point_z * t10 * t210;
-        let t814 = p.rear_left_point_x * t6 * t207;
-        let t815 = p.rear_left_point_z * t10 * t207;
-        let t816 = p.front_right_point_x * t6 * t204;
-        let t817 = p.front_right_point_z * t10 * t204;
-        let t818 = p.front_left_point_x * t6 * t201;
-        let t819 = p.front_left_point_z * t10 * t201;
-        let t820 = p.rear_right_point_x * t209;
-        let t821 = p.rear_left_point_x * t206;
-        let t822 = p.front_right_point_x * t203;
-        let t823 = p.front_left_point_x * t199;
-        let t824 = p.rear_right_point_z * t209;
-        let t825 = p.rear_left_point_z * t206;
-        let t826 = p.front_right_point_z * t203;
-        let t827 = p.front_left_point_z * t199;
-        dtau_dq[5][4] = t797
-            + (mul_add(-t767, t351, -t812) + mul_add(-t767, t353, -t813)
-                    + mul_add(-t768, t359, -t814) + mul_add(-t768, t361, -t815)
-                    + mul_add(-t769, t367, -t816) + mul_add(-t769, t369, -t817)
-                    + mul_add(-t770, t375, -t818) + mul_add(-t770, t377, -t819))
+            + mul_add(s_pitch, t702, c_pitch * t703);
+        dtau_dqd[4][2] = -t322 - t330 - t338 - t346 + t316 + t709 + t324 + t711 + t332 + t713 + t340
+            + t715;
+        let t716 = p.rear_right_point_x * t7 * t208;
+        let t717 = p.rear_right_point_z * t11 * t208;
+        let t718 = p.rear_left_point_x * t7 * t205;
+        let t719 = p.rear_left_point_z * t11 * t205;
+        let t720 = p.front_right_point_x * t7 * t202;
+        let t721 = p.front_right_point_z * t11 * t202;
+        let t722 = p.front_left_point_x * t7 * t199;
+        let t723 = p.front_left_point_z * t11 * t199;
+        let t724 = p.rear_right_point_x * t207;
+        let t725 = p.rear_left_point_x * t204;
+        let t726 = p.front_right_point_x * t201;
+        let t727 = p.front_left_point_x * t198;
+        let t728 = p.rear_right_point_z * t207;
+        let t729 = p.rear_left_point_z * t204;
+        let t730 = p.front_right_point_z * t201;
+        let t731 = p.front_left_point_z * t198;
+        dtau_dq[5][4] = t693
+            + (mul_add(-t680, t318, -t716) + mul_add(-t680, t320, -t717)
+                    + mul_add(-t681, t326, -t718) + mul_add(-t681, t328, -t719)
+                    + mul_add(-t682, t334, -t720) + mul_add(-t682, t336, -t721)
+                    + mul_add(-t683, t342, -t722) + mul_add(-t683, t344, -t723))
             + mul_add(
                 s_pitch,
-                -(-mul_add(t593, -t771, -s_roll * t824) - mul_add(t594, -t772, -s_roll * t825)
-                        - mul_add(t595, -t773, -s_roll * t826)
-                        - mul_add(t596, -t774, -s_roll * t827)),
-                c_pitch * (mul_add(t589, -t771, -s_roll * t820)
-                        + mul_add(t590, -t772, -s_roll * t821)
-                        + mul_add(t591, -t773, -s_roll * t822)
-                        + mul_add(t592, -t774, -s_roll * t823)),
+                -(-mul_add(t538, -t684, -s_roll * t728) - mul_add(t539, -t685, -s_roll * t729)
+                        - mul_add(t540, -t686, -s_roll * t730)
+                        - mul_add(t541, -t687, -s_roll * t731)),
+                c_pitch * (mul_add(t534, -t684, -s_roll * t724)
+                        + mul_add(t535, -t685, -s_roll * t725)
+                        + mul_add(t536, -t686, -s_roll * t726)
+                        + mul_add(t537, -t687, -s_roll * t727)),
             );
-        let t828 = -t428;
-        let t829 = -w_platform_z;
-        let t830 = w_platform_z * t829;
-        let t831 = w_platform_x * t829;
-        let t832 = w_platform_y * t829;
-        let t833 = mul_add(p.torso_mount_z, -t829, t680);
-        let t834 = mul_add(t67, t830, t382) + (t828 - mul_add(w_platform_z, t833, t381));
-        let t835 = mul_add(p.torso_lift_com_z, t830, t394) + t834;
-        let t836 = mul_add(s_right_shoulder, -t829, t153);
-        let t837 = mul_add(pitch_dot, t829, t423);
-        let t838 = mul_add(p.right_mount_y, t832, mul_add(p.right_mount_z, t830, t389))
-            + mul_add(p.right_mount_y, -t837, t834);
-        let t839 = -t380 - t424;
-        let t840 = mul_add(
+        let t732 = -t387;
+        let t733 = -w_platform_z;
+        let t734 = w_platform_z * t733;
+        let t735 = w_platform_x * t733;
+        let t736 = w_platform_y * t733;
+        let t737 = mul_add(p.torso_mount_z, -t733, t659);
+        let t738 = mul_add(t66, t734, t349) + (t732 - mul_add(w_platform_z, t737, t348));
+        let t739 = mul_add(p.torso_lift_com_z, t734, t361) + t738;
+        let t740 = mul_add(s_right_shoulder, -t733, t150);
+        let t741 = mul_add(pitch_dot, t733, t382);
+        let t742 = mul_add(p.right_mount_y, t736, mul_add(p.right_mount_z, t734, t356))
+            + mul_add(p.right_mount_y, -t741, t738);
+        let t743 = mul_add(-2.0 * t66, t735, t386 + mul_add(w_platform_x, t737, t65 * t733));
+        let t744 = -t347 - t383;
+        let t745 = mul_add(2.0 * p.right_mount_z, -t735, t355)
+            + mul_add(p.right_mount_y, t744, t743);
+        let t746 = mul_add(s_right_shoulder, t745, c_right_shoulder * t742);
+        let t747 = mul_add(c_right_shoulder, t733, t151);
+        let t748 = mul_add(s_right_elbow, -t747, c_right_elbow * t740);
+        let t749 = mul_add(2.0 * t740, -t167, t746);
+        let t750 = mul_add(s_right_shoulder, -t742, c_right_shoulder * t745);
+        let t751 = mul_add(t740, t169, t747 * t167) + t750;
+        let t752 = mul_add(-2.0 * t748, t185, mul_add(s_right_elbow, t751, c_right_elbow * t749));
+        let t753 = mul_add(s_right_elbow, t740, c_right_elbow * t747);
+        let t754 = mul_add(t748, t186, t753 * t185)
+            + mul_add(s_right_elbow, -t749, c_right_elbow * t751);
+        let t755 = mul_add(
+            p.right_shoulder_mass,
+            mul_add(-2.0 * t740, t155, t746),
+            mul_add(t754, -t182, t752 * t181),
+        );
+        let t756 = t750 + mul_add(t740, t156, t747 * t155);
+        let t757 = mul_add(t754, t181, t752 * t182);
+        let t758 = mul_add(p.right_shoulder_mass, t756, t757);
+        let t759 = mul_add(s_right_shoulder, -t758, c_right_shoulder * t755);
+        let t760 = mul_add(s_left_shoulder, -t733, -t93);
+        let t761 = mul_add(p.left_mount_y, t736, mul_add(p.left_mount_z, t734, t351))
+            + mul_add(p.left_mount_y, -t741, t738);
+        let t762 = mul_add(2.0 * p.left_mount_z, -t735, t350) + mul_add(p.left_mount_y, t744, t743);
+        let t763 = mul_add(s_left_shoulder, -t762, c_left_shoulder * t761);
+        let t764 = mul_add(c_left_shoulder, t733, -t94);
+        let t765 = mul_add(s_left_elbow, -t764, c_left_elbow * t760);
+        let t766 = mul_add(2.0 * t760, -t110, t763);
+        let t767 = mul_add(c_left_shoulder, -t762, -s_left_shoulder * t761);
+        let t768 = mul_add(t760, t112, t764 * t110) + t767;
+        let t769 = mul_add(-2.0 * t765, t126, mul_add(s_left_elbow, t768, c_left_elbow * t766));
+        let t770 = mul_add(s_left_elbow, t760, c_left_elbow * t764);
+        let t771 = mul_add(t765, t127, t770 * t126)
+            + mul_add(s_left_elbow, -t766, c_left_elbow * t768);
+        let t772 = mul_add(
+            p.left_shoulder_mass,
+            mul_add(-2.0 * t760, t98, t763),
+            mul_add(t771, -t123, t769 * t122),
+        );
+        let t773 = t767 + mul_add(t760, t99, t764 * t98);
+        let t774 = mul_add(t771, t122, t769 * t123);
+        let t775 = mul_add(p.left_shoulder_mass, t773, t774);
+        let t776 = mul_add(s_left_shoulder, -t775, c_left_shoulder * t772);
+        let t777 = mul_add(p.torso_lift_mass, t739, t759) + t776;
+        let t778 = mul_add(p.platform_mass, t732, t777);
+        let t779 = mul_add(c_right_shoulder, t758, s_right_shoulder * t755);
+        let t780 = mul_add(c_left_shoulder, t775, s_left_shoulder * t772);
+        let t781 = mul_add(p.torso_lift_mass, mul_add(2.0 * p.torso_lift_com_z, -t735, t743), t779)
+            - t780;
+        dtau_dq[6][5] = t781;
+        let t782 = t428 + t781;
+        let t783 = mul_add(c_pitch, t778, -t510) + mul_add(s_pitch, t782, t509);
+        let t784 = mul_add(
             -2.0 * torso_lift_dot,
-            t829,
+            t733,
             mul_add(
-                t67,
-                t22,
+                t66,
+                t21,
                 mul_add(
-                    t67,
-                    -t839,
-                    mul_add(t829, t61, p.torso_mount_z * t22)
-                        + mul_add(p.torso_mount_z, -t839, p.torso_mount_x * t837),
+                    t66,
+                    -t744,
+                    mul_add(t733, t60, p.torso_mount_z * t21)
+                        + mul_add(p.torso_mount_z, -t744, p.torso_mount_x * t741),
                 ),
             ),
         );
-        let t841 = mul_add(
+        let t785 = mul_add(p.torso_lift_com_z, t21, mul_add(p.torso_lift_com_z, -t744, t784));
+        let t786 = mul_add(
             2.0 * p.right_mount_y,
-            -t831,
-            mul_add(p.right_mount_y, -t18, w_platform_x * t149),
+            -t735,
+            mul_add(p.right_mount_y, -t18, w_platform_x * t146),
         )
-            + mul_add(p.right_mount_z, -t839, t840);
-        let t842 = mul_add(-2.0 * t67, t831, t427 + mul_add(w_platform_x, t833, t66 * t829));
-        let t843 = mul_add(2.0 * p.right_mount_z, -t831, t388)
-            + mul_add(p.right_mount_y, t839, t842);
-        let t844 = mul_add(0.00000000000000006123233995736766, t841, t843);
-        let t845 = mul_add(s_right_shoulder, t844, c_right_shoulder * t838);
-        let t846 = mul_add(c_right_shoulder, t829, t154);
-        let t847 = mul_add(s_right_elbow, -t846, c_right_elbow * t836);
-        let t848 = t845
-            + mul_add(2.0 * t836, -t171, -0.00000000000000012246467991473532 * w_platform_x * t170);
-        let t849 = mul_add(s_right_shoulder, -t838, c_right_shoulder * t844);
-        let t850 = mul_add(t836, t172, t846 * t171)
-            + mul_add(0.00000000000000006123233995736766 * p.right_elbow_origin_x, t837, t849);
-        let t851 = mul_add(
-            2.0 * t847,
-            -t186,
-            -0.00000000000000012246467991473532 * w_platform_x * t188,
-        )
-            + mul_add(s_right_elbow, t850, c_right_elbow * t848);
-        let t852 = mul_add(s_right_elbow, t836, c_right_elbow * t846);
-        let t853 = mul_add(t847, t187, t852 * t186)
-            + mul_add(
-                0.00000000000000006123233995736766 * p.right_elbow_com_x,
-                t837,
-                mul_add(s_right_elbow, -t848, c_right_elbow * t850),
-            );
-        let t854 = mul_add(
-            p.right_shoulder_mass,
-            mul_add(2.0 * t836, -t159, -0.00000000000000012246467991473532 * w_platform_x * t160)
-                + t845,
-            mul_add(t853, -t183, t851 * t182),
-        );
-        let t855 = mul_add(t836, t158, t846 * t159)
-            + mul_add(0.00000000000000006123233995736766 * p.right_shoulder_com_x, t837, t849);
-        let t856 = mul_add(t853, t182, t851 * t183);
-        let t857 = mul_add(p.right_shoulder_mass, t855, t856);
-        let t858 = mul_add(s_right_shoulder, -t857, c_right_shoulder * t854);
-        let t859 = mul_add(s_left_shoulder, -t829, -t97);
-        let t860 = mul_add(p.left_mount_y, t832, mul_add(p.left_mount_z, t830, t384))
-            + mul_add(p.left_mount_y, -t837, t834);
-        let t861 = mul_add(
-            2.0 * p.left_mount_y,
-            -t831,
-            mul_add(p.left_mount_y, -t18, w_platform_x * t91),
-        )
-            + mul_add(p.left_mount_z, -t839, t840);
-        let t862 = mul_add(2.0 * p.left_mount_z, -t831, t383) + mul_add(p.left_mount_y, t839, t842);
-        let t863 = mul_add(0.00000000000000006123233995736766, t861, -t862);
-        let t864 = mul_add(s_left_shoulder, t863, c_left_shoulder * t860);
-        let t865 = mul_add(c_left_shoulder, t829, -t98);
-        let t866 = mul_add(s_left_elbow, -t865, c_left_elbow * t859);
-        let t867 = t864
-            + mul_add(2.0 * t859, -t115, -0.00000000000000012246467991473532 * w_platform_x * t114);
-        let t868 = mul_add(s_left_shoulder, -t860, c_left_shoulder * t863);
-        let t869 = mul_add(t859, t116, t865 * t115)
-            + mul_add(0.00000000000000006123233995736766 * p.left_elbow_origin_x, t837, t868);
-        let t870 = mul_add(
-            2.0 * t866,
-            -t130,
-            -0.00000000000000012246467991473532 * w_platform_x * t132,
-        )
-            + mul_add(s_left_elbow, t869, c_left_elbow * t867);
-        let t871 = mul_add(s_left_elbow, t859, c_left_elbow * t865);
-        let t872 = mul_add(t866, t131, t871 * t130)
-            + mul_add(
-                0.00000000000000006123233995736766 * p.left_elbow_com_x,
-                t837,
-                mul_add(s_left_elbow, -t867, c_left_elbow * t869),
-            );
-        let t873 = mul_add(
-            p.left_shoulder_mass,
-            mul_add(2.0 * t859, -t103, -0.00000000000000012246467991473532 * w_platform_x * t104)
-                + t864,
-            mul_add(t872, -t127, t870 * t126),
-        );
-        let t874 = mul_add(t859, t102, t865 * t103)
-            + mul_add(0.00000000000000006123233995736766 * p.left_shoulder_com_x, t837, t868);
-        let t875 = mul_add(t872, t126, t870 * t127);
-        let t876 = mul_add(p.left_shoulder_mass, t874, t875);
-        let t877 = mul_add(s_left_shoulder, -t876, c_left_shoulder * t873);
-        let t878 = mul_add(p.torso_lift_mass, t835, t858) + t877;
-        let t879 = mul_add(p.platform_mass, t828, t878);
-        let t880 = mul_add(0.00000000000000006123233995736766, t843, -t841);
-        let t881 = mul_add(
+            + mul_add(p.right_mount_z, -t744, t784);
+        let t787 = mul_add(
             -right_shoulder_dot,
-            t846,
-            mul_add(s_right_shoulder, -t839, c_right_shoulder * t837),
+            t747,
+            mul_add(s_right_shoulder, -t744, c_right_shoulder * t741),
         );
-        let t882 = mul_add(0.00000000000000006123233995736766 * w_platform_x, t158, t846 * t160)
-            + mul_add(p.right_shoulder_com_x, -t881, t880);
-        let t883 = mul_add(
+        let t788 = mul_add(t747, t157, mul_add(p.right_shoulder_com_x, -t787, -t786));
+        let t789 = mul_add(
             right_shoulder_dot,
-            t836,
-            mul_add(s_right_shoulder, t837, c_right_shoulder * t839),
+            t740,
+            mul_add(s_right_shoulder, t741, c_right_shoulder * t744),
         );
-        let t884 = mul_add(
+        let t790 = mul_add(
             -right_elbow_dot,
-            t852,
-            mul_add(s_right_elbow, -t883, c_right_elbow * t881),
+            t753,
+            mul_add(s_right_elbow, -t789, c_right_elbow * t787),
         );
-        let t885 = mul_add(0.00000000000000006123233995736766 * w_platform_x, t187, t852 * t188)
-            + mul_add(
-                p.right_elbow_com_x,
-                -t884,
-                mul_add(0.00000000000000006123233995736766 * w_platform_x, t172, t846 * t170)
-                    + mul_add(p.right_elbow_origin_x, -t881, t880),
-            );
-        let t886 = mul_add(p.right_elbow_mass, t885, p.right_shoulder_mass * t882);
-        let t887 = mul_add(c_right_shoulder, t857, s_right_shoulder * t854);
-        let t888 = mul_add(0.00000000000000006123233995736766, t886, t887);
-        let t889 = mul_add(0.00000000000000006123233995736766, t862, t861);
-        let t890 = mul_add(
-            -left_shoulder_dot,
-            t865,
-            mul_add(s_left_shoulder, -t839, -c_left_shoulder * t837),
-        );
-        let t891 = mul_add(0.00000000000000006123233995736766 * w_platform_x, t102, t865 * t104)
-            + mul_add(p.left_shoulder_com_x, -t890, t889);
-        let t892 = mul_add(
-            left_shoulder_dot,
-            t859,
-            mul_add(s_left_shoulder, -t837, c_left_shoulder * t839),
-        );
-        let t893 = mul_add(
-            -left_elbow_dot,
-            t871,
-            mul_add(s_left_elbow, -t892, c_left_elbow * t890),
-        );
-        let t894 = mul_add(0.00000000000000006123233995736766 * w_platform_x, t131, t871 * t132)
-            + mul_add(
-                p.left_elbow_com_x,
-                -t893,
-                mul_add(0.00000000000000006123233995736766 * w_platform_x, t116, t865 * t114)
-                    + mul_add(p.left_elbow_origin_x, -t890, t889),
-            );
-        let t895 = mul_add(p.left_elbow_mass, t894, p.left_shoulder_mass * t891);
-        let t896 = mul_add(c_left_shoulder, t876, s_left_shoulder * t873);
-        let t897 = mul_add(0.00000000000000006123233995736766, t895, -t896);
-        let t898 = mul_add(p.torso_lift_mass, mul_add(2.0 * p.torso_lift_com_z, -t831, t842), t888)
-            + t897;
-        dtau_dq[6][5] = t898;
-        let t899 = t477 + t898;
-        let t900 = mul_add(c_pitch, t879, -t565) + mul_add(s_pitch, t899, t564);
-        let t901 = mul_add(p.torso_lift_com_z, t22, mul_add(p.torso_lift_com_z, -t839, t840));
-        let t902 = mul_add(0.00000000000000006123233995736766, t887, -t886);
-        let t903 = mul_add(0.00000000000000006123233995736766, t896, t895);
-        let t904 = mul_add(p.torso_lift_mass, t901, t902) + t903;
-        let t905 = mul_add(c_pitch, t899, -t562) - mul_add(s_pitch, t879, t561);
-        (
-            pitch_dot, torso_lift_dot, left_shoulder_dot, left_elbow_dot, right_shoulder_dot,
-            right_elbow_dot, s_yaw, c_yaw, s_roll, c_roll, t0, t1, t2, t3, t4, s_pitch, c_pitch, t5,
-            t8, t9, t12, w_platform_x, t14, t15, t16, t17, w_platform_z, t18, t19, t20, t21,
-            w_platform_y, t22, t23, t24, t25, t26, t27, t28, t29, t30, t31, t32, t61, t63, t64, t66,
-            t67, t68, t69, t70, t71, t72, t73, t74, t75, t76, t77, t78, t79, t80, t81, t82, t83,
-            t84, t89, t90, t91, t92, t96, s_left_shoulder, c_left_shoulder, t97, w_left_shoulder_x,
-            t98, w_left_shoulder_y, w_left_shoulder_z, t99, t100, t101, t102, t103, t104, t105,
-            t106, t107, t108, t109, t110, t111, t112, t113, t114, t115, t116, s_left_elbow,
-            c_left_elbow, t118, t119, t122, w_left_elbow_x, t123, w_left_elbow_y, w_left_elbow_z,
-            t124, t125, t126, t127, t128, t129, t130, t131, t132, t133, t134, t135, t136, t137,
-            t138, t139, t140, t141, t142, t143, t144, t147, t148, t149, t150, t152,
-            s_right_shoulder, c_right_shoulder, t153, w_right_shoulder_x, t154, w_right_shoulder_y,
-            w_right_shoulder_z, t155, t156, t157, t158, t159, t160, t161, t162, t163, t164, t165,
-            t166, t167, t168, t169, t170, t171, t172, s_right_elbow, c_right_elbow, t174, t175,
-            t178, w_right_elbow_x, t179, w_right_elbow_y, w_right_elbow_z, t180, t181, t182, t183,
-            t184, t185, t186, t187, t188, t189, t190, t191, t192, t193, t194, t195, t196, t197,
-            t198, t200, t202, t205, t208, t349, t350, t351, t352, t353, t355, t357, t358, t359,
-            t360, t361, t363, t365, t366, t367, t368, t369, t371, t373, t374, t375, t376, t377,
-            t379, t385, t386, t387, t390, t391, t392, t393, t395, t396, t397, t398, t399, t400,
-            t401, t402, t403, t404, t405, t406, t407, t408, t409, t410, t411, t412, t413, t425,
-            t429, t441, t442, t445, t446, t450, t451, t453, t454, t462, t463, t466, t467, t471,
-            t472, t474, t475, t496, t497, t498, t499, t501, t502, t503, t504, t511, t512, t514,
-            t515, t517, t518, t519, t520, t524, t525, t526, t527, t529, t530, t531, t532, t539,
-            t540, t542, t543, t545, t546, t547, t548, t552, t553, t567, t568, t569, t570, t581,
-            t582, t583, t584, t585, t586, t587, t588, t589, t590, t591, t592, t593, t594, t595,
-            t596, t657, t661, t662, t665, t671, t674, t678, t680, t688, t692, t699, t709, t711,
-            t717, t721, t727, t771, t772, t773, t774, t777, t778, t780, t783, t788, t789, t791,
-            t794, t800, t801, t802, t803, t804, t805, t806, t807, t808, t809, t810, t811, t812,
-            t813, t814, t815, t816, t817, t818, t819, t820, t821, t822, t823, t824, t825, t826,
-            t827, t830, t832, t835, t836, t837, t839, t846, t847, t852, t853, t855, t856, t858,
-            t859, t865, t866, t871, t872, t874, t875, t877, t878, t881, t882, t883, t884, t885,
-            t888, t890, t891, t892, t893, t894, t897, t898, t900, t901, t902, t903, t904, t905,
-        )
-    };
-    let t906 = mul_add(s_roll, -t905, c_roll * t904);
-    dtau_dq[0][5] = mul_add(s_yaw, -t906, c_yaw * t900);
-    dtau_dq[1][5] = mul_add(c_yaw, t906, s_yaw * t900);
-    let t907 = mul_add(c_pitch * p.rear_right_point_z, -t4, s_pitch * p.rear_right_point_z * t2)
-        - mul_add(c_pitch * p.rear_right_point_x, -t2, -s_pitch * p.rear_right_point_x * t4);
-    let t908 = mul_add(c_pitch * p.rear_left_point_z, -t4, s_pitch * p.rear_left_point_z * t2)
-        - mul_add(c_pitch * p.rear_left_point_x, -t2, -s_pitch * p.rear_left_point_x * t4);
-    let t909 = mul_add(c_pitch * p.front_right_point_z, -t4, s_pitch * p.front_right_point_z * t2)
-        - mul_add(c_pitch * p.front_right_point_x, -t2, -s_pitch * p.front_right_point_x * t4);
-    let t910 = mul_add(c_pitch * p.front_left_point_z, -t4, s_pitch * p.front_left_point_z * t2)
-        - mul_add(c_pitch * p.front_left_point_x, -t2, -s_pitch * p.front_left_point_x * t4);
-    let t911 = -t350 - t352;
-    let t912 = -t358 - t360;
-    let t913 = -t366 - t368;
-    let t914 = -t374 - t376;
-    dtau_dq[2][5] = mul_add(
-        p.front_left_damping,
-        t910,
-        mul_add(
-            p.front_right_damping,
-            t909,
-            mul_add(p.rear_left_damping, t908, p.rear_right_damping * t907),
-        ),
-    )
-        + mul_add(
-            p.front_left_stiffness,
-            t914,
+        let t791 = mul_add(
+            t753,
+            t187,
             mul_add(
-                p.front_right_stiffness,
-                t913,
-                mul_add(p.rear_left_stiffness, t912, p.rear_right_stiffness * t911),
+                p.right_elbow_com_x,
+                -t790,
+                mul_add(t747, t168, mul_add(p.right_elbow_origin_x, -t787, -t786)),
+            ),
+        );
+        let t792 = mul_add(p.right_elbow_mass, t791, p.right_shoulder_mass * t788);
+        let t793 = mul_add(
+            2.0 * p.left_mount_y,
+            -t735,
+            mul_add(p.left_mount_y, -t18, w_platform_x * t89),
+        )
+            + mul_add(p.left_mount_z, -t744, t784);
+        let t794 = mul_add(
+            -left_shoulder_dot,
+            t764,
+            mul_add(c_left_shoulder, -t741, -s_left_shoulder * t744),
+        );
+        let t795 = mul_add(t764, t100, mul_add(p.left_shoulder_com_x, -t794, t793));
+        let t796 = mul_add(
+            left_shoulder_dot,
+            t760,
+            mul_add(s_left_shoulder, -t741, c_left_shoulder * t744),
+        );
+        let t797 = mul_add(
+            -left_elbow_dot,
+            t770,
+            mul_add(s_left_elbow, -t796, c_left_elbow * t794),
+        );
+        let t798 = mul_add(
+            t770,
+            t128,
+            mul_add(
+                p.left_elbow_com_x,
+                -t797,
+                mul_add(t764, t111, mul_add(p.left_elbow_origin_x, -t794, t793)),
+            ),
+        );
+        let t799 = mul_add(p.left_elbow_mass, t798, p.left_shoulder_mass * t795);
+        let t800 = mul_add(p.torso_lift_mass, t785, -t792) + t799;
+        let t801 = mul_add(c_pitch, t782, -t507) - mul_add(s_pitch, t778, t506);
+        let t802 = mul_add(s_roll, -t801, c_roll * t800);
+        dtau_dq[0][5] = mul_add(s_yaw, -t802, c_yaw * t783);
+        dtau_dq[1][5] = mul_add(c_yaw, t802, s_yaw * t783);
+        let t803 = mul_add(c_pitch * p.rear_right_point_z, -t5, s_pitch * p.rear_right_point_z * t2)
+            - mul_add(c_pitch * p.rear_right_point_x, -t2, -s_pitch * p.rear_right_point_x * t5);
+        let t804 = mul_add(c_pitch * p.rear_left_point_z, -t5, s_pitch * p.rear_left_point_z * t2)
+            - mul_add(c_pitch * p.rear_left_point_x, -t2, -s_pitch * p.rear_left_point_x * t5);
+        let t805 = mul_add(
+            c_pitch * p.front_right_point_z,
+            -t5,
+            s_pitch * p.front_right_point_z * t2,
+        )
+            - mul_add(c_pitch * p.front_right_point_x, -t2, -s_pitch * p.front_right_point_x * t5);
+        let t806 = mul_add(c_pitch * p.front_left_point_z, -t5, s_pitch * p.front_left_point_z * t2)
+            - mul_add(c_pitch * p.front_left_point_x, -t2, -s_pitch * p.front_left_point_x * t5);
+        let t807 = -t317 - t319;
+        let t808 = -t325 - t327;
+        let t809 = -t333 - t335;
+        let t810 = -t341 - t343;
+        dtau_dq[2][5] = mul_add(
+            p.front_left_damping,
+            t806,
+            mul_add(
+                p.front_right_damping,
+                t805,
+                mul_add(p.rear_left_damping, t804, p.rear_right_damping * t803),
             ),
         )
-        + mul_add(c_roll, t905, s_roll * t904);
-    let t915 = mul_add(
-        t853,
-        t185,
-        mul_add(
-            0.00000000000000006123233995736766 * p.right_elbow_inertia_zz,
-            t837,
-            mul_add(t847, t193, t852 * t192) - mul_add(t847, t189, t852 * t190),
-        ),
-    );
-    dtau_dq[10][5] = t915;
-    let t916 = mul_add(
-        t855,
-        t157,
-        mul_add(
-            0.00000000000000006123233995736766 * p.right_shoulder_inertia_zz,
-            t837,
-            mul_add(t836, t165, t846 * t164) - mul_add(t836, t161, t846 * t162),
-        ),
-    )
-        + mul_add(p.right_elbow_origin_x, t856, t915);
-    dtau_dq[9][5] = t916;
-    let t917 = mul_add(
-        p.right_elbow_inertia_xx,
-        mul_add(right_elbow_dot, t847, mul_add(s_right_elbow, t881, c_right_elbow * t883)),
-        mul_add(0.00000000000000006123233995736766 * w_platform_x, t197, t847 * t195)
-            - mul_add(0.00000000000000006123233995736766 * w_platform_x, t192, t847 * t194),
-    );
-    let t918 = mul_add(
-        -t885,
-        t185,
-        mul_add(
-            p.right_elbow_inertia_yy,
-            t884,
-            mul_add(0.00000000000000006123233995736766 * w_platform_x, t189, t852 * t191)
-                - mul_add(0.00000000000000006123233995736766 * w_platform_x, t196, t852 * t195),
-        ),
-    );
-    let t919 = mul_add(
-        p.right_shoulder_inertia_xx,
-        t883,
-        mul_add(0.00000000000000006123233995736766 * w_platform_x, t169, t836 * t167)
-            - mul_add(0.00000000000000006123233995736766 * w_platform_x, t164, t836 * t166),
-    )
-        + mul_add(s_right_elbow, -t918, c_right_elbow * t917);
-    let t920 = mul_add(
-        -t882,
-        t157,
-        mul_add(
-            p.right_shoulder_inertia_yy,
-            t881,
-            mul_add(0.00000000000000006123233995736766 * w_platform_x, t161, t846 * t163)
-                - mul_add(0.00000000000000006123233995736766 * w_platform_x, t168, t846 * t167),
-        ),
-    )
-        + mul_add(t885, -t184, mul_add(c_right_elbow, t918, s_right_elbow * t917));
-    let t921 = mul_add(c_right_shoulder, t920, s_right_shoulder * t919);
-    let t922 = mul_add(
-        t872,
-        t129,
-        mul_add(
-            0.00000000000000006123233995736766 * p.left_elbow_inertia_zz,
-            t837,
-            mul_add(t866, t137, t871 * t136) - mul_add(t866, t133, t871 * t134),
-        ),
-    );
-    dtau_dq[8][5] = t922;
-    let t923 = mul_add(
-        t874,
-        t101,
-        mul_add(
-            0.00000000000000006123233995736766 * p.left_shoulder_inertia_zz,
-            t837,
-            mul_add(t859, t109, t865 * t108) - mul_add(t859, t105, t865 * t106),
-        ),
-    )
-        + mul_add(p.left_elbow_origin_x, t875, t922);
-    dtau_dq[7][5] = t923;
-    let t924 = mul_add(
-        p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, t866, mul_add(s_left_elbow, t890, c_left_elbow * t892)),
-        mul_add(0.00000000000000006123233995736766 * w_platform_x, t141, t866 * t139)
-            - mul_add(0.00000000000000006123233995736766 * w_platform_x, t136, t866 * t138),
-    );
-    let t925 = mul_add(
-        -t894,
-        t129,
-        mul_add(
-            p.left_elbow_inertia_yy,
-            t893,
-            mul_add(0.00000000000000006123233995736766 * w_platform_x, t133, t871 * t135)
-                - mul_add(0.00000000000000006123233995736766 * w_platform_x, t140, t871 * t139),
-        ),
-    );
-    let t926 = mul_add(
-        p.left_shoulder_inertia_xx,
-        t892,
-        mul_add(0.00000000000000006123233995736766 * w_platform_x, t113, t859 * t111)
-            - mul_add(0.00000000000000006123233995736766 * w_platform_x, t108, t859 * t110),
-    )
-        + mul_add(s_left_elbow, -t925, c_left_elbow * t924);
-    let t927 = mul_add(
-        -t891,
-        t101,
-        mul_add(
-            p.left_shoulder_inertia_yy,
-            t890,
-            mul_add(0.00000000000000006123233995736766 * w_platform_x, t105, t865 * t107)
-                - mul_add(0.00000000000000006123233995736766 * w_platform_x, t112, t865 * t111),
-        ),
-    )
-        + mul_add(t894, -t128, mul_add(c_left_elbow, t925, s_left_elbow * t924));
-    let t928 = mul_add(c_left_shoulder, t927, s_left_shoulder * t926);
-    let t929 = (mul_add(p.platform_inertia_xx, t830, p.platform_inertia_xx * t14)
-            - mul_add(p.platform_inertia_zz, t14, p.platform_inertia_zz * t830))
-        + (mul_add(
-                t67,
-                t878,
+            + mul_add(
+                p.front_left_stiffness,
+                t810,
+                mul_add(
+                    p.front_right_stiffness,
+                    t809,
+                    mul_add(p.rear_left_stiffness, t808, p.rear_right_stiffness * t807),
+                ),
+            )
+            + mul_add(c_roll, t801, s_roll * t800);
+        let t811 = mul_add(
+            t754,
+            t184,
+            mul_add(t748, t192, t753 * t191) - mul_add(t748, t188, t753 * t189),
+        );
+        dtau_dq[10][5] = t811;
+        let t812 = mul_add(
+            t756,
+            t154,
+            mul_add(t740, t162, t747 * t161) - mul_add(t740, t158, t747 * t159),
+        )
+            + mul_add(p.right_elbow_origin_x, t757, t811);
+        dtau_dq[9][5] = t812;
+        let t813 = mul_add(
+            t771,
+            t125,
+            mul_add(t765, t133, t770 * t132) - mul_add(t765, t129, t770 * t130),
+        );
+        dtau_dq[8][5] = t813;
+        let t814 = mul_add(
+            t773,
+            t97,
+            mul_add(t760, t105, t764 * t104) - mul_add(t760, t101, t764 * t102),
+        )
+            + mul_add(p.left_elbow_origin_x, t774, t813);
+        dtau_dq[7][5] = t814;
+        let t815 = (mul_add(p.platform_inertia_xx, t734, p.platform_inertia_xx * t14)
+                - mul_add(p.platform_inertia_zz, t14, p.platform_inertia_zz * t734))
+            + (mul_add(
+                    t66,
+                    t777,
+                    (mul_add(
+                            t739,
+                            t70,
+                            mul_add(p.torso_lift_inertia_xx, t734, p.torso_lift_inertia_xx * t14)
+                                - mul_add(
+                                    p.torso_lift_inertia_zz,
+                                    t14,
+                                    p.torso_lift_inertia_zz * t734,
+                                ),
+                        )
+                            + mul_add(p.right_mount_z, t759, -t812))
+                        + mul_add(p.left_mount_z, t776, t814),
+                )
+                    + mul_add(p.torso_mount_x, -t781, p.torso_mount_z * t777));
+        dtau_dq[5][5] = t815
+            + (mul_add(t803, -t318, -t708) + mul_add(t803, -t320, t704)
+                    + mul_add(t804, -t326, -t710) + mul_add(t804, -t328, t705)
+                    + mul_add(t805, -t334, -t712) + mul_add(t805, -t336, t706)
+                    + mul_add(t806, -t342, -t714) + mul_add(t806, -t344, t707))
+            + (mul_add(
+                    s_pitch,
+                    -t371,
+                    c_pitch * mul_add(
+                        t537,
+                        -t810,
+                        mul_add(t536, -t809, mul_add(t535, -t808, -t534 * t807)),
+                    ),
+                )
+                    - mul_add(
+                        s_pitch,
+                        mul_add(t541, t810, mul_add(t540, t809, mul_add(t539, t808, t538 * t807))),
+                        c_pitch * t372,
+                    ));
+        let t816 = mul_add(
+            p.right_elbow_inertia_xx,
+            mul_add(right_elbow_dot, t748, mul_add(s_right_elbow, t787, c_right_elbow * t789)),
+            mul_add(t748, -t193, t748 * t194),
+        );
+        let t817 = mul_add(
+            -t791,
+            t184,
+            mul_add(p.right_elbow_inertia_yy, t790, mul_add(t753, -t194, t753 * t190)),
+        );
+        let t818 = mul_add(p.right_shoulder_inertia_xx, t789, mul_add(t740, -t163, t740 * t164))
+            + mul_add(s_right_elbow, -t817, c_right_elbow * t816);
+        let t819 = mul_add(
+            -t788,
+            t154,
+            mul_add(p.right_shoulder_inertia_yy, t787, mul_add(t747, -t164, t747 * t160)),
+        )
+            + mul_add(t791, -t183, mul_add(c_right_elbow, t817, s_right_elbow * t816));
+        let t820 = mul_add(
+            p.left_elbow_inertia_xx,
+            mul_add(left_elbow_dot, t765, mul_add(s_left_elbow, t794, c_left_elbow * t796)),
+            mul_add(t765, -t134, t765 * t135),
+        );
+        let t821 = mul_add(
+            -t798,
+            t125,
+            mul_add(p.left_elbow_inertia_yy, t797, mul_add(t770, -t135, t770 * t131)),
+        );
+        let t822 = mul_add(p.left_shoulder_inertia_xx, t796, mul_add(t760, -t106, t760 * t107))
+            + mul_add(s_left_elbow, -t821, c_left_elbow * t820);
+        let t823 = mul_add(
+            -t795,
+            t97,
+            mul_add(p.left_shoulder_inertia_yy, t794, mul_add(t764, -t107, t764 * t103)),
+        )
+            + mul_add(t798, -t124, mul_add(c_left_elbow, t821, s_left_elbow * t820));
+        let t824 = mul_add(
+            p.platform_inertia_zz,
+            t741,
+            mul_add(p.platform_inertia_xx, -t736, p.platform_inertia_yy * t736),
+        )
+            + mul_add(
+                p.torso_mount_x,
+                t800,
                 (mul_add(
-                        t835,
-                        t71,
-                        mul_add(p.torso_lift_inertia_xx, t830, p.torso_lift_inertia_xx * t14)
-                            - mul_add(p.torso_lift_inertia_zz, t14, p.torso_lift_inertia_zz * t830),
+                        p.torso_lift_inertia_zz,
+                        t741,
+                        mul_add(p.torso_lift_inertia_xx, -t736, p.torso_lift_inertia_yy * t736),
                     )
                         + mul_add(
-                            p.right_mount_z,
-                            t858,
-                            mul_add(0.00000000000000006123233995736766, t921, -t916),
+                            p.right_mount_y,
+                            -t759,
+                            mul_add(c_right_shoulder, t819, s_right_shoulder * t818),
                         ))
                     + mul_add(
-                        p.left_mount_z,
-                        t877,
-                        mul_add(0.00000000000000006123233995736766, t928, t923),
+                        p.left_mount_y,
+                        -t776,
+                        -mul_add(c_left_shoulder, t823, s_left_shoulder * t822),
                     ),
-            )
-                + mul_add(p.torso_mount_x, -t898, p.torso_mount_z * t878));
-    dtau_dq[5][5] = t929
-        + (mul_add(t907, -t351, -t804) + mul_add(t907, -t353, t800) + mul_add(t908, -t359, -t806)
-                + mul_add(t908, -t361, t801) + mul_add(t909, -t367, -t808)
-                + mul_add(t909, -t369, t802) + mul_add(t910, -t375, -t810)
-                + mul_add(t910, -t377, t803))
-        + (mul_add(
-                s_pitch,
-                -t412,
-                c_pitch * mul_add(
-                    t592,
-                    -t914,
-                    mul_add(t591, -t913, mul_add(t590, -t912, -t589 * t911)),
-                ),
-            )
-                - mul_add(
-                    s_pitch,
-                    mul_add(t596, t914, mul_add(t595, t913, mul_add(t594, t912, t593 * t911))),
-                    c_pitch * t413,
-                ));
-    let t930 = mul_add(
-        p.platform_inertia_zz,
-        t837,
-        mul_add(p.platform_inertia_xx, -t832, p.platform_inertia_yy * t832),
-    )
-        + mul_add(
-            p.torso_mount_x,
-            t904,
-            (mul_add(
-                    p.torso_lift_inertia_zz,
-                    t837,
-                    mul_add(p.torso_lift_inertia_xx, -t832, p.torso_lift_inertia_yy * t832),
-                )
-                    + mul_add(
-                        p.right_mount_y,
-                        -t858,
-                        mul_add(0.00000000000000006123233995736766, t916, t921),
-                    ))
-                + mul_add(
-                    p.left_mount_y,
-                    -t877,
-                    mul_add(0.00000000000000006123233995736766, t923, -t928),
-                ),
-        );
-    let t931 = mul_add(p.platform_inertia_xx, t839, mul_add(p.platform_inertia_zz, t22, -t393))
-        + mul_add(
-            p.torso_mount_z,
-            -t904,
-            mul_add(
-                t67,
-                -t904,
-                (mul_add(
-                        -t901,
-                        t71,
-                        mul_add(
-                            p.torso_lift_inertia_xx,
-                            t839,
-                            mul_add(p.torso_lift_inertia_zz, t22, -t395),
-                        ),
-                    )
-                        + (mul_add(s_right_shoulder, -t920, c_right_shoulder * t919)
-                                + mul_add(p.right_mount_z, -t902, p.right_mount_y * t888)))
-                    + (mul_add(s_left_shoulder, -t927, c_left_shoulder * t926)
-                            + mul_add(p.left_mount_z, -t903, p.left_mount_y * t897)),
-            ),
-        );
-    dtau_dq[3][5] = mul_add(
-        c_roll,
-        mul_add(c_pitch, t930, -t568) - mul_add(s_pitch, t931, t567),
-        s_roll * t929,
-    );
-    dtau_dq[4][5] = (mul_add(t907, -t355, -t813) + mul_add(t908, -t363, -t815)
-            + mul_add(t909, -t371, -t817) + mul_add(t910, -t379, -t819)
-            - mul_add(
-                t807,
-                -t908,
-                mul_add(t805, -t907, mul_add(t907, -t349, t812)) + mul_add(t908, -t357, t814),
-            )
-            - mul_add(
-                t811,
-                -t910,
-                mul_add(t809, -t909, mul_add(t909, -t365, t816)) + mul_add(t910, -t373, t818),
-            ))
-        + mul_add(
-            s_roll,
-            -(mul_add(t581, -t911, c_pitch * t820) + mul_add(t582, -t912, c_pitch * t821)
-                    + mul_add(t583, -t913, c_pitch * t822) + mul_add(t584, -t914, c_pitch * t823)
-                    - mul_add(t585, -t911, -s_pitch * t824) - mul_add(t586, -t912, -s_pitch * t825)
-                    - mul_add(t587, -t913, -s_pitch * t826) - mul_add(t588, -t914, -s_pitch * t827)),
-            c_roll * mul_add(t914, t198, mul_add(t913, t202, mul_add(t912, t205, t911 * t208))),
-        )
-        + (mul_add(c_pitch, t931, -t570) + mul_add(s_pitch, t930, t569));
-    let t932 = t429 + t18;
-    let t933 = -t425 + t24;
-    let t934 = 0.00000000000000006123233995736766 * t933;
-    let t935 = mul_add(-w_platform_y, w_platform_y, -t14);
-    let t936 = t934 + t935;
-    let t937 = mul_add(s_right_shoulder, t936, c_right_shoulder * t932);
-    let t938 = mul_add(s_right_shoulder, -t932, c_right_shoulder * t936);
-    let t939 = mul_add(s_right_elbow, t938, c_right_elbow * t937);
-    let t940 = mul_add(s_right_elbow, -t937, c_right_elbow * t938);
-    let t941 = mul_add(p.right_shoulder_mass, t937, mul_add(t940, -t183, t939 * t182));
-    let t942 = mul_add(t940, t182, t939 * t183);
-    let t943 = mul_add(p.right_shoulder_mass, t938, t942);
-    let t944 = mul_add(s_right_shoulder, -t943, c_right_shoulder * t941);
-    let t945 = t934 - t935;
-    let t946 = mul_add(s_left_shoulder, t945, c_left_shoulder * t932);
-    let t947 = mul_add(s_left_shoulder, -t932, c_left_shoulder * t945);
-    let t948 = mul_add(s_left_elbow, t947, c_left_elbow * t946);
-    let t949 = mul_add(s_left_elbow, -t946, c_left_elbow * t947);
-    let t950 = mul_add(p.left_shoulder_mass, t946, mul_add(t949, -t127, t948 * t126));
-    let t951 = mul_add(t949, t126, t948 * t127);
-    let t952 = mul_add(p.left_shoulder_mass, t947, t951);
-    let t953 = mul_add(s_left_shoulder, -t952, c_left_shoulder * t950);
-    let t954 = mul_add(p.torso_lift_mass, t932, t944) + t953;
-    let t955 = 0.00000000000000006123233995736766 * t935;
-    let t956 = -t933 + t955;
-    let t957 = mul_add(p.right_elbow_mass, t956, p.right_shoulder_mass * t956);
-    let t958 = mul_add(c_right_shoulder, t943, s_right_shoulder * t941);
-    let t959 = mul_add(0.00000000000000006123233995736766, t957, t958);
-    let t960 = t933 + t955;
-    let t961 = mul_add(p.left_elbow_mass, t960, p.left_shoulder_mass * t960);
-    let t962 = mul_add(c_left_shoulder, t952, s_left_shoulder * t950);
-    let t963 = mul_add(0.00000000000000006123233995736766, t961, -t962);
-    let t964 = mul_add(p.torso_lift_mass, t935, t959) + t963;
-    dtau_dq[6][6] = t964;
-    let t965 = mul_add(s_pitch, t964, c_pitch * t954);
-    let t966 = mul_add(0.00000000000000006123233995736766, t958, -t957);
-    let t967 = mul_add(0.00000000000000006123233995736766, t962, t961);
-    let t968 = mul_add(p.torso_lift_mass, t933, t966) + t967;
-    let t969 = mul_add(s_pitch, -t954, c_pitch * t964);
-    dtau_dq[2][6] = mul_add(c_roll, t969, s_roll * t968);
-    let t970 = mul_add(s_roll, -t969, c_roll * t968);
-    dtau_dq[0][6] = mul_add(s_yaw, -t970, c_yaw * t965);
-    dtau_dq[1][6] = mul_add(c_yaw, t970, s_yaw * t965);
-    let t971 = t940 * t185;
-    dtau_dq[10][6] = t971;
-    let t972 = mul_add(t938, t157, mul_add(p.right_elbow_origin_x, t942, t971));
-    dtau_dq[9][6] = t972;
-    let t973 = t956 * t185;
-    let t974 = mul_add(-t956, t157, mul_add(t956, -t184, -c_right_elbow * t973));
-    let t975 = mul_add(c_right_shoulder, t974, t973 * t175);
-    let t976 = t949 * t129;
-    dtau_dq[8][6] = t976;
-    let t977 = mul_add(t947, t101, mul_add(p.left_elbow_origin_x, t951, t976));
-    dtau_dq[7][6] = t977;
-    let t978 = t960 * t129;
-    let t979 = mul_add(-t960, t101, mul_add(t960, -t128, -c_left_elbow * t978));
-    let t980 = mul_add(c_left_shoulder, t979, t978 * t119);
-    let t981 = ((mul_add(
-                t932,
-                t71,
-                mul_add(
-                    p.right_mount_z,
-                    t944,
-                    mul_add(0.00000000000000006123233995736766, t975, -t972),
-                ),
-            )
-                + mul_add(
-                    p.left_mount_z,
-                    t953,
-                    mul_add(0.00000000000000006123233995736766, t980, t977),
-                ))
-            + mul_add(t67, t954, t552))
-        + mul_add(p.torso_mount_x, -t964, p.torso_mount_z * t954);
-    dtau_dq[5][6] = t981;
-    let t982 = mul_add(
-        p.torso_mount_x,
-        t968,
-        mul_add(p.right_mount_y, -t944, mul_add(0.00000000000000006123233995736766, t972, t975))
+            );
+        let t825 = mul_add(p.platform_inertia_xx, t744, mul_add(p.platform_inertia_zz, t21, -t360))
             + mul_add(
-                p.left_mount_y,
-                -t953,
-                mul_add(0.00000000000000006123233995736766, t977, -t980),
-            ),
-    );
-    let t983 = mul_add(
-        p.torso_mount_z,
-        -t968,
-        (mul_add(
-                -t933,
-                t71,
-                mul_add(s_right_shoulder, -t974, t973 * t174)
-                    + mul_add(p.right_mount_z, -t966, p.right_mount_y * t959),
+                p.torso_mount_z,
+                -t800,
+                mul_add(
+                    t66,
+                    -t800,
+                    (mul_add(
+                            -t785,
+                            t70,
+                            mul_add(
+                                p.torso_lift_inertia_xx,
+                                t744,
+                                mul_add(p.torso_lift_inertia_zz, t21, -t362),
+                            ),
+                        )
+                            + (mul_add(s_right_shoulder, -t819, c_right_shoulder * t818)
+                                    + mul_add(p.right_mount_z, t792, p.right_mount_y * t779)))
+                        + (mul_add(s_left_shoulder, -t823, c_left_shoulder * t822)
+                                + mul_add(p.left_mount_y, -t780, -p.left_mount_z * t799)),
+                ),
+            );
+        dtau_dq[3][5] = mul_add(
+            c_roll,
+            mul_add(c_pitch, t824, -t513) - mul_add(s_pitch, t825, t512),
+            s_roll * t815,
+        );
+        dtau_dq[4][5] = (mul_add(t803, -t322, -t717) + mul_add(t804, -t330, -t719)
+                + mul_add(t805, -t338, -t721) + mul_add(t806, -t346, -t723)
+                - mul_add(
+                    t711,
+                    -t804,
+                    mul_add(t709, -t803, mul_add(t803, -t316, t716)) + mul_add(t804, -t324, t718),
+                )
+                - mul_add(
+                    t715,
+                    -t806,
+                    mul_add(t713, -t805, mul_add(t805, -t332, t720)) + mul_add(t806, -t340, t722),
+                ))
+            + mul_add(
+                s_roll,
+                -(mul_add(t526, -t807, c_pitch * t724) + mul_add(t527, -t808, c_pitch * t725)
+                        + mul_add(t528, -t809, c_pitch * t726)
+                        + mul_add(t529, -t810, c_pitch * t727)
+                        - mul_add(t530, -t807, -s_pitch * t728)
+                        - mul_add(t531, -t808, -s_pitch * t729)
+                        - mul_add(t532, -t809, -s_pitch * t730)
+                        - mul_add(t533, -t810, -s_pitch * t731)),
+                c_roll * mul_add(t810, t197, mul_add(t809, t200, mul_add(t808, t203, t807 * t206))),
             )
-                + (mul_add(s_left_shoulder, -t979, t978 * t118)
-                        + mul_add(p.left_mount_z, -t967, p.left_mount_y * t963)))
-            - mul_add(t67, t968, t553),
+            + (mul_add(c_pitch, t825, -t515) + mul_add(s_pitch, t824, t514));
+        let t826 = t388 + t18;
+        let t827 = mul_add(-w_platform_y, w_platform_y, -t14);
+        let t828 = mul_add(s_right_shoulder, t827, c_right_shoulder * t826);
+        let t829 = mul_add(s_right_shoulder, -t826, c_right_shoulder * t827);
+        let t830 = mul_add(s_right_elbow, t829, c_right_elbow * t828);
+        let t831 = mul_add(s_right_elbow, -t828, c_right_elbow * t829);
+        let t832 = mul_add(p.right_shoulder_mass, t828, mul_add(t831, -t182, t830 * t181));
+        let t833 = mul_add(t831, t181, t830 * t182);
+        let t834 = mul_add(p.right_shoulder_mass, t829, t833);
+        let t835 = mul_add(s_right_shoulder, -t834, c_right_shoulder * t832);
+        let t836 = mul_add(s_left_shoulder, -t827, c_left_shoulder * t826);
+        let t837 = mul_add(c_left_shoulder, -t827, -s_left_shoulder * t826);
+        let t838 = mul_add(s_left_elbow, t837, c_left_elbow * t836);
+        let t839 = mul_add(s_left_elbow, -t836, c_left_elbow * t837);
+        let t840 = mul_add(p.left_shoulder_mass, t836, mul_add(t839, -t123, t838 * t122));
+        let t841 = mul_add(t839, t122, t838 * t123);
+        let t842 = mul_add(p.left_shoulder_mass, t837, t841);
+        let t843 = mul_add(s_left_shoulder, -t842, c_left_shoulder * t840);
+        let t844 = mul_add(p.torso_lift_mass, t826, t835) + t843;
+        let t845 = mul_add(c_right_shoulder, t834, s_right_shoulder * t832);
+        let t846 = mul_add(c_left_shoulder, t842, s_left_shoulder * t840);
+        let t847 = mul_add(p.torso_lift_mass, t827, t845) - t846;
+        dtau_dq[6][6] = t847;
+        let t848 = mul_add(s_pitch, t847, c_pitch * t844);
+        let t849 = -t384 + t23;
+        let t850 = mul_add(p.right_elbow_mass, -t849, -p.right_shoulder_mass * t849);
+        let t851 = mul_add(p.left_elbow_mass, t849, p.left_shoulder_mass * t849);
+        let t852 = mul_add(p.torso_lift_mass, t849, -t850) + t851;
+        let t853 = mul_add(s_pitch, -t844, c_pitch * t847);
+        dtau_dq[2][6] = mul_add(c_roll, t853, s_roll * t852);
+        let t854 = mul_add(s_roll, -t853, c_roll * t852);
+        dtau_dq[0][6] = mul_add(s_yaw, -t854, c_yaw * t848);
+        dtau_dq[1][6] = mul_add(c_yaw, t854, s_yaw * t848);
+        let t855 = t831 * t184;
+        dtau_dq[10][6] = t855;
+        let t856 = mul_add(t829, t154, mul_add(p.right_elbow_origin_x, t833, t855));
+        dtau_dq[9][6] = t856;
+        let t857 = t839 * t125;
+        dtau_dq[8][6] = t857;
+        let t858 = mul_add(t837, t97, mul_add(p.left_elbow_origin_x, t841, t857));
+        dtau_dq[7][6] = t858;
+        let t859 = ((mul_add(t826, t70, mul_add(p.right_mount_z, t835, -t856))
+                    + mul_add(p.left_mount_z, t843, t858))
+                + mul_add(t66, t844, t497))
+            + mul_add(p.torso_mount_x, -t847, p.torso_mount_z * t844);
+        dtau_dq[5][6] = t859;
+        let t860 = t849 * t184;
+        let t861 = mul_add(t849, t154, mul_add(t849, t183, c_right_elbow * t860));
+        let t862 = t849 * t125;
+        let t863 = mul_add(-t849, t97, mul_add(t849, -t124, -c_left_elbow * t862));
+        let t864 = mul_add(
+            p.torso_mount_x,
+            t852,
+            mul_add(p.right_mount_y, -t835, mul_add(c_right_shoulder, t861, -t860 * t172))
+                + mul_add(p.left_mount_y, -t843, -mul_add(c_left_shoulder, t863, t862 * t115)),
+        );
+        let t865 = mul_add(
+            p.torso_mount_z,
+            -t852,
+            (mul_add(
+                    -t849,
+                    t70,
+                    mul_add(s_right_shoulder, -t861, -t860 * t171)
+                        + mul_add(p.right_mount_z, t850, p.right_mount_y * t845),
+                )
+                    + (mul_add(s_left_shoulder, -t863, t862 * t114)
+                            + mul_add(p.left_mount_y, -t846, -p.left_mount_z * t851)))
+                - mul_add(t66, t852, t498),
+        );
+        dtau_dq[3][6] = mul_add(c_roll, mul_add(s_pitch, -t865, c_pitch * t864), s_roll * t859);
+        dtau_dq[4][6] = mul_add(s_pitch, t864, c_pitch * t865);
+        let t866 = -w_left_shoulder_x;
+        let t867 = mul_add(c_left_elbow, t866, -t118);
+        let t868 = mul_add(2.0 * t866, -t110, t400);
+        let t869 = -t399;
+        let t870 = mul_add(t866, t112, t353) + t869;
+        let t871 = mul_add(-2.0 * t867, t126, mul_add(s_left_elbow, t870, c_left_elbow * t868));
+        let t872 = mul_add(s_left_elbow, t866, t119);
+        let t873 = mul_add(t867, t127, t872 * t126)
+            + mul_add(s_left_elbow, -t868, c_left_elbow * t870);
+        let t874 = mul_add(
+            p.left_shoulder_mass,
+            mul_add(2.0 * t866, -t98, t400),
+            mul_add(t873, -t123, t871 * t122),
+        );
+        let t875 = t869 + mul_add(t866, t99, t363);
+        let t876 = mul_add(t873, t122, t871 * t123);
+        let t877 = mul_add(p.left_shoulder_mass, t875, t876);
+        let t878 = mul_add(c_left_shoulder, t874, -t490) - mul_add(s_left_shoulder, t877, t491);
+        let t879 = mul_add(s_left_shoulder, t874, t487) + mul_add(c_left_shoulder, t877, -t488);
+        dtau_dq[6][7] = -t879;
+        let t880 = mul_add(s_pitch, -t879, c_pitch * t878);
+        let t881 = -t352 - t395;
+        let t882 = mul_add(p.left_shoulder_com_x, -t881, w_left_shoulder_z * t98);
+        let t883 = mul_add(left_shoulder_dot, t866, t396);
+        let t884 = mul_add(
+            -left_elbow_dot,
+            t872,
+            mul_add(s_left_elbow, -t883, c_left_elbow * t881),
+        );
+        let t885 = mul_add(
+            t872,
+            t128,
+            mul_add(
+                p.left_elbow_com_x,
+                -t884,
+                mul_add(p.left_elbow_origin_x, -t881, w_left_shoulder_z * t110),
+            ),
+        );
+        let t886 = mul_add(p.left_elbow_mass, t885, p.left_shoulder_mass * t882);
+        let t887 = mul_add(s_pitch, -t878, -c_pitch * t879);
+        dtau_dq[2][7] = mul_add(c_roll, t887, s_roll * t886);
+        let t888 = mul_add(s_roll, -t887, c_roll * t886);
+        dtau_dq[0][7] = mul_add(s_yaw, -t888, c_yaw * t880);
+        dtau_dq[1][7] = mul_add(c_yaw, t888, s_yaw * t880);
+        let t889 = mul_add(
+            t873,
+            t125,
+            mul_add(t867, t133, t872 * t132) - mul_add(t867, t129, t872 * t130),
+        );
+        dtau_dq[8][7] = t889;
+        let t890 = mul_add(
+            t875,
+            t97,
+            mul_add(t866, t105, w_left_shoulder_y * t104)
+                - mul_add(t866, t101, w_left_shoulder_y * t102),
+        )
+            + mul_add(p.left_elbow_origin_x, t876, t889);
+        dtau_dq[7][7] = t890;
+        let t891 = mul_add(t66, t878, mul_add(p.left_mount_z, t878, t890))
+            + mul_add(p.torso_mount_x, t879, p.torso_mount_z * t878);
+        dtau_dq[5][7] = t891;
+        let t892 = mul_add(
+            p.left_elbow_inertia_xx,
+            mul_add(left_elbow_dot, t867, mul_add(s_left_elbow, t881, c_left_elbow * t883)),
+            mul_add(t867, -t134, t867 * t135),
+        );
+        let t893 = mul_add(
+            -t885,
+            t125,
+            mul_add(p.left_elbow_inertia_yy, t884, mul_add(t872, -t135, t872 * t131)),
+        );
+        let t894 = mul_add(p.left_shoulder_inertia_xx, t883, mul_add(t866, -t106, t866 * t107))
+            + mul_add(s_left_elbow, -t893, c_left_elbow * t892);
+        let t895 = mul_add(
+            -t882,
+            t97,
+            mul_add(p.left_shoulder_inertia_yy, t881, mul_add(w_left_shoulder_z, t102, -t364)),
+        )
+            + mul_add(t885, -t124, mul_add(c_left_elbow, t893, s_left_elbow * t892));
+        let t896 = mul_add(
+            p.torso_mount_x,
+            t886,
+            mul_add(
+                p.left_mount_y,
+                -t878,
+                -(mul_add(s_left_shoulder, t894, t493) + mul_add(c_left_shoulder, t895, -t494)),
+            ),
+        );
+        let t897 = mul_add(
+            p.torso_mount_z,
+            -t886,
+            mul_add(
+                t66,
+                -t886,
+                (mul_add(c_left_shoulder, t894, -t495) - mul_add(s_left_shoulder, t895, t496))
+                    + mul_add(p.left_mount_y, -t879, -p.left_mount_z * t886),
+            ),
+        );
+        dtau_dq[3][7] = mul_add(c_roll, mul_add(s_pitch, -t897, c_pitch * t896), s_roll * t891);
+        dtau_dq[4][7] = mul_add(s_pitch, t896, c_pitch * t897);
+        let t898 = -w_left_elbow_x;
+        let t899 = mul_add(2.0 * t898, -t126, t408);
+        let t900 = mul_add(t898, t127, t365) - t407;
+        let t901 = mul_add(t899, t122, -t474) - mul_add(t900, t123, t475);
+        let t902 = mul_add(t899, t123, t472) + mul_add(t900, t122, -t473);
+        let t903 = mul_add(s_left_shoulder, -t902, c_left_shoulder * t901);
+        let t904 = mul_add(c_left_shoulder, t902, s_left_shoulder * t901);
+        dtau_dq[6][8] = -t904;
+        let t905 = mul_add(s_pitch, -t904, c_pitch * t903);
+        (
+            pitch_dot, torso_lift_dot, left_shoulder_dot, left_elbow_dot, right_shoulder_dot,
+            right_elbow_dot, s_yaw, c_yaw, s_roll, c_roll, t0, t1, t2, s_pitch, c_pitch, t6, t9,
+            t10, t13, w_platform_x, t15, t16, t17, w_platform_z, t19, t20, w_platform_y, t22, t24,
+            t25, t26, t27, t28, t29, t30, t31, t60, t62, t63, t65, t66, t67, t68, t69, t70, t71,
+            t72, t73, t74, t75, t76, t77, t78, t79, t80, t81, t83, t84, t85, t87, t88, t89, t90,
+            s_left_shoulder, c_left_shoulder, t91, t92, w_left_shoulder_x, w_left_shoulder_z, t95,
+            t96, t97, t98, t99, t100, t101, t102, t103, t104, t105, t106, t107, t108, t109, t110,
+            t111, t112, s_left_elbow, c_left_elbow, t114, t115, w_left_elbow_x, w_left_elbow_y,
+            w_left_elbow_z, t120, t121, t122, t123, t124, t125, t126, t127, t128, t129, t130, t131,
+            t132, t133, t134, t135, t136, t137, t138, t140, t141, t142, t144, t145, t146, t147,
+            s_right_shoulder, c_right_shoulder, t148, t149, w_right_shoulder_x, w_right_shoulder_y,
+            w_right_shoulder_z, t152, t153, t154, t155, t156, t157, t158, t159, t160, t161, t162,
+            t163, t164, t165, t166, t167, t168, t169, s_right_elbow, c_right_elbow, t171, t172,
+            t175, t176, w_right_elbow_x, t177, t178, w_right_elbow_y, w_right_elbow_z, t179, t180,
+            t181, t182, t183, t184, t185, t186, t187, t188, t189, t190, t191, t192, t193, t194,
+            t195, t196, t316, t318, t320, t322, t324, t326, t328, t330, t332, t334, t336, t338,
+            t340, t342, t344, t346, t354, t357, t358, t359, t366, t367, t368, t369, t370, t404,
+            t405, t413, t414, t417, t418, t422, t423, t425, t426, t447, t448, t449, t450, t452,
+            t453, t454, t455, t462, t463, t465, t466, t468, t469, t470, t471, t477, t478, t479,
+            t480, t589, t593, t594, t597, t602, t606, t612, t616, t621, t624, t630, t632, t636,
+            t640, t645, t659, t684, t685, t686, t687, t688, t709, t711, t713, t715, t807, t808,
+            t809, t810, t866, t867, t872, t898, t900, t902, t903, t904, t905,
+        )
+    };
+    let t906 = -t354 - t404;
+    let t907 = mul_add(p.left_elbow_com_x, -t906, w_left_elbow_z * t126);
+    let t908 = p.left_elbow_mass * t907;
+    let t909 = mul_add(s_pitch, -t903, -c_pitch * t904);
+    dtau_dq[2][8] = mul_add(c_roll, t909, s_roll * t908);
+    let t910 = mul_add(s_roll, -t909, c_roll * t908);
+    dtau_dq[0][8] = mul_add(s_yaw, -t910, c_yaw * t905);
+    dtau_dq[1][8] = mul_add(c_yaw, t910, s_yaw * t905);
+    let t911 = mul_add(
+        t900,
+        t125,
+        mul_add(t898, t133, w_left_elbow_y * t132) - mul_add(t898, t129, w_left_elbow_y * t130),
     );
-    dtau_dq[3][6] = mul_add(c_roll, mul_add(s_pitch, -t983, c_pitch * t982), s_roll * t981);
-    dtau_dq[4][6] = mul_add(s_pitch, t982, c_pitch * t983);
-    let t984 = -w_left_shoulder_x;
-    let t985 = mul_add(c_left_elbow, t984, -t122);
-    let t986 = mul_add(2.0 * t984, -t115, t446);
-    let t987 = -t445;
-    let t988 = mul_add(t984, t116, t386) + t987;
-    let t989 = mul_add(-2.0 * t985, t130, mul_add(s_left_elbow, t988, c_left_elbow * t986));
-    let t990 = mul_add(s_left_elbow, t984, t123);
-    let t991 = mul_add(t985, t131, t990 * t130) + mul_add(s_left_elbow, -t986, c_left_elbow * t988);
-    let t992 = mul_add(
-        p.left_shoulder_mass,
-        mul_add(2.0 * t984, -t103, t446),
-        mul_add(t991, -t127, t989 * t126),
-    );
-    let t993 = t987 + mul_add(t984, t102, t396);
-    let t994 = mul_add(t991, t126, t989 * t127);
-    let t995 = mul_add(p.left_shoulder_mass, t993, t994);
-    let t996 = mul_add(c_left_shoulder, t992, -t542) - mul_add(s_left_shoulder, t995, t543);
-    let t997 = -t385 - t441;
-    let t998 = mul_add(p.left_shoulder_com_x, -t997, w_left_shoulder_z * t103);
-    let t999 = mul_add(left_shoulder_dot, t984, t442);
-    let t1000 = mul_add(-left_elbow_dot, t990, mul_add(s_left_elbow, -t999, c_left_elbow * t997));
-    let t1001 = mul_add(
-        t990,
-        t132,
-        mul_add(
-            p.left_elbow_com_x,
-            -t1000,
-            mul_add(p.left_elbow_origin_x, -t997, w_left_shoulder_y * t114),
-        ),
-    );
-    let t1002 = mul_add(p.left_elbow_mass, t1001, p.left_shoulder_mass * t998);
-    let t1003 = mul_add(s_left_shoulder, t992, t539) + mul_add(c_left_shoulder, t995, -t540);
-    let t1004 = mul_add(0.00000000000000006123233995736766, t1002, -t1003);
-    dtau_dq[6][7] = t1004;
-    let t1005 = mul_add(s_pitch, t1004, c_pitch * t996);
-    let t1006 = mul_add(0.00000000000000006123233995736766, t1003, t1002);
-    let t1007 = mul_add(s_pitch, -t996, c_pitch * t1004);
-    dtau_dq[2][7] = mul_add(c_roll, t1007, s_roll * t1006);
-    let t1008 = mul_add(s_roll, -t1007, c_roll * t1006);
-    dtau_dq[0][7] = mul_add(s_yaw, -t1008, c_yaw * t1005);
-    dtau_dq[1][7] = mul_add(c_yaw, t1008, s_yaw * t1005);
-    let t1009 = mul_add(
-        t991,
-        t129,
-        mul_add(t985, t137, t990 * t136) - mul_add(t985, t133, t990 * t134),
-    );
-    dtau_dq[8][7] = t1009;
-    let t1010 = mul_add(
-        t993,
-        t101,
-        mul_add(t984, t109, w_left_shoulder_y * t108)
-            - mul_add(t984, t105, w_left_shoulder_y * t106),
-    )
-        + mul_add(p.left_elbow_origin_x, t994, t1009);
-    dtau_dq[7][7] = t1010;
-    let t1011 = mul_add(
+    dtau_dq[8][8] = t911;
+    let t912 = mul_add(p.left_elbow_origin_x, t902, t911);
+    dtau_dq[7][8] = t912;
+    let t913 = mul_add(t66, t903, mul_add(p.left_mount_z, t903, t912))
+        + mul_add(p.torso_mount_x, t904, p.torso_mount_z * t903);
+    dtau_dq[5][8] = t913;
+    let t914 = mul_add(
         p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, t985, mul_add(s_left_elbow, t997, c_left_elbow * t999)),
-        mul_add(t985, -t138, t985 * t139),
+        mul_add(left_elbow_dot, t898, t405),
+        mul_add(t898, -t134, t898 * t135),
     );
-    let t1012 = mul_add(
-        -t1001,
-        t129,
-        mul_add(p.left_elbow_inertia_yy, t1000, mul_add(t990, -t139, t990 * t135)),
+    let t915 = mul_add(
+        -t907,
+        t125,
+        mul_add(p.left_elbow_inertia_yy, t906, mul_add(w_left_elbow_z, t130, -t366)),
     );
-    let t1013 = mul_add(p.left_shoulder_inertia_xx, t999, mul_add(t984, -t110, t984 * t111))
-        + mul_add(s_left_elbow, -t1012, c_left_elbow * t1011);
-    let t1014 = mul_add(
-        -t998,
-        t101,
-        mul_add(p.left_shoulder_inertia_yy, t997, mul_add(w_left_shoulder_z, t106, -t399)),
-    )
-        + mul_add(t1001, -t128, mul_add(c_left_elbow, t1012, s_left_elbow * t1011));
-    let t1015 = mul_add(s_left_shoulder, t1013, t545) + mul_add(c_left_shoulder, t1014, -t546);
-    let t1016 = mul_add(
-        t67,
-        t996,
-        mul_add(p.left_mount_z, t996, mul_add(0.00000000000000006123233995736766, t1015, t1010)),
-    )
-        + mul_add(p.torso_mount_x, -t1004, p.torso_mount_z * t996);
-    dtau_dq[5][7] = t1016;
-    let t1017 = mul_add(
+    let t916 = mul_add(c_left_elbow, t914, -t479) - mul_add(s_left_elbow, t915, t480);
+    let t917 = mul_add(
+        t907,
+        -t124,
+        mul_add(s_left_elbow, t914, t477) + mul_add(c_left_elbow, t915, -t478),
+    );
+    let t918 = mul_add(
         p.torso_mount_x,
-        t1006,
-        mul_add(p.left_mount_y, -t996, mul_add(0.00000000000000006123233995736766, t1010, -t1015)),
+        t908,
+        mul_add(p.left_mount_y, -t903, -mul_add(c_left_shoulder, t917, s_left_shoulder * t916)),
     );
-    let t1018 = mul_add(
+    let t919 = mul_add(
         p.torso_mount_z,
-        -t1006,
+        -t908,
         mul_add(
-            t67,
-            -t1006,
-            (mul_add(c_left_shoulder, t1013, -t547) - mul_add(s_left_shoulder, t1014, t548))
-                + mul_add(p.left_mount_z, -t1006, p.left_mount_y * t1004),
+            t66,
+            -t908,
+            mul_add(s_left_shoulder, -t917, c_left_shoulder * t916)
+                + mul_add(p.left_mount_y, -t904, -p.left_mount_z * t908),
         ),
     );
-    dtau_dq[3][7] = mul_add(c_roll, mul_add(s_pitch, -t1018, c_pitch * t1017), s_roll * t1016);
-    dtau_dq[4][7] = mul_add(s_pitch, t1017, c_pitch * t1018);
-    let t1019 = -w_left_elbow_x;
-    let t1020 = mul_add(2.0 * t1019, -t130, t454);
-    let t1021 = mul_add(t1019, t131, t400) - t453;
-    let t1022 = mul_add(t1020, t126, -t526) - mul_add(t1021, t127, t527);
-    let t1023 = mul_add(t1020, t127, t524) + mul_add(t1021, t126, -t525);
-    let t1024 = mul_add(s_left_shoulder, -t1023, c_left_shoulder * t1022);
-    let t1025 = -t387 - t450;
-    let t1026 = mul_add(p.left_elbow_com_x, -t1025, w_left_elbow_z * t130);
-    let t1027 = p.left_elbow_mass * t1026;
-    let t1028 = mul_add(c_left_shoulder, t1023, s_left_shoulder * t1022);
-    let t1029 = mul_add(0.00000000000000006123233995736766, t1027, -t1028);
-    dtau_dq[6][8] = t1029;
-    let t1030 = mul_add(s_pitch, t1029, c_pitch * t1024);
-    let t1031 = mul_add(0.00000000000000006123233995736766, t1028, t1027);
-    let t1032 = mul_add(s_pitch, -t1024, c_pitch * t1029);
-    dtau_dq[2][8] = mul_add(c_roll, t1032, s_roll * t1031);
-    let t1033 = mul_add(s_roll, -t1032, c_roll * t1031);
-    dtau_dq[0][8] = mul_add(s_yaw, -t1033, c_yaw * t1030);
-    dtau_dq[1][8] = mul_add(c_yaw, t1033, s_yaw * t1030);
-    let t1034 = mul_add(
-        t1021,
-        t129,
-        mul_add(t1019, t137, w_left_elbow_y * t136) - mul_add(t1019, t133, w_left_elbow_y * t134),
-    );
-    dtau_dq[8][8] = t1034;
-    let t1035 = mul_add(p.left_elbow_origin_x, t1023, t1034);
-    dtau_dq[7][8] = t1035;
-    let t1036 = mul_add(
-        p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, t1019, t451),
-        mul_add(t1019, -t138, t1019 * t139),
-    );
-    let t1037 = mul_add(
-        -t1026,
-        t129,
-        mul_add(p.left_elbow_inertia_yy, t1025, mul_add(w_left_elbow_z, t134, -t403)),
-    );
-    let t1038 = mul_add(c_left_elbow, t1036, -t531) - mul_add(s_left_elbow, t1037, t532);
-    let t1039 = mul_add(
-        t1026,
-        -t128,
-        mul_add(s_left_elbow, t1036, t529) + mul_add(c_left_elbow, t1037, -t530),
-    );
-    let t1040 = mul_add(c_left_shoulder, t1039, s_left_shoulder * t1038);
-    let t1041 = mul_add(
-        t67,
-        t1024,
-        mul_add(p.left_mount_z, t1024, mul_add(0.00000000000000006123233995736766, t1040, t1035)),
-    )
-        + mul_add(p.torso_mount_x, -t1029, p.torso_mount_z * t1024);
-    dtau_dq[5][8] = t1041;
-    let t1042 = mul_add(
-        p.torso_mount_x,
-        t1031,
-        mul_add(p.left_mount_y, -t1024, mul_add(0.00000000000000006123233995736766, t1035, -t1040)),
-    );
-    let t1043 = mul_add(
-        p.torso_mount_z,
-        -t1031,
-        mul_add(
-            t67,
-            -t1031,
-            mul_add(s_left_shoulder, -t1039, c_left_shoulder * t1038)
-                + mul_add(p.left_mount_z, -t1031, p.left_mount_y * t1029),
-        ),
-    );
-    dtau_dq[3][8] = mul_add(c_roll, mul_add(s_pitch, -t1043, c_pitch * t1042), s_roll * t1041);
-    dtau_dq[4][8] = mul_add(s_pitch, t1042, c_pitch * t1043);
-    let t1044 = -w_right_shoulder_x;
-    let t1045 = mul_add(c_right_elbow, t1044, -t178);
-    let t1046 = mul_add(2.0 * t1044, -t171, t467);
-    let t1047 = -t466;
-    let t1048 = mul_add(t1044, t172, t391) + t1047;
-    let t1049 = mul_add(-2.0 * t1045, t186, mul_add(s_right_elbow, t1048, c_right_elbow * t1046));
-    let t1050 = mul_add(s_right_elbow, t1044, t179);
-    let t1051 = mul_add(t1045, t187, t1050 * t186)
-        + mul_add(s_right_elbow, -t1046, c_right_elbow * t1048);
-    let t1052 = mul_add(
+    dtau_dq[3][8] = mul_add(c_roll, mul_add(s_pitch, -t919, c_pitch * t918), s_roll * t913);
+    dtau_dq[4][8] = mul_add(s_pitch, t918, c_pitch * t919);
+    let t920 = -w_right_shoulder_x;
+    let t921 = mul_add(c_right_elbow, t920, -t176);
+    let t922 = mul_add(2.0 * t920, -t167, t418);
+    let t923 = -t417;
+    let t924 = mul_add(t920, t169, t358) + t923;
+    let t925 = mul_add(-2.0 * t921, t185, mul_add(s_right_elbow, t924, c_right_elbow * t922));
+    let t926 = mul_add(s_right_elbow, t920, t177);
+    let t927 = mul_add(t921, t186, t926 * t185)
+        + mul_add(s_right_elbow, -t922, c_right_elbow * t924);
+    let t928 = mul_add(
         p.right_shoulder_mass,
-        mul_add(2.0 * t1044, -t159, t467),
-        mul_add(t1051, -t183, t1049 * t182),
+        mul_add(2.0 * t920, -t155, t418),
+        mul_add(t927, -t182, t925 * t181),
     );
-    let t1053 = t1047 + mul_add(t1044, t158, t404);
-    let t1054 = mul_add(t1051, t182, t1049 * t183);
-    let t1055 = mul_add(p.right_shoulder_mass, t1053, t1054);
-    let t1056 = mul_add(c_right_shoulder, t1052, -t514) - mul_add(s_right_shoulder, t1055, t515);
-    let t1057 = -t390 - t462;
-    let t1058 = mul_add(p.right_shoulder_com_x, -t1057, w_right_shoulder_z * t159);
-    let t1059 = mul_add(right_shoulder_dot, t1044, t463);
-    let t1060 = mul_add(
-        -right_elbow_dot,
-        t1050,
-        mul_add(s_right_elbow, -t1059, c_right_elbow * t1057),
-    );
-    let t1061 = mul_add(
-        t1050,
-        t188,
+    let t929 = t923 + mul_add(t920, t156, t367);
+    let t930 = mul_add(t927, t181, t925 * t182);
+    let t931 = mul_add(p.right_shoulder_mass, t929, t930);
+    let t932 = mul_add(c_right_shoulder, t928, -t465) - mul_add(s_right_shoulder, t931, t466);
+    let t933 = mul_add(s_right_shoulder, t928, t462) + mul_add(c_right_shoulder, t931, -t463);
+    dtau_dq[6][9] = t933;
+    let t934 = mul_add(s_pitch, t933, c_pitch * t932);
+    let t935 = -t357 - t413;
+    let t936 = mul_add(p.right_shoulder_com_x, -t935, w_right_shoulder_z * t155);
+    let t937 = mul_add(right_shoulder_dot, t920, t414);
+    let t938 = mul_add(-right_elbow_dot, t926, mul_add(s_right_elbow, -t937, c_right_elbow * t935));
+    let t939 = mul_add(
+        t926,
+        t187,
         mul_add(
             p.right_elbow_com_x,
-            -t1060,
-            mul_add(p.right_elbow_origin_x, -t1057, w_right_shoulder_y * t170),
+            -t938,
+            mul_add(p.right_elbow_origin_x, -t935, w_right_shoulder_z * t167),
         ),
     );
-    let t1062 = mul_add(p.right_elbow_mass, t1061, p.right_shoulder_mass * t1058);
-    let t1063 = mul_add(s_right_shoulder, t1052, t511) + mul_add(c_right_shoulder, t1055, -t512);
-    let t1064 = mul_add(0.00000000000000006123233995736766, t1062, t1063);
-    dtau_dq[6][9] = t1064;
-    let t1065 = mul_add(s_pitch, t1064, c_pitch * t1056);
-    let t1066 = mul_add(0.00000000000000006123233995736766, t1063, -t1062);
-    let t1067 = mul_add(s_pitch, -t1056, c_pitch * t1064);
-    dtau_dq[2][9] = mul_add(c_roll, t1067, s_roll * t1066);
-    let t1068 = mul_add(s_roll, -t1067, c_roll * t1066);
-    dtau_dq[0][9] = mul_add(s_yaw, -t1068, c_yaw * t1065);
-    dtau_dq[1][9] = mul_add(c_yaw, t1068, s_yaw * t1065);
-    let t1069 = mul_add(
-        t1051,
-        t185,
-        mul_add(t1045, t193, t1050 * t192) - mul_add(t1045, t189, t1050 * t190),
+    let t940 = mul_add(p.right_elbow_mass, t939, p.right_shoulder_mass * t936);
+    let t941 = mul_add(s_pitch, -t932, c_pitch * t933);
+    dtau_dq[2][9] = mul_add(c_roll, t941, -s_roll * t940);
+    let t942 = mul_add(s_roll, -t941, -c_roll * t940);
+    dtau_dq[0][9] = mul_add(s_yaw, -t942, c_yaw * t934);
+    dtau_dq[1][9] = mul_add(c_yaw, t942, s_yaw * t934);
+    let t943 = mul_add(
+        t927,
+        t184,
+        mul_add(t921, t192, t926 * t191) - mul_add(t921, t188, t926 * t189),
     );
-    dtau_dq[10][9] = t1069;
-    let t1070 = mul_add(
-        t1053,
-        t157,
-        mul_add(t1044, t165, w_right_shoulder_y * t164)
-            - mul_add(t1044, t161, w_right_shoulder_y * t162),
+    dtau_dq[10][9] = t943;
+    let t944 = mul_add(
+        t929,
+        t154,
+        mul_add(t920, t162, w_right_shoulder_y * t161)
+            - mul_add(t920, t158, w_right_shoulder_y * t159),
     )
-        + mul_add(p.right_elbow_origin_x, t1054, t1069);
-    dtau_dq[9][9] = t1070;
-    let t1071 = mul_add(
+        + mul_add(p.right_elbow_origin_x, t930, t943);
+    dtau_dq[9][9] = t944;
+    let t945 = mul_add(t66, t932, mul_add(p.right_mount_z, t932, -t944))
+        + mul_add(p.torso_mount_x, -t933, p.torso_mount_z * t932);
+    dtau_dq[5][9] = t945;
+    let t946 = mul_add(
         p.right_elbow_inertia_xx,
-        mul_add(right_elbow_dot, t1045, mul_add(s_right_elbow, t1057, c_right_elbow * t1059)),
-        mul_add(t1045, -t194, t1045 * t195),
+        mul_add(right_elbow_dot, t921, mul_add(s_right_elbow, t935, c_right_elbow * t937)),
+        mul_add(t921, -t193, t921 * t194),
     );
-    let t1072 = mul_add(
-        -t1061,
-        t185,
-        mul_add(p.right_elbow_inertia_yy, t1060, mul_add(t1050, -t195, t1050 * t191)),
+    let t947 = mul_add(
+        -t939,
+        t184,
+        mul_add(p.right_elbow_inertia_yy, t938, mul_add(t926, -t194, t926 * t190)),
     );
-    let t1073 = mul_add(p.right_shoulder_inertia_xx, t1059, mul_add(t1044, -t166, t1044 * t167))
-        + mul_add(s_right_elbow, -t1072, c_right_elbow * t1071);
-    let t1074 = mul_add(
-        -t1058,
-        t157,
-        mul_add(p.right_shoulder_inertia_yy, t1057, mul_add(w_right_shoulder_z, t162, -t407)),
+    let t948 = mul_add(p.right_shoulder_inertia_xx, t937, mul_add(t920, -t163, t920 * t164))
+        + mul_add(s_right_elbow, -t947, c_right_elbow * t946);
+    let t949 = mul_add(
+        -t936,
+        t154,
+        mul_add(p.right_shoulder_inertia_yy, t935, mul_add(w_right_shoulder_z, t159, -t368)),
     )
-        + mul_add(t1061, -t184, mul_add(c_right_elbow, t1072, s_right_elbow * t1071));
-    let t1075 = mul_add(s_right_shoulder, t1073, t517) + mul_add(c_right_shoulder, t1074, -t518);
-    let t1076 = mul_add(
-        t67,
-        t1056,
-        mul_add(p.right_mount_z, t1056, mul_add(0.00000000000000006123233995736766, t1075, -t1070)),
-    )
-        + mul_add(p.torso_mount_x, -t1064, p.torso_mount_z * t1056);
-    dtau_dq[5][9] = t1076;
-    let t1077 = mul_add(
+        + mul_add(t939, -t183, mul_add(c_right_elbow, t947, s_right_elbow * t946));
+    let t950 = mul_add(
         p.torso_mount_x,
-        t1066,
-        mul_add(p.right_mount_y, -t1056, mul_add(0.00000000000000006123233995736766, t1070, t1075)),
-    );
-    let t1078 = mul_add(
-        p.torso_mount_z,
-        -t1066,
+        -t940,
         mul_add(
-            t67,
-            -t1066,
-            (mul_add(c_right_shoulder, t1073, -t519) - mul_add(s_right_shoulder, t1074, t520))
-                + mul_add(p.right_mount_z, -t1066, p.right_mount_y * t1064),
+            p.right_mount_y,
+            -t932,
+            mul_add(s_right_shoulder, t948, t468) + mul_add(c_right_shoulder, t949, -t469),
         ),
     );
-    dtau_dq[3][9] = mul_add(c_roll, mul_add(s_pitch, -t1078, c_pitch * t1077), s_roll * t1076);
-    dtau_dq[4][9] = mul_add(s_pitch, t1077, c_pitch * t1078);
-    let t1079 = -w_right_elbow_x;
-    let t1080 = mul_add(2.0 * t1079, -t186, t475);
-    let t1081 = mul_add(t1079, t187, t408) - t474;
-    let t1082 = mul_add(t1080, t182, -t498) - mul_add(t1081, t183, t499);
-    let t1083 = mul_add(t1080, t183, t496) + mul_add(t1081, t182, -t497);
-    let t1084 = mul_add(s_right_shoulder, -t1083, c_right_shoulder * t1082);
-    let t1085 = -t392 - t471;
-    let t1086 = mul_add(p.right_elbow_com_x, -t1085, w_right_elbow_z * t186);
-    let t1087 = p.right_elbow_mass * t1086;
-    let t1088 = mul_add(c_right_shoulder, t1083, s_right_shoulder * t1082);
-    let t1089 = mul_add(0.00000000000000006123233995736766, t1087, t1088);
-    dtau_dq[6][10] = t1089;
-    let t1090 = mul_add(s_pitch, t1089, c_pitch * t1084);
-    let t1091 = mul_add(0.00000000000000006123233995736766, t1088, -t1087);
-    let t1092 = mul_add(s_pitch, -t1084, c_pitch * t1089);
-    dtau_dq[2][10] = mul_add(c_roll, t1092, s_roll * t1091);
-    let t1093 = mul_add(s_roll, -t1092, c_roll * t1091);
-    dtau_dq[0][10] = mul_add(s_yaw, -t1093, c_yaw * t1090);
-    dtau_dq[1][10] = mul_add(c_yaw, t1093, s_yaw * t1090);
-    let t1094 = mul_add(
-        t1081,
-        t185,
-        mul_add(t1079, t193, w_right_elbow_y * t192) - mul_add(t1079, t189, w_right_elbow_y * t190),
+    let t951 = mul_add(
+        p.torso_mount_z,
+        t940,
+        mul_add(
+            t66,
+            t940,
+            (mul_add(c_right_shoulder, t948, -t470) - mul_add(s_right_shoulder, t949, t471))
+                + mul_add(p.right_mount_z, t940, p.right_mount_y * t933),
+        ),
     );
-    dtau_dq[10][10] = t1094;
-    let t1095 = mul_add(p.right_elbow_origin_x, t1083, t1094);
-    dtau_dq[9][10] = t1095;
-    let t1096 = mul_add(
+    dtau_dq[3][9] = mul_add(c_roll, mul_add(s_pitch, -t951, c_pitch * t950), s_roll * t945);
+    dtau_dq[4][9] = mul_add(s_pitch, t950, c_pitch * t951);
+    let t952 = -w_right_elbow_x;
+    let t953 = mul_add(2.0 * t952, -t185, t426);
+    let t954 = mul_add(t952, t186, t369) - t425;
+    let t955 = mul_add(t953, t181, -t449) - mul_add(t954, t182, t450);
+    let t956 = mul_add(t953, t182, t447) + mul_add(t954, t181, -t448);
+    let t957 = mul_add(s_right_shoulder, -t956, c_right_shoulder * t955);
+    let t958 = mul_add(c_right_shoulder, t956, s_right_shoulder * t955);
+    dtau_dq[6][10] = t958;
+    let t959 = mul_add(s_pitch, t958, c_pitch * t957);
+    let t960 = -t359 - t422;
+    let t961 = mul_add(p.right_elbow_com_x, -t960, w_right_elbow_z * t185);
+    let t962 = p.right_elbow_mass * t961;
+    let t963 = mul_add(s_pitch, -t957, c_pitch * t958);
+    dtau_dq[2][10] = mul_add(c_roll, t963, -s_roll * t962);
+    let t964 = mul_add(s_roll, -t963, -c_roll * t962);
+    dtau_dq[0][10] = mul_add(s_yaw, -t964, c_yaw * t959);
+    dtau_dq[1][10] = mul_add(c_yaw, t964, s_yaw * t959);
+    let t965 = mul_add(
+        t954,
+        t184,
+        mul_add(t952, t192, w_right_elbow_y * t191) - mul_add(t952, t188, w_right_elbow_y * t189),
+    );
+    dtau_dq[10][10] = t965;
+    let t966 = mul_add(p.right_elbow_origin_x, t956, t965);
+    dtau_dq[9][10] = t966;
+    let t967 = mul_add(t66, t957, mul_add(p.right_mount_z, t957, -t966))
+        + mul_add(p.torso_mount_x, -t958, p.torso_mount_z * t957);
+    dtau_dq[5][10] = t967;
+    let t968 = mul_add(
         p.right_elbow_inertia_xx,
-        mul_add(right_elbow_dot, t1079, t472),
-        mul_add(t1079, -t194, t1079 * t195),
+        mul_add(right_elbow_dot, t952, t423),
+        mul_add(t952, -t193, t952 * t194),
     );
-    let t1097 = mul_add(
-        -t1086,
-        t185,
-        mul_add(p.right_elbow_inertia_yy, t1085, mul_add(w_right_elbow_z, t190, -t411)),
+    let t969 = mul_add(
+        -t961,
+        t184,
+        mul_add(p.right_elbow_inertia_yy, t960, mul_add(w_right_elbow_z, t189, -t370)),
     );
-    let t1098 = mul_add(c_right_elbow, t1096, -t503) - mul_add(s_right_elbow, t1097, t504);
-    let t1099 = mul_add(
-        t1086,
-        -t184,
-        mul_add(s_right_elbow, t1096, t501) + mul_add(c_right_elbow, t1097, -t502),
+    let t970 = mul_add(c_right_elbow, t968, -t454) - mul_add(s_right_elbow, t969, t455);
+    let t971 = mul_add(
+        t961,
+        -t183,
+        mul_add(s_right_elbow, t968, t452) + mul_add(c_right_elbow, t969, -t453),
     );
-    let t1100 = mul_add(c_right_shoulder, t1099, s_right_shoulder * t1098);
-    let t1101 = mul_add(
-        t67,
-        t1084,
-        mul_add(p.right_mount_z, t1084, mul_add(0.00000000000000006123233995736766, t1100, -t1095)),
-    )
-        + mul_add(p.torso_mount_x, -t1089, p.torso_mount_z * t1084);
-    dtau_dq[5][10] = t1101;
-    let t1102 = mul_add(
+    let t972 = mul_add(
         p.torso_mount_x,
-        t1091,
-        mul_add(p.right_mount_y, -t1084, mul_add(0.00000000000000006123233995736766, t1095, t1100)),
+        -t962,
+        mul_add(p.right_mount_y, -t957, mul_add(c_right_shoulder, t971, s_right_shoulder * t970)),
     );
-    let t1103 = mul_add(
+    let t973 = mul_add(
         p.torso_mount_z,
-        -t1091,
+        t962,
         mul_add(
-            t67,
-            -t1091,
-            mul_add(s_right_shoulder, -t1099, c_right_shoulder * t1098)
-                + mul_add(p.right_mount_z, -t1091, p.right_mount_y * t1089),
+            t66,
+            t962,
+            mul_add(s_right_shoulder, -t971, c_right_shoulder * t970)
+                + mul_add(p.right_mount_z, t962, p.right_mount_y * t958),
         ),
     );
-    dtau_dq[3][10] = mul_add(c_roll, mul_add(s_pitch, -t1103, c_pitch * t1102), s_roll * t1101);
-    dtau_dq[4][10] = mul_add(s_pitch, t1102, c_pitch * t1103);
-    let t1104 = mul_add(p.torso_mount_z, t9, p.torso_mount_x * t5);
-    let t1105 = mul_add(
+    dtau_dq[3][10] = mul_add(c_roll, mul_add(s_pitch, -t973, c_pitch * t972), s_roll * t967);
+    dtau_dq[4][10] = mul_add(s_pitch, t972, c_pitch * t973);
+    let t974 = mul_add(p.torso_mount_z, t10, p.torso_mount_x * t6);
+    let t975 = mul_add(
         2.0 * s_roll,
         torso_lift_dot,
-        mul_add(t9, -t69, t5 * t70)
+        mul_add(t10, -t68, t6 * t69)
             + mul_add(
-                t67,
+                t66,
                 t1,
                 mul_add(
                     p.torso_mount_z,
                     t1,
-                    mul_add(2.0 * s_roll, -t61, -mul_add(w_platform_z, t1104, t66 * t5)),
+                    mul_add(2.0 * s_roll, -t60, -mul_add(w_platform_z, t974, t65 * t6)),
                 ),
             ),
     );
-    let t1106 = mul_add(t9, -t73, t5 * t74) + mul_add(p.torso_lift_com_z, t1, t1105);
-    let t1107 = mul_add(c_pitch, -t2, -pitch_dot * t9);
-    let t1108 = (mul_add(w_platform_y * p.right_mount_y, -t9, p.right_mount_y * t16)
-            + mul_add(t9, -t144, t5 * t143))
-        + (t1105 + mul_add(p.right_mount_y, -t1107, p.right_mount_z * t1));
-    let t1109 = mul_add(p.right_mount_y, -t5, s_roll * p.right_mount_z);
-    let t1110 = mul_add(pitch_dot, -t5, s_pitch * t2);
-    let t1111 = mul_add(
-        2.0 * torso_lift_dot,
-        t9,
-        mul_add(t67, t20, t5 * t68)
-            + mul_add(
-                t67,
-                -t1110,
-                (mul_add(p.torso_mount_z, t20, t5 * t63) + mul_add(t9, -t61, p.torso_mount_x * t16))
-                    + mul_add(p.torso_mount_z, -t1110, p.torso_mount_x * t1107),
-            ),
-    );
-    let t1112 = mul_add(2.0 * t9, t142, mul_add(w_platform_z, t1109, t149 * t5))
-        + mul_add(p.right_mount_z, -t1110, t1111);
-    let t1113 = (-2.0 * mul_add(t9, -t70, s_roll * t68))
+    let t976 = mul_add(t10, -t72, t6 * t73) + mul_add(p.torso_lift_com_z, t1, t975);
+    let t977 = mul_add(c_pitch, -t2, -pitch_dot * t10);
+    let t978 = (mul_add(w_platform_y * p.right_mount_y, -t10, p.right_mount_y * t16)
+            + mul_add(t10, -t142, t6 * t141))
+        + (t975 + mul_add(p.right_mount_y, -t977, p.right_mount_z * t1));
+    let t979 = mul_add(p.right_mount_y, -t6, s_roll * p.right_mount_z);
+    let t980 = (-2.0 * mul_add(t10, -t69, s_roll * t67))
         + mul_add(
             p.torso_mount_x,
             -t1,
-            mul_add(2.0 * s_roll, -t63, mul_add(t66, -t9, w_platform_x * t1104)),
+            mul_add(2.0 * s_roll, -t62, mul_add(t65, -t10, w_platform_x * t974)),
         );
-    let t1114 = mul_add(2.0 * t9, t143, -mul_add(w_platform_y, t1109, s_roll * t149))
-        + mul_add(p.right_mount_y, t1110, t1113);
-    let t1115 = mul_add(0.00000000000000006123233995736766, t1112, t1114);
-    let t1116 = mul_add(s_right_shoulder, t1115, c_right_shoulder * t1108);
-    let t1117 = t1116 + (-2.0 * mul_add(t156, t171, t152 * t170));
-    let t1118 = mul_add(s_right_shoulder, -t1108, c_right_shoulder * t1115);
-    let t1119 = 0.00000000000000006123233995736766 * t1107;
-    let t1120 = -t200 + t1119;
-    let t1121 = mul_add(t156, t172, t155 * t171) + mul_add(p.right_elbow_origin_x, t1120, t1118);
-    let t1122 = (-2.0 * mul_add(t181, t186, t152 * t188))
-        + mul_add(s_right_elbow, t1121, c_right_elbow * t1117);
-    let t1123 = mul_add(t181, t187, t180 * t186)
-        + mul_add(
-            p.right_elbow_com_x,
-            t1120,
-            mul_add(s_right_elbow, -t1117, c_right_elbow * t1121),
-        );
-    let t1124 = mul_add(
+    let t981 = mul_add(pitch_dot, -t6, s_pitch * t2);
+    let t982 = mul_add(2.0 * t10, t141, -mul_add(w_platform_y, t979, s_roll * t146))
+        + mul_add(p.right_mount_y, t981, t980);
+    let t983 = mul_add(s_right_shoulder, t982, c_right_shoulder * t978);
+    let t984 = t983 + (2.0 * mul_add(t153, -t167, s_roll * t168));
+    let t985 = mul_add(s_right_shoulder, -t978, c_right_shoulder * t982);
+    let t986 = mul_add(t153, t169, t152 * t167) + mul_add(p.right_elbow_origin_x, -t1, t985);
+    let t987 = (2.0 * mul_add(t180, -t185, s_roll * t187))
+        + mul_add(s_right_elbow, t986, c_right_elbow * t984);
+    let t988 = mul_add(t180, t186, t179 * t185)
+        + mul_add(p.right_elbow_com_x, -t1, mul_add(s_right_elbow, -t984, c_right_elbow * t986));
+    let t989 = mul_add(
         p.right_shoulder_mass,
-        (-2.0 * mul_add(t156, t159, t152 * t160)) + t1116,
-        mul_add(t1123, -t183, t1122 * t182),
+        (2.0 * mul_add(t153, -t155, s_roll * t157)) + t983,
+        mul_add(t988, -t182, t987 * t181),
     );
-    let t1125 = mul_add(t156, t158, t155 * t159) + mul_add(p.right_shoulder_com_x, t1120, t1118);
-    let t1126 = mul_add(t1123, t182, t1122 * t183);
-    let t1127 = mul_add(p.right_shoulder_mass, t1125, t1126);
-    let t1128 = mul_add(s_right_shoulder, -t1127, c_right_shoulder * t1124);
-    let t1129 = (mul_add(w_platform_y * p.left_mount_y, -t9, p.left_mount_y * t16)
-            + mul_add(t9, -t84, t5 * t83))
-        + (t1105 + mul_add(p.left_mount_y, -t1107, p.left_mount_z * t1));
-    let t1130 = mul_add(p.left_mount_y, -t5, s_roll * p.left_mount_z);
-    let t1131 = mul_add(2.0 * t9, t82, mul_add(w_platform_z, t1130, t91 * t5))
-        + mul_add(p.left_mount_z, -t1110, t1111);
-    let t1132 = mul_add(2.0 * t9, t83, -mul_add(w_platform_y, t1130, s_roll * t91))
-        + mul_add(p.left_mount_y, t1110, t1113);
-    let t1133 = mul_add(0.00000000000000006123233995736766, t1131, -t1132);
-    let t1134 = mul_add(s_left_shoulder, t1133, c_left_shoulder * t1129);
-    let t1135 = t1134 + (-2.0 * mul_add(t100, t115, t96 * t114));
-    let t1136 = mul_add(s_left_shoulder, -t1129, c_left_shoulder * t1133);
-    let t1137 = t200 + t1119;
-    let t1138 = mul_add(t100, t116, t99 * t115) + mul_add(p.left_elbow_origin_x, t1137, t1136);
-    let t1139 = (-2.0 * mul_add(t125, t130, t96 * t132))
-        + mul_add(s_left_elbow, t1138, c_left_elbow * t1135);
-    let t1140 = mul_add(t125, t131, t124 * t130)
-        + mul_add(p.left_elbow_com_x, t1137, mul_add(s_left_elbow, -t1135, c_left_elbow * t1138));
-    let t1141 = mul_add(
+    let t990 = mul_add(t153, t156, t152 * t155) + mul_add(p.right_shoulder_com_x, -t1, t985);
+    let t991 = mul_add(t988, t181, t987 * t182);
+    let t992 = mul_add(p.right_shoulder_mass, t990, t991);
+    let t993 = mul_add(s_right_shoulder, -t992, c_right_shoulder * t989);
+    let t994 = (mul_add(w_platform_y * p.left_mount_y, -t10, p.left_mount_y * t16)
+            + mul_add(t10, -t85, t6 * t84))
+        + (t975 + mul_add(p.left_mount_y, -t977, p.left_mount_z * t1));
+    let t995 = mul_add(p.left_mount_y, -t6, s_roll * p.left_mount_z);
+    let t996 = mul_add(2.0 * t10, t84, -mul_add(w_platform_y, t995, s_roll * t89))
+        + mul_add(p.left_mount_y, t981, t980);
+    let t997 = mul_add(s_left_shoulder, -t996, c_left_shoulder * t994);
+    let t998 = t997 + (-2.0 * mul_add(t96, t110, s_roll * t111));
+    let t999 = mul_add(c_left_shoulder, -t996, -s_left_shoulder * t994);
+    let t1000 = mul_add(t96, t112, t95 * t110) + mul_add(p.left_elbow_origin_x, t1, t999);
+    let t1001 = (-2.0 * mul_add(t121, t126, s_roll * t128))
+        + mul_add(s_left_elbow, t1000, c_left_elbow * t998);
+    let t1002 = mul_add(t121, t127, t120 * t126)
+        + mul_add(p.left_elbow_com_x, t1, mul_add(s_left_elbow, -t998, c_left_elbow * t1000));
+    let t1003 = mul_add(
         p.left_shoulder_mass,
-        (-2.0 * mul_add(t100, t103, t96 * t104)) + t1134,
-        mul_add(t1140, -t127, t1139 * t126),
+        (-2.0 * mul_add(t96, t98, s_roll * t100)) + t997,
+        mul_add(t1002, -t123, t1001 * t122),
     );
-    let t1142 = mul_add(t100, t102, t99 * t103) + mul_add(p.left_shoulder_com_x, t1137, t1136);
-    let t1143 = mul_add(t1140, t126, t1139 * t127);
-    let t1144 = mul_add(p.left_shoulder_mass, t1142, t1143);
-    let t1145 = mul_add(s_left_shoulder, -t1144, c_left_shoulder * t1141);
-    let t1146 = mul_add(p.torso_lift_mass, t1106, t1128) + t1145;
-    let t1147 = mul_add(0.00000000000000006123233995736766, t1114, -t1112);
-    let t1148 = 0.00000000000000006123233995736766 * t200;
-    let t1149 = t1148 + t1107;
-    let t1150 = mul_add(
+    let t1004 = mul_add(t96, t99, t95 * t98) + mul_add(p.left_shoulder_com_x, t1, t999);
+    let t1005 = mul_add(t1002, t122, t1001 * t123);
+    let t1006 = mul_add(p.left_shoulder_mass, t1004, t1005);
+    let t1007 = mul_add(s_left_shoulder, -t1006, c_left_shoulder * t1003);
+    let t1008 = mul_add(p.torso_lift_mass, t976, t993) + t1007;
+    let t1009 = mul_add(c_right_shoulder, t992, s_right_shoulder * t989);
+    let t1010 = mul_add(c_left_shoulder, t1006, s_left_shoulder * t1003);
+    let t1011 = mul_add(p.torso_lift_mass, t980 + (-2.0 * mul_add(t10, -t73, s_roll * t71)), t1009)
+        - t1010;
+    dtau_dqd[6][3] = t1011;
+    let t1012 = mul_add(s_pitch, t1011, c_pitch * t1008);
+    let t1013 = mul_add(
+        2.0 * torso_lift_dot,
+        t10,
+        mul_add(t66, t20, t6 * t67)
+            + mul_add(
+                t66,
+                -t981,
+                (mul_add(p.torso_mount_z, t20, t6 * t62)
+                        + mul_add(t10, -t60, p.torso_mount_x * t16))
+                    + mul_add(p.torso_mount_z, -t981, p.torso_mount_x * t977),
+            ),
+    );
+    let t1014 = mul_add(p.torso_lift_com_z, t20, t6 * t71)
+        + mul_add(p.torso_lift_com_z, -t981, t1013);
+    let t1015 = mul_add(2.0 * t10, t140, mul_add(w_platform_z, t979, t146 * t6))
+        + mul_add(p.right_mount_z, -t981, t1013);
+    let t1016 = mul_add(
         -right_shoulder_dot,
-        t155,
-        mul_add(s_right_shoulder, -t1110, c_right_shoulder * t1149),
+        t152,
+        mul_add(s_right_shoulder, -t981, c_right_shoulder * t977),
     );
-    let t1151 = mul_add(t152, t158, t155 * t160) + mul_add(p.right_shoulder_com_x, -t1150, t1147);
-    let t1152 = mul_add(
+    let t1017 = mul_add(s_roll, -t156, t152 * t157)
+        + mul_add(p.right_shoulder_com_x, -t1016, -t1015);
+    let t1018 = mul_add(
         right_shoulder_dot,
-        t156,
-        mul_add(s_right_shoulder, t1149, c_right_shoulder * t1110),
+        t153,
+        mul_add(s_right_shoulder, t977, c_right_shoulder * t981),
     );
-    let t1153 = mul_add(
+    let t1019 = mul_add(
         -right_elbow_dot,
-        t180,
-        mul_add(s_right_elbow, -t1152, c_right_elbow * t1150),
+        t179,
+        mul_add(s_right_elbow, -t1018, c_right_elbow * t1016),
     );
-    let t1154 = mul_add(t152, t187, t180 * t188)
+    let t1020 = mul_add(s_roll, -t186, t179 * t187)
         + mul_add(
             p.right_elbow_com_x,
-            -t1153,
-            mul_add(t152, t172, t155 * t170) + mul_add(p.right_elbow_origin_x, -t1150, t1147),
+            -t1019,
+            mul_add(s_roll, -t169, t152 * t168) + mul_add(p.right_elbow_origin_x, -t1016, -t1015),
         );
-    let t1155 = mul_add(p.right_elbow_mass, t1154, p.right_shoulder_mass * t1151);
-    let t1156 = mul_add(c_right_shoulder, t1127, s_right_shoulder * t1124);
-    let t1157 = mul_add(0.00000000000000006123233995736766, t1155, t1156);
-    let t1158 = mul_add(0.00000000000000006123233995736766, t1132, t1131);
-    let t1159 = t1148 - t1107;
-    let t1160 = mul_add(
+    let t1021 = mul_add(p.right_elbow_mass, t1020, p.right_shoulder_mass * t1017);
+    let t1022 = mul_add(2.0 * t10, t83, mul_add(w_platform_z, t995, t89 * t6))
+        + mul_add(p.left_mount_z, -t981, t1013);
+    let t1023 = mul_add(
         -left_shoulder_dot,
-        t99,
-        mul_add(s_left_shoulder, -t1110, c_left_shoulder * t1159),
+        t95,
+        mul_add(c_left_shoulder, -t977, -s_left_shoulder * t981),
     );
-    let t1161 = mul_add(t96, t102, t99 * t104) + mul_add(p.left_shoulder_com_x, -t1160, t1158);
-    let t1162 = mul_add(
+    let t1024 = mul_add(s_roll, t99, t95 * t100) + mul_add(p.left_shoulder_com_x, -t1023, t1022);
+    let t1025 = mul_add(
         left_shoulder_dot,
-        t100,
-        mul_add(s_left_shoulder, t1159, c_left_shoulder * t1110),
+        t96,
+        mul_add(s_left_shoulder, -t977, c_left_shoulder * t981),
     );
-    let t1163 = mul_add(-left_elbow_dot, t124, mul_add(s_left_elbow, -t1162, c_left_elbow * t1160));
-    let t1164 = mul_add(t96, t131, t124 * t132)
+    let t1026 = mul_add(-left_elbow_dot, t120, mul_add(s_left_elbow, -t1025, c_left_elbow * t1023));
+    let t1027 = mul_add(s_roll, t127, t120 * t128)
         + mul_add(
             p.left_elbow_com_x,
-            -t1163,
-            mul_add(t96, t116, t99 * t114) + mul_add(p.left_elbow_origin_x, -t1160, t1158),
+            -t1026,
+            mul_add(s_roll, t112, t95 * t111) + mul_add(p.left_elbow_origin_x, -t1023, t1022),
         );
-    let t1165 = mul_add(p.left_elbow_mass, t1164, p.left_shoulder_mass * t1161);
-    let t1166 = mul_add(c_left_shoulder, t1144, s_left_shoulder * t1141);
-    let t1167 = mul_add(0.00000000000000006123233995736766, t1165, -t1166);
-    let t1168 = mul_add(p.torso_lift_mass, t1113 + (-2.0 * mul_add(t9, -t74, s_roll * t72)), t1157)
-        + t1167;
-    dtau_dqd[6][3] = t1168;
-    let t1169 = mul_add(s_pitch, t1168, c_pitch * t1146);
-    let t1170 = mul_add(p.torso_lift_com_z, t20, t5 * t72)
-        + mul_add(p.torso_lift_com_z, -t1110, t1111);
-    let t1171 = mul_add(0.00000000000000006123233995736766, t1156, -t1155);
-    let t1172 = mul_add(0.00000000000000006123233995736766, t1166, t1165);
-    let t1173 = mul_add(p.torso_lift_mass, t1170, t1171) + t1172;
-    let t1174 = mul_add(s_pitch, -t1146, c_pitch * t1168);
-    dtau_dqd[2][3] = mul_add(c_roll, t1174, s_roll * t1173);
-    let t1175 = mul_add(s_roll, -t1174, c_roll * t1173);
-    dtau_dqd[0][3] = mul_add(s_yaw, -t1175, c_yaw * t1169);
-    dtau_dqd[1][3] = mul_add(c_yaw, t1175, s_yaw * t1169);
-    let t1176 = mul_add(
-        t1123,
-        t185,
+    let t1028 = mul_add(p.left_elbow_mass, t1027, p.left_shoulder_mass * t1024);
+    let t1029 = mul_add(p.torso_lift_mass, t1014, -t1021) + t1028;
+    let t1030 = mul_add(s_pitch, -t1008, c_pitch * t1011);
+    dtau_dqd[2][3] = mul_add(c_roll, t1030, s_roll * t1029);
+    let t1031 = mul_add(s_roll, -t1030, c_roll * t1029);
+    dtau_dqd[0][3] = mul_add(s_yaw, -t1031, c_yaw * t1012);
+    dtau_dqd[1][3] = mul_add(c_yaw, t1031, s_yaw * t1012);
+    let t1032 = mul_add(
+        t988,
+        t184,
         mul_add(
             p.right_elbow_inertia_zz,
-            t1120,
-            mul_add(t181, t193, t180 * t192) - mul_add(t181, t189, t180 * t190),
+            -t1,
+            mul_add(t180, t192, t179 * t191) - mul_add(t180, t188, t179 * t189),
         ),
     );
-    dtau_dqd[10][3] = t1176;
-    let t1177 = mul_add(
-        t1125,
-        t157,
+    dtau_dqd[10][3] = t1032;
+    let t1033 = mul_add(
+        t990,
+        t154,
         mul_add(
             p.right_shoulder_inertia_zz,
-            t1120,
-            mul_add(t156, t165, t155 * t164) - mul_add(t156, t161, t155 * t162),
+            -t1,
+            mul_add(t153, t162, t152 * t161) - mul_add(t153, t158, t152 * t159),
         ),
     )
-        + mul_add(p.right_elbow_origin_x, t1126, t1176);
-    dtau_dqd[9][3] = t1177;
-    let t1178 = mul_add(
-        p.right_elbow_inertia_xx,
-        mul_add(right_elbow_dot, t181, mul_add(s_right_elbow, t1150, c_right_elbow * t1152)),
-        mul_add(t152, t197, t181 * t195) - mul_add(t152, t192, t181 * t194),
-    );
-    let t1179 = mul_add(
-        -t1154,
-        t185,
-        mul_add(
-            p.right_elbow_inertia_yy,
-            t1153,
-            mul_add(t152, t189, t180 * t191) - mul_add(t152, t196, t180 * t195),
-        ),
-    );
-    let t1180 = mul_add(
-        p.right_shoulder_inertia_xx,
-        t1152,
-        mul_add(t152, t169, t156 * t167) - mul_add(t152, t164, t156 * t166),
-    )
-        + mul_add(s_right_elbow, -t1179, c_right_elbow * t1178);
-    let t1181 = mul_add(
-        -t1151,
-        t157,
-        mul_add(
-            p.right_shoulder_inertia_yy,
-            t1150,
-            mul_add(t152, t161, t155 * t163) - mul_add(t152, t168, t155 * t167),
-        ),
-    )
-        + mul_add(t1154, -t184, mul_add(c_right_elbow, t1179, s_right_elbow * t1178));
-    let t1182 = mul_add(c_right_shoulder, t1181, s_right_shoulder * t1180);
-    let t1183 = mul_add(
-        t1140,
-        t129,
+        + mul_add(p.right_elbow_origin_x, t991, t1032);
+    dtau_dqd[9][3] = t1033;
+    let t1034 = mul_add(
+        t1002,
+        t125,
         mul_add(
             p.left_elbow_inertia_zz,
-            t1137,
-            mul_add(t125, t137, t124 * t136) - mul_add(t125, t133, t124 * t134),
+            t1,
+            mul_add(t121, t133, t120 * t132) - mul_add(t121, t129, t120 * t130),
         ),
     );
-    dtau_dqd[8][3] = t1183;
-    let t1184 = mul_add(
-        t1142,
-        t101,
+    dtau_dqd[8][3] = t1034;
+    let t1035 = mul_add(
+        t1004,
+        t97,
         mul_add(
             p.left_shoulder_inertia_zz,
-            t1137,
-            mul_add(t100, t109, t99 * t108) - mul_add(t100, t105, t99 * t106),
+            t1,
+            mul_add(t96, t105, t95 * t104) - mul_add(t96, t101, t95 * t102),
         ),
     )
-        + mul_add(p.left_elbow_origin_x, t1143, t1183);
-    dtau_dqd[7][3] = t1184;
-    let t1185 = mul_add(
-        p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, t125, mul_add(s_left_elbow, t1160, c_left_elbow * t1162)),
-        mul_add(t96, t141, t125 * t139) - mul_add(t96, t136, t125 * t138),
-    );
-    let t1186 = mul_add(
-        -t1164,
-        t129,
-        mul_add(
-            p.left_elbow_inertia_yy,
-            t1163,
-            mul_add(t96, t133, t124 * t135) - mul_add(t96, t140, t124 * t139),
-        ),
-    );
-    let t1187 = mul_add(
-        p.left_shoulder_inertia_xx,
-        t1162,
-        mul_add(t96, t113, t100 * t111) - mul_add(t96, t108, t100 * t110),
-    )
-        + mul_add(s_left_elbow, -t1186, c_left_elbow * t1185);
-    let t1188 = mul_add(
-        -t1161,
-        t101,
-        mul_add(
-            p.left_shoulder_inertia_yy,
-            t1160,
-            mul_add(t96, t105, t99 * t107) - mul_add(t96, t112, t99 * t111),
-        ),
-    )
-        + mul_add(t1164, -t128, mul_add(c_left_elbow, t1186, s_left_elbow * t1185));
-    let t1189 = mul_add(c_left_shoulder, t1188, s_left_shoulder * t1187);
-    let t1190 = mul_add(
+        + mul_add(p.left_elbow_origin_x, t1005, t1034);
+    dtau_dqd[7][3] = t1035;
+    let t1036 = mul_add(
         p.platform_inertia_yy,
         t1,
-        mul_add(t9, -t27, t5 * t26) - mul_add(t9, -t31, t5 * t32),
+        mul_add(t10, -t26, t6 * t25) - mul_add(t10, -t30, t6 * t31),
     )
         + (mul_add(
-                t67,
-                t1146,
+                t66,
+                t1008,
                 (mul_add(
-                        t1106,
-                        t71,
+                        t976,
+                        t70,
                         mul_add(
                             p.torso_lift_inertia_yy,
                             t1,
-                            mul_add(t9, -t76, t5 * t75) - mul_add(t9, -t80, t5 * t81),
+                            mul_add(t10, -t75, t6 * t74) - mul_add(t10, -t79, t6 * t80),
                         ),
                     )
-                        + mul_add(
-                            p.right_mount_z,
-                            t1128,
-                            mul_add(0.00000000000000006123233995736766, t1182, -t1177),
-                        ))
-                    + mul_add(
-                        p.left_mount_z,
-                        t1145,
-                        mul_add(0.00000000000000006123233995736766, t1189, t1184),
-                    ),
+                        + mul_add(p.right_mount_z, t993, -t1033))
+                    + mul_add(p.left_mount_z, t1007, t1035),
             )
-                + mul_add(p.torso_mount_x, -t1168, p.torso_mount_z * t1146));
-    dtau_dqd[5][3] = t1190;
-    let t1191 = mul_add(
+                + mul_add(p.torso_mount_x, -t1011, p.torso_mount_z * t1008));
+    dtau_dqd[5][3] = t1036;
+    let t1037 = mul_add(
+        p.right_elbow_inertia_xx,
+        mul_add(right_elbow_dot, t180, mul_add(s_right_elbow, t1016, c_right_elbow * t1018)),
+        mul_add(s_roll, -t196, t180 * t194) - mul_add(s_roll, -t191, t180 * t193),
+    );
+    let t1038 = mul_add(
+        -t1020,
+        t184,
+        mul_add(
+            p.right_elbow_inertia_yy,
+            t1019,
+            mul_add(s_roll, -t188, t179 * t190) - mul_add(s_roll, -t195, t179 * t194),
+        ),
+    );
+    let t1039 = mul_add(
+        p.right_shoulder_inertia_xx,
+        t1018,
+        mul_add(s_roll, -t166, t153 * t164) - mul_add(s_roll, -t161, t153 * t163),
+    )
+        + mul_add(s_right_elbow, -t1038, c_right_elbow * t1037);
+    let t1040 = mul_add(
+        -t1017,
+        t154,
+        mul_add(
+            p.right_shoulder_inertia_yy,
+            t1016,
+            mul_add(s_roll, -t158, t152 * t160) - mul_add(s_roll, -t165, t152 * t164),
+        ),
+    )
+        + mul_add(t1020, -t183, mul_add(c_right_elbow, t1038, s_right_elbow * t1037));
+    let t1041 = mul_add(
+        p.left_elbow_inertia_xx,
+        mul_add(left_elbow_dot, t121, mul_add(s_left_elbow, t1023, c_left_elbow * t1025)),
+        mul_add(s_roll, t137, t121 * t135) - mul_add(s_roll, t132, t121 * t134),
+    );
+    let t1042 = mul_add(
+        -t1027,
+        t125,
+        mul_add(
+            p.left_elbow_inertia_yy,
+            t1026,
+            mul_add(s_roll, t129, t120 * t131) - mul_add(s_roll, t136, t120 * t135),
+        ),
+    );
+    let t1043 = mul_add(
+        p.left_shoulder_inertia_xx,
+        t1025,
+        mul_add(s_roll, t109, t96 * t107) - mul_add(s_roll, t104, t96 * t106),
+    )
+        + mul_add(s_left_elbow, -t1042, c_left_elbow * t1041);
+    let t1044 = mul_add(
+        -t1024,
+        t97,
+        mul_add(
+            p.left_shoulder_inertia_yy,
+            t1023,
+            mul_add(s_roll, t101, t95 * t103) - mul_add(s_roll, t108, t95 * t107),
+        ),
+    )
+        + mul_add(t1027, -t124, mul_add(c_left_elbow, t1042, s_left_elbow * t1041));
+    let t1045 = mul_add(
         p.platform_inertia_zz,
-        t1107,
-        mul_add(t9, -t30, p.platform_inertia_yy * t16)
-            - mul_add(w_platform_y * p.platform_inertia_xx, -t9, p.platform_inertia_xx * t16),
+        t977,
+        mul_add(t10, -t29, p.platform_inertia_yy * t16)
+            - mul_add(w_platform_y * p.platform_inertia_xx, -t10, p.platform_inertia_xx * t16),
     )
         + mul_add(
             p.torso_mount_x,
-            t1173,
+            t1029,
             (mul_add(
                     p.torso_lift_inertia_zz,
-                    t1107,
-                    mul_add(t9, -t79, p.torso_lift_inertia_yy * t16)
+                    t977,
+                    mul_add(t10, -t78, p.torso_lift_inertia_yy * t16)
                         - mul_add(
                             w_platform_y * p.torso_lift_inertia_xx,
-                            -t9,
+                            -t10,
                             p.torso_lift_inertia_xx * t16,
                         ),
                 )
                     + mul_add(
                         p.right_mount_y,
-                        -t1128,
-                        mul_add(0.00000000000000006123233995736766, t1177, t1182),
+                        -t993,
+                        mul_add(c_right_shoulder, t1040, s_right_shoulder * t1039),
                     ))
                 + mul_add(
                     p.left_mount_y,
-                    -t1145,
-                    mul_add(0.00000000000000006123233995736766, t1184, -t1189),
+                    -t1007,
+                    -mul_add(c_left_shoulder, t1044, s_left_shoulder * t1043),
                 ),
         );
-    let t1192 = mul_add(
+    let t1046 = mul_add(
         p.platform_inertia_xx,
-        t1110,
-        mul_add(p.platform_inertia_zz, t20, w_platform_y * p.platform_inertia_zz * t5)
-            - mul_add(p.platform_inertia_yy, t20, t5 * t30),
+        t981,
+        mul_add(p.platform_inertia_zz, t20, w_platform_y * p.platform_inertia_zz * t6)
+            - mul_add(p.platform_inertia_yy, t20, t6 * t29),
     )
         + mul_add(
             p.torso_mount_z,
-            -t1173,
+            -t1029,
             mul_add(
-                t67,
-                -t1173,
+                t66,
+                -t1029,
                 (mul_add(
-                        -t1170,
-                        t71,
+                        -t1014,
+                        t70,
                         mul_add(
                             p.torso_lift_inertia_xx,
-                            t1110,
+                            t981,
                             mul_add(
                                 p.torso_lift_inertia_zz,
                                 t20,
-                                w_platform_y * p.torso_lift_inertia_zz * t5,
+                                w_platform_y * p.torso_lift_inertia_zz * t6,
                             )
-                                - mul_add(p.torso_lift_inertia_yy, t20, t5 * t79),
+                                - mul_add(p.torso_lift_inertia_yy, t20, t6 * t78),
                         ),
                     )
-                        + (mul_add(s_right_shoulder, -t1181, c_right_shoulder * t1180)
-                                + mul_add(p.right_mount_z, -t1171, p.right_mount_y * t1157)))
-                    + (mul_add(s_left_shoulder, -t1188, c_left_shoulder * t1187)
-                            + mul_add(p.left_mount_z, -t1172, p.left_mount_y * t1167)),
+                        + (mul_add(s_right_shoulder, -t1040, c_right_shoulder * t1039)
+                                + mul_add(p.right_mount_z, t1021, p.right_mount_y * t1009)))
+                    + (mul_add(s_left_shoulder, -t1044, c_left_shoulder * t1043)
+                            + mul_add(p.left_mount_y, -t1010, -p.left_mount_z * t1028)),
             ),
         );
-    dtau_dqd[3][3] = mul_add(c_roll, mul_add(s_pitch, -t1192, c_pitch * t1191), s_roll * t1190);
-    dtau_dqd[4][3] = mul_add(s_pitch, t1191, c_pitch * t1192);
-    let t1193 = mul_add(c_pitch, -p.torso_mount_z, s_pitch * p.torso_mount_x);
-    let t1194 = mul_add(t67, t15, t67 * t19)
+    dtau_dqd[3][3] = mul_add(c_roll, mul_add(s_pitch, -t1046, c_pitch * t1045), s_roll * t1036);
+    dtau_dqd[4][3] = mul_add(s_pitch, t1045, c_pitch * t1046);
+    let t1047 = mul_add(c_pitch, -p.torso_mount_z, s_pitch * p.torso_mount_x);
+    let t1048 = mul_add(t66, t15, t66 * t19)
         + mul_add(
-            t67,
+            t66,
             t0,
-            mul_add(p.torso_mount_z, t0, -mul_add(w_platform_z, t1193, s_pitch * t66)),
+            mul_add(p.torso_mount_z, t0, -mul_add(w_platform_z, t1047, s_pitch * t65)),
         );
-    let t1195 = mul_add(p.torso_lift_com_z, t15, p.torso_lift_com_z * t19)
-        + mul_add(p.torso_lift_com_z, t0, t1194);
-    let t1196 = mul_add(c_pitch, -s_right_shoulder, s_pitch * c_right_shoulder);
-    let t1197 = t8 - t662;
-    let t1198 = mul_add(p.right_mount_y, t25, mul_add(p.right_mount_z, t15, p.right_mount_z * t19))
-        + (t1194 + mul_add(p.right_mount_y, -t1197, t678));
-    let t1199 = t657 - t12;
-    let t1200 = mul_add(
+    let t1049 = mul_add(p.torso_lift_com_z, t15, p.torso_lift_com_z * t19)
+        + mul_add(p.torso_lift_com_z, t0, t1048);
+    let t1050 = mul_add(c_pitch, -s_right_shoulder, s_pitch * c_right_shoulder);
+    let t1051 = t9 - t594;
+    let t1052 = mul_add(p.right_mount_y, t24, mul_add(p.right_mount_z, t15, p.right_mount_z * t19))
+        + (t1048 + mul_add(p.right_mount_y, -t1051, t606));
+    let t1053 = mul_add(
+        -2.0 * t66,
+        t17,
+        mul_add(p.torso_mount_x, -t0, mul_add(w_platform_x, t1047, c_pitch * t65)),
+    );
+    let t1054 = t589 - t13;
+    let t1055 = mul_add(2.0 * p.right_mount_z, -t17, p.right_mount_y * t22)
+        + mul_add(p.right_mount_y, t1054, t1053);
+    let t1056 = mul_add(s_right_shoulder, t1055, c_right_shoulder * t1052);
+    let t1057 = mul_add(s_pitch, s_right_shoulder, c_pitch * c_right_shoulder);
+    let t1058 = mul_add(s_right_elbow, -t1057, c_right_elbow * t1050);
+    let t1059 = mul_add(2.0 * t1050, -t167, t1056);
+    let t1060 = mul_add(s_right_shoulder, -t1052, c_right_shoulder * t1055);
+    let t1061 = mul_add(t1050, t169, t1057 * t167) + mul_add(p.right_elbow_origin_x, -t0, t1060);
+    let t1062 = mul_add(-2.0 * t1058, t185, mul_add(s_right_elbow, t1061, c_right_elbow * t1059));
+    let t1063 = mul_add(s_right_elbow, t1050, c_right_elbow * t1057);
+    let t1064 = mul_add(t1058, t186, t1063 * t185)
+        + mul_add(p.right_elbow_com_x, -t0, mul_add(s_right_elbow, -t1059, c_right_elbow * t1061));
+    let t1065 = mul_add(
+        p.right_shoulder_mass,
+        mul_add(-2.0 * t1050, t155, t1056),
+        mul_add(t1064, -t182, t1062 * t181),
+    );
+    let t1066 = mul_add(t1050, t156, t1057 * t155) + mul_add(p.right_shoulder_com_x, -t0, t1060);
+    let t1067 = mul_add(t1064, t181, t1062 * t182);
+    let t1068 = mul_add(p.right_shoulder_mass, t1066, t1067);
+    let t1069 = mul_add(s_right_shoulder, -t1068, c_right_shoulder * t1065);
+    let t1070 = mul_add(s_pitch, -c_left_shoulder, -c_pitch * s_left_shoulder);
+    let t1071 = mul_add(p.left_mount_y, t24, mul_add(p.left_mount_z, t15, p.left_mount_z * t19))
+        + (t1048 + mul_add(p.left_mount_y, -t1051, t632));
+    let t1072 = mul_add(2.0 * p.left_mount_z, -t17, p.left_mount_y * t22)
+        + mul_add(p.left_mount_y, t1054, t1053);
+    let t1073 = mul_add(s_left_shoulder, -t1072, c_left_shoulder * t1071);
+    let t1074 = mul_add(s_pitch, -s_left_shoulder, c_pitch * c_left_shoulder);
+    let t1075 = mul_add(s_left_elbow, -t1074, c_left_elbow * t1070);
+    let t1076 = mul_add(2.0 * t1070, -t110, t1073);
+    let t1077 = mul_add(c_left_shoulder, -t1072, -s_left_shoulder * t1071);
+    let t1078 = mul_add(t1070, t112, t1074 * t110) + mul_add(p.left_elbow_origin_x, t0, t1077);
+    let t1079 = mul_add(-2.0 * t1075, t126, mul_add(s_left_elbow, t1078, c_left_elbow * t1076));
+    let t1080 = mul_add(s_left_elbow, t1070, c_left_elbow * t1074);
+    let t1081 = mul_add(t1075, t127, t1080 * t126)
+        + mul_add(p.left_elbow_com_x, t0, mul_add(s_left_elbow, -t1076, c_left_elbow * t1078));
+    let t1082 = mul_add(
+        p.left_shoulder_mass,
+        mul_add(-2.0 * t1070, t98, t1073),
+        mul_add(t1081, -t123, t1079 * t122),
+    );
+    let t1083 = mul_add(t1070, t99, t1074 * t98) + mul_add(p.left_shoulder_com_x, t0, t1077);
+    let t1084 = mul_add(t1081, t122, t1079 * t123);
+    let t1085 = mul_add(p.left_shoulder_mass, t1083, t1084);
+    let t1086 = mul_add(s_left_shoulder, -t1085, c_left_shoulder * t1082);
+    let t1087 = mul_add(p.torso_lift_mass, t1049, t1069) + t1086;
+    let t1088 = mul_add(c_right_shoulder, t1068, s_right_shoulder * t1065);
+    let t1089 = mul_add(c_left_shoulder, t1085, s_left_shoulder * t1082);
+    let t1090 = mul_add(p.torso_lift_mass, mul_add(2.0 * p.torso_lift_com_z, -t17, t1053), t1088)
+        - t1089;
+    dtau_dqd[6][4] = t1090;
+    let t1091 = mul_add(s_pitch, t1090, c_pitch * t1087);
+    let t1092 = mul_add(
         -2.0 * c_pitch,
         torso_lift_dot,
         mul_add(
-            t67,
-            t23,
+            t66,
+            t22,
             mul_add(
-                t67,
-                -t1199,
-                mul_add(c_pitch, t61, p.torso_mount_z * t23)
-                    + mul_add(p.torso_mount_z, -t1199, p.torso_mount_x * t1197),
+                t66,
+                -t1054,
+                mul_add(c_pitch, t60, p.torso_mount_z * t22)
+                    + mul_add(p.torso_mount_z, -t1054, p.torso_mount_x * t1051),
             ),
         ),
     );
-    let t1201 = mul_add(2.0 * p.right_mount_y, -t17, mul_add(p.right_mount_y, -t21, s_pitch * t149))
-        + mul_add(p.right_mount_z, -t1199, t1200);
-    let t1202 = mul_add(
-        -2.0 * t67,
-        t17,
-        mul_add(p.torso_mount_x, -t0, mul_add(w_platform_x, t1193, c_pitch * t66)),
-    );
-    let t1203 = mul_add(2.0 * p.right_mount_z, -t17, p.right_mount_y * t23)
-        + mul_add(p.right_mount_y, t1199, t1202);
-    let t1204 = mul_add(0.00000000000000006123233995736766, t1201, t1203);
-    let t1205 = mul_add(s_right_shoulder, t1204, c_right_shoulder * t1198);
-    let t1206 = mul_add(s_pitch, s_right_shoulder, c_pitch * c_right_shoulder);
-    let t1207 = mul_add(s_right_elbow, -t1206, c_right_elbow * t1196);
-    let t1208 = t1205
-        + mul_add(2.0 * t1196, -t171, -0.00000000000000012246467991473532 * s_pitch * t170);
-    let t1209 = mul_add(s_right_shoulder, -t1198, c_right_shoulder * t1204);
-    let t1210 = 0.00000000000000006123233995736766 * t1197;
-    let t1211 = -t3 + t1210;
-    let t1212 = mul_add(t1196, t172, t1206 * t171) + mul_add(p.right_elbow_origin_x, t1211, t1209);
-    let t1213 = mul_add(2.0 * t1207, -t186, -0.00000000000000012246467991473532 * s_pitch * t188)
-        + mul_add(s_right_elbow, t1212, c_right_elbow * t1208);
-    let t1214 = mul_add(s_right_elbow, t1196, c_right_elbow * t1206);
-    let t1215 = mul_add(t1207, t187, t1214 * t186)
-        + mul_add(
-            p.right_elbow_com_x,
-            t1211,
-            mul_add(s_right_elbow, -t1208, c_right_elbow * t1212),
-        );
-    let t1216 = mul_add(
-        p.right_shoulder_mass,
-        mul_add(2.0 * t1196, -t159, -0.00000000000000012246467991473532 * s_pitch * t160) + t1205,
-        mul_add(t1215, -t183, t1213 * t182),
-    );
-    let t1217 = mul_add(t1196, t158, t1206 * t159) + mul_add(p.right_shoulder_com_x, t1211, t1209);
-    let t1218 = mul_add(t1215, t182, t1213 * t183);
-    let t1219 = mul_add(p.right_shoulder_mass, t1217, t1218);
-    let t1220 = mul_add(s_right_shoulder, -t1219, c_right_shoulder * t1216);
-    let t1221 = mul_add(c_pitch, -s_left_shoulder, -s_pitch * c_left_shoulder);
-    let t1222 = mul_add(p.left_mount_y, t25, mul_add(p.left_mount_z, t15, p.left_mount_z * t19))
-        + (t1194 + mul_add(p.left_mount_y, -t1197, t711));
-    let t1223 = mul_add(2.0 * p.left_mount_y, -t17, mul_add(p.left_mount_y, -t21, s_pitch * t91))
-        + mul_add(p.left_mount_z, -t1199, t1200);
-    let t1224 = mul_add(2.0 * p.left_mount_z, -t17, p.left_mount_y * t23)
-        + mul_add(p.left_mount_y, t1199, t1202);
-    let t1225 = mul_add(0.00000000000000006123233995736766, t1223, -t1224);
-    let t1226 = mul_add(s_left_shoulder, t1225, c_left_shoulder * t1222);
-    let t1227 = mul_add(s_pitch, -s_left_shoulder, c_pitch * c_left_shoulder);
-    let t1228 = mul_add(s_left_elbow, -t1227, c_left_elbow * t1221);
-    let t1229 = t1226
-        + mul_add(2.0 * t1221, -t115, -0.00000000000000012246467991473532 * s_pitch * t114);
-    let t1230 = mul_add(s_left_shoulder, -t1222, c_left_shoulder * t1225);
-    let t1231 = t3 + t1210;
-    let t1232 = mul_add(t1221, t116, t1227 * t115) + mul_add(p.left_elbow_origin_x, t1231, t1230);
-    let t1233 = mul_add(2.0 * t1228, -t130, -0.00000000000000012246467991473532 * s_pitch * t132)
-        + mul_add(s_left_elbow, t1232, c_left_elbow * t1229);
-    let t1234 = mul_add(s_left_elbow, t1221, c_left_elbow * t1227);
-    let t1235 = mul_add(t1228, t131, t1234 * t130)
-        + mul_add(p.left_elbow_com_x, t1231, mul_add(s_left_elbow, -t1229, c_left_elbow * t1232));
-    let t1236 = mul_add(
-        p.left_shoulder_mass,
-        mul_add(2.0 * t1221, -t103, -0.00000000000000012246467991473532 * s_pitch * t104) + t1226,
-        mul_add(t1235, -t127, t1233 * t126),
-    );
-    let t1237 = mul_add(t1221, t102, t1227 * t103) + mul_add(p.left_shoulder_com_x, t1231, t1230);
-    let t1238 = mul_add(t1235, t126, t1233 * t127);
-    let t1239 = mul_add(p.left_shoulder_mass, t1237, t1238);
-    let t1240 = mul_add(s_left_shoulder, -t1239, c_left_shoulder * t1236);
-    let t1241 = mul_add(p.torso_lift_mass, t1195, t1220) + t1240;
-    let t1242 = mul_add(0.00000000000000006123233995736766, t1203, -t1201);
-    let t1243 = t671 + t1197;
-    let t1244 = mul_add(
+    let t1093 = mul_add(p.torso_lift_com_z, t22, mul_add(p.torso_lift_com_z, -t1054, t1092));
+    let t1094 = mul_add(2.0 * p.right_mount_y, -t17, mul_add(w_platform_z, -t138, s_pitch * t146))
+        + mul_add(p.right_mount_z, -t1054, t1092);
+    let t1095 = mul_add(
         -right_shoulder_dot,
-        t1206,
-        mul_add(s_right_shoulder, -t1199, c_right_shoulder * t1243),
+        t1057,
+        mul_add(s_right_shoulder, -t1054, c_right_shoulder * t1051),
     );
-    let t1245 = mul_add(0.00000000000000006123233995736766 * s_pitch, t158, t1206 * t160)
-        + mul_add(p.right_shoulder_com_x, -t1244, t1242);
-    let t1246 = mul_add(
+    let t1096 = mul_add(t1057, t157, mul_add(p.right_shoulder_com_x, -t1095, -t1094));
+    let t1097 = mul_add(
         right_shoulder_dot,
-        t1196,
-        mul_add(s_right_shoulder, t1243, c_right_shoulder * t1199),
+        t1050,
+        mul_add(s_right_shoulder, t1051, c_right_shoulder * t1054),
     );
-    let t1247 = mul_add(
+    let t1098 = mul_add(
         -right_elbow_dot,
-        t1214,
-        mul_add(s_right_elbow, -t1246, c_right_elbow * t1244),
+        t1063,
+        mul_add(s_right_elbow, -t1097, c_right_elbow * t1095),
     );
-    let t1248 = mul_add(0.00000000000000006123233995736766 * s_pitch, t187, t1214 * t188)
-        + mul_add(
+    let t1099 = mul_add(
+        t1063,
+        t187,
+        mul_add(
             p.right_elbow_com_x,
-            -t1247,
-            mul_add(0.00000000000000006123233995736766 * s_pitch, t172, t1206 * t170)
-                + mul_add(p.right_elbow_origin_x, -t1244, t1242),
-        );
-    let t1249 = mul_add(p.right_elbow_mass, t1248, p.right_shoulder_mass * t1245);
-    let t1250 = mul_add(c_right_shoulder, t1219, s_right_shoulder * t1216);
-    let t1251 = mul_add(0.00000000000000006123233995736766, t1249, t1250);
-    let t1252 = mul_add(0.00000000000000006123233995736766, t1224, t1223);
-    let t1253 = t671 - t1197;
-    let t1254 = mul_add(
+            -t1098,
+            mul_add(t1057, t168, mul_add(p.right_elbow_origin_x, -t1095, -t1094)),
+        ),
+    );
+    let t1100 = mul_add(p.right_elbow_mass, t1099, p.right_shoulder_mass * t1096);
+    let t1101 = mul_add(2.0 * p.left_mount_y, -t17, mul_add(w_platform_z, -t81, s_pitch * t89))
+        + mul_add(p.left_mount_z, -t1054, t1092);
+    let t1102 = mul_add(
         -left_shoulder_dot,
-        t1227,
-        mul_add(s_left_shoulder, -t1199, c_left_shoulder * t1253),
+        t1074,
+        mul_add(c_left_shoulder, -t1051, -s_left_shoulder * t1054),
     );
-    let t1255 = mul_add(0.00000000000000006123233995736766 * s_pitch, t102, t1227 * t104)
-        + mul_add(p.left_shoulder_com_x, -t1254, t1252);
-    let t1256 = mul_add(
+    let t1103 = mul_add(t1074, t100, mul_add(p.left_shoulder_com_x, -t1102, t1101));
+    let t1104 = mul_add(
         left_shoulder_dot,
-        t1221,
-        mul_add(s_left_shoulder, t1253, c_left_shoulder * t1199),
+        t1070,
+        mul_add(s_left_shoulder, -t1051, c_left_shoulder * t1054),
     );
-    let t1257 = mul_add(
+    let t1105 = mul_add(
         -left_elbow_dot,
-        t1234,
-        mul_add(s_left_elbow, -t1256, c_left_elbow * t1254),
+        t1080,
+        mul_add(s_left_elbow, -t1104, c_left_elbow * t1102),
     );
-    let t1258 = mul_add(0.00000000000000006123233995736766 * s_pitch, t131, t1234 * t132)
-        + mul_add(
+    let t1106 = mul_add(
+        t1080,
+        t128,
+        mul_add(
             p.left_elbow_com_x,
-            -t1257,
-            mul_add(0.00000000000000006123233995736766 * s_pitch, t116, t1227 * t114)
-                + mul_add(p.left_elbow_origin_x, -t1254, t1252),
-        );
-    let t1259 = mul_add(p.left_elbow_mass, t1258, p.left_shoulder_mass * t1255);
-    let t1260 = mul_add(c_left_shoulder, t1239, s_left_shoulder * t1236);
-    let t1261 = mul_add(0.00000000000000006123233995736766, t1259, -t1260);
-    let t1262 = mul_add(p.torso_lift_mass, mul_add(2.0 * p.torso_lift_com_z, -t17, t1202), t1251)
-        + t1261;
-    dtau_dqd[6][4] = t1262;
-    let t1263 = mul_add(s_pitch, t1262, c_pitch * t1241);
-    let t1264 = mul_add(p.torso_lift_com_z, t23, mul_add(p.torso_lift_com_z, -t1199, t1200));
-    let t1265 = mul_add(0.00000000000000006123233995736766, t1250, -t1249);
-    let t1266 = mul_add(0.00000000000000006123233995736766, t1260, t1259);
-    let t1267 = mul_add(p.torso_lift_mass, t1264, t1265) + t1266;
-    let t1268 = mul_add(s_pitch, -t1241, c_pitch * t1262);
+            -t1105,
+            mul_add(t1074, t111, mul_add(p.left_elbow_origin_x, -t1102, t1101)),
+        ),
+    );
+    let t1107 = mul_add(p.left_elbow_mass, t1106, p.left_shoulder_mass * t1103);
+    let t1108 = mul_add(p.torso_lift_mass, t1093, -t1100) + t1107;
+    let t1109 = mul_add(s_pitch, -t1087, c_pitch * t1090);
     dtau_dqd[2][4] = mul_add(
         p.front_left_damping,
-        t774,
+        t687,
         mul_add(
             p.front_right_damping,
-            t773,
-            mul_add(p.rear_left_damping, t772, p.rear_right_damping * t771),
+            t686,
+            mul_add(p.rear_left_damping, t685, p.rear_right_damping * t684),
         ),
     )
-        + mul_add(c_roll, t1268, s_roll * t1267);
-    let t1269 = mul_add(s_roll, -t1268, c_roll * t1267);
-    dtau_dqd[0][4] = mul_add(s_yaw, -t1269, c_yaw * t1263);
-    dtau_dqd[1][4] = mul_add(c_yaw, t1269, s_yaw * t1263);
-    let t1270 = mul_add(
-        t1215,
-        t185,
+        + mul_add(c_roll, t1109, s_roll * t1108);
+    let t1110 = mul_add(s_roll, -t1109, c_roll * t1108);
+    dtau_dqd[0][4] = mul_add(s_yaw, -t1110, c_yaw * t1091);
+    dtau_dqd[1][4] = mul_add(c_yaw, t1110, s_yaw * t1091);
+    let t1111 = mul_add(
+        t1064,
+        t184,
         mul_add(
             p.right_elbow_inertia_zz,
-            t1211,
-            mul_add(t1207, t193, t1214 * t192) - mul_add(t1207, t189, t1214 * t190),
+            -t0,
+            mul_add(t1058, t192, t1063 * t191) - mul_add(t1058, t188, t1063 * t189),
         ),
     );
-    dtau_dqd[10][4] = t1270;
-    let t1271 = mul_add(
-        t1217,
-        t157,
+    dtau_dqd[10][4] = t1111;
+    let t1112 = mul_add(
+        t1066,
+        t154,
         mul_add(
             p.right_shoulder_inertia_zz,
-            t1211,
-            mul_add(t1196, t165, t1206 * t164) - mul_add(t1196, t161, t1206 * t162),
+            -t0,
+            mul_add(t1050, t162, t1057 * t161) - mul_add(t1050, t158, t1057 * t159),
         ),
     )
-        + mul_add(p.right_elbow_origin_x, t1218, t1270);
-    dtau_dqd[9][4] = t1271;
-    let t1272 = mul_add(
-        p.right_elbow_inertia_xx,
-        mul_add(right_elbow_dot, t1207, mul_add(s_right_elbow, t1244, c_right_elbow * t1246)),
-        mul_add(0.00000000000000006123233995736766 * s_pitch, t197, t1207 * t195)
-            - mul_add(0.00000000000000006123233995736766 * s_pitch, t192, t1207 * t194),
-    );
-    let t1273 = mul_add(
-        -t1248,
-        t185,
-        mul_add(
-            p.right_elbow_inertia_yy,
-            t1247,
-            mul_add(0.00000000000000006123233995736766 * s_pitch, t189, t1214 * t191)
-                - mul_add(0.00000000000000006123233995736766 * s_pitch, t196, t1214 * t195),
-        ),
-    );
-    let t1274 = mul_add(
-        p.right_shoulder_inertia_xx,
-        t1246,
-        mul_add(0.00000000000000006123233995736766 * s_pitch, t169, t1196 * t167)
-            - mul_add(0.00000000000000006123233995736766 * s_pitch, t164, t1196 * t166),
-    )
-        + mul_add(s_right_elbow, -t1273, c_right_elbow * t1272);
-    let t1275 = mul_add(
-        -t1245,
-        t157,
-        mul_add(
-            p.right_shoulder_inertia_yy,
-            t1244,
-            mul_add(0.00000000000000006123233995736766 * s_pitch, t161, t1206 * t163)
-                - mul_add(0.00000000000000006123233995736766 * s_pitch, t168, t1206 * t167),
-        ),
-    )
-        + mul_add(t1248, -t184, mul_add(c_right_elbow, t1273, s_right_elbow * t1272));
-    let t1276 = mul_add(c_right_shoulder, t1275, s_right_shoulder * t1274);
-    let t1277 = mul_add(
-        t1235,
-        t129,
+        + mul_add(p.right_elbow_origin_x, t1067, t1111);
+    dtau_dqd[9][4] = t1112;
+    let t1113 = mul_add(
+        t1081,
+        t125,
         mul_add(
             p.left_elbow_inertia_zz,
-            t1231,
-            mul_add(t1228, t137, t1234 * t136) - mul_add(t1228, t133, t1234 * t134),
+            t0,
+            mul_add(t1075, t133, t1080 * t132) - mul_add(t1075, t129, t1080 * t130),
         ),
     );
-    dtau_dqd[8][4] = t1277;
-    let t1278 = mul_add(
-        t1237,
-        t101,
+    dtau_dqd[8][4] = t1113;
+    let t1114 = mul_add(
+        t1083,
+        t97,
         mul_add(
             p.left_shoulder_inertia_zz,
-            t1231,
-            mul_add(t1221, t109, t1227 * t108) - mul_add(t1221, t105, t1227 * t106),
+            t0,
+            mul_add(t1070, t105, t1074 * t104) - mul_add(t1070, t101, t1074 * t102),
         ),
     )
-        + mul_add(p.left_elbow_origin_x, t1238, t1277);
-    dtau_dqd[7][4] = t1278;
-    let t1279 = mul_add(
-        p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, t1228, mul_add(s_left_elbow, t1254, c_left_elbow * t1256)),
-        mul_add(0.00000000000000006123233995736766 * s_pitch, t141, t1228 * t139)
-            - mul_add(0.00000000000000006123233995736766 * s_pitch, t136, t1228 * t138),
-    );
-    let t1280 = mul_add(
-        -t1258,
-        t129,
-        mul_add(
-            p.left_elbow_inertia_yy,
-            t1257,
-            mul_add(0.00000000000000006123233995736766 * s_pitch, t133, t1234 * t135)
-                - mul_add(0.00000000000000006123233995736766 * s_pitch, t140, t1234 * t139),
-        ),
-    );
-    let t1281 = mul_add(
-        p.left_shoulder_inertia_xx,
-        t1256,
-        mul_add(0.00000000000000006123233995736766 * s_pitch, t113, t1221 * t111)
-            - mul_add(0.00000000000000006123233995736766 * s_pitch, t108, t1221 * t110),
-    )
-        + mul_add(s_left_elbow, -t1280, c_left_elbow * t1279);
-    let t1282 = mul_add(
-        -t1255,
-        t101,
-        mul_add(
-            p.left_shoulder_inertia_yy,
-            t1254,
-            mul_add(0.00000000000000006123233995736766 * s_pitch, t105, t1227 * t107)
-                - mul_add(0.00000000000000006123233995736766 * s_pitch, t112, t1227 * t111),
-        ),
-    )
-        + mul_add(t1258, -t128, mul_add(c_left_elbow, t1280, s_left_elbow * t1279));
-    let t1283 = mul_add(c_left_shoulder, t1282, s_left_shoulder * t1281);
-    let t1284 = mul_add(
+        + mul_add(p.left_elbow_origin_x, t1084, t1113);
+    dtau_dqd[7][4] = t1114;
+    let t1115 = mul_add(
         p.platform_inertia_yy,
         t0,
         mul_add(p.platform_inertia_xx, t15, p.platform_inertia_xx * t19)
             - mul_add(p.platform_inertia_zz, t15, p.platform_inertia_zz * t19),
     )
         + (mul_add(
-                t67,
-                t1241,
+                t66,
+                t1087,
                 (mul_add(
-                        t1195,
-                        t71,
+                        t1049,
+                        t70,
                         mul_add(
                             p.torso_lift_inertia_yy,
                             t0,
@@ -3726,768 +3197,515 @@ pub fn inverse_dynamics_derivatives(
                                 ),
                         ),
                     )
-                        + mul_add(
-                            p.right_mount_z,
-                            t1220,
-                            mul_add(0.00000000000000006123233995736766, t1276, -t1271),
-                        ))
-                    + mul_add(
-                        p.left_mount_z,
-                        t1240,
-                        mul_add(0.00000000000000006123233995736766, t1283, t1278),
-                    ),
+                        + mul_add(p.right_mount_z, t1069, -t1112))
+                    + mul_add(p.left_mount_z, t1086, t1114),
             )
-                + mul_add(p.torso_mount_x, -t1262, p.torso_mount_z * t1241));
-    dtau_dqd[5][4] = t1284
-        + (mul_add(t772, -t361, mul_add(t772, -t359, mul_add(t771, -t353, -t771 * t351)))
-                - mul_add(t774, t377, mul_add(t774, t375, mul_add(t773, t369, t773 * t367))));
-    let t1285 = mul_add(
+                + mul_add(p.torso_mount_x, -t1090, p.torso_mount_z * t1087));
+    dtau_dqd[5][4] = t1115
+        + (mul_add(t685, -t328, mul_add(t685, -t326, mul_add(t684, -t320, -t684 * t318)))
+                - mul_add(t687, t344, mul_add(t687, t342, mul_add(t686, t336, t686 * t334))));
+    let t1116 = mul_add(
+        p.right_elbow_inertia_xx,
+        mul_add(right_elbow_dot, t1058, mul_add(s_right_elbow, t1095, c_right_elbow * t1097)),
+        mul_add(t1058, -t193, t1058 * t194),
+    );
+    let t1117 = mul_add(
+        -t1099,
+        t184,
+        mul_add(p.right_elbow_inertia_yy, t1098, mul_add(t1063, -t194, t1063 * t190)),
+    );
+    let t1118 = mul_add(p.right_shoulder_inertia_xx, t1097, mul_add(t1050, -t163, t1050 * t164))
+        + mul_add(s_right_elbow, -t1117, c_right_elbow * t1116);
+    let t1119 = mul_add(
+        -t1096,
+        t154,
+        mul_add(p.right_shoulder_inertia_yy, t1095, mul_add(t1057, -t164, t1057 * t160)),
+    )
+        + mul_add(t1099, -t183, mul_add(c_right_elbow, t1117, s_right_elbow * t1116));
+    let t1120 = mul_add(
+        p.left_elbow_inertia_xx,
+        mul_add(left_elbow_dot, t1075, mul_add(s_left_elbow, t1102, c_left_elbow * t1104)),
+        mul_add(t1075, -t134, t1075 * t135),
+    );
+    let t1121 = mul_add(
+        -t1106,
+        t125,
+        mul_add(p.left_elbow_inertia_yy, t1105, mul_add(t1080, -t135, t1080 * t131)),
+    );
+    let t1122 = mul_add(p.left_shoulder_inertia_xx, t1104, mul_add(t1070, -t106, t1070 * t107))
+        + mul_add(s_left_elbow, -t1121, c_left_elbow * t1120);
+    let t1123 = mul_add(
+        -t1103,
+        t97,
+        mul_add(p.left_shoulder_inertia_yy, t1102, mul_add(t1074, -t107, t1074 * t103)),
+    )
+        + mul_add(t1106, -t124, mul_add(c_left_elbow, t1121, s_left_elbow * t1120));
+    let t1124 = mul_add(
         p.platform_inertia_zz,
-        t1197,
-        mul_add(p.platform_inertia_xx, -t25, p.platform_inertia_yy * t25),
+        t1051,
+        mul_add(p.platform_inertia_xx, -t24, p.platform_inertia_yy * t24),
     )
         + mul_add(
             p.torso_mount_x,
-            t1267,
+            t1108,
             (mul_add(
                     p.torso_lift_inertia_zz,
-                    t1197,
-                    mul_add(p.torso_lift_inertia_xx, -t25, p.torso_lift_inertia_yy * t25),
+                    t1051,
+                    mul_add(p.torso_lift_inertia_xx, -t24, p.torso_lift_inertia_yy * t24),
                 )
                     + mul_add(
                         p.right_mount_y,
-                        -t1220,
-                        mul_add(0.00000000000000006123233995736766, t1271, t1276),
+                        -t1069,
+                        mul_add(c_right_shoulder, t1119, s_right_shoulder * t1118),
                     ))
                 + mul_add(
                     p.left_mount_y,
-                    -t1240,
-                    mul_add(0.00000000000000006123233995736766, t1278, -t1283),
+                    -t1086,
+                    -mul_add(c_left_shoulder, t1123, s_left_shoulder * t1122),
                 ),
         );
-    let t1286 = mul_add(
+    let t1125 = mul_add(
         p.platform_inertia_xx,
-        t1199,
-        mul_add(p.platform_inertia_yy, -t23, p.platform_inertia_zz * t23),
+        t1054,
+        mul_add(p.platform_inertia_yy, -t22, p.platform_inertia_zz * t22),
     )
         + mul_add(
             p.torso_mount_z,
-            -t1267,
+            -t1108,
             mul_add(
-                t67,
-                -t1267,
+                t66,
+                -t1108,
                 (mul_add(
-                        -t1264,
-                        t71,
+                        -t1093,
+                        t70,
                         mul_add(
                             p.torso_lift_inertia_xx,
-                            t1199,
-                            mul_add(p.torso_lift_inertia_yy, -t23, p.torso_lift_inertia_zz * t23),
+                            t1054,
+                            mul_add(p.torso_lift_inertia_yy, -t22, p.torso_lift_inertia_zz * t22),
                         ),
                     )
-                        + (mul_add(s_right_shoulder, -t1275, c_right_shoulder * t1274)
-                                + mul_add(p.right_mount_z, -t1265, p.right_mount_y * t1251)))
-                    + (mul_add(s_left_shoulder, -t1282, c_left_shoulder * t1281)
-                            + mul_add(p.left_mount_z, -t1266, p.left_mount_y * t1261)),
+                        + (mul_add(s_right_shoulder, -t1119, c_right_shoulder * t1118)
+                                + mul_add(p.right_mount_z, t1100, p.right_mount_y * t1088)))
+                    + (mul_add(s_left_shoulder, -t1123, c_left_shoulder * t1122)
+                            + mul_add(p.left_mount_y, -t1089, -p.left_mount_z * t1107)),
             ),
         );
-    dtau_dqd[3][4] = mul_add(c_roll, mul_add(s_pitch, -t1286, c_pitch * t1285), s_roll * t1284);
-    dtau_dqd[4][4] = (mul_add(t774, -t379, mul_add(t773, -t371, mul_add(t772, -t363, -t771 * t355)))
-            + mul_add(t772, t807, mul_add(t772, t357, mul_add(t771, t805, t771 * t349)))
-            + mul_add(t774, t811, mul_add(t774, t373, mul_add(t773, t809, t773 * t365))))
-        + mul_add(s_pitch, t1285, c_pitch * t1286);
-    let t1287 = -2.0 * (t61 - torso_lift_dot);
-    let t1288 = t150 + (-t150 + t1287);
-    let t1289 = t665 + mul_add(2.0, t64 + t680, t665);
-    let t1290 = t674 + (t674 + t1289);
-    let t1291 = -2.0 * (t63 + t68);
-    let t1292 = -(t147 + t149) + (-t148 + t1291);
-    let t1293 = mul_add(0.00000000000000006123233995736766, t1290, t1292);
-    let t1294 = mul_add(s_right_shoulder, t1293, c_right_shoulder * t1288);
-    let t1295 = 0.00000000000000006123233995736766 * mul_add(
-        c_right_shoulder,
-        c_right_elbow,
-        -t175,
-    );
-    let t1296 = t1294
-        + mul_add(0.00000000000000012246467991473532 * c_right_shoulder, -t171, 2.0 * t170);
-    let t1297 = mul_add(s_right_shoulder, -t1288, c_right_shoulder * t1293);
-    let t1298 = (0.00000000000000006123233995736766 * mul_add(
-            c_right_shoulder,
-            t172,
-            s_right_shoulder * t171,
-        ))
-        + mul_add(0.00000000000000006123233995736766 * w_platform_x, p.right_elbow_origin_x, t1297);
-    let t1299 = mul_add(2.0 * t1295, -t186, t688)
-        + mul_add(s_right_elbow, t1298, c_right_elbow * t1296);
-    let t1300 = 0.00000000000000006123233995736766 * mul_add(s_right_shoulder, c_right_elbow, t174);
-    let t1301 = mul_add(t1295, t187, t1300 * t186)
-        + mul_add(
-            0.00000000000000006123233995736766 * w_platform_x,
-            p.right_elbow_com_x,
-            mul_add(s_right_elbow, -t1296, c_right_elbow * t1298),
-        );
-    let t1302 = mul_add(
+    dtau_dqd[3][4] = mul_add(c_roll, mul_add(s_pitch, -t1125, c_pitch * t1124), s_roll * t1115);
+    dtau_dqd[4][4] = (mul_add(t687, -t346, mul_add(t686, -t338, mul_add(t685, -t330, -t684 * t322)))
+            + mul_add(t685, t711, mul_add(t685, t324, mul_add(t684, t709, t684 * t316)))
+            + mul_add(t687, t715, mul_add(t687, t340, mul_add(t686, t713, t686 * t332))))
+        + mul_add(s_pitch, t1124, c_pitch * t1125);
+    let t1126 = -2.0 * (t60 - torso_lift_dot);
+    let t1127 = t147 + (-t147 + t1126);
+    let t1128 = -2.0 * (t62 + t67);
+    let t1129 = -(t144 + t146) + (-t145 + t1128);
+    let t1130 = mul_add(s_right_shoulder, t1129, c_right_shoulder * t1127);
+    let t1131 = mul_add(2.0, t168, t1130);
+    let t1132 = mul_add(s_right_shoulder, -t1127, c_right_shoulder * t1129);
+    let t1133 = t612 + mul_add(s_right_elbow, t1132, c_right_elbow * t1131);
+    let t1134 = mul_add(s_right_elbow, -t1131, c_right_elbow * t1132);
+    let t1135 = mul_add(
         p.right_shoulder_mass,
-        mul_add(0.00000000000000012246467991473532 * c_right_shoulder, -t159, 2.0 * t160) + t1294,
-        mul_add(t1301, -t183, t1299 * t182),
+        mul_add(2.0, t157, t1130),
+        mul_add(t1134, -t182, t1133 * t181),
     );
-    let t1303 = (0.00000000000000006123233995736766 * mul_add(
-            c_right_shoulder,
-            t158,
-            s_right_shoulder * t159,
-        ))
-        + mul_add(0.00000000000000006123233995736766 * w_platform_x, p.right_shoulder_com_x, t1297);
-    let t1304 = mul_add(t1301, t182, t1299 * t183);
-    let t1305 = mul_add(p.right_shoulder_mass, t1303, t1304);
-    let t1306 = mul_add(s_right_shoulder, -t1305, c_right_shoulder * t1302);
-    let t1307 = t92 + (-t92 + t1287);
-    let t1308 = t709 + (t709 + t1289);
-    let t1309 = -(t89 + t91) + (-t90 + t1291);
-    let t1310 = mul_add(0.00000000000000006123233995736766, t1308, -t1309);
-    let t1311 = mul_add(s_left_shoulder, t1310, c_left_shoulder * t1307);
-    let t1312 = 0.00000000000000006123233995736766 * mul_add(c_left_shoulder, c_left_elbow, -t119);
-    let t1313 = t1311
-        + mul_add(0.00000000000000012246467991473532 * c_left_shoulder, -t115, -2.0 * t114);
-    let t1314 = mul_add(s_left_shoulder, -t1307, c_left_shoulder * t1310);
-    let t1315 = (0.00000000000000006123233995736766 * mul_add(
-            c_left_shoulder,
-            t116,
-            s_left_shoulder * t115,
-        ))
-        + mul_add(0.00000000000000006123233995736766 * w_platform_x, p.left_elbow_origin_x, t1314);
-    let t1316 = mul_add(2.0 * t1312, -t130, -t717)
-        + mul_add(s_left_elbow, t1315, c_left_elbow * t1313);
-    let t1317 = 0.00000000000000006123233995736766 * mul_add(s_left_shoulder, c_left_elbow, t118);
-    let t1318 = mul_add(t1312, t131, t1317 * t130)
-        + mul_add(
-            0.00000000000000006123233995736766 * w_platform_x,
-            p.left_elbow_com_x,
-            mul_add(s_left_elbow, -t1313, c_left_elbow * t1315),
-        );
-    let t1319 = mul_add(
+    let t1136 = mul_add(t1134, t181, t1133 * t182);
+    let t1137 = mul_add(p.right_shoulder_mass, t1132, t1136);
+    let t1138 = mul_add(s_right_shoulder, -t1137, c_right_shoulder * t1135);
+    let t1139 = t90 + (-t90 + t1126);
+    let t1140 = -(t87 + t89) + (-t88 + t1128);
+    let t1141 = mul_add(s_left_shoulder, -t1140, c_left_shoulder * t1139);
+    let t1142 = mul_add(-2.0, t111, t1141);
+    let t1143 = mul_add(c_left_shoulder, -t1140, -s_left_shoulder * t1139);
+    let t1144 = -t636 + mul_add(s_left_elbow, t1143, c_left_elbow * t1142);
+    let t1145 = mul_add(s_left_elbow, -t1142, c_left_elbow * t1143);
+    let t1146 = mul_add(
         p.left_shoulder_mass,
-        mul_add(0.00000000000000012246467991473532 * c_left_shoulder, -t103, -2.0 * t104) + t1311,
-        mul_add(t1318, -t127, t1316 * t126),
+        mul_add(-2.0, t100, t1141),
+        mul_add(t1145, -t123, t1144 * t122),
     );
-    let t1320 = (0.00000000000000006123233995736766 * mul_add(
-            c_left_shoulder,
-            t102,
-            s_left_shoulder * t103,
-        ))
-        + mul_add(0.00000000000000006123233995736766 * w_platform_x, p.left_shoulder_com_x, t1314);
-    let t1321 = mul_add(t1318, t126, t1316 * t127);
-    let t1322 = mul_add(p.left_shoulder_mass, t1320, t1321);
-    let t1323 = mul_add(s_left_shoulder, -t1322, c_left_shoulder * t1319);
-    let t1324 = mul_add(p.torso_lift_mass, t1287, t1306) + t1323;
-    let t1325 = mul_add(0.00000000000000006123233995736766, t1292, -t1290);
-    let t1326 = mul_add(
-        -0.00000000000000006123233995736766 * right_shoulder_dot,
-        s_right_shoulder,
-        mul_add(w_platform_z, s_right_shoulder, t153),
-    );
-    let t1327 = mul_add(0.00000000000000006123233995736766 * s_right_shoulder, t160, -t158)
-        + mul_add(p.right_shoulder_com_x, -t1326, t1325);
-    let t1328 = mul_add(
-        0.00000000000000006123233995736766 * right_shoulder_dot,
-        c_right_shoulder,
-        mul_add(w_platform_z, -c_right_shoulder, t154),
-    );
-    let t1329 = mul_add(
-        -right_elbow_dot,
-        t1300,
-        mul_add(s_right_elbow, -t1328, c_right_elbow * t1326),
-    );
-    let t1330 = mul_add(t1300, t188, -t699)
-        + mul_add(
-            p.right_elbow_com_x,
-            -t1329,
-            mul_add(0.00000000000000006123233995736766 * s_right_shoulder, t170, -t692)
-                + mul_add(p.right_elbow_origin_x, -t1326, t1325),
-        );
-    let t1331 = mul_add(p.right_elbow_mass, t1330, p.right_shoulder_mass * t1327);
-    let t1332 = mul_add(c_right_shoulder, t1305, s_right_shoulder * t1302);
-    let t1333 = mul_add(0.00000000000000006123233995736766, t1331, t1332);
-    let t1334 = mul_add(0.00000000000000006123233995736766, t1309, t1308);
-    let t1335 = mul_add(
-        -0.00000000000000006123233995736766 * left_shoulder_dot,
-        s_left_shoulder,
-        mul_add(w_platform_z, s_left_shoulder, -t97),
-    );
-    let t1336 = mul_add(0.00000000000000006123233995736766 * s_left_shoulder, t104, t102)
-        + mul_add(p.left_shoulder_com_x, -t1335, t1334);
-    let t1337 = mul_add(
-        0.00000000000000006123233995736766 * left_shoulder_dot,
-        c_left_shoulder,
-        mul_add(w_platform_z, -c_left_shoulder, -t98),
-    );
-    let t1338 = mul_add(
-        -left_elbow_dot,
-        t1317,
-        mul_add(s_left_elbow, -t1337, c_left_elbow * t1335),
-    );
-    let t1339 = mul_add(t1317, t132, t727)
-        + mul_add(
-            p.left_elbow_com_x,
-            -t1338,
-            mul_add(0.00000000000000006123233995736766 * s_left_shoulder, t114, t721)
-                + mul_add(p.left_elbow_origin_x, -t1335, t1334),
-        );
-    let t1340 = mul_add(p.left_elbow_mass, t1339, p.left_shoulder_mass * t1336);
-    let t1341 = mul_add(c_left_shoulder, t1322, s_left_shoulder * t1319);
-    let t1342 = mul_add(0.00000000000000006123233995736766, t1340, -t1341);
-    let t1343 = mul_add(p.torso_lift_mass, mul_add(-2.0, t72, t1291), t1333) + t1342;
-    dtau_dqd[6][5] = t1343;
-    let t1344 = mul_add(s_pitch, t1343, c_pitch * t1324);
-    let t1345 = t661 + (t661 + t1289);
-    let t1346 = mul_add(0.00000000000000006123233995736766, t1332, -t1331);
-    let t1347 = mul_add(0.00000000000000006123233995736766, t1341, t1340);
-    let t1348 = mul_add(p.torso_lift_mass, t1345, t1346) + t1347;
-    let t1349 = mul_add(s_pitch, -t1324, c_pitch * t1343);
+    let t1147 = mul_add(t1145, t122, t1144 * t123);
+    let t1148 = mul_add(p.left_shoulder_mass, t1143, t1147);
+    let t1149 = mul_add(s_left_shoulder, -t1148, c_left_shoulder * t1146);
+    let t1150 = mul_add(p.torso_lift_mass, t1126, t1138) + t1149;
+    let t1151 = mul_add(c_right_shoulder, t1137, s_right_shoulder * t1135);
+    let t1152 = mul_add(c_left_shoulder, t1148, s_left_shoulder * t1146);
+    let t1153 = mul_add(p.torso_lift_mass, mul_add(-2.0, t71, t1128), t1151) - t1152;
+    dtau_dqd[6][5] = t1153;
+    let t1154 = mul_add(s_pitch, t1153, c_pitch * t1150);
+    let t1155 = t597 + mul_add(2.0, t63 + t659, t597);
+    let t1156 = t593 + (t593 + t1155);
+    let t1157 = t602 + (t602 + t1155);
+    let t1158 = -t624 + (-t624 - t1157);
+    let t1159 = -w_right_shoulder_y;
+    let t1160 = mul_add(s_right_elbow, -t1159, t175);
+    let t1161 = -t621 + mul_add(p.right_elbow_com_x, -t1160, -t616 + (-t616 - t1157));
+    let t1162 = mul_add(p.right_elbow_mass, t1161, p.right_shoulder_mass * t1158);
+    let t1163 = t630 + (t630 + t1155);
+    let t1164 = t99 + mul_add(p.left_shoulder_com_x, -t866, t1163);
+    let t1165 = t645
+        + mul_add(p.left_elbow_com_x, -t867, t640 + mul_add(p.left_elbow_origin_x, -t866, t1163));
+    let t1166 = mul_add(p.left_elbow_mass, t1165, p.left_shoulder_mass * t1164);
+    let t1167 = mul_add(p.torso_lift_mass, t1156, -t1162) + t1166;
+    let t1168 = mul_add(s_pitch, -t1150, c_pitch * t1153);
     dtau_dqd[2][5] = mul_add(
         p.front_left_damping,
-        t914,
+        t810,
         mul_add(
             p.front_right_damping,
-            t913,
-            mul_add(p.rear_left_damping, t912, p.rear_right_damping * t911),
+            t809,
+            mul_add(p.rear_left_damping, t808, p.rear_right_damping * t807),
         ),
     )
-        + mul_add(c_roll, t1349, s_roll * t1348);
-    let t1350 = mul_add(s_roll, -t1349, c_roll * t1348);
-    dtau_dqd[0][5] = mul_add(s_yaw, -t1350, c_yaw * t1344);
-    dtau_dqd[1][5] = mul_add(c_yaw, t1350, s_yaw * t1344);
-    let t1351 = mul_add(
-        t1301,
-        t185,
-        mul_add(
-            0.00000000000000006123233995736766 * w_platform_x,
-            p.right_elbow_inertia_zz,
-            mul_add(t1295, t193, t1300 * t192) - mul_add(t1295, t189, t1300 * t190),
-        ),
-    );
-    dtau_dqd[10][5] = t1351;
-    let t1352 = mul_add(
-        t1303,
-        t157,
-        mul_add(
-            0.00000000000000006123233995736766 * w_platform_x,
-            p.right_shoulder_inertia_zz,
-            (0.00000000000000006123233995736766 * mul_add(
-                    c_right_shoulder,
-                    t165,
-                    s_right_shoulder * t164,
-                ))
-                - (0.00000000000000006123233995736766 * mul_add(
-                        c_right_shoulder,
-                        t161,
-                        s_right_shoulder * t162,
-                    )),
-        ),
+        + mul_add(c_roll, t1168, s_roll * t1167);
+    let t1169 = mul_add(s_roll, -t1168, c_roll * t1167);
+    dtau_dqd[0][5] = mul_add(s_yaw, -t1169, c_yaw * t1154);
+    dtau_dqd[1][5] = mul_add(c_yaw, t1169, s_yaw * t1154);
+    let t1170 = t1134 * t184;
+    dtau_dqd[10][5] = t1170;
+    let t1171 = mul_add(t1132, t154, mul_add(p.right_elbow_origin_x, t1136, t1170));
+    dtau_dqd[9][5] = t1171;
+    let t1172 = t1145 * t125;
+    dtau_dqd[8][5] = t1172;
+    let t1173 = mul_add(t1143, t97, mul_add(p.left_elbow_origin_x, t1147, t1172));
+    dtau_dqd[7][5] = t1173;
+    let t1174 = mul_add(
+        t66,
+        t1150,
+        mul_add(t1126, t70, mul_add(p.right_mount_z, t1138, -t1171))
+            + mul_add(p.left_mount_z, t1149, t1173),
     )
-        + mul_add(p.right_elbow_origin_x, t1304, t1351);
-    dtau_dqd[9][5] = t1352;
-    let t1353 = mul_add(
-        p.right_elbow_inertia_xx,
-        mul_add(right_elbow_dot, t1295, mul_add(s_right_elbow, t1326, c_right_elbow * t1328)),
-        mul_add(t1295, t195, -t778) - mul_add(t1295, t194, -t410),
-    );
-    let t1354 = mul_add(
-        -t1330,
-        t185,
-        mul_add(
-            p.right_elbow_inertia_yy,
-            t1329,
-            mul_add(t1300, t191, -t409) - mul_add(t1300, t195, -t780),
-        ),
-    );
-    let t1355 = mul_add(
-        p.right_shoulder_inertia_xx,
-        t1328,
-        mul_add(0.00000000000000006123233995736766 * c_right_shoulder, t167, -t777)
-            - mul_add(0.00000000000000006123233995736766 * c_right_shoulder, t166, -t406),
-    )
-        + mul_add(s_right_elbow, -t1354, c_right_elbow * t1353);
-    let t1356 = mul_add(
-        -t1327,
-        t157,
-        mul_add(
-            p.right_shoulder_inertia_yy,
-            t1326,
-            mul_add(0.00000000000000006123233995736766 * s_right_shoulder, t163, -t405)
-                - mul_add(0.00000000000000006123233995736766 * s_right_shoulder, t167, -t783),
-        ),
-    )
-        + mul_add(t1330, -t184, mul_add(c_right_elbow, t1354, s_right_elbow * t1353));
-    let t1357 = mul_add(c_right_shoulder, t1356, s_right_shoulder * t1355);
-    let t1358 = mul_add(
-        t1318,
-        t129,
-        mul_add(
-            0.00000000000000006123233995736766 * w_platform_x,
-            p.left_elbow_inertia_zz,
-            mul_add(t1312, t137, t1317 * t136) - mul_add(t1312, t133, t1317 * t134),
-        ),
-    );
-    dtau_dqd[8][5] = t1358;
-    let t1359 = mul_add(
-        t1320,
-        t101,
-        mul_add(
-            0.00000000000000006123233995736766 * w_platform_x,
-            p.left_shoulder_inertia_zz,
-            (0.00000000000000006123233995736766 * mul_add(
-                    c_left_shoulder,
-                    t109,
-                    s_left_shoulder * t108,
-                ))
-                - (0.00000000000000006123233995736766 * mul_add(
-                        c_left_shoulder,
-                        t105,
-                        s_left_shoulder * t106,
-                    )),
-        ),
-    )
-        + mul_add(p.left_elbow_origin_x, t1321, t1358);
-    dtau_dqd[7][5] = t1359;
-    let t1360 = mul_add(
-        p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, t1312, mul_add(s_left_elbow, t1335, c_left_elbow * t1337)),
-        mul_add(t1312, t139, t789) - mul_add(t1312, t138, t402),
-    );
-    let t1361 = mul_add(
-        -t1339,
-        t129,
-        mul_add(
-            p.left_elbow_inertia_yy,
-            t1338,
-            mul_add(t1317, t135, t401) - mul_add(t1317, t139, t791),
-        ),
-    );
-    let t1362 = mul_add(
-        p.left_shoulder_inertia_xx,
-        t1337,
-        mul_add(0.00000000000000006123233995736766 * c_left_shoulder, t111, t788)
-            - mul_add(0.00000000000000006123233995736766 * c_left_shoulder, t110, t398),
-    )
-        + mul_add(s_left_elbow, -t1361, c_left_elbow * t1360);
-    let t1363 = mul_add(
-        -t1336,
-        t101,
-        mul_add(
-            p.left_shoulder_inertia_yy,
-            t1335,
-            mul_add(0.00000000000000006123233995736766 * s_left_shoulder, t107, t397)
-                - mul_add(0.00000000000000006123233995736766 * s_left_shoulder, t111, t794),
-        ),
-    )
-        + mul_add(t1339, -t128, mul_add(c_left_elbow, t1361, s_left_elbow * t1360));
-    let t1364 = mul_add(c_left_shoulder, t1363, s_left_shoulder * t1362);
-    let t1365 = mul_add(
-        t67,
-        t1324,
-        mul_add(
-            t1287,
-            t71,
-            mul_add(
-                p.right_mount_z,
-                t1306,
-                mul_add(0.00000000000000006123233995736766, t1357, -t1352),
-            ),
-        )
-            + mul_add(
-                p.left_mount_z,
-                t1323,
-                mul_add(0.00000000000000006123233995736766, t1364, t1359),
-            ),
-    )
-        + mul_add(p.torso_mount_x, -t1343, p.torso_mount_z * t1324);
-    dtau_dqd[5][5] = t1365
-        + (mul_add(t912, -t361, mul_add(t912, -t359, mul_add(t911, -t353, -t911 * t351)))
-                - mul_add(t914, t377, mul_add(t914, t375, mul_add(t913, t369, t913 * t367))));
-    let t1366 = (t32 + (-t26 + t28))
+        + mul_add(p.torso_mount_x, -t1153, p.torso_mount_z * t1150);
+    dtau_dqd[5][5] = t1174
+        + (mul_add(t808, -t328, mul_add(t808, -t326, mul_add(t807, -t320, -t807 * t318)))
+                - mul_add(t810, t344, mul_add(t810, t342, mul_add(t809, t336, t809 * t334))));
+    let t1175 = t161 - t166;
+    let t1176 = t191 - t196;
+    let t1177 = mul_add(p.right_elbow_inertia_xx, mul_add(c_right_elbow, t1159, t178), t1176);
+    let t1178 = -t188 + t195;
+    let t1179 = mul_add(-t1161, t184, mul_add(p.right_elbow_inertia_yy, t1160, t1178));
+    let t1180 = mul_add(p.right_shoulder_inertia_xx, t1159, t1175)
+        + mul_add(s_right_elbow, -t1179, c_right_elbow * t1177);
+    let t1181 = -t158 + t165;
+    let t1182 = mul_add(-t1158, t154, t688 + t1181)
+        + mul_add(t1161, -t183, mul_add(c_right_elbow, t1179, s_right_elbow * t1177));
+    let t1183 = t102 + (-t104 + t109);
+    let t1184 = -t132 + t137;
+    let t1185 = mul_add(p.left_elbow_inertia_xx, t872, t1184);
+    let t1186 = t129 - t136;
+    let t1187 = mul_add(-t1165, t125, mul_add(p.left_elbow_inertia_yy, t867, t1186));
+    let t1188 = t1183 + mul_add(s_left_elbow, -t1187, c_left_elbow * t1185);
+    let t1189 = t101 - t108;
+    let t1190 = mul_add(-t1164, t97, mul_add(p.left_shoulder_inertia_yy, t866, t1189))
+        + mul_add(t1165, -t124, mul_add(c_left_elbow, t1187, s_left_elbow * t1185));
+    let t1191 = (t31 + (-t25 + t27))
         + mul_add(
             p.torso_mount_x,
-            t1348,
-            ((t81 + (-t75 + t77))
+            t1167,
+            ((t80 + (-t74 + t76))
                     + mul_add(
                         p.right_mount_y,
-                        -t1306,
-                        mul_add(0.00000000000000006123233995736766, t1352, t1357),
+                        -t1138,
+                        mul_add(c_right_shoulder, t1182, s_right_shoulder * t1180),
                     ))
                 + mul_add(
                     p.left_mount_y,
-                    -t1323,
-                    mul_add(0.00000000000000006123233995736766, t1359, -t1364),
+                    -t1149,
+                    -mul_add(c_left_shoulder, t1190, s_left_shoulder * t1188),
                 ),
         );
-    let t1367 = (-t27 + (t31 - t29))
+    let t1192 = (-t26 + (t30 - t28))
         + mul_add(
             p.torso_mount_z,
-            -t1348,
+            -t1167,
             mul_add(
-                t67,
-                -t1348,
-                (mul_add(-t1345, t71, -t76 + (t80 - t78))
-                        + (mul_add(s_right_shoulder, -t1356, c_right_shoulder * t1355)
-                                + mul_add(p.right_mount_z, -t1346, p.right_mount_y * t1333)))
-                    + (mul_add(s_left_shoulder, -t1363, c_left_shoulder * t1362)
-                            + mul_add(p.left_mount_z, -t1347, p.left_mount_y * t1342)),
+                t66,
+                -t1167,
+                (mul_add(-t1156, t70, -t75 + (t79 - t77))
+                        + (mul_add(s_right_shoulder, -t1182, c_right_shoulder * t1180)
+                                + mul_add(p.right_mount_z, t1162, p.right_mount_y * t1151)))
+                    + (mul_add(s_left_shoulder, -t1190, c_left_shoulder * t1188)
+                            + mul_add(p.left_mount_y, -t1152, -p.left_mount_z * t1166)),
             ),
         );
-    dtau_dqd[3][5] = mul_add(c_roll, mul_add(s_pitch, -t1367, c_pitch * t1366), s_roll * t1365);
-    dtau_dqd[4][5] = (mul_add(t914, -t379, mul_add(t913, -t371, mul_add(t912, -t363, -t911 * t355)))
-            + mul_add(t807, t912, mul_add(t912, t357, mul_add(t805, t911, t911 * t349)))
-            + mul_add(t811, t914, mul_add(t914, t373, mul_add(t809, t913, t913 * t365))))
-        + mul_add(s_pitch, t1366, c_pitch * t1367);
-    let t1368 = mul_add(
-        2.0 * w_platform_y,
-        c_right_shoulder,
-        -0.00000000000000012246467991473532 * t154,
-    );
-    let t1369 = mul_add(
-        2.0 * w_platform_y,
-        -s_right_shoulder,
-        -0.00000000000000012246467991473532 * t153,
-    );
-    let t1370 = mul_add(s_right_elbow, t1369, c_right_elbow * t1368);
-    let t1371 = mul_add(s_right_elbow, -t1368, c_right_elbow * t1369);
-    let t1372 = mul_add(p.right_shoulder_mass, t1368, mul_add(t1371, -t183, t1370 * t182));
-    let t1373 = mul_add(t1371, t182, t1370 * t183);
-    let t1374 = mul_add(p.right_shoulder_mass, t1369, t1373);
-    let t1375 = mul_add(s_right_shoulder, -t1374, c_right_shoulder * t1372);
-    let t1376 = mul_add(
-        2.0 * w_platform_y,
-        c_left_shoulder,
-        -0.00000000000000012246467991473532 * t98,
-    );
-    let t1377 = mul_add(
-        2.0 * w_platform_y,
-        -s_left_shoulder,
-        -0.00000000000000012246467991473532 * t97,
-    );
-    let t1378 = mul_add(s_left_elbow, t1377, c_left_elbow * t1376);
-    let t1379 = mul_add(s_left_elbow, -t1376, c_left_elbow * t1377);
-    let t1380 = mul_add(p.left_shoulder_mass, t1376, mul_add(t1379, -t127, t1378 * t126));
-    let t1381 = mul_add(t1379, t126, t1378 * t127);
-    let t1382 = mul_add(p.left_shoulder_mass, t1377, t1381);
-    let t1383 = mul_add(s_left_shoulder, -t1382, c_left_shoulder * t1380);
-    let t1384 = mul_add(2.0 * w_platform_y, p.torso_lift_mass, t1375) + t1383;
-    let t1385 = 2.0 * mul_add(
+    dtau_dqd[3][5] = mul_add(c_roll, mul_add(s_pitch, -t1192, c_pitch * t1191), s_roll * t1174);
+    dtau_dqd[4][5] = (mul_add(t810, -t346, mul_add(t809, -t338, mul_add(t808, -t330, -t807 * t322)))
+            + mul_add(t711, t808, mul_add(t808, t324, mul_add(t709, t807, t807 * t316)))
+            + mul_add(t715, t810, mul_add(t810, t340, mul_add(t713, t809, t809 * t332))))
+        + mul_add(s_pitch, t1191, c_pitch * t1192);
+    let t1193 = 2.0 * mul_add(s_right_elbow, -t149, c_right_elbow * t148);
+    let t1194 = -2.0 * mul_add(w_platform_y, t171, c_right_elbow * t149);
+    let t1195 = mul_add(2.0 * p.right_shoulder_mass, t148, mul_add(t1194, -t182, t1193 * t181));
+    let t1196 = mul_add(t1194, t181, t1193 * t182);
+    let t1197 = mul_add(-2.0 * p.right_shoulder_mass, t149, t1196);
+    let t1198 = mul_add(s_right_shoulder, -t1197, c_right_shoulder * t1195);
+    let t1199 = 2.0 * mul_add(s_left_elbow, -t92, c_left_elbow * t91);
+    let t1200 = -2.0 * mul_add(w_platform_y, t114, c_left_elbow * t92);
+    let t1201 = mul_add(2.0 * p.left_shoulder_mass, t91, mul_add(t1200, -t123, t1199 * t122));
+    let t1202 = mul_add(t1200, t122, t1199 * t123);
+    let t1203 = mul_add(-2.0 * p.left_shoulder_mass, t92, t1202);
+    let t1204 = mul_add(s_left_shoulder, -t1203, c_left_shoulder * t1201);
+    let t1205 = mul_add(2.0 * w_platform_y, p.torso_lift_mass, t1198) + t1204;
+    let t1206 = mul_add(c_right_shoulder, t1197, s_right_shoulder * t1195);
+    let t1207 = mul_add(c_left_shoulder, t1203, s_left_shoulder * t1201);
+    let t1208 = t1206 - t1207;
+    dtau_dqd[6][6] = t1208;
+    let t1209 = mul_add(s_pitch, t1208, c_pitch * t1205);
+    let t1210 = 2.0 * mul_add(
         w_platform_x,
         p.right_elbow_mass,
         w_platform_x * p.right_shoulder_mass,
     );
-    let t1386 = mul_add(c_right_shoulder, t1374, s_right_shoulder * t1372);
-    let t1387 = mul_add(0.00000000000000006123233995736766, t1385, t1386);
-    let t1388 = -2.0 * mul_add(
+    let t1211 = -2.0 * mul_add(
         w_platform_x,
         p.left_elbow_mass,
         w_platform_x * p.left_shoulder_mass,
     );
-    let t1389 = mul_add(c_left_shoulder, t1382, s_left_shoulder * t1380);
-    let t1390 = mul_add(0.00000000000000006123233995736766, t1388, -t1389);
-    let t1391 = t1387 + t1390;
-    dtau_dqd[6][6] = t1391;
-    let t1392 = mul_add(s_pitch, t1391, c_pitch * t1384);
-    let t1393 = mul_add(0.00000000000000006123233995736766, t1386, -t1385);
-    let t1394 = mul_add(0.00000000000000006123233995736766, t1389, t1388);
-    let t1395 = mul_add(-2.0 * w_platform_x, p.torso_lift_mass, t1393) + t1394;
-    let t1396 = mul_add(s_pitch, -t1384, c_pitch * t1391);
-    dtau_dqd[2][6] = mul_add(c_roll, t1396, s_roll * t1395);
-    let t1397 = mul_add(s_roll, -t1396, c_roll * t1395);
-    dtau_dqd[0][6] = mul_add(s_yaw, -t1397, c_yaw * t1392);
-    dtau_dqd[1][6] = mul_add(c_yaw, t1397, s_yaw * t1392);
-    let t1398 = t1371 * t185;
-    dtau_dqd[10][6] = t1398;
-    let t1399 = mul_add(t1369, t157, mul_add(p.right_elbow_origin_x, t1373, t1398));
-    dtau_dqd[9][6] = t1399;
-    let t1400 = w_platform_x * t185;
-    let t1401 = mul_add(
-        -2.0 * w_platform_x,
-        t157,
-        -2.0 * mul_add(w_platform_x, t184, c_right_elbow * t1400),
-    );
-    let t1402 = mul_add(c_right_shoulder, t1401, 2.0 * t1400 * t175);
-    let t1403 = t1379 * t129;
-    dtau_dqd[8][6] = t1403;
-    let t1404 = mul_add(t1377, t101, mul_add(p.left_elbow_origin_x, t1381, t1403));
-    dtau_dqd[7][6] = t1404;
-    let t1405 = w_platform_x * t129;
-    let t1406 = mul_add(
-        2.0 * w_platform_x,
-        t101,
-        2.0 * mul_add(w_platform_x, t128, c_left_elbow * t1405),
-    );
-    let t1407 = mul_add(c_left_shoulder, t1406, -2.0 * t1405 * t119);
-    let t1408 = mul_add(
-        t67,
-        t1384,
-        mul_add(
-            2.0 * w_platform_y,
-            t71,
-            mul_add(
-                p.right_mount_z,
-                t1375,
-                mul_add(0.00000000000000006123233995736766, t1402, -t1399),
-            ),
-        )
-            + mul_add(
-                p.left_mount_z,
-                t1383,
-                mul_add(0.00000000000000006123233995736766, t1407, t1404),
-            ),
+    let t1212 = mul_add(-2.0 * w_platform_x, p.torso_lift_mass, -t1210) + t1211;
+    let t1213 = mul_add(s_pitch, -t1205, c_pitch * t1208);
+    dtau_dqd[2][6] = mul_add(c_roll, t1213, s_roll * t1212);
+    let t1214 = mul_add(s_roll, -t1213, c_roll * t1212);
+    dtau_dqd[0][6] = mul_add(s_yaw, -t1214, c_yaw * t1209);
+    dtau_dqd[1][6] = mul_add(c_yaw, t1214, s_yaw * t1209);
+    let t1215 = t1194 * t184;
+    dtau_dqd[10][6] = t1215;
+    let t1216 = mul_add(-2.0 * t154, t149, mul_add(p.right_elbow_origin_x, t1196, t1215));
+    dtau_dqd[9][6] = t1216;
+    let t1217 = t1200 * t125;
+    dtau_dqd[8][6] = t1217;
+    let t1218 = mul_add(-2.0 * t97, t92, mul_add(p.left_elbow_origin_x, t1202, t1217));
+    dtau_dqd[7][6] = t1218;
+    let t1219 = mul_add(
+        t66,
+        t1205,
+        mul_add(2.0 * w_platform_y, t70, mul_add(p.right_mount_z, t1198, -t1216))
+            + mul_add(p.left_mount_z, t1204, t1218),
     )
-        + mul_add(p.torso_mount_x, -t1391, p.torso_mount_z * t1384);
-    dtau_dqd[5][6] = t1408;
-    let t1409 = mul_add(
+        + mul_add(p.torso_mount_x, -t1208, p.torso_mount_z * t1205);
+    dtau_dqd[5][6] = t1219;
+    let t1220 = w_platform_x * t184;
+    let t1221 = mul_add(
+        -2.0 * w_platform_x,
+        t154,
+        -2.0 * mul_add(w_platform_x, t183, c_right_elbow * t1220),
+    );
+    let t1222 = w_platform_x * t125;
+    let t1223 = mul_add(
+        2.0 * w_platform_x,
+        t97,
+        2.0 * mul_add(w_platform_x, t124, c_left_elbow * t1222),
+    );
+    let t1224 = mul_add(
         p.torso_mount_x,
-        t1395,
-        mul_add(p.right_mount_y, -t1375, mul_add(0.00000000000000006123233995736766, t1399, t1402))
+        t1212,
+        mul_add(p.right_mount_y, -t1198, mul_add(c_right_shoulder, t1221, 2.0 * t1220 * t172))
             + mul_add(
                 p.left_mount_y,
-                -t1383,
-                mul_add(0.00000000000000006123233995736766, t1404, -t1407),
+                -t1204,
+                -mul_add(c_left_shoulder, t1223, -2.0 * t1222 * t115),
             ),
     );
-    let t1410 = mul_add(
+    let t1225 = mul_add(
         p.torso_mount_z,
-        -t1395,
+        -t1212,
         mul_add(
-            t67,
-            -t1395,
+            t66,
+            -t1212,
             mul_add(
                 2.0 * w_platform_x,
-                t71,
-                mul_add(s_right_shoulder, -t1401, 2.0 * t1400 * t174)
-                    + mul_add(p.right_mount_z, -t1393, p.right_mount_y * t1387),
+                t70,
+                mul_add(s_right_shoulder, -t1221, 2.0 * t1220 * t171)
+                    + mul_add(p.right_mount_z, t1210, p.right_mount_y * t1206),
             )
-                + (mul_add(s_left_shoulder, -t1406, -2.0 * t1405 * t118)
-                        + mul_add(p.left_mount_z, -t1394, p.left_mount_y * t1390)),
+                + (mul_add(s_left_shoulder, -t1223, -2.0 * t1222 * t114)
+                        + mul_add(p.left_mount_y, -t1207, -p.left_mount_z * t1211)),
         ),
     );
-    dtau_dqd[3][6] = mul_add(c_roll, mul_add(s_pitch, -t1410, c_pitch * t1409), s_roll * t1408);
-    dtau_dqd[4][6] = mul_add(s_pitch, t1409, c_pitch * t1410);
-    let t1411 = mul_add(2.0 * c_left_elbow, -t114, -t717);
-    let t1412 = s_left_elbow * t114;
-    let t1413 = mul_add(-2.0 * w_left_shoulder_z, t101, mul_add(2.0 * t1412, -t127, t1411 * t126));
-    let t1414 = mul_add(2.0 * t1412, t126, t1411 * t127);
-    let t1415 = mul_add(s_left_shoulder, -t1414, c_left_shoulder * t1413);
-    let t1416 = t727 + mul_add(p.left_elbow_com_x, -t1019, 2.0 * t721);
-    let t1417 = mul_add(p.left_elbow_mass, t1416, 2.0 * w_left_shoulder_x * t101);
-    let t1418 = mul_add(c_left_shoulder, t1414, s_left_shoulder * t1413);
-    let t1419 = mul_add(0.00000000000000006123233995736766, t1417, -t1418);
-    dtau_dqd[6][7] = t1419;
-    let t1420 = mul_add(s_pitch, t1419, c_pitch * t1415);
-    let t1421 = mul_add(0.00000000000000006123233995736766, t1418, t1417);
-    let t1422 = mul_add(s_pitch, -t1415, c_pitch * t1419);
-    dtau_dqd[2][7] = mul_add(c_roll, t1422, s_roll * t1421);
-    let t1423 = mul_add(s_roll, -t1422, c_roll * t1421);
-    dtau_dqd[0][7] = mul_add(s_yaw, -t1423, c_yaw * t1420);
-    dtau_dqd[1][7] = mul_add(c_yaw, t1423, s_yaw * t1420);
-    let t1424 = 2.0 * t1412 * t129;
-    dtau_dqd[8][7] = t1424;
-    let t1425 = mul_add(p.left_elbow_origin_x, t1414, t1424);
-    dtau_dqd[7][7] = t1425;
-    let t1426 = t134 + (-t402 + t789);
-    let t1427 = c_left_elbow * t1426;
-    let t1428 = t401 - t791;
-    let t1429 = mul_add(-t1416, t129, mul_add(p.left_elbow_inertia_yy, t1019, t1428));
-    let t1430 = (t106 + (-t398 + t788)) + mul_add(s_left_elbow, -t1429, t1427);
-    let t1431 = s_left_elbow * t1426;
-    let t1432 = mul_add(-2.0 * t101, t102, -t109 + (t397 - t794))
-        + mul_add(t1416, -t128, mul_add(c_left_elbow, t1429, t1431));
-    let t1433 = mul_add(c_left_shoulder, t1432, s_left_shoulder * t1430);
-    let t1434 = mul_add(
-        t67,
-        t1415,
-        mul_add(p.left_mount_z, t1415, mul_add(0.00000000000000006123233995736766, t1433, t1425)),
-    )
-        + mul_add(p.torso_mount_x, -t1419, p.torso_mount_z * t1415);
-    dtau_dqd[5][7] = t1434;
-    let t1435 = mul_add(
+    dtau_dqd[3][6] = mul_add(c_roll, mul_add(s_pitch, -t1225, c_pitch * t1224), s_roll * t1219);
+    dtau_dqd[4][6] = mul_add(s_pitch, t1224, c_pitch * t1225);
+    let t1226 = mul_add(2.0 * c_left_elbow, -t111, -t636);
+    let t1227 = s_left_elbow * t111;
+    let t1228 = mul_add(-2.0 * w_left_shoulder_z, t97, mul_add(2.0 * t1227, -t123, t1226 * t122));
+    let t1229 = mul_add(2.0 * t1227, t122, t1226 * t123);
+    let t1230 = mul_add(s_left_shoulder, -t1229, c_left_shoulder * t1228);
+    let t1231 = mul_add(c_left_shoulder, t1229, s_left_shoulder * t1228);
+    dtau_dqd[6][7] = -t1231;
+    let t1232 = mul_add(s_pitch, -t1231, c_pitch * t1230);
+    let t1233 = t645 + mul_add(p.left_elbow_com_x, -t898, 2.0 * t640);
+    let t1234 = mul_add(p.left_elbow_mass, t1233, 2.0 * w_left_shoulder_x * t97);
+    let t1235 = mul_add(s_pitch, -t1230, -c_pitch * t1231);
+    dtau_dqd[2][7] = mul_add(c_roll, t1235, s_roll * t1234);
+    let t1236 = mul_add(s_roll, -t1235, c_roll * t1234);
+    dtau_dqd[0][7] = mul_add(s_yaw, -t1236, c_yaw * t1232);
+    dtau_dqd[1][7] = mul_add(c_yaw, t1236, s_yaw * t1232);
+    let t1237 = 2.0 * t1227 * t125;
+    dtau_dqd[8][7] = t1237;
+    let t1238 = mul_add(p.left_elbow_origin_x, t1229, t1237);
+    dtau_dqd[7][7] = t1238;
+    let t1239 = mul_add(t66, t1230, mul_add(p.left_mount_z, t1230, t1238))
+        + mul_add(p.torso_mount_x, t1231, p.torso_mount_z * t1230);
+    dtau_dqd[5][7] = t1239;
+    let t1240 = t130 + t1184;
+    let t1241 = c_left_elbow * t1240;
+    let t1242 = mul_add(-t1233, t125, mul_add(p.left_elbow_inertia_yy, t898, t1186));
+    let t1243 = t1183 + mul_add(s_left_elbow, -t1242, t1241);
+    let t1244 = s_left_elbow * t1240;
+    let t1245 = mul_add(-2.0 * t97, t99, -t105 + t1189)
+        + mul_add(t1233, -t124, mul_add(c_left_elbow, t1242, t1244));
+    let t1246 = mul_add(
         p.torso_mount_x,
-        t1421,
-        mul_add(p.left_mount_y, -t1415, mul_add(0.00000000000000006123233995736766, t1425, -t1433)),
+        t1234,
+        mul_add(p.left_mount_y, -t1230, -mul_add(c_left_shoulder, t1245, s_left_shoulder * t1243)),
     );
-    let t1436 = mul_add(
+    let t1247 = mul_add(
         p.torso_mount_z,
-        -t1421,
+        -t1234,
         mul_add(
-            t67,
-            -t1421,
-            mul_add(s_left_shoulder, -t1432, c_left_shoulder * t1430)
-                + mul_add(p.left_mount_z, -t1421, p.left_mount_y * t1419),
+            t66,
+            -t1234,
+            mul_add(s_left_shoulder, -t1245, c_left_shoulder * t1243)
+                + mul_add(p.left_mount_y, -t1231, -p.left_mount_z * t1234),
         ),
     );
-    dtau_dqd[3][7] = mul_add(c_roll, mul_add(s_pitch, -t1436, c_pitch * t1435), s_roll * t1434);
-    dtau_dqd[4][7] = mul_add(s_pitch, t1435, c_pitch * t1436);
-    let t1437 = c_left_elbow * w_left_elbow_z * t129;
-    let t1438 = s_left_elbow * w_left_elbow_z * t129;
-    let t1439 = p.left_elbow_origin_x * t1438;
-    dtau_dqd[7][8] = -2.0 * t1439;
-    let t1440 = -2.0 * mul_add(s_left_shoulder, -t1438, c_left_shoulder * t1437);
-    let t1441 = w_left_elbow_x * t129;
-    let t1442 = -2.0 * mul_add(c_left_shoulder, t1438, s_left_shoulder * t1437);
-    let t1443 = mul_add(0.00000000000000012246467991473532, t1441, -t1442);
-    dtau_dqd[6][8] = t1443;
-    let t1444 = mul_add(s_pitch, t1443, c_pitch * t1440);
-    let t1445 = mul_add(0.00000000000000006123233995736766, t1442, 2.0 * t1441);
-    let t1446 = mul_add(s_pitch, -t1440, c_pitch * t1443);
-    dtau_dqd[2][8] = mul_add(c_roll, t1446, s_roll * t1445);
-    let t1447 = mul_add(s_roll, -t1446, c_roll * t1445);
-    dtau_dqd[0][8] = mul_add(s_yaw, -t1447, c_yaw * t1444);
-    dtau_dqd[1][8] = mul_add(c_yaw, t1447, s_yaw * t1444);
-    let t1448 = mul_add(-2.0 * t129, t131, -t137 + t1428);
-    let t1449 = mul_add(s_left_elbow, -t1448, t1427);
-    let t1450 = mul_add(
+    dtau_dqd[3][7] = mul_add(c_roll, mul_add(s_pitch, -t1247, c_pitch * t1246), s_roll * t1239);
+    dtau_dqd[4][7] = mul_add(s_pitch, t1246, c_pitch * t1247);
+    let t1248 = c_left_elbow * w_left_elbow_z * t125;
+    let t1249 = s_left_elbow * w_left_elbow_z * t125;
+    let t1250 = p.left_elbow_origin_x * t1249;
+    dtau_dqd[7][8] = -2.0 * t1250;
+    let t1251 = -2.0 * mul_add(s_left_shoulder, -t1249, c_left_shoulder * t1248);
+    let t1252 = -2.0 * mul_add(c_left_shoulder, t1249, s_left_shoulder * t1248);
+    dtau_dqd[6][8] = -t1252;
+    let t1253 = mul_add(s_pitch, -t1252, c_pitch * t1251);
+    let t1254 = w_left_elbow_x * t125;
+    let t1255 = mul_add(s_pitch, -t1251, -c_pitch * t1252);
+    dtau_dqd[2][8] = mul_add(c_roll, t1255, 2.0 * s_roll * t1254);
+    let t1256 = mul_add(s_roll, -t1255, 2.0 * c_roll * t1254);
+    dtau_dqd[0][8] = mul_add(s_yaw, -t1256, c_yaw * t1253);
+    dtau_dqd[1][8] = mul_add(c_yaw, t1256, s_yaw * t1253);
+    let t1257 = mul_add(t66, t1251, mul_add(p.left_mount_z, t1251, -2.0 * t1250))
+        + mul_add(p.torso_mount_x, t1252, p.torso_mount_z * t1251);
+    dtau_dqd[5][8] = t1257;
+    let t1258 = mul_add(-2.0 * t125, t127, -t133 + t1186);
+    let t1259 = mul_add(s_left_elbow, -t1258, t1241);
+    let t1260 = mul_add(
         2.0 * p.left_elbow_origin_x * w_left_elbow_x,
-        -t129,
-        mul_add(c_left_elbow, t1448, t1431),
+        -t125,
+        mul_add(c_left_elbow, t1258, t1244),
     );
-    let t1451 = mul_add(c_left_shoulder, t1450, s_left_shoulder * t1449);
-    let t1452 = mul_add(
-        t67,
-        t1440,
+    let t1261 = mul_add(
+        2.0 * p.torso_mount_x,
+        t1254,
+        mul_add(p.left_mount_y, -t1251, -mul_add(c_left_shoulder, t1260, s_left_shoulder * t1259)),
+    );
+    let t1262 = mul_add(
+        2.0 * p.torso_mount_z,
+        -t1254,
         mul_add(
-            p.left_mount_z,
-            t1440,
-            mul_add(0.00000000000000006123233995736766, t1451, -2.0 * t1439),
+            2.0 * t66,
+            -t1254,
+            mul_add(s_left_shoulder, -t1260, c_left_shoulder * t1259)
+                + mul_add(p.left_mount_y, -t1252, -2.0 * p.left_mount_z * t1254),
         ),
-    )
-        + mul_add(p.torso_mount_x, -t1443, p.torso_mount_z * t1440);
-    dtau_dqd[5][8] = t1452;
-    let t1453 = mul_add(
+    );
+    dtau_dqd[3][8] = mul_add(c_roll, mul_add(s_pitch, -t1262, c_pitch * t1261), s_roll * t1257);
+    dtau_dqd[4][8] = mul_add(s_pitch, t1261, c_pitch * t1262);
+    let t1263 = mul_add(2.0 * c_right_elbow, -t168, -t612);
+    let t1264 = s_right_elbow * t168;
+    let t1265 = mul_add(-2.0 * w_right_shoulder_z, t154, mul_add(2.0 * t1264, -t182, t1263 * t181));
+    let t1266 = mul_add(2.0 * t1264, t181, t1263 * t182);
+    let t1267 = mul_add(s_right_shoulder, -t1266, c_right_shoulder * t1265);
+    let t1268 = mul_add(c_right_shoulder, t1266, s_right_shoulder * t1265);
+    dtau_dqd[6][9] = t1268;
+    let t1269 = mul_add(s_pitch, t1268, c_pitch * t1267);
+    let t1270 = t621 + mul_add(p.right_elbow_com_x, -t952, 2.0 * t616);
+    let t1271 = mul_add(p.right_elbow_mass, t1270, 2.0 * w_right_shoulder_x * t154);
+    let t1272 = mul_add(s_pitch, -t1267, c_pitch * t1268);
+    dtau_dqd[2][9] = mul_add(c_roll, t1272, -s_roll * t1271);
+    let t1273 = mul_add(s_roll, -t1272, -c_roll * t1271);
+    dtau_dqd[0][9] = mul_add(s_yaw, -t1273, c_yaw * t1269);
+    dtau_dqd[1][9] = mul_add(c_yaw, t1273, s_yaw * t1269);
+    let t1274 = 2.0 * t1264 * t184;
+    dtau_dqd[10][9] = t1274;
+    let t1275 = mul_add(p.right_elbow_origin_x, t1266, t1274);
+    dtau_dqd[9][9] = t1275;
+    let t1276 = mul_add(t66, t1267, mul_add(p.right_mount_z, t1267, -t1275))
+        + mul_add(p.torso_mount_x, -t1268, p.torso_mount_z * t1267);
+    dtau_dqd[5][9] = t1276;
+    let t1277 = t189 - t1176;
+    let t1278 = c_right_elbow * t1277;
+    let t1279 = -t1178;
+    let t1280 = mul_add(-t1270, t184, mul_add(p.right_elbow_inertia_yy, t952, t1279));
+    let t1281 = (t159 - t1175) + mul_add(s_right_elbow, -t1280, t1278);
+    let t1282 = s_right_elbow * t1277;
+    let t1283 = mul_add(-2.0 * t154, t156, -t688 - t1181)
+        + mul_add(t1270, -t183, mul_add(c_right_elbow, t1280, t1282));
+    let t1284 = mul_add(
         p.torso_mount_x,
-        t1445,
-        mul_add(
-            p.left_mount_y,
-            -t1440,
-            mul_add(-0.00000000000000012246467991473532, t1439, -t1451),
-        ),
-    );
-    let t1454 = mul_add(
-        p.torso_mount_z,
-        -t1445,
-        mul_add(
-            t67,
-            -t1445,
-            mul_add(s_left_shoulder, -t1450, c_left_shoulder * t1449)
-                + mul_add(p.left_mount_z, -t1445, p.left_mount_y * t1443),
-        ),
-    );
-    dtau_dqd[3][8] = mul_add(c_roll, mul_add(s_pitch, -t1454, c_pitch * t1453), s_roll * t1452);
-    dtau_dqd[4][8] = mul_add(s_pitch, t1453, c_pitch * t1454);
-    let t1455 = mul_add(2.0 * c_right_elbow, -t170, -t688);
-    let t1456 = s_right_elbow * t170;
-    let t1457 = mul_add(-2.0 * w_right_shoulder_z, t157, mul_add(2.0 * t1456, -t183, t1455 * t182));
-    let t1458 = mul_add(2.0 * t1456, t182, t1455 * t183);
-    let t1459 = mul_add(s_right_shoulder, -t1458, c_right_shoulder * t1457);
-    let t1460 = t699 + mul_add(p.right_elbow_com_x, -t1079, 2.0 * t692);
-    let t1461 = mul_add(p.right_elbow_mass, t1460, 2.0 * w_right_shoulder_x * t157);
-    let t1462 = mul_add(c_right_shoulder, t1458, s_right_shoulder * t1457);
-    let t1463 = mul_add(0.00000000000000006123233995736766, t1461, t1462);
-    dtau_dqd[6][9] = t1463;
-    let t1464 = mul_add(s_pitch, t1463, c_pitch * t1459);
-    let t1465 = mul_add(0.00000000000000006123233995736766, t1462, -t1461);
-    let t1466 = mul_add(s_pitch, -t1459, c_pitch * t1463);
-    dtau_dqd[2][9] = mul_add(c_roll, t1466, s_roll * t1465);
-    let t1467 = mul_add(s_roll, -t1466, c_roll * t1465);
-    dtau_dqd[0][9] = mul_add(s_yaw, -t1467, c_yaw * t1464);
-    dtau_dqd[1][9] = mul_add(c_yaw, t1467, s_yaw * t1464);
-    let t1468 = 2.0 * t1456 * t185;
-    dtau_dqd[10][9] = t1468;
-    let t1469 = mul_add(p.right_elbow_origin_x, t1458, t1468);
-    dtau_dqd[9][9] = t1469;
-    let t1470 = t190 + (-t410 + t778);
-    let t1471 = c_right_elbow * t1470;
-    let t1472 = t409 - t780;
-    let t1473 = mul_add(-t1460, t185, mul_add(p.right_elbow_inertia_yy, t1079, t1472));
-    let t1474 = (t162 + (-t406 + t777)) + mul_add(s_right_elbow, -t1473, t1471);
-    let t1475 = s_right_elbow * t1470;
-    let t1476 = mul_add(-2.0 * t157, t158, -t165 + (t405 - t783))
-        + mul_add(t1460, -t184, mul_add(c_right_elbow, t1473, t1475));
-    let t1477 = mul_add(c_right_shoulder, t1476, s_right_shoulder * t1474);
-    let t1478 = mul_add(
-        t67,
-        t1459,
-        mul_add(p.right_mount_z, t1459, mul_add(0.00000000000000006123233995736766, t1477, -t1469)),
-    )
-        + mul_add(p.torso_mount_x, -t1463, p.torso_mount_z * t1459);
-    dtau_dqd[5][9] = t1478;
-    let t1479 = mul_add(
-        p.torso_mount_x,
-        t1465,
-        mul_add(p.right_mount_y, -t1459, mul_add(0.00000000000000006123233995736766, t1469, t1477)),
-    );
-    let t1480 = mul_add(
-        p.torso_mount_z,
-        -t1465,
-        mul_add(
-            t67,
-            -t1465,
-            mul_add(s_right_shoulder, -t1476, c_right_shoulder * t1474)
-                + mul_add(p.right_mount_z, -t1465, p.right_mount_y * t1463),
-        ),
-    );
-    dtau_dqd[3][9] = mul_add(c_roll, mul_add(s_pitch, -t1480, c_pitch * t1479), s_roll * t1478);
-    dtau_dqd[4][9] = mul_add(s_pitch, t1479, c_pitch * t1480);
-    let t1481 = c_right_elbow * w_right_elbow_z * t185;
-    let t1482 = s_right_elbow * w_right_elbow_z * t185;
-    let t1483 = p.right_elbow_origin_x * t1482;
-    dtau_dqd[9][10] = -2.0 * t1483;
-    let t1484 = -2.0 * mul_add(s_right_shoulder, -t1482, c_right_shoulder * t1481);
-    let t1485 = w_right_elbow_x * t185;
-    let t1486 = -2.0 * mul_add(c_right_shoulder, t1482, s_right_shoulder * t1481);
-    let t1487 = mul_add(0.00000000000000012246467991473532, t1485, t1486);
-    dtau_dqd[6][10] = t1487;
-    let t1488 = mul_add(s_pitch, t1487, c_pitch * t1484);
-    let t1489 = mul_add(0.00000000000000006123233995736766, t1486, -2.0 * t1485);
-    let t1490 = mul_add(s_pitch, -t1484, c_pitch * t1487);
-    dtau_dqd[2][10] = mul_add(c_roll, t1490, s_roll * t1489);
-    let t1491 = mul_add(s_roll, -t1490, c_roll * t1489);
-    dtau_dqd[0][10] = mul_add(s_yaw, -t1491, c_yaw * t1488);
-    dtau_dqd[1][10] = mul_add(c_yaw, t1491, s_yaw * t1488);
-    let t1492 = mul_add(-2.0 * t185, t187, -t193 + t1472);
-    let t1493 = mul_add(s_right_elbow, -t1492, t1471);
-    let t1494 = mul_add(
-        2.0 * p.right_elbow_origin_x * w_right_elbow_x,
-        -t185,
-        mul_add(c_right_elbow, t1492, t1475),
-    );
-    let t1495 = mul_add(c_right_shoulder, t1494, s_right_shoulder * t1493);
-    let t1496 = mul_add(
-        t67,
-        t1484,
-        mul_add(
-            p.right_mount_z,
-            t1484,
-            mul_add(0.00000000000000006123233995736766, t1495, 2.0 * t1483),
-        ),
-    )
-        + mul_add(p.torso_mount_x, -t1487, p.torso_mount_z * t1484);
-    dtau_dqd[5][10] = t1496;
-    let t1497 = mul_add(
-        p.torso_mount_x,
-        t1489,
+        -t1271,
         mul_add(
             p.right_mount_y,
-            -t1484,
-            mul_add(-0.00000000000000012246467991473532, t1483, t1495),
+            -t1267,
+            mul_add(c_right_shoulder, t1283, s_right_shoulder * t1281),
         ),
     );
-    let t1498 = mul_add(
+    let t1285 = mul_add(
         p.torso_mount_z,
-        -t1489,
+        t1271,
         mul_add(
-            t67,
-            -t1489,
-            mul_add(s_right_shoulder, -t1494, c_right_shoulder * t1493)
-                + mul_add(p.right_mount_z, -t1489, p.right_mount_y * t1487),
+            t66,
+            t1271,
+            mul_add(s_right_shoulder, -t1283, c_right_shoulder * t1281)
+                + mul_add(p.right_mount_z, t1271, p.right_mount_y * t1268),
         ),
     );
-    dtau_dqd[3][10] = mul_add(c_roll, mul_add(s_pitch, -t1498, c_pitch * t1497), s_roll * t1496);
-    dtau_dqd[4][10] = mul_add(s_pitch, t1497, c_pitch * t1498);
+    dtau_dqd[3][9] = mul_add(c_roll, mul_add(s_pitch, -t1285, c_pitch * t1284), s_roll * t1276);
+    dtau_dqd[4][9] = mul_add(s_pitch, t1284, c_pitch * t1285);
+    let t1286 = c_right_elbow * w_right_elbow_z * t184;
+    let t1287 = s_right_elbow * w_right_elbow_z * t184;
+    let t1288 = p.right_elbow_origin_x * t1287;
+    dtau_dqd[9][10] = -2.0 * t1288;
+    let t1289 = -2.0 * mul_add(s_right_shoulder, -t1287, c_right_shoulder * t1286);
+    let t1290 = -2.0 * mul_add(c_right_shoulder, t1287, s_right_shoulder * t1286);
+    dtau_dqd[6][10] = t1290;
+    let t1291 = mul_add(s_pitch, t1290, c_pitch * t1289);
+    let t1292 = w_right_elbow_x * t184;
+    let t1293 = mul_add(s_pitch, -t1289, c_pitch * t1290);
+    dtau_dqd[2][10] = mul_add(c_roll, t1293, -2.0 * s_roll * t1292);
+    let t1294 = mul_add(s_roll, -t1293, -2.0 * c_roll * t1292);
+    dtau_dqd[0][10] = mul_add(s_yaw, -t1294, c_yaw * t1291);
+    dtau_dqd[1][10] = mul_add(c_yaw, t1294, s_yaw * t1291);
+    let t1295 = mul_add(t66, t1289, mul_add(p.right_mount_z, t1289, 2.0 * t1288))
+        + mul_add(p.torso_mount_x, -t1290, p.torso_mount_z * t1289);
+    dtau_dqd[5][10] = t1295;
+    let t1296 = mul_add(-2.0 * t184, t186, -t192 + t1279);
+    let t1297 = mul_add(s_right_elbow, -t1296, t1278);
+    let t1298 = mul_add(
+        2.0 * p.right_elbow_origin_x * w_right_elbow_x,
+        -t184,
+        mul_add(c_right_elbow, t1296, t1282),
+    );
+    let t1299 = mul_add(
+        2.0 * p.torso_mount_x,
+        -t1292,
+        mul_add(
+            p.right_mount_y,
+            -t1289,
+            mul_add(c_right_shoulder, t1298, s_right_shoulder * t1297),
+        ),
+    );
+    let t1300 = mul_add(
+        2.0 * p.torso_mount_z,
+        t1292,
+        mul_add(
+            2.0 * t66,
+            t1292,
+            mul_add(s_right_shoulder, -t1298, c_right_shoulder * t1297)
+                + mul_add(2.0 * p.right_mount_z, t1292, p.right_mount_y * t1290),
+        ),
+    );
+    dtau_dqd[3][10] = mul_add(c_roll, mul_add(s_pitch, -t1300, c_pitch * t1299), s_roll * t1295);
+    dtau_dqd[4][10] = mul_add(s_pitch, t1299, c_pitch * t1300);
 }
 
 /// Forward dynamics `qdd = H⁻¹ (tau - C - G)` and its partial derivatives: `dqdd_dq[i][j] = ∂qdd_i/∂q_j`, `dqdd_dqd[i][j] = ∂qdd_i/∂qd_j` and `dqdd_dtau = H⁻¹`, at the road inputs given (parameters of the linearization point, not differentiated). From `∂qdd/∂x = -H⁻¹ ∂tau/∂x` with `∂tau/∂x` evaluated at the `qdd` just computed: one factorization of `H` serves the dynamics and every column.
@@ -4510,45 +3728,44 @@ pub fn forward_dynamics_derivatives(
         pitch_dot, torso_lift_dot, left_shoulder_dot, left_elbow_dot, right_shoulder_dot,
         right_elbow_dot, tau_x, tau_y, tau_z, tau_yaw, tau_roll, tau_pitch, tau_torso_lift,
         tau_left_shoulder, tau_left_elbow, tau_right_shoulder, tau_right_elbow, s_yaw, c_yaw,
-        s_roll, c_roll, t0, t3, s_pitch, c_pitch, t6, t7, t10, t11, w_platform_x, t15, w_platform_z,
-        t19, w_platform_y, t23, t25, t27, t28, t29, t30, t31, t32, t34, t35, t38, t45, t52, t59,
-        t64, t65, t66, t67, t69, t70, t71, t72, t74, t75, t76, t78, t79, t80, t81, t83, t84, t85,
-        t94, s_left_shoulder, c_left_shoulder, t102, w_left_shoulder_x, t103, w_left_shoulder_y,
-        w_left_shoulder_z, t104, t105, t108, t109, t110, t111, t112, t113, t114, t115, t116, t117,
-        t118, t119, t120, t121, t122, t123, s_left_elbow, c_left_elbow, t125, t126, w_left_elbow_x,
-        w_left_elbow_y, w_left_elbow_z, t133, t134, t135, t136, t137, t138, t139, t140, t141, t142,
-        t143, t144, t145, t146, t147, t148, t149, t156, s_right_shoulder, c_right_shoulder, t161,
-        w_right_shoulder_x, t162, w_right_shoulder_y, w_right_shoulder_z, t163, t164, t167, t168,
-        t169, t170, t171, t172, t173, t174, t175, t176, t177, t178, t179, t180, t181, t182,
-        s_right_elbow, c_right_elbow, t184, t185, w_right_elbow_x, w_right_elbow_y, w_right_elbow_z,
-        t192, t193, t194, t195, t196, t197, t198, t199, t200, t201, t202, t203, t204, t205, t206,
-        t207, t208, t209, t211, t212, t213, t214, t215, t216, t217, t218, t219, t220, t225, t229,
-        t231, t237, t240, t242, t259, t265, t268, t270, t286, t288, t291, t292, t302, t303, t304,
-        t305, t306, t307, t308, t309, t310, t311, t312, t313, t314, t315, t316, t317, t318, t319,
-        t320, t321, t322, t325, t326, t327, t328, t329, t330, t331, t333, t335, t336, t337, t338,
-        t339, t340, t343, t344, t345, t346, t347, t348, t349, t351, t353, t354, t355, t356, t357,
-        t358, t359, t360, t361, t362, t363, t364, t365, t366, t367, t368, t369, t370, t371, t372,
-        t373, t374, t375, t376, t377, t378, t379, t380, t381, t382, t383, t384, t385, t386, t387,
-        t388, t389, t390, t391, t392, t393, t394, t397, t398, t399, t400, t401, t402, t403, t404,
-        t406, t408, t410, t411, t412, t413, t414, t424, t425, t430, t431, t432, t433, t436, t437,
-        t439, t440, t441, t442, t443, t451, t452, t457, t458, t459, t460, t463, t464, t466, t467,
-        t468, t469, t470, t471, t472, t473, t476, t477, t478, t479, t480, t481, t482, t483, t486,
-        t487, t488, t489, t490, t491, t492, t493, t494, t495, t499, t500, t501, t502, t503, t504,
-        t507, t508, t509, t510, t511, t514, t515, t516, t517, t518, t519, t520, t521, t522, t523,
-        t527, t528, t529, t530, t531, t532, t535, t542, t554, t561, t562, t563, t564, t565, t566,
-        t567, t568, t569, t570, t571, t572, t726, t727, t728, t729, t730, t731, t732, t733, t734,
-        t735, t736, t737, t738, t739, t740, t741, t802, t803, t804, t805, t806, t807, t808, t809,
-        t811, t815, t818, t824, t833, t834, t835, t837, t843, t844, t851, t853, t857, t862, t863,
-        t864, t866, t871, t872, t912, t913, t914, t915, t916, t917, t918, t919, t922, t923, t925,
-        t928, t933, t934, t936, t939, t945, t946, t947, t948, t949, t950, t951, t952, t953, t954,
-        t955, t956, t957, t958, t959, t960, t961, t962, t963, t964, t965, t966, t967, t968, t969,
-        t970, t971, t972, t974, t975, t976, t977, t978, t981, t991, t992, t997, t1004, t1010, t1011,
-        t1016, t1052, t1053, t1054, t1055, t1056, t1057, t1058, t1059, t1080, t1100, t1129, t1130,
-        t1135, t1164, t1189, t1190, t1195, t1224, t1313, t1314, t1318, t1319, t1320, t1321, t1322,
-        t1328, t1329, t1335, t1336, t1337, t1407, t1408, t1412, t1413, t1414, t1415, t1416, t1422,
-        t1423, t1429, t1430, t1431, t1432, t1434, t1440, t1445, t1446, t1448, t1449, t1451, t1457,
-        t1462, t1463, t1465, t1466, t1468, t1469, t1471, t1472, t1473, t1474, t1475, t1476, t1477,
-        t1478, t1480, t1481, t1482, t1483, t1484, t1485, t1486, t1487, t1488,
+        s_roll, c_roll, t0, t3, t4, s_pitch, c_pitch, t6, t7, t10, t11, w_platform_x, t14,
+        w_platform_z, t18, w_platform_y, t21, t23, t25, t26, t27, t29, t30, t32, t36, t43, t50, t57,
+        t62, t63, t64, t65, t67, t68, t69, t70, t72, t73, t74, t76, t78, t79, t81, t83, t84, t85,
+        t91, s_left_shoulder, c_left_shoulder, w_left_shoulder_y, w_left_shoulder_z, t97, t98, t101,
+        t102, t103, t104, t105, t106, t107, t108, t109, t110, t111, t112, t113, t114, t115, t116,
+        s_left_elbow, c_left_elbow, t118, t119, w_left_elbow_y, w_left_elbow_z, t126, t127, t128,
+        t129, t130, t131, t132, t133, t134, t135, t136, t137, t138, t139, t140, t141, t142, t143,
+        t144, t150, s_right_shoulder, c_right_shoulder, w_right_shoulder_y, w_right_shoulder_z,
+        t156, t157, t160, t161, t162, t163, t164, t165, t166, t167, t168, t169, t170, t171, t172,
+        t173, t174, t175, s_right_elbow, c_right_elbow, t177, t178, w_right_elbow_x,
+        w_right_elbow_y, w_right_elbow_z, t187, t188, t189, t190, t191, t192, t193, t194, t195,
+        t196, t197, t198, t199, t200, t201, t202, t203, t204, t205, t206, t207, t208, t209, t210,
+        t211, t212, t213, t214, t219, t223, t225, t231, t234, t236, t246, t252, t255, t257, t266,
+        t268, t271, t272, t282, t283, t284, t285, t286, t287, t288, t289, t290, t291, t292, t293,
+        t294, t295, t296, t297, t298, t299, t300, t301, t302, t303, t304, t305, t306, t307, t308,
+        t309, t310, t311, t312, t313, t314, t315, t316, t317, t318, t319, t320, t321, t322, t323,
+        t324, t325, t326, t327, t328, t329, t330, t331, t332, t333, t334, t335, t336, t337, t338,
+        t339, t340, t341, t342, t343, t344, t345, t346, t347, t348, t349, t350, t351, t352, t353,
+        t354, t355, t356, t357, t358, t361, t362, t363, t364, t365, t366, t367, t368, t370, t372,
+        t374, t375, t376, t377, t378, t382, t383, t388, t389, t390, t391, t394, t395, t397, t398,
+        t399, t400, t401, t405, t406, t411, t412, t413, t414, t417, t418, t420, t421, t422, t423,
+        t424, t425, t426, t427, t430, t431, t432, t433, t434, t435, t436, t437, t440, t441, t442,
+        t443, t444, t445, t446, t447, t451, t452, t453, t454, t457, t458, t459, t460, t461, t464,
+        t465, t466, t467, t468, t469, t470, t471, t475, t476, t477, t478, t481, t488, t497, t501,
+        t502, t503, t504, t505, t506, t507, t508, t509, t510, t511, t512, t650, t651, t652, t653,
+        t654, t655, t656, t657, t658, t659, t660, t661, t662, t663, t664, t665, t713, t714, t715,
+        t716, t718, t719, t720, t722, t725, t731, t737, t738, t744, t753, t757, t761, t762, t768,
+        t804, t805, t806, t807, t808, t809, t810, t811, t828, t829, t830, t831, t832, t833, t834,
+        t835, t836, t837, t838, t839, t840, t841, t842, t843, t844, t845, t846, t847, t848, t849,
+        t850, t851, t852, t853, t854, t855, t857, t858, t859, t860, t861, t864, t871, t872, t877,
+        t884, t888, t889, t894, t927, t928, t929, t930, t931, t932, t933, t934, t951, t990, t991,
+        t996, t1022, t1044, t1045, t1050, t1076, t1135, t1136, t1153, t1154, t1155, t1156, t1157,
+        t1158, t1159, t1160, t1169, t1170, t1214, t1215, t1232, t1233, t1234, t1235, t1236, t1237,
+        t1238, t1239, t1248, t1249, t1277, t1278, t1291, t1292, t1293, t1294, t1295, t1296, t1297,
+        t1298, t1315, t1316, t1332, t1333, t1336, t1337, t1338, t1339, t1340, t1341, t1342, t1343,
+        t1348, t1349, t1355, t1356, t1358, t1359, t1360, t1361, t1362, t1363, t1370, t1371, t1374,
+        t1376, t1377, t1378, t1379, t1380, t1381, t1385, t1386, t1392, t1393, t1395, t1396, t1397,
+        t1398, t1399, t1400, t1402, t1403, t1406, t1408, t1409, t1410,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
         let z = q[2];
@@ -4593,8 +3810,8 @@ pub fn forward_dynamics_derivatives(
         let t0 = yaw_dot * c_roll;
         let t1 = roll_dot * c_roll;
         let t2 = roll_dot * s_roll;
-        let t3 = p.gravity_z * s_roll;
-        let t4 = t0;
+        let t3 = c_yaw * s_roll;
+        let t4 = s_yaw * s_roll;
         let t5 = c_roll * pitch_dot;
         let (s_pitch, c_pitch) = sincos(pitch);
         let t6 = c_roll * c_pitch;
@@ -4605,2553 +3822,1958 @@ pub fn forward_dynamics_derivatives(
         let t11 = s_roll * s_pitch;
         let t12 = roll_dot * s_pitch;
         let t13 = pitch_dot * s_pitch;
-        let t14 = t6;
-        let w_platform_x = mul_add(yaw_dot, -t10, t8);
-        let t15 = w_platform_x * w_platform_x;
-        let t16 = s_pitch * w_platform_x;
-        let t17 = s_roll * w_platform_x;
-        let t18 = c_pitch * w_platform_x;
-        let w_platform_z = mul_add(yaw_dot, t6, t12);
-        let t19 = w_platform_x * w_platform_z;
-        let t20 = c_pitch * w_platform_z;
-        let t21 = s_roll * w_platform_z;
-        let t22 = s_pitch * w_platform_z;
+        let w_platform_x = mul_add(s_pitch, -t0, t8);
+        let t14 = w_platform_x * w_platform_x;
+        let t15 = s_pitch * w_platform_x;
+        let t16 = s_roll * w_platform_x;
+        let t17 = c_pitch * w_platform_x;
+        let w_platform_z = mul_add(c_pitch, t0, t12);
+        let t18 = w_platform_x * w_platform_z;
+        let t19 = c_pitch * w_platform_z;
+        let t20 = s_roll * w_platform_z;
         let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
-        let t23 = w_platform_x * w_platform_y;
-        let t24 = s_pitch * w_platform_y;
-        let t25 = w_platform_z * w_platform_y;
-        let t26 = c_pitch * w_platform_y;
-        let t27 = p.gravity_z * t10;
-        let t28 = p.gravity_z * t6;
-        let t29 = w_platform_x * p.platform_inertia_xx;
-        let t30 = w_platform_z * p.platform_inertia_xx;
-        let t31 = w_platform_x * p.platform_inertia_yy;
-        let t32 = w_platform_z * p.platform_inertia_yy;
-        let t33 = w_platform_y * p.platform_inertia_yy;
-        let t34 = w_platform_z * p.platform_inertia_zz;
-        let t35 = w_platform_x * p.platform_inertia_zz;
-        let t36 = s_pitch * p.front_left_point_x;
-        let t37 = c_roll * p.front_left_point_x;
-        let t38 = c_roll * p.front_left_point_y;
-        let t39 = c_pitch * p.front_left_point_z;
-        let t40 = c_roll * p.front_left_point_z;
-        let t41 = p.front_left_point_z * t6;
-        let t42 = p.front_left_point_x * t10;
-        let t43 = s_pitch * p.front_right_point_x;
-        let t44 = c_roll * p.front_right_point_x;
-        let t45 = c_roll * p.front_right_point_y;
-        let t46 = c_pitch * p.front_right_point_z;
-        let t47 = c_roll * p.front_right_point_z;
-        let t48 = p.front_right_point_z * t6;
-        let t49 = p.front_right_point_x * t10;
-        let t50 = s_pitch * p.rear_left_point_x;
-        let t51 = c_roll * p.rear_left_point_x;
-        let t52 = c_roll * p.rear_left_point_y;
-        let t53 = c_pitch * p.rear_left_point_z;
-        let t54 = c_roll * p.rear_left_point_z;
-        let t55 = p.rear_left_point_z * t6;
-        let t56 = p.rear_left_point_x * t10;
-        let t57 = s_pitch * p.rear_right_point_x;
-        let t58 = c_roll * p.rear_right_point_x;
-        let t59 = c_roll * p.rear_right_point_y;
-        let t60 = c_pitch * p.rear_right_point_z;
-        let t61 = c_roll * p.rear_right_point_z;
-        let t62 = p.rear_right_point_z * t6;
-        let t63 = p.rear_right_point_x * t10;
-        let t64 = w_platform_y * p.torso_mount_x;
-        let t65 = w_platform_x * p.torso_mount_x;
-        let t66 = w_platform_y * p.torso_mount_z;
-        let t67 = w_platform_z * p.torso_mount_z;
-        let t68 = p.torso_mount_z * p.torso_mount_z;
-        let t69 = mul_add(w_platform_x, -p.torso_mount_z, w_platform_z * p.torso_mount_x);
-        let t70 = torso_lift + p.torso_lift_origin_z;
-        let t71 = w_platform_y * t70;
-        let t72 = w_platform_z * t70;
-        let t73 = w_platform_x * t70;
-        let t74 = p.torso_lift_mass * p.torso_lift_com_z;
-        let t75 = w_platform_y * p.torso_lift_com_z;
-        let t76 = w_platform_z * p.torso_lift_com_z;
-        let t77 = w_platform_x * p.torso_lift_com_z;
-        let t78 = w_platform_x * p.torso_lift_inertia_xx;
-        let t79 = w_platform_z * p.torso_lift_inertia_xx;
-        let t80 = w_platform_x * p.torso_lift_inertia_yy;
-        let t81 = w_platform_z * p.torso_lift_inertia_yy;
-        let t82 = w_platform_y * p.torso_lift_inertia_yy;
-        let t83 = w_platform_z * p.torso_lift_inertia_zz;
-        let t84 = w_platform_x * p.torso_lift_inertia_zz;
+        let t21 = w_platform_x * w_platform_y;
+        let t22 = s_pitch * w_platform_y;
+        let t23 = w_platform_z * w_platform_y;
+        let t24 = c_pitch * w_platform_y;
+        let t25 = p.gravity_z * t10;
+        let t26 = p.gravity_z * t6;
+        let t27 = w_platform_x * p.platform_inertia_xx;
+        let t28 = w_platform_z * p.platform_inertia_xx;
+        let t29 = w_platform_x * p.platform_inertia_yy;
+        let t30 = w_platform_z * p.platform_inertia_yy;
+        let t31 = w_platform_y * p.platform_inertia_yy;
+        let t32 = w_platform_z * p.platform_inertia_zz;
+        let t33 = w_platform_x * p.platform_inertia_zz;
+        let t34 = s_pitch * p.front_left_point_x;
+        let t35 = c_roll * p.front_left_point_x;
+        let t36 = c_roll * p.front_left_point_y;
+        let t37 = c_pitch * p.front_left_point_z;
+        let t38 = c_roll * p.front_left_point_z;
+        let t39 = p.front_left_point_z * t6;
+        let t40 = p.front_left_point_x * t10;
+        let t41 = s_pitch * p.front_right_point_x;
+        let t42 = c_roll * p.front_right_point_x;
+        let t43 = c_roll * p.front_right_point_y;
+        let t44 = c_pitch * p.front_right_point_z;
+        let t45 = c_roll * p.front_right_point_z;
+        let t46 = p.front_right_point_z * t6;
+        let t47 = p.front_right_point_x * t10;
+        let t48 = s_pitch * p.rear_left_point_x;
+        let t49 = c_roll * p.rear_left_point_x;
+        let t50 = c_roll * p.rear_left_point_y;
+        let t51 = c_pitch * p.rear_left_point_z;
+        let t52 = c_roll * p.rear_left_point_z;
+        let t53 = p.rear_left_point_z * t6;
+        let t54 = p.rear_left_point_x * t10;
+        let t55 = s_pitch * p.rear_right_point_x;
+        let t56 = c_roll * p.rear_right_point_x;
+        let t57 = c_roll * p.rear_right_point_y;
+        let t58 = c_pitch * p.rear_right_point_z;
+        let t59 = c_roll * p.rear_right_point_z;
+        let t60 = p.rear_right_point_z * t6;
+        let t61 = p.rear_right_point_x * t10;
+        let t62 = w_platform_y * p.torso_mount_x;
+        let t63 = w_platform_x * p.torso_mount_x;
+        let t64 = w_platform_y * p.torso_mount_z;
+        let t65 = w_platform_z * p.torso_mount_z;
+        let t66 = p.torso_mount_z * p.torso_mount_z;
+        let t67 = mul_add(w_platform_x, -p.torso_mount_z, w_platform_z * p.torso_mount_x);
+        let t68 = torso_lift + p.torso_lift_origin_z;
+        let t69 = w_platform_y * t68;
+        let t70 = w_platform_z * t68;
+        let t71 = w_platform_x * t68;
+        let t72 = p.torso_lift_mass * p.torso_lift_com_z;
+        let t73 = w_platform_y * p.torso_lift_com_z;
+        let t74 = w_platform_z * p.torso_lift_com_z;
+        let t75 = w_platform_x * p.torso_lift_com_z;
+        let t76 = w_platform_x * p.torso_lift_inertia_xx;
+        let t77 = w_platform_z * p.torso_lift_inertia_xx;
+        let t78 = w_platform_x * p.torso_lift_inertia_yy;
+        let t79 = w_platform_z * p.torso_lift_inertia_yy;
+        let t80 = w_platform_y * p.torso_lift_inertia_yy;
+        let t81 = w_platform_z * p.torso_lift_inertia_zz;
+        let t82 = w_platform_x * p.torso_lift_inertia_zz;
+        let t83 = s_pitch * p.left_mount_y;
+        let t84 = c_pitch * p.left_mount_y;
         let t85 = w_platform_x * p.left_mount_y;
         let t86 = w_platform_x * p.left_mount_z;
         let t87 = w_platform_z * p.left_mount_z;
         let t88 = p.left_mount_z * p.left_mount_z;
-        let t89 = 0.00000000000000006123233995736766 * w_platform_y;
-        let t90 = -w_platform_z + t89;
-        let t91 = 0.00000000000000006123233995736766 * w_platform_z;
-        let t92 = w_platform_y * p.left_mount_z;
-        let t93 = w_platform_z * p.left_mount_y;
-        let t94 = t92 - t93;
-        let t95 = t85;
-        let t96 = 0.00000000000000006123233995736766 * t3;
-        let t97 = t96 - t28;
-        let t98 = 0.00000000000000006123233995736766 * s_roll;
-        let t99 = t98 - t14;
-        let t100 = 0.00000000000000006123233995736766 * t14;
-        let t101 = s_roll + t100;
+        let t89 = w_platform_y * p.left_mount_z;
+        let t90 = w_platform_z * p.left_mount_y;
+        let t91 = t89 - t90;
+        let t92 = t85;
         let (s_left_shoulder, c_left_shoulder) = sincos(left_shoulder);
-        let t102 = w_platform_x * c_left_shoulder;
-        let w_left_shoulder_x = mul_add(t90, s_left_shoulder, t102);
-        let t103 = w_platform_x * s_left_shoulder;
-        let w_left_shoulder_y = mul_add(t90, c_left_shoulder, -t103);
-        let w_left_shoulder_z = (t91 + w_platform_y) + left_shoulder_dot;
-        let t104 = mul_add(t27, -c_left_shoulder, t97 * s_left_shoulder);
-        let t105 = mul_add(t97, c_left_shoulder, t27 * s_left_shoulder);
-        let t106 = mul_add(c_left_shoulder, -t10, t99 * s_left_shoulder);
-        let t107 = mul_add(t99, c_left_shoulder, s_left_shoulder * t10);
-        let t108 = p.left_shoulder_mass * p.left_shoulder_com_x;
-        let t109 = w_left_shoulder_x * p.left_shoulder_com_x;
-        let t110 = w_left_shoulder_y * p.left_shoulder_com_x;
-        let t111 = w_left_shoulder_z * p.left_shoulder_com_x;
-        let t112 = w_left_shoulder_x * p.left_shoulder_inertia_xx;
-        let t113 = w_left_shoulder_y * p.left_shoulder_inertia_xx;
-        let t114 = w_left_shoulder_z * p.left_shoulder_inertia_xx;
-        let t115 = w_left_shoulder_y * p.left_shoulder_inertia_yy;
-        let t116 = w_left_shoulder_x * p.left_shoulder_inertia_yy;
-        let t117 = w_left_shoulder_z * p.left_shoulder_inertia_yy;
-        let t118 = w_left_shoulder_z * p.left_shoulder_inertia_zz;
-        let t119 = w_left_shoulder_x * p.left_shoulder_inertia_zz;
-        let t120 = w_left_shoulder_y * p.left_shoulder_inertia_zz;
-        let t121 = w_left_shoulder_z * p.left_elbow_origin_x;
-        let t122 = w_left_shoulder_y * p.left_elbow_origin_x;
-        let t123 = w_left_shoulder_x * p.left_elbow_origin_x;
+        let t93 = w_platform_y * c_left_shoulder;
+        let t94 = w_platform_y * s_left_shoulder;
+        let t95 = w_platform_x * c_left_shoulder;
+        let w_left_shoulder_x = mul_add(w_platform_z, -s_left_shoulder, t95);
+        let t96 = w_platform_x * s_left_shoulder;
+        let w_left_shoulder_y = mul_add(w_platform_z, -c_left_shoulder, -t96);
+        let w_left_shoulder_z = w_platform_y + left_shoulder_dot;
+        let t97 = mul_add(t26, -s_left_shoulder, -t25 * c_left_shoulder);
+        let t98 = mul_add(t26, -c_left_shoulder, t25 * s_left_shoulder);
+        let t99 = mul_add(s_left_shoulder, -t6, -c_left_shoulder * t10);
+        let t100 = mul_add(c_left_shoulder, -t6, s_left_shoulder * t10);
+        let t101 = p.left_shoulder_mass * p.left_shoulder_com_x;
+        let t102 = w_left_shoulder_y * p.left_shoulder_com_x;
+        let t103 = w_left_shoulder_x * p.left_shoulder_com_x;
+        let t104 = w_left_shoulder_z * p.left_shoulder_com_x;
+        let t105 = w_left_shoulder_x * p.left_shoulder_inertia_xx;
+        let t106 = w_left_shoulder_y * p.left_shoulder_inertia_xx;
+        let t107 = w_left_shoulder_z * p.left_shoulder_inertia_xx;
+        let t108 = w_left_shoulder_y * p.left_shoulder_inertia_yy;
+        let t109 = w_left_shoulder_x * p.left_shoulder_inertia_yy;
+        let t110 = w_left_shoulder_z * p.left_shoulder_inertia_yy;
+        let t111 = w_left_shoulder_z * p.left_shoulder_inertia_zz;
+        let t112 = w_left_shoulder_x * p.left_shoulder_inertia_zz;
+        let t113 = w_left_shoulder_y * p.left_shoulder_inertia_zz;
+        let t114 = w_left_shoulder_y * p.left_elbow_origin_x;
+        let t115 = w_left_shoulder_z * p.left_elbow_origin_x;
+        let t116 = w_left_shoulder_x * p.left_elbow_origin_x;
         let (s_left_elbow, c_left_elbow) = sincos(left_elbow);
-        let t124 = c_left_elbow * c_left_elbow;
-        let t125 = c_left_shoulder * s_left_elbow;
-        let t126 = s_left_shoulder * s_left_elbow;
-        let t127 = c_left_elbow * s_left_elbow;
-        let t128 = s_left_elbow * s_left_elbow;
-        let t129 = w_left_shoulder_y * s_left_elbow;
-        let w_left_elbow_x = mul_add(w_left_shoulder_x, c_left_elbow, t129);
-        let t130 = w_left_shoulder_y * c_left_elbow;
-        let w_left_elbow_y = mul_add(w_left_shoulder_x, -s_left_elbow, t130);
+        let t117 = c_left_elbow * c_left_elbow;
+        let t118 = c_left_shoulder * s_left_elbow;
+        let t119 = s_left_shoulder * s_left_elbow;
+        let t120 = c_left_elbow * s_left_elbow;
+        let t121 = s_left_elbow * s_left_elbow;
+        let t122 = w_left_shoulder_y * s_left_elbow;
+        let w_left_elbow_x = mul_add(w_left_shoulder_x, c_left_elbow, t122);
+        let t123 = w_left_shoulder_y * c_left_elbow;
+        let w_left_elbow_y = mul_add(w_left_shoulder_x, -s_left_elbow, t123);
         let w_left_elbow_z = w_left_shoulder_z + left_elbow_dot;
-        let t131 = mul_add(t107, s_left_elbow, t106 * c_left_elbow);
-        let t132 = mul_add(t106, -s_left_elbow, t107 * c_left_elbow);
-        let t133 = c_left_elbow * p.left_elbow_mass;
-        let t134 = s_left_elbow * p.left_elbow_mass;
-        let t135 = p.left_elbow_origin_x * p.left_elbow_mass;
-        let t136 = p.left_elbow_mass * p.left_elbow_com_x;
-        let t137 = w_left_elbow_y * p.left_elbow_com_x;
-        let t138 = w_left_elbow_x * p.left_elbow_com_x;
-        let t139 = w_left_elbow_z * p.left_elbow_com_x;
-        let t140 = w_left_elbow_x * p.left_elbow_inertia_xx;
-        let t141 = w_left_elbow_y * p.left_elbow_inertia_xx;
-        let t142 = w_left_elbow_z * p.left_elbow_inertia_xx;
-        let t143 = w_left_elbow_y * p.left_elbow_inertia_yy;
-        let t144 = w_left_elbow_x * p.left_elbow_inertia_yy;
-        let t145 = w_left_elbow_z * p.left_elbow_inertia_yy;
-        let t146 = w_left_elbow_z * p.left_elbow_inertia_zz;
-        let t147 = w_left_elbow_x * p.left_elbow_inertia_zz;
-        let t148 = w_left_elbow_y * p.left_elbow_inertia_zz;
-        let t149 = w_platform_x * p.right_mount_y;
-        let t150 = w_platform_x * p.right_mount_z;
-        let t151 = w_platform_z * p.right_mount_z;
-        let t152 = p.right_mount_z * p.right_mount_z;
-        let t153 = w_platform_z + t89;
-        let t154 = w_platform_y * p.right_mount_z;
-        let t155 = w_platform_z * p.right_mount_y;
-        let t156 = t154 - t155;
-        let t157 = t149;
-        let t158 = t96 + t28;
-        let t159 = t98 + t14;
-        let t160 = -s_roll + t100;
+        let t124 = mul_add(t100, s_left_elbow, t99 * c_left_elbow);
+        let t125 = mul_add(t99, -s_left_elbow, t100 * c_left_elbow);
+        let t126 = c_left_elbow * p.left_elbow_mass;
+        let t127 = s_left_elbow * p.left_elbow_mass;
+        let t128 = p.left_elbow_origin_x * p.left_elbow_mass;
+        let t129 = p.left_elbow_mass * p.left_elbow_com_x;
+        let t130 = w_left_elbow_y * p.left_elbow_com_x;
+        let t131 = w_left_elbow_x * p.left_elbow_com_x;
+        let t132 = w_left_elbow_z * p.left_elbow_com_x;
+        let t133 = w_left_elbow_x * p.left_elbow_inertia_xx;
+        let t134 = w_left_elbow_y * p.left_elbow_inertia_xx;
+        let t135 = w_left_elbow_z * p.left_elbow_inertia_xx;
+        let t136 = w_left_elbow_y * p.left_elbow_inertia_yy;
+        let t137 = w_left_elbow_x * p.left_elbow_inertia_yy;
+        let t138 = w_left_elbow_z * p.left_elbow_inertia_yy;
+        let t139 = w_left_elbow_z * p.left_elbow_inertia_zz;
+        let t140 = w_left_elbow_x * p.left_elbow_inertia_zz;
+        let t141 = w_left_elbow_y * p.left_elbow_inertia_zz;
+        let t142 = s_pitch * p.right_mount_y;
+        let t143 = c_pitch * p.right_mount_y;
+        let t144 = w_platform_x * p.right_mount_y;
+        let t145 = w_platform_x * p.right_mount_z;
+        let t146 = w_platform_z * p.right_mount_z;
+        let t147 = p.right_mount_z * p.right_mount_z;
+        let t148 = w_platform_y * p.right_mount_z;
+        let t149 = w_platform_z * p.right_mount_y;
+        let t150 = t148 - t149;
+        let t151 = t144;
         let (s_right_shoulder, c_right_shoulder) = sincos(right_shoulder);
-        let t161 = w_platform_x * c_right_shoulder;
-        let w_right_shoulder_x = mul_add(t153, s_right_shoulder, t161);
-        let t162 = w_platform_x * s_right_shoulder;
-        let w_right_shoulder_y = mul_add(t153, c_right_shoulder, -t162);
-        let w_right_shoulder_z = (t91 - w_platform_y) + right_shoulder_dot;
-        let t163 = mul_add(t27, -c_right_shoulder, t158 * s_right_shoulder);
-        let t164 = mul_add(t158, c_right_shoulder, t27 * s_right_shoulder);
-        let t165 = mul_add(c_right_shoulder, -t10, t159 * s_right_shoulder);
-        let t166 = mul_add(t159, c_right_shoulder, s_right_shoulder * t10);
-        let t167 = p.right_shoulder_mass * p.right_shoulder_com_x;
-        let t168 = w_right_shoulder_x * p.right_shoulder_com_x;
-        let t169 = w_right_shoulder_y * p.right_shoulder_com_x;
-        let t170 = w_right_shoulder_z * p.right_shoulder_com_x;
-        let t171 = w_right_shoulder_x * p.right_shoulder_inertia_xx;
-        let t172 = w_right_shoulder_y * p.right_shoulder_inertia_xx;
-        let t173 = w_right_shoulder_z * p.right_shoulder_inertia_xx;
-        let t174 = w_right_shoulder_y * p.right_shoulder_inertia_yy;
-        let t175 = w_right_shoulder_x * p.right_shoulder_inertia_yy;
-        let t176 = w_right_shoulder_z * p.right_shoulder_inertia_yy;
-        let t177 = w_right_shoulder_z * p.right_shoulder_inertia_zz;
-        let t178 = w_right_shoulder_x * p.right_shoulder_inertia_zz;
-        let t179 = w_right_shoulder_y * p.right_shoulder_inertia_zz;
-        let t180 = w_right_shoulder_z * p.right_elbow_origin_x;
-        let t181 = w_right_shoulder_y * p.right_elbow_origin_x;
-        let t182 = w_right_shoulder_x * p.right_elbow_origin_x;
+        let t152 = w_platform_y * c_right_shoulder;
+        let t153 = w_platform_y * s_right_shoulder;
+        let t154 = w_platform_x * c_right_shoulder;
+        let w_right_shoulder_x = mul_add(w_platform_z, s_right_shoulder, t154);
+        let t155 = w_platform_x * s_right_shoulder;
+        let w_right_shoulder_y = mul_add(w_platform_z, c_right_shoulder, -t155);
+        let w_right_shoulder_z = -w_platform_y + right_shoulder_dot;
+        let t156 = mul_add(t25, -c_right_shoulder, t26 * s_right_shoulder);
+        let t157 = mul_add(t26, c_right_shoulder, t25 * s_right_shoulder);
+        let t158 = mul_add(c_right_shoulder, -t10, s_right_shoulder * t6);
+        let t159 = mul_add(c_right_shoulder, t6, s_right_shoulder * t10);
+        let t160 = p.right_shoulder_mass * p.right_shoulder_com_x;
+        let t161 = w_right_shoulder_y * p.right_shoulder_com_x;
+        let t162 = w_right_shoulder_x * p.right_shoulder_com_x;
+        let t163 = w_right_shoulder_z * p.right_shoulder_com_x;
+        let t164 = w_right_shoulder_x * p.right_shoulder_inertia_xx;
+        let t165 = w_right_shoulder_y * p.right_shoulder_inertia_xx;
+        let t166 = w_right_shoulder_z * p.right_shoulder_inertia_xx;
+        let t167 = w_right_shoulder_y * p.right_shoulder_inertia_yy;
+        let t168 = w_right_shoulder_x * p.right_shoulder_inertia_yy;
+        let t169 = w_right_shoulder_z * p.right_shoulder_inertia_yy;
+        let t170 = w_right_shoulder_z * p.right_shoulder_inertia_zz;
+        let t171 = w_right_shoulder_x * p.right_shoulder_inertia_zz;
+        let t172 = w_right_shoulder_y * p.right_shoulder_inertia_zz;
+        let t173 = w_right_shoulder_y * p.right_elbow_origin_x;
+        let t174 = w_right_shoulder_z * p.right_elbow_origin_x;
+        let t175 = w_right_shoulder_x * p.right_elbow_origin_x;
         let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
-        let t183 = c_right_elbow * c_right_elbow;
-        let t184 = c_right_shoulder * s_right_elbow;
-        let t185 = s_right_shoulder * s_right_elbow;
-        let t186 = c_right_elbow * s_right_elbow;
-        let t187 = s_right_elbow * s_right_elbow;
-        let t188 = w_right_shoulder_y * s_right_elbow;
-        let w_right_elbow_x = mul_add(w_right_shoulder_x, c_right_elbow, t188);
-        let t189 = w_right_shoulder_y * c_right_elbow;
-        let w_right_elbow_y = mul_add(w_right_shoulder_x, -s_right_elbow, t189);
+        let t176 = c_right_elbow * c_right_elbow;
+        let t177 = c_right_shoulder * s_right_elbow;
+        let t178 = s_right_shoulder * s_right_elbow;
+        let t179 = c_right_elbow * s_right_elbow;
+        let t180 = s_right_elbow * s_right_elbow;
+        let t181 = w_right_shoulder_x * c_right_elbow;
+        let t182 = w_right_shoulder_y * s_right_elbow;
+        let w_right_elbow_x = t181 + t182;
+        let t183 = w_right_shoulder_y * c_right_elbow;
+        let t184 = w_right_shoulder_x * s_right_elbow;
+        let w_right_elbow_y = t183 - t184;
         let w_right_elbow_z = w_right_shoulder_z + right_elbow_dot;
-        let t190 = mul_add(t166, s_right_elbow, t165 * c_right_elbow);
-        let t191 = mul_add(t165, -s_right_elbow, t166 * c_right_elbow);
-        let t192 = c_right_elbow * p.right_elbow_mass;
-        let t193 = s_right_elbow * p.right_elbow_mass;
-        let t194 = p.right_elbow_origin_x * p.right_elbow_mass;
-        let t195 = p.right_elbow_mass * p.right_elbow_com_x;
-        let t196 = w_right_elbow_y * p.right_elbow_com_x;
-        let t197 = w_right_elbow_x * p.right_elbow_com_x;
-        let t198 = w_right_elbow_z * p.right_elbow_com_x;
-        let t199 = w_right_elbow_x * p.right_elbow_inertia_xx;
-        let t200 = w_right_elbow_y * p.right_elbow_inertia_xx;
-        let t201 = w_right_elbow_z * p.right_elbow_inertia_xx;
-        let t202 = w_right_elbow_y * p.right_elbow_inertia_yy;
-        let t203 = w_right_elbow_x * p.right_elbow_inertia_yy;
-        let t204 = w_right_elbow_z * p.right_elbow_inertia_yy;
-        let t205 = w_right_elbow_z * p.right_elbow_inertia_zz;
-        let t206 = w_right_elbow_x * p.right_elbow_inertia_zz;
-        let t207 = w_right_elbow_y * p.right_elbow_inertia_zz;
-        let t208 = p.front_left_point_y * p.front_left_stiffness;
-        let t209 = p.front_left_stiffness * (-(z
-                    + (mul_add(s_roll, p.front_left_point_y, t41) - t42))
+        let t185 = mul_add(t159, s_right_elbow, t158 * c_right_elbow);
+        let t186 = mul_add(t158, -s_right_elbow, t159 * c_right_elbow);
+        let t187 = c_right_elbow * p.right_elbow_mass;
+        let t188 = s_right_elbow * p.right_elbow_mass;
+        let t189 = p.right_elbow_origin_x * p.right_elbow_mass;
+        let t190 = p.right_elbow_mass * p.right_elbow_com_x;
+        let t191 = w_right_elbow_y * p.right_elbow_com_x;
+        let t192 = w_right_elbow_x * p.right_elbow_com_x;
+        let t193 = w_right_elbow_z * p.right_elbow_com_x;
+        let t194 = w_right_elbow_x * p.right_elbow_inertia_xx;
+        let t195 = w_right_elbow_y * p.right_elbow_inertia_xx;
+        let t196 = w_right_elbow_z * p.right_elbow_inertia_xx;
+        let t197 = w_right_elbow_y * p.right_elbow_inertia_yy;
+        let t198 = w_right_elbow_x * p.right_elbow_inertia_yy;
+        let t199 = w_right_elbow_z * p.right_elbow_inertia_yy;
+        let t200 = w_right_elbow_z * p.right_elbow_inertia_zz;
+        let t201 = w_right_elbow_x * p.right_elbow_inertia_zz;
+        let t202 = w_right_elbow_y * p.right_elbow_inertia_zz;
+        let t203 = p.front_left_point_y * p.front_left_stiffness;
+        let t204 = p.front_left_stiffness * (-(z
+                    + (mul_add(s_roll, p.front_left_point_y, t39) - t40))
                 + p.front_left_free_length + h_front_left);
-        let t210 = t1;
-        let t211 = p.front_left_damping * (hd_front_left
+        let t205 = p.front_left_damping * (hd_front_left
                 - (z_dot
                         + (mul_add(
                                 p.front_left_point_y,
                                 t1,
-                                mul_add(pitch_dot * p.front_left_point_z, -t10, -t2 * t39),
+                                mul_add(pitch_dot * p.front_left_point_z, -t10, -t2 * t37),
                             )
-                                - mul_add(t2, -t36, pitch_dot * p.front_left_point_x * t6))));
-        let t212 = p.front_right_point_y * p.front_right_stiffness;
-        let t213 = p.front_right_stiffness * (-(z
-                    + (mul_add(s_roll, p.front_right_point_y, t48) - t49))
+                                - mul_add(t2, -t34, pitch_dot * p.front_left_point_x * t6))));
+        let t206 = p.front_right_point_y * p.front_right_stiffness;
+        let t207 = p.front_right_stiffness * (-(z
+                    + (mul_add(s_roll, p.front_right_point_y, t46) - t47))
                 + p.front_right_free_length + h_front_right);
-        let t214 = p.front_right_damping * (hd_front_right
+        let t208 = p.front_right_damping * (hd_front_right
                 - (z_dot
                         + (mul_add(
                                 p.front_right_point_y,
                                 t1,
-                                mul_add(pitch_dot * p.front_right_point_z, -t10, -t2 * t46),
+                                mul_add(pitch_dot * p.front_right_point_z, -t10, -t2 * t44),
                             )
-                                - mul_add(t2, -t43, pitch_dot * p.front_right_point_x * t6))));
-        let t215 = p.rear_left_point_y * p.rear_left_stiffness;
-        let t216 = p.rear_left_stiffness * (-(z + (mul_add(s_roll, p.rear_left_point_y, t55) - t56))
+                                - mul_add(t2, -t41, pitch_dot * p.front_right_point_x * t6))));
+        let t209 = p.rear_left_point_y * p.rear_left_stiffness;
+        let t210 = p.rear_left_stiffness * (-(z + (mul_add(s_roll, p.rear_left_point_y, t53) - t54))
                 + p.rear_left_free_length + h_rear_left);
-        let t217 = p.rear_left_damping * (hd_rear_left
+        let t211 = p.rear_left_damping * (hd_rear_left
                 - (z_dot
                         + (mul_add(
                                 p.rear_left_point_y,
                                 t1,
-                                mul_add(pitch_dot * p.rear_left_point_z, -t10, -t2 * t53),
+                                mul_add(pitch_dot * p.rear_left_point_z, -t10, -t2 * t51),
                             )
-                                - mul_add(t2, -t50, pitch_dot * p.rear_left_point_x * t6))));
-        let t218 = p.rear_right_point_y * p.rear_right_stiffness;
-        let t219 = p.rear_right_stiffness * (-(z
-                    + (mul_add(s_roll, p.rear_right_point_y, t62) - t63))
+                                - mul_add(t2, -t48, pitch_dot * p.rear_left_point_x * t6))));
+        let t212 = p.rear_right_point_y * p.rear_right_stiffness;
+        let t213 = p.rear_right_stiffness * (-(z
+                    + (mul_add(s_roll, p.rear_right_point_y, t60) - t61))
                 + p.rear_right_free_length + h_rear_right);
-        let t220 = p.rear_right_damping * (hd_rear_right
+        let t214 = p.rear_right_damping * (hd_rear_right
                 - (z_dot
                         + (mul_add(
                                 p.rear_right_point_y,
                                 t1,
-                                mul_add(pitch_dot * p.rear_right_point_z, -t10, -t2 * t60),
+                                mul_add(pitch_dot * p.rear_right_point_z, -t10, -t2 * t58),
                             )
-                                - mul_add(t2, -t57, pitch_dot * p.rear_right_point_x * t6))));
-        let t221 = p.torso_lift_com_z * t74;
-        let t222 = p.left_shoulder_com_x * t108;
-        let t223 = p.left_elbow_com_x * t136;
-        let t224 = p.left_elbow_inertia_yy + t223;
-        let t225 = p.left_elbow_inertia_zz + t223;
-        let t226 = p.right_shoulder_com_x * t167;
-        let t227 = p.right_elbow_com_x * t195;
-        let t228 = p.right_elbow_inertia_yy + t227;
-        let t229 = p.right_elbow_inertia_zz + t227;
-        let t230 = c_right_elbow * t195;
-        let t231 = s_right_elbow * t195;
-        let t232 = p.right_elbow_origin_x * t230;
-        let t233 = mul_add(
+                                - mul_add(t2, -t55, pitch_dot * p.rear_right_point_x * t6))));
+        let t215 = p.torso_lift_com_z * t72;
+        let t216 = p.left_shoulder_com_x * t101;
+        let t217 = p.left_elbow_com_x * t129;
+        let t218 = p.left_elbow_inertia_yy + t217;
+        let t219 = p.left_elbow_inertia_zz + t217;
+        let t220 = p.right_shoulder_com_x * t160;
+        let t221 = p.right_elbow_com_x * t190;
+        let t222 = p.right_elbow_inertia_yy + t221;
+        let t223 = p.right_elbow_inertia_zz + t221;
+        let t224 = c_right_elbow * t190;
+        let t225 = s_right_elbow * t190;
+        let t226 = p.right_elbow_origin_x * t224;
+        let t227 = mul_add(
             p.right_elbow_origin_x,
-            -t231,
-            mul_add(t228, -t186, p.right_elbow_inertia_xx * t186),
+            -t225,
+            mul_add(t222, -t179, p.right_elbow_inertia_xx * t179),
         );
-        let t234 = mul_add(2.0, t232, p.right_elbow_origin_x * t194);
-        let t235 = p.right_shoulder_inertia_xx
-            + mul_add(t228, t187, p.right_elbow_inertia_xx * t183);
-        let t236 = (p.right_shoulder_inertia_yy + t226)
-            + (mul_add(t228, t183, p.right_elbow_inertia_xx * t187) + t234);
-        let t237 = (p.right_shoulder_inertia_zz + t226) + (t229 + t234);
-        let t238 = p.right_shoulder_mass + p.right_elbow_mass;
-        let t239 = p.right_mount_y * t238;
-        let t240 = t167 + (t230 + t194);
-        let t241 = s_right_shoulder * t231;
-        let t242 = mul_add(c_right_shoulder, t240, -t241);
-        let t243 = c_right_shoulder * t231;
-        let t244 = mul_add(s_right_shoulder, t240, t243);
-        let t245 = p.right_mount_y * t244;
-        let t246 = s_right_shoulder * t233;
-        let t247 = mul_add(c_right_shoulder, t235, -t246);
-        let t248 = c_right_shoulder * t233;
-        let t249 = mul_add(s_right_shoulder, -t236, t248);
-        let t250 = mul_add(c_right_shoulder, t249, s_right_shoulder * t247);
-        let t251 = mul_add(
-            c_right_shoulder,
-            mul_add(c_right_shoulder, t236, t246),
-            s_right_shoulder * mul_add(s_right_shoulder, t235, t248),
-        );
-        let t252 = 0.00000000000000006123233995736766 * t237;
-        let t253 = p.right_mount_z * t244;
-        let t254 = t245;
-        let t255 = mul_add(
-            2.0,
-            mul_add(0.00000000000000006123233995736766, t245, t253),
-            t238 * mul_add(p.right_mount_y, p.right_mount_y, t152),
-        );
-        let t256 = p.right_mount_y * t242;
-        let t257 = p.right_mount_z * t242;
-        let t258 = c_left_elbow * t136;
-        let t259 = s_left_elbow * t136;
-        let t260 = p.left_elbow_origin_x * t258;
-        let t261 = mul_add(
+        let t228 = mul_add(2.0, t226, p.right_elbow_origin_x * t189);
+        let t229 = p.right_shoulder_inertia_xx
+            + mul_add(t222, t180, p.right_elbow_inertia_xx * t176);
+        let t230 = (p.right_shoulder_inertia_yy + t220)
+            + (mul_add(t222, t176, p.right_elbow_inertia_xx * t180) + t228);
+        let t231 = (p.right_shoulder_inertia_zz + t220) + (t223 + t228);
+        let t232 = p.right_shoulder_mass + p.right_elbow_mass;
+        let t233 = p.right_mount_y * t232;
+        let t234 = t160 + (t224 + t189);
+        let t235 = s_right_shoulder * t225;
+        let t236 = mul_add(c_right_shoulder, t234, -t235);
+        let t237 = c_right_shoulder * t225;
+        let t238 = mul_add(s_right_shoulder, t234, t237);
+        let t239 = s_right_shoulder * t227;
+        let t240 = mul_add(c_right_shoulder, t229, -t239);
+        let t241 = c_right_shoulder * t227;
+        let t242 = mul_add(s_right_shoulder, -t230, t241);
+        let t243 = t232 * mul_add(p.right_mount_y, p.right_mount_y, t147);
+        let t244 = mul_add(2.0 * p.right_mount_z, t238, t243);
+        let t245 = c_left_elbow * t129;
+        let t246 = s_left_elbow * t129;
+        let t247 = p.left_elbow_origin_x * t245;
+        let t248 = mul_add(
             p.left_elbow_origin_x,
-            -t259,
-            mul_add(t224, -t127, p.left_elbow_inertia_xx * t127),
+            -t246,
+            mul_add(t218, -t120, p.left_elbow_inertia_xx * t120),
         );
-        let t262 = mul_add(2.0, t260, p.left_elbow_origin_x * t135);
-        let t263 = p.left_shoulder_inertia_xx + mul_add(t224, t128, p.left_elbow_inertia_xx * t124);
-        let t264 = (p.left_shoulder_inertia_yy + t222)
-            + (mul_add(t224, t124, p.left_elbow_inertia_xx * t128) + t262);
-        let t265 = (p.left_shoulder_inertia_zz + t222) + (t225 + t262);
-        let t266 = p.left_shoulder_mass + p.left_elbow_mass;
-        let t267 = p.left_mount_y * t266;
-        let t268 = t108 + (t258 + t135);
-        let t269 = s_left_shoulder * t259;
-        let t270 = mul_add(c_left_shoulder, t268, -t269);
-        let t271 = c_left_shoulder * t259;
-        let t272 = mul_add(s_left_shoulder, t268, t271);
-        let t273 = p.left_mount_y * t272;
-        let t274 = s_left_shoulder * t261;
-        let t275 = mul_add(c_left_shoulder, t263, -t274);
-        let t276 = c_left_shoulder * t261;
-        let t277 = mul_add(s_left_shoulder, -t264, t276);
-        let t278 = mul_add(c_left_shoulder, t277, s_left_shoulder * t275);
+        let t249 = mul_add(2.0, t247, p.left_elbow_origin_x * t128);
+        let t250 = p.left_shoulder_inertia_xx + mul_add(t218, t121, p.left_elbow_inertia_xx * t117);
+        let t251 = (p.left_shoulder_inertia_yy + t216)
+            + (mul_add(t218, t117, p.left_elbow_inertia_xx * t121) + t249);
+        let t252 = (p.left_shoulder_inertia_zz + t216) + (t219 + t249);
+        let t253 = p.left_shoulder_mass + p.left_elbow_mass;
+        let t254 = p.left_mount_y * t253;
+        let t255 = t101 + (t245 + t128);
+        let t256 = s_left_shoulder * t246;
+        let t257 = mul_add(c_left_shoulder, t255, -t256);
+        let t258 = c_left_shoulder * t246;
+        let t259 = mul_add(s_left_shoulder, t255, t258);
+        let t260 = s_left_shoulder * t248;
+        let t261 = mul_add(c_left_shoulder, t250, -t260);
+        let t262 = c_left_shoulder * t248;
+        let t263 = mul_add(s_left_shoulder, -t251, t262);
+        let t264 = t253 * mul_add(p.left_mount_y, p.left_mount_y, t88);
+        let t265 = mul_add(2.0 * p.left_mount_z, -t259, t264);
+        let t266 = (p.torso_lift_mass + t232) + t253;
+        let t267 = p.torso_mount_x * t266;
+        let t268 = s_pitch * t266;
+        let t269 = t68 * t266;
+        let t270 = t236 + t257;
+        let t271 = t233 + t254;
+        let t272 = c_roll * t271;
+        let t273 = (t72 + mul_add(p.right_mount_z, t232, t238))
+            + mul_add(p.left_mount_z, t253, -t259);
+        let t274 = mul_add(2.0 * t68, t273, t68 * t269);
+        let t275 = t273 + t269;
+        let t276 = p.torso_mount_x * t270;
+        let t277 = p.torso_mount_z * t275;
+        let t278 = mul_add(2.0, t276 + t277, t266 * mul_add(p.torso_mount_x, p.torso_mount_x, t66));
         let t279 = mul_add(
-            c_left_shoulder,
-            mul_add(c_left_shoulder, t264, t274),
-            s_left_shoulder * mul_add(s_left_shoulder, t263, t276),
-        );
-        let t280 = 0.00000000000000006123233995736766 * t265;
-        let t281 = t273;
-        let t282 = p.left_mount_z * t272;
-        let t283 = mul_add(
-            2.0,
-            mul_add(0.00000000000000006123233995736766, t273, -t282),
-            t266 * mul_add(p.left_mount_y, p.left_mount_y, t88),
-        );
-        let t284 = p.left_mount_y * t270;
-        let t285 = p.left_mount_z * t270;
-        let t286 = (p.torso_lift_mass + t238) + t266;
-        let t287 = p.torso_mount_x * t286;
-        let t288 = s_pitch * t286;
-        let t289 = t70 * t286;
-        let t290 = t242 + t270;
-        let t291 = mul_add(0.00000000000000006123233995736766, t244, t239)
-            + mul_add(0.00000000000000006123233995736766, t272, t267);
-        let t292 = c_roll * t291;
-        let t293 = (t74 + mul_add(p.right_mount_z, t238, t244))
-            + mul_add(p.left_mount_z, t266, -t272);
-        let t294 = mul_add(2.0 * t70, t293, t70 * t289);
-        let t295 = t293 + t289;
-        let t296 = p.torso_mount_x * t290;
-        let t297 = p.torso_mount_z * t295;
-        let t298 = mul_add(2.0, t296 + t297, t286 * mul_add(p.torso_mount_x, p.torso_mount_x, t68));
-        let t299 = mul_add(
             p.torso_mount_x,
-            -t291,
-            mul_add(0.00000000000000006123233995736766, t250, -t256)
-                + mul_add(0.00000000000000006123233995736766, t278, -t284),
+            -t271,
+            mul_add(p.left_mount_y, -t257, -p.right_mount_y * t236),
         );
-        let t300 = mul_add(
+        let t280 = mul_add(
             p.torso_mount_z,
-            -t290,
-            mul_add(
-                p.torso_mount_x,
-                -t295,
-                mul_add(
-                    p.torso_mount_z,
-                    -t287,
-                    mul_add(t70, -t290, (t250 - t257) + (-t278 - t285)),
-                ),
-            ),
-        );
-        let t301 = mul_add(
-            p.torso_mount_z,
-            -t291,
-            mul_add(
-                t70,
-                -t291,
-                mul_add(
-                    p.right_mount_z,
-                    -t239,
-                    mul_add(
-                        0.00000000000000006123233995736766,
-                        -t253,
-                        mul_add(0.00000000000000006123233995736766, t251, -t252),
-                    )
-                        - t254,
-                )
-                    + mul_add(
-                        p.left_mount_z,
-                        -t267,
-                        mul_add(
-                            0.00000000000000006123233995736766,
-                            -t282,
-                            mul_add(0.00000000000000006123233995736766, -t279, t280) + t281,
-                        ),
-                    ),
-            ),
-        );
-        let t302 = t290 + t287;
-        let t303 = mul_add(p.torso_mount_z, t286, t295);
-        let t304 = p.platform_inertia_xx
-            + (mul_add(
-                    2.0,
-                    -t296,
-                    mul_add(
-                        p.torso_mount_x,
-                        -t287,
-                        (((p.torso_lift_inertia_xx + t221)
-                                    + (mul_add(s_right_shoulder, -t249, c_right_shoulder * t247)
-                                            + t255))
-                                + (mul_add(s_left_shoulder, -t277, c_left_shoulder * t275) + t283))
-                            + t294,
-                    ),
-                )
-                    + t298);
-        let t305 = p.platform_inertia_yy
-            + (((((p.torso_lift_inertia_yy + t221)
-                                + (mul_add(
-                                        0.00000000000000012246467991473532,
-                                        -t254,
-                                        mul_add(
-                                            p.right_mount_y,
-                                            -t239,
-                                            mul_add(
-                                                0.000000000000000000000000000000003749399456654644,
-                                                t251,
-                                                t237,
-                                            ),
-                                        ),
-                                    )
-                                        + t255))
-                            + (mul_add(
-                                    0.00000000000000012246467991473532,
-                                    -t281,
-                                    mul_add(
-                                        p.left_mount_y,
-                                        -t267,
-                                        mul_add(
-                                            0.000000000000000000000000000000003749399456654644,
-                                            t279,
-                                            t265,
-                                        ),
-                                    ),
-                                )
-                                    + t283))
-                        + t294)
-                    + t298);
-        let t306 = p.platform_inertia_zz
-            + (mul_add(
-                    2.0,
-                    -t297,
-                    mul_add(
-                        t286,
-                        -t68,
-                        (p.torso_lift_inertia_zz
-                                + (mul_add(
-                                        2.0,
-                                        -t253,
-                                        mul_add(
-                                            t238,
-                                            -t152,
-                                            mul_add(
-                                                0.000000000000000000000000000000003749399456654644,
-                                                t237,
-                                                t251,
-                                            ),
-                                        ),
-                                    )
-                                        + t255))
-                            + (mul_add(
-                                    2.0,
-                                    t282,
-                                    mul_add(
-                                        t266,
-                                        -t88,
-                                        mul_add(
-                                            0.000000000000000000000000000000003749399456654644,
-                                            t265,
-                                            t279,
-                                        ),
-                                    ),
-                                )
-                                    + t283),
-                    ),
-                )
-                    + t298);
-        let t307 = p.platform_mass + t286;
-        let t308 = mul_add(s_pitch, t303, c_pitch * t302);
-        let t309 = mul_add(s_pitch, -t302, c_pitch * t303);
-        let t310 = s_pitch * t300;
-        let t311 = mul_add(c_pitch, t304, t310);
-        let t312 = mul_add(s_pitch, t301, c_pitch * t299);
-        let t313 = c_pitch * t300;
-        let t314 = mul_add(s_pitch, t306, t313);
-        let t315 = mul_add(s_pitch, -t299, c_pitch * t301);
-        let t316 = mul_add(s_roll, -t309, t292);
-        let t317 = mul_add(s_roll, t305, c_roll * t315);
-        let t318 = mul_add(c_roll, -t309, -s_roll * t291);
-        let t319 = -t308;
-        let t320 = s_roll * t319;
-        let t321 = -t302;
-        let t322 = t286 * t7;
-        let t323 = -t272;
-        let t324 = p.torso_mount_x * t270;
-        let t325 = mul_add(
-            0.00000000000000006123233995736766 * p.torso_mount_z,
             -t270,
             mul_add(
-                0.00000000000000006123233995736766 * t70,
-                -t270,
-                mul_add(0.00000000000000006123233995736766, -t285, -t284),
-            ),
-        );
-        let t326 = mul_add(t70, t323, mul_add(p.left_mount_z, t323, t265))
-            + mul_add(p.torso_mount_z, t323, t324);
-        let t327 = mul_add(
-            0.00000000000000006123233995736766,
-            t324,
-            mul_add(p.left_mount_y, -t323, t280),
-        );
-        let t328 = mul_add(s_pitch, -t270, c_pitch * t323);
-        let t329 = mul_add(c_pitch, -t270, -s_pitch * t323);
-        let t330 = mul_add(s_roll, -t329, 0.00000000000000006123233995736766 * c_roll * t270);
-        let t331 = t225 + t260;
-        let t332 = mul_add(s_left_shoulder, -t258, -t271);
-        let t333 = mul_add(c_left_shoulder, t258, -t269);
-        let t334 = p.torso_mount_x * t333;
-        let t335 = mul_add(
-            0.00000000000000006123233995736766 * p.torso_mount_z,
-            -t333,
-            mul_add(
-                0.00000000000000006123233995736766 * t70,
-                -t333,
+                p.torso_mount_x,
+                -t275,
                 mul_add(
-                    0.00000000000000006123233995736766 * p.left_mount_z,
-                    -t333,
-                    -p.left_mount_y * t333,
+                    p.torso_mount_z,
+                    -t267,
+                    mul_add(
+                        t68,
+                        -t270,
+                        mul_add(
+                            p.right_mount_z,
+                            -t236,
+                            mul_add(c_right_shoulder, t242, s_right_shoulder * t240),
+                        )
+                            + mul_add(
+                                p.left_mount_z,
+                                -t257,
+                                -mul_add(c_left_shoulder, t263, s_left_shoulder * t261),
+                            ),
+                    ),
                 ),
             ),
         );
-        let t336 = mul_add(t70, t332, mul_add(p.left_mount_z, t332, t331))
-            + mul_add(p.torso_mount_z, t332, t334);
-        let t337 = mul_add(
-            0.00000000000000006123233995736766,
-            t334,
-            mul_add(p.left_mount_y, -t332, 0.00000000000000006123233995736766 * t331),
-        );
-        let t338 = mul_add(s_pitch, -t333, c_pitch * t332);
-        let t339 = mul_add(c_pitch, -t333, -s_pitch * t332);
-        let t340 = mul_add(s_roll, -t339, 0.00000000000000006123233995736766 * c_roll * t333);
-        let t341 = -t244;
-        let t342 = p.torso_mount_x * t242;
-        let t343 = mul_add(
-            0.00000000000000006123233995736766 * p.torso_mount_z,
-            -t242,
+        let t281 = mul_add(
+            p.torso_mount_z,
+            -t271,
             mul_add(
-                0.00000000000000006123233995736766 * t70,
-                -t242,
-                mul_add(0.00000000000000006123233995736766, -t257, t256),
+                t68,
+                -t271,
+                mul_add(p.right_mount_y, -t238, -p.right_mount_z * t233)
+                    + mul_add(p.left_mount_y, t259, -p.left_mount_z * t254),
             ),
         );
-        let t344 = mul_add(t70, t341, mul_add(p.right_mount_z, t341, -t237))
-            + mul_add(p.torso_mount_z, t341, -t342);
-        let t345 = mul_add(
-            0.00000000000000006123233995736766,
-            t342,
-            mul_add(p.right_mount_y, -t341, t252),
-        );
-        let t346 = mul_add(s_pitch, t242, c_pitch * t341);
-        let t347 = mul_add(s_pitch, -t341, c_pitch * t242);
-        let t348 = mul_add(s_roll, -t347, 0.00000000000000006123233995736766 * c_roll * t242);
-        let t349 = t229 + t232;
-        let t350 = mul_add(s_right_shoulder, -t230, -t243);
-        let t351 = mul_add(c_right_shoulder, t230, -t241);
-        let t352 = p.torso_mount_x * t351;
-        let t353 = mul_add(
-            0.00000000000000006123233995736766 * p.torso_mount_z,
-            -t351,
-            mul_add(
-                0.00000000000000006123233995736766 * t70,
-                -t351,
-                mul_add(
-                    0.00000000000000006123233995736766 * p.right_mount_z,
-                    -t351,
-                    p.right_mount_y * t351,
-                ),
-            ),
-        );
-        let t354 = mul_add(t70, t350, mul_add(p.right_mount_z, t350, -t349))
-            + mul_add(p.torso_mount_z, t350, -t352);
-        let t355 = mul_add(
-            0.00000000000000006123233995736766,
-            t352,
-            mul_add(p.right_mount_y, -t350, 0.00000000000000006123233995736766 * t349),
-        );
-        let t356 = mul_add(s_pitch, t351, c_pitch * t350);
-        let t357 = mul_add(s_pitch, -t350, c_pitch * t351);
-        let t358 = mul_add(s_roll, -t357, 0.00000000000000006123233995736766 * c_roll * t351);
-        let t359 = p.rear_right_point_x * t11;
-        let t360 = p.rear_right_damping * t359;
-        let t361 = p.rear_right_point_x * t6;
-        let t362 = p.rear_right_damping * t361;
-        let t363 = p.rear_right_point_z * t10;
-        let t364 = p.rear_right_damping * t363;
-        let t365 = p.rear_right_point_z * t7;
-        let t366 = p.rear_right_damping * t365;
-        let t367 = p.rear_left_point_x * t11;
-        let t368 = p.rear_left_damping * t367;
-        let t369 = p.rear_left_point_x * t6;
-        let t370 = p.rear_left_damping * t369;
-        let t371 = p.rear_left_point_z * t10;
-        let t372 = p.rear_left_damping * t371;
-        let t373 = p.rear_left_point_z * t7;
-        let t374 = p.rear_left_damping * t373;
-        let t375 = p.front_right_point_x * t11;
-        let t376 = p.front_right_damping * t375;
-        let t377 = p.front_right_point_x * t6;
-        let t378 = p.front_right_damping * t377;
-        let t379 = p.front_right_point_z * t10;
-        let t380 = p.front_right_damping * t379;
-        let t381 = p.front_right_point_z * t7;
-        let t382 = p.front_right_damping * t381;
-        let t383 = p.front_left_point_x * t11;
-        let t384 = p.front_left_damping * t383;
-        let t385 = p.front_left_point_x * t6;
-        let t386 = p.front_left_damping * t385;
-        let t387 = p.front_left_point_z * t10;
-        let t388 = p.front_left_damping * t387;
-        let t389 = p.front_left_point_z * t7;
-        let t390 = p.front_left_damping * t389;
-        let t391 = roll_dot * t0;
-        let t392 = yaw_dot * t2;
-        let t393 = pitch_dot * w_platform_z;
-        let t394 = pitch_dot * w_platform_x;
-        let t395 = mul_add(s_pitch, t392, -t393);
-        let t396 = mul_add(-c_pitch, t392, t394);
-        let t397 = mul_add(w_platform_y, -t64, -w_platform_z * t69);
-        let t398 = mul_add(p.torso_mount_x, t23, p.torso_mount_z * t25);
-        let t399 = w_platform_x * t69;
-        let t400 = mul_add(w_platform_y, -t66, t399);
-        let t401 = t70 * t19;
-        let t402 = t70 * t25;
-        let t403 = t70 * t15;
-        let t404 = mul_add(-w_platform_y, t71, -t403);
-        let t405 = mul_add(-p.torso_mount_x, t391, t400) + t404;
-        let t406 = 2.0 * w_platform_y * torso_lift_dot;
-        let t407 = (t401 + mul_add(t70, t391, mul_add(p.torso_mount_z, t391, t397))) + t406;
-        let t408 = 2.0 * w_platform_x * torso_lift_dot;
-        let t409 = (t402
+        let t282 = t270 + t267;
+        let t283 = mul_add(p.torso_mount_z, t266, t275);
+        let t284 = p.platform_inertia_xx
+            + (mul_add(
+                    2.0,
+                    -t276,
+                    mul_add(
+                        p.torso_mount_x,
+                        -t267,
+                        (((p.torso_lift_inertia_xx + t215)
+                                    + (mul_add(s_right_shoulder, -t242, c_right_shoulder * t240)
+                                            + t244))
+                                + (mul_add(s_left_shoulder, -t263, c_left_shoulder * t261) + t265))
+                            + t274,
+                    ),
+                )
+                    + t278);
+        let t285 = p.platform_inertia_yy
+            + (((((p.torso_lift_inertia_yy + t215)
+                                + (mul_add(p.right_mount_y, -t233, t231) + t244))
+                            + (mul_add(p.left_mount_y, -t254, t252) + t265))
+                        + t274)
+                    + t278);
+        let t286 = p.platform_inertia_zz
+            + (mul_add(
+                    2.0,
+                    -t277,
+                    mul_add(
+                        t266,
+                        -t66,
+                        (p.torso_lift_inertia_zz
+                                + mul_add(
+                                    t232,
+                                    -t147,
+                                    mul_add(
+                                        c_right_shoulder,
+                                        mul_add(c_right_shoulder, t230, t239),
+                                        s_right_shoulder * mul_add(s_right_shoulder, t229, t241),
+                                    )
+                                        + t243,
+                                ))
+                            + mul_add(
+                                t253,
+                                -t88,
+                                mul_add(
+                                    c_left_shoulder,
+                                    mul_add(c_left_shoulder, t251, t260),
+                                    s_left_shoulder * mul_add(s_left_shoulder, t250, t262),
+                                )
+                                    + t264,
+                            ),
+                    ),
+                )
+                    + t278);
+        let t287 = p.platform_mass + t266;
+        let t288 = mul_add(s_pitch, t283, c_pitch * t282);
+        let t289 = mul_add(s_pitch, -t282, c_pitch * t283);
+        let t290 = s_roll * t289;
+        let t291 = s_pitch * t280;
+        let t292 = mul_add(c_pitch, t284, t291);
+        let t293 = mul_add(s_pitch, t281, c_pitch * t279);
+        let t294 = c_pitch * t280;
+        let t295 = mul_add(s_pitch, t286, t294);
+        let t296 = mul_add(s_pitch, -t279, c_pitch * t281);
+        let t297 = t272 - t290;
+        let t298 = mul_add(s_roll, t285, c_roll * t296);
+        let t299 = mul_add(c_roll, -t289, -s_roll * t271);
+        let t300 = -t288;
+        let t301 = -t282;
+        let t302 = t266 * t7;
+        let t303 = -t259;
+        let t304 = mul_add(t68, t303, mul_add(p.left_mount_z, t303, t252))
+            + mul_add(p.torso_mount_x, t257, p.torso_mount_z * t303);
+        let t305 = mul_add(s_pitch, -t257, c_pitch * t303);
+        let t306 = mul_add(c_pitch, -t257, -s_pitch * t303);
+        let t307 = t219 + t247;
+        let t308 = mul_add(s_left_shoulder, -t245, -t258);
+        let t309 = mul_add(c_left_shoulder, t245, -t256);
+        let t310 = mul_add(t68, t308, mul_add(p.left_mount_z, t308, t307))
+            + mul_add(p.torso_mount_x, t309, p.torso_mount_z * t308);
+        let t311 = mul_add(s_pitch, -t309, c_pitch * t308);
+        let t312 = mul_add(c_pitch, -t309, -s_pitch * t308);
+        let t313 = -t238;
+        let t314 = mul_add(t68, t313, mul_add(p.right_mount_z, t313, -t231))
+            + mul_add(p.torso_mount_x, -t236, p.torso_mount_z * t313);
+        let t315 = mul_add(s_pitch, t236, c_pitch * t313);
+        let t316 = mul_add(s_pitch, -t313, c_pitch * t236);
+        let t317 = t223 + t226;
+        let t318 = mul_add(s_right_shoulder, -t224, -t237);
+        let t319 = mul_add(c_right_shoulder, t224, -t235);
+        let t320 = mul_add(t68, t318, mul_add(p.right_mount_z, t318, -t317))
+            + mul_add(p.torso_mount_x, -t319, p.torso_mount_z * t318);
+        let t321 = mul_add(s_pitch, t319, c_pitch * t318);
+        let t322 = mul_add(s_pitch, -t318, c_pitch * t319);
+        let t323 = p.rear_right_point_x * t11;
+        let t324 = p.rear_right_damping * t323;
+        let t325 = p.rear_right_point_x * t6;
+        let t326 = p.rear_right_damping * t325;
+        let t327 = p.rear_right_point_z * t10;
+        let t328 = p.rear_right_damping * t327;
+        let t329 = p.rear_right_point_z * t7;
+        let t330 = p.rear_right_damping * t329;
+        let t331 = p.rear_left_point_x * t11;
+        let t332 = p.rear_left_damping * t331;
+        let t333 = p.rear_left_point_x * t6;
+        let t334 = p.rear_left_damping * t333;
+        let t335 = p.rear_left_point_z * t10;
+        let t336 = p.rear_left_damping * t335;
+        let t337 = p.rear_left_point_z * t7;
+        let t338 = p.rear_left_damping * t337;
+        let t339 = p.front_right_point_x * t11;
+        let t340 = p.front_right_damping * t339;
+        let t341 = p.front_right_point_x * t6;
+        let t342 = p.front_right_damping * t341;
+        let t343 = p.front_right_point_z * t10;
+        let t344 = p.front_right_damping * t343;
+        let t345 = p.front_right_point_z * t7;
+        let t346 = p.front_right_damping * t345;
+        let t347 = p.front_left_point_x * t11;
+        let t348 = p.front_left_damping * t347;
+        let t349 = p.front_left_point_x * t6;
+        let t350 = p.front_left_damping * t349;
+        let t351 = p.front_left_point_z * t10;
+        let t352 = p.front_left_damping * t351;
+        let t353 = p.front_left_point_z * t7;
+        let t354 = p.front_left_damping * t353;
+        let t355 = roll_dot * t0;
+        let t356 = yaw_dot * t2;
+        let t357 = pitch_dot * w_platform_z;
+        let t358 = pitch_dot * w_platform_x;
+        let t359 = mul_add(s_pitch, t356, -t357);
+        let t360 = mul_add(-c_pitch, t356, t358);
+        let t361 = mul_add(w_platform_y, -t62, -w_platform_z * t67);
+        let t362 = mul_add(p.torso_mount_x, t21, p.torso_mount_z * t23);
+        let t363 = w_platform_x * t67;
+        let t364 = mul_add(w_platform_y, -t64, t363);
+        let t365 = t68 * t18;
+        let t366 = t68 * t23;
+        let t367 = t68 * t14;
+        let t368 = mul_add(-w_platform_y, t69, -t367);
+        let t369 = mul_add(-p.torso_mount_x, t355, t364) + t368;
+        let t370 = 2.0 * w_platform_y * torso_lift_dot;
+        let t371 = (t365 + mul_add(t68, t355, mul_add(p.torso_mount_z, t355, t361))) + t370;
+        let t372 = 2.0 * w_platform_x * torso_lift_dot;
+        let t373 = (t366
                 + mul_add(
-                    t70,
-                    -t395,
-                    mul_add(p.torso_mount_z, -t395, p.torso_mount_x * t396) + t398,
+                    t68,
+                    -t359,
+                    mul_add(p.torso_mount_z, -t359, p.torso_mount_x * t360) + t362,
                 ))
-            - t408;
-        let t410 = p.left_mount_y * t23;
-        let t411 = mul_add(p.left_mount_z, t19, t410);
-        let t412 = mul_add(p.left_mount_y, -t15, w_platform_z * t94);
-        let t413 = p.left_mount_z * t15;
-        let t414 = mul_add(-w_platform_y, t94, -t413);
-        let t415 = t411 + (t407 + mul_add(p.left_mount_y, -t396, p.left_mount_z * t391));
-        let t416 = t412 + mul_add(p.left_mount_z, -t395, t409);
-        let t417 = t414 + mul_add(p.left_mount_y, t395, t405);
-        let t418 = 0.00000000000000006123233995736766 * t391;
-        let t419 = t418 - t396;
-        let t420 = 0.00000000000000006123233995736766 * t396;
-        let t421 = t391 + t420;
-        let t422 = mul_add(0.00000000000000006123233995736766, t416, -t417);
-        let t423 = mul_add(0.00000000000000006123233995736766, t417, t416);
-        let t424 = left_shoulder_dot * w_left_shoulder_y;
-        let t425 = left_shoulder_dot * w_left_shoulder_x;
-        let t426 = mul_add(s_left_shoulder, t419, c_left_shoulder * t395) + t424;
-        let t427 = mul_add(s_left_shoulder, -t395, c_left_shoulder * t419) - t425;
-        let t428 = mul_add(s_left_shoulder, t422, c_left_shoulder * t415);
-        let t429 = mul_add(s_left_shoulder, -t415, c_left_shoulder * t422);
-        let t430 = w_left_shoulder_y * t122;
-        let t431 = mul_add(-w_left_shoulder_z, t121, -t430);
-        let t432 = w_left_shoulder_x * t122;
-        let t433 = w_left_shoulder_x * t121;
-        let t434 = t428 + t431;
-        let t435 = t432 + mul_add(p.left_elbow_origin_x, t421, t429);
-        let t436 = left_elbow_dot * w_left_elbow_y;
-        let t437 = left_elbow_dot * w_left_elbow_x;
-        let t438 = mul_add(s_left_elbow, -t426, c_left_elbow * t427) - t437;
-        let t439 = p.right_mount_y * t23;
-        let t440 = mul_add(p.right_mount_z, t19, t439);
-        let t441 = mul_add(p.right_mount_y, -t15, w_platform_z * t156);
-        let t442 = p.right_mount_z * t15;
-        let t443 = mul_add(-w_platform_y, t156, -t442);
-        let t444 = t440 + (t407 + mul_add(p.right_mount_y, -t396, p.right_mount_z * t391));
-        let t445 = t441 + mul_add(p.right_mount_z, -t395, t409);
-        let t446 = t443 + mul_add(p.right_mount_y, t395, t405);
-        let t447 = t418 + t396;
-        let t448 = -t391 + t420;
-        let t449 = mul_add(0.00000000000000006123233995736766, t445, t446);
-        let t450 = mul_add(0.00000000000000006123233995736766, t446, -t445);
-        let t451 = right_shoulder_dot * w_right_shoulder_y;
-        let t452 = right_shoulder_dot * w_right_shoulder_x;
-        let t453 = mul_add(s_right_shoulder, t447, c_right_shoulder * t395) + t451;
-        let t454 = mul_add(s_right_shoulder, -t395, c_right_shoulder * t447) - t452;
-        let t455 = mul_add(s_right_shoulder, t449, c_right_shoulder * t444);
-        let t456 = mul_add(s_right_shoulder, -t444, c_right_shoulder * t449);
-        let t457 = w_right_shoulder_y * t181;
-        let t458 = mul_add(-w_right_shoulder_z, t180, -t457);
-        let t459 = w_right_shoulder_x * t181;
-        let t460 = w_right_shoulder_x * t180;
-        let t461 = t455 + t458;
-        let t462 = t459 + mul_add(p.right_elbow_origin_x, t448, t456);
-        let t463 = right_elbow_dot * w_right_elbow_y;
-        let t464 = right_elbow_dot * w_right_elbow_x;
-        let t465 = mul_add(s_right_elbow, -t453, c_right_elbow * t454) - t464;
-        let t466 = mul_add(p.platform_inertia_yy, -t25, p.platform_inertia_zz * t25);
-        let t467 = mul_add(p.platform_inertia_zz, -t19, p.platform_inertia_xx * t19);
-        let t468 = p.platform_inertia_yy * t23;
-        let t469 = mul_add(p.platform_inertia_xx, -t23, t468);
-        let t470 = p.torso_lift_com_z * t19;
-        let t471 = p.torso_lift_com_z * t25;
-        let t472 = p.torso_lift_com_z * t15;
-        let t473 = mul_add(-w_platform_y, t75, -t472);
-        let t474 = t470 + mul_add(p.torso_lift_com_z, t391, t407);
-        let t475 = t471 + mul_add(p.torso_lift_com_z, -t395, t409);
-        let t476 = mul_add(p.torso_lift_inertia_yy, -t25, p.torso_lift_inertia_zz * t25);
-        let t477 = mul_add(p.torso_lift_inertia_zz, -t19, p.torso_lift_inertia_xx * t19);
-        let t478 = p.torso_lift_inertia_yy * t23;
-        let t479 = mul_add(p.torso_lift_inertia_xx, -t23, t478);
-        let t480 = w_left_shoulder_y * t110;
-        let t481 = mul_add(-w_left_shoulder_z, t111, -t480);
-        let t482 = w_left_shoulder_y * t109;
-        let t483 = w_left_shoulder_z * t109;
-        let t484 = t482 + mul_add(p.left_shoulder_com_x, t421, t429);
-        let t485 = t483 + mul_add(p.left_shoulder_com_x, -t427, t423);
-        let t486 = t112;
-        let t487 = t115;
-        let t488 = w_left_shoulder_y * t118;
-        let t489 = mul_add(w_left_shoulder_z, -t115, t488);
-        let t490 = mul_add(w_left_shoulder_x, -t118, w_left_shoulder_z * t112);
-        let t491 = mul_add(w_left_shoulder_y, -t112, w_left_shoulder_x * t115);
-        let t492 = w_left_elbow_y * t137;
-        let t493 = mul_add(-w_left_elbow_z, t139, -t492);
-        let t494 = w_left_elbow_x * t137;
-        let t495 = w_left_elbow_z * t138;
-        let t496 = mul_add(s_left_elbow, t435, c_left_elbow * t434) + t493;
-        let t497 = t494
-            + mul_add(p.left_elbow_com_x, t421, mul_add(s_left_elbow, -t434, c_left_elbow * t435));
-        let t498 = t495
+            - t372;
+        let t374 = p.left_mount_y * t21;
+        let t375 = mul_add(p.left_mount_z, t18, t374);
+        let t376 = mul_add(p.left_mount_y, -t14, w_platform_z * t91);
+        let t377 = p.left_mount_z * t14;
+        let t378 = mul_add(-w_platform_y, t91, -t377);
+        let t379 = t375 + (t371 + mul_add(p.left_mount_y, -t360, p.left_mount_z * t355));
+        let t380 = t376 + mul_add(p.left_mount_z, -t359, t373);
+        let t381 = t378 + mul_add(p.left_mount_y, t359, t369);
+        let t382 = left_shoulder_dot * w_left_shoulder_y;
+        let t383 = left_shoulder_dot * w_left_shoulder_x;
+        let t384 = mul_add(s_left_shoulder, -t360, c_left_shoulder * t359) + t382;
+        let t385 = mul_add(c_left_shoulder, -t360, -s_left_shoulder * t359) - t383;
+        let t386 = mul_add(s_left_shoulder, -t381, c_left_shoulder * t379);
+        let t387 = mul_add(c_left_shoulder, -t381, -s_left_shoulder * t379);
+        let t388 = w_left_shoulder_y * t114;
+        let t389 = mul_add(-w_left_shoulder_z, t115, -t388);
+        let t390 = w_left_shoulder_x * t114;
+        let t391 = w_left_shoulder_x * t115;
+        let t392 = t386 + t389;
+        let t393 = t390 + mul_add(p.left_elbow_origin_x, t355, t387);
+        let t394 = left_elbow_dot * w_left_elbow_y;
+        let t395 = left_elbow_dot * w_left_elbow_x;
+        let t396 = mul_add(s_left_elbow, -t384, c_left_elbow * t385) - t395;
+        let t397 = p.right_mount_y * t21;
+        let t398 = mul_add(p.right_mount_z, t18, t397);
+        let t399 = mul_add(p.right_mount_y, -t14, w_platform_z * t150);
+        let t400 = p.right_mount_z * t14;
+        let t401 = mul_add(-w_platform_y, t150, -t400);
+        let t402 = t398 + (t371 + mul_add(p.right_mount_y, -t360, p.right_mount_z * t355));
+        let t403 = t399 + mul_add(p.right_mount_z, -t359, t373);
+        let t404 = t401 + mul_add(p.right_mount_y, t359, t369);
+        let t405 = right_shoulder_dot * w_right_shoulder_y;
+        let t406 = right_shoulder_dot * w_right_shoulder_x;
+        let t407 = mul_add(s_right_shoulder, t360, c_right_shoulder * t359) + t405;
+        let t408 = mul_add(s_right_shoulder, -t359, c_right_shoulder * t360) - t406;
+        let t409 = mul_add(s_right_shoulder, t404, c_right_shoulder * t402);
+        let t410 = mul_add(s_right_shoulder, -t402, c_right_shoulder * t404);
+        let t411 = w_right_shoulder_y * t173;
+        let t412 = mul_add(-w_right_shoulder_z, t174, -t411);
+        let t413 = w_right_shoulder_x * t173;
+        let t414 = w_right_shoulder_x * t174;
+        let t415 = t409 + t412;
+        let t416 = t413 + mul_add(p.right_elbow_origin_x, -t355, t410);
+        let t417 = right_elbow_dot * w_right_elbow_y;
+        let t418 = right_elbow_dot * w_right_elbow_x;
+        let t419 = mul_add(s_right_elbow, -t407, c_right_elbow * t408) - t418;
+        let t420 = mul_add(p.platform_inertia_yy, -t23, p.platform_inertia_zz * t23);
+        let t421 = mul_add(p.platform_inertia_zz, -t18, p.platform_inertia_xx * t18);
+        let t422 = p.platform_inertia_yy * t21;
+        let t423 = mul_add(p.platform_inertia_xx, -t21, t422);
+        let t424 = p.torso_lift_com_z * t18;
+        let t425 = p.torso_lift_com_z * t23;
+        let t426 = p.torso_lift_com_z * t14;
+        let t427 = mul_add(-w_platform_y, t73, -t426);
+        let t428 = t424 + mul_add(p.torso_lift_com_z, t355, t371);
+        let t429 = t425 + mul_add(p.torso_lift_com_z, -t359, t373);
+        let t430 = mul_add(p.torso_lift_inertia_yy, -t23, p.torso_lift_inertia_zz * t23);
+        let t431 = mul_add(p.torso_lift_inertia_zz, -t18, p.torso_lift_inertia_xx * t18);
+        let t432 = p.torso_lift_inertia_yy * t21;
+        let t433 = mul_add(p.torso_lift_inertia_xx, -t21, t432);
+        let t434 = w_left_shoulder_y * t102;
+        let t435 = mul_add(-w_left_shoulder_z, t104, -t434);
+        let t436 = w_left_shoulder_x * t102;
+        let t437 = w_left_shoulder_z * t103;
+        let t438 = t436 + mul_add(p.left_shoulder_com_x, t355, t387);
+        let t439 = t437 + mul_add(p.left_shoulder_com_x, -t385, t380);
+        let t440 = w_left_shoulder_y * t111;
+        let t441 = mul_add(w_left_shoulder_z, -t108, t440);
+        let t442 = mul_add(w_left_shoulder_x, -t111, w_left_shoulder_z * t105);
+        let t443 = mul_add(w_left_shoulder_y, -t105, w_left_shoulder_x * t108);
+        let t444 = w_left_elbow_y * t130;
+        let t445 = mul_add(-w_left_elbow_z, t132, -t444);
+        let t446 = w_left_elbow_x * t130;
+        let t447 = w_left_elbow_z * t131;
+        let t448 = mul_add(s_left_elbow, t393, c_left_elbow * t392) + t445;
+        let t449 = t446
+            + mul_add(p.left_elbow_com_x, t355, mul_add(s_left_elbow, -t392, c_left_elbow * t393));
+        let t450 = t447
             + mul_add(
                 p.left_elbow_com_x,
-                -t438,
-                t433 + mul_add(p.left_elbow_origin_x, -t427, t423),
+                -t396,
+                t391 + mul_add(p.left_elbow_origin_x, -t385, t380),
             );
-        let t499 = t140;
-        let t500 = t143;
-        let t501 = w_left_elbow_y * t146;
-        let t502 = mul_add(w_left_elbow_z, -t143, t501);
-        let t503 = mul_add(w_left_elbow_x, -t146, w_left_elbow_z * t140);
-        let t504 = mul_add(w_left_elbow_y, -t140, w_left_elbow_x * t143);
-        let t505 = mul_add(
+        let t451 = w_left_elbow_y * t139;
+        let t452 = mul_add(w_left_elbow_z, -t136, t451);
+        let t453 = mul_add(w_left_elbow_x, -t139, w_left_elbow_z * t133);
+        let t454 = mul_add(w_left_elbow_y, -t133, w_left_elbow_x * t136);
+        let t455 = mul_add(
             p.left_elbow_inertia_xx,
-            mul_add(s_left_elbow, t427, c_left_elbow * t426) + t436,
-            t502,
+            mul_add(s_left_elbow, t385, c_left_elbow * t384) + t394,
+            t452,
         );
-        let t506 = mul_add(-t498, t136, mul_add(p.left_elbow_inertia_yy, t438, t503));
-        let t507 = mul_add(t497, t136, mul_add(p.left_elbow_inertia_zz, t421, t504));
-        let t508 = w_right_shoulder_y * t169;
-        let t509 = mul_add(-w_right_shoulder_z, t170, -t508);
-        let t510 = w_right_shoulder_y * t168;
-        let t511 = w_right_shoulder_z * t168;
-        let t512 = t510 + mul_add(p.right_shoulder_com_x, t448, t456);
-        let t513 = t511 + mul_add(p.right_shoulder_com_x, -t454, t450);
-        let t514 = t171;
-        let t515 = t174;
-        let t516 = w_right_shoulder_y * t177;
-        let t517 = mul_add(w_right_shoulder_z, -t174, t516);
-        let t518 = mul_add(w_right_shoulder_x, -t177, w_right_shoulder_z * t171);
-        let t519 = mul_add(w_right_shoulder_y, -t171, w_right_shoulder_x * t174);
-        let t520 = w_right_elbow_y * t196;
-        let t521 = mul_add(-w_right_elbow_z, t198, -t520);
-        let t522 = w_right_elbow_x * t196;
-        let t523 = w_right_elbow_z * t197;
-        let t524 = mul_add(s_right_elbow, t462, c_right_elbow * t461) + t521;
-        let t525 = t522
+        let t456 = mul_add(-t450, t129, mul_add(p.left_elbow_inertia_yy, t396, t453));
+        let t457 = mul_add(t449, t129, mul_add(p.left_elbow_inertia_zz, t355, t454));
+        let t458 = w_right_shoulder_y * t161;
+        let t459 = mul_add(-w_right_shoulder_z, t163, -t458);
+        let t460 = w_right_shoulder_x * t161;
+        let t461 = w_right_shoulder_z * t162;
+        let t462 = t460 + mul_add(p.right_shoulder_com_x, -t355, t410);
+        let t463 = t461 + mul_add(p.right_shoulder_com_x, -t408, -t403);
+        let t464 = w_right_shoulder_y * t170;
+        let t465 = mul_add(w_right_shoulder_z, -t167, t464);
+        let t466 = mul_add(w_right_shoulder_x, -t170, w_right_shoulder_z * t164);
+        let t467 = mul_add(w_right_shoulder_y, -t164, w_right_shoulder_x * t167);
+        let t468 = w_right_elbow_y * t191;
+        let t469 = mul_add(-w_right_elbow_z, t193, -t468);
+        let t470 = w_right_elbow_x * t191;
+        let t471 = w_right_elbow_z * t192;
+        let t472 = mul_add(s_right_elbow, t416, c_right_elbow * t415) + t469;
+        let t473 = t470
             + mul_add(
                 p.right_elbow_com_x,
-                t448,
-                mul_add(s_right_elbow, -t461, c_right_elbow * t462),
+                -t355,
+                mul_add(s_right_elbow, -t415, c_right_elbow * t416),
             );
-        let t526 = t523
+        let t474 = t471
             + mul_add(
                 p.right_elbow_com_x,
-                -t465,
-                t460 + mul_add(p.right_elbow_origin_x, -t454, t450),
+                -t419,
+                t414 + mul_add(p.right_elbow_origin_x, -t408, -t403),
             );
-        let t527 = t199;
-        let t528 = t202;
-        let t529 = w_right_elbow_y * t205;
-        let t530 = mul_add(w_right_elbow_z, -t202, t529);
-        let t531 = mul_add(w_right_elbow_x, -t205, w_right_elbow_z * t199);
-        let t532 = mul_add(w_right_elbow_y, -t199, w_right_elbow_x * t202);
-        let t533 = mul_add(
+        let t475 = w_right_elbow_y * t200;
+        let t476 = mul_add(w_right_elbow_z, -t197, t475);
+        let t477 = mul_add(w_right_elbow_x, -t200, w_right_elbow_z * t194);
+        let t478 = mul_add(w_right_elbow_y, -t194, w_right_elbow_x * t197);
+        let t479 = mul_add(
             p.right_elbow_inertia_xx,
-            mul_add(s_right_elbow, t454, c_right_elbow * t453) + t463,
-            t530,
+            mul_add(s_right_elbow, t408, c_right_elbow * t407) + t417,
+            t476,
         );
-        let t534 = mul_add(-t526, t195, mul_add(p.right_elbow_inertia_yy, t465, t531));
-        let t535 = mul_add(t525, t195, mul_add(p.right_elbow_inertia_zz, t448, t532));
-        let t536 = mul_add(t525, t192, t524 * t193);
-        let t537 = mul_add(p.right_shoulder_mass, t455 + t509, mul_add(t525, -t193, t524 * t192));
-        let t538 = mul_add(p.right_shoulder_mass, t512, t536);
-        let t539 = mul_add(p.right_elbow_mass, t526, p.right_shoulder_mass * t513);
-        let t540 = mul_add(p.right_shoulder_inertia_xx, t453, t517)
-            + mul_add(s_right_elbow, -t534, c_right_elbow * t533);
-        let t541 = mul_add(-t513, t167, mul_add(p.right_shoulder_inertia_yy, t454, t518))
-            + mul_add(t526, -t194, mul_add(c_right_elbow, t534, s_right_elbow * t533));
-        let t542 = mul_add(t512, t167, mul_add(p.right_shoulder_inertia_zz, t448, t519))
-            + mul_add(p.right_elbow_origin_x, t536, t535);
-        let t543 = mul_add(s_right_shoulder, -t538, c_right_shoulder * t537);
-        let t544 = mul_add(c_right_shoulder, t538, s_right_shoulder * t537);
-        let t545 = mul_add(c_right_shoulder, t541, s_right_shoulder * t540);
-        let t546 = mul_add(0.00000000000000006123233995736766, t544, -t539);
-        let t547 = mul_add(0.00000000000000006123233995736766, t539, t544);
-        let t548 = mul_add(t497, t133, t496 * t134);
-        let t549 = mul_add(p.left_shoulder_mass, t428 + t481, mul_add(t497, -t134, t496 * t133));
-        let t550 = mul_add(p.left_shoulder_mass, t484, t548);
-        let t551 = mul_add(p.left_elbow_mass, t498, p.left_shoulder_mass * t485);
-        let t552 = mul_add(p.left_shoulder_inertia_xx, t426, t489)
-            + mul_add(s_left_elbow, -t506, c_left_elbow * t505);
-        let t553 = mul_add(-t485, t108, mul_add(p.left_shoulder_inertia_yy, t427, t490))
-            + mul_add(t498, -t135, mul_add(c_left_elbow, t506, s_left_elbow * t505));
-        let t554 = mul_add(t484, t108, mul_add(p.left_shoulder_inertia_zz, t421, t491))
-            + mul_add(p.left_elbow_origin_x, t548, t507);
-        let t555 = mul_add(s_left_shoulder, -t550, c_left_shoulder * t549);
-        let t556 = mul_add(c_left_shoulder, t550, s_left_shoulder * t549);
-        let t557 = mul_add(c_left_shoulder, t553, s_left_shoulder * t552);
-        let t558 = mul_add(0.00000000000000006123233995736766, t556, t551);
-        let t559 = mul_add(0.00000000000000006123233995736766, t551, -t556);
-        let t560 = mul_add(p.torso_lift_mass, t474, t543) + t555;
-        let t561 = mul_add(p.torso_lift_mass, t475, t546) + t558;
-        let t562 = mul_add(p.torso_lift_mass, t405 + t473, t547) + t559;
-        let t563 = mul_add(p.platform_inertia_xx, t395, t466)
+        let t480 = mul_add(-t474, t190, mul_add(p.right_elbow_inertia_yy, t419, t477));
+        let t481 = mul_add(t473, t190, mul_add(-p.right_elbow_inertia_zz, t355, t478));
+        let t482 = mul_add(t473, t187, t472 * t188);
+        let t483 = mul_add(p.right_shoulder_mass, t409 + t459, mul_add(t473, -t188, t472 * t187));
+        let t484 = mul_add(p.right_shoulder_mass, t462, t482);
+        let t485 = mul_add(p.right_elbow_mass, t474, p.right_shoulder_mass * t463);
+        let t486 = mul_add(p.right_shoulder_inertia_xx, t407, t465)
+            + mul_add(s_right_elbow, -t480, c_right_elbow * t479);
+        let t487 = mul_add(-t463, t160, mul_add(p.right_shoulder_inertia_yy, t408, t466))
+            + mul_add(t474, -t189, mul_add(c_right_elbow, t480, s_right_elbow * t479));
+        let t488 = mul_add(t462, t160, mul_add(-p.right_shoulder_inertia_zz, t355, t467))
+            + mul_add(p.right_elbow_origin_x, t482, t481);
+        let t489 = mul_add(s_right_shoulder, -t484, c_right_shoulder * t483);
+        let t490 = mul_add(c_right_shoulder, t484, s_right_shoulder * t483);
+        let t491 = mul_add(t449, t126, t448 * t127);
+        let t492 = mul_add(p.left_shoulder_mass, t386 + t435, mul_add(t449, -t127, t448 * t126));
+        let t493 = mul_add(p.left_shoulder_mass, t438, t491);
+        let t494 = mul_add(p.left_elbow_mass, t450, p.left_shoulder_mass * t439);
+        let t495 = mul_add(p.left_shoulder_inertia_xx, t384, t441)
+            + mul_add(s_left_elbow, -t456, c_left_elbow * t455);
+        let t496 = mul_add(-t439, t101, mul_add(p.left_shoulder_inertia_yy, t385, t442))
+            + mul_add(t450, -t128, mul_add(c_left_elbow, t456, s_left_elbow * t455));
+        let t497 = mul_add(t438, t101, mul_add(p.left_shoulder_inertia_zz, t355, t443))
+            + mul_add(p.left_elbow_origin_x, t491, t457);
+        let t498 = mul_add(s_left_shoulder, -t493, c_left_shoulder * t492);
+        let t499 = mul_add(c_left_shoulder, t493, s_left_shoulder * t492);
+        let t500 = mul_add(p.torso_lift_mass, t428, t489) + t498;
+        let t501 = mul_add(p.torso_lift_mass, t429, -t485) + t494;
+        let t502 = mul_add(p.torso_lift_mass, t369 + t427, t490) - t499;
+        let t503 = mul_add(p.platform_inertia_xx, t359, t420)
             + mul_add(
                 p.torso_mount_z,
-                -t561,
+                -t501,
                 mul_add(
-                    t70,
-                    -t561,
-                    (mul_add(-t475, t74, mul_add(p.torso_lift_inertia_xx, t395, t476))
-                            + (mul_add(s_right_shoulder, -t541, c_right_shoulder * t540)
-                                    + mul_add(p.right_mount_z, -t546, p.right_mount_y * t547)))
-                        + (mul_add(s_left_shoulder, -t553, c_left_shoulder * t552)
-                                + mul_add(p.left_mount_z, -t558, p.left_mount_y * t559)),
+                    t68,
+                    -t501,
+                    (mul_add(-t429, t72, mul_add(p.torso_lift_inertia_xx, t359, t430))
+                            + (mul_add(s_right_shoulder, -t487, c_right_shoulder * t486)
+                                    + mul_add(p.right_mount_z, t485, p.right_mount_y * t490)))
+                        + (mul_add(s_left_shoulder, -t496, c_left_shoulder * t495)
+                                + mul_add(p.left_mount_y, -t499, -p.left_mount_z * t494)),
                 ),
             );
-        let t564 = mul_add(p.platform_inertia_yy, t391, t467)
+        let t504 = mul_add(p.platform_inertia_yy, t355, t421)
             + (mul_add(
-                    t70,
-                    t560,
-                    (mul_add(t474, t74, mul_add(p.torso_lift_inertia_yy, t391, t477))
-                            + mul_add(
-                                p.right_mount_z,
-                                t543,
-                                mul_add(0.00000000000000006123233995736766, t545, -t542),
-                            ))
-                        + mul_add(
-                            p.left_mount_z,
-                            t555,
-                            mul_add(0.00000000000000006123233995736766, t557, t554),
-                        ),
+                    t68,
+                    t500,
+                    (mul_add(t428, t72, mul_add(p.torso_lift_inertia_yy, t355, t431))
+                            + mul_add(p.right_mount_z, t489, -t488))
+                        + mul_add(p.left_mount_z, t498, t497),
                 )
-                    + mul_add(p.torso_mount_x, -t562, p.torso_mount_z * t560));
-        let t565 = mul_add(p.platform_inertia_zz, t396, t469)
+                    + mul_add(p.torso_mount_x, -t502, p.torso_mount_z * t500));
+        let t505 = mul_add(p.platform_inertia_zz, t360, t423)
             + mul_add(
                 p.torso_mount_x,
-                t561,
-                (mul_add(p.torso_lift_inertia_zz, t396, t479)
+                t501,
+                (mul_add(p.torso_lift_inertia_zz, t360, t433)
                         + mul_add(
                             p.right_mount_y,
-                            -t543,
-                            mul_add(0.00000000000000006123233995736766, t542, t545),
+                            -t489,
+                            mul_add(c_right_shoulder, t487, s_right_shoulder * t486),
                         ))
                     + mul_add(
                         p.left_mount_y,
-                        -t555,
-                        mul_add(0.00000000000000006123233995736766, t554, -t557),
+                        -t498,
+                        -mul_add(c_left_shoulder, t496, s_left_shoulder * t495),
                     ),
             );
-        let t566 = mul_add(s_pitch, t562, c_pitch * t560);
-        let t567 = mul_add(s_pitch, -t560, c_pitch * t562);
-        let t568 = mul_add(s_roll, -t567, c_roll * t561);
-        let t569 = mul_add(t209, t37, mul_add(t213, t44, mul_add(t216, t51, t219 * t58)));
-        let t570 = mul_add(t209, -t40, mul_add(t213, -t47, mul_add(t216, -t54, -t219 * t61)));
-        let t571 = mul_add(
+        let t506 = mul_add(s_pitch, t502, c_pitch * t500);
+        let t507 = mul_add(s_pitch, -t500, c_pitch * t502);
+        let t508 = mul_add(s_roll, -t507, c_roll * t501);
+        let t509 = mul_add(t204, t35, mul_add(t207, t42, mul_add(t210, t49, t213 * t56)));
+        let t510 = mul_add(t204, -t38, mul_add(t207, -t45, mul_add(t210, -t52, -t213 * t59)));
+        let t511 = mul_add(
             p.front_left_point_y,
-            -t209,
+            -t204,
             mul_add(
                 p.front_right_point_y,
-                -t213,
-                mul_add(p.rear_left_point_y, -t216, -p.rear_right_point_y * t219),
+                -t207,
+                mul_add(p.rear_left_point_y, -t210, -p.rear_right_point_y * t213),
             ),
         );
-        let t572 = mul_add(t209, t36, mul_add(t213, t43, mul_add(t216, t50, t219 * t57)))
-            - mul_add(t209, t39, mul_add(t213, t46, mul_add(t216, t53, t219 * t60)));
-        let t726 = p.rear_right_stiffness * t57;
-        let t727 = p.rear_left_stiffness * t50;
-        let t728 = p.front_right_stiffness * t43;
-        let t729 = p.front_left_stiffness * t36;
-        let t730 = p.rear_right_stiffness * t60;
-        let t731 = p.rear_left_stiffness * t53;
-        let t732 = p.front_right_stiffness * t46;
-        let t733 = p.front_left_stiffness * t39;
-        let t734 = p.rear_right_stiffness * t58;
-        let t735 = p.rear_left_stiffness * t51;
-        let t736 = p.front_right_stiffness * t44;
-        let t737 = p.front_left_stiffness * t37;
-        let t738 = p.rear_right_stiffness * t61;
-        let t739 = p.rear_left_stiffness * t54;
-        let t740 = p.front_right_stiffness * t47;
-        let t741 = p.front_left_stiffness * t40;
-        let t802 = yaw_dot * t11;
-        let t803 = w_platform_z * t802;
-        let t804 = w_platform_x * t802;
-        let t805 = w_platform_y * t802;
-        let t806 = t76;
-        let t807 = yaw_dot * t7;
-        let t808 = w_platform_x * t807;
-        let t809 = w_platform_y * t807;
-        let t810 = t72;
-        let t811 = mul_add(p.torso_mount_z, -t802, -p.torso_mount_x * t807);
-        let t814 = 0.00000000000000006123233995736766 * t807;
-        let t815 = -t4 - t814;
-        let t816 = 0.00000000000000006123233995736766 * t4;
-        let t817 = t816 - t807;
-        let t818 = mul_add(s_right_shoulder, -t802, c_right_shoulder * t817);
-        let t819 = t151;
-        let t823 = p.right_mount_z * t0;
-        let t824 = mul_add(p.right_mount_y, t807, t823);
-        let t825 = t65;
-        let t833 = 2.0 * t198;
-        let t834 = mul_add(s_right_shoulder, t817, c_right_shoulder * t802);
-        let t835 = mul_add(s_right_elbow, -t834, c_right_elbow * t818);
-        let t837 = t182;
-        let t843 = mul_add(s_right_elbow, t818, c_right_elbow * t834);
-        let t844 = t197;
-        let t851 = t4 - t814;
-        let t852 = t816 + t807;
-        let t853 = mul_add(s_left_shoulder, -t802, c_left_shoulder * t852);
-        let t854 = t87;
-        let t856 = p.left_mount_z * t0;
-        let t857 = mul_add(p.left_mount_y, t807, t856);
-        let t862 = 2.0 * t139;
-        let t863 = mul_add(s_left_shoulder, t852, c_left_shoulder * t802);
-        let t864 = mul_add(s_left_elbow, -t863, c_left_elbow * t853);
-        let t866 = t123;
-        let t871 = mul_add(s_left_elbow, t853, c_left_elbow * t863);
-        let t872 = t138;
-        let t912 = mul_add(
+        let t512 = mul_add(t204, t34, mul_add(t207, t41, mul_add(t210, t48, t213 * t55)))
+            - mul_add(t204, t37, mul_add(t207, t44, mul_add(t210, t51, t213 * t58)));
+        let t650 = p.rear_right_stiffness * t55;
+        let t651 = p.rear_left_stiffness * t48;
+        let t652 = p.front_right_stiffness * t41;
+        let t653 = p.front_left_stiffness * t34;
+        let t654 = p.rear_right_stiffness * t58;
+        let t655 = p.rear_left_stiffness * t51;
+        let t656 = p.front_right_stiffness * t44;
+        let t657 = p.front_left_stiffness * t37;
+        let t658 = p.rear_right_stiffness * t56;
+        let t659 = p.rear_left_stiffness * t49;
+        let t660 = p.front_right_stiffness * t42;
+        let t661 = p.front_left_stiffness * t35;
+        let t662 = p.rear_right_stiffness * t59;
+        let t663 = p.rear_left_stiffness * t52;
+        let t664 = p.front_right_stiffness * t45;
+        let t665 = p.front_left_stiffness * t38;
+        let t713 = yaw_dot * t11;
+        let t714 = w_platform_z * t713;
+        let t715 = w_platform_x * t713;
+        let t716 = w_platform_y * t713;
+        let t717 = t74;
+        let t718 = yaw_dot * t7;
+        let t719 = w_platform_x * t718;
+        let t720 = w_platform_y * t718;
+        let t721 = t70;
+        let t722 = mul_add(p.torso_mount_z, -t713, -p.torso_mount_x * t718);
+        let t725 = mul_add(s_right_shoulder, -t713, -c_right_shoulder * t718);
+        let t726 = t146;
+        let t730 = p.right_mount_z * t0;
+        let t731 = mul_add(p.right_mount_y, t718, t730);
+        let t736 = 2.0 * t193;
+        let t737 = mul_add(s_right_shoulder, -t718, c_right_shoulder * t713);
+        let t738 = mul_add(s_right_elbow, -t737, c_right_elbow * t725);
+        let t740 = t175;
+        let t744 = mul_add(s_right_elbow, t725, c_right_elbow * t737);
+        let t745 = t192;
+        let t748 = t162;
+        let t753 = mul_add(c_left_shoulder, t718, -s_left_shoulder * t713);
+        let t754 = t87;
+        let t756 = p.left_mount_z * t0;
+        let t757 = mul_add(p.left_mount_y, t718, t756);
+        let t760 = 2.0 * t132;
+        let t761 = mul_add(s_left_shoulder, t718, c_left_shoulder * t713);
+        let t762 = mul_add(s_left_elbow, -t761, c_left_elbow * t753);
+        let t764 = t116;
+        let t768 = mul_add(s_left_elbow, t753, c_left_elbow * t761);
+        let t769 = t131;
+        let t783 = t63;
+        let t804 = mul_add(
             -p.rear_right_point_y,
             t2,
             mul_add(s_roll * p.rear_right_point_z, t13, -c_roll * p.rear_right_point_z * t8),
         )
             - mul_add(c_roll * p.rear_right_point_x, -t12, -s_roll * p.rear_right_point_x * t9);
-        let t913 = mul_add(
+        let t805 = mul_add(
             -p.rear_left_point_y,
             t2,
             mul_add(s_roll * p.rear_left_point_z, t13, -c_roll * p.rear_left_point_z * t8),
         )
             - mul_add(c_roll * p.rear_left_point_x, -t12, -s_roll * p.rear_left_point_x * t9);
-        let t914 = mul_add(
+        let t806 = mul_add(
             -p.front_right_point_y,
             t2,
             mul_add(s_roll * p.front_right_point_z, t13, -c_roll * p.front_right_point_z * t8),
         )
             - mul_add(c_roll * p.front_right_point_x, -t12, -s_roll * p.front_right_point_x * t9);
-        let t915 = mul_add(
+        let t807 = mul_add(
             -p.front_left_point_y,
             t2,
             mul_add(s_roll * p.front_left_point_z, t13, -c_roll * p.front_left_point_z * t8),
         )
             - mul_add(c_roll * p.front_left_point_x, -t12, -s_roll * p.front_left_point_x * t9);
-        let t916 = t359 - t365 + t59;
-        let t917 = t367 - t373 + t52;
-        let t918 = t375 - t381 + t45;
-        let t919 = t383 - t389 + t38;
-        let t922 = t179;
-        let t923 = t207;
-        let t925 = t206;
-        let t928 = t178;
-        let t933 = t120;
-        let t934 = t148;
-        let t936 = t147;
-        let t939 = t119;
-        let t945 = t62 * t220;
-        let t946 = t55 * t217;
-        let t947 = t48 * t214;
-        let t948 = t41 * t211;
-        let t949 = t63 * t220;
-        let t950 = p.rear_right_damping * t59;
-        let t951 = t56 * t217;
-        let t952 = p.rear_left_damping * t52;
-        let t953 = t49 * t214;
-        let t954 = p.front_right_damping * t45;
-        let t955 = t42 * t211;
-        let t956 = p.front_left_damping * t38;
-        let t957 = p.rear_right_point_x * t7 * t220;
-        let t958 = p.rear_right_point_z * t11 * t220;
-        let t959 = p.rear_left_point_x * t7 * t217;
-        let t960 = p.rear_left_point_z * t11 * t217;
-        let t961 = p.front_right_point_x * t7 * t214;
-        let t962 = p.front_right_point_z * t11 * t214;
-        let t963 = p.front_left_point_x * t7 * t211;
-        let t964 = p.front_left_point_z * t11 * t211;
-        let t965 = p.rear_right_point_x * t219;
-        let t966 = p.rear_left_point_x * t216;
-        let t967 = p.front_right_point_x * t213;
-        let t968 = p.front_left_point_x * t209;
-        let t969 = p.rear_right_point_z * t219;
-        let t970 = p.rear_left_point_z * t216;
-        let t971 = p.front_right_point_z * t213;
-        let t972 = p.front_left_point_z * t209;
-        let t974 = -w_platform_z;
-        let t975 = w_platform_z * t974;
-        let t976 = w_platform_x * t974;
-        let t977 = w_platform_y * t974;
-        let t978 = mul_add(p.torso_mount_z, -t974, t825);
-        let t981 = mul_add(s_right_shoulder, -t974, t161);
-        let t991 = mul_add(c_right_shoulder, t974, t162);
-        let t992 = mul_add(s_right_elbow, -t991, c_right_elbow * t981);
-        let t997 = mul_add(s_right_elbow, t981, c_right_elbow * t991);
-        let t1004 = mul_add(s_left_shoulder, -t974, -t102);
-        let t1010 = mul_add(c_left_shoulder, t974, -t103);
-        let t1011 = mul_add(s_left_elbow, -t1010, c_left_elbow * t1004);
-        let t1016 = mul_add(s_left_elbow, t1004, c_left_elbow * t1010);
-        let t1052 = mul_add(
-            c_pitch * p.rear_right_point_z,
-            -t5,
-            s_pitch * p.rear_right_point_z * t2,
-        )
+        let t808 = t323 - t329 + t57;
+        let t809 = t331 - t337 + t50;
+        let t810 = t339 - t345 + t43;
+        let t811 = t347 - t353 + t36;
+        let t812 = t168;
+        let t828 = t60 * t214;
+        let t829 = t53 * t211;
+        let t830 = t46 * t208;
+        let t831 = t39 * t205;
+        let t832 = t61 * t214;
+        let t833 = p.rear_right_damping * t57;
+        let t834 = t54 * t211;
+        let t835 = p.rear_left_damping * t50;
+        let t836 = t47 * t208;
+        let t837 = p.front_right_damping * t43;
+        let t838 = t40 * t205;
+        let t839 = p.front_left_damping * t36;
+        let t840 = p.rear_right_point_x * t7 * t214;
+        let t841 = p.rear_right_point_z * t11 * t214;
+        let t842 = p.rear_left_point_x * t7 * t211;
+        let t843 = p.rear_left_point_z * t11 * t211;
+        let t844 = p.front_right_point_x * t7 * t208;
+        let t845 = p.front_right_point_z * t11 * t208;
+        let t846 = p.front_left_point_x * t7 * t205;
+        let t847 = p.front_left_point_z * t11 * t205;
+        let t848 = p.rear_right_point_x * t213;
+        let t849 = p.rear_left_point_x * t210;
+        let t850 = p.front_right_point_x * t207;
+        let t851 = p.front_left_point_x * t204;
+        let t852 = p.rear_right_point_z * t213;
+        let t853 = p.rear_left_point_z * t210;
+        let t854 = p.front_right_point_z * t207;
+        let t855 = p.front_left_point_z * t204;
+        let t857 = -w_platform_z;
+        let t858 = w_platform_z * t857;
+        let t859 = w_platform_x * t857;
+        let t860 = w_platform_y * t857;
+        let t861 = mul_add(p.torso_mount_z, -t857, t783);
+        let t864 = mul_add(s_right_shoulder, -t857, t154);
+        let t871 = mul_add(c_right_shoulder, t857, t155);
+        let t872 = mul_add(s_right_elbow, -t871, c_right_elbow * t864);
+        let t877 = mul_add(s_right_elbow, t864, c_right_elbow * t871);
+        let t884 = mul_add(s_left_shoulder, -t857, -t95);
+        let t888 = mul_add(c_left_shoulder, t857, -t96);
+        let t889 = mul_add(s_left_elbow, -t888, c_left_elbow * t884);
+        let t894 = mul_add(s_left_elbow, t884, c_left_elbow * t888);
+        let t927 = mul_add(c_pitch * p.rear_right_point_z, -t5, s_pitch * p.rear_right_point_z * t2)
             - mul_add(c_pitch * p.rear_right_point_x, -t2, -s_pitch * p.rear_right_point_x * t5);
-        let t1053 = mul_add(c_pitch * p.rear_left_point_z, -t5, s_pitch * p.rear_left_point_z * t2)
+        let t928 = mul_add(c_pitch * p.rear_left_point_z, -t5, s_pitch * p.rear_left_point_z * t2)
             - mul_add(c_pitch * p.rear_left_point_x, -t2, -s_pitch * p.rear_left_point_x * t5);
-        let t1054 = mul_add(
+        let t929 = mul_add(
             c_pitch * p.front_right_point_z,
             -t5,
             s_pitch * p.front_right_point_z * t2,
         )
             - mul_add(c_pitch * p.front_right_point_x, -t2, -s_pitch * p.front_right_point_x * t5);
-        let t1055 = mul_add(
-            c_pitch * p.front_left_point_z,
-            -t5,
-            s_pitch * p.front_left_point_z * t2,
-        )
+        let t930 = mul_add(c_pitch * p.front_left_point_z, -t5, s_pitch * p.front_left_point_z * t2)
             - mul_add(c_pitch * p.front_left_point_x, -t2, -s_pitch * p.front_left_point_x * t5);
-        let t1056 = -t361 - t363;
-        let t1057 = -t369 - t371;
-        let t1058 = -t377 - t379;
-        let t1059 = -t385 - t387;
-        let t1080 = mul_add(-w_platform_y, w_platform_y, -t15);
-        let t1100 = 0.00000000000000006123233995736766 * t1080;
-        let t1129 = -w_left_shoulder_x;
-        let t1130 = mul_add(c_left_elbow, t1129, -t129);
-        let t1135 = mul_add(s_left_elbow, t1129, t130);
-        let t1164 = -w_left_elbow_x;
-        let t1189 = -w_right_shoulder_x;
-        let t1190 = mul_add(c_right_elbow, t1189, -t188);
-        let t1195 = mul_add(s_right_elbow, t1189, t189);
-        let t1224 = -w_right_elbow_x;
-        let t1249 = mul_add(p.torso_mount_z, t10, p.torso_mount_x * t6);
-        let t1250 = mul_add(
+        let t931 = -t325 - t327;
+        let t932 = -t333 - t335;
+        let t933 = -t341 - t343;
+        let t934 = -t349 - t351;
+        let t951 = mul_add(-w_platform_y, w_platform_y, -t14);
+        let t990 = -w_left_shoulder_x;
+        let t991 = mul_add(c_left_elbow, t990, -t122);
+        let t996 = mul_add(s_left_elbow, t990, t123);
+        let t1022 = -w_left_elbow_x;
+        let t1044 = -w_right_shoulder_x;
+        let t1045 = mul_add(c_right_elbow, t1044, -t182);
+        let t1050 = mul_add(s_right_elbow, t1044, t183);
+        let t1076 = -w_right_elbow_x;
+        let t1098 = mul_add(p.torso_mount_z, t10, p.torso_mount_x * t6);
+        let t1099 = mul_add(
             2.0 * s_roll,
             torso_lift_dot,
-            mul_add(t10, -t72, t6 * t73)
+            mul_add(t10, -t70, t6 * t71)
                 + mul_add(
-                    t70,
+                    t68,
                     t1,
                     mul_add(
                         p.torso_mount_z,
                         t1,
-                        mul_add(2.0 * s_roll, -t64, -mul_add(w_platform_z, t1249, t69 * t6)),
+                        mul_add(2.0 * s_roll, -t62, -mul_add(w_platform_z, t1098, t67 * t6)),
                     ),
                 ),
         );
-        let t1251 = mul_add(t10, -t76, t6 * t77) + mul_add(p.torso_lift_com_z, t1, t1250);
-        let t1252 = mul_add(c_pitch, -t2, -pitch_dot * t10);
-        let t1253 = (mul_add(w_platform_y * p.right_mount_y, -t10, p.right_mount_y * t17)
-                + mul_add(t10, -t151, t6 * t150))
-            + (t1250 + mul_add(p.right_mount_y, -t1252, p.right_mount_z * t1));
-        let t1254 = mul_add(p.right_mount_y, -t6, s_roll * p.right_mount_z);
-        let t1255 = mul_add(pitch_dot, -t6, s_pitch * t2);
-        let t1256 = mul_add(
-            2.0 * torso_lift_dot,
-            t10,
-            mul_add(t70, t21, t6 * t71)
-                + mul_add(
-                    t70,
-                    -t1255,
-                    (mul_add(p.torso_mount_z, t21, t6 * t66)
-                            + mul_add(t10, -t64, p.torso_mount_x * t17))
-                        + mul_add(p.torso_mount_z, -t1255, p.torso_mount_x * t1252),
-                ),
-        );
-        let t1257 = mul_add(2.0 * t10, t149, mul_add(w_platform_z, t1254, t156 * t6))
-            + mul_add(p.right_mount_z, -t1255, t1256);
-        let t1258 = (-2.0 * mul_add(t10, -t73, s_roll * t71))
+        let t1100 = mul_add(t10, -t74, t6 * t75) + mul_add(p.torso_lift_com_z, t1, t1099);
+        let t1101 = mul_add(c_pitch, -t2, -pitch_dot * t10);
+        let t1102 = (mul_add(w_platform_y * p.right_mount_y, -t10, p.right_mount_y * t16)
+                + mul_add(t10, -t146, t6 * t145))
+            + (t1099 + mul_add(p.right_mount_y, -t1101, p.right_mount_z * t1));
+        let t1103 = mul_add(p.right_mount_y, -t6, s_roll * p.right_mount_z);
+        let t1104 = (-2.0 * mul_add(t10, -t71, s_roll * t69))
             + mul_add(
                 p.torso_mount_x,
                 -t1,
-                mul_add(2.0 * s_roll, -t66, mul_add(t69, -t10, w_platform_x * t1249)),
+                mul_add(2.0 * s_roll, -t64, mul_add(t67, -t10, w_platform_x * t1098)),
             );
-        let t1259 = mul_add(2.0 * t10, t150, -mul_add(w_platform_y, t1254, s_roll * t156))
-            + mul_add(p.right_mount_y, t1255, t1258);
-        let t1260 = mul_add(0.00000000000000006123233995736766, t1257, t1259);
-        let t1261 = mul_add(s_right_shoulder, t1260, c_right_shoulder * t1253);
-        let t1262 = t1261 + (-2.0 * mul_add(t166, t181, t160 * t180));
-        let t1263 = mul_add(s_right_shoulder, -t1253, c_right_shoulder * t1260);
-        let t1264 = 0.00000000000000006123233995736766 * t1252;
-        let t1265 = -t210 + t1264;
-        let t1266 = mul_add(t166, t182, t165 * t181)
-            + mul_add(p.right_elbow_origin_x, t1265, t1263);
-        let t1267 = (-2.0 * mul_add(t191, t196, t160 * t198))
-            + mul_add(s_right_elbow, t1266, c_right_elbow * t1262);
-        let t1268 = mul_add(t191, t197, t190 * t196)
+        let t1105 = mul_add(pitch_dot, -t6, s_pitch * t2);
+        let t1106 = mul_add(2.0 * t10, t145, -mul_add(w_platform_y, t1103, s_roll * t150))
+            + mul_add(p.right_mount_y, t1105, t1104);
+        let t1107 = mul_add(s_right_shoulder, t1106, c_right_shoulder * t1102);
+        let t1108 = t1107 + (2.0 * mul_add(t159, -t173, s_roll * t174));
+        let t1109 = mul_add(s_right_shoulder, -t1102, c_right_shoulder * t1106);
+        let t1110 = mul_add(t159, t175, t158 * t173) + mul_add(p.right_elbow_origin_x, -t1, t1109);
+        let t1111 = (2.0 * mul_add(t186, -t191, s_roll * t193))
+            + mul_add(s_right_elbow, t1110, c_right_elbow * t1108);
+        let t1112 = mul_add(t186, t192, t185 * t191)
             + mul_add(
                 p.right_elbow_com_x,
-                t1265,
-                mul_add(s_right_elbow, -t1262, c_right_elbow * t1266),
+                -t1,
+                mul_add(s_right_elbow, -t1108, c_right_elbow * t1110),
             );
-        let t1269 = mul_add(
+        let t1113 = mul_add(
             p.right_shoulder_mass,
-            (-2.0 * mul_add(t166, t169, t160 * t170)) + t1261,
-            mul_add(t1268, -t193, t1267 * t192),
+            (2.0 * mul_add(t159, -t161, s_roll * t163)) + t1107,
+            mul_add(t1112, -t188, t1111 * t187),
         );
-        let t1270 = mul_add(t166, t168, t165 * t169)
-            + mul_add(p.right_shoulder_com_x, t1265, t1263);
-        let t1271 = mul_add(t1268, t192, t1267 * t193);
-        let t1272 = mul_add(p.right_shoulder_mass, t1270, t1271);
-        let t1273 = mul_add(s_right_shoulder, -t1272, c_right_shoulder * t1269);
-        let t1274 = (mul_add(w_platform_y * p.left_mount_y, -t10, p.left_mount_y * t17)
+        let t1114 = mul_add(t159, t162, t158 * t161) + mul_add(p.right_shoulder_com_x, -t1, t1109);
+        let t1115 = mul_add(t1112, t187, t1111 * t188);
+        let t1116 = mul_add(p.right_shoulder_mass, t1114, t1115);
+        let t1117 = mul_add(s_right_shoulder, -t1116, c_right_shoulder * t1113);
+        let t1118 = (mul_add(w_platform_y * p.left_mount_y, -t10, p.left_mount_y * t16)
                 + mul_add(t10, -t87, t6 * t86))
-            + (t1250 + mul_add(p.left_mount_y, -t1252, p.left_mount_z * t1));
-        let t1275 = mul_add(p.left_mount_y, -t6, s_roll * p.left_mount_z);
-        let t1276 = mul_add(2.0 * t10, t85, mul_add(w_platform_z, t1275, t94 * t6))
-            + mul_add(p.left_mount_z, -t1255, t1256);
-        let t1277 = mul_add(2.0 * t10, t86, -mul_add(w_platform_y, t1275, s_roll * t94))
-            + mul_add(p.left_mount_y, t1255, t1258);
-        let t1278 = mul_add(0.00000000000000006123233995736766, t1276, -t1277);
-        let t1279 = mul_add(s_left_shoulder, t1278, c_left_shoulder * t1274);
-        let t1280 = t1279 + (-2.0 * mul_add(t107, t122, t101 * t121));
-        let t1281 = mul_add(s_left_shoulder, -t1274, c_left_shoulder * t1278);
-        let t1282 = t210 + t1264;
-        let t1283 = mul_add(t107, t123, t106 * t122) + mul_add(p.left_elbow_origin_x, t1282, t1281);
-        let t1284 = (-2.0 * mul_add(t132, t137, t101 * t139))
-            + mul_add(s_left_elbow, t1283, c_left_elbow * t1280);
-        let t1285 = mul_add(t132, t138, t131 * t137)
-            + mul_add(
-                p.left_elbow_com_x,
-                t1282,
-                mul_add(s_left_elbow, -t1280, c_left_elbow * t1283),
-            );
-        let t1286 = mul_add(
+            + (t1099 + mul_add(p.left_mount_y, -t1101, p.left_mount_z * t1));
+        let t1119 = mul_add(p.left_mount_y, -t6, s_roll * p.left_mount_z);
+        let t1120 = mul_add(2.0 * t10, t86, -mul_add(w_platform_y, t1119, s_roll * t91))
+            + mul_add(p.left_mount_y, t1105, t1104);
+        let t1121 = mul_add(s_left_shoulder, -t1120, c_left_shoulder * t1118);
+        let t1122 = t1121 + (-2.0 * mul_add(t100, t114, s_roll * t115));
+        let t1123 = mul_add(c_left_shoulder, -t1120, -s_left_shoulder * t1118);
+        let t1124 = mul_add(t100, t116, t99 * t114) + mul_add(p.left_elbow_origin_x, t1, t1123);
+        let t1125 = (-2.0 * mul_add(t125, t130, s_roll * t132))
+            + mul_add(s_left_elbow, t1124, c_left_elbow * t1122);
+        let t1126 = mul_add(t125, t131, t124 * t130)
+            + mul_add(p.left_elbow_com_x, t1, mul_add(s_left_elbow, -t1122, c_left_elbow * t1124));
+        let t1127 = mul_add(
             p.left_shoulder_mass,
-            (-2.0 * mul_add(t107, t110, t101 * t111)) + t1279,
-            mul_add(t1285, -t134, t1284 * t133),
+            (-2.0 * mul_add(t100, t102, s_roll * t104)) + t1121,
+            mul_add(t1126, -t127, t1125 * t126),
         );
-        let t1287 = mul_add(t107, t109, t106 * t110) + mul_add(p.left_shoulder_com_x, t1282, t1281);
-        let t1288 = mul_add(t1285, t133, t1284 * t134);
-        let t1289 = mul_add(p.left_shoulder_mass, t1287, t1288);
-        let t1290 = mul_add(s_left_shoulder, -t1289, c_left_shoulder * t1286);
-        let t1291 = mul_add(p.torso_lift_mass, t1251, t1273) + t1290;
-        let t1292 = mul_add(0.00000000000000006123233995736766, t1259, -t1257);
-        let t1293 = 0.00000000000000006123233995736766 * t210;
-        let t1294 = t1293 + t1252;
-        let t1295 = mul_add(
+        let t1128 = mul_add(t100, t103, t99 * t102) + mul_add(p.left_shoulder_com_x, t1, t1123);
+        let t1129 = mul_add(t1126, t126, t1125 * t127);
+        let t1130 = mul_add(p.left_shoulder_mass, t1128, t1129);
+        let t1131 = mul_add(s_left_shoulder, -t1130, c_left_shoulder * t1127);
+        let t1132 = mul_add(p.torso_lift_mass, t1100, t1117) + t1131;
+        let t1133 = mul_add(c_right_shoulder, t1116, s_right_shoulder * t1113);
+        let t1134 = mul_add(c_left_shoulder, t1130, s_left_shoulder * t1127);
+        let t1135 = mul_add(
+            p.torso_lift_mass,
+            t1104 + (-2.0 * mul_add(t10, -t75, s_roll * t73)),
+            t1133,
+        )
+            - t1134;
+        let t1136 = mul_add(s_pitch, t1135, c_pitch * t1132);
+        let t1137 = mul_add(
+            2.0 * torso_lift_dot,
+            t10,
+            mul_add(t68, t20, t6 * t69)
+                + mul_add(
+                    t68,
+                    -t1105,
+                    (mul_add(p.torso_mount_z, t20, t6 * t64)
+                            + mul_add(t10, -t62, p.torso_mount_x * t16))
+                        + mul_add(p.torso_mount_z, -t1105, p.torso_mount_x * t1101),
+                ),
+        );
+        let t1138 = mul_add(p.torso_lift_com_z, t20, t6 * t73)
+            + mul_add(p.torso_lift_com_z, -t1105, t1137);
+        let t1139 = mul_add(2.0 * t10, t144, mul_add(w_platform_z, t1103, t150 * t6))
+            + mul_add(p.right_mount_z, -t1105, t1137);
+        let t1140 = mul_add(
             -right_shoulder_dot,
-            t165,
-            mul_add(s_right_shoulder, -t1255, c_right_shoulder * t1294),
+            t158,
+            mul_add(s_right_shoulder, -t1105, c_right_shoulder * t1101),
         );
-        let t1296 = mul_add(t160, t168, t165 * t170)
-            + mul_add(p.right_shoulder_com_x, -t1295, t1292);
-        let t1297 = mul_add(
+        let t1141 = mul_add(s_roll, -t162, t158 * t163)
+            + mul_add(p.right_shoulder_com_x, -t1140, -t1139);
+        let t1142 = mul_add(
             right_shoulder_dot,
-            t166,
-            mul_add(s_right_shoulder, t1294, c_right_shoulder * t1255),
+            t159,
+            mul_add(s_right_shoulder, t1101, c_right_shoulder * t1105),
         );
-        let t1298 = mul_add(
+        let t1143 = mul_add(
             -right_elbow_dot,
-            t190,
-            mul_add(s_right_elbow, -t1297, c_right_elbow * t1295),
+            t185,
+            mul_add(s_right_elbow, -t1142, c_right_elbow * t1140),
         );
-        let t1299 = mul_add(t160, t197, t190 * t198)
+        let t1144 = mul_add(s_roll, -t192, t185 * t193)
             + mul_add(
                 p.right_elbow_com_x,
-                -t1298,
-                mul_add(t160, t182, t165 * t180) + mul_add(p.right_elbow_origin_x, -t1295, t1292),
+                -t1143,
+                mul_add(s_roll, -t175, t158 * t174)
+                    + mul_add(p.right_elbow_origin_x, -t1140, -t1139),
             );
-        let t1300 = mul_add(p.right_elbow_mass, t1299, p.right_shoulder_mass * t1296);
-        let t1301 = mul_add(c_right_shoulder, t1272, s_right_shoulder * t1269);
-        let t1302 = mul_add(0.00000000000000006123233995736766, t1300, t1301);
-        let t1303 = mul_add(0.00000000000000006123233995736766, t1277, t1276);
-        let t1304 = t1293 - t1252;
-        let t1305 = mul_add(
+        let t1145 = mul_add(p.right_elbow_mass, t1144, p.right_shoulder_mass * t1141);
+        let t1146 = mul_add(2.0 * t10, t85, mul_add(w_platform_z, t1119, t91 * t6))
+            + mul_add(p.left_mount_z, -t1105, t1137);
+        let t1147 = mul_add(
             -left_shoulder_dot,
-            t106,
-            mul_add(s_left_shoulder, -t1255, c_left_shoulder * t1304),
+            t99,
+            mul_add(c_left_shoulder, -t1101, -s_left_shoulder * t1105),
         );
-        let t1306 = mul_add(t101, t109, t106 * t111)
-            + mul_add(p.left_shoulder_com_x, -t1305, t1303);
-        let t1307 = mul_add(
+        let t1148 = mul_add(s_roll, t103, t99 * t104)
+            + mul_add(p.left_shoulder_com_x, -t1147, t1146);
+        let t1149 = mul_add(
             left_shoulder_dot,
-            t107,
-            mul_add(s_left_shoulder, t1304, c_left_shoulder * t1255),
+            t100,
+            mul_add(s_left_shoulder, -t1101, c_left_shoulder * t1105),
         );
-        let t1308 = mul_add(
+        let t1150 = mul_add(
             -left_elbow_dot,
-            t131,
-            mul_add(s_left_elbow, -t1307, c_left_elbow * t1305),
+            t124,
+            mul_add(s_left_elbow, -t1149, c_left_elbow * t1147),
         );
-        let t1309 = mul_add(t101, t138, t131 * t139)
+        let t1151 = mul_add(s_roll, t131, t124 * t132)
             + mul_add(
                 p.left_elbow_com_x,
-                -t1308,
-                mul_add(t101, t123, t106 * t121) + mul_add(p.left_elbow_origin_x, -t1305, t1303),
+                -t1150,
+                mul_add(s_roll, t116, t99 * t115) + mul_add(p.left_elbow_origin_x, -t1147, t1146),
             );
-        let t1310 = mul_add(p.left_elbow_mass, t1309, p.left_shoulder_mass * t1306);
-        let t1311 = mul_add(c_left_shoulder, t1289, s_left_shoulder * t1286);
-        let t1312 = mul_add(0.00000000000000006123233995736766, t1310, -t1311);
-        let t1313 = mul_add(
-            p.torso_lift_mass,
-            t1258 + (-2.0 * mul_add(t10, -t77, s_roll * t75)),
-            t1302,
-        )
-            + t1312;
-        let t1314 = mul_add(s_pitch, t1313, c_pitch * t1291);
-        let t1315 = mul_add(p.torso_lift_com_z, t21, t6 * t75)
-            + mul_add(p.torso_lift_com_z, -t1255, t1256);
-        let t1316 = mul_add(0.00000000000000006123233995736766, t1301, -t1300);
-        let t1317 = mul_add(0.00000000000000006123233995736766, t1311, t1310);
-        let t1318 = mul_add(p.torso_lift_mass, t1315, t1316) + t1317;
-        let t1319 = mul_add(s_pitch, -t1291, c_pitch * t1313);
-        let t1320 = mul_add(s_roll, -t1319, c_roll * t1318);
-        let t1321 = mul_add(
-            t1268,
-            t195,
+        let t1152 = mul_add(p.left_elbow_mass, t1151, p.left_shoulder_mass * t1148);
+        let t1153 = mul_add(p.torso_lift_mass, t1138, -t1145) + t1152;
+        let t1154 = mul_add(s_pitch, -t1132, c_pitch * t1135);
+        let t1155 = mul_add(s_roll, -t1154, c_roll * t1153);
+        let t1156 = mul_add(
+            t1112,
+            t190,
             mul_add(
                 p.right_elbow_inertia_zz,
-                t1265,
-                mul_add(t191, t203, t190 * t202) - mul_add(t191, t199, t190 * t200),
+                -t1,
+                mul_add(t186, t198, t185 * t197) - mul_add(t186, t194, t185 * t195),
             ),
         );
-        let t1322 = mul_add(
-            t1270,
-            t167,
+        let t1157 = mul_add(
+            t1114,
+            t160,
             mul_add(
                 p.right_shoulder_inertia_zz,
-                t1265,
-                mul_add(t166, t175, t165 * t174) - mul_add(t166, t171, t165 * t172),
+                -t1,
+                mul_add(t159, t168, t158 * t167) - mul_add(t159, t164, t158 * t165),
             ),
         )
-            + mul_add(p.right_elbow_origin_x, t1271, t1321);
-        let t1323 = mul_add(
-            p.right_elbow_inertia_xx,
-            mul_add(right_elbow_dot, t191, mul_add(s_right_elbow, t1295, c_right_elbow * t1297)),
-            mul_add(t160, t207, t191 * t205) - mul_add(t160, t202, t191 * t204),
-        );
-        let t1324 = mul_add(
-            -t1299,
-            t195,
-            mul_add(
-                p.right_elbow_inertia_yy,
-                t1298,
-                mul_add(t160, t199, t190 * t201) - mul_add(t160, t206, t190 * t205),
-            ),
-        );
-        let t1325 = mul_add(
-            p.right_shoulder_inertia_xx,
-            t1297,
-            mul_add(t160, t179, t166 * t177) - mul_add(t160, t174, t166 * t176),
-        )
-            + mul_add(s_right_elbow, -t1324, c_right_elbow * t1323);
-        let t1326 = mul_add(
-            -t1296,
-            t167,
-            mul_add(
-                p.right_shoulder_inertia_yy,
-                t1295,
-                mul_add(t160, t171, t165 * t173) - mul_add(t160, t178, t165 * t177),
-            ),
-        )
-            + mul_add(t1299, -t194, mul_add(c_right_elbow, t1324, s_right_elbow * t1323));
-        let t1327 = mul_add(c_right_shoulder, t1326, s_right_shoulder * t1325);
-        let t1328 = mul_add(
-            t1285,
-            t136,
+            + mul_add(p.right_elbow_origin_x, t1115, t1156);
+        let t1158 = mul_add(
+            t1126,
+            t129,
             mul_add(
                 p.left_elbow_inertia_zz,
-                t1282,
-                mul_add(t132, t144, t131 * t143) - mul_add(t132, t140, t131 * t141),
+                t1,
+                mul_add(t125, t137, t124 * t136) - mul_add(t125, t133, t124 * t134),
             ),
         );
-        let t1329 = mul_add(
-            t1287,
-            t108,
+        let t1159 = mul_add(
+            t1128,
+            t101,
             mul_add(
                 p.left_shoulder_inertia_zz,
-                t1282,
-                mul_add(t107, t116, t106 * t115) - mul_add(t107, t112, t106 * t113),
+                t1,
+                mul_add(t100, t109, t99 * t108) - mul_add(t100, t105, t99 * t106),
             ),
         )
-            + mul_add(p.left_elbow_origin_x, t1288, t1328);
-        let t1330 = mul_add(
-            p.left_elbow_inertia_xx,
-            mul_add(left_elbow_dot, t132, mul_add(s_left_elbow, t1305, c_left_elbow * t1307)),
-            mul_add(t101, t148, t132 * t146) - mul_add(t101, t143, t132 * t145),
-        );
-        let t1331 = mul_add(
-            -t1309,
-            t136,
-            mul_add(
-                p.left_elbow_inertia_yy,
-                t1308,
-                mul_add(t101, t140, t131 * t142) - mul_add(t101, t147, t131 * t146),
-            ),
-        );
-        let t1332 = mul_add(
-            p.left_shoulder_inertia_xx,
-            t1307,
-            mul_add(t101, t120, t107 * t118) - mul_add(t101, t115, t107 * t117),
-        )
-            + mul_add(s_left_elbow, -t1331, c_left_elbow * t1330);
-        let t1333 = mul_add(
-            -t1306,
-            t108,
-            mul_add(
-                p.left_shoulder_inertia_yy,
-                t1305,
-                mul_add(t101, t112, t106 * t114) - mul_add(t101, t119, t106 * t118),
-            ),
-        )
-            + mul_add(t1309, -t135, mul_add(c_left_elbow, t1331, s_left_elbow * t1330));
-        let t1334 = mul_add(c_left_shoulder, t1333, s_left_shoulder * t1332);
-        let t1335 = mul_add(
+            + mul_add(p.left_elbow_origin_x, t1129, t1158);
+        let t1160 = mul_add(
             p.platform_inertia_yy,
             t1,
-            mul_add(t10, -t30, t6 * t29) - mul_add(t10, -t34, t6 * t35),
+            mul_add(t10, -t28, t6 * t27) - mul_add(t10, -t32, t6 * t33),
         )
             + (mul_add(
-                    t70,
-                    t1291,
+                    t68,
+                    t1132,
                     (mul_add(
-                            t1251,
-                            t74,
+                            t1100,
+                            t72,
                             mul_add(
                                 p.torso_lift_inertia_yy,
                                 t1,
-                                mul_add(t10, -t79, t6 * t78) - mul_add(t10, -t83, t6 * t84),
+                                mul_add(t10, -t77, t6 * t76) - mul_add(t10, -t81, t6 * t82),
                             ),
                         )
-                            + mul_add(
-                                p.right_mount_z,
-                                t1273,
-                                mul_add(0.00000000000000006123233995736766, t1327, -t1322),
-                            ))
-                        + mul_add(
-                            p.left_mount_z,
-                            t1290,
-                            mul_add(0.00000000000000006123233995736766, t1334, t1329),
-                        ),
+                            + mul_add(p.right_mount_z, t1117, -t1157))
+                        + mul_add(p.left_mount_z, t1131, t1159),
                 )
-                    + mul_add(p.torso_mount_x, -t1313, p.torso_mount_z * t1291));
-        let t1336 = mul_add(
+                    + mul_add(p.torso_mount_x, -t1135, p.torso_mount_z * t1132));
+        let t1161 = mul_add(
+            p.right_elbow_inertia_xx,
+            mul_add(right_elbow_dot, t186, mul_add(s_right_elbow, t1140, c_right_elbow * t1142)),
+            mul_add(s_roll, -t202, t186 * t200) - mul_add(s_roll, -t197, t186 * t199),
+        );
+        let t1162 = mul_add(
+            -t1144,
+            t190,
+            mul_add(
+                p.right_elbow_inertia_yy,
+                t1143,
+                mul_add(s_roll, -t194, t185 * t196) - mul_add(s_roll, -t201, t185 * t200),
+            ),
+        );
+        let t1163 = mul_add(
+            p.right_shoulder_inertia_xx,
+            t1142,
+            mul_add(s_roll, -t172, t159 * t170) - mul_add(s_roll, -t167, t159 * t169),
+        )
+            + mul_add(s_right_elbow, -t1162, c_right_elbow * t1161);
+        let t1164 = mul_add(
+            -t1141,
+            t160,
+            mul_add(
+                p.right_shoulder_inertia_yy,
+                t1140,
+                mul_add(s_roll, -t164, t158 * t166) - mul_add(s_roll, -t171, t158 * t170),
+            ),
+        )
+            + mul_add(t1144, -t189, mul_add(c_right_elbow, t1162, s_right_elbow * t1161));
+        let t1165 = mul_add(
+            p.left_elbow_inertia_xx,
+            mul_add(left_elbow_dot, t125, mul_add(s_left_elbow, t1147, c_left_elbow * t1149)),
+            mul_add(s_roll, t141, t125 * t139) - mul_add(s_roll, t136, t125 * t138),
+        );
+        let t1166 = mul_add(
+            -t1151,
+            t129,
+            mul_add(
+                p.left_elbow_inertia_yy,
+                t1150,
+                mul_add(s_roll, t133, t124 * t135) - mul_add(s_roll, t140, t124 * t139),
+            ),
+        );
+        let t1167 = mul_add(
+            p.left_shoulder_inertia_xx,
+            t1149,
+            mul_add(s_roll, t113, t100 * t111) - mul_add(s_roll, t108, t100 * t110),
+        )
+            + mul_add(s_left_elbow, -t1166, c_left_elbow * t1165);
+        let t1168 = mul_add(
+            -t1148,
+            t101,
+            mul_add(
+                p.left_shoulder_inertia_yy,
+                t1147,
+                mul_add(s_roll, t105, t99 * t107) - mul_add(s_roll, t112, t99 * t111),
+            ),
+        )
+            + mul_add(t1151, -t128, mul_add(c_left_elbow, t1166, s_left_elbow * t1165));
+        let t1169 = mul_add(
             p.platform_inertia_zz,
-            t1252,
-            mul_add(t10, -t33, p.platform_inertia_yy * t17)
-                - mul_add(w_platform_y * p.platform_inertia_xx, -t10, p.platform_inertia_xx * t17),
+            t1101,
+            mul_add(t10, -t31, p.platform_inertia_yy * t16)
+                - mul_add(w_platform_y * p.platform_inertia_xx, -t10, p.platform_inertia_xx * t16),
         )
             + mul_add(
                 p.torso_mount_x,
-                t1318,
+                t1153,
                 (mul_add(
                         p.torso_lift_inertia_zz,
-                        t1252,
-                        mul_add(t10, -t82, p.torso_lift_inertia_yy * t17)
+                        t1101,
+                        mul_add(t10, -t80, p.torso_lift_inertia_yy * t16)
                             - mul_add(
                                 w_platform_y * p.torso_lift_inertia_xx,
                                 -t10,
-                                p.torso_lift_inertia_xx * t17,
+                                p.torso_lift_inertia_xx * t16,
                             ),
                     )
                         + mul_add(
                             p.right_mount_y,
-                            -t1273,
-                            mul_add(0.00000000000000006123233995736766, t1322, t1327),
+                            -t1117,
+                            mul_add(c_right_shoulder, t1164, s_right_shoulder * t1163),
                         ))
                     + mul_add(
                         p.left_mount_y,
-                        -t1290,
-                        mul_add(0.00000000000000006123233995736766, t1329, -t1334),
+                        -t1131,
+                        -mul_add(c_left_shoulder, t1168, s_left_shoulder * t1167),
                     ),
             );
-        let t1337 = mul_add(
+        let t1170 = mul_add(
             p.platform_inertia_xx,
-            t1255,
-            mul_add(p.platform_inertia_zz, t21, w_platform_y * p.platform_inertia_zz * t6)
-                - mul_add(p.platform_inertia_yy, t21, t6 * t33),
+            t1105,
+            mul_add(p.platform_inertia_zz, t20, w_platform_y * p.platform_inertia_zz * t6)
+                - mul_add(p.platform_inertia_yy, t20, t6 * t31),
         )
             + mul_add(
                 p.torso_mount_z,
-                -t1318,
+                -t1153,
                 mul_add(
-                    t70,
-                    -t1318,
+                    t68,
+                    -t1153,
                     (mul_add(
-                            -t1315,
-                            t74,
+                            -t1138,
+                            t72,
                             mul_add(
                                 p.torso_lift_inertia_xx,
-                                t1255,
+                                t1105,
                                 mul_add(
                                     p.torso_lift_inertia_zz,
-                                    t21,
+                                    t20,
                                     w_platform_y * p.torso_lift_inertia_zz * t6,
                                 )
-                                    - mul_add(p.torso_lift_inertia_yy, t21, t6 * t82),
+                                    - mul_add(p.torso_lift_inertia_yy, t20, t6 * t80),
                             ),
                         )
-                            + (mul_add(s_right_shoulder, -t1326, c_right_shoulder * t1325)
-                                    + mul_add(p.right_mount_z, -t1316, p.right_mount_y * t1302)))
-                        + (mul_add(s_left_shoulder, -t1333, c_left_shoulder * t1332)
-                                + mul_add(p.left_mount_z, -t1317, p.left_mount_y * t1312)),
+                            + (mul_add(s_right_shoulder, -t1164, c_right_shoulder * t1163)
+                                    + mul_add(p.right_mount_z, t1145, p.right_mount_y * t1133)))
+                        + (mul_add(s_left_shoulder, -t1168, c_left_shoulder * t1167)
+                                + mul_add(p.left_mount_y, -t1134, -p.left_mount_z * t1152)),
                 ),
             );
-        let t1338 = mul_add(c_pitch, -p.torso_mount_z, s_pitch * p.torso_mount_x);
-        let t1339 = mul_add(t70, t16, t70 * t20)
+        let t1171 = mul_add(c_pitch, -p.torso_mount_z, s_pitch * p.torso_mount_x);
+        let t1172 = mul_add(t68, t15, t68 * t19)
             + mul_add(
-                t70,
+                t68,
                 t0,
-                mul_add(p.torso_mount_z, t0, -mul_add(w_platform_z, t1338, s_pitch * t69)),
+                mul_add(p.torso_mount_z, t0, -mul_add(w_platform_z, t1171, s_pitch * t67)),
             );
-        let t1340 = mul_add(p.torso_lift_com_z, t16, p.torso_lift_com_z * t20)
-            + mul_add(p.torso_lift_com_z, t0, t1339);
-        let t1341 = mul_add(c_pitch, -s_right_shoulder, s_pitch * c_right_shoulder);
-        let t1342 = t9 - t807;
-        let t1343 = mul_add(
+        let t1173 = mul_add(p.torso_lift_com_z, t15, p.torso_lift_com_z * t19)
+            + mul_add(p.torso_lift_com_z, t0, t1172);
+        let t1174 = mul_add(c_pitch, -s_right_shoulder, s_pitch * c_right_shoulder);
+        let t1175 = t9 - t718;
+        let t1176 = mul_add(
             p.right_mount_y,
-            t26,
-            mul_add(p.right_mount_z, t16, p.right_mount_z * t20),
+            t24,
+            mul_add(p.right_mount_z, t15, p.right_mount_z * t19),
         )
-            + (t1339 + mul_add(p.right_mount_y, -t1342, t823));
-        let t1344 = t802 - t13;
-        let t1345 = mul_add(
+            + (t1172 + mul_add(p.right_mount_y, -t1175, t730));
+        let t1177 = mul_add(
+            -2.0 * t68,
+            t17,
+            mul_add(p.torso_mount_x, -t0, mul_add(w_platform_x, t1171, c_pitch * t67)),
+        );
+        let t1178 = t713 - t13;
+        let t1179 = mul_add(2.0 * p.right_mount_z, -t17, p.right_mount_y * t22)
+            + mul_add(p.right_mount_y, t1178, t1177);
+        let t1180 = mul_add(s_right_shoulder, t1179, c_right_shoulder * t1176);
+        let t1181 = mul_add(s_pitch, s_right_shoulder, c_pitch * c_right_shoulder);
+        let t1182 = mul_add(s_right_elbow, -t1181, c_right_elbow * t1174);
+        let t1183 = mul_add(2.0 * t1174, -t173, t1180);
+        let t1184 = mul_add(s_right_shoulder, -t1176, c_right_shoulder * t1179);
+        let t1185 = mul_add(t1174, t175, t1181 * t173)
+            + mul_add(p.right_elbow_origin_x, -t0, t1184);
+        let t1186 = mul_add(
+            -2.0 * t1182,
+            t191,
+            mul_add(s_right_elbow, t1185, c_right_elbow * t1183),
+        );
+        let t1187 = mul_add(s_right_elbow, t1174, c_right_elbow * t1181);
+        let t1188 = mul_add(t1182, t192, t1187 * t191)
+            + mul_add(
+                p.right_elbow_com_x,
+                -t0,
+                mul_add(s_right_elbow, -t1183, c_right_elbow * t1185),
+            );
+        let t1189 = mul_add(
+            p.right_shoulder_mass,
+            mul_add(-2.0 * t1174, t161, t1180),
+            mul_add(t1188, -t188, t1186 * t187),
+        );
+        let t1190 = mul_add(t1174, t162, t1181 * t161)
+            + mul_add(p.right_shoulder_com_x, -t0, t1184);
+        let t1191 = mul_add(t1188, t187, t1186 * t188);
+        let t1192 = mul_add(p.right_shoulder_mass, t1190, t1191);
+        let t1193 = mul_add(s_right_shoulder, -t1192, c_right_shoulder * t1189);
+        let t1194 = mul_add(s_pitch, -c_left_shoulder, -c_pitch * s_left_shoulder);
+        let t1195 = mul_add(p.left_mount_y, t24, mul_add(p.left_mount_z, t15, p.left_mount_z * t19))
+            + (t1172 + mul_add(p.left_mount_y, -t1175, t756));
+        let t1196 = mul_add(2.0 * p.left_mount_z, -t17, p.left_mount_y * t22)
+            + mul_add(p.left_mount_y, t1178, t1177);
+        let t1197 = mul_add(s_left_shoulder, -t1196, c_left_shoulder * t1195);
+        let t1198 = mul_add(s_pitch, -s_left_shoulder, c_pitch * c_left_shoulder);
+        let t1199 = mul_add(s_left_elbow, -t1198, c_left_elbow * t1194);
+        let t1200 = mul_add(2.0 * t1194, -t114, t1197);
+        let t1201 = mul_add(c_left_shoulder, -t1196, -s_left_shoulder * t1195);
+        let t1202 = mul_add(t1194, t116, t1198 * t114) + mul_add(p.left_elbow_origin_x, t0, t1201);
+        let t1203 = mul_add(-2.0 * t1199, t130, mul_add(s_left_elbow, t1202, c_left_elbow * t1200));
+        let t1204 = mul_add(s_left_elbow, t1194, c_left_elbow * t1198);
+        let t1205 = mul_add(t1199, t131, t1204 * t130)
+            + mul_add(p.left_elbow_com_x, t0, mul_add(s_left_elbow, -t1200, c_left_elbow * t1202));
+        let t1206 = mul_add(
+            p.left_shoulder_mass,
+            mul_add(-2.0 * t1194, t102, t1197),
+            mul_add(t1205, -t127, t1203 * t126),
+        );
+        let t1207 = mul_add(t1194, t103, t1198 * t102) + mul_add(p.left_shoulder_com_x, t0, t1201);
+        let t1208 = mul_add(t1205, t126, t1203 * t127);
+        let t1209 = mul_add(p.left_shoulder_mass, t1207, t1208);
+        let t1210 = mul_add(s_left_shoulder, -t1209, c_left_shoulder * t1206);
+        let t1211 = mul_add(p.torso_lift_mass, t1173, t1193) + t1210;
+        let t1212 = mul_add(c_right_shoulder, t1192, s_right_shoulder * t1189);
+        let t1213 = mul_add(c_left_shoulder, t1209, s_left_shoulder * t1206);
+        let t1214 = mul_add(
+            p.torso_lift_mass,
+            mul_add(2.0 * p.torso_lift_com_z, -t17, t1177),
+            t1212,
+        )
+            - t1213;
+        let t1215 = mul_add(s_pitch, t1214, c_pitch * t1211);
+        let t1216 = mul_add(
             -2.0 * c_pitch,
             torso_lift_dot,
             mul_add(
-                t70,
-                t24,
+                t68,
+                t22,
                 mul_add(
-                    t70,
-                    -t1344,
-                    mul_add(c_pitch, t64, p.torso_mount_z * t24)
-                        + mul_add(p.torso_mount_z, -t1344, p.torso_mount_x * t1342),
+                    t68,
+                    -t1178,
+                    mul_add(c_pitch, t62, p.torso_mount_z * t22)
+                        + mul_add(p.torso_mount_z, -t1178, p.torso_mount_x * t1175),
                 ),
             ),
         );
-        let t1346 = mul_add(
+        let t1217 = mul_add(p.torso_lift_com_z, t22, mul_add(p.torso_lift_com_z, -t1178, t1216));
+        let t1218 = mul_add(
             2.0 * p.right_mount_y,
-            -t18,
-            mul_add(p.right_mount_y, -t22, s_pitch * t156),
+            -t17,
+            mul_add(w_platform_z, -t142, s_pitch * t150),
         )
-            + mul_add(p.right_mount_z, -t1344, t1345);
-        let t1347 = mul_add(
-            -2.0 * t70,
-            t18,
-            mul_add(p.torso_mount_x, -t0, mul_add(w_platform_x, t1338, c_pitch * t69)),
-        );
-        let t1348 = mul_add(2.0 * p.right_mount_z, -t18, p.right_mount_y * t24)
-            + mul_add(p.right_mount_y, t1344, t1347);
-        let t1349 = mul_add(0.00000000000000006123233995736766, t1346, t1348);
-        let t1350 = mul_add(s_right_shoulder, t1349, c_right_shoulder * t1343);
-        let t1351 = mul_add(s_pitch, s_right_shoulder, c_pitch * c_right_shoulder);
-        let t1352 = mul_add(s_right_elbow, -t1351, c_right_elbow * t1341);
-        let t1353 = t1350
-            + mul_add(2.0 * t1341, -t181, -0.00000000000000012246467991473532 * s_pitch * t180);
-        let t1354 = mul_add(s_right_shoulder, -t1343, c_right_shoulder * t1349);
-        let t1355 = 0.00000000000000006123233995736766 * t1342;
-        let t1356 = -t4 + t1355;
-        let t1357 = mul_add(t1341, t182, t1351 * t181)
-            + mul_add(p.right_elbow_origin_x, t1356, t1354);
-        let t1358 = mul_add(
-            2.0 * t1352,
-            -t196,
-            -0.00000000000000012246467991473532 * s_pitch * t198,
-        )
-            + mul_add(s_right_elbow, t1357, c_right_elbow * t1353);
-        let t1359 = mul_add(s_right_elbow, t1341, c_right_elbow * t1351);
-        let t1360 = mul_add(t1352, t197, t1359 * t196)
-            + mul_add(
-                p.right_elbow_com_x,
-                t1356,
-                mul_add(s_right_elbow, -t1353, c_right_elbow * t1357),
-            );
-        let t1361 = mul_add(
-            p.right_shoulder_mass,
-            mul_add(2.0 * t1341, -t169, -0.00000000000000012246467991473532 * s_pitch * t170)
-                + t1350,
-            mul_add(t1360, -t193, t1358 * t192),
-        );
-        let t1362 = mul_add(t1341, t168, t1351 * t169)
-            + mul_add(p.right_shoulder_com_x, t1356, t1354);
-        let t1363 = mul_add(t1360, t192, t1358 * t193);
-        let t1364 = mul_add(p.right_shoulder_mass, t1362, t1363);
-        let t1365 = mul_add(s_right_shoulder, -t1364, c_right_shoulder * t1361);
-        let t1366 = mul_add(c_pitch, -s_left_shoulder, -s_pitch * c_left_shoulder);
-        let t1367 = mul_add(p.left_mount_y, t26, mul_add(p.left_mount_z, t16, p.left_mount_z * t20))
-            + (t1339 + mul_add(p.left_mount_y, -t1342, t856));
-        let t1368 = mul_add(
-            2.0 * p.left_mount_y,
-            -t18,
-            mul_add(p.left_mount_y, -t22, s_pitch * t94),
-        )
-            + mul_add(p.left_mount_z, -t1344, t1345);
-        let t1369 = mul_add(2.0 * p.left_mount_z, -t18, p.left_mount_y * t24)
-            + mul_add(p.left_mount_y, t1344, t1347);
-        let t1370 = mul_add(0.00000000000000006123233995736766, t1368, -t1369);
-        let t1371 = mul_add(s_left_shoulder, t1370, c_left_shoulder * t1367);
-        let t1372 = mul_add(s_pitch, -s_left_shoulder, c_pitch * c_left_shoulder);
-        let t1373 = mul_add(s_left_elbow, -t1372, c_left_elbow * t1366);
-        let t1374 = t1371
-            + mul_add(2.0 * t1366, -t122, -0.00000000000000012246467991473532 * s_pitch * t121);
-        let t1375 = mul_add(s_left_shoulder, -t1367, c_left_shoulder * t1370);
-        let t1376 = t4 + t1355;
-        let t1377 = mul_add(t1366, t123, t1372 * t122)
-            + mul_add(p.left_elbow_origin_x, t1376, t1375);
-        let t1378 = mul_add(
-            2.0 * t1373,
-            -t137,
-            -0.00000000000000012246467991473532 * s_pitch * t139,
-        )
-            + mul_add(s_left_elbow, t1377, c_left_elbow * t1374);
-        let t1379 = mul_add(s_left_elbow, t1366, c_left_elbow * t1372);
-        let t1380 = mul_add(t1373, t138, t1379 * t137)
-            + mul_add(
-                p.left_elbow_com_x,
-                t1376,
-                mul_add(s_left_elbow, -t1374, c_left_elbow * t1377),
-            );
-        let t1381 = mul_add(
-            p.left_shoulder_mass,
-            mul_add(2.0 * t1366, -t110, -0.00000000000000012246467991473532 * s_pitch * t111)
-                + t1371,
-            mul_add(t1380, -t134, t1378 * t133),
-        );
-        let t1382 = mul_add(t1366, t109, t1372 * t110)
-            + mul_add(p.left_shoulder_com_x, t1376, t1375);
-        let t1383 = mul_add(t1380, t133, t1378 * t134);
-        let t1384 = mul_add(p.left_shoulder_mass, t1382, t1383);
-        let t1385 = mul_add(s_left_shoulder, -t1384, c_left_shoulder * t1381);
-        let t1386 = mul_add(p.torso_lift_mass, t1340, t1365) + t1385;
-        let t1387 = mul_add(0.00000000000000006123233995736766, t1348, -t1346);
-        let t1388 = t816 + t1342;
-        let t1389 = mul_add(
+            + mul_add(p.right_mount_z, -t1178, t1216);
+        let t1219 = mul_add(
             -right_shoulder_dot,
-            t1351,
-            mul_add(s_right_shoulder, -t1344, c_right_shoulder * t1388),
+            t1181,
+            mul_add(s_right_shoulder, -t1178, c_right_shoulder * t1175),
         );
-        let t1390 = mul_add(0.00000000000000006123233995736766 * s_pitch, t168, t1351 * t170)
-            + mul_add(p.right_shoulder_com_x, -t1389, t1387);
-        let t1391 = mul_add(
+        let t1220 = mul_add(t1181, t163, mul_add(p.right_shoulder_com_x, -t1219, -t1218));
+        let t1221 = mul_add(
             right_shoulder_dot,
-            t1341,
-            mul_add(s_right_shoulder, t1388, c_right_shoulder * t1344),
+            t1174,
+            mul_add(s_right_shoulder, t1175, c_right_shoulder * t1178),
         );
-        let t1392 = mul_add(
+        let t1222 = mul_add(
             -right_elbow_dot,
-            t1359,
-            mul_add(s_right_elbow, -t1391, c_right_elbow * t1389),
+            t1187,
+            mul_add(s_right_elbow, -t1221, c_right_elbow * t1219),
         );
-        let t1393 = mul_add(0.00000000000000006123233995736766 * s_pitch, t197, t1359 * t198)
-            + mul_add(
+        let t1223 = mul_add(
+            t1187,
+            t193,
+            mul_add(
                 p.right_elbow_com_x,
-                -t1392,
-                mul_add(0.00000000000000006123233995736766 * s_pitch, t182, t1351 * t180)
-                    + mul_add(p.right_elbow_origin_x, -t1389, t1387),
-            );
-        let t1394 = mul_add(p.right_elbow_mass, t1393, p.right_shoulder_mass * t1390);
-        let t1395 = mul_add(c_right_shoulder, t1364, s_right_shoulder * t1361);
-        let t1396 = mul_add(0.00000000000000006123233995736766, t1394, t1395);
-        let t1397 = mul_add(0.00000000000000006123233995736766, t1369, t1368);
-        let t1398 = t816 - t1342;
-        let t1399 = mul_add(
+                -t1222,
+                mul_add(t1181, t174, mul_add(p.right_elbow_origin_x, -t1219, -t1218)),
+            ),
+        );
+        let t1224 = mul_add(p.right_elbow_mass, t1223, p.right_shoulder_mass * t1220);
+        let t1225 = mul_add(2.0 * p.left_mount_y, -t17, mul_add(w_platform_z, -t83, s_pitch * t91))
+            + mul_add(p.left_mount_z, -t1178, t1216);
+        let t1226 = mul_add(
             -left_shoulder_dot,
-            t1372,
-            mul_add(s_left_shoulder, -t1344, c_left_shoulder * t1398),
+            t1198,
+            mul_add(c_left_shoulder, -t1175, -s_left_shoulder * t1178),
         );
-        let t1400 = mul_add(0.00000000000000006123233995736766 * s_pitch, t109, t1372 * t111)
-            + mul_add(p.left_shoulder_com_x, -t1399, t1397);
-        let t1401 = mul_add(
+        let t1227 = mul_add(t1198, t104, mul_add(p.left_shoulder_com_x, -t1226, t1225));
+        let t1228 = mul_add(
             left_shoulder_dot,
-            t1366,
-            mul_add(s_left_shoulder, t1398, c_left_shoulder * t1344),
+            t1194,
+            mul_add(s_left_shoulder, -t1175, c_left_shoulder * t1178),
         );
-        let t1402 = mul_add(
+        let t1229 = mul_add(
             -left_elbow_dot,
-            t1379,
-            mul_add(s_left_elbow, -t1401, c_left_elbow * t1399),
+            t1204,
+            mul_add(s_left_elbow, -t1228, c_left_elbow * t1226),
         );
-        let t1403 = mul_add(0.00000000000000006123233995736766 * s_pitch, t138, t1379 * t139)
-            + mul_add(
+        let t1230 = mul_add(
+            t1204,
+            t132,
+            mul_add(
                 p.left_elbow_com_x,
-                -t1402,
-                mul_add(0.00000000000000006123233995736766 * s_pitch, t123, t1372 * t121)
-                    + mul_add(p.left_elbow_origin_x, -t1399, t1397),
-            );
-        let t1404 = mul_add(p.left_elbow_mass, t1403, p.left_shoulder_mass * t1400);
-        let t1405 = mul_add(c_left_shoulder, t1384, s_left_shoulder * t1381);
-        let t1406 = mul_add(0.00000000000000006123233995736766, t1404, -t1405);
-        let t1407 = mul_add(
-            p.torso_lift_mass,
-            mul_add(2.0 * p.torso_lift_com_z, -t18, t1347),
-            t1396,
-        )
-            + t1406;
-        let t1408 = mul_add(s_pitch, t1407, c_pitch * t1386);
-        let t1409 = mul_add(p.torso_lift_com_z, t24, mul_add(p.torso_lift_com_z, -t1344, t1345));
-        let t1410 = mul_add(0.00000000000000006123233995736766, t1395, -t1394);
-        let t1411 = mul_add(0.00000000000000006123233995736766, t1405, t1404);
-        let t1412 = mul_add(p.torso_lift_mass, t1409, t1410) + t1411;
-        let t1413 = mul_add(s_pitch, -t1386, c_pitch * t1407);
-        let t1414 = mul_add(s_roll, -t1413, c_roll * t1412);
-        let t1415 = mul_add(
-            t1360,
-            t195,
+                -t1229,
+                mul_add(t1198, t115, mul_add(p.left_elbow_origin_x, -t1226, t1225)),
+            ),
+        );
+        let t1231 = mul_add(p.left_elbow_mass, t1230, p.left_shoulder_mass * t1227);
+        let t1232 = mul_add(p.torso_lift_mass, t1217, -t1224) + t1231;
+        let t1233 = mul_add(s_pitch, -t1211, c_pitch * t1214);
+        let t1234 = mul_add(s_roll, -t1233, c_roll * t1232);
+        let t1235 = mul_add(
+            t1188,
+            t190,
             mul_add(
                 p.right_elbow_inertia_zz,
-                t1356,
-                mul_add(t1352, t203, t1359 * t202) - mul_add(t1352, t199, t1359 * t200),
+                -t0,
+                mul_add(t1182, t198, t1187 * t197) - mul_add(t1182, t194, t1187 * t195),
             ),
         );
-        let t1416 = mul_add(
-            t1362,
-            t167,
+        let t1236 = mul_add(
+            t1190,
+            t160,
             mul_add(
                 p.right_shoulder_inertia_zz,
-                t1356,
-                mul_add(t1341, t175, t1351 * t174) - mul_add(t1341, t171, t1351 * t172),
+                -t0,
+                mul_add(t1174, t168, t1181 * t167) - mul_add(t1174, t164, t1181 * t165),
             ),
         )
-            + mul_add(p.right_elbow_origin_x, t1363, t1415);
-        let t1417 = mul_add(
-            p.right_elbow_inertia_xx,
-            mul_add(right_elbow_dot, t1352, mul_add(s_right_elbow, t1389, c_right_elbow * t1391)),
-            mul_add(0.00000000000000006123233995736766 * s_pitch, t207, t1352 * t205)
-                - mul_add(0.00000000000000006123233995736766 * s_pitch, t202, t1352 * t204),
-        );
-        let t1418 = mul_add(
-            -t1393,
-            t195,
-            mul_add(
-                p.right_elbow_inertia_yy,
-                t1392,
-                mul_add(0.00000000000000006123233995736766 * s_pitch, t199, t1359 * t201)
-                    - mul_add(0.00000000000000006123233995736766 * s_pitch, t206, t1359 * t205),
-            ),
-        );
-        let t1419 = mul_add(
-            p.right_shoulder_inertia_xx,
-            t1391,
-            mul_add(0.00000000000000006123233995736766 * s_pitch, t179, t1341 * t177)
-                - mul_add(0.00000000000000006123233995736766 * s_pitch, t174, t1341 * t176),
-        )
-            + mul_add(s_right_elbow, -t1418, c_right_elbow * t1417);
-        let t1420 = mul_add(
-            -t1390,
-            t167,
-            mul_add(
-                p.right_shoulder_inertia_yy,
-                t1389,
-                mul_add(0.00000000000000006123233995736766 * s_pitch, t171, t1351 * t173)
-                    - mul_add(0.00000000000000006123233995736766 * s_pitch, t178, t1351 * t177),
-            ),
-        )
-            + mul_add(t1393, -t194, mul_add(c_right_elbow, t1418, s_right_elbow * t1417));
-        let t1421 = mul_add(c_right_shoulder, t1420, s_right_shoulder * t1419);
-        let t1422 = mul_add(
-            t1380,
-            t136,
+            + mul_add(p.right_elbow_origin_x, t1191, t1235);
+        let t1237 = mul_add(
+            t1205,
+            t129,
             mul_add(
                 p.left_elbow_inertia_zz,
-                t1376,
-                mul_add(t1373, t144, t1379 * t143) - mul_add(t1373, t140, t1379 * t141),
+                t0,
+                mul_add(t1199, t137, t1204 * t136) - mul_add(t1199, t133, t1204 * t134),
             ),
         );
-        let t1423 = mul_add(
-            t1382,
-            t108,
+        let t1238 = mul_add(
+            t1207,
+            t101,
             mul_add(
                 p.left_shoulder_inertia_zz,
-                t1376,
-                mul_add(t1366, t116, t1372 * t115) - mul_add(t1366, t112, t1372 * t113),
+                t0,
+                mul_add(t1194, t109, t1198 * t108) - mul_add(t1194, t105, t1198 * t106),
             ),
         )
-            + mul_add(p.left_elbow_origin_x, t1383, t1422);
-        let t1424 = mul_add(
-            p.left_elbow_inertia_xx,
-            mul_add(left_elbow_dot, t1373, mul_add(s_left_elbow, t1399, c_left_elbow * t1401)),
-            mul_add(0.00000000000000006123233995736766 * s_pitch, t148, t1373 * t146)
-                - mul_add(0.00000000000000006123233995736766 * s_pitch, t143, t1373 * t145),
-        );
-        let t1425 = mul_add(
-            -t1403,
-            t136,
-            mul_add(
-                p.left_elbow_inertia_yy,
-                t1402,
-                mul_add(0.00000000000000006123233995736766 * s_pitch, t140, t1379 * t142)
-                    - mul_add(0.00000000000000006123233995736766 * s_pitch, t147, t1379 * t146),
-            ),
-        );
-        let t1426 = mul_add(
-            p.left_shoulder_inertia_xx,
-            t1401,
-            mul_add(0.00000000000000006123233995736766 * s_pitch, t120, t1366 * t118)
-                - mul_add(0.00000000000000006123233995736766 * s_pitch, t115, t1366 * t117),
-        )
-            + mul_add(s_left_elbow, -t1425, c_left_elbow * t1424);
-        let t1427 = mul_add(
-            -t1400,
-            t108,
-            mul_add(
-                p.left_shoulder_inertia_yy,
-                t1399,
-                mul_add(0.00000000000000006123233995736766 * s_pitch, t112, t1372 * t114)
-                    - mul_add(0.00000000000000006123233995736766 * s_pitch, t119, t1372 * t118),
-            ),
-        )
-            + mul_add(t1403, -t135, mul_add(c_left_elbow, t1425, s_left_elbow * t1424));
-        let t1428 = mul_add(c_left_shoulder, t1427, s_left_shoulder * t1426);
-        let t1429 = mul_add(
+            + mul_add(p.left_elbow_origin_x, t1208, t1237);
+        let t1239 = mul_add(
             p.platform_inertia_yy,
             t0,
-            mul_add(p.platform_inertia_xx, t16, p.platform_inertia_xx * t20)
-                - mul_add(p.platform_inertia_zz, t16, p.platform_inertia_zz * t20),
+            mul_add(p.platform_inertia_xx, t15, p.platform_inertia_xx * t19)
+                - mul_add(p.platform_inertia_zz, t15, p.platform_inertia_zz * t19),
         )
             + (mul_add(
-                    t70,
-                    t1386,
+                    t68,
+                    t1211,
                     (mul_add(
-                            t1340,
-                            t74,
+                            t1173,
+                            t72,
                             mul_add(
                                 p.torso_lift_inertia_yy,
                                 t0,
-                                mul_add(p.torso_lift_inertia_xx, t16, p.torso_lift_inertia_xx * t20)
+                                mul_add(p.torso_lift_inertia_xx, t15, p.torso_lift_inertia_xx * t19)
                                     - mul_add(
                                         p.torso_lift_inertia_zz,
-                                        t16,
-                                        p.torso_lift_inertia_zz * t20,
+                                        t15,
+                                        p.torso_lift_inertia_zz * t19,
                                     ),
                             ),
                         )
-                            + mul_add(
-                                p.right_mount_z,
-                                t1365,
-                                mul_add(0.00000000000000006123233995736766, t1421, -t1416),
-                            ))
-                        + mul_add(
-                            p.left_mount_z,
-                            t1385,
-                            mul_add(0.00000000000000006123233995736766, t1428, t1423),
-                        ),
+                            + mul_add(p.right_mount_z, t1193, -t1236))
+                        + mul_add(p.left_mount_z, t1210, t1238),
                 )
-                    + mul_add(p.torso_mount_x, -t1407, p.torso_mount_z * t1386));
-        let t1430 = mul_add(
+                    + mul_add(p.torso_mount_x, -t1214, p.torso_mount_z * t1211));
+        let t1240 = mul_add(
+            p.right_elbow_inertia_xx,
+            mul_add(right_elbow_dot, t1182, mul_add(s_right_elbow, t1219, c_right_elbow * t1221)),
+            mul_add(t1182, -t199, t1182 * t200),
+        );
+        let t1241 = mul_add(
+            -t1223,
+            t190,
+            mul_add(p.right_elbow_inertia_yy, t1222, mul_add(t1187, -t200, t1187 * t196)),
+        );
+        let t1242 = mul_add(p.right_shoulder_inertia_xx, t1221, mul_add(t1174, -t169, t1174 * t170))
+            + mul_add(s_right_elbow, -t1241, c_right_elbow * t1240);
+        let t1243 = mul_add(
+            -t1220,
+            t160,
+            mul_add(p.right_shoulder_inertia_yy, t1219, mul_add(t1181, -t170, t1181 * t166)),
+        )
+            + mul_add(t1223, -t189, mul_add(c_right_elbow, t1241, s_right_elbow * t1240));
+        let t1244 = mul_add(
+            p.left_elbow_inertia_xx,
+            mul_add(left_elbow_dot, t1199, mul_add(s_left_elbow, t1226, c_left_elbow * t1228)),
+            mul_add(t1199, -t138, t1199 * t139),
+        );
+        let t1245 = mul_add(
+            -t1230,
+            t129,
+            mul_add(p.left_elbow_inertia_yy, t1229, mul_add(t1204, -t139, t1204 * t135)),
+        );
+        let t1246 = mul_add(p.left_shoulder_inertia_xx, t1228, mul_add(t1194, -t110, t1194 * t111))
+            + mul_add(s_left_elbow, -t1245, c_left_elbow * t1244);
+        let t1247 = mul_add(
+            -t1227,
+            t101,
+            mul_add(p.left_shoulder_inertia_yy, t1226, mul_add(t1198, -t111, t1198 * t107)),
+        )
+            + mul_add(t1230, -t128, mul_add(c_left_elbow, t1245, s_left_elbow * t1244));
+        let t1248 = mul_add(
             p.platform_inertia_zz,
-            t1342,
-            mul_add(p.platform_inertia_xx, -t26, p.platform_inertia_yy * t26),
+            t1175,
+            mul_add(p.platform_inertia_xx, -t24, p.platform_inertia_yy * t24),
         )
             + mul_add(
                 p.torso_mount_x,
-                t1412,
+                t1232,
                 (mul_add(
                         p.torso_lift_inertia_zz,
-                        t1342,
-                        mul_add(p.torso_lift_inertia_xx, -t26, p.torso_lift_inertia_yy * t26),
+                        t1175,
+                        mul_add(p.torso_lift_inertia_xx, -t24, p.torso_lift_inertia_yy * t24),
                     )
                         + mul_add(
                             p.right_mount_y,
-                            -t1365,
-                            mul_add(0.00000000000000006123233995736766, t1416, t1421),
+                            -t1193,
+                            mul_add(c_right_shoulder, t1243, s_right_shoulder * t1242),
                         ))
                     + mul_add(
                         p.left_mount_y,
-                        -t1385,
-                        mul_add(0.00000000000000006123233995736766, t1423, -t1428),
+                        -t1210,
+                        -mul_add(c_left_shoulder, t1247, s_left_shoulder * t1246),
                     ),
             );
-        let t1431 = mul_add(
+        let t1249 = mul_add(
             p.platform_inertia_xx,
-            t1344,
-            mul_add(p.platform_inertia_yy, -t24, p.platform_inertia_zz * t24),
+            t1178,
+            mul_add(p.platform_inertia_yy, -t22, p.platform_inertia_zz * t22),
         )
             + mul_add(
                 p.torso_mount_z,
-                -t1412,
+                -t1232,
                 mul_add(
-                    t70,
-                    -t1412,
+                    t68,
+                    -t1232,
                     (mul_add(
-                            -t1409,
-                            t74,
+                            -t1217,
+                            t72,
                             mul_add(
                                 p.torso_lift_inertia_xx,
-                                t1344,
+                                t1178,
                                 mul_add(
                                     p.torso_lift_inertia_yy,
-                                    -t24,
-                                    p.torso_lift_inertia_zz * t24,
+                                    -t22,
+                                    p.torso_lift_inertia_zz * t22,
                                 ),
                             ),
                         )
-                            + (mul_add(s_right_shoulder, -t1420, c_right_shoulder * t1419)
-                                    + mul_add(p.right_mount_z, -t1410, p.right_mount_y * t1396)))
-                        + (mul_add(s_left_shoulder, -t1427, c_left_shoulder * t1426)
-                                + mul_add(p.left_mount_z, -t1411, p.left_mount_y * t1406)),
+                            + (mul_add(s_right_shoulder, -t1243, c_right_shoulder * t1242)
+                                    + mul_add(p.right_mount_z, t1224, p.right_mount_y * t1212)))
+                        + (mul_add(s_left_shoulder, -t1247, c_left_shoulder * t1246)
+                                + mul_add(p.left_mount_y, -t1213, -p.left_mount_z * t1231)),
                 ),
             );
-        let t1432 = -2.0 * (t64 - torso_lift_dot);
-        let t1433 = t157 + (-t157 + t1432);
-        let t1434 = t810 + mul_add(2.0, t67 + t825, t810);
-        let t1435 = t819 + (t819 + t1434);
-        let t1436 = -2.0 * (t66 + t71);
-        let t1437 = -(t154 + t156) + (-t155 + t1436);
-        let t1438 = mul_add(0.00000000000000006123233995736766, t1435, t1437);
-        let t1439 = mul_add(s_right_shoulder, t1438, c_right_shoulder * t1433);
-        let t1440 = 0.00000000000000006123233995736766 * mul_add(
-            c_right_shoulder,
-            c_right_elbow,
-            -t185,
-        );
-        let t1441 = t1439
-            + mul_add(0.00000000000000012246467991473532 * c_right_shoulder, -t181, 2.0 * t180);
-        let t1442 = mul_add(s_right_shoulder, -t1433, c_right_shoulder * t1438);
-        let t1443 = (0.00000000000000006123233995736766 * mul_add(
-                c_right_shoulder,
-                t182,
-                s_right_shoulder * t181,
-            ))
-            + mul_add(
-                0.00000000000000006123233995736766 * w_platform_x,
-                p.right_elbow_origin_x,
-                t1442,
-            );
-        let t1444 = mul_add(2.0 * t1440, -t196, t833)
-            + mul_add(s_right_elbow, t1443, c_right_elbow * t1441);
-        let t1445 = 0.00000000000000006123233995736766 * mul_add(
-            s_right_shoulder,
-            c_right_elbow,
-            t184,
-        );
-        let t1446 = mul_add(t1440, t197, t1445 * t196)
-            + mul_add(
-                0.00000000000000006123233995736766 * w_platform_x,
-                p.right_elbow_com_x,
-                mul_add(s_right_elbow, -t1441, c_right_elbow * t1443),
-            );
-        let t1447 = mul_add(
+        let t1250 = -2.0 * (t62 - torso_lift_dot);
+        let t1251 = t151 + (-t151 + t1250);
+        let t1252 = -2.0 * (t64 + t69);
+        let t1253 = -(t148 + t150) + (-t149 + t1252);
+        let t1254 = mul_add(s_right_shoulder, t1253, c_right_shoulder * t1251);
+        let t1255 = mul_add(2.0, t174, t1254);
+        let t1256 = mul_add(s_right_shoulder, -t1251, c_right_shoulder * t1253);
+        let t1257 = t736 + mul_add(s_right_elbow, t1256, c_right_elbow * t1255);
+        let t1258 = mul_add(s_right_elbow, -t1255, c_right_elbow * t1256);
+        let t1259 = mul_add(
             p.right_shoulder_mass,
-            mul_add(0.00000000000000012246467991473532 * c_right_shoulder, -t169, 2.0 * t170)
-                + t1439,
-            mul_add(t1446, -t193, t1444 * t192),
+            mul_add(2.0, t163, t1254),
+            mul_add(t1258, -t188, t1257 * t187),
         );
-        let t1448 = (0.00000000000000006123233995736766 * mul_add(
-                c_right_shoulder,
-                t168,
-                s_right_shoulder * t169,
-            ))
-            + mul_add(
-                0.00000000000000006123233995736766 * w_platform_x,
-                p.right_shoulder_com_x,
-                t1442,
-            );
-        let t1449 = mul_add(t1446, t192, t1444 * t193);
-        let t1450 = mul_add(p.right_shoulder_mass, t1448, t1449);
-        let t1451 = mul_add(s_right_shoulder, -t1450, c_right_shoulder * t1447);
-        let t1452 = t95 + (-t95 + t1432);
-        let t1453 = t854 + (t854 + t1434);
-        let t1454 = -(t92 + t94) + (-t93 + t1436);
-        let t1455 = mul_add(0.00000000000000006123233995736766, t1453, -t1454);
-        let t1456 = mul_add(s_left_shoulder, t1455, c_left_shoulder * t1452);
-        let t1457 = 0.00000000000000006123233995736766 * mul_add(
-            c_left_shoulder,
-            c_left_elbow,
-            -t126,
-        );
-        let t1458 = t1456
-            + mul_add(0.00000000000000012246467991473532 * c_left_shoulder, -t122, -2.0 * t121);
-        let t1459 = mul_add(s_left_shoulder, -t1452, c_left_shoulder * t1455);
-        let t1460 = (0.00000000000000006123233995736766 * mul_add(
-                c_left_shoulder,
-                t123,
-                s_left_shoulder * t122,
-            ))
-            + mul_add(
-                0.00000000000000006123233995736766 * w_platform_x,
-                p.left_elbow_origin_x,
-                t1459,
-            );
-        let t1461 = mul_add(2.0 * t1457, -t137, -t862)
-            + mul_add(s_left_elbow, t1460, c_left_elbow * t1458);
-        let t1462 = 0.00000000000000006123233995736766 * mul_add(
-            s_left_shoulder,
-            c_left_elbow,
-            t125,
-        );
-        let t1463 = mul_add(t1457, t138, t1462 * t137)
-            + mul_add(
-                0.00000000000000006123233995736766 * w_platform_x,
-                p.left_elbow_com_x,
-                mul_add(s_left_elbow, -t1458, c_left_elbow * t1460),
-            );
-        let t1464 = mul_add(
+        let t1260 = mul_add(t1258, t187, t1257 * t188);
+        let t1261 = mul_add(p.right_shoulder_mass, t1256, t1260);
+        let t1262 = mul_add(s_right_shoulder, -t1261, c_right_shoulder * t1259);
+        let t1263 = t92 + (-t92 + t1250);
+        let t1264 = -(t89 + t91) + (-t90 + t1252);
+        let t1265 = mul_add(s_left_shoulder, -t1264, c_left_shoulder * t1263);
+        let t1266 = mul_add(-2.0, t115, t1265);
+        let t1267 = mul_add(c_left_shoulder, -t1264, -s_left_shoulder * t1263);
+        let t1268 = -t760 + mul_add(s_left_elbow, t1267, c_left_elbow * t1266);
+        let t1269 = mul_add(s_left_elbow, -t1266, c_left_elbow * t1267);
+        let t1270 = mul_add(
             p.left_shoulder_mass,
-            mul_add(0.00000000000000012246467991473532 * c_left_shoulder, -t110, -2.0 * t111)
-                + t1456,
-            mul_add(t1463, -t134, t1461 * t133),
+            mul_add(-2.0, t104, t1265),
+            mul_add(t1269, -t127, t1268 * t126),
         );
-        let t1465 = (0.00000000000000006123233995736766 * mul_add(
-                c_left_shoulder,
-                t109,
-                s_left_shoulder * t110,
-            ))
-            + mul_add(
-                0.00000000000000006123233995736766 * w_platform_x,
-                p.left_shoulder_com_x,
-                t1459,
-            );
-        let t1466 = mul_add(t1463, t133, t1461 * t134);
-        let t1467 = mul_add(p.left_shoulder_mass, t1465, t1466);
-        let t1468 = mul_add(s_left_shoulder, -t1467, c_left_shoulder * t1464);
-        let t1469 = mul_add(p.torso_lift_mass, t1432, t1451) + t1468;
-        let t1470 = mul_add(0.00000000000000006123233995736766, t1437, -t1435);
-        let t1471 = mul_add(
-            -0.00000000000000006123233995736766 * right_shoulder_dot,
-            s_right_shoulder,
-            mul_add(w_platform_z, s_right_shoulder, t161),
-        );
-        let t1472 = mul_add(0.00000000000000006123233995736766 * s_right_shoulder, t170, -t168)
-            + mul_add(p.right_shoulder_com_x, -t1471, t1470);
-        let t1473 = mul_add(
-            0.00000000000000006123233995736766 * right_shoulder_dot,
-            c_right_shoulder,
-            mul_add(w_platform_z, -c_right_shoulder, t162),
-        );
-        let t1474 = mul_add(
-            -right_elbow_dot,
-            t1445,
-            mul_add(s_right_elbow, -t1473, c_right_elbow * t1471),
-        );
-        let t1475 = mul_add(t1445, t198, -t844)
-            + mul_add(
-                p.right_elbow_com_x,
-                -t1474,
-                mul_add(0.00000000000000006123233995736766 * s_right_shoulder, t180, -t837)
-                    + mul_add(p.right_elbow_origin_x, -t1471, t1470),
-            );
-        let t1476 = mul_add(p.right_elbow_mass, t1475, p.right_shoulder_mass * t1472);
-        let t1477 = mul_add(c_right_shoulder, t1450, s_right_shoulder * t1447);
-        let t1478 = mul_add(0.00000000000000006123233995736766, t1476, t1477);
-        let t1479 = mul_add(0.00000000000000006123233995736766, t1454, t1453);
-        let t1480 = mul_add(
-            -0.00000000000000006123233995736766 * left_shoulder_dot,
-            s_left_shoulder,
-            mul_add(w_platform_z, s_left_shoulder, -t102),
-        );
-        let t1481 = mul_add(0.00000000000000006123233995736766 * s_left_shoulder, t111, t109)
-            + mul_add(p.left_shoulder_com_x, -t1480, t1479);
-        let t1482 = mul_add(
-            0.00000000000000006123233995736766 * left_shoulder_dot,
-            c_left_shoulder,
-            mul_add(w_platform_z, -c_left_shoulder, -t103),
-        );
-        let t1483 = mul_add(
-            -left_elbow_dot,
-            t1462,
-            mul_add(s_left_elbow, -t1482, c_left_elbow * t1480),
-        );
-        let t1484 = mul_add(t1462, t139, t872)
+        let t1271 = mul_add(t1269, t126, t1268 * t127);
+        let t1272 = mul_add(p.left_shoulder_mass, t1267, t1271);
+        let t1273 = mul_add(s_left_shoulder, -t1272, c_left_shoulder * t1270);
+        let t1274 = mul_add(p.torso_lift_mass, t1250, t1262) + t1273;
+        let t1275 = mul_add(c_right_shoulder, t1261, s_right_shoulder * t1259);
+        let t1276 = mul_add(c_left_shoulder, t1272, s_left_shoulder * t1270);
+        let t1277 = mul_add(p.torso_lift_mass, mul_add(-2.0, t73, t1252), t1275) - t1276;
+        let t1278 = mul_add(s_pitch, t1277, c_pitch * t1274);
+        let t1279 = t721 + mul_add(2.0, t65 + t783, t721);
+        let t1280 = t717 + (t717 + t1279);
+        let t1281 = t726 + (t726 + t1279);
+        let t1282 = -t748 + (-t748 - t1281);
+        let t1283 = -w_right_shoulder_y;
+        let t1284 = mul_add(s_right_elbow, -t1283, t181);
+        let t1285 = -t745 + mul_add(p.right_elbow_com_x, -t1284, -t740 + (-t740 - t1281));
+        let t1286 = mul_add(p.right_elbow_mass, t1285, p.right_shoulder_mass * t1282);
+        let t1287 = t754 + (t754 + t1279);
+        let t1288 = t103 + mul_add(p.left_shoulder_com_x, -t990, t1287);
+        let t1289 = t769
             + mul_add(
                 p.left_elbow_com_x,
-                -t1483,
-                mul_add(0.00000000000000006123233995736766 * s_left_shoulder, t121, t866)
-                    + mul_add(p.left_elbow_origin_x, -t1480, t1479),
+                -t991,
+                t764 + mul_add(p.left_elbow_origin_x, -t990, t1287),
             );
-        let t1485 = mul_add(p.left_elbow_mass, t1484, p.left_shoulder_mass * t1481);
-        let t1486 = mul_add(c_left_shoulder, t1467, s_left_shoulder * t1464);
-        let t1487 = mul_add(0.00000000000000006123233995736766, t1485, -t1486);
-        let t1488 = mul_add(p.torso_lift_mass, mul_add(-2.0, t75, t1436), t1478) + t1487;
+        let t1290 = mul_add(p.left_elbow_mass, t1289, p.left_shoulder_mass * t1288);
+        let t1291 = mul_add(p.torso_lift_mass, t1280, -t1286) + t1290;
+        let t1292 = mul_add(s_pitch, -t1274, c_pitch * t1277);
+        let t1293 = mul_add(s_roll, -t1292, c_roll * t1291);
+        let t1294 = t1258 * t190;
+        let t1295 = mul_add(t1256, t160, mul_add(p.right_elbow_origin_x, t1260, t1294));
+        let t1296 = t1269 * t129;
+        let t1297 = mul_add(t1267, t101, mul_add(p.left_elbow_origin_x, t1271, t1296));
+        let t1298 = mul_add(
+            t68,
+            t1274,
+            mul_add(t1250, t72, mul_add(p.right_mount_z, t1262, -t1295))
+                + mul_add(p.left_mount_z, t1273, t1297),
+        )
+            + mul_add(p.torso_mount_x, -t1277, p.torso_mount_z * t1274);
+        let t1299 = t167 - t172;
+        let t1300 = t197 - t202;
+        let t1301 = mul_add(p.right_elbow_inertia_xx, mul_add(c_right_elbow, t1283, t184), t1300);
+        let t1302 = -t194 + t201;
+        let t1303 = mul_add(-t1285, t190, mul_add(p.right_elbow_inertia_yy, t1284, t1302));
+        let t1304 = mul_add(p.right_shoulder_inertia_xx, t1283, t1299)
+            + mul_add(s_right_elbow, -t1303, c_right_elbow * t1301);
+        let t1305 = -t164 + t171;
+        let t1306 = mul_add(-t1282, t160, t812 + t1305)
+            + mul_add(t1285, -t189, mul_add(c_right_elbow, t1303, s_right_elbow * t1301));
+        let t1307 = t106 + (-t108 + t113);
+        let t1308 = -t136 + t141;
+        let t1309 = mul_add(p.left_elbow_inertia_xx, t996, t1308);
+        let t1310 = t133 - t140;
+        let t1311 = mul_add(-t1289, t129, mul_add(p.left_elbow_inertia_yy, t991, t1310));
+        let t1312 = t1307 + mul_add(s_left_elbow, -t1311, c_left_elbow * t1309);
+        let t1313 = t105 - t112;
+        let t1314 = mul_add(-t1288, t101, mul_add(p.left_shoulder_inertia_yy, t990, t1313))
+            + mul_add(t1289, -t128, mul_add(c_left_elbow, t1311, s_left_elbow * t1309));
+        let t1315 = (t33 + (-t27 + t29))
+            + mul_add(
+                p.torso_mount_x,
+                t1291,
+                ((t82 + (-t76 + t78))
+                        + mul_add(
+                            p.right_mount_y,
+                            -t1262,
+                            mul_add(c_right_shoulder, t1306, s_right_shoulder * t1304),
+                        ))
+                    + mul_add(
+                        p.left_mount_y,
+                        -t1273,
+                        -mul_add(c_left_shoulder, t1314, s_left_shoulder * t1312),
+                    ),
+            );
+        let t1316 = (-t28 + (t32 - t30))
+            + mul_add(
+                p.torso_mount_z,
+                -t1291,
+                mul_add(
+                    t68,
+                    -t1291,
+                    (mul_add(-t1280, t72, -t77 + (t81 - t79))
+                            + (mul_add(s_right_shoulder, -t1306, c_right_shoulder * t1304)
+                                    + mul_add(p.right_mount_z, t1286, p.right_mount_y * t1275)))
+                        + (mul_add(s_left_shoulder, -t1314, c_left_shoulder * t1312)
+                                + mul_add(p.left_mount_y, -t1276, -p.left_mount_z * t1290)),
+                ),
+            );
+        let t1317 = 2.0 * mul_add(s_right_elbow, -t153, c_right_elbow * t152);
+        let t1318 = -2.0 * mul_add(w_platform_y, t177, c_right_elbow * t153);
+        let t1319 = mul_add(2.0 * p.right_shoulder_mass, t152, mul_add(t1318, -t188, t1317 * t187));
+        let t1320 = mul_add(t1318, t187, t1317 * t188);
+        let t1321 = mul_add(-2.0 * p.right_shoulder_mass, t153, t1320);
+        let t1322 = mul_add(s_right_shoulder, -t1321, c_right_shoulder * t1319);
+        let t1323 = 2.0 * mul_add(s_left_elbow, -t94, c_left_elbow * t93);
+        let t1324 = -2.0 * mul_add(w_platform_y, t118, c_left_elbow * t94);
+        let t1325 = mul_add(2.0 * p.left_shoulder_mass, t93, mul_add(t1324, -t127, t1323 * t126));
+        let t1326 = mul_add(t1324, t126, t1323 * t127);
+        let t1327 = mul_add(-2.0 * p.left_shoulder_mass, t94, t1326);
+        let t1328 = mul_add(s_left_shoulder, -t1327, c_left_shoulder * t1325);
+        let t1329 = mul_add(2.0 * w_platform_y, p.torso_lift_mass, t1322) + t1328;
+        let t1330 = mul_add(c_right_shoulder, t1321, s_right_shoulder * t1319);
+        let t1331 = mul_add(c_left_shoulder, t1327, s_left_shoulder * t1325);
+        let t1332 = t1330 - t1331;
+        let t1333 = mul_add(s_pitch, t1332, c_pitch * t1329);
+        let t1334 = 2.0 * mul_add(
+            w_platform_x,
+            p.right_elbow_mass,
+            w_platform_x * p.right_shoulder_mass,
+        );
+        let t1335 = -2.0 * mul_add(
+            w_platform_x,
+            p.left_elbow_mass,
+            w_platform_x * p.left_shoulder_mass,
+        );
+        let t1336 = mul_add(-2.0 * w_platform_x, p.torso_lift_mass, -t1334) + t1335;
+        let t1337 = mul_add(s_pitch, -t1329, c_pitch * t1332);
+        let t1338 = mul_add(s_roll, -t1337, c_roll * t1336);
+        let t1339 = t1318 * t190;
+        let t1340 = mul_add(-2.0 * t160, t153, mul_add(p.right_elbow_origin_x, t1320, t1339));
+        let t1341 = t1324 * t129;
+        let t1342 = mul_add(-2.0 * t101, t94, mul_add(p.left_elbow_origin_x, t1326, t1341));
+        let t1343 = mul_add(
+            t68,
+            t1329,
+            mul_add(2.0 * w_platform_y, t72, mul_add(p.right_mount_z, t1322, -t1340))
+                + mul_add(p.left_mount_z, t1328, t1342),
+        )
+            + mul_add(p.torso_mount_x, -t1332, p.torso_mount_z * t1329);
+        let t1344 = w_platform_x * t190;
+        let t1345 = mul_add(
+            -2.0 * w_platform_x,
+            t160,
+            -2.0 * mul_add(w_platform_x, t189, c_right_elbow * t1344),
+        );
+        let t1346 = w_platform_x * t129;
+        let t1347 = mul_add(
+            2.0 * w_platform_x,
+            t101,
+            2.0 * mul_add(w_platform_x, t128, c_left_elbow * t1346),
+        );
+        let t1348 = mul_add(
+            p.torso_mount_x,
+            t1336,
+            mul_add(p.right_mount_y, -t1322, mul_add(c_right_shoulder, t1345, 2.0 * t1344 * t178))
+                + mul_add(
+                    p.left_mount_y,
+                    -t1328,
+                    -mul_add(c_left_shoulder, t1347, -2.0 * t1346 * t119),
+                ),
+        );
+        let t1349 = mul_add(
+            p.torso_mount_z,
+            -t1336,
+            mul_add(
+                t68,
+                -t1336,
+                mul_add(
+                    2.0 * w_platform_x,
+                    t72,
+                    mul_add(s_right_shoulder, -t1345, 2.0 * t1344 * t177)
+                        + mul_add(p.right_mount_z, t1334, p.right_mount_y * t1330),
+                )
+                    + (mul_add(s_left_shoulder, -t1347, -2.0 * t1346 * t118)
+                            + mul_add(p.left_mount_y, -t1331, -p.left_mount_z * t1335)),
+            ),
+        );
+        let t1350 = mul_add(2.0 * c_left_elbow, -t115, -t760);
+        let t1351 = s_left_elbow * t115;
+        let t1352 = mul_add(
+            -2.0 * w_left_shoulder_z,
+            t101,
+            mul_add(2.0 * t1351, -t127, t1350 * t126),
+        );
+        let t1353 = mul_add(2.0 * t1351, t126, t1350 * t127);
+        let t1354 = mul_add(s_left_shoulder, -t1353, c_left_shoulder * t1352);
+        let t1355 = mul_add(c_left_shoulder, t1353, s_left_shoulder * t1352);
+        let t1356 = mul_add(s_pitch, -t1355, c_pitch * t1354);
+        let t1357 = t769 + mul_add(p.left_elbow_com_x, -t1022, 2.0 * t764);
+        let t1358 = mul_add(p.left_elbow_mass, t1357, 2.0 * w_left_shoulder_x * t101);
+        let t1359 = mul_add(s_pitch, -t1354, -c_pitch * t1355);
+        let t1360 = mul_add(s_roll, -t1359, c_roll * t1358);
+        let t1361 = 2.0 * t1351 * t129;
+        let t1362 = mul_add(p.left_elbow_origin_x, t1353, t1361);
+        let t1363 = mul_add(t68, t1354, mul_add(p.left_mount_z, t1354, t1362))
+            + mul_add(p.torso_mount_x, t1355, p.torso_mount_z * t1354);
+        let t1364 = t134 + t1308;
+        let t1365 = c_left_elbow * t1364;
+        let t1366 = mul_add(-t1357, t129, mul_add(p.left_elbow_inertia_yy, t1022, t1310));
+        let t1367 = t1307 + mul_add(s_left_elbow, -t1366, t1365);
+        let t1368 = s_left_elbow * t1364;
+        let t1369 = mul_add(-2.0 * t101, t103, -t109 + t1313)
+            + mul_add(t1357, -t128, mul_add(c_left_elbow, t1366, t1368));
+        let t1370 = mul_add(
+            p.torso_mount_x,
+            t1358,
+            mul_add(
+                p.left_mount_y,
+                -t1354,
+                -mul_add(c_left_shoulder, t1369, s_left_shoulder * t1367),
+            ),
+        );
+        let t1371 = mul_add(
+            p.torso_mount_z,
+            -t1358,
+            mul_add(
+                t68,
+                -t1358,
+                mul_add(s_left_shoulder, -t1369, c_left_shoulder * t1367)
+                    + mul_add(p.left_mount_y, -t1355, -p.left_mount_z * t1358),
+            ),
+        );
+        let t1372 = c_left_elbow * w_left_elbow_z * t129;
+        let t1373 = s_left_elbow * w_left_elbow_z * t129;
+        let t1374 = p.left_elbow_origin_x * t1373;
+        let t1375 = -2.0 * mul_add(s_left_shoulder, -t1373, c_left_shoulder * t1372);
+        let t1376 = -2.0 * mul_add(c_left_shoulder, t1373, s_left_shoulder * t1372);
+        let t1377 = mul_add(s_pitch, -t1376, c_pitch * t1375);
+        let t1378 = w_left_elbow_x * t129;
+        let t1379 = mul_add(s_pitch, -t1375, -c_pitch * t1376);
+        let t1380 = mul_add(s_roll, -t1379, 2.0 * c_roll * t1378);
+        let t1381 = mul_add(t68, t1375, mul_add(p.left_mount_z, t1375, -2.0 * t1374))
+            + mul_add(p.torso_mount_x, t1376, p.torso_mount_z * t1375);
+        let t1382 = mul_add(-2.0 * t129, t131, -t137 + t1310);
+        let t1383 = mul_add(s_left_elbow, -t1382, t1365);
+        let t1384 = mul_add(
+            2.0 * p.left_elbow_origin_x * w_left_elbow_x,
+            -t129,
+            mul_add(c_left_elbow, t1382, t1368),
+        );
+        let t1385 = mul_add(
+            2.0 * p.torso_mount_x,
+            t1378,
+            mul_add(
+                p.left_mount_y,
+                -t1375,
+                -mul_add(c_left_shoulder, t1384, s_left_shoulder * t1383),
+            ),
+        );
+        let t1386 = mul_add(
+            2.0 * p.torso_mount_z,
+            -t1378,
+            mul_add(
+                2.0 * t68,
+                -t1378,
+                mul_add(s_left_shoulder, -t1384, c_left_shoulder * t1383)
+                    + mul_add(p.left_mount_y, -t1376, -2.0 * p.left_mount_z * t1378),
+            ),
+        );
+        let t1387 = mul_add(2.0 * c_right_elbow, -t174, -t736);
+        let t1388 = s_right_elbow * t174;
+        let t1389 = mul_add(
+            -2.0 * w_right_shoulder_z,
+            t160,
+            mul_add(2.0 * t1388, -t188, t1387 * t187),
+        );
+        let t1390 = mul_add(2.0 * t1388, t187, t1387 * t188);
+        let t1391 = mul_add(s_right_shoulder, -t1390, c_right_shoulder * t1389);
+        let t1392 = mul_add(c_right_shoulder, t1390, s_right_shoulder * t1389);
+        let t1393 = mul_add(s_pitch, t1392, c_pitch * t1391);
+        let t1394 = t745 + mul_add(p.right_elbow_com_x, -t1076, 2.0 * t740);
+        let t1395 = mul_add(p.right_elbow_mass, t1394, 2.0 * w_right_shoulder_x * t160);
+        let t1396 = mul_add(s_pitch, -t1391, c_pitch * t1392);
+        let t1397 = mul_add(s_roll, -t1396, -c_roll * t1395);
+        let t1398 = 2.0 * t1388 * t190;
+        let t1399 = mul_add(p.right_elbow_origin_x, t1390, t1398);
+        let t1400 = mul_add(t68, t1391, mul_add(p.right_mount_z, t1391, -t1399))
+            + mul_add(p.torso_mount_x, -t1392, p.torso_mount_z * t1391);
+        let t1401 = t195 - t1300;
+        let t1402 = c_right_elbow * t1401;
+        let t1403 = -t1302;
+        let t1404 = mul_add(-t1394, t190, mul_add(p.right_elbow_inertia_yy, t1076, t1403));
+        let t1405 = (t165 - t1299) + mul_add(s_right_elbow, -t1404, t1402);
+        let t1406 = s_right_elbow * t1401;
+        let t1407 = mul_add(-2.0 * t160, t162, -t812 - t1305)
+            + mul_add(t1394, -t189, mul_add(c_right_elbow, t1404, t1406));
+        let t1408 = mul_add(
+            p.torso_mount_x,
+            -t1395,
+            mul_add(
+                p.right_mount_y,
+                -t1391,
+                mul_add(c_right_shoulder, t1407, s_right_shoulder * t1405),
+            ),
+        );
+        let t1409 = mul_add(
+            p.torso_mount_z,
+            t1395,
+            mul_add(
+                t68,
+                t1395,
+                mul_add(s_right_shoulder, -t1407, c_right_shoulder * t1405)
+                    + mul_add(p.right_mount_z, t1395, p.right_mount_y * t1392),
+            ),
+        );
+        let t1410 = c_right_elbow * w_right_elbow_z * t190;
         (
             pitch_dot, torso_lift_dot, left_shoulder_dot, left_elbow_dot, right_shoulder_dot,
             right_elbow_dot, tau_x, tau_y, tau_z, tau_yaw, tau_roll, tau_pitch, tau_torso_lift,
             tau_left_shoulder, tau_left_elbow, tau_right_shoulder, tau_right_elbow, s_yaw, c_yaw,
-            s_roll, c_roll, t0, t3, s_pitch, c_pitch, t6, t7, t10, t11, w_platform_x, t15,
-            w_platform_z, t19, w_platform_y, t23, t25, t27, t28, t29, t30, t31, t32, t34, t35, t38,
-            t45, t52, t59, t64, t65, t66, t67, t69, t70, t71, t72, t74, t75, t76, t78, t79, t80,
-            t81, t83, t84, t85, t94, s_left_shoulder, c_left_shoulder, t102, w_left_shoulder_x,
-            t103, w_left_shoulder_y, w_left_shoulder_z, t104, t105, t108, t109, t110, t111, t112,
-            t113, t114, t115, t116, t117, t118, t119, t120, t121, t122, t123, s_left_elbow,
-            c_left_elbow, t125, t126, w_left_elbow_x, w_left_elbow_y, w_left_elbow_z, t133, t134,
-            t135, t136, t137, t138, t139, t140, t141, t142, t143, t144, t145, t146, t147, t148,
-            t149, t156, s_right_shoulder, c_right_shoulder, t161, w_right_shoulder_x, t162,
-            w_right_shoulder_y, w_right_shoulder_z, t163, t164, t167, t168, t169, t170, t171, t172,
-            t173, t174, t175, t176, t177, t178, t179, t180, t181, t182, s_right_elbow,
-            c_right_elbow, t184, t185, w_right_elbow_x, w_right_elbow_y, w_right_elbow_z, t192,
-            t193, t194, t195, t196, t197, t198, t199, t200, t201, t202, t203, t204, t205, t206,
-            t207, t208, t209, t211, t212, t213, t214, t215, t216, t217, t218, t219, t220, t225,
-            t229, t231, t237, t240, t242, t259, t265, t268, t270, t286, t288, t291, t292, t302,
-            t303, t304, t305, t306, t307, t308, t309, t310, t311, t312, t313, t314, t315, t316,
-            t317, t318, t319, t320, t321, t322, t325, t326, t327, t328, t329, t330, t331, t333,
-            t335, t336, t337, t338, t339, t340, t343, t344, t345, t346, t347, t348, t349, t351,
-            t353, t354, t355, t356, t357, t358, t359, t360, t361, t362, t363, t364, t365, t366,
-            t367, t368, t369, t370, t371, t372, t373, t374, t375, t376, t377, t378, t379, t380,
-            t381, t382, t383, t384, t385, t386, t387, t388, t389, t390, t391, t392, t393, t394,
-            t397, t398, t399, t400, t401, t402, t403, t404, t406, t408, t410, t411, t412, t413,
-            t414, t424, t425, t430, t431, t432, t433, t436, t437, t439, t440, t441, t442, t443,
-            t451, t452, t457, t458, t459, t460, t463, t464, t466, t467, t468, t469, t470, t471,
-            t472, t473, t476, t477, t478, t479, t480, t481, t482, t483, t486, t487, t488, t489,
-            t490, t491, t492, t493, t494, t495, t499, t500, t501, t502, t503, t504, t507, t508,
-            t509, t510, t511, t514, t515, t516, t517, t518, t519, t520, t521, t522, t523, t527,
-            t528, t529, t530, t531, t532, t535, t542, t554, t561, t562, t563, t564, t565, t566,
-            t567, t568, t569, t570, t571, t572, t726, t727, t728, t729, t730, t731, t732, t733,
-            t734, t735, t736, t737, t738, t739, t740, t741, t802, t803, t804, t805, t806, t807,
-            t808, t809, t811, t815, t818, t824, t833, t834, t835, t837, t843, t844, t851, t853,
-            t857, t862, t863, t864, t866, t871, t872, t912, t913, t914, t915, t916, t917, t918,
-            t919, t922, t923, t925, t928, t933, t934, t936, t939, t945, t946, t947, t948, t949,
-            t950, t951, t952, t953, t954, t955, t956, t957, t958, t959, t960, t961, t962, t963,
-            t964, t965, t966, t967, t968, t969, t970, t971, t972, t974, t975, t976, t977, t978,
-            t981, t991, t992, t997, t1004, t1010, t1011, t1016, t1052, t1053, t1054, t1055, t1056,
-            t1057, t1058, t1059, t1080, t1100, t1129, t1130, t1135, t1164, t1189, t1190, t1195,
-            t1224, t1313, t1314, t1318, t1319, t1320, t1321, t1322, t1328, t1329, t1335, t1336,
-            t1337, t1407, t1408, t1412, t1413, t1414, t1415, t1416, t1422, t1423, t1429, t1430,
-            t1431, t1432, t1434, t1440, t1445, t1446, t1448, t1449, t1451, t1457, t1462, t1463,
-            t1465, t1466, t1468, t1469, t1471, t1472, t1473, t1474, t1475, t1476, t1477, t1478,
-            t1480, t1481, t1482, t1483, t1484, t1485, t1486, t1487, t1488,
+            s_roll, c_roll, t0, t3, t4, s_pitch, c_pitch, t6, t7, t10, t11, w_platform_x, t14,
+            w_platform_z, t18, w_platform_y, t21, t23, t25, t26, t27, t29, t30, t32, t36, t43, t50,
+            t57, t62, t63, t64, t65, t67, t68, t69, t70, t72, t73, t74, t76, t78, t79, t81, t83,
+            t84, t85, t91, s_left_shoulder, c_left_shoulder, w_left_shoulder_y, w_left_shoulder_z,
+            t97, t98, t101, t102, t103, t104, t105, t106, t107, t108, t109, t110, t111, t112, t113,
+            t114, t115, t116, s_left_elbow, c_left_elbow, t118, t119, w_left_elbow_y,
+            w_left_elbow_z, t126, t127, t128, t129, t130, t131, t132, t133, t134, t135, t136, t137,
+            t138, t139, t140, t141, t142, t143, t144, t150, s_right_shoulder, c_right_shoulder,
+            w_right_shoulder_y, w_right_shoulder_z, t156, t157, t160, t161, t162, t163, t164, t165,
+            t166, t167, t168, t169, t170, t171, t172, t173, t174, t175, s_right_elbow,
+            c_right_elbow, t177, t178, w_right_elbow_x, w_right_elbow_y, w_right_elbow_z, t187,
+            t188, t189, t190, t191, t192, t193, t194, t195, t196, t197, t198, t199, t200, t201,
+            t202, t203, t204, t205, t206, t207, t208, t209, t210, t211, t212, t213, t214, t219,
+            t223, t225, t231, t234, t236, t246, t252, t255, t257, t266, t268, t271, t272, t282,
+            t283, t284, t285, t286, t287, t288, t289, t290, t291, t292, t293, t294, t295, t296,
+            t297, t298, t299, t300, t301, t302, t303, t304, t305, t306, t307, t308, t309, t310,
+            t311, t312, t313, t314, t315, t316, t317, t318, t319, t320, t321, t322, t323, t324,
+            t325, t326, t327, t328, t329, t330, t331, t332, t333, t334, t335, t336, t337, t338,
+            t339, t340, t341, t342, t343, t344, t345, t346, t347, t348, t349, t350, t351, t352,
+            t353, t354, t355, t356, t357, t358, t361, t362, t363, t364, t365, t366, t367, t368,
+            t370, t372, t374, t375, t376, t377, t378, t382, t383, t388, t389, t390, t391, t394,
+            t395, t397, t398, t399, t400, t401, t405, t406, t411, t412, t413, t414, t417, t418,
+            t420, t421, t422, t423, t424, t425, t426, t427, t430, t431, t432, t433, t434, t435,
+            t436, t437, t440, t441, t442, t443, t444, t445, t446, t447, t451, t452, t453, t454,
+            t457, t458, t459, t460, t461, t464, t465, t466, t467, t468, t469, t470, t471, t475,
+            t476, t477, t478, t481, t488, t497, t501, t502, t503, t504, t505, t506, t507, t508,
+            t509, t510, t511, t512, t650, t651, t652, t653, t654, t655, t656, t657, t658, t659,
+            t660, t661, t662, t663, t664, t665, t713, t714, t715, t716, t718, t719, t720, t722,
+            t725, t731, t737, t738, t744, t753, t757, t761, t762, t768, t804, t805, t806, t807,
+            t808, t809, t810, t811, t828, t829, t830, t831, t832, t833, t834, t835, t836, t837,
+            t838, t839, t840, t841, t842, t843, t844, t845, t846, t847, t848, t849, t850, t851,
+            t852, t853, t854, t855, t857, t858, t859, t860, t861, t864, t871, t872, t877, t884,
+            t888, t889, t894, t927, t928, t929, t930, t931, t932, t933, t934, t951, t990, t991,
+            t996, t1022, t1044, t1045, t1050, t1076, t1135, t1136, t1153, t1154, t1155, t1156,
+            t1157, t1158, t1159, t1160, t1169, t1170, t1214, t1215, t1232, t1233, t1234, t1235,
+            t1236, t1237, t1238, t1239, t1248, t1249, t1277, t1278, t1291, t1292, t1293, t1294,
+            t1295, t1296, t1297, t1298, t1315, t1316, t1332, t1333, t1336, t1337, t1338, t1339,
+            t1340, t1341, t1342, t1343, t1348, t1349, t1355, t1356, t1358, t1359, t1360, t1361,
+            t1362, t1363, t1370, t1371, t1374, t1376, t1377, t1378, t1379, t1380, t1381, t1385,
+            t1386, t1392, t1393, t1395, t1396, t1397, t1398, t1399, t1400, t1402, t1403, t1406,
+            t1408, t1409, t1410,
         )
     };
-    let t1489 = mul_add(s_pitch, t1488, c_pitch * t1469);
-    let t1490 = t806 + (t806 + t1434);
-    let t1491 = mul_add(0.00000000000000006123233995736766, t1477, -t1476);
-    let t1492 = mul_add(0.00000000000000006123233995736766, t1486, t1485);
-    let t1493 = mul_add(p.torso_lift_mass, t1490, t1491) + t1492;
-    let t1494 = mul_add(s_pitch, -t1469, c_pitch * t1488);
-    let t1495 = mul_add(s_roll, -t1494, c_roll * t1493);
-    let t1496 = mul_add(
-        t1446,
-        t195,
-        mul_add(
-            0.00000000000000006123233995736766 * w_platform_x,
-            p.right_elbow_inertia_zz,
-            mul_add(t1440, t203, t1445 * t202) - mul_add(t1440, t199, t1445 * t200),
-        ),
-    );
-    let t1497 = mul_add(
-        t1448,
-        t167,
-        mul_add(
-            0.00000000000000006123233995736766 * w_platform_x,
-            p.right_shoulder_inertia_zz,
-            (0.00000000000000006123233995736766 * mul_add(
-                    c_right_shoulder,
-                    t175,
-                    s_right_shoulder * t174,
-                ))
-                - (0.00000000000000006123233995736766 * mul_add(
-                        c_right_shoulder,
-                        t171,
-                        s_right_shoulder * t172,
-                    )),
-        ),
-    )
-        + mul_add(p.right_elbow_origin_x, t1449, t1496);
-    let t1498 = mul_add(
-        p.right_elbow_inertia_xx,
-        mul_add(right_elbow_dot, t1440, mul_add(s_right_elbow, t1471, c_right_elbow * t1473)),
-        mul_add(t1440, t205, -t923) - mul_add(t1440, t204, -t528),
-    );
-    let t1499 = mul_add(
-        -t1475,
-        t195,
-        mul_add(
-            p.right_elbow_inertia_yy,
-            t1474,
-            mul_add(t1445, t201, -t527) - mul_add(t1445, t205, -t925),
-        ),
-    );
-    let t1500 = mul_add(
-        p.right_shoulder_inertia_xx,
-        t1473,
-        mul_add(0.00000000000000006123233995736766 * c_right_shoulder, t177, -t922)
-            - mul_add(0.00000000000000006123233995736766 * c_right_shoulder, t176, -t515),
-    )
-        + mul_add(s_right_elbow, -t1499, c_right_elbow * t1498);
-    let t1501 = mul_add(
-        -t1472,
-        t167,
-        mul_add(
-            p.right_shoulder_inertia_yy,
-            t1471,
-            mul_add(0.00000000000000006123233995736766 * s_right_shoulder, t173, -t514)
-                - mul_add(0.00000000000000006123233995736766 * s_right_shoulder, t177, -t928),
-        ),
-    )
-        + mul_add(t1475, -t194, mul_add(c_right_elbow, t1499, s_right_elbow * t1498));
-    let t1502 = mul_add(c_right_shoulder, t1501, s_right_shoulder * t1500);
-    let t1503 = mul_add(
-        t1463,
-        t136,
-        mul_add(
-            0.00000000000000006123233995736766 * w_platform_x,
-            p.left_elbow_inertia_zz,
-            mul_add(t1457, t144, t1462 * t143) - mul_add(t1457, t140, t1462 * t141),
-        ),
-    );
-    let t1504 = mul_add(
-        t1465,
-        t108,
-        mul_add(
-            0.00000000000000006123233995736766 * w_platform_x,
-            p.left_shoulder_inertia_zz,
-            (0.00000000000000006123233995736766 * mul_add(
-                    c_left_shoulder,
-                    t116,
-                    s_left_shoulder * t115,
-                ))
-                - (0.00000000000000006123233995736766 * mul_add(
-                        c_left_shoulder,
-                        t112,
-                        s_left_shoulder * t113,
-                    )),
-        ),
-    )
-        + mul_add(p.left_elbow_origin_x, t1466, t1503);
-    let t1505 = mul_add(
-        p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, t1457, mul_add(s_left_elbow, t1480, c_left_elbow * t1482)),
-        mul_add(t1457, t146, t934) - mul_add(t1457, t145, t500),
-    );
-    let t1506 = mul_add(
-        -t1484,
-        t136,
-        mul_add(
-            p.left_elbow_inertia_yy,
-            t1483,
-            mul_add(t1462, t142, t499) - mul_add(t1462, t146, t936),
-        ),
-    );
-    let t1507 = mul_add(
-        p.left_shoulder_inertia_xx,
-        t1482,
-        mul_add(0.00000000000000006123233995736766 * c_left_shoulder, t118, t933)
-            - mul_add(0.00000000000000006123233995736766 * c_left_shoulder, t117, t487),
-    )
-        + mul_add(s_left_elbow, -t1506, c_left_elbow * t1505);
-    let t1508 = mul_add(
-        -t1481,
-        t108,
-        mul_add(
-            p.left_shoulder_inertia_yy,
-            t1480,
-            mul_add(0.00000000000000006123233995736766 * s_left_shoulder, t114, t486)
-                - mul_add(0.00000000000000006123233995736766 * s_left_shoulder, t118, t939),
-        ),
-    )
-        + mul_add(t1484, -t135, mul_add(c_left_elbow, t1506, s_left_elbow * t1505));
-    let t1509 = mul_add(c_left_shoulder, t1508, s_left_shoulder * t1507);
-    let t1510 = mul_add(
-        t70,
-        t1469,
-        mul_add(
-            t1432,
-            t74,
-            mul_add(
-                p.right_mount_z,
-                t1451,
-                mul_add(0.00000000000000006123233995736766, t1502, -t1497),
-            ),
-        )
-            + mul_add(
-                p.left_mount_z,
-                t1468,
-                mul_add(0.00000000000000006123233995736766, t1509, t1504),
-            ),
-    )
-        + mul_add(p.torso_mount_x, -t1488, p.torso_mount_z * t1469);
-    let t1511 = (t35 + (-t29 + t31))
-        + mul_add(
-            p.torso_mount_x,
-            t1493,
-            ((t84 + (-t78 + t80))
-                    + mul_add(
-                        p.right_mount_y,
-                        -t1451,
-                        mul_add(0.00000000000000006123233995736766, t1497, t1502),
-                    ))
-                + mul_add(
-                    p.left_mount_y,
-                    -t1468,
-                    mul_add(0.00000000000000006123233995736766, t1504, -t1509),
-                ),
-        );
-    let t1512 = (-t30 + (t34 - t32))
-        + mul_add(
-            p.torso_mount_z,
-            -t1493,
-            mul_add(
-                t70,
-                -t1493,
-                (mul_add(-t1490, t74, -t79 + (t83 - t81))
-                        + (mul_add(s_right_shoulder, -t1501, c_right_shoulder * t1500)
-                                + mul_add(p.right_mount_z, -t1491, p.right_mount_y * t1478)))
-                    + (mul_add(s_left_shoulder, -t1508, c_left_shoulder * t1507)
-                            + mul_add(p.left_mount_z, -t1492, p.left_mount_y * t1487)),
-            ),
-        );
-    let t1513 = mul_add(
-        2.0 * w_platform_y,
-        c_right_shoulder,
-        -0.00000000000000012246467991473532 * t162,
-    );
-    let t1514 = mul_add(
-        2.0 * w_platform_y,
-        -s_right_shoulder,
-        -0.00000000000000012246467991473532 * t161,
-    );
-    let t1515 = mul_add(s_right_elbow, t1514, c_right_elbow * t1513);
-    let t1516 = mul_add(s_right_elbow, -t1513, c_right_elbow * t1514);
-    let t1517 = mul_add(p.right_shoulder_mass, t1513, mul_add(t1516, -t193, t1515 * t192));
-    let t1518 = mul_add(t1516, t192, t1515 * t193);
-    let t1519 = mul_add(p.right_shoulder_mass, t1514, t1518);
-    let t1520 = mul_add(s_right_shoulder, -t1519, c_right_shoulder * t1517);
-    let t1521 = mul_add(
-        2.0 * w_platform_y,
-        c_left_shoulder,
-        -0.00000000000000012246467991473532 * t103,
-    );
-    let t1522 = mul_add(
-        2.0 * w_platform_y,
-        -s_left_shoulder,
-        -0.00000000000000012246467991473532 * t102,
-    );
-    let t1523 = mul_add(s_left_elbow, t1522, c_left_elbow * t1521);
-    let t1524 = mul_add(s_left_elbow, -t1521, c_left_elbow * t1522);
-    let t1525 = mul_add(p.left_shoulder_mass, t1521, mul_add(t1524, -t134, t1523 * t133));
-    let t1526 = mul_add(t1524, t133, t1523 * t134);
-    let t1527 = mul_add(p.left_shoulder_mass, t1522, t1526);
-    let t1528 = mul_add(s_left_shoulder, -t1527, c_left_shoulder * t1525);
-    let t1529 = mul_add(2.0 * w_platform_y, p.torso_lift_mass, t1520) + t1528;
-    let t1530 = 2.0 * mul_add(
-        w_platform_x,
-        p.right_elbow_mass,
-        w_platform_x * p.right_shoulder_mass,
-    );
-    let t1531 = mul_add(c_right_shoulder, t1519, s_right_shoulder * t1517);
-    let t1532 = mul_add(0.00000000000000006123233995736766, t1530, t1531);
-    let t1533 = -2.0 * mul_add(
-        w_platform_x,
-        p.left_elbow_mass,
-        w_platform_x * p.left_shoulder_mass,
-    );
-    let t1534 = mul_add(c_left_shoulder, t1527, s_left_shoulder * t1525);
-    let t1535 = mul_add(0.00000000000000006123233995736766, t1533, -t1534);
-    let t1536 = t1532 + t1535;
-    let t1537 = mul_add(s_pitch, t1536, c_pitch * t1529);
-    let t1538 = mul_add(0.00000000000000006123233995736766, t1531, -t1530);
-    let t1539 = mul_add(0.00000000000000006123233995736766, t1534, t1533);
-    let t1540 = mul_add(-2.0 * w_platform_x, p.torso_lift_mass, t1538) + t1539;
-    let t1541 = mul_add(s_pitch, -t1529, c_pitch * t1536);
-    let t1542 = mul_add(s_roll, -t1541, c_roll * t1540);
-    let t1543 = t1516 * t195;
-    let t1544 = mul_add(t1514, t167, mul_add(p.right_elbow_origin_x, t1518, t1543));
-    let t1545 = w_platform_x * t195;
-    let t1546 = mul_add(
-        -2.0 * w_platform_x,
-        t167,
-        -2.0 * mul_add(w_platform_x, t194, c_right_elbow * t1545),
-    );
-    let t1547 = mul_add(c_right_shoulder, t1546, 2.0 * t1545 * t185);
-    let t1548 = t1524 * t136;
-    let t1549 = mul_add(t1522, t108, mul_add(p.left_elbow_origin_x, t1526, t1548));
-    let t1550 = w_platform_x * t136;
-    let t1551 = mul_add(
-        2.0 * w_platform_x,
-        t108,
-        2.0 * mul_add(w_platform_x, t135, c_left_elbow * t1550),
-    );
-    let t1552 = mul_add(c_left_shoulder, t1551, -2.0 * t1550 * t126);
-    let t1553 = mul_add(
-        t70,
-        t1529,
-        mul_add(
-            2.0 * w_platform_y,
-            t74,
-            mul_add(
-                p.right_mount_z,
-                t1520,
-                mul_add(0.00000000000000006123233995736766, t1547, -t1544),
-            ),
-        )
-            + mul_add(
-                p.left_mount_z,
-                t1528,
-                mul_add(0.00000000000000006123233995736766, t1552, t1549),
-            ),
-    )
-        + mul_add(p.torso_mount_x, -t1536, p.torso_mount_z * t1529);
-    let t1554 = mul_add(
-        p.torso_mount_x,
-        t1540,
-        mul_add(p.right_mount_y, -t1520, mul_add(0.00000000000000006123233995736766, t1544, t1547))
-            + mul_add(
-                p.left_mount_y,
-                -t1528,
-                mul_add(0.00000000000000006123233995736766, t1549, -t1552),
-            ),
-    );
-    let t1555 = mul_add(
-        p.torso_mount_z,
-        -t1540,
-        mul_add(
-            t70,
-            -t1540,
-            mul_add(
-                2.0 * w_platform_x,
-                t74,
-                mul_add(s_right_shoulder, -t1546, 2.0 * t1545 * t184)
-                    + mul_add(p.right_mount_z, -t1538, p.right_mount_y * t1532),
-            )
-                + (mul_add(s_left_shoulder, -t1551, -2.0 * t1550 * t125)
-                        + mul_add(p.left_mount_z, -t1539, p.left_mount_y * t1535)),
-        ),
-    );
-    let t1556 = mul_add(2.0 * c_left_elbow, -t121, -t862);
-    let t1557 = s_left_elbow * t121;
-    let t1558 = mul_add(-2.0 * w_left_shoulder_z, t108, mul_add(2.0 * t1557, -t134, t1556 * t133));
-    let t1559 = mul_add(2.0 * t1557, t133, t1556 * t134);
-    let t1560 = mul_add(s_left_shoulder, -t1559, c_left_shoulder * t1558);
-    let t1561 = t872 + mul_add(p.left_elbow_com_x, -t1164, 2.0 * t866);
-    let t1562 = mul_add(p.left_elbow_mass, t1561, 2.0 * w_left_shoulder_x * t108);
-    let t1563 = mul_add(c_left_shoulder, t1559, s_left_shoulder * t1558);
-    let t1564 = mul_add(0.00000000000000006123233995736766, t1562, -t1563);
-    let t1565 = mul_add(s_pitch, t1564, c_pitch * t1560);
-    let t1566 = mul_add(0.00000000000000006123233995736766, t1563, t1562);
-    let t1567 = mul_add(s_pitch, -t1560, c_pitch * t1564);
-    let t1568 = mul_add(s_roll, -t1567, c_roll * t1566);
-    let t1569 = 2.0 * t1557 * t136;
-    let t1570 = mul_add(p.left_elbow_origin_x, t1559, t1569);
-    let t1571 = t141 + (-t500 + t934);
-    let t1572 = c_left_elbow * t1571;
-    let t1573 = t499 - t936;
-    let t1574 = mul_add(-t1561, t136, mul_add(p.left_elbow_inertia_yy, t1164, t1573));
-    let t1575 = (t113 + (-t487 + t933)) + mul_add(s_left_elbow, -t1574, t1572);
-    let t1576 = s_left_elbow * t1571;
-    let t1577 = mul_add(-2.0 * t108, t109, -t116 + (t486 - t939))
-        + mul_add(t1561, -t135, mul_add(c_left_elbow, t1574, t1576));
-    let t1578 = mul_add(c_left_shoulder, t1577, s_left_shoulder * t1575);
-    let t1579 = mul_add(
-        t70,
-        t1560,
-        mul_add(p.left_mount_z, t1560, mul_add(0.00000000000000006123233995736766, t1578, t1570)),
-    )
-        + mul_add(p.torso_mount_x, -t1564, p.torso_mount_z * t1560);
-    let t1580 = mul_add(
-        p.torso_mount_x,
-        t1566,
-        mul_add(p.left_mount_y, -t1560, mul_add(0.00000000000000006123233995736766, t1570, -t1578)),
-    );
-    let t1581 = mul_add(
-        p.torso_mount_z,
-        -t1566,
-        mul_add(
-            t70,
-            -t1566,
-            mul_add(s_left_shoulder, -t1577, c_left_shoulder * t1575)
-                + mul_add(p.left_mount_z, -t1566, p.left_mount_y * t1564),
-        ),
-    );
-    let t1582 = c_left_elbow * w_left_elbow_z * t136;
-    let t1583 = s_left_elbow * w_left_elbow_z * t136;
-    let t1584 = p.left_elbow_origin_x * t1583;
-    let t1585 = -2.0 * mul_add(s_left_shoulder, -t1583, c_left_shoulder * t1582);
-    let t1586 = w_left_elbow_x * t136;
-    let t1587 = -2.0 * mul_add(c_left_shoulder, t1583, s_left_shoulder * t1582);
-    let t1588 = mul_add(0.00000000000000012246467991473532, t1586, -t1587);
-    let t1589 = mul_add(s_pitch, t1588, c_pitch * t1585);
-    let t1590 = mul_add(0.00000000000000006123233995736766, t1587, 2.0 * t1586);
-    let t1591 = mul_add(s_pitch, -t1585, c_pitch * t1588);
-    let t1592 = mul_add(s_roll, -t1591, c_roll * t1590);
-    let t1593 = mul_add(-2.0 * t136, t138, -t144 + t1573);
-    let t1594 = mul_add(s_left_elbow, -t1593, t1572);
-    let t1595 = mul_add(
-        2.0 * p.left_elbow_origin_x * w_left_elbow_x,
-        -t136,
-        mul_add(c_left_elbow, t1593, t1576),
-    );
-    let t1596 = mul_add(c_left_shoulder, t1595, s_left_shoulder * t1594);
-    let t1597 = mul_add(
-        t70,
-        t1585,
-        mul_add(
-            p.left_mount_z,
-            t1585,
-            mul_add(0.00000000000000006123233995736766, t1596, -2.0 * t1584),
-        ),
-    )
-        + mul_add(p.torso_mount_x, -t1588, p.torso_mount_z * t1585);
-    let t1598 = mul_add(
-        p.torso_mount_x,
-        t1590,
-        mul_add(
-            p.left_mount_y,
-            -t1585,
-            mul_add(-0.00000000000000012246467991473532, t1584, -t1596),
-        ),
-    );
-    let t1599 = mul_add(
-        p.torso_mount_z,
-        -t1590,
-        mul_add(
-            t70,
-            -t1590,
-            mul_add(s_left_shoulder, -t1595, c_left_shoulder * t1594)
-                + mul_add(p.left_mount_z, -t1590, p.left_mount_y * t1588),
-        ),
-    );
-    let t1600 = mul_add(2.0 * c_right_elbow, -t180, -t833);
-    let t1601 = s_right_elbow * t180;
-    let t1602 = mul_add(-2.0 * w_right_shoulder_z, t167, mul_add(2.0 * t1601, -t193, t1600 * t192));
-    let t1603 = mul_add(2.0 * t1601, t192, t1600 * t193);
-    let t1604 = mul_add(s_right_shoulder, -t1603, c_right_shoulder * t1602);
-    let t1605 = t844 + mul_add(p.right_elbow_com_x, -t1224, 2.0 * t837);
-    let t1606 = mul_add(p.right_elbow_mass, t1605, 2.0 * w_right_shoulder_x * t167);
-    let t1607 = mul_add(c_right_shoulder, t1603, s_right_shoulder * t1602);
-    let t1608 = mul_add(0.00000000000000006123233995736766, t1606, t1607);
-    let t1609 = mul_add(s_pitch, t1608, c_pitch * t1604);
-    let t1610 = mul_add(0.00000000000000006123233995736766, t1607, -t1606);
-    let t1611 = mul_add(s_pitch, -t1604, c_pitch * t1608);
-    let t1612 = mul_add(s_roll, -t1611, c_roll * t1610);
-    let t1613 = 2.0 * t1601 * t195;
-    let t1614 = mul_add(p.right_elbow_origin_x, t1603, t1613);
-    let t1615 = t200 + (-t528 + t923);
-    let t1616 = c_right_elbow * t1615;
-    let t1617 = t527 - t925;
-    let t1618 = mul_add(-t1605, t195, mul_add(p.right_elbow_inertia_yy, t1224, t1617));
-    let t1619 = (t172 + (-t515 + t922)) + mul_add(s_right_elbow, -t1618, t1616);
-    let t1620 = s_right_elbow * t1615;
-    let t1621 = mul_add(-2.0 * t167, t168, -t175 + (t514 - t928))
-        + mul_add(t1605, -t194, mul_add(c_right_elbow, t1618, t1620));
-    let t1622 = mul_add(c_right_shoulder, t1621, s_right_shoulder * t1619);
-    let t1623 = mul_add(
-        t70,
-        t1604,
-        mul_add(p.right_mount_z, t1604, mul_add(0.00000000000000006123233995736766, t1622, -t1614)),
-    )
-        + mul_add(p.torso_mount_x, -t1608, p.torso_mount_z * t1604);
-    let t1624 = mul_add(
-        p.torso_mount_x,
-        t1610,
-        mul_add(p.right_mount_y, -t1604, mul_add(0.00000000000000006123233995736766, t1614, t1622)),
-    );
-    let t1625 = mul_add(
-        p.torso_mount_z,
-        -t1610,
-        mul_add(
-            t70,
-            -t1610,
-            mul_add(s_right_shoulder, -t1621, c_right_shoulder * t1619)
-                + mul_add(p.right_mount_z, -t1610, p.right_mount_y * t1608),
-        ),
-    );
-    let t1626 = c_right_elbow * w_right_elbow_z * t195;
-    let t1627 = s_right_elbow * w_right_elbow_z * t195;
-    let t1628 = p.right_elbow_origin_x * t1627;
-    let t1629 = -2.0 * mul_add(s_right_shoulder, -t1627, c_right_shoulder * t1626);
-    let t1630 = w_right_elbow_x * t195;
-    let t1631 = -2.0 * mul_add(c_right_shoulder, t1627, s_right_shoulder * t1626);
-    let t1632 = mul_add(0.00000000000000012246467991473532, t1630, t1631);
-    let t1633 = mul_add(s_pitch, t1632, c_pitch * t1629);
-    let t1634 = mul_add(0.00000000000000006123233995736766, t1631, -2.0 * t1630);
-    let t1635 = mul_add(s_pitch, -t1629, c_pitch * t1632);
-    let t1636 = mul_add(s_roll, -t1635, c_roll * t1634);
-    let t1637 = mul_add(-2.0 * t195, t197, -t203 + t1617);
-    let t1638 = mul_add(s_right_elbow, -t1637, t1616);
-    let t1639 = mul_add(
+    let t1411 = s_right_elbow * w_right_elbow_z * t190;
+    let t1412 = p.right_elbow_origin_x * t1411;
+    let t1413 = -2.0 * mul_add(s_right_shoulder, -t1411, c_right_shoulder * t1410);
+    let t1414 = -2.0 * mul_add(c_right_shoulder, t1411, s_right_shoulder * t1410);
+    let t1415 = mul_add(s_pitch, t1414, c_pitch * t1413);
+    let t1416 = w_right_elbow_x * t190;
+    let t1417 = mul_add(s_pitch, -t1413, c_pitch * t1414);
+    let t1418 = mul_add(s_roll, -t1417, -2.0 * c_roll * t1416);
+    let t1419 = mul_add(t68, t1413, mul_add(p.right_mount_z, t1413, 2.0 * t1412))
+        + mul_add(p.torso_mount_x, -t1414, p.torso_mount_z * t1413);
+    let t1420 = mul_add(-2.0 * t190, t192, -t198 + t1403);
+    let t1421 = mul_add(s_right_elbow, -t1420, t1402);
+    let t1422 = mul_add(
         2.0 * p.right_elbow_origin_x * w_right_elbow_x,
-        -t195,
-        mul_add(c_right_elbow, t1637, t1620),
+        -t190,
+        mul_add(c_right_elbow, t1420, t1406),
     );
-    let t1640 = mul_add(c_right_shoulder, t1639, s_right_shoulder * t1638);
-    let t1641 = mul_add(
-        t70,
-        t1629,
-        mul_add(
-            p.right_mount_z,
-            t1629,
-            mul_add(0.00000000000000006123233995736766, t1640, 2.0 * t1628),
-        ),
-    )
-        + mul_add(p.torso_mount_x, -t1632, p.torso_mount_z * t1629);
-    let t1642 = mul_add(
-        p.torso_mount_x,
-        t1634,
+    let t1423 = mul_add(
+        2.0 * p.torso_mount_x,
+        -t1416,
         mul_add(
             p.right_mount_y,
-            -t1629,
-            mul_add(-0.00000000000000012246467991473532, t1628, t1640),
+            -t1413,
+            mul_add(c_right_shoulder, t1422, s_right_shoulder * t1421),
         ),
     );
-    let t1643 = mul_add(
-        p.torso_mount_z,
-        -t1634,
+    let t1424 = mul_add(
+        2.0 * p.torso_mount_z,
+        t1416,
         mul_add(
-            t70,
-            -t1634,
-            mul_add(s_right_shoulder, -t1639, c_right_shoulder * t1638)
-                + mul_add(p.right_mount_z, -t1634, p.right_mount_y * t1632),
+            2.0 * t68,
+            t1416,
+            mul_add(s_right_shoulder, -t1422, c_right_shoulder * t1421)
+                + mul_add(2.0 * p.right_mount_z, t1416, p.right_mount_y * t1414),
         ),
     );
-    let mut h_0_0 = t307;
+    let mut h_0_0 = t287;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t307;
+    let mut h_1_1 = t287;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t307;
-    let mut h_3_0 = mul_add(c_yaw, -t316, -s_yaw * t308);
-    let mut h_3_1 = mul_add(s_yaw, -t316, c_yaw * t308);
+    let mut h_2_2 = t287;
+    let mut h_3_0 = mul_add(c_yaw, -t297, -s_yaw * t288);
+    let mut h_3_1 = mul_add(s_yaw, -t297, c_yaw * t288);
     let mut h_3_2 = 0.0;
     let mut h_3_3 = mul_add(
         c_roll,
@@ -7159,65 +5781,65 @@ pub fn forward_dynamics_derivatives(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t304, t313),
-                c_pitch * mul_add(c_pitch, t306, -t310),
+                -mul_add(s_pitch, -t284, t294),
+                c_pitch * mul_add(c_pitch, t286, -t291),
             ),
-            s_roll * t315,
+            s_roll * t296,
         ),
-        s_roll * t317,
+        s_roll * t298,
     );
-    let mut h_4_0 = -s_yaw * t318;
-    let mut h_4_1 = c_yaw * t318;
-    let mut h_4_2 = t316;
-    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t311, c_pitch * t314), s_roll * t312);
-    let mut h_4_4 = mul_add(s_pitch, t314, c_pitch * t311);
-    let mut h_5_0 = mul_add(s_yaw, t320, c_yaw * t309);
-    let mut h_5_1 = mul_add(c_yaw, -t320, s_yaw * t309);
-    let mut h_5_2 = c_roll * t319;
-    let mut h_5_3 = t317;
-    let mut h_5_4 = t312;
-    let mut h_5_5 = t305;
-    let mut h_6_0 = mul_add(s_yaw, t322, c_yaw * t288);
-    let mut h_6_1 = mul_add(c_yaw, -t322, s_yaw * t288);
-    let mut h_6_2 = t286 * t6;
-    let mut h_6_3 = mul_add(t291, -t10, s_roll * t321);
-    let mut h_6_4 = c_pitch * t291;
-    let mut h_6_5 = t321;
-    let mut h_6_6 = t286;
-    let mut h_7_0 = mul_add(s_yaw, -t330, c_yaw * t328);
-    let mut h_7_1 = mul_add(c_yaw, t330, s_yaw * t328);
-    let mut h_7_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t270, c_roll * t329);
-    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t325, c_pitch * t327), s_roll * t326);
-    let mut h_7_4 = mul_add(s_pitch, t327, c_pitch * t325);
-    let mut h_7_5 = t326;
-    let mut h_7_6 = -t270;
-    let mut h_7_7 = t265;
-    let h_8_0 = mul_add(s_yaw, -t340, c_yaw * t338);
-    let h_8_1 = mul_add(c_yaw, t340, s_yaw * t338);
-    let h_8_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t333, c_roll * t339);
-    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t335, c_pitch * t337), s_roll * t336);
-    let h_8_4 = mul_add(s_pitch, t337, c_pitch * t335);
-    let h_8_5 = t336;
-    let h_8_6 = -t333;
-    let h_8_7 = t331;
-    let h_8_8 = t225;
-    let mut h_9_0 = mul_add(s_yaw, -t348, c_yaw * t346);
-    let mut h_9_1 = mul_add(c_yaw, t348, s_yaw * t346);
-    let mut h_9_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t242, c_roll * t347);
-    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t343, c_pitch * t345), s_roll * t344);
-    let mut h_9_4 = mul_add(s_pitch, t345, c_pitch * t343);
-    let mut h_9_5 = t344;
-    let mut h_9_6 = t242;
-    let mut h_9_9 = t237;
-    let h_10_0 = mul_add(s_yaw, -t358, c_yaw * t356);
-    let h_10_1 = mul_add(c_yaw, t358, s_yaw * t356);
-    let h_10_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t351, c_roll * t357);
-    let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t353, c_pitch * t355), s_roll * t354);
-    let h_10_4 = mul_add(s_pitch, t355, c_pitch * t353);
-    let h_10_5 = t354;
-    let h_10_6 = t351;
-    let h_10_9 = t349;
-    let h_10_10 = t229;
+    let mut h_4_0 = -s_yaw * t299;
+    let mut h_4_1 = c_yaw * t299;
+    let mut h_4_2 = t297;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t292, c_pitch * t295), s_roll * t293);
+    let mut h_4_4 = mul_add(s_pitch, t295, c_pitch * t292);
+    let mut h_5_0 = mul_add(t300, t4, c_yaw * t289);
+    let mut h_5_1 = mul_add(t300, -t3, s_yaw * t289);
+    let mut h_5_2 = c_roll * t300;
+    let mut h_5_3 = t298;
+    let mut h_5_4 = t293;
+    let mut h_5_5 = t285;
+    let mut h_6_0 = mul_add(s_yaw, t302, c_yaw * t268);
+    let mut h_6_1 = mul_add(c_yaw, -t302, s_yaw * t268);
+    let mut h_6_2 = t266 * t6;
+    let mut h_6_3 = mul_add(t271, -t10, s_roll * t301);
+    let mut h_6_4 = c_pitch * t271;
+    let mut h_6_5 = t301;
+    let mut h_6_6 = t266;
+    let mut h_7_0 = mul_add(t306, t4, c_yaw * t305);
+    let mut h_7_1 = mul_add(t306, -t3, s_yaw * t305);
+    let mut h_7_2 = c_roll * t306;
+    let mut h_7_3 = mul_add(c_roll, mul_add(t303, -t84, t257 * t83), s_roll * t304);
+    let mut h_7_4 = mul_add(t303, -t83, -t257 * t84);
+    let mut h_7_5 = t304;
+    let mut h_7_6 = -t257;
+    let mut h_7_7 = t252;
+    let h_8_0 = mul_add(t312, t4, c_yaw * t311);
+    let h_8_1 = mul_add(t312, -t3, s_yaw * t311);
+    let h_8_2 = c_roll * t312;
+    let h_8_3 = mul_add(c_roll, mul_add(t308, -t84, t309 * t83), s_roll * t310);
+    let h_8_4 = mul_add(t308, -t83, -t309 * t84);
+    let h_8_5 = t310;
+    let h_8_6 = -t309;
+    let h_8_7 = t307;
+    let h_8_8 = t219;
+    let mut h_9_0 = mul_add(t316, t4, c_yaw * t315);
+    let mut h_9_1 = mul_add(t316, -t3, s_yaw * t315);
+    let mut h_9_2 = c_roll * t316;
+    let mut h_9_3 = mul_add(c_roll, mul_add(t313, -t143, -t236 * t142), s_roll * t314);
+    let mut h_9_4 = mul_add(t313, -t142, t236 * t143);
+    let mut h_9_5 = t314;
+    let mut h_9_6 = t236;
+    let mut h_9_9 = t231;
+    let h_10_0 = mul_add(t322, t4, c_yaw * t321);
+    let h_10_1 = mul_add(t322, -t3, s_yaw * t321);
+    let h_10_2 = c_roll * t322;
+    let h_10_3 = mul_add(c_roll, mul_add(t318, -t143, -t319 * t142), s_roll * t320);
+    let h_10_4 = mul_add(t318, -t142, t319 * t143);
+    let h_10_5 = t320;
+    let h_10_6 = t319;
+    let h_10_9 = t317;
+    let h_10_10 = t223;
     let inv_d_10 = 1.0 / h_10_10;
     let l_10_9 = h_10_9 * inv_d_10;
     h_9_9 = mul_add(l_10_9, -h_10_9, h_9_9);
@@ -7464,28 +6086,28 @@ pub fn forward_dynamics_derivatives(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -mul_add(s_yaw, -t568, c_yaw * t566) + tau_x;
-    let mut x_1 = -mul_add(c_yaw, t568, s_yaw * t566) + tau_y;
-    let mut x_2 = -((-t220 - t217 - t214 - t211) + mul_add(c_roll, t567, s_roll * t561))
-        - mul_add(-p.gravity_z, t307, -t219 - t216 - t213 - t209) + tau_z;
-    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t563, c_pitch * t565), s_roll * t564)
+    let mut x_0 = -mul_add(s_yaw, -t508, c_yaw * t506) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t508, s_yaw * t506) + tau_y;
+    let mut x_2 = -((-t214 - t211 - t208 - t205) + mul_add(c_roll, t507, s_roll * t501))
+        - mul_add(-p.gravity_z, t287, -t213 - t210 - t207 - t204) + tau_z;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t503, c_pitch * t505), s_roll * t504)
         + tau_yaw;
-    let mut x_4 = -((mul_add(t389, t211, mul_add(t381, t214, mul_add(t373, t217, t365 * t220)))
-                - mul_add(t217, t52, mul_add(t367, t217, mul_add(t220, t59, t359 * t220)))
-                - mul_add(t211, t38, mul_add(t383, t211, mul_add(t214, t45, t375 * t214))))
-            + mul_add(s_pitch, t565, c_pitch * t563))
-        - (-mul_add(t309, -t3, p.gravity_z * t292) + mul_add(s_roll, -t572, c_roll * t571))
+    let mut x_4 = -((mul_add(t353, t205, mul_add(t345, t208, mul_add(t337, t211, t329 * t214)))
+                - mul_add(t211, t50, mul_add(t331, t211, mul_add(t214, t57, t323 * t214)))
+                - mul_add(t205, t36, mul_add(t347, t205, mul_add(t208, t43, t339 * t208))))
+            + mul_add(s_pitch, t505, c_pitch * t503))
+        - (-mul_add(p.gravity_z, -t290, p.gravity_z * t272) + mul_add(s_roll, -t512, c_roll * t511))
         + tau_roll;
-    let mut x_5 = -((mul_add(t371, t217, mul_add(t369, t217, mul_add(t363, t220, t361 * t220)))
-                + mul_add(t387, t211, mul_add(t385, t211, mul_add(t379, t214, t377 * t214))))
-            + t564)
-        - (-mul_add(t27, -t303, -t28 * t302) + mul_add(s_pitch, -t570, c_pitch * t569)) + tau_pitch;
-    let mut x_6 = mul_add(t28, t286, -t562) + tau_torso_lift;
-    let mut x_7 = -t554 + mul_add(t104, -t259, t105 * t268) + tau_left_shoulder;
-    let mut x_8 = mul_add(mul_add(t104, -s_left_elbow, t105 * c_left_elbow), t136, -t507)
+    let mut x_5 = -((mul_add(t335, t211, mul_add(t333, t211, mul_add(t327, t214, t325 * t214)))
+                + mul_add(t351, t205, mul_add(t349, t205, mul_add(t343, t208, t341 * t208))))
+            + t504)
+        - (-mul_add(t25, -t283, -t26 * t282) + mul_add(s_pitch, -t510, c_pitch * t509)) + tau_pitch;
+    let mut x_6 = mul_add(t26, t266, -t502) + tau_torso_lift;
+    let mut x_7 = -t497 + mul_add(t97, -t246, t98 * t255) + tau_left_shoulder;
+    let mut x_8 = mul_add(mul_add(t97, -s_left_elbow, t98 * c_left_elbow), t129, -t457)
         + tau_left_elbow;
-    let mut x_9 = -t542 + mul_add(t163, -t231, t164 * t240) + tau_right_shoulder;
-    let mut x_10 = mul_add(mul_add(t163, -s_right_elbow, t164 * c_right_elbow), t195, -t535)
+    let mut x_9 = -t488 + mul_add(t156, -t225, t157 * t234) + tau_right_shoulder;
+    let mut x_10 = mul_add(mul_add(t156, -s_right_elbow, t157 * c_right_elbow), t190, -t481)
         + tau_right_elbow;
     x_9 = mul_add(l_10_9, -x_10, x_9);
     x_6 = mul_add(l_10_6, -x_10, x_6);
@@ -7622,1656 +6244,1446 @@ pub fn forward_dynamics_derivatives(
     let left_elbow_ddot = qdd[8];
     let right_shoulder_ddot = qdd[9];
     let right_elbow_ddot = qdd[10];
-    let t573 = -p.gravity_z + z_ddot;
-    let t574 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
-    let t575 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
-    let t576 = mul_add(s_roll, yaw_ddot, t391);
-    let t577 = mul_add(c_roll, yaw_ddot, -t392);
-    let t578 = mul_add(s_roll, t573, c_roll * t575);
-    let t579 = mul_add(s_roll, -t575, c_roll * t573);
-    let t580 = mul_add(s_pitch, -t577, c_pitch * roll_ddot);
-    let t581 = mul_add(c_pitch, t577, s_pitch * roll_ddot);
-    let t582 = -t393 + t580;
-    let t583 = t394 + t581;
-    let t584 = mul_add(s_pitch, -t579, c_pitch * t574);
-    let t585 = mul_add(c_pitch, t579, s_pitch * t574);
-    let t586 = t576 + pitch_ddot;
-    let t587 = t406 + (t401 + mul_add(t70, t586, t397 + mul_add(p.torso_mount_z, t586, t584)));
-    let t588 = -t408
-        + (t402
+    let t513 = -p.gravity_z + z_ddot;
+    let t514 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+    let t515 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+    let t516 = mul_add(s_roll, yaw_ddot, t355);
+    let t517 = mul_add(c_roll, yaw_ddot, -t356);
+    let t518 = mul_add(s_roll, t513, c_roll * t515);
+    let t519 = mul_add(s_roll, -t515, c_roll * t513);
+    let t520 = mul_add(s_pitch, -t517, c_pitch * roll_ddot);
+    let t521 = mul_add(c_pitch, t517, s_pitch * roll_ddot);
+    let t522 = -t357 + t520;
+    let t523 = t358 + t521;
+    let t524 = mul_add(s_pitch, -t519, c_pitch * t514);
+    let t525 = mul_add(c_pitch, t519, s_pitch * t514);
+    let t526 = t516 + pitch_ddot;
+    let t527 = t370 + (t365 + mul_add(t68, t526, t361 + mul_add(p.torso_mount_z, t526, t524)));
+    let t528 = -t372
+        + (t366
                 + mul_add(
-                    t70,
-                    -t582,
-                    t398 + (t578 + mul_add(p.torso_mount_z, -t582, p.torso_mount_x * t583)),
+                    t68,
+                    -t522,
+                    t362 + (t518 + mul_add(p.torso_mount_z, -t522, p.torso_mount_x * t523)),
                 ));
-    let t589 = (t404 + (t400 + mul_add(p.torso_mount_x, -t586, t585))) + torso_lift_ddot;
-    let t590 = t411 + (t587 + mul_add(p.left_mount_y, -t583, p.left_mount_z * t586));
-    let t591 = t412 + mul_add(p.left_mount_z, -t582, t588);
-    let t592 = t414 + mul_add(p.left_mount_y, t582, t589);
-    let t593 = 0.00000000000000006123233995736766 * t586;
-    let t594 = -t583 + t593;
-    let t595 = 0.00000000000000006123233995736766 * t583;
-    let t596 = mul_add(0.00000000000000006123233995736766, t591, -t592);
-    let t597 = mul_add(0.00000000000000006123233995736766, t592, t591);
-    let t598 = mul_add(s_left_shoulder, t594, c_left_shoulder * t582);
-    let t599 = mul_add(s_left_shoulder, -t582, c_left_shoulder * t594);
-    let t600 = t424 + t598;
-    let t601 = -t425 + t599;
-    let t602 = mul_add(s_left_shoulder, t596, c_left_shoulder * t590);
-    let t603 = mul_add(s_left_shoulder, -t590, c_left_shoulder * t596);
-    let t604 = (t595 + t586) + left_shoulder_ddot;
-    let t605 = t431 + t602;
-    let t606 = t432 + mul_add(p.left_elbow_origin_x, t604, t603);
-    let t607 = mul_add(s_left_elbow, t601, c_left_elbow * t600);
-    let t608 = mul_add(s_left_elbow, -t600, c_left_elbow * t601);
-    let t609 = -t437 + t608;
-    let t610 = mul_add(s_left_elbow, t606, c_left_elbow * t605);
-    let t611 = mul_add(s_left_elbow, -t605, c_left_elbow * t606);
-    let t612 = t604 + left_elbow_ddot;
-    let t613 = t440 + (t587 + mul_add(p.right_mount_y, -t583, p.right_mount_z * t586));
-    let t614 = t441 + mul_add(p.right_mount_z, -t582, t588);
-    let t615 = t443 + mul_add(p.right_mount_y, t582, t589);
-    let t616 = t583 + t593;
-    let t617 = mul_add(0.00000000000000006123233995736766, t614, t615);
-    let t618 = mul_add(0.00000000000000006123233995736766, t615, -t614);
-    let t619 = mul_add(s_right_shoulder, t616, c_right_shoulder * t582);
-    let t620 = mul_add(s_right_shoulder, -t582, c_right_shoulder * t616);
-    let t621 = t451 + t619;
-    let t622 = -t452 + t620;
-    let t623 = mul_add(s_right_shoulder, t617, c_right_shoulder * t613);
-    let t624 = mul_add(s_right_shoulder, -t613, c_right_shoulder * t617);
-    let t625 = (t595 - t586) + right_shoulder_ddot;
-    let t626 = t458 + t623;
-    let t627 = t459 + mul_add(p.right_elbow_origin_x, t625, t624);
-    let t628 = mul_add(s_right_elbow, t622, c_right_elbow * t621);
-    let t629 = mul_add(s_right_elbow, -t621, c_right_elbow * t622);
-    let t630 = -t464 + t629;
-    let t631 = mul_add(s_right_elbow, t627, c_right_elbow * t626);
-    let t632 = mul_add(s_right_elbow, -t626, c_right_elbow * t627);
-    let t633 = t625 + right_elbow_ddot;
-    let t634 = p.platform_mass * t584;
-    let t635 = t470 + mul_add(p.torso_lift_com_z, t586, t587);
-    let t636 = t471 + mul_add(p.torso_lift_com_z, -t582, t588);
-    let t637 = t482 + mul_add(p.left_shoulder_com_x, t604, t603);
-    let t638 = t483 + mul_add(p.left_shoulder_com_x, -t601, t597);
-    let t639 = t493 + t610;
-    let t640 = t494 + mul_add(p.left_elbow_com_x, t612, t611);
-    let t641 = t495
-        + mul_add(p.left_elbow_com_x, -t609, t433 + mul_add(p.left_elbow_origin_x, -t601, t597));
-    let t642 = mul_add(p.left_elbow_inertia_xx, t436 + t607, t502);
-    let t643 = mul_add(-t641, t136, mul_add(p.left_elbow_inertia_yy, t609, t503));
-    let t644 = t510 + mul_add(p.right_shoulder_com_x, t625, t624);
-    let t645 = t511 + mul_add(p.right_shoulder_com_x, -t622, t618);
-    let t646 = t521 + t631;
-    let t647 = t522 + mul_add(p.right_elbow_com_x, t633, t632);
-    let t648 = t523
-        + mul_add(p.right_elbow_com_x, -t630, t460 + mul_add(p.right_elbow_origin_x, -t622, t618));
-    let t649 = mul_add(p.right_elbow_inertia_xx, t463 + t628, t530);
-    let t650 = mul_add(-t648, t195, mul_add(p.right_elbow_inertia_yy, t630, t531));
-    let t651 = t646 * t192;
-    let t652 = t647 * t193;
-    let t653 = t646 * t193;
-    let t654 = t647 * t192;
-    let t655 = t653 + t654;
-    let t656 = c_right_elbow * t649;
-    let t657 = s_right_elbow * t650;
-    let t658 = s_right_elbow * t649;
-    let t659 = c_right_elbow * t650;
-    let t660 = mul_add(p.right_shoulder_mass, t509 + t623, t651 - t652);
-    let t661 = mul_add(p.right_shoulder_mass, t644, t655);
-    let t662 = mul_add(p.right_elbow_mass, t648, p.right_shoulder_mass * t645);
-    let t663 = mul_add(p.right_shoulder_inertia_xx, t621, t517) + (t656 - t657);
-    let t664 = mul_add(-t645, t167, mul_add(p.right_shoulder_inertia_yy, t622, t518))
-        + mul_add(t648, -t194, t658 + t659);
-    let t665 = mul_add(t644, t167, mul_add(p.right_shoulder_inertia_zz, t625, t519))
-        + mul_add(
-            p.right_elbow_origin_x,
-            t655,
-            mul_add(t647, t195, mul_add(p.right_elbow_inertia_zz, t633, t532)),
-        );
-    let t666 = c_right_shoulder * t660;
-    let t667 = s_right_shoulder * t661;
-    let t668 = t666 - t667;
-    let t669 = s_right_shoulder * t660;
-    let t670 = c_right_shoulder * t661;
-    let t671 = t669 + t670;
-    let t672 = c_right_shoulder * t663;
-    let t673 = s_right_shoulder * t664;
-    let t674 = s_right_shoulder * t663;
-    let t675 = c_right_shoulder * t664;
-    let t676 = t674 + t675;
-    let t677 = mul_add(0.00000000000000006123233995736766, t671, -t662);
-    let t678 = mul_add(0.00000000000000006123233995736766, t662, t671);
-    let t679 = t639 * t133;
-    let t680 = t640 * t134;
-    let t681 = t639 * t134;
-    let t682 = t640 * t133;
-    let t683 = t681 + t682;
-    let t684 = c_left_elbow * t642;
-    let t685 = s_left_elbow * t643;
-    let t686 = s_left_elbow * t642;
-    let t687 = c_left_elbow * t643;
-    let t688 = mul_add(p.left_shoulder_mass, t481 + t602, t679 - t680);
-    let t689 = mul_add(p.left_shoulder_mass, t637, t683);
-    let t690 = mul_add(p.left_elbow_mass, t641, p.left_shoulder_mass * t638);
-    let t691 = mul_add(p.left_shoulder_inertia_xx, t600, t489) + (t684 - t685);
-    let t692 = mul_add(-t638, t108, mul_add(p.left_shoulder_inertia_yy, t601, t490))
-        + mul_add(t641, -t135, t686 + t687);
-    let t693 = mul_add(t637, t108, mul_add(p.left_shoulder_inertia_zz, t604, t491))
-        + mul_add(
-            p.left_elbow_origin_x,
-            t683,
-            mul_add(t640, t136, mul_add(p.left_elbow_inertia_zz, t612, t504)),
-        );
-    let t694 = c_left_shoulder * t688;
-    let t695 = s_left_shoulder * t689;
-    let t696 = t694 - t695;
-    let t697 = s_left_shoulder * t688;
-    let t698 = c_left_shoulder * t689;
-    let t699 = t697 + t698;
-    let t700 = c_left_shoulder * t691;
-    let t701 = s_left_shoulder * t692;
-    let t702 = s_left_shoulder * t691;
-    let t703 = c_left_shoulder * t692;
-    let t704 = t702 + t703;
-    let t705 = mul_add(0.00000000000000006123233995736766, t699, t690);
-    let t706 = mul_add(0.00000000000000006123233995736766, t690, -t699);
-    let t707 = mul_add(p.torso_lift_mass, t635, t668) + t696;
-    let t708 = mul_add(p.torso_lift_mass, t636, t677) + t705;
-    let t709 = mul_add(p.torso_lift_mass, t473 + t589, t678) + t706;
-    let t710 = t634 + t707;
-    let t711 = mul_add(p.platform_mass, t578, t708);
-    let t712 = mul_add(p.platform_mass, t585, t709);
-    let t713 = mul_add(p.platform_inertia_xx, t582, t466)
+    let t529 = (t368 + (t364 + mul_add(p.torso_mount_x, -t526, t525))) + torso_lift_ddot;
+    let t530 = t375 + (t527 + mul_add(p.left_mount_y, -t523, p.left_mount_z * t526));
+    let t531 = t376 + mul_add(p.left_mount_z, -t522, t528);
+    let t532 = t378 + mul_add(p.left_mount_y, t522, t529);
+    let t533 = mul_add(s_left_shoulder, -t523, c_left_shoulder * t522);
+    let t534 = mul_add(c_left_shoulder, -t523, -s_left_shoulder * t522);
+    let t535 = t382 + t533;
+    let t536 = -t383 + t534;
+    let t537 = mul_add(s_left_shoulder, -t532, c_left_shoulder * t530);
+    let t538 = mul_add(c_left_shoulder, -t532, -s_left_shoulder * t530);
+    let t539 = t526 + left_shoulder_ddot;
+    let t540 = t389 + t537;
+    let t541 = t390 + mul_add(p.left_elbow_origin_x, t539, t538);
+    let t542 = mul_add(s_left_elbow, t536, c_left_elbow * t535);
+    let t543 = mul_add(s_left_elbow, -t535, c_left_elbow * t536);
+    let t544 = -t395 + t543;
+    let t545 = mul_add(s_left_elbow, t541, c_left_elbow * t540);
+    let t546 = mul_add(s_left_elbow, -t540, c_left_elbow * t541);
+    let t547 = t539 + left_elbow_ddot;
+    let t548 = t398 + (t527 + mul_add(p.right_mount_y, -t523, p.right_mount_z * t526));
+    let t549 = t399 + mul_add(p.right_mount_z, -t522, t528);
+    let t550 = t401 + mul_add(p.right_mount_y, t522, t529);
+    let t551 = mul_add(s_right_shoulder, t523, c_right_shoulder * t522);
+    let t552 = mul_add(s_right_shoulder, -t522, c_right_shoulder * t523);
+    let t553 = t405 + t551;
+    let t554 = -t406 + t552;
+    let t555 = mul_add(s_right_shoulder, t550, c_right_shoulder * t548);
+    let t556 = mul_add(s_right_shoulder, -t548, c_right_shoulder * t550);
+    let t557 = -t526 + right_shoulder_ddot;
+    let t558 = t412 + t555;
+    let t559 = t413 + mul_add(p.right_elbow_origin_x, t557, t556);
+    let t560 = mul_add(s_right_elbow, t554, c_right_elbow * t553);
+    let t561 = mul_add(s_right_elbow, -t553, c_right_elbow * t554);
+    let t562 = -t418 + t561;
+    let t563 = mul_add(s_right_elbow, t559, c_right_elbow * t558);
+    let t564 = mul_add(s_right_elbow, -t558, c_right_elbow * t559);
+    let t565 = t557 + right_elbow_ddot;
+    let t566 = p.platform_mass * t524;
+    let t567 = t424 + mul_add(p.torso_lift_com_z, t526, t527);
+    let t568 = t425 + mul_add(p.torso_lift_com_z, -t522, t528);
+    let t569 = t436 + mul_add(p.left_shoulder_com_x, t539, t538);
+    let t570 = t437 + mul_add(p.left_shoulder_com_x, -t536, t531);
+    let t571 = t445 + t545;
+    let t572 = t446 + mul_add(p.left_elbow_com_x, t547, t546);
+    let t573 = t447
+        + mul_add(p.left_elbow_com_x, -t544, t391 + mul_add(p.left_elbow_origin_x, -t536, t531));
+    let t574 = mul_add(p.left_elbow_inertia_xx, t394 + t542, t452);
+    let t575 = mul_add(-t573, t129, mul_add(p.left_elbow_inertia_yy, t544, t453));
+    let t576 = t460 + mul_add(p.right_shoulder_com_x, t557, t556);
+    let t577 = t461 + mul_add(p.right_shoulder_com_x, -t554, -t549);
+    let t578 = t469 + t563;
+    let t579 = t470 + mul_add(p.right_elbow_com_x, t565, t564);
+    let t580 = t471
+        + mul_add(p.right_elbow_com_x, -t562, t414 + mul_add(p.right_elbow_origin_x, -t554, -t549));
+    let t581 = mul_add(p.right_elbow_inertia_xx, t417 + t560, t476);
+    let t582 = mul_add(-t580, t190, mul_add(p.right_elbow_inertia_yy, t562, t477));
+    let t583 = t578 * t187;
+    let t584 = t579 * t188;
+    let t585 = t578 * t188;
+    let t586 = t579 * t187;
+    let t587 = t585 + t586;
+    let t588 = c_right_elbow * t581;
+    let t589 = s_right_elbow * t582;
+    let t590 = s_right_elbow * t581;
+    let t591 = c_right_elbow * t582;
+    let t592 = mul_add(p.right_shoulder_mass, t459 + t555, t583 - t584);
+    let t593 = mul_add(p.right_shoulder_mass, t576, t587);
+    let t594 = mul_add(p.right_elbow_mass, t580, p.right_shoulder_mass * t577);
+    let t595 = mul_add(p.right_shoulder_inertia_xx, t553, t465) + (t588 - t589);
+    let t596 = mul_add(-t577, t160, mul_add(p.right_shoulder_inertia_yy, t554, t466))
+        + mul_add(t580, -t189, t590 + t591);
+    let t597 = c_right_shoulder * t592;
+    let t598 = s_right_shoulder * t593;
+    let t599 = t597 - t598;
+    let t600 = s_right_shoulder * t592;
+    let t601 = c_right_shoulder * t593;
+    let t602 = t600 + t601;
+    let t603 = c_right_shoulder * t595;
+    let t604 = s_right_shoulder * t596;
+    let t605 = s_right_shoulder * t595;
+    let t606 = c_right_shoulder * t596;
+    let t607 = t571 * t126;
+    let t608 = t572 * t127;
+    let t609 = t571 * t127;
+    let t610 = t572 * t126;
+    let t611 = t609 + t610;
+    let t612 = c_left_elbow * t574;
+    let t613 = s_left_elbow * t575;
+    let t614 = s_left_elbow * t574;
+    let t615 = c_left_elbow * t575;
+    let t616 = mul_add(p.left_shoulder_mass, t435 + t537, t607 - t608);
+    let t617 = mul_add(p.left_shoulder_mass, t569, t611);
+    let t618 = mul_add(p.left_elbow_mass, t573, p.left_shoulder_mass * t570);
+    let t619 = mul_add(p.left_shoulder_inertia_xx, t535, t441) + (t612 - t613);
+    let t620 = mul_add(-t570, t101, mul_add(p.left_shoulder_inertia_yy, t536, t442))
+        + mul_add(t573, -t128, t614 + t615);
+    let t621 = c_left_shoulder * t616;
+    let t622 = s_left_shoulder * t617;
+    let t623 = t621 - t622;
+    let t624 = s_left_shoulder * t616;
+    let t625 = c_left_shoulder * t617;
+    let t626 = t624 + t625;
+    let t627 = c_left_shoulder * t619;
+    let t628 = s_left_shoulder * t620;
+    let t629 = s_left_shoulder * t619;
+    let t630 = c_left_shoulder * t620;
+    let t631 = mul_add(p.torso_lift_mass, t567, t599) + t623;
+    let t632 = mul_add(p.torso_lift_mass, t568, -t594) + t618;
+    let t633 = mul_add(p.torso_lift_mass, t427 + t529, t602) - t626;
+    let t634 = t566 + t631;
+    let t635 = mul_add(p.platform_mass, t518, t632);
+    let t636 = mul_add(p.platform_mass, t525, t633);
+    let t637 = mul_add(p.platform_inertia_xx, t522, t420)
         + mul_add(
             p.torso_mount_z,
-            -t708,
+            -t632,
             mul_add(
-                t70,
-                -t708,
-                (mul_add(-t636, t74, mul_add(p.torso_lift_inertia_xx, t582, t476))
-                        + ((t672 - t673) + mul_add(p.right_mount_z, -t677, p.right_mount_y * t678)))
-                    + ((t700 - t701) + mul_add(p.left_mount_z, -t705, p.left_mount_y * t706)),
+                t68,
+                -t632,
+                (mul_add(-t568, t72, mul_add(p.torso_lift_inertia_xx, t522, t430))
+                        + ((t603 - t604) + mul_add(p.right_mount_z, t594, p.right_mount_y * t602)))
+                    + ((t627 - t628) + mul_add(p.left_mount_y, -t626, -p.left_mount_z * t618)),
             ),
         );
-    let t714 = mul_add(p.platform_inertia_zz, t583, t469)
+    let t638 = mul_add(p.platform_inertia_zz, t523, t423)
         + mul_add(
             p.torso_mount_x,
-            t708,
-            (mul_add(p.torso_lift_inertia_zz, t583, t479)
-                    + mul_add(
-                        p.right_mount_y,
-                        -t668,
-                        mul_add(0.00000000000000006123233995736766, t665, t676),
-                    ))
-                + mul_add(
-                    p.left_mount_y,
-                    -t696,
-                    mul_add(0.00000000000000006123233995736766, t693, -t704),
-                ),
+            t632,
+            (mul_add(p.torso_lift_inertia_zz, t523, t433)
+                    + mul_add(p.right_mount_y, -t599, t605 + t606))
+                + mul_add(p.left_mount_y, -t623, -(t629 + t630)),
         );
-    let t715 = c_pitch * t710;
-    let t716 = s_pitch * t712;
-    let t717 = t715 + t716;
-    let t718 = c_pitch * t712;
-    let t719 = s_pitch * t710;
-    let t720 = t718 - t719;
-    let t721 = c_pitch * t714;
-    let t722 = s_pitch * t713;
-    let t723 = c_roll * t711;
-    let t724 = s_roll * t720;
-    let t725 = t723 - t724;
-    let t742 = -t574;
-    let t743 = c_roll * t742;
-    let t744 = mul_add(t742, t11, c_pitch * t575);
-    let t745 = t743;
-    let t746 = 0.00000000000000006123233995736766 * t745;
-    let t747 = mul_add(t742, -t7, s_pitch * t575);
-    let t748 = t746 + t747;
-    let t749 = mul_add(s_right_shoulder, t748, c_right_shoulder * t744);
-    let t750 = mul_add(s_right_shoulder, -t744, c_right_shoulder * t748);
-    let t751 = mul_add(s_right_elbow, t750, c_right_elbow * t749);
-    let t752 = mul_add(s_right_elbow, -t749, c_right_elbow * t750);
-    let t753 = mul_add(p.right_shoulder_mass, t749, mul_add(t752, -t193, t751 * t192));
-    let t754 = mul_add(t752, t192, t751 * t193);
-    let t755 = mul_add(p.right_shoulder_mass, t750, t754);
-    let t756 = mul_add(s_right_shoulder, -t755, c_right_shoulder * t753);
-    let t757 = t746 - t747;
-    let t758 = mul_add(s_left_shoulder, t757, c_left_shoulder * t744);
-    let t759 = mul_add(s_left_shoulder, -t744, c_left_shoulder * t757);
-    let t760 = mul_add(s_left_elbow, t759, c_left_elbow * t758);
-    let t761 = mul_add(s_left_elbow, -t758, c_left_elbow * t759);
-    let t762 = mul_add(p.left_shoulder_mass, t758, mul_add(t761, -t134, t760 * t133));
-    let t763 = mul_add(t761, t133, t760 * t134);
-    let t764 = mul_add(p.left_shoulder_mass, t759, t763);
-    let t765 = mul_add(s_left_shoulder, -t764, c_left_shoulder * t762);
-    let t766 = mul_add(p.torso_lift_mass, t744, t756) + t765;
-    let t767 = mul_add(p.platform_mass, t744, t766);
-    let t768 = 0.00000000000000006123233995736766 * t747;
-    let t769 = -t745 + t768;
-    let t770 = mul_add(p.right_elbow_mass, t769, p.right_shoulder_mass * t769);
-    let t771 = mul_add(c_right_shoulder, t755, s_right_shoulder * t753);
-    let t772 = mul_add(0.00000000000000006123233995736766, t770, t771);
-    let t773 = t745 + t768;
-    let t774 = mul_add(p.left_elbow_mass, t773, p.left_shoulder_mass * t773);
-    let t775 = mul_add(c_left_shoulder, t764, s_left_shoulder * t762);
-    let t776 = mul_add(0.00000000000000006123233995736766, t774, -t775);
-    let t777 = mul_add(p.torso_lift_mass, t747, t772) + t776;
-    let t778 = mul_add(p.platform_mass, t747, t777);
-    let t779 = mul_add(s_pitch, t778, c_pitch * t767);
-    let t780 = mul_add(0.00000000000000006123233995736766, t771, -t770);
-    let t781 = mul_add(0.00000000000000006123233995736766, t775, t774);
-    let t782 = mul_add(p.torso_lift_mass, t743, t780) + t781;
-    let t783 = mul_add(p.platform_mass, t743, t782);
-    let t784 = mul_add(s_pitch, -t767, c_pitch * t778);
-    let t785 = mul_add(s_roll, -t784, c_roll * t783);
-    let t786 = t752 * t195;
-    let t787 = mul_add(t750, t167, mul_add(p.right_elbow_origin_x, t754, t786));
-    let t788 = t769 * t195;
-    let t789 = mul_add(-t769, t167, mul_add(t769, -t194, -c_right_elbow * t788));
-    let t790 = mul_add(c_right_shoulder, t789, t788 * t185);
-    let t791 = t761 * t136;
-    let t792 = mul_add(t759, t108, mul_add(p.left_elbow_origin_x, t763, t791));
-    let t793 = t773 * t136;
-    let t794 = mul_add(-t773, t108, mul_add(t773, -t135, -c_left_elbow * t793));
-    let t795 = mul_add(c_left_shoulder, t794, t793 * t126);
-    let t796 = mul_add(
-        t70,
-        t766,
-        mul_add(
-            t744,
-            t74,
-            mul_add(
-                p.right_mount_z,
-                t756,
-                mul_add(0.00000000000000006123233995736766, t790, -t787),
-            ),
-        )
-            + mul_add(
-                p.left_mount_z,
-                t765,
-                mul_add(0.00000000000000006123233995736766, t795, t792),
-            ),
+    let t639 = c_pitch * t634;
+    let t640 = s_pitch * t636;
+    let t641 = t639 + t640;
+    let t642 = c_pitch * t636;
+    let t643 = s_pitch * t634;
+    let t644 = t642 - t643;
+    let t645 = c_pitch * t638;
+    let t646 = s_pitch * t637;
+    let t647 = c_roll * t635;
+    let t648 = s_roll * t644;
+    let t649 = t647 - t648;
+    let t666 = -t514;
+    let t667 = c_roll * t666;
+    let t668 = mul_add(t666, t11, c_pitch * t515);
+    let t669 = mul_add(t666, -t7, s_pitch * t515);
+    let t670 = mul_add(s_right_shoulder, t669, c_right_shoulder * t668);
+    let t671 = mul_add(s_right_shoulder, -t668, c_right_shoulder * t669);
+    let t672 = mul_add(s_right_elbow, t671, c_right_elbow * t670);
+    let t673 = mul_add(s_right_elbow, -t670, c_right_elbow * t671);
+    let t674 = mul_add(p.right_shoulder_mass, t670, mul_add(t673, -t188, t672 * t187));
+    let t675 = mul_add(t673, t187, t672 * t188);
+    let t676 = mul_add(p.right_shoulder_mass, t671, t675);
+    let t677 = mul_add(s_right_shoulder, -t676, c_right_shoulder * t674);
+    let t678 = mul_add(s_left_shoulder, -t669, c_left_shoulder * t668);
+    let t679 = mul_add(c_left_shoulder, -t669, -s_left_shoulder * t668);
+    let t680 = mul_add(s_left_elbow, t679, c_left_elbow * t678);
+    let t681 = mul_add(s_left_elbow, -t678, c_left_elbow * t679);
+    let t682 = mul_add(p.left_shoulder_mass, t678, mul_add(t681, -t127, t680 * t126));
+    let t683 = mul_add(t681, t126, t680 * t127);
+    let t684 = mul_add(p.left_shoulder_mass, t679, t683);
+    let t685 = mul_add(s_left_shoulder, -t684, c_left_shoulder * t682);
+    let t686 = mul_add(p.torso_lift_mass, t668, t677) + t685;
+    let t687 = mul_add(p.platform_mass, t668, t686);
+    let t688 = mul_add(c_right_shoulder, t676, s_right_shoulder * t674);
+    let t689 = mul_add(c_left_shoulder, t684, s_left_shoulder * t682);
+    let t690 = mul_add(p.torso_lift_mass, t669, t688) - t689;
+    let t691 = mul_add(p.platform_mass, t669, t690);
+    let t692 = mul_add(s_pitch, t691, c_pitch * t687);
+    let t693 = mul_add(p.right_elbow_mass, -t667, -p.right_shoulder_mass * t667);
+    let t694 = mul_add(p.left_elbow_mass, t667, p.left_shoulder_mass * t667);
+    let t695 = mul_add(p.torso_lift_mass, t667, -t693) + t694;
+    let t696 = mul_add(p.platform_mass, t667, t695);
+    let t697 = mul_add(s_pitch, -t687, c_pitch * t691);
+    let t698 = mul_add(s_roll, -t697, c_roll * t696);
+    let t699 = t673 * t190;
+    let t700 = mul_add(t671, t160, mul_add(p.right_elbow_origin_x, t675, t699));
+    let t701 = t681 * t129;
+    let t702 = mul_add(t679, t101, mul_add(p.left_elbow_origin_x, t683, t701));
+    let t703 = mul_add(
+        t68,
+        t686,
+        mul_add(t668, t72, mul_add(p.right_mount_z, t677, -t700))
+            + mul_add(p.left_mount_z, t685, t702),
     )
-        + mul_add(p.torso_mount_x, -t777, p.torso_mount_z * t766);
-    let t797 = mul_add(
+        + mul_add(p.torso_mount_x, -t690, p.torso_mount_z * t686);
+    let t704 = t190 * t667;
+    let t705 = mul_add(t160, t667, mul_add(t189, t667, c_right_elbow * t704));
+    let t706 = t129 * t667;
+    let t707 = mul_add(-t101, t667, mul_add(t128, -t667, -c_left_elbow * t706));
+    let t708 = mul_add(
         p.torso_mount_x,
-        t782,
-        mul_add(p.right_mount_y, -t756, mul_add(0.00000000000000006123233995736766, t787, t790))
-            + mul_add(
-                p.left_mount_y,
-                -t765,
-                mul_add(0.00000000000000006123233995736766, t792, -t795),
-            ),
+        t695,
+        mul_add(p.right_mount_y, -t677, mul_add(c_right_shoulder, t705, -t704 * t178))
+            + mul_add(p.left_mount_y, -t685, -mul_add(c_left_shoulder, t707, t706 * t119)),
     );
-    let t798 = mul_add(
+    let t709 = mul_add(
         p.torso_mount_z,
-        -t782,
+        -t695,
         mul_add(
-            t70,
-            -t782,
+            t68,
+            -t695,
             mul_add(
-                -t74,
-                t743,
-                mul_add(s_right_shoulder, -t789, t788 * t184)
-                    + mul_add(p.right_mount_z, -t780, p.right_mount_y * t772),
+                -t72,
+                t667,
+                mul_add(s_right_shoulder, -t705, -t704 * t177)
+                    + mul_add(p.right_mount_z, t693, p.right_mount_y * t688),
             )
-                + (mul_add(s_left_shoulder, -t794, t793 * t125)
-                        + mul_add(p.left_mount_z, -t781, p.left_mount_y * t776)),
+                + (mul_add(s_left_shoulder, -t707, t706 * t118)
+                        + mul_add(p.left_mount_y, -t689, -p.left_mount_z * t694)),
         ),
     );
-    let t799 = -t578;
-    let t800 = c_pitch * t799;
-    let t801 = s_pitch * t799;
-    let t812 = mul_add(
+    let t710 = -t518;
+    let t711 = c_pitch * t710;
+    let t712 = s_pitch * t710;
+    let t723 = mul_add(
         2.0 * torso_lift_dot,
         t0,
-        mul_add(t70, -t808, t70 * t803)
+        mul_add(t68, -t719, t68 * t714)
             + mul_add(
-                t70,
-                t577,
-                mul_add(2.0 * t0, -t64, -mul_add(t69, -t807, w_platform_z * t811))
-                    + mul_add(p.torso_mount_z, t577, -t801),
+                t68,
+                t517,
+                mul_add(2.0 * t0, -t62, -mul_add(t67, -t718, w_platform_z * t722))
+                    + mul_add(p.torso_mount_z, t517, -t712),
             ),
     );
-    let t813 = mul_add(p.torso_lift_com_z, -t808, p.torso_lift_com_z * t803)
-        + mul_add(p.torso_lift_com_z, t577, t812);
-    let t820 = -t576;
-    let t821 = mul_add(c_pitch, t820, pitch_dot * t802);
-    let t822 = (mul_add(t0, t149, p.right_mount_y * t805)
-            + mul_add(p.right_mount_z, -t808, p.right_mount_z * t803))
-        + (t812 + mul_add(p.right_mount_y, -t821, p.right_mount_z * t577));
-    let t826 = mul_add(s_pitch, -t820, pitch_dot * t807);
-    let t827 = mul_add(
-        -2.0 * torso_lift_dot,
-        t802,
-        mul_add(t70, -t809, t0 * t72)
-            + mul_add(
-                t70,
-                -t826,
-                (mul_add(p.torso_mount_z, -t809, t0 * t67) + mul_add(t0, t65, t802 * t64))
-                    + (t579 + mul_add(p.torso_mount_z, -t826, p.torso_mount_x * t821)),
-            ),
-    );
-    let t828 = mul_add(2.0 * p.right_mount_y, -t804, mul_add(t156, -t807, w_platform_z * t824))
-        + mul_add(p.right_mount_z, -t826, t827);
-    let t829 = (-2.0 * mul_add(t70, t804, t0 * t71))
-        + (mul_add(2.0 * t0, -t66, mul_add(w_platform_x, t811, t69 * t802))
-                + mul_add(p.torso_mount_x, -t577, t800));
-    let t830 = mul_add(2.0 * p.right_mount_z, -t804, -mul_add(w_platform_y, t824, t156 * t0))
-        + mul_add(p.right_mount_y, t826, t829);
-    let t831 = mul_add(0.00000000000000006123233995736766, t828, t830);
-    let t832 = mul_add(s_right_shoulder, t831, c_right_shoulder * t822);
-    let t836 = t832 + (-2.0 * mul_add(t818, t181, t815 * t180));
-    let t838 = mul_add(s_right_shoulder, -t822, c_right_shoulder * t831);
-    let t839 = 0.00000000000000006123233995736766 * t821;
-    let t840 = -t577 + t839;
-    let t841 = mul_add(t818, t182, t834 * t181) + mul_add(p.right_elbow_origin_x, t840, t838);
-    let t842 = (-2.0 * mul_add(t835, t196, t815 * t198))
-        + mul_add(s_right_elbow, t841, c_right_elbow * t836);
-    let t845 = mul_add(t835, t197, t843 * t196)
-        + mul_add(p.right_elbow_com_x, t840, mul_add(s_right_elbow, -t836, c_right_elbow * t841));
-    let t846 = mul_add(
+    let t724 = mul_add(p.torso_lift_com_z, -t719, p.torso_lift_com_z * t714)
+        + mul_add(p.torso_lift_com_z, t517, t723);
+    let t727 = -t516;
+    let t728 = mul_add(c_pitch, t727, pitch_dot * t713);
+    let t729 = (mul_add(t0, t144, p.right_mount_y * t716)
+            + mul_add(p.right_mount_z, -t719, p.right_mount_z * t714))
+        + (t723 + mul_add(p.right_mount_y, -t728, p.right_mount_z * t517));
+    let t732 = (-2.0 * mul_add(t68, t715, t0 * t69))
+        + (mul_add(2.0 * t0, -t64, mul_add(w_platform_x, t722, t67 * t713))
+                + mul_add(p.torso_mount_x, -t517, t711));
+    let t733 = mul_add(s_pitch, -t727, pitch_dot * t718);
+    let t734 = mul_add(2.0 * p.right_mount_z, -t715, -mul_add(w_platform_y, t731, t150 * t0))
+        + mul_add(p.right_mount_y, t733, t732);
+    let t735 = mul_add(s_right_shoulder, t734, c_right_shoulder * t729);
+    let t739 = t735 + (2.0 * mul_add(t725, -t173, t0 * t174));
+    let t741 = mul_add(s_right_shoulder, -t729, c_right_shoulder * t734);
+    let t742 = mul_add(t725, t175, t737 * t173) + mul_add(p.right_elbow_origin_x, -t517, t741);
+    let t743 = (2.0 * mul_add(t738, -t191, t0 * t193))
+        + mul_add(s_right_elbow, t742, c_right_elbow * t739);
+    let t746 = mul_add(t738, t192, t744 * t191)
+        + mul_add(p.right_elbow_com_x, -t517, mul_add(s_right_elbow, -t739, c_right_elbow * t742));
+    let t747 = mul_add(
         p.right_shoulder_mass,
-        (-2.0 * mul_add(t818, t169, t815 * t170)) + t832,
-        mul_add(t845, -t193, t842 * t192),
+        (2.0 * mul_add(t725, -t161, t0 * t163)) + t735,
+        mul_add(t746, -t188, t743 * t187),
     );
-    let t847 = mul_add(t818, t168, t834 * t169) + mul_add(p.right_shoulder_com_x, t840, t838);
-    let t848 = mul_add(t845, t192, t842 * t193);
-    let t849 = mul_add(p.right_shoulder_mass, t847, t848);
-    let t850 = mul_add(s_right_shoulder, -t849, c_right_shoulder * t846);
-    let t855 = (mul_add(t0, t85, p.left_mount_y * t805)
-            + mul_add(p.left_mount_z, -t808, p.left_mount_z * t803))
-        + (t812 + mul_add(p.left_mount_y, -t821, p.left_mount_z * t577));
-    let t858 = mul_add(2.0 * p.left_mount_y, -t804, mul_add(t94, -t807, w_platform_z * t857))
-        + mul_add(p.left_mount_z, -t826, t827);
-    let t859 = mul_add(2.0 * p.left_mount_z, -t804, -mul_add(w_platform_y, t857, t94 * t0))
-        + mul_add(p.left_mount_y, t826, t829);
-    let t860 = mul_add(0.00000000000000006123233995736766, t858, -t859);
-    let t861 = mul_add(s_left_shoulder, t860, c_left_shoulder * t855);
-    let t865 = t861 + (-2.0 * mul_add(t853, t122, t851 * t121));
-    let t867 = mul_add(s_left_shoulder, -t855, c_left_shoulder * t860);
-    let t868 = t577 + t839;
-    let t869 = mul_add(t853, t123, t863 * t122) + mul_add(p.left_elbow_origin_x, t868, t867);
-    let t870 = (-2.0 * mul_add(t864, t137, t851 * t139))
-        + mul_add(s_left_elbow, t869, c_left_elbow * t865);
-    let t873 = mul_add(t864, t138, t871 * t137)
-        + mul_add(p.left_elbow_com_x, t868, mul_add(s_left_elbow, -t865, c_left_elbow * t869));
-    let t874 = mul_add(
+    let t749 = mul_add(t725, t162, t737 * t161) + mul_add(p.right_shoulder_com_x, -t517, t741);
+    let t750 = mul_add(t746, t187, t743 * t188);
+    let t751 = mul_add(p.right_shoulder_mass, t749, t750);
+    let t752 = mul_add(s_right_shoulder, -t751, c_right_shoulder * t747);
+    let t755 = (mul_add(t0, t85, p.left_mount_y * t716)
+            + mul_add(p.left_mount_z, -t719, p.left_mount_z * t714))
+        + (t723 + mul_add(p.left_mount_y, -t728, p.left_mount_z * t517));
+    let t758 = mul_add(2.0 * p.left_mount_z, -t715, -mul_add(w_platform_y, t757, t91 * t0))
+        + mul_add(p.left_mount_y, t733, t732);
+    let t759 = mul_add(s_left_shoulder, -t758, c_left_shoulder * t755);
+    let t763 = t759 + (-2.0 * mul_add(t753, t114, t0 * t115));
+    let t765 = mul_add(c_left_shoulder, -t758, -s_left_shoulder * t755);
+    let t766 = mul_add(t753, t116, t761 * t114) + mul_add(p.left_elbow_origin_x, t517, t765);
+    let t767 = (-2.0 * mul_add(t762, t130, t0 * t132))
+        + mul_add(s_left_elbow, t766, c_left_elbow * t763);
+    let t770 = mul_add(t762, t131, t768 * t130)
+        + mul_add(p.left_elbow_com_x, t517, mul_add(s_left_elbow, -t763, c_left_elbow * t766));
+    let t771 = mul_add(
         p.left_shoulder_mass,
-        (-2.0 * mul_add(t853, t110, t851 * t111)) + t861,
-        mul_add(t873, -t134, t870 * t133),
+        (-2.0 * mul_add(t753, t102, t0 * t104)) + t759,
+        mul_add(t770, -t127, t767 * t126),
     );
-    let t875 = mul_add(t853, t109, t863 * t110) + mul_add(p.left_shoulder_com_x, t868, t867);
-    let t876 = mul_add(t873, t133, t870 * t134);
-    let t877 = mul_add(p.left_shoulder_mass, t875, t876);
-    let t878 = mul_add(s_left_shoulder, -t877, c_left_shoulder * t874);
-    let t879 = mul_add(p.torso_lift_mass, t813, t850) + t878;
-    let t880 = mul_add(-p.platform_mass, t801, t879);
-    let t881 = mul_add(0.00000000000000006123233995736766, t830, -t828);
-    let t882 = 0.00000000000000006123233995736766 * t577;
-    let t883 = t882 + t821;
-    let t884 = mul_add(
+    let t772 = mul_add(t753, t103, t761 * t102) + mul_add(p.left_shoulder_com_x, t517, t765);
+    let t773 = mul_add(t770, t126, t767 * t127);
+    let t774 = mul_add(p.left_shoulder_mass, t772, t773);
+    let t775 = mul_add(s_left_shoulder, -t774, c_left_shoulder * t771);
+    let t776 = mul_add(p.torso_lift_mass, t724, t752) + t775;
+    let t777 = mul_add(-p.platform_mass, t712, t776);
+    let t778 = mul_add(c_right_shoulder, t751, s_right_shoulder * t747);
+    let t779 = mul_add(c_left_shoulder, t774, s_left_shoulder * t771);
+    let t780 = mul_add(
+        p.torso_lift_mass,
+        t732 + (-2.0 * mul_add(p.torso_lift_com_z, t715, t0 * t73)),
+        t778,
+    )
+        - t779;
+    let t781 = mul_add(p.platform_mass, t711, t780);
+    let t782 = mul_add(s_pitch, t781, c_pitch * t777);
+    let t784 = mul_add(
+        -2.0 * torso_lift_dot,
+        t713,
+        mul_add(t68, -t720, t0 * t70)
+            + mul_add(
+                t68,
+                -t733,
+                (mul_add(p.torso_mount_z, -t720, t0 * t65) + mul_add(t0, t63, t713 * t62))
+                    + (t519 + mul_add(p.torso_mount_z, -t733, p.torso_mount_x * t728)),
+            ),
+    );
+    let t785 = mul_add(p.torso_lift_com_z, -t720, t0 * t74)
+        + mul_add(p.torso_lift_com_z, -t733, t784);
+    let t786 = mul_add(2.0 * p.right_mount_y, -t715, mul_add(t150, -t718, w_platform_z * t731))
+        + mul_add(p.right_mount_z, -t733, t784);
+    let t787 = mul_add(
         -right_shoulder_dot,
-        t834,
-        mul_add(s_right_shoulder, -t826, c_right_shoulder * t883),
+        t737,
+        mul_add(s_right_shoulder, -t733, c_right_shoulder * t728),
     );
-    let t885 = mul_add(t815, t168, t834 * t170) + mul_add(p.right_shoulder_com_x, -t884, t881);
-    let t886 = mul_add(
+    let t788 = mul_add(t0, -t162, t737 * t163) + mul_add(p.right_shoulder_com_x, -t787, -t786);
+    let t789 = mul_add(
         right_shoulder_dot,
-        t818,
-        mul_add(s_right_shoulder, t883, c_right_shoulder * t826),
+        t725,
+        mul_add(s_right_shoulder, t728, c_right_shoulder * t733),
     );
-    let t887 = mul_add(-right_elbow_dot, t843, mul_add(s_right_elbow, -t886, c_right_elbow * t884));
-    let t888 = mul_add(t815, t197, t843 * t198)
+    let t790 = mul_add(-right_elbow_dot, t744, mul_add(s_right_elbow, -t789, c_right_elbow * t787));
+    let t791 = mul_add(t0, -t192, t744 * t193)
         + mul_add(
             p.right_elbow_com_x,
-            -t887,
-            mul_add(t815, t182, t834 * t180) + mul_add(p.right_elbow_origin_x, -t884, t881),
+            -t790,
+            mul_add(t0, -t175, t737 * t174) + mul_add(p.right_elbow_origin_x, -t787, -t786),
         );
-    let t889 = mul_add(p.right_elbow_mass, t888, p.right_shoulder_mass * t885);
-    let t890 = mul_add(c_right_shoulder, t849, s_right_shoulder * t846);
-    let t891 = mul_add(0.00000000000000006123233995736766, t889, t890);
-    let t892 = mul_add(0.00000000000000006123233995736766, t859, t858);
-    let t893 = t882 - t821;
-    let t894 = mul_add(
+    let t792 = mul_add(p.right_elbow_mass, t791, p.right_shoulder_mass * t788);
+    let t793 = mul_add(2.0 * p.left_mount_y, -t715, mul_add(t91, -t718, w_platform_z * t757))
+        + mul_add(p.left_mount_z, -t733, t784);
+    let t794 = mul_add(
         -left_shoulder_dot,
-        t863,
-        mul_add(s_left_shoulder, -t826, c_left_shoulder * t893),
+        t761,
+        mul_add(c_left_shoulder, -t728, -s_left_shoulder * t733),
     );
-    let t895 = mul_add(t851, t109, t863 * t111) + mul_add(p.left_shoulder_com_x, -t894, t892);
-    let t896 = mul_add(
+    let t795 = mul_add(t0, t103, t761 * t104) + mul_add(p.left_shoulder_com_x, -t794, t793);
+    let t796 = mul_add(
         left_shoulder_dot,
-        t853,
-        mul_add(s_left_shoulder, t893, c_left_shoulder * t826),
+        t753,
+        mul_add(s_left_shoulder, -t728, c_left_shoulder * t733),
     );
-    let t897 = mul_add(-left_elbow_dot, t871, mul_add(s_left_elbow, -t896, c_left_elbow * t894));
-    let t898 = mul_add(t851, t138, t871 * t139)
+    let t797 = mul_add(-left_elbow_dot, t768, mul_add(s_left_elbow, -t796, c_left_elbow * t794));
+    let t798 = mul_add(t0, t131, t768 * t132)
         + mul_add(
             p.left_elbow_com_x,
-            -t897,
-            mul_add(t851, t123, t863 * t121) + mul_add(p.left_elbow_origin_x, -t894, t892),
+            -t797,
+            mul_add(t0, t116, t761 * t115) + mul_add(p.left_elbow_origin_x, -t794, t793),
         );
-    let t899 = mul_add(p.left_elbow_mass, t898, p.left_shoulder_mass * t895);
-    let t900 = mul_add(c_left_shoulder, t877, s_left_shoulder * t874);
-    let t901 = mul_add(0.00000000000000006123233995736766, t899, -t900);
-    let t902 = mul_add(
-        p.torso_lift_mass,
-        t829 + (-2.0 * mul_add(p.torso_lift_com_z, t804, t0 * t75)),
-        t891,
-    )
-        + t901;
-    let t903 = mul_add(p.platform_mass, t800, t902);
-    let t904 = mul_add(s_pitch, t903, c_pitch * t880);
-    let t905 = mul_add(p.torso_lift_com_z, -t809, t0 * t76)
-        + mul_add(p.torso_lift_com_z, -t826, t827);
-    let t906 = mul_add(0.00000000000000006123233995736766, t890, -t889);
-    let t907 = mul_add(0.00000000000000006123233995736766, t900, t899);
-    let t908 = mul_add(p.torso_lift_mass, t905, t906) + t907;
-    let t909 = mul_add(p.platform_mass, t579, t908);
-    let t910 = mul_add(s_pitch, -t880, c_pitch * t903);
-    let t911 = mul_add(c_roll, t909, -s_roll * t711) - mul_add(s_roll, t910, c_roll * t720);
-    let t920 = mul_add(
-        t845,
-        t195,
+    let t799 = mul_add(p.left_elbow_mass, t798, p.left_shoulder_mass * t795);
+    let t800 = mul_add(p.torso_lift_mass, t785, -t792) + t799;
+    let t801 = mul_add(p.platform_mass, t519, t800);
+    let t802 = mul_add(s_pitch, -t777, c_pitch * t781);
+    let t803 = mul_add(c_roll, t801, -s_roll * t635) - mul_add(s_roll, t802, c_roll * t644);
+    let t813 = mul_add(
+        t746,
+        t190,
         mul_add(
             p.right_elbow_inertia_zz,
-            t840,
-            mul_add(t835, t203, t843 * t202) - mul_add(t835, t199, t843 * t200),
+            -t517,
+            mul_add(t738, t198, t744 * t197) - mul_add(t738, t194, t744 * t195),
         ),
     );
-    let t921 = mul_add(
-        t847,
-        t167,
+    let t814 = mul_add(
+        t749,
+        t160,
         mul_add(
             p.right_shoulder_inertia_zz,
-            t840,
-            mul_add(t818, t175, t834 * t174) - mul_add(t818, t171, t834 * t172),
+            -t517,
+            mul_add(t725, t168, t737 * t167) - mul_add(t725, t164, t737 * t165),
         ),
     )
-        + mul_add(p.right_elbow_origin_x, t848, t920);
-    let t924 = mul_add(
-        p.right_elbow_inertia_xx,
-        mul_add(right_elbow_dot, t835, mul_add(s_right_elbow, t884, c_right_elbow * t886)),
-        mul_add(t815, t207, t835 * t205) - mul_add(t815, t202, t835 * t204),
-    );
-    let t926 = mul_add(
-        -t888,
-        t195,
-        mul_add(
-            p.right_elbow_inertia_yy,
-            t887,
-            mul_add(t815, t199, t843 * t201) - mul_add(t815, t206, t843 * t205),
-        ),
-    );
-    let t927 = mul_add(
-        p.right_shoulder_inertia_xx,
-        t886,
-        mul_add(t815, t179, t818 * t177) - mul_add(t815, t174, t818 * t176),
-    )
-        + mul_add(s_right_elbow, -t926, c_right_elbow * t924);
-    let t929 = mul_add(
-        -t885,
-        t167,
-        mul_add(
-            p.right_shoulder_inertia_yy,
-            t884,
-            mul_add(t815, t171, t834 * t173) - mul_add(t815, t178, t834 * t177),
-        ),
-    )
-        + mul_add(t888, -t194, mul_add(c_right_elbow, t926, s_right_elbow * t924));
-    let t930 = mul_add(c_right_shoulder, t929, s_right_shoulder * t927);
-    let t931 = mul_add(
-        t873,
-        t136,
+        + mul_add(p.right_elbow_origin_x, t750, t813);
+    let t815 = mul_add(
+        t770,
+        t129,
         mul_add(
             p.left_elbow_inertia_zz,
-            t868,
-            mul_add(t864, t144, t871 * t143) - mul_add(t864, t140, t871 * t141),
+            t517,
+            mul_add(t762, t137, t768 * t136) - mul_add(t762, t133, t768 * t134),
         ),
     );
-    let t932 = mul_add(
-        t875,
-        t108,
+    let t816 = mul_add(
+        t772,
+        t101,
         mul_add(
             p.left_shoulder_inertia_zz,
-            t868,
-            mul_add(t853, t116, t863 * t115) - mul_add(t853, t112, t863 * t113),
+            t517,
+            mul_add(t753, t109, t761 * t108) - mul_add(t753, t105, t761 * t106),
         ),
     )
-        + mul_add(p.left_elbow_origin_x, t876, t931);
-    let t935 = mul_add(
-        p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, t864, mul_add(s_left_elbow, t894, c_left_elbow * t896)),
-        mul_add(t851, t148, t864 * t146) - mul_add(t851, t143, t864 * t145),
-    );
-    let t937 = mul_add(
-        -t898,
-        t136,
-        mul_add(
-            p.left_elbow_inertia_yy,
-            t897,
-            mul_add(t851, t140, t871 * t142) - mul_add(t851, t147, t871 * t146),
-        ),
-    );
-    let t938 = mul_add(
-        p.left_shoulder_inertia_xx,
-        t896,
-        mul_add(t851, t120, t853 * t118) - mul_add(t851, t115, t853 * t117),
-    )
-        + mul_add(s_left_elbow, -t937, c_left_elbow * t935);
-    let t940 = mul_add(
-        -t895,
-        t108,
-        mul_add(
-            p.left_shoulder_inertia_yy,
-            t894,
-            mul_add(t851, t112, t863 * t114) - mul_add(t851, t119, t863 * t118),
-        ),
-    )
-        + mul_add(t898, -t135, mul_add(c_left_elbow, t937, s_left_elbow * t935));
-    let t941 = mul_add(c_left_shoulder, t940, s_left_shoulder * t938);
-    let t942 = mul_add(
+        + mul_add(p.left_elbow_origin_x, t773, t815);
+    let t817 = mul_add(
         p.platform_inertia_yy,
-        t577,
-        mul_add(p.platform_inertia_xx, -t808, p.platform_inertia_xx * t803)
-            - mul_add(p.platform_inertia_zz, -t808, p.platform_inertia_zz * t803),
+        t517,
+        mul_add(p.platform_inertia_xx, -t719, p.platform_inertia_xx * t714)
+            - mul_add(p.platform_inertia_zz, -t719, p.platform_inertia_zz * t714),
     )
         + (mul_add(
-                t70,
-                t879,
+                t68,
+                t776,
                 (mul_add(
-                        t813,
-                        t74,
+                        t724,
+                        t72,
                         mul_add(
                             p.torso_lift_inertia_yy,
-                            t577,
-                            mul_add(p.torso_lift_inertia_xx, -t808, p.torso_lift_inertia_xx * t803)
+                            t517,
+                            mul_add(p.torso_lift_inertia_xx, -t719, p.torso_lift_inertia_xx * t714)
                                 - mul_add(
                                     p.torso_lift_inertia_zz,
-                                    -t808,
-                                    p.torso_lift_inertia_zz * t803,
+                                    -t719,
+                                    p.torso_lift_inertia_zz * t714,
                                 ),
                         ),
                     )
-                        + mul_add(
-                            p.right_mount_z,
-                            t850,
-                            mul_add(0.00000000000000006123233995736766, t930, -t921),
-                        ))
-                    + mul_add(
-                        p.left_mount_z,
-                        t878,
-                        mul_add(0.00000000000000006123233995736766, t941, t932),
-                    ),
+                        + mul_add(p.right_mount_z, t752, -t814))
+                    + mul_add(p.left_mount_z, t775, t816),
             )
-                + mul_add(p.torso_mount_x, -t902, p.torso_mount_z * t879));
-    let t943 = mul_add(
-        p.platform_inertia_zz,
-        t821,
-        mul_add(t0, t31, p.platform_inertia_yy * t805)
-            - mul_add(t0, t29, p.platform_inertia_xx * t805),
-    )
-        + mul_add(
-            p.torso_mount_x,
-            t908,
-            (mul_add(
-                    p.torso_lift_inertia_zz,
-                    t821,
-                    mul_add(t0, t80, p.torso_lift_inertia_yy * t805)
-                        - mul_add(t0, t78, p.torso_lift_inertia_xx * t805),
-                )
-                    + mul_add(
-                        p.right_mount_y,
-                        -t850,
-                        mul_add(0.00000000000000006123233995736766, t921, t930),
-                    ))
-                + mul_add(
-                    p.left_mount_y,
-                    -t878,
-                    mul_add(0.00000000000000006123233995736766, t932, -t941),
-                ),
-        );
-    let t944 = mul_add(
-        p.platform_inertia_xx,
-        t826,
-        mul_add(p.platform_inertia_zz, -t809, t0 * t34)
-            - mul_add(p.platform_inertia_yy, -t809, t0 * t32),
-    )
-        + mul_add(
-            p.torso_mount_z,
-            -t908,
-            mul_add(
-                t70,
-                -t908,
-                (mul_add(
-                        -t905,
-                        t74,
-                        mul_add(
-                            p.torso_lift_inertia_xx,
-                            t826,
-                            mul_add(p.torso_lift_inertia_zz, -t809, t0 * t83)
-                                - mul_add(p.torso_lift_inertia_yy, -t809, t0 * t81),
-                        ),
-                    )
-                        + (mul_add(s_right_shoulder, -t929, c_right_shoulder * t927)
-                                + mul_add(p.right_mount_z, -t906, p.right_mount_y * t891)))
-                    + (mul_add(s_left_shoulder, -t940, c_left_shoulder * t938)
-                            + mul_add(p.left_mount_z, -t907, p.left_mount_y * t901)),
-            ),
-        );
-    let t973 = -t585;
-    let t979 = mul_add(t70, t975, t403) + (t973 - mul_add(w_platform_z, t978, t399));
-    let t980 = mul_add(p.torso_lift_com_z, t975, t472) + t979;
-    let t982 = mul_add(pitch_dot, t974, t580);
-    let t983 = mul_add(p.right_mount_y, t977, mul_add(p.right_mount_z, t975, t442))
-        + mul_add(p.right_mount_y, -t982, t979);
-    let t984 = -t394 - t581;
-    let t985 = mul_add(
-        -2.0 * torso_lift_dot,
-        t974,
-        mul_add(
-            t70,
-            t23,
-            mul_add(
-                t70,
-                -t984,
-                mul_add(t974, t64, p.torso_mount_z * t23)
-                    + mul_add(p.torso_mount_z, -t984, p.torso_mount_x * t982),
-            ),
-        ),
-    );
-    let t986 = mul_add(
-        2.0 * p.right_mount_y,
-        -t976,
-        mul_add(p.right_mount_y, -t19, w_platform_x * t156),
-    )
-        + mul_add(p.right_mount_z, -t984, t985);
-    let t987 = mul_add(-2.0 * t70, t976, t584 + mul_add(w_platform_x, t978, t69 * t974));
-    let t988 = mul_add(2.0 * p.right_mount_z, -t976, t439) + mul_add(p.right_mount_y, t984, t987);
-    let t989 = mul_add(0.00000000000000006123233995736766, t986, t988);
-    let t990 = mul_add(s_right_shoulder, t989, c_right_shoulder * t983);
-    let t993 = t990
-        + mul_add(2.0 * t981, -t181, -0.00000000000000012246467991473532 * w_platform_x * t180);
-    let t994 = mul_add(s_right_shoulder, -t983, c_right_shoulder * t989);
-    let t995 = mul_add(t981, t182, t991 * t181)
-        + mul_add(0.00000000000000006123233995736766 * p.right_elbow_origin_x, t982, t994);
-    let t996 = mul_add(2.0 * t992, -t196, -0.00000000000000012246467991473532 * w_platform_x * t198)
-        + mul_add(s_right_elbow, t995, c_right_elbow * t993);
-    let t998 = mul_add(t992, t197, t997 * t196)
-        + mul_add(
-            0.00000000000000006123233995736766 * p.right_elbow_com_x,
-            t982,
-            mul_add(s_right_elbow, -t993, c_right_elbow * t995),
-        );
-    let t999 = mul_add(
-        p.right_shoulder_mass,
-        mul_add(2.0 * t981, -t169, -0.00000000000000012246467991473532 * w_platform_x * t170)
-            + t990,
-        mul_add(t998, -t193, t996 * t192),
-    );
-    let t1000 = mul_add(t981, t168, t991 * t169)
-        + mul_add(0.00000000000000006123233995736766 * p.right_shoulder_com_x, t982, t994);
-    let t1001 = mul_add(t998, t192, t996 * t193);
-    let t1002 = mul_add(p.right_shoulder_mass, t1000, t1001);
-    let t1003 = mul_add(s_right_shoulder, -t1002, c_right_shoulder * t999);
-    let t1005 = mul_add(p.left_mount_y, t977, mul_add(p.left_mount_z, t975, t413))
-        + mul_add(p.left_mount_y, -t982, t979);
-    let t1006 = mul_add(
-        2.0 * p.left_mount_y,
-        -t976,
-        mul_add(p.left_mount_y, -t19, w_platform_x * t94),
-    )
-        + mul_add(p.left_mount_z, -t984, t985);
-    let t1007 = mul_add(2.0 * p.left_mount_z, -t976, t410) + mul_add(p.left_mount_y, t984, t987);
-    let t1008 = mul_add(0.00000000000000006123233995736766, t1006, -t1007);
-    let t1009 = mul_add(s_left_shoulder, t1008, c_left_shoulder * t1005);
-    let t1012 = t1009
-        + mul_add(2.0 * t1004, -t122, -0.00000000000000012246467991473532 * w_platform_x * t121);
-    let t1013 = mul_add(s_left_shoulder, -t1005, c_left_shoulder * t1008);
-    let t1014 = mul_add(t1004, t123, t1010 * t122)
-        + mul_add(0.00000000000000006123233995736766 * p.left_elbow_origin_x, t982, t1013);
-    let t1015 = mul_add(
-        2.0 * t1011,
-        -t137,
-        -0.00000000000000012246467991473532 * w_platform_x * t139,
-    )
-        + mul_add(s_left_elbow, t1014, c_left_elbow * t1012);
-    let t1017 = mul_add(t1011, t138, t1016 * t137)
-        + mul_add(
-            0.00000000000000006123233995736766 * p.left_elbow_com_x,
-            t982,
-            mul_add(s_left_elbow, -t1012, c_left_elbow * t1014),
-        );
-    let t1018 = mul_add(
-        p.left_shoulder_mass,
-        mul_add(2.0 * t1004, -t110, -0.00000000000000012246467991473532 * w_platform_x * t111)
-            + t1009,
-        mul_add(t1017, -t134, t1015 * t133),
-    );
-    let t1019 = mul_add(t1004, t109, t1010 * t110)
-        + mul_add(0.00000000000000006123233995736766 * p.left_shoulder_com_x, t982, t1013);
-    let t1020 = mul_add(t1017, t133, t1015 * t134);
-    let t1021 = mul_add(p.left_shoulder_mass, t1019, t1020);
-    let t1022 = mul_add(s_left_shoulder, -t1021, c_left_shoulder * t1018);
-    let t1023 = mul_add(p.torso_lift_mass, t980, t1003) + t1022;
-    let t1024 = mul_add(p.platform_mass, t973, t1023);
-    let t1025 = mul_add(0.00000000000000006123233995736766, t988, -t986);
-    let t1026 = mul_add(
-        -right_shoulder_dot,
-        t991,
-        mul_add(s_right_shoulder, -t984, c_right_shoulder * t982),
-    );
-    let t1027 = mul_add(0.00000000000000006123233995736766 * w_platform_x, t168, t991 * t170)
-        + mul_add(p.right_shoulder_com_x, -t1026, t1025);
-    let t1028 = mul_add(
-        right_shoulder_dot,
-        t981,
-        mul_add(s_right_shoulder, t982, c_right_shoulder * t984),
-    );
-    let t1029 = mul_add(
-        -right_elbow_dot,
-        t997,
-        mul_add(s_right_elbow, -t1028, c_right_elbow * t1026),
-    );
-    let t1030 = mul_add(0.00000000000000006123233995736766 * w_platform_x, t197, t997 * t198)
-        + mul_add(
-            p.right_elbow_com_x,
-            -t1029,
-            mul_add(0.00000000000000006123233995736766 * w_platform_x, t182, t991 * t180)
-                + mul_add(p.right_elbow_origin_x, -t1026, t1025),
-        );
-    let t1031 = mul_add(p.right_elbow_mass, t1030, p.right_shoulder_mass * t1027);
-    let t1032 = mul_add(c_right_shoulder, t1002, s_right_shoulder * t999);
-    let t1033 = mul_add(0.00000000000000006123233995736766, t1031, t1032);
-    let t1034 = mul_add(0.00000000000000006123233995736766, t1007, t1006);
-    let t1035 = mul_add(
-        -left_shoulder_dot,
-        t1010,
-        mul_add(s_left_shoulder, -t984, -c_left_shoulder * t982),
-    );
-    let t1036 = mul_add(0.00000000000000006123233995736766 * w_platform_x, t109, t1010 * t111)
-        + mul_add(p.left_shoulder_com_x, -t1035, t1034);
-    let t1037 = mul_add(
-        left_shoulder_dot,
-        t1004,
-        mul_add(s_left_shoulder, -t982, c_left_shoulder * t984),
-    );
-    let t1038 = mul_add(
-        -left_elbow_dot,
-        t1016,
-        mul_add(s_left_elbow, -t1037, c_left_elbow * t1035),
-    );
-    let t1039 = mul_add(0.00000000000000006123233995736766 * w_platform_x, t138, t1016 * t139)
-        + mul_add(
-            p.left_elbow_com_x,
-            -t1038,
-            mul_add(0.00000000000000006123233995736766 * w_platform_x, t123, t1010 * t121)
-                + mul_add(p.left_elbow_origin_x, -t1035, t1034),
-        );
-    let t1040 = mul_add(p.left_elbow_mass, t1039, p.left_shoulder_mass * t1036);
-    let t1041 = mul_add(c_left_shoulder, t1021, s_left_shoulder * t1018);
-    let t1042 = mul_add(0.00000000000000006123233995736766, t1040, -t1041);
-    let t1043 = mul_add(p.torso_lift_mass, mul_add(2.0 * p.torso_lift_com_z, -t976, t987), t1033)
-        + t1042;
-    let t1044 = t634 + t1043;
-    let t1045 = mul_add(c_pitch, t1024, -t719) + mul_add(s_pitch, t1044, t718);
-    let t1046 = mul_add(p.torso_lift_com_z, t23, mul_add(p.torso_lift_com_z, -t984, t985));
-    let t1047 = mul_add(0.00000000000000006123233995736766, t1032, -t1031);
-    let t1048 = mul_add(0.00000000000000006123233995736766, t1041, t1040);
-    let t1049 = mul_add(p.torso_lift_mass, t1046, t1047) + t1048;
-    let t1050 = mul_add(c_pitch, t1044, -t716) - mul_add(s_pitch, t1024, t715);
-    let t1051 = mul_add(s_roll, -t1050, c_roll * t1049);
-    let t1060 = mul_add(
-        t998,
-        t195,
-        mul_add(
-            0.00000000000000006123233995736766 * p.right_elbow_inertia_zz,
-            t982,
-            mul_add(t992, t203, t997 * t202) - mul_add(t992, t199, t997 * t200),
-        ),
-    );
-    let t1061 = mul_add(
-        t1000,
-        t167,
-        mul_add(
-            0.00000000000000006123233995736766 * p.right_shoulder_inertia_zz,
-            t982,
-            mul_add(t981, t175, t991 * t174) - mul_add(t981, t171, t991 * t172),
-        ),
-    )
-        + mul_add(p.right_elbow_origin_x, t1001, t1060);
-    let t1062 = mul_add(
+                + mul_add(p.torso_mount_x, -t780, p.torso_mount_z * t776));
+    let t818 = mul_add(
         p.right_elbow_inertia_xx,
-        mul_add(right_elbow_dot, t992, mul_add(s_right_elbow, t1026, c_right_elbow * t1028)),
-        mul_add(0.00000000000000006123233995736766 * w_platform_x, t207, t992 * t205)
-            - mul_add(0.00000000000000006123233995736766 * w_platform_x, t202, t992 * t204),
+        mul_add(right_elbow_dot, t738, mul_add(s_right_elbow, t787, c_right_elbow * t789)),
+        mul_add(t0, -t202, t738 * t200) - mul_add(t0, -t197, t738 * t199),
     );
-    let t1063 = mul_add(
-        -t1030,
-        t195,
+    let t819 = mul_add(
+        -t791,
+        t190,
         mul_add(
             p.right_elbow_inertia_yy,
-            t1029,
-            mul_add(0.00000000000000006123233995736766 * w_platform_x, t199, t997 * t201)
-                - mul_add(0.00000000000000006123233995736766 * w_platform_x, t206, t997 * t205),
+            t790,
+            mul_add(t0, -t194, t744 * t196) - mul_add(t0, -t201, t744 * t200),
         ),
     );
-    let t1064 = mul_add(
+    let t820 = mul_add(
         p.right_shoulder_inertia_xx,
-        t1028,
-        mul_add(0.00000000000000006123233995736766 * w_platform_x, t179, t981 * t177)
-            - mul_add(0.00000000000000006123233995736766 * w_platform_x, t174, t981 * t176),
+        t789,
+        mul_add(t0, -t172, t725 * t170) - mul_add(t0, -t167, t725 * t169),
     )
-        + mul_add(s_right_elbow, -t1063, c_right_elbow * t1062);
-    let t1065 = mul_add(
-        -t1027,
-        t167,
+        + mul_add(s_right_elbow, -t819, c_right_elbow * t818);
+    let t821 = mul_add(
+        -t788,
+        t160,
         mul_add(
             p.right_shoulder_inertia_yy,
-            t1026,
-            mul_add(0.00000000000000006123233995736766 * w_platform_x, t171, t991 * t173)
-                - mul_add(0.00000000000000006123233995736766 * w_platform_x, t178, t991 * t177),
+            t787,
+            mul_add(t0, -t164, t737 * t166) - mul_add(t0, -t171, t737 * t170),
         ),
     )
-        + mul_add(t1030, -t194, mul_add(c_right_elbow, t1063, s_right_elbow * t1062));
-    let t1066 = mul_add(c_right_shoulder, t1065, s_right_shoulder * t1064);
-    let t1067 = mul_add(
-        t1017,
-        t136,
-        mul_add(
-            0.00000000000000006123233995736766 * p.left_elbow_inertia_zz,
-            t982,
-            mul_add(t1011, t144, t1016 * t143) - mul_add(t1011, t140, t1016 * t141),
-        ),
-    );
-    let t1068 = mul_add(
-        t1019,
-        t108,
-        mul_add(
-            0.00000000000000006123233995736766 * p.left_shoulder_inertia_zz,
-            t982,
-            mul_add(t1004, t116, t1010 * t115) - mul_add(t1004, t112, t1010 * t113),
-        ),
-    )
-        + mul_add(p.left_elbow_origin_x, t1020, t1067);
-    let t1069 = mul_add(
+        + mul_add(t791, -t189, mul_add(c_right_elbow, t819, s_right_elbow * t818));
+    let t822 = mul_add(
         p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, t1011, mul_add(s_left_elbow, t1035, c_left_elbow * t1037)),
-        mul_add(0.00000000000000006123233995736766 * w_platform_x, t148, t1011 * t146)
-            - mul_add(0.00000000000000006123233995736766 * w_platform_x, t143, t1011 * t145),
+        mul_add(left_elbow_dot, t762, mul_add(s_left_elbow, t794, c_left_elbow * t796)),
+        mul_add(t0, t141, t762 * t139) - mul_add(t0, t136, t762 * t138),
     );
-    let t1070 = mul_add(
-        -t1039,
-        t136,
+    let t823 = mul_add(
+        -t798,
+        t129,
         mul_add(
             p.left_elbow_inertia_yy,
-            t1038,
-            mul_add(0.00000000000000006123233995736766 * w_platform_x, t140, t1016 * t142)
-                - mul_add(0.00000000000000006123233995736766 * w_platform_x, t147, t1016 * t146),
+            t797,
+            mul_add(t0, t133, t768 * t135) - mul_add(t0, t140, t768 * t139),
         ),
     );
-    let t1071 = mul_add(
+    let t824 = mul_add(
         p.left_shoulder_inertia_xx,
-        t1037,
-        mul_add(0.00000000000000006123233995736766 * w_platform_x, t120, t1004 * t118)
-            - mul_add(0.00000000000000006123233995736766 * w_platform_x, t115, t1004 * t117),
+        t796,
+        mul_add(t0, t113, t753 * t111) - mul_add(t0, t108, t753 * t110),
     )
-        + mul_add(s_left_elbow, -t1070, c_left_elbow * t1069);
-    let t1072 = mul_add(
-        -t1036,
-        t108,
+        + mul_add(s_left_elbow, -t823, c_left_elbow * t822);
+    let t825 = mul_add(
+        -t795,
+        t101,
         mul_add(
             p.left_shoulder_inertia_yy,
-            t1035,
-            mul_add(0.00000000000000006123233995736766 * w_platform_x, t112, t1010 * t114)
-                - mul_add(0.00000000000000006123233995736766 * w_platform_x, t119, t1010 * t118),
+            t794,
+            mul_add(t0, t105, t761 * t107) - mul_add(t0, t112, t761 * t111),
         ),
     )
-        + mul_add(t1039, -t135, mul_add(c_left_elbow, t1070, s_left_elbow * t1069));
-    let t1073 = mul_add(c_left_shoulder, t1072, s_left_shoulder * t1071);
-    let t1074 = (mul_add(p.platform_inertia_xx, t975, p.platform_inertia_xx * t15)
-            - mul_add(p.platform_inertia_zz, t15, p.platform_inertia_zz * t975))
-        + (mul_add(
-                t70,
-                t1023,
-                (mul_add(
-                        t980,
-                        t74,
-                        mul_add(p.torso_lift_inertia_xx, t975, p.torso_lift_inertia_xx * t15)
-                            - mul_add(p.torso_lift_inertia_zz, t15, p.torso_lift_inertia_zz * t975),
-                    )
-                        + mul_add(
-                            p.right_mount_z,
-                            t1003,
-                            mul_add(0.00000000000000006123233995736766, t1066, -t1061),
-                        ))
-                    + mul_add(
-                        p.left_mount_z,
-                        t1022,
-                        mul_add(0.00000000000000006123233995736766, t1073, t1068),
-                    ),
-            )
-                + mul_add(p.torso_mount_x, -t1043, p.torso_mount_z * t1023));
-    let t1075 = mul_add(
+        + mul_add(t798, -t128, mul_add(c_left_elbow, t823, s_left_elbow * t822));
+    let t826 = mul_add(
         p.platform_inertia_zz,
-        t982,
-        mul_add(p.platform_inertia_xx, -t977, p.platform_inertia_yy * t977),
+        t728,
+        mul_add(t0, t29, p.platform_inertia_yy * t716)
+            - mul_add(t0, t27, p.platform_inertia_xx * t716),
     )
         + mul_add(
             p.torso_mount_x,
-            t1049,
+            t800,
             (mul_add(
                     p.torso_lift_inertia_zz,
-                    t982,
-                    mul_add(p.torso_lift_inertia_xx, -t977, p.torso_lift_inertia_yy * t977),
+                    t728,
+                    mul_add(t0, t78, p.torso_lift_inertia_yy * t716)
+                        - mul_add(t0, t76, p.torso_lift_inertia_xx * t716),
                 )
                     + mul_add(
                         p.right_mount_y,
-                        -t1003,
-                        mul_add(0.00000000000000006123233995736766, t1061, t1066),
+                        -t752,
+                        mul_add(c_right_shoulder, t821, s_right_shoulder * t820),
                     ))
                 + mul_add(
                     p.left_mount_y,
-                    -t1022,
-                    mul_add(0.00000000000000006123233995736766, t1068, -t1073),
+                    -t775,
+                    -mul_add(c_left_shoulder, t825, s_left_shoulder * t824),
                 ),
         );
-    let t1076 = mul_add(p.platform_inertia_xx, t984, mul_add(p.platform_inertia_zz, t23, -t468))
+    let t827 = mul_add(
+        p.platform_inertia_xx,
+        t733,
+        mul_add(p.platform_inertia_zz, -t720, t0 * t32)
+            - mul_add(p.platform_inertia_yy, -t720, t0 * t30),
+    )
         + mul_add(
             p.torso_mount_z,
-            -t1049,
+            -t800,
             mul_add(
-                t70,
-                -t1049,
+                t68,
+                -t800,
                 (mul_add(
-                        -t1046,
-                        t74,
+                        -t785,
+                        t72,
                         mul_add(
                             p.torso_lift_inertia_xx,
-                            t984,
-                            mul_add(p.torso_lift_inertia_zz, t23, -t478),
+                            t733,
+                            mul_add(p.torso_lift_inertia_zz, -t720, t0 * t81)
+                                - mul_add(p.torso_lift_inertia_yy, -t720, t0 * t79),
                         ),
                     )
-                        + (mul_add(s_right_shoulder, -t1065, c_right_shoulder * t1064)
-                                + mul_add(p.right_mount_z, -t1047, p.right_mount_y * t1033)))
-                    + (mul_add(s_left_shoulder, -t1072, c_left_shoulder * t1071)
-                            + mul_add(p.left_mount_z, -t1048, p.left_mount_y * t1042)),
+                        + (mul_add(s_right_shoulder, -t821, c_right_shoulder * t820)
+                                + mul_add(p.right_mount_z, t792, p.right_mount_y * t778)))
+                    + (mul_add(s_left_shoulder, -t825, c_left_shoulder * t824)
+                            + mul_add(p.left_mount_y, -t779, -p.left_mount_z * t799)),
             ),
         );
-    let t1077 = t586 + t19;
-    let t1078 = -t582 + t25;
-    let t1079 = 0.00000000000000006123233995736766 * t1078;
-    let t1081 = t1079 + t1080;
-    let t1082 = mul_add(s_right_shoulder, t1081, c_right_shoulder * t1077);
-    let t1083 = mul_add(s_right_shoulder, -t1077, c_right_shoulder * t1081);
-    let t1084 = mul_add(s_right_elbow, t1083, c_right_elbow * t1082);
-    let t1085 = mul_add(s_right_elbow, -t1082, c_right_elbow * t1083);
-    let t1086 = mul_add(p.right_shoulder_mass, t1082, mul_add(t1085, -t193, t1084 * t192));
-    let t1087 = mul_add(t1085, t192, t1084 * t193);
-    let t1088 = mul_add(p.right_shoulder_mass, t1083, t1087);
-    let t1089 = mul_add(s_right_shoulder, -t1088, c_right_shoulder * t1086);
-    let t1090 = t1079 - t1080;
-    let t1091 = mul_add(s_left_shoulder, t1090, c_left_shoulder * t1077);
-    let t1092 = mul_add(s_left_shoulder, -t1077, c_left_shoulder * t1090);
-    let t1093 = mul_add(s_left_elbow, t1092, c_left_elbow * t1091);
-    let t1094 = mul_add(s_left_elbow, -t1091, c_left_elbow * t1092);
-    let t1095 = mul_add(p.left_shoulder_mass, t1091, mul_add(t1094, -t134, t1093 * t133));
-    let t1096 = mul_add(t1094, t133, t1093 * t134);
-    let t1097 = mul_add(p.left_shoulder_mass, t1092, t1096);
-    let t1098 = mul_add(s_left_shoulder, -t1097, c_left_shoulder * t1095);
-    let t1099 = mul_add(p.torso_lift_mass, t1077, t1089) + t1098;
-    let t1101 = -t1078 + t1100;
-    let t1102 = mul_add(p.right_elbow_mass, t1101, p.right_shoulder_mass * t1101);
-    let t1103 = mul_add(c_right_shoulder, t1088, s_right_shoulder * t1086);
-    let t1104 = mul_add(0.00000000000000006123233995736766, t1102, t1103);
-    let t1105 = t1078 + t1100;
-    let t1106 = mul_add(p.left_elbow_mass, t1105, p.left_shoulder_mass * t1105);
-    let t1107 = mul_add(c_left_shoulder, t1097, s_left_shoulder * t1095);
-    let t1108 = mul_add(0.00000000000000006123233995736766, t1106, -t1107);
-    let t1109 = mul_add(p.torso_lift_mass, t1080, t1104) + t1108;
-    let t1110 = mul_add(s_pitch, t1109, c_pitch * t1099);
-    let t1111 = mul_add(0.00000000000000006123233995736766, t1103, -t1102);
-    let t1112 = mul_add(0.00000000000000006123233995736766, t1107, t1106);
-    let t1113 = mul_add(p.torso_lift_mass, t1078, t1111) + t1112;
-    let t1114 = mul_add(s_pitch, -t1099, c_pitch * t1109);
-    let t1115 = mul_add(s_roll, -t1114, c_roll * t1113);
-    let t1116 = t1085 * t195;
-    let t1117 = mul_add(t1083, t167, mul_add(p.right_elbow_origin_x, t1087, t1116));
-    let t1118 = t1101 * t195;
-    let t1119 = mul_add(-t1101, t167, mul_add(t1101, -t194, -c_right_elbow * t1118));
-    let t1120 = mul_add(c_right_shoulder, t1119, t1118 * t185);
-    let t1121 = t1094 * t136;
-    let t1122 = mul_add(t1092, t108, mul_add(p.left_elbow_origin_x, t1096, t1121));
-    let t1123 = t1105 * t136;
-    let t1124 = mul_add(-t1105, t108, mul_add(t1105, -t135, -c_left_elbow * t1123));
-    let t1125 = mul_add(c_left_shoulder, t1124, t1123 * t126);
-    let t1126 = ((mul_add(
-                t1077,
-                t74,
-                mul_add(
-                    p.right_mount_z,
-                    t1089,
-                    mul_add(0.00000000000000006123233995736766, t1120, -t1117),
-                ),
-            )
-                + mul_add(
-                    p.left_mount_z,
-                    t1098,
-                    mul_add(0.00000000000000006123233995736766, t1125, t1122),
-                ))
-            + mul_add(t70, t1099, t707))
-        + mul_add(p.torso_mount_x, -t1109, p.torso_mount_z * t1099);
-    let t1127 = mul_add(
-        p.torso_mount_x,
-        t1113,
-        mul_add(p.right_mount_y, -t1089, mul_add(0.00000000000000006123233995736766, t1117, t1120))
-            + mul_add(
-                p.left_mount_y,
-                -t1098,
-                mul_add(0.00000000000000006123233995736766, t1122, -t1125),
-            ),
-    );
-    let t1128 = mul_add(
-        p.torso_mount_z,
-        -t1113,
-        (mul_add(
-                -t1078,
-                t74,
-                mul_add(s_right_shoulder, -t1119, t1118 * t184)
-                    + mul_add(p.right_mount_z, -t1111, p.right_mount_y * t1104),
-            )
-                + (mul_add(s_left_shoulder, -t1124, t1123 * t125)
-                        + mul_add(p.left_mount_z, -t1112, p.left_mount_y * t1108)))
-            - mul_add(t70, t1113, t708),
-    );
-    let t1131 = mul_add(2.0 * t1129, -t122, t603);
-    let t1132 = -t602;
-    let t1133 = mul_add(t1129, t123, t430) + t1132;
-    let t1134 = mul_add(-2.0 * t1130, t137, mul_add(s_left_elbow, t1133, c_left_elbow * t1131));
-    let t1136 = mul_add(t1130, t138, t1135 * t137)
-        + mul_add(s_left_elbow, -t1131, c_left_elbow * t1133);
-    let t1137 = mul_add(
-        p.left_shoulder_mass,
-        mul_add(2.0 * t1129, -t110, t603),
-        mul_add(t1136, -t134, t1134 * t133),
-    );
-    let t1138 = t1132 + mul_add(t1129, t109, t480);
-    let t1139 = mul_add(t1136, t133, t1134 * t134);
-    let t1140 = mul_add(p.left_shoulder_mass, t1138, t1139);
-    let t1141 = mul_add(c_left_shoulder, t1137, -t697) - mul_add(s_left_shoulder, t1140, t698);
-    let t1142 = -t424 - t598;
-    let t1143 = mul_add(p.left_shoulder_com_x, -t1142, w_left_shoulder_z * t110);
-    let t1144 = mul_add(left_shoulder_dot, t1129, t599);
-    let t1145 = mul_add(
-        -left_elbow_dot,
-        t1135,
-        mul_add(s_left_elbow, -t1144, c_left_elbow * t1142),
-    );
-    let t1146 = mul_add(
-        t1135,
-        t139,
-        mul_add(
-            p.left_elbow_com_x,
-            -t1145,
-            mul_add(p.left_elbow_origin_x, -t1142, w_left_shoulder_y * t121),
-        ),
-    );
-    let t1147 = mul_add(p.left_elbow_mass, t1146, p.left_shoulder_mass * t1143);
-    let t1148 = mul_add(s_left_shoulder, t1137, t694) + mul_add(c_left_shoulder, t1140, -t695);
-    let t1149 = mul_add(0.00000000000000006123233995736766, t1147, -t1148);
-    let t1150 = mul_add(s_pitch, t1149, c_pitch * t1141);
-    let t1151 = mul_add(0.00000000000000006123233995736766, t1148, t1147);
-    let t1152 = mul_add(s_pitch, -t1141, c_pitch * t1149);
-    let t1153 = mul_add(s_roll, -t1152, c_roll * t1151);
-    let t1154 = mul_add(
-        t1136,
-        t136,
-        mul_add(t1130, t144, t1135 * t143) - mul_add(t1130, t140, t1135 * t141),
-    );
-    let t1155 = mul_add(
-        t1138,
-        t108,
-        mul_add(t1129, t116, w_left_shoulder_y * t115)
-            - mul_add(t1129, t112, w_left_shoulder_y * t113),
-    )
-        + mul_add(p.left_elbow_origin_x, t1139, t1154);
-    let t1156 = mul_add(
-        p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, t1130, mul_add(s_left_elbow, t1142, c_left_elbow * t1144)),
-        mul_add(t1130, -t145, t1130 * t146),
-    );
-    let t1157 = mul_add(
-        -t1146,
-        t136,
-        mul_add(p.left_elbow_inertia_yy, t1145, mul_add(t1135, -t146, t1135 * t142)),
-    );
-    let t1158 = mul_add(p.left_shoulder_inertia_xx, t1144, mul_add(t1129, -t117, t1129 * t118))
-        + mul_add(s_left_elbow, -t1157, c_left_elbow * t1156);
-    let t1159 = mul_add(
-        -t1143,
-        t108,
-        mul_add(p.left_shoulder_inertia_yy, t1142, mul_add(w_left_shoulder_z, t113, -t488)),
-    )
-        + mul_add(t1146, -t135, mul_add(c_left_elbow, t1157, s_left_elbow * t1156));
-    let t1160 = mul_add(s_left_shoulder, t1158, t700) + mul_add(c_left_shoulder, t1159, -t701);
-    let t1161 = mul_add(
-        t70,
-        t1141,
-        mul_add(p.left_mount_z, t1141, mul_add(0.00000000000000006123233995736766, t1160, t1155)),
-    )
-        + mul_add(p.torso_mount_x, -t1149, p.torso_mount_z * t1141);
-    let t1162 = mul_add(
-        p.torso_mount_x,
-        t1151,
-        mul_add(p.left_mount_y, -t1141, mul_add(0.00000000000000006123233995736766, t1155, -t1160)),
-    );
-    let t1163 = mul_add(
-        p.torso_mount_z,
-        -t1151,
-        mul_add(
-            t70,
-            -t1151,
-            (mul_add(c_left_shoulder, t1158, -t702) - mul_add(s_left_shoulder, t1159, t703))
-                + mul_add(p.left_mount_z, -t1151, p.left_mount_y * t1149),
-        ),
-    );
-    let t1165 = mul_add(2.0 * t1164, -t137, t611);
-    let t1166 = mul_add(t1164, t138, t492) - t610;
-    let t1167 = mul_add(t1165, t133, -t681) - mul_add(t1166, t134, t682);
-    let t1168 = mul_add(t1165, t134, t679) + mul_add(t1166, t133, -t680);
-    let t1169 = mul_add(s_left_shoulder, -t1168, c_left_shoulder * t1167);
-    let t1170 = -t436 - t607;
-    let t1171 = mul_add(p.left_elbow_com_x, -t1170, w_left_elbow_z * t137);
-    let t1172 = p.left_elbow_mass * t1171;
-    let t1173 = mul_add(c_left_shoulder, t1168, s_left_shoulder * t1167);
-    let t1174 = mul_add(0.00000000000000006123233995736766, t1172, -t1173);
-    let t1175 = mul_add(s_pitch, t1174, c_pitch * t1169);
-    let t1176 = mul_add(0.00000000000000006123233995736766, t1173, t1172);
-    let t1177 = mul_add(s_pitch, -t1169, c_pitch * t1174);
-    let t1178 = mul_add(s_roll, -t1177, c_roll * t1176);
-    let t1179 = mul_add(
-        t1166,
-        t136,
-        mul_add(t1164, t144, w_left_elbow_y * t143) - mul_add(t1164, t140, w_left_elbow_y * t141),
-    );
-    let t1180 = mul_add(p.left_elbow_origin_x, t1168, t1179);
-    let t1181 = mul_add(
-        p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, t1164, t608),
-        mul_add(t1164, -t145, t1164 * t146),
-    );
-    let t1182 = mul_add(
-        -t1171,
-        t136,
-        mul_add(p.left_elbow_inertia_yy, t1170, mul_add(w_left_elbow_z, t141, -t501)),
-    );
-    let t1183 = mul_add(c_left_elbow, t1181, -t686) - mul_add(s_left_elbow, t1182, t687);
-    let t1184 = mul_add(
-        t1171,
-        -t135,
-        mul_add(s_left_elbow, t1181, t684) + mul_add(c_left_elbow, t1182, -t685),
-    );
-    let t1185 = mul_add(c_left_shoulder, t1184, s_left_shoulder * t1183);
-    let t1186 = mul_add(
-        t70,
-        t1169,
-        mul_add(p.left_mount_z, t1169, mul_add(0.00000000000000006123233995736766, t1185, t1180)),
-    )
-        + mul_add(p.torso_mount_x, -t1174, p.torso_mount_z * t1169);
-    let t1187 = mul_add(
-        p.torso_mount_x,
-        t1176,
-        mul_add(p.left_mount_y, -t1169, mul_add(0.00000000000000006123233995736766, t1180, -t1185)),
-    );
-    let t1188 = mul_add(
-        p.torso_mount_z,
-        -t1176,
-        mul_add(
-            t70,
-            -t1176,
-            mul_add(s_left_shoulder, -t1184, c_left_shoulder * t1183)
-                + mul_add(p.left_mount_z, -t1176, p.left_mount_y * t1174),
-        ),
-    );
-    let t1191 = mul_add(2.0 * t1189, -t181, t624);
-    let t1192 = -t623;
-    let t1193 = mul_add(t1189, t182, t457) + t1192;
-    let t1194 = mul_add(-2.0 * t1190, t196, mul_add(s_right_elbow, t1193, c_right_elbow * t1191));
-    let t1196 = mul_add(t1190, t197, t1195 * t196)
-        + mul_add(s_right_elbow, -t1191, c_right_elbow * t1193);
-    let t1197 = mul_add(
+    let t856 = -t525;
+    let t862 = mul_add(t68, t858, t367) + (t856 - mul_add(w_platform_z, t861, t363));
+    let t863 = mul_add(p.torso_lift_com_z, t858, t426) + t862;
+    let t865 = mul_add(pitch_dot, t857, t520);
+    let t866 = mul_add(p.right_mount_y, t860, mul_add(p.right_mount_z, t858, t400))
+        + mul_add(p.right_mount_y, -t865, t862);
+    let t867 = mul_add(-2.0 * t68, t859, t524 + mul_add(w_platform_x, t861, t67 * t857));
+    let t868 = -t358 - t521;
+    let t869 = mul_add(2.0 * p.right_mount_z, -t859, t397) + mul_add(p.right_mount_y, t868, t867);
+    let t870 = mul_add(s_right_shoulder, t869, c_right_shoulder * t866);
+    let t873 = mul_add(2.0 * t864, -t173, t870);
+    let t874 = mul_add(s_right_shoulder, -t866, c_right_shoulder * t869);
+    let t875 = mul_add(t864, t175, t871 * t173) + t874;
+    let t876 = mul_add(-2.0 * t872, t191, mul_add(s_right_elbow, t875, c_right_elbow * t873));
+    let t878 = mul_add(t872, t192, t877 * t191)
+        + mul_add(s_right_elbow, -t873, c_right_elbow * t875);
+    let t879 = mul_add(
         p.right_shoulder_mass,
-        mul_add(2.0 * t1189, -t169, t624),
-        mul_add(t1196, -t193, t1194 * t192),
+        mul_add(-2.0 * t864, t161, t870),
+        mul_add(t878, -t188, t876 * t187),
     );
-    let t1198 = t1192 + mul_add(t1189, t168, t508);
-    let t1199 = mul_add(t1196, t192, t1194 * t193);
-    let t1200 = mul_add(p.right_shoulder_mass, t1198, t1199);
-    let t1201 = mul_add(c_right_shoulder, t1197, -t669) - mul_add(s_right_shoulder, t1200, t670);
-    let t1202 = -t451 - t619;
-    let t1203 = mul_add(p.right_shoulder_com_x, -t1202, w_right_shoulder_z * t169);
-    let t1204 = mul_add(right_shoulder_dot, t1189, t620);
-    let t1205 = mul_add(
-        -right_elbow_dot,
-        t1195,
-        mul_add(s_right_elbow, -t1204, c_right_elbow * t1202),
+    let t880 = t874 + mul_add(t864, t162, t871 * t161);
+    let t881 = mul_add(t878, t187, t876 * t188);
+    let t882 = mul_add(p.right_shoulder_mass, t880, t881);
+    let t883 = mul_add(s_right_shoulder, -t882, c_right_shoulder * t879);
+    let t885 = mul_add(p.left_mount_y, t860, mul_add(p.left_mount_z, t858, t377))
+        + mul_add(p.left_mount_y, -t865, t862);
+    let t886 = mul_add(2.0 * p.left_mount_z, -t859, t374) + mul_add(p.left_mount_y, t868, t867);
+    let t887 = mul_add(s_left_shoulder, -t886, c_left_shoulder * t885);
+    let t890 = mul_add(2.0 * t884, -t114, t887);
+    let t891 = mul_add(c_left_shoulder, -t886, -s_left_shoulder * t885);
+    let t892 = mul_add(t884, t116, t888 * t114) + t891;
+    let t893 = mul_add(-2.0 * t889, t130, mul_add(s_left_elbow, t892, c_left_elbow * t890));
+    let t895 = mul_add(t889, t131, t894 * t130) + mul_add(s_left_elbow, -t890, c_left_elbow * t892);
+    let t896 = mul_add(
+        p.left_shoulder_mass,
+        mul_add(-2.0 * t884, t102, t887),
+        mul_add(t895, -t127, t893 * t126),
     );
-    let t1206 = mul_add(
-        t1195,
-        t198,
+    let t897 = t891 + mul_add(t884, t103, t888 * t102);
+    let t898 = mul_add(t895, t126, t893 * t127);
+    let t899 = mul_add(p.left_shoulder_mass, t897, t898);
+    let t900 = mul_add(s_left_shoulder, -t899, c_left_shoulder * t896);
+    let t901 = mul_add(p.torso_lift_mass, t863, t883) + t900;
+    let t902 = mul_add(p.platform_mass, t856, t901);
+    let t903 = mul_add(c_right_shoulder, t882, s_right_shoulder * t879);
+    let t904 = mul_add(c_left_shoulder, t899, s_left_shoulder * t896);
+    let t905 = mul_add(p.torso_lift_mass, mul_add(2.0 * p.torso_lift_com_z, -t859, t867), t903)
+        - t904;
+    let t906 = t566 + t905;
+    let t907 = mul_add(c_pitch, t902, -t643) + mul_add(s_pitch, t906, t642);
+    let t908 = mul_add(
+        -2.0 * torso_lift_dot,
+        t857,
+        mul_add(
+            t68,
+            t21,
+            mul_add(
+                t68,
+                -t868,
+                mul_add(t857, t62, p.torso_mount_z * t21)
+                    + mul_add(p.torso_mount_z, -t868, p.torso_mount_x * t865),
+            ),
+        ),
+    );
+    let t909 = mul_add(p.torso_lift_com_z, t21, mul_add(p.torso_lift_com_z, -t868, t908));
+    let t910 = mul_add(
+        2.0 * p.right_mount_y,
+        -t859,
+        mul_add(p.right_mount_y, -t18, w_platform_x * t150),
+    )
+        + mul_add(p.right_mount_z, -t868, t908);
+    let t911 = mul_add(
+        -right_shoulder_dot,
+        t871,
+        mul_add(s_right_shoulder, -t868, c_right_shoulder * t865),
+    );
+    let t912 = mul_add(t871, t163, mul_add(p.right_shoulder_com_x, -t911, -t910));
+    let t913 = mul_add(
+        right_shoulder_dot,
+        t864,
+        mul_add(s_right_shoulder, t865, c_right_shoulder * t868),
+    );
+    let t914 = mul_add(-right_elbow_dot, t877, mul_add(s_right_elbow, -t913, c_right_elbow * t911));
+    let t915 = mul_add(
+        t877,
+        t193,
         mul_add(
             p.right_elbow_com_x,
-            -t1205,
-            mul_add(p.right_elbow_origin_x, -t1202, w_right_shoulder_y * t180),
+            -t914,
+            mul_add(t871, t174, mul_add(p.right_elbow_origin_x, -t911, -t910)),
         ),
     );
-    let t1207 = mul_add(p.right_elbow_mass, t1206, p.right_shoulder_mass * t1203);
-    let t1208 = mul_add(s_right_shoulder, t1197, t666) + mul_add(c_right_shoulder, t1200, -t667);
-    let t1209 = mul_add(0.00000000000000006123233995736766, t1207, t1208);
-    let t1210 = mul_add(s_pitch, t1209, c_pitch * t1201);
-    let t1211 = mul_add(0.00000000000000006123233995736766, t1208, -t1207);
-    let t1212 = mul_add(s_pitch, -t1201, c_pitch * t1209);
-    let t1213 = mul_add(s_roll, -t1212, c_roll * t1211);
-    let t1214 = mul_add(
-        t1196,
-        t195,
-        mul_add(t1190, t203, t1195 * t202) - mul_add(t1190, t199, t1195 * t200),
-    );
-    let t1215 = mul_add(
-        t1198,
-        t167,
-        mul_add(t1189, t175, w_right_shoulder_y * t174)
-            - mul_add(t1189, t171, w_right_shoulder_y * t172),
+    let t916 = mul_add(p.right_elbow_mass, t915, p.right_shoulder_mass * t912);
+    let t917 = mul_add(
+        2.0 * p.left_mount_y,
+        -t859,
+        mul_add(p.left_mount_y, -t18, w_platform_x * t91),
     )
-        + mul_add(p.right_elbow_origin_x, t1199, t1214);
-    let t1216 = mul_add(
-        p.right_elbow_inertia_xx,
-        mul_add(right_elbow_dot, t1190, mul_add(s_right_elbow, t1202, c_right_elbow * t1204)),
-        mul_add(t1190, -t204, t1190 * t205),
+        + mul_add(p.left_mount_z, -t868, t908);
+    let t918 = mul_add(
+        -left_shoulder_dot,
+        t888,
+        mul_add(c_left_shoulder, -t865, -s_left_shoulder * t868),
     );
-    let t1217 = mul_add(
-        -t1206,
-        t195,
-        mul_add(p.right_elbow_inertia_yy, t1205, mul_add(t1195, -t205, t1195 * t201)),
+    let t919 = mul_add(t888, t104, mul_add(p.left_shoulder_com_x, -t918, t917));
+    let t920 = mul_add(
+        left_shoulder_dot,
+        t884,
+        mul_add(s_left_shoulder, -t865, c_left_shoulder * t868),
     );
-    let t1218 = mul_add(p.right_shoulder_inertia_xx, t1204, mul_add(t1189, -t176, t1189 * t177))
-        + mul_add(s_right_elbow, -t1217, c_right_elbow * t1216);
-    let t1219 = mul_add(
-        -t1203,
-        t167,
-        mul_add(p.right_shoulder_inertia_yy, t1202, mul_add(w_right_shoulder_z, t172, -t516)),
-    )
-        + mul_add(t1206, -t194, mul_add(c_right_elbow, t1217, s_right_elbow * t1216));
-    let t1220 = mul_add(s_right_shoulder, t1218, t672) + mul_add(c_right_shoulder, t1219, -t673);
-    let t1221 = mul_add(
-        t70,
-        t1201,
-        mul_add(p.right_mount_z, t1201, mul_add(0.00000000000000006123233995736766, t1220, -t1215)),
-    )
-        + mul_add(p.torso_mount_x, -t1209, p.torso_mount_z * t1201);
-    let t1222 = mul_add(
-        p.torso_mount_x,
-        t1211,
-        mul_add(p.right_mount_y, -t1201, mul_add(0.00000000000000006123233995736766, t1215, t1220)),
-    );
-    let t1223 = mul_add(
-        p.torso_mount_z,
-        -t1211,
+    let t921 = mul_add(-left_elbow_dot, t894, mul_add(s_left_elbow, -t920, c_left_elbow * t918));
+    let t922 = mul_add(
+        t894,
+        t132,
         mul_add(
-            t70,
-            -t1211,
-            (mul_add(c_right_shoulder, t1218, -t674) - mul_add(s_right_shoulder, t1219, t675))
-                + mul_add(p.right_mount_z, -t1211, p.right_mount_y * t1209),
+            p.left_elbow_com_x,
+            -t921,
+            mul_add(t888, t115, mul_add(p.left_elbow_origin_x, -t918, t917)),
         ),
     );
-    let t1225 = mul_add(2.0 * t1224, -t196, t632);
-    let t1226 = mul_add(t1224, t197, t520) - t631;
-    let t1227 = mul_add(t1225, t192, -t653) - mul_add(t1226, t193, t654);
-    let t1228 = mul_add(t1225, t193, t651) + mul_add(t1226, t192, -t652);
-    let t1229 = mul_add(s_right_shoulder, -t1228, c_right_shoulder * t1227);
-    let t1230 = -t463 - t628;
-    let t1231 = mul_add(p.right_elbow_com_x, -t1230, w_right_elbow_z * t196);
-    let t1232 = p.right_elbow_mass * t1231;
-    let t1233 = mul_add(c_right_shoulder, t1228, s_right_shoulder * t1227);
-    let t1234 = mul_add(0.00000000000000006123233995736766, t1232, t1233);
-    let t1235 = mul_add(s_pitch, t1234, c_pitch * t1229);
-    let t1236 = mul_add(0.00000000000000006123233995736766, t1233, -t1232);
-    let t1237 = mul_add(s_pitch, -t1229, c_pitch * t1234);
-    let t1238 = mul_add(s_roll, -t1237, c_roll * t1236);
-    let t1239 = mul_add(
-        t1226,
-        t195,
-        mul_add(t1224, t203, w_right_elbow_y * t202) - mul_add(t1224, t199, w_right_elbow_y * t200),
+    let t923 = mul_add(p.left_elbow_mass, t922, p.left_shoulder_mass * t919);
+    let t924 = mul_add(p.torso_lift_mass, t909, -t916) + t923;
+    let t925 = mul_add(c_pitch, t906, -t640) - mul_add(s_pitch, t902, t639);
+    let t926 = mul_add(s_roll, -t925, c_roll * t924);
+    let t935 = mul_add(
+        t878,
+        t190,
+        mul_add(t872, t198, t877 * t197) - mul_add(t872, t194, t877 * t195),
     );
-    let t1240 = mul_add(p.right_elbow_origin_x, t1228, t1239);
-    let t1241 = mul_add(
-        p.right_elbow_inertia_xx,
-        mul_add(right_elbow_dot, t1224, t629),
-        mul_add(t1224, -t204, t1224 * t205),
-    );
-    let t1242 = mul_add(
-        -t1231,
-        t195,
-        mul_add(p.right_elbow_inertia_yy, t1230, mul_add(w_right_elbow_z, t200, -t529)),
-    );
-    let t1243 = mul_add(c_right_elbow, t1241, -t658) - mul_add(s_right_elbow, t1242, t659);
-    let t1244 = mul_add(
-        t1231,
-        -t194,
-        mul_add(s_right_elbow, t1241, t656) + mul_add(c_right_elbow, t1242, -t657),
-    );
-    let t1245 = mul_add(c_right_shoulder, t1244, s_right_shoulder * t1243);
-    let t1246 = mul_add(
-        t70,
-        t1229,
-        mul_add(p.right_mount_z, t1229, mul_add(0.00000000000000006123233995736766, t1245, -t1240)),
+    let t936 = mul_add(
+        t880,
+        t160,
+        mul_add(t864, t168, t871 * t167) - mul_add(t864, t164, t871 * t165),
     )
-        + mul_add(p.torso_mount_x, -t1234, p.torso_mount_z * t1229);
-    let t1247 = mul_add(
-        p.torso_mount_x,
-        t1236,
-        mul_add(p.right_mount_y, -t1229, mul_add(0.00000000000000006123233995736766, t1240, t1245)),
+        + mul_add(p.right_elbow_origin_x, t881, t935);
+    let t937 = mul_add(
+        t895,
+        t129,
+        mul_add(t889, t137, t894 * t136) - mul_add(t889, t133, t894 * t134),
     );
-    let t1248 = mul_add(
+    let t938 = mul_add(
+        t897,
+        t101,
+        mul_add(t884, t109, t888 * t108) - mul_add(t884, t105, t888 * t106),
+    )
+        + mul_add(p.left_elbow_origin_x, t898, t937);
+    let t939 = (mul_add(p.platform_inertia_xx, t858, p.platform_inertia_xx * t14)
+            - mul_add(p.platform_inertia_zz, t14, p.platform_inertia_zz * t858))
+        + (mul_add(
+                t68,
+                t901,
+                (mul_add(
+                        t863,
+                        t72,
+                        mul_add(p.torso_lift_inertia_xx, t858, p.torso_lift_inertia_xx * t14)
+                            - mul_add(p.torso_lift_inertia_zz, t14, p.torso_lift_inertia_zz * t858),
+                    )
+                        + mul_add(p.right_mount_z, t883, -t936))
+                    + mul_add(p.left_mount_z, t900, t938),
+            )
+                + mul_add(p.torso_mount_x, -t905, p.torso_mount_z * t901));
+    let t940 = mul_add(
+        p.right_elbow_inertia_xx,
+        mul_add(right_elbow_dot, t872, mul_add(s_right_elbow, t911, c_right_elbow * t913)),
+        mul_add(t872, -t199, t872 * t200),
+    );
+    let t941 = mul_add(
+        -t915,
+        t190,
+        mul_add(p.right_elbow_inertia_yy, t914, mul_add(t877, -t200, t877 * t196)),
+    );
+    let t942 = mul_add(p.right_shoulder_inertia_xx, t913, mul_add(t864, -t169, t864 * t170))
+        + mul_add(s_right_elbow, -t941, c_right_elbow * t940);
+    let t943 = mul_add(
+        -t912,
+        t160,
+        mul_add(p.right_shoulder_inertia_yy, t911, mul_add(t871, -t170, t871 * t166)),
+    )
+        + mul_add(t915, -t189, mul_add(c_right_elbow, t941, s_right_elbow * t940));
+    let t944 = mul_add(
+        p.left_elbow_inertia_xx,
+        mul_add(left_elbow_dot, t889, mul_add(s_left_elbow, t918, c_left_elbow * t920)),
+        mul_add(t889, -t138, t889 * t139),
+    );
+    let t945 = mul_add(
+        -t922,
+        t129,
+        mul_add(p.left_elbow_inertia_yy, t921, mul_add(t894, -t139, t894 * t135)),
+    );
+    let t946 = mul_add(p.left_shoulder_inertia_xx, t920, mul_add(t884, -t110, t884 * t111))
+        + mul_add(s_left_elbow, -t945, c_left_elbow * t944);
+    let t947 = mul_add(
+        -t919,
+        t101,
+        mul_add(p.left_shoulder_inertia_yy, t918, mul_add(t888, -t111, t888 * t107)),
+    )
+        + mul_add(t922, -t128, mul_add(c_left_elbow, t945, s_left_elbow * t944));
+    let t948 = mul_add(
+        p.platform_inertia_zz,
+        t865,
+        mul_add(p.platform_inertia_xx, -t860, p.platform_inertia_yy * t860),
+    )
+        + mul_add(
+            p.torso_mount_x,
+            t924,
+            (mul_add(
+                    p.torso_lift_inertia_zz,
+                    t865,
+                    mul_add(p.torso_lift_inertia_xx, -t860, p.torso_lift_inertia_yy * t860),
+                )
+                    + mul_add(
+                        p.right_mount_y,
+                        -t883,
+                        mul_add(c_right_shoulder, t943, s_right_shoulder * t942),
+                    ))
+                + mul_add(
+                    p.left_mount_y,
+                    -t900,
+                    -mul_add(c_left_shoulder, t947, s_left_shoulder * t946),
+                ),
+        );
+    let t949 = mul_add(p.platform_inertia_xx, t868, mul_add(p.platform_inertia_zz, t21, -t422))
+        + mul_add(
+            p.torso_mount_z,
+            -t924,
+            mul_add(
+                t68,
+                -t924,
+                (mul_add(
+                        -t909,
+                        t72,
+                        mul_add(
+                            p.torso_lift_inertia_xx,
+                            t868,
+                            mul_add(p.torso_lift_inertia_zz, t21, -t432),
+                        ),
+                    )
+                        + (mul_add(s_right_shoulder, -t943, c_right_shoulder * t942)
+                                + mul_add(p.right_mount_z, t916, p.right_mount_y * t903)))
+                    + (mul_add(s_left_shoulder, -t947, c_left_shoulder * t946)
+                            + mul_add(p.left_mount_y, -t904, -p.left_mount_z * t923)),
+            ),
+        );
+    let t950 = t526 + t18;
+    let t952 = mul_add(s_right_shoulder, t951, c_right_shoulder * t950);
+    let t953 = mul_add(s_right_shoulder, -t950, c_right_shoulder * t951);
+    let t954 = mul_add(s_right_elbow, t953, c_right_elbow * t952);
+    let t955 = mul_add(s_right_elbow, -t952, c_right_elbow * t953);
+    let t956 = mul_add(p.right_shoulder_mass, t952, mul_add(t955, -t188, t954 * t187));
+    let t957 = mul_add(t955, t187, t954 * t188);
+    let t958 = mul_add(p.right_shoulder_mass, t953, t957);
+    let t959 = mul_add(s_right_shoulder, -t958, c_right_shoulder * t956);
+    let t960 = mul_add(s_left_shoulder, -t951, c_left_shoulder * t950);
+    let t961 = mul_add(c_left_shoulder, -t951, -s_left_shoulder * t950);
+    let t962 = mul_add(s_left_elbow, t961, c_left_elbow * t960);
+    let t963 = mul_add(s_left_elbow, -t960, c_left_elbow * t961);
+    let t964 = mul_add(p.left_shoulder_mass, t960, mul_add(t963, -t127, t962 * t126));
+    let t965 = mul_add(t963, t126, t962 * t127);
+    let t966 = mul_add(p.left_shoulder_mass, t961, t965);
+    let t967 = mul_add(s_left_shoulder, -t966, c_left_shoulder * t964);
+    let t968 = mul_add(p.torso_lift_mass, t950, t959) + t967;
+    let t969 = mul_add(c_right_shoulder, t958, s_right_shoulder * t956);
+    let t970 = mul_add(c_left_shoulder, t966, s_left_shoulder * t964);
+    let t971 = mul_add(p.torso_lift_mass, t951, t969) - t970;
+    let t972 = mul_add(s_pitch, t971, c_pitch * t968);
+    let t973 = -t522 + t23;
+    let t974 = mul_add(p.right_elbow_mass, -t973, -p.right_shoulder_mass * t973);
+    let t975 = mul_add(p.left_elbow_mass, t973, p.left_shoulder_mass * t973);
+    let t976 = mul_add(p.torso_lift_mass, t973, -t974) + t975;
+    let t977 = mul_add(s_pitch, -t968, c_pitch * t971);
+    let t978 = mul_add(s_roll, -t977, c_roll * t976);
+    let t979 = t955 * t190;
+    let t980 = mul_add(t953, t160, mul_add(p.right_elbow_origin_x, t957, t979));
+    let t981 = t963 * t129;
+    let t982 = mul_add(t961, t101, mul_add(p.left_elbow_origin_x, t965, t981));
+    let t983 = ((mul_add(t950, t72, mul_add(p.right_mount_z, t959, -t980))
+                + mul_add(p.left_mount_z, t967, t982))
+            + mul_add(t68, t968, t631))
+        + mul_add(p.torso_mount_x, -t971, p.torso_mount_z * t968);
+    let t984 = t973 * t190;
+    let t985 = mul_add(t973, t160, mul_add(t973, t189, c_right_elbow * t984));
+    let t986 = t973 * t129;
+    let t987 = mul_add(-t973, t101, mul_add(t973, -t128, -c_left_elbow * t986));
+    let t988 = mul_add(
+        p.torso_mount_x,
+        t976,
+        mul_add(p.right_mount_y, -t959, mul_add(c_right_shoulder, t985, -t984 * t178))
+            + mul_add(p.left_mount_y, -t967, -mul_add(c_left_shoulder, t987, t986 * t119)),
+    );
+    let t989 = mul_add(
         p.torso_mount_z,
-        -t1236,
+        -t976,
+        (mul_add(
+                -t973,
+                t72,
+                mul_add(s_right_shoulder, -t985, -t984 * t177)
+                    + mul_add(p.right_mount_z, t974, p.right_mount_y * t969),
+            )
+                + (mul_add(s_left_shoulder, -t987, t986 * t118)
+                        + mul_add(p.left_mount_y, -t970, -p.left_mount_z * t975)))
+            - mul_add(t68, t976, t632),
+    );
+    let t992 = mul_add(2.0 * t990, -t114, t538);
+    let t993 = -t537;
+    let t994 = mul_add(t990, t116, t388) + t993;
+    let t995 = mul_add(-2.0 * t991, t130, mul_add(s_left_elbow, t994, c_left_elbow * t992));
+    let t997 = mul_add(t991, t131, t996 * t130) + mul_add(s_left_elbow, -t992, c_left_elbow * t994);
+    let t998 = mul_add(
+        p.left_shoulder_mass,
+        mul_add(2.0 * t990, -t102, t538),
+        mul_add(t997, -t127, t995 * t126),
+    );
+    let t999 = t993 + mul_add(t990, t103, t434);
+    let t1000 = mul_add(t997, t126, t995 * t127);
+    let t1001 = mul_add(p.left_shoulder_mass, t999, t1000);
+    let t1002 = mul_add(c_left_shoulder, t998, -t624) - mul_add(s_left_shoulder, t1001, t625);
+    let t1003 = mul_add(s_left_shoulder, t998, t621) + mul_add(c_left_shoulder, t1001, -t622);
+    let t1004 = mul_add(s_pitch, -t1003, c_pitch * t1002);
+    let t1005 = -t382 - t533;
+    let t1006 = mul_add(p.left_shoulder_com_x, -t1005, w_left_shoulder_z * t102);
+    let t1007 = mul_add(left_shoulder_dot, t990, t534);
+    let t1008 = mul_add(-left_elbow_dot, t996, mul_add(s_left_elbow, -t1007, c_left_elbow * t1005));
+    let t1009 = mul_add(
+        t996,
+        t132,
         mul_add(
-            t70,
-            -t1236,
-            mul_add(s_right_shoulder, -t1244, c_right_shoulder * t1243)
-                + mul_add(p.right_mount_z, -t1236, p.right_mount_y * t1234),
+            p.left_elbow_com_x,
+            -t1008,
+            mul_add(p.left_elbow_origin_x, -t1005, w_left_shoulder_z * t114),
+        ),
+    );
+    let t1010 = mul_add(p.left_elbow_mass, t1009, p.left_shoulder_mass * t1006);
+    let t1011 = mul_add(s_pitch, -t1002, -c_pitch * t1003);
+    let t1012 = mul_add(s_roll, -t1011, c_roll * t1010);
+    let t1013 = mul_add(
+        t997,
+        t129,
+        mul_add(t991, t137, t996 * t136) - mul_add(t991, t133, t996 * t134),
+    );
+    let t1014 = mul_add(
+        t999,
+        t101,
+        mul_add(t990, t109, w_left_shoulder_y * t108)
+            - mul_add(t990, t105, w_left_shoulder_y * t106),
+    )
+        + mul_add(p.left_elbow_origin_x, t1000, t1013);
+    let t1015 = mul_add(t68, t1002, mul_add(p.left_mount_z, t1002, t1014))
+        + mul_add(p.torso_mount_x, t1003, p.torso_mount_z * t1002);
+    let t1016 = mul_add(
+        p.left_elbow_inertia_xx,
+        mul_add(left_elbow_dot, t991, mul_add(s_left_elbow, t1005, c_left_elbow * t1007)),
+        mul_add(t991, -t138, t991 * t139),
+    );
+    let t1017 = mul_add(
+        -t1009,
+        t129,
+        mul_add(p.left_elbow_inertia_yy, t1008, mul_add(t996, -t139, t996 * t135)),
+    );
+    let t1018 = mul_add(p.left_shoulder_inertia_xx, t1007, mul_add(t990, -t110, t990 * t111))
+        + mul_add(s_left_elbow, -t1017, c_left_elbow * t1016);
+    let t1019 = mul_add(
+        -t1006,
+        t101,
+        mul_add(p.left_shoulder_inertia_yy, t1005, mul_add(w_left_shoulder_z, t106, -t440)),
+    )
+        + mul_add(t1009, -t128, mul_add(c_left_elbow, t1017, s_left_elbow * t1016));
+    let t1020 = mul_add(
+        p.torso_mount_x,
+        t1010,
+        mul_add(
+            p.left_mount_y,
+            -t1002,
+            -(mul_add(s_left_shoulder, t1018, t627) + mul_add(c_left_shoulder, t1019, -t628)),
+        ),
+    );
+    let t1021 = mul_add(
+        p.torso_mount_z,
+        -t1010,
+        mul_add(
+            t68,
+            -t1010,
+            (mul_add(c_left_shoulder, t1018, -t629) - mul_add(s_left_shoulder, t1019, t630))
+                + mul_add(p.left_mount_y, -t1003, -p.left_mount_z * t1010),
+        ),
+    );
+    let t1023 = mul_add(2.0 * t1022, -t130, t546);
+    let t1024 = mul_add(t1022, t131, t444) - t545;
+    let t1025 = mul_add(t1023, t126, -t609) - mul_add(t1024, t127, t610);
+    let t1026 = mul_add(t1023, t127, t607) + mul_add(t1024, t126, -t608);
+    let t1027 = mul_add(s_left_shoulder, -t1026, c_left_shoulder * t1025);
+    let t1028 = mul_add(c_left_shoulder, t1026, s_left_shoulder * t1025);
+    let t1029 = mul_add(s_pitch, -t1028, c_pitch * t1027);
+    let t1030 = -t394 - t542;
+    let t1031 = mul_add(p.left_elbow_com_x, -t1030, w_left_elbow_z * t130);
+    let t1032 = p.left_elbow_mass * t1031;
+    let t1033 = mul_add(s_pitch, -t1027, -c_pitch * t1028);
+    let t1034 = mul_add(s_roll, -t1033, c_roll * t1032);
+    let t1035 = mul_add(
+        t1024,
+        t129,
+        mul_add(t1022, t137, w_left_elbow_y * t136) - mul_add(t1022, t133, w_left_elbow_y * t134),
+    );
+    let t1036 = mul_add(p.left_elbow_origin_x, t1026, t1035);
+    let t1037 = mul_add(t68, t1027, mul_add(p.left_mount_z, t1027, t1036))
+        + mul_add(p.torso_mount_x, t1028, p.torso_mount_z * t1027);
+    let t1038 = mul_add(
+        p.left_elbow_inertia_xx,
+        mul_add(left_elbow_dot, t1022, t543),
+        mul_add(t1022, -t138, t1022 * t139),
+    );
+    let t1039 = mul_add(
+        -t1031,
+        t129,
+        mul_add(p.left_elbow_inertia_yy, t1030, mul_add(w_left_elbow_z, t134, -t451)),
+    );
+    let t1040 = mul_add(c_left_elbow, t1038, -t614) - mul_add(s_left_elbow, t1039, t615);
+    let t1041 = mul_add(
+        t1031,
+        -t128,
+        mul_add(s_left_elbow, t1038, t612) + mul_add(c_left_elbow, t1039, -t613),
+    );
+    let t1042 = mul_add(
+        p.torso_mount_x,
+        t1032,
+        mul_add(p.left_mount_y, -t1027, -mul_add(c_left_shoulder, t1041, s_left_shoulder * t1040)),
+    );
+    let t1043 = mul_add(
+        p.torso_mount_z,
+        -t1032,
+        mul_add(
+            t68,
+            -t1032,
+            mul_add(s_left_shoulder, -t1041, c_left_shoulder * t1040)
+                + mul_add(p.left_mount_y, -t1028, -p.left_mount_z * t1032),
+        ),
+    );
+    let t1046 = mul_add(2.0 * t1044, -t173, t556);
+    let t1047 = -t555;
+    let t1048 = mul_add(t1044, t175, t411) + t1047;
+    let t1049 = mul_add(-2.0 * t1045, t191, mul_add(s_right_elbow, t1048, c_right_elbow * t1046));
+    let t1051 = mul_add(t1045, t192, t1050 * t191)
+        + mul_add(s_right_elbow, -t1046, c_right_elbow * t1048);
+    let t1052 = mul_add(
+        p.right_shoulder_mass,
+        mul_add(2.0 * t1044, -t161, t556),
+        mul_add(t1051, -t188, t1049 * t187),
+    );
+    let t1053 = t1047 + mul_add(t1044, t162, t458);
+    let t1054 = mul_add(t1051, t187, t1049 * t188);
+    let t1055 = mul_add(p.right_shoulder_mass, t1053, t1054);
+    let t1056 = mul_add(c_right_shoulder, t1052, -t600) - mul_add(s_right_shoulder, t1055, t601);
+    let t1057 = mul_add(s_right_shoulder, t1052, t597) + mul_add(c_right_shoulder, t1055, -t598);
+    let t1058 = mul_add(s_pitch, t1057, c_pitch * t1056);
+    let t1059 = -t405 - t551;
+    let t1060 = mul_add(p.right_shoulder_com_x, -t1059, w_right_shoulder_z * t161);
+    let t1061 = mul_add(right_shoulder_dot, t1044, t552);
+    let t1062 = mul_add(
+        -right_elbow_dot,
+        t1050,
+        mul_add(s_right_elbow, -t1061, c_right_elbow * t1059),
+    );
+    let t1063 = mul_add(
+        t1050,
+        t193,
+        mul_add(
+            p.right_elbow_com_x,
+            -t1062,
+            mul_add(p.right_elbow_origin_x, -t1059, w_right_shoulder_z * t173),
+        ),
+    );
+    let t1064 = mul_add(p.right_elbow_mass, t1063, p.right_shoulder_mass * t1060);
+    let t1065 = mul_add(s_pitch, -t1056, c_pitch * t1057);
+    let t1066 = mul_add(s_roll, -t1065, -c_roll * t1064);
+    let t1067 = mul_add(
+        t1051,
+        t190,
+        mul_add(t1045, t198, t1050 * t197) - mul_add(t1045, t194, t1050 * t195),
+    );
+    let t1068 = mul_add(
+        t1053,
+        t160,
+        mul_add(t1044, t168, w_right_shoulder_y * t167)
+            - mul_add(t1044, t164, w_right_shoulder_y * t165),
+    )
+        + mul_add(p.right_elbow_origin_x, t1054, t1067);
+    let t1069 = mul_add(t68, t1056, mul_add(p.right_mount_z, t1056, -t1068))
+        + mul_add(p.torso_mount_x, -t1057, p.torso_mount_z * t1056);
+    let t1070 = mul_add(
+        p.right_elbow_inertia_xx,
+        mul_add(right_elbow_dot, t1045, mul_add(s_right_elbow, t1059, c_right_elbow * t1061)),
+        mul_add(t1045, -t199, t1045 * t200),
+    );
+    let t1071 = mul_add(
+        -t1063,
+        t190,
+        mul_add(p.right_elbow_inertia_yy, t1062, mul_add(t1050, -t200, t1050 * t196)),
+    );
+    let t1072 = mul_add(p.right_shoulder_inertia_xx, t1061, mul_add(t1044, -t169, t1044 * t170))
+        + mul_add(s_right_elbow, -t1071, c_right_elbow * t1070);
+    let t1073 = mul_add(
+        -t1060,
+        t160,
+        mul_add(p.right_shoulder_inertia_yy, t1059, mul_add(w_right_shoulder_z, t165, -t464)),
+    )
+        + mul_add(t1063, -t189, mul_add(c_right_elbow, t1071, s_right_elbow * t1070));
+    let t1074 = mul_add(
+        p.torso_mount_x,
+        -t1064,
+        mul_add(
+            p.right_mount_y,
+            -t1056,
+            mul_add(s_right_shoulder, t1072, t603) + mul_add(c_right_shoulder, t1073, -t604),
+        ),
+    );
+    let t1075 = mul_add(
+        p.torso_mount_z,
+        t1064,
+        mul_add(
+            t68,
+            t1064,
+            (mul_add(c_right_shoulder, t1072, -t605) - mul_add(s_right_shoulder, t1073, t606))
+                + mul_add(p.right_mount_z, t1064, p.right_mount_y * t1057),
+        ),
+    );
+    let t1077 = mul_add(2.0 * t1076, -t191, t564);
+    let t1078 = mul_add(t1076, t192, t468) - t563;
+    let t1079 = mul_add(t1077, t187, -t585) - mul_add(t1078, t188, t586);
+    let t1080 = mul_add(t1077, t188, t583) + mul_add(t1078, t187, -t584);
+    let t1081 = mul_add(s_right_shoulder, -t1080, c_right_shoulder * t1079);
+    let t1082 = mul_add(c_right_shoulder, t1080, s_right_shoulder * t1079);
+    let t1083 = mul_add(s_pitch, t1082, c_pitch * t1081);
+    let t1084 = -t417 - t560;
+    let t1085 = mul_add(p.right_elbow_com_x, -t1084, w_right_elbow_z * t191);
+    let t1086 = p.right_elbow_mass * t1085;
+    let t1087 = mul_add(s_pitch, -t1081, c_pitch * t1082);
+    let t1088 = mul_add(s_roll, -t1087, -c_roll * t1086);
+    let t1089 = mul_add(
+        t1078,
+        t190,
+        mul_add(t1076, t198, w_right_elbow_y * t197) - mul_add(t1076, t194, w_right_elbow_y * t195),
+    );
+    let t1090 = mul_add(p.right_elbow_origin_x, t1080, t1089);
+    let t1091 = mul_add(t68, t1081, mul_add(p.right_mount_z, t1081, -t1090))
+        + mul_add(p.torso_mount_x, -t1082, p.torso_mount_z * t1081);
+    let t1092 = mul_add(
+        p.right_elbow_inertia_xx,
+        mul_add(right_elbow_dot, t1076, t561),
+        mul_add(t1076, -t199, t1076 * t200),
+    );
+    let t1093 = mul_add(
+        -t1085,
+        t190,
+        mul_add(p.right_elbow_inertia_yy, t1084, mul_add(w_right_elbow_z, t195, -t475)),
+    );
+    let t1094 = mul_add(c_right_elbow, t1092, -t590) - mul_add(s_right_elbow, t1093, t591);
+    let t1095 = mul_add(
+        t1085,
+        -t189,
+        mul_add(s_right_elbow, t1092, t588) + mul_add(c_right_elbow, t1093, -t589),
+    );
+    let t1096 = mul_add(
+        p.torso_mount_x,
+        -t1086,
+        mul_add(
+            p.right_mount_y,
+            -t1081,
+            mul_add(c_right_shoulder, t1095, s_right_shoulder * t1094),
+        ),
+    );
+    let t1097 = mul_add(
+        p.torso_mount_z,
+        t1086,
+        mul_add(
+            t68,
+            t1086,
+            mul_add(s_right_shoulder, -t1095, c_right_shoulder * t1094)
+                + mul_add(p.right_mount_z, t1086, p.right_mount_y * t1082),
         ),
     );
     dqdd_dq[0][0] = 0.0;
     dqdd_dq[0][1] = 0.0;
     dqdd_dq[0][2] = 0.0;
-    dqdd_dq[0][3] = -(mul_add(c_yaw, t779, -s_yaw * t717) - mul_add(s_yaw, t785, c_yaw * t725));
-    dqdd_dq[0][4] = -mul_add(s_yaw, -t911, c_yaw * t904);
-    dqdd_dq[0][5] = -mul_add(s_yaw, -t1051, c_yaw * t1045);
-    dqdd_dq[0][6] = -mul_add(s_yaw, -t1115, c_yaw * t1110);
-    dqdd_dq[0][7] = -mul_add(s_yaw, -t1153, c_yaw * t1150);
-    dqdd_dq[0][8] = -mul_add(s_yaw, -t1178, c_yaw * t1175);
-    dqdd_dq[0][9] = -mul_add(s_yaw, -t1213, c_yaw * t1210);
-    dqdd_dq[0][10] = -mul_add(s_yaw, -t1238, c_yaw * t1235);
+    dqdd_dq[0][3] = -(mul_add(c_yaw, t692, -s_yaw * t641) - mul_add(s_yaw, t698, c_yaw * t649));
+    dqdd_dq[0][4] = -mul_add(s_yaw, -t803, c_yaw * t782);
+    dqdd_dq[0][5] = -mul_add(s_yaw, -t926, c_yaw * t907);
+    dqdd_dq[0][6] = -mul_add(s_yaw, -t978, c_yaw * t972);
+    dqdd_dq[0][7] = -mul_add(s_yaw, -t1012, c_yaw * t1004);
+    dqdd_dq[0][8] = -mul_add(s_yaw, -t1034, c_yaw * t1029);
+    dqdd_dq[0][9] = -mul_add(s_yaw, -t1066, c_yaw * t1058);
+    dqdd_dq[0][10] = -mul_add(s_yaw, -t1088, c_yaw * t1083);
     dqdd_dq[1][0] = 0.0;
     dqdd_dq[1][1] = 0.0;
     dqdd_dq[1][2] = 0.0;
-    dqdd_dq[1][3] = -(mul_add(s_yaw, t779, c_yaw * t717) + mul_add(c_yaw, t785, -s_yaw * t725));
-    dqdd_dq[1][4] = -mul_add(c_yaw, t911, s_yaw * t904);
-    dqdd_dq[1][5] = -mul_add(c_yaw, t1051, s_yaw * t1045);
-    dqdd_dq[1][6] = -mul_add(c_yaw, t1115, s_yaw * t1110);
-    dqdd_dq[1][7] = -mul_add(c_yaw, t1153, s_yaw * t1150);
-    dqdd_dq[1][8] = -mul_add(c_yaw, t1178, s_yaw * t1175);
-    dqdd_dq[1][9] = -mul_add(c_yaw, t1213, s_yaw * t1210);
-    dqdd_dq[1][10] = -mul_add(c_yaw, t1238, s_yaw * t1235);
+    dqdd_dq[1][3] = -(mul_add(s_yaw, t692, c_yaw * t641) + mul_add(c_yaw, t698, -s_yaw * t649));
+    dqdd_dq[1][4] = -mul_add(c_yaw, t803, s_yaw * t782);
+    dqdd_dq[1][5] = -mul_add(c_yaw, t926, s_yaw * t907);
+    dqdd_dq[1][6] = -mul_add(c_yaw, t978, s_yaw * t972);
+    dqdd_dq[1][7] = -mul_add(c_yaw, t1012, s_yaw * t1004);
+    dqdd_dq[1][8] = -mul_add(c_yaw, t1034, s_yaw * t1029);
+    dqdd_dq[1][9] = -mul_add(c_yaw, t1066, s_yaw * t1058);
+    dqdd_dq[1][10] = -mul_add(c_yaw, t1088, s_yaw * t1083);
     dqdd_dq[2][0] = 0.0;
     dqdd_dq[2][1] = 0.0;
     dqdd_dq[2][2] = -(p.front_left_stiffness + p.front_right_stiffness + p.rear_left_stiffness
             + p.rear_right_stiffness);
-    dqdd_dq[2][3] = -mul_add(c_roll, t784, s_roll * t783);
+    dqdd_dq[2][3] = -mul_add(c_roll, t697, s_roll * t696);
     dqdd_dq[2][4] = -(mul_add(
             p.front_left_damping,
-            t915,
+            t807,
             mul_add(
                 p.front_right_damping,
-                t914,
-                mul_add(p.rear_left_damping, t913, p.rear_right_damping * t912),
+                t806,
+                mul_add(p.rear_left_damping, t805, p.rear_right_damping * t804),
             ),
         )
             + mul_add(
                 p.front_left_stiffness,
-                t919,
+                t811,
                 mul_add(
                     p.front_right_stiffness,
-                    t918,
-                    mul_add(p.rear_left_stiffness, t917, p.rear_right_stiffness * t916),
+                    t810,
+                    mul_add(p.rear_left_stiffness, t809, p.rear_right_stiffness * t808),
                 ),
             )
-            + (mul_add(s_roll, t909, t723) + mul_add(c_roll, t910, -t724)));
+            + (mul_add(s_roll, t801, t647) + mul_add(c_roll, t802, -t648)));
     dqdd_dq[2][5] = -(mul_add(
             p.front_left_damping,
-            t1055,
+            t930,
             mul_add(
                 p.front_right_damping,
-                t1054,
-                mul_add(p.rear_left_damping, t1053, p.rear_right_damping * t1052),
+                t929,
+                mul_add(p.rear_left_damping, t928, p.rear_right_damping * t927),
             ),
         )
             + mul_add(
                 p.front_left_stiffness,
-                t1059,
+                t934,
                 mul_add(
                     p.front_right_stiffness,
-                    t1058,
-                    mul_add(p.rear_left_stiffness, t1057, p.rear_right_stiffness * t1056),
+                    t933,
+                    mul_add(p.rear_left_stiffness, t932, p.rear_right_stiffness * t931),
                 ),
             )
-            + mul_add(c_roll, t1050, s_roll * t1049));
-    dqdd_dq[2][6] = -mul_add(c_roll, t1114, s_roll * t1113);
-    dqdd_dq[2][7] = -mul_add(c_roll, t1152, s_roll * t1151);
-    dqdd_dq[2][8] = -mul_add(c_roll, t1177, s_roll * t1176);
-    dqdd_dq[2][9] = -mul_add(c_roll, t1212, s_roll * t1211);
-    dqdd_dq[2][10] = -mul_add(c_roll, t1237, s_roll * t1236);
+            + mul_add(c_roll, t925, s_roll * t924));
+    dqdd_dq[2][6] = -mul_add(c_roll, t977, s_roll * t976);
+    dqdd_dq[2][7] = -mul_add(c_roll, t1011, s_roll * t1010);
+    dqdd_dq[2][8] = -mul_add(c_roll, t1033, s_roll * t1032);
+    dqdd_dq[2][9] = -mul_add(c_roll, t1065, -s_roll * t1064);
+    dqdd_dq[2][10] = -mul_add(c_roll, t1087, -s_roll * t1086);
     dqdd_dq[3][0] = 0.0;
     dqdd_dq[3][1] = 0.0;
     dqdd_dq[3][2] = 0.0;
-    dqdd_dq[3][3] = -mul_add(c_roll, mul_add(s_pitch, -t798, c_pitch * t797), s_roll * t796);
+    dqdd_dq[3][3] = -mul_add(c_roll, mul_add(s_pitch, -t709, c_pitch * t708), s_roll * t703);
     dqdd_dq[3][4] = -(mul_add(
             s_roll,
-            t942,
-            c_roll * (mul_add(p.platform_inertia_yy, t586, t467)
+            t817,
+            c_roll * (mul_add(p.platform_inertia_yy, t526, t421)
                     + (mul_add(
-                            t70,
-                            t707,
-                            (mul_add(t635, t74, mul_add(p.torso_lift_inertia_yy, t586, t477))
+                            t68,
+                            t631,
+                            (mul_add(t567, t72, mul_add(p.torso_lift_inertia_yy, t526, t431))
                                     + mul_add(
                                         p.right_mount_z,
-                                        t668,
-                                        mul_add(0.00000000000000006123233995736766, t676, -t665),
+                                        t599,
+                                        -(mul_add(
+                                                t576,
+                                                t160,
+                                                mul_add(p.right_shoulder_inertia_zz, t557, t467),
+                                            )
+                                                + mul_add(
+                                                    p.right_elbow_origin_x,
+                                                    t587,
+                                                    mul_add(
+                                                        t579,
+                                                        t190,
+                                                        mul_add(
+                                                            p.right_elbow_inertia_zz,
+                                                            t565,
+                                                            t478,
+                                                        ),
+                                                    ),
+                                                )),
                                     ))
                                 + mul_add(
                                     p.left_mount_z,
-                                    t696,
-                                    mul_add(0.00000000000000006123233995736766, t704, t693),
+                                    t623,
+                                    mul_add(
+                                        t569,
+                                        t101,
+                                        mul_add(p.left_shoulder_inertia_zz, t539, t443),
+                                    )
+                                        + mul_add(
+                                            p.left_elbow_origin_x,
+                                            t611,
+                                            mul_add(
+                                                t572,
+                                                t129,
+                                                mul_add(p.left_elbow_inertia_zz, t547, t454),
+                                            ),
+                                        ),
                                 ),
                         )
-                            + mul_add(p.torso_mount_x, -t709, p.torso_mount_z * t707))),
+                            + mul_add(p.torso_mount_x, -t633, p.torso_mount_z * t631))),
         )
-            + mul_add(c_roll, mul_add(s_pitch, -t944, c_pitch * t943), -s_roll * (t721 - t722)));
+            + mul_add(c_roll, mul_add(s_pitch, -t827, c_pitch * t826), -s_roll * (t645 - t646)));
     dqdd_dq[3][5] = -mul_add(
         c_roll,
-        mul_add(c_pitch, t1075, -s_pitch * t714) - mul_add(s_pitch, t1076, c_pitch * t713),
-        s_roll * t1074,
+        mul_add(c_pitch, t948, -s_pitch * t638) - mul_add(s_pitch, t949, c_pitch * t637),
+        s_roll * t939,
     );
-    dqdd_dq[3][6] = -mul_add(c_roll, mul_add(s_pitch, -t1128, c_pitch * t1127), s_roll * t1126);
-    dqdd_dq[3][7] = -mul_add(c_roll, mul_add(s_pitch, -t1163, c_pitch * t1162), s_roll * t1161);
-    dqdd_dq[3][8] = -mul_add(c_roll, mul_add(s_pitch, -t1188, c_pitch * t1187), s_roll * t1186);
-    dqdd_dq[3][9] = -mul_add(c_roll, mul_add(s_pitch, -t1223, c_pitch * t1222), s_roll * t1221);
-    dqdd_dq[3][10] = -mul_add(c_roll, mul_add(s_pitch, -t1248, c_pitch * t1247), s_roll * t1246);
+    dqdd_dq[3][6] = -mul_add(c_roll, mul_add(s_pitch, -t989, c_pitch * t988), s_roll * t983);
+    dqdd_dq[3][7] = -mul_add(c_roll, mul_add(s_pitch, -t1021, c_pitch * t1020), s_roll * t1015);
+    dqdd_dq[3][8] = -mul_add(c_roll, mul_add(s_pitch, -t1043, c_pitch * t1042), s_roll * t1037);
+    dqdd_dq[3][9] = -mul_add(c_roll, mul_add(s_pitch, -t1075, c_pitch * t1074), s_roll * t1069);
+    dqdd_dq[3][10] = -mul_add(c_roll, mul_add(s_pitch, -t1097, c_pitch * t1096), s_roll * t1091);
     dqdd_dq[4][0] = 0.0;
     dqdd_dq[4][1] = 0.0;
     dqdd_dq[4][2] = -mul_add(
         s_roll,
-        -(-t726 - t727 - t728 - t729 + t730 + t731 + t732 + t733),
-        c_roll * (t218 + t215 + t212 + t208),
+        -(-t650 - t651 - t652 - t653 + t654 + t655 + t656 + t657),
+        c_roll * (t212 + t209 + t206 + t203),
     );
-    dqdd_dq[4][3] = -mul_add(s_pitch, t797, c_pitch * t798);
-    dqdd_dq[4][4] = -((mul_add(t912, -t366, t945) + mul_add(t913, -t374, t946)
-                + mul_add(t914, -t382, t947) + mul_add(t915, -t390, t948)
-                - mul_add(t912, -t360, t949)
-                - mul_add(t912, -t950, -s_roll * p.rear_right_point_y * t220)
-                - mul_add(t913, -t368, t951)
-                - mul_add(t913, -t952, -s_roll * p.rear_left_point_y * t217)
-                - mul_add(t914, -t376, t953)
-                - mul_add(t914, -t954, -s_roll * p.front_right_point_y * t214)
-                - mul_add(t915, -t384, t955)
-                - mul_add(t915, -t956, -s_roll * p.front_left_point_y * t211))
+    dqdd_dq[4][3] = -mul_add(s_pitch, t708, c_pitch * t709);
+    dqdd_dq[4][4] = -((mul_add(t804, -t330, t828) + mul_add(t805, -t338, t829)
+                + mul_add(t806, -t346, t830) + mul_add(t807, -t354, t831)
+                - mul_add(t804, -t324, t832)
+                - mul_add(t804, -t833, -s_roll * p.rear_right_point_y * t214)
+                - mul_add(t805, -t332, t834)
+                - mul_add(t805, -t835, -s_roll * p.rear_left_point_y * t211)
+                - mul_add(t806, -t340, t836)
+                - mul_add(t806, -t837, -s_roll * p.front_right_point_y * t208)
+                - mul_add(t807, -t348, t838)
+                - mul_add(t807, -t839, -s_roll * p.front_left_point_y * t205))
             + (mul_add(
                     s_roll,
-                    -t571,
+                    -t511,
                     c_roll * mul_add(
-                        t919,
-                        t208,
-                        mul_add(t918, t212, mul_add(t917, t215, t916 * t218)),
+                        t811,
+                        t203,
+                        mul_add(t810, t206, mul_add(t809, t209, t808 * t212)),
                     ),
                 )
                     - mul_add(
                         s_roll,
                         mul_add(
-                            t729,
-                            -t919,
-                            mul_add(t728, -t918, mul_add(t727, -t917, -t726 * t916)),
+                            t653,
+                            -t811,
+                            mul_add(t652, -t810, mul_add(t651, -t809, -t650 * t808)),
                         )
                             + mul_add(
-                                t733,
-                                t919,
-                                mul_add(t732, t918, mul_add(t731, t917, t730 * t916)),
+                                t657,
+                                t811,
+                                mul_add(t656, t810, mul_add(t655, t809, t654 * t808)),
                             ),
-                        c_roll * t572,
+                        c_roll * t512,
                     ))
-            + mul_add(s_pitch, t943, c_pitch * t944));
-    dqdd_dq[4][5] = -((mul_add(t1052, -t366, -t958) + mul_add(t1053, -t374, -t960)
-                + mul_add(t1054, -t382, -t962) + mul_add(t1055, -t390, -t964)
+            + mul_add(s_pitch, t826, c_pitch * t827));
+    dqdd_dq[4][5] = -((mul_add(t927, -t330, -t841) + mul_add(t928, -t338, -t843)
+                + mul_add(t929, -t346, -t845) + mul_add(t930, -t354, -t847)
                 - mul_add(
-                    t952,
-                    -t1053,
-                    mul_add(t950, -t1052, mul_add(t1052, -t360, t957))
-                        + mul_add(t1053, -t368, t959),
+                    t835,
+                    -t928,
+                    mul_add(t833, -t927, mul_add(t927, -t324, t840)) + mul_add(t928, -t332, t842),
                 )
                 - mul_add(
-                    t956,
-                    -t1055,
-                    mul_add(t954, -t1054, mul_add(t1054, -t376, t961))
-                        + mul_add(t1055, -t384, t963),
+                    t839,
+                    -t930,
+                    mul_add(t837, -t929, mul_add(t929, -t340, t844)) + mul_add(t930, -t348, t846),
                 ))
             + mul_add(
                 s_roll,
-                -(mul_add(t726, -t1056, c_pitch * t965) + mul_add(t727, -t1057, c_pitch * t966)
-                        + mul_add(t728, -t1058, c_pitch * t967)
-                        + mul_add(t729, -t1059, c_pitch * t968)
-                        - mul_add(t730, -t1056, -s_pitch * t969)
-                        - mul_add(t731, -t1057, -s_pitch * t970)
-                        - mul_add(t732, -t1058, -s_pitch * t971)
-                        - mul_add(t733, -t1059, -s_pitch * t972)),
-                c_roll * mul_add(
-                    t1059,
-                    t208,
-                    mul_add(t1058, t212, mul_add(t1057, t215, t1056 * t218)),
-                ),
+                -(mul_add(t650, -t931, c_pitch * t848) + mul_add(t651, -t932, c_pitch * t849)
+                        + mul_add(t652, -t933, c_pitch * t850)
+                        + mul_add(t653, -t934, c_pitch * t851)
+                        - mul_add(t654, -t931, -s_pitch * t852)
+                        - mul_add(t655, -t932, -s_pitch * t853)
+                        - mul_add(t656, -t933, -s_pitch * t854)
+                        - mul_add(t657, -t934, -s_pitch * t855)),
+                c_roll * mul_add(t934, t203, mul_add(t933, t206, mul_add(t932, t209, t931 * t212))),
             )
-            + (mul_add(c_pitch, t1076, -t722) + mul_add(s_pitch, t1075, t721)));
-    dqdd_dq[4][6] = -mul_add(s_pitch, t1127, c_pitch * t1128);
-    dqdd_dq[4][7] = -mul_add(s_pitch, t1162, c_pitch * t1163);
-    dqdd_dq[4][8] = -mul_add(s_pitch, t1187, c_pitch * t1188);
-    dqdd_dq[4][9] = -mul_add(s_pitch, t1222, c_pitch * t1223);
-    dqdd_dq[4][10] = -mul_add(s_pitch, t1247, c_pitch * t1248);
+            + (mul_add(c_pitch, t949, -t646) + mul_add(s_pitch, t948, t645)));
+    dqdd_dq[4][6] = -mul_add(s_pitch, t988, c_pitch * t989);
+    dqdd_dq[4][7] = -mul_add(s_pitch, t1020, c_pitch * t1021);
+    dqdd_dq[4][8] = -mul_add(s_pitch, t1042, c_pitch * t1043);
+    dqdd_dq[4][9] = -mul_add(s_pitch, t1074, c_pitch * t1075);
+    dqdd_dq[4][10] = -mul_add(s_pitch, t1096, c_pitch * t1097);
     dqdd_dq[5][0] = 0.0;
     dqdd_dq[5][1] = 0.0;
     dqdd_dq[5][2] = -mul_add(
         s_pitch,
-        -(t738 + t739 + t740 + t741),
-        c_pitch * (-t734 - t735 - t736 - t737),
+        -(t662 + t663 + t664 + t665),
+        c_pitch * (-t658 - t659 - t660 - t661),
     );
-    dqdd_dq[5][3] = -(t796);
-    dqdd_dq[5][4] = -(t942
-            + (mul_add(-t912, t362, -t957) + mul_add(-t912, t364, -t958)
-                    + mul_add(-t913, t370, -t959) + mul_add(-t913, t372, -t960)
-                    + mul_add(-t914, t378, -t961) + mul_add(-t914, t380, -t962)
-                    + mul_add(-t915, t386, -t963) + mul_add(-t915, t388, -t964))
+    dqdd_dq[5][3] = -(t703);
+    dqdd_dq[5][4] = -(t817
+            + (mul_add(-t804, t326, -t840) + mul_add(-t804, t328, -t841)
+                    + mul_add(-t805, t334, -t842) + mul_add(-t805, t336, -t843)
+                    + mul_add(-t806, t342, -t844) + mul_add(-t806, t344, -t845)
+                    + mul_add(-t807, t350, -t846) + mul_add(-t807, t352, -t847))
             + mul_add(
                 s_pitch,
-                -(-mul_add(t738, -t916, -s_roll * t969) - mul_add(t739, -t917, -s_roll * t970)
-                        - mul_add(t740, -t918, -s_roll * t971)
-                        - mul_add(t741, -t919, -s_roll * t972)),
-                c_pitch * (mul_add(t734, -t916, -s_roll * t965)
-                        + mul_add(t735, -t917, -s_roll * t966)
-                        + mul_add(t736, -t918, -s_roll * t967)
-                        + mul_add(t737, -t919, -s_roll * t968)),
+                -(-mul_add(t662, -t808, -s_roll * t852) - mul_add(t663, -t809, -s_roll * t853)
+                        - mul_add(t664, -t810, -s_roll * t854)
+                        - mul_add(t665, -t811, -s_roll * t855)),
+                c_pitch * (mul_add(t658, -t808, -s_roll * t848)
+                        + mul_add(t659, -t809, -s_roll * t849)
+                        + mul_add(t660, -t810, -s_roll * t850)
+                        + mul_add(t661, -t811, -s_roll * t851)),
             ));
-    dqdd_dq[5][5] = -(t1074
-            + (mul_add(t1052, -t362, -t949) + mul_add(t1052, -t364, t945)
-                    + mul_add(t1053, -t370, -t951) + mul_add(t1053, -t372, t946)
-                    + mul_add(t1054, -t378, -t953) + mul_add(t1054, -t380, t947)
-                    + mul_add(t1055, -t386, -t955) + mul_add(t1055, -t388, t948))
+    dqdd_dq[5][5] = -(t939
+            + (mul_add(t927, -t326, -t832) + mul_add(t927, -t328, t828)
+                    + mul_add(t928, -t334, -t834) + mul_add(t928, -t336, t829)
+                    + mul_add(t929, -t342, -t836) + mul_add(t929, -t344, t830)
+                    + mul_add(t930, -t350, -t838) + mul_add(t930, -t352, t831))
             + (mul_add(
                     s_pitch,
-                    -t569,
+                    -t509,
                     c_pitch * mul_add(
-                        t737,
-                        -t1059,
-                        mul_add(t736, -t1058, mul_add(t735, -t1057, -t734 * t1056)),
+                        t661,
+                        -t934,
+                        mul_add(t660, -t933, mul_add(t659, -t932, -t658 * t931)),
                     ),
                 )
                     - mul_add(
                         s_pitch,
-                        mul_add(
-                            t741,
-                            t1059,
-                            mul_add(t740, t1058, mul_add(t739, t1057, t738 * t1056)),
-                        ),
-                        c_pitch * t570,
+                        mul_add(t665, t934, mul_add(t664, t933, mul_add(t663, t932, t662 * t931))),
+                        c_pitch * t510,
                     )));
-    dqdd_dq[5][6] = -(t1126);
-    dqdd_dq[5][7] = -(t1161);
-    dqdd_dq[5][8] = -(t1186);
-    dqdd_dq[5][9] = -(t1221);
-    dqdd_dq[5][10] = -(t1246);
+    dqdd_dq[5][6] = -(t983);
+    dqdd_dq[5][7] = -(t1015);
+    dqdd_dq[5][8] = -(t1037);
+    dqdd_dq[5][9] = -(t1069);
+    dqdd_dq[5][10] = -(t1091);
     dqdd_dq[6][0] = 0.0;
     dqdd_dq[6][1] = 0.0;
     dqdd_dq[6][2] = 0.0;
-    dqdd_dq[6][3] = -(t777);
-    dqdd_dq[6][4] = -(t902);
-    dqdd_dq[6][5] = -(t1043);
-    dqdd_dq[6][6] = -(t1109);
-    dqdd_dq[6][7] = -(t1149);
-    dqdd_dq[6][8] = -(t1174);
-    dqdd_dq[6][9] = -(t1209);
-    dqdd_dq[6][10] = -(t1234);
+    dqdd_dq[6][3] = -(t690);
+    dqdd_dq[6][4] = -(t780);
+    dqdd_dq[6][5] = -(t905);
+    dqdd_dq[6][6] = -(t971);
+    dqdd_dq[6][7] = -(-t1003);
+    dqdd_dq[6][8] = -(-t1028);
+    dqdd_dq[6][9] = -(t1057);
+    dqdd_dq[6][10] = -(t1082);
     dqdd_dq[7][0] = 0.0;
     dqdd_dq[7][1] = 0.0;
     dqdd_dq[7][2] = 0.0;
-    dqdd_dq[7][3] = -(t792);
-    dqdd_dq[7][4] = -(t932);
-    dqdd_dq[7][5] = -(t1068);
-    dqdd_dq[7][6] = -(t1122);
-    dqdd_dq[7][7] = -(t1155);
-    dqdd_dq[7][8] = -(t1180);
+    dqdd_dq[7][3] = -(t702);
+    dqdd_dq[7][4] = -(t816);
+    dqdd_dq[7][5] = -(t938);
+    dqdd_dq[7][6] = -(t982);
+    dqdd_dq[7][7] = -(t1014);
+    dqdd_dq[7][8] = -(t1036);
     dqdd_dq[7][9] = 0.0;
     dqdd_dq[7][10] = 0.0;
     dqdd_dq[8][0] = 0.0;
     dqdd_dq[8][1] = 0.0;
     dqdd_dq[8][2] = 0.0;
-    dqdd_dq[8][3] = -(t791);
-    dqdd_dq[8][4] = -(t931);
-    dqdd_dq[8][5] = -(t1067);
-    dqdd_dq[8][6] = -(t1121);
-    dqdd_dq[8][7] = -(t1154);
-    dqdd_dq[8][8] = -(t1179);
+    dqdd_dq[8][3] = -(t701);
+    dqdd_dq[8][4] = -(t815);
+    dqdd_dq[8][5] = -(t937);
+    dqdd_dq[8][6] = -(t981);
+    dqdd_dq[8][7] = -(t1013);
+    dqdd_dq[8][8] = -(t1035);
     dqdd_dq[8][9] = 0.0;
     dqdd_dq[8][10] = 0.0;
     dqdd_dq[9][0] = 0.0;
     dqdd_dq[9][1] = 0.0;
     dqdd_dq[9][2] = 0.0;
-    dqdd_dq[9][3] = -(t787);
-    dqdd_dq[9][4] = -(t921);
-    dqdd_dq[9][5] = -(t1061);
-    dqdd_dq[9][6] = -(t1117);
+    dqdd_dq[9][3] = -(t700);
+    dqdd_dq[9][4] = -(t814);
+    dqdd_dq[9][5] = -(t936);
+    dqdd_dq[9][6] = -(t980);
     dqdd_dq[9][7] = 0.0;
     dqdd_dq[9][8] = 0.0;
-    dqdd_dq[9][9] = -(t1215);
-    dqdd_dq[9][10] = -(t1240);
+    dqdd_dq[9][9] = -(t1068);
+    dqdd_dq[9][10] = -(t1090);
     dqdd_dq[10][0] = 0.0;
     dqdd_dq[10][1] = 0.0;
     dqdd_dq[10][2] = 0.0;
-    dqdd_dq[10][3] = -(t786);
-    dqdd_dq[10][4] = -(t920);
-    dqdd_dq[10][5] = -(t1060);
-    dqdd_dq[10][6] = -(t1116);
+    dqdd_dq[10][3] = -(t699);
+    dqdd_dq[10][4] = -(t813);
+    dqdd_dq[10][5] = -(t935);
+    dqdd_dq[10][6] = -(t979);
     dqdd_dq[10][7] = 0.0;
     dqdd_dq[10][8] = 0.0;
-    dqdd_dq[10][9] = -(t1214);
-    dqdd_dq[10][10] = -(t1239);
+    dqdd_dq[10][9] = -(t1067);
+    dqdd_dq[10][10] = -(t1089);
     for j in 0..DOF {
         let mut x_0 = dqdd_dq[0][j];
         let mut x_1 = dqdd_dq[1][j];
@@ -9412,161 +7824,161 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[0][0] = 0.0;
     dqdd_dqd[0][1] = 0.0;
     dqdd_dqd[0][2] = 0.0;
-    dqdd_dqd[0][3] = -mul_add(s_yaw, -t1320, c_yaw * t1314);
-    dqdd_dqd[0][4] = -mul_add(s_yaw, -t1414, c_yaw * t1408);
-    dqdd_dqd[0][5] = -mul_add(s_yaw, -t1495, c_yaw * t1489);
-    dqdd_dqd[0][6] = -mul_add(s_yaw, -t1542, c_yaw * t1537);
-    dqdd_dqd[0][7] = -mul_add(s_yaw, -t1568, c_yaw * t1565);
-    dqdd_dqd[0][8] = -mul_add(s_yaw, -t1592, c_yaw * t1589);
-    dqdd_dqd[0][9] = -mul_add(s_yaw, -t1612, c_yaw * t1609);
-    dqdd_dqd[0][10] = -mul_add(s_yaw, -t1636, c_yaw * t1633);
+    dqdd_dqd[0][3] = -mul_add(s_yaw, -t1155, c_yaw * t1136);
+    dqdd_dqd[0][4] = -mul_add(s_yaw, -t1234, c_yaw * t1215);
+    dqdd_dqd[0][5] = -mul_add(s_yaw, -t1293, c_yaw * t1278);
+    dqdd_dqd[0][6] = -mul_add(s_yaw, -t1338, c_yaw * t1333);
+    dqdd_dqd[0][7] = -mul_add(s_yaw, -t1360, c_yaw * t1356);
+    dqdd_dqd[0][8] = -mul_add(s_yaw, -t1380, c_yaw * t1377);
+    dqdd_dqd[0][9] = -mul_add(s_yaw, -t1397, c_yaw * t1393);
+    dqdd_dqd[0][10] = -mul_add(s_yaw, -t1418, c_yaw * t1415);
     dqdd_dqd[1][0] = 0.0;
     dqdd_dqd[1][1] = 0.0;
     dqdd_dqd[1][2] = 0.0;
-    dqdd_dqd[1][3] = -mul_add(c_yaw, t1320, s_yaw * t1314);
-    dqdd_dqd[1][4] = -mul_add(c_yaw, t1414, s_yaw * t1408);
-    dqdd_dqd[1][5] = -mul_add(c_yaw, t1495, s_yaw * t1489);
-    dqdd_dqd[1][6] = -mul_add(c_yaw, t1542, s_yaw * t1537);
-    dqdd_dqd[1][7] = -mul_add(c_yaw, t1568, s_yaw * t1565);
-    dqdd_dqd[1][8] = -mul_add(c_yaw, t1592, s_yaw * t1589);
-    dqdd_dqd[1][9] = -mul_add(c_yaw, t1612, s_yaw * t1609);
-    dqdd_dqd[1][10] = -mul_add(c_yaw, t1636, s_yaw * t1633);
+    dqdd_dqd[1][3] = -mul_add(c_yaw, t1155, s_yaw * t1136);
+    dqdd_dqd[1][4] = -mul_add(c_yaw, t1234, s_yaw * t1215);
+    dqdd_dqd[1][5] = -mul_add(c_yaw, t1293, s_yaw * t1278);
+    dqdd_dqd[1][6] = -mul_add(c_yaw, t1338, s_yaw * t1333);
+    dqdd_dqd[1][7] = -mul_add(c_yaw, t1360, s_yaw * t1356);
+    dqdd_dqd[1][8] = -mul_add(c_yaw, t1380, s_yaw * t1377);
+    dqdd_dqd[1][9] = -mul_add(c_yaw, t1397, s_yaw * t1393);
+    dqdd_dqd[1][10] = -mul_add(c_yaw, t1418, s_yaw * t1415);
     dqdd_dqd[2][0] = 0.0;
     dqdd_dqd[2][1] = 0.0;
     dqdd_dqd[2][2] = -(p.front_left_damping + p.front_right_damping + p.rear_left_damping
             + p.rear_right_damping);
-    dqdd_dqd[2][3] = -mul_add(c_roll, t1319, s_roll * t1318);
+    dqdd_dqd[2][3] = -mul_add(c_roll, t1154, s_roll * t1153);
     dqdd_dqd[2][4] = -(mul_add(
             p.front_left_damping,
-            t919,
+            t811,
             mul_add(
                 p.front_right_damping,
-                t918,
-                mul_add(p.rear_left_damping, t917, p.rear_right_damping * t916),
+                t810,
+                mul_add(p.rear_left_damping, t809, p.rear_right_damping * t808),
             ),
         )
-            + mul_add(c_roll, t1413, s_roll * t1412));
+            + mul_add(c_roll, t1233, s_roll * t1232));
     dqdd_dqd[2][5] = -(mul_add(
             p.front_left_damping,
-            t1059,
+            t934,
             mul_add(
                 p.front_right_damping,
-                t1058,
-                mul_add(p.rear_left_damping, t1057, p.rear_right_damping * t1056),
+                t933,
+                mul_add(p.rear_left_damping, t932, p.rear_right_damping * t931),
             ),
         )
-            + mul_add(c_roll, t1494, s_roll * t1493));
-    dqdd_dqd[2][6] = -mul_add(c_roll, t1541, s_roll * t1540);
-    dqdd_dqd[2][7] = -mul_add(c_roll, t1567, s_roll * t1566);
-    dqdd_dqd[2][8] = -mul_add(c_roll, t1591, s_roll * t1590);
-    dqdd_dqd[2][9] = -mul_add(c_roll, t1611, s_roll * t1610);
-    dqdd_dqd[2][10] = -mul_add(c_roll, t1635, s_roll * t1634);
+            + mul_add(c_roll, t1292, s_roll * t1291));
+    dqdd_dqd[2][6] = -mul_add(c_roll, t1337, s_roll * t1336);
+    dqdd_dqd[2][7] = -mul_add(c_roll, t1359, s_roll * t1358);
+    dqdd_dqd[2][8] = -mul_add(c_roll, t1379, 2.0 * s_roll * t1378);
+    dqdd_dqd[2][9] = -mul_add(c_roll, t1396, -s_roll * t1395);
+    dqdd_dqd[2][10] = -mul_add(c_roll, t1417, -2.0 * s_roll * t1416);
     dqdd_dqd[3][0] = 0.0;
     dqdd_dqd[3][1] = 0.0;
     dqdd_dqd[3][2] = 0.0;
-    dqdd_dqd[3][3] = -mul_add(c_roll, mul_add(s_pitch, -t1337, c_pitch * t1336), s_roll * t1335);
-    dqdd_dqd[3][4] = -mul_add(c_roll, mul_add(s_pitch, -t1431, c_pitch * t1430), s_roll * t1429);
-    dqdd_dqd[3][5] = -mul_add(c_roll, mul_add(s_pitch, -t1512, c_pitch * t1511), s_roll * t1510);
-    dqdd_dqd[3][6] = -mul_add(c_roll, mul_add(s_pitch, -t1555, c_pitch * t1554), s_roll * t1553);
-    dqdd_dqd[3][7] = -mul_add(c_roll, mul_add(s_pitch, -t1581, c_pitch * t1580), s_roll * t1579);
-    dqdd_dqd[3][8] = -mul_add(c_roll, mul_add(s_pitch, -t1599, c_pitch * t1598), s_roll * t1597);
-    dqdd_dqd[3][9] = -mul_add(c_roll, mul_add(s_pitch, -t1625, c_pitch * t1624), s_roll * t1623);
-    dqdd_dqd[3][10] = -mul_add(c_roll, mul_add(s_pitch, -t1643, c_pitch * t1642), s_roll * t1641);
+    dqdd_dqd[3][3] = -mul_add(c_roll, mul_add(s_pitch, -t1170, c_pitch * t1169), s_roll * t1160);
+    dqdd_dqd[3][4] = -mul_add(c_roll, mul_add(s_pitch, -t1249, c_pitch * t1248), s_roll * t1239);
+    dqdd_dqd[3][5] = -mul_add(c_roll, mul_add(s_pitch, -t1316, c_pitch * t1315), s_roll * t1298);
+    dqdd_dqd[3][6] = -mul_add(c_roll, mul_add(s_pitch, -t1349, c_pitch * t1348), s_roll * t1343);
+    dqdd_dqd[3][7] = -mul_add(c_roll, mul_add(s_pitch, -t1371, c_pitch * t1370), s_roll * t1363);
+    dqdd_dqd[3][8] = -mul_add(c_roll, mul_add(s_pitch, -t1386, c_pitch * t1385), s_roll * t1381);
+    dqdd_dqd[3][9] = -mul_add(c_roll, mul_add(s_pitch, -t1409, c_pitch * t1408), s_roll * t1400);
+    dqdd_dqd[3][10] = -mul_add(c_roll, mul_add(s_pitch, -t1424, c_pitch * t1423), s_roll * t1419);
     dqdd_dqd[4][0] = 0.0;
     dqdd_dqd[4][1] = 0.0;
-    dqdd_dqd[4][2] = -(-t366 - t374 - t382 - t390 + t360 + t950 + t368 + t952 + t376 + t954 + t384
-            + t956);
-    dqdd_dqd[4][3] = -mul_add(s_pitch, t1336, c_pitch * t1337);
+    dqdd_dqd[4][2] = -(-t330 - t338 - t346 - t354 + t324 + t833 + t332 + t835 + t340 + t837 + t348
+            + t839);
+    dqdd_dqd[4][3] = -mul_add(s_pitch, t1169, c_pitch * t1170);
     dqdd_dqd[4][4] = -((mul_add(
-                t919,
-                -t390,
-                mul_add(t918, -t382, mul_add(t917, -t374, -t916 * t366)),
+                t811,
+                -t354,
+                mul_add(t810, -t346, mul_add(t809, -t338, -t808 * t330)),
             )
-                + mul_add(t917, t952, mul_add(t917, t368, mul_add(t916, t950, t916 * t360)))
-                + mul_add(t919, t956, mul_add(t919, t384, mul_add(t918, t954, t918 * t376))))
-            + mul_add(s_pitch, t1430, c_pitch * t1431));
+                + mul_add(t809, t835, mul_add(t809, t332, mul_add(t808, t833, t808 * t324)))
+                + mul_add(t811, t839, mul_add(t811, t348, mul_add(t810, t837, t810 * t340))))
+            + mul_add(s_pitch, t1248, c_pitch * t1249));
     dqdd_dqd[4][5] = -((mul_add(
-                t1059,
-                -t390,
-                mul_add(t1058, -t382, mul_add(t1057, -t374, -t1056 * t366)),
+                t934,
+                -t354,
+                mul_add(t933, -t346, mul_add(t932, -t338, -t931 * t330)),
             )
-                + mul_add(t952, t1057, mul_add(t1057, t368, mul_add(t950, t1056, t1056 * t360)))
-                + mul_add(t956, t1059, mul_add(t1059, t384, mul_add(t954, t1058, t1058 * t376))))
-            + mul_add(s_pitch, t1511, c_pitch * t1512));
-    dqdd_dqd[4][6] = -mul_add(s_pitch, t1554, c_pitch * t1555);
-    dqdd_dqd[4][7] = -mul_add(s_pitch, t1580, c_pitch * t1581);
-    dqdd_dqd[4][8] = -mul_add(s_pitch, t1598, c_pitch * t1599);
-    dqdd_dqd[4][9] = -mul_add(s_pitch, t1624, c_pitch * t1625);
-    dqdd_dqd[4][10] = -mul_add(s_pitch, t1642, c_pitch * t1643);
+                + mul_add(t835, t932, mul_add(t932, t332, mul_add(t833, t931, t931 * t324)))
+                + mul_add(t839, t934, mul_add(t934, t348, mul_add(t837, t933, t933 * t340))))
+            + mul_add(s_pitch, t1315, c_pitch * t1316));
+    dqdd_dqd[4][6] = -mul_add(s_pitch, t1348, c_pitch * t1349);
+    dqdd_dqd[4][7] = -mul_add(s_pitch, t1370, c_pitch * t1371);
+    dqdd_dqd[4][8] = -mul_add(s_pitch, t1385, c_pitch * t1386);
+    dqdd_dqd[4][9] = -mul_add(s_pitch, t1408, c_pitch * t1409);
+    dqdd_dqd[4][10] = -mul_add(s_pitch, t1423, c_pitch * t1424);
     dqdd_dqd[5][0] = 0.0;
     dqdd_dqd[5][1] = 0.0;
-    dqdd_dqd[5][2] = -(-t362 - t364 - t370 - t372 - t378 - t380 - t386 - t388);
-    dqdd_dqd[5][3] = -(t1335);
-    dqdd_dqd[5][4] = -(t1429
-            + (mul_add(t917, -t372, mul_add(t917, -t370, mul_add(t916, -t364, -t916 * t362)))
-                    - mul_add(t919, t388, mul_add(t919, t386, mul_add(t918, t380, t918 * t378)))));
-    dqdd_dqd[5][5] = -(t1510
-            + (mul_add(t1057, -t372, mul_add(t1057, -t370, mul_add(t1056, -t364, -t1056 * t362)))
-                    - mul_add(t1059, t388, mul_add(t1059, t386, mul_add(t1058, t380, t1058 * t378)))));
-    dqdd_dqd[5][6] = -(t1553);
-    dqdd_dqd[5][7] = -(t1579);
-    dqdd_dqd[5][8] = -(t1597);
-    dqdd_dqd[5][9] = -(t1623);
-    dqdd_dqd[5][10] = -(t1641);
+    dqdd_dqd[5][2] = -(-t326 - t328 - t334 - t336 - t342 - t344 - t350 - t352);
+    dqdd_dqd[5][3] = -(t1160);
+    dqdd_dqd[5][4] = -(t1239
+            + (mul_add(t809, -t336, mul_add(t809, -t334, mul_add(t808, -t328, -t808 * t326)))
+                    - mul_add(t811, t352, mul_add(t811, t350, mul_add(t810, t344, t810 * t342)))));
+    dqdd_dqd[5][5] = -(t1298
+            + (mul_add(t932, -t336, mul_add(t932, -t334, mul_add(t931, -t328, -t931 * t326)))
+                    - mul_add(t934, t352, mul_add(t934, t350, mul_add(t933, t344, t933 * t342)))));
+    dqdd_dqd[5][6] = -(t1343);
+    dqdd_dqd[5][7] = -(t1363);
+    dqdd_dqd[5][8] = -(t1381);
+    dqdd_dqd[5][9] = -(t1400);
+    dqdd_dqd[5][10] = -(t1419);
     dqdd_dqd[6][0] = 0.0;
     dqdd_dqd[6][1] = 0.0;
     dqdd_dqd[6][2] = 0.0;
-    dqdd_dqd[6][3] = -(t1313);
-    dqdd_dqd[6][4] = -(t1407);
-    dqdd_dqd[6][5] = -(t1488);
-    dqdd_dqd[6][6] = -(t1536);
-    dqdd_dqd[6][7] = -(t1564);
-    dqdd_dqd[6][8] = -(t1588);
-    dqdd_dqd[6][9] = -(t1608);
-    dqdd_dqd[6][10] = -(t1632);
+    dqdd_dqd[6][3] = -(t1135);
+    dqdd_dqd[6][4] = -(t1214);
+    dqdd_dqd[6][5] = -(t1277);
+    dqdd_dqd[6][6] = -(t1332);
+    dqdd_dqd[6][7] = -(-t1355);
+    dqdd_dqd[6][8] = -(-t1376);
+    dqdd_dqd[6][9] = -(t1392);
+    dqdd_dqd[6][10] = -(t1414);
     dqdd_dqd[7][0] = 0.0;
     dqdd_dqd[7][1] = 0.0;
     dqdd_dqd[7][2] = 0.0;
-    dqdd_dqd[7][3] = -(t1329);
-    dqdd_dqd[7][4] = -(t1423);
-    dqdd_dqd[7][5] = -(t1504);
-    dqdd_dqd[7][6] = -(t1549);
-    dqdd_dqd[7][7] = -(t1570);
-    dqdd_dqd[7][8] = -(-2.0 * t1584);
+    dqdd_dqd[7][3] = -(t1159);
+    dqdd_dqd[7][4] = -(t1238);
+    dqdd_dqd[7][5] = -(t1297);
+    dqdd_dqd[7][6] = -(t1342);
+    dqdd_dqd[7][7] = -(t1362);
+    dqdd_dqd[7][8] = -(-2.0 * t1374);
     dqdd_dqd[7][9] = 0.0;
     dqdd_dqd[7][10] = 0.0;
     dqdd_dqd[8][0] = 0.0;
     dqdd_dqd[8][1] = 0.0;
     dqdd_dqd[8][2] = 0.0;
-    dqdd_dqd[8][3] = -(t1328);
-    dqdd_dqd[8][4] = -(t1422);
-    dqdd_dqd[8][5] = -(t1503);
-    dqdd_dqd[8][6] = -(t1548);
-    dqdd_dqd[8][7] = -(t1569);
+    dqdd_dqd[8][3] = -(t1158);
+    dqdd_dqd[8][4] = -(t1237);
+    dqdd_dqd[8][5] = -(t1296);
+    dqdd_dqd[8][6] = -(t1341);
+    dqdd_dqd[8][7] = -(t1361);
     dqdd_dqd[8][8] = 0.0;
     dqdd_dqd[8][9] = 0.0;
     dqdd_dqd[8][10] = 0.0;
     dqdd_dqd[9][0] = 0.0;
     dqdd_dqd[9][1] = 0.0;
     dqdd_dqd[9][2] = 0.0;
-    dqdd_dqd[9][3] = -(t1322);
-    dqdd_dqd[9][4] = -(t1416);
-    dqdd_dqd[9][5] = -(t1497);
-    dqdd_dqd[9][6] = -(t1544);
+    dqdd_dqd[9][3] = -(t1157);
+    dqdd_dqd[9][4] = -(t1236);
+    dqdd_dqd[9][5] = -(t1295);
+    dqdd_dqd[9][6] = -(t1340);
     dqdd_dqd[9][7] = 0.0;
     dqdd_dqd[9][8] = 0.0;
-    dqdd_dqd[9][9] = -(t1614);
-    dqdd_dqd[9][10] = -(-2.0 * t1628);
+    dqdd_dqd[9][9] = -(t1399);
+    dqdd_dqd[9][10] = -(-2.0 * t1412);
     dqdd_dqd[10][0] = 0.0;
     dqdd_dqd[10][1] = 0.0;
     dqdd_dqd[10][2] = 0.0;
-    dqdd_dqd[10][3] = -(t1321);
-    dqdd_dqd[10][4] = -(t1415);
-    dqdd_dqd[10][5] = -(t1496);
-    dqdd_dqd[10][6] = -(t1543);
+    dqdd_dqd[10][3] = -(t1156);
+    dqdd_dqd[10][4] = -(t1235);
+    dqdd_dqd[10][5] = -(t1294);
+    dqdd_dqd[10][6] = -(t1339);
     dqdd_dqd[10][7] = 0.0;
     dqdd_dqd[10][8] = 0.0;
-    dqdd_dqd[10][9] = -(t1613);
+    dqdd_dqd[10][9] = -(t1398);
     dqdd_dqd[10][10] = 0.0;
     for j in 0..DOF {
         let mut x_0 = dqdd_dqd[0][j];

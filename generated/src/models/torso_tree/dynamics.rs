@@ -7,19 +7,19 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 65 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix                   239 add   332 mul   0 div  14 sin/cos
-//   velocity_terms                306 add   432 mul   0 div  14 sin/cos
-//   gravity_terms                  82 add   117 mul   0 div  12 sin/cos
+//   mass_matrix                   191 add   263 mul   0 div  14 sin/cos
+//   velocity_terms                286 add   416 mul   0 div  14 sin/cos
+//   gravity_terms                  78 add   114 mul   0 div  12 sin/cos
 //   platform_jacobian               0 add     2 mul   0 div   4 sin/cos
-//   kinetic_energy                102 add   142 mul   0 div  14 sin/cos
-//   potential_energy               52 add    60 mul   0 div  12 sin/cos
+//   kinetic_energy                 94 add   136 mul   0 div  14 sin/cos
+//   potential_energy               50 add    59 mul   0 div  12 sin/cos
 //   dissipation                    27 add    48 mul   0 div   4 sin/cos
-//   dynamics_terms                600 add   836 mul   0 div  14 sin/cos
-//   inverse_dynamics              373 add   499 mul   0 div  14 sin/cos
-//   forward_dynamics              905 add  1184 mul  11 div  14 sin/cos
-//   forward_dynamics_and_factor   905 add  1184 mul  11 div  14 sin/cos
+//   dynamics_terms                530 add   749 mul   0 div  14 sin/cos
+//   inverse_dynamics              353 add   483 mul   0 div  14 sin/cos
+//   forward_dynamics              835 add  1097 mul  11 div  14 sin/cos
+//   forward_dynamics_and_factor   835 add  1097 mul  11 div  14 sin/cos
 //   suspension                     60 add    76 mul   0 div   4 sin/cos
-// Content sha256: 3d11767eccf870321f97cbfcd0fd921bf257ecf80e1b4583fe8fd0fa134f5ee9
+// Content sha256: 94eb0a0d676dae7b935ce069d111aa8b10c4e1fbf24cb6d3de0de05fb271a8d6
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -55,523 +55,385 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let right_elbow = q[10];
     let (s_yaw, c_yaw) = sincos(yaw);
     let (s_roll, c_roll) = sincos(roll);
+    let t0 = c_yaw * s_roll;
+    let t1 = s_yaw * s_roll;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t0 = p.torso_mount_z * p.torso_mount_z;
-    let t1 = torso_lift + p.torso_lift_origin_z;
-    let t2 = p.torso_lift_mass * p.torso_lift_com_z;
-    let t3 = p.left_mount_z * p.left_mount_z;
+    let t2 = p.torso_mount_z * p.torso_mount_z;
+    let t3 = torso_lift + p.torso_lift_origin_z;
+    let t4 = p.torso_lift_mass * p.torso_lift_com_z;
+    let t5 = c_pitch * p.left_mount_y;
+    let t6 = s_pitch * p.left_mount_y;
+    let t7 = p.left_mount_z * p.left_mount_z;
     let (s_left_shoulder, c_left_shoulder) = sincos(left_shoulder);
-    let t4 = p.left_shoulder_mass * p.left_shoulder_com_x;
+    let t8 = p.left_shoulder_mass * p.left_shoulder_com_x;
     let (s_left_elbow, c_left_elbow) = sincos(left_elbow);
-    let t5 = c_left_elbow * c_left_elbow;
-    let t6 = c_left_elbow * s_left_elbow;
-    let t7 = s_left_elbow * s_left_elbow;
-    let t8 = p.left_elbow_origin_x * p.left_elbow_mass;
-    let t9 = p.left_elbow_mass * p.left_elbow_com_x;
-    let t10 = p.right_mount_z * p.right_mount_z;
+    let t9 = c_left_elbow * c_left_elbow;
+    let t10 = c_left_elbow * s_left_elbow;
+    let t11 = s_left_elbow * s_left_elbow;
+    let t12 = p.left_elbow_origin_x * p.left_elbow_mass;
+    let t13 = p.left_elbow_mass * p.left_elbow_com_x;
+    let t14 = c_pitch * p.right_mount_y;
+    let t15 = s_pitch * p.right_mount_y;
+    let t16 = p.right_mount_z * p.right_mount_z;
     let (s_right_shoulder, c_right_shoulder) = sincos(right_shoulder);
-    let t11 = p.right_shoulder_mass * p.right_shoulder_com_x;
+    let t17 = p.right_shoulder_mass * p.right_shoulder_com_x;
     let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
-    let t12 = c_right_elbow * c_right_elbow;
-    let t13 = c_right_elbow * s_right_elbow;
-    let t14 = s_right_elbow * s_right_elbow;
-    let t15 = p.right_elbow_origin_x * p.right_elbow_mass;
-    let t16 = p.right_elbow_mass * p.right_elbow_com_x;
-    let t17 = p.torso_lift_com_z * t2;
-    let t18 = p.left_shoulder_com_x * t4;
-    let t19 = p.left_elbow_com_x * t9;
-    let t20 = p.left_elbow_inertia_yy + t19;
-    let t21 = p.left_elbow_inertia_zz + t19;
-    h[8][8] = t21;
-    let t22 = p.right_shoulder_com_x * t11;
-    let t23 = p.right_elbow_com_x * t16;
-    let t24 = p.right_elbow_inertia_yy + t23;
-    let t25 = p.right_elbow_inertia_zz + t23;
-    h[10][10] = t25;
-    let t26 = c_right_elbow * t16;
-    let t27 = s_right_elbow * t16;
-    let t28 = p.right_elbow_origin_x * t26;
-    let t29 = mul_add(
+    let t18 = c_right_elbow * c_right_elbow;
+    let t19 = c_right_elbow * s_right_elbow;
+    let t20 = s_right_elbow * s_right_elbow;
+    let t21 = p.right_elbow_origin_x * p.right_elbow_mass;
+    let t22 = p.right_elbow_mass * p.right_elbow_com_x;
+    let t23 = p.torso_lift_com_z * t4;
+    let t24 = p.left_shoulder_com_x * t8;
+    let t25 = p.left_elbow_com_x * t13;
+    let t26 = p.left_elbow_inertia_yy + t25;
+    let t27 = p.left_elbow_inertia_zz + t25;
+    h[8][8] = t27;
+    let t28 = p.right_shoulder_com_x * t17;
+    let t29 = p.right_elbow_com_x * t22;
+    let t30 = p.right_elbow_inertia_yy + t29;
+    let t31 = p.right_elbow_inertia_zz + t29;
+    h[10][10] = t31;
+    let t32 = c_right_elbow * t22;
+    let t33 = s_right_elbow * t22;
+    let t34 = p.right_elbow_origin_x * t32;
+    let t35 = mul_add(
         p.right_elbow_origin_x,
-        -t27,
-        mul_add(t24, -t13, p.right_elbow_inertia_xx * t13),
+        -t33,
+        mul_add(t30, -t19, p.right_elbow_inertia_xx * t19),
     );
-    let t30 = mul_add(2.0, t28, p.right_elbow_origin_x * t15);
-    let t31 = p.right_shoulder_inertia_xx + mul_add(t24, t14, p.right_elbow_inertia_xx * t12);
-    let t32 = (p.right_shoulder_inertia_yy + t22)
-        + (mul_add(t24, t12, p.right_elbow_inertia_xx * t14) + t30);
-    let t33 = (p.right_shoulder_inertia_zz + t22) + (t25 + t30);
-    h[9][9] = t33;
-    let t34 = p.right_shoulder_mass + p.right_elbow_mass;
-    let t35 = p.right_mount_y * t34;
-    let t36 = t11 + (t26 + t15);
-    let t37 = s_right_shoulder * t27;
-    let t38 = mul_add(c_right_shoulder, t36, -t37);
-    h[6][9] = t38;
-    h[9][6] = t38;
-    let t39 = c_right_shoulder * t27;
-    let t40 = mul_add(s_right_shoulder, t36, t39);
+    let t36 = mul_add(2.0, t34, p.right_elbow_origin_x * t21);
+    let t37 = p.right_shoulder_inertia_xx + mul_add(t30, t20, p.right_elbow_inertia_xx * t18);
+    let t38 = (p.right_shoulder_inertia_yy + t28)
+        + (mul_add(t30, t18, p.right_elbow_inertia_xx * t20) + t36);
+    let t39 = (p.right_shoulder_inertia_zz + t28) + (t31 + t36);
+    h[9][9] = t39;
+    let t40 = p.right_shoulder_mass + p.right_elbow_mass;
     let t41 = p.right_mount_y * t40;
-    let t42 = s_right_shoulder * t29;
-    let t43 = mul_add(c_right_shoulder, t31, -t42);
-    let t44 = c_right_shoulder * t29;
-    let t45 = mul_add(s_right_shoulder, -t32, t44);
-    let t46 = mul_add(c_right_shoulder, t45, s_right_shoulder * t43);
-    let t47 = mul_add(
-        c_right_shoulder,
-        mul_add(c_right_shoulder, t32, t42),
-        s_right_shoulder * mul_add(s_right_shoulder, t31, t44),
+    let t42 = t17 + (t32 + t21);
+    let t43 = s_right_shoulder * t33;
+    let t44 = mul_add(c_right_shoulder, t42, -t43);
+    h[6][9] = t44;
+    h[9][6] = t44;
+    let t45 = c_right_shoulder * t33;
+    let t46 = mul_add(s_right_shoulder, t42, t45);
+    let t47 = s_right_shoulder * t35;
+    let t48 = mul_add(c_right_shoulder, t37, -t47);
+    let t49 = c_right_shoulder * t35;
+    let t50 = mul_add(s_right_shoulder, -t38, t49);
+    let t51 = t40 * mul_add(p.right_mount_y, p.right_mount_y, t16);
+    let t52 = mul_add(2.0 * p.right_mount_z, t46, t51);
+    let t53 = c_left_elbow * t13;
+    let t54 = s_left_elbow * t13;
+    let t55 = p.left_elbow_origin_x * t53;
+    let t56 = mul_add(
+        p.left_elbow_origin_x,
+        -t54,
+        mul_add(t26, -t10, p.left_elbow_inertia_xx * t10),
     );
-    let t48 = 0.00000000000000006123233995736766 * t33;
-    let t49 = p.right_mount_z * t40;
-    let t50 = t41;
-    let t51 = mul_add(
-        2.0,
-        mul_add(0.00000000000000006123233995736766, t41, t49),
-        t34 * mul_add(p.right_mount_y, p.right_mount_y, t10),
-    );
-    let t52 = p.right_mount_y * t38;
-    let t53 = p.right_mount_z * t38;
-    let t54 = c_left_elbow * t9;
-    let t55 = s_left_elbow * t9;
-    let t56 = p.left_elbow_origin_x * t54;
-    let t57 = mul_add(p.left_elbow_origin_x, -t55, mul_add(t20, -t6, p.left_elbow_inertia_xx * t6));
-    let t58 = mul_add(2.0, t56, p.left_elbow_origin_x * t8);
-    let t59 = p.left_shoulder_inertia_xx + mul_add(t20, t7, p.left_elbow_inertia_xx * t5);
-    let t60 = (p.left_shoulder_inertia_yy + t18)
-        + (mul_add(t20, t5, p.left_elbow_inertia_xx * t7) + t58);
-    let t61 = (p.left_shoulder_inertia_zz + t18) + (t21 + t58);
-    h[7][7] = t61;
-    let t62 = p.left_shoulder_mass + p.left_elbow_mass;
-    let t63 = p.left_mount_y * t62;
-    let t64 = t4 + (t54 + t8);
-    let t65 = s_left_shoulder * t55;
-    let t66 = mul_add(c_left_shoulder, t64, -t65);
-    let h_6_7 = -t66;
+    let t57 = mul_add(2.0, t55, p.left_elbow_origin_x * t12);
+    let t58 = p.left_shoulder_inertia_xx + mul_add(t26, t11, p.left_elbow_inertia_xx * t9);
+    let t59 = (p.left_shoulder_inertia_yy + t24)
+        + (mul_add(t26, t9, p.left_elbow_inertia_xx * t11) + t57);
+    let t60 = (p.left_shoulder_inertia_zz + t24) + (t27 + t57);
+    h[7][7] = t60;
+    let t61 = p.left_shoulder_mass + p.left_elbow_mass;
+    let t62 = p.left_mount_y * t61;
+    let t63 = t8 + (t53 + t12);
+    let t64 = s_left_shoulder * t54;
+    let t65 = mul_add(c_left_shoulder, t63, -t64);
+    let h_6_7 = -t65;
     h[6][7] = h_6_7;
     h[7][6] = h_6_7;
-    let t67 = c_left_shoulder * t55;
-    let t68 = mul_add(s_left_shoulder, t64, t67);
-    let t69 = p.left_mount_y * t68;
-    let t70 = s_left_shoulder * t57;
-    let t71 = mul_add(c_left_shoulder, t59, -t70);
-    let t72 = c_left_shoulder * t57;
-    let t73 = mul_add(s_left_shoulder, -t60, t72);
-    let t74 = mul_add(c_left_shoulder, t73, s_left_shoulder * t71);
-    let t75 = mul_add(
-        c_left_shoulder,
-        mul_add(c_left_shoulder, t60, t70),
-        s_left_shoulder * mul_add(s_left_shoulder, t59, t72),
-    );
-    let t76 = 0.00000000000000006123233995736766 * t61;
-    let t77 = t69;
-    let t78 = p.left_mount_z * t68;
-    let t79 = mul_add(
-        2.0,
-        mul_add(0.00000000000000006123233995736766, t69, -t78),
-        t62 * mul_add(p.left_mount_y, p.left_mount_y, t3),
-    );
-    let t80 = p.left_mount_y * t66;
-    let t81 = p.left_mount_z * t66;
-    let t82 = (p.torso_lift_mass + t34) + t62;
-    h[6][6] = t82;
-    let t83 = p.torso_mount_x * t82;
-    let t84 = c_pitch * t82;
-    let h_2_6 = c_roll * t84;
+    let t66 = c_left_shoulder * t54;
+    let t67 = mul_add(s_left_shoulder, t63, t66);
+    let t68 = s_left_shoulder * t56;
+    let t69 = mul_add(c_left_shoulder, t58, -t68);
+    let t70 = c_left_shoulder * t56;
+    let t71 = mul_add(s_left_shoulder, -t59, t70);
+    let t72 = t61 * mul_add(p.left_mount_y, p.left_mount_y, t7);
+    let t73 = mul_add(2.0 * p.left_mount_z, -t67, t72);
+    let t74 = (p.torso_lift_mass + t40) + t61;
+    h[6][6] = t74;
+    let t75 = p.torso_mount_x * t74;
+    let t76 = c_pitch * t74;
+    let h_2_6 = c_roll * t76;
     h[2][6] = h_2_6;
     h[6][2] = h_2_6;
-    let t85 = s_pitch * t82;
-    let t86 = t1 * t82;
-    let t87 = t38 + t66;
-    let t88 = mul_add(0.00000000000000006123233995736766, t40, t35)
-        + mul_add(0.00000000000000006123233995736766, t68, t63);
-    let h_4_6 = c_pitch * t88;
+    let t77 = s_pitch * t74;
+    let t78 = t3 * t74;
+    let t79 = t44 + t65;
+    let t80 = t41 + t62;
+    let h_4_6 = c_pitch * t80;
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
-    let t89 = c_roll * t88;
-    let t90 = (t2 + mul_add(p.right_mount_z, t34, t40)) + mul_add(p.left_mount_z, t62, -t68);
-    let t91 = mul_add(2.0 * t1, t90, t1 * t86);
-    let t92 = t90 + t86;
-    let t93 = p.torso_mount_x * t87;
-    let t94 = p.torso_mount_z * t92;
-    let t95 = mul_add(2.0, t93 + t94, t82 * mul_add(p.torso_mount_x, p.torso_mount_x, t0));
-    let t96 = mul_add(
-        p.torso_mount_x,
-        -t88,
-        mul_add(0.00000000000000006123233995736766, t46, -t52)
-            + mul_add(0.00000000000000006123233995736766, t74, -t80),
-    );
-    let t97 = mul_add(
+    let t81 = c_roll * t80;
+    let t82 = (t4 + mul_add(p.right_mount_z, t40, t46)) + mul_add(p.left_mount_z, t61, -t67);
+    let t83 = mul_add(2.0 * t3, t82, t3 * t78);
+    let t84 = t82 + t78;
+    let t85 = p.torso_mount_x * t79;
+    let t86 = p.torso_mount_z * t84;
+    let t87 = mul_add(2.0, t85 + t86, t74 * mul_add(p.torso_mount_x, p.torso_mount_x, t2));
+    let t88 = mul_add(p.torso_mount_x, -t80, mul_add(p.left_mount_y, -t65, -p.right_mount_y * t44));
+    let t89 = mul_add(
         p.torso_mount_z,
-        -t87,
+        -t79,
         mul_add(
             p.torso_mount_x,
-            -t92,
-            mul_add(p.torso_mount_z, -t83, mul_add(t1, -t87, (t46 - t53) + (-t74 - t81))),
-        ),
-    );
-    let t98 = mul_add(
-        p.torso_mount_z,
-        -t88,
-        mul_add(
-            t1,
-            -t88,
+            -t84,
             mul_add(
-                p.right_mount_z,
-                -t35,
+                p.torso_mount_z,
+                -t75,
                 mul_add(
-                    0.00000000000000006123233995736766,
-                    -t49,
-                    mul_add(0.00000000000000006123233995736766, t47, -t48),
-                )
-                    - t50,
-            )
-                + mul_add(
-                    p.left_mount_z,
-                    -t63,
+                    t3,
+                    -t79,
                     mul_add(
-                        0.00000000000000006123233995736766,
-                        -t78,
-                        mul_add(0.00000000000000006123233995736766, -t75, t76) + t77,
-                    ),
+                        p.right_mount_z,
+                        -t44,
+                        mul_add(c_right_shoulder, t50, s_right_shoulder * t48),
+                    )
+                        + mul_add(
+                            p.left_mount_z,
+                            -t65,
+                            -mul_add(c_left_shoulder, t71, s_left_shoulder * t69),
+                        ),
                 ),
+            ),
         ),
     );
-    let t99 = t87 + t83;
-    let t100 = mul_add(p.torso_mount_z, t82, t92);
-    let t101 = p.platform_inertia_xx
+    let t90 = mul_add(
+        p.torso_mount_z,
+        -t80,
+        mul_add(
+            t3,
+            -t80,
+            mul_add(p.right_mount_y, -t46, -p.right_mount_z * t41)
+                + mul_add(p.left_mount_y, t67, -p.left_mount_z * t62),
+        ),
+    );
+    let t91 = t79 + t75;
+    let t92 = mul_add(p.torso_mount_z, t74, t84);
+    let t93 = p.platform_inertia_xx
         + (mul_add(
                 2.0,
-                -t93,
+                -t85,
                 mul_add(
                     p.torso_mount_x,
-                    -t83,
-                    (((p.torso_lift_inertia_xx + t17)
-                                + (mul_add(s_right_shoulder, -t45, c_right_shoulder * t43) + t51))
-                            + (mul_add(s_left_shoulder, -t73, c_left_shoulder * t71) + t79))
-                        + t91,
+                    -t75,
+                    (((p.torso_lift_inertia_xx + t23)
+                                + (mul_add(s_right_shoulder, -t50, c_right_shoulder * t48) + t52))
+                            + (mul_add(s_left_shoulder, -t71, c_left_shoulder * t69) + t73))
+                        + t83,
                 ),
             )
-                + t95);
-    let t102 = p.platform_inertia_yy
-        + (((((p.torso_lift_inertia_yy + t17)
-                            + (mul_add(
-                                    0.00000000000000012246467991473532,
-                                    -t50,
-                                    mul_add(
-                                        p.right_mount_y,
-                                        -t35,
-                                        mul_add(
-                                            0.000000000000000000000000000000003749399456654644,
-                                            t47,
-                                            t33,
-                                        ),
-                                    ),
-                                )
-                                    + t51))
-                        + (mul_add(
-                                0.00000000000000012246467991473532,
-                                -t77,
-                                mul_add(
-                                    p.left_mount_y,
-                                    -t63,
-                                    mul_add(
-                                        0.000000000000000000000000000000003749399456654644,
-                                        t75,
-                                        t61,
-                                    ),
-                                ),
-                            )
-                                + t79))
-                    + t91)
-                + t95);
-    h[5][5] = t102;
-    let t103 = p.platform_inertia_zz
+                + t87);
+    let t94 = p.platform_inertia_yy
+        + (((((p.torso_lift_inertia_yy + t23) + (mul_add(p.right_mount_y, -t41, t39) + t52))
+                        + (mul_add(p.left_mount_y, -t62, t60) + t73))
+                    + t83)
+                + t87);
+    h[5][5] = t94;
+    let t95 = p.platform_inertia_zz
         + (mul_add(
                 2.0,
-                -t94,
+                -t86,
                 mul_add(
-                    t82,
-                    -t0,
+                    t74,
+                    -t2,
                     (p.torso_lift_inertia_zz
-                            + (mul_add(
-                                    2.0,
-                                    -t49,
-                                    mul_add(
-                                        t34,
-                                        -t10,
-                                        mul_add(
-                                            0.000000000000000000000000000000003749399456654644,
-                                            t33,
-                                            t47,
-                                        ),
-                                    ),
-                                )
-                                    + t51))
-                        + (mul_add(
-                                2.0,
-                                t78,
+                            + mul_add(
+                                t40,
+                                -t16,
                                 mul_add(
-                                    t62,
-                                    -t3,
-                                    mul_add(
-                                        0.000000000000000000000000000000003749399456654644,
-                                        t61,
-                                        t75,
-                                    ),
-                                ),
+                                    c_right_shoulder,
+                                    mul_add(c_right_shoulder, t38, t47),
+                                    s_right_shoulder * mul_add(s_right_shoulder, t37, t49),
+                                )
+                                    + t51,
+                            ))
+                        + mul_add(
+                            t61,
+                            -t7,
+                            mul_add(
+                                c_left_shoulder,
+                                mul_add(c_left_shoulder, t59, t68),
+                                s_left_shoulder * mul_add(s_left_shoulder, t58, t70),
                             )
-                                + t79),
+                                + t72,
+                        ),
                 ),
             )
-                + t95);
-    let t104 = p.platform_mass + t82;
-    h[0][0] = t104;
-    h[1][1] = t104;
-    h[2][2] = t104;
-    let t105 = mul_add(s_pitch, t100, c_pitch * t99);
-    let t106 = mul_add(s_pitch, -t99, c_pitch * t100);
-    let t107 = s_pitch * t97;
-    let t108 = mul_add(c_pitch, t101, t107);
-    let t109 = mul_add(s_pitch, t98, c_pitch * t96);
-    h[4][5] = t109;
-    h[5][4] = t109;
-    let t110 = c_pitch * t97;
-    let t111 = mul_add(s_pitch, t103, t110);
-    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t108, c_pitch * t111), s_roll * t109);
+                + t87);
+    let t96 = p.platform_mass + t74;
+    h[0][0] = t96;
+    h[1][1] = t96;
+    h[2][2] = t96;
+    let t97 = mul_add(s_pitch, t92, c_pitch * t91);
+    let t98 = mul_add(s_pitch, -t91, c_pitch * t92);
+    let t99 = s_pitch * t89;
+    let t100 = mul_add(c_pitch, t93, t99);
+    let t101 = mul_add(s_pitch, t90, c_pitch * t88);
+    h[4][5] = t101;
+    h[5][4] = t101;
+    let t102 = c_pitch * t89;
+    let t103 = mul_add(s_pitch, t95, t102);
+    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t100, c_pitch * t103), s_roll * t101);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
-    h[4][4] = mul_add(s_pitch, t111, c_pitch * t108);
-    let t112 = mul_add(s_pitch, -t96, c_pitch * t98);
-    let t113 = mul_add(s_roll, -t106, t89);
-    let h_0_3 = mul_add(c_yaw, -t113, -s_yaw * t105);
+    h[4][4] = mul_add(s_pitch, t103, c_pitch * t100);
+    let t104 = mul_add(s_pitch, -t88, c_pitch * t90);
+    let t105 = mul_add(s_roll, -t98, t81);
+    let h_0_3 = mul_add(c_yaw, -t105, -s_yaw * t97);
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_1_3 = mul_add(s_yaw, -t113, c_yaw * t105);
+    let h_1_3 = mul_add(s_yaw, -t105, c_yaw * t97);
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
-    h[2][4] = t113;
-    h[4][2] = t113;
-    let t114 = mul_add(s_roll, t102, c_roll * t112);
+    h[2][4] = t105;
+    h[4][2] = t105;
+    let t106 = mul_add(s_roll, t94, c_roll * t104);
     h[3][3] = mul_add(
         c_roll,
         mul_add(
             c_roll,
-            mul_add(
-                s_pitch,
-                -mul_add(s_pitch, -t101, t110),
-                c_pitch * mul_add(c_pitch, t103, -t107),
-            ),
-            s_roll * t112,
+            mul_add(s_pitch, -mul_add(s_pitch, -t93, t102), c_pitch * mul_add(c_pitch, t95, -t99)),
+            s_roll * t104,
         ),
-        s_roll * t114,
+        s_roll * t106,
     );
-    h[3][5] = t114;
-    h[5][3] = t114;
-    let t115 = mul_add(c_roll, -t106, -s_roll * t88);
-    let h_0_4 = -s_yaw * t115;
+    h[3][5] = t106;
+    h[5][3] = t106;
+    let t107 = mul_add(c_roll, -t98, -s_roll * t80);
+    let h_0_4 = -s_yaw * t107;
     h[0][4] = h_0_4;
     h[4][0] = h_0_4;
-    let h_1_4 = c_yaw * t115;
+    let h_1_4 = c_yaw * t107;
     h[1][4] = h_1_4;
     h[4][1] = h_1_4;
-    let t116 = -t105;
-    let h_2_5 = c_roll * t116;
-    h[2][5] = h_2_5;
-    h[5][2] = h_2_5;
-    let t117 = s_roll * t116;
-    let h_0_5 = mul_add(s_yaw, t117, c_yaw * t106);
+    let t108 = -t97;
+    let h_0_5 = mul_add(t108, t1, c_yaw * t98);
     h[0][5] = h_0_5;
     h[5][0] = h_0_5;
-    let h_1_5 = mul_add(c_yaw, -t117, s_yaw * t106);
+    let h_1_5 = mul_add(t108, -t0, s_yaw * t98);
     h[1][5] = h_1_5;
     h[5][1] = h_1_5;
-    let t118 = -t99;
-    let h_3_6 = mul_add(s_pitch, -t89, s_roll * t118);
+    let h_2_5 = c_roll * t108;
+    h[2][5] = h_2_5;
+    h[5][2] = h_2_5;
+    let t109 = -t91;
+    let h_3_6 = mul_add(s_pitch, -t81, s_roll * t109);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    h[5][6] = t118;
-    h[6][5] = t118;
-    let t119 = s_roll * t84;
-    let h_0_6 = mul_add(s_yaw, t119, c_yaw * t85);
+    h[5][6] = t109;
+    h[6][5] = t109;
+    let t110 = s_roll * t76;
+    let h_0_6 = mul_add(s_yaw, t110, c_yaw * t77);
     h[0][6] = h_0_6;
     h[6][0] = h_0_6;
-    let h_1_6 = mul_add(c_yaw, -t119, s_yaw * t85);
+    let h_1_6 = mul_add(c_yaw, -t110, s_yaw * t77);
     h[1][6] = h_1_6;
     h[6][1] = h_1_6;
-    let t120 = -t68;
-    let t121 = p.torso_mount_x * t66;
-    let t122 = mul_add(
-        0.00000000000000006123233995736766 * p.torso_mount_z,
-        -t66,
-        mul_add(
-            0.00000000000000006123233995736766 * t1,
-            -t66,
-            mul_add(0.00000000000000006123233995736766, -t81, -t80),
-        ),
-    );
-    let t123 = mul_add(t1, t120, mul_add(p.left_mount_z, t120, t61))
-        + mul_add(p.torso_mount_z, t120, t121);
-    h[5][7] = t123;
-    h[7][5] = t123;
-    let t124 = mul_add(
-        0.00000000000000006123233995736766,
-        t121,
-        mul_add(p.left_mount_y, -t120, t76),
-    );
-    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t122, c_pitch * t124), s_roll * t123);
-    h[3][7] = h_3_7;
-    h[7][3] = h_3_7;
-    let h_4_7 = mul_add(s_pitch, t124, c_pitch * t122);
+    let t111 = -t67;
+    let h_4_7 = mul_add(t111, -t6, -t65 * t5);
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
-    let t125 = mul_add(s_pitch, -t66, c_pitch * t120);
-    let t126 = mul_add(c_pitch, -t66, -s_pitch * t120);
-    let h_2_7 = mul_add(0.00000000000000006123233995736766 * s_roll, t66, c_roll * t126);
-    h[2][7] = h_2_7;
-    h[7][2] = h_2_7;
-    let t127 = mul_add(s_roll, -t126, 0.00000000000000006123233995736766 * c_roll * t66);
-    let h_0_7 = mul_add(s_yaw, -t127, c_yaw * t125);
+    let t112 = mul_add(t3, t111, mul_add(p.left_mount_z, t111, t60))
+        + mul_add(p.torso_mount_x, t65, p.torso_mount_z * t111);
+    let h_3_7 = mul_add(c_roll, mul_add(t111, -t5, t65 * t6), s_roll * t112);
+    h[3][7] = h_3_7;
+    h[7][3] = h_3_7;
+    h[5][7] = t112;
+    h[7][5] = t112;
+    let t113 = mul_add(s_pitch, -t65, c_pitch * t111);
+    let t114 = mul_add(c_pitch, -t65, -s_pitch * t111);
+    let h_0_7 = mul_add(t114, t1, c_yaw * t113);
     h[0][7] = h_0_7;
     h[7][0] = h_0_7;
-    let h_1_7 = mul_add(c_yaw, t127, s_yaw * t125);
+    let h_1_7 = mul_add(t114, -t0, s_yaw * t113);
     h[1][7] = h_1_7;
     h[7][1] = h_1_7;
-    let t128 = t21 + t56;
-    h[7][8] = t128;
-    h[8][7] = t128;
-    let t129 = mul_add(s_left_shoulder, -t54, -t67);
-    let t130 = mul_add(c_left_shoulder, t54, -t65);
-    let h_6_8 = -t130;
-    h[6][8] = h_6_8;
-    h[8][6] = h_6_8;
-    let t131 = p.torso_mount_x * t130;
-    let t132 = mul_add(
-        0.00000000000000006123233995736766 * p.torso_mount_z,
-        -t130,
-        mul_add(
-            0.00000000000000006123233995736766 * t1,
-            -t130,
-            mul_add(
-                0.00000000000000006123233995736766 * p.left_mount_z,
-                -t130,
-                -p.left_mount_y * t130,
-            ),
-        ),
-    );
-    let t133 = mul_add(t1, t129, mul_add(p.left_mount_z, t129, t128))
-        + mul_add(p.torso_mount_z, t129, t131);
-    h[5][8] = t133;
-    h[8][5] = t133;
-    let t134 = mul_add(
-        0.00000000000000006123233995736766,
-        t131,
-        mul_add(p.left_mount_y, -t129, 0.00000000000000006123233995736766 * t128),
-    );
-    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t132, c_pitch * t134), s_roll * t133);
-    h[3][8] = h_3_8;
-    h[8][3] = h_3_8;
-    let h_4_8 = mul_add(s_pitch, t134, c_pitch * t132);
+    let h_2_7 = c_roll * t114;
+    h[2][7] = h_2_7;
+    h[7][2] = h_2_7;
+    let t115 = t27 + t55;
+    h[7][8] = t115;
+    h[8][7] = t115;
+    let t116 = mul_add(s_left_shoulder, -t53, -t66);
+    let t117 = mul_add(c_left_shoulder, t53, -t64);
+    let h_4_8 = mul_add(t116, -t6, -t117 * t5);
     h[4][8] = h_4_8;
     h[8][4] = h_4_8;
-    let t135 = mul_add(s_pitch, -t130, c_pitch * t129);
-    let t136 = mul_add(c_pitch, -t130, -s_pitch * t129);
-    let h_2_8 = mul_add(0.00000000000000006123233995736766 * s_roll, t130, c_roll * t136);
-    h[2][8] = h_2_8;
-    h[8][2] = h_2_8;
-    let t137 = mul_add(s_roll, -t136, 0.00000000000000006123233995736766 * c_roll * t130);
-    let h_0_8 = mul_add(s_yaw, -t137, c_yaw * t135);
+    let h_6_8 = -t117;
+    h[6][8] = h_6_8;
+    h[8][6] = h_6_8;
+    let t118 = mul_add(t3, t116, mul_add(p.left_mount_z, t116, t115))
+        + mul_add(p.torso_mount_x, t117, p.torso_mount_z * t116);
+    let h_3_8 = mul_add(c_roll, mul_add(t116, -t5, t117 * t6), s_roll * t118);
+    h[3][8] = h_3_8;
+    h[8][3] = h_3_8;
+    h[5][8] = t118;
+    h[8][5] = t118;
+    let t119 = mul_add(s_pitch, -t117, c_pitch * t116);
+    let t120 = mul_add(c_pitch, -t117, -s_pitch * t116);
+    let h_0_8 = mul_add(t120, t1, c_yaw * t119);
     h[0][8] = h_0_8;
     h[8][0] = h_0_8;
-    let h_1_8 = mul_add(c_yaw, t137, s_yaw * t135);
+    let h_1_8 = mul_add(t120, -t0, s_yaw * t119);
     h[1][8] = h_1_8;
     h[8][1] = h_1_8;
-    let t138 = -t40;
-    let t139 = p.torso_mount_x * t38;
-    let t140 = mul_add(
-        0.00000000000000006123233995736766 * p.torso_mount_z,
-        -t38,
-        mul_add(
-            0.00000000000000006123233995736766 * t1,
-            -t38,
-            mul_add(0.00000000000000006123233995736766, -t53, t52),
-        ),
-    );
-    let t141 = mul_add(t1, t138, mul_add(p.right_mount_z, t138, -t33))
-        + mul_add(p.torso_mount_z, t138, -t139);
-    h[5][9] = t141;
-    h[9][5] = t141;
-    let t142 = mul_add(
-        0.00000000000000006123233995736766,
-        t139,
-        mul_add(p.right_mount_y, -t138, t48),
-    );
-    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t140, c_pitch * t142), s_roll * t141);
-    h[3][9] = h_3_9;
-    h[9][3] = h_3_9;
-    let h_4_9 = mul_add(s_pitch, t142, c_pitch * t140);
+    let h_2_8 = c_roll * t120;
+    h[2][8] = h_2_8;
+    h[8][2] = h_2_8;
+    let t121 = -t46;
+    let h_4_9 = mul_add(t121, -t15, t44 * t14);
     h[4][9] = h_4_9;
     h[9][4] = h_4_9;
-    let t143 = mul_add(s_pitch, t38, c_pitch * t138);
-    let t144 = mul_add(s_pitch, -t138, c_pitch * t38);
-    let h_2_9 = mul_add(0.00000000000000006123233995736766 * s_roll, t38, c_roll * t144);
-    h[2][9] = h_2_9;
-    h[9][2] = h_2_9;
-    let t145 = mul_add(s_roll, -t144, 0.00000000000000006123233995736766 * c_roll * t38);
-    let h_0_9 = mul_add(s_yaw, -t145, c_yaw * t143);
+    let t122 = mul_add(t3, t121, mul_add(p.right_mount_z, t121, -t39))
+        + mul_add(p.torso_mount_x, -t44, p.torso_mount_z * t121);
+    let h_3_9 = mul_add(c_roll, mul_add(t121, -t14, -t44 * t15), s_roll * t122);
+    h[3][9] = h_3_9;
+    h[9][3] = h_3_9;
+    h[5][9] = t122;
+    h[9][5] = t122;
+    let t123 = mul_add(s_pitch, t44, c_pitch * t121);
+    let t124 = mul_add(s_pitch, -t121, c_pitch * t44);
+    let h_0_9 = mul_add(t124, t1, c_yaw * t123);
     h[0][9] = h_0_9;
     h[9][0] = h_0_9;
-    let h_1_9 = mul_add(c_yaw, t145, s_yaw * t143);
+    let h_1_9 = mul_add(t124, -t0, s_yaw * t123);
     h[1][9] = h_1_9;
     h[9][1] = h_1_9;
-    let t146 = t25 + t28;
-    h[9][10] = t146;
-    h[10][9] = t146;
-    let t147 = mul_add(s_right_shoulder, -t26, -t39);
-    let t148 = mul_add(c_right_shoulder, t26, -t37);
-    h[6][10] = t148;
-    h[10][6] = t148;
-    let t149 = p.torso_mount_x * t148;
-    let t150 = mul_add(
-        0.00000000000000006123233995736766 * p.torso_mount_z,
-        -t148,
-        mul_add(
-            0.00000000000000006123233995736766 * t1,
-            -t148,
-            mul_add(
-                0.00000000000000006123233995736766 * p.right_mount_z,
-                -t148,
-                p.right_mount_y * t148,
-            ),
-        ),
-    );
-    let t151 = mul_add(t1, t147, mul_add(p.right_mount_z, t147, -t146))
-        + mul_add(p.torso_mount_z, t147, -t149);
-    h[5][10] = t151;
-    h[10][5] = t151;
-    let t152 = mul_add(
-        0.00000000000000006123233995736766,
-        t149,
-        mul_add(p.right_mount_y, -t147, 0.00000000000000006123233995736766 * t146),
-    );
-    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t150, c_pitch * t152), s_roll * t151);
-    h[3][10] = h_3_10;
-    h[10][3] = h_3_10;
-    let h_4_10 = mul_add(s_pitch, t152, c_pitch * t150);
+    let h_2_9 = c_roll * t124;
+    h[2][9] = h_2_9;
+    h[9][2] = h_2_9;
+    let t125 = t31 + t34;
+    h[9][10] = t125;
+    h[10][9] = t125;
+    let t126 = mul_add(s_right_shoulder, -t32, -t45);
+    let t127 = mul_add(c_right_shoulder, t32, -t43);
+    let h_4_10 = mul_add(t126, -t15, t127 * t14);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
-    let t153 = mul_add(s_pitch, t148, c_pitch * t147);
-    let t154 = mul_add(s_pitch, -t147, c_pitch * t148);
-    let h_2_10 = mul_add(0.00000000000000006123233995736766 * s_roll, t148, c_roll * t154);
-    h[2][10] = h_2_10;
-    h[10][2] = h_2_10;
-    let t155 = mul_add(s_roll, -t154, 0.00000000000000006123233995736766 * c_roll * t148);
-    let h_0_10 = mul_add(s_yaw, -t155, c_yaw * t153);
+    h[6][10] = t127;
+    h[10][6] = t127;
+    let t128 = mul_add(t3, t126, mul_add(p.right_mount_z, t126, -t125))
+        + mul_add(p.torso_mount_x, -t127, p.torso_mount_z * t126);
+    let h_3_10 = mul_add(c_roll, mul_add(t126, -t14, -t127 * t15), s_roll * t128);
+    h[3][10] = h_3_10;
+    h[10][3] = h_3_10;
+    h[5][10] = t128;
+    h[10][5] = t128;
+    let t129 = mul_add(s_pitch, t127, c_pitch * t126);
+    let t130 = mul_add(s_pitch, -t126, c_pitch * t127);
+    let h_0_10 = mul_add(t130, t1, c_yaw * t129);
     h[0][10] = h_0_10;
     h[10][0] = h_0_10;
-    let h_1_10 = mul_add(c_yaw, t155, s_yaw * t153);
+    let h_1_10 = mul_add(t130, -t0, s_yaw * t129);
     h[1][10] = h_1_10;
     h[10][1] = h_1_10;
+    let h_2_10 = c_roll * t130;
+    h[2][10] = h_2_10;
+    h[10][2] = h_2_10;
 }
 
 /// Velocity terms `C(q, qd)` (paper eqs 35-37): Coriolis and centrifugal terms and the suspension dampers, which see the road rates.
@@ -624,20 +486,21 @@ pub fn velocity_terms(
     let t11 = mul_add(w_platform_x, -p.torso_mount_z, w_platform_z * p.torso_mount_x);
     let t12 = torso_lift + p.torso_lift_origin_z;
     let t13 = p.torso_lift_mass * p.torso_lift_com_z;
-    let t14 = 0.00000000000000006123233995736766 * w_platform_y;
-    let t15 = -w_platform_z + t14;
-    let t16 = 0.00000000000000006123233995736766 * w_platform_z;
-    let t17 = mul_add(w_platform_z, -p.left_mount_y, w_platform_y * p.left_mount_z);
+    let t14 = mul_add(w_platform_z, -p.left_mount_y, w_platform_y * p.left_mount_z);
     let (s_left_shoulder, c_left_shoulder) = sincos(left_shoulder);
-    let w_left_shoulder_x = mul_add(t15, s_left_shoulder, w_platform_x * c_left_shoulder);
-    let w_left_shoulder_y = mul_add(w_platform_x, -s_left_shoulder, t15 * c_left_shoulder);
-    let t18 = w_left_shoulder_x * w_left_shoulder_y;
-    let t19 = w_left_shoulder_y * w_left_shoulder_y;
-    let w_left_shoulder_z = (t16 + w_platform_y) + left_shoulder_dot;
-    let t20 = w_left_shoulder_x * w_left_shoulder_z;
-    let t21 = w_left_shoulder_y * w_left_shoulder_z;
-    let t22 = w_left_shoulder_z * w_left_shoulder_z;
-    let t23 = p.left_shoulder_mass * p.left_shoulder_com_x;
+    let w_left_shoulder_x = mul_add(w_platform_z, -s_left_shoulder, w_platform_x * c_left_shoulder);
+    let w_left_shoulder_y = mul_add(
+        w_platform_z,
+        -c_left_shoulder,
+        -w_platform_x * s_left_shoulder,
+    );
+    let t15 = w_left_shoulder_x * w_left_shoulder_y;
+    let t16 = w_left_shoulder_y * w_left_shoulder_y;
+    let w_left_shoulder_z = w_platform_y + left_shoulder_dot;
+    let t17 = w_left_shoulder_x * w_left_shoulder_z;
+    let t18 = w_left_shoulder_y * w_left_shoulder_z;
+    let t19 = w_left_shoulder_z * w_left_shoulder_z;
+    let t20 = p.left_shoulder_mass * p.left_shoulder_com_x;
     let (s_left_elbow, c_left_elbow) = sincos(left_elbow);
     let w_left_elbow_x = mul_add(w_left_shoulder_y, s_left_elbow, w_left_shoulder_x * c_left_elbow);
     let w_left_elbow_y = mul_add(
@@ -645,22 +508,29 @@ pub fn velocity_terms(
         -s_left_elbow,
         w_left_shoulder_y * c_left_elbow,
     );
-    let t24 = w_left_elbow_x * w_left_elbow_y;
+    let t21 = w_left_elbow_x * w_left_elbow_y;
     let w_left_elbow_z = w_left_shoulder_z + left_elbow_dot;
-    let t25 = w_left_elbow_x * w_left_elbow_z;
-    let t26 = w_left_elbow_y * w_left_elbow_z;
-    let t27 = w_platform_z + t14;
-    let t28 = mul_add(w_platform_z, -p.right_mount_y, w_platform_y * p.right_mount_z);
+    let t22 = w_left_elbow_x * w_left_elbow_z;
+    let t23 = w_left_elbow_y * w_left_elbow_z;
+    let t24 = mul_add(w_platform_z, -p.right_mount_y, w_platform_y * p.right_mount_z);
     let (s_right_shoulder, c_right_shoulder) = sincos(right_shoulder);
-    let w_right_shoulder_x = mul_add(t27, s_right_shoulder, w_platform_x * c_right_shoulder);
-    let w_right_shoulder_y = mul_add(w_platform_x, -s_right_shoulder, t27 * c_right_shoulder);
-    let t29 = w_right_shoulder_x * w_right_shoulder_y;
-    let t30 = w_right_shoulder_y * w_right_shoulder_y;
-    let w_right_shoulder_z = (t16 - w_platform_y) + right_shoulder_dot;
-    let t31 = w_right_shoulder_x * w_right_shoulder_z;
-    let t32 = w_right_shoulder_y * w_right_shoulder_z;
-    let t33 = w_right_shoulder_z * w_right_shoulder_z;
-    let t34 = p.right_shoulder_mass * p.right_shoulder_com_x;
+    let w_right_shoulder_x = mul_add(
+        w_platform_z,
+        s_right_shoulder,
+        w_platform_x * c_right_shoulder,
+    );
+    let w_right_shoulder_y = mul_add(
+        w_platform_x,
+        -s_right_shoulder,
+        w_platform_z * c_right_shoulder,
+    );
+    let t25 = w_right_shoulder_x * w_right_shoulder_y;
+    let t26 = w_right_shoulder_y * w_right_shoulder_y;
+    let w_right_shoulder_z = -w_platform_y + right_shoulder_dot;
+    let t27 = w_right_shoulder_x * w_right_shoulder_z;
+    let t28 = w_right_shoulder_y * w_right_shoulder_z;
+    let t29 = w_right_shoulder_z * w_right_shoulder_z;
+    let t30 = p.right_shoulder_mass * p.right_shoulder_com_x;
     let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
     let w_right_elbow_x = mul_add(
         w_right_shoulder_y,
@@ -672,11 +542,11 @@ pub fn velocity_terms(
         -s_right_elbow,
         w_right_shoulder_y * c_right_elbow,
     );
-    let t35 = w_right_elbow_x * w_right_elbow_y;
+    let t31 = w_right_elbow_x * w_right_elbow_y;
     let w_right_elbow_z = w_right_shoulder_z + right_elbow_dot;
-    let t36 = w_right_elbow_x * w_right_elbow_z;
-    let t37 = w_right_elbow_y * w_right_elbow_z;
-    let t38 = p.front_left_damping * (hd_front_left
+    let t32 = w_right_elbow_x * w_right_elbow_z;
+    let t33 = w_right_elbow_y * w_right_elbow_z;
+    let t34 = p.front_left_damping * (hd_front_left
             - (z_dot
                     + (mul_add(
                             p.front_left_point_y,
@@ -692,7 +562,7 @@ pub fn velocity_terms(
                                 -t1,
                                 pitch_dot * p.front_left_point_x * t2,
                             ))));
-    let t39 = p.front_right_damping * (hd_front_right
+    let t35 = p.front_right_damping * (hd_front_right
             - (z_dot
                     + (mul_add(
                             p.front_right_point_y,
@@ -708,7 +578,7 @@ pub fn velocity_terms(
                                 -t1,
                                 pitch_dot * p.front_right_point_x * t2,
                             ))));
-    let t40 = p.rear_left_damping * (hd_rear_left
+    let t36 = p.rear_left_damping * (hd_rear_left
             - (z_dot
                     + (mul_add(
                             p.rear_left_point_y,
@@ -724,7 +594,7 @@ pub fn velocity_terms(
                                 -t1,
                                 pitch_dot * p.rear_left_point_x * t2,
                             ))));
-    let t41 = p.rear_right_damping * (hd_rear_right
+    let t37 = p.rear_right_damping * (hd_rear_right
             - (z_dot
                     + (mul_add(
                             p.rear_right_point_y,
@@ -740,13 +610,13 @@ pub fn velocity_terms(
                                 -t1,
                                 pitch_dot * p.rear_right_point_x * t2,
                             ))));
-    let t42 = yaw_dot * t0;
-    let t43 = yaw_dot * t1;
-    let t44 = mul_add(pitch_dot, -w_platform_z, s_pitch * t43);
-    let t45 = mul_add(pitch_dot, w_platform_x, -c_pitch * t43);
-    let t46 = mul_add(-p.torso_mount_x, t42, mul_add(p.torso_mount_z, -t10, w_platform_x * t11))
+    let t38 = yaw_dot * t0;
+    let t39 = yaw_dot * t1;
+    let t40 = mul_add(pitch_dot, -w_platform_z, s_pitch * t39);
+    let t41 = mul_add(pitch_dot, w_platform_x, -c_pitch * t39);
+    let t42 = mul_add(-p.torso_mount_x, t38, mul_add(p.torso_mount_z, -t10, w_platform_x * t11))
         + mul_add(t12, -t6, -t12 * t10);
-    let t47 = mul_add(
+    let t43 = mul_add(
         2.0 * w_platform_y,
         torso_lift_dot,
         mul_add(
@@ -754,12 +624,12 @@ pub fn velocity_terms(
             t7,
             mul_add(
                 t12,
-                t42,
-                mul_add(p.torso_mount_z, t42, mul_add(p.torso_mount_x, -t10, -w_platform_z * t11)),
+                t38,
+                mul_add(p.torso_mount_z, t38, mul_add(p.torso_mount_x, -t10, -w_platform_z * t11)),
             ),
         ),
     );
-    let t48 = mul_add(
+    let t44 = mul_add(
         2.0 * w_platform_x,
         -torso_lift_dot,
         mul_add(
@@ -767,386 +637,362 @@ pub fn velocity_terms(
             t9,
             mul_add(
                 t12,
-                -t44,
-                mul_add(p.torso_mount_z, -t44, p.torso_mount_x * t45)
+                -t40,
+                mul_add(p.torso_mount_z, -t40, p.torso_mount_x * t41)
                     + mul_add(p.torso_mount_x, t8, p.torso_mount_z * t9),
             ),
         ),
     );
-    let t49 = mul_add(p.left_mount_z, t7, p.left_mount_y * t8)
-        + (t47 + mul_add(p.left_mount_y, -t45, p.left_mount_z * t42));
-    let t50 = mul_add(p.left_mount_y, -t6, w_platform_z * t17) + mul_add(p.left_mount_z, -t44, t48);
-    let t51 = mul_add(p.left_mount_z, -t6, -w_platform_y * t17) + mul_add(p.left_mount_y, t44, t46);
-    let t52 = 0.00000000000000006123233995736766 * t42;
-    let t53 = t52 - t45;
-    let t54 = 0.00000000000000006123233995736766 * t45;
-    let t55 = t42 + t54;
-    let t56 = mul_add(0.00000000000000006123233995736766, t50, -t51);
-    let t57 = mul_add(0.00000000000000006123233995736766, t51, t50);
-    let t58 = mul_add(
+    let t45 = mul_add(p.left_mount_z, t7, p.left_mount_y * t8)
+        + (t43 + mul_add(p.left_mount_y, -t41, p.left_mount_z * t38));
+    let t46 = mul_add(p.left_mount_y, -t6, w_platform_z * t14) + mul_add(p.left_mount_z, -t40, t44);
+    let t47 = mul_add(p.left_mount_z, -t6, -w_platform_y * t14) + mul_add(p.left_mount_y, t40, t42);
+    let t48 = mul_add(
         left_shoulder_dot,
         w_left_shoulder_y,
-        mul_add(s_left_shoulder, t53, c_left_shoulder * t44),
+        mul_add(s_left_shoulder, -t41, c_left_shoulder * t40),
     );
-    let t59 = mul_add(
+    let t49 = mul_add(
         left_shoulder_dot,
         -w_left_shoulder_x,
-        mul_add(s_left_shoulder, -t44, c_left_shoulder * t53),
+        mul_add(c_left_shoulder, -t41, -s_left_shoulder * t40),
     );
-    let t60 = mul_add(s_left_shoulder, t56, c_left_shoulder * t49);
-    let t61 = mul_add(s_left_shoulder, -t49, c_left_shoulder * t56);
-    let t62 = t60 + mul_add(p.left_elbow_origin_x, -t19, -p.left_elbow_origin_x * t22);
-    let t63 = mul_add(p.left_elbow_origin_x, t18, mul_add(p.left_elbow_origin_x, t55, t61));
-    let t64 = mul_add(
+    let t50 = mul_add(s_left_shoulder, -t47, c_left_shoulder * t45);
+    let t51 = mul_add(c_left_shoulder, -t47, -s_left_shoulder * t45);
+    let t52 = t50 + mul_add(p.left_elbow_origin_x, -t16, -p.left_elbow_origin_x * t19);
+    let t53 = mul_add(p.left_elbow_origin_x, t15, mul_add(p.left_elbow_origin_x, t38, t51));
+    let t54 = mul_add(
         left_elbow_dot,
         -w_left_elbow_x,
-        mul_add(s_left_elbow, -t58, c_left_elbow * t59),
+        mul_add(s_left_elbow, -t48, c_left_elbow * t49),
     );
-    let t65 = mul_add(p.right_mount_z, t7, p.right_mount_y * t8)
-        + (t47 + mul_add(p.right_mount_y, -t45, p.right_mount_z * t42));
-    let t66 = mul_add(p.right_mount_y, -t6, w_platform_z * t28)
-        + mul_add(p.right_mount_z, -t44, t48);
-    let t67 = mul_add(p.right_mount_z, -t6, -w_platform_y * t28)
-        + mul_add(p.right_mount_y, t44, t46);
-    let t68 = t52 + t45;
-    let t69 = -t42 + t54;
-    let t70 = mul_add(0.00000000000000006123233995736766, t66, t67);
-    let t71 = mul_add(0.00000000000000006123233995736766, t67, -t66);
-    let t72 = mul_add(
+    let t55 = mul_add(p.right_mount_z, t7, p.right_mount_y * t8)
+        + (t43 + mul_add(p.right_mount_y, -t41, p.right_mount_z * t38));
+    let t56 = mul_add(p.right_mount_y, -t6, w_platform_z * t24)
+        + mul_add(p.right_mount_z, -t40, t44);
+    let t57 = mul_add(p.right_mount_z, -t6, -w_platform_y * t24)
+        + mul_add(p.right_mount_y, t40, t42);
+    let t58 = mul_add(
         right_shoulder_dot,
         w_right_shoulder_y,
-        mul_add(s_right_shoulder, t68, c_right_shoulder * t44),
+        mul_add(s_right_shoulder, t41, c_right_shoulder * t40),
     );
-    let t73 = mul_add(
+    let t59 = mul_add(
         right_shoulder_dot,
         -w_right_shoulder_x,
-        mul_add(s_right_shoulder, -t44, c_right_shoulder * t68),
+        mul_add(s_right_shoulder, -t40, c_right_shoulder * t41),
     );
-    let t74 = mul_add(s_right_shoulder, t70, c_right_shoulder * t65);
-    let t75 = mul_add(s_right_shoulder, -t65, c_right_shoulder * t70);
-    let t76 = t74 + mul_add(p.right_elbow_origin_x, -t30, -p.right_elbow_origin_x * t33);
-    let t77 = mul_add(p.right_elbow_origin_x, t29, mul_add(p.right_elbow_origin_x, t69, t75));
-    let t78 = mul_add(
+    let t60 = mul_add(s_right_shoulder, t57, c_right_shoulder * t55);
+    let t61 = mul_add(s_right_shoulder, -t55, c_right_shoulder * t57);
+    let t62 = t60 + mul_add(p.right_elbow_origin_x, -t26, -p.right_elbow_origin_x * t29);
+    let t63 = mul_add(p.right_elbow_origin_x, t25, mul_add(p.right_elbow_origin_x, -t38, t61));
+    let t64 = mul_add(
         right_elbow_dot,
         -w_right_elbow_x,
-        mul_add(s_right_elbow, -t72, c_right_elbow * t73),
+        mul_add(s_right_elbow, -t58, c_right_elbow * t59),
     );
-    let t79 = mul_add(p.torso_lift_com_z, t7, mul_add(p.torso_lift_com_z, t42, t47));
-    let t80 = mul_add(p.torso_lift_com_z, t9, mul_add(p.torso_lift_com_z, -t44, t48));
-    let t81 = mul_add(p.left_shoulder_com_x, t18, mul_add(p.left_shoulder_com_x, t55, t61));
-    let t82 = mul_add(p.left_shoulder_com_x, t20, mul_add(p.left_shoulder_com_x, -t59, t57));
-    let t83 = p.left_elbow_mass * (mul_add(s_left_elbow, t63, c_left_elbow * t62)
+    let t65 = mul_add(p.torso_lift_com_z, t7, mul_add(p.torso_lift_com_z, t38, t43));
+    let t66 = mul_add(p.torso_lift_com_z, t9, mul_add(p.torso_lift_com_z, -t40, t44));
+    let t67 = mul_add(p.left_shoulder_com_x, t15, mul_add(p.left_shoulder_com_x, t38, t51));
+    let t68 = mul_add(p.left_shoulder_com_x, t17, mul_add(p.left_shoulder_com_x, -t49, t46));
+    let t69 = p.left_elbow_mass * (mul_add(s_left_elbow, t53, c_left_elbow * t52)
             + mul_add(
                 w_left_elbow_y * w_left_elbow_y,
                 -p.left_elbow_com_x,
                 -w_left_elbow_z * w_left_elbow_z * p.left_elbow_com_x,
             ));
-    let t84 = p.left_elbow_mass * mul_add(
+    let t70 = p.left_elbow_mass * mul_add(
         p.left_elbow_com_x,
-        t24,
-        mul_add(p.left_elbow_com_x, t55, mul_add(s_left_elbow, -t62, c_left_elbow * t63)),
+        t21,
+        mul_add(p.left_elbow_com_x, t38, mul_add(s_left_elbow, -t52, c_left_elbow * t53)),
     );
-    let t85 = p.left_elbow_mass * mul_add(
+    let t71 = p.left_elbow_mass * mul_add(
         p.left_elbow_com_x,
-        t25,
+        t22,
         mul_add(
             p.left_elbow_com_x,
-            -t64,
-            mul_add(p.left_elbow_origin_x, t20, mul_add(p.left_elbow_origin_x, -t59, t57)),
+            -t54,
+            mul_add(p.left_elbow_origin_x, t17, mul_add(p.left_elbow_origin_x, -t49, t46)),
         ),
     );
-    let t86 = mul_add(
+    let t72 = mul_add(
         p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, w_left_elbow_y, mul_add(s_left_elbow, t59, c_left_elbow * t58)),
-        mul_add(p.left_elbow_inertia_yy, -t26, p.left_elbow_inertia_zz * t26),
+        mul_add(left_elbow_dot, w_left_elbow_y, mul_add(s_left_elbow, t49, c_left_elbow * t48)),
+        mul_add(p.left_elbow_inertia_yy, -t23, p.left_elbow_inertia_zz * t23),
     );
-    let t87 = mul_add(
+    let t73 = mul_add(
         -p.left_elbow_com_x,
-        t85,
+        t71,
         mul_add(
             p.left_elbow_inertia_yy,
-            t64,
-            mul_add(p.left_elbow_inertia_zz, -t25, p.left_elbow_inertia_xx * t25),
+            t54,
+            mul_add(p.left_elbow_inertia_zz, -t22, p.left_elbow_inertia_xx * t22),
         ),
     );
-    let t88 = mul_add(
+    let t74 = mul_add(
         p.left_elbow_com_x,
-        t84,
+        t70,
         mul_add(
             p.left_elbow_inertia_zz,
-            t55,
-            mul_add(p.left_elbow_inertia_xx, -t24, p.left_elbow_inertia_yy * t24),
+            t38,
+            mul_add(p.left_elbow_inertia_xx, -t21, p.left_elbow_inertia_yy * t21),
         ),
     );
-    c[8] = t88;
-    let t89 = mul_add(p.right_shoulder_com_x, t29, mul_add(p.right_shoulder_com_x, t69, t75));
-    let t90 = mul_add(p.right_shoulder_com_x, t31, mul_add(p.right_shoulder_com_x, -t73, t71));
-    let t91 = p.right_elbow_mass * (mul_add(s_right_elbow, t77, c_right_elbow * t76)
+    c[8] = t74;
+    let t75 = mul_add(p.right_shoulder_com_x, t25, mul_add(p.right_shoulder_com_x, -t38, t61));
+    let t76 = mul_add(p.right_shoulder_com_x, t27, mul_add(p.right_shoulder_com_x, -t59, -t56));
+    let t77 = p.right_elbow_mass * (mul_add(s_right_elbow, t63, c_right_elbow * t62)
             + mul_add(
                 w_right_elbow_y * w_right_elbow_y,
                 -p.right_elbow_com_x,
                 -w_right_elbow_z * w_right_elbow_z * p.right_elbow_com_x,
             ));
-    let t92 = p.right_elbow_mass * mul_add(
+    let t78 = p.right_elbow_mass * mul_add(
         p.right_elbow_com_x,
-        t35,
-        mul_add(p.right_elbow_com_x, t69, mul_add(s_right_elbow, -t76, c_right_elbow * t77)),
+        t31,
+        mul_add(p.right_elbow_com_x, -t38, mul_add(s_right_elbow, -t62, c_right_elbow * t63)),
     );
-    let t93 = p.right_elbow_mass * mul_add(
+    let t79 = p.right_elbow_mass * mul_add(
         p.right_elbow_com_x,
-        t36,
+        t32,
         mul_add(
             p.right_elbow_com_x,
-            -t78,
-            mul_add(p.right_elbow_origin_x, t31, mul_add(p.right_elbow_origin_x, -t73, t71)),
+            -t64,
+            mul_add(p.right_elbow_origin_x, t27, mul_add(p.right_elbow_origin_x, -t59, -t56)),
         ),
     );
-    let t94 = mul_add(
+    let t80 = mul_add(
         p.right_elbow_inertia_xx,
-        mul_add(right_elbow_dot, w_right_elbow_y, mul_add(s_right_elbow, t73, c_right_elbow * t72)),
-        mul_add(p.right_elbow_inertia_yy, -t37, p.right_elbow_inertia_zz * t37),
+        mul_add(right_elbow_dot, w_right_elbow_y, mul_add(s_right_elbow, t59, c_right_elbow * t58)),
+        mul_add(p.right_elbow_inertia_yy, -t33, p.right_elbow_inertia_zz * t33),
     );
-    let t95 = mul_add(
+    let t81 = mul_add(
         -p.right_elbow_com_x,
-        t93,
+        t79,
         mul_add(
             p.right_elbow_inertia_yy,
-            t78,
-            mul_add(p.right_elbow_inertia_zz, -t36, p.right_elbow_inertia_xx * t36),
+            t64,
+            mul_add(p.right_elbow_inertia_zz, -t32, p.right_elbow_inertia_xx * t32),
         ),
     );
-    let t96 = mul_add(
+    let t82 = mul_add(
         p.right_elbow_com_x,
-        t92,
+        t78,
         mul_add(
-            p.right_elbow_inertia_zz,
-            t69,
-            mul_add(p.right_elbow_inertia_xx, -t35, p.right_elbow_inertia_yy * t35),
+            -p.right_elbow_inertia_zz,
+            t38,
+            mul_add(p.right_elbow_inertia_xx, -t31, p.right_elbow_inertia_yy * t31),
         ),
     );
-    c[10] = t96;
-    let t97 = mul_add(c_right_elbow, t92, s_right_elbow * t91);
-    let t98 = mul_add(
+    c[10] = t82;
+    let t83 = mul_add(c_right_elbow, t78, s_right_elbow * t77);
+    let t84 = mul_add(
         p.right_shoulder_mass,
-        t74 + mul_add(p.right_shoulder_com_x, -t30, -p.right_shoulder_com_x * t33),
-        mul_add(s_right_elbow, -t92, c_right_elbow * t91),
+        t60 + mul_add(p.right_shoulder_com_x, -t26, -p.right_shoulder_com_x * t29),
+        mul_add(s_right_elbow, -t78, c_right_elbow * t77),
     );
-    let t99 = mul_add(p.right_shoulder_mass, t89, t97);
-    let t100 = mul_add(p.right_shoulder_mass, t90, t93);
-    let t101 = mul_add(
+    let t85 = mul_add(p.right_shoulder_mass, t75, t83);
+    let t86 = mul_add(p.right_shoulder_mass, t76, t79);
+    let t87 = mul_add(
         p.right_shoulder_inertia_xx,
-        t72,
-        mul_add(p.right_shoulder_inertia_yy, -t32, p.right_shoulder_inertia_zz * t32),
+        t58,
+        mul_add(p.right_shoulder_inertia_yy, -t28, p.right_shoulder_inertia_zz * t28),
     )
-        + mul_add(s_right_elbow, -t95, c_right_elbow * t94);
-    let t102 = mul_add(
-        -t90,
-        t34,
+        + mul_add(s_right_elbow, -t81, c_right_elbow * t80);
+    let t88 = mul_add(
+        -t76,
+        t30,
         mul_add(
             p.right_shoulder_inertia_yy,
-            t73,
-            mul_add(p.right_shoulder_inertia_zz, -t31, p.right_shoulder_inertia_xx * t31),
+            t59,
+            mul_add(p.right_shoulder_inertia_zz, -t27, p.right_shoulder_inertia_xx * t27),
         ),
     )
-        + mul_add(p.right_elbow_origin_x, -t93, mul_add(c_right_elbow, t95, s_right_elbow * t94));
-    let t103 = mul_add(
-        t89,
-        t34,
+        + mul_add(p.right_elbow_origin_x, -t79, mul_add(c_right_elbow, t81, s_right_elbow * t80));
+    let t89 = mul_add(
+        t75,
+        t30,
         mul_add(
-            p.right_shoulder_inertia_zz,
-            t69,
-            mul_add(p.right_shoulder_inertia_xx, -t29, p.right_shoulder_inertia_yy * t29),
+            -p.right_shoulder_inertia_zz,
+            t38,
+            mul_add(p.right_shoulder_inertia_xx, -t25, p.right_shoulder_inertia_yy * t25),
         ),
     )
-        + mul_add(p.right_elbow_origin_x, t97, t96);
-    c[9] = t103;
-    let t104 = mul_add(s_right_shoulder, -t99, c_right_shoulder * t98);
-    let t105 = mul_add(c_right_shoulder, t99, s_right_shoulder * t98);
-    let t106 = mul_add(c_right_shoulder, t102, s_right_shoulder * t101);
-    let t107 = mul_add(0.00000000000000006123233995736766, t105, -t100);
-    let t108 = mul_add(0.00000000000000006123233995736766, t100, t105);
-    let t109 = mul_add(c_left_elbow, t84, s_left_elbow * t83);
-    let t110 = mul_add(
+        + mul_add(p.right_elbow_origin_x, t83, t82);
+    c[9] = t89;
+    let t90 = mul_add(s_right_shoulder, -t85, c_right_shoulder * t84);
+    let t91 = mul_add(c_right_shoulder, t85, s_right_shoulder * t84);
+    let t92 = mul_add(c_left_elbow, t70, s_left_elbow * t69);
+    let t93 = mul_add(
         p.left_shoulder_mass,
-        t60 + mul_add(p.left_shoulder_com_x, -t19, -p.left_shoulder_com_x * t22),
-        mul_add(s_left_elbow, -t84, c_left_elbow * t83),
+        t50 + mul_add(p.left_shoulder_com_x, -t16, -p.left_shoulder_com_x * t19),
+        mul_add(s_left_elbow, -t70, c_left_elbow * t69),
     );
-    let t111 = mul_add(p.left_shoulder_mass, t81, t109);
-    let t112 = mul_add(p.left_shoulder_mass, t82, t85);
-    let t113 = mul_add(
+    let t94 = mul_add(p.left_shoulder_mass, t67, t92);
+    let t95 = mul_add(p.left_shoulder_mass, t68, t71);
+    let t96 = mul_add(
         p.left_shoulder_inertia_xx,
-        t58,
-        mul_add(p.left_shoulder_inertia_yy, -t21, p.left_shoulder_inertia_zz * t21),
+        t48,
+        mul_add(p.left_shoulder_inertia_yy, -t18, p.left_shoulder_inertia_zz * t18),
     )
-        + mul_add(s_left_elbow, -t87, c_left_elbow * t86);
-    let t114 = mul_add(
-        -t82,
-        t23,
+        + mul_add(s_left_elbow, -t73, c_left_elbow * t72);
+    let t97 = mul_add(
+        -t68,
+        t20,
         mul_add(
             p.left_shoulder_inertia_yy,
-            t59,
-            mul_add(p.left_shoulder_inertia_zz, -t20, p.left_shoulder_inertia_xx * t20),
+            t49,
+            mul_add(p.left_shoulder_inertia_zz, -t17, p.left_shoulder_inertia_xx * t17),
         ),
     )
-        + mul_add(p.left_elbow_origin_x, -t85, mul_add(c_left_elbow, t87, s_left_elbow * t86));
-    let t115 = mul_add(
-        t81,
-        t23,
+        + mul_add(p.left_elbow_origin_x, -t71, mul_add(c_left_elbow, t73, s_left_elbow * t72));
+    let t98 = mul_add(
+        t67,
+        t20,
         mul_add(
             p.left_shoulder_inertia_zz,
-            t55,
-            mul_add(p.left_shoulder_inertia_xx, -t18, p.left_shoulder_inertia_yy * t18),
+            t38,
+            mul_add(p.left_shoulder_inertia_xx, -t15, p.left_shoulder_inertia_yy * t15),
         ),
     )
-        + mul_add(p.left_elbow_origin_x, t109, t88);
-    c[7] = t115;
-    let t116 = mul_add(s_left_shoulder, -t111, c_left_shoulder * t110);
-    let t117 = mul_add(c_left_shoulder, t111, s_left_shoulder * t110);
-    let t118 = mul_add(c_left_shoulder, t114, s_left_shoulder * t113);
-    let t119 = mul_add(0.00000000000000006123233995736766, t117, t112);
-    let t120 = mul_add(0.00000000000000006123233995736766, t112, -t117);
-    let t121 = mul_add(p.torso_lift_mass, t79, t104) + t116;
-    let t122 = mul_add(p.torso_lift_mass, t80, t107) + t119;
-    let t123 = mul_add(
+        + mul_add(p.left_elbow_origin_x, t92, t74);
+    c[7] = t98;
+    let t99 = mul_add(s_left_shoulder, -t94, c_left_shoulder * t93);
+    let t100 = mul_add(c_left_shoulder, t94, s_left_shoulder * t93);
+    let t101 = mul_add(p.torso_lift_mass, t65, t90) + t99;
+    let t102 = mul_add(p.torso_lift_mass, t66, -t86) + t95;
+    let t103 = mul_add(
         p.torso_lift_mass,
-        t46 + mul_add(p.torso_lift_com_z, -t6, -p.torso_lift_com_z * t10),
-        t108,
+        t42 + mul_add(p.torso_lift_com_z, -t6, -p.torso_lift_com_z * t10),
+        t91,
     )
-        + t120;
-    c[6] = t123;
-    let t124 = mul_add(
+        - t100;
+    c[6] = t103;
+    let t104 = mul_add(
         p.platform_inertia_xx,
-        t44,
+        t40,
         mul_add(p.platform_inertia_yy, -t9, p.platform_inertia_zz * t9),
     )
         + mul_add(
             p.torso_mount_z,
-            -t122,
+            -t102,
             mul_add(
                 t12,
-                -t122,
+                -t102,
                 (mul_add(
-                        -t80,
+                        -t66,
                         t13,
                         mul_add(
                             p.torso_lift_inertia_xx,
-                            t44,
+                            t40,
                             mul_add(p.torso_lift_inertia_yy, -t9, p.torso_lift_inertia_zz * t9),
                         ),
                     )
-                        + (mul_add(s_right_shoulder, -t102, c_right_shoulder * t101)
-                                + mul_add(p.right_mount_z, -t107, p.right_mount_y * t108)))
-                    + (mul_add(s_left_shoulder, -t114, c_left_shoulder * t113)
-                            + mul_add(p.left_mount_z, -t119, p.left_mount_y * t120)),
+                        + (mul_add(s_right_shoulder, -t88, c_right_shoulder * t87)
+                                + mul_add(p.right_mount_z, t86, p.right_mount_y * t91)))
+                    + (mul_add(s_left_shoulder, -t97, c_left_shoulder * t96)
+                            + mul_add(p.left_mount_y, -t100, -p.left_mount_z * t95)),
             ),
         );
-    let t125 = mul_add(
+    let t105 = mul_add(
         p.platform_inertia_yy,
-        t42,
+        t38,
         mul_add(p.platform_inertia_zz, -t7, p.platform_inertia_xx * t7),
     )
         + (mul_add(
                 t12,
-                t121,
+                t101,
                 (mul_add(
-                        t79,
+                        t65,
                         t13,
                         mul_add(
                             p.torso_lift_inertia_yy,
-                            t42,
+                            t38,
                             mul_add(p.torso_lift_inertia_zz, -t7, p.torso_lift_inertia_xx * t7),
                         ),
                     )
-                        + mul_add(
-                            p.right_mount_z,
-                            t104,
-                            mul_add(0.00000000000000006123233995736766, t106, -t103),
-                        ))
-                    + mul_add(
-                        p.left_mount_z,
-                        t116,
-                        mul_add(0.00000000000000006123233995736766, t118, t115),
-                    ),
+                        + mul_add(p.right_mount_z, t90, -t89))
+                    + mul_add(p.left_mount_z, t99, t98),
             )
-                + mul_add(p.torso_mount_x, -t123, p.torso_mount_z * t121));
+                + mul_add(p.torso_mount_x, -t103, p.torso_mount_z * t101));
     c[5] = (mul_add(
             p.rear_left_point_z * t4,
-            t40,
+            t36,
             mul_add(
                 p.rear_left_point_x * t2,
-                t40,
-                mul_add(p.rear_right_point_z * t4, t41, p.rear_right_point_x * t2 * t41),
+                t36,
+                mul_add(p.rear_right_point_z * t4, t37, p.rear_right_point_x * t2 * t37),
             ),
         )
             + mul_add(
                 p.front_left_point_z * t4,
-                t38,
+                t34,
                 mul_add(
                     p.front_left_point_x * t2,
-                    t38,
-                    mul_add(p.front_right_point_z * t4, t39, p.front_right_point_x * t2 * t39),
+                    t34,
+                    mul_add(p.front_right_point_z * t4, t35, p.front_right_point_x * t2 * t35),
                 ),
             ))
-        + t125;
-    let t126 = mul_add(
+        + t105;
+    let t106 = mul_add(
         p.platform_inertia_zz,
-        t45,
+        t41,
         mul_add(p.platform_inertia_xx, -t8, p.platform_inertia_yy * t8),
     )
         + mul_add(
             p.torso_mount_x,
-            t122,
+            t102,
             (mul_add(
                     p.torso_lift_inertia_zz,
-                    t45,
+                    t41,
                     mul_add(p.torso_lift_inertia_xx, -t8, p.torso_lift_inertia_yy * t8),
                 )
                     + mul_add(
                         p.right_mount_y,
-                        -t104,
-                        mul_add(0.00000000000000006123233995736766, t103, t106),
+                        -t90,
+                        mul_add(c_right_shoulder, t88, s_right_shoulder * t87),
                     ))
                 + mul_add(
                     p.left_mount_y,
-                    -t116,
-                    mul_add(0.00000000000000006123233995736766, t115, -t118),
+                    -t99,
+                    -mul_add(c_left_shoulder, t97, s_left_shoulder * t96),
                 ),
         );
-    c[3] = mul_add(c_roll, mul_add(s_pitch, -t124, c_pitch * t126), s_roll * t125);
+    c[3] = mul_add(c_roll, mul_add(s_pitch, -t104, c_pitch * t106), s_roll * t105);
     c[4] = (mul_add(
             p.front_left_point_z * t3,
-            t38,
+            t34,
             mul_add(
                 p.front_right_point_z * t3,
-                t39,
-                mul_add(p.rear_left_point_z * t3, t40, p.rear_right_point_z * t3 * t41),
+                t35,
+                mul_add(p.rear_left_point_z * t3, t36, p.rear_right_point_z * t3 * t37),
             ),
         )
             - mul_add(
                 c_roll * p.rear_left_point_y,
-                t40,
+                t36,
                 mul_add(
                     p.rear_left_point_x * t5,
-                    t40,
-                    mul_add(c_roll * p.rear_right_point_y, t41, p.rear_right_point_x * t5 * t41),
+                    t36,
+                    mul_add(c_roll * p.rear_right_point_y, t37, p.rear_right_point_x * t5 * t37),
                 ),
             )
             - mul_add(
                 c_roll * p.front_left_point_y,
-                t38,
+                t34,
                 mul_add(
                     p.front_left_point_x * t5,
-                    t38,
-                    mul_add(c_roll * p.front_right_point_y, t39, p.front_right_point_x * t5 * t39),
+                    t34,
+                    mul_add(c_roll * p.front_right_point_y, t35, p.front_right_point_x * t5 * t35),
                 ),
             ))
-        + mul_add(s_pitch, t126, c_pitch * t124);
-    let t127 = mul_add(s_pitch, t123, c_pitch * t121);
-    let t128 = mul_add(s_pitch, -t121, c_pitch * t123);
-    c[2] = (-t41 - t40 - t39 - t38) + mul_add(c_roll, t128, s_roll * t122);
-    let t129 = mul_add(s_roll, -t128, c_roll * t122);
-    c[0] = mul_add(s_yaw, -t129, c_yaw * t127);
-    c[1] = mul_add(c_yaw, t129, s_yaw * t127);
+        + mul_add(s_pitch, t106, c_pitch * t104);
+    let t107 = mul_add(s_pitch, t103, c_pitch * t101);
+    let t108 = mul_add(s_pitch, -t101, c_pitch * t103);
+    c[2] = (-t37 - t36 - t35 - t34) + mul_add(c_roll, t108, s_roll * t102);
+    let t109 = mul_add(s_roll, -t108, c_roll * t102);
+    c[0] = mul_add(s_yaw, -t109, c_yaw * t107);
+    c[1] = mul_add(c_yaw, t109, s_yaw * t107);
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
@@ -1168,163 +1014,164 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let h_rear_left = road[2];
     let h_rear_right = road[3];
     let (s_roll, c_roll) = sincos(roll);
-    let t0 = p.gravity_z * s_roll;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t1 = c_roll * c_pitch;
-    let t2 = c_roll * s_pitch;
-    let t3 = p.gravity_z * t2;
-    let t4 = p.gravity_z * t1;
-    let t5 = 0.00000000000000006123233995736766 * t0;
-    let t6 = t5 - t4;
+    let t0 = c_roll * c_pitch;
+    let t1 = c_roll * s_pitch;
+    let t2 = p.gravity_z * t1;
+    let t3 = p.gravity_z * t0;
     let (s_left_shoulder, c_left_shoulder) = sincos(left_shoulder);
-    let t7 = mul_add(t3, -c_left_shoulder, t6 * s_left_shoulder);
-    let t8 = mul_add(t6, c_left_shoulder, t3 * s_left_shoulder);
+    let t4 = mul_add(t3, -s_left_shoulder, -t2 * c_left_shoulder);
+    let t5 = mul_add(t3, -c_left_shoulder, t2 * s_left_shoulder);
     let (s_left_elbow, c_left_elbow) = sincos(left_elbow);
-    let t9 = p.left_elbow_mass * p.left_elbow_com_x;
-    g[8] = -mul_add(t7, -s_left_elbow, t8 * c_left_elbow) * t9;
-    let t10 = t5 + t4;
+    let t6 = p.left_elbow_mass * p.left_elbow_com_x;
+    g[8] = -mul_add(t4, -s_left_elbow, t5 * c_left_elbow) * t6;
     let (s_right_shoulder, c_right_shoulder) = sincos(right_shoulder);
-    let t11 = mul_add(t3, -c_right_shoulder, t10 * s_right_shoulder);
-    let t12 = mul_add(t10, c_right_shoulder, t3 * s_right_shoulder);
+    let t7 = mul_add(t2, -c_right_shoulder, t3 * s_right_shoulder);
+    let t8 = mul_add(t3, c_right_shoulder, t2 * s_right_shoulder);
     let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
-    let t13 = p.right_elbow_mass * p.right_elbow_com_x;
-    g[10] = -mul_add(t11, -s_right_elbow, t12 * c_right_elbow) * t13;
-    let t14 = p.front_left_stiffness * (-(z
+    let t9 = p.right_elbow_mass * p.right_elbow_com_x;
+    g[10] = -mul_add(t7, -s_right_elbow, t8 * c_right_elbow) * t9;
+    let t10 = p.front_left_stiffness * (-(z
                 + mul_add(
                     p.front_left_point_x,
-                    -t2,
-                    mul_add(p.front_left_point_z, t1, s_roll * p.front_left_point_y),
+                    -t1,
+                    mul_add(p.front_left_point_z, t0, s_roll * p.front_left_point_y),
                 ))
             + p.front_left_free_length + h_front_left);
-    let t15 = p.front_right_stiffness * (-(z
+    let t11 = p.front_right_stiffness * (-(z
                 + mul_add(
                     p.front_right_point_x,
-                    -t2,
-                    mul_add(p.front_right_point_z, t1, s_roll * p.front_right_point_y),
+                    -t1,
+                    mul_add(p.front_right_point_z, t0, s_roll * p.front_right_point_y),
                 ))
             + p.front_right_free_length + h_front_right);
-    let t16 = p.rear_left_stiffness * (-(z
+    let t12 = p.rear_left_stiffness * (-(z
                 + mul_add(
                     p.rear_left_point_x,
-                    -t2,
-                    mul_add(p.rear_left_point_z, t1, s_roll * p.rear_left_point_y),
+                    -t1,
+                    mul_add(p.rear_left_point_z, t0, s_roll * p.rear_left_point_y),
                 ))
             + p.rear_left_free_length + h_rear_left);
-    let t17 = p.rear_right_stiffness * (-(z
+    let t13 = p.rear_right_stiffness * (-(z
                 + mul_add(
                     p.rear_right_point_x,
-                    -t2,
-                    mul_add(p.rear_right_point_z, t1, s_roll * p.rear_right_point_y),
+                    -t1,
+                    mul_add(p.rear_right_point_z, t0, s_roll * p.rear_right_point_y),
                 ))
             + p.rear_right_free_length + h_rear_right);
-    let t18 = s_right_elbow * t13;
-    let t19 = p.right_shoulder_mass + p.right_elbow_mass;
-    let t20 = mul_add(
+    let t14 = s_right_elbow * t9;
+    let t15 = p.right_shoulder_mass + p.right_elbow_mass;
+    let t16 = mul_add(
         p.right_shoulder_mass,
         p.right_shoulder_com_x,
-        mul_add(p.right_elbow_origin_x, p.right_elbow_mass, c_right_elbow * t13),
+        mul_add(p.right_elbow_origin_x, p.right_elbow_mass, c_right_elbow * t9),
     );
-    g[9] = -mul_add(t11, -t18, t12 * t20);
-    let t21 = mul_add(c_right_shoulder, t18, s_right_shoulder * t20);
-    let t22 = s_left_elbow * t9;
-    let t23 = p.left_shoulder_mass + p.left_elbow_mass;
-    let t24 = mul_add(
+    g[9] = -mul_add(t7, -t14, t8 * t16);
+    let t17 = s_left_elbow * t6;
+    let t18 = p.left_shoulder_mass + p.left_elbow_mass;
+    let t19 = mul_add(
         p.left_shoulder_mass,
         p.left_shoulder_com_x,
-        mul_add(p.left_elbow_origin_x, p.left_elbow_mass, c_left_elbow * t9),
+        mul_add(p.left_elbow_origin_x, p.left_elbow_mass, c_left_elbow * t6),
     );
-    g[7] = -mul_add(t7, -t22, t8 * t24);
-    let t25 = mul_add(c_left_shoulder, t22, s_left_shoulder * t24);
-    let t26 = (p.torso_lift_mass + t19) + t23;
-    g[2] = mul_add(-p.gravity_z, p.platform_mass + t26, -t17 - t16 - t15 - t14);
-    g[6] = -t4 * t26;
-    let t27 = mul_add(
+    g[7] = -mul_add(t4, -t17, t5 * t19);
+    let t20 = (p.torso_lift_mass + t15) + t18;
+    g[2] = mul_add(-p.gravity_z, p.platform_mass + t20, -t13 - t12 - t11 - t10);
+    g[6] = -t3 * t20;
+    let t21 = mul_add(
         p.torso_mount_x,
-        t26,
-        mul_add(s_right_shoulder, -t18, c_right_shoulder * t20)
-            + mul_add(s_left_shoulder, -t22, c_left_shoulder * t24),
+        t20,
+        mul_add(s_right_shoulder, -t14, c_right_shoulder * t16)
+            + mul_add(s_left_shoulder, -t17, c_left_shoulder * t19),
     );
-    let t28 = mul_add(
+    let t22 = mul_add(
         p.torso_mount_z,
-        t26,
+        t20,
         mul_add(
             torso_lift + p.torso_lift_origin_z,
-            t26,
-            mul_add(p.torso_lift_mass, p.torso_lift_com_z, mul_add(p.right_mount_z, t19, t21))
-                + mul_add(p.left_mount_z, t23, -t25),
+            t20,
+            mul_add(
+                p.torso_lift_mass,
+                p.torso_lift_com_z,
+                mul_add(
+                    p.right_mount_z,
+                    t15,
+                    mul_add(c_right_shoulder, t14, s_right_shoulder * t16),
+                ),
+            )
+                + mul_add(
+                    p.left_mount_z,
+                    t18,
+                    -mul_add(c_left_shoulder, t17, s_left_shoulder * t19),
+                ),
         ),
     );
     g[4] = -mul_add(
-        mul_add(s_pitch, -t27, c_pitch * t28),
-        -t0,
-        p.gravity_z * c_roll * (mul_add(
-                p.right_mount_y,
-                t19,
-                0.00000000000000006123233995736766 * t21,
-            )
-                + mul_add(p.left_mount_y, t23, 0.00000000000000006123233995736766 * t25)),
+        p.gravity_z * s_roll,
+        -mul_add(s_pitch, -t21, c_pitch * t22),
+        p.gravity_z * c_roll * mul_add(p.left_mount_y, t18, p.right_mount_y * t15),
     )
         + mul_add(
             s_roll,
             -(mul_add(
                     s_pitch * p.front_left_point_x,
-                    t14,
+                    t10,
                     mul_add(
                         s_pitch * p.front_right_point_x,
-                        t15,
+                        t11,
                         mul_add(
                             s_pitch * p.rear_left_point_x,
-                            t16,
-                            s_pitch * p.rear_right_point_x * t17,
+                            t12,
+                            s_pitch * p.rear_right_point_x * t13,
                         ),
                     ),
                 )
                     - mul_add(
                         c_pitch * p.front_left_point_z,
-                        t14,
+                        t10,
                         mul_add(
                             c_pitch * p.front_right_point_z,
-                            t15,
+                            t11,
                             mul_add(
                                 c_pitch * p.rear_left_point_z,
-                                t16,
-                                c_pitch * p.rear_right_point_z * t17,
+                                t12,
+                                c_pitch * p.rear_right_point_z * t13,
                             ),
                         ),
                     )),
             c_roll * mul_add(
                 p.front_left_point_y,
-                -t14,
+                -t10,
                 mul_add(
                     p.front_right_point_y,
-                    -t15,
-                    mul_add(p.rear_left_point_y, -t16, -p.rear_right_point_y * t17),
+                    -t11,
+                    mul_add(p.rear_left_point_y, -t12, -p.rear_right_point_y * t13),
                 ),
             ),
         );
-    g[5] = -mul_add(t3, -t28, -t4 * t27)
+    g[5] = -mul_add(t2, -t22, -t3 * t21)
         + mul_add(
             s_pitch,
             -mul_add(
                 c_roll * p.front_left_point_z,
-                -t14,
+                -t10,
                 mul_add(
                     c_roll * p.front_right_point_z,
-                    -t15,
+                    -t11,
                     mul_add(
                         c_roll * p.rear_left_point_z,
-                        -t16,
-                        -c_roll * p.rear_right_point_z * t17,
+                        -t12,
+                        -c_roll * p.rear_right_point_z * t13,
                     ),
                 ),
             ),
             c_pitch * mul_add(
                 c_roll * p.front_left_point_x,
-                t14,
+                t10,
                 mul_add(
                     c_roll * p.front_right_point_x,
-                    t15,
-                    mul_add(c_roll * p.rear_left_point_x, t16, c_roll * p.rear_right_point_x * t17),
+                    t11,
+                    mul_add(c_roll * p.rear_left_point_x, t12, c_roll * p.rear_right_point_x * t13),
                 ),
             ),
         );
@@ -1455,21 +1302,19 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
         v_platform_y + mul_add(w_platform_x, -p.torso_mount_z, w_platform_z * p.torso_mount_x),
     );
     let v_torso_lift_z = mul_add(w_platform_y, -p.torso_mount_x, v_platform_z) + torso_lift_dot;
-    let t8 = 0.00000000000000006123233995736766 * w_platform_y;
-    let t9 = -w_platform_z + t8;
-    let t10 = 0.00000000000000006123233995736766 * w_platform_z;
-    let t11 = v_torso_lift_x
-        + mul_add(w_platform_z, -p.left_mount_y, w_platform_y * p.left_mount_z);
-    let t12 = mul_add(w_platform_x, -p.left_mount_z, v_torso_lift_y);
-    let t13 = mul_add(w_platform_x, p.left_mount_y, v_torso_lift_z);
-    let t14 = mul_add(0.00000000000000006123233995736766, t12, -t13);
-    let v_left_shoulder_z = mul_add(0.00000000000000006123233995736766, t13, t12);
+    let t8 = v_torso_lift_x + mul_add(w_platform_z, -p.left_mount_y, w_platform_y * p.left_mount_z);
+    let v_left_shoulder_z = mul_add(w_platform_x, -p.left_mount_z, v_torso_lift_y);
+    let t9 = mul_add(w_platform_x, p.left_mount_y, v_torso_lift_z);
     let (s_left_shoulder, c_left_shoulder) = sincos(left_shoulder);
-    let w_left_shoulder_x = mul_add(t9, s_left_shoulder, w_platform_x * c_left_shoulder);
-    let w_left_shoulder_y = mul_add(w_platform_x, -s_left_shoulder, t9 * c_left_shoulder);
-    let w_left_shoulder_z = (t10 + w_platform_y) + left_shoulder_dot;
-    let v_left_shoulder_x = mul_add(t14, s_left_shoulder, t11 * c_left_shoulder);
-    let v_left_shoulder_y = mul_add(t11, -s_left_shoulder, t14 * c_left_shoulder);
+    let w_left_shoulder_x = mul_add(w_platform_z, -s_left_shoulder, w_platform_x * c_left_shoulder);
+    let w_left_shoulder_y = mul_add(
+        w_platform_z,
+        -c_left_shoulder,
+        -w_platform_x * s_left_shoulder,
+    );
+    let w_left_shoulder_z = w_platform_y + left_shoulder_dot;
+    let v_left_shoulder_x = mul_add(t9, -s_left_shoulder, t8 * c_left_shoulder);
+    let v_left_shoulder_y = mul_add(t9, -c_left_shoulder, -t8 * s_left_shoulder);
     let (s_left_elbow, c_left_elbow) = sincos(left_elbow);
     let w_left_elbow_x = mul_add(w_left_shoulder_y, s_left_elbow, w_left_shoulder_x * c_left_elbow);
     let w_left_elbow_y = mul_add(
@@ -1478,21 +1323,26 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
         w_left_shoulder_y * c_left_elbow,
     );
     let w_left_elbow_z = w_left_shoulder_z + left_elbow_dot;
-    let t15 = mul_add(w_left_shoulder_z, p.left_elbow_origin_x, v_left_shoulder_y);
-    let v_left_elbow_x = mul_add(s_left_elbow, t15, v_left_shoulder_x * c_left_elbow);
-    let t16 = w_platform_z + t8;
-    let t17 = v_torso_lift_x
+    let t10 = mul_add(w_left_shoulder_z, p.left_elbow_origin_x, v_left_shoulder_y);
+    let v_left_elbow_x = mul_add(s_left_elbow, t10, v_left_shoulder_x * c_left_elbow);
+    let t11 = v_torso_lift_x
         + mul_add(w_platform_z, -p.right_mount_y, w_platform_y * p.right_mount_z);
-    let t18 = mul_add(w_platform_x, -p.right_mount_z, v_torso_lift_y);
-    let t19 = mul_add(w_platform_x, p.right_mount_y, v_torso_lift_z);
-    let t20 = mul_add(0.00000000000000006123233995736766, t18, t19);
-    let v_right_shoulder_z = mul_add(0.00000000000000006123233995736766, t19, -t18);
+    let t12 = mul_add(w_platform_x, -p.right_mount_z, v_torso_lift_y);
+    let t13 = mul_add(w_platform_x, p.right_mount_y, v_torso_lift_z);
     let (s_right_shoulder, c_right_shoulder) = sincos(right_shoulder);
-    let w_right_shoulder_x = mul_add(t16, s_right_shoulder, w_platform_x * c_right_shoulder);
-    let w_right_shoulder_y = mul_add(w_platform_x, -s_right_shoulder, t16 * c_right_shoulder);
-    let w_right_shoulder_z = (t10 - w_platform_y) + right_shoulder_dot;
-    let v_right_shoulder_x = mul_add(t20, s_right_shoulder, t17 * c_right_shoulder);
-    let v_right_shoulder_y = mul_add(t17, -s_right_shoulder, t20 * c_right_shoulder);
+    let w_right_shoulder_x = mul_add(
+        w_platform_z,
+        s_right_shoulder,
+        w_platform_x * c_right_shoulder,
+    );
+    let w_right_shoulder_y = mul_add(
+        w_platform_x,
+        -s_right_shoulder,
+        w_platform_z * c_right_shoulder,
+    );
+    let w_right_shoulder_z = -w_platform_y + right_shoulder_dot;
+    let v_right_shoulder_x = mul_add(t13, s_right_shoulder, t11 * c_right_shoulder);
+    let v_right_shoulder_y = mul_add(t11, -s_right_shoulder, t13 * c_right_shoulder);
     let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
     let w_right_elbow_x = mul_add(
         w_right_shoulder_y,
@@ -1505,33 +1355,33 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
         w_right_shoulder_y * c_right_elbow,
     );
     let w_right_elbow_z = w_right_shoulder_z + right_elbow_dot;
-    let t21 = mul_add(w_right_shoulder_z, p.right_elbow_origin_x, v_right_shoulder_y);
-    let v_right_elbow_x = mul_add(s_right_elbow, t21, v_right_shoulder_x * c_right_elbow);
-    let t22 = mul_add(w_platform_y, p.torso_lift_com_z, v_torso_lift_x);
-    let t23 = mul_add(w_platform_x, -p.torso_lift_com_z, v_torso_lift_y);
-    let t24 = mul_add(w_left_shoulder_z, p.left_shoulder_com_x, v_left_shoulder_y);
-    let t25 = mul_add(w_left_shoulder_y, -p.left_shoulder_com_x, v_left_shoulder_z);
-    let t26 = mul_add(
+    let t14 = mul_add(w_right_shoulder_z, p.right_elbow_origin_x, v_right_shoulder_y);
+    let v_right_elbow_x = mul_add(s_right_elbow, t14, v_right_shoulder_x * c_right_elbow);
+    let t15 = mul_add(w_platform_y, p.torso_lift_com_z, v_torso_lift_x);
+    let t16 = mul_add(w_platform_x, -p.torso_lift_com_z, v_torso_lift_y);
+    let t17 = mul_add(w_left_shoulder_z, p.left_shoulder_com_x, v_left_shoulder_y);
+    let t18 = mul_add(w_left_shoulder_y, -p.left_shoulder_com_x, v_left_shoulder_z);
+    let t19 = mul_add(
         w_left_elbow_z,
         p.left_elbow_com_x,
-        mul_add(v_left_shoulder_x, -s_left_elbow, c_left_elbow * t15),
+        mul_add(v_left_shoulder_x, -s_left_elbow, c_left_elbow * t10),
     );
-    let t27 = mul_add(
+    let t20 = mul_add(
         w_left_elbow_y,
         -p.left_elbow_com_x,
         mul_add(w_left_shoulder_y, -p.left_elbow_origin_x, v_left_shoulder_z),
     );
-    let t28 = mul_add(w_right_shoulder_z, p.right_shoulder_com_x, v_right_shoulder_y);
-    let t29 = mul_add(w_right_shoulder_y, -p.right_shoulder_com_x, v_right_shoulder_z);
-    let t30 = mul_add(
+    let t21 = mul_add(w_right_shoulder_z, p.right_shoulder_com_x, v_right_shoulder_y);
+    let t22 = mul_add(w_right_shoulder_y, -p.right_shoulder_com_x, -t12);
+    let t23 = mul_add(
         w_right_elbow_z,
         p.right_elbow_com_x,
-        mul_add(v_right_shoulder_x, -s_right_elbow, c_right_elbow * t21),
+        mul_add(v_right_shoulder_x, -s_right_elbow, c_right_elbow * t14),
     );
-    let t31 = mul_add(
+    let t24 = mul_add(
         w_right_elbow_y,
         -p.right_elbow_com_x,
-        mul_add(w_right_shoulder_y, -p.right_elbow_origin_x, v_right_shoulder_z),
+        mul_add(w_right_shoulder_y, -p.right_elbow_origin_x, -t12),
     );
     0.5 * (mul_add(
             p.platform_inertia_zz,
@@ -1563,7 +1413,7 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
             )
             + mul_add(
                 p.torso_lift_mass,
-                mul_add(v_torso_lift_z, v_torso_lift_z, mul_add(t23, t23, t22 * t22)),
+                mul_add(v_torso_lift_z, v_torso_lift_z, mul_add(t16, t16, t15 * t15)),
                 mul_add(
                     p.platform_mass,
                     mul_add(
@@ -1593,17 +1443,17 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
             )
             + mul_add(
                 p.right_elbow_mass,
-                mul_add(t31, t31, mul_add(t30, t30, v_right_elbow_x * v_right_elbow_x)),
+                mul_add(t24, t24, mul_add(t23, t23, v_right_elbow_x * v_right_elbow_x)),
                 mul_add(
                     p.right_shoulder_mass,
-                    mul_add(t29, t29, mul_add(t28, t28, v_right_shoulder_x * v_right_shoulder_x)),
+                    mul_add(t22, t22, mul_add(t21, t21, v_right_shoulder_x * v_right_shoulder_x)),
                     mul_add(
                         p.left_elbow_mass,
-                        mul_add(t27, t27, mul_add(t26, t26, v_left_elbow_x * v_left_elbow_x)),
+                        mul_add(t20, t20, mul_add(t19, t19, v_left_elbow_x * v_left_elbow_x)),
                         p.left_shoulder_mass * mul_add(
-                            t25,
-                            t25,
-                            mul_add(t24, t24, v_left_shoulder_x * v_left_shoulder_x),
+                            t18,
+                            t18,
+                            mul_add(t17, t17, v_left_shoulder_x * v_left_shoulder_x),
                         ),
                     ),
                 ),
@@ -1638,16 +1488,13 @@ pub fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f6
         torso_lift + p.torso_lift_origin_z,
         t0 + mul_add(t4, -p.torso_mount_x, t5 * p.torso_mount_z),
     );
-    let t7 = 0.00000000000000006123233995736766 * t1;
-    let t8 = t7 - t5;
-    let t9 = t6 + mul_add(t5, p.left_mount_z, p.left_mount_y * t1);
+    let t7 = t6 + mul_add(t5, p.left_mount_z, p.left_mount_y * t1);
     let (s_left_shoulder, c_left_shoulder) = sincos(left_shoulder);
-    let t10 = mul_add(t4, -c_left_shoulder, t8 * s_left_shoulder);
+    let t8 = mul_add(t5, -s_left_shoulder, -t4 * c_left_shoulder);
     let (s_left_elbow, c_left_elbow) = sincos(left_elbow);
-    let t11 = t7 + t5;
-    let t12 = t6 + mul_add(t5, p.right_mount_z, p.right_mount_y * t1);
+    let t9 = t6 + mul_add(t5, p.right_mount_z, p.right_mount_y * t1);
     let (s_right_shoulder, c_right_shoulder) = sincos(right_shoulder);
-    let t13 = mul_add(t4, -c_right_shoulder, t11 * s_right_shoulder);
+    let t10 = mul_add(t4, -c_right_shoulder, t5 * s_right_shoulder);
     let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
     let deflection_front_left = -(z
             + mul_add(
@@ -1694,16 +1541,16 @@ pub fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f6
                 p.left_elbow_mass,
                 -mul_add(
                     mul_add(
-                        mul_add(t8, c_left_shoulder, t4 * s_left_shoulder),
+                        mul_add(t5, -c_left_shoulder, t4 * s_left_shoulder),
                         s_left_elbow,
-                        t10 * c_left_elbow,
+                        t8 * c_left_elbow,
                     ),
                     p.left_elbow_com_x,
-                    mul_add(t10, p.left_elbow_origin_x, t9),
+                    mul_add(t8, p.left_elbow_origin_x, t7),
                 ),
                 mul_add(
                     p.left_shoulder_mass,
-                    -mul_add(t10, p.left_shoulder_com_x, t9),
+                    -mul_add(t8, p.left_shoulder_com_x, t7),
                     mul_add(
                         p.torso_lift_mass,
                         -mul_add(t5, p.torso_lift_com_z, t6),
@@ -1715,14 +1562,14 @@ pub fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f6
                     p.right_elbow_mass,
                     mul_add(
                         mul_add(
-                            mul_add(t11, c_right_shoulder, t4 * s_right_shoulder),
+                            mul_add(t5, c_right_shoulder, t4 * s_right_shoulder),
                             s_right_elbow,
-                            t13 * c_right_elbow,
+                            t10 * c_right_elbow,
                         ),
                         p.right_elbow_com_x,
-                        mul_add(t13, p.right_elbow_origin_x, t12),
+                        mul_add(t10, p.right_elbow_origin_x, t9),
                     ),
-                    p.right_shoulder_mass * mul_add(t13, p.right_shoulder_com_x, t12),
+                    p.right_shoulder_mass * mul_add(t10, p.right_shoulder_com_x, t9),
                 ))
 }
 
@@ -1884,92 +1731,102 @@ pub fn dynamics_terms(
     let (s_roll, c_roll) = sincos(roll);
     let t0 = roll_dot * c_roll;
     let t1 = roll_dot * s_roll;
-    let t2 = p.gravity_z * s_roll;
+    let t2 = c_yaw * s_roll;
+    let t3 = s_yaw * s_roll;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t3 = c_roll * c_pitch;
-    let t4 = s_roll * c_pitch;
-    let t5 = c_roll * s_pitch;
-    let t6 = s_roll * s_pitch;
-    let w_platform_x = mul_add(yaw_dot, -t5, roll_dot * c_pitch);
-    let t7 = w_platform_x * w_platform_x;
-    let w_platform_z = mul_add(yaw_dot, t3, roll_dot * s_pitch);
-    let t8 = w_platform_x * w_platform_z;
+    let t4 = c_roll * c_pitch;
+    let t5 = s_roll * c_pitch;
+    let t6 = c_roll * s_pitch;
+    let t7 = s_roll * s_pitch;
+    let w_platform_x = mul_add(yaw_dot, -t6, roll_dot * c_pitch);
+    let t8 = w_platform_x * w_platform_x;
+    let w_platform_z = mul_add(yaw_dot, t4, roll_dot * s_pitch);
+    let t9 = w_platform_x * w_platform_z;
     let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
-    let t9 = w_platform_x * w_platform_y;
-    let t10 = w_platform_z * w_platform_y;
-    let t11 = w_platform_y * w_platform_y;
-    let t12 = p.gravity_z * t5;
-    let t13 = p.gravity_z * t3;
-    let t14 = s_pitch * p.front_left_point_x;
-    let t15 = c_pitch * p.front_left_point_z;
-    let t16 = s_pitch * p.front_right_point_x;
-    let t17 = c_pitch * p.front_right_point_z;
-    let t18 = s_pitch * p.rear_left_point_x;
-    let t19 = c_pitch * p.rear_left_point_z;
-    let t20 = s_pitch * p.rear_right_point_x;
-    let t21 = c_pitch * p.rear_right_point_z;
-    let t22 = p.torso_mount_z * p.torso_mount_z;
-    let t23 = mul_add(w_platform_x, -p.torso_mount_z, w_platform_z * p.torso_mount_x);
-    let t24 = torso_lift + p.torso_lift_origin_z;
-    let t25 = p.torso_lift_mass * p.torso_lift_com_z;
-    let t26 = p.left_mount_z * p.left_mount_z;
-    let t27 = 0.00000000000000006123233995736766 * w_platform_y;
-    let t28 = -w_platform_z + t27;
-    let t29 = 0.00000000000000006123233995736766 * w_platform_z;
+    let t10 = w_platform_x * w_platform_y;
+    let t11 = w_platform_z * w_platform_y;
+    let t12 = w_platform_y * w_platform_y;
+    let t13 = p.gravity_z * t6;
+    let t14 = p.gravity_z * t4;
+    let t15 = s_pitch * p.front_left_point_x;
+    let t16 = c_pitch * p.front_left_point_z;
+    let t17 = s_pitch * p.front_right_point_x;
+    let t18 = c_pitch * p.front_right_point_z;
+    let t19 = s_pitch * p.rear_left_point_x;
+    let t20 = c_pitch * p.rear_left_point_z;
+    let t21 = s_pitch * p.rear_right_point_x;
+    let t22 = c_pitch * p.rear_right_point_z;
+    let t23 = p.torso_mount_z * p.torso_mount_z;
+    let t24 = mul_add(w_platform_x, -p.torso_mount_z, w_platform_z * p.torso_mount_x);
+    let t25 = torso_lift + p.torso_lift_origin_z;
+    let t26 = p.torso_lift_mass * p.torso_lift_com_z;
+    let t27 = c_pitch * p.left_mount_y;
+    let t28 = s_pitch * p.left_mount_y;
+    let t29 = p.left_mount_z * p.left_mount_z;
     let t30 = mul_add(w_platform_z, -p.left_mount_y, w_platform_y * p.left_mount_z);
-    let t31 = 0.00000000000000006123233995736766 * t2;
-    let t32 = t31 - t13;
     let (s_left_shoulder, c_left_shoulder) = sincos(left_shoulder);
-    let w_left_shoulder_x = mul_add(t28, s_left_shoulder, w_platform_x * c_left_shoulder);
-    let w_left_shoulder_y = mul_add(w_platform_x, -s_left_shoulder, t28 * c_left_shoulder);
-    let t33 = w_left_shoulder_x * w_left_shoulder_y;
-    let t34 = w_left_shoulder_y * w_left_shoulder_y;
-    let w_left_shoulder_z = (t29 + w_platform_y) + left_shoulder_dot;
-    let t35 = w_left_shoulder_x * w_left_shoulder_z;
-    let t36 = w_left_shoulder_y * w_left_shoulder_z;
-    let t37 = w_left_shoulder_z * w_left_shoulder_z;
-    let t38 = mul_add(t12, -c_left_shoulder, t32 * s_left_shoulder);
-    let t39 = mul_add(t32, c_left_shoulder, t12 * s_left_shoulder);
-    let t40 = p.left_shoulder_mass * p.left_shoulder_com_x;
+    let w_left_shoulder_x = mul_add(w_platform_z, -s_left_shoulder, w_platform_x * c_left_shoulder);
+    let w_left_shoulder_y = mul_add(
+        w_platform_z,
+        -c_left_shoulder,
+        -w_platform_x * s_left_shoulder,
+    );
+    let t31 = w_left_shoulder_x * w_left_shoulder_y;
+    let t32 = w_left_shoulder_y * w_left_shoulder_y;
+    let w_left_shoulder_z = w_platform_y + left_shoulder_dot;
+    let t33 = w_left_shoulder_x * w_left_shoulder_z;
+    let t34 = w_left_shoulder_y * w_left_shoulder_z;
+    let t35 = w_left_shoulder_z * w_left_shoulder_z;
+    let t36 = mul_add(t14, -s_left_shoulder, -t13 * c_left_shoulder);
+    let t37 = mul_add(t14, -c_left_shoulder, t13 * s_left_shoulder);
+    let t38 = p.left_shoulder_mass * p.left_shoulder_com_x;
     let (s_left_elbow, c_left_elbow) = sincos(left_elbow);
-    let t41 = c_left_elbow * c_left_elbow;
-    let t42 = c_left_elbow * s_left_elbow;
-    let t43 = s_left_elbow * s_left_elbow;
+    let t39 = c_left_elbow * c_left_elbow;
+    let t40 = c_left_elbow * s_left_elbow;
+    let t41 = s_left_elbow * s_left_elbow;
     let w_left_elbow_x = mul_add(w_left_shoulder_y, s_left_elbow, w_left_shoulder_x * c_left_elbow);
     let w_left_elbow_y = mul_add(
         w_left_shoulder_x,
         -s_left_elbow,
         w_left_shoulder_y * c_left_elbow,
     );
-    let t44 = w_left_elbow_x * w_left_elbow_y;
+    let t42 = w_left_elbow_x * w_left_elbow_y;
     let w_left_elbow_z = w_left_shoulder_z + left_elbow_dot;
-    let t45 = w_left_elbow_x * w_left_elbow_z;
-    let t46 = w_left_elbow_y * w_left_elbow_z;
-    let t47 = p.left_elbow_origin_x * p.left_elbow_mass;
-    let t48 = c_left_elbow * p.left_elbow_mass;
-    let t49 = s_left_elbow * p.left_elbow_mass;
-    let t50 = p.left_elbow_mass * p.left_elbow_com_x;
-    g[8] = -mul_add(t38, -s_left_elbow, t39 * c_left_elbow) * t50;
+    let t43 = w_left_elbow_x * w_left_elbow_z;
+    let t44 = w_left_elbow_y * w_left_elbow_z;
+    let t45 = p.left_elbow_origin_x * p.left_elbow_mass;
+    let t46 = c_left_elbow * p.left_elbow_mass;
+    let t47 = s_left_elbow * p.left_elbow_mass;
+    let t48 = p.left_elbow_mass * p.left_elbow_com_x;
+    g[8] = -mul_add(t36, -s_left_elbow, t37 * c_left_elbow) * t48;
+    let t49 = c_pitch * p.right_mount_y;
+    let t50 = s_pitch * p.right_mount_y;
     let t51 = p.right_mount_z * p.right_mount_z;
-    let t52 = w_platform_z + t27;
-    let t53 = mul_add(w_platform_z, -p.right_mount_y, w_platform_y * p.right_mount_z);
-    let t54 = t31 + t13;
+    let t52 = mul_add(w_platform_z, -p.right_mount_y, w_platform_y * p.right_mount_z);
     let (s_right_shoulder, c_right_shoulder) = sincos(right_shoulder);
-    let w_right_shoulder_x = mul_add(t52, s_right_shoulder, w_platform_x * c_right_shoulder);
-    let w_right_shoulder_y = mul_add(w_platform_x, -s_right_shoulder, t52 * c_right_shoulder);
-    let t55 = w_right_shoulder_x * w_right_shoulder_y;
-    let t56 = w_right_shoulder_y * w_right_shoulder_y;
-    let w_right_shoulder_z = (t29 - w_platform_y) + right_shoulder_dot;
-    let t57 = w_right_shoulder_x * w_right_shoulder_z;
-    let t58 = w_right_shoulder_y * w_right_shoulder_z;
-    let t59 = w_right_shoulder_z * w_right_shoulder_z;
-    let t60 = mul_add(t12, -c_right_shoulder, t54 * s_right_shoulder);
-    let t61 = mul_add(t54, c_right_shoulder, t12 * s_right_shoulder);
-    let t62 = p.right_shoulder_mass * p.right_shoulder_com_x;
+    let w_right_shoulder_x = mul_add(
+        w_platform_z,
+        s_right_shoulder,
+        w_platform_x * c_right_shoulder,
+    );
+    let w_right_shoulder_y = mul_add(
+        w_platform_x,
+        -s_right_shoulder,
+        w_platform_z * c_right_shoulder,
+    );
+    let t53 = w_right_shoulder_x * w_right_shoulder_y;
+    let t54 = w_right_shoulder_y * w_right_shoulder_y;
+    let w_right_shoulder_z = -w_platform_y + right_shoulder_dot;
+    let t55 = w_right_shoulder_x * w_right_shoulder_z;
+    let t56 = w_right_shoulder_y * w_right_shoulder_z;
+    let t57 = w_right_shoulder_z * w_right_shoulder_z;
+    let t58 = mul_add(t13, -c_right_shoulder, t14 * s_right_shoulder);
+    let t59 = mul_add(t14, c_right_shoulder, t13 * s_right_shoulder);
+    let t60 = p.right_shoulder_mass * p.right_shoulder_com_x;
     let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
-    let t63 = c_right_elbow * c_right_elbow;
-    let t64 = c_right_elbow * s_right_elbow;
-    let t65 = s_right_elbow * s_right_elbow;
+    let t61 = c_right_elbow * c_right_elbow;
+    let t62 = c_right_elbow * s_right_elbow;
+    let t63 = s_right_elbow * s_right_elbow;
     let w_right_elbow_x = mul_add(
         w_right_shoulder_y,
         s_right_elbow,
@@ -1980,1031 +1837,868 @@ pub fn dynamics_terms(
         -s_right_elbow,
         w_right_shoulder_y * c_right_elbow,
     );
-    let t66 = w_right_elbow_x * w_right_elbow_y;
+    let t64 = w_right_elbow_x * w_right_elbow_y;
     let w_right_elbow_z = w_right_shoulder_z + right_elbow_dot;
-    let t67 = w_right_elbow_x * w_right_elbow_z;
-    let t68 = w_right_elbow_y * w_right_elbow_z;
-    let t69 = p.right_elbow_origin_x * p.right_elbow_mass;
-    let t70 = c_right_elbow * p.right_elbow_mass;
-    let t71 = s_right_elbow * p.right_elbow_mass;
-    let t72 = p.right_elbow_mass * p.right_elbow_com_x;
-    g[10] = -mul_add(t60, -s_right_elbow, t61 * c_right_elbow) * t72;
-    let t73 = p.front_left_stiffness * (-(z
+    let t65 = w_right_elbow_x * w_right_elbow_z;
+    let t66 = w_right_elbow_y * w_right_elbow_z;
+    let t67 = p.right_elbow_origin_x * p.right_elbow_mass;
+    let t68 = c_right_elbow * p.right_elbow_mass;
+    let t69 = s_right_elbow * p.right_elbow_mass;
+    let t70 = p.right_elbow_mass * p.right_elbow_com_x;
+    g[10] = -mul_add(t58, -s_right_elbow, t59 * c_right_elbow) * t70;
+    let t71 = p.front_left_stiffness * (-(z
                 + mul_add(
                     p.front_left_point_x,
-                    -t5,
-                    mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                    -t6,
+                    mul_add(p.front_left_point_z, t4, s_roll * p.front_left_point_y),
                 ))
             + p.front_left_free_length + h_front_left);
-    let t74 = p.front_left_damping * (hd_front_left
+    let t72 = p.front_left_damping * (hd_front_left
             - (z_dot
                     + (mul_add(
                             p.front_left_point_y,
                             t0,
-                            mul_add(pitch_dot * p.front_left_point_z, -t5, -t1 * t15),
+                            mul_add(pitch_dot * p.front_left_point_z, -t6, -t1 * t16),
                         )
-                            - mul_add(t1, -t14, pitch_dot * p.front_left_point_x * t3))));
-    let t75 = p.front_right_stiffness * (-(z
+                            - mul_add(t1, -t15, pitch_dot * p.front_left_point_x * t4))));
+    let t73 = p.front_right_stiffness * (-(z
                 + mul_add(
                     p.front_right_point_x,
-                    -t5,
-                    mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                    -t6,
+                    mul_add(p.front_right_point_z, t4, s_roll * p.front_right_point_y),
                 ))
             + p.front_right_free_length + h_front_right);
-    let t76 = p.front_right_damping * (hd_front_right
+    let t74 = p.front_right_damping * (hd_front_right
             - (z_dot
                     + (mul_add(
                             p.front_right_point_y,
                             t0,
-                            mul_add(pitch_dot * p.front_right_point_z, -t5, -t1 * t17),
+                            mul_add(pitch_dot * p.front_right_point_z, -t6, -t1 * t18),
                         )
-                            - mul_add(t1, -t16, pitch_dot * p.front_right_point_x * t3))));
-    let t77 = p.rear_left_stiffness * (-(z
+                            - mul_add(t1, -t17, pitch_dot * p.front_right_point_x * t4))));
+    let t75 = p.rear_left_stiffness * (-(z
                 + mul_add(
                     p.rear_left_point_x,
-                    -t5,
-                    mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                    -t6,
+                    mul_add(p.rear_left_point_z, t4, s_roll * p.rear_left_point_y),
                 ))
             + p.rear_left_free_length + h_rear_left);
-    let t78 = p.rear_left_damping * (hd_rear_left
+    let t76 = p.rear_left_damping * (hd_rear_left
             - (z_dot
                     + (mul_add(
                             p.rear_left_point_y,
                             t0,
-                            mul_add(pitch_dot * p.rear_left_point_z, -t5, -t1 * t19),
+                            mul_add(pitch_dot * p.rear_left_point_z, -t6, -t1 * t20),
                         )
-                            - mul_add(t1, -t18, pitch_dot * p.rear_left_point_x * t3))));
-    let t79 = p.rear_right_stiffness * (-(z
+                            - mul_add(t1, -t19, pitch_dot * p.rear_left_point_x * t4))));
+    let t77 = p.rear_right_stiffness * (-(z
                 + mul_add(
                     p.rear_right_point_x,
-                    -t5,
-                    mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                    -t6,
+                    mul_add(p.rear_right_point_z, t4, s_roll * p.rear_right_point_y),
                 ))
             + p.rear_right_free_length + h_rear_right);
-    let t80 = p.rear_right_damping * (hd_rear_right
+    let t78 = p.rear_right_damping * (hd_rear_right
             - (z_dot
                     + (mul_add(
                             p.rear_right_point_y,
                             t0,
-                            mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t21),
+                            mul_add(pitch_dot * p.rear_right_point_z, -t6, -t1 * t22),
                         )
-                            - mul_add(t1, -t20, pitch_dot * p.rear_right_point_x * t3))));
-    let t81 = p.torso_lift_com_z * t25;
-    let t82 = p.left_shoulder_com_x * t40;
-    let t83 = p.left_elbow_com_x * t50;
-    let t84 = p.left_elbow_inertia_yy + t83;
-    let t85 = p.left_elbow_inertia_zz + t83;
-    h[8][8] = t85;
-    let t86 = p.right_shoulder_com_x * t62;
-    let t87 = p.right_elbow_com_x * t72;
-    let t88 = p.right_elbow_inertia_yy + t87;
-    let t89 = p.right_elbow_inertia_zz + t87;
-    h[10][10] = t89;
-    let t90 = c_right_elbow * t72;
-    let t91 = s_right_elbow * t72;
-    let t92 = p.right_elbow_origin_x * t90;
-    let t93 = mul_add(
+                            - mul_add(t1, -t21, pitch_dot * p.rear_right_point_x * t4))));
+    let t79 = p.torso_lift_com_z * t26;
+    let t80 = p.left_shoulder_com_x * t38;
+    let t81 = p.left_elbow_com_x * t48;
+    let t82 = p.left_elbow_inertia_yy + t81;
+    let t83 = p.left_elbow_inertia_zz + t81;
+    h[8][8] = t83;
+    let t84 = p.right_shoulder_com_x * t60;
+    let t85 = p.right_elbow_com_x * t70;
+    let t86 = p.right_elbow_inertia_yy + t85;
+    let t87 = p.right_elbow_inertia_zz + t85;
+    h[10][10] = t87;
+    let t88 = c_right_elbow * t70;
+    let t89 = s_right_elbow * t70;
+    let t90 = p.right_elbow_origin_x * t88;
+    let t91 = mul_add(
         p.right_elbow_origin_x,
-        -t91,
-        mul_add(t88, -t64, p.right_elbow_inertia_xx * t64),
+        -t89,
+        mul_add(t86, -t62, p.right_elbow_inertia_xx * t62),
     );
-    let t94 = mul_add(2.0, t92, p.right_elbow_origin_x * t69);
-    let t95 = p.right_shoulder_inertia_xx + mul_add(t88, t65, p.right_elbow_inertia_xx * t63);
-    let t96 = (p.right_shoulder_inertia_yy + t86)
-        + (mul_add(t88, t63, p.right_elbow_inertia_xx * t65) + t94);
-    let t97 = (p.right_shoulder_inertia_zz + t86) + (t89 + t94);
-    h[9][9] = t97;
-    let t98 = p.right_shoulder_mass + p.right_elbow_mass;
-    let t99 = p.right_mount_y * t98;
-    let t100 = t62 + (t90 + t69);
-    g[9] = -mul_add(t60, -t91, t61 * t100);
-    let t101 = s_right_shoulder * t91;
-    let t102 = mul_add(c_right_shoulder, t100, -t101);
-    h[6][9] = t102;
-    h[9][6] = t102;
-    let t103 = c_right_shoulder * t91;
-    let t104 = mul_add(s_right_shoulder, t100, t103);
-    let t105 = p.right_mount_y * t104;
-    let t106 = s_right_shoulder * t93;
-    let t107 = mul_add(c_right_shoulder, t95, -t106);
-    let t108 = c_right_shoulder * t93;
-    let t109 = mul_add(s_right_shoulder, -t96, t108);
-    let t110 = mul_add(c_right_shoulder, t109, s_right_shoulder * t107);
-    let t111 = mul_add(
-        c_right_shoulder,
-        mul_add(c_right_shoulder, t96, t106),
-        s_right_shoulder * mul_add(s_right_shoulder, t95, t108),
-    );
-    let t112 = 0.00000000000000006123233995736766 * t97;
-    let t113 = p.right_mount_z * t104;
-    let t114 = t105;
-    let t115 = mul_add(
-        2.0,
-        mul_add(0.00000000000000006123233995736766, t105, t113),
-        t98 * mul_add(p.right_mount_y, p.right_mount_y, t51),
-    );
-    let t116 = p.right_mount_y * t102;
-    let t117 = p.right_mount_z * t102;
-    let t118 = c_left_elbow * t50;
-    let t119 = s_left_elbow * t50;
-    let t120 = p.left_elbow_origin_x * t118;
-    let t121 = mul_add(
+    let t92 = mul_add(2.0, t90, p.right_elbow_origin_x * t67);
+    let t93 = p.right_shoulder_inertia_xx + mul_add(t86, t63, p.right_elbow_inertia_xx * t61);
+    let t94 = (p.right_shoulder_inertia_yy + t84)
+        + (mul_add(t86, t61, p.right_elbow_inertia_xx * t63) + t92);
+    let t95 = (p.right_shoulder_inertia_zz + t84) + (t87 + t92);
+    h[9][9] = t95;
+    let t96 = p.right_shoulder_mass + p.right_elbow_mass;
+    let t97 = p.right_mount_y * t96;
+    let t98 = t60 + (t88 + t67);
+    g[9] = -mul_add(t58, -t89, t59 * t98);
+    let t99 = s_right_shoulder * t89;
+    let t100 = mul_add(c_right_shoulder, t98, -t99);
+    h[6][9] = t100;
+    h[9][6] = t100;
+    let t101 = c_right_shoulder * t89;
+    let t102 = mul_add(s_right_shoulder, t98, t101);
+    let t103 = s_right_shoulder * t91;
+    let t104 = mul_add(c_right_shoulder, t93, -t103);
+    let t105 = c_right_shoulder * t91;
+    let t106 = mul_add(s_right_shoulder, -t94, t105);
+    let t107 = t96 * mul_add(p.right_mount_y, p.right_mount_y, t51);
+    let t108 = mul_add(2.0 * p.right_mount_z, t102, t107);
+    let t109 = c_left_elbow * t48;
+    let t110 = s_left_elbow * t48;
+    let t111 = p.left_elbow_origin_x * t109;
+    let t112 = mul_add(
         p.left_elbow_origin_x,
-        -t119,
-        mul_add(t84, -t42, p.left_elbow_inertia_xx * t42),
+        -t110,
+        mul_add(t82, -t40, p.left_elbow_inertia_xx * t40),
     );
-    let t122 = mul_add(2.0, t120, p.left_elbow_origin_x * t47);
-    let t123 = p.left_shoulder_inertia_xx + mul_add(t84, t43, p.left_elbow_inertia_xx * t41);
-    let t124 = (p.left_shoulder_inertia_yy + t82)
-        + (mul_add(t84, t41, p.left_elbow_inertia_xx * t43) + t122);
-    let t125 = (p.left_shoulder_inertia_zz + t82) + (t85 + t122);
-    h[7][7] = t125;
-    let t126 = p.left_shoulder_mass + p.left_elbow_mass;
-    let t127 = p.left_mount_y * t126;
-    let t128 = t40 + (t118 + t47);
-    g[7] = -mul_add(t38, -t119, t39 * t128);
-    let t129 = s_left_shoulder * t119;
-    let t130 = mul_add(c_left_shoulder, t128, -t129);
-    let h_6_7 = -t130;
+    let t113 = mul_add(2.0, t111, p.left_elbow_origin_x * t45);
+    let t114 = p.left_shoulder_inertia_xx + mul_add(t82, t41, p.left_elbow_inertia_xx * t39);
+    let t115 = (p.left_shoulder_inertia_yy + t80)
+        + (mul_add(t82, t39, p.left_elbow_inertia_xx * t41) + t113);
+    let t116 = (p.left_shoulder_inertia_zz + t80) + (t83 + t113);
+    h[7][7] = t116;
+    let t117 = p.left_shoulder_mass + p.left_elbow_mass;
+    let t118 = p.left_mount_y * t117;
+    let t119 = t38 + (t109 + t45);
+    g[7] = -mul_add(t36, -t110, t37 * t119);
+    let t120 = s_left_shoulder * t110;
+    let t121 = mul_add(c_left_shoulder, t119, -t120);
+    let h_6_7 = -t121;
     h[6][7] = h_6_7;
     h[7][6] = h_6_7;
-    let t131 = c_left_shoulder * t119;
-    let t132 = mul_add(s_left_shoulder, t128, t131);
-    let t133 = p.left_mount_y * t132;
-    let t134 = s_left_shoulder * t121;
-    let t135 = mul_add(c_left_shoulder, t123, -t134);
-    let t136 = c_left_shoulder * t121;
-    let t137 = mul_add(s_left_shoulder, -t124, t136);
-    let t138 = mul_add(c_left_shoulder, t137, s_left_shoulder * t135);
-    let t139 = mul_add(
-        c_left_shoulder,
-        mul_add(c_left_shoulder, t124, t134),
-        s_left_shoulder * mul_add(s_left_shoulder, t123, t136),
-    );
-    let t140 = 0.00000000000000006123233995736766 * t125;
-    let t141 = t133;
-    let t142 = p.left_mount_z * t132;
-    let t143 = mul_add(
-        2.0,
-        mul_add(0.00000000000000006123233995736766, t133, -t142),
-        t126 * mul_add(p.left_mount_y, p.left_mount_y, t26),
-    );
-    let t144 = p.left_mount_y * t130;
-    let t145 = p.left_mount_z * t130;
-    let t146 = (p.torso_lift_mass + t98) + t126;
-    let h_2_6 = t146 * t3;
+    let t122 = c_left_shoulder * t110;
+    let t123 = mul_add(s_left_shoulder, t119, t122);
+    let t124 = s_left_shoulder * t112;
+    let t125 = mul_add(c_left_shoulder, t114, -t124);
+    let t126 = c_left_shoulder * t112;
+    let t127 = mul_add(s_left_shoulder, -t115, t126);
+    let t128 = t117 * mul_add(p.left_mount_y, p.left_mount_y, t29);
+    let t129 = mul_add(2.0 * p.left_mount_z, -t123, t128);
+    let t130 = (p.torso_lift_mass + t96) + t117;
+    let h_2_6 = t130 * t4;
     h[2][6] = h_2_6;
     h[6][2] = h_2_6;
-    h[6][6] = t146;
-    g[6] = -t13 * t146;
-    let t147 = p.torso_mount_x * t146;
-    let t148 = s_pitch * t146;
-    let t149 = t24 * t146;
-    let t150 = t102 + t130;
-    let t151 = mul_add(0.00000000000000006123233995736766, t104, t99)
-        + mul_add(0.00000000000000006123233995736766, t132, t127);
-    let h_4_6 = c_pitch * t151;
+    h[6][6] = t130;
+    g[6] = -t14 * t130;
+    let t131 = p.torso_mount_x * t130;
+    let t132 = s_pitch * t130;
+    let t133 = t25 * t130;
+    let t134 = t100 + t121;
+    let t135 = t97 + t118;
+    let h_4_6 = c_pitch * t135;
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
-    let t152 = c_roll * t151;
-    let t153 = (t25 + mul_add(p.right_mount_z, t98, t104)) + mul_add(p.left_mount_z, t126, -t132);
-    let t154 = mul_add(2.0 * t24, t153, t24 * t149);
-    let t155 = t153 + t149;
-    let t156 = p.torso_mount_x * t150;
-    let t157 = p.torso_mount_z * t155;
-    let t158 = mul_add(2.0, t156 + t157, t146 * mul_add(p.torso_mount_x, p.torso_mount_x, t22));
-    let t159 = mul_add(
+    let t136 = c_roll * t135;
+    let t137 = (t26 + mul_add(p.right_mount_z, t96, t102)) + mul_add(p.left_mount_z, t117, -t123);
+    let t138 = mul_add(2.0 * t25, t137, t25 * t133);
+    let t139 = t137 + t133;
+    let t140 = p.torso_mount_x * t134;
+    let t141 = p.torso_mount_z * t139;
+    let t142 = mul_add(2.0, t140 + t141, t130 * mul_add(p.torso_mount_x, p.torso_mount_x, t23));
+    let t143 = mul_add(
         p.torso_mount_x,
-        -t151,
-        mul_add(0.00000000000000006123233995736766, t110, -t116)
-            + mul_add(0.00000000000000006123233995736766, t138, -t144),
+        -t135,
+        mul_add(p.left_mount_y, -t121, -p.right_mount_y * t100),
     );
-    let t160 = mul_add(
+    let t144 = mul_add(
         p.torso_mount_z,
-        -t150,
+        -t134,
         mul_add(
             p.torso_mount_x,
-            -t155,
-            mul_add(p.torso_mount_z, -t147, mul_add(t24, -t150, (t110 - t117) + (-t138 - t145))),
-        ),
-    );
-    let t161 = mul_add(
-        p.torso_mount_z,
-        -t151,
-        mul_add(
-            t24,
-            -t151,
+            -t139,
             mul_add(
-                p.right_mount_z,
-                -t99,
+                p.torso_mount_z,
+                -t131,
                 mul_add(
-                    0.00000000000000006123233995736766,
-                    -t113,
-                    mul_add(0.00000000000000006123233995736766, t111, -t112),
-                )
-                    - t114,
-            )
-                + mul_add(
-                    p.left_mount_z,
-                    -t127,
+                    t25,
+                    -t134,
                     mul_add(
-                        0.00000000000000006123233995736766,
-                        -t142,
-                        mul_add(0.00000000000000006123233995736766, -t139, t140) + t141,
-                    ),
+                        p.right_mount_z,
+                        -t100,
+                        mul_add(c_right_shoulder, t106, s_right_shoulder * t104),
+                    )
+                        + mul_add(
+                            p.left_mount_z,
+                            -t121,
+                            -mul_add(c_left_shoulder, t127, s_left_shoulder * t125),
+                        ),
                 ),
+            ),
         ),
     );
-    let t162 = t150 + t147;
-    let t163 = mul_add(p.torso_mount_z, t146, t155);
-    g[5] = -mul_add(t12, -t163, -t13 * t162)
+    let t145 = mul_add(
+        p.torso_mount_z,
+        -t135,
+        mul_add(
+            t25,
+            -t135,
+            mul_add(p.right_mount_y, -t102, -p.right_mount_z * t97)
+                + mul_add(p.left_mount_y, t123, -p.left_mount_z * t118),
+        ),
+    );
+    let t146 = t134 + t131;
+    let t147 = mul_add(p.torso_mount_z, t130, t139);
+    g[5] = -mul_add(t13, -t147, -t14 * t146)
         + mul_add(
             s_pitch,
             -mul_add(
                 c_roll * p.front_left_point_z,
-                -t73,
+                -t71,
                 mul_add(
                     c_roll * p.front_right_point_z,
-                    -t75,
+                    -t73,
                     mul_add(
                         c_roll * p.rear_left_point_z,
-                        -t77,
-                        -c_roll * p.rear_right_point_z * t79,
+                        -t75,
+                        -c_roll * p.rear_right_point_z * t77,
                     ),
                 ),
             ),
             c_pitch * mul_add(
                 c_roll * p.front_left_point_x,
-                t73,
+                t71,
                 mul_add(
                     c_roll * p.front_right_point_x,
-                    t75,
-                    mul_add(c_roll * p.rear_left_point_x, t77, c_roll * p.rear_right_point_x * t79),
+                    t73,
+                    mul_add(c_roll * p.rear_left_point_x, t75, c_roll * p.rear_right_point_x * t77),
                 ),
             ),
         );
-    let t164 = p.platform_inertia_xx
+    let t148 = p.platform_inertia_xx
         + (mul_add(
                 2.0,
-                -t156,
+                -t140,
                 mul_add(
                     p.torso_mount_x,
-                    -t147,
-                    (((p.torso_lift_inertia_xx + t81)
-                                + (mul_add(s_right_shoulder, -t109, c_right_shoulder * t107) + t115))
-                            + (mul_add(s_left_shoulder, -t137, c_left_shoulder * t135) + t143))
-                        + t154,
+                    -t131,
+                    (((p.torso_lift_inertia_xx + t79)
+                                + (mul_add(s_right_shoulder, -t106, c_right_shoulder * t104) + t108))
+                            + (mul_add(s_left_shoulder, -t127, c_left_shoulder * t125) + t129))
+                        + t138,
                 ),
             )
-                + t158);
-    let t165 = p.platform_inertia_yy
-        + (((((p.torso_lift_inertia_yy + t81)
-                            + (mul_add(
-                                    0.00000000000000012246467991473532,
-                                    -t114,
-                                    mul_add(
-                                        p.right_mount_y,
-                                        -t99,
-                                        mul_add(
-                                            0.000000000000000000000000000000003749399456654644,
-                                            t111,
-                                            t97,
-                                        ),
-                                    ),
-                                )
-                                    + t115))
-                        + (mul_add(
-                                0.00000000000000012246467991473532,
-                                -t141,
-                                mul_add(
-                                    p.left_mount_y,
-                                    -t127,
-                                    mul_add(
-                                        0.000000000000000000000000000000003749399456654644,
-                                        t139,
-                                        t125,
-                                    ),
-                                ),
-                            )
-                                + t143))
-                    + t154)
-                + t158);
-    h[5][5] = t165;
-    let t166 = p.platform_inertia_zz
+                + t142);
+    let t149 = p.platform_inertia_yy
+        + (((((p.torso_lift_inertia_yy + t79) + (mul_add(p.right_mount_y, -t97, t95) + t108))
+                        + (mul_add(p.left_mount_y, -t118, t116) + t129))
+                    + t138)
+                + t142);
+    h[5][5] = t149;
+    let t150 = p.platform_inertia_zz
         + (mul_add(
                 2.0,
-                -t157,
+                -t141,
                 mul_add(
-                    t146,
-                    -t22,
+                    t130,
+                    -t23,
                     (p.torso_lift_inertia_zz
-                            + (mul_add(
-                                    2.0,
-                                    -t113,
-                                    mul_add(
-                                        t98,
-                                        -t51,
-                                        mul_add(
-                                            0.000000000000000000000000000000003749399456654644,
-                                            t97,
-                                            t111,
-                                        ),
-                                    ),
-                                )
-                                    + t115))
-                        + (mul_add(
-                                2.0,
-                                t142,
+                            + mul_add(
+                                t96,
+                                -t51,
                                 mul_add(
-                                    t126,
-                                    -t26,
-                                    mul_add(
-                                        0.000000000000000000000000000000003749399456654644,
-                                        t125,
-                                        t139,
-                                    ),
-                                ),
+                                    c_right_shoulder,
+                                    mul_add(c_right_shoulder, t94, t103),
+                                    s_right_shoulder * mul_add(s_right_shoulder, t93, t105),
+                                )
+                                    + t107,
+                            ))
+                        + mul_add(
+                            t117,
+                            -t29,
+                            mul_add(
+                                c_left_shoulder,
+                                mul_add(c_left_shoulder, t115, t124),
+                                s_left_shoulder * mul_add(s_left_shoulder, t114, t126),
                             )
-                                + t143),
+                                + t128,
+                        ),
                 ),
             )
-                + t158);
-    let t167 = p.platform_mass + t146;
-    h[0][0] = t167;
-    h[1][1] = t167;
-    h[2][2] = t167;
-    g[2] = mul_add(-p.gravity_z, t167, -t79 - t77 - t75 - t73);
-    let t168 = mul_add(s_pitch, t163, c_pitch * t162);
-    let t169 = mul_add(s_pitch, -t162, c_pitch * t163);
-    g[4] = -mul_add(t169, -t2, p.gravity_z * t152)
+                + t142);
+    let t151 = p.platform_mass + t130;
+    h[0][0] = t151;
+    h[1][1] = t151;
+    h[2][2] = t151;
+    g[2] = mul_add(-p.gravity_z, t151, -t77 - t75 - t73 - t71);
+    let t152 = mul_add(s_pitch, t147, c_pitch * t146);
+    let t153 = mul_add(s_pitch, -t146, c_pitch * t147);
+    let t154 = s_roll * t153;
+    g[4] = -mul_add(p.gravity_z, -t154, p.gravity_z * t136)
         + mul_add(
             s_roll,
-            -(mul_add(t73, t14, mul_add(t75, t16, mul_add(t77, t18, t79 * t20)))
-                    - mul_add(t73, t15, mul_add(t75, t17, mul_add(t77, t19, t79 * t21)))),
+            -(mul_add(t71, t15, mul_add(t73, t17, mul_add(t75, t19, t77 * t21)))
+                    - mul_add(t71, t16, mul_add(t73, t18, mul_add(t75, t20, t77 * t22)))),
             c_roll * mul_add(
                 p.front_left_point_y,
-                -t73,
+                -t71,
                 mul_add(
                     p.front_right_point_y,
-                    -t75,
-                    mul_add(p.rear_left_point_y, -t77, -p.rear_right_point_y * t79),
+                    -t73,
+                    mul_add(p.rear_left_point_y, -t75, -p.rear_right_point_y * t77),
                 ),
             ),
         );
-    let t170 = s_pitch * t160;
-    let t171 = mul_add(c_pitch, t164, t170);
-    let t172 = mul_add(s_pitch, t161, c_pitch * t159);
-    h[4][5] = t172;
-    h[5][4] = t172;
-    let t173 = c_pitch * t160;
-    let t174 = mul_add(s_pitch, t166, t173);
-    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t171, c_pitch * t174), s_roll * t172);
+    let t155 = s_pitch * t144;
+    let t156 = mul_add(c_pitch, t148, t155);
+    let t157 = mul_add(s_pitch, t145, c_pitch * t143);
+    h[4][5] = t157;
+    h[5][4] = t157;
+    let t158 = c_pitch * t144;
+    let t159 = mul_add(s_pitch, t150, t158);
+    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t156, c_pitch * t159), s_roll * t157);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
-    h[4][4] = mul_add(s_pitch, t174, c_pitch * t171);
-    let t175 = mul_add(s_pitch, -t159, c_pitch * t161);
-    let t176 = mul_add(s_roll, -t169, t152);
-    let h_0_3 = mul_add(c_yaw, -t176, -s_yaw * t168);
+    h[4][4] = mul_add(s_pitch, t159, c_pitch * t156);
+    let t160 = mul_add(s_pitch, -t143, c_pitch * t145);
+    let t161 = t136 - t154;
+    let h_0_3 = mul_add(c_yaw, -t161, -s_yaw * t152);
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_1_3 = mul_add(s_yaw, -t176, c_yaw * t168);
+    let h_1_3 = mul_add(s_yaw, -t161, c_yaw * t152);
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
-    h[2][4] = t176;
-    h[4][2] = t176;
-    let t177 = mul_add(s_roll, t165, c_roll * t175);
+    h[2][4] = t161;
+    h[4][2] = t161;
+    let t162 = mul_add(s_roll, t149, c_roll * t160);
     h[3][3] = mul_add(
         c_roll,
         mul_add(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t164, t173),
-                c_pitch * mul_add(c_pitch, t166, -t170),
+                -mul_add(s_pitch, -t148, t158),
+                c_pitch * mul_add(c_pitch, t150, -t155),
             ),
-            s_roll * t175,
+            s_roll * t160,
         ),
-        s_roll * t177,
+        s_roll * t162,
     );
-    h[3][5] = t177;
-    h[5][3] = t177;
-    let t178 = mul_add(c_roll, -t169, -s_roll * t151);
-    let h_0_4 = -s_yaw * t178;
+    h[3][5] = t162;
+    h[5][3] = t162;
+    let t163 = mul_add(c_roll, -t153, -s_roll * t135);
+    let h_0_4 = -s_yaw * t163;
     h[0][4] = h_0_4;
     h[4][0] = h_0_4;
-    let h_1_4 = c_yaw * t178;
+    let h_1_4 = c_yaw * t163;
     h[1][4] = h_1_4;
     h[4][1] = h_1_4;
-    let t179 = -t168;
-    let h_2_5 = c_roll * t179;
-    h[2][5] = h_2_5;
-    h[5][2] = h_2_5;
-    let t180 = s_roll * t179;
-    let h_0_5 = mul_add(s_yaw, t180, c_yaw * t169);
+    let t164 = -t152;
+    let h_0_5 = mul_add(t164, t3, c_yaw * t153);
     h[0][5] = h_0_5;
     h[5][0] = h_0_5;
-    let h_1_5 = mul_add(c_yaw, -t180, s_yaw * t169);
+    let h_1_5 = mul_add(t164, -t2, s_yaw * t153);
     h[1][5] = h_1_5;
     h[5][1] = h_1_5;
-    let t181 = -t162;
-    let h_3_6 = mul_add(t151, -t5, s_roll * t181);
+    let h_2_5 = c_roll * t164;
+    h[2][5] = h_2_5;
+    h[5][2] = h_2_5;
+    let t165 = -t146;
+    let h_3_6 = mul_add(t135, -t6, s_roll * t165);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    h[5][6] = t181;
-    h[6][5] = t181;
-    let t182 = t146 * t4;
-    let h_0_6 = mul_add(s_yaw, t182, c_yaw * t148);
+    h[5][6] = t165;
+    h[6][5] = t165;
+    let t166 = t130 * t5;
+    let h_0_6 = mul_add(s_yaw, t166, c_yaw * t132);
     h[0][6] = h_0_6;
     h[6][0] = h_0_6;
-    let h_1_6 = mul_add(c_yaw, -t182, s_yaw * t148);
+    let h_1_6 = mul_add(c_yaw, -t166, s_yaw * t132);
     h[1][6] = h_1_6;
     h[6][1] = h_1_6;
-    let t183 = -t132;
-    let t184 = p.torso_mount_x * t130;
-    let t185 = mul_add(
-        0.00000000000000006123233995736766 * p.torso_mount_z,
-        -t130,
-        mul_add(
-            0.00000000000000006123233995736766 * t24,
-            -t130,
-            mul_add(0.00000000000000006123233995736766, -t145, -t144),
-        ),
-    );
-    let t186 = mul_add(t24, t183, mul_add(p.left_mount_z, t183, t125))
-        + mul_add(p.torso_mount_z, t183, t184);
-    h[5][7] = t186;
-    h[7][5] = t186;
-    let t187 = mul_add(
-        0.00000000000000006123233995736766,
-        t184,
-        mul_add(p.left_mount_y, -t183, t140),
-    );
-    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t185, c_pitch * t187), s_roll * t186);
-    h[3][7] = h_3_7;
-    h[7][3] = h_3_7;
-    let h_4_7 = mul_add(s_pitch, t187, c_pitch * t185);
+    let t167 = -t123;
+    let h_4_7 = mul_add(t167, -t28, -t121 * t27);
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
-    let t188 = mul_add(s_pitch, -t130, c_pitch * t183);
-    let t189 = mul_add(c_pitch, -t130, -s_pitch * t183);
-    let h_2_7 = mul_add(0.00000000000000006123233995736766 * s_roll, t130, c_roll * t189);
-    h[2][7] = h_2_7;
-    h[7][2] = h_2_7;
-    let t190 = mul_add(s_roll, -t189, 0.00000000000000006123233995736766 * c_roll * t130);
-    let h_0_7 = mul_add(s_yaw, -t190, c_yaw * t188);
+    let t168 = mul_add(t25, t167, mul_add(p.left_mount_z, t167, t116))
+        + mul_add(p.torso_mount_x, t121, p.torso_mount_z * t167);
+    let h_3_7 = mul_add(c_roll, mul_add(t167, -t27, t121 * t28), s_roll * t168);
+    h[3][7] = h_3_7;
+    h[7][3] = h_3_7;
+    h[5][7] = t168;
+    h[7][5] = t168;
+    let t169 = mul_add(s_pitch, -t121, c_pitch * t167);
+    let t170 = mul_add(c_pitch, -t121, -s_pitch * t167);
+    let h_0_7 = mul_add(t170, t3, c_yaw * t169);
     h[0][7] = h_0_7;
     h[7][0] = h_0_7;
-    let h_1_7 = mul_add(c_yaw, t190, s_yaw * t188);
+    let h_1_7 = mul_add(t170, -t2, s_yaw * t169);
     h[1][7] = h_1_7;
     h[7][1] = h_1_7;
-    let t191 = t85 + t120;
-    h[7][8] = t191;
-    h[8][7] = t191;
-    let t192 = mul_add(s_left_shoulder, -t118, -t131);
-    let t193 = mul_add(c_left_shoulder, t118, -t129);
-    let h_6_8 = -t193;
-    h[6][8] = h_6_8;
-    h[8][6] = h_6_8;
-    let t194 = p.torso_mount_x * t193;
-    let t195 = mul_add(
-        0.00000000000000006123233995736766 * p.torso_mount_z,
-        -t193,
-        mul_add(
-            0.00000000000000006123233995736766 * t24,
-            -t193,
-            mul_add(
-                0.00000000000000006123233995736766 * p.left_mount_z,
-                -t193,
-                -p.left_mount_y * t193,
-            ),
-        ),
-    );
-    let t196 = mul_add(t24, t192, mul_add(p.left_mount_z, t192, t191))
-        + mul_add(p.torso_mount_z, t192, t194);
-    h[5][8] = t196;
-    h[8][5] = t196;
-    let t197 = mul_add(
-        0.00000000000000006123233995736766,
-        t194,
-        mul_add(p.left_mount_y, -t192, 0.00000000000000006123233995736766 * t191),
-    );
-    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t195, c_pitch * t197), s_roll * t196);
-    h[3][8] = h_3_8;
-    h[8][3] = h_3_8;
-    let h_4_8 = mul_add(s_pitch, t197, c_pitch * t195);
+    let h_2_7 = c_roll * t170;
+    h[2][7] = h_2_7;
+    h[7][2] = h_2_7;
+    let t171 = t83 + t111;
+    h[7][8] = t171;
+    h[8][7] = t171;
+    let t172 = mul_add(s_left_shoulder, -t109, -t122);
+    let t173 = mul_add(c_left_shoulder, t109, -t120);
+    let h_4_8 = mul_add(t172, -t28, -t173 * t27);
     h[4][8] = h_4_8;
     h[8][4] = h_4_8;
-    let t198 = mul_add(s_pitch, -t193, c_pitch * t192);
-    let t199 = mul_add(c_pitch, -t193, -s_pitch * t192);
-    let h_2_8 = mul_add(0.00000000000000006123233995736766 * s_roll, t193, c_roll * t199);
-    h[2][8] = h_2_8;
-    h[8][2] = h_2_8;
-    let t200 = mul_add(s_roll, -t199, 0.00000000000000006123233995736766 * c_roll * t193);
-    let h_0_8 = mul_add(s_yaw, -t200, c_yaw * t198);
+    let h_6_8 = -t173;
+    h[6][8] = h_6_8;
+    h[8][6] = h_6_8;
+    let t174 = mul_add(t25, t172, mul_add(p.left_mount_z, t172, t171))
+        + mul_add(p.torso_mount_x, t173, p.torso_mount_z * t172);
+    let h_3_8 = mul_add(c_roll, mul_add(t172, -t27, t173 * t28), s_roll * t174);
+    h[3][8] = h_3_8;
+    h[8][3] = h_3_8;
+    h[5][8] = t174;
+    h[8][5] = t174;
+    let t175 = mul_add(s_pitch, -t173, c_pitch * t172);
+    let t176 = mul_add(c_pitch, -t173, -s_pitch * t172);
+    let h_0_8 = mul_add(t176, t3, c_yaw * t175);
     h[0][8] = h_0_8;
     h[8][0] = h_0_8;
-    let h_1_8 = mul_add(c_yaw, t200, s_yaw * t198);
+    let h_1_8 = mul_add(t176, -t2, s_yaw * t175);
     h[1][8] = h_1_8;
     h[8][1] = h_1_8;
-    let t201 = -t104;
-    let t202 = p.torso_mount_x * t102;
-    let t203 = mul_add(
-        0.00000000000000006123233995736766 * p.torso_mount_z,
-        -t102,
-        mul_add(
-            0.00000000000000006123233995736766 * t24,
-            -t102,
-            mul_add(0.00000000000000006123233995736766, -t117, t116),
-        ),
-    );
-    let t204 = mul_add(t24, t201, mul_add(p.right_mount_z, t201, -t97))
-        + mul_add(p.torso_mount_z, t201, -t202);
-    h[5][9] = t204;
-    h[9][5] = t204;
-    let t205 = mul_add(
-        0.00000000000000006123233995736766,
-        t202,
-        mul_add(p.right_mount_y, -t201, t112),
-    );
-    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t203, c_pitch * t205), s_roll * t204);
-    h[3][9] = h_3_9;
-    h[9][3] = h_3_9;
-    let h_4_9 = mul_add(s_pitch, t205, c_pitch * t203);
+    let h_2_8 = c_roll * t176;
+    h[2][8] = h_2_8;
+    h[8][2] = h_2_8;
+    let t177 = -t102;
+    let h_4_9 = mul_add(t177, -t50, t100 * t49);
     h[4][9] = h_4_9;
     h[9][4] = h_4_9;
-    let t206 = mul_add(s_pitch, t102, c_pitch * t201);
-    let t207 = mul_add(s_pitch, -t201, c_pitch * t102);
-    let h_2_9 = mul_add(0.00000000000000006123233995736766 * s_roll, t102, c_roll * t207);
-    h[2][9] = h_2_9;
-    h[9][2] = h_2_9;
-    let t208 = mul_add(s_roll, -t207, 0.00000000000000006123233995736766 * c_roll * t102);
-    let h_0_9 = mul_add(s_yaw, -t208, c_yaw * t206);
+    let t178 = mul_add(t25, t177, mul_add(p.right_mount_z, t177, -t95))
+        + mul_add(p.torso_mount_x, -t100, p.torso_mount_z * t177);
+    let h_3_9 = mul_add(c_roll, mul_add(t177, -t49, -t100 * t50), s_roll * t178);
+    h[3][9] = h_3_9;
+    h[9][3] = h_3_9;
+    h[5][9] = t178;
+    h[9][5] = t178;
+    let t179 = mul_add(s_pitch, t100, c_pitch * t177);
+    let t180 = mul_add(s_pitch, -t177, c_pitch * t100);
+    let h_0_9 = mul_add(t180, t3, c_yaw * t179);
     h[0][9] = h_0_9;
     h[9][0] = h_0_9;
-    let h_1_9 = mul_add(c_yaw, t208, s_yaw * t206);
+    let h_1_9 = mul_add(t180, -t2, s_yaw * t179);
     h[1][9] = h_1_9;
     h[9][1] = h_1_9;
-    let t209 = t89 + t92;
-    h[9][10] = t209;
-    h[10][9] = t209;
-    let t210 = mul_add(s_right_shoulder, -t90, -t103);
-    let t211 = mul_add(c_right_shoulder, t90, -t101);
-    h[6][10] = t211;
-    h[10][6] = t211;
-    let t212 = p.torso_mount_x * t211;
-    let t213 = mul_add(
-        0.00000000000000006123233995736766 * p.torso_mount_z,
-        -t211,
-        mul_add(
-            0.00000000000000006123233995736766 * t24,
-            -t211,
-            mul_add(
-                0.00000000000000006123233995736766 * p.right_mount_z,
-                -t211,
-                p.right_mount_y * t211,
-            ),
-        ),
-    );
-    let t214 = mul_add(t24, t210, mul_add(p.right_mount_z, t210, -t209))
-        + mul_add(p.torso_mount_z, t210, -t212);
-    h[5][10] = t214;
-    h[10][5] = t214;
-    let t215 = mul_add(
-        0.00000000000000006123233995736766,
-        t212,
-        mul_add(p.right_mount_y, -t210, 0.00000000000000006123233995736766 * t209),
-    );
-    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t213, c_pitch * t215), s_roll * t214);
-    h[3][10] = h_3_10;
-    h[10][3] = h_3_10;
-    let h_4_10 = mul_add(s_pitch, t215, c_pitch * t213);
+    let h_2_9 = c_roll * t180;
+    h[2][9] = h_2_9;
+    h[9][2] = h_2_9;
+    let t181 = t87 + t90;
+    h[9][10] = t181;
+    h[10][9] = t181;
+    let t182 = mul_add(s_right_shoulder, -t88, -t101);
+    let t183 = mul_add(c_right_shoulder, t88, -t99);
+    let h_4_10 = mul_add(t182, -t50, t183 * t49);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
-    let t216 = mul_add(s_pitch, t211, c_pitch * t210);
-    let t217 = mul_add(s_pitch, -t210, c_pitch * t211);
-    let h_2_10 = mul_add(0.00000000000000006123233995736766 * s_roll, t211, c_roll * t217);
-    h[2][10] = h_2_10;
-    h[10][2] = h_2_10;
-    let t218 = mul_add(s_roll, -t217, 0.00000000000000006123233995736766 * c_roll * t211);
-    let h_0_10 = mul_add(s_yaw, -t218, c_yaw * t216);
+    h[6][10] = t183;
+    h[10][6] = t183;
+    let t184 = mul_add(t25, t182, mul_add(p.right_mount_z, t182, -t181))
+        + mul_add(p.torso_mount_x, -t183, p.torso_mount_z * t182);
+    let h_3_10 = mul_add(c_roll, mul_add(t182, -t49, -t183 * t50), s_roll * t184);
+    h[3][10] = h_3_10;
+    h[10][3] = h_3_10;
+    h[5][10] = t184;
+    h[10][5] = t184;
+    let t185 = mul_add(s_pitch, t183, c_pitch * t182);
+    let t186 = mul_add(s_pitch, -t182, c_pitch * t183);
+    let h_0_10 = mul_add(t186, t3, c_yaw * t185);
     h[0][10] = h_0_10;
     h[10][0] = h_0_10;
-    let h_1_10 = mul_add(c_yaw, t218, s_yaw * t216);
+    let h_1_10 = mul_add(t186, -t2, s_yaw * t185);
     h[1][10] = h_1_10;
     h[10][1] = h_1_10;
-    let t219 = yaw_dot * t0;
-    let t220 = yaw_dot * t1;
-    let t221 = mul_add(pitch_dot, -w_platform_z, s_pitch * t220);
-    let t222 = mul_add(pitch_dot, w_platform_x, -c_pitch * t220);
-    let t223 = mul_add(-p.torso_mount_x, t219, mul_add(p.torso_mount_z, -t11, w_platform_x * t23))
-        + mul_add(t24, -t7, -t24 * t11);
-    let t224 = mul_add(
+    let h_2_10 = c_roll * t186;
+    h[2][10] = h_2_10;
+    h[10][2] = h_2_10;
+    let t187 = yaw_dot * t0;
+    let t188 = yaw_dot * t1;
+    let t189 = mul_add(pitch_dot, -w_platform_z, s_pitch * t188);
+    let t190 = mul_add(pitch_dot, w_platform_x, -c_pitch * t188);
+    let t191 = mul_add(-p.torso_mount_x, t187, mul_add(p.torso_mount_z, -t12, w_platform_x * t24))
+        + mul_add(t25, -t8, -t25 * t12);
+    let t192 = mul_add(
         2.0 * w_platform_y,
         torso_lift_dot,
         mul_add(
-            t24,
-            t8,
+            t25,
+            t9,
             mul_add(
-                t24,
-                t219,
-                mul_add(p.torso_mount_z, t219, mul_add(p.torso_mount_x, -t11, -w_platform_z * t23)),
+                t25,
+                t187,
+                mul_add(p.torso_mount_z, t187, mul_add(p.torso_mount_x, -t12, -w_platform_z * t24)),
             ),
         ),
     );
-    let t225 = mul_add(
+    let t193 = mul_add(
         2.0 * w_platform_x,
         -torso_lift_dot,
         mul_add(
-            t24,
-            t10,
+            t25,
+            t11,
             mul_add(
-                t24,
-                -t221,
-                mul_add(p.torso_mount_z, -t221, p.torso_mount_x * t222)
-                    + mul_add(p.torso_mount_x, t9, p.torso_mount_z * t10),
+                t25,
+                -t189,
+                mul_add(p.torso_mount_z, -t189, p.torso_mount_x * t190)
+                    + mul_add(p.torso_mount_x, t10, p.torso_mount_z * t11),
             ),
         ),
     );
-    let t226 = mul_add(p.left_mount_z, t8, p.left_mount_y * t9)
-        + (t224 + mul_add(p.left_mount_y, -t222, p.left_mount_z * t219));
-    let t227 = mul_add(p.left_mount_y, -t7, w_platform_z * t30)
-        + mul_add(p.left_mount_z, -t221, t225);
-    let t228 = mul_add(p.left_mount_z, -t7, -w_platform_y * t30)
-        + mul_add(p.left_mount_y, t221, t223);
-    let t229 = 0.00000000000000006123233995736766 * t219;
-    let t230 = t229 - t222;
-    let t231 = 0.00000000000000006123233995736766 * t222;
-    let t232 = t219 + t231;
-    let t233 = mul_add(0.00000000000000006123233995736766, t227, -t228);
-    let t234 = mul_add(0.00000000000000006123233995736766, t228, t227);
-    let t235 = mul_add(
+    let t194 = mul_add(p.left_mount_z, t9, p.left_mount_y * t10)
+        + (t192 + mul_add(p.left_mount_y, -t190, p.left_mount_z * t187));
+    let t195 = mul_add(p.left_mount_y, -t8, w_platform_z * t30)
+        + mul_add(p.left_mount_z, -t189, t193);
+    let t196 = mul_add(p.left_mount_z, -t8, -w_platform_y * t30)
+        + mul_add(p.left_mount_y, t189, t191);
+    let t197 = mul_add(
         left_shoulder_dot,
         w_left_shoulder_y,
-        mul_add(s_left_shoulder, t230, c_left_shoulder * t221),
+        mul_add(s_left_shoulder, -t190, c_left_shoulder * t189),
     );
-    let t236 = mul_add(
+    let t198 = mul_add(
         left_shoulder_dot,
         -w_left_shoulder_x,
-        mul_add(s_left_shoulder, -t221, c_left_shoulder * t230),
+        mul_add(c_left_shoulder, -t190, -s_left_shoulder * t189),
     );
-    let t237 = mul_add(s_left_shoulder, t233, c_left_shoulder * t226);
-    let t238 = mul_add(s_left_shoulder, -t226, c_left_shoulder * t233);
-    let t239 = t237 + mul_add(p.left_elbow_origin_x, -t34, -p.left_elbow_origin_x * t37);
-    let t240 = mul_add(p.left_elbow_origin_x, t33, mul_add(p.left_elbow_origin_x, t232, t238));
-    let t241 = mul_add(
+    let t199 = mul_add(s_left_shoulder, -t196, c_left_shoulder * t194);
+    let t200 = mul_add(c_left_shoulder, -t196, -s_left_shoulder * t194);
+    let t201 = t199 + mul_add(p.left_elbow_origin_x, -t32, -p.left_elbow_origin_x * t35);
+    let t202 = mul_add(p.left_elbow_origin_x, t31, mul_add(p.left_elbow_origin_x, t187, t200));
+    let t203 = mul_add(
         left_elbow_dot,
         -w_left_elbow_x,
-        mul_add(s_left_elbow, -t235, c_left_elbow * t236),
+        mul_add(s_left_elbow, -t197, c_left_elbow * t198),
     );
-    let t242 = mul_add(p.right_mount_z, t8, p.right_mount_y * t9)
-        + (t224 + mul_add(p.right_mount_y, -t222, p.right_mount_z * t219));
-    let t243 = mul_add(p.right_mount_y, -t7, w_platform_z * t53)
-        + mul_add(p.right_mount_z, -t221, t225);
-    let t244 = mul_add(p.right_mount_z, -t7, -w_platform_y * t53)
-        + mul_add(p.right_mount_y, t221, t223);
-    let t245 = t229 + t222;
-    let t246 = -t219 + t231;
-    let t247 = mul_add(0.00000000000000006123233995736766, t243, t244);
-    let t248 = mul_add(0.00000000000000006123233995736766, t244, -t243);
-    let t249 = mul_add(
+    let t204 = mul_add(p.right_mount_z, t9, p.right_mount_y * t10)
+        + (t192 + mul_add(p.right_mount_y, -t190, p.right_mount_z * t187));
+    let t205 = mul_add(p.right_mount_y, -t8, w_platform_z * t52)
+        + mul_add(p.right_mount_z, -t189, t193);
+    let t206 = mul_add(p.right_mount_z, -t8, -w_platform_y * t52)
+        + mul_add(p.right_mount_y, t189, t191);
+    let t207 = mul_add(
         right_shoulder_dot,
         w_right_shoulder_y,
-        mul_add(s_right_shoulder, t245, c_right_shoulder * t221),
+        mul_add(s_right_shoulder, t190, c_right_shoulder * t189),
     );
-    let t250 = mul_add(
+    let t208 = mul_add(
         right_shoulder_dot,
         -w_right_shoulder_x,
-        mul_add(s_right_shoulder, -t221, c_right_shoulder * t245),
+        mul_add(s_right_shoulder, -t189, c_right_shoulder * t190),
     );
-    let t251 = mul_add(s_right_shoulder, t247, c_right_shoulder * t242);
-    let t252 = mul_add(s_right_shoulder, -t242, c_right_shoulder * t247);
-    let t253 = t251 + mul_add(p.right_elbow_origin_x, -t56, -p.right_elbow_origin_x * t59);
-    let t254 = mul_add(p.right_elbow_origin_x, t55, mul_add(p.right_elbow_origin_x, t246, t252));
-    let t255 = mul_add(
+    let t209 = mul_add(s_right_shoulder, t206, c_right_shoulder * t204);
+    let t210 = mul_add(s_right_shoulder, -t204, c_right_shoulder * t206);
+    let t211 = t209 + mul_add(p.right_elbow_origin_x, -t54, -p.right_elbow_origin_x * t57);
+    let t212 = mul_add(p.right_elbow_origin_x, t53, mul_add(p.right_elbow_origin_x, -t187, t210));
+    let t213 = mul_add(
         right_elbow_dot,
         -w_right_elbow_x,
-        mul_add(s_right_elbow, -t249, c_right_elbow * t250),
+        mul_add(s_right_elbow, -t207, c_right_elbow * t208),
     );
-    let t256 = mul_add(p.torso_lift_com_z, t8, mul_add(p.torso_lift_com_z, t219, t224));
-    let t257 = mul_add(p.torso_lift_com_z, t10, mul_add(p.torso_lift_com_z, -t221, t225));
-    let t258 = mul_add(p.left_shoulder_com_x, t33, mul_add(p.left_shoulder_com_x, t232, t238));
-    let t259 = mul_add(p.left_shoulder_com_x, t35, mul_add(p.left_shoulder_com_x, -t236, t234));
-    let t260 = mul_add(s_left_elbow, t240, c_left_elbow * t239)
+    let t214 = mul_add(p.torso_lift_com_z, t9, mul_add(p.torso_lift_com_z, t187, t192));
+    let t215 = mul_add(p.torso_lift_com_z, t11, mul_add(p.torso_lift_com_z, -t189, t193));
+    let t216 = mul_add(p.left_shoulder_com_x, t31, mul_add(p.left_shoulder_com_x, t187, t200));
+    let t217 = mul_add(p.left_shoulder_com_x, t33, mul_add(p.left_shoulder_com_x, -t198, t195));
+    let t218 = mul_add(s_left_elbow, t202, c_left_elbow * t201)
         + mul_add(
             w_left_elbow_y * w_left_elbow_y,
             -p.left_elbow_com_x,
             -w_left_elbow_z * w_left_elbow_z * p.left_elbow_com_x,
         );
-    let t261 = mul_add(
+    let t219 = mul_add(
         p.left_elbow_com_x,
-        t44,
-        mul_add(p.left_elbow_com_x, t232, mul_add(s_left_elbow, -t239, c_left_elbow * t240)),
+        t42,
+        mul_add(p.left_elbow_com_x, t187, mul_add(s_left_elbow, -t201, c_left_elbow * t202)),
     );
-    let t262 = mul_add(
+    let t220 = mul_add(
         p.left_elbow_com_x,
-        t45,
+        t43,
         mul_add(
             p.left_elbow_com_x,
-            -t241,
-            mul_add(p.left_elbow_origin_x, t35, mul_add(p.left_elbow_origin_x, -t236, t234)),
+            -t203,
+            mul_add(p.left_elbow_origin_x, t33, mul_add(p.left_elbow_origin_x, -t198, t195)),
         ),
     );
-    let t263 = mul_add(
+    let t221 = mul_add(
         p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, w_left_elbow_y, mul_add(s_left_elbow, t236, c_left_elbow * t235)),
-        mul_add(p.left_elbow_inertia_yy, -t46, p.left_elbow_inertia_zz * t46),
+        mul_add(left_elbow_dot, w_left_elbow_y, mul_add(s_left_elbow, t198, c_left_elbow * t197)),
+        mul_add(p.left_elbow_inertia_yy, -t44, p.left_elbow_inertia_zz * t44),
     );
-    let t264 = mul_add(
-        -t262,
-        t50,
+    let t222 = mul_add(
+        -t220,
+        t48,
         mul_add(
             p.left_elbow_inertia_yy,
-            t241,
-            mul_add(p.left_elbow_inertia_zz, -t45, p.left_elbow_inertia_xx * t45),
+            t203,
+            mul_add(p.left_elbow_inertia_zz, -t43, p.left_elbow_inertia_xx * t43),
         ),
     );
-    let t265 = mul_add(
-        t261,
-        t50,
+    let t223 = mul_add(
+        t219,
+        t48,
         mul_add(
             p.left_elbow_inertia_zz,
-            t232,
-            mul_add(p.left_elbow_inertia_xx, -t44, p.left_elbow_inertia_yy * t44),
+            t187,
+            mul_add(p.left_elbow_inertia_xx, -t42, p.left_elbow_inertia_yy * t42),
         ),
     );
-    c[8] = t265;
-    let t266 = mul_add(p.right_shoulder_com_x, t55, mul_add(p.right_shoulder_com_x, t246, t252));
-    let t267 = mul_add(p.right_shoulder_com_x, t57, mul_add(p.right_shoulder_com_x, -t250, t248));
-    let t268 = mul_add(s_right_elbow, t254, c_right_elbow * t253)
+    c[8] = t223;
+    let t224 = mul_add(p.right_shoulder_com_x, t53, mul_add(p.right_shoulder_com_x, -t187, t210));
+    let t225 = mul_add(p.right_shoulder_com_x, t55, mul_add(p.right_shoulder_com_x, -t208, -t205));
+    let t226 = mul_add(s_right_elbow, t212, c_right_elbow * t211)
         + mul_add(
             w_right_elbow_y * w_right_elbow_y,
             -p.right_elbow_com_x,
             -w_right_elbow_z * w_right_elbow_z * p.right_elbow_com_x,
         );
-    let t269 = mul_add(
+    let t227 = mul_add(
         p.right_elbow_com_x,
-        t66,
-        mul_add(p.right_elbow_com_x, t246, mul_add(s_right_elbow, -t253, c_right_elbow * t254)),
+        t64,
+        mul_add(p.right_elbow_com_x, -t187, mul_add(s_right_elbow, -t211, c_right_elbow * t212)),
     );
-    let t270 = mul_add(
+    let t228 = mul_add(
         p.right_elbow_com_x,
-        t67,
+        t65,
         mul_add(
             p.right_elbow_com_x,
-            -t255,
-            mul_add(p.right_elbow_origin_x, t57, mul_add(p.right_elbow_origin_x, -t250, t248)),
+            -t213,
+            mul_add(p.right_elbow_origin_x, t55, mul_add(p.right_elbow_origin_x, -t208, -t205)),
         ),
     );
-    let t271 = mul_add(
+    let t229 = mul_add(
         p.right_elbow_inertia_xx,
         mul_add(
             right_elbow_dot,
             w_right_elbow_y,
-            mul_add(s_right_elbow, t250, c_right_elbow * t249),
+            mul_add(s_right_elbow, t208, c_right_elbow * t207),
         ),
-        mul_add(p.right_elbow_inertia_yy, -t68, p.right_elbow_inertia_zz * t68),
+        mul_add(p.right_elbow_inertia_yy, -t66, p.right_elbow_inertia_zz * t66),
     );
-    let t272 = mul_add(
-        -t270,
-        t72,
+    let t230 = mul_add(
+        -t228,
+        t70,
         mul_add(
             p.right_elbow_inertia_yy,
-            t255,
-            mul_add(p.right_elbow_inertia_zz, -t67, p.right_elbow_inertia_xx * t67),
+            t213,
+            mul_add(p.right_elbow_inertia_zz, -t65, p.right_elbow_inertia_xx * t65),
         ),
     );
-    let t273 = mul_add(
-        t269,
-        t72,
+    let t231 = mul_add(
+        t227,
+        t70,
         mul_add(
-            p.right_elbow_inertia_zz,
-            t246,
-            mul_add(p.right_elbow_inertia_xx, -t66, p.right_elbow_inertia_yy * t66),
+            -p.right_elbow_inertia_zz,
+            t187,
+            mul_add(p.right_elbow_inertia_xx, -t64, p.right_elbow_inertia_yy * t64),
         ),
     );
-    c[10] = t273;
-    let t274 = mul_add(t269, t70, t268 * t71);
-    let t275 = mul_add(
+    c[10] = t231;
+    let t232 = mul_add(t227, t68, t226 * t69);
+    let t233 = mul_add(
         p.right_shoulder_mass,
-        t251 + mul_add(p.right_shoulder_com_x, -t56, -p.right_shoulder_com_x * t59),
-        mul_add(t269, -t71, t268 * t70),
+        t209 + mul_add(p.right_shoulder_com_x, -t54, -p.right_shoulder_com_x * t57),
+        mul_add(t227, -t69, t226 * t68),
     );
-    let t276 = mul_add(p.right_shoulder_mass, t266, t274);
-    let t277 = mul_add(p.right_elbow_mass, t270, p.right_shoulder_mass * t267);
-    let t278 = mul_add(
+    let t234 = mul_add(p.right_shoulder_mass, t224, t232);
+    let t235 = mul_add(p.right_elbow_mass, t228, p.right_shoulder_mass * t225);
+    let t236 = mul_add(
         p.right_shoulder_inertia_xx,
-        t249,
-        mul_add(p.right_shoulder_inertia_yy, -t58, p.right_shoulder_inertia_zz * t58),
+        t207,
+        mul_add(p.right_shoulder_inertia_yy, -t56, p.right_shoulder_inertia_zz * t56),
     )
-        + mul_add(s_right_elbow, -t272, c_right_elbow * t271);
-    let t279 = mul_add(
-        -t267,
-        t62,
+        + mul_add(s_right_elbow, -t230, c_right_elbow * t229);
+    let t237 = mul_add(
+        -t225,
+        t60,
         mul_add(
             p.right_shoulder_inertia_yy,
-            t250,
-            mul_add(p.right_shoulder_inertia_zz, -t57, p.right_shoulder_inertia_xx * t57),
+            t208,
+            mul_add(p.right_shoulder_inertia_zz, -t55, p.right_shoulder_inertia_xx * t55),
         ),
     )
-        + mul_add(t270, -t69, mul_add(c_right_elbow, t272, s_right_elbow * t271));
-    let t280 = mul_add(
-        t266,
-        t62,
+        + mul_add(t228, -t67, mul_add(c_right_elbow, t230, s_right_elbow * t229));
+    let t238 = mul_add(
+        t224,
+        t60,
         mul_add(
-            p.right_shoulder_inertia_zz,
-            t246,
-            mul_add(p.right_shoulder_inertia_xx, -t55, p.right_shoulder_inertia_yy * t55),
+            -p.right_shoulder_inertia_zz,
+            t187,
+            mul_add(p.right_shoulder_inertia_xx, -t53, p.right_shoulder_inertia_yy * t53),
         ),
     )
-        + mul_add(p.right_elbow_origin_x, t274, t273);
-    c[9] = t280;
-    let t281 = mul_add(s_right_shoulder, -t276, c_right_shoulder * t275);
-    let t282 = mul_add(c_right_shoulder, t276, s_right_shoulder * t275);
-    let t283 = mul_add(c_right_shoulder, t279, s_right_shoulder * t278);
-    let t284 = mul_add(0.00000000000000006123233995736766, t282, -t277);
-    let t285 = mul_add(0.00000000000000006123233995736766, t277, t282);
-    let t286 = mul_add(t261, t48, t260 * t49);
-    let t287 = mul_add(
+        + mul_add(p.right_elbow_origin_x, t232, t231);
+    c[9] = t238;
+    let t239 = mul_add(s_right_shoulder, -t234, c_right_shoulder * t233);
+    let t240 = mul_add(c_right_shoulder, t234, s_right_shoulder * t233);
+    let t241 = mul_add(t219, t46, t218 * t47);
+    let t242 = mul_add(
         p.left_shoulder_mass,
-        t237 + mul_add(p.left_shoulder_com_x, -t34, -p.left_shoulder_com_x * t37),
-        mul_add(t261, -t49, t260 * t48),
+        t199 + mul_add(p.left_shoulder_com_x, -t32, -p.left_shoulder_com_x * t35),
+        mul_add(t219, -t47, t218 * t46),
     );
-    let t288 = mul_add(p.left_shoulder_mass, t258, t286);
-    let t289 = mul_add(p.left_elbow_mass, t262, p.left_shoulder_mass * t259);
-    let t290 = mul_add(
+    let t243 = mul_add(p.left_shoulder_mass, t216, t241);
+    let t244 = mul_add(p.left_elbow_mass, t220, p.left_shoulder_mass * t217);
+    let t245 = mul_add(
         p.left_shoulder_inertia_xx,
-        t235,
-        mul_add(p.left_shoulder_inertia_yy, -t36, p.left_shoulder_inertia_zz * t36),
+        t197,
+        mul_add(p.left_shoulder_inertia_yy, -t34, p.left_shoulder_inertia_zz * t34),
     )
-        + mul_add(s_left_elbow, -t264, c_left_elbow * t263);
-    let t291 = mul_add(
-        -t259,
-        t40,
+        + mul_add(s_left_elbow, -t222, c_left_elbow * t221);
+    let t246 = mul_add(
+        -t217,
+        t38,
         mul_add(
             p.left_shoulder_inertia_yy,
-            t236,
-            mul_add(p.left_shoulder_inertia_zz, -t35, p.left_shoulder_inertia_xx * t35),
+            t198,
+            mul_add(p.left_shoulder_inertia_zz, -t33, p.left_shoulder_inertia_xx * t33),
         ),
     )
-        + mul_add(t262, -t47, mul_add(c_left_elbow, t264, s_left_elbow * t263));
-    let t292 = mul_add(
-        t258,
-        t40,
+        + mul_add(t220, -t45, mul_add(c_left_elbow, t222, s_left_elbow * t221));
+    let t247 = mul_add(
+        t216,
+        t38,
         mul_add(
             p.left_shoulder_inertia_zz,
-            t232,
-            mul_add(p.left_shoulder_inertia_xx, -t33, p.left_shoulder_inertia_yy * t33),
+            t187,
+            mul_add(p.left_shoulder_inertia_xx, -t31, p.left_shoulder_inertia_yy * t31),
         ),
     )
-        + mul_add(p.left_elbow_origin_x, t286, t265);
-    c[7] = t292;
-    let t293 = mul_add(s_left_shoulder, -t288, c_left_shoulder * t287);
-    let t294 = mul_add(c_left_shoulder, t288, s_left_shoulder * t287);
-    let t295 = mul_add(c_left_shoulder, t291, s_left_shoulder * t290);
-    let t296 = mul_add(0.00000000000000006123233995736766, t294, t289);
-    let t297 = mul_add(0.00000000000000006123233995736766, t289, -t294);
-    let t298 = mul_add(p.torso_lift_mass, t256, t281) + t293;
-    let t299 = mul_add(p.torso_lift_mass, t257, t284) + t296;
-    let t300 = mul_add(
+        + mul_add(p.left_elbow_origin_x, t241, t223);
+    c[7] = t247;
+    let t248 = mul_add(s_left_shoulder, -t243, c_left_shoulder * t242);
+    let t249 = mul_add(c_left_shoulder, t243, s_left_shoulder * t242);
+    let t250 = mul_add(p.torso_lift_mass, t214, t239) + t248;
+    let t251 = mul_add(p.torso_lift_mass, t215, -t235) + t244;
+    let t252 = mul_add(
         p.torso_lift_mass,
-        t223 + mul_add(p.torso_lift_com_z, -t7, -p.torso_lift_com_z * t11),
-        t285,
+        t191 + mul_add(p.torso_lift_com_z, -t8, -p.torso_lift_com_z * t12),
+        t240,
     )
-        + t297;
-    c[6] = t300;
-    let t301 = mul_add(
+        - t249;
+    c[6] = t252;
+    let t253 = mul_add(
         p.platform_inertia_xx,
-        t221,
-        mul_add(p.platform_inertia_yy, -t10, p.platform_inertia_zz * t10),
+        t189,
+        mul_add(p.platform_inertia_yy, -t11, p.platform_inertia_zz * t11),
     )
         + mul_add(
             p.torso_mount_z,
-            -t299,
+            -t251,
             mul_add(
-                t24,
-                -t299,
+                t25,
+                -t251,
                 (mul_add(
-                        -t257,
-                        t25,
+                        -t215,
+                        t26,
                         mul_add(
                             p.torso_lift_inertia_xx,
-                            t221,
-                            mul_add(p.torso_lift_inertia_yy, -t10, p.torso_lift_inertia_zz * t10),
+                            t189,
+                            mul_add(p.torso_lift_inertia_yy, -t11, p.torso_lift_inertia_zz * t11),
                         ),
                     )
-                        + (mul_add(s_right_shoulder, -t279, c_right_shoulder * t278)
-                                + mul_add(p.right_mount_z, -t284, p.right_mount_y * t285)))
-                    + (mul_add(s_left_shoulder, -t291, c_left_shoulder * t290)
-                            + mul_add(p.left_mount_z, -t296, p.left_mount_y * t297)),
+                        + (mul_add(s_right_shoulder, -t237, c_right_shoulder * t236)
+                                + mul_add(p.right_mount_z, t235, p.right_mount_y * t240)))
+                    + (mul_add(s_left_shoulder, -t246, c_left_shoulder * t245)
+                            + mul_add(p.left_mount_y, -t249, -p.left_mount_z * t244)),
             ),
         );
-    let t302 = mul_add(
+    let t254 = mul_add(
         p.platform_inertia_yy,
-        t219,
-        mul_add(p.platform_inertia_zz, -t8, p.platform_inertia_xx * t8),
+        t187,
+        mul_add(p.platform_inertia_zz, -t9, p.platform_inertia_xx * t9),
     )
         + (mul_add(
-                t24,
-                t298,
+                t25,
+                t250,
                 (mul_add(
-                        t256,
-                        t25,
+                        t214,
+                        t26,
                         mul_add(
                             p.torso_lift_inertia_yy,
-                            t219,
-                            mul_add(p.torso_lift_inertia_zz, -t8, p.torso_lift_inertia_xx * t8),
+                            t187,
+                            mul_add(p.torso_lift_inertia_zz, -t9, p.torso_lift_inertia_xx * t9),
                         ),
                     )
-                        + mul_add(
-                            p.right_mount_z,
-                            t281,
-                            mul_add(0.00000000000000006123233995736766, t283, -t280),
-                        ))
-                    + mul_add(
-                        p.left_mount_z,
-                        t293,
-                        mul_add(0.00000000000000006123233995736766, t295, t292),
-                    ),
+                        + mul_add(p.right_mount_z, t239, -t238))
+                    + mul_add(p.left_mount_z, t248, t247),
             )
-                + mul_add(p.torso_mount_x, -t300, p.torso_mount_z * t298));
+                + mul_add(p.torso_mount_x, -t252, p.torso_mount_z * t250));
     c[5] = (mul_add(
-            p.rear_left_point_z * t5,
-            t78,
+            p.rear_left_point_z * t6,
+            t76,
             mul_add(
-                p.rear_left_point_x * t3,
-                t78,
-                mul_add(p.rear_right_point_z * t5, t80, p.rear_right_point_x * t3 * t80),
+                p.rear_left_point_x * t4,
+                t76,
+                mul_add(p.rear_right_point_z * t6, t78, p.rear_right_point_x * t4 * t78),
             ),
         )
             + mul_add(
-                p.front_left_point_z * t5,
-                t74,
+                p.front_left_point_z * t6,
+                t72,
                 mul_add(
-                    p.front_left_point_x * t3,
-                    t74,
-                    mul_add(p.front_right_point_z * t5, t76, p.front_right_point_x * t3 * t76),
+                    p.front_left_point_x * t4,
+                    t72,
+                    mul_add(p.front_right_point_z * t6, t74, p.front_right_point_x * t4 * t74),
                 ),
             ))
-        + t302;
-    let t303 = mul_add(
+        + t254;
+    let t255 = mul_add(
         p.platform_inertia_zz,
-        t222,
-        mul_add(p.platform_inertia_xx, -t9, p.platform_inertia_yy * t9),
+        t190,
+        mul_add(p.platform_inertia_xx, -t10, p.platform_inertia_yy * t10),
     )
         + mul_add(
             p.torso_mount_x,
-            t299,
+            t251,
             (mul_add(
                     p.torso_lift_inertia_zz,
-                    t222,
-                    mul_add(p.torso_lift_inertia_xx, -t9, p.torso_lift_inertia_yy * t9),
+                    t190,
+                    mul_add(p.torso_lift_inertia_xx, -t10, p.torso_lift_inertia_yy * t10),
                 )
                     + mul_add(
                         p.right_mount_y,
-                        -t281,
-                        mul_add(0.00000000000000006123233995736766, t280, t283),
+                        -t239,
+                        mul_add(c_right_shoulder, t237, s_right_shoulder * t236),
                     ))
                 + mul_add(
                     p.left_mount_y,
-                    -t293,
-                    mul_add(0.00000000000000006123233995736766, t292, -t295),
+                    -t248,
+                    -mul_add(c_left_shoulder, t246, s_left_shoulder * t245),
                 ),
         );
-    c[3] = mul_add(c_roll, mul_add(s_pitch, -t301, c_pitch * t303), s_roll * t302);
+    c[3] = mul_add(c_roll, mul_add(s_pitch, -t253, c_pitch * t255), s_roll * t254);
     c[4] = (mul_add(
-            p.front_left_point_z * t4,
-            t74,
+            p.front_left_point_z * t5,
+            t72,
             mul_add(
-                p.front_right_point_z * t4,
-                t76,
-                mul_add(p.rear_left_point_z * t4, t78, p.rear_right_point_z * t4 * t80),
+                p.front_right_point_z * t5,
+                t74,
+                mul_add(p.rear_left_point_z * t5, t76, p.rear_right_point_z * t5 * t78),
             ),
         )
             - mul_add(
                 c_roll * p.rear_left_point_y,
-                t78,
+                t76,
                 mul_add(
-                    p.rear_left_point_x * t6,
-                    t78,
-                    mul_add(c_roll * p.rear_right_point_y, t80, p.rear_right_point_x * t6 * t80),
+                    p.rear_left_point_x * t7,
+                    t76,
+                    mul_add(c_roll * p.rear_right_point_y, t78, p.rear_right_point_x * t7 * t78),
                 ),
             )
             - mul_add(
                 c_roll * p.front_left_point_y,
-                t74,
+                t72,
                 mul_add(
-                    p.front_left_point_x * t6,
-                    t74,
-                    mul_add(c_roll * p.front_right_point_y, t76, p.front_right_point_x * t6 * t76),
+                    p.front_left_point_x * t7,
+                    t72,
+                    mul_add(c_roll * p.front_right_point_y, t74, p.front_right_point_x * t7 * t74),
                 ),
             ))
-        + mul_add(s_pitch, t303, c_pitch * t301);
-    let t304 = mul_add(s_pitch, t300, c_pitch * t298);
-    let t305 = mul_add(s_pitch, -t298, c_pitch * t300);
-    c[2] = (-t80 - t78 - t76 - t74) + mul_add(c_roll, t305, s_roll * t299);
-    let t306 = mul_add(s_roll, -t305, c_roll * t299);
-    c[0] = mul_add(s_yaw, -t306, c_yaw * t304);
-    c[1] = mul_add(c_yaw, t306, s_yaw * t304);
+        + mul_add(s_pitch, t255, c_pitch * t253);
+    let t256 = mul_add(s_pitch, t252, c_pitch * t250);
+    let t257 = mul_add(s_pitch, -t250, c_pitch * t252);
+    c[2] = (-t78 - t76 - t74 - t72) + mul_add(c_roll, t257, s_roll * t251);
+    let t258 = mul_add(s_roll, -t257, c_roll * t251);
+    c[0] = mul_add(s_yaw, -t258, c_yaw * t256);
+    c[1] = mul_add(c_yaw, t258, s_yaw * t256);
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -3083,20 +2777,21 @@ pub fn inverse_dynamics(
     let t19 = mul_add(w_platform_x, -p.torso_mount_z, w_platform_z * p.torso_mount_x);
     let t20 = torso_lift + p.torso_lift_origin_z;
     let t21 = p.torso_lift_mass * p.torso_lift_com_z;
-    let t22 = 0.00000000000000006123233995736766 * w_platform_y;
-    let t23 = -w_platform_z + t22;
-    let t24 = 0.00000000000000006123233995736766 * w_platform_z;
-    let t25 = mul_add(w_platform_z, -p.left_mount_y, w_platform_y * p.left_mount_z);
+    let t22 = mul_add(w_platform_z, -p.left_mount_y, w_platform_y * p.left_mount_z);
     let (s_left_shoulder, c_left_shoulder) = sincos(left_shoulder);
-    let w_left_shoulder_x = mul_add(t23, s_left_shoulder, w_platform_x * c_left_shoulder);
-    let w_left_shoulder_y = mul_add(w_platform_x, -s_left_shoulder, t23 * c_left_shoulder);
-    let t26 = w_left_shoulder_x * w_left_shoulder_y;
-    let t27 = w_left_shoulder_y * w_left_shoulder_y;
-    let w_left_shoulder_z = (t24 + w_platform_y) + left_shoulder_dot;
-    let t28 = w_left_shoulder_x * w_left_shoulder_z;
-    let t29 = w_left_shoulder_y * w_left_shoulder_z;
-    let t30 = w_left_shoulder_z * w_left_shoulder_z;
-    let t31 = p.left_shoulder_mass * p.left_shoulder_com_x;
+    let w_left_shoulder_x = mul_add(w_platform_z, -s_left_shoulder, w_platform_x * c_left_shoulder);
+    let w_left_shoulder_y = mul_add(
+        w_platform_z,
+        -c_left_shoulder,
+        -w_platform_x * s_left_shoulder,
+    );
+    let t23 = w_left_shoulder_x * w_left_shoulder_y;
+    let t24 = w_left_shoulder_y * w_left_shoulder_y;
+    let w_left_shoulder_z = w_platform_y + left_shoulder_dot;
+    let t25 = w_left_shoulder_x * w_left_shoulder_z;
+    let t26 = w_left_shoulder_y * w_left_shoulder_z;
+    let t27 = w_left_shoulder_z * w_left_shoulder_z;
+    let t28 = p.left_shoulder_mass * p.left_shoulder_com_x;
     let (s_left_elbow, c_left_elbow) = sincos(left_elbow);
     let w_left_elbow_x = mul_add(w_left_shoulder_y, s_left_elbow, w_left_shoulder_x * c_left_elbow);
     let w_left_elbow_y = mul_add(
@@ -3104,22 +2799,29 @@ pub fn inverse_dynamics(
         -s_left_elbow,
         w_left_shoulder_y * c_left_elbow,
     );
-    let t32 = w_left_elbow_x * w_left_elbow_y;
+    let t29 = w_left_elbow_x * w_left_elbow_y;
     let w_left_elbow_z = w_left_shoulder_z + left_elbow_dot;
-    let t33 = w_left_elbow_x * w_left_elbow_z;
-    let t34 = w_left_elbow_y * w_left_elbow_z;
-    let t35 = w_platform_z + t22;
-    let t36 = mul_add(w_platform_z, -p.right_mount_y, w_platform_y * p.right_mount_z);
+    let t30 = w_left_elbow_x * w_left_elbow_z;
+    let t31 = w_left_elbow_y * w_left_elbow_z;
+    let t32 = mul_add(w_platform_z, -p.right_mount_y, w_platform_y * p.right_mount_z);
     let (s_right_shoulder, c_right_shoulder) = sincos(right_shoulder);
-    let w_right_shoulder_x = mul_add(t35, s_right_shoulder, w_platform_x * c_right_shoulder);
-    let w_right_shoulder_y = mul_add(w_platform_x, -s_right_shoulder, t35 * c_right_shoulder);
-    let t37 = w_right_shoulder_x * w_right_shoulder_y;
-    let t38 = w_right_shoulder_y * w_right_shoulder_y;
-    let w_right_shoulder_z = (t24 - w_platform_y) + right_shoulder_dot;
-    let t39 = w_right_shoulder_x * w_right_shoulder_z;
-    let t40 = w_right_shoulder_y * w_right_shoulder_z;
-    let t41 = w_right_shoulder_z * w_right_shoulder_z;
-    let t42 = p.right_shoulder_mass * p.right_shoulder_com_x;
+    let w_right_shoulder_x = mul_add(
+        w_platform_z,
+        s_right_shoulder,
+        w_platform_x * c_right_shoulder,
+    );
+    let w_right_shoulder_y = mul_add(
+        w_platform_x,
+        -s_right_shoulder,
+        w_platform_z * c_right_shoulder,
+    );
+    let t33 = w_right_shoulder_x * w_right_shoulder_y;
+    let t34 = w_right_shoulder_y * w_right_shoulder_y;
+    let w_right_shoulder_z = -w_platform_y + right_shoulder_dot;
+    let t35 = w_right_shoulder_x * w_right_shoulder_z;
+    let t36 = w_right_shoulder_y * w_right_shoulder_z;
+    let t37 = w_right_shoulder_z * w_right_shoulder_z;
+    let t38 = p.right_shoulder_mass * p.right_shoulder_com_x;
     let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
     let w_right_elbow_x = mul_add(
         w_right_shoulder_y,
@@ -3131,18 +2833,18 @@ pub fn inverse_dynamics(
         -s_right_elbow,
         w_right_shoulder_y * c_right_elbow,
     );
-    let t43 = w_right_elbow_x * w_right_elbow_y;
+    let t39 = w_right_elbow_x * w_right_elbow_y;
     let w_right_elbow_z = w_right_shoulder_z + right_elbow_dot;
-    let t44 = w_right_elbow_x * w_right_elbow_z;
-    let t45 = w_right_elbow_y * w_right_elbow_z;
-    let t46 = p.front_left_stiffness * (-(z
+    let t40 = w_right_elbow_x * w_right_elbow_z;
+    let t41 = w_right_elbow_y * w_right_elbow_z;
+    let t42 = p.front_left_stiffness * (-(z
                 + mul_add(
                     p.front_left_point_x,
                     -t4,
                     mul_add(p.front_left_point_z, t2, s_roll * p.front_left_point_y),
                 ))
             + p.front_left_free_length + h_front_left);
-    let t47 = p.front_left_damping * (hd_front_left
+    let t43 = p.front_left_damping * (hd_front_left
             - (z_dot
                     + (mul_add(
                             p.front_left_point_y,
@@ -3150,14 +2852,14 @@ pub fn inverse_dynamics(
                             mul_add(pitch_dot * p.front_left_point_z, -t4, -t1 * t12),
                         )
                             - mul_add(t1, -t11, pitch_dot * p.front_left_point_x * t2))));
-    let t48 = p.front_right_stiffness * (-(z
+    let t44 = p.front_right_stiffness * (-(z
                 + mul_add(
                     p.front_right_point_x,
                     -t4,
                     mul_add(p.front_right_point_z, t2, s_roll * p.front_right_point_y),
                 ))
             + p.front_right_free_length + h_front_right);
-    let t49 = p.front_right_damping * (hd_front_right
+    let t45 = p.front_right_damping * (hd_front_right
             - (z_dot
                     + (mul_add(
                             p.front_right_point_y,
@@ -3165,14 +2867,14 @@ pub fn inverse_dynamics(
                             mul_add(pitch_dot * p.front_right_point_z, -t4, -t1 * t14),
                         )
                             - mul_add(t1, -t13, pitch_dot * p.front_right_point_x * t2))));
-    let t50 = p.rear_left_stiffness * (-(z
+    let t46 = p.rear_left_stiffness * (-(z
                 + mul_add(
                     p.rear_left_point_x,
                     -t4,
                     mul_add(p.rear_left_point_z, t2, s_roll * p.rear_left_point_y),
                 ))
             + p.rear_left_free_length + h_rear_left);
-    let t51 = p.rear_left_damping * (hd_rear_left
+    let t47 = p.rear_left_damping * (hd_rear_left
             - (z_dot
                     + (mul_add(
                             p.rear_left_point_y,
@@ -3180,14 +2882,14 @@ pub fn inverse_dynamics(
                             mul_add(pitch_dot * p.rear_left_point_z, -t4, -t1 * t16),
                         )
                             - mul_add(t1, -t15, pitch_dot * p.rear_left_point_x * t2))));
-    let t52 = p.rear_right_stiffness * (-(z
+    let t48 = p.rear_right_stiffness * (-(z
                 + mul_add(
                     p.rear_right_point_x,
                     -t4,
                     mul_add(p.rear_right_point_z, t2, s_roll * p.rear_right_point_y),
                 ))
             + p.rear_right_free_length + h_rear_right);
-    let t53 = p.rear_right_damping * (hd_rear_right
+    let t49 = p.rear_right_damping * (hd_rear_right
             - (z_dot
                     + (mul_add(
                             p.rear_right_point_y,
@@ -3195,18 +2897,18 @@ pub fn inverse_dynamics(
                             mul_add(pitch_dot * p.rear_right_point_z, -t4, -t1 * t18),
                         )
                             - mul_add(t1, -t17, pitch_dot * p.rear_right_point_x * t2))));
-    let t54 = -p.gravity_z + z_ddot;
-    let t55 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
-    let t56 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
-    let t57 = mul_add(c_roll, yaw_ddot, -yaw_dot * t1);
-    let t58 = mul_add(s_roll, t54, c_roll * t56);
-    let t59 = mul_add(s_roll, -t56, c_roll * t54);
-    let t60 = mul_add(-pitch_dot, w_platform_z, mul_add(s_pitch, -t57, c_pitch * roll_ddot));
-    let t61 = mul_add(pitch_dot, w_platform_x, mul_add(c_pitch, t57, s_pitch * roll_ddot));
-    let t62 = mul_add(s_pitch, -t59, c_pitch * t55);
-    let t63 = mul_add(c_pitch, t59, s_pitch * t55);
-    let t64 = mul_add(s_roll, yaw_ddot, yaw_dot * t0) + pitch_ddot;
-    let t65 = mul_add(
+    let t50 = -p.gravity_z + z_ddot;
+    let t51 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+    let t52 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+    let t53 = mul_add(c_roll, yaw_ddot, -yaw_dot * t1);
+    let t54 = mul_add(s_roll, t50, c_roll * t52);
+    let t55 = mul_add(s_roll, -t52, c_roll * t50);
+    let t56 = mul_add(-pitch_dot, w_platform_z, mul_add(s_pitch, -t53, c_pitch * roll_ddot));
+    let t57 = mul_add(pitch_dot, w_platform_x, mul_add(c_pitch, t53, s_pitch * roll_ddot));
+    let t58 = mul_add(s_pitch, -t55, c_pitch * t51);
+    let t59 = mul_add(c_pitch, t55, s_pitch * t51);
+    let t60 = mul_add(s_roll, yaw_ddot, yaw_dot * t0) + pitch_ddot;
+    let t61 = mul_add(
         2.0 * w_platform_y,
         torso_lift_dot,
         mul_add(
@@ -3214,13 +2916,13 @@ pub fn inverse_dynamics(
             t7,
             mul_add(
                 t20,
-                t64,
+                t60,
                 mul_add(p.torso_mount_x, -t10, -w_platform_z * t19)
-                    + mul_add(p.torso_mount_z, t64, t62),
+                    + mul_add(p.torso_mount_z, t60, t58),
             ),
         ),
     );
-    let t66 = mul_add(
+    let t62 = mul_add(
         -2.0 * w_platform_x,
         torso_lift_dot,
         mul_add(
@@ -3228,439 +2930,417 @@ pub fn inverse_dynamics(
             t9,
             mul_add(
                 t20,
-                -t60,
+                -t56,
                 mul_add(p.torso_mount_x, t8, p.torso_mount_z * t9)
-                    + (t58 + mul_add(p.torso_mount_z, -t60, p.torso_mount_x * t61)),
+                    + (t54 + mul_add(p.torso_mount_z, -t56, p.torso_mount_x * t57)),
             ),
         ),
     );
-    let t67 = (mul_add(t20, -t6, -t20 * t10)
+    let t63 = (mul_add(t20, -t6, -t20 * t10)
             + (mul_add(p.torso_mount_z, -t10, w_platform_x * t19)
-                    + mul_add(p.torso_mount_x, -t64, t63)))
+                    + mul_add(p.torso_mount_x, -t60, t59)))
         + torso_lift_ddot;
-    let t68 = mul_add(p.left_mount_z, t7, p.left_mount_y * t8)
-        + (t65 + mul_add(p.left_mount_y, -t61, p.left_mount_z * t64));
-    let t69 = mul_add(p.left_mount_y, -t6, w_platform_z * t25) + mul_add(p.left_mount_z, -t60, t66);
-    let t70 = mul_add(p.left_mount_z, -t6, -w_platform_y * t25) + mul_add(p.left_mount_y, t60, t67);
-    let t71 = 0.00000000000000006123233995736766 * t64;
-    let t72 = -t61 + t71;
-    let t73 = 0.00000000000000006123233995736766 * t61;
-    let t74 = mul_add(0.00000000000000006123233995736766, t69, -t70);
-    let t75 = mul_add(0.00000000000000006123233995736766, t70, t69);
-    let t76 = mul_add(
+    let t64 = mul_add(p.left_mount_z, t7, p.left_mount_y * t8)
+        + (t61 + mul_add(p.left_mount_y, -t57, p.left_mount_z * t60));
+    let t65 = mul_add(p.left_mount_y, -t6, w_platform_z * t22) + mul_add(p.left_mount_z, -t56, t62);
+    let t66 = mul_add(p.left_mount_z, -t6, -w_platform_y * t22) + mul_add(p.left_mount_y, t56, t63);
+    let t67 = mul_add(
         left_shoulder_dot,
         w_left_shoulder_y,
-        mul_add(s_left_shoulder, t72, c_left_shoulder * t60),
+        mul_add(s_left_shoulder, -t57, c_left_shoulder * t56),
     );
-    let t77 = mul_add(
+    let t68 = mul_add(
         -left_shoulder_dot,
         w_left_shoulder_x,
-        mul_add(s_left_shoulder, -t60, c_left_shoulder * t72),
+        mul_add(c_left_shoulder, -t57, -s_left_shoulder * t56),
     );
-    let t78 = mul_add(s_left_shoulder, t74, c_left_shoulder * t68);
-    let t79 = mul_add(s_left_shoulder, -t68, c_left_shoulder * t74);
-    let t80 = (t73 + t64) + left_shoulder_ddot;
-    let t81 = mul_add(p.left_elbow_origin_x, -t27, -p.left_elbow_origin_x * t30) + t78;
-    let t82 = mul_add(p.left_elbow_origin_x, t26, mul_add(p.left_elbow_origin_x, t80, t79));
-    let t83 = mul_add(
+    let t69 = mul_add(s_left_shoulder, -t66, c_left_shoulder * t64);
+    let t70 = mul_add(c_left_shoulder, -t66, -s_left_shoulder * t64);
+    let t71 = t60 + left_shoulder_ddot;
+    let t72 = mul_add(p.left_elbow_origin_x, -t24, -p.left_elbow_origin_x * t27) + t69;
+    let t73 = mul_add(p.left_elbow_origin_x, t23, mul_add(p.left_elbow_origin_x, t71, t70));
+    let t74 = mul_add(
         -left_elbow_dot,
         w_left_elbow_x,
-        mul_add(s_left_elbow, -t76, c_left_elbow * t77),
+        mul_add(s_left_elbow, -t67, c_left_elbow * t68),
     );
-    let t84 = t80 + left_elbow_ddot;
-    let t85 = mul_add(p.right_mount_z, t7, p.right_mount_y * t8)
-        + (t65 + mul_add(p.right_mount_y, -t61, p.right_mount_z * t64));
-    let t86 = mul_add(p.right_mount_y, -t6, w_platform_z * t36)
-        + mul_add(p.right_mount_z, -t60, t66);
-    let t87 = mul_add(p.right_mount_z, -t6, -w_platform_y * t36)
-        + mul_add(p.right_mount_y, t60, t67);
-    let t88 = t61 + t71;
-    let t89 = mul_add(0.00000000000000006123233995736766, t86, t87);
-    let t90 = mul_add(0.00000000000000006123233995736766, t87, -t86);
-    let t91 = mul_add(
+    let t75 = t71 + left_elbow_ddot;
+    let t76 = mul_add(p.right_mount_z, t7, p.right_mount_y * t8)
+        + (t61 + mul_add(p.right_mount_y, -t57, p.right_mount_z * t60));
+    let t77 = mul_add(p.right_mount_y, -t6, w_platform_z * t32)
+        + mul_add(p.right_mount_z, -t56, t62);
+    let t78 = mul_add(p.right_mount_z, -t6, -w_platform_y * t32)
+        + mul_add(p.right_mount_y, t56, t63);
+    let t79 = mul_add(
         right_shoulder_dot,
         w_right_shoulder_y,
-        mul_add(s_right_shoulder, t88, c_right_shoulder * t60),
+        mul_add(s_right_shoulder, t57, c_right_shoulder * t56),
     );
-    let t92 = mul_add(
+    let t80 = mul_add(
         -right_shoulder_dot,
         w_right_shoulder_x,
-        mul_add(s_right_shoulder, -t60, c_right_shoulder * t88),
+        mul_add(s_right_shoulder, -t56, c_right_shoulder * t57),
     );
-    let t93 = mul_add(s_right_shoulder, t89, c_right_shoulder * t85);
-    let t94 = mul_add(s_right_shoulder, -t85, c_right_shoulder * t89);
-    let t95 = (t73 - t64) + right_shoulder_ddot;
-    let t96 = mul_add(p.right_elbow_origin_x, -t38, -p.right_elbow_origin_x * t41) + t93;
-    let t97 = mul_add(p.right_elbow_origin_x, t37, mul_add(p.right_elbow_origin_x, t95, t94));
-    let t98 = mul_add(
+    let t81 = mul_add(s_right_shoulder, t78, c_right_shoulder * t76);
+    let t82 = mul_add(s_right_shoulder, -t76, c_right_shoulder * t78);
+    let t83 = -t60 + right_shoulder_ddot;
+    let t84 = mul_add(p.right_elbow_origin_x, -t34, -p.right_elbow_origin_x * t37) + t81;
+    let t85 = mul_add(p.right_elbow_origin_x, t33, mul_add(p.right_elbow_origin_x, t83, t82));
+    let t86 = mul_add(
         -right_elbow_dot,
         w_right_elbow_x,
-        mul_add(s_right_elbow, -t91, c_right_elbow * t92),
+        mul_add(s_right_elbow, -t79, c_right_elbow * t80),
     );
-    let t99 = t95 + right_elbow_ddot;
-    let t100 = mul_add(p.torso_lift_com_z, t7, mul_add(p.torso_lift_com_z, t64, t65));
-    let t101 = mul_add(p.torso_lift_com_z, t9, mul_add(p.torso_lift_com_z, -t60, t66));
-    let t102 = mul_add(p.left_shoulder_com_x, t26, mul_add(p.left_shoulder_com_x, t80, t79));
-    let t103 = mul_add(p.left_shoulder_com_x, t28, mul_add(p.left_shoulder_com_x, -t77, t75));
-    let t104 = p.left_elbow_mass * (mul_add(
+    let t87 = t83 + right_elbow_ddot;
+    let t88 = mul_add(p.torso_lift_com_z, t7, mul_add(p.torso_lift_com_z, t60, t61));
+    let t89 = mul_add(p.torso_lift_com_z, t9, mul_add(p.torso_lift_com_z, -t56, t62));
+    let t90 = mul_add(p.left_shoulder_com_x, t23, mul_add(p.left_shoulder_com_x, t71, t70));
+    let t91 = mul_add(p.left_shoulder_com_x, t25, mul_add(p.left_shoulder_com_x, -t68, t65));
+    let t92 = p.left_elbow_mass * (mul_add(
             w_left_elbow_y * w_left_elbow_y,
             -p.left_elbow_com_x,
             -w_left_elbow_z * w_left_elbow_z * p.left_elbow_com_x,
         )
-            + mul_add(s_left_elbow, t82, c_left_elbow * t81));
-    let t105 = p.left_elbow_mass * mul_add(
+            + mul_add(s_left_elbow, t73, c_left_elbow * t72));
+    let t93 = p.left_elbow_mass * mul_add(
         p.left_elbow_com_x,
-        t32,
-        mul_add(p.left_elbow_com_x, t84, mul_add(s_left_elbow, -t81, c_left_elbow * t82)),
+        t29,
+        mul_add(p.left_elbow_com_x, t75, mul_add(s_left_elbow, -t72, c_left_elbow * t73)),
     );
-    let t106 = p.left_elbow_mass * mul_add(
+    let t94 = p.left_elbow_mass * mul_add(
         p.left_elbow_com_x,
-        t33,
+        t30,
         mul_add(
             p.left_elbow_com_x,
-            -t83,
-            mul_add(p.left_elbow_origin_x, t28, mul_add(p.left_elbow_origin_x, -t77, t75)),
+            -t74,
+            mul_add(p.left_elbow_origin_x, t25, mul_add(p.left_elbow_origin_x, -t68, t65)),
         ),
     );
-    let t107 = mul_add(
+    let t95 = mul_add(
         p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, w_left_elbow_y, mul_add(s_left_elbow, t77, c_left_elbow * t76)),
-        mul_add(p.left_elbow_inertia_yy, -t34, p.left_elbow_inertia_zz * t34),
+        mul_add(left_elbow_dot, w_left_elbow_y, mul_add(s_left_elbow, t68, c_left_elbow * t67)),
+        mul_add(p.left_elbow_inertia_yy, -t31, p.left_elbow_inertia_zz * t31),
     );
-    let t108 = mul_add(
+    let t96 = mul_add(
         -p.left_elbow_com_x,
-        t106,
+        t94,
         mul_add(
             p.left_elbow_inertia_yy,
-            t83,
-            mul_add(p.left_elbow_inertia_zz, -t33, p.left_elbow_inertia_xx * t33),
+            t74,
+            mul_add(p.left_elbow_inertia_zz, -t30, p.left_elbow_inertia_xx * t30),
         ),
     );
-    let t109 = mul_add(
+    let t97 = mul_add(
         p.left_elbow_com_x,
-        t105,
+        t93,
         mul_add(
             p.left_elbow_inertia_zz,
-            t84,
-            mul_add(p.left_elbow_inertia_xx, -t32, p.left_elbow_inertia_yy * t32),
+            t75,
+            mul_add(p.left_elbow_inertia_xx, -t29, p.left_elbow_inertia_yy * t29),
         ),
     );
-    tau[8] = t109;
-    let t110 = mul_add(p.right_shoulder_com_x, t37, mul_add(p.right_shoulder_com_x, t95, t94));
-    let t111 = mul_add(p.right_shoulder_com_x, t39, mul_add(p.right_shoulder_com_x, -t92, t90));
-    let t112 = p.right_elbow_mass * (mul_add(
+    tau[8] = t97;
+    let t98 = mul_add(p.right_shoulder_com_x, t33, mul_add(p.right_shoulder_com_x, t83, t82));
+    let t99 = mul_add(p.right_shoulder_com_x, t35, mul_add(p.right_shoulder_com_x, -t80, -t77));
+    let t100 = p.right_elbow_mass * (mul_add(
             w_right_elbow_y * w_right_elbow_y,
             -p.right_elbow_com_x,
             -w_right_elbow_z * w_right_elbow_z * p.right_elbow_com_x,
         )
-            + mul_add(s_right_elbow, t97, c_right_elbow * t96));
-    let t113 = p.right_elbow_mass * mul_add(
+            + mul_add(s_right_elbow, t85, c_right_elbow * t84));
+    let t101 = p.right_elbow_mass * mul_add(
         p.right_elbow_com_x,
-        t43,
-        mul_add(p.right_elbow_com_x, t99, mul_add(s_right_elbow, -t96, c_right_elbow * t97)),
+        t39,
+        mul_add(p.right_elbow_com_x, t87, mul_add(s_right_elbow, -t84, c_right_elbow * t85)),
     );
-    let t114 = p.right_elbow_mass * mul_add(
+    let t102 = p.right_elbow_mass * mul_add(
         p.right_elbow_com_x,
-        t44,
+        t40,
         mul_add(
             p.right_elbow_com_x,
-            -t98,
-            mul_add(p.right_elbow_origin_x, t39, mul_add(p.right_elbow_origin_x, -t92, t90)),
+            -t86,
+            mul_add(p.right_elbow_origin_x, t35, mul_add(p.right_elbow_origin_x, -t80, -t77)),
         ),
     );
-    let t115 = mul_add(
+    let t103 = mul_add(
         p.right_elbow_inertia_xx,
-        mul_add(right_elbow_dot, w_right_elbow_y, mul_add(s_right_elbow, t92, c_right_elbow * t91)),
-        mul_add(p.right_elbow_inertia_yy, -t45, p.right_elbow_inertia_zz * t45),
+        mul_add(right_elbow_dot, w_right_elbow_y, mul_add(s_right_elbow, t80, c_right_elbow * t79)),
+        mul_add(p.right_elbow_inertia_yy, -t41, p.right_elbow_inertia_zz * t41),
     );
-    let t116 = mul_add(
+    let t104 = mul_add(
         -p.right_elbow_com_x,
-        t114,
+        t102,
         mul_add(
             p.right_elbow_inertia_yy,
-            t98,
-            mul_add(p.right_elbow_inertia_zz, -t44, p.right_elbow_inertia_xx * t44),
+            t86,
+            mul_add(p.right_elbow_inertia_zz, -t40, p.right_elbow_inertia_xx * t40),
         ),
     );
-    let t117 = mul_add(
+    let t105 = mul_add(
         p.right_elbow_com_x,
-        t113,
+        t101,
         mul_add(
             p.right_elbow_inertia_zz,
-            t99,
-            mul_add(p.right_elbow_inertia_xx, -t43, p.right_elbow_inertia_yy * t43),
+            t87,
+            mul_add(p.right_elbow_inertia_xx, -t39, p.right_elbow_inertia_yy * t39),
         ),
     );
-    tau[10] = t117;
-    let t118 = mul_add(c_right_elbow, t113, s_right_elbow * t112);
-    let t119 = mul_add(
+    tau[10] = t105;
+    let t106 = mul_add(c_right_elbow, t101, s_right_elbow * t100);
+    let t107 = mul_add(
         p.right_shoulder_mass,
-        mul_add(p.right_shoulder_com_x, -t38, -p.right_shoulder_com_x * t41) + t93,
-        mul_add(s_right_elbow, -t113, c_right_elbow * t112),
+        mul_add(p.right_shoulder_com_x, -t34, -p.right_shoulder_com_x * t37) + t81,
+        mul_add(s_right_elbow, -t101, c_right_elbow * t100),
     );
-    let t120 = mul_add(p.right_shoulder_mass, t110, t118);
-    let t121 = mul_add(p.right_shoulder_mass, t111, t114);
-    let t122 = mul_add(
+    let t108 = mul_add(p.right_shoulder_mass, t98, t106);
+    let t109 = mul_add(p.right_shoulder_mass, t99, t102);
+    let t110 = mul_add(
         p.right_shoulder_inertia_xx,
-        t91,
-        mul_add(p.right_shoulder_inertia_yy, -t40, p.right_shoulder_inertia_zz * t40),
+        t79,
+        mul_add(p.right_shoulder_inertia_yy, -t36, p.right_shoulder_inertia_zz * t36),
     )
-        + mul_add(s_right_elbow, -t116, c_right_elbow * t115);
-    let t123 = mul_add(
-        -t111,
-        t42,
+        + mul_add(s_right_elbow, -t104, c_right_elbow * t103);
+    let t111 = mul_add(
+        -t99,
+        t38,
         mul_add(
             p.right_shoulder_inertia_yy,
-            t92,
-            mul_add(p.right_shoulder_inertia_zz, -t39, p.right_shoulder_inertia_xx * t39),
+            t80,
+            mul_add(p.right_shoulder_inertia_zz, -t35, p.right_shoulder_inertia_xx * t35),
         ),
     )
         + mul_add(
             p.right_elbow_origin_x,
-            -t114,
-            mul_add(c_right_elbow, t116, s_right_elbow * t115),
+            -t102,
+            mul_add(c_right_elbow, t104, s_right_elbow * t103),
         );
-    let t124 = mul_add(
-        t110,
-        t42,
+    let t112 = mul_add(
+        t98,
+        t38,
         mul_add(
             p.right_shoulder_inertia_zz,
-            t95,
-            mul_add(p.right_shoulder_inertia_xx, -t37, p.right_shoulder_inertia_yy * t37),
+            t83,
+            mul_add(p.right_shoulder_inertia_xx, -t33, p.right_shoulder_inertia_yy * t33),
         ),
     )
-        + mul_add(p.right_elbow_origin_x, t118, t117);
-    tau[9] = t124;
-    let t125 = mul_add(s_right_shoulder, -t120, c_right_shoulder * t119);
-    let t126 = mul_add(c_right_shoulder, t120, s_right_shoulder * t119);
-    let t127 = mul_add(c_right_shoulder, t123, s_right_shoulder * t122);
-    let t128 = mul_add(0.00000000000000006123233995736766, t126, -t121);
-    let t129 = mul_add(0.00000000000000006123233995736766, t121, t126);
-    let t130 = mul_add(c_left_elbow, t105, s_left_elbow * t104);
-    let t131 = mul_add(
+        + mul_add(p.right_elbow_origin_x, t106, t105);
+    tau[9] = t112;
+    let t113 = mul_add(s_right_shoulder, -t108, c_right_shoulder * t107);
+    let t114 = mul_add(c_right_shoulder, t108, s_right_shoulder * t107);
+    let t115 = mul_add(c_left_elbow, t93, s_left_elbow * t92);
+    let t116 = mul_add(
         p.left_shoulder_mass,
-        mul_add(p.left_shoulder_com_x, -t27, -p.left_shoulder_com_x * t30) + t78,
-        mul_add(s_left_elbow, -t105, c_left_elbow * t104),
+        mul_add(p.left_shoulder_com_x, -t24, -p.left_shoulder_com_x * t27) + t69,
+        mul_add(s_left_elbow, -t93, c_left_elbow * t92),
     );
-    let t132 = mul_add(p.left_shoulder_mass, t102, t130);
-    let t133 = mul_add(p.left_shoulder_mass, t103, t106);
-    let t134 = mul_add(
+    let t117 = mul_add(p.left_shoulder_mass, t90, t115);
+    let t118 = mul_add(p.left_shoulder_mass, t91, t94);
+    let t119 = mul_add(
         p.left_shoulder_inertia_xx,
-        t76,
-        mul_add(p.left_shoulder_inertia_yy, -t29, p.left_shoulder_inertia_zz * t29),
+        t67,
+        mul_add(p.left_shoulder_inertia_yy, -t26, p.left_shoulder_inertia_zz * t26),
     )
-        + mul_add(s_left_elbow, -t108, c_left_elbow * t107);
-    let t135 = mul_add(
-        -t103,
-        t31,
+        + mul_add(s_left_elbow, -t96, c_left_elbow * t95);
+    let t120 = mul_add(
+        -t91,
+        t28,
         mul_add(
             p.left_shoulder_inertia_yy,
-            t77,
-            mul_add(p.left_shoulder_inertia_zz, -t28, p.left_shoulder_inertia_xx * t28),
+            t68,
+            mul_add(p.left_shoulder_inertia_zz, -t25, p.left_shoulder_inertia_xx * t25),
         ),
     )
-        + mul_add(p.left_elbow_origin_x, -t106, mul_add(c_left_elbow, t108, s_left_elbow * t107));
-    let t136 = mul_add(
-        t102,
-        t31,
+        + mul_add(p.left_elbow_origin_x, -t94, mul_add(c_left_elbow, t96, s_left_elbow * t95));
+    let t121 = mul_add(
+        t90,
+        t28,
         mul_add(
             p.left_shoulder_inertia_zz,
-            t80,
-            mul_add(p.left_shoulder_inertia_xx, -t26, p.left_shoulder_inertia_yy * t26),
+            t71,
+            mul_add(p.left_shoulder_inertia_xx, -t23, p.left_shoulder_inertia_yy * t23),
         ),
     )
-        + mul_add(p.left_elbow_origin_x, t130, t109);
-    tau[7] = t136;
-    let t137 = mul_add(s_left_shoulder, -t132, c_left_shoulder * t131);
-    let t138 = mul_add(c_left_shoulder, t132, s_left_shoulder * t131);
-    let t139 = mul_add(c_left_shoulder, t135, s_left_shoulder * t134);
-    let t140 = mul_add(0.00000000000000006123233995736766, t138, t133);
-    let t141 = mul_add(0.00000000000000006123233995736766, t133, -t138);
-    let t142 = mul_add(p.torso_lift_mass, t100, t125) + t137;
-    let t143 = mul_add(p.torso_lift_mass, t101, t128) + t140;
-    let t144 = mul_add(
+        + mul_add(p.left_elbow_origin_x, t115, t97);
+    tau[7] = t121;
+    let t122 = mul_add(s_left_shoulder, -t117, c_left_shoulder * t116);
+    let t123 = mul_add(c_left_shoulder, t117, s_left_shoulder * t116);
+    let t124 = mul_add(p.torso_lift_mass, t88, t113) + t122;
+    let t125 = mul_add(p.torso_lift_mass, t89, -t109) + t118;
+    let t126 = mul_add(
         p.torso_lift_mass,
-        mul_add(p.torso_lift_com_z, -t6, -p.torso_lift_com_z * t10) + t67,
-        t129,
+        mul_add(p.torso_lift_com_z, -t6, -p.torso_lift_com_z * t10) + t63,
+        t114,
     )
-        + t141;
-    tau[6] = t144;
-    let t145 = mul_add(p.platform_mass, t62, t142);
-    let t146 = mul_add(p.platform_mass, t58, t143);
-    let t147 = mul_add(p.platform_mass, t63, t144);
-    let t148 = mul_add(
+        - t123;
+    tau[6] = t126;
+    let t127 = mul_add(p.platform_mass, t58, t124);
+    let t128 = mul_add(p.platform_mass, t54, t125);
+    let t129 = mul_add(p.platform_mass, t59, t126);
+    let t130 = mul_add(
         p.platform_inertia_xx,
-        t60,
+        t56,
         mul_add(p.platform_inertia_yy, -t9, p.platform_inertia_zz * t9),
     )
         + mul_add(
             p.torso_mount_z,
-            -t143,
+            -t125,
             mul_add(
                 t20,
-                -t143,
+                -t125,
                 (mul_add(
-                        -t101,
+                        -t89,
                         t21,
                         mul_add(
                             p.torso_lift_inertia_xx,
-                            t60,
+                            t56,
                             mul_add(p.torso_lift_inertia_yy, -t9, p.torso_lift_inertia_zz * t9),
                         ),
                     )
-                        + (mul_add(s_right_shoulder, -t123, c_right_shoulder * t122)
-                                + mul_add(p.right_mount_z, -t128, p.right_mount_y * t129)))
-                    + (mul_add(s_left_shoulder, -t135, c_left_shoulder * t134)
-                            + mul_add(p.left_mount_z, -t140, p.left_mount_y * t141)),
+                        + (mul_add(s_right_shoulder, -t111, c_right_shoulder * t110)
+                                + mul_add(p.right_mount_z, t109, p.right_mount_y * t114)))
+                    + (mul_add(s_left_shoulder, -t120, c_left_shoulder * t119)
+                            + mul_add(p.left_mount_y, -t123, -p.left_mount_z * t118)),
             ),
         );
-    let t149 = mul_add(
+    let t131 = mul_add(
         p.platform_inertia_yy,
-        t64,
+        t60,
         mul_add(p.platform_inertia_zz, -t7, p.platform_inertia_xx * t7),
     )
         + (mul_add(
                 t20,
-                t142,
+                t124,
                 (mul_add(
-                        t100,
+                        t88,
                         t21,
                         mul_add(
                             p.torso_lift_inertia_yy,
-                            t64,
+                            t60,
                             mul_add(p.torso_lift_inertia_zz, -t7, p.torso_lift_inertia_xx * t7),
                         ),
                     )
-                        + mul_add(
-                            p.right_mount_z,
-                            t125,
-                            mul_add(0.00000000000000006123233995736766, t127, -t124),
-                        ))
-                    + mul_add(
-                        p.left_mount_z,
-                        t137,
-                        mul_add(0.00000000000000006123233995736766, t139, t136),
-                    ),
+                        + mul_add(p.right_mount_z, t113, -t112))
+                    + mul_add(p.left_mount_z, t122, t121),
             )
-                + mul_add(p.torso_mount_x, -t144, p.torso_mount_z * t142));
+                + mul_add(p.torso_mount_x, -t126, p.torso_mount_z * t124));
     tau[5] = (mul_add(
             p.rear_left_point_z * t4,
-            t51,
+            t47,
             mul_add(
                 p.rear_left_point_x * t2,
-                t51,
-                mul_add(p.rear_right_point_z * t4, t53, p.rear_right_point_x * t2 * t53),
+                t47,
+                mul_add(p.rear_right_point_z * t4, t49, p.rear_right_point_x * t2 * t49),
             ),
         )
             + mul_add(
                 p.front_left_point_z * t4,
-                t47,
+                t43,
                 mul_add(
                     p.front_left_point_x * t2,
-                    t47,
-                    mul_add(p.front_right_point_z * t4, t49, p.front_right_point_x * t2 * t49),
+                    t43,
+                    mul_add(p.front_right_point_z * t4, t45, p.front_right_point_x * t2 * t45),
                 ),
             ))
         + mul_add(
             s_pitch,
             -mul_add(
                 c_roll * p.front_left_point_z,
-                -t46,
+                -t42,
                 mul_add(
                     c_roll * p.front_right_point_z,
-                    -t48,
+                    -t44,
                     mul_add(
                         c_roll * p.rear_left_point_z,
-                        -t50,
-                        -c_roll * p.rear_right_point_z * t52,
+                        -t46,
+                        -c_roll * p.rear_right_point_z * t48,
                     ),
                 ),
             ),
             c_pitch * mul_add(
                 c_roll * p.front_left_point_x,
-                t46,
+                t42,
                 mul_add(
                     c_roll * p.front_right_point_x,
-                    t48,
-                    mul_add(c_roll * p.rear_left_point_x, t50, c_roll * p.rear_right_point_x * t52),
+                    t44,
+                    mul_add(c_roll * p.rear_left_point_x, t46, c_roll * p.rear_right_point_x * t48),
                 ),
             ),
         )
-        + t149;
-    let t150 = mul_add(
+        + t131;
+    let t132 = mul_add(
         p.platform_inertia_zz,
-        t61,
+        t57,
         mul_add(p.platform_inertia_xx, -t8, p.platform_inertia_yy * t8),
     )
         + mul_add(
             p.torso_mount_x,
-            t143,
+            t125,
             (mul_add(
                     p.torso_lift_inertia_zz,
-                    t61,
+                    t57,
                     mul_add(p.torso_lift_inertia_xx, -t8, p.torso_lift_inertia_yy * t8),
                 )
                     + mul_add(
                         p.right_mount_y,
-                        -t125,
-                        mul_add(0.00000000000000006123233995736766, t124, t127),
+                        -t113,
+                        mul_add(c_right_shoulder, t111, s_right_shoulder * t110),
                     ))
                 + mul_add(
                     p.left_mount_y,
-                    -t137,
-                    mul_add(0.00000000000000006123233995736766, t136, -t139),
+                    -t122,
+                    -mul_add(c_left_shoulder, t120, s_left_shoulder * t119),
                 ),
         );
-    tau[3] = mul_add(c_roll, mul_add(s_pitch, -t148, c_pitch * t150), s_roll * t149);
+    tau[3] = mul_add(c_roll, mul_add(s_pitch, -t130, c_pitch * t132), s_roll * t131);
     tau[4] = (mul_add(
             p.front_left_point_z * t3,
-            t47,
+            t43,
             mul_add(
                 p.front_right_point_z * t3,
-                t49,
-                mul_add(p.rear_left_point_z * t3, t51, p.rear_right_point_z * t3 * t53),
+                t45,
+                mul_add(p.rear_left_point_z * t3, t47, p.rear_right_point_z * t3 * t49),
             ),
         )
             - mul_add(
                 c_roll * p.rear_left_point_y,
-                t51,
+                t47,
                 mul_add(
                     p.rear_left_point_x * t5,
-                    t51,
-                    mul_add(c_roll * p.rear_right_point_y, t53, p.rear_right_point_x * t5 * t53),
+                    t47,
+                    mul_add(c_roll * p.rear_right_point_y, t49, p.rear_right_point_x * t5 * t49),
                 ),
             )
             - mul_add(
                 c_roll * p.front_left_point_y,
-                t47,
+                t43,
                 mul_add(
                     p.front_left_point_x * t5,
-                    t47,
-                    mul_add(c_roll * p.front_right_point_y, t49, p.front_right_point_x * t5 * t49),
+                    t43,
+                    mul_add(c_roll * p.front_right_point_y, t45, p.front_right_point_x * t5 * t45),
                 ),
             ))
         + mul_add(
             s_roll,
-            -(mul_add(t46, t11, mul_add(t48, t13, mul_add(t50, t15, t52 * t17)))
-                    - mul_add(t46, t12, mul_add(t48, t14, mul_add(t50, t16, t52 * t18)))),
+            -(mul_add(t42, t11, mul_add(t44, t13, mul_add(t46, t15, t48 * t17)))
+                    - mul_add(t42, t12, mul_add(t44, t14, mul_add(t46, t16, t48 * t18)))),
             c_roll * mul_add(
                 p.front_left_point_y,
-                -t46,
+                -t42,
                 mul_add(
                     p.front_right_point_y,
-                    -t48,
-                    mul_add(p.rear_left_point_y, -t50, -p.rear_right_point_y * t52),
+                    -t44,
+                    mul_add(p.rear_left_point_y, -t46, -p.rear_right_point_y * t48),
                 ),
             ),
         )
-        + mul_add(s_pitch, t150, c_pitch * t148);
-    let t151 = mul_add(s_pitch, t147, c_pitch * t145);
-    let t152 = mul_add(s_pitch, -t145, c_pitch * t147);
-    tau[2] = (-t53 - t51 - t49 - t47) + (-t52 - t50 - t48 - t46)
-        + mul_add(c_roll, t152, s_roll * t146);
-    let t153 = mul_add(s_roll, -t152, c_roll * t146);
-    tau[0] = mul_add(s_yaw, -t153, c_yaw * t151);
-    tau[1] = mul_add(c_yaw, t153, s_yaw * t151);
+        + mul_add(s_pitch, t132, c_pitch * t130);
+    let t133 = mul_add(s_pitch, t129, c_pitch * t127);
+    let t134 = mul_add(s_pitch, -t127, c_pitch * t129);
+    tau[2] = (-t49 - t47 - t45 - t43) + (-t48 - t46 - t44 - t42)
+        + mul_add(c_roll, t134, s_roll * t128);
+    let t135 = mul_add(s_roll, -t134, c_roll * t128);
+    tau[0] = mul_add(s_yaw, -t135, c_yaw * t133);
+    tau[1] = mul_add(c_yaw, t135, s_yaw * t133);
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -3715,91 +3395,101 @@ pub fn forward_dynamics(
     let (s_roll, c_roll) = sincos(roll);
     let t0 = roll_dot * c_roll;
     let t1 = roll_dot * s_roll;
-    let t2 = p.gravity_z * s_roll;
+    let t2 = c_yaw * s_roll;
+    let t3 = s_yaw * s_roll;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t3 = c_roll * c_pitch;
-    let t4 = s_roll * c_pitch;
-    let t5 = c_roll * s_pitch;
-    let t6 = s_roll * s_pitch;
-    let w_platform_x = mul_add(yaw_dot, -t5, roll_dot * c_pitch);
-    let t7 = w_platform_x * w_platform_x;
-    let w_platform_z = mul_add(yaw_dot, t3, roll_dot * s_pitch);
-    let t8 = w_platform_x * w_platform_z;
+    let t4 = c_roll * c_pitch;
+    let t5 = s_roll * c_pitch;
+    let t6 = c_roll * s_pitch;
+    let t7 = s_roll * s_pitch;
+    let w_platform_x = mul_add(yaw_dot, -t6, roll_dot * c_pitch);
+    let t8 = w_platform_x * w_platform_x;
+    let w_platform_z = mul_add(yaw_dot, t4, roll_dot * s_pitch);
+    let t9 = w_platform_x * w_platform_z;
     let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
-    let t9 = w_platform_x * w_platform_y;
-    let t10 = w_platform_z * w_platform_y;
-    let t11 = w_platform_y * w_platform_y;
-    let t12 = p.gravity_z * t5;
-    let t13 = p.gravity_z * t3;
-    let t14 = s_pitch * p.front_left_point_x;
-    let t15 = c_pitch * p.front_left_point_z;
-    let t16 = s_pitch * p.front_right_point_x;
-    let t17 = c_pitch * p.front_right_point_z;
-    let t18 = s_pitch * p.rear_left_point_x;
-    let t19 = c_pitch * p.rear_left_point_z;
-    let t20 = s_pitch * p.rear_right_point_x;
-    let t21 = c_pitch * p.rear_right_point_z;
-    let t22 = p.torso_mount_z * p.torso_mount_z;
-    let t23 = mul_add(w_platform_x, -p.torso_mount_z, w_platform_z * p.torso_mount_x);
-    let t24 = torso_lift + p.torso_lift_origin_z;
-    let t25 = p.torso_lift_mass * p.torso_lift_com_z;
-    let t26 = p.left_mount_z * p.left_mount_z;
-    let t27 = 0.00000000000000006123233995736766 * w_platform_y;
-    let t28 = -w_platform_z + t27;
-    let t29 = 0.00000000000000006123233995736766 * w_platform_z;
+    let t10 = w_platform_x * w_platform_y;
+    let t11 = w_platform_z * w_platform_y;
+    let t12 = w_platform_y * w_platform_y;
+    let t13 = p.gravity_z * t6;
+    let t14 = p.gravity_z * t4;
+    let t15 = s_pitch * p.front_left_point_x;
+    let t16 = c_pitch * p.front_left_point_z;
+    let t17 = s_pitch * p.front_right_point_x;
+    let t18 = c_pitch * p.front_right_point_z;
+    let t19 = s_pitch * p.rear_left_point_x;
+    let t20 = c_pitch * p.rear_left_point_z;
+    let t21 = s_pitch * p.rear_right_point_x;
+    let t22 = c_pitch * p.rear_right_point_z;
+    let t23 = p.torso_mount_z * p.torso_mount_z;
+    let t24 = mul_add(w_platform_x, -p.torso_mount_z, w_platform_z * p.torso_mount_x);
+    let t25 = torso_lift + p.torso_lift_origin_z;
+    let t26 = p.torso_lift_mass * p.torso_lift_com_z;
+    let t27 = c_pitch * p.left_mount_y;
+    let t28 = s_pitch * p.left_mount_y;
+    let t29 = p.left_mount_z * p.left_mount_z;
     let t30 = mul_add(w_platform_z, -p.left_mount_y, w_platform_y * p.left_mount_z);
-    let t31 = 0.00000000000000006123233995736766 * t2;
-    let t32 = t31 - t13;
     let (s_left_shoulder, c_left_shoulder) = sincos(left_shoulder);
-    let w_left_shoulder_x = mul_add(t28, s_left_shoulder, w_platform_x * c_left_shoulder);
-    let w_left_shoulder_y = mul_add(w_platform_x, -s_left_shoulder, t28 * c_left_shoulder);
-    let t33 = w_left_shoulder_x * w_left_shoulder_y;
-    let t34 = w_left_shoulder_y * w_left_shoulder_y;
-    let w_left_shoulder_z = (t29 + w_platform_y) + left_shoulder_dot;
-    let t35 = w_left_shoulder_x * w_left_shoulder_z;
-    let t36 = w_left_shoulder_y * w_left_shoulder_z;
-    let t37 = w_left_shoulder_z * w_left_shoulder_z;
-    let t38 = mul_add(t12, -c_left_shoulder, t32 * s_left_shoulder);
-    let t39 = mul_add(t32, c_left_shoulder, t12 * s_left_shoulder);
-    let t40 = p.left_shoulder_mass * p.left_shoulder_com_x;
+    let w_left_shoulder_x = mul_add(w_platform_z, -s_left_shoulder, w_platform_x * c_left_shoulder);
+    let w_left_shoulder_y = mul_add(
+        w_platform_z,
+        -c_left_shoulder,
+        -w_platform_x * s_left_shoulder,
+    );
+    let t31 = w_left_shoulder_x * w_left_shoulder_y;
+    let t32 = w_left_shoulder_y * w_left_shoulder_y;
+    let w_left_shoulder_z = w_platform_y + left_shoulder_dot;
+    let t33 = w_left_shoulder_x * w_left_shoulder_z;
+    let t34 = w_left_shoulder_y * w_left_shoulder_z;
+    let t35 = w_left_shoulder_z * w_left_shoulder_z;
+    let t36 = mul_add(t14, -s_left_shoulder, -t13 * c_left_shoulder);
+    let t37 = mul_add(t14, -c_left_shoulder, t13 * s_left_shoulder);
+    let t38 = p.left_shoulder_mass * p.left_shoulder_com_x;
     let (s_left_elbow, c_left_elbow) = sincos(left_elbow);
-    let t41 = c_left_elbow * c_left_elbow;
-    let t42 = c_left_elbow * s_left_elbow;
-    let t43 = s_left_elbow * s_left_elbow;
+    let t39 = c_left_elbow * c_left_elbow;
+    let t40 = c_left_elbow * s_left_elbow;
+    let t41 = s_left_elbow * s_left_elbow;
     let w_left_elbow_x = mul_add(w_left_shoulder_y, s_left_elbow, w_left_shoulder_x * c_left_elbow);
     let w_left_elbow_y = mul_add(
         w_left_shoulder_x,
         -s_left_elbow,
         w_left_shoulder_y * c_left_elbow,
     );
-    let t44 = w_left_elbow_x * w_left_elbow_y;
+    let t42 = w_left_elbow_x * w_left_elbow_y;
     let w_left_elbow_z = w_left_shoulder_z + left_elbow_dot;
-    let t45 = w_left_elbow_x * w_left_elbow_z;
-    let t46 = w_left_elbow_y * w_left_elbow_z;
-    let t47 = p.left_elbow_origin_x * p.left_elbow_mass;
-    let t48 = c_left_elbow * p.left_elbow_mass;
-    let t49 = s_left_elbow * p.left_elbow_mass;
-    let t50 = p.left_elbow_mass * p.left_elbow_com_x;
+    let t43 = w_left_elbow_x * w_left_elbow_z;
+    let t44 = w_left_elbow_y * w_left_elbow_z;
+    let t45 = p.left_elbow_origin_x * p.left_elbow_mass;
+    let t46 = c_left_elbow * p.left_elbow_mass;
+    let t47 = s_left_elbow * p.left_elbow_mass;
+    let t48 = p.left_elbow_mass * p.left_elbow_com_x;
+    let t49 = c_pitch * p.right_mount_y;
+    let t50 = s_pitch * p.right_mount_y;
     let t51 = p.right_mount_z * p.right_mount_z;
-    let t52 = w_platform_z + t27;
-    let t53 = mul_add(w_platform_z, -p.right_mount_y, w_platform_y * p.right_mount_z);
-    let t54 = t31 + t13;
+    let t52 = mul_add(w_platform_z, -p.right_mount_y, w_platform_y * p.right_mount_z);
     let (s_right_shoulder, c_right_shoulder) = sincos(right_shoulder);
-    let w_right_shoulder_x = mul_add(t52, s_right_shoulder, w_platform_x * c_right_shoulder);
-    let w_right_shoulder_y = mul_add(w_platform_x, -s_right_shoulder, t52 * c_right_shoulder);
-    let t55 = w_right_shoulder_x * w_right_shoulder_y;
-    let t56 = w_right_shoulder_y * w_right_shoulder_y;
-    let w_right_shoulder_z = (t29 - w_platform_y) + right_shoulder_dot;
-    let t57 = w_right_shoulder_x * w_right_shoulder_z;
-    let t58 = w_right_shoulder_y * w_right_shoulder_z;
-    let t59 = w_right_shoulder_z * w_right_shoulder_z;
-    let t60 = mul_add(t12, -c_right_shoulder, t54 * s_right_shoulder);
-    let t61 = mul_add(t54, c_right_shoulder, t12 * s_right_shoulder);
-    let t62 = p.right_shoulder_mass * p.right_shoulder_com_x;
+    let w_right_shoulder_x = mul_add(
+        w_platform_z,
+        s_right_shoulder,
+        w_platform_x * c_right_shoulder,
+    );
+    let w_right_shoulder_y = mul_add(
+        w_platform_x,
+        -s_right_shoulder,
+        w_platform_z * c_right_shoulder,
+    );
+    let t53 = w_right_shoulder_x * w_right_shoulder_y;
+    let t54 = w_right_shoulder_y * w_right_shoulder_y;
+    let w_right_shoulder_z = -w_platform_y + right_shoulder_dot;
+    let t55 = w_right_shoulder_x * w_right_shoulder_z;
+    let t56 = w_right_shoulder_y * w_right_shoulder_z;
+    let t57 = w_right_shoulder_z * w_right_shoulder_z;
+    let t58 = mul_add(t13, -c_right_shoulder, t14 * s_right_shoulder);
+    let t59 = mul_add(t14, c_right_shoulder, t13 * s_right_shoulder);
+    let t60 = p.right_shoulder_mass * p.right_shoulder_com_x;
     let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
-    let t63 = c_right_elbow * c_right_elbow;
-    let t64 = c_right_elbow * s_right_elbow;
-    let t65 = s_right_elbow * s_right_elbow;
+    let t61 = c_right_elbow * c_right_elbow;
+    let t62 = c_right_elbow * s_right_elbow;
+    let t63 = s_right_elbow * s_right_elbow;
     let w_right_elbow_x = mul_add(
         w_right_shoulder_y,
         s_right_elbow,
@@ -3810,785 +3500,622 @@ pub fn forward_dynamics(
         -s_right_elbow,
         w_right_shoulder_y * c_right_elbow,
     );
-    let t66 = w_right_elbow_x * w_right_elbow_y;
+    let t64 = w_right_elbow_x * w_right_elbow_y;
     let w_right_elbow_z = w_right_shoulder_z + right_elbow_dot;
-    let t67 = w_right_elbow_x * w_right_elbow_z;
-    let t68 = w_right_elbow_y * w_right_elbow_z;
-    let t69 = p.right_elbow_origin_x * p.right_elbow_mass;
-    let t70 = c_right_elbow * p.right_elbow_mass;
-    let t71 = s_right_elbow * p.right_elbow_mass;
-    let t72 = p.right_elbow_mass * p.right_elbow_com_x;
-    let t73 = p.front_left_stiffness * (-(z
+    let t65 = w_right_elbow_x * w_right_elbow_z;
+    let t66 = w_right_elbow_y * w_right_elbow_z;
+    let t67 = p.right_elbow_origin_x * p.right_elbow_mass;
+    let t68 = c_right_elbow * p.right_elbow_mass;
+    let t69 = s_right_elbow * p.right_elbow_mass;
+    let t70 = p.right_elbow_mass * p.right_elbow_com_x;
+    let t71 = p.front_left_stiffness * (-(z
                 + mul_add(
                     p.front_left_point_x,
-                    -t5,
-                    mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                    -t6,
+                    mul_add(p.front_left_point_z, t4, s_roll * p.front_left_point_y),
                 ))
             + p.front_left_free_length + h_front_left);
-    let t74 = p.front_left_damping * (hd_front_left
+    let t72 = p.front_left_damping * (hd_front_left
             - (z_dot
                     + (mul_add(
                             p.front_left_point_y,
                             t0,
-                            mul_add(pitch_dot * p.front_left_point_z, -t5, -t1 * t15),
+                            mul_add(pitch_dot * p.front_left_point_z, -t6, -t1 * t16),
                         )
-                            - mul_add(t1, -t14, pitch_dot * p.front_left_point_x * t3))));
-    let t75 = p.front_right_stiffness * (-(z
+                            - mul_add(t1, -t15, pitch_dot * p.front_left_point_x * t4))));
+    let t73 = p.front_right_stiffness * (-(z
                 + mul_add(
                     p.front_right_point_x,
-                    -t5,
-                    mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                    -t6,
+                    mul_add(p.front_right_point_z, t4, s_roll * p.front_right_point_y),
                 ))
             + p.front_right_free_length + h_front_right);
-    let t76 = p.front_right_damping * (hd_front_right
+    let t74 = p.front_right_damping * (hd_front_right
             - (z_dot
                     + (mul_add(
                             p.front_right_point_y,
                             t0,
-                            mul_add(pitch_dot * p.front_right_point_z, -t5, -t1 * t17),
+                            mul_add(pitch_dot * p.front_right_point_z, -t6, -t1 * t18),
                         )
-                            - mul_add(t1, -t16, pitch_dot * p.front_right_point_x * t3))));
-    let t77 = p.rear_left_stiffness * (-(z
+                            - mul_add(t1, -t17, pitch_dot * p.front_right_point_x * t4))));
+    let t75 = p.rear_left_stiffness * (-(z
                 + mul_add(
                     p.rear_left_point_x,
-                    -t5,
-                    mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                    -t6,
+                    mul_add(p.rear_left_point_z, t4, s_roll * p.rear_left_point_y),
                 ))
             + p.rear_left_free_length + h_rear_left);
-    let t78 = p.rear_left_damping * (hd_rear_left
+    let t76 = p.rear_left_damping * (hd_rear_left
             - (z_dot
                     + (mul_add(
                             p.rear_left_point_y,
                             t0,
-                            mul_add(pitch_dot * p.rear_left_point_z, -t5, -t1 * t19),
+                            mul_add(pitch_dot * p.rear_left_point_z, -t6, -t1 * t20),
                         )
-                            - mul_add(t1, -t18, pitch_dot * p.rear_left_point_x * t3))));
-    let t79 = p.rear_right_stiffness * (-(z
+                            - mul_add(t1, -t19, pitch_dot * p.rear_left_point_x * t4))));
+    let t77 = p.rear_right_stiffness * (-(z
                 + mul_add(
                     p.rear_right_point_x,
-                    -t5,
-                    mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                    -t6,
+                    mul_add(p.rear_right_point_z, t4, s_roll * p.rear_right_point_y),
                 ))
             + p.rear_right_free_length + h_rear_right);
-    let t80 = p.rear_right_damping * (hd_rear_right
+    let t78 = p.rear_right_damping * (hd_rear_right
             - (z_dot
                     + (mul_add(
                             p.rear_right_point_y,
                             t0,
-                            mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t21),
+                            mul_add(pitch_dot * p.rear_right_point_z, -t6, -t1 * t22),
                         )
-                            - mul_add(t1, -t20, pitch_dot * p.rear_right_point_x * t3))));
-    let t81 = p.torso_lift_com_z * t25;
-    let t82 = p.left_shoulder_com_x * t40;
-    let t83 = p.left_elbow_com_x * t50;
-    let t84 = p.left_elbow_inertia_yy + t83;
-    let t85 = p.left_elbow_inertia_zz + t83;
-    let t86 = p.right_shoulder_com_x * t62;
-    let t87 = p.right_elbow_com_x * t72;
-    let t88 = p.right_elbow_inertia_yy + t87;
-    let t89 = p.right_elbow_inertia_zz + t87;
-    let t90 = c_right_elbow * t72;
-    let t91 = s_right_elbow * t72;
-    let t92 = p.right_elbow_origin_x * t90;
-    let t93 = mul_add(
+                            - mul_add(t1, -t21, pitch_dot * p.rear_right_point_x * t4))));
+    let t79 = p.torso_lift_com_z * t26;
+    let t80 = p.left_shoulder_com_x * t38;
+    let t81 = p.left_elbow_com_x * t48;
+    let t82 = p.left_elbow_inertia_yy + t81;
+    let t83 = p.left_elbow_inertia_zz + t81;
+    let t84 = p.right_shoulder_com_x * t60;
+    let t85 = p.right_elbow_com_x * t70;
+    let t86 = p.right_elbow_inertia_yy + t85;
+    let t87 = p.right_elbow_inertia_zz + t85;
+    let t88 = c_right_elbow * t70;
+    let t89 = s_right_elbow * t70;
+    let t90 = p.right_elbow_origin_x * t88;
+    let t91 = mul_add(
         p.right_elbow_origin_x,
-        -t91,
-        mul_add(t88, -t64, p.right_elbow_inertia_xx * t64),
+        -t89,
+        mul_add(t86, -t62, p.right_elbow_inertia_xx * t62),
     );
-    let t94 = mul_add(2.0, t92, p.right_elbow_origin_x * t69);
-    let t95 = p.right_shoulder_inertia_xx + mul_add(t88, t65, p.right_elbow_inertia_xx * t63);
-    let t96 = (p.right_shoulder_inertia_yy + t86)
-        + (mul_add(t88, t63, p.right_elbow_inertia_xx * t65) + t94);
-    let t97 = (p.right_shoulder_inertia_zz + t86) + (t89 + t94);
-    let t98 = p.right_shoulder_mass + p.right_elbow_mass;
-    let t99 = p.right_mount_y * t98;
-    let t100 = t62 + (t90 + t69);
-    let t101 = s_right_shoulder * t91;
-    let t102 = mul_add(c_right_shoulder, t100, -t101);
-    let t103 = c_right_shoulder * t91;
-    let t104 = mul_add(s_right_shoulder, t100, t103);
-    let t105 = p.right_mount_y * t104;
-    let t106 = s_right_shoulder * t93;
-    let t107 = mul_add(c_right_shoulder, t95, -t106);
-    let t108 = c_right_shoulder * t93;
-    let t109 = mul_add(s_right_shoulder, -t96, t108);
-    let t110 = mul_add(c_right_shoulder, t109, s_right_shoulder * t107);
-    let t111 = mul_add(
-        c_right_shoulder,
-        mul_add(c_right_shoulder, t96, t106),
-        s_right_shoulder * mul_add(s_right_shoulder, t95, t108),
-    );
-    let t112 = 0.00000000000000006123233995736766 * t97;
-    let t113 = p.right_mount_z * t104;
-    let t114 = t105;
-    let t115 = mul_add(
-        2.0,
-        mul_add(0.00000000000000006123233995736766, t105, t113),
-        t98 * mul_add(p.right_mount_y, p.right_mount_y, t51),
-    );
-    let t116 = p.right_mount_y * t102;
-    let t117 = p.right_mount_z * t102;
-    let t118 = c_left_elbow * t50;
-    let t119 = s_left_elbow * t50;
-    let t120 = p.left_elbow_origin_x * t118;
-    let t121 = mul_add(
+    let t92 = mul_add(2.0, t90, p.right_elbow_origin_x * t67);
+    let t93 = p.right_shoulder_inertia_xx + mul_add(t86, t63, p.right_elbow_inertia_xx * t61);
+    let t94 = (p.right_shoulder_inertia_yy + t84)
+        + (mul_add(t86, t61, p.right_elbow_inertia_xx * t63) + t92);
+    let t95 = (p.right_shoulder_inertia_zz + t84) + (t87 + t92);
+    let t96 = p.right_shoulder_mass + p.right_elbow_mass;
+    let t97 = p.right_mount_y * t96;
+    let t98 = t60 + (t88 + t67);
+    let t99 = s_right_shoulder * t89;
+    let t100 = mul_add(c_right_shoulder, t98, -t99);
+    let t101 = c_right_shoulder * t89;
+    let t102 = mul_add(s_right_shoulder, t98, t101);
+    let t103 = s_right_shoulder * t91;
+    let t104 = mul_add(c_right_shoulder, t93, -t103);
+    let t105 = c_right_shoulder * t91;
+    let t106 = mul_add(s_right_shoulder, -t94, t105);
+    let t107 = t96 * mul_add(p.right_mount_y, p.right_mount_y, t51);
+    let t108 = mul_add(2.0 * p.right_mount_z, t102, t107);
+    let t109 = c_left_elbow * t48;
+    let t110 = s_left_elbow * t48;
+    let t111 = p.left_elbow_origin_x * t109;
+    let t112 = mul_add(
         p.left_elbow_origin_x,
-        -t119,
-        mul_add(t84, -t42, p.left_elbow_inertia_xx * t42),
+        -t110,
+        mul_add(t82, -t40, p.left_elbow_inertia_xx * t40),
     );
-    let t122 = mul_add(2.0, t120, p.left_elbow_origin_x * t47);
-    let t123 = p.left_shoulder_inertia_xx + mul_add(t84, t43, p.left_elbow_inertia_xx * t41);
-    let t124 = (p.left_shoulder_inertia_yy + t82)
-        + (mul_add(t84, t41, p.left_elbow_inertia_xx * t43) + t122);
-    let t125 = (p.left_shoulder_inertia_zz + t82) + (t85 + t122);
-    let t126 = p.left_shoulder_mass + p.left_elbow_mass;
-    let t127 = p.left_mount_y * t126;
-    let t128 = t40 + (t118 + t47);
-    let t129 = s_left_shoulder * t119;
-    let t130 = mul_add(c_left_shoulder, t128, -t129);
-    let t131 = c_left_shoulder * t119;
-    let t132 = mul_add(s_left_shoulder, t128, t131);
-    let t133 = p.left_mount_y * t132;
-    let t134 = s_left_shoulder * t121;
-    let t135 = mul_add(c_left_shoulder, t123, -t134);
-    let t136 = c_left_shoulder * t121;
-    let t137 = mul_add(s_left_shoulder, -t124, t136);
-    let t138 = mul_add(c_left_shoulder, t137, s_left_shoulder * t135);
-    let t139 = mul_add(
-        c_left_shoulder,
-        mul_add(c_left_shoulder, t124, t134),
-        s_left_shoulder * mul_add(s_left_shoulder, t123, t136),
-    );
-    let t140 = 0.00000000000000006123233995736766 * t125;
-    let t141 = t133;
-    let t142 = p.left_mount_z * t132;
+    let t113 = mul_add(2.0, t111, p.left_elbow_origin_x * t45);
+    let t114 = p.left_shoulder_inertia_xx + mul_add(t82, t41, p.left_elbow_inertia_xx * t39);
+    let t115 = (p.left_shoulder_inertia_yy + t80)
+        + (mul_add(t82, t39, p.left_elbow_inertia_xx * t41) + t113);
+    let t116 = (p.left_shoulder_inertia_zz + t80) + (t83 + t113);
+    let t117 = p.left_shoulder_mass + p.left_elbow_mass;
+    let t118 = p.left_mount_y * t117;
+    let t119 = t38 + (t109 + t45);
+    let t120 = s_left_shoulder * t110;
+    let t121 = mul_add(c_left_shoulder, t119, -t120);
+    let t122 = c_left_shoulder * t110;
+    let t123 = mul_add(s_left_shoulder, t119, t122);
+    let t124 = s_left_shoulder * t112;
+    let t125 = mul_add(c_left_shoulder, t114, -t124);
+    let t126 = c_left_shoulder * t112;
+    let t127 = mul_add(s_left_shoulder, -t115, t126);
+    let t128 = t117 * mul_add(p.left_mount_y, p.left_mount_y, t29);
+    let t129 = mul_add(2.0 * p.left_mount_z, -t123, t128);
+    let t130 = (p.torso_lift_mass + t96) + t117;
+    let t131 = p.torso_mount_x * t130;
+    let t132 = s_pitch * t130;
+    let t133 = t25 * t130;
+    let t134 = t100 + t121;
+    let t135 = t97 + t118;
+    let t136 = c_roll * t135;
+    let t137 = (t26 + mul_add(p.right_mount_z, t96, t102)) + mul_add(p.left_mount_z, t117, -t123);
+    let t138 = mul_add(2.0 * t25, t137, t25 * t133);
+    let t139 = t137 + t133;
+    let t140 = p.torso_mount_x * t134;
+    let t141 = p.torso_mount_z * t139;
+    let t142 = mul_add(2.0, t140 + t141, t130 * mul_add(p.torso_mount_x, p.torso_mount_x, t23));
     let t143 = mul_add(
-        2.0,
-        mul_add(0.00000000000000006123233995736766, t133, -t142),
-        t126 * mul_add(p.left_mount_y, p.left_mount_y, t26),
-    );
-    let t144 = p.left_mount_y * t130;
-    let t145 = p.left_mount_z * t130;
-    let t146 = (p.torso_lift_mass + t98) + t126;
-    let t147 = p.torso_mount_x * t146;
-    let t148 = s_pitch * t146;
-    let t149 = t24 * t146;
-    let t150 = t102 + t130;
-    let t151 = mul_add(0.00000000000000006123233995736766, t104, t99)
-        + mul_add(0.00000000000000006123233995736766, t132, t127);
-    let t152 = c_roll * t151;
-    let t153 = (t25 + mul_add(p.right_mount_z, t98, t104)) + mul_add(p.left_mount_z, t126, -t132);
-    let t154 = mul_add(2.0 * t24, t153, t24 * t149);
-    let t155 = t153 + t149;
-    let t156 = p.torso_mount_x * t150;
-    let t157 = p.torso_mount_z * t155;
-    let t158 = mul_add(2.0, t156 + t157, t146 * mul_add(p.torso_mount_x, p.torso_mount_x, t22));
-    let t159 = mul_add(
         p.torso_mount_x,
-        -t151,
-        mul_add(0.00000000000000006123233995736766, t110, -t116)
-            + mul_add(0.00000000000000006123233995736766, t138, -t144),
+        -t135,
+        mul_add(p.left_mount_y, -t121, -p.right_mount_y * t100),
     );
-    let t160 = mul_add(
+    let t144 = mul_add(
         p.torso_mount_z,
-        -t150,
+        -t134,
         mul_add(
             p.torso_mount_x,
-            -t155,
-            mul_add(p.torso_mount_z, -t147, mul_add(t24, -t150, (t110 - t117) + (-t138 - t145))),
-        ),
-    );
-    let t161 = mul_add(
-        p.torso_mount_z,
-        -t151,
-        mul_add(
-            t24,
-            -t151,
+            -t139,
             mul_add(
-                p.right_mount_z,
-                -t99,
+                p.torso_mount_z,
+                -t131,
                 mul_add(
-                    0.00000000000000006123233995736766,
-                    -t113,
-                    mul_add(0.00000000000000006123233995736766, t111, -t112),
-                )
-                    - t114,
-            )
-                + mul_add(
-                    p.left_mount_z,
-                    -t127,
+                    t25,
+                    -t134,
                     mul_add(
-                        0.00000000000000006123233995736766,
-                        -t142,
-                        mul_add(0.00000000000000006123233995736766, -t139, t140) + t141,
-                    ),
+                        p.right_mount_z,
+                        -t100,
+                        mul_add(c_right_shoulder, t106, s_right_shoulder * t104),
+                    )
+                        + mul_add(
+                            p.left_mount_z,
+                            -t121,
+                            -mul_add(c_left_shoulder, t127, s_left_shoulder * t125),
+                        ),
                 ),
+            ),
         ),
     );
-    let t162 = t150 + t147;
-    let t163 = mul_add(p.torso_mount_z, t146, t155);
-    let t164 = p.platform_inertia_xx
+    let t145 = mul_add(
+        p.torso_mount_z,
+        -t135,
+        mul_add(
+            t25,
+            -t135,
+            mul_add(p.right_mount_y, -t102, -p.right_mount_z * t97)
+                + mul_add(p.left_mount_y, t123, -p.left_mount_z * t118),
+        ),
+    );
+    let t146 = t134 + t131;
+    let t147 = mul_add(p.torso_mount_z, t130, t139);
+    let t148 = p.platform_inertia_xx
         + (mul_add(
                 2.0,
-                -t156,
+                -t140,
                 mul_add(
                     p.torso_mount_x,
-                    -t147,
-                    (((p.torso_lift_inertia_xx + t81)
-                                + (mul_add(s_right_shoulder, -t109, c_right_shoulder * t107) + t115))
-                            + (mul_add(s_left_shoulder, -t137, c_left_shoulder * t135) + t143))
-                        + t154,
+                    -t131,
+                    (((p.torso_lift_inertia_xx + t79)
+                                + (mul_add(s_right_shoulder, -t106, c_right_shoulder * t104) + t108))
+                            + (mul_add(s_left_shoulder, -t127, c_left_shoulder * t125) + t129))
+                        + t138,
                 ),
             )
-                + t158);
-    let t165 = p.platform_inertia_yy
-        + (((((p.torso_lift_inertia_yy + t81)
-                            + (mul_add(
-                                    0.00000000000000012246467991473532,
-                                    -t114,
-                                    mul_add(
-                                        p.right_mount_y,
-                                        -t99,
-                                        mul_add(
-                                            0.000000000000000000000000000000003749399456654644,
-                                            t111,
-                                            t97,
-                                        ),
-                                    ),
-                                )
-                                    + t115))
-                        + (mul_add(
-                                0.00000000000000012246467991473532,
-                                -t141,
-                                mul_add(
-                                    p.left_mount_y,
-                                    -t127,
-                                    mul_add(
-                                        0.000000000000000000000000000000003749399456654644,
-                                        t139,
-                                        t125,
-                                    ),
-                                ),
-                            )
-                                + t143))
-                    + t154)
-                + t158);
-    let t166 = p.platform_inertia_zz
+                + t142);
+    let t149 = p.platform_inertia_yy
+        + (((((p.torso_lift_inertia_yy + t79) + (mul_add(p.right_mount_y, -t97, t95) + t108))
+                        + (mul_add(p.left_mount_y, -t118, t116) + t129))
+                    + t138)
+                + t142);
+    let t150 = p.platform_inertia_zz
         + (mul_add(
                 2.0,
-                -t157,
+                -t141,
                 mul_add(
-                    t146,
-                    -t22,
+                    t130,
+                    -t23,
                     (p.torso_lift_inertia_zz
-                            + (mul_add(
-                                    2.0,
-                                    -t113,
-                                    mul_add(
-                                        t98,
-                                        -t51,
-                                        mul_add(
-                                            0.000000000000000000000000000000003749399456654644,
-                                            t97,
-                                            t111,
-                                        ),
-                                    ),
-                                )
-                                    + t115))
-                        + (mul_add(
-                                2.0,
-                                t142,
+                            + mul_add(
+                                t96,
+                                -t51,
                                 mul_add(
-                                    t126,
-                                    -t26,
-                                    mul_add(
-                                        0.000000000000000000000000000000003749399456654644,
-                                        t125,
-                                        t139,
-                                    ),
-                                ),
+                                    c_right_shoulder,
+                                    mul_add(c_right_shoulder, t94, t103),
+                                    s_right_shoulder * mul_add(s_right_shoulder, t93, t105),
+                                )
+                                    + t107,
+                            ))
+                        + mul_add(
+                            t117,
+                            -t29,
+                            mul_add(
+                                c_left_shoulder,
+                                mul_add(c_left_shoulder, t115, t124),
+                                s_left_shoulder * mul_add(s_left_shoulder, t114, t126),
                             )
-                                + t143),
+                                + t128,
+                        ),
                 ),
             )
-                + t158);
-    let t167 = p.platform_mass + t146;
-    let t168 = mul_add(s_pitch, t163, c_pitch * t162);
-    let t169 = mul_add(s_pitch, -t162, c_pitch * t163);
-    let t170 = s_pitch * t160;
-    let t171 = mul_add(c_pitch, t164, t170);
-    let t172 = mul_add(s_pitch, t161, c_pitch * t159);
-    let t173 = c_pitch * t160;
-    let t174 = mul_add(s_pitch, t166, t173);
-    let t175 = mul_add(s_pitch, -t159, c_pitch * t161);
-    let t176 = mul_add(s_roll, -t169, t152);
-    let t177 = mul_add(s_roll, t165, c_roll * t175);
-    let t178 = mul_add(c_roll, -t169, -s_roll * t151);
-    let t179 = -t168;
-    let t180 = s_roll * t179;
-    let t181 = -t162;
-    let t182 = t146 * t4;
-    let t183 = -t132;
-    let t184 = p.torso_mount_x * t130;
-    let t185 = mul_add(
-        0.00000000000000006123233995736766 * p.torso_mount_z,
-        -t130,
-        mul_add(
-            0.00000000000000006123233995736766 * t24,
-            -t130,
-            mul_add(0.00000000000000006123233995736766, -t145, -t144),
-        ),
-    );
-    let t186 = mul_add(t24, t183, mul_add(p.left_mount_z, t183, t125))
-        + mul_add(p.torso_mount_z, t183, t184);
-    let t187 = mul_add(
-        0.00000000000000006123233995736766,
-        t184,
-        mul_add(p.left_mount_y, -t183, t140),
-    );
-    let t188 = mul_add(s_pitch, -t130, c_pitch * t183);
-    let t189 = mul_add(c_pitch, -t130, -s_pitch * t183);
-    let t190 = mul_add(s_roll, -t189, 0.00000000000000006123233995736766 * c_roll * t130);
-    let t191 = t85 + t120;
-    let t192 = mul_add(s_left_shoulder, -t118, -t131);
-    let t193 = mul_add(c_left_shoulder, t118, -t129);
-    let t194 = p.torso_mount_x * t193;
-    let t195 = mul_add(
-        0.00000000000000006123233995736766 * p.torso_mount_z,
-        -t193,
-        mul_add(
-            0.00000000000000006123233995736766 * t24,
-            -t193,
-            mul_add(
-                0.00000000000000006123233995736766 * p.left_mount_z,
-                -t193,
-                -p.left_mount_y * t193,
-            ),
-        ),
-    );
-    let t196 = mul_add(t24, t192, mul_add(p.left_mount_z, t192, t191))
-        + mul_add(p.torso_mount_z, t192, t194);
-    let t197 = mul_add(
-        0.00000000000000006123233995736766,
-        t194,
-        mul_add(p.left_mount_y, -t192, 0.00000000000000006123233995736766 * t191),
-    );
-    let t198 = mul_add(s_pitch, -t193, c_pitch * t192);
-    let t199 = mul_add(c_pitch, -t193, -s_pitch * t192);
-    let t200 = mul_add(s_roll, -t199, 0.00000000000000006123233995736766 * c_roll * t193);
-    let t201 = -t104;
-    let t202 = p.torso_mount_x * t102;
-    let t203 = mul_add(
-        0.00000000000000006123233995736766 * p.torso_mount_z,
-        -t102,
-        mul_add(
-            0.00000000000000006123233995736766 * t24,
-            -t102,
-            mul_add(0.00000000000000006123233995736766, -t117, t116),
-        ),
-    );
-    let t204 = mul_add(t24, t201, mul_add(p.right_mount_z, t201, -t97))
-        + mul_add(p.torso_mount_z, t201, -t202);
-    let t205 = mul_add(
-        0.00000000000000006123233995736766,
-        t202,
-        mul_add(p.right_mount_y, -t201, t112),
-    );
-    let t206 = mul_add(s_pitch, t102, c_pitch * t201);
-    let t207 = mul_add(s_pitch, -t201, c_pitch * t102);
-    let t208 = mul_add(s_roll, -t207, 0.00000000000000006123233995736766 * c_roll * t102);
-    let t209 = t89 + t92;
-    let t210 = mul_add(s_right_shoulder, -t90, -t103);
-    let t211 = mul_add(c_right_shoulder, t90, -t101);
-    let t212 = p.torso_mount_x * t211;
-    let t213 = mul_add(
-        0.00000000000000006123233995736766 * p.torso_mount_z,
-        -t211,
-        mul_add(
-            0.00000000000000006123233995736766 * t24,
-            -t211,
-            mul_add(
-                0.00000000000000006123233995736766 * p.right_mount_z,
-                -t211,
-                p.right_mount_y * t211,
-            ),
-        ),
-    );
-    let t214 = mul_add(t24, t210, mul_add(p.right_mount_z, t210, -t209))
-        + mul_add(p.torso_mount_z, t210, -t212);
-    let t215 = mul_add(
-        0.00000000000000006123233995736766,
-        t212,
-        mul_add(p.right_mount_y, -t210, 0.00000000000000006123233995736766 * t209),
-    );
-    let t216 = mul_add(s_pitch, t211, c_pitch * t210);
-    let t217 = mul_add(s_pitch, -t210, c_pitch * t211);
-    let t218 = mul_add(s_roll, -t217, 0.00000000000000006123233995736766 * c_roll * t211);
-    let t219 = yaw_dot * t0;
-    let t220 = yaw_dot * t1;
-    let t221 = mul_add(pitch_dot, -w_platform_z, s_pitch * t220);
-    let t222 = mul_add(pitch_dot, w_platform_x, -c_pitch * t220);
-    let t223 = mul_add(-p.torso_mount_x, t219, mul_add(p.torso_mount_z, -t11, w_platform_x * t23))
-        + mul_add(t24, -t7, -t24 * t11);
-    let t224 = mul_add(
+                + t142);
+    let t151 = p.platform_mass + t130;
+    let t152 = mul_add(s_pitch, t147, c_pitch * t146);
+    let t153 = mul_add(s_pitch, -t146, c_pitch * t147);
+    let t154 = s_roll * t153;
+    let t155 = s_pitch * t144;
+    let t156 = mul_add(c_pitch, t148, t155);
+    let t157 = mul_add(s_pitch, t145, c_pitch * t143);
+    let t158 = c_pitch * t144;
+    let t159 = mul_add(s_pitch, t150, t158);
+    let t160 = mul_add(s_pitch, -t143, c_pitch * t145);
+    let t161 = t136 - t154;
+    let t162 = mul_add(s_roll, t149, c_roll * t160);
+    let t163 = mul_add(c_roll, -t153, -s_roll * t135);
+    let t164 = -t152;
+    let t165 = -t146;
+    let t166 = t130 * t5;
+    let t167 = -t123;
+    let t168 = mul_add(t25, t167, mul_add(p.left_mount_z, t167, t116))
+        + mul_add(p.torso_mount_x, t121, p.torso_mount_z * t167);
+    let t169 = mul_add(s_pitch, -t121, c_pitch * t167);
+    let t170 = mul_add(c_pitch, -t121, -s_pitch * t167);
+    let t171 = t83 + t111;
+    let t172 = mul_add(s_left_shoulder, -t109, -t122);
+    let t173 = mul_add(c_left_shoulder, t109, -t120);
+    let t174 = mul_add(t25, t172, mul_add(p.left_mount_z, t172, t171))
+        + mul_add(p.torso_mount_x, t173, p.torso_mount_z * t172);
+    let t175 = mul_add(s_pitch, -t173, c_pitch * t172);
+    let t176 = mul_add(c_pitch, -t173, -s_pitch * t172);
+    let t177 = -t102;
+    let t178 = mul_add(t25, t177, mul_add(p.right_mount_z, t177, -t95))
+        + mul_add(p.torso_mount_x, -t100, p.torso_mount_z * t177);
+    let t179 = mul_add(s_pitch, t100, c_pitch * t177);
+    let t180 = mul_add(s_pitch, -t177, c_pitch * t100);
+    let t181 = t87 + t90;
+    let t182 = mul_add(s_right_shoulder, -t88, -t101);
+    let t183 = mul_add(c_right_shoulder, t88, -t99);
+    let t184 = mul_add(t25, t182, mul_add(p.right_mount_z, t182, -t181))
+        + mul_add(p.torso_mount_x, -t183, p.torso_mount_z * t182);
+    let t185 = mul_add(s_pitch, t183, c_pitch * t182);
+    let t186 = mul_add(s_pitch, -t182, c_pitch * t183);
+    let t187 = yaw_dot * t0;
+    let t188 = yaw_dot * t1;
+    let t189 = mul_add(pitch_dot, -w_platform_z, s_pitch * t188);
+    let t190 = mul_add(pitch_dot, w_platform_x, -c_pitch * t188);
+    let t191 = mul_add(-p.torso_mount_x, t187, mul_add(p.torso_mount_z, -t12, w_platform_x * t24))
+        + mul_add(t25, -t8, -t25 * t12);
+    let t192 = mul_add(
         2.0 * w_platform_y,
         torso_lift_dot,
         mul_add(
-            t24,
-            t8,
+            t25,
+            t9,
             mul_add(
-                t24,
-                t219,
-                mul_add(p.torso_mount_z, t219, mul_add(p.torso_mount_x, -t11, -w_platform_z * t23)),
+                t25,
+                t187,
+                mul_add(p.torso_mount_z, t187, mul_add(p.torso_mount_x, -t12, -w_platform_z * t24)),
             ),
         ),
     );
-    let t225 = mul_add(
+    let t193 = mul_add(
         2.0 * w_platform_x,
         -torso_lift_dot,
         mul_add(
-            t24,
-            t10,
+            t25,
+            t11,
             mul_add(
-                t24,
-                -t221,
-                mul_add(p.torso_mount_z, -t221, p.torso_mount_x * t222)
-                    + mul_add(p.torso_mount_x, t9, p.torso_mount_z * t10),
+                t25,
+                -t189,
+                mul_add(p.torso_mount_z, -t189, p.torso_mount_x * t190)
+                    + mul_add(p.torso_mount_x, t10, p.torso_mount_z * t11),
             ),
         ),
     );
-    let t226 = mul_add(p.left_mount_z, t8, p.left_mount_y * t9)
-        + (t224 + mul_add(p.left_mount_y, -t222, p.left_mount_z * t219));
-    let t227 = mul_add(p.left_mount_y, -t7, w_platform_z * t30)
-        + mul_add(p.left_mount_z, -t221, t225);
-    let t228 = mul_add(p.left_mount_z, -t7, -w_platform_y * t30)
-        + mul_add(p.left_mount_y, t221, t223);
-    let t229 = 0.00000000000000006123233995736766 * t219;
-    let t230 = t229 - t222;
-    let t231 = 0.00000000000000006123233995736766 * t222;
-    let t232 = t219 + t231;
-    let t233 = mul_add(0.00000000000000006123233995736766, t227, -t228);
-    let t234 = mul_add(0.00000000000000006123233995736766, t228, t227);
-    let t235 = mul_add(
+    let t194 = mul_add(p.left_mount_z, t9, p.left_mount_y * t10)
+        + (t192 + mul_add(p.left_mount_y, -t190, p.left_mount_z * t187));
+    let t195 = mul_add(p.left_mount_y, -t8, w_platform_z * t30)
+        + mul_add(p.left_mount_z, -t189, t193);
+    let t196 = mul_add(p.left_mount_z, -t8, -w_platform_y * t30)
+        + mul_add(p.left_mount_y, t189, t191);
+    let t197 = mul_add(
         left_shoulder_dot,
         w_left_shoulder_y,
-        mul_add(s_left_shoulder, t230, c_left_shoulder * t221),
+        mul_add(s_left_shoulder, -t190, c_left_shoulder * t189),
     );
-    let t236 = mul_add(
+    let t198 = mul_add(
         left_shoulder_dot,
         -w_left_shoulder_x,
-        mul_add(s_left_shoulder, -t221, c_left_shoulder * t230),
+        mul_add(c_left_shoulder, -t190, -s_left_shoulder * t189),
     );
-    let t237 = mul_add(s_left_shoulder, t233, c_left_shoulder * t226);
-    let t238 = mul_add(s_left_shoulder, -t226, c_left_shoulder * t233);
-    let t239 = t237 + mul_add(p.left_elbow_origin_x, -t34, -p.left_elbow_origin_x * t37);
-    let t240 = mul_add(p.left_elbow_origin_x, t33, mul_add(p.left_elbow_origin_x, t232, t238));
-    let t241 = mul_add(
+    let t199 = mul_add(s_left_shoulder, -t196, c_left_shoulder * t194);
+    let t200 = mul_add(c_left_shoulder, -t196, -s_left_shoulder * t194);
+    let t201 = t199 + mul_add(p.left_elbow_origin_x, -t32, -p.left_elbow_origin_x * t35);
+    let t202 = mul_add(p.left_elbow_origin_x, t31, mul_add(p.left_elbow_origin_x, t187, t200));
+    let t203 = mul_add(
         left_elbow_dot,
         -w_left_elbow_x,
-        mul_add(s_left_elbow, -t235, c_left_elbow * t236),
+        mul_add(s_left_elbow, -t197, c_left_elbow * t198),
     );
-    let t242 = mul_add(p.right_mount_z, t8, p.right_mount_y * t9)
-        + (t224 + mul_add(p.right_mount_y, -t222, p.right_mount_z * t219));
-    let t243 = mul_add(p.right_mount_y, -t7, w_platform_z * t53)
-        + mul_add(p.right_mount_z, -t221, t225);
-    let t244 = mul_add(p.right_mount_z, -t7, -w_platform_y * t53)
-        + mul_add(p.right_mount_y, t221, t223);
-    let t245 = t229 + t222;
-    let t246 = -t219 + t231;
-    let t247 = mul_add(0.00000000000000006123233995736766, t243, t244);
-    let t248 = mul_add(0.00000000000000006123233995736766, t244, -t243);
-    let t249 = mul_add(
+    let t204 = mul_add(p.right_mount_z, t9, p.right_mount_y * t10)
+        + (t192 + mul_add(p.right_mount_y, -t190, p.right_mount_z * t187));
+    let t205 = mul_add(p.right_mount_y, -t8, w_platform_z * t52)
+        + mul_add(p.right_mount_z, -t189, t193);
+    let t206 = mul_add(p.right_mount_z, -t8, -w_platform_y * t52)
+        + mul_add(p.right_mount_y, t189, t191);
+    let t207 = mul_add(
         right_shoulder_dot,
         w_right_shoulder_y,
-        mul_add(s_right_shoulder, t245, c_right_shoulder * t221),
+        mul_add(s_right_shoulder, t190, c_right_shoulder * t189),
     );
-    let t250 = mul_add(
+    let t208 = mul_add(
         right_shoulder_dot,
         -w_right_shoulder_x,
-        mul_add(s_right_shoulder, -t221, c_right_shoulder * t245),
+        mul_add(s_right_shoulder, -t189, c_right_shoulder * t190),
     );
-    let t251 = mul_add(s_right_shoulder, t247, c_right_shoulder * t242);
-    let t252 = mul_add(s_right_shoulder, -t242, c_right_shoulder * t247);
-    let t253 = t251 + mul_add(p.right_elbow_origin_x, -t56, -p.right_elbow_origin_x * t59);
-    let t254 = mul_add(p.right_elbow_origin_x, t55, mul_add(p.right_elbow_origin_x, t246, t252));
-    let t255 = mul_add(
+    let t209 = mul_add(s_right_shoulder, t206, c_right_shoulder * t204);
+    let t210 = mul_add(s_right_shoulder, -t204, c_right_shoulder * t206);
+    let t211 = t209 + mul_add(p.right_elbow_origin_x, -t54, -p.right_elbow_origin_x * t57);
+    let t212 = mul_add(p.right_elbow_origin_x, t53, mul_add(p.right_elbow_origin_x, -t187, t210));
+    let t213 = mul_add(
         right_elbow_dot,
         -w_right_elbow_x,
-        mul_add(s_right_elbow, -t249, c_right_elbow * t250),
+        mul_add(s_right_elbow, -t207, c_right_elbow * t208),
     );
-    let t256 = mul_add(p.torso_lift_com_z, t8, mul_add(p.torso_lift_com_z, t219, t224));
-    let t257 = mul_add(p.torso_lift_com_z, t10, mul_add(p.torso_lift_com_z, -t221, t225));
-    let t258 = mul_add(p.left_shoulder_com_x, t33, mul_add(p.left_shoulder_com_x, t232, t238));
-    let t259 = mul_add(p.left_shoulder_com_x, t35, mul_add(p.left_shoulder_com_x, -t236, t234));
-    let t260 = mul_add(s_left_elbow, t240, c_left_elbow * t239)
+    let t214 = mul_add(p.torso_lift_com_z, t9, mul_add(p.torso_lift_com_z, t187, t192));
+    let t215 = mul_add(p.torso_lift_com_z, t11, mul_add(p.torso_lift_com_z, -t189, t193));
+    let t216 = mul_add(p.left_shoulder_com_x, t31, mul_add(p.left_shoulder_com_x, t187, t200));
+    let t217 = mul_add(p.left_shoulder_com_x, t33, mul_add(p.left_shoulder_com_x, -t198, t195));
+    let t218 = mul_add(s_left_elbow, t202, c_left_elbow * t201)
         + mul_add(
             w_left_elbow_y * w_left_elbow_y,
             -p.left_elbow_com_x,
             -w_left_elbow_z * w_left_elbow_z * p.left_elbow_com_x,
         );
-    let t261 = mul_add(
+    let t219 = mul_add(
         p.left_elbow_com_x,
-        t44,
-        mul_add(p.left_elbow_com_x, t232, mul_add(s_left_elbow, -t239, c_left_elbow * t240)),
+        t42,
+        mul_add(p.left_elbow_com_x, t187, mul_add(s_left_elbow, -t201, c_left_elbow * t202)),
     );
-    let t262 = mul_add(
+    let t220 = mul_add(
         p.left_elbow_com_x,
-        t45,
+        t43,
         mul_add(
             p.left_elbow_com_x,
-            -t241,
-            mul_add(p.left_elbow_origin_x, t35, mul_add(p.left_elbow_origin_x, -t236, t234)),
+            -t203,
+            mul_add(p.left_elbow_origin_x, t33, mul_add(p.left_elbow_origin_x, -t198, t195)),
         ),
     );
-    let t263 = mul_add(
+    let t221 = mul_add(
         p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, w_left_elbow_y, mul_add(s_left_elbow, t236, c_left_elbow * t235)),
-        mul_add(p.left_elbow_inertia_yy, -t46, p.left_elbow_inertia_zz * t46),
+        mul_add(left_elbow_dot, w_left_elbow_y, mul_add(s_left_elbow, t198, c_left_elbow * t197)),
+        mul_add(p.left_elbow_inertia_yy, -t44, p.left_elbow_inertia_zz * t44),
     );
-    let t264 = mul_add(
-        -t262,
-        t50,
+    let t222 = mul_add(
+        -t220,
+        t48,
         mul_add(
             p.left_elbow_inertia_yy,
-            t241,
-            mul_add(p.left_elbow_inertia_zz, -t45, p.left_elbow_inertia_xx * t45),
+            t203,
+            mul_add(p.left_elbow_inertia_zz, -t43, p.left_elbow_inertia_xx * t43),
         ),
     );
-    let t265 = mul_add(
-        t261,
-        t50,
+    let t223 = mul_add(
+        t219,
+        t48,
         mul_add(
             p.left_elbow_inertia_zz,
-            t232,
-            mul_add(p.left_elbow_inertia_xx, -t44, p.left_elbow_inertia_yy * t44),
+            t187,
+            mul_add(p.left_elbow_inertia_xx, -t42, p.left_elbow_inertia_yy * t42),
         ),
     );
-    let t266 = mul_add(p.right_shoulder_com_x, t55, mul_add(p.right_shoulder_com_x, t246, t252));
-    let t267 = mul_add(p.right_shoulder_com_x, t57, mul_add(p.right_shoulder_com_x, -t250, t248));
-    let t268 = mul_add(s_right_elbow, t254, c_right_elbow * t253)
+    let t224 = mul_add(p.right_shoulder_com_x, t53, mul_add(p.right_shoulder_com_x, -t187, t210));
+    let t225 = mul_add(p.right_shoulder_com_x, t55, mul_add(p.right_shoulder_com_x, -t208, -t205));
+    let t226 = mul_add(s_right_elbow, t212, c_right_elbow * t211)
         + mul_add(
             w_right_elbow_y * w_right_elbow_y,
             -p.right_elbow_com_x,
             -w_right_elbow_z * w_right_elbow_z * p.right_elbow_com_x,
         );
-    let t269 = mul_add(
+    let t227 = mul_add(
         p.right_elbow_com_x,
-        t66,
-        mul_add(p.right_elbow_com_x, t246, mul_add(s_right_elbow, -t253, c_right_elbow * t254)),
+        t64,
+        mul_add(p.right_elbow_com_x, -t187, mul_add(s_right_elbow, -t211, c_right_elbow * t212)),
     );
-    let t270 = mul_add(
+    let t228 = mul_add(
         p.right_elbow_com_x,
-        t67,
+        t65,
         mul_add(
             p.right_elbow_com_x,
-            -t255,
-            mul_add(p.right_elbow_origin_x, t57, mul_add(p.right_elbow_origin_x, -t250, t248)),
+            -t213,
+            mul_add(p.right_elbow_origin_x, t55, mul_add(p.right_elbow_origin_x, -t208, -t205)),
         ),
     );
-    let t271 = mul_add(
+    let t229 = mul_add(
         p.right_elbow_inertia_xx,
         mul_add(
             right_elbow_dot,
             w_right_elbow_y,
-            mul_add(s_right_elbow, t250, c_right_elbow * t249),
+            mul_add(s_right_elbow, t208, c_right_elbow * t207),
         ),
-        mul_add(p.right_elbow_inertia_yy, -t68, p.right_elbow_inertia_zz * t68),
+        mul_add(p.right_elbow_inertia_yy, -t66, p.right_elbow_inertia_zz * t66),
     );
-    let t272 = mul_add(
-        -t270,
-        t72,
+    let t230 = mul_add(
+        -t228,
+        t70,
         mul_add(
             p.right_elbow_inertia_yy,
-            t255,
-            mul_add(p.right_elbow_inertia_zz, -t67, p.right_elbow_inertia_xx * t67),
+            t213,
+            mul_add(p.right_elbow_inertia_zz, -t65, p.right_elbow_inertia_xx * t65),
         ),
     );
-    let t273 = mul_add(
-        t269,
-        t72,
+    let t231 = mul_add(
+        t227,
+        t70,
         mul_add(
-            p.right_elbow_inertia_zz,
-            t246,
-            mul_add(p.right_elbow_inertia_xx, -t66, p.right_elbow_inertia_yy * t66),
+            -p.right_elbow_inertia_zz,
+            t187,
+            mul_add(p.right_elbow_inertia_xx, -t64, p.right_elbow_inertia_yy * t64),
         ),
     );
-    let t274 = mul_add(t269, t70, t268 * t71);
-    let t275 = mul_add(
+    let t232 = mul_add(t227, t68, t226 * t69);
+    let t233 = mul_add(
         p.right_shoulder_mass,
-        t251 + mul_add(p.right_shoulder_com_x, -t56, -p.right_shoulder_com_x * t59),
-        mul_add(t269, -t71, t268 * t70),
+        t209 + mul_add(p.right_shoulder_com_x, -t54, -p.right_shoulder_com_x * t57),
+        mul_add(t227, -t69, t226 * t68),
     );
-    let t276 = mul_add(p.right_shoulder_mass, t266, t274);
-    let t277 = mul_add(p.right_elbow_mass, t270, p.right_shoulder_mass * t267);
-    let t278 = mul_add(
+    let t234 = mul_add(p.right_shoulder_mass, t224, t232);
+    let t235 = mul_add(p.right_elbow_mass, t228, p.right_shoulder_mass * t225);
+    let t236 = mul_add(
         p.right_shoulder_inertia_xx,
-        t249,
-        mul_add(p.right_shoulder_inertia_yy, -t58, p.right_shoulder_inertia_zz * t58),
+        t207,
+        mul_add(p.right_shoulder_inertia_yy, -t56, p.right_shoulder_inertia_zz * t56),
     )
-        + mul_add(s_right_elbow, -t272, c_right_elbow * t271);
-    let t279 = mul_add(
-        -t267,
-        t62,
+        + mul_add(s_right_elbow, -t230, c_right_elbow * t229);
+    let t237 = mul_add(
+        -t225,
+        t60,
         mul_add(
             p.right_shoulder_inertia_yy,
-            t250,
-            mul_add(p.right_shoulder_inertia_zz, -t57, p.right_shoulder_inertia_xx * t57),
+            t208,
+            mul_add(p.right_shoulder_inertia_zz, -t55, p.right_shoulder_inertia_xx * t55),
         ),
     )
-        + mul_add(t270, -t69, mul_add(c_right_elbow, t272, s_right_elbow * t271));
-    let t280 = mul_add(
-        t266,
-        t62,
+        + mul_add(t228, -t67, mul_add(c_right_elbow, t230, s_right_elbow * t229));
+    let t238 = mul_add(
+        t224,
+        t60,
         mul_add(
-            p.right_shoulder_inertia_zz,
-            t246,
-            mul_add(p.right_shoulder_inertia_xx, -t55, p.right_shoulder_inertia_yy * t55),
+            -p.right_shoulder_inertia_zz,
+            t187,
+            mul_add(p.right_shoulder_inertia_xx, -t53, p.right_shoulder_inertia_yy * t53),
         ),
     )
-        + mul_add(p.right_elbow_origin_x, t274, t273);
-    let t281 = mul_add(s_right_shoulder, -t276, c_right_shoulder * t275);
-    let t282 = mul_add(c_right_shoulder, t276, s_right_shoulder * t275);
-    let t283 = mul_add(c_right_shoulder, t279, s_right_shoulder * t278);
-    let t284 = mul_add(0.00000000000000006123233995736766, t282, -t277);
-    let t285 = mul_add(0.00000000000000006123233995736766, t277, t282);
-    let t286 = mul_add(t261, t48, t260 * t49);
-    let t287 = mul_add(
+        + mul_add(p.right_elbow_origin_x, t232, t231);
+    let t239 = mul_add(s_right_shoulder, -t234, c_right_shoulder * t233);
+    let t240 = mul_add(c_right_shoulder, t234, s_right_shoulder * t233);
+    let t241 = mul_add(t219, t46, t218 * t47);
+    let t242 = mul_add(
         p.left_shoulder_mass,
-        t237 + mul_add(p.left_shoulder_com_x, -t34, -p.left_shoulder_com_x * t37),
-        mul_add(t261, -t49, t260 * t48),
+        t199 + mul_add(p.left_shoulder_com_x, -t32, -p.left_shoulder_com_x * t35),
+        mul_add(t219, -t47, t218 * t46),
     );
-    let t288 = mul_add(p.left_shoulder_mass, t258, t286);
-    let t289 = mul_add(p.left_elbow_mass, t262, p.left_shoulder_mass * t259);
-    let t290 = mul_add(
+    let t243 = mul_add(p.left_shoulder_mass, t216, t241);
+    let t244 = mul_add(p.left_elbow_mass, t220, p.left_shoulder_mass * t217);
+    let t245 = mul_add(
         p.left_shoulder_inertia_xx,
-        t235,
-        mul_add(p.left_shoulder_inertia_yy, -t36, p.left_shoulder_inertia_zz * t36),
+        t197,
+        mul_add(p.left_shoulder_inertia_yy, -t34, p.left_shoulder_inertia_zz * t34),
     )
-        + mul_add(s_left_elbow, -t264, c_left_elbow * t263);
-    let t291 = mul_add(
-        -t259,
-        t40,
+        + mul_add(s_left_elbow, -t222, c_left_elbow * t221);
+    let t246 = mul_add(
+        -t217,
+        t38,
         mul_add(
             p.left_shoulder_inertia_yy,
-            t236,
-            mul_add(p.left_shoulder_inertia_zz, -t35, p.left_shoulder_inertia_xx * t35),
+            t198,
+            mul_add(p.left_shoulder_inertia_zz, -t33, p.left_shoulder_inertia_xx * t33),
         ),
     )
-        + mul_add(t262, -t47, mul_add(c_left_elbow, t264, s_left_elbow * t263));
-    let t292 = mul_add(
-        t258,
-        t40,
+        + mul_add(t220, -t45, mul_add(c_left_elbow, t222, s_left_elbow * t221));
+    let t247 = mul_add(
+        t216,
+        t38,
         mul_add(
             p.left_shoulder_inertia_zz,
-            t232,
-            mul_add(p.left_shoulder_inertia_xx, -t33, p.left_shoulder_inertia_yy * t33),
+            t187,
+            mul_add(p.left_shoulder_inertia_xx, -t31, p.left_shoulder_inertia_yy * t31),
         ),
     )
-        + mul_add(p.left_elbow_origin_x, t286, t265);
-    let t293 = mul_add(s_left_shoulder, -t288, c_left_shoulder * t287);
-    let t294 = mul_add(c_left_shoulder, t288, s_left_shoulder * t287);
-    let t295 = mul_add(c_left_shoulder, t291, s_left_shoulder * t290);
-    let t296 = mul_add(0.00000000000000006123233995736766, t294, t289);
-    let t297 = mul_add(0.00000000000000006123233995736766, t289, -t294);
-    let t298 = mul_add(p.torso_lift_mass, t256, t281) + t293;
-    let t299 = mul_add(p.torso_lift_mass, t257, t284) + t296;
-    let t300 = mul_add(
+        + mul_add(p.left_elbow_origin_x, t241, t223);
+    let t248 = mul_add(s_left_shoulder, -t243, c_left_shoulder * t242);
+    let t249 = mul_add(c_left_shoulder, t243, s_left_shoulder * t242);
+    let t250 = mul_add(p.torso_lift_mass, t214, t239) + t248;
+    let t251 = mul_add(p.torso_lift_mass, t215, -t235) + t244;
+    let t252 = mul_add(
         p.torso_lift_mass,
-        t223 + mul_add(p.torso_lift_com_z, -t7, -p.torso_lift_com_z * t11),
-        t285,
+        t191 + mul_add(p.torso_lift_com_z, -t8, -p.torso_lift_com_z * t12),
+        t240,
     )
-        + t297;
-    let t301 = mul_add(
+        - t249;
+    let t253 = mul_add(
         p.platform_inertia_xx,
-        t221,
-        mul_add(p.platform_inertia_yy, -t10, p.platform_inertia_zz * t10),
+        t189,
+        mul_add(p.platform_inertia_yy, -t11, p.platform_inertia_zz * t11),
     )
         + mul_add(
             p.torso_mount_z,
-            -t299,
+            -t251,
             mul_add(
-                t24,
-                -t299,
+                t25,
+                -t251,
                 (mul_add(
-                        -t257,
-                        t25,
+                        -t215,
+                        t26,
                         mul_add(
                             p.torso_lift_inertia_xx,
-                            t221,
-                            mul_add(p.torso_lift_inertia_yy, -t10, p.torso_lift_inertia_zz * t10),
+                            t189,
+                            mul_add(p.torso_lift_inertia_yy, -t11, p.torso_lift_inertia_zz * t11),
                         ),
                     )
-                        + (mul_add(s_right_shoulder, -t279, c_right_shoulder * t278)
-                                + mul_add(p.right_mount_z, -t284, p.right_mount_y * t285)))
-                    + (mul_add(s_left_shoulder, -t291, c_left_shoulder * t290)
-                            + mul_add(p.left_mount_z, -t296, p.left_mount_y * t297)),
+                        + (mul_add(s_right_shoulder, -t237, c_right_shoulder * t236)
+                                + mul_add(p.right_mount_z, t235, p.right_mount_y * t240)))
+                    + (mul_add(s_left_shoulder, -t246, c_left_shoulder * t245)
+                            + mul_add(p.left_mount_y, -t249, -p.left_mount_z * t244)),
             ),
         );
-    let t302 = mul_add(
+    let t254 = mul_add(
         p.platform_inertia_yy,
-        t219,
-        mul_add(p.platform_inertia_zz, -t8, p.platform_inertia_xx * t8),
+        t187,
+        mul_add(p.platform_inertia_zz, -t9, p.platform_inertia_xx * t9),
     )
         + (mul_add(
-                t24,
-                t298,
+                t25,
+                t250,
                 (mul_add(
-                        t256,
-                        t25,
+                        t214,
+                        t26,
                         mul_add(
                             p.torso_lift_inertia_yy,
-                            t219,
-                            mul_add(p.torso_lift_inertia_zz, -t8, p.torso_lift_inertia_xx * t8),
+                            t187,
+                            mul_add(p.torso_lift_inertia_zz, -t9, p.torso_lift_inertia_xx * t9),
                         ),
                     )
-                        + mul_add(
-                            p.right_mount_z,
-                            t281,
-                            mul_add(0.00000000000000006123233995736766, t283, -t280),
-                        ))
-                    + mul_add(
-                        p.left_mount_z,
-                        t293,
-                        mul_add(0.00000000000000006123233995736766, t295, t292),
-                    ),
+                        + mul_add(p.right_mount_z, t239, -t238))
+                    + mul_add(p.left_mount_z, t248, t247),
             )
-                + mul_add(p.torso_mount_x, -t300, p.torso_mount_z * t298));
-    let t303 = mul_add(
+                + mul_add(p.torso_mount_x, -t252, p.torso_mount_z * t250));
+    let t255 = mul_add(
         p.platform_inertia_zz,
-        t222,
-        mul_add(p.platform_inertia_xx, -t9, p.platform_inertia_yy * t9),
+        t190,
+        mul_add(p.platform_inertia_xx, -t10, p.platform_inertia_yy * t10),
     )
         + mul_add(
             p.torso_mount_x,
-            t299,
+            t251,
             (mul_add(
                     p.torso_lift_inertia_zz,
-                    t222,
-                    mul_add(p.torso_lift_inertia_xx, -t9, p.torso_lift_inertia_yy * t9),
+                    t190,
+                    mul_add(p.torso_lift_inertia_xx, -t10, p.torso_lift_inertia_yy * t10),
                 )
                     + mul_add(
                         p.right_mount_y,
-                        -t281,
-                        mul_add(0.00000000000000006123233995736766, t280, t283),
+                        -t239,
+                        mul_add(c_right_shoulder, t237, s_right_shoulder * t236),
                     ))
                 + mul_add(
                     p.left_mount_y,
-                    -t293,
-                    mul_add(0.00000000000000006123233995736766, t292, -t295),
+                    -t248,
+                    -mul_add(c_left_shoulder, t246, s_left_shoulder * t245),
                 ),
         );
-    let t304 = mul_add(s_pitch, t300, c_pitch * t298);
-    let t305 = mul_add(s_pitch, -t298, c_pitch * t300);
-    let t306 = mul_add(s_roll, -t305, c_roll * t299);
-    let mut h_0_0 = t167;
+    let t256 = mul_add(s_pitch, t252, c_pitch * t250);
+    let t257 = mul_add(s_pitch, -t250, c_pitch * t252);
+    let t258 = mul_add(s_roll, -t257, c_roll * t251);
+    let mut h_0_0 = t151;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t167;
+    let mut h_1_1 = t151;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t167;
-    let mut h_3_0 = mul_add(c_yaw, -t176, -s_yaw * t168);
-    let mut h_3_1 = mul_add(s_yaw, -t176, c_yaw * t168);
+    let mut h_2_2 = t151;
+    let mut h_3_0 = mul_add(c_yaw, -t161, -s_yaw * t152);
+    let mut h_3_1 = mul_add(s_yaw, -t161, c_yaw * t152);
     let mut h_3_2 = 0.0;
     let mut h_3_3 = mul_add(
         c_roll,
@@ -4596,65 +4123,65 @@ pub fn forward_dynamics(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t164, t173),
-                c_pitch * mul_add(c_pitch, t166, -t170),
+                -mul_add(s_pitch, -t148, t158),
+                c_pitch * mul_add(c_pitch, t150, -t155),
             ),
-            s_roll * t175,
+            s_roll * t160,
         ),
-        s_roll * t177,
+        s_roll * t162,
     );
-    let mut h_4_0 = -s_yaw * t178;
-    let mut h_4_1 = c_yaw * t178;
-    let mut h_4_2 = t176;
-    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t171, c_pitch * t174), s_roll * t172);
-    let mut h_4_4 = mul_add(s_pitch, t174, c_pitch * t171);
-    let mut h_5_0 = mul_add(s_yaw, t180, c_yaw * t169);
-    let mut h_5_1 = mul_add(c_yaw, -t180, s_yaw * t169);
-    let mut h_5_2 = c_roll * t179;
-    let mut h_5_3 = t177;
-    let mut h_5_4 = t172;
-    let mut h_5_5 = t165;
-    let mut h_6_0 = mul_add(s_yaw, t182, c_yaw * t148);
-    let mut h_6_1 = mul_add(c_yaw, -t182, s_yaw * t148);
-    let mut h_6_2 = t146 * t3;
-    let mut h_6_3 = mul_add(t151, -t5, s_roll * t181);
-    let mut h_6_4 = c_pitch * t151;
-    let mut h_6_5 = t181;
-    let mut h_6_6 = t146;
-    let mut h_7_0 = mul_add(s_yaw, -t190, c_yaw * t188);
-    let mut h_7_1 = mul_add(c_yaw, t190, s_yaw * t188);
-    let mut h_7_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t130, c_roll * t189);
-    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t185, c_pitch * t187), s_roll * t186);
-    let mut h_7_4 = mul_add(s_pitch, t187, c_pitch * t185);
-    let mut h_7_5 = t186;
-    let mut h_7_6 = -t130;
-    let mut h_7_7 = t125;
-    let h_8_0 = mul_add(s_yaw, -t200, c_yaw * t198);
-    let h_8_1 = mul_add(c_yaw, t200, s_yaw * t198);
-    let h_8_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t193, c_roll * t199);
-    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t195, c_pitch * t197), s_roll * t196);
-    let h_8_4 = mul_add(s_pitch, t197, c_pitch * t195);
-    let h_8_5 = t196;
-    let h_8_6 = -t193;
-    let h_8_7 = t191;
-    let h_8_8 = t85;
-    let mut h_9_0 = mul_add(s_yaw, -t208, c_yaw * t206);
-    let mut h_9_1 = mul_add(c_yaw, t208, s_yaw * t206);
-    let mut h_9_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t102, c_roll * t207);
-    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t203, c_pitch * t205), s_roll * t204);
-    let mut h_9_4 = mul_add(s_pitch, t205, c_pitch * t203);
-    let mut h_9_5 = t204;
-    let mut h_9_6 = t102;
-    let mut h_9_9 = t97;
-    let h_10_0 = mul_add(s_yaw, -t218, c_yaw * t216);
-    let h_10_1 = mul_add(c_yaw, t218, s_yaw * t216);
-    let h_10_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t211, c_roll * t217);
-    let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t213, c_pitch * t215), s_roll * t214);
-    let h_10_4 = mul_add(s_pitch, t215, c_pitch * t213);
-    let h_10_5 = t214;
-    let h_10_6 = t211;
-    let h_10_9 = t209;
-    let h_10_10 = t89;
+    let mut h_4_0 = -s_yaw * t163;
+    let mut h_4_1 = c_yaw * t163;
+    let mut h_4_2 = t161;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t156, c_pitch * t159), s_roll * t157);
+    let mut h_4_4 = mul_add(s_pitch, t159, c_pitch * t156);
+    let mut h_5_0 = mul_add(t164, t3, c_yaw * t153);
+    let mut h_5_1 = mul_add(t164, -t2, s_yaw * t153);
+    let mut h_5_2 = c_roll * t164;
+    let mut h_5_3 = t162;
+    let mut h_5_4 = t157;
+    let mut h_5_5 = t149;
+    let mut h_6_0 = mul_add(s_yaw, t166, c_yaw * t132);
+    let mut h_6_1 = mul_add(c_yaw, -t166, s_yaw * t132);
+    let mut h_6_2 = t130 * t4;
+    let mut h_6_3 = mul_add(t135, -t6, s_roll * t165);
+    let mut h_6_4 = c_pitch * t135;
+    let mut h_6_5 = t165;
+    let mut h_6_6 = t130;
+    let mut h_7_0 = mul_add(t170, t3, c_yaw * t169);
+    let mut h_7_1 = mul_add(t170, -t2, s_yaw * t169);
+    let mut h_7_2 = c_roll * t170;
+    let mut h_7_3 = mul_add(c_roll, mul_add(t167, -t27, t121 * t28), s_roll * t168);
+    let mut h_7_4 = mul_add(t167, -t28, -t121 * t27);
+    let mut h_7_5 = t168;
+    let mut h_7_6 = -t121;
+    let mut h_7_7 = t116;
+    let h_8_0 = mul_add(t176, t3, c_yaw * t175);
+    let h_8_1 = mul_add(t176, -t2, s_yaw * t175);
+    let h_8_2 = c_roll * t176;
+    let h_8_3 = mul_add(c_roll, mul_add(t172, -t27, t173 * t28), s_roll * t174);
+    let h_8_4 = mul_add(t172, -t28, -t173 * t27);
+    let h_8_5 = t174;
+    let h_8_6 = -t173;
+    let h_8_7 = t171;
+    let h_8_8 = t83;
+    let mut h_9_0 = mul_add(t180, t3, c_yaw * t179);
+    let mut h_9_1 = mul_add(t180, -t2, s_yaw * t179);
+    let mut h_9_2 = c_roll * t180;
+    let mut h_9_3 = mul_add(c_roll, mul_add(t177, -t49, -t100 * t50), s_roll * t178);
+    let mut h_9_4 = mul_add(t177, -t50, t100 * t49);
+    let mut h_9_5 = t178;
+    let mut h_9_6 = t100;
+    let mut h_9_9 = t95;
+    let h_10_0 = mul_add(t186, t3, c_yaw * t185);
+    let h_10_1 = mul_add(t186, -t2, s_yaw * t185);
+    let h_10_2 = c_roll * t186;
+    let h_10_3 = mul_add(c_roll, mul_add(t182, -t49, -t183 * t50), s_roll * t184);
+    let h_10_4 = mul_add(t182, -t50, t183 * t49);
+    let h_10_5 = t184;
+    let h_10_6 = t183;
+    let h_10_9 = t181;
+    let h_10_10 = t87;
     let inv_d_10 = 1.0 / h_10_10;
     let l_10_9 = h_10_9 * inv_d_10;
     h_9_9 = mul_add(l_10_9, -h_10_9, h_9_9);
@@ -4901,120 +4428,120 @@ pub fn forward_dynamics(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -mul_add(s_yaw, -t306, c_yaw * t304) + tau_x;
-    let mut x_1 = -mul_add(c_yaw, t306, s_yaw * t304) + tau_y;
-    let mut x_2 = -((-t80 - t78 - t76 - t74) + mul_add(c_roll, t305, s_roll * t299))
-        - mul_add(-p.gravity_z, t167, -t79 - t77 - t75 - t73) + tau_z;
-    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t301, c_pitch * t303), s_roll * t302)
+    let mut x_0 = -mul_add(s_yaw, -t258, c_yaw * t256) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t258, s_yaw * t256) + tau_y;
+    let mut x_2 = -((-t78 - t76 - t74 - t72) + mul_add(c_roll, t257, s_roll * t251))
+        - mul_add(-p.gravity_z, t151, -t77 - t75 - t73 - t71) + tau_z;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t253, c_pitch * t255), s_roll * t254)
         + tau_yaw;
     let mut x_4 = -((mul_add(
-                p.front_left_point_z * t4,
-                t74,
+                p.front_left_point_z * t5,
+                t72,
                 mul_add(
-                    p.front_right_point_z * t4,
-                    t76,
-                    mul_add(p.rear_left_point_z * t4, t78, p.rear_right_point_z * t4 * t80),
+                    p.front_right_point_z * t5,
+                    t74,
+                    mul_add(p.rear_left_point_z * t5, t76, p.rear_right_point_z * t5 * t78),
                 ),
             )
                 - mul_add(
                     c_roll * p.rear_left_point_y,
-                    t78,
+                    t76,
                     mul_add(
-                        p.rear_left_point_x * t6,
-                        t78,
+                        p.rear_left_point_x * t7,
+                        t76,
                         mul_add(
                             c_roll * p.rear_right_point_y,
-                            t80,
-                            p.rear_right_point_x * t6 * t80,
+                            t78,
+                            p.rear_right_point_x * t7 * t78,
                         ),
                     ),
                 )
                 - mul_add(
                     c_roll * p.front_left_point_y,
-                    t74,
+                    t72,
                     mul_add(
-                        p.front_left_point_x * t6,
-                        t74,
+                        p.front_left_point_x * t7,
+                        t72,
                         mul_add(
                             c_roll * p.front_right_point_y,
-                            t76,
-                            p.front_right_point_x * t6 * t76,
+                            t74,
+                            p.front_right_point_x * t7 * t74,
                         ),
                     ),
                 ))
-            + mul_add(s_pitch, t303, c_pitch * t301))
-        - (-mul_add(t169, -t2, p.gravity_z * t152)
+            + mul_add(s_pitch, t255, c_pitch * t253))
+        - (-mul_add(p.gravity_z, -t154, p.gravity_z * t136)
                 + mul_add(
                     s_roll,
-                    -(mul_add(t73, t14, mul_add(t75, t16, mul_add(t77, t18, t79 * t20)))
-                            - mul_add(t73, t15, mul_add(t75, t17, mul_add(t77, t19, t79 * t21)))),
+                    -(mul_add(t71, t15, mul_add(t73, t17, mul_add(t75, t19, t77 * t21)))
+                            - mul_add(t71, t16, mul_add(t73, t18, mul_add(t75, t20, t77 * t22)))),
                     c_roll * mul_add(
                         p.front_left_point_y,
-                        -t73,
+                        -t71,
                         mul_add(
                             p.front_right_point_y,
-                            -t75,
-                            mul_add(p.rear_left_point_y, -t77, -p.rear_right_point_y * t79),
+                            -t73,
+                            mul_add(p.rear_left_point_y, -t75, -p.rear_right_point_y * t77),
                         ),
                     ),
                 ))
         + tau_roll;
     let mut x_5 = -((mul_add(
-                p.rear_left_point_z * t5,
-                t78,
+                p.rear_left_point_z * t6,
+                t76,
                 mul_add(
-                    p.rear_left_point_x * t3,
-                    t78,
-                    mul_add(p.rear_right_point_z * t5, t80, p.rear_right_point_x * t3 * t80),
+                    p.rear_left_point_x * t4,
+                    t76,
+                    mul_add(p.rear_right_point_z * t6, t78, p.rear_right_point_x * t4 * t78),
                 ),
             )
                 + mul_add(
-                    p.front_left_point_z * t5,
-                    t74,
+                    p.front_left_point_z * t6,
+                    t72,
                     mul_add(
-                        p.front_left_point_x * t3,
-                        t74,
-                        mul_add(p.front_right_point_z * t5, t76, p.front_right_point_x * t3 * t76),
+                        p.front_left_point_x * t4,
+                        t72,
+                        mul_add(p.front_right_point_z * t6, t74, p.front_right_point_x * t4 * t74),
                     ),
                 ))
-            + t302)
-        - (-mul_add(t12, -t163, -t13 * t162)
+            + t254)
+        - (-mul_add(t13, -t147, -t14 * t146)
                 + mul_add(
                     s_pitch,
                     -mul_add(
                         c_roll * p.front_left_point_z,
-                        -t73,
+                        -t71,
                         mul_add(
                             c_roll * p.front_right_point_z,
-                            -t75,
+                            -t73,
                             mul_add(
                                 c_roll * p.rear_left_point_z,
-                                -t77,
-                                -c_roll * p.rear_right_point_z * t79,
+                                -t75,
+                                -c_roll * p.rear_right_point_z * t77,
                             ),
                         ),
                     ),
                     c_pitch * mul_add(
                         c_roll * p.front_left_point_x,
-                        t73,
+                        t71,
                         mul_add(
                             c_roll * p.front_right_point_x,
-                            t75,
+                            t73,
                             mul_add(
                                 c_roll * p.rear_left_point_x,
-                                t77,
-                                c_roll * p.rear_right_point_x * t79,
+                                t75,
+                                c_roll * p.rear_right_point_x * t77,
                             ),
                         ),
                     ),
                 ))
         + tau_pitch;
-    let mut x_6 = mul_add(t13, t146, -t300) + tau_torso_lift;
-    let mut x_7 = -t292 + mul_add(t38, -t119, t39 * t128) + tau_left_shoulder;
-    let mut x_8 = mul_add(mul_add(t38, -s_left_elbow, t39 * c_left_elbow), t50, -t265)
+    let mut x_6 = mul_add(t14, t130, -t252) + tau_torso_lift;
+    let mut x_7 = -t247 + mul_add(t36, -t110, t37 * t119) + tau_left_shoulder;
+    let mut x_8 = mul_add(mul_add(t36, -s_left_elbow, t37 * c_left_elbow), t48, -t223)
         + tau_left_elbow;
-    let mut x_9 = -t280 + mul_add(t60, -t91, t61 * t100) + tau_right_shoulder;
-    let mut x_10 = mul_add(mul_add(t60, -s_right_elbow, t61 * c_right_elbow), t72, -t273)
+    let mut x_9 = -t238 + mul_add(t58, -t89, t59 * t98) + tau_right_shoulder;
+    let mut x_10 = mul_add(mul_add(t58, -s_right_elbow, t59 * c_right_elbow), t70, -t231)
         + tau_right_elbow;
     x_9 = mul_add(l_10_9, -x_10, x_9);
     x_6 = mul_add(l_10_6, -x_10, x_6);
@@ -5196,91 +4723,101 @@ pub fn forward_dynamics_and_factor(
     let (s_roll, c_roll) = sincos(roll);
     let t0 = roll_dot * c_roll;
     let t1 = roll_dot * s_roll;
-    let t2 = p.gravity_z * s_roll;
+    let t2 = c_yaw * s_roll;
+    let t3 = s_yaw * s_roll;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t3 = c_roll * c_pitch;
-    let t4 = s_roll * c_pitch;
-    let t5 = c_roll * s_pitch;
-    let t6 = s_roll * s_pitch;
-    let w_platform_x = mul_add(yaw_dot, -t5, roll_dot * c_pitch);
-    let t7 = w_platform_x * w_platform_x;
-    let w_platform_z = mul_add(yaw_dot, t3, roll_dot * s_pitch);
-    let t8 = w_platform_x * w_platform_z;
+    let t4 = c_roll * c_pitch;
+    let t5 = s_roll * c_pitch;
+    let t6 = c_roll * s_pitch;
+    let t7 = s_roll * s_pitch;
+    let w_platform_x = mul_add(yaw_dot, -t6, roll_dot * c_pitch);
+    let t8 = w_platform_x * w_platform_x;
+    let w_platform_z = mul_add(yaw_dot, t4, roll_dot * s_pitch);
+    let t9 = w_platform_x * w_platform_z;
     let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
-    let t9 = w_platform_x * w_platform_y;
-    let t10 = w_platform_z * w_platform_y;
-    let t11 = w_platform_y * w_platform_y;
-    let t12 = p.gravity_z * t5;
-    let t13 = p.gravity_z * t3;
-    let t14 = s_pitch * p.front_left_point_x;
-    let t15 = c_pitch * p.front_left_point_z;
-    let t16 = s_pitch * p.front_right_point_x;
-    let t17 = c_pitch * p.front_right_point_z;
-    let t18 = s_pitch * p.rear_left_point_x;
-    let t19 = c_pitch * p.rear_left_point_z;
-    let t20 = s_pitch * p.rear_right_point_x;
-    let t21 = c_pitch * p.rear_right_point_z;
-    let t22 = p.torso_mount_z * p.torso_mount_z;
-    let t23 = mul_add(w_platform_x, -p.torso_mount_z, w_platform_z * p.torso_mount_x);
-    let t24 = torso_lift + p.torso_lift_origin_z;
-    let t25 = p.torso_lift_mass * p.torso_lift_com_z;
-    let t26 = p.left_mount_z * p.left_mount_z;
-    let t27 = 0.00000000000000006123233995736766 * w_platform_y;
-    let t28 = -w_platform_z + t27;
-    let t29 = 0.00000000000000006123233995736766 * w_platform_z;
+    let t10 = w_platform_x * w_platform_y;
+    let t11 = w_platform_z * w_platform_y;
+    let t12 = w_platform_y * w_platform_y;
+    let t13 = p.gravity_z * t6;
+    let t14 = p.gravity_z * t4;
+    let t15 = s_pitch * p.front_left_point_x;
+    let t16 = c_pitch * p.front_left_point_z;
+    let t17 = s_pitch * p.front_right_point_x;
+    let t18 = c_pitch * p.front_right_point_z;
+    let t19 = s_pitch * p.rear_left_point_x;
+    let t20 = c_pitch * p.rear_left_point_z;
+    let t21 = s_pitch * p.rear_right_point_x;
+    let t22 = c_pitch * p.rear_right_point_z;
+    let t23 = p.torso_mount_z * p.torso_mount_z;
+    let t24 = mul_add(w_platform_x, -p.torso_mount_z, w_platform_z * p.torso_mount_x);
+    let t25 = torso_lift + p.torso_lift_origin_z;
+    let t26 = p.torso_lift_mass * p.torso_lift_com_z;
+    let t27 = c_pitch * p.left_mount_y;
+    let t28 = s_pitch * p.left_mount_y;
+    let t29 = p.left_mount_z * p.left_mount_z;
     let t30 = mul_add(w_platform_z, -p.left_mount_y, w_platform_y * p.left_mount_z);
-    let t31 = 0.00000000000000006123233995736766 * t2;
-    let t32 = t31 - t13;
     let (s_left_shoulder, c_left_shoulder) = sincos(left_shoulder);
-    let w_left_shoulder_x = mul_add(t28, s_left_shoulder, w_platform_x * c_left_shoulder);
-    let w_left_shoulder_y = mul_add(w_platform_x, -s_left_shoulder, t28 * c_left_shoulder);
-    let t33 = w_left_shoulder_x * w_left_shoulder_y;
-    let t34 = w_left_shoulder_y * w_left_shoulder_y;
-    let w_left_shoulder_z = (t29 + w_platform_y) + left_shoulder_dot;
-    let t35 = w_left_shoulder_x * w_left_shoulder_z;
-    let t36 = w_left_shoulder_y * w_left_shoulder_z;
-    let t37 = w_left_shoulder_z * w_left_shoulder_z;
-    let t38 = mul_add(t12, -c_left_shoulder, t32 * s_left_shoulder);
-    let t39 = mul_add(t32, c_left_shoulder, t12 * s_left_shoulder);
-    let t40 = p.left_shoulder_mass * p.left_shoulder_com_x;
+    let w_left_shoulder_x = mul_add(w_platform_z, -s_left_shoulder, w_platform_x * c_left_shoulder);
+    let w_left_shoulder_y = mul_add(
+        w_platform_z,
+        -c_left_shoulder,
+        -w_platform_x * s_left_shoulder,
+    );
+    let t31 = w_left_shoulder_x * w_left_shoulder_y;
+    let t32 = w_left_shoulder_y * w_left_shoulder_y;
+    let w_left_shoulder_z = w_platform_y + left_shoulder_dot;
+    let t33 = w_left_shoulder_x * w_left_shoulder_z;
+    let t34 = w_left_shoulder_y * w_left_shoulder_z;
+    let t35 = w_left_shoulder_z * w_left_shoulder_z;
+    let t36 = mul_add(t14, -s_left_shoulder, -t13 * c_left_shoulder);
+    let t37 = mul_add(t14, -c_left_shoulder, t13 * s_left_shoulder);
+    let t38 = p.left_shoulder_mass * p.left_shoulder_com_x;
     let (s_left_elbow, c_left_elbow) = sincos(left_elbow);
-    let t41 = c_left_elbow * c_left_elbow;
-    let t42 = c_left_elbow * s_left_elbow;
-    let t43 = s_left_elbow * s_left_elbow;
+    let t39 = c_left_elbow * c_left_elbow;
+    let t40 = c_left_elbow * s_left_elbow;
+    let t41 = s_left_elbow * s_left_elbow;
     let w_left_elbow_x = mul_add(w_left_shoulder_y, s_left_elbow, w_left_shoulder_x * c_left_elbow);
     let w_left_elbow_y = mul_add(
         w_left_shoulder_x,
         -s_left_elbow,
         w_left_shoulder_y * c_left_elbow,
     );
-    let t44 = w_left_elbow_x * w_left_elbow_y;
+    let t42 = w_left_elbow_x * w_left_elbow_y;
     let w_left_elbow_z = w_left_shoulder_z + left_elbow_dot;
-    let t45 = w_left_elbow_x * w_left_elbow_z;
-    let t46 = w_left_elbow_y * w_left_elbow_z;
-    let t47 = p.left_elbow_origin_x * p.left_elbow_mass;
-    let t48 = c_left_elbow * p.left_elbow_mass;
-    let t49 = s_left_elbow * p.left_elbow_mass;
-    let t50 = p.left_elbow_mass * p.left_elbow_com_x;
+    let t43 = w_left_elbow_x * w_left_elbow_z;
+    let t44 = w_left_elbow_y * w_left_elbow_z;
+    let t45 = p.left_elbow_origin_x * p.left_elbow_mass;
+    let t46 = c_left_elbow * p.left_elbow_mass;
+    let t47 = s_left_elbow * p.left_elbow_mass;
+    let t48 = p.left_elbow_mass * p.left_elbow_com_x;
+    let t49 = c_pitch * p.right_mount_y;
+    let t50 = s_pitch * p.right_mount_y;
     let t51 = p.right_mount_z * p.right_mount_z;
-    let t52 = w_platform_z + t27;
-    let t53 = mul_add(w_platform_z, -p.right_mount_y, w_platform_y * p.right_mount_z);
-    let t54 = t31 + t13;
+    let t52 = mul_add(w_platform_z, -p.right_mount_y, w_platform_y * p.right_mount_z);
     let (s_right_shoulder, c_right_shoulder) = sincos(right_shoulder);
-    let w_right_shoulder_x = mul_add(t52, s_right_shoulder, w_platform_x * c_right_shoulder);
-    let w_right_shoulder_y = mul_add(w_platform_x, -s_right_shoulder, t52 * c_right_shoulder);
-    let t55 = w_right_shoulder_x * w_right_shoulder_y;
-    let t56 = w_right_shoulder_y * w_right_shoulder_y;
-    let w_right_shoulder_z = (t29 - w_platform_y) + right_shoulder_dot;
-    let t57 = w_right_shoulder_x * w_right_shoulder_z;
-    let t58 = w_right_shoulder_y * w_right_shoulder_z;
-    let t59 = w_right_shoulder_z * w_right_shoulder_z;
-    let t60 = mul_add(t12, -c_right_shoulder, t54 * s_right_shoulder);
-    let t61 = mul_add(t54, c_right_shoulder, t12 * s_right_shoulder);
-    let t62 = p.right_shoulder_mass * p.right_shoulder_com_x;
+    let w_right_shoulder_x = mul_add(
+        w_platform_z,
+        s_right_shoulder,
+        w_platform_x * c_right_shoulder,
+    );
+    let w_right_shoulder_y = mul_add(
+        w_platform_x,
+        -s_right_shoulder,
+        w_platform_z * c_right_shoulder,
+    );
+    let t53 = w_right_shoulder_x * w_right_shoulder_y;
+    let t54 = w_right_shoulder_y * w_right_shoulder_y;
+    let w_right_shoulder_z = -w_platform_y + right_shoulder_dot;
+    let t55 = w_right_shoulder_x * w_right_shoulder_z;
+    let t56 = w_right_shoulder_y * w_right_shoulder_z;
+    let t57 = w_right_shoulder_z * w_right_shoulder_z;
+    let t58 = mul_add(t13, -c_right_shoulder, t14 * s_right_shoulder);
+    let t59 = mul_add(t14, c_right_shoulder, t13 * s_right_shoulder);
+    let t60 = p.right_shoulder_mass * p.right_shoulder_com_x;
     let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
-    let t63 = c_right_elbow * c_right_elbow;
-    let t64 = c_right_elbow * s_right_elbow;
-    let t65 = s_right_elbow * s_right_elbow;
+    let t61 = c_right_elbow * c_right_elbow;
+    let t62 = c_right_elbow * s_right_elbow;
+    let t63 = s_right_elbow * s_right_elbow;
     let w_right_elbow_x = mul_add(
         w_right_shoulder_y,
         s_right_elbow,
@@ -5291,785 +4828,622 @@ pub fn forward_dynamics_and_factor(
         -s_right_elbow,
         w_right_shoulder_y * c_right_elbow,
     );
-    let t66 = w_right_elbow_x * w_right_elbow_y;
+    let t64 = w_right_elbow_x * w_right_elbow_y;
     let w_right_elbow_z = w_right_shoulder_z + right_elbow_dot;
-    let t67 = w_right_elbow_x * w_right_elbow_z;
-    let t68 = w_right_elbow_y * w_right_elbow_z;
-    let t69 = p.right_elbow_origin_x * p.right_elbow_mass;
-    let t70 = c_right_elbow * p.right_elbow_mass;
-    let t71 = s_right_elbow * p.right_elbow_mass;
-    let t72 = p.right_elbow_mass * p.right_elbow_com_x;
-    let t73 = p.front_left_stiffness * (-(z
+    let t65 = w_right_elbow_x * w_right_elbow_z;
+    let t66 = w_right_elbow_y * w_right_elbow_z;
+    let t67 = p.right_elbow_origin_x * p.right_elbow_mass;
+    let t68 = c_right_elbow * p.right_elbow_mass;
+    let t69 = s_right_elbow * p.right_elbow_mass;
+    let t70 = p.right_elbow_mass * p.right_elbow_com_x;
+    let t71 = p.front_left_stiffness * (-(z
                 + mul_add(
                     p.front_left_point_x,
-                    -t5,
-                    mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                    -t6,
+                    mul_add(p.front_left_point_z, t4, s_roll * p.front_left_point_y),
                 ))
             + p.front_left_free_length + h_front_left);
-    let t74 = p.front_left_damping * (hd_front_left
+    let t72 = p.front_left_damping * (hd_front_left
             - (z_dot
                     + (mul_add(
                             p.front_left_point_y,
                             t0,
-                            mul_add(pitch_dot * p.front_left_point_z, -t5, -t1 * t15),
+                            mul_add(pitch_dot * p.front_left_point_z, -t6, -t1 * t16),
                         )
-                            - mul_add(t1, -t14, pitch_dot * p.front_left_point_x * t3))));
-    let t75 = p.front_right_stiffness * (-(z
+                            - mul_add(t1, -t15, pitch_dot * p.front_left_point_x * t4))));
+    let t73 = p.front_right_stiffness * (-(z
                 + mul_add(
                     p.front_right_point_x,
-                    -t5,
-                    mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                    -t6,
+                    mul_add(p.front_right_point_z, t4, s_roll * p.front_right_point_y),
                 ))
             + p.front_right_free_length + h_front_right);
-    let t76 = p.front_right_damping * (hd_front_right
+    let t74 = p.front_right_damping * (hd_front_right
             - (z_dot
                     + (mul_add(
                             p.front_right_point_y,
                             t0,
-                            mul_add(pitch_dot * p.front_right_point_z, -t5, -t1 * t17),
+                            mul_add(pitch_dot * p.front_right_point_z, -t6, -t1 * t18),
                         )
-                            - mul_add(t1, -t16, pitch_dot * p.front_right_point_x * t3))));
-    let t77 = p.rear_left_stiffness * (-(z
+                            - mul_add(t1, -t17, pitch_dot * p.front_right_point_x * t4))));
+    let t75 = p.rear_left_stiffness * (-(z
                 + mul_add(
                     p.rear_left_point_x,
-                    -t5,
-                    mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                    -t6,
+                    mul_add(p.rear_left_point_z, t4, s_roll * p.rear_left_point_y),
                 ))
             + p.rear_left_free_length + h_rear_left);
-    let t78 = p.rear_left_damping * (hd_rear_left
+    let t76 = p.rear_left_damping * (hd_rear_left
             - (z_dot
                     + (mul_add(
                             p.rear_left_point_y,
                             t0,
-                            mul_add(pitch_dot * p.rear_left_point_z, -t5, -t1 * t19),
+                            mul_add(pitch_dot * p.rear_left_point_z, -t6, -t1 * t20),
                         )
-                            - mul_add(t1, -t18, pitch_dot * p.rear_left_point_x * t3))));
-    let t79 = p.rear_right_stiffness * (-(z
+                            - mul_add(t1, -t19, pitch_dot * p.rear_left_point_x * t4))));
+    let t77 = p.rear_right_stiffness * (-(z
                 + mul_add(
                     p.rear_right_point_x,
-                    -t5,
-                    mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                    -t6,
+                    mul_add(p.rear_right_point_z, t4, s_roll * p.rear_right_point_y),
                 ))
             + p.rear_right_free_length + h_rear_right);
-    let t80 = p.rear_right_damping * (hd_rear_right
+    let t78 = p.rear_right_damping * (hd_rear_right
             - (z_dot
                     + (mul_add(
                             p.rear_right_point_y,
                             t0,
-                            mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t21),
+                            mul_add(pitch_dot * p.rear_right_point_z, -t6, -t1 * t22),
                         )
-                            - mul_add(t1, -t20, pitch_dot * p.rear_right_point_x * t3))));
-    let t81 = p.torso_lift_com_z * t25;
-    let t82 = p.left_shoulder_com_x * t40;
-    let t83 = p.left_elbow_com_x * t50;
-    let t84 = p.left_elbow_inertia_yy + t83;
-    let t85 = p.left_elbow_inertia_zz + t83;
-    let t86 = p.right_shoulder_com_x * t62;
-    let t87 = p.right_elbow_com_x * t72;
-    let t88 = p.right_elbow_inertia_yy + t87;
-    let t89 = p.right_elbow_inertia_zz + t87;
-    let t90 = c_right_elbow * t72;
-    let t91 = s_right_elbow * t72;
-    let t92 = p.right_elbow_origin_x * t90;
-    let t93 = mul_add(
+                            - mul_add(t1, -t21, pitch_dot * p.rear_right_point_x * t4))));
+    let t79 = p.torso_lift_com_z * t26;
+    let t80 = p.left_shoulder_com_x * t38;
+    let t81 = p.left_elbow_com_x * t48;
+    let t82 = p.left_elbow_inertia_yy + t81;
+    let t83 = p.left_elbow_inertia_zz + t81;
+    let t84 = p.right_shoulder_com_x * t60;
+    let t85 = p.right_elbow_com_x * t70;
+    let t86 = p.right_elbow_inertia_yy + t85;
+    let t87 = p.right_elbow_inertia_zz + t85;
+    let t88 = c_right_elbow * t70;
+    let t89 = s_right_elbow * t70;
+    let t90 = p.right_elbow_origin_x * t88;
+    let t91 = mul_add(
         p.right_elbow_origin_x,
-        -t91,
-        mul_add(t88, -t64, p.right_elbow_inertia_xx * t64),
+        -t89,
+        mul_add(t86, -t62, p.right_elbow_inertia_xx * t62),
     );
-    let t94 = mul_add(2.0, t92, p.right_elbow_origin_x * t69);
-    let t95 = p.right_shoulder_inertia_xx + mul_add(t88, t65, p.right_elbow_inertia_xx * t63);
-    let t96 = (p.right_shoulder_inertia_yy + t86)
-        + (mul_add(t88, t63, p.right_elbow_inertia_xx * t65) + t94);
-    let t97 = (p.right_shoulder_inertia_zz + t86) + (t89 + t94);
-    let t98 = p.right_shoulder_mass + p.right_elbow_mass;
-    let t99 = p.right_mount_y * t98;
-    let t100 = t62 + (t90 + t69);
-    let t101 = s_right_shoulder * t91;
-    let t102 = mul_add(c_right_shoulder, t100, -t101);
-    let t103 = c_right_shoulder * t91;
-    let t104 = mul_add(s_right_shoulder, t100, t103);
-    let t105 = p.right_mount_y * t104;
-    let t106 = s_right_shoulder * t93;
-    let t107 = mul_add(c_right_shoulder, t95, -t106);
-    let t108 = c_right_shoulder * t93;
-    let t109 = mul_add(s_right_shoulder, -t96, t108);
-    let t110 = mul_add(c_right_shoulder, t109, s_right_shoulder * t107);
-    let t111 = mul_add(
-        c_right_shoulder,
-        mul_add(c_right_shoulder, t96, t106),
-        s_right_shoulder * mul_add(s_right_shoulder, t95, t108),
-    );
-    let t112 = 0.00000000000000006123233995736766 * t97;
-    let t113 = p.right_mount_z * t104;
-    let t114 = t105;
-    let t115 = mul_add(
-        2.0,
-        mul_add(0.00000000000000006123233995736766, t105, t113),
-        t98 * mul_add(p.right_mount_y, p.right_mount_y, t51),
-    );
-    let t116 = p.right_mount_y * t102;
-    let t117 = p.right_mount_z * t102;
-    let t118 = c_left_elbow * t50;
-    let t119 = s_left_elbow * t50;
-    let t120 = p.left_elbow_origin_x * t118;
-    let t121 = mul_add(
+    let t92 = mul_add(2.0, t90, p.right_elbow_origin_x * t67);
+    let t93 = p.right_shoulder_inertia_xx + mul_add(t86, t63, p.right_elbow_inertia_xx * t61);
+    let t94 = (p.right_shoulder_inertia_yy + t84)
+        + (mul_add(t86, t61, p.right_elbow_inertia_xx * t63) + t92);
+    let t95 = (p.right_shoulder_inertia_zz + t84) + (t87 + t92);
+    let t96 = p.right_shoulder_mass + p.right_elbow_mass;
+    let t97 = p.right_mount_y * t96;
+    let t98 = t60 + (t88 + t67);
+    let t99 = s_right_shoulder * t89;
+    let t100 = mul_add(c_right_shoulder, t98, -t99);
+    let t101 = c_right_shoulder * t89;
+    let t102 = mul_add(s_right_shoulder, t98, t101);
+    let t103 = s_right_shoulder * t91;
+    let t104 = mul_add(c_right_shoulder, t93, -t103);
+    let t105 = c_right_shoulder * t91;
+    let t106 = mul_add(s_right_shoulder, -t94, t105);
+    let t107 = t96 * mul_add(p.right_mount_y, p.right_mount_y, t51);
+    let t108 = mul_add(2.0 * p.right_mount_z, t102, t107);
+    let t109 = c_left_elbow * t48;
+    let t110 = s_left_elbow * t48;
+    let t111 = p.left_elbow_origin_x * t109;
+    let t112 = mul_add(
         p.left_elbow_origin_x,
-        -t119,
-        mul_add(t84, -t42, p.left_elbow_inertia_xx * t42),
+        -t110,
+        mul_add(t82, -t40, p.left_elbow_inertia_xx * t40),
     );
-    let t122 = mul_add(2.0, t120, p.left_elbow_origin_x * t47);
-    let t123 = p.left_shoulder_inertia_xx + mul_add(t84, t43, p.left_elbow_inertia_xx * t41);
-    let t124 = (p.left_shoulder_inertia_yy + t82)
-        + (mul_add(t84, t41, p.left_elbow_inertia_xx * t43) + t122);
-    let t125 = (p.left_shoulder_inertia_zz + t82) + (t85 + t122);
-    let t126 = p.left_shoulder_mass + p.left_elbow_mass;
-    let t127 = p.left_mount_y * t126;
-    let t128 = t40 + (t118 + t47);
-    let t129 = s_left_shoulder * t119;
-    let t130 = mul_add(c_left_shoulder, t128, -t129);
-    let t131 = c_left_shoulder * t119;
-    let t132 = mul_add(s_left_shoulder, t128, t131);
-    let t133 = p.left_mount_y * t132;
-    let t134 = s_left_shoulder * t121;
-    let t135 = mul_add(c_left_shoulder, t123, -t134);
-    let t136 = c_left_shoulder * t121;
-    let t137 = mul_add(s_left_shoulder, -t124, t136);
-    let t138 = mul_add(c_left_shoulder, t137, s_left_shoulder * t135);
-    let t139 = mul_add(
-        c_left_shoulder,
-        mul_add(c_left_shoulder, t124, t134),
-        s_left_shoulder * mul_add(s_left_shoulder, t123, t136),
-    );
-    let t140 = 0.00000000000000006123233995736766 * t125;
-    let t141 = t133;
-    let t142 = p.left_mount_z * t132;
+    let t113 = mul_add(2.0, t111, p.left_elbow_origin_x * t45);
+    let t114 = p.left_shoulder_inertia_xx + mul_add(t82, t41, p.left_elbow_inertia_xx * t39);
+    let t115 = (p.left_shoulder_inertia_yy + t80)
+        + (mul_add(t82, t39, p.left_elbow_inertia_xx * t41) + t113);
+    let t116 = (p.left_shoulder_inertia_zz + t80) + (t83 + t113);
+    let t117 = p.left_shoulder_mass + p.left_elbow_mass;
+    let t118 = p.left_mount_y * t117;
+    let t119 = t38 + (t109 + t45);
+    let t120 = s_left_shoulder * t110;
+    let t121 = mul_add(c_left_shoulder, t119, -t120);
+    let t122 = c_left_shoulder * t110;
+    let t123 = mul_add(s_left_shoulder, t119, t122);
+    let t124 = s_left_shoulder * t112;
+    let t125 = mul_add(c_left_shoulder, t114, -t124);
+    let t126 = c_left_shoulder * t112;
+    let t127 = mul_add(s_left_shoulder, -t115, t126);
+    let t128 = t117 * mul_add(p.left_mount_y, p.left_mount_y, t29);
+    let t129 = mul_add(2.0 * p.left_mount_z, -t123, t128);
+    let t130 = (p.torso_lift_mass + t96) + t117;
+    let t131 = p.torso_mount_x * t130;
+    let t132 = s_pitch * t130;
+    let t133 = t25 * t130;
+    let t134 = t100 + t121;
+    let t135 = t97 + t118;
+    let t136 = c_roll * t135;
+    let t137 = (t26 + mul_add(p.right_mount_z, t96, t102)) + mul_add(p.left_mount_z, t117, -t123);
+    let t138 = mul_add(2.0 * t25, t137, t25 * t133);
+    let t139 = t137 + t133;
+    let t140 = p.torso_mount_x * t134;
+    let t141 = p.torso_mount_z * t139;
+    let t142 = mul_add(2.0, t140 + t141, t130 * mul_add(p.torso_mount_x, p.torso_mount_x, t23));
     let t143 = mul_add(
-        2.0,
-        mul_add(0.00000000000000006123233995736766, t133, -t142),
-        t126 * mul_add(p.left_mount_y, p.left_mount_y, t26),
-    );
-    let t144 = p.left_mount_y * t130;
-    let t145 = p.left_mount_z * t130;
-    let t146 = (p.torso_lift_mass + t98) + t126;
-    let t147 = p.torso_mount_x * t146;
-    let t148 = s_pitch * t146;
-    let t149 = t24 * t146;
-    let t150 = t102 + t130;
-    let t151 = mul_add(0.00000000000000006123233995736766, t104, t99)
-        + mul_add(0.00000000000000006123233995736766, t132, t127);
-    let t152 = c_roll * t151;
-    let t153 = (t25 + mul_add(p.right_mount_z, t98, t104)) + mul_add(p.left_mount_z, t126, -t132);
-    let t154 = mul_add(2.0 * t24, t153, t24 * t149);
-    let t155 = t153 + t149;
-    let t156 = p.torso_mount_x * t150;
-    let t157 = p.torso_mount_z * t155;
-    let t158 = mul_add(2.0, t156 + t157, t146 * mul_add(p.torso_mount_x, p.torso_mount_x, t22));
-    let t159 = mul_add(
         p.torso_mount_x,
-        -t151,
-        mul_add(0.00000000000000006123233995736766, t110, -t116)
-            + mul_add(0.00000000000000006123233995736766, t138, -t144),
+        -t135,
+        mul_add(p.left_mount_y, -t121, -p.right_mount_y * t100),
     );
-    let t160 = mul_add(
+    let t144 = mul_add(
         p.torso_mount_z,
-        -t150,
+        -t134,
         mul_add(
             p.torso_mount_x,
-            -t155,
-            mul_add(p.torso_mount_z, -t147, mul_add(t24, -t150, (t110 - t117) + (-t138 - t145))),
-        ),
-    );
-    let t161 = mul_add(
-        p.torso_mount_z,
-        -t151,
-        mul_add(
-            t24,
-            -t151,
+            -t139,
             mul_add(
-                p.right_mount_z,
-                -t99,
+                p.torso_mount_z,
+                -t131,
                 mul_add(
-                    0.00000000000000006123233995736766,
-                    -t113,
-                    mul_add(0.00000000000000006123233995736766, t111, -t112),
-                )
-                    - t114,
-            )
-                + mul_add(
-                    p.left_mount_z,
-                    -t127,
+                    t25,
+                    -t134,
                     mul_add(
-                        0.00000000000000006123233995736766,
-                        -t142,
-                        mul_add(0.00000000000000006123233995736766, -t139, t140) + t141,
-                    ),
+                        p.right_mount_z,
+                        -t100,
+                        mul_add(c_right_shoulder, t106, s_right_shoulder * t104),
+                    )
+                        + mul_add(
+                            p.left_mount_z,
+                            -t121,
+                            -mul_add(c_left_shoulder, t127, s_left_shoulder * t125),
+                        ),
                 ),
+            ),
         ),
     );
-    let t162 = t150 + t147;
-    let t163 = mul_add(p.torso_mount_z, t146, t155);
-    let t164 = p.platform_inertia_xx
+    let t145 = mul_add(
+        p.torso_mount_z,
+        -t135,
+        mul_add(
+            t25,
+            -t135,
+            mul_add(p.right_mount_y, -t102, -p.right_mount_z * t97)
+                + mul_add(p.left_mount_y, t123, -p.left_mount_z * t118),
+        ),
+    );
+    let t146 = t134 + t131;
+    let t147 = mul_add(p.torso_mount_z, t130, t139);
+    let t148 = p.platform_inertia_xx
         + (mul_add(
                 2.0,
-                -t156,
+                -t140,
                 mul_add(
                     p.torso_mount_x,
-                    -t147,
-                    (((p.torso_lift_inertia_xx + t81)
-                                + (mul_add(s_right_shoulder, -t109, c_right_shoulder * t107) + t115))
-                            + (mul_add(s_left_shoulder, -t137, c_left_shoulder * t135) + t143))
-                        + t154,
+                    -t131,
+                    (((p.torso_lift_inertia_xx + t79)
+                                + (mul_add(s_right_shoulder, -t106, c_right_shoulder * t104) + t108))
+                            + (mul_add(s_left_shoulder, -t127, c_left_shoulder * t125) + t129))
+                        + t138,
                 ),
             )
-                + t158);
-    let t165 = p.platform_inertia_yy
-        + (((((p.torso_lift_inertia_yy + t81)
-                            + (mul_add(
-                                    0.00000000000000012246467991473532,
-                                    -t114,
-                                    mul_add(
-                                        p.right_mount_y,
-                                        -t99,
-                                        mul_add(
-                                            0.000000000000000000000000000000003749399456654644,
-                                            t111,
-                                            t97,
-                                        ),
-                                    ),
-                                )
-                                    + t115))
-                        + (mul_add(
-                                0.00000000000000012246467991473532,
-                                -t141,
-                                mul_add(
-                                    p.left_mount_y,
-                                    -t127,
-                                    mul_add(
-                                        0.000000000000000000000000000000003749399456654644,
-                                        t139,
-                                        t125,
-                                    ),
-                                ),
-                            )
-                                + t143))
-                    + t154)
-                + t158);
-    let t166 = p.platform_inertia_zz
+                + t142);
+    let t149 = p.platform_inertia_yy
+        + (((((p.torso_lift_inertia_yy + t79) + (mul_add(p.right_mount_y, -t97, t95) + t108))
+                        + (mul_add(p.left_mount_y, -t118, t116) + t129))
+                    + t138)
+                + t142);
+    let t150 = p.platform_inertia_zz
         + (mul_add(
                 2.0,
-                -t157,
+                -t141,
                 mul_add(
-                    t146,
-                    -t22,
+                    t130,
+                    -t23,
                     (p.torso_lift_inertia_zz
-                            + (mul_add(
-                                    2.0,
-                                    -t113,
-                                    mul_add(
-                                        t98,
-                                        -t51,
-                                        mul_add(
-                                            0.000000000000000000000000000000003749399456654644,
-                                            t97,
-                                            t111,
-                                        ),
-                                    ),
-                                )
-                                    + t115))
-                        + (mul_add(
-                                2.0,
-                                t142,
+                            + mul_add(
+                                t96,
+                                -t51,
                                 mul_add(
-                                    t126,
-                                    -t26,
-                                    mul_add(
-                                        0.000000000000000000000000000000003749399456654644,
-                                        t125,
-                                        t139,
-                                    ),
-                                ),
+                                    c_right_shoulder,
+                                    mul_add(c_right_shoulder, t94, t103),
+                                    s_right_shoulder * mul_add(s_right_shoulder, t93, t105),
+                                )
+                                    + t107,
+                            ))
+                        + mul_add(
+                            t117,
+                            -t29,
+                            mul_add(
+                                c_left_shoulder,
+                                mul_add(c_left_shoulder, t115, t124),
+                                s_left_shoulder * mul_add(s_left_shoulder, t114, t126),
                             )
-                                + t143),
+                                + t128,
+                        ),
                 ),
             )
-                + t158);
-    let t167 = p.platform_mass + t146;
-    let t168 = mul_add(s_pitch, t163, c_pitch * t162);
-    let t169 = mul_add(s_pitch, -t162, c_pitch * t163);
-    let t170 = s_pitch * t160;
-    let t171 = mul_add(c_pitch, t164, t170);
-    let t172 = mul_add(s_pitch, t161, c_pitch * t159);
-    let t173 = c_pitch * t160;
-    let t174 = mul_add(s_pitch, t166, t173);
-    let t175 = mul_add(s_pitch, -t159, c_pitch * t161);
-    let t176 = mul_add(s_roll, -t169, t152);
-    let t177 = mul_add(s_roll, t165, c_roll * t175);
-    let t178 = mul_add(c_roll, -t169, -s_roll * t151);
-    let t179 = -t168;
-    let t180 = s_roll * t179;
-    let t181 = -t162;
-    let t182 = t146 * t4;
-    let t183 = -t132;
-    let t184 = p.torso_mount_x * t130;
-    let t185 = mul_add(
-        0.00000000000000006123233995736766 * p.torso_mount_z,
-        -t130,
-        mul_add(
-            0.00000000000000006123233995736766 * t24,
-            -t130,
-            mul_add(0.00000000000000006123233995736766, -t145, -t144),
-        ),
-    );
-    let t186 = mul_add(t24, t183, mul_add(p.left_mount_z, t183, t125))
-        + mul_add(p.torso_mount_z, t183, t184);
-    let t187 = mul_add(
-        0.00000000000000006123233995736766,
-        t184,
-        mul_add(p.left_mount_y, -t183, t140),
-    );
-    let t188 = mul_add(s_pitch, -t130, c_pitch * t183);
-    let t189 = mul_add(c_pitch, -t130, -s_pitch * t183);
-    let t190 = mul_add(s_roll, -t189, 0.00000000000000006123233995736766 * c_roll * t130);
-    let t191 = t85 + t120;
-    let t192 = mul_add(s_left_shoulder, -t118, -t131);
-    let t193 = mul_add(c_left_shoulder, t118, -t129);
-    let t194 = p.torso_mount_x * t193;
-    let t195 = mul_add(
-        0.00000000000000006123233995736766 * p.torso_mount_z,
-        -t193,
-        mul_add(
-            0.00000000000000006123233995736766 * t24,
-            -t193,
-            mul_add(
-                0.00000000000000006123233995736766 * p.left_mount_z,
-                -t193,
-                -p.left_mount_y * t193,
-            ),
-        ),
-    );
-    let t196 = mul_add(t24, t192, mul_add(p.left_mount_z, t192, t191))
-        + mul_add(p.torso_mount_z, t192, t194);
-    let t197 = mul_add(
-        0.00000000000000006123233995736766,
-        t194,
-        mul_add(p.left_mount_y, -t192, 0.00000000000000006123233995736766 * t191),
-    );
-    let t198 = mul_add(s_pitch, -t193, c_pitch * t192);
-    let t199 = mul_add(c_pitch, -t193, -s_pitch * t192);
-    let t200 = mul_add(s_roll, -t199, 0.00000000000000006123233995736766 * c_roll * t193);
-    let t201 = -t104;
-    let t202 = p.torso_mount_x * t102;
-    let t203 = mul_add(
-        0.00000000000000006123233995736766 * p.torso_mount_z,
-        -t102,
-        mul_add(
-            0.00000000000000006123233995736766 * t24,
-            -t102,
-            mul_add(0.00000000000000006123233995736766, -t117, t116),
-        ),
-    );
-    let t204 = mul_add(t24, t201, mul_add(p.right_mount_z, t201, -t97))
-        + mul_add(p.torso_mount_z, t201, -t202);
-    let t205 = mul_add(
-        0.00000000000000006123233995736766,
-        t202,
-        mul_add(p.right_mount_y, -t201, t112),
-    );
-    let t206 = mul_add(s_pitch, t102, c_pitch * t201);
-    let t207 = mul_add(s_pitch, -t201, c_pitch * t102);
-    let t208 = mul_add(s_roll, -t207, 0.00000000000000006123233995736766 * c_roll * t102);
-    let t209 = t89 + t92;
-    let t210 = mul_add(s_right_shoulder, -t90, -t103);
-    let t211 = mul_add(c_right_shoulder, t90, -t101);
-    let t212 = p.torso_mount_x * t211;
-    let t213 = mul_add(
-        0.00000000000000006123233995736766 * p.torso_mount_z,
-        -t211,
-        mul_add(
-            0.00000000000000006123233995736766 * t24,
-            -t211,
-            mul_add(
-                0.00000000000000006123233995736766 * p.right_mount_z,
-                -t211,
-                p.right_mount_y * t211,
-            ),
-        ),
-    );
-    let t214 = mul_add(t24, t210, mul_add(p.right_mount_z, t210, -t209))
-        + mul_add(p.torso_mount_z, t210, -t212);
-    let t215 = mul_add(
-        0.00000000000000006123233995736766,
-        t212,
-        mul_add(p.right_mount_y, -t210, 0.00000000000000006123233995736766 * t209),
-    );
-    let t216 = mul_add(s_pitch, t211, c_pitch * t210);
-    let t217 = mul_add(s_pitch, -t210, c_pitch * t211);
-    let t218 = mul_add(s_roll, -t217, 0.00000000000000006123233995736766 * c_roll * t211);
-    let t219 = yaw_dot * t0;
-    let t220 = yaw_dot * t1;
-    let t221 = mul_add(pitch_dot, -w_platform_z, s_pitch * t220);
-    let t222 = mul_add(pitch_dot, w_platform_x, -c_pitch * t220);
-    let t223 = mul_add(-p.torso_mount_x, t219, mul_add(p.torso_mount_z, -t11, w_platform_x * t23))
-        + mul_add(t24, -t7, -t24 * t11);
-    let t224 = mul_add(
+                + t142);
+    let t151 = p.platform_mass + t130;
+    let t152 = mul_add(s_pitch, t147, c_pitch * t146);
+    let t153 = mul_add(s_pitch, -t146, c_pitch * t147);
+    let t154 = s_roll * t153;
+    let t155 = s_pitch * t144;
+    let t156 = mul_add(c_pitch, t148, t155);
+    let t157 = mul_add(s_pitch, t145, c_pitch * t143);
+    let t158 = c_pitch * t144;
+    let t159 = mul_add(s_pitch, t150, t158);
+    let t160 = mul_add(s_pitch, -t143, c_pitch * t145);
+    let t161 = t136 - t154;
+    let t162 = mul_add(s_roll, t149, c_roll * t160);
+    let t163 = mul_add(c_roll, -t153, -s_roll * t135);
+    let t164 = -t152;
+    let t165 = -t146;
+    let t166 = t130 * t5;
+    let t167 = -t123;
+    let t168 = mul_add(t25, t167, mul_add(p.left_mount_z, t167, t116))
+        + mul_add(p.torso_mount_x, t121, p.torso_mount_z * t167);
+    let t169 = mul_add(s_pitch, -t121, c_pitch * t167);
+    let t170 = mul_add(c_pitch, -t121, -s_pitch * t167);
+    let t171 = t83 + t111;
+    let t172 = mul_add(s_left_shoulder, -t109, -t122);
+    let t173 = mul_add(c_left_shoulder, t109, -t120);
+    let t174 = mul_add(t25, t172, mul_add(p.left_mount_z, t172, t171))
+        + mul_add(p.torso_mount_x, t173, p.torso_mount_z * t172);
+    let t175 = mul_add(s_pitch, -t173, c_pitch * t172);
+    let t176 = mul_add(c_pitch, -t173, -s_pitch * t172);
+    let t177 = -t102;
+    let t178 = mul_add(t25, t177, mul_add(p.right_mount_z, t177, -t95))
+        + mul_add(p.torso_mount_x, -t100, p.torso_mount_z * t177);
+    let t179 = mul_add(s_pitch, t100, c_pitch * t177);
+    let t180 = mul_add(s_pitch, -t177, c_pitch * t100);
+    let t181 = t87 + t90;
+    let t182 = mul_add(s_right_shoulder, -t88, -t101);
+    let t183 = mul_add(c_right_shoulder, t88, -t99);
+    let t184 = mul_add(t25, t182, mul_add(p.right_mount_z, t182, -t181))
+        + mul_add(p.torso_mount_x, -t183, p.torso_mount_z * t182);
+    let t185 = mul_add(s_pitch, t183, c_pitch * t182);
+    let t186 = mul_add(s_pitch, -t182, c_pitch * t183);
+    let t187 = yaw_dot * t0;
+    let t188 = yaw_dot * t1;
+    let t189 = mul_add(pitch_dot, -w_platform_z, s_pitch * t188);
+    let t190 = mul_add(pitch_dot, w_platform_x, -c_pitch * t188);
+    let t191 = mul_add(-p.torso_mount_x, t187, mul_add(p.torso_mount_z, -t12, w_platform_x * t24))
+        + mul_add(t25, -t8, -t25 * t12);
+    let t192 = mul_add(
         2.0 * w_platform_y,
         torso_lift_dot,
         mul_add(
-            t24,
-            t8,
+            t25,
+            t9,
             mul_add(
-                t24,
-                t219,
-                mul_add(p.torso_mount_z, t219, mul_add(p.torso_mount_x, -t11, -w_platform_z * t23)),
+                t25,
+                t187,
+                mul_add(p.torso_mount_z, t187, mul_add(p.torso_mount_x, -t12, -w_platform_z * t24)),
             ),
         ),
     );
-    let t225 = mul_add(
+    let t193 = mul_add(
         2.0 * w_platform_x,
         -torso_lift_dot,
         mul_add(
-            t24,
-            t10,
+            t25,
+            t11,
             mul_add(
-                t24,
-                -t221,
-                mul_add(p.torso_mount_z, -t221, p.torso_mount_x * t222)
-                    + mul_add(p.torso_mount_x, t9, p.torso_mount_z * t10),
+                t25,
+                -t189,
+                mul_add(p.torso_mount_z, -t189, p.torso_mount_x * t190)
+                    + mul_add(p.torso_mount_x, t10, p.torso_mount_z * t11),
             ),
         ),
     );
-    let t226 = mul_add(p.left_mount_z, t8, p.left_mount_y * t9)
-        + (t224 + mul_add(p.left_mount_y, -t222, p.left_mount_z * t219));
-    let t227 = mul_add(p.left_mount_y, -t7, w_platform_z * t30)
-        + mul_add(p.left_mount_z, -t221, t225);
-    let t228 = mul_add(p.left_mount_z, -t7, -w_platform_y * t30)
-        + mul_add(p.left_mount_y, t221, t223);
-    let t229 = 0.00000000000000006123233995736766 * t219;
-    let t230 = t229 - t222;
-    let t231 = 0.00000000000000006123233995736766 * t222;
-    let t232 = t219 + t231;
-    let t233 = mul_add(0.00000000000000006123233995736766, t227, -t228);
-    let t234 = mul_add(0.00000000000000006123233995736766, t228, t227);
-    let t235 = mul_add(
+    let t194 = mul_add(p.left_mount_z, t9, p.left_mount_y * t10)
+        + (t192 + mul_add(p.left_mount_y, -t190, p.left_mount_z * t187));
+    let t195 = mul_add(p.left_mount_y, -t8, w_platform_z * t30)
+        + mul_add(p.left_mount_z, -t189, t193);
+    let t196 = mul_add(p.left_mount_z, -t8, -w_platform_y * t30)
+        + mul_add(p.left_mount_y, t189, t191);
+    let t197 = mul_add(
         left_shoulder_dot,
         w_left_shoulder_y,
-        mul_add(s_left_shoulder, t230, c_left_shoulder * t221),
+        mul_add(s_left_shoulder, -t190, c_left_shoulder * t189),
     );
-    let t236 = mul_add(
+    let t198 = mul_add(
         left_shoulder_dot,
         -w_left_shoulder_x,
-        mul_add(s_left_shoulder, -t221, c_left_shoulder * t230),
+        mul_add(c_left_shoulder, -t190, -s_left_shoulder * t189),
     );
-    let t237 = mul_add(s_left_shoulder, t233, c_left_shoulder * t226);
-    let t238 = mul_add(s_left_shoulder, -t226, c_left_shoulder * t233);
-    let t239 = t237 + mul_add(p.left_elbow_origin_x, -t34, -p.left_elbow_origin_x * t37);
-    let t240 = mul_add(p.left_elbow_origin_x, t33, mul_add(p.left_elbow_origin_x, t232, t238));
-    let t241 = mul_add(
+    let t199 = mul_add(s_left_shoulder, -t196, c_left_shoulder * t194);
+    let t200 = mul_add(c_left_shoulder, -t196, -s_left_shoulder * t194);
+    let t201 = t199 + mul_add(p.left_elbow_origin_x, -t32, -p.left_elbow_origin_x * t35);
+    let t202 = mul_add(p.left_elbow_origin_x, t31, mul_add(p.left_elbow_origin_x, t187, t200));
+    let t203 = mul_add(
         left_elbow_dot,
         -w_left_elbow_x,
-        mul_add(s_left_elbow, -t235, c_left_elbow * t236),
+        mul_add(s_left_elbow, -t197, c_left_elbow * t198),
     );
-    let t242 = mul_add(p.right_mount_z, t8, p.right_mount_y * t9)
-        + (t224 + mul_add(p.right_mount_y, -t222, p.right_mount_z * t219));
-    let t243 = mul_add(p.right_mount_y, -t7, w_platform_z * t53)
-        + mul_add(p.right_mount_z, -t221, t225);
-    let t244 = mul_add(p.right_mount_z, -t7, -w_platform_y * t53)
-        + mul_add(p.right_mount_y, t221, t223);
-    let t245 = t229 + t222;
-    let t246 = -t219 + t231;
-    let t247 = mul_add(0.00000000000000006123233995736766, t243, t244);
-    let t248 = mul_add(0.00000000000000006123233995736766, t244, -t243);
-    let t249 = mul_add(
+    let t204 = mul_add(p.right_mount_z, t9, p.right_mount_y * t10)
+        + (t192 + mul_add(p.right_mount_y, -t190, p.right_mount_z * t187));
+    let t205 = mul_add(p.right_mount_y, -t8, w_platform_z * t52)
+        + mul_add(p.right_mount_z, -t189, t193);
+    let t206 = mul_add(p.right_mount_z, -t8, -w_platform_y * t52)
+        + mul_add(p.right_mount_y, t189, t191);
+    let t207 = mul_add(
         right_shoulder_dot,
         w_right_shoulder_y,
-        mul_add(s_right_shoulder, t245, c_right_shoulder * t221),
+        mul_add(s_right_shoulder, t190, c_right_shoulder * t189),
     );
-    let t250 = mul_add(
+    let t208 = mul_add(
         right_shoulder_dot,
         -w_right_shoulder_x,
-        mul_add(s_right_shoulder, -t221, c_right_shoulder * t245),
+        mul_add(s_right_shoulder, -t189, c_right_shoulder * t190),
     );
-    let t251 = mul_add(s_right_shoulder, t247, c_right_shoulder * t242);
-    let t252 = mul_add(s_right_shoulder, -t242, c_right_shoulder * t247);
-    let t253 = t251 + mul_add(p.right_elbow_origin_x, -t56, -p.right_elbow_origin_x * t59);
-    let t254 = mul_add(p.right_elbow_origin_x, t55, mul_add(p.right_elbow_origin_x, t246, t252));
-    let t255 = mul_add(
+    let t209 = mul_add(s_right_shoulder, t206, c_right_shoulder * t204);
+    let t210 = mul_add(s_right_shoulder, -t204, c_right_shoulder * t206);
+    let t211 = t209 + mul_add(p.right_elbow_origin_x, -t54, -p.right_elbow_origin_x * t57);
+    let t212 = mul_add(p.right_elbow_origin_x, t53, mul_add(p.right_elbow_origin_x, -t187, t210));
+    let t213 = mul_add(
         right_elbow_dot,
         -w_right_elbow_x,
-        mul_add(s_right_elbow, -t249, c_right_elbow * t250),
+        mul_add(s_right_elbow, -t207, c_right_elbow * t208),
     );
-    let t256 = mul_add(p.torso_lift_com_z, t8, mul_add(p.torso_lift_com_z, t219, t224));
-    let t257 = mul_add(p.torso_lift_com_z, t10, mul_add(p.torso_lift_com_z, -t221, t225));
-    let t258 = mul_add(p.left_shoulder_com_x, t33, mul_add(p.left_shoulder_com_x, t232, t238));
-    let t259 = mul_add(p.left_shoulder_com_x, t35, mul_add(p.left_shoulder_com_x, -t236, t234));
-    let t260 = mul_add(s_left_elbow, t240, c_left_elbow * t239)
+    let t214 = mul_add(p.torso_lift_com_z, t9, mul_add(p.torso_lift_com_z, t187, t192));
+    let t215 = mul_add(p.torso_lift_com_z, t11, mul_add(p.torso_lift_com_z, -t189, t193));
+    let t216 = mul_add(p.left_shoulder_com_x, t31, mul_add(p.left_shoulder_com_x, t187, t200));
+    let t217 = mul_add(p.left_shoulder_com_x, t33, mul_add(p.left_shoulder_com_x, -t198, t195));
+    let t218 = mul_add(s_left_elbow, t202, c_left_elbow * t201)
         + mul_add(
             w_left_elbow_y * w_left_elbow_y,
             -p.left_elbow_com_x,
             -w_left_elbow_z * w_left_elbow_z * p.left_elbow_com_x,
         );
-    let t261 = mul_add(
+    let t219 = mul_add(
         p.left_elbow_com_x,
-        t44,
-        mul_add(p.left_elbow_com_x, t232, mul_add(s_left_elbow, -t239, c_left_elbow * t240)),
+        t42,
+        mul_add(p.left_elbow_com_x, t187, mul_add(s_left_elbow, -t201, c_left_elbow * t202)),
     );
-    let t262 = mul_add(
+    let t220 = mul_add(
         p.left_elbow_com_x,
-        t45,
+        t43,
         mul_add(
             p.left_elbow_com_x,
-            -t241,
-            mul_add(p.left_elbow_origin_x, t35, mul_add(p.left_elbow_origin_x, -t236, t234)),
+            -t203,
+            mul_add(p.left_elbow_origin_x, t33, mul_add(p.left_elbow_origin_x, -t198, t195)),
         ),
     );
-    let t263 = mul_add(
+    let t221 = mul_add(
         p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, w_left_elbow_y, mul_add(s_left_elbow, t236, c_left_elbow * t235)),
-        mul_add(p.left_elbow_inertia_yy, -t46, p.left_elbow_inertia_zz * t46),
+        mul_add(left_elbow_dot, w_left_elbow_y, mul_add(s_left_elbow, t198, c_left_elbow * t197)),
+        mul_add(p.left_elbow_inertia_yy, -t44, p.left_elbow_inertia_zz * t44),
     );
-    let t264 = mul_add(
-        -t262,
-        t50,
+    let t222 = mul_add(
+        -t220,
+        t48,
         mul_add(
             p.left_elbow_inertia_yy,
-            t241,
-            mul_add(p.left_elbow_inertia_zz, -t45, p.left_elbow_inertia_xx * t45),
+            t203,
+            mul_add(p.left_elbow_inertia_zz, -t43, p.left_elbow_inertia_xx * t43),
         ),
     );
-    let t265 = mul_add(
-        t261,
-        t50,
+    let t223 = mul_add(
+        t219,
+        t48,
         mul_add(
             p.left_elbow_inertia_zz,
-            t232,
-            mul_add(p.left_elbow_inertia_xx, -t44, p.left_elbow_inertia_yy * t44),
+            t187,
+            mul_add(p.left_elbow_inertia_xx, -t42, p.left_elbow_inertia_yy * t42),
         ),
     );
-    let t266 = mul_add(p.right_shoulder_com_x, t55, mul_add(p.right_shoulder_com_x, t246, t252));
-    let t267 = mul_add(p.right_shoulder_com_x, t57, mul_add(p.right_shoulder_com_x, -t250, t248));
-    let t268 = mul_add(s_right_elbow, t254, c_right_elbow * t253)
+    let t224 = mul_add(p.right_shoulder_com_x, t53, mul_add(p.right_shoulder_com_x, -t187, t210));
+    let t225 = mul_add(p.right_shoulder_com_x, t55, mul_add(p.right_shoulder_com_x, -t208, -t205));
+    let t226 = mul_add(s_right_elbow, t212, c_right_elbow * t211)
         + mul_add(
             w_right_elbow_y * w_right_elbow_y,
             -p.right_elbow_com_x,
             -w_right_elbow_z * w_right_elbow_z * p.right_elbow_com_x,
         );
-    let t269 = mul_add(
+    let t227 = mul_add(
         p.right_elbow_com_x,
-        t66,
-        mul_add(p.right_elbow_com_x, t246, mul_add(s_right_elbow, -t253, c_right_elbow * t254)),
+        t64,
+        mul_add(p.right_elbow_com_x, -t187, mul_add(s_right_elbow, -t211, c_right_elbow * t212)),
     );
-    let t270 = mul_add(
+    let t228 = mul_add(
         p.right_elbow_com_x,
-        t67,
+        t65,
         mul_add(
             p.right_elbow_com_x,
-            -t255,
-            mul_add(p.right_elbow_origin_x, t57, mul_add(p.right_elbow_origin_x, -t250, t248)),
+            -t213,
+            mul_add(p.right_elbow_origin_x, t55, mul_add(p.right_elbow_origin_x, -t208, -t205)),
         ),
     );
-    let t271 = mul_add(
+    let t229 = mul_add(
         p.right_elbow_inertia_xx,
         mul_add(
             right_elbow_dot,
             w_right_elbow_y,
-            mul_add(s_right_elbow, t250, c_right_elbow * t249),
+            mul_add(s_right_elbow, t208, c_right_elbow * t207),
         ),
-        mul_add(p.right_elbow_inertia_yy, -t68, p.right_elbow_inertia_zz * t68),
+        mul_add(p.right_elbow_inertia_yy, -t66, p.right_elbow_inertia_zz * t66),
     );
-    let t272 = mul_add(
-        -t270,
-        t72,
+    let t230 = mul_add(
+        -t228,
+        t70,
         mul_add(
             p.right_elbow_inertia_yy,
-            t255,
-            mul_add(p.right_elbow_inertia_zz, -t67, p.right_elbow_inertia_xx * t67),
+            t213,
+            mul_add(p.right_elbow_inertia_zz, -t65, p.right_elbow_inertia_xx * t65),
         ),
     );
-    let t273 = mul_add(
-        t269,
-        t72,
+    let t231 = mul_add(
+        t227,
+        t70,
         mul_add(
-            p.right_elbow_inertia_zz,
-            t246,
-            mul_add(p.right_elbow_inertia_xx, -t66, p.right_elbow_inertia_yy * t66),
+            -p.right_elbow_inertia_zz,
+            t187,
+            mul_add(p.right_elbow_inertia_xx, -t64, p.right_elbow_inertia_yy * t64),
         ),
     );
-    let t274 = mul_add(t269, t70, t268 * t71);
-    let t275 = mul_add(
+    let t232 = mul_add(t227, t68, t226 * t69);
+    let t233 = mul_add(
         p.right_shoulder_mass,
-        t251 + mul_add(p.right_shoulder_com_x, -t56, -p.right_shoulder_com_x * t59),
-        mul_add(t269, -t71, t268 * t70),
+        t209 + mul_add(p.right_shoulder_com_x, -t54, -p.right_shoulder_com_x * t57),
+        mul_add(t227, -t69, t226 * t68),
     );
-    let t276 = mul_add(p.right_shoulder_mass, t266, t274);
-    let t277 = mul_add(p.right_elbow_mass, t270, p.right_shoulder_mass * t267);
-    let t278 = mul_add(
+    let t234 = mul_add(p.right_shoulder_mass, t224, t232);
+    let t235 = mul_add(p.right_elbow_mass, t228, p.right_shoulder_mass * t225);
+    let t236 = mul_add(
         p.right_shoulder_inertia_xx,
-        t249,
-        mul_add(p.right_shoulder_inertia_yy, -t58, p.right_shoulder_inertia_zz * t58),
+        t207,
+        mul_add(p.right_shoulder_inertia_yy, -t56, p.right_shoulder_inertia_zz * t56),
     )
-        + mul_add(s_right_elbow, -t272, c_right_elbow * t271);
-    let t279 = mul_add(
-        -t267,
-        t62,
+        + mul_add(s_right_elbow, -t230, c_right_elbow * t229);
+    let t237 = mul_add(
+        -t225,
+        t60,
         mul_add(
             p.right_shoulder_inertia_yy,
-            t250,
-            mul_add(p.right_shoulder_inertia_zz, -t57, p.right_shoulder_inertia_xx * t57),
+            t208,
+            mul_add(p.right_shoulder_inertia_zz, -t55, p.right_shoulder_inertia_xx * t55),
         ),
     )
-        + mul_add(t270, -t69, mul_add(c_right_elbow, t272, s_right_elbow * t271));
-    let t280 = mul_add(
-        t266,
-        t62,
+        + mul_add(t228, -t67, mul_add(c_right_elbow, t230, s_right_elbow * t229));
+    let t238 = mul_add(
+        t224,
+        t60,
         mul_add(
-            p.right_shoulder_inertia_zz,
-            t246,
-            mul_add(p.right_shoulder_inertia_xx, -t55, p.right_shoulder_inertia_yy * t55),
+            -p.right_shoulder_inertia_zz,
+            t187,
+            mul_add(p.right_shoulder_inertia_xx, -t53, p.right_shoulder_inertia_yy * t53),
         ),
     )
-        + mul_add(p.right_elbow_origin_x, t274, t273);
-    let t281 = mul_add(s_right_shoulder, -t276, c_right_shoulder * t275);
-    let t282 = mul_add(c_right_shoulder, t276, s_right_shoulder * t275);
-    let t283 = mul_add(c_right_shoulder, t279, s_right_shoulder * t278);
-    let t284 = mul_add(0.00000000000000006123233995736766, t282, -t277);
-    let t285 = mul_add(0.00000000000000006123233995736766, t277, t282);
-    let t286 = mul_add(t261, t48, t260 * t49);
-    let t287 = mul_add(
+        + mul_add(p.right_elbow_origin_x, t232, t231);
+    let t239 = mul_add(s_right_shoulder, -t234, c_right_shoulder * t233);
+    let t240 = mul_add(c_right_shoulder, t234, s_right_shoulder * t233);
+    let t241 = mul_add(t219, t46, t218 * t47);
+    let t242 = mul_add(
         p.left_shoulder_mass,
-        t237 + mul_add(p.left_shoulder_com_x, -t34, -p.left_shoulder_com_x * t37),
-        mul_add(t261, -t49, t260 * t48),
+        t199 + mul_add(p.left_shoulder_com_x, -t32, -p.left_shoulder_com_x * t35),
+        mul_add(t219, -t47, t218 * t46),
     );
-    let t288 = mul_add(p.left_shoulder_mass, t258, t286);
-    let t289 = mul_add(p.left_elbow_mass, t262, p.left_shoulder_mass * t259);
-    let t290 = mul_add(
+    let t243 = mul_add(p.left_shoulder_mass, t216, t241);
+    let t244 = mul_add(p.left_elbow_mass, t220, p.left_shoulder_mass * t217);
+    let t245 = mul_add(
         p.left_shoulder_inertia_xx,
-        t235,
-        mul_add(p.left_shoulder_inertia_yy, -t36, p.left_shoulder_inertia_zz * t36),
+        t197,
+        mul_add(p.left_shoulder_inertia_yy, -t34, p.left_shoulder_inertia_zz * t34),
     )
-        + mul_add(s_left_elbow, -t264, c_left_elbow * t263);
-    let t291 = mul_add(
-        -t259,
-        t40,
+        + mul_add(s_left_elbow, -t222, c_left_elbow * t221);
+    let t246 = mul_add(
+        -t217,
+        t38,
         mul_add(
             p.left_shoulder_inertia_yy,
-            t236,
-            mul_add(p.left_shoulder_inertia_zz, -t35, p.left_shoulder_inertia_xx * t35),
+            t198,
+            mul_add(p.left_shoulder_inertia_zz, -t33, p.left_shoulder_inertia_xx * t33),
         ),
     )
-        + mul_add(t262, -t47, mul_add(c_left_elbow, t264, s_left_elbow * t263));
-    let t292 = mul_add(
-        t258,
-        t40,
+        + mul_add(t220, -t45, mul_add(c_left_elbow, t222, s_left_elbow * t221));
+    let t247 = mul_add(
+        t216,
+        t38,
         mul_add(
             p.left_shoulder_inertia_zz,
-            t232,
-            mul_add(p.left_shoulder_inertia_xx, -t33, p.left_shoulder_inertia_yy * t33),
+            t187,
+            mul_add(p.left_shoulder_inertia_xx, -t31, p.left_shoulder_inertia_yy * t31),
         ),
     )
-        + mul_add(p.left_elbow_origin_x, t286, t265);
-    let t293 = mul_add(s_left_shoulder, -t288, c_left_shoulder * t287);
-    let t294 = mul_add(c_left_shoulder, t288, s_left_shoulder * t287);
-    let t295 = mul_add(c_left_shoulder, t291, s_left_shoulder * t290);
-    let t296 = mul_add(0.00000000000000006123233995736766, t294, t289);
-    let t297 = mul_add(0.00000000000000006123233995736766, t289, -t294);
-    let t298 = mul_add(p.torso_lift_mass, t256, t281) + t293;
-    let t299 = mul_add(p.torso_lift_mass, t257, t284) + t296;
-    let t300 = mul_add(
+        + mul_add(p.left_elbow_origin_x, t241, t223);
+    let t248 = mul_add(s_left_shoulder, -t243, c_left_shoulder * t242);
+    let t249 = mul_add(c_left_shoulder, t243, s_left_shoulder * t242);
+    let t250 = mul_add(p.torso_lift_mass, t214, t239) + t248;
+    let t251 = mul_add(p.torso_lift_mass, t215, -t235) + t244;
+    let t252 = mul_add(
         p.torso_lift_mass,
-        t223 + mul_add(p.torso_lift_com_z, -t7, -p.torso_lift_com_z * t11),
-        t285,
+        t191 + mul_add(p.torso_lift_com_z, -t8, -p.torso_lift_com_z * t12),
+        t240,
     )
-        + t297;
-    let t301 = mul_add(
+        - t249;
+    let t253 = mul_add(
         p.platform_inertia_xx,
-        t221,
-        mul_add(p.platform_inertia_yy, -t10, p.platform_inertia_zz * t10),
+        t189,
+        mul_add(p.platform_inertia_yy, -t11, p.platform_inertia_zz * t11),
     )
         + mul_add(
             p.torso_mount_z,
-            -t299,
+            -t251,
             mul_add(
-                t24,
-                -t299,
+                t25,
+                -t251,
                 (mul_add(
-                        -t257,
-                        t25,
+                        -t215,
+                        t26,
                         mul_add(
                             p.torso_lift_inertia_xx,
-                            t221,
-                            mul_add(p.torso_lift_inertia_yy, -t10, p.torso_lift_inertia_zz * t10),
+                            t189,
+                            mul_add(p.torso_lift_inertia_yy, -t11, p.torso_lift_inertia_zz * t11),
                         ),
                     )
-                        + (mul_add(s_right_shoulder, -t279, c_right_shoulder * t278)
-                                + mul_add(p.right_mount_z, -t284, p.right_mount_y * t285)))
-                    + (mul_add(s_left_shoulder, -t291, c_left_shoulder * t290)
-                            + mul_add(p.left_mount_z, -t296, p.left_mount_y * t297)),
+                        + (mul_add(s_right_shoulder, -t237, c_right_shoulder * t236)
+                                + mul_add(p.right_mount_z, t235, p.right_mount_y * t240)))
+                    + (mul_add(s_left_shoulder, -t246, c_left_shoulder * t245)
+                            + mul_add(p.left_mount_y, -t249, -p.left_mount_z * t244)),
             ),
         );
-    let t302 = mul_add(
+    let t254 = mul_add(
         p.platform_inertia_yy,
-        t219,
-        mul_add(p.platform_inertia_zz, -t8, p.platform_inertia_xx * t8),
+        t187,
+        mul_add(p.platform_inertia_zz, -t9, p.platform_inertia_xx * t9),
     )
         + (mul_add(
-                t24,
-                t298,
+                t25,
+                t250,
                 (mul_add(
-                        t256,
-                        t25,
+                        t214,
+                        t26,
                         mul_add(
                             p.torso_lift_inertia_yy,
-                            t219,
-                            mul_add(p.torso_lift_inertia_zz, -t8, p.torso_lift_inertia_xx * t8),
+                            t187,
+                            mul_add(p.torso_lift_inertia_zz, -t9, p.torso_lift_inertia_xx * t9),
                         ),
                     )
-                        + mul_add(
-                            p.right_mount_z,
-                            t281,
-                            mul_add(0.00000000000000006123233995736766, t283, -t280),
-                        ))
-                    + mul_add(
-                        p.left_mount_z,
-                        t293,
-                        mul_add(0.00000000000000006123233995736766, t295, t292),
-                    ),
+                        + mul_add(p.right_mount_z, t239, -t238))
+                    + mul_add(p.left_mount_z, t248, t247),
             )
-                + mul_add(p.torso_mount_x, -t300, p.torso_mount_z * t298));
-    let t303 = mul_add(
+                + mul_add(p.torso_mount_x, -t252, p.torso_mount_z * t250));
+    let t255 = mul_add(
         p.platform_inertia_zz,
-        t222,
-        mul_add(p.platform_inertia_xx, -t9, p.platform_inertia_yy * t9),
+        t190,
+        mul_add(p.platform_inertia_xx, -t10, p.platform_inertia_yy * t10),
     )
         + mul_add(
             p.torso_mount_x,
-            t299,
+            t251,
             (mul_add(
                     p.torso_lift_inertia_zz,
-                    t222,
-                    mul_add(p.torso_lift_inertia_xx, -t9, p.torso_lift_inertia_yy * t9),
+                    t190,
+                    mul_add(p.torso_lift_inertia_xx, -t10, p.torso_lift_inertia_yy * t10),
                 )
                     + mul_add(
                         p.right_mount_y,
-                        -t281,
-                        mul_add(0.00000000000000006123233995736766, t280, t283),
+                        -t239,
+                        mul_add(c_right_shoulder, t237, s_right_shoulder * t236),
                     ))
                 + mul_add(
                     p.left_mount_y,
-                    -t293,
-                    mul_add(0.00000000000000006123233995736766, t292, -t295),
+                    -t248,
+                    -mul_add(c_left_shoulder, t246, s_left_shoulder * t245),
                 ),
         );
-    let t304 = mul_add(s_pitch, t300, c_pitch * t298);
-    let t305 = mul_add(s_pitch, -t298, c_pitch * t300);
-    let t306 = mul_add(s_roll, -t305, c_roll * t299);
-    let mut h_0_0 = t167;
+    let t256 = mul_add(s_pitch, t252, c_pitch * t250);
+    let t257 = mul_add(s_pitch, -t250, c_pitch * t252);
+    let t258 = mul_add(s_roll, -t257, c_roll * t251);
+    let mut h_0_0 = t151;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t167;
+    let mut h_1_1 = t151;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t167;
-    let mut h_3_0 = mul_add(c_yaw, -t176, -s_yaw * t168);
-    let mut h_3_1 = mul_add(s_yaw, -t176, c_yaw * t168);
+    let mut h_2_2 = t151;
+    let mut h_3_0 = mul_add(c_yaw, -t161, -s_yaw * t152);
+    let mut h_3_1 = mul_add(s_yaw, -t161, c_yaw * t152);
     let mut h_3_2 = 0.0;
     let mut h_3_3 = mul_add(
         c_roll,
@@ -6077,65 +5451,65 @@ pub fn forward_dynamics_and_factor(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t164, t173),
-                c_pitch * mul_add(c_pitch, t166, -t170),
+                -mul_add(s_pitch, -t148, t158),
+                c_pitch * mul_add(c_pitch, t150, -t155),
             ),
-            s_roll * t175,
+            s_roll * t160,
         ),
-        s_roll * t177,
+        s_roll * t162,
     );
-    let mut h_4_0 = -s_yaw * t178;
-    let mut h_4_1 = c_yaw * t178;
-    let mut h_4_2 = t176;
-    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t171, c_pitch * t174), s_roll * t172);
-    let mut h_4_4 = mul_add(s_pitch, t174, c_pitch * t171);
-    let mut h_5_0 = mul_add(s_yaw, t180, c_yaw * t169);
-    let mut h_5_1 = mul_add(c_yaw, -t180, s_yaw * t169);
-    let mut h_5_2 = c_roll * t179;
-    let mut h_5_3 = t177;
-    let mut h_5_4 = t172;
-    let mut h_5_5 = t165;
-    let mut h_6_0 = mul_add(s_yaw, t182, c_yaw * t148);
-    let mut h_6_1 = mul_add(c_yaw, -t182, s_yaw * t148);
-    let mut h_6_2 = t146 * t3;
-    let mut h_6_3 = mul_add(t151, -t5, s_roll * t181);
-    let mut h_6_4 = c_pitch * t151;
-    let mut h_6_5 = t181;
-    let mut h_6_6 = t146;
-    let mut h_7_0 = mul_add(s_yaw, -t190, c_yaw * t188);
-    let mut h_7_1 = mul_add(c_yaw, t190, s_yaw * t188);
-    let mut h_7_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t130, c_roll * t189);
-    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t185, c_pitch * t187), s_roll * t186);
-    let mut h_7_4 = mul_add(s_pitch, t187, c_pitch * t185);
-    let mut h_7_5 = t186;
-    let mut h_7_6 = -t130;
-    let mut h_7_7 = t125;
-    let h_8_0 = mul_add(s_yaw, -t200, c_yaw * t198);
-    let h_8_1 = mul_add(c_yaw, t200, s_yaw * t198);
-    let h_8_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t193, c_roll * t199);
-    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t195, c_pitch * t197), s_roll * t196);
-    let h_8_4 = mul_add(s_pitch, t197, c_pitch * t195);
-    let h_8_5 = t196;
-    let h_8_6 = -t193;
-    let h_8_7 = t191;
-    let h_8_8 = t85;
-    let mut h_9_0 = mul_add(s_yaw, -t208, c_yaw * t206);
-    let mut h_9_1 = mul_add(c_yaw, t208, s_yaw * t206);
-    let mut h_9_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t102, c_roll * t207);
-    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t203, c_pitch * t205), s_roll * t204);
-    let mut h_9_4 = mul_add(s_pitch, t205, c_pitch * t203);
-    let mut h_9_5 = t204;
-    let mut h_9_6 = t102;
-    let mut h_9_9 = t97;
-    let h_10_0 = mul_add(s_yaw, -t218, c_yaw * t216);
-    let h_10_1 = mul_add(c_yaw, t218, s_yaw * t216);
-    let h_10_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t211, c_roll * t217);
-    let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t213, c_pitch * t215), s_roll * t214);
-    let h_10_4 = mul_add(s_pitch, t215, c_pitch * t213);
-    let h_10_5 = t214;
-    let h_10_6 = t211;
-    let h_10_9 = t209;
-    let h_10_10 = t89;
+    let mut h_4_0 = -s_yaw * t163;
+    let mut h_4_1 = c_yaw * t163;
+    let mut h_4_2 = t161;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t156, c_pitch * t159), s_roll * t157);
+    let mut h_4_4 = mul_add(s_pitch, t159, c_pitch * t156);
+    let mut h_5_0 = mul_add(t164, t3, c_yaw * t153);
+    let mut h_5_1 = mul_add(t164, -t2, s_yaw * t153);
+    let mut h_5_2 = c_roll * t164;
+    let mut h_5_3 = t162;
+    let mut h_5_4 = t157;
+    let mut h_5_5 = t149;
+    let mut h_6_0 = mul_add(s_yaw, t166, c_yaw * t132);
+    let mut h_6_1 = mul_add(c_yaw, -t166, s_yaw * t132);
+    let mut h_6_2 = t130 * t4;
+    let mut h_6_3 = mul_add(t135, -t6, s_roll * t165);
+    let mut h_6_4 = c_pitch * t135;
+    let mut h_6_5 = t165;
+    let mut h_6_6 = t130;
+    let mut h_7_0 = mul_add(t170, t3, c_yaw * t169);
+    let mut h_7_1 = mul_add(t170, -t2, s_yaw * t169);
+    let mut h_7_2 = c_roll * t170;
+    let mut h_7_3 = mul_add(c_roll, mul_add(t167, -t27, t121 * t28), s_roll * t168);
+    let mut h_7_4 = mul_add(t167, -t28, -t121 * t27);
+    let mut h_7_5 = t168;
+    let mut h_7_6 = -t121;
+    let mut h_7_7 = t116;
+    let h_8_0 = mul_add(t176, t3, c_yaw * t175);
+    let h_8_1 = mul_add(t176, -t2, s_yaw * t175);
+    let h_8_2 = c_roll * t176;
+    let h_8_3 = mul_add(c_roll, mul_add(t172, -t27, t173 * t28), s_roll * t174);
+    let h_8_4 = mul_add(t172, -t28, -t173 * t27);
+    let h_8_5 = t174;
+    let h_8_6 = -t173;
+    let h_8_7 = t171;
+    let h_8_8 = t83;
+    let mut h_9_0 = mul_add(t180, t3, c_yaw * t179);
+    let mut h_9_1 = mul_add(t180, -t2, s_yaw * t179);
+    let mut h_9_2 = c_roll * t180;
+    let mut h_9_3 = mul_add(c_roll, mul_add(t177, -t49, -t100 * t50), s_roll * t178);
+    let mut h_9_4 = mul_add(t177, -t50, t100 * t49);
+    let mut h_9_5 = t178;
+    let mut h_9_6 = t100;
+    let mut h_9_9 = t95;
+    let h_10_0 = mul_add(t186, t3, c_yaw * t185);
+    let h_10_1 = mul_add(t186, -t2, s_yaw * t185);
+    let h_10_2 = c_roll * t186;
+    let h_10_3 = mul_add(c_roll, mul_add(t182, -t49, -t183 * t50), s_roll * t184);
+    let h_10_4 = mul_add(t182, -t50, t183 * t49);
+    let h_10_5 = t184;
+    let h_10_6 = t183;
+    let h_10_9 = t181;
+    let h_10_10 = t87;
     let inv_d_10 = 1.0 / h_10_10;
     let l_10_9 = h_10_9 * inv_d_10;
     h_9_9 = mul_add(l_10_9, -h_10_9, h_9_9);
@@ -6382,120 +5756,120 @@ pub fn forward_dynamics_and_factor(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -mul_add(s_yaw, -t306, c_yaw * t304) + tau_x;
-    let mut x_1 = -mul_add(c_yaw, t306, s_yaw * t304) + tau_y;
-    let mut x_2 = -((-t80 - t78 - t76 - t74) + mul_add(c_roll, t305, s_roll * t299))
-        - mul_add(-p.gravity_z, t167, -t79 - t77 - t75 - t73) + tau_z;
-    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t301, c_pitch * t303), s_roll * t302)
+    let mut x_0 = -mul_add(s_yaw, -t258, c_yaw * t256) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t258, s_yaw * t256) + tau_y;
+    let mut x_2 = -((-t78 - t76 - t74 - t72) + mul_add(c_roll, t257, s_roll * t251))
+        - mul_add(-p.gravity_z, t151, -t77 - t75 - t73 - t71) + tau_z;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t253, c_pitch * t255), s_roll * t254)
         + tau_yaw;
     let mut x_4 = -((mul_add(
-                p.front_left_point_z * t4,
-                t74,
+                p.front_left_point_z * t5,
+                t72,
                 mul_add(
-                    p.front_right_point_z * t4,
-                    t76,
-                    mul_add(p.rear_left_point_z * t4, t78, p.rear_right_point_z * t4 * t80),
+                    p.front_right_point_z * t5,
+                    t74,
+                    mul_add(p.rear_left_point_z * t5, t76, p.rear_right_point_z * t5 * t78),
                 ),
             )
                 - mul_add(
                     c_roll * p.rear_left_point_y,
-                    t78,
+                    t76,
                     mul_add(
-                        p.rear_left_point_x * t6,
-                        t78,
+                        p.rear_left_point_x * t7,
+                        t76,
                         mul_add(
                             c_roll * p.rear_right_point_y,
-                            t80,
-                            p.rear_right_point_x * t6 * t80,
+                            t78,
+                            p.rear_right_point_x * t7 * t78,
                         ),
                     ),
                 )
                 - mul_add(
                     c_roll * p.front_left_point_y,
-                    t74,
+                    t72,
                     mul_add(
-                        p.front_left_point_x * t6,
-                        t74,
+                        p.front_left_point_x * t7,
+                        t72,
                         mul_add(
                             c_roll * p.front_right_point_y,
-                            t76,
-                            p.front_right_point_x * t6 * t76,
+                            t74,
+                            p.front_right_point_x * t7 * t74,
                         ),
                     ),
                 ))
-            + mul_add(s_pitch, t303, c_pitch * t301))
-        - (-mul_add(t169, -t2, p.gravity_z * t152)
+            + mul_add(s_pitch, t255, c_pitch * t253))
+        - (-mul_add(p.gravity_z, -t154, p.gravity_z * t136)
                 + mul_add(
                     s_roll,
-                    -(mul_add(t73, t14, mul_add(t75, t16, mul_add(t77, t18, t79 * t20)))
-                            - mul_add(t73, t15, mul_add(t75, t17, mul_add(t77, t19, t79 * t21)))),
+                    -(mul_add(t71, t15, mul_add(t73, t17, mul_add(t75, t19, t77 * t21)))
+                            - mul_add(t71, t16, mul_add(t73, t18, mul_add(t75, t20, t77 * t22)))),
                     c_roll * mul_add(
                         p.front_left_point_y,
-                        -t73,
+                        -t71,
                         mul_add(
                             p.front_right_point_y,
-                            -t75,
-                            mul_add(p.rear_left_point_y, -t77, -p.rear_right_point_y * t79),
+                            -t73,
+                            mul_add(p.rear_left_point_y, -t75, -p.rear_right_point_y * t77),
                         ),
                     ),
                 ))
         + tau_roll;
     let mut x_5 = -((mul_add(
-                p.rear_left_point_z * t5,
-                t78,
+                p.rear_left_point_z * t6,
+                t76,
                 mul_add(
-                    p.rear_left_point_x * t3,
-                    t78,
-                    mul_add(p.rear_right_point_z * t5, t80, p.rear_right_point_x * t3 * t80),
+                    p.rear_left_point_x * t4,
+                    t76,
+                    mul_add(p.rear_right_point_z * t6, t78, p.rear_right_point_x * t4 * t78),
                 ),
             )
                 + mul_add(
-                    p.front_left_point_z * t5,
-                    t74,
+                    p.front_left_point_z * t6,
+                    t72,
                     mul_add(
-                        p.front_left_point_x * t3,
-                        t74,
-                        mul_add(p.front_right_point_z * t5, t76, p.front_right_point_x * t3 * t76),
+                        p.front_left_point_x * t4,
+                        t72,
+                        mul_add(p.front_right_point_z * t6, t74, p.front_right_point_x * t4 * t74),
                     ),
                 ))
-            + t302)
-        - (-mul_add(t12, -t163, -t13 * t162)
+            + t254)
+        - (-mul_add(t13, -t147, -t14 * t146)
                 + mul_add(
                     s_pitch,
                     -mul_add(
                         c_roll * p.front_left_point_z,
-                        -t73,
+                        -t71,
                         mul_add(
                             c_roll * p.front_right_point_z,
-                            -t75,
+                            -t73,
                             mul_add(
                                 c_roll * p.rear_left_point_z,
-                                -t77,
-                                -c_roll * p.rear_right_point_z * t79,
+                                -t75,
+                                -c_roll * p.rear_right_point_z * t77,
                             ),
                         ),
                     ),
                     c_pitch * mul_add(
                         c_roll * p.front_left_point_x,
-                        t73,
+                        t71,
                         mul_add(
                             c_roll * p.front_right_point_x,
-                            t75,
+                            t73,
                             mul_add(
                                 c_roll * p.rear_left_point_x,
-                                t77,
-                                c_roll * p.rear_right_point_x * t79,
+                                t75,
+                                c_roll * p.rear_right_point_x * t77,
                             ),
                         ),
                     ),
                 ))
         + tau_pitch;
-    let mut x_6 = mul_add(t13, t146, -t300) + tau_torso_lift;
-    let mut x_7 = -t292 + mul_add(t38, -t119, t39 * t128) + tau_left_shoulder;
-    let mut x_8 = mul_add(mul_add(t38, -s_left_elbow, t39 * c_left_elbow), t50, -t265)
+    let mut x_6 = mul_add(t14, t130, -t252) + tau_torso_lift;
+    let mut x_7 = -t247 + mul_add(t36, -t110, t37 * t119) + tau_left_shoulder;
+    let mut x_8 = mul_add(mul_add(t36, -s_left_elbow, t37 * c_left_elbow), t48, -t223)
         + tau_left_elbow;
-    let mut x_9 = -t280 + mul_add(t60, -t91, t61 * t100) + tau_right_shoulder;
-    let mut x_10 = mul_add(mul_add(t60, -s_right_elbow, t61 * c_right_elbow), t72, -t273)
+    let mut x_9 = -t238 + mul_add(t58, -t89, t59 * t98) + tau_right_shoulder;
+    let mut x_10 = mul_add(mul_add(t58, -s_right_elbow, t59 * c_right_elbow), t70, -t231)
         + tau_right_elbow;
     x_9 = mul_add(l_10_9, -x_10, x_9);
     x_6 = mul_add(l_10_6, -x_10, x_6);

@@ -7,18 +7,18 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 65 fields of `Params`, structural zeros folded
 // Operation counts:
-//   frame_poses                    74 add   101 mul   0 div  14 sin/cos
-//   frame_jacobians               106 add   133 mul   0 div  14 sin/cos
-//   frame_velocities              110 add   157 mul   0 div  14 sin/cos
-//   frame_bias_accelerations      211 add   294 mul   0 div  14 sin/cos
-//   frame_kinematics              279 add   350 mul   0 div  14 sin/cos
-//   center_of_mass                354 add   442 mul  29 div  14 sin/cos
-//   centroidal_angular_momentum   812 add  1031 mul   3 div  14 sin/cos
+//   frame_poses                    62 add    95 mul   0 div  14 sin/cos
+//   frame_jacobians                94 add   127 mul   0 div  14 sin/cos
+//   frame_velocities               98 add   151 mul   0 div  14 sin/cos
+//   frame_bias_accelerations      199 add   288 mul   0 div  14 sin/cos
+//   frame_kinematics              267 add   344 mul   0 div  14 sin/cos
+//   center_of_mass                342 add   436 mul  29 div  14 sin/cos
+//   centroidal_angular_momentum   780 add  1007 mul   3 div  14 sin/cos
 //   corner_points                  40 add    50 mul   0 div   6 sin/cos
-//   balance_terms                 893 add  1134 mul  29 div  14 sin/cos
+//   balance_terms                 861 add  1110 mul  29 div  14 sin/cos
 //   total_mass                      5 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                    48 add    61 mul   0 div   4 sin/cos
-// Content sha256: eea4f34e7915aa07ebf9b8ef92501330cd20910439ad43a24db609fa4696af53
+// Content sha256: bd8e0dad375a252fa283ca0bf8ead6eeb50dbd1175914266174f7e344f72c4bf
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -46,130 +46,111 @@ pub fn frame_poses(
     let right_elbow = q[10];
     let (s_yaw, c_yaw) = sincos(yaw);
     let (s_roll, c_roll) = sincos(roll);
+    rotation[0][2][2] = s_roll;
+    rotation[1][2][2] = -s_roll;
     let t0 = c_yaw * c_roll;
+    rotation[0][1][2] = t0;
+    rotation[1][1][2] = -t0;
     let t1 = s_yaw * c_roll;
+    rotation[0][0][2] = -t1;
+    rotation[1][0][2] = t1;
     let t2 = c_yaw * s_roll;
     let t3 = s_yaw * s_roll;
-    let t4 = t1;
-    let t5 = t0;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t6 = c_roll * c_pitch;
-    let t7 = c_roll * s_pitch;
-    let t8 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
-    let t9 = mul_add(c_pitch, t3, c_yaw * s_pitch);
-    let t10 = mul_add(s_pitch, t2, s_yaw * c_pitch);
-    let t11 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
-    let t12 = t6;
-    let t13 = torso_lift + p.torso_lift_origin_z;
-    let t14 = mul_add(t13, t6, z + mul_add(p.torso_mount_x, -t7, p.torso_mount_z * t6));
-    let t15 = 0.00000000000000006123233995736766 * s_roll;
-    let t16 = t15 - t12;
-    let t17 = 0.00000000000000006123233995736766 * t12;
-    rotation[0][2][2] = s_roll + t17;
-    rotation[1][2][2] = -s_roll + t17;
+    let t4 = c_roll * c_pitch;
+    let t5 = c_roll * s_pitch;
+    let t6 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t7 = mul_add(c_pitch, t3, c_yaw * s_pitch);
+    let t8 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t9 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
+    let t10 = torso_lift + p.torso_lift_origin_z;
+    let t11 = mul_add(t10, t4, z + mul_add(p.torso_mount_x, -t5, p.torso_mount_z * t4));
     let (s_left_shoulder, c_left_shoulder) = sincos(left_shoulder);
-    let t18 = mul_add(c_left_shoulder, -t7, t16 * s_left_shoulder);
-    let t19 = mul_add(t16, c_left_shoulder, s_left_shoulder * t7);
+    let t12 = mul_add(s_left_shoulder, -t4, -c_left_shoulder * t5);
+    let t13 = mul_add(c_left_shoulder, -t4, s_left_shoulder * t5);
     let (s_left_elbow, c_left_elbow) = sincos(left_elbow);
-    rotation[0][2][1] = mul_add(t18, -s_left_elbow, t19 * c_left_elbow);
-    let t20 = mul_add(t19, s_left_elbow, t18 * c_left_elbow);
+    rotation[0][2][1] = mul_add(t12, -s_left_elbow, t13 * c_left_elbow);
+    let t14 = mul_add(t13, s_left_elbow, t12 * c_left_elbow);
     position[0][2] = mul_add(
-        t20,
+        t14,
         p.left_hand_position_x,
         mul_add(
-            t18,
+            t12,
             p.left_elbow_origin_x,
-            t14 + mul_add(p.left_mount_z, t6, s_roll * p.left_mount_y),
+            t11 + mul_add(p.left_mount_z, t4, s_roll * p.left_mount_y),
         ),
     );
-    rotation[0][2][0] = t20;
-    let t21 = t15 + t12;
+    rotation[0][2][0] = t14;
     let (s_right_shoulder, c_right_shoulder) = sincos(right_shoulder);
-    let t22 = mul_add(c_right_shoulder, -t7, t21 * s_right_shoulder);
-    let t23 = mul_add(t21, c_right_shoulder, s_right_shoulder * t7);
+    let t15 = mul_add(c_right_shoulder, -t5, s_right_shoulder * t4);
+    let t16 = mul_add(c_right_shoulder, t4, s_right_shoulder * t5);
     let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
-    rotation[1][2][1] = mul_add(t22, -s_right_elbow, t23 * c_right_elbow);
-    let t24 = mul_add(t23, s_right_elbow, t22 * c_right_elbow);
+    rotation[1][2][1] = mul_add(t15, -s_right_elbow, t16 * c_right_elbow);
+    let t17 = mul_add(t16, s_right_elbow, t15 * c_right_elbow);
     position[1][2] = mul_add(
-        t24,
+        t17,
         p.right_hand_position_x,
         mul_add(
-            t22,
+            t15,
             p.right_elbow_origin_x,
-            t14 + mul_add(p.right_mount_z, t6, s_roll * p.right_mount_y),
+            t11 + mul_add(p.right_mount_z, t4, s_roll * p.right_mount_y),
         ),
     );
-    rotation[1][2][0] = t24;
-    let t25 = mul_add(t9, t13, x + mul_add(t9, p.torso_mount_z, t8 * p.torso_mount_x));
-    let t26 = mul_add(t11, t13, y + mul_add(t11, p.torso_mount_z, t10 * p.torso_mount_x));
-    let t27 = 0.00000000000000006123233995736766 * t4;
-    let t28 = -t27 - t9;
-    let t29 = 0.00000000000000006123233995736766 * t9;
-    rotation[0][0][2] = -t4 + t29;
-    rotation[1][0][2] = t4 + t29;
-    let t30 = 0.00000000000000006123233995736766 * t5;
-    let t31 = t30 - t11;
-    let t32 = 0.00000000000000006123233995736766 * t11;
-    rotation[0][1][2] = t5 + t32;
-    rotation[1][1][2] = -t5 + t32;
-    let t33 = mul_add(s_left_shoulder, t28, t8 * c_left_shoulder);
-    let t34 = mul_add(t8, -s_left_shoulder, c_left_shoulder * t28);
-    rotation[0][0][1] = mul_add(s_left_elbow, -t33, c_left_elbow * t34);
-    let t35 = mul_add(s_left_shoulder, t31, t10 * c_left_shoulder);
-    let t36 = mul_add(t10, -s_left_shoulder, c_left_shoulder * t31);
-    rotation[0][1][1] = mul_add(s_left_elbow, -t35, c_left_elbow * t36);
-    let t37 = mul_add(s_left_elbow, t34, c_left_elbow * t33);
+    rotation[1][2][0] = t17;
+    let t18 = mul_add(t7, t10, x + mul_add(t7, p.torso_mount_z, t6 * p.torso_mount_x));
+    let t19 = mul_add(t9, t10, y + mul_add(t9, p.torso_mount_z, t8 * p.torso_mount_x));
+    let t20 = mul_add(t7, -s_left_shoulder, t6 * c_left_shoulder);
+    let t21 = mul_add(t7, -c_left_shoulder, -t6 * s_left_shoulder);
+    rotation[0][0][1] = mul_add(s_left_elbow, -t20, c_left_elbow * t21);
+    let t22 = mul_add(t9, -s_left_shoulder, t8 * c_left_shoulder);
+    let t23 = mul_add(t9, -c_left_shoulder, -t8 * s_left_shoulder);
+    rotation[0][1][1] = mul_add(s_left_elbow, -t22, c_left_elbow * t23);
+    let t24 = mul_add(s_left_elbow, t21, c_left_elbow * t20);
     position[0][0] = mul_add(
-        t37,
+        t24,
         p.left_hand_position_x,
         mul_add(
             p.left_elbow_origin_x,
-            t33,
-            t25 + mul_add(p.left_mount_y, -t1, t9 * p.left_mount_z),
+            t20,
+            t18 + mul_add(p.left_mount_y, -t1, t7 * p.left_mount_z),
         ),
     );
-    rotation[0][0][0] = t37;
-    let t38 = mul_add(s_left_elbow, t36, c_left_elbow * t35);
+    rotation[0][0][0] = t24;
+    let t25 = mul_add(s_left_elbow, t23, c_left_elbow * t22);
     position[0][1] = mul_add(
-        t38,
+        t25,
         p.left_hand_position_x,
-        mul_add(
-            p.left_elbow_origin_x,
-            t35,
-            t26 + mul_add(t11, p.left_mount_z, p.left_mount_y * t0),
-        ),
+        mul_add(p.left_elbow_origin_x, t22, t19 + mul_add(t9, p.left_mount_z, p.left_mount_y * t0)),
     );
-    rotation[0][1][0] = t38;
-    let t39 = -t27 + t9;
-    let t40 = t30 + t11;
-    let t41 = mul_add(s_right_shoulder, t39, t8 * c_right_shoulder);
-    let t42 = mul_add(t8, -s_right_shoulder, c_right_shoulder * t39);
-    rotation[1][0][1] = mul_add(s_right_elbow, -t41, c_right_elbow * t42);
-    let t43 = mul_add(s_right_shoulder, t40, t10 * c_right_shoulder);
-    let t44 = mul_add(t10, -s_right_shoulder, c_right_shoulder * t40);
-    rotation[1][1][1] = mul_add(s_right_elbow, -t43, c_right_elbow * t44);
-    let t45 = mul_add(s_right_elbow, t42, c_right_elbow * t41);
+    rotation[0][1][0] = t25;
+    let t26 = mul_add(t7, s_right_shoulder, t6 * c_right_shoulder);
+    let t27 = mul_add(t6, -s_right_shoulder, t7 * c_right_shoulder);
+    rotation[1][0][1] = mul_add(s_right_elbow, -t26, c_right_elbow * t27);
+    let t28 = mul_add(t9, s_right_shoulder, t8 * c_right_shoulder);
+    let t29 = mul_add(t8, -s_right_shoulder, t9 * c_right_shoulder);
+    rotation[1][1][1] = mul_add(s_right_elbow, -t28, c_right_elbow * t29);
+    let t30 = mul_add(s_right_elbow, t27, c_right_elbow * t26);
     position[1][0] = mul_add(
-        t45,
+        t30,
         p.right_hand_position_x,
         mul_add(
             p.right_elbow_origin_x,
-            t41,
-            t25 + mul_add(p.right_mount_y, -t1, t9 * p.right_mount_z),
+            t26,
+            t18 + mul_add(p.right_mount_y, -t1, t7 * p.right_mount_z),
         ),
     );
-    rotation[1][0][0] = t45;
-    let t46 = mul_add(s_right_elbow, t44, c_right_elbow * t43);
+    rotation[1][0][0] = t30;
+    let t31 = mul_add(s_right_elbow, t29, c_right_elbow * t28);
     position[1][1] = mul_add(
-        t46,
+        t31,
         p.right_hand_position_x,
         mul_add(
             p.right_elbow_origin_x,
-            t43,
-            t26 + mul_add(t11, p.right_mount_z, p.right_mount_y * t0),
+            t28,
+            t19 + mul_add(t9, p.right_mount_z, p.right_mount_y * t0),
         ),
     );
-    rotation[1][1][0] = t46;
+    rotation[1][1][0] = t31;
 }
 
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
@@ -269,188 +250,172 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     jacobian[1][4][4] = s_yaw;
     let (s_roll, c_roll) = sincos(roll);
     jacobian[0][5][5] = s_roll;
+    jacobian[0][5][7] = s_roll;
+    jacobian[0][5][8] = s_roll;
     jacobian[1][5][5] = s_roll;
-    let t0 = s_yaw * c_roll;
-    let t1 = c_yaw * c_roll;
+    let t0 = c_yaw * c_roll;
+    let t1 = s_yaw * c_roll;
     let t2 = c_yaw * s_roll;
     let t3 = s_yaw * s_roll;
-    let t4 = -t0;
-    jacobian[0][3][5] = t4;
-    jacobian[1][3][5] = t4;
-    let t5 = t0;
+    let t4 = -s_roll;
+    jacobian[1][5][9] = t4;
+    jacobian[1][5][10] = t4;
+    let t5 = -t1;
+    jacobian[0][3][5] = t5;
+    jacobian[0][3][7] = t5;
+    jacobian[0][3][8] = t5;
+    jacobian[1][3][5] = t5;
     let t6 = t1;
-    jacobian[0][4][5] = t6;
-    jacobian[1][4][5] = t6;
+    jacobian[1][3][9] = t6;
+    jacobian[1][3][10] = t6;
+    let t7 = t0;
+    jacobian[0][4][5] = t7;
+    jacobian[0][4][7] = t7;
+    jacobian[0][4][8] = t7;
+    jacobian[1][4][5] = t7;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t7 = c_roll * c_pitch;
-    let t8 = c_roll * s_pitch;
-    let t9 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
-    let t10 = mul_add(c_pitch, t3, c_yaw * s_pitch);
-    jacobian[0][0][6] = t10;
-    jacobian[1][0][6] = t10;
-    let t11 = mul_add(s_pitch, t2, s_yaw * c_pitch);
-    let t12 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
-    jacobian[0][1][6] = t12;
-    jacobian[1][1][6] = t12;
-    let t13 = t7;
-    jacobian[0][2][6] = t13;
-    jacobian[1][2][6] = t13;
-    let t14 = torso_lift + p.torso_lift_origin_z;
-    let t15 = mul_add(t14, t7, z + mul_add(p.torso_mount_x, -t8, p.torso_mount_z * t7));
-    let t16 = 0.00000000000000006123233995736766 * s_roll;
-    let t17 = t16 - t13;
-    let t18 = 0.00000000000000006123233995736766 * t13;
-    let t19 = s_roll + t18;
-    jacobian[0][5][7] = t19;
-    jacobian[0][5][8] = t19;
-    let t20 = t15 + mul_add(p.left_mount_z, t7, s_roll * p.left_mount_y);
+    let t8 = c_roll * c_pitch;
+    let t9 = c_roll * s_pitch;
+    let t10 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t11 = mul_add(c_pitch, t3, c_yaw * s_pitch);
+    jacobian[0][0][6] = t11;
+    jacobian[1][0][6] = t11;
+    let t12 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t13 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
+    jacobian[0][1][6] = t13;
+    jacobian[1][1][6] = t13;
+    let t14 = t8;
+    jacobian[0][2][6] = t14;
+    jacobian[1][2][6] = t14;
+    let t15 = torso_lift + p.torso_lift_origin_z;
+    let t16 = mul_add(t15, t8, z + mul_add(p.torso_mount_x, -t9, p.torso_mount_z * t8));
+    let t17 = t16 + mul_add(p.left_mount_z, t8, s_roll * p.left_mount_y);
     let (s_left_shoulder, c_left_shoulder) = sincos(left_shoulder);
-    let t21 = mul_add(c_left_shoulder, -t8, t17 * s_left_shoulder);
+    let t18 = mul_add(s_left_shoulder, -t8, -c_left_shoulder * t9);
     let (s_left_elbow, c_left_elbow) = sincos(left_elbow);
-    let t22 = mul_add(t21, p.left_elbow_origin_x, t20);
-    let t23 = t16 + t13;
-    let t24 = -s_roll + t18;
-    jacobian[1][5][9] = t24;
-    jacobian[1][5][10] = t24;
-    let t25 = t15 + mul_add(p.right_mount_z, t7, s_roll * p.right_mount_y);
+    let t19 = mul_add(t18, p.left_elbow_origin_x, t17);
+    let t20 = t16 + mul_add(p.right_mount_z, t8, s_roll * p.right_mount_y);
     let (s_right_shoulder, c_right_shoulder) = sincos(right_shoulder);
-    let t26 = mul_add(c_right_shoulder, -t8, t23 * s_right_shoulder);
+    let t21 = mul_add(c_right_shoulder, -t9, s_right_shoulder * t8);
     let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
-    let t27 = mul_add(t26, p.right_elbow_origin_x, t25);
-    let t28 = mul_add(t10, t14, x + mul_add(t10, p.torso_mount_z, t9 * p.torso_mount_x));
-    let t29 = mul_add(t12, t14, y + mul_add(t12, p.torso_mount_z, t11 * p.torso_mount_x));
-    let t30 = 0.00000000000000006123233995736766 * t5;
-    let t31 = -t30 - t10;
-    let t32 = 0.00000000000000006123233995736766 * t10;
-    let t33 = -t5 + t32;
-    jacobian[0][3][7] = t33;
-    jacobian[0][3][8] = t33;
-    let t34 = 0.00000000000000006123233995736766 * t6;
-    let t35 = t34 - t12;
-    let t36 = 0.00000000000000006123233995736766 * t12;
-    let t37 = t6 + t36;
-    jacobian[0][4][7] = t37;
-    jacobian[0][4][8] = t37;
-    let t38 = t28 + mul_add(p.left_mount_y, -t0, t10 * p.left_mount_z);
-    let t39 = t29 + mul_add(t12, p.left_mount_z, p.left_mount_y * t1);
-    let t40 = mul_add(s_left_shoulder, t31, t9 * c_left_shoulder);
-    let t41 = mul_add(s_left_shoulder, t35, t11 * c_left_shoulder);
-    let t42 = mul_add(p.left_elbow_origin_x, t40, t38);
-    let t43 = mul_add(p.left_elbow_origin_x, t41, t39);
-    let t44 = -t30 + t10;
-    let t45 = t5 + t32;
-    jacobian[1][3][9] = t45;
-    jacobian[1][3][10] = t45;
-    let t46 = t34 + t12;
-    let t47 = -t6 + t36;
-    jacobian[1][4][9] = t47;
-    jacobian[1][4][10] = t47;
-    let t48 = t28 + mul_add(p.right_mount_y, -t0, t10 * p.right_mount_z);
-    let t49 = t29 + mul_add(t12, p.right_mount_z, p.right_mount_y * t1);
-    let t50 = mul_add(s_right_shoulder, t44, t9 * c_right_shoulder);
-    let t51 = mul_add(s_right_shoulder, t46, t11 * c_right_shoulder);
-    let t52 = mul_add(p.right_elbow_origin_x, t50, t48);
-    let t53 = mul_add(p.right_elbow_origin_x, t51, t49);
-    let t54 = mul_add(
+    let t22 = mul_add(t21, p.right_elbow_origin_x, t20);
+    let t23 = mul_add(t11, t15, x + mul_add(t11, p.torso_mount_z, t10 * p.torso_mount_x));
+    let t24 = mul_add(t13, t15, y + mul_add(t13, p.torso_mount_z, t12 * p.torso_mount_x));
+    let t25 = t23 + mul_add(p.left_mount_y, -t1, t11 * p.left_mount_z);
+    let t26 = t24 + mul_add(t13, p.left_mount_z, p.left_mount_y * t0);
+    let t27 = mul_add(t11, -s_left_shoulder, t10 * c_left_shoulder);
+    let t28 = mul_add(t13, -s_left_shoulder, t12 * c_left_shoulder);
+    let t29 = mul_add(p.left_elbow_origin_x, t27, t25);
+    let t30 = mul_add(p.left_elbow_origin_x, t28, t26);
+    let t31 = -t0;
+    jacobian[1][4][9] = t31;
+    jacobian[1][4][10] = t31;
+    let t32 = t23 + mul_add(p.right_mount_y, -t1, t11 * p.right_mount_z);
+    let t33 = t24 + mul_add(t13, p.right_mount_z, p.right_mount_y * t0);
+    let t34 = mul_add(t11, s_right_shoulder, t10 * c_right_shoulder);
+    let t35 = mul_add(t13, s_right_shoulder, t12 * c_right_shoulder);
+    let t36 = mul_add(p.right_elbow_origin_x, t34, t32);
+    let t37 = mul_add(p.right_elbow_origin_x, t35, t33);
+    let t38 = mul_add(
         mul_add(
             s_left_elbow,
-            mul_add(t9, -s_left_shoulder, c_left_shoulder * t31),
-            c_left_elbow * t40,
+            mul_add(t11, -c_left_shoulder, -t10 * s_left_shoulder),
+            c_left_elbow * t27,
         ),
         p.left_hand_position_x,
-        t42,
+        t29,
     );
-    let t55 = mul_add(
+    let t39 = mul_add(
         mul_add(
             s_left_elbow,
-            mul_add(t11, -s_left_shoulder, c_left_shoulder * t35),
-            c_left_elbow * t41,
+            mul_add(t13, -c_left_shoulder, -t12 * s_left_shoulder),
+            c_left_elbow * t28,
         ),
         p.left_hand_position_x,
-        t43,
+        t30,
     );
-    let t56 = mul_add(
+    let t40 = mul_add(
         mul_add(
-            mul_add(t17, c_left_shoulder, s_left_shoulder * t8),
+            mul_add(c_left_shoulder, -t8, s_left_shoulder * t9),
             s_left_elbow,
-            t21 * c_left_elbow,
+            t18 * c_left_elbow,
         ),
         p.left_hand_position_x,
+        t19,
+    );
+    let t41 = -t29 + t38;
+    let t42 = -t30 + t39;
+    jacobian[0][2][8] = mul_add(t42, -t1, -t41 * t0);
+    let t43 = -t19 + t40;
+    jacobian[0][0][8] = mul_add(s_roll, -t42, t43 * t0);
+    jacobian[0][1][8] = mul_add(t43, t1, s_roll * t41);
+    let t44 = -t25 + t38;
+    let t45 = -t26 + t39;
+    jacobian[0][2][7] = mul_add(t45, -t1, -t44 * t0);
+    let t46 = -t17 + t40;
+    jacobian[0][0][7] = mul_add(s_roll, -t45, t46 * t0);
+    jacobian[0][1][7] = mul_add(t46, t1, s_roll * t44);
+    let t47 = -x + t38;
+    jacobian[0][1][3] = t47;
+    let t48 = -y + t39;
+    jacobian[0][0][3] = -t48;
+    jacobian[0][2][4] = mul_add(s_yaw, -t47, c_yaw * t48);
+    jacobian[0][2][5] = mul_add(t48, -t1, -t47 * t0);
+    let t49 = -z + t40;
+    jacobian[0][0][4] = s_yaw * t49;
+    jacobian[0][0][5] = mul_add(s_roll, -t48, t49 * t0);
+    jacobian[0][1][4] = -c_yaw * t49;
+    jacobian[0][1][5] = mul_add(t49, t1, s_roll * t47);
+    let t50 = mul_add(
+        mul_add(
+            s_right_elbow,
+            mul_add(t10, -s_right_shoulder, t11 * c_right_shoulder),
+            c_right_elbow * t34,
+        ),
+        p.right_hand_position_x,
+        t36,
+    );
+    let t51 = mul_add(
+        mul_add(
+            s_right_elbow,
+            mul_add(t12, -s_right_shoulder, t13 * c_right_shoulder),
+            c_right_elbow * t35,
+        ),
+        p.right_hand_position_x,
+        t37,
+    );
+    let t52 = mul_add(
+        mul_add(
+            mul_add(c_right_shoulder, t8, s_right_shoulder * t9),
+            s_right_elbow,
+            t21 * c_right_elbow,
+        ),
+        p.right_hand_position_x,
         t22,
     );
-    let t57 = -t42 + t54;
-    let t58 = -t43 + t55;
-    jacobian[0][2][8] = mul_add(t37, -t57, t33 * t58);
-    let t59 = -t22 + t56;
-    jacobian[0][0][8] = mul_add(t19, -t58, t37 * t59);
-    jacobian[0][1][8] = mul_add(t33, -t59, t19 * t57);
-    let t60 = -t38 + t54;
-    let t61 = -t39 + t55;
-    jacobian[0][2][7] = mul_add(t37, -t60, t33 * t61);
-    let t62 = -t20 + t56;
-    jacobian[0][0][7] = mul_add(t19, -t61, t37 * t62);
-    jacobian[0][1][7] = mul_add(t33, -t62, t19 * t60);
-    let t63 = -x + t54;
-    jacobian[0][1][3] = t63;
-    let t64 = -y + t55;
-    jacobian[0][0][3] = -t64;
-    jacobian[0][2][4] = mul_add(s_yaw, -t63, c_yaw * t64);
-    jacobian[0][2][5] = mul_add(t64, -t0, -t63 * t1);
-    let t65 = -z + t56;
-    jacobian[0][0][4] = s_yaw * t65;
-    jacobian[0][0][5] = mul_add(s_roll, -t64, t65 * t1);
-    jacobian[0][1][4] = -c_yaw * t65;
-    jacobian[0][1][5] = mul_add(t65, t0, s_roll * t63);
-    let t66 = mul_add(
-        mul_add(
-            s_right_elbow,
-            mul_add(t9, -s_right_shoulder, c_right_shoulder * t44),
-            c_right_elbow * t50,
-        ),
-        p.right_hand_position_x,
-        t52,
-    );
-    let t67 = mul_add(
-        mul_add(
-            s_right_elbow,
-            mul_add(t11, -s_right_shoulder, c_right_shoulder * t46),
-            c_right_elbow * t51,
-        ),
-        p.right_hand_position_x,
-        t53,
-    );
-    let t68 = mul_add(
-        mul_add(
-            mul_add(t23, c_right_shoulder, s_right_shoulder * t8),
-            s_right_elbow,
-            t26 * c_right_elbow,
-        ),
-        p.right_hand_position_x,
-        t27,
-    );
-    let t69 = -t52 + t66;
-    let t70 = -t53 + t67;
-    jacobian[1][2][10] = mul_add(t47, -t69, t45 * t70);
-    let t71 = -t27 + t68;
-    jacobian[1][0][10] = mul_add(t24, -t70, t47 * t71);
-    jacobian[1][1][10] = mul_add(t45, -t71, t24 * t69);
-    let t72 = -t48 + t66;
-    let t73 = -t49 + t67;
-    jacobian[1][2][9] = mul_add(t47, -t72, t45 * t73);
-    let t74 = -t25 + t68;
-    jacobian[1][0][9] = mul_add(t24, -t73, t47 * t74);
-    jacobian[1][1][9] = mul_add(t45, -t74, t24 * t72);
-    let t75 = -x + t66;
-    jacobian[1][1][3] = t75;
-    let t76 = -y + t67;
-    jacobian[1][0][3] = -t76;
-    jacobian[1][2][4] = mul_add(s_yaw, -t75, c_yaw * t76);
-    jacobian[1][2][5] = mul_add(t76, -t0, -t75 * t1);
-    let t77 = -z + t68;
-    jacobian[1][0][4] = s_yaw * t77;
-    jacobian[1][0][5] = mul_add(s_roll, -t76, t77 * t1);
-    jacobian[1][1][4] = -c_yaw * t77;
-    jacobian[1][1][5] = mul_add(t77, t0, s_roll * t75);
+    let t53 = -t36 + t50;
+    let t54 = -t37 + t51;
+    jacobian[1][2][10] = mul_add(t53, t0, t54 * t1);
+    let t55 = -t22 + t52;
+    jacobian[1][0][10] = mul_add(s_roll, t54, -t55 * t0);
+    jacobian[1][1][10] = mul_add(s_roll, -t53, -t55 * t1);
+    let t56 = -t32 + t50;
+    let t57 = -t33 + t51;
+    jacobian[1][2][9] = mul_add(t56, t0, t57 * t1);
+    let t58 = -t20 + t52;
+    jacobian[1][0][9] = mul_add(s_roll, t57, -t58 * t0);
+    jacobian[1][1][9] = mul_add(s_roll, -t56, -t58 * t1);
+    let t59 = -x + t50;
+    jacobian[1][1][3] = t59;
+    let t60 = -y + t51;
+    jacobian[1][0][3] = -t60;
+    jacobian[1][2][4] = mul_add(s_yaw, -t59, c_yaw * t60);
+    jacobian[1][2][5] = mul_add(t60, -t1, -t59 * t0);
+    let t61 = -z + t52;
+    jacobian[1][0][4] = s_yaw * t61;
+    jacobian[1][0][5] = mul_add(s_roll, -t60, t61 * t0);
+    jacobian[1][1][4] = -c_yaw * t61;
+    jacobian[1][1][5] = mul_add(t61, t1, s_roll * t59);
 }
 
 /// `[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.
@@ -486,141 +451,120 @@ pub fn frame_velocities(
     let t1 = s_yaw * c_roll;
     let t2 = c_yaw * s_roll;
     let t3 = s_yaw * s_roll;
-    let t4 = t1;
-    let t5 = t0;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t6 = c_roll * c_pitch;
-    let t7 = c_roll * s_pitch;
-    let t8 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
-    let t9 = mul_add(c_pitch, t3, c_yaw * s_pitch);
-    let t10 = mul_add(s_pitch, t2, s_yaw * c_pitch);
-    let t11 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
-    let t12 = t6;
-    let t13 = mul_add(p.torso_mount_x, -t7, p.torso_mount_z * t6);
-    let t14 = torso_lift + p.torso_lift_origin_z;
-    let t15 = t9 * t14;
-    let t16 = t11 * t14;
-    let t17 = t14 * t6;
-    let t18 = 0.00000000000000006123233995736766 * s_roll;
-    let t19 = t18 - t12;
-    let t20 = 0.00000000000000006123233995736766 * t12;
-    let t21 = s_roll + t20;
-    let t22 = mul_add(p.left_mount_z, t6, s_roll * p.left_mount_y);
+    let t4 = c_roll * c_pitch;
+    let t5 = c_roll * s_pitch;
+    let t6 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t7 = mul_add(c_pitch, t3, c_yaw * s_pitch);
+    let t8 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t9 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
+    let t10 = mul_add(p.torso_mount_x, -t5, p.torso_mount_z * t4);
+    let t11 = torso_lift + p.torso_lift_origin_z;
+    let t12 = t7 * t11;
+    let t13 = t9 * t11;
+    let t14 = t11 * t4;
+    let t15 = mul_add(p.left_mount_z, t4, s_roll * p.left_mount_y);
     let (s_left_shoulder, c_left_shoulder) = sincos(left_shoulder);
-    let t23 = mul_add(c_left_shoulder, -t7, t19 * s_left_shoulder);
-    let t24 = t23 * p.left_elbow_origin_x;
+    let t16 = mul_add(s_left_shoulder, -t4, -c_left_shoulder * t5);
+    let t17 = t16 * p.left_elbow_origin_x;
     let (s_left_elbow, c_left_elbow) = sincos(left_elbow);
-    let t25 = t18 + t12;
-    let t26 = -s_roll + t20;
-    let t27 = mul_add(p.right_mount_z, t6, s_roll * p.right_mount_y);
+    let t18 = mul_add(p.right_mount_z, t4, s_roll * p.right_mount_y);
     let (s_right_shoulder, c_right_shoulder) = sincos(right_shoulder);
-    let t28 = mul_add(c_right_shoulder, -t7, t25 * s_right_shoulder);
-    let t29 = t28 * p.right_elbow_origin_x;
+    let t19 = mul_add(c_right_shoulder, -t5, s_right_shoulder * t4);
+    let t20 = t19 * p.right_elbow_origin_x;
     let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
-    let t30 = mul_add(t9, p.torso_mount_z, t8 * p.torso_mount_x);
-    let t31 = mul_add(t11, p.torso_mount_z, t10 * p.torso_mount_x);
-    let t32 = 0.00000000000000006123233995736766 * t4;
-    let t33 = -t32 - t9;
-    let t34 = 0.00000000000000006123233995736766 * t9;
-    let t35 = -t4 + t34;
-    let t36 = 0.00000000000000006123233995736766 * t5;
-    let t37 = t36 - t11;
-    let t38 = 0.00000000000000006123233995736766 * t11;
-    let t39 = t5 + t38;
-    let t40 = mul_add(p.left_mount_y, -t1, t9 * p.left_mount_z);
-    let t41 = mul_add(t11, p.left_mount_z, p.left_mount_y * t0);
-    let t42 = mul_add(s_left_shoulder, t33, t8 * c_left_shoulder);
-    let t43 = p.left_elbow_origin_x * t42;
-    let t44 = mul_add(s_left_shoulder, t37, t10 * c_left_shoulder);
-    let t45 = p.left_elbow_origin_x * t44;
-    let t46 = -t32 + t9;
-    let t47 = t4 + t34;
-    let t48 = t36 + t11;
-    let t49 = -t5 + t38;
-    let t50 = mul_add(p.right_mount_y, -t1, t9 * p.right_mount_z);
-    let t51 = mul_add(t11, p.right_mount_z, p.right_mount_y * t0);
-    let t52 = mul_add(s_right_shoulder, t46, t8 * c_right_shoulder);
-    let t53 = p.right_elbow_origin_x * t52;
-    let t54 = mul_add(s_right_shoulder, t48, t10 * c_right_shoulder);
-    let t55 = p.right_elbow_origin_x * t54;
-    let t56 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
-    let t57 = mul_add(pitch_dot, t0, s_yaw * roll_dot);
-    let t58 = mul_add(s_roll, pitch_dot, yaw_dot);
-    let t59 = mul_add(
+    let t21 = mul_add(t7, p.torso_mount_z, t6 * p.torso_mount_x);
+    let t22 = mul_add(t9, p.torso_mount_z, t8 * p.torso_mount_x);
+    let t23 = mul_add(p.left_mount_y, -t1, t7 * p.left_mount_z);
+    let t24 = mul_add(t9, p.left_mount_z, p.left_mount_y * t0);
+    let t25 = mul_add(t7, -s_left_shoulder, t6 * c_left_shoulder);
+    let t26 = p.left_elbow_origin_x * t25;
+    let t27 = mul_add(t9, -s_left_shoulder, t8 * c_left_shoulder);
+    let t28 = p.left_elbow_origin_x * t27;
+    let t29 = mul_add(p.right_mount_y, -t1, t7 * p.right_mount_z);
+    let t30 = mul_add(t9, p.right_mount_z, p.right_mount_y * t0);
+    let t31 = mul_add(t7, s_right_shoulder, t6 * c_right_shoulder);
+    let t32 = p.right_elbow_origin_x * t31;
+    let t33 = mul_add(t9, s_right_shoulder, t8 * c_right_shoulder);
+    let t34 = p.right_elbow_origin_x * t33;
+    let t35 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
+    let t36 = mul_add(pitch_dot, t0, s_yaw * roll_dot);
+    let t37 = mul_add(s_roll, pitch_dot, yaw_dot);
+    let t38 = mul_add(
+        t7,
+        torso_lift_dot,
+        (x_dot + mul_add(t22, -t37, t10 * t36)) + mul_add(t37, -t13, t14 * t36),
+    );
+    let t39 = mul_add(
         t9,
         torso_lift_dot,
-        (x_dot + mul_add(t31, -t58, t13 * t57)) + mul_add(t58, -t16, t17 * t57),
+        (y_dot + mul_add(t10, -t35, t21 * t37)) + mul_add(t14, -t35, t37 * t12),
     );
-    let t60 = mul_add(
-        t11,
+    let t40 = mul_add(
         torso_lift_dot,
-        (y_dot + mul_add(t13, -t56, t30 * t58)) + mul_add(t17, -t56, t58 * t15),
+        t4,
+        (z_dot + mul_add(t21, -t36, t22 * t35)) + mul_add(t36, -t12, t35 * t13),
     );
-    let t61 = mul_add(
-        torso_lift_dot,
-        t6,
-        (z_dot + mul_add(t30, -t57, t31 * t56)) + mul_add(t57, -t15, t56 * t16),
-    );
-    let t62 = mul_add(left_shoulder_dot, t35, t56);
-    let t63 = mul_add(left_shoulder_dot, t39, t57);
-    let t64 = mul_add(t21, left_shoulder_dot, t58);
-    let t65 = mul_add(left_elbow_dot, t35, t62);
-    velocity[0][3] = t65;
-    let t66 = mul_add(left_elbow_dot, t39, t63);
-    velocity[0][4] = t66;
-    let t67 = mul_add(t21, left_elbow_dot, t64);
-    velocity[0][5] = t67;
-    let t68 = mul_add(right_shoulder_dot, t47, t56);
-    let t69 = mul_add(right_shoulder_dot, t49, t57);
-    let t70 = mul_add(t26, right_shoulder_dot, t58);
-    let t71 = mul_add(right_elbow_dot, t47, t68);
-    velocity[1][3] = t71;
-    let t72 = mul_add(right_elbow_dot, t49, t69);
-    velocity[1][4] = t72;
-    let t73 = mul_add(t26, right_elbow_dot, t70);
-    velocity[1][5] = t73;
-    let t74 = mul_add(
-        mul_add(t19, c_left_shoulder, s_left_shoulder * t7),
+    let t41 = mul_add(left_shoulder_dot, -t1, t35);
+    let t42 = mul_add(left_shoulder_dot, t0, t36);
+    let t43 = mul_add(s_roll, left_shoulder_dot, t37);
+    let t44 = mul_add(left_elbow_dot, -t1, t41);
+    velocity[0][3] = t44;
+    let t45 = mul_add(left_elbow_dot, t0, t42);
+    velocity[0][4] = t45;
+    let t46 = mul_add(s_roll, left_elbow_dot, t43);
+    velocity[0][5] = t46;
+    let t47 = mul_add(right_shoulder_dot, t1, t35);
+    let t48 = mul_add(right_shoulder_dot, -t0, t36);
+    let t49 = mul_add(s_roll, -right_shoulder_dot, t37);
+    let t50 = mul_add(right_elbow_dot, t1, t47);
+    velocity[1][3] = t50;
+    let t51 = mul_add(right_elbow_dot, -t0, t48);
+    velocity[1][4] = t51;
+    let t52 = mul_add(s_roll, -right_elbow_dot, t49);
+    velocity[1][5] = t52;
+    let t53 = mul_add(
+        mul_add(c_left_shoulder, -t4, s_left_shoulder * t5),
         s_left_elbow,
-        t23 * c_left_elbow,
+        t16 * c_left_elbow,
     ) * p.left_hand_position_x;
-    let t75 = mul_add(
+    let t54 = mul_add(
         s_left_elbow,
-        mul_add(t8, -s_left_shoulder, c_left_shoulder * t33),
-        c_left_elbow * t42,
+        mul_add(t7, -c_left_shoulder, -t6 * s_left_shoulder),
+        c_left_elbow * t25,
     ) * p.left_hand_position_x;
-    velocity[0][1] = ((t60 + mul_add(t22, -t56, t40 * t58)) + mul_add(t62, -t24, t64 * t43))
-        + mul_add(t65, -t74, t67 * t75);
-    let t76 = mul_add(
+    velocity[0][1] = ((t39 + mul_add(t15, -t35, t23 * t37)) + mul_add(t41, -t17, t43 * t26))
+        + mul_add(t44, -t53, t46 * t54);
+    let t55 = mul_add(
         s_left_elbow,
-        mul_add(t10, -s_left_shoulder, c_left_shoulder * t37),
-        c_left_elbow * t44,
+        mul_add(t9, -c_left_shoulder, -t8 * s_left_shoulder),
+        c_left_elbow * t27,
     ) * p.left_hand_position_x;
-    velocity[0][0] = ((t59 + mul_add(t41, -t58, t22 * t57)) + mul_add(t64, -t45, t63 * t24))
-        + mul_add(t67, -t76, t66 * t74);
-    velocity[0][2] = ((t61 + mul_add(t40, -t57, t41 * t56)) + mul_add(t63, -t43, t62 * t45))
-        + mul_add(t66, -t75, t65 * t76);
-    let t77 = mul_add(
-        mul_add(t25, c_right_shoulder, s_right_shoulder * t7),
+    velocity[0][0] = ((t38 + mul_add(t24, -t37, t15 * t36)) + mul_add(t43, -t28, t42 * t17))
+        + mul_add(t46, -t55, t45 * t53);
+    velocity[0][2] = ((t40 + mul_add(t23, -t36, t24 * t35)) + mul_add(t42, -t26, t41 * t28))
+        + mul_add(t45, -t54, t44 * t55);
+    let t56 = mul_add(
+        mul_add(c_right_shoulder, t4, s_right_shoulder * t5),
         s_right_elbow,
-        t28 * c_right_elbow,
+        t19 * c_right_elbow,
     ) * p.right_hand_position_x;
-    let t78 = mul_add(
+    let t57 = mul_add(
         s_right_elbow,
-        mul_add(t8, -s_right_shoulder, c_right_shoulder * t46),
-        c_right_elbow * t52,
+        mul_add(t6, -s_right_shoulder, t7 * c_right_shoulder),
+        c_right_elbow * t31,
     ) * p.right_hand_position_x;
-    velocity[1][1] = ((t60 + mul_add(t27, -t56, t50 * t58)) + mul_add(t68, -t29, t70 * t53))
-        + mul_add(t71, -t77, t73 * t78);
-    let t79 = mul_add(
+    velocity[1][1] = ((t39 + mul_add(t18, -t35, t29 * t37)) + mul_add(t47, -t20, t49 * t32))
+        + mul_add(t50, -t56, t52 * t57);
+    let t58 = mul_add(
         s_right_elbow,
-        mul_add(t10, -s_right_shoulder, c_right_shoulder * t48),
-        c_right_elbow * t54,
+        mul_add(t8, -s_right_shoulder, t9 * c_right_shoulder),
+        c_right_elbow * t33,
     ) * p.right_hand_position_x;
-    velocity[1][0] = ((t59 + mul_add(t51, -t58, t27 * t57)) + mul_add(t70, -t55, t69 * t29))
-        + mul_add(t73, -t79, t72 * t77);
-    velocity[1][2] = ((t61 + mul_add(t50, -t57, t51 * t56)) + mul_add(t69, -t53, t68 * t55))
-        + mul_add(t72, -t78, t71 * t79);
+    velocity[1][0] = ((t38 + mul_add(t30, -t37, t18 * t36)) + mul_add(t49, -t34, t48 * t20))
+        + mul_add(t52, -t58, t51 * t56);
+    velocity[1][2] = ((t40 + mul_add(t29, -t36, t30 * t35)) + mul_add(t48, -t32, t47 * t34))
+        + mul_add(t51, -t57, t50 * t58);
 }
 
 /// Bias acceleration `J̇ qd` of every named frame: the classical linear acceleration of its origin and its angular acceleration when `qdd = 0`, inertial axes, so that `[a; α] = J qdd + J̇ qd`.
@@ -655,207 +599,186 @@ pub fn frame_bias_accelerations(
     let t3 = s_yaw * c_roll;
     let t4 = c_yaw * s_roll;
     let t5 = s_yaw * s_roll;
-    let t6 = t3;
-    let t7 = t2;
-    let t8 = s_roll * pitch_dot;
+    let t6 = s_roll * pitch_dot;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t9 = c_roll * c_pitch;
-    let t10 = c_roll * s_pitch;
-    let t11 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
-    let t12 = mul_add(c_pitch, t5, c_yaw * s_pitch);
-    let t13 = mul_add(s_pitch, t4, s_yaw * c_pitch);
-    let t14 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
-    let t15 = t9;
-    let t16 = mul_add(p.torso_mount_x, -t10, p.torso_mount_z * t9);
-    let t17 = t12 * torso_lift_dot;
-    let t18 = t14 * torso_lift_dot;
-    let t19 = torso_lift + p.torso_lift_origin_z;
-    let t20 = t12 * t19;
-    let t21 = t14 * t19;
-    let t22 = t19 * t9;
-    let t23 = 0.00000000000000006123233995736766 * s_roll;
-    let t24 = t23 - t15;
-    let t25 = 0.00000000000000006123233995736766 * t15;
-    let t26 = s_roll + t25;
-    let t27 = mul_add(p.left_mount_z, t9, s_roll * p.left_mount_y);
-    let t28 = t26 * left_shoulder_dot;
+    let t7 = c_roll * c_pitch;
+    let t8 = c_roll * s_pitch;
+    let t9 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, t5, c_yaw * s_pitch);
+    let t11 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
+    let t13 = mul_add(p.torso_mount_x, -t8, p.torso_mount_z * t7);
+    let t14 = t10 * torso_lift_dot;
+    let t15 = t12 * torso_lift_dot;
+    let t16 = torso_lift + p.torso_lift_origin_z;
+    let t17 = t10 * t16;
+    let t18 = t12 * t16;
+    let t19 = t16 * t7;
+    let t20 = mul_add(p.left_mount_z, t7, s_roll * p.left_mount_y);
+    let t21 = s_roll * left_shoulder_dot;
     let (s_left_shoulder, c_left_shoulder) = sincos(left_shoulder);
-    let t29 = mul_add(c_left_shoulder, -t10, t24 * s_left_shoulder);
-    let t30 = t26 * left_elbow_dot;
-    let t31 = t29 * p.left_elbow_origin_x;
+    let t22 = mul_add(s_left_shoulder, -t7, -c_left_shoulder * t8);
+    let t23 = s_roll * left_elbow_dot;
+    let t24 = t22 * p.left_elbow_origin_x;
     let (s_left_elbow, c_left_elbow) = sincos(left_elbow);
-    let t32 = t23 + t15;
-    let t33 = -s_roll + t25;
-    let t34 = mul_add(p.right_mount_z, t9, s_roll * p.right_mount_y);
-    let t35 = t33 * right_shoulder_dot;
+    let t25 = mul_add(p.right_mount_z, t7, s_roll * p.right_mount_y);
+    let t26 = s_roll * right_shoulder_dot;
     let (s_right_shoulder, c_right_shoulder) = sincos(right_shoulder);
-    let t36 = mul_add(c_right_shoulder, -t10, t32 * s_right_shoulder);
-    let t37 = t33 * right_elbow_dot;
-    let t38 = t36 * p.right_elbow_origin_x;
+    let t27 = mul_add(c_right_shoulder, -t8, s_right_shoulder * t7);
+    let t28 = s_roll * right_elbow_dot;
+    let t29 = t27 * p.right_elbow_origin_x;
     let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
-    let t39 = mul_add(t12, p.torso_mount_z, t11 * p.torso_mount_x);
-    let t40 = mul_add(t14, p.torso_mount_z, t13 * p.torso_mount_x);
-    let t41 = 0.00000000000000006123233995736766 * t6;
-    let t42 = -t41 - t12;
-    let t43 = 0.00000000000000006123233995736766 * t12;
-    let t44 = -t6 + t43;
-    let t45 = left_shoulder_dot * t44;
-    let t46 = left_elbow_dot * t44;
-    let t47 = 0.00000000000000006123233995736766 * t7;
-    let t48 = t47 - t14;
-    let t49 = 0.00000000000000006123233995736766 * t14;
-    let t50 = t7 + t49;
-    let t51 = left_shoulder_dot * t50;
-    let t52 = left_elbow_dot * t50;
-    let t53 = mul_add(p.left_mount_y, -t3, t12 * p.left_mount_z);
-    let t54 = mul_add(t14, p.left_mount_z, p.left_mount_y * t2);
-    let t55 = mul_add(s_left_shoulder, t42, t11 * c_left_shoulder);
-    let t56 = p.left_elbow_origin_x * t55;
-    let t57 = mul_add(s_left_shoulder, t48, t13 * c_left_shoulder);
-    let t58 = p.left_elbow_origin_x * t57;
-    let t59 = -t41 + t12;
-    let t60 = t6 + t43;
-    let t61 = right_shoulder_dot * t60;
-    let t62 = right_elbow_dot * t60;
-    let t63 = t47 + t14;
-    let t64 = -t7 + t49;
-    let t65 = right_shoulder_dot * t64;
-    let t66 = right_elbow_dot * t64;
-    let t67 = mul_add(p.right_mount_y, -t3, t12 * p.right_mount_z);
-    let t68 = mul_add(t14, p.right_mount_z, p.right_mount_y * t2);
-    let t69 = mul_add(s_right_shoulder, t59, t11 * c_right_shoulder);
-    let t70 = p.right_elbow_origin_x * t69;
-    let t71 = mul_add(s_right_shoulder, t63, t13 * c_right_shoulder);
-    let t72 = p.right_elbow_origin_x * t71;
-    let t73 = pitch_dot * t2;
-    let t74 = pitch_dot * t3;
-    let t75 = mul_add(t74, t1, t73 * t0);
-    let t76 = t0 - t74;
-    let t77 = t1 + t73;
-    let t78 = yaw_dot + t8;
-    let t79 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t73, t1 * t8));
-    let t80 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t74, -t0 * t8));
-    let t81 = mul_add(t40, -t78, t16 * t77);
-    let t82 = mul_add(t16, -t76, t39 * t78);
-    let t83 = mul_add(t39, -t77, t40 * t76);
-    let t84 = mul_add(t78, -t21, t22 * t77);
-    let t85 = mul_add(t22, -t76, t78 * t20);
-    let t86 = mul_add(t77, -t20, t76 * t21);
-    let t87 = torso_lift_dot * t9;
-    let t88 = mul_add(
+    let t30 = mul_add(t10, p.torso_mount_z, t9 * p.torso_mount_x);
+    let t31 = mul_add(t12, p.torso_mount_z, t11 * p.torso_mount_x);
+    let t32 = mul_add(p.left_mount_y, -t3, t10 * p.left_mount_z);
+    let t33 = mul_add(t12, p.left_mount_z, p.left_mount_y * t2);
+    let t34 = mul_add(t10, -s_left_shoulder, t9 * c_left_shoulder);
+    let t35 = p.left_elbow_origin_x * t34;
+    let t36 = mul_add(t12, -s_left_shoulder, t11 * c_left_shoulder);
+    let t37 = p.left_elbow_origin_x * t36;
+    let t38 = mul_add(p.right_mount_y, -t3, t10 * p.right_mount_z);
+    let t39 = mul_add(t12, p.right_mount_z, p.right_mount_y * t2);
+    let t40 = mul_add(t10, s_right_shoulder, t9 * c_right_shoulder);
+    let t41 = p.right_elbow_origin_x * t40;
+    let t42 = mul_add(t12, s_right_shoulder, t11 * c_right_shoulder);
+    let t43 = p.right_elbow_origin_x * t42;
+    let t44 = pitch_dot * t2;
+    let t45 = pitch_dot * t3;
+    let t46 = mul_add(t45, t1, t44 * t0);
+    let t47 = t0 - t45;
+    let t48 = t1 + t44;
+    let t49 = yaw_dot + t6;
+    let t50 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t44, t1 * t6));
+    let t51 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t45, -t0 * t6));
+    let t52 = mul_add(t31, -t49, t13 * t48);
+    let t53 = mul_add(t13, -t47, t30 * t49);
+    let t54 = mul_add(t30, -t48, t31 * t47);
+    let t55 = mul_add(t49, -t18, t19 * t48);
+    let t56 = mul_add(t19, -t47, t49 * t17);
+    let t57 = mul_add(t48, -t17, t47 * t18);
+    let t58 = torso_lift_dot * t7;
+    let t59 = mul_add(
         2.0,
-        mul_add(t78, -t18, t77 * t87),
-        (mul_add(t40, -t75, t16 * t80) + mul_add(t78, -t82, t77 * t83))
-            + (mul_add(t75, -t21, t22 * t80) + mul_add(t78, -t85, t77 * t86)),
+        mul_add(t49, -t15, t48 * t58),
+        (mul_add(t31, -t46, t13 * t51) + mul_add(t49, -t53, t48 * t54))
+            + (mul_add(t46, -t18, t19 * t51) + mul_add(t49, -t56, t48 * t57)),
     );
-    let t89 = mul_add(
+    let t60 = mul_add(
         2.0,
-        mul_add(t76, -t87, t78 * t17),
-        (mul_add(t16, -t79, t39 * t75) + mul_add(t76, -t83, t78 * t81))
-            + (mul_add(t22, -t79, t75 * t20) + mul_add(t76, -t86, t78 * t84)),
+        mul_add(t47, -t58, t49 * t14),
+        (mul_add(t13, -t50, t30 * t46) + mul_add(t47, -t54, t49 * t52))
+            + (mul_add(t19, -t50, t46 * t17) + mul_add(t47, -t57, t49 * t55)),
     );
-    let t90 = mul_add(
+    let t61 = mul_add(
         2.0,
-        mul_add(t77, -t17, t76 * t18),
-        (mul_add(t39, -t80, t40 * t79) + mul_add(t77, -t81, t76 * t82))
-            + (mul_add(t80, -t20, t79 * t21) + mul_add(t77, -t84, t76 * t85)),
+        mul_add(t48, -t14, t47 * t15),
+        (mul_add(t30, -t51, t31 * t50) + mul_add(t48, -t52, t47 * t53))
+            + (mul_add(t51, -t17, t50 * t18) + mul_add(t48, -t55, t47 * t56)),
     );
-    let t91 = mul_add(t54, -t78, t27 * t77);
-    let t92 = mul_add(t27, -t76, t53 * t78);
-    let t93 = mul_add(t53, -t77, t54 * t76);
-    let t94 = t76 + t45;
-    let t95 = t77 + t51;
-    let t96 = t78 + t28;
-    let t97 = t79 + mul_add(t78, -t51, t77 * t28);
-    let t98 = t80 + mul_add(t76, -t28, t78 * t45);
-    let t99 = t75 + mul_add(t77, -t45, t76 * t51);
-    let t100 = mul_add(t96, -t58, t95 * t31);
-    let t101 = mul_add(t94, -t31, t96 * t56);
-    let t102 = mul_add(t95, -t56, t94 * t58);
-    let t103 = t94 + t46;
-    let t104 = t95 + t52;
-    let t105 = t96 + t30;
-    let t106 = t97 + mul_add(t96, -t52, t95 * t30);
-    bias[0][3] = t106;
-    let t107 = t98 + mul_add(t94, -t30, t96 * t46);
-    bias[0][4] = t107;
-    let t108 = t99 + mul_add(t95, -t46, t94 * t52);
-    bias[0][5] = t108;
-    let t109 = mul_add(t68, -t78, t34 * t77);
-    let t110 = mul_add(t34, -t76, t67 * t78);
-    let t111 = mul_add(t67, -t77, t68 * t76);
-    let t112 = t76 + t61;
-    let t113 = t77 + t65;
-    let t114 = t78 + t35;
-    let t115 = t79 + mul_add(t78, -t65, t77 * t35);
-    let t116 = t80 + mul_add(t76, -t35, t78 * t61);
-    let t117 = t75 + mul_add(t77, -t61, t76 * t65);
-    let t118 = mul_add(t114, -t72, t113 * t38);
-    let t119 = mul_add(t112, -t38, t114 * t70);
-    let t120 = mul_add(t113, -t70, t112 * t72);
-    let t121 = t112 + t62;
-    let t122 = t113 + t66;
-    let t123 = t114 + t37;
-    let t124 = t115 + mul_add(t114, -t66, t113 * t37);
-    bias[1][3] = t124;
-    let t125 = t116 + mul_add(t112, -t37, t114 * t62);
-    bias[1][4] = t125;
-    let t126 = t117 + mul_add(t113, -t62, t112 * t66);
-    bias[1][5] = t126;
-    let t127 = mul_add(
-        mul_add(t24, c_left_shoulder, s_left_shoulder * t10),
+    let t62 = mul_add(t33, -t49, t20 * t48);
+    let t63 = mul_add(t20, -t47, t32 * t49);
+    let t64 = mul_add(t32, -t48, t33 * t47);
+    let t65 = left_shoulder_dot * t2;
+    let t66 = left_shoulder_dot * t3;
+    let t67 = t47 - t66;
+    let t68 = t48 + t65;
+    let t69 = t49 + t21;
+    let t70 = t50 + mul_add(t49, -t65, t48 * t21);
+    let t71 = t51 + mul_add(t49, -t66, -t47 * t21);
+    let t72 = t46 + mul_add(t48, t66, t47 * t65);
+    let t73 = mul_add(t69, -t37, t68 * t24);
+    let t74 = mul_add(t67, -t24, t69 * t35);
+    let t75 = mul_add(t68, -t35, t67 * t37);
+    let t76 = left_elbow_dot * t2;
+    let t77 = left_elbow_dot * t3;
+    let t78 = t67 - t77;
+    let t79 = t68 + t76;
+    let t80 = t69 + t23;
+    let t81 = t70 + mul_add(t69, -t76, t68 * t23);
+    bias[0][3] = t81;
+    let t82 = t71 + mul_add(t69, -t77, -t67 * t23);
+    bias[0][4] = t82;
+    let t83 = t72 + mul_add(t68, t77, t67 * t76);
+    bias[0][5] = t83;
+    let t84 = mul_add(t39, -t49, t25 * t48);
+    let t85 = mul_add(t25, -t47, t38 * t49);
+    let t86 = mul_add(t38, -t48, t39 * t47);
+    let t87 = right_shoulder_dot * t3;
+    let t88 = right_shoulder_dot * t2;
+    let t89 = t47 + t87;
+    let t90 = t48 - t88;
+    let t91 = t49 - t26;
+    let t92 = t50 + mul_add(t49, t88, -t48 * t26);
+    let t93 = t51 + mul_add(t47, t26, t49 * t87);
+    let t94 = t46 + mul_add(t47, -t88, -t48 * t87);
+    let t95 = mul_add(t91, -t43, t90 * t29);
+    let t96 = mul_add(t89, -t29, t91 * t41);
+    let t97 = mul_add(t90, -t41, t89 * t43);
+    let t98 = right_elbow_dot * t3;
+    let t99 = right_elbow_dot * t2;
+    let t100 = t89 + t98;
+    let t101 = t90 - t99;
+    let t102 = t91 - t28;
+    let t103 = t92 + mul_add(t91, t99, -t90 * t28);
+    bias[1][3] = t103;
+    let t104 = t93 + mul_add(t89, t28, t91 * t98);
+    bias[1][4] = t104;
+    let t105 = t94 + mul_add(t89, -t99, -t90 * t98);
+    bias[1][5] = t105;
+    let t106 = mul_add(
+        mul_add(c_left_shoulder, -t7, s_left_shoulder * t8),
         s_left_elbow,
-        t29 * c_left_elbow,
+        t22 * c_left_elbow,
     ) * p.left_hand_position_x;
-    let t128 = mul_add(
+    let t107 = mul_add(
         s_left_elbow,
-        mul_add(t11, -s_left_shoulder, c_left_shoulder * t42),
-        c_left_elbow * t55,
+        mul_add(t10, -c_left_shoulder, -t9 * s_left_shoulder),
+        c_left_elbow * t34,
     ) * p.left_hand_position_x;
-    let t129 = mul_add(
+    let t108 = mul_add(
         s_left_elbow,
-        mul_add(t13, -s_left_shoulder, c_left_shoulder * t48),
-        c_left_elbow * t57,
+        mul_add(t12, -c_left_shoulder, -t11 * s_left_shoulder),
+        c_left_elbow * t36,
     ) * p.left_hand_position_x;
-    let t130 = mul_add(t105, -t129, t104 * t127);
-    let t131 = mul_add(t103, -t127, t105 * t128);
-    bias[0][2] = ((t90 + (mul_add(t53, -t80, t54 * t79) + mul_add(t77, -t91, t76 * t92)))
-            + (mul_add(t98, -t56, t97 * t58) + mul_add(t95, -t100, t94 * t101)))
-        + (mul_add(t107, -t128, t106 * t129) + mul_add(t104, -t130, t103 * t131));
-    let t132 = mul_add(t104, -t128, t103 * t129);
-    bias[0][0] = ((t88 + (mul_add(t54, -t75, t27 * t80) + mul_add(t78, -t92, t77 * t93)))
-            + (mul_add(t99, -t58, t98 * t31) + mul_add(t96, -t101, t95 * t102)))
-        + (mul_add(t108, -t129, t107 * t127) + mul_add(t105, -t131, t104 * t132));
-    bias[0][1] = ((t89 + (mul_add(t27, -t79, t53 * t75) + mul_add(t76, -t93, t78 * t91)))
-            + (mul_add(t97, -t31, t99 * t56) + mul_add(t94, -t102, t96 * t100)))
-        + (mul_add(t106, -t127, t108 * t128) + mul_add(t103, -t132, t105 * t130));
-    let t133 = mul_add(
-        mul_add(t32, c_right_shoulder, s_right_shoulder * t10),
+    let t109 = mul_add(t80, -t108, t79 * t106);
+    let t110 = mul_add(t78, -t106, t80 * t107);
+    bias[0][2] = ((t61 + (mul_add(t32, -t51, t33 * t50) + mul_add(t48, -t62, t47 * t63)))
+            + (mul_add(t71, -t35, t70 * t37) + mul_add(t68, -t73, t67 * t74)))
+        + (mul_add(t82, -t107, t81 * t108) + mul_add(t79, -t109, t78 * t110));
+    let t111 = mul_add(t79, -t107, t78 * t108);
+    bias[0][0] = ((t59 + (mul_add(t33, -t46, t20 * t51) + mul_add(t49, -t63, t48 * t64)))
+            + (mul_add(t72, -t37, t71 * t24) + mul_add(t69, -t74, t68 * t75)))
+        + (mul_add(t83, -t108, t82 * t106) + mul_add(t80, -t110, t79 * t111));
+    bias[0][1] = ((t60 + (mul_add(t20, -t50, t32 * t46) + mul_add(t47, -t64, t49 * t62)))
+            + (mul_add(t70, -t24, t72 * t35) + mul_add(t67, -t75, t69 * t73)))
+        + (mul_add(t81, -t106, t83 * t107) + mul_add(t78, -t111, t80 * t109));
+    let t112 = mul_add(
+        mul_add(c_right_shoulder, t7, s_right_shoulder * t8),
         s_right_elbow,
-        t36 * c_right_elbow,
+        t27 * c_right_elbow,
     ) * p.right_hand_position_x;
-    let t134 = mul_add(
+    let t113 = mul_add(
         s_right_elbow,
-        mul_add(t11, -s_right_shoulder, c_right_shoulder * t59),
-        c_right_elbow * t69,
+        mul_add(t9, -s_right_shoulder, t10 * c_right_shoulder),
+        c_right_elbow * t40,
     ) * p.right_hand_position_x;
-    let t135 = mul_add(
+    let t114 = mul_add(
         s_right_elbow,
-        mul_add(t13, -s_right_shoulder, c_right_shoulder * t63),
-        c_right_elbow * t71,
+        mul_add(t11, -s_right_shoulder, t12 * c_right_shoulder),
+        c_right_elbow * t42,
     ) * p.right_hand_position_x;
-    let t136 = mul_add(t123, -t135, t122 * t133);
-    let t137 = mul_add(t121, -t133, t123 * t134);
-    bias[1][2] = ((t90 + (mul_add(t67, -t80, t68 * t79) + mul_add(t77, -t109, t76 * t110)))
-            + (mul_add(t116, -t70, t115 * t72) + mul_add(t113, -t118, t112 * t119)))
-        + (mul_add(t125, -t134, t124 * t135) + mul_add(t122, -t136, t121 * t137));
-    let t138 = mul_add(t122, -t134, t121 * t135);
-    bias[1][0] = ((t88 + (mul_add(t68, -t75, t34 * t80) + mul_add(t78, -t110, t77 * t111)))
-            + (mul_add(t117, -t72, t116 * t38) + mul_add(t114, -t119, t113 * t120)))
-        + (mul_add(t126, -t135, t125 * t133) + mul_add(t123, -t137, t122 * t138));
-    bias[1][1] = ((t89 + (mul_add(t34, -t79, t67 * t75) + mul_add(t76, -t111, t78 * t109)))
-            + (mul_add(t115, -t38, t117 * t70) + mul_add(t112, -t120, t114 * t118)))
-        + (mul_add(t124, -t133, t126 * t134) + mul_add(t121, -t138, t123 * t136));
+    let t115 = mul_add(t102, -t114, t101 * t112);
+    let t116 = mul_add(t100, -t112, t102 * t113);
+    bias[1][2] = ((t61 + (mul_add(t38, -t51, t39 * t50) + mul_add(t48, -t84, t47 * t85)))
+            + (mul_add(t93, -t41, t92 * t43) + mul_add(t90, -t95, t89 * t96)))
+        + (mul_add(t104, -t113, t103 * t114) + mul_add(t101, -t115, t100 * t116));
+    let t117 = mul_add(t101, -t113, t100 * t114);
+    bias[1][0] = ((t59 + (mul_add(t39, -t46, t25 * t51) + mul_add(t49, -t85, t48 * t86)))
+            + (mul_add(t94, -t43, t93 * t29) + mul_add(t91, -t96, t90 * t97)))
+        + (mul_add(t105, -t114, t104 * t112) + mul_add(t102, -t116, t101 * t117));
+    bias[1][1] = ((t60 + (mul_add(t25, -t50, t38 * t46) + mul_add(t47, -t86, t49 * t84)))
+            + (mul_add(t92, -t29, t94 * t41) + mul_add(t89, -t97, t91 * t95)))
+        + (mul_add(t103, -t112, t105 * t113) + mul_add(t100, -t117, t102 * t115));
 }
 
 /// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
@@ -972,315 +895,299 @@ pub fn frame_kinematics(
     let t0 = c_yaw * roll_dot;
     let t1 = s_yaw * roll_dot;
     let (s_roll, c_roll) = sincos(roll);
+    rotation[0][2][2] = s_roll;
     jacobian[0][5][5] = s_roll;
+    jacobian[0][5][7] = s_roll;
+    jacobian[0][5][8] = s_roll;
     jacobian[1][5][5] = s_roll;
-    let t2 = s_yaw * c_roll;
-    let t3 = c_yaw * c_roll;
+    let t2 = c_yaw * c_roll;
+    let t3 = s_yaw * c_roll;
     let t4 = c_yaw * s_roll;
     let t5 = s_yaw * s_roll;
-    let t6 = -t2;
-    jacobian[0][3][5] = t6;
-    jacobian[1][3][5] = t6;
-    let t7 = t2;
+    let t6 = -s_roll;
+    rotation[1][2][2] = t6;
+    jacobian[1][5][9] = t6;
+    jacobian[1][5][10] = t6;
+    let t7 = -t3;
+    rotation[0][0][2] = t7;
+    jacobian[0][3][5] = t7;
+    jacobian[0][3][7] = t7;
+    jacobian[0][3][8] = t7;
+    jacobian[1][3][5] = t7;
     let t8 = t3;
-    jacobian[0][4][5] = t8;
-    jacobian[1][4][5] = t8;
-    let t9 = s_roll * pitch_dot;
+    rotation[1][0][2] = t8;
+    jacobian[1][3][9] = t8;
+    jacobian[1][3][10] = t8;
+    let t9 = t2;
+    rotation[0][1][2] = t9;
+    jacobian[0][4][5] = t9;
+    jacobian[0][4][7] = t9;
+    jacobian[0][4][8] = t9;
+    jacobian[1][4][5] = t9;
+    let t10 = s_roll * pitch_dot;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t10 = c_roll * c_pitch;
-    let t11 = c_roll * s_pitch;
-    let t12 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
-    let t13 = mul_add(c_pitch, t5, c_yaw * s_pitch);
-    jacobian[0][0][6] = t13;
-    jacobian[1][0][6] = t13;
-    let t14 = mul_add(s_pitch, t4, s_yaw * c_pitch);
-    let t15 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
-    jacobian[0][1][6] = t15;
-    jacobian[1][1][6] = t15;
-    let t16 = t10;
-    jacobian[0][2][6] = t16;
-    jacobian[1][2][6] = t16;
-    let t17 = mul_add(p.torso_mount_x, -t11, p.torso_mount_z * t10);
-    let t18 = t13 * torso_lift_dot;
-    let t19 = t15 * torso_lift_dot;
-    let t20 = torso_lift + p.torso_lift_origin_z;
-    let t21 = t13 * t20;
-    let t22 = t15 * t20;
-    let t23 = t20 * t10;
-    let t24 = (z + t17) + t23;
-    let t25 = 0.00000000000000006123233995736766 * s_roll;
-    let t26 = t25 - t16;
-    let t27 = 0.00000000000000006123233995736766 * t16;
-    let t28 = s_roll + t27;
-    rotation[0][2][2] = t28;
-    jacobian[0][5][7] = t28;
-    jacobian[0][5][8] = t28;
-    let t29 = mul_add(p.left_mount_z, t10, s_roll * p.left_mount_y);
-    let t30 = t24 + t29;
-    let t31 = t28 * left_shoulder_dot;
+    let t11 = c_roll * c_pitch;
+    let t12 = c_roll * s_pitch;
+    let t13 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t14 = mul_add(c_pitch, t5, c_yaw * s_pitch);
+    jacobian[0][0][6] = t14;
+    jacobian[1][0][6] = t14;
+    let t15 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t16 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
+    jacobian[0][1][6] = t16;
+    jacobian[1][1][6] = t16;
+    let t17 = t11;
+    jacobian[0][2][6] = t17;
+    jacobian[1][2][6] = t17;
+    let t18 = mul_add(p.torso_mount_x, -t12, p.torso_mount_z * t11);
+    let t19 = t14 * torso_lift_dot;
+    let t20 = t16 * torso_lift_dot;
+    let t21 = torso_lift + p.torso_lift_origin_z;
+    let t22 = t14 * t21;
+    let t23 = t16 * t21;
+    let t24 = t21 * t11;
+    let t25 = (z + t18) + t24;
+    let t26 = mul_add(p.left_mount_z, t11, s_roll * p.left_mount_y);
+    let t27 = t25 + t26;
+    let t28 = s_roll * left_shoulder_dot;
     let (s_left_shoulder, c_left_shoulder) = sincos(left_shoulder);
-    let t32 = mul_add(c_left_shoulder, -t11, t26 * s_left_shoulder);
-    let t33 = mul_add(t26, c_left_shoulder, s_left_shoulder * t11);
-    let t34 = t28 * left_elbow_dot;
-    let t35 = t32 * p.left_elbow_origin_x;
+    let t29 = mul_add(s_left_shoulder, -t11, -c_left_shoulder * t12);
+    let t30 = mul_add(c_left_shoulder, -t11, s_left_shoulder * t12);
+    let t31 = s_roll * left_elbow_dot;
+    let t32 = t29 * p.left_elbow_origin_x;
     let (s_left_elbow, c_left_elbow) = sincos(left_elbow);
-    rotation[0][2][1] = mul_add(t32, -s_left_elbow, t33 * c_left_elbow);
-    let t36 = mul_add(t33, s_left_elbow, t32 * c_left_elbow);
-    rotation[0][2][0] = t36;
-    let t37 = t30 + t35;
-    let t38 = t25 + t16;
-    let t39 = -s_roll + t27;
-    rotation[1][2][2] = t39;
-    jacobian[1][5][9] = t39;
-    jacobian[1][5][10] = t39;
-    let t40 = mul_add(p.right_mount_z, t10, s_roll * p.right_mount_y);
-    let t41 = t24 + t40;
-    let t42 = t39 * right_shoulder_dot;
+    rotation[0][2][1] = mul_add(t29, -s_left_elbow, t30 * c_left_elbow);
+    let t33 = mul_add(t30, s_left_elbow, t29 * c_left_elbow);
+    rotation[0][2][0] = t33;
+    let t34 = t27 + t32;
+    let t35 = mul_add(p.right_mount_z, t11, s_roll * p.right_mount_y);
+    let t36 = t25 + t35;
+    let t37 = s_roll * right_shoulder_dot;
     let (s_right_shoulder, c_right_shoulder) = sincos(right_shoulder);
-    let t43 = mul_add(c_right_shoulder, -t11, t38 * s_right_shoulder);
-    let t44 = mul_add(t38, c_right_shoulder, s_right_shoulder * t11);
-    let t45 = t39 * right_elbow_dot;
-    let t46 = t43 * p.right_elbow_origin_x;
+    let t38 = mul_add(c_right_shoulder, -t12, s_right_shoulder * t11);
+    let t39 = mul_add(c_right_shoulder, t11, s_right_shoulder * t12);
+    let t40 = s_roll * right_elbow_dot;
+    let t41 = t38 * p.right_elbow_origin_x;
     let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
-    rotation[1][2][1] = mul_add(t43, -s_right_elbow, t44 * c_right_elbow);
-    let t47 = mul_add(t44, s_right_elbow, t43 * c_right_elbow);
-    rotation[1][2][0] = t47;
-    let t48 = t41 + t46;
-    let t49 = mul_add(t13, p.torso_mount_z, t12 * p.torso_mount_x);
-    let t50 = mul_add(t15, p.torso_mount_z, t14 * p.torso_mount_x);
-    let t51 = (x + t49) + t21;
-    let t52 = (y + t50) + t22;
-    let t53 = 0.00000000000000006123233995736766 * t7;
-    let t54 = -t53 - t13;
-    let t55 = 0.00000000000000006123233995736766 * t13;
-    let t56 = -t7 + t55;
-    rotation[0][0][2] = t56;
-    jacobian[0][3][7] = t56;
-    jacobian[0][3][8] = t56;
-    let t57 = left_shoulder_dot * t56;
-    let t58 = left_elbow_dot * t56;
-    let t59 = 0.00000000000000006123233995736766 * t8;
-    let t60 = t59 - t15;
-    let t61 = 0.00000000000000006123233995736766 * t15;
-    let t62 = t8 + t61;
-    rotation[0][1][2] = t62;
-    jacobian[0][4][7] = t62;
-    jacobian[0][4][8] = t62;
-    let t63 = left_shoulder_dot * t62;
-    let t64 = left_elbow_dot * t62;
-    let t65 = mul_add(p.left_mount_y, -t2, t13 * p.left_mount_z);
-    let t66 = mul_add(t15, p.left_mount_z, p.left_mount_y * t3);
-    let t67 = t51 + t65;
-    let t68 = t52 + t66;
-    let t69 = mul_add(s_left_shoulder, t54, t12 * c_left_shoulder);
-    let t70 = p.left_elbow_origin_x * t69;
-    let t71 = mul_add(t12, -s_left_shoulder, c_left_shoulder * t54);
-    rotation[0][0][1] = mul_add(s_left_elbow, -t69, c_left_elbow * t71);
-    let t72 = mul_add(s_left_shoulder, t60, t14 * c_left_shoulder);
-    let t73 = p.left_elbow_origin_x * t72;
-    let t74 = mul_add(t14, -s_left_shoulder, c_left_shoulder * t60);
-    rotation[0][1][1] = mul_add(s_left_elbow, -t72, c_left_elbow * t74);
-    let t75 = mul_add(s_left_elbow, t71, c_left_elbow * t69);
-    rotation[0][0][0] = t75;
-    let t76 = mul_add(s_left_elbow, t74, c_left_elbow * t72);
-    rotation[0][1][0] = t76;
-    let t77 = t67 + t70;
-    let t78 = t68 + t73;
-    let t79 = -t53 + t13;
-    let t80 = t7 + t55;
-    rotation[1][0][2] = t80;
-    jacobian[1][3][9] = t80;
-    jacobian[1][3][10] = t80;
-    let t81 = right_shoulder_dot * t80;
-    let t82 = right_elbow_dot * t80;
-    let t83 = t59 + t15;
-    let t84 = -t8 + t61;
-    rotation[1][1][2] = t84;
-    jacobian[1][4][9] = t84;
-    jacobian[1][4][10] = t84;
-    let t85 = right_shoulder_dot * t84;
-    let t86 = right_elbow_dot * t84;
-    let t87 = mul_add(p.right_mount_y, -t2, t13 * p.right_mount_z);
-    let t88 = mul_add(t15, p.right_mount_z, p.right_mount_y * t3);
-    let t89 = t51 + t87;
-    let t90 = t52 + t88;
-    let t91 = mul_add(s_right_shoulder, t79, t12 * c_right_shoulder);
-    let t92 = p.right_elbow_origin_x * t91;
-    let t93 = mul_add(t12, -s_right_shoulder, c_right_shoulder * t79);
-    rotation[1][0][1] = mul_add(s_right_elbow, -t91, c_right_elbow * t93);
-    let t94 = mul_add(s_right_shoulder, t83, t14 * c_right_shoulder);
-    let t95 = p.right_elbow_origin_x * t94;
-    let t96 = mul_add(t14, -s_right_shoulder, c_right_shoulder * t83);
-    rotation[1][1][1] = mul_add(s_right_elbow, -t94, c_right_elbow * t96);
-    let t97 = mul_add(s_right_elbow, t93, c_right_elbow * t91);
-    rotation[1][0][0] = t97;
-    let t98 = mul_add(s_right_elbow, t96, c_right_elbow * t94);
-    rotation[1][1][0] = t98;
-    let t99 = t89 + t92;
-    let t100 = t90 + t95;
-    let t101 = pitch_dot * t3;
-    let t102 = pitch_dot * t2;
-    let t103 = mul_add(t102, t1, t101 * t0);
-    let t104 = t0 - t102;
-    let t105 = t1 + t101;
-    let t106 = yaw_dot + t9;
-    let t107 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t101, t1 * t9));
-    let t108 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t102, -t0 * t9));
-    let t109 = mul_add(t50, -t106, t17 * t105);
-    let t110 = mul_add(t17, -t104, t49 * t106);
-    let t111 = mul_add(t49, -t105, t50 * t104);
-    let t112 = mul_add(t106, -t22, t23 * t105);
-    let t113 = mul_add(t23, -t104, t106 * t21);
-    let t114 = mul_add(t105, -t21, t104 * t22);
-    let t115 = torso_lift_dot * t10;
-    let t116 = mul_add(
+    rotation[1][2][1] = mul_add(t38, -s_right_elbow, t39 * c_right_elbow);
+    let t42 = mul_add(t39, s_right_elbow, t38 * c_right_elbow);
+    rotation[1][2][0] = t42;
+    let t43 = t36 + t41;
+    let t44 = mul_add(t14, p.torso_mount_z, t13 * p.torso_mount_x);
+    let t45 = mul_add(t16, p.torso_mount_z, t15 * p.torso_mount_x);
+    let t46 = (x + t44) + t22;
+    let t47 = (y + t45) + t23;
+    let t48 = mul_add(p.left_mount_y, -t3, t14 * p.left_mount_z);
+    let t49 = mul_add(t16, p.left_mount_z, p.left_mount_y * t2);
+    let t50 = t46 + t48;
+    let t51 = t47 + t49;
+    let t52 = mul_add(t14, -s_left_shoulder, t13 * c_left_shoulder);
+    let t53 = p.left_elbow_origin_x * t52;
+    let t54 = mul_add(t14, -c_left_shoulder, -t13 * s_left_shoulder);
+    rotation[0][0][1] = mul_add(s_left_elbow, -t52, c_left_elbow * t54);
+    let t55 = mul_add(t16, -s_left_shoulder, t15 * c_left_shoulder);
+    let t56 = p.left_elbow_origin_x * t55;
+    let t57 = mul_add(t16, -c_left_shoulder, -t15 * s_left_shoulder);
+    rotation[0][1][1] = mul_add(s_left_elbow, -t55, c_left_elbow * t57);
+    let t58 = mul_add(s_left_elbow, t54, c_left_elbow * t52);
+    rotation[0][0][0] = t58;
+    let t59 = mul_add(s_left_elbow, t57, c_left_elbow * t55);
+    rotation[0][1][0] = t59;
+    let t60 = t50 + t53;
+    let t61 = t51 + t56;
+    let t62 = -t2;
+    rotation[1][1][2] = t62;
+    jacobian[1][4][9] = t62;
+    jacobian[1][4][10] = t62;
+    let t63 = mul_add(p.right_mount_y, -t3, t14 * p.right_mount_z);
+    let t64 = mul_add(t16, p.right_mount_z, p.right_mount_y * t2);
+    let t65 = t46 + t63;
+    let t66 = t47 + t64;
+    let t67 = mul_add(t14, s_right_shoulder, t13 * c_right_shoulder);
+    let t68 = p.right_elbow_origin_x * t67;
+    let t69 = mul_add(t13, -s_right_shoulder, t14 * c_right_shoulder);
+    rotation[1][0][1] = mul_add(s_right_elbow, -t67, c_right_elbow * t69);
+    let t70 = mul_add(t16, s_right_shoulder, t15 * c_right_shoulder);
+    let t71 = p.right_elbow_origin_x * t70;
+    let t72 = mul_add(t15, -s_right_shoulder, t16 * c_right_shoulder);
+    rotation[1][1][1] = mul_add(s_right_elbow, -t70, c_right_elbow * t72);
+    let t73 = mul_add(s_right_elbow, t69, c_right_elbow * t67);
+    rotation[1][0][0] = t73;
+    let t74 = mul_add(s_right_elbow, t72, c_right_elbow * t70);
+    rotation[1][1][0] = t74;
+    let t75 = t65 + t68;
+    let t76 = t66 + t71;
+    let t77 = pitch_dot * t2;
+    let t78 = pitch_dot * t3;
+    let t79 = mul_add(t78, t1, t77 * t0);
+    let t80 = t0 - t78;
+    let t81 = t1 + t77;
+    let t82 = yaw_dot + t10;
+    let t83 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t77, t1 * t10));
+    let t84 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t78, -t0 * t10));
+    let t85 = mul_add(t45, -t82, t18 * t81);
+    let t86 = mul_add(t18, -t80, t44 * t82);
+    let t87 = mul_add(t44, -t81, t45 * t80);
+    let t88 = mul_add(t82, -t23, t24 * t81);
+    let t89 = mul_add(t24, -t80, t82 * t22);
+    let t90 = mul_add(t81, -t22, t80 * t23);
+    let t91 = torso_lift_dot * t11;
+    let t92 = mul_add(
         2.0,
-        mul_add(t106, -t19, t105 * t115),
-        (mul_add(t50, -t103, t17 * t108) + mul_add(t106, -t110, t105 * t111))
-            + (mul_add(t103, -t22, t23 * t108) + mul_add(t106, -t113, t105 * t114)),
+        mul_add(t82, -t20, t81 * t91),
+        (mul_add(t45, -t79, t18 * t84) + mul_add(t82, -t86, t81 * t87))
+            + (mul_add(t79, -t23, t24 * t84) + mul_add(t82, -t89, t81 * t90)),
     );
-    let t117 = mul_add(
+    let t93 = mul_add(
         2.0,
-        mul_add(t104, -t115, t106 * t18),
-        (mul_add(t17, -t107, t49 * t103) + mul_add(t104, -t111, t106 * t109))
-            + (mul_add(t23, -t107, t103 * t21) + mul_add(t104, -t114, t106 * t112)),
+        mul_add(t80, -t91, t82 * t19),
+        (mul_add(t18, -t83, t44 * t79) + mul_add(t80, -t87, t82 * t85))
+            + (mul_add(t24, -t83, t79 * t22) + mul_add(t80, -t90, t82 * t88)),
     );
-    let t118 = mul_add(
+    let t94 = mul_add(
         2.0,
-        mul_add(t105, -t18, t104 * t19),
-        (mul_add(t49, -t108, t50 * t107) + mul_add(t105, -t109, t104 * t110))
-            + (mul_add(t108, -t21, t107 * t22) + mul_add(t105, -t112, t104 * t113)),
+        mul_add(t81, -t19, t80 * t20),
+        (mul_add(t44, -t84, t45 * t83) + mul_add(t81, -t85, t80 * t86))
+            + (mul_add(t84, -t22, t83 * t23) + mul_add(t81, -t88, t80 * t89)),
     );
-    let t119 = mul_add(t66, -t106, t29 * t105);
-    let t120 = mul_add(t29, -t104, t65 * t106);
-    let t121 = mul_add(t65, -t105, t66 * t104);
-    let t122 = t104 + t57;
-    let t123 = t105 + t63;
-    let t124 = t106 + t31;
-    let t125 = t107 + mul_add(t106, -t63, t105 * t31);
-    let t126 = t108 + mul_add(t104, -t31, t106 * t57);
-    let t127 = t103 + mul_add(t105, -t57, t104 * t63);
-    let t128 = mul_add(t124, -t73, t123 * t35);
-    let t129 = mul_add(t122, -t35, t124 * t70);
-    let t130 = mul_add(t123, -t70, t122 * t73);
-    let t131 = t122 + t58;
-    let t132 = t123 + t64;
-    let t133 = t124 + t34;
-    let t134 = t125 + mul_add(t124, -t64, t123 * t34);
-    bias[0][3] = t134;
-    let t135 = t126 + mul_add(t122, -t34, t124 * t58);
-    bias[0][4] = t135;
-    let t136 = t127 + mul_add(t123, -t58, t122 * t64);
-    bias[0][5] = t136;
-    let t137 = mul_add(t88, -t106, t40 * t105);
-    let t138 = mul_add(t40, -t104, t87 * t106);
-    let t139 = mul_add(t87, -t105, t88 * t104);
-    let t140 = t104 + t81;
-    let t141 = t105 + t85;
-    let t142 = t106 + t42;
-    let t143 = t107 + mul_add(t106, -t85, t105 * t42);
-    let t144 = t108 + mul_add(t104, -t42, t106 * t81);
-    let t145 = t103 + mul_add(t105, -t81, t104 * t85);
-    let t146 = mul_add(t142, -t95, t141 * t46);
-    let t147 = mul_add(t140, -t46, t142 * t92);
-    let t148 = mul_add(t141, -t92, t140 * t95);
-    let t149 = t140 + t82;
-    let t150 = t141 + t86;
-    let t151 = t142 + t45;
-    let t152 = t143 + mul_add(t142, -t86, t141 * t45);
-    bias[1][3] = t152;
-    let t153 = t144 + mul_add(t140, -t45, t142 * t82);
-    bias[1][4] = t153;
-    let t154 = t145 + mul_add(t141, -t82, t140 * t86);
-    bias[1][5] = t154;
-    let t155 = t36 * p.left_hand_position_x;
-    let t156 = t75 * p.left_hand_position_x;
-    let t157 = t76 * p.left_hand_position_x;
-    let t158 = t77 + t156;
-    position[0][0] = t158;
-    let t159 = t78 + t157;
-    position[0][1] = t159;
-    let t160 = t37 + t155;
-    position[0][2] = t160;
-    let t161 = mul_add(t133, -t157, t132 * t155);
-    let t162 = mul_add(t131, -t155, t133 * t156);
-    bias[0][2] = ((t118 + (mul_add(t65, -t108, t66 * t107) + mul_add(t105, -t119, t104 * t120)))
-            + (mul_add(t126, -t70, t125 * t73) + mul_add(t123, -t128, t122 * t129)))
-        + (mul_add(t135, -t156, t134 * t157) + mul_add(t132, -t161, t131 * t162));
-    let t163 = mul_add(t132, -t156, t131 * t157);
-    bias[0][0] = ((t116 + (mul_add(t66, -t103, t29 * t108) + mul_add(t106, -t120, t105 * t121)))
-            + (mul_add(t127, -t73, t126 * t35) + mul_add(t124, -t129, t123 * t130)))
-        + (mul_add(t136, -t157, t135 * t155) + mul_add(t133, -t162, t132 * t163));
-    bias[0][1] = ((t117 + (mul_add(t29, -t107, t65 * t103) + mul_add(t104, -t121, t106 * t119)))
-            + (mul_add(t125, -t35, t127 * t70) + mul_add(t122, -t130, t124 * t128)))
-        + (mul_add(t134, -t155, t136 * t156) + mul_add(t131, -t163, t133 * t161));
-    let t164 = -t77 + t158;
-    let t165 = -t78 + t159;
-    jacobian[0][2][8] = mul_add(t62, -t164, t56 * t165);
-    let t166 = -t37 + t160;
-    jacobian[0][0][8] = mul_add(t28, -t165, t62 * t166);
-    jacobian[0][1][8] = mul_add(t56, -t166, t28 * t164);
-    let t167 = -t67 + t158;
-    let t168 = -t68 + t159;
-    jacobian[0][2][7] = mul_add(t62, -t167, t56 * t168);
-    let t169 = -t30 + t160;
-    jacobian[0][0][7] = mul_add(t28, -t168, t62 * t169);
-    jacobian[0][1][7] = mul_add(t56, -t169, t28 * t167);
-    let t170 = -x + t158;
-    jacobian[0][1][3] = t170;
-    let t171 = -y + t159;
-    jacobian[0][0][3] = -t171;
-    jacobian[0][2][4] = mul_add(s_yaw, -t170, c_yaw * t171);
-    jacobian[0][2][5] = mul_add(t171, -t2, -t170 * t3);
-    let t172 = -z + t160;
-    jacobian[0][0][4] = s_yaw * t172;
-    jacobian[0][0][5] = mul_add(s_roll, -t171, t172 * t3);
-    jacobian[0][1][4] = -c_yaw * t172;
-    jacobian[0][1][5] = mul_add(t172, t2, s_roll * t170);
-    let t173 = t47 * p.right_hand_position_x;
-    let t174 = t97 * p.right_hand_position_x;
-    let t175 = t98 * p.right_hand_position_x;
-    let t176 = t99 + t174;
-    position[1][0] = t176;
-    let t177 = t100 + t175;
-    position[1][1] = t177;
-    let t178 = t48 + t173;
-    position[1][2] = t178;
-    let t179 = mul_add(t151, -t175, t150 * t173);
-    let t180 = mul_add(t149, -t173, t151 * t174);
-    bias[1][2] = ((t118 + (mul_add(t87, -t108, t88 * t107) + mul_add(t105, -t137, t104 * t138)))
-            + (mul_add(t144, -t92, t143 * t95) + mul_add(t141, -t146, t140 * t147)))
-        + (mul_add(t153, -t174, t152 * t175) + mul_add(t150, -t179, t149 * t180));
-    let t181 = mul_add(t150, -t174, t149 * t175);
-    bias[1][0] = ((t116 + (mul_add(t88, -t103, t40 * t108) + mul_add(t106, -t138, t105 * t139)))
-            + (mul_add(t145, -t95, t144 * t46) + mul_add(t142, -t147, t141 * t148)))
-        + (mul_add(t154, -t175, t153 * t173) + mul_add(t151, -t180, t150 * t181));
-    bias[1][1] = ((t117 + (mul_add(t40, -t107, t87 * t103) + mul_add(t104, -t139, t106 * t137)))
-            + (mul_add(t143, -t46, t145 * t92) + mul_add(t140, -t148, t142 * t146)))
-        + (mul_add(t152, -t173, t154 * t174) + mul_add(t149, -t181, t151 * t179));
-    let t182 = -t99 + t176;
-    let t183 = -t100 + t177;
-    jacobian[1][2][10] = mul_add(t84, -t182, t80 * t183);
-    let t184 = -t48 + t178;
-    jacobian[1][0][10] = mul_add(t39, -t183, t84 * t184);
-    jacobian[1][1][10] = mul_add(t80, -t184, t39 * t182);
-    let t185 = -t89 + t176;
-    let t186 = -t90 + t177;
-    jacobian[1][2][9] = mul_add(t84, -t185, t80 * t186);
-    let t187 = -t41 + t178;
-    jacobian[1][0][9] = mul_add(t39, -t186, t84 * t187);
-    jacobian[1][1][9] = mul_add(t80, -t187, t39 * t185);
-    let t188 = -x + t176;
-    jacobian[1][1][3] = t188;
-    let t189 = -y + t177;
-    jacobian[1][0][3] = -t189;
-    jacobian[1][2][4] = mul_add(s_yaw, -t188, c_yaw * t189);
-    jacobian[1][2][5] = mul_add(t189, -t2, -t188 * t3);
-    let t190 = -z + t178;
-    jacobian[1][0][4] = s_yaw * t190;
-    jacobian[1][0][5] = mul_add(s_roll, -t189, t190 * t3);
-    jacobian[1][1][4] = -c_yaw * t190;
-    jacobian[1][1][5] = mul_add(t190, t2, s_roll * t188);
+    let t95 = mul_add(t49, -t82, t26 * t81);
+    let t96 = mul_add(t26, -t80, t48 * t82);
+    let t97 = mul_add(t48, -t81, t49 * t80);
+    let t98 = left_shoulder_dot * t2;
+    let t99 = left_shoulder_dot * t3;
+    let t100 = t80 - t99;
+    let t101 = t81 + t98;
+    let t102 = t82 + t28;
+    let t103 = t83 + mul_add(t82, -t98, t81 * t28);
+    let t104 = t84 + mul_add(t82, -t99, -t80 * t28);
+    let t105 = t79 + mul_add(t81, t99, t80 * t98);
+    let t106 = mul_add(t102, -t56, t101 * t32);
+    let t107 = mul_add(t100, -t32, t102 * t53);
+    let t108 = mul_add(t101, -t53, t100 * t56);
+    let t109 = left_elbow_dot * t2;
+    let t110 = left_elbow_dot * t3;
+    let t111 = t100 - t110;
+    let t112 = t101 + t109;
+    let t113 = t102 + t31;
+    let t114 = t103 + mul_add(t102, -t109, t101 * t31);
+    bias[0][3] = t114;
+    let t115 = t104 + mul_add(t102, -t110, -t100 * t31);
+    bias[0][4] = t115;
+    let t116 = t105 + mul_add(t101, t110, t100 * t109);
+    bias[0][5] = t116;
+    let t117 = mul_add(t64, -t82, t35 * t81);
+    let t118 = mul_add(t35, -t80, t63 * t82);
+    let t119 = mul_add(t63, -t81, t64 * t80);
+    let t120 = right_shoulder_dot * t3;
+    let t121 = right_shoulder_dot * t2;
+    let t122 = t80 + t120;
+    let t123 = t81 - t121;
+    let t124 = t82 - t37;
+    let t125 = t83 + mul_add(t82, t121, -t81 * t37);
+    let t126 = t84 + mul_add(t80, t37, t82 * t120);
+    let t127 = t79 + mul_add(t80, -t121, -t81 * t120);
+    let t128 = mul_add(t124, -t71, t123 * t41);
+    let t129 = mul_add(t122, -t41, t124 * t68);
+    let t130 = mul_add(t123, -t68, t122 * t71);
+    let t131 = right_elbow_dot * t3;
+    let t132 = right_elbow_dot * t2;
+    let t133 = t122 + t131;
+    let t134 = t123 - t132;
+    let t135 = t124 - t40;
+    let t136 = t125 + mul_add(t124, t132, -t123 * t40);
+    bias[1][3] = t136;
+    let t137 = t126 + mul_add(t122, t40, t124 * t131);
+    bias[1][4] = t137;
+    let t138 = t127 + mul_add(t122, -t132, -t123 * t131);
+    bias[1][5] = t138;
+    let t139 = t33 * p.left_hand_position_x;
+    let t140 = t58 * p.left_hand_position_x;
+    let t141 = t59 * p.left_hand_position_x;
+    let t142 = t60 + t140;
+    position[0][0] = t142;
+    let t143 = t61 + t141;
+    position[0][1] = t143;
+    let t144 = t34 + t139;
+    position[0][2] = t144;
+    let t145 = mul_add(t113, -t141, t112 * t139);
+    let t146 = mul_add(t111, -t139, t113 * t140);
+    bias[0][2] = ((t94 + (mul_add(t48, -t84, t49 * t83) + mul_add(t81, -t95, t80 * t96)))
+            + (mul_add(t104, -t53, t103 * t56) + mul_add(t101, -t106, t100 * t107)))
+        + (mul_add(t115, -t140, t114 * t141) + mul_add(t112, -t145, t111 * t146));
+    let t147 = mul_add(t112, -t140, t111 * t141);
+    bias[0][0] = ((t92 + (mul_add(t49, -t79, t26 * t84) + mul_add(t82, -t96, t81 * t97)))
+            + (mul_add(t105, -t56, t104 * t32) + mul_add(t102, -t107, t101 * t108)))
+        + (mul_add(t116, -t141, t115 * t139) + mul_add(t113, -t146, t112 * t147));
+    bias[0][1] = ((t93 + (mul_add(t26, -t83, t48 * t79) + mul_add(t80, -t97, t82 * t95)))
+            + (mul_add(t103, -t32, t105 * t53) + mul_add(t100, -t108, t102 * t106)))
+        + (mul_add(t114, -t139, t116 * t140) + mul_add(t111, -t147, t113 * t145));
+    let t148 = -t60 + t142;
+    let t149 = -t61 + t143;
+    jacobian[0][2][8] = mul_add(t149, -t3, -t148 * t2);
+    let t150 = -t34 + t144;
+    jacobian[0][0][8] = mul_add(s_roll, -t149, t150 * t2);
+    jacobian[0][1][8] = mul_add(t150, t3, s_roll * t148);
+    let t151 = -t50 + t142;
+    let t152 = -t51 + t143;
+    jacobian[0][2][7] = mul_add(t152, -t3, -t151 * t2);
+    let t153 = -t27 + t144;
+    jacobian[0][0][7] = mul_add(s_roll, -t152, t153 * t2);
+    jacobian[0][1][7] = mul_add(t153, t3, s_roll * t151);
+    let t154 = -x + t142;
+    jacobian[0][1][3] = t154;
+    let t155 = -y + t143;
+    jacobian[0][0][3] = -t155;
+    jacobian[0][2][4] = mul_add(s_yaw, -t154, c_yaw * t155);
+    jacobian[0][2][5] = mul_add(t155, -t3, -t154 * t2);
+    let t156 = -z + t144;
+    jacobian[0][0][4] = s_yaw * t156;
+    jacobian[0][0][5] = mul_add(s_roll, -t155, t156 * t2);
+    jacobian[0][1][4] = -c_yaw * t156;
+    jacobian[0][1][5] = mul_add(t156, t3, s_roll * t154);
+    let t157 = t42 * p.right_hand_position_x;
+    let t158 = t73 * p.right_hand_position_x;
+    let t159 = t74 * p.right_hand_position_x;
+    let t160 = t75 + t158;
+    position[1][0] = t160;
+    let t161 = t76 + t159;
+    position[1][1] = t161;
+    let t162 = t43 + t157;
+    position[1][2] = t162;
+    let t163 = mul_add(t135, -t159, t134 * t157);
+    let t164 = mul_add(t133, -t157, t135 * t158);
+    bias[1][2] = ((t94 + (mul_add(t63, -t84, t64 * t83) + mul_add(t81, -t117, t80 * t118)))
+            + (mul_add(t126, -t68, t125 * t71) + mul_add(t123, -t128, t122 * t129)))
+        + (mul_add(t137, -t158, t136 * t159) + mul_add(t134, -t163, t133 * t164));
+    let t165 = mul_add(t134, -t158, t133 * t159);
+    bias[1][0] = ((t92 + (mul_add(t64, -t79, t35 * t84) + mul_add(t82, -t118, t81 * t119)))
+            + (mul_add(t127, -t71, t126 * t41) + mul_add(t124, -t129, t123 * t130)))
+        + (mul_add(t138, -t159, t137 * t157) + mul_add(t135, -t164, t134 * t165));
+    bias[1][1] = ((t93 + (mul_add(t35, -t83, t63 * t79) + mul_add(t80, -t119, t82 * t117)))
+            + (mul_add(t125, -t41, t127 * t68) + mul_add(t122, -t130, t124 * t128)))
+        + (mul_add(t136, -t157, t138 * t158) + mul_add(t133, -t165, t135 * t163));
+    let t166 = -t75 + t160;
+    let t167 = -t76 + t161;
+    jacobian[1][2][10] = mul_add(t166, t2, t167 * t3);
+    let t168 = -t43 + t162;
+    jacobian[1][0][10] = mul_add(s_roll, t167, -t168 * t2);
+    jacobian[1][1][10] = mul_add(s_roll, -t166, -t168 * t3);
+    let t169 = -t65 + t160;
+    let t170 = -t66 + t161;
+    jacobian[1][2][9] = mul_add(t169, t2, t170 * t3);
+    let t171 = -t36 + t162;
+    jacobian[1][0][9] = mul_add(s_roll, t170, -t171 * t2);
+    jacobian[1][1][9] = mul_add(s_roll, -t169, -t171 * t3);
+    let t172 = -x + t160;
+    jacobian[1][1][3] = t172;
+    let t173 = -y + t161;
+    jacobian[1][0][3] = -t173;
+    jacobian[1][2][4] = mul_add(s_yaw, -t172, c_yaw * t173);
+    jacobian[1][2][5] = mul_add(t173, -t3, -t172 * t2);
+    let t174 = -z + t162;
+    jacobian[1][0][4] = s_yaw * t174;
+    jacobian[1][0][5] = mul_add(s_roll, -t173, t174 * t2);
+    jacobian[1][1][4] = -c_yaw * t174;
+    jacobian[1][1][5] = mul_add(t174, t3, s_roll * t172);
 }
 
 /// Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).
@@ -1330,338 +1237,317 @@ pub fn center_of_mass(
     let t3 = s_yaw * c_roll;
     let t4 = c_yaw * s_roll;
     let t5 = s_yaw * s_roll;
-    let t6 = t3;
-    let t7 = t2;
-    let t8 = s_roll * pitch_dot;
+    let t6 = s_roll * pitch_dot;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t9 = c_roll * c_pitch;
-    let t10 = c_roll * s_pitch;
-    let t11 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
-    let t12 = mul_add(c_pitch, t5, c_yaw * s_pitch);
-    let t13 = mul_add(s_pitch, t4, s_yaw * c_pitch);
-    let t14 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
-    let t15 = t9;
-    let t16 = mul_add(p.torso_mount_x, -t10, p.torso_mount_z * t9);
-    let t17 = t12 * torso_lift_dot;
-    let t18 = t14 * torso_lift_dot;
-    let t19 = torso_lift + p.torso_lift_origin_z;
-    let t20 = t12 * t19;
-    let t21 = t14 * t19;
-    let t22 = t19 * t9;
-    let t23 = (z + t16) + t22;
-    let t24 = t12 * p.torso_lift_com_z;
-    let t25 = t14 * p.torso_lift_com_z;
-    let t26 = 0.00000000000000006123233995736766 * s_roll;
-    let t27 = t26 - t15;
-    let t28 = 0.00000000000000006123233995736766 * t15;
-    let t29 = s_roll + t28;
-    let t30 = mul_add(p.left_mount_z, t9, s_roll * p.left_mount_y);
-    let t31 = t23 + t30;
-    let t32 = t29 * left_shoulder_dot;
+    let t7 = c_roll * c_pitch;
+    let t8 = c_roll * s_pitch;
+    let t9 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, t5, c_yaw * s_pitch);
+    let t11 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
+    let t13 = mul_add(p.torso_mount_x, -t8, p.torso_mount_z * t7);
+    let t14 = t10 * torso_lift_dot;
+    let t15 = t12 * torso_lift_dot;
+    let t16 = torso_lift + p.torso_lift_origin_z;
+    let t17 = t10 * t16;
+    let t18 = t12 * t16;
+    let t19 = t16 * t7;
+    let t20 = (z + t13) + t19;
+    let t21 = t10 * p.torso_lift_com_z;
+    let t22 = t12 * p.torso_lift_com_z;
+    let t23 = mul_add(p.left_mount_z, t7, s_roll * p.left_mount_y);
+    let t24 = t20 + t23;
+    let t25 = s_roll * left_shoulder_dot;
     let (s_left_shoulder, c_left_shoulder) = sincos(left_shoulder);
-    let t33 = mul_add(c_left_shoulder, -t10, t27 * s_left_shoulder);
-    let t34 = t33 * p.left_shoulder_com_x;
-    let t35 = t29 * left_elbow_dot;
-    let t36 = t33 * p.left_elbow_origin_x;
+    let t26 = mul_add(s_left_shoulder, -t7, -c_left_shoulder * t8);
+    let t27 = t26 * p.left_shoulder_com_x;
+    let t28 = s_roll * left_elbow_dot;
+    let t29 = t26 * p.left_elbow_origin_x;
     let (s_left_elbow, c_left_elbow) = sincos(left_elbow);
-    let t37 = t31 + t36;
-    let t38 = p.left_shoulder_mass + p.left_elbow_mass;
-    let t39 = mul_add(
-        mul_add(t27, c_left_shoulder, s_left_shoulder * t10),
+    let t30 = t24 + t29;
+    let t31 = p.left_shoulder_mass + p.left_elbow_mass;
+    let t32 = mul_add(
+        mul_add(c_left_shoulder, -t7, s_left_shoulder * t8),
         s_left_elbow,
-        t33 * c_left_elbow,
+        t26 * c_left_elbow,
     ) * p.left_elbow_com_x;
-    let t40 = t26 + t15;
-    let t41 = -s_roll + t28;
-    let t42 = mul_add(p.right_mount_z, t9, s_roll * p.right_mount_y);
-    let t43 = t23 + t42;
-    let t44 = t41 * right_shoulder_dot;
+    let t33 = mul_add(p.right_mount_z, t7, s_roll * p.right_mount_y);
+    let t34 = t20 + t33;
+    let t35 = s_roll * right_shoulder_dot;
     let (s_right_shoulder, c_right_shoulder) = sincos(right_shoulder);
-    let t45 = mul_add(c_right_shoulder, -t10, t40 * s_right_shoulder);
-    let t46 = t45 * p.right_shoulder_com_x;
-    let t47 = t41 * right_elbow_dot;
-    let t48 = t45 * p.right_elbow_origin_x;
+    let t36 = mul_add(c_right_shoulder, -t8, s_right_shoulder * t7);
+    let t37 = t36 * p.right_shoulder_com_x;
+    let t38 = s_roll * right_elbow_dot;
+    let t39 = t36 * p.right_elbow_origin_x;
     let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
-    let t49 = t43 + t48;
-    let t50 = p.right_shoulder_mass + p.right_elbow_mass;
-    let t51 = mul_add(
-        mul_add(t40, c_right_shoulder, s_right_shoulder * t10),
+    let t40 = t34 + t39;
+    let t41 = p.right_shoulder_mass + p.right_elbow_mass;
+    let t42 = mul_add(
+        mul_add(c_right_shoulder, t7, s_right_shoulder * t8),
         s_right_elbow,
-        t45 * c_right_elbow,
+        t36 * c_right_elbow,
     ) * p.right_elbow_com_x;
-    let t52 = t50;
-    let t53 = t38;
-    let t54 = mul_add(t12, p.torso_mount_z, t11 * p.torso_mount_x);
-    let t55 = mul_add(t14, p.torso_mount_z, t13 * p.torso_mount_x);
-    let t56 = (x + t54) + t20;
-    let t57 = (y + t55) + t21;
-    let t58 = 0.00000000000000006123233995736766 * t6;
-    let t59 = -t58 - t12;
-    let t60 = 0.00000000000000006123233995736766 * t12;
-    let t61 = -t6 + t60;
-    let t62 = left_shoulder_dot * t61;
-    let t63 = left_elbow_dot * t61;
-    let t64 = 0.00000000000000006123233995736766 * t7;
-    let t65 = t64 - t14;
-    let t66 = 0.00000000000000006123233995736766 * t14;
-    let t67 = t7 + t66;
-    let t68 = left_shoulder_dot * t67;
-    let t69 = left_elbow_dot * t67;
-    let t70 = mul_add(p.left_mount_y, -t3, t12 * p.left_mount_z);
-    let t71 = mul_add(t14, p.left_mount_z, p.left_mount_y * t2);
-    let t72 = t56 + t70;
-    let t73 = t57 + t71;
-    let t74 = mul_add(s_left_shoulder, t59, t11 * c_left_shoulder);
-    let t75 = p.left_shoulder_com_x * t74;
-    let t76 = p.left_elbow_origin_x * t74;
-    let t77 = mul_add(s_left_shoulder, t65, t13 * c_left_shoulder);
-    let t78 = p.left_shoulder_com_x * t77;
-    let t79 = p.left_elbow_origin_x * t77;
-    let t80 = p.left_elbow_com_x * mul_add(
+    let t43 = t41;
+    let t44 = t31;
+    let t45 = mul_add(t10, p.torso_mount_z, t9 * p.torso_mount_x);
+    let t46 = mul_add(t12, p.torso_mount_z, t11 * p.torso_mount_x);
+    let t47 = (x + t45) + t17;
+    let t48 = (y + t46) + t18;
+    let t49 = mul_add(p.left_mount_y, -t3, t10 * p.left_mount_z);
+    let t50 = mul_add(t12, p.left_mount_z, p.left_mount_y * t2);
+    let t51 = t47 + t49;
+    let t52 = t48 + t50;
+    let t53 = mul_add(t10, -s_left_shoulder, t9 * c_left_shoulder);
+    let t54 = p.left_shoulder_com_x * t53;
+    let t55 = p.left_elbow_origin_x * t53;
+    let t56 = mul_add(t12, -s_left_shoulder, t11 * c_left_shoulder);
+    let t57 = p.left_shoulder_com_x * t56;
+    let t58 = p.left_elbow_origin_x * t56;
+    let t59 = p.left_elbow_com_x * mul_add(
         s_left_elbow,
-        mul_add(t11, -s_left_shoulder, c_left_shoulder * t59),
-        c_left_elbow * t74,
+        mul_add(t10, -c_left_shoulder, -t9 * s_left_shoulder),
+        c_left_elbow * t53,
     );
-    let t81 = p.left_elbow_com_x * mul_add(
+    let t60 = p.left_elbow_com_x * mul_add(
         s_left_elbow,
-        mul_add(t13, -s_left_shoulder, c_left_shoulder * t65),
-        c_left_elbow * t77,
+        mul_add(t12, -c_left_shoulder, -t11 * s_left_shoulder),
+        c_left_elbow * t56,
     );
-    let t82 = t72 + t76;
-    let t83 = t73 + t79;
-    let t84 = -t58 + t12;
-    let t85 = t6 + t60;
-    let t86 = right_shoulder_dot * t85;
-    let t87 = right_elbow_dot * t85;
-    let t88 = t64 + t14;
-    let t89 = -t7 + t66;
-    let t90 = right_shoulder_dot * t89;
-    let t91 = right_elbow_dot * t89;
-    let t92 = mul_add(p.right_mount_y, -t3, t12 * p.right_mount_z);
-    let t93 = mul_add(t14, p.right_mount_z, p.right_mount_y * t2);
-    let t94 = t56 + t92;
-    let t95 = t57 + t93;
-    let t96 = mul_add(s_right_shoulder, t84, t11 * c_right_shoulder);
-    let t97 = p.right_shoulder_com_x * t96;
-    let t98 = p.right_elbow_origin_x * t96;
-    let t99 = mul_add(s_right_shoulder, t88, t13 * c_right_shoulder);
-    let t100 = p.right_shoulder_com_x * t99;
-    let t101 = p.right_elbow_origin_x * t99;
-    let t102 = p.right_elbow_com_x * mul_add(
+    let t61 = t51 + t55;
+    let t62 = t52 + t58;
+    let t63 = mul_add(p.right_mount_y, -t3, t10 * p.right_mount_z);
+    let t64 = mul_add(t12, p.right_mount_z, p.right_mount_y * t2);
+    let t65 = t47 + t63;
+    let t66 = t48 + t64;
+    let t67 = mul_add(t10, s_right_shoulder, t9 * c_right_shoulder);
+    let t68 = p.right_shoulder_com_x * t67;
+    let t69 = p.right_elbow_origin_x * t67;
+    let t70 = mul_add(t12, s_right_shoulder, t11 * c_right_shoulder);
+    let t71 = p.right_shoulder_com_x * t70;
+    let t72 = p.right_elbow_origin_x * t70;
+    let t73 = p.right_elbow_com_x * mul_add(
         s_right_elbow,
-        mul_add(t11, -s_right_shoulder, c_right_shoulder * t84),
-        c_right_elbow * t96,
+        mul_add(t9, -s_right_shoulder, t10 * c_right_shoulder),
+        c_right_elbow * t67,
     );
-    let t103 = p.right_elbow_com_x * mul_add(
+    let t74 = p.right_elbow_com_x * mul_add(
         s_right_elbow,
-        mul_add(t13, -s_right_shoulder, c_right_shoulder * t88),
-        c_right_elbow * t99,
+        mul_add(t11, -s_right_shoulder, t12 * c_right_shoulder),
+        c_right_elbow * t70,
     );
-    let t104 = t94 + t98;
-    let t105 = t95 + t101;
-    let t106 = pitch_dot * t2;
-    let t107 = pitch_dot * t3;
-    let t108 = mul_add(t107, t1, t106 * t0);
-    let t109 = t0 - t107;
-    let t110 = t1 + t106;
-    let t111 = yaw_dot + t8;
-    let t112 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t106, t1 * t8));
-    let t113 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t107, -t0 * t8));
-    let t114 = mul_add(t55, -t111, t16 * t110);
-    let t115 = mul_add(t16, -t109, t54 * t111);
-    let t116 = mul_add(t54, -t110, t55 * t109);
-    let t117 = mul_add(t111, -t21, t22 * t110);
-    let t118 = mul_add(t22, -t109, t111 * t20);
-    let t119 = mul_add(t110, -t20, t109 * t21);
-    let t120 = torso_lift_dot * t9;
-    let t121 = mul_add(
+    let t75 = t65 + t69;
+    let t76 = t66 + t72;
+    let t77 = pitch_dot * t2;
+    let t78 = pitch_dot * t3;
+    let t79 = mul_add(t78, t1, t77 * t0);
+    let t80 = t0 - t78;
+    let t81 = t1 + t77;
+    let t82 = yaw_dot + t6;
+    let t83 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t77, t1 * t6));
+    let t84 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t78, -t0 * t6));
+    let t85 = mul_add(t46, -t82, t13 * t81);
+    let t86 = mul_add(t13, -t80, t45 * t82);
+    let t87 = mul_add(t45, -t81, t46 * t80);
+    let t88 = mul_add(t82, -t18, t19 * t81);
+    let t89 = mul_add(t19, -t80, t82 * t17);
+    let t90 = mul_add(t81, -t17, t80 * t18);
+    let t91 = torso_lift_dot * t7;
+    let t92 = mul_add(
         2.0,
-        mul_add(t111, -t18, t110 * t120),
-        (mul_add(t55, -t108, t16 * t113) + mul_add(t111, -t115, t110 * t116))
-            + (mul_add(t108, -t21, t22 * t113) + mul_add(t111, -t118, t110 * t119)),
+        mul_add(t82, -t15, t81 * t91),
+        (mul_add(t46, -t79, t13 * t84) + mul_add(t82, -t86, t81 * t87))
+            + (mul_add(t79, -t18, t19 * t84) + mul_add(t82, -t89, t81 * t90)),
     );
-    let t122 = mul_add(
+    let t93 = mul_add(
         2.0,
-        mul_add(t109, -t120, t111 * t17),
-        (mul_add(t16, -t112, t54 * t108) + mul_add(t109, -t116, t111 * t114))
-            + (mul_add(t22, -t112, t108 * t20) + mul_add(t109, -t119, t111 * t117)),
+        mul_add(t80, -t91, t82 * t14),
+        (mul_add(t13, -t83, t45 * t79) + mul_add(t80, -t87, t82 * t85))
+            + (mul_add(t19, -t83, t79 * t17) + mul_add(t80, -t90, t82 * t88)),
     );
-    let t123 = mul_add(
+    let t94 = mul_add(
         2.0,
-        mul_add(t110, -t17, t109 * t18),
-        (mul_add(t54, -t113, t55 * t112) + mul_add(t110, -t114, t109 * t115))
-            + (mul_add(t113, -t20, t112 * t21) + mul_add(t110, -t117, t109 * t118)),
+        mul_add(t81, -t14, t80 * t15),
+        (mul_add(t45, -t84, t46 * t83) + mul_add(t81, -t85, t80 * t86))
+            + (mul_add(t84, -t17, t83 * t18) + mul_add(t81, -t88, t80 * t89)),
     );
-    let t124 = mul_add(t71, -t111, t30 * t110);
-    let t125 = mul_add(t30, -t109, t70 * t111);
-    let t126 = mul_add(t70, -t110, t71 * t109);
-    let t127 = t121 + (mul_add(t71, -t108, t30 * t113) + mul_add(t111, -t125, t110 * t126));
-    let t128 = t122 + (mul_add(t30, -t112, t70 * t108) + mul_add(t109, -t126, t111 * t124));
-    let t129 = t123 + (mul_add(t70, -t113, t71 * t112) + mul_add(t110, -t124, t109 * t125));
-    let t130 = t109 + t62;
-    let t131 = t110 + t68;
-    let t132 = t111 + t32;
-    let t133 = t112 + mul_add(t111, -t68, t110 * t32);
-    let t134 = t113 + mul_add(t109, -t32, t111 * t62);
-    let t135 = t108 + mul_add(t110, -t62, t109 * t68);
-    let t136 = mul_add(t132, -t79, t131 * t36);
-    let t137 = mul_add(t130, -t36, t132 * t76);
-    let t138 = mul_add(t131, -t76, t130 * t79);
-    let t139 = t130 + t63;
-    let t140 = t131 + t69;
-    let t141 = t132 + t35;
-    let t142 = t133 + mul_add(t132, -t69, t131 * t35);
-    let t143 = t134 + mul_add(t130, -t35, t132 * t63);
-    let t144 = t135 + mul_add(t131, -t63, t130 * t69);
-    let t145 = mul_add(t93, -t111, t42 * t110);
-    let t146 = mul_add(t42, -t109, t92 * t111);
-    let t147 = mul_add(t92, -t110, t93 * t109);
-    let t148 = t121 + (mul_add(t93, -t108, t42 * t113) + mul_add(t111, -t146, t110 * t147));
-    let t149 = t122 + (mul_add(t42, -t112, t92 * t108) + mul_add(t109, -t147, t111 * t145));
-    let t150 = t123 + (mul_add(t92, -t113, t93 * t112) + mul_add(t110, -t145, t109 * t146));
-    let t151 = t109 + t86;
-    let t152 = t110 + t90;
-    let t153 = t111 + t44;
-    let t154 = t112 + mul_add(t111, -t90, t110 * t44);
-    let t155 = t113 + mul_add(t109, -t44, t111 * t86);
-    let t156 = t108 + mul_add(t110, -t86, t109 * t90);
-    let t157 = mul_add(t153, -t101, t152 * t48);
-    let t158 = mul_add(t151, -t48, t153 * t98);
-    let t159 = mul_add(t152, -t98, t151 * t101);
-    let t160 = t151 + t87;
-    let t161 = t152 + t91;
-    let t162 = t153 + t47;
-    let t163 = t154 + mul_add(t153, -t91, t152 * t47);
-    let t164 = t155 + mul_add(t151, -t47, t153 * t87);
-    let t165 = t156 + mul_add(t152, -t87, t151 * t91);
-    let t166 = p.torso_lift_com_z * t9;
-    let t167 = mul_add(t111, -t25, t110 * t166);
-    let t168 = mul_add(t109, -t166, t111 * t24);
-    let t169 = mul_add(t110, -t24, t109 * t25);
-    let t170 = mul_add(t132, -t78, t131 * t34);
-    let t171 = mul_add(t130, -t34, t132 * t75);
-    let t172 = mul_add(t131, -t75, t130 * t78);
-    let t173 = p.left_elbow_mass * (t82 + t80);
-    let t174 = mul_add(p.left_shoulder_mass, t72 + t75, t173);
-    let t175 = p.left_elbow_mass * (t83 + t81);
-    let t176 = mul_add(p.left_shoulder_mass, t73 + t78, t175);
-    let t177 = p.left_elbow_mass * (t37 + t39);
-    let t178 = mul_add(p.left_shoulder_mass, t31 + t34, t177);
-    let t179 = mul_add(t141, -t81, t140 * t39);
-    let t180 = mul_add(t139, -t39, t141 * t80);
-    let t181 = mul_add(t140, -t80, t139 * t81);
-    let t182 = mul_add(t153, -t100, t152 * t46);
-    let t183 = mul_add(t151, -t46, t153 * t97);
-    let t184 = mul_add(t152, -t97, t151 * t100);
-    let t185 = p.right_elbow_mass * (t104 + t102);
-    let t186 = mul_add(p.right_shoulder_mass, t94 + t97, t185);
-    let t187 = p.right_elbow_mass * (t105 + t103);
-    let t188 = mul_add(p.right_shoulder_mass, t95 + t100, t187);
-    let t189 = p.right_elbow_mass * (t49 + t51);
-    let t190 = mul_add(p.right_shoulder_mass, t43 + t46, t189);
-    let t191 = mul_add(t162, -t103, t161 * t51);
-    let t192 = mul_add(t160, -t51, t162 * t102);
-    let t193 = mul_add(t161, -t102, t160 * t103);
-    let t194 = p.platform_mass + p.torso_lift_mass + t38 + t50;
+    let t95 = mul_add(t50, -t82, t23 * t81);
+    let t96 = mul_add(t23, -t80, t49 * t82);
+    let t97 = mul_add(t49, -t81, t50 * t80);
+    let t98 = t92 + (mul_add(t50, -t79, t23 * t84) + mul_add(t82, -t96, t81 * t97));
+    let t99 = t93 + (mul_add(t23, -t83, t49 * t79) + mul_add(t80, -t97, t82 * t95));
+    let t100 = t94 + (mul_add(t49, -t84, t50 * t83) + mul_add(t81, -t95, t80 * t96));
+    let t101 = left_shoulder_dot * t2;
+    let t102 = left_shoulder_dot * t3;
+    let t103 = t80 - t102;
+    let t104 = t81 + t101;
+    let t105 = t82 + t25;
+    let t106 = t83 + mul_add(t82, -t101, t81 * t25);
+    let t107 = t84 + mul_add(t82, -t102, -t80 * t25);
+    let t108 = t79 + mul_add(t81, t102, t80 * t101);
+    let t109 = mul_add(t105, -t58, t104 * t29);
+    let t110 = mul_add(t103, -t29, t105 * t55);
+    let t111 = mul_add(t104, -t55, t103 * t58);
+    let t112 = left_elbow_dot * t2;
+    let t113 = left_elbow_dot * t3;
+    let t114 = t103 - t113;
+    let t115 = t104 + t112;
+    let t116 = t105 + t28;
+    let t117 = t106 + mul_add(t105, -t112, t104 * t28);
+    let t118 = t107 + mul_add(t105, -t113, -t103 * t28);
+    let t119 = t108 + mul_add(t104, t113, t103 * t112);
+    let t120 = mul_add(t64, -t82, t33 * t81);
+    let t121 = mul_add(t33, -t80, t63 * t82);
+    let t122 = mul_add(t63, -t81, t64 * t80);
+    let t123 = t92 + (mul_add(t64, -t79, t33 * t84) + mul_add(t82, -t121, t81 * t122));
+    let t124 = t93 + (mul_add(t33, -t83, t63 * t79) + mul_add(t80, -t122, t82 * t120));
+    let t125 = t94 + (mul_add(t63, -t84, t64 * t83) + mul_add(t81, -t120, t80 * t121));
+    let t126 = right_shoulder_dot * t3;
+    let t127 = right_shoulder_dot * t2;
+    let t128 = t80 + t126;
+    let t129 = t81 - t127;
+    let t130 = t82 - t35;
+    let t131 = t83 + mul_add(t82, t127, -t81 * t35);
+    let t132 = t84 + mul_add(t80, t35, t82 * t126);
+    let t133 = t79 + mul_add(t80, -t127, -t81 * t126);
+    let t134 = mul_add(t130, -t72, t129 * t39);
+    let t135 = mul_add(t128, -t39, t130 * t69);
+    let t136 = mul_add(t129, -t69, t128 * t72);
+    let t137 = right_elbow_dot * t3;
+    let t138 = right_elbow_dot * t2;
+    let t139 = t128 + t137;
+    let t140 = t129 - t138;
+    let t141 = t130 - t38;
+    let t142 = t131 + mul_add(t130, t138, -t129 * t38);
+    let t143 = t132 + mul_add(t128, t38, t130 * t137);
+    let t144 = t133 + mul_add(t128, -t138, -t129 * t137);
+    let t145 = p.torso_lift_com_z * t7;
+    let t146 = mul_add(t82, -t22, t81 * t145);
+    let t147 = mul_add(t80, -t145, t82 * t21);
+    let t148 = mul_add(t81, -t21, t80 * t22);
+    let t149 = mul_add(t105, -t57, t104 * t27);
+    let t150 = mul_add(t103, -t27, t105 * t54);
+    let t151 = mul_add(t104, -t54, t103 * t57);
+    let t152 = p.left_elbow_mass * (t61 + t59);
+    let t153 = mul_add(p.left_shoulder_mass, t51 + t54, t152);
+    let t154 = p.left_elbow_mass * (t62 + t60);
+    let t155 = mul_add(p.left_shoulder_mass, t52 + t57, t154);
+    let t156 = p.left_elbow_mass * (t30 + t32);
+    let t157 = mul_add(p.left_shoulder_mass, t24 + t27, t156);
+    let t158 = mul_add(t116, -t60, t115 * t32);
+    let t159 = mul_add(t114, -t32, t116 * t59);
+    let t160 = mul_add(t115, -t59, t114 * t60);
+    let t161 = mul_add(t130, -t71, t129 * t37);
+    let t162 = mul_add(t128, -t37, t130 * t68);
+    let t163 = mul_add(t129, -t68, t128 * t71);
+    let t164 = p.right_elbow_mass * (t75 + t73);
+    let t165 = mul_add(p.right_shoulder_mass, t65 + t68, t164);
+    let t166 = p.right_elbow_mass * (t76 + t74);
+    let t167 = mul_add(p.right_shoulder_mass, t66 + t71, t166);
+    let t168 = p.right_elbow_mass * (t40 + t42);
+    let t169 = mul_add(p.right_shoulder_mass, t34 + t37, t168);
+    let t170 = mul_add(t141, -t74, t140 * t42);
+    let t171 = mul_add(t139, -t42, t141 * t73);
+    let t172 = mul_add(t140, -t73, t139 * t74);
+    let t173 = p.platform_mass + p.torso_lift_mass + t31 + t41;
     com_bias[0] = (mul_add(
             p.right_shoulder_mass,
-            t148 + (mul_add(t156, -t100, t155 * t46) + mul_add(t153, -t183, t152 * t184)),
+            t123 + (mul_add(t133, -t71, t132 * t37) + mul_add(t130, -t162, t129 * t163)),
             mul_add(
                 p.left_elbow_mass,
-                (t127 + (mul_add(t135, -t79, t134 * t36) + mul_add(t132, -t137, t131 * t138)))
-                    + (mul_add(t144, -t81, t143 * t39) + mul_add(t141, -t180, t140 * t181)),
+                (t98 + (mul_add(t108, -t58, t107 * t29) + mul_add(t105, -t110, t104 * t111)))
+                    + (mul_add(t119, -t60, t118 * t32) + mul_add(t116, -t159, t115 * t160)),
                 mul_add(
                     p.left_shoulder_mass,
-                    t127 + (mul_add(t135, -t78, t134 * t34) + mul_add(t132, -t171, t131 * t172)),
-                    p.torso_lift_mass * (t121
-                            + (mul_add(t108, -t25, t113 * t166) + mul_add(t111, -t168, t110 * t169))),
+                    t98 + (mul_add(t108, -t57, t107 * t27) + mul_add(t105, -t150, t104 * t151)),
+                    p.torso_lift_mass * (t92
+                            + (mul_add(t79, -t22, t84 * t145) + mul_add(t82, -t147, t81 * t148))),
                 ),
             ),
         )
-            + p.right_elbow_mass * ((t148
-                        + (mul_add(t156, -t101, t155 * t48) + mul_add(t153, -t158, t152 * t159)))
-                    + (mul_add(t165, -t103, t164 * t51) + mul_add(t162, -t192, t161 * t193)))) / t194;
+            + p.right_elbow_mass * ((t123
+                        + (mul_add(t133, -t72, t132 * t39) + mul_add(t130, -t135, t129 * t136)))
+                    + (mul_add(t144, -t74, t143 * t42) + mul_add(t141, -t171, t140 * t172)))) / t173;
     com_bias[1] = (mul_add(
             p.right_shoulder_mass,
-            t149 + (mul_add(t154, -t46, t156 * t97) + mul_add(t151, -t184, t153 * t182)),
+            t124 + (mul_add(t131, -t37, t133 * t68) + mul_add(t128, -t163, t130 * t161)),
             mul_add(
                 p.left_elbow_mass,
-                (t128 + (mul_add(t133, -t36, t135 * t76) + mul_add(t130, -t138, t132 * t136)))
-                    + (mul_add(t142, -t39, t144 * t80) + mul_add(t139, -t181, t141 * t179)),
+                (t99 + (mul_add(t106, -t29, t108 * t55) + mul_add(t103, -t111, t105 * t109)))
+                    + (mul_add(t117, -t32, t119 * t59) + mul_add(t114, -t160, t116 * t158)),
                 mul_add(
                     p.left_shoulder_mass,
-                    t128 + (mul_add(t133, -t34, t135 * t75) + mul_add(t130, -t172, t132 * t170)),
-                    p.torso_lift_mass * (t122
-                            + (mul_add(t112, -t166, t108 * t24) + mul_add(t109, -t169, t111 * t167))),
+                    t99 + (mul_add(t106, -t27, t108 * t54) + mul_add(t103, -t151, t105 * t149)),
+                    p.torso_lift_mass * (t93
+                            + (mul_add(t83, -t145, t79 * t21) + mul_add(t80, -t148, t82 * t146))),
                 ),
             ),
         )
-            + p.right_elbow_mass * ((t149
-                        + (mul_add(t154, -t48, t156 * t98) + mul_add(t151, -t159, t153 * t157)))
-                    + (mul_add(t163, -t51, t165 * t102) + mul_add(t160, -t193, t162 * t191)))) / t194;
+            + p.right_elbow_mass * ((t124
+                        + (mul_add(t131, -t39, t133 * t69) + mul_add(t128, -t136, t130 * t134)))
+                    + (mul_add(t142, -t42, t144 * t73) + mul_add(t139, -t172, t141 * t170)))) / t173;
     com_bias[2] = (mul_add(
             p.right_shoulder_mass,
-            t150 + (mul_add(t155, -t97, t154 * t100) + mul_add(t152, -t182, t151 * t183)),
+            t125 + (mul_add(t132, -t68, t131 * t71) + mul_add(t129, -t161, t128 * t162)),
             mul_add(
                 p.left_elbow_mass,
-                (t129 + (mul_add(t134, -t76, t133 * t79) + mul_add(t131, -t136, t130 * t137)))
-                    + (mul_add(t143, -t80, t142 * t81) + mul_add(t140, -t179, t139 * t180)),
+                (t100 + (mul_add(t107, -t55, t106 * t58) + mul_add(t104, -t109, t103 * t110)))
+                    + (mul_add(t118, -t59, t117 * t60) + mul_add(t115, -t158, t114 * t159)),
                 mul_add(
                     p.left_shoulder_mass,
-                    t129 + (mul_add(t134, -t75, t133 * t78) + mul_add(t131, -t170, t130 * t171)),
-                    p.torso_lift_mass * (t123
-                            + (mul_add(t113, -t24, t112 * t25) + mul_add(t110, -t167, t109 * t168))),
+                    t100 + (mul_add(t107, -t54, t106 * t57) + mul_add(t104, -t149, t103 * t150)),
+                    p.torso_lift_mass * (t94
+                            + (mul_add(t84, -t21, t83 * t22) + mul_add(t81, -t146, t80 * t147))),
                 ),
             ),
         )
-            + p.right_elbow_mass * ((t150
-                        + (mul_add(t155, -t98, t154 * t101) + mul_add(t152, -t157, t151 * t158)))
-                    + (mul_add(t164, -t102, t163 * t103) + mul_add(t161, -t191, t160 * t192)))) / t194;
-    let t195 = mul_add(p.torso_lift_mass, t56 + t24, mul_add(x, p.platform_mass, t174)) + t186;
-    com[0] = t195 / t194;
-    let t196 = mul_add(p.torso_lift_mass, t57 + t25, mul_add(y, p.platform_mass, t176)) + t188;
-    com[1] = t196 / t194;
-    let t197 = mul_add(p.torso_lift_mass, t23 + t166, mul_add(z, p.platform_mass, t178)) + t190;
-    com[2] = t197 / t194;
-    let t198 = mul_add(x, -t194, t195);
-    com_jacobian[1][3] = t198 / t194;
-    let t199 = mul_add(y, -t194, t196);
-    com_jacobian[0][3] = -t199 / t194;
-    com_jacobian[2][4] = mul_add(s_yaw, -t198, c_yaw * t199) / t194;
-    com_jacobian[2][5] = mul_add(t199, -t3, -t198 * t2) / t194;
-    let t200 = mul_add(z, -t194, t197);
-    com_jacobian[0][4] = s_yaw * t200 / t194;
-    com_jacobian[0][5] = mul_add(s_roll, -t199, t200 * t2) / t194;
-    com_jacobian[1][4] = -c_yaw * t200 / t194;
-    com_jacobian[1][5] = mul_add(t200, t3, s_roll * t198) / t194;
-    let t201 = p.torso_lift_mass + t38 + t50;
-    com_jacobian[0][6] = t12 * t201 / t194;
-    com_jacobian[1][6] = t14 * t201 / t194;
-    com_jacobian[2][6] = t201 * t9 / t194;
-    let t202 = mul_add(t53, -t72, t174);
-    let t203 = mul_add(t53, -t73, t176);
-    com_jacobian[2][7] = mul_add(t67, -t202, t61 * t203) / t194;
-    let t204 = mul_add(t31, -t53, t178);
-    com_jacobian[0][7] = mul_add(t29, -t203, t67 * t204) / t194;
-    com_jacobian[1][7] = mul_add(t61, -t204, t29 * t202) / t194;
-    let t205 = mul_add(p.left_elbow_mass, -t82, t173);
-    let t206 = mul_add(p.left_elbow_mass, -t83, t175);
-    com_jacobian[2][8] = mul_add(t67, -t205, t61 * t206) / t194;
-    let t207 = mul_add(t37, -p.left_elbow_mass, t177);
-    com_jacobian[0][8] = mul_add(t29, -t206, t67 * t207) / t194;
-    com_jacobian[1][8] = mul_add(t61, -t207, t29 * t205) / t194;
-    let t208 = mul_add(t52, -t94, t186);
-    let t209 = mul_add(t52, -t95, t188);
-    com_jacobian[2][9] = mul_add(t89, -t208, t85 * t209) / t194;
-    let t210 = mul_add(t43, -t52, t190);
-    com_jacobian[0][9] = mul_add(t41, -t209, t89 * t210) / t194;
-    com_jacobian[1][9] = mul_add(t85, -t210, t41 * t208) / t194;
-    let t211 = mul_add(p.right_elbow_mass, -t104, t185);
-    let t212 = mul_add(p.right_elbow_mass, -t105, t187);
-    com_jacobian[2][10] = mul_add(t89, -t211, t85 * t212) / t194;
-    let t213 = mul_add(t49, -p.right_elbow_mass, t189);
-    com_jacobian[0][10] = mul_add(t41, -t212, t89 * t213) / t194;
-    com_jacobian[1][10] = mul_add(t85, -t213, t41 * t211) / t194;
+            + p.right_elbow_mass * ((t125
+                        + (mul_add(t132, -t69, t131 * t72) + mul_add(t129, -t134, t128 * t135)))
+                    + (mul_add(t143, -t73, t142 * t74) + mul_add(t140, -t170, t139 * t171)))) / t173;
+    let t174 = mul_add(p.torso_lift_mass, t47 + t21, mul_add(x, p.platform_mass, t153)) + t165;
+    com[0] = t174 / t173;
+    let t175 = mul_add(p.torso_lift_mass, t48 + t22, mul_add(y, p.platform_mass, t155)) + t167;
+    com[1] = t175 / t173;
+    let t176 = mul_add(p.torso_lift_mass, t20 + t145, mul_add(z, p.platform_mass, t157)) + t169;
+    com[2] = t176 / t173;
+    let t177 = mul_add(x, -t173, t174);
+    com_jacobian[1][3] = t177 / t173;
+    let t178 = mul_add(y, -t173, t175);
+    com_jacobian[0][3] = -t178 / t173;
+    com_jacobian[2][4] = mul_add(s_yaw, -t177, c_yaw * t178) / t173;
+    com_jacobian[2][5] = mul_add(t178, -t3, -t177 * t2) / t173;
+    let t179 = mul_add(z, -t173, t176);
+    com_jacobian[0][4] = s_yaw * t179 / t173;
+    com_jacobian[0][5] = mul_add(s_roll, -t178, t179 * t2) / t173;
+    com_jacobian[1][4] = -c_yaw * t179 / t173;
+    com_jacobian[1][5] = mul_add(t179, t3, s_roll * t177) / t173;
+    let t180 = p.torso_lift_mass + t31 + t41;
+    com_jacobian[0][6] = t10 * t180 / t173;
+    com_jacobian[1][6] = t12 * t180 / t173;
+    com_jacobian[2][6] = t180 * t7 / t173;
+    let t181 = mul_add(t44, -t51, t153);
+    let t182 = mul_add(t44, -t52, t155);
+    com_jacobian[2][7] = mul_add(t182, -t3, -t181 * t2) / t173;
+    let t183 = mul_add(t24, -t44, t157);
+    com_jacobian[0][7] = mul_add(s_roll, -t182, t183 * t2) / t173;
+    com_jacobian[1][7] = mul_add(t183, t3, s_roll * t181) / t173;
+    let t184 = mul_add(p.left_elbow_mass, -t61, t152);
+    let t185 = mul_add(p.left_elbow_mass, -t62, t154);
+    com_jacobian[2][8] = mul_add(t185, -t3, -t184 * t2) / t173;
+    let t186 = mul_add(t30, -p.left_elbow_mass, t156);
+    com_jacobian[0][8] = mul_add(s_roll, -t185, t186 * t2) / t173;
+    com_jacobian[1][8] = mul_add(t186, t3, s_roll * t184) / t173;
+    let t187 = mul_add(t43, -t65, t165);
+    let t188 = mul_add(t43, -t66, t167);
+    com_jacobian[2][9] = mul_add(t187, t2, t188 * t3) / t173;
+    let t189 = mul_add(t34, -t43, t169);
+    com_jacobian[0][9] = mul_add(s_roll, t188, -t189 * t2) / t173;
+    com_jacobian[1][9] = mul_add(s_roll, -t187, -t189 * t3) / t173;
+    let t190 = mul_add(p.right_elbow_mass, -t75, t164);
+    let t191 = mul_add(p.right_elbow_mass, -t76, t166);
+    com_jacobian[2][10] = mul_add(t190, t2, t191 * t3) / t173;
+    let t192 = mul_add(t40, -p.right_elbow_mass, t168);
+    com_jacobian[0][10] = mul_add(s_roll, t191, -t192 * t2) / t173;
+    com_jacobian[1][10] = mul_add(s_roll, -t190, -t192 * t3) / t173;
 }
 
 /// Angular momentum of the whole system about its centre of mass, inertial axes: `L_G = momentum_jacobian qd` (`A_G`, 3 x N, the angular rows of Pinocchio's centroidal momentum matrix) and `momentum_bias = Ȧ_G qd`, so that `L̇_G = A_G qdd + Ȧ_G qd`: with the centre of mass's acceleration, the net wrench on the system that the stability measures weigh.
@@ -1709,802 +1595,712 @@ pub fn centroidal_angular_momentum(
     let t3 = s_yaw * c_roll;
     let t4 = c_yaw * s_roll;
     let t5 = s_yaw * s_roll;
-    let t6 = t3;
-    let t7 = t2;
-    let t8 = roll_dot * pitch_dot;
+    let t6 = roll_dot * pitch_dot;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t9 = c_roll * c_pitch;
-    let t10 = c_roll * s_pitch;
-    let t11 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
-    let t12 = mul_add(c_pitch, t5, c_yaw * s_pitch);
-    let t13 = mul_add(s_pitch, t4, s_yaw * c_pitch);
-    let t14 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
-    let t15 = t9;
-    let t16 = p.torso_mount_z * p.torso_mount_z;
-    let t17 = mul_add(p.torso_mount_x, -t10, p.torso_mount_z * t9);
-    let t18 = t12 * torso_lift_dot;
-    let t19 = t14 * torso_lift_dot;
-    let t20 = torso_lift + p.torso_lift_origin_z;
-    let t21 = t12 * t20;
-    let t22 = t14 * t20;
-    let t23 = t20 * t9;
-    let t24 = (z + t17) + t23;
-    let t25 = t12 * p.torso_lift_com_z;
-    let t26 = t14 * p.torso_lift_com_z;
-    let t27 = p.torso_lift_mass * p.torso_lift_com_z;
-    let t28 = p.left_mount_z * p.left_mount_z;
-    let t29 = 0.00000000000000006123233995736766 * s_roll;
-    let t30 = t29 - t15;
-    let t31 = 0.00000000000000006123233995736766 * t15;
-    let t32 = s_roll + t31;
-    let t33 = mul_add(p.left_mount_z, t9, s_roll * p.left_mount_y);
-    let t34 = t24 + t33;
-    let t35 = t32 * left_shoulder_dot;
+    let t7 = c_roll * c_pitch;
+    let t8 = c_roll * s_pitch;
+    let t9 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, t5, c_yaw * s_pitch);
+    let t11 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
+    let t13 = p.torso_mount_z * p.torso_mount_z;
+    let t14 = mul_add(p.torso_mount_x, -t8, p.torso_mount_z * t7);
+    let t15 = t10 * torso_lift_dot;
+    let t16 = t12 * torso_lift_dot;
+    let t17 = torso_lift + p.torso_lift_origin_z;
+    let t18 = t10 * t17;
+    let t19 = t12 * t17;
+    let t20 = t17 * t7;
+    let t21 = (z + t14) + t20;
+    let t22 = t10 * p.torso_lift_com_z;
+    let t23 = t12 * p.torso_lift_com_z;
+    let t24 = p.torso_lift_mass * p.torso_lift_com_z;
+    let t25 = p.left_mount_z * p.left_mount_z;
+    let t26 = mul_add(p.left_mount_z, t7, s_roll * p.left_mount_y);
+    let t27 = t21 + t26;
+    let t28 = s_roll * left_shoulder_dot;
     let (s_left_shoulder, c_left_shoulder) = sincos(left_shoulder);
-    let t36 = mul_add(c_left_shoulder, -t10, t30 * s_left_shoulder);
-    let t37 = mul_add(t30, c_left_shoulder, s_left_shoulder * t10);
-    let t38 = t36 * p.left_shoulder_com_x;
-    let t39 = p.left_shoulder_mass * p.left_shoulder_com_x;
-    let t40 = t32 * left_elbow_dot;
-    let t41 = t36 * p.left_elbow_origin_x;
+    let t29 = mul_add(s_left_shoulder, -t7, -c_left_shoulder * t8);
+    let t30 = mul_add(c_left_shoulder, -t7, s_left_shoulder * t8);
+    let t31 = t29 * p.left_shoulder_com_x;
+    let t32 = p.left_shoulder_mass * p.left_shoulder_com_x;
+    let t33 = s_roll * left_elbow_dot;
+    let t34 = t29 * p.left_elbow_origin_x;
     let (s_left_elbow, c_left_elbow) = sincos(left_elbow);
-    let t42 = c_left_elbow * c_left_elbow;
-    let t43 = c_left_elbow * s_left_elbow;
-    let t44 = s_left_elbow * s_left_elbow;
-    let t45 = mul_add(t37, s_left_elbow, t36 * c_left_elbow);
-    let t46 = mul_add(t36, -s_left_elbow, t37 * c_left_elbow);
-    let t47 = t34 + t41;
-    let t48 = p.left_elbow_origin_x * p.left_elbow_mass;
-    let t49 = p.left_shoulder_mass + p.left_elbow_mass;
-    let t50 = t45 * p.left_elbow_com_x;
-    let t51 = p.left_elbow_mass * p.left_elbow_com_x;
-    let t52 = p.right_mount_z * p.right_mount_z;
-    let t53 = t29 + t15;
-    let t54 = -s_roll + t31;
-    let t55 = mul_add(p.right_mount_z, t9, s_roll * p.right_mount_y);
-    let t56 = t24 + t55;
-    let t57 = t54 * right_shoulder_dot;
+    let t35 = c_left_elbow * c_left_elbow;
+    let t36 = c_left_elbow * s_left_elbow;
+    let t37 = s_left_elbow * s_left_elbow;
+    let t38 = mul_add(t30, s_left_elbow, t29 * c_left_elbow);
+    let t39 = mul_add(t29, -s_left_elbow, t30 * c_left_elbow);
+    let t40 = t27 + t34;
+    let t41 = p.left_elbow_origin_x * p.left_elbow_mass;
+    let t42 = p.left_shoulder_mass + p.left_elbow_mass;
+    let t43 = t38 * p.left_elbow_com_x;
+    let t44 = p.left_elbow_mass * p.left_elbow_com_x;
+    let t45 = p.right_mount_z * p.right_mount_z;
+    let t46 = mul_add(p.right_mount_z, t7, s_roll * p.right_mount_y);
+    let t47 = t21 + t46;
+    let t48 = s_roll * right_shoulder_dot;
     let (s_right_shoulder, c_right_shoulder) = sincos(right_shoulder);
-    let t58 = mul_add(c_right_shoulder, -t10, t53 * s_right_shoulder);
-    let t59 = mul_add(t53, c_right_shoulder, s_right_shoulder * t10);
-    let t60 = t58 * p.right_shoulder_com_x;
-    let t61 = p.right_shoulder_mass * p.right_shoulder_com_x;
-    let t62 = t54 * right_elbow_dot;
-    let t63 = t58 * p.right_elbow_origin_x;
+    let t49 = mul_add(c_right_shoulder, -t8, s_right_shoulder * t7);
+    let t50 = mul_add(c_right_shoulder, t7, s_right_shoulder * t8);
+    let t51 = t49 * p.right_shoulder_com_x;
+    let t52 = p.right_shoulder_mass * p.right_shoulder_com_x;
+    let t53 = s_roll * right_elbow_dot;
+    let t54 = t49 * p.right_elbow_origin_x;
     let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
-    let t64 = c_right_elbow * c_right_elbow;
-    let t65 = c_right_elbow * s_right_elbow;
-    let t66 = s_right_elbow * s_right_elbow;
-    let t67 = mul_add(t59, s_right_elbow, t58 * c_right_elbow);
-    let t68 = mul_add(t58, -s_right_elbow, t59 * c_right_elbow);
-    let t69 = t56 + t63;
-    let t70 = p.right_elbow_origin_x * p.right_elbow_mass;
-    let t71 = p.right_shoulder_mass + p.right_elbow_mass;
-    let t72 = t67 * p.right_elbow_com_x;
-    let t73 = p.right_elbow_mass * p.right_elbow_com_x;
-    let t74 = p.torso_lift_com_z * t27;
-    let t75 = p.left_shoulder_com_x * t39;
-    let t76 = p.left_elbow_com_x * t51;
-    let t77 = p.left_elbow_inertia_yy + t76;
-    let t78 = p.left_elbow_inertia_zz + t76;
-    let t79 = p.right_shoulder_com_x * t61;
-    let t80 = p.right_elbow_com_x * t73;
-    let t81 = p.right_elbow_inertia_yy + t80;
-    let t82 = p.right_elbow_inertia_zz + t80;
-    let t83 = c_right_elbow * t73;
-    let t84 = s_right_elbow * t73;
-    let t85 = mul_add(
+    let t55 = c_right_elbow * c_right_elbow;
+    let t56 = c_right_elbow * s_right_elbow;
+    let t57 = s_right_elbow * s_right_elbow;
+    let t58 = mul_add(t50, s_right_elbow, t49 * c_right_elbow);
+    let t59 = mul_add(t49, -s_right_elbow, t50 * c_right_elbow);
+    let t60 = t47 + t54;
+    let t61 = p.right_elbow_origin_x * p.right_elbow_mass;
+    let t62 = p.right_shoulder_mass + p.right_elbow_mass;
+    let t63 = t58 * p.right_elbow_com_x;
+    let t64 = p.right_elbow_mass * p.right_elbow_com_x;
+    let t65 = p.torso_lift_com_z * t24;
+    let t66 = p.left_shoulder_com_x * t32;
+    let t67 = p.left_elbow_com_x * t44;
+    let t68 = p.left_elbow_inertia_yy + t67;
+    let t69 = p.left_elbow_inertia_zz + t67;
+    let t70 = p.right_shoulder_com_x * t52;
+    let t71 = p.right_elbow_com_x * t64;
+    let t72 = p.right_elbow_inertia_yy + t71;
+    let t73 = p.right_elbow_inertia_zz + t71;
+    let t74 = c_right_elbow * t64;
+    let t75 = s_right_elbow * t64;
+    let t76 = mul_add(
         p.right_elbow_origin_x,
-        -t84,
-        mul_add(t81, -t65, p.right_elbow_inertia_xx * t65),
+        -t75,
+        mul_add(t72, -t56, p.right_elbow_inertia_xx * t56),
     );
-    let t86 = mul_add(2.0 * p.right_elbow_origin_x, t83, p.right_elbow_origin_x * t70);
-    let t87 = p.right_shoulder_inertia_xx + mul_add(t81, t66, p.right_elbow_inertia_xx * t64);
-    let t88 = (p.right_shoulder_inertia_yy + t79)
-        + (mul_add(t81, t64, p.right_elbow_inertia_xx * t66) + t86);
-    let t89 = (p.right_shoulder_inertia_zz + t79) + (t82 + t86);
-    let t90 = t71;
-    let t91 = p.right_mount_y * t90;
-    let t92 = t61 + (t83 + t70);
-    let t93 = mul_add(s_right_shoulder, -t84, c_right_shoulder * t92);
-    let t94 = mul_add(c_right_shoulder, t84, s_right_shoulder * t92);
-    let t95 = p.right_mount_y * t94;
-    let t96 = s_right_shoulder * t85;
-    let t97 = mul_add(c_right_shoulder, t87, -t96);
-    let t98 = c_right_shoulder * t85;
-    let t99 = mul_add(s_right_shoulder, -t88, t98);
-    let t100 = mul_add(c_right_shoulder, t99, s_right_shoulder * t97);
-    let t101 = mul_add(
-        c_right_shoulder,
-        mul_add(c_right_shoulder, t88, t96),
-        s_right_shoulder * mul_add(s_right_shoulder, t87, t98),
-    );
-    let t102 = p.right_mount_z * t94;
-    let t103 = t95;
-    let t104 = mul_add(
-        2.0,
-        mul_add(0.00000000000000006123233995736766, t95, t102),
-        t90 * mul_add(p.right_mount_y, p.right_mount_y, t52),
-    );
-    let t105 = c_left_elbow * t51;
-    let t106 = s_left_elbow * t51;
-    let t107 = mul_add(
+    let t77 = mul_add(2.0 * p.right_elbow_origin_x, t74, p.right_elbow_origin_x * t61);
+    let t78 = p.right_shoulder_inertia_xx + mul_add(t72, t57, p.right_elbow_inertia_xx * t55);
+    let t79 = (p.right_shoulder_inertia_yy + t70)
+        + (mul_add(t72, t55, p.right_elbow_inertia_xx * t57) + t77);
+    let t80 = (p.right_shoulder_inertia_zz + t70) + (t73 + t77);
+    let t81 = t62;
+    let t82 = p.right_mount_y * t81;
+    let t83 = t52 + (t74 + t61);
+    let t84 = mul_add(s_right_shoulder, -t75, c_right_shoulder * t83);
+    let t85 = mul_add(c_right_shoulder, t75, s_right_shoulder * t83);
+    let t86 = s_right_shoulder * t76;
+    let t87 = mul_add(c_right_shoulder, t78, -t86);
+    let t88 = c_right_shoulder * t76;
+    let t89 = mul_add(s_right_shoulder, -t79, t88);
+    let t90 = t81 * mul_add(p.right_mount_y, p.right_mount_y, t45);
+    let t91 = mul_add(2.0 * p.right_mount_z, t85, t90);
+    let t92 = c_left_elbow * t44;
+    let t93 = s_left_elbow * t44;
+    let t94 = mul_add(
         p.left_elbow_origin_x,
-        -t106,
-        mul_add(t77, -t43, p.left_elbow_inertia_xx * t43),
+        -t93,
+        mul_add(t68, -t36, p.left_elbow_inertia_xx * t36),
     );
-    let t108 = mul_add(2.0 * p.left_elbow_origin_x, t105, p.left_elbow_origin_x * t48);
-    let t109 = p.left_shoulder_inertia_xx + mul_add(t77, t44, p.left_elbow_inertia_xx * t42);
-    let t110 = (p.left_shoulder_inertia_yy + t75)
-        + (mul_add(t77, t42, p.left_elbow_inertia_xx * t44) + t108);
-    let t111 = (p.left_shoulder_inertia_zz + t75) + (t78 + t108);
-    let t112 = t49;
-    let t113 = p.left_mount_y * t112;
-    let t114 = t39 + (t105 + t48);
-    let t115 = mul_add(s_left_shoulder, -t106, c_left_shoulder * t114);
-    let t116 = mul_add(c_left_shoulder, t106, s_left_shoulder * t114);
-    let t117 = p.left_mount_y * t116;
-    let t118 = s_left_shoulder * t107;
-    let t119 = mul_add(c_left_shoulder, t109, -t118);
-    let t120 = c_left_shoulder * t107;
-    let t121 = mul_add(s_left_shoulder, -t110, t120);
-    let t122 = mul_add(c_left_shoulder, t121, s_left_shoulder * t119);
-    let t123 = mul_add(
-        c_left_shoulder,
-        mul_add(c_left_shoulder, t110, t118),
-        s_left_shoulder * mul_add(s_left_shoulder, t109, t120),
-    );
-    let t124 = t117;
-    let t125 = p.left_mount_z * t116;
-    let t126 = mul_add(
-        2.0,
-        mul_add(0.00000000000000006123233995736766, t117, -t125),
-        t112 * mul_add(p.left_mount_y, p.left_mount_y, t28),
-    );
-    let t127 = (p.torso_lift_mass + t90) + t112;
-    let t128 = p.torso_mount_x * t127;
-    let t129 = t20 * t127;
-    let t130 = t93 + t115;
-    let t131 = mul_add(0.00000000000000006123233995736766, t94, t91)
-        + mul_add(0.00000000000000006123233995736766, t116, t113);
-    let t132 = (t27 + mul_add(p.right_mount_z, t90, t94)) + mul_add(p.left_mount_z, t112, -t116);
-    let t133 = mul_add(2.0 * t20, t132, t20 * t129);
-    let t134 = t132 + t129;
-    let t135 = p.torso_mount_x * t130;
-    let t136 = p.torso_mount_z * t134;
-    let t137 = mul_add(2.0, t135 + t136, t127 * mul_add(p.torso_mount_x, p.torso_mount_x, t16));
-    let t138 = mul_add(
+    let t95 = mul_add(2.0 * p.left_elbow_origin_x, t92, p.left_elbow_origin_x * t41);
+    let t96 = p.left_shoulder_inertia_xx + mul_add(t68, t37, p.left_elbow_inertia_xx * t35);
+    let t97 = (p.left_shoulder_inertia_yy + t66)
+        + (mul_add(t68, t35, p.left_elbow_inertia_xx * t37) + t95);
+    let t98 = (p.left_shoulder_inertia_zz + t66) + (t69 + t95);
+    let t99 = t42;
+    let t100 = p.left_mount_y * t99;
+    let t101 = t32 + (t92 + t41);
+    let t102 = mul_add(s_left_shoulder, -t93, c_left_shoulder * t101);
+    let t103 = mul_add(c_left_shoulder, t93, s_left_shoulder * t101);
+    let t104 = s_left_shoulder * t94;
+    let t105 = mul_add(c_left_shoulder, t96, -t104);
+    let t106 = c_left_shoulder * t94;
+    let t107 = mul_add(s_left_shoulder, -t97, t106);
+    let t108 = t99 * mul_add(p.left_mount_y, p.left_mount_y, t25);
+    let t109 = mul_add(2.0 * p.left_mount_z, -t103, t108);
+    let t110 = (p.torso_lift_mass + t81) + t99;
+    let t111 = p.torso_mount_x * t110;
+    let t112 = t17 * t110;
+    let t113 = t84 + t102;
+    let t114 = t82 + t100;
+    let t115 = (t24 + mul_add(p.right_mount_z, t81, t85)) + mul_add(p.left_mount_z, t99, -t103);
+    let t116 = mul_add(2.0 * t17, t115, t17 * t112);
+    let t117 = t115 + t112;
+    let t118 = p.torso_mount_x * t113;
+    let t119 = p.torso_mount_z * t117;
+    let t120 = mul_add(2.0, t118 + t119, t110 * mul_add(p.torso_mount_x, p.torso_mount_x, t13));
+    let t121 = mul_add(
         p.torso_mount_x,
-        -t131,
-        mul_add(p.right_mount_y, -t93, 0.00000000000000006123233995736766 * t100)
-            + mul_add(p.left_mount_y, -t115, 0.00000000000000006123233995736766 * t122),
+        -t114,
+        mul_add(p.left_mount_y, -t102, -p.right_mount_y * t84),
     );
-    let t139 = mul_add(
+    let t122 = mul_add(
         p.torso_mount_z,
-        -t130,
+        -t113,
         mul_add(
             p.torso_mount_x,
-            -t134,
+            -t117,
             mul_add(
                 p.torso_mount_z,
-                -t128,
+                -t111,
                 mul_add(
-                    t20,
-                    -t130,
-                    mul_add(p.right_mount_z, -t93, t100) + mul_add(p.left_mount_z, -t115, -t122),
-                ),
-            ),
-        ),
-    );
-    let t140 = mul_add(
-        p.torso_mount_z,
-        -t131,
-        mul_add(
-            t20,
-            -t131,
-            mul_add(
-                p.right_mount_z,
-                -t91,
-                mul_add(
-                    0.00000000000000006123233995736766,
-                    -t102,
-                    -0.00000000000000006123233995736766 * (t89 - t101),
-                )
-                    - t103,
-            )
-                + mul_add(
-                    p.left_mount_z,
+                    t17,
                     -t113,
                     mul_add(
-                        0.00000000000000006123233995736766,
-                        -t125,
-                        (0.00000000000000006123233995736766 * (t111 - t123)) + t124,
-                    ),
+                        p.right_mount_z,
+                        -t84,
+                        mul_add(c_right_shoulder, t89, s_right_shoulder * t87),
+                    )
+                        + mul_add(
+                            p.left_mount_z,
+                            -t102,
+                            -mul_add(c_left_shoulder, t107, s_left_shoulder * t105),
+                        ),
                 ),
+            ),
         ),
     );
-    let t141 = t130 + t128;
-    let t142 = mul_add(p.torso_mount_z, t127, t134);
-    let t143 = p.platform_inertia_xx
+    let t123 = mul_add(
+        p.torso_mount_z,
+        -t114,
+        mul_add(
+            t17,
+            -t114,
+            mul_add(p.right_mount_y, -t85, -p.right_mount_z * t82)
+                + mul_add(p.left_mount_y, t103, -p.left_mount_z * t100),
+        ),
+    );
+    let t124 = t113 + t111;
+    let t125 = mul_add(p.torso_mount_z, t110, t117);
+    let t126 = p.platform_inertia_xx
         + (mul_add(
                 2.0,
-                -t135,
+                -t118,
                 mul_add(
                     p.torso_mount_x,
-                    -t128,
-                    (((p.torso_lift_inertia_xx + t74)
-                                + (mul_add(s_right_shoulder, -t99, c_right_shoulder * t97) + t104))
-                            + (mul_add(s_left_shoulder, -t121, c_left_shoulder * t119) + t126))
-                        + t133,
+                    -t111,
+                    (((p.torso_lift_inertia_xx + t65)
+                                + (mul_add(s_right_shoulder, -t89, c_right_shoulder * t87) + t91))
+                            + (mul_add(s_left_shoulder, -t107, c_left_shoulder * t105) + t109))
+                        + t116,
                 ),
             )
-                + t137);
-    let t144 = p.platform_inertia_yy
-        + (((((p.torso_lift_inertia_yy + t74)
-                            + (mul_add(
-                                    0.00000000000000012246467991473532,
-                                    -t103,
-                                    mul_add(
-                                        p.right_mount_y,
-                                        -t91,
-                                        mul_add(
-                                            0.000000000000000000000000000000003749399456654644,
-                                            t101,
-                                            t89,
-                                        ),
-                                    ),
-                                )
-                                    + t104))
-                        + (mul_add(
-                                0.00000000000000012246467991473532,
-                                -t124,
-                                mul_add(
-                                    p.left_mount_y,
-                                    -t113,
-                                    mul_add(
-                                        0.000000000000000000000000000000003749399456654644,
-                                        t123,
-                                        t111,
-                                    ),
-                                ),
-                            )
-                                + t126))
-                    + t133)
-                + t137);
-    let t145 = p.platform_inertia_zz
+                + t120);
+    let t127 = p.platform_inertia_yy
+        + (((((p.torso_lift_inertia_yy + t65) + (mul_add(p.right_mount_y, -t82, t80) + t91))
+                        + (mul_add(p.left_mount_y, -t100, t98) + t109))
+                    + t116)
+                + t120);
+    let t128 = p.platform_inertia_zz
         + (mul_add(
                 2.0,
-                -t136,
+                -t119,
                 mul_add(
-                    t127,
-                    -t16,
+                    t110,
+                    -t13,
                     (p.torso_lift_inertia_zz
-                            + (mul_add(
-                                    2.0,
-                                    -t102,
-                                    mul_add(
-                                        t90,
-                                        -t52,
-                                        mul_add(
-                                            0.000000000000000000000000000000003749399456654644,
-                                            t89,
-                                            t101,
-                                        ),
-                                    ),
-                                )
-                                    + t104))
-                        + (mul_add(
-                                2.0,
-                                t125,
+                            + mul_add(
+                                t81,
+                                -t45,
                                 mul_add(
-                                    t112,
-                                    -t28,
-                                    mul_add(
-                                        0.000000000000000000000000000000003749399456654644,
-                                        t111,
-                                        t123,
-                                    ),
-                                ),
+                                    c_right_shoulder,
+                                    mul_add(c_right_shoulder, t79, t86),
+                                    s_right_shoulder * mul_add(s_right_shoulder, t78, t88),
+                                )
+                                    + t90,
+                            ))
+                        + mul_add(
+                            t99,
+                            -t25,
+                            mul_add(
+                                c_left_shoulder,
+                                mul_add(c_left_shoulder, t97, t104),
+                                s_left_shoulder * mul_add(s_left_shoulder, t96, t106),
                             )
-                                + t126),
+                                + t108,
+                        ),
                 ),
             )
-                + t137);
-    let t146 = mul_add(s_pitch, t142, c_pitch * t141);
-    let t147 = mul_add(s_pitch, -t141, c_pitch * t142);
-    let t148 = s_pitch * t139;
-    let t149 = mul_add(c_pitch, t143, t148);
-    let t150 = mul_add(s_pitch, t140, c_pitch * t138);
-    let t151 = c_pitch * t139;
-    let t152 = mul_add(s_pitch, t145, t151);
-    let t153 = mul_add(s_pitch, -t138, c_pitch * t140);
-    let t154 = mul_add(s_pitch, t152, c_pitch * t149);
-    let t155 = mul_add(s_pitch, -t149, c_pitch * t152);
-    let t156 = mul_add(
+                + t120);
+    let t129 = mul_add(s_pitch, t125, c_pitch * t124);
+    let t130 = mul_add(s_pitch, -t124, c_pitch * t125);
+    let t131 = s_pitch * t122;
+    let t132 = mul_add(c_pitch, t126, t131);
+    let t133 = mul_add(s_pitch, t123, c_pitch * t121);
+    let t134 = c_pitch * t122;
+    let t135 = mul_add(s_pitch, t128, t134);
+    let t136 = mul_add(s_pitch, -t121, c_pitch * t123);
+    let t137 = mul_add(s_pitch, t135, c_pitch * t132);
+    let t138 = mul_add(s_pitch, -t132, c_pitch * t135);
+    let t139 = mul_add(
         s_pitch,
-        -mul_add(s_pitch, -t143, t151),
-        c_pitch * mul_add(c_pitch, t145, -t148),
+        -mul_add(s_pitch, -t126, t134),
+        c_pitch * mul_add(c_pitch, t128, -t131),
     );
-    let t157 = mul_add(s_roll, -t147, c_roll * t131);
-    let t158 = s_roll * t131;
-    let t159 = mul_add(c_roll, t147, t158);
-    let t160 = c_yaw * t159;
-    let t161 = s_yaw * t159;
-    let t162 = s_roll * t153;
-    let t163 = c_roll * t153;
-    let t164 = mul_add(c_roll, t155, s_roll * t150);
-    let t165 = s_roll * t144;
-    let t166 = mul_add(c_roll, mul_add(s_roll, -t156, t163), s_roll * mul_add(c_roll, t144, -t162));
-    let t167 = c_yaw * t146;
-    let t168 = mul_add(s_yaw, -t157, t167);
-    let t169 = s_yaw * t146;
-    let t170 = mul_add(c_yaw, t157, t169);
-    let t171 = mul_add(t12, p.torso_mount_z, t11 * p.torso_mount_x);
-    let t172 = mul_add(t14, p.torso_mount_z, t13 * p.torso_mount_x);
-    let t173 = (x + t171) + t21;
-    let t174 = (y + t172) + t22;
-    let t175 = 0.00000000000000006123233995736766 * t6;
-    let t176 = -t175 - t12;
-    let t177 = 0.00000000000000006123233995736766 * t12;
-    let t178 = -t6 + t177;
-    let t179 = left_shoulder_dot * t178;
-    let t180 = left_elbow_dot * t178;
-    let t181 = 0.00000000000000006123233995736766 * t7;
-    let t182 = t181 - t14;
-    let t183 = 0.00000000000000006123233995736766 * t14;
-    let t184 = t7 + t183;
-    let t185 = left_shoulder_dot * t184;
-    let t186 = left_elbow_dot * t184;
-    let t187 = mul_add(p.left_mount_y, -t3, t12 * p.left_mount_z);
-    let t188 = mul_add(t14, p.left_mount_z, p.left_mount_y * t2);
-    let t189 = t173 + t187;
-    let t190 = t174 + t188;
-    let t191 = mul_add(s_left_shoulder, t176, t11 * c_left_shoulder);
-    let t192 = p.left_shoulder_com_x * t191;
-    let t193 = p.left_elbow_origin_x * t191;
-    let t194 = mul_add(t11, -s_left_shoulder, c_left_shoulder * t176);
-    let t195 = mul_add(s_left_shoulder, t182, t13 * c_left_shoulder);
-    let t196 = p.left_shoulder_com_x * t195;
-    let t197 = p.left_elbow_origin_x * t195;
-    let t198 = mul_add(t13, -s_left_shoulder, c_left_shoulder * t182);
-    let t199 = mul_add(s_left_elbow, t194, c_left_elbow * t191);
-    let t200 = p.left_elbow_com_x * t199;
-    let t201 = mul_add(s_left_elbow, -t191, c_left_elbow * t194);
-    let t202 = mul_add(s_left_elbow, t198, c_left_elbow * t195);
-    let t203 = p.left_elbow_com_x * t202;
-    let t204 = mul_add(s_left_elbow, -t195, c_left_elbow * t198);
-    let t205 = t189 + t193;
-    let t206 = t190 + t197;
-    let t207 = -t175 + t12;
-    let t208 = t6 + t177;
-    let t209 = right_shoulder_dot * t208;
-    let t210 = right_elbow_dot * t208;
-    let t211 = t181 + t14;
-    let t212 = -t7 + t183;
-    let t213 = right_shoulder_dot * t212;
-    let t214 = right_elbow_dot * t212;
-    let t215 = mul_add(p.right_mount_y, -t3, t12 * p.right_mount_z);
-    let t216 = mul_add(t14, p.right_mount_z, p.right_mount_y * t2);
-    let t217 = t173 + t215;
-    let t218 = t174 + t216;
-    let t219 = mul_add(s_right_shoulder, t207, t11 * c_right_shoulder);
-    let t220 = p.right_shoulder_com_x * t219;
-    let t221 = p.right_elbow_origin_x * t219;
-    let t222 = mul_add(t11, -s_right_shoulder, c_right_shoulder * t207);
-    let t223 = mul_add(s_right_shoulder, t211, t13 * c_right_shoulder);
-    let t224 = p.right_shoulder_com_x * t223;
-    let t225 = p.right_elbow_origin_x * t223;
-    let t226 = mul_add(t13, -s_right_shoulder, c_right_shoulder * t211);
-    let t227 = mul_add(s_right_elbow, t222, c_right_elbow * t219);
-    let t228 = p.right_elbow_com_x * t227;
-    let t229 = mul_add(s_right_elbow, -t219, c_right_elbow * t222);
-    let t230 = mul_add(s_right_elbow, t226, c_right_elbow * t223);
-    let t231 = p.right_elbow_com_x * t230;
-    let t232 = mul_add(s_right_elbow, -t223, c_right_elbow * t226);
-    let t233 = t217 + t221;
-    let t234 = t218 + t225;
-    let t235 = pitch_dot * t2;
-    let t236 = pitch_dot * t3;
-    let t237 = mul_add(t236, t1, t235 * t0);
-    let t238 = t0 - t236;
-    let t239 = t1 + t235;
-    let t240 = mul_add(s_roll, pitch_dot, yaw_dot);
-    let t241 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t235, t5 * t8));
-    let t242 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t236, -t4 * t8));
-    let t243 = mul_add(t172, -t240, t17 * t239);
-    let t244 = mul_add(t17, -t238, t171 * t240);
-    let t245 = mul_add(t171, -t239, t172 * t238);
-    let t246 = mul_add(t240, -t22, t23 * t239);
-    let t247 = mul_add(t23, -t238, t240 * t21);
-    let t248 = mul_add(t239, -t21, t238 * t22);
-    let t249 = torso_lift_dot * t9;
-    let t250 = mul_add(
+    let t140 = mul_add(s_roll, -t130, c_roll * t114);
+    let t141 = s_roll * t114;
+    let t142 = mul_add(c_roll, t130, t141);
+    let t143 = c_yaw * t142;
+    let t144 = s_yaw * t142;
+    let t145 = s_roll * t136;
+    let t146 = c_roll * t136;
+    let t147 = mul_add(c_roll, t138, s_roll * t133);
+    let t148 = s_roll * t127;
+    let t149 = mul_add(c_roll, mul_add(s_roll, -t139, t146), s_roll * mul_add(c_roll, t127, -t145));
+    let t150 = c_yaw * t129;
+    let t151 = mul_add(s_yaw, -t140, t150);
+    let t152 = s_yaw * t129;
+    let t153 = mul_add(c_yaw, t140, t152);
+    let t154 = mul_add(t10, p.torso_mount_z, t9 * p.torso_mount_x);
+    let t155 = mul_add(t12, p.torso_mount_z, t11 * p.torso_mount_x);
+    let t156 = (x + t154) + t18;
+    let t157 = (y + t155) + t19;
+    let t158 = mul_add(p.left_mount_y, -t3, t10 * p.left_mount_z);
+    let t159 = mul_add(t12, p.left_mount_z, p.left_mount_y * t2);
+    let t160 = t156 + t158;
+    let t161 = t157 + t159;
+    let t162 = mul_add(t10, -s_left_shoulder, t9 * c_left_shoulder);
+    let t163 = p.left_shoulder_com_x * t162;
+    let t164 = p.left_elbow_origin_x * t162;
+    let t165 = mul_add(t10, -c_left_shoulder, -t9 * s_left_shoulder);
+    let t166 = mul_add(t12, -s_left_shoulder, t11 * c_left_shoulder);
+    let t167 = p.left_shoulder_com_x * t166;
+    let t168 = p.left_elbow_origin_x * t166;
+    let t169 = mul_add(t12, -c_left_shoulder, -t11 * s_left_shoulder);
+    let t170 = mul_add(s_left_elbow, t165, c_left_elbow * t162);
+    let t171 = p.left_elbow_com_x * t170;
+    let t172 = mul_add(s_left_elbow, -t162, c_left_elbow * t165);
+    let t173 = mul_add(s_left_elbow, t169, c_left_elbow * t166);
+    let t174 = p.left_elbow_com_x * t173;
+    let t175 = mul_add(s_left_elbow, -t166, c_left_elbow * t169);
+    let t176 = t160 + t164;
+    let t177 = t161 + t168;
+    let t178 = mul_add(p.right_mount_y, -t3, t10 * p.right_mount_z);
+    let t179 = mul_add(t12, p.right_mount_z, p.right_mount_y * t2);
+    let t180 = t156 + t178;
+    let t181 = t157 + t179;
+    let t182 = mul_add(t10, s_right_shoulder, t9 * c_right_shoulder);
+    let t183 = p.right_shoulder_com_x * t182;
+    let t184 = p.right_elbow_origin_x * t182;
+    let t185 = mul_add(t9, -s_right_shoulder, t10 * c_right_shoulder);
+    let t186 = mul_add(t12, s_right_shoulder, t11 * c_right_shoulder);
+    let t187 = p.right_shoulder_com_x * t186;
+    let t188 = p.right_elbow_origin_x * t186;
+    let t189 = mul_add(t11, -s_right_shoulder, t12 * c_right_shoulder);
+    let t190 = mul_add(s_right_elbow, t185, c_right_elbow * t182);
+    let t191 = p.right_elbow_com_x * t190;
+    let t192 = mul_add(s_right_elbow, -t182, c_right_elbow * t185);
+    let t193 = mul_add(s_right_elbow, t189, c_right_elbow * t186);
+    let t194 = p.right_elbow_com_x * t193;
+    let t195 = mul_add(s_right_elbow, -t186, c_right_elbow * t189);
+    let t196 = t180 + t184;
+    let t197 = t181 + t188;
+    let t198 = pitch_dot * t2;
+    let t199 = pitch_dot * t3;
+    let t200 = mul_add(t199, t1, t198 * t0);
+    let t201 = t0 - t199;
+    let t202 = t1 + t198;
+    let t203 = mul_add(s_roll, pitch_dot, yaw_dot);
+    let t204 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t198, t5 * t6));
+    let t205 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t199, -t4 * t6));
+    let t206 = mul_add(t155, -t203, t14 * t202);
+    let t207 = mul_add(t14, -t201, t154 * t203);
+    let t208 = mul_add(t154, -t202, t155 * t201);
+    let t209 = mul_add(t203, -t19, t20 * t202);
+    let t210 = mul_add(t20, -t201, t203 * t18);
+    let t211 = mul_add(t202, -t18, t201 * t19);
+    let t212 = torso_lift_dot * t7;
+    let t213 = mul_add(
         2.0,
-        mul_add(t240, -t19, t239 * t249),
-        (mul_add(t172, -t237, t17 * t242) + mul_add(t240, -t244, t239 * t245))
-            + (mul_add(t237, -t22, t23 * t242) + mul_add(t240, -t247, t239 * t248)),
+        mul_add(t203, -t16, t202 * t212),
+        (mul_add(t155, -t200, t14 * t205) + mul_add(t203, -t207, t202 * t208))
+            + (mul_add(t200, -t19, t20 * t205) + mul_add(t203, -t210, t202 * t211)),
     );
-    let t251 = mul_add(
+    let t214 = mul_add(
         2.0,
-        mul_add(t238, -t249, t240 * t18),
-        (mul_add(t17, -t241, t171 * t237) + mul_add(t238, -t245, t240 * t243))
-            + (mul_add(t23, -t241, t237 * t21) + mul_add(t238, -t248, t240 * t246)),
+        mul_add(t201, -t212, t203 * t15),
+        (mul_add(t14, -t204, t154 * t200) + mul_add(t201, -t208, t203 * t206))
+            + (mul_add(t20, -t204, t200 * t18) + mul_add(t201, -t211, t203 * t209)),
     );
-    let t252 = mul_add(
+    let t215 = mul_add(
         2.0,
-        mul_add(t239, -t18, t238 * t19),
-        (mul_add(t171, -t242, t172 * t241) + mul_add(t239, -t243, t238 * t244))
-            + (mul_add(t242, -t21, t241 * t22) + mul_add(t239, -t246, t238 * t247)),
+        mul_add(t202, -t15, t201 * t16),
+        (mul_add(t154, -t205, t155 * t204) + mul_add(t202, -t206, t201 * t207))
+            + (mul_add(t205, -t18, t204 * t19) + mul_add(t202, -t209, t201 * t210)),
     );
-    let t253 = mul_add(t188, -t240, t33 * t239);
-    let t254 = mul_add(t33, -t238, t187 * t240);
-    let t255 = mul_add(t187, -t239, t188 * t238);
-    let t256 = t250 + (mul_add(t188, -t237, t33 * t242) + mul_add(t240, -t254, t239 * t255));
-    let t257 = t251 + (mul_add(t33, -t241, t187 * t237) + mul_add(t238, -t255, t240 * t253));
-    let t258 = t252 + (mul_add(t187, -t242, t188 * t241) + mul_add(t239, -t253, t238 * t254));
-    let t259 = t238 + t179;
-    let t260 = t239 + t185;
-    let t261 = t240 + t35;
-    let t262 = t241 + mul_add(t240, -t185, t239 * t35);
-    let t263 = t242 + mul_add(t238, -t35, t240 * t179);
-    let t264 = t237 + mul_add(t239, -t179, t238 * t185);
-    let t265 = mul_add(t261, -t197, t260 * t41);
-    let t266 = mul_add(t259, -t41, t261 * t193);
-    let t267 = mul_add(t260, -t193, t259 * t197);
-    let t268 = t259 + t180;
-    let t269 = t260 + t186;
-    let t270 = t261 + t40;
-    let t271 = t262 + mul_add(t261, -t186, t260 * t40);
-    let t272 = t263 + mul_add(t259, -t40, t261 * t180);
-    let t273 = t264 + mul_add(t260, -t180, t259 * t186);
-    let t274 = mul_add(t216, -t240, t55 * t239);
-    let t275 = mul_add(t55, -t238, t215 * t240);
-    let t276 = mul_add(t215, -t239, t216 * t238);
-    let t277 = t250 + (mul_add(t216, -t237, t55 * t242) + mul_add(t240, -t275, t239 * t276));
-    let t278 = t251 + (mul_add(t55, -t241, t215 * t237) + mul_add(t238, -t276, t240 * t274));
-    let t279 = t252 + (mul_add(t215, -t242, t216 * t241) + mul_add(t239, -t274, t238 * t275));
-    let t280 = t238 + t209;
-    let t281 = t239 + t213;
-    let t282 = t240 + t57;
-    let t283 = t241 + mul_add(t240, -t213, t239 * t57);
-    let t284 = t242 + mul_add(t238, -t57, t240 * t209);
-    let t285 = t237 + mul_add(t239, -t209, t238 * t213);
-    let t286 = mul_add(t282, -t225, t281 * t63);
-    let t287 = mul_add(t280, -t63, t282 * t221);
-    let t288 = mul_add(t281, -t221, t280 * t225);
-    let t289 = t280 + t210;
-    let t290 = t281 + t214;
-    let t291 = t282 + t62;
-    let t292 = t283 + mul_add(t282, -t214, t281 * t62);
-    let t293 = t284 + mul_add(t280, -t62, t282 * t210);
-    let t294 = t285 + mul_add(t281, -t210, t280 * t214);
-    let t295 = p.torso_lift_com_z * t9;
-    let t296 = t173 + t25;
-    let t297 = t174 + t26;
-    let t298 = t24 + t295;
-    let t299 = mul_add(t240, -t26, t239 * t295);
-    let t300 = mul_add(t238, -t295, t240 * t25);
-    let t301 = mul_add(t239, -t25, t238 * t26);
-    let t302 = t250 + (mul_add(t237, -t26, t242 * t295) + mul_add(t240, -t300, t239 * t301));
-    let t303 = t251 + (mul_add(t241, -t295, t237 * t25) + mul_add(t238, -t301, t240 * t299));
-    let t304 = t252 + (mul_add(t242, -t25, t241 * t26) + mul_add(t239, -t299, t238 * t300));
-    let t305 = t189 + t192;
-    let t306 = t190 + t196;
-    let t307 = t34 + t38;
-    let t308 = mul_add(t261, -t196, t260 * t38);
-    let t309 = mul_add(t259, -t38, t261 * t192);
-    let t310 = mul_add(t260, -t192, t259 * t196);
-    let t311 = t256 + (mul_add(t264, -t196, t263 * t38) + mul_add(t261, -t309, t260 * t310));
-    let t312 = t257 + (mul_add(t262, -t38, t264 * t192) + mul_add(t259, -t310, t261 * t308));
-    let t313 = t258 + (mul_add(t263, -t192, t262 * t196) + mul_add(t260, -t308, t259 * t309));
-    let t314 = t205 + t200;
-    let t315 = t206 + t203;
-    let t316 = t47 + t50;
-    let t317 = mul_add(t270, -t203, t269 * t50);
-    let t318 = mul_add(t268, -t50, t270 * t200);
-    let t319 = mul_add(t269, -t200, t268 * t203);
-    let t320 = (t256 + (mul_add(t264, -t197, t263 * t41) + mul_add(t261, -t266, t260 * t267)))
-        + (mul_add(t273, -t203, t272 * t50) + mul_add(t270, -t318, t269 * t319));
-    let t321 = (t257 + (mul_add(t262, -t41, t264 * t193) + mul_add(t259, -t267, t261 * t265)))
-        + (mul_add(t271, -t50, t273 * t200) + mul_add(t268, -t319, t270 * t317));
-    let t322 = (t258 + (mul_add(t263, -t193, t262 * t197) + mul_add(t260, -t265, t259 * t266)))
-        + (mul_add(t272, -t200, t271 * t203) + mul_add(t269, -t317, t268 * t318));
-    let t323 = t217 + t220;
-    let t324 = t218 + t224;
-    let t325 = t56 + t60;
-    let t326 = mul_add(t282, -t224, t281 * t60);
-    let t327 = mul_add(t280, -t60, t282 * t220);
-    let t328 = mul_add(t281, -t220, t280 * t224);
-    let t329 = t277 + (mul_add(t285, -t224, t284 * t60) + mul_add(t282, -t327, t281 * t328));
-    let t330 = t278 + (mul_add(t283, -t60, t285 * t220) + mul_add(t280, -t328, t282 * t326));
-    let t331 = t279 + (mul_add(t284, -t220, t283 * t224) + mul_add(t281, -t326, t280 * t327));
-    let t332 = t233 + t228;
-    let t333 = t234 + t231;
-    let t334 = t69 + t72;
-    let t335 = mul_add(t291, -t231, t290 * t72);
-    let t336 = mul_add(t289, -t72, t291 * t228);
-    let t337 = mul_add(t290, -t228, t289 * t231);
-    let t338 = (t277 + (mul_add(t285, -t225, t284 * t63) + mul_add(t282, -t287, t281 * t288)))
-        + (mul_add(t294, -t231, t293 * t72) + mul_add(t291, -t336, t290 * t337));
-    let t339 = (t278 + (mul_add(t283, -t63, t285 * t221) + mul_add(t280, -t288, t282 * t286)))
-        + (mul_add(t292, -t72, t294 * t228) + mul_add(t289, -t337, t291 * t335));
-    let t340 = (t279 + (mul_add(t284, -t221, t283 * t225) + mul_add(t281, -t286, t280 * t287)))
-        + (mul_add(t293, -t228, t292 * t231) + mul_add(t290, -t335, t289 * t336));
-    let t341 = p.platform_mass + p.torso_lift_mass + t49 + t71;
-    let t342 = (mul_add(
+    let t216 = mul_add(t159, -t203, t26 * t202);
+    let t217 = mul_add(t26, -t201, t158 * t203);
+    let t218 = mul_add(t158, -t202, t159 * t201);
+    let t219 = t213 + (mul_add(t159, -t200, t26 * t205) + mul_add(t203, -t217, t202 * t218));
+    let t220 = t214 + (mul_add(t26, -t204, t158 * t200) + mul_add(t201, -t218, t203 * t216));
+    let t221 = t215 + (mul_add(t158, -t205, t159 * t204) + mul_add(t202, -t216, t201 * t217));
+    let t222 = left_shoulder_dot * t2;
+    let t223 = left_shoulder_dot * t3;
+    let t224 = t201 - t223;
+    let t225 = t202 + t222;
+    let t226 = t203 + t28;
+    let t227 = t204 + mul_add(t203, -t222, t202 * t28);
+    let t228 = t205 + mul_add(t203, -t223, -t201 * t28);
+    let t229 = t200 + mul_add(t202, t223, t201 * t222);
+    let t230 = mul_add(t226, -t168, t225 * t34);
+    let t231 = mul_add(t224, -t34, t226 * t164);
+    let t232 = mul_add(t225, -t164, t224 * t168);
+    let t233 = left_elbow_dot * t2;
+    let t234 = left_elbow_dot * t3;
+    let t235 = t224 - t234;
+    let t236 = t225 + t233;
+    let t237 = t226 + t33;
+    let t238 = t227 + mul_add(t226, -t233, t225 * t33);
+    let t239 = t228 + mul_add(t226, -t234, -t224 * t33);
+    let t240 = t229 + mul_add(t225, t234, t224 * t233);
+    let t241 = mul_add(t179, -t203, t46 * t202);
+    let t242 = mul_add(t46, -t201, t178 * t203);
+    let t243 = mul_add(t178, -t202, t179 * t201);
+    let t244 = t213 + (mul_add(t179, -t200, t46 * t205) + mul_add(t203, -t242, t202 * t243));
+    let t245 = t214 + (mul_add(t46, -t204, t178 * t200) + mul_add(t201, -t243, t203 * t241));
+    let t246 = t215 + (mul_add(t178, -t205, t179 * t204) + mul_add(t202, -t241, t201 * t242));
+    let t247 = right_shoulder_dot * t3;
+    let t248 = right_shoulder_dot * t2;
+    let t249 = t201 + t247;
+    let t250 = t202 - t248;
+    let t251 = t203 - t48;
+    let t252 = t204 + mul_add(t203, t248, -t202 * t48);
+    let t253 = t205 + mul_add(t201, t48, t203 * t247);
+    let t254 = t200 + mul_add(t201, -t248, -t202 * t247);
+    let t255 = mul_add(t251, -t188, t250 * t54);
+    let t256 = mul_add(t249, -t54, t251 * t184);
+    let t257 = mul_add(t250, -t184, t249 * t188);
+    let t258 = right_elbow_dot * t3;
+    let t259 = right_elbow_dot * t2;
+    let t260 = t249 + t258;
+    let t261 = t250 - t259;
+    let t262 = t251 - t53;
+    let t263 = t252 + mul_add(t251, t259, -t250 * t53);
+    let t264 = t253 + mul_add(t249, t53, t251 * t258);
+    let t265 = t254 + mul_add(t249, -t259, -t250 * t258);
+    let t266 = p.torso_lift_com_z * t7;
+    let t267 = t156 + t22;
+    let t268 = t157 + t23;
+    let t269 = t21 + t266;
+    let t270 = mul_add(t203, -t23, t202 * t266);
+    let t271 = mul_add(t201, -t266, t203 * t22);
+    let t272 = mul_add(t202, -t22, t201 * t23);
+    let t273 = t213 + (mul_add(t200, -t23, t205 * t266) + mul_add(t203, -t271, t202 * t272));
+    let t274 = t214 + (mul_add(t204, -t266, t200 * t22) + mul_add(t201, -t272, t203 * t270));
+    let t275 = t215 + (mul_add(t205, -t22, t204 * t23) + mul_add(t202, -t270, t201 * t271));
+    let t276 = t160 + t163;
+    let t277 = t161 + t167;
+    let t278 = t27 + t31;
+    let t279 = mul_add(t226, -t167, t225 * t31);
+    let t280 = mul_add(t224, -t31, t226 * t163);
+    let t281 = mul_add(t225, -t163, t224 * t167);
+    let t282 = t219 + (mul_add(t229, -t167, t228 * t31) + mul_add(t226, -t280, t225 * t281));
+    let t283 = t220 + (mul_add(t227, -t31, t229 * t163) + mul_add(t224, -t281, t226 * t279));
+    let t284 = t221 + (mul_add(t228, -t163, t227 * t167) + mul_add(t225, -t279, t224 * t280));
+    let t285 = t176 + t171;
+    let t286 = t177 + t174;
+    let t287 = t40 + t43;
+    let t288 = mul_add(t237, -t174, t236 * t43);
+    let t289 = mul_add(t235, -t43, t237 * t171);
+    let t290 = mul_add(t236, -t171, t235 * t174);
+    let t291 = (t219 + (mul_add(t229, -t168, t228 * t34) + mul_add(t226, -t231, t225 * t232)))
+        + (mul_add(t240, -t174, t239 * t43) + mul_add(t237, -t289, t236 * t290));
+    let t292 = (t220 + (mul_add(t227, -t34, t229 * t164) + mul_add(t224, -t232, t226 * t230)))
+        + (mul_add(t238, -t43, t240 * t171) + mul_add(t235, -t290, t237 * t288));
+    let t293 = (t221 + (mul_add(t228, -t164, t227 * t168) + mul_add(t225, -t230, t224 * t231)))
+        + (mul_add(t239, -t171, t238 * t174) + mul_add(t236, -t288, t235 * t289));
+    let t294 = t180 + t183;
+    let t295 = t181 + t187;
+    let t296 = t47 + t51;
+    let t297 = mul_add(t251, -t187, t250 * t51);
+    let t298 = mul_add(t249, -t51, t251 * t183);
+    let t299 = mul_add(t250, -t183, t249 * t187);
+    let t300 = t244 + (mul_add(t254, -t187, t253 * t51) + mul_add(t251, -t298, t250 * t299));
+    let t301 = t245 + (mul_add(t252, -t51, t254 * t183) + mul_add(t249, -t299, t251 * t297));
+    let t302 = t246 + (mul_add(t253, -t183, t252 * t187) + mul_add(t250, -t297, t249 * t298));
+    let t303 = t196 + t191;
+    let t304 = t197 + t194;
+    let t305 = t60 + t63;
+    let t306 = mul_add(t262, -t194, t261 * t63);
+    let t307 = mul_add(t260, -t63, t262 * t191);
+    let t308 = mul_add(t261, -t191, t260 * t194);
+    let t309 = (t244 + (mul_add(t254, -t188, t253 * t54) + mul_add(t251, -t256, t250 * t257)))
+        + (mul_add(t265, -t194, t264 * t63) + mul_add(t262, -t307, t261 * t308));
+    let t310 = (t245 + (mul_add(t252, -t54, t254 * t184) + mul_add(t249, -t257, t251 * t255)))
+        + (mul_add(t263, -t63, t265 * t191) + mul_add(t260, -t308, t262 * t306));
+    let t311 = (t246 + (mul_add(t253, -t184, t252 * t188) + mul_add(t250, -t255, t249 * t256)))
+        + (mul_add(t264, -t191, t263 * t194) + mul_add(t261, -t306, t260 * t307));
+    let t312 = p.platform_mass + p.torso_lift_mass + t42 + t62;
+    let t313 = (mul_add(
             p.left_elbow_mass,
-            t314,
+            t285,
             mul_add(
                 p.left_shoulder_mass,
-                t305,
-                mul_add(p.torso_lift_mass, t296, x * p.platform_mass),
+                t276,
+                mul_add(p.torso_lift_mass, t267, x * p.platform_mass),
             ),
         )
-            + mul_add(p.right_elbow_mass, t332, p.right_shoulder_mass * t323)) / t341;
-    let t343 = (mul_add(
+            + mul_add(p.right_elbow_mass, t303, p.right_shoulder_mass * t294)) / t312;
+    let t314 = (mul_add(
             p.left_elbow_mass,
-            t315,
+            t286,
             mul_add(
                 p.left_shoulder_mass,
-                t306,
-                mul_add(p.torso_lift_mass, t297, y * p.platform_mass),
+                t277,
+                mul_add(p.torso_lift_mass, t268, y * p.platform_mass),
             ),
         )
-            + mul_add(p.right_elbow_mass, t333, p.right_shoulder_mass * t324)) / t341;
-    let t344 = (mul_add(
+            + mul_add(p.right_elbow_mass, t304, p.right_shoulder_mass * t295)) / t312;
+    let t315 = (mul_add(
             p.left_elbow_mass,
-            t316,
+            t287,
             mul_add(
                 p.left_shoulder_mass,
-                t307,
-                mul_add(p.torso_lift_mass, t298, z * p.platform_mass),
+                t278,
+                mul_add(p.torso_lift_mass, t269, z * p.platform_mass),
             ),
         )
-            + mul_add(p.right_elbow_mass, t334, p.right_shoulder_mass * t325)) / t341;
-    let t345 = mul_add(t240, -t10, mul_add(t13, t239, t11 * t238));
-    let t346 = p.platform_inertia_xx * t345;
-    let t347 = p.torso_lift_inertia_xx * t345;
-    let t348 = mul_add(t238, -t3, mul_add(s_roll, t240, t239 * t2));
-    let t349 = p.platform_inertia_yy * t348;
-    let t350 = p.torso_lift_inertia_yy * t348;
-    let t351 = mul_add(t240, t9, mul_add(t14, t239, t12 * t238));
-    let t352 = p.platform_inertia_zz * t351;
-    let t353 = p.torso_lift_inertia_zz * t351;
-    let t354 = mul_add(t3, -t349, mul_add(t12, t352, t11 * t346));
-    let t355 = mul_add(t14, t352, mul_add(t2, t349, t13 * t346));
-    let t356 = mul_add(t10, -t346, mul_add(t9, t352, s_roll * t349));
-    let t357 = mul_add(t237, -t10, mul_add(t13, t242, t11 * t241));
-    let t358 = p.platform_inertia_xx * t357;
-    let t359 = p.torso_lift_inertia_xx * t357;
-    let t360 = mul_add(t241, -t3, mul_add(s_roll, t237, t242 * t2));
-    let t361 = p.platform_inertia_yy * t360;
-    let t362 = p.torso_lift_inertia_yy * t360;
-    let t363 = mul_add(t237, t9, mul_add(t14, t242, t12 * t241));
-    let t364 = p.platform_inertia_zz * t363;
-    let t365 = p.torso_lift_inertia_zz * t363;
-    let t366 = x - t342;
-    let t367 = y - t343;
-    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t156, t162), s_roll * (t163 + t165))
-        + mul_add(t170, t367, t168 * t366);
-    momentum_jacobian[2][4] = t164 + mul_add(t366, -t160, -t367 * t161);
-    let t368 = z - t344;
-    momentum_jacobian[0][3] = mul_add(t168, -t368, mul_add(s_yaw, -t166, c_yaw * t164));
-    momentum_jacobian[1][3] = mul_add(t170, -t368, mul_add(c_yaw, t166, s_yaw * t164));
-    let t369 = mul_add(t3, -t350, mul_add(t12, t353, t11 * t347));
-    let t370 = mul_add(t14, t353, mul_add(t2, t350, t13 * t347));
-    let t371 = mul_add(t10, -t347, mul_add(t9, t353, s_roll * t350));
-    let t372 = t296 - t342;
-    let t373 = t297 - t343;
-    let t374 = t298 - t344;
-    let t375 = p.left_shoulder_inertia_xx * mul_add(t36, t261, mul_add(t195, t260, t191 * t259));
-    let t376 = p.left_shoulder_inertia_yy * mul_add(t37, t261, mul_add(t198, t260, t194 * t259));
-    let t377 = p.left_shoulder_inertia_zz * mul_add(t32, t261, mul_add(t184, t260, t178 * t259));
-    let t378 = mul_add(t178, t377, mul_add(t194, t376, t191 * t375));
-    let t379 = mul_add(t184, t377, mul_add(t198, t376, t195 * t375));
-    let t380 = mul_add(t32, t377, mul_add(t37, t376, t36 * t375));
-    let t381 = p.left_shoulder_inertia_xx * mul_add(t36, t264, mul_add(t195, t263, t191 * t262));
-    let t382 = p.left_shoulder_inertia_yy * mul_add(t37, t264, mul_add(t198, t263, t194 * t262));
-    let t383 = p.left_shoulder_inertia_zz * mul_add(t32, t264, mul_add(t184, t263, t178 * t262));
-    let t384 = t305 - t342;
-    let t385 = t306 - t343;
-    let t386 = t307 - t344;
-    let t387 = p.left_elbow_inertia_xx * mul_add(t45, t270, mul_add(t202, t269, t199 * t268));
-    let t388 = p.left_elbow_inertia_yy * mul_add(t46, t270, mul_add(t204, t269, t201 * t268));
-    let t389 = p.left_elbow_inertia_zz * mul_add(t32, t270, mul_add(t184, t269, t178 * t268));
-    let t390 = mul_add(t178, t389, mul_add(t201, t388, t199 * t387));
-    let t391 = mul_add(t184, t389, mul_add(t204, t388, t202 * t387));
-    let t392 = mul_add(t32, t389, mul_add(t46, t388, t45 * t387));
-    let t393 = p.left_elbow_inertia_xx * mul_add(t45, t273, mul_add(t202, t272, t199 * t271));
-    let t394 = p.left_elbow_inertia_yy * mul_add(t46, t273, mul_add(t204, t272, t201 * t271));
-    let t395 = p.left_elbow_inertia_zz * mul_add(t32, t273, mul_add(t184, t272, t178 * t271));
-    let t396 = t314 - t342;
-    let t397 = t315 - t343;
-    let t398 = t316 - t344;
-    let t399 = p.right_shoulder_inertia_xx * mul_add(t58, t282, mul_add(t223, t281, t219 * t280));
-    let t400 = p.right_shoulder_inertia_yy * mul_add(t59, t282, mul_add(t226, t281, t222 * t280));
-    let t401 = p.right_shoulder_inertia_zz * mul_add(t54, t282, mul_add(t212, t281, t208 * t280));
-    let t402 = mul_add(t208, t401, mul_add(t222, t400, t219 * t399));
-    let t403 = mul_add(t212, t401, mul_add(t226, t400, t223 * t399));
-    let t404 = mul_add(t54, t401, mul_add(t59, t400, t58 * t399));
-    let t405 = p.right_shoulder_inertia_xx * mul_add(t58, t285, mul_add(t223, t284, t219 * t283));
-    let t406 = p.right_shoulder_inertia_yy * mul_add(t59, t285, mul_add(t226, t284, t222 * t283));
-    let t407 = p.right_shoulder_inertia_zz * mul_add(t54, t285, mul_add(t212, t284, t208 * t283));
-    let t408 = t323 - t342;
-    let t409 = t324 - t343;
-    let t410 = t325 - t344;
-    let t411 = p.right_elbow_inertia_xx * mul_add(t67, t291, mul_add(t230, t290, t227 * t289));
-    let t412 = p.right_elbow_inertia_yy * mul_add(t68, t291, mul_add(t232, t290, t229 * t289));
-    let t413 = p.right_elbow_inertia_zz * mul_add(t54, t291, mul_add(t212, t290, t208 * t289));
-    let t414 = mul_add(t208, t413, mul_add(t229, t412, t227 * t411));
-    let t415 = mul_add(t212, t413, mul_add(t232, t412, t230 * t411));
-    let t416 = mul_add(t54, t413, mul_add(t68, t412, t67 * t411));
-    let t417 = p.right_elbow_inertia_xx * mul_add(t67, t294, mul_add(t230, t293, t227 * t292));
-    let t418 = p.right_elbow_inertia_yy * mul_add(t68, t294, mul_add(t232, t293, t229 * t292));
-    let t419 = p.right_elbow_inertia_zz * mul_add(t54, t294, mul_add(t212, t293, t208 * t292));
-    let t420 = t332 - t342;
-    let t421 = t333 - t343;
-    momentum_bias[2] = mul_add(t10, -t358, mul_add(t9, t364, s_roll * t361))
-        + mul_add(t239, -t354, t238 * t355) + mul_add(t10, -t359, mul_add(t9, t365, s_roll * t362))
-        + mul_add(t239, -t369, t238 * t370)
+            + mul_add(p.right_elbow_mass, t305, p.right_shoulder_mass * t296)) / t312;
+    let t316 = mul_add(t203, -t8, mul_add(t11, t202, t9 * t201));
+    let t317 = p.platform_inertia_xx * t316;
+    let t318 = p.torso_lift_inertia_xx * t316;
+    let t319 = mul_add(t201, -t3, mul_add(s_roll, t203, t202 * t2));
+    let t320 = p.platform_inertia_yy * t319;
+    let t321 = p.torso_lift_inertia_yy * t319;
+    let t322 = mul_add(t203, t7, mul_add(t12, t202, t10 * t201));
+    let t323 = p.platform_inertia_zz * t322;
+    let t324 = p.torso_lift_inertia_zz * t322;
+    let t325 = mul_add(t3, -t320, mul_add(t10, t323, t9 * t317));
+    let t326 = mul_add(t12, t323, mul_add(t2, t320, t11 * t317));
+    let t327 = mul_add(t8, -t317, mul_add(t7, t323, s_roll * t320));
+    let t328 = mul_add(t200, -t8, mul_add(t11, t205, t9 * t204));
+    let t329 = p.platform_inertia_xx * t328;
+    let t330 = p.torso_lift_inertia_xx * t328;
+    let t331 = mul_add(t204, -t3, mul_add(s_roll, t200, t205 * t2));
+    let t332 = p.platform_inertia_yy * t331;
+    let t333 = p.torso_lift_inertia_yy * t331;
+    let t334 = mul_add(t200, t7, mul_add(t12, t205, t10 * t204));
+    let t335 = p.platform_inertia_zz * t334;
+    let t336 = p.torso_lift_inertia_zz * t334;
+    let t337 = x - t313;
+    let t338 = y - t314;
+    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t139, t145), s_roll * (t146 + t148))
+        + mul_add(t153, t338, t151 * t337);
+    momentum_jacobian[2][4] = t147 + mul_add(t337, -t143, -t338 * t144);
+    let t339 = z - t315;
+    momentum_jacobian[0][3] = mul_add(t151, -t339, mul_add(s_yaw, -t149, c_yaw * t147));
+    momentum_jacobian[1][3] = mul_add(t153, -t339, mul_add(c_yaw, t149, s_yaw * t147));
+    let t340 = mul_add(t3, -t321, mul_add(t10, t324, t9 * t318));
+    let t341 = mul_add(t12, t324, mul_add(t2, t321, t11 * t318));
+    let t342 = mul_add(t8, -t318, mul_add(t7, t324, s_roll * t321));
+    let t343 = t267 - t313;
+    let t344 = t268 - t314;
+    let t345 = t269 - t315;
+    let t346 = p.left_shoulder_inertia_xx * mul_add(t29, t226, mul_add(t166, t225, t162 * t224));
+    let t347 = p.left_shoulder_inertia_yy * mul_add(t30, t226, mul_add(t169, t225, t165 * t224));
+    let t348 = p.left_shoulder_inertia_zz * mul_add(t224, -t3, mul_add(s_roll, t226, t225 * t2));
+    let t349 = mul_add(t3, -t348, mul_add(t165, t347, t162 * t346));
+    let t350 = mul_add(t2, t348, mul_add(t169, t347, t166 * t346));
+    let t351 = mul_add(s_roll, t348, mul_add(t30, t347, t29 * t346));
+    let t352 = p.left_shoulder_inertia_xx * mul_add(t29, t229, mul_add(t166, t228, t162 * t227));
+    let t353 = p.left_shoulder_inertia_yy * mul_add(t30, t229, mul_add(t169, t228, t165 * t227));
+    let t354 = p.left_shoulder_inertia_zz * mul_add(t227, -t3, mul_add(s_roll, t229, t228 * t2));
+    let t355 = t276 - t313;
+    let t356 = t277 - t314;
+    let t357 = t278 - t315;
+    let t358 = p.left_elbow_inertia_xx * mul_add(t38, t237, mul_add(t173, t236, t170 * t235));
+    let t359 = p.left_elbow_inertia_yy * mul_add(t39, t237, mul_add(t175, t236, t172 * t235));
+    let t360 = p.left_elbow_inertia_zz * mul_add(t235, -t3, mul_add(s_roll, t237, t236 * t2));
+    let t361 = mul_add(t3, -t360, mul_add(t172, t359, t170 * t358));
+    let t362 = mul_add(t2, t360, mul_add(t175, t359, t173 * t358));
+    let t363 = mul_add(s_roll, t360, mul_add(t39, t359, t38 * t358));
+    let t364 = p.left_elbow_inertia_xx * mul_add(t38, t240, mul_add(t173, t239, t170 * t238));
+    let t365 = p.left_elbow_inertia_yy * mul_add(t39, t240, mul_add(t175, t239, t172 * t238));
+    let t366 = p.left_elbow_inertia_zz * mul_add(t238, -t3, mul_add(s_roll, t240, t239 * t2));
+    let t367 = t285 - t313;
+    let t368 = t286 - t314;
+    let t369 = t287 - t315;
+    let t370 = p.right_shoulder_inertia_xx * mul_add(t49, t251, mul_add(t186, t250, t182 * t249));
+    let t371 = p.right_shoulder_inertia_yy * mul_add(t50, t251, mul_add(t189, t250, t185 * t249));
+    let t372 = p.right_shoulder_inertia_zz * mul_add(s_roll, -t251, mul_add(t250, -t2, t249 * t3));
+    let t373 = mul_add(t3, t372, mul_add(t185, t371, t182 * t370));
+    let t374 = mul_add(t2, -t372, mul_add(t189, t371, t186 * t370));
+    let t375 = mul_add(s_roll, -t372, mul_add(t50, t371, t49 * t370));
+    let t376 = p.right_shoulder_inertia_xx * mul_add(t49, t254, mul_add(t186, t253, t182 * t252));
+    let t377 = p.right_shoulder_inertia_yy * mul_add(t50, t254, mul_add(t189, t253, t185 * t252));
+    let t378 = p.right_shoulder_inertia_zz * mul_add(s_roll, -t254, mul_add(t253, -t2, t252 * t3));
+    let t379 = t294 - t313;
+    let t380 = t295 - t314;
+    let t381 = t296 - t315;
+    let t382 = p.right_elbow_inertia_xx * mul_add(t58, t262, mul_add(t193, t261, t190 * t260));
+    let t383 = p.right_elbow_inertia_yy * mul_add(t59, t262, mul_add(t195, t261, t192 * t260));
+    let t384 = p.right_elbow_inertia_zz * mul_add(s_roll, -t262, mul_add(t261, -t2, t260 * t3));
+    let t385 = mul_add(t3, t384, mul_add(t192, t383, t190 * t382));
+    let t386 = mul_add(t2, -t384, mul_add(t195, t383, t193 * t382));
+    let t387 = mul_add(s_roll, -t384, mul_add(t59, t383, t58 * t382));
+    let t388 = p.right_elbow_inertia_xx * mul_add(t58, t265, mul_add(t193, t264, t190 * t263));
+    let t389 = p.right_elbow_inertia_yy * mul_add(t59, t265, mul_add(t195, t264, t192 * t263));
+    let t390 = p.right_elbow_inertia_zz * mul_add(s_roll, -t265, mul_add(t264, -t2, t263 * t3));
+    let t391 = t303 - t313;
+    let t392 = t304 - t314;
+    momentum_bias[2] = mul_add(t8, -t329, mul_add(t7, t335, s_roll * t332))
+        + mul_add(t202, -t325, t201 * t326) + mul_add(t8, -t330, mul_add(t7, t336, s_roll * t333))
+        + mul_add(t202, -t340, t201 * t341)
         + mul_add(
             p.left_shoulder_mass,
-            mul_add(t311, -t385, t312 * t384),
+            mul_add(t282, -t356, t283 * t355),
             mul_add(
                 p.torso_lift_mass,
-                mul_add(t302, -t373, t303 * t372),
-                mul_add(t32, t383, mul_add(t37, t382, t36 * t381)),
+                mul_add(t273, -t344, t274 * t343),
+                mul_add(s_roll, t354, mul_add(t30, t353, t29 * t352)),
             )
-                + mul_add(t260, -t378, t259 * t379),
+                + mul_add(t225, -t349, t224 * t350),
         )
         + (mul_add(
                 p.left_elbow_mass,
-                mul_add(t320, -t397, t321 * t396),
-                mul_add(t32, t395, mul_add(t46, t394, t45 * t393))
-                    + mul_add(t269, -t390, t268 * t391),
+                mul_add(t291, -t368, t292 * t367),
+                mul_add(s_roll, t366, mul_add(t39, t365, t38 * t364))
+                    + mul_add(t236, -t361, t235 * t362),
             )
-                + mul_add(t54, t407, mul_add(t59, t406, t58 * t405)))
+                + mul_add(s_roll, -t378, mul_add(t50, t377, t49 * t376)))
         + (mul_add(
                 p.right_shoulder_mass,
-                mul_add(t329, -t409, t330 * t408),
-                mul_add(t281, -t402, t280 * t403),
+                mul_add(t300, -t380, t301 * t379),
+                mul_add(t250, -t373, t249 * t374),
             )
-                + mul_add(t54, t419, mul_add(t68, t418, t67 * t417))
-                + mul_add(t290, -t414, t289 * t415))
-        + p.right_elbow_mass * mul_add(t338, -t421, t339 * t420);
-    let t422 = t334 - t344;
-    momentum_bias[0] = mul_add(t3, -t361, mul_add(t12, t364, t11 * t358))
-        + mul_add(t240, -t355, t239 * t356) + mul_add(t3, -t362, mul_add(t12, t365, t11 * t359))
-        + mul_add(t240, -t370, t239 * t371)
+                + mul_add(s_roll, -t390, mul_add(t59, t389, t58 * t388))
+                + mul_add(t261, -t385, t260 * t386))
+        + p.right_elbow_mass * mul_add(t309, -t392, t310 * t391);
+    let t393 = t305 - t315;
+    momentum_bias[0] = mul_add(t3, -t332, mul_add(t10, t335, t9 * t329))
+        + mul_add(t203, -t326, t202 * t327) + mul_add(t3, -t333, mul_add(t10, t336, t9 * t330))
+        + mul_add(t203, -t341, t202 * t342)
         + mul_add(
             p.left_shoulder_mass,
-            mul_add(t312, -t386, t313 * t385),
+            mul_add(t283, -t357, t284 * t356),
             mul_add(
                 p.torso_lift_mass,
-                mul_add(t303, -t374, t304 * t373),
-                mul_add(t178, t383, mul_add(t194, t382, t191 * t381)),
+                mul_add(t274, -t345, t275 * t344),
+                mul_add(t3, -t354, mul_add(t165, t353, t162 * t352)),
             )
-                + mul_add(t261, -t379, t260 * t380),
+                + mul_add(t226, -t350, t225 * t351),
         )
         + (mul_add(
                 p.left_elbow_mass,
-                mul_add(t321, -t398, t322 * t397),
-                mul_add(t178, t395, mul_add(t201, t394, t199 * t393))
-                    + mul_add(t270, -t391, t269 * t392),
+                mul_add(t292, -t369, t293 * t368),
+                mul_add(t3, -t366, mul_add(t172, t365, t170 * t364))
+                    + mul_add(t237, -t362, t236 * t363),
             )
-                + mul_add(t208, t407, mul_add(t222, t406, t219 * t405)))
+                + mul_add(t3, t378, mul_add(t185, t377, t182 * t376)))
         + (mul_add(
                 p.right_shoulder_mass,
-                mul_add(t330, -t410, t331 * t409),
-                mul_add(t282, -t403, t281 * t404),
+                mul_add(t301, -t381, t302 * t380),
+                mul_add(t251, -t374, t250 * t375),
             )
-                + mul_add(t208, t419, mul_add(t229, t418, t227 * t417))
-                + mul_add(t291, -t415, t290 * t416))
-        + p.right_elbow_mass * mul_add(t339, -t422, t340 * t421);
-    momentum_bias[1] = mul_add(t14, t364, mul_add(t2, t361, t13 * t358))
-        + mul_add(t238, -t356, t240 * t354) + mul_add(t14, t365, mul_add(t2, t362, t13 * t359))
-        + mul_add(t238, -t371, t240 * t369)
+                + mul_add(t3, t390, mul_add(t192, t389, t190 * t388))
+                + mul_add(t262, -t386, t261 * t387))
+        + p.right_elbow_mass * mul_add(t310, -t393, t311 * t392);
+    momentum_bias[1] = mul_add(t12, t335, mul_add(t2, t332, t11 * t329))
+        + mul_add(t201, -t327, t203 * t325) + mul_add(t12, t336, mul_add(t2, t333, t11 * t330))
+        + mul_add(t201, -t342, t203 * t340)
         + mul_add(
             p.left_shoulder_mass,
-            mul_add(t313, -t384, t311 * t386),
+            mul_add(t284, -t355, t282 * t357),
             mul_add(
                 p.torso_lift_mass,
-                mul_add(t304, -t372, t302 * t374),
-                mul_add(t184, t383, mul_add(t198, t382, t195 * t381)),
+                mul_add(t275, -t343, t273 * t345),
+                mul_add(t2, t354, mul_add(t169, t353, t166 * t352)),
             )
-                + mul_add(t259, -t380, t261 * t378),
+                + mul_add(t224, -t351, t226 * t349),
         )
         + (mul_add(
                 p.left_elbow_mass,
-                mul_add(t322, -t396, t320 * t398),
-                mul_add(t184, t395, mul_add(t204, t394, t202 * t393))
-                    + mul_add(t268, -t392, t270 * t390),
+                mul_add(t293, -t367, t291 * t369),
+                mul_add(t2, t366, mul_add(t175, t365, t173 * t364))
+                    + mul_add(t235, -t363, t237 * t361),
             )
-                + mul_add(t212, t407, mul_add(t226, t406, t223 * t405)))
+                + mul_add(t2, -t378, mul_add(t189, t377, t186 * t376)))
         + (mul_add(
                 p.right_shoulder_mass,
-                mul_add(t331, -t408, t329 * t410),
-                mul_add(t280, -t404, t282 * t402),
+                mul_add(t302, -t379, t300 * t381),
+                mul_add(t249, -t375, t251 * t373),
             )
-                + mul_add(t212, t419, mul_add(t232, t418, t230 * t417))
-                + mul_add(t289, -t416, t291 * t414))
-        + p.right_elbow_mass * mul_add(t340, -t420, t338 * t422);
-    let t423 = t131 * t3;
-    let t424 = t131 * t2;
-    let t425 = mul_add(
+                + mul_add(t2, -t390, mul_add(t195, t389, t193 * t388))
+                + mul_add(t260, -t387, t262 * t385))
+        + p.right_elbow_mass * mul_add(t311, -t391, t309 * t393);
+    let t394 = t114 * t3;
+    let t395 = t114 * t2;
+    let t396 = mul_add(
         s_yaw,
-        -(mul_add(t147, t5, t167) - t423),
-        c_yaw * mul_add(t147, -t4, t169 + t424),
+        -(mul_add(t130, t5, t150) - t394),
+        c_yaw * mul_add(t130, -t4, t152 + t395),
     );
-    momentum_jacobian[0][4] = mul_add(t150, -t3, mul_add(t155, t5, c_yaw * t154))
-        + mul_add(t368, t160, t367 * t425);
-    momentum_jacobian[1][4] = mul_add(t155, -t4, mul_add(t150, t2, s_yaw * t154))
-        + mul_add(t366, -t425, t368 * t161);
-    let t426 = mul_add(t12, t142, mul_add(t11, t141, -t423));
-    let t427 = mul_add(t14, t142, mul_add(t13, t141, t424));
-    let t428 = mul_add(t141, -t10, mul_add(t142, t9, t158));
-    let t429 = mul_add(s_roll, -t427, t428 * t2);
-    let t430 = mul_add(t428, t3, s_roll * t426);
-    momentum_jacobian[2][5] = mul_add(t138, -t10, mul_add(t140, t9, t165))
-        + mul_add(t367, -t429, t366 * t430);
-    let t431 = mul_add(t427, -t3, -t426 * t2);
-    momentum_jacobian[0][5] = mul_add(t144, -t3, mul_add(t12, t140, t11 * t138))
-        + mul_add(t368, -t430, t367 * t431);
-    momentum_jacobian[1][5] = mul_add(t14, t140, mul_add(t144, t2, t13 * t138))
-        + mul_add(t366, -t431, t368 * t429);
-    let t432 = mul_add(t127, t173 - t342, mul_add(t12, t132, mul_add(t11, t130, -t423)));
-    let t433 = mul_add(t127, t174 - t343, mul_add(t14, t132, mul_add(t13, t130, t424)));
-    momentum_jacobian[2][6] = mul_add(t12, -t433, t14 * t432);
-    let t434 = mul_add(t127, t24 - t344, mul_add(t130, -t10, mul_add(t132, t9, t158)));
-    momentum_jacobian[0][6] = mul_add(t14, -t434, t433 * t9);
-    momentum_jacobian[1][6] = mul_add(t432, -t9, t12 * t434);
-    let t435 = mul_add(t106, t194, t114 * t191);
-    let t436 = mul_add(t106, t198, t114 * t195);
-    let t437 = mul_add(t37, t106, t36 * t114);
-    let t438 = t189 - t342;
-    let t439 = t190 - t343;
-    let t440 = t34 - t344;
-    let t441 = mul_add(t32, -t436, t184 * t437);
-    let t442 = mul_add(t178, -t437, t32 * t435);
-    momentum_jacobian[2][7] = mul_add(t32, t111, mul_add(t439, -t441, t438 * t442));
-    let t443 = mul_add(t184, -t435, t178 * t436);
-    momentum_jacobian[0][7] = mul_add(t111, t178, mul_add(t440, -t442, t439 * t443));
-    momentum_jacobian[1][7] = mul_add(t111, t184, mul_add(t438, -t443, t440 * t441));
-    let t444 = p.left_elbow_mass * t200;
-    let t445 = p.left_elbow_mass * t203;
-    let t446 = p.left_elbow_mass * t50;
-    let t447 = t205 - t342;
-    let t448 = t206 - t343;
-    let t449 = t47 - t344;
-    let t450 = mul_add(t32, -t445, t184 * t446);
-    let t451 = mul_add(t178, -t446, t32 * t444);
-    momentum_jacobian[2][8] = mul_add(t32, t78, mul_add(t448, -t450, t447 * t451));
-    let t452 = mul_add(t184, -t444, t178 * t445);
-    momentum_jacobian[0][8] = mul_add(t78, t178, mul_add(t449, -t451, t448 * t452));
-    momentum_jacobian[1][8] = mul_add(t78, t184, mul_add(t447, -t452, t449 * t450));
-    let t453 = mul_add(t84, t222, t92 * t219);
-    let t454 = mul_add(t84, t226, t92 * t223);
-    let t455 = mul_add(t59, t84, t58 * t92);
-    let t456 = t217 - t342;
-    let t457 = t218 - t343;
-    let t458 = t56 - t344;
-    let t459 = mul_add(t54, -t454, t212 * t455);
-    let t460 = mul_add(t208, -t455, t54 * t453);
-    momentum_jacobian[2][9] = mul_add(t54, t89, mul_add(t457, -t459, t456 * t460));
-    let t461 = mul_add(t212, -t453, t208 * t454);
-    momentum_jacobian[0][9] = mul_add(t89, t208, mul_add(t458, -t460, t457 * t461));
-    momentum_jacobian[1][9] = mul_add(t89, t212, mul_add(t456, -t461, t458 * t459));
-    let t462 = p.right_elbow_mass * t228;
-    let t463 = p.right_elbow_mass * t231;
-    let t464 = p.right_elbow_mass * t72;
-    let t465 = t233 - t342;
-    let t466 = t234 - t343;
-    let t467 = t69 - t344;
-    let t468 = mul_add(t54, -t463, t212 * t464);
-    let t469 = mul_add(t208, -t464, t54 * t462);
-    momentum_jacobian[2][10] = mul_add(t54, t82, mul_add(t466, -t468, t465 * t469));
-    let t470 = mul_add(t212, -t462, t208 * t463);
-    momentum_jacobian[0][10] = mul_add(t82, t208, mul_add(t467, -t469, t466 * t470));
-    momentum_jacobian[1][10] = mul_add(t82, t212, mul_add(t465, -t470, t467 * t468));
+    momentum_jacobian[0][4] = mul_add(t133, -t3, mul_add(t138, t5, c_yaw * t137))
+        + mul_add(t339, t143, t338 * t396);
+    momentum_jacobian[1][4] = mul_add(t138, -t4, mul_add(t133, t2, s_yaw * t137))
+        + mul_add(t337, -t396, t339 * t144);
+    let t397 = mul_add(t10, t125, mul_add(t9, t124, -t394));
+    let t398 = mul_add(t12, t125, mul_add(t11, t124, t395));
+    let t399 = mul_add(t124, -t8, mul_add(t125, t7, t141));
+    let t400 = mul_add(s_roll, -t398, t399 * t2);
+    let t401 = mul_add(t399, t3, s_roll * t397);
+    momentum_jacobian[2][5] = mul_add(t121, -t8, mul_add(t123, t7, t148))
+        + mul_add(t338, -t400, t337 * t401);
+    let t402 = mul_add(t398, -t3, -t397 * t2);
+    momentum_jacobian[0][5] = mul_add(t127, -t3, mul_add(t10, t123, t9 * t121))
+        + mul_add(t339, -t401, t338 * t402);
+    momentum_jacobian[1][5] = mul_add(t12, t123, mul_add(t127, t2, t11 * t121))
+        + mul_add(t337, -t402, t339 * t400);
+    let t403 = mul_add(t110, t156 - t313, mul_add(t10, t115, mul_add(t9, t113, -t394)));
+    let t404 = mul_add(t110, t157 - t314, mul_add(t12, t115, mul_add(t11, t113, t395)));
+    momentum_jacobian[2][6] = mul_add(t10, -t404, t12 * t403);
+    let t405 = mul_add(t110, t21 - t315, mul_add(t113, -t8, mul_add(t115, t7, t141)));
+    momentum_jacobian[0][6] = mul_add(t12, -t405, t404 * t7);
+    momentum_jacobian[1][6] = mul_add(t403, -t7, t10 * t405);
+    let t406 = mul_add(t93, t165, t101 * t162);
+    let t407 = mul_add(t93, t169, t101 * t166);
+    let t408 = mul_add(t30, t93, t29 * t101);
+    let t409 = t160 - t313;
+    let t410 = t161 - t314;
+    let t411 = t27 - t315;
+    let t412 = mul_add(s_roll, -t407, t408 * t2);
+    let t413 = mul_add(t408, t3, s_roll * t406);
+    momentum_jacobian[2][7] = mul_add(s_roll, t98, mul_add(t410, -t412, t409 * t413));
+    let t414 = mul_add(t407, -t3, -t406 * t2);
+    momentum_jacobian[0][7] = mul_add(-t98, t3, mul_add(t411, -t413, t410 * t414));
+    momentum_jacobian[1][7] = mul_add(t98, t2, mul_add(t409, -t414, t411 * t412));
+    let t415 = p.left_elbow_mass * t171;
+    let t416 = p.left_elbow_mass * t174;
+    let t417 = p.left_elbow_mass * t43;
+    let t418 = t176 - t313;
+    let t419 = t177 - t314;
+    let t420 = t40 - t315;
+    let t421 = mul_add(s_roll, -t416, t417 * t2);
+    let t422 = mul_add(t417, t3, s_roll * t415);
+    momentum_jacobian[2][8] = mul_add(s_roll, t69, mul_add(t419, -t421, t418 * t422));
+    let t423 = mul_add(t416, -t3, -t415 * t2);
+    momentum_jacobian[0][8] = mul_add(-t69, t3, mul_add(t420, -t422, t419 * t423));
+    momentum_jacobian[1][8] = mul_add(t69, t2, mul_add(t418, -t423, t420 * t421));
+    let t424 = mul_add(t75, t185, t83 * t182);
+    let t425 = mul_add(t75, t189, t83 * t186);
+    let t426 = mul_add(t50, t75, t49 * t83);
+    let t427 = t180 - t313;
+    let t428 = t181 - t314;
+    let t429 = t47 - t315;
+    let t430 = mul_add(s_roll, t425, -t426 * t2);
+    let t431 = mul_add(s_roll, -t424, -t426 * t3);
+    momentum_jacobian[2][9] = mul_add(-s_roll, t80, mul_add(t428, -t430, t427 * t431));
+    let t432 = mul_add(t424, t2, t425 * t3);
+    momentum_jacobian[0][9] = mul_add(t80, t3, mul_add(t429, -t431, t428 * t432));
+    momentum_jacobian[1][9] = mul_add(-t80, t2, mul_add(t427, -t432, t429 * t430));
+    let t433 = p.right_elbow_mass * t191;
+    let t434 = p.right_elbow_mass * t194;
+    let t435 = p.right_elbow_mass * t63;
+    let t436 = t196 - t313;
+    let t437 = t197 - t314;
+    let t438 = t60 - t315;
+    let t439 = mul_add(s_roll, t434, -t435 * t2);
+    let t440 = mul_add(s_roll, -t433, -t435 * t3);
+    momentum_jacobian[2][10] = mul_add(-s_roll, t73, mul_add(t437, -t439, t436 * t440));
+    let t441 = mul_add(t433, t2, t434 * t3);
+    momentum_jacobian[0][10] = mul_add(t73, t3, mul_add(t438, -t440, t437 * t441));
+    momentum_jacobian[1][10] = mul_add(-t73, t2, mul_add(t436, -t441, t438 * t439));
 }
 
 /// Each suspension corner's upper point in the inertial frame, m. Its spring-damper is vertical: the wheel touches the road straight below it, at the road's height.
@@ -2667,934 +2463,844 @@ pub fn balance_terms(
     let t3 = s_yaw * c_roll;
     let t4 = c_yaw * s_roll;
     let t5 = s_yaw * s_roll;
-    let t6 = t3;
-    let t7 = t2;
-    let t8 = roll_dot * pitch_dot;
+    let t6 = roll_dot * pitch_dot;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t9 = c_roll * c_pitch;
-    let t10 = c_roll * s_pitch;
+    let t7 = c_roll * c_pitch;
+    let t8 = c_roll * s_pitch;
     points[0][2] = z
         + mul_add(
             p.front_left_point_x,
-            -t10,
-            mul_add(p.front_left_point_z, t9, s_roll * p.front_left_point_y),
+            -t8,
+            mul_add(p.front_left_point_z, t7, s_roll * p.front_left_point_y),
         );
     points[1][2] = z
         + mul_add(
             p.front_right_point_x,
-            -t10,
-            mul_add(p.front_right_point_z, t9, s_roll * p.front_right_point_y),
+            -t8,
+            mul_add(p.front_right_point_z, t7, s_roll * p.front_right_point_y),
         );
     points[2][2] = z
         + mul_add(
             p.rear_left_point_x,
-            -t10,
-            mul_add(p.rear_left_point_z, t9, s_roll * p.rear_left_point_y),
+            -t8,
+            mul_add(p.rear_left_point_z, t7, s_roll * p.rear_left_point_y),
         );
     points[3][2] = z
         + mul_add(
             p.rear_right_point_x,
-            -t10,
-            mul_add(p.rear_right_point_z, t9, s_roll * p.rear_right_point_y),
+            -t8,
+            mul_add(p.rear_right_point_z, t7, s_roll * p.rear_right_point_y),
         );
-    let t11 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
-    let t12 = mul_add(c_pitch, t5, c_yaw * s_pitch);
+    let t9 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, t5, c_yaw * s_pitch);
     points[0][0] = x
         + mul_add(
             p.front_left_point_y,
             -t3,
-            mul_add(t12, p.front_left_point_z, t11 * p.front_left_point_x),
+            mul_add(t10, p.front_left_point_z, t9 * p.front_left_point_x),
         );
     points[1][0] = x
         + mul_add(
             p.front_right_point_y,
             -t3,
-            mul_add(t12, p.front_right_point_z, t11 * p.front_right_point_x),
+            mul_add(t10, p.front_right_point_z, t9 * p.front_right_point_x),
         );
     points[2][0] = x
         + mul_add(
             p.rear_left_point_y,
             -t3,
-            mul_add(t12, p.rear_left_point_z, t11 * p.rear_left_point_x),
+            mul_add(t10, p.rear_left_point_z, t9 * p.rear_left_point_x),
         );
     points[3][0] = x
         + mul_add(
             p.rear_right_point_y,
             -t3,
-            mul_add(t12, p.rear_right_point_z, t11 * p.rear_right_point_x),
+            mul_add(t10, p.rear_right_point_z, t9 * p.rear_right_point_x),
         );
-    let t13 = mul_add(s_pitch, t4, s_yaw * c_pitch);
-    let t14 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
+    let t11 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
     points[0][1] = y
         + mul_add(
-            t14,
+            t12,
             p.front_left_point_z,
-            mul_add(p.front_left_point_y, t2, t13 * p.front_left_point_x),
+            mul_add(p.front_left_point_y, t2, t11 * p.front_left_point_x),
         );
     points[1][1] = y
         + mul_add(
-            t14,
+            t12,
             p.front_right_point_z,
-            mul_add(p.front_right_point_y, t2, t13 * p.front_right_point_x),
+            mul_add(p.front_right_point_y, t2, t11 * p.front_right_point_x),
         );
     points[2][1] = y
         + mul_add(
-            t14,
+            t12,
             p.rear_left_point_z,
-            mul_add(p.rear_left_point_y, t2, t13 * p.rear_left_point_x),
+            mul_add(p.rear_left_point_y, t2, t11 * p.rear_left_point_x),
         );
     points[3][1] = y
         + mul_add(
-            t14,
+            t12,
             p.rear_right_point_z,
-            mul_add(p.rear_right_point_y, t2, t13 * p.rear_right_point_x),
+            mul_add(p.rear_right_point_y, t2, t11 * p.rear_right_point_x),
         );
-    let t15 = t9;
-    let t16 = p.torso_mount_z * p.torso_mount_z;
-    let t17 = mul_add(p.torso_mount_x, -t10, p.torso_mount_z * t9);
-    let t18 = t12 * torso_lift_dot;
-    let t19 = t14 * torso_lift_dot;
-    let t20 = torso_lift + p.torso_lift_origin_z;
-    let t21 = t12 * t20;
-    let t22 = t14 * t20;
-    let t23 = t20 * t9;
-    let t24 = (z + t17) + t23;
-    let t25 = t12 * p.torso_lift_com_z;
-    let t26 = t14 * p.torso_lift_com_z;
-    let t27 = p.torso_lift_mass * p.torso_lift_com_z;
-    let t28 = p.left_mount_z * p.left_mount_z;
-    let t29 = 0.00000000000000006123233995736766 * s_roll;
-    let t30 = t29 - t15;
-    let t31 = 0.00000000000000006123233995736766 * t15;
-    let t32 = s_roll + t31;
-    let t33 = mul_add(p.left_mount_z, t9, s_roll * p.left_mount_y);
-    let t34 = t24 + t33;
-    let t35 = t32 * left_shoulder_dot;
+    let t13 = p.torso_mount_z * p.torso_mount_z;
+    let t14 = mul_add(p.torso_mount_x, -t8, p.torso_mount_z * t7);
+    let t15 = t10 * torso_lift_dot;
+    let t16 = t12 * torso_lift_dot;
+    let t17 = torso_lift + p.torso_lift_origin_z;
+    let t18 = t10 * t17;
+    let t19 = t12 * t17;
+    let t20 = t17 * t7;
+    let t21 = (z + t14) + t20;
+    let t22 = t10 * p.torso_lift_com_z;
+    let t23 = t12 * p.torso_lift_com_z;
+    let t24 = p.torso_lift_mass * p.torso_lift_com_z;
+    let t25 = p.left_mount_z * p.left_mount_z;
+    let t26 = mul_add(p.left_mount_z, t7, s_roll * p.left_mount_y);
+    let t27 = t21 + t26;
+    let t28 = s_roll * left_shoulder_dot;
     let (s_left_shoulder, c_left_shoulder) = sincos(left_shoulder);
-    let t36 = mul_add(c_left_shoulder, -t10, t30 * s_left_shoulder);
-    let t37 = mul_add(t30, c_left_shoulder, s_left_shoulder * t10);
-    let t38 = t36 * p.left_shoulder_com_x;
-    let t39 = p.left_shoulder_mass * p.left_shoulder_com_x;
-    let t40 = t32 * left_elbow_dot;
-    let t41 = t36 * p.left_elbow_origin_x;
+    let t29 = mul_add(s_left_shoulder, -t7, -c_left_shoulder * t8);
+    let t30 = mul_add(c_left_shoulder, -t7, s_left_shoulder * t8);
+    let t31 = t29 * p.left_shoulder_com_x;
+    let t32 = p.left_shoulder_mass * p.left_shoulder_com_x;
+    let t33 = s_roll * left_elbow_dot;
+    let t34 = t29 * p.left_elbow_origin_x;
     let (s_left_elbow, c_left_elbow) = sincos(left_elbow);
-    let t42 = c_left_elbow * c_left_elbow;
-    let t43 = c_left_elbow * s_left_elbow;
-    let t44 = s_left_elbow * s_left_elbow;
-    let t45 = mul_add(t37, s_left_elbow, t36 * c_left_elbow);
-    let t46 = mul_add(t36, -s_left_elbow, t37 * c_left_elbow);
-    let t47 = t34 + t41;
-    let t48 = p.left_elbow_origin_x * p.left_elbow_mass;
-    let t49 = p.left_shoulder_mass + p.left_elbow_mass;
-    let t50 = t45 * p.left_elbow_com_x;
-    let t51 = p.left_elbow_mass * p.left_elbow_com_x;
-    let t52 = p.right_mount_z * p.right_mount_z;
-    let t53 = t29 + t15;
-    let t54 = -s_roll + t31;
-    let t55 = mul_add(p.right_mount_z, t9, s_roll * p.right_mount_y);
-    let t56 = t24 + t55;
-    let t57 = t54 * right_shoulder_dot;
+    let t35 = c_left_elbow * c_left_elbow;
+    let t36 = c_left_elbow * s_left_elbow;
+    let t37 = s_left_elbow * s_left_elbow;
+    let t38 = mul_add(t30, s_left_elbow, t29 * c_left_elbow);
+    let t39 = mul_add(t29, -s_left_elbow, t30 * c_left_elbow);
+    let t40 = t27 + t34;
+    let t41 = p.left_elbow_origin_x * p.left_elbow_mass;
+    let t42 = p.left_shoulder_mass + p.left_elbow_mass;
+    let t43 = t38 * p.left_elbow_com_x;
+    let t44 = p.left_elbow_mass * p.left_elbow_com_x;
+    let t45 = p.right_mount_z * p.right_mount_z;
+    let t46 = mul_add(p.right_mount_z, t7, s_roll * p.right_mount_y);
+    let t47 = t21 + t46;
+    let t48 = s_roll * right_shoulder_dot;
     let (s_right_shoulder, c_right_shoulder) = sincos(right_shoulder);
-    let t58 = mul_add(c_right_shoulder, -t10, t53 * s_right_shoulder);
-    let t59 = mul_add(t53, c_right_shoulder, s_right_shoulder * t10);
-    let t60 = t58 * p.right_shoulder_com_x;
-    let t61 = p.right_shoulder_mass * p.right_shoulder_com_x;
-    let t62 = t54 * right_elbow_dot;
-    let t63 = t58 * p.right_elbow_origin_x;
+    let t49 = mul_add(c_right_shoulder, -t8, s_right_shoulder * t7);
+    let t50 = mul_add(c_right_shoulder, t7, s_right_shoulder * t8);
+    let t51 = t49 * p.right_shoulder_com_x;
+    let t52 = p.right_shoulder_mass * p.right_shoulder_com_x;
+    let t53 = s_roll * right_elbow_dot;
+    let t54 = t49 * p.right_elbow_origin_x;
     let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
-    let t64 = c_right_elbow * c_right_elbow;
-    let t65 = c_right_elbow * s_right_elbow;
-    let t66 = s_right_elbow * s_right_elbow;
-    let t67 = mul_add(t59, s_right_elbow, t58 * c_right_elbow);
-    let t68 = mul_add(t58, -s_right_elbow, t59 * c_right_elbow);
-    let t69 = t56 + t63;
-    let t70 = p.right_elbow_origin_x * p.right_elbow_mass;
-    let t71 = p.right_shoulder_mass + p.right_elbow_mass;
-    let t72 = t67 * p.right_elbow_com_x;
-    let t73 = p.right_elbow_mass * p.right_elbow_com_x;
-    let t74 = p.torso_lift_com_z * t27;
-    let t75 = p.left_shoulder_com_x * t39;
-    let t76 = p.left_elbow_com_x * t51;
-    let t77 = p.left_elbow_inertia_yy + t76;
-    let t78 = p.left_elbow_inertia_zz + t76;
-    let t79 = p.right_shoulder_com_x * t61;
-    let t80 = p.right_elbow_com_x * t73;
-    let t81 = p.right_elbow_inertia_yy + t80;
-    let t82 = p.right_elbow_inertia_zz + t80;
-    let t83 = c_right_elbow * t73;
-    let t84 = s_right_elbow * t73;
-    let t85 = mul_add(
+    let t55 = c_right_elbow * c_right_elbow;
+    let t56 = c_right_elbow * s_right_elbow;
+    let t57 = s_right_elbow * s_right_elbow;
+    let t58 = mul_add(t50, s_right_elbow, t49 * c_right_elbow);
+    let t59 = mul_add(t49, -s_right_elbow, t50 * c_right_elbow);
+    let t60 = t47 + t54;
+    let t61 = p.right_elbow_origin_x * p.right_elbow_mass;
+    let t62 = p.right_shoulder_mass + p.right_elbow_mass;
+    let t63 = t58 * p.right_elbow_com_x;
+    let t64 = p.right_elbow_mass * p.right_elbow_com_x;
+    let t65 = p.torso_lift_com_z * t24;
+    let t66 = p.left_shoulder_com_x * t32;
+    let t67 = p.left_elbow_com_x * t44;
+    let t68 = p.left_elbow_inertia_yy + t67;
+    let t69 = p.left_elbow_inertia_zz + t67;
+    let t70 = p.right_shoulder_com_x * t52;
+    let t71 = p.right_elbow_com_x * t64;
+    let t72 = p.right_elbow_inertia_yy + t71;
+    let t73 = p.right_elbow_inertia_zz + t71;
+    let t74 = c_right_elbow * t64;
+    let t75 = s_right_elbow * t64;
+    let t76 = mul_add(
         p.right_elbow_origin_x,
-        -t84,
-        mul_add(t81, -t65, p.right_elbow_inertia_xx * t65),
+        -t75,
+        mul_add(t72, -t56, p.right_elbow_inertia_xx * t56),
     );
-    let t86 = mul_add(2.0 * p.right_elbow_origin_x, t83, p.right_elbow_origin_x * t70);
-    let t87 = p.right_shoulder_inertia_xx + mul_add(t81, t66, p.right_elbow_inertia_xx * t64);
-    let t88 = (p.right_shoulder_inertia_yy + t79)
-        + (mul_add(t81, t64, p.right_elbow_inertia_xx * t66) + t86);
-    let t89 = (p.right_shoulder_inertia_zz + t79) + (t82 + t86);
-    let t90 = t71;
-    let t91 = p.right_mount_y * t90;
-    let t92 = t61 + (t83 + t70);
-    let t93 = mul_add(s_right_shoulder, -t84, c_right_shoulder * t92);
-    let t94 = mul_add(c_right_shoulder, t84, s_right_shoulder * t92);
-    let t95 = p.right_mount_y * t94;
-    let t96 = s_right_shoulder * t85;
-    let t97 = mul_add(c_right_shoulder, t87, -t96);
-    let t98 = c_right_shoulder * t85;
-    let t99 = mul_add(s_right_shoulder, -t88, t98);
-    let t100 = mul_add(c_right_shoulder, t99, s_right_shoulder * t97);
-    let t101 = mul_add(
-        c_right_shoulder,
-        mul_add(c_right_shoulder, t88, t96),
-        s_right_shoulder * mul_add(s_right_shoulder, t87, t98),
-    );
-    let t102 = p.right_mount_z * t94;
-    let t103 = t95;
-    let t104 = mul_add(
-        2.0,
-        mul_add(0.00000000000000006123233995736766, t95, t102),
-        t90 * mul_add(p.right_mount_y, p.right_mount_y, t52),
-    );
-    let t105 = c_left_elbow * t51;
-    let t106 = s_left_elbow * t51;
-    let t107 = mul_add(
+    let t77 = mul_add(2.0 * p.right_elbow_origin_x, t74, p.right_elbow_origin_x * t61);
+    let t78 = p.right_shoulder_inertia_xx + mul_add(t72, t57, p.right_elbow_inertia_xx * t55);
+    let t79 = (p.right_shoulder_inertia_yy + t70)
+        + (mul_add(t72, t55, p.right_elbow_inertia_xx * t57) + t77);
+    let t80 = (p.right_shoulder_inertia_zz + t70) + (t73 + t77);
+    let t81 = t62;
+    let t82 = p.right_mount_y * t81;
+    let t83 = t52 + (t74 + t61);
+    let t84 = mul_add(s_right_shoulder, -t75, c_right_shoulder * t83);
+    let t85 = mul_add(c_right_shoulder, t75, s_right_shoulder * t83);
+    let t86 = s_right_shoulder * t76;
+    let t87 = mul_add(c_right_shoulder, t78, -t86);
+    let t88 = c_right_shoulder * t76;
+    let t89 = mul_add(s_right_shoulder, -t79, t88);
+    let t90 = t81 * mul_add(p.right_mount_y, p.right_mount_y, t45);
+    let t91 = mul_add(2.0 * p.right_mount_z, t85, t90);
+    let t92 = c_left_elbow * t44;
+    let t93 = s_left_elbow * t44;
+    let t94 = mul_add(
         p.left_elbow_origin_x,
-        -t106,
-        mul_add(t77, -t43, p.left_elbow_inertia_xx * t43),
+        -t93,
+        mul_add(t68, -t36, p.left_elbow_inertia_xx * t36),
     );
-    let t108 = mul_add(2.0 * p.left_elbow_origin_x, t105, p.left_elbow_origin_x * t48);
-    let t109 = p.left_shoulder_inertia_xx + mul_add(t77, t44, p.left_elbow_inertia_xx * t42);
-    let t110 = (p.left_shoulder_inertia_yy + t75)
-        + (mul_add(t77, t42, p.left_elbow_inertia_xx * t44) + t108);
-    let t111 = (p.left_shoulder_inertia_zz + t75) + (t78 + t108);
-    let t112 = t49;
-    let t113 = p.left_mount_y * t112;
-    let t114 = t39 + (t105 + t48);
-    let t115 = mul_add(s_left_shoulder, -t106, c_left_shoulder * t114);
-    let t116 = mul_add(c_left_shoulder, t106, s_left_shoulder * t114);
-    let t117 = p.left_mount_y * t116;
-    let t118 = s_left_shoulder * t107;
-    let t119 = mul_add(c_left_shoulder, t109, -t118);
-    let t120 = c_left_shoulder * t107;
-    let t121 = mul_add(s_left_shoulder, -t110, t120);
-    let t122 = mul_add(c_left_shoulder, t121, s_left_shoulder * t119);
-    let t123 = mul_add(
-        c_left_shoulder,
-        mul_add(c_left_shoulder, t110, t118),
-        s_left_shoulder * mul_add(s_left_shoulder, t109, t120),
-    );
-    let t124 = t117;
-    let t125 = p.left_mount_z * t116;
-    let t126 = mul_add(
-        2.0,
-        mul_add(0.00000000000000006123233995736766, t117, -t125),
-        t112 * mul_add(p.left_mount_y, p.left_mount_y, t28),
-    );
-    let t127 = (p.torso_lift_mass + t90) + t112;
-    let t128 = p.torso_mount_x * t127;
-    let t129 = t20 * t127;
-    let t130 = t93 + t115;
-    let t131 = mul_add(0.00000000000000006123233995736766, t94, t91)
-        + mul_add(0.00000000000000006123233995736766, t116, t113);
-    let t132 = (t27 + mul_add(p.right_mount_z, t90, t94)) + mul_add(p.left_mount_z, t112, -t116);
-    let t133 = mul_add(2.0 * t20, t132, t20 * t129);
-    let t134 = t132 + t129;
-    let t135 = p.torso_mount_x * t130;
-    let t136 = p.torso_mount_z * t134;
-    let t137 = mul_add(2.0, t135 + t136, t127 * mul_add(p.torso_mount_x, p.torso_mount_x, t16));
-    let t138 = mul_add(
+    let t95 = mul_add(2.0 * p.left_elbow_origin_x, t92, p.left_elbow_origin_x * t41);
+    let t96 = p.left_shoulder_inertia_xx + mul_add(t68, t37, p.left_elbow_inertia_xx * t35);
+    let t97 = (p.left_shoulder_inertia_yy + t66)
+        + (mul_add(t68, t35, p.left_elbow_inertia_xx * t37) + t95);
+    let t98 = (p.left_shoulder_inertia_zz + t66) + (t69 + t95);
+    let t99 = t42;
+    let t100 = p.left_mount_y * t99;
+    let t101 = t32 + (t92 + t41);
+    let t102 = mul_add(s_left_shoulder, -t93, c_left_shoulder * t101);
+    let t103 = mul_add(c_left_shoulder, t93, s_left_shoulder * t101);
+    let t104 = s_left_shoulder * t94;
+    let t105 = mul_add(c_left_shoulder, t96, -t104);
+    let t106 = c_left_shoulder * t94;
+    let t107 = mul_add(s_left_shoulder, -t97, t106);
+    let t108 = t99 * mul_add(p.left_mount_y, p.left_mount_y, t25);
+    let t109 = mul_add(2.0 * p.left_mount_z, -t103, t108);
+    let t110 = (p.torso_lift_mass + t81) + t99;
+    let t111 = p.torso_mount_x * t110;
+    let t112 = t17 * t110;
+    let t113 = t84 + t102;
+    let t114 = t82 + t100;
+    let t115 = (t24 + mul_add(p.right_mount_z, t81, t85)) + mul_add(p.left_mount_z, t99, -t103);
+    let t116 = mul_add(2.0 * t17, t115, t17 * t112);
+    let t117 = t115 + t112;
+    let t118 = p.torso_mount_x * t113;
+    let t119 = p.torso_mount_z * t117;
+    let t120 = mul_add(2.0, t118 + t119, t110 * mul_add(p.torso_mount_x, p.torso_mount_x, t13));
+    let t121 = mul_add(
         p.torso_mount_x,
-        -t131,
-        mul_add(p.right_mount_y, -t93, 0.00000000000000006123233995736766 * t100)
-            + mul_add(p.left_mount_y, -t115, 0.00000000000000006123233995736766 * t122),
+        -t114,
+        mul_add(p.left_mount_y, -t102, -p.right_mount_y * t84),
     );
-    let t139 = mul_add(
+    let t122 = mul_add(
         p.torso_mount_z,
-        -t130,
+        -t113,
         mul_add(
             p.torso_mount_x,
-            -t134,
+            -t117,
             mul_add(
                 p.torso_mount_z,
-                -t128,
+                -t111,
                 mul_add(
-                    t20,
-                    -t130,
-                    mul_add(p.right_mount_z, -t93, t100) + mul_add(p.left_mount_z, -t115, -t122),
-                ),
-            ),
-        ),
-    );
-    let t140 = mul_add(
-        p.torso_mount_z,
-        -t131,
-        mul_add(
-            t20,
-            -t131,
-            mul_add(
-                p.right_mount_z,
-                -t91,
-                mul_add(
-                    0.00000000000000006123233995736766,
-                    -t102,
-                    -0.00000000000000006123233995736766 * (t89 - t101),
-                )
-                    - t103,
-            )
-                + mul_add(
-                    p.left_mount_z,
+                    t17,
                     -t113,
                     mul_add(
-                        0.00000000000000006123233995736766,
-                        -t125,
-                        (0.00000000000000006123233995736766 * (t111 - t123)) + t124,
-                    ),
+                        p.right_mount_z,
+                        -t84,
+                        mul_add(c_right_shoulder, t89, s_right_shoulder * t87),
+                    )
+                        + mul_add(
+                            p.left_mount_z,
+                            -t102,
+                            -mul_add(c_left_shoulder, t107, s_left_shoulder * t105),
+                        ),
                 ),
+            ),
         ),
     );
-    let t141 = t130 + t128;
-    let t142 = mul_add(p.torso_mount_z, t127, t134);
-    let t143 = p.platform_inertia_xx
+    let t123 = mul_add(
+        p.torso_mount_z,
+        -t114,
+        mul_add(
+            t17,
+            -t114,
+            mul_add(p.right_mount_y, -t85, -p.right_mount_z * t82)
+                + mul_add(p.left_mount_y, t103, -p.left_mount_z * t100),
+        ),
+    );
+    let t124 = t113 + t111;
+    let t125 = mul_add(p.torso_mount_z, t110, t117);
+    let t126 = p.platform_inertia_xx
         + (mul_add(
                 2.0,
-                -t135,
+                -t118,
                 mul_add(
                     p.torso_mount_x,
-                    -t128,
-                    (((p.torso_lift_inertia_xx + t74)
-                                + (mul_add(s_right_shoulder, -t99, c_right_shoulder * t97) + t104))
-                            + (mul_add(s_left_shoulder, -t121, c_left_shoulder * t119) + t126))
-                        + t133,
+                    -t111,
+                    (((p.torso_lift_inertia_xx + t65)
+                                + (mul_add(s_right_shoulder, -t89, c_right_shoulder * t87) + t91))
+                            + (mul_add(s_left_shoulder, -t107, c_left_shoulder * t105) + t109))
+                        + t116,
                 ),
             )
-                + t137);
-    let t144 = p.platform_inertia_yy
-        + (((((p.torso_lift_inertia_yy + t74)
-                            + (mul_add(
-                                    0.00000000000000012246467991473532,
-                                    -t103,
-                                    mul_add(
-                                        p.right_mount_y,
-                                        -t91,
-                                        mul_add(
-                                            0.000000000000000000000000000000003749399456654644,
-                                            t101,
-                                            t89,
-                                        ),
-                                    ),
-                                )
-                                    + t104))
-                        + (mul_add(
-                                0.00000000000000012246467991473532,
-                                -t124,
-                                mul_add(
-                                    p.left_mount_y,
-                                    -t113,
-                                    mul_add(
-                                        0.000000000000000000000000000000003749399456654644,
-                                        t123,
-                                        t111,
-                                    ),
-                                ),
-                            )
-                                + t126))
-                    + t133)
-                + t137);
-    let t145 = p.platform_inertia_zz
+                + t120);
+    let t127 = p.platform_inertia_yy
+        + (((((p.torso_lift_inertia_yy + t65) + (mul_add(p.right_mount_y, -t82, t80) + t91))
+                        + (mul_add(p.left_mount_y, -t100, t98) + t109))
+                    + t116)
+                + t120);
+    let t128 = p.platform_inertia_zz
         + (mul_add(
                 2.0,
-                -t136,
+                -t119,
                 mul_add(
-                    t127,
-                    -t16,
+                    t110,
+                    -t13,
                     (p.torso_lift_inertia_zz
-                            + (mul_add(
-                                    2.0,
-                                    -t102,
-                                    mul_add(
-                                        t90,
-                                        -t52,
-                                        mul_add(
-                                            0.000000000000000000000000000000003749399456654644,
-                                            t89,
-                                            t101,
-                                        ),
-                                    ),
-                                )
-                                    + t104))
-                        + (mul_add(
-                                2.0,
-                                t125,
+                            + mul_add(
+                                t81,
+                                -t45,
                                 mul_add(
-                                    t112,
-                                    -t28,
-                                    mul_add(
-                                        0.000000000000000000000000000000003749399456654644,
-                                        t111,
-                                        t123,
-                                    ),
-                                ),
+                                    c_right_shoulder,
+                                    mul_add(c_right_shoulder, t79, t86),
+                                    s_right_shoulder * mul_add(s_right_shoulder, t78, t88),
+                                )
+                                    + t90,
+                            ))
+                        + mul_add(
+                            t99,
+                            -t25,
+                            mul_add(
+                                c_left_shoulder,
+                                mul_add(c_left_shoulder, t97, t104),
+                                s_left_shoulder * mul_add(s_left_shoulder, t96, t106),
                             )
-                                + t126),
+                                + t108,
+                        ),
                 ),
             )
-                + t137);
-    let t146 = mul_add(s_pitch, t142, c_pitch * t141);
-    let t147 = mul_add(s_pitch, -t141, c_pitch * t142);
-    let t148 = s_pitch * t139;
-    let t149 = mul_add(c_pitch, t143, t148);
-    let t150 = mul_add(s_pitch, t140, c_pitch * t138);
-    let t151 = c_pitch * t139;
-    let t152 = mul_add(s_pitch, t145, t151);
-    let t153 = mul_add(s_pitch, -t138, c_pitch * t140);
-    let t154 = mul_add(s_pitch, t152, c_pitch * t149);
-    let t155 = mul_add(s_pitch, -t149, c_pitch * t152);
-    let t156 = mul_add(
+                + t120);
+    let t129 = mul_add(s_pitch, t125, c_pitch * t124);
+    let t130 = mul_add(s_pitch, -t124, c_pitch * t125);
+    let t131 = s_pitch * t122;
+    let t132 = mul_add(c_pitch, t126, t131);
+    let t133 = mul_add(s_pitch, t123, c_pitch * t121);
+    let t134 = c_pitch * t122;
+    let t135 = mul_add(s_pitch, t128, t134);
+    let t136 = mul_add(s_pitch, -t121, c_pitch * t123);
+    let t137 = mul_add(s_pitch, t135, c_pitch * t132);
+    let t138 = mul_add(s_pitch, -t132, c_pitch * t135);
+    let t139 = mul_add(
         s_pitch,
-        -mul_add(s_pitch, -t143, t151),
-        c_pitch * mul_add(c_pitch, t145, -t148),
+        -mul_add(s_pitch, -t126, t134),
+        c_pitch * mul_add(c_pitch, t128, -t131),
     );
-    let t157 = mul_add(s_roll, -t147, c_roll * t131);
-    let t158 = s_roll * t131;
-    let t159 = mul_add(c_roll, t147, t158);
-    let t160 = c_yaw * t159;
-    let t161 = s_yaw * t159;
-    let t162 = s_roll * t153;
-    let t163 = c_roll * t153;
-    let t164 = mul_add(c_roll, t155, s_roll * t150);
-    let t165 = s_roll * t144;
-    let t166 = mul_add(c_roll, mul_add(s_roll, -t156, t163), s_roll * mul_add(c_roll, t144, -t162));
-    let t167 = c_yaw * t146;
-    let t168 = mul_add(s_yaw, -t157, t167);
-    let t169 = s_yaw * t146;
-    let t170 = mul_add(c_yaw, t157, t169);
-    let t171 = mul_add(t12, p.torso_mount_z, t11 * p.torso_mount_x);
-    let t172 = mul_add(t14, p.torso_mount_z, t13 * p.torso_mount_x);
-    let t173 = (x + t171) + t21;
-    let t174 = (y + t172) + t22;
-    let t175 = 0.00000000000000006123233995736766 * t6;
-    let t176 = -t175 - t12;
-    let t177 = 0.00000000000000006123233995736766 * t12;
-    let t178 = -t6 + t177;
-    let t179 = left_shoulder_dot * t178;
-    let t180 = left_elbow_dot * t178;
-    let t181 = 0.00000000000000006123233995736766 * t7;
-    let t182 = t181 - t14;
-    let t183 = 0.00000000000000006123233995736766 * t14;
-    let t184 = t7 + t183;
-    let t185 = left_shoulder_dot * t184;
-    let t186 = left_elbow_dot * t184;
-    let t187 = mul_add(p.left_mount_y, -t3, t12 * p.left_mount_z);
-    let t188 = mul_add(t14, p.left_mount_z, p.left_mount_y * t2);
-    let t189 = t173 + t187;
-    let t190 = t174 + t188;
-    let t191 = mul_add(s_left_shoulder, t176, t11 * c_left_shoulder);
-    let t192 = p.left_shoulder_com_x * t191;
-    let t193 = p.left_elbow_origin_x * t191;
-    let t194 = mul_add(t11, -s_left_shoulder, c_left_shoulder * t176);
-    let t195 = mul_add(s_left_shoulder, t182, t13 * c_left_shoulder);
-    let t196 = p.left_shoulder_com_x * t195;
-    let t197 = p.left_elbow_origin_x * t195;
-    let t198 = mul_add(t13, -s_left_shoulder, c_left_shoulder * t182);
-    let t199 = mul_add(s_left_elbow, t194, c_left_elbow * t191);
-    let t200 = p.left_elbow_com_x * t199;
-    let t201 = mul_add(s_left_elbow, -t191, c_left_elbow * t194);
-    let t202 = mul_add(s_left_elbow, t198, c_left_elbow * t195);
-    let t203 = p.left_elbow_com_x * t202;
-    let t204 = mul_add(s_left_elbow, -t195, c_left_elbow * t198);
-    let t205 = t189 + t193;
-    let t206 = t190 + t197;
-    let t207 = -t175 + t12;
-    let t208 = t6 + t177;
-    let t209 = right_shoulder_dot * t208;
-    let t210 = right_elbow_dot * t208;
-    let t211 = t181 + t14;
-    let t212 = -t7 + t183;
-    let t213 = right_shoulder_dot * t212;
-    let t214 = right_elbow_dot * t212;
-    let t215 = mul_add(p.right_mount_y, -t3, t12 * p.right_mount_z);
-    let t216 = mul_add(t14, p.right_mount_z, p.right_mount_y * t2);
-    let t217 = t173 + t215;
-    let t218 = t174 + t216;
-    let t219 = mul_add(s_right_shoulder, t207, t11 * c_right_shoulder);
-    let t220 = p.right_shoulder_com_x * t219;
-    let t221 = p.right_elbow_origin_x * t219;
-    let t222 = mul_add(t11, -s_right_shoulder, c_right_shoulder * t207);
-    let t223 = mul_add(s_right_shoulder, t211, t13 * c_right_shoulder);
-    let t224 = p.right_shoulder_com_x * t223;
-    let t225 = p.right_elbow_origin_x * t223;
-    let t226 = mul_add(t13, -s_right_shoulder, c_right_shoulder * t211);
-    let t227 = mul_add(s_right_elbow, t222, c_right_elbow * t219);
-    let t228 = p.right_elbow_com_x * t227;
-    let t229 = mul_add(s_right_elbow, -t219, c_right_elbow * t222);
-    let t230 = mul_add(s_right_elbow, t226, c_right_elbow * t223);
-    let t231 = p.right_elbow_com_x * t230;
-    let t232 = mul_add(s_right_elbow, -t223, c_right_elbow * t226);
-    let t233 = t217 + t221;
-    let t234 = t218 + t225;
-    let t235 = pitch_dot * t2;
-    let t236 = pitch_dot * t3;
-    let t237 = mul_add(t236, t1, t235 * t0);
-    let t238 = t0 - t236;
-    let t239 = t1 + t235;
-    let t240 = mul_add(s_roll, pitch_dot, yaw_dot);
-    let t241 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t235, t5 * t8));
-    let t242 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t236, -t4 * t8));
-    let t243 = mul_add(t172, -t240, t17 * t239);
-    let t244 = mul_add(t17, -t238, t171 * t240);
-    let t245 = mul_add(t171, -t239, t172 * t238);
-    let t246 = mul_add(t240, -t22, t23 * t239);
-    let t247 = mul_add(t23, -t238, t240 * t21);
-    let t248 = mul_add(t239, -t21, t238 * t22);
-    let t249 = torso_lift_dot * t9;
-    let t250 = mul_add(
+    let t140 = mul_add(s_roll, -t130, c_roll * t114);
+    let t141 = s_roll * t114;
+    let t142 = mul_add(c_roll, t130, t141);
+    let t143 = c_yaw * t142;
+    let t144 = s_yaw * t142;
+    let t145 = s_roll * t136;
+    let t146 = c_roll * t136;
+    let t147 = mul_add(c_roll, t138, s_roll * t133);
+    let t148 = s_roll * t127;
+    let t149 = mul_add(c_roll, mul_add(s_roll, -t139, t146), s_roll * mul_add(c_roll, t127, -t145));
+    let t150 = c_yaw * t129;
+    let t151 = mul_add(s_yaw, -t140, t150);
+    let t152 = s_yaw * t129;
+    let t153 = mul_add(c_yaw, t140, t152);
+    let t154 = mul_add(t10, p.torso_mount_z, t9 * p.torso_mount_x);
+    let t155 = mul_add(t12, p.torso_mount_z, t11 * p.torso_mount_x);
+    let t156 = (x + t154) + t18;
+    let t157 = (y + t155) + t19;
+    let t158 = mul_add(p.left_mount_y, -t3, t10 * p.left_mount_z);
+    let t159 = mul_add(t12, p.left_mount_z, p.left_mount_y * t2);
+    let t160 = t156 + t158;
+    let t161 = t157 + t159;
+    let t162 = mul_add(t10, -s_left_shoulder, t9 * c_left_shoulder);
+    let t163 = p.left_shoulder_com_x * t162;
+    let t164 = p.left_elbow_origin_x * t162;
+    let t165 = mul_add(t10, -c_left_shoulder, -t9 * s_left_shoulder);
+    let t166 = mul_add(t12, -s_left_shoulder, t11 * c_left_shoulder);
+    let t167 = p.left_shoulder_com_x * t166;
+    let t168 = p.left_elbow_origin_x * t166;
+    let t169 = mul_add(t12, -c_left_shoulder, -t11 * s_left_shoulder);
+    let t170 = mul_add(s_left_elbow, t165, c_left_elbow * t162);
+    let t171 = p.left_elbow_com_x * t170;
+    let t172 = mul_add(s_left_elbow, -t162, c_left_elbow * t165);
+    let t173 = mul_add(s_left_elbow, t169, c_left_elbow * t166);
+    let t174 = p.left_elbow_com_x * t173;
+    let t175 = mul_add(s_left_elbow, -t166, c_left_elbow * t169);
+    let t176 = t160 + t164;
+    let t177 = t161 + t168;
+    let t178 = mul_add(p.right_mount_y, -t3, t10 * p.right_mount_z);
+    let t179 = mul_add(t12, p.right_mount_z, p.right_mount_y * t2);
+    let t180 = t156 + t178;
+    let t181 = t157 + t179;
+    let t182 = mul_add(t10, s_right_shoulder, t9 * c_right_shoulder);
+    let t183 = p.right_shoulder_com_x * t182;
+    let t184 = p.right_elbow_origin_x * t182;
+    let t185 = mul_add(t9, -s_right_shoulder, t10 * c_right_shoulder);
+    let t186 = mul_add(t12, s_right_shoulder, t11 * c_right_shoulder);
+    let t187 = p.right_shoulder_com_x * t186;
+    let t188 = p.right_elbow_origin_x * t186;
+    let t189 = mul_add(t11, -s_right_shoulder, t12 * c_right_shoulder);
+    let t190 = mul_add(s_right_elbow, t185, c_right_elbow * t182);
+    let t191 = p.right_elbow_com_x * t190;
+    let t192 = mul_add(s_right_elbow, -t182, c_right_elbow * t185);
+    let t193 = mul_add(s_right_elbow, t189, c_right_elbow * t186);
+    let t194 = p.right_elbow_com_x * t193;
+    let t195 = mul_add(s_right_elbow, -t186, c_right_elbow * t189);
+    let t196 = t180 + t184;
+    let t197 = t181 + t188;
+    let t198 = pitch_dot * t2;
+    let t199 = pitch_dot * t3;
+    let t200 = mul_add(t199, t1, t198 * t0);
+    let t201 = t0 - t199;
+    let t202 = t1 + t198;
+    let t203 = mul_add(s_roll, pitch_dot, yaw_dot);
+    let t204 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t198, t5 * t6));
+    let t205 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t199, -t4 * t6));
+    let t206 = mul_add(t155, -t203, t14 * t202);
+    let t207 = mul_add(t14, -t201, t154 * t203);
+    let t208 = mul_add(t154, -t202, t155 * t201);
+    let t209 = mul_add(t203, -t19, t20 * t202);
+    let t210 = mul_add(t20, -t201, t203 * t18);
+    let t211 = mul_add(t202, -t18, t201 * t19);
+    let t212 = torso_lift_dot * t7;
+    let t213 = mul_add(
         2.0,
-        mul_add(t240, -t19, t239 * t249),
-        (mul_add(t172, -t237, t17 * t242) + mul_add(t240, -t244, t239 * t245))
-            + (mul_add(t237, -t22, t23 * t242) + mul_add(t240, -t247, t239 * t248)),
+        mul_add(t203, -t16, t202 * t212),
+        (mul_add(t155, -t200, t14 * t205) + mul_add(t203, -t207, t202 * t208))
+            + (mul_add(t200, -t19, t20 * t205) + mul_add(t203, -t210, t202 * t211)),
     );
-    let t251 = mul_add(
+    let t214 = mul_add(
         2.0,
-        mul_add(t238, -t249, t240 * t18),
-        (mul_add(t17, -t241, t171 * t237) + mul_add(t238, -t245, t240 * t243))
-            + (mul_add(t23, -t241, t237 * t21) + mul_add(t238, -t248, t240 * t246)),
+        mul_add(t201, -t212, t203 * t15),
+        (mul_add(t14, -t204, t154 * t200) + mul_add(t201, -t208, t203 * t206))
+            + (mul_add(t20, -t204, t200 * t18) + mul_add(t201, -t211, t203 * t209)),
     );
-    let t252 = mul_add(
+    let t215 = mul_add(
         2.0,
-        mul_add(t239, -t18, t238 * t19),
-        (mul_add(t171, -t242, t172 * t241) + mul_add(t239, -t243, t238 * t244))
-            + (mul_add(t242, -t21, t241 * t22) + mul_add(t239, -t246, t238 * t247)),
+        mul_add(t202, -t15, t201 * t16),
+        (mul_add(t154, -t205, t155 * t204) + mul_add(t202, -t206, t201 * t207))
+            + (mul_add(t205, -t18, t204 * t19) + mul_add(t202, -t209, t201 * t210)),
     );
-    let t253 = mul_add(t188, -t240, t33 * t239);
-    let t254 = mul_add(t33, -t238, t187 * t240);
-    let t255 = mul_add(t187, -t239, t188 * t238);
-    let t256 = t250 + (mul_add(t188, -t237, t33 * t242) + mul_add(t240, -t254, t239 * t255));
-    let t257 = t251 + (mul_add(t33, -t241, t187 * t237) + mul_add(t238, -t255, t240 * t253));
-    let t258 = t252 + (mul_add(t187, -t242, t188 * t241) + mul_add(t239, -t253, t238 * t254));
-    let t259 = t238 + t179;
-    let t260 = t239 + t185;
-    let t261 = t240 + t35;
-    let t262 = t241 + mul_add(t240, -t185, t239 * t35);
-    let t263 = t242 + mul_add(t238, -t35, t240 * t179);
-    let t264 = t237 + mul_add(t239, -t179, t238 * t185);
-    let t265 = mul_add(t261, -t197, t260 * t41);
-    let t266 = mul_add(t259, -t41, t261 * t193);
-    let t267 = mul_add(t260, -t193, t259 * t197);
-    let t268 = t259 + t180;
-    let t269 = t260 + t186;
-    let t270 = t261 + t40;
-    let t271 = t262 + mul_add(t261, -t186, t260 * t40);
-    let t272 = t263 + mul_add(t259, -t40, t261 * t180);
-    let t273 = t264 + mul_add(t260, -t180, t259 * t186);
-    let t274 = mul_add(t216, -t240, t55 * t239);
-    let t275 = mul_add(t55, -t238, t215 * t240);
-    let t276 = mul_add(t215, -t239, t216 * t238);
-    let t277 = t250 + (mul_add(t216, -t237, t55 * t242) + mul_add(t240, -t275, t239 * t276));
-    let t278 = t251 + (mul_add(t55, -t241, t215 * t237) + mul_add(t238, -t276, t240 * t274));
-    let t279 = t252 + (mul_add(t215, -t242, t216 * t241) + mul_add(t239, -t274, t238 * t275));
-    let t280 = t238 + t209;
-    let t281 = t239 + t213;
-    let t282 = t240 + t57;
-    let t283 = t241 + mul_add(t240, -t213, t239 * t57);
-    let t284 = t242 + mul_add(t238, -t57, t240 * t209);
-    let t285 = t237 + mul_add(t239, -t209, t238 * t213);
-    let t286 = mul_add(t282, -t225, t281 * t63);
-    let t287 = mul_add(t280, -t63, t282 * t221);
-    let t288 = mul_add(t281, -t221, t280 * t225);
-    let t289 = t280 + t210;
-    let t290 = t281 + t214;
-    let t291 = t282 + t62;
-    let t292 = t283 + mul_add(t282, -t214, t281 * t62);
-    let t293 = t284 + mul_add(t280, -t62, t282 * t210);
-    let t294 = t285 + mul_add(t281, -t210, t280 * t214);
-    let t295 = p.torso_lift_com_z * t9;
-    let t296 = t173 + t25;
-    let t297 = t174 + t26;
-    let t298 = t24 + t295;
-    let t299 = mul_add(t240, -t26, t239 * t295);
-    let t300 = mul_add(t238, -t295, t240 * t25);
-    let t301 = mul_add(t239, -t25, t238 * t26);
-    let t302 = t250 + (mul_add(t237, -t26, t242 * t295) + mul_add(t240, -t300, t239 * t301));
-    let t303 = t251 + (mul_add(t241, -t295, t237 * t25) + mul_add(t238, -t301, t240 * t299));
-    let t304 = t252 + (mul_add(t242, -t25, t241 * t26) + mul_add(t239, -t299, t238 * t300));
-    let t305 = t189 + t192;
-    let t306 = t190 + t196;
-    let t307 = t34 + t38;
-    let t308 = mul_add(t261, -t196, t260 * t38);
-    let t309 = mul_add(t259, -t38, t261 * t192);
-    let t310 = mul_add(t260, -t192, t259 * t196);
-    let t311 = t256 + (mul_add(t264, -t196, t263 * t38) + mul_add(t261, -t309, t260 * t310));
-    let t312 = t257 + (mul_add(t262, -t38, t264 * t192) + mul_add(t259, -t310, t261 * t308));
-    let t313 = t258 + (mul_add(t263, -t192, t262 * t196) + mul_add(t260, -t308, t259 * t309));
-    let t314 = t205 + t200;
-    let t315 = t206 + t203;
-    let t316 = t47 + t50;
-    let t317 = p.left_elbow_mass * t314;
-    let t318 = mul_add(p.left_shoulder_mass, t305, t317);
-    let t319 = p.left_elbow_mass * t315;
-    let t320 = mul_add(p.left_shoulder_mass, t306, t319);
-    let t321 = p.left_elbow_mass * t316;
-    let t322 = mul_add(p.left_shoulder_mass, t307, t321);
-    let t323 = mul_add(t270, -t203, t269 * t50);
-    let t324 = mul_add(t268, -t50, t270 * t200);
-    let t325 = mul_add(t269, -t200, t268 * t203);
-    let t326 = (t256 + (mul_add(t264, -t197, t263 * t41) + mul_add(t261, -t266, t260 * t267)))
-        + (mul_add(t273, -t203, t272 * t50) + mul_add(t270, -t324, t269 * t325));
-    let t327 = (t257 + (mul_add(t262, -t41, t264 * t193) + mul_add(t259, -t267, t261 * t265)))
-        + (mul_add(t271, -t50, t273 * t200) + mul_add(t268, -t325, t270 * t323));
-    let t328 = (t258 + (mul_add(t263, -t193, t262 * t197) + mul_add(t260, -t265, t259 * t266)))
-        + (mul_add(t272, -t200, t271 * t203) + mul_add(t269, -t323, t268 * t324));
-    let t329 = t217 + t220;
-    let t330 = t218 + t224;
-    let t331 = t56 + t60;
-    let t332 = mul_add(t282, -t224, t281 * t60);
-    let t333 = mul_add(t280, -t60, t282 * t220);
-    let t334 = mul_add(t281, -t220, t280 * t224);
-    let t335 = t277 + (mul_add(t285, -t224, t284 * t60) + mul_add(t282, -t333, t281 * t334));
-    let t336 = t278 + (mul_add(t283, -t60, t285 * t220) + mul_add(t280, -t334, t282 * t332));
-    let t337 = t279 + (mul_add(t284, -t220, t283 * t224) + mul_add(t281, -t332, t280 * t333));
-    let t338 = t233 + t228;
-    let t339 = t234 + t231;
-    let t340 = t69 + t72;
-    let t341 = p.right_elbow_mass * t338;
-    let t342 = mul_add(p.right_shoulder_mass, t329, t341);
-    let t343 = p.right_elbow_mass * t339;
-    let t344 = mul_add(p.right_shoulder_mass, t330, t343);
-    let t345 = p.right_elbow_mass * t340;
-    let t346 = mul_add(p.right_shoulder_mass, t331, t345);
-    let t347 = mul_add(t291, -t231, t290 * t72);
-    let t348 = mul_add(t289, -t72, t291 * t228);
-    let t349 = mul_add(t290, -t228, t289 * t231);
-    let t350 = (t277 + (mul_add(t285, -t225, t284 * t63) + mul_add(t282, -t287, t281 * t288)))
-        + (mul_add(t294, -t231, t293 * t72) + mul_add(t291, -t348, t290 * t349));
-    let t351 = (t278 + (mul_add(t283, -t63, t285 * t221) + mul_add(t280, -t288, t282 * t286)))
-        + (mul_add(t292, -t72, t294 * t228) + mul_add(t289, -t349, t291 * t347));
-    let t352 = (t279 + (mul_add(t284, -t221, t283 * t225) + mul_add(t281, -t286, t280 * t287)))
-        + (mul_add(t293, -t228, t292 * t231) + mul_add(t290, -t347, t289 * t348));
-    let t353 = p.platform_mass + p.torso_lift_mass + t49 + t71;
+    let t216 = mul_add(t159, -t203, t26 * t202);
+    let t217 = mul_add(t26, -t201, t158 * t203);
+    let t218 = mul_add(t158, -t202, t159 * t201);
+    let t219 = t213 + (mul_add(t159, -t200, t26 * t205) + mul_add(t203, -t217, t202 * t218));
+    let t220 = t214 + (mul_add(t26, -t204, t158 * t200) + mul_add(t201, -t218, t203 * t216));
+    let t221 = t215 + (mul_add(t158, -t205, t159 * t204) + mul_add(t202, -t216, t201 * t217));
+    let t222 = left_shoulder_dot * t2;
+    let t223 = left_shoulder_dot * t3;
+    let t224 = t201 - t223;
+    let t225 = t202 + t222;
+    let t226 = t203 + t28;
+    let t227 = t204 + mul_add(t203, -t222, t202 * t28);
+    let t228 = t205 + mul_add(t203, -t223, -t201 * t28);
+    let t229 = t200 + mul_add(t202, t223, t201 * t222);
+    let t230 = mul_add(t226, -t168, t225 * t34);
+    let t231 = mul_add(t224, -t34, t226 * t164);
+    let t232 = mul_add(t225, -t164, t224 * t168);
+    let t233 = left_elbow_dot * t2;
+    let t234 = left_elbow_dot * t3;
+    let t235 = t224 - t234;
+    let t236 = t225 + t233;
+    let t237 = t226 + t33;
+    let t238 = t227 + mul_add(t226, -t233, t225 * t33);
+    let t239 = t228 + mul_add(t226, -t234, -t224 * t33);
+    let t240 = t229 + mul_add(t225, t234, t224 * t233);
+    let t241 = mul_add(t179, -t203, t46 * t202);
+    let t242 = mul_add(t46, -t201, t178 * t203);
+    let t243 = mul_add(t178, -t202, t179 * t201);
+    let t244 = t213 + (mul_add(t179, -t200, t46 * t205) + mul_add(t203, -t242, t202 * t243));
+    let t245 = t214 + (mul_add(t46, -t204, t178 * t200) + mul_add(t201, -t243, t203 * t241));
+    let t246 = t215 + (mul_add(t178, -t205, t179 * t204) + mul_add(t202, -t241, t201 * t242));
+    let t247 = right_shoulder_dot * t3;
+    let t248 = right_shoulder_dot * t2;
+    let t249 = t201 + t247;
+    let t250 = t202 - t248;
+    let t251 = t203 - t48;
+    let t252 = t204 + mul_add(t203, t248, -t202 * t48);
+    let t253 = t205 + mul_add(t201, t48, t203 * t247);
+    let t254 = t200 + mul_add(t201, -t248, -t202 * t247);
+    let t255 = mul_add(t251, -t188, t250 * t54);
+    let t256 = mul_add(t249, -t54, t251 * t184);
+    let t257 = mul_add(t250, -t184, t249 * t188);
+    let t258 = right_elbow_dot * t3;
+    let t259 = right_elbow_dot * t2;
+    let t260 = t249 + t258;
+    let t261 = t250 - t259;
+    let t262 = t251 - t53;
+    let t263 = t252 + mul_add(t251, t259, -t250 * t53);
+    let t264 = t253 + mul_add(t249, t53, t251 * t258);
+    let t265 = t254 + mul_add(t249, -t259, -t250 * t258);
+    let t266 = p.torso_lift_com_z * t7;
+    let t267 = t156 + t22;
+    let t268 = t157 + t23;
+    let t269 = t21 + t266;
+    let t270 = mul_add(t203, -t23, t202 * t266);
+    let t271 = mul_add(t201, -t266, t203 * t22);
+    let t272 = mul_add(t202, -t22, t201 * t23);
+    let t273 = t213 + (mul_add(t200, -t23, t205 * t266) + mul_add(t203, -t271, t202 * t272));
+    let t274 = t214 + (mul_add(t204, -t266, t200 * t22) + mul_add(t201, -t272, t203 * t270));
+    let t275 = t215 + (mul_add(t205, -t22, t204 * t23) + mul_add(t202, -t270, t201 * t271));
+    let t276 = t160 + t163;
+    let t277 = t161 + t167;
+    let t278 = t27 + t31;
+    let t279 = mul_add(t226, -t167, t225 * t31);
+    let t280 = mul_add(t224, -t31, t226 * t163);
+    let t281 = mul_add(t225, -t163, t224 * t167);
+    let t282 = t219 + (mul_add(t229, -t167, t228 * t31) + mul_add(t226, -t280, t225 * t281));
+    let t283 = t220 + (mul_add(t227, -t31, t229 * t163) + mul_add(t224, -t281, t226 * t279));
+    let t284 = t221 + (mul_add(t228, -t163, t227 * t167) + mul_add(t225, -t279, t224 * t280));
+    let t285 = t176 + t171;
+    let t286 = t177 + t174;
+    let t287 = t40 + t43;
+    let t288 = p.left_elbow_mass * t285;
+    let t289 = mul_add(p.left_shoulder_mass, t276, t288);
+    let t290 = p.left_elbow_mass * t286;
+    let t291 = mul_add(p.left_shoulder_mass, t277, t290);
+    let t292 = p.left_elbow_mass * t287;
+    let t293 = mul_add(p.left_shoulder_mass, t278, t292);
+    let t294 = mul_add(t237, -t174, t236 * t43);
+    let t295 = mul_add(t235, -t43, t237 * t171);
+    let t296 = mul_add(t236, -t171, t235 * t174);
+    let t297 = (t219 + (mul_add(t229, -t168, t228 * t34) + mul_add(t226, -t231, t225 * t232)))
+        + (mul_add(t240, -t174, t239 * t43) + mul_add(t237, -t295, t236 * t296));
+    let t298 = (t220 + (mul_add(t227, -t34, t229 * t164) + mul_add(t224, -t232, t226 * t230)))
+        + (mul_add(t238, -t43, t240 * t171) + mul_add(t235, -t296, t237 * t294));
+    let t299 = (t221 + (mul_add(t228, -t164, t227 * t168) + mul_add(t225, -t230, t224 * t231)))
+        + (mul_add(t239, -t171, t238 * t174) + mul_add(t236, -t294, t235 * t295));
+    let t300 = t180 + t183;
+    let t301 = t181 + t187;
+    let t302 = t47 + t51;
+    let t303 = mul_add(t251, -t187, t250 * t51);
+    let t304 = mul_add(t249, -t51, t251 * t183);
+    let t305 = mul_add(t250, -t183, t249 * t187);
+    let t306 = t244 + (mul_add(t254, -t187, t253 * t51) + mul_add(t251, -t304, t250 * t305));
+    let t307 = t245 + (mul_add(t252, -t51, t254 * t183) + mul_add(t249, -t305, t251 * t303));
+    let t308 = t246 + (mul_add(t253, -t183, t252 * t187) + mul_add(t250, -t303, t249 * t304));
+    let t309 = t196 + t191;
+    let t310 = t197 + t194;
+    let t311 = t60 + t63;
+    let t312 = p.right_elbow_mass * t309;
+    let t313 = mul_add(p.right_shoulder_mass, t300, t312);
+    let t314 = p.right_elbow_mass * t310;
+    let t315 = mul_add(p.right_shoulder_mass, t301, t314);
+    let t316 = p.right_elbow_mass * t311;
+    let t317 = mul_add(p.right_shoulder_mass, t302, t316);
+    let t318 = mul_add(t262, -t194, t261 * t63);
+    let t319 = mul_add(t260, -t63, t262 * t191);
+    let t320 = mul_add(t261, -t191, t260 * t194);
+    let t321 = (t244 + (mul_add(t254, -t188, t253 * t54) + mul_add(t251, -t256, t250 * t257)))
+        + (mul_add(t265, -t194, t264 * t63) + mul_add(t262, -t319, t261 * t320));
+    let t322 = (t245 + (mul_add(t252, -t54, t254 * t184) + mul_add(t249, -t257, t251 * t255)))
+        + (mul_add(t263, -t63, t265 * t191) + mul_add(t260, -t320, t262 * t318));
+    let t323 = (t246 + (mul_add(t253, -t184, t252 * t188) + mul_add(t250, -t255, t249 * t256)))
+        + (mul_add(t264, -t191, t263 * t194) + mul_add(t261, -t318, t260 * t319));
+    let t324 = p.platform_mass + p.torso_lift_mass + t42 + t62;
     com_bias[0] = (mul_add(
             p.right_shoulder_mass,
-            t335,
+            t306,
             mul_add(
                 p.left_elbow_mass,
-                t326,
-                mul_add(p.left_shoulder_mass, t311, p.torso_lift_mass * t302),
+                t297,
+                mul_add(p.left_shoulder_mass, t282, p.torso_lift_mass * t273),
             ),
         )
-            + p.right_elbow_mass * t350) / t353;
+            + p.right_elbow_mass * t321) / t324;
     com_bias[1] = (mul_add(
             p.right_shoulder_mass,
-            t336,
+            t307,
             mul_add(
                 p.left_elbow_mass,
-                t327,
-                mul_add(p.left_shoulder_mass, t312, p.torso_lift_mass * t303),
+                t298,
+                mul_add(p.left_shoulder_mass, t283, p.torso_lift_mass * t274),
             ),
         )
-            + p.right_elbow_mass * t351) / t353;
+            + p.right_elbow_mass * t322) / t324;
     com_bias[2] = (mul_add(
             p.right_shoulder_mass,
-            t337,
+            t308,
             mul_add(
                 p.left_elbow_mass,
-                t328,
-                mul_add(p.left_shoulder_mass, t313, p.torso_lift_mass * t304),
+                t299,
+                mul_add(p.left_shoulder_mass, t284, p.torso_lift_mass * t275),
             ),
         )
-            + p.right_elbow_mass * t352) / t353;
-    let t354 = mul_add(p.torso_lift_mass, t296, mul_add(x, p.platform_mass, t318)) + t342;
-    let t355 = mul_add(p.torso_lift_mass, t297, mul_add(y, p.platform_mass, t320)) + t344;
-    let t356 = mul_add(p.torso_lift_mass, t298, mul_add(z, p.platform_mass, t322)) + t346;
-    let t357 = t354 / t353;
-    com[0] = t357;
-    let t358 = t355 / t353;
-    com[1] = t358;
-    let t359 = t356 / t353;
-    com[2] = t359;
-    let t360 = mul_add(x, -t353, t354);
-    com_jacobian[1][3] = t360 / t353;
-    let t361 = mul_add(y, -t353, t355);
-    com_jacobian[0][3] = -t361 / t353;
-    com_jacobian[2][4] = mul_add(s_yaw, -t360, c_yaw * t361) / t353;
-    com_jacobian[2][5] = mul_add(t361, -t3, -t360 * t2) / t353;
-    let t362 = mul_add(z, -t353, t356);
-    com_jacobian[0][4] = s_yaw * t362 / t353;
-    com_jacobian[0][5] = mul_add(s_roll, -t361, t362 * t2) / t353;
-    com_jacobian[1][4] = -c_yaw * t362 / t353;
-    com_jacobian[1][5] = mul_add(t362, t3, s_roll * t360) / t353;
-    let t363 = p.torso_lift_mass + t49 + t71;
-    com_jacobian[0][6] = t12 * t363 / t353;
-    com_jacobian[1][6] = t14 * t363 / t353;
-    com_jacobian[2][6] = t363 * t9 / t353;
-    let t364 = mul_add(t112, -t189, t318);
-    let t365 = mul_add(t112, -t190, t320);
-    com_jacobian[2][7] = mul_add(t184, -t364, t178 * t365) / t353;
-    let t366 = mul_add(t34, -t112, t322);
-    com_jacobian[0][7] = mul_add(t32, -t365, t184 * t366) / t353;
-    com_jacobian[1][7] = mul_add(t178, -t366, t32 * t364) / t353;
-    let t367 = mul_add(p.left_elbow_mass, -t205, t317);
-    let t368 = mul_add(p.left_elbow_mass, -t206, t319);
-    com_jacobian[2][8] = mul_add(t184, -t367, t178 * t368) / t353;
-    let t369 = mul_add(t47, -p.left_elbow_mass, t321);
-    com_jacobian[0][8] = mul_add(t32, -t368, t184 * t369) / t353;
-    com_jacobian[1][8] = mul_add(t178, -t369, t32 * t367) / t353;
-    let t370 = mul_add(t90, -t217, t342);
-    let t371 = mul_add(t90, -t218, t344);
-    com_jacobian[2][9] = mul_add(t212, -t370, t208 * t371) / t353;
-    let t372 = mul_add(t56, -t90, t346);
-    com_jacobian[0][9] = mul_add(t54, -t371, t212 * t372) / t353;
-    com_jacobian[1][9] = mul_add(t208, -t372, t54 * t370) / t353;
-    let t373 = mul_add(p.right_elbow_mass, -t233, t341);
-    let t374 = mul_add(p.right_elbow_mass, -t234, t343);
-    com_jacobian[2][10] = mul_add(t212, -t373, t208 * t374) / t353;
-    let t375 = mul_add(t69, -p.right_elbow_mass, t345);
-    com_jacobian[0][10] = mul_add(t54, -t374, t212 * t375) / t353;
-    com_jacobian[1][10] = mul_add(t208, -t375, t54 * t373) / t353;
-    let t376 = mul_add(t240, -t10, mul_add(t13, t239, t11 * t238));
-    let t377 = p.platform_inertia_xx * t376;
-    let t378 = p.torso_lift_inertia_xx * t376;
-    let t379 = mul_add(t238, -t3, mul_add(s_roll, t240, t239 * t2));
-    let t380 = p.platform_inertia_yy * t379;
-    let t381 = p.torso_lift_inertia_yy * t379;
-    let t382 = mul_add(t240, t9, mul_add(t14, t239, t12 * t238));
-    let t383 = p.platform_inertia_zz * t382;
-    let t384 = p.torso_lift_inertia_zz * t382;
-    let t385 = mul_add(t3, -t380, mul_add(t12, t383, t11 * t377));
-    let t386 = mul_add(t14, t383, mul_add(t2, t380, t13 * t377));
-    let t387 = mul_add(t10, -t377, mul_add(t9, t383, s_roll * t380));
-    let t388 = mul_add(t237, -t10, mul_add(t13, t242, t11 * t241));
-    let t389 = p.platform_inertia_xx * t388;
-    let t390 = p.torso_lift_inertia_xx * t388;
-    let t391 = mul_add(t241, -t3, mul_add(s_roll, t237, t242 * t2));
-    let t392 = p.platform_inertia_yy * t391;
-    let t393 = p.torso_lift_inertia_yy * t391;
-    let t394 = mul_add(t237, t9, mul_add(t14, t242, t12 * t241));
-    let t395 = p.platform_inertia_zz * t394;
-    let t396 = p.torso_lift_inertia_zz * t394;
-    let t397 = x - t357;
-    let t398 = y - t358;
-    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t156, t162), s_roll * (t163 + t165))
-        + mul_add(t170, t398, t168 * t397);
-    momentum_jacobian[2][4] = t164 + mul_add(t397, -t160, -t398 * t161);
-    let t399 = z - t359;
-    momentum_jacobian[0][3] = mul_add(t168, -t399, mul_add(s_yaw, -t166, c_yaw * t164));
-    momentum_jacobian[1][3] = mul_add(t170, -t399, mul_add(c_yaw, t166, s_yaw * t164));
-    let t400 = mul_add(t3, -t381, mul_add(t12, t384, t11 * t378));
-    let t401 = mul_add(t14, t384, mul_add(t2, t381, t13 * t378));
-    let t402 = mul_add(t10, -t378, mul_add(t9, t384, s_roll * t381));
-    let t403 = t296 - t357;
-    let t404 = t297 - t358;
-    let t405 = t298 - t359;
-    let t406 = p.left_shoulder_inertia_xx * mul_add(t36, t261, mul_add(t195, t260, t191 * t259));
-    let t407 = p.left_shoulder_inertia_yy * mul_add(t37, t261, mul_add(t198, t260, t194 * t259));
-    let t408 = p.left_shoulder_inertia_zz * mul_add(t32, t261, mul_add(t184, t260, t178 * t259));
-    let t409 = mul_add(t178, t408, mul_add(t194, t407, t191 * t406));
-    let t410 = mul_add(t184, t408, mul_add(t198, t407, t195 * t406));
-    let t411 = mul_add(t32, t408, mul_add(t37, t407, t36 * t406));
-    let t412 = p.left_shoulder_inertia_xx * mul_add(t36, t264, mul_add(t195, t263, t191 * t262));
-    let t413 = p.left_shoulder_inertia_yy * mul_add(t37, t264, mul_add(t198, t263, t194 * t262));
-    let t414 = p.left_shoulder_inertia_zz * mul_add(t32, t264, mul_add(t184, t263, t178 * t262));
-    let t415 = t305 - t357;
-    let t416 = t306 - t358;
-    let t417 = t307 - t359;
-    let t418 = p.left_elbow_inertia_xx * mul_add(t45, t270, mul_add(t202, t269, t199 * t268));
-    let t419 = p.left_elbow_inertia_yy * mul_add(t46, t270, mul_add(t204, t269, t201 * t268));
-    let t420 = p.left_elbow_inertia_zz * mul_add(t32, t270, mul_add(t184, t269, t178 * t268));
-    let t421 = mul_add(t178, t420, mul_add(t201, t419, t199 * t418));
-    let t422 = mul_add(t184, t420, mul_add(t204, t419, t202 * t418));
-    let t423 = mul_add(t32, t420, mul_add(t46, t419, t45 * t418));
-    let t424 = p.left_elbow_inertia_xx * mul_add(t45, t273, mul_add(t202, t272, t199 * t271));
-    let t425 = p.left_elbow_inertia_yy * mul_add(t46, t273, mul_add(t204, t272, t201 * t271));
-    let t426 = p.left_elbow_inertia_zz * mul_add(t32, t273, mul_add(t184, t272, t178 * t271));
-    let t427 = t314 - t357;
-    let t428 = t315 - t358;
-    let t429 = t316 - t359;
-    let t430 = p.right_shoulder_inertia_xx * mul_add(t58, t282, mul_add(t223, t281, t219 * t280));
-    let t431 = p.right_shoulder_inertia_yy * mul_add(t59, t282, mul_add(t226, t281, t222 * t280));
-    let t432 = p.right_shoulder_inertia_zz * mul_add(t54, t282, mul_add(t212, t281, t208 * t280));
-    let t433 = mul_add(t208, t432, mul_add(t222, t431, t219 * t430));
-    let t434 = mul_add(t212, t432, mul_add(t226, t431, t223 * t430));
-    let t435 = mul_add(t54, t432, mul_add(t59, t431, t58 * t430));
-    let t436 = p.right_shoulder_inertia_xx * mul_add(t58, t285, mul_add(t223, t284, t219 * t283));
-    let t437 = p.right_shoulder_inertia_yy * mul_add(t59, t285, mul_add(t226, t284, t222 * t283));
-    let t438 = p.right_shoulder_inertia_zz * mul_add(t54, t285, mul_add(t212, t284, t208 * t283));
-    let t439 = t329 - t357;
-    let t440 = t330 - t358;
-    let t441 = t331 - t359;
-    let t442 = p.right_elbow_inertia_xx * mul_add(t67, t291, mul_add(t230, t290, t227 * t289));
-    let t443 = p.right_elbow_inertia_yy * mul_add(t68, t291, mul_add(t232, t290, t229 * t289));
-    let t444 = p.right_elbow_inertia_zz * mul_add(t54, t291, mul_add(t212, t290, t208 * t289));
-    let t445 = mul_add(t208, t444, mul_add(t229, t443, t227 * t442));
-    let t446 = mul_add(t212, t444, mul_add(t232, t443, t230 * t442));
-    let t447 = mul_add(t54, t444, mul_add(t68, t443, t67 * t442));
-    let t448 = p.right_elbow_inertia_xx * mul_add(t67, t294, mul_add(t230, t293, t227 * t292));
-    let t449 = p.right_elbow_inertia_yy * mul_add(t68, t294, mul_add(t232, t293, t229 * t292));
-    let t450 = p.right_elbow_inertia_zz * mul_add(t54, t294, mul_add(t212, t293, t208 * t292));
-    let t451 = t338 - t357;
-    let t452 = t339 - t358;
-    momentum_bias[2] = mul_add(t10, -t389, mul_add(t9, t395, s_roll * t392))
-        + mul_add(t239, -t385, t238 * t386) + mul_add(t10, -t390, mul_add(t9, t396, s_roll * t393))
-        + mul_add(t239, -t400, t238 * t401)
+            + p.right_elbow_mass * t323) / t324;
+    let t325 = mul_add(p.torso_lift_mass, t267, mul_add(x, p.platform_mass, t289)) + t313;
+    let t326 = mul_add(p.torso_lift_mass, t268, mul_add(y, p.platform_mass, t291)) + t315;
+    let t327 = mul_add(p.torso_lift_mass, t269, mul_add(z, p.platform_mass, t293)) + t317;
+    let t328 = t325 / t324;
+    com[0] = t328;
+    let t329 = t326 / t324;
+    com[1] = t329;
+    let t330 = t327 / t324;
+    com[2] = t330;
+    let t331 = mul_add(x, -t324, t325);
+    com_jacobian[1][3] = t331 / t324;
+    let t332 = mul_add(y, -t324, t326);
+    com_jacobian[0][3] = -t332 / t324;
+    com_jacobian[2][4] = mul_add(s_yaw, -t331, c_yaw * t332) / t324;
+    com_jacobian[2][5] = mul_add(t332, -t3, -t331 * t2) / t324;
+    let t333 = mul_add(z, -t324, t327);
+    com_jacobian[0][4] = s_yaw * t333 / t324;
+    com_jacobian[0][5] = mul_add(s_roll, -t332, t333 * t2) / t324;
+    com_jacobian[1][4] = -c_yaw * t333 / t324;
+    com_jacobian[1][5] = mul_add(t333, t3, s_roll * t331) / t324;
+    let t334 = p.torso_lift_mass + t42 + t62;
+    com_jacobian[0][6] = t10 * t334 / t324;
+    com_jacobian[1][6] = t12 * t334 / t324;
+    com_jacobian[2][6] = t334 * t7 / t324;
+    let t335 = mul_add(t99, -t160, t289);
+    let t336 = mul_add(t99, -t161, t291);
+    com_jacobian[2][7] = mul_add(t336, -t3, -t335 * t2) / t324;
+    let t337 = mul_add(t27, -t99, t293);
+    com_jacobian[0][7] = mul_add(s_roll, -t336, t337 * t2) / t324;
+    com_jacobian[1][7] = mul_add(t337, t3, s_roll * t335) / t324;
+    let t338 = mul_add(p.left_elbow_mass, -t176, t288);
+    let t339 = mul_add(p.left_elbow_mass, -t177, t290);
+    com_jacobian[2][8] = mul_add(t339, -t3, -t338 * t2) / t324;
+    let t340 = mul_add(t40, -p.left_elbow_mass, t292);
+    com_jacobian[0][8] = mul_add(s_roll, -t339, t340 * t2) / t324;
+    com_jacobian[1][8] = mul_add(t340, t3, s_roll * t338) / t324;
+    let t341 = mul_add(t81, -t180, t313);
+    let t342 = mul_add(t81, -t181, t315);
+    com_jacobian[2][9] = mul_add(t341, t2, t342 * t3) / t324;
+    let t343 = mul_add(t47, -t81, t317);
+    com_jacobian[0][9] = mul_add(s_roll, t342, -t343 * t2) / t324;
+    com_jacobian[1][9] = mul_add(s_roll, -t341, -t343 * t3) / t324;
+    let t344 = mul_add(p.right_elbow_mass, -t196, t312);
+    let t345 = mul_add(p.right_elbow_mass, -t197, t314);
+    com_jacobian[2][10] = mul_add(t344, t2, t345 * t3) / t324;
+    let t346 = mul_add(t60, -p.right_elbow_mass, t316);
+    com_jacobian[0][10] = mul_add(s_roll, t345, -t346 * t2) / t324;
+    com_jacobian[1][10] = mul_add(s_roll, -t344, -t346 * t3) / t324;
+    let t347 = mul_add(t203, -t8, mul_add(t11, t202, t9 * t201));
+    let t348 = p.platform_inertia_xx * t347;
+    let t349 = p.torso_lift_inertia_xx * t347;
+    let t350 = mul_add(t201, -t3, mul_add(s_roll, t203, t202 * t2));
+    let t351 = p.platform_inertia_yy * t350;
+    let t352 = p.torso_lift_inertia_yy * t350;
+    let t353 = mul_add(t203, t7, mul_add(t12, t202, t10 * t201));
+    let t354 = p.platform_inertia_zz * t353;
+    let t355 = p.torso_lift_inertia_zz * t353;
+    let t356 = mul_add(t3, -t351, mul_add(t10, t354, t9 * t348));
+    let t357 = mul_add(t12, t354, mul_add(t2, t351, t11 * t348));
+    let t358 = mul_add(t8, -t348, mul_add(t7, t354, s_roll * t351));
+    let t359 = mul_add(t200, -t8, mul_add(t11, t205, t9 * t204));
+    let t360 = p.platform_inertia_xx * t359;
+    let t361 = p.torso_lift_inertia_xx * t359;
+    let t362 = mul_add(t204, -t3, mul_add(s_roll, t200, t205 * t2));
+    let t363 = p.platform_inertia_yy * t362;
+    let t364 = p.torso_lift_inertia_yy * t362;
+    let t365 = mul_add(t200, t7, mul_add(t12, t205, t10 * t204));
+    let t366 = p.platform_inertia_zz * t365;
+    let t367 = p.torso_lift_inertia_zz * t365;
+    let t368 = x - t328;
+    let t369 = y - t329;
+    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t139, t145), s_roll * (t146 + t148))
+        + mul_add(t153, t369, t151 * t368);
+    momentum_jacobian[2][4] = t147 + mul_add(t368, -t143, -t369 * t144);
+    let t370 = z - t330;
+    momentum_jacobian[0][3] = mul_add(t151, -t370, mul_add(s_yaw, -t149, c_yaw * t147));
+    momentum_jacobian[1][3] = mul_add(t153, -t370, mul_add(c_yaw, t149, s_yaw * t147));
+    let t371 = mul_add(t3, -t352, mul_add(t10, t355, t9 * t349));
+    let t372 = mul_add(t12, t355, mul_add(t2, t352, t11 * t349));
+    let t373 = mul_add(t8, -t349, mul_add(t7, t355, s_roll * t352));
+    let t374 = t267 - t328;
+    let t375 = t268 - t329;
+    let t376 = t269 - t330;
+    let t377 = p.left_shoulder_inertia_xx * mul_add(t29, t226, mul_add(t166, t225, t162 * t224));
+    let t378 = p.left_shoulder_inertia_yy * mul_add(t30, t226, mul_add(t169, t225, t165 * t224));
+    let t379 = p.left_shoulder_inertia_zz * mul_add(t224, -t3, mul_add(s_roll, t226, t225 * t2));
+    let t380 = mul_add(t3, -t379, mul_add(t165, t378, t162 * t377));
+    let t381 = mul_add(t2, t379, mul_add(t169, t378, t166 * t377));
+    let t382 = mul_add(s_roll, t379, mul_add(t30, t378, t29 * t377));
+    let t383 = p.left_shoulder_inertia_xx * mul_add(t29, t229, mul_add(t166, t228, t162 * t227));
+    let t384 = p.left_shoulder_inertia_yy * mul_add(t30, t229, mul_add(t169, t228, t165 * t227));
+    let t385 = p.left_shoulder_inertia_zz * mul_add(t227, -t3, mul_add(s_roll, t229, t228 * t2));
+    let t386 = t276 - t328;
+    let t387 = t277 - t329;
+    let t388 = t278 - t330;
+    let t389 = p.left_elbow_inertia_xx * mul_add(t38, t237, mul_add(t173, t236, t170 * t235));
+    let t390 = p.left_elbow_inertia_yy * mul_add(t39, t237, mul_add(t175, t236, t172 * t235));
+    let t391 = p.left_elbow_inertia_zz * mul_add(t235, -t3, mul_add(s_roll, t237, t236 * t2));
+    let t392 = mul_add(t3, -t391, mul_add(t172, t390, t170 * t389));
+    let t393 = mul_add(t2, t391, mul_add(t175, t390, t173 * t389));
+    let t394 = mul_add(s_roll, t391, mul_add(t39, t390, t38 * t389));
+    let t395 = p.left_elbow_inertia_xx * mul_add(t38, t240, mul_add(t173, t239, t170 * t238));
+    let t396 = p.left_elbow_inertia_yy * mul_add(t39, t240, mul_add(t175, t239, t172 * t238));
+    let t397 = p.left_elbow_inertia_zz * mul_add(t238, -t3, mul_add(s_roll, t240, t239 * t2));
+    let t398 = t285 - t328;
+    let t399 = t286 - t329;
+    let t400 = t287 - t330;
+    let t401 = p.right_shoulder_inertia_xx * mul_add(t49, t251, mul_add(t186, t250, t182 * t249));
+    let t402 = p.right_shoulder_inertia_yy * mul_add(t50, t251, mul_add(t189, t250, t185 * t249));
+    let t403 = p.right_shoulder_inertia_zz * mul_add(s_roll, -t251, mul_add(t250, -t2, t249 * t3));
+    let t404 = mul_add(t3, t403, mul_add(t185, t402, t182 * t401));
+    let t405 = mul_add(t2, -t403, mul_add(t189, t402, t186 * t401));
+    let t406 = mul_add(s_roll, -t403, mul_add(t50, t402, t49 * t401));
+    let t407 = p.right_shoulder_inertia_xx * mul_add(t49, t254, mul_add(t186, t253, t182 * t252));
+    let t408 = p.right_shoulder_inertia_yy * mul_add(t50, t254, mul_add(t189, t253, t185 * t252));
+    let t409 = p.right_shoulder_inertia_zz * mul_add(s_roll, -t254, mul_add(t253, -t2, t252 * t3));
+    let t410 = t300 - t328;
+    let t411 = t301 - t329;
+    let t412 = t302 - t330;
+    let t413 = p.right_elbow_inertia_xx * mul_add(t58, t262, mul_add(t193, t261, t190 * t260));
+    let t414 = p.right_elbow_inertia_yy * mul_add(t59, t262, mul_add(t195, t261, t192 * t260));
+    let t415 = p.right_elbow_inertia_zz * mul_add(s_roll, -t262, mul_add(t261, -t2, t260 * t3));
+    let t416 = mul_add(t3, t415, mul_add(t192, t414, t190 * t413));
+    let t417 = mul_add(t2, -t415, mul_add(t195, t414, t193 * t413));
+    let t418 = mul_add(s_roll, -t415, mul_add(t59, t414, t58 * t413));
+    let t419 = p.right_elbow_inertia_xx * mul_add(t58, t265, mul_add(t193, t264, t190 * t263));
+    let t420 = p.right_elbow_inertia_yy * mul_add(t59, t265, mul_add(t195, t264, t192 * t263));
+    let t421 = p.right_elbow_inertia_zz * mul_add(s_roll, -t265, mul_add(t264, -t2, t263 * t3));
+    let t422 = t309 - t328;
+    let t423 = t310 - t329;
+    momentum_bias[2] = mul_add(t8, -t360, mul_add(t7, t366, s_roll * t363))
+        + mul_add(t202, -t356, t201 * t357) + mul_add(t8, -t361, mul_add(t7, t367, s_roll * t364))
+        + mul_add(t202, -t371, t201 * t372)
         + mul_add(
             p.left_shoulder_mass,
-            mul_add(t311, -t416, t312 * t415),
+            mul_add(t282, -t387, t283 * t386),
             mul_add(
                 p.torso_lift_mass,
-                mul_add(t302, -t404, t303 * t403),
-                mul_add(t32, t414, mul_add(t37, t413, t36 * t412)),
+                mul_add(t273, -t375, t274 * t374),
+                mul_add(s_roll, t385, mul_add(t30, t384, t29 * t383)),
             )
-                + mul_add(t260, -t409, t259 * t410),
+                + mul_add(t225, -t380, t224 * t381),
         )
         + (mul_add(
                 p.left_elbow_mass,
-                mul_add(t326, -t428, t327 * t427),
-                mul_add(t32, t426, mul_add(t46, t425, t45 * t424))
-                    + mul_add(t269, -t421, t268 * t422),
+                mul_add(t297, -t399, t298 * t398),
+                mul_add(s_roll, t397, mul_add(t39, t396, t38 * t395))
+                    + mul_add(t236, -t392, t235 * t393),
             )
-                + mul_add(t54, t438, mul_add(t59, t437, t58 * t436)))
+                + mul_add(s_roll, -t409, mul_add(t50, t408, t49 * t407)))
         + (mul_add(
                 p.right_shoulder_mass,
-                mul_add(t335, -t440, t336 * t439),
-                mul_add(t281, -t433, t280 * t434),
+                mul_add(t306, -t411, t307 * t410),
+                mul_add(t250, -t404, t249 * t405),
             )
-                + mul_add(t54, t450, mul_add(t68, t449, t67 * t448))
-                + mul_add(t290, -t445, t289 * t446))
-        + p.right_elbow_mass * mul_add(t350, -t452, t351 * t451);
-    let t453 = t340 - t359;
-    momentum_bias[0] = mul_add(t3, -t392, mul_add(t12, t395, t11 * t389))
-        + mul_add(t240, -t386, t239 * t387) + mul_add(t3, -t393, mul_add(t12, t396, t11 * t390))
-        + mul_add(t240, -t401, t239 * t402)
+                + mul_add(s_roll, -t421, mul_add(t59, t420, t58 * t419))
+                + mul_add(t261, -t416, t260 * t417))
+        + p.right_elbow_mass * mul_add(t321, -t423, t322 * t422);
+    let t424 = t311 - t330;
+    momentum_bias[0] = mul_add(t3, -t363, mul_add(t10, t366, t9 * t360))
+        + mul_add(t203, -t357, t202 * t358) + mul_add(t3, -t364, mul_add(t10, t367, t9 * t361))
+        + mul_add(t203, -t372, t202 * t373)
         + mul_add(
             p.left_shoulder_mass,
-            mul_add(t312, -t417, t313 * t416),
+            mul_add(t283, -t388, t284 * t387),
             mul_add(
                 p.torso_lift_mass,
-                mul_add(t303, -t405, t304 * t404),
-                mul_add(t178, t414, mul_add(t194, t413, t191 * t412)),
+                mul_add(t274, -t376, t275 * t375),
+                mul_add(t3, -t385, mul_add(t165, t384, t162 * t383)),
             )
-                + mul_add(t261, -t410, t260 * t411),
+                + mul_add(t226, -t381, t225 * t382),
         )
         + (mul_add(
                 p.left_elbow_mass,
-                mul_add(t327, -t429, t328 * t428),
-                mul_add(t178, t426, mul_add(t201, t425, t199 * t424))
-                    + mul_add(t270, -t422, t269 * t423),
+                mul_add(t298, -t400, t299 * t399),
+                mul_add(t3, -t397, mul_add(t172, t396, t170 * t395))
+                    + mul_add(t237, -t393, t236 * t394),
             )
-                + mul_add(t208, t438, mul_add(t222, t437, t219 * t436)))
+                + mul_add(t3, t409, mul_add(t185, t408, t182 * t407)))
         + (mul_add(
                 p.right_shoulder_mass,
-                mul_add(t336, -t441, t337 * t440),
-                mul_add(t282, -t434, t281 * t435),
+                mul_add(t307, -t412, t308 * t411),
+                mul_add(t251, -t405, t250 * t406),
             )
-                + mul_add(t208, t450, mul_add(t229, t449, t227 * t448))
-                + mul_add(t291, -t446, t290 * t447))
-        + p.right_elbow_mass * mul_add(t351, -t453, t352 * t452);
-    momentum_bias[1] = mul_add(t14, t395, mul_add(t2, t392, t13 * t389))
-        + mul_add(t238, -t387, t240 * t385) + mul_add(t14, t396, mul_add(t2, t393, t13 * t390))
-        + mul_add(t238, -t402, t240 * t400)
+                + mul_add(t3, t421, mul_add(t192, t420, t190 * t419))
+                + mul_add(t262, -t417, t261 * t418))
+        + p.right_elbow_mass * mul_add(t322, -t424, t323 * t423);
+    momentum_bias[1] = mul_add(t12, t366, mul_add(t2, t363, t11 * t360))
+        + mul_add(t201, -t358, t203 * t356) + mul_add(t12, t367, mul_add(t2, t364, t11 * t361))
+        + mul_add(t201, -t373, t203 * t371)
         + mul_add(
             p.left_shoulder_mass,
-            mul_add(t313, -t415, t311 * t417),
+            mul_add(t284, -t386, t282 * t388),
             mul_add(
                 p.torso_lift_mass,
-                mul_add(t304, -t403, t302 * t405),
-                mul_add(t184, t414, mul_add(t198, t413, t195 * t412)),
+                mul_add(t275, -t374, t273 * t376),
+                mul_add(t2, t385, mul_add(t169, t384, t166 * t383)),
             )
-                + mul_add(t259, -t411, t261 * t409),
+                + mul_add(t224, -t382, t226 * t380),
         )
         + (mul_add(
                 p.left_elbow_mass,
-                mul_add(t328, -t427, t326 * t429),
-                mul_add(t184, t426, mul_add(t204, t425, t202 * t424))
-                    + mul_add(t268, -t423, t270 * t421),
+                mul_add(t299, -t398, t297 * t400),
+                mul_add(t2, t397, mul_add(t175, t396, t173 * t395))
+                    + mul_add(t235, -t394, t237 * t392),
             )
-                + mul_add(t212, t438, mul_add(t226, t437, t223 * t436)))
+                + mul_add(t2, -t409, mul_add(t189, t408, t186 * t407)))
         + (mul_add(
                 p.right_shoulder_mass,
-                mul_add(t337, -t439, t335 * t441),
-                mul_add(t280, -t435, t282 * t433),
+                mul_add(t308, -t410, t306 * t412),
+                mul_add(t249, -t406, t251 * t404),
             )
-                + mul_add(t212, t450, mul_add(t232, t449, t230 * t448))
-                + mul_add(t289, -t447, t291 * t445))
-        + p.right_elbow_mass * mul_add(t352, -t451, t350 * t453);
-    let t454 = t131 * t3;
-    let t455 = t131 * t2;
-    let t456 = mul_add(
+                + mul_add(t2, -t421, mul_add(t195, t420, t193 * t419))
+                + mul_add(t260, -t418, t262 * t416))
+        + p.right_elbow_mass * mul_add(t323, -t422, t321 * t424);
+    let t425 = t114 * t3;
+    let t426 = t114 * t2;
+    let t427 = mul_add(
         s_yaw,
-        -(mul_add(t147, t5, t167) - t454),
-        c_yaw * mul_add(t147, -t4, t169 + t455),
+        -(mul_add(t130, t5, t150) - t425),
+        c_yaw * mul_add(t130, -t4, t152 + t426),
     );
-    momentum_jacobian[0][4] = mul_add(t150, -t3, mul_add(t155, t5, c_yaw * t154))
-        + mul_add(t399, t160, t398 * t456);
-    momentum_jacobian[1][4] = mul_add(t155, -t4, mul_add(t150, t2, s_yaw * t154))
-        + mul_add(t397, -t456, t399 * t161);
-    let t457 = mul_add(t12, t142, mul_add(t11, t141, -t454));
-    let t458 = mul_add(t14, t142, mul_add(t13, t141, t455));
-    let t459 = mul_add(t141, -t10, mul_add(t142, t9, t158));
-    let t460 = mul_add(s_roll, -t458, t459 * t2);
-    let t461 = mul_add(t459, t3, s_roll * t457);
-    momentum_jacobian[2][5] = mul_add(t138, -t10, mul_add(t140, t9, t165))
-        + mul_add(t398, -t460, t397 * t461);
-    let t462 = mul_add(t458, -t3, -t457 * t2);
-    momentum_jacobian[0][5] = mul_add(t144, -t3, mul_add(t12, t140, t11 * t138))
-        + mul_add(t399, -t461, t398 * t462);
-    momentum_jacobian[1][5] = mul_add(t14, t140, mul_add(t144, t2, t13 * t138))
-        + mul_add(t397, -t462, t399 * t460);
-    let t463 = mul_add(t127, t173 - t357, mul_add(t12, t132, mul_add(t11, t130, -t454)));
-    let t464 = mul_add(t127, t174 - t358, mul_add(t14, t132, mul_add(t13, t130, t455)));
-    momentum_jacobian[2][6] = mul_add(t12, -t464, t14 * t463);
-    let t465 = mul_add(t127, t24 - t359, mul_add(t130, -t10, mul_add(t132, t9, t158)));
-    momentum_jacobian[0][6] = mul_add(t14, -t465, t464 * t9);
-    momentum_jacobian[1][6] = mul_add(t463, -t9, t12 * t465);
-    let t466 = mul_add(t106, t194, t114 * t191);
-    let t467 = mul_add(t106, t198, t114 * t195);
-    let t468 = mul_add(t37, t106, t36 * t114);
-    let t469 = t189 - t357;
-    let t470 = t190 - t358;
-    let t471 = t34 - t359;
-    let t472 = mul_add(t32, -t467, t184 * t468);
-    let t473 = mul_add(t178, -t468, t32 * t466);
-    momentum_jacobian[2][7] = mul_add(t32, t111, mul_add(t470, -t472, t469 * t473));
-    let t474 = mul_add(t184, -t466, t178 * t467);
-    momentum_jacobian[0][7] = mul_add(t111, t178, mul_add(t471, -t473, t470 * t474));
-    momentum_jacobian[1][7] = mul_add(t111, t184, mul_add(t469, -t474, t471 * t472));
-    let t475 = p.left_elbow_mass * t200;
-    let t476 = p.left_elbow_mass * t203;
-    let t477 = p.left_elbow_mass * t50;
-    let t478 = t205 - t357;
-    let t479 = t206 - t358;
-    let t480 = t47 - t359;
-    let t481 = mul_add(t32, -t476, t184 * t477);
-    let t482 = mul_add(t178, -t477, t32 * t475);
-    momentum_jacobian[2][8] = mul_add(t32, t78, mul_add(t479, -t481, t478 * t482));
-    let t483 = mul_add(t184, -t475, t178 * t476);
-    momentum_jacobian[0][8] = mul_add(t78, t178, mul_add(t480, -t482, t479 * t483));
-    momentum_jacobian[1][8] = mul_add(t78, t184, mul_add(t478, -t483, t480 * t481));
-    let t484 = mul_add(t84, t222, t92 * t219);
-    let t485 = mul_add(t84, t226, t92 * t223);
-    let t486 = mul_add(t59, t84, t58 * t92);
-    let t487 = t217 - t357;
-    let t488 = t218 - t358;
-    let t489 = t56 - t359;
-    let t490 = mul_add(t54, -t485, t212 * t486);
-    let t491 = mul_add(t208, -t486, t54 * t484);
-    momentum_jacobian[2][9] = mul_add(t54, t89, mul_add(t488, -t490, t487 * t491));
-    let t492 = mul_add(t212, -t484, t208 * t485);
-    momentum_jacobian[0][9] = mul_add(t89, t208, mul_add(t489, -t491, t488 * t492));
-    momentum_jacobian[1][9] = mul_add(t89, t212, mul_add(t487, -t492, t489 * t490));
-    let t493 = p.right_elbow_mass * t228;
-    let t494 = p.right_elbow_mass * t231;
-    let t495 = p.right_elbow_mass * t72;
-    let t496 = t233 - t357;
-    let t497 = t234 - t358;
-    let t498 = t69 - t359;
-    let t499 = mul_add(t54, -t494, t212 * t495);
-    let t500 = mul_add(t208, -t495, t54 * t493);
-    momentum_jacobian[2][10] = mul_add(t54, t82, mul_add(t497, -t499, t496 * t500));
-    let t501 = mul_add(t212, -t493, t208 * t494);
-    momentum_jacobian[0][10] = mul_add(t82, t208, mul_add(t498, -t500, t497 * t501));
-    momentum_jacobian[1][10] = mul_add(t82, t212, mul_add(t496, -t501, t498 * t499));
+    momentum_jacobian[0][4] = mul_add(t133, -t3, mul_add(t138, t5, c_yaw * t137))
+        + mul_add(t370, t143, t369 * t427);
+    momentum_jacobian[1][4] = mul_add(t138, -t4, mul_add(t133, t2, s_yaw * t137))
+        + mul_add(t368, -t427, t370 * t144);
+    let t428 = mul_add(t10, t125, mul_add(t9, t124, -t425));
+    let t429 = mul_add(t12, t125, mul_add(t11, t124, t426));
+    let t430 = mul_add(t124, -t8, mul_add(t125, t7, t141));
+    let t431 = mul_add(s_roll, -t429, t430 * t2);
+    let t432 = mul_add(t430, t3, s_roll * t428);
+    momentum_jacobian[2][5] = mul_add(t121, -t8, mul_add(t123, t7, t148))
+        + mul_add(t369, -t431, t368 * t432);
+    let t433 = mul_add(t429, -t3, -t428 * t2);
+    momentum_jacobian[0][5] = mul_add(t127, -t3, mul_add(t10, t123, t9 * t121))
+        + mul_add(t370, -t432, t369 * t433);
+    momentum_jacobian[1][5] = mul_add(t12, t123, mul_add(t127, t2, t11 * t121))
+        + mul_add(t368, -t433, t370 * t431);
+    let t434 = mul_add(t110, t156 - t328, mul_add(t10, t115, mul_add(t9, t113, -t425)));
+    let t435 = mul_add(t110, t157 - t329, mul_add(t12, t115, mul_add(t11, t113, t426)));
+    momentum_jacobian[2][6] = mul_add(t10, -t435, t12 * t434);
+    let t436 = mul_add(t110, t21 - t330, mul_add(t113, -t8, mul_add(t115, t7, t141)));
+    momentum_jacobian[0][6] = mul_add(t12, -t436, t435 * t7);
+    momentum_jacobian[1][6] = mul_add(t434, -t7, t10 * t436);
+    let t437 = mul_add(t93, t165, t101 * t162);
+    let t438 = mul_add(t93, t169, t101 * t166);
+    let t439 = mul_add(t30, t93, t29 * t101);
+    let t440 = t160 - t328;
+    let t441 = t161 - t329;
+    let t442 = t27 - t330;
+    let t443 = mul_add(s_roll, -t438, t439 * t2);
+    let t444 = mul_add(t439, t3, s_roll * t437);
+    momentum_jacobian[2][7] = mul_add(s_roll, t98, mul_add(t441, -t443, t440 * t444));
+    let t445 = mul_add(t438, -t3, -t437 * t2);
+    momentum_jacobian[0][7] = mul_add(-t98, t3, mul_add(t442, -t444, t441 * t445));
+    momentum_jacobian[1][7] = mul_add(t98, t2, mul_add(t440, -t445, t442 * t443));
+    let t446 = p.left_elbow_mass * t171;
+    let t447 = p.left_elbow_mass * t174;
+    let t448 = p.left_elbow_mass * t43;
+    let t449 = t176 - t328;
+    let t450 = t177 - t329;
+    let t451 = t40 - t330;
+    let t452 = mul_add(s_roll, -t447, t448 * t2);
+    let t453 = mul_add(t448, t3, s_roll * t446);
+    momentum_jacobian[2][8] = mul_add(s_roll, t69, mul_add(t450, -t452, t449 * t453));
+    let t454 = mul_add(t447, -t3, -t446 * t2);
+    momentum_jacobian[0][8] = mul_add(-t69, t3, mul_add(t451, -t453, t450 * t454));
+    momentum_jacobian[1][8] = mul_add(t69, t2, mul_add(t449, -t454, t451 * t452));
+    let t455 = mul_add(t75, t185, t83 * t182);
+    let t456 = mul_add(t75, t189, t83 * t186);
+    let t457 = mul_add(t50, t75, t49 * t83);
+    let t458 = t180 - t328;
+    let t459 = t181 - t329;
+    let t460 = t47 - t330;
+    let t461 = mul_add(s_roll, t456, -t457 * t2);
+    let t462 = mul_add(s_roll, -t455, -t457 * t3);
+    momentum_jacobian[2][9] = mul_add(-s_roll, t80, mul_add(t459, -t461, t458 * t462));
+    let t463 = mul_add(t455, t2, t456 * t3);
+    momentum_jacobian[0][9] = mul_add(t80, t3, mul_add(t460, -t462, t459 * t463));
+    momentum_jacobian[1][9] = mul_add(-t80, t2, mul_add(t458, -t463, t460 * t461));
+    let t464 = p.right_elbow_mass * t191;
+    let t465 = p.right_elbow_mass * t194;
+    let t466 = p.right_elbow_mass * t63;
+    let t467 = t196 - t328;
+    let t468 = t197 - t329;
+    let t469 = t60 - t330;
+    let t470 = mul_add(s_roll, t465, -t466 * t2);
+    let t471 = mul_add(s_roll, -t464, -t466 * t3);
+    momentum_jacobian[2][10] = mul_add(-s_roll, t73, mul_add(t468, -t470, t467 * t471));
+    let t472 = mul_add(t464, t2, t465 * t3);
+    momentum_jacobian[0][10] = mul_add(t73, t3, mul_add(t469, -t471, t468 * t472));
+    momentum_jacobian[1][10] = mul_add(-t73, t2, mul_add(t467, -t472, t469 * t470));
 }
 
 /// Total mass of the platform and every link, kg.

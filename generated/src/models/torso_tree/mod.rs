@@ -7,7 +7,7 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 65 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, derivatives.rs, regressor.rs, each file with the operation counts of its own
-// Content sha256: ffc7489fcf7f1207c8c17947b7bcd8531bf1c932e6dc117e5f4b093a086761cf
+// Content sha256: a44e194844b67983481e47591e1756caddd13a8e69d2dc5225a2cae3b71dafb6
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `torso_tree` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -241,7 +241,7 @@ pub const PARAMETER_DESCRIPTIONS: [&str; PARAMETERS] = [
     "joint `right_elbow`: Coulomb friction, N m or N",
 ];
 
-/// Number of base parameters: the combinations of the standard parameters that the motion determines (found at generation from the regressor at random states; the smallest relative residual of a kept column was 5.5e-2, the largest of a dropped one 3.7e-16, the threshold 1e-8).
+/// Number of base parameters: the combinations of the standard parameters that the motion determines (found at generation from the regressor at random states; the smallest relative residual of a kept column was 5.5e-2, the largest of a dropped one 3.1e-16, the threshold 1e-8).
 pub const BASE_PARAMETERS: usize = 68;
 
 /// Each base parameter named after the standard parameter it is built on.

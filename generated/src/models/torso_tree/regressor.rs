@@ -7,11 +7,11 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 65 fields of `Params`, structural zeros folded
 // Operation counts:
-//   inverse_dynamics_regressor  1035 add  1512 mul   0 div  19 sin/cos
+//   inverse_dynamics_regressor   851 add  1255 mul   0 div  19 sin/cos
 //   standard_parameters           10 add    14 mul   0 div   0 sin/cos
-//   base_regressor               844 add  1205 mul   0 div  19 sin/cos
+//   base_regressor               682 add   979 mul   0 div  19 sin/cos
 //   base_parameters               58 add    26 mul   0 div   0 sin/cos
-// Content sha256: 551b07211dfaa89f1d75832d43945ff34cbb23f3a1652679cf3aa110519d6fa9
+// Content sha256: 42af9f44261aeefd4c6700bc6622c97b5f81a6a7f0c14134c69bf8924d305547
 
 //! The inverse dynamics regressor `tau = Y π`, for identification: `π` the standard parameters (`PARAMETER_NAMES`).
 
@@ -673,94 +673,84 @@ pub fn inverse_dynamics_regressor(
     let t2 = s_yaw * c_roll;
     let t3 = c_yaw * s_roll;
     let t4 = s_yaw * s_roll;
-    let t5 = t2;
-    let t6 = t1;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t7 = c_roll * c_pitch;
-    let t8 = c_roll * s_pitch;
-    let t9 = mul_add(s_pitch, -t4, c_yaw * c_pitch);
-    let t10 = mul_add(c_pitch, t4, c_yaw * s_pitch);
-    let t11 = mul_add(s_pitch, t3, s_yaw * c_pitch);
-    let t12 = mul_add(c_pitch, -t3, s_yaw * s_pitch);
-    let t13 = t7;
-    let w_platform_x = mul_add(yaw_dot, -t8, roll_dot * c_pitch);
-    let t14 = w_platform_x * w_platform_x;
-    let w_platform_z = mul_add(yaw_dot, t7, roll_dot * s_pitch);
-    let t15 = w_platform_x * w_platform_z;
-    let t16 = w_platform_z * w_platform_z;
+    let t5 = c_roll * c_pitch;
+    let t6 = c_roll * s_pitch;
+    let t7 = mul_add(s_pitch, -t4, c_yaw * c_pitch);
+    let t8 = mul_add(c_pitch, t4, c_yaw * s_pitch);
+    let t9 = mul_add(s_pitch, t3, s_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, -t3, s_yaw * s_pitch);
+    let w_platform_x = mul_add(yaw_dot, -t6, roll_dot * c_pitch);
+    let t11 = w_platform_x * w_platform_x;
+    let w_platform_z = mul_add(yaw_dot, t5, roll_dot * s_pitch);
+    let t12 = w_platform_x * w_platform_z;
+    let t13 = w_platform_z * w_platform_z;
     let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
-    let t17 = w_platform_x * w_platform_y;
-    let t18 = w_platform_z * w_platform_y;
-    let t19 = w_platform_y * w_platform_y;
-    let t20 = s_roll * p.torso_mount_x;
-    let t21 = mul_add(w_platform_x, -p.torso_mount_z, w_platform_z * p.torso_mount_x);
-    let t22 = torso_lift + p.torso_lift_origin_z;
-    let t23 = s_pitch * p.left_mount_y;
-    let t24 = 0.00000000000000006123233995736766 * w_platform_y;
-    let t25 = -w_platform_z + t24;
-    let t26 = 0.00000000000000006123233995736766 * w_platform_z;
-    let t27 = mul_add(w_platform_z, -p.left_mount_y, w_platform_y * p.left_mount_z);
-    let t28 = 0.00000000000000006123233995736766 * s_roll;
-    let t29 = t28 - t13;
-    let t30 = 0.00000000000000006123233995736766 * t13;
-    let t31 = s_roll + t30;
+    let t14 = w_platform_x * w_platform_y;
+    let t15 = w_platform_z * w_platform_y;
+    let t16 = w_platform_y * w_platform_y;
+    let t17 = s_roll * p.torso_mount_x;
+    let t18 = mul_add(w_platform_x, -p.torso_mount_z, w_platform_z * p.torso_mount_x);
+    let t19 = torso_lift + p.torso_lift_origin_z;
+    let t20 = c_pitch * p.left_mount_y;
+    let t21 = s_pitch * p.left_mount_y;
+    let t22 = mul_add(w_platform_z, -p.left_mount_y, w_platform_y * p.left_mount_z);
     let (s_left_shoulder, c_left_shoulder) = sincos(left_shoulder);
-    let w_left_shoulder_x = mul_add(t25, s_left_shoulder, w_platform_x * c_left_shoulder);
-    let w_left_shoulder_y = mul_add(w_platform_x, -s_left_shoulder, t25 * c_left_shoulder);
-    let t32 = w_left_shoulder_x * w_left_shoulder_y;
-    y[7][24] = -t32;
-    y[7][27] = t32;
-    let t33 = s_left_shoulder * w_left_shoulder_y;
-    let t34 = w_left_shoulder_y * w_left_shoulder_y;
-    y[7][25] = mul_add(w_left_shoulder_x, w_left_shoulder_x, -t34);
-    let w_left_shoulder_z = (t26 + w_platform_y) + left_shoulder_dot;
-    let t35 = c_left_shoulder * w_left_shoulder_z;
-    let t36 = w_left_shoulder_x * w_left_shoulder_z;
-    let t37 = mul_add(c_left_shoulder, -t8, t29 * s_left_shoulder);
-    let t38 = mul_add(t29, c_left_shoulder, s_left_shoulder * t8);
+    let w_left_shoulder_x = mul_add(w_platform_z, -s_left_shoulder, w_platform_x * c_left_shoulder);
+    let w_left_shoulder_y = mul_add(
+        w_platform_z,
+        -c_left_shoulder,
+        -w_platform_x * s_left_shoulder,
+    );
+    let t23 = w_left_shoulder_x * w_left_shoulder_y;
+    let t24 = w_left_shoulder_y * w_left_shoulder_y;
+    let w_left_shoulder_z = w_platform_y + left_shoulder_dot;
+    let t25 = w_left_shoulder_z * w_left_shoulder_z;
+    let t26 = w_left_shoulder_x * w_left_shoulder_z;
+    let t27 = w_left_shoulder_y * w_left_shoulder_z;
+    let t28 = mul_add(s_left_shoulder, -t5, -c_left_shoulder * t6);
+    let t29 = mul_add(c_left_shoulder, -t5, s_left_shoulder * t6);
     let (s_left_elbow, c_left_elbow) = sincos(left_elbow);
-    let t39 = p.left_elbow_origin_x * c_left_elbow;
-    let t40 = c_left_shoulder * c_left_elbow;
-    let t41 = s_left_shoulder * c_left_elbow;
-    let t42 = p.left_elbow_origin_x * s_left_elbow;
-    let t43 = c_left_shoulder * s_left_elbow;
-    let t44 = s_left_shoulder * s_left_elbow;
+    let t30 = p.left_elbow_origin_x * c_left_elbow;
+    let t31 = p.left_elbow_origin_x * s_left_elbow;
     let w_left_elbow_x = mul_add(w_left_shoulder_y, s_left_elbow, w_left_shoulder_x * c_left_elbow);
     let w_left_elbow_y = mul_add(
         w_left_shoulder_x,
         -s_left_elbow,
         w_left_shoulder_y * c_left_elbow,
     );
-    let t45 = w_left_elbow_x * w_left_elbow_y;
+    let t32 = w_left_elbow_x * w_left_elbow_y;
     let w_left_elbow_z = w_left_shoulder_z + left_elbow_dot;
-    let t46 = mul_add(t38, s_left_elbow, t37 * c_left_elbow);
-    let t47 = mul_add(t37, -s_left_elbow, t38 * c_left_elbow);
-    let t48 = s_pitch * p.right_mount_y;
-    let t49 = w_platform_z + t24;
-    let t50 = mul_add(w_platform_z, -p.right_mount_y, w_platform_y * p.right_mount_z);
-    let t51 = t28 + t13;
-    let t52 = -s_roll + t30;
+    let t33 = w_left_elbow_z * w_left_elbow_z;
+    let t34 = w_left_elbow_x * w_left_elbow_z;
+    let t35 = w_left_elbow_y * w_left_elbow_z;
+    let t36 = mul_add(t29, s_left_elbow, t28 * c_left_elbow);
+    let t37 = mul_add(t28, -s_left_elbow, t29 * c_left_elbow);
+    let t38 = c_pitch * p.right_mount_y;
+    let t39 = s_pitch * p.right_mount_y;
+    let t40 = mul_add(w_platform_z, -p.right_mount_y, w_platform_y * p.right_mount_z);
     let (s_right_shoulder, c_right_shoulder) = sincos(right_shoulder);
-    let w_right_shoulder_x = mul_add(t49, s_right_shoulder, w_platform_x * c_right_shoulder);
-    let w_right_shoulder_y = mul_add(w_platform_x, -s_right_shoulder, t49 * c_right_shoulder);
-    let t53 = w_right_shoulder_x * w_right_shoulder_y;
-    y[9][44] = -t53;
-    y[9][47] = t53;
-    let t54 = s_right_shoulder * w_right_shoulder_y;
-    let t55 = w_right_shoulder_y * w_right_shoulder_y;
-    y[9][45] = mul_add(w_right_shoulder_x, w_right_shoulder_x, -t55);
-    let w_right_shoulder_z = (t26 - w_platform_y) + right_shoulder_dot;
-    let t56 = c_right_shoulder * w_right_shoulder_z;
-    let t57 = w_right_shoulder_x * w_right_shoulder_z;
-    let t58 = mul_add(c_right_shoulder, -t8, t51 * s_right_shoulder);
-    let t59 = mul_add(t51, c_right_shoulder, s_right_shoulder * t8);
+    let w_right_shoulder_x = mul_add(
+        w_platform_z,
+        s_right_shoulder,
+        w_platform_x * c_right_shoulder,
+    );
+    let w_right_shoulder_y = mul_add(
+        w_platform_x,
+        -s_right_shoulder,
+        w_platform_z * c_right_shoulder,
+    );
+    let t41 = w_right_shoulder_x * w_right_shoulder_y;
+    let t42 = w_right_shoulder_y * w_right_shoulder_y;
+    let w_right_shoulder_z = -w_platform_y + right_shoulder_dot;
+    let t43 = w_right_shoulder_z * w_right_shoulder_z;
+    let t44 = w_right_shoulder_x * w_right_shoulder_z;
+    let t45 = w_right_shoulder_y * w_right_shoulder_z;
+    let t46 = mul_add(c_right_shoulder, -t6, s_right_shoulder * t5);
+    let t47 = mul_add(c_right_shoulder, t5, s_right_shoulder * t6);
     let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
-    let t60 = p.right_elbow_origin_x * c_right_elbow;
-    let t61 = c_right_shoulder * c_right_elbow;
-    let t62 = s_right_shoulder * c_right_elbow;
-    let t63 = p.right_elbow_origin_x * s_right_elbow;
-    let t64 = c_right_shoulder * s_right_elbow;
-    let t65 = s_right_shoulder * s_right_elbow;
+    let t48 = p.right_elbow_origin_x * c_right_elbow;
+    let t49 = p.right_elbow_origin_x * s_right_elbow;
     let w_right_elbow_x = mul_add(
         w_right_shoulder_y,
         s_right_elbow,
@@ -771,1433 +761,1062 @@ pub fn inverse_dynamics_regressor(
         -s_right_elbow,
         w_right_shoulder_y * c_right_elbow,
     );
-    let t66 = w_right_elbow_x * w_right_elbow_y;
+    let t50 = w_right_elbow_x * w_right_elbow_y;
     let w_right_elbow_z = w_right_shoulder_z + right_elbow_dot;
-    let t67 = mul_add(t59, s_right_elbow, t58 * c_right_elbow);
-    let t68 = mul_add(t58, -s_right_elbow, t59 * c_right_elbow);
-    let t69 = p.torso_mount_x * t19;
-    let t70 = -p.gravity_z + z_ddot;
-    let t71 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
-    let t72 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
-    let t73 = mul_add(c_roll, yaw_ddot, -s_roll * t0);
-    let t74 = mul_add(s_roll, t70, c_roll * t72);
-    y[4][1] = s_pitch * t74;
-    y[4][3] = -c_pitch * t74;
-    let t75 = mul_add(s_roll, -t72, c_roll * t70);
-    let t76 = mul_add(-pitch_dot, w_platform_z, mul_add(s_pitch, -t73, c_pitch * roll_ddot));
-    let t77 = mul_add(pitch_dot, w_platform_x, mul_add(c_pitch, t73, s_pitch * roll_ddot));
-    let t78 = mul_add(s_pitch, -t75, c_pitch * t71);
-    y[3][3] = mul_add(t74, t8, s_roll * t78);
-    y[5][3] = t78;
-    let t79 = mul_add(c_pitch, t75, s_pitch * t71);
-    y[0][0] = mul_add(t74, -t2, mul_add(t9, t78, t10 * t79));
-    y[1][0] = mul_add(t11, t78, mul_add(t74, t1, t12 * t79));
-    y[2][0] = mul_add(t78, -t8, mul_add(s_roll, t74, t79 * t7));
-    y[3][1] = mul_add(s_roll, -t79, t74 * t7);
-    y[3][2] = mul_add(t79, -t8, -t78 * t7);
-    y[4][2] = mul_add(s_pitch, -t78, c_pitch * t79);
-    y[5][1] = -t79;
-    let t80 = mul_add(s_roll, yaw_ddot, c_roll * t0) + pitch_ddot;
-    y[5][7] = t80;
-    y[5][17] = t80;
-    let t81 = p.torso_mount_x * t80;
-    let t82 = mul_add(
+    let t51 = w_right_elbow_z * w_right_elbow_z;
+    let t52 = w_right_elbow_x * w_right_elbow_z;
+    let t53 = w_right_elbow_y * w_right_elbow_z;
+    let t54 = mul_add(t47, s_right_elbow, t46 * c_right_elbow);
+    let t55 = mul_add(t46, -s_right_elbow, t47 * c_right_elbow);
+    let t56 = p.torso_mount_x * t16;
+    let t57 = -p.gravity_z + z_ddot;
+    let t58 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+    let t59 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+    let t60 = mul_add(c_roll, yaw_ddot, -s_roll * t0);
+    let t61 = mul_add(s_roll, t57, c_roll * t59);
+    y[4][1] = s_pitch * t61;
+    y[4][3] = -c_pitch * t61;
+    let t62 = mul_add(s_roll, -t59, c_roll * t57);
+    let t63 = mul_add(-pitch_dot, w_platform_z, mul_add(s_pitch, -t60, c_pitch * roll_ddot));
+    let t64 = mul_add(pitch_dot, w_platform_x, mul_add(c_pitch, t60, s_pitch * roll_ddot));
+    let t65 = mul_add(s_pitch, -t62, c_pitch * t58);
+    y[3][3] = mul_add(t61, t6, s_roll * t65);
+    y[5][3] = t65;
+    let t66 = mul_add(c_pitch, t62, s_pitch * t58);
+    y[0][0] = mul_add(t61, -t2, mul_add(t7, t65, t8 * t66));
+    y[1][0] = mul_add(t9, t65, mul_add(t61, t1, t10 * t66));
+    y[2][0] = mul_add(t65, -t6, mul_add(s_roll, t61, t66 * t5));
+    y[3][1] = mul_add(s_roll, -t66, t61 * t5);
+    y[3][2] = mul_add(t66, -t6, -t65 * t5);
+    y[4][2] = mul_add(s_pitch, -t65, c_pitch * t66);
+    y[5][1] = -t66;
+    let t67 = mul_add(s_roll, yaw_ddot, c_roll * t0) + pitch_ddot;
+    y[5][7] = t67;
+    y[5][17] = t67;
+    let t68 = p.torso_mount_x * t67;
+    let t69 = mul_add(
         2.0 * w_platform_y,
         torso_lift_dot,
         mul_add(
-            t22,
-            t15,
+            t19,
+            t12,
             mul_add(
-                t22,
-                t80,
-                mul_add(-w_platform_z, t21, -t69) + mul_add(p.torso_mount_z, t80, t78),
+                t19,
+                t67,
+                mul_add(-w_platform_z, t18, -t56) + mul_add(p.torso_mount_z, t67, t65),
             ),
         ),
     );
-    let t83 = mul_add(
+    let t70 = mul_add(
         -2.0 * w_platform_x,
         torso_lift_dot,
         mul_add(
-            t22,
-            t18,
+            t19,
+            t15,
             mul_add(
-                t22,
-                -t76,
-                mul_add(p.torso_mount_x, t17, p.torso_mount_z * t18)
-                    + (t74 + mul_add(p.torso_mount_z, -t76, p.torso_mount_x * t77)),
+                t19,
+                -t63,
+                mul_add(p.torso_mount_x, t14, p.torso_mount_z * t15)
+                    + (t61 + mul_add(p.torso_mount_z, -t63, p.torso_mount_x * t64)),
             ),
         ),
     );
-    let t84 = (mul_add(t22, -t14, -t22 * t19)
-            + (mul_add(p.torso_mount_z, -t19, w_platform_x * t21) + (t79 - t81)))
+    let t71 = (mul_add(t19, -t11, -t19 * t16)
+            + (mul_add(p.torso_mount_z, -t16, w_platform_x * t18) + (t66 - t68)))
         + torso_lift_ddot;
-    y[0][10] = mul_add(t83, -t2, mul_add(t9, t82, t10 * t84));
-    y[1][10] = mul_add(t11, t82, mul_add(t83, t1, t12 * t84));
-    y[2][10] = mul_add(t82, -t8, mul_add(s_roll, t83, t84 * t7));
-    y[6][10] = t84;
-    let t85 = mul_add(p.left_mount_z, t15, p.left_mount_y * t17)
-        + (t82 + mul_add(p.left_mount_y, -t77, p.left_mount_z * t80));
-    let t86 = mul_add(p.left_mount_y, -t14, w_platform_z * t27)
-        + mul_add(p.left_mount_z, -t76, t83);
-    let t87 = mul_add(p.left_mount_z, -t14, -w_platform_y * t27)
-        + mul_add(p.left_mount_y, t76, t84);
-    let t88 = 0.00000000000000006123233995736766 * t80;
-    let t89 = -t77 + t88;
-    let t90 = 0.00000000000000006123233995736766 * t77;
-    let t91 = mul_add(0.00000000000000006123233995736766, t86, -t87);
-    let t92 = mul_add(0.00000000000000006123233995736766, t87, t86);
-    let t93 = mul_add(
+    y[0][10] = mul_add(t70, -t2, mul_add(t7, t69, t8 * t71));
+    y[1][10] = mul_add(t9, t69, mul_add(t70, t1, t10 * t71));
+    y[2][10] = mul_add(t69, -t6, mul_add(s_roll, t70, t71 * t5));
+    y[6][10] = t71;
+    let t72 = mul_add(p.left_mount_z, t12, p.left_mount_y * t14)
+        + (t69 + mul_add(p.left_mount_y, -t64, p.left_mount_z * t67));
+    let t73 = mul_add(p.left_mount_y, -t11, w_platform_z * t22)
+        + mul_add(p.left_mount_z, -t63, t70);
+    let t74 = mul_add(p.left_mount_z, -t11, -w_platform_y * t22)
+        + mul_add(p.left_mount_y, t63, t71);
+    let t75 = mul_add(
         left_shoulder_dot,
         w_left_shoulder_y,
-        mul_add(s_left_shoulder, t89, c_left_shoulder * t76),
+        mul_add(s_left_shoulder, -t64, c_left_shoulder * t63),
     );
-    y[7][26] = mul_add(w_left_shoulder_y, -w_left_shoulder_z, t93);
-    let t94 = c_left_shoulder * t93;
-    let t95 = mul_add(
+    let t76 = mul_add(
         -left_shoulder_dot,
         w_left_shoulder_x,
-        mul_add(s_left_shoulder, -t76, c_left_shoulder * t89),
+        mul_add(c_left_shoulder, -t64, -s_left_shoulder * t63),
     );
-    y[7][28] = t95 + t36;
-    let t96 = s_left_shoulder * t95;
-    let t97 = mul_add(s_left_shoulder, t91, c_left_shoulder * t85);
-    y[7][22] = -t97;
-    let t98 = mul_add(s_left_shoulder, -t85, c_left_shoulder * t91);
-    y[2][20] = mul_add(t37, t97, mul_add(t38, t98, t31 * t92));
-    y[6][20] = mul_add(
+    y[6][23] = mul_add(
         s_left_shoulder,
-        -t97,
-        mul_add(c_left_shoulder, -t98, 0.00000000000000006123233995736766 * t92),
+        -t76,
+        mul_add(c_left_shoulder, -t27, mul_add(s_left_shoulder, -t26, c_left_shoulder * t75)),
     );
-    y[7][21] = t98;
-    let t99 = (t90 + t80) + left_shoulder_ddot;
-    y[7][29] = t99;
-    let t100 = c_left_shoulder * t99;
-    let t101 = s_left_shoulder * t99;
-    let t102 = mul_add(
-        p.left_elbow_origin_x,
-        -t34,
-        -w_left_shoulder_z * w_left_shoulder_z * p.left_elbow_origin_x,
-    )
-        + t97;
-    let t103 = mul_add(p.left_elbow_origin_x, t32, mul_add(p.left_elbow_origin_x, t99, t98));
-    let t104 = mul_add(p.left_elbow_origin_x, t36, mul_add(p.left_elbow_origin_x, -t95, t92));
-    let t105 = mul_add(
+    let t77 = mul_add(s_left_shoulder, -t74, c_left_shoulder * t72);
+    y[7][22] = -t77;
+    let t78 = mul_add(c_left_shoulder, -t74, -s_left_shoulder * t72);
+    y[2][20] = mul_add(t28, t77, mul_add(t29, t78, s_roll * t73));
+    y[6][20] = mul_add(s_left_shoulder, -t77, -c_left_shoulder * t78);
+    y[7][21] = t78;
+    let t79 = t67 + left_shoulder_ddot;
+    y[5][29] = t79;
+    y[7][29] = t79;
+    let t80 = mul_add(p.left_elbow_origin_x, -t24, -p.left_elbow_origin_x * t25) + t77;
+    let t81 = mul_add(p.left_elbow_origin_x, t23, mul_add(p.left_elbow_origin_x, t79, t78));
+    let t82 = mul_add(p.left_elbow_origin_x, t26, mul_add(p.left_elbow_origin_x, -t76, t73));
+    let t83 = mul_add(
         left_elbow_dot,
         w_left_elbow_y,
-        mul_add(s_left_elbow, t95, c_left_elbow * t93),
+        mul_add(s_left_elbow, t76, c_left_elbow * t75),
     );
-    let t106 = mul_add(
+    let t84 = mul_add(
         -left_elbow_dot,
         w_left_elbow_x,
-        mul_add(s_left_elbow, -t93, c_left_elbow * t95),
+        mul_add(s_left_elbow, -t75, c_left_elbow * t76),
     );
-    let t107 = mul_add(s_left_elbow, t103, c_left_elbow * t102);
-    y[8][32] = -t107;
-    let t108 = mul_add(s_left_elbow, -t102, c_left_elbow * t103);
-    y[2][30] = mul_add(t46, t107, mul_add(t47, t108, t31 * t104));
-    y[7][30] = mul_add(t107, t42, t108 * t39);
-    y[8][31] = t108;
-    let t109 = t99 + left_elbow_ddot;
-    y[7][39] = t109;
-    y[8][39] = t109;
-    let t110 = mul_add(p.right_mount_z, t15, p.right_mount_y * t17)
-        + (t82 + mul_add(p.right_mount_y, -t77, p.right_mount_z * t80));
-    let t111 = mul_add(p.right_mount_y, -t14, w_platform_z * t50)
-        + mul_add(p.right_mount_z, -t76, t83);
-    let t112 = mul_add(p.right_mount_z, -t14, -w_platform_y * t50)
-        + mul_add(p.right_mount_y, t76, t84);
-    let t113 = t77 + t88;
-    let t114 = mul_add(0.00000000000000006123233995736766, t111, t112);
-    let t115 = mul_add(0.00000000000000006123233995736766, t112, -t111);
-    let t116 = mul_add(
+    let t85 = mul_add(s_left_elbow, t81, c_left_elbow * t80);
+    y[8][32] = -t85;
+    let t86 = mul_add(s_left_elbow, -t80, c_left_elbow * t81);
+    y[2][30] = mul_add(t36, t85, mul_add(t37, t86, s_roll * t82));
+    y[7][30] = mul_add(t85, t31, t86 * t30);
+    y[8][31] = t86;
+    let t87 = t79 + left_elbow_ddot;
+    y[5][39] = t87;
+    y[7][39] = t87;
+    y[8][39] = t87;
+    let t88 = mul_add(p.right_mount_z, t12, p.right_mount_y * t14)
+        + (t69 + mul_add(p.right_mount_y, -t64, p.right_mount_z * t67));
+    let t89 = mul_add(p.right_mount_y, -t11, w_platform_z * t40)
+        + mul_add(p.right_mount_z, -t63, t70);
+    let t90 = mul_add(p.right_mount_z, -t11, -w_platform_y * t40)
+        + mul_add(p.right_mount_y, t63, t71);
+    let t91 = mul_add(
         right_shoulder_dot,
         w_right_shoulder_y,
-        mul_add(s_right_shoulder, t113, c_right_shoulder * t76),
+        mul_add(s_right_shoulder, t64, c_right_shoulder * t63),
     );
-    y[9][46] = mul_add(w_right_shoulder_y, -w_right_shoulder_z, t116);
-    let t117 = c_right_shoulder * t116;
-    let t118 = mul_add(
+    let t92 = mul_add(
         -right_shoulder_dot,
         w_right_shoulder_x,
-        mul_add(s_right_shoulder, -t76, c_right_shoulder * t113),
+        mul_add(s_right_shoulder, -t63, c_right_shoulder * t64),
     );
-    y[9][48] = t118 + t57;
-    let t119 = s_right_shoulder * t118;
-    let t120 = mul_add(s_right_shoulder, t114, c_right_shoulder * t110);
-    y[9][42] = -t120;
-    let t121 = mul_add(s_right_shoulder, -t110, c_right_shoulder * t114);
-    y[2][40] = mul_add(t58, t120, mul_add(t59, t121, t52 * t115));
-    y[6][40] = mul_add(
-        s_right_shoulder,
-        t120,
-        mul_add(c_right_shoulder, t121, 0.00000000000000006123233995736766 * t115),
+    y[6][43] = mul_add(
+        c_right_shoulder,
+        -t91,
+        mul_add(s_right_shoulder, t92, mul_add(c_right_shoulder, t45, s_right_shoulder * t44)),
     );
-    y[9][41] = t121;
-    let t122 = (t90 - t80) + right_shoulder_ddot;
-    y[9][49] = t122;
-    let t123 = c_right_shoulder * t122;
-    let t124 = s_right_shoulder * t122;
-    let t125 = mul_add(
-        p.right_elbow_origin_x,
-        -t55,
-        -w_right_shoulder_z * w_right_shoulder_z * p.right_elbow_origin_x,
-    )
-        + t120;
-    let t126 = mul_add(p.right_elbow_origin_x, t53, mul_add(p.right_elbow_origin_x, t122, t121));
-    let t127 = mul_add(p.right_elbow_origin_x, t57, mul_add(p.right_elbow_origin_x, -t118, t115));
-    let t128 = mul_add(
+    let t93 = mul_add(s_right_shoulder, t90, c_right_shoulder * t88);
+    y[9][42] = -t93;
+    let t94 = mul_add(s_right_shoulder, -t88, c_right_shoulder * t90);
+    y[2][40] = mul_add(t46, t93, mul_add(t47, t94, s_roll * t89));
+    y[6][40] = mul_add(s_right_shoulder, t93, c_right_shoulder * t94);
+    y[9][41] = t94;
+    let t95 = -t67 + right_shoulder_ddot;
+    y[5][49] = -t95;
+    y[9][49] = t95;
+    let t96 = mul_add(p.right_elbow_origin_x, -t42, -p.right_elbow_origin_x * t43) + t93;
+    let t97 = mul_add(p.right_elbow_origin_x, t41, mul_add(p.right_elbow_origin_x, t95, t94));
+    let t98 = mul_add(p.right_elbow_origin_x, t44, mul_add(p.right_elbow_origin_x, -t92, -t89));
+    let t99 = mul_add(
         right_elbow_dot,
         w_right_elbow_y,
-        mul_add(s_right_elbow, t118, c_right_elbow * t116),
+        mul_add(s_right_elbow, t92, c_right_elbow * t91),
     );
-    let t129 = mul_add(
+    let t100 = mul_add(
         -right_elbow_dot,
         w_right_elbow_x,
-        mul_add(s_right_elbow, -t116, c_right_elbow * t118),
+        mul_add(s_right_elbow, -t91, c_right_elbow * t92),
     );
-    let t130 = mul_add(s_right_elbow, t126, c_right_elbow * t125);
-    y[10][52] = -t130;
-    let t131 = mul_add(s_right_elbow, -t125, c_right_elbow * t126);
-    y[2][50] = mul_add(t67, t130, mul_add(t68, t131, t52 * t127));
-    y[9][50] = mul_add(t130, t63, t131 * t60);
-    y[10][51] = t131;
-    let t132 = t122 + right_elbow_ddot;
-    y[9][59] = t132;
-    y[10][59] = t132;
-    let t133 = mul_add(p.rear_right_point_z, -t8, -p.rear_right_point_x * t7);
-    y[5][70] = -t133;
-    let t134 = mul_add(p.rear_left_point_z, -t8, -p.rear_left_point_x * t7);
-    y[5][67] = -t134;
-    let t135 = mul_add(p.front_right_point_z, -t8, -p.front_right_point_x * t7);
-    y[5][64] = -t135;
-    let t136 = mul_add(p.front_left_point_z, -t8, -p.front_left_point_x * t7);
-    y[5][61] = -t136;
-    let t137 = t15;
-    y[5][4] = t137;
-    y[5][14] = t137;
-    y[6][11] = -t80 + t137;
-    let t138 = t14;
-    y[6][13] = -t19 - t138;
-    let t139 = mul_add(c_pitch, -s_right_shoulder, s_pitch * c_right_shoulder);
-    let t140 = mul_add(s_pitch, s_right_shoulder, c_pitch * c_right_shoulder);
-    let t141 = mul_add(s_right_elbow, -t140, c_right_elbow * t139);
-    let t142 = mul_add(s_right_elbow, t139, c_right_elbow * t140);
-    let t143 = mul_add(c_pitch, -s_left_shoulder, -s_pitch * c_left_shoulder);
-    let t144 = mul_add(s_pitch, -s_left_shoulder, c_pitch * c_left_shoulder);
-    let t145 = mul_add(s_left_elbow, -t144, c_left_elbow * t143);
-    let t146 = mul_add(s_left_elbow, t143, c_left_elbow * t144);
-    let t147 = 0.00000000000000006123233995736766 * (t61 - t65);
-    let t148 = 0.00000000000000006123233995736766 * (t62 + t64);
-    let t149 = 0.00000000000000006123233995736766 * (t40 - t44);
-    let t150 = 0.00000000000000006123233995736766 * (t41 + t43);
-    let t151 = 0.00000000000000006123233995736766 * t5;
-    let t152 = -t151 - t10;
-    let t153 = 0.00000000000000006123233995736766 * t10;
-    let t154 = -t5 + t153;
-    let t155 = 0.00000000000000006123233995736766 * t6;
-    let t156 = t155 - t12;
-    let t157 = 0.00000000000000006123233995736766 * t12;
-    let t158 = t6 + t157;
-    let t159 = mul_add(s_left_shoulder, t152, t9 * c_left_shoulder);
-    let t160 = mul_add(t9, -s_left_shoulder, c_left_shoulder * t152);
-    y[0][20] = mul_add(t97, t159, mul_add(t98, t160, t92 * t154));
-    let t161 = mul_add(s_left_shoulder, t156, t11 * c_left_shoulder);
-    let t162 = mul_add(t11, -s_left_shoulder, c_left_shoulder * t156);
-    y[1][20] = mul_add(t97, t161, mul_add(t98, t162, t92 * t158));
-    let t163 = mul_add(s_left_elbow, t160, c_left_elbow * t159);
-    let t164 = mul_add(s_left_elbow, -t159, c_left_elbow * t160);
-    y[0][30] = mul_add(t107, t163, mul_add(t108, t164, t104 * t154));
-    let t165 = mul_add(s_left_elbow, t162, c_left_elbow * t161);
-    let t166 = mul_add(s_left_elbow, -t161, c_left_elbow * t162);
-    y[1][30] = mul_add(t107, t165, mul_add(t108, t166, t104 * t158));
-    let t167 = -t151 + t10;
-    let t168 = t5 + t153;
-    let t169 = t155 + t12;
-    let t170 = -t6 + t157;
-    let t171 = mul_add(s_right_shoulder, t167, t9 * c_right_shoulder);
-    let t172 = mul_add(t9, -s_right_shoulder, c_right_shoulder * t167);
-    y[0][40] = mul_add(t120, t171, mul_add(t121, t172, t115 * t168));
-    let t173 = mul_add(s_right_shoulder, t169, t11 * c_right_shoulder);
-    let t174 = mul_add(t11, -s_right_shoulder, c_right_shoulder * t169);
-    y[1][40] = mul_add(t120, t173, mul_add(t121, t174, t115 * t170));
-    let t175 = mul_add(s_right_elbow, t172, c_right_elbow * t171);
-    let t176 = mul_add(s_right_elbow, -t171, c_right_elbow * t172);
-    y[0][50] = mul_add(t130, t175, mul_add(t131, t176, t127 * t168));
-    let t177 = mul_add(s_right_elbow, t174, c_right_elbow * t173);
-    let t178 = mul_add(s_right_elbow, -t173, c_right_elbow * t174);
-    y[1][50] = mul_add(t130, t177, mul_add(t131, t178, t127 * t170));
-    let t179 = mul_add(w_right_elbow_x, -t176, w_right_elbow_y * t175);
-    let t180 = mul_add(w_right_elbow_z, -t175, w_right_elbow_x * t168);
+    let t101 = mul_add(s_right_elbow, t97, c_right_elbow * t96);
+    y[10][52] = -t101;
+    let t102 = mul_add(s_right_elbow, -t96, c_right_elbow * t97);
+    y[2][50] = mul_add(s_roll, -t98, mul_add(t54, t101, t55 * t102));
+    y[9][50] = mul_add(t101, t49, t102 * t48);
+    y[10][51] = t102;
+    let t103 = t95 + right_elbow_ddot;
+    y[5][59] = -t103;
+    y[9][59] = t103;
+    y[10][59] = t103;
+    let t104 = mul_add(p.rear_right_point_z, -t6, -p.rear_right_point_x * t5);
+    y[5][70] = -t104;
+    let t105 = mul_add(p.rear_left_point_z, -t6, -p.rear_left_point_x * t5);
+    y[5][67] = -t105;
+    let t106 = mul_add(p.front_right_point_z, -t6, -p.front_right_point_x * t5);
+    y[5][64] = -t106;
+    let t107 = mul_add(p.front_left_point_z, -t6, -p.front_left_point_x * t5);
+    y[5][61] = -t107;
+    let t108 = t12;
+    y[5][4] = t108;
+    y[5][14] = t108;
+    y[6][11] = -t67 + t108;
+    let t109 = t11;
+    y[6][13] = -t16 - t109;
+    let t110 = mul_add(c_pitch, -s_right_shoulder, s_pitch * c_right_shoulder);
+    let t111 = mul_add(s_pitch, s_right_shoulder, c_pitch * c_right_shoulder);
+    y[4][44] = mul_add(t91, t111, t110 * t44);
+    y[4][45] = mul_add(t111, -t44, mul_add(t92, t111, mul_add(t91, t110, t110 * t45)));
+    y[4][47] = mul_add(t111, -t45, t92 * t110);
+    let t112 = mul_add(s_right_elbow, -t111, c_right_elbow * t110);
+    let t113 = mul_add(s_right_elbow, t110, c_right_elbow * t111);
+    y[4][54] = mul_add(t99, t113, t112 * t52);
+    y[4][55] = mul_add(t113, -t52, mul_add(t100, t113, mul_add(t99, t112, t112 * t53)));
+    y[4][57] = mul_add(t113, -t53, t100 * t112);
+    let t114 = mul_add(s_pitch, -c_left_shoulder, -c_pitch * s_left_shoulder);
+    let t115 = mul_add(s_pitch, -s_left_shoulder, c_pitch * c_left_shoulder);
+    y[4][24] = mul_add(t75, t115, t114 * t26);
+    y[4][25] = mul_add(t115, -t26, mul_add(t76, t115, mul_add(t75, t114, t114 * t27)));
+    y[4][27] = mul_add(t115, -t27, t76 * t114);
+    let t116 = mul_add(s_left_elbow, -t115, c_left_elbow * t114);
+    let t117 = mul_add(s_left_elbow, t114, c_left_elbow * t115);
+    y[4][34] = mul_add(t83, t117, t116 * t34);
+    y[4][35] = mul_add(t117, -t34, mul_add(t84, t117, mul_add(t83, t116, t116 * t35)));
+    y[4][37] = mul_add(t117, -t35, t84 * t116);
+    let t118 = mul_add(t8, -s_left_shoulder, t7 * c_left_shoulder);
+    let t119 = mul_add(t8, -c_left_shoulder, -t7 * s_left_shoulder);
+    y[0][20] = mul_add(t73, -t2, mul_add(t77, t118, t78 * t119));
+    let t120 = mul_add(t10, -s_left_shoulder, t9 * c_left_shoulder);
+    let t121 = mul_add(t10, -c_left_shoulder, -t9 * s_left_shoulder);
+    y[1][20] = mul_add(t77, t120, mul_add(t78, t121, t73 * t1));
+    let t122 = mul_add(s_left_elbow, t119, c_left_elbow * t118);
+    let t123 = mul_add(s_left_elbow, -t118, c_left_elbow * t119);
+    y[0][30] = mul_add(t82, -t2, mul_add(t85, t122, t86 * t123));
+    let t124 = mul_add(s_left_elbow, t121, c_left_elbow * t120);
+    let t125 = mul_add(s_left_elbow, -t120, c_left_elbow * t121);
+    y[1][30] = mul_add(t85, t124, mul_add(t86, t125, t82 * t1));
+    let t126 = mul_add(t8, s_right_shoulder, t7 * c_right_shoulder);
+    let t127 = mul_add(t7, -s_right_shoulder, t8 * c_right_shoulder);
+    y[0][40] = mul_add(t89, -t2, mul_add(t93, t126, t94 * t127));
+    let t128 = mul_add(t10, s_right_shoulder, t9 * c_right_shoulder);
+    let t129 = mul_add(t9, -s_right_shoulder, t10 * c_right_shoulder);
+    y[1][40] = mul_add(t93, t128, mul_add(t94, t129, t89 * t1));
+    let t130 = mul_add(s_right_elbow, t127, c_right_elbow * t126);
+    let t131 = mul_add(s_right_elbow, -t126, c_right_elbow * t127);
+    y[0][50] = mul_add(t101, t130, mul_add(t102, t131, t98 * t2));
+    let t132 = mul_add(s_right_elbow, t129, c_right_elbow * t128);
+    let t133 = mul_add(s_right_elbow, -t128, c_right_elbow * t129);
+    y[1][50] = mul_add(t98, -t1, mul_add(t101, t132, t102 * t133));
+    let t134 = mul_add(w_right_elbow_x, -t131, w_right_elbow_y * t130);
+    let t135 = mul_add(w_right_elbow_z, -t130, w_right_elbow_x * t2);
     y[0][51] = mul_add(
-        t129,
-        -t168,
-        mul_add(w_right_elbow_y, -t179, mul_add(t132, t176, w_right_elbow_z * t180)),
+        t100,
+        -t2,
+        mul_add(w_right_elbow_y, -t134, mul_add(t103, t131, w_right_elbow_z * t135)),
     );
-    let t181 = mul_add(w_right_elbow_y, -t168, w_right_elbow_z * t176);
+    let t136 = mul_add(w_right_elbow_y, -t2, w_right_elbow_z * t131);
     y[0][52] = mul_add(
-        t132,
-        -t175,
-        mul_add(w_right_elbow_z, -t181, mul_add(t128, t168, w_right_elbow_x * t179)),
+        t103,
+        -t130,
+        mul_add(w_right_elbow_z, -t136, mul_add(t99, t2, w_right_elbow_x * t134)),
     );
     y[0][53] = mul_add(
-        t128,
-        -t176,
-        mul_add(w_right_elbow_x, -t180, mul_add(t129, t175, w_right_elbow_y * t181)),
+        t99,
+        -t131,
+        mul_add(w_right_elbow_x, -t135, mul_add(t100, t130, w_right_elbow_y * t136)),
     );
-    let t182 = mul_add(w_right_shoulder_x, -t172, w_right_shoulder_y * t171);
-    let t183 = mul_add(w_right_shoulder_z, -t171, w_right_shoulder_x * t168);
+    let t137 = mul_add(w_right_shoulder_x, -t127, w_right_shoulder_y * t126);
+    let t138 = mul_add(w_right_shoulder_z, -t126, w_right_shoulder_x * t2);
     y[0][41] = mul_add(
-        t118,
-        -t168,
-        mul_add(w_right_shoulder_y, -t182, mul_add(t122, t172, w_right_shoulder_z * t183)),
+        t92,
+        -t2,
+        mul_add(w_right_shoulder_y, -t137, mul_add(t95, t127, w_right_shoulder_z * t138)),
     );
-    let t184 = mul_add(w_right_shoulder_y, -t168, w_right_shoulder_z * t172);
+    let t139 = mul_add(w_right_shoulder_y, -t2, w_right_shoulder_z * t127);
     y[0][42] = mul_add(
-        t122,
-        -t171,
-        mul_add(w_right_shoulder_z, -t184, mul_add(t116, t168, w_right_shoulder_x * t182)),
+        t95,
+        -t126,
+        mul_add(w_right_shoulder_z, -t139, mul_add(t91, t2, w_right_shoulder_x * t137)),
     );
     y[0][43] = mul_add(
-        t116,
-        -t172,
-        mul_add(w_right_shoulder_x, -t183, mul_add(t118, t171, w_right_shoulder_y * t184)),
+        t91,
+        -t127,
+        mul_add(w_right_shoulder_x, -t138, mul_add(t92, t126, w_right_shoulder_y * t139)),
     );
-    let t185 = mul_add(w_left_elbow_x, -t164, w_left_elbow_y * t163);
-    let t186 = mul_add(w_left_elbow_z, -t163, w_left_elbow_x * t154);
+    let t140 = mul_add(w_left_elbow_x, -t123, w_left_elbow_y * t122);
+    let t141 = mul_add(w_left_elbow_z, -t122, -w_left_elbow_x * t2);
     y[0][31] = mul_add(
-        t106,
-        -t154,
-        mul_add(w_left_elbow_y, -t185, mul_add(t109, t164, w_left_elbow_z * t186)),
+        w_left_elbow_y,
+        -t140,
+        mul_add(t87, t123, mul_add(t84, t2, w_left_elbow_z * t141)),
     );
-    let t187 = mul_add(w_left_elbow_y, -t154, w_left_elbow_z * t164);
+    let t142 = mul_add(w_left_elbow_z, t123, w_left_elbow_y * t2);
     y[0][32] = mul_add(
-        t109,
-        -t163,
-        mul_add(w_left_elbow_z, -t187, mul_add(t105, t154, w_left_elbow_x * t185)),
+        t87,
+        -t122,
+        mul_add(t83, -t2, mul_add(w_left_elbow_z, -t142, w_left_elbow_x * t140)),
     );
     y[0][33] = mul_add(
-        t105,
-        -t164,
-        mul_add(w_left_elbow_x, -t186, mul_add(t106, t163, w_left_elbow_y * t187)),
+        t83,
+        -t123,
+        mul_add(w_left_elbow_x, -t141, mul_add(t84, t122, w_left_elbow_y * t142)),
     );
-    let t188 = mul_add(w_left_shoulder_x, -t160, w_left_shoulder_y * t159);
-    let t189 = mul_add(w_left_shoulder_z, -t159, w_left_shoulder_x * t154);
+    let t143 = mul_add(w_left_shoulder_x, -t119, w_left_shoulder_y * t118);
+    let t144 = mul_add(w_left_shoulder_z, -t118, -w_left_shoulder_x * t2);
     y[0][21] = mul_add(
-        t95,
-        -t154,
-        mul_add(w_left_shoulder_y, -t188, mul_add(t99, t160, w_left_shoulder_z * t189)),
+        w_left_shoulder_y,
+        -t143,
+        mul_add(t79, t119, mul_add(t76, t2, w_left_shoulder_z * t144)),
     );
-    let t190 = mul_add(w_left_shoulder_y, -t154, w_left_shoulder_z * t160);
+    let t145 = mul_add(w_left_shoulder_z, t119, w_left_shoulder_y * t2);
     y[0][22] = mul_add(
-        t99,
-        -t159,
-        mul_add(w_left_shoulder_z, -t190, mul_add(t93, t154, w_left_shoulder_x * t188)),
+        t79,
+        -t118,
+        mul_add(t75, -t2, mul_add(w_left_shoulder_z, -t145, w_left_shoulder_x * t143)),
     );
     y[0][23] = mul_add(
-        t93,
-        -t160,
-        mul_add(w_left_shoulder_x, -t189, mul_add(t95, t159, w_left_shoulder_y * t190)),
+        t75,
+        -t119,
+        mul_add(w_left_shoulder_x, -t144, mul_add(t76, t118, w_left_shoulder_y * t145)),
     );
-    let t191 = mul_add(t9, w_platform_y, w_platform_x * t2);
-    let t192 = mul_add(t9, -w_platform_z, t10 * w_platform_x);
-    let t193 = mul_add(w_platform_z, -t2, -t10 * w_platform_y);
-    let t194 = mul_add(
+    let t146 = mul_add(t7, w_platform_y, w_platform_x * t2);
+    let t147 = mul_add(t7, -w_platform_z, t8 * w_platform_x);
+    let t148 = mul_add(w_platform_z, -t2, -t8 * w_platform_y);
+    let t149 = mul_add(
         w_platform_x,
-        -t192,
-        mul_add(t9, t80, mul_add(t76, t2, w_platform_y * t193)),
+        -t147,
+        mul_add(t7, t67, mul_add(t63, t2, w_platform_y * t148)),
     );
-    y[0][3] = t194;
-    y[0][13] = t194;
-    let t195 = mul_add(
-        t9,
-        -t77,
-        mul_add(w_platform_z, -t193, mul_add(t10, t76, w_platform_x * t191)),
+    y[0][3] = t149;
+    y[0][13] = t149;
+    let t150 = mul_add(
+        t7,
+        -t64,
+        mul_add(w_platform_z, -t148, mul_add(t8, t63, w_platform_x * t146)),
     );
-    y[0][2] = t195;
-    y[0][12] = t195;
-    let t196 = mul_add(
-        t77,
+    y[0][2] = t150;
+    y[0][12] = t150;
+    let t151 = mul_add(
+        t64,
         -t2,
-        mul_add(t10, -t80, mul_add(w_platform_y, -t191, w_platform_z * t192)),
+        mul_add(t8, -t67, mul_add(w_platform_y, -t146, w_platform_z * t147)),
     );
-    y[0][1] = t196;
-    y[0][11] = t196;
-    let t197 = mul_add(w_right_elbow_x, -t178, w_right_elbow_y * t177);
-    let t198 = mul_add(w_right_elbow_z, -t177, w_right_elbow_x * t170);
+    y[0][1] = t151;
+    y[0][11] = t151;
+    let t152 = mul_add(w_right_elbow_x, -t133, w_right_elbow_y * t132);
+    let t153 = mul_add(w_right_elbow_z, -t132, -w_right_elbow_x * t1);
     y[1][51] = mul_add(
-        t129,
-        -t170,
-        mul_add(w_right_elbow_y, -t197, mul_add(t132, t178, w_right_elbow_z * t198)),
+        w_right_elbow_y,
+        -t152,
+        mul_add(t103, t133, mul_add(t100, t1, w_right_elbow_z * t153)),
     );
-    let t199 = mul_add(w_right_elbow_y, -t170, w_right_elbow_z * t178);
+    let t154 = mul_add(w_right_elbow_z, t133, w_right_elbow_y * t1);
     y[1][52] = mul_add(
-        t132,
-        -t177,
-        mul_add(w_right_elbow_z, -t199, mul_add(t128, t170, w_right_elbow_x * t197)),
+        t103,
+        -t132,
+        mul_add(t99, -t1, mul_add(w_right_elbow_z, -t154, w_right_elbow_x * t152)),
     );
     y[1][53] = mul_add(
-        t128,
-        -t178,
-        mul_add(w_right_elbow_x, -t198, mul_add(t129, t177, w_right_elbow_y * t199)),
+        t99,
+        -t133,
+        mul_add(w_right_elbow_x, -t153, mul_add(t100, t132, w_right_elbow_y * t154)),
     );
-    let t200 = mul_add(w_right_shoulder_x, -t174, w_right_shoulder_y * t173);
-    let t201 = mul_add(w_right_shoulder_z, -t173, w_right_shoulder_x * t170);
+    let t155 = mul_add(w_right_shoulder_x, -t129, w_right_shoulder_y * t128);
+    let t156 = mul_add(w_right_shoulder_z, -t128, -w_right_shoulder_x * t1);
     y[1][41] = mul_add(
-        t118,
-        -t170,
-        mul_add(w_right_shoulder_y, -t200, mul_add(t122, t174, w_right_shoulder_z * t201)),
+        w_right_shoulder_y,
+        -t155,
+        mul_add(t95, t129, mul_add(t92, t1, w_right_shoulder_z * t156)),
     );
-    let t202 = mul_add(w_right_shoulder_y, -t170, w_right_shoulder_z * t174);
+    let t157 = mul_add(w_right_shoulder_z, t129, w_right_shoulder_y * t1);
     y[1][42] = mul_add(
-        t122,
-        -t173,
-        mul_add(w_right_shoulder_z, -t202, mul_add(t116, t170, w_right_shoulder_x * t200)),
+        t95,
+        -t128,
+        mul_add(t91, -t1, mul_add(w_right_shoulder_z, -t157, w_right_shoulder_x * t155)),
     );
     y[1][43] = mul_add(
-        t116,
-        -t174,
-        mul_add(w_right_shoulder_x, -t201, mul_add(t118, t173, w_right_shoulder_y * t202)),
+        t91,
+        -t129,
+        mul_add(w_right_shoulder_x, -t156, mul_add(t92, t128, w_right_shoulder_y * t157)),
     );
-    let t203 = mul_add(w_left_elbow_x, -t166, w_left_elbow_y * t165);
-    let t204 = mul_add(w_left_elbow_z, -t165, w_left_elbow_x * t158);
+    let t158 = mul_add(w_left_elbow_x, -t125, w_left_elbow_y * t124);
+    let t159 = mul_add(w_left_elbow_z, -t124, w_left_elbow_x * t1);
     y[1][31] = mul_add(
-        t106,
-        -t158,
-        mul_add(w_left_elbow_y, -t203, mul_add(t109, t166, w_left_elbow_z * t204)),
+        t84,
+        -t1,
+        mul_add(w_left_elbow_y, -t158, mul_add(t87, t125, w_left_elbow_z * t159)),
     );
-    let t205 = mul_add(w_left_elbow_y, -t158, w_left_elbow_z * t166);
+    let t160 = mul_add(w_left_elbow_y, -t1, w_left_elbow_z * t125);
     y[1][32] = mul_add(
-        t109,
-        -t165,
-        mul_add(w_left_elbow_z, -t205, mul_add(t105, t158, w_left_elbow_x * t203)),
+        t87,
+        -t124,
+        mul_add(w_left_elbow_z, -t160, mul_add(t83, t1, w_left_elbow_x * t158)),
     );
     y[1][33] = mul_add(
-        t105,
-        -t166,
-        mul_add(w_left_elbow_x, -t204, mul_add(t106, t165, w_left_elbow_y * t205)),
+        t83,
+        -t125,
+        mul_add(w_left_elbow_x, -t159, mul_add(t84, t124, w_left_elbow_y * t160)),
     );
-    let t206 = mul_add(w_left_shoulder_x, -t162, w_left_shoulder_y * t161);
-    let t207 = mul_add(w_left_shoulder_z, -t161, w_left_shoulder_x * t158);
+    let t161 = mul_add(w_left_shoulder_x, -t121, w_left_shoulder_y * t120);
+    let t162 = mul_add(w_left_shoulder_z, -t120, w_left_shoulder_x * t1);
     y[1][21] = mul_add(
-        t95,
-        -t158,
-        mul_add(w_left_shoulder_y, -t206, mul_add(t99, t162, w_left_shoulder_z * t207)),
-    );
-    let t208 = mul_add(w_left_shoulder_y, -t158, w_left_shoulder_z * t162);
-    y[1][22] = mul_add(
-        t99,
-        -t161,
-        mul_add(w_left_shoulder_z, -t208, mul_add(t93, t158, w_left_shoulder_x * t206)),
-    );
-    y[1][23] = mul_add(
-        t93,
-        -t162,
-        mul_add(w_left_shoulder_x, -t207, mul_add(t95, t161, w_left_shoulder_y * t208)),
-    );
-    let t209 = mul_add(w_platform_x, -t1, t11 * w_platform_y);
-    let t210 = mul_add(t11, -w_platform_z, t12 * w_platform_x);
-    let t211 = mul_add(t12, -w_platform_y, w_platform_z * t1);
-    let t212 = mul_add(
         t76,
         -t1,
-        mul_add(w_platform_x, -t210, mul_add(t11, t80, w_platform_y * t211)),
+        mul_add(w_left_shoulder_y, -t161, mul_add(t79, t121, w_left_shoulder_z * t162)),
     );
-    y[1][3] = t212;
-    y[1][13] = t212;
-    let t213 = mul_add(
-        t11,
-        -t77,
-        mul_add(w_platform_z, -t211, mul_add(t12, t76, w_platform_x * t209)),
-    );
-    y[1][2] = t213;
-    y[1][12] = t213;
-    let t214 = mul_add(
-        t12,
-        -t80,
-        mul_add(w_platform_y, -t209, mul_add(t77, t1, w_platform_z * t210)),
-    );
-    y[1][1] = t214;
-    y[1][11] = t214;
-    let t215 = mul_add(w_right_elbow_x, -t68, w_right_elbow_y * t67);
-    y[3][59] = mul_add(t52, t132, w_right_elbow_z * t215);
-    let t216 = mul_add(w_right_elbow_z, -t67, t52 * w_right_elbow_x);
-    y[3][57] = mul_add(t68, t129, w_right_elbow_y * t216);
-    let t217 = mul_add(t52, -w_right_elbow_y, w_right_elbow_z * t68);
-    y[3][54] = mul_add(t67, t128, w_right_elbow_x * t217);
-    let t218 = mul_add(t52, t128, w_right_elbow_x * t215);
-    let t219 = mul_add(t68, t132, w_right_elbow_z * t216);
-    let t220 = mul_add(t67, t129, w_right_elbow_y * t217);
-    let t221 = mul_add(w_right_shoulder_x, -t59, w_right_shoulder_y * t58);
-    y[3][49] = mul_add(t52, t122, w_right_shoulder_z * t221);
-    let t222 = mul_add(w_right_shoulder_z, -t58, t52 * w_right_shoulder_x);
-    y[3][47] = mul_add(t59, t118, w_right_shoulder_y * t222);
-    let t223 = mul_add(t52, -w_right_shoulder_y, w_right_shoulder_z * t59);
-    y[3][44] = mul_add(t58, t116, w_right_shoulder_x * t223);
-    let t224 = mul_add(t52, t116, w_right_shoulder_x * t221);
-    let t225 = mul_add(t59, t122, w_right_shoulder_z * t222);
-    let t226 = mul_add(t58, t118, w_right_shoulder_y * t223);
-    let t227 = mul_add(w_left_elbow_x, -t47, w_left_elbow_y * t46);
-    y[3][39] = mul_add(t31, t109, w_left_elbow_z * t227);
-    let t228 = mul_add(w_left_elbow_z, -t46, t31 * w_left_elbow_x);
-    y[3][37] = mul_add(t47, t106, w_left_elbow_y * t228);
-    let t229 = mul_add(t31, -w_left_elbow_y, w_left_elbow_z * t47);
-    y[3][34] = mul_add(t46, t105, w_left_elbow_x * t229);
-    let t230 = mul_add(t31, t105, w_left_elbow_x * t227);
-    let t231 = mul_add(t47, t109, w_left_elbow_z * t228);
-    let t232 = mul_add(t46, t106, w_left_elbow_y * t229);
-    let t233 = mul_add(w_left_shoulder_x, -t38, w_left_shoulder_y * t37);
-    y[3][29] = mul_add(t31, t99, w_left_shoulder_z * t233);
-    let t234 = mul_add(w_left_shoulder_z, -t37, t31 * w_left_shoulder_x);
-    y[3][27] = mul_add(t38, t95, w_left_shoulder_y * t234);
-    let t235 = mul_add(t31, -w_left_shoulder_y, w_left_shoulder_z * t38);
-    y[3][24] = mul_add(t37, t93, w_left_shoulder_x * t235);
-    let t236 = mul_add(t31, t93, w_left_shoulder_x * t233);
-    let t237 = mul_add(t38, t99, w_left_shoulder_z * t234);
-    let t238 = mul_add(t37, t95, w_left_shoulder_y * t235);
-    let t239 = mul_add(w_platform_y, -t8, -s_roll * w_platform_x);
-    let t240 = mul_add(w_platform_z, t8, w_platform_x * t7);
-    let t241 = mul_add(w_platform_y, -t7, s_roll * w_platform_z);
-    let t242 = mul_add(t76, t7, w_platform_x * t239);
-    let t243 = mul_add(s_roll, t77, w_platform_z * t240);
-    let t244 = mul_add(t68, t128, w_right_elbow_x * t216);
-    y[2][53] = t220 - t244;
-    y[3][55] = t220 + t244;
-    let t245 = mul_add(t67, t132, w_right_elbow_z * t217);
-    y[2][52] = t218 - t245;
-    y[3][56] = t218 + t245;
-    let t246 = mul_add(t52, t129, w_right_elbow_y * t215);
-    y[2][51] = t219 - t246;
-    y[3][58] = t219 + t246;
-    let t247 = mul_add(t59, t116, w_right_shoulder_x * t222);
-    y[2][43] = t226 - t247;
-    y[3][45] = t226 + t247;
-    let t248 = mul_add(t58, t122, w_right_shoulder_z * t223);
-    y[2][42] = t224 - t248;
-    y[3][46] = t224 + t248;
-    let t249 = mul_add(t52, t118, w_right_shoulder_y * t221);
-    y[2][41] = t225 - t249;
-    y[3][48] = t225 + t249;
-    let t250 = mul_add(t47, t105, w_left_elbow_x * t228);
-    y[2][33] = t232 - t250;
-    y[3][35] = t232 + t250;
-    let t251 = mul_add(t46, t109, w_left_elbow_z * t229);
-    y[2][32] = t230 - t251;
-    y[3][36] = t230 + t251;
-    let t252 = mul_add(t31, t106, w_left_elbow_y * t227);
-    y[2][31] = t231 - t252;
-    y[3][38] = t231 + t252;
-    let t253 = mul_add(t38, t93, w_left_shoulder_x * t234);
-    y[2][23] = t238 - t253;
-    y[3][25] = t238 + t253;
-    let t254 = mul_add(t37, t99, w_left_shoulder_z * t235);
-    y[2][22] = t236 - t254;
-    y[3][26] = t236 + t254;
-    let t255 = mul_add(t31, t95, w_left_shoulder_y * t233);
-    y[2][21] = t237 - t255;
-    y[3][28] = t237 + t255;
-    let t256 = mul_add(s_roll, t76, w_platform_x * t240);
-    let t257 = mul_add(t80, -t8, w_platform_y * t241);
-    let t258 = t257 - t256;
-    y[2][3] = t258;
-    y[2][13] = t258;
-    let t259 = mul_add(w_platform_z, -t241, t77 * t8);
-    let t260 = t242 + t259;
-    y[2][2] = t260;
-    y[2][12] = t260;
-    let t261 = mul_add(t80, t7, w_platform_y * t239);
-    let t262 = t243 - t261;
-    y[2][1] = t262;
-    y[2][11] = t262;
-    let t263 = t20;
-    let t264 = mul_add(t22, t8, mul_add(p.torso_mount_z, t8, p.torso_mount_x * t7));
-    let t265 = mul_add(s_roll, t22, s_roll * p.torso_mount_z);
-    y[3][10] = mul_add(t84, -t20, mul_add(t82, t265, t83 * t264));
-    let t266 = mul_add(p.left_mount_y, -t8, -t263);
-    let t267 = mul_add(p.left_mount_z, t8, t264);
-    let t268 = mul_add(0.00000000000000006123233995736766, t267, -t266);
-    let t269 = mul_add(p.left_mount_y, -t7, mul_add(s_roll, p.left_mount_z, t265));
-    let t270 = mul_add(0.00000000000000006123233995736766, t266, t267);
-    let t271 = mul_add(s_left_shoulder, -t269, c_left_shoulder * t268);
-    let t272 = mul_add(c_left_shoulder, t269, s_left_shoulder * t268);
-    y[3][20] = mul_add(t97, t272, mul_add(t98, t271, t92 * t270));
-    let t273 = mul_add(t31, p.left_elbow_origin_x, t271);
-    let t274 = mul_add(p.right_mount_y, -t8, -t263);
-    let t275 = mul_add(p.right_mount_z, t8, t264);
-    let t276 = mul_add(0.00000000000000006123233995736766, t275, t274);
-    let t277 = mul_add(p.right_mount_y, -t7, mul_add(s_roll, p.right_mount_z, t265));
-    let t278 = mul_add(0.00000000000000006123233995736766, t274, -t275);
-    let t279 = mul_add(s_right_shoulder, -t277, c_right_shoulder * t276);
-    let t280 = mul_add(c_right_shoulder, t277, s_right_shoulder * t276);
-    y[3][40] = mul_add(t120, t280, mul_add(t121, t279, t115 * t278));
-    let t281 = mul_add(t52, p.right_elbow_origin_x, t279);
-    let t282 = mul_add(t59, -p.right_elbow_origin_x, t278);
-    let t283 = mul_add(s_right_elbow, -t280, c_right_elbow * t281);
-    let t284 = mul_add(c_right_elbow, t280, s_right_elbow * t281);
-    y[3][50] = mul_add(t130, t284, mul_add(t131, t283, t127 * t282));
-    let t285 = mul_add(w_right_elbow_x, -t283, w_right_elbow_y * t284);
-    let t286 = mul_add(w_right_elbow_z, -t284, w_right_elbow_x * t282);
-    y[3][51] = mul_add(t68, -t127, mul_add(t132, t283, mul_add(w_right_elbow_z, t286, t52 * t131)))
-        - mul_add(t129, t282, w_right_elbow_y * t285);
-    let t287 = mul_add(w_right_elbow_y, -t282, w_right_elbow_z * t283);
-    y[3][52] = mul_add(t52, -t130, mul_add(t128, t282, mul_add(w_right_elbow_x, t285, t67 * t127)))
-        - mul_add(t132, t284, w_right_elbow_z * t287);
-    y[3][53] = mul_add(t67, -t131, mul_add(t129, t284, mul_add(w_right_elbow_y, t287, t68 * t130)))
-        - mul_add(t128, t283, w_right_elbow_x * t286);
-    let t288 = mul_add(w_right_shoulder_x, -t279, w_right_shoulder_y * t280);
-    let t289 = mul_add(w_right_shoulder_z, -t280, w_right_shoulder_x * t278);
-    y[3][41] = mul_add(
-        t59,
-        -t115,
-        mul_add(t122, t279, mul_add(w_right_shoulder_z, t289, t52 * t121)),
-    )
-        - mul_add(t118, t278, w_right_shoulder_y * t288);
-    let t290 = mul_add(w_right_shoulder_y, -t278, w_right_shoulder_z * t279);
-    y[3][42] = mul_add(
-        t52,
+    let t163 = mul_add(w_left_shoulder_y, -t1, w_left_shoulder_z * t121);
+    y[1][22] = mul_add(
+        t79,
         -t120,
-        mul_add(t116, t278, mul_add(w_right_shoulder_x, t288, t58 * t115)),
-    )
-        - mul_add(t122, t280, w_right_shoulder_z * t290);
-    y[3][43] = mul_add(
-        t58,
+        mul_add(w_left_shoulder_z, -t163, mul_add(t75, t1, w_left_shoulder_x * t161)),
+    );
+    y[1][23] = mul_add(
+        t75,
         -t121,
-        mul_add(t118, t280, mul_add(w_right_shoulder_y, t290, t59 * t120)),
+        mul_add(w_left_shoulder_x, -t162, mul_add(t76, t120, w_left_shoulder_y * t163)),
+    );
+    let t164 = mul_add(w_platform_x, -t1, t9 * w_platform_y);
+    let t165 = mul_add(t9, -w_platform_z, t10 * w_platform_x);
+    let t166 = mul_add(t10, -w_platform_y, w_platform_z * t1);
+    let t167 = mul_add(
+        t63,
+        -t1,
+        mul_add(w_platform_x, -t165, mul_add(t9, t67, w_platform_y * t166)),
+    );
+    y[1][3] = t167;
+    y[1][13] = t167;
+    let t168 = mul_add(
+        t9,
+        -t64,
+        mul_add(w_platform_z, -t166, mul_add(t10, t63, w_platform_x * t164)),
+    );
+    y[1][2] = t168;
+    y[1][12] = t168;
+    let t169 = mul_add(
+        t10,
+        -t67,
+        mul_add(w_platform_y, -t164, mul_add(t64, t1, w_platform_z * t165)),
+    );
+    y[1][1] = t169;
+    y[1][11] = t169;
+    let t170 = mul_add(w_right_elbow_x, -t55, w_right_elbow_y * t54);
+    y[3][59] = mul_add(s_roll, -t103, w_right_elbow_z * t170);
+    let t171 = mul_add(w_right_elbow_z, -t54, -s_roll * w_right_elbow_x);
+    y[3][57] = mul_add(t55, t100, w_right_elbow_y * t171);
+    let t172 = mul_add(w_right_elbow_z, t55, s_roll * w_right_elbow_y);
+    y[3][54] = mul_add(t54, t99, w_right_elbow_x * t172);
+    let t173 = mul_add(t55, t103, w_right_elbow_z * t171);
+    let t174 = mul_add(t54, t100, w_right_elbow_y * t172);
+    let t175 = mul_add(w_right_shoulder_x, -t47, w_right_shoulder_y * t46);
+    y[3][49] = mul_add(s_roll, -t95, w_right_shoulder_z * t175);
+    let t176 = mul_add(w_right_shoulder_z, -t46, -s_roll * w_right_shoulder_x);
+    y[3][47] = mul_add(t47, t92, w_right_shoulder_y * t176);
+    let t177 = mul_add(w_right_shoulder_z, t47, s_roll * w_right_shoulder_y);
+    y[3][44] = mul_add(t46, t91, w_right_shoulder_x * t177);
+    let t178 = mul_add(t47, t95, w_right_shoulder_z * t176);
+    let t179 = mul_add(t46, t92, w_right_shoulder_y * t177);
+    let t180 = mul_add(w_left_elbow_x, -t37, w_left_elbow_y * t36);
+    y[3][39] = mul_add(s_roll, t87, w_left_elbow_z * t180);
+    let t181 = mul_add(w_left_elbow_z, -t36, s_roll * w_left_elbow_x);
+    y[3][37] = mul_add(t37, t84, w_left_elbow_y * t181);
+    let t182 = mul_add(s_roll, -w_left_elbow_y, w_left_elbow_z * t37);
+    y[3][34] = mul_add(t36, t83, w_left_elbow_x * t182);
+    let t183 = mul_add(s_roll, t83, w_left_elbow_x * t180);
+    let t184 = mul_add(t37, t87, w_left_elbow_z * t181);
+    let t185 = mul_add(t36, t84, w_left_elbow_y * t182);
+    let t186 = mul_add(w_left_shoulder_x, -t29, w_left_shoulder_y * t28);
+    y[3][29] = mul_add(s_roll, t79, w_left_shoulder_z * t186);
+    let t187 = mul_add(w_left_shoulder_z, -t28, s_roll * w_left_shoulder_x);
+    y[3][27] = mul_add(t29, t76, w_left_shoulder_y * t187);
+    let t188 = mul_add(s_roll, -w_left_shoulder_y, w_left_shoulder_z * t29);
+    y[3][24] = mul_add(t28, t75, w_left_shoulder_x * t188);
+    let t189 = mul_add(s_roll, t75, w_left_shoulder_x * t186);
+    let t190 = mul_add(t29, t79, w_left_shoulder_z * t187);
+    let t191 = mul_add(t28, t76, w_left_shoulder_y * t188);
+    let t192 = mul_add(w_platform_y, -t6, -s_roll * w_platform_x);
+    let t193 = mul_add(w_platform_z, t6, w_platform_x * t5);
+    let t194 = mul_add(w_platform_y, -t5, s_roll * w_platform_z);
+    let t195 = mul_add(t63, t5, w_platform_x * t192);
+    let t196 = mul_add(s_roll, t64, w_platform_z * t193);
+    let t197 = mul_add(t55, t99, w_right_elbow_x * t171);
+    y[2][53] = t174 - t197;
+    y[3][55] = t174 + t197;
+    let t198 = mul_add(s_roll, -t99, w_right_elbow_x * t170);
+    let t199 = mul_add(t54, t103, w_right_elbow_z * t172);
+    y[2][52] = t198 - t199;
+    y[3][56] = t198 + t199;
+    let t200 = mul_add(w_right_elbow_y, -t170, s_roll * t100);
+    y[2][51] = t173 + t200;
+    y[3][58] = t173 - t200;
+    let t201 = mul_add(t47, t91, w_right_shoulder_x * t176);
+    y[2][43] = t179 - t201;
+    y[3][45] = t179 + t201;
+    let t202 = mul_add(s_roll, -t91, w_right_shoulder_x * t175);
+    let t203 = mul_add(t46, t95, w_right_shoulder_z * t177);
+    y[2][42] = t202 - t203;
+    y[3][46] = t202 + t203;
+    let t204 = mul_add(w_right_shoulder_y, -t175, s_roll * t92);
+    y[2][41] = t178 + t204;
+    y[3][48] = t178 - t204;
+    let t205 = mul_add(t37, t83, w_left_elbow_x * t181);
+    y[2][33] = t185 - t205;
+    y[3][35] = t185 + t205;
+    let t206 = mul_add(t36, t87, w_left_elbow_z * t182);
+    y[2][32] = t183 - t206;
+    y[3][36] = t183 + t206;
+    let t207 = mul_add(s_roll, t84, w_left_elbow_y * t180);
+    y[2][31] = t184 - t207;
+    y[3][38] = t184 + t207;
+    let t208 = mul_add(t29, t75, w_left_shoulder_x * t187);
+    y[2][23] = t191 - t208;
+    y[3][25] = t191 + t208;
+    let t209 = mul_add(t28, t79, w_left_shoulder_z * t188);
+    y[2][22] = t189 - t209;
+    y[3][26] = t189 + t209;
+    let t210 = mul_add(s_roll, t76, w_left_shoulder_y * t186);
+    y[2][21] = t190 - t210;
+    y[3][28] = t190 + t210;
+    let t211 = mul_add(s_roll, t63, w_platform_x * t193);
+    let t212 = mul_add(t67, -t6, w_platform_y * t194);
+    let t213 = t212 - t211;
+    y[2][3] = t213;
+    y[2][13] = t213;
+    let t214 = mul_add(w_platform_z, -t194, t64 * t6);
+    let t215 = t195 + t214;
+    y[2][2] = t215;
+    y[2][12] = t215;
+    let t216 = mul_add(t67, t5, w_platform_y * t192);
+    let t217 = t196 - t216;
+    y[2][1] = t217;
+    y[2][11] = t217;
+    let t218 = t17;
+    let t219 = mul_add(t19, t6, mul_add(p.torso_mount_z, t6, p.torso_mount_x * t5));
+    let t220 = mul_add(s_roll, t19, s_roll * p.torso_mount_z);
+    y[3][10] = mul_add(t71, -t17, mul_add(t69, t220, t70 * t219));
+    let t221 = mul_add(p.left_mount_y, t6, t218);
+    let t222 = mul_add(p.left_mount_y, -t5, mul_add(s_roll, p.left_mount_z, t220));
+    let t223 = mul_add(p.left_mount_z, t6, t219);
+    let t224 = mul_add(s_left_shoulder, -t222, c_left_shoulder * t221);
+    let t225 = mul_add(c_left_shoulder, t222, s_left_shoulder * t221);
+    y[3][20] = mul_add(t77, t225, mul_add(t78, t224, t73 * t223));
+    let t226 = mul_add(s_roll, p.left_elbow_origin_x, t224);
+    let t227 = mul_add(p.right_mount_y, -t6, -t218);
+    let t228 = mul_add(p.right_mount_y, -t5, mul_add(s_roll, p.right_mount_z, t220));
+    let t229 = mul_add(p.right_mount_z, -t6, -t219);
+    let t230 = mul_add(s_right_shoulder, -t228, c_right_shoulder * t227);
+    let t231 = mul_add(c_right_shoulder, t228, s_right_shoulder * t227);
+    y[3][40] = mul_add(t89, -t229, mul_add(t93, t231, t94 * t230));
+    let t232 = mul_add(s_roll, -p.right_elbow_origin_x, t230);
+    let t233 = mul_add(t47, -p.right_elbow_origin_x, t229);
+    let t234 = mul_add(s_right_elbow, -t231, c_right_elbow * t232);
+    let t235 = mul_add(c_right_elbow, t231, s_right_elbow * t232);
+    y[3][50] = mul_add(t101, t235, mul_add(t102, t234, t98 * t233));
+    let t236 = mul_add(w_right_elbow_x, -t234, w_right_elbow_y * t235);
+    let t237 = mul_add(w_right_elbow_z, -t235, w_right_elbow_x * t233);
+    y[3][51] = mul_add(
+        t55,
+        -t98,
+        mul_add(s_roll, -t102, mul_add(t103, t234, w_right_elbow_z * t237)),
     )
-        - mul_add(t116, t279, w_right_shoulder_x * t289);
-    let t291 = mul_add(t38, -p.left_elbow_origin_x, t270);
-    let t292 = mul_add(s_left_elbow, -t272, c_left_elbow * t273);
-    let t293 = mul_add(c_left_elbow, t272, s_left_elbow * t273);
-    y[3][30] = mul_add(t107, t293, mul_add(t108, t292, t104 * t291));
-    let t294 = mul_add(w_left_elbow_x, -t292, w_left_elbow_y * t293);
-    let t295 = mul_add(w_left_elbow_z, -t293, w_left_elbow_x * t291);
-    y[3][31] = mul_add(t47, -t104, mul_add(t109, t292, mul_add(w_left_elbow_z, t295, t31 * t108)))
-        - mul_add(t106, t291, w_left_elbow_y * t294);
-    let t296 = mul_add(w_left_elbow_y, -t291, w_left_elbow_z * t292);
-    y[3][32] = mul_add(t31, -t107, mul_add(t105, t291, mul_add(w_left_elbow_x, t294, t46 * t104)))
-        - mul_add(t109, t293, w_left_elbow_z * t296);
-    y[3][33] = mul_add(t46, -t108, mul_add(t106, t293, mul_add(w_left_elbow_y, t296, t47 * t107)))
-        - mul_add(t105, t292, w_left_elbow_x * t295);
-    let t297 = mul_add(w_left_shoulder_x, -t271, w_left_shoulder_y * t272);
-    let t298 = mul_add(w_left_shoulder_z, -t272, w_left_shoulder_x * t270);
-    y[3][21] = mul_add(t38, -t92, mul_add(t99, t271, mul_add(w_left_shoulder_z, t298, t31 * t98)))
-        - mul_add(t95, t270, w_left_shoulder_y * t297);
-    let t299 = mul_add(w_left_shoulder_y, -t270, w_left_shoulder_z * t271);
-    y[3][22] = mul_add(t31, -t97, mul_add(t93, t270, mul_add(w_left_shoulder_x, t297, t37 * t92)))
-        - mul_add(t99, t272, w_left_shoulder_z * t299);
-    y[3][23] = mul_add(t37, -t98, mul_add(t95, t272, mul_add(w_left_shoulder_y, t299, t38 * t97)))
-        - mul_add(t93, t271, w_left_shoulder_x * t298);
-    let t300 = mul_add(w_platform_x, -t264, w_platform_y * t265);
-    let t301 = mul_add(w_platform_z, -t265, -w_platform_x * t20);
-    y[3][11] = mul_add(t77, t264, mul_add(t80, t20, mul_add(w_platform_z, t301, t83 * t7)))
-        - mul_add(w_platform_y, t300, s_roll * t84);
-    let t302 = mul_add(w_platform_z, t264, w_platform_y * t20);
+        - mul_add(t100, t233, w_right_elbow_y * t236);
+    let t238 = mul_add(w_right_elbow_y, -t233, w_right_elbow_z * t234);
+    y[3][52] = mul_add(t99, t233, mul_add(w_right_elbow_x, t236, mul_add(t54, t98, s_roll * t101)))
+        - mul_add(t103, t235, w_right_elbow_z * t238);
+    y[3][53] = mul_add(t54, -t102, mul_add(t100, t235, mul_add(w_right_elbow_y, t238, t55 * t101)))
+        - mul_add(t99, t234, w_right_elbow_x * t237);
+    let t239 = mul_add(w_right_shoulder_x, -t230, w_right_shoulder_y * t231);
+    let t240 = mul_add(w_right_shoulder_z, -t231, w_right_shoulder_x * t229);
+    y[3][41] = mul_add(
+        s_roll,
+        -t94,
+        mul_add(t95, t230, mul_add(w_right_shoulder_z, t240, t47 * t89)),
+    )
+        - mul_add(t92, t229, w_right_shoulder_y * t239);
+    let t241 = mul_add(w_right_shoulder_y, -t229, w_right_shoulder_z * t230);
+    y[3][42] = mul_add(
+        t46,
+        -t89,
+        mul_add(t91, t229, mul_add(w_right_shoulder_x, t239, s_roll * t93)),
+    )
+        - mul_add(t95, t231, w_right_shoulder_z * t241);
+    y[3][43] = mul_add(t46, -t94, mul_add(t92, t231, mul_add(w_right_shoulder_y, t241, t47 * t93)))
+        - mul_add(t91, t230, w_right_shoulder_x * t240);
+    let t242 = mul_add(t29, -p.left_elbow_origin_x, t223);
+    let t243 = mul_add(s_left_elbow, -t225, c_left_elbow * t226);
+    let t244 = mul_add(c_left_elbow, t225, s_left_elbow * t226);
+    y[3][30] = mul_add(t85, t244, mul_add(t86, t243, t82 * t242));
+    let t245 = mul_add(w_left_elbow_x, -t243, w_left_elbow_y * t244);
+    let t246 = mul_add(w_left_elbow_z, -t244, w_left_elbow_x * t242);
+    y[3][31] = mul_add(t37, -t82, mul_add(t87, t243, mul_add(w_left_elbow_z, t246, s_roll * t86)))
+        - mul_add(t84, t242, w_left_elbow_y * t245);
+    let t247 = mul_add(w_left_elbow_y, -t242, w_left_elbow_z * t243);
+    y[3][32] = mul_add(s_roll, -t85, mul_add(t83, t242, mul_add(w_left_elbow_x, t245, t36 * t82)))
+        - mul_add(t87, t244, w_left_elbow_z * t247);
+    y[3][33] = mul_add(t36, -t86, mul_add(t84, t244, mul_add(w_left_elbow_y, t247, t37 * t85)))
+        - mul_add(t83, t243, w_left_elbow_x * t246);
+    let t248 = mul_add(w_left_shoulder_x, -t224, w_left_shoulder_y * t225);
+    let t249 = mul_add(w_left_shoulder_z, -t225, w_left_shoulder_x * t223);
+    y[3][21] = mul_add(
+        t29,
+        -t73,
+        mul_add(t79, t224, mul_add(w_left_shoulder_z, t249, s_roll * t78)),
+    )
+        - mul_add(t76, t223, w_left_shoulder_y * t248);
+    let t250 = mul_add(w_left_shoulder_y, -t223, w_left_shoulder_z * t224);
+    y[3][22] = mul_add(
+        s_roll,
+        -t77,
+        mul_add(t75, t223, mul_add(w_left_shoulder_x, t248, t28 * t73)),
+    )
+        - mul_add(t79, t225, w_left_shoulder_z * t250);
+    y[3][23] = mul_add(t28, -t78, mul_add(t76, t225, mul_add(w_left_shoulder_y, t250, t29 * t77)))
+        - mul_add(t75, t224, w_left_shoulder_x * t249);
+    let t251 = mul_add(w_platform_x, -t219, w_platform_y * t220);
+    let t252 = mul_add(w_platform_z, -t220, -w_platform_x * t17);
+    y[3][11] = mul_add(t64, t219, mul_add(t67, t17, mul_add(w_platform_z, t252, t70 * t5)))
+        - mul_add(w_platform_y, t251, s_roll * t71);
+    let t253 = mul_add(w_platform_z, t219, w_platform_y * t17);
     y[3][12] = mul_add(
         w_platform_z,
-        -t302,
-        mul_add(t84, -t8, mul_add(t82, -t7, w_platform_x * t300)),
+        -t253,
+        mul_add(t71, -t6, mul_add(t69, -t5, w_platform_x * t251)),
     )
-        - mul_add(t77, t265, t76 * t20);
-    y[3][13] = mul_add(t80, t265, mul_add(w_platform_y, t302, mul_add(t83, t8, s_roll * t82)))
-        - mul_add(t76, t264, w_platform_x * t301);
-    let t303 = mul_add(t77, t7, w_platform_z * t239);
-    y[3][9] = t303;
-    y[3][19] = t303;
-    let t304 = t243 + t261;
-    y[3][8] = t304;
-    y[3][18] = t304;
-    let t305 = mul_add(s_roll, t80, w_platform_y * t240);
-    y[3][7] = t305;
-    y[3][17] = t305;
-    let t306 = t242 - t259;
-    y[3][6] = t306;
-    y[3][16] = t306;
-    let t307 = t257 + t256;
-    y[3][5] = t307;
-    y[3][15] = t307;
-    let t308 = mul_add(t76, -t8, w_platform_x * t241);
-    y[3][4] = t308;
-    y[3][14] = t308;
-    let t309 = mul_add(
+        - mul_add(t64, t220, t63 * t17);
+    y[3][13] = mul_add(t67, t220, mul_add(w_platform_y, t253, mul_add(t70, t6, s_roll * t69)))
+        - mul_add(t63, t219, w_platform_x * t252);
+    let t254 = mul_add(t64, t5, w_platform_z * t192);
+    y[3][9] = t254;
+    y[3][19] = t254;
+    let t255 = t196 + t216;
+    y[3][8] = t255;
+    y[3][18] = t255;
+    let t256 = mul_add(s_roll, t67, w_platform_y * t193);
+    y[3][7] = t256;
+    y[3][17] = t256;
+    let t257 = t195 - t214;
+    y[3][6] = t257;
+    y[3][16] = t257;
+    let t258 = t212 + t211;
+    y[3][5] = t258;
+    y[3][15] = t258;
+    let t259 = mul_add(t63, -t6, w_platform_x * t194);
+    y[3][4] = t259;
+    y[3][14] = t259;
+    let t260 = mul_add(
         c_pitch,
-        -t22,
+        -t19,
         mul_add(c_pitch, -p.torso_mount_z, s_pitch * p.torso_mount_x),
     );
-    y[4][10] = t83 * t309;
-    y[4][11] = mul_add(t77, t309, mul_add(t309, t17, s_pitch * t83));
-    y[4][12] = mul_add(t309, -t16, mul_add(t309, -t14, mul_add(s_pitch, -t82, c_pitch * t84)));
-    y[4][13] = mul_add(t76, -t309, mul_add(c_pitch, -t83, t309 * t18));
-    let t310 = c_pitch * p.left_mount_y;
-    let t311 = mul_add(c_pitch, -p.left_mount_z, t309);
-    let t312 = mul_add(0.00000000000000006123233995736766, t311, -t310);
-    let t313 = mul_add(0.00000000000000006123233995736766, t310, t311);
-    let t314 = mul_add(s_left_shoulder, t23, c_left_shoulder * t312);
-    let t315 = mul_add(c_left_shoulder, -t23, s_left_shoulder * t312);
-    y[4][20] = mul_add(t97, t315, mul_add(t98, t314, t92 * t313));
-    let t316 = mul_add(0.00000000000000006123233995736766 * s_pitch, p.left_elbow_origin_x, t314);
-    let t317 = c_pitch * p.right_mount_y;
-    let t318 = mul_add(c_pitch, -p.right_mount_z, t309);
-    let t319 = mul_add(0.00000000000000006123233995736766, t318, t317);
-    let t320 = mul_add(0.00000000000000006123233995736766, t317, -t318);
-    let t321 = mul_add(s_right_shoulder, t48, c_right_shoulder * t319);
-    let t322 = mul_add(c_right_shoulder, -t48, s_right_shoulder * t319);
-    y[4][40] = mul_add(t120, t322, mul_add(t121, t321, t115 * t320));
-    let t323 = mul_add(0.00000000000000006123233995736766 * s_pitch, p.right_elbow_origin_x, t321);
-    let t324 = mul_add(w_right_elbow_x, -t141, w_right_elbow_y * t142);
-    y[4][59] = mul_add(0.00000000000000006123233995736766 * s_pitch, t132, w_right_elbow_z * t324);
-    let t325 = mul_add(
-        w_right_elbow_z,
-        -t142,
-        0.00000000000000006123233995736766 * s_pitch * w_right_elbow_x,
-    );
-    y[4][57] = mul_add(t129, t141, w_right_elbow_y * t325);
-    y[4][58] = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        t129,
-        mul_add(t132, t141, mul_add(w_right_elbow_z, t325, w_right_elbow_y * t324)),
-    );
-    let t326 = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        -w_right_elbow_y,
-        w_right_elbow_z * t141,
-    );
-    y[4][54] = mul_add(t128, t142, w_right_elbow_x * t326);
-    y[4][55] = mul_add(
-        t129,
-        t142,
-        mul_add(t128, t141, mul_add(w_right_elbow_y, t326, w_right_elbow_x * t325)),
-    );
-    y[4][56] = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        t128,
-        mul_add(t132, t142, mul_add(w_right_elbow_z, t326, w_right_elbow_x * t324)),
-    );
-    let t327 = mul_add(p.right_elbow_origin_x, -t139, t320);
-    let t328 = mul_add(s_right_elbow, -t322, c_right_elbow * t323);
-    let t329 = mul_add(c_right_elbow, t322, s_right_elbow * t323);
-    y[4][50] = mul_add(t130, t329, mul_add(t131, t328, t127 * t327));
-    let t330 = mul_add(w_right_elbow_x, -t328, w_right_elbow_y * t329);
-    let t331 = mul_add(w_right_elbow_z, -t329, w_right_elbow_x * t327);
+    y[4][10] = t70 * t260;
+    y[4][11] = mul_add(t64, t260, mul_add(t260, t14, s_pitch * t70));
+    y[4][12] = mul_add(t260, -t13, mul_add(t260, -t11, mul_add(s_pitch, -t69, c_pitch * t71)));
+    y[4][13] = mul_add(t63, -t260, mul_add(c_pitch, -t70, t260 * t15));
+    let t261 = mul_add(c_pitch, -p.left_mount_z, t260);
+    let t262 = mul_add(c_left_shoulder, -t20, s_left_shoulder * t21);
+    let t263 = mul_add(c_left_shoulder, -t21, -s_left_shoulder * t20);
+    y[4][20] = mul_add(t77, t263, mul_add(t78, t262, t73 * t261));
+    let t264 = mul_add(c_pitch, p.right_mount_z, -t260);
+    let t265 = mul_add(s_right_shoulder, t39, c_right_shoulder * t38);
+    let t266 = mul_add(c_right_shoulder, -t39, s_right_shoulder * t38);
+    y[4][40] = mul_add(t89, -t264, mul_add(t93, t266, t94 * t265));
+    let t267 = mul_add(w_right_elbow_x, -t112, w_right_elbow_y * t113);
+    y[4][56] = mul_add(t103, t113, mul_add(t112, t51, w_right_elbow_x * t267));
+    y[4][58] = mul_add(t113, -t51, mul_add(t103, t112, w_right_elbow_y * t267));
+    y[4][59] = w_right_elbow_z * t267;
+    let t268 = mul_add(p.right_elbow_origin_x, -t110, t264);
+    let t269 = mul_add(s_right_elbow, -t266, c_right_elbow * t265);
+    let t270 = mul_add(c_right_elbow, t266, s_right_elbow * t265);
+    y[4][50] = mul_add(t101, t270, mul_add(t102, t269, t98 * t268));
+    let t271 = mul_add(w_right_elbow_x, -t269, w_right_elbow_y * t270);
+    let t272 = mul_add(w_right_elbow_z, -t270, w_right_elbow_x * t268);
     y[4][51] = mul_add(
-        t127,
-        -t141,
-        mul_add(
-            0.00000000000000006123233995736766 * s_pitch,
-            t131,
-            mul_add(t132, t328, w_right_elbow_z * t331),
-        ),
-    )
-        - mul_add(t129, t327, w_right_elbow_y * t330);
-    let t332 = mul_add(w_right_elbow_y, -t327, w_right_elbow_z * t328);
-    y[4][52] = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        -t130,
-        mul_add(t128, t327, mul_add(w_right_elbow_x, t330, t127 * t142)),
-    )
-        - mul_add(t132, t329, w_right_elbow_z * t332);
-    y[4][53] = mul_add(
-        t131,
-        -t142,
-        mul_add(t129, t329, mul_add(w_right_elbow_y, t332, t130 * t141)),
-    )
-        - mul_add(t128, t328, w_right_elbow_x * t331);
-    let t333 = mul_add(w_right_shoulder_x, -t139, w_right_shoulder_y * t140);
-    y[4][49] = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        t122,
-        w_right_shoulder_z * t333,
-    );
-    let t334 = mul_add(
-        w_right_shoulder_z,
-        -t140,
-        0.00000000000000006123233995736766 * s_pitch * w_right_shoulder_x,
-    );
-    y[4][47] = mul_add(t118, t139, w_right_shoulder_y * t334);
-    y[4][48] = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        t118,
-        mul_add(t122, t139, mul_add(w_right_shoulder_z, t334, w_right_shoulder_y * t333)),
-    );
-    let t335 = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        -w_right_shoulder_y,
-        w_right_shoulder_z * t139,
-    );
-    y[4][44] = mul_add(t116, t140, w_right_shoulder_x * t335);
-    y[4][45] = mul_add(
-        t118,
-        t140,
-        mul_add(t116, t139, mul_add(w_right_shoulder_y, t335, w_right_shoulder_x * t334)),
-    );
-    y[4][46] = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        t116,
-        mul_add(t122, t140, mul_add(w_right_shoulder_z, t335, w_right_shoulder_x * t333)),
-    );
-    let t336 = mul_add(w_right_shoulder_x, -t321, w_right_shoulder_y * t322);
-    let t337 = mul_add(w_right_shoulder_z, -t322, w_right_shoulder_x * t320);
-    y[4][41] = mul_add(
-        t115,
-        -t139,
-        mul_add(
-            0.00000000000000006123233995736766 * s_pitch,
-            t121,
-            mul_add(t122, t321, w_right_shoulder_z * t337),
-        ),
-    )
-        - mul_add(t118, t320, w_right_shoulder_y * t336);
-    let t338 = mul_add(w_right_shoulder_y, -t320, w_right_shoulder_z * t321);
-    y[4][42] = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        -t120,
-        mul_add(t116, t320, mul_add(w_right_shoulder_x, t336, t115 * t140)),
-    )
-        - mul_add(t122, t322, w_right_shoulder_z * t338);
-    y[4][43] = mul_add(
-        t121,
-        -t140,
-        mul_add(t118, t322, mul_add(w_right_shoulder_y, t338, t120 * t139)),
-    )
-        - mul_add(t116, t321, w_right_shoulder_x * t337);
-    let t339 = mul_add(w_left_elbow_x, -t145, w_left_elbow_y * t146);
-    y[4][39] = mul_add(0.00000000000000006123233995736766 * s_pitch, t109, w_left_elbow_z * t339);
-    let t340 = mul_add(
-        w_left_elbow_z,
-        -t146,
-        0.00000000000000006123233995736766 * s_pitch * w_left_elbow_x,
-    );
-    y[4][37] = mul_add(t106, t145, w_left_elbow_y * t340);
-    y[4][38] = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        t106,
-        mul_add(t109, t145, mul_add(w_left_elbow_z, t340, w_left_elbow_y * t339)),
-    );
-    let t341 = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        -w_left_elbow_y,
-        w_left_elbow_z * t145,
-    );
-    y[4][34] = mul_add(t105, t146, w_left_elbow_x * t341);
-    y[4][35] = mul_add(
-        t106,
-        t146,
-        mul_add(t105, t145, mul_add(w_left_elbow_y, t341, w_left_elbow_x * t340)),
-    );
-    y[4][36] = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        t105,
-        mul_add(t109, t146, mul_add(w_left_elbow_z, t341, w_left_elbow_x * t339)),
-    );
-    let t342 = mul_add(p.left_elbow_origin_x, -t143, t313);
-    let t343 = mul_add(s_left_elbow, -t315, c_left_elbow * t316);
-    let t344 = mul_add(c_left_elbow, t315, s_left_elbow * t316);
-    y[4][30] = mul_add(t107, t344, mul_add(t108, t343, t104 * t342));
-    let t345 = mul_add(w_left_elbow_x, -t343, w_left_elbow_y * t344);
-    let t346 = mul_add(w_left_elbow_z, -t344, w_left_elbow_x * t342);
-    y[4][31] = mul_add(
-        t104,
-        -t145,
-        mul_add(
-            0.00000000000000006123233995736766 * s_pitch,
-            t108,
-            mul_add(t109, t343, w_left_elbow_z * t346),
-        ),
-    )
-        - mul_add(t106, t342, w_left_elbow_y * t345);
-    let t347 = mul_add(w_left_elbow_y, -t342, w_left_elbow_z * t343);
-    y[4][32] = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        -t107,
-        mul_add(t105, t342, mul_add(w_left_elbow_x, t345, t104 * t146)),
-    )
-        - mul_add(t109, t344, w_left_elbow_z * t347);
-    y[4][33] = mul_add(t108, -t146, mul_add(t106, t344, mul_add(w_left_elbow_y, t347, t107 * t145)))
-        - mul_add(t105, t343, w_left_elbow_x * t346);
-    let t348 = mul_add(w_left_shoulder_x, -t143, w_left_shoulder_y * t144);
-    y[4][29] = mul_add(0.00000000000000006123233995736766 * s_pitch, t99, w_left_shoulder_z * t348);
-    let t349 = mul_add(
-        w_left_shoulder_z,
-        -t144,
-        0.00000000000000006123233995736766 * s_pitch * w_left_shoulder_x,
-    );
-    y[4][27] = mul_add(t95, t143, w_left_shoulder_y * t349);
-    y[4][28] = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        t95,
-        mul_add(t99, t143, mul_add(w_left_shoulder_z, t349, w_left_shoulder_y * t348)),
-    );
-    let t350 = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        -w_left_shoulder_y,
-        w_left_shoulder_z * t143,
-    );
-    y[4][24] = mul_add(t93, t144, w_left_shoulder_x * t350);
-    y[4][25] = mul_add(
-        t95,
-        t144,
-        mul_add(t93, t143, mul_add(w_left_shoulder_y, t350, w_left_shoulder_x * t349)),
-    );
-    y[4][26] = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        t93,
-        mul_add(t99, t144, mul_add(w_left_shoulder_z, t350, w_left_shoulder_x * t348)),
-    );
-    let t351 = mul_add(w_left_shoulder_x, -t314, w_left_shoulder_y * t315);
-    let t352 = mul_add(w_left_shoulder_z, -t315, w_left_shoulder_x * t313);
-    y[4][21] = mul_add(
-        t92,
-        -t143,
-        mul_add(
-            0.00000000000000006123233995736766 * s_pitch,
-            t98,
-            mul_add(t99, t314, w_left_shoulder_z * t352),
-        ),
-    )
-        - mul_add(t95, t313, w_left_shoulder_y * t351);
-    let t353 = mul_add(w_left_shoulder_y, -t313, w_left_shoulder_z * t314);
-    y[4][22] = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        -t97,
-        mul_add(t93, t313, mul_add(w_left_shoulder_x, t351, t92 * t144)),
-    )
-        - mul_add(t99, t315, w_left_shoulder_z * t353);
-    y[4][23] = mul_add(t98, -t144, mul_add(t95, t315, mul_add(w_left_shoulder_y, t353, t97 * t143)))
-        - mul_add(t93, t314, w_left_shoulder_x * t352);
-    let t354 = mul_add(c_pitch, -w_platform_z, s_pitch * w_platform_x);
-    let t355 = w_platform_y * t354;
-    y[4][7] = t355;
-    y[4][17] = t355;
-    let t356 = mul_add(s_pitch, t77, c_pitch * t18);
-    y[4][9] = t356;
-    y[4][19] = t356;
-    let t357 = mul_add(s_pitch, t80, mul_add(w_platform_z, t354, c_pitch * t19));
-    y[4][8] = t357;
-    y[4][18] = t357;
-    let t358 = mul_add(s_pitch, -t18, mul_add(c_pitch, t77, mul_add(s_pitch, t76, c_pitch * t17)));
-    y[4][6] = t358;
-    y[4][16] = t358;
-    let t359 = mul_add(s_pitch, -t19, mul_add(c_pitch, t80, w_platform_x * t354));
-    y[4][5] = t359;
-    y[4][15] = t359;
-    let t360 = mul_add(s_pitch, -t17, c_pitch * t76);
-    y[4][4] = t360;
-    y[4][14] = t360;
-    let t361 = p.torso_mount_z + t22;
-    y[5][10] = mul_add(p.torso_mount_x, -t84, t82 * t361);
-    y[5][12] = mul_add(
-        t77,
-        -t361,
-        mul_add(p.torso_mount_x, -t76, mul_add(p.torso_mount_x, -t18, t361 * t17)),
-    );
-    let t362 = p.left_mount_z + t361;
-    let t363 = mul_add(s_left_shoulder, -t362, p.torso_mount_x * c_left_shoulder);
-    let t364 = mul_add(c_left_shoulder, t362, p.torso_mount_x * s_left_shoulder);
-    y[5][20] = mul_add(
-        0.00000000000000006123233995736766 * p.torso_mount_x,
-        -t92,
-        mul_add(t97, t364, t98 * t363),
-    );
-    let t365 = p.left_elbow_origin_x + t363;
-    let t366 = p.right_mount_z + t361;
-    let t367 = mul_add(s_right_shoulder, -t366, -p.torso_mount_x * c_right_shoulder);
-    let t368 = mul_add(p.torso_mount_x, -s_right_shoulder, c_right_shoulder * t366);
-    y[5][40] = mul_add(
-        0.00000000000000006123233995736766 * p.torso_mount_x,
-        -t115,
-        mul_add(t120, t368, t121 * t367),
-    );
-    let t369 = -p.right_elbow_origin_x + t367;
-    let t370 = mul_add(w_right_elbow_x, -t147, w_right_elbow_y * t148);
-    y[5][59] = mul_add(w_right_elbow_z, t370, -t132);
-    let t371 = mul_add(w_right_elbow_z, -t148, -w_right_elbow_x);
-    y[5][57] = mul_add(t129, t147, w_right_elbow_y * t371);
-    y[5][58] = mul_add(
-        t132,
-        t147,
-        mul_add(w_right_elbow_z, t371, mul_add(w_right_elbow_y, t370, -t129)),
-    );
-    let t372 = mul_add(w_right_elbow_z, t147, w_right_elbow_y);
-    y[5][54] = mul_add(t128, t148, w_right_elbow_x * t372);
-    y[5][55] = mul_add(
-        t129,
-        t148,
-        mul_add(t128, t147, mul_add(w_right_elbow_y, t372, w_right_elbow_x * t371)),
-    );
-    y[5][56] = mul_add(
-        t132,
-        t148,
-        mul_add(w_right_elbow_z, t372, mul_add(w_right_elbow_x, t370, -t128)),
-    );
-    let t373 = 0.00000000000000006123233995736766 * p.torso_mount_x;
-    let t374 = mul_add(
-        0.00000000000000006123233995736766 * c_right_shoulder,
-        -p.right_elbow_origin_x,
-        -t373,
-    );
-    let t375 = mul_add(s_right_elbow, -t368, c_right_elbow * t369);
-    let t376 = mul_add(c_right_elbow, t368, s_right_elbow * t369);
-    y[5][50] = mul_add(t130, t376, mul_add(t131, t375, t127 * t374));
-    let t377 = mul_add(w_right_elbow_x, -t375, w_right_elbow_y * t376);
-    let t378 = mul_add(w_right_elbow_z, -t376, w_right_elbow_x * t374);
-    y[5][51] = mul_add(t127, -t147, mul_add(t132, t375, mul_add(w_right_elbow_z, t378, -t131)))
-        - mul_add(t129, t374, w_right_elbow_y * t377);
-    let t379 = mul_add(w_right_elbow_y, -t374, w_right_elbow_z * t375);
-    y[5][52] = mul_add(t128, t374, mul_add(w_right_elbow_x, t377, mul_add(t127, t148, t130)))
-        - mul_add(t132, t376, w_right_elbow_z * t379);
-    y[5][53] = mul_add(
-        t131,
-        -t148,
-        mul_add(t129, t376, mul_add(w_right_elbow_y, t379, t130 * t147)),
-    )
-        - mul_add(t128, t375, w_right_elbow_x * t378);
-    let t380 = c_right_shoulder * w_right_shoulder_x;
-    let t381 = -0.00000000000000006123233995736766 * (t380 - t54);
-    y[5][49] = mul_add(w_right_shoulder_z, t381, -t122);
-    let t382 = s_right_shoulder * w_right_shoulder_z;
-    let t383 = mul_add(0.00000000000000006123233995736766, -t382, -w_right_shoulder_x);
-    y[5][47] = mul_add(
-        0.00000000000000006123233995736766 * c_right_shoulder,
-        t118,
-        w_right_shoulder_y * t383,
-    );
-    y[5][48] = mul_add(
-        0.00000000000000006123233995736766,
-        t123,
-        mul_add(w_right_shoulder_z, t383, mul_add(w_right_shoulder_y, t381, -t118)),
-    );
-    let t384 = mul_add(0.00000000000000006123233995736766, t56, w_right_shoulder_y);
-    y[5][44] = mul_add(
-        0.00000000000000006123233995736766 * s_right_shoulder,
-        t116,
-        w_right_shoulder_x * t384,
-    );
-    y[5][45] = mul_add(
-        0.00000000000000006123233995736766,
-        t117 + t119,
-        mul_add(w_right_shoulder_y, t384, w_right_shoulder_x * t383),
-    );
-    y[5][46] = mul_add(
-        0.00000000000000006123233995736766,
-        t124,
-        mul_add(w_right_shoulder_z, t384, mul_add(w_right_shoulder_x, t381, -t116)),
-    );
-    let t385 = mul_add(w_right_shoulder_x, -t367, w_right_shoulder_y * t368);
-    let t386 = mul_add(
-        w_right_shoulder_z,
-        -t368,
-        -0.00000000000000006123233995736766 * p.torso_mount_x * w_right_shoulder_x,
-    );
-    y[5][41] = mul_add(
-        w_right_shoulder_y,
-        -t385,
-        mul_add(t122, t367, mul_add(w_right_shoulder_z, t386, -t121)),
-    )
-        - 0.00000000000000006123233995736766 * mul_add(
-            p.torso_mount_x,
-            -t118,
-            c_right_shoulder * t115,
-        );
-    let t387 = mul_add(
-        0.00000000000000006123233995736766 * p.torso_mount_x,
-        w_right_shoulder_y,
-        w_right_shoulder_z * t367,
-    );
-    y[5][42] = mul_add(
-        t122,
-        -t368,
-        mul_add(w_right_shoulder_z, -t387, mul_add(w_right_shoulder_x, t385, t120)),
-    )
-        + 0.00000000000000006123233995736766 * mul_add(
-            p.torso_mount_x,
-            -t116,
-            s_right_shoulder * t115,
-        );
-    y[5][43] = mul_add(
-        t116,
-        -t367,
-        mul_add(w_right_shoulder_x, -t386, mul_add(t118, t368, w_right_shoulder_y * t387)),
-    )
-        + 0.00000000000000006123233995736766 * mul_add(
-            s_right_shoulder,
-            -t121,
-            c_right_shoulder * t120,
-        );
-    let t388 = mul_add(w_left_elbow_x, -t149, w_left_elbow_y * t150);
-    y[5][39] = mul_add(w_left_elbow_z, t388, t109);
-    let t389 = mul_add(w_left_elbow_z, -t150, w_left_elbow_x);
-    y[5][37] = mul_add(t106, t149, w_left_elbow_y * t389);
-    y[5][38] = mul_add(
-        t109,
-        t149,
-        mul_add(w_left_elbow_z, t389, mul_add(w_left_elbow_y, t388, t106)),
-    );
-    let t390 = mul_add(w_left_elbow_z, t149, -w_left_elbow_y);
-    y[5][34] = mul_add(t105, t150, w_left_elbow_x * t390);
-    y[5][35] = mul_add(
-        t106,
-        t150,
-        mul_add(t105, t149, mul_add(w_left_elbow_y, t390, w_left_elbow_x * t389)),
-    );
-    y[5][36] = mul_add(
-        t109,
-        t150,
-        mul_add(w_left_elbow_z, t390, mul_add(w_left_elbow_x, t388, t105)),
-    );
-    let t391 = mul_add(
-        0.00000000000000006123233995736766 * c_left_shoulder,
-        -p.left_elbow_origin_x,
-        -t373,
-    );
-    let t392 = mul_add(s_left_elbow, -t364, c_left_elbow * t365);
-    let t393 = mul_add(c_left_elbow, t364, s_left_elbow * t365);
-    y[5][30] = mul_add(t107, t393, mul_add(t108, t392, t104 * t391));
-    let t394 = mul_add(w_left_elbow_x, -t392, w_left_elbow_y * t393);
-    let t395 = mul_add(w_left_elbow_z, -t393, w_left_elbow_x * t391);
-    y[5][31] = mul_add(t104, -t149, mul_add(t109, t392, mul_add(w_left_elbow_z, t395, t108)))
-        - mul_add(t106, t391, w_left_elbow_y * t394);
-    let t396 = mul_add(w_left_elbow_y, -t391, w_left_elbow_z * t392);
-    y[5][32] = mul_add(t105, t391, mul_add(w_left_elbow_x, t394, mul_add(t104, t150, -t107)))
-        - mul_add(t109, t393, w_left_elbow_z * t396);
-    y[5][33] = mul_add(t108, -t150, mul_add(t106, t393, mul_add(w_left_elbow_y, t396, t107 * t149)))
-        - mul_add(t105, t392, w_left_elbow_x * t395);
-    let t397 = c_left_shoulder * w_left_shoulder_x;
-    let t398 = -0.00000000000000006123233995736766 * (t397 - t33);
-    y[5][29] = mul_add(w_left_shoulder_z, t398, t99);
-    let t399 = s_left_shoulder * w_left_shoulder_z;
-    let t400 = mul_add(0.00000000000000006123233995736766, -t399, w_left_shoulder_x);
-    y[5][27] = mul_add(
-        0.00000000000000006123233995736766 * c_left_shoulder,
-        t95,
-        w_left_shoulder_y * t400,
-    );
-    y[5][28] = mul_add(
-        0.00000000000000006123233995736766,
-        t100,
-        mul_add(w_left_shoulder_z, t400, mul_add(w_left_shoulder_y, t398, t95)),
-    );
-    let t401 = mul_add(0.00000000000000006123233995736766, t35, -w_left_shoulder_y);
-    y[5][24] = mul_add(
-        0.00000000000000006123233995736766 * s_left_shoulder,
-        t93,
-        w_left_shoulder_x * t401,
-    );
-    y[5][25] = mul_add(
-        0.00000000000000006123233995736766,
-        t94 + t96,
-        mul_add(w_left_shoulder_y, t401, w_left_shoulder_x * t400),
-    );
-    y[5][26] = mul_add(
-        0.00000000000000006123233995736766,
-        t101,
-        mul_add(w_left_shoulder_z, t401, mul_add(w_left_shoulder_x, t398, t93)),
-    );
-    let t402 = mul_add(w_left_shoulder_x, -t363, w_left_shoulder_y * t364);
-    let t403 = mul_add(
-        w_left_shoulder_z,
-        -t364,
-        -0.00000000000000006123233995736766 * p.torso_mount_x * w_left_shoulder_x,
-    );
-    y[5][21] = mul_add(
-        w_left_shoulder_y,
-        -t402,
-        mul_add(t99, t363, mul_add(w_left_shoulder_z, t403, t98)),
-    )
-        - 0.00000000000000006123233995736766 * mul_add(
-            p.torso_mount_x,
-            -t95,
-            c_left_shoulder * t92,
-        );
-    let t404 = mul_add(
-        0.00000000000000006123233995736766 * p.torso_mount_x,
-        w_left_shoulder_y,
-        w_left_shoulder_z * t363,
-    );
-    y[5][22] = mul_add(
-        t99,
-        -t364,
-        mul_add(w_left_shoulder_z, -t404, mul_add(w_left_shoulder_x, t402, -t97)),
-    )
-        + 0.00000000000000006123233995736766 * mul_add(
-            p.torso_mount_x,
-            -t93,
-            s_left_shoulder * t92,
-        );
-    y[5][23] = mul_add(
-        t93,
-        -t363,
-        mul_add(w_left_shoulder_x, -t403, mul_add(t95, t364, w_left_shoulder_y * t404)),
-    )
-        + 0.00000000000000006123233995736766 * mul_add(
-            s_left_shoulder,
-            -t98,
-            c_left_shoulder * t97,
-        );
-    let t405 = -t15;
-    y[5][9] = t405;
-    y[5][19] = t405;
-    let t406 = mul_add(w_platform_z, -t361, -w_platform_x * p.torso_mount_x);
-    y[5][11] = mul_add(t361, -t19, mul_add(w_platform_z, t406, t81 - t84));
-    y[5][13] = mul_add(w_platform_x, -t406, mul_add(t80, t361, t69 + t82));
-    let t407 = t77 - t17;
-    y[5][8] = t407;
-    y[5][18] = t407;
-    let t408 = -t138 + t16;
-    y[5][6] = t408;
-    y[5][16] = t408;
-    let t409 = t76 + t18;
-    y[5][5] = t409;
-    y[5][15] = t409;
-    y[6][12] = t409;
-    let t410 = t61 - t65;
-    let t411 = t62 + t64;
-    y[6][50] = mul_add(t130, t411, mul_add(t131, t410, 0.00000000000000006123233995736766 * t127));
-    let t412 = mul_add(w_right_elbow_x, -t410, w_right_elbow_y * t411);
-    let t413 = mul_add(
-        w_right_elbow_z,
-        -t411,
-        0.00000000000000006123233995736766 * w_right_elbow_x,
-    );
-    y[6][51] = mul_add(
         w_right_elbow_y,
-        -t412,
-        mul_add(
-            t132,
-            t410,
-            mul_add(w_right_elbow_z, t413, -0.00000000000000006123233995736766 * t129),
-        ),
-    );
-    let t414 = mul_add(
+        -t271,
+        mul_add(t98, -t112, mul_add(t103, t269, w_right_elbow_z * t272)),
+    )
+        - t100 * t268;
+    let t273 = mul_add(w_right_elbow_y, -t268, w_right_elbow_z * t269);
+    y[4][52] = mul_add(
         w_right_elbow_z,
-        t410,
-        -0.00000000000000006123233995736766 * w_right_elbow_y,
-    );
-    y[6][52] = mul_add(
-        t132,
-        -t411,
-        mul_add(
-            w_right_elbow_z,
-            -t414,
-            mul_add(w_right_elbow_x, t412, 0.00000000000000006123233995736766 * t128),
-        ),
-    );
-    y[6][53] = mul_add(
-        t128,
-        -t410,
-        mul_add(w_right_elbow_x, -t413, mul_add(t129, t411, w_right_elbow_y * t414)),
-    );
-    let t415 = -t380 + t54;
-    let t416 = mul_add(0.00000000000000006123233995736766, w_right_shoulder_x, -t382);
-    y[6][41] = mul_add(
+        -t273,
+        mul_add(t99, t268, mul_add(w_right_elbow_x, t271, t98 * t113)),
+    )
+        - t103 * t270;
+    y[4][53] = mul_add(
+        t102,
+        -t113,
+        mul_add(t100, t270, mul_add(w_right_elbow_y, t273, t101 * t112)),
+    )
+        - mul_add(t99, t269, w_right_elbow_x * t272);
+    let t274 = mul_add(w_right_shoulder_x, -t110, w_right_shoulder_y * t111);
+    y[4][46] = mul_add(t95, t111, mul_add(t110, t43, w_right_shoulder_x * t274));
+    y[4][48] = mul_add(t111, -t43, mul_add(t95, t110, w_right_shoulder_y * t274));
+    y[4][49] = w_right_shoulder_z * t274;
+    let t275 = mul_add(w_right_shoulder_x, -t265, w_right_shoulder_y * t266);
+    let t276 = mul_add(w_right_shoulder_z, -t266, w_right_shoulder_x * t264);
+    y[4][41] = mul_add(
         w_right_shoulder_y,
-        -t415,
-        mul_add(w_right_shoulder_z, t416, mul_add(-0.00000000000000006123233995736766, t118, t123)),
-    );
-    let t417 = mul_add(-0.00000000000000006123233995736766, w_right_shoulder_y, t56);
-    y[6][42] = mul_add(
+        -t275,
+        mul_add(t95, t265, mul_add(w_right_shoulder_z, t276, t89 * t110)),
+    )
+        - t92 * t264;
+    let t277 = mul_add(w_right_shoulder_y, -t264, w_right_shoulder_z * t265);
+    y[4][42] = mul_add(
         w_right_shoulder_z,
-        -t417,
-        mul_add(w_right_shoulder_x, t415, mul_add(0.00000000000000006123233995736766, t116, -t124)),
-    );
-    y[6][43] = mul_add(w_right_shoulder_x, -t416, mul_add(w_right_shoulder_y, t417, -t117 + t119));
-    let t418 = -t40 + t44;
-    let t419 = -t41 - t43;
-    y[6][30] = mul_add(t107, t419, mul_add(t108, t418, 0.00000000000000006123233995736766 * t104));
-    let t420 = mul_add(w_left_elbow_x, -t418, w_left_elbow_y * t419);
-    let t421 = mul_add(w_left_elbow_z, -t419, 0.00000000000000006123233995736766 * w_left_elbow_x);
-    y[6][31] = mul_add(
+        -t277,
+        mul_add(t89, -t111, mul_add(t91, t264, w_right_shoulder_x * t275)),
+    )
+        - t95 * t266;
+    y[4][43] = mul_add(
+        t94,
+        -t111,
+        mul_add(t92, t266, mul_add(w_right_shoulder_y, t277, t93 * t110)),
+    )
+        - mul_add(t91, t265, w_right_shoulder_x * t276);
+    let t278 = mul_add(w_left_elbow_x, -t116, w_left_elbow_y * t117);
+    y[4][36] = mul_add(t87, t117, mul_add(t116, t33, w_left_elbow_x * t278));
+    y[4][38] = mul_add(t117, -t33, mul_add(t87, t116, w_left_elbow_y * t278));
+    y[4][39] = w_left_elbow_z * t278;
+    let t279 = mul_add(p.left_elbow_origin_x, -t114, t261);
+    let t280 = mul_add(s_left_elbow, -t263, c_left_elbow * t262);
+    let t281 = mul_add(c_left_elbow, t263, s_left_elbow * t262);
+    y[4][30] = mul_add(t85, t281, mul_add(t86, t280, t82 * t279));
+    let t282 = mul_add(w_left_elbow_x, -t280, w_left_elbow_y * t281);
+    let t283 = mul_add(w_left_elbow_z, -t281, w_left_elbow_x * t279);
+    y[4][31] = mul_add(
         w_left_elbow_y,
-        -t420,
-        mul_add(
-            t109,
-            t418,
-            mul_add(w_left_elbow_z, t421, -0.00000000000000006123233995736766 * t106),
-        ),
-    );
-    let t422 = mul_add(w_left_elbow_z, t418, -0.00000000000000006123233995736766 * w_left_elbow_y);
-    y[6][32] = mul_add(
-        t109,
-        -t419,
-        mul_add(
-            w_left_elbow_z,
-            -t422,
-            mul_add(w_left_elbow_x, t420, 0.00000000000000006123233995736766 * t105),
-        ),
-    );
-    y[6][33] = mul_add(
-        t105,
-        -t418,
-        mul_add(w_left_elbow_x, -t421, mul_add(t106, t419, w_left_elbow_y * t422)),
-    );
-    let t423 = t397 - t33;
-    let t424 = mul_add(0.00000000000000006123233995736766, w_left_shoulder_x, t399);
-    y[6][21] = mul_add(
+        -t282,
+        mul_add(t82, -t116, mul_add(t87, t280, w_left_elbow_z * t283)),
+    )
+        - t84 * t279;
+    let t284 = mul_add(w_left_elbow_y, -t279, w_left_elbow_z * t280);
+    y[4][32] = mul_add(
+        w_left_elbow_z,
+        -t284,
+        mul_add(t83, t279, mul_add(w_left_elbow_x, t282, t82 * t117)),
+    )
+        - t87 * t281;
+    y[4][33] = mul_add(t86, -t117, mul_add(t84, t281, mul_add(w_left_elbow_y, t284, t85 * t116)))
+        - mul_add(t83, t280, w_left_elbow_x * t283);
+    let t285 = mul_add(w_left_shoulder_x, -t114, w_left_shoulder_y * t115);
+    y[4][26] = mul_add(t79, t115, mul_add(t114, t25, w_left_shoulder_x * t285));
+    y[4][28] = mul_add(t115, -t25, mul_add(t79, t114, w_left_shoulder_y * t285));
+    y[4][29] = w_left_shoulder_z * t285;
+    let t286 = mul_add(w_left_shoulder_x, -t262, w_left_shoulder_y * t263);
+    let t287 = mul_add(w_left_shoulder_z, -t263, w_left_shoulder_x * t261);
+    y[4][21] = mul_add(
         w_left_shoulder_y,
-        -t423,
-        mul_add(w_left_shoulder_z, t424, mul_add(-0.00000000000000006123233995736766, t95, -t100)),
-    );
-    let t425 = mul_add(-0.00000000000000006123233995736766, w_left_shoulder_y, -t35);
-    y[6][22] = mul_add(
+        -t286,
+        mul_add(t73, -t114, mul_add(t79, t262, w_left_shoulder_z * t287)),
+    )
+        - t76 * t261;
+    let t288 = mul_add(w_left_shoulder_y, -t261, w_left_shoulder_z * t262);
+    y[4][22] = mul_add(
         w_left_shoulder_z,
-        -t425,
-        mul_add(w_left_shoulder_x, t423, mul_add(0.00000000000000006123233995736766, t93, t101)),
+        -t288,
+        mul_add(t75, t261, mul_add(w_left_shoulder_x, t286, t73 * t115)),
+    )
+        - t79 * t263;
+    y[4][23] = mul_add(t78, -t115, mul_add(t76, t263, mul_add(w_left_shoulder_y, t288, t77 * t114)))
+        - mul_add(t75, t262, w_left_shoulder_x * t287);
+    let t289 = mul_add(c_pitch, -w_platform_z, s_pitch * w_platform_x);
+    let t290 = w_platform_y * t289;
+    y[4][7] = t290;
+    y[4][17] = t290;
+    let t291 = mul_add(s_pitch, t64, c_pitch * t15);
+    y[4][9] = t291;
+    y[4][19] = t291;
+    let t292 = mul_add(s_pitch, t67, mul_add(w_platform_z, t289, c_pitch * t16));
+    y[4][8] = t292;
+    y[4][18] = t292;
+    let t293 = mul_add(s_pitch, -t15, mul_add(c_pitch, t64, mul_add(s_pitch, t63, c_pitch * t14)));
+    y[4][6] = t293;
+    y[4][16] = t293;
+    let t294 = mul_add(s_pitch, -t16, mul_add(c_pitch, t67, w_platform_x * t289));
+    y[4][5] = t294;
+    y[4][15] = t294;
+    let t295 = mul_add(s_pitch, -t14, c_pitch * t63);
+    y[4][4] = t295;
+    y[4][14] = t295;
+    let t296 = p.torso_mount_z + t19;
+    y[5][10] = mul_add(p.torso_mount_x, -t71, t69 * t296);
+    y[5][12] = mul_add(
+        t64,
+        -t296,
+        mul_add(p.torso_mount_x, -t63, mul_add(p.torso_mount_x, -t15, t296 * t14)),
     );
-    y[6][23] = mul_add(w_left_shoulder_x, -t424, mul_add(w_left_shoulder_y, t425, t94 - t96));
-    let t426 = t45;
-    y[7][37] = t426;
-    y[8][37] = t426;
-    let t427 = -t45;
-    y[7][34] = t427;
-    y[8][34] = t427;
-    let t428 = w_left_elbow_z * t39;
-    let t429 = mul_add(w_left_elbow_x, -t39, w_left_elbow_y * t42);
+    let t297 = p.left_mount_z + t296;
+    let t298 = mul_add(s_left_shoulder, -t297, p.torso_mount_x * c_left_shoulder);
+    let t299 = mul_add(c_left_shoulder, t297, p.torso_mount_x * s_left_shoulder);
+    y[5][20] = mul_add(t77, t299, t78 * t298);
+    y[5][23] = mul_add(t75, -t298, mul_add(t76, t299, mul_add(t298, t27, t299 * t26)));
+    let t300 = p.left_elbow_origin_x + t298;
+    let t301 = p.right_mount_z + t296;
+    let t302 = mul_add(s_right_shoulder, -t301, -p.torso_mount_x * c_right_shoulder);
+    let t303 = mul_add(p.torso_mount_x, -s_right_shoulder, c_right_shoulder * t301);
+    y[5][40] = mul_add(t93, t303, t94 * t302);
+    y[5][43] = mul_add(t91, -t302, mul_add(t92, t303, mul_add(t302, t45, t303 * t44)));
+    let t304 = -p.right_elbow_origin_x + t302;
+    let t305 = -t50;
+    y[5][57] = t305;
+    y[9][54] = t305;
+    y[10][54] = t305;
+    let t306 = t50;
+    y[5][54] = t306;
+    y[9][57] = t306;
+    y[10][57] = t306;
+    let t307 = mul_add(s_right_elbow, -t303, c_right_elbow * t304);
+    let t308 = mul_add(c_right_elbow, t303, s_right_elbow * t304);
+    y[5][50] = mul_add(t101, t308, t102 * t307);
+    y[5][53] = mul_add(t99, -t307, mul_add(t100, t308, mul_add(t307, t53, t308 * t52)));
+    let t309 = mul_add(w_right_elbow_x, -t307, w_right_elbow_y * t308);
+    y[5][51] = mul_add(t308, -t51, mul_add(w_right_elbow_y, -t309, mul_add(t103, t307, -t102)));
+    y[5][52] = mul_add(t103, -t308, mul_add(t307, -t51, mul_add(w_right_elbow_x, t309, t101)));
+    let t310 = -t41;
+    y[5][47] = t310;
+    y[9][44] = t310;
+    let t311 = t41;
+    y[5][44] = t311;
+    y[9][47] = t311;
+    let t312 = mul_add(w_right_shoulder_x, -t302, w_right_shoulder_y * t303);
+    y[5][41] = mul_add(t303, -t43, mul_add(w_right_shoulder_y, -t312, mul_add(t95, t302, -t94)));
+    y[5][42] = mul_add(t95, -t303, mul_add(t302, -t43, mul_add(w_right_shoulder_x, t312, t93)));
+    let t313 = t32;
+    y[5][37] = t313;
+    y[7][37] = t313;
+    y[8][37] = t313;
+    let t314 = -t32;
+    y[5][34] = t314;
+    y[7][34] = t314;
+    y[8][34] = t314;
+    let t315 = mul_add(s_left_elbow, -t299, c_left_elbow * t300);
+    let t316 = mul_add(c_left_elbow, t299, s_left_elbow * t300);
+    y[5][30] = mul_add(t85, t316, t86 * t315);
+    y[5][33] = mul_add(t83, -t315, mul_add(t84, t316, mul_add(t315, t35, t316 * t34)));
+    let t317 = mul_add(w_left_elbow_x, -t315, w_left_elbow_y * t316);
+    y[5][31] = mul_add(t316, -t33, mul_add(w_left_elbow_y, -t317, mul_add(t87, t315, t86)));
+    y[5][32] = mul_add(t87, -t316, mul_add(t315, -t33, mul_add(w_left_elbow_x, t317, -t85)));
+    let t318 = t23;
+    y[5][27] = t318;
+    y[7][27] = t318;
+    let t319 = -t23;
+    y[5][24] = t319;
+    y[7][24] = t319;
+    let t320 = mul_add(w_left_shoulder_x, -t298, w_left_shoulder_y * t299);
+    y[5][21] = mul_add(t299, -t25, mul_add(w_left_shoulder_y, -t320, mul_add(t79, t298, t78)));
+    y[5][22] = mul_add(t79, -t299, mul_add(t298, -t25, mul_add(w_left_shoulder_x, t320, -t77)));
+    let t321 = -t12;
+    y[5][9] = t321;
+    y[5][19] = t321;
+    let t322 = mul_add(w_platform_z, -t296, -w_platform_x * p.torso_mount_x);
+    y[5][11] = mul_add(t296, -t16, mul_add(w_platform_z, t322, t68 - t71));
+    y[5][13] = mul_add(w_platform_x, -t322, mul_add(t67, t296, t56 + t69));
+    let t323 = -t100 - t52;
+    y[5][58] = t323;
+    let t324 = -t99 + t53;
+    y[5][56] = t324;
+    let t325 = mul_add(w_right_elbow_x, -w_right_elbow_x, w_right_elbow_y * w_right_elbow_y);
+    y[5][55] = t325;
+    let t326 = -t92 - t44;
+    y[5][48] = t326;
+    y[9][48] = -t326;
+    let t327 = -t91 + t45;
+    y[5][46] = t327;
+    y[9][46] = -t327;
+    let t328 = mul_add(w_right_shoulder_x, -w_right_shoulder_x, t42);
+    y[5][45] = t328;
+    y[9][45] = -t328;
+    let t329 = t84 + t34;
+    y[5][38] = t329;
+    y[7][38] = t329;
+    y[8][38] = t329;
+    let t330 = t83 - t35;
+    y[5][36] = t330;
+    y[7][36] = t330;
+    y[8][36] = t330;
+    let t331 = mul_add(w_left_elbow_y, -w_left_elbow_y, w_left_elbow_x * w_left_elbow_x);
+    y[5][35] = t331;
+    y[7][35] = t331;
+    y[8][35] = t331;
+    let t332 = t76 + t26;
+    y[5][28] = t332;
+    y[7][28] = t332;
+    let t333 = t75 - t27;
+    y[5][26] = t333;
+    y[7][26] = t333;
+    let t334 = mul_add(w_left_shoulder_x, w_left_shoulder_x, -t24);
+    y[5][25] = t334;
+    y[7][25] = t334;
+    let t335 = t64 - t14;
+    y[5][8] = t335;
+    y[5][18] = t335;
+    let t336 = -t109 + t13;
+    y[5][6] = t336;
+    y[5][16] = t336;
+    let t337 = t63 + t15;
+    y[5][5] = t337;
+    y[5][15] = t337;
+    y[6][12] = t337;
+    let t338 = mul_add(s_right_shoulder, -s_right_elbow, c_right_shoulder * c_right_elbow);
+    let t339 = mul_add(s_right_shoulder, c_right_elbow, c_right_shoulder * s_right_elbow);
+    y[6][50] = mul_add(t101, t339, t102 * t338);
+    y[6][53] = mul_add(t99, -t338, mul_add(t100, t339, mul_add(t338, t53, t339 * t52)));
+    let t340 = mul_add(w_right_elbow_x, -t338, w_right_elbow_y * t339);
+    y[6][51] = mul_add(t339, -t51, mul_add(w_right_elbow_y, -t340, t103 * t338));
+    y[6][52] = mul_add(t103, -t339, mul_add(t338, -t51, w_right_elbow_x * t340));
+    let t341 = mul_add(
+        c_right_shoulder,
+        -w_right_shoulder_x,
+        s_right_shoulder * w_right_shoulder_y,
+    );
+    y[6][41] = mul_add(
+        s_right_shoulder,
+        -t43,
+        mul_add(w_right_shoulder_y, -t341, c_right_shoulder * t95),
+    );
+    y[6][42] = mul_add(
+        s_right_shoulder,
+        -t95,
+        mul_add(c_right_shoulder, -t43, w_right_shoulder_x * t341),
+    );
+    let t342 = mul_add(c_left_shoulder, -c_left_elbow, s_left_shoulder * s_left_elbow);
+    let t343 = mul_add(s_left_shoulder, -c_left_elbow, -c_left_shoulder * s_left_elbow);
+    y[6][30] = mul_add(t85, t343, t86 * t342);
+    y[6][33] = mul_add(t83, -t342, mul_add(t84, t343, mul_add(t342, t35, t343 * t34)));
+    let t344 = mul_add(w_left_elbow_x, -t342, w_left_elbow_y * t343);
+    y[6][31] = mul_add(t343, -t33, mul_add(w_left_elbow_y, -t344, t87 * t342));
+    y[6][32] = mul_add(t87, -t343, mul_add(t342, -t33, w_left_elbow_x * t344));
+    let t345 = mul_add(s_left_shoulder, -w_left_shoulder_y, c_left_shoulder * w_left_shoulder_x);
+    y[6][21] = mul_add(
+        c_left_shoulder,
+        -t79,
+        mul_add(w_left_shoulder_y, -t345, s_left_shoulder * t25),
+    );
+    y[6][22] = mul_add(
+        s_left_shoulder,
+        t79,
+        mul_add(c_left_shoulder, t25, w_left_shoulder_x * t345),
+    );
+    let t346 = w_left_elbow_z * t30;
+    let t347 = mul_add(w_left_elbow_x, -t30, w_left_elbow_y * t31);
     y[7][32] = mul_add(
-        t109,
-        -t42,
-        mul_add(w_left_elbow_z, -t428, mul_add(w_left_elbow_x, t429, -t107)),
+        t87,
+        -t31,
+        mul_add(w_left_elbow_z, -t346, mul_add(w_left_elbow_x, t347, -t85)),
     );
-    let t430 = w_left_elbow_z * t42;
+    let t348 = w_left_elbow_z * t31;
     y[7][31] = mul_add(
         w_left_elbow_z,
-        -t430,
-        mul_add(w_left_elbow_y, -t429, mul_add(t109, t39, t108)),
+        -t348,
+        mul_add(w_left_elbow_y, -t347, mul_add(t87, t30, t86)),
     );
     y[7][33] = mul_add(
-        t105,
-        -t39,
-        mul_add(t106, t42, mul_add(w_left_elbow_y, t428, w_left_elbow_x * t430)),
+        t83,
+        -t30,
+        mul_add(t84, t31, mul_add(w_left_elbow_y, t346, w_left_elbow_x * t348)),
     );
-    let t431 = mul_add(w_left_elbow_x, w_left_elbow_z, t106);
-    y[7][38] = t431;
-    y[8][38] = t431;
-    let t432 = mul_add(w_left_elbow_y, -w_left_elbow_z, t105);
-    y[7][36] = t432;
-    y[8][36] = t432;
-    let t433 = mul_add(w_left_elbow_y, -w_left_elbow_y, w_left_elbow_x * w_left_elbow_x);
-    y[7][35] = t433;
-    y[8][35] = t433;
-    let t434 = t66;
-    y[9][57] = t434;
-    y[10][57] = t434;
-    let t435 = -t66;
-    y[9][54] = t435;
-    y[10][54] = t435;
-    let t436 = w_right_elbow_z * t60;
-    let t437 = mul_add(w_right_elbow_x, -t60, w_right_elbow_y * t63);
+    let t349 = w_right_elbow_z * t48;
+    let t350 = mul_add(w_right_elbow_x, -t48, w_right_elbow_y * t49);
     y[9][52] = mul_add(
-        t132,
-        -t63,
-        mul_add(w_right_elbow_z, -t436, mul_add(w_right_elbow_x, t437, -t130)),
+        t103,
+        -t49,
+        mul_add(w_right_elbow_z, -t349, mul_add(w_right_elbow_x, t350, -t101)),
     );
-    let t438 = w_right_elbow_z * t63;
+    let t351 = w_right_elbow_z * t49;
     y[9][51] = mul_add(
         w_right_elbow_z,
-        -t438,
-        mul_add(w_right_elbow_y, -t437, mul_add(t132, t60, t131)),
+        -t351,
+        mul_add(w_right_elbow_y, -t350, mul_add(t103, t48, t102)),
     );
     y[9][53] = mul_add(
-        t128,
-        -t60,
-        mul_add(t129, t63, mul_add(w_right_elbow_y, t436, w_right_elbow_x * t438)),
+        t99,
+        -t48,
+        mul_add(t100, t49, mul_add(w_right_elbow_y, t349, w_right_elbow_x * t351)),
     );
-    let t439 = mul_add(w_right_elbow_x, w_right_elbow_z, t129);
-    y[9][58] = t439;
-    y[10][58] = t439;
-    let t440 = mul_add(w_right_elbow_y, -w_right_elbow_z, t128);
-    y[9][56] = t440;
-    y[10][56] = t440;
-    let t441 = mul_add(w_right_elbow_y, -w_right_elbow_y, w_right_elbow_x * w_right_elbow_x);
-    y[9][55] = t441;
-    y[10][55] = t441;
-    let t442 = mul_add(
+    let t352 = -t323;
+    y[9][58] = t352;
+    y[10][58] = t352;
+    let t353 = -t324;
+    y[9][56] = t353;
+    y[10][56] = t353;
+    let t354 = -t325;
+    y[9][55] = t354;
+    y[10][55] = t354;
+    let t355 = mul_add(
         s_roll,
         -mul_add(s_pitch, -p.front_left_point_x, c_pitch * p.front_left_point_z),
         c_roll * p.front_left_point_y,
     );
-    y[4][61] = -t442;
-    let t443 = (z
+    y[4][61] = -t355;
+    let t356 = (z
             + mul_add(
                 p.front_left_point_x,
-                -t8,
-                mul_add(p.front_left_point_z, t7, s_roll * p.front_left_point_y),
+                -t6,
+                mul_add(p.front_left_point_z, t5, s_roll * p.front_left_point_y),
             ))
         - h_front_left;
-    y[2][60] = t443;
-    y[4][60] = t442 * t443;
-    y[5][60] = t136 * t443;
-    let t444 = -hd_front_left + mul_add(pitch_dot, t136, mul_add(roll_dot, t442, z_dot));
-    y[2][62] = t444;
-    y[4][62] = t442 * t444;
-    y[5][62] = t136 * t444;
-    let t445 = mul_add(
+    y[2][60] = t356;
+    y[4][60] = t355 * t356;
+    y[5][60] = t107 * t356;
+    let t357 = -hd_front_left + mul_add(pitch_dot, t107, mul_add(roll_dot, t355, z_dot));
+    y[2][62] = t357;
+    y[4][62] = t355 * t357;
+    y[5][62] = t107 * t357;
+    let t358 = mul_add(
         s_roll,
         -mul_add(s_pitch, -p.front_right_point_x, c_pitch * p.front_right_point_z),
         c_roll * p.front_right_point_y,
     );
-    y[4][64] = -t445;
-    let t446 = (z
+    y[4][64] = -t358;
+    let t359 = (z
             + mul_add(
                 p.front_right_point_x,
-                -t8,
-                mul_add(p.front_right_point_z, t7, s_roll * p.front_right_point_y),
+                -t6,
+                mul_add(p.front_right_point_z, t5, s_roll * p.front_right_point_y),
             ))
         - h_front_right;
-    y[2][63] = t446;
-    y[4][63] = t445 * t446;
-    y[5][63] = t135 * t446;
-    let t447 = -hd_front_right + mul_add(pitch_dot, t135, mul_add(roll_dot, t445, z_dot));
-    y[2][65] = t447;
-    y[4][65] = t445 * t447;
-    y[5][65] = t135 * t447;
-    let t448 = mul_add(
+    y[2][63] = t359;
+    y[4][63] = t358 * t359;
+    y[5][63] = t106 * t359;
+    let t360 = -hd_front_right + mul_add(pitch_dot, t106, mul_add(roll_dot, t358, z_dot));
+    y[2][65] = t360;
+    y[4][65] = t358 * t360;
+    y[5][65] = t106 * t360;
+    let t361 = mul_add(
         s_roll,
         -mul_add(s_pitch, -p.rear_left_point_x, c_pitch * p.rear_left_point_z),
         c_roll * p.rear_left_point_y,
     );
-    y[4][67] = -t448;
-    let t449 = (z
+    y[4][67] = -t361;
+    let t362 = (z
             + mul_add(
                 p.rear_left_point_x,
-                -t8,
-                mul_add(p.rear_left_point_z, t7, s_roll * p.rear_left_point_y),
+                -t6,
+                mul_add(p.rear_left_point_z, t5, s_roll * p.rear_left_point_y),
             ))
         - h_rear_left;
-    y[2][66] = t449;
-    y[4][66] = t448 * t449;
-    y[5][66] = t134 * t449;
-    let t450 = -hd_rear_left + mul_add(pitch_dot, t134, mul_add(roll_dot, t448, z_dot));
-    y[2][68] = t450;
-    y[4][68] = t448 * t450;
-    y[5][68] = t134 * t450;
-    let t451 = mul_add(
+    y[2][66] = t362;
+    y[4][66] = t361 * t362;
+    y[5][66] = t105 * t362;
+    let t363 = -hd_rear_left + mul_add(pitch_dot, t105, mul_add(roll_dot, t361, z_dot));
+    y[2][68] = t363;
+    y[4][68] = t361 * t363;
+    y[5][68] = t105 * t363;
+    let t364 = mul_add(
         s_roll,
         -mul_add(s_pitch, -p.rear_right_point_x, c_pitch * p.rear_right_point_z),
         c_roll * p.rear_right_point_y,
     );
-    y[4][70] = -t451;
-    let t452 = (z
+    y[4][70] = -t364;
+    let t365 = (z
             + mul_add(
                 p.rear_right_point_x,
-                -t8,
-                mul_add(p.rear_right_point_z, t7, s_roll * p.rear_right_point_y),
+                -t6,
+                mul_add(p.rear_right_point_z, t5, s_roll * p.rear_right_point_y),
             ))
         - h_rear_right;
-    y[2][69] = t452;
-    y[4][69] = t451 * t452;
-    y[5][69] = t133 * t452;
-    let t453 = -hd_rear_right + mul_add(pitch_dot, t133, mul_add(roll_dot, t451, z_dot));
-    y[2][71] = t453;
-    y[4][71] = t451 * t453;
-    y[5][71] = t133 * t453;
-    let t454 = tanh(100.0 * torso_lift_dot);
-    y[6][74] = t454;
-    let t455 = tanh(100.0 * left_shoulder_dot);
-    y[7][77] = t455;
-    let t456 = tanh(100.0 * left_elbow_dot);
-    y[8][80] = t456;
-    let t457 = tanh(100.0 * right_shoulder_dot);
-    y[9][83] = t457;
-    let t458 = tanh(100.0 * right_elbow_dot);
-    y[10][86] = t458;
+    y[2][69] = t365;
+    y[4][69] = t364 * t365;
+    y[5][69] = t104 * t365;
+    let t366 = -hd_rear_right + mul_add(pitch_dot, t104, mul_add(roll_dot, t364, z_dot));
+    y[2][71] = t366;
+    y[4][71] = t364 * t366;
+    y[5][71] = t104 * t366;
+    let t367 = tanh(100.0 * torso_lift_dot);
+    y[6][74] = t367;
+    let t368 = tanh(100.0 * left_shoulder_dot);
+    y[7][77] = t368;
+    let t369 = tanh(100.0 * left_elbow_dot);
+    y[8][80] = t369;
+    let t370 = tanh(100.0 * right_shoulder_dot);
+    y[9][83] = t370;
+    let t371 = tanh(100.0 * right_elbow_dot);
+    y[10][86] = t371;
 }
 
 /// The standard parameters `π` (`PARAMETER_NAMES`) of a `Params`: `m`, `m c`, `J = I_c + m (|c|² E - c cᵀ)` of each body, `K`, `K l0`, `C` of each corner, the drives of each joint.
@@ -2846,48 +2465,38 @@ pub fn base_regressor(
     let t2 = s_yaw * c_roll;
     let t3 = c_yaw * s_roll;
     let t4 = s_yaw * s_roll;
-    let t5 = t2;
-    let t6 = t1;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t7 = c_roll * c_pitch;
-    let t8 = c_roll * s_pitch;
-    let t9 = mul_add(s_pitch, -t4, c_yaw * c_pitch);
-    let t10 = mul_add(c_pitch, t4, c_yaw * s_pitch);
-    let t11 = mul_add(s_pitch, t3, s_yaw * c_pitch);
-    let t12 = mul_add(c_pitch, -t3, s_yaw * s_pitch);
-    let t13 = t7;
-    let w_platform_x = mul_add(yaw_dot, -t8, roll_dot * c_pitch);
-    let t14 = w_platform_x * w_platform_x;
-    let w_platform_z = mul_add(yaw_dot, t7, roll_dot * s_pitch);
-    let t15 = w_platform_x * w_platform_z;
-    y[5][9] = -t15;
-    let t16 = w_platform_z * w_platform_z;
+    let t5 = c_roll * c_pitch;
+    let t6 = c_roll * s_pitch;
+    let t7 = mul_add(s_pitch, -t4, c_yaw * c_pitch);
+    let t8 = mul_add(c_pitch, t4, c_yaw * s_pitch);
+    let t9 = mul_add(s_pitch, t3, s_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, -t3, s_yaw * s_pitch);
+    let w_platform_x = mul_add(yaw_dot, -t6, roll_dot * c_pitch);
+    let t11 = w_platform_x * w_platform_x;
+    let w_platform_z = mul_add(yaw_dot, t5, roll_dot * s_pitch);
+    let t12 = w_platform_x * w_platform_z;
+    y[5][9] = -t12;
+    let t13 = w_platform_z * w_platform_z;
     let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
-    let t17 = w_platform_x * w_platform_y;
-    let t18 = w_platform_z * w_platform_y;
-    let t19 = w_platform_y * w_platform_y;
-    let t20 = 0.00000000000000006123233995736766 * w_platform_y;
-    let t21 = -w_platform_z + t20;
-    let t22 = 0.00000000000000006123233995736766 * w_platform_z;
-    let t23 = 0.00000000000000006123233995736766 * s_roll;
-    let t24 = t23 - t13;
-    let t25 = 0.00000000000000006123233995736766 * t13;
-    let t26 = s_roll + t25;
+    let t14 = w_platform_x * w_platform_y;
+    let t15 = w_platform_z * w_platform_y;
+    let t16 = w_platform_y * w_platform_y;
     let (s_left_shoulder, c_left_shoulder) = sincos(left_shoulder);
-    let w_left_shoulder_x = mul_add(t21, s_left_shoulder, w_platform_x * c_left_shoulder);
-    let w_left_shoulder_y = mul_add(w_platform_x, -s_left_shoulder, t21 * c_left_shoulder);
-    let t27 = s_left_shoulder * w_left_shoulder_y;
-    let t28 = w_left_shoulder_x * w_left_shoulder_y;
-    y[7][16] = -t28;
-    let w_left_shoulder_z = (t22 + w_platform_y) + left_shoulder_dot;
-    let t29 = c_left_shoulder * w_left_shoulder_z;
-    let t30 = mul_add(c_left_shoulder, -t8, t24 * s_left_shoulder);
-    let t31 = mul_add(t24, c_left_shoulder, s_left_shoulder * t8);
+    let w_left_shoulder_x = mul_add(w_platform_z, -s_left_shoulder, w_platform_x * c_left_shoulder);
+    let w_left_shoulder_y = mul_add(
+        w_platform_z,
+        -c_left_shoulder,
+        -w_platform_x * s_left_shoulder,
+    );
+    let t17 = w_left_shoulder_x * w_left_shoulder_y;
+    let w_left_shoulder_z = w_platform_y + left_shoulder_dot;
+    let t18 = w_left_shoulder_z * w_left_shoulder_z;
+    let t19 = w_left_shoulder_x * w_left_shoulder_z;
+    let t20 = w_left_shoulder_y * w_left_shoulder_z;
+    let t21 = mul_add(s_left_shoulder, -t5, -c_left_shoulder * t6);
+    let t22 = mul_add(c_left_shoulder, -t5, s_left_shoulder * t6);
     let (s_left_elbow, c_left_elbow) = sincos(left_elbow);
-    let t32 = c_left_shoulder * c_left_elbow;
-    let t33 = s_left_shoulder * c_left_elbow;
-    let t34 = c_left_shoulder * s_left_elbow;
-    let t35 = s_left_shoulder * s_left_elbow;
     let w_left_elbow_x = mul_add(w_left_shoulder_y, s_left_elbow, w_left_shoulder_x * c_left_elbow);
     let w_left_elbow_y = mul_add(
         w_left_shoulder_x,
@@ -2895,27 +2504,31 @@ pub fn base_regressor(
         w_left_shoulder_y * c_left_elbow,
     );
     let w_left_elbow_z = w_left_shoulder_z + left_elbow_dot;
-    let t36 = w_left_elbow_z * w_left_elbow_z;
-    let t37 = mul_add(t31, s_left_elbow, t30 * c_left_elbow);
-    let t38 = mul_add(t30, -s_left_elbow, t31 * c_left_elbow);
-    let t39 = w_platform_z + t20;
-    let t40 = t23 + t13;
-    let t41 = -s_roll + t25;
+    let t23 = w_left_elbow_z * w_left_elbow_z;
+    let t24 = w_left_elbow_x * w_left_elbow_z;
+    let t25 = w_left_elbow_y * w_left_elbow_z;
+    let t26 = mul_add(t22, s_left_elbow, t21 * c_left_elbow);
+    let t27 = mul_add(t21, -s_left_elbow, t22 * c_left_elbow);
     let (s_right_shoulder, c_right_shoulder) = sincos(right_shoulder);
-    let w_right_shoulder_x = mul_add(t39, s_right_shoulder, w_platform_x * c_right_shoulder);
-    let w_right_shoulder_y = mul_add(w_platform_x, -s_right_shoulder, t39 * c_right_shoulder);
-    let t42 = s_right_shoulder * w_right_shoulder_y;
-    let t43 = w_right_shoulder_x * w_right_shoulder_y;
-    y[9][30] = -t43;
-    let w_right_shoulder_z = (t22 - w_platform_y) + right_shoulder_dot;
-    let t44 = c_right_shoulder * w_right_shoulder_z;
-    let t45 = mul_add(c_right_shoulder, -t8, t40 * s_right_shoulder);
-    let t46 = mul_add(t40, c_right_shoulder, s_right_shoulder * t8);
+    let w_right_shoulder_x = mul_add(
+        w_platform_z,
+        s_right_shoulder,
+        w_platform_x * c_right_shoulder,
+    );
+    let w_right_shoulder_y = mul_add(
+        w_platform_x,
+        -s_right_shoulder,
+        w_platform_z * c_right_shoulder,
+    );
+    let t28 = w_right_shoulder_x * w_right_shoulder_y;
+    y[9][30] = -t28;
+    let w_right_shoulder_z = -w_platform_y + right_shoulder_dot;
+    let t29 = w_right_shoulder_z * w_right_shoulder_z;
+    let t30 = w_right_shoulder_x * w_right_shoulder_z;
+    let t31 = w_right_shoulder_y * w_right_shoulder_z;
+    let t32 = mul_add(c_right_shoulder, -t6, s_right_shoulder * t5);
+    let t33 = mul_add(c_right_shoulder, t5, s_right_shoulder * t6);
     let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
-    let t47 = c_right_shoulder * c_right_elbow;
-    let t48 = s_right_shoulder * c_right_elbow;
-    let t49 = c_right_shoulder * s_right_elbow;
-    let t50 = s_right_shoulder * s_right_elbow;
     let w_right_elbow_x = mul_add(
         w_right_shoulder_y,
         s_right_elbow,
@@ -2926,1321 +2539,1016 @@ pub fn base_regressor(
         -s_right_elbow,
         w_right_shoulder_y * c_right_elbow,
     );
+    let t34 = w_right_elbow_x * w_right_elbow_y;
+    y[5][37] = t34;
     let w_right_elbow_z = w_right_shoulder_z + right_elbow_dot;
-    let t51 = w_right_elbow_z * w_right_elbow_z;
-    let t52 = mul_add(t46, s_right_elbow, t45 * c_right_elbow);
-    let t53 = mul_add(t45, -s_right_elbow, t46 * c_right_elbow);
-    let t54 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
-    let t55 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
-    let t56 = mul_add(c_roll, yaw_ddot, -s_roll * t0);
-    let t57 = mul_add(-pitch_dot, w_platform_z, mul_add(s_pitch, -t56, c_pitch * roll_ddot));
-    y[4][4] = mul_add(s_pitch, -t17, c_pitch * t57);
-    let t58 = mul_add(pitch_dot, w_platform_x, mul_add(c_pitch, t56, s_pitch * roll_ddot));
-    y[4][6] = mul_add(s_pitch, -t18, mul_add(c_pitch, t58, mul_add(s_pitch, t57, c_pitch * t17)));
-    y[4][9] = mul_add(s_pitch, t58, c_pitch * t18);
-    let t59 = mul_add(s_roll, yaw_ddot, c_roll * t0) + pitch_ddot;
-    y[5][7] = t59;
-    let t60 = 0.00000000000000006123233995736766 * t59;
-    let t61 = -t58 + t60;
-    let t62 = 0.00000000000000006123233995736766 * t58;
-    let t63 = mul_add(
+    let t35 = w_right_elbow_z * w_right_elbow_z;
+    let t36 = w_right_elbow_x * w_right_elbow_z;
+    let t37 = w_right_elbow_y * w_right_elbow_z;
+    let t38 = mul_add(t33, s_right_elbow, t32 * c_right_elbow);
+    let t39 = mul_add(t32, -s_right_elbow, t33 * c_right_elbow);
+    let t40 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+    let t41 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+    let t42 = mul_add(c_roll, yaw_ddot, -s_roll * t0);
+    let t43 = mul_add(-pitch_dot, w_platform_z, mul_add(s_pitch, -t42, c_pitch * roll_ddot));
+    y[4][4] = mul_add(s_pitch, -t14, c_pitch * t43);
+    let t44 = mul_add(pitch_dot, w_platform_x, mul_add(c_pitch, t42, s_pitch * roll_ddot));
+    y[4][6] = mul_add(s_pitch, -t15, mul_add(c_pitch, t44, mul_add(s_pitch, t43, c_pitch * t14)));
+    y[4][9] = mul_add(s_pitch, t44, c_pitch * t15);
+    let t45 = mul_add(s_roll, yaw_ddot, c_roll * t0) + pitch_ddot;
+    y[5][7] = t45;
+    let t46 = mul_add(
         left_shoulder_dot,
         w_left_shoulder_y,
-        mul_add(s_left_shoulder, t61, c_left_shoulder * t57),
+        mul_add(s_left_shoulder, -t44, c_left_shoulder * t43),
     );
-    y[7][18] = mul_add(w_left_shoulder_y, -w_left_shoulder_z, t63);
-    let t64 = mul_add(
+    let t47 = mul_add(
         -left_shoulder_dot,
         w_left_shoulder_x,
-        mul_add(s_left_shoulder, -t57, c_left_shoulder * t61),
+        mul_add(c_left_shoulder, -t44, -s_left_shoulder * t43),
     );
-    let t65 = (t62 + t59) + left_shoulder_ddot;
-    y[7][20] = t65;
-    let t66 = c_left_shoulder * t65;
-    let t67 = s_left_shoulder * t65;
-    let t68 = mul_add(
+    let t48 = t45 + left_shoulder_ddot;
+    y[5][20] = t48;
+    y[7][20] = t48;
+    let t49 = mul_add(
         left_elbow_dot,
         w_left_elbow_y,
-        mul_add(s_left_elbow, t64, c_left_elbow * t63),
+        mul_add(s_left_elbow, t47, c_left_elbow * t46),
     );
-    let t69 = mul_add(
+    let t50 = mul_add(
         -left_elbow_dot,
         w_left_elbow_x,
-        mul_add(s_left_elbow, -t63, c_left_elbow * t64),
+        mul_add(s_left_elbow, -t46, c_left_elbow * t47),
     );
-    let t70 = t65 + left_elbow_ddot;
-    y[7][27] = t70;
-    y[8][27] = t70;
-    let t71 = t58 + t60;
-    let t72 = mul_add(
+    let t51 = t48 + left_elbow_ddot;
+    y[5][27] = t51;
+    y[7][27] = t51;
+    y[8][27] = t51;
+    let t52 = mul_add(
         right_shoulder_dot,
         w_right_shoulder_y,
-        mul_add(s_right_shoulder, t71, c_right_shoulder * t57),
+        mul_add(s_right_shoulder, t44, c_right_shoulder * t43),
     );
-    y[9][32] = mul_add(w_right_shoulder_y, -w_right_shoulder_z, t72);
-    let t73 = mul_add(
+    let t53 = mul_add(
         -right_shoulder_dot,
         w_right_shoulder_x,
-        mul_add(s_right_shoulder, -t57, c_right_shoulder * t71),
+        mul_add(s_right_shoulder, -t43, c_right_shoulder * t44),
     );
-    let t74 = (t62 - t59) + right_shoulder_ddot;
-    y[9][34] = t74;
-    let t75 = c_right_shoulder * t74;
-    let t76 = s_right_shoulder * t74;
-    let t77 = mul_add(
+    let t54 = -t45 + right_shoulder_ddot;
+    y[5][34] = -t54;
+    y[9][34] = t54;
+    let t55 = mul_add(
         right_elbow_dot,
         w_right_elbow_y,
-        mul_add(s_right_elbow, t73, c_right_elbow * t72),
+        mul_add(s_right_elbow, t53, c_right_elbow * t52),
     );
-    let t78 = mul_add(
+    let t56 = mul_add(
         -right_elbow_dot,
         w_right_elbow_x,
-        mul_add(s_right_elbow, -t72, c_right_elbow * t73),
+        mul_add(s_right_elbow, -t52, c_right_elbow * t53),
     );
-    let t79 = t74 + right_elbow_ddot;
-    y[9][41] = t79;
-    y[10][41] = t79;
-    let t80 = t15;
-    y[5][4] = t80;
-    y[6][11] = -t59 + t80;
-    let t81 = t18;
-    let t82 = t19;
-    let t83 = t14;
-    y[5][6] = -t83 + t16;
-    y[6][13] = -t82 - t83;
-    let t84 = s_pitch * c_right_shoulder;
-    let t85 = mul_add(c_pitch, -s_right_shoulder, t84);
-    let t86 = s_pitch * s_right_shoulder;
-    let t87 = mul_add(c_pitch, c_right_shoulder, t86);
-    let t88 = mul_add(s_right_elbow, -t87, c_right_elbow * t85);
-    let t89 = mul_add(s_right_elbow, t85, c_right_elbow * t87);
-    let t90 = s_pitch * c_left_shoulder;
-    let t91 = mul_add(c_pitch, -s_left_shoulder, -t90);
-    let t92 = s_pitch * s_left_shoulder;
-    let t93 = mul_add(c_pitch, c_left_shoulder, -t92);
-    let t94 = mul_add(s_left_elbow, -t93, c_left_elbow * t91);
-    let t95 = mul_add(s_left_elbow, t91, c_left_elbow * t93);
-    let t96 = 0.00000000000000006123233995736766 * (t47 - t50);
-    let t97 = 0.00000000000000006123233995736766 * (t48 + t49);
-    let t98 = 0.00000000000000006123233995736766 * (t32 - t35);
-    let t99 = 0.00000000000000006123233995736766 * (t33 + t34);
-    let t100 = 0.00000000000000006123233995736766 * t5;
-    let t101 = -t100 - t10;
-    let t102 = 0.00000000000000006123233995736766 * t10;
-    let t103 = -t5 + t102;
-    let t104 = 0.00000000000000006123233995736766 * t6;
-    let t105 = t104 - t12;
-    let t106 = 0.00000000000000006123233995736766 * t12;
-    let t107 = t6 + t106;
-    let t108 = mul_add(s_left_shoulder, t101, t9 * c_left_shoulder);
-    let t109 = mul_add(t9, -s_left_shoulder, c_left_shoulder * t101);
-    let t110 = mul_add(s_left_shoulder, t105, t11 * c_left_shoulder);
-    let t111 = mul_add(t11, -s_left_shoulder, c_left_shoulder * t105);
-    let t112 = mul_add(s_left_elbow, t109, c_left_elbow * t108);
-    let t113 = mul_add(s_left_elbow, -t108, c_left_elbow * t109);
-    let t114 = mul_add(s_left_elbow, t111, c_left_elbow * t110);
-    let t115 = mul_add(s_left_elbow, -t110, c_left_elbow * t111);
-    let t116 = -t100 + t10;
-    let t117 = t5 + t102;
-    let t118 = t104 + t12;
-    let t119 = -t6 + t106;
-    let t120 = mul_add(s_right_shoulder, t116, t9 * c_right_shoulder);
-    let t121 = mul_add(t9, -s_right_shoulder, c_right_shoulder * t116);
-    let t122 = mul_add(s_right_shoulder, t118, t11 * c_right_shoulder);
-    let t123 = mul_add(t11, -s_right_shoulder, c_right_shoulder * t118);
-    let t124 = mul_add(s_right_elbow, t121, c_right_elbow * t120);
-    let t125 = mul_add(s_right_elbow, -t120, c_right_elbow * t121);
-    let t126 = mul_add(s_right_elbow, t123, c_right_elbow * t122);
-    let t127 = mul_add(s_right_elbow, -t122, c_right_elbow * t123);
-    let t128 = mul_add(w_right_elbow_x, -t125, w_right_elbow_y * t124);
+    let t57 = t54 + right_elbow_ddot;
+    y[5][41] = -t57;
+    y[9][41] = t57;
+    y[10][41] = t57;
+    let t58 = t12;
+    y[5][4] = t58;
+    y[6][11] = -t45 + t58;
+    let t59 = t16;
+    let t60 = t11;
+    y[5][6] = -t60 + t13;
+    y[6][13] = -t59 - t60;
+    let t61 = t15;
+    let t62 = s_pitch * c_right_shoulder;
+    let t63 = c_pitch * s_right_shoulder;
+    let t64 = t62 - t63;
+    let t65 = c_pitch * c_right_shoulder;
+    let t66 = s_pitch * s_right_shoulder;
+    let t67 = t65 + t66;
+    y[4][30] = mul_add(t52, t67, t64 * t30);
+    y[4][31] = mul_add(t67, -t30, mul_add(t53, t67, mul_add(t52, t64, t64 * t31)));
+    let t68 = mul_add(s_right_elbow, -t67, c_right_elbow * t64);
+    let t69 = mul_add(s_right_elbow, t64, c_right_elbow * t67);
+    y[4][37] = mul_add(t55, t69, t68 * t36);
+    y[4][38] = mul_add(t69, -t36, mul_add(t56, t69, mul_add(t55, t68, t68 * t37)));
+    let t70 = c_pitch * s_left_shoulder;
+    let t71 = s_pitch * c_left_shoulder;
+    let t72 = -t70 - t71;
+    let t73 = c_pitch * c_left_shoulder;
+    let t74 = s_pitch * s_left_shoulder;
+    let t75 = t73 - t74;
+    y[4][16] = mul_add(t46, t75, t72 * t19);
+    y[4][17] = mul_add(t75, -t19, mul_add(t47, t75, mul_add(t46, t72, t72 * t20)));
+    let t76 = mul_add(s_left_elbow, -t75, c_left_elbow * t72);
+    let t77 = mul_add(s_left_elbow, t72, c_left_elbow * t75);
+    y[4][23] = mul_add(t49, t77, t76 * t24);
+    y[4][24] = mul_add(t77, -t24, mul_add(t50, t77, mul_add(t49, t76, t76 * t25)));
+    let t78 = mul_add(t8, -s_left_shoulder, t7 * c_left_shoulder);
+    let t79 = mul_add(t8, -c_left_shoulder, -t7 * s_left_shoulder);
+    let t80 = mul_add(t10, -s_left_shoulder, t9 * c_left_shoulder);
+    let t81 = mul_add(t10, -c_left_shoulder, -t9 * s_left_shoulder);
+    let t82 = mul_add(s_left_elbow, t79, c_left_elbow * t78);
+    let t83 = mul_add(s_left_elbow, -t78, c_left_elbow * t79);
+    let t84 = mul_add(s_left_elbow, t81, c_left_elbow * t80);
+    let t85 = mul_add(s_left_elbow, -t80, c_left_elbow * t81);
+    let t86 = mul_add(t8, s_right_shoulder, t7 * c_right_shoulder);
+    let t87 = mul_add(t7, -s_right_shoulder, t8 * c_right_shoulder);
+    let t88 = mul_add(t10, s_right_shoulder, t9 * c_right_shoulder);
+    let t89 = mul_add(t9, -s_right_shoulder, t10 * c_right_shoulder);
+    let t90 = mul_add(s_right_elbow, t87, c_right_elbow * t86);
+    let t91 = mul_add(s_right_elbow, -t86, c_right_elbow * t87);
+    let t92 = mul_add(s_right_elbow, t89, c_right_elbow * t88);
+    let t93 = mul_add(s_right_elbow, -t88, c_right_elbow * t89);
+    let t94 = mul_add(w_right_elbow_x, -t91, w_right_elbow_y * t90);
     y[0][35] = mul_add(
-        t78,
-        -t117,
+        t56,
+        -t2,
         mul_add(
             w_right_elbow_y,
-            -t128,
+            -t94,
             mul_add(
-                t79,
-                t125,
-                w_right_elbow_z * mul_add(w_right_elbow_z, -t124, w_right_elbow_x * t117),
+                t57,
+                t91,
+                w_right_elbow_z * mul_add(w_right_elbow_z, -t90, w_right_elbow_x * t2),
             ),
         ),
     );
     y[0][36] = mul_add(
-        t79,
-        -t124,
+        t57,
+        -t90,
         mul_add(
             w_right_elbow_z,
-            -mul_add(w_right_elbow_y, -t117, w_right_elbow_z * t125),
-            mul_add(t77, t117, w_right_elbow_x * t128),
+            -mul_add(w_right_elbow_y, -t2, w_right_elbow_z * t91),
+            mul_add(t55, t2, w_right_elbow_x * t94),
         ),
     );
-    let t129 = mul_add(w_right_shoulder_x, -t121, w_right_shoulder_y * t120);
+    let t95 = mul_add(w_right_shoulder_x, -t87, w_right_shoulder_y * t86);
     y[0][28] = mul_add(
-        t73,
-        -t117,
+        t53,
+        -t2,
         mul_add(
             w_right_shoulder_y,
-            -t129,
+            -t95,
             mul_add(
-                t74,
-                t121,
-                w_right_shoulder_z * mul_add(w_right_shoulder_z, -t120, w_right_shoulder_x * t117),
+                t54,
+                t87,
+                w_right_shoulder_z * mul_add(w_right_shoulder_z, -t86, w_right_shoulder_x * t2),
             ),
         ),
     );
     y[0][29] = mul_add(
-        t74,
-        -t120,
+        t54,
+        -t86,
         mul_add(
             w_right_shoulder_z,
-            -mul_add(w_right_shoulder_y, -t117, w_right_shoulder_z * t121),
-            mul_add(t72, t117, w_right_shoulder_x * t129),
+            -mul_add(w_right_shoulder_y, -t2, w_right_shoulder_z * t87),
+            mul_add(t52, t2, w_right_shoulder_x * t95),
         ),
     );
-    let t130 = mul_add(w_left_elbow_x, -t113, w_left_elbow_y * t112);
+    let t96 = mul_add(w_left_elbow_x, -t83, w_left_elbow_y * t82);
     y[0][21] = mul_add(
-        t69,
-        -t103,
+        w_left_elbow_y,
+        -t96,
         mul_add(
-            w_left_elbow_y,
-            -t130,
-            mul_add(
-                t70,
-                t113,
-                w_left_elbow_z * mul_add(w_left_elbow_z, -t112, w_left_elbow_x * t103),
-            ),
+            t51,
+            t83,
+            mul_add(t50, t2, w_left_elbow_z * mul_add(w_left_elbow_z, -t82, -w_left_elbow_x * t2)),
         ),
     );
     y[0][22] = mul_add(
-        t70,
-        -t112,
+        t51,
+        -t82,
         mul_add(
-            w_left_elbow_z,
-            -mul_add(w_left_elbow_y, -t103, w_left_elbow_z * t113),
-            mul_add(t68, t103, w_left_elbow_x * t130),
+            t49,
+            -t2,
+            mul_add(
+                w_left_elbow_z,
+                -mul_add(w_left_elbow_z, t83, w_left_elbow_y * t2),
+                w_left_elbow_x * t96,
+            ),
         ),
     );
-    let t131 = mul_add(w_left_shoulder_x, -t109, w_left_shoulder_y * t108);
+    let t97 = mul_add(w_left_shoulder_x, -t79, w_left_shoulder_y * t78);
     y[0][14] = mul_add(
-        t64,
-        -t103,
+        w_left_shoulder_y,
+        -t97,
         mul_add(
-            w_left_shoulder_y,
-            -t131,
+            t48,
+            t79,
             mul_add(
-                t65,
-                t109,
-                w_left_shoulder_z * mul_add(w_left_shoulder_z, -t108, w_left_shoulder_x * t103),
+                t47,
+                t2,
+                w_left_shoulder_z * mul_add(w_left_shoulder_z, -t78, -w_left_shoulder_x * t2),
             ),
         ),
     );
     y[0][15] = mul_add(
-        t65,
-        -t108,
+        t48,
+        -t78,
         mul_add(
-            w_left_shoulder_z,
-            -mul_add(w_left_shoulder_y, -t103, w_left_shoulder_z * t109),
-            mul_add(t63, t103, w_left_shoulder_x * t131),
+            t46,
+            -t2,
+            mul_add(
+                w_left_shoulder_z,
+                -mul_add(w_left_shoulder_z, t79, w_left_shoulder_y * t2),
+                w_left_shoulder_x * t97,
+            ),
         ),
     );
-    let t132 = mul_add(t9, w_platform_y, w_platform_x * t2);
-    let t133 = mul_add(t9, -w_platform_z, t10 * w_platform_x);
-    let t134 = mul_add(w_platform_z, -t2, -t10 * w_platform_y);
-    let t135 = mul_add(
-        w_platform_x,
-        -t133,
-        mul_add(t9, t59, mul_add(t57, t2, w_platform_y * t134)),
+    let t98 = mul_add(t7, w_platform_y, w_platform_x * t2);
+    let t99 = mul_add(t7, -w_platform_z, t8 * w_platform_x);
+    let t100 = mul_add(w_platform_z, -t2, -t8 * w_platform_y);
+    let t101 = mul_add(w_platform_x, -t99, mul_add(t7, t45, mul_add(t43, t2, w_platform_y * t100)));
+    y[0][3] = t101;
+    y[0][13] = t101;
+    let t102 = mul_add(
+        t7,
+        -t44,
+        mul_add(w_platform_z, -t100, mul_add(t8, t43, w_platform_x * t98)),
     );
-    y[0][3] = t135;
-    y[0][13] = t135;
-    let t136 = mul_add(
-        t9,
-        -t58,
-        mul_add(w_platform_z, -t134, mul_add(t10, t57, w_platform_x * t132)),
-    );
-    y[0][2] = t136;
-    y[0][12] = t136;
-    let t137 = mul_add(
-        t58,
+    y[0][2] = t102;
+    y[0][12] = t102;
+    let t103 = mul_add(
+        t44,
         -t2,
-        mul_add(t10, -t59, mul_add(w_platform_y, -t132, w_platform_z * t133)),
+        mul_add(t8, -t45, mul_add(w_platform_y, -t98, w_platform_z * t99)),
     );
-    y[0][1] = t137;
-    y[0][11] = t137;
-    let t138 = mul_add(w_right_elbow_x, -t127, w_right_elbow_y * t126);
+    y[0][1] = t103;
+    y[0][11] = t103;
+    let t104 = mul_add(w_right_elbow_x, -t93, w_right_elbow_y * t92);
     y[1][35] = mul_add(
-        t78,
-        -t119,
+        w_right_elbow_y,
+        -t104,
         mul_add(
-            w_right_elbow_y,
-            -t138,
+            t57,
+            t93,
             mul_add(
-                t79,
-                t127,
-                w_right_elbow_z * mul_add(w_right_elbow_z, -t126, w_right_elbow_x * t119),
+                t56,
+                t1,
+                w_right_elbow_z * mul_add(w_right_elbow_z, -t92, -w_right_elbow_x * t1),
             ),
         ),
     );
     y[1][36] = mul_add(
-        t79,
-        -t126,
+        t57,
+        -t92,
         mul_add(
-            w_right_elbow_z,
-            -mul_add(w_right_elbow_y, -t119, w_right_elbow_z * t127),
-            mul_add(t77, t119, w_right_elbow_x * t138),
+            t55,
+            -t1,
+            mul_add(
+                w_right_elbow_z,
+                -mul_add(w_right_elbow_z, t93, w_right_elbow_y * t1),
+                w_right_elbow_x * t104,
+            ),
         ),
     );
-    let t139 = mul_add(w_right_shoulder_x, -t123, w_right_shoulder_y * t122);
+    let t105 = mul_add(w_right_shoulder_x, -t89, w_right_shoulder_y * t88);
     y[1][28] = mul_add(
-        t73,
-        -t119,
+        w_right_shoulder_y,
+        -t105,
         mul_add(
-            w_right_shoulder_y,
-            -t139,
+            t54,
+            t89,
             mul_add(
-                t74,
-                t123,
-                w_right_shoulder_z * mul_add(w_right_shoulder_z, -t122, w_right_shoulder_x * t119),
+                t53,
+                t1,
+                w_right_shoulder_z * mul_add(w_right_shoulder_z, -t88, -w_right_shoulder_x * t1),
             ),
         ),
     );
     y[1][29] = mul_add(
-        t74,
-        -t122,
+        t54,
+        -t88,
         mul_add(
-            w_right_shoulder_z,
-            -mul_add(w_right_shoulder_y, -t119, w_right_shoulder_z * t123),
-            mul_add(t72, t119, w_right_shoulder_x * t139),
-        ),
-    );
-    let t140 = mul_add(w_left_elbow_x, -t115, w_left_elbow_y * t114);
-    y[1][21] = mul_add(
-        t69,
-        -t107,
-        mul_add(
-            w_left_elbow_y,
-            -t140,
+            t52,
+            -t1,
             mul_add(
-                t70,
-                t115,
-                w_left_elbow_z * mul_add(w_left_elbow_z, -t114, w_left_elbow_x * t107),
+                w_right_shoulder_z,
+                -mul_add(w_right_shoulder_z, t89, w_right_shoulder_y * t1),
+                w_right_shoulder_x * t105,
             ),
         ),
     );
-    y[1][22] = mul_add(
-        t70,
-        -t114,
+    let t106 = mul_add(w_left_elbow_x, -t85, w_left_elbow_y * t84);
+    y[1][21] = mul_add(
+        t50,
+        -t1,
         mul_add(
-            w_left_elbow_z,
-            -mul_add(w_left_elbow_y, -t107, w_left_elbow_z * t115),
-            mul_add(t68, t107, w_left_elbow_x * t140),
+            w_left_elbow_y,
+            -t106,
+            mul_add(t51, t85, w_left_elbow_z * mul_add(w_left_elbow_z, -t84, w_left_elbow_x * t1)),
         ),
     );
-    let t141 = mul_add(w_left_shoulder_x, -t111, w_left_shoulder_y * t110);
+    y[1][22] = mul_add(
+        t51,
+        -t84,
+        mul_add(
+            w_left_elbow_z,
+            -mul_add(w_left_elbow_y, -t1, w_left_elbow_z * t85),
+            mul_add(t49, t1, w_left_elbow_x * t106),
+        ),
+    );
+    let t107 = mul_add(w_left_shoulder_x, -t81, w_left_shoulder_y * t80);
     y[1][14] = mul_add(
-        t64,
-        -t107,
+        t47,
+        -t1,
         mul_add(
             w_left_shoulder_y,
-            -t141,
+            -t107,
             mul_add(
-                t65,
-                t111,
-                w_left_shoulder_z * mul_add(w_left_shoulder_z, -t110, w_left_shoulder_x * t107),
+                t48,
+                t81,
+                w_left_shoulder_z * mul_add(w_left_shoulder_z, -t80, w_left_shoulder_x * t1),
             ),
         ),
     );
     y[1][15] = mul_add(
-        t65,
-        -t110,
+        t48,
+        -t80,
         mul_add(
             w_left_shoulder_z,
-            -mul_add(w_left_shoulder_y, -t107, w_left_shoulder_z * t111),
-            mul_add(t63, t107, w_left_shoulder_x * t141),
+            -mul_add(w_left_shoulder_y, -t1, w_left_shoulder_z * t81),
+            mul_add(t46, t1, w_left_shoulder_x * t107),
         ),
     );
-    let t142 = mul_add(w_platform_x, -t1, t11 * w_platform_y);
-    let t143 = mul_add(t11, -w_platform_z, t12 * w_platform_x);
-    let t144 = mul_add(t12, -w_platform_y, w_platform_z * t1);
-    let t145 = mul_add(
-        t57,
+    let t108 = mul_add(w_platform_x, -t1, t9 * w_platform_y);
+    let t109 = mul_add(t9, -w_platform_z, t10 * w_platform_x);
+    let t110 = mul_add(t10, -w_platform_y, w_platform_z * t1);
+    let t111 = mul_add(
+        t43,
         -t1,
-        mul_add(w_platform_x, -t143, mul_add(t11, t59, w_platform_y * t144)),
+        mul_add(w_platform_x, -t109, mul_add(t9, t45, w_platform_y * t110)),
     );
-    y[1][3] = t145;
-    y[1][13] = t145;
-    let t146 = mul_add(
-        t11,
-        -t58,
-        mul_add(w_platform_z, -t144, mul_add(t12, t57, w_platform_x * t142)),
+    y[1][3] = t111;
+    y[1][13] = t111;
+    let t112 = mul_add(
+        t9,
+        -t44,
+        mul_add(w_platform_z, -t110, mul_add(t10, t43, w_platform_x * t108)),
     );
-    y[1][2] = t146;
-    y[1][12] = t146;
-    let t147 = mul_add(
-        t12,
-        -t59,
-        mul_add(w_platform_y, -t142, mul_add(t58, t1, w_platform_z * t143)),
+    y[1][2] = t112;
+    y[1][12] = t112;
+    let t113 = mul_add(
+        t10,
+        -t45,
+        mul_add(w_platform_y, -t108, mul_add(t44, t1, w_platform_z * t109)),
     );
-    y[1][1] = t147;
-    y[1][11] = t147;
-    let t148 = mul_add(w_right_elbow_x, -t53, w_right_elbow_y * t52);
-    y[3][41] = mul_add(t41, t79, w_right_elbow_z * t148);
-    let t149 = mul_add(w_right_elbow_z, -t52, t41 * w_right_elbow_x);
-    let t150 = mul_add(t41, -w_right_elbow_y, w_right_elbow_z * t53);
-    y[3][37] = mul_add(t52, t77, w_right_elbow_x * t150);
+    y[1][1] = t113;
+    y[1][11] = t113;
+    let t114 = mul_add(w_right_elbow_x, -t39, w_right_elbow_y * t38);
+    y[3][41] = mul_add(s_roll, -t57, w_right_elbow_z * t114);
+    let t115 = mul_add(w_right_elbow_z, -t38, -s_roll * w_right_elbow_x);
+    let t116 = mul_add(w_right_elbow_z, t39, s_roll * w_right_elbow_y);
+    y[3][37] = mul_add(t38, t55, w_right_elbow_x * t116);
     y[3][38] = mul_add(
-        t53,
-        t77,
-        mul_add(w_right_elbow_x, t149, mul_add(t52, t78, w_right_elbow_y * t150)),
+        t39,
+        t55,
+        mul_add(w_right_elbow_x, t115, mul_add(t38, t56, w_right_elbow_y * t116)),
     );
-    let t151 = mul_add(t41, t77, w_right_elbow_x * t148);
-    let t152 = mul_add(t53, t79, w_right_elbow_z * t149);
-    let t153 = mul_add(w_right_shoulder_x, -t46, w_right_shoulder_y * t45);
-    y[3][34] = mul_add(t41, t74, w_right_shoulder_z * t153);
-    let t154 = mul_add(w_right_shoulder_z, -t45, t41 * w_right_shoulder_x);
-    let t155 = mul_add(t41, -w_right_shoulder_y, w_right_shoulder_z * t46);
-    y[3][30] = mul_add(t45, t72, w_right_shoulder_x * t155);
+    let t117 = mul_add(t39, t57, w_right_elbow_z * t115);
+    let t118 = mul_add(w_right_shoulder_x, -t33, w_right_shoulder_y * t32);
+    y[3][34] = mul_add(s_roll, -t54, w_right_shoulder_z * t118);
+    let t119 = mul_add(w_right_shoulder_z, -t32, -s_roll * w_right_shoulder_x);
+    let t120 = mul_add(w_right_shoulder_z, t33, s_roll * w_right_shoulder_y);
+    y[3][30] = mul_add(t32, t52, w_right_shoulder_x * t120);
     y[3][31] = mul_add(
-        t46,
-        t72,
-        mul_add(w_right_shoulder_x, t154, mul_add(t45, t73, w_right_shoulder_y * t155)),
+        t33,
+        t52,
+        mul_add(w_right_shoulder_x, t119, mul_add(t32, t53, w_right_shoulder_y * t120)),
     );
-    let t156 = mul_add(t41, t72, w_right_shoulder_x * t153);
-    let t157 = mul_add(t46, t74, w_right_shoulder_z * t154);
-    let t158 = mul_add(w_left_elbow_x, -t38, w_left_elbow_y * t37);
-    y[3][27] = mul_add(t26, t70, w_left_elbow_z * t158);
-    let t159 = mul_add(w_left_elbow_z, -t37, t26 * w_left_elbow_x);
-    let t160 = mul_add(t26, -w_left_elbow_y, w_left_elbow_z * t38);
-    y[3][23] = mul_add(t37, t68, w_left_elbow_x * t160);
+    let t121 = mul_add(t33, t54, w_right_shoulder_z * t119);
+    let t122 = mul_add(w_left_elbow_x, -t27, w_left_elbow_y * t26);
+    y[3][27] = mul_add(s_roll, t51, w_left_elbow_z * t122);
+    let t123 = mul_add(w_left_elbow_z, -t26, s_roll * w_left_elbow_x);
+    let t124 = mul_add(s_roll, -w_left_elbow_y, w_left_elbow_z * t27);
+    y[3][23] = mul_add(t26, t49, w_left_elbow_x * t124);
     y[3][24] = mul_add(
-        t38,
-        t68,
-        mul_add(w_left_elbow_x, t159, mul_add(t37, t69, w_left_elbow_y * t160)),
+        t27,
+        t49,
+        mul_add(w_left_elbow_x, t123, mul_add(t26, t50, w_left_elbow_y * t124)),
     );
-    let t161 = mul_add(t26, t68, w_left_elbow_x * t158);
-    let t162 = mul_add(t38, t70, w_left_elbow_z * t159);
-    let t163 = mul_add(w_left_shoulder_x, -t31, w_left_shoulder_y * t30);
-    y[3][20] = mul_add(t26, t65, w_left_shoulder_z * t163);
-    let t164 = mul_add(w_left_shoulder_z, -t30, t26 * w_left_shoulder_x);
-    let t165 = mul_add(t26, -w_left_shoulder_y, w_left_shoulder_z * t31);
-    y[3][16] = mul_add(t30, t63, w_left_shoulder_x * t165);
+    let t125 = mul_add(s_roll, t49, w_left_elbow_x * t122);
+    let t126 = mul_add(t27, t51, w_left_elbow_z * t123);
+    let t127 = mul_add(w_left_shoulder_x, -t22, w_left_shoulder_y * t21);
+    y[3][20] = mul_add(s_roll, t48, w_left_shoulder_z * t127);
+    let t128 = mul_add(w_left_shoulder_z, -t21, s_roll * w_left_shoulder_x);
+    let t129 = mul_add(s_roll, -w_left_shoulder_y, w_left_shoulder_z * t22);
+    y[3][16] = mul_add(t21, t46, w_left_shoulder_x * t129);
     y[3][17] = mul_add(
-        t31,
-        t63,
-        mul_add(w_left_shoulder_x, t164, mul_add(t30, t64, w_left_shoulder_y * t165)),
+        t22,
+        t46,
+        mul_add(w_left_shoulder_x, t128, mul_add(t21, t47, w_left_shoulder_y * t129)),
     );
-    let t166 = mul_add(t26, t63, w_left_shoulder_x * t163);
-    let t167 = mul_add(t31, t65, w_left_shoulder_z * t164);
-    let t168 = s_roll * w_platform_x;
-    let t169 = mul_add(w_platform_y, -t8, -t168);
-    y[3][9] = mul_add(t58, t7, w_platform_z * t169);
-    let t170 = mul_add(w_platform_z, t8, w_platform_x * t7);
-    let t171 = mul_add(w_platform_y, -t7, s_roll * w_platform_z);
-    y[3][4] = mul_add(t57, -t8, w_platform_x * t171);
-    let t172 = mul_add(t57, t7, w_platform_x * t169);
-    let t173 = mul_add(s_roll, t58, w_platform_z * t170);
-    let t174 = mul_add(t52, t79, w_right_elbow_z * t150);
-    y[2][36] = t151 - t174;
-    y[3][39] = t151 + t174;
-    let t175 = mul_add(t41, t78, w_right_elbow_y * t148);
-    y[2][35] = t152 - t175;
-    y[3][40] = t152 + t175;
-    let t176 = mul_add(t45, t74, w_right_shoulder_z * t155);
-    y[2][29] = t156 - t176;
-    y[3][32] = t156 + t176;
-    let t177 = mul_add(t41, t73, w_right_shoulder_y * t153);
-    y[2][28] = t157 - t177;
-    y[3][33] = t157 + t177;
-    let t178 = mul_add(t37, t70, w_left_elbow_z * t160);
-    y[2][22] = t161 - t178;
-    y[3][25] = t161 + t178;
-    let t179 = mul_add(t26, t69, w_left_elbow_y * t158);
-    y[2][21] = t162 - t179;
-    y[3][26] = t162 + t179;
-    let t180 = mul_add(t30, t65, w_left_shoulder_z * t165);
-    y[2][15] = t166 - t180;
-    y[3][18] = t166 + t180;
-    let t181 = mul_add(t26, t64, w_left_shoulder_y * t163);
-    y[2][14] = t167 - t181;
-    y[3][19] = t167 + t181;
-    let t182 = s_roll * t57;
-    let t183 = mul_add(w_platform_x, t170, t182);
-    let t184 = mul_add(t59, -t8, w_platform_y * t171);
-    y[3][5] = t184 + t183;
-    let t185 = t184 - t183;
-    y[2][3] = t185;
-    y[2][13] = t185;
-    let t186 = mul_add(w_platform_z, -t171, t58 * t8);
-    y[3][6] = t172 - t186;
-    let t187 = t172 + t186;
-    y[2][2] = t187;
-    y[2][12] = t187;
-    let t188 = mul_add(t59, t7, w_platform_y * t169);
-    y[3][8] = t173 + t188;
-    let t189 = t173 - t188;
-    y[2][1] = t189;
-    y[2][11] = t189;
-    let t190 = s_roll * t59;
-    y[3][7] = mul_add(w_platform_y, t170, t190);
-    let t191 = mul_add(w_right_elbow_x, -t88, w_right_elbow_y * t89);
-    y[4][41] = mul_add(0.00000000000000006123233995736766 * s_pitch, t79, w_right_elbow_z * t191);
-    let t192 = mul_add(
-        w_right_elbow_z,
-        -t89,
-        0.00000000000000006123233995736766 * s_pitch * w_right_elbow_x,
+    let t130 = mul_add(s_roll, t46, w_left_shoulder_x * t127);
+    let t131 = mul_add(t22, t48, w_left_shoulder_z * t128);
+    let t132 = s_roll * w_platform_x;
+    let t133 = mul_add(w_platform_y, -t6, -t132);
+    y[3][9] = mul_add(t44, t5, w_platform_z * t133);
+    let t134 = mul_add(w_platform_z, t6, w_platform_x * t5);
+    let t135 = mul_add(w_platform_y, -t5, s_roll * w_platform_z);
+    y[3][4] = mul_add(t43, -t6, w_platform_x * t135);
+    let t136 = mul_add(t43, t5, w_platform_x * t133);
+    let t137 = mul_add(s_roll, t44, w_platform_z * t134);
+    let t138 = mul_add(s_roll, -t55, w_right_elbow_x * t114);
+    let t139 = mul_add(t38, t57, w_right_elbow_z * t116);
+    y[2][36] = t138 - t139;
+    y[3][39] = t138 + t139;
+    let t140 = mul_add(w_right_elbow_y, -t114, s_roll * t56);
+    y[2][35] = t117 + t140;
+    y[3][40] = t117 - t140;
+    let t141 = mul_add(s_roll, -t52, w_right_shoulder_x * t118);
+    let t142 = mul_add(t32, t54, w_right_shoulder_z * t120);
+    y[2][29] = t141 - t142;
+    y[3][32] = t141 + t142;
+    let t143 = mul_add(w_right_shoulder_y, -t118, s_roll * t53);
+    y[2][28] = t121 + t143;
+    y[3][33] = t121 - t143;
+    let t144 = mul_add(t26, t51, w_left_elbow_z * t124);
+    y[2][22] = t125 - t144;
+    y[3][25] = t125 + t144;
+    let t145 = mul_add(s_roll, t50, w_left_elbow_y * t122);
+    y[2][21] = t126 - t145;
+    y[3][26] = t126 + t145;
+    let t146 = mul_add(t21, t48, w_left_shoulder_z * t129);
+    y[2][15] = t130 - t146;
+    y[3][18] = t130 + t146;
+    let t147 = mul_add(s_roll, t47, w_left_shoulder_y * t127);
+    y[2][14] = t131 - t147;
+    y[3][19] = t131 + t147;
+    let t148 = s_roll * t43;
+    let t149 = mul_add(w_platform_x, t134, t148);
+    let t150 = mul_add(t45, -t6, w_platform_y * t135);
+    y[3][5] = t150 + t149;
+    let t151 = t150 - t149;
+    y[2][3] = t151;
+    y[2][13] = t151;
+    let t152 = mul_add(w_platform_z, -t135, t44 * t6);
+    y[3][6] = t136 - t152;
+    let t153 = t136 + t152;
+    y[2][2] = t153;
+    y[2][12] = t153;
+    let t154 = mul_add(t45, t5, w_platform_y * t133);
+    y[3][8] = t137 + t154;
+    let t155 = t137 - t154;
+    y[2][1] = t155;
+    y[2][11] = t155;
+    let t156 = s_roll * t45;
+    y[3][7] = mul_add(w_platform_y, t134, t156);
+    let t157 = mul_add(w_right_elbow_x, -t68, w_right_elbow_y * t69);
+    y[4][39] = mul_add(t57, t69, mul_add(t68, t35, w_right_elbow_x * t157));
+    y[4][40] = mul_add(t69, -t35, mul_add(t57, t68, w_right_elbow_y * t157));
+    y[4][41] = w_right_elbow_z * t157;
+    let t158 = mul_add(w_right_shoulder_x, -t64, w_right_shoulder_y * t67);
+    y[4][32] = mul_add(t54, t67, mul_add(t64, t29, w_right_shoulder_x * t158));
+    y[4][33] = mul_add(t67, -t29, mul_add(t54, t64, w_right_shoulder_y * t158));
+    y[4][34] = w_right_shoulder_z * t158;
+    let t159 = mul_add(w_left_elbow_x, -t76, w_left_elbow_y * t77);
+    y[4][25] = mul_add(t51, t77, mul_add(t76, t23, w_left_elbow_x * t159));
+    y[4][26] = mul_add(t77, -t23, mul_add(t51, t76, w_left_elbow_y * t159));
+    y[4][27] = w_left_elbow_z * t159;
+    let t160 = mul_add(w_left_shoulder_x, -t72, w_left_shoulder_y * t75);
+    y[4][18] = mul_add(t48, t75, mul_add(t72, t18, w_left_shoulder_x * t160));
+    y[4][19] = mul_add(t75, -t18, mul_add(t48, t72, w_left_shoulder_y * t160));
+    y[4][20] = w_left_shoulder_z * t160;
+    let t161 = mul_add(c_pitch, -w_platform_z, s_pitch * w_platform_x);
+    y[4][5] = mul_add(s_pitch, -t16, mul_add(c_pitch, t45, w_platform_x * t161));
+    y[4][7] = w_platform_y * t161;
+    y[4][8] = mul_add(s_pitch, t45, mul_add(w_platform_z, t161, c_pitch * t16));
+    let t162 = -t34;
+    y[9][37] = t162;
+    y[10][37] = t162;
+    let t163 = w_right_shoulder_y * w_right_shoulder_y;
+    let t164 = t28;
+    y[5][30] = t164;
+    let t165 = -w_left_elbow_x * w_left_elbow_y;
+    y[5][23] = t165;
+    y[7][23] = t165;
+    y[8][23] = t165;
+    let t166 = t19;
+    let t167 = -t17;
+    y[5][16] = t167;
+    y[7][16] = t167;
+    let t168 = -t56 - t36;
+    y[5][40] = t168;
+    let t169 = -t55 + t37;
+    y[5][39] = t169;
+    let t170 = mul_add(w_right_elbow_x, -w_right_elbow_x, w_right_elbow_y * w_right_elbow_y);
+    y[5][38] = t170;
+    let t171 = t30;
+    let t172 = -t53 - t171;
+    y[5][33] = t172;
+    y[9][33] = -t172;
+    let t173 = -t52 + t31;
+    y[5][32] = t173;
+    y[9][32] = -t173;
+    let t174 = mul_add(w_right_shoulder_x, -w_right_shoulder_x, t163);
+    y[5][31] = t174;
+    y[9][31] = -t174;
+    let t175 = t50 + t24;
+    y[5][26] = t175;
+    y[7][26] = t175;
+    y[8][26] = t175;
+    let t176 = t49 - t25;
+    y[5][25] = t176;
+    y[7][25] = t176;
+    y[8][25] = t176;
+    let t177 = mul_add(w_left_elbow_y, -w_left_elbow_y, w_left_elbow_x * w_left_elbow_x);
+    y[5][24] = t177;
+    y[7][24] = t177;
+    y[8][24] = t177;
+    let t178 = t47 + t166;
+    y[5][19] = t178;
+    y[7][19] = t178;
+    let t179 = t46 - t20;
+    y[5][18] = t179;
+    y[7][18] = t179;
+    let t180 = w_left_shoulder_y * w_left_shoulder_y;
+    let t181 = mul_add(w_left_shoulder_x, w_left_shoulder_x, -t180);
+    y[5][17] = t181;
+    y[7][17] = t181;
+    let t182 = t14;
+    y[5][8] = t44 - t182;
+    let t183 = t43 + t61;
+    y[5][5] = t183;
+    y[6][12] = t183;
+    let t184 = mul_add(s_right_shoulder, -s_right_elbow, c_right_shoulder * c_right_elbow);
+    let t185 = mul_add(s_right_shoulder, c_right_elbow, c_right_shoulder * s_right_elbow);
+    let t186 = mul_add(w_right_elbow_x, -t184, w_right_elbow_y * t185);
+    y[6][35] = mul_add(t185, -t35, mul_add(w_right_elbow_y, -t186, t57 * t184));
+    y[6][36] = mul_add(t57, -t185, mul_add(t184, -t35, w_right_elbow_x * t186));
+    let t187 = mul_add(
+        c_right_shoulder,
+        -w_right_shoulder_x,
+        s_right_shoulder * w_right_shoulder_y,
     );
-    y[4][40] = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        t78,
-        mul_add(t79, t88, mul_add(w_right_elbow_z, t192, w_right_elbow_y * t191)),
-    );
-    let t193 = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        -w_right_elbow_y,
-        w_right_elbow_z * t88,
-    );
-    y[4][37] = mul_add(t77, t89, w_right_elbow_x * t193);
-    y[4][38] = mul_add(
-        t78,
-        t89,
-        mul_add(t77, t88, mul_add(w_right_elbow_y, t193, w_right_elbow_x * t192)),
-    );
-    y[4][39] = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        t77,
-        mul_add(t79, t89, mul_add(w_right_elbow_z, t193, w_right_elbow_x * t191)),
-    );
-    let t194 = mul_add(w_right_shoulder_x, -t85, w_right_shoulder_y * t87);
-    y[4][34] = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        t74,
-        w_right_shoulder_z * t194,
-    );
-    let t195 = mul_add(
-        w_right_shoulder_z,
-        -t87,
-        0.00000000000000006123233995736766 * s_pitch * w_right_shoulder_x,
-    );
-    y[4][33] = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        t73,
-        mul_add(t74, t85, mul_add(w_right_shoulder_z, t195, w_right_shoulder_y * t194)),
-    );
-    let t196 = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        -w_right_shoulder_y,
-        w_right_shoulder_z * t85,
-    );
-    y[4][30] = mul_add(t72, t87, w_right_shoulder_x * t196);
-    y[4][31] = mul_add(
-        t73,
-        t87,
-        mul_add(t72, t85, mul_add(w_right_shoulder_y, t196, w_right_shoulder_x * t195)),
-    );
-    y[4][32] = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        t72,
-        mul_add(t74, t87, mul_add(w_right_shoulder_z, t196, w_right_shoulder_x * t194)),
-    );
-    let t197 = mul_add(w_left_elbow_x, -t94, w_left_elbow_y * t95);
-    y[4][27] = mul_add(0.00000000000000006123233995736766 * s_pitch, t70, w_left_elbow_z * t197);
-    let t198 = mul_add(
-        w_left_elbow_z,
-        -t95,
-        0.00000000000000006123233995736766 * s_pitch * w_left_elbow_x,
-    );
-    y[4][26] = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        t69,
-        mul_add(t70, t94, mul_add(w_left_elbow_z, t198, w_left_elbow_y * t197)),
-    );
-    let t199 = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        -w_left_elbow_y,
-        w_left_elbow_z * t94,
-    );
-    y[4][23] = mul_add(t68, t95, w_left_elbow_x * t199);
-    y[4][24] = mul_add(
-        t69,
-        t95,
-        mul_add(t68, t94, mul_add(w_left_elbow_y, t199, w_left_elbow_x * t198)),
-    );
-    y[4][25] = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        t68,
-        mul_add(t70, t95, mul_add(w_left_elbow_z, t199, w_left_elbow_x * t197)),
-    );
-    let t200 = mul_add(w_left_shoulder_x, -t91, w_left_shoulder_y * t93);
-    y[4][20] = mul_add(0.00000000000000006123233995736766 * s_pitch, t65, w_left_shoulder_z * t200);
-    let t201 = mul_add(
-        w_left_shoulder_z,
-        -t93,
-        0.00000000000000006123233995736766 * s_pitch * w_left_shoulder_x,
-    );
-    y[4][19] = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        t64,
-        mul_add(t65, t91, mul_add(w_left_shoulder_z, t201, w_left_shoulder_y * t200)),
-    );
-    let t202 = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        -w_left_shoulder_y,
-        w_left_shoulder_z * t91,
-    );
-    y[4][16] = mul_add(t63, t93, w_left_shoulder_x * t202);
-    y[4][17] = mul_add(
-        t64,
-        t93,
-        mul_add(t63, t91, mul_add(w_left_shoulder_y, t202, w_left_shoulder_x * t201)),
-    );
-    y[4][18] = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        t63,
-        mul_add(t65, t93, mul_add(w_left_shoulder_z, t202, w_left_shoulder_x * t200)),
-    );
-    let t203 = mul_add(c_pitch, -w_platform_z, s_pitch * w_platform_x);
-    y[4][5] = mul_add(s_pitch, -t19, mul_add(c_pitch, t59, w_platform_x * t203));
-    y[4][7] = w_platform_y * t203;
-    y[4][8] = mul_add(s_pitch, t59, mul_add(w_platform_z, t203, c_pitch * t19));
-    let t204 = mul_add(w_right_elbow_x, -t96, w_right_elbow_y * t97);
-    y[5][41] = mul_add(w_right_elbow_z, t204, -t79);
-    let t205 = mul_add(w_right_elbow_z, -t97, -w_right_elbow_x);
-    y[5][40] = mul_add(
-        t79,
-        t96,
-        mul_add(w_right_elbow_z, t205, mul_add(w_right_elbow_y, t204, -t78)),
-    );
-    let t206 = mul_add(w_right_elbow_z, t96, w_right_elbow_y);
-    y[5][37] = mul_add(t77, t97, w_right_elbow_x * t206);
-    y[5][38] = mul_add(
-        t78,
-        t97,
-        mul_add(t77, t96, mul_add(w_right_elbow_y, t206, w_right_elbow_x * t205)),
-    );
-    y[5][39] = mul_add(
-        t79,
-        t97,
-        mul_add(w_right_elbow_z, t206, mul_add(w_right_elbow_x, t204, -t77)),
-    );
-    let t207 = c_right_shoulder * w_right_shoulder_x;
-    let t208 = -0.00000000000000006123233995736766 * (t207 - t42);
-    y[5][34] = mul_add(w_right_shoulder_z, t208, -t74);
-    let t209 = s_right_shoulder * w_right_shoulder_z;
-    let t210 = mul_add(0.00000000000000006123233995736766, -t209, -w_right_shoulder_x);
-    y[5][33] = mul_add(
-        0.00000000000000006123233995736766,
-        t75,
-        mul_add(w_right_shoulder_z, t210, mul_add(w_right_shoulder_y, t208, -t73)),
-    );
-    let t211 = mul_add(0.00000000000000006123233995736766, t44, w_right_shoulder_y);
-    y[5][30] = mul_add(
-        0.00000000000000006123233995736766 * s_right_shoulder,
-        t72,
-        w_right_shoulder_x * t211,
-    );
-    y[5][31] = mul_add(
-        0.00000000000000006123233995736766,
-        mul_add(s_right_shoulder, t73, c_right_shoulder * t72),
-        mul_add(w_right_shoulder_y, t211, w_right_shoulder_x * t210),
-    );
-    y[5][32] = mul_add(
-        0.00000000000000006123233995736766,
-        t76,
-        mul_add(w_right_shoulder_z, t211, mul_add(w_right_shoulder_x, t208, -t72)),
-    );
-    let t212 = mul_add(w_left_elbow_x, -t98, w_left_elbow_y * t99);
-    y[5][27] = mul_add(w_left_elbow_z, t212, t70);
-    let t213 = mul_add(w_left_elbow_z, -t99, w_left_elbow_x);
-    y[5][26] = mul_add(t70, t98, mul_add(w_left_elbow_z, t213, mul_add(w_left_elbow_y, t212, t69)));
-    let t214 = mul_add(w_left_elbow_z, t98, -w_left_elbow_y);
-    y[5][23] = mul_add(t68, t99, w_left_elbow_x * t214);
-    y[5][24] = mul_add(
-        t69,
-        t99,
-        mul_add(t68, t98, mul_add(w_left_elbow_y, t214, w_left_elbow_x * t213)),
-    );
-    y[5][25] = mul_add(t70, t99, mul_add(w_left_elbow_z, t214, mul_add(w_left_elbow_x, t212, t68)));
-    let t215 = c_left_shoulder * w_left_shoulder_x;
-    let t216 = -0.00000000000000006123233995736766 * (t215 - t27);
-    y[5][20] = mul_add(w_left_shoulder_z, t216, t65);
-    let t217 = s_left_shoulder * w_left_shoulder_z;
-    let t218 = mul_add(0.00000000000000006123233995736766, -t217, w_left_shoulder_x);
-    y[5][19] = mul_add(
-        0.00000000000000006123233995736766,
-        t66,
-        mul_add(w_left_shoulder_z, t218, mul_add(w_left_shoulder_y, t216, t64)),
-    );
-    let t219 = mul_add(0.00000000000000006123233995736766, t29, -w_left_shoulder_y);
-    y[5][16] = mul_add(
-        0.00000000000000006123233995736766 * s_left_shoulder,
-        t63,
-        w_left_shoulder_x * t219,
-    );
-    y[5][17] = mul_add(
-        0.00000000000000006123233995736766,
-        mul_add(s_left_shoulder, t64, c_left_shoulder * t63),
-        mul_add(w_left_shoulder_y, t219, w_left_shoulder_x * t218),
-    );
-    y[5][18] = mul_add(
-        0.00000000000000006123233995736766,
-        t67,
-        mul_add(w_left_shoulder_z, t219, mul_add(w_left_shoulder_x, t216, t63)),
-    );
-    let t220 = t17;
-    y[5][8] = t58 - t220;
-    let t221 = t57 + t81;
-    y[5][5] = t221;
-    y[6][12] = t221;
-    let t222 = t47 - t50;
-    let t223 = t48 + t49;
-    let t224 = mul_add(w_right_elbow_x, -t222, w_right_elbow_y * t223);
-    y[6][35] = mul_add(
-        w_right_elbow_y,
-        -t224,
-        mul_add(
-            t79,
-            t222,
-            mul_add(
-                w_right_elbow_z,
-                mul_add(
-                    w_right_elbow_z,
-                    -t223,
-                    0.00000000000000006123233995736766 * w_right_elbow_x,
-                ),
-                -0.00000000000000006123233995736766 * t78,
-            ),
-        ),
-    );
-    y[6][36] = mul_add(
-        t79,
-        -t223,
-        mul_add(
-            w_right_elbow_z,
-            -mul_add(w_right_elbow_z, t222, -0.00000000000000006123233995736766 * w_right_elbow_y),
-            mul_add(w_right_elbow_x, t224, 0.00000000000000006123233995736766 * t77),
-        ),
-    );
-    let t225 = -t207 + t42;
     y[6][28] = mul_add(
-        w_right_shoulder_y,
-        -t225,
-        mul_add(
-            w_right_shoulder_z,
-            mul_add(0.00000000000000006123233995736766, w_right_shoulder_x, -t209),
-            mul_add(-0.00000000000000006123233995736766, t73, t75),
-        ),
+        s_right_shoulder,
+        -t29,
+        mul_add(w_right_shoulder_y, -t187, c_right_shoulder * t54),
     );
     y[6][29] = mul_add(
-        w_right_shoulder_z,
-        -mul_add(-0.00000000000000006123233995736766, w_right_shoulder_y, t44),
-        mul_add(w_right_shoulder_x, t225, mul_add(0.00000000000000006123233995736766, t72, -t76)),
+        s_right_shoulder,
+        -t54,
+        mul_add(c_right_shoulder, -t29, w_right_shoulder_x * t187),
     );
-    let t226 = -t32 + t35;
-    let t227 = -t33 - t34;
-    let t228 = mul_add(w_left_elbow_x, -t226, w_left_elbow_y * t227);
-    y[6][21] = mul_add(
-        w_left_elbow_y,
-        -t228,
-        mul_add(
-            t70,
-            t226,
-            mul_add(
-                w_left_elbow_z,
-                mul_add(w_left_elbow_z, -t227, 0.00000000000000006123233995736766 * w_left_elbow_x),
-                -0.00000000000000006123233995736766 * t69,
-            ),
-        ),
-    );
-    y[6][22] = mul_add(
-        t70,
-        -t227,
-        mul_add(
-            w_left_elbow_z,
-            -mul_add(w_left_elbow_z, t226, -0.00000000000000006123233995736766 * w_left_elbow_y),
-            mul_add(w_left_elbow_x, t228, 0.00000000000000006123233995736766 * t68),
-        ),
-    );
-    let t229 = t215 - t27;
+    let t188 = mul_add(c_left_shoulder, -c_left_elbow, s_left_shoulder * s_left_elbow);
+    let t189 = mul_add(s_left_shoulder, -c_left_elbow, -c_left_shoulder * s_left_elbow);
+    let t190 = mul_add(w_left_elbow_x, -t188, w_left_elbow_y * t189);
+    y[6][21] = mul_add(t189, -t23, mul_add(w_left_elbow_y, -t190, t51 * t188));
+    y[6][22] = mul_add(t51, -t189, mul_add(t188, -t23, w_left_elbow_x * t190));
+    let t191 = mul_add(s_left_shoulder, -w_left_shoulder_y, c_left_shoulder * w_left_shoulder_x);
     y[6][14] = mul_add(
-        w_left_shoulder_y,
-        -t229,
-        mul_add(
-            w_left_shoulder_z,
-            mul_add(0.00000000000000006123233995736766, w_left_shoulder_x, t217),
-            mul_add(-0.00000000000000006123233995736766, t64, -t66),
-        ),
+        c_left_shoulder,
+        -t48,
+        mul_add(w_left_shoulder_y, -t191, s_left_shoulder * t18),
     );
     y[6][15] = mul_add(
-        w_left_shoulder_z,
-        -mul_add(-0.00000000000000006123233995736766, w_left_shoulder_y, -t29),
-        mul_add(w_left_shoulder_x, t229, mul_add(0.00000000000000006123233995736766, t63, t67)),
+        s_left_shoulder,
+        t48,
+        mul_add(c_left_shoulder, t18, w_left_shoulder_x * t191),
     );
-    let t230 = -w_left_elbow_x * w_left_elbow_y;
-    y[7][23] = t230;
-    y[8][23] = t230;
-    let t231 = w_left_shoulder_x * w_left_shoulder_z;
-    y[7][19] = t64 + t231;
-    let t232 = mul_add(w_left_elbow_x, w_left_elbow_z, t69);
-    y[7][26] = t232;
-    y[8][26] = t232;
-    let t233 = mul_add(w_left_elbow_y, -w_left_elbow_z, t68);
-    y[7][25] = t233;
-    y[8][25] = t233;
-    let t234 = mul_add(w_left_elbow_y, -w_left_elbow_y, w_left_elbow_x * w_left_elbow_x);
-    y[7][24] = t234;
-    y[8][24] = t234;
-    let t235 = w_left_shoulder_y * w_left_shoulder_y;
-    y[7][17] = mul_add(w_left_shoulder_x, w_left_shoulder_x, -t235);
-    let t236 = -w_right_elbow_x * w_right_elbow_y;
-    y[9][37] = t236;
-    y[10][37] = t236;
-    let t237 = w_right_shoulder_x * w_right_shoulder_z;
-    y[9][33] = t73 + t237;
-    let t238 = mul_add(w_right_elbow_x, w_right_elbow_z, t78);
-    y[9][40] = t238;
-    y[10][40] = t238;
-    let t239 = mul_add(w_right_elbow_y, -w_right_elbow_z, t77);
-    y[9][39] = t239;
-    y[10][39] = t239;
-    let t240 = mul_add(w_right_elbow_y, -w_right_elbow_y, w_right_elbow_x * w_right_elbow_x);
-    y[9][38] = t240;
-    y[10][38] = t240;
-    let t241 = w_right_shoulder_y * w_right_shoulder_y;
-    y[9][31] = mul_add(w_right_shoulder_x, w_right_shoulder_x, -t241);
-    let t242 = tanh(100.0 * torso_lift_dot);
-    y[6][55] = t242;
-    let t243 = tanh(100.0 * left_shoulder_dot);
-    y[7][58] = t243;
-    let t244 = tanh(100.0 * left_elbow_dot);
-    y[8][61] = t244;
-    let t245 = tanh(100.0 * right_shoulder_dot);
-    y[9][64] = t245;
-    let t246 = tanh(100.0 * right_elbow_dot);
-    y[10][67] = t246;
-    let t247 = 0.3 * s_roll;
-    let t248 = 0.4 * t8;
-    let t249 = t247 + t248;
-    let t250 = t247 - t248;
-    let t251 = 0.1 * t13;
-    let t252 = mul_add(0.1, w_platform_z, -0.2 * w_platform_x);
-    let t253 = torso_lift + 0.1;
-    let t254 = 0.45 * w_platform_y;
-    let t255 = 0.2 * w_platform_z;
-    let t256 = -t255 + t254;
-    let t257 = t255 + t254;
-    let t258 = 0.4 * s_pitch;
-    let t259 = 0.3 * c_roll;
-    let t260 = 0.4 * t13;
-    let t261 = 0.1 * t82;
-    let t262 = 0.2 * t220;
-    let t263 = 0.45 * t80;
-    let t264 = 0.2 * t83;
-    let t265 = 0.45 * t83;
-    let t266 = z_ddot + 9.81;
-    let t267 = mul_add(s_roll, t266, c_roll * t55);
-    y[4][1] = s_pitch * t267;
-    y[4][3] = -c_pitch * t267;
-    let t268 = mul_add(c_roll, t266, -s_roll * t55);
-    let t269 = mul_add(s_pitch, -t268, c_pitch * t54);
-    y[3][3] = mul_add(t267, t8, s_roll * t269);
-    y[5][3] = t269;
-    let t270 = mul_add(c_pitch, t268, s_pitch * t54);
-    y[0][0] = mul_add(t267, -t2, mul_add(t9, t269, t10 * t270));
-    y[1][0] = mul_add(t11, t269, mul_add(t267, t1, t12 * t270));
-    y[2][0] = mul_add(t269, -t8, mul_add(s_roll, t267, t270 * t7));
-    y[3][1] = mul_add(s_roll, -t270, t267 * t7);
-    y[3][2] = mul_add(t270, -t8, -t269 * t7);
-    y[4][2] = mul_add(s_pitch, -t269, c_pitch * t270);
-    y[5][1] = -t270;
-    let t271 = 0.2 * t57;
-    let t272 = 0.1 * t59;
-    let t273 = mul_add(
+    let t192 = -t168;
+    y[9][40] = t192;
+    y[10][40] = t192;
+    let t193 = -t169;
+    y[9][39] = t193;
+    y[10][39] = t193;
+    let t194 = -t170;
+    y[9][38] = t194;
+    y[10][38] = t194;
+    let t195 = tanh(100.0 * torso_lift_dot);
+    y[6][55] = t195;
+    let t196 = tanh(100.0 * left_shoulder_dot);
+    y[7][58] = t196;
+    let t197 = tanh(100.0 * left_elbow_dot);
+    y[8][61] = t197;
+    let t198 = tanh(100.0 * right_shoulder_dot);
+    y[9][64] = t198;
+    let t199 = tanh(100.0 * right_elbow_dot);
+    y[10][67] = t199;
+    let t200 = 0.3 * s_roll;
+    let t201 = 0.4 * t6;
+    let t202 = t200 + t201;
+    let t203 = t200 - t201;
+    let t204 = 0.1 * t5;
+    let t205 = mul_add(0.1, w_platform_z, -0.2 * w_platform_x);
+    let t206 = torso_lift + 0.1;
+    let t207 = 0.45 * w_platform_y;
+    let t208 = 0.2 * w_platform_z;
+    let t209 = -t208 + t207;
+    let t210 = t208 + t207;
+    let t211 = 0.4 * s_pitch;
+    let t212 = 0.3 * c_roll;
+    let t213 = 0.4 * t5;
+    let t214 = 0.1 * t59;
+    let t215 = 0.2 * t182;
+    let t216 = 0.45 * t58;
+    let t217 = 0.2 * t60;
+    let t218 = 0.45 * t60;
+    let t219 = z_ddot + 9.81;
+    let t220 = mul_add(s_roll, t219, c_roll * t41);
+    y[4][1] = s_pitch * t220;
+    y[4][3] = -c_pitch * t220;
+    let t221 = mul_add(c_roll, t219, -s_roll * t41);
+    let t222 = mul_add(s_pitch, -t221, c_pitch * t40);
+    y[3][3] = mul_add(t220, t6, s_roll * t222);
+    y[5][3] = t222;
+    let t223 = mul_add(c_pitch, t221, s_pitch * t40);
+    y[0][0] = mul_add(t220, -t2, mul_add(t7, t222, t8 * t223));
+    y[1][0] = mul_add(t9, t222, mul_add(t220, t1, t10 * t223));
+    y[2][0] = mul_add(t222, -t6, mul_add(s_roll, t220, t223 * t5));
+    y[3][1] = mul_add(s_roll, -t223, t220 * t5);
+    y[3][2] = mul_add(t223, -t6, -t222 * t5);
+    y[4][2] = mul_add(s_pitch, -t222, c_pitch * t223);
+    y[5][1] = -t223;
+    let t224 = 0.2 * t43;
+    let t225 = 0.1 * t45;
+    let t226 = mul_add(
         2.0 * w_platform_y,
         torso_lift_dot,
         mul_add(
-            t253,
-            t15,
-            mul_add(t59, t253, mul_add(w_platform_z, -t252, -t261) + mul_add(0.2, t59, t269)),
+            t206,
+            t12,
+            mul_add(t45, t206, mul_add(w_platform_z, -t205, -t214) + mul_add(0.2, t45, t222)),
         ),
     );
-    let t274 = mul_add(
+    let t227 = mul_add(
         -2.0 * w_platform_x,
         torso_lift_dot,
         mul_add(
-            t253,
-            t18,
-            mul_add(t57, -t253, mul_add(0.1, t220, 0.2 * t81) + (t267 + mul_add(0.1, t58, -t271))),
+            t206,
+            t15,
+            mul_add(t43, -t206, mul_add(0.1, t182, 0.2 * t61) + (t220 + mul_add(0.1, t44, -t224))),
         ),
     );
-    let t275 = torso_lift_ddot
-        + (mul_add(t253, -t14, -t253 * t19)
-                + (mul_add(w_platform_x, t252, -0.2 * t82) + (-t272 + t270)));
-    y[0][10] = mul_add(t274, -t2, mul_add(t9, t273, t10 * t275));
-    y[1][10] = mul_add(t11, t273, mul_add(t274, t1, t12 * t275));
-    y[2][10] = mul_add(t273, -t8, mul_add(s_roll, t274, t275 * t7));
-    y[6][10] = t275;
-    let t276 = 0.45 * t59;
-    let t277 = 0.2 * t58;
-    let t278 = mul_add(-0.45, t57, t274);
-    let t279 = (t263 + t262) + (t273 + (-t277 + t276));
-    let t280 = mul_add(w_platform_z, t256, -t264) + t278;
-    let t281 = mul_add(w_platform_y, -t256, -t265) + (t271 + t275);
-    let t282 = mul_add(0.00000000000000006123233995736766, t280, -t281);
-    let t283 = mul_add(0.00000000000000006123233995736766, t281, t280);
-    let t284 = mul_add(s_left_shoulder, t282, c_left_shoulder * t279);
-    y[7][15] = -t284;
-    let t285 = mul_add(s_left_shoulder, -t279, c_left_shoulder * t282);
-    y[7][14] = t285;
-    let t286 = (-0.3 * mul_add(w_left_shoulder_z, w_left_shoulder_z, t235)) + t284;
-    let t287 = mul_add(0.3, t28, mul_add(0.3, t65, t285));
-    let t288 = mul_add(0.3, t231, mul_add(-0.3, t64, t283));
-    let t289 = mul_add(s_left_elbow, t287, c_left_elbow * t286);
-    y[8][22] = -t289;
-    let t290 = mul_add(s_left_elbow, -t286, c_left_elbow * t287);
-    y[8][21] = t290;
-    let t291 = (t263 - t262) + (t273 + (t277 + t276));
-    let t292 = mul_add(w_platform_z, t257, t264) + t278;
-    let t293 = mul_add(w_platform_y, -t257, -t265) + (-t271 + t275);
-    let t294 = mul_add(0.00000000000000006123233995736766, t292, t293);
-    let t295 = mul_add(0.00000000000000006123233995736766, t293, -t292);
-    let t296 = mul_add(s_right_shoulder, t294, c_right_shoulder * t291);
-    y[9][29] = -t296;
-    let t297 = mul_add(s_right_shoulder, -t291, c_right_shoulder * t294);
-    y[9][28] = t297;
-    let t298 = (-0.3 * mul_add(w_right_shoulder_z, w_right_shoulder_z, t241)) + t296;
-    let t299 = mul_add(0.3, t43, mul_add(0.3, t74, t297));
-    let t300 = mul_add(0.3, t237, mul_add(-0.3, t73, t295));
-    let t301 = mul_add(s_right_elbow, t299, c_right_elbow * t298);
-    y[10][36] = -t301;
-    let t302 = mul_add(s_right_elbow, -t298, c_right_elbow * t299);
-    y[10][35] = t302;
-    let t303 = 0.1 * t8;
-    let t304 = t303 + t260;
-    y[5][49] = -t304;
-    let t305 = t303 - t260;
-    let t306 = -t305;
-    y[5][43] = t306;
-    y[5][46] = t306;
-    let t307 = 0.2 * t8;
-    let t308 = 0.2 * t13;
-    let t309 = 0.2 * c_pitch;
-    let t310 = 0.1 * s_roll;
-    let t311 = mul_add(t253, t8, t307 + t251);
-    let t312 = mul_add(s_roll, t253, 0.2 * s_roll);
-    let t313 = mul_add(0.45, s_roll, t312);
-    let t314 = -t310 - t307;
-    let t315 = mul_add(0.45, t8, t311);
-    let t316 = 0.00000000000000006123233995736766 * t315;
-    let t317 = -t314 + t316;
-    let t318 = -t308 + t313;
-    let t319 = mul_add(0.00000000000000006123233995736766, t314, t315);
-    let t320 = mul_add(s_left_shoulder, -t318, c_left_shoulder * t317);
-    let t321 = mul_add(c_left_shoulder, t318, s_left_shoulder * t317);
-    let t322 = mul_add(0.3, t26, t320);
-    let t323 = -t310 + t307;
-    let t324 = t316 + t323;
-    let t325 = t308 + t313;
-    let t326 = mul_add(0.00000000000000006123233995736766, t323, -t315);
-    let t327 = mul_add(s_right_shoulder, -t325, c_right_shoulder * t324);
-    let t328 = mul_add(c_right_shoulder, t325, s_right_shoulder * t324);
-    let t329 = mul_add(0.3, t41, t327);
-    let t330 = mul_add(-0.3, t46, t326);
-    let t331 = mul_add(s_right_elbow, -t328, c_right_elbow * t329);
-    let t332 = mul_add(c_right_elbow, t328, s_right_elbow * t329);
-    let t333 = mul_add(w_right_elbow_x, -t331, w_right_elbow_y * t332);
+    let t228 = torso_lift_ddot
+        + (mul_add(t206, -t11, -t206 * t16)
+                + (mul_add(w_platform_x, t205, -0.2 * t59) + (-t225 + t223)));
+    y[0][10] = mul_add(t227, -t2, mul_add(t7, t226, t8 * t228));
+    y[1][10] = mul_add(t9, t226, mul_add(t227, t1, t10 * t228));
+    y[2][10] = mul_add(t226, -t6, mul_add(s_roll, t227, t228 * t5));
+    y[6][10] = t228;
+    let t229 = 0.45 * t45;
+    let t230 = 0.2 * t44;
+    let t231 = mul_add(-0.45, t43, t227);
+    let t232 = (t216 + t215) + (t226 + (-t230 + t229));
+    let t233 = mul_add(w_platform_z, t209, -t217) + t231;
+    let t234 = mul_add(w_platform_y, -t209, -t218) + (t224 + t228);
+    let t235 = mul_add(s_left_shoulder, -t234, c_left_shoulder * t232);
+    y[7][15] = -t235;
+    let t236 = mul_add(c_left_shoulder, -t234, -s_left_shoulder * t232);
+    y[7][14] = t236;
+    let t237 = (-0.3 * (t180 + t18)) + t235;
+    let t238 = mul_add(0.3, t17, mul_add(0.3, t48, t236));
+    let t239 = mul_add(0.3, t166, mul_add(-0.3, t47, t233));
+    let t240 = mul_add(s_left_elbow, t238, c_left_elbow * t237);
+    y[8][22] = -t240;
+    let t241 = mul_add(s_left_elbow, -t237, c_left_elbow * t238);
+    y[8][21] = t241;
+    let t242 = (t216 - t215) + (t226 + (t230 + t229));
+    let t243 = mul_add(w_platform_z, t210, t217) + t231;
+    let t244 = mul_add(w_platform_y, -t210, -t218) + (-t224 + t228);
+    let t245 = mul_add(s_right_shoulder, t244, c_right_shoulder * t242);
+    y[9][29] = -t245;
+    let t246 = mul_add(s_right_shoulder, -t242, c_right_shoulder * t244);
+    y[9][28] = t246;
+    let t247 = (-0.3 * (t163 + t29)) + t245;
+    let t248 = mul_add(0.3, t164, mul_add(0.3, t54, t246));
+    let t249 = mul_add(0.3, t171, mul_add(-0.3, t53, -t243));
+    let t250 = mul_add(s_right_elbow, t248, c_right_elbow * t247);
+    y[10][36] = -t250;
+    let t251 = mul_add(s_right_elbow, -t247, c_right_elbow * t248);
+    y[10][35] = t251;
+    let t252 = 0.1 * t6;
+    let t253 = t252 + t213;
+    y[5][49] = -t253;
+    let t254 = t252 - t213;
+    let t255 = -t254;
+    y[5][43] = t255;
+    y[5][46] = t255;
+    let t256 = 0.2 * t6;
+    let t257 = 0.2 * t5;
+    let t258 = 0.1 * s_roll;
+    let t259 = mul_add(t206, t6, t256 + t204);
+    let t260 = mul_add(s_roll, t206, 0.2 * s_roll);
+    let t261 = mul_add(0.45, s_roll, t260);
+    let t262 = t258 + t256;
+    let t263 = -t257 + t261;
+    let t264 = mul_add(0.45, t6, t259);
+    let t265 = mul_add(s_left_shoulder, -t263, c_left_shoulder * t262);
+    let t266 = mul_add(c_left_shoulder, t263, s_left_shoulder * t262);
+    let t267 = t200 + t265;
+    let t268 = -t258 + t256;
+    let t269 = t257 + t261;
+    let t270 = -t264;
+    let t271 = mul_add(s_right_shoulder, -t269, c_right_shoulder * t268);
+    let t272 = mul_add(c_right_shoulder, t269, s_right_shoulder * t268);
+    let t273 = -t200 + t271;
+    let t274 = mul_add(-0.3, t33, t270);
+    let t275 = mul_add(s_right_elbow, -t272, c_right_elbow * t273);
+    let t276 = mul_add(c_right_elbow, t272, s_right_elbow * t273);
+    let t277 = mul_add(w_right_elbow_x, -t275, w_right_elbow_y * t276);
     y[3][35] = mul_add(
-        t53,
-        -t300,
+        t39,
+        -t249,
         mul_add(
-            t79,
-            t331,
+            s_roll,
+            -t251,
             mul_add(
-                w_right_elbow_z,
-                mul_add(w_right_elbow_z, -t332, w_right_elbow_x * t330),
-                t41 * t302,
+                t57,
+                t275,
+                w_right_elbow_z * mul_add(w_right_elbow_z, -t276, w_right_elbow_x * t274),
             ),
         ),
     )
-        - mul_add(t78, t330, w_right_elbow_y * t333);
-    y[3][36] = mul_add(t41, -t301, mul_add(t77, t330, mul_add(w_right_elbow_x, t333, t52 * t300)))
+        - mul_add(t56, t274, w_right_elbow_y * t277);
+    y[3][36] = mul_add(t55, t274, mul_add(w_right_elbow_x, t277, mul_add(t38, t249, s_roll * t250)))
         - mul_add(
-            t79,
-            t332,
-            w_right_elbow_z * mul_add(w_right_elbow_y, -t330, w_right_elbow_z * t331),
+            t57,
+            t276,
+            w_right_elbow_z * mul_add(w_right_elbow_y, -t274, w_right_elbow_z * t275),
         );
-    let t334 = mul_add(w_right_shoulder_x, -t327, w_right_shoulder_y * t328);
+    let t278 = mul_add(w_right_shoulder_x, -t271, w_right_shoulder_y * t272);
     y[3][28] = mul_add(
-        t46,
-        -t295,
+        s_roll,
+        -t246,
         mul_add(
-            t74,
-            t327,
+            t54,
+            t271,
             mul_add(
                 w_right_shoulder_z,
-                mul_add(w_right_shoulder_z, -t328, w_right_shoulder_x * t326),
-                t41 * t297,
+                mul_add(w_right_shoulder_z, -t272, w_right_shoulder_x * t270),
+                t33 * t243,
             ),
         ),
     )
-        - mul_add(t73, t326, w_right_shoulder_y * t334);
+        - mul_add(t53, t270, w_right_shoulder_y * t278);
     y[3][29] = mul_add(
-        t41,
-        -t296,
-        mul_add(t72, t326, mul_add(w_right_shoulder_x, t334, t45 * t295)),
+        t32,
+        -t243,
+        mul_add(t52, t270, mul_add(w_right_shoulder_x, t278, s_roll * t245)),
     )
         - mul_add(
-            t74,
-            t328,
-            w_right_shoulder_z * mul_add(w_right_shoulder_y, -t326, w_right_shoulder_z * t327),
+            t54,
+            t272,
+            w_right_shoulder_z * mul_add(w_right_shoulder_y, -t270, w_right_shoulder_z * t271),
         );
-    let t335 = mul_add(-0.3, t31, t319);
-    let t336 = mul_add(s_left_elbow, -t321, c_left_elbow * t322);
-    let t337 = mul_add(c_left_elbow, t321, s_left_elbow * t322);
-    let t338 = mul_add(w_left_elbow_x, -t336, w_left_elbow_y * t337);
+    let t279 = mul_add(-0.3, t22, t264);
+    let t280 = mul_add(s_left_elbow, -t266, c_left_elbow * t267);
+    let t281 = mul_add(c_left_elbow, t266, s_left_elbow * t267);
+    let t282 = mul_add(w_left_elbow_x, -t280, w_left_elbow_y * t281);
     y[3][21] = mul_add(
-        t38,
-        -t288,
+        t27,
+        -t239,
         mul_add(
-            t70,
-            t336,
+            t51,
+            t280,
             mul_add(
                 w_left_elbow_z,
-                mul_add(w_left_elbow_z, -t337, w_left_elbow_x * t335),
-                t26 * t290,
+                mul_add(w_left_elbow_z, -t281, w_left_elbow_x * t279),
+                s_roll * t241,
             ),
         ),
     )
-        - mul_add(t69, t335, w_left_elbow_y * t338);
-    y[3][22] = mul_add(t26, -t289, mul_add(t68, t335, mul_add(w_left_elbow_x, t338, t37 * t288)))
+        - mul_add(t50, t279, w_left_elbow_y * t282);
+    y[3][22] = mul_add(s_roll, -t240, mul_add(t49, t279, mul_add(w_left_elbow_x, t282, t26 * t239)))
         - mul_add(
-            t70,
-            t337,
-            w_left_elbow_z * mul_add(w_left_elbow_y, -t335, w_left_elbow_z * t336),
+            t51,
+            t281,
+            w_left_elbow_z * mul_add(w_left_elbow_y, -t279, w_left_elbow_z * t280),
         );
-    let t339 = mul_add(w_left_shoulder_x, -t320, w_left_shoulder_y * t321);
+    let t283 = mul_add(w_left_shoulder_x, -t265, w_left_shoulder_y * t266);
     y[3][14] = mul_add(
-        t31,
-        -t283,
+        t22,
+        -t233,
         mul_add(
-            t65,
-            t320,
+            t48,
+            t265,
             mul_add(
                 w_left_shoulder_z,
-                mul_add(w_left_shoulder_z, -t321, w_left_shoulder_x * t319),
-                t26 * t285,
+                mul_add(w_left_shoulder_z, -t266, w_left_shoulder_x * t264),
+                s_roll * t236,
             ),
         ),
     )
-        - mul_add(t64, t319, w_left_shoulder_y * t339);
-    y[3][15] = mul_add(t26, -t284, mul_add(t63, t319, mul_add(w_left_shoulder_x, t339, t30 * t283)))
+        - mul_add(t47, t264, w_left_shoulder_y * t283);
+    y[3][15] = mul_add(
+        s_roll,
+        -t235,
+        mul_add(t46, t264, mul_add(w_left_shoulder_x, t283, t21 * t233)),
+    )
         - mul_add(
-            t65,
-            t321,
-            w_left_shoulder_z * mul_add(w_left_shoulder_y, -t319, w_left_shoulder_z * t320),
+            t48,
+            t266,
+            w_left_shoulder_z * mul_add(w_left_shoulder_y, -t264, w_left_shoulder_z * t265),
         );
-    let t340 = mul_add(w_platform_x, -t311, w_platform_y * t312);
-    let t341 = mul_add(w_platform_z, -t312, -0.1 * t168);
-    let t342 = mul_add(0.1 * s_roll, w_platform_y, w_platform_z * t311);
-    y[3][12] = mul_add(t275, -t8, mul_add(t273, -t7, mul_add(w_platform_x, t340, -0.1 * t182)))
-        - mul_add(t58, t312, w_platform_z * t342);
-    y[3][13] = mul_add(t59, t312, mul_add(w_platform_y, t342, mul_add(t274, t8, s_roll * t273)))
-        - mul_add(t57, t311, w_platform_x * t341);
-    let t343 = s_roll * t275;
-    y[3][10] = mul_add(0.1, -t343, mul_add(t273, t312, t274 * t311));
-    y[3][11] = mul_add(t58, t311, mul_add(w_platform_z, t341, mul_add(t274, t7, 0.1 * t190)))
-        - mul_add(w_platform_y, t340, t343);
-    let t344 = mul_add(c_pitch, -t253, mul_add(0.1, s_pitch, -t309));
-    y[4][10] = t274 * t344;
-    y[4][11] = mul_add(t58, t344, mul_add(t344, t17, s_pitch * t274));
-    y[4][12] = mul_add(t344, -t16, mul_add(t344, -t14, mul_add(s_pitch, -t273, c_pitch * t275)));
-    y[4][13] = mul_add(t57, -t344, mul_add(c_pitch, -t274, t344 * t18));
-    let t345 = mul_add(-0.45, c_pitch, t344);
-    let t346 = mul_add(0.00000000000000006123233995736766, t345, -t309);
-    let t347 = mul_add(0.000000000000000012246467991473533, c_pitch, t345);
-    let t348 = mul_add(c_left_shoulder, t346, 0.2 * t92);
-    let t349 = mul_add(s_left_shoulder, t346, -0.2 * t90);
-    let t350 = 0.000000000000000018369701987210297 * s_pitch;
-    let t351 = t350 + t348;
-    let t352 = -t347;
-    let t353 = mul_add(c_right_shoulder, t346, -0.2 * t86);
-    let t354 = mul_add(s_right_shoulder, t346, 0.2 * t84);
-    let t355 = t350 + t353;
-    let t356 = mul_add(-0.3, t85, t352);
-    let t357 = mul_add(s_right_elbow, -t354, c_right_elbow * t355);
-    let t358 = mul_add(c_right_elbow, t354, s_right_elbow * t355);
-    let t359 = mul_add(w_right_elbow_x, -t357, w_right_elbow_y * t358);
+    let t284 = mul_add(w_platform_x, -t259, w_platform_y * t260);
+    let t285 = mul_add(w_platform_z, -t260, -0.1 * t132);
+    let t286 = mul_add(0.1 * s_roll, w_platform_y, w_platform_z * t259);
+    y[3][12] = mul_add(t228, -t6, mul_add(t226, -t5, mul_add(w_platform_x, t284, -0.1 * t148)))
+        - mul_add(t44, t260, w_platform_z * t286);
+    y[3][13] = mul_add(t45, t260, mul_add(w_platform_y, t286, mul_add(t227, t6, s_roll * t226)))
+        - mul_add(t43, t259, w_platform_x * t285);
+    let t287 = s_roll * t228;
+    y[3][10] = mul_add(0.1, -t287, mul_add(t226, t260, t227 * t259));
+    y[3][11] = mul_add(t44, t259, mul_add(w_platform_z, t285, mul_add(t227, t5, 0.1 * t156)))
+        - mul_add(w_platform_y, t284, t287);
+    let t288 = mul_add(c_pitch, -t206, mul_add(0.1, s_pitch, -0.2 * c_pitch));
+    y[4][10] = t227 * t288;
+    y[4][11] = mul_add(t44, t288, mul_add(t288, t14, s_pitch * t227));
+    y[4][12] = mul_add(t288, -t13, mul_add(t288, -t11, mul_add(s_pitch, -t226, c_pitch * t228)));
+    y[4][13] = mul_add(t43, -t288, mul_add(c_pitch, -t227, t288 * t15));
+    let t289 = mul_add(-0.45, c_pitch, t288);
+    let t290 = -0.2 * (t73 - t74);
+    let t291 = -0.2 * (t70 + t71);
+    let t292 = -t289;
+    let t293 = -0.2 * (t65 + t66);
+    let t294 = 0.2 * (t62 - t63);
+    let t295 = mul_add(-0.3, t64, t292);
+    let t296 = mul_add(s_right_elbow, -t294, c_right_elbow * t293);
+    let t297 = mul_add(c_right_elbow, t294, s_right_elbow * t293);
+    let t298 = mul_add(w_right_elbow_x, -t296, w_right_elbow_y * t297);
     y[4][35] = mul_add(
         w_right_elbow_y,
-        -t359,
+        -t298,
         mul_add(
-            t88,
-            -t300,
+            t68,
+            -t249,
             mul_add(
-                t79,
-                t357,
-                w_right_elbow_z * mul_add(w_right_elbow_z, -t358, w_right_elbow_x * t356),
+                t57,
+                t296,
+                w_right_elbow_z * mul_add(w_right_elbow_z, -t297, w_right_elbow_x * t295),
             ),
         ),
     )
-        - mul_add(0.00000000000000006123233995736766 * s_pitch, -t302, t78 * t356);
+        - t56 * t295;
     y[4][36] = mul_add(
         w_right_elbow_z,
-        -mul_add(w_right_elbow_y, -t356, w_right_elbow_z * t357),
-        mul_add(t77, t356, mul_add(w_right_elbow_x, t359, t89 * t300)),
+        -mul_add(w_right_elbow_y, -t295, w_right_elbow_z * t296),
+        mul_add(t55, t295, mul_add(w_right_elbow_x, t298, t69 * t249)),
     )
-        - mul_add(0.00000000000000006123233995736766 * s_pitch, t301, t79 * t358);
-    let t360 = mul_add(w_right_shoulder_x, -t353, w_right_shoulder_y * t354);
+        - t57 * t297;
+    let t299 = mul_add(w_right_shoulder_x, -t293, w_right_shoulder_y * t294);
     y[4][28] = mul_add(
         w_right_shoulder_y,
-        -t360,
+        -t299,
         mul_add(
-            t85,
-            -t295,
-            mul_add(
-                t74,
-                t353,
-                w_right_shoulder_z * mul_add(w_right_shoulder_z, -t354, w_right_shoulder_x * t352),
-            ),
-        ),
-    )
-        - mul_add(0.00000000000000006123233995736766 * s_pitch, -t297, t73 * t352);
-    y[4][29] = mul_add(
-        w_right_shoulder_z,
-        -mul_add(w_right_shoulder_y, -t352, w_right_shoulder_z * t353),
-        mul_add(t72, t352, mul_add(w_right_shoulder_x, t360, t87 * t295)),
-    )
-        - mul_add(0.00000000000000006123233995736766 * s_pitch, t296, t74 * t354);
-    let t361 = mul_add(-0.3, t91, t347);
-    let t362 = mul_add(s_left_elbow, -t349, c_left_elbow * t351);
-    let t363 = mul_add(c_left_elbow, t349, s_left_elbow * t351);
-    let t364 = mul_add(w_left_elbow_x, -t362, w_left_elbow_y * t363);
-    y[4][21] = mul_add(
-        w_left_elbow_y,
-        -t364,
-        mul_add(
-            t94,
-            -t288,
-            mul_add(
-                t70,
-                t362,
-                w_left_elbow_z * mul_add(w_left_elbow_z, -t363, w_left_elbow_x * t361),
-            ),
-        ),
-    )
-        - mul_add(0.00000000000000006123233995736766 * s_pitch, -t290, t69 * t361);
-    y[4][22] = mul_add(
-        w_left_elbow_z,
-        -mul_add(w_left_elbow_y, -t361, w_left_elbow_z * t362),
-        mul_add(t68, t361, mul_add(w_left_elbow_x, t364, t95 * t288)),
-    )
-        - mul_add(0.00000000000000006123233995736766 * s_pitch, t289, t70 * t363);
-    let t365 = mul_add(w_left_shoulder_x, -t348, w_left_shoulder_y * t349);
-    y[4][14] = mul_add(
-        w_left_shoulder_y,
-        -t365,
-        mul_add(
-            t91,
-            -t283,
-            mul_add(
-                t65,
-                t348,
-                w_left_shoulder_z * mul_add(w_left_shoulder_z, -t349, w_left_shoulder_x * t347),
-            ),
-        ),
-    )
-        - mul_add(0.00000000000000006123233995736766 * s_pitch, -t285, t64 * t347);
-    y[4][15] = mul_add(
-        w_left_shoulder_z,
-        -mul_add(w_left_shoulder_y, -t347, w_left_shoulder_z * t348),
-        mul_add(t63, t347, mul_add(w_left_shoulder_x, t365, t93 * t283)),
-    )
-        - mul_add(0.00000000000000006123233995736766 * s_pitch, t284, t65 * t349);
-    let t366 = torso_lift + 0.30000000000000004;
-    y[5][10] = mul_add(t273, t366, -0.1 * t275);
-    y[5][12] = mul_add(0.1, -(t57 + t81), mul_add(t58, -t366, t366 * t17));
-    let t367 = torso_lift + 0.75;
-    let t368 = mul_add(s_left_shoulder, -t367, 0.1 * c_left_shoulder);
-    let t369 = mul_add(c_left_shoulder, t367, 0.1 * s_left_shoulder);
-    let t370 = t368 + 0.3;
-    let t371 = mul_add(s_right_shoulder, -t367, -0.1 * c_right_shoulder);
-    let t372 = mul_add(c_right_shoulder, t367, -0.1 * s_right_shoulder);
-    let t373 = t371 - 0.3;
-    let t374 = mul_add(
-        -0.000000000000000018369701987210297,
-        c_right_shoulder,
-        -0.000000000000000006123233995736766,
-    );
-    let t375 = mul_add(s_right_elbow, -t372, c_right_elbow * t373);
-    let t376 = mul_add(c_right_elbow, t372, s_right_elbow * t373);
-    let t377 = mul_add(w_right_elbow_x, -t375, w_right_elbow_y * t376);
-    y[5][35] = mul_add(
-        t96,
-        -t300,
-        mul_add(
-            t79,
-            t375,
-            mul_add(
-                w_right_elbow_z,
-                mul_add(w_right_elbow_z, -t376, w_right_elbow_x * t374),
-                -t302,
-            ),
-        ),
-    )
-        - mul_add(t78, t374, w_right_elbow_y * t377);
-    y[5][36] = mul_add(t77, t374, mul_add(w_right_elbow_x, t377, mul_add(t97, t300, t301)))
-        - mul_add(
-            t79,
-            t376,
-            w_right_elbow_z * mul_add(w_right_elbow_y, -t374, w_right_elbow_z * t375),
-        );
-    let t378 = mul_add(w_right_shoulder_x, -t371, w_right_shoulder_y * t372);
-    y[5][28] = mul_add(
-        t74,
-        t371,
-        mul_add(
-            w_right_shoulder_z,
+            t54,
+            t293,
             mul_add(
                 w_right_shoulder_z,
-                -t372,
-                -0.000000000000000006123233995736766 * w_right_shoulder_x,
+                mul_add(w_right_shoulder_z, -t294, w_right_shoulder_x * t292),
+                t64 * t243,
             ),
-            mul_add(0.000000000000000006123233995736766, t73, -t297),
         ),
     )
-        - mul_add(
-            0.00000000000000006123233995736766 * c_right_shoulder,
-            t295,
-            w_right_shoulder_y * t378,
-        );
-    y[5][29] = mul_add(
+        - t53 * t292;
+    y[4][29] = mul_add(
         w_right_shoulder_z,
-        -mul_add(
-            w_right_shoulder_z,
-            t371,
-            0.000000000000000006123233995736766 * w_right_shoulder_y,
-        ),
-        mul_add(w_right_shoulder_x, t378, mul_add(-0.000000000000000006123233995736766, t72, t296)),
+        -mul_add(w_right_shoulder_y, -t292, w_right_shoulder_z * t293),
+        mul_add(t67, -t243, mul_add(t52, t292, w_right_shoulder_x * t299)),
     )
-        - mul_add(0.00000000000000006123233995736766 * s_right_shoulder, -t295, t74 * t372);
-    let t379 = mul_add(
-        -0.000000000000000018369701987210297,
-        c_left_shoulder,
-        -0.000000000000000006123233995736766,
-    );
-    let t380 = mul_add(s_left_elbow, -t369, c_left_elbow * t370);
-    let t381 = mul_add(c_left_elbow, t369, s_left_elbow * t370);
-    let t382 = mul_add(w_left_elbow_x, -t380, w_left_elbow_y * t381);
-    y[5][21] = mul_add(
-        t98,
-        -t288,
+        - t54 * t294;
+    let t300 = mul_add(-0.3, t72, t289);
+    let t301 = mul_add(s_left_elbow, -t291, c_left_elbow * t290);
+    let t302 = mul_add(c_left_elbow, t291, s_left_elbow * t290);
+    let t303 = mul_add(w_left_elbow_x, -t301, w_left_elbow_y * t302);
+    y[4][21] = mul_add(
+        w_left_elbow_y,
+        -t303,
         mul_add(
-            t70,
-            t380,
-            mul_add(w_left_elbow_z, mul_add(w_left_elbow_z, -t381, w_left_elbow_x * t379), t290),
-        ),
-    )
-        - mul_add(t69, t379, w_left_elbow_y * t382);
-    y[5][22] = mul_add(t68, t379, mul_add(w_left_elbow_x, t382, mul_add(t99, t288, -t289)))
-        - mul_add(
-            t70,
-            t381,
-            w_left_elbow_z * mul_add(w_left_elbow_y, -t379, w_left_elbow_z * t380),
-        );
-    let t383 = mul_add(w_left_shoulder_x, -t368, w_left_shoulder_y * t369);
-    y[5][14] = mul_add(
-        t65,
-        t368,
-        mul_add(
-            w_left_shoulder_z,
+            t76,
+            -t239,
             mul_add(
-                w_left_shoulder_z,
-                -t369,
-                -0.000000000000000006123233995736766 * w_left_shoulder_x,
+                t51,
+                t301,
+                w_left_elbow_z * mul_add(w_left_elbow_z, -t302, w_left_elbow_x * t300),
             ),
-            mul_add(0.000000000000000006123233995736766, t64, t285),
         ),
     )
-        - mul_add(
-            0.00000000000000006123233995736766 * c_left_shoulder,
-            t283,
-            w_left_shoulder_y * t383,
-        );
-    y[5][15] = mul_add(
-        w_left_shoulder_z,
-        -mul_add(w_left_shoulder_z, t368, 0.000000000000000006123233995736766 * w_left_shoulder_y),
-        mul_add(w_left_shoulder_x, t383, mul_add(-0.000000000000000006123233995736766, t63, -t284)),
+        - t50 * t300;
+    y[4][22] = mul_add(
+        w_left_elbow_z,
+        -mul_add(w_left_elbow_y, -t300, w_left_elbow_z * t301),
+        mul_add(t49, t300, mul_add(w_left_elbow_x, t303, t77 * t239)),
     )
-        - mul_add(0.00000000000000006123233995736766 * s_left_shoulder, -t283, t65 * t369);
-    let t384 = mul_add(w_platform_z, -t366, -0.1 * w_platform_x);
-    y[5][11] = mul_add(t366, -t19, mul_add(w_platform_z, t384, t272 - t275));
-    y[5][13] = mul_add(w_platform_x, -t384, mul_add(t59, t366, t261 + t273));
-    let t385 = 0.3 * mul_add(c_left_elbow, -w_left_elbow_x, s_left_elbow * w_left_elbow_y);
+        - t51 * t302;
+    let t304 = mul_add(w_left_shoulder_x, -t290, w_left_shoulder_y * t291);
+    y[4][14] = mul_add(
+        w_left_shoulder_y,
+        -t304,
+        mul_add(
+            t72,
+            -t233,
+            mul_add(
+                t48,
+                t290,
+                w_left_shoulder_z * mul_add(w_left_shoulder_z, -t291, w_left_shoulder_x * t289),
+            ),
+        ),
+    )
+        - t47 * t289;
+    y[4][15] = mul_add(
+        w_left_shoulder_z,
+        -mul_add(w_left_shoulder_y, -t289, w_left_shoulder_z * t290),
+        mul_add(t46, t289, mul_add(w_left_shoulder_x, t304, t75 * t233)),
+    )
+        - t48 * t291;
+    let t305 = torso_lift + 0.30000000000000004;
+    y[5][10] = mul_add(t226, t305, -0.1 * t228);
+    y[5][12] = mul_add(0.1, -(t43 + t61), mul_add(t44, -t305, t305 * t14));
+    let t306 = torso_lift + 0.75;
+    let t307 = mul_add(s_left_shoulder, -t306, 0.1 * c_left_shoulder);
+    let t308 = mul_add(c_left_shoulder, t306, 0.1 * s_left_shoulder);
+    let t309 = t307 + 0.3;
+    let t310 = mul_add(s_right_shoulder, -t306, -0.1 * c_right_shoulder);
+    let t311 = mul_add(c_right_shoulder, t306, -0.1 * s_right_shoulder);
+    let t312 = t310 - 0.3;
+    let t313 = mul_add(s_right_elbow, -t311, c_right_elbow * t312);
+    let t314 = mul_add(c_right_elbow, t311, s_right_elbow * t312);
+    let t315 = mul_add(w_right_elbow_x, -t313, w_right_elbow_y * t314);
+    y[5][35] = mul_add(t314, -t35, mul_add(w_right_elbow_y, -t315, mul_add(t57, t313, -t251)));
+    y[5][36] = mul_add(t57, -t314, mul_add(t313, -t35, mul_add(w_right_elbow_x, t315, t250)));
+    let t316 = mul_add(w_right_shoulder_x, -t310, w_right_shoulder_y * t311);
+    y[5][28] = mul_add(t311, -t29, mul_add(w_right_shoulder_y, -t316, mul_add(t54, t310, -t246)));
+    y[5][29] = mul_add(t54, -t311, mul_add(t310, -t29, mul_add(w_right_shoulder_x, t316, t245)));
+    let t317 = mul_add(s_left_elbow, -t308, c_left_elbow * t309);
+    let t318 = mul_add(c_left_elbow, t308, s_left_elbow * t309);
+    let t319 = mul_add(w_left_elbow_x, -t317, w_left_elbow_y * t318);
+    y[5][21] = mul_add(t318, -t23, mul_add(w_left_elbow_y, -t319, mul_add(t51, t317, t241)));
+    y[5][22] = mul_add(t51, -t318, mul_add(t317, -t23, mul_add(w_left_elbow_x, t319, -t240)));
+    let t320 = mul_add(w_left_shoulder_x, -t307, w_left_shoulder_y * t308);
+    y[5][14] = mul_add(t308, -t18, mul_add(w_left_shoulder_y, -t320, mul_add(t48, t307, t236)));
+    y[5][15] = mul_add(t48, -t308, mul_add(t307, -t18, mul_add(w_left_shoulder_x, t320, -t235)));
+    let t321 = mul_add(w_platform_z, -t305, -0.1 * w_platform_x);
+    y[5][11] = mul_add(t305, -t16, mul_add(w_platform_z, t321, t225 - t228));
+    y[5][13] = mul_add(w_platform_x, -t321, mul_add(t45, t305, t214 + t226));
+    let t322 = 0.3 * mul_add(c_left_elbow, -w_left_elbow_x, s_left_elbow * w_left_elbow_y);
     y[7][21] = mul_add(
         0.3,
-        mul_add(s_left_elbow, -t36, c_left_elbow * t70),
-        mul_add(w_left_elbow_y, -t385, t290),
+        mul_add(s_left_elbow, -t23, c_left_elbow * t51),
+        mul_add(w_left_elbow_y, -t322, t241),
     );
     y[7][22] = mul_add(
         0.3,
-        -mul_add(s_left_elbow, t70, c_left_elbow * t36),
-        mul_add(w_left_elbow_x, t385, -t289),
+        -mul_add(s_left_elbow, t51, c_left_elbow * t23),
+        mul_add(w_left_elbow_x, t322, -t240),
     );
-    let t386 = 0.3 * mul_add(c_right_elbow, -w_right_elbow_x, s_right_elbow * w_right_elbow_y);
+    let t323 = 0.3 * mul_add(c_right_elbow, -w_right_elbow_x, s_right_elbow * w_right_elbow_y);
     y[9][35] = mul_add(
         0.3,
-        mul_add(s_right_elbow, -t51, c_right_elbow * t79),
-        mul_add(w_right_elbow_y, -t386, t302),
+        mul_add(s_right_elbow, -t35, c_right_elbow * t57),
+        mul_add(w_right_elbow_y, -t323, t251),
     );
     y[9][36] = mul_add(
         0.3,
-        -mul_add(s_right_elbow, t79, c_right_elbow * t51),
-        mul_add(w_right_elbow_x, t386, -t301),
+        -mul_add(s_right_elbow, t57, c_right_elbow * t35),
+        mul_add(w_right_elbow_x, t323, -t250),
     );
-    let t387 = 0.1 * c_pitch;
-    let t388 = s_roll * (-t387 - t258);
-    let t389 = t259 - t388;
-    y[4][43] = -t389;
-    let t390 = mul_add(pitch_dot, t305, z_dot);
-    let t391 = -h_front_left + (z + (-t251 + t250));
-    y[2][42] = t391;
-    y[4][42] = t389 * t391;
-    y[5][42] = t305 * t391;
-    let t392 = -hd_front_left + mul_add(roll_dot, t389, t390);
-    y[2][44] = t392;
-    y[4][44] = t389 * t392;
-    y[5][44] = t305 * t392;
-    let t393 = -t259 - t388;
-    y[4][46] = -t393;
-    let t394 = -h_front_right + (z + (-t251 - t249));
-    y[2][45] = t394;
-    y[4][45] = t393 * t394;
-    y[5][45] = t305 * t394;
-    let t395 = -hd_front_right + mul_add(roll_dot, t393, t390);
-    y[2][47] = t395;
-    y[4][47] = t393 * t395;
-    y[5][47] = t305 * t395;
-    let t396 = s_roll * (-t387 + t258);
-    let t397 = t259 - t396;
-    y[4][49] = -t397;
-    let t398 = mul_add(pitch_dot, t304, z_dot);
-    let t399 = -h_rear_left + (z + (-t251 + t249));
-    y[2][48] = t399;
-    y[4][48] = t397 * t399;
-    y[5][48] = t304 * t399;
-    let t400 = -hd_rear_left + mul_add(roll_dot, t397, t398);
-    y[2][50] = t400;
-    y[4][50] = t397 * t400;
-    y[5][50] = t304 * t400;
-    let t401 = -t259 - t396;
-    let t402 = -h_rear_right + (z + (-t251 - t250));
-    y[2][51] = t402;
-    y[4][51] = t401 * t402;
-    y[5][51] = t304 * t402;
-    let t403 = -hd_rear_right + mul_add(roll_dot, t401, t398);
-    y[2][52] = t403;
-    y[4][52] = t401 * t403;
-    y[5][52] = t304 * t403;
+    let t324 = 0.1 * c_pitch;
+    let t325 = s_roll * (-t324 - t211);
+    let t326 = t212 - t325;
+    y[4][43] = -t326;
+    let t327 = mul_add(pitch_dot, t254, z_dot);
+    let t328 = -h_front_left + (z + (-t204 + t203));
+    y[2][42] = t328;
+    y[4][42] = t326 * t328;
+    y[5][42] = t254 * t328;
+    let t329 = -hd_front_left + mul_add(roll_dot, t326, t327);
+    y[2][44] = t329;
+    y[4][44] = t326 * t329;
+    y[5][44] = t254 * t329;
+    let t330 = -t212 - t325;
+    y[4][46] = -t330;
+    let t331 = -h_front_right + (z + (-t204 - t202));
+    y[2][45] = t331;
+    y[4][45] = t330 * t331;
+    y[5][45] = t254 * t331;
+    let t332 = -hd_front_right + mul_add(roll_dot, t330, t327);
+    y[2][47] = t332;
+    y[4][47] = t330 * t332;
+    y[5][47] = t254 * t332;
+    let t333 = s_roll * (-t324 + t211);
+    let t334 = t212 - t333;
+    y[4][49] = -t334;
+    let t335 = mul_add(pitch_dot, t253, z_dot);
+    let t336 = -h_rear_left + (z + (-t204 + t202));
+    y[2][48] = t336;
+    y[4][48] = t334 * t336;
+    y[5][48] = t253 * t336;
+    let t337 = -hd_rear_left + mul_add(roll_dot, t334, t335);
+    y[2][50] = t337;
+    y[4][50] = t334 * t337;
+    y[5][50] = t253 * t337;
+    let t338 = -t212 - t333;
+    let t339 = -h_rear_right + (z + (-t204 - t203));
+    y[2][51] = t339;
+    y[4][51] = t338 * t339;
+    y[5][51] = t253 * t339;
+    let t340 = -hd_rear_right + mul_add(roll_dot, t338, t335);
+    y[2][52] = t340;
+    y[4][52] = t338 * t340;
+    y[5][52] = t253 * t340;
 }
 
 /// The base parameters `β` (`BASE_PARAMETER_NAMES`) of a `Params`: `Y π = Y_base β` at the model file's geometry (`BASE_REGRESSOR_GEOMETRY`), with the coefficients found there.

@@ -5,19 +5,19 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 108 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix                   848 add  1060 mul   0 div  30 sin/cos
-//   velocity_terms                705 add   986 mul   0 div  30 sin/cos
-//   gravity_terms                 162 add   225 mul   0 div  24 sin/cos
+//   mass_matrix                   604 add   852 mul   0 div  30 sin/cos
+//   velocity_terms                585 add   835 mul   0 div  30 sin/cos
+//   gravity_terms                 126 add   184 mul   0 div  24 sin/cos
 //   platform_jacobian               0 add     2 mul   0 div   4 sin/cos
-//   kinetic_energy                252 add   377 mul   0 div  30 sin/cos
-//   potential_energy              102 add   133 mul   0 div  24 sin/cos
+//   kinetic_energy                204 add   295 mul   0 div  30 sin/cos
+//   potential_energy               82 add   102 mul   0 div  24 sin/cos
 //   dissipation                    27 add    48 mul   0 div   4 sin/cos
-//   dynamics_terms               1639 add  2180 mul   0 div  30 sin/cos
-//   inverse_dynamics              782 add  1054 mul   0 div  30 sin/cos
-//   forward_dynamics             2369 add  3008 mul  18 div  30 sin/cos
-//   forward_dynamics_and_factor  2369 add  3008 mul  18 div  30 sin/cos
+//   dynamics_terms               1259 add  1796 mul   0 div  30 sin/cos
+//   inverse_dynamics              662 add   902 mul   0 div  30 sin/cos
+//   forward_dynamics             1969 add  2602 mul  18 div  30 sin/cos
+//   forward_dynamics_and_factor  1969 add  2602 mul  18 div  30 sin/cos
 //   suspension                     60 add    76 mul   0 div   4 sin/cos
-// Content sha256: 12c98f2e445c2040386a574eccfc5156ac700930b3b47577dc910c41f7297ef0
+// Content sha256: 2965f5136835acf3edcf93be5ab738b15440b385494444ebf2a5ca0e948255a1
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -95,6 +95,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     h[16][9] = 0.0;
     h[9][17] = 0.0;
     h[17][9] = 0.0;
+    h[10][11] = 0.0;
+    h[11][10] = 0.0;
     h[10][12] = 0.0;
     h[12][10] = 0.0;
     h[10][13] = 0.0;
@@ -119,6 +121,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     h[16][11] = 0.0;
     h[11][17] = 0.0;
     h[17][11] = 0.0;
+    h[16][17] = 0.0;
+    h[17][16] = 0.0;
     h[17][17] = p.a2_q6_inertia_zz;
     let yaw = q[3];
     let roll = q[4];
@@ -155,1220 +159,895 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
     let t11 = p.a1_q4_mass * p.a1_q4_com_z;
     let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
+    let t12 = c_a1_q5 * c_a1_q5;
+    let t13 = c_a1_q5 * s_a1_q5;
+    let t14 = s_a1_q5 * s_a1_q5;
     let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
-    let t12 = c_a1_q6 * c_a1_q6;
-    let t13 = s_a1_q6 * s_a1_q6;
-    let t14 = c_a1_q6 * s_a1_q6;
-    let t15 = p.a1_q6_mass * p.a1_q6_com_z;
-    let t16 = p.a2_mount_z * p.a2_mount_z;
+    let t15 = c_a1_q6 * c_a1_q6;
+    let t16 = c_a1_q6 * s_a1_q6;
+    let t17 = s_a1_q6 * s_a1_q6;
+    let t18 = p.a1_q6_mass * p.a1_q6_com_z;
+    let t19 = p.a2_mount_z * p.a2_mount_z;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t17 = p.a2_q2_mass * p.a2_q2_com_x;
-    let t18 = p.a2_q2_mass * p.a2_q2_com_y;
-    let t19 = p.a2_q2_mass * p.a2_q2_com_z;
+    let t20 = p.a2_q2_mass * p.a2_q2_com_x;
+    let t21 = p.a2_q2_mass * p.a2_q2_com_y;
+    let t22 = p.a2_q2_mass * p.a2_q2_com_z;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t20 = p.a2_q3_mass * p.a2_q3_com_y;
-    let t21 = p.a2_q3_mass * p.a2_q3_com_z;
-    let t22 = p.a2_q4_origin_z * p.a2_q4_origin_z;
+    let t23 = p.a2_q3_mass * p.a2_q3_com_y;
+    let t24 = p.a2_q3_mass * p.a2_q3_com_z;
+    let t25 = p.a2_q4_origin_z * p.a2_q4_origin_z;
     let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let t23 = p.a2_q4_mass * p.a2_q4_com_z;
+    let t26 = p.a2_q4_mass * p.a2_q4_com_z;
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
+    let t27 = c_a2_q5 * c_a2_q5;
+    let t28 = c_a2_q5 * s_a2_q5;
+    let t29 = s_a2_q5 * s_a2_q5;
     let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
-    let t24 = c_a2_q6 * c_a2_q6;
-    let t25 = s_a2_q6 * s_a2_q6;
-    let t26 = c_a2_q6 * s_a2_q6;
-    let t27 = p.a2_q6_mass * p.a2_q6_com_z;
-    let t28 = c_a2_q5 * p.a2_q6_inertia_zz;
-    let t29 = s_a2_q5 * p.a2_q6_inertia_zz;
-    let t30 = p.object_mass * p.object_com_z;
-    let t31 = p.a1_q2_mass * mul_add(
+    let t30 = c_a2_q6 * c_a2_q6;
+    let t31 = c_a2_q6 * s_a2_q6;
+    let t32 = s_a2_q6 * s_a2_q6;
+    let t33 = p.a2_q6_mass * p.a2_q6_com_z;
+    let t34 = c_a2_q5 * p.a2_q6_inertia_zz;
+    h[15][17] = t34;
+    h[17][15] = t34;
+    let t35 = s_a2_q5 * p.a2_q6_inertia_zz;
+    let t36 = p.object_mass * p.object_com_z;
+    let t37 = p.a1_q2_mass * mul_add(
         p.a1_q2_com_z,
         p.a1_q2_com_z,
         mul_add(p.a1_q2_com_y, p.a1_q2_com_y, p.a1_q2_com_x * p.a1_q2_com_x),
     );
-    let t32 = p.a1_q3_mass * mul_add(p.a1_q3_com_z, p.a1_q3_com_z, p.a1_q3_com_y * p.a1_q3_com_y);
-    let t33 = p.a1_q4_com_z * t11;
-    let t34 = p.a1_q6_com_z * t15;
-    let t35 = p.a2_q2_mass * mul_add(
+    let t38 = p.a1_q3_mass * mul_add(p.a1_q3_com_z, p.a1_q3_com_z, p.a1_q3_com_y * p.a1_q3_com_y);
+    let t39 = p.a1_q4_com_z * t11;
+    let t40 = p.a1_q6_com_z * t18;
+    let t41 = p.a2_q2_mass * mul_add(
         p.a2_q2_com_z,
         p.a2_q2_com_z,
         mul_add(p.a2_q2_com_y, p.a2_q2_com_y, p.a2_q2_com_x * p.a2_q2_com_x),
     );
-    let t36 = p.a2_q3_mass * mul_add(p.a2_q3_com_z, p.a2_q3_com_z, p.a2_q3_com_y * p.a2_q3_com_y);
-    let t37 = p.a2_q4_com_z * t23;
-    let t38 = p.a2_q6_com_z * t27;
-    let t39 = p.a2_q6_inertia_xx + t38;
-    let t40 = p.a2_q6_inertia_yy + t38;
-    let t41 = p.object_com_z * t30;
-    let t42 = (p.a1_q6_inertia_xx + t34) + (p.object_inertia_xx + t41);
-    let t43 = (p.a1_q6_inertia_yy + t34) + (p.object_inertia_yy + t41);
-    let t44 = p.a1_q6_inertia_zz + p.object_inertia_zz;
-    h[11][11] = t44;
-    let t45 = c_a1_q5 * t44;
-    let t46 = s_a1_q5 * t44;
-    let t47 = t15 + t30;
-    let t48 = c_a1_q5 * t47;
-    let t49 = s_a1_q5 * t47;
-    let t50 = 0.00000000000000006123233995736766 * p.a2_q6_inertia_zz;
-    h[16][17] = t50;
-    h[17][16] = t50;
-    let t51 = t39 * t26;
-    let t52 = t40 * t26;
-    let t53 = 0.00000000000000006123233995736766 * (t51 - t52);
-    let t54 = -t51 + t52;
-    let t55 = s_a2_q5 * t54;
-    let t56 = t39 * t25;
-    let t57 = t40 * t24;
-    let t58 = mul_add(0.00000000000000006123233995736766, -(t56 + t57), t50);
-    let t59 = c_a2_q5 * t58;
-    let t60 = 0.000000000000000000000000000000003749399456654644 * p.a2_q6_inertia_zz;
-    let t61 = p.a2_q5_inertia_xx + mul_add(t40, t25, t39 * t24);
-    let t62 = s_a2_q5 * t61;
-    let t63 = p.a2_q5_inertia_yy
-        + mul_add(
-            0.000000000000000000000000000000003749399456654644,
-            mul_add(t40, t24, t39 * t25),
-            p.a2_q6_inertia_zz,
-        );
-    let t64 = c_a2_q5 * t63;
-    let t65 = p.a2_q5_inertia_zz + (t60 + t56 + t57);
-    h[16][16] = t65;
-    let t66 = p.a2_q5_mass + p.a2_q6_mass;
-    let t67 = p.a2_q5_origin_z * t66;
-    let t68 = s_a2_q5 * t27;
-    let t69 = c_a2_q5 * t27;
-    let t70 = -0.00000000000000006123233995736766 * (t27 - t69);
-    let t71 = c_a2_q4 * t70;
-    let t72 = mul_add(0.000000000000000000000000000000003749399456654644, t27, t69);
-    let t73 = s_a2_q5 * t53;
-    let t74 = mul_add(c_a2_q5, t61, -t73);
-    let t75 = s_a2_q5 * t74;
-    let t76 = c_a2_q5 * t53;
-    let t77 = mul_add(s_a2_q5, -t63, t76);
-    let t78 = c_a2_q5 * t77;
-    let t79 = mul_add(s_a2_q5, -t58, c_a2_q5 * t54);
-    let t80 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t76 + t62, -t54);
-    let t81 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t73 + t64, -t58);
-    let t82 = mul_add(0.00000000000000006123233995736766, t55 + t59, -t65);
-    let t83 = mul_add(0.00000000000000006123233995736766, t65, t55) + t59;
-    h[15][16] = t83;
-    h[16][15] = t83;
-    let t84 = mul_add(0.00000000000000006123233995736766, t75 + t78, -t79);
-    let t85 = 0.00000000000000006123233995736766 * t83;
-    let t86 = mul_add(2.0 * p.a2_q5_origin_z, t72, p.a2_q5_origin_z * t67);
-    let t87 = p.a2_q5_origin_z * t68;
-    let t88 = (mul_add(0.00000000000000006123233995736766, t79, t75) + t78) + t87;
-    let t89 = s_a2_q4 * t88;
-    let t90 = mul_add(
-        p.a2_q5_origin_z,
-        -t70,
-        mul_add(0.00000000000000006123233995736766, t82, t80) + t81,
-    );
-    let t91 = c_a2_q4 * t90;
-    let t92 = (p.a2_q4_inertia_xx + t37) + (mul_add(s_a2_q5, -t77, c_a2_q5 * t74) + t86);
-    let t93 = s_a2_q4 * t92;
-    let t94 = (p.a2_q4_inertia_yy + t37)
-        + (mul_add(0.00000000000000006123233995736766, t80 + t81, -t82) + t86);
-    let t95 = c_a2_q4 * t94;
-    let t96 = p.a2_q4_inertia_zz
-        + mul_add(
-            c_a2_q5,
-            mul_add(0.00000000000000006123233995736766, t58, t73) + t64,
-            mul_add(s_a2_q5, mul_add(0.00000000000000006123233995736766, t54, t76) + t62, t85),
-        );
-    h[15][15] = t96;
-    let t97 = p.a2_q4_mass + t66;
-    let t98 = p.a2_q4_origin_x * t97;
-    let t99 = t23 + (t72 + t67);
-    let t100 = c_a2_q4 * t68;
-    let t101 = s_a2_q4 * t70;
-    let t102 = -t100 - t101;
-    let t103 = s_a2_q4 * t68;
-    let t104 = t103 - t71;
-    let t105 = 0.00000000000000006123233995736766 * t103;
-    let t106 = mul_add(0.00000000000000006123233995736766, t71, t99 - t105);
-    let t107 = mul_add(0.00000000000000006123233995736766, t99, t104);
-    let t108 = s_a2_q4 * t84;
-    let t109 = mul_add(c_a2_q4, t92, -t108);
-    let t110 = s_a2_q4 * t109;
-    let t111 = c_a2_q4 * t84;
-    let t112 = mul_add(s_a2_q4, -t94, t111);
-    let t113 = c_a2_q4 * t112;
-    let t114 = mul_add(s_a2_q4, -t90, c_a2_q4 * t88);
-    let t115 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t111 + t93, t88);
-    let t116 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t108 + t95, t90);
-    let t117 = mul_add(0.00000000000000006123233995736766, t89 + t91, t96);
-    let t118 = mul_add(0.00000000000000006123233995736766, t96, -t89) - t91;
-    let t119 = p.a2_q4_origin_x * t102;
-    let t120 = p.a2_q4_origin_z * t107;
-    let t121 = mul_add(2.0, t119 + t120, t97 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t22));
-    let t122 = mul_add(
-        p.a2_q4_origin_x,
-        -t106,
-        mul_add(0.00000000000000006123233995736766, t110 + t113, t114),
-    );
-    let t123 = mul_add(
+    let t42 = p.a2_q3_mass * mul_add(p.a2_q3_com_z, p.a2_q3_com_z, p.a2_q3_com_y * p.a2_q3_com_y);
+    let t43 = p.a2_q4_com_z * t26;
+    let t44 = p.a2_q6_com_z * t33;
+    let t45 = p.a2_q6_inertia_xx + t44;
+    let t46 = p.a2_q6_inertia_yy + t44;
+    let t47 = p.object_com_z * t36;
+    let t48 = (p.a1_q6_inertia_xx + t40) + (p.object_inertia_xx + t47);
+    let t49 = (p.a1_q6_inertia_yy + t40) + (p.object_inertia_yy + t47);
+    let t50 = p.a1_q6_inertia_zz + p.object_inertia_zz;
+    h[11][11] = t50;
+    let t51 = c_a1_q5 * t50;
+    h[9][11] = t51;
+    h[11][9] = t51;
+    let t52 = s_a1_q5 * t50;
+    let t53 = t18 + t36;
+    let t54 = s_a1_q5 * t53;
+    let t55 = c_a1_q5 * t53;
+    let t56 = mul_add(t45, -t31, t46 * t31);
+    let t57 = s_a2_q5 * t56;
+    let t58 = c_a2_q5 * t56;
+    let t59 = p.a2_q5_inertia_xx + mul_add(t46, t32, t45 * t30);
+    let t60 = p.a2_q5_inertia_yy + p.a2_q6_inertia_zz;
+    let t61 = p.a2_q5_inertia_zz + mul_add(t46, t30, t45 * t32);
+    h[16][16] = t61;
+    let t62 = p.a2_q5_mass + p.a2_q6_mass;
+    let t63 = p.a2_q5_origin_z * t62;
+    let t64 = s_a2_q5 * t33;
+    let t65 = c_a2_q4 * t64;
+    let t66 = s_a2_q4 * t64;
+    let t67 = c_a2_q5 * t33;
+    let t68 = s_a2_q4 * t67;
+    let t69 = c_a2_q4 * t67;
+    let t70 = t57;
+    h[15][16] = t70;
+    h[16][15] = t70;
+    let t71 = p.a2_q5_origin_z * t67;
+    let t72 = mul_add(2.0, t71, p.a2_q5_origin_z * t63);
+    let t73 = mul_add(p.a2_q5_origin_z, t64, mul_add(t60, -t28, t59 * t28));
+    let t74 = (p.a2_q4_inertia_xx + t43) + (mul_add(t60, t29, t59 * t27) + t72);
+    let t75 = (p.a2_q4_inertia_yy + t43) + (t61 + t72);
+    let t76 = p.a2_q4_inertia_zz + mul_add(t60, t27, t59 * t29);
+    h[15][15] = t76;
+    let t77 = p.a2_q4_mass + t62;
+    let t78 = p.a2_q4_origin_x * t77;
+    let t79 = t26 + (t67 + t63);
+    let t80 = s_a2_q4 * t58;
+    let t81 = mul_add(c_a2_q4, t74, t80);
+    let t82 = c_a2_q4 * t58;
+    let t83 = mul_add(s_a2_q4, -t75, -t82);
+    let t84 = mul_add(s_a2_q4, t57, c_a2_q4 * t73);
+    let t85 = mul_add(s_a2_q4, -t73, c_a2_q4 * t57);
+    h[14][15] = t85;
+    h[15][14] = t85;
+    let t86 = p.a2_q4_origin_z * t66;
+    let t87 = p.a2_q4_origin_x * t65;
+    let t88 = t86 - t87;
+    let t89 = mul_add(2.0, t88, t77 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t25));
+    let t90 = mul_add(p.a2_q4_origin_x, -t79, t84);
+    let t91 = mul_add(
         p.a2_q4_origin_z,
-        -t102,
+        t65,
         mul_add(
             p.a2_q4_origin_x,
-            -t107,
-            mul_add(
-                p.a2_q4_origin_z,
-                -t98,
-                mul_add(0.00000000000000006123233995736766, t114, -t110) - t113,
-            ),
+            -t66,
+            mul_add(p.a2_q4_origin_z, -t78, mul_add(c_a2_q4, -t83, -s_a2_q4 * t81)),
         ),
     );
-    let t124 = t102 + t98;
-    let t125 = (p.a2_q3_inertia_xx + t36)
+    let t92 = -t65 + t78;
+    let t93 = (p.a2_q3_inertia_xx + t42)
         + (mul_add(
                 2.0,
-                -t119,
-                mul_add(p.a2_q4_origin_x, -t98, mul_add(s_a2_q4, -t112, c_a2_q4 * t109)),
+                t87,
+                mul_add(p.a2_q4_origin_x, -t78, mul_add(s_a2_q4, -t83, c_a2_q4 * t81)),
             )
-                + t121);
-    let t126 = mul_add(p.a2_q3_com_y, -t20, p.a2_q3_inertia_yy + t36)
-        + (mul_add(0.00000000000000006123233995736766, t115 + t116, t117) + t121);
-    let t127 = mul_add(
-        -p.a2_q3_com_z,
-        t20,
-        mul_add(
-            p.a2_q4_origin_z,
-            -t106,
-            mul_add(0.00000000000000006123233995736766, t117, -t115) - t116,
-        ),
-    );
-    let t128 = mul_add(p.a2_q3_com_z, -t21, p.a2_q3_inertia_zz + t36)
+                + t89);
+    let t94 = mul_add(p.a2_q3_com_y, -t23, p.a2_q3_inertia_yy + t42) + (t76 + t89);
+    let t95 = mul_add(-p.a2_q3_com_z, t23, mul_add(p.a2_q4_origin_z, -t79, t85));
+    let t96 = mul_add(p.a2_q3_com_z, -t24, p.a2_q3_inertia_zz + t42)
         + (mul_add(
                 2.0,
-                -t120,
+                -t86,
                 mul_add(
-                    t97,
-                    -t22,
+                    t77,
+                    -t25,
                     mul_add(
                         c_a2_q4,
-                        -(mul_add(0.00000000000000006123233995736766, t90, -t108) - t95),
-                        mul_add(
-                            s_a2_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t88, -t111) - t93),
-                            0.00000000000000006123233995736766 * t118,
-                        ),
+                        -mul_add(c_a2_q4, -t75, t80),
+                        -s_a2_q4 * mul_add(s_a2_q4, -t74, t82),
                     ),
                 ),
             )
-                + t121);
-    h[14][14] = t128;
-    let t129 = p.a2_q3_mass + t97;
-    let t130 = p.a2_q3_origin_x * t129;
-    let t131 = t20 + t106;
-    let t132 = t21 + mul_add(p.a2_q4_origin_z, t97, t107);
-    let t133 = mul_add(s_a2_q3, -t131, c_a2_q3 * t124);
-    let t134 = c_a2_q2 * t133;
-    let t135 = mul_add(c_a2_q3, t131, s_a2_q3 * t124);
-    let t136 = s_a2_q3 * t122;
-    let t137 = mul_add(c_a2_q3, t125, -t136);
-    let t138 = c_a2_q3 * t122;
-    let t139 = mul_add(s_a2_q3, -t126, t138);
-    let t140 = mul_add(s_a2_q3, -t127, c_a2_q3 * t123);
-    let t141 = s_a2_q2 * t140;
-    let t142 = mul_add(c_a2_q3, t127, s_a2_q3 * t123);
-    let t143 = c_a2_q2 * t142;
-    let t144 = p.a2_q3_origin_x * t133;
-    let t145 = mul_add(2.0, t144, p.a2_q3_origin_x * t130);
-    let t146 = (mul_add(p.a2_q2_com_x, -t17, p.a2_q2_inertia_xx) + t35)
-        + mul_add(s_a2_q3, -t139, c_a2_q3 * t137);
-    let t147 = s_a2_q2 * t146;
-    let t148 = mul_add(
+                + t89);
+    h[14][14] = t96;
+    let t97 = p.a2_q3_mass + t77;
+    let t98 = p.a2_q3_origin_x * t97;
+    let t99 = t23 + t79;
+    let t100 = t24 + mul_add(p.a2_q4_origin_z, t77, t66);
+    let t101 = mul_add(s_a2_q3, -t99, c_a2_q3 * t92);
+    let t102 = mul_add(c_a2_q3, t99, s_a2_q3 * t92);
+    let t103 = s_a2_q3 * t90;
+    let t104 = mul_add(c_a2_q3, t93, -t103);
+    let t105 = c_a2_q3 * t90;
+    let t106 = mul_add(s_a2_q3, -t94, t105);
+    let t107 = mul_add(s_a2_q3, -t95, c_a2_q3 * t91);
+    let t108 = mul_add(c_a2_q3, t95, s_a2_q3 * t91);
+    let t109 = p.a2_q3_origin_x * t101;
+    let t110 = mul_add(2.0, t109, p.a2_q3_origin_x * t98);
+    let t111 = (mul_add(p.a2_q2_com_x, -t20, p.a2_q2_inertia_xx) + t41)
+        + mul_add(s_a2_q3, -t106, c_a2_q3 * t104);
+    let t112 = mul_add(
         -p.a2_q2_com_y,
-        t17,
-        mul_add(p.a2_q3_origin_x, -t135, mul_add(c_a2_q3, t139, s_a2_q3 * t137)),
+        t20,
+        mul_add(p.a2_q3_origin_x, -t102, mul_add(c_a2_q3, t106, s_a2_q3 * t104)),
     );
-    let t149 = mul_add(-p.a2_q2_com_z, t17, mul_add(p.a2_q3_origin_x, -t132, t140));
-    let t150 = s_a2_q2 * t149;
-    let t151 = mul_add(p.a2_q2_com_y, -t18, p.a2_q2_inertia_yy + t35)
-        + (mul_add(c_a2_q3, mul_add(c_a2_q3, t126, t136), s_a2_q3 * mul_add(s_a2_q3, t125, t138))
-                + t145);
-    let t152 = c_a2_q2 * t151;
-    let t153 = mul_add(-p.a2_q2_com_z, t18, t142);
-    let t154 = c_a2_q2 * t153;
-    let t155 = mul_add(p.a2_q2_com_z, -t19, p.a2_q2_inertia_zz + t35) + (t128 + t145);
-    h[13][13] = t155;
-    let t156 = p.a2_q2_mass + t129;
-    let t157 = p.a2_mount_x * t156;
-    let t158 = p.a2_mount_y * t156;
-    let t159 = p.a2_q2_origin_z * t156;
-    let t160 = t17 + (t133 + t130);
-    let t161 = s_a2_q2 * t160;
-    let t162 = t18 + t135;
-    let t163 = c_a2_q2 * t162;
-    let t164 = t19 + t132;
-    let t165 = c_a2_q2 * t160;
-    let t166 = s_a2_q2 * t162;
-    let t167 = t165 - t166;
-    let t168 = t161 + t163;
-    let t169 = mul_add(0.00000000000000006123233995736766, t161 + t163, -t164);
-    let t170 = mul_add(0.00000000000000006123233995736766, t164, t168);
-    let t171 = s_a2_q2 * t148;
-    let t172 = mul_add(c_a2_q2, t146, -t171);
-    let t173 = s_a2_q2 * t172;
-    let t174 = c_a2_q2 * t148;
-    let t175 = mul_add(s_a2_q2, -t151, t174);
-    let t176 = c_a2_q2 * t175;
-    let t177 = mul_add(s_a2_q2, -t153, c_a2_q2 * t149);
-    let t178 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t174 + t147, -t149);
-    let t179 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t171 + t152, -t153);
-    let t180 = mul_add(0.00000000000000006123233995736766, t150 + t154, -t155);
-    let t181 = mul_add(0.00000000000000006123233995736766, t155, t150) + t154;
-    h[12][13] = t181;
-    h[13][12] = t181;
-    let t182 = mul_add(0.00000000000000006123233995736766, t173 + t176, -t177);
-    let t183 = mul_add(2.0 * p.a2_q2_origin_z, t170, p.a2_q2_origin_z * t159);
-    let t184 = mul_add(s_a2_q2, -t175, c_a2_q2 * t172) + t183;
-    let t185 = mul_add(
-        p.a2_q2_origin_z,
-        -t167,
-        mul_add(0.00000000000000006123233995736766, t177, t173) + t176,
-    );
-    let t186 = mul_add(0.00000000000000006123233995736766, t178 + t179, -t180) + t183;
-    let t187 = mul_add(
-        p.a2_q2_origin_z,
-        -t169,
-        mul_add(0.00000000000000006123233995736766, t180, t178) + t179,
-    );
-    let t188 = t170 + t159;
-    let t189 = p.a2_q1_inertia_zz
-        + mul_add(
-            c_a2_q2,
-            mul_add(0.00000000000000006123233995736766, t153, t171) + t152,
-            mul_add(
-                s_a2_q2,
-                mul_add(0.00000000000000006123233995736766, t149, t174) + t147,
-                0.00000000000000006123233995736766 * t181,
-            ),
-        );
-    h[12][12] = t189;
-    let t190 = mul_add(s_a2_q1, -t169, c_a2_q1 * t167);
-    let t191 = mul_add(c_a2_q1, t169, s_a2_q1 * t167);
-    let t192 = s_a2_q1 * t182;
-    let t193 = mul_add(c_a2_q1, t184, -t192);
-    let t194 = c_a2_q1 * t182;
-    let t195 = mul_add(s_a2_q1, -t186, t194);
-    let t196 = mul_add(c_a2_q1, t187, s_a2_q1 * t185);
-    let t197 = p.a2_mount_x * t190;
-    let t198 = p.a2_mount_y * t191;
-    let t199 = p.a2_mount_z * t188;
-    let t200 = mul_add(
+    let t113 = mul_add(-p.a2_q2_com_z, t20, mul_add(p.a2_q3_origin_x, -t100, t107));
+    let t114 = mul_add(p.a2_q2_com_y, -t21, p.a2_q2_inertia_yy + t41)
+        + (mul_add(c_a2_q3, mul_add(c_a2_q3, t94, t103), s_a2_q3 * mul_add(s_a2_q3, t93, t105))
+                + t110);
+    let t115 = mul_add(-p.a2_q2_com_z, t21, t108);
+    let t116 = mul_add(p.a2_q2_com_z, -t22, p.a2_q2_inertia_zz + t41) + (t96 + t110);
+    h[13][13] = t116;
+    let t117 = p.a2_q2_mass + t97;
+    let t118 = p.a2_mount_x * t117;
+    let t119 = p.a2_mount_y * t117;
+    let t120 = p.a2_q2_origin_z * t117;
+    let t121 = t20 + (t101 + t98);
+    let t122 = t21 + t102;
+    let t123 = t22 + t100;
+    let t124 = mul_add(s_a2_q2, -t122, c_a2_q2 * t121);
+    let t125 = mul_add(c_a2_q2, t122, s_a2_q2 * t121);
+    let t126 = s_a2_q2 * t112;
+    let t127 = mul_add(c_a2_q2, t111, -t126);
+    let t128 = c_a2_q2 * t112;
+    let t129 = mul_add(s_a2_q2, -t114, t128);
+    let t130 = mul_add(s_a2_q2, -t115, c_a2_q2 * t113);
+    let t131 = mul_add(c_a2_q2, t115, s_a2_q2 * t113);
+    h[12][13] = t131;
+    h[13][12] = t131;
+    let t132 = mul_add(2.0 * p.a2_q2_origin_z, t125, p.a2_q2_origin_z * t120);
+    let t133 = mul_add(s_a2_q2, -t129, c_a2_q2 * t127) + t132;
+    let t134 = mul_add(p.a2_q2_origin_z, -t124, mul_add(c_a2_q2, t129, s_a2_q2 * t127));
+    let t135 = t116 + t132;
+    let t136 = mul_add(p.a2_q2_origin_z, t123, -t131);
+    let t137 = t125 + t120;
+    let t138 = p.a2_q1_inertia_zz
+        + mul_add(c_a2_q2, mul_add(c_a2_q2, t114, t126), s_a2_q2 * mul_add(s_a2_q2, t111, t128));
+    h[12][12] = t138;
+    let t139 = mul_add(s_a2_q1, t123, c_a2_q1 * t124);
+    let t140 = mul_add(c_a2_q1, -t123, s_a2_q1 * t124);
+    let t141 = s_a2_q1 * t130;
+    let t142 = mul_add(c_a2_q1, t133, t141);
+    let t143 = c_a2_q1 * t130;
+    let t144 = mul_add(s_a2_q1, -t135, -t143);
+    let t145 = mul_add(c_a2_q1, t136, s_a2_q1 * t134);
+    let t146 = p.a2_mount_x * t139;
+    let t147 = p.a2_mount_y * t140;
+    let t148 = p.a2_mount_z * t137;
+    let t149 = mul_add(
         2.0,
-        t197 + t198 + t199,
-        t156 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t16)),
+        t146 + t147 + t148,
+        t117 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t19)),
     );
-    let t201 = mul_add(p.a2_mount_z, -t190, mul_add(s_a2_q1, -t187, c_a2_q1 * t185));
-    let t202 = 0.00000000000000006123233995736766 * t44;
-    h[10][11] = t202;
-    h[11][10] = t202;
-    let t203 = t42 * t14;
-    let t204 = t43 * t14;
-    let t205 = 0.00000000000000006123233995736766 * (t203 - t204);
-    let t206 = -t203 + t204;
-    let t207 = s_a1_q5 * t206;
-    let t208 = t42 * t13;
-    let t209 = t43 * t12;
-    let t210 = mul_add(0.00000000000000006123233995736766, -(t208 + t209), t202);
-    let t211 = c_a1_q5 * t210;
-    let t212 = 0.000000000000000000000000000000003749399456654644 * t44;
-    let t213 = p.a1_q5_inertia_xx + mul_add(t43, t13, t42 * t12);
-    let t214 = s_a1_q5 * t213;
-    let t215 = p.a1_q5_inertia_yy
-        + mul_add(
-            0.000000000000000000000000000000003749399456654644,
-            mul_add(t43, t12, t42 * t13),
-            t44,
-        );
-    let t216 = c_a1_q5 * t215;
-    let t217 = p.a1_q5_inertia_zz + (t212 + t208 + t209);
-    h[10][10] = t217;
-    let t218 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
-    let t219 = p.a1_q5_origin_z * t218;
-    let t220 = t49;
-    let t221 = -0.00000000000000006123233995736766 * (t47 - t48);
-    let t222 = c_a1_q4 * t221;
-    let t223 = mul_add(0.000000000000000000000000000000003749399456654644, t47, t48);
-    let t224 = s_a1_q5 * t205;
-    let t225 = mul_add(c_a1_q5, t213, -t224);
-    let t226 = s_a1_q5 * t225;
-    let t227 = c_a1_q5 * t205;
-    let t228 = mul_add(s_a1_q5, -t215, t227);
-    let t229 = c_a1_q5 * t228;
-    let t230 = mul_add(s_a1_q5, -t210, c_a1_q5 * t206);
-    let t231 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t227 + t214, -t206);
-    let t232 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t224 + t216, -t210);
-    let t233 = mul_add(0.00000000000000006123233995736766, t207 + t211, -t217);
-    let t234 = mul_add(0.00000000000000006123233995736766, t217, t207) + t211;
-    h[9][10] = t234;
-    h[10][9] = t234;
-    let t235 = mul_add(0.00000000000000006123233995736766, t226 + t229, -t230);
-    let t236 = 0.00000000000000006123233995736766 * t234;
-    let t237 = mul_add(2.0 * p.a1_q5_origin_z, t223, p.a1_q5_origin_z * t219);
-    let t238 = p.a1_q5_origin_z * t49;
-    let t239 = (mul_add(0.00000000000000006123233995736766, t230, t226) + t229) + t238;
-    let t240 = s_a1_q4 * t239;
-    let t241 = mul_add(
-        p.a1_q5_origin_z,
-        -t221,
-        mul_add(0.00000000000000006123233995736766, t233, t231) + t232,
-    );
-    let t242 = c_a1_q4 * t241;
-    let t243 = (p.a1_q4_inertia_xx + t33) + (mul_add(s_a1_q5, -t228, c_a1_q5 * t225) + t237);
-    let t244 = s_a1_q4 * t243;
-    let t245 = (p.a1_q4_inertia_yy + t33)
-        + (mul_add(0.00000000000000006123233995736766, t231 + t232, -t233) + t237);
-    let t246 = c_a1_q4 * t245;
-    let t247 = p.a1_q4_inertia_zz
-        + mul_add(
-            c_a1_q5,
-            mul_add(0.00000000000000006123233995736766, t210, t224) + t216,
-            mul_add(s_a1_q5, mul_add(0.00000000000000006123233995736766, t206, t227) + t214, t236),
-        );
-    h[9][9] = t247;
-    let t248 = p.a1_q4_mass + t218;
-    let t249 = p.a1_q4_origin_x * t248;
-    let t250 = t11 + (t223 + t219);
-    let t251 = c_a1_q4 * t49;
-    let t252 = s_a1_q4 * t221;
-    let t253 = -t251 - t252;
-    let t254 = s_a1_q4 * t49;
-    let t255 = t254 - t222;
-    let t256 = 0.00000000000000006123233995736766 * t254;
-    let t257 = mul_add(0.00000000000000006123233995736766, t222, t250 - t256);
-    let t258 = mul_add(0.00000000000000006123233995736766, t250, t255);
-    let t259 = s_a1_q4 * t235;
-    let t260 = mul_add(c_a1_q4, t243, -t259);
-    let t261 = s_a1_q4 * t260;
-    let t262 = c_a1_q4 * t235;
-    let t263 = mul_add(s_a1_q4, -t245, t262);
-    let t264 = c_a1_q4 * t263;
-    let t265 = mul_add(s_a1_q4, -t241, c_a1_q4 * t239);
-    let t266 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t262 + t244, t239);
-    let t267 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t259 + t246, t241);
-    let t268 = mul_add(0.00000000000000006123233995736766, t240 + t242, t247);
-    let t269 = mul_add(0.00000000000000006123233995736766, t247, -t240) - t242;
-    let t270 = p.a1_q4_origin_x * t253;
-    let t271 = p.a1_q4_origin_z * t258;
-    let t272 = mul_add(2.0, t270 + t271, t248 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t10));
-    let t273 = mul_add(
-        p.a1_q4_origin_x,
-        -t257,
-        mul_add(0.00000000000000006123233995736766, t261 + t264, t265),
-    );
-    let t274 = mul_add(
+    let t150 = mul_add(p.a2_mount_z, -t139, mul_add(s_a2_q1, -t136, c_a2_q1 * t134));
+    let t151 = mul_add(t48, -t16, t49 * t16);
+    let t152 = s_a1_q5 * t151;
+    let t153 = c_a1_q5 * t151;
+    let t154 = p.a1_q5_inertia_xx + mul_add(t49, t17, t48 * t15);
+    let t155 = p.a1_q5_inertia_yy + t50;
+    let t156 = p.a1_q5_inertia_zz + mul_add(t49, t15, t48 * t17);
+    h[10][10] = t156;
+    let t157 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
+    let t158 = p.a1_q5_origin_z * t157;
+    let t159 = t152;
+    h[9][10] = t159;
+    h[10][9] = t159;
+    let t160 = p.a1_q5_origin_z * t55;
+    let t161 = mul_add(2.0, t160, p.a1_q5_origin_z * t158);
+    let t162 = mul_add(p.a1_q5_origin_z, t54, mul_add(t155, -t13, t154 * t13));
+    let t163 = (p.a1_q4_inertia_xx + t39) + (mul_add(t155, t14, t154 * t12) + t161);
+    let t164 = (p.a1_q4_inertia_yy + t39) + (t156 + t161);
+    let t165 = p.a1_q4_inertia_zz + mul_add(t155, t12, t154 * t14);
+    h[9][9] = t165;
+    let t166 = p.a1_q4_mass + t157;
+    let t167 = p.a1_q4_origin_x * t166;
+    let t168 = t11 + (t55 + t158);
+    let t169 = c_a1_q4 * t54;
+    let t170 = s_a1_q4 * t54;
+    let t171 = s_a1_q3 * t170;
+    let t172 = c_a1_q3 * t170;
+    let t173 = s_a1_q4 * t153;
+    let t174 = mul_add(c_a1_q4, t163, t173);
+    let t175 = c_a1_q4 * t153;
+    let t176 = mul_add(s_a1_q4, -t164, -t175);
+    let t177 = mul_add(s_a1_q4, t152, c_a1_q4 * t162);
+    let t178 = mul_add(s_a1_q4, -t162, c_a1_q4 * t152);
+    h[8][9] = t178;
+    h[9][8] = t178;
+    let t179 = p.a1_q4_origin_z * t170;
+    let t180 = p.a1_q4_origin_x * t169;
+    let t181 = t179 - t180;
+    let t182 = mul_add(2.0, t181, t166 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t10));
+    let t183 = mul_add(p.a1_q4_origin_x, -t168, t177);
+    let t184 = mul_add(
         p.a1_q4_origin_z,
-        -t253,
+        t169,
         mul_add(
             p.a1_q4_origin_x,
-            -t258,
-            mul_add(
-                p.a1_q4_origin_z,
-                -t249,
-                mul_add(0.00000000000000006123233995736766, t265, -t261) - t264,
-            ),
+            -t170,
+            mul_add(p.a1_q4_origin_z, -t167, mul_add(c_a1_q4, -t176, -s_a1_q4 * t174)),
         ),
     );
-    let t275 = t253 + t249;
-    let t276 = (p.a1_q3_inertia_xx + t32)
+    let t185 = -t169 + t167;
+    let t186 = (p.a1_q3_inertia_xx + t38)
         + (mul_add(
                 2.0,
-                -t270,
-                mul_add(p.a1_q4_origin_x, -t249, mul_add(s_a1_q4, -t263, c_a1_q4 * t260)),
+                t180,
+                mul_add(p.a1_q4_origin_x, -t167, mul_add(s_a1_q4, -t176, c_a1_q4 * t174)),
             )
-                + t272);
-    let t277 = mul_add(p.a1_q3_com_y, -t8, p.a1_q3_inertia_yy + t32)
-        + (mul_add(0.00000000000000006123233995736766, t266 + t267, t268) + t272);
-    let t278 = mul_add(
-        -p.a1_q3_com_z,
-        t8,
-        mul_add(
-            p.a1_q4_origin_z,
-            -t257,
-            mul_add(0.00000000000000006123233995736766, t268, -t266) - t267,
-        ),
-    );
-    let t279 = mul_add(p.a1_q3_com_z, -t9, p.a1_q3_inertia_zz + t32)
+                + t182);
+    let t187 = mul_add(p.a1_q3_com_y, -t8, p.a1_q3_inertia_yy + t38) + (t165 + t182);
+    let t188 = mul_add(-p.a1_q3_com_z, t8, mul_add(p.a1_q4_origin_z, -t168, t178));
+    let t189 = mul_add(p.a1_q3_com_z, -t9, p.a1_q3_inertia_zz + t38)
         + (mul_add(
                 2.0,
-                -t271,
+                -t179,
                 mul_add(
-                    t248,
+                    t166,
                     -t10,
                     mul_add(
                         c_a1_q4,
-                        -(mul_add(0.00000000000000006123233995736766, t241, -t259) - t246),
-                        mul_add(
-                            s_a1_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t239, -t262) - t244),
-                            0.00000000000000006123233995736766 * t269,
-                        ),
+                        -mul_add(c_a1_q4, -t164, t173),
+                        -s_a1_q4 * mul_add(s_a1_q4, -t163, t175),
                     ),
                 ),
             )
-                + t272);
-    h[8][8] = t279;
-    let t280 = p.a1_q3_mass + t248;
-    let t281 = p.a1_q3_origin_x * t280;
-    let t282 = t8 + t257;
-    let t283 = t9 + mul_add(p.a1_q4_origin_z, t248, t258);
-    let t284 = mul_add(s_a1_q3, -t282, c_a1_q3 * t275);
-    let t285 = c_a1_q2 * t284;
-    let t286 = mul_add(c_a1_q3, t282, s_a1_q3 * t275);
-    let t287 = s_a1_q3 * t273;
-    let t288 = mul_add(c_a1_q3, t276, -t287);
-    let t289 = c_a1_q3 * t273;
-    let t290 = mul_add(s_a1_q3, -t277, t289);
-    let t291 = mul_add(s_a1_q3, -t278, c_a1_q3 * t274);
-    let t292 = s_a1_q2 * t291;
-    let t293 = mul_add(c_a1_q3, t278, s_a1_q3 * t274);
-    let t294 = c_a1_q2 * t293;
-    let t295 = p.a1_q3_origin_x * t284;
-    let t296 = mul_add(2.0, t295, p.a1_q3_origin_x * t281);
-    let t297 = (mul_add(p.a1_q2_com_x, -t5, p.a1_q2_inertia_xx) + t31)
-        + mul_add(s_a1_q3, -t290, c_a1_q3 * t288);
-    let t298 = s_a1_q2 * t297;
-    let t299 = mul_add(
+                + t182);
+    h[8][8] = t189;
+    let t190 = p.a1_q3_mass + t166;
+    let t191 = p.a1_q3_origin_x * t190;
+    let t192 = t8 + t168;
+    let t193 = t9 + mul_add(p.a1_q4_origin_z, t166, t170);
+    let t194 = mul_add(s_a1_q3, -t192, c_a1_q3 * t185);
+    let t195 = mul_add(c_a1_q3, t192, s_a1_q3 * t185);
+    let t196 = s_a1_q3 * t183;
+    let t197 = mul_add(c_a1_q3, t186, -t196);
+    let t198 = c_a1_q3 * t183;
+    let t199 = mul_add(s_a1_q3, -t187, t198);
+    let t200 = mul_add(s_a1_q3, -t188, c_a1_q3 * t184);
+    let t201 = mul_add(c_a1_q3, t188, s_a1_q3 * t184);
+    let t202 = p.a1_q3_origin_x * t194;
+    let t203 = mul_add(2.0, t202, p.a1_q3_origin_x * t191);
+    let t204 = (mul_add(p.a1_q2_com_x, -t5, p.a1_q2_inertia_xx) + t37)
+        + mul_add(s_a1_q3, -t199, c_a1_q3 * t197);
+    let t205 = mul_add(
         -p.a1_q2_com_y,
         t5,
-        mul_add(p.a1_q3_origin_x, -t286, mul_add(c_a1_q3, t290, s_a1_q3 * t288)),
+        mul_add(p.a1_q3_origin_x, -t195, mul_add(c_a1_q3, t199, s_a1_q3 * t197)),
     );
-    let t300 = mul_add(-p.a1_q2_com_z, t5, mul_add(p.a1_q3_origin_x, -t283, t291));
-    let t301 = s_a1_q2 * t300;
-    let t302 = mul_add(p.a1_q2_com_y, -t6, p.a1_q2_inertia_yy + t31)
-        + (mul_add(c_a1_q3, mul_add(c_a1_q3, t277, t287), s_a1_q3 * mul_add(s_a1_q3, t276, t289))
-                + t296);
-    let t303 = c_a1_q2 * t302;
-    let t304 = mul_add(-p.a1_q2_com_z, t6, t293);
-    let t305 = c_a1_q2 * t304;
-    let t306 = mul_add(p.a1_q2_com_z, -t7, p.a1_q2_inertia_zz + t31) + (t279 + t296);
-    h[7][7] = t306;
-    let t307 = p.a1_q2_mass + t280;
-    let t308 = p.a1_mount_x * t307;
-    let t309 = p.a1_mount_y * t307;
-    let t310 = p.a1_q2_origin_z * t307;
-    let t311 = t5 + (t284 + t281);
-    let t312 = s_a1_q2 * t311;
-    let t313 = t6 + t286;
-    let t314 = c_a1_q2 * t313;
-    let t315 = t7 + t283;
-    let t316 = c_a1_q2 * t311;
-    let t317 = s_a1_q2 * t313;
-    let t318 = t316 - t317;
-    let t319 = t312 + t314;
-    let t320 = mul_add(0.00000000000000006123233995736766, t312 + t314, -t315);
-    let t321 = mul_add(0.00000000000000006123233995736766, t315, t319);
-    let t322 = s_a1_q2 * t299;
-    let t323 = mul_add(c_a1_q2, t297, -t322);
-    let t324 = s_a1_q2 * t323;
-    let t325 = c_a1_q2 * t299;
-    let t326 = mul_add(s_a1_q2, -t302, t325);
-    let t327 = c_a1_q2 * t326;
-    let t328 = mul_add(s_a1_q2, -t304, c_a1_q2 * t300);
-    let t329 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t325 + t298, -t300);
-    let t330 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t322 + t303, -t304);
-    let t331 = mul_add(0.00000000000000006123233995736766, t301 + t305, -t306);
-    let t332 = mul_add(0.00000000000000006123233995736766, t306, t301) + t305;
-    h[6][7] = t332;
-    h[7][6] = t332;
-    let t333 = mul_add(0.00000000000000006123233995736766, t324 + t327, -t328);
-    let t334 = mul_add(2.0 * p.a1_q2_origin_z, t321, p.a1_q2_origin_z * t310);
-    let t335 = mul_add(s_a1_q2, -t326, c_a1_q2 * t323) + t334;
-    let t336 = mul_add(
-        p.a1_q2_origin_z,
-        -t318,
-        mul_add(0.00000000000000006123233995736766, t328, t324) + t327,
-    );
-    let t337 = mul_add(0.00000000000000006123233995736766, t329 + t330, -t331) + t334;
-    let t338 = mul_add(
-        p.a1_q2_origin_z,
-        -t320,
-        mul_add(0.00000000000000006123233995736766, t331, t329) + t330,
-    );
-    let t339 = t321 + t310;
-    let t340 = p.a1_q1_inertia_zz
-        + mul_add(
-            c_a1_q2,
-            mul_add(0.00000000000000006123233995736766, t304, t322) + t303,
-            mul_add(
-                s_a1_q2,
-                mul_add(0.00000000000000006123233995736766, t300, t325) + t298,
-                0.00000000000000006123233995736766 * t332,
-            ),
-        );
-    h[6][6] = t340;
-    let t341 = mul_add(s_a1_q1, -t320, c_a1_q1 * t318);
-    let t342 = mul_add(c_a1_q1, t320, s_a1_q1 * t318);
-    let t343 = s_a1_q1 * t333;
-    let t344 = mul_add(c_a1_q1, t335, -t343);
-    let t345 = c_a1_q1 * t333;
-    let t346 = mul_add(s_a1_q1, -t337, t345);
-    let t347 = mul_add(c_a1_q1, t338, s_a1_q1 * t336);
-    let t348 = p.a1_mount_x * t341;
-    let t349 = p.a1_mount_y * t342;
-    let t350 = p.a1_mount_z * t339;
-    let t351 = mul_add(
+    let t206 = mul_add(-p.a1_q2_com_z, t5, mul_add(p.a1_q3_origin_x, -t193, t200));
+    let t207 = mul_add(p.a1_q2_com_y, -t6, p.a1_q2_inertia_yy + t37)
+        + (mul_add(c_a1_q3, mul_add(c_a1_q3, t187, t196), s_a1_q3 * mul_add(s_a1_q3, t186, t198))
+                + t203);
+    let t208 = mul_add(-p.a1_q2_com_z, t6, t201);
+    let t209 = mul_add(p.a1_q2_com_z, -t7, p.a1_q2_inertia_zz + t37) + (t189 + t203);
+    h[7][7] = t209;
+    let t210 = p.a1_q2_mass + t190;
+    let t211 = p.a1_mount_x * t210;
+    let t212 = p.a1_mount_y * t210;
+    let t213 = p.a1_q2_origin_z * t210;
+    let t214 = t5 + (t194 + t191);
+    let t215 = t6 + t195;
+    let t216 = t7 + t193;
+    let t217 = mul_add(s_a1_q2, -t215, c_a1_q2 * t214);
+    let t218 = mul_add(c_a1_q2, t215, s_a1_q2 * t214);
+    let t219 = s_a1_q2 * t205;
+    let t220 = mul_add(c_a1_q2, t204, -t219);
+    let t221 = c_a1_q2 * t205;
+    let t222 = mul_add(s_a1_q2, -t207, t221);
+    let t223 = mul_add(s_a1_q2, -t208, c_a1_q2 * t206);
+    let t224 = mul_add(c_a1_q2, t208, s_a1_q2 * t206);
+    h[6][7] = t224;
+    h[7][6] = t224;
+    let t225 = mul_add(2.0 * p.a1_q2_origin_z, t218, p.a1_q2_origin_z * t213);
+    let t226 = mul_add(s_a1_q2, -t222, c_a1_q2 * t220) + t225;
+    let t227 = mul_add(p.a1_q2_origin_z, -t217, mul_add(c_a1_q2, t222, s_a1_q2 * t220));
+    let t228 = t209 + t225;
+    let t229 = mul_add(p.a1_q2_origin_z, t216, -t224);
+    let t230 = t218 + t213;
+    let t231 = p.a1_q1_inertia_zz
+        + mul_add(c_a1_q2, mul_add(c_a1_q2, t207, t219), s_a1_q2 * mul_add(s_a1_q2, t204, t221));
+    h[6][6] = t231;
+    let t232 = mul_add(s_a1_q1, t216, c_a1_q1 * t217);
+    let t233 = mul_add(c_a1_q1, -t216, s_a1_q1 * t217);
+    let t234 = s_a1_q1 * t223;
+    let t235 = mul_add(c_a1_q1, t226, t234);
+    let t236 = c_a1_q1 * t223;
+    let t237 = mul_add(s_a1_q1, -t228, -t236);
+    let t238 = mul_add(c_a1_q1, t229, s_a1_q1 * t227);
+    let t239 = p.a1_mount_x * t232;
+    let t240 = p.a1_mount_y * t233;
+    let t241 = p.a1_mount_z * t230;
+    let t242 = mul_add(
         2.0,
-        t348 + t349 + t350,
-        t307 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t4)),
+        t239 + t240 + t241,
+        t210 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t4)),
     );
-    let t352 = mul_add(p.a1_mount_z, -t341, mul_add(s_a1_q1, -t338, c_a1_q1 * t336));
-    let t353 = (p.platform_inertia_xx
+    let t243 = mul_add(p.a1_mount_z, -t232, mul_add(s_a1_q1, -t229, c_a1_q1 * t227));
+    let t244 = (p.platform_inertia_xx
             + (mul_add(
                     2.0,
-                    -t197,
-                    mul_add(p.a2_mount_x, -t157, mul_add(s_a2_q1, -t195, c_a2_q1 * t193)),
+                    -t146,
+                    mul_add(p.a2_mount_x, -t118, mul_add(s_a2_q1, -t144, c_a2_q1 * t142)),
                 )
-                    + t200))
+                    + t149))
         + (mul_add(
                 2.0,
-                -t348,
-                mul_add(p.a1_mount_x, -t308, mul_add(s_a1_q1, -t346, c_a1_q1 * t344)),
+                -t239,
+                mul_add(p.a1_mount_x, -t211, mul_add(s_a1_q1, -t237, c_a1_q1 * t235)),
             )
-                + t351);
-    let t354 = mul_add(
+                + t242);
+    let t245 = mul_add(
         p.a2_mount_y,
-        -t190,
+        -t139,
         mul_add(
             p.a2_mount_x,
-            -t191,
-            mul_add(p.a2_mount_y, -t157, mul_add(c_a2_q1, t195, s_a2_q1 * t193)),
+            -t140,
+            mul_add(p.a2_mount_y, -t118, mul_add(c_a2_q1, t144, s_a2_q1 * t142)),
         ),
     )
         + mul_add(
             p.a1_mount_y,
-            -t341,
+            -t232,
             mul_add(
                 p.a1_mount_x,
-                -t342,
-                mul_add(p.a1_mount_y, -t308, mul_add(c_a1_q1, t346, s_a1_q1 * t344)),
+                -t233,
+                mul_add(p.a1_mount_y, -t211, mul_add(c_a1_q1, t237, s_a1_q1 * t235)),
             ),
         );
-    let t355 = mul_add(p.a2_mount_x, -t188, mul_add(-p.a2_mount_z, t157, t201))
-        + mul_add(p.a1_mount_x, -t339, mul_add(-p.a1_mount_z, t308, t352));
-    let t356 = (p.platform_inertia_yy
+    let t246 = mul_add(p.a2_mount_x, -t137, mul_add(-p.a2_mount_z, t118, t150))
+        + mul_add(p.a1_mount_x, -t230, mul_add(-p.a1_mount_z, t211, t243));
+    let t247 = (p.platform_inertia_yy
             + (mul_add(
                     2.0,
-                    -t198,
+                    -t147,
                     mul_add(
                         p.a2_mount_y,
-                        -t158,
+                        -t119,
                         mul_add(
                             c_a2_q1,
-                            mul_add(c_a2_q1, t186, t192),
-                            s_a2_q1 * mul_add(s_a2_q1, t184, t194),
+                            mul_add(c_a2_q1, t135, -t141),
+                            s_a2_q1 * mul_add(s_a2_q1, t133, -t143),
                         ),
                     ),
                 )
-                    + t200))
+                    + t149))
         + (mul_add(
                 2.0,
-                -t349,
+                -t240,
                 mul_add(
                     p.a1_mount_y,
-                    -t309,
+                    -t212,
                     mul_add(
                         c_a1_q1,
-                        mul_add(c_a1_q1, t337, t343),
-                        s_a1_q1 * mul_add(s_a1_q1, t335, t345),
+                        mul_add(c_a1_q1, t228, -t234),
+                        s_a1_q1 * mul_add(s_a1_q1, t226, -t236),
                     ),
                 ),
             )
-                + t351);
-    h[5][5] = t356;
-    let t357 = mul_add(
+                + t242);
+    h[5][5] = t247;
+    let t248 = mul_add(
         p.a2_mount_z,
-        -t191,
-        mul_add(p.a2_mount_y, -t188, mul_add(p.a2_mount_z, -t158, t196)),
+        -t140,
+        mul_add(p.a2_mount_y, -t137, mul_add(p.a2_mount_z, -t119, t145)),
     )
         + mul_add(
             p.a1_mount_z,
-            -t342,
-            mul_add(p.a1_mount_y, -t339, mul_add(p.a1_mount_z, -t309, t347)),
+            -t233,
+            mul_add(p.a1_mount_y, -t230, mul_add(p.a1_mount_z, -t212, t238)),
         );
-    let t358 = (p.platform_inertia_zz + (mul_add(2.0, -t199, mul_add(t156, -t16, t189)) + t200))
-        + (mul_add(2.0, -t350, mul_add(t307, -t4, t340)) + t351);
-    let t359 = (p.platform_mass + t156) + t307;
-    h[0][0] = t359;
-    h[1][1] = t359;
-    h[2][2] = t359;
-    let t360 = (t190 + t157) + (t341 + t308);
-    let t361 = (t191 + t158) + (t342 + t309);
-    let t362 = mul_add(p.a2_mount_z, t156, t188) + mul_add(p.a1_mount_z, t307, t339);
-    let t363 = mul_add(s_pitch, t362, c_pitch * t360);
-    let t364 = mul_add(s_pitch, -t360, c_pitch * t362);
-    let t365 = s_pitch * t355;
-    let t366 = mul_add(c_pitch, t353, t365);
-    let t367 = mul_add(s_pitch, t357, c_pitch * t354);
-    h[4][5] = t367;
-    h[5][4] = t367;
-    let t368 = c_pitch * t355;
-    let t369 = mul_add(s_pitch, t358, t368);
-    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t366, c_pitch * t369), s_roll * t367);
+    let t249 = (p.platform_inertia_zz + (mul_add(2.0, -t148, mul_add(t117, -t19, t138)) + t149))
+        + (mul_add(2.0, -t241, mul_add(t210, -t4, t231)) + t242);
+    let t250 = (p.platform_mass + t117) + t210;
+    h[0][0] = t250;
+    h[1][1] = t250;
+    h[2][2] = t250;
+    let t251 = (t139 + t118) + (t232 + t211);
+    let t252 = (t140 + t119) + (t233 + t212);
+    let t253 = mul_add(p.a2_mount_z, t117, t137) + mul_add(p.a1_mount_z, t210, t230);
+    let t254 = mul_add(s_pitch, t253, c_pitch * t251);
+    let t255 = mul_add(s_pitch, -t251, c_pitch * t253);
+    let t256 = s_pitch * t246;
+    let t257 = mul_add(c_pitch, t244, t256);
+    let t258 = mul_add(s_pitch, t248, c_pitch * t245);
+    h[4][5] = t258;
+    h[5][4] = t258;
+    let t259 = c_pitch * t246;
+    let t260 = mul_add(s_pitch, t249, t259);
+    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t257, c_pitch * t260), s_roll * t258);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
-    h[4][4] = mul_add(s_pitch, t369, c_pitch * t366);
-    let t370 = mul_add(s_pitch, -t354, c_pitch * t357);
-    let t371 = mul_add(s_roll, -t364, c_roll * t361);
-    let h_0_3 = mul_add(c_yaw, -t371, -s_yaw * t363);
+    h[4][4] = mul_add(s_pitch, t260, c_pitch * t257);
+    let t261 = mul_add(s_pitch, -t245, c_pitch * t248);
+    let t262 = mul_add(s_roll, -t255, c_roll * t252);
+    let h_0_3 = mul_add(c_yaw, -t262, -s_yaw * t254);
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_1_3 = mul_add(s_yaw, -t371, c_yaw * t363);
+    let h_1_3 = mul_add(s_yaw, -t262, c_yaw * t254);
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
-    h[2][4] = t371;
-    h[4][2] = t371;
-    let t372 = mul_add(s_roll, t356, c_roll * t370);
+    h[2][4] = t262;
+    h[4][2] = t262;
+    let t263 = mul_add(s_roll, t247, c_roll * t261);
     h[3][3] = mul_add(
         c_roll,
         mul_add(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t353, t368),
-                c_pitch * mul_add(c_pitch, t358, -t365),
+                -mul_add(s_pitch, -t244, t259),
+                c_pitch * mul_add(c_pitch, t249, -t256),
             ),
-            s_roll * t370,
+            s_roll * t261,
         ),
-        s_roll * t372,
+        s_roll * t263,
     );
-    h[3][5] = t372;
-    h[5][3] = t372;
-    let t373 = mul_add(c_roll, -t364, -s_roll * t361);
-    let h_0_4 = -s_yaw * t373;
+    h[3][5] = t263;
+    h[5][3] = t263;
+    let t264 = mul_add(c_roll, -t255, -s_roll * t252);
+    let h_0_4 = -s_yaw * t264;
     h[0][4] = h_0_4;
     h[4][0] = h_0_4;
-    let h_1_4 = c_yaw * t373;
+    let h_1_4 = c_yaw * t264;
     h[1][4] = h_1_4;
     h[4][1] = h_1_4;
-    let t374 = -t363;
-    let h_2_5 = c_roll * t374;
+    let t265 = -t254;
+    let h_2_5 = c_roll * t265;
     h[2][5] = h_2_5;
     h[5][2] = h_2_5;
-    let t375 = s_roll * t374;
-    let h_0_5 = mul_add(s_yaw, t375, c_yaw * t364);
+    let t266 = s_roll * t265;
+    let h_0_5 = mul_add(s_yaw, t266, c_yaw * t255);
     h[0][5] = h_0_5;
     h[5][0] = h_0_5;
-    let h_1_5 = mul_add(c_yaw, -t375, s_yaw * t364);
+    let h_1_5 = mul_add(c_yaw, -t266, s_yaw * t255);
     h[1][5] = h_1_5;
     h[5][1] = h_1_5;
-    let t376 = -t342;
-    let h_2_6 = mul_add(t376, -t2, s_roll * t341);
+    let t267 = -t233;
+    let h_2_6 = mul_add(t267, -t2, s_roll * t232);
     h[2][6] = h_2_6;
     h[6][2] = h_2_6;
-    let t377 = t352;
-    let t378 = mul_add(p.a1_mount_z, t376, t347);
-    h[5][6] = t378;
-    h[6][5] = t378;
-    let t379 = t340 + mul_add(p.a1_mount_y, -t376, t348);
-    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t377, c_pitch * t379), s_roll * t378);
+    let t268 = t243;
+    let t269 = mul_add(p.a1_mount_z, t267, t238);
+    h[5][6] = t269;
+    h[6][5] = t269;
+    let t270 = t231 + mul_add(p.a1_mount_y, -t267, t239);
+    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t268, c_pitch * t270), s_roll * t269);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    let h_4_6 = mul_add(s_pitch, t379, c_pitch * t377);
+    let h_4_6 = mul_add(s_pitch, t270, c_pitch * t268);
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
-    let t380 = mul_add(t376, t3, c_roll * t341);
-    let h_0_6 = mul_add(s_yaw, -t380, t376 * t0);
+    let t271 = mul_add(t267, t3, c_roll * t232);
+    let h_0_6 = mul_add(s_yaw, -t271, t267 * t0);
     h[0][6] = h_0_6;
     h[6][0] = h_0_6;
-    let h_1_6 = mul_add(c_yaw, t380, t376 * t1);
+    let h_1_6 = mul_add(c_yaw, t271, t267 * t1);
     h[1][6] = h_1_6;
     h[6][1] = h_1_6;
-    let t381 = -t319;
-    let t382 = 0.00000000000000006123233995736766 * (t316 - t317);
-    let t383 = mul_add(p.a1_q2_origin_z, -t382, t328);
-    let t384 = mul_add(p.a1_q2_origin_z, t381, t331);
-    let t385 = mul_add(s_a1_q1, -t382, c_a1_q1 * t381);
-    let t386 = mul_add(c_a1_q1, t382, s_a1_q1 * t381);
-    let t387 = mul_add(s_a1_q1, -t384, c_a1_q1 * t383)
-        + mul_add(p.a1_mount_z, -t386, p.a1_mount_y * t318);
-    let t388 = mul_add(c_a1_q1, t384, s_a1_q1 * t383)
-        + mul_add(p.a1_mount_x, -t318, p.a1_mount_z * t385);
-    h[5][7] = t388;
-    h[7][5] = t388;
-    let t389 = t332 + mul_add(p.a1_mount_y, -t385, p.a1_mount_x * t386);
-    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t387, c_pitch * t389), s_roll * t388);
+    let t272 = -t218;
+    let t273 = c_a1_q1 * t272;
+    let t274 = s_a1_q1 * t272;
+    let t275 = mul_add(p.a1_q2_origin_z, t272, -t209);
+    let t276 = mul_add(s_a1_q1, -t275, t236) + mul_add(p.a1_mount_z, -t274, p.a1_mount_y * t217);
+    let t277 = mul_add(c_a1_q1, t275, t234) + mul_add(p.a1_mount_x, -t217, p.a1_mount_z * t273);
+    h[5][7] = t277;
+    h[7][5] = t277;
+    let t278 = t224 + mul_add(p.a1_mount_y, -t273, p.a1_mount_x * t274);
+    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t276, c_pitch * t278), s_roll * t277);
     h[3][7] = h_3_7;
     h[7][3] = h_3_7;
-    let h_4_7 = mul_add(s_pitch, t389, c_pitch * t387);
+    let h_4_7 = mul_add(s_pitch, t278, c_pitch * t276);
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
-    let t390 = mul_add(s_pitch, t318, c_pitch * t385);
-    let t391 = mul_add(s_pitch, -t385, c_pitch * t318);
-    let h_2_7 = mul_add(c_roll, t391, s_roll * t386);
+    let t279 = mul_add(s_pitch, t217, c_pitch * t273);
+    let t280 = mul_add(s_pitch, -t273, c_pitch * t217);
+    let h_2_7 = mul_add(c_roll, t280, s_roll * t274);
     h[2][7] = h_2_7;
     h[7][2] = h_2_7;
-    let t392 = mul_add(s_roll, -t391, c_roll * t386);
-    let h_0_7 = mul_add(s_yaw, -t392, c_yaw * t390);
+    let t281 = mul_add(s_roll, -t280, c_roll * t274);
+    let h_0_7 = mul_add(s_yaw, -t281, c_yaw * t279);
     h[0][7] = h_0_7;
     h[7][0] = h_0_7;
-    let h_1_7 = mul_add(c_yaw, t392, s_yaw * t390);
+    let h_1_7 = mul_add(c_yaw, t281, s_yaw * t279);
     h[1][7] = h_1_7;
     h[7][1] = h_1_7;
-    let t393 = -t286;
-    let t394 = s_a1_q2 * t393;
-    let t395 = t279 + t295;
-    h[7][8] = t395;
-    h[8][7] = t395;
-    let t396 = mul_add(s_a1_q2, -t284, c_a1_q2 * t393);
-    let t397 = 0.00000000000000006123233995736766 * (t394 + t285);
-    let t398 = t394 + t285;
-    let t399 = mul_add(0.00000000000000006123233995736766, t395, t292) + t294;
-    h[6][8] = t399;
-    h[8][6] = t399;
-    let t400 = mul_add(p.a1_q2_origin_z, -t397, mul_add(s_a1_q2, -t293, c_a1_q2 * t291));
-    let t401 = mul_add(
-        p.a1_q2_origin_z,
-        t396,
-        mul_add(0.00000000000000006123233995736766, t292 + t294, -t395),
-    );
-    let t402 = mul_add(s_a1_q1, -t397, c_a1_q1 * t396);
-    let t403 = mul_add(c_a1_q1, t397, s_a1_q1 * t396);
-    let t404 = mul_add(s_a1_q1, -t401, c_a1_q1 * t400)
-        + mul_add(p.a1_mount_z, -t403, p.a1_mount_y * t398);
-    let t405 = mul_add(c_a1_q1, t401, s_a1_q1 * t400)
-        + mul_add(p.a1_mount_x, -t398, p.a1_mount_z * t402);
-    h[5][8] = t405;
-    h[8][5] = t405;
-    let t406 = t399 + mul_add(p.a1_mount_y, -t402, p.a1_mount_x * t403);
-    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t404, c_pitch * t406), s_roll * t405);
+    let t282 = -t195;
+    let t283 = t189 + t202;
+    h[7][8] = t283;
+    h[8][7] = t283;
+    let t284 = mul_add(s_a1_q2, -t194, c_a1_q2 * t282);
+    let t285 = c_a1_q1 * t284;
+    let t286 = s_a1_q1 * t284;
+    let t287 = mul_add(c_a1_q2, t194, s_a1_q2 * t282);
+    let t288 = mul_add(s_a1_q2, -t201, c_a1_q2 * t200);
+    let t289 = mul_add(c_a1_q2, t201, s_a1_q2 * t200);
+    h[6][8] = t289;
+    h[8][6] = t289;
+    let t290 = mul_add(p.a1_q2_origin_z, t284, -t283);
+    let t291 = mul_add(s_a1_q1, -t290, c_a1_q1 * t288)
+        + mul_add(p.a1_mount_z, -t286, p.a1_mount_y * t287);
+    let t292 = mul_add(c_a1_q1, t290, s_a1_q1 * t288)
+        + mul_add(p.a1_mount_x, -t287, p.a1_mount_z * t285);
+    h[5][8] = t292;
+    h[8][5] = t292;
+    let t293 = t289 + mul_add(p.a1_mount_y, -t285, p.a1_mount_x * t286);
+    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t291, c_pitch * t293), s_roll * t292);
     h[3][8] = h_3_8;
     h[8][3] = h_3_8;
-    let h_4_8 = mul_add(s_pitch, t406, c_pitch * t404);
+    let h_4_8 = mul_add(s_pitch, t293, c_pitch * t291);
     h[4][8] = h_4_8;
     h[8][4] = h_4_8;
-    let t407 = mul_add(s_pitch, t398, c_pitch * t402);
-    let t408 = mul_add(s_pitch, -t402, c_pitch * t398);
-    let h_2_8 = mul_add(c_roll, t408, s_roll * t403);
+    let t294 = mul_add(s_pitch, t287, c_pitch * t285);
+    let t295 = mul_add(s_pitch, -t285, c_pitch * t287);
+    let h_2_8 = mul_add(c_roll, t295, s_roll * t286);
     h[2][8] = h_2_8;
     h[8][2] = h_2_8;
-    let t409 = mul_add(s_roll, -t408, c_roll * t403);
-    let h_0_8 = mul_add(s_yaw, -t409, c_yaw * t407);
+    let t296 = mul_add(s_roll, -t295, c_roll * t286);
+    let h_0_8 = mul_add(s_yaw, -t296, c_yaw * t294);
     h[0][8] = h_0_8;
     h[8][0] = h_0_8;
-    let h_1_8 = mul_add(c_yaw, t409, s_yaw * t407);
+    let h_1_8 = mul_add(c_yaw, t296, s_yaw * t294);
     h[1][8] = h_1_8;
     h[8][1] = h_1_8;
-    let t410 = t255;
-    let t411 = 0.00000000000000006123233995736766 * t251;
-    let t412 = mul_add(0.00000000000000006123233995736766, -t252, -t411);
-    let t413 = -t253;
-    let t414 = mul_add(p.a1_q4_origin_z, -t412, t265);
-    let t415 = t268 + mul_add(p.a1_q4_origin_x, -t413, p.a1_q4_origin_z * t410);
-    let t416 = mul_add(p.a1_q4_origin_x, t412, t269);
-    h[8][9] = t416;
-    h[9][8] = t416;
-    let t417 = mul_add(s_a1_q3, -t412, c_a1_q3 * t410);
-    let t418 = s_a1_q2 * t417;
-    let t419 = mul_add(c_a1_q3, t412, s_a1_q3 * t410);
-    let t420 = c_a1_q2 * t419;
-    let t421 = mul_add(s_a1_q3, -t415, c_a1_q3 * t414);
-    let t422 = s_a1_q2 * t421;
-    let t423 = mul_add(p.a1_q3_origin_x, -t413, mul_add(c_a1_q3, t415, s_a1_q3 * t414));
-    let t424 = c_a1_q2 * t423;
-    let t425 = mul_add(p.a1_q3_origin_x, t419, t416);
-    h[7][9] = t425;
-    h[9][7] = t425;
-    let t426 = mul_add(s_a1_q2, -t419, c_a1_q2 * t417);
-    let t427 = mul_add(0.00000000000000006123233995736766, t418 + t420, -t413);
-    let t428 = mul_add(0.00000000000000006123233995736766, t413, t418) + t420;
-    let t429 = mul_add(0.00000000000000006123233995736766, t425, t422) + t424;
-    h[6][9] = t429;
-    h[9][6] = t429;
-    let t430 = mul_add(p.a1_q2_origin_z, -t427, mul_add(s_a1_q2, -t423, c_a1_q2 * t421));
-    let t431 = mul_add(
-        p.a1_q2_origin_z,
-        t426,
-        mul_add(0.00000000000000006123233995736766, t422 + t424, -t425),
-    );
-    let t432 = mul_add(s_a1_q1, -t427, c_a1_q1 * t426);
-    let t433 = mul_add(c_a1_q1, t427, s_a1_q1 * t426);
-    let t434 = mul_add(s_a1_q1, -t431, c_a1_q1 * t430)
-        + mul_add(p.a1_mount_z, -t433, p.a1_mount_y * t428);
-    let t435 = mul_add(c_a1_q1, t431, s_a1_q1 * t430)
-        + mul_add(p.a1_mount_x, -t428, p.a1_mount_z * t432);
-    h[5][9] = t435;
-    h[9][5] = t435;
-    let t436 = t429 + mul_add(p.a1_mount_y, -t432, p.a1_mount_x * t433);
-    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t434, c_pitch * t436), s_roll * t435);
+    let t297 = t165 + t181;
+    let t298 = mul_add(s_a1_q3, -t297, c_a1_q3 * t177);
+    let t299 = mul_add(p.a1_q3_origin_x, -t169, mul_add(c_a1_q3, t297, s_a1_q3 * t177));
+    let t300 = mul_add(p.a1_q3_origin_x, t171, t178);
+    h[7][9] = t300;
+    h[9][7] = t300;
+    let t301 = mul_add(s_a1_q2, -t171, c_a1_q2 * t172);
+    let t302 = mul_add(c_a1_q2, t171, s_a1_q2 * t172);
+    let t303 = mul_add(c_a1_q2, t299, s_a1_q2 * t298);
+    h[6][9] = t303;
+    h[9][6] = t303;
+    let t304 = mul_add(p.a1_q2_origin_z, t169, mul_add(s_a1_q2, -t299, c_a1_q2 * t298));
+    let t305 = mul_add(p.a1_q2_origin_z, t301, -t300);
+    let t306 = mul_add(s_a1_q1, t169, c_a1_q1 * t301);
+    let t307 = mul_add(c_a1_q1, -t169, s_a1_q1 * t301);
+    let t308 = mul_add(s_a1_q1, -t305, c_a1_q1 * t304)
+        + mul_add(p.a1_mount_z, -t307, p.a1_mount_y * t302);
+    let t309 = mul_add(c_a1_q1, t305, s_a1_q1 * t304)
+        + mul_add(p.a1_mount_x, -t302, p.a1_mount_z * t306);
+    h[5][9] = t309;
+    h[9][5] = t309;
+    let t310 = t303 + mul_add(p.a1_mount_y, -t306, p.a1_mount_x * t307);
+    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t308, c_pitch * t310), s_roll * t309);
     h[3][9] = h_3_9;
     h[9][3] = h_3_9;
-    let h_4_9 = mul_add(s_pitch, t436, c_pitch * t434);
+    let h_4_9 = mul_add(s_pitch, t310, c_pitch * t308);
     h[4][9] = h_4_9;
     h[9][4] = h_4_9;
-    let t437 = mul_add(s_pitch, t428, c_pitch * t432);
-    let t438 = mul_add(s_pitch, -t432, c_pitch * t428);
-    let h_2_9 = mul_add(c_roll, t438, s_roll * t433);
+    let t311 = mul_add(s_pitch, t302, c_pitch * t306);
+    let t312 = mul_add(s_pitch, -t306, c_pitch * t302);
+    let h_2_9 = mul_add(c_roll, t312, s_roll * t307);
     h[2][9] = h_2_9;
     h[9][2] = h_2_9;
-    let t439 = mul_add(s_roll, -t438, c_roll * t433);
-    let h_0_9 = mul_add(s_yaw, -t439, c_yaw * t437);
+    let t313 = mul_add(s_roll, -t312, c_roll * t307);
+    let h_0_9 = mul_add(s_yaw, -t313, c_yaw * t311);
     h[0][9] = h_0_9;
     h[9][0] = h_0_9;
-    let h_1_9 = mul_add(c_yaw, t439, s_yaw * t437);
+    let h_1_9 = mul_add(c_yaw, t313, s_yaw * t311);
     h[1][9] = h_1_9;
     h[9][1] = h_1_9;
-    let t440 = mul_add(0.00000000000000006123233995736766, t238, t230);
-    let t441 = s_a1_q4 * t440;
-    let t442 = mul_add(p.a1_q5_origin_z, -t48, t233);
-    let t443 = c_a1_q4 * t442;
-    let t444 = mul_add(c_a1_q4, -t48, t256);
-    let t445 = s_a1_q4 * t48;
-    let t446 = mul_add(
-        0.00000000000000006123233995736766,
-        -t445,
-        mul_add(0.000000000000000000000000000000003749399456654644, -t251, -t220),
-    );
-    let t447 = mul_add(-0.00000000000000006123233995736766, t220, t411) + t445;
-    let t448 = mul_add(p.a1_q4_origin_z, -t446, mul_add(s_a1_q4, -t442, c_a1_q4 * t440));
-    let t449 = mul_add(0.00000000000000006123233995736766, t441 + t443, t234)
-        + mul_add(p.a1_q4_origin_x, -t447, p.a1_q4_origin_z * t444);
-    let t450 = mul_add(p.a1_q4_origin_x, t446, t236 - t441 - t443);
-    h[8][10] = t450;
-    h[10][8] = t450;
-    let t451 = mul_add(s_a1_q3, -t446, c_a1_q3 * t444);
-    let t452 = s_a1_q2 * t451;
-    let t453 = mul_add(c_a1_q3, t446, s_a1_q3 * t444);
-    let t454 = c_a1_q2 * t453;
-    let t455 = mul_add(s_a1_q3, -t449, c_a1_q3 * t448);
-    let t456 = s_a1_q2 * t455;
-    let t457 = mul_add(p.a1_q3_origin_x, -t447, mul_add(c_a1_q3, t449, s_a1_q3 * t448));
-    let t458 = c_a1_q2 * t457;
-    let t459 = mul_add(p.a1_q3_origin_x, t453, t450);
-    h[7][10] = t459;
-    h[10][7] = t459;
-    let t460 = mul_add(s_a1_q2, -t453, c_a1_q2 * t451);
-    let t461 = mul_add(0.00000000000000006123233995736766, t452 + t454, -t447);
-    let t462 = mul_add(0.00000000000000006123233995736766, t447, t452) + t454;
-    let t463 = mul_add(0.00000000000000006123233995736766, t459, t456) + t458;
-    h[6][10] = t463;
-    h[10][6] = t463;
-    let t464 = mul_add(p.a1_q2_origin_z, -t461, mul_add(s_a1_q2, -t457, c_a1_q2 * t455));
-    let t465 = mul_add(
-        p.a1_q2_origin_z,
-        t460,
-        mul_add(0.00000000000000006123233995736766, t456 + t458, -t459),
-    );
-    let t466 = mul_add(s_a1_q1, -t461, c_a1_q1 * t460);
-    let t467 = mul_add(c_a1_q1, t461, s_a1_q1 * t460);
-    let t468 = mul_add(s_a1_q1, -t465, c_a1_q1 * t464)
-        + mul_add(p.a1_mount_z, -t467, p.a1_mount_y * t462);
-    let t469 = mul_add(c_a1_q1, t465, s_a1_q1 * t464)
-        + mul_add(p.a1_mount_x, -t462, p.a1_mount_z * t466);
-    h[5][10] = t469;
-    h[10][5] = t469;
-    let t470 = t463 + mul_add(p.a1_mount_y, -t466, p.a1_mount_x * t467);
-    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t468, c_pitch * t470), s_roll * t469);
+    let t314 = -t156 - t160;
+    let t315 = c_a1_q4 * t55;
+    let t316 = s_a1_q4 * t55;
+    let t317 = mul_add(p.a1_q4_origin_z, t54, mul_add(s_a1_q4, -t314, t175));
+    let t318 = t159 + mul_add(p.a1_q4_origin_z, -t315, -p.a1_q4_origin_x * t316);
+    let t319 = mul_add(p.a1_q4_origin_x, -t54, mul_add(c_a1_q4, -t314, -t173));
+    h[8][10] = t319;
+    h[10][8] = t319;
+    let t320 = mul_add(c_a1_q3, -t315, s_a1_q3 * t54);
+    let t321 = mul_add(c_a1_q3, -t54, -s_a1_q3 * t315);
+    let t322 = mul_add(s_a1_q3, -t318, c_a1_q3 * t317);
+    let t323 = mul_add(p.a1_q3_origin_x, -t316, mul_add(c_a1_q3, t318, s_a1_q3 * t317));
+    let t324 = mul_add(p.a1_q3_origin_x, t321, t319);
+    h[7][10] = t324;
+    h[10][7] = t324;
+    let t325 = mul_add(s_a1_q2, -t321, c_a1_q2 * t320);
+    let t326 = mul_add(c_a1_q2, t321, s_a1_q2 * t320);
+    let t327 = mul_add(c_a1_q2, t323, s_a1_q2 * t322);
+    h[6][10] = t327;
+    h[10][6] = t327;
+    let t328 = mul_add(p.a1_q2_origin_z, t316, mul_add(s_a1_q2, -t323, c_a1_q2 * t322));
+    let t329 = mul_add(p.a1_q2_origin_z, t325, -t324);
+    let t330 = mul_add(s_a1_q1, t316, c_a1_q1 * t325);
+    let t331 = mul_add(c_a1_q1, -t316, s_a1_q1 * t325);
+    let t332 = mul_add(s_a1_q1, -t329, c_a1_q1 * t328)
+        + mul_add(p.a1_mount_z, -t331, p.a1_mount_y * t326);
+    let t333 = mul_add(c_a1_q1, t329, s_a1_q1 * t328)
+        + mul_add(p.a1_mount_x, -t326, p.a1_mount_z * t330);
+    h[5][10] = t333;
+    h[10][5] = t333;
+    let t334 = t327 + mul_add(p.a1_mount_y, -t330, p.a1_mount_x * t331);
+    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t332, c_pitch * t334), s_roll * t333);
     h[3][10] = h_3_10;
     h[10][3] = h_3_10;
-    let h_4_10 = mul_add(s_pitch, t470, c_pitch * t468);
+    let h_4_10 = mul_add(s_pitch, t334, c_pitch * t332);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
-    let t471 = mul_add(s_pitch, t462, c_pitch * t466);
-    let t472 = mul_add(s_pitch, -t466, c_pitch * t462);
-    let h_2_10 = mul_add(c_roll, t472, s_roll * t467);
+    let t335 = mul_add(s_pitch, t326, c_pitch * t330);
+    let t336 = mul_add(s_pitch, -t330, c_pitch * t326);
+    let h_2_10 = mul_add(c_roll, t336, s_roll * t331);
     h[2][10] = h_2_10;
     h[10][2] = h_2_10;
-    let t473 = mul_add(s_roll, -t472, c_roll * t467);
-    let h_0_10 = mul_add(s_yaw, -t473, c_yaw * t471);
+    let t337 = mul_add(s_roll, -t336, c_roll * t331);
+    let h_0_10 = mul_add(s_yaw, -t337, c_yaw * t335);
     h[0][10] = h_0_10;
     h[10][0] = h_0_10;
-    let h_1_10 = mul_add(c_yaw, t473, s_yaw * t471);
+    let h_1_10 = mul_add(c_yaw, t337, s_yaw * t335);
     h[1][10] = h_1_10;
     h[10][1] = h_1_10;
-    let t474 = mul_add(0.00000000000000006123233995736766, t45, -t202);
-    let t475 = c_a1_q4 * t474;
-    let t476 = t212 + t45;
-    h[9][11] = t476;
-    h[11][9] = t476;
-    let t477 = mul_add(s_a1_q4, -t474, -c_a1_q4 * t46);
-    let t478 = s_a1_q4 * t46;
-    let t479 = mul_add(0.00000000000000006123233995736766, -(t478 - t475), t476);
-    let t480 = mul_add(0.00000000000000006123233995736766, t476, t478) - t475;
-    h[7][11] = t480;
-    h[11][7] = t480;
-    h[8][11] = t480;
-    h[11][8] = t480;
-    let t481 = mul_add(s_a1_q3, -t479, c_a1_q3 * t477);
-    let t482 = s_a1_q2 * t481;
-    let t483 = mul_add(c_a1_q3, t479, s_a1_q3 * t477);
-    let t484 = c_a1_q2 * t483;
-    let t485 = mul_add(s_a1_q2, -t483, c_a1_q2 * t481);
-    let t486 = mul_add(0.00000000000000006123233995736766, t482 + t484, -t480);
-    let t487 = mul_add(0.00000000000000006123233995736766, t480, t482) + t484;
-    h[6][11] = t487;
-    h[11][6] = t487;
-    let t488 = mul_add(s_a1_q1, -t486, c_a1_q1 * t485);
-    let h_4_11 = mul_add(s_pitch, t487, c_pitch * t488);
+    let t338 = c_a1_q4 * t52;
+    let t339 = s_a1_q4 * t52;
+    h[7][11] = t339;
+    h[11][7] = t339;
+    h[8][11] = t339;
+    h[11][8] = t339;
+    let t340 = mul_add(s_a1_q3, -t51, -c_a1_q3 * t338);
+    let t341 = mul_add(s_a1_q3, -t338, c_a1_q3 * t51);
+    let t342 = mul_add(s_a1_q2, -t341, c_a1_q2 * t340);
+    let t343 = mul_add(c_a1_q2, t341, s_a1_q2 * t340);
+    h[6][11] = t343;
+    h[11][6] = t343;
+    let t344 = mul_add(s_a1_q1, t339, c_a1_q1 * t342);
+    let h_4_11 = mul_add(s_pitch, t343, c_pitch * t344);
     h[4][11] = h_4_11;
     h[11][4] = h_4_11;
-    let t489 = mul_add(c_a1_q1, t486, s_a1_q1 * t485);
-    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t488, c_pitch * t487), s_roll * t489);
+    let t345 = mul_add(c_a1_q1, -t339, s_a1_q1 * t342);
+    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t344, c_pitch * t343), s_roll * t345);
     h[3][11] = h_3_11;
     h[11][3] = h_3_11;
-    h[5][11] = t489;
-    h[11][5] = t489;
-    let t490 = -t191;
-    let h_2_12 = mul_add(t490, -t2, s_roll * t190);
+    h[5][11] = t345;
+    h[11][5] = t345;
+    let t346 = -t140;
+    let h_2_12 = mul_add(t346, -t2, s_roll * t139);
     h[2][12] = h_2_12;
     h[12][2] = h_2_12;
-    let t491 = t201;
-    let t492 = mul_add(p.a2_mount_z, t490, t196);
-    h[5][12] = t492;
-    h[12][5] = t492;
-    let t493 = t189 + mul_add(p.a2_mount_y, -t490, t197);
-    let h_3_12 = mul_add(c_roll, mul_add(s_pitch, -t491, c_pitch * t493), s_roll * t492);
+    let t347 = t150;
+    let t348 = mul_add(p.a2_mount_z, t346, t145);
+    h[5][12] = t348;
+    h[12][5] = t348;
+    let t349 = t138 + mul_add(p.a2_mount_y, -t346, t146);
+    let h_3_12 = mul_add(c_roll, mul_add(s_pitch, -t347, c_pitch * t349), s_roll * t348);
     h[3][12] = h_3_12;
     h[12][3] = h_3_12;
-    let h_4_12 = mul_add(s_pitch, t493, c_pitch * t491);
+    let h_4_12 = mul_add(s_pitch, t349, c_pitch * t347);
     h[4][12] = h_4_12;
     h[12][4] = h_4_12;
-    let t494 = mul_add(t490, t3, c_roll * t190);
-    let h_0_12 = mul_add(s_yaw, -t494, t490 * t0);
+    let t350 = mul_add(t346, t3, c_roll * t139);
+    let h_0_12 = mul_add(s_yaw, -t350, t346 * t0);
     h[0][12] = h_0_12;
     h[12][0] = h_0_12;
-    let h_1_12 = mul_add(c_yaw, t494, t490 * t1);
+    let h_1_12 = mul_add(c_yaw, t350, t346 * t1);
     h[1][12] = h_1_12;
     h[12][1] = h_1_12;
-    let t495 = -t168;
-    let t496 = 0.00000000000000006123233995736766 * (t165 - t166);
-    let t497 = mul_add(p.a2_q2_origin_z, -t496, t177);
-    let t498 = mul_add(p.a2_q2_origin_z, t495, t180);
-    let t499 = mul_add(s_a2_q1, -t496, c_a2_q1 * t495);
-    let t500 = mul_add(c_a2_q1, t496, s_a2_q1 * t495);
-    let t501 = mul_add(s_a2_q1, -t498, c_a2_q1 * t497)
-        + mul_add(p.a2_mount_z, -t500, p.a2_mount_y * t167);
-    let t502 = mul_add(c_a2_q1, t498, s_a2_q1 * t497)
-        + mul_add(p.a2_mount_x, -t167, p.a2_mount_z * t499);
-    h[5][13] = t502;
-    h[13][5] = t502;
-    let t503 = t181 + mul_add(p.a2_mount_y, -t499, p.a2_mount_x * t500);
-    let h_3_13 = mul_add(c_roll, mul_add(s_pitch, -t501, c_pitch * t503), s_roll * t502);
+    let t351 = -t125;
+    let t352 = c_a2_q1 * t351;
+    let t353 = s_a2_q1 * t351;
+    let t354 = mul_add(p.a2_q2_origin_z, t351, -t116);
+    let t355 = mul_add(s_a2_q1, -t354, t143) + mul_add(p.a2_mount_z, -t353, p.a2_mount_y * t124);
+    let t356 = mul_add(c_a2_q1, t354, t141) + mul_add(p.a2_mount_x, -t124, p.a2_mount_z * t352);
+    h[5][13] = t356;
+    h[13][5] = t356;
+    let t357 = t131 + mul_add(p.a2_mount_y, -t352, p.a2_mount_x * t353);
+    let h_3_13 = mul_add(c_roll, mul_add(s_pitch, -t355, c_pitch * t357), s_roll * t356);
     h[3][13] = h_3_13;
     h[13][3] = h_3_13;
-    let h_4_13 = mul_add(s_pitch, t503, c_pitch * t501);
+    let h_4_13 = mul_add(s_pitch, t357, c_pitch * t355);
     h[4][13] = h_4_13;
     h[13][4] = h_4_13;
-    let t504 = mul_add(s_pitch, t167, c_pitch * t499);
-    let t505 = mul_add(s_pitch, -t499, c_pitch * t167);
-    let h_2_13 = mul_add(c_roll, t505, s_roll * t500);
+    let t358 = mul_add(s_pitch, t124, c_pitch * t352);
+    let t359 = mul_add(s_pitch, -t352, c_pitch * t124);
+    let h_2_13 = mul_add(c_roll, t359, s_roll * t353);
     h[2][13] = h_2_13;
     h[13][2] = h_2_13;
-    let t506 = mul_add(s_roll, -t505, c_roll * t500);
-    let h_0_13 = mul_add(s_yaw, -t506, c_yaw * t504);
+    let t360 = mul_add(s_roll, -t359, c_roll * t353);
+    let h_0_13 = mul_add(s_yaw, -t360, c_yaw * t358);
     h[0][13] = h_0_13;
     h[13][0] = h_0_13;
-    let h_1_13 = mul_add(c_yaw, t506, s_yaw * t504);
+    let h_1_13 = mul_add(c_yaw, t360, s_yaw * t358);
     h[1][13] = h_1_13;
     h[13][1] = h_1_13;
-    let t507 = -t135;
-    let t508 = s_a2_q2 * t507;
-    let t509 = t128 + t144;
-    h[13][14] = t509;
-    h[14][13] = t509;
-    let t510 = mul_add(s_a2_q2, -t133, c_a2_q2 * t507);
-    let t511 = 0.00000000000000006123233995736766 * (t508 + t134);
-    let t512 = t508 + t134;
-    let t513 = mul_add(0.00000000000000006123233995736766, t509, t141) + t143;
-    h[12][14] = t513;
-    h[14][12] = t513;
-    let t514 = mul_add(p.a2_q2_origin_z, -t511, mul_add(s_a2_q2, -t142, c_a2_q2 * t140));
-    let t515 = mul_add(
-        p.a2_q2_origin_z,
-        t510,
-        mul_add(0.00000000000000006123233995736766, t141 + t143, -t509),
-    );
-    let t516 = mul_add(s_a2_q1, -t511, c_a2_q1 * t510);
-    let t517 = mul_add(c_a2_q1, t511, s_a2_q1 * t510);
-    let t518 = mul_add(s_a2_q1, -t515, c_a2_q1 * t514)
-        + mul_add(p.a2_mount_z, -t517, p.a2_mount_y * t512);
-    let t519 = mul_add(c_a2_q1, t515, s_a2_q1 * t514)
-        + mul_add(p.a2_mount_x, -t512, p.a2_mount_z * t516);
-    h[5][14] = t519;
-    h[14][5] = t519;
-    let t520 = t513 + mul_add(p.a2_mount_y, -t516, p.a2_mount_x * t517);
-    let h_3_14 = mul_add(c_roll, mul_add(s_pitch, -t518, c_pitch * t520), s_roll * t519);
+    let t361 = -t102;
+    let t362 = t96 + t109;
+    h[13][14] = t362;
+    h[14][13] = t362;
+    let t363 = mul_add(s_a2_q2, -t101, c_a2_q2 * t361);
+    let t364 = c_a2_q1 * t363;
+    let t365 = s_a2_q1 * t363;
+    let t366 = mul_add(c_a2_q2, t101, s_a2_q2 * t361);
+    let t367 = mul_add(s_a2_q2, -t108, c_a2_q2 * t107);
+    let t368 = mul_add(c_a2_q2, t108, s_a2_q2 * t107);
+    h[12][14] = t368;
+    h[14][12] = t368;
+    let t369 = mul_add(p.a2_q2_origin_z, t363, -t362);
+    let t370 = mul_add(s_a2_q1, -t369, c_a2_q1 * t367)
+        + mul_add(p.a2_mount_z, -t365, p.a2_mount_y * t366);
+    let t371 = mul_add(c_a2_q1, t369, s_a2_q1 * t367)
+        + mul_add(p.a2_mount_x, -t366, p.a2_mount_z * t364);
+    h[5][14] = t371;
+    h[14][5] = t371;
+    let t372 = t368 + mul_add(p.a2_mount_y, -t364, p.a2_mount_x * t365);
+    let h_3_14 = mul_add(c_roll, mul_add(s_pitch, -t370, c_pitch * t372), s_roll * t371);
     h[3][14] = h_3_14;
     h[14][3] = h_3_14;
-    let h_4_14 = mul_add(s_pitch, t520, c_pitch * t518);
+    let h_4_14 = mul_add(s_pitch, t372, c_pitch * t370);
     h[4][14] = h_4_14;
     h[14][4] = h_4_14;
-    let t521 = mul_add(s_pitch, t512, c_pitch * t516);
-    let t522 = mul_add(s_pitch, -t516, c_pitch * t512);
-    let h_2_14 = mul_add(c_roll, t522, s_roll * t517);
+    let t373 = mul_add(s_pitch, t366, c_pitch * t364);
+    let t374 = mul_add(s_pitch, -t364, c_pitch * t366);
+    let h_2_14 = mul_add(c_roll, t374, s_roll * t365);
     h[2][14] = h_2_14;
     h[14][2] = h_2_14;
-    let t523 = mul_add(s_roll, -t522, c_roll * t517);
-    let h_0_14 = mul_add(s_yaw, -t523, c_yaw * t521);
+    let t375 = mul_add(s_roll, -t374, c_roll * t365);
+    let h_0_14 = mul_add(s_yaw, -t375, c_yaw * t373);
     h[0][14] = h_0_14;
     h[14][0] = h_0_14;
-    let h_1_14 = mul_add(c_yaw, t523, s_yaw * t521);
+    let h_1_14 = mul_add(c_yaw, t375, s_yaw * t373);
     h[1][14] = h_1_14;
     h[14][1] = h_1_14;
-    let t524 = t104;
-    let t525 = 0.00000000000000006123233995736766 * t100;
-    let t526 = mul_add(0.00000000000000006123233995736766, -t101, -t525);
-    let t527 = -t102;
-    let t528 = mul_add(p.a2_q4_origin_z, -t526, t114);
-    let t529 = t117 + mul_add(p.a2_q4_origin_x, -t527, p.a2_q4_origin_z * t524);
-    let t530 = mul_add(p.a2_q4_origin_x, t526, t118);
-    h[14][15] = t530;
-    h[15][14] = t530;
-    let t531 = mul_add(s_a2_q3, -t526, c_a2_q3 * t524);
-    let t532 = s_a2_q2 * t531;
-    let t533 = mul_add(c_a2_q3, t526, s_a2_q3 * t524);
-    let t534 = c_a2_q2 * t533;
-    let t535 = mul_add(s_a2_q3, -t529, c_a2_q3 * t528);
-    let t536 = s_a2_q2 * t535;
-    let t537 = mul_add(p.a2_q3_origin_x, -t527, mul_add(c_a2_q3, t529, s_a2_q3 * t528));
-    let t538 = c_a2_q2 * t537;
-    let t539 = mul_add(p.a2_q3_origin_x, t533, t530);
-    h[13][15] = t539;
-    h[15][13] = t539;
-    let t540 = mul_add(s_a2_q2, -t533, c_a2_q2 * t531);
-    let t541 = mul_add(0.00000000000000006123233995736766, t532 + t534, -t527);
-    let t542 = mul_add(0.00000000000000006123233995736766, t527, t532) + t534;
-    let t543 = mul_add(0.00000000000000006123233995736766, t539, t536) + t538;
-    h[12][15] = t543;
-    h[15][12] = t543;
-    let t544 = mul_add(p.a2_q2_origin_z, -t541, mul_add(s_a2_q2, -t537, c_a2_q2 * t535));
-    let t545 = mul_add(
-        p.a2_q2_origin_z,
-        t540,
-        mul_add(0.00000000000000006123233995736766, t536 + t538, -t539),
-    );
-    let t546 = mul_add(s_a2_q1, -t541, c_a2_q1 * t540);
-    let t547 = mul_add(c_a2_q1, t541, s_a2_q1 * t540);
-    let t548 = mul_add(s_a2_q1, -t545, c_a2_q1 * t544)
-        + mul_add(p.a2_mount_z, -t547, p.a2_mount_y * t542);
-    let t549 = mul_add(c_a2_q1, t545, s_a2_q1 * t544)
-        + mul_add(p.a2_mount_x, -t542, p.a2_mount_z * t546);
-    h[5][15] = t549;
-    h[15][5] = t549;
-    let t550 = t543 + mul_add(p.a2_mount_y, -t546, p.a2_mount_x * t547);
-    let h_3_15 = mul_add(c_roll, mul_add(s_pitch, -t548, c_pitch * t550), s_roll * t549);
+    let t376 = t76 + t88;
+    let t377 = c_a2_q3 * t66;
+    let t378 = s_a2_q3 * t66;
+    let t379 = mul_add(s_a2_q3, -t376, c_a2_q3 * t84);
+    let t380 = mul_add(p.a2_q3_origin_x, -t65, mul_add(c_a2_q3, t376, s_a2_q3 * t84));
+    let t381 = mul_add(p.a2_q3_origin_x, t378, t85);
+    h[13][15] = t381;
+    h[15][13] = t381;
+    let t382 = mul_add(s_a2_q2, -t378, c_a2_q2 * t377);
+    let t383 = mul_add(c_a2_q2, t378, s_a2_q2 * t377);
+    let t384 = mul_add(c_a2_q2, t380, s_a2_q2 * t379);
+    h[12][15] = t384;
+    h[15][12] = t384;
+    let t385 = mul_add(p.a2_q2_origin_z, t65, mul_add(s_a2_q2, -t380, c_a2_q2 * t379));
+    let t386 = mul_add(p.a2_q2_origin_z, t382, -t381);
+    let t387 = mul_add(s_a2_q1, t65, c_a2_q1 * t382);
+    let t388 = mul_add(c_a2_q1, -t65, s_a2_q1 * t382);
+    let t389 = mul_add(s_a2_q1, -t386, c_a2_q1 * t385)
+        + mul_add(p.a2_mount_z, -t388, p.a2_mount_y * t383);
+    let t390 = mul_add(c_a2_q1, t386, s_a2_q1 * t385)
+        + mul_add(p.a2_mount_x, -t383, p.a2_mount_z * t387);
+    h[5][15] = t390;
+    h[15][5] = t390;
+    let t391 = t384 + mul_add(p.a2_mount_y, -t387, p.a2_mount_x * t388);
+    let h_3_15 = mul_add(c_roll, mul_add(s_pitch, -t389, c_pitch * t391), s_roll * t390);
     h[3][15] = h_3_15;
     h[15][3] = h_3_15;
-    let h_4_15 = mul_add(s_pitch, t550, c_pitch * t548);
+    let h_4_15 = mul_add(s_pitch, t391, c_pitch * t389);
     h[4][15] = h_4_15;
     h[15][4] = h_4_15;
-    let t551 = mul_add(s_pitch, t542, c_pitch * t546);
-    let t552 = mul_add(s_pitch, -t546, c_pitch * t542);
-    let h_2_15 = mul_add(c_roll, t552, s_roll * t547);
+    let t392 = mul_add(s_pitch, t383, c_pitch * t387);
+    let t393 = mul_add(s_pitch, -t387, c_pitch * t383);
+    let h_2_15 = mul_add(c_roll, t393, s_roll * t388);
     h[2][15] = h_2_15;
     h[15][2] = h_2_15;
-    let t553 = mul_add(s_roll, -t552, c_roll * t547);
-    let h_0_15 = mul_add(s_yaw, -t553, c_yaw * t551);
+    let t394 = mul_add(s_roll, -t393, c_roll * t388);
+    let h_0_15 = mul_add(s_yaw, -t394, c_yaw * t392);
     h[0][15] = h_0_15;
     h[15][0] = h_0_15;
-    let h_1_15 = mul_add(c_yaw, t553, s_yaw * t551);
+    let h_1_15 = mul_add(c_yaw, t394, s_yaw * t392);
     h[1][15] = h_1_15;
     h[15][1] = h_1_15;
-    let t554 = mul_add(0.00000000000000006123233995736766, t87, t79);
-    let t555 = s_a2_q4 * t554;
-    let t556 = mul_add(p.a2_q5_origin_z, -t69, t82);
-    let t557 = c_a2_q4 * t556;
-    let t558 = mul_add(c_a2_q4, -t69, t105);
-    let t559 = s_a2_q4 * t69;
-    let t560 = mul_add(
-        0.00000000000000006123233995736766,
-        -t559,
-        mul_add(0.000000000000000000000000000000003749399456654644, -t100, -t68),
-    );
-    let t561 = mul_add(-0.00000000000000006123233995736766, t68, t525) + t559;
-    let t562 = mul_add(p.a2_q4_origin_z, -t560, mul_add(s_a2_q4, -t556, c_a2_q4 * t554));
-    let t563 = mul_add(0.00000000000000006123233995736766, t555 + t557, t83)
-        + mul_add(p.a2_q4_origin_x, -t561, p.a2_q4_origin_z * t558);
-    let t564 = mul_add(p.a2_q4_origin_x, t560, t85 - t555 - t557);
-    h[14][16] = t564;
-    h[16][14] = t564;
-    let t565 = mul_add(s_a2_q3, -t560, c_a2_q3 * t558);
-    let t566 = s_a2_q2 * t565;
-    let t567 = mul_add(c_a2_q3, t560, s_a2_q3 * t558);
-    let t568 = c_a2_q2 * t567;
-    let t569 = mul_add(s_a2_q3, -t563, c_a2_q3 * t562);
-    let t570 = s_a2_q2 * t569;
-    let t571 = mul_add(p.a2_q3_origin_x, -t561, mul_add(c_a2_q3, t563, s_a2_q3 * t562));
-    let t572 = c_a2_q2 * t571;
-    let t573 = mul_add(p.a2_q3_origin_x, t567, t564);
-    h[13][16] = t573;
-    h[16][13] = t573;
-    let t574 = mul_add(s_a2_q2, -t567, c_a2_q2 * t565);
-    let t575 = mul_add(0.00000000000000006123233995736766, t566 + t568, -t561);
-    let t576 = mul_add(0.00000000000000006123233995736766, t561, t566) + t568;
-    let t577 = mul_add(0.00000000000000006123233995736766, t573, t570) + t572;
-    h[12][16] = t577;
-    h[16][12] = t577;
-    let t578 = mul_add(p.a2_q2_origin_z, -t575, mul_add(s_a2_q2, -t571, c_a2_q2 * t569));
-    let t579 = mul_add(
-        p.a2_q2_origin_z,
-        t574,
-        mul_add(0.00000000000000006123233995736766, t570 + t572, -t573),
-    );
-    let t580 = mul_add(s_a2_q1, -t575, c_a2_q1 * t574);
-    let t581 = mul_add(c_a2_q1, t575, s_a2_q1 * t574);
-    let t582 = mul_add(s_a2_q1, -t579, c_a2_q1 * t578)
-        + mul_add(p.a2_mount_z, -t581, p.a2_mount_y * t576);
-    let t583 = mul_add(c_a2_q1, t579, s_a2_q1 * t578)
-        + mul_add(p.a2_mount_x, -t576, p.a2_mount_z * t580);
-    h[5][16] = t583;
-    h[16][5] = t583;
-    let t584 = t577 + mul_add(p.a2_mount_y, -t580, p.a2_mount_x * t581);
-    let h_3_16 = mul_add(c_roll, mul_add(s_pitch, -t582, c_pitch * t584), s_roll * t583);
+    let t395 = -t61 - t71;
+    let t396 = mul_add(p.a2_q4_origin_z, t64, mul_add(s_a2_q4, -t395, t82));
+    let t397 = t70 + mul_add(p.a2_q4_origin_z, -t69, -p.a2_q4_origin_x * t68);
+    let t398 = mul_add(p.a2_q4_origin_x, -t64, mul_add(c_a2_q4, -t395, -t80));
+    h[14][16] = t398;
+    h[16][14] = t398;
+    let t399 = mul_add(c_a2_q3, -t69, s_a2_q3 * t64);
+    let t400 = mul_add(c_a2_q3, -t64, -s_a2_q3 * t69);
+    let t401 = mul_add(s_a2_q3, -t397, c_a2_q3 * t396);
+    let t402 = mul_add(p.a2_q3_origin_x, -t68, mul_add(c_a2_q3, t397, s_a2_q3 * t396));
+    let t403 = mul_add(p.a2_q3_origin_x, t400, t398);
+    h[13][16] = t403;
+    h[16][13] = t403;
+    let t404 = mul_add(s_a2_q2, -t400, c_a2_q2 * t399);
+    let t405 = mul_add(c_a2_q2, t400, s_a2_q2 * t399);
+    let t406 = mul_add(c_a2_q2, t402, s_a2_q2 * t401);
+    h[12][16] = t406;
+    h[16][12] = t406;
+    let t407 = mul_add(p.a2_q2_origin_z, t68, mul_add(s_a2_q2, -t402, c_a2_q2 * t401));
+    let t408 = mul_add(p.a2_q2_origin_z, t404, -t403);
+    let t409 = mul_add(s_a2_q1, t68, c_a2_q1 * t404);
+    let t410 = mul_add(c_a2_q1, -t68, s_a2_q1 * t404);
+    let t411 = mul_add(s_a2_q1, -t408, c_a2_q1 * t407)
+        + mul_add(p.a2_mount_z, -t410, p.a2_mount_y * t405);
+    let t412 = mul_add(c_a2_q1, t408, s_a2_q1 * t407)
+        + mul_add(p.a2_mount_x, -t405, p.a2_mount_z * t409);
+    h[5][16] = t412;
+    h[16][5] = t412;
+    let t413 = t406 + mul_add(p.a2_mount_y, -t409, p.a2_mount_x * t410);
+    let h_3_16 = mul_add(c_roll, mul_add(s_pitch, -t411, c_pitch * t413), s_roll * t412);
     h[3][16] = h_3_16;
     h[16][3] = h_3_16;
-    let h_4_16 = mul_add(s_pitch, t584, c_pitch * t582);
+    let h_4_16 = mul_add(s_pitch, t413, c_pitch * t411);
     h[4][16] = h_4_16;
     h[16][4] = h_4_16;
-    let t585 = mul_add(s_pitch, t576, c_pitch * t580);
-    let t586 = mul_add(s_pitch, -t580, c_pitch * t576);
-    let h_2_16 = mul_add(c_roll, t586, s_roll * t581);
+    let t414 = mul_add(s_pitch, t405, c_pitch * t409);
+    let t415 = mul_add(s_pitch, -t409, c_pitch * t405);
+    let h_2_16 = mul_add(c_roll, t415, s_roll * t410);
     h[2][16] = h_2_16;
     h[16][2] = h_2_16;
-    let t587 = mul_add(s_roll, -t586, c_roll * t581);
-    let h_0_16 = mul_add(s_yaw, -t587, c_yaw * t585);
+    let t416 = mul_add(s_roll, -t415, c_roll * t410);
+    let h_0_16 = mul_add(s_yaw, -t416, c_yaw * t414);
     h[0][16] = h_0_16;
     h[16][0] = h_0_16;
-    let h_1_16 = mul_add(c_yaw, t587, s_yaw * t585);
+    let h_1_16 = mul_add(c_yaw, t416, s_yaw * t414);
     h[1][16] = h_1_16;
     h[16][1] = h_1_16;
-    let t588 = mul_add(0.00000000000000006123233995736766, t28, -t50);
-    let t589 = c_a2_q4 * t588;
-    let t590 = t60 + t28;
-    h[15][17] = t590;
-    h[17][15] = t590;
-    let t591 = mul_add(s_a2_q4, -t588, -c_a2_q4 * t29);
-    let t592 = s_a2_q4 * t29;
-    let t593 = mul_add(0.00000000000000006123233995736766, -(t592 - t589), t590);
-    let t594 = mul_add(0.00000000000000006123233995736766, t590, t592) - t589;
-    h[13][17] = t594;
-    h[17][13] = t594;
-    h[14][17] = t594;
-    h[17][14] = t594;
-    let t595 = mul_add(s_a2_q3, -t593, c_a2_q3 * t591);
-    let t596 = s_a2_q2 * t595;
-    let t597 = mul_add(c_a2_q3, t593, s_a2_q3 * t591);
-    let t598 = c_a2_q2 * t597;
-    let t599 = mul_add(s_a2_q2, -t597, c_a2_q2 * t595);
-    let t600 = mul_add(0.00000000000000006123233995736766, t596 + t598, -t594);
-    let t601 = mul_add(0.00000000000000006123233995736766, t594, t596) + t598;
-    h[12][17] = t601;
-    h[17][12] = t601;
-    let t602 = mul_add(s_a2_q1, -t600, c_a2_q1 * t599);
-    let h_4_17 = mul_add(s_pitch, t601, c_pitch * t602);
+    let t417 = c_a2_q4 * t35;
+    let t418 = s_a2_q4 * t35;
+    h[13][17] = t418;
+    h[17][13] = t418;
+    h[14][17] = t418;
+    h[17][14] = t418;
+    let t419 = mul_add(s_a2_q3, -t34, -c_a2_q3 * t417);
+    let t420 = mul_add(s_a2_q3, -t417, c_a2_q3 * t34);
+    let t421 = mul_add(s_a2_q2, -t420, c_a2_q2 * t419);
+    let t422 = mul_add(c_a2_q2, t420, s_a2_q2 * t419);
+    h[12][17] = t422;
+    h[17][12] = t422;
+    let t423 = mul_add(s_a2_q1, t418, c_a2_q1 * t421);
+    let h_4_17 = mul_add(s_pitch, t422, c_pitch * t423);
     h[4][17] = h_4_17;
     h[17][4] = h_4_17;
-    let t603 = mul_add(c_a2_q1, t600, s_a2_q1 * t599);
-    let h_3_17 = mul_add(c_roll, mul_add(s_pitch, -t602, c_pitch * t601), s_roll * t603);
+    let t424 = mul_add(c_a2_q1, -t418, s_a2_q1 * t421);
+    let h_3_17 = mul_add(c_roll, mul_add(s_pitch, -t423, c_pitch * t422), s_roll * t424);
     h[3][17] = h_3_17;
     h[17][3] = h_3_17;
-    h[5][17] = t603;
-    h[17][5] = t603;
+    h[5][17] = t424;
+    h[17][5] = t424;
 }
 
 /// Velocity terms `C(q, qd)` (paper eqs 35-37): Coriolis and centrifugal terms and the suspension dampers, which see the road rates.
@@ -1440,18 +1119,10 @@ pub fn velocity_terms(
     let t12 = w_a1_q1_x * w_a1_q1_z;
     let t13 = w_a1_q1_y * w_a1_q1_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let w_a1_q2_x = mul_add(
-        0.00000000000000006123233995736766 * w_a1_q1_y,
-        s_a1_q2,
-        mul_add(w_a1_q1_z, s_a1_q2, w_a1_q1_x * c_a1_q2),
-    );
-    let w_a1_q2_y = mul_add(
-        0.00000000000000006123233995736766 * w_a1_q1_y,
-        c_a1_q2,
-        mul_add(w_a1_q1_x, -s_a1_q2, w_a1_q1_z * c_a1_q2),
-    );
+    let w_a1_q2_x = mul_add(w_a1_q1_z, s_a1_q2, w_a1_q1_x * c_a1_q2);
+    let w_a1_q2_y = mul_add(w_a1_q1_x, -s_a1_q2, w_a1_q1_z * c_a1_q2);
     let t14 = w_a1_q2_x * w_a1_q2_y;
-    let w_a1_q2_z = a1_q2_dot + mul_add(0.00000000000000006123233995736766, w_a1_q1_z, -w_a1_q1_y);
+    let w_a1_q2_z = -w_a1_q1_y + a1_q2_dot;
     let t15 = w_a1_q2_x * w_a1_q2_z;
     let t16 = w_a1_q2_y * w_a1_q2_z;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
@@ -1464,54 +1135,30 @@ pub fn velocity_terms(
     let t20 = w_a1_q3_x * w_a1_q3_z;
     let t21 = w_a1_q3_y * w_a1_q3_z;
     let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-    let w_a1_q4_x = mul_add(
-        w_a1_q3_z,
-        -s_a1_q4,
-        mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, s_a1_q4, w_a1_q3_x * c_a1_q4),
-    );
+    let w_a1_q4_x = mul_add(w_a1_q3_z, -s_a1_q4, w_a1_q3_x * c_a1_q4);
     let t22 = w_a1_q4_x * w_a1_q4_x;
-    let w_a1_q4_y = mul_add(
-        w_a1_q3_z,
-        -c_a1_q4,
-        mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, c_a1_q4, -w_a1_q3_x * s_a1_q4),
-    );
+    let w_a1_q4_y = mul_add(w_a1_q3_z, -c_a1_q4, -w_a1_q3_x * s_a1_q4);
     let t23 = w_a1_q4_x * w_a1_q4_y;
     let t24 = w_a1_q4_y * w_a1_q4_y;
-    let w_a1_q4_z = a1_q4_dot + mul_add(0.00000000000000006123233995736766, w_a1_q3_z, w_a1_q3_y);
+    let w_a1_q4_z = w_a1_q3_y + a1_q4_dot;
     let t25 = w_a1_q4_x * w_a1_q4_z;
     let t26 = w_a1_q4_y * w_a1_q4_z;
     let t27 = mul_add(w_a1_q3_x, -p.a1_q4_origin_z, w_a1_q3_z * p.a1_q4_origin_x);
     let t28 = p.a1_q4_mass * p.a1_q4_com_z;
     let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-    let w_a1_q5_x = mul_add(
-        0.00000000000000006123233995736766 * w_a1_q4_y,
-        s_a1_q5,
-        mul_add(w_a1_q4_z, s_a1_q5, w_a1_q4_x * c_a1_q5),
-    );
-    let w_a1_q5_y = mul_add(
-        0.00000000000000006123233995736766 * w_a1_q4_y,
-        c_a1_q5,
-        mul_add(w_a1_q4_x, -s_a1_q5, w_a1_q4_z * c_a1_q5),
-    );
+    let w_a1_q5_x = mul_add(w_a1_q4_z, s_a1_q5, w_a1_q4_x * c_a1_q5);
+    let w_a1_q5_y = mul_add(w_a1_q4_x, -s_a1_q5, w_a1_q4_z * c_a1_q5);
     let t29 = w_a1_q5_x * w_a1_q5_y;
-    let w_a1_q5_z = a1_q5_dot + mul_add(0.00000000000000006123233995736766, w_a1_q4_z, -w_a1_q4_y);
+    let w_a1_q5_z = -w_a1_q4_y + a1_q5_dot;
     let t30 = w_a1_q5_x * w_a1_q5_z;
     let t31 = w_a1_q5_y * w_a1_q5_z;
     let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
-    let w_a1_q6_x = mul_add(
-        w_a1_q5_z,
-        -s_a1_q6,
-        mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, s_a1_q6, w_a1_q5_x * c_a1_q6),
-    );
+    let w_a1_q6_x = mul_add(w_a1_q5_z, -s_a1_q6, w_a1_q5_x * c_a1_q6);
     let t32 = w_a1_q6_x * w_a1_q6_x;
-    let w_a1_q6_y = mul_add(
-        w_a1_q5_z,
-        -c_a1_q6,
-        mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, c_a1_q6, -w_a1_q5_x * s_a1_q6),
-    );
+    let w_a1_q6_y = mul_add(w_a1_q5_z, -c_a1_q6, -w_a1_q5_x * s_a1_q6);
     let t33 = w_a1_q6_x * w_a1_q6_y;
     let t34 = w_a1_q6_y * w_a1_q6_y;
-    let w_a1_q6_z = a1_q6_dot + mul_add(0.00000000000000006123233995736766, w_a1_q5_z, w_a1_q5_y);
+    let w_a1_q6_z = w_a1_q5_y + a1_q6_dot;
     let t35 = w_a1_q6_x * w_a1_q6_z;
     let t36 = w_a1_q6_y * w_a1_q6_z;
     let t37 = p.a1_q6_mass * p.a1_q6_com_z;
@@ -1525,18 +1172,10 @@ pub fn velocity_terms(
     let t41 = w_a2_q1_x * w_a2_q1_z;
     let t42 = w_a2_q1_y * w_a2_q1_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let w_a2_q2_x = mul_add(
-        0.00000000000000006123233995736766 * w_a2_q1_y,
-        s_a2_q2,
-        mul_add(w_a2_q1_z, s_a2_q2, w_a2_q1_x * c_a2_q2),
-    );
-    let w_a2_q2_y = mul_add(
-        0.00000000000000006123233995736766 * w_a2_q1_y,
-        c_a2_q2,
-        mul_add(w_a2_q1_x, -s_a2_q2, w_a2_q1_z * c_a2_q2),
-    );
+    let w_a2_q2_x = mul_add(w_a2_q1_z, s_a2_q2, w_a2_q1_x * c_a2_q2);
+    let w_a2_q2_y = mul_add(w_a2_q1_x, -s_a2_q2, w_a2_q1_z * c_a2_q2);
     let t43 = w_a2_q2_x * w_a2_q2_y;
-    let w_a2_q2_z = a2_q2_dot + mul_add(0.00000000000000006123233995736766, w_a2_q1_z, -w_a2_q1_y);
+    let w_a2_q2_z = -w_a2_q1_y + a2_q2_dot;
     let t44 = w_a2_q2_x * w_a2_q2_z;
     let t45 = w_a2_q2_y * w_a2_q2_z;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
@@ -1549,52 +1188,28 @@ pub fn velocity_terms(
     let t49 = w_a2_q3_x * w_a2_q3_z;
     let t50 = w_a2_q3_y * w_a2_q3_z;
     let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let w_a2_q4_x = mul_add(
-        w_a2_q3_z,
-        -s_a2_q4,
-        mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, s_a2_q4, w_a2_q3_x * c_a2_q4),
-    );
+    let w_a2_q4_x = mul_add(w_a2_q3_z, -s_a2_q4, w_a2_q3_x * c_a2_q4);
     let t51 = w_a2_q4_x * w_a2_q4_x;
-    let w_a2_q4_y = mul_add(
-        w_a2_q3_z,
-        -c_a2_q4,
-        mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, c_a2_q4, -w_a2_q3_x * s_a2_q4),
-    );
+    let w_a2_q4_y = mul_add(w_a2_q3_z, -c_a2_q4, -w_a2_q3_x * s_a2_q4);
     let t52 = w_a2_q4_x * w_a2_q4_y;
     let t53 = w_a2_q4_y * w_a2_q4_y;
-    let w_a2_q4_z = a2_q4_dot + mul_add(0.00000000000000006123233995736766, w_a2_q3_z, w_a2_q3_y);
+    let w_a2_q4_z = w_a2_q3_y + a2_q4_dot;
     let t54 = w_a2_q4_x * w_a2_q4_z;
     let t55 = w_a2_q4_y * w_a2_q4_z;
     let t56 = mul_add(w_a2_q3_x, -p.a2_q4_origin_z, w_a2_q3_z * p.a2_q4_origin_x);
     let t57 = p.a2_q4_mass * p.a2_q4_com_z;
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-    let w_a2_q5_x = mul_add(
-        0.00000000000000006123233995736766 * w_a2_q4_y,
-        s_a2_q5,
-        mul_add(w_a2_q4_z, s_a2_q5, w_a2_q4_x * c_a2_q5),
-    );
-    let w_a2_q5_y = mul_add(
-        0.00000000000000006123233995736766 * w_a2_q4_y,
-        c_a2_q5,
-        mul_add(w_a2_q4_x, -s_a2_q5, w_a2_q4_z * c_a2_q5),
-    );
+    let w_a2_q5_x = mul_add(w_a2_q4_z, s_a2_q5, w_a2_q4_x * c_a2_q5);
+    let w_a2_q5_y = mul_add(w_a2_q4_x, -s_a2_q5, w_a2_q4_z * c_a2_q5);
     let t58 = w_a2_q5_x * w_a2_q5_y;
-    let w_a2_q5_z = a2_q5_dot + mul_add(0.00000000000000006123233995736766, w_a2_q4_z, -w_a2_q4_y);
+    let w_a2_q5_z = -w_a2_q4_y + a2_q5_dot;
     let t59 = w_a2_q5_x * w_a2_q5_z;
     let t60 = w_a2_q5_y * w_a2_q5_z;
     let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
-    let w_a2_q6_x = mul_add(
-        w_a2_q5_z,
-        -s_a2_q6,
-        mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, s_a2_q6, w_a2_q5_x * c_a2_q6),
-    );
-    let w_a2_q6_y = mul_add(
-        w_a2_q5_z,
-        -c_a2_q6,
-        mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, c_a2_q6, -w_a2_q5_x * s_a2_q6),
-    );
+    let w_a2_q6_x = mul_add(w_a2_q5_z, -s_a2_q6, w_a2_q5_x * c_a2_q6);
+    let w_a2_q6_y = mul_add(w_a2_q5_z, -c_a2_q6, -w_a2_q5_x * s_a2_q6);
     let t61 = w_a2_q6_x * w_a2_q6_y;
-    let w_a2_q6_z = a2_q6_dot + mul_add(0.00000000000000006123233995736766, w_a2_q5_z, w_a2_q5_y);
+    let w_a2_q6_z = w_a2_q5_y + a2_q6_dot;
     let t62 = w_a2_q6_x * w_a2_q6_z;
     let t63 = w_a2_q6_y * w_a2_q6_z;
     let t64 = p.object_mass * p.object_com_z;
@@ -1697,811 +1312,510 @@ pub fn velocity_terms(
             -p.a1_q2_origin_z,
             -w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z,
         );
-    let t88 = 0.00000000000000006123233995736766 * t80;
-    let t89 = t88 - t84;
-    let t90 = mul_add(
-        a1_q2_dot,
-        w_a1_q2_y,
-        mul_add(
-            0.00000000000000006123233995736766 * s_a1_q2,
-            t84,
-            mul_add(s_a1_q2, t80, c_a1_q2 * t83),
-        ),
-    );
-    let t91 = mul_add(
-        a1_q2_dot,
-        -w_a1_q2_x,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a1_q2,
-            t84,
-            mul_add(s_a1_q2, -t83, c_a1_q2 * t80),
-        ),
-    );
-    let t92 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q2,
-        t86,
-        mul_add(s_a1_q2, t87, c_a1_q2 * t85),
-    );
-    let t93 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t86,
-        mul_add(s_a1_q2, -t85, c_a1_q2 * t87),
-    );
-    let t94 = mul_add(0.00000000000000006123233995736766, t87, -t86);
-    let t95 = t92
+    let t88 = mul_add(a1_q2_dot, w_a1_q2_y, mul_add(s_a1_q2, t80, c_a1_q2 * t83));
+    let t89 = mul_add(a1_q2_dot, -w_a1_q2_x, mul_add(s_a1_q2, -t83, c_a1_q2 * t80));
+    let t90 = mul_add(s_a1_q2, t87, c_a1_q2 * t85);
+    let t91 = mul_add(s_a1_q2, -t85, c_a1_q2 * t87);
+    let t92 = t90
         + mul_add(
             w_a1_q2_y * w_a1_q2_y,
             -p.a1_q3_origin_x,
             -w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x,
         );
-    let t96 = mul_add(p.a1_q3_origin_x, t14, mul_add(p.a1_q3_origin_x, t89, t93));
-    let t97 = mul_add(p.a1_q3_origin_x, t15, mul_add(p.a1_q3_origin_x, -t91, t94));
-    let t98 = mul_add(a1_q3_dot, w_a1_q3_y, mul_add(s_a1_q3, t91, c_a1_q3 * t90));
-    let t99 = mul_add(a1_q3_dot, -w_a1_q3_x, mul_add(s_a1_q3, -t90, c_a1_q3 * t91));
-    let t100 = mul_add(s_a1_q3, t96, c_a1_q3 * t95);
-    let t101 = mul_add(s_a1_q3, -t95, c_a1_q3 * t96);
-    let t102 = mul_add(p.a1_q4_origin_x, -t19, -w_a1_q3_z * t27)
-        + mul_add(p.a1_q4_origin_z, t99, t100);
-    let t103 = mul_add(p.a1_q4_origin_x, t18, p.a1_q4_origin_z * t21)
-        + (t101 + mul_add(p.a1_q4_origin_z, -t98, p.a1_q4_origin_x * t89));
-    let t104 = mul_add(p.a1_q4_origin_z, -t19, w_a1_q3_x * t27)
-        + mul_add(p.a1_q4_origin_x, -t99, t97);
-    let t105 = mul_add(0.00000000000000006123233995736766, t89, t99);
-    let t106 = mul_add(
-        a1_q4_dot,
-        w_a1_q4_y,
-        mul_add(
-            s_a1_q4,
-            -t89,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t99, c_a1_q4 * t98),
-        ),
-    );
-    let t107 = mul_add(
-        a1_q4_dot,
-        -w_a1_q4_x,
-        mul_add(
-            c_a1_q4,
-            -t89,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t99, -s_a1_q4 * t98),
-        ),
-    );
-    let t108 = mul_add(
-        s_a1_q4,
-        -t104,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t103, c_a1_q4 * t102),
-    );
-    let t109 = mul_add(
-        c_a1_q4,
-        -t104,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t103, -s_a1_q4 * t102),
-    );
-    let t110 = mul_add(0.00000000000000006123233995736766, t104, t103);
-    let t111 = mul_add(p.a1_q5_origin_z, t25, mul_add(p.a1_q5_origin_z, t107, t108));
-    let t112 = mul_add(p.a1_q5_origin_z, t26, mul_add(p.a1_q5_origin_z, -t106, t109));
-    let t113 = t110 + mul_add(p.a1_q5_origin_z, -t22, -p.a1_q5_origin_z * t24);
-    let t114 = mul_add(0.00000000000000006123233995736766, t105, -t107);
-    let t115 = mul_add(
-        a1_q5_dot,
-        w_a1_q5_y,
-        mul_add(
-            0.00000000000000006123233995736766 * s_a1_q5,
-            t107,
-            mul_add(s_a1_q5, t105, c_a1_q5 * t106),
-        ),
-    );
-    let t116 = mul_add(
-        a1_q5_dot,
-        -w_a1_q5_x,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t107,
-            mul_add(s_a1_q5, -t106, c_a1_q5 * t105),
-        ),
-    );
-    let t117 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q5,
-        t112,
-        mul_add(s_a1_q5, t113, c_a1_q5 * t111),
-    );
-    let t118 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q5,
-        t112,
-        mul_add(s_a1_q5, -t111, c_a1_q5 * t113),
-    );
-    let t119 = mul_add(0.00000000000000006123233995736766, t113, -t112);
-    let t120 = mul_add(0.00000000000000006123233995736766, t114, t116);
-    let t121 = mul_add(
-        a1_q6_dot,
-        w_a1_q6_y,
-        mul_add(
-            s_a1_q6,
-            -t114,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t116, c_a1_q6 * t115),
-        ),
-    );
-    let t122 = mul_add(
-        a1_q6_dot,
-        -w_a1_q6_x,
-        mul_add(
-            c_a1_q6,
-            -t114,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t116, -s_a1_q6 * t115),
-        ),
-    );
-    let t123 = mul_add(
-        s_a1_q6,
-        -t119,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t118, c_a1_q6 * t117),
-    );
-    let t124 = mul_add(
-        c_a1_q6,
-        -t119,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t118, -s_a1_q6 * t117),
-    );
-    let t125 = mul_add(0.00000000000000006123233995736766, t119, t118);
-    let t126 = mul_add(p.a2_mount_y, -t80, p.a2_mount_z * t77)
+    let t93 = mul_add(p.a1_q3_origin_x, t14, mul_add(p.a1_q3_origin_x, -t84, t91));
+    let t94 = mul_add(p.a1_q3_origin_x, t15, mul_add(p.a1_q3_origin_x, -t89, -t86));
+    let t95 = mul_add(a1_q3_dot, w_a1_q3_y, mul_add(s_a1_q3, t89, c_a1_q3 * t88));
+    let t96 = mul_add(a1_q3_dot, -w_a1_q3_x, mul_add(s_a1_q3, -t88, c_a1_q3 * t89));
+    let t97 = mul_add(s_a1_q3, t93, c_a1_q3 * t92);
+    let t98 = mul_add(s_a1_q3, -t92, c_a1_q3 * t93);
+    let t99 = mul_add(p.a1_q4_origin_x, -t19, -w_a1_q3_z * t27)
+        + mul_add(p.a1_q4_origin_z, t96, t97);
+    let t100 = mul_add(p.a1_q4_origin_x, t18, p.a1_q4_origin_z * t21)
+        + (t98 + mul_add(p.a1_q4_origin_x, -t84, -p.a1_q4_origin_z * t95));
+    let t101 = mul_add(p.a1_q4_origin_z, -t19, w_a1_q3_x * t27)
+        + mul_add(p.a1_q4_origin_x, -t96, t94);
+    let t102 = mul_add(a1_q4_dot, w_a1_q4_y, mul_add(s_a1_q4, t84, c_a1_q4 * t95));
+    let t103 = mul_add(a1_q4_dot, -w_a1_q4_x, mul_add(s_a1_q4, -t95, c_a1_q4 * t84));
+    let t104 = mul_add(s_a1_q4, -t101, c_a1_q4 * t99);
+    let t105 = mul_add(c_a1_q4, -t101, -s_a1_q4 * t99);
+    let t106 = mul_add(p.a1_q5_origin_z, t25, mul_add(p.a1_q5_origin_z, t103, t104));
+    let t107 = mul_add(p.a1_q5_origin_z, t26, mul_add(p.a1_q5_origin_z, -t102, t105));
+    let t108 = t100 + mul_add(p.a1_q5_origin_z, -t22, -p.a1_q5_origin_z * t24);
+    let t109 = mul_add(a1_q5_dot, w_a1_q5_y, mul_add(s_a1_q5, t96, c_a1_q5 * t102));
+    let t110 = mul_add(a1_q5_dot, -w_a1_q5_x, mul_add(s_a1_q5, -t102, c_a1_q5 * t96));
+    let t111 = mul_add(s_a1_q5, t108, c_a1_q5 * t106);
+    let t112 = mul_add(s_a1_q5, -t106, c_a1_q5 * t108);
+    let t113 = mul_add(a1_q6_dot, w_a1_q6_y, mul_add(s_a1_q6, t103, c_a1_q6 * t109));
+    let t114 = mul_add(a1_q6_dot, -w_a1_q6_x, mul_add(s_a1_q6, -t109, c_a1_q6 * t103));
+    let t115 = mul_add(s_a1_q6, t107, c_a1_q6 * t111);
+    let t116 = mul_add(s_a1_q6, -t111, c_a1_q6 * t107);
+    let t117 = mul_add(p.a2_mount_y, -t80, p.a2_mount_z * t77)
         + mul_add(w_platform_z, -t39, w_platform_y * t40);
-    let t127 = mul_add(p.a2_mount_z, -t79, p.a2_mount_x * t80)
+    let t118 = mul_add(p.a2_mount_z, -t79, p.a2_mount_x * t80)
         + mul_add(w_platform_x, -t40, w_platform_z * t38);
-    let t128 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t77, c_a2_q1 * t79));
-    let t129 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t79, c_a2_q1 * t77));
-    let t130 = mul_add(
+    let t119 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t77, c_a2_q1 * t79));
+    let t120 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t79, c_a2_q1 * t77));
+    let t121 = mul_add(
         p.a2_q2_origin_z,
         t41,
-        mul_add(p.a2_q2_origin_z, t129, mul_add(s_a2_q1, t127, c_a2_q1 * t126)),
+        mul_add(p.a2_q2_origin_z, t120, mul_add(s_a2_q1, t118, c_a2_q1 * t117)),
     );
-    let t131 = mul_add(
+    let t122 = mul_add(
         p.a2_q2_origin_z,
         t42,
-        mul_add(p.a2_q2_origin_z, -t128, mul_add(s_a2_q1, -t126, c_a2_q1 * t127)),
+        mul_add(p.a2_q2_origin_z, -t119, mul_add(s_a2_q1, -t117, c_a2_q1 * t118)),
     );
-    let t132 = (mul_add(p.a2_mount_x, -t77, p.a2_mount_y * t79)
+    let t123 = (mul_add(p.a2_mount_x, -t77, p.a2_mount_y * t79)
             + mul_add(w_platform_y, -t38, w_platform_x * t39))
         + mul_add(
             w_a2_q1_x * w_a2_q1_x,
             -p.a2_q2_origin_z,
             -w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z,
         );
-    let t133 = t88 - t129;
-    let t134 = mul_add(
-        a2_q2_dot,
-        w_a2_q2_y,
-        mul_add(
-            0.00000000000000006123233995736766 * s_a2_q2,
-            t129,
-            mul_add(s_a2_q2, t80, c_a2_q2 * t128),
-        ),
-    );
-    let t135 = mul_add(
-        a2_q2_dot,
-        -w_a2_q2_x,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a2_q2,
-            t129,
-            mul_add(s_a2_q2, -t128, c_a2_q2 * t80),
-        ),
-    );
-    let t136 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t131,
-        mul_add(s_a2_q2, t132, c_a2_q2 * t130),
-    );
-    let t137 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t131,
-        mul_add(s_a2_q2, -t130, c_a2_q2 * t132),
-    );
-    let t138 = mul_add(0.00000000000000006123233995736766, t132, -t131);
-    let t139 = t136
+    let t124 = mul_add(a2_q2_dot, w_a2_q2_y, mul_add(s_a2_q2, t80, c_a2_q2 * t119));
+    let t125 = mul_add(a2_q2_dot, -w_a2_q2_x, mul_add(s_a2_q2, -t119, c_a2_q2 * t80));
+    let t126 = mul_add(s_a2_q2, t123, c_a2_q2 * t121);
+    let t127 = mul_add(s_a2_q2, -t121, c_a2_q2 * t123);
+    let t128 = t126
         + mul_add(
             w_a2_q2_y * w_a2_q2_y,
             -p.a2_q3_origin_x,
             -w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x,
         );
-    let t140 = mul_add(p.a2_q3_origin_x, t43, mul_add(p.a2_q3_origin_x, t133, t137));
-    let t141 = mul_add(p.a2_q3_origin_x, t44, mul_add(p.a2_q3_origin_x, -t135, t138));
-    let t142 = mul_add(a2_q3_dot, w_a2_q3_y, mul_add(s_a2_q3, t135, c_a2_q3 * t134));
-    let t143 = mul_add(a2_q3_dot, -w_a2_q3_x, mul_add(s_a2_q3, -t134, c_a2_q3 * t135));
-    let t144 = mul_add(s_a2_q3, t140, c_a2_q3 * t139);
-    let t145 = mul_add(s_a2_q3, -t139, c_a2_q3 * t140);
-    let t146 = mul_add(p.a2_q4_origin_x, -t48, -w_a2_q3_z * t56)
-        + mul_add(p.a2_q4_origin_z, t143, t144);
-    let t147 = mul_add(p.a2_q4_origin_x, t47, p.a2_q4_origin_z * t50)
-        + (t145 + mul_add(p.a2_q4_origin_z, -t142, p.a2_q4_origin_x * t133));
-    let t148 = mul_add(p.a2_q4_origin_z, -t48, w_a2_q3_x * t56)
-        + mul_add(p.a2_q4_origin_x, -t143, t141);
-    let t149 = mul_add(0.00000000000000006123233995736766, t133, t143);
-    let t150 = mul_add(
-        a2_q4_dot,
-        w_a2_q4_y,
-        mul_add(
-            s_a2_q4,
-            -t133,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t143, c_a2_q4 * t142),
-        ),
-    );
-    let t151 = mul_add(
-        a2_q4_dot,
-        -w_a2_q4_x,
-        mul_add(
-            c_a2_q4,
-            -t133,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t143, -s_a2_q4 * t142),
-        ),
-    );
-    let t152 = mul_add(
-        s_a2_q4,
-        -t148,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t147, c_a2_q4 * t146),
-    );
-    let t153 = mul_add(
-        c_a2_q4,
-        -t148,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t147, -s_a2_q4 * t146),
-    );
-    let t154 = mul_add(0.00000000000000006123233995736766, t148, t147);
-    let t155 = mul_add(p.a2_q5_origin_z, t54, mul_add(p.a2_q5_origin_z, t151, t152));
-    let t156 = mul_add(p.a2_q5_origin_z, t55, mul_add(p.a2_q5_origin_z, -t150, t153));
-    let t157 = t154 + mul_add(p.a2_q5_origin_z, -t51, -p.a2_q5_origin_z * t53);
-    let t158 = mul_add(0.00000000000000006123233995736766, t149, -t151);
-    let t159 = mul_add(
-        a2_q5_dot,
-        w_a2_q5_y,
-        mul_add(
-            0.00000000000000006123233995736766 * s_a2_q5,
-            t151,
-            mul_add(s_a2_q5, t149, c_a2_q5 * t150),
-        ),
-    );
-    let t160 = mul_add(
-        a2_q5_dot,
-        -w_a2_q5_x,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t151,
-            mul_add(s_a2_q5, -t150, c_a2_q5 * t149),
-        ),
-    );
-    let t161 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q5,
-        t156,
-        mul_add(s_a2_q5, t157, c_a2_q5 * t155),
-    );
-    let t162 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q5,
-        t156,
-        mul_add(s_a2_q5, -t155, c_a2_q5 * t157),
-    );
-    let t163 = mul_add(0.00000000000000006123233995736766, t157, -t156);
-    let t164 = mul_add(
-        a2_q6_dot,
-        w_a2_q6_y,
-        mul_add(
-            s_a2_q6,
-            -t158,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q6, t160, c_a2_q6 * t159),
-        ),
-    );
-    let t165 = mul_add(
-        a2_q6_dot,
-        -w_a2_q6_x,
-        mul_add(
-            c_a2_q6,
-            -t158,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q6, t160, -s_a2_q6 * t159),
-        ),
-    );
-    let t166 = p.a1_q2_mass * (mul_add(w_a1_q2_z, -t66, w_a1_q2_y * t67)
-            + (t92 + mul_add(p.a1_q2_com_y, -t89, p.a1_q2_com_z * t91)));
-    let t167 = p.a1_q2_mass * (mul_add(w_a1_q2_x, -t67, w_a1_q2_z * t65)
-            + (t93 + mul_add(p.a1_q2_com_z, -t90, p.a1_q2_com_x * t89)));
-    let t168 = p.a1_q2_mass * (mul_add(w_a1_q2_y, -t65, w_a1_q2_x * t66)
-            + (t94 + mul_add(p.a1_q2_com_x, -t91, p.a1_q2_com_y * t90)));
-    let t169 = p.a1_q3_mass * (mul_add(p.a1_q3_com_z, t20, p.a1_q3_com_y * t18)
-            + (t100 + mul_add(p.a1_q3_com_y, -t89, p.a1_q3_com_z * t99)));
-    let t170 = p.a1_q3_mass * (mul_add(p.a1_q3_com_y, -t17, w_a1_q3_z * t68)
-            + mul_add(p.a1_q3_com_z, -t98, t101));
-    let t171 = p.a1_q3_mass * (mul_add(p.a1_q3_com_z, -t17, -w_a1_q3_y * t68)
-            + mul_add(p.a1_q3_com_y, t98, t97));
-    let t172 = mul_add(p.a1_q4_com_z, t25, mul_add(p.a1_q4_com_z, t107, t108));
-    let t173 = mul_add(p.a1_q4_com_z, t26, mul_add(p.a1_q4_com_z, -t106, t109));
-    let t174 = mul_add(p.a1_q6_com_z, t35, mul_add(p.a1_q6_com_z, t122, t123));
-    let t175 = mul_add(p.a1_q6_com_z, t36, mul_add(p.a1_q6_com_z, -t121, t124));
-    let t176 = p.a2_q2_mass * (mul_add(w_a2_q2_z, -t70, w_a2_q2_y * t71)
-            + (t136 + mul_add(p.a2_q2_com_y, -t133, p.a2_q2_com_z * t135)));
-    let t177 = p.a2_q2_mass * (mul_add(w_a2_q2_x, -t71, w_a2_q2_z * t69)
-            + (t137 + mul_add(p.a2_q2_com_z, -t134, p.a2_q2_com_x * t133)));
-    let t178 = p.a2_q2_mass * (mul_add(w_a2_q2_y, -t69, w_a2_q2_x * t70)
-            + (t138 + mul_add(p.a2_q2_com_x, -t135, p.a2_q2_com_y * t134)));
-    let t179 = p.a2_q3_mass * (mul_add(p.a2_q3_com_z, t49, p.a2_q3_com_y * t47)
-            + (t144 + mul_add(p.a2_q3_com_y, -t133, p.a2_q3_com_z * t143)));
-    let t180 = p.a2_q3_mass * (mul_add(p.a2_q3_com_y, -t46, w_a2_q3_z * t72)
-            + mul_add(p.a2_q3_com_z, -t142, t145));
-    let t181 = p.a2_q3_mass * (mul_add(p.a2_q3_com_z, -t46, -w_a2_q3_y * t72)
-            + mul_add(p.a2_q3_com_y, t142, t141));
-    let t182 = mul_add(p.a2_q4_com_z, t54, mul_add(p.a2_q4_com_z, t151, t152));
-    let t183 = mul_add(p.a2_q4_com_z, t55, mul_add(p.a2_q4_com_z, -t150, t153));
-    let t184 = p.a2_q6_mass * mul_add(
+    let t129 = mul_add(p.a2_q3_origin_x, t43, mul_add(p.a2_q3_origin_x, -t120, t127));
+    let t130 = mul_add(p.a2_q3_origin_x, t44, mul_add(p.a2_q3_origin_x, -t125, -t122));
+    let t131 = mul_add(a2_q3_dot, w_a2_q3_y, mul_add(s_a2_q3, t125, c_a2_q3 * t124));
+    let t132 = mul_add(a2_q3_dot, -w_a2_q3_x, mul_add(s_a2_q3, -t124, c_a2_q3 * t125));
+    let t133 = mul_add(s_a2_q3, t129, c_a2_q3 * t128);
+    let t134 = mul_add(s_a2_q3, -t128, c_a2_q3 * t129);
+    let t135 = mul_add(p.a2_q4_origin_x, -t48, -w_a2_q3_z * t56)
+        + mul_add(p.a2_q4_origin_z, t132, t133);
+    let t136 = mul_add(p.a2_q4_origin_x, t47, p.a2_q4_origin_z * t50)
+        + (t134 + mul_add(p.a2_q4_origin_x, -t120, -p.a2_q4_origin_z * t131));
+    let t137 = mul_add(p.a2_q4_origin_z, -t48, w_a2_q3_x * t56)
+        + mul_add(p.a2_q4_origin_x, -t132, t130);
+    let t138 = mul_add(a2_q4_dot, w_a2_q4_y, mul_add(s_a2_q4, t120, c_a2_q4 * t131));
+    let t139 = mul_add(a2_q4_dot, -w_a2_q4_x, mul_add(s_a2_q4, -t131, c_a2_q4 * t120));
+    let t140 = mul_add(s_a2_q4, -t137, c_a2_q4 * t135);
+    let t141 = mul_add(c_a2_q4, -t137, -s_a2_q4 * t135);
+    let t142 = mul_add(p.a2_q5_origin_z, t54, mul_add(p.a2_q5_origin_z, t139, t140));
+    let t143 = mul_add(p.a2_q5_origin_z, t55, mul_add(p.a2_q5_origin_z, -t138, t141));
+    let t144 = t136 + mul_add(p.a2_q5_origin_z, -t51, -p.a2_q5_origin_z * t53);
+    let t145 = mul_add(a2_q5_dot, w_a2_q5_y, mul_add(s_a2_q5, t132, c_a2_q5 * t138));
+    let t146 = mul_add(a2_q5_dot, -w_a2_q5_x, mul_add(s_a2_q5, -t138, c_a2_q5 * t132));
+    let t147 = mul_add(s_a2_q5, t144, c_a2_q5 * t142);
+    let t148 = mul_add(s_a2_q5, -t142, c_a2_q5 * t144);
+    let t149 = mul_add(a2_q6_dot, w_a2_q6_y, mul_add(s_a2_q6, t139, c_a2_q6 * t145));
+    let t150 = mul_add(a2_q6_dot, -w_a2_q6_x, mul_add(s_a2_q6, -t145, c_a2_q6 * t139));
+    let t151 = p.a1_q2_mass * (mul_add(w_a1_q2_z, -t66, w_a1_q2_y * t67)
+            + (t90 + mul_add(p.a1_q2_com_y, t84, p.a1_q2_com_z * t89)));
+    let t152 = p.a1_q2_mass * (mul_add(w_a1_q2_x, -t67, w_a1_q2_z * t65)
+            + (t91 + mul_add(p.a1_q2_com_x, -t84, -p.a1_q2_com_z * t88)));
+    let t153 = p.a1_q2_mass * (mul_add(w_a1_q2_y, -t65, w_a1_q2_x * t66)
+            + (-t86 + mul_add(p.a1_q2_com_x, -t89, p.a1_q2_com_y * t88)));
+    let t154 = p.a1_q3_mass * (mul_add(p.a1_q3_com_z, t20, p.a1_q3_com_y * t18)
+            + (t97 + mul_add(p.a1_q3_com_y, t84, p.a1_q3_com_z * t96)));
+    let t155 = p.a1_q3_mass * (mul_add(p.a1_q3_com_y, -t17, w_a1_q3_z * t68)
+            + mul_add(p.a1_q3_com_z, -t95, t98));
+    let t156 = p.a1_q3_mass * (mul_add(p.a1_q3_com_z, -t17, -w_a1_q3_y * t68)
+            + mul_add(p.a1_q3_com_y, t95, t94));
+    let t157 = mul_add(p.a1_q4_com_z, t25, mul_add(p.a1_q4_com_z, t103, t104));
+    let t158 = mul_add(p.a1_q4_com_z, t26, mul_add(p.a1_q4_com_z, -t102, t105));
+    let t159 = mul_add(p.a1_q6_com_z, t35, mul_add(p.a1_q6_com_z, t114, t115));
+    let t160 = mul_add(p.a1_q6_com_z, t36, mul_add(p.a1_q6_com_z, -t113, t116));
+    let t161 = p.a2_q2_mass * (mul_add(w_a2_q2_z, -t70, w_a2_q2_y * t71)
+            + (t126 + mul_add(p.a2_q2_com_y, t120, p.a2_q2_com_z * t125)));
+    let t162 = p.a2_q2_mass * (mul_add(w_a2_q2_x, -t71, w_a2_q2_z * t69)
+            + (t127 + mul_add(p.a2_q2_com_x, -t120, -p.a2_q2_com_z * t124)));
+    let t163 = p.a2_q2_mass * (mul_add(w_a2_q2_y, -t69, w_a2_q2_x * t70)
+            + (-t122 + mul_add(p.a2_q2_com_x, -t125, p.a2_q2_com_y * t124)));
+    let t164 = p.a2_q3_mass * (mul_add(p.a2_q3_com_z, t49, p.a2_q3_com_y * t47)
+            + (t133 + mul_add(p.a2_q3_com_y, t120, p.a2_q3_com_z * t132)));
+    let t165 = p.a2_q3_mass * (mul_add(p.a2_q3_com_y, -t46, w_a2_q3_z * t72)
+            + mul_add(p.a2_q3_com_z, -t131, t134));
+    let t166 = p.a2_q3_mass * (mul_add(p.a2_q3_com_z, -t46, -w_a2_q3_y * t72)
+            + mul_add(p.a2_q3_com_y, t131, t130));
+    let t167 = mul_add(p.a2_q4_com_z, t54, mul_add(p.a2_q4_com_z, t139, t140));
+    let t168 = mul_add(p.a2_q4_com_z, t55, mul_add(p.a2_q4_com_z, -t138, t141));
+    let t169 = p.a2_q6_mass * mul_add(
         p.a2_q6_com_z,
         t62,
-        mul_add(
-            p.a2_q6_com_z,
-            t165,
-            mul_add(
-                s_a2_q6,
-                -t163,
-                mul_add(0.00000000000000006123233995736766 * s_a2_q6, t162, c_a2_q6 * t161),
-            ),
-        ),
+        mul_add(p.a2_q6_com_z, t150, mul_add(s_a2_q6, t143, c_a2_q6 * t147)),
     );
-    let t185 = p.a2_q6_mass * mul_add(
+    let t170 = p.a2_q6_mass * mul_add(
         p.a2_q6_com_z,
         t63,
-        mul_add(
-            p.a2_q6_com_z,
-            -t164,
-            mul_add(
-                c_a2_q6,
-                -t163,
-                mul_add(0.00000000000000006123233995736766 * c_a2_q6, t162, -s_a2_q6 * t161),
-            ),
-        ),
+        mul_add(p.a2_q6_com_z, -t149, mul_add(s_a2_q6, -t147, c_a2_q6 * t143)),
     );
-    let t186 = p.a2_q6_mass * (mul_add(0.00000000000000006123233995736766, t163, t162)
-            + mul_add(w_a2_q6_x * w_a2_q6_x, -p.a2_q6_com_z, -w_a2_q6_y * w_a2_q6_y * p.a2_q6_com_z));
-    let t187 = mul_add(
+    let t171 = mul_add(
         p.a2_q6_inertia_zz,
-        mul_add(0.00000000000000006123233995736766, t158, t160),
+        t146,
         mul_add(p.a2_q6_inertia_xx, -t61, p.a2_q6_inertia_yy * t61),
     );
-    c[17] = t187;
-    let t188 = mul_add(
+    c[17] = t171;
+    let t172 = mul_add(
         -p.a2_q6_com_z,
-        t185,
+        t170,
         mul_add(
             p.a2_q6_inertia_xx,
-            t164,
+            t149,
             mul_add(p.a2_q6_inertia_yy, -t63, p.a2_q6_inertia_zz * t63),
         ),
     );
-    let t189 = s_a2_q6 * t188;
-    let t190 = mul_add(
+    let t173 = mul_add(
         p.a2_q6_com_z,
-        t184,
+        t169,
         mul_add(
             p.a2_q6_inertia_yy,
-            t165,
+            t150,
             mul_add(p.a2_q6_inertia_zz, -t62, p.a2_q6_inertia_xx * t62),
         ),
     );
-    let t191 = c_a2_q6 * t190;
-    let t192 = mul_add(p.object_com_z, t35, mul_add(p.object_com_z, t122, t123));
-    let t193 = mul_add(p.object_com_z, t36, mul_add(p.object_com_z, -t121, t124));
-    let t194 = mul_add(p.object_mass, t192, p.a1_q6_mass * t174);
-    let t195 = s_a1_q6 * t194;
-    let t196 = mul_add(p.object_mass, t193, p.a1_q6_mass * t175);
-    let t197 = c_a1_q6 * t196;
-    let t198 = mul_add(
-        p.object_mass,
-        t125 + mul_add(p.object_com_z, -t32, -p.object_com_z * t34),
-        p.a1_q6_mass * (t125 + mul_add(p.a1_q6_com_z, -t32, -p.a1_q6_com_z * t34)),
-    );
-    let t199 = mul_add(
-        -t175,
+    let t174 = mul_add(p.object_com_z, t35, mul_add(p.object_com_z, t114, t115));
+    let t175 = mul_add(p.object_com_z, t36, mul_add(p.object_com_z, -t113, t116));
+    let t176 = mul_add(p.object_mass, t174, p.a1_q6_mass * t159);
+    let t177 = mul_add(p.object_mass, t175, p.a1_q6_mass * t160);
+    let t178 = mul_add(
+        -t160,
         t37,
         mul_add(
             p.a1_q6_inertia_xx,
-            t121,
+            t113,
             mul_add(p.a1_q6_inertia_yy, -t36, p.a1_q6_inertia_zz * t36),
         ),
     )
         + mul_add(
-            -t193,
+            -t175,
             t64,
             mul_add(
                 p.object_inertia_xx,
-                t121,
+                t113,
                 mul_add(p.object_inertia_yy, -t36, p.object_inertia_zz * t36),
             ),
         );
-    let t200 = s_a1_q6 * t199;
-    let t201 = mul_add(
-        t174,
+    let t179 = mul_add(
+        t159,
         t37,
         mul_add(
             p.a1_q6_inertia_yy,
-            t122,
+            t114,
             mul_add(p.a1_q6_inertia_zz, -t35, p.a1_q6_inertia_xx * t35),
         ),
     )
         + mul_add(
-            t192,
+            t174,
             t64,
             mul_add(
                 p.object_inertia_yy,
-                t122,
+                t114,
                 mul_add(p.object_inertia_zz, -t35, p.object_inertia_xx * t35),
             ),
         );
-    let t202 = c_a1_q6 * t201;
-    let t203 = mul_add(
+    let t180 = mul_add(
         p.a1_q6_inertia_zz,
-        t120,
+        t110,
         mul_add(p.a1_q6_inertia_xx, -t33, p.a1_q6_inertia_yy * t33),
     )
         + mul_add(
             p.object_inertia_zz,
-            t120,
+            t110,
             mul_add(p.object_inertia_xx, -t33, p.object_inertia_yy * t33),
         );
-    c[11] = t203;
-    let t204 = s_a2_q6 * t184;
-    let t205 = c_a2_q6 * t185;
-    let t206 = mul_add(p.a2_q5_mass, t161, mul_add(s_a2_q6, -t185, c_a2_q6 * t184));
-    let t207 = s_a2_q5 * t206;
-    let t208 = mul_add(
-        p.a2_q5_mass,
-        t162,
-        mul_add(0.00000000000000006123233995736766, t204 + t205, t186),
+    c[11] = t180;
+    let t181 = mul_add(p.a2_q5_mass, t147, mul_add(s_a2_q6, -t170, c_a2_q6 * t169));
+    let t182 = mul_add(
+        p.a2_q6_mass,
+        t148
+            + mul_add(
+                w_a2_q6_x * w_a2_q6_x,
+                -p.a2_q6_com_z,
+                -w_a2_q6_y * w_a2_q6_y * p.a2_q6_com_z,
+            ),
+        p.a2_q5_mass * t148,
     );
-    let t209 = c_a2_q5 * t208;
-    let t210 = mul_add(
-        p.a2_q5_mass,
-        t163,
-        mul_add(0.00000000000000006123233995736766, t186, -t204) - t205,
-    );
-    let t211 = mul_add(
+    let t183 = mul_add(p.a2_q5_mass, -t143, mul_add(c_a2_q6, -t170, -s_a2_q6 * t169));
+    let t184 = mul_add(
         p.a2_q5_inertia_xx,
-        t159,
+        t145,
         mul_add(p.a2_q5_inertia_yy, -t60, p.a2_q5_inertia_zz * t60),
     )
-        + mul_add(s_a2_q6, -t190, c_a2_q6 * t188);
-    let t212 = s_a2_q5 * t211;
-    let t213 = mul_add(
+        + mul_add(s_a2_q6, -t173, c_a2_q6 * t172);
+    let t185 = mul_add(
         p.a2_q5_inertia_yy,
-        t160,
+        t146,
         mul_add(p.a2_q5_inertia_zz, -t59, p.a2_q5_inertia_xx * t59),
     )
-        + mul_add(0.00000000000000006123233995736766, t189 + t191, t187);
-    let t214 = c_a2_q5 * t213;
-    let t215 = mul_add(
-        p.a2_q5_inertia_zz,
-        t158,
+        + t171;
+    let t186 = mul_add(
+        -p.a2_q5_inertia_zz,
+        t139,
         mul_add(p.a2_q5_inertia_xx, -t58, p.a2_q5_inertia_yy * t58),
     )
-        + (mul_add(0.00000000000000006123233995736766, t187, -t189) - t191);
-    c[16] = t215;
-    let t216 = mul_add(s_a2_q5, -t208, c_a2_q5 * t206);
-    let t217 = mul_add(0.00000000000000006123233995736766, t207 + t209, -t210);
-    let t218 = mul_add(p.a2_q4_mass, t182, t216);
-    let t219 = s_a2_q4 * t218;
-    let t220 = mul_add(p.a2_q4_mass, t183, t217);
-    let t221 = c_a2_q4 * t220;
-    let t222 = mul_add(
+        + mul_add(c_a2_q6, -t173, -s_a2_q6 * t172);
+    c[16] = t186;
+    let t187 = mul_add(s_a2_q5, -t182, c_a2_q5 * t181);
+    let t188 = mul_add(p.a2_q4_mass, t167, t187);
+    let t189 = mul_add(p.a2_q4_mass, t168, -t183);
+    let t190 = mul_add(
         p.a2_q4_mass,
-        t154 + mul_add(p.a2_q4_com_z, -t51, -p.a2_q4_com_z * t53),
-        mul_add(0.00000000000000006123233995736766, t210, t207) + t209,
+        t136 + mul_add(p.a2_q4_com_z, -t51, -p.a2_q4_com_z * t53),
+        mul_add(c_a2_q5, t182, s_a2_q5 * t181),
     );
-    let t223 = mul_add(
-        -t183,
+    let t191 = mul_add(
+        -t168,
         t57,
         mul_add(
             p.a2_q4_inertia_xx,
-            t150,
+            t138,
             mul_add(p.a2_q4_inertia_yy, -t55, p.a2_q4_inertia_zz * t55),
         ),
     )
-        + mul_add(p.a2_q5_origin_z, -t217, mul_add(s_a2_q5, -t213, c_a2_q5 * t211));
-    let t224 = s_a2_q4 * t223;
-    let t225 = mul_add(
-        t182,
+        + mul_add(p.a2_q5_origin_z, t183, mul_add(s_a2_q5, -t185, c_a2_q5 * t184));
+    let t192 = mul_add(
+        t167,
         t57,
         mul_add(
             p.a2_q4_inertia_yy,
-            t151,
+            t139,
             mul_add(p.a2_q4_inertia_zz, -t54, p.a2_q4_inertia_xx * t54),
         ),
     )
-        + mul_add(
-            p.a2_q5_origin_z,
-            t216,
-            mul_add(0.00000000000000006123233995736766, t212 + t214, -t215),
-        );
-    let t226 = c_a2_q4 * t225;
-    let t227 = mul_add(
+        + mul_add(p.a2_q5_origin_z, t187, -t186);
+    let t193 = mul_add(
         p.a2_q4_inertia_zz,
-        t149,
+        t132,
         mul_add(p.a2_q4_inertia_xx, -t52, p.a2_q4_inertia_yy * t52),
     )
-        + (mul_add(0.00000000000000006123233995736766, t215, t212) + t214);
-    c[15] = t227;
-    let t228 = mul_add(s_a2_q4, -t220, c_a2_q4 * t218);
-    let t229 = mul_add(0.00000000000000006123233995736766, t219 + t221, t222);
-    let t230 = mul_add(0.00000000000000006123233995736766, t222, -t219) - t221;
-    let t231 = t179 + t228;
-    let t232 = t180 + t229;
-    let t233 = t181 + t230;
-    let t234 = (mul_add(p.a2_q3_com_z, -t180, p.a2_q3_com_y * t181)
+        + mul_add(c_a2_q5, t185, s_a2_q5 * t184);
+    c[15] = t193;
+    let t194 = mul_add(s_a2_q4, -t189, c_a2_q4 * t188);
+    let t195 = mul_add(c_a2_q4, -t189, -s_a2_q4 * t188);
+    let t196 = t164 + t194;
+    let t197 = t165 + t190;
+    let t198 = t166 + t195;
+    let t199 = (mul_add(p.a2_q3_com_z, -t165, p.a2_q3_com_y * t166)
             + mul_add(
                 p.a2_q3_inertia_xx,
-                t142,
+                t131,
                 mul_add(p.a2_q3_inertia_yy, -t50, p.a2_q3_inertia_zz * t50),
             ))
-        + mul_add(p.a2_q4_origin_z, -t229, mul_add(s_a2_q4, -t225, c_a2_q4 * t223));
-    let t235 = mul_add(
+        + mul_add(p.a2_q4_origin_z, -t190, mul_add(s_a2_q4, -t192, c_a2_q4 * t191));
+    let t200 = mul_add(
         p.a2_q3_com_z,
-        t179,
+        t164,
         mul_add(
             p.a2_q3_inertia_yy,
-            t143,
+            t132,
             mul_add(p.a2_q3_inertia_zz, -t49, p.a2_q3_inertia_xx * t49),
         ),
     )
-        + (mul_add(0.00000000000000006123233995736766, t224 + t226, t227)
-                + mul_add(p.a2_q4_origin_x, -t230, p.a2_q4_origin_z * t228));
-    let t236 = mul_add(
+        + (t193 + mul_add(p.a2_q4_origin_x, -t195, p.a2_q4_origin_z * t194));
+    let t201 = mul_add(
         -p.a2_q3_com_y,
-        t179,
+        t164,
         mul_add(
-            p.a2_q3_inertia_zz,
-            t133,
+            -p.a2_q3_inertia_zz,
+            t120,
             mul_add(p.a2_q3_inertia_xx, -t47, p.a2_q3_inertia_yy * t47),
         ),
     )
-        + mul_add(
-            p.a2_q4_origin_x,
-            t229,
-            mul_add(0.00000000000000006123233995736766, t227, -t224) - t226,
-        );
-    c[14] = t236;
-    let t237 = mul_add(c_a2_q3, t232, s_a2_q3 * t231);
-    let t238 = t176 + mul_add(s_a2_q3, -t232, c_a2_q3 * t231);
-    let t239 = s_a2_q2 * t238;
-    let t240 = t177 + t237;
-    let t241 = c_a2_q2 * t240;
-    let t242 = t178 + t233;
-    let t243 = (mul_add(p.a2_q2_com_z, -t177, p.a2_q2_com_y * t178)
+        + mul_add(p.a2_q4_origin_x, t190, mul_add(c_a2_q4, -t192, -s_a2_q4 * t191));
+    c[14] = t201;
+    let t202 = mul_add(c_a2_q3, t197, s_a2_q3 * t196);
+    let t203 = t161 + mul_add(s_a2_q3, -t197, c_a2_q3 * t196);
+    let t204 = t162 + t202;
+    let t205 = t163 + t198;
+    let t206 = (mul_add(p.a2_q2_com_z, -t162, p.a2_q2_com_y * t163)
             + mul_add(
                 p.a2_q2_inertia_xx,
-                t134,
+                t124,
                 mul_add(p.a2_q2_inertia_yy, -t45, p.a2_q2_inertia_zz * t45),
             ))
-        + mul_add(s_a2_q3, -t235, c_a2_q3 * t234);
-    let t244 = s_a2_q2 * t243;
-    let t245 = (mul_add(p.a2_q2_com_x, -t178, p.a2_q2_com_z * t176)
+        + mul_add(s_a2_q3, -t200, c_a2_q3 * t199);
+    let t207 = (mul_add(p.a2_q2_com_x, -t163, p.a2_q2_com_z * t161)
             + mul_add(
                 p.a2_q2_inertia_yy,
-                t135,
+                t125,
                 mul_add(p.a2_q2_inertia_zz, -t44, p.a2_q2_inertia_xx * t44),
             ))
-        + mul_add(p.a2_q3_origin_x, -t233, mul_add(c_a2_q3, t235, s_a2_q3 * t234));
-    let t246 = c_a2_q2 * t245;
-    let t247 = (mul_add(p.a2_q2_com_y, -t176, p.a2_q2_com_x * t177)
+        + mul_add(p.a2_q3_origin_x, -t198, mul_add(c_a2_q3, t200, s_a2_q3 * t199));
+    let t208 = (mul_add(p.a2_q2_com_y, -t161, p.a2_q2_com_x * t162)
             + mul_add(
-                p.a2_q2_inertia_zz,
-                t133,
+                -p.a2_q2_inertia_zz,
+                t120,
                 mul_add(p.a2_q2_inertia_xx, -t43, p.a2_q2_inertia_yy * t43),
             ))
-        + mul_add(p.a2_q3_origin_x, t237, t236);
-    c[13] = t247;
-    let t248 = mul_add(s_a2_q2, -t240, c_a2_q2 * t238);
-    let t249 = mul_add(0.00000000000000006123233995736766, t239 + t241, -t242);
-    let t250 = mul_add(0.00000000000000006123233995736766, t242, t239) + t241;
-    let t251 = mul_add(
+        + mul_add(p.a2_q3_origin_x, t202, t201);
+    c[13] = t208;
+    let t209 = mul_add(s_a2_q2, -t204, c_a2_q2 * t203);
+    let t210 = mul_add(c_a2_q2, t204, s_a2_q2 * t203);
+    let t211 = mul_add(
         p.a2_q1_inertia_zz,
         t42,
-        mul_add(p.a2_q2_origin_z, -t249, mul_add(s_a2_q2, -t245, c_a2_q2 * t243)),
+        mul_add(p.a2_q2_origin_z, t205, mul_add(s_a2_q2, -t207, c_a2_q2 * t206)),
     );
-    let t252 = mul_add(
-        -p.a2_q1_inertia_zz,
-        t41,
+    let t212 = mul_add(-p.a2_q1_inertia_zz, t41, mul_add(p.a2_q2_origin_z, t209, -t208));
+    let t213 = mul_add(p.a2_q1_inertia_zz, t80, mul_add(c_a2_q2, t207, s_a2_q2 * t206));
+    c[12] = t213;
+    let t214 = mul_add(s_a2_q1, t205, c_a2_q1 * t209);
+    let t215 = mul_add(c_a2_q1, -t205, s_a2_q1 * t209);
+    let t216 = mul_add(p.a1_q5_mass, t111, mul_add(s_a1_q6, -t177, c_a1_q6 * t176));
+    let t217 = mul_add(
+        p.a1_q5_mass,
+        t112,
         mul_add(
-            p.a2_q2_origin_z,
-            t248,
-            mul_add(0.00000000000000006123233995736766, t244 + t246, -t247),
+            p.object_mass,
+            t112 + mul_add(p.object_com_z, -t32, -p.object_com_z * t34),
+            p.a1_q6_mass * (t112 + mul_add(p.a1_q6_com_z, -t32, -p.a1_q6_com_z * t34)),
         ),
     );
-    let t253 = mul_add(
-        p.a2_q1_inertia_zz,
-        t80,
-        mul_add(0.00000000000000006123233995736766, t247, t244) + t246,
-    );
-    c[12] = t253;
-    let t254 = mul_add(s_a2_q1, -t249, c_a2_q1 * t248);
-    let t255 = mul_add(c_a2_q1, t249, s_a2_q1 * t248);
-    let t256 = mul_add(p.a1_q5_mass, t117, mul_add(s_a1_q6, -t196, c_a1_q6 * t194));
-    let t257 = s_a1_q5 * t256;
-    let t258 = mul_add(
-        p.a1_q5_mass,
-        t118,
-        mul_add(0.00000000000000006123233995736766, t195 + t197, t198),
-    );
-    let t259 = c_a1_q5 * t258;
-    let t260 = mul_add(
-        p.a1_q5_mass,
-        t119,
-        mul_add(0.00000000000000006123233995736766, t198, -t195) - t197,
-    );
-    let t261 = mul_add(
+    let t218 = mul_add(p.a1_q5_mass, -t107, mul_add(c_a1_q6, -t177, -s_a1_q6 * t176));
+    let t219 = mul_add(
         p.a1_q5_inertia_xx,
-        t115,
+        t109,
         mul_add(p.a1_q5_inertia_yy, -t31, p.a1_q5_inertia_zz * t31),
     )
-        + mul_add(s_a1_q6, -t201, c_a1_q6 * t199);
-    let t262 = s_a1_q5 * t261;
-    let t263 = mul_add(
+        + mul_add(s_a1_q6, -t179, c_a1_q6 * t178);
+    let t220 = mul_add(
         p.a1_q5_inertia_yy,
-        t116,
+        t110,
         mul_add(p.a1_q5_inertia_zz, -t30, p.a1_q5_inertia_xx * t30),
     )
-        + mul_add(0.00000000000000006123233995736766, t200 + t202, t203);
-    let t264 = c_a1_q5 * t263;
-    let t265 = mul_add(
-        p.a1_q5_inertia_zz,
-        t114,
+        + t180;
+    let t221 = mul_add(
+        -p.a1_q5_inertia_zz,
+        t103,
         mul_add(p.a1_q5_inertia_xx, -t29, p.a1_q5_inertia_yy * t29),
     )
-        + (mul_add(0.00000000000000006123233995736766, t203, -t200) - t202);
-    c[10] = t265;
-    let t266 = mul_add(s_a1_q5, -t258, c_a1_q5 * t256);
-    let t267 = mul_add(0.00000000000000006123233995736766, t257 + t259, -t260);
-    let t268 = mul_add(p.a1_q4_mass, t172, t266);
-    let t269 = s_a1_q4 * t268;
-    let t270 = mul_add(p.a1_q4_mass, t173, t267);
-    let t271 = c_a1_q4 * t270;
-    let t272 = mul_add(
+        + mul_add(c_a1_q6, -t179, -s_a1_q6 * t178);
+    c[10] = t221;
+    let t222 = mul_add(s_a1_q5, -t217, c_a1_q5 * t216);
+    let t223 = mul_add(p.a1_q4_mass, t157, t222);
+    let t224 = mul_add(p.a1_q4_mass, t158, -t218);
+    let t225 = mul_add(
         p.a1_q4_mass,
-        t110 + mul_add(p.a1_q4_com_z, -t22, -p.a1_q4_com_z * t24),
-        mul_add(0.00000000000000006123233995736766, t260, t257) + t259,
+        t100 + mul_add(p.a1_q4_com_z, -t22, -p.a1_q4_com_z * t24),
+        mul_add(c_a1_q5, t217, s_a1_q5 * t216),
     );
-    let t273 = mul_add(
-        -t173,
+    let t226 = mul_add(
+        -t158,
         t28,
         mul_add(
             p.a1_q4_inertia_xx,
-            t106,
+            t102,
             mul_add(p.a1_q4_inertia_yy, -t26, p.a1_q4_inertia_zz * t26),
         ),
     )
-        + mul_add(p.a1_q5_origin_z, -t267, mul_add(s_a1_q5, -t263, c_a1_q5 * t261));
-    let t274 = s_a1_q4 * t273;
-    let t275 = mul_add(
-        t172,
+        + mul_add(p.a1_q5_origin_z, t218, mul_add(s_a1_q5, -t220, c_a1_q5 * t219));
+    let t227 = mul_add(
+        t157,
         t28,
         mul_add(
             p.a1_q4_inertia_yy,
-            t107,
+            t103,
             mul_add(p.a1_q4_inertia_zz, -t25, p.a1_q4_inertia_xx * t25),
         ),
     )
-        + mul_add(
-            p.a1_q5_origin_z,
-            t266,
-            mul_add(0.00000000000000006123233995736766, t262 + t264, -t265),
-        );
-    let t276 = c_a1_q4 * t275;
-    let t277 = mul_add(
+        + mul_add(p.a1_q5_origin_z, t222, -t221);
+    let t228 = mul_add(
         p.a1_q4_inertia_zz,
-        t105,
+        t96,
         mul_add(p.a1_q4_inertia_xx, -t23, p.a1_q4_inertia_yy * t23),
     )
-        + (mul_add(0.00000000000000006123233995736766, t265, t262) + t264);
-    c[9] = t277;
-    let t278 = mul_add(s_a1_q4, -t270, c_a1_q4 * t268);
-    let t279 = mul_add(0.00000000000000006123233995736766, t269 + t271, t272);
-    let t280 = mul_add(0.00000000000000006123233995736766, t272, -t269) - t271;
-    let t281 = t169 + t278;
-    let t282 = t170 + t279;
-    let t283 = t171 + t280;
-    let t284 = (mul_add(p.a1_q3_com_z, -t170, p.a1_q3_com_y * t171)
+        + mul_add(c_a1_q5, t220, s_a1_q5 * t219);
+    c[9] = t228;
+    let t229 = mul_add(s_a1_q4, -t224, c_a1_q4 * t223);
+    let t230 = mul_add(c_a1_q4, -t224, -s_a1_q4 * t223);
+    let t231 = t154 + t229;
+    let t232 = t155 + t225;
+    let t233 = t156 + t230;
+    let t234 = (mul_add(p.a1_q3_com_z, -t155, p.a1_q3_com_y * t156)
             + mul_add(
                 p.a1_q3_inertia_xx,
-                t98,
+                t95,
                 mul_add(p.a1_q3_inertia_yy, -t21, p.a1_q3_inertia_zz * t21),
             ))
-        + mul_add(p.a1_q4_origin_z, -t279, mul_add(s_a1_q4, -t275, c_a1_q4 * t273));
-    let t285 = mul_add(
+        + mul_add(p.a1_q4_origin_z, -t225, mul_add(s_a1_q4, -t227, c_a1_q4 * t226));
+    let t235 = mul_add(
         p.a1_q3_com_z,
-        t169,
+        t154,
         mul_add(
             p.a1_q3_inertia_yy,
-            t99,
+            t96,
             mul_add(p.a1_q3_inertia_zz, -t20, p.a1_q3_inertia_xx * t20),
         ),
     )
-        + (mul_add(0.00000000000000006123233995736766, t274 + t276, t277)
-                + mul_add(p.a1_q4_origin_x, -t280, p.a1_q4_origin_z * t278));
-    let t286 = mul_add(
+        + (t228 + mul_add(p.a1_q4_origin_x, -t230, p.a1_q4_origin_z * t229));
+    let t236 = mul_add(
         -p.a1_q3_com_y,
-        t169,
+        t154,
         mul_add(
-            p.a1_q3_inertia_zz,
-            t89,
+            -p.a1_q3_inertia_zz,
+            t84,
             mul_add(p.a1_q3_inertia_xx, -t18, p.a1_q3_inertia_yy * t18),
         ),
     )
-        + mul_add(
-            p.a1_q4_origin_x,
-            t279,
-            mul_add(0.00000000000000006123233995736766, t277, -t274) - t276,
-        );
-    c[8] = t286;
-    let t287 = mul_add(c_a1_q3, t282, s_a1_q3 * t281);
-    let t288 = t166 + mul_add(s_a1_q3, -t282, c_a1_q3 * t281);
-    let t289 = s_a1_q2 * t288;
-    let t290 = t167 + t287;
-    let t291 = c_a1_q2 * t290;
-    let t292 = t168 + t283;
-    let t293 = (mul_add(p.a1_q2_com_z, -t167, p.a1_q2_com_y * t168)
+        + mul_add(p.a1_q4_origin_x, t225, mul_add(c_a1_q4, -t227, -s_a1_q4 * t226));
+    c[8] = t236;
+    let t237 = mul_add(c_a1_q3, t232, s_a1_q3 * t231);
+    let t238 = t151 + mul_add(s_a1_q3, -t232, c_a1_q3 * t231);
+    let t239 = t152 + t237;
+    let t240 = t153 + t233;
+    let t241 = (mul_add(p.a1_q2_com_z, -t152, p.a1_q2_com_y * t153)
             + mul_add(
                 p.a1_q2_inertia_xx,
-                t90,
+                t88,
                 mul_add(p.a1_q2_inertia_yy, -t16, p.a1_q2_inertia_zz * t16),
             ))
-        + mul_add(s_a1_q3, -t285, c_a1_q3 * t284);
-    let t294 = s_a1_q2 * t293;
-    let t295 = (mul_add(p.a1_q2_com_x, -t168, p.a1_q2_com_z * t166)
+        + mul_add(s_a1_q3, -t235, c_a1_q3 * t234);
+    let t242 = (mul_add(p.a1_q2_com_x, -t153, p.a1_q2_com_z * t151)
             + mul_add(
                 p.a1_q2_inertia_yy,
-                t91,
+                t89,
                 mul_add(p.a1_q2_inertia_zz, -t15, p.a1_q2_inertia_xx * t15),
             ))
-        + mul_add(p.a1_q3_origin_x, -t283, mul_add(c_a1_q3, t285, s_a1_q3 * t284));
-    let t296 = c_a1_q2 * t295;
-    let t297 = (mul_add(p.a1_q2_com_y, -t166, p.a1_q2_com_x * t167)
+        + mul_add(p.a1_q3_origin_x, -t233, mul_add(c_a1_q3, t235, s_a1_q3 * t234));
+    let t243 = (mul_add(p.a1_q2_com_y, -t151, p.a1_q2_com_x * t152)
             + mul_add(
-                p.a1_q2_inertia_zz,
-                t89,
+                -p.a1_q2_inertia_zz,
+                t84,
                 mul_add(p.a1_q2_inertia_xx, -t14, p.a1_q2_inertia_yy * t14),
             ))
-        + mul_add(p.a1_q3_origin_x, t287, t286);
-    c[7] = t297;
-    let t298 = mul_add(s_a1_q2, -t290, c_a1_q2 * t288);
-    let t299 = mul_add(0.00000000000000006123233995736766, t289 + t291, -t292);
-    let t300 = mul_add(0.00000000000000006123233995736766, t292, t289) + t291;
-    let t301 = mul_add(
+        + mul_add(p.a1_q3_origin_x, t237, t236);
+    c[7] = t243;
+    let t244 = mul_add(s_a1_q2, -t239, c_a1_q2 * t238);
+    let t245 = mul_add(c_a1_q2, t239, s_a1_q2 * t238);
+    let t246 = mul_add(
         p.a1_q1_inertia_zz,
         t13,
-        mul_add(p.a1_q2_origin_z, -t299, mul_add(s_a1_q2, -t295, c_a1_q2 * t293)),
+        mul_add(p.a1_q2_origin_z, t240, mul_add(s_a1_q2, -t242, c_a1_q2 * t241)),
     );
-    let t302 = mul_add(
-        -p.a1_q1_inertia_zz,
-        t12,
-        mul_add(
-            p.a1_q2_origin_z,
-            t298,
-            mul_add(0.00000000000000006123233995736766, t294 + t296, -t297),
-        ),
-    );
-    let t303 = mul_add(
-        p.a1_q1_inertia_zz,
-        t80,
-        mul_add(0.00000000000000006123233995736766, t297, t294) + t296,
-    );
-    c[6] = t303;
-    let t304 = mul_add(s_a1_q1, -t299, c_a1_q1 * t298);
-    let t305 = mul_add(c_a1_q1, t299, s_a1_q1 * t298);
-    let t306 = t254 + t304;
-    let t307 = t255 + t305;
-    let t308 = t250 + t300;
-    let t309 = (mul_add(
+    let t247 = mul_add(-p.a1_q1_inertia_zz, t12, mul_add(p.a1_q2_origin_z, t244, -t243));
+    let t248 = mul_add(p.a1_q1_inertia_zz, t80, mul_add(c_a1_q2, t242, s_a1_q2 * t241));
+    c[6] = t248;
+    let t249 = mul_add(s_a1_q1, t240, c_a1_q1 * t244);
+    let t250 = mul_add(c_a1_q1, -t240, s_a1_q1 * t244);
+    let t251 = t214 + t249;
+    let t252 = t215 + t250;
+    let t253 = t210 + t245;
+    let t254 = (mul_add(
             p.platform_inertia_xx,
             t79,
             mul_add(p.platform_inertia_yy, -t8, p.platform_inertia_zz * t8),
         )
-            + (mul_add(s_a2_q1, -t252, c_a2_q1 * t251)
-                    + mul_add(p.a2_mount_z, -t255, p.a2_mount_y * t250)))
-        + (mul_add(s_a1_q1, -t302, c_a1_q1 * t301)
-                + mul_add(p.a1_mount_z, -t305, p.a1_mount_y * t300));
-    let t310 = (mul_add(
+            + (mul_add(s_a2_q1, -t212, c_a2_q1 * t211)
+                    + mul_add(p.a2_mount_z, -t215, p.a2_mount_y * t210)))
+        + (mul_add(s_a1_q1, -t247, c_a1_q1 * t246)
+                + mul_add(p.a1_mount_z, -t250, p.a1_mount_y * t245));
+    let t255 = (mul_add(
             p.platform_inertia_yy,
             t77,
             mul_add(p.platform_inertia_zz, -t6, p.platform_inertia_xx * t6),
         )
-            + (mul_add(c_a2_q1, t252, s_a2_q1 * t251)
-                    + mul_add(p.a2_mount_x, -t250, p.a2_mount_z * t254)))
-        + (mul_add(c_a1_q1, t302, s_a1_q1 * t301)
-                + mul_add(p.a1_mount_x, -t300, p.a1_mount_z * t304));
+            + (mul_add(c_a2_q1, t212, s_a2_q1 * t211)
+                    + mul_add(p.a2_mount_x, -t210, p.a2_mount_z * t214)))
+        + (mul_add(c_a1_q1, t247, s_a1_q1 * t246)
+                + mul_add(p.a1_mount_x, -t245, p.a1_mount_z * t249));
     c[5] = (mul_add(
             p.rear_left_point_z * t4,
             t75,
@@ -2520,15 +1834,15 @@ pub fn velocity_terms(
                     mul_add(p.front_right_point_z * t4, t74, p.front_right_point_x * t2 * t74),
                 ),
             ))
-        + t310;
-    let t311 = (mul_add(
+        + t255;
+    let t256 = (mul_add(
             p.platform_inertia_zz,
             t80,
             mul_add(p.platform_inertia_xx, -t7, p.platform_inertia_yy * t7),
         )
-            + (t253 + mul_add(p.a2_mount_y, -t254, p.a2_mount_x * t255)))
-        + (t303 + mul_add(p.a1_mount_y, -t304, p.a1_mount_x * t305));
-    c[3] = mul_add(c_roll, mul_add(s_pitch, -t309, c_pitch * t311), s_roll * t310);
+            + (t213 + mul_add(p.a2_mount_y, -t214, p.a2_mount_x * t215)))
+        + (t248 + mul_add(p.a1_mount_y, -t249, p.a1_mount_x * t250));
+    c[3] = mul_add(c_roll, mul_add(s_pitch, -t254, c_pitch * t256), s_roll * t255);
     c[4] = (mul_add(
             p.front_left_point_z * t3,
             t73,
@@ -2556,13 +1870,13 @@ pub fn velocity_terms(
                     mul_add(c_roll * p.front_right_point_y, t74, p.front_right_point_x * t5 * t74),
                 ),
             ))
-        + mul_add(s_pitch, t311, c_pitch * t309);
-    let t312 = mul_add(s_pitch, t308, c_pitch * t306);
-    let t313 = mul_add(s_pitch, -t306, c_pitch * t308);
-    c[2] = (-t76 - t75 - t74 - t73) + mul_add(c_roll, t313, s_roll * t307);
-    let t314 = mul_add(s_roll, -t313, c_roll * t307);
-    c[0] = mul_add(s_yaw, -t314, c_yaw * t312);
-    c[1] = mul_add(c_yaw, t314, s_yaw * t312);
+        + mul_add(s_pitch, t256, c_pitch * t254);
+    let t257 = mul_add(s_pitch, t253, c_pitch * t251);
+    let t258 = mul_add(s_pitch, -t251, c_pitch * t253);
+    c[2] = (-t76 - t75 - t74 - t73) + mul_add(c_roll, t258, s_roll * t252);
+    let t259 = mul_add(s_roll, -t258, c_roll * t252);
+    c[0] = mul_add(s_yaw, -t259, c_yaw * t257);
+    c[1] = mul_add(c_yaw, t259, s_yaw * t257);
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
@@ -2601,289 +1915,190 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t5 = mul_add(t3, -c_a1_q1, s_a1_q1 * t0);
     let t6 = mul_add(c_a1_q1, t0, t3 * s_a1_q1);
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t7 = mul_add(
-        0.00000000000000006123233995736766 * t6,
-        s_a1_q2,
-        mul_add(t4, s_a1_q2, t5 * c_a1_q2),
-    );
-    let t8 = mul_add(
-        0.00000000000000006123233995736766 * t6,
-        c_a1_q2,
-        mul_add(t5, -s_a1_q2, t4 * c_a1_q2),
-    );
-    let t9 = 0.00000000000000006123233995736766 * t4;
-    let t10 = t9 - t6;
+    let t7 = mul_add(t4, s_a1_q2, t5 * c_a1_q2);
+    let t8 = mul_add(t5, -s_a1_q2, t4 * c_a1_q2);
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t11 = mul_add(t8, s_a1_q3, t7 * c_a1_q3);
-    let t12 = mul_add(t7, -s_a1_q3, t8 * c_a1_q3);
+    let t9 = mul_add(t8, s_a1_q3, t7 * c_a1_q3);
+    let t10 = mul_add(t7, -s_a1_q3, t8 * c_a1_q3);
     let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-    let t13 = mul_add(
-        t10,
-        -s_a1_q4,
-        mul_add(0.00000000000000006123233995736766 * t12, s_a1_q4, t11 * c_a1_q4),
-    );
-    let t14 = mul_add(
-        t10,
-        -c_a1_q4,
-        mul_add(0.00000000000000006123233995736766 * t12, c_a1_q4, -t11 * s_a1_q4),
-    );
     let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t15 = mul_add(t3, -c_a2_q1, s_a2_q1 * t0);
-    let t16 = mul_add(c_a2_q1, t0, t3 * s_a2_q1);
+    let t11 = mul_add(t3, -c_a2_q1, s_a2_q1 * t0);
+    let t12 = mul_add(c_a2_q1, t0, t3 * s_a2_q1);
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t17 = mul_add(
-        0.00000000000000006123233995736766 * t16,
-        s_a2_q2,
-        mul_add(t4, s_a2_q2, t15 * c_a2_q2),
-    );
-    let t18 = mul_add(
-        0.00000000000000006123233995736766 * t16,
-        c_a2_q2,
-        mul_add(t15, -s_a2_q2, t4 * c_a2_q2),
-    );
-    let t19 = t9 - t16;
+    let t13 = mul_add(t4, s_a2_q2, t11 * c_a2_q2);
+    let t14 = mul_add(t11, -s_a2_q2, t4 * c_a2_q2);
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t20 = mul_add(t18, s_a2_q3, t17 * c_a2_q3);
-    let t21 = mul_add(t17, -s_a2_q3, t18 * c_a2_q3);
+    let t15 = mul_add(t14, s_a2_q3, t13 * c_a2_q3);
+    let t16 = mul_add(t13, -s_a2_q3, t14 * c_a2_q3);
     let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let t22 = mul_add(
-        t19,
-        -s_a2_q4,
-        mul_add(0.00000000000000006123233995736766 * t21, s_a2_q4, t20 * c_a2_q4),
-    );
-    let t23 = mul_add(
-        t19,
-        -c_a2_q4,
-        mul_add(0.00000000000000006123233995736766 * t21, c_a2_q4, -t20 * s_a2_q4),
-    );
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-    let t24 = p.a2_q6_mass * p.a2_q6_com_z;
-    g[16] = mul_add(
-        0.00000000000000006123233995736766 * t23,
-        s_a2_q5,
-        mul_add(mul_add(0.00000000000000006123233995736766, t19, t21), s_a2_q5, t22 * c_a2_q5),
-    ) * t24;
-    let t25 = p.front_left_stiffness * (-(z
+    let t17 = p.a2_q6_mass * p.a2_q6_com_z;
+    g[16] = mul_add(t16, s_a2_q5, mul_add(t12, s_a2_q4, t15 * c_a2_q4) * c_a2_q5) * t17;
+    let t18 = p.front_left_stiffness * (-(z
                 + mul_add(
                     p.front_left_point_x,
                     -t2,
                     mul_add(p.front_left_point_z, t1, s_roll * p.front_left_point_y),
                 ))
             + p.front_left_free_length + h_front_left);
-    let t26 = p.front_right_stiffness * (-(z
+    let t19 = p.front_right_stiffness * (-(z
                 + mul_add(
                     p.front_right_point_x,
                     -t2,
                     mul_add(p.front_right_point_z, t1, s_roll * p.front_right_point_y),
                 ))
             + p.front_right_free_length + h_front_right);
-    let t27 = p.rear_left_stiffness * (-(z
+    let t20 = p.rear_left_stiffness * (-(z
                 + mul_add(
                     p.rear_left_point_x,
                     -t2,
                     mul_add(p.rear_left_point_z, t1, s_roll * p.rear_left_point_y),
                 ))
             + p.rear_left_free_length + h_rear_left);
-    let t28 = p.rear_right_stiffness * (-(z
+    let t21 = p.rear_right_stiffness * (-(z
                 + mul_add(
                     p.rear_right_point_x,
                     -t2,
                     mul_add(p.rear_right_point_z, t1, s_roll * p.rear_right_point_y),
                 ))
             + p.rear_right_free_length + h_rear_right);
-    let t29 = mul_add(p.object_mass, p.object_com_z, p.a1_q6_mass * p.a1_q6_com_z);
-    g[10] = mul_add(
-        0.00000000000000006123233995736766 * t14,
-        s_a1_q5,
-        mul_add(mul_add(0.00000000000000006123233995736766, t10, t12), s_a1_q5, t13 * c_a1_q5),
-    ) * t29;
-    let t30 = s_a1_q5 * t29;
-    let t31 = c_a1_q5 * t29;
-    let t32 = p.a2_q5_mass + p.a2_q6_mass;
-    let t33 = s_a2_q5 * t24;
-    let t34 = c_a2_q5 * t24;
-    let t35 = -0.00000000000000006123233995736766 * (t24 - t34);
-    g[15] = -mul_add(t23, -t33, -t22 * t35);
-    let t36 = c_a2_q4 * t35;
-    let t37 = p.a2_q4_mass + t32;
-    let t38 = mul_add(
-        p.a2_q4_mass,
-        p.a2_q4_com_z,
-        mul_add(
-            p.a2_q5_origin_z,
-            t32,
-            mul_add(0.000000000000000000000000000000003749399456654644, t24, t34),
-        ),
-    );
-    let t39 = s_a2_q4 * t33;
-    let t40 = mul_add(p.a2_q4_origin_x, t37, mul_add(s_a2_q4, -t35, -c_a2_q4 * t33));
-    let t41 = p.a2_q3_mass + t37;
-    let t42 = mul_add(
+    let t22 = mul_add(p.object_mass, p.object_com_z, p.a1_q6_mass * p.a1_q6_com_z);
+    g[10] = mul_add(t10, s_a1_q5, mul_add(t6, s_a1_q4, t9 * c_a1_q4) * c_a1_q5) * t22;
+    let t23 = s_a1_q5 * t22;
+    g[9] = mul_add(t9, -s_a1_q4, t6 * c_a1_q4) * t23;
+    let t24 = p.a2_q5_mass + p.a2_q6_mass;
+    let t25 = s_a2_q5 * t17;
+    g[15] = mul_add(t15, -s_a2_q4, t12 * c_a2_q4) * t25;
+    let t26 = p.a2_q4_mass + t24;
+    let t27 = mul_add(p.a2_q4_origin_x, t26, -c_a2_q4 * t25);
+    let t28 = p.a2_q3_mass + t26;
+    let t29 = mul_add(
         p.a2_q3_mass,
         p.a2_q3_com_y,
-        mul_add(0.00000000000000006123233995736766, -(t39 - t36), t38),
+        mul_add(p.a2_q4_mass, p.a2_q4_com_z, mul_add(p.a2_q5_origin_z, t24, c_a2_q5 * t17)),
     );
-    g[14] = -mul_add(t20, -t42, t21 * t40);
-    let t43 = p.a2_q2_mass + t41;
-    let t44 = mul_add(
+    g[14] = -mul_add(t15, -t29, t16 * t27);
+    let t30 = p.a2_q2_mass + t28;
+    let t31 = mul_add(
         p.a2_q2_mass,
         p.a2_q2_com_x,
-        mul_add(p.a2_q3_origin_x, t41, mul_add(s_a2_q3, -t42, c_a2_q3 * t40)),
+        mul_add(p.a2_q3_origin_x, t28, mul_add(s_a2_q3, -t29, c_a2_q3 * t27)),
     );
-    let t45 = s_a2_q2 * t44;
-    let t46 = mul_add(p.a2_q2_mass, p.a2_q2_com_y, mul_add(c_a2_q3, t42, s_a2_q3 * t40));
-    g[13] = -mul_add(t17, -t46, t18 * t44);
-    let t47 = c_a2_q2 * t46;
-    let t48 = mul_add(
+    let t32 = mul_add(p.a2_q2_mass, p.a2_q2_com_y, mul_add(c_a2_q3, t29, s_a2_q3 * t27));
+    g[13] = -mul_add(t13, -t32, t14 * t31);
+    let t33 = mul_add(
         p.a2_q2_mass,
         p.a2_q2_com_z,
-        mul_add(
-            p.a2_q3_mass,
-            p.a2_q3_com_z,
-            mul_add(
-                p.a2_q4_origin_z,
-                t37,
-                mul_add(0.00000000000000006123233995736766, t38, t39) - t36,
-            ),
-        ),
+        mul_add(p.a2_q3_mass, p.a2_q3_com_z, mul_add(p.a2_q4_origin_z, t26, s_a2_q4 * t25)),
     );
-    let t49 = mul_add(s_a2_q2, -t46, c_a2_q2 * t44);
-    let t50 = mul_add(0.00000000000000006123233995736766, t45 + t47, -t48);
-    g[12] = -mul_add(t15, -t50, t16 * t49);
-    let t51 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
-    let t52 = -0.00000000000000006123233995736766 * (t29 - t31);
-    g[9] = -mul_add(t14, -t30, -t13 * t52);
-    let t53 = c_a1_q4 * t52;
-    let t54 = p.a1_q4_mass + t51;
-    let t55 = mul_add(
-        p.a1_q4_mass,
-        p.a1_q4_com_z,
-        mul_add(
-            p.a1_q5_origin_z,
-            t51,
-            mul_add(0.000000000000000000000000000000003749399456654644, t29, t31),
-        ),
-    );
-    let t56 = s_a1_q4 * t30;
-    let t57 = mul_add(p.a1_q4_origin_x, t54, mul_add(s_a1_q4, -t52, -c_a1_q4 * t30));
-    let t58 = p.a1_q3_mass + t54;
-    let t59 = mul_add(
+    let t34 = mul_add(s_a2_q2, -t32, c_a2_q2 * t31);
+    g[12] = -mul_add(t11, t33, t12 * t34);
+    let t35 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
+    let t36 = p.a1_q4_mass + t35;
+    let t37 = mul_add(p.a1_q4_origin_x, t36, -c_a1_q4 * t23);
+    let t38 = p.a1_q3_mass + t36;
+    let t39 = mul_add(
         p.a1_q3_mass,
         p.a1_q3_com_y,
-        mul_add(0.00000000000000006123233995736766, -(t56 - t53), t55),
+        mul_add(p.a1_q4_mass, p.a1_q4_com_z, mul_add(p.a1_q5_origin_z, t35, c_a1_q5 * t22)),
     );
-    g[8] = -mul_add(t11, -t59, t12 * t57);
-    let t60 = p.a1_q2_mass + t58;
-    g[2] = mul_add(-p.gravity_z, (p.platform_mass + t43) + t60, -t28 - t27 - t26 - t25);
-    let t61 = mul_add(
+    g[8] = -mul_add(t9, -t39, t10 * t37);
+    let t40 = p.a1_q2_mass + t38;
+    g[2] = mul_add(-p.gravity_z, (p.platform_mass + t30) + t40, -t21 - t20 - t19 - t18);
+    let t41 = mul_add(
         p.a1_q2_mass,
         p.a1_q2_com_x,
-        mul_add(p.a1_q3_origin_x, t58, mul_add(s_a1_q3, -t59, c_a1_q3 * t57)),
+        mul_add(p.a1_q3_origin_x, t38, mul_add(s_a1_q3, -t39, c_a1_q3 * t37)),
     );
-    let t62 = s_a1_q2 * t61;
-    let t63 = mul_add(p.a1_q2_mass, p.a1_q2_com_y, mul_add(c_a1_q3, t59, s_a1_q3 * t57));
-    g[7] = -mul_add(t7, -t63, t8 * t61);
-    let t64 = c_a1_q2 * t63;
-    let t65 = mul_add(
+    let t42 = mul_add(p.a1_q2_mass, p.a1_q2_com_y, mul_add(c_a1_q3, t39, s_a1_q3 * t37));
+    g[7] = -mul_add(t7, -t42, t8 * t41);
+    let t43 = mul_add(
         p.a1_q2_mass,
         p.a1_q2_com_z,
-        mul_add(
-            p.a1_q3_mass,
-            p.a1_q3_com_z,
-            mul_add(
-                p.a1_q4_origin_z,
-                t54,
-                mul_add(0.00000000000000006123233995736766, t55, t56) - t53,
-            ),
-        ),
+        mul_add(p.a1_q3_mass, p.a1_q3_com_z, mul_add(p.a1_q4_origin_z, t36, s_a1_q4 * t23)),
     );
-    let t66 = mul_add(s_a1_q2, -t63, c_a1_q2 * t61);
-    let t67 = mul_add(0.00000000000000006123233995736766, t62 + t64, -t65);
-    g[6] = -mul_add(t5, -t67, t6 * t66);
-    let t68 = mul_add(p.a2_mount_x, t43, mul_add(s_a2_q1, -t50, c_a2_q1 * t49))
-        + mul_add(p.a1_mount_x, t60, mul_add(s_a1_q1, -t67, c_a1_q1 * t66));
-    let t69 = mul_add(
+    let t44 = mul_add(s_a1_q2, -t42, c_a1_q2 * t41);
+    g[6] = -mul_add(t5, t43, t6 * t44);
+    let t45 = mul_add(p.a2_mount_x, t30, mul_add(s_a2_q1, t33, c_a2_q1 * t34))
+        + mul_add(p.a1_mount_x, t40, mul_add(s_a1_q1, t43, c_a1_q1 * t44));
+    let t46 = mul_add(
         p.a2_mount_z,
-        t43,
-        mul_add(p.a2_q2_origin_z, t43, mul_add(0.00000000000000006123233995736766, t48, t45) + t47),
+        t30,
+        mul_add(p.a2_q2_origin_z, t30, mul_add(c_a2_q2, t32, s_a2_q2 * t31)),
     )
         + mul_add(
             p.a1_mount_z,
-            t60,
-            mul_add(
-                p.a1_q2_origin_z,
-                t60,
-                mul_add(0.00000000000000006123233995736766, t65, t62) + t64,
-            ),
+            t40,
+            mul_add(p.a1_q2_origin_z, t40, mul_add(c_a1_q2, t42, s_a1_q2 * t41)),
         );
     g[4] = -mul_add(
-        mul_add(s_pitch, -t68, c_pitch * t69),
+        mul_add(s_pitch, -t45, c_pitch * t46),
         -t0,
-        p.gravity_z * c_roll * (mul_add(p.a2_mount_y, t43, mul_add(c_a2_q1, t50, s_a2_q1 * t49))
-                + mul_add(p.a1_mount_y, t60, mul_add(c_a1_q1, t67, s_a1_q1 * t66))),
+        p.gravity_z * c_roll * (mul_add(p.a2_mount_y, t30, mul_add(c_a2_q1, -t33, s_a2_q1 * t34))
+                + mul_add(p.a1_mount_y, t40, mul_add(c_a1_q1, -t43, s_a1_q1 * t44))),
     )
         + mul_add(
             s_roll,
             -(mul_add(
                     s_pitch * p.front_left_point_x,
-                    t25,
+                    t18,
                     mul_add(
                         s_pitch * p.front_right_point_x,
-                        t26,
+                        t19,
                         mul_add(
                             s_pitch * p.rear_left_point_x,
-                            t27,
-                            s_pitch * p.rear_right_point_x * t28,
+                            t20,
+                            s_pitch * p.rear_right_point_x * t21,
                         ),
                     ),
                 )
                     - mul_add(
                         c_pitch * p.front_left_point_z,
-                        t25,
+                        t18,
                         mul_add(
                             c_pitch * p.front_right_point_z,
-                            t26,
+                            t19,
                             mul_add(
                                 c_pitch * p.rear_left_point_z,
-                                t27,
-                                c_pitch * p.rear_right_point_z * t28,
+                                t20,
+                                c_pitch * p.rear_right_point_z * t21,
                             ),
                         ),
                     )),
             c_roll * mul_add(
                 p.front_left_point_y,
-                -t25,
+                -t18,
                 mul_add(
                     p.front_right_point_y,
-                    -t26,
-                    mul_add(p.rear_left_point_y, -t27, -p.rear_right_point_y * t28),
+                    -t19,
+                    mul_add(p.rear_left_point_y, -t20, -p.rear_right_point_y * t21),
                 ),
             ),
         );
-    g[5] = -mul_add(t3, -t69, -t4 * t68)
+    g[5] = -mul_add(t3, -t46, -t4 * t45)
         + mul_add(
             s_pitch,
             -mul_add(
                 c_roll * p.front_left_point_z,
-                -t25,
+                -t18,
                 mul_add(
                     c_roll * p.front_right_point_z,
-                    -t26,
+                    -t19,
                     mul_add(
                         c_roll * p.rear_left_point_z,
-                        -t27,
-                        -c_roll * p.rear_right_point_z * t28,
+                        -t20,
+                        -c_roll * p.rear_right_point_z * t21,
                     ),
                 ),
             ),
             c_pitch * mul_add(
                 c_roll * p.front_left_point_x,
-                t25,
+                t18,
                 mul_add(
                     c_roll * p.front_right_point_x,
-                    t26,
-                    mul_add(c_roll * p.rear_left_point_x, t27, c_roll * p.rear_right_point_x * t28),
+                    t19,
+                    mul_add(c_roll * p.rear_left_point_x, t20, c_roll * p.rear_right_point_x * t21),
                 ),
             ),
         );
@@ -3064,117 +2279,49 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let w_a1_q2_x = mul_add(
-        0.00000000000000006123233995736766 * w_a1_q1_y,
-        s_a1_q2,
-        mul_add(w_a1_q1_z, s_a1_q2, w_a1_q1_x * c_a1_q2),
-    );
-    let w_a1_q2_y = mul_add(
-        0.00000000000000006123233995736766 * w_a1_q1_y,
-        c_a1_q2,
-        mul_add(w_a1_q1_x, -s_a1_q2, w_a1_q1_z * c_a1_q2),
-    );
-    let w_a1_q2_z = a1_q2_dot + mul_add(0.00000000000000006123233995736766, w_a1_q1_z, -w_a1_q1_y);
+    let w_a1_q2_x = mul_add(w_a1_q1_z, s_a1_q2, w_a1_q1_x * c_a1_q2);
+    let w_a1_q2_y = mul_add(w_a1_q1_x, -s_a1_q2, w_a1_q1_z * c_a1_q2);
+    let w_a1_q2_z = -w_a1_q1_y + a1_q2_dot;
     let t6 = mul_add(w_a1_q1_y, p.a1_q2_origin_z, mul_add(t5, s_a1_q1, t4 * c_a1_q1));
     let t7 = mul_add(w_a1_q1_x, -p.a1_q2_origin_z, mul_add(t4, -s_a1_q1, t5 * c_a1_q1));
-    let v_a1_q2_x = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q2,
-        t7,
-        mul_add(v_a1_q1_z, s_a1_q2, c_a1_q2 * t6),
-    );
-    let v_a1_q2_y = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t7,
-        mul_add(s_a1_q2, -t6, v_a1_q1_z * c_a1_q2),
-    );
-    let v_a1_q2_z = mul_add(0.00000000000000006123233995736766, v_a1_q1_z, -t7);
+    let v_a1_q2_x = mul_add(v_a1_q1_z, s_a1_q2, c_a1_q2 * t6);
+    let v_a1_q2_y = mul_add(s_a1_q2, -t6, v_a1_q1_z * c_a1_q2);
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
     let w_a1_q3_x = mul_add(w_a1_q2_y, s_a1_q3, w_a1_q2_x * c_a1_q3);
     let w_a1_q3_y = mul_add(w_a1_q2_x, -s_a1_q3, w_a1_q2_y * c_a1_q3);
     let w_a1_q3_z = w_a1_q2_z + a1_q3_dot;
     let t8 = mul_add(w_a1_q2_z, p.a1_q3_origin_x, v_a1_q2_y);
-    let v_a1_q3_z = mul_add(w_a1_q2_y, -p.a1_q3_origin_x, v_a1_q2_z);
+    let v_a1_q3_z = mul_add(w_a1_q2_y, -p.a1_q3_origin_x, -t7);
     let v_a1_q3_x = mul_add(s_a1_q3, t8, v_a1_q2_x * c_a1_q3);
     let v_a1_q3_y = mul_add(v_a1_q2_x, -s_a1_q3, c_a1_q3 * t8);
     let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-    let w_a1_q4_x = mul_add(
-        w_a1_q3_z,
-        -s_a1_q4,
-        mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, s_a1_q4, w_a1_q3_x * c_a1_q4),
-    );
-    let w_a1_q4_y = mul_add(
-        w_a1_q3_z,
-        -c_a1_q4,
-        mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, c_a1_q4, -w_a1_q3_x * s_a1_q4),
-    );
-    let w_a1_q4_z = a1_q4_dot + mul_add(0.00000000000000006123233995736766, w_a1_q3_z, w_a1_q3_y);
+    let w_a1_q4_x = mul_add(w_a1_q3_z, -s_a1_q4, w_a1_q3_x * c_a1_q4);
+    let w_a1_q4_y = mul_add(w_a1_q3_z, -c_a1_q4, -w_a1_q3_x * s_a1_q4);
+    let w_a1_q4_z = w_a1_q3_y + a1_q4_dot;
     let t9 = mul_add(w_a1_q3_y, p.a1_q4_origin_z, v_a1_q3_x);
-    let t10 = v_a1_q3_y + mul_add(w_a1_q3_x, -p.a1_q4_origin_z, w_a1_q3_z * p.a1_q4_origin_x);
-    let t11 = mul_add(w_a1_q3_y, -p.a1_q4_origin_x, v_a1_q3_z);
-    let v_a1_q4_x = mul_add(
-        s_a1_q4,
-        -t11,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t10, c_a1_q4 * t9),
-    );
-    let v_a1_q4_y = mul_add(
-        c_a1_q4,
-        -t11,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t10, -s_a1_q4 * t9),
-    );
-    let v_a1_q4_z = mul_add(0.00000000000000006123233995736766, t11, t10);
+    let v_a1_q4_z = v_a1_q3_y + mul_add(w_a1_q3_x, -p.a1_q4_origin_z, w_a1_q3_z * p.a1_q4_origin_x);
+    let t10 = mul_add(w_a1_q3_y, -p.a1_q4_origin_x, v_a1_q3_z);
+    let v_a1_q4_x = mul_add(s_a1_q4, -t10, c_a1_q4 * t9);
+    let v_a1_q4_y = mul_add(c_a1_q4, -t10, -s_a1_q4 * t9);
     let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-    let w_a1_q5_x = mul_add(
-        0.00000000000000006123233995736766 * w_a1_q4_y,
-        s_a1_q5,
-        mul_add(w_a1_q4_z, s_a1_q5, w_a1_q4_x * c_a1_q5),
-    );
-    let w_a1_q5_y = mul_add(
-        0.00000000000000006123233995736766 * w_a1_q4_y,
-        c_a1_q5,
-        mul_add(w_a1_q4_x, -s_a1_q5, w_a1_q4_z * c_a1_q5),
-    );
-    let w_a1_q5_z = a1_q5_dot + mul_add(0.00000000000000006123233995736766, w_a1_q4_z, -w_a1_q4_y);
-    let t12 = mul_add(w_a1_q4_y, p.a1_q5_origin_z, v_a1_q4_x);
-    let t13 = mul_add(w_a1_q4_x, -p.a1_q5_origin_z, v_a1_q4_y);
-    let v_a1_q5_x = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q5,
-        t13,
-        mul_add(v_a1_q4_z, s_a1_q5, c_a1_q5 * t12),
-    );
-    let v_a1_q5_y = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q5,
-        t13,
-        mul_add(s_a1_q5, -t12, v_a1_q4_z * c_a1_q5),
-    );
-    let v_a1_q5_z = mul_add(0.00000000000000006123233995736766, v_a1_q4_z, -t13);
+    let w_a1_q5_x = mul_add(w_a1_q4_z, s_a1_q5, w_a1_q4_x * c_a1_q5);
+    let w_a1_q5_y = mul_add(w_a1_q4_x, -s_a1_q5, w_a1_q4_z * c_a1_q5);
+    let w_a1_q5_z = -w_a1_q4_y + a1_q5_dot;
+    let t11 = mul_add(w_a1_q4_y, p.a1_q5_origin_z, v_a1_q4_x);
+    let t12 = mul_add(w_a1_q4_x, -p.a1_q5_origin_z, v_a1_q4_y);
+    let v_a1_q5_x = mul_add(v_a1_q4_z, s_a1_q5, c_a1_q5 * t11);
+    let v_a1_q5_y = mul_add(s_a1_q5, -t11, v_a1_q4_z * c_a1_q5);
     let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
-    let w_a1_q6_x = mul_add(
-        w_a1_q5_z,
-        -s_a1_q6,
-        mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, s_a1_q6, w_a1_q5_x * c_a1_q6),
-    );
-    let t14 = w_a1_q6_x * w_a1_q6_x;
-    let w_a1_q6_y = mul_add(
-        w_a1_q5_z,
-        -c_a1_q6,
-        mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, c_a1_q6, -w_a1_q5_x * s_a1_q6),
-    );
-    let t15 = w_a1_q6_y * w_a1_q6_y;
-    let w_a1_q6_z = a1_q6_dot + mul_add(0.00000000000000006123233995736766, w_a1_q5_z, w_a1_q5_y);
-    let t16 = w_a1_q6_z * w_a1_q6_z;
-    let v_a1_q6_x = mul_add(
-        v_a1_q5_z,
-        -s_a1_q6,
-        mul_add(0.00000000000000006123233995736766 * v_a1_q5_y, s_a1_q6, v_a1_q5_x * c_a1_q6),
-    );
-    let v_a1_q6_y = mul_add(
-        v_a1_q5_z,
-        -c_a1_q6,
-        mul_add(0.00000000000000006123233995736766 * v_a1_q5_y, c_a1_q6, -v_a1_q5_x * s_a1_q6),
-    );
-    let v_a1_q6_z = mul_add(0.00000000000000006123233995736766, v_a1_q5_z, v_a1_q5_y);
-    let t17 = v_platform_x + mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
-    let t18 = v_platform_y + mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
+    let w_a1_q6_x = mul_add(w_a1_q5_z, -s_a1_q6, w_a1_q5_x * c_a1_q6);
+    let t13 = w_a1_q6_x * w_a1_q6_x;
+    let w_a1_q6_y = mul_add(w_a1_q5_z, -c_a1_q6, -w_a1_q5_x * s_a1_q6);
+    let t14 = w_a1_q6_y * w_a1_q6_y;
+    let w_a1_q6_z = w_a1_q5_y + a1_q6_dot;
+    let t15 = w_a1_q6_z * w_a1_q6_z;
+    let v_a1_q6_x = mul_add(t12, s_a1_q6, v_a1_q5_x * c_a1_q6);
+    let v_a1_q6_y = mul_add(v_a1_q5_x, -s_a1_q6, t12 * c_a1_q6);
+    let t16 = v_platform_x + mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
+    let t17 = v_platform_y + mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
     let v_a2_q1_z = v_platform_z
         + mul_add(w_platform_y, -p.a2_mount_x, w_platform_x * p.a2_mount_y);
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
@@ -3182,141 +2329,66 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let w_a2_q2_x = mul_add(
-        0.00000000000000006123233995736766 * w_a2_q1_y,
-        s_a2_q2,
-        mul_add(w_a2_q1_z, s_a2_q2, w_a2_q1_x * c_a2_q2),
-    );
-    let w_a2_q2_y = mul_add(
-        0.00000000000000006123233995736766 * w_a2_q1_y,
-        c_a2_q2,
-        mul_add(w_a2_q1_x, -s_a2_q2, w_a2_q1_z * c_a2_q2),
-    );
-    let w_a2_q2_z = a2_q2_dot + mul_add(0.00000000000000006123233995736766, w_a2_q1_z, -w_a2_q1_y);
-    let t19 = mul_add(w_a2_q1_y, p.a2_q2_origin_z, mul_add(t18, s_a2_q1, t17 * c_a2_q1));
-    let t20 = mul_add(w_a2_q1_x, -p.a2_q2_origin_z, mul_add(t17, -s_a2_q1, t18 * c_a2_q1));
-    let v_a2_q2_x = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t20,
-        mul_add(v_a2_q1_z, s_a2_q2, c_a2_q2 * t19),
-    );
-    let v_a2_q2_y = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t20,
-        mul_add(s_a2_q2, -t19, v_a2_q1_z * c_a2_q2),
-    );
-    let v_a2_q2_z = mul_add(0.00000000000000006123233995736766, v_a2_q1_z, -t20);
+    let w_a2_q2_x = mul_add(w_a2_q1_z, s_a2_q2, w_a2_q1_x * c_a2_q2);
+    let w_a2_q2_y = mul_add(w_a2_q1_x, -s_a2_q2, w_a2_q1_z * c_a2_q2);
+    let w_a2_q2_z = -w_a2_q1_y + a2_q2_dot;
+    let t18 = mul_add(w_a2_q1_y, p.a2_q2_origin_z, mul_add(t17, s_a2_q1, t16 * c_a2_q1));
+    let t19 = mul_add(w_a2_q1_x, -p.a2_q2_origin_z, mul_add(t16, -s_a2_q1, t17 * c_a2_q1));
+    let v_a2_q2_x = mul_add(v_a2_q1_z, s_a2_q2, c_a2_q2 * t18);
+    let v_a2_q2_y = mul_add(s_a2_q2, -t18, v_a2_q1_z * c_a2_q2);
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
     let w_a2_q3_x = mul_add(w_a2_q2_y, s_a2_q3, w_a2_q2_x * c_a2_q3);
     let w_a2_q3_y = mul_add(w_a2_q2_x, -s_a2_q3, w_a2_q2_y * c_a2_q3);
     let w_a2_q3_z = w_a2_q2_z + a2_q3_dot;
-    let t21 = mul_add(w_a2_q2_z, p.a2_q3_origin_x, v_a2_q2_y);
-    let v_a2_q3_z = mul_add(w_a2_q2_y, -p.a2_q3_origin_x, v_a2_q2_z);
-    let v_a2_q3_x = mul_add(s_a2_q3, t21, v_a2_q2_x * c_a2_q3);
-    let v_a2_q3_y = mul_add(v_a2_q2_x, -s_a2_q3, c_a2_q3 * t21);
+    let t20 = mul_add(w_a2_q2_z, p.a2_q3_origin_x, v_a2_q2_y);
+    let v_a2_q3_z = mul_add(w_a2_q2_y, -p.a2_q3_origin_x, -t19);
+    let v_a2_q3_x = mul_add(s_a2_q3, t20, v_a2_q2_x * c_a2_q3);
+    let v_a2_q3_y = mul_add(v_a2_q2_x, -s_a2_q3, c_a2_q3 * t20);
     let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let w_a2_q4_x = mul_add(
-        w_a2_q3_z,
-        -s_a2_q4,
-        mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, s_a2_q4, w_a2_q3_x * c_a2_q4),
-    );
-    let w_a2_q4_y = mul_add(
-        w_a2_q3_z,
-        -c_a2_q4,
-        mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, c_a2_q4, -w_a2_q3_x * s_a2_q4),
-    );
-    let w_a2_q4_z = a2_q4_dot + mul_add(0.00000000000000006123233995736766, w_a2_q3_z, w_a2_q3_y);
-    let t22 = mul_add(w_a2_q3_y, p.a2_q4_origin_z, v_a2_q3_x);
-    let t23 = v_a2_q3_y + mul_add(w_a2_q3_x, -p.a2_q4_origin_z, w_a2_q3_z * p.a2_q4_origin_x);
-    let t24 = mul_add(w_a2_q3_y, -p.a2_q4_origin_x, v_a2_q3_z);
-    let v_a2_q4_x = mul_add(
-        s_a2_q4,
-        -t24,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t23, c_a2_q4 * t22),
-    );
-    let v_a2_q4_y = mul_add(
-        c_a2_q4,
-        -t24,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t23, -s_a2_q4 * t22),
-    );
-    let v_a2_q4_z = mul_add(0.00000000000000006123233995736766, t24, t23);
+    let w_a2_q4_x = mul_add(w_a2_q3_z, -s_a2_q4, w_a2_q3_x * c_a2_q4);
+    let w_a2_q4_y = mul_add(w_a2_q3_z, -c_a2_q4, -w_a2_q3_x * s_a2_q4);
+    let w_a2_q4_z = w_a2_q3_y + a2_q4_dot;
+    let t21 = mul_add(w_a2_q3_y, p.a2_q4_origin_z, v_a2_q3_x);
+    let v_a2_q4_z = v_a2_q3_y + mul_add(w_a2_q3_x, -p.a2_q4_origin_z, w_a2_q3_z * p.a2_q4_origin_x);
+    let t22 = mul_add(w_a2_q3_y, -p.a2_q4_origin_x, v_a2_q3_z);
+    let v_a2_q4_x = mul_add(s_a2_q4, -t22, c_a2_q4 * t21);
+    let v_a2_q4_y = mul_add(c_a2_q4, -t22, -s_a2_q4 * t21);
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-    let w_a2_q5_x = mul_add(
-        0.00000000000000006123233995736766 * w_a2_q4_y,
-        s_a2_q5,
-        mul_add(w_a2_q4_z, s_a2_q5, w_a2_q4_x * c_a2_q5),
-    );
-    let w_a2_q5_y = mul_add(
-        0.00000000000000006123233995736766 * w_a2_q4_y,
-        c_a2_q5,
-        mul_add(w_a2_q4_x, -s_a2_q5, w_a2_q4_z * c_a2_q5),
-    );
-    let w_a2_q5_z = a2_q5_dot + mul_add(0.00000000000000006123233995736766, w_a2_q4_z, -w_a2_q4_y);
-    let t25 = mul_add(w_a2_q4_y, p.a2_q5_origin_z, v_a2_q4_x);
-    let t26 = mul_add(w_a2_q4_x, -p.a2_q5_origin_z, v_a2_q4_y);
-    let v_a2_q5_x = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q5,
-        t26,
-        mul_add(v_a2_q4_z, s_a2_q5, c_a2_q5 * t25),
-    );
-    let v_a2_q5_y = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q5,
-        t26,
-        mul_add(s_a2_q5, -t25, v_a2_q4_z * c_a2_q5),
-    );
-    let v_a2_q5_z = mul_add(0.00000000000000006123233995736766, v_a2_q4_z, -t26);
+    let w_a2_q5_x = mul_add(w_a2_q4_z, s_a2_q5, w_a2_q4_x * c_a2_q5);
+    let w_a2_q5_y = mul_add(w_a2_q4_x, -s_a2_q5, w_a2_q4_z * c_a2_q5);
+    let w_a2_q5_z = -w_a2_q4_y + a2_q5_dot;
+    let t23 = mul_add(w_a2_q4_y, p.a2_q5_origin_z, v_a2_q4_x);
+    let t24 = mul_add(w_a2_q4_x, -p.a2_q5_origin_z, v_a2_q4_y);
+    let v_a2_q5_x = mul_add(v_a2_q4_z, s_a2_q5, c_a2_q5 * t23);
+    let v_a2_q5_y = mul_add(s_a2_q5, -t23, v_a2_q4_z * c_a2_q5);
     let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
-    let w_a2_q6_x = mul_add(
-        w_a2_q5_z,
-        -s_a2_q6,
-        mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, s_a2_q6, w_a2_q5_x * c_a2_q6),
-    );
-    let w_a2_q6_y = mul_add(
-        w_a2_q5_z,
-        -c_a2_q6,
-        mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, c_a2_q6, -w_a2_q5_x * s_a2_q6),
-    );
-    let w_a2_q6_z = a2_q6_dot + mul_add(0.00000000000000006123233995736766, w_a2_q5_z, w_a2_q5_y);
-    let v_a2_q6_z = mul_add(0.00000000000000006123233995736766, v_a2_q5_z, v_a2_q5_y);
-    let t27 = v_a1_q2_x + mul_add(w_a1_q2_z, -p.a1_q2_com_y, w_a1_q2_y * p.a1_q2_com_z);
-    let t28 = v_a1_q2_y + mul_add(w_a1_q2_x, -p.a1_q2_com_z, w_a1_q2_z * p.a1_q2_com_x);
-    let t29 = v_a1_q2_z + mul_add(w_a1_q2_y, -p.a1_q2_com_x, w_a1_q2_x * p.a1_q2_com_y);
-    let t30 = v_a1_q3_x + mul_add(w_a1_q3_z, -p.a1_q3_com_y, w_a1_q3_y * p.a1_q3_com_z);
-    let t31 = mul_add(w_a1_q3_x, -p.a1_q3_com_z, v_a1_q3_y);
-    let t32 = mul_add(w_a1_q3_x, p.a1_q3_com_y, v_a1_q3_z);
-    let t33 = mul_add(w_a1_q4_y, p.a1_q4_com_z, v_a1_q4_x);
-    let t34 = mul_add(w_a1_q4_x, -p.a1_q4_com_z, v_a1_q4_y);
-    let t35 = mul_add(w_a1_q6_y, p.a1_q6_com_z, v_a1_q6_x);
-    let t36 = mul_add(w_a1_q6_x, -p.a1_q6_com_z, v_a1_q6_y);
-    let t37 = v_a1_q6_z * v_a1_q6_z;
-    let t38 = v_a2_q2_x + mul_add(w_a2_q2_z, -p.a2_q2_com_y, w_a2_q2_y * p.a2_q2_com_z);
-    let t39 = v_a2_q2_y + mul_add(w_a2_q2_x, -p.a2_q2_com_z, w_a2_q2_z * p.a2_q2_com_x);
-    let t40 = v_a2_q2_z + mul_add(w_a2_q2_y, -p.a2_q2_com_x, w_a2_q2_x * p.a2_q2_com_y);
-    let t41 = v_a2_q3_x + mul_add(w_a2_q3_z, -p.a2_q3_com_y, w_a2_q3_y * p.a2_q3_com_z);
-    let t42 = mul_add(w_a2_q3_x, -p.a2_q3_com_z, v_a2_q3_y);
-    let t43 = mul_add(w_a2_q3_x, p.a2_q3_com_y, v_a2_q3_z);
-    let t44 = mul_add(w_a2_q4_y, p.a2_q4_com_z, v_a2_q4_x);
-    let t45 = mul_add(w_a2_q4_x, -p.a2_q4_com_z, v_a2_q4_y);
-    let t46 = mul_add(
-        w_a2_q6_y,
-        p.a2_q6_com_z,
-        mul_add(
-            v_a2_q5_z,
-            -s_a2_q6,
-            mul_add(0.00000000000000006123233995736766 * v_a2_q5_y, s_a2_q6, v_a2_q5_x * c_a2_q6),
-        ),
-    );
-    let t47 = mul_add(
-        w_a2_q6_x,
-        -p.a2_q6_com_z,
-        mul_add(
-            v_a2_q5_z,
-            -c_a2_q6,
-            mul_add(0.00000000000000006123233995736766 * v_a2_q5_y, c_a2_q6, -v_a2_q5_x * s_a2_q6),
-        ),
-    );
-    let t48 = mul_add(w_a1_q6_y, p.object_com_z, v_a1_q6_x);
-    let t49 = mul_add(w_a1_q6_x, -p.object_com_z, v_a1_q6_y);
+    let w_a2_q6_x = mul_add(w_a2_q5_z, -s_a2_q6, w_a2_q5_x * c_a2_q6);
+    let w_a2_q6_y = mul_add(w_a2_q5_z, -c_a2_q6, -w_a2_q5_x * s_a2_q6);
+    let w_a2_q6_z = w_a2_q5_y + a2_q6_dot;
+    let t25 = v_a1_q2_x + mul_add(w_a1_q2_z, -p.a1_q2_com_y, w_a1_q2_y * p.a1_q2_com_z);
+    let t26 = v_a1_q2_y + mul_add(w_a1_q2_x, -p.a1_q2_com_z, w_a1_q2_z * p.a1_q2_com_x);
+    let t27 = -t7 + mul_add(w_a1_q2_y, -p.a1_q2_com_x, w_a1_q2_x * p.a1_q2_com_y);
+    let t28 = v_a1_q3_x + mul_add(w_a1_q3_z, -p.a1_q3_com_y, w_a1_q3_y * p.a1_q3_com_z);
+    let t29 = mul_add(w_a1_q3_x, -p.a1_q3_com_z, v_a1_q3_y);
+    let t30 = mul_add(w_a1_q3_x, p.a1_q3_com_y, v_a1_q3_z);
+    let t31 = mul_add(w_a1_q4_y, p.a1_q4_com_z, v_a1_q4_x);
+    let t32 = mul_add(w_a1_q4_x, -p.a1_q4_com_z, v_a1_q4_y);
+    let t33 = v_a1_q5_y * v_a1_q5_y;
+    let t34 = mul_add(w_a1_q6_y, p.a1_q6_com_z, v_a1_q6_x);
+    let t35 = mul_add(w_a1_q6_x, -p.a1_q6_com_z, v_a1_q6_y);
+    let t36 = v_a2_q2_x + mul_add(w_a2_q2_z, -p.a2_q2_com_y, w_a2_q2_y * p.a2_q2_com_z);
+    let t37 = v_a2_q2_y + mul_add(w_a2_q2_x, -p.a2_q2_com_z, w_a2_q2_z * p.a2_q2_com_x);
+    let t38 = -t19 + mul_add(w_a2_q2_y, -p.a2_q2_com_x, w_a2_q2_x * p.a2_q2_com_y);
+    let t39 = v_a2_q3_x + mul_add(w_a2_q3_z, -p.a2_q3_com_y, w_a2_q3_y * p.a2_q3_com_z);
+    let t40 = mul_add(w_a2_q3_x, -p.a2_q3_com_z, v_a2_q3_y);
+    let t41 = mul_add(w_a2_q3_x, p.a2_q3_com_y, v_a2_q3_z);
+    let t42 = mul_add(w_a2_q4_y, p.a2_q4_com_z, v_a2_q4_x);
+    let t43 = mul_add(w_a2_q4_x, -p.a2_q4_com_z, v_a2_q4_y);
+    let t44 = v_a2_q5_y * v_a2_q5_y;
+    let t45 = mul_add(w_a2_q6_y, p.a2_q6_com_z, mul_add(t24, s_a2_q6, v_a2_q5_x * c_a2_q6));
+    let t46 = mul_add(w_a2_q6_x, -p.a2_q6_com_z, mul_add(v_a2_q5_x, -s_a2_q6, t24 * c_a2_q6));
+    let t47 = mul_add(w_a1_q6_y, p.object_com_z, v_a1_q6_x);
+    let t48 = mul_add(w_a1_q6_x, -p.object_com_z, v_a1_q6_y);
     0.5 * (mul_add(
             w_a1_q1_z * w_a1_q1_z,
             p.a1_q1_inertia_zz,
@@ -3371,8 +2443,8 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
                     )
                     + mul_add(
                         p.a1_q6_inertia_zz,
-                        t16,
-                        mul_add(p.a1_q6_inertia_yy, t15, p.a1_q6_inertia_xx * t14),
+                        t15,
+                        mul_add(p.a1_q6_inertia_yy, t14, p.a1_q6_inertia_xx * t13),
                     ),
             )
             + (mul_add(
@@ -3413,7 +2485,7 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
                     ))
             + mul_add(
                 p.a1_q2_mass,
-                mul_add(t29, t29, mul_add(t28, t28, t27 * t27)),
+                mul_add(t27, t27, mul_add(t26, t26, t25 * t25)),
                 mul_add(
                     p.platform_mass,
                     mul_add(
@@ -3432,45 +2504,41 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
                     )
                         + mul_add(
                             p.object_inertia_zz,
-                            t16,
-                            mul_add(p.object_inertia_yy, t15, p.object_inertia_xx * t14),
+                            t15,
+                            mul_add(p.object_inertia_yy, t14, p.object_inertia_xx * t13),
                         ),
                 ),
             )
             + mul_add(
                 p.a1_q6_mass,
-                mul_add(t36, t36, mul_add(t35, t35, t37)),
+                mul_add(t35, t35, mul_add(t34, t34, t33)),
                 mul_add(
                     p.a1_q5_mass,
-                    mul_add(
-                        v_a1_q5_z,
-                        v_a1_q5_z,
-                        mul_add(v_a1_q5_y, v_a1_q5_y, v_a1_q5_x * v_a1_q5_x),
-                    ),
+                    mul_add(t12, t12, mul_add(v_a1_q5_x, v_a1_q5_x, t33)),
                     mul_add(
                         p.a1_q4_mass,
-                        mul_add(v_a1_q4_z, v_a1_q4_z, mul_add(t34, t34, t33 * t33)),
-                        p.a1_q3_mass * mul_add(t32, t32, mul_add(t31, t31, t30 * t30)),
+                        mul_add(v_a1_q4_z, v_a1_q4_z, mul_add(t32, t32, t31 * t31)),
+                        p.a1_q3_mass * mul_add(t30, t30, mul_add(t29, t29, t28 * t28)),
                     ),
                 ),
             )
             + mul_add(
                 p.a2_q5_mass,
-                mul_add(v_a2_q5_z, v_a2_q5_z, mul_add(v_a2_q5_y, v_a2_q5_y, v_a2_q5_x * v_a2_q5_x)),
+                mul_add(t24, t24, mul_add(v_a2_q5_x, v_a2_q5_x, t44)),
                 mul_add(
                     p.a2_q4_mass,
-                    mul_add(v_a2_q4_z, v_a2_q4_z, mul_add(t45, t45, t44 * t44)),
+                    mul_add(v_a2_q4_z, v_a2_q4_z, mul_add(t43, t43, t42 * t42)),
                     mul_add(
                         p.a2_q3_mass,
-                        mul_add(t43, t43, mul_add(t42, t42, t41 * t41)),
-                        p.a2_q2_mass * mul_add(t40, t40, mul_add(t39, t39, t38 * t38)),
+                        mul_add(t41, t41, mul_add(t40, t40, t39 * t39)),
+                        p.a2_q2_mass * mul_add(t38, t38, mul_add(t37, t37, t36 * t36)),
                     ),
                 ),
             )
             + mul_add(
                 p.object_mass,
-                mul_add(t49, t49, mul_add(t48, t48, t37)),
-                p.a2_q6_mass * mul_add(v_a2_q6_z, v_a2_q6_z, mul_add(t47, t47, t46 * t46)),
+                mul_add(t48, t48, mul_add(t47, t47, t33)),
+                p.a2_q6_mass * mul_add(t46, t46, mul_add(t45, t45, t44)),
             ))
 }
 
@@ -3507,88 +2575,41 @@ pub fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f6
     let t7 = mul_add(t5, -c_a1_q1, s_a1_q1 * t2);
     let t8 = mul_add(c_a1_q1, t2, t5 * s_a1_q1);
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t9 = mul_add(
-        0.00000000000000006123233995736766 * t8,
-        s_a1_q2,
-        mul_add(t6, s_a1_q2, t7 * c_a1_q2),
-    );
-    let t10 = mul_add(
-        0.00000000000000006123233995736766 * t8,
-        c_a1_q2,
-        mul_add(t7, -s_a1_q2, t6 * c_a1_q2),
-    );
-    let t11 = 0.00000000000000006123233995736766 * t6;
-    let t12 = t11 - t8;
-    let t13 = mul_add(
+    let t9 = mul_add(t6, s_a1_q2, t7 * c_a1_q2);
+    let t10 = mul_add(t7, -s_a1_q2, t6 * c_a1_q2);
+    let t11 = mul_add(
         t6,
         p.a1_q2_origin_z,
         t1 + mul_add(t5, -p.a1_mount_x, mul_add(t6, p.a1_mount_z, p.a1_mount_y * t2)),
     );
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t14 = mul_add(t10, s_a1_q3, t9 * c_a1_q3);
-    let t15 = mul_add(t9, -s_a1_q3, t10 * c_a1_q3);
-    let t16 = mul_add(t9, p.a1_q3_origin_x, t13);
+    let t12 = mul_add(t10, s_a1_q3, t9 * c_a1_q3);
+    let t13 = mul_add(t9, -s_a1_q3, t10 * c_a1_q3);
+    let t14 = mul_add(t9, p.a1_q3_origin_x, t11);
     let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-    let t17 = mul_add(
-        t12,
-        -c_a1_q4,
-        mul_add(0.00000000000000006123233995736766 * t15, c_a1_q4, -t14 * s_a1_q4),
-    );
-    let t18 = mul_add(0.00000000000000006123233995736766, t12, t15);
-    let t19 = t16 + mul_add(t12, p.a1_q4_origin_z, t14 * p.a1_q4_origin_x);
+    let t15 = t14 + mul_add(t8, -p.a1_q4_origin_z, t12 * p.a1_q4_origin_x);
     let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-    let t20 = mul_add(t18, p.a1_q5_origin_z, t19);
-    let t21 = mul_add(
-        0.00000000000000006123233995736766,
-        mul_add(0.00000000000000006123233995736766, t18, -t17),
-        mul_add(
-            0.00000000000000006123233995736766 * t17,
-            c_a1_q5,
-            mul_add(
-                mul_add(
-                    t12,
-                    -s_a1_q4,
-                    mul_add(0.00000000000000006123233995736766 * t15, s_a1_q4, t14 * c_a1_q4),
-                ),
-                -s_a1_q5,
-                t18 * c_a1_q5,
-            ),
-        ),
-    );
+    let t16 = mul_add(mul_add(t8, s_a1_q4, t12 * c_a1_q4), -s_a1_q5, t13 * c_a1_q5);
+    let t17 = mul_add(t13, p.a1_q5_origin_z, t15);
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t22 = mul_add(t5, -c_a2_q1, s_a2_q1 * t2);
-    let t23 = mul_add(c_a2_q1, t2, t5 * s_a2_q1);
+    let t18 = mul_add(t5, -c_a2_q1, s_a2_q1 * t2);
+    let t19 = mul_add(c_a2_q1, t2, t5 * s_a2_q1);
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t24 = mul_add(
-        0.00000000000000006123233995736766 * t23,
-        s_a2_q2,
-        mul_add(t6, s_a2_q2, t22 * c_a2_q2),
-    );
-    let t25 = mul_add(
-        0.00000000000000006123233995736766 * t23,
-        c_a2_q2,
-        mul_add(t22, -s_a2_q2, t6 * c_a2_q2),
-    );
-    let t26 = t11 - t23;
-    let t27 = mul_add(
+    let t20 = mul_add(t6, s_a2_q2, t18 * c_a2_q2);
+    let t21 = mul_add(t18, -s_a2_q2, t6 * c_a2_q2);
+    let t22 = mul_add(
         t6,
         p.a2_q2_origin_z,
         t1 + mul_add(t5, -p.a2_mount_x, mul_add(t6, p.a2_mount_z, p.a2_mount_y * t2)),
     );
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t28 = mul_add(t25, s_a2_q3, t24 * c_a2_q3);
-    let t29 = mul_add(t24, -s_a2_q3, t25 * c_a2_q3);
-    let t30 = mul_add(t24, p.a2_q3_origin_x, t27);
+    let t23 = mul_add(t21, s_a2_q3, t20 * c_a2_q3);
+    let t24 = mul_add(t20, -s_a2_q3, t21 * c_a2_q3);
+    let t25 = mul_add(t20, p.a2_q3_origin_x, t22);
     let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let t31 = mul_add(
-        t26,
-        -c_a2_q4,
-        mul_add(0.00000000000000006123233995736766 * t29, c_a2_q4, -t28 * s_a2_q4),
-    );
-    let t32 = mul_add(0.00000000000000006123233995736766, t26, t29);
-    let t33 = t30 + mul_add(t26, p.a2_q4_origin_z, t28 * p.a2_q4_origin_x);
+    let t26 = t25 + mul_add(t19, -p.a2_q4_origin_z, t23 * p.a2_q4_origin_x);
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-    let t34 = mul_add(t32, p.a2_q5_origin_z, t33);
+    let t27 = mul_add(t24, p.a2_q5_origin_z, t26);
     let deflection_front_left = -(z
             + mul_add(
                 p.front_left_point_x,
@@ -3632,16 +2653,16 @@ pub fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f6
         ))
         + (mul_add(
                 p.a1_q4_mass,
-                -mul_add(t18, p.a1_q4_com_z, t19),
+                -mul_add(t13, p.a1_q4_com_z, t15),
                 mul_add(
                     p.a1_q3_mass,
-                    -(t16 + mul_add(t12, p.a1_q3_com_z, t15 * p.a1_q3_com_y)),
+                    -(t14 + mul_add(t8, -p.a1_q3_com_z, t13 * p.a1_q3_com_y)),
                     mul_add(
                         p.a1_q2_mass,
-                        -(t13
+                        -(t11
                                 + mul_add(
-                                    t12,
-                                    p.a1_q2_com_z,
+                                    t8,
+                                    -p.a1_q2_com_z,
                                     mul_add(t10, p.a1_q2_com_y, t9 * p.a1_q2_com_x),
                                 )),
                         -p.platform_mass * t0,
@@ -3650,49 +2671,29 @@ pub fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f6
             )
                 - mul_add(
                     p.a2_q3_mass,
-                    t30 + mul_add(t26, p.a2_q3_com_z, t29 * p.a2_q3_com_y),
+                    t25 + mul_add(t19, -p.a2_q3_com_z, t24 * p.a2_q3_com_y),
                     mul_add(
                         p.a2_q2_mass,
-                        t27
+                        t22
                             + mul_add(
-                                t26,
-                                p.a2_q2_com_z,
-                                mul_add(t25, p.a2_q2_com_y, t24 * p.a2_q2_com_x),
+                                t19,
+                                -p.a2_q2_com_z,
+                                mul_add(t21, p.a2_q2_com_y, t20 * p.a2_q2_com_x),
                             ),
-                        mul_add(p.a1_q6_mass, mul_add(t21, p.a1_q6_com_z, t20), t20 * p.a1_q5_mass),
+                        mul_add(p.a1_q6_mass, mul_add(t16, p.a1_q6_com_z, t17), t17 * p.a1_q5_mass),
                     ),
                 )
                 - mul_add(
                     p.object_mass,
-                    mul_add(t21, p.object_com_z, t20),
+                    mul_add(t16, p.object_com_z, t17),
                     mul_add(
                         p.a2_q6_mass,
                         mul_add(
-                            mul_add(
-                                0.00000000000000006123233995736766,
-                                mul_add(0.00000000000000006123233995736766, t32, -t31),
-                                mul_add(
-                                    0.00000000000000006123233995736766 * t31,
-                                    c_a2_q5,
-                                    mul_add(
-                                        mul_add(
-                                            t26,
-                                            -s_a2_q4,
-                                            mul_add(
-                                                0.00000000000000006123233995736766 * t29,
-                                                s_a2_q4,
-                                                t28 * c_a2_q4,
-                                            ),
-                                        ),
-                                        -s_a2_q5,
-                                        t32 * c_a2_q5,
-                                    ),
-                                ),
-                            ),
+                            mul_add(mul_add(t19, s_a2_q4, t23 * c_a2_q4), -s_a2_q5, t24 * c_a2_q5),
                             p.a2_q6_com_z,
-                            t34,
+                            t27,
                         ),
-                        mul_add(t34, p.a2_q5_mass, p.a2_q4_mass * mul_add(t32, p.a2_q4_com_z, t33)),
+                        mul_add(t27, p.a2_q5_mass, p.a2_q4_mass * mul_add(t24, p.a2_q4_com_z, t26)),
                     ),
                 ))
 }
@@ -3806,2753 +2807,1945 @@ pub fn dynamics_terms(
     c: &mut [f64; DOF],
     g: &mut [f64; DOF],
 ) {
-    let (
-        s_yaw, c_yaw, s_roll, c_roll, s_pitch, c_pitch, t3, t4, t7, t8, t9, t10, t11, s_a1_q1,
-        c_a1_q1, t18, t19, s_a1_q2, c_a1_q2, t22, t23, t24, t29, t30, t31, s_a1_q3, c_a1_q3, t33,
-        t35, t36, t39, t40, s_a1_q4, c_a1_q4, t42, t43, t44, t45, t46, t50, s_a1_q5, c_a1_q5, t51,
-        t52, t53, s_a1_q6, c_a1_q6, s_a2_q1, c_a2_q1, t67, t68, s_a2_q2, c_a2_q2, t71, t72, t73,
-        t77, t78, t79, s_a2_q3, c_a2_q3, t81, t83, t84, t87, t88, s_a2_q4, c_a2_q4, t90, t91, t92,
-        t93, t94, t98, s_a2_q5, c_a2_q5, t123, t125, t127, t129, t704, t706, t707, t716, t717, t718,
-        t725, t726, t732, t733, t734, t737, t741, t742, t743, t744, t745, t746, t760, t761, t762,
-        t769, t770, t776, t777, t778, t781, t793, t794, t795, t796, t797, t798, t799, t800, t803,
-        t804, t805, t806, t807, t808, t809, t810, t821, t822, t823, t824, t825, t826, t827, t828,
-        t829, t830, t834, t836, t837, t838, t839, t840, t841, t842, t843,
-    ) = {
-        // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
-        h[0][1] = 0.0;
-        h[1][0] = 0.0;
-        h[0][2] = 0.0;
-        h[2][0] = 0.0;
-        h[0][11] = 0.0;
-        h[11][0] = 0.0;
-        h[0][17] = 0.0;
-        h[17][0] = 0.0;
-        h[1][2] = 0.0;
-        h[2][1] = 0.0;
-        h[1][11] = 0.0;
-        h[11][1] = 0.0;
-        h[1][17] = 0.0;
-        h[17][1] = 0.0;
-        h[2][3] = 0.0;
-        h[3][2] = 0.0;
-        h[2][11] = 0.0;
-        h[11][2] = 0.0;
-        h[2][17] = 0.0;
-        h[17][2] = 0.0;
-        h[6][12] = 0.0;
-        h[12][6] = 0.0;
-        h[6][13] = 0.0;
-        h[13][6] = 0.0;
-        h[6][14] = 0.0;
-        h[14][6] = 0.0;
-        h[6][15] = 0.0;
-        h[15][6] = 0.0;
-        h[6][16] = 0.0;
-        h[16][6] = 0.0;
-        h[6][17] = 0.0;
-        h[17][6] = 0.0;
-        h[7][12] = 0.0;
-        h[12][7] = 0.0;
-        h[7][13] = 0.0;
-        h[13][7] = 0.0;
-        h[7][14] = 0.0;
-        h[14][7] = 0.0;
-        h[7][15] = 0.0;
-        h[15][7] = 0.0;
-        h[7][16] = 0.0;
-        h[16][7] = 0.0;
-        h[7][17] = 0.0;
-        h[17][7] = 0.0;
-        h[8][12] = 0.0;
-        h[12][8] = 0.0;
-        h[8][13] = 0.0;
-        h[13][8] = 0.0;
-        h[8][14] = 0.0;
-        h[14][8] = 0.0;
-        h[8][15] = 0.0;
-        h[15][8] = 0.0;
-        h[8][16] = 0.0;
-        h[16][8] = 0.0;
-        h[8][17] = 0.0;
-        h[17][8] = 0.0;
-        h[9][12] = 0.0;
-        h[12][9] = 0.0;
-        h[9][13] = 0.0;
-        h[13][9] = 0.0;
-        h[9][14] = 0.0;
-        h[14][9] = 0.0;
-        h[9][15] = 0.0;
-        h[15][9] = 0.0;
-        h[9][16] = 0.0;
-        h[16][9] = 0.0;
-        h[9][17] = 0.0;
-        h[17][9] = 0.0;
-        h[10][12] = 0.0;
-        h[12][10] = 0.0;
-        h[10][13] = 0.0;
-        h[13][10] = 0.0;
-        h[10][14] = 0.0;
-        h[14][10] = 0.0;
-        h[10][15] = 0.0;
-        h[15][10] = 0.0;
-        h[10][16] = 0.0;
-        h[16][10] = 0.0;
-        h[10][17] = 0.0;
-        h[17][10] = 0.0;
-        h[11][12] = 0.0;
-        h[12][11] = 0.0;
-        h[11][13] = 0.0;
-        h[13][11] = 0.0;
-        h[11][14] = 0.0;
-        h[14][11] = 0.0;
-        h[11][15] = 0.0;
-        h[15][11] = 0.0;
-        h[11][16] = 0.0;
-        h[16][11] = 0.0;
-        h[11][17] = 0.0;
-        h[17][11] = 0.0;
-        h[17][17] = p.a2_q6_inertia_zz;
-        g[0] = 0.0;
-        g[1] = 0.0;
-        g[3] = 0.0;
-        g[11] = 0.0;
-        g[17] = 0.0;
-        let z = q[2];
-        let yaw = q[3];
-        let roll = q[4];
-        let pitch = q[5];
-        let a1_q1 = q[6];
-        let a1_q2 = q[7];
-        let a1_q3 = q[8];
-        let a1_q4 = q[9];
-        let a1_q5 = q[10];
-        let a1_q6 = q[11];
-        let a2_q1 = q[12];
-        let a2_q2 = q[13];
-        let a2_q3 = q[14];
-        let a2_q4 = q[15];
-        let a2_q5 = q[16];
-        let a2_q6 = q[17];
-        let z_dot = qd[2];
-        let yaw_dot = qd[3];
-        let roll_dot = qd[4];
-        let pitch_dot = qd[5];
-        let a1_q1_dot = qd[6];
-        let a1_q2_dot = qd[7];
-        let a1_q3_dot = qd[8];
-        let a1_q4_dot = qd[9];
-        let a1_q5_dot = qd[10];
-        let a1_q6_dot = qd[11];
-        let a2_q1_dot = qd[12];
-        let a2_q2_dot = qd[13];
-        let a2_q3_dot = qd[14];
-        let a2_q4_dot = qd[15];
-        let a2_q5_dot = qd[16];
-        let a2_q6_dot = qd[17];
-        let h_front_left = road[0];
-        let h_front_right = road[1];
-        let h_rear_left = road[2];
-        let h_rear_right = road[3];
-        let hd_front_left = road_rate[0];
-        let hd_front_right = road_rate[1];
-        let hd_rear_left = road_rate[2];
-        let hd_rear_right = road_rate[3];
-        let (s_yaw, c_yaw) = sincos(yaw);
-        let (s_roll, c_roll) = sincos(roll);
-        let t0 = roll_dot * c_roll;
-        let t1 = p.gravity_z * s_roll;
-        let t2 = yaw_dot * s_roll;
-        let (s_pitch, c_pitch) = sincos(pitch);
-        let t3 = c_roll * c_pitch;
-        let t4 = s_roll * c_pitch;
-        let t5 = c_yaw * c_pitch;
-        let t6 = s_yaw * c_pitch;
-        let t7 = c_roll * s_pitch;
-        let t8 = s_roll * s_pitch;
-        let w_platform_x = mul_add(yaw_dot, -t7, roll_dot * c_pitch);
-        let w_platform_z = mul_add(yaw_dot, t3, roll_dot * s_pitch);
-        let t9 = w_platform_x * w_platform_z;
-        let w_platform_y = t2 + pitch_dot;
-        let t10 = w_platform_x * w_platform_y;
-        let t11 = w_platform_z * w_platform_y;
-        let t12 = p.gravity_z * t7;
-        let t13 = p.gravity_z * t3;
-        let t14 = p.a1_mount_z * p.a1_mount_z;
-        let t15 = mul_add(w_platform_z, -p.a1_mount_y, w_platform_y * p.a1_mount_z);
-        let t16 = mul_add(w_platform_x, -p.a1_mount_z, w_platform_z * p.a1_mount_x);
-        let t17 = mul_add(w_platform_y, -p.a1_mount_x, w_platform_x * p.a1_mount_y);
-        let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-        let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
-        let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
-        let w_a1_q1_z = w_platform_z + a1_q1_dot;
-        let t18 = w_a1_q1_x * w_a1_q1_z;
-        let t19 = w_a1_q1_y * w_a1_q1_z;
-        let t20 = mul_add(t12, -c_a1_q1, s_a1_q1 * t1);
-        let t21 = mul_add(c_a1_q1, t1, t12 * s_a1_q1);
-        let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-        let w_a1_q2_x = mul_add(
-            0.00000000000000006123233995736766 * w_a1_q1_y,
-            s_a1_q2,
-            mul_add(w_a1_q1_z, s_a1_q2, w_a1_q1_x * c_a1_q2),
-        );
-        let w_a1_q2_y = mul_add(
-            0.00000000000000006123233995736766 * w_a1_q1_y,
-            c_a1_q2,
-            mul_add(w_a1_q1_x, -s_a1_q2, w_a1_q1_z * c_a1_q2),
-        );
-        let t22 = w_a1_q2_x * w_a1_q2_y;
-        let w_a1_q2_z = a1_q2_dot
-            + mul_add(0.00000000000000006123233995736766, w_a1_q1_z, -w_a1_q1_y);
-        let t23 = w_a1_q2_x * w_a1_q2_z;
-        let t24 = w_a1_q2_y * w_a1_q2_z;
-        let t25 = mul_add(
-            0.00000000000000006123233995736766 * t21,
-            s_a1_q2,
-            mul_add(t13, s_a1_q2, t20 * c_a1_q2),
-        );
-        let t26 = mul_add(
-            0.00000000000000006123233995736766 * t21,
-            c_a1_q2,
-            mul_add(t20, -s_a1_q2, t13 * c_a1_q2),
-        );
-        let t27 = 0.00000000000000006123233995736766 * t13;
-        let t28 = t27 - t21;
-        let t29 = p.a1_q2_mass * p.a1_q2_com_x;
-        let t30 = p.a1_q2_mass * p.a1_q2_com_y;
-        let t31 = p.a1_q2_mass * p.a1_q2_com_z;
-        let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-        let w_a1_q3_x = mul_add(w_a1_q2_y, s_a1_q3, w_a1_q2_x * c_a1_q3);
-        let t32 = w_a1_q3_x * w_a1_q3_x;
-        let w_a1_q3_y = mul_add(w_a1_q2_x, -s_a1_q3, w_a1_q2_y * c_a1_q3);
-        let t33 = w_a1_q3_x * w_a1_q3_y;
-        let t34 = w_a1_q3_y * w_a1_q3_y;
-        let w_a1_q3_z = w_a1_q2_z + a1_q3_dot;
-        let t35 = w_a1_q3_x * w_a1_q3_z;
-        let t36 = w_a1_q3_y * w_a1_q3_z;
-        let t37 = mul_add(t26, s_a1_q3, t25 * c_a1_q3);
-        let t38 = mul_add(t25, -s_a1_q3, t26 * c_a1_q3);
-        let t39 = p.a1_q3_mass * p.a1_q3_com_y;
-        let t40 = p.a1_q3_mass * p.a1_q3_com_z;
-        let t41 = p.a1_q4_origin_z * p.a1_q4_origin_z;
-        let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-        let w_a1_q4_x = mul_add(
-            w_a1_q3_z,
-            -s_a1_q4,
-            mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, s_a1_q4, w_a1_q3_x * c_a1_q4),
-        );
-        let t42 = w_a1_q4_x * w_a1_q4_x;
-        let w_a1_q4_y = mul_add(
-            w_a1_q3_z,
-            -c_a1_q4,
-            mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, c_a1_q4, -w_a1_q3_x * s_a1_q4),
-        );
-        let t43 = w_a1_q4_x * w_a1_q4_y;
-        let t44 = w_a1_q4_y * w_a1_q4_y;
-        let w_a1_q4_z = a1_q4_dot
-            + mul_add(0.00000000000000006123233995736766, w_a1_q3_z, w_a1_q3_y);
-        let t45 = w_a1_q4_x * w_a1_q4_z;
-        let t46 = w_a1_q4_y * w_a1_q4_z;
-        let t47 = mul_add(w_a1_q3_x, -p.a1_q4_origin_z, w_a1_q3_z * p.a1_q4_origin_x);
-        let t48 = mul_add(
-            t28,
-            -s_a1_q4,
-            mul_add(0.00000000000000006123233995736766 * t38, s_a1_q4, t37 * c_a1_q4),
-        );
-        let t49 = mul_add(
-            t28,
-            -c_a1_q4,
-            mul_add(0.00000000000000006123233995736766 * t38, c_a1_q4, -t37 * s_a1_q4),
-        );
-        let t50 = p.a1_q4_mass * p.a1_q4_com_z;
-        let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-        let w_a1_q5_x = mul_add(
-            0.00000000000000006123233995736766 * w_a1_q4_y,
-            s_a1_q5,
-            mul_add(w_a1_q4_z, s_a1_q5, w_a1_q4_x * c_a1_q5),
-        );
-        let w_a1_q5_y = mul_add(
-            0.00000000000000006123233995736766 * w_a1_q4_y,
-            c_a1_q5,
-            mul_add(w_a1_q4_x, -s_a1_q5, w_a1_q4_z * c_a1_q5),
-        );
-        let t51 = w_a1_q5_x * w_a1_q5_y;
-        let w_a1_q5_z = a1_q5_dot
-            + mul_add(0.00000000000000006123233995736766, w_a1_q4_z, -w_a1_q4_y);
-        let t52 = w_a1_q5_x * w_a1_q5_z;
-        let t53 = w_a1_q5_y * w_a1_q5_z;
-        let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
-        let t54 = c_a1_q6 * c_a1_q6;
-        let t55 = s_a1_q6 * s_a1_q6;
-        let t56 = c_a1_q6 * s_a1_q6;
-        let w_a1_q6_x = mul_add(
-            w_a1_q5_z,
-            -s_a1_q6,
-            mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, s_a1_q6, w_a1_q5_x * c_a1_q6),
-        );
-        let t57 = w_a1_q6_x * w_a1_q6_x;
-        let w_a1_q6_y = mul_add(
-            w_a1_q5_z,
-            -c_a1_q6,
-            mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, c_a1_q6, -w_a1_q5_x * s_a1_q6),
-        );
-        let t58 = w_a1_q6_x * w_a1_q6_y;
-        let t59 = w_a1_q6_y * w_a1_q6_y;
-        let w_a1_q6_z = a1_q6_dot
-            + mul_add(0.00000000000000006123233995736766, w_a1_q5_z, w_a1_q5_y);
-        let t60 = w_a1_q6_x * w_a1_q6_z;
-        let t61 = w_a1_q6_y * w_a1_q6_z;
-        let t62 = p.a1_q6_mass * p.a1_q6_com_z;
-        let t63 = p.a2_mount_z * p.a2_mount_z;
-        let t64 = mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
-        let t65 = mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
-        let t66 = mul_add(w_platform_y, -p.a2_mount_x, w_platform_x * p.a2_mount_y);
-        let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-        let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
-        let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
-        let w_a2_q1_z = w_platform_z + a2_q1_dot;
-        let t67 = w_a2_q1_x * w_a2_q1_z;
-        let t68 = w_a2_q1_y * w_a2_q1_z;
-        let t69 = mul_add(t12, -c_a2_q1, s_a2_q1 * t1);
-        let t70 = mul_add(c_a2_q1, t1, t12 * s_a2_q1);
-        let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-        let w_a2_q2_x = mul_add(
-            0.00000000000000006123233995736766 * w_a2_q1_y,
-            s_a2_q2,
-            mul_add(w_a2_q1_z, s_a2_q2, w_a2_q1_x * c_a2_q2),
-        );
-        let w_a2_q2_y = mul_add(
-            0.00000000000000006123233995736766 * w_a2_q1_y,
-            c_a2_q2,
-            mul_add(w_a2_q1_x, -s_a2_q2, w_a2_q1_z * c_a2_q2),
-        );
-        let t71 = w_a2_q2_x * w_a2_q2_y;
-        let w_a2_q2_z = a2_q2_dot
-            + mul_add(0.00000000000000006123233995736766, w_a2_q1_z, -w_a2_q1_y);
-        let t72 = w_a2_q2_x * w_a2_q2_z;
-        let t73 = w_a2_q2_y * w_a2_q2_z;
-        let t74 = mul_add(
-            0.00000000000000006123233995736766 * t70,
-            s_a2_q2,
-            mul_add(t13, s_a2_q2, t69 * c_a2_q2),
-        );
-        let t75 = mul_add(
-            0.00000000000000006123233995736766 * t70,
-            c_a2_q2,
-            mul_add(t69, -s_a2_q2, t13 * c_a2_q2),
-        );
-        let t76 = t27 - t70;
-        let t77 = p.a2_q2_mass * p.a2_q2_com_x;
-        let t78 = p.a2_q2_mass * p.a2_q2_com_y;
-        let t79 = p.a2_q2_mass * p.a2_q2_com_z;
-        let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-        let w_a2_q3_x = mul_add(w_a2_q2_y, s_a2_q3, w_a2_q2_x * c_a2_q3);
-        let t80 = w_a2_q3_x * w_a2_q3_x;
-        let w_a2_q3_y = mul_add(w_a2_q2_x, -s_a2_q3, w_a2_q2_y * c_a2_q3);
-        let t81 = w_a2_q3_x * w_a2_q3_y;
-        let t82 = w_a2_q3_y * w_a2_q3_y;
-        let w_a2_q3_z = w_a2_q2_z + a2_q3_dot;
-        let t83 = w_a2_q3_x * w_a2_q3_z;
-        let t84 = w_a2_q3_y * w_a2_q3_z;
-        let t85 = mul_add(t75, s_a2_q3, t74 * c_a2_q3);
-        let t86 = mul_add(t74, -s_a2_q3, t75 * c_a2_q3);
-        let t87 = p.a2_q3_mass * p.a2_q3_com_y;
-        let t88 = p.a2_q3_mass * p.a2_q3_com_z;
-        let t89 = p.a2_q4_origin_z * p.a2_q4_origin_z;
-        let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-        let w_a2_q4_x = mul_add(
-            w_a2_q3_z,
-            -s_a2_q4,
-            mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, s_a2_q4, w_a2_q3_x * c_a2_q4),
-        );
-        let t90 = w_a2_q4_x * w_a2_q4_x;
-        let w_a2_q4_y = mul_add(
-            w_a2_q3_z,
-            -c_a2_q4,
-            mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, c_a2_q4, -w_a2_q3_x * s_a2_q4),
-        );
-        let t91 = w_a2_q4_x * w_a2_q4_y;
-        let t92 = w_a2_q4_y * w_a2_q4_y;
-        let w_a2_q4_z = a2_q4_dot
-            + mul_add(0.00000000000000006123233995736766, w_a2_q3_z, w_a2_q3_y);
-        let t93 = w_a2_q4_x * w_a2_q4_z;
-        let t94 = w_a2_q4_y * w_a2_q4_z;
-        let t95 = mul_add(w_a2_q3_x, -p.a2_q4_origin_z, w_a2_q3_z * p.a2_q4_origin_x);
-        let t96 = mul_add(
-            t76,
-            -s_a2_q4,
-            mul_add(0.00000000000000006123233995736766 * t86, s_a2_q4, t85 * c_a2_q4),
-        );
-        let t97 = mul_add(
-            t76,
-            -c_a2_q4,
-            mul_add(0.00000000000000006123233995736766 * t86, c_a2_q4, -t85 * s_a2_q4),
-        );
-        let t98 = p.a2_q4_mass * p.a2_q4_com_z;
-        let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-        let w_a2_q5_x = mul_add(
-            0.00000000000000006123233995736766 * w_a2_q4_y,
-            s_a2_q5,
-            mul_add(w_a2_q4_z, s_a2_q5, w_a2_q4_x * c_a2_q5),
-        );
-        let w_a2_q5_y = mul_add(
-            0.00000000000000006123233995736766 * w_a2_q4_y,
-            c_a2_q5,
-            mul_add(w_a2_q4_x, -s_a2_q5, w_a2_q4_z * c_a2_q5),
-        );
-        let t99 = w_a2_q5_x * w_a2_q5_y;
-        let w_a2_q5_z = a2_q5_dot
-            + mul_add(0.00000000000000006123233995736766, w_a2_q4_z, -w_a2_q4_y);
-        let t100 = w_a2_q5_x * w_a2_q5_z;
-        let t101 = w_a2_q5_y * w_a2_q5_z;
-        let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
-        let t102 = c_a2_q6 * c_a2_q6;
-        let t103 = s_a2_q6 * s_a2_q6;
-        let t104 = c_a2_q6 * s_a2_q6;
-        let w_a2_q6_x = mul_add(
-            w_a2_q5_z,
-            -s_a2_q6,
-            mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, s_a2_q6, w_a2_q5_x * c_a2_q6),
-        );
-        let w_a2_q6_y = mul_add(
-            w_a2_q5_z,
-            -c_a2_q6,
-            mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, c_a2_q6, -w_a2_q5_x * s_a2_q6),
-        );
-        let t105 = w_a2_q6_x * w_a2_q6_y;
-        let w_a2_q6_z = a2_q6_dot
-            + mul_add(0.00000000000000006123233995736766, w_a2_q5_z, w_a2_q5_y);
-        let t106 = w_a2_q6_x * w_a2_q6_z;
-        let t107 = w_a2_q6_y * w_a2_q6_z;
-        let t108 = c_a2_q6 * p.a2_q6_mass;
-        let t109 = s_a2_q6 * p.a2_q6_mass;
-        let t110 = p.a2_q6_mass * p.a2_q6_com_z;
-        g[16] = mul_add(
-            0.00000000000000006123233995736766 * t97,
-            s_a2_q5,
-            mul_add(mul_add(0.00000000000000006123233995736766, t76, t86), s_a2_q5, t96 * c_a2_q5),
-        ) * t110;
-        let t111 = c_a2_q5 * p.a2_q6_inertia_zz;
-        let t112 = s_a2_q5 * p.a2_q6_inertia_zz;
-        let t113 = p.object_mass * p.object_com_z;
-        let t114 = mul_add(w_a1_q2_z, -p.a1_q2_com_y, w_a1_q2_y * p.a1_q2_com_z);
-        let t115 = mul_add(w_a1_q2_x, -p.a1_q2_com_z, w_a1_q2_z * p.a1_q2_com_x);
-        let t116 = mul_add(w_a1_q2_y, -p.a1_q2_com_x, w_a1_q2_x * p.a1_q2_com_y);
-        let t117 = mul_add(w_a1_q3_z, -p.a1_q3_com_y, w_a1_q3_y * p.a1_q3_com_z);
-        let t118 = mul_add(w_a2_q2_z, -p.a2_q2_com_y, w_a2_q2_y * p.a2_q2_com_z);
-        let t119 = mul_add(w_a2_q2_x, -p.a2_q2_com_z, w_a2_q2_z * p.a2_q2_com_x);
-        let t120 = mul_add(w_a2_q2_y, -p.a2_q2_com_x, w_a2_q2_x * p.a2_q2_com_y);
-        let t121 = mul_add(w_a2_q3_z, -p.a2_q3_com_y, w_a2_q3_y * p.a2_q3_com_z);
-        let t122 = p.front_left_stiffness * (-(z
-                    + mul_add(
-                        p.front_left_point_x,
-                        -t7,
-                        mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
-                    ))
-                + p.front_left_free_length + h_front_left);
-        let t123 = p.front_left_damping * (hd_front_left
-                - (z_dot
-                        + (mul_add(
-                                p.front_left_point_y,
-                                t0,
-                                mul_add(
-                                    pitch_dot * p.front_left_point_z,
-                                    -t7,
-                                    -roll_dot * p.front_left_point_z * t4,
-                                ),
-                            )
-                                - mul_add(
-                                    roll_dot * p.front_left_point_x,
-                                    -t8,
-                                    pitch_dot * p.front_left_point_x * t3,
-                                ))));
-        let t124 = p.front_right_stiffness * (-(z
-                    + mul_add(
-                        p.front_right_point_x,
-                        -t7,
-                        mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
-                    ))
-                + p.front_right_free_length + h_front_right);
-        let t125 = p.front_right_damping * (hd_front_right
-                - (z_dot
-                        + (mul_add(
-                                p.front_right_point_y,
-                                t0,
-                                mul_add(
-                                    pitch_dot * p.front_right_point_z,
-                                    -t7,
-                                    -roll_dot * p.front_right_point_z * t4,
-                                ),
-                            )
-                                - mul_add(
-                                    roll_dot * p.front_right_point_x,
-                                    -t8,
-                                    pitch_dot * p.front_right_point_x * t3,
-                                ))));
-        let t126 = p.rear_left_stiffness * (-(z
-                    + mul_add(
-                        p.rear_left_point_x,
-                        -t7,
-                        mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
-                    ))
-                + p.rear_left_free_length + h_rear_left);
-        let t127 = p.rear_left_damping * (hd_rear_left
-                - (z_dot
-                        + (mul_add(
-                                p.rear_left_point_y,
-                                t0,
-                                mul_add(
-                                    pitch_dot * p.rear_left_point_z,
-                                    -t7,
-                                    -roll_dot * p.rear_left_point_z * t4,
-                                ),
-                            )
-                                - mul_add(
-                                    roll_dot * p.rear_left_point_x,
-                                    -t8,
-                                    pitch_dot * p.rear_left_point_x * t3,
-                                ))));
-        let t128 = p.rear_right_stiffness * (-(z
-                    + mul_add(
-                        p.rear_right_point_x,
-                        -t7,
-                        mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
-                    ))
-                + p.rear_right_free_length + h_rear_right);
-        let t129 = p.rear_right_damping * (hd_rear_right
-                - (z_dot
-                        + (mul_add(
-                                p.rear_right_point_y,
-                                t0,
-                                mul_add(
-                                    pitch_dot * p.rear_right_point_z,
-                                    -t7,
-                                    -roll_dot * p.rear_right_point_z * t4,
-                                ),
-                            )
-                                - mul_add(
-                                    roll_dot * p.rear_right_point_x,
-                                    -t8,
-                                    pitch_dot * p.rear_right_point_x * t3,
-                                ))));
-        let t130 = p.a1_q2_mass * mul_add(
-            p.a1_q2_com_z,
-            p.a1_q2_com_z,
-            mul_add(p.a1_q2_com_y, p.a1_q2_com_y, p.a1_q2_com_x * p.a1_q2_com_x),
-        );
-        let t131 = p.a1_q3_mass * mul_add(
-            p.a1_q3_com_z,
-            p.a1_q3_com_z,
-            p.a1_q3_com_y * p.a1_q3_com_y,
-        );
-        let t132 = p.a1_q4_com_z * t50;
-        let t133 = p.a1_q6_com_z * t62;
-        let t134 = p.a2_q2_mass * mul_add(
-            p.a2_q2_com_z,
-            p.a2_q2_com_z,
-            mul_add(p.a2_q2_com_y, p.a2_q2_com_y, p.a2_q2_com_x * p.a2_q2_com_x),
-        );
-        let t135 = p.a2_q3_mass * mul_add(
-            p.a2_q3_com_z,
-            p.a2_q3_com_z,
-            p.a2_q3_com_y * p.a2_q3_com_y,
-        );
-        let t136 = p.a2_q4_com_z * t98;
-        let t137 = p.a2_q6_com_z * t110;
-        let t138 = p.a2_q6_inertia_xx + t137;
-        let t139 = p.a2_q6_inertia_yy + t137;
-        let t140 = p.object_com_z * t113;
-        let t141 = (p.a1_q6_inertia_xx + t133) + (p.object_inertia_xx + t140);
-        let t142 = (p.a1_q6_inertia_yy + t133) + (p.object_inertia_yy + t140);
-        let t143 = p.a1_q6_inertia_zz + p.object_inertia_zz;
-        h[11][11] = t143;
-        let t144 = c_a1_q5 * t143;
-        let t145 = s_a1_q5 * t143;
-        let t146 = t62 + t113;
-        g[10] = mul_add(
-            0.00000000000000006123233995736766 * t49,
-            s_a1_q5,
-            mul_add(mul_add(0.00000000000000006123233995736766, t28, t38), s_a1_q5, t48 * c_a1_q5),
-        ) * t146;
-        let t147 = c_a1_q5 * t146;
-        let t148 = s_a1_q5 * t146;
-        let t149 = 0.00000000000000006123233995736766 * p.a2_q6_inertia_zz;
-        h[16][17] = t149;
-        h[17][16] = t149;
-        let t150 = t138 * t104;
-        let t151 = t139 * t104;
-        let t152 = 0.00000000000000006123233995736766 * (t150 - t151);
-        let t153 = -t150 + t151;
-        let t154 = s_a2_q5 * t153;
-        let t155 = t138 * t103;
-        let t156 = t139 * t102;
-        let t157 = mul_add(0.00000000000000006123233995736766, -(t155 + t156), t149);
-        let t158 = c_a2_q5 * t157;
-        let t159 = 0.000000000000000000000000000000003749399456654644 * p.a2_q6_inertia_zz;
-        let t160 = p.a2_q5_inertia_xx + mul_add(t139, t103, t138 * t102);
-        let t161 = s_a2_q5 * t160;
-        let t162 = p.a2_q5_inertia_yy
-            + mul_add(
-                0.000000000000000000000000000000003749399456654644,
-                mul_add(t139, t102, t138 * t103),
-                p.a2_q6_inertia_zz,
-            );
-        let t163 = c_a2_q5 * t162;
-        let t164 = p.a2_q5_inertia_zz + (t159 + t155 + t156);
-        h[16][16] = t164;
-        let t165 = p.a2_q5_mass + p.a2_q6_mass;
-        let t166 = p.a2_q5_origin_z * t165;
-        let t167 = s_a2_q5 * t110;
-        let t168 = c_a2_q5 * t110;
-        let t169 = -0.00000000000000006123233995736766 * (t110 - t168);
-        g[15] = -mul_add(t97, -t167, -t96 * t169);
-        let t170 = c_a2_q4 * t169;
-        let t171 = mul_add(0.000000000000000000000000000000003749399456654644, t110, t168);
-        let t172 = s_a2_q5 * t152;
-        let t173 = mul_add(c_a2_q5, t160, -t172);
-        let t174 = s_a2_q5 * t173;
-        let t175 = c_a2_q5 * t152;
-        let t176 = mul_add(s_a2_q5, -t162, t175);
-        let t177 = c_a2_q5 * t176;
-        let t178 = mul_add(s_a2_q5, -t157, c_a2_q5 * t153);
-        let t179 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t175 + t161, -t153);
-        let t180 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t172 + t163, -t157);
-        let t181 = mul_add(0.00000000000000006123233995736766, t154 + t158, -t164);
-        let t182 = mul_add(0.00000000000000006123233995736766, t164, t154) + t158;
-        h[15][16] = t182;
-        h[16][15] = t182;
-        let t183 = mul_add(0.00000000000000006123233995736766, t174 + t177, -t178);
-        let t184 = 0.00000000000000006123233995736766 * t182;
-        let t185 = mul_add(2.0 * p.a2_q5_origin_z, t171, p.a2_q5_origin_z * t166);
-        let t186 = p.a2_q5_origin_z * t167;
-        let t187 = (mul_add(0.00000000000000006123233995736766, t178, t174) + t177) + t186;
-        let t188 = s_a2_q4 * t187;
-        let t189 = mul_add(
-            p.a2_q5_origin_z,
-            -t169,
-            mul_add(0.00000000000000006123233995736766, t181, t179) + t180,
-        );
-        let t190 = c_a2_q4 * t189;
-        let t191 = (p.a2_q4_inertia_xx + t136) + (mul_add(s_a2_q5, -t176, c_a2_q5 * t173) + t185);
-        let t192 = s_a2_q4 * t191;
-        let t193 = (p.a2_q4_inertia_yy + t136)
-            + (mul_add(0.00000000000000006123233995736766, t179 + t180, -t181) + t185);
-        let t194 = c_a2_q4 * t193;
-        let t195 = p.a2_q4_inertia_zz
-            + mul_add(
-                c_a2_q5,
-                mul_add(0.00000000000000006123233995736766, t157, t172) + t163,
-                mul_add(
-                    s_a2_q5,
-                    mul_add(0.00000000000000006123233995736766, t153, t175) + t161,
-                    t184,
-                ),
-            );
-        h[15][15] = t195;
-        let t196 = p.a2_q4_mass + t165;
-        let t197 = p.a2_q4_origin_x * t196;
-        let t198 = t98 + (t171 + t166);
-        let t199 = c_a2_q4 * t167;
-        let t200 = s_a2_q4 * t169;
-        let t201 = -t199 - t200;
-        let t202 = s_a2_q4 * t167;
-        let t203 = t202 - t170;
-        let t204 = 0.00000000000000006123233995736766 * t202;
-        let t205 = mul_add(0.00000000000000006123233995736766, t170, t198 - t204);
-        let t206 = mul_add(0.00000000000000006123233995736766, t198, t203);
-        let t207 = s_a2_q4 * t183;
-        let t208 = mul_add(c_a2_q4, t191, -t207);
-        let t209 = s_a2_q4 * t208;
-        let t210 = c_a2_q4 * t183;
-        let t211 = mul_add(s_a2_q4, -t193, t210);
-        let t212 = c_a2_q4 * t211;
-        let t213 = mul_add(s_a2_q4, -t189, c_a2_q4 * t187);
-        let t214 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t210 + t192, t187);
-        let t215 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t207 + t194, t189);
-        let t216 = mul_add(0.00000000000000006123233995736766, t188 + t190, t195);
-        let t217 = mul_add(0.00000000000000006123233995736766, t195, -t188) - t190;
-        let t218 = p.a2_q4_origin_x * t201;
-        let t219 = p.a2_q4_origin_z * t206;
-        let t220 = mul_add(
-            2.0,
-            t218 + t219,
-            t196 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t89),
-        );
-        let t221 = mul_add(
+    h[0][1] = 0.0;
+    h[1][0] = 0.0;
+    h[0][2] = 0.0;
+    h[2][0] = 0.0;
+    h[0][11] = 0.0;
+    h[11][0] = 0.0;
+    h[0][17] = 0.0;
+    h[17][0] = 0.0;
+    h[1][2] = 0.0;
+    h[2][1] = 0.0;
+    h[1][11] = 0.0;
+    h[11][1] = 0.0;
+    h[1][17] = 0.0;
+    h[17][1] = 0.0;
+    h[2][3] = 0.0;
+    h[3][2] = 0.0;
+    h[2][11] = 0.0;
+    h[11][2] = 0.0;
+    h[2][17] = 0.0;
+    h[17][2] = 0.0;
+    h[6][12] = 0.0;
+    h[12][6] = 0.0;
+    h[6][13] = 0.0;
+    h[13][6] = 0.0;
+    h[6][14] = 0.0;
+    h[14][6] = 0.0;
+    h[6][15] = 0.0;
+    h[15][6] = 0.0;
+    h[6][16] = 0.0;
+    h[16][6] = 0.0;
+    h[6][17] = 0.0;
+    h[17][6] = 0.0;
+    h[7][12] = 0.0;
+    h[12][7] = 0.0;
+    h[7][13] = 0.0;
+    h[13][7] = 0.0;
+    h[7][14] = 0.0;
+    h[14][7] = 0.0;
+    h[7][15] = 0.0;
+    h[15][7] = 0.0;
+    h[7][16] = 0.0;
+    h[16][7] = 0.0;
+    h[7][17] = 0.0;
+    h[17][7] = 0.0;
+    h[8][12] = 0.0;
+    h[12][8] = 0.0;
+    h[8][13] = 0.0;
+    h[13][8] = 0.0;
+    h[8][14] = 0.0;
+    h[14][8] = 0.0;
+    h[8][15] = 0.0;
+    h[15][8] = 0.0;
+    h[8][16] = 0.0;
+    h[16][8] = 0.0;
+    h[8][17] = 0.0;
+    h[17][8] = 0.0;
+    h[9][12] = 0.0;
+    h[12][9] = 0.0;
+    h[9][13] = 0.0;
+    h[13][9] = 0.0;
+    h[9][14] = 0.0;
+    h[14][9] = 0.0;
+    h[9][15] = 0.0;
+    h[15][9] = 0.0;
+    h[9][16] = 0.0;
+    h[16][9] = 0.0;
+    h[9][17] = 0.0;
+    h[17][9] = 0.0;
+    h[10][11] = 0.0;
+    h[11][10] = 0.0;
+    h[10][12] = 0.0;
+    h[12][10] = 0.0;
+    h[10][13] = 0.0;
+    h[13][10] = 0.0;
+    h[10][14] = 0.0;
+    h[14][10] = 0.0;
+    h[10][15] = 0.0;
+    h[15][10] = 0.0;
+    h[10][16] = 0.0;
+    h[16][10] = 0.0;
+    h[10][17] = 0.0;
+    h[17][10] = 0.0;
+    h[11][12] = 0.0;
+    h[12][11] = 0.0;
+    h[11][13] = 0.0;
+    h[13][11] = 0.0;
+    h[11][14] = 0.0;
+    h[14][11] = 0.0;
+    h[11][15] = 0.0;
+    h[15][11] = 0.0;
+    h[11][16] = 0.0;
+    h[16][11] = 0.0;
+    h[11][17] = 0.0;
+    h[17][11] = 0.0;
+    h[16][17] = 0.0;
+    h[17][16] = 0.0;
+    h[17][17] = p.a2_q6_inertia_zz;
+    g[0] = 0.0;
+    g[1] = 0.0;
+    g[3] = 0.0;
+    g[11] = 0.0;
+    g[17] = 0.0;
+    let z = q[2];
+    let yaw = q[3];
+    let roll = q[4];
+    let pitch = q[5];
+    let a1_q1 = q[6];
+    let a1_q2 = q[7];
+    let a1_q3 = q[8];
+    let a1_q4 = q[9];
+    let a1_q5 = q[10];
+    let a1_q6 = q[11];
+    let a2_q1 = q[12];
+    let a2_q2 = q[13];
+    let a2_q3 = q[14];
+    let a2_q4 = q[15];
+    let a2_q5 = q[16];
+    let a2_q6 = q[17];
+    let z_dot = qd[2];
+    let yaw_dot = qd[3];
+    let roll_dot = qd[4];
+    let pitch_dot = qd[5];
+    let a1_q1_dot = qd[6];
+    let a1_q2_dot = qd[7];
+    let a1_q3_dot = qd[8];
+    let a1_q4_dot = qd[9];
+    let a1_q5_dot = qd[10];
+    let a1_q6_dot = qd[11];
+    let a2_q1_dot = qd[12];
+    let a2_q2_dot = qd[13];
+    let a2_q3_dot = qd[14];
+    let a2_q4_dot = qd[15];
+    let a2_q5_dot = qd[16];
+    let a2_q6_dot = qd[17];
+    let h_front_left = road[0];
+    let h_front_right = road[1];
+    let h_rear_left = road[2];
+    let h_rear_right = road[3];
+    let hd_front_left = road_rate[0];
+    let hd_front_right = road_rate[1];
+    let hd_rear_left = road_rate[2];
+    let hd_rear_right = road_rate[3];
+    let (s_yaw, c_yaw) = sincos(yaw);
+    let (s_roll, c_roll) = sincos(roll);
+    let t0 = roll_dot * c_roll;
+    let t1 = p.gravity_z * s_roll;
+    let t2 = yaw_dot * s_roll;
+    let (s_pitch, c_pitch) = sincos(pitch);
+    let t3 = c_roll * c_pitch;
+    let t4 = s_roll * c_pitch;
+    let t5 = c_yaw * c_pitch;
+    let t6 = s_yaw * c_pitch;
+    let t7 = c_roll * s_pitch;
+    let t8 = s_roll * s_pitch;
+    let w_platform_x = mul_add(yaw_dot, -t7, roll_dot * c_pitch);
+    let w_platform_z = mul_add(yaw_dot, t3, roll_dot * s_pitch);
+    let t9 = w_platform_x * w_platform_z;
+    let w_platform_y = t2 + pitch_dot;
+    let t10 = w_platform_x * w_platform_y;
+    let t11 = w_platform_z * w_platform_y;
+    let t12 = p.gravity_z * t7;
+    let t13 = p.gravity_z * t3;
+    let t14 = p.a1_mount_z * p.a1_mount_z;
+    let t15 = mul_add(w_platform_z, -p.a1_mount_y, w_platform_y * p.a1_mount_z);
+    let t16 = mul_add(w_platform_x, -p.a1_mount_z, w_platform_z * p.a1_mount_x);
+    let t17 = mul_add(w_platform_y, -p.a1_mount_x, w_platform_x * p.a1_mount_y);
+    let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
+    let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
+    let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
+    let w_a1_q1_z = w_platform_z + a1_q1_dot;
+    let t18 = w_a1_q1_x * w_a1_q1_z;
+    let t19 = w_a1_q1_y * w_a1_q1_z;
+    let t20 = mul_add(t12, -c_a1_q1, s_a1_q1 * t1);
+    let t21 = mul_add(c_a1_q1, t1, t12 * s_a1_q1);
+    let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
+    let w_a1_q2_x = mul_add(w_a1_q1_z, s_a1_q2, w_a1_q1_x * c_a1_q2);
+    let w_a1_q2_y = mul_add(w_a1_q1_x, -s_a1_q2, w_a1_q1_z * c_a1_q2);
+    let t22 = w_a1_q2_x * w_a1_q2_y;
+    let w_a1_q2_z = -w_a1_q1_y + a1_q2_dot;
+    let t23 = w_a1_q2_x * w_a1_q2_z;
+    let t24 = w_a1_q2_y * w_a1_q2_z;
+    let t25 = mul_add(t13, s_a1_q2, t20 * c_a1_q2);
+    let t26 = mul_add(t20, -s_a1_q2, t13 * c_a1_q2);
+    let t27 = p.a1_q2_mass * p.a1_q2_com_x;
+    let t28 = p.a1_q2_mass * p.a1_q2_com_y;
+    let t29 = p.a1_q2_mass * p.a1_q2_com_z;
+    let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
+    let w_a1_q3_x = mul_add(w_a1_q2_y, s_a1_q3, w_a1_q2_x * c_a1_q3);
+    let t30 = w_a1_q3_x * w_a1_q3_x;
+    let w_a1_q3_y = mul_add(w_a1_q2_x, -s_a1_q3, w_a1_q2_y * c_a1_q3);
+    let t31 = w_a1_q3_x * w_a1_q3_y;
+    let t32 = w_a1_q3_y * w_a1_q3_y;
+    let w_a1_q3_z = w_a1_q2_z + a1_q3_dot;
+    let t33 = w_a1_q3_x * w_a1_q3_z;
+    let t34 = w_a1_q3_y * w_a1_q3_z;
+    let t35 = mul_add(t26, s_a1_q3, t25 * c_a1_q3);
+    let t36 = mul_add(t25, -s_a1_q3, t26 * c_a1_q3);
+    let t37 = p.a1_q3_mass * p.a1_q3_com_y;
+    let t38 = p.a1_q3_mass * p.a1_q3_com_z;
+    let t39 = p.a1_q4_origin_z * p.a1_q4_origin_z;
+    let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
+    let w_a1_q4_x = mul_add(w_a1_q3_z, -s_a1_q4, w_a1_q3_x * c_a1_q4);
+    let t40 = w_a1_q4_x * w_a1_q4_x;
+    let w_a1_q4_y = mul_add(w_a1_q3_z, -c_a1_q4, -w_a1_q3_x * s_a1_q4);
+    let t41 = w_a1_q4_x * w_a1_q4_y;
+    let t42 = w_a1_q4_y * w_a1_q4_y;
+    let w_a1_q4_z = w_a1_q3_y + a1_q4_dot;
+    let t43 = w_a1_q4_x * w_a1_q4_z;
+    let t44 = w_a1_q4_y * w_a1_q4_z;
+    let t45 = mul_add(w_a1_q3_x, -p.a1_q4_origin_z, w_a1_q3_z * p.a1_q4_origin_x);
+    let t46 = p.a1_q4_mass * p.a1_q4_com_z;
+    let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
+    let t47 = c_a1_q5 * c_a1_q5;
+    let t48 = c_a1_q5 * s_a1_q5;
+    let t49 = s_a1_q5 * s_a1_q5;
+    let w_a1_q5_x = mul_add(w_a1_q4_z, s_a1_q5, w_a1_q4_x * c_a1_q5);
+    let w_a1_q5_y = mul_add(w_a1_q4_x, -s_a1_q5, w_a1_q4_z * c_a1_q5);
+    let t50 = w_a1_q5_x * w_a1_q5_y;
+    let w_a1_q5_z = -w_a1_q4_y + a1_q5_dot;
+    let t51 = w_a1_q5_x * w_a1_q5_z;
+    let t52 = w_a1_q5_y * w_a1_q5_z;
+    let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
+    let t53 = c_a1_q6 * c_a1_q6;
+    let t54 = c_a1_q6 * s_a1_q6;
+    let t55 = s_a1_q6 * s_a1_q6;
+    let w_a1_q6_x = mul_add(w_a1_q5_z, -s_a1_q6, w_a1_q5_x * c_a1_q6);
+    let t56 = w_a1_q6_x * w_a1_q6_x;
+    let w_a1_q6_y = mul_add(w_a1_q5_z, -c_a1_q6, -w_a1_q5_x * s_a1_q6);
+    let t57 = w_a1_q6_x * w_a1_q6_y;
+    let t58 = w_a1_q6_y * w_a1_q6_y;
+    let w_a1_q6_z = w_a1_q5_y + a1_q6_dot;
+    let t59 = w_a1_q6_x * w_a1_q6_z;
+    let t60 = w_a1_q6_y * w_a1_q6_z;
+    let t61 = p.a1_q6_mass * p.a1_q6_com_z;
+    let t62 = p.a2_mount_z * p.a2_mount_z;
+    let t63 = mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
+    let t64 = mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
+    let t65 = mul_add(w_platform_y, -p.a2_mount_x, w_platform_x * p.a2_mount_y);
+    let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
+    let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
+    let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
+    let w_a2_q1_z = w_platform_z + a2_q1_dot;
+    let t66 = w_a2_q1_x * w_a2_q1_z;
+    let t67 = w_a2_q1_y * w_a2_q1_z;
+    let t68 = mul_add(t12, -c_a2_q1, s_a2_q1 * t1);
+    let t69 = mul_add(c_a2_q1, t1, t12 * s_a2_q1);
+    let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
+    let w_a2_q2_x = mul_add(w_a2_q1_z, s_a2_q2, w_a2_q1_x * c_a2_q2);
+    let w_a2_q2_y = mul_add(w_a2_q1_x, -s_a2_q2, w_a2_q1_z * c_a2_q2);
+    let t70 = w_a2_q2_x * w_a2_q2_y;
+    let w_a2_q2_z = -w_a2_q1_y + a2_q2_dot;
+    let t71 = w_a2_q2_x * w_a2_q2_z;
+    let t72 = w_a2_q2_y * w_a2_q2_z;
+    let t73 = mul_add(t13, s_a2_q2, t68 * c_a2_q2);
+    let t74 = mul_add(t68, -s_a2_q2, t13 * c_a2_q2);
+    let t75 = p.a2_q2_mass * p.a2_q2_com_x;
+    let t76 = p.a2_q2_mass * p.a2_q2_com_y;
+    let t77 = p.a2_q2_mass * p.a2_q2_com_z;
+    let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
+    let w_a2_q3_x = mul_add(w_a2_q2_y, s_a2_q3, w_a2_q2_x * c_a2_q3);
+    let t78 = w_a2_q3_x * w_a2_q3_x;
+    let w_a2_q3_y = mul_add(w_a2_q2_x, -s_a2_q3, w_a2_q2_y * c_a2_q3);
+    let t79 = w_a2_q3_x * w_a2_q3_y;
+    let t80 = w_a2_q3_y * w_a2_q3_y;
+    let w_a2_q3_z = w_a2_q2_z + a2_q3_dot;
+    let t81 = w_a2_q3_x * w_a2_q3_z;
+    let t82 = w_a2_q3_y * w_a2_q3_z;
+    let t83 = mul_add(t74, s_a2_q3, t73 * c_a2_q3);
+    let t84 = mul_add(t73, -s_a2_q3, t74 * c_a2_q3);
+    let t85 = p.a2_q3_mass * p.a2_q3_com_y;
+    let t86 = p.a2_q3_mass * p.a2_q3_com_z;
+    let t87 = p.a2_q4_origin_z * p.a2_q4_origin_z;
+    let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
+    let w_a2_q4_x = mul_add(w_a2_q3_z, -s_a2_q4, w_a2_q3_x * c_a2_q4);
+    let t88 = w_a2_q4_x * w_a2_q4_x;
+    let w_a2_q4_y = mul_add(w_a2_q3_z, -c_a2_q4, -w_a2_q3_x * s_a2_q4);
+    let t89 = w_a2_q4_x * w_a2_q4_y;
+    let t90 = w_a2_q4_y * w_a2_q4_y;
+    let w_a2_q4_z = w_a2_q3_y + a2_q4_dot;
+    let t91 = w_a2_q4_x * w_a2_q4_z;
+    let t92 = w_a2_q4_y * w_a2_q4_z;
+    let t93 = mul_add(w_a2_q3_x, -p.a2_q4_origin_z, w_a2_q3_z * p.a2_q4_origin_x);
+    let t94 = p.a2_q4_mass * p.a2_q4_com_z;
+    let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
+    let t95 = c_a2_q5 * c_a2_q5;
+    let t96 = c_a2_q5 * s_a2_q5;
+    let t97 = s_a2_q5 * s_a2_q5;
+    let w_a2_q5_x = mul_add(w_a2_q4_z, s_a2_q5, w_a2_q4_x * c_a2_q5);
+    let w_a2_q5_y = mul_add(w_a2_q4_x, -s_a2_q5, w_a2_q4_z * c_a2_q5);
+    let t98 = w_a2_q5_x * w_a2_q5_y;
+    let w_a2_q5_z = -w_a2_q4_y + a2_q5_dot;
+    let t99 = w_a2_q5_x * w_a2_q5_z;
+    let t100 = w_a2_q5_y * w_a2_q5_z;
+    let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
+    let t101 = c_a2_q6 * c_a2_q6;
+    let t102 = c_a2_q6 * s_a2_q6;
+    let t103 = s_a2_q6 * s_a2_q6;
+    let w_a2_q6_x = mul_add(w_a2_q5_z, -s_a2_q6, w_a2_q5_x * c_a2_q6);
+    let w_a2_q6_y = mul_add(w_a2_q5_z, -c_a2_q6, -w_a2_q5_x * s_a2_q6);
+    let t104 = w_a2_q6_x * w_a2_q6_y;
+    let w_a2_q6_z = w_a2_q5_y + a2_q6_dot;
+    let t105 = w_a2_q6_x * w_a2_q6_z;
+    let t106 = w_a2_q6_y * w_a2_q6_z;
+    let t107 = c_a2_q6 * p.a2_q6_mass;
+    let t108 = s_a2_q6 * p.a2_q6_mass;
+    let t109 = p.a2_q6_mass * p.a2_q6_com_z;
+    g[16] = mul_add(t84, s_a2_q5, mul_add(t69, s_a2_q4, t83 * c_a2_q4) * c_a2_q5) * t109;
+    let t110 = c_a2_q5 * p.a2_q6_inertia_zz;
+    h[15][17] = t110;
+    h[17][15] = t110;
+    let t111 = s_a2_q5 * p.a2_q6_inertia_zz;
+    let t112 = p.object_mass * p.object_com_z;
+    let t113 = mul_add(w_a1_q2_z, -p.a1_q2_com_y, w_a1_q2_y * p.a1_q2_com_z);
+    let t114 = mul_add(w_a1_q2_x, -p.a1_q2_com_z, w_a1_q2_z * p.a1_q2_com_x);
+    let t115 = mul_add(w_a1_q2_y, -p.a1_q2_com_x, w_a1_q2_x * p.a1_q2_com_y);
+    let t116 = mul_add(w_a1_q3_z, -p.a1_q3_com_y, w_a1_q3_y * p.a1_q3_com_z);
+    let t117 = mul_add(w_a2_q2_z, -p.a2_q2_com_y, w_a2_q2_y * p.a2_q2_com_z);
+    let t118 = mul_add(w_a2_q2_x, -p.a2_q2_com_z, w_a2_q2_z * p.a2_q2_com_x);
+    let t119 = mul_add(w_a2_q2_y, -p.a2_q2_com_x, w_a2_q2_x * p.a2_q2_com_y);
+    let t120 = mul_add(w_a2_q3_z, -p.a2_q3_com_y, w_a2_q3_y * p.a2_q3_com_z);
+    let t121 = p.front_left_stiffness * (-(z
+                + mul_add(
+                    p.front_left_point_x,
+                    -t7,
+                    mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                ))
+            + p.front_left_free_length + h_front_left);
+    let t122 = p.front_left_damping * (hd_front_left
+            - (z_dot
+                    + (mul_add(
+                            p.front_left_point_y,
+                            t0,
+                            mul_add(
+                                pitch_dot * p.front_left_point_z,
+                                -t7,
+                                -roll_dot * p.front_left_point_z * t4,
+                            ),
+                        )
+                            - mul_add(
+                                roll_dot * p.front_left_point_x,
+                                -t8,
+                                pitch_dot * p.front_left_point_x * t3,
+                            ))));
+    let t123 = p.front_right_stiffness * (-(z
+                + mul_add(
+                    p.front_right_point_x,
+                    -t7,
+                    mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                ))
+            + p.front_right_free_length + h_front_right);
+    let t124 = p.front_right_damping * (hd_front_right
+            - (z_dot
+                    + (mul_add(
+                            p.front_right_point_y,
+                            t0,
+                            mul_add(
+                                pitch_dot * p.front_right_point_z,
+                                -t7,
+                                -roll_dot * p.front_right_point_z * t4,
+                            ),
+                        )
+                            - mul_add(
+                                roll_dot * p.front_right_point_x,
+                                -t8,
+                                pitch_dot * p.front_right_point_x * t3,
+                            ))));
+    let t125 = p.rear_left_stiffness * (-(z
+                + mul_add(
+                    p.rear_left_point_x,
+                    -t7,
+                    mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                ))
+            + p.rear_left_free_length + h_rear_left);
+    let t126 = p.rear_left_damping * (hd_rear_left
+            - (z_dot
+                    + (mul_add(
+                            p.rear_left_point_y,
+                            t0,
+                            mul_add(
+                                pitch_dot * p.rear_left_point_z,
+                                -t7,
+                                -roll_dot * p.rear_left_point_z * t4,
+                            ),
+                        )
+                            - mul_add(
+                                roll_dot * p.rear_left_point_x,
+                                -t8,
+                                pitch_dot * p.rear_left_point_x * t3,
+                            ))));
+    let t127 = p.rear_right_stiffness * (-(z
+                + mul_add(
+                    p.rear_right_point_x,
+                    -t7,
+                    mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                ))
+            + p.rear_right_free_length + h_rear_right);
+    let t128 = p.rear_right_damping * (hd_rear_right
+            - (z_dot
+                    + (mul_add(
+                            p.rear_right_point_y,
+                            t0,
+                            mul_add(
+                                pitch_dot * p.rear_right_point_z,
+                                -t7,
+                                -roll_dot * p.rear_right_point_z * t4,
+                            ),
+                        )
+                            - mul_add(
+                                roll_dot * p.rear_right_point_x,
+                                -t8,
+                                pitch_dot * p.rear_right_point_x * t3,
+                            ))));
+    let t129 = p.a1_q2_mass * mul_add(
+        p.a1_q2_com_z,
+        p.a1_q2_com_z,
+        mul_add(p.a1_q2_com_y, p.a1_q2_com_y, p.a1_q2_com_x * p.a1_q2_com_x),
+    );
+    let t130 = p.a1_q3_mass * mul_add(p.a1_q3_com_z, p.a1_q3_com_z, p.a1_q3_com_y * p.a1_q3_com_y);
+    let t131 = p.a1_q4_com_z * t46;
+    let t132 = p.a1_q6_com_z * t61;
+    let t133 = p.a2_q2_mass * mul_add(
+        p.a2_q2_com_z,
+        p.a2_q2_com_z,
+        mul_add(p.a2_q2_com_y, p.a2_q2_com_y, p.a2_q2_com_x * p.a2_q2_com_x),
+    );
+    let t134 = p.a2_q3_mass * mul_add(p.a2_q3_com_z, p.a2_q3_com_z, p.a2_q3_com_y * p.a2_q3_com_y);
+    let t135 = p.a2_q4_com_z * t94;
+    let t136 = p.a2_q6_com_z * t109;
+    let t137 = p.a2_q6_inertia_xx + t136;
+    let t138 = p.a2_q6_inertia_yy + t136;
+    let t139 = p.object_com_z * t112;
+    let t140 = (p.a1_q6_inertia_xx + t132) + (p.object_inertia_xx + t139);
+    let t141 = (p.a1_q6_inertia_yy + t132) + (p.object_inertia_yy + t139);
+    let t142 = p.a1_q6_inertia_zz + p.object_inertia_zz;
+    h[11][11] = t142;
+    let t143 = c_a1_q5 * t142;
+    h[9][11] = t143;
+    h[11][9] = t143;
+    let t144 = s_a1_q5 * t142;
+    let t145 = t61 + t112;
+    g[10] = mul_add(t36, s_a1_q5, mul_add(t21, s_a1_q4, t35 * c_a1_q4) * c_a1_q5) * t145;
+    let t146 = s_a1_q5 * t145;
+    g[9] = mul_add(t35, -s_a1_q4, t21 * c_a1_q4) * t146;
+    let t147 = c_a1_q5 * t145;
+    let t148 = mul_add(t137, -t102, t138 * t102);
+    let t149 = s_a2_q5 * t148;
+    let t150 = c_a2_q5 * t148;
+    let t151 = p.a2_q5_inertia_xx + mul_add(t138, t103, t137 * t101);
+    let t152 = p.a2_q5_inertia_yy + p.a2_q6_inertia_zz;
+    let t153 = p.a2_q5_inertia_zz + mul_add(t138, t101, t137 * t103);
+    h[16][16] = t153;
+    let t154 = p.a2_q5_mass + p.a2_q6_mass;
+    let t155 = p.a2_q5_origin_z * t154;
+    let t156 = s_a2_q5 * t109;
+    g[15] = mul_add(t83, -s_a2_q4, t69 * c_a2_q4) * t156;
+    let t157 = c_a2_q4 * t156;
+    let t158 = s_a2_q4 * t156;
+    let t159 = c_a2_q5 * t109;
+    let t160 = s_a2_q4 * t159;
+    let t161 = c_a2_q4 * t159;
+    let t162 = t149;
+    h[15][16] = t162;
+    h[16][15] = t162;
+    let t163 = p.a2_q5_origin_z * t159;
+    let t164 = mul_add(2.0, t163, p.a2_q5_origin_z * t155);
+    let t165 = mul_add(p.a2_q5_origin_z, t156, mul_add(t152, -t96, t151 * t96));
+    let t166 = (p.a2_q4_inertia_xx + t135) + (mul_add(t152, t97, t151 * t95) + t164);
+    let t167 = (p.a2_q4_inertia_yy + t135) + (t153 + t164);
+    let t168 = p.a2_q4_inertia_zz + mul_add(t152, t95, t151 * t97);
+    h[15][15] = t168;
+    let t169 = p.a2_q4_mass + t154;
+    let t170 = p.a2_q4_origin_x * t169;
+    let t171 = t94 + (t159 + t155);
+    let t172 = s_a2_q4 * t150;
+    let t173 = mul_add(c_a2_q4, t166, t172);
+    let t174 = c_a2_q4 * t150;
+    let t175 = mul_add(s_a2_q4, -t167, -t174);
+    let t176 = mul_add(s_a2_q4, t149, c_a2_q4 * t165);
+    let t177 = mul_add(s_a2_q4, -t165, c_a2_q4 * t149);
+    h[14][15] = t177;
+    h[15][14] = t177;
+    let t178 = p.a2_q4_origin_z * t158;
+    let t179 = p.a2_q4_origin_x * t157;
+    let t180 = t178 - t179;
+    let t181 = mul_add(2.0, t180, t169 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t87));
+    let t182 = mul_add(p.a2_q4_origin_x, -t171, t176);
+    let t183 = mul_add(
+        p.a2_q4_origin_z,
+        t157,
+        mul_add(
             p.a2_q4_origin_x,
-            -t205,
-            mul_add(0.00000000000000006123233995736766, t209 + t212, t213),
-        );
-        let t222 = mul_add(
-            p.a2_q4_origin_z,
-            -t201,
-            mul_add(
-                p.a2_q4_origin_x,
-                -t206,
+            -t158,
+            mul_add(p.a2_q4_origin_z, -t170, mul_add(c_a2_q4, -t175, -s_a2_q4 * t173)),
+        ),
+    );
+    let t184 = -t157 + t170;
+    let t185 = (p.a2_q3_inertia_xx + t134)
+        + (mul_add(
+                2.0,
+                t179,
+                mul_add(p.a2_q4_origin_x, -t170, mul_add(s_a2_q4, -t175, c_a2_q4 * t173)),
+            )
+                + t181);
+    let t186 = mul_add(p.a2_q3_com_y, -t85, p.a2_q3_inertia_yy + t134) + (t168 + t181);
+    let t187 = mul_add(-p.a2_q3_com_z, t85, mul_add(p.a2_q4_origin_z, -t171, t177));
+    let t188 = mul_add(p.a2_q3_com_z, -t86, p.a2_q3_inertia_zz + t134)
+        + (mul_add(
+                2.0,
+                -t178,
                 mul_add(
-                    p.a2_q4_origin_z,
-                    -t197,
-                    mul_add(0.00000000000000006123233995736766, t213, -t209) - t212,
-                ),
-            ),
-        );
-        let t223 = t201 + t197;
-        let t224 = (p.a2_q3_inertia_xx + t135)
-            + (mul_add(
-                    2.0,
-                    -t218,
-                    mul_add(p.a2_q4_origin_x, -t197, mul_add(s_a2_q4, -t211, c_a2_q4 * t208)),
-                )
-                    + t220);
-        let t225 = mul_add(p.a2_q3_com_y, -t87, p.a2_q3_inertia_yy + t135)
-            + (mul_add(0.00000000000000006123233995736766, t214 + t215, t216) + t220);
-        let t226 = mul_add(
-            -p.a2_q3_com_z,
-            t87,
-            mul_add(
-                p.a2_q4_origin_z,
-                -t205,
-                mul_add(0.00000000000000006123233995736766, t216, -t214) - t215,
-            ),
-        );
-        let t227 = mul_add(p.a2_q3_com_z, -t88, p.a2_q3_inertia_zz + t135)
-            + (mul_add(
-                    2.0,
-                    -t219,
+                    t169,
+                    -t87,
                     mul_add(
-                        t196,
-                        -t89,
-                        mul_add(
-                            c_a2_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t189, -t207) - t194),
-                            mul_add(
-                                s_a2_q4,
-                                -(mul_add(0.00000000000000006123233995736766, t187, -t210) - t192),
-                                0.00000000000000006123233995736766 * t217,
-                            ),
-                        ),
+                        c_a2_q4,
+                        -mul_add(c_a2_q4, -t167, t172),
+                        -s_a2_q4 * mul_add(s_a2_q4, -t166, t174),
                     ),
-                )
-                    + t220);
-        h[14][14] = t227;
-        let t228 = p.a2_q3_mass + t196;
-        let t229 = p.a2_q3_origin_x * t228;
-        let t230 = t87 + t205;
-        g[14] = -mul_add(t85, -t230, t86 * t223);
-        let t231 = t88 + mul_add(p.a2_q4_origin_z, t196, t206);
-        let t232 = mul_add(s_a2_q3, -t230, c_a2_q3 * t223);
-        let t233 = c_a2_q2 * t232;
-        let t234 = mul_add(c_a2_q3, t230, s_a2_q3 * t223);
-        let t235 = s_a2_q3 * t221;
-        let t236 = mul_add(c_a2_q3, t224, -t235);
-        let t237 = c_a2_q3 * t221;
-        let t238 = mul_add(s_a2_q3, -t225, t237);
-        let t239 = mul_add(s_a2_q3, -t226, c_a2_q3 * t222);
-        let t240 = s_a2_q2 * t239;
-        let t241 = mul_add(c_a2_q3, t226, s_a2_q3 * t222);
-        let t242 = c_a2_q2 * t241;
-        let t243 = p.a2_q3_origin_x * t232;
-        let t244 = mul_add(2.0, t243, p.a2_q3_origin_x * t229);
-        let t245 = (mul_add(p.a2_q2_com_x, -t77, p.a2_q2_inertia_xx) + t134)
-            + mul_add(s_a2_q3, -t238, c_a2_q3 * t236);
-        let t246 = s_a2_q2 * t245;
-        let t247 = mul_add(
-            -p.a2_q2_com_y,
-            t77,
-            mul_add(p.a2_q3_origin_x, -t234, mul_add(c_a2_q3, t238, s_a2_q3 * t236)),
-        );
-        let t248 = mul_add(-p.a2_q2_com_z, t77, mul_add(p.a2_q3_origin_x, -t231, t239));
-        let t249 = s_a2_q2 * t248;
-        let t250 = mul_add(p.a2_q2_com_y, -t78, p.a2_q2_inertia_yy + t134)
-            + (mul_add(
-                    c_a2_q3,
-                    mul_add(c_a2_q3, t225, t235),
-                    s_a2_q3 * mul_add(s_a2_q3, t224, t237),
-                )
-                    + t244);
-        let t251 = c_a2_q2 * t250;
-        let t252 = mul_add(-p.a2_q2_com_z, t78, t241);
-        let t253 = c_a2_q2 * t252;
-        let t254 = mul_add(p.a2_q2_com_z, -t79, p.a2_q2_inertia_zz + t134) + (t227 + t244);
-        h[13][13] = t254;
-        let t255 = p.a2_q2_mass + t228;
-        let t256 = p.a2_mount_x * t255;
-        let t257 = p.a2_mount_y * t255;
-        let t258 = p.a2_q2_origin_z * t255;
-        let t259 = t77 + (t232 + t229);
-        let t260 = s_a2_q2 * t259;
-        let t261 = t78 + t234;
-        g[13] = -mul_add(t74, -t261, t75 * t259);
-        let t262 = c_a2_q2 * t261;
-        let t263 = t79 + t231;
-        let t264 = c_a2_q2 * t259;
-        let t265 = s_a2_q2 * t261;
-        let t266 = t264 - t265;
-        let t267 = t260 + t262;
-        let t268 = mul_add(0.00000000000000006123233995736766, t260 + t262, -t263);
-        g[12] = -mul_add(t69, -t268, t70 * t266);
-        let t269 = mul_add(0.00000000000000006123233995736766, t263, t267);
-        let t270 = s_a2_q2 * t247;
-        let t271 = mul_add(c_a2_q2, t245, -t270);
-        let t272 = s_a2_q2 * t271;
-        let t273 = c_a2_q2 * t247;
-        let t274 = mul_add(s_a2_q2, -t250, t273);
-        let t275 = c_a2_q2 * t274;
-        let t276 = mul_add(s_a2_q2, -t252, c_a2_q2 * t248);
-        let t277 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t273 + t246, -t248);
-        let t278 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t270 + t251, -t252);
-        let t279 = mul_add(0.00000000000000006123233995736766, t249 + t253, -t254);
-        let t280 = mul_add(0.00000000000000006123233995736766, t254, t249) + t253;
-        h[12][13] = t280;
-        h[13][12] = t280;
-        let t281 = mul_add(0.00000000000000006123233995736766, t272 + t275, -t276);
-        let t282 = mul_add(2.0 * p.a2_q2_origin_z, t269, p.a2_q2_origin_z * t258);
-        let t283 = mul_add(s_a2_q2, -t274, c_a2_q2 * t271) + t282;
-        let t284 = mul_add(
-            p.a2_q2_origin_z,
-            -t266,
-            mul_add(0.00000000000000006123233995736766, t276, t272) + t275,
-        );
-        let t285 = mul_add(0.00000000000000006123233995736766, t277 + t278, -t279) + t282;
-        let t286 = mul_add(
-            p.a2_q2_origin_z,
-            -t268,
-            mul_add(0.00000000000000006123233995736766, t279, t277) + t278,
-        );
-        let t287 = t269 + t258;
-        let t288 = p.a2_q1_inertia_zz
-            + mul_add(
-                c_a2_q2,
-                mul_add(0.00000000000000006123233995736766, t252, t270) + t251,
-                mul_add(
-                    s_a2_q2,
-                    mul_add(0.00000000000000006123233995736766, t248, t273) + t246,
-                    0.00000000000000006123233995736766 * t280,
                 ),
-            );
-        h[12][12] = t288;
-        let t289 = mul_add(s_a2_q1, -t268, c_a2_q1 * t266);
-        let t290 = mul_add(c_a2_q1, t268, s_a2_q1 * t266);
-        let t291 = s_a2_q1 * t281;
-        let t292 = mul_add(c_a2_q1, t283, -t291);
-        let t293 = c_a2_q1 * t281;
-        let t294 = mul_add(s_a2_q1, -t285, t293);
-        let t295 = mul_add(c_a2_q1, t286, s_a2_q1 * t284);
-        let t296 = p.a2_mount_x * t289;
-        let t297 = p.a2_mount_y * t290;
-        let t298 = p.a2_mount_z * t287;
-        let t299 = mul_add(
-            2.0,
-            t296 + t297 + t298,
-            t255 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t63)),
-        );
-        let t300 = mul_add(p.a2_mount_z, -t289, mul_add(s_a2_q1, -t286, c_a2_q1 * t284));
-        let t301 = 0.00000000000000006123233995736766 * t143;
-        h[10][11] = t301;
-        h[11][10] = t301;
-        let t302 = t141 * t56;
-        let t303 = t142 * t56;
-        let t304 = 0.00000000000000006123233995736766 * (t302 - t303);
-        let t305 = -t302 + t303;
-        let t306 = s_a1_q5 * t305;
-        let t307 = t141 * t55;
-        let t308 = t142 * t54;
-        let t309 = mul_add(0.00000000000000006123233995736766, -(t307 + t308), t301);
-        let t310 = c_a1_q5 * t309;
-        let t311 = 0.000000000000000000000000000000003749399456654644 * t143;
-        let t312 = p.a1_q5_inertia_xx + mul_add(t142, t55, t141 * t54);
-        let t313 = s_a1_q5 * t312;
-        let t314 = p.a1_q5_inertia_yy
-            + mul_add(
-                0.000000000000000000000000000000003749399456654644,
-                mul_add(t142, t54, t141 * t55),
-                t143,
-            );
-        let t315 = c_a1_q5 * t314;
-        let t316 = p.a1_q5_inertia_zz + (t311 + t307 + t308);
-        h[10][10] = t316;
-        let t317 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
-        let t318 = p.a1_q5_origin_z * t317;
-        let t319 = t148;
-        let t320 = -0.00000000000000006123233995736766 * (t146 - t147);
-        g[9] = -mul_add(t49, -t148, -t48 * t320);
-        let t321 = c_a1_q4 * t320;
-        let t322 = mul_add(0.000000000000000000000000000000003749399456654644, t146, t147);
-        let t323 = s_a1_q5 * t304;
-        let t324 = mul_add(c_a1_q5, t312, -t323);
-        let t325 = s_a1_q5 * t324;
-        let t326 = c_a1_q5 * t304;
-        let t327 = mul_add(s_a1_q5, -t314, t326);
-        let t328 = c_a1_q5 * t327;
-        let t329 = mul_add(s_a1_q5, -t309, c_a1_q5 * t305);
-        let t330 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t326 + t313, -t305);
-        let t331 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t323 + t315, -t309);
-        let t332 = mul_add(0.00000000000000006123233995736766, t306 + t310, -t316);
-        let t333 = mul_add(0.00000000000000006123233995736766, t316, t306) + t310;
-        h[9][10] = t333;
-        h[10][9] = t333;
-        let t334 = mul_add(0.00000000000000006123233995736766, t325 + t328, -t329);
-        let t335 = 0.00000000000000006123233995736766 * t333;
-        let t336 = mul_add(2.0 * p.a1_q5_origin_z, t322, p.a1_q5_origin_z * t318);
-        let t337 = p.a1_q5_origin_z * t148;
-        let t338 = (mul_add(0.00000000000000006123233995736766, t329, t325) + t328) + t337;
-        let t339 = s_a1_q4 * t338;
-        let t340 = mul_add(
-            p.a1_q5_origin_z,
-            -t320,
-            mul_add(0.00000000000000006123233995736766, t332, t330) + t331,
-        );
-        let t341 = c_a1_q4 * t340;
-        let t342 = (p.a1_q4_inertia_xx + t132) + (mul_add(s_a1_q5, -t327, c_a1_q5 * t324) + t336);
-        let t343 = s_a1_q4 * t342;
-        let t344 = (p.a1_q4_inertia_yy + t132)
-            + (mul_add(0.00000000000000006123233995736766, t330 + t331, -t332) + t336);
-        let t345 = c_a1_q4 * t344;
-        let t346 = p.a1_q4_inertia_zz
-            + mul_add(
-                c_a1_q5,
-                mul_add(0.00000000000000006123233995736766, t309, t323) + t315,
-                mul_add(
-                    s_a1_q5,
-                    mul_add(0.00000000000000006123233995736766, t305, t326) + t313,
-                    t335,
-                ),
-            );
-        h[9][9] = t346;
-        let t347 = p.a1_q4_mass + t317;
-        let t348 = p.a1_q4_origin_x * t347;
-        let t349 = t50 + (t322 + t318);
-        let t350 = c_a1_q4 * t148;
-        let t351 = s_a1_q4 * t320;
-        let t352 = -t350 - t351;
-        let t353 = s_a1_q4 * t148;
-        let t354 = t353 - t321;
-        let t355 = 0.00000000000000006123233995736766 * t353;
-        let t356 = mul_add(0.00000000000000006123233995736766, t321, t349 - t355);
-        let t357 = mul_add(0.00000000000000006123233995736766, t349, t354);
-        let t358 = s_a1_q4 * t334;
-        let t359 = mul_add(c_a1_q4, t342, -t358);
-        let t360 = s_a1_q4 * t359;
-        let t361 = c_a1_q4 * t334;
-        let t362 = mul_add(s_a1_q4, -t344, t361);
-        let t363 = c_a1_q4 * t362;
-        let t364 = mul_add(s_a1_q4, -t340, c_a1_q4 * t338);
-        let t365 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t361 + t343, t338);
-        let t366 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t358 + t345, t340);
-        let t367 = mul_add(0.00000000000000006123233995736766, t339 + t341, t346);
-        let t368 = mul_add(0.00000000000000006123233995736766, t346, -t339) - t341;
-        let t369 = p.a1_q4_origin_x * t352;
-        let t370 = p.a1_q4_origin_z * t357;
-        let t371 = mul_add(
-            2.0,
-            t369 + t370,
-            t347 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t41),
-        );
-        let t372 = mul_add(
+            )
+                + t181);
+    h[14][14] = t188;
+    let t189 = p.a2_q3_mass + t169;
+    let t190 = p.a2_q3_origin_x * t189;
+    let t191 = t85 + t171;
+    g[14] = -mul_add(t83, -t191, t84 * t184);
+    let t192 = t86 + mul_add(p.a2_q4_origin_z, t169, t158);
+    let t193 = mul_add(s_a2_q3, -t191, c_a2_q3 * t184);
+    let t194 = mul_add(c_a2_q3, t191, s_a2_q3 * t184);
+    let t195 = s_a2_q3 * t182;
+    let t196 = mul_add(c_a2_q3, t185, -t195);
+    let t197 = c_a2_q3 * t182;
+    let t198 = mul_add(s_a2_q3, -t186, t197);
+    let t199 = mul_add(s_a2_q3, -t187, c_a2_q3 * t183);
+    let t200 = mul_add(c_a2_q3, t187, s_a2_q3 * t183);
+    let t201 = p.a2_q3_origin_x * t193;
+    let t202 = mul_add(2.0, t201, p.a2_q3_origin_x * t190);
+    let t203 = (mul_add(p.a2_q2_com_x, -t75, p.a2_q2_inertia_xx) + t133)
+        + mul_add(s_a2_q3, -t198, c_a2_q3 * t196);
+    let t204 = mul_add(
+        -p.a2_q2_com_y,
+        t75,
+        mul_add(p.a2_q3_origin_x, -t194, mul_add(c_a2_q3, t198, s_a2_q3 * t196)),
+    );
+    let t205 = mul_add(-p.a2_q2_com_z, t75, mul_add(p.a2_q3_origin_x, -t192, t199));
+    let t206 = mul_add(p.a2_q2_com_y, -t76, p.a2_q2_inertia_yy + t133)
+        + (mul_add(c_a2_q3, mul_add(c_a2_q3, t186, t195), s_a2_q3 * mul_add(s_a2_q3, t185, t197))
+                + t202);
+    let t207 = mul_add(-p.a2_q2_com_z, t76, t200);
+    let t208 = mul_add(p.a2_q2_com_z, -t77, p.a2_q2_inertia_zz + t133) + (t188 + t202);
+    h[13][13] = t208;
+    let t209 = p.a2_q2_mass + t189;
+    let t210 = p.a2_mount_x * t209;
+    let t211 = p.a2_mount_y * t209;
+    let t212 = p.a2_q2_origin_z * t209;
+    let t213 = t75 + (t193 + t190);
+    let t214 = t76 + t194;
+    g[13] = -mul_add(t73, -t214, t74 * t213);
+    let t215 = t77 + t192;
+    let t216 = mul_add(s_a2_q2, -t214, c_a2_q2 * t213);
+    g[12] = -mul_add(t68, t215, t69 * t216);
+    let t217 = mul_add(c_a2_q2, t214, s_a2_q2 * t213);
+    let t218 = s_a2_q2 * t204;
+    let t219 = mul_add(c_a2_q2, t203, -t218);
+    let t220 = c_a2_q2 * t204;
+    let t221 = mul_add(s_a2_q2, -t206, t220);
+    let t222 = mul_add(s_a2_q2, -t207, c_a2_q2 * t205);
+    let t223 = mul_add(c_a2_q2, t207, s_a2_q2 * t205);
+    h[12][13] = t223;
+    h[13][12] = t223;
+    let t224 = mul_add(2.0 * p.a2_q2_origin_z, t217, p.a2_q2_origin_z * t212);
+    let t225 = mul_add(s_a2_q2, -t221, c_a2_q2 * t219) + t224;
+    let t226 = mul_add(p.a2_q2_origin_z, -t216, mul_add(c_a2_q2, t221, s_a2_q2 * t219));
+    let t227 = t208 + t224;
+    let t228 = mul_add(p.a2_q2_origin_z, t215, -t223);
+    let t229 = t217 + t212;
+    let t230 = p.a2_q1_inertia_zz
+        + mul_add(c_a2_q2, mul_add(c_a2_q2, t206, t218), s_a2_q2 * mul_add(s_a2_q2, t203, t220));
+    h[12][12] = t230;
+    let t231 = mul_add(s_a2_q1, t215, c_a2_q1 * t216);
+    let t232 = mul_add(c_a2_q1, -t215, s_a2_q1 * t216);
+    let t233 = s_a2_q1 * t222;
+    let t234 = mul_add(c_a2_q1, t225, t233);
+    let t235 = c_a2_q1 * t222;
+    let t236 = mul_add(s_a2_q1, -t227, -t235);
+    let t237 = mul_add(c_a2_q1, t228, s_a2_q1 * t226);
+    let t238 = p.a2_mount_x * t231;
+    let t239 = p.a2_mount_y * t232;
+    let t240 = p.a2_mount_z * t229;
+    let t241 = mul_add(
+        2.0,
+        t238 + t239 + t240,
+        t209 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t62)),
+    );
+    let t242 = mul_add(p.a2_mount_z, -t231, mul_add(s_a2_q1, -t228, c_a2_q1 * t226));
+    let t243 = mul_add(t140, -t54, t141 * t54);
+    let t244 = s_a1_q5 * t243;
+    let t245 = c_a1_q5 * t243;
+    let t246 = p.a1_q5_inertia_xx + mul_add(t141, t55, t140 * t53);
+    let t247 = p.a1_q5_inertia_yy + t142;
+    let t248 = p.a1_q5_inertia_zz + mul_add(t141, t53, t140 * t55);
+    h[10][10] = t248;
+    let t249 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
+    let t250 = p.a1_q5_origin_z * t249;
+    let t251 = t244;
+    h[9][10] = t251;
+    h[10][9] = t251;
+    let t252 = p.a1_q5_origin_z * t147;
+    let t253 = mul_add(2.0, t252, p.a1_q5_origin_z * t250);
+    let t254 = mul_add(p.a1_q5_origin_z, t146, mul_add(t247, -t48, t246 * t48));
+    let t255 = (p.a1_q4_inertia_xx + t131) + (mul_add(t247, t49, t246 * t47) + t253);
+    let t256 = (p.a1_q4_inertia_yy + t131) + (t248 + t253);
+    let t257 = p.a1_q4_inertia_zz + mul_add(t247, t47, t246 * t49);
+    h[9][9] = t257;
+    let t258 = p.a1_q4_mass + t249;
+    let t259 = p.a1_q4_origin_x * t258;
+    let t260 = t46 + (t147 + t250);
+    let t261 = c_a1_q4 * t146;
+    let t262 = s_a1_q4 * t146;
+    let t263 = s_a1_q3 * t262;
+    let t264 = c_a1_q3 * t262;
+    let t265 = s_a1_q4 * t245;
+    let t266 = mul_add(c_a1_q4, t255, t265);
+    let t267 = c_a1_q4 * t245;
+    let t268 = mul_add(s_a1_q4, -t256, -t267);
+    let t269 = mul_add(s_a1_q4, t244, c_a1_q4 * t254);
+    let t270 = mul_add(s_a1_q4, -t254, c_a1_q4 * t244);
+    h[8][9] = t270;
+    h[9][8] = t270;
+    let t271 = p.a1_q4_origin_z * t262;
+    let t272 = p.a1_q4_origin_x * t261;
+    let t273 = t271 - t272;
+    let t274 = mul_add(2.0, t273, t258 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t39));
+    let t275 = mul_add(p.a1_q4_origin_x, -t260, t269);
+    let t276 = mul_add(
+        p.a1_q4_origin_z,
+        t261,
+        mul_add(
             p.a1_q4_origin_x,
-            -t356,
-            mul_add(0.00000000000000006123233995736766, t360 + t363, t364),
-        );
-        let t373 = mul_add(
-            p.a1_q4_origin_z,
-            -t352,
-            mul_add(
-                p.a1_q4_origin_x,
-                -t357,
+            -t262,
+            mul_add(p.a1_q4_origin_z, -t259, mul_add(c_a1_q4, -t268, -s_a1_q4 * t266)),
+        ),
+    );
+    let t277 = -t261 + t259;
+    let t278 = (p.a1_q3_inertia_xx + t130)
+        + (mul_add(
+                2.0,
+                t272,
+                mul_add(p.a1_q4_origin_x, -t259, mul_add(s_a1_q4, -t268, c_a1_q4 * t266)),
+            )
+                + t274);
+    let t279 = mul_add(p.a1_q3_com_y, -t37, p.a1_q3_inertia_yy + t130) + (t257 + t274);
+    let t280 = mul_add(-p.a1_q3_com_z, t37, mul_add(p.a1_q4_origin_z, -t260, t270));
+    let t281 = mul_add(p.a1_q3_com_z, -t38, p.a1_q3_inertia_zz + t130)
+        + (mul_add(
+                2.0,
+                -t271,
                 mul_add(
-                    p.a1_q4_origin_z,
-                    -t348,
-                    mul_add(0.00000000000000006123233995736766, t364, -t360) - t363,
+                    t258,
+                    -t39,
+                    mul_add(
+                        c_a1_q4,
+                        -mul_add(c_a1_q4, -t256, t265),
+                        -s_a1_q4 * mul_add(s_a1_q4, -t255, t267),
+                    ),
+                ),
+            )
+                + t274);
+    h[8][8] = t281;
+    let t282 = p.a1_q3_mass + t258;
+    let t283 = p.a1_q3_origin_x * t282;
+    let t284 = t37 + t260;
+    g[8] = -mul_add(t35, -t284, t36 * t277);
+    let t285 = t38 + mul_add(p.a1_q4_origin_z, t258, t262);
+    let t286 = mul_add(s_a1_q3, -t284, c_a1_q3 * t277);
+    let t287 = mul_add(c_a1_q3, t284, s_a1_q3 * t277);
+    let t288 = s_a1_q3 * t275;
+    let t289 = mul_add(c_a1_q3, t278, -t288);
+    let t290 = c_a1_q3 * t275;
+    let t291 = mul_add(s_a1_q3, -t279, t290);
+    let t292 = mul_add(s_a1_q3, -t280, c_a1_q3 * t276);
+    let t293 = mul_add(c_a1_q3, t280, s_a1_q3 * t276);
+    let t294 = p.a1_q3_origin_x * t286;
+    let t295 = mul_add(2.0, t294, p.a1_q3_origin_x * t283);
+    let t296 = (mul_add(p.a1_q2_com_x, -t27, p.a1_q2_inertia_xx) + t129)
+        + mul_add(s_a1_q3, -t291, c_a1_q3 * t289);
+    let t297 = mul_add(
+        -p.a1_q2_com_y,
+        t27,
+        mul_add(p.a1_q3_origin_x, -t287, mul_add(c_a1_q3, t291, s_a1_q3 * t289)),
+    );
+    let t298 = mul_add(-p.a1_q2_com_z, t27, mul_add(p.a1_q3_origin_x, -t285, t292));
+    let t299 = mul_add(p.a1_q2_com_y, -t28, p.a1_q2_inertia_yy + t129)
+        + (mul_add(c_a1_q3, mul_add(c_a1_q3, t279, t288), s_a1_q3 * mul_add(s_a1_q3, t278, t290))
+                + t295);
+    let t300 = mul_add(-p.a1_q2_com_z, t28, t293);
+    let t301 = mul_add(p.a1_q2_com_z, -t29, p.a1_q2_inertia_zz + t129) + (t281 + t295);
+    h[7][7] = t301;
+    let t302 = p.a1_q2_mass + t282;
+    let t303 = p.a1_mount_x * t302;
+    let t304 = p.a1_mount_y * t302;
+    let t305 = p.a1_q2_origin_z * t302;
+    let t306 = t27 + (t286 + t283);
+    let t307 = t28 + t287;
+    g[7] = -mul_add(t25, -t307, t26 * t306);
+    let t308 = t29 + t285;
+    let t309 = mul_add(s_a1_q2, -t307, c_a1_q2 * t306);
+    g[6] = -mul_add(t20, t308, t21 * t309);
+    let t310 = mul_add(c_a1_q2, t307, s_a1_q2 * t306);
+    let t311 = s_a1_q2 * t297;
+    let t312 = mul_add(c_a1_q2, t296, -t311);
+    let t313 = c_a1_q2 * t297;
+    let t314 = mul_add(s_a1_q2, -t299, t313);
+    let t315 = mul_add(s_a1_q2, -t300, c_a1_q2 * t298);
+    let t316 = mul_add(c_a1_q2, t300, s_a1_q2 * t298);
+    h[6][7] = t316;
+    h[7][6] = t316;
+    let t317 = mul_add(2.0 * p.a1_q2_origin_z, t310, p.a1_q2_origin_z * t305);
+    let t318 = mul_add(s_a1_q2, -t314, c_a1_q2 * t312) + t317;
+    let t319 = mul_add(p.a1_q2_origin_z, -t309, mul_add(c_a1_q2, t314, s_a1_q2 * t312));
+    let t320 = t301 + t317;
+    let t321 = mul_add(p.a1_q2_origin_z, t308, -t316);
+    let t322 = t310 + t305;
+    let t323 = p.a1_q1_inertia_zz
+        + mul_add(c_a1_q2, mul_add(c_a1_q2, t299, t311), s_a1_q2 * mul_add(s_a1_q2, t296, t313));
+    h[6][6] = t323;
+    let t324 = mul_add(s_a1_q1, t308, c_a1_q1 * t309);
+    let t325 = mul_add(c_a1_q1, -t308, s_a1_q1 * t309);
+    let t326 = s_a1_q1 * t315;
+    let t327 = mul_add(c_a1_q1, t318, t326);
+    let t328 = c_a1_q1 * t315;
+    let t329 = mul_add(s_a1_q1, -t320, -t328);
+    let t330 = mul_add(c_a1_q1, t321, s_a1_q1 * t319);
+    let t331 = p.a1_mount_x * t324;
+    let t332 = p.a1_mount_y * t325;
+    let t333 = p.a1_mount_z * t322;
+    let t334 = mul_add(
+        2.0,
+        t331 + t332 + t333,
+        t302 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t14)),
+    );
+    let t335 = mul_add(p.a1_mount_z, -t324, mul_add(s_a1_q1, -t321, c_a1_q1 * t319));
+    let t336 = (p.platform_inertia_xx
+            + (mul_add(
+                    2.0,
+                    -t238,
+                    mul_add(p.a2_mount_x, -t210, mul_add(s_a2_q1, -t236, c_a2_q1 * t234)),
+                )
+                    + t241))
+        + (mul_add(
+                2.0,
+                -t331,
+                mul_add(p.a1_mount_x, -t303, mul_add(s_a1_q1, -t329, c_a1_q1 * t327)),
+            )
+                + t334);
+    let t337 = mul_add(
+        p.a2_mount_y,
+        -t231,
+        mul_add(
+            p.a2_mount_x,
+            -t232,
+            mul_add(p.a2_mount_y, -t210, mul_add(c_a2_q1, t236, s_a2_q1 * t234)),
+        ),
+    )
+        + mul_add(
+            p.a1_mount_y,
+            -t324,
+            mul_add(
+                p.a1_mount_x,
+                -t325,
+                mul_add(p.a1_mount_y, -t303, mul_add(c_a1_q1, t329, s_a1_q1 * t327)),
+            ),
+        );
+    let t338 = mul_add(p.a2_mount_x, -t229, mul_add(-p.a2_mount_z, t210, t242))
+        + mul_add(p.a1_mount_x, -t322, mul_add(-p.a1_mount_z, t303, t335));
+    let t339 = (p.platform_inertia_yy
+            + (mul_add(
+                    2.0,
+                    -t239,
+                    mul_add(
+                        p.a2_mount_y,
+                        -t211,
+                        mul_add(
+                            c_a2_q1,
+                            mul_add(c_a2_q1, t227, -t233),
+                            s_a2_q1 * mul_add(s_a2_q1, t225, -t235),
+                        ),
+                    ),
+                )
+                    + t241))
+        + (mul_add(
+                2.0,
+                -t332,
+                mul_add(
+                    p.a1_mount_y,
+                    -t304,
+                    mul_add(
+                        c_a1_q1,
+                        mul_add(c_a1_q1, t320, -t326),
+                        s_a1_q1 * mul_add(s_a1_q1, t318, -t328),
+                    ),
+                ),
+            )
+                + t334);
+    h[5][5] = t339;
+    let t340 = mul_add(
+        p.a2_mount_z,
+        -t232,
+        mul_add(p.a2_mount_y, -t229, mul_add(p.a2_mount_z, -t211, t237)),
+    )
+        + mul_add(
+            p.a1_mount_z,
+            -t325,
+            mul_add(p.a1_mount_y, -t322, mul_add(p.a1_mount_z, -t304, t330)),
+        );
+    let t341 = (p.platform_inertia_zz + (mul_add(2.0, -t240, mul_add(t209, -t62, t230)) + t241))
+        + (mul_add(2.0, -t333, mul_add(t302, -t14, t323)) + t334);
+    let t342 = (p.platform_mass + t209) + t302;
+    h[0][0] = t342;
+    h[1][1] = t342;
+    h[2][2] = t342;
+    g[2] = mul_add(-p.gravity_z, t342, -t127 - t125 - t123 - t121);
+    let t343 = (t231 + t210) + (t324 + t303);
+    let t344 = (t232 + t211) + (t325 + t304);
+    let t345 = c_roll * t344;
+    let t346 = mul_add(p.a2_mount_z, t209, t229) + mul_add(p.a1_mount_z, t302, t322);
+    g[5] = -mul_add(t12, -t346, -t13 * t343)
+        + mul_add(
+            s_pitch,
+            -mul_add(
+                c_roll * p.front_left_point_z,
+                -t121,
+                mul_add(
+                    c_roll * p.front_right_point_z,
+                    -t123,
+                    mul_add(
+                        c_roll * p.rear_left_point_z,
+                        -t125,
+                        -c_roll * p.rear_right_point_z * t127,
+                    ),
+                ),
+            ),
+            c_pitch * mul_add(
+                c_roll * p.front_left_point_x,
+                t121,
+                mul_add(
+                    c_roll * p.front_right_point_x,
+                    t123,
+                    mul_add(
+                        c_roll * p.rear_left_point_x,
+                        t125,
+                        c_roll * p.rear_right_point_x * t127,
+                    ),
                 ),
             ),
         );
-        let t374 = t352 + t348;
-        let t375 = (p.a1_q3_inertia_xx + t131)
-            + (mul_add(
-                    2.0,
-                    -t369,
-                    mul_add(p.a1_q4_origin_x, -t348, mul_add(s_a1_q4, -t362, c_a1_q4 * t359)),
+    let t347 = mul_add(s_pitch, t346, c_pitch * t343);
+    let t348 = mul_add(s_pitch, -t343, c_pitch * t346);
+    g[4] = -mul_add(t348, -t1, p.gravity_z * t345)
+        + mul_add(
+            s_roll,
+            -(mul_add(
+                    s_pitch * p.front_left_point_x,
+                    t121,
+                    mul_add(
+                        s_pitch * p.front_right_point_x,
+                        t123,
+                        mul_add(
+                            s_pitch * p.rear_left_point_x,
+                            t125,
+                            s_pitch * p.rear_right_point_x * t127,
+                        ),
+                    ),
                 )
-                    + t371);
-        let t376 = mul_add(p.a1_q3_com_y, -t39, p.a1_q3_inertia_yy + t131)
-            + (mul_add(0.00000000000000006123233995736766, t365 + t366, t367) + t371);
-        let t377 = mul_add(
-            -p.a1_q3_com_z,
-            t39,
-            mul_add(
-                p.a1_q4_origin_z,
-                -t356,
-                mul_add(0.00000000000000006123233995736766, t367, -t365) - t366,
+                    - mul_add(
+                        c_pitch * p.front_left_point_z,
+                        t121,
+                        mul_add(
+                            c_pitch * p.front_right_point_z,
+                            t123,
+                            mul_add(
+                                c_pitch * p.rear_left_point_z,
+                                t125,
+                                c_pitch * p.rear_right_point_z * t127,
+                            ),
+                        ),
+                    )),
+            c_roll * mul_add(
+                p.front_left_point_y,
+                -t121,
+                mul_add(
+                    p.front_right_point_y,
+                    -t123,
+                    mul_add(p.rear_left_point_y, -t125, -p.rear_right_point_y * t127),
+                ),
             ),
         );
-        let t378 = mul_add(p.a1_q3_com_z, -t40, p.a1_q3_inertia_zz + t131)
-            + (mul_add(
-                    2.0,
-                    -t370,
-                    mul_add(
-                        t347,
-                        -t41,
-                        mul_add(
-                            c_a1_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t340, -t358) - t345),
-                            mul_add(
-                                s_a1_q4,
-                                -(mul_add(0.00000000000000006123233995736766, t338, -t361) - t343),
-                                0.00000000000000006123233995736766 * t368,
-                            ),
-                        ),
-                    ),
-                )
-                    + t371);
-        h[8][8] = t378;
-        let t379 = p.a1_q3_mass + t347;
-        let t380 = p.a1_q3_origin_x * t379;
-        let t381 = t39 + t356;
-        g[8] = -mul_add(t37, -t381, t38 * t374);
-        let t382 = t40 + mul_add(p.a1_q4_origin_z, t347, t357);
-        let t383 = mul_add(s_a1_q3, -t381, c_a1_q3 * t374);
-        let t384 = c_a1_q2 * t383;
-        let t385 = mul_add(c_a1_q3, t381, s_a1_q3 * t374);
-        let t386 = s_a1_q3 * t372;
-        let t387 = mul_add(c_a1_q3, t375, -t386);
-        let t388 = c_a1_q3 * t372;
-        let t389 = mul_add(s_a1_q3, -t376, t388);
-        let t390 = mul_add(s_a1_q3, -t377, c_a1_q3 * t373);
-        let t391 = s_a1_q2 * t390;
-        let t392 = mul_add(c_a1_q3, t377, s_a1_q3 * t373);
-        let t393 = c_a1_q2 * t392;
-        let t394 = p.a1_q3_origin_x * t383;
-        let t395 = mul_add(2.0, t394, p.a1_q3_origin_x * t380);
-        let t396 = (mul_add(p.a1_q2_com_x, -t29, p.a1_q2_inertia_xx) + t130)
-            + mul_add(s_a1_q3, -t389, c_a1_q3 * t387);
-        let t397 = s_a1_q2 * t396;
-        let t398 = mul_add(
-            -p.a1_q2_com_y,
-            t29,
-            mul_add(p.a1_q3_origin_x, -t385, mul_add(c_a1_q3, t389, s_a1_q3 * t387)),
-        );
-        let t399 = mul_add(-p.a1_q2_com_z, t29, mul_add(p.a1_q3_origin_x, -t382, t390));
-        let t400 = s_a1_q2 * t399;
-        let t401 = mul_add(p.a1_q2_com_y, -t30, p.a1_q2_inertia_yy + t130)
-            + (mul_add(
-                    c_a1_q3,
-                    mul_add(c_a1_q3, t376, t386),
-                    s_a1_q3 * mul_add(s_a1_q3, t375, t388),
-                )
-                    + t395);
-        let t402 = c_a1_q2 * t401;
-        let t403 = mul_add(-p.a1_q2_com_z, t30, t392);
-        let t404 = c_a1_q2 * t403;
-        let t405 = mul_add(p.a1_q2_com_z, -t31, p.a1_q2_inertia_zz + t130) + (t378 + t395);
-        h[7][7] = t405;
-        let t406 = p.a1_q2_mass + t379;
-        let t407 = p.a1_mount_x * t406;
-        let t408 = p.a1_mount_y * t406;
-        let t409 = p.a1_q2_origin_z * t406;
-        let t410 = t29 + (t383 + t380);
-        let t411 = s_a1_q2 * t410;
-        let t412 = t30 + t385;
-        g[7] = -mul_add(t25, -t412, t26 * t410);
-        let t413 = c_a1_q2 * t412;
-        let t414 = t31 + t382;
-        let t415 = c_a1_q2 * t410;
-        let t416 = s_a1_q2 * t412;
-        let t417 = t415 - t416;
-        let t418 = t411 + t413;
-        let t419 = mul_add(0.00000000000000006123233995736766, t411 + t413, -t414);
-        g[6] = -mul_add(t20, -t419, t21 * t417);
-        let t420 = mul_add(0.00000000000000006123233995736766, t414, t418);
-        let t421 = s_a1_q2 * t398;
-        let t422 = mul_add(c_a1_q2, t396, -t421);
-        let t423 = s_a1_q2 * t422;
-        let t424 = c_a1_q2 * t398;
-        let t425 = mul_add(s_a1_q2, -t401, t424);
-        let t426 = c_a1_q2 * t425;
-        let t427 = mul_add(s_a1_q2, -t403, c_a1_q2 * t399);
-        let t428 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t424 + t397, -t399);
-        let t429 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t421 + t402, -t403);
-        let t430 = mul_add(0.00000000000000006123233995736766, t400 + t404, -t405);
-        let t431 = mul_add(0.00000000000000006123233995736766, t405, t400) + t404;
-        h[6][7] = t431;
-        h[7][6] = t431;
-        let t432 = mul_add(0.00000000000000006123233995736766, t423 + t426, -t427);
-        let t433 = mul_add(2.0 * p.a1_q2_origin_z, t420, p.a1_q2_origin_z * t409);
-        let t434 = mul_add(s_a1_q2, -t425, c_a1_q2 * t422) + t433;
-        let t435 = mul_add(
-            p.a1_q2_origin_z,
-            -t417,
-            mul_add(0.00000000000000006123233995736766, t427, t423) + t426,
-        );
-        let t436 = mul_add(0.00000000000000006123233995736766, t428 + t429, -t430) + t433;
-        let t437 = mul_add(
-            p.a1_q2_origin_z,
-            -t419,
-            mul_add(0.00000000000000006123233995736766, t430, t428) + t429,
-        );
-        let t438 = t420 + t409;
-        let t439 = p.a1_q1_inertia_zz
-            + mul_add(
-                c_a1_q2,
-                mul_add(0.00000000000000006123233995736766, t403, t421) + t402,
-                mul_add(
-                    s_a1_q2,
-                    mul_add(0.00000000000000006123233995736766, t399, t424) + t397,
-                    0.00000000000000006123233995736766 * t431,
-                ),
-            );
-        h[6][6] = t439;
-        let t440 = mul_add(s_a1_q1, -t419, c_a1_q1 * t417);
-        let t441 = mul_add(c_a1_q1, t419, s_a1_q1 * t417);
-        let t442 = s_a1_q1 * t432;
-        let t443 = mul_add(c_a1_q1, t434, -t442);
-        let t444 = c_a1_q1 * t432;
-        let t445 = mul_add(s_a1_q1, -t436, t444);
-        let t446 = mul_add(c_a1_q1, t437, s_a1_q1 * t435);
-        let t447 = p.a1_mount_x * t440;
-        let t448 = p.a1_mount_y * t441;
-        let t449 = p.a1_mount_z * t438;
-        let t450 = mul_add(
-            2.0,
-            t447 + t448 + t449,
-            t406 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t14)),
-        );
-        let t451 = mul_add(p.a1_mount_z, -t440, mul_add(s_a1_q1, -t437, c_a1_q1 * t435));
-        let t452 = (p.platform_inertia_xx
-                + (mul_add(
-                        2.0,
-                        -t296,
-                        mul_add(p.a2_mount_x, -t256, mul_add(s_a2_q1, -t294, c_a2_q1 * t292)),
-                    )
-                        + t299))
-            + (mul_add(
-                    2.0,
-                    -t447,
-                    mul_add(p.a1_mount_x, -t407, mul_add(s_a1_q1, -t445, c_a1_q1 * t443)),
-                )
-                    + t450);
-        let t453 = mul_add(
-            p.a2_mount_y,
-            -t289,
-            mul_add(
-                p.a2_mount_x,
-                -t290,
-                mul_add(p.a2_mount_y, -t256, mul_add(c_a2_q1, t294, s_a2_q1 * t292)),
-            ),
-        )
-            + mul_add(
-                p.a1_mount_y,
-                -t440,
-                mul_add(
-                    p.a1_mount_x,
-                    -t441,
-                    mul_add(p.a1_mount_y, -t407, mul_add(c_a1_q1, t445, s_a1_q1 * t443)),
-                ),
-            );
-        let t454 = mul_add(p.a2_mount_x, -t287, mul_add(-p.a2_mount_z, t256, t300))
-            + mul_add(p.a1_mount_x, -t438, mul_add(-p.a1_mount_z, t407, t451));
-        let t455 = (p.platform_inertia_yy
-                + (mul_add(
-                        2.0,
-                        -t297,
-                        mul_add(
-                            p.a2_mount_y,
-                            -t257,
-                            mul_add(
-                                c_a2_q1,
-                                mul_add(c_a2_q1, t285, t291),
-                                s_a2_q1 * mul_add(s_a2_q1, t283, t293),
-                            ),
-                        ),
-                    )
-                        + t299))
-            + (mul_add(
-                    2.0,
-                    -t448,
-                    mul_add(
-                        p.a1_mount_y,
-                        -t408,
-                        mul_add(
-                            c_a1_q1,
-                            mul_add(c_a1_q1, t436, t442),
-                            s_a1_q1 * mul_add(s_a1_q1, t434, t444),
-                        ),
-                    ),
-                )
-                    + t450);
-        h[5][5] = t455;
-        let t456 = mul_add(
-            p.a2_mount_z,
-            -t290,
-            mul_add(p.a2_mount_y, -t287, mul_add(p.a2_mount_z, -t257, t295)),
-        )
-            + mul_add(
-                p.a1_mount_z,
-                -t441,
-                mul_add(p.a1_mount_y, -t438, mul_add(p.a1_mount_z, -t408, t446)),
-            );
-        let t457 = (p.platform_inertia_zz + (mul_add(2.0, -t298, mul_add(t255, -t63, t288)) + t299))
-            + (mul_add(2.0, -t449, mul_add(t406, -t14, t439)) + t450);
-        let t458 = (p.platform_mass + t255) + t406;
-        h[0][0] = t458;
-        h[1][1] = t458;
-        h[2][2] = t458;
-        g[2] = mul_add(-p.gravity_z, t458, -t128 - t126 - t124 - t122);
-        let t459 = (t289 + t256) + (t440 + t407);
-        let t460 = (t290 + t257) + (t441 + t408);
-        let t461 = c_roll * t460;
-        let t462 = mul_add(p.a2_mount_z, t255, t287) + mul_add(p.a1_mount_z, t406, t438);
-        g[5] = -mul_add(t12, -t462, -t13 * t459)
-            + mul_add(
-                s_pitch,
-                -mul_add(
-                    c_roll * p.front_left_point_z,
-                    -t122,
-                    mul_add(
-                        c_roll * p.front_right_point_z,
-                        -t124,
-                        mul_add(
-                            c_roll * p.rear_left_point_z,
-                            -t126,
-                            -c_roll * p.rear_right_point_z * t128,
-                        ),
-                    ),
-                ),
-                c_pitch * mul_add(
-                    c_roll * p.front_left_point_x,
-                    t122,
-                    mul_add(
-                        c_roll * p.front_right_point_x,
-                        t124,
-                        mul_add(
-                            c_roll * p.rear_left_point_x,
-                            t126,
-                            c_roll * p.rear_right_point_x * t128,
-                        ),
-                    ),
-                ),
-            );
-        let t463 = mul_add(s_pitch, t462, c_pitch * t459);
-        let t464 = mul_add(s_pitch, -t459, c_pitch * t462);
-        g[4] = -mul_add(t464, -t1, p.gravity_z * t461)
-            + mul_add(
-                s_roll,
-                -(mul_add(
-                        s_pitch * p.front_left_point_x,
-                        t122,
-                        mul_add(
-                            s_pitch * p.front_right_point_x,
-                            t124,
-                            mul_add(
-                                s_pitch * p.rear_left_point_x,
-                                t126,
-                                s_pitch * p.rear_right_point_x * t128,
-                            ),
-                        ),
-                    )
-                        - mul_add(
-                            c_pitch * p.front_left_point_z,
-                            t122,
-                            mul_add(
-                                c_pitch * p.front_right_point_z,
-                                t124,
-                                mul_add(
-                                    c_pitch * p.rear_left_point_z,
-                                    t126,
-                                    c_pitch * p.rear_right_point_z * t128,
-                                ),
-                            ),
-                        )),
-                c_roll * mul_add(
-                    p.front_left_point_y,
-                    -t122,
-                    mul_add(
-                        p.front_right_point_y,
-                        -t124,
-                        mul_add(p.rear_left_point_y, -t126, -p.rear_right_point_y * t128),
-                    ),
-                ),
-            );
-        let t465 = s_pitch * t454;
-        let t466 = mul_add(c_pitch, t452, t465);
-        let t467 = mul_add(s_pitch, t456, c_pitch * t453);
-        h[4][5] = t467;
-        h[5][4] = t467;
-        let t468 = c_pitch * t454;
-        let t469 = mul_add(s_pitch, t457, t468);
-        let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t466, c_pitch * t469), s_roll * t467);
-        h[3][4] = h_3_4;
-        h[4][3] = h_3_4;
-        h[4][4] = mul_add(s_pitch, t469, c_pitch * t466);
-        let t470 = mul_add(s_pitch, -t453, c_pitch * t456);
-        let t471 = mul_add(s_roll, -t464, t461);
-        let h_0_3 = mul_add(c_yaw, -t471, -s_yaw * t463);
-        h[0][3] = h_0_3;
-        h[3][0] = h_0_3;
-        let h_1_3 = mul_add(s_yaw, -t471, c_yaw * t463);
-        h[1][3] = h_1_3;
-        h[3][1] = h_1_3;
-        h[2][4] = t471;
-        h[4][2] = t471;
-        let t472 = mul_add(s_roll, t455, c_roll * t470);
-        h[3][3] = mul_add(
+    let t349 = s_pitch * t338;
+    let t350 = mul_add(c_pitch, t336, t349);
+    let t351 = mul_add(s_pitch, t340, c_pitch * t337);
+    h[4][5] = t351;
+    h[5][4] = t351;
+    let t352 = c_pitch * t338;
+    let t353 = mul_add(s_pitch, t341, t352);
+    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t350, c_pitch * t353), s_roll * t351);
+    h[3][4] = h_3_4;
+    h[4][3] = h_3_4;
+    h[4][4] = mul_add(s_pitch, t353, c_pitch * t350);
+    let t354 = mul_add(s_pitch, -t337, c_pitch * t340);
+    let t355 = mul_add(s_roll, -t348, t345);
+    let h_0_3 = mul_add(c_yaw, -t355, -s_yaw * t347);
+    h[0][3] = h_0_3;
+    h[3][0] = h_0_3;
+    let h_1_3 = mul_add(s_yaw, -t355, c_yaw * t347);
+    h[1][3] = h_1_3;
+    h[3][1] = h_1_3;
+    h[2][4] = t355;
+    h[4][2] = t355;
+    let t356 = mul_add(s_roll, t339, c_roll * t354);
+    h[3][3] = mul_add(
+        c_roll,
+        mul_add(
             c_roll,
             mul_add(
-                c_roll,
-                mul_add(
-                    s_pitch,
-                    -mul_add(s_pitch, -t452, t468),
-                    c_pitch * mul_add(c_pitch, t457, -t465),
-                ),
-                s_roll * t470,
+                s_pitch,
+                -mul_add(s_pitch, -t336, t352),
+                c_pitch * mul_add(c_pitch, t341, -t349),
             ),
-            s_roll * t472,
-        );
-        h[3][5] = t472;
-        h[5][3] = t472;
-        let t473 = mul_add(c_roll, -t464, -s_roll * t460);
-        let h_0_4 = -s_yaw * t473;
-        h[0][4] = h_0_4;
-        h[4][0] = h_0_4;
-        let h_1_4 = c_yaw * t473;
-        h[1][4] = h_1_4;
-        h[4][1] = h_1_4;
-        let t474 = -t463;
-        let h_2_5 = c_roll * t474;
-        h[2][5] = h_2_5;
-        h[5][2] = h_2_5;
-        let t475 = s_roll * t474;
-        let h_0_5 = mul_add(s_yaw, t475, c_yaw * t464);
-        h[0][5] = h_0_5;
-        h[5][0] = h_0_5;
-        let h_1_5 = mul_add(c_yaw, -t475, s_yaw * t464);
-        h[1][5] = h_1_5;
-        h[5][1] = h_1_5;
-        let t476 = -t441;
-        let h_2_6 = mul_add(t476, -t7, s_roll * t440);
-        h[2][6] = h_2_6;
-        h[6][2] = h_2_6;
-        let t477 = t451;
-        let t478 = mul_add(p.a1_mount_z, t476, t446);
-        h[5][6] = t478;
-        h[6][5] = t478;
-        let t479 = t439 + mul_add(p.a1_mount_y, -t476, t447);
-        let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t477, c_pitch * t479), s_roll * t478);
-        h[3][6] = h_3_6;
-        h[6][3] = h_3_6;
-        let h_4_6 = mul_add(s_pitch, t479, c_pitch * t477);
-        h[4][6] = h_4_6;
-        h[6][4] = h_4_6;
-        let t480 = mul_add(t476, t8, c_roll * t440);
-        let h_0_6 = mul_add(s_yaw, -t480, t476 * t5);
-        h[0][6] = h_0_6;
-        h[6][0] = h_0_6;
-        let h_1_6 = mul_add(c_yaw, t480, t476 * t6);
-        h[1][6] = h_1_6;
-        h[6][1] = h_1_6;
-        let t481 = -t418;
-        let t482 = 0.00000000000000006123233995736766 * (t415 - t416);
-        let t483 = mul_add(p.a1_q2_origin_z, -t482, t427);
-        let t484 = mul_add(p.a1_q2_origin_z, t481, t430);
-        let t485 = mul_add(s_a1_q1, -t482, c_a1_q1 * t481);
-        let t486 = mul_add(c_a1_q1, t482, s_a1_q1 * t481);
-        let t487 = mul_add(s_a1_q1, -t484, c_a1_q1 * t483)
-            + mul_add(p.a1_mount_z, -t486, p.a1_mount_y * t417);
-        let t488 = mul_add(c_a1_q1, t484, s_a1_q1 * t483)
-            + mul_add(p.a1_mount_x, -t417, p.a1_mount_z * t485);
-        h[5][7] = t488;
-        h[7][5] = t488;
-        let t489 = t431 + mul_add(p.a1_mount_y, -t485, p.a1_mount_x * t486);
-        let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t487, c_pitch * t489), s_roll * t488);
-        h[3][7] = h_3_7;
-        h[7][3] = h_3_7;
-        let h_4_7 = mul_add(s_pitch, t489, c_pitch * t487);
-        h[4][7] = h_4_7;
-        h[7][4] = h_4_7;
-        let t490 = mul_add(s_pitch, t417, c_pitch * t485);
-        let t491 = mul_add(s_pitch, -t485, c_pitch * t417);
-        let h_2_7 = mul_add(c_roll, t491, s_roll * t486);
-        h[2][7] = h_2_7;
-        h[7][2] = h_2_7;
-        let t492 = mul_add(s_roll, -t491, c_roll * t486);
-        let h_0_7 = mul_add(s_yaw, -t492, c_yaw * t490);
-        h[0][7] = h_0_7;
-        h[7][0] = h_0_7;
-        let h_1_7 = mul_add(c_yaw, t492, s_yaw * t490);
-        h[1][7] = h_1_7;
-        h[7][1] = h_1_7;
-        let t493 = -t385;
-        let t494 = s_a1_q2 * t493;
-        let t495 = t378 + t394;
-        h[7][8] = t495;
-        h[8][7] = t495;
-        let t496 = mul_add(s_a1_q2, -t383, c_a1_q2 * t493);
-        let t497 = 0.00000000000000006123233995736766 * (t494 + t384);
-        let t498 = t494 + t384;
-        let t499 = mul_add(0.00000000000000006123233995736766, t495, t391) + t393;
-        h[6][8] = t499;
-        h[8][6] = t499;
-        let t500 = mul_add(p.a1_q2_origin_z, -t497, mul_add(s_a1_q2, -t392, c_a1_q2 * t390));
-        let t501 = mul_add(
-            p.a1_q2_origin_z,
-            t496,
-            mul_add(0.00000000000000006123233995736766, t391 + t393, -t495),
-        );
-        let t502 = mul_add(s_a1_q1, -t497, c_a1_q1 * t496);
-        let t503 = mul_add(c_a1_q1, t497, s_a1_q1 * t496);
-        let t504 = mul_add(s_a1_q1, -t501, c_a1_q1 * t500)
-            + mul_add(p.a1_mount_z, -t503, p.a1_mount_y * t498);
-        let t505 = mul_add(c_a1_q1, t501, s_a1_q1 * t500)
-            + mul_add(p.a1_mount_x, -t498, p.a1_mount_z * t502);
-        h[5][8] = t505;
-        h[8][5] = t505;
-        let t506 = t499 + mul_add(p.a1_mount_y, -t502, p.a1_mount_x * t503);
-        let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t504, c_pitch * t506), s_roll * t505);
-        h[3][8] = h_3_8;
-        h[8][3] = h_3_8;
-        let h_4_8 = mul_add(s_pitch, t506, c_pitch * t504);
-        h[4][8] = h_4_8;
-        h[8][4] = h_4_8;
-        let t507 = mul_add(s_pitch, t498, c_pitch * t502);
-        let t508 = mul_add(s_pitch, -t502, c_pitch * t498);
-        let h_2_8 = mul_add(c_roll, t508, s_roll * t503);
-        h[2][8] = h_2_8;
-        h[8][2] = h_2_8;
-        let t509 = mul_add(s_roll, -t508, c_roll * t503);
-        let h_0_8 = mul_add(s_yaw, -t509, c_yaw * t507);
-        h[0][8] = h_0_8;
-        h[8][0] = h_0_8;
-        let h_1_8 = mul_add(c_yaw, t509, s_yaw * t507);
-        h[1][8] = h_1_8;
-        h[8][1] = h_1_8;
-        let t510 = t354;
-        let t511 = 0.00000000000000006123233995736766 * t350;
-        let t512 = mul_add(0.00000000000000006123233995736766, -t351, -t511);
-        let t513 = -t352;
-        let t514 = mul_add(p.a1_q4_origin_z, -t512, t364);
-        let t515 = t367 + mul_add(p.a1_q4_origin_x, -t513, p.a1_q4_origin_z * t510);
-        let t516 = mul_add(p.a1_q4_origin_x, t512, t368);
-        h[8][9] = t516;
-        h[9][8] = t516;
-        let t517 = mul_add(s_a1_q3, -t512, c_a1_q3 * t510);
-        let t518 = s_a1_q2 * t517;
-        let t519 = mul_add(c_a1_q3, t512, s_a1_q3 * t510);
-        let t520 = c_a1_q2 * t519;
-        let t521 = mul_add(s_a1_q3, -t515, c_a1_q3 * t514);
-        let t522 = s_a1_q2 * t521;
-        let t523 = mul_add(p.a1_q3_origin_x, -t513, mul_add(c_a1_q3, t515, s_a1_q3 * t514));
-        let t524 = c_a1_q2 * t523;
-        let t525 = mul_add(p.a1_q3_origin_x, t519, t516);
-        h[7][9] = t525;
-        h[9][7] = t525;
-        let t526 = mul_add(s_a1_q2, -t519, c_a1_q2 * t517);
-        let t527 = mul_add(0.00000000000000006123233995736766, t518 + t520, -t513);
-        let t528 = mul_add(0.00000000000000006123233995736766, t513, t518) + t520;
-        let t529 = mul_add(0.00000000000000006123233995736766, t525, t522) + t524;
-        h[6][9] = t529;
-        h[9][6] = t529;
-        let t530 = mul_add(p.a1_q2_origin_z, -t527, mul_add(s_a1_q2, -t523, c_a1_q2 * t521));
-        let t531 = mul_add(
-            p.a1_q2_origin_z,
-            t526,
-            mul_add(0.00000000000000006123233995736766, t522 + t524, -t525),
-        );
-        let t532 = mul_add(s_a1_q1, -t527, c_a1_q1 * t526);
-        let t533 = mul_add(c_a1_q1, t527, s_a1_q1 * t526);
-        let t534 = mul_add(s_a1_q1, -t531, c_a1_q1 * t530)
-            + mul_add(p.a1_mount_z, -t533, p.a1_mount_y * t528);
-        let t535 = mul_add(c_a1_q1, t531, s_a1_q1 * t530)
-            + mul_add(p.a1_mount_x, -t528, p.a1_mount_z * t532);
-        h[5][9] = t535;
-        h[9][5] = t535;
-        let t536 = t529 + mul_add(p.a1_mount_y, -t532, p.a1_mount_x * t533);
-        let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t534, c_pitch * t536), s_roll * t535);
-        h[3][9] = h_3_9;
-        h[9][3] = h_3_9;
-        let h_4_9 = mul_add(s_pitch, t536, c_pitch * t534);
-        h[4][9] = h_4_9;
-        h[9][4] = h_4_9;
-        let t537 = mul_add(s_pitch, t528, c_pitch * t532);
-        let t538 = mul_add(s_pitch, -t532, c_pitch * t528);
-        let h_2_9 = mul_add(c_roll, t538, s_roll * t533);
-        h[2][9] = h_2_9;
-        h[9][2] = h_2_9;
-        let t539 = mul_add(s_roll, -t538, c_roll * t533);
-        let h_0_9 = mul_add(s_yaw, -t539, c_yaw * t537);
-        h[0][9] = h_0_9;
-        h[9][0] = h_0_9;
-        let h_1_9 = mul_add(c_yaw, t539, s_yaw * t537);
-        h[1][9] = h_1_9;
-        h[9][1] = h_1_9;
-        let t540 = mul_add(0.00000000000000006123233995736766, t337, t329);
-        let t541 = s_a1_q4 * t540;
-        let t542 = mul_add(p.a1_q5_origin_z, -t147, t332);
-        let t543 = c_a1_q4 * t542;
-        let t544 = mul_add(c_a1_q4, -t147, t355);
-        let t545 = s_a1_q4 * t147;
-        let t546 = mul_add(
-            0.00000000000000006123233995736766,
-            -t545,
-            mul_add(0.000000000000000000000000000000003749399456654644, -t350, -t319),
-        );
-        let t547 = mul_add(-0.00000000000000006123233995736766, t319, t511) + t545;
-        let t548 = mul_add(p.a1_q4_origin_z, -t546, mul_add(s_a1_q4, -t542, c_a1_q4 * t540));
-        let t549 = mul_add(0.00000000000000006123233995736766, t541 + t543, t333)
-            + mul_add(p.a1_q4_origin_x, -t547, p.a1_q4_origin_z * t544);
-        let t550 = mul_add(p.a1_q4_origin_x, t546, t335 - t541 - t543);
-        h[8][10] = t550;
-        h[10][8] = t550;
-        let t551 = mul_add(s_a1_q3, -t546, c_a1_q3 * t544);
-        let t552 = s_a1_q2 * t551;
-        let t553 = mul_add(c_a1_q3, t546, s_a1_q3 * t544);
-        let t554 = c_a1_q2 * t553;
-        let t555 = mul_add(s_a1_q3, -t549, c_a1_q3 * t548);
-        let t556 = s_a1_q2 * t555;
-        let t557 = mul_add(p.a1_q3_origin_x, -t547, mul_add(c_a1_q3, t549, s_a1_q3 * t548));
-        let t558 = c_a1_q2 * t557;
-        let t559 = mul_add(p.a1_q3_origin_x, t553, t550);
-        h[7][10] = t559;
-        h[10][7] = t559;
-        let t560 = mul_add(s_a1_q2, -t553, c_a1_q2 * t551);
-        let t561 = mul_add(0.00000000000000006123233995736766, t552 + t554, -t547);
-        let t562 = mul_add(0.00000000000000006123233995736766, t547, t552) + t554;
-        let t563 = mul_add(0.00000000000000006123233995736766, t559, t556) + t558;
-        h[6][10] = t563;
-        h[10][6] = t563;
-        let t564 = mul_add(p.a1_q2_origin_z, -t561, mul_add(s_a1_q2, -t557, c_a1_q2 * t555));
-        let t565 = mul_add(
-            p.a1_q2_origin_z,
-            t560,
-            mul_add(0.00000000000000006123233995736766, t556 + t558, -t559),
-        );
-        let t566 = mul_add(s_a1_q1, -t561, c_a1_q1 * t560);
-        let t567 = mul_add(c_a1_q1, t561, s_a1_q1 * t560);
-        let t568 = mul_add(s_a1_q1, -t565, c_a1_q1 * t564)
-            + mul_add(p.a1_mount_z, -t567, p.a1_mount_y * t562);
-        let t569 = mul_add(c_a1_q1, t565, s_a1_q1 * t564)
-            + mul_add(p.a1_mount_x, -t562, p.a1_mount_z * t566);
-        h[5][10] = t569;
-        h[10][5] = t569;
-        let t570 = t563 + mul_add(p.a1_mount_y, -t566, p.a1_mount_x * t567);
-        let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t568, c_pitch * t570), s_roll * t569);
-        h[3][10] = h_3_10;
-        h[10][3] = h_3_10;
-        let h_4_10 = mul_add(s_pitch, t570, c_pitch * t568);
-        h[4][10] = h_4_10;
-        h[10][4] = h_4_10;
-        let t571 = mul_add(s_pitch, t562, c_pitch * t566);
-        let t572 = mul_add(s_pitch, -t566, c_pitch * t562);
-        let h_2_10 = mul_add(c_roll, t572, s_roll * t567);
-        h[2][10] = h_2_10;
-        h[10][2] = h_2_10;
-        let t573 = mul_add(s_roll, -t572, c_roll * t567);
-        let h_0_10 = mul_add(s_yaw, -t573, c_yaw * t571);
-        h[0][10] = h_0_10;
-        h[10][0] = h_0_10;
-        let h_1_10 = mul_add(c_yaw, t573, s_yaw * t571);
-        h[1][10] = h_1_10;
-        h[10][1] = h_1_10;
-        let t574 = mul_add(0.00000000000000006123233995736766, t144, -t301);
-        let t575 = c_a1_q4 * t574;
-        let t576 = t311 + t144;
-        h[9][11] = t576;
-        h[11][9] = t576;
-        let t577 = mul_add(s_a1_q4, -t574, -c_a1_q4 * t145);
-        let t578 = s_a1_q4 * t145;
-        let t579 = mul_add(0.00000000000000006123233995736766, -(t578 - t575), t576);
-        let t580 = mul_add(0.00000000000000006123233995736766, t576, t578) - t575;
-        h[7][11] = t580;
-        h[11][7] = t580;
-        h[8][11] = t580;
-        h[11][8] = t580;
-        let t581 = mul_add(s_a1_q3, -t579, c_a1_q3 * t577);
-        let t582 = s_a1_q2 * t581;
-        let t583 = mul_add(c_a1_q3, t579, s_a1_q3 * t577);
-        let t584 = c_a1_q2 * t583;
-        let t585 = mul_add(s_a1_q2, -t583, c_a1_q2 * t581);
-        let t586 = mul_add(0.00000000000000006123233995736766, t582 + t584, -t580);
-        let t587 = mul_add(0.00000000000000006123233995736766, t580, t582) + t584;
-        h[6][11] = t587;
-        h[11][6] = t587;
-        let t588 = mul_add(s_a1_q1, -t586, c_a1_q1 * t585);
-        let h_4_11 = mul_add(s_pitch, t587, c_pitch * t588);
-        h[4][11] = h_4_11;
-        h[11][4] = h_4_11;
-        let t589 = mul_add(c_a1_q1, t586, s_a1_q1 * t585);
-        let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t588, c_pitch * t587), s_roll * t589);
-        h[3][11] = h_3_11;
-        h[11][3] = h_3_11;
-        h[5][11] = t589;
-        h[11][5] = t589;
-        let t590 = -t290;
-        let h_2_12 = mul_add(t590, -t7, s_roll * t289);
-        h[2][12] = h_2_12;
-        h[12][2] = h_2_12;
-        let t591 = t300;
-        let t592 = mul_add(p.a2_mount_z, t590, t295);
-        h[5][12] = t592;
-        h[12][5] = t592;
-        let t593 = t288 + mul_add(p.a2_mount_y, -t590, t296);
-        let h_3_12 = mul_add(c_roll, mul_add(s_pitch, -t591, c_pitch * t593), s_roll * t592);
-        h[3][12] = h_3_12;
-        h[12][3] = h_3_12;
-        let h_4_12 = mul_add(s_pitch, t593, c_pitch * t591);
-        h[4][12] = h_4_12;
-        h[12][4] = h_4_12;
-        let t594 = mul_add(t590, t8, c_roll * t289);
-        let h_0_12 = mul_add(s_yaw, -t594, t590 * t5);
-        h[0][12] = h_0_12;
-        h[12][0] = h_0_12;
-        let h_1_12 = mul_add(c_yaw, t594, t590 * t6);
-        h[1][12] = h_1_12;
-        h[12][1] = h_1_12;
-        let t595 = -t267;
-        let t596 = 0.00000000000000006123233995736766 * (t264 - t265);
-        let t597 = mul_add(p.a2_q2_origin_z, -t596, t276);
-        let t598 = mul_add(p.a2_q2_origin_z, t595, t279);
-        let t599 = mul_add(s_a2_q1, -t596, c_a2_q1 * t595);
-        let t600 = mul_add(c_a2_q1, t596, s_a2_q1 * t595);
-        let t601 = mul_add(s_a2_q1, -t598, c_a2_q1 * t597)
-            + mul_add(p.a2_mount_z, -t600, p.a2_mount_y * t266);
-        let t602 = mul_add(c_a2_q1, t598, s_a2_q1 * t597)
-            + mul_add(p.a2_mount_x, -t266, p.a2_mount_z * t599);
-        h[5][13] = t602;
-        h[13][5] = t602;
-        let t603 = t280 + mul_add(p.a2_mount_y, -t599, p.a2_mount_x * t600);
-        let h_3_13 = mul_add(c_roll, mul_add(s_pitch, -t601, c_pitch * t603), s_roll * t602);
-        h[3][13] = h_3_13;
-        h[13][3] = h_3_13;
-        let h_4_13 = mul_add(s_pitch, t603, c_pitch * t601);
-        h[4][13] = h_4_13;
-        h[13][4] = h_4_13;
-        let t604 = mul_add(s_pitch, t266, c_pitch * t599);
-        let t605 = mul_add(s_pitch, -t599, c_pitch * t266);
-        let h_2_13 = mul_add(c_roll, t605, s_roll * t600);
-        h[2][13] = h_2_13;
-        h[13][2] = h_2_13;
-        let t606 = mul_add(s_roll, -t605, c_roll * t600);
-        let h_0_13 = mul_add(s_yaw, -t606, c_yaw * t604);
-        h[0][13] = h_0_13;
-        h[13][0] = h_0_13;
-        let h_1_13 = mul_add(c_yaw, t606, s_yaw * t604);
-        h[1][13] = h_1_13;
-        h[13][1] = h_1_13;
-        let t607 = -t234;
-        let t608 = s_a2_q2 * t607;
-        let t609 = t227 + t243;
-        h[13][14] = t609;
-        h[14][13] = t609;
-        let t610 = mul_add(s_a2_q2, -t232, c_a2_q2 * t607);
-        let t611 = 0.00000000000000006123233995736766 * (t608 + t233);
-        let t612 = t608 + t233;
-        let t613 = mul_add(0.00000000000000006123233995736766, t609, t240) + t242;
-        h[12][14] = t613;
-        h[14][12] = t613;
-        let t614 = mul_add(p.a2_q2_origin_z, -t611, mul_add(s_a2_q2, -t241, c_a2_q2 * t239));
-        let t615 = mul_add(
-            p.a2_q2_origin_z,
-            t610,
-            mul_add(0.00000000000000006123233995736766, t240 + t242, -t609),
-        );
-        let t616 = mul_add(s_a2_q1, -t611, c_a2_q1 * t610);
-        let t617 = mul_add(c_a2_q1, t611, s_a2_q1 * t610);
-        let t618 = mul_add(s_a2_q1, -t615, c_a2_q1 * t614)
-            + mul_add(p.a2_mount_z, -t617, p.a2_mount_y * t612);
-        let t619 = mul_add(c_a2_q1, t615, s_a2_q1 * t614)
-            + mul_add(p.a2_mount_x, -t612, p.a2_mount_z * t616);
-        h[5][14] = t619;
-        h[14][5] = t619;
-        let t620 = t613 + mul_add(p.a2_mount_y, -t616, p.a2_mount_x * t617);
-        let h_3_14 = mul_add(c_roll, mul_add(s_pitch, -t618, c_pitch * t620), s_roll * t619);
-        h[3][14] = h_3_14;
-        h[14][3] = h_3_14;
-        let h_4_14 = mul_add(s_pitch, t620, c_pitch * t618);
-        h[4][14] = h_4_14;
-        h[14][4] = h_4_14;
-        let t621 = mul_add(s_pitch, t612, c_pitch * t616);
-        let t622 = mul_add(s_pitch, -t616, c_pitch * t612);
-        let h_2_14 = mul_add(c_roll, t622, s_roll * t617);
-        h[2][14] = h_2_14;
-        h[14][2] = h_2_14;
-        let t623 = mul_add(s_roll, -t622, c_roll * t617);
-        let h_0_14 = mul_add(s_yaw, -t623, c_yaw * t621);
-        h[0][14] = h_0_14;
-        h[14][0] = h_0_14;
-        let h_1_14 = mul_add(c_yaw, t623, s_yaw * t621);
-        h[1][14] = h_1_14;
-        h[14][1] = h_1_14;
-        let t624 = t203;
-        let t625 = 0.00000000000000006123233995736766 * t199;
-        let t626 = mul_add(0.00000000000000006123233995736766, -t200, -t625);
-        let t627 = -t201;
-        let t628 = mul_add(p.a2_q4_origin_z, -t626, t213);
-        let t629 = t216 + mul_add(p.a2_q4_origin_x, -t627, p.a2_q4_origin_z * t624);
-        let t630 = mul_add(p.a2_q4_origin_x, t626, t217);
-        h[14][15] = t630;
-        h[15][14] = t630;
-        let t631 = mul_add(s_a2_q3, -t626, c_a2_q3 * t624);
-        let t632 = s_a2_q2 * t631;
-        let t633 = mul_add(c_a2_q3, t626, s_a2_q3 * t624);
-        let t634 = c_a2_q2 * t633;
-        let t635 = mul_add(s_a2_q3, -t629, c_a2_q3 * t628);
-        let t636 = s_a2_q2 * t635;
-        let t637 = mul_add(p.a2_q3_origin_x, -t627, mul_add(c_a2_q3, t629, s_a2_q3 * t628));
-        let t638 = c_a2_q2 * t637;
-        let t639 = mul_add(p.a2_q3_origin_x, t633, t630);
-        h[13][15] = t639;
-        h[15][13] = t639;
-        let t640 = mul_add(s_a2_q2, -t633, c_a2_q2 * t631);
-        let t641 = mul_add(0.00000000000000006123233995736766, t632 + t634, -t627);
-        let t642 = mul_add(0.00000000000000006123233995736766, t627, t632) + t634;
-        let t643 = mul_add(0.00000000000000006123233995736766, t639, t636) + t638;
-        h[12][15] = t643;
-        h[15][12] = t643;
-        let t644 = mul_add(p.a2_q2_origin_z, -t641, mul_add(s_a2_q2, -t637, c_a2_q2 * t635));
-        let t645 = mul_add(
-            p.a2_q2_origin_z,
-            t640,
-            mul_add(0.00000000000000006123233995736766, t636 + t638, -t639),
-        );
-        let t646 = mul_add(s_a2_q1, -t641, c_a2_q1 * t640);
-        let t647 = mul_add(c_a2_q1, t641, s_a2_q1 * t640);
-        let t648 = mul_add(s_a2_q1, -t645, c_a2_q1 * t644)
-            + mul_add(p.a2_mount_z, -t647, p.a2_mount_y * t642);
-        let t649 = mul_add(c_a2_q1, t645, s_a2_q1 * t644)
-            + mul_add(p.a2_mount_x, -t642, p.a2_mount_z * t646);
-        h[5][15] = t649;
-        h[15][5] = t649;
-        let t650 = t643 + mul_add(p.a2_mount_y, -t646, p.a2_mount_x * t647);
-        let h_3_15 = mul_add(c_roll, mul_add(s_pitch, -t648, c_pitch * t650), s_roll * t649);
-        h[3][15] = h_3_15;
-        h[15][3] = h_3_15;
-        let h_4_15 = mul_add(s_pitch, t650, c_pitch * t648);
-        h[4][15] = h_4_15;
-        h[15][4] = h_4_15;
-        let t651 = mul_add(s_pitch, t642, c_pitch * t646);
-        let t652 = mul_add(s_pitch, -t646, c_pitch * t642);
-        let h_2_15 = mul_add(c_roll, t652, s_roll * t647);
-        h[2][15] = h_2_15;
-        h[15][2] = h_2_15;
-        let t653 = mul_add(s_roll, -t652, c_roll * t647);
-        let h_0_15 = mul_add(s_yaw, -t653, c_yaw * t651);
-        h[0][15] = h_0_15;
-        h[15][0] = h_0_15;
-        let h_1_15 = mul_add(c_yaw, t653, s_yaw * t651);
-        h[1][15] = h_1_15;
-        h[15][1] = h_1_15;
-        let t654 = mul_add(0.00000000000000006123233995736766, t186, t178);
-        let t655 = s_a2_q4 * t654;
-        let t656 = mul_add(p.a2_q5_origin_z, -t168, t181);
-        let t657 = c_a2_q4 * t656;
-        let t658 = mul_add(c_a2_q4, -t168, t204);
-        let t659 = s_a2_q4 * t168;
-        let t660 = mul_add(
-            0.00000000000000006123233995736766,
-            -t659,
-            mul_add(0.000000000000000000000000000000003749399456654644, -t199, -t167),
-        );
-        let t661 = mul_add(-0.00000000000000006123233995736766, t167, t625) + t659;
-        let t662 = mul_add(p.a2_q4_origin_z, -t660, mul_add(s_a2_q4, -t656, c_a2_q4 * t654));
-        let t663 = mul_add(0.00000000000000006123233995736766, t655 + t657, t182)
-            + mul_add(p.a2_q4_origin_x, -t661, p.a2_q4_origin_z * t658);
-        let t664 = mul_add(p.a2_q4_origin_x, t660, t184 - t655 - t657);
-        h[14][16] = t664;
-        h[16][14] = t664;
-        let t665 = mul_add(s_a2_q3, -t660, c_a2_q3 * t658);
-        let t666 = s_a2_q2 * t665;
-        let t667 = mul_add(c_a2_q3, t660, s_a2_q3 * t658);
-        let t668 = c_a2_q2 * t667;
-        let t669 = mul_add(s_a2_q3, -t663, c_a2_q3 * t662);
-        let t670 = s_a2_q2 * t669;
-        let t671 = mul_add(p.a2_q3_origin_x, -t661, mul_add(c_a2_q3, t663, s_a2_q3 * t662));
-        let t672 = c_a2_q2 * t671;
-        let t673 = mul_add(p.a2_q3_origin_x, t667, t664);
-        h[13][16] = t673;
-        h[16][13] = t673;
-        let t674 = mul_add(s_a2_q2, -t667, c_a2_q2 * t665);
-        let t675 = mul_add(0.00000000000000006123233995736766, t666 + t668, -t661);
-        let t676 = mul_add(0.00000000000000006123233995736766, t661, t666) + t668;
-        let t677 = mul_add(0.00000000000000006123233995736766, t673, t670) + t672;
-        h[12][16] = t677;
-        h[16][12] = t677;
-        let t678 = mul_add(p.a2_q2_origin_z, -t675, mul_add(s_a2_q2, -t671, c_a2_q2 * t669));
-        let t679 = mul_add(
-            p.a2_q2_origin_z,
-            t674,
-            mul_add(0.00000000000000006123233995736766, t670 + t672, -t673),
-        );
-        let t680 = mul_add(s_a2_q1, -t675, c_a2_q1 * t674);
-        let t681 = mul_add(c_a2_q1, t675, s_a2_q1 * t674);
-        let t682 = mul_add(s_a2_q1, -t679, c_a2_q1 * t678)
-            + mul_add(p.a2_mount_z, -t681, p.a2_mount_y * t676);
-        let t683 = mul_add(c_a2_q1, t679, s_a2_q1 * t678)
-            + mul_add(p.a2_mount_x, -t676, p.a2_mount_z * t680);
-        h[5][16] = t683;
-        h[16][5] = t683;
-        let t684 = t677 + mul_add(p.a2_mount_y, -t680, p.a2_mount_x * t681);
-        let h_3_16 = mul_add(c_roll, mul_add(s_pitch, -t682, c_pitch * t684), s_roll * t683);
-        h[3][16] = h_3_16;
-        h[16][3] = h_3_16;
-        let h_4_16 = mul_add(s_pitch, t684, c_pitch * t682);
-        h[4][16] = h_4_16;
-        h[16][4] = h_4_16;
-        let t685 = mul_add(s_pitch, t676, c_pitch * t680);
-        let t686 = mul_add(s_pitch, -t680, c_pitch * t676);
-        let h_2_16 = mul_add(c_roll, t686, s_roll * t681);
-        h[2][16] = h_2_16;
-        h[16][2] = h_2_16;
-        let t687 = mul_add(s_roll, -t686, c_roll * t681);
-        let h_0_16 = mul_add(s_yaw, -t687, c_yaw * t685);
-        h[0][16] = h_0_16;
-        h[16][0] = h_0_16;
-        let h_1_16 = mul_add(c_yaw, t687, s_yaw * t685);
-        h[1][16] = h_1_16;
-        h[16][1] = h_1_16;
-        let t688 = mul_add(0.00000000000000006123233995736766, t111, -t149);
-        let t689 = c_a2_q4 * t688;
-        let t690 = t159 + t111;
-        h[15][17] = t690;
-        h[17][15] = t690;
-        let t691 = mul_add(s_a2_q4, -t688, -c_a2_q4 * t112);
-        let t692 = s_a2_q4 * t112;
-        let t693 = mul_add(0.00000000000000006123233995736766, -(t692 - t689), t690);
-        let t694 = mul_add(0.00000000000000006123233995736766, t690, t692) - t689;
-        h[13][17] = t694;
-        h[17][13] = t694;
-        h[14][17] = t694;
-        h[17][14] = t694;
-        let t695 = mul_add(s_a2_q3, -t693, c_a2_q3 * t691);
-        let t696 = s_a2_q2 * t695;
-        let t697 = mul_add(c_a2_q3, t693, s_a2_q3 * t691);
-        let t698 = c_a2_q2 * t697;
-        let t699 = mul_add(s_a2_q2, -t697, c_a2_q2 * t695);
-        let t700 = mul_add(0.00000000000000006123233995736766, t696 + t698, -t694);
-        let t701 = mul_add(0.00000000000000006123233995736766, t694, t696) + t698;
-        h[12][17] = t701;
-        h[17][12] = t701;
-        let t702 = mul_add(s_a2_q1, -t700, c_a2_q1 * t699);
-        let h_4_17 = mul_add(s_pitch, t701, c_pitch * t702);
-        h[4][17] = h_4_17;
-        h[17][4] = h_4_17;
-        let t703 = mul_add(c_a2_q1, t700, s_a2_q1 * t699);
-        let h_3_17 = mul_add(c_roll, mul_add(s_pitch, -t702, c_pitch * t701), s_roll * t703);
-        h[3][17] = h_3_17;
-        h[17][3] = h_3_17;
-        h[5][17] = t703;
-        h[17][5] = t703;
-        let t704 = yaw_dot * t0;
-        let t705 = roll_dot * t2;
-        let t706 = mul_add(pitch_dot, -w_platform_z, s_pitch * t705);
-        let t707 = mul_add(pitch_dot, w_platform_x, -c_pitch * t705);
-        let t708 = mul_add(p.a1_mount_y, -t707, p.a1_mount_z * t704)
-            + mul_add(w_platform_z, -t16, w_platform_y * t17);
-        let t709 = mul_add(p.a1_mount_z, -t706, p.a1_mount_x * t707)
-            + mul_add(w_platform_x, -t17, w_platform_z * t15);
-        let t710 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t704, c_a1_q1 * t706));
-        let t711 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t706, c_a1_q1 * t704));
-        let t712 = mul_add(
-            p.a1_q2_origin_z,
-            t18,
-            mul_add(p.a1_q2_origin_z, t711, mul_add(s_a1_q1, t709, c_a1_q1 * t708)),
-        );
-        let t713 = mul_add(
-            p.a1_q2_origin_z,
-            t19,
-            mul_add(p.a1_q2_origin_z, -t710, mul_add(s_a1_q1, -t708, c_a1_q1 * t709)),
-        );
-        let t714 = (mul_add(p.a1_mount_x, -t704, p.a1_mount_y * t706)
-                + mul_add(w_platform_y, -t15, w_platform_x * t16))
-            + mul_add(
-                w_a1_q1_x * w_a1_q1_x,
-                -p.a1_q2_origin_z,
-                -w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z,
-            );
-        let t715 = 0.00000000000000006123233995736766 * t707;
-        let t716 = t715 - t711;
-        let t717 = mul_add(
-            a1_q2_dot,
-            w_a1_q2_y,
-            mul_add(
-                0.00000000000000006123233995736766 * s_a1_q2,
-                t711,
-                mul_add(s_a1_q2, t707, c_a1_q2 * t710),
-            ),
-        );
-        let t718 = mul_add(
-            a1_q2_dot,
-            -w_a1_q2_x,
-            mul_add(
-                0.00000000000000006123233995736766 * c_a1_q2,
-                t711,
-                mul_add(s_a1_q2, -t710, c_a1_q2 * t707),
-            ),
-        );
-        let t719 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q2,
-            t713,
-            mul_add(s_a1_q2, t714, c_a1_q2 * t712),
-        );
-        let t720 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q2,
-            t713,
-            mul_add(s_a1_q2, -t712, c_a1_q2 * t714),
-        );
-        let t721 = mul_add(0.00000000000000006123233995736766, t714, -t713);
-        let t722 = t719
-            + mul_add(
-                w_a1_q2_y * w_a1_q2_y,
-                -p.a1_q3_origin_x,
-                -w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x,
-            );
-        let t723 = mul_add(p.a1_q3_origin_x, t22, mul_add(p.a1_q3_origin_x, t716, t720));
-        let t724 = mul_add(p.a1_q3_origin_x, t23, mul_add(p.a1_q3_origin_x, -t718, t721));
-        let t725 = mul_add(a1_q3_dot, w_a1_q3_y, mul_add(s_a1_q3, t718, c_a1_q3 * t717));
-        let t726 = mul_add(a1_q3_dot, -w_a1_q3_x, mul_add(s_a1_q3, -t717, c_a1_q3 * t718));
-        let t727 = mul_add(s_a1_q3, t723, c_a1_q3 * t722);
-        let t728 = mul_add(s_a1_q3, -t722, c_a1_q3 * t723);
-        let t729 = mul_add(p.a1_q4_origin_x, -t34, -w_a1_q3_z * t47)
-            + mul_add(p.a1_q4_origin_z, t726, t727);
-        let t730 = mul_add(p.a1_q4_origin_x, t33, p.a1_q4_origin_z * t36)
-            + (t728 + mul_add(p.a1_q4_origin_z, -t725, p.a1_q4_origin_x * t716));
-        let t731 = mul_add(p.a1_q4_origin_z, -t34, w_a1_q3_x * t47)
-            + mul_add(p.a1_q4_origin_x, -t726, t724);
-        let t732 = mul_add(0.00000000000000006123233995736766, t716, t726);
-        let t733 = mul_add(
-            a1_q4_dot,
-            w_a1_q4_y,
-            mul_add(
-                s_a1_q4,
-                -t716,
-                mul_add(0.00000000000000006123233995736766 * s_a1_q4, t726, c_a1_q4 * t725),
-            ),
-        );
-        let t734 = mul_add(
-            a1_q4_dot,
-            -w_a1_q4_x,
-            mul_add(
-                c_a1_q4,
-                -t716,
-                mul_add(0.00000000000000006123233995736766 * c_a1_q4, t726, -s_a1_q4 * t725),
-            ),
-        );
-        let t735 = mul_add(
-            s_a1_q4,
-            -t731,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t730, c_a1_q4 * t729),
-        );
-        let t736 = mul_add(
-            c_a1_q4,
-            -t731,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t730, -s_a1_q4 * t729),
-        );
-        let t737 = mul_add(0.00000000000000006123233995736766, t731, t730);
-        let t738 = mul_add(p.a1_q5_origin_z, t45, mul_add(p.a1_q5_origin_z, t734, t735));
-        let t739 = mul_add(p.a1_q5_origin_z, t46, mul_add(p.a1_q5_origin_z, -t733, t736));
-        let t740 = t737 + mul_add(p.a1_q5_origin_z, -t42, -p.a1_q5_origin_z * t44);
-        let t741 = mul_add(0.00000000000000006123233995736766, t732, -t734);
-        let t742 = mul_add(
-            a1_q5_dot,
-            w_a1_q5_y,
-            mul_add(
-                0.00000000000000006123233995736766 * s_a1_q5,
-                t734,
-                mul_add(s_a1_q5, t732, c_a1_q5 * t733),
-            ),
-        );
-        let t743 = mul_add(
-            a1_q5_dot,
-            -w_a1_q5_x,
-            mul_add(
-                0.00000000000000006123233995736766 * c_a1_q5,
-                t734,
-                mul_add(s_a1_q5, -t733, c_a1_q5 * t732),
-            ),
-        );
-        let t744 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q5,
-            t739,
-            mul_add(s_a1_q5, t740, c_a1_q5 * t738),
-        );
-        let t745 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t739,
-            mul_add(s_a1_q5, -t738, c_a1_q5 * t740),
-        );
-        let t746 = mul_add(0.00000000000000006123233995736766, t740, -t739);
-        let t747 = mul_add(0.00000000000000006123233995736766, t741, t743);
-        let t748 = mul_add(
-            a1_q6_dot,
-            w_a1_q6_y,
-            mul_add(
-                s_a1_q6,
-                -t741,
-                mul_add(0.00000000000000006123233995736766 * s_a1_q6, t743, c_a1_q6 * t742),
-            ),
-        );
-        let t749 = mul_add(
-            a1_q6_dot,
-            -w_a1_q6_x,
-            mul_add(
-                c_a1_q6,
-                -t741,
-                mul_add(0.00000000000000006123233995736766 * c_a1_q6, t743, -s_a1_q6 * t742),
-            ),
-        );
-        let t750 = mul_add(
-            s_a1_q6,
-            -t746,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t745, c_a1_q6 * t744),
-        );
-        let t751 = mul_add(
-            c_a1_q6,
-            -t746,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t745, -s_a1_q6 * t744),
-        );
-        let t752 = mul_add(0.00000000000000006123233995736766, t746, t745);
-        let t753 = mul_add(p.a2_mount_y, -t707, p.a2_mount_z * t704)
-            + mul_add(w_platform_z, -t65, w_platform_y * t66);
-        let t754 = mul_add(p.a2_mount_z, -t706, p.a2_mount_x * t707)
-            + mul_add(w_platform_x, -t66, w_platform_z * t64);
-        let t755 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t704, c_a2_q1 * t706));
-        let t756 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t706, c_a2_q1 * t704));
-        let t757 = mul_add(
-            p.a2_q2_origin_z,
-            t67,
-            mul_add(p.a2_q2_origin_z, t756, mul_add(s_a2_q1, t754, c_a2_q1 * t753)),
-        );
-        let t758 = mul_add(
-            p.a2_q2_origin_z,
-            t68,
-            mul_add(p.a2_q2_origin_z, -t755, mul_add(s_a2_q1, -t753, c_a2_q1 * t754)),
-        );
-        let t759 = (mul_add(p.a2_mount_x, -t704, p.a2_mount_y * t706)
-                + mul_add(w_platform_y, -t64, w_platform_x * t65))
-            + mul_add(
-                w_a2_q1_x * w_a2_q1_x,
-                -p.a2_q2_origin_z,
-                -w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z,
-            );
-        let t760 = t715 - t756;
-        let t761 = mul_add(
-            a2_q2_dot,
-            w_a2_q2_y,
-            mul_add(
-                0.00000000000000006123233995736766 * s_a2_q2,
-                t756,
-                mul_add(s_a2_q2, t707, c_a2_q2 * t755),
-            ),
-        );
-        let t762 = mul_add(
-            a2_q2_dot,
-            -w_a2_q2_x,
-            mul_add(
-                0.00000000000000006123233995736766 * c_a2_q2,
-                t756,
-                mul_add(s_a2_q2, -t755, c_a2_q2 * t707),
-            ),
-        );
-        let t763 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q2,
-            t758,
-            mul_add(s_a2_q2, t759, c_a2_q2 * t757),
-        );
-        let t764 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q2,
-            t758,
-            mul_add(s_a2_q2, -t757, c_a2_q2 * t759),
-        );
-        let t765 = mul_add(0.00000000000000006123233995736766, t759, -t758);
-        let t766 = t763
-            + mul_add(
-                w_a2_q2_y * w_a2_q2_y,
-                -p.a2_q3_origin_x,
-                -w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x,
-            );
-        let t767 = mul_add(p.a2_q3_origin_x, t71, mul_add(p.a2_q3_origin_x, t760, t764));
-        let t768 = mul_add(p.a2_q3_origin_x, t72, mul_add(p.a2_q3_origin_x, -t762, t765));
-        let t769 = mul_add(a2_q3_dot, w_a2_q3_y, mul_add(s_a2_q3, t762, c_a2_q3 * t761));
-        let t770 = mul_add(a2_q3_dot, -w_a2_q3_x, mul_add(s_a2_q3, -t761, c_a2_q3 * t762));
-        let t771 = mul_add(s_a2_q3, t767, c_a2_q3 * t766);
-        let t772 = mul_add(s_a2_q3, -t766, c_a2_q3 * t767);
-        let t773 = mul_add(p.a2_q4_origin_x, -t82, -w_a2_q3_z * t95)
-            + mul_add(p.a2_q4_origin_z, t770, t771);
-        let t774 = mul_add(p.a2_q4_origin_x, t81, p.a2_q4_origin_z * t84)
-            + (t772 + mul_add(p.a2_q4_origin_z, -t769, p.a2_q4_origin_x * t760));
-        let t775 = mul_add(p.a2_q4_origin_z, -t82, w_a2_q3_x * t95)
-            + mul_add(p.a2_q4_origin_x, -t770, t768);
-        let t776 = mul_add(0.00000000000000006123233995736766, t760, t770);
-        let t777 = mul_add(
-            a2_q4_dot,
-            w_a2_q4_y,
-            mul_add(
-                s_a2_q4,
-                -t760,
-                mul_add(0.00000000000000006123233995736766 * s_a2_q4, t770, c_a2_q4 * t769),
-            ),
-        );
-        let t778 = mul_add(
-            a2_q4_dot,
-            -w_a2_q4_x,
-            mul_add(
-                c_a2_q4,
-                -t760,
-                mul_add(0.00000000000000006123233995736766 * c_a2_q4, t770, -s_a2_q4 * t769),
-            ),
-        );
-        let t779 = mul_add(
-            s_a2_q4,
-            -t775,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t774, c_a2_q4 * t773),
-        );
-        let t780 = mul_add(
-            c_a2_q4,
-            -t775,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t774, -s_a2_q4 * t773),
-        );
-        let t781 = mul_add(0.00000000000000006123233995736766, t775, t774);
-        let t782 = mul_add(p.a2_q5_origin_z, t93, mul_add(p.a2_q5_origin_z, t778, t779));
-        let t783 = mul_add(p.a2_q5_origin_z, t94, mul_add(p.a2_q5_origin_z, -t777, t780));
-        let t784 = t781 + mul_add(p.a2_q5_origin_z, -t90, -p.a2_q5_origin_z * t92);
-        let t785 = mul_add(0.00000000000000006123233995736766, t776, -t778);
-        let t786 = mul_add(
-            a2_q5_dot,
-            w_a2_q5_y,
-            mul_add(
-                0.00000000000000006123233995736766 * s_a2_q5,
-                t778,
-                mul_add(s_a2_q5, t776, c_a2_q5 * t777),
-            ),
-        );
-        let t787 = mul_add(
-            a2_q5_dot,
-            -w_a2_q5_x,
-            mul_add(
-                0.00000000000000006123233995736766 * c_a2_q5,
-                t778,
-                mul_add(s_a2_q5, -t777, c_a2_q5 * t776),
-            ),
-        );
-        let t788 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q5,
-            t783,
-            mul_add(s_a2_q5, t784, c_a2_q5 * t782),
-        );
-        let t789 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t783,
-            mul_add(s_a2_q5, -t782, c_a2_q5 * t784),
-        );
-        let t790 = mul_add(0.00000000000000006123233995736766, t784, -t783);
-        let t791 = mul_add(
-            a2_q6_dot,
-            w_a2_q6_y,
-            mul_add(
-                s_a2_q6,
-                -t785,
-                mul_add(0.00000000000000006123233995736766 * s_a2_q6, t787, c_a2_q6 * t786),
-            ),
-        );
-        let t792 = mul_add(
-            a2_q6_dot,
-            -w_a2_q6_x,
-            mul_add(
-                c_a2_q6,
-                -t785,
-                mul_add(0.00000000000000006123233995736766 * c_a2_q6, t787, -s_a2_q6 * t786),
-            ),
-        );
-        let t793 = mul_add(w_a1_q2_z, -t115, w_a1_q2_y * t116)
-            + (t719 + mul_add(p.a1_q2_com_y, -t716, p.a1_q2_com_z * t718));
-        let t794 = mul_add(w_a1_q2_x, -t116, w_a1_q2_z * t114)
-            + (t720 + mul_add(p.a1_q2_com_z, -t717, p.a1_q2_com_x * t716));
-        let t795 = mul_add(w_a1_q2_y, -t114, w_a1_q2_x * t115)
-            + (t721 + mul_add(p.a1_q2_com_x, -t718, p.a1_q2_com_y * t717));
-        let t796 = mul_add(p.a1_q3_com_z, t35, p.a1_q3_com_y * t33)
-            + (t727 + mul_add(p.a1_q3_com_y, -t716, p.a1_q3_com_z * t726));
-        let t797 = mul_add(p.a1_q3_com_y, -t32, w_a1_q3_z * t117)
-            + mul_add(p.a1_q3_com_z, -t725, t728);
-        let t798 = mul_add(p.a1_q3_com_z, -t32, -w_a1_q3_y * t117)
-            + mul_add(p.a1_q3_com_y, t725, t724);
-        let t799 = mul_add(p.a1_q4_com_z, t45, mul_add(p.a1_q4_com_z, t734, t735));
-        let t800 = mul_add(p.a1_q4_com_z, t46, mul_add(p.a1_q4_com_z, -t733, t736));
-        let t801 = mul_add(p.a1_q6_com_z, t60, mul_add(p.a1_q6_com_z, t749, t750));
-        let t802 = mul_add(p.a1_q6_com_z, t61, mul_add(p.a1_q6_com_z, -t748, t751));
-        let t803 = mul_add(w_a2_q2_z, -t119, w_a2_q2_y * t120)
-            + (t763 + mul_add(p.a2_q2_com_y, -t760, p.a2_q2_com_z * t762));
-        let t804 = mul_add(w_a2_q2_x, -t120, w_a2_q2_z * t118)
-            + (t764 + mul_add(p.a2_q2_com_z, -t761, p.a2_q2_com_x * t760));
-        let t805 = mul_add(w_a2_q2_y, -t118, w_a2_q2_x * t119)
-            + (t765 + mul_add(p.a2_q2_com_x, -t762, p.a2_q2_com_y * t761));
-        let t806 = mul_add(p.a2_q3_com_z, t83, p.a2_q3_com_y * t81)
-            + (t771 + mul_add(p.a2_q3_com_y, -t760, p.a2_q3_com_z * t770));
-        let t807 = mul_add(p.a2_q3_com_y, -t80, w_a2_q3_z * t121)
-            + mul_add(p.a2_q3_com_z, -t769, t772);
-        let t808 = mul_add(p.a2_q3_com_z, -t80, -w_a2_q3_y * t121)
-            + mul_add(p.a2_q3_com_y, t769, t768);
-        let t809 = mul_add(p.a2_q4_com_z, t93, mul_add(p.a2_q4_com_z, t778, t779));
-        let t810 = mul_add(p.a2_q4_com_z, t94, mul_add(p.a2_q4_com_z, -t777, t780));
-        let t811 = mul_add(
-            p.a2_q6_com_z,
-            t106,
-            mul_add(
-                p.a2_q6_com_z,
-                t792,
-                mul_add(
-                    s_a2_q6,
-                    -t790,
-                    mul_add(0.00000000000000006123233995736766 * s_a2_q6, t789, c_a2_q6 * t788),
-                ),
-            ),
-        );
-        let t812 = mul_add(
-            p.a2_q6_com_z,
-            t107,
-            mul_add(
-                p.a2_q6_com_z,
-                -t791,
-                mul_add(
-                    c_a2_q6,
-                    -t790,
-                    mul_add(0.00000000000000006123233995736766 * c_a2_q6, t789, -s_a2_q6 * t788),
-                ),
-            ),
-        );
-        let t813 = p.a2_q6_mass * (mul_add(0.00000000000000006123233995736766, t790, t789)
-                + mul_add(
-                    w_a2_q6_x * w_a2_q6_x,
-                    -p.a2_q6_com_z,
-                    -w_a2_q6_y * w_a2_q6_y * p.a2_q6_com_z,
-                ));
-        let t814 = mul_add(
-            p.a2_q6_inertia_zz,
-            mul_add(0.00000000000000006123233995736766, t785, t787),
-            mul_add(p.a2_q6_inertia_xx, -t105, p.a2_q6_inertia_yy * t105),
-        );
-        c[17] = t814;
-        let t815 = mul_add(
-            -t812,
-            t110,
-            mul_add(
-                p.a2_q6_inertia_xx,
-                t791,
-                mul_add(p.a2_q6_inertia_yy, -t107, p.a2_q6_inertia_zz * t107),
-            ),
-        );
-        let t816 = s_a2_q6 * t815;
-        let t817 = mul_add(
-            t811,
-            t110,
-            mul_add(
-                p.a2_q6_inertia_yy,
-                t792,
-                mul_add(p.a2_q6_inertia_zz, -t106, p.a2_q6_inertia_xx * t106),
-            ),
-        );
-        let t818 = c_a2_q6 * t817;
-        let t819 = mul_add(p.object_com_z, t60, mul_add(p.object_com_z, t749, t750));
-        let t820 = mul_add(p.object_com_z, t61, mul_add(p.object_com_z, -t748, t751));
-        let t821 = mul_add(p.object_mass, t819, p.a1_q6_mass * t801);
-        let t822 = s_a1_q6 * t821;
-        let t823 = mul_add(p.object_mass, t820, p.a1_q6_mass * t802);
-        let t824 = c_a1_q6 * t823;
-        let t825 = mul_add(
-            p.object_mass,
-            t752 + mul_add(p.object_com_z, -t57, -p.object_com_z * t59),
-            p.a1_q6_mass * (t752 + mul_add(p.a1_q6_com_z, -t57, -p.a1_q6_com_z * t59)),
-        );
-        let t826 = mul_add(
-            -t802,
-            t62,
-            mul_add(
-                p.a1_q6_inertia_xx,
-                t748,
-                mul_add(p.a1_q6_inertia_yy, -t61, p.a1_q6_inertia_zz * t61),
-            ),
-        )
-            + mul_add(
-                -t820,
-                t113,
-                mul_add(
-                    p.object_inertia_xx,
-                    t748,
-                    mul_add(p.object_inertia_yy, -t61, p.object_inertia_zz * t61),
-                ),
-            );
-        let t827 = s_a1_q6 * t826;
-        let t828 = mul_add(
-            t801,
-            t62,
-            mul_add(
-                p.a1_q6_inertia_yy,
-                t749,
-                mul_add(p.a1_q6_inertia_zz, -t60, p.a1_q6_inertia_xx * t60),
-            ),
-        )
-            + mul_add(
-                t819,
-                t113,
-                mul_add(
-                    p.object_inertia_yy,
-                    t749,
-                    mul_add(p.object_inertia_zz, -t60, p.object_inertia_xx * t60),
-                ),
-            );
-        let t829 = c_a1_q6 * t828;
-        let t830 = mul_add(
-            p.a1_q6_inertia_zz,
-            t747,
-            mul_add(p.a1_q6_inertia_xx, -t58, p.a1_q6_inertia_yy * t58),
-        )
-            + mul_add(
-                p.object_inertia_zz,
-                t747,
-                mul_add(p.object_inertia_xx, -t58, p.object_inertia_yy * t58),
-            );
-        c[11] = t830;
-        let t831 = t811 * t109;
-        let t832 = t812 * t108;
-        let t833 = mul_add(p.a2_q5_mass, t788, mul_add(t812, -t109, t811 * t108));
-        let t834 = s_a2_q5 * t833;
-        let t835 = mul_add(
-            p.a2_q5_mass,
-            t789,
-            mul_add(0.00000000000000006123233995736766, t831 + t832, t813),
-        );
-        let t836 = c_a2_q5 * t835;
-        let t837 = mul_add(
-            p.a2_q5_mass,
-            t790,
-            mul_add(0.00000000000000006123233995736766, t813, -t831) - t832,
-        );
-        let t838 = mul_add(
-            p.a2_q5_inertia_xx,
-            t786,
-            mul_add(p.a2_q5_inertia_yy, -t101, p.a2_q5_inertia_zz * t101),
-        )
-            + mul_add(s_a2_q6, -t817, c_a2_q6 * t815);
-        let t839 = s_a2_q5 * t838;
-        let t840 = mul_add(
-            p.a2_q5_inertia_yy,
-            t787,
-            mul_add(p.a2_q5_inertia_zz, -t100, p.a2_q5_inertia_xx * t100),
-        )
-            + mul_add(0.00000000000000006123233995736766, t816 + t818, t814);
-        let t841 = c_a2_q5 * t840;
-        let t842 = mul_add(
-            p.a2_q5_inertia_zz,
-            t785,
-            mul_add(p.a2_q5_inertia_xx, -t99, p.a2_q5_inertia_yy * t99),
-        )
-            + (mul_add(0.00000000000000006123233995736766, t814, -t816) - t818);
-        c[16] = t842;
-        let t843 = mul_add(s_a2_q5, -t835, c_a2_q5 * t833);
-        (
-            s_yaw, c_yaw, s_roll, c_roll, s_pitch, c_pitch, t3, t4, t7, t8, t9, t10, t11, s_a1_q1,
-            c_a1_q1, t18, t19, s_a1_q2, c_a1_q2, t22, t23, t24, t29, t30, t31, s_a1_q3, c_a1_q3,
-            t33, t35, t36, t39, t40, s_a1_q4, c_a1_q4, t42, t43, t44, t45, t46, t50, s_a1_q5,
-            c_a1_q5, t51, t52, t53, s_a1_q6, c_a1_q6, s_a2_q1, c_a2_q1, t67, t68, s_a2_q2, c_a2_q2,
-            t71, t72, t73, t77, t78, t79, s_a2_q3, c_a2_q3, t81, t83, t84, t87, t88, s_a2_q4,
-            c_a2_q4, t90, t91, t92, t93, t94, t98, s_a2_q5, c_a2_q5, t123, t125, t127, t129, t704,
-            t706, t707, t716, t717, t718, t725, t726, t732, t733, t734, t737, t741, t742, t743,
-            t744, t745, t746, t760, t761, t762, t769, t770, t776, t777, t778, t781, t793, t794,
-            t795, t796, t797, t798, t799, t800, t803, t804, t805, t806, t807, t808, t809, t810,
-            t821, t822, t823, t824, t825, t826, t827, t828, t829, t830, t834, t836, t837, t838,
-            t839, t840, t841, t842, t843,
-        )
-    };
-    let t844 = mul_add(0.00000000000000006123233995736766, t834 + t836, -t837);
-    let t845 = mul_add(p.a2_q4_mass, t809, t843);
-    let t846 = s_a2_q4 * t845;
-    let t847 = mul_add(p.a2_q4_mass, t810, t844);
-    let t848 = c_a2_q4 * t847;
-    let t849 = mul_add(
-        p.a2_q4_mass,
-        t781 + mul_add(p.a2_q4_com_z, -t90, -p.a2_q4_com_z * t92),
-        mul_add(0.00000000000000006123233995736766, t837, t834) + t836,
+            s_roll * t354,
+        ),
+        s_roll * t356,
     );
-    let t850 = mul_add(
-        -t810,
-        t98,
+    h[3][5] = t356;
+    h[5][3] = t356;
+    let t357 = mul_add(c_roll, -t348, -s_roll * t344);
+    let h_0_4 = -s_yaw * t357;
+    h[0][4] = h_0_4;
+    h[4][0] = h_0_4;
+    let h_1_4 = c_yaw * t357;
+    h[1][4] = h_1_4;
+    h[4][1] = h_1_4;
+    let t358 = -t347;
+    let h_2_5 = c_roll * t358;
+    h[2][5] = h_2_5;
+    h[5][2] = h_2_5;
+    let t359 = s_roll * t358;
+    let h_0_5 = mul_add(s_yaw, t359, c_yaw * t348);
+    h[0][5] = h_0_5;
+    h[5][0] = h_0_5;
+    let h_1_5 = mul_add(c_yaw, -t359, s_yaw * t348);
+    h[1][5] = h_1_5;
+    h[5][1] = h_1_5;
+    let t360 = -t325;
+    let h_2_6 = mul_add(t360, -t7, s_roll * t324);
+    h[2][6] = h_2_6;
+    h[6][2] = h_2_6;
+    let t361 = t335;
+    let t362 = mul_add(p.a1_mount_z, t360, t330);
+    h[5][6] = t362;
+    h[6][5] = t362;
+    let t363 = t323 + mul_add(p.a1_mount_y, -t360, t331);
+    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t361, c_pitch * t363), s_roll * t362);
+    h[3][6] = h_3_6;
+    h[6][3] = h_3_6;
+    let h_4_6 = mul_add(s_pitch, t363, c_pitch * t361);
+    h[4][6] = h_4_6;
+    h[6][4] = h_4_6;
+    let t364 = mul_add(t360, t8, c_roll * t324);
+    let h_0_6 = mul_add(s_yaw, -t364, t360 * t5);
+    h[0][6] = h_0_6;
+    h[6][0] = h_0_6;
+    let h_1_6 = mul_add(c_yaw, t364, t360 * t6);
+    h[1][6] = h_1_6;
+    h[6][1] = h_1_6;
+    let t365 = -t310;
+    let t366 = c_a1_q1 * t365;
+    let t367 = s_a1_q1 * t365;
+    let t368 = mul_add(p.a1_q2_origin_z, t365, -t301);
+    let t369 = mul_add(s_a1_q1, -t368, t328) + mul_add(p.a1_mount_z, -t367, p.a1_mount_y * t309);
+    let t370 = mul_add(c_a1_q1, t368, t326) + mul_add(p.a1_mount_x, -t309, p.a1_mount_z * t366);
+    h[5][7] = t370;
+    h[7][5] = t370;
+    let t371 = t316 + mul_add(p.a1_mount_y, -t366, p.a1_mount_x * t367);
+    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t369, c_pitch * t371), s_roll * t370);
+    h[3][7] = h_3_7;
+    h[7][3] = h_3_7;
+    let h_4_7 = mul_add(s_pitch, t371, c_pitch * t369);
+    h[4][7] = h_4_7;
+    h[7][4] = h_4_7;
+    let t372 = mul_add(s_pitch, t309, c_pitch * t366);
+    let t373 = mul_add(s_pitch, -t366, c_pitch * t309);
+    let h_2_7 = mul_add(c_roll, t373, s_roll * t367);
+    h[2][7] = h_2_7;
+    h[7][2] = h_2_7;
+    let t374 = mul_add(s_roll, -t373, c_roll * t367);
+    let h_0_7 = mul_add(s_yaw, -t374, c_yaw * t372);
+    h[0][7] = h_0_7;
+    h[7][0] = h_0_7;
+    let h_1_7 = mul_add(c_yaw, t374, s_yaw * t372);
+    h[1][7] = h_1_7;
+    h[7][1] = h_1_7;
+    let t375 = -t287;
+    let t376 = t281 + t294;
+    h[7][8] = t376;
+    h[8][7] = t376;
+    let t377 = mul_add(s_a1_q2, -t286, c_a1_q2 * t375);
+    let t378 = c_a1_q1 * t377;
+    let t379 = s_a1_q1 * t377;
+    let t380 = mul_add(c_a1_q2, t286, s_a1_q2 * t375);
+    let t381 = mul_add(s_a1_q2, -t293, c_a1_q2 * t292);
+    let t382 = mul_add(c_a1_q2, t293, s_a1_q2 * t292);
+    h[6][8] = t382;
+    h[8][6] = t382;
+    let t383 = mul_add(p.a1_q2_origin_z, t377, -t376);
+    let t384 = mul_add(s_a1_q1, -t383, c_a1_q1 * t381)
+        + mul_add(p.a1_mount_z, -t379, p.a1_mount_y * t380);
+    let t385 = mul_add(c_a1_q1, t383, s_a1_q1 * t381)
+        + mul_add(p.a1_mount_x, -t380, p.a1_mount_z * t378);
+    h[5][8] = t385;
+    h[8][5] = t385;
+    let t386 = t382 + mul_add(p.a1_mount_y, -t378, p.a1_mount_x * t379);
+    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t384, c_pitch * t386), s_roll * t385);
+    h[3][8] = h_3_8;
+    h[8][3] = h_3_8;
+    let h_4_8 = mul_add(s_pitch, t386, c_pitch * t384);
+    h[4][8] = h_4_8;
+    h[8][4] = h_4_8;
+    let t387 = mul_add(s_pitch, t380, c_pitch * t378);
+    let t388 = mul_add(s_pitch, -t378, c_pitch * t380);
+    let h_2_8 = mul_add(c_roll, t388, s_roll * t379);
+    h[2][8] = h_2_8;
+    h[8][2] = h_2_8;
+    let t389 = mul_add(s_roll, -t388, c_roll * t379);
+    let h_0_8 = mul_add(s_yaw, -t389, c_yaw * t387);
+    h[0][8] = h_0_8;
+    h[8][0] = h_0_8;
+    let h_1_8 = mul_add(c_yaw, t389, s_yaw * t387);
+    h[1][8] = h_1_8;
+    h[8][1] = h_1_8;
+    let t390 = t257 + t273;
+    let t391 = mul_add(s_a1_q3, -t390, c_a1_q3 * t269);
+    let t392 = mul_add(p.a1_q3_origin_x, -t261, mul_add(c_a1_q3, t390, s_a1_q3 * t269));
+    let t393 = mul_add(p.a1_q3_origin_x, t263, t270);
+    h[7][9] = t393;
+    h[9][7] = t393;
+    let t394 = mul_add(s_a1_q2, -t263, c_a1_q2 * t264);
+    let t395 = mul_add(c_a1_q2, t263, s_a1_q2 * t264);
+    let t396 = mul_add(c_a1_q2, t392, s_a1_q2 * t391);
+    h[6][9] = t396;
+    h[9][6] = t396;
+    let t397 = mul_add(p.a1_q2_origin_z, t261, mul_add(s_a1_q2, -t392, c_a1_q2 * t391));
+    let t398 = mul_add(p.a1_q2_origin_z, t394, -t393);
+    let t399 = mul_add(s_a1_q1, t261, c_a1_q1 * t394);
+    let t400 = mul_add(c_a1_q1, -t261, s_a1_q1 * t394);
+    let t401 = mul_add(s_a1_q1, -t398, c_a1_q1 * t397)
+        + mul_add(p.a1_mount_z, -t400, p.a1_mount_y * t395);
+    let t402 = mul_add(c_a1_q1, t398, s_a1_q1 * t397)
+        + mul_add(p.a1_mount_x, -t395, p.a1_mount_z * t399);
+    h[5][9] = t402;
+    h[9][5] = t402;
+    let t403 = t396 + mul_add(p.a1_mount_y, -t399, p.a1_mount_x * t400);
+    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t401, c_pitch * t403), s_roll * t402);
+    h[3][9] = h_3_9;
+    h[9][3] = h_3_9;
+    let h_4_9 = mul_add(s_pitch, t403, c_pitch * t401);
+    h[4][9] = h_4_9;
+    h[9][4] = h_4_9;
+    let t404 = mul_add(s_pitch, t395, c_pitch * t399);
+    let t405 = mul_add(s_pitch, -t399, c_pitch * t395);
+    let h_2_9 = mul_add(c_roll, t405, s_roll * t400);
+    h[2][9] = h_2_9;
+    h[9][2] = h_2_9;
+    let t406 = mul_add(s_roll, -t405, c_roll * t400);
+    let h_0_9 = mul_add(s_yaw, -t406, c_yaw * t404);
+    h[0][9] = h_0_9;
+    h[9][0] = h_0_9;
+    let h_1_9 = mul_add(c_yaw, t406, s_yaw * t404);
+    h[1][9] = h_1_9;
+    h[9][1] = h_1_9;
+    let t407 = -t248 - t252;
+    let t408 = c_a1_q4 * t147;
+    let t409 = s_a1_q4 * t147;
+    let t410 = mul_add(p.a1_q4_origin_z, t146, mul_add(s_a1_q4, -t407, t267));
+    let t411 = t251 + mul_add(p.a1_q4_origin_z, -t408, -p.a1_q4_origin_x * t409);
+    let t412 = mul_add(p.a1_q4_origin_x, -t146, mul_add(c_a1_q4, -t407, -t265));
+    h[8][10] = t412;
+    h[10][8] = t412;
+    let t413 = mul_add(c_a1_q3, -t408, s_a1_q3 * t146);
+    let t414 = mul_add(c_a1_q3, -t146, -s_a1_q3 * t408);
+    let t415 = mul_add(s_a1_q3, -t411, c_a1_q3 * t410);
+    let t416 = mul_add(p.a1_q3_origin_x, -t409, mul_add(c_a1_q3, t411, s_a1_q3 * t410));
+    let t417 = mul_add(p.a1_q3_origin_x, t414, t412);
+    h[7][10] = t417;
+    h[10][7] = t417;
+    let t418 = mul_add(s_a1_q2, -t414, c_a1_q2 * t413);
+    let t419 = mul_add(c_a1_q2, t414, s_a1_q2 * t413);
+    let t420 = mul_add(c_a1_q2, t416, s_a1_q2 * t415);
+    h[6][10] = t420;
+    h[10][6] = t420;
+    let t421 = mul_add(p.a1_q2_origin_z, t409, mul_add(s_a1_q2, -t416, c_a1_q2 * t415));
+    let t422 = mul_add(p.a1_q2_origin_z, t418, -t417);
+    let t423 = mul_add(s_a1_q1, t409, c_a1_q1 * t418);
+    let t424 = mul_add(c_a1_q1, -t409, s_a1_q1 * t418);
+    let t425 = mul_add(s_a1_q1, -t422, c_a1_q1 * t421)
+        + mul_add(p.a1_mount_z, -t424, p.a1_mount_y * t419);
+    let t426 = mul_add(c_a1_q1, t422, s_a1_q1 * t421)
+        + mul_add(p.a1_mount_x, -t419, p.a1_mount_z * t423);
+    h[5][10] = t426;
+    h[10][5] = t426;
+    let t427 = t420 + mul_add(p.a1_mount_y, -t423, p.a1_mount_x * t424);
+    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t425, c_pitch * t427), s_roll * t426);
+    h[3][10] = h_3_10;
+    h[10][3] = h_3_10;
+    let h_4_10 = mul_add(s_pitch, t427, c_pitch * t425);
+    h[4][10] = h_4_10;
+    h[10][4] = h_4_10;
+    let t428 = mul_add(s_pitch, t419, c_pitch * t423);
+    let t429 = mul_add(s_pitch, -t423, c_pitch * t419);
+    let h_2_10 = mul_add(c_roll, t429, s_roll * t424);
+    h[2][10] = h_2_10;
+    h[10][2] = h_2_10;
+    let t430 = mul_add(s_roll, -t429, c_roll * t424);
+    let h_0_10 = mul_add(s_yaw, -t430, c_yaw * t428);
+    h[0][10] = h_0_10;
+    h[10][0] = h_0_10;
+    let h_1_10 = mul_add(c_yaw, t430, s_yaw * t428);
+    h[1][10] = h_1_10;
+    h[10][1] = h_1_10;
+    let t431 = c_a1_q4 * t144;
+    let t432 = s_a1_q4 * t144;
+    h[7][11] = t432;
+    h[11][7] = t432;
+    h[8][11] = t432;
+    h[11][8] = t432;
+    let t433 = mul_add(s_a1_q3, -t143, -c_a1_q3 * t431);
+    let t434 = mul_add(s_a1_q3, -t431, c_a1_q3 * t143);
+    let t435 = mul_add(s_a1_q2, -t434, c_a1_q2 * t433);
+    let t436 = mul_add(c_a1_q2, t434, s_a1_q2 * t433);
+    h[6][11] = t436;
+    h[11][6] = t436;
+    let t437 = mul_add(s_a1_q1, t432, c_a1_q1 * t435);
+    let h_4_11 = mul_add(s_pitch, t436, c_pitch * t437);
+    h[4][11] = h_4_11;
+    h[11][4] = h_4_11;
+    let t438 = mul_add(c_a1_q1, -t432, s_a1_q1 * t435);
+    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t437, c_pitch * t436), s_roll * t438);
+    h[3][11] = h_3_11;
+    h[11][3] = h_3_11;
+    h[5][11] = t438;
+    h[11][5] = t438;
+    let t439 = -t232;
+    let h_2_12 = mul_add(t439, -t7, s_roll * t231);
+    h[2][12] = h_2_12;
+    h[12][2] = h_2_12;
+    let t440 = t242;
+    let t441 = mul_add(p.a2_mount_z, t439, t237);
+    h[5][12] = t441;
+    h[12][5] = t441;
+    let t442 = t230 + mul_add(p.a2_mount_y, -t439, t238);
+    let h_3_12 = mul_add(c_roll, mul_add(s_pitch, -t440, c_pitch * t442), s_roll * t441);
+    h[3][12] = h_3_12;
+    h[12][3] = h_3_12;
+    let h_4_12 = mul_add(s_pitch, t442, c_pitch * t440);
+    h[4][12] = h_4_12;
+    h[12][4] = h_4_12;
+    let t443 = mul_add(t439, t8, c_roll * t231);
+    let h_0_12 = mul_add(s_yaw, -t443, t439 * t5);
+    h[0][12] = h_0_12;
+    h[12][0] = h_0_12;
+    let h_1_12 = mul_add(c_yaw, t443, t439 * t6);
+    h[1][12] = h_1_12;
+    h[12][1] = h_1_12;
+    let t444 = -t217;
+    let t445 = c_a2_q1 * t444;
+    let t446 = s_a2_q1 * t444;
+    let t447 = mul_add(p.a2_q2_origin_z, t444, -t208);
+    let t448 = mul_add(s_a2_q1, -t447, t235) + mul_add(p.a2_mount_z, -t446, p.a2_mount_y * t216);
+    let t449 = mul_add(c_a2_q1, t447, t233) + mul_add(p.a2_mount_x, -t216, p.a2_mount_z * t445);
+    h[5][13] = t449;
+    h[13][5] = t449;
+    let t450 = t223 + mul_add(p.a2_mount_y, -t445, p.a2_mount_x * t446);
+    let h_3_13 = mul_add(c_roll, mul_add(s_pitch, -t448, c_pitch * t450), s_roll * t449);
+    h[3][13] = h_3_13;
+    h[13][3] = h_3_13;
+    let h_4_13 = mul_add(s_pitch, t450, c_pitch * t448);
+    h[4][13] = h_4_13;
+    h[13][4] = h_4_13;
+    let t451 = mul_add(s_pitch, t216, c_pitch * t445);
+    let t452 = mul_add(s_pitch, -t445, c_pitch * t216);
+    let h_2_13 = mul_add(c_roll, t452, s_roll * t446);
+    h[2][13] = h_2_13;
+    h[13][2] = h_2_13;
+    let t453 = mul_add(s_roll, -t452, c_roll * t446);
+    let h_0_13 = mul_add(s_yaw, -t453, c_yaw * t451);
+    h[0][13] = h_0_13;
+    h[13][0] = h_0_13;
+    let h_1_13 = mul_add(c_yaw, t453, s_yaw * t451);
+    h[1][13] = h_1_13;
+    h[13][1] = h_1_13;
+    let t454 = -t194;
+    let t455 = t188 + t201;
+    h[13][14] = t455;
+    h[14][13] = t455;
+    let t456 = mul_add(s_a2_q2, -t193, c_a2_q2 * t454);
+    let t457 = c_a2_q1 * t456;
+    let t458 = s_a2_q1 * t456;
+    let t459 = mul_add(c_a2_q2, t193, s_a2_q2 * t454);
+    let t460 = mul_add(s_a2_q2, -t200, c_a2_q2 * t199);
+    let t461 = mul_add(c_a2_q2, t200, s_a2_q2 * t199);
+    h[12][14] = t461;
+    h[14][12] = t461;
+    let t462 = mul_add(p.a2_q2_origin_z, t456, -t455);
+    let t463 = mul_add(s_a2_q1, -t462, c_a2_q1 * t460)
+        + mul_add(p.a2_mount_z, -t458, p.a2_mount_y * t459);
+    let t464 = mul_add(c_a2_q1, t462, s_a2_q1 * t460)
+        + mul_add(p.a2_mount_x, -t459, p.a2_mount_z * t457);
+    h[5][14] = t464;
+    h[14][5] = t464;
+    let t465 = t461 + mul_add(p.a2_mount_y, -t457, p.a2_mount_x * t458);
+    let h_3_14 = mul_add(c_roll, mul_add(s_pitch, -t463, c_pitch * t465), s_roll * t464);
+    h[3][14] = h_3_14;
+    h[14][3] = h_3_14;
+    let h_4_14 = mul_add(s_pitch, t465, c_pitch * t463);
+    h[4][14] = h_4_14;
+    h[14][4] = h_4_14;
+    let t466 = mul_add(s_pitch, t459, c_pitch * t457);
+    let t467 = mul_add(s_pitch, -t457, c_pitch * t459);
+    let h_2_14 = mul_add(c_roll, t467, s_roll * t458);
+    h[2][14] = h_2_14;
+    h[14][2] = h_2_14;
+    let t468 = mul_add(s_roll, -t467, c_roll * t458);
+    let h_0_14 = mul_add(s_yaw, -t468, c_yaw * t466);
+    h[0][14] = h_0_14;
+    h[14][0] = h_0_14;
+    let h_1_14 = mul_add(c_yaw, t468, s_yaw * t466);
+    h[1][14] = h_1_14;
+    h[14][1] = h_1_14;
+    let t469 = t168 + t180;
+    let t470 = c_a2_q3 * t158;
+    let t471 = s_a2_q3 * t158;
+    let t472 = mul_add(s_a2_q3, -t469, c_a2_q3 * t176);
+    let t473 = mul_add(p.a2_q3_origin_x, -t157, mul_add(c_a2_q3, t469, s_a2_q3 * t176));
+    let t474 = mul_add(p.a2_q3_origin_x, t471, t177);
+    h[13][15] = t474;
+    h[15][13] = t474;
+    let t475 = mul_add(s_a2_q2, -t471, c_a2_q2 * t470);
+    let t476 = mul_add(c_a2_q2, t471, s_a2_q2 * t470);
+    let t477 = mul_add(c_a2_q2, t473, s_a2_q2 * t472);
+    h[12][15] = t477;
+    h[15][12] = t477;
+    let t478 = mul_add(p.a2_q2_origin_z, t157, mul_add(s_a2_q2, -t473, c_a2_q2 * t472));
+    let t479 = mul_add(p.a2_q2_origin_z, t475, -t474);
+    let t480 = mul_add(s_a2_q1, t157, c_a2_q1 * t475);
+    let t481 = mul_add(c_a2_q1, -t157, s_a2_q1 * t475);
+    let t482 = mul_add(s_a2_q1, -t479, c_a2_q1 * t478)
+        + mul_add(p.a2_mount_z, -t481, p.a2_mount_y * t476);
+    let t483 = mul_add(c_a2_q1, t479, s_a2_q1 * t478)
+        + mul_add(p.a2_mount_x, -t476, p.a2_mount_z * t480);
+    h[5][15] = t483;
+    h[15][5] = t483;
+    let t484 = t477 + mul_add(p.a2_mount_y, -t480, p.a2_mount_x * t481);
+    let h_3_15 = mul_add(c_roll, mul_add(s_pitch, -t482, c_pitch * t484), s_roll * t483);
+    h[3][15] = h_3_15;
+    h[15][3] = h_3_15;
+    let h_4_15 = mul_add(s_pitch, t484, c_pitch * t482);
+    h[4][15] = h_4_15;
+    h[15][4] = h_4_15;
+    let t485 = mul_add(s_pitch, t476, c_pitch * t480);
+    let t486 = mul_add(s_pitch, -t480, c_pitch * t476);
+    let h_2_15 = mul_add(c_roll, t486, s_roll * t481);
+    h[2][15] = h_2_15;
+    h[15][2] = h_2_15;
+    let t487 = mul_add(s_roll, -t486, c_roll * t481);
+    let h_0_15 = mul_add(s_yaw, -t487, c_yaw * t485);
+    h[0][15] = h_0_15;
+    h[15][0] = h_0_15;
+    let h_1_15 = mul_add(c_yaw, t487, s_yaw * t485);
+    h[1][15] = h_1_15;
+    h[15][1] = h_1_15;
+    let t488 = -t153 - t163;
+    let t489 = mul_add(p.a2_q4_origin_z, t156, mul_add(s_a2_q4, -t488, t174));
+    let t490 = t162 + mul_add(p.a2_q4_origin_z, -t161, -p.a2_q4_origin_x * t160);
+    let t491 = mul_add(p.a2_q4_origin_x, -t156, mul_add(c_a2_q4, -t488, -t172));
+    h[14][16] = t491;
+    h[16][14] = t491;
+    let t492 = mul_add(c_a2_q3, -t161, s_a2_q3 * t156);
+    let t493 = mul_add(c_a2_q3, -t156, -s_a2_q3 * t161);
+    let t494 = mul_add(s_a2_q3, -t490, c_a2_q3 * t489);
+    let t495 = mul_add(p.a2_q3_origin_x, -t160, mul_add(c_a2_q3, t490, s_a2_q3 * t489));
+    let t496 = mul_add(p.a2_q3_origin_x, t493, t491);
+    h[13][16] = t496;
+    h[16][13] = t496;
+    let t497 = mul_add(s_a2_q2, -t493, c_a2_q2 * t492);
+    let t498 = mul_add(c_a2_q2, t493, s_a2_q2 * t492);
+    let t499 = mul_add(c_a2_q2, t495, s_a2_q2 * t494);
+    h[12][16] = t499;
+    h[16][12] = t499;
+    let t500 = mul_add(p.a2_q2_origin_z, t160, mul_add(s_a2_q2, -t495, c_a2_q2 * t494));
+    let t501 = mul_add(p.a2_q2_origin_z, t497, -t496);
+    let t502 = mul_add(s_a2_q1, t160, c_a2_q1 * t497);
+    let t503 = mul_add(c_a2_q1, -t160, s_a2_q1 * t497);
+    let t504 = mul_add(s_a2_q1, -t501, c_a2_q1 * t500)
+        + mul_add(p.a2_mount_z, -t503, p.a2_mount_y * t498);
+    let t505 = mul_add(c_a2_q1, t501, s_a2_q1 * t500)
+        + mul_add(p.a2_mount_x, -t498, p.a2_mount_z * t502);
+    h[5][16] = t505;
+    h[16][5] = t505;
+    let t506 = t499 + mul_add(p.a2_mount_y, -t502, p.a2_mount_x * t503);
+    let h_3_16 = mul_add(c_roll, mul_add(s_pitch, -t504, c_pitch * t506), s_roll * t505);
+    h[3][16] = h_3_16;
+    h[16][3] = h_3_16;
+    let h_4_16 = mul_add(s_pitch, t506, c_pitch * t504);
+    h[4][16] = h_4_16;
+    h[16][4] = h_4_16;
+    let t507 = mul_add(s_pitch, t498, c_pitch * t502);
+    let t508 = mul_add(s_pitch, -t502, c_pitch * t498);
+    let h_2_16 = mul_add(c_roll, t508, s_roll * t503);
+    h[2][16] = h_2_16;
+    h[16][2] = h_2_16;
+    let t509 = mul_add(s_roll, -t508, c_roll * t503);
+    let h_0_16 = mul_add(s_yaw, -t509, c_yaw * t507);
+    h[0][16] = h_0_16;
+    h[16][0] = h_0_16;
+    let h_1_16 = mul_add(c_yaw, t509, s_yaw * t507);
+    h[1][16] = h_1_16;
+    h[16][1] = h_1_16;
+    let t510 = c_a2_q4 * t111;
+    let t511 = s_a2_q4 * t111;
+    h[13][17] = t511;
+    h[17][13] = t511;
+    h[14][17] = t511;
+    h[17][14] = t511;
+    let t512 = mul_add(s_a2_q3, -t110, -c_a2_q3 * t510);
+    let t513 = mul_add(s_a2_q3, -t510, c_a2_q3 * t110);
+    let t514 = mul_add(s_a2_q2, -t513, c_a2_q2 * t512);
+    let t515 = mul_add(c_a2_q2, t513, s_a2_q2 * t512);
+    h[12][17] = t515;
+    h[17][12] = t515;
+    let t516 = mul_add(s_a2_q1, t511, c_a2_q1 * t514);
+    let h_4_17 = mul_add(s_pitch, t515, c_pitch * t516);
+    h[4][17] = h_4_17;
+    h[17][4] = h_4_17;
+    let t517 = mul_add(c_a2_q1, -t511, s_a2_q1 * t514);
+    let h_3_17 = mul_add(c_roll, mul_add(s_pitch, -t516, c_pitch * t515), s_roll * t517);
+    h[3][17] = h_3_17;
+    h[17][3] = h_3_17;
+    h[5][17] = t517;
+    h[17][5] = t517;
+    let t518 = yaw_dot * t0;
+    let t519 = roll_dot * t2;
+    let t520 = mul_add(pitch_dot, -w_platform_z, s_pitch * t519);
+    let t521 = mul_add(pitch_dot, w_platform_x, -c_pitch * t519);
+    let t522 = mul_add(p.a1_mount_y, -t521, p.a1_mount_z * t518)
+        + mul_add(w_platform_z, -t16, w_platform_y * t17);
+    let t523 = mul_add(p.a1_mount_z, -t520, p.a1_mount_x * t521)
+        + mul_add(w_platform_x, -t17, w_platform_z * t15);
+    let t524 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t518, c_a1_q1 * t520));
+    let t525 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t520, c_a1_q1 * t518));
+    let t526 = mul_add(
+        p.a1_q2_origin_z,
+        t18,
+        mul_add(p.a1_q2_origin_z, t525, mul_add(s_a1_q1, t523, c_a1_q1 * t522)),
+    );
+    let t527 = mul_add(
+        p.a1_q2_origin_z,
+        t19,
+        mul_add(p.a1_q2_origin_z, -t524, mul_add(s_a1_q1, -t522, c_a1_q1 * t523)),
+    );
+    let t528 = (mul_add(p.a1_mount_x, -t518, p.a1_mount_y * t520)
+            + mul_add(w_platform_y, -t15, w_platform_x * t16))
+        + mul_add(
+            w_a1_q1_x * w_a1_q1_x,
+            -p.a1_q2_origin_z,
+            -w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z,
+        );
+    let t529 = mul_add(a1_q2_dot, w_a1_q2_y, mul_add(s_a1_q2, t521, c_a1_q2 * t524));
+    let t530 = mul_add(a1_q2_dot, -w_a1_q2_x, mul_add(s_a1_q2, -t524, c_a1_q2 * t521));
+    let t531 = mul_add(s_a1_q2, t528, c_a1_q2 * t526);
+    let t532 = mul_add(s_a1_q2, -t526, c_a1_q2 * t528);
+    let t533 = t531
+        + mul_add(
+            w_a1_q2_y * w_a1_q2_y,
+            -p.a1_q3_origin_x,
+            -w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x,
+        );
+    let t534 = mul_add(p.a1_q3_origin_x, t22, mul_add(p.a1_q3_origin_x, -t525, t532));
+    let t535 = mul_add(p.a1_q3_origin_x, t23, mul_add(p.a1_q3_origin_x, -t530, -t527));
+    let t536 = mul_add(a1_q3_dot, w_a1_q3_y, mul_add(s_a1_q3, t530, c_a1_q3 * t529));
+    let t537 = mul_add(a1_q3_dot, -w_a1_q3_x, mul_add(s_a1_q3, -t529, c_a1_q3 * t530));
+    let t538 = mul_add(s_a1_q3, t534, c_a1_q3 * t533);
+    let t539 = mul_add(s_a1_q3, -t533, c_a1_q3 * t534);
+    let t540 = mul_add(p.a1_q4_origin_x, -t32, -w_a1_q3_z * t45)
+        + mul_add(p.a1_q4_origin_z, t537, t538);
+    let t541 = mul_add(p.a1_q4_origin_x, t31, p.a1_q4_origin_z * t34)
+        + (t539 + mul_add(p.a1_q4_origin_x, -t525, -p.a1_q4_origin_z * t536));
+    let t542 = mul_add(p.a1_q4_origin_z, -t32, w_a1_q3_x * t45)
+        + mul_add(p.a1_q4_origin_x, -t537, t535);
+    let t543 = mul_add(a1_q4_dot, w_a1_q4_y, mul_add(s_a1_q4, t525, c_a1_q4 * t536));
+    let t544 = mul_add(a1_q4_dot, -w_a1_q4_x, mul_add(s_a1_q4, -t536, c_a1_q4 * t525));
+    let t545 = mul_add(s_a1_q4, -t542, c_a1_q4 * t540);
+    let t546 = mul_add(c_a1_q4, -t542, -s_a1_q4 * t540);
+    let t547 = mul_add(p.a1_q5_origin_z, t43, mul_add(p.a1_q5_origin_z, t544, t545));
+    let t548 = mul_add(p.a1_q5_origin_z, t44, mul_add(p.a1_q5_origin_z, -t543, t546));
+    let t549 = t541 + mul_add(p.a1_q5_origin_z, -t40, -p.a1_q5_origin_z * t42);
+    let t550 = mul_add(a1_q5_dot, w_a1_q5_y, mul_add(s_a1_q5, t537, c_a1_q5 * t543));
+    let t551 = mul_add(a1_q5_dot, -w_a1_q5_x, mul_add(s_a1_q5, -t543, c_a1_q5 * t537));
+    let t552 = mul_add(s_a1_q5, t549, c_a1_q5 * t547);
+    let t553 = mul_add(s_a1_q5, -t547, c_a1_q5 * t549);
+    let t554 = mul_add(a1_q6_dot, w_a1_q6_y, mul_add(s_a1_q6, t544, c_a1_q6 * t550));
+    let t555 = mul_add(a1_q6_dot, -w_a1_q6_x, mul_add(s_a1_q6, -t550, c_a1_q6 * t544));
+    let t556 = mul_add(s_a1_q6, t548, c_a1_q6 * t552);
+    let t557 = mul_add(s_a1_q6, -t552, c_a1_q6 * t548);
+    let t558 = mul_add(p.a2_mount_y, -t521, p.a2_mount_z * t518)
+        + mul_add(w_platform_z, -t64, w_platform_y * t65);
+    let t559 = mul_add(p.a2_mount_z, -t520, p.a2_mount_x * t521)
+        + mul_add(w_platform_x, -t65, w_platform_z * t63);
+    let t560 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t518, c_a2_q1 * t520));
+    let t561 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t520, c_a2_q1 * t518));
+    let t562 = mul_add(
+        p.a2_q2_origin_z,
+        t66,
+        mul_add(p.a2_q2_origin_z, t561, mul_add(s_a2_q1, t559, c_a2_q1 * t558)),
+    );
+    let t563 = mul_add(
+        p.a2_q2_origin_z,
+        t67,
+        mul_add(p.a2_q2_origin_z, -t560, mul_add(s_a2_q1, -t558, c_a2_q1 * t559)),
+    );
+    let t564 = (mul_add(p.a2_mount_x, -t518, p.a2_mount_y * t520)
+            + mul_add(w_platform_y, -t63, w_platform_x * t64))
+        + mul_add(
+            w_a2_q1_x * w_a2_q1_x,
+            -p.a2_q2_origin_z,
+            -w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z,
+        );
+    let t565 = mul_add(a2_q2_dot, w_a2_q2_y, mul_add(s_a2_q2, t521, c_a2_q2 * t560));
+    let t566 = mul_add(a2_q2_dot, -w_a2_q2_x, mul_add(s_a2_q2, -t560, c_a2_q2 * t521));
+    let t567 = mul_add(s_a2_q2, t564, c_a2_q2 * t562);
+    let t568 = mul_add(s_a2_q2, -t562, c_a2_q2 * t564);
+    let t569 = t567
+        + mul_add(
+            w_a2_q2_y * w_a2_q2_y,
+            -p.a2_q3_origin_x,
+            -w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x,
+        );
+    let t570 = mul_add(p.a2_q3_origin_x, t70, mul_add(p.a2_q3_origin_x, -t561, t568));
+    let t571 = mul_add(p.a2_q3_origin_x, t71, mul_add(p.a2_q3_origin_x, -t566, -t563));
+    let t572 = mul_add(a2_q3_dot, w_a2_q3_y, mul_add(s_a2_q3, t566, c_a2_q3 * t565));
+    let t573 = mul_add(a2_q3_dot, -w_a2_q3_x, mul_add(s_a2_q3, -t565, c_a2_q3 * t566));
+    let t574 = mul_add(s_a2_q3, t570, c_a2_q3 * t569);
+    let t575 = mul_add(s_a2_q3, -t569, c_a2_q3 * t570);
+    let t576 = mul_add(p.a2_q4_origin_x, -t80, -w_a2_q3_z * t93)
+        + mul_add(p.a2_q4_origin_z, t573, t574);
+    let t577 = mul_add(p.a2_q4_origin_x, t79, p.a2_q4_origin_z * t82)
+        + (t575 + mul_add(p.a2_q4_origin_x, -t561, -p.a2_q4_origin_z * t572));
+    let t578 = mul_add(p.a2_q4_origin_z, -t80, w_a2_q3_x * t93)
+        + mul_add(p.a2_q4_origin_x, -t573, t571);
+    let t579 = mul_add(a2_q4_dot, w_a2_q4_y, mul_add(s_a2_q4, t561, c_a2_q4 * t572));
+    let t580 = mul_add(a2_q4_dot, -w_a2_q4_x, mul_add(s_a2_q4, -t572, c_a2_q4 * t561));
+    let t581 = mul_add(s_a2_q4, -t578, c_a2_q4 * t576);
+    let t582 = mul_add(c_a2_q4, -t578, -s_a2_q4 * t576);
+    let t583 = mul_add(p.a2_q5_origin_z, t91, mul_add(p.a2_q5_origin_z, t580, t581));
+    let t584 = mul_add(p.a2_q5_origin_z, t92, mul_add(p.a2_q5_origin_z, -t579, t582));
+    let t585 = t577 + mul_add(p.a2_q5_origin_z, -t88, -p.a2_q5_origin_z * t90);
+    let t586 = mul_add(a2_q5_dot, w_a2_q5_y, mul_add(s_a2_q5, t573, c_a2_q5 * t579));
+    let t587 = mul_add(a2_q5_dot, -w_a2_q5_x, mul_add(s_a2_q5, -t579, c_a2_q5 * t573));
+    let t588 = mul_add(s_a2_q5, t585, c_a2_q5 * t583);
+    let t589 = mul_add(s_a2_q5, -t583, c_a2_q5 * t585);
+    let t590 = mul_add(a2_q6_dot, w_a2_q6_y, mul_add(s_a2_q6, t580, c_a2_q6 * t586));
+    let t591 = mul_add(a2_q6_dot, -w_a2_q6_x, mul_add(s_a2_q6, -t586, c_a2_q6 * t580));
+    let t592 = mul_add(w_a1_q2_z, -t114, w_a1_q2_y * t115)
+        + (t531 + mul_add(p.a1_q2_com_y, t525, p.a1_q2_com_z * t530));
+    let t593 = mul_add(w_a1_q2_x, -t115, w_a1_q2_z * t113)
+        + (t532 + mul_add(p.a1_q2_com_x, -t525, -p.a1_q2_com_z * t529));
+    let t594 = mul_add(w_a1_q2_y, -t113, w_a1_q2_x * t114)
+        + (-t527 + mul_add(p.a1_q2_com_x, -t530, p.a1_q2_com_y * t529));
+    let t595 = mul_add(p.a1_q3_com_z, t33, p.a1_q3_com_y * t31)
+        + (t538 + mul_add(p.a1_q3_com_y, t525, p.a1_q3_com_z * t537));
+    let t596 = mul_add(p.a1_q3_com_y, -t30, w_a1_q3_z * t116) + mul_add(p.a1_q3_com_z, -t536, t539);
+    let t597 = mul_add(p.a1_q3_com_z, -t30, -w_a1_q3_y * t116) + mul_add(p.a1_q3_com_y, t536, t535);
+    let t598 = mul_add(p.a1_q4_com_z, t43, mul_add(p.a1_q4_com_z, t544, t545));
+    let t599 = mul_add(p.a1_q4_com_z, t44, mul_add(p.a1_q4_com_z, -t543, t546));
+    let t600 = mul_add(p.a1_q6_com_z, t59, mul_add(p.a1_q6_com_z, t555, t556));
+    let t601 = mul_add(p.a1_q6_com_z, t60, mul_add(p.a1_q6_com_z, -t554, t557));
+    let t602 = mul_add(w_a2_q2_z, -t118, w_a2_q2_y * t119)
+        + (t567 + mul_add(p.a2_q2_com_y, t561, p.a2_q2_com_z * t566));
+    let t603 = mul_add(w_a2_q2_x, -t119, w_a2_q2_z * t117)
+        + (t568 + mul_add(p.a2_q2_com_x, -t561, -p.a2_q2_com_z * t565));
+    let t604 = mul_add(w_a2_q2_y, -t117, w_a2_q2_x * t118)
+        + (-t563 + mul_add(p.a2_q2_com_x, -t566, p.a2_q2_com_y * t565));
+    let t605 = mul_add(p.a2_q3_com_z, t81, p.a2_q3_com_y * t79)
+        + (t574 + mul_add(p.a2_q3_com_y, t561, p.a2_q3_com_z * t573));
+    let t606 = mul_add(p.a2_q3_com_y, -t78, w_a2_q3_z * t120) + mul_add(p.a2_q3_com_z, -t572, t575);
+    let t607 = mul_add(p.a2_q3_com_z, -t78, -w_a2_q3_y * t120) + mul_add(p.a2_q3_com_y, t572, t571);
+    let t608 = mul_add(p.a2_q4_com_z, t91, mul_add(p.a2_q4_com_z, t580, t581));
+    let t609 = mul_add(p.a2_q4_com_z, t92, mul_add(p.a2_q4_com_z, -t579, t582));
+    let t610 = mul_add(
+        p.a2_q6_com_z,
+        t105,
+        mul_add(p.a2_q6_com_z, t591, mul_add(s_a2_q6, t584, c_a2_q6 * t588)),
+    );
+    let t611 = mul_add(
+        p.a2_q6_com_z,
+        t106,
+        mul_add(p.a2_q6_com_z, -t590, mul_add(s_a2_q6, -t588, c_a2_q6 * t584)),
+    );
+    let t612 = mul_add(
+        p.a2_q6_inertia_zz,
+        t587,
+        mul_add(p.a2_q6_inertia_xx, -t104, p.a2_q6_inertia_yy * t104),
+    );
+    c[17] = t612;
+    let t613 = mul_add(
+        -t611,
+        t109,
+        mul_add(
+            p.a2_q6_inertia_xx,
+            t590,
+            mul_add(p.a2_q6_inertia_yy, -t106, p.a2_q6_inertia_zz * t106),
+        ),
+    );
+    let t614 = mul_add(
+        t610,
+        t109,
+        mul_add(
+            p.a2_q6_inertia_yy,
+            t591,
+            mul_add(p.a2_q6_inertia_zz, -t105, p.a2_q6_inertia_xx * t105),
+        ),
+    );
+    let t615 = mul_add(p.object_com_z, t59, mul_add(p.object_com_z, t555, t556));
+    let t616 = mul_add(p.object_com_z, t60, mul_add(p.object_com_z, -t554, t557));
+    let t617 = mul_add(p.object_mass, t615, p.a1_q6_mass * t600);
+    let t618 = mul_add(p.object_mass, t616, p.a1_q6_mass * t601);
+    let t619 = mul_add(
+        -t601,
+        t61,
+        mul_add(
+            p.a1_q6_inertia_xx,
+            t554,
+            mul_add(p.a1_q6_inertia_yy, -t60, p.a1_q6_inertia_zz * t60),
+        ),
+    )
+        + mul_add(
+            -t616,
+            t112,
+            mul_add(
+                p.object_inertia_xx,
+                t554,
+                mul_add(p.object_inertia_yy, -t60, p.object_inertia_zz * t60),
+            ),
+        );
+    let t620 = mul_add(
+        t600,
+        t61,
+        mul_add(
+            p.a1_q6_inertia_yy,
+            t555,
+            mul_add(p.a1_q6_inertia_zz, -t59, p.a1_q6_inertia_xx * t59),
+        ),
+    )
+        + mul_add(
+            t615,
+            t112,
+            mul_add(
+                p.object_inertia_yy,
+                t555,
+                mul_add(p.object_inertia_zz, -t59, p.object_inertia_xx * t59),
+            ),
+        );
+    let t621 = mul_add(
+        p.a1_q6_inertia_zz,
+        t551,
+        mul_add(p.a1_q6_inertia_xx, -t57, p.a1_q6_inertia_yy * t57),
+    )
+        + mul_add(
+            p.object_inertia_zz,
+            t551,
+            mul_add(p.object_inertia_xx, -t57, p.object_inertia_yy * t57),
+        );
+    c[11] = t621;
+    let t622 = mul_add(p.a2_q5_mass, t588, mul_add(t611, -t108, t610 * t107));
+    let t623 = mul_add(
+        p.a2_q6_mass,
+        t589
+            + mul_add(
+                w_a2_q6_x * w_a2_q6_x,
+                -p.a2_q6_com_z,
+                -w_a2_q6_y * w_a2_q6_y * p.a2_q6_com_z,
+            ),
+        p.a2_q5_mass * t589,
+    );
+    let t624 = mul_add(p.a2_q5_mass, -t584, mul_add(t611, -t107, -t610 * t108));
+    let t625 = mul_add(
+        p.a2_q5_inertia_xx,
+        t586,
+        mul_add(p.a2_q5_inertia_yy, -t100, p.a2_q5_inertia_zz * t100),
+    )
+        + mul_add(s_a2_q6, -t614, c_a2_q6 * t613);
+    let t626 = mul_add(
+        p.a2_q5_inertia_yy,
+        t587,
+        mul_add(p.a2_q5_inertia_zz, -t99, p.a2_q5_inertia_xx * t99),
+    )
+        + t612;
+    let t627 = mul_add(
+        -p.a2_q5_inertia_zz,
+        t580,
+        mul_add(p.a2_q5_inertia_xx, -t98, p.a2_q5_inertia_yy * t98),
+    )
+        + mul_add(c_a2_q6, -t614, -s_a2_q6 * t613);
+    c[16] = t627;
+    let t628 = mul_add(s_a2_q5, -t623, c_a2_q5 * t622);
+    let t629 = mul_add(p.a2_q4_mass, t608, t628);
+    let t630 = mul_add(p.a2_q4_mass, t609, -t624);
+    let t631 = mul_add(
+        p.a2_q4_mass,
+        t577 + mul_add(p.a2_q4_com_z, -t88, -p.a2_q4_com_z * t90),
+        mul_add(c_a2_q5, t623, s_a2_q5 * t622),
+    );
+    let t632 = mul_add(
+        -t609,
+        t94,
         mul_add(
             p.a2_q4_inertia_xx,
-            t777,
-            mul_add(p.a2_q4_inertia_yy, -t94, p.a2_q4_inertia_zz * t94),
+            t579,
+            mul_add(p.a2_q4_inertia_yy, -t92, p.a2_q4_inertia_zz * t92),
         ),
     )
-        + mul_add(p.a2_q5_origin_z, -t844, mul_add(s_a2_q5, -t840, c_a2_q5 * t838));
-    let t851 = s_a2_q4 * t850;
-    let t852 = mul_add(
-        t809,
-        t98,
+        + mul_add(p.a2_q5_origin_z, t624, mul_add(s_a2_q5, -t626, c_a2_q5 * t625));
+    let t633 = mul_add(
+        t608,
+        t94,
         mul_add(
             p.a2_q4_inertia_yy,
-            t778,
-            mul_add(p.a2_q4_inertia_zz, -t93, p.a2_q4_inertia_xx * t93),
+            t580,
+            mul_add(p.a2_q4_inertia_zz, -t91, p.a2_q4_inertia_xx * t91),
         ),
     )
-        + mul_add(
-            p.a2_q5_origin_z,
-            t843,
-            mul_add(0.00000000000000006123233995736766, t839 + t841, -t842),
-        );
-    let t853 = c_a2_q4 * t852;
-    let t854 = mul_add(
+        + mul_add(p.a2_q5_origin_z, t628, -t627);
+    let t634 = mul_add(
         p.a2_q4_inertia_zz,
-        t776,
-        mul_add(p.a2_q4_inertia_xx, -t91, p.a2_q4_inertia_yy * t91),
+        t573,
+        mul_add(p.a2_q4_inertia_xx, -t89, p.a2_q4_inertia_yy * t89),
     )
-        + (mul_add(0.00000000000000006123233995736766, t842, t839) + t841);
-    c[15] = t854;
-    let t855 = mul_add(s_a2_q4, -t847, c_a2_q4 * t845);
-    let t856 = mul_add(0.00000000000000006123233995736766, t846 + t848, t849);
-    let t857 = mul_add(0.00000000000000006123233995736766, t849, -t846) - t848;
-    let t858 = mul_add(p.a2_q3_mass, t806, t855);
-    let t859 = mul_add(p.a2_q3_mass, t807, t856);
-    let t860 = mul_add(p.a2_q3_mass, t808, t857);
-    let t861 = (mul_add(t807, -t88, t808 * t87)
+        + mul_add(c_a2_q5, t626, s_a2_q5 * t625);
+    c[15] = t634;
+    let t635 = mul_add(s_a2_q4, -t630, c_a2_q4 * t629);
+    let t636 = mul_add(c_a2_q4, -t630, -s_a2_q4 * t629);
+    let t637 = mul_add(p.a2_q3_mass, t605, t635);
+    let t638 = mul_add(p.a2_q3_mass, t606, t631);
+    let t639 = mul_add(p.a2_q3_mass, t607, t636);
+    let t640 = (mul_add(t606, -t86, t607 * t85)
             + mul_add(
                 p.a2_q3_inertia_xx,
-                t769,
-                mul_add(p.a2_q3_inertia_yy, -t84, p.a2_q3_inertia_zz * t84),
+                t572,
+                mul_add(p.a2_q3_inertia_yy, -t82, p.a2_q3_inertia_zz * t82),
             ))
-        + mul_add(p.a2_q4_origin_z, -t856, mul_add(s_a2_q4, -t852, c_a2_q4 * t850));
-    let t862 = mul_add(
-        t806,
-        t88,
+        + mul_add(p.a2_q4_origin_z, -t631, mul_add(s_a2_q4, -t633, c_a2_q4 * t632));
+    let t641 = mul_add(
+        t605,
+        t86,
         mul_add(
             p.a2_q3_inertia_yy,
-            t770,
-            mul_add(p.a2_q3_inertia_zz, -t83, p.a2_q3_inertia_xx * t83),
+            t573,
+            mul_add(p.a2_q3_inertia_zz, -t81, p.a2_q3_inertia_xx * t81),
         ),
     )
-        + (mul_add(0.00000000000000006123233995736766, t851 + t853, t854)
-                + mul_add(p.a2_q4_origin_x, -t857, p.a2_q4_origin_z * t855));
-    let t863 = mul_add(
-        -t806,
-        t87,
+        + (t634 + mul_add(p.a2_q4_origin_x, -t636, p.a2_q4_origin_z * t635));
+    let t642 = mul_add(
+        -t605,
+        t85,
         mul_add(
-            p.a2_q3_inertia_zz,
-            t760,
-            mul_add(p.a2_q3_inertia_xx, -t81, p.a2_q3_inertia_yy * t81),
+            -p.a2_q3_inertia_zz,
+            t561,
+            mul_add(p.a2_q3_inertia_xx, -t79, p.a2_q3_inertia_yy * t79),
         ),
     )
-        + mul_add(
-            p.a2_q4_origin_x,
-            t856,
-            mul_add(0.00000000000000006123233995736766, t854, -t851) - t853,
-        );
-    c[14] = t863;
-    let t864 = mul_add(c_a2_q3, t859, s_a2_q3 * t858);
-    let t865 = mul_add(p.a2_q2_mass, t803, mul_add(s_a2_q3, -t859, c_a2_q3 * t858));
-    let t866 = s_a2_q2 * t865;
-    let t867 = mul_add(p.a2_q2_mass, t804, t864);
-    let t868 = c_a2_q2 * t867;
-    let t869 = mul_add(p.a2_q2_mass, t805, t860);
-    let t870 = (mul_add(t804, -t79, t805 * t78)
+        + mul_add(p.a2_q4_origin_x, t631, mul_add(c_a2_q4, -t633, -s_a2_q4 * t632));
+    c[14] = t642;
+    let t643 = mul_add(c_a2_q3, t638, s_a2_q3 * t637);
+    let t644 = mul_add(p.a2_q2_mass, t602, mul_add(s_a2_q3, -t638, c_a2_q3 * t637));
+    let t645 = mul_add(p.a2_q2_mass, t603, t643);
+    let t646 = mul_add(p.a2_q2_mass, t604, t639);
+    let t647 = (mul_add(t603, -t77, t604 * t76)
             + mul_add(
                 p.a2_q2_inertia_xx,
-                t761,
-                mul_add(p.a2_q2_inertia_yy, -t73, p.a2_q2_inertia_zz * t73),
+                t565,
+                mul_add(p.a2_q2_inertia_yy, -t72, p.a2_q2_inertia_zz * t72),
             ))
-        + mul_add(s_a2_q3, -t862, c_a2_q3 * t861);
-    let t871 = s_a2_q2 * t870;
-    let t872 = (mul_add(t805, -t77, t803 * t79)
+        + mul_add(s_a2_q3, -t641, c_a2_q3 * t640);
+    let t648 = (mul_add(t604, -t75, t602 * t77)
             + mul_add(
                 p.a2_q2_inertia_yy,
-                t762,
-                mul_add(p.a2_q2_inertia_zz, -t72, p.a2_q2_inertia_xx * t72),
+                t566,
+                mul_add(p.a2_q2_inertia_zz, -t71, p.a2_q2_inertia_xx * t71),
             ))
-        + mul_add(p.a2_q3_origin_x, -t860, mul_add(c_a2_q3, t862, s_a2_q3 * t861));
-    let t873 = c_a2_q2 * t872;
-    let t874 = (mul_add(t803, -t78, t804 * t77)
+        + mul_add(p.a2_q3_origin_x, -t639, mul_add(c_a2_q3, t641, s_a2_q3 * t640));
+    let t649 = (mul_add(t602, -t76, t603 * t75)
             + mul_add(
-                p.a2_q2_inertia_zz,
-                t760,
-                mul_add(p.a2_q2_inertia_xx, -t71, p.a2_q2_inertia_yy * t71),
+                -p.a2_q2_inertia_zz,
+                t561,
+                mul_add(p.a2_q2_inertia_xx, -t70, p.a2_q2_inertia_yy * t70),
             ))
-        + mul_add(p.a2_q3_origin_x, t864, t863);
-    c[13] = t874;
-    let t875 = mul_add(s_a2_q2, -t867, c_a2_q2 * t865);
-    let t876 = mul_add(0.00000000000000006123233995736766, t866 + t868, -t869);
-    let t877 = mul_add(0.00000000000000006123233995736766, t869, t866) + t868;
-    let t878 = mul_add(
+        + mul_add(p.a2_q3_origin_x, t643, t642);
+    c[13] = t649;
+    let t650 = mul_add(s_a2_q2, -t645, c_a2_q2 * t644);
+    let t651 = mul_add(c_a2_q2, t645, s_a2_q2 * t644);
+    let t652 = mul_add(
         p.a2_q1_inertia_zz,
-        t68,
-        mul_add(p.a2_q2_origin_z, -t876, mul_add(s_a2_q2, -t872, c_a2_q2 * t870)),
-    );
-    let t879 = mul_add(
-        -p.a2_q1_inertia_zz,
         t67,
+        mul_add(p.a2_q2_origin_z, t646, mul_add(s_a2_q2, -t648, c_a2_q2 * t647)),
+    );
+    let t653 = mul_add(-p.a2_q1_inertia_zz, t66, mul_add(p.a2_q2_origin_z, t650, -t649));
+    let t654 = mul_add(p.a2_q1_inertia_zz, t521, mul_add(c_a2_q2, t648, s_a2_q2 * t647));
+    c[12] = t654;
+    let t655 = mul_add(s_a2_q1, t646, c_a2_q1 * t650);
+    let t656 = mul_add(c_a2_q1, -t646, s_a2_q1 * t650);
+    let t657 = mul_add(p.a1_q5_mass, t552, mul_add(s_a1_q6, -t618, c_a1_q6 * t617));
+    let t658 = mul_add(
+        p.a1_q5_mass,
+        t553,
         mul_add(
-            p.a2_q2_origin_z,
-            t875,
-            mul_add(0.00000000000000006123233995736766, t871 + t873, -t874),
+            p.object_mass,
+            t553 + mul_add(p.object_com_z, -t56, -p.object_com_z * t58),
+            p.a1_q6_mass * (t553 + mul_add(p.a1_q6_com_z, -t56, -p.a1_q6_com_z * t58)),
         ),
     );
-    let t880 = mul_add(
-        p.a2_q1_inertia_zz,
-        t707,
-        mul_add(0.00000000000000006123233995736766, t874, t871) + t873,
-    );
-    c[12] = t880;
-    let t881 = mul_add(s_a2_q1, -t876, c_a2_q1 * t875);
-    let t882 = mul_add(c_a2_q1, t876, s_a2_q1 * t875);
-    let t883 = mul_add(p.a1_q5_mass, t744, mul_add(s_a1_q6, -t823, c_a1_q6 * t821));
-    let t884 = s_a1_q5 * t883;
-    let t885 = mul_add(
-        p.a1_q5_mass,
-        t745,
-        mul_add(0.00000000000000006123233995736766, t822 + t824, t825),
-    );
-    let t886 = c_a1_q5 * t885;
-    let t887 = mul_add(
-        p.a1_q5_mass,
-        t746,
-        mul_add(0.00000000000000006123233995736766, t825, -t822) - t824,
-    );
-    let t888 = mul_add(
+    let t659 = mul_add(p.a1_q5_mass, -t548, mul_add(c_a1_q6, -t618, -s_a1_q6 * t617));
+    let t660 = mul_add(
         p.a1_q5_inertia_xx,
-        t742,
-        mul_add(p.a1_q5_inertia_yy, -t53, p.a1_q5_inertia_zz * t53),
+        t550,
+        mul_add(p.a1_q5_inertia_yy, -t52, p.a1_q5_inertia_zz * t52),
     )
-        + mul_add(s_a1_q6, -t828, c_a1_q6 * t826);
-    let t889 = s_a1_q5 * t888;
-    let t890 = mul_add(
+        + mul_add(s_a1_q6, -t620, c_a1_q6 * t619);
+    let t661 = mul_add(
         p.a1_q5_inertia_yy,
-        t743,
-        mul_add(p.a1_q5_inertia_zz, -t52, p.a1_q5_inertia_xx * t52),
+        t551,
+        mul_add(p.a1_q5_inertia_zz, -t51, p.a1_q5_inertia_xx * t51),
     )
-        + mul_add(0.00000000000000006123233995736766, t827 + t829, t830);
-    let t891 = c_a1_q5 * t890;
-    let t892 = mul_add(
-        p.a1_q5_inertia_zz,
-        t741,
-        mul_add(p.a1_q5_inertia_xx, -t51, p.a1_q5_inertia_yy * t51),
+        + t621;
+    let t662 = mul_add(
+        -p.a1_q5_inertia_zz,
+        t544,
+        mul_add(p.a1_q5_inertia_xx, -t50, p.a1_q5_inertia_yy * t50),
     )
-        + (mul_add(0.00000000000000006123233995736766, t830, -t827) - t829);
-    c[10] = t892;
-    let t893 = mul_add(s_a1_q5, -t885, c_a1_q5 * t883);
-    let t894 = mul_add(0.00000000000000006123233995736766, t884 + t886, -t887);
-    let t895 = mul_add(p.a1_q4_mass, t799, t893);
-    let t896 = s_a1_q4 * t895;
-    let t897 = mul_add(p.a1_q4_mass, t800, t894);
-    let t898 = c_a1_q4 * t897;
-    let t899 = mul_add(
+        + mul_add(c_a1_q6, -t620, -s_a1_q6 * t619);
+    c[10] = t662;
+    let t663 = mul_add(s_a1_q5, -t658, c_a1_q5 * t657);
+    let t664 = mul_add(p.a1_q4_mass, t598, t663);
+    let t665 = mul_add(p.a1_q4_mass, t599, -t659);
+    let t666 = mul_add(
         p.a1_q4_mass,
-        t737 + mul_add(p.a1_q4_com_z, -t42, -p.a1_q4_com_z * t44),
-        mul_add(0.00000000000000006123233995736766, t887, t884) + t886,
+        t541 + mul_add(p.a1_q4_com_z, -t40, -p.a1_q4_com_z * t42),
+        mul_add(c_a1_q5, t658, s_a1_q5 * t657),
     );
-    let t900 = mul_add(
-        -t800,
-        t50,
+    let t667 = mul_add(
+        -t599,
+        t46,
         mul_add(
             p.a1_q4_inertia_xx,
-            t733,
-            mul_add(p.a1_q4_inertia_yy, -t46, p.a1_q4_inertia_zz * t46),
+            t543,
+            mul_add(p.a1_q4_inertia_yy, -t44, p.a1_q4_inertia_zz * t44),
         ),
     )
-        + mul_add(p.a1_q5_origin_z, -t894, mul_add(s_a1_q5, -t890, c_a1_q5 * t888));
-    let t901 = s_a1_q4 * t900;
-    let t902 = mul_add(
-        t799,
-        t50,
+        + mul_add(p.a1_q5_origin_z, t659, mul_add(s_a1_q5, -t661, c_a1_q5 * t660));
+    let t668 = mul_add(
+        t598,
+        t46,
         mul_add(
             p.a1_q4_inertia_yy,
-            t734,
-            mul_add(p.a1_q4_inertia_zz, -t45, p.a1_q4_inertia_xx * t45),
+            t544,
+            mul_add(p.a1_q4_inertia_zz, -t43, p.a1_q4_inertia_xx * t43),
         ),
     )
-        + mul_add(
-            p.a1_q5_origin_z,
-            t893,
-            mul_add(0.00000000000000006123233995736766, t889 + t891, -t892),
-        );
-    let t903 = c_a1_q4 * t902;
-    let t904 = mul_add(
+        + mul_add(p.a1_q5_origin_z, t663, -t662);
+    let t669 = mul_add(
         p.a1_q4_inertia_zz,
-        t732,
-        mul_add(p.a1_q4_inertia_xx, -t43, p.a1_q4_inertia_yy * t43),
+        t537,
+        mul_add(p.a1_q4_inertia_xx, -t41, p.a1_q4_inertia_yy * t41),
     )
-        + (mul_add(0.00000000000000006123233995736766, t892, t889) + t891);
-    c[9] = t904;
-    let t905 = mul_add(s_a1_q4, -t897, c_a1_q4 * t895);
-    let t906 = mul_add(0.00000000000000006123233995736766, t896 + t898, t899);
-    let t907 = mul_add(0.00000000000000006123233995736766, t899, -t896) - t898;
-    let t908 = mul_add(p.a1_q3_mass, t796, t905);
-    let t909 = mul_add(p.a1_q3_mass, t797, t906);
-    let t910 = mul_add(p.a1_q3_mass, t798, t907);
-    let t911 = (mul_add(t797, -t40, t798 * t39)
+        + mul_add(c_a1_q5, t661, s_a1_q5 * t660);
+    c[9] = t669;
+    let t670 = mul_add(s_a1_q4, -t665, c_a1_q4 * t664);
+    let t671 = mul_add(c_a1_q4, -t665, -s_a1_q4 * t664);
+    let t672 = mul_add(p.a1_q3_mass, t595, t670);
+    let t673 = mul_add(p.a1_q3_mass, t596, t666);
+    let t674 = mul_add(p.a1_q3_mass, t597, t671);
+    let t675 = (mul_add(t596, -t38, t597 * t37)
             + mul_add(
                 p.a1_q3_inertia_xx,
-                t725,
-                mul_add(p.a1_q3_inertia_yy, -t36, p.a1_q3_inertia_zz * t36),
+                t536,
+                mul_add(p.a1_q3_inertia_yy, -t34, p.a1_q3_inertia_zz * t34),
             ))
-        + mul_add(p.a1_q4_origin_z, -t906, mul_add(s_a1_q4, -t902, c_a1_q4 * t900));
-    let t912 = mul_add(
-        t796,
-        t40,
+        + mul_add(p.a1_q4_origin_z, -t666, mul_add(s_a1_q4, -t668, c_a1_q4 * t667));
+    let t676 = mul_add(
+        t595,
+        t38,
         mul_add(
             p.a1_q3_inertia_yy,
-            t726,
-            mul_add(p.a1_q3_inertia_zz, -t35, p.a1_q3_inertia_xx * t35),
+            t537,
+            mul_add(p.a1_q3_inertia_zz, -t33, p.a1_q3_inertia_xx * t33),
         ),
     )
-        + (mul_add(0.00000000000000006123233995736766, t901 + t903, t904)
-                + mul_add(p.a1_q4_origin_x, -t907, p.a1_q4_origin_z * t905));
-    let t913 = mul_add(
-        -t796,
-        t39,
+        + (t669 + mul_add(p.a1_q4_origin_x, -t671, p.a1_q4_origin_z * t670));
+    let t677 = mul_add(
+        -t595,
+        t37,
         mul_add(
-            p.a1_q3_inertia_zz,
-            t716,
-            mul_add(p.a1_q3_inertia_xx, -t33, p.a1_q3_inertia_yy * t33),
+            -p.a1_q3_inertia_zz,
+            t525,
+            mul_add(p.a1_q3_inertia_xx, -t31, p.a1_q3_inertia_yy * t31),
         ),
     )
-        + mul_add(
-            p.a1_q4_origin_x,
-            t906,
-            mul_add(0.00000000000000006123233995736766, t904, -t901) - t903,
-        );
-    c[8] = t913;
-    let t914 = mul_add(c_a1_q3, t909, s_a1_q3 * t908);
-    let t915 = mul_add(p.a1_q2_mass, t793, mul_add(s_a1_q3, -t909, c_a1_q3 * t908));
-    let t916 = s_a1_q2 * t915;
-    let t917 = mul_add(p.a1_q2_mass, t794, t914);
-    let t918 = c_a1_q2 * t917;
-    let t919 = mul_add(p.a1_q2_mass, t795, t910);
-    let t920 = (mul_add(t794, -t31, t795 * t30)
+        + mul_add(p.a1_q4_origin_x, t666, mul_add(c_a1_q4, -t668, -s_a1_q4 * t667));
+    c[8] = t677;
+    let t678 = mul_add(c_a1_q3, t673, s_a1_q3 * t672);
+    let t679 = mul_add(p.a1_q2_mass, t592, mul_add(s_a1_q3, -t673, c_a1_q3 * t672));
+    let t680 = mul_add(p.a1_q2_mass, t593, t678);
+    let t681 = mul_add(p.a1_q2_mass, t594, t674);
+    let t682 = (mul_add(t593, -t29, t594 * t28)
             + mul_add(
                 p.a1_q2_inertia_xx,
-                t717,
+                t529,
                 mul_add(p.a1_q2_inertia_yy, -t24, p.a1_q2_inertia_zz * t24),
             ))
-        + mul_add(s_a1_q3, -t912, c_a1_q3 * t911);
-    let t921 = s_a1_q2 * t920;
-    let t922 = (mul_add(t795, -t29, t793 * t31)
+        + mul_add(s_a1_q3, -t676, c_a1_q3 * t675);
+    let t683 = (mul_add(t594, -t27, t592 * t29)
             + mul_add(
                 p.a1_q2_inertia_yy,
-                t718,
+                t530,
                 mul_add(p.a1_q2_inertia_zz, -t23, p.a1_q2_inertia_xx * t23),
             ))
-        + mul_add(p.a1_q3_origin_x, -t910, mul_add(c_a1_q3, t912, s_a1_q3 * t911));
-    let t923 = c_a1_q2 * t922;
-    let t924 = (mul_add(t793, -t30, t794 * t29)
+        + mul_add(p.a1_q3_origin_x, -t674, mul_add(c_a1_q3, t676, s_a1_q3 * t675));
+    let t684 = (mul_add(t592, -t28, t593 * t27)
             + mul_add(
-                p.a1_q2_inertia_zz,
-                t716,
+                -p.a1_q2_inertia_zz,
+                t525,
                 mul_add(p.a1_q2_inertia_xx, -t22, p.a1_q2_inertia_yy * t22),
             ))
-        + mul_add(p.a1_q3_origin_x, t914, t913);
-    c[7] = t924;
-    let t925 = mul_add(s_a1_q2, -t917, c_a1_q2 * t915);
-    let t926 = mul_add(0.00000000000000006123233995736766, t916 + t918, -t919);
-    let t927 = mul_add(0.00000000000000006123233995736766, t919, t916) + t918;
-    let t928 = mul_add(
+        + mul_add(p.a1_q3_origin_x, t678, t677);
+    c[7] = t684;
+    let t685 = mul_add(s_a1_q2, -t680, c_a1_q2 * t679);
+    let t686 = mul_add(c_a1_q2, t680, s_a1_q2 * t679);
+    let t687 = mul_add(
         p.a1_q1_inertia_zz,
         t19,
-        mul_add(p.a1_q2_origin_z, -t926, mul_add(s_a1_q2, -t922, c_a1_q2 * t920)),
+        mul_add(p.a1_q2_origin_z, t681, mul_add(s_a1_q2, -t683, c_a1_q2 * t682)),
     );
-    let t929 = mul_add(
-        -p.a1_q1_inertia_zz,
-        t18,
-        mul_add(
-            p.a1_q2_origin_z,
-            t925,
-            mul_add(0.00000000000000006123233995736766, t921 + t923, -t924),
-        ),
-    );
-    let t930 = mul_add(
-        p.a1_q1_inertia_zz,
-        t707,
-        mul_add(0.00000000000000006123233995736766, t924, t921) + t923,
-    );
-    c[6] = t930;
-    let t931 = mul_add(s_a1_q1, -t926, c_a1_q1 * t925);
-    let t932 = mul_add(c_a1_q1, t926, s_a1_q1 * t925);
-    let t933 = t881 + t931;
-    let t934 = t882 + t932;
-    let t935 = t877 + t927;
-    let t936 = (mul_add(
+    let t688 = mul_add(-p.a1_q1_inertia_zz, t18, mul_add(p.a1_q2_origin_z, t685, -t684));
+    let t689 = mul_add(p.a1_q1_inertia_zz, t521, mul_add(c_a1_q2, t683, s_a1_q2 * t682));
+    c[6] = t689;
+    let t690 = mul_add(s_a1_q1, t681, c_a1_q1 * t685);
+    let t691 = mul_add(c_a1_q1, -t681, s_a1_q1 * t685);
+    let t692 = t655 + t690;
+    let t693 = t656 + t691;
+    let t694 = t651 + t686;
+    let t695 = (mul_add(
             p.platform_inertia_xx,
-            t706,
+            t520,
             mul_add(p.platform_inertia_yy, -t11, p.platform_inertia_zz * t11),
         )
-            + (mul_add(s_a2_q1, -t879, c_a2_q1 * t878)
-                    + mul_add(p.a2_mount_z, -t882, p.a2_mount_y * t877)))
-        + (mul_add(s_a1_q1, -t929, c_a1_q1 * t928)
-                + mul_add(p.a1_mount_z, -t932, p.a1_mount_y * t927));
-    let t937 = (mul_add(
+            + (mul_add(s_a2_q1, -t653, c_a2_q1 * t652)
+                    + mul_add(p.a2_mount_z, -t656, p.a2_mount_y * t651)))
+        + (mul_add(s_a1_q1, -t688, c_a1_q1 * t687)
+                + mul_add(p.a1_mount_z, -t691, p.a1_mount_y * t686));
+    let t696 = (mul_add(
             p.platform_inertia_yy,
-            t704,
+            t518,
             mul_add(p.platform_inertia_zz, -t9, p.platform_inertia_xx * t9),
         )
-            + (mul_add(c_a2_q1, t879, s_a2_q1 * t878)
-                    + mul_add(p.a2_mount_x, -t877, p.a2_mount_z * t881)))
-        + (mul_add(c_a1_q1, t929, s_a1_q1 * t928)
-                + mul_add(p.a1_mount_x, -t927, p.a1_mount_z * t931));
+            + (mul_add(c_a2_q1, t653, s_a2_q1 * t652)
+                    + mul_add(p.a2_mount_x, -t651, p.a2_mount_z * t655)))
+        + (mul_add(c_a1_q1, t688, s_a1_q1 * t687)
+                + mul_add(p.a1_mount_x, -t686, p.a1_mount_z * t690));
     c[5] = (mul_add(
             p.rear_left_point_z * t7,
-            t127,
+            t126,
             mul_add(
                 p.rear_left_point_x * t3,
-                t127,
-                mul_add(p.rear_right_point_z * t7, t129, p.rear_right_point_x * t3 * t129),
+                t126,
+                mul_add(p.rear_right_point_z * t7, t128, p.rear_right_point_x * t3 * t128),
             ),
         )
             + mul_add(
                 p.front_left_point_z * t7,
-                t123,
+                t122,
                 mul_add(
                     p.front_left_point_x * t3,
-                    t123,
-                    mul_add(p.front_right_point_z * t7, t125, p.front_right_point_x * t3 * t125),
+                    t122,
+                    mul_add(p.front_right_point_z * t7, t124, p.front_right_point_x * t3 * t124),
                 ),
             ))
-        + t937;
-    let t938 = (mul_add(
+        + t696;
+    let t697 = (mul_add(
             p.platform_inertia_zz,
-            t707,
+            t521,
             mul_add(p.platform_inertia_xx, -t10, p.platform_inertia_yy * t10),
         )
-            + (t880 + mul_add(p.a2_mount_y, -t881, p.a2_mount_x * t882)))
-        + (t930 + mul_add(p.a1_mount_y, -t931, p.a1_mount_x * t932));
-    c[3] = mul_add(c_roll, mul_add(s_pitch, -t936, c_pitch * t938), s_roll * t937);
+            + (t654 + mul_add(p.a2_mount_y, -t655, p.a2_mount_x * t656)))
+        + (t689 + mul_add(p.a1_mount_y, -t690, p.a1_mount_x * t691));
+    c[3] = mul_add(c_roll, mul_add(s_pitch, -t695, c_pitch * t697), s_roll * t696);
     c[4] = (mul_add(
             p.front_left_point_z * t4,
-            t123,
+            t122,
             mul_add(
                 p.front_right_point_z * t4,
-                t125,
-                mul_add(p.rear_left_point_z * t4, t127, p.rear_right_point_z * t4 * t129),
+                t124,
+                mul_add(p.rear_left_point_z * t4, t126, p.rear_right_point_z * t4 * t128),
             ),
         )
             - mul_add(
                 c_roll * p.rear_left_point_y,
-                t127,
+                t126,
                 mul_add(
                     p.rear_left_point_x * t8,
-                    t127,
-                    mul_add(c_roll * p.rear_right_point_y, t129, p.rear_right_point_x * t8 * t129),
+                    t126,
+                    mul_add(c_roll * p.rear_right_point_y, t128, p.rear_right_point_x * t8 * t128),
                 ),
             )
             - mul_add(
                 c_roll * p.front_left_point_y,
-                t123,
+                t122,
                 mul_add(
                     p.front_left_point_x * t8,
-                    t123,
+                    t122,
                     mul_add(
                         c_roll * p.front_right_point_y,
-                        t125,
-                        p.front_right_point_x * t8 * t125,
+                        t124,
+                        p.front_right_point_x * t8 * t124,
                     ),
                 ),
             ))
-        + mul_add(s_pitch, t938, c_pitch * t936);
-    let t939 = mul_add(s_pitch, t935, c_pitch * t933);
-    let t940 = mul_add(s_pitch, -t933, c_pitch * t935);
-    c[2] = (-t129 - t127 - t125 - t123) + mul_add(c_roll, t940, s_roll * t934);
-    let t941 = mul_add(s_roll, -t940, c_roll * t934);
-    c[0] = mul_add(s_yaw, -t941, c_yaw * t939);
-    c[1] = mul_add(c_yaw, t941, s_yaw * t939);
+        + mul_add(s_pitch, t697, c_pitch * t695);
+    let t698 = mul_add(s_pitch, t694, c_pitch * t692);
+    let t699 = mul_add(s_pitch, -t692, c_pitch * t694);
+    c[2] = (-t128 - t126 - t124 - t122) + mul_add(c_roll, t699, s_roll * t693);
+    let t700 = mul_add(s_roll, -t699, c_roll * t693);
+    c[0] = mul_add(s_yaw, -t700, c_yaw * t698);
+    c[1] = mul_add(c_yaw, t700, s_yaw * t698);
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -6657,18 +4850,10 @@ pub fn inverse_dynamics(
     let t20 = w_a1_q1_x * w_a1_q1_z;
     let t21 = w_a1_q1_y * w_a1_q1_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let w_a1_q2_x = mul_add(
-        0.00000000000000006123233995736766 * w_a1_q1_y,
-        s_a1_q2,
-        mul_add(w_a1_q1_z, s_a1_q2, w_a1_q1_x * c_a1_q2),
-    );
-    let w_a1_q2_y = mul_add(
-        0.00000000000000006123233995736766 * w_a1_q1_y,
-        c_a1_q2,
-        mul_add(w_a1_q1_x, -s_a1_q2, w_a1_q1_z * c_a1_q2),
-    );
+    let w_a1_q2_x = mul_add(w_a1_q1_z, s_a1_q2, w_a1_q1_x * c_a1_q2);
+    let w_a1_q2_y = mul_add(w_a1_q1_x, -s_a1_q2, w_a1_q1_z * c_a1_q2);
     let t22 = w_a1_q2_x * w_a1_q2_y;
-    let w_a1_q2_z = a1_q2_dot + mul_add(0.00000000000000006123233995736766, w_a1_q1_z, -w_a1_q1_y);
+    let w_a1_q2_z = -w_a1_q1_y + a1_q2_dot;
     let t23 = w_a1_q2_x * w_a1_q2_z;
     let t24 = w_a1_q2_y * w_a1_q2_z;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
@@ -6681,54 +4866,30 @@ pub fn inverse_dynamics(
     let t28 = w_a1_q3_x * w_a1_q3_z;
     let t29 = w_a1_q3_y * w_a1_q3_z;
     let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-    let w_a1_q4_x = mul_add(
-        w_a1_q3_z,
-        -s_a1_q4,
-        mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, s_a1_q4, w_a1_q3_x * c_a1_q4),
-    );
+    let w_a1_q4_x = mul_add(w_a1_q3_z, -s_a1_q4, w_a1_q3_x * c_a1_q4);
     let t30 = w_a1_q4_x * w_a1_q4_x;
-    let w_a1_q4_y = mul_add(
-        w_a1_q3_z,
-        -c_a1_q4,
-        mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, c_a1_q4, -w_a1_q3_x * s_a1_q4),
-    );
+    let w_a1_q4_y = mul_add(w_a1_q3_z, -c_a1_q4, -w_a1_q3_x * s_a1_q4);
     let t31 = w_a1_q4_x * w_a1_q4_y;
     let t32 = w_a1_q4_y * w_a1_q4_y;
-    let w_a1_q4_z = a1_q4_dot + mul_add(0.00000000000000006123233995736766, w_a1_q3_z, w_a1_q3_y);
+    let w_a1_q4_z = w_a1_q3_y + a1_q4_dot;
     let t33 = w_a1_q4_x * w_a1_q4_z;
     let t34 = w_a1_q4_y * w_a1_q4_z;
     let t35 = mul_add(w_a1_q3_x, -p.a1_q4_origin_z, w_a1_q3_z * p.a1_q4_origin_x);
     let t36 = p.a1_q4_mass * p.a1_q4_com_z;
     let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-    let w_a1_q5_x = mul_add(
-        0.00000000000000006123233995736766 * w_a1_q4_y,
-        s_a1_q5,
-        mul_add(w_a1_q4_z, s_a1_q5, w_a1_q4_x * c_a1_q5),
-    );
-    let w_a1_q5_y = mul_add(
-        0.00000000000000006123233995736766 * w_a1_q4_y,
-        c_a1_q5,
-        mul_add(w_a1_q4_x, -s_a1_q5, w_a1_q4_z * c_a1_q5),
-    );
+    let w_a1_q5_x = mul_add(w_a1_q4_z, s_a1_q5, w_a1_q4_x * c_a1_q5);
+    let w_a1_q5_y = mul_add(w_a1_q4_x, -s_a1_q5, w_a1_q4_z * c_a1_q5);
     let t37 = w_a1_q5_x * w_a1_q5_y;
-    let w_a1_q5_z = a1_q5_dot + mul_add(0.00000000000000006123233995736766, w_a1_q4_z, -w_a1_q4_y);
+    let w_a1_q5_z = -w_a1_q4_y + a1_q5_dot;
     let t38 = w_a1_q5_x * w_a1_q5_z;
     let t39 = w_a1_q5_y * w_a1_q5_z;
     let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
-    let w_a1_q6_x = mul_add(
-        w_a1_q5_z,
-        -s_a1_q6,
-        mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, s_a1_q6, w_a1_q5_x * c_a1_q6),
-    );
+    let w_a1_q6_x = mul_add(w_a1_q5_z, -s_a1_q6, w_a1_q5_x * c_a1_q6);
     let t40 = w_a1_q6_x * w_a1_q6_x;
-    let w_a1_q6_y = mul_add(
-        w_a1_q5_z,
-        -c_a1_q6,
-        mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, c_a1_q6, -w_a1_q5_x * s_a1_q6),
-    );
+    let w_a1_q6_y = mul_add(w_a1_q5_z, -c_a1_q6, -w_a1_q5_x * s_a1_q6);
     let t41 = w_a1_q6_x * w_a1_q6_y;
     let t42 = w_a1_q6_y * w_a1_q6_y;
-    let w_a1_q6_z = a1_q6_dot + mul_add(0.00000000000000006123233995736766, w_a1_q5_z, w_a1_q5_y);
+    let w_a1_q6_z = w_a1_q5_y + a1_q6_dot;
     let t43 = w_a1_q6_x * w_a1_q6_z;
     let t44 = w_a1_q6_y * w_a1_q6_z;
     let t45 = p.a1_q6_mass * p.a1_q6_com_z;
@@ -6742,18 +4903,10 @@ pub fn inverse_dynamics(
     let t49 = w_a2_q1_x * w_a2_q1_z;
     let t50 = w_a2_q1_y * w_a2_q1_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let w_a2_q2_x = mul_add(
-        0.00000000000000006123233995736766 * w_a2_q1_y,
-        s_a2_q2,
-        mul_add(w_a2_q1_z, s_a2_q2, w_a2_q1_x * c_a2_q2),
-    );
-    let w_a2_q2_y = mul_add(
-        0.00000000000000006123233995736766 * w_a2_q1_y,
-        c_a2_q2,
-        mul_add(w_a2_q1_x, -s_a2_q2, w_a2_q1_z * c_a2_q2),
-    );
+    let w_a2_q2_x = mul_add(w_a2_q1_z, s_a2_q2, w_a2_q1_x * c_a2_q2);
+    let w_a2_q2_y = mul_add(w_a2_q1_x, -s_a2_q2, w_a2_q1_z * c_a2_q2);
     let t51 = w_a2_q2_x * w_a2_q2_y;
-    let w_a2_q2_z = a2_q2_dot + mul_add(0.00000000000000006123233995736766, w_a2_q1_z, -w_a2_q1_y);
+    let w_a2_q2_z = -w_a2_q1_y + a2_q2_dot;
     let t52 = w_a2_q2_x * w_a2_q2_z;
     let t53 = w_a2_q2_y * w_a2_q2_z;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
@@ -6766,52 +4919,28 @@ pub fn inverse_dynamics(
     let t57 = w_a2_q3_x * w_a2_q3_z;
     let t58 = w_a2_q3_y * w_a2_q3_z;
     let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let w_a2_q4_x = mul_add(
-        w_a2_q3_z,
-        -s_a2_q4,
-        mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, s_a2_q4, w_a2_q3_x * c_a2_q4),
-    );
+    let w_a2_q4_x = mul_add(w_a2_q3_z, -s_a2_q4, w_a2_q3_x * c_a2_q4);
     let t59 = w_a2_q4_x * w_a2_q4_x;
-    let w_a2_q4_y = mul_add(
-        w_a2_q3_z,
-        -c_a2_q4,
-        mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, c_a2_q4, -w_a2_q3_x * s_a2_q4),
-    );
+    let w_a2_q4_y = mul_add(w_a2_q3_z, -c_a2_q4, -w_a2_q3_x * s_a2_q4);
     let t60 = w_a2_q4_x * w_a2_q4_y;
     let t61 = w_a2_q4_y * w_a2_q4_y;
-    let w_a2_q4_z = a2_q4_dot + mul_add(0.00000000000000006123233995736766, w_a2_q3_z, w_a2_q3_y);
+    let w_a2_q4_z = w_a2_q3_y + a2_q4_dot;
     let t62 = w_a2_q4_x * w_a2_q4_z;
     let t63 = w_a2_q4_y * w_a2_q4_z;
     let t64 = mul_add(w_a2_q3_x, -p.a2_q4_origin_z, w_a2_q3_z * p.a2_q4_origin_x);
     let t65 = p.a2_q4_mass * p.a2_q4_com_z;
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-    let w_a2_q5_x = mul_add(
-        0.00000000000000006123233995736766 * w_a2_q4_y,
-        s_a2_q5,
-        mul_add(w_a2_q4_z, s_a2_q5, w_a2_q4_x * c_a2_q5),
-    );
-    let w_a2_q5_y = mul_add(
-        0.00000000000000006123233995736766 * w_a2_q4_y,
-        c_a2_q5,
-        mul_add(w_a2_q4_x, -s_a2_q5, w_a2_q4_z * c_a2_q5),
-    );
+    let w_a2_q5_x = mul_add(w_a2_q4_z, s_a2_q5, w_a2_q4_x * c_a2_q5);
+    let w_a2_q5_y = mul_add(w_a2_q4_x, -s_a2_q5, w_a2_q4_z * c_a2_q5);
     let t66 = w_a2_q5_x * w_a2_q5_y;
-    let w_a2_q5_z = a2_q5_dot + mul_add(0.00000000000000006123233995736766, w_a2_q4_z, -w_a2_q4_y);
+    let w_a2_q5_z = -w_a2_q4_y + a2_q5_dot;
     let t67 = w_a2_q5_x * w_a2_q5_z;
     let t68 = w_a2_q5_y * w_a2_q5_z;
     let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
-    let w_a2_q6_x = mul_add(
-        w_a2_q5_z,
-        -s_a2_q6,
-        mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, s_a2_q6, w_a2_q5_x * c_a2_q6),
-    );
-    let w_a2_q6_y = mul_add(
-        w_a2_q5_z,
-        -c_a2_q6,
-        mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, c_a2_q6, -w_a2_q5_x * s_a2_q6),
-    );
+    let w_a2_q6_x = mul_add(w_a2_q5_z, -s_a2_q6, w_a2_q5_x * c_a2_q6);
+    let w_a2_q6_y = mul_add(w_a2_q5_z, -c_a2_q6, -w_a2_q5_x * s_a2_q6);
     let t69 = w_a2_q6_x * w_a2_q6_y;
-    let w_a2_q6_z = a2_q6_dot + mul_add(0.00000000000000006123233995736766, w_a2_q5_z, w_a2_q5_y);
+    let w_a2_q6_z = w_a2_q5_y + a2_q6_dot;
     let t70 = w_a2_q6_x * w_a2_q6_z;
     let t71 = w_a2_q6_y * w_a2_q6_z;
     let t72 = p.object_mass * p.object_com_z;
@@ -6918,817 +5047,516 @@ pub fn inverse_dynamics(
     )
         + (mul_add(w_platform_y, -t17, w_platform_x * t18)
                 + (t98 + mul_add(p.a1_mount_x, -t99, p.a1_mount_y * t95)));
-    let t108 = mul_add(
-        a1_q2_dot,
-        w_a1_q2_y,
-        mul_add(
-            0.00000000000000006123233995736766 * s_a1_q2,
-            t103,
-            mul_add(s_a1_q2, t104, c_a1_q2 * t102),
-        ),
-    );
-    let t109 = mul_add(
-        -a1_q2_dot,
-        w_a1_q2_x,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a1_q2,
-            t103,
-            mul_add(s_a1_q2, -t102, c_a1_q2 * t104),
-        ),
-    );
-    let t110 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q2,
-        t106,
-        mul_add(s_a1_q2, t107, c_a1_q2 * t105),
-    );
-    let t111 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t106,
-        mul_add(s_a1_q2, -t105, c_a1_q2 * t107),
-    );
-    let t112 = mul_add(0.00000000000000006123233995736766, t107, -t106);
-    let t113 = mul_add(0.00000000000000006123233995736766, t104, -t103) + a1_q2_ddot;
-    let t114 = mul_add(
+    let t108 = mul_add(a1_q2_dot, w_a1_q2_y, mul_add(s_a1_q2, t104, c_a1_q2 * t102));
+    let t109 = mul_add(-a1_q2_dot, w_a1_q2_x, mul_add(s_a1_q2, -t102, c_a1_q2 * t104));
+    let t110 = mul_add(s_a1_q2, t107, c_a1_q2 * t105);
+    let t111 = mul_add(s_a1_q2, -t105, c_a1_q2 * t107);
+    let t112 = -t103 + a1_q2_ddot;
+    let t113 = mul_add(
         w_a1_q2_y * w_a1_q2_y,
         -p.a1_q3_origin_x,
         -w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x,
     )
         + t110;
-    let t115 = mul_add(p.a1_q3_origin_x, t22, mul_add(p.a1_q3_origin_x, t113, t111));
-    let t116 = mul_add(p.a1_q3_origin_x, t23, mul_add(p.a1_q3_origin_x, -t109, t112));
-    let t117 = mul_add(a1_q3_dot, w_a1_q3_y, mul_add(s_a1_q3, t109, c_a1_q3 * t108));
-    let t118 = mul_add(-a1_q3_dot, w_a1_q3_x, mul_add(s_a1_q3, -t108, c_a1_q3 * t109));
-    let t119 = mul_add(s_a1_q3, t115, c_a1_q3 * t114);
-    let t120 = mul_add(s_a1_q3, -t114, c_a1_q3 * t115);
-    let t121 = t113 + a1_q3_ddot;
-    let t122 = mul_add(p.a1_q4_origin_x, -t27, -w_a1_q3_z * t35)
-        + mul_add(p.a1_q4_origin_z, t118, t119);
-    let t123 = mul_add(p.a1_q4_origin_x, t26, p.a1_q4_origin_z * t29)
-        + (t120 + mul_add(p.a1_q4_origin_z, -t117, p.a1_q4_origin_x * t121));
-    let t124 = mul_add(p.a1_q4_origin_z, -t27, w_a1_q3_x * t35)
-        + mul_add(p.a1_q4_origin_x, -t118, t116);
-    let t125 = mul_add(
-        a1_q4_dot,
-        w_a1_q4_y,
-        mul_add(
-            s_a1_q4,
-            -t121,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t118, c_a1_q4 * t117),
-        ),
-    );
-    let t126 = mul_add(
-        -a1_q4_dot,
-        w_a1_q4_x,
-        mul_add(
-            c_a1_q4,
-            -t121,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t118, -s_a1_q4 * t117),
-        ),
-    );
-    let t127 = mul_add(
-        s_a1_q4,
-        -t124,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t123, c_a1_q4 * t122),
-    );
-    let t128 = mul_add(
-        c_a1_q4,
-        -t124,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t123, -s_a1_q4 * t122),
-    );
-    let t129 = mul_add(0.00000000000000006123233995736766, t124, t123);
-    let t130 = mul_add(0.00000000000000006123233995736766, t121, t118) + a1_q4_ddot;
-    let t131 = mul_add(p.a1_q5_origin_z, t33, mul_add(p.a1_q5_origin_z, t126, t127));
-    let t132 = mul_add(p.a1_q5_origin_z, t34, mul_add(p.a1_q5_origin_z, -t125, t128));
-    let t133 = mul_add(p.a1_q5_origin_z, -t30, -p.a1_q5_origin_z * t32) + t129;
-    let t134 = mul_add(
-        a1_q5_dot,
-        w_a1_q5_y,
-        mul_add(
-            0.00000000000000006123233995736766 * s_a1_q5,
-            t126,
-            mul_add(s_a1_q5, t130, c_a1_q5 * t125),
-        ),
-    );
-    let t135 = mul_add(
-        -a1_q5_dot,
-        w_a1_q5_x,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t126,
-            mul_add(s_a1_q5, -t125, c_a1_q5 * t130),
-        ),
-    );
-    let t136 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q5,
-        t132,
-        mul_add(s_a1_q5, t133, c_a1_q5 * t131),
-    );
-    let t137 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q5,
-        t132,
-        mul_add(s_a1_q5, -t131, c_a1_q5 * t133),
-    );
-    let t138 = mul_add(0.00000000000000006123233995736766, t133, -t132);
-    let t139 = mul_add(0.00000000000000006123233995736766, t130, -t126) + a1_q5_ddot;
-    let t140 = mul_add(
-        a1_q6_dot,
-        w_a1_q6_y,
-        mul_add(
-            s_a1_q6,
-            -t139,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t135, c_a1_q6 * t134),
-        ),
-    );
-    let t141 = mul_add(
-        -a1_q6_dot,
-        w_a1_q6_x,
-        mul_add(
-            c_a1_q6,
-            -t139,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t135, -s_a1_q6 * t134),
-        ),
-    );
-    let t142 = mul_add(
-        s_a1_q6,
-        -t138,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t137, c_a1_q6 * t136),
-    );
-    let t143 = mul_add(
-        c_a1_q6,
-        -t138,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t137, -s_a1_q6 * t136),
-    );
-    let t144 = mul_add(0.00000000000000006123233995736766, t138, t137);
-    let t145 = mul_add(0.00000000000000006123233995736766, t139, t135) + a1_q6_ddot;
-    let t146 = mul_add(w_platform_z, -t47, w_platform_y * t48)
+    let t114 = mul_add(p.a1_q3_origin_x, t22, mul_add(p.a1_q3_origin_x, t112, t111));
+    let t115 = mul_add(p.a1_q3_origin_x, t23, mul_add(p.a1_q3_origin_x, -t109, -t106));
+    let t116 = mul_add(a1_q3_dot, w_a1_q3_y, mul_add(s_a1_q3, t109, c_a1_q3 * t108));
+    let t117 = mul_add(-a1_q3_dot, w_a1_q3_x, mul_add(s_a1_q3, -t108, c_a1_q3 * t109));
+    let t118 = mul_add(s_a1_q3, t114, c_a1_q3 * t113);
+    let t119 = mul_add(s_a1_q3, -t113, c_a1_q3 * t114);
+    let t120 = t112 + a1_q3_ddot;
+    let t121 = mul_add(p.a1_q4_origin_x, -t27, -w_a1_q3_z * t35)
+        + mul_add(p.a1_q4_origin_z, t117, t118);
+    let t122 = mul_add(p.a1_q4_origin_x, t26, p.a1_q4_origin_z * t29)
+        + (t119 + mul_add(p.a1_q4_origin_z, -t116, p.a1_q4_origin_x * t120));
+    let t123 = mul_add(p.a1_q4_origin_z, -t27, w_a1_q3_x * t35)
+        + mul_add(p.a1_q4_origin_x, -t117, t115);
+    let t124 = mul_add(a1_q4_dot, w_a1_q4_y, mul_add(s_a1_q4, -t120, c_a1_q4 * t116));
+    let t125 = mul_add(-a1_q4_dot, w_a1_q4_x, mul_add(c_a1_q4, -t120, -s_a1_q4 * t116));
+    let t126 = mul_add(s_a1_q4, -t123, c_a1_q4 * t121);
+    let t127 = mul_add(c_a1_q4, -t123, -s_a1_q4 * t121);
+    let t128 = t117 + a1_q4_ddot;
+    let t129 = mul_add(p.a1_q5_origin_z, t33, mul_add(p.a1_q5_origin_z, t125, t126));
+    let t130 = mul_add(p.a1_q5_origin_z, t34, mul_add(p.a1_q5_origin_z, -t124, t127));
+    let t131 = mul_add(p.a1_q5_origin_z, -t30, -p.a1_q5_origin_z * t32) + t122;
+    let t132 = mul_add(a1_q5_dot, w_a1_q5_y, mul_add(s_a1_q5, t128, c_a1_q5 * t124));
+    let t133 = mul_add(-a1_q5_dot, w_a1_q5_x, mul_add(s_a1_q5, -t124, c_a1_q5 * t128));
+    let t134 = mul_add(s_a1_q5, t131, c_a1_q5 * t129);
+    let t135 = mul_add(s_a1_q5, -t129, c_a1_q5 * t131);
+    let t136 = -t125 + a1_q5_ddot;
+    let t137 = mul_add(a1_q6_dot, w_a1_q6_y, mul_add(s_a1_q6, -t136, c_a1_q6 * t132));
+    let t138 = mul_add(-a1_q6_dot, w_a1_q6_x, mul_add(c_a1_q6, -t136, -s_a1_q6 * t132));
+    let t139 = mul_add(s_a1_q6, t130, c_a1_q6 * t134);
+    let t140 = mul_add(s_a1_q6, -t134, c_a1_q6 * t130);
+    let t141 = t133 + a1_q6_ddot;
+    let t142 = mul_add(w_platform_z, -t47, w_platform_y * t48)
         + (t97 + mul_add(p.a2_mount_y, -t96, p.a2_mount_z * t99));
-    let t147 = mul_add(w_platform_x, -t48, w_platform_z * t46)
+    let t143 = mul_add(w_platform_x, -t48, w_platform_z * t46)
         + (t93 + mul_add(p.a2_mount_z, -t95, p.a2_mount_x * t96));
-    let t148 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t99, c_a2_q1 * t95));
-    let t149 = mul_add(-a2_q1_dot, w_a2_q1_x, mul_add(s_a2_q1, -t95, c_a2_q1 * t99));
-    let t150 = t96 + a2_q1_ddot;
-    let t151 = mul_add(
+    let t144 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t99, c_a2_q1 * t95));
+    let t145 = mul_add(-a2_q1_dot, w_a2_q1_x, mul_add(s_a2_q1, -t95, c_a2_q1 * t99));
+    let t146 = t96 + a2_q1_ddot;
+    let t147 = mul_add(
         p.a2_q2_origin_z,
         t49,
-        mul_add(p.a2_q2_origin_z, t149, mul_add(s_a2_q1, t147, c_a2_q1 * t146)),
+        mul_add(p.a2_q2_origin_z, t145, mul_add(s_a2_q1, t143, c_a2_q1 * t142)),
     );
-    let t152 = mul_add(
+    let t148 = mul_add(
         p.a2_q2_origin_z,
         t50,
-        mul_add(p.a2_q2_origin_z, -t148, mul_add(s_a2_q1, -t146, c_a2_q1 * t147)),
+        mul_add(p.a2_q2_origin_z, -t144, mul_add(s_a2_q1, -t142, c_a2_q1 * t143)),
     );
-    let t153 = mul_add(
+    let t149 = mul_add(
         w_a2_q1_x * w_a2_q1_x,
         -p.a2_q2_origin_z,
         -w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z,
     )
         + (mul_add(w_platform_y, -t46, w_platform_x * t47)
                 + (t98 + mul_add(p.a2_mount_x, -t99, p.a2_mount_y * t95)));
-    let t154 = mul_add(
-        a2_q2_dot,
-        w_a2_q2_y,
-        mul_add(
-            0.00000000000000006123233995736766 * s_a2_q2,
-            t149,
-            mul_add(s_a2_q2, t150, c_a2_q2 * t148),
-        ),
-    );
+    let t150 = mul_add(a2_q2_dot, w_a2_q2_y, mul_add(s_a2_q2, t146, c_a2_q2 * t144));
+    let t151 = mul_add(-a2_q2_dot, w_a2_q2_x, mul_add(s_a2_q2, -t144, c_a2_q2 * t146));
+    let t152 = mul_add(s_a2_q2, t149, c_a2_q2 * t147);
+    let t153 = mul_add(s_a2_q2, -t147, c_a2_q2 * t149);
+    let t154 = -t145 + a2_q2_ddot;
     let t155 = mul_add(
-        -a2_q2_dot,
-        w_a2_q2_x,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a2_q2,
-            t149,
-            mul_add(s_a2_q2, -t148, c_a2_q2 * t150),
-        ),
-    );
-    let t156 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t152,
-        mul_add(s_a2_q2, t153, c_a2_q2 * t151),
-    );
-    let t157 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t152,
-        mul_add(s_a2_q2, -t151, c_a2_q2 * t153),
-    );
-    let t158 = mul_add(0.00000000000000006123233995736766, t153, -t152);
-    let t159 = mul_add(0.00000000000000006123233995736766, t150, -t149) + a2_q2_ddot;
-    let t160 = mul_add(
         w_a2_q2_y * w_a2_q2_y,
         -p.a2_q3_origin_x,
         -w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x,
     )
-        + t156;
-    let t161 = mul_add(p.a2_q3_origin_x, t51, mul_add(p.a2_q3_origin_x, t159, t157));
-    let t162 = mul_add(p.a2_q3_origin_x, t52, mul_add(p.a2_q3_origin_x, -t155, t158));
-    let t163 = mul_add(a2_q3_dot, w_a2_q3_y, mul_add(s_a2_q3, t155, c_a2_q3 * t154));
-    let t164 = mul_add(-a2_q3_dot, w_a2_q3_x, mul_add(s_a2_q3, -t154, c_a2_q3 * t155));
-    let t165 = mul_add(s_a2_q3, t161, c_a2_q3 * t160);
-    let t166 = mul_add(s_a2_q3, -t160, c_a2_q3 * t161);
-    let t167 = t159 + a2_q3_ddot;
-    let t168 = mul_add(p.a2_q4_origin_x, -t56, -w_a2_q3_z * t64)
-        + mul_add(p.a2_q4_origin_z, t164, t165);
-    let t169 = mul_add(p.a2_q4_origin_x, t55, p.a2_q4_origin_z * t58)
-        + (t166 + mul_add(p.a2_q4_origin_z, -t163, p.a2_q4_origin_x * t167));
-    let t170 = mul_add(p.a2_q4_origin_z, -t56, w_a2_q3_x * t64)
-        + mul_add(p.a2_q4_origin_x, -t164, t162);
-    let t171 = mul_add(
-        a2_q4_dot,
-        w_a2_q4_y,
-        mul_add(
-            s_a2_q4,
-            -t167,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t164, c_a2_q4 * t163),
-        ),
-    );
-    let t172 = mul_add(
-        -a2_q4_dot,
-        w_a2_q4_x,
-        mul_add(
-            c_a2_q4,
-            -t167,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t164, -s_a2_q4 * t163),
-        ),
-    );
-    let t173 = mul_add(
-        s_a2_q4,
-        -t170,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t169, c_a2_q4 * t168),
-    );
-    let t174 = mul_add(
-        c_a2_q4,
-        -t170,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t169, -s_a2_q4 * t168),
-    );
-    let t175 = mul_add(0.00000000000000006123233995736766, t170, t169);
-    let t176 = mul_add(0.00000000000000006123233995736766, t167, t164) + a2_q4_ddot;
-    let t177 = mul_add(p.a2_q5_origin_z, t62, mul_add(p.a2_q5_origin_z, t172, t173));
-    let t178 = mul_add(p.a2_q5_origin_z, t63, mul_add(p.a2_q5_origin_z, -t171, t174));
-    let t179 = mul_add(p.a2_q5_origin_z, -t59, -p.a2_q5_origin_z * t61) + t175;
-    let t180 = mul_add(
-        a2_q5_dot,
-        w_a2_q5_y,
-        mul_add(
-            0.00000000000000006123233995736766 * s_a2_q5,
-            t172,
-            mul_add(s_a2_q5, t176, c_a2_q5 * t171),
-        ),
-    );
-    let t181 = mul_add(
-        -a2_q5_dot,
-        w_a2_q5_x,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t172,
-            mul_add(s_a2_q5, -t171, c_a2_q5 * t176),
-        ),
-    );
-    let t182 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q5,
-        t178,
-        mul_add(s_a2_q5, t179, c_a2_q5 * t177),
-    );
-    let t183 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q5,
-        t178,
-        mul_add(s_a2_q5, -t177, c_a2_q5 * t179),
-    );
-    let t184 = mul_add(0.00000000000000006123233995736766, t179, -t178);
-    let t185 = mul_add(0.00000000000000006123233995736766, t176, -t172) + a2_q5_ddot;
-    let t186 = mul_add(
-        a2_q6_dot,
-        w_a2_q6_y,
-        mul_add(
-            s_a2_q6,
-            -t185,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q6, t181, c_a2_q6 * t180),
-        ),
-    );
-    let t187 = mul_add(
-        -a2_q6_dot,
-        w_a2_q6_x,
-        mul_add(
-            c_a2_q6,
-            -t185,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q6, t181, -s_a2_q6 * t180),
-        ),
-    );
-    let t188 = p.a1_q2_mass * (mul_add(w_a1_q2_z, -t74, w_a1_q2_y * t75)
-            + (t110 + mul_add(p.a1_q2_com_y, -t113, p.a1_q2_com_z * t109)));
-    let t189 = p.a1_q2_mass * (mul_add(w_a1_q2_x, -t75, w_a1_q2_z * t73)
-            + (t111 + mul_add(p.a1_q2_com_z, -t108, p.a1_q2_com_x * t113)));
-    let t190 = p.a1_q2_mass * (mul_add(w_a1_q2_y, -t73, w_a1_q2_x * t74)
-            + (t112 + mul_add(p.a1_q2_com_x, -t109, p.a1_q2_com_y * t108)));
-    let t191 = p.a1_q3_mass * (mul_add(p.a1_q3_com_z, t28, p.a1_q3_com_y * t26)
-            + (t119 + mul_add(p.a1_q3_com_y, -t121, p.a1_q3_com_z * t118)));
-    let t192 = p.a1_q3_mass * (mul_add(p.a1_q3_com_y, -t25, w_a1_q3_z * t76)
-            + mul_add(p.a1_q3_com_z, -t117, t120));
-    let t193 = p.a1_q3_mass * (mul_add(p.a1_q3_com_z, -t25, -w_a1_q3_y * t76)
-            + mul_add(p.a1_q3_com_y, t117, t116));
-    let t194 = mul_add(p.a1_q4_com_z, t33, mul_add(p.a1_q4_com_z, t126, t127));
-    let t195 = mul_add(p.a1_q4_com_z, t34, mul_add(p.a1_q4_com_z, -t125, t128));
-    let t196 = mul_add(p.a1_q6_com_z, t43, mul_add(p.a1_q6_com_z, t141, t142));
-    let t197 = mul_add(p.a1_q6_com_z, t44, mul_add(p.a1_q6_com_z, -t140, t143));
-    let t198 = p.a2_q2_mass * (mul_add(w_a2_q2_z, -t78, w_a2_q2_y * t79)
-            + (t156 + mul_add(p.a2_q2_com_y, -t159, p.a2_q2_com_z * t155)));
-    let t199 = p.a2_q2_mass * (mul_add(w_a2_q2_x, -t79, w_a2_q2_z * t77)
-            + (t157 + mul_add(p.a2_q2_com_z, -t154, p.a2_q2_com_x * t159)));
-    let t200 = p.a2_q2_mass * (mul_add(w_a2_q2_y, -t77, w_a2_q2_x * t78)
-            + (t158 + mul_add(p.a2_q2_com_x, -t155, p.a2_q2_com_y * t154)));
-    let t201 = p.a2_q3_mass * (mul_add(p.a2_q3_com_z, t57, p.a2_q3_com_y * t55)
-            + (t165 + mul_add(p.a2_q3_com_y, -t167, p.a2_q3_com_z * t164)));
-    let t202 = p.a2_q3_mass * (mul_add(p.a2_q3_com_y, -t54, w_a2_q3_z * t80)
-            + mul_add(p.a2_q3_com_z, -t163, t166));
-    let t203 = p.a2_q3_mass * (mul_add(p.a2_q3_com_z, -t54, -w_a2_q3_y * t80)
-            + mul_add(p.a2_q3_com_y, t163, t162));
-    let t204 = mul_add(p.a2_q4_com_z, t62, mul_add(p.a2_q4_com_z, t172, t173));
-    let t205 = mul_add(p.a2_q4_com_z, t63, mul_add(p.a2_q4_com_z, -t171, t174));
-    let t206 = p.a2_q6_mass * mul_add(
+        + t152;
+    let t156 = mul_add(p.a2_q3_origin_x, t51, mul_add(p.a2_q3_origin_x, t154, t153));
+    let t157 = mul_add(p.a2_q3_origin_x, t52, mul_add(p.a2_q3_origin_x, -t151, -t148));
+    let t158 = mul_add(a2_q3_dot, w_a2_q3_y, mul_add(s_a2_q3, t151, c_a2_q3 * t150));
+    let t159 = mul_add(-a2_q3_dot, w_a2_q3_x, mul_add(s_a2_q3, -t150, c_a2_q3 * t151));
+    let t160 = mul_add(s_a2_q3, t156, c_a2_q3 * t155);
+    let t161 = mul_add(s_a2_q3, -t155, c_a2_q3 * t156);
+    let t162 = t154 + a2_q3_ddot;
+    let t163 = mul_add(p.a2_q4_origin_x, -t56, -w_a2_q3_z * t64)
+        + mul_add(p.a2_q4_origin_z, t159, t160);
+    let t164 = mul_add(p.a2_q4_origin_x, t55, p.a2_q4_origin_z * t58)
+        + (t161 + mul_add(p.a2_q4_origin_z, -t158, p.a2_q4_origin_x * t162));
+    let t165 = mul_add(p.a2_q4_origin_z, -t56, w_a2_q3_x * t64)
+        + mul_add(p.a2_q4_origin_x, -t159, t157);
+    let t166 = mul_add(a2_q4_dot, w_a2_q4_y, mul_add(s_a2_q4, -t162, c_a2_q4 * t158));
+    let t167 = mul_add(-a2_q4_dot, w_a2_q4_x, mul_add(c_a2_q4, -t162, -s_a2_q4 * t158));
+    let t168 = mul_add(s_a2_q4, -t165, c_a2_q4 * t163);
+    let t169 = mul_add(c_a2_q4, -t165, -s_a2_q4 * t163);
+    let t170 = t159 + a2_q4_ddot;
+    let t171 = mul_add(p.a2_q5_origin_z, t62, mul_add(p.a2_q5_origin_z, t167, t168));
+    let t172 = mul_add(p.a2_q5_origin_z, t63, mul_add(p.a2_q5_origin_z, -t166, t169));
+    let t173 = mul_add(p.a2_q5_origin_z, -t59, -p.a2_q5_origin_z * t61) + t164;
+    let t174 = mul_add(a2_q5_dot, w_a2_q5_y, mul_add(s_a2_q5, t170, c_a2_q5 * t166));
+    let t175 = mul_add(-a2_q5_dot, w_a2_q5_x, mul_add(s_a2_q5, -t166, c_a2_q5 * t170));
+    let t176 = mul_add(s_a2_q5, t173, c_a2_q5 * t171);
+    let t177 = mul_add(s_a2_q5, -t171, c_a2_q5 * t173);
+    let t178 = -t167 + a2_q5_ddot;
+    let t179 = mul_add(a2_q6_dot, w_a2_q6_y, mul_add(s_a2_q6, -t178, c_a2_q6 * t174));
+    let t180 = mul_add(-a2_q6_dot, w_a2_q6_x, mul_add(c_a2_q6, -t178, -s_a2_q6 * t174));
+    let t181 = p.a1_q2_mass * (mul_add(w_a1_q2_z, -t74, w_a1_q2_y * t75)
+            + (t110 + mul_add(p.a1_q2_com_y, -t112, p.a1_q2_com_z * t109)));
+    let t182 = p.a1_q2_mass * (mul_add(w_a1_q2_x, -t75, w_a1_q2_z * t73)
+            + (t111 + mul_add(p.a1_q2_com_z, -t108, p.a1_q2_com_x * t112)));
+    let t183 = p.a1_q2_mass * (mul_add(w_a1_q2_y, -t73, w_a1_q2_x * t74)
+            + (-t106 + mul_add(p.a1_q2_com_x, -t109, p.a1_q2_com_y * t108)));
+    let t184 = p.a1_q3_mass * (mul_add(p.a1_q3_com_z, t28, p.a1_q3_com_y * t26)
+            + (t118 + mul_add(p.a1_q3_com_y, -t120, p.a1_q3_com_z * t117)));
+    let t185 = p.a1_q3_mass * (mul_add(p.a1_q3_com_y, -t25, w_a1_q3_z * t76)
+            + mul_add(p.a1_q3_com_z, -t116, t119));
+    let t186 = p.a1_q3_mass * (mul_add(p.a1_q3_com_z, -t25, -w_a1_q3_y * t76)
+            + mul_add(p.a1_q3_com_y, t116, t115));
+    let t187 = mul_add(p.a1_q4_com_z, t33, mul_add(p.a1_q4_com_z, t125, t126));
+    let t188 = mul_add(p.a1_q4_com_z, t34, mul_add(p.a1_q4_com_z, -t124, t127));
+    let t189 = mul_add(p.a1_q6_com_z, t43, mul_add(p.a1_q6_com_z, t138, t139));
+    let t190 = mul_add(p.a1_q6_com_z, t44, mul_add(p.a1_q6_com_z, -t137, t140));
+    let t191 = p.a2_q2_mass * (mul_add(w_a2_q2_z, -t78, w_a2_q2_y * t79)
+            + (t152 + mul_add(p.a2_q2_com_y, -t154, p.a2_q2_com_z * t151)));
+    let t192 = p.a2_q2_mass * (mul_add(w_a2_q2_x, -t79, w_a2_q2_z * t77)
+            + (t153 + mul_add(p.a2_q2_com_z, -t150, p.a2_q2_com_x * t154)));
+    let t193 = p.a2_q2_mass * (mul_add(w_a2_q2_y, -t77, w_a2_q2_x * t78)
+            + (-t148 + mul_add(p.a2_q2_com_x, -t151, p.a2_q2_com_y * t150)));
+    let t194 = p.a2_q3_mass * (mul_add(p.a2_q3_com_z, t57, p.a2_q3_com_y * t55)
+            + (t160 + mul_add(p.a2_q3_com_y, -t162, p.a2_q3_com_z * t159)));
+    let t195 = p.a2_q3_mass * (mul_add(p.a2_q3_com_y, -t54, w_a2_q3_z * t80)
+            + mul_add(p.a2_q3_com_z, -t158, t161));
+    let t196 = p.a2_q3_mass * (mul_add(p.a2_q3_com_z, -t54, -w_a2_q3_y * t80)
+            + mul_add(p.a2_q3_com_y, t158, t157));
+    let t197 = mul_add(p.a2_q4_com_z, t62, mul_add(p.a2_q4_com_z, t167, t168));
+    let t198 = mul_add(p.a2_q4_com_z, t63, mul_add(p.a2_q4_com_z, -t166, t169));
+    let t199 = p.a2_q6_mass * mul_add(
         p.a2_q6_com_z,
         t70,
-        mul_add(
-            p.a2_q6_com_z,
-            t187,
-            mul_add(
-                s_a2_q6,
-                -t184,
-                mul_add(0.00000000000000006123233995736766 * s_a2_q6, t183, c_a2_q6 * t182),
-            ),
-        ),
+        mul_add(p.a2_q6_com_z, t180, mul_add(s_a2_q6, t172, c_a2_q6 * t176)),
     );
-    let t207 = p.a2_q6_mass * mul_add(
+    let t200 = p.a2_q6_mass * mul_add(
         p.a2_q6_com_z,
         t71,
-        mul_add(
-            p.a2_q6_com_z,
-            -t186,
-            mul_add(
-                c_a2_q6,
-                -t184,
-                mul_add(0.00000000000000006123233995736766 * c_a2_q6, t183, -s_a2_q6 * t182),
-            ),
-        ),
+        mul_add(p.a2_q6_com_z, -t179, mul_add(s_a2_q6, -t176, c_a2_q6 * t172)),
     );
-    let t208 = p.a2_q6_mass * (mul_add(
-            w_a2_q6_x * w_a2_q6_x,
-            -p.a2_q6_com_z,
-            -w_a2_q6_y * w_a2_q6_y * p.a2_q6_com_z,
-        )
-            + mul_add(0.00000000000000006123233995736766, t184, t183));
-    let t209 = mul_add(
+    let t201 = mul_add(
         p.a2_q6_inertia_zz,
-        mul_add(0.00000000000000006123233995736766, t185, t181) + a2_q6_ddot,
+        t175 + a2_q6_ddot,
         mul_add(p.a2_q6_inertia_xx, -t69, p.a2_q6_inertia_yy * t69),
     );
-    tau[17] = t209;
-    let t210 = mul_add(
+    tau[17] = t201;
+    let t202 = mul_add(
         -p.a2_q6_com_z,
-        t207,
+        t200,
         mul_add(
             p.a2_q6_inertia_xx,
-            t186,
+            t179,
             mul_add(p.a2_q6_inertia_yy, -t71, p.a2_q6_inertia_zz * t71),
         ),
     );
-    let t211 = s_a2_q6 * t210;
-    let t212 = mul_add(
+    let t203 = mul_add(
         p.a2_q6_com_z,
-        t206,
+        t199,
         mul_add(
             p.a2_q6_inertia_yy,
-            t187,
+            t180,
             mul_add(p.a2_q6_inertia_zz, -t70, p.a2_q6_inertia_xx * t70),
         ),
     );
-    let t213 = c_a2_q6 * t212;
-    let t214 = mul_add(p.object_com_z, t43, mul_add(p.object_com_z, t141, t142));
-    let t215 = mul_add(p.object_com_z, t44, mul_add(p.object_com_z, -t140, t143));
-    let t216 = mul_add(p.object_mass, t214, p.a1_q6_mass * t196);
-    let t217 = s_a1_q6 * t216;
-    let t218 = mul_add(p.object_mass, t215, p.a1_q6_mass * t197);
-    let t219 = c_a1_q6 * t218;
-    let t220 = mul_add(
-        p.object_mass,
-        mul_add(p.object_com_z, -t40, -p.object_com_z * t42) + t144,
-        p.a1_q6_mass * (mul_add(p.a1_q6_com_z, -t40, -p.a1_q6_com_z * t42) + t144),
-    );
-    let t221 = mul_add(
-        -t197,
+    let t204 = mul_add(p.object_com_z, t43, mul_add(p.object_com_z, t138, t139));
+    let t205 = mul_add(p.object_com_z, t44, mul_add(p.object_com_z, -t137, t140));
+    let t206 = mul_add(p.object_mass, t204, p.a1_q6_mass * t189);
+    let t207 = mul_add(p.object_mass, t205, p.a1_q6_mass * t190);
+    let t208 = mul_add(
+        -t190,
         t45,
         mul_add(
             p.a1_q6_inertia_xx,
-            t140,
+            t137,
             mul_add(p.a1_q6_inertia_yy, -t44, p.a1_q6_inertia_zz * t44),
         ),
     )
         + mul_add(
-            -t215,
+            -t205,
             t72,
             mul_add(
                 p.object_inertia_xx,
-                t140,
+                t137,
                 mul_add(p.object_inertia_yy, -t44, p.object_inertia_zz * t44),
             ),
         );
-    let t222 = s_a1_q6 * t221;
-    let t223 = mul_add(
-        t196,
+    let t209 = mul_add(
+        t189,
         t45,
         mul_add(
             p.a1_q6_inertia_yy,
-            t141,
+            t138,
             mul_add(p.a1_q6_inertia_zz, -t43, p.a1_q6_inertia_xx * t43),
         ),
     )
         + mul_add(
-            t214,
+            t204,
             t72,
             mul_add(
                 p.object_inertia_yy,
-                t141,
+                t138,
                 mul_add(p.object_inertia_zz, -t43, p.object_inertia_xx * t43),
             ),
         );
-    let t224 = c_a1_q6 * t223;
-    let t225 = mul_add(
+    let t210 = mul_add(
         p.a1_q6_inertia_zz,
-        t145,
+        t141,
         mul_add(p.a1_q6_inertia_xx, -t41, p.a1_q6_inertia_yy * t41),
     )
         + mul_add(
             p.object_inertia_zz,
-            t145,
+            t141,
             mul_add(p.object_inertia_xx, -t41, p.object_inertia_yy * t41),
         );
-    tau[11] = t225;
-    let t226 = s_a2_q6 * t206;
-    let t227 = c_a2_q6 * t207;
-    let t228 = mul_add(p.a2_q5_mass, t182, mul_add(s_a2_q6, -t207, c_a2_q6 * t206));
-    let t229 = s_a2_q5 * t228;
-    let t230 = mul_add(
-        p.a2_q5_mass,
-        t183,
-        mul_add(0.00000000000000006123233995736766, t226 + t227, t208),
+    tau[11] = t210;
+    let t211 = mul_add(p.a2_q5_mass, t176, mul_add(s_a2_q6, -t200, c_a2_q6 * t199));
+    let t212 = mul_add(
+        p.a2_q6_mass,
+        mul_add(w_a2_q6_x * w_a2_q6_x, -p.a2_q6_com_z, -w_a2_q6_y * w_a2_q6_y * p.a2_q6_com_z)
+            + t177,
+        p.a2_q5_mass * t177,
     );
-    let t231 = c_a2_q5 * t230;
-    let t232 = mul_add(
-        p.a2_q5_mass,
-        t184,
-        mul_add(0.00000000000000006123233995736766, t208, -t226) - t227,
-    );
-    let t233 = mul_add(
+    let t213 = mul_add(p.a2_q5_mass, -t172, mul_add(c_a2_q6, -t200, -s_a2_q6 * t199));
+    let t214 = mul_add(
         p.a2_q5_inertia_xx,
-        t180,
+        t174,
         mul_add(p.a2_q5_inertia_yy, -t68, p.a2_q5_inertia_zz * t68),
     )
-        + mul_add(s_a2_q6, -t212, c_a2_q6 * t210);
-    let t234 = s_a2_q5 * t233;
-    let t235 = mul_add(
+        + mul_add(s_a2_q6, -t203, c_a2_q6 * t202);
+    let t215 = mul_add(
         p.a2_q5_inertia_yy,
-        t181,
+        t175,
         mul_add(p.a2_q5_inertia_zz, -t67, p.a2_q5_inertia_xx * t67),
     )
-        + mul_add(0.00000000000000006123233995736766, t211 + t213, t209);
-    let t236 = c_a2_q5 * t235;
-    let t237 = mul_add(
+        + t201;
+    let t216 = mul_add(
         p.a2_q5_inertia_zz,
-        t185,
+        t178,
         mul_add(p.a2_q5_inertia_xx, -t66, p.a2_q5_inertia_yy * t66),
     )
-        + (mul_add(0.00000000000000006123233995736766, t209, -t211) - t213);
-    tau[16] = t237;
-    let t238 = mul_add(s_a2_q5, -t230, c_a2_q5 * t228);
-    let t239 = mul_add(0.00000000000000006123233995736766, t229 + t231, -t232);
-    let t240 = mul_add(p.a2_q4_mass, t204, t238);
-    let t241 = s_a2_q4 * t240;
-    let t242 = mul_add(p.a2_q4_mass, t205, t239);
-    let t243 = c_a2_q4 * t242;
-    let t244 = mul_add(
+        + mul_add(c_a2_q6, -t203, -s_a2_q6 * t202);
+    tau[16] = t216;
+    let t217 = mul_add(s_a2_q5, -t212, c_a2_q5 * t211);
+    let t218 = mul_add(p.a2_q4_mass, t197, t217);
+    let t219 = mul_add(p.a2_q4_mass, t198, -t213);
+    let t220 = mul_add(
         p.a2_q4_mass,
-        mul_add(p.a2_q4_com_z, -t59, -p.a2_q4_com_z * t61) + t175,
-        mul_add(0.00000000000000006123233995736766, t232, t229) + t231,
+        mul_add(p.a2_q4_com_z, -t59, -p.a2_q4_com_z * t61) + t164,
+        mul_add(c_a2_q5, t212, s_a2_q5 * t211),
     );
-    let t245 = mul_add(
-        -t205,
+    let t221 = mul_add(
+        -t198,
         t65,
         mul_add(
             p.a2_q4_inertia_xx,
-            t171,
+            t166,
             mul_add(p.a2_q4_inertia_yy, -t63, p.a2_q4_inertia_zz * t63),
         ),
     )
-        + mul_add(p.a2_q5_origin_z, -t239, mul_add(s_a2_q5, -t235, c_a2_q5 * t233));
-    let t246 = s_a2_q4 * t245;
-    let t247 = mul_add(
-        t204,
+        + mul_add(p.a2_q5_origin_z, t213, mul_add(s_a2_q5, -t215, c_a2_q5 * t214));
+    let t222 = mul_add(
+        t197,
         t65,
         mul_add(
             p.a2_q4_inertia_yy,
-            t172,
+            t167,
             mul_add(p.a2_q4_inertia_zz, -t62, p.a2_q4_inertia_xx * t62),
         ),
     )
-        + mul_add(
-            p.a2_q5_origin_z,
-            t238,
-            mul_add(0.00000000000000006123233995736766, t234 + t236, -t237),
-        );
-    let t248 = c_a2_q4 * t247;
-    let t249 = mul_add(
+        + mul_add(p.a2_q5_origin_z, t217, -t216);
+    let t223 = mul_add(
         p.a2_q4_inertia_zz,
-        t176,
+        t170,
         mul_add(p.a2_q4_inertia_xx, -t60, p.a2_q4_inertia_yy * t60),
     )
-        + (mul_add(0.00000000000000006123233995736766, t237, t234) + t236);
-    tau[15] = t249;
-    let t250 = mul_add(s_a2_q4, -t242, c_a2_q4 * t240);
-    let t251 = mul_add(0.00000000000000006123233995736766, t241 + t243, t244);
-    let t252 = mul_add(0.00000000000000006123233995736766, t244, -t241) - t243;
-    let t253 = t201 + t250;
-    let t254 = t202 + t251;
-    let t255 = t203 + t252;
-    let t256 = (mul_add(p.a2_q3_com_z, -t202, p.a2_q3_com_y * t203)
+        + mul_add(c_a2_q5, t215, s_a2_q5 * t214);
+    tau[15] = t223;
+    let t224 = mul_add(s_a2_q4, -t219, c_a2_q4 * t218);
+    let t225 = mul_add(c_a2_q4, -t219, -s_a2_q4 * t218);
+    let t226 = t194 + t224;
+    let t227 = t195 + t220;
+    let t228 = t196 + t225;
+    let t229 = (mul_add(p.a2_q3_com_z, -t195, p.a2_q3_com_y * t196)
             + mul_add(
                 p.a2_q3_inertia_xx,
-                t163,
+                t158,
                 mul_add(p.a2_q3_inertia_yy, -t58, p.a2_q3_inertia_zz * t58),
             ))
-        + mul_add(p.a2_q4_origin_z, -t251, mul_add(s_a2_q4, -t247, c_a2_q4 * t245));
-    let t257 = mul_add(
+        + mul_add(p.a2_q4_origin_z, -t220, mul_add(s_a2_q4, -t222, c_a2_q4 * t221));
+    let t230 = mul_add(
         p.a2_q3_com_z,
-        t201,
+        t194,
         mul_add(
             p.a2_q3_inertia_yy,
-            t164,
+            t159,
             mul_add(p.a2_q3_inertia_zz, -t57, p.a2_q3_inertia_xx * t57),
         ),
     )
-        + (mul_add(0.00000000000000006123233995736766, t246 + t248, t249)
-                + mul_add(p.a2_q4_origin_x, -t252, p.a2_q4_origin_z * t250));
-    let t258 = mul_add(
+        + (t223 + mul_add(p.a2_q4_origin_x, -t225, p.a2_q4_origin_z * t224));
+    let t231 = mul_add(
         -p.a2_q3_com_y,
-        t201,
+        t194,
         mul_add(
             p.a2_q3_inertia_zz,
-            t167,
+            t162,
             mul_add(p.a2_q3_inertia_xx, -t55, p.a2_q3_inertia_yy * t55),
         ),
     )
-        + mul_add(
-            p.a2_q4_origin_x,
-            t251,
-            mul_add(0.00000000000000006123233995736766, t249, -t246) - t248,
-        );
-    tau[14] = t258;
-    let t259 = mul_add(c_a2_q3, t254, s_a2_q3 * t253);
-    let t260 = t198 + mul_add(s_a2_q3, -t254, c_a2_q3 * t253);
-    let t261 = s_a2_q2 * t260;
-    let t262 = t199 + t259;
-    let t263 = c_a2_q2 * t262;
-    let t264 = t200 + t255;
-    let t265 = (mul_add(p.a2_q2_com_z, -t199, p.a2_q2_com_y * t200)
+        + mul_add(p.a2_q4_origin_x, t220, mul_add(c_a2_q4, -t222, -s_a2_q4 * t221));
+    tau[14] = t231;
+    let t232 = mul_add(c_a2_q3, t227, s_a2_q3 * t226);
+    let t233 = t191 + mul_add(s_a2_q3, -t227, c_a2_q3 * t226);
+    let t234 = t192 + t232;
+    let t235 = t193 + t228;
+    let t236 = (mul_add(p.a2_q2_com_z, -t192, p.a2_q2_com_y * t193)
             + mul_add(
                 p.a2_q2_inertia_xx,
-                t154,
+                t150,
                 mul_add(p.a2_q2_inertia_yy, -t53, p.a2_q2_inertia_zz * t53),
             ))
-        + mul_add(s_a2_q3, -t257, c_a2_q3 * t256);
-    let t266 = s_a2_q2 * t265;
-    let t267 = (mul_add(p.a2_q2_com_x, -t200, p.a2_q2_com_z * t198)
+        + mul_add(s_a2_q3, -t230, c_a2_q3 * t229);
+    let t237 = (mul_add(p.a2_q2_com_x, -t193, p.a2_q2_com_z * t191)
             + mul_add(
                 p.a2_q2_inertia_yy,
-                t155,
+                t151,
                 mul_add(p.a2_q2_inertia_zz, -t52, p.a2_q2_inertia_xx * t52),
             ))
-        + mul_add(p.a2_q3_origin_x, -t255, mul_add(c_a2_q3, t257, s_a2_q3 * t256));
-    let t268 = c_a2_q2 * t267;
-    let t269 = (mul_add(p.a2_q2_com_y, -t198, p.a2_q2_com_x * t199)
+        + mul_add(p.a2_q3_origin_x, -t228, mul_add(c_a2_q3, t230, s_a2_q3 * t229));
+    let t238 = (mul_add(p.a2_q2_com_y, -t191, p.a2_q2_com_x * t192)
             + mul_add(
                 p.a2_q2_inertia_zz,
-                t159,
+                t154,
                 mul_add(p.a2_q2_inertia_xx, -t51, p.a2_q2_inertia_yy * t51),
             ))
-        + mul_add(p.a2_q3_origin_x, t259, t258);
-    tau[13] = t269;
-    let t270 = mul_add(s_a2_q2, -t262, c_a2_q2 * t260);
-    let t271 = mul_add(0.00000000000000006123233995736766, t261 + t263, -t264);
-    let t272 = mul_add(0.00000000000000006123233995736766, t264, t261) + t263;
-    let t273 = mul_add(
+        + mul_add(p.a2_q3_origin_x, t232, t231);
+    tau[13] = t238;
+    let t239 = mul_add(s_a2_q2, -t234, c_a2_q2 * t233);
+    let t240 = mul_add(c_a2_q2, t234, s_a2_q2 * t233);
+    let t241 = mul_add(
         p.a2_q1_inertia_zz,
         t50,
-        mul_add(p.a2_q2_origin_z, -t271, mul_add(s_a2_q2, -t267, c_a2_q2 * t265)),
+        mul_add(p.a2_q2_origin_z, t235, mul_add(s_a2_q2, -t237, c_a2_q2 * t236)),
     );
-    let t274 = mul_add(
-        -p.a2_q1_inertia_zz,
-        t49,
+    let t242 = mul_add(-p.a2_q1_inertia_zz, t49, mul_add(p.a2_q2_origin_z, t239, -t238));
+    let t243 = mul_add(p.a2_q1_inertia_zz, t146, mul_add(c_a2_q2, t237, s_a2_q2 * t236));
+    tau[12] = t243;
+    let t244 = mul_add(s_a2_q1, t235, c_a2_q1 * t239);
+    let t245 = mul_add(c_a2_q1, -t235, s_a2_q1 * t239);
+    let t246 = mul_add(p.a1_q5_mass, t134, mul_add(s_a1_q6, -t207, c_a1_q6 * t206));
+    let t247 = mul_add(
+        p.a1_q5_mass,
+        t135,
         mul_add(
-            p.a2_q2_origin_z,
-            t270,
-            mul_add(0.00000000000000006123233995736766, t266 + t268, -t269),
+            p.object_mass,
+            mul_add(p.object_com_z, -t40, -p.object_com_z * t42) + t135,
+            p.a1_q6_mass * (mul_add(p.a1_q6_com_z, -t40, -p.a1_q6_com_z * t42) + t135),
         ),
     );
-    let t275 = mul_add(
-        p.a2_q1_inertia_zz,
-        t150,
-        mul_add(0.00000000000000006123233995736766, t269, t266) + t268,
-    );
-    tau[12] = t275;
-    let t276 = mul_add(s_a2_q1, -t271, c_a2_q1 * t270);
-    let t277 = mul_add(c_a2_q1, t271, s_a2_q1 * t270);
-    let t278 = mul_add(p.a1_q5_mass, t136, mul_add(s_a1_q6, -t218, c_a1_q6 * t216));
-    let t279 = s_a1_q5 * t278;
-    let t280 = mul_add(
-        p.a1_q5_mass,
-        t137,
-        mul_add(0.00000000000000006123233995736766, t217 + t219, t220),
-    );
-    let t281 = c_a1_q5 * t280;
-    let t282 = mul_add(
-        p.a1_q5_mass,
-        t138,
-        mul_add(0.00000000000000006123233995736766, t220, -t217) - t219,
-    );
-    let t283 = mul_add(
+    let t248 = mul_add(p.a1_q5_mass, -t130, mul_add(c_a1_q6, -t207, -s_a1_q6 * t206));
+    let t249 = mul_add(
         p.a1_q5_inertia_xx,
-        t134,
+        t132,
         mul_add(p.a1_q5_inertia_yy, -t39, p.a1_q5_inertia_zz * t39),
     )
-        + mul_add(s_a1_q6, -t223, c_a1_q6 * t221);
-    let t284 = s_a1_q5 * t283;
-    let t285 = mul_add(
+        + mul_add(s_a1_q6, -t209, c_a1_q6 * t208);
+    let t250 = mul_add(
         p.a1_q5_inertia_yy,
-        t135,
+        t133,
         mul_add(p.a1_q5_inertia_zz, -t38, p.a1_q5_inertia_xx * t38),
     )
-        + mul_add(0.00000000000000006123233995736766, t222 + t224, t225);
-    let t286 = c_a1_q5 * t285;
-    let t287 = mul_add(
+        + t210;
+    let t251 = mul_add(
         p.a1_q5_inertia_zz,
-        t139,
+        t136,
         mul_add(p.a1_q5_inertia_xx, -t37, p.a1_q5_inertia_yy * t37),
     )
-        + (mul_add(0.00000000000000006123233995736766, t225, -t222) - t224);
-    tau[10] = t287;
-    let t288 = mul_add(s_a1_q5, -t280, c_a1_q5 * t278);
-    let t289 = mul_add(0.00000000000000006123233995736766, t279 + t281, -t282);
-    let t290 = mul_add(p.a1_q4_mass, t194, t288);
-    let t291 = s_a1_q4 * t290;
-    let t292 = mul_add(p.a1_q4_mass, t195, t289);
-    let t293 = c_a1_q4 * t292;
-    let t294 = mul_add(
+        + mul_add(c_a1_q6, -t209, -s_a1_q6 * t208);
+    tau[10] = t251;
+    let t252 = mul_add(s_a1_q5, -t247, c_a1_q5 * t246);
+    let t253 = mul_add(p.a1_q4_mass, t187, t252);
+    let t254 = mul_add(p.a1_q4_mass, t188, -t248);
+    let t255 = mul_add(
         p.a1_q4_mass,
-        mul_add(p.a1_q4_com_z, -t30, -p.a1_q4_com_z * t32) + t129,
-        mul_add(0.00000000000000006123233995736766, t282, t279) + t281,
+        mul_add(p.a1_q4_com_z, -t30, -p.a1_q4_com_z * t32) + t122,
+        mul_add(c_a1_q5, t247, s_a1_q5 * t246),
     );
-    let t295 = mul_add(
-        -t195,
+    let t256 = mul_add(
+        -t188,
         t36,
         mul_add(
             p.a1_q4_inertia_xx,
-            t125,
+            t124,
             mul_add(p.a1_q4_inertia_yy, -t34, p.a1_q4_inertia_zz * t34),
         ),
     )
-        + mul_add(p.a1_q5_origin_z, -t289, mul_add(s_a1_q5, -t285, c_a1_q5 * t283));
-    let t296 = s_a1_q4 * t295;
-    let t297 = mul_add(
-        t194,
+        + mul_add(p.a1_q5_origin_z, t248, mul_add(s_a1_q5, -t250, c_a1_q5 * t249));
+    let t257 = mul_add(
+        t187,
         t36,
         mul_add(
             p.a1_q4_inertia_yy,
-            t126,
+            t125,
             mul_add(p.a1_q4_inertia_zz, -t33, p.a1_q4_inertia_xx * t33),
         ),
     )
-        + mul_add(
-            p.a1_q5_origin_z,
-            t288,
-            mul_add(0.00000000000000006123233995736766, t284 + t286, -t287),
-        );
-    let t298 = c_a1_q4 * t297;
-    let t299 = mul_add(
+        + mul_add(p.a1_q5_origin_z, t252, -t251);
+    let t258 = mul_add(
         p.a1_q4_inertia_zz,
-        t130,
+        t128,
         mul_add(p.a1_q4_inertia_xx, -t31, p.a1_q4_inertia_yy * t31),
     )
-        + (mul_add(0.00000000000000006123233995736766, t287, t284) + t286);
-    tau[9] = t299;
-    let t300 = mul_add(s_a1_q4, -t292, c_a1_q4 * t290);
-    let t301 = mul_add(0.00000000000000006123233995736766, t291 + t293, t294);
-    let t302 = mul_add(0.00000000000000006123233995736766, t294, -t291) - t293;
-    let t303 = t191 + t300;
-    let t304 = t192 + t301;
-    let t305 = t193 + t302;
-    let t306 = (mul_add(p.a1_q3_com_z, -t192, p.a1_q3_com_y * t193)
+        + mul_add(c_a1_q5, t250, s_a1_q5 * t249);
+    tau[9] = t258;
+    let t259 = mul_add(s_a1_q4, -t254, c_a1_q4 * t253);
+    let t260 = mul_add(c_a1_q4, -t254, -s_a1_q4 * t253);
+    let t261 = t184 + t259;
+    let t262 = t185 + t255;
+    let t263 = t186 + t260;
+    let t264 = (mul_add(p.a1_q3_com_z, -t185, p.a1_q3_com_y * t186)
             + mul_add(
                 p.a1_q3_inertia_xx,
-                t117,
+                t116,
                 mul_add(p.a1_q3_inertia_yy, -t29, p.a1_q3_inertia_zz * t29),
             ))
-        + mul_add(p.a1_q4_origin_z, -t301, mul_add(s_a1_q4, -t297, c_a1_q4 * t295));
-    let t307 = mul_add(
+        + mul_add(p.a1_q4_origin_z, -t255, mul_add(s_a1_q4, -t257, c_a1_q4 * t256));
+    let t265 = mul_add(
         p.a1_q3_com_z,
-        t191,
+        t184,
         mul_add(
             p.a1_q3_inertia_yy,
-            t118,
+            t117,
             mul_add(p.a1_q3_inertia_zz, -t28, p.a1_q3_inertia_xx * t28),
         ),
     )
-        + (mul_add(0.00000000000000006123233995736766, t296 + t298, t299)
-                + mul_add(p.a1_q4_origin_x, -t302, p.a1_q4_origin_z * t300));
-    let t308 = mul_add(
+        + (t258 + mul_add(p.a1_q4_origin_x, -t260, p.a1_q4_origin_z * t259));
+    let t266 = mul_add(
         -p.a1_q3_com_y,
-        t191,
+        t184,
         mul_add(
             p.a1_q3_inertia_zz,
-            t121,
+            t120,
             mul_add(p.a1_q3_inertia_xx, -t26, p.a1_q3_inertia_yy * t26),
         ),
     )
-        + mul_add(
-            p.a1_q4_origin_x,
-            t301,
-            mul_add(0.00000000000000006123233995736766, t299, -t296) - t298,
-        );
-    tau[8] = t308;
-    let t309 = mul_add(c_a1_q3, t304, s_a1_q3 * t303);
-    let t310 = t188 + mul_add(s_a1_q3, -t304, c_a1_q3 * t303);
-    let t311 = s_a1_q2 * t310;
-    let t312 = t189 + t309;
-    let t313 = c_a1_q2 * t312;
-    let t314 = t190 + t305;
-    let t315 = (mul_add(p.a1_q2_com_z, -t189, p.a1_q2_com_y * t190)
+        + mul_add(p.a1_q4_origin_x, t255, mul_add(c_a1_q4, -t257, -s_a1_q4 * t256));
+    tau[8] = t266;
+    let t267 = mul_add(c_a1_q3, t262, s_a1_q3 * t261);
+    let t268 = t181 + mul_add(s_a1_q3, -t262, c_a1_q3 * t261);
+    let t269 = t182 + t267;
+    let t270 = t183 + t263;
+    let t271 = (mul_add(p.a1_q2_com_z, -t182, p.a1_q2_com_y * t183)
             + mul_add(
                 p.a1_q2_inertia_xx,
                 t108,
                 mul_add(p.a1_q2_inertia_yy, -t24, p.a1_q2_inertia_zz * t24),
             ))
-        + mul_add(s_a1_q3, -t307, c_a1_q3 * t306);
-    let t316 = s_a1_q2 * t315;
-    let t317 = (mul_add(p.a1_q2_com_x, -t190, p.a1_q2_com_z * t188)
+        + mul_add(s_a1_q3, -t265, c_a1_q3 * t264);
+    let t272 = (mul_add(p.a1_q2_com_x, -t183, p.a1_q2_com_z * t181)
             + mul_add(
                 p.a1_q2_inertia_yy,
                 t109,
                 mul_add(p.a1_q2_inertia_zz, -t23, p.a1_q2_inertia_xx * t23),
             ))
-        + mul_add(p.a1_q3_origin_x, -t305, mul_add(c_a1_q3, t307, s_a1_q3 * t306));
-    let t318 = c_a1_q2 * t317;
-    let t319 = (mul_add(p.a1_q2_com_y, -t188, p.a1_q2_com_x * t189)
+        + mul_add(p.a1_q3_origin_x, -t263, mul_add(c_a1_q3, t265, s_a1_q3 * t264));
+    let t273 = (mul_add(p.a1_q2_com_y, -t181, p.a1_q2_com_x * t182)
             + mul_add(
                 p.a1_q2_inertia_zz,
-                t113,
+                t112,
                 mul_add(p.a1_q2_inertia_xx, -t22, p.a1_q2_inertia_yy * t22),
             ))
-        + mul_add(p.a1_q3_origin_x, t309, t308);
-    tau[7] = t319;
-    let t320 = mul_add(s_a1_q2, -t312, c_a1_q2 * t310);
-    let t321 = mul_add(0.00000000000000006123233995736766, t311 + t313, -t314);
-    let t322 = mul_add(0.00000000000000006123233995736766, t314, t311) + t313;
-    let t323 = mul_add(
+        + mul_add(p.a1_q3_origin_x, t267, t266);
+    tau[7] = t273;
+    let t274 = mul_add(s_a1_q2, -t269, c_a1_q2 * t268);
+    let t275 = mul_add(c_a1_q2, t269, s_a1_q2 * t268);
+    let t276 = mul_add(
         p.a1_q1_inertia_zz,
         t21,
-        mul_add(p.a1_q2_origin_z, -t321, mul_add(s_a1_q2, -t317, c_a1_q2 * t315)),
+        mul_add(p.a1_q2_origin_z, t270, mul_add(s_a1_q2, -t272, c_a1_q2 * t271)),
     );
-    let t324 = mul_add(
-        -p.a1_q1_inertia_zz,
-        t20,
-        mul_add(
-            p.a1_q2_origin_z,
-            t320,
-            mul_add(0.00000000000000006123233995736766, t316 + t318, -t319),
-        ),
-    );
-    let t325 = mul_add(
-        p.a1_q1_inertia_zz,
-        t104,
-        mul_add(0.00000000000000006123233995736766, t319, t316) + t318,
-    );
-    tau[6] = t325;
-    let t326 = mul_add(s_a1_q1, -t321, c_a1_q1 * t320);
-    let t327 = mul_add(c_a1_q1, t321, s_a1_q1 * t320);
-    let t328 = mul_add(p.platform_mass, t97, t276) + t326;
-    let t329 = mul_add(p.platform_mass, t93, t277) + t327;
-    let t330 = mul_add(p.platform_mass, t98, t272) + t322;
-    let t331 = (mul_add(
+    let t277 = mul_add(-p.a1_q1_inertia_zz, t20, mul_add(p.a1_q2_origin_z, t274, -t273));
+    let t278 = mul_add(p.a1_q1_inertia_zz, t104, mul_add(c_a1_q2, t272, s_a1_q2 * t271));
+    tau[6] = t278;
+    let t279 = mul_add(s_a1_q1, t270, c_a1_q1 * t274);
+    let t280 = mul_add(c_a1_q1, -t270, s_a1_q1 * t274);
+    let t281 = mul_add(p.platform_mass, t97, t244) + t279;
+    let t282 = mul_add(p.platform_mass, t93, t245) + t280;
+    let t283 = mul_add(p.platform_mass, t98, t240) + t275;
+    let t284 = (mul_add(
             p.platform_inertia_xx,
             t95,
             mul_add(p.platform_inertia_yy, -t8, p.platform_inertia_zz * t8),
         )
-            + (mul_add(s_a2_q1, -t274, c_a2_q1 * t273)
-                    + mul_add(p.a2_mount_z, -t277, p.a2_mount_y * t272)))
-        + (mul_add(s_a1_q1, -t324, c_a1_q1 * t323)
-                + mul_add(p.a1_mount_z, -t327, p.a1_mount_y * t322));
-    let t332 = (mul_add(
+            + (mul_add(s_a2_q1, -t242, c_a2_q1 * t241)
+                    + mul_add(p.a2_mount_z, -t245, p.a2_mount_y * t240)))
+        + (mul_add(s_a1_q1, -t277, c_a1_q1 * t276)
+                + mul_add(p.a1_mount_z, -t280, p.a1_mount_y * t275));
+    let t285 = (mul_add(
             p.platform_inertia_yy,
             t99,
             mul_add(p.platform_inertia_zz, -t6, p.platform_inertia_xx * t6),
         )
-            + (mul_add(c_a2_q1, t274, s_a2_q1 * t273)
-                    + mul_add(p.a2_mount_x, -t272, p.a2_mount_z * t276)))
-        + (mul_add(c_a1_q1, t324, s_a1_q1 * t323)
-                + mul_add(p.a1_mount_x, -t322, p.a1_mount_z * t326));
+            + (mul_add(c_a2_q1, t242, s_a2_q1 * t241)
+                    + mul_add(p.a2_mount_x, -t240, p.a2_mount_z * t244)))
+        + (mul_add(c_a1_q1, t277, s_a1_q1 * t276)
+                + mul_add(p.a1_mount_x, -t275, p.a1_mount_z * t279));
     tau[5] = (mul_add(
             p.rear_left_point_z * t4,
             t86,
@@ -7772,15 +5600,15 @@ pub fn inverse_dynamics(
                 ),
             ),
         )
-        + t332;
-    let t333 = (mul_add(
+        + t285;
+    let t286 = (mul_add(
             p.platform_inertia_zz,
             t96,
             mul_add(p.platform_inertia_xx, -t7, p.platform_inertia_yy * t7),
         )
-            + (t275 + mul_add(p.a2_mount_y, -t276, p.a2_mount_x * t277)))
-        + (t325 + mul_add(p.a1_mount_y, -t326, p.a1_mount_x * t327));
-    tau[3] = mul_add(c_roll, mul_add(s_pitch, -t331, c_pitch * t333), s_roll * t332);
+            + (t243 + mul_add(p.a2_mount_y, -t244, p.a2_mount_x * t245)))
+        + (t278 + mul_add(p.a1_mount_y, -t279, p.a1_mount_x * t280));
+    tau[3] = mul_add(c_roll, mul_add(s_pitch, -t284, c_pitch * t286), s_roll * t285);
     tau[4] = (mul_add(
             p.front_left_point_z * t3,
             t82,
@@ -7822,14 +5650,14 @@ pub fn inverse_dynamics(
                 ),
             ),
         )
-        + mul_add(s_pitch, t333, c_pitch * t331);
-    let t334 = mul_add(s_pitch, t330, c_pitch * t328);
-    let t335 = mul_add(s_pitch, -t328, c_pitch * t330);
+        + mul_add(s_pitch, t286, c_pitch * t284);
+    let t287 = mul_add(s_pitch, t283, c_pitch * t281);
+    let t288 = mul_add(s_pitch, -t281, c_pitch * t283);
     tau[2] = (-t88 - t86 - t84 - t82) + (-t87 - t85 - t83 - t81)
-        + mul_add(c_roll, t335, s_roll * t329);
-    let t336 = mul_add(s_roll, -t335, c_roll * t329);
-    tau[0] = mul_add(s_yaw, -t336, c_yaw * t334);
-    tau[1] = mul_add(c_yaw, t336, s_yaw * t334);
+        + mul_add(c_roll, t288, s_roll * t282);
+    let t289 = mul_add(s_roll, -t288, c_roll * t282);
+    tau[0] = mul_add(s_yaw, -t289, c_yaw * t287);
+    tau[1] = mul_add(c_yaw, t289, s_yaw * t287);
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -7846,25 +5674,26 @@ pub fn forward_dynamics(
     let (
         tau_x, tau_y, tau_z, tau_yaw, tau_roll, tau_pitch, tau_a1_q1, tau_a1_q2, tau_a1_q3,
         tau_a1_q4, tau_a1_q5, tau_a1_q6, tau_a2_q1, tau_a2_q2, tau_a2_q3, tau_a2_q4, tau_a2_q5,
-        tau_a2_q6, s_yaw, c_yaw, s_roll, c_roll, t1, s_pitch, c_pitch, t3, t4, t5, t6, t7, t8, t9,
-        t10, t11, t12, t13, s_a1_q1, c_a1_q1, t18, t19, t20, t21, s_a1_q2, c_a1_q2, t22, t23, t24,
-        t25, t26, t28, t29, t30, t31, s_a1_q3, c_a1_q3, t33, t35, t36, t37, t38, t39, t40, s_a1_q4,
-        c_a1_q4, t42, t43, t44, t45, t46, t48, t49, t50, s_a1_q5, c_a1_q5, t51, t52, t53, s_a1_q6,
-        c_a1_q6, s_a2_q1, c_a2_q1, t69, t70, t74, t75, t76, t85, t86, t96, t97, s_a2_q5, c_a2_q5,
-        t110, t122, t123, t124, t125, t126, t127, t128, t129, t143, t146, t148, t149, t164, t167,
-        t169, t182, t195, t223, t227, t230, t254, t259, t261, t266, t268, t280, t288, t289, t301,
-        t316, t320, t333, t346, t374, t378, t381, t405, t410, t412, t417, t419, t431, t439, t440,
-        t452, t455, t457, t458, t459, t461, t462, t463, t464, t465, t466, t467, t468, t469, t470,
-        t471, t472, t473, t474, t475, t476, t477, t478, t479, t480, t486, t487, t488, t489, t490,
-        t491, t492, t495, t499, t503, t504, t505, t506, t507, t508, t509, t516, t525, t529, t533,
-        t534, t535, t536, t537, t538, t539, t550, t559, t563, t567, t568, t569, t570, t571, t572,
-        t573, t576, t580, t587, t588, t589, t590, t591, t592, t593, t594, t600, t601, t602, t603,
-        t604, t605, t606, t609, t613, t617, t618, t619, t620, t621, t622, t623, t630, t639, t643,
-        t647, t648, t649, t650, t651, t652, t653, t664, t673, t677, t681, t682, t683, t684, t685,
-        t686, t687, t690, t694, t701, t702, t703, t704, t706, t707, t716, t717, t718, t725, t726,
-        t732, t733, t734, t737, t741, t742, t743, t793, t794, t795, t796, t797, t798, t799, t800,
-        t814, t826, t827, t828, t829, t830, t842, t854, t863, t874, t877, t878, t879, t880, t881,
-        t882, t883, t884, t885, t886, t887,
+        tau_a2_q6, s_yaw, c_yaw, s_roll, c_roll, t1, s_pitch, c_pitch, t3, t4, t7, t8, t12, t13,
+        t20, t21, t25, t26, t35, t36, s_a1_q4, c_a1_q4, s_a1_q5, c_a1_q5, t68, t69, t73, t74, t83,
+        t84, s_a2_q4, c_a2_q4, s_a2_q5, c_a2_q5, t109, t121, t122, t123, t124, t125, t126, t127,
+        t128, t145, t146, t156, t184, t191, t213, t214, t215, t216, t277, t284, t306, t307, t308,
+        t309, t342, t343, t345, t346, t348, t612, t621, t627, t634, t642, t649, t654, t662, t669,
+        t677, t684, t689, t693, t695, t696, t697, t698, t699, t700, mut h_0_0, mut h_1_0, mut h_1_1,
+        mut h_2_0, mut h_2_1, mut h_2_2, mut h_3_0, mut h_3_1, mut h_3_2, mut h_3_3, mut h_4_0,
+        mut h_4_1, mut h_4_2, mut h_4_3, mut h_4_4, mut h_5_0, mut h_5_1, mut h_5_2, mut h_5_3,
+        mut h_5_4, mut h_5_5, mut h_6_0, mut h_6_1, mut h_6_2, mut h_6_3, mut h_6_4, mut h_6_5,
+        mut h_6_6, mut h_7_0, mut h_7_1, mut h_7_2, mut h_7_3, mut h_7_4, mut h_7_5, mut h_7_6,
+        mut h_7_7, mut h_8_0, mut h_8_1, mut h_8_2, mut h_8_3, mut h_8_4, mut h_8_5, mut h_8_6,
+        mut h_8_7, mut h_8_8, mut h_9_0, mut h_9_1, mut h_9_2, mut h_9_3, mut h_9_4, mut h_9_5,
+        mut h_9_6, mut h_9_7, mut h_9_8, mut h_9_9, h_10_0, h_10_1, h_10_2, h_10_3, h_10_4, h_10_5,
+        h_10_6, h_10_7, h_10_8, h_10_9, h_10_10, h_11_3, h_11_4, inv_d_17, l_17_15, l_17_14,
+        l_17_13, l_17_12, l_17_5, l_17_4, l_17_3, inv_d_16, l_16_15, l_16_14, l_16_13, l_16_12,
+        l_16_5, l_16_4, l_16_3, l_16_2, l_16_1, l_16_0, inv_d_15, l_15_14, l_15_13, l_15_12, l_15_5,
+        l_15_4, l_15_3, l_15_2, l_15_1, l_15_0, inv_d_14, l_14_13, l_14_12, l_14_5, l_14_4, l_14_3,
+        l_14_2, l_14_1, l_14_0, inv_d_13, l_13_12, l_13_5, l_13_4, l_13_3, l_13_2, l_13_1, l_13_0,
+        inv_d_12, l_12_5, l_12_4, l_12_3, l_12_2, l_12_1, l_12_0, inv_d_11, l_11_9, l_11_8, l_11_7,
+        l_11_6, l_11_5, l_11_4,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
         let z = q[2];
@@ -7958,261 +5787,156 @@ pub fn forward_dynamics(
         let t20 = mul_add(t12, -c_a1_q1, s_a1_q1 * t1);
         let t21 = mul_add(c_a1_q1, t1, t12 * s_a1_q1);
         let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-        let w_a1_q2_x = mul_add(
-            0.00000000000000006123233995736766 * w_a1_q1_y,
-            s_a1_q2,
-            mul_add(w_a1_q1_z, s_a1_q2, w_a1_q1_x * c_a1_q2),
-        );
-        let w_a1_q2_y = mul_add(
-            0.00000000000000006123233995736766 * w_a1_q1_y,
-            c_a1_q2,
-            mul_add(w_a1_q1_x, -s_a1_q2, w_a1_q1_z * c_a1_q2),
-        );
+        let w_a1_q2_x = mul_add(w_a1_q1_z, s_a1_q2, w_a1_q1_x * c_a1_q2);
+        let w_a1_q2_y = mul_add(w_a1_q1_x, -s_a1_q2, w_a1_q1_z * c_a1_q2);
         let t22 = w_a1_q2_x * w_a1_q2_y;
-        let w_a1_q2_z = a1_q2_dot
-            + mul_add(0.00000000000000006123233995736766, w_a1_q1_z, -w_a1_q1_y);
+        let w_a1_q2_z = -w_a1_q1_y + a1_q2_dot;
         let t23 = w_a1_q2_x * w_a1_q2_z;
         let t24 = w_a1_q2_y * w_a1_q2_z;
-        let t25 = mul_add(
-            0.00000000000000006123233995736766 * t21,
-            s_a1_q2,
-            mul_add(t13, s_a1_q2, t20 * c_a1_q2),
-        );
-        let t26 = mul_add(
-            0.00000000000000006123233995736766 * t21,
-            c_a1_q2,
-            mul_add(t20, -s_a1_q2, t13 * c_a1_q2),
-        );
-        let t27 = 0.00000000000000006123233995736766 * t13;
-        let t28 = t27 - t21;
-        let t29 = p.a1_q2_mass * p.a1_q2_com_x;
-        let t30 = p.a1_q2_mass * p.a1_q2_com_y;
-        let t31 = p.a1_q2_mass * p.a1_q2_com_z;
+        let t25 = mul_add(t13, s_a1_q2, t20 * c_a1_q2);
+        let t26 = mul_add(t20, -s_a1_q2, t13 * c_a1_q2);
+        let t27 = p.a1_q2_mass * p.a1_q2_com_x;
+        let t28 = p.a1_q2_mass * p.a1_q2_com_y;
+        let t29 = p.a1_q2_mass * p.a1_q2_com_z;
         let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
         let w_a1_q3_x = mul_add(w_a1_q2_y, s_a1_q3, w_a1_q2_x * c_a1_q3);
-        let t32 = w_a1_q3_x * w_a1_q3_x;
+        let t30 = w_a1_q3_x * w_a1_q3_x;
         let w_a1_q3_y = mul_add(w_a1_q2_x, -s_a1_q3, w_a1_q2_y * c_a1_q3);
-        let t33 = w_a1_q3_x * w_a1_q3_y;
-        let t34 = w_a1_q3_y * w_a1_q3_y;
+        let t31 = w_a1_q3_x * w_a1_q3_y;
+        let t32 = w_a1_q3_y * w_a1_q3_y;
         let w_a1_q3_z = w_a1_q2_z + a1_q3_dot;
-        let t35 = w_a1_q3_x * w_a1_q3_z;
-        let t36 = w_a1_q3_y * w_a1_q3_z;
-        let t37 = mul_add(t26, s_a1_q3, t25 * c_a1_q3);
-        let t38 = mul_add(t25, -s_a1_q3, t26 * c_a1_q3);
-        let t39 = p.a1_q3_mass * p.a1_q3_com_y;
-        let t40 = p.a1_q3_mass * p.a1_q3_com_z;
-        let t41 = p.a1_q4_origin_z * p.a1_q4_origin_z;
+        let t33 = w_a1_q3_x * w_a1_q3_z;
+        let t34 = w_a1_q3_y * w_a1_q3_z;
+        let t35 = mul_add(t26, s_a1_q3, t25 * c_a1_q3);
+        let t36 = mul_add(t25, -s_a1_q3, t26 * c_a1_q3);
+        let t37 = p.a1_q3_mass * p.a1_q3_com_y;
+        let t38 = p.a1_q3_mass * p.a1_q3_com_z;
+        let t39 = p.a1_q4_origin_z * p.a1_q4_origin_z;
         let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-        let w_a1_q4_x = mul_add(
-            w_a1_q3_z,
-            -s_a1_q4,
-            mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, s_a1_q4, w_a1_q3_x * c_a1_q4),
-        );
-        let t42 = w_a1_q4_x * w_a1_q4_x;
-        let w_a1_q4_y = mul_add(
-            w_a1_q3_z,
-            -c_a1_q4,
-            mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, c_a1_q4, -w_a1_q3_x * s_a1_q4),
-        );
-        let t43 = w_a1_q4_x * w_a1_q4_y;
-        let t44 = w_a1_q4_y * w_a1_q4_y;
-        let w_a1_q4_z = a1_q4_dot
-            + mul_add(0.00000000000000006123233995736766, w_a1_q3_z, w_a1_q3_y);
-        let t45 = w_a1_q4_x * w_a1_q4_z;
-        let t46 = w_a1_q4_y * w_a1_q4_z;
-        let t47 = mul_add(w_a1_q3_x, -p.a1_q4_origin_z, w_a1_q3_z * p.a1_q4_origin_x);
-        let t48 = mul_add(
-            t28,
-            -s_a1_q4,
-            mul_add(0.00000000000000006123233995736766 * t38, s_a1_q4, t37 * c_a1_q4),
-        );
-        let t49 = mul_add(
-            t28,
-            -c_a1_q4,
-            mul_add(0.00000000000000006123233995736766 * t38, c_a1_q4, -t37 * s_a1_q4),
-        );
-        let t50 = p.a1_q4_mass * p.a1_q4_com_z;
+        let w_a1_q4_x = mul_add(w_a1_q3_z, -s_a1_q4, w_a1_q3_x * c_a1_q4);
+        let t40 = w_a1_q4_x * w_a1_q4_x;
+        let w_a1_q4_y = mul_add(w_a1_q3_z, -c_a1_q4, -w_a1_q3_x * s_a1_q4);
+        let t41 = w_a1_q4_x * w_a1_q4_y;
+        let t42 = w_a1_q4_y * w_a1_q4_y;
+        let w_a1_q4_z = w_a1_q3_y + a1_q4_dot;
+        let t43 = w_a1_q4_x * w_a1_q4_z;
+        let t44 = w_a1_q4_y * w_a1_q4_z;
+        let t45 = mul_add(w_a1_q3_x, -p.a1_q4_origin_z, w_a1_q3_z * p.a1_q4_origin_x);
+        let t46 = p.a1_q4_mass * p.a1_q4_com_z;
         let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-        let w_a1_q5_x = mul_add(
-            0.00000000000000006123233995736766 * w_a1_q4_y,
-            s_a1_q5,
-            mul_add(w_a1_q4_z, s_a1_q5, w_a1_q4_x * c_a1_q5),
-        );
-        let w_a1_q5_y = mul_add(
-            0.00000000000000006123233995736766 * w_a1_q4_y,
-            c_a1_q5,
-            mul_add(w_a1_q4_x, -s_a1_q5, w_a1_q4_z * c_a1_q5),
-        );
-        let t51 = w_a1_q5_x * w_a1_q5_y;
-        let w_a1_q5_z = a1_q5_dot
-            + mul_add(0.00000000000000006123233995736766, w_a1_q4_z, -w_a1_q4_y);
-        let t52 = w_a1_q5_x * w_a1_q5_z;
-        let t53 = w_a1_q5_y * w_a1_q5_z;
+        let t47 = c_a1_q5 * c_a1_q5;
+        let t48 = c_a1_q5 * s_a1_q5;
+        let t49 = s_a1_q5 * s_a1_q5;
+        let w_a1_q5_x = mul_add(w_a1_q4_z, s_a1_q5, w_a1_q4_x * c_a1_q5);
+        let w_a1_q5_y = mul_add(w_a1_q4_x, -s_a1_q5, w_a1_q4_z * c_a1_q5);
+        let t50 = w_a1_q5_x * w_a1_q5_y;
+        let w_a1_q5_z = -w_a1_q4_y + a1_q5_dot;
+        let t51 = w_a1_q5_x * w_a1_q5_z;
+        let t52 = w_a1_q5_y * w_a1_q5_z;
         let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
-        let t54 = c_a1_q6 * c_a1_q6;
+        let t53 = c_a1_q6 * c_a1_q6;
+        let t54 = c_a1_q6 * s_a1_q6;
         let t55 = s_a1_q6 * s_a1_q6;
-        let t56 = c_a1_q6 * s_a1_q6;
-        let w_a1_q6_x = mul_add(
-            w_a1_q5_z,
-            -s_a1_q6,
-            mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, s_a1_q6, w_a1_q5_x * c_a1_q6),
-        );
-        let t57 = w_a1_q6_x * w_a1_q6_x;
-        let w_a1_q6_y = mul_add(
-            w_a1_q5_z,
-            -c_a1_q6,
-            mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, c_a1_q6, -w_a1_q5_x * s_a1_q6),
-        );
-        let t58 = w_a1_q6_x * w_a1_q6_y;
-        let t59 = w_a1_q6_y * w_a1_q6_y;
-        let w_a1_q6_z = a1_q6_dot
-            + mul_add(0.00000000000000006123233995736766, w_a1_q5_z, w_a1_q5_y);
-        let t60 = w_a1_q6_x * w_a1_q6_z;
-        let t61 = w_a1_q6_y * w_a1_q6_z;
-        let t62 = p.a1_q6_mass * p.a1_q6_com_z;
-        let t63 = p.a2_mount_z * p.a2_mount_z;
-        let t64 = mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
-        let t65 = mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
-        let t66 = mul_add(w_platform_y, -p.a2_mount_x, w_platform_x * p.a2_mount_y);
+        let w_a1_q6_x = mul_add(w_a1_q5_z, -s_a1_q6, w_a1_q5_x * c_a1_q6);
+        let t56 = w_a1_q6_x * w_a1_q6_x;
+        let w_a1_q6_y = mul_add(w_a1_q5_z, -c_a1_q6, -w_a1_q5_x * s_a1_q6);
+        let t57 = w_a1_q6_x * w_a1_q6_y;
+        let t58 = w_a1_q6_y * w_a1_q6_y;
+        let w_a1_q6_z = w_a1_q5_y + a1_q6_dot;
+        let t59 = w_a1_q6_x * w_a1_q6_z;
+        let t60 = w_a1_q6_y * w_a1_q6_z;
+        let t61 = p.a1_q6_mass * p.a1_q6_com_z;
+        let t62 = p.a2_mount_z * p.a2_mount_z;
+        let t63 = mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
+        let t64 = mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
+        let t65 = mul_add(w_platform_y, -p.a2_mount_x, w_platform_x * p.a2_mount_y);
         let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
         let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
         let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
         let w_a2_q1_z = w_platform_z + a2_q1_dot;
-        let t67 = w_a2_q1_x * w_a2_q1_z;
-        let t68 = w_a2_q1_y * w_a2_q1_z;
-        let t69 = mul_add(t12, -c_a2_q1, s_a2_q1 * t1);
-        let t70 = mul_add(c_a2_q1, t1, t12 * s_a2_q1);
+        let t66 = w_a2_q1_x * w_a2_q1_z;
+        let t67 = w_a2_q1_y * w_a2_q1_z;
+        let t68 = mul_add(t12, -c_a2_q1, s_a2_q1 * t1);
+        let t69 = mul_add(c_a2_q1, t1, t12 * s_a2_q1);
         let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-        let w_a2_q2_x = mul_add(
-            0.00000000000000006123233995736766 * w_a2_q1_y,
-            s_a2_q2,
-            mul_add(w_a2_q1_z, s_a2_q2, w_a2_q1_x * c_a2_q2),
-        );
-        let w_a2_q2_y = mul_add(
-            0.00000000000000006123233995736766 * w_a2_q1_y,
-            c_a2_q2,
-            mul_add(w_a2_q1_x, -s_a2_q2, w_a2_q1_z * c_a2_q2),
-        );
-        let t71 = w_a2_q2_x * w_a2_q2_y;
-        let w_a2_q2_z = a2_q2_dot
-            + mul_add(0.00000000000000006123233995736766, w_a2_q1_z, -w_a2_q1_y);
-        let t72 = w_a2_q2_x * w_a2_q2_z;
-        let t73 = w_a2_q2_y * w_a2_q2_z;
-        let t74 = mul_add(
-            0.00000000000000006123233995736766 * t70,
-            s_a2_q2,
-            mul_add(t13, s_a2_q2, t69 * c_a2_q2),
-        );
-        let t75 = mul_add(
-            0.00000000000000006123233995736766 * t70,
-            c_a2_q2,
-            mul_add(t69, -s_a2_q2, t13 * c_a2_q2),
-        );
-        let t76 = t27 - t70;
-        let t77 = p.a2_q2_mass * p.a2_q2_com_x;
-        let t78 = p.a2_q2_mass * p.a2_q2_com_y;
-        let t79 = p.a2_q2_mass * p.a2_q2_com_z;
+        let w_a2_q2_x = mul_add(w_a2_q1_z, s_a2_q2, w_a2_q1_x * c_a2_q2);
+        let w_a2_q2_y = mul_add(w_a2_q1_x, -s_a2_q2, w_a2_q1_z * c_a2_q2);
+        let t70 = w_a2_q2_x * w_a2_q2_y;
+        let w_a2_q2_z = -w_a2_q1_y + a2_q2_dot;
+        let t71 = w_a2_q2_x * w_a2_q2_z;
+        let t72 = w_a2_q2_y * w_a2_q2_z;
+        let t73 = mul_add(t13, s_a2_q2, t68 * c_a2_q2);
+        let t74 = mul_add(t68, -s_a2_q2, t13 * c_a2_q2);
+        let t75 = p.a2_q2_mass * p.a2_q2_com_x;
+        let t76 = p.a2_q2_mass * p.a2_q2_com_y;
+        let t77 = p.a2_q2_mass * p.a2_q2_com_z;
         let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
         let w_a2_q3_x = mul_add(w_a2_q2_y, s_a2_q3, w_a2_q2_x * c_a2_q3);
-        let t80 = w_a2_q3_x * w_a2_q3_x;
+        let t78 = w_a2_q3_x * w_a2_q3_x;
         let w_a2_q3_y = mul_add(w_a2_q2_x, -s_a2_q3, w_a2_q2_y * c_a2_q3);
-        let t81 = w_a2_q3_x * w_a2_q3_y;
-        let t82 = w_a2_q3_y * w_a2_q3_y;
+        let t79 = w_a2_q3_x * w_a2_q3_y;
+        let t80 = w_a2_q3_y * w_a2_q3_y;
         let w_a2_q3_z = w_a2_q2_z + a2_q3_dot;
-        let t83 = w_a2_q3_x * w_a2_q3_z;
-        let t84 = w_a2_q3_y * w_a2_q3_z;
-        let t85 = mul_add(t75, s_a2_q3, t74 * c_a2_q3);
-        let t86 = mul_add(t74, -s_a2_q3, t75 * c_a2_q3);
-        let t87 = p.a2_q3_mass * p.a2_q3_com_y;
-        let t88 = p.a2_q3_mass * p.a2_q3_com_z;
-        let t89 = p.a2_q4_origin_z * p.a2_q4_origin_z;
+        let t81 = w_a2_q3_x * w_a2_q3_z;
+        let t82 = w_a2_q3_y * w_a2_q3_z;
+        let t83 = mul_add(t74, s_a2_q3, t73 * c_a2_q3);
+        let t84 = mul_add(t73, -s_a2_q3, t74 * c_a2_q3);
+        let t85 = p.a2_q3_mass * p.a2_q3_com_y;
+        let t86 = p.a2_q3_mass * p.a2_q3_com_z;
+        let t87 = p.a2_q4_origin_z * p.a2_q4_origin_z;
         let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-        let w_a2_q4_x = mul_add(
-            w_a2_q3_z,
-            -s_a2_q4,
-            mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, s_a2_q4, w_a2_q3_x * c_a2_q4),
-        );
-        let t90 = w_a2_q4_x * w_a2_q4_x;
-        let w_a2_q4_y = mul_add(
-            w_a2_q3_z,
-            -c_a2_q4,
-            mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, c_a2_q4, -w_a2_q3_x * s_a2_q4),
-        );
-        let t91 = w_a2_q4_x * w_a2_q4_y;
-        let t92 = w_a2_q4_y * w_a2_q4_y;
-        let w_a2_q4_z = a2_q4_dot
-            + mul_add(0.00000000000000006123233995736766, w_a2_q3_z, w_a2_q3_y);
-        let t93 = w_a2_q4_x * w_a2_q4_z;
-        let t94 = w_a2_q4_y * w_a2_q4_z;
-        let t95 = mul_add(w_a2_q3_x, -p.a2_q4_origin_z, w_a2_q3_z * p.a2_q4_origin_x);
-        let t96 = mul_add(
-            t76,
-            -s_a2_q4,
-            mul_add(0.00000000000000006123233995736766 * t86, s_a2_q4, t85 * c_a2_q4),
-        );
-        let t97 = mul_add(
-            t76,
-            -c_a2_q4,
-            mul_add(0.00000000000000006123233995736766 * t86, c_a2_q4, -t85 * s_a2_q4),
-        );
-        let t98 = p.a2_q4_mass * p.a2_q4_com_z;
+        let w_a2_q4_x = mul_add(w_a2_q3_z, -s_a2_q4, w_a2_q3_x * c_a2_q4);
+        let t88 = w_a2_q4_x * w_a2_q4_x;
+        let w_a2_q4_y = mul_add(w_a2_q3_z, -c_a2_q4, -w_a2_q3_x * s_a2_q4);
+        let t89 = w_a2_q4_x * w_a2_q4_y;
+        let t90 = w_a2_q4_y * w_a2_q4_y;
+        let w_a2_q4_z = w_a2_q3_y + a2_q4_dot;
+        let t91 = w_a2_q4_x * w_a2_q4_z;
+        let t92 = w_a2_q4_y * w_a2_q4_z;
+        let t93 = mul_add(w_a2_q3_x, -p.a2_q4_origin_z, w_a2_q3_z * p.a2_q4_origin_x);
+        let t94 = p.a2_q4_mass * p.a2_q4_com_z;
         let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-        let w_a2_q5_x = mul_add(
-            0.00000000000000006123233995736766 * w_a2_q4_y,
-            s_a2_q5,
-            mul_add(w_a2_q4_z, s_a2_q5, w_a2_q4_x * c_a2_q5),
-        );
-        let w_a2_q5_y = mul_add(
-            0.00000000000000006123233995736766 * w_a2_q4_y,
-            c_a2_q5,
-            mul_add(w_a2_q4_x, -s_a2_q5, w_a2_q4_z * c_a2_q5),
-        );
-        let t99 = w_a2_q5_x * w_a2_q5_y;
-        let w_a2_q5_z = a2_q5_dot
-            + mul_add(0.00000000000000006123233995736766, w_a2_q4_z, -w_a2_q4_y);
-        let t100 = w_a2_q5_x * w_a2_q5_z;
-        let t101 = w_a2_q5_y * w_a2_q5_z;
+        let t95 = c_a2_q5 * c_a2_q5;
+        let t96 = c_a2_q5 * s_a2_q5;
+        let t97 = s_a2_q5 * s_a2_q5;
+        let w_a2_q5_x = mul_add(w_a2_q4_z, s_a2_q5, w_a2_q4_x * c_a2_q5);
+        let w_a2_q5_y = mul_add(w_a2_q4_x, -s_a2_q5, w_a2_q4_z * c_a2_q5);
+        let t98 = w_a2_q5_x * w_a2_q5_y;
+        let w_a2_q5_z = -w_a2_q4_y + a2_q5_dot;
+        let t99 = w_a2_q5_x * w_a2_q5_z;
+        let t100 = w_a2_q5_y * w_a2_q5_z;
         let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
-        let t102 = c_a2_q6 * c_a2_q6;
+        let t101 = c_a2_q6 * c_a2_q6;
+        let t102 = c_a2_q6 * s_a2_q6;
         let t103 = s_a2_q6 * s_a2_q6;
-        let t104 = c_a2_q6 * s_a2_q6;
-        let w_a2_q6_x = mul_add(
-            w_a2_q5_z,
-            -s_a2_q6,
-            mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, s_a2_q6, w_a2_q5_x * c_a2_q6),
-        );
-        let w_a2_q6_y = mul_add(
-            w_a2_q5_z,
-            -c_a2_q6,
-            mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, c_a2_q6, -w_a2_q5_x * s_a2_q6),
-        );
-        let t105 = w_a2_q6_x * w_a2_q6_y;
-        let w_a2_q6_z = a2_q6_dot
-            + mul_add(0.00000000000000006123233995736766, w_a2_q5_z, w_a2_q5_y);
-        let t106 = w_a2_q6_x * w_a2_q6_z;
-        let t107 = w_a2_q6_y * w_a2_q6_z;
-        let t108 = c_a2_q6 * p.a2_q6_mass;
-        let t109 = s_a2_q6 * p.a2_q6_mass;
-        let t110 = p.a2_q6_mass * p.a2_q6_com_z;
-        let t111 = c_a2_q5 * p.a2_q6_inertia_zz;
-        let t112 = s_a2_q5 * p.a2_q6_inertia_zz;
-        let t113 = p.object_mass * p.object_com_z;
-        let t114 = mul_add(w_a1_q2_z, -p.a1_q2_com_y, w_a1_q2_y * p.a1_q2_com_z);
-        let t115 = mul_add(w_a1_q2_x, -p.a1_q2_com_z, w_a1_q2_z * p.a1_q2_com_x);
-        let t116 = mul_add(w_a1_q2_y, -p.a1_q2_com_x, w_a1_q2_x * p.a1_q2_com_y);
-        let t117 = mul_add(w_a1_q3_z, -p.a1_q3_com_y, w_a1_q3_y * p.a1_q3_com_z);
-        let t118 = mul_add(w_a2_q2_z, -p.a2_q2_com_y, w_a2_q2_y * p.a2_q2_com_z);
-        let t119 = mul_add(w_a2_q2_x, -p.a2_q2_com_z, w_a2_q2_z * p.a2_q2_com_x);
-        let t120 = mul_add(w_a2_q2_y, -p.a2_q2_com_x, w_a2_q2_x * p.a2_q2_com_y);
-        let t121 = mul_add(w_a2_q3_z, -p.a2_q3_com_y, w_a2_q3_y * p.a2_q3_com_z);
-        let t122 = p.front_left_stiffness * (-(z
+        let w_a2_q6_x = mul_add(w_a2_q5_z, -s_a2_q6, w_a2_q5_x * c_a2_q6);
+        let w_a2_q6_y = mul_add(w_a2_q5_z, -c_a2_q6, -w_a2_q5_x * s_a2_q6);
+        let t104 = w_a2_q6_x * w_a2_q6_y;
+        let w_a2_q6_z = w_a2_q5_y + a2_q6_dot;
+        let t105 = w_a2_q6_x * w_a2_q6_z;
+        let t106 = w_a2_q6_y * w_a2_q6_z;
+        let t107 = c_a2_q6 * p.a2_q6_mass;
+        let t108 = s_a2_q6 * p.a2_q6_mass;
+        let t109 = p.a2_q6_mass * p.a2_q6_com_z;
+        let t110 = c_a2_q5 * p.a2_q6_inertia_zz;
+        let t111 = s_a2_q5 * p.a2_q6_inertia_zz;
+        let t112 = p.object_mass * p.object_com_z;
+        let t113 = mul_add(w_a1_q2_z, -p.a1_q2_com_y, w_a1_q2_y * p.a1_q2_com_z);
+        let t114 = mul_add(w_a1_q2_x, -p.a1_q2_com_z, w_a1_q2_z * p.a1_q2_com_x);
+        let t115 = mul_add(w_a1_q2_y, -p.a1_q2_com_x, w_a1_q2_x * p.a1_q2_com_y);
+        let t116 = mul_add(w_a1_q3_z, -p.a1_q3_com_y, w_a1_q3_y * p.a1_q3_com_z);
+        let t117 = mul_add(w_a2_q2_z, -p.a2_q2_com_y, w_a2_q2_y * p.a2_q2_com_z);
+        let t118 = mul_add(w_a2_q2_x, -p.a2_q2_com_z, w_a2_q2_z * p.a2_q2_com_x);
+        let t119 = mul_add(w_a2_q2_y, -p.a2_q2_com_x, w_a2_q2_x * p.a2_q2_com_y);
+        let t120 = mul_add(w_a2_q3_z, -p.a2_q3_com_y, w_a2_q3_y * p.a2_q3_com_z);
+        let t121 = p.front_left_stiffness * (-(z
                     + mul_add(
                         p.front_left_point_x,
                         -t7,
                         mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
                     ))
                 + p.front_left_free_length + h_front_left);
-        let t123 = p.front_left_damping * (hd_front_left
+        let t122 = p.front_left_damping * (hd_front_left
                 - (z_dot
                         + (mul_add(
                                 p.front_left_point_y,
@@ -8228,14 +5952,14 @@ pub fn forward_dynamics(
                                     -t8,
                                     pitch_dot * p.front_left_point_x * t3,
                                 ))));
-        let t124 = p.front_right_stiffness * (-(z
+        let t123 = p.front_right_stiffness * (-(z
                     + mul_add(
                         p.front_right_point_x,
                         -t7,
                         mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
                     ))
                 + p.front_right_free_length + h_front_right);
-        let t125 = p.front_right_damping * (hd_front_right
+        let t124 = p.front_right_damping * (hd_front_right
                 - (z_dot
                         + (mul_add(
                                 p.front_right_point_y,
@@ -8251,14 +5975,14 @@ pub fn forward_dynamics(
                                     -t8,
                                     pitch_dot * p.front_right_point_x * t3,
                                 ))));
-        let t126 = p.rear_left_stiffness * (-(z
+        let t125 = p.rear_left_stiffness * (-(z
                     + mul_add(
                         p.rear_left_point_x,
                         -t7,
                         mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
                     ))
                 + p.rear_left_free_length + h_rear_left);
-        let t127 = p.rear_left_damping * (hd_rear_left
+        let t126 = p.rear_left_damping * (hd_rear_left
                 - (z_dot
                         + (mul_add(
                                 p.rear_left_point_y,
@@ -8274,14 +5998,14 @@ pub fn forward_dynamics(
                                     -t8,
                                     pitch_dot * p.rear_left_point_x * t3,
                                 ))));
-        let t128 = p.rear_right_stiffness * (-(z
+        let t127 = p.rear_right_stiffness * (-(z
                     + mul_add(
                         p.rear_right_point_x,
                         -t7,
                         mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
                     ))
                 + p.rear_right_free_length + h_rear_right);
-        let t129 = p.rear_right_damping * (hd_rear_right
+        let t128 = p.rear_right_damping * (hd_rear_right
                 - (z_dot
                         + (mul_add(
                                 p.rear_right_point_y,
@@ -8297,2238 +6021,1578 @@ pub fn forward_dynamics(
                                     -t8,
                                     pitch_dot * p.rear_right_point_x * t3,
                                 ))));
-        let t130 = p.a1_q2_mass * mul_add(
+        let t129 = p.a1_q2_mass * mul_add(
             p.a1_q2_com_z,
             p.a1_q2_com_z,
             mul_add(p.a1_q2_com_y, p.a1_q2_com_y, p.a1_q2_com_x * p.a1_q2_com_x),
         );
-        let t131 = p.a1_q3_mass * mul_add(
+        let t130 = p.a1_q3_mass * mul_add(
             p.a1_q3_com_z,
             p.a1_q3_com_z,
             p.a1_q3_com_y * p.a1_q3_com_y,
         );
-        let t132 = p.a1_q4_com_z * t50;
-        let t133 = p.a1_q6_com_z * t62;
-        let t134 = p.a2_q2_mass * mul_add(
+        let t131 = p.a1_q4_com_z * t46;
+        let t132 = p.a1_q6_com_z * t61;
+        let t133 = p.a2_q2_mass * mul_add(
             p.a2_q2_com_z,
             p.a2_q2_com_z,
             mul_add(p.a2_q2_com_y, p.a2_q2_com_y, p.a2_q2_com_x * p.a2_q2_com_x),
         );
-        let t135 = p.a2_q3_mass * mul_add(
+        let t134 = p.a2_q3_mass * mul_add(
             p.a2_q3_com_z,
             p.a2_q3_com_z,
             p.a2_q3_com_y * p.a2_q3_com_y,
         );
-        let t136 = p.a2_q4_com_z * t98;
-        let t137 = p.a2_q6_com_z * t110;
-        let t138 = p.a2_q6_inertia_xx + t137;
-        let t139 = p.a2_q6_inertia_yy + t137;
-        let t140 = p.object_com_z * t113;
-        let t141 = (p.a1_q6_inertia_xx + t133) + (p.object_inertia_xx + t140);
-        let t142 = (p.a1_q6_inertia_yy + t133) + (p.object_inertia_yy + t140);
-        let t143 = p.a1_q6_inertia_zz + p.object_inertia_zz;
-        let t144 = c_a1_q5 * t143;
-        let t145 = s_a1_q5 * t143;
-        let t146 = t62 + t113;
-        let t147 = c_a1_q5 * t146;
-        let t148 = s_a1_q5 * t146;
-        let t149 = 0.00000000000000006123233995736766 * p.a2_q6_inertia_zz;
-        let t150 = t138 * t104;
-        let t151 = t139 * t104;
-        let t152 = 0.00000000000000006123233995736766 * (t150 - t151);
-        let t153 = -t150 + t151;
-        let t154 = s_a2_q5 * t153;
-        let t155 = t138 * t103;
-        let t156 = t139 * t102;
-        let t157 = mul_add(0.00000000000000006123233995736766, -(t155 + t156), t149);
-        let t158 = c_a2_q5 * t157;
-        let t159 = 0.000000000000000000000000000000003749399456654644 * p.a2_q6_inertia_zz;
-        let t160 = p.a2_q5_inertia_xx + mul_add(t139, t103, t138 * t102);
-        let t161 = s_a2_q5 * t160;
-        let t162 = p.a2_q5_inertia_yy
-            + mul_add(
-                0.000000000000000000000000000000003749399456654644,
-                mul_add(t139, t102, t138 * t103),
-                p.a2_q6_inertia_zz,
-            );
-        let t163 = c_a2_q5 * t162;
-        let t164 = p.a2_q5_inertia_zz + (t159 + t155 + t156);
-        let t165 = p.a2_q5_mass + p.a2_q6_mass;
-        let t166 = p.a2_q5_origin_z * t165;
-        let t167 = s_a2_q5 * t110;
-        let t168 = c_a2_q5 * t110;
-        let t169 = -0.00000000000000006123233995736766 * (t110 - t168);
-        let t170 = c_a2_q4 * t169;
-        let t171 = mul_add(0.000000000000000000000000000000003749399456654644, t110, t168);
-        let t172 = s_a2_q5 * t152;
-        let t173 = mul_add(c_a2_q5, t160, -t172);
-        let t174 = s_a2_q5 * t173;
-        let t175 = c_a2_q5 * t152;
-        let t176 = mul_add(s_a2_q5, -t162, t175);
-        let t177 = c_a2_q5 * t176;
-        let t178 = mul_add(s_a2_q5, -t157, c_a2_q5 * t153);
-        let t179 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t175 + t161, -t153);
-        let t180 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t172 + t163, -t157);
-        let t181 = mul_add(0.00000000000000006123233995736766, t154 + t158, -t164);
-        let t182 = mul_add(0.00000000000000006123233995736766, t164, t154) + t158;
-        let t183 = mul_add(0.00000000000000006123233995736766, t174 + t177, -t178);
-        let t184 = 0.00000000000000006123233995736766 * t182;
-        let t185 = mul_add(2.0 * p.a2_q5_origin_z, t171, p.a2_q5_origin_z * t166);
-        let t186 = p.a2_q5_origin_z * t167;
-        let t187 = (mul_add(0.00000000000000006123233995736766, t178, t174) + t177) + t186;
-        let t188 = s_a2_q4 * t187;
-        let t189 = mul_add(
-            p.a2_q5_origin_z,
-            -t169,
-            mul_add(0.00000000000000006123233995736766, t181, t179) + t180,
-        );
-        let t190 = c_a2_q4 * t189;
-        let t191 = (p.a2_q4_inertia_xx + t136) + (mul_add(s_a2_q5, -t176, c_a2_q5 * t173) + t185);
-        let t192 = s_a2_q4 * t191;
-        let t193 = (p.a2_q4_inertia_yy + t136)
-            + (mul_add(0.00000000000000006123233995736766, t179 + t180, -t181) + t185);
-        let t194 = c_a2_q4 * t193;
-        let t195 = p.a2_q4_inertia_zz
-            + mul_add(
-                c_a2_q5,
-                mul_add(0.00000000000000006123233995736766, t157, t172) + t163,
-                mul_add(
-                    s_a2_q5,
-                    mul_add(0.00000000000000006123233995736766, t153, t175) + t161,
-                    t184,
-                ),
-            );
-        let t196 = p.a2_q4_mass + t165;
-        let t197 = p.a2_q4_origin_x * t196;
-        let t198 = t98 + (t171 + t166);
-        let t199 = c_a2_q4 * t167;
-        let t200 = s_a2_q4 * t169;
-        let t201 = -t199 - t200;
-        let t202 = s_a2_q4 * t167;
-        let t203 = t202 - t170;
-        let t204 = 0.00000000000000006123233995736766 * t202;
-        let t205 = mul_add(0.00000000000000006123233995736766, t170, t198 - t204);
-        let t206 = mul_add(0.00000000000000006123233995736766, t198, t203);
-        let t207 = s_a2_q4 * t183;
-        let t208 = mul_add(c_a2_q4, t191, -t207);
-        let t209 = s_a2_q4 * t208;
-        let t210 = c_a2_q4 * t183;
-        let t211 = mul_add(s_a2_q4, -t193, t210);
-        let t212 = c_a2_q4 * t211;
-        let t213 = mul_add(s_a2_q4, -t189, c_a2_q4 * t187);
-        let t214 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t210 + t192, t187);
-        let t215 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t207 + t194, t189);
-        let t216 = mul_add(0.00000000000000006123233995736766, t188 + t190, t195);
-        let t217 = mul_add(0.00000000000000006123233995736766, t195, -t188) - t190;
-        let t218 = p.a2_q4_origin_x * t201;
-        let t219 = p.a2_q4_origin_z * t206;
-        let t220 = mul_add(
-            2.0,
-            t218 + t219,
-            t196 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t89),
-        );
-        let t221 = mul_add(
-            p.a2_q4_origin_x,
-            -t205,
-            mul_add(0.00000000000000006123233995736766, t209 + t212, t213),
-        );
-        let t222 = mul_add(
+        let t135 = p.a2_q4_com_z * t94;
+        let t136 = p.a2_q6_com_z * t109;
+        let t137 = p.a2_q6_inertia_xx + t136;
+        let t138 = p.a2_q6_inertia_yy + t136;
+        let t139 = p.object_com_z * t112;
+        let t140 = (p.a1_q6_inertia_xx + t132) + (p.object_inertia_xx + t139);
+        let t141 = (p.a1_q6_inertia_yy + t132) + (p.object_inertia_yy + t139);
+        let t142 = p.a1_q6_inertia_zz + p.object_inertia_zz;
+        let t143 = c_a1_q5 * t142;
+        let t144 = s_a1_q5 * t142;
+        let t145 = t61 + t112;
+        let t146 = s_a1_q5 * t145;
+        let t147 = c_a1_q5 * t145;
+        let t148 = mul_add(t137, -t102, t138 * t102);
+        let t149 = s_a2_q5 * t148;
+        let t150 = c_a2_q5 * t148;
+        let t151 = p.a2_q5_inertia_xx + mul_add(t138, t103, t137 * t101);
+        let t152 = p.a2_q5_inertia_yy + p.a2_q6_inertia_zz;
+        let t153 = p.a2_q5_inertia_zz + mul_add(t138, t101, t137 * t103);
+        let t154 = p.a2_q5_mass + p.a2_q6_mass;
+        let t155 = p.a2_q5_origin_z * t154;
+        let t156 = s_a2_q5 * t109;
+        let t157 = c_a2_q4 * t156;
+        let t158 = s_a2_q4 * t156;
+        let t159 = c_a2_q5 * t109;
+        let t160 = s_a2_q4 * t159;
+        let t161 = c_a2_q4 * t159;
+        let t162 = t149;
+        let t163 = p.a2_q5_origin_z * t159;
+        let t164 = mul_add(2.0, t163, p.a2_q5_origin_z * t155);
+        let t165 = mul_add(p.a2_q5_origin_z, t156, mul_add(t152, -t96, t151 * t96));
+        let t166 = (p.a2_q4_inertia_xx + t135) + (mul_add(t152, t97, t151 * t95) + t164);
+        let t167 = (p.a2_q4_inertia_yy + t135) + (t153 + t164);
+        let t168 = p.a2_q4_inertia_zz + mul_add(t152, t95, t151 * t97);
+        let t169 = p.a2_q4_mass + t154;
+        let t170 = p.a2_q4_origin_x * t169;
+        let t171 = t94 + (t159 + t155);
+        let t172 = s_a2_q4 * t150;
+        let t173 = mul_add(c_a2_q4, t166, t172);
+        let t174 = c_a2_q4 * t150;
+        let t175 = mul_add(s_a2_q4, -t167, -t174);
+        let t176 = mul_add(s_a2_q4, t149, c_a2_q4 * t165);
+        let t177 = mul_add(s_a2_q4, -t165, c_a2_q4 * t149);
+        let t178 = p.a2_q4_origin_z * t158;
+        let t179 = p.a2_q4_origin_x * t157;
+        let t180 = t178 - t179;
+        let t181 = mul_add(2.0, t180, t169 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t87));
+        let t182 = mul_add(p.a2_q4_origin_x, -t171, t176);
+        let t183 = mul_add(
             p.a2_q4_origin_z,
-            -t201,
+            t157,
             mul_add(
                 p.a2_q4_origin_x,
-                -t206,
-                mul_add(
-                    p.a2_q4_origin_z,
-                    -t197,
-                    mul_add(0.00000000000000006123233995736766, t213, -t209) - t212,
-                ),
+                -t158,
+                mul_add(p.a2_q4_origin_z, -t170, mul_add(c_a2_q4, -t175, -s_a2_q4 * t173)),
             ),
         );
-        let t223 = t201 + t197;
-        let t224 = (p.a2_q3_inertia_xx + t135)
+        let t184 = -t157 + t170;
+        let t185 = (p.a2_q3_inertia_xx + t134)
             + (mul_add(
                     2.0,
-                    -t218,
-                    mul_add(p.a2_q4_origin_x, -t197, mul_add(s_a2_q4, -t211, c_a2_q4 * t208)),
+                    t179,
+                    mul_add(p.a2_q4_origin_x, -t170, mul_add(s_a2_q4, -t175, c_a2_q4 * t173)),
                 )
-                    + t220);
-        let t225 = mul_add(p.a2_q3_com_y, -t87, p.a2_q3_inertia_yy + t135)
-            + (mul_add(0.00000000000000006123233995736766, t214 + t215, t216) + t220);
-        let t226 = mul_add(
-            -p.a2_q3_com_z,
-            t87,
-            mul_add(
-                p.a2_q4_origin_z,
-                -t205,
-                mul_add(0.00000000000000006123233995736766, t216, -t214) - t215,
-            ),
-        );
-        let t227 = mul_add(p.a2_q3_com_z, -t88, p.a2_q3_inertia_zz + t135)
+                    + t181);
+        let t186 = mul_add(p.a2_q3_com_y, -t85, p.a2_q3_inertia_yy + t134) + (t168 + t181);
+        let t187 = mul_add(-p.a2_q3_com_z, t85, mul_add(p.a2_q4_origin_z, -t171, t177));
+        let t188 = mul_add(p.a2_q3_com_z, -t86, p.a2_q3_inertia_zz + t134)
             + (mul_add(
                     2.0,
-                    -t219,
+                    -t178,
                     mul_add(
-                        t196,
-                        -t89,
+                        t169,
+                        -t87,
                         mul_add(
                             c_a2_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t189, -t207) - t194),
-                            mul_add(
-                                s_a2_q4,
-                                -(mul_add(0.00000000000000006123233995736766, t187, -t210) - t192),
-                                0.00000000000000006123233995736766 * t217,
-                            ),
+                            -mul_add(c_a2_q4, -t167, t172),
+                            -s_a2_q4 * mul_add(s_a2_q4, -t166, t174),
                         ),
                     ),
                 )
-                    + t220);
-        let t228 = p.a2_q3_mass + t196;
-        let t229 = p.a2_q3_origin_x * t228;
-        let t230 = t87 + t205;
-        let t231 = t88 + mul_add(p.a2_q4_origin_z, t196, t206);
-        let t232 = mul_add(s_a2_q3, -t230, c_a2_q3 * t223);
-        let t233 = c_a2_q2 * t232;
-        let t234 = mul_add(c_a2_q3, t230, s_a2_q3 * t223);
-        let t235 = s_a2_q3 * t221;
-        let t236 = mul_add(c_a2_q3, t224, -t235);
-        let t237 = c_a2_q3 * t221;
-        let t238 = mul_add(s_a2_q3, -t225, t237);
-        let t239 = mul_add(s_a2_q3, -t226, c_a2_q3 * t222);
-        let t240 = s_a2_q2 * t239;
-        let t241 = mul_add(c_a2_q3, t226, s_a2_q3 * t222);
-        let t242 = c_a2_q2 * t241;
-        let t243 = p.a2_q3_origin_x * t232;
-        let t244 = mul_add(2.0, t243, p.a2_q3_origin_x * t229);
-        let t245 = (mul_add(p.a2_q2_com_x, -t77, p.a2_q2_inertia_xx) + t134)
-            + mul_add(s_a2_q3, -t238, c_a2_q3 * t236);
-        let t246 = s_a2_q2 * t245;
-        let t247 = mul_add(
+                    + t181);
+        let t189 = p.a2_q3_mass + t169;
+        let t190 = p.a2_q3_origin_x * t189;
+        let t191 = t85 + t171;
+        let t192 = t86 + mul_add(p.a2_q4_origin_z, t169, t158);
+        let t193 = mul_add(s_a2_q3, -t191, c_a2_q3 * t184);
+        let t194 = mul_add(c_a2_q3, t191, s_a2_q3 * t184);
+        let t195 = s_a2_q3 * t182;
+        let t196 = mul_add(c_a2_q3, t185, -t195);
+        let t197 = c_a2_q3 * t182;
+        let t198 = mul_add(s_a2_q3, -t186, t197);
+        let t199 = mul_add(s_a2_q3, -t187, c_a2_q3 * t183);
+        let t200 = mul_add(c_a2_q3, t187, s_a2_q3 * t183);
+        let t201 = p.a2_q3_origin_x * t193;
+        let t202 = mul_add(2.0, t201, p.a2_q3_origin_x * t190);
+        let t203 = (mul_add(p.a2_q2_com_x, -t75, p.a2_q2_inertia_xx) + t133)
+            + mul_add(s_a2_q3, -t198, c_a2_q3 * t196);
+        let t204 = mul_add(
             -p.a2_q2_com_y,
-            t77,
-            mul_add(p.a2_q3_origin_x, -t234, mul_add(c_a2_q3, t238, s_a2_q3 * t236)),
+            t75,
+            mul_add(p.a2_q3_origin_x, -t194, mul_add(c_a2_q3, t198, s_a2_q3 * t196)),
         );
-        let t248 = mul_add(-p.a2_q2_com_z, t77, mul_add(p.a2_q3_origin_x, -t231, t239));
-        let t249 = s_a2_q2 * t248;
-        let t250 = mul_add(p.a2_q2_com_y, -t78, p.a2_q2_inertia_yy + t134)
+        let t205 = mul_add(-p.a2_q2_com_z, t75, mul_add(p.a2_q3_origin_x, -t192, t199));
+        let t206 = mul_add(p.a2_q2_com_y, -t76, p.a2_q2_inertia_yy + t133)
             + (mul_add(
                     c_a2_q3,
-                    mul_add(c_a2_q3, t225, t235),
-                    s_a2_q3 * mul_add(s_a2_q3, t224, t237),
+                    mul_add(c_a2_q3, t186, t195),
+                    s_a2_q3 * mul_add(s_a2_q3, t185, t197),
                 )
-                    + t244);
-        let t251 = c_a2_q2 * t250;
-        let t252 = mul_add(-p.a2_q2_com_z, t78, t241);
-        let t253 = c_a2_q2 * t252;
-        let t254 = mul_add(p.a2_q2_com_z, -t79, p.a2_q2_inertia_zz + t134) + (t227 + t244);
-        let t255 = p.a2_q2_mass + t228;
-        let t256 = p.a2_mount_x * t255;
-        let t257 = p.a2_mount_y * t255;
-        let t258 = p.a2_q2_origin_z * t255;
-        let t259 = t77 + (t232 + t229);
-        let t260 = s_a2_q2 * t259;
-        let t261 = t78 + t234;
-        let t262 = c_a2_q2 * t261;
-        let t263 = t79 + t231;
-        let t264 = c_a2_q2 * t259;
-        let t265 = s_a2_q2 * t261;
-        let t266 = t264 - t265;
-        let t267 = t260 + t262;
-        let t268 = mul_add(0.00000000000000006123233995736766, t260 + t262, -t263);
-        let t269 = mul_add(0.00000000000000006123233995736766, t263, t267);
-        let t270 = s_a2_q2 * t247;
-        let t271 = mul_add(c_a2_q2, t245, -t270);
-        let t272 = s_a2_q2 * t271;
-        let t273 = c_a2_q2 * t247;
-        let t274 = mul_add(s_a2_q2, -t250, t273);
-        let t275 = c_a2_q2 * t274;
-        let t276 = mul_add(s_a2_q2, -t252, c_a2_q2 * t248);
-        let t277 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t273 + t246, -t248);
-        let t278 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t270 + t251, -t252);
-        let t279 = mul_add(0.00000000000000006123233995736766, t249 + t253, -t254);
-        let t280 = mul_add(0.00000000000000006123233995736766, t254, t249) + t253;
-        let t281 = mul_add(0.00000000000000006123233995736766, t272 + t275, -t276);
-        let t282 = mul_add(2.0 * p.a2_q2_origin_z, t269, p.a2_q2_origin_z * t258);
-        let t283 = mul_add(s_a2_q2, -t274, c_a2_q2 * t271) + t282;
-        let t284 = mul_add(
-            p.a2_q2_origin_z,
-            -t266,
-            mul_add(0.00000000000000006123233995736766, t276, t272) + t275,
-        );
-        let t285 = mul_add(0.00000000000000006123233995736766, t277 + t278, -t279) + t282;
-        let t286 = mul_add(
-            p.a2_q2_origin_z,
-            -t268,
-            mul_add(0.00000000000000006123233995736766, t279, t277) + t278,
-        );
-        let t287 = t269 + t258;
-        let t288 = p.a2_q1_inertia_zz
+                    + t202);
+        let t207 = mul_add(-p.a2_q2_com_z, t76, t200);
+        let t208 = mul_add(p.a2_q2_com_z, -t77, p.a2_q2_inertia_zz + t133) + (t188 + t202);
+        let t209 = p.a2_q2_mass + t189;
+        let t210 = p.a2_mount_x * t209;
+        let t211 = p.a2_mount_y * t209;
+        let t212 = p.a2_q2_origin_z * t209;
+        let t213 = t75 + (t193 + t190);
+        let t214 = t76 + t194;
+        let t215 = t77 + t192;
+        let t216 = mul_add(s_a2_q2, -t214, c_a2_q2 * t213);
+        let t217 = mul_add(c_a2_q2, t214, s_a2_q2 * t213);
+        let t218 = s_a2_q2 * t204;
+        let t219 = mul_add(c_a2_q2, t203, -t218);
+        let t220 = c_a2_q2 * t204;
+        let t221 = mul_add(s_a2_q2, -t206, t220);
+        let t222 = mul_add(s_a2_q2, -t207, c_a2_q2 * t205);
+        let t223 = mul_add(c_a2_q2, t207, s_a2_q2 * t205);
+        let t224 = mul_add(2.0 * p.a2_q2_origin_z, t217, p.a2_q2_origin_z * t212);
+        let t225 = mul_add(s_a2_q2, -t221, c_a2_q2 * t219) + t224;
+        let t226 = mul_add(p.a2_q2_origin_z, -t216, mul_add(c_a2_q2, t221, s_a2_q2 * t219));
+        let t227 = t208 + t224;
+        let t228 = mul_add(p.a2_q2_origin_z, t215, -t223);
+        let t229 = t217 + t212;
+        let t230 = p.a2_q1_inertia_zz
             + mul_add(
                 c_a2_q2,
-                mul_add(0.00000000000000006123233995736766, t252, t270) + t251,
-                mul_add(
-                    s_a2_q2,
-                    mul_add(0.00000000000000006123233995736766, t248, t273) + t246,
-                    0.00000000000000006123233995736766 * t280,
-                ),
+                mul_add(c_a2_q2, t206, t218),
+                s_a2_q2 * mul_add(s_a2_q2, t203, t220),
             );
-        let t289 = mul_add(s_a2_q1, -t268, c_a2_q1 * t266);
-        let t290 = mul_add(c_a2_q1, t268, s_a2_q1 * t266);
-        let t291 = s_a2_q1 * t281;
-        let t292 = mul_add(c_a2_q1, t283, -t291);
-        let t293 = c_a2_q1 * t281;
-        let t294 = mul_add(s_a2_q1, -t285, t293);
-        let t295 = mul_add(c_a2_q1, t286, s_a2_q1 * t284);
-        let t296 = p.a2_mount_x * t289;
-        let t297 = p.a2_mount_y * t290;
-        let t298 = p.a2_mount_z * t287;
-        let t299 = mul_add(
+        let t231 = mul_add(s_a2_q1, t215, c_a2_q1 * t216);
+        let t232 = mul_add(c_a2_q1, -t215, s_a2_q1 * t216);
+        let t233 = s_a2_q1 * t222;
+        let t234 = mul_add(c_a2_q1, t225, t233);
+        let t235 = c_a2_q1 * t222;
+        let t236 = mul_add(s_a2_q1, -t227, -t235);
+        let t237 = mul_add(c_a2_q1, t228, s_a2_q1 * t226);
+        let t238 = p.a2_mount_x * t231;
+        let t239 = p.a2_mount_y * t232;
+        let t240 = p.a2_mount_z * t229;
+        let t241 = mul_add(
             2.0,
-            t296 + t297 + t298,
-            t255 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t63)),
+            t238 + t239 + t240,
+            t209 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t62)),
         );
-        let t300 = mul_add(p.a2_mount_z, -t289, mul_add(s_a2_q1, -t286, c_a2_q1 * t284));
-        let t301 = 0.00000000000000006123233995736766 * t143;
-        let t302 = t141 * t56;
-        let t303 = t142 * t56;
-        let t304 = 0.00000000000000006123233995736766 * (t302 - t303);
-        let t305 = -t302 + t303;
-        let t306 = s_a1_q5 * t305;
-        let t307 = t141 * t55;
-        let t308 = t142 * t54;
-        let t309 = mul_add(0.00000000000000006123233995736766, -(t307 + t308), t301);
-        let t310 = c_a1_q5 * t309;
-        let t311 = 0.000000000000000000000000000000003749399456654644 * t143;
-        let t312 = p.a1_q5_inertia_xx + mul_add(t142, t55, t141 * t54);
-        let t313 = s_a1_q5 * t312;
-        let t314 = p.a1_q5_inertia_yy
-            + mul_add(
-                0.000000000000000000000000000000003749399456654644,
-                mul_add(t142, t54, t141 * t55),
-                t143,
-            );
-        let t315 = c_a1_q5 * t314;
-        let t316 = p.a1_q5_inertia_zz + (t311 + t307 + t308);
-        let t317 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
-        let t318 = p.a1_q5_origin_z * t317;
-        let t319 = t148;
-        let t320 = -0.00000000000000006123233995736766 * (t146 - t147);
-        let t321 = c_a1_q4 * t320;
-        let t322 = mul_add(0.000000000000000000000000000000003749399456654644, t146, t147);
-        let t323 = s_a1_q5 * t304;
-        let t324 = mul_add(c_a1_q5, t312, -t323);
-        let t325 = s_a1_q5 * t324;
-        let t326 = c_a1_q5 * t304;
-        let t327 = mul_add(s_a1_q5, -t314, t326);
-        let t328 = c_a1_q5 * t327;
-        let t329 = mul_add(s_a1_q5, -t309, c_a1_q5 * t305);
-        let t330 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t326 + t313, -t305);
-        let t331 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t323 + t315, -t309);
-        let t332 = mul_add(0.00000000000000006123233995736766, t306 + t310, -t316);
-        let t333 = mul_add(0.00000000000000006123233995736766, t316, t306) + t310;
-        let t334 = mul_add(0.00000000000000006123233995736766, t325 + t328, -t329);
-        let t335 = 0.00000000000000006123233995736766 * t333;
-        let t336 = mul_add(2.0 * p.a1_q5_origin_z, t322, p.a1_q5_origin_z * t318);
-        let t337 = p.a1_q5_origin_z * t148;
-        let t338 = (mul_add(0.00000000000000006123233995736766, t329, t325) + t328) + t337;
-        let t339 = s_a1_q4 * t338;
-        let t340 = mul_add(
-            p.a1_q5_origin_z,
-            -t320,
-            mul_add(0.00000000000000006123233995736766, t332, t330) + t331,
-        );
-        let t341 = c_a1_q4 * t340;
-        let t342 = (p.a1_q4_inertia_xx + t132) + (mul_add(s_a1_q5, -t327, c_a1_q5 * t324) + t336);
-        let t343 = s_a1_q4 * t342;
-        let t344 = (p.a1_q4_inertia_yy + t132)
-            + (mul_add(0.00000000000000006123233995736766, t330 + t331, -t332) + t336);
-        let t345 = c_a1_q4 * t344;
-        let t346 = p.a1_q4_inertia_zz
-            + mul_add(
-                c_a1_q5,
-                mul_add(0.00000000000000006123233995736766, t309, t323) + t315,
-                mul_add(
-                    s_a1_q5,
-                    mul_add(0.00000000000000006123233995736766, t305, t326) + t313,
-                    t335,
-                ),
-            );
-        let t347 = p.a1_q4_mass + t317;
-        let t348 = p.a1_q4_origin_x * t347;
-        let t349 = t50 + (t322 + t318);
-        let t350 = c_a1_q4 * t148;
-        let t351 = s_a1_q4 * t320;
-        let t352 = -t350 - t351;
-        let t353 = s_a1_q4 * t148;
-        let t354 = t353 - t321;
-        let t355 = 0.00000000000000006123233995736766 * t353;
-        let t356 = mul_add(0.00000000000000006123233995736766, t321, t349 - t355);
-        let t357 = mul_add(0.00000000000000006123233995736766, t349, t354);
-        let t358 = s_a1_q4 * t334;
-        let t359 = mul_add(c_a1_q4, t342, -t358);
-        let t360 = s_a1_q4 * t359;
-        let t361 = c_a1_q4 * t334;
-        let t362 = mul_add(s_a1_q4, -t344, t361);
-        let t363 = c_a1_q4 * t362;
-        let t364 = mul_add(s_a1_q4, -t340, c_a1_q4 * t338);
-        let t365 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t361 + t343, t338);
-        let t366 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t358 + t345, t340);
-        let t367 = mul_add(0.00000000000000006123233995736766, t339 + t341, t346);
-        let t368 = mul_add(0.00000000000000006123233995736766, t346, -t339) - t341;
-        let t369 = p.a1_q4_origin_x * t352;
-        let t370 = p.a1_q4_origin_z * t357;
-        let t371 = mul_add(
-            2.0,
-            t369 + t370,
-            t347 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t41),
-        );
-        let t372 = mul_add(
-            p.a1_q4_origin_x,
-            -t356,
-            mul_add(0.00000000000000006123233995736766, t360 + t363, t364),
-        );
-        let t373 = mul_add(
+        let t242 = mul_add(p.a2_mount_z, -t231, mul_add(s_a2_q1, -t228, c_a2_q1 * t226));
+        let t243 = mul_add(t140, -t54, t141 * t54);
+        let t244 = s_a1_q5 * t243;
+        let t245 = c_a1_q5 * t243;
+        let t246 = p.a1_q5_inertia_xx + mul_add(t141, t55, t140 * t53);
+        let t247 = p.a1_q5_inertia_yy + t142;
+        let t248 = p.a1_q5_inertia_zz + mul_add(t141, t53, t140 * t55);
+        let t249 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
+        let t250 = p.a1_q5_origin_z * t249;
+        let t251 = t244;
+        let t252 = p.a1_q5_origin_z * t147;
+        let t253 = mul_add(2.0, t252, p.a1_q5_origin_z * t250);
+        let t254 = mul_add(p.a1_q5_origin_z, t146, mul_add(t247, -t48, t246 * t48));
+        let t255 = (p.a1_q4_inertia_xx + t131) + (mul_add(t247, t49, t246 * t47) + t253);
+        let t256 = (p.a1_q4_inertia_yy + t131) + (t248 + t253);
+        let t257 = p.a1_q4_inertia_zz + mul_add(t247, t47, t246 * t49);
+        let t258 = p.a1_q4_mass + t249;
+        let t259 = p.a1_q4_origin_x * t258;
+        let t260 = t46 + (t147 + t250);
+        let t261 = c_a1_q4 * t146;
+        let t262 = s_a1_q4 * t146;
+        let t263 = s_a1_q3 * t262;
+        let t264 = c_a1_q3 * t262;
+        let t265 = s_a1_q4 * t245;
+        let t266 = mul_add(c_a1_q4, t255, t265);
+        let t267 = c_a1_q4 * t245;
+        let t268 = mul_add(s_a1_q4, -t256, -t267);
+        let t269 = mul_add(s_a1_q4, t244, c_a1_q4 * t254);
+        let t270 = mul_add(s_a1_q4, -t254, c_a1_q4 * t244);
+        let t271 = p.a1_q4_origin_z * t262;
+        let t272 = p.a1_q4_origin_x * t261;
+        let t273 = t271 - t272;
+        let t274 = mul_add(2.0, t273, t258 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t39));
+        let t275 = mul_add(p.a1_q4_origin_x, -t260, t269);
+        let t276 = mul_add(
             p.a1_q4_origin_z,
-            -t352,
+            t261,
             mul_add(
                 p.a1_q4_origin_x,
-                -t357,
-                mul_add(
-                    p.a1_q4_origin_z,
-                    -t348,
-                    mul_add(0.00000000000000006123233995736766, t364, -t360) - t363,
-                ),
+                -t262,
+                mul_add(p.a1_q4_origin_z, -t259, mul_add(c_a1_q4, -t268, -s_a1_q4 * t266)),
             ),
         );
-        let t374 = t352 + t348;
-        let t375 = (p.a1_q3_inertia_xx + t131)
+        let t277 = -t261 + t259;
+        let t278 = (p.a1_q3_inertia_xx + t130)
             + (mul_add(
                     2.0,
-                    -t369,
-                    mul_add(p.a1_q4_origin_x, -t348, mul_add(s_a1_q4, -t362, c_a1_q4 * t359)),
+                    t272,
+                    mul_add(p.a1_q4_origin_x, -t259, mul_add(s_a1_q4, -t268, c_a1_q4 * t266)),
                 )
-                    + t371);
-        let t376 = mul_add(p.a1_q3_com_y, -t39, p.a1_q3_inertia_yy + t131)
-            + (mul_add(0.00000000000000006123233995736766, t365 + t366, t367) + t371);
-        let t377 = mul_add(
-            -p.a1_q3_com_z,
-            t39,
-            mul_add(
-                p.a1_q4_origin_z,
-                -t356,
-                mul_add(0.00000000000000006123233995736766, t367, -t365) - t366,
-            ),
-        );
-        let t378 = mul_add(p.a1_q3_com_z, -t40, p.a1_q3_inertia_zz + t131)
+                    + t274);
+        let t279 = mul_add(p.a1_q3_com_y, -t37, p.a1_q3_inertia_yy + t130) + (t257 + t274);
+        let t280 = mul_add(-p.a1_q3_com_z, t37, mul_add(p.a1_q4_origin_z, -t260, t270));
+        let t281 = mul_add(p.a1_q3_com_z, -t38, p.a1_q3_inertia_zz + t130)
             + (mul_add(
                     2.0,
-                    -t370,
+                    -t271,
                     mul_add(
-                        t347,
-                        -t41,
+                        t258,
+                        -t39,
                         mul_add(
                             c_a1_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t340, -t358) - t345),
-                            mul_add(
-                                s_a1_q4,
-                                -(mul_add(0.00000000000000006123233995736766, t338, -t361) - t343),
-                                0.00000000000000006123233995736766 * t368,
-                            ),
+                            -mul_add(c_a1_q4, -t256, t265),
+                            -s_a1_q4 * mul_add(s_a1_q4, -t255, t267),
                         ),
                     ),
                 )
-                    + t371);
-        let t379 = p.a1_q3_mass + t347;
-        let t380 = p.a1_q3_origin_x * t379;
-        let t381 = t39 + t356;
-        let t382 = t40 + mul_add(p.a1_q4_origin_z, t347, t357);
-        let t383 = mul_add(s_a1_q3, -t381, c_a1_q3 * t374);
-        let t384 = c_a1_q2 * t383;
-        let t385 = mul_add(c_a1_q3, t381, s_a1_q3 * t374);
-        let t386 = s_a1_q3 * t372;
-        let t387 = mul_add(c_a1_q3, t375, -t386);
-        let t388 = c_a1_q3 * t372;
-        let t389 = mul_add(s_a1_q3, -t376, t388);
-        let t390 = mul_add(s_a1_q3, -t377, c_a1_q3 * t373);
-        let t391 = s_a1_q2 * t390;
-        let t392 = mul_add(c_a1_q3, t377, s_a1_q3 * t373);
-        let t393 = c_a1_q2 * t392;
-        let t394 = p.a1_q3_origin_x * t383;
-        let t395 = mul_add(2.0, t394, p.a1_q3_origin_x * t380);
-        let t396 = (mul_add(p.a1_q2_com_x, -t29, p.a1_q2_inertia_xx) + t130)
-            + mul_add(s_a1_q3, -t389, c_a1_q3 * t387);
-        let t397 = s_a1_q2 * t396;
-        let t398 = mul_add(
+                    + t274);
+        let t282 = p.a1_q3_mass + t258;
+        let t283 = p.a1_q3_origin_x * t282;
+        let t284 = t37 + t260;
+        let t285 = t38 + mul_add(p.a1_q4_origin_z, t258, t262);
+        let t286 = mul_add(s_a1_q3, -t284, c_a1_q3 * t277);
+        let t287 = mul_add(c_a1_q3, t284, s_a1_q3 * t277);
+        let t288 = s_a1_q3 * t275;
+        let t289 = mul_add(c_a1_q3, t278, -t288);
+        let t290 = c_a1_q3 * t275;
+        let t291 = mul_add(s_a1_q3, -t279, t290);
+        let t292 = mul_add(s_a1_q3, -t280, c_a1_q3 * t276);
+        let t293 = mul_add(c_a1_q3, t280, s_a1_q3 * t276);
+        let t294 = p.a1_q3_origin_x * t286;
+        let t295 = mul_add(2.0, t294, p.a1_q3_origin_x * t283);
+        let t296 = (mul_add(p.a1_q2_com_x, -t27, p.a1_q2_inertia_xx) + t129)
+            + mul_add(s_a1_q3, -t291, c_a1_q3 * t289);
+        let t297 = mul_add(
             -p.a1_q2_com_y,
-            t29,
-            mul_add(p.a1_q3_origin_x, -t385, mul_add(c_a1_q3, t389, s_a1_q3 * t387)),
+            t27,
+            mul_add(p.a1_q3_origin_x, -t287, mul_add(c_a1_q3, t291, s_a1_q3 * t289)),
         );
-        let t399 = mul_add(-p.a1_q2_com_z, t29, mul_add(p.a1_q3_origin_x, -t382, t390));
-        let t400 = s_a1_q2 * t399;
-        let t401 = mul_add(p.a1_q2_com_y, -t30, p.a1_q2_inertia_yy + t130)
+        let t298 = mul_add(-p.a1_q2_com_z, t27, mul_add(p.a1_q3_origin_x, -t285, t292));
+        let t299 = mul_add(p.a1_q2_com_y, -t28, p.a1_q2_inertia_yy + t129)
             + (mul_add(
                     c_a1_q3,
-                    mul_add(c_a1_q3, t376, t386),
-                    s_a1_q3 * mul_add(s_a1_q3, t375, t388),
+                    mul_add(c_a1_q3, t279, t288),
+                    s_a1_q3 * mul_add(s_a1_q3, t278, t290),
                 )
-                    + t395);
-        let t402 = c_a1_q2 * t401;
-        let t403 = mul_add(-p.a1_q2_com_z, t30, t392);
-        let t404 = c_a1_q2 * t403;
-        let t405 = mul_add(p.a1_q2_com_z, -t31, p.a1_q2_inertia_zz + t130) + (t378 + t395);
-        let t406 = p.a1_q2_mass + t379;
-        let t407 = p.a1_mount_x * t406;
-        let t408 = p.a1_mount_y * t406;
-        let t409 = p.a1_q2_origin_z * t406;
-        let t410 = t29 + (t383 + t380);
-        let t411 = s_a1_q2 * t410;
-        let t412 = t30 + t385;
-        let t413 = c_a1_q2 * t412;
-        let t414 = t31 + t382;
-        let t415 = c_a1_q2 * t410;
-        let t416 = s_a1_q2 * t412;
-        let t417 = t415 - t416;
-        let t418 = t411 + t413;
-        let t419 = mul_add(0.00000000000000006123233995736766, t411 + t413, -t414);
-        let t420 = mul_add(0.00000000000000006123233995736766, t414, t418);
-        let t421 = s_a1_q2 * t398;
-        let t422 = mul_add(c_a1_q2, t396, -t421);
-        let t423 = s_a1_q2 * t422;
-        let t424 = c_a1_q2 * t398;
-        let t425 = mul_add(s_a1_q2, -t401, t424);
-        let t426 = c_a1_q2 * t425;
-        let t427 = mul_add(s_a1_q2, -t403, c_a1_q2 * t399);
-        let t428 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t424 + t397, -t399);
-        let t429 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t421 + t402, -t403);
-        let t430 = mul_add(0.00000000000000006123233995736766, t400 + t404, -t405);
-        let t431 = mul_add(0.00000000000000006123233995736766, t405, t400) + t404;
-        let t432 = mul_add(0.00000000000000006123233995736766, t423 + t426, -t427);
-        let t433 = mul_add(2.0 * p.a1_q2_origin_z, t420, p.a1_q2_origin_z * t409);
-        let t434 = mul_add(s_a1_q2, -t425, c_a1_q2 * t422) + t433;
-        let t435 = mul_add(
-            p.a1_q2_origin_z,
-            -t417,
-            mul_add(0.00000000000000006123233995736766, t427, t423) + t426,
-        );
-        let t436 = mul_add(0.00000000000000006123233995736766, t428 + t429, -t430) + t433;
-        let t437 = mul_add(
-            p.a1_q2_origin_z,
-            -t419,
-            mul_add(0.00000000000000006123233995736766, t430, t428) + t429,
-        );
-        let t438 = t420 + t409;
-        let t439 = p.a1_q1_inertia_zz
+                    + t295);
+        let t300 = mul_add(-p.a1_q2_com_z, t28, t293);
+        let t301 = mul_add(p.a1_q2_com_z, -t29, p.a1_q2_inertia_zz + t129) + (t281 + t295);
+        let t302 = p.a1_q2_mass + t282;
+        let t303 = p.a1_mount_x * t302;
+        let t304 = p.a1_mount_y * t302;
+        let t305 = p.a1_q2_origin_z * t302;
+        let t306 = t27 + (t286 + t283);
+        let t307 = t28 + t287;
+        let t308 = t29 + t285;
+        let t309 = mul_add(s_a1_q2, -t307, c_a1_q2 * t306);
+        let t310 = mul_add(c_a1_q2, t307, s_a1_q2 * t306);
+        let t311 = s_a1_q2 * t297;
+        let t312 = mul_add(c_a1_q2, t296, -t311);
+        let t313 = c_a1_q2 * t297;
+        let t314 = mul_add(s_a1_q2, -t299, t313);
+        let t315 = mul_add(s_a1_q2, -t300, c_a1_q2 * t298);
+        let t316 = mul_add(c_a1_q2, t300, s_a1_q2 * t298);
+        let t317 = mul_add(2.0 * p.a1_q2_origin_z, t310, p.a1_q2_origin_z * t305);
+        let t318 = mul_add(s_a1_q2, -t314, c_a1_q2 * t312) + t317;
+        let t319 = mul_add(p.a1_q2_origin_z, -t309, mul_add(c_a1_q2, t314, s_a1_q2 * t312));
+        let t320 = t301 + t317;
+        let t321 = mul_add(p.a1_q2_origin_z, t308, -t316);
+        let t322 = t310 + t305;
+        let t323 = p.a1_q1_inertia_zz
             + mul_add(
                 c_a1_q2,
-                mul_add(0.00000000000000006123233995736766, t403, t421) + t402,
-                mul_add(
-                    s_a1_q2,
-                    mul_add(0.00000000000000006123233995736766, t399, t424) + t397,
-                    0.00000000000000006123233995736766 * t431,
-                ),
+                mul_add(c_a1_q2, t299, t311),
+                s_a1_q2 * mul_add(s_a1_q2, t296, t313),
             );
-        let t440 = mul_add(s_a1_q1, -t419, c_a1_q1 * t417);
-        let t441 = mul_add(c_a1_q1, t419, s_a1_q1 * t417);
-        let t442 = s_a1_q1 * t432;
-        let t443 = mul_add(c_a1_q1, t434, -t442);
-        let t444 = c_a1_q1 * t432;
-        let t445 = mul_add(s_a1_q1, -t436, t444);
-        let t446 = mul_add(c_a1_q1, t437, s_a1_q1 * t435);
-        let t447 = p.a1_mount_x * t440;
-        let t448 = p.a1_mount_y * t441;
-        let t449 = p.a1_mount_z * t438;
-        let t450 = mul_add(
+        let t324 = mul_add(s_a1_q1, t308, c_a1_q1 * t309);
+        let t325 = mul_add(c_a1_q1, -t308, s_a1_q1 * t309);
+        let t326 = s_a1_q1 * t315;
+        let t327 = mul_add(c_a1_q1, t318, t326);
+        let t328 = c_a1_q1 * t315;
+        let t329 = mul_add(s_a1_q1, -t320, -t328);
+        let t330 = mul_add(c_a1_q1, t321, s_a1_q1 * t319);
+        let t331 = p.a1_mount_x * t324;
+        let t332 = p.a1_mount_y * t325;
+        let t333 = p.a1_mount_z * t322;
+        let t334 = mul_add(
             2.0,
-            t447 + t448 + t449,
-            t406 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t14)),
+            t331 + t332 + t333,
+            t302 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t14)),
         );
-        let t451 = mul_add(p.a1_mount_z, -t440, mul_add(s_a1_q1, -t437, c_a1_q1 * t435));
-        let t452 = (p.platform_inertia_xx
+        let t335 = mul_add(p.a1_mount_z, -t324, mul_add(s_a1_q1, -t321, c_a1_q1 * t319));
+        let t336 = (p.platform_inertia_xx
                 + (mul_add(
                         2.0,
-                        -t296,
-                        mul_add(p.a2_mount_x, -t256, mul_add(s_a2_q1, -t294, c_a2_q1 * t292)),
+                        -t238,
+                        mul_add(p.a2_mount_x, -t210, mul_add(s_a2_q1, -t236, c_a2_q1 * t234)),
                     )
-                        + t299))
+                        + t241))
             + (mul_add(
                     2.0,
-                    -t447,
-                    mul_add(p.a1_mount_x, -t407, mul_add(s_a1_q1, -t445, c_a1_q1 * t443)),
+                    -t331,
+                    mul_add(p.a1_mount_x, -t303, mul_add(s_a1_q1, -t329, c_a1_q1 * t327)),
                 )
-                    + t450);
-        let t453 = mul_add(
+                    + t334);
+        let t337 = mul_add(
             p.a2_mount_y,
-            -t289,
+            -t231,
             mul_add(
                 p.a2_mount_x,
-                -t290,
-                mul_add(p.a2_mount_y, -t256, mul_add(c_a2_q1, t294, s_a2_q1 * t292)),
+                -t232,
+                mul_add(p.a2_mount_y, -t210, mul_add(c_a2_q1, t236, s_a2_q1 * t234)),
             ),
         )
             + mul_add(
                 p.a1_mount_y,
-                -t440,
+                -t324,
                 mul_add(
                     p.a1_mount_x,
-                    -t441,
-                    mul_add(p.a1_mount_y, -t407, mul_add(c_a1_q1, t445, s_a1_q1 * t443)),
+                    -t325,
+                    mul_add(p.a1_mount_y, -t303, mul_add(c_a1_q1, t329, s_a1_q1 * t327)),
                 ),
             );
-        let t454 = mul_add(p.a2_mount_x, -t287, mul_add(-p.a2_mount_z, t256, t300))
-            + mul_add(p.a1_mount_x, -t438, mul_add(-p.a1_mount_z, t407, t451));
-        let t455 = (p.platform_inertia_yy
+        let t338 = mul_add(p.a2_mount_x, -t229, mul_add(-p.a2_mount_z, t210, t242))
+            + mul_add(p.a1_mount_x, -t322, mul_add(-p.a1_mount_z, t303, t335));
+        let t339 = (p.platform_inertia_yy
                 + (mul_add(
                         2.0,
-                        -t297,
+                        -t239,
                         mul_add(
                             p.a2_mount_y,
-                            -t257,
+                            -t211,
                             mul_add(
                                 c_a2_q1,
-                                mul_add(c_a2_q1, t285, t291),
-                                s_a2_q1 * mul_add(s_a2_q1, t283, t293),
+                                mul_add(c_a2_q1, t227, -t233),
+                                s_a2_q1 * mul_add(s_a2_q1, t225, -t235),
                             ),
                         ),
                     )
-                        + t299))
+                        + t241))
             + (mul_add(
                     2.0,
-                    -t448,
+                    -t332,
                     mul_add(
                         p.a1_mount_y,
-                        -t408,
+                        -t304,
                         mul_add(
                             c_a1_q1,
-                            mul_add(c_a1_q1, t436, t442),
-                            s_a1_q1 * mul_add(s_a1_q1, t434, t444),
+                            mul_add(c_a1_q1, t320, -t326),
+                            s_a1_q1 * mul_add(s_a1_q1, t318, -t328),
                         ),
                     ),
                 )
-                    + t450);
-        let t456 = mul_add(
+                    + t334);
+        let t340 = mul_add(
             p.a2_mount_z,
-            -t290,
-            mul_add(p.a2_mount_y, -t287, mul_add(p.a2_mount_z, -t257, t295)),
+            -t232,
+            mul_add(p.a2_mount_y, -t229, mul_add(p.a2_mount_z, -t211, t237)),
         )
             + mul_add(
                 p.a1_mount_z,
-                -t441,
-                mul_add(p.a1_mount_y, -t438, mul_add(p.a1_mount_z, -t408, t446)),
+                -t325,
+                mul_add(p.a1_mount_y, -t322, mul_add(p.a1_mount_z, -t304, t330)),
             );
-        let t457 = (p.platform_inertia_zz + (mul_add(2.0, -t298, mul_add(t255, -t63, t288)) + t299))
-            + (mul_add(2.0, -t449, mul_add(t406, -t14, t439)) + t450);
-        let t458 = (p.platform_mass + t255) + t406;
-        let t459 = (t289 + t256) + (t440 + t407);
-        let t460 = (t290 + t257) + (t441 + t408);
-        let t461 = c_roll * t460;
-        let t462 = mul_add(p.a2_mount_z, t255, t287) + mul_add(p.a1_mount_z, t406, t438);
-        let t463 = mul_add(s_pitch, t462, c_pitch * t459);
-        let t464 = mul_add(s_pitch, -t459, c_pitch * t462);
-        let t465 = s_pitch * t454;
-        let t466 = mul_add(c_pitch, t452, t465);
-        let t467 = mul_add(s_pitch, t456, c_pitch * t453);
-        let t468 = c_pitch * t454;
-        let t469 = mul_add(s_pitch, t457, t468);
-        let t470 = mul_add(s_pitch, -t453, c_pitch * t456);
-        let t471 = mul_add(s_roll, -t464, t461);
-        let t472 = mul_add(s_roll, t455, c_roll * t470);
-        let t473 = mul_add(c_roll, -t464, -s_roll * t460);
-        let t474 = -t463;
-        let t475 = s_roll * t474;
-        let t476 = -t441;
-        let t477 = t451;
-        let t478 = mul_add(p.a1_mount_z, t476, t446);
-        let t479 = t439 + mul_add(p.a1_mount_y, -t476, t447);
-        let t480 = mul_add(t476, t8, c_roll * t440);
-        let t481 = -t418;
-        let t482 = 0.00000000000000006123233995736766 * (t415 - t416);
-        let t483 = mul_add(p.a1_q2_origin_z, -t482, t427);
-        let t484 = mul_add(p.a1_q2_origin_z, t481, t430);
-        let t485 = mul_add(s_a1_q1, -t482, c_a1_q1 * t481);
-        let t486 = mul_add(c_a1_q1, t482, s_a1_q1 * t481);
-        let t487 = mul_add(s_a1_q1, -t484, c_a1_q1 * t483)
-            + mul_add(p.a1_mount_z, -t486, p.a1_mount_y * t417);
-        let t488 = mul_add(c_a1_q1, t484, s_a1_q1 * t483)
-            + mul_add(p.a1_mount_x, -t417, p.a1_mount_z * t485);
-        let t489 = t431 + mul_add(p.a1_mount_y, -t485, p.a1_mount_x * t486);
-        let t490 = mul_add(s_pitch, t417, c_pitch * t485);
-        let t491 = mul_add(s_pitch, -t485, c_pitch * t417);
-        let t492 = mul_add(s_roll, -t491, c_roll * t486);
-        let t493 = -t385;
-        let t494 = s_a1_q2 * t493;
-        let t495 = t378 + t394;
-        let t496 = mul_add(s_a1_q2, -t383, c_a1_q2 * t493);
-        let t497 = 0.00000000000000006123233995736766 * (t494 + t384);
-        let t498 = t494 + t384;
-        let t499 = mul_add(0.00000000000000006123233995736766, t495, t391) + t393;
-        let t500 = mul_add(p.a1_q2_origin_z, -t497, mul_add(s_a1_q2, -t392, c_a1_q2 * t390));
-        let t501 = mul_add(
-            p.a1_q2_origin_z,
-            t496,
-            mul_add(0.00000000000000006123233995736766, t391 + t393, -t495),
-        );
-        let t502 = mul_add(s_a1_q1, -t497, c_a1_q1 * t496);
-        let t503 = mul_add(c_a1_q1, t497, s_a1_q1 * t496);
-        let t504 = mul_add(s_a1_q1, -t501, c_a1_q1 * t500)
-            + mul_add(p.a1_mount_z, -t503, p.a1_mount_y * t498);
-        let t505 = mul_add(c_a1_q1, t501, s_a1_q1 * t500)
-            + mul_add(p.a1_mount_x, -t498, p.a1_mount_z * t502);
-        let t506 = t499 + mul_add(p.a1_mount_y, -t502, p.a1_mount_x * t503);
+        let t341 = (p.platform_inertia_zz + (mul_add(2.0, -t240, mul_add(t209, -t62, t230)) + t241))
+            + (mul_add(2.0, -t333, mul_add(t302, -t14, t323)) + t334);
+        let t342 = (p.platform_mass + t209) + t302;
+        let t343 = (t231 + t210) + (t324 + t303);
+        let t344 = (t232 + t211) + (t325 + t304);
+        let t345 = c_roll * t344;
+        let t346 = mul_add(p.a2_mount_z, t209, t229) + mul_add(p.a1_mount_z, t302, t322);
+        let t347 = mul_add(s_pitch, t346, c_pitch * t343);
+        let t348 = mul_add(s_pitch, -t343, c_pitch * t346);
+        let t349 = s_pitch * t338;
+        let t350 = mul_add(c_pitch, t336, t349);
+        let t351 = mul_add(s_pitch, t340, c_pitch * t337);
+        let t352 = c_pitch * t338;
+        let t353 = mul_add(s_pitch, t341, t352);
+        let t354 = mul_add(s_pitch, -t337, c_pitch * t340);
+        let t355 = mul_add(s_roll, -t348, t345);
+        let t356 = mul_add(s_roll, t339, c_roll * t354);
+        let t357 = mul_add(c_roll, -t348, -s_roll * t344);
+        let t358 = -t347;
+        let t359 = s_roll * t358;
+        let t360 = -t325;
+        let t361 = t335;
+        let t362 = mul_add(p.a1_mount_z, t360, t330);
+        let t363 = t323 + mul_add(p.a1_mount_y, -t360, t331);
+        let t364 = mul_add(t360, t8, c_roll * t324);
+        let t365 = -t310;
+        let t366 = c_a1_q1 * t365;
+        let t367 = s_a1_q1 * t365;
+        let t368 = mul_add(p.a1_q2_origin_z, t365, -t301);
+        let t369 = mul_add(s_a1_q1, -t368, t328)
+            + mul_add(p.a1_mount_z, -t367, p.a1_mount_y * t309);
+        let t370 = mul_add(c_a1_q1, t368, t326) + mul_add(p.a1_mount_x, -t309, p.a1_mount_z * t366);
+        let t371 = t316 + mul_add(p.a1_mount_y, -t366, p.a1_mount_x * t367);
+        let t372 = mul_add(s_pitch, t309, c_pitch * t366);
+        let t373 = mul_add(s_pitch, -t366, c_pitch * t309);
+        let t374 = mul_add(s_roll, -t373, c_roll * t367);
+        let t375 = -t287;
+        let t376 = t281 + t294;
+        let t377 = mul_add(s_a1_q2, -t286, c_a1_q2 * t375);
+        let t378 = c_a1_q1 * t377;
+        let t379 = s_a1_q1 * t377;
+        let t380 = mul_add(c_a1_q2, t286, s_a1_q2 * t375);
+        let t381 = mul_add(s_a1_q2, -t293, c_a1_q2 * t292);
+        let t382 = mul_add(c_a1_q2, t293, s_a1_q2 * t292);
+        let t383 = mul_add(p.a1_q2_origin_z, t377, -t376);
+        let t384 = mul_add(s_a1_q1, -t383, c_a1_q1 * t381)
+            + mul_add(p.a1_mount_z, -t379, p.a1_mount_y * t380);
+        let t385 = mul_add(c_a1_q1, t383, s_a1_q1 * t381)
+            + mul_add(p.a1_mount_x, -t380, p.a1_mount_z * t378);
+        let t386 = t382 + mul_add(p.a1_mount_y, -t378, p.a1_mount_x * t379);
+        let t387 = mul_add(s_pitch, t380, c_pitch * t378);
+        let t388 = mul_add(s_pitch, -t378, c_pitch * t380);
+        let t389 = mul_add(s_roll, -t388, c_roll * t379);
+        let t390 = t257 + t273;
+        let t391 = mul_add(s_a1_q3, -t390, c_a1_q3 * t269);
+        let t392 = mul_add(p.a1_q3_origin_x, -t261, mul_add(c_a1_q3, t390, s_a1_q3 * t269));
+        let t393 = mul_add(p.a1_q3_origin_x, t263, t270);
+        let t394 = mul_add(s_a1_q2, -t263, c_a1_q2 * t264);
+        let t395 = mul_add(c_a1_q2, t263, s_a1_q2 * t264);
+        let t396 = mul_add(c_a1_q2, t392, s_a1_q2 * t391);
+        let t397 = mul_add(p.a1_q2_origin_z, t261, mul_add(s_a1_q2, -t392, c_a1_q2 * t391));
+        let t398 = mul_add(p.a1_q2_origin_z, t394, -t393);
+        let t399 = mul_add(s_a1_q1, t261, c_a1_q1 * t394);
+        let t400 = mul_add(c_a1_q1, -t261, s_a1_q1 * t394);
+        let t401 = mul_add(s_a1_q1, -t398, c_a1_q1 * t397)
+            + mul_add(p.a1_mount_z, -t400, p.a1_mount_y * t395);
+        let t402 = mul_add(c_a1_q1, t398, s_a1_q1 * t397)
+            + mul_add(p.a1_mount_x, -t395, p.a1_mount_z * t399);
+        let t403 = t396 + mul_add(p.a1_mount_y, -t399, p.a1_mount_x * t400);
+        let t404 = mul_add(s_pitch, t395, c_pitch * t399);
+        let t405 = mul_add(s_pitch, -t399, c_pitch * t395);
+        let t406 = mul_add(s_roll, -t405, c_roll * t400);
+        let t407 = -t248 - t252;
+        let t408 = c_a1_q4 * t147;
+        let t409 = s_a1_q4 * t147;
+        let t410 = mul_add(p.a1_q4_origin_z, t146, mul_add(s_a1_q4, -t407, t267));
+        let t411 = t251 + mul_add(p.a1_q4_origin_z, -t408, -p.a1_q4_origin_x * t409);
+        let t412 = mul_add(p.a1_q4_origin_x, -t146, mul_add(c_a1_q4, -t407, -t265));
+        let t413 = mul_add(c_a1_q3, -t408, s_a1_q3 * t146);
+        let t414 = mul_add(c_a1_q3, -t146, -s_a1_q3 * t408);
+        let t415 = mul_add(s_a1_q3, -t411, c_a1_q3 * t410);
+        let t416 = mul_add(p.a1_q3_origin_x, -t409, mul_add(c_a1_q3, t411, s_a1_q3 * t410));
+        let t417 = mul_add(p.a1_q3_origin_x, t414, t412);
+        let t418 = mul_add(s_a1_q2, -t414, c_a1_q2 * t413);
+        let t419 = mul_add(c_a1_q2, t414, s_a1_q2 * t413);
+        let t420 = mul_add(c_a1_q2, t416, s_a1_q2 * t415);
+        let t421 = mul_add(p.a1_q2_origin_z, t409, mul_add(s_a1_q2, -t416, c_a1_q2 * t415));
+        let t422 = mul_add(p.a1_q2_origin_z, t418, -t417);
+        let t423 = mul_add(s_a1_q1, t409, c_a1_q1 * t418);
+        let t424 = mul_add(c_a1_q1, -t409, s_a1_q1 * t418);
+        let t425 = mul_add(s_a1_q1, -t422, c_a1_q1 * t421)
+            + mul_add(p.a1_mount_z, -t424, p.a1_mount_y * t419);
+        let t426 = mul_add(c_a1_q1, t422, s_a1_q1 * t421)
+            + mul_add(p.a1_mount_x, -t419, p.a1_mount_z * t423);
+        let t427 = t420 + mul_add(p.a1_mount_y, -t423, p.a1_mount_x * t424);
+        let t428 = mul_add(s_pitch, t419, c_pitch * t423);
+        let t429 = mul_add(s_pitch, -t423, c_pitch * t419);
+        let t430 = mul_add(s_roll, -t429, c_roll * t424);
+        let t431 = c_a1_q4 * t144;
+        let t432 = s_a1_q4 * t144;
+        let t433 = mul_add(s_a1_q3, -t143, -c_a1_q3 * t431);
+        let t434 = mul_add(s_a1_q3, -t431, c_a1_q3 * t143);
+        let t435 = mul_add(s_a1_q2, -t434, c_a1_q2 * t433);
+        let t436 = mul_add(c_a1_q2, t434, s_a1_q2 * t433);
+        let t437 = mul_add(s_a1_q1, t432, c_a1_q1 * t435);
+        let t438 = mul_add(c_a1_q1, -t432, s_a1_q1 * t435);
+        let t439 = -t232;
+        let t440 = t242;
+        let t441 = mul_add(p.a2_mount_z, t439, t237);
+        let t442 = t230 + mul_add(p.a2_mount_y, -t439, t238);
+        let t443 = mul_add(t439, t8, c_roll * t231);
+        let t444 = -t217;
+        let t445 = c_a2_q1 * t444;
+        let t446 = s_a2_q1 * t444;
+        let t447 = mul_add(p.a2_q2_origin_z, t444, -t208);
+        let t448 = mul_add(s_a2_q1, -t447, t235)
+            + mul_add(p.a2_mount_z, -t446, p.a2_mount_y * t216);
+        let t449 = mul_add(c_a2_q1, t447, t233) + mul_add(p.a2_mount_x, -t216, p.a2_mount_z * t445);
+        let t450 = t223 + mul_add(p.a2_mount_y, -t445, p.a2_mount_x * t446);
+        let t451 = mul_add(s_pitch, t216, c_pitch * t445);
+        let t452 = mul_add(s_pitch, -t445, c_pitch * t216);
+        let t453 = mul_add(s_roll, -t452, c_roll * t446);
+        let t454 = -t194;
+        let t455 = t188 + t201;
+        let t456 = mul_add(s_a2_q2, -t193, c_a2_q2 * t454);
+        let t457 = c_a2_q1 * t456;
+        let t458 = s_a2_q1 * t456;
+        let t459 = mul_add(c_a2_q2, t193, s_a2_q2 * t454);
+        let t460 = mul_add(s_a2_q2, -t200, c_a2_q2 * t199);
+        let t461 = mul_add(c_a2_q2, t200, s_a2_q2 * t199);
+        let t462 = mul_add(p.a2_q2_origin_z, t456, -t455);
+        let t463 = mul_add(s_a2_q1, -t462, c_a2_q1 * t460)
+            + mul_add(p.a2_mount_z, -t458, p.a2_mount_y * t459);
+        let t464 = mul_add(c_a2_q1, t462, s_a2_q1 * t460)
+            + mul_add(p.a2_mount_x, -t459, p.a2_mount_z * t457);
+        let t465 = t461 + mul_add(p.a2_mount_y, -t457, p.a2_mount_x * t458);
+        let t466 = mul_add(s_pitch, t459, c_pitch * t457);
+        let t467 = mul_add(s_pitch, -t457, c_pitch * t459);
+        let t468 = mul_add(s_roll, -t467, c_roll * t458);
+        let t469 = t168 + t180;
+        let t470 = c_a2_q3 * t158;
+        let t471 = s_a2_q3 * t158;
+        let t472 = mul_add(s_a2_q3, -t469, c_a2_q3 * t176);
+        let t473 = mul_add(p.a2_q3_origin_x, -t157, mul_add(c_a2_q3, t469, s_a2_q3 * t176));
+        let t474 = mul_add(p.a2_q3_origin_x, t471, t177);
+        let t475 = mul_add(s_a2_q2, -t471, c_a2_q2 * t470);
+        let t476 = mul_add(c_a2_q2, t471, s_a2_q2 * t470);
+        let t477 = mul_add(c_a2_q2, t473, s_a2_q2 * t472);
+        let t478 = mul_add(p.a2_q2_origin_z, t157, mul_add(s_a2_q2, -t473, c_a2_q2 * t472));
+        let t479 = mul_add(p.a2_q2_origin_z, t475, -t474);
+        let t480 = mul_add(s_a2_q1, t157, c_a2_q1 * t475);
+        let t481 = mul_add(c_a2_q1, -t157, s_a2_q1 * t475);
+        let t482 = mul_add(s_a2_q1, -t479, c_a2_q1 * t478)
+            + mul_add(p.a2_mount_z, -t481, p.a2_mount_y * t476);
+        let t483 = mul_add(c_a2_q1, t479, s_a2_q1 * t478)
+            + mul_add(p.a2_mount_x, -t476, p.a2_mount_z * t480);
+        let t484 = t477 + mul_add(p.a2_mount_y, -t480, p.a2_mount_x * t481);
+        let t485 = mul_add(s_pitch, t476, c_pitch * t480);
+        let t486 = mul_add(s_pitch, -t480, c_pitch * t476);
+        let t487 = mul_add(s_roll, -t486, c_roll * t481);
+        let t488 = -t153 - t163;
+        let t489 = mul_add(p.a2_q4_origin_z, t156, mul_add(s_a2_q4, -t488, t174));
+        let t490 = t162 + mul_add(p.a2_q4_origin_z, -t161, -p.a2_q4_origin_x * t160);
+        let t491 = mul_add(p.a2_q4_origin_x, -t156, mul_add(c_a2_q4, -t488, -t172));
+        let t492 = mul_add(c_a2_q3, -t161, s_a2_q3 * t156);
+        let t493 = mul_add(c_a2_q3, -t156, -s_a2_q3 * t161);
+        let t494 = mul_add(s_a2_q3, -t490, c_a2_q3 * t489);
+        let t495 = mul_add(p.a2_q3_origin_x, -t160, mul_add(c_a2_q3, t490, s_a2_q3 * t489));
+        let t496 = mul_add(p.a2_q3_origin_x, t493, t491);
+        let t497 = mul_add(s_a2_q2, -t493, c_a2_q2 * t492);
+        let t498 = mul_add(c_a2_q2, t493, s_a2_q2 * t492);
+        let t499 = mul_add(c_a2_q2, t495, s_a2_q2 * t494);
+        let t500 = mul_add(p.a2_q2_origin_z, t160, mul_add(s_a2_q2, -t495, c_a2_q2 * t494));
+        let t501 = mul_add(p.a2_q2_origin_z, t497, -t496);
+        let t502 = mul_add(s_a2_q1, t160, c_a2_q1 * t497);
+        let t503 = mul_add(c_a2_q1, -t160, s_a2_q1 * t497);
+        let t504 = mul_add(s_a2_q1, -t501, c_a2_q1 * t500)
+            + mul_add(p.a2_mount_z, -t503, p.a2_mount_y * t498);
+        let t505 = mul_add(c_a2_q1, t501, s_a2_q1 * t500)
+            + mul_add(p.a2_mount_x, -t498, p.a2_mount_z * t502);
+        let t506 = t499 + mul_add(p.a2_mount_y, -t502, p.a2_mount_x * t503);
         let t507 = mul_add(s_pitch, t498, c_pitch * t502);
         let t508 = mul_add(s_pitch, -t502, c_pitch * t498);
         let t509 = mul_add(s_roll, -t508, c_roll * t503);
-        let t510 = t354;
-        let t511 = 0.00000000000000006123233995736766 * t350;
-        let t512 = mul_add(0.00000000000000006123233995736766, -t351, -t511);
-        let t513 = -t352;
-        let t514 = mul_add(p.a1_q4_origin_z, -t512, t364);
-        let t515 = t367 + mul_add(p.a1_q4_origin_x, -t513, p.a1_q4_origin_z * t510);
-        let t516 = mul_add(p.a1_q4_origin_x, t512, t368);
-        let t517 = mul_add(s_a1_q3, -t512, c_a1_q3 * t510);
-        let t518 = s_a1_q2 * t517;
-        let t519 = mul_add(c_a1_q3, t512, s_a1_q3 * t510);
-        let t520 = c_a1_q2 * t519;
-        let t521 = mul_add(s_a1_q3, -t515, c_a1_q3 * t514);
-        let t522 = s_a1_q2 * t521;
-        let t523 = mul_add(p.a1_q3_origin_x, -t513, mul_add(c_a1_q3, t515, s_a1_q3 * t514));
-        let t524 = c_a1_q2 * t523;
-        let t525 = mul_add(p.a1_q3_origin_x, t519, t516);
-        let t526 = mul_add(s_a1_q2, -t519, c_a1_q2 * t517);
-        let t527 = mul_add(0.00000000000000006123233995736766, t518 + t520, -t513);
-        let t528 = mul_add(0.00000000000000006123233995736766, t513, t518) + t520;
-        let t529 = mul_add(0.00000000000000006123233995736766, t525, t522) + t524;
-        let t530 = mul_add(p.a1_q2_origin_z, -t527, mul_add(s_a1_q2, -t523, c_a1_q2 * t521));
-        let t531 = mul_add(
-            p.a1_q2_origin_z,
-            t526,
-            mul_add(0.00000000000000006123233995736766, t522 + t524, -t525),
-        );
-        let t532 = mul_add(s_a1_q1, -t527, c_a1_q1 * t526);
-        let t533 = mul_add(c_a1_q1, t527, s_a1_q1 * t526);
-        let t534 = mul_add(s_a1_q1, -t531, c_a1_q1 * t530)
-            + mul_add(p.a1_mount_z, -t533, p.a1_mount_y * t528);
-        let t535 = mul_add(c_a1_q1, t531, s_a1_q1 * t530)
-            + mul_add(p.a1_mount_x, -t528, p.a1_mount_z * t532);
-        let t536 = t529 + mul_add(p.a1_mount_y, -t532, p.a1_mount_x * t533);
-        let t537 = mul_add(s_pitch, t528, c_pitch * t532);
-        let t538 = mul_add(s_pitch, -t532, c_pitch * t528);
-        let t539 = mul_add(s_roll, -t538, c_roll * t533);
-        let t540 = mul_add(0.00000000000000006123233995736766, t337, t329);
-        let t541 = s_a1_q4 * t540;
-        let t542 = mul_add(p.a1_q5_origin_z, -t147, t332);
-        let t543 = c_a1_q4 * t542;
-        let t544 = mul_add(c_a1_q4, -t147, t355);
-        let t545 = s_a1_q4 * t147;
-        let t546 = mul_add(
-            0.00000000000000006123233995736766,
-            -t545,
-            mul_add(0.000000000000000000000000000000003749399456654644, -t350, -t319),
-        );
-        let t547 = mul_add(-0.00000000000000006123233995736766, t319, t511) + t545;
-        let t548 = mul_add(p.a1_q4_origin_z, -t546, mul_add(s_a1_q4, -t542, c_a1_q4 * t540));
-        let t549 = mul_add(0.00000000000000006123233995736766, t541 + t543, t333)
-            + mul_add(p.a1_q4_origin_x, -t547, p.a1_q4_origin_z * t544);
-        let t550 = mul_add(p.a1_q4_origin_x, t546, t335 - t541 - t543);
-        let t551 = mul_add(s_a1_q3, -t546, c_a1_q3 * t544);
-        let t552 = s_a1_q2 * t551;
-        let t553 = mul_add(c_a1_q3, t546, s_a1_q3 * t544);
-        let t554 = c_a1_q2 * t553;
-        let t555 = mul_add(s_a1_q3, -t549, c_a1_q3 * t548);
-        let t556 = s_a1_q2 * t555;
-        let t557 = mul_add(p.a1_q3_origin_x, -t547, mul_add(c_a1_q3, t549, s_a1_q3 * t548));
-        let t558 = c_a1_q2 * t557;
-        let t559 = mul_add(p.a1_q3_origin_x, t553, t550);
-        let t560 = mul_add(s_a1_q2, -t553, c_a1_q2 * t551);
-        let t561 = mul_add(0.00000000000000006123233995736766, t552 + t554, -t547);
-        let t562 = mul_add(0.00000000000000006123233995736766, t547, t552) + t554;
-        let t563 = mul_add(0.00000000000000006123233995736766, t559, t556) + t558;
-        let t564 = mul_add(p.a1_q2_origin_z, -t561, mul_add(s_a1_q2, -t557, c_a1_q2 * t555));
-        let t565 = mul_add(
-            p.a1_q2_origin_z,
-            t560,
-            mul_add(0.00000000000000006123233995736766, t556 + t558, -t559),
-        );
-        let t566 = mul_add(s_a1_q1, -t561, c_a1_q1 * t560);
-        let t567 = mul_add(c_a1_q1, t561, s_a1_q1 * t560);
-        let t568 = mul_add(s_a1_q1, -t565, c_a1_q1 * t564)
-            + mul_add(p.a1_mount_z, -t567, p.a1_mount_y * t562);
-        let t569 = mul_add(c_a1_q1, t565, s_a1_q1 * t564)
-            + mul_add(p.a1_mount_x, -t562, p.a1_mount_z * t566);
-        let t570 = t563 + mul_add(p.a1_mount_y, -t566, p.a1_mount_x * t567);
-        let t571 = mul_add(s_pitch, t562, c_pitch * t566);
-        let t572 = mul_add(s_pitch, -t566, c_pitch * t562);
-        let t573 = mul_add(s_roll, -t572, c_roll * t567);
-        let t574 = mul_add(0.00000000000000006123233995736766, t144, -t301);
-        let t575 = c_a1_q4 * t574;
-        let t576 = t311 + t144;
-        let t577 = mul_add(s_a1_q4, -t574, -c_a1_q4 * t145);
-        let t578 = s_a1_q4 * t145;
-        let t579 = mul_add(0.00000000000000006123233995736766, -(t578 - t575), t576);
-        let t580 = mul_add(0.00000000000000006123233995736766, t576, t578) - t575;
-        let t581 = mul_add(s_a1_q3, -t579, c_a1_q3 * t577);
-        let t582 = s_a1_q2 * t581;
-        let t583 = mul_add(c_a1_q3, t579, s_a1_q3 * t577);
-        let t584 = c_a1_q2 * t583;
-        let t585 = mul_add(s_a1_q2, -t583, c_a1_q2 * t581);
-        let t586 = mul_add(0.00000000000000006123233995736766, t582 + t584, -t580);
-        let t587 = mul_add(0.00000000000000006123233995736766, t580, t582) + t584;
-        let t588 = mul_add(s_a1_q1, -t586, c_a1_q1 * t585);
-        let t589 = mul_add(c_a1_q1, t586, s_a1_q1 * t585);
-        let t590 = -t290;
-        let t591 = t300;
-        let t592 = mul_add(p.a2_mount_z, t590, t295);
-        let t593 = t288 + mul_add(p.a2_mount_y, -t590, t296);
-        let t594 = mul_add(t590, t8, c_roll * t289);
-        let t595 = -t267;
-        let t596 = 0.00000000000000006123233995736766 * (t264 - t265);
-        let t597 = mul_add(p.a2_q2_origin_z, -t596, t276);
-        let t598 = mul_add(p.a2_q2_origin_z, t595, t279);
-        let t599 = mul_add(s_a2_q1, -t596, c_a2_q1 * t595);
-        let t600 = mul_add(c_a2_q1, t596, s_a2_q1 * t595);
-        let t601 = mul_add(s_a2_q1, -t598, c_a2_q1 * t597)
-            + mul_add(p.a2_mount_z, -t600, p.a2_mount_y * t266);
-        let t602 = mul_add(c_a2_q1, t598, s_a2_q1 * t597)
-            + mul_add(p.a2_mount_x, -t266, p.a2_mount_z * t599);
-        let t603 = t280 + mul_add(p.a2_mount_y, -t599, p.a2_mount_x * t600);
-        let t604 = mul_add(s_pitch, t266, c_pitch * t599);
-        let t605 = mul_add(s_pitch, -t599, c_pitch * t266);
-        let t606 = mul_add(s_roll, -t605, c_roll * t600);
-        let t607 = -t234;
-        let t608 = s_a2_q2 * t607;
-        let t609 = t227 + t243;
-        let t610 = mul_add(s_a2_q2, -t232, c_a2_q2 * t607);
-        let t611 = 0.00000000000000006123233995736766 * (t608 + t233);
-        let t612 = t608 + t233;
-        let t613 = mul_add(0.00000000000000006123233995736766, t609, t240) + t242;
-        let t614 = mul_add(p.a2_q2_origin_z, -t611, mul_add(s_a2_q2, -t241, c_a2_q2 * t239));
-        let t615 = mul_add(
-            p.a2_q2_origin_z,
-            t610,
-            mul_add(0.00000000000000006123233995736766, t240 + t242, -t609),
-        );
-        let t616 = mul_add(s_a2_q1, -t611, c_a2_q1 * t610);
-        let t617 = mul_add(c_a2_q1, t611, s_a2_q1 * t610);
-        let t618 = mul_add(s_a2_q1, -t615, c_a2_q1 * t614)
-            + mul_add(p.a2_mount_z, -t617, p.a2_mount_y * t612);
-        let t619 = mul_add(c_a2_q1, t615, s_a2_q1 * t614)
-            + mul_add(p.a2_mount_x, -t612, p.a2_mount_z * t616);
-        let t620 = t613 + mul_add(p.a2_mount_y, -t616, p.a2_mount_x * t617);
-        let t621 = mul_add(s_pitch, t612, c_pitch * t616);
-        let t622 = mul_add(s_pitch, -t616, c_pitch * t612);
-        let t623 = mul_add(s_roll, -t622, c_roll * t617);
-        let t624 = t203;
-        let t625 = 0.00000000000000006123233995736766 * t199;
-        let t626 = mul_add(0.00000000000000006123233995736766, -t200, -t625);
-        let t627 = -t201;
-        let t628 = mul_add(p.a2_q4_origin_z, -t626, t213);
-        let t629 = t216 + mul_add(p.a2_q4_origin_x, -t627, p.a2_q4_origin_z * t624);
-        let t630 = mul_add(p.a2_q4_origin_x, t626, t217);
-        let t631 = mul_add(s_a2_q3, -t626, c_a2_q3 * t624);
-        let t632 = s_a2_q2 * t631;
-        let t633 = mul_add(c_a2_q3, t626, s_a2_q3 * t624);
-        let t634 = c_a2_q2 * t633;
-        let t635 = mul_add(s_a2_q3, -t629, c_a2_q3 * t628);
-        let t636 = s_a2_q2 * t635;
-        let t637 = mul_add(p.a2_q3_origin_x, -t627, mul_add(c_a2_q3, t629, s_a2_q3 * t628));
-        let t638 = c_a2_q2 * t637;
-        let t639 = mul_add(p.a2_q3_origin_x, t633, t630);
-        let t640 = mul_add(s_a2_q2, -t633, c_a2_q2 * t631);
-        let t641 = mul_add(0.00000000000000006123233995736766, t632 + t634, -t627);
-        let t642 = mul_add(0.00000000000000006123233995736766, t627, t632) + t634;
-        let t643 = mul_add(0.00000000000000006123233995736766, t639, t636) + t638;
-        let t644 = mul_add(p.a2_q2_origin_z, -t641, mul_add(s_a2_q2, -t637, c_a2_q2 * t635));
-        let t645 = mul_add(
-            p.a2_q2_origin_z,
-            t640,
-            mul_add(0.00000000000000006123233995736766, t636 + t638, -t639),
-        );
-        let t646 = mul_add(s_a2_q1, -t641, c_a2_q1 * t640);
-        let t647 = mul_add(c_a2_q1, t641, s_a2_q1 * t640);
-        let t648 = mul_add(s_a2_q1, -t645, c_a2_q1 * t644)
-            + mul_add(p.a2_mount_z, -t647, p.a2_mount_y * t642);
-        let t649 = mul_add(c_a2_q1, t645, s_a2_q1 * t644)
-            + mul_add(p.a2_mount_x, -t642, p.a2_mount_z * t646);
-        let t650 = t643 + mul_add(p.a2_mount_y, -t646, p.a2_mount_x * t647);
-        let t651 = mul_add(s_pitch, t642, c_pitch * t646);
-        let t652 = mul_add(s_pitch, -t646, c_pitch * t642);
-        let t653 = mul_add(s_roll, -t652, c_roll * t647);
-        let t654 = mul_add(0.00000000000000006123233995736766, t186, t178);
-        let t655 = s_a2_q4 * t654;
-        let t656 = mul_add(p.a2_q5_origin_z, -t168, t181);
-        let t657 = c_a2_q4 * t656;
-        let t658 = mul_add(c_a2_q4, -t168, t204);
-        let t659 = s_a2_q4 * t168;
-        let t660 = mul_add(
-            0.00000000000000006123233995736766,
-            -t659,
-            mul_add(0.000000000000000000000000000000003749399456654644, -t199, -t167),
-        );
-        let t661 = mul_add(-0.00000000000000006123233995736766, t167, t625) + t659;
-        let t662 = mul_add(p.a2_q4_origin_z, -t660, mul_add(s_a2_q4, -t656, c_a2_q4 * t654));
-        let t663 = mul_add(0.00000000000000006123233995736766, t655 + t657, t182)
-            + mul_add(p.a2_q4_origin_x, -t661, p.a2_q4_origin_z * t658);
-        let t664 = mul_add(p.a2_q4_origin_x, t660, t184 - t655 - t657);
-        let t665 = mul_add(s_a2_q3, -t660, c_a2_q3 * t658);
-        let t666 = s_a2_q2 * t665;
-        let t667 = mul_add(c_a2_q3, t660, s_a2_q3 * t658);
-        let t668 = c_a2_q2 * t667;
-        let t669 = mul_add(s_a2_q3, -t663, c_a2_q3 * t662);
-        let t670 = s_a2_q2 * t669;
-        let t671 = mul_add(p.a2_q3_origin_x, -t661, mul_add(c_a2_q3, t663, s_a2_q3 * t662));
-        let t672 = c_a2_q2 * t671;
-        let t673 = mul_add(p.a2_q3_origin_x, t667, t664);
-        let t674 = mul_add(s_a2_q2, -t667, c_a2_q2 * t665);
-        let t675 = mul_add(0.00000000000000006123233995736766, t666 + t668, -t661);
-        let t676 = mul_add(0.00000000000000006123233995736766, t661, t666) + t668;
-        let t677 = mul_add(0.00000000000000006123233995736766, t673, t670) + t672;
-        let t678 = mul_add(p.a2_q2_origin_z, -t675, mul_add(s_a2_q2, -t671, c_a2_q2 * t669));
-        let t679 = mul_add(
-            p.a2_q2_origin_z,
-            t674,
-            mul_add(0.00000000000000006123233995736766, t670 + t672, -t673),
-        );
-        let t680 = mul_add(s_a2_q1, -t675, c_a2_q1 * t674);
-        let t681 = mul_add(c_a2_q1, t675, s_a2_q1 * t674);
-        let t682 = mul_add(s_a2_q1, -t679, c_a2_q1 * t678)
-            + mul_add(p.a2_mount_z, -t681, p.a2_mount_y * t676);
-        let t683 = mul_add(c_a2_q1, t679, s_a2_q1 * t678)
-            + mul_add(p.a2_mount_x, -t676, p.a2_mount_z * t680);
-        let t684 = t677 + mul_add(p.a2_mount_y, -t680, p.a2_mount_x * t681);
-        let t685 = mul_add(s_pitch, t676, c_pitch * t680);
-        let t686 = mul_add(s_pitch, -t680, c_pitch * t676);
-        let t687 = mul_add(s_roll, -t686, c_roll * t681);
-        let t688 = mul_add(0.00000000000000006123233995736766, t111, -t149);
-        let t689 = c_a2_q4 * t688;
-        let t690 = t159 + t111;
-        let t691 = mul_add(s_a2_q4, -t688, -c_a2_q4 * t112);
-        let t692 = s_a2_q4 * t112;
-        let t693 = mul_add(0.00000000000000006123233995736766, -(t692 - t689), t690);
-        let t694 = mul_add(0.00000000000000006123233995736766, t690, t692) - t689;
-        let t695 = mul_add(s_a2_q3, -t693, c_a2_q3 * t691);
-        let t696 = s_a2_q2 * t695;
-        let t697 = mul_add(c_a2_q3, t693, s_a2_q3 * t691);
-        let t698 = c_a2_q2 * t697;
-        let t699 = mul_add(s_a2_q2, -t697, c_a2_q2 * t695);
-        let t700 = mul_add(0.00000000000000006123233995736766, t696 + t698, -t694);
-        let t701 = mul_add(0.00000000000000006123233995736766, t694, t696) + t698;
-        let t702 = mul_add(s_a2_q1, -t700, c_a2_q1 * t699);
-        let t703 = mul_add(c_a2_q1, t700, s_a2_q1 * t699);
-        let t704 = yaw_dot * t0;
-        let t705 = roll_dot * t2;
-        let t706 = mul_add(pitch_dot, -w_platform_z, s_pitch * t705);
-        let t707 = mul_add(pitch_dot, w_platform_x, -c_pitch * t705);
-        let t708 = mul_add(p.a1_mount_y, -t707, p.a1_mount_z * t704)
+        let t510 = c_a2_q4 * t111;
+        let t511 = s_a2_q4 * t111;
+        let t512 = mul_add(s_a2_q3, -t110, -c_a2_q3 * t510);
+        let t513 = mul_add(s_a2_q3, -t510, c_a2_q3 * t110);
+        let t514 = mul_add(s_a2_q2, -t513, c_a2_q2 * t512);
+        let t515 = mul_add(c_a2_q2, t513, s_a2_q2 * t512);
+        let t516 = mul_add(s_a2_q1, t511, c_a2_q1 * t514);
+        let t517 = mul_add(c_a2_q1, -t511, s_a2_q1 * t514);
+        let t518 = yaw_dot * t0;
+        let t519 = roll_dot * t2;
+        let t520 = mul_add(pitch_dot, -w_platform_z, s_pitch * t519);
+        let t521 = mul_add(pitch_dot, w_platform_x, -c_pitch * t519);
+        let t522 = mul_add(p.a1_mount_y, -t521, p.a1_mount_z * t518)
             + mul_add(w_platform_z, -t16, w_platform_y * t17);
-        let t709 = mul_add(p.a1_mount_z, -t706, p.a1_mount_x * t707)
+        let t523 = mul_add(p.a1_mount_z, -t520, p.a1_mount_x * t521)
             + mul_add(w_platform_x, -t17, w_platform_z * t15);
-        let t710 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t704, c_a1_q1 * t706));
-        let t711 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t706, c_a1_q1 * t704));
-        let t712 = mul_add(
+        let t524 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t518, c_a1_q1 * t520));
+        let t525 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t520, c_a1_q1 * t518));
+        let t526 = mul_add(
             p.a1_q2_origin_z,
             t18,
-            mul_add(p.a1_q2_origin_z, t711, mul_add(s_a1_q1, t709, c_a1_q1 * t708)),
+            mul_add(p.a1_q2_origin_z, t525, mul_add(s_a1_q1, t523, c_a1_q1 * t522)),
         );
-        let t713 = mul_add(
+        let t527 = mul_add(
             p.a1_q2_origin_z,
             t19,
-            mul_add(p.a1_q2_origin_z, -t710, mul_add(s_a1_q1, -t708, c_a1_q1 * t709)),
+            mul_add(p.a1_q2_origin_z, -t524, mul_add(s_a1_q1, -t522, c_a1_q1 * t523)),
         );
-        let t714 = (mul_add(p.a1_mount_x, -t704, p.a1_mount_y * t706)
+        let t528 = (mul_add(p.a1_mount_x, -t518, p.a1_mount_y * t520)
                 + mul_add(w_platform_y, -t15, w_platform_x * t16))
             + mul_add(
                 w_a1_q1_x * w_a1_q1_x,
                 -p.a1_q2_origin_z,
                 -w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z,
             );
-        let t715 = 0.00000000000000006123233995736766 * t707;
-        let t716 = t715 - t711;
-        let t717 = mul_add(
-            a1_q2_dot,
-            w_a1_q2_y,
-            mul_add(
-                0.00000000000000006123233995736766 * s_a1_q2,
-                t711,
-                mul_add(s_a1_q2, t707, c_a1_q2 * t710),
-            ),
-        );
-        let t718 = mul_add(
-            a1_q2_dot,
-            -w_a1_q2_x,
-            mul_add(
-                0.00000000000000006123233995736766 * c_a1_q2,
-                t711,
-                mul_add(s_a1_q2, -t710, c_a1_q2 * t707),
-            ),
-        );
-        let t719 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q2,
-            t713,
-            mul_add(s_a1_q2, t714, c_a1_q2 * t712),
-        );
-        let t720 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q2,
-            t713,
-            mul_add(s_a1_q2, -t712, c_a1_q2 * t714),
-        );
-        let t721 = mul_add(0.00000000000000006123233995736766, t714, -t713);
-        let t722 = t719
+        let t529 = mul_add(a1_q2_dot, w_a1_q2_y, mul_add(s_a1_q2, t521, c_a1_q2 * t524));
+        let t530 = mul_add(a1_q2_dot, -w_a1_q2_x, mul_add(s_a1_q2, -t524, c_a1_q2 * t521));
+        let t531 = mul_add(s_a1_q2, t528, c_a1_q2 * t526);
+        let t532 = mul_add(s_a1_q2, -t526, c_a1_q2 * t528);
+        let t533 = t531
             + mul_add(
                 w_a1_q2_y * w_a1_q2_y,
                 -p.a1_q3_origin_x,
                 -w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x,
             );
-        let t723 = mul_add(p.a1_q3_origin_x, t22, mul_add(p.a1_q3_origin_x, t716, t720));
-        let t724 = mul_add(p.a1_q3_origin_x, t23, mul_add(p.a1_q3_origin_x, -t718, t721));
-        let t725 = mul_add(a1_q3_dot, w_a1_q3_y, mul_add(s_a1_q3, t718, c_a1_q3 * t717));
-        let t726 = mul_add(a1_q3_dot, -w_a1_q3_x, mul_add(s_a1_q3, -t717, c_a1_q3 * t718));
-        let t727 = mul_add(s_a1_q3, t723, c_a1_q3 * t722);
-        let t728 = mul_add(s_a1_q3, -t722, c_a1_q3 * t723);
-        let t729 = mul_add(p.a1_q4_origin_x, -t34, -w_a1_q3_z * t47)
-            + mul_add(p.a1_q4_origin_z, t726, t727);
-        let t730 = mul_add(p.a1_q4_origin_x, t33, p.a1_q4_origin_z * t36)
-            + (t728 + mul_add(p.a1_q4_origin_z, -t725, p.a1_q4_origin_x * t716));
-        let t731 = mul_add(p.a1_q4_origin_z, -t34, w_a1_q3_x * t47)
-            + mul_add(p.a1_q4_origin_x, -t726, t724);
-        let t732 = mul_add(0.00000000000000006123233995736766, t716, t726);
-        let t733 = mul_add(
-            a1_q4_dot,
-            w_a1_q4_y,
-            mul_add(
-                s_a1_q4,
-                -t716,
-                mul_add(0.00000000000000006123233995736766 * s_a1_q4, t726, c_a1_q4 * t725),
-            ),
+        let t534 = mul_add(p.a1_q3_origin_x, t22, mul_add(p.a1_q3_origin_x, -t525, t532));
+        let t535 = mul_add(p.a1_q3_origin_x, t23, mul_add(p.a1_q3_origin_x, -t530, -t527));
+        let t536 = mul_add(a1_q3_dot, w_a1_q3_y, mul_add(s_a1_q3, t530, c_a1_q3 * t529));
+        let t537 = mul_add(a1_q3_dot, -w_a1_q3_x, mul_add(s_a1_q3, -t529, c_a1_q3 * t530));
+        let t538 = mul_add(s_a1_q3, t534, c_a1_q3 * t533);
+        let t539 = mul_add(s_a1_q3, -t533, c_a1_q3 * t534);
+        let t540 = mul_add(p.a1_q4_origin_x, -t32, -w_a1_q3_z * t45)
+            + mul_add(p.a1_q4_origin_z, t537, t538);
+        let t541 = mul_add(p.a1_q4_origin_x, t31, p.a1_q4_origin_z * t34)
+            + (t539 + mul_add(p.a1_q4_origin_x, -t525, -p.a1_q4_origin_z * t536));
+        let t542 = mul_add(p.a1_q4_origin_z, -t32, w_a1_q3_x * t45)
+            + mul_add(p.a1_q4_origin_x, -t537, t535);
+        let t543 = mul_add(a1_q4_dot, w_a1_q4_y, mul_add(s_a1_q4, t525, c_a1_q4 * t536));
+        let t544 = mul_add(a1_q4_dot, -w_a1_q4_x, mul_add(s_a1_q4, -t536, c_a1_q4 * t525));
+        let t545 = mul_add(s_a1_q4, -t542, c_a1_q4 * t540);
+        let t546 = mul_add(c_a1_q4, -t542, -s_a1_q4 * t540);
+        let t547 = mul_add(p.a1_q5_origin_z, t43, mul_add(p.a1_q5_origin_z, t544, t545));
+        let t548 = mul_add(p.a1_q5_origin_z, t44, mul_add(p.a1_q5_origin_z, -t543, t546));
+        let t549 = t541 + mul_add(p.a1_q5_origin_z, -t40, -p.a1_q5_origin_z * t42);
+        let t550 = mul_add(a1_q5_dot, w_a1_q5_y, mul_add(s_a1_q5, t537, c_a1_q5 * t543));
+        let t551 = mul_add(a1_q5_dot, -w_a1_q5_x, mul_add(s_a1_q5, -t543, c_a1_q5 * t537));
+        let t552 = mul_add(s_a1_q5, t549, c_a1_q5 * t547);
+        let t553 = mul_add(s_a1_q5, -t547, c_a1_q5 * t549);
+        let t554 = mul_add(a1_q6_dot, w_a1_q6_y, mul_add(s_a1_q6, t544, c_a1_q6 * t550));
+        let t555 = mul_add(a1_q6_dot, -w_a1_q6_x, mul_add(s_a1_q6, -t550, c_a1_q6 * t544));
+        let t556 = mul_add(s_a1_q6, t548, c_a1_q6 * t552);
+        let t557 = mul_add(s_a1_q6, -t552, c_a1_q6 * t548);
+        let t558 = mul_add(p.a2_mount_y, -t521, p.a2_mount_z * t518)
+            + mul_add(w_platform_z, -t64, w_platform_y * t65);
+        let t559 = mul_add(p.a2_mount_z, -t520, p.a2_mount_x * t521)
+            + mul_add(w_platform_x, -t65, w_platform_z * t63);
+        let t560 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t518, c_a2_q1 * t520));
+        let t561 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t520, c_a2_q1 * t518));
+        let t562 = mul_add(
+            p.a2_q2_origin_z,
+            t66,
+            mul_add(p.a2_q2_origin_z, t561, mul_add(s_a2_q1, t559, c_a2_q1 * t558)),
         );
-        let t734 = mul_add(
-            a1_q4_dot,
-            -w_a1_q4_x,
-            mul_add(
-                c_a1_q4,
-                -t716,
-                mul_add(0.00000000000000006123233995736766 * c_a1_q4, t726, -s_a1_q4 * t725),
-            ),
-        );
-        let t735 = mul_add(
-            s_a1_q4,
-            -t731,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t730, c_a1_q4 * t729),
-        );
-        let t736 = mul_add(
-            c_a1_q4,
-            -t731,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t730, -s_a1_q4 * t729),
-        );
-        let t737 = mul_add(0.00000000000000006123233995736766, t731, t730);
-        let t738 = mul_add(p.a1_q5_origin_z, t45, mul_add(p.a1_q5_origin_z, t734, t735));
-        let t739 = mul_add(p.a1_q5_origin_z, t46, mul_add(p.a1_q5_origin_z, -t733, t736));
-        let t740 = t737 + mul_add(p.a1_q5_origin_z, -t42, -p.a1_q5_origin_z * t44);
-        let t741 = mul_add(0.00000000000000006123233995736766, t732, -t734);
-        let t742 = mul_add(
-            a1_q5_dot,
-            w_a1_q5_y,
-            mul_add(
-                0.00000000000000006123233995736766 * s_a1_q5,
-                t734,
-                mul_add(s_a1_q5, t732, c_a1_q5 * t733),
-            ),
-        );
-        let t743 = mul_add(
-            a1_q5_dot,
-            -w_a1_q5_x,
-            mul_add(
-                0.00000000000000006123233995736766 * c_a1_q5,
-                t734,
-                mul_add(s_a1_q5, -t733, c_a1_q5 * t732),
-            ),
-        );
-        let t744 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q5,
-            t739,
-            mul_add(s_a1_q5, t740, c_a1_q5 * t738),
-        );
-        let t745 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t739,
-            mul_add(s_a1_q5, -t738, c_a1_q5 * t740),
-        );
-        let t746 = mul_add(0.00000000000000006123233995736766, t740, -t739);
-        let t747 = mul_add(0.00000000000000006123233995736766, t741, t743);
-        let t748 = mul_add(
-            a1_q6_dot,
-            w_a1_q6_y,
-            mul_add(
-                s_a1_q6,
-                -t741,
-                mul_add(0.00000000000000006123233995736766 * s_a1_q6, t743, c_a1_q6 * t742),
-            ),
-        );
-        let t749 = mul_add(
-            a1_q6_dot,
-            -w_a1_q6_x,
-            mul_add(
-                c_a1_q6,
-                -t741,
-                mul_add(0.00000000000000006123233995736766 * c_a1_q6, t743, -s_a1_q6 * t742),
-            ),
-        );
-        let t750 = mul_add(
-            s_a1_q6,
-            -t746,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t745, c_a1_q6 * t744),
-        );
-        let t751 = mul_add(
-            c_a1_q6,
-            -t746,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t745, -s_a1_q6 * t744),
-        );
-        let t752 = mul_add(0.00000000000000006123233995736766, t746, t745);
-        let t753 = mul_add(p.a2_mount_y, -t707, p.a2_mount_z * t704)
-            + mul_add(w_platform_z, -t65, w_platform_y * t66);
-        let t754 = mul_add(p.a2_mount_z, -t706, p.a2_mount_x * t707)
-            + mul_add(w_platform_x, -t66, w_platform_z * t64);
-        let t755 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t704, c_a2_q1 * t706));
-        let t756 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t706, c_a2_q1 * t704));
-        let t757 = mul_add(
+        let t563 = mul_add(
             p.a2_q2_origin_z,
             t67,
-            mul_add(p.a2_q2_origin_z, t756, mul_add(s_a2_q1, t754, c_a2_q1 * t753)),
+            mul_add(p.a2_q2_origin_z, -t560, mul_add(s_a2_q1, -t558, c_a2_q1 * t559)),
         );
-        let t758 = mul_add(
-            p.a2_q2_origin_z,
-            t68,
-            mul_add(p.a2_q2_origin_z, -t755, mul_add(s_a2_q1, -t753, c_a2_q1 * t754)),
-        );
-        let t759 = (mul_add(p.a2_mount_x, -t704, p.a2_mount_y * t706)
-                + mul_add(w_platform_y, -t64, w_platform_x * t65))
+        let t564 = (mul_add(p.a2_mount_x, -t518, p.a2_mount_y * t520)
+                + mul_add(w_platform_y, -t63, w_platform_x * t64))
             + mul_add(
                 w_a2_q1_x * w_a2_q1_x,
                 -p.a2_q2_origin_z,
                 -w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z,
             );
-        let t760 = t715 - t756;
-        let t761 = mul_add(
-            a2_q2_dot,
-            w_a2_q2_y,
-            mul_add(
-                0.00000000000000006123233995736766 * s_a2_q2,
-                t756,
-                mul_add(s_a2_q2, t707, c_a2_q2 * t755),
-            ),
-        );
-        let t762 = mul_add(
-            a2_q2_dot,
-            -w_a2_q2_x,
-            mul_add(
-                0.00000000000000006123233995736766 * c_a2_q2,
-                t756,
-                mul_add(s_a2_q2, -t755, c_a2_q2 * t707),
-            ),
-        );
-        let t763 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q2,
-            t758,
-            mul_add(s_a2_q2, t759, c_a2_q2 * t757),
-        );
-        let t764 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q2,
-            t758,
-            mul_add(s_a2_q2, -t757, c_a2_q2 * t759),
-        );
-        let t765 = mul_add(0.00000000000000006123233995736766, t759, -t758);
-        let t766 = t763
+        let t565 = mul_add(a2_q2_dot, w_a2_q2_y, mul_add(s_a2_q2, t521, c_a2_q2 * t560));
+        let t566 = mul_add(a2_q2_dot, -w_a2_q2_x, mul_add(s_a2_q2, -t560, c_a2_q2 * t521));
+        let t567 = mul_add(s_a2_q2, t564, c_a2_q2 * t562);
+        let t568 = mul_add(s_a2_q2, -t562, c_a2_q2 * t564);
+        let t569 = t567
             + mul_add(
                 w_a2_q2_y * w_a2_q2_y,
                 -p.a2_q3_origin_x,
                 -w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x,
             );
-        let t767 = mul_add(p.a2_q3_origin_x, t71, mul_add(p.a2_q3_origin_x, t760, t764));
-        let t768 = mul_add(p.a2_q3_origin_x, t72, mul_add(p.a2_q3_origin_x, -t762, t765));
-        let t769 = mul_add(a2_q3_dot, w_a2_q3_y, mul_add(s_a2_q3, t762, c_a2_q3 * t761));
-        let t770 = mul_add(a2_q3_dot, -w_a2_q3_x, mul_add(s_a2_q3, -t761, c_a2_q3 * t762));
-        let t771 = mul_add(s_a2_q3, t767, c_a2_q3 * t766);
-        let t772 = mul_add(s_a2_q3, -t766, c_a2_q3 * t767);
-        let t773 = mul_add(p.a2_q4_origin_x, -t82, -w_a2_q3_z * t95)
-            + mul_add(p.a2_q4_origin_z, t770, t771);
-        let t774 = mul_add(p.a2_q4_origin_x, t81, p.a2_q4_origin_z * t84)
-            + (t772 + mul_add(p.a2_q4_origin_z, -t769, p.a2_q4_origin_x * t760));
-        let t775 = mul_add(p.a2_q4_origin_z, -t82, w_a2_q3_x * t95)
-            + mul_add(p.a2_q4_origin_x, -t770, t768);
-        let t776 = mul_add(0.00000000000000006123233995736766, t760, t770);
-        let t777 = mul_add(
-            a2_q4_dot,
-            w_a2_q4_y,
-            mul_add(
-                s_a2_q4,
-                -t760,
-                mul_add(0.00000000000000006123233995736766 * s_a2_q4, t770, c_a2_q4 * t769),
-            ),
+        let t570 = mul_add(p.a2_q3_origin_x, t70, mul_add(p.a2_q3_origin_x, -t561, t568));
+        let t571 = mul_add(p.a2_q3_origin_x, t71, mul_add(p.a2_q3_origin_x, -t566, -t563));
+        let t572 = mul_add(a2_q3_dot, w_a2_q3_y, mul_add(s_a2_q3, t566, c_a2_q3 * t565));
+        let t573 = mul_add(a2_q3_dot, -w_a2_q3_x, mul_add(s_a2_q3, -t565, c_a2_q3 * t566));
+        let t574 = mul_add(s_a2_q3, t570, c_a2_q3 * t569);
+        let t575 = mul_add(s_a2_q3, -t569, c_a2_q3 * t570);
+        let t576 = mul_add(p.a2_q4_origin_x, -t80, -w_a2_q3_z * t93)
+            + mul_add(p.a2_q4_origin_z, t573, t574);
+        let t577 = mul_add(p.a2_q4_origin_x, t79, p.a2_q4_origin_z * t82)
+            + (t575 + mul_add(p.a2_q4_origin_x, -t561, -p.a2_q4_origin_z * t572));
+        let t578 = mul_add(p.a2_q4_origin_z, -t80, w_a2_q3_x * t93)
+            + mul_add(p.a2_q4_origin_x, -t573, t571);
+        let t579 = mul_add(a2_q4_dot, w_a2_q4_y, mul_add(s_a2_q4, t561, c_a2_q4 * t572));
+        let t580 = mul_add(a2_q4_dot, -w_a2_q4_x, mul_add(s_a2_q4, -t572, c_a2_q4 * t561));
+        let t581 = mul_add(s_a2_q4, -t578, c_a2_q4 * t576);
+        let t582 = mul_add(c_a2_q4, -t578, -s_a2_q4 * t576);
+        let t583 = mul_add(p.a2_q5_origin_z, t91, mul_add(p.a2_q5_origin_z, t580, t581));
+        let t584 = mul_add(p.a2_q5_origin_z, t92, mul_add(p.a2_q5_origin_z, -t579, t582));
+        let t585 = t577 + mul_add(p.a2_q5_origin_z, -t88, -p.a2_q5_origin_z * t90);
+        let t586 = mul_add(a2_q5_dot, w_a2_q5_y, mul_add(s_a2_q5, t573, c_a2_q5 * t579));
+        let t587 = mul_add(a2_q5_dot, -w_a2_q5_x, mul_add(s_a2_q5, -t579, c_a2_q5 * t573));
+        let t588 = mul_add(s_a2_q5, t585, c_a2_q5 * t583);
+        let t589 = mul_add(s_a2_q5, -t583, c_a2_q5 * t585);
+        let t590 = mul_add(a2_q6_dot, w_a2_q6_y, mul_add(s_a2_q6, t580, c_a2_q6 * t586));
+        let t591 = mul_add(a2_q6_dot, -w_a2_q6_x, mul_add(s_a2_q6, -t586, c_a2_q6 * t580));
+        let t592 = mul_add(w_a1_q2_z, -t114, w_a1_q2_y * t115)
+            + (t531 + mul_add(p.a1_q2_com_y, t525, p.a1_q2_com_z * t530));
+        let t593 = mul_add(w_a1_q2_x, -t115, w_a1_q2_z * t113)
+            + (t532 + mul_add(p.a1_q2_com_x, -t525, -p.a1_q2_com_z * t529));
+        let t594 = mul_add(w_a1_q2_y, -t113, w_a1_q2_x * t114)
+            + (-t527 + mul_add(p.a1_q2_com_x, -t530, p.a1_q2_com_y * t529));
+        let t595 = mul_add(p.a1_q3_com_z, t33, p.a1_q3_com_y * t31)
+            + (t538 + mul_add(p.a1_q3_com_y, t525, p.a1_q3_com_z * t537));
+        let t596 = mul_add(p.a1_q3_com_y, -t30, w_a1_q3_z * t116)
+            + mul_add(p.a1_q3_com_z, -t536, t539);
+        let t597 = mul_add(p.a1_q3_com_z, -t30, -w_a1_q3_y * t116)
+            + mul_add(p.a1_q3_com_y, t536, t535);
+        let t598 = mul_add(p.a1_q4_com_z, t43, mul_add(p.a1_q4_com_z, t544, t545));
+        let t599 = mul_add(p.a1_q4_com_z, t44, mul_add(p.a1_q4_com_z, -t543, t546));
+        let t600 = mul_add(p.a1_q6_com_z, t59, mul_add(p.a1_q6_com_z, t555, t556));
+        let t601 = mul_add(p.a1_q6_com_z, t60, mul_add(p.a1_q6_com_z, -t554, t557));
+        let t602 = mul_add(w_a2_q2_z, -t118, w_a2_q2_y * t119)
+            + (t567 + mul_add(p.a2_q2_com_y, t561, p.a2_q2_com_z * t566));
+        let t603 = mul_add(w_a2_q2_x, -t119, w_a2_q2_z * t117)
+            + (t568 + mul_add(p.a2_q2_com_x, -t561, -p.a2_q2_com_z * t565));
+        let t604 = mul_add(w_a2_q2_y, -t117, w_a2_q2_x * t118)
+            + (-t563 + mul_add(p.a2_q2_com_x, -t566, p.a2_q2_com_y * t565));
+        let t605 = mul_add(p.a2_q3_com_z, t81, p.a2_q3_com_y * t79)
+            + (t574 + mul_add(p.a2_q3_com_y, t561, p.a2_q3_com_z * t573));
+        let t606 = mul_add(p.a2_q3_com_y, -t78, w_a2_q3_z * t120)
+            + mul_add(p.a2_q3_com_z, -t572, t575);
+        let t607 = mul_add(p.a2_q3_com_z, -t78, -w_a2_q3_y * t120)
+            + mul_add(p.a2_q3_com_y, t572, t571);
+        let t608 = mul_add(p.a2_q4_com_z, t91, mul_add(p.a2_q4_com_z, t580, t581));
+        let t609 = mul_add(p.a2_q4_com_z, t92, mul_add(p.a2_q4_com_z, -t579, t582));
+        let t610 = mul_add(
+            p.a2_q6_com_z,
+            t105,
+            mul_add(p.a2_q6_com_z, t591, mul_add(s_a2_q6, t584, c_a2_q6 * t588)),
         );
-        let t778 = mul_add(
-            a2_q4_dot,
-            -w_a2_q4_x,
-            mul_add(
-                c_a2_q4,
-                -t760,
-                mul_add(0.00000000000000006123233995736766 * c_a2_q4, t770, -s_a2_q4 * t769),
-            ),
-        );
-        let t779 = mul_add(
-            s_a2_q4,
-            -t775,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t774, c_a2_q4 * t773),
-        );
-        let t780 = mul_add(
-            c_a2_q4,
-            -t775,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t774, -s_a2_q4 * t773),
-        );
-        let t781 = mul_add(0.00000000000000006123233995736766, t775, t774);
-        let t782 = mul_add(p.a2_q5_origin_z, t93, mul_add(p.a2_q5_origin_z, t778, t779));
-        let t783 = mul_add(p.a2_q5_origin_z, t94, mul_add(p.a2_q5_origin_z, -t777, t780));
-        let t784 = t781 + mul_add(p.a2_q5_origin_z, -t90, -p.a2_q5_origin_z * t92);
-        let t785 = mul_add(0.00000000000000006123233995736766, t776, -t778);
-        let t786 = mul_add(
-            a2_q5_dot,
-            w_a2_q5_y,
-            mul_add(
-                0.00000000000000006123233995736766 * s_a2_q5,
-                t778,
-                mul_add(s_a2_q5, t776, c_a2_q5 * t777),
-            ),
-        );
-        let t787 = mul_add(
-            a2_q5_dot,
-            -w_a2_q5_x,
-            mul_add(
-                0.00000000000000006123233995736766 * c_a2_q5,
-                t778,
-                mul_add(s_a2_q5, -t777, c_a2_q5 * t776),
-            ),
-        );
-        let t788 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q5,
-            t783,
-            mul_add(s_a2_q5, t784, c_a2_q5 * t782),
-        );
-        let t789 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t783,
-            mul_add(s_a2_q5, -t782, c_a2_q5 * t784),
-        );
-        let t790 = mul_add(0.00000000000000006123233995736766, t784, -t783);
-        let t791 = mul_add(
-            a2_q6_dot,
-            w_a2_q6_y,
-            mul_add(
-                s_a2_q6,
-                -t785,
-                mul_add(0.00000000000000006123233995736766 * s_a2_q6, t787, c_a2_q6 * t786),
-            ),
-        );
-        let t792 = mul_add(
-            a2_q6_dot,
-            -w_a2_q6_x,
-            mul_add(
-                c_a2_q6,
-                -t785,
-                mul_add(0.00000000000000006123233995736766 * c_a2_q6, t787, -s_a2_q6 * t786),
-            ),
-        );
-        let t793 = mul_add(w_a1_q2_z, -t115, w_a1_q2_y * t116)
-            + (t719 + mul_add(p.a1_q2_com_y, -t716, p.a1_q2_com_z * t718));
-        let t794 = mul_add(w_a1_q2_x, -t116, w_a1_q2_z * t114)
-            + (t720 + mul_add(p.a1_q2_com_z, -t717, p.a1_q2_com_x * t716));
-        let t795 = mul_add(w_a1_q2_y, -t114, w_a1_q2_x * t115)
-            + (t721 + mul_add(p.a1_q2_com_x, -t718, p.a1_q2_com_y * t717));
-        let t796 = mul_add(p.a1_q3_com_z, t35, p.a1_q3_com_y * t33)
-            + (t727 + mul_add(p.a1_q3_com_y, -t716, p.a1_q3_com_z * t726));
-        let t797 = mul_add(p.a1_q3_com_y, -t32, w_a1_q3_z * t117)
-            + mul_add(p.a1_q3_com_z, -t725, t728);
-        let t798 = mul_add(p.a1_q3_com_z, -t32, -w_a1_q3_y * t117)
-            + mul_add(p.a1_q3_com_y, t725, t724);
-        let t799 = mul_add(p.a1_q4_com_z, t45, mul_add(p.a1_q4_com_z, t734, t735));
-        let t800 = mul_add(p.a1_q4_com_z, t46, mul_add(p.a1_q4_com_z, -t733, t736));
-        let t801 = mul_add(p.a1_q6_com_z, t60, mul_add(p.a1_q6_com_z, t749, t750));
-        let t802 = mul_add(p.a1_q6_com_z, t61, mul_add(p.a1_q6_com_z, -t748, t751));
-        let t803 = mul_add(w_a2_q2_z, -t119, w_a2_q2_y * t120)
-            + (t763 + mul_add(p.a2_q2_com_y, -t760, p.a2_q2_com_z * t762));
-        let t804 = mul_add(w_a2_q2_x, -t120, w_a2_q2_z * t118)
-            + (t764 + mul_add(p.a2_q2_com_z, -t761, p.a2_q2_com_x * t760));
-        let t805 = mul_add(w_a2_q2_y, -t118, w_a2_q2_x * t119)
-            + (t765 + mul_add(p.a2_q2_com_x, -t762, p.a2_q2_com_y * t761));
-        let t806 = mul_add(p.a2_q3_com_z, t83, p.a2_q3_com_y * t81)
-            + (t771 + mul_add(p.a2_q3_com_y, -t760, p.a2_q3_com_z * t770));
-        let t807 = mul_add(p.a2_q3_com_y, -t80, w_a2_q3_z * t121)
-            + mul_add(p.a2_q3_com_z, -t769, t772);
-        let t808 = mul_add(p.a2_q3_com_z, -t80, -w_a2_q3_y * t121)
-            + mul_add(p.a2_q3_com_y, t769, t768);
-        let t809 = mul_add(p.a2_q4_com_z, t93, mul_add(p.a2_q4_com_z, t778, t779));
-        let t810 = mul_add(p.a2_q4_com_z, t94, mul_add(p.a2_q4_com_z, -t777, t780));
-        let t811 = mul_add(
+        let t611 = mul_add(
             p.a2_q6_com_z,
             t106,
+            mul_add(p.a2_q6_com_z, -t590, mul_add(s_a2_q6, -t588, c_a2_q6 * t584)),
+        );
+        let t612 = mul_add(
+            p.a2_q6_inertia_zz,
+            t587,
+            mul_add(p.a2_q6_inertia_xx, -t104, p.a2_q6_inertia_yy * t104),
+        );
+        let t613 = mul_add(
+            -t611,
+            t109,
             mul_add(
-                p.a2_q6_com_z,
-                t792,
-                mul_add(
-                    s_a2_q6,
-                    -t790,
-                    mul_add(0.00000000000000006123233995736766 * s_a2_q6, t789, c_a2_q6 * t788),
-                ),
+                p.a2_q6_inertia_xx,
+                t590,
+                mul_add(p.a2_q6_inertia_yy, -t106, p.a2_q6_inertia_zz * t106),
             ),
         );
-        let t812 = mul_add(
-            p.a2_q6_com_z,
-            t107,
+        let t614 = mul_add(
+            t610,
+            t109,
             mul_add(
-                p.a2_q6_com_z,
-                -t791,
-                mul_add(
-                    c_a2_q6,
-                    -t790,
-                    mul_add(0.00000000000000006123233995736766 * c_a2_q6, t789, -s_a2_q6 * t788),
-                ),
+                p.a2_q6_inertia_yy,
+                t591,
+                mul_add(p.a2_q6_inertia_zz, -t105, p.a2_q6_inertia_xx * t105),
             ),
         );
-        let t813 = p.a2_q6_mass * (mul_add(0.00000000000000006123233995736766, t790, t789)
+        let t615 = mul_add(p.object_com_z, t59, mul_add(p.object_com_z, t555, t556));
+        let t616 = mul_add(p.object_com_z, t60, mul_add(p.object_com_z, -t554, t557));
+        let t617 = mul_add(p.object_mass, t615, p.a1_q6_mass * t600);
+        let t618 = mul_add(p.object_mass, t616, p.a1_q6_mass * t601);
+        let t619 = mul_add(
+            -t601,
+            t61,
+            mul_add(
+                p.a1_q6_inertia_xx,
+                t554,
+                mul_add(p.a1_q6_inertia_yy, -t60, p.a1_q6_inertia_zz * t60),
+            ),
+        )
+            + mul_add(
+                -t616,
+                t112,
+                mul_add(
+                    p.object_inertia_xx,
+                    t554,
+                    mul_add(p.object_inertia_yy, -t60, p.object_inertia_zz * t60),
+                ),
+            );
+        let t620 = mul_add(
+            t600,
+            t61,
+            mul_add(
+                p.a1_q6_inertia_yy,
+                t555,
+                mul_add(p.a1_q6_inertia_zz, -t59, p.a1_q6_inertia_xx * t59),
+            ),
+        )
+            + mul_add(
+                t615,
+                t112,
+                mul_add(
+                    p.object_inertia_yy,
+                    t555,
+                    mul_add(p.object_inertia_zz, -t59, p.object_inertia_xx * t59),
+                ),
+            );
+        let t621 = mul_add(
+            p.a1_q6_inertia_zz,
+            t551,
+            mul_add(p.a1_q6_inertia_xx, -t57, p.a1_q6_inertia_yy * t57),
+        )
+            + mul_add(
+                p.object_inertia_zz,
+                t551,
+                mul_add(p.object_inertia_xx, -t57, p.object_inertia_yy * t57),
+            );
+        let t622 = mul_add(p.a2_q5_mass, t588, mul_add(t611, -t108, t610 * t107));
+        let t623 = mul_add(
+            p.a2_q6_mass,
+            t589
                 + mul_add(
                     w_a2_q6_x * w_a2_q6_x,
                     -p.a2_q6_com_z,
                     -w_a2_q6_y * w_a2_q6_y * p.a2_q6_com_z,
-                ));
-        let t814 = mul_add(
-            p.a2_q6_inertia_zz,
-            mul_add(0.00000000000000006123233995736766, t785, t787),
-            mul_add(p.a2_q6_inertia_xx, -t105, p.a2_q6_inertia_yy * t105),
-        );
-        let t815 = mul_add(
-            -t812,
-            t110,
-            mul_add(
-                p.a2_q6_inertia_xx,
-                t791,
-                mul_add(p.a2_q6_inertia_yy, -t107, p.a2_q6_inertia_zz * t107),
-            ),
-        );
-        let t816 = s_a2_q6 * t815;
-        let t817 = mul_add(
-            t811,
-            t110,
-            mul_add(
-                p.a2_q6_inertia_yy,
-                t792,
-                mul_add(p.a2_q6_inertia_zz, -t106, p.a2_q6_inertia_xx * t106),
-            ),
-        );
-        let t818 = c_a2_q6 * t817;
-        let t819 = mul_add(p.object_com_z, t60, mul_add(p.object_com_z, t749, t750));
-        let t820 = mul_add(p.object_com_z, t61, mul_add(p.object_com_z, -t748, t751));
-        let t821 = mul_add(p.object_mass, t819, p.a1_q6_mass * t801);
-        let t822 = s_a1_q6 * t821;
-        let t823 = mul_add(p.object_mass, t820, p.a1_q6_mass * t802);
-        let t824 = c_a1_q6 * t823;
-        let t825 = mul_add(
-            p.object_mass,
-            t752 + mul_add(p.object_com_z, -t57, -p.object_com_z * t59),
-            p.a1_q6_mass * (t752 + mul_add(p.a1_q6_com_z, -t57, -p.a1_q6_com_z * t59)),
-        );
-        let t826 = mul_add(
-            -t802,
-            t62,
-            mul_add(
-                p.a1_q6_inertia_xx,
-                t748,
-                mul_add(p.a1_q6_inertia_yy, -t61, p.a1_q6_inertia_zz * t61),
-            ),
-        )
-            + mul_add(
-                -t820,
-                t113,
-                mul_add(
-                    p.object_inertia_xx,
-                    t748,
-                    mul_add(p.object_inertia_yy, -t61, p.object_inertia_zz * t61),
                 ),
-            );
-        let t827 = s_a1_q6 * t826;
-        let t828 = mul_add(
-            t801,
-            t62,
-            mul_add(
-                p.a1_q6_inertia_yy,
-                t749,
-                mul_add(p.a1_q6_inertia_zz, -t60, p.a1_q6_inertia_xx * t60),
-            ),
-        )
-            + mul_add(
-                t819,
-                t113,
-                mul_add(
-                    p.object_inertia_yy,
-                    t749,
-                    mul_add(p.object_inertia_zz, -t60, p.object_inertia_xx * t60),
-                ),
-            );
-        let t829 = c_a1_q6 * t828;
-        let t830 = mul_add(
-            p.a1_q6_inertia_zz,
-            t747,
-            mul_add(p.a1_q6_inertia_xx, -t58, p.a1_q6_inertia_yy * t58),
-        )
-            + mul_add(
-                p.object_inertia_zz,
-                t747,
-                mul_add(p.object_inertia_xx, -t58, p.object_inertia_yy * t58),
-            );
-        let t831 = t811 * t109;
-        let t832 = t812 * t108;
-        let t833 = mul_add(p.a2_q5_mass, t788, mul_add(t812, -t109, t811 * t108));
-        let t834 = s_a2_q5 * t833;
-        let t835 = mul_add(
-            p.a2_q5_mass,
-            t789,
-            mul_add(0.00000000000000006123233995736766, t831 + t832, t813),
+            p.a2_q5_mass * t589,
         );
-        let t836 = c_a2_q5 * t835;
-        let t837 = mul_add(
-            p.a2_q5_mass,
-            t790,
-            mul_add(0.00000000000000006123233995736766, t813, -t831) - t832,
-        );
-        let t838 = mul_add(
+        let t624 = mul_add(p.a2_q5_mass, -t584, mul_add(t611, -t107, -t610 * t108));
+        let t625 = mul_add(
             p.a2_q5_inertia_xx,
-            t786,
-            mul_add(p.a2_q5_inertia_yy, -t101, p.a2_q5_inertia_zz * t101),
+            t586,
+            mul_add(p.a2_q5_inertia_yy, -t100, p.a2_q5_inertia_zz * t100),
         )
-            + mul_add(s_a2_q6, -t817, c_a2_q6 * t815);
-        let t839 = s_a2_q5 * t838;
-        let t840 = mul_add(
+            + mul_add(s_a2_q6, -t614, c_a2_q6 * t613);
+        let t626 = mul_add(
             p.a2_q5_inertia_yy,
-            t787,
-            mul_add(p.a2_q5_inertia_zz, -t100, p.a2_q5_inertia_xx * t100),
+            t587,
+            mul_add(p.a2_q5_inertia_zz, -t99, p.a2_q5_inertia_xx * t99),
         )
-            + mul_add(0.00000000000000006123233995736766, t816 + t818, t814);
-        let t841 = c_a2_q5 * t840;
-        let t842 = mul_add(
-            p.a2_q5_inertia_zz,
-            t785,
-            mul_add(p.a2_q5_inertia_xx, -t99, p.a2_q5_inertia_yy * t99),
+            + t612;
+        let t627 = mul_add(
+            -p.a2_q5_inertia_zz,
+            t580,
+            mul_add(p.a2_q5_inertia_xx, -t98, p.a2_q5_inertia_yy * t98),
         )
-            + (mul_add(0.00000000000000006123233995736766, t814, -t816) - t818);
-        let t843 = mul_add(s_a2_q5, -t835, c_a2_q5 * t833);
-        let t844 = mul_add(0.00000000000000006123233995736766, t834 + t836, -t837);
-        let t845 = mul_add(p.a2_q4_mass, t809, t843);
-        let t846 = s_a2_q4 * t845;
-        let t847 = mul_add(p.a2_q4_mass, t810, t844);
-        let t848 = c_a2_q4 * t847;
-        let t849 = mul_add(
+            + mul_add(c_a2_q6, -t614, -s_a2_q6 * t613);
+        let t628 = mul_add(s_a2_q5, -t623, c_a2_q5 * t622);
+        let t629 = mul_add(p.a2_q4_mass, t608, t628);
+        let t630 = mul_add(p.a2_q4_mass, t609, -t624);
+        let t631 = mul_add(
             p.a2_q4_mass,
-            t781 + mul_add(p.a2_q4_com_z, -t90, -p.a2_q4_com_z * t92),
-            mul_add(0.00000000000000006123233995736766, t837, t834) + t836,
+            t577 + mul_add(p.a2_q4_com_z, -t88, -p.a2_q4_com_z * t90),
+            mul_add(c_a2_q5, t623, s_a2_q5 * t622),
         );
-        let t850 = mul_add(
-            -t810,
-            t98,
+        let t632 = mul_add(
+            -t609,
+            t94,
             mul_add(
                 p.a2_q4_inertia_xx,
-                t777,
-                mul_add(p.a2_q4_inertia_yy, -t94, p.a2_q4_inertia_zz * t94),
+                t579,
+                mul_add(p.a2_q4_inertia_yy, -t92, p.a2_q4_inertia_zz * t92),
             ),
         )
-            + mul_add(p.a2_q5_origin_z, -t844, mul_add(s_a2_q5, -t840, c_a2_q5 * t838));
-        let t851 = s_a2_q4 * t850;
-        let t852 = mul_add(
-            t809,
-            t98,
+            + mul_add(p.a2_q5_origin_z, t624, mul_add(s_a2_q5, -t626, c_a2_q5 * t625));
+        let t633 = mul_add(
+            t608,
+            t94,
             mul_add(
                 p.a2_q4_inertia_yy,
-                t778,
-                mul_add(p.a2_q4_inertia_zz, -t93, p.a2_q4_inertia_xx * t93),
+                t580,
+                mul_add(p.a2_q4_inertia_zz, -t91, p.a2_q4_inertia_xx * t91),
             ),
         )
-            + mul_add(
-                p.a2_q5_origin_z,
-                t843,
-                mul_add(0.00000000000000006123233995736766, t839 + t841, -t842),
-            );
-        let t853 = c_a2_q4 * t852;
-        let t854 = mul_add(
+            + mul_add(p.a2_q5_origin_z, t628, -t627);
+        let t634 = mul_add(
             p.a2_q4_inertia_zz,
-            t776,
-            mul_add(p.a2_q4_inertia_xx, -t91, p.a2_q4_inertia_yy * t91),
+            t573,
+            mul_add(p.a2_q4_inertia_xx, -t89, p.a2_q4_inertia_yy * t89),
         )
-            + (mul_add(0.00000000000000006123233995736766, t842, t839) + t841);
-        let t855 = mul_add(s_a2_q4, -t847, c_a2_q4 * t845);
-        let t856 = mul_add(0.00000000000000006123233995736766, t846 + t848, t849);
-        let t857 = mul_add(0.00000000000000006123233995736766, t849, -t846) - t848;
-        let t858 = mul_add(p.a2_q3_mass, t806, t855);
-        let t859 = mul_add(p.a2_q3_mass, t807, t856);
-        let t860 = mul_add(p.a2_q3_mass, t808, t857);
-        let t861 = (mul_add(t807, -t88, t808 * t87)
+            + mul_add(c_a2_q5, t626, s_a2_q5 * t625);
+        let t635 = mul_add(s_a2_q4, -t630, c_a2_q4 * t629);
+        let t636 = mul_add(c_a2_q4, -t630, -s_a2_q4 * t629);
+        let t637 = mul_add(p.a2_q3_mass, t605, t635);
+        let t638 = mul_add(p.a2_q3_mass, t606, t631);
+        let t639 = mul_add(p.a2_q3_mass, t607, t636);
+        let t640 = (mul_add(t606, -t86, t607 * t85)
                 + mul_add(
                     p.a2_q3_inertia_xx,
-                    t769,
-                    mul_add(p.a2_q3_inertia_yy, -t84, p.a2_q3_inertia_zz * t84),
+                    t572,
+                    mul_add(p.a2_q3_inertia_yy, -t82, p.a2_q3_inertia_zz * t82),
                 ))
-            + mul_add(p.a2_q4_origin_z, -t856, mul_add(s_a2_q4, -t852, c_a2_q4 * t850));
-        let t862 = mul_add(
-            t806,
-            t88,
+            + mul_add(p.a2_q4_origin_z, -t631, mul_add(s_a2_q4, -t633, c_a2_q4 * t632));
+        let t641 = mul_add(
+            t605,
+            t86,
             mul_add(
                 p.a2_q3_inertia_yy,
-                t770,
-                mul_add(p.a2_q3_inertia_zz, -t83, p.a2_q3_inertia_xx * t83),
+                t573,
+                mul_add(p.a2_q3_inertia_zz, -t81, p.a2_q3_inertia_xx * t81),
             ),
         )
-            + (mul_add(0.00000000000000006123233995736766, t851 + t853, t854)
-                    + mul_add(p.a2_q4_origin_x, -t857, p.a2_q4_origin_z * t855));
-        let t863 = mul_add(
-            -t806,
-            t87,
+            + (t634 + mul_add(p.a2_q4_origin_x, -t636, p.a2_q4_origin_z * t635));
+        let t642 = mul_add(
+            -t605,
+            t85,
             mul_add(
-                p.a2_q3_inertia_zz,
-                t760,
-                mul_add(p.a2_q3_inertia_xx, -t81, p.a2_q3_inertia_yy * t81),
+                -p.a2_q3_inertia_zz,
+                t561,
+                mul_add(p.a2_q3_inertia_xx, -t79, p.a2_q3_inertia_yy * t79),
             ),
         )
-            + mul_add(
-                p.a2_q4_origin_x,
-                t856,
-                mul_add(0.00000000000000006123233995736766, t854, -t851) - t853,
-            );
-        let t864 = mul_add(c_a2_q3, t859, s_a2_q3 * t858);
-        let t865 = mul_add(p.a2_q2_mass, t803, mul_add(s_a2_q3, -t859, c_a2_q3 * t858));
-        let t866 = s_a2_q2 * t865;
-        let t867 = mul_add(p.a2_q2_mass, t804, t864);
-        let t868 = c_a2_q2 * t867;
-        let t869 = mul_add(p.a2_q2_mass, t805, t860);
-        let t870 = (mul_add(t804, -t79, t805 * t78)
+            + mul_add(p.a2_q4_origin_x, t631, mul_add(c_a2_q4, -t633, -s_a2_q4 * t632));
+        let t643 = mul_add(c_a2_q3, t638, s_a2_q3 * t637);
+        let t644 = mul_add(p.a2_q2_mass, t602, mul_add(s_a2_q3, -t638, c_a2_q3 * t637));
+        let t645 = mul_add(p.a2_q2_mass, t603, t643);
+        let t646 = mul_add(p.a2_q2_mass, t604, t639);
+        let t647 = (mul_add(t603, -t77, t604 * t76)
                 + mul_add(
                     p.a2_q2_inertia_xx,
-                    t761,
-                    mul_add(p.a2_q2_inertia_yy, -t73, p.a2_q2_inertia_zz * t73),
+                    t565,
+                    mul_add(p.a2_q2_inertia_yy, -t72, p.a2_q2_inertia_zz * t72),
                 ))
-            + mul_add(s_a2_q3, -t862, c_a2_q3 * t861);
-        let t871 = s_a2_q2 * t870;
-        let t872 = (mul_add(t805, -t77, t803 * t79)
+            + mul_add(s_a2_q3, -t641, c_a2_q3 * t640);
+        let t648 = (mul_add(t604, -t75, t602 * t77)
                 + mul_add(
                     p.a2_q2_inertia_yy,
-                    t762,
-                    mul_add(p.a2_q2_inertia_zz, -t72, p.a2_q2_inertia_xx * t72),
+                    t566,
+                    mul_add(p.a2_q2_inertia_zz, -t71, p.a2_q2_inertia_xx * t71),
                 ))
-            + mul_add(p.a2_q3_origin_x, -t860, mul_add(c_a2_q3, t862, s_a2_q3 * t861));
-        let t873 = c_a2_q2 * t872;
-        let t874 = (mul_add(t803, -t78, t804 * t77)
+            + mul_add(p.a2_q3_origin_x, -t639, mul_add(c_a2_q3, t641, s_a2_q3 * t640));
+        let t649 = (mul_add(t602, -t76, t603 * t75)
                 + mul_add(
-                    p.a2_q2_inertia_zz,
-                    t760,
-                    mul_add(p.a2_q2_inertia_xx, -t71, p.a2_q2_inertia_yy * t71),
+                    -p.a2_q2_inertia_zz,
+                    t561,
+                    mul_add(p.a2_q2_inertia_xx, -t70, p.a2_q2_inertia_yy * t70),
                 ))
-            + mul_add(p.a2_q3_origin_x, t864, t863);
-        let t875 = mul_add(s_a2_q2, -t867, c_a2_q2 * t865);
-        let t876 = mul_add(0.00000000000000006123233995736766, t866 + t868, -t869);
-        let t877 = mul_add(0.00000000000000006123233995736766, t869, t866) + t868;
-        let t878 = mul_add(
+            + mul_add(p.a2_q3_origin_x, t643, t642);
+        let t650 = mul_add(s_a2_q2, -t645, c_a2_q2 * t644);
+        let t651 = mul_add(c_a2_q2, t645, s_a2_q2 * t644);
+        let t652 = mul_add(
             p.a2_q1_inertia_zz,
-            t68,
-            mul_add(p.a2_q2_origin_z, -t876, mul_add(s_a2_q2, -t872, c_a2_q2 * t870)),
-        );
-        let t879 = mul_add(
-            -p.a2_q1_inertia_zz,
             t67,
+            mul_add(p.a2_q2_origin_z, t646, mul_add(s_a2_q2, -t648, c_a2_q2 * t647)),
+        );
+        let t653 = mul_add(-p.a2_q1_inertia_zz, t66, mul_add(p.a2_q2_origin_z, t650, -t649));
+        let t654 = mul_add(p.a2_q1_inertia_zz, t521, mul_add(c_a2_q2, t648, s_a2_q2 * t647));
+        let t655 = mul_add(s_a2_q1, t646, c_a2_q1 * t650);
+        let t656 = mul_add(c_a2_q1, -t646, s_a2_q1 * t650);
+        let t657 = mul_add(p.a1_q5_mass, t552, mul_add(s_a1_q6, -t618, c_a1_q6 * t617));
+        let t658 = mul_add(
+            p.a1_q5_mass,
+            t553,
             mul_add(
-                p.a2_q2_origin_z,
-                t875,
-                mul_add(0.00000000000000006123233995736766, t871 + t873, -t874),
+                p.object_mass,
+                t553 + mul_add(p.object_com_z, -t56, -p.object_com_z * t58),
+                p.a1_q6_mass * (t553 + mul_add(p.a1_q6_com_z, -t56, -p.a1_q6_com_z * t58)),
             ),
         );
-        let t880 = mul_add(
-            p.a2_q1_inertia_zz,
-            t707,
-            mul_add(0.00000000000000006123233995736766, t874, t871) + t873,
+        let t659 = mul_add(p.a1_q5_mass, -t548, mul_add(c_a1_q6, -t618, -s_a1_q6 * t617));
+        let t660 = mul_add(
+            p.a1_q5_inertia_xx,
+            t550,
+            mul_add(p.a1_q5_inertia_yy, -t52, p.a1_q5_inertia_zz * t52),
+        )
+            + mul_add(s_a1_q6, -t620, c_a1_q6 * t619);
+        let t661 = mul_add(
+            p.a1_q5_inertia_yy,
+            t551,
+            mul_add(p.a1_q5_inertia_zz, -t51, p.a1_q5_inertia_xx * t51),
+        )
+            + t621;
+        let t662 = mul_add(
+            -p.a1_q5_inertia_zz,
+            t544,
+            mul_add(p.a1_q5_inertia_xx, -t50, p.a1_q5_inertia_yy * t50),
+        )
+            + mul_add(c_a1_q6, -t620, -s_a1_q6 * t619);
+        let t663 = mul_add(s_a1_q5, -t658, c_a1_q5 * t657);
+        let t664 = mul_add(p.a1_q4_mass, t598, t663);
+        let t665 = mul_add(p.a1_q4_mass, t599, -t659);
+        let t666 = mul_add(
+            p.a1_q4_mass,
+            t541 + mul_add(p.a1_q4_com_z, -t40, -p.a1_q4_com_z * t42),
+            mul_add(c_a1_q5, t658, s_a1_q5 * t657),
         );
-        let t881 = mul_add(s_a2_q1, -t876, c_a2_q1 * t875);
-        let t882 = mul_add(c_a2_q1, t876, s_a2_q1 * t875);
-        let t883 = mul_add(p.a1_q5_mass, t744, mul_add(s_a1_q6, -t823, c_a1_q6 * t821));
-        let t884 = s_a1_q5 * t883;
-        let t885 = mul_add(
-            p.a1_q5_mass,
-            t745,
-            mul_add(0.00000000000000006123233995736766, t822 + t824, t825),
+        let t667 = mul_add(
+            -t599,
+            t46,
+            mul_add(
+                p.a1_q4_inertia_xx,
+                t543,
+                mul_add(p.a1_q4_inertia_yy, -t44, p.a1_q4_inertia_zz * t44),
+            ),
+        )
+            + mul_add(p.a1_q5_origin_z, t659, mul_add(s_a1_q5, -t661, c_a1_q5 * t660));
+        let t668 = mul_add(
+            t598,
+            t46,
+            mul_add(
+                p.a1_q4_inertia_yy,
+                t544,
+                mul_add(p.a1_q4_inertia_zz, -t43, p.a1_q4_inertia_xx * t43),
+            ),
+        )
+            + mul_add(p.a1_q5_origin_z, t663, -t662);
+        let t669 = mul_add(
+            p.a1_q4_inertia_zz,
+            t537,
+            mul_add(p.a1_q4_inertia_xx, -t41, p.a1_q4_inertia_yy * t41),
+        )
+            + mul_add(c_a1_q5, t661, s_a1_q5 * t660);
+        let t670 = mul_add(s_a1_q4, -t665, c_a1_q4 * t664);
+        let t671 = mul_add(c_a1_q4, -t665, -s_a1_q4 * t664);
+        let t672 = mul_add(p.a1_q3_mass, t595, t670);
+        let t673 = mul_add(p.a1_q3_mass, t596, t666);
+        let t674 = mul_add(p.a1_q3_mass, t597, t671);
+        let t675 = (mul_add(t596, -t38, t597 * t37)
+                + mul_add(
+                    p.a1_q3_inertia_xx,
+                    t536,
+                    mul_add(p.a1_q3_inertia_yy, -t34, p.a1_q3_inertia_zz * t34),
+                ))
+            + mul_add(p.a1_q4_origin_z, -t666, mul_add(s_a1_q4, -t668, c_a1_q4 * t667));
+        let t676 = mul_add(
+            t595,
+            t38,
+            mul_add(
+                p.a1_q3_inertia_yy,
+                t537,
+                mul_add(p.a1_q3_inertia_zz, -t33, p.a1_q3_inertia_xx * t33),
+            ),
+        )
+            + (t669 + mul_add(p.a1_q4_origin_x, -t671, p.a1_q4_origin_z * t670));
+        let t677 = mul_add(
+            -t595,
+            t37,
+            mul_add(
+                -p.a1_q3_inertia_zz,
+                t525,
+                mul_add(p.a1_q3_inertia_xx, -t31, p.a1_q3_inertia_yy * t31),
+            ),
+        )
+            + mul_add(p.a1_q4_origin_x, t666, mul_add(c_a1_q4, -t668, -s_a1_q4 * t667));
+        let t678 = mul_add(c_a1_q3, t673, s_a1_q3 * t672);
+        let t679 = mul_add(p.a1_q2_mass, t592, mul_add(s_a1_q3, -t673, c_a1_q3 * t672));
+        let t680 = mul_add(p.a1_q2_mass, t593, t678);
+        let t681 = mul_add(p.a1_q2_mass, t594, t674);
+        let t682 = (mul_add(t593, -t29, t594 * t28)
+                + mul_add(
+                    p.a1_q2_inertia_xx,
+                    t529,
+                    mul_add(p.a1_q2_inertia_yy, -t24, p.a1_q2_inertia_zz * t24),
+                ))
+            + mul_add(s_a1_q3, -t676, c_a1_q3 * t675);
+        let t683 = (mul_add(t594, -t27, t592 * t29)
+                + mul_add(
+                    p.a1_q2_inertia_yy,
+                    t530,
+                    mul_add(p.a1_q2_inertia_zz, -t23, p.a1_q2_inertia_xx * t23),
+                ))
+            + mul_add(p.a1_q3_origin_x, -t674, mul_add(c_a1_q3, t676, s_a1_q3 * t675));
+        let t684 = (mul_add(t592, -t28, t593 * t27)
+                + mul_add(
+                    -p.a1_q2_inertia_zz,
+                    t525,
+                    mul_add(p.a1_q2_inertia_xx, -t22, p.a1_q2_inertia_yy * t22),
+                ))
+            + mul_add(p.a1_q3_origin_x, t678, t677);
+        let t685 = mul_add(s_a1_q2, -t680, c_a1_q2 * t679);
+        let t686 = mul_add(c_a1_q2, t680, s_a1_q2 * t679);
+        let t687 = mul_add(
+            p.a1_q1_inertia_zz,
+            t19,
+            mul_add(p.a1_q2_origin_z, t681, mul_add(s_a1_q2, -t683, c_a1_q2 * t682)),
         );
-        let t886 = c_a1_q5 * t885;
-        let t887 = mul_add(
-            p.a1_q5_mass,
-            t746,
-            mul_add(0.00000000000000006123233995736766, t825, -t822) - t824,
+        let t688 = mul_add(-p.a1_q1_inertia_zz, t18, mul_add(p.a1_q2_origin_z, t685, -t684));
+        let t689 = mul_add(p.a1_q1_inertia_zz, t521, mul_add(c_a1_q2, t683, s_a1_q2 * t682));
+        let t690 = mul_add(s_a1_q1, t681, c_a1_q1 * t685);
+        let t691 = mul_add(c_a1_q1, -t681, s_a1_q1 * t685);
+        let t692 = t655 + t690;
+        let t693 = t656 + t691;
+        let t694 = t651 + t686;
+        let t695 = (mul_add(
+                p.platform_inertia_xx,
+                t520,
+                mul_add(p.platform_inertia_yy, -t11, p.platform_inertia_zz * t11),
+            )
+                + (mul_add(s_a2_q1, -t653, c_a2_q1 * t652)
+                        + mul_add(p.a2_mount_z, -t656, p.a2_mount_y * t651)))
+            + (mul_add(s_a1_q1, -t688, c_a1_q1 * t687)
+                    + mul_add(p.a1_mount_z, -t691, p.a1_mount_y * t686));
+        let t696 = (mul_add(
+                p.platform_inertia_yy,
+                t518,
+                mul_add(p.platform_inertia_zz, -t9, p.platform_inertia_xx * t9),
+            )
+                + (mul_add(c_a2_q1, t653, s_a2_q1 * t652)
+                        + mul_add(p.a2_mount_x, -t651, p.a2_mount_z * t655)))
+            + (mul_add(c_a1_q1, t688, s_a1_q1 * t687)
+                    + mul_add(p.a1_mount_x, -t686, p.a1_mount_z * t690));
+        let t697 = (mul_add(
+                p.platform_inertia_zz,
+                t521,
+                mul_add(p.platform_inertia_xx, -t10, p.platform_inertia_yy * t10),
+            )
+                + (t654 + mul_add(p.a2_mount_y, -t655, p.a2_mount_x * t656)))
+            + (t689 + mul_add(p.a1_mount_y, -t690, p.a1_mount_x * t691));
+        let t698 = mul_add(s_pitch, t694, c_pitch * t692);
+        let t699 = mul_add(s_pitch, -t692, c_pitch * t694);
+        let t700 = mul_add(s_roll, -t699, c_roll * t693);
+        let mut h_0_0 = t342;
+        let mut h_1_0 = 0.0;
+        let mut h_1_1 = t342;
+        let mut h_2_0 = 0.0;
+        let mut h_2_1 = 0.0;
+        let mut h_2_2 = t342;
+        let mut h_3_0 = mul_add(c_yaw, -t355, -s_yaw * t347);
+        let mut h_3_1 = mul_add(s_yaw, -t355, c_yaw * t347);
+        let mut h_3_2 = 0.0;
+        let mut h_3_3 = mul_add(
+            c_roll,
+            mul_add(
+                c_roll,
+                mul_add(
+                    s_pitch,
+                    -mul_add(s_pitch, -t336, t352),
+                    c_pitch * mul_add(c_pitch, t341, -t349),
+                ),
+                s_roll * t354,
+            ),
+            s_roll * t356,
         );
+        let mut h_4_0 = -s_yaw * t357;
+        let mut h_4_1 = c_yaw * t357;
+        let mut h_4_2 = t355;
+        let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t350, c_pitch * t353), s_roll * t351);
+        let mut h_4_4 = mul_add(s_pitch, t353, c_pitch * t350);
+        let mut h_5_0 = mul_add(s_yaw, t359, c_yaw * t348);
+        let mut h_5_1 = mul_add(c_yaw, -t359, s_yaw * t348);
+        let mut h_5_2 = c_roll * t358;
+        let mut h_5_3 = t356;
+        let mut h_5_4 = t351;
+        let mut h_5_5 = t339;
+        let h_6_0 = mul_add(s_yaw, -t364, t360 * t5);
+        let h_6_1 = mul_add(c_yaw, t364, t360 * t6);
+        let h_6_2 = mul_add(t360, -t7, s_roll * t324);
+        let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t361, c_pitch * t363), s_roll * t362);
+        let mut h_6_4 = mul_add(s_pitch, t363, c_pitch * t361);
+        let mut h_6_5 = t362;
+        let mut h_6_6 = t323;
+        let h_7_0 = mul_add(s_yaw, -t374, c_yaw * t372);
+        let h_7_1 = mul_add(c_yaw, t374, s_yaw * t372);
+        let h_7_2 = mul_add(c_roll, t373, s_roll * t367);
+        let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t369, c_pitch * t371), s_roll * t370);
+        let mut h_7_4 = mul_add(s_pitch, t371, c_pitch * t369);
+        let mut h_7_5 = t370;
+        let mut h_7_6 = t316;
+        let mut h_7_7 = t301;
+        let h_8_0 = mul_add(s_yaw, -t389, c_yaw * t387);
+        let h_8_1 = mul_add(c_yaw, t389, s_yaw * t387);
+        let h_8_2 = mul_add(c_roll, t388, s_roll * t379);
+        let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t384, c_pitch * t386), s_roll * t385);
+        let mut h_8_4 = mul_add(s_pitch, t386, c_pitch * t384);
+        let mut h_8_5 = t385;
+        let mut h_8_6 = t382;
+        let mut h_8_7 = t376;
+        let mut h_8_8 = t281;
+        let h_9_0 = mul_add(s_yaw, -t406, c_yaw * t404);
+        let h_9_1 = mul_add(c_yaw, t406, s_yaw * t404);
+        let h_9_2 = mul_add(c_roll, t405, s_roll * t400);
+        let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t401, c_pitch * t403), s_roll * t402);
+        let mut h_9_4 = mul_add(s_pitch, t403, c_pitch * t401);
+        let mut h_9_5 = t402;
+        let mut h_9_6 = t396;
+        let mut h_9_7 = t393;
+        let mut h_9_8 = t270;
+        let mut h_9_9 = t257;
+        let h_10_0 = mul_add(s_yaw, -t430, c_yaw * t428);
+        let h_10_1 = mul_add(c_yaw, t430, s_yaw * t428);
+        let h_10_2 = mul_add(c_roll, t429, s_roll * t424);
+        let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t425, c_pitch * t427), s_roll * t426);
+        let h_10_4 = mul_add(s_pitch, t427, c_pitch * t425);
+        let h_10_5 = t426;
+        let h_10_6 = t420;
+        let h_10_7 = t417;
+        let h_10_8 = t412;
+        let h_10_9 = t251;
+        let h_10_10 = t248;
+        let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t437, c_pitch * t436), s_roll * t438);
+        let h_11_4 = mul_add(s_pitch, t436, c_pitch * t437);
+        let h_11_5 = t438;
+        let h_11_6 = t436;
+        let h_11_7 = t432;
+        let h_11_8 = t432;
+        let h_11_9 = t143;
+        let h_11_11 = t142;
+        let mut h_12_0 = mul_add(s_yaw, -t443, t439 * t5);
+        let mut h_12_1 = mul_add(c_yaw, t443, t439 * t6);
+        let mut h_12_2 = mul_add(t439, -t7, s_roll * t231);
+        let mut h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t440, c_pitch * t442), s_roll * t441);
+        let mut h_12_4 = mul_add(s_pitch, t442, c_pitch * t440);
+        let mut h_12_5 = t441;
+        let mut h_12_12 = t230;
+        let mut h_13_0 = mul_add(s_yaw, -t453, c_yaw * t451);
+        let mut h_13_1 = mul_add(c_yaw, t453, s_yaw * t451);
+        let mut h_13_2 = mul_add(c_roll, t452, s_roll * t446);
+        let mut h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t448, c_pitch * t450), s_roll * t449);
+        let mut h_13_4 = mul_add(s_pitch, t450, c_pitch * t448);
+        let mut h_13_5 = t449;
+        let mut h_13_12 = t223;
+        let mut h_13_13 = t208;
+        let mut h_14_0 = mul_add(s_yaw, -t468, c_yaw * t466);
+        let mut h_14_1 = mul_add(c_yaw, t468, s_yaw * t466);
+        let mut h_14_2 = mul_add(c_roll, t467, s_roll * t458);
+        let mut h_14_3 = mul_add(c_roll, mul_add(s_pitch, -t463, c_pitch * t465), s_roll * t464);
+        let mut h_14_4 = mul_add(s_pitch, t465, c_pitch * t463);
+        let mut h_14_5 = t464;
+        let mut h_14_12 = t461;
+        let mut h_14_13 = t455;
+        let mut h_14_14 = t188;
+        let mut h_15_0 = mul_add(s_yaw, -t487, c_yaw * t485);
+        let mut h_15_1 = mul_add(c_yaw, t487, s_yaw * t485);
+        let mut h_15_2 = mul_add(c_roll, t486, s_roll * t481);
+        let mut h_15_3 = mul_add(c_roll, mul_add(s_pitch, -t482, c_pitch * t484), s_roll * t483);
+        let mut h_15_4 = mul_add(s_pitch, t484, c_pitch * t482);
+        let mut h_15_5 = t483;
+        let mut h_15_12 = t477;
+        let mut h_15_13 = t474;
+        let mut h_15_14 = t177;
+        let mut h_15_15 = t168;
+        let h_16_0 = mul_add(s_yaw, -t509, c_yaw * t507);
+        let h_16_1 = mul_add(c_yaw, t509, s_yaw * t507);
+        let h_16_2 = mul_add(c_roll, t508, s_roll * t503);
+        let h_16_3 = mul_add(c_roll, mul_add(s_pitch, -t504, c_pitch * t506), s_roll * t505);
+        let h_16_4 = mul_add(s_pitch, t506, c_pitch * t504);
+        let h_16_5 = t505;
+        let h_16_12 = t499;
+        let h_16_13 = t496;
+        let h_16_14 = t491;
+        let h_16_15 = t162;
+        let h_16_16 = t153;
+        let h_17_3 = mul_add(c_roll, mul_add(s_pitch, -t516, c_pitch * t515), s_roll * t517);
+        let h_17_4 = mul_add(s_pitch, t515, c_pitch * t516);
+        let h_17_5 = t517;
+        let h_17_12 = t515;
+        let h_17_13 = t511;
+        let h_17_14 = t511;
+        let h_17_15 = t110;
+        let h_17_17 = p.a2_q6_inertia_zz;
+        let inv_d_17 = 1.0 / h_17_17;
+        let l_17_15 = h_17_15 * inv_d_17;
+        h_15_15 = mul_add(l_17_15, -h_17_15, h_15_15);
+        h_15_14 = mul_add(l_17_15, -h_17_14, h_15_14);
+        h_15_13 = mul_add(l_17_15, -h_17_13, h_15_13);
+        h_15_12 = mul_add(l_17_15, -h_17_12, h_15_12);
+        h_15_5 = mul_add(l_17_15, -h_17_5, h_15_5);
+        h_15_4 = mul_add(l_17_15, -h_17_4, h_15_4);
+        h_15_3 = mul_add(l_17_15, -h_17_3, h_15_3);
+        let l_17_14 = h_17_14 * inv_d_17;
+        h_14_14 = mul_add(l_17_14, -h_17_14, h_14_14);
+        h_14_13 = mul_add(l_17_14, -h_17_13, h_14_13);
+        h_14_12 = mul_add(l_17_14, -h_17_12, h_14_12);
+        h_14_5 = mul_add(l_17_14, -h_17_5, h_14_5);
+        h_14_4 = mul_add(l_17_14, -h_17_4, h_14_4);
+        h_14_3 = mul_add(l_17_14, -h_17_3, h_14_3);
+        let l_17_13 = h_17_13 * inv_d_17;
+        h_13_13 = mul_add(l_17_13, -h_17_13, h_13_13);
+        h_13_12 = mul_add(l_17_13, -h_17_12, h_13_12);
+        h_13_5 = mul_add(l_17_13, -h_17_5, h_13_5);
+        h_13_4 = mul_add(l_17_13, -h_17_4, h_13_4);
+        h_13_3 = mul_add(l_17_13, -h_17_3, h_13_3);
+        let l_17_12 = h_17_12 * inv_d_17;
+        h_12_12 = mul_add(l_17_12, -h_17_12, h_12_12);
+        h_12_5 = mul_add(l_17_12, -h_17_5, h_12_5);
+        h_12_4 = mul_add(l_17_12, -h_17_4, h_12_4);
+        h_12_3 = mul_add(l_17_12, -h_17_3, h_12_3);
+        let l_17_5 = h_17_5 * inv_d_17;
+        h_5_5 = mul_add(l_17_5, -h_17_5, h_5_5);
+        h_5_4 = mul_add(l_17_5, -h_17_4, h_5_4);
+        h_5_3 = mul_add(l_17_5, -h_17_3, h_5_3);
+        let l_17_4 = h_17_4 * inv_d_17;
+        h_4_4 = mul_add(l_17_4, -h_17_4, h_4_4);
+        h_4_3 = mul_add(l_17_4, -h_17_3, h_4_3);
+        let l_17_3 = h_17_3 * inv_d_17;
+        h_3_3 = mul_add(l_17_3, -h_17_3, h_3_3);
+        let inv_d_16 = 1.0 / h_16_16;
+        let l_16_15 = h_16_15 * inv_d_16;
+        h_15_15 = mul_add(l_16_15, -h_16_15, h_15_15);
+        h_15_14 = mul_add(l_16_15, -h_16_14, h_15_14);
+        h_15_13 = mul_add(l_16_15, -h_16_13, h_15_13);
+        h_15_12 = mul_add(l_16_15, -h_16_12, h_15_12);
+        h_15_5 = mul_add(l_16_15, -h_16_5, h_15_5);
+        h_15_4 = mul_add(l_16_15, -h_16_4, h_15_4);
+        h_15_3 = mul_add(l_16_15, -h_16_3, h_15_3);
+        h_15_2 = mul_add(l_16_15, -h_16_2, h_15_2);
+        h_15_1 = mul_add(l_16_15, -h_16_1, h_15_1);
+        h_15_0 = mul_add(l_16_15, -h_16_0, h_15_0);
+        let l_16_14 = h_16_14 * inv_d_16;
+        h_14_14 = mul_add(l_16_14, -h_16_14, h_14_14);
+        h_14_13 = mul_add(l_16_14, -h_16_13, h_14_13);
+        h_14_12 = mul_add(l_16_14, -h_16_12, h_14_12);
+        h_14_5 = mul_add(l_16_14, -h_16_5, h_14_5);
+        h_14_4 = mul_add(l_16_14, -h_16_4, h_14_4);
+        h_14_3 = mul_add(l_16_14, -h_16_3, h_14_3);
+        h_14_2 = mul_add(l_16_14, -h_16_2, h_14_2);
+        h_14_1 = mul_add(l_16_14, -h_16_1, h_14_1);
+        h_14_0 = mul_add(l_16_14, -h_16_0, h_14_0);
+        let l_16_13 = h_16_13 * inv_d_16;
+        h_13_13 = mul_add(l_16_13, -h_16_13, h_13_13);
+        h_13_12 = mul_add(l_16_13, -h_16_12, h_13_12);
+        h_13_5 = mul_add(l_16_13, -h_16_5, h_13_5);
+        h_13_4 = mul_add(l_16_13, -h_16_4, h_13_4);
+        h_13_3 = mul_add(l_16_13, -h_16_3, h_13_3);
+        h_13_2 = mul_add(l_16_13, -h_16_2, h_13_2);
+        h_13_1 = mul_add(l_16_13, -h_16_1, h_13_1);
+        h_13_0 = mul_add(l_16_13, -h_16_0, h_13_0);
+        let l_16_12 = h_16_12 * inv_d_16;
+        h_12_12 = mul_add(l_16_12, -h_16_12, h_12_12);
+        h_12_5 = mul_add(l_16_12, -h_16_5, h_12_5);
+        h_12_4 = mul_add(l_16_12, -h_16_4, h_12_4);
+        h_12_3 = mul_add(l_16_12, -h_16_3, h_12_3);
+        h_12_2 = mul_add(l_16_12, -h_16_2, h_12_2);
+        h_12_1 = mul_add(l_16_12, -h_16_1, h_12_1);
+        h_12_0 = mul_add(l_16_12, -h_16_0, h_12_0);
+        let l_16_5 = h_16_5 * inv_d_16;
+        h_5_5 = mul_add(l_16_5, -h_16_5, h_5_5);
+        h_5_4 = mul_add(l_16_5, -h_16_4, h_5_4);
+        h_5_3 = mul_add(l_16_5, -h_16_3, h_5_3);
+        h_5_2 = mul_add(l_16_5, -h_16_2, h_5_2);
+        h_5_1 = mul_add(l_16_5, -h_16_1, h_5_1);
+        h_5_0 = mul_add(l_16_5, -h_16_0, h_5_0);
+        let l_16_4 = h_16_4 * inv_d_16;
+        h_4_4 = mul_add(l_16_4, -h_16_4, h_4_4);
+        h_4_3 = mul_add(l_16_4, -h_16_3, h_4_3);
+        h_4_2 = mul_add(l_16_4, -h_16_2, h_4_2);
+        h_4_1 = mul_add(l_16_4, -h_16_1, h_4_1);
+        h_4_0 = mul_add(l_16_4, -h_16_0, h_4_0);
+        let l_16_3 = h_16_3 * inv_d_16;
+        h_3_3 = mul_add(l_16_3, -h_16_3, h_3_3);
+        h_3_2 = mul_add(l_16_3, -h_16_2, h_3_2);
+        h_3_1 = mul_add(l_16_3, -h_16_1, h_3_1);
+        h_3_0 = mul_add(l_16_3, -h_16_0, h_3_0);
+        let l_16_2 = h_16_2 * inv_d_16;
+        h_2_2 = mul_add(l_16_2, -h_16_2, h_2_2);
+        h_2_1 = mul_add(l_16_2, -h_16_1, h_2_1);
+        h_2_0 = mul_add(l_16_2, -h_16_0, h_2_0);
+        let l_16_1 = h_16_1 * inv_d_16;
+        h_1_1 = mul_add(l_16_1, -h_16_1, h_1_1);
+        h_1_0 = mul_add(l_16_1, -h_16_0, h_1_0);
+        let l_16_0 = h_16_0 * inv_d_16;
+        h_0_0 = mul_add(l_16_0, -h_16_0, h_0_0);
+        let inv_d_15 = 1.0 / h_15_15;
+        let l_15_14 = h_15_14 * inv_d_15;
+        h_14_14 = mul_add(l_15_14, -h_15_14, h_14_14);
+        h_14_13 = mul_add(l_15_14, -h_15_13, h_14_13);
+        h_14_12 = mul_add(l_15_14, -h_15_12, h_14_12);
+        h_14_5 = mul_add(l_15_14, -h_15_5, h_14_5);
+        h_14_4 = mul_add(l_15_14, -h_15_4, h_14_4);
+        h_14_3 = mul_add(l_15_14, -h_15_3, h_14_3);
+        h_14_2 = mul_add(l_15_14, -h_15_2, h_14_2);
+        h_14_1 = mul_add(l_15_14, -h_15_1, h_14_1);
+        h_14_0 = mul_add(l_15_14, -h_15_0, h_14_0);
+        let l_15_13 = h_15_13 * inv_d_15;
+        h_13_13 = mul_add(l_15_13, -h_15_13, h_13_13);
+        h_13_12 = mul_add(l_15_13, -h_15_12, h_13_12);
+        h_13_5 = mul_add(l_15_13, -h_15_5, h_13_5);
+        h_13_4 = mul_add(l_15_13, -h_15_4, h_13_4);
+        h_13_3 = mul_add(l_15_13, -h_15_3, h_13_3);
+        h_13_2 = mul_add(l_15_13, -h_15_2, h_13_2);
+        h_13_1 = mul_add(l_15_13, -h_15_1, h_13_1);
+        h_13_0 = mul_add(l_15_13, -h_15_0, h_13_0);
+        let l_15_12 = h_15_12 * inv_d_15;
+        h_12_12 = mul_add(l_15_12, -h_15_12, h_12_12);
+        h_12_5 = mul_add(l_15_12, -h_15_5, h_12_5);
+        h_12_4 = mul_add(l_15_12, -h_15_4, h_12_4);
+        h_12_3 = mul_add(l_15_12, -h_15_3, h_12_3);
+        h_12_2 = mul_add(l_15_12, -h_15_2, h_12_2);
+        h_12_1 = mul_add(l_15_12, -h_15_1, h_12_1);
+        h_12_0 = mul_add(l_15_12, -h_15_0, h_12_0);
+        let l_15_5 = h_15_5 * inv_d_15;
+        h_5_5 = mul_add(l_15_5, -h_15_5, h_5_5);
+        h_5_4 = mul_add(l_15_5, -h_15_4, h_5_4);
+        h_5_3 = mul_add(l_15_5, -h_15_3, h_5_3);
+        h_5_2 = mul_add(l_15_5, -h_15_2, h_5_2);
+        h_5_1 = mul_add(l_15_5, -h_15_1, h_5_1);
+        h_5_0 = mul_add(l_15_5, -h_15_0, h_5_0);
+        let l_15_4 = h_15_4 * inv_d_15;
+        h_4_4 = mul_add(l_15_4, -h_15_4, h_4_4);
+        h_4_3 = mul_add(l_15_4, -h_15_3, h_4_3);
+        h_4_2 = mul_add(l_15_4, -h_15_2, h_4_2);
+        h_4_1 = mul_add(l_15_4, -h_15_1, h_4_1);
+        h_4_0 = mul_add(l_15_4, -h_15_0, h_4_0);
+        let l_15_3 = h_15_3 * inv_d_15;
+        h_3_3 = mul_add(l_15_3, -h_15_3, h_3_3);
+        h_3_2 = mul_add(l_15_3, -h_15_2, h_3_2);
+        h_3_1 = mul_add(l_15_3, -h_15_1, h_3_1);
+        h_3_0 = mul_add(l_15_3, -h_15_0, h_3_0);
+        let l_15_2 = h_15_2 * inv_d_15;
+        h_2_2 = mul_add(l_15_2, -h_15_2, h_2_2);
+        h_2_1 = mul_add(l_15_2, -h_15_1, h_2_1);
+        h_2_0 = mul_add(l_15_2, -h_15_0, h_2_0);
+        let l_15_1 = h_15_1 * inv_d_15;
+        h_1_1 = mul_add(l_15_1, -h_15_1, h_1_1);
+        h_1_0 = mul_add(l_15_1, -h_15_0, h_1_0);
+        let l_15_0 = h_15_0 * inv_d_15;
+        h_0_0 = mul_add(l_15_0, -h_15_0, h_0_0);
+        let inv_d_14 = 1.0 / h_14_14;
+        let l_14_13 = h_14_13 * inv_d_14;
+        h_13_13 = mul_add(l_14_13, -h_14_13, h_13_13);
+        h_13_12 = mul_add(l_14_13, -h_14_12, h_13_12);
+        h_13_5 = mul_add(l_14_13, -h_14_5, h_13_5);
+        h_13_4 = mul_add(l_14_13, -h_14_4, h_13_4);
+        h_13_3 = mul_add(l_14_13, -h_14_3, h_13_3);
+        h_13_2 = mul_add(l_14_13, -h_14_2, h_13_2);
+        h_13_1 = mul_add(l_14_13, -h_14_1, h_13_1);
+        h_13_0 = mul_add(l_14_13, -h_14_0, h_13_0);
+        let l_14_12 = h_14_12 * inv_d_14;
+        h_12_12 = mul_add(l_14_12, -h_14_12, h_12_12);
+        h_12_5 = mul_add(l_14_12, -h_14_5, h_12_5);
+        h_12_4 = mul_add(l_14_12, -h_14_4, h_12_4);
+        h_12_3 = mul_add(l_14_12, -h_14_3, h_12_3);
+        h_12_2 = mul_add(l_14_12, -h_14_2, h_12_2);
+        h_12_1 = mul_add(l_14_12, -h_14_1, h_12_1);
+        h_12_0 = mul_add(l_14_12, -h_14_0, h_12_0);
+        let l_14_5 = h_14_5 * inv_d_14;
+        h_5_5 = mul_add(l_14_5, -h_14_5, h_5_5);
+        h_5_4 = mul_add(l_14_5, -h_14_4, h_5_4);
+        h_5_3 = mul_add(l_14_5, -h_14_3, h_5_3);
+        h_5_2 = mul_add(l_14_5, -h_14_2, h_5_2);
+        h_5_1 = mul_add(l_14_5, -h_14_1, h_5_1);
+        h_5_0 = mul_add(l_14_5, -h_14_0, h_5_0);
+        let l_14_4 = h_14_4 * inv_d_14;
+        h_4_4 = mul_add(l_14_4, -h_14_4, h_4_4);
+        h_4_3 = mul_add(l_14_4, -h_14_3, h_4_3);
+        h_4_2 = mul_add(l_14_4, -h_14_2, h_4_2);
+        h_4_1 = mul_add(l_14_4, -h_14_1, h_4_1);
+        h_4_0 = mul_add(l_14_4, -h_14_0, h_4_0);
+        let l_14_3 = h_14_3 * inv_d_14;
+        h_3_3 = mul_add(l_14_3, -h_14_3, h_3_3);
+        h_3_2 = mul_add(l_14_3, -h_14_2, h_3_2);
+        h_3_1 = mul_add(l_14_3, -h_14_1, h_3_1);
+        h_3_0 = mul_add(l_14_3, -h_14_0, h_3_0);
+        let l_14_2 = h_14_2 * inv_d_14;
+        h_2_2 = mul_add(l_14_2, -h_14_2, h_2_2);
+        h_2_1 = mul_add(l_14_2, -h_14_1, h_2_1);
+        h_2_0 = mul_add(l_14_2, -h_14_0, h_2_0);
+        let l_14_1 = h_14_1 * inv_d_14;
+        h_1_1 = mul_add(l_14_1, -h_14_1, h_1_1);
+        h_1_0 = mul_add(l_14_1, -h_14_0, h_1_0);
+        let l_14_0 = h_14_0 * inv_d_14;
+        h_0_0 = mul_add(l_14_0, -h_14_0, h_0_0);
+        let inv_d_13 = 1.0 / h_13_13;
+        let l_13_12 = h_13_12 * inv_d_13;
+        h_12_12 = mul_add(l_13_12, -h_13_12, h_12_12);
+        h_12_5 = mul_add(l_13_12, -h_13_5, h_12_5);
+        h_12_4 = mul_add(l_13_12, -h_13_4, h_12_4);
+        h_12_3 = mul_add(l_13_12, -h_13_3, h_12_3);
+        h_12_2 = mul_add(l_13_12, -h_13_2, h_12_2);
+        h_12_1 = mul_add(l_13_12, -h_13_1, h_12_1);
+        h_12_0 = mul_add(l_13_12, -h_13_0, h_12_0);
+        let l_13_5 = h_13_5 * inv_d_13;
+        h_5_5 = mul_add(l_13_5, -h_13_5, h_5_5);
+        h_5_4 = mul_add(l_13_5, -h_13_4, h_5_4);
+        h_5_3 = mul_add(l_13_5, -h_13_3, h_5_3);
+        h_5_2 = mul_add(l_13_5, -h_13_2, h_5_2);
+        h_5_1 = mul_add(l_13_5, -h_13_1, h_5_1);
+        h_5_0 = mul_add(l_13_5, -h_13_0, h_5_0);
+        let l_13_4 = h_13_4 * inv_d_13;
+        h_4_4 = mul_add(l_13_4, -h_13_4, h_4_4);
+        h_4_3 = mul_add(l_13_4, -h_13_3, h_4_3);
+        h_4_2 = mul_add(l_13_4, -h_13_2, h_4_2);
+        h_4_1 = mul_add(l_13_4, -h_13_1, h_4_1);
+        h_4_0 = mul_add(l_13_4, -h_13_0, h_4_0);
+        let l_13_3 = h_13_3 * inv_d_13;
+        h_3_3 = mul_add(l_13_3, -h_13_3, h_3_3);
+        h_3_2 = mul_add(l_13_3, -h_13_2, h_3_2);
+        h_3_1 = mul_add(l_13_3, -h_13_1, h_3_1);
+        h_3_0 = mul_add(l_13_3, -h_13_0, h_3_0);
+        let l_13_2 = h_13_2 * inv_d_13;
+        h_2_2 = mul_add(l_13_2, -h_13_2, h_2_2);
+        h_2_1 = mul_add(l_13_2, -h_13_1, h_2_1);
+        h_2_0 = mul_add(l_13_2, -h_13_0, h_2_0);
+        let l_13_1 = h_13_1 * inv_d_13;
+        h_1_1 = mul_add(l_13_1, -h_13_1, h_1_1);
+        h_1_0 = mul_add(l_13_1, -h_13_0, h_1_0);
+        let l_13_0 = h_13_0 * inv_d_13;
+        h_0_0 = mul_add(l_13_0, -h_13_0, h_0_0);
+        let inv_d_12 = 1.0 / h_12_12;
+        let l_12_5 = h_12_5 * inv_d_12;
+        h_5_5 = mul_add(l_12_5, -h_12_5, h_5_5);
+        h_5_4 = mul_add(l_12_5, -h_12_4, h_5_4);
+        h_5_3 = mul_add(l_12_5, -h_12_3, h_5_3);
+        h_5_2 = mul_add(l_12_5, -h_12_2, h_5_2);
+        h_5_1 = mul_add(l_12_5, -h_12_1, h_5_1);
+        h_5_0 = mul_add(l_12_5, -h_12_0, h_5_0);
+        let l_12_4 = h_12_4 * inv_d_12;
+        h_4_4 = mul_add(l_12_4, -h_12_4, h_4_4);
+        h_4_3 = mul_add(l_12_4, -h_12_3, h_4_3);
+        h_4_2 = mul_add(l_12_4, -h_12_2, h_4_2);
+        h_4_1 = mul_add(l_12_4, -h_12_1, h_4_1);
+        h_4_0 = mul_add(l_12_4, -h_12_0, h_4_0);
+        let l_12_3 = h_12_3 * inv_d_12;
+        h_3_3 = mul_add(l_12_3, -h_12_3, h_3_3);
+        h_3_2 = mul_add(l_12_3, -h_12_2, h_3_2);
+        h_3_1 = mul_add(l_12_3, -h_12_1, h_3_1);
+        h_3_0 = mul_add(l_12_3, -h_12_0, h_3_0);
+        let l_12_2 = h_12_2 * inv_d_12;
+        h_2_2 = mul_add(l_12_2, -h_12_2, h_2_2);
+        h_2_1 = mul_add(l_12_2, -h_12_1, h_2_1);
+        h_2_0 = mul_add(l_12_2, -h_12_0, h_2_0);
+        let l_12_1 = h_12_1 * inv_d_12;
+        h_1_1 = mul_add(l_12_1, -h_12_1, h_1_1);
+        h_1_0 = mul_add(l_12_1, -h_12_0, h_1_0);
+        let l_12_0 = h_12_0 * inv_d_12;
+        h_0_0 = mul_add(l_12_0, -h_12_0, h_0_0);
+        let inv_d_11 = 1.0 / h_11_11;
+        let l_11_9 = h_11_9 * inv_d_11;
+        h_9_9 = mul_add(l_11_9, -h_11_9, h_9_9);
+        h_9_8 = mul_add(l_11_9, -h_11_8, h_9_8);
+        h_9_7 = mul_add(l_11_9, -h_11_7, h_9_7);
+        h_9_6 = mul_add(l_11_9, -h_11_6, h_9_6);
+        h_9_5 = mul_add(l_11_9, -h_11_5, h_9_5);
+        h_9_4 = mul_add(l_11_9, -h_11_4, h_9_4);
+        h_9_3 = mul_add(l_11_9, -h_11_3, h_9_3);
+        let l_11_8 = h_11_8 * inv_d_11;
+        h_8_8 = mul_add(l_11_8, -h_11_8, h_8_8);
+        h_8_7 = mul_add(l_11_8, -h_11_7, h_8_7);
+        h_8_6 = mul_add(l_11_8, -h_11_6, h_8_6);
+        h_8_5 = mul_add(l_11_8, -h_11_5, h_8_5);
+        h_8_4 = mul_add(l_11_8, -h_11_4, h_8_4);
+        h_8_3 = mul_add(l_11_8, -h_11_3, h_8_3);
+        let l_11_7 = h_11_7 * inv_d_11;
+        h_7_7 = mul_add(l_11_7, -h_11_7, h_7_7);
+        h_7_6 = mul_add(l_11_7, -h_11_6, h_7_6);
+        h_7_5 = mul_add(l_11_7, -h_11_5, h_7_5);
+        h_7_4 = mul_add(l_11_7, -h_11_4, h_7_4);
+        h_7_3 = mul_add(l_11_7, -h_11_3, h_7_3);
+        let l_11_6 = h_11_6 * inv_d_11;
+        h_6_6 = mul_add(l_11_6, -h_11_6, h_6_6);
+        h_6_5 = mul_add(l_11_6, -h_11_5, h_6_5);
+        h_6_4 = mul_add(l_11_6, -h_11_4, h_6_4);
+        h_6_3 = mul_add(l_11_6, -h_11_3, h_6_3);
+        let l_11_5 = h_11_5 * inv_d_11;
+        h_5_5 = mul_add(l_11_5, -h_11_5, h_5_5);
+        h_5_4 = mul_add(l_11_5, -h_11_4, h_5_4);
+        h_5_3 = mul_add(l_11_5, -h_11_3, h_5_3);
+        let l_11_4 = h_11_4 * inv_d_11;
         (
             tau_x, tau_y, tau_z, tau_yaw, tau_roll, tau_pitch, tau_a1_q1, tau_a1_q2, tau_a1_q3,
             tau_a1_q4, tau_a1_q5, tau_a1_q6, tau_a2_q1, tau_a2_q2, tau_a2_q3, tau_a2_q4, tau_a2_q5,
-            tau_a2_q6, s_yaw, c_yaw, s_roll, c_roll, t1, s_pitch, c_pitch, t3, t4, t5, t6, t7, t8,
-            t9, t10, t11, t12, t13, s_a1_q1, c_a1_q1, t18, t19, t20, t21, s_a1_q2, c_a1_q2, t22,
-            t23, t24, t25, t26, t28, t29, t30, t31, s_a1_q3, c_a1_q3, t33, t35, t36, t37, t38, t39,
-            t40, s_a1_q4, c_a1_q4, t42, t43, t44, t45, t46, t48, t49, t50, s_a1_q5, c_a1_q5, t51,
-            t52, t53, s_a1_q6, c_a1_q6, s_a2_q1, c_a2_q1, t69, t70, t74, t75, t76, t85, t86, t96,
-            t97, s_a2_q5, c_a2_q5, t110, t122, t123, t124, t125, t126, t127, t128, t129, t143, t146,
-            t148, t149, t164, t167, t169, t182, t195, t223, t227, t230, t254, t259, t261, t266,
-            t268, t280, t288, t289, t301, t316, t320, t333, t346, t374, t378, t381, t405, t410,
-            t412, t417, t419, t431, t439, t440, t452, t455, t457, t458, t459, t461, t462, t463,
-            t464, t465, t466, t467, t468, t469, t470, t471, t472, t473, t474, t475, t476, t477,
-            t478, t479, t480, t486, t487, t488, t489, t490, t491, t492, t495, t499, t503, t504,
-            t505, t506, t507, t508, t509, t516, t525, t529, t533, t534, t535, t536, t537, t538,
-            t539, t550, t559, t563, t567, t568, t569, t570, t571, t572, t573, t576, t580, t587,
-            t588, t589, t590, t591, t592, t593, t594, t600, t601, t602, t603, t604, t605, t606,
-            t609, t613, t617, t618, t619, t620, t621, t622, t623, t630, t639, t643, t647, t648,
-            t649, t650, t651, t652, t653, t664, t673, t677, t681, t682, t683, t684, t685, t686,
-            t687, t690, t694, t701, t702, t703, t704, t706, t707, t716, t717, t718, t725, t726,
-            t732, t733, t734, t737, t741, t742, t743, t793, t794, t795, t796, t797, t798, t799,
-            t800, t814, t826, t827, t828, t829, t830, t842, t854, t863, t874, t877, t878, t879,
-            t880, t881, t882, t883, t884, t885, t886, t887,
+            tau_a2_q6, s_yaw, c_yaw, s_roll, c_roll, t1, s_pitch, c_pitch, t3, t4, t7, t8, t12, t13,
+            t20, t21, t25, t26, t35, t36, s_a1_q4, c_a1_q4, s_a1_q5, c_a1_q5, t68, t69, t73, t74,
+            t83, t84, s_a2_q4, c_a2_q4, s_a2_q5, c_a2_q5, t109, t121, t122, t123, t124, t125, t126,
+            t127, t128, t145, t146, t156, t184, t191, t213, t214, t215, t216, t277, t284, t306,
+            t307, t308, t309, t342, t343, t345, t346, t348, t612, t621, t627, t634, t642, t649,
+            t654, t662, t669, t677, t684, t689, t693, t695, t696, t697, t698, t699, t700, h_0_0,
+            h_1_0, h_1_1, h_2_0, h_2_1, h_2_2, h_3_0, h_3_1, h_3_2, h_3_3, h_4_0, h_4_1, h_4_2,
+            h_4_3, h_4_4, h_5_0, h_5_1, h_5_2, h_5_3, h_5_4, h_5_5, h_6_0, h_6_1, h_6_2, h_6_3,
+            h_6_4, h_6_5, h_6_6, h_7_0, h_7_1, h_7_2, h_7_3, h_7_4, h_7_5, h_7_6, h_7_7, h_8_0,
+            h_8_1, h_8_2, h_8_3, h_8_4, h_8_5, h_8_6, h_8_7, h_8_8, h_9_0, h_9_1, h_9_2, h_9_3,
+            h_9_4, h_9_5, h_9_6, h_9_7, h_9_8, h_9_9, h_10_0, h_10_1, h_10_2, h_10_3, h_10_4,
+            h_10_5, h_10_6, h_10_7, h_10_8, h_10_9, h_10_10, h_11_3, h_11_4, inv_d_17, l_17_15,
+            l_17_14, l_17_13, l_17_12, l_17_5, l_17_4, l_17_3, inv_d_16, l_16_15, l_16_14, l_16_13,
+            l_16_12, l_16_5, l_16_4, l_16_3, l_16_2, l_16_1, l_16_0, inv_d_15, l_15_14, l_15_13,
+            l_15_12, l_15_5, l_15_4, l_15_3, l_15_2, l_15_1, l_15_0, inv_d_14, l_14_13, l_14_12,
+            l_14_5, l_14_4, l_14_3, l_14_2, l_14_1, l_14_0, inv_d_13, l_13_12, l_13_5, l_13_4,
+            l_13_3, l_13_2, l_13_1, l_13_0, inv_d_12, l_12_5, l_12_4, l_12_3, l_12_2, l_12_1,
+            l_12_0, inv_d_11, l_11_9, l_11_8, l_11_7, l_11_6, l_11_5, l_11_4,
         )
     };
-    let t888 = mul_add(
-        p.a1_q5_inertia_xx,
-        t742,
-        mul_add(p.a1_q5_inertia_yy, -t53, p.a1_q5_inertia_zz * t53),
-    )
-        + mul_add(s_a1_q6, -t828, c_a1_q6 * t826);
-    let t889 = s_a1_q5 * t888;
-    let t890 = mul_add(
-        p.a1_q5_inertia_yy,
-        t743,
-        mul_add(p.a1_q5_inertia_zz, -t52, p.a1_q5_inertia_xx * t52),
-    )
-        + mul_add(0.00000000000000006123233995736766, t827 + t829, t830);
-    let t891 = c_a1_q5 * t890;
-    let t892 = mul_add(
-        p.a1_q5_inertia_zz,
-        t741,
-        mul_add(p.a1_q5_inertia_xx, -t51, p.a1_q5_inertia_yy * t51),
-    )
-        + (mul_add(0.00000000000000006123233995736766, t830, -t827) - t829);
-    let t893 = mul_add(s_a1_q5, -t885, c_a1_q5 * t883);
-    let t894 = mul_add(0.00000000000000006123233995736766, t884 + t886, -t887);
-    let t895 = mul_add(p.a1_q4_mass, t799, t893);
-    let t896 = s_a1_q4 * t895;
-    let t897 = mul_add(p.a1_q4_mass, t800, t894);
-    let t898 = c_a1_q4 * t897;
-    let t899 = mul_add(
-        p.a1_q4_mass,
-        t737 + mul_add(p.a1_q4_com_z, -t42, -p.a1_q4_com_z * t44),
-        mul_add(0.00000000000000006123233995736766, t887, t884) + t886,
-    );
-    let t900 = mul_add(
-        -t800,
-        t50,
-        mul_add(
-            p.a1_q4_inertia_xx,
-            t733,
-            mul_add(p.a1_q4_inertia_yy, -t46, p.a1_q4_inertia_zz * t46),
-        ),
-    )
-        + mul_add(p.a1_q5_origin_z, -t894, mul_add(s_a1_q5, -t890, c_a1_q5 * t888));
-    let t901 = s_a1_q4 * t900;
-    let t902 = mul_add(
-        t799,
-        t50,
-        mul_add(
-            p.a1_q4_inertia_yy,
-            t734,
-            mul_add(p.a1_q4_inertia_zz, -t45, p.a1_q4_inertia_xx * t45),
-        ),
-    )
-        + mul_add(
-            p.a1_q5_origin_z,
-            t893,
-            mul_add(0.00000000000000006123233995736766, t889 + t891, -t892),
-        );
-    let t903 = c_a1_q4 * t902;
-    let t904 = mul_add(
-        p.a1_q4_inertia_zz,
-        t732,
-        mul_add(p.a1_q4_inertia_xx, -t43, p.a1_q4_inertia_yy * t43),
-    )
-        + (mul_add(0.00000000000000006123233995736766, t892, t889) + t891);
-    let t905 = mul_add(s_a1_q4, -t897, c_a1_q4 * t895);
-    let t906 = mul_add(0.00000000000000006123233995736766, t896 + t898, t899);
-    let t907 = mul_add(0.00000000000000006123233995736766, t899, -t896) - t898;
-    let t908 = mul_add(p.a1_q3_mass, t796, t905);
-    let t909 = mul_add(p.a1_q3_mass, t797, t906);
-    let t910 = mul_add(p.a1_q3_mass, t798, t907);
-    let t911 = (mul_add(t797, -t40, t798 * t39)
-            + mul_add(
-                p.a1_q3_inertia_xx,
-                t725,
-                mul_add(p.a1_q3_inertia_yy, -t36, p.a1_q3_inertia_zz * t36),
-            ))
-        + mul_add(p.a1_q4_origin_z, -t906, mul_add(s_a1_q4, -t902, c_a1_q4 * t900));
-    let t912 = mul_add(
-        t796,
-        t40,
-        mul_add(
-            p.a1_q3_inertia_yy,
-            t726,
-            mul_add(p.a1_q3_inertia_zz, -t35, p.a1_q3_inertia_xx * t35),
-        ),
-    )
-        + (mul_add(0.00000000000000006123233995736766, t901 + t903, t904)
-                + mul_add(p.a1_q4_origin_x, -t907, p.a1_q4_origin_z * t905));
-    let t913 = mul_add(
-        -t796,
-        t39,
-        mul_add(
-            p.a1_q3_inertia_zz,
-            t716,
-            mul_add(p.a1_q3_inertia_xx, -t33, p.a1_q3_inertia_yy * t33),
-        ),
-    )
-        + mul_add(
-            p.a1_q4_origin_x,
-            t906,
-            mul_add(0.00000000000000006123233995736766, t904, -t901) - t903,
-        );
-    let t914 = mul_add(c_a1_q3, t909, s_a1_q3 * t908);
-    let t915 = mul_add(p.a1_q2_mass, t793, mul_add(s_a1_q3, -t909, c_a1_q3 * t908));
-    let t916 = s_a1_q2 * t915;
-    let t917 = mul_add(p.a1_q2_mass, t794, t914);
-    let t918 = c_a1_q2 * t917;
-    let t919 = mul_add(p.a1_q2_mass, t795, t910);
-    let t920 = (mul_add(t794, -t31, t795 * t30)
-            + mul_add(
-                p.a1_q2_inertia_xx,
-                t717,
-                mul_add(p.a1_q2_inertia_yy, -t24, p.a1_q2_inertia_zz * t24),
-            ))
-        + mul_add(s_a1_q3, -t912, c_a1_q3 * t911);
-    let t921 = s_a1_q2 * t920;
-    let t922 = (mul_add(t795, -t29, t793 * t31)
-            + mul_add(
-                p.a1_q2_inertia_yy,
-                t718,
-                mul_add(p.a1_q2_inertia_zz, -t23, p.a1_q2_inertia_xx * t23),
-            ))
-        + mul_add(p.a1_q3_origin_x, -t910, mul_add(c_a1_q3, t912, s_a1_q3 * t911));
-    let t923 = c_a1_q2 * t922;
-    let t924 = (mul_add(t793, -t30, t794 * t29)
-            + mul_add(
-                p.a1_q2_inertia_zz,
-                t716,
-                mul_add(p.a1_q2_inertia_xx, -t22, p.a1_q2_inertia_yy * t22),
-            ))
-        + mul_add(p.a1_q3_origin_x, t914, t913);
-    let t925 = mul_add(s_a1_q2, -t917, c_a1_q2 * t915);
-    let t926 = mul_add(0.00000000000000006123233995736766, t916 + t918, -t919);
-    let t927 = mul_add(0.00000000000000006123233995736766, t919, t916) + t918;
-    let t928 = mul_add(
-        p.a1_q1_inertia_zz,
-        t19,
-        mul_add(p.a1_q2_origin_z, -t926, mul_add(s_a1_q2, -t922, c_a1_q2 * t920)),
-    );
-    let t929 = mul_add(
-        -p.a1_q1_inertia_zz,
-        t18,
-        mul_add(
-            p.a1_q2_origin_z,
-            t925,
-            mul_add(0.00000000000000006123233995736766, t921 + t923, -t924),
-        ),
-    );
-    let t930 = mul_add(
-        p.a1_q1_inertia_zz,
-        t707,
-        mul_add(0.00000000000000006123233995736766, t924, t921) + t923,
-    );
-    let t931 = mul_add(s_a1_q1, -t926, c_a1_q1 * t925);
-    let t932 = mul_add(c_a1_q1, t926, s_a1_q1 * t925);
-    let t933 = t881 + t931;
-    let t934 = t882 + t932;
-    let t935 = t877 + t927;
-    let t936 = (mul_add(
-            p.platform_inertia_xx,
-            t706,
-            mul_add(p.platform_inertia_yy, -t11, p.platform_inertia_zz * t11),
-        )
-            + (mul_add(s_a2_q1, -t879, c_a2_q1 * t878)
-                    + mul_add(p.a2_mount_z, -t882, p.a2_mount_y * t877)))
-        + (mul_add(s_a1_q1, -t929, c_a1_q1 * t928)
-                + mul_add(p.a1_mount_z, -t932, p.a1_mount_y * t927));
-    let t937 = (mul_add(
-            p.platform_inertia_yy,
-            t704,
-            mul_add(p.platform_inertia_zz, -t9, p.platform_inertia_xx * t9),
-        )
-            + (mul_add(c_a2_q1, t879, s_a2_q1 * t878)
-                    + mul_add(p.a2_mount_x, -t877, p.a2_mount_z * t881)))
-        + (mul_add(c_a1_q1, t929, s_a1_q1 * t928)
-                + mul_add(p.a1_mount_x, -t927, p.a1_mount_z * t931));
-    let t938 = (mul_add(
-            p.platform_inertia_zz,
-            t707,
-            mul_add(p.platform_inertia_xx, -t10, p.platform_inertia_yy * t10),
-        )
-            + (t880 + mul_add(p.a2_mount_y, -t881, p.a2_mount_x * t882)))
-        + (t930 + mul_add(p.a1_mount_y, -t931, p.a1_mount_x * t932));
-    let t939 = mul_add(s_pitch, t935, c_pitch * t933);
-    let t940 = mul_add(s_pitch, -t933, c_pitch * t935);
-    let t941 = mul_add(s_roll, -t940, c_roll * t934);
-    let mut h_0_0 = t458;
-    let mut h_1_0 = 0.0;
-    let mut h_1_1 = t458;
-    let mut h_2_0 = 0.0;
-    let mut h_2_1 = 0.0;
-    let mut h_2_2 = t458;
-    let mut h_3_0 = mul_add(c_yaw, -t471, -s_yaw * t463);
-    let mut h_3_1 = mul_add(s_yaw, -t471, c_yaw * t463);
-    let mut h_3_2 = 0.0;
-    let mut h_3_3 = mul_add(
-        c_roll,
-        mul_add(
-            c_roll,
-            mul_add(
-                s_pitch,
-                -mul_add(s_pitch, -t452, t468),
-                c_pitch * mul_add(c_pitch, t457, -t465),
-            ),
-            s_roll * t470,
-        ),
-        s_roll * t472,
-    );
-    let mut h_4_0 = -s_yaw * t473;
-    let mut h_4_1 = c_yaw * t473;
-    let mut h_4_2 = t471;
-    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t466, c_pitch * t469), s_roll * t467);
-    let mut h_4_4 = mul_add(s_pitch, t469, c_pitch * t466);
-    let mut h_5_0 = mul_add(s_yaw, t475, c_yaw * t464);
-    let mut h_5_1 = mul_add(c_yaw, -t475, s_yaw * t464);
-    let mut h_5_2 = c_roll * t474;
-    let mut h_5_3 = t472;
-    let mut h_5_4 = t467;
-    let mut h_5_5 = t455;
-    let mut h_6_0 = mul_add(s_yaw, -t480, t476 * t5);
-    let mut h_6_1 = mul_add(c_yaw, t480, t476 * t6);
-    let mut h_6_2 = mul_add(t476, -t7, s_roll * t440);
-    let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t477, c_pitch * t479), s_roll * t478);
-    let mut h_6_4 = mul_add(s_pitch, t479, c_pitch * t477);
-    let mut h_6_5 = t478;
-    let mut h_6_6 = t439;
-    let mut h_7_0 = mul_add(s_yaw, -t492, c_yaw * t490);
-    let mut h_7_1 = mul_add(c_yaw, t492, s_yaw * t490);
-    let mut h_7_2 = mul_add(c_roll, t491, s_roll * t486);
-    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t487, c_pitch * t489), s_roll * t488);
-    let mut h_7_4 = mul_add(s_pitch, t489, c_pitch * t487);
-    let mut h_7_5 = t488;
-    let mut h_7_6 = t431;
-    let mut h_7_7 = t405;
-    let mut h_8_0 = mul_add(s_yaw, -t509, c_yaw * t507);
-    let mut h_8_1 = mul_add(c_yaw, t509, s_yaw * t507);
-    let mut h_8_2 = mul_add(c_roll, t508, s_roll * t503);
-    let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t504, c_pitch * t506), s_roll * t505);
-    let mut h_8_4 = mul_add(s_pitch, t506, c_pitch * t504);
-    let mut h_8_5 = t505;
-    let mut h_8_6 = t499;
-    let mut h_8_7 = t495;
-    let mut h_8_8 = t378;
-    let mut h_9_0 = mul_add(s_yaw, -t539, c_yaw * t537);
-    let mut h_9_1 = mul_add(c_yaw, t539, s_yaw * t537);
-    let mut h_9_2 = mul_add(c_roll, t538, s_roll * t533);
-    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t534, c_pitch * t536), s_roll * t535);
-    let mut h_9_4 = mul_add(s_pitch, t536, c_pitch * t534);
-    let mut h_9_5 = t535;
-    let mut h_9_6 = t529;
-    let mut h_9_7 = t525;
-    let mut h_9_8 = t516;
-    let mut h_9_9 = t346;
-    let h_10_0 = mul_add(s_yaw, -t573, c_yaw * t571);
-    let h_10_1 = mul_add(c_yaw, t573, s_yaw * t571);
-    let h_10_2 = mul_add(c_roll, t572, s_roll * t567);
-    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t568, c_pitch * t570), s_roll * t569);
-    let mut h_10_4 = mul_add(s_pitch, t570, c_pitch * t568);
-    let mut h_10_5 = t569;
-    let mut h_10_6 = t563;
-    let mut h_10_7 = t559;
-    let mut h_10_8 = t550;
-    let mut h_10_9 = t333;
-    let mut h_10_10 = t316;
-    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t588, c_pitch * t587), s_roll * t589);
-    let h_11_4 = mul_add(s_pitch, t587, c_pitch * t588);
-    let h_11_5 = t589;
-    let h_11_6 = t587;
-    let h_11_7 = t580;
-    let h_11_8 = t580;
-    let h_11_9 = t576;
-    let h_11_10 = t301;
-    let h_11_11 = t143;
-    let mut h_12_0 = mul_add(s_yaw, -t594, t590 * t5);
-    let mut h_12_1 = mul_add(c_yaw, t594, t590 * t6);
-    let mut h_12_2 = mul_add(t590, -t7, s_roll * t289);
-    let mut h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t591, c_pitch * t593), s_roll * t592);
-    let mut h_12_4 = mul_add(s_pitch, t593, c_pitch * t591);
-    let mut h_12_5 = t592;
-    let mut h_12_12 = t288;
-    let mut h_13_0 = mul_add(s_yaw, -t606, c_yaw * t604);
-    let mut h_13_1 = mul_add(c_yaw, t606, s_yaw * t604);
-    let mut h_13_2 = mul_add(c_roll, t605, s_roll * t600);
-    let mut h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t601, c_pitch * t603), s_roll * t602);
-    let mut h_13_4 = mul_add(s_pitch, t603, c_pitch * t601);
-    let mut h_13_5 = t602;
-    let mut h_13_12 = t280;
-    let mut h_13_13 = t254;
-    let mut h_14_0 = mul_add(s_yaw, -t623, c_yaw * t621);
-    let mut h_14_1 = mul_add(c_yaw, t623, s_yaw * t621);
-    let mut h_14_2 = mul_add(c_roll, t622, s_roll * t617);
-    let mut h_14_3 = mul_add(c_roll, mul_add(s_pitch, -t618, c_pitch * t620), s_roll * t619);
-    let mut h_14_4 = mul_add(s_pitch, t620, c_pitch * t618);
-    let mut h_14_5 = t619;
-    let mut h_14_12 = t613;
-    let mut h_14_13 = t609;
-    let mut h_14_14 = t227;
-    let mut h_15_0 = mul_add(s_yaw, -t653, c_yaw * t651);
-    let mut h_15_1 = mul_add(c_yaw, t653, s_yaw * t651);
-    let mut h_15_2 = mul_add(c_roll, t652, s_roll * t647);
-    let mut h_15_3 = mul_add(c_roll, mul_add(s_pitch, -t648, c_pitch * t650), s_roll * t649);
-    let mut h_15_4 = mul_add(s_pitch, t650, c_pitch * t648);
-    let mut h_15_5 = t649;
-    let mut h_15_12 = t643;
-    let mut h_15_13 = t639;
-    let mut h_15_14 = t630;
-    let mut h_15_15 = t195;
-    let h_16_0 = mul_add(s_yaw, -t687, c_yaw * t685);
-    let h_16_1 = mul_add(c_yaw, t687, s_yaw * t685);
-    let h_16_2 = mul_add(c_roll, t686, s_roll * t681);
-    let mut h_16_3 = mul_add(c_roll, mul_add(s_pitch, -t682, c_pitch * t684), s_roll * t683);
-    let mut h_16_4 = mul_add(s_pitch, t684, c_pitch * t682);
-    let mut h_16_5 = t683;
-    let mut h_16_12 = t677;
-    let mut h_16_13 = t673;
-    let mut h_16_14 = t664;
-    let mut h_16_15 = t182;
-    let mut h_16_16 = t164;
-    let h_17_3 = mul_add(c_roll, mul_add(s_pitch, -t702, c_pitch * t701), s_roll * t703);
-    let h_17_4 = mul_add(s_pitch, t701, c_pitch * t702);
-    let h_17_5 = t703;
-    let h_17_12 = t701;
-    let h_17_13 = t694;
-    let h_17_14 = t694;
-    let h_17_15 = t690;
-    let h_17_16 = t149;
-    let h_17_17 = p.a2_q6_inertia_zz;
-    let inv_d_17 = 1.0 / h_17_17;
-    let l_17_16 = h_17_16 * inv_d_17;
-    h_16_16 = mul_add(l_17_16, -h_17_16, h_16_16);
-    h_16_15 = mul_add(l_17_16, -h_17_15, h_16_15);
-    h_16_14 = mul_add(l_17_16, -h_17_14, h_16_14);
-    h_16_13 = mul_add(l_17_16, -h_17_13, h_16_13);
-    h_16_12 = mul_add(l_17_16, -h_17_12, h_16_12);
-    h_16_5 = mul_add(l_17_16, -h_17_5, h_16_5);
-    h_16_4 = mul_add(l_17_16, -h_17_4, h_16_4);
-    h_16_3 = mul_add(l_17_16, -h_17_3, h_16_3);
-    let l_17_15 = h_17_15 * inv_d_17;
-    h_15_15 = mul_add(l_17_15, -h_17_15, h_15_15);
-    h_15_14 = mul_add(l_17_15, -h_17_14, h_15_14);
-    h_15_13 = mul_add(l_17_15, -h_17_13, h_15_13);
-    h_15_12 = mul_add(l_17_15, -h_17_12, h_15_12);
-    h_15_5 = mul_add(l_17_15, -h_17_5, h_15_5);
-    h_15_4 = mul_add(l_17_15, -h_17_4, h_15_4);
-    h_15_3 = mul_add(l_17_15, -h_17_3, h_15_3);
-    let l_17_14 = h_17_14 * inv_d_17;
-    h_14_14 = mul_add(l_17_14, -h_17_14, h_14_14);
-    h_14_13 = mul_add(l_17_14, -h_17_13, h_14_13);
-    h_14_12 = mul_add(l_17_14, -h_17_12, h_14_12);
-    h_14_5 = mul_add(l_17_14, -h_17_5, h_14_5);
-    h_14_4 = mul_add(l_17_14, -h_17_4, h_14_4);
-    h_14_3 = mul_add(l_17_14, -h_17_3, h_14_3);
-    let l_17_13 = h_17_13 * inv_d_17;
-    h_13_13 = mul_add(l_17_13, -h_17_13, h_13_13);
-    h_13_12 = mul_add(l_17_13, -h_17_12, h_13_12);
-    h_13_5 = mul_add(l_17_13, -h_17_5, h_13_5);
-    h_13_4 = mul_add(l_17_13, -h_17_4, h_13_4);
-    h_13_3 = mul_add(l_17_13, -h_17_3, h_13_3);
-    let l_17_12 = h_17_12 * inv_d_17;
-    h_12_12 = mul_add(l_17_12, -h_17_12, h_12_12);
-    h_12_5 = mul_add(l_17_12, -h_17_5, h_12_5);
-    h_12_4 = mul_add(l_17_12, -h_17_4, h_12_4);
-    h_12_3 = mul_add(l_17_12, -h_17_3, h_12_3);
-    let l_17_5 = h_17_5 * inv_d_17;
-    h_5_5 = mul_add(l_17_5, -h_17_5, h_5_5);
-    h_5_4 = mul_add(l_17_5, -h_17_4, h_5_4);
-    h_5_3 = mul_add(l_17_5, -h_17_3, h_5_3);
-    let l_17_4 = h_17_4 * inv_d_17;
-    h_4_4 = mul_add(l_17_4, -h_17_4, h_4_4);
-    h_4_3 = mul_add(l_17_4, -h_17_3, h_4_3);
-    let l_17_3 = h_17_3 * inv_d_17;
-    h_3_3 = mul_add(l_17_3, -h_17_3, h_3_3);
-    let inv_d_16 = 1.0 / h_16_16;
-    let l_16_15 = h_16_15 * inv_d_16;
-    h_15_15 = mul_add(l_16_15, -h_16_15, h_15_15);
-    h_15_14 = mul_add(l_16_15, -h_16_14, h_15_14);
-    h_15_13 = mul_add(l_16_15, -h_16_13, h_15_13);
-    h_15_12 = mul_add(l_16_15, -h_16_12, h_15_12);
-    h_15_5 = mul_add(l_16_15, -h_16_5, h_15_5);
-    h_15_4 = mul_add(l_16_15, -h_16_4, h_15_4);
-    h_15_3 = mul_add(l_16_15, -h_16_3, h_15_3);
-    h_15_2 = mul_add(l_16_15, -h_16_2, h_15_2);
-    h_15_1 = mul_add(l_16_15, -h_16_1, h_15_1);
-    h_15_0 = mul_add(l_16_15, -h_16_0, h_15_0);
-    let l_16_14 = h_16_14 * inv_d_16;
-    h_14_14 = mul_add(l_16_14, -h_16_14, h_14_14);
-    h_14_13 = mul_add(l_16_14, -h_16_13, h_14_13);
-    h_14_12 = mul_add(l_16_14, -h_16_12, h_14_12);
-    h_14_5 = mul_add(l_16_14, -h_16_5, h_14_5);
-    h_14_4 = mul_add(l_16_14, -h_16_4, h_14_4);
-    h_14_3 = mul_add(l_16_14, -h_16_3, h_14_3);
-    h_14_2 = mul_add(l_16_14, -h_16_2, h_14_2);
-    h_14_1 = mul_add(l_16_14, -h_16_1, h_14_1);
-    h_14_0 = mul_add(l_16_14, -h_16_0, h_14_0);
-    let l_16_13 = h_16_13 * inv_d_16;
-    h_13_13 = mul_add(l_16_13, -h_16_13, h_13_13);
-    h_13_12 = mul_add(l_16_13, -h_16_12, h_13_12);
-    h_13_5 = mul_add(l_16_13, -h_16_5, h_13_5);
-    h_13_4 = mul_add(l_16_13, -h_16_4, h_13_4);
-    h_13_3 = mul_add(l_16_13, -h_16_3, h_13_3);
-    h_13_2 = mul_add(l_16_13, -h_16_2, h_13_2);
-    h_13_1 = mul_add(l_16_13, -h_16_1, h_13_1);
-    h_13_0 = mul_add(l_16_13, -h_16_0, h_13_0);
-    let l_16_12 = h_16_12 * inv_d_16;
-    h_12_12 = mul_add(l_16_12, -h_16_12, h_12_12);
-    h_12_5 = mul_add(l_16_12, -h_16_5, h_12_5);
-    h_12_4 = mul_add(l_16_12, -h_16_4, h_12_4);
-    h_12_3 = mul_add(l_16_12, -h_16_3, h_12_3);
-    h_12_2 = mul_add(l_16_12, -h_16_2, h_12_2);
-    h_12_1 = mul_add(l_16_12, -h_16_1, h_12_1);
-    h_12_0 = mul_add(l_16_12, -h_16_0, h_12_0);
-    let l_16_5 = h_16_5 * inv_d_16;
-    h_5_5 = mul_add(l_16_5, -h_16_5, h_5_5);
-    h_5_4 = mul_add(l_16_5, -h_16_4, h_5_4);
-    h_5_3 = mul_add(l_16_5, -h_16_3, h_5_3);
-    h_5_2 = mul_add(l_16_5, -h_16_2, h_5_2);
-    h_5_1 = mul_add(l_16_5, -h_16_1, h_5_1);
-    h_5_0 = mul_add(l_16_5, -h_16_0, h_5_0);
-    let l_16_4 = h_16_4 * inv_d_16;
-    h_4_4 = mul_add(l_16_4, -h_16_4, h_4_4);
-    h_4_3 = mul_add(l_16_4, -h_16_3, h_4_3);
-    h_4_2 = mul_add(l_16_4, -h_16_2, h_4_2);
-    h_4_1 = mul_add(l_16_4, -h_16_1, h_4_1);
-    h_4_0 = mul_add(l_16_4, -h_16_0, h_4_0);
-    let l_16_3 = h_16_3 * inv_d_16;
-    h_3_3 = mul_add(l_16_3, -h_16_3, h_3_3);
-    h_3_2 = mul_add(l_16_3, -h_16_2, h_3_2);
-    h_3_1 = mul_add(l_16_3, -h_16_1, h_3_1);
-    h_3_0 = mul_add(l_16_3, -h_16_0, h_3_0);
-    let l_16_2 = h_16_2 * inv_d_16;
-    h_2_2 = mul_add(l_16_2, -h_16_2, h_2_2);
-    h_2_1 = mul_add(l_16_2, -h_16_1, h_2_1);
-    h_2_0 = mul_add(l_16_2, -h_16_0, h_2_0);
-    let l_16_1 = h_16_1 * inv_d_16;
-    h_1_1 = mul_add(l_16_1, -h_16_1, h_1_1);
-    h_1_0 = mul_add(l_16_1, -h_16_0, h_1_0);
-    let l_16_0 = h_16_0 * inv_d_16;
-    h_0_0 = mul_add(l_16_0, -h_16_0, h_0_0);
-    let inv_d_15 = 1.0 / h_15_15;
-    let l_15_14 = h_15_14 * inv_d_15;
-    h_14_14 = mul_add(l_15_14, -h_15_14, h_14_14);
-    h_14_13 = mul_add(l_15_14, -h_15_13, h_14_13);
-    h_14_12 = mul_add(l_15_14, -h_15_12, h_14_12);
-    h_14_5 = mul_add(l_15_14, -h_15_5, h_14_5);
-    h_14_4 = mul_add(l_15_14, -h_15_4, h_14_4);
-    h_14_3 = mul_add(l_15_14, -h_15_3, h_14_3);
-    h_14_2 = mul_add(l_15_14, -h_15_2, h_14_2);
-    h_14_1 = mul_add(l_15_14, -h_15_1, h_14_1);
-    h_14_0 = mul_add(l_15_14, -h_15_0, h_14_0);
-    let l_15_13 = h_15_13 * inv_d_15;
-    h_13_13 = mul_add(l_15_13, -h_15_13, h_13_13);
-    h_13_12 = mul_add(l_15_13, -h_15_12, h_13_12);
-    h_13_5 = mul_add(l_15_13, -h_15_5, h_13_5);
-    h_13_4 = mul_add(l_15_13, -h_15_4, h_13_4);
-    h_13_3 = mul_add(l_15_13, -h_15_3, h_13_3);
-    h_13_2 = mul_add(l_15_13, -h_15_2, h_13_2);
-    h_13_1 = mul_add(l_15_13, -h_15_1, h_13_1);
-    h_13_0 = mul_add(l_15_13, -h_15_0, h_13_0);
-    let l_15_12 = h_15_12 * inv_d_15;
-    h_12_12 = mul_add(l_15_12, -h_15_12, h_12_12);
-    h_12_5 = mul_add(l_15_12, -h_15_5, h_12_5);
-    h_12_4 = mul_add(l_15_12, -h_15_4, h_12_4);
-    h_12_3 = mul_add(l_15_12, -h_15_3, h_12_3);
-    h_12_2 = mul_add(l_15_12, -h_15_2, h_12_2);
-    h_12_1 = mul_add(l_15_12, -h_15_1, h_12_1);
-    h_12_0 = mul_add(l_15_12, -h_15_0, h_12_0);
-    let l_15_5 = h_15_5 * inv_d_15;
-    h_5_5 = mul_add(l_15_5, -h_15_5, h_5_5);
-    h_5_4 = mul_add(l_15_5, -h_15_4, h_5_4);
-    h_5_3 = mul_add(l_15_5, -h_15_3, h_5_3);
-    h_5_2 = mul_add(l_15_5, -h_15_2, h_5_2);
-    h_5_1 = mul_add(l_15_5, -h_15_1, h_5_1);
-    h_5_0 = mul_add(l_15_5, -h_15_0, h_5_0);
-    let l_15_4 = h_15_4 * inv_d_15;
-    h_4_4 = mul_add(l_15_4, -h_15_4, h_4_4);
-    h_4_3 = mul_add(l_15_4, -h_15_3, h_4_3);
-    h_4_2 = mul_add(l_15_4, -h_15_2, h_4_2);
-    h_4_1 = mul_add(l_15_4, -h_15_1, h_4_1);
-    h_4_0 = mul_add(l_15_4, -h_15_0, h_4_0);
-    let l_15_3 = h_15_3 * inv_d_15;
-    h_3_3 = mul_add(l_15_3, -h_15_3, h_3_3);
-    h_3_2 = mul_add(l_15_3, -h_15_2, h_3_2);
-    h_3_1 = mul_add(l_15_3, -h_15_1, h_3_1);
-    h_3_0 = mul_add(l_15_3, -h_15_0, h_3_0);
-    let l_15_2 = h_15_2 * inv_d_15;
-    h_2_2 = mul_add(l_15_2, -h_15_2, h_2_2);
-    h_2_1 = mul_add(l_15_2, -h_15_1, h_2_1);
-    h_2_0 = mul_add(l_15_2, -h_15_0, h_2_0);
-    let l_15_1 = h_15_1 * inv_d_15;
-    h_1_1 = mul_add(l_15_1, -h_15_1, h_1_1);
-    h_1_0 = mul_add(l_15_1, -h_15_0, h_1_0);
-    let l_15_0 = h_15_0 * inv_d_15;
-    h_0_0 = mul_add(l_15_0, -h_15_0, h_0_0);
-    let inv_d_14 = 1.0 / h_14_14;
-    let l_14_13 = h_14_13 * inv_d_14;
-    h_13_13 = mul_add(l_14_13, -h_14_13, h_13_13);
-    h_13_12 = mul_add(l_14_13, -h_14_12, h_13_12);
-    h_13_5 = mul_add(l_14_13, -h_14_5, h_13_5);
-    h_13_4 = mul_add(l_14_13, -h_14_4, h_13_4);
-    h_13_3 = mul_add(l_14_13, -h_14_3, h_13_3);
-    h_13_2 = mul_add(l_14_13, -h_14_2, h_13_2);
-    h_13_1 = mul_add(l_14_13, -h_14_1, h_13_1);
-    h_13_0 = mul_add(l_14_13, -h_14_0, h_13_0);
-    let l_14_12 = h_14_12 * inv_d_14;
-    h_12_12 = mul_add(l_14_12, -h_14_12, h_12_12);
-    h_12_5 = mul_add(l_14_12, -h_14_5, h_12_5);
-    h_12_4 = mul_add(l_14_12, -h_14_4, h_12_4);
-    h_12_3 = mul_add(l_14_12, -h_14_3, h_12_3);
-    h_12_2 = mul_add(l_14_12, -h_14_2, h_12_2);
-    h_12_1 = mul_add(l_14_12, -h_14_1, h_12_1);
-    h_12_0 = mul_add(l_14_12, -h_14_0, h_12_0);
-    let l_14_5 = h_14_5 * inv_d_14;
-    h_5_5 = mul_add(l_14_5, -h_14_5, h_5_5);
-    h_5_4 = mul_add(l_14_5, -h_14_4, h_5_4);
-    h_5_3 = mul_add(l_14_5, -h_14_3, h_5_3);
-    h_5_2 = mul_add(l_14_5, -h_14_2, h_5_2);
-    h_5_1 = mul_add(l_14_5, -h_14_1, h_5_1);
-    h_5_0 = mul_add(l_14_5, -h_14_0, h_5_0);
-    let l_14_4 = h_14_4 * inv_d_14;
-    h_4_4 = mul_add(l_14_4, -h_14_4, h_4_4);
-    h_4_3 = mul_add(l_14_4, -h_14_3, h_4_3);
-    h_4_2 = mul_add(l_14_4, -h_14_2, h_4_2);
-    h_4_1 = mul_add(l_14_4, -h_14_1, h_4_1);
-    h_4_0 = mul_add(l_14_4, -h_14_0, h_4_0);
-    let l_14_3 = h_14_3 * inv_d_14;
-    h_3_3 = mul_add(l_14_3, -h_14_3, h_3_3);
-    h_3_2 = mul_add(l_14_3, -h_14_2, h_3_2);
-    h_3_1 = mul_add(l_14_3, -h_14_1, h_3_1);
-    h_3_0 = mul_add(l_14_3, -h_14_0, h_3_0);
-    let l_14_2 = h_14_2 * inv_d_14;
-    h_2_2 = mul_add(l_14_2, -h_14_2, h_2_2);
-    h_2_1 = mul_add(l_14_2, -h_14_1, h_2_1);
-    h_2_0 = mul_add(l_14_2, -h_14_0, h_2_0);
-    let l_14_1 = h_14_1 * inv_d_14;
-    h_1_1 = mul_add(l_14_1, -h_14_1, h_1_1);
-    h_1_0 = mul_add(l_14_1, -h_14_0, h_1_0);
-    let l_14_0 = h_14_0 * inv_d_14;
-    h_0_0 = mul_add(l_14_0, -h_14_0, h_0_0);
-    let inv_d_13 = 1.0 / h_13_13;
-    let l_13_12 = h_13_12 * inv_d_13;
-    h_12_12 = mul_add(l_13_12, -h_13_12, h_12_12);
-    h_12_5 = mul_add(l_13_12, -h_13_5, h_12_5);
-    h_12_4 = mul_add(l_13_12, -h_13_4, h_12_4);
-    h_12_3 = mul_add(l_13_12, -h_13_3, h_12_3);
-    h_12_2 = mul_add(l_13_12, -h_13_2, h_12_2);
-    h_12_1 = mul_add(l_13_12, -h_13_1, h_12_1);
-    h_12_0 = mul_add(l_13_12, -h_13_0, h_12_0);
-    let l_13_5 = h_13_5 * inv_d_13;
-    h_5_5 = mul_add(l_13_5, -h_13_5, h_5_5);
-    h_5_4 = mul_add(l_13_5, -h_13_4, h_5_4);
-    h_5_3 = mul_add(l_13_5, -h_13_3, h_5_3);
-    h_5_2 = mul_add(l_13_5, -h_13_2, h_5_2);
-    h_5_1 = mul_add(l_13_5, -h_13_1, h_5_1);
-    h_5_0 = mul_add(l_13_5, -h_13_0, h_5_0);
-    let l_13_4 = h_13_4 * inv_d_13;
-    h_4_4 = mul_add(l_13_4, -h_13_4, h_4_4);
-    h_4_3 = mul_add(l_13_4, -h_13_3, h_4_3);
-    h_4_2 = mul_add(l_13_4, -h_13_2, h_4_2);
-    h_4_1 = mul_add(l_13_4, -h_13_1, h_4_1);
-    h_4_0 = mul_add(l_13_4, -h_13_0, h_4_0);
-    let l_13_3 = h_13_3 * inv_d_13;
-    h_3_3 = mul_add(l_13_3, -h_13_3, h_3_3);
-    h_3_2 = mul_add(l_13_3, -h_13_2, h_3_2);
-    h_3_1 = mul_add(l_13_3, -h_13_1, h_3_1);
-    h_3_0 = mul_add(l_13_3, -h_13_0, h_3_0);
-    let l_13_2 = h_13_2 * inv_d_13;
-    h_2_2 = mul_add(l_13_2, -h_13_2, h_2_2);
-    h_2_1 = mul_add(l_13_2, -h_13_1, h_2_1);
-    h_2_0 = mul_add(l_13_2, -h_13_0, h_2_0);
-    let l_13_1 = h_13_1 * inv_d_13;
-    h_1_1 = mul_add(l_13_1, -h_13_1, h_1_1);
-    h_1_0 = mul_add(l_13_1, -h_13_0, h_1_0);
-    let l_13_0 = h_13_0 * inv_d_13;
-    h_0_0 = mul_add(l_13_0, -h_13_0, h_0_0);
-    let inv_d_12 = 1.0 / h_12_12;
-    let l_12_5 = h_12_5 * inv_d_12;
-    h_5_5 = mul_add(l_12_5, -h_12_5, h_5_5);
-    h_5_4 = mul_add(l_12_5, -h_12_4, h_5_4);
-    h_5_3 = mul_add(l_12_5, -h_12_3, h_5_3);
-    h_5_2 = mul_add(l_12_5, -h_12_2, h_5_2);
-    h_5_1 = mul_add(l_12_5, -h_12_1, h_5_1);
-    h_5_0 = mul_add(l_12_5, -h_12_0, h_5_0);
-    let l_12_4 = h_12_4 * inv_d_12;
-    h_4_4 = mul_add(l_12_4, -h_12_4, h_4_4);
-    h_4_3 = mul_add(l_12_4, -h_12_3, h_4_3);
-    h_4_2 = mul_add(l_12_4, -h_12_2, h_4_2);
-    h_4_1 = mul_add(l_12_4, -h_12_1, h_4_1);
-    h_4_0 = mul_add(l_12_4, -h_12_0, h_4_0);
-    let l_12_3 = h_12_3 * inv_d_12;
-    h_3_3 = mul_add(l_12_3, -h_12_3, h_3_3);
-    h_3_2 = mul_add(l_12_3, -h_12_2, h_3_2);
-    h_3_1 = mul_add(l_12_3, -h_12_1, h_3_1);
-    h_3_0 = mul_add(l_12_3, -h_12_0, h_3_0);
-    let l_12_2 = h_12_2 * inv_d_12;
-    h_2_2 = mul_add(l_12_2, -h_12_2, h_2_2);
-    h_2_1 = mul_add(l_12_2, -h_12_1, h_2_1);
-    h_2_0 = mul_add(l_12_2, -h_12_0, h_2_0);
-    let l_12_1 = h_12_1 * inv_d_12;
-    h_1_1 = mul_add(l_12_1, -h_12_1, h_1_1);
-    h_1_0 = mul_add(l_12_1, -h_12_0, h_1_0);
-    let l_12_0 = h_12_0 * inv_d_12;
-    h_0_0 = mul_add(l_12_0, -h_12_0, h_0_0);
-    let inv_d_11 = 1.0 / h_11_11;
-    let l_11_10 = h_11_10 * inv_d_11;
-    h_10_10 = mul_add(l_11_10, -h_11_10, h_10_10);
-    h_10_9 = mul_add(l_11_10, -h_11_9, h_10_9);
-    h_10_8 = mul_add(l_11_10, -h_11_8, h_10_8);
-    h_10_7 = mul_add(l_11_10, -h_11_7, h_10_7);
-    h_10_6 = mul_add(l_11_10, -h_11_6, h_10_6);
-    h_10_5 = mul_add(l_11_10, -h_11_5, h_10_5);
-    h_10_4 = mul_add(l_11_10, -h_11_4, h_10_4);
-    h_10_3 = mul_add(l_11_10, -h_11_3, h_10_3);
-    let l_11_9 = h_11_9 * inv_d_11;
-    h_9_9 = mul_add(l_11_9, -h_11_9, h_9_9);
-    h_9_8 = mul_add(l_11_9, -h_11_8, h_9_8);
-    h_9_7 = mul_add(l_11_9, -h_11_7, h_9_7);
-    h_9_6 = mul_add(l_11_9, -h_11_6, h_9_6);
-    h_9_5 = mul_add(l_11_9, -h_11_5, h_9_5);
-    h_9_4 = mul_add(l_11_9, -h_11_4, h_9_4);
-    h_9_3 = mul_add(l_11_9, -h_11_3, h_9_3);
-    let l_11_8 = h_11_8 * inv_d_11;
-    h_8_8 = mul_add(l_11_8, -h_11_8, h_8_8);
-    h_8_7 = mul_add(l_11_8, -h_11_7, h_8_7);
-    h_8_6 = mul_add(l_11_8, -h_11_6, h_8_6);
-    h_8_5 = mul_add(l_11_8, -h_11_5, h_8_5);
-    h_8_4 = mul_add(l_11_8, -h_11_4, h_8_4);
-    h_8_3 = mul_add(l_11_8, -h_11_3, h_8_3);
-    let l_11_7 = h_11_7 * inv_d_11;
-    h_7_7 = mul_add(l_11_7, -h_11_7, h_7_7);
-    h_7_6 = mul_add(l_11_7, -h_11_6, h_7_6);
-    h_7_5 = mul_add(l_11_7, -h_11_5, h_7_5);
-    h_7_4 = mul_add(l_11_7, -h_11_4, h_7_4);
-    h_7_3 = mul_add(l_11_7, -h_11_3, h_7_3);
-    let l_11_6 = h_11_6 * inv_d_11;
-    h_6_6 = mul_add(l_11_6, -h_11_6, h_6_6);
-    h_6_5 = mul_add(l_11_6, -h_11_5, h_6_5);
-    h_6_4 = mul_add(l_11_6, -h_11_4, h_6_4);
-    h_6_3 = mul_add(l_11_6, -h_11_3, h_6_3);
-    let l_11_5 = h_11_5 * inv_d_11;
-    h_5_5 = mul_add(l_11_5, -h_11_5, h_5_5);
-    h_5_4 = mul_add(l_11_5, -h_11_4, h_5_4);
-    h_5_3 = mul_add(l_11_5, -h_11_3, h_5_3);
-    let l_11_4 = h_11_4 * inv_d_11;
     h_4_4 = mul_add(l_11_4, -h_11_4, h_4_4);
     h_4_3 = mul_add(l_11_4, -h_11_3, h_4_3);
     let l_11_3 = h_11_3 * inv_d_11;
@@ -10819,173 +7883,164 @@ pub fn forward_dynamics(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -mul_add(s_yaw, -t941, c_yaw * t939) + tau_x;
-    let mut x_1 = -mul_add(c_yaw, t941, s_yaw * t939) + tau_y;
-    let mut x_2 = -((-t129 - t127 - t125 - t123) + mul_add(c_roll, t940, s_roll * t934))
-        - mul_add(-p.gravity_z, t458, -t128 - t126 - t124 - t122) + tau_z;
-    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t936, c_pitch * t938), s_roll * t937)
+    let mut x_0 = -mul_add(s_yaw, -t700, c_yaw * t698) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t700, s_yaw * t698) + tau_y;
+    let mut x_2 = -((-t128 - t126 - t124 - t122) + mul_add(c_roll, t699, s_roll * t693))
+        - mul_add(-p.gravity_z, t342, -t127 - t125 - t123 - t121) + tau_z;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t695, c_pitch * t697), s_roll * t696)
         + tau_yaw;
     let mut x_4 = -((mul_add(
                 p.front_left_point_z * t4,
-                t123,
+                t122,
                 mul_add(
                     p.front_right_point_z * t4,
-                    t125,
-                    mul_add(p.rear_left_point_z * t4, t127, p.rear_right_point_z * t4 * t129),
+                    t124,
+                    mul_add(p.rear_left_point_z * t4, t126, p.rear_right_point_z * t4 * t128),
                 ),
             )
                 - mul_add(
                     c_roll * p.rear_left_point_y,
-                    t127,
+                    t126,
                     mul_add(
                         p.rear_left_point_x * t8,
-                        t127,
+                        t126,
                         mul_add(
                             c_roll * p.rear_right_point_y,
-                            t129,
-                            p.rear_right_point_x * t8 * t129,
+                            t128,
+                            p.rear_right_point_x * t8 * t128,
                         ),
                     ),
                 )
                 - mul_add(
                     c_roll * p.front_left_point_y,
-                    t123,
+                    t122,
                     mul_add(
                         p.front_left_point_x * t8,
-                        t123,
+                        t122,
                         mul_add(
                             c_roll * p.front_right_point_y,
-                            t125,
-                            p.front_right_point_x * t8 * t125,
+                            t124,
+                            p.front_right_point_x * t8 * t124,
                         ),
                     ),
                 ))
-            + mul_add(s_pitch, t938, c_pitch * t936))
-        - (-mul_add(t464, -t1, p.gravity_z * t461)
+            + mul_add(s_pitch, t697, c_pitch * t695))
+        - (-mul_add(t348, -t1, p.gravity_z * t345)
                 + mul_add(
                     s_roll,
                     -(mul_add(
                             s_pitch * p.front_left_point_x,
-                            t122,
+                            t121,
                             mul_add(
                                 s_pitch * p.front_right_point_x,
-                                t124,
+                                t123,
                                 mul_add(
                                     s_pitch * p.rear_left_point_x,
-                                    t126,
-                                    s_pitch * p.rear_right_point_x * t128,
+                                    t125,
+                                    s_pitch * p.rear_right_point_x * t127,
                                 ),
                             ),
                         )
                             - mul_add(
                                 c_pitch * p.front_left_point_z,
-                                t122,
+                                t121,
                                 mul_add(
                                     c_pitch * p.front_right_point_z,
-                                    t124,
+                                    t123,
                                     mul_add(
                                         c_pitch * p.rear_left_point_z,
-                                        t126,
-                                        c_pitch * p.rear_right_point_z * t128,
+                                        t125,
+                                        c_pitch * p.rear_right_point_z * t127,
                                     ),
                                 ),
                             )),
                     c_roll * mul_add(
                         p.front_left_point_y,
-                        -t122,
+                        -t121,
                         mul_add(
                             p.front_right_point_y,
-                            -t124,
-                            mul_add(p.rear_left_point_y, -t126, -p.rear_right_point_y * t128),
+                            -t123,
+                            mul_add(p.rear_left_point_y, -t125, -p.rear_right_point_y * t127),
                         ),
                     ),
                 ))
         + tau_roll;
     let mut x_5 = -((mul_add(
                 p.rear_left_point_z * t7,
-                t127,
+                t126,
                 mul_add(
                     p.rear_left_point_x * t3,
-                    t127,
-                    mul_add(p.rear_right_point_z * t7, t129, p.rear_right_point_x * t3 * t129),
+                    t126,
+                    mul_add(p.rear_right_point_z * t7, t128, p.rear_right_point_x * t3 * t128),
                 ),
             )
                 + mul_add(
                     p.front_left_point_z * t7,
-                    t123,
+                    t122,
                     mul_add(
                         p.front_left_point_x * t3,
-                        t123,
+                        t122,
                         mul_add(
                             p.front_right_point_z * t7,
-                            t125,
-                            p.front_right_point_x * t3 * t125,
+                            t124,
+                            p.front_right_point_x * t3 * t124,
                         ),
                     ),
                 ))
-            + t937)
-        - (-mul_add(t12, -t462, -t13 * t459)
+            + t696)
+        - (-mul_add(t12, -t346, -t13 * t343)
                 + mul_add(
                     s_pitch,
                     -mul_add(
                         c_roll * p.front_left_point_z,
-                        -t122,
+                        -t121,
                         mul_add(
                             c_roll * p.front_right_point_z,
-                            -t124,
+                            -t123,
                             mul_add(
                                 c_roll * p.rear_left_point_z,
-                                -t126,
-                                -c_roll * p.rear_right_point_z * t128,
+                                -t125,
+                                -c_roll * p.rear_right_point_z * t127,
                             ),
                         ),
                     ),
                     c_pitch * mul_add(
                         c_roll * p.front_left_point_x,
-                        t122,
+                        t121,
                         mul_add(
                             c_roll * p.front_right_point_x,
-                            t124,
+                            t123,
                             mul_add(
                                 c_roll * p.rear_left_point_x,
-                                t126,
-                                c_roll * p.rear_right_point_x * t128,
+                                t125,
+                                c_roll * p.rear_right_point_x * t127,
                             ),
                         ),
                     ),
                 ))
         + tau_pitch;
-    let mut x_6 = -t930 + mul_add(t20, -t419, t21 * t417) + tau_a1_q1;
-    let mut x_7 = -t924 + mul_add(t25, -t412, t26 * t410) + tau_a1_q2;
-    let mut x_8 = -t913 + mul_add(t37, -t381, t38 * t374) + tau_a1_q3;
-    let mut x_9 = -t904 + mul_add(t49, -t148, -t48 * t320) + tau_a1_q4;
+    let mut x_6 = -t689 + mul_add(t20, t308, t21 * t309) + tau_a1_q1;
+    let mut x_7 = -t684 + mul_add(t25, -t307, t26 * t306) + tau_a1_q2;
+    let mut x_8 = -t677 + mul_add(t35, -t284, t36 * t277) + tau_a1_q3;
+    let mut x_9 = mul_add(mul_add(t35, -s_a1_q4, t21 * c_a1_q4), -t146, -t669) + tau_a1_q4;
     let mut x_10 = mul_add(
-        mul_add(
-            0.00000000000000006123233995736766 * t49,
-            s_a1_q5,
-            mul_add(mul_add(0.00000000000000006123233995736766, t28, t38), s_a1_q5, t48 * c_a1_q5),
-        ),
-        -t146,
-        -t892,
+        mul_add(t36, s_a1_q5, mul_add(t21, s_a1_q4, t35 * c_a1_q4) * c_a1_q5),
+        -t145,
+        -t662,
     )
         + tau_a1_q5;
-    let mut x_11 = -t830 + tau_a1_q6;
-    let mut x_12 = -t880 + mul_add(t69, -t268, t70 * t266) + tau_a2_q1;
-    let mut x_13 = -t874 + mul_add(t74, -t261, t75 * t259) + tau_a2_q2;
-    let mut x_14 = -t863 + mul_add(t85, -t230, t86 * t223) + tau_a2_q3;
-    let mut x_15 = -t854 + mul_add(t97, -t167, -t96 * t169) + tau_a2_q4;
+    let mut x_11 = -t621 + tau_a1_q6;
+    let mut x_12 = -t654 + mul_add(t68, t215, t69 * t216) + tau_a2_q1;
+    let mut x_13 = -t649 + mul_add(t73, -t214, t74 * t213) + tau_a2_q2;
+    let mut x_14 = -t642 + mul_add(t83, -t191, t84 * t184) + tau_a2_q3;
+    let mut x_15 = mul_add(mul_add(t83, -s_a2_q4, t69 * c_a2_q4), -t156, -t634) + tau_a2_q4;
     let mut x_16 = mul_add(
-        mul_add(
-            0.00000000000000006123233995736766 * t97,
-            s_a2_q5,
-            mul_add(mul_add(0.00000000000000006123233995736766, t76, t86), s_a2_q5, t96 * c_a2_q5),
-        ),
-        -t110,
-        -t842,
+        mul_add(t84, s_a2_q5, mul_add(t69, s_a2_q4, t83 * c_a2_q4) * c_a2_q5),
+        -t109,
+        -t627,
     )
         + tau_a2_q5;
-    let mut x_17 = -t814 + tau_a2_q6;
-    x_16 = mul_add(l_17_16, -x_17, x_16);
+    let mut x_17 = -t612 + tau_a2_q6;
     x_15 = mul_add(l_17_15, -x_17, x_15);
     x_14 = mul_add(l_17_14, -x_17, x_14);
     x_13 = mul_add(l_17_13, -x_17, x_13);
@@ -11033,7 +8088,6 @@ pub fn forward_dynamics(
     x_2 = mul_add(l_12_2, -x_12, x_2);
     x_1 = mul_add(l_12_1, -x_12, x_1);
     x_0 = mul_add(l_12_0, -x_12, x_0);
-    x_10 = mul_add(l_11_10, -x_11, x_10);
     x_9 = mul_add(l_11_9, -x_11, x_9);
     x_8 = mul_add(l_11_8, -x_11, x_8);
     x_7 = mul_add(l_11_7, -x_11, x_7);
@@ -11176,7 +8230,6 @@ pub fn forward_dynamics(
     x_11 = mul_add(l_11_7, -x_7, x_11);
     x_11 = mul_add(l_11_8, -x_8, x_11);
     x_11 = mul_add(l_11_9, -x_9, x_11);
-    x_11 = mul_add(l_11_10, -x_10, x_11);
     x_12 = mul_add(l_12_0, -x_0, x_12);
     x_12 = mul_add(l_12_1, -x_1, x_12);
     x_12 = mul_add(l_12_2, -x_2, x_12);
@@ -11224,7 +8277,6 @@ pub fn forward_dynamics(
     x_17 = mul_add(l_17_13, -x_13, x_17);
     x_17 = mul_add(l_17_14, -x_14, x_17);
     x_17 = mul_add(l_17_15, -x_15, x_17);
-    x_17 = mul_add(l_17_16, -x_16, x_17);
     qdd[0] = x_0;
     qdd[1] = x_1;
     qdd[2] = x_2;
@@ -11261,25 +8313,26 @@ pub fn forward_dynamics_and_factor(
     let (
         tau_x, tau_y, tau_z, tau_yaw, tau_roll, tau_pitch, tau_a1_q1, tau_a1_q2, tau_a1_q3,
         tau_a1_q4, tau_a1_q5, tau_a1_q6, tau_a2_q1, tau_a2_q2, tau_a2_q3, tau_a2_q4, tau_a2_q5,
-        tau_a2_q6, s_yaw, c_yaw, s_roll, c_roll, t1, s_pitch, c_pitch, t3, t4, t5, t6, t7, t8, t9,
-        t10, t11, t12, t13, s_a1_q1, c_a1_q1, t18, t19, t20, t21, s_a1_q2, c_a1_q2, t22, t23, t24,
-        t25, t26, t28, t29, t30, t31, s_a1_q3, c_a1_q3, t33, t35, t36, t37, t38, t39, t40, s_a1_q4,
-        c_a1_q4, t42, t43, t44, t45, t46, t48, t49, t50, s_a1_q5, c_a1_q5, t51, t52, t53, s_a1_q6,
-        c_a1_q6, s_a2_q1, c_a2_q1, t69, t70, t74, t75, t76, t85, t86, t96, t97, s_a2_q5, c_a2_q5,
-        t110, t122, t123, t124, t125, t126, t127, t128, t129, t143, t146, t148, t149, t164, t167,
-        t169, t182, t195, t223, t227, t230, t254, t259, t261, t266, t268, t280, t288, t289, t301,
-        t316, t320, t333, t346, t374, t378, t381, t405, t410, t412, t417, t419, t431, t439, t440,
-        t452, t455, t457, t458, t459, t461, t462, t463, t464, t465, t466, t467, t468, t469, t470,
-        t471, t472, t473, t474, t475, t476, t477, t478, t479, t480, t486, t487, t488, t489, t490,
-        t491, t492, t495, t499, t503, t504, t505, t506, t507, t508, t509, t516, t525, t529, t533,
-        t534, t535, t536, t537, t538, t539, t550, t559, t563, t567, t568, t569, t570, t571, t572,
-        t573, t576, t580, t587, t588, t589, t590, t591, t592, t593, t594, t600, t601, t602, t603,
-        t604, t605, t606, t609, t613, t617, t618, t619, t620, t621, t622, t623, t630, t639, t643,
-        t647, t648, t649, t650, t651, t652, t653, t664, t673, t677, t681, t682, t683, t684, t685,
-        t686, t687, t690, t694, t701, t702, t703, t704, t706, t707, t716, t717, t718, t725, t726,
-        t732, t733, t734, t737, t741, t742, t743, t793, t794, t795, t796, t797, t798, t799, t800,
-        t814, t826, t827, t828, t829, t830, t842, t854, t863, t874, t877, t878, t879, t880, t881,
-        t882, t883, t884, t885, t886, t887,
+        tau_a2_q6, s_yaw, c_yaw, s_roll, c_roll, t1, s_pitch, c_pitch, t3, t4, t7, t8, t12, t13,
+        t20, t21, t25, t26, t35, t36, s_a1_q4, c_a1_q4, s_a1_q5, c_a1_q5, t68, t69, t73, t74, t83,
+        t84, s_a2_q4, c_a2_q4, s_a2_q5, c_a2_q5, t109, t121, t122, t123, t124, t125, t126, t127,
+        t128, t145, t146, t156, t184, t191, t213, t214, t215, t216, t277, t284, t306, t307, t308,
+        t309, t342, t343, t345, t346, t348, t612, t621, t627, t634, t642, t649, t654, t662, t669,
+        t677, t684, t689, t693, t695, t696, t697, t698, t699, t700, mut h_0_0, mut h_1_0, mut h_1_1,
+        mut h_2_0, mut h_2_1, mut h_2_2, mut h_3_0, mut h_3_1, mut h_3_2, mut h_3_3, mut h_4_0,
+        mut h_4_1, mut h_4_2, mut h_4_3, mut h_4_4, mut h_5_0, mut h_5_1, mut h_5_2, mut h_5_3,
+        mut h_5_4, mut h_5_5, mut h_6_0, mut h_6_1, mut h_6_2, mut h_6_3, mut h_6_4, mut h_6_5,
+        mut h_6_6, mut h_7_0, mut h_7_1, mut h_7_2, mut h_7_3, mut h_7_4, mut h_7_5, mut h_7_6,
+        mut h_7_7, mut h_8_0, mut h_8_1, mut h_8_2, mut h_8_3, mut h_8_4, mut h_8_5, mut h_8_6,
+        mut h_8_7, mut h_8_8, mut h_9_0, mut h_9_1, mut h_9_2, mut h_9_3, mut h_9_4, mut h_9_5,
+        mut h_9_6, mut h_9_7, mut h_9_8, mut h_9_9, h_10_0, h_10_1, h_10_2, h_10_3, h_10_4, h_10_5,
+        h_10_6, h_10_7, h_10_8, h_10_9, h_10_10, h_11_3, h_11_4, inv_d_17, l_17_15, l_17_14,
+        l_17_13, l_17_12, l_17_5, l_17_4, l_17_3, inv_d_16, l_16_15, l_16_14, l_16_13, l_16_12,
+        l_16_5, l_16_4, l_16_3, l_16_2, l_16_1, l_16_0, inv_d_15, l_15_14, l_15_13, l_15_12, l_15_5,
+        l_15_4, l_15_3, l_15_2, l_15_1, l_15_0, inv_d_14, l_14_13, l_14_12, l_14_5, l_14_4, l_14_3,
+        l_14_2, l_14_1, l_14_0, inv_d_13, l_13_12, l_13_5, l_13_4, l_13_3, l_13_2, l_13_1, l_13_0,
+        inv_d_12, l_12_5, l_12_4, l_12_3, l_12_2, l_12_1, l_12_0, inv_d_11, l_11_9, l_11_8, l_11_7,
+        l_11_6, l_11_5, l_11_4,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
         let z = q[2];
@@ -11373,261 +8426,156 @@ pub fn forward_dynamics_and_factor(
         let t20 = mul_add(t12, -c_a1_q1, s_a1_q1 * t1);
         let t21 = mul_add(c_a1_q1, t1, t12 * s_a1_q1);
         let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-        let w_a1_q2_x = mul_add(
-            0.00000000000000006123233995736766 * w_a1_q1_y,
-            s_a1_q2,
-            mul_add(w_a1_q1_z, s_a1_q2, w_a1_q1_x * c_a1_q2),
-        );
-        let w_a1_q2_y = mul_add(
-            0.00000000000000006123233995736766 * w_a1_q1_y,
-            c_a1_q2,
-            mul_add(w_a1_q1_x, -s_a1_q2, w_a1_q1_z * c_a1_q2),
-        );
+        let w_a1_q2_x = mul_add(w_a1_q1_z, s_a1_q2, w_a1_q1_x * c_a1_q2);
+        let w_a1_q2_y = mul_add(w_a1_q1_x, -s_a1_q2, w_a1_q1_z * c_a1_q2);
         let t22 = w_a1_q2_x * w_a1_q2_y;
-        let w_a1_q2_z = a1_q2_dot
-            + mul_add(0.00000000000000006123233995736766, w_a1_q1_z, -w_a1_q1_y);
+        let w_a1_q2_z = -w_a1_q1_y + a1_q2_dot;
         let t23 = w_a1_q2_x * w_a1_q2_z;
         let t24 = w_a1_q2_y * w_a1_q2_z;
-        let t25 = mul_add(
-            0.00000000000000006123233995736766 * t21,
-            s_a1_q2,
-            mul_add(t13, s_a1_q2, t20 * c_a1_q2),
-        );
-        let t26 = mul_add(
-            0.00000000000000006123233995736766 * t21,
-            c_a1_q2,
-            mul_add(t20, -s_a1_q2, t13 * c_a1_q2),
-        );
-        let t27 = 0.00000000000000006123233995736766 * t13;
-        let t28 = t27 - t21;
-        let t29 = p.a1_q2_mass * p.a1_q2_com_x;
-        let t30 = p.a1_q2_mass * p.a1_q2_com_y;
-        let t31 = p.a1_q2_mass * p.a1_q2_com_z;
+        let t25 = mul_add(t13, s_a1_q2, t20 * c_a1_q2);
+        let t26 = mul_add(t20, -s_a1_q2, t13 * c_a1_q2);
+        let t27 = p.a1_q2_mass * p.a1_q2_com_x;
+        let t28 = p.a1_q2_mass * p.a1_q2_com_y;
+        let t29 = p.a1_q2_mass * p.a1_q2_com_z;
         let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
         let w_a1_q3_x = mul_add(w_a1_q2_y, s_a1_q3, w_a1_q2_x * c_a1_q3);
-        let t32 = w_a1_q3_x * w_a1_q3_x;
+        let t30 = w_a1_q3_x * w_a1_q3_x;
         let w_a1_q3_y = mul_add(w_a1_q2_x, -s_a1_q3, w_a1_q2_y * c_a1_q3);
-        let t33 = w_a1_q3_x * w_a1_q3_y;
-        let t34 = w_a1_q3_y * w_a1_q3_y;
+        let t31 = w_a1_q3_x * w_a1_q3_y;
+        let t32 = w_a1_q3_y * w_a1_q3_y;
         let w_a1_q3_z = w_a1_q2_z + a1_q3_dot;
-        let t35 = w_a1_q3_x * w_a1_q3_z;
-        let t36 = w_a1_q3_y * w_a1_q3_z;
-        let t37 = mul_add(t26, s_a1_q3, t25 * c_a1_q3);
-        let t38 = mul_add(t25, -s_a1_q3, t26 * c_a1_q3);
-        let t39 = p.a1_q3_mass * p.a1_q3_com_y;
-        let t40 = p.a1_q3_mass * p.a1_q3_com_z;
-        let t41 = p.a1_q4_origin_z * p.a1_q4_origin_z;
+        let t33 = w_a1_q3_x * w_a1_q3_z;
+        let t34 = w_a1_q3_y * w_a1_q3_z;
+        let t35 = mul_add(t26, s_a1_q3, t25 * c_a1_q3);
+        let t36 = mul_add(t25, -s_a1_q3, t26 * c_a1_q3);
+        let t37 = p.a1_q3_mass * p.a1_q3_com_y;
+        let t38 = p.a1_q3_mass * p.a1_q3_com_z;
+        let t39 = p.a1_q4_origin_z * p.a1_q4_origin_z;
         let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-        let w_a1_q4_x = mul_add(
-            w_a1_q3_z,
-            -s_a1_q4,
-            mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, s_a1_q4, w_a1_q3_x * c_a1_q4),
-        );
-        let t42 = w_a1_q4_x * w_a1_q4_x;
-        let w_a1_q4_y = mul_add(
-            w_a1_q3_z,
-            -c_a1_q4,
-            mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, c_a1_q4, -w_a1_q3_x * s_a1_q4),
-        );
-        let t43 = w_a1_q4_x * w_a1_q4_y;
-        let t44 = w_a1_q4_y * w_a1_q4_y;
-        let w_a1_q4_z = a1_q4_dot
-            + mul_add(0.00000000000000006123233995736766, w_a1_q3_z, w_a1_q3_y);
-        let t45 = w_a1_q4_x * w_a1_q4_z;
-        let t46 = w_a1_q4_y * w_a1_q4_z;
-        let t47 = mul_add(w_a1_q3_x, -p.a1_q4_origin_z, w_a1_q3_z * p.a1_q4_origin_x);
-        let t48 = mul_add(
-            t28,
-            -s_a1_q4,
-            mul_add(0.00000000000000006123233995736766 * t38, s_a1_q4, t37 * c_a1_q4),
-        );
-        let t49 = mul_add(
-            t28,
-            -c_a1_q4,
-            mul_add(0.00000000000000006123233995736766 * t38, c_a1_q4, -t37 * s_a1_q4),
-        );
-        let t50 = p.a1_q4_mass * p.a1_q4_com_z;
+        let w_a1_q4_x = mul_add(w_a1_q3_z, -s_a1_q4, w_a1_q3_x * c_a1_q4);
+        let t40 = w_a1_q4_x * w_a1_q4_x;
+        let w_a1_q4_y = mul_add(w_a1_q3_z, -c_a1_q4, -w_a1_q3_x * s_a1_q4);
+        let t41 = w_a1_q4_x * w_a1_q4_y;
+        let t42 = w_a1_q4_y * w_a1_q4_y;
+        let w_a1_q4_z = w_a1_q3_y + a1_q4_dot;
+        let t43 = w_a1_q4_x * w_a1_q4_z;
+        let t44 = w_a1_q4_y * w_a1_q4_z;
+        let t45 = mul_add(w_a1_q3_x, -p.a1_q4_origin_z, w_a1_q3_z * p.a1_q4_origin_x);
+        let t46 = p.a1_q4_mass * p.a1_q4_com_z;
         let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-        let w_a1_q5_x = mul_add(
-            0.00000000000000006123233995736766 * w_a1_q4_y,
-            s_a1_q5,
-            mul_add(w_a1_q4_z, s_a1_q5, w_a1_q4_x * c_a1_q5),
-        );
-        let w_a1_q5_y = mul_add(
-            0.00000000000000006123233995736766 * w_a1_q4_y,
-            c_a1_q5,
-            mul_add(w_a1_q4_x, -s_a1_q5, w_a1_q4_z * c_a1_q5),
-        );
-        let t51 = w_a1_q5_x * w_a1_q5_y;
-        let w_a1_q5_z = a1_q5_dot
-            + mul_add(0.00000000000000006123233995736766, w_a1_q4_z, -w_a1_q4_y);
-        let t52 = w_a1_q5_x * w_a1_q5_z;
-        let t53 = w_a1_q5_y * w_a1_q5_z;
+        let t47 = c_a1_q5 * c_a1_q5;
+        let t48 = c_a1_q5 * s_a1_q5;
+        let t49 = s_a1_q5 * s_a1_q5;
+        let w_a1_q5_x = mul_add(w_a1_q4_z, s_a1_q5, w_a1_q4_x * c_a1_q5);
+        let w_a1_q5_y = mul_add(w_a1_q4_x, -s_a1_q5, w_a1_q4_z * c_a1_q5);
+        let t50 = w_a1_q5_x * w_a1_q5_y;
+        let w_a1_q5_z = -w_a1_q4_y + a1_q5_dot;
+        let t51 = w_a1_q5_x * w_a1_q5_z;
+        let t52 = w_a1_q5_y * w_a1_q5_z;
         let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
-        let t54 = c_a1_q6 * c_a1_q6;
+        let t53 = c_a1_q6 * c_a1_q6;
+        let t54 = c_a1_q6 * s_a1_q6;
         let t55 = s_a1_q6 * s_a1_q6;
-        let t56 = c_a1_q6 * s_a1_q6;
-        let w_a1_q6_x = mul_add(
-            w_a1_q5_z,
-            -s_a1_q6,
-            mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, s_a1_q6, w_a1_q5_x * c_a1_q6),
-        );
-        let t57 = w_a1_q6_x * w_a1_q6_x;
-        let w_a1_q6_y = mul_add(
-            w_a1_q5_z,
-            -c_a1_q6,
-            mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, c_a1_q6, -w_a1_q5_x * s_a1_q6),
-        );
-        let t58 = w_a1_q6_x * w_a1_q6_y;
-        let t59 = w_a1_q6_y * w_a1_q6_y;
-        let w_a1_q6_z = a1_q6_dot
-            + mul_add(0.00000000000000006123233995736766, w_a1_q5_z, w_a1_q5_y);
-        let t60 = w_a1_q6_x * w_a1_q6_z;
-        let t61 = w_a1_q6_y * w_a1_q6_z;
-        let t62 = p.a1_q6_mass * p.a1_q6_com_z;
-        let t63 = p.a2_mount_z * p.a2_mount_z;
-        let t64 = mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
-        let t65 = mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
-        let t66 = mul_add(w_platform_y, -p.a2_mount_x, w_platform_x * p.a2_mount_y);
+        let w_a1_q6_x = mul_add(w_a1_q5_z, -s_a1_q6, w_a1_q5_x * c_a1_q6);
+        let t56 = w_a1_q6_x * w_a1_q6_x;
+        let w_a1_q6_y = mul_add(w_a1_q5_z, -c_a1_q6, -w_a1_q5_x * s_a1_q6);
+        let t57 = w_a1_q6_x * w_a1_q6_y;
+        let t58 = w_a1_q6_y * w_a1_q6_y;
+        let w_a1_q6_z = w_a1_q5_y + a1_q6_dot;
+        let t59 = w_a1_q6_x * w_a1_q6_z;
+        let t60 = w_a1_q6_y * w_a1_q6_z;
+        let t61 = p.a1_q6_mass * p.a1_q6_com_z;
+        let t62 = p.a2_mount_z * p.a2_mount_z;
+        let t63 = mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
+        let t64 = mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
+        let t65 = mul_add(w_platform_y, -p.a2_mount_x, w_platform_x * p.a2_mount_y);
         let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
         let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
         let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
         let w_a2_q1_z = w_platform_z + a2_q1_dot;
-        let t67 = w_a2_q1_x * w_a2_q1_z;
-        let t68 = w_a2_q1_y * w_a2_q1_z;
-        let t69 = mul_add(t12, -c_a2_q1, s_a2_q1 * t1);
-        let t70 = mul_add(c_a2_q1, t1, t12 * s_a2_q1);
+        let t66 = w_a2_q1_x * w_a2_q1_z;
+        let t67 = w_a2_q1_y * w_a2_q1_z;
+        let t68 = mul_add(t12, -c_a2_q1, s_a2_q1 * t1);
+        let t69 = mul_add(c_a2_q1, t1, t12 * s_a2_q1);
         let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-        let w_a2_q2_x = mul_add(
-            0.00000000000000006123233995736766 * w_a2_q1_y,
-            s_a2_q2,
-            mul_add(w_a2_q1_z, s_a2_q2, w_a2_q1_x * c_a2_q2),
-        );
-        let w_a2_q2_y = mul_add(
-            0.00000000000000006123233995736766 * w_a2_q1_y,
-            c_a2_q2,
-            mul_add(w_a2_q1_x, -s_a2_q2, w_a2_q1_z * c_a2_q2),
-        );
-        let t71 = w_a2_q2_x * w_a2_q2_y;
-        let w_a2_q2_z = a2_q2_dot
-            + mul_add(0.00000000000000006123233995736766, w_a2_q1_z, -w_a2_q1_y);
-        let t72 = w_a2_q2_x * w_a2_q2_z;
-        let t73 = w_a2_q2_y * w_a2_q2_z;
-        let t74 = mul_add(
-            0.00000000000000006123233995736766 * t70,
-            s_a2_q2,
-            mul_add(t13, s_a2_q2, t69 * c_a2_q2),
-        );
-        let t75 = mul_add(
-            0.00000000000000006123233995736766 * t70,
-            c_a2_q2,
-            mul_add(t69, -s_a2_q2, t13 * c_a2_q2),
-        );
-        let t76 = t27 - t70;
-        let t77 = p.a2_q2_mass * p.a2_q2_com_x;
-        let t78 = p.a2_q2_mass * p.a2_q2_com_y;
-        let t79 = p.a2_q2_mass * p.a2_q2_com_z;
+        let w_a2_q2_x = mul_add(w_a2_q1_z, s_a2_q2, w_a2_q1_x * c_a2_q2);
+        let w_a2_q2_y = mul_add(w_a2_q1_x, -s_a2_q2, w_a2_q1_z * c_a2_q2);
+        let t70 = w_a2_q2_x * w_a2_q2_y;
+        let w_a2_q2_z = -w_a2_q1_y + a2_q2_dot;
+        let t71 = w_a2_q2_x * w_a2_q2_z;
+        let t72 = w_a2_q2_y * w_a2_q2_z;
+        let t73 = mul_add(t13, s_a2_q2, t68 * c_a2_q2);
+        let t74 = mul_add(t68, -s_a2_q2, t13 * c_a2_q2);
+        let t75 = p.a2_q2_mass * p.a2_q2_com_x;
+        let t76 = p.a2_q2_mass * p.a2_q2_com_y;
+        let t77 = p.a2_q2_mass * p.a2_q2_com_z;
         let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
         let w_a2_q3_x = mul_add(w_a2_q2_y, s_a2_q3, w_a2_q2_x * c_a2_q3);
-        let t80 = w_a2_q3_x * w_a2_q3_x;
+        let t78 = w_a2_q3_x * w_a2_q3_x;
         let w_a2_q3_y = mul_add(w_a2_q2_x, -s_a2_q3, w_a2_q2_y * c_a2_q3);
-        let t81 = w_a2_q3_x * w_a2_q3_y;
-        let t82 = w_a2_q3_y * w_a2_q3_y;
+        let t79 = w_a2_q3_x * w_a2_q3_y;
+        let t80 = w_a2_q3_y * w_a2_q3_y;
         let w_a2_q3_z = w_a2_q2_z + a2_q3_dot;
-        let t83 = w_a2_q3_x * w_a2_q3_z;
-        let t84 = w_a2_q3_y * w_a2_q3_z;
-        let t85 = mul_add(t75, s_a2_q3, t74 * c_a2_q3);
-        let t86 = mul_add(t74, -s_a2_q3, t75 * c_a2_q3);
-        let t87 = p.a2_q3_mass * p.a2_q3_com_y;
-        let t88 = p.a2_q3_mass * p.a2_q3_com_z;
-        let t89 = p.a2_q4_origin_z * p.a2_q4_origin_z;
+        let t81 = w_a2_q3_x * w_a2_q3_z;
+        let t82 = w_a2_q3_y * w_a2_q3_z;
+        let t83 = mul_add(t74, s_a2_q3, t73 * c_a2_q3);
+        let t84 = mul_add(t73, -s_a2_q3, t74 * c_a2_q3);
+        let t85 = p.a2_q3_mass * p.a2_q3_com_y;
+        let t86 = p.a2_q3_mass * p.a2_q3_com_z;
+        let t87 = p.a2_q4_origin_z * p.a2_q4_origin_z;
         let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-        let w_a2_q4_x = mul_add(
-            w_a2_q3_z,
-            -s_a2_q4,
-            mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, s_a2_q4, w_a2_q3_x * c_a2_q4),
-        );
-        let t90 = w_a2_q4_x * w_a2_q4_x;
-        let w_a2_q4_y = mul_add(
-            w_a2_q3_z,
-            -c_a2_q4,
-            mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, c_a2_q4, -w_a2_q3_x * s_a2_q4),
-        );
-        let t91 = w_a2_q4_x * w_a2_q4_y;
-        let t92 = w_a2_q4_y * w_a2_q4_y;
-        let w_a2_q4_z = a2_q4_dot
-            + mul_add(0.00000000000000006123233995736766, w_a2_q3_z, w_a2_q3_y);
-        let t93 = w_a2_q4_x * w_a2_q4_z;
-        let t94 = w_a2_q4_y * w_a2_q4_z;
-        let t95 = mul_add(w_a2_q3_x, -p.a2_q4_origin_z, w_a2_q3_z * p.a2_q4_origin_x);
-        let t96 = mul_add(
-            t76,
-            -s_a2_q4,
-            mul_add(0.00000000000000006123233995736766 * t86, s_a2_q4, t85 * c_a2_q4),
-        );
-        let t97 = mul_add(
-            t76,
-            -c_a2_q4,
-            mul_add(0.00000000000000006123233995736766 * t86, c_a2_q4, -t85 * s_a2_q4),
-        );
-        let t98 = p.a2_q4_mass * p.a2_q4_com_z;
+        let w_a2_q4_x = mul_add(w_a2_q3_z, -s_a2_q4, w_a2_q3_x * c_a2_q4);
+        let t88 = w_a2_q4_x * w_a2_q4_x;
+        let w_a2_q4_y = mul_add(w_a2_q3_z, -c_a2_q4, -w_a2_q3_x * s_a2_q4);
+        let t89 = w_a2_q4_x * w_a2_q4_y;
+        let t90 = w_a2_q4_y * w_a2_q4_y;
+        let w_a2_q4_z = w_a2_q3_y + a2_q4_dot;
+        let t91 = w_a2_q4_x * w_a2_q4_z;
+        let t92 = w_a2_q4_y * w_a2_q4_z;
+        let t93 = mul_add(w_a2_q3_x, -p.a2_q4_origin_z, w_a2_q3_z * p.a2_q4_origin_x);
+        let t94 = p.a2_q4_mass * p.a2_q4_com_z;
         let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-        let w_a2_q5_x = mul_add(
-            0.00000000000000006123233995736766 * w_a2_q4_y,
-            s_a2_q5,
-            mul_add(w_a2_q4_z, s_a2_q5, w_a2_q4_x * c_a2_q5),
-        );
-        let w_a2_q5_y = mul_add(
-            0.00000000000000006123233995736766 * w_a2_q4_y,
-            c_a2_q5,
-            mul_add(w_a2_q4_x, -s_a2_q5, w_a2_q4_z * c_a2_q5),
-        );
-        let t99 = w_a2_q5_x * w_a2_q5_y;
-        let w_a2_q5_z = a2_q5_dot
-            + mul_add(0.00000000000000006123233995736766, w_a2_q4_z, -w_a2_q4_y);
-        let t100 = w_a2_q5_x * w_a2_q5_z;
-        let t101 = w_a2_q5_y * w_a2_q5_z;
+        let t95 = c_a2_q5 * c_a2_q5;
+        let t96 = c_a2_q5 * s_a2_q5;
+        let t97 = s_a2_q5 * s_a2_q5;
+        let w_a2_q5_x = mul_add(w_a2_q4_z, s_a2_q5, w_a2_q4_x * c_a2_q5);
+        let w_a2_q5_y = mul_add(w_a2_q4_x, -s_a2_q5, w_a2_q4_z * c_a2_q5);
+        let t98 = w_a2_q5_x * w_a2_q5_y;
+        let w_a2_q5_z = -w_a2_q4_y + a2_q5_dot;
+        let t99 = w_a2_q5_x * w_a2_q5_z;
+        let t100 = w_a2_q5_y * w_a2_q5_z;
         let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
-        let t102 = c_a2_q6 * c_a2_q6;
+        let t101 = c_a2_q6 * c_a2_q6;
+        let t102 = c_a2_q6 * s_a2_q6;
         let t103 = s_a2_q6 * s_a2_q6;
-        let t104 = c_a2_q6 * s_a2_q6;
-        let w_a2_q6_x = mul_add(
-            w_a2_q5_z,
-            -s_a2_q6,
-            mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, s_a2_q6, w_a2_q5_x * c_a2_q6),
-        );
-        let w_a2_q6_y = mul_add(
-            w_a2_q5_z,
-            -c_a2_q6,
-            mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, c_a2_q6, -w_a2_q5_x * s_a2_q6),
-        );
-        let t105 = w_a2_q6_x * w_a2_q6_y;
-        let w_a2_q6_z = a2_q6_dot
-            + mul_add(0.00000000000000006123233995736766, w_a2_q5_z, w_a2_q5_y);
-        let t106 = w_a2_q6_x * w_a2_q6_z;
-        let t107 = w_a2_q6_y * w_a2_q6_z;
-        let t108 = c_a2_q6 * p.a2_q6_mass;
-        let t109 = s_a2_q6 * p.a2_q6_mass;
-        let t110 = p.a2_q6_mass * p.a2_q6_com_z;
-        let t111 = c_a2_q5 * p.a2_q6_inertia_zz;
-        let t112 = s_a2_q5 * p.a2_q6_inertia_zz;
-        let t113 = p.object_mass * p.object_com_z;
-        let t114 = mul_add(w_a1_q2_z, -p.a1_q2_com_y, w_a1_q2_y * p.a1_q2_com_z);
-        let t115 = mul_add(w_a1_q2_x, -p.a1_q2_com_z, w_a1_q2_z * p.a1_q2_com_x);
-        let t116 = mul_add(w_a1_q2_y, -p.a1_q2_com_x, w_a1_q2_x * p.a1_q2_com_y);
-        let t117 = mul_add(w_a1_q3_z, -p.a1_q3_com_y, w_a1_q3_y * p.a1_q3_com_z);
-        let t118 = mul_add(w_a2_q2_z, -p.a2_q2_com_y, w_a2_q2_y * p.a2_q2_com_z);
-        let t119 = mul_add(w_a2_q2_x, -p.a2_q2_com_z, w_a2_q2_z * p.a2_q2_com_x);
-        let t120 = mul_add(w_a2_q2_y, -p.a2_q2_com_x, w_a2_q2_x * p.a2_q2_com_y);
-        let t121 = mul_add(w_a2_q3_z, -p.a2_q3_com_y, w_a2_q3_y * p.a2_q3_com_z);
-        let t122 = p.front_left_stiffness * (-(z
+        let w_a2_q6_x = mul_add(w_a2_q5_z, -s_a2_q6, w_a2_q5_x * c_a2_q6);
+        let w_a2_q6_y = mul_add(w_a2_q5_z, -c_a2_q6, -w_a2_q5_x * s_a2_q6);
+        let t104 = w_a2_q6_x * w_a2_q6_y;
+        let w_a2_q6_z = w_a2_q5_y + a2_q6_dot;
+        let t105 = w_a2_q6_x * w_a2_q6_z;
+        let t106 = w_a2_q6_y * w_a2_q6_z;
+        let t107 = c_a2_q6 * p.a2_q6_mass;
+        let t108 = s_a2_q6 * p.a2_q6_mass;
+        let t109 = p.a2_q6_mass * p.a2_q6_com_z;
+        let t110 = c_a2_q5 * p.a2_q6_inertia_zz;
+        let t111 = s_a2_q5 * p.a2_q6_inertia_zz;
+        let t112 = p.object_mass * p.object_com_z;
+        let t113 = mul_add(w_a1_q2_z, -p.a1_q2_com_y, w_a1_q2_y * p.a1_q2_com_z);
+        let t114 = mul_add(w_a1_q2_x, -p.a1_q2_com_z, w_a1_q2_z * p.a1_q2_com_x);
+        let t115 = mul_add(w_a1_q2_y, -p.a1_q2_com_x, w_a1_q2_x * p.a1_q2_com_y);
+        let t116 = mul_add(w_a1_q3_z, -p.a1_q3_com_y, w_a1_q3_y * p.a1_q3_com_z);
+        let t117 = mul_add(w_a2_q2_z, -p.a2_q2_com_y, w_a2_q2_y * p.a2_q2_com_z);
+        let t118 = mul_add(w_a2_q2_x, -p.a2_q2_com_z, w_a2_q2_z * p.a2_q2_com_x);
+        let t119 = mul_add(w_a2_q2_y, -p.a2_q2_com_x, w_a2_q2_x * p.a2_q2_com_y);
+        let t120 = mul_add(w_a2_q3_z, -p.a2_q3_com_y, w_a2_q3_y * p.a2_q3_com_z);
+        let t121 = p.front_left_stiffness * (-(z
                     + mul_add(
                         p.front_left_point_x,
                         -t7,
                         mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
                     ))
                 + p.front_left_free_length + h_front_left);
-        let t123 = p.front_left_damping * (hd_front_left
+        let t122 = p.front_left_damping * (hd_front_left
                 - (z_dot
                         + (mul_add(
                                 p.front_left_point_y,
@@ -11643,14 +8591,14 @@ pub fn forward_dynamics_and_factor(
                                     -t8,
                                     pitch_dot * p.front_left_point_x * t3,
                                 ))));
-        let t124 = p.front_right_stiffness * (-(z
+        let t123 = p.front_right_stiffness * (-(z
                     + mul_add(
                         p.front_right_point_x,
                         -t7,
                         mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
                     ))
                 + p.front_right_free_length + h_front_right);
-        let t125 = p.front_right_damping * (hd_front_right
+        let t124 = p.front_right_damping * (hd_front_right
                 - (z_dot
                         + (mul_add(
                                 p.front_right_point_y,
@@ -11666,14 +8614,14 @@ pub fn forward_dynamics_and_factor(
                                     -t8,
                                     pitch_dot * p.front_right_point_x * t3,
                                 ))));
-        let t126 = p.rear_left_stiffness * (-(z
+        let t125 = p.rear_left_stiffness * (-(z
                     + mul_add(
                         p.rear_left_point_x,
                         -t7,
                         mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
                     ))
                 + p.rear_left_free_length + h_rear_left);
-        let t127 = p.rear_left_damping * (hd_rear_left
+        let t126 = p.rear_left_damping * (hd_rear_left
                 - (z_dot
                         + (mul_add(
                                 p.rear_left_point_y,
@@ -11689,14 +8637,14 @@ pub fn forward_dynamics_and_factor(
                                     -t8,
                                     pitch_dot * p.rear_left_point_x * t3,
                                 ))));
-        let t128 = p.rear_right_stiffness * (-(z
+        let t127 = p.rear_right_stiffness * (-(z
                     + mul_add(
                         p.rear_right_point_x,
                         -t7,
                         mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
                     ))
                 + p.rear_right_free_length + h_rear_right);
-        let t129 = p.rear_right_damping * (hd_rear_right
+        let t128 = p.rear_right_damping * (hd_rear_right
                 - (z_dot
                         + (mul_add(
                                 p.rear_right_point_y,
@@ -11712,2238 +8660,1578 @@ pub fn forward_dynamics_and_factor(
                                     -t8,
                                     pitch_dot * p.rear_right_point_x * t3,
                                 ))));
-        let t130 = p.a1_q2_mass * mul_add(
+        let t129 = p.a1_q2_mass * mul_add(
             p.a1_q2_com_z,
             p.a1_q2_com_z,
             mul_add(p.a1_q2_com_y, p.a1_q2_com_y, p.a1_q2_com_x * p.a1_q2_com_x),
         );
-        let t131 = p.a1_q3_mass * mul_add(
+        let t130 = p.a1_q3_mass * mul_add(
             p.a1_q3_com_z,
             p.a1_q3_com_z,
             p.a1_q3_com_y * p.a1_q3_com_y,
         );
-        let t132 = p.a1_q4_com_z * t50;
-        let t133 = p.a1_q6_com_z * t62;
-        let t134 = p.a2_q2_mass * mul_add(
+        let t131 = p.a1_q4_com_z * t46;
+        let t132 = p.a1_q6_com_z * t61;
+        let t133 = p.a2_q2_mass * mul_add(
             p.a2_q2_com_z,
             p.a2_q2_com_z,
             mul_add(p.a2_q2_com_y, p.a2_q2_com_y, p.a2_q2_com_x * p.a2_q2_com_x),
         );
-        let t135 = p.a2_q3_mass * mul_add(
+        let t134 = p.a2_q3_mass * mul_add(
             p.a2_q3_com_z,
             p.a2_q3_com_z,
             p.a2_q3_com_y * p.a2_q3_com_y,
         );
-        let t136 = p.a2_q4_com_z * t98;
-        let t137 = p.a2_q6_com_z * t110;
-        let t138 = p.a2_q6_inertia_xx + t137;
-        let t139 = p.a2_q6_inertia_yy + t137;
-        let t140 = p.object_com_z * t113;
-        let t141 = (p.a1_q6_inertia_xx + t133) + (p.object_inertia_xx + t140);
-        let t142 = (p.a1_q6_inertia_yy + t133) + (p.object_inertia_yy + t140);
-        let t143 = p.a1_q6_inertia_zz + p.object_inertia_zz;
-        let t144 = c_a1_q5 * t143;
-        let t145 = s_a1_q5 * t143;
-        let t146 = t62 + t113;
-        let t147 = c_a1_q5 * t146;
-        let t148 = s_a1_q5 * t146;
-        let t149 = 0.00000000000000006123233995736766 * p.a2_q6_inertia_zz;
-        let t150 = t138 * t104;
-        let t151 = t139 * t104;
-        let t152 = 0.00000000000000006123233995736766 * (t150 - t151);
-        let t153 = -t150 + t151;
-        let t154 = s_a2_q5 * t153;
-        let t155 = t138 * t103;
-        let t156 = t139 * t102;
-        let t157 = mul_add(0.00000000000000006123233995736766, -(t155 + t156), t149);
-        let t158 = c_a2_q5 * t157;
-        let t159 = 0.000000000000000000000000000000003749399456654644 * p.a2_q6_inertia_zz;
-        let t160 = p.a2_q5_inertia_xx + mul_add(t139, t103, t138 * t102);
-        let t161 = s_a2_q5 * t160;
-        let t162 = p.a2_q5_inertia_yy
-            + mul_add(
-                0.000000000000000000000000000000003749399456654644,
-                mul_add(t139, t102, t138 * t103),
-                p.a2_q6_inertia_zz,
-            );
-        let t163 = c_a2_q5 * t162;
-        let t164 = p.a2_q5_inertia_zz + (t159 + t155 + t156);
-        let t165 = p.a2_q5_mass + p.a2_q6_mass;
-        let t166 = p.a2_q5_origin_z * t165;
-        let t167 = s_a2_q5 * t110;
-        let t168 = c_a2_q5 * t110;
-        let t169 = -0.00000000000000006123233995736766 * (t110 - t168);
-        let t170 = c_a2_q4 * t169;
-        let t171 = mul_add(0.000000000000000000000000000000003749399456654644, t110, t168);
-        let t172 = s_a2_q5 * t152;
-        let t173 = mul_add(c_a2_q5, t160, -t172);
-        let t174 = s_a2_q5 * t173;
-        let t175 = c_a2_q5 * t152;
-        let t176 = mul_add(s_a2_q5, -t162, t175);
-        let t177 = c_a2_q5 * t176;
-        let t178 = mul_add(s_a2_q5, -t157, c_a2_q5 * t153);
-        let t179 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t175 + t161, -t153);
-        let t180 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t172 + t163, -t157);
-        let t181 = mul_add(0.00000000000000006123233995736766, t154 + t158, -t164);
-        let t182 = mul_add(0.00000000000000006123233995736766, t164, t154) + t158;
-        let t183 = mul_add(0.00000000000000006123233995736766, t174 + t177, -t178);
-        let t184 = 0.00000000000000006123233995736766 * t182;
-        let t185 = mul_add(2.0 * p.a2_q5_origin_z, t171, p.a2_q5_origin_z * t166);
-        let t186 = p.a2_q5_origin_z * t167;
-        let t187 = (mul_add(0.00000000000000006123233995736766, t178, t174) + t177) + t186;
-        let t188 = s_a2_q4 * t187;
-        let t189 = mul_add(
-            p.a2_q5_origin_z,
-            -t169,
-            mul_add(0.00000000000000006123233995736766, t181, t179) + t180,
-        );
-        let t190 = c_a2_q4 * t189;
-        let t191 = (p.a2_q4_inertia_xx + t136) + (mul_add(s_a2_q5, -t176, c_a2_q5 * t173) + t185);
-        let t192 = s_a2_q4 * t191;
-        let t193 = (p.a2_q4_inertia_yy + t136)
-            + (mul_add(0.00000000000000006123233995736766, t179 + t180, -t181) + t185);
-        let t194 = c_a2_q4 * t193;
-        let t195 = p.a2_q4_inertia_zz
-            + mul_add(
-                c_a2_q5,
-                mul_add(0.00000000000000006123233995736766, t157, t172) + t163,
-                mul_add(
-                    s_a2_q5,
-                    mul_add(0.00000000000000006123233995736766, t153, t175) + t161,
-                    t184,
-                ),
-            );
-        let t196 = p.a2_q4_mass + t165;
-        let t197 = p.a2_q4_origin_x * t196;
-        let t198 = t98 + (t171 + t166);
-        let t199 = c_a2_q4 * t167;
-        let t200 = s_a2_q4 * t169;
-        let t201 = -t199 - t200;
-        let t202 = s_a2_q4 * t167;
-        let t203 = t202 - t170;
-        let t204 = 0.00000000000000006123233995736766 * t202;
-        let t205 = mul_add(0.00000000000000006123233995736766, t170, t198 - t204);
-        let t206 = mul_add(0.00000000000000006123233995736766, t198, t203);
-        let t207 = s_a2_q4 * t183;
-        let t208 = mul_add(c_a2_q4, t191, -t207);
-        let t209 = s_a2_q4 * t208;
-        let t210 = c_a2_q4 * t183;
-        let t211 = mul_add(s_a2_q4, -t193, t210);
-        let t212 = c_a2_q4 * t211;
-        let t213 = mul_add(s_a2_q4, -t189, c_a2_q4 * t187);
-        let t214 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t210 + t192, t187);
-        let t215 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t207 + t194, t189);
-        let t216 = mul_add(0.00000000000000006123233995736766, t188 + t190, t195);
-        let t217 = mul_add(0.00000000000000006123233995736766, t195, -t188) - t190;
-        let t218 = p.a2_q4_origin_x * t201;
-        let t219 = p.a2_q4_origin_z * t206;
-        let t220 = mul_add(
-            2.0,
-            t218 + t219,
-            t196 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t89),
-        );
-        let t221 = mul_add(
-            p.a2_q4_origin_x,
-            -t205,
-            mul_add(0.00000000000000006123233995736766, t209 + t212, t213),
-        );
-        let t222 = mul_add(
+        let t135 = p.a2_q4_com_z * t94;
+        let t136 = p.a2_q6_com_z * t109;
+        let t137 = p.a2_q6_inertia_xx + t136;
+        let t138 = p.a2_q6_inertia_yy + t136;
+        let t139 = p.object_com_z * t112;
+        let t140 = (p.a1_q6_inertia_xx + t132) + (p.object_inertia_xx + t139);
+        let t141 = (p.a1_q6_inertia_yy + t132) + (p.object_inertia_yy + t139);
+        let t142 = p.a1_q6_inertia_zz + p.object_inertia_zz;
+        let t143 = c_a1_q5 * t142;
+        let t144 = s_a1_q5 * t142;
+        let t145 = t61 + t112;
+        let t146 = s_a1_q5 * t145;
+        let t147 = c_a1_q5 * t145;
+        let t148 = mul_add(t137, -t102, t138 * t102);
+        let t149 = s_a2_q5 * t148;
+        let t150 = c_a2_q5 * t148;
+        let t151 = p.a2_q5_inertia_xx + mul_add(t138, t103, t137 * t101);
+        let t152 = p.a2_q5_inertia_yy + p.a2_q6_inertia_zz;
+        let t153 = p.a2_q5_inertia_zz + mul_add(t138, t101, t137 * t103);
+        let t154 = p.a2_q5_mass + p.a2_q6_mass;
+        let t155 = p.a2_q5_origin_z * t154;
+        let t156 = s_a2_q5 * t109;
+        let t157 = c_a2_q4 * t156;
+        let t158 = s_a2_q4 * t156;
+        let t159 = c_a2_q5 * t109;
+        let t160 = s_a2_q4 * t159;
+        let t161 = c_a2_q4 * t159;
+        let t162 = t149;
+        let t163 = p.a2_q5_origin_z * t159;
+        let t164 = mul_add(2.0, t163, p.a2_q5_origin_z * t155);
+        let t165 = mul_add(p.a2_q5_origin_z, t156, mul_add(t152, -t96, t151 * t96));
+        let t166 = (p.a2_q4_inertia_xx + t135) + (mul_add(t152, t97, t151 * t95) + t164);
+        let t167 = (p.a2_q4_inertia_yy + t135) + (t153 + t164);
+        let t168 = p.a2_q4_inertia_zz + mul_add(t152, t95, t151 * t97);
+        let t169 = p.a2_q4_mass + t154;
+        let t170 = p.a2_q4_origin_x * t169;
+        let t171 = t94 + (t159 + t155);
+        let t172 = s_a2_q4 * t150;
+        let t173 = mul_add(c_a2_q4, t166, t172);
+        let t174 = c_a2_q4 * t150;
+        let t175 = mul_add(s_a2_q4, -t167, -t174);
+        let t176 = mul_add(s_a2_q4, t149, c_a2_q4 * t165);
+        let t177 = mul_add(s_a2_q4, -t165, c_a2_q4 * t149);
+        let t178 = p.a2_q4_origin_z * t158;
+        let t179 = p.a2_q4_origin_x * t157;
+        let t180 = t178 - t179;
+        let t181 = mul_add(2.0, t180, t169 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t87));
+        let t182 = mul_add(p.a2_q4_origin_x, -t171, t176);
+        let t183 = mul_add(
             p.a2_q4_origin_z,
-            -t201,
+            t157,
             mul_add(
                 p.a2_q4_origin_x,
-                -t206,
-                mul_add(
-                    p.a2_q4_origin_z,
-                    -t197,
-                    mul_add(0.00000000000000006123233995736766, t213, -t209) - t212,
-                ),
+                -t158,
+                mul_add(p.a2_q4_origin_z, -t170, mul_add(c_a2_q4, -t175, -s_a2_q4 * t173)),
             ),
         );
-        let t223 = t201 + t197;
-        let t224 = (p.a2_q3_inertia_xx + t135)
+        let t184 = -t157 + t170;
+        let t185 = (p.a2_q3_inertia_xx + t134)
             + (mul_add(
                     2.0,
-                    -t218,
-                    mul_add(p.a2_q4_origin_x, -t197, mul_add(s_a2_q4, -t211, c_a2_q4 * t208)),
+                    t179,
+                    mul_add(p.a2_q4_origin_x, -t170, mul_add(s_a2_q4, -t175, c_a2_q4 * t173)),
                 )
-                    + t220);
-        let t225 = mul_add(p.a2_q3_com_y, -t87, p.a2_q3_inertia_yy + t135)
-            + (mul_add(0.00000000000000006123233995736766, t214 + t215, t216) + t220);
-        let t226 = mul_add(
-            -p.a2_q3_com_z,
-            t87,
-            mul_add(
-                p.a2_q4_origin_z,
-                -t205,
-                mul_add(0.00000000000000006123233995736766, t216, -t214) - t215,
-            ),
-        );
-        let t227 = mul_add(p.a2_q3_com_z, -t88, p.a2_q3_inertia_zz + t135)
+                    + t181);
+        let t186 = mul_add(p.a2_q3_com_y, -t85, p.a2_q3_inertia_yy + t134) + (t168 + t181);
+        let t187 = mul_add(-p.a2_q3_com_z, t85, mul_add(p.a2_q4_origin_z, -t171, t177));
+        let t188 = mul_add(p.a2_q3_com_z, -t86, p.a2_q3_inertia_zz + t134)
             + (mul_add(
                     2.0,
-                    -t219,
+                    -t178,
                     mul_add(
-                        t196,
-                        -t89,
+                        t169,
+                        -t87,
                         mul_add(
                             c_a2_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t189, -t207) - t194),
-                            mul_add(
-                                s_a2_q4,
-                                -(mul_add(0.00000000000000006123233995736766, t187, -t210) - t192),
-                                0.00000000000000006123233995736766 * t217,
-                            ),
+                            -mul_add(c_a2_q4, -t167, t172),
+                            -s_a2_q4 * mul_add(s_a2_q4, -t166, t174),
                         ),
                     ),
                 )
-                    + t220);
-        let t228 = p.a2_q3_mass + t196;
-        let t229 = p.a2_q3_origin_x * t228;
-        let t230 = t87 + t205;
-        let t231 = t88 + mul_add(p.a2_q4_origin_z, t196, t206);
-        let t232 = mul_add(s_a2_q3, -t230, c_a2_q3 * t223);
-        let t233 = c_a2_q2 * t232;
-        let t234 = mul_add(c_a2_q3, t230, s_a2_q3 * t223);
-        let t235 = s_a2_q3 * t221;
-        let t236 = mul_add(c_a2_q3, t224, -t235);
-        let t237 = c_a2_q3 * t221;
-        let t238 = mul_add(s_a2_q3, -t225, t237);
-        let t239 = mul_add(s_a2_q3, -t226, c_a2_q3 * t222);
-        let t240 = s_a2_q2 * t239;
-        let t241 = mul_add(c_a2_q3, t226, s_a2_q3 * t222);
-        let t242 = c_a2_q2 * t241;
-        let t243 = p.a2_q3_origin_x * t232;
-        let t244 = mul_add(2.0, t243, p.a2_q3_origin_x * t229);
-        let t245 = (mul_add(p.a2_q2_com_x, -t77, p.a2_q2_inertia_xx) + t134)
-            + mul_add(s_a2_q3, -t238, c_a2_q3 * t236);
-        let t246 = s_a2_q2 * t245;
-        let t247 = mul_add(
+                    + t181);
+        let t189 = p.a2_q3_mass + t169;
+        let t190 = p.a2_q3_origin_x * t189;
+        let t191 = t85 + t171;
+        let t192 = t86 + mul_add(p.a2_q4_origin_z, t169, t158);
+        let t193 = mul_add(s_a2_q3, -t191, c_a2_q3 * t184);
+        let t194 = mul_add(c_a2_q3, t191, s_a2_q3 * t184);
+        let t195 = s_a2_q3 * t182;
+        let t196 = mul_add(c_a2_q3, t185, -t195);
+        let t197 = c_a2_q3 * t182;
+        let t198 = mul_add(s_a2_q3, -t186, t197);
+        let t199 = mul_add(s_a2_q3, -t187, c_a2_q3 * t183);
+        let t200 = mul_add(c_a2_q3, t187, s_a2_q3 * t183);
+        let t201 = p.a2_q3_origin_x * t193;
+        let t202 = mul_add(2.0, t201, p.a2_q3_origin_x * t190);
+        let t203 = (mul_add(p.a2_q2_com_x, -t75, p.a2_q2_inertia_xx) + t133)
+            + mul_add(s_a2_q3, -t198, c_a2_q3 * t196);
+        let t204 = mul_add(
             -p.a2_q2_com_y,
-            t77,
-            mul_add(p.a2_q3_origin_x, -t234, mul_add(c_a2_q3, t238, s_a2_q3 * t236)),
+            t75,
+            mul_add(p.a2_q3_origin_x, -t194, mul_add(c_a2_q3, t198, s_a2_q3 * t196)),
         );
-        let t248 = mul_add(-p.a2_q2_com_z, t77, mul_add(p.a2_q3_origin_x, -t231, t239));
-        let t249 = s_a2_q2 * t248;
-        let t250 = mul_add(p.a2_q2_com_y, -t78, p.a2_q2_inertia_yy + t134)
+        let t205 = mul_add(-p.a2_q2_com_z, t75, mul_add(p.a2_q3_origin_x, -t192, t199));
+        let t206 = mul_add(p.a2_q2_com_y, -t76, p.a2_q2_inertia_yy + t133)
             + (mul_add(
                     c_a2_q3,
-                    mul_add(c_a2_q3, t225, t235),
-                    s_a2_q3 * mul_add(s_a2_q3, t224, t237),
+                    mul_add(c_a2_q3, t186, t195),
+                    s_a2_q3 * mul_add(s_a2_q3, t185, t197),
                 )
-                    + t244);
-        let t251 = c_a2_q2 * t250;
-        let t252 = mul_add(-p.a2_q2_com_z, t78, t241);
-        let t253 = c_a2_q2 * t252;
-        let t254 = mul_add(p.a2_q2_com_z, -t79, p.a2_q2_inertia_zz + t134) + (t227 + t244);
-        let t255 = p.a2_q2_mass + t228;
-        let t256 = p.a2_mount_x * t255;
-        let t257 = p.a2_mount_y * t255;
-        let t258 = p.a2_q2_origin_z * t255;
-        let t259 = t77 + (t232 + t229);
-        let t260 = s_a2_q2 * t259;
-        let t261 = t78 + t234;
-        let t262 = c_a2_q2 * t261;
-        let t263 = t79 + t231;
-        let t264 = c_a2_q2 * t259;
-        let t265 = s_a2_q2 * t261;
-        let t266 = t264 - t265;
-        let t267 = t260 + t262;
-        let t268 = mul_add(0.00000000000000006123233995736766, t260 + t262, -t263);
-        let t269 = mul_add(0.00000000000000006123233995736766, t263, t267);
-        let t270 = s_a2_q2 * t247;
-        let t271 = mul_add(c_a2_q2, t245, -t270);
-        let t272 = s_a2_q2 * t271;
-        let t273 = c_a2_q2 * t247;
-        let t274 = mul_add(s_a2_q2, -t250, t273);
-        let t275 = c_a2_q2 * t274;
-        let t276 = mul_add(s_a2_q2, -t252, c_a2_q2 * t248);
-        let t277 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t273 + t246, -t248);
-        let t278 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t270 + t251, -t252);
-        let t279 = mul_add(0.00000000000000006123233995736766, t249 + t253, -t254);
-        let t280 = mul_add(0.00000000000000006123233995736766, t254, t249) + t253;
-        let t281 = mul_add(0.00000000000000006123233995736766, t272 + t275, -t276);
-        let t282 = mul_add(2.0 * p.a2_q2_origin_z, t269, p.a2_q2_origin_z * t258);
-        let t283 = mul_add(s_a2_q2, -t274, c_a2_q2 * t271) + t282;
-        let t284 = mul_add(
-            p.a2_q2_origin_z,
-            -t266,
-            mul_add(0.00000000000000006123233995736766, t276, t272) + t275,
-        );
-        let t285 = mul_add(0.00000000000000006123233995736766, t277 + t278, -t279) + t282;
-        let t286 = mul_add(
-            p.a2_q2_origin_z,
-            -t268,
-            mul_add(0.00000000000000006123233995736766, t279, t277) + t278,
-        );
-        let t287 = t269 + t258;
-        let t288 = p.a2_q1_inertia_zz
+                    + t202);
+        let t207 = mul_add(-p.a2_q2_com_z, t76, t200);
+        let t208 = mul_add(p.a2_q2_com_z, -t77, p.a2_q2_inertia_zz + t133) + (t188 + t202);
+        let t209 = p.a2_q2_mass + t189;
+        let t210 = p.a2_mount_x * t209;
+        let t211 = p.a2_mount_y * t209;
+        let t212 = p.a2_q2_origin_z * t209;
+        let t213 = t75 + (t193 + t190);
+        let t214 = t76 + t194;
+        let t215 = t77 + t192;
+        let t216 = mul_add(s_a2_q2, -t214, c_a2_q2 * t213);
+        let t217 = mul_add(c_a2_q2, t214, s_a2_q2 * t213);
+        let t218 = s_a2_q2 * t204;
+        let t219 = mul_add(c_a2_q2, t203, -t218);
+        let t220 = c_a2_q2 * t204;
+        let t221 = mul_add(s_a2_q2, -t206, t220);
+        let t222 = mul_add(s_a2_q2, -t207, c_a2_q2 * t205);
+        let t223 = mul_add(c_a2_q2, t207, s_a2_q2 * t205);
+        let t224 = mul_add(2.0 * p.a2_q2_origin_z, t217, p.a2_q2_origin_z * t212);
+        let t225 = mul_add(s_a2_q2, -t221, c_a2_q2 * t219) + t224;
+        let t226 = mul_add(p.a2_q2_origin_z, -t216, mul_add(c_a2_q2, t221, s_a2_q2 * t219));
+        let t227 = t208 + t224;
+        let t228 = mul_add(p.a2_q2_origin_z, t215, -t223);
+        let t229 = t217 + t212;
+        let t230 = p.a2_q1_inertia_zz
             + mul_add(
                 c_a2_q2,
-                mul_add(0.00000000000000006123233995736766, t252, t270) + t251,
-                mul_add(
-                    s_a2_q2,
-                    mul_add(0.00000000000000006123233995736766, t248, t273) + t246,
-                    0.00000000000000006123233995736766 * t280,
-                ),
+                mul_add(c_a2_q2, t206, t218),
+                s_a2_q2 * mul_add(s_a2_q2, t203, t220),
             );
-        let t289 = mul_add(s_a2_q1, -t268, c_a2_q1 * t266);
-        let t290 = mul_add(c_a2_q1, t268, s_a2_q1 * t266);
-        let t291 = s_a2_q1 * t281;
-        let t292 = mul_add(c_a2_q1, t283, -t291);
-        let t293 = c_a2_q1 * t281;
-        let t294 = mul_add(s_a2_q1, -t285, t293);
-        let t295 = mul_add(c_a2_q1, t286, s_a2_q1 * t284);
-        let t296 = p.a2_mount_x * t289;
-        let t297 = p.a2_mount_y * t290;
-        let t298 = p.a2_mount_z * t287;
-        let t299 = mul_add(
+        let t231 = mul_add(s_a2_q1, t215, c_a2_q1 * t216);
+        let t232 = mul_add(c_a2_q1, -t215, s_a2_q1 * t216);
+        let t233 = s_a2_q1 * t222;
+        let t234 = mul_add(c_a2_q1, t225, t233);
+        let t235 = c_a2_q1 * t222;
+        let t236 = mul_add(s_a2_q1, -t227, -t235);
+        let t237 = mul_add(c_a2_q1, t228, s_a2_q1 * t226);
+        let t238 = p.a2_mount_x * t231;
+        let t239 = p.a2_mount_y * t232;
+        let t240 = p.a2_mount_z * t229;
+        let t241 = mul_add(
             2.0,
-            t296 + t297 + t298,
-            t255 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t63)),
+            t238 + t239 + t240,
+            t209 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t62)),
         );
-        let t300 = mul_add(p.a2_mount_z, -t289, mul_add(s_a2_q1, -t286, c_a2_q1 * t284));
-        let t301 = 0.00000000000000006123233995736766 * t143;
-        let t302 = t141 * t56;
-        let t303 = t142 * t56;
-        let t304 = 0.00000000000000006123233995736766 * (t302 - t303);
-        let t305 = -t302 + t303;
-        let t306 = s_a1_q5 * t305;
-        let t307 = t141 * t55;
-        let t308 = t142 * t54;
-        let t309 = mul_add(0.00000000000000006123233995736766, -(t307 + t308), t301);
-        let t310 = c_a1_q5 * t309;
-        let t311 = 0.000000000000000000000000000000003749399456654644 * t143;
-        let t312 = p.a1_q5_inertia_xx + mul_add(t142, t55, t141 * t54);
-        let t313 = s_a1_q5 * t312;
-        let t314 = p.a1_q5_inertia_yy
-            + mul_add(
-                0.000000000000000000000000000000003749399456654644,
-                mul_add(t142, t54, t141 * t55),
-                t143,
-            );
-        let t315 = c_a1_q5 * t314;
-        let t316 = p.a1_q5_inertia_zz + (t311 + t307 + t308);
-        let t317 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
-        let t318 = p.a1_q5_origin_z * t317;
-        let t319 = t148;
-        let t320 = -0.00000000000000006123233995736766 * (t146 - t147);
-        let t321 = c_a1_q4 * t320;
-        let t322 = mul_add(0.000000000000000000000000000000003749399456654644, t146, t147);
-        let t323 = s_a1_q5 * t304;
-        let t324 = mul_add(c_a1_q5, t312, -t323);
-        let t325 = s_a1_q5 * t324;
-        let t326 = c_a1_q5 * t304;
-        let t327 = mul_add(s_a1_q5, -t314, t326);
-        let t328 = c_a1_q5 * t327;
-        let t329 = mul_add(s_a1_q5, -t309, c_a1_q5 * t305);
-        let t330 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t326 + t313, -t305);
-        let t331 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t323 + t315, -t309);
-        let t332 = mul_add(0.00000000000000006123233995736766, t306 + t310, -t316);
-        let t333 = mul_add(0.00000000000000006123233995736766, t316, t306) + t310;
-        let t334 = mul_add(0.00000000000000006123233995736766, t325 + t328, -t329);
-        let t335 = 0.00000000000000006123233995736766 * t333;
-        let t336 = mul_add(2.0 * p.a1_q5_origin_z, t322, p.a1_q5_origin_z * t318);
-        let t337 = p.a1_q5_origin_z * t148;
-        let t338 = (mul_add(0.00000000000000006123233995736766, t329, t325) + t328) + t337;
-        let t339 = s_a1_q4 * t338;
-        let t340 = mul_add(
-            p.a1_q5_origin_z,
-            -t320,
-            mul_add(0.00000000000000006123233995736766, t332, t330) + t331,
-        );
-        let t341 = c_a1_q4 * t340;
-        let t342 = (p.a1_q4_inertia_xx + t132) + (mul_add(s_a1_q5, -t327, c_a1_q5 * t324) + t336);
-        let t343 = s_a1_q4 * t342;
-        let t344 = (p.a1_q4_inertia_yy + t132)
-            + (mul_add(0.00000000000000006123233995736766, t330 + t331, -t332) + t336);
-        let t345 = c_a1_q4 * t344;
-        let t346 = p.a1_q4_inertia_zz
-            + mul_add(
-                c_a1_q5,
-                mul_add(0.00000000000000006123233995736766, t309, t323) + t315,
-                mul_add(
-                    s_a1_q5,
-                    mul_add(0.00000000000000006123233995736766, t305, t326) + t313,
-                    t335,
-                ),
-            );
-        let t347 = p.a1_q4_mass + t317;
-        let t348 = p.a1_q4_origin_x * t347;
-        let t349 = t50 + (t322 + t318);
-        let t350 = c_a1_q4 * t148;
-        let t351 = s_a1_q4 * t320;
-        let t352 = -t350 - t351;
-        let t353 = s_a1_q4 * t148;
-        let t354 = t353 - t321;
-        let t355 = 0.00000000000000006123233995736766 * t353;
-        let t356 = mul_add(0.00000000000000006123233995736766, t321, t349 - t355);
-        let t357 = mul_add(0.00000000000000006123233995736766, t349, t354);
-        let t358 = s_a1_q4 * t334;
-        let t359 = mul_add(c_a1_q4, t342, -t358);
-        let t360 = s_a1_q4 * t359;
-        let t361 = c_a1_q4 * t334;
-        let t362 = mul_add(s_a1_q4, -t344, t361);
-        let t363 = c_a1_q4 * t362;
-        let t364 = mul_add(s_a1_q4, -t340, c_a1_q4 * t338);
-        let t365 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t361 + t343, t338);
-        let t366 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t358 + t345, t340);
-        let t367 = mul_add(0.00000000000000006123233995736766, t339 + t341, t346);
-        let t368 = mul_add(0.00000000000000006123233995736766, t346, -t339) - t341;
-        let t369 = p.a1_q4_origin_x * t352;
-        let t370 = p.a1_q4_origin_z * t357;
-        let t371 = mul_add(
-            2.0,
-            t369 + t370,
-            t347 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t41),
-        );
-        let t372 = mul_add(
-            p.a1_q4_origin_x,
-            -t356,
-            mul_add(0.00000000000000006123233995736766, t360 + t363, t364),
-        );
-        let t373 = mul_add(
+        let t242 = mul_add(p.a2_mount_z, -t231, mul_add(s_a2_q1, -t228, c_a2_q1 * t226));
+        let t243 = mul_add(t140, -t54, t141 * t54);
+        let t244 = s_a1_q5 * t243;
+        let t245 = c_a1_q5 * t243;
+        let t246 = p.a1_q5_inertia_xx + mul_add(t141, t55, t140 * t53);
+        let t247 = p.a1_q5_inertia_yy + t142;
+        let t248 = p.a1_q5_inertia_zz + mul_add(t141, t53, t140 * t55);
+        let t249 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
+        let t250 = p.a1_q5_origin_z * t249;
+        let t251 = t244;
+        let t252 = p.a1_q5_origin_z * t147;
+        let t253 = mul_add(2.0, t252, p.a1_q5_origin_z * t250);
+        let t254 = mul_add(p.a1_q5_origin_z, t146, mul_add(t247, -t48, t246 * t48));
+        let t255 = (p.a1_q4_inertia_xx + t131) + (mul_add(t247, t49, t246 * t47) + t253);
+        let t256 = (p.a1_q4_inertia_yy + t131) + (t248 + t253);
+        let t257 = p.a1_q4_inertia_zz + mul_add(t247, t47, t246 * t49);
+        let t258 = p.a1_q4_mass + t249;
+        let t259 = p.a1_q4_origin_x * t258;
+        let t260 = t46 + (t147 + t250);
+        let t261 = c_a1_q4 * t146;
+        let t262 = s_a1_q4 * t146;
+        let t263 = s_a1_q3 * t262;
+        let t264 = c_a1_q3 * t262;
+        let t265 = s_a1_q4 * t245;
+        let t266 = mul_add(c_a1_q4, t255, t265);
+        let t267 = c_a1_q4 * t245;
+        let t268 = mul_add(s_a1_q4, -t256, -t267);
+        let t269 = mul_add(s_a1_q4, t244, c_a1_q4 * t254);
+        let t270 = mul_add(s_a1_q4, -t254, c_a1_q4 * t244);
+        let t271 = p.a1_q4_origin_z * t262;
+        let t272 = p.a1_q4_origin_x * t261;
+        let t273 = t271 - t272;
+        let t274 = mul_add(2.0, t273, t258 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t39));
+        let t275 = mul_add(p.a1_q4_origin_x, -t260, t269);
+        let t276 = mul_add(
             p.a1_q4_origin_z,
-            -t352,
+            t261,
             mul_add(
                 p.a1_q4_origin_x,
-                -t357,
-                mul_add(
-                    p.a1_q4_origin_z,
-                    -t348,
-                    mul_add(0.00000000000000006123233995736766, t364, -t360) - t363,
-                ),
+                -t262,
+                mul_add(p.a1_q4_origin_z, -t259, mul_add(c_a1_q4, -t268, -s_a1_q4 * t266)),
             ),
         );
-        let t374 = t352 + t348;
-        let t375 = (p.a1_q3_inertia_xx + t131)
+        let t277 = -t261 + t259;
+        let t278 = (p.a1_q3_inertia_xx + t130)
             + (mul_add(
                     2.0,
-                    -t369,
-                    mul_add(p.a1_q4_origin_x, -t348, mul_add(s_a1_q4, -t362, c_a1_q4 * t359)),
+                    t272,
+                    mul_add(p.a1_q4_origin_x, -t259, mul_add(s_a1_q4, -t268, c_a1_q4 * t266)),
                 )
-                    + t371);
-        let t376 = mul_add(p.a1_q3_com_y, -t39, p.a1_q3_inertia_yy + t131)
-            + (mul_add(0.00000000000000006123233995736766, t365 + t366, t367) + t371);
-        let t377 = mul_add(
-            -p.a1_q3_com_z,
-            t39,
-            mul_add(
-                p.a1_q4_origin_z,
-                -t356,
-                mul_add(0.00000000000000006123233995736766, t367, -t365) - t366,
-            ),
-        );
-        let t378 = mul_add(p.a1_q3_com_z, -t40, p.a1_q3_inertia_zz + t131)
+                    + t274);
+        let t279 = mul_add(p.a1_q3_com_y, -t37, p.a1_q3_inertia_yy + t130) + (t257 + t274);
+        let t280 = mul_add(-p.a1_q3_com_z, t37, mul_add(p.a1_q4_origin_z, -t260, t270));
+        let t281 = mul_add(p.a1_q3_com_z, -t38, p.a1_q3_inertia_zz + t130)
             + (mul_add(
                     2.0,
-                    -t370,
+                    -t271,
                     mul_add(
-                        t347,
-                        -t41,
+                        t258,
+                        -t39,
                         mul_add(
                             c_a1_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t340, -t358) - t345),
-                            mul_add(
-                                s_a1_q4,
-                                -(mul_add(0.00000000000000006123233995736766, t338, -t361) - t343),
-                                0.00000000000000006123233995736766 * t368,
-                            ),
+                            -mul_add(c_a1_q4, -t256, t265),
+                            -s_a1_q4 * mul_add(s_a1_q4, -t255, t267),
                         ),
                     ),
                 )
-                    + t371);
-        let t379 = p.a1_q3_mass + t347;
-        let t380 = p.a1_q3_origin_x * t379;
-        let t381 = t39 + t356;
-        let t382 = t40 + mul_add(p.a1_q4_origin_z, t347, t357);
-        let t383 = mul_add(s_a1_q3, -t381, c_a1_q3 * t374);
-        let t384 = c_a1_q2 * t383;
-        let t385 = mul_add(c_a1_q3, t381, s_a1_q3 * t374);
-        let t386 = s_a1_q3 * t372;
-        let t387 = mul_add(c_a1_q3, t375, -t386);
-        let t388 = c_a1_q3 * t372;
-        let t389 = mul_add(s_a1_q3, -t376, t388);
-        let t390 = mul_add(s_a1_q3, -t377, c_a1_q3 * t373);
-        let t391 = s_a1_q2 * t390;
-        let t392 = mul_add(c_a1_q3, t377, s_a1_q3 * t373);
-        let t393 = c_a1_q2 * t392;
-        let t394 = p.a1_q3_origin_x * t383;
-        let t395 = mul_add(2.0, t394, p.a1_q3_origin_x * t380);
-        let t396 = (mul_add(p.a1_q2_com_x, -t29, p.a1_q2_inertia_xx) + t130)
-            + mul_add(s_a1_q3, -t389, c_a1_q3 * t387);
-        let t397 = s_a1_q2 * t396;
-        let t398 = mul_add(
+                    + t274);
+        let t282 = p.a1_q3_mass + t258;
+        let t283 = p.a1_q3_origin_x * t282;
+        let t284 = t37 + t260;
+        let t285 = t38 + mul_add(p.a1_q4_origin_z, t258, t262);
+        let t286 = mul_add(s_a1_q3, -t284, c_a1_q3 * t277);
+        let t287 = mul_add(c_a1_q3, t284, s_a1_q3 * t277);
+        let t288 = s_a1_q3 * t275;
+        let t289 = mul_add(c_a1_q3, t278, -t288);
+        let t290 = c_a1_q3 * t275;
+        let t291 = mul_add(s_a1_q3, -t279, t290);
+        let t292 = mul_add(s_a1_q3, -t280, c_a1_q3 * t276);
+        let t293 = mul_add(c_a1_q3, t280, s_a1_q3 * t276);
+        let t294 = p.a1_q3_origin_x * t286;
+        let t295 = mul_add(2.0, t294, p.a1_q3_origin_x * t283);
+        let t296 = (mul_add(p.a1_q2_com_x, -t27, p.a1_q2_inertia_xx) + t129)
+            + mul_add(s_a1_q3, -t291, c_a1_q3 * t289);
+        let t297 = mul_add(
             -p.a1_q2_com_y,
-            t29,
-            mul_add(p.a1_q3_origin_x, -t385, mul_add(c_a1_q3, t389, s_a1_q3 * t387)),
+            t27,
+            mul_add(p.a1_q3_origin_x, -t287, mul_add(c_a1_q3, t291, s_a1_q3 * t289)),
         );
-        let t399 = mul_add(-p.a1_q2_com_z, t29, mul_add(p.a1_q3_origin_x, -t382, t390));
-        let t400 = s_a1_q2 * t399;
-        let t401 = mul_add(p.a1_q2_com_y, -t30, p.a1_q2_inertia_yy + t130)
+        let t298 = mul_add(-p.a1_q2_com_z, t27, mul_add(p.a1_q3_origin_x, -t285, t292));
+        let t299 = mul_add(p.a1_q2_com_y, -t28, p.a1_q2_inertia_yy + t129)
             + (mul_add(
                     c_a1_q3,
-                    mul_add(c_a1_q3, t376, t386),
-                    s_a1_q3 * mul_add(s_a1_q3, t375, t388),
+                    mul_add(c_a1_q3, t279, t288),
+                    s_a1_q3 * mul_add(s_a1_q3, t278, t290),
                 )
-                    + t395);
-        let t402 = c_a1_q2 * t401;
-        let t403 = mul_add(-p.a1_q2_com_z, t30, t392);
-        let t404 = c_a1_q2 * t403;
-        let t405 = mul_add(p.a1_q2_com_z, -t31, p.a1_q2_inertia_zz + t130) + (t378 + t395);
-        let t406 = p.a1_q2_mass + t379;
-        let t407 = p.a1_mount_x * t406;
-        let t408 = p.a1_mount_y * t406;
-        let t409 = p.a1_q2_origin_z * t406;
-        let t410 = t29 + (t383 + t380);
-        let t411 = s_a1_q2 * t410;
-        let t412 = t30 + t385;
-        let t413 = c_a1_q2 * t412;
-        let t414 = t31 + t382;
-        let t415 = c_a1_q2 * t410;
-        let t416 = s_a1_q2 * t412;
-        let t417 = t415 - t416;
-        let t418 = t411 + t413;
-        let t419 = mul_add(0.00000000000000006123233995736766, t411 + t413, -t414);
-        let t420 = mul_add(0.00000000000000006123233995736766, t414, t418);
-        let t421 = s_a1_q2 * t398;
-        let t422 = mul_add(c_a1_q2, t396, -t421);
-        let t423 = s_a1_q2 * t422;
-        let t424 = c_a1_q2 * t398;
-        let t425 = mul_add(s_a1_q2, -t401, t424);
-        let t426 = c_a1_q2 * t425;
-        let t427 = mul_add(s_a1_q2, -t403, c_a1_q2 * t399);
-        let t428 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t424 + t397, -t399);
-        let t429 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t421 + t402, -t403);
-        let t430 = mul_add(0.00000000000000006123233995736766, t400 + t404, -t405);
-        let t431 = mul_add(0.00000000000000006123233995736766, t405, t400) + t404;
-        let t432 = mul_add(0.00000000000000006123233995736766, t423 + t426, -t427);
-        let t433 = mul_add(2.0 * p.a1_q2_origin_z, t420, p.a1_q2_origin_z * t409);
-        let t434 = mul_add(s_a1_q2, -t425, c_a1_q2 * t422) + t433;
-        let t435 = mul_add(
-            p.a1_q2_origin_z,
-            -t417,
-            mul_add(0.00000000000000006123233995736766, t427, t423) + t426,
-        );
-        let t436 = mul_add(0.00000000000000006123233995736766, t428 + t429, -t430) + t433;
-        let t437 = mul_add(
-            p.a1_q2_origin_z,
-            -t419,
-            mul_add(0.00000000000000006123233995736766, t430, t428) + t429,
-        );
-        let t438 = t420 + t409;
-        let t439 = p.a1_q1_inertia_zz
+                    + t295);
+        let t300 = mul_add(-p.a1_q2_com_z, t28, t293);
+        let t301 = mul_add(p.a1_q2_com_z, -t29, p.a1_q2_inertia_zz + t129) + (t281 + t295);
+        let t302 = p.a1_q2_mass + t282;
+        let t303 = p.a1_mount_x * t302;
+        let t304 = p.a1_mount_y * t302;
+        let t305 = p.a1_q2_origin_z * t302;
+        let t306 = t27 + (t286 + t283);
+        let t307 = t28 + t287;
+        let t308 = t29 + t285;
+        let t309 = mul_add(s_a1_q2, -t307, c_a1_q2 * t306);
+        let t310 = mul_add(c_a1_q2, t307, s_a1_q2 * t306);
+        let t311 = s_a1_q2 * t297;
+        let t312 = mul_add(c_a1_q2, t296, -t311);
+        let t313 = c_a1_q2 * t297;
+        let t314 = mul_add(s_a1_q2, -t299, t313);
+        let t315 = mul_add(s_a1_q2, -t300, c_a1_q2 * t298);
+        let t316 = mul_add(c_a1_q2, t300, s_a1_q2 * t298);
+        let t317 = mul_add(2.0 * p.a1_q2_origin_z, t310, p.a1_q2_origin_z * t305);
+        let t318 = mul_add(s_a1_q2, -t314, c_a1_q2 * t312) + t317;
+        let t319 = mul_add(p.a1_q2_origin_z, -t309, mul_add(c_a1_q2, t314, s_a1_q2 * t312));
+        let t320 = t301 + t317;
+        let t321 = mul_add(p.a1_q2_origin_z, t308, -t316);
+        let t322 = t310 + t305;
+        let t323 = p.a1_q1_inertia_zz
             + mul_add(
                 c_a1_q2,
-                mul_add(0.00000000000000006123233995736766, t403, t421) + t402,
-                mul_add(
-                    s_a1_q2,
-                    mul_add(0.00000000000000006123233995736766, t399, t424) + t397,
-                    0.00000000000000006123233995736766 * t431,
-                ),
+                mul_add(c_a1_q2, t299, t311),
+                s_a1_q2 * mul_add(s_a1_q2, t296, t313),
             );
-        let t440 = mul_add(s_a1_q1, -t419, c_a1_q1 * t417);
-        let t441 = mul_add(c_a1_q1, t419, s_a1_q1 * t417);
-        let t442 = s_a1_q1 * t432;
-        let t443 = mul_add(c_a1_q1, t434, -t442);
-        let t444 = c_a1_q1 * t432;
-        let t445 = mul_add(s_a1_q1, -t436, t444);
-        let t446 = mul_add(c_a1_q1, t437, s_a1_q1 * t435);
-        let t447 = p.a1_mount_x * t440;
-        let t448 = p.a1_mount_y * t441;
-        let t449 = p.a1_mount_z * t438;
-        let t450 = mul_add(
+        let t324 = mul_add(s_a1_q1, t308, c_a1_q1 * t309);
+        let t325 = mul_add(c_a1_q1, -t308, s_a1_q1 * t309);
+        let t326 = s_a1_q1 * t315;
+        let t327 = mul_add(c_a1_q1, t318, t326);
+        let t328 = c_a1_q1 * t315;
+        let t329 = mul_add(s_a1_q1, -t320, -t328);
+        let t330 = mul_add(c_a1_q1, t321, s_a1_q1 * t319);
+        let t331 = p.a1_mount_x * t324;
+        let t332 = p.a1_mount_y * t325;
+        let t333 = p.a1_mount_z * t322;
+        let t334 = mul_add(
             2.0,
-            t447 + t448 + t449,
-            t406 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t14)),
+            t331 + t332 + t333,
+            t302 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t14)),
         );
-        let t451 = mul_add(p.a1_mount_z, -t440, mul_add(s_a1_q1, -t437, c_a1_q1 * t435));
-        let t452 = (p.platform_inertia_xx
+        let t335 = mul_add(p.a1_mount_z, -t324, mul_add(s_a1_q1, -t321, c_a1_q1 * t319));
+        let t336 = (p.platform_inertia_xx
                 + (mul_add(
                         2.0,
-                        -t296,
-                        mul_add(p.a2_mount_x, -t256, mul_add(s_a2_q1, -t294, c_a2_q1 * t292)),
+                        -t238,
+                        mul_add(p.a2_mount_x, -t210, mul_add(s_a2_q1, -t236, c_a2_q1 * t234)),
                     )
-                        + t299))
+                        + t241))
             + (mul_add(
                     2.0,
-                    -t447,
-                    mul_add(p.a1_mount_x, -t407, mul_add(s_a1_q1, -t445, c_a1_q1 * t443)),
+                    -t331,
+                    mul_add(p.a1_mount_x, -t303, mul_add(s_a1_q1, -t329, c_a1_q1 * t327)),
                 )
-                    + t450);
-        let t453 = mul_add(
+                    + t334);
+        let t337 = mul_add(
             p.a2_mount_y,
-            -t289,
+            -t231,
             mul_add(
                 p.a2_mount_x,
-                -t290,
-                mul_add(p.a2_mount_y, -t256, mul_add(c_a2_q1, t294, s_a2_q1 * t292)),
+                -t232,
+                mul_add(p.a2_mount_y, -t210, mul_add(c_a2_q1, t236, s_a2_q1 * t234)),
             ),
         )
             + mul_add(
                 p.a1_mount_y,
-                -t440,
+                -t324,
                 mul_add(
                     p.a1_mount_x,
-                    -t441,
-                    mul_add(p.a1_mount_y, -t407, mul_add(c_a1_q1, t445, s_a1_q1 * t443)),
+                    -t325,
+                    mul_add(p.a1_mount_y, -t303, mul_add(c_a1_q1, t329, s_a1_q1 * t327)),
                 ),
             );
-        let t454 = mul_add(p.a2_mount_x, -t287, mul_add(-p.a2_mount_z, t256, t300))
-            + mul_add(p.a1_mount_x, -t438, mul_add(-p.a1_mount_z, t407, t451));
-        let t455 = (p.platform_inertia_yy
+        let t338 = mul_add(p.a2_mount_x, -t229, mul_add(-p.a2_mount_z, t210, t242))
+            + mul_add(p.a1_mount_x, -t322, mul_add(-p.a1_mount_z, t303, t335));
+        let t339 = (p.platform_inertia_yy
                 + (mul_add(
                         2.0,
-                        -t297,
+                        -t239,
                         mul_add(
                             p.a2_mount_y,
-                            -t257,
+                            -t211,
                             mul_add(
                                 c_a2_q1,
-                                mul_add(c_a2_q1, t285, t291),
-                                s_a2_q1 * mul_add(s_a2_q1, t283, t293),
+                                mul_add(c_a2_q1, t227, -t233),
+                                s_a2_q1 * mul_add(s_a2_q1, t225, -t235),
                             ),
                         ),
                     )
-                        + t299))
+                        + t241))
             + (mul_add(
                     2.0,
-                    -t448,
+                    -t332,
                     mul_add(
                         p.a1_mount_y,
-                        -t408,
+                        -t304,
                         mul_add(
                             c_a1_q1,
-                            mul_add(c_a1_q1, t436, t442),
-                            s_a1_q1 * mul_add(s_a1_q1, t434, t444),
+                            mul_add(c_a1_q1, t320, -t326),
+                            s_a1_q1 * mul_add(s_a1_q1, t318, -t328),
                         ),
                     ),
                 )
-                    + t450);
-        let t456 = mul_add(
+                    + t334);
+        let t340 = mul_add(
             p.a2_mount_z,
-            -t290,
-            mul_add(p.a2_mount_y, -t287, mul_add(p.a2_mount_z, -t257, t295)),
+            -t232,
+            mul_add(p.a2_mount_y, -t229, mul_add(p.a2_mount_z, -t211, t237)),
         )
             + mul_add(
                 p.a1_mount_z,
-                -t441,
-                mul_add(p.a1_mount_y, -t438, mul_add(p.a1_mount_z, -t408, t446)),
+                -t325,
+                mul_add(p.a1_mount_y, -t322, mul_add(p.a1_mount_z, -t304, t330)),
             );
-        let t457 = (p.platform_inertia_zz + (mul_add(2.0, -t298, mul_add(t255, -t63, t288)) + t299))
-            + (mul_add(2.0, -t449, mul_add(t406, -t14, t439)) + t450);
-        let t458 = (p.platform_mass + t255) + t406;
-        let t459 = (t289 + t256) + (t440 + t407);
-        let t460 = (t290 + t257) + (t441 + t408);
-        let t461 = c_roll * t460;
-        let t462 = mul_add(p.a2_mount_z, t255, t287) + mul_add(p.a1_mount_z, t406, t438);
-        let t463 = mul_add(s_pitch, t462, c_pitch * t459);
-        let t464 = mul_add(s_pitch, -t459, c_pitch * t462);
-        let t465 = s_pitch * t454;
-        let t466 = mul_add(c_pitch, t452, t465);
-        let t467 = mul_add(s_pitch, t456, c_pitch * t453);
-        let t468 = c_pitch * t454;
-        let t469 = mul_add(s_pitch, t457, t468);
-        let t470 = mul_add(s_pitch, -t453, c_pitch * t456);
-        let t471 = mul_add(s_roll, -t464, t461);
-        let t472 = mul_add(s_roll, t455, c_roll * t470);
-        let t473 = mul_add(c_roll, -t464, -s_roll * t460);
-        let t474 = -t463;
-        let t475 = s_roll * t474;
-        let t476 = -t441;
-        let t477 = t451;
-        let t478 = mul_add(p.a1_mount_z, t476, t446);
-        let t479 = t439 + mul_add(p.a1_mount_y, -t476, t447);
-        let t480 = mul_add(t476, t8, c_roll * t440);
-        let t481 = -t418;
-        let t482 = 0.00000000000000006123233995736766 * (t415 - t416);
-        let t483 = mul_add(p.a1_q2_origin_z, -t482, t427);
-        let t484 = mul_add(p.a1_q2_origin_z, t481, t430);
-        let t485 = mul_add(s_a1_q1, -t482, c_a1_q1 * t481);
-        let t486 = mul_add(c_a1_q1, t482, s_a1_q1 * t481);
-        let t487 = mul_add(s_a1_q1, -t484, c_a1_q1 * t483)
-            + mul_add(p.a1_mount_z, -t486, p.a1_mount_y * t417);
-        let t488 = mul_add(c_a1_q1, t484, s_a1_q1 * t483)
-            + mul_add(p.a1_mount_x, -t417, p.a1_mount_z * t485);
-        let t489 = t431 + mul_add(p.a1_mount_y, -t485, p.a1_mount_x * t486);
-        let t490 = mul_add(s_pitch, t417, c_pitch * t485);
-        let t491 = mul_add(s_pitch, -t485, c_pitch * t417);
-        let t492 = mul_add(s_roll, -t491, c_roll * t486);
-        let t493 = -t385;
-        let t494 = s_a1_q2 * t493;
-        let t495 = t378 + t394;
-        let t496 = mul_add(s_a1_q2, -t383, c_a1_q2 * t493);
-        let t497 = 0.00000000000000006123233995736766 * (t494 + t384);
-        let t498 = t494 + t384;
-        let t499 = mul_add(0.00000000000000006123233995736766, t495, t391) + t393;
-        let t500 = mul_add(p.a1_q2_origin_z, -t497, mul_add(s_a1_q2, -t392, c_a1_q2 * t390));
-        let t501 = mul_add(
-            p.a1_q2_origin_z,
-            t496,
-            mul_add(0.00000000000000006123233995736766, t391 + t393, -t495),
-        );
-        let t502 = mul_add(s_a1_q1, -t497, c_a1_q1 * t496);
-        let t503 = mul_add(c_a1_q1, t497, s_a1_q1 * t496);
-        let t504 = mul_add(s_a1_q1, -t501, c_a1_q1 * t500)
-            + mul_add(p.a1_mount_z, -t503, p.a1_mount_y * t498);
-        let t505 = mul_add(c_a1_q1, t501, s_a1_q1 * t500)
-            + mul_add(p.a1_mount_x, -t498, p.a1_mount_z * t502);
-        let t506 = t499 + mul_add(p.a1_mount_y, -t502, p.a1_mount_x * t503);
+        let t341 = (p.platform_inertia_zz + (mul_add(2.0, -t240, mul_add(t209, -t62, t230)) + t241))
+            + (mul_add(2.0, -t333, mul_add(t302, -t14, t323)) + t334);
+        let t342 = (p.platform_mass + t209) + t302;
+        let t343 = (t231 + t210) + (t324 + t303);
+        let t344 = (t232 + t211) + (t325 + t304);
+        let t345 = c_roll * t344;
+        let t346 = mul_add(p.a2_mount_z, t209, t229) + mul_add(p.a1_mount_z, t302, t322);
+        let t347 = mul_add(s_pitch, t346, c_pitch * t343);
+        let t348 = mul_add(s_pitch, -t343, c_pitch * t346);
+        let t349 = s_pitch * t338;
+        let t350 = mul_add(c_pitch, t336, t349);
+        let t351 = mul_add(s_pitch, t340, c_pitch * t337);
+        let t352 = c_pitch * t338;
+        let t353 = mul_add(s_pitch, t341, t352);
+        let t354 = mul_add(s_pitch, -t337, c_pitch * t340);
+        let t355 = mul_add(s_roll, -t348, t345);
+        let t356 = mul_add(s_roll, t339, c_roll * t354);
+        let t357 = mul_add(c_roll, -t348, -s_roll * t344);
+        let t358 = -t347;
+        let t359 = s_roll * t358;
+        let t360 = -t325;
+        let t361 = t335;
+        let t362 = mul_add(p.a1_mount_z, t360, t330);
+        let t363 = t323 + mul_add(p.a1_mount_y, -t360, t331);
+        let t364 = mul_add(t360, t8, c_roll * t324);
+        let t365 = -t310;
+        let t366 = c_a1_q1 * t365;
+        let t367 = s_a1_q1 * t365;
+        let t368 = mul_add(p.a1_q2_origin_z, t365, -t301);
+        let t369 = mul_add(s_a1_q1, -t368, t328)
+            + mul_add(p.a1_mount_z, -t367, p.a1_mount_y * t309);
+        let t370 = mul_add(c_a1_q1, t368, t326) + mul_add(p.a1_mount_x, -t309, p.a1_mount_z * t366);
+        let t371 = t316 + mul_add(p.a1_mount_y, -t366, p.a1_mount_x * t367);
+        let t372 = mul_add(s_pitch, t309, c_pitch * t366);
+        let t373 = mul_add(s_pitch, -t366, c_pitch * t309);
+        let t374 = mul_add(s_roll, -t373, c_roll * t367);
+        let t375 = -t287;
+        let t376 = t281 + t294;
+        let t377 = mul_add(s_a1_q2, -t286, c_a1_q2 * t375);
+        let t378 = c_a1_q1 * t377;
+        let t379 = s_a1_q1 * t377;
+        let t380 = mul_add(c_a1_q2, t286, s_a1_q2 * t375);
+        let t381 = mul_add(s_a1_q2, -t293, c_a1_q2 * t292);
+        let t382 = mul_add(c_a1_q2, t293, s_a1_q2 * t292);
+        let t383 = mul_add(p.a1_q2_origin_z, t377, -t376);
+        let t384 = mul_add(s_a1_q1, -t383, c_a1_q1 * t381)
+            + mul_add(p.a1_mount_z, -t379, p.a1_mount_y * t380);
+        let t385 = mul_add(c_a1_q1, t383, s_a1_q1 * t381)
+            + mul_add(p.a1_mount_x, -t380, p.a1_mount_z * t378);
+        let t386 = t382 + mul_add(p.a1_mount_y, -t378, p.a1_mount_x * t379);
+        let t387 = mul_add(s_pitch, t380, c_pitch * t378);
+        let t388 = mul_add(s_pitch, -t378, c_pitch * t380);
+        let t389 = mul_add(s_roll, -t388, c_roll * t379);
+        let t390 = t257 + t273;
+        let t391 = mul_add(s_a1_q3, -t390, c_a1_q3 * t269);
+        let t392 = mul_add(p.a1_q3_origin_x, -t261, mul_add(c_a1_q3, t390, s_a1_q3 * t269));
+        let t393 = mul_add(p.a1_q3_origin_x, t263, t270);
+        let t394 = mul_add(s_a1_q2, -t263, c_a1_q2 * t264);
+        let t395 = mul_add(c_a1_q2, t263, s_a1_q2 * t264);
+        let t396 = mul_add(c_a1_q2, t392, s_a1_q2 * t391);
+        let t397 = mul_add(p.a1_q2_origin_z, t261, mul_add(s_a1_q2, -t392, c_a1_q2 * t391));
+        let t398 = mul_add(p.a1_q2_origin_z, t394, -t393);
+        let t399 = mul_add(s_a1_q1, t261, c_a1_q1 * t394);
+        let t400 = mul_add(c_a1_q1, -t261, s_a1_q1 * t394);
+        let t401 = mul_add(s_a1_q1, -t398, c_a1_q1 * t397)
+            + mul_add(p.a1_mount_z, -t400, p.a1_mount_y * t395);
+        let t402 = mul_add(c_a1_q1, t398, s_a1_q1 * t397)
+            + mul_add(p.a1_mount_x, -t395, p.a1_mount_z * t399);
+        let t403 = t396 + mul_add(p.a1_mount_y, -t399, p.a1_mount_x * t400);
+        let t404 = mul_add(s_pitch, t395, c_pitch * t399);
+        let t405 = mul_add(s_pitch, -t399, c_pitch * t395);
+        let t406 = mul_add(s_roll, -t405, c_roll * t400);
+        let t407 = -t248 - t252;
+        let t408 = c_a1_q4 * t147;
+        let t409 = s_a1_q4 * t147;
+        let t410 = mul_add(p.a1_q4_origin_z, t146, mul_add(s_a1_q4, -t407, t267));
+        let t411 = t251 + mul_add(p.a1_q4_origin_z, -t408, -p.a1_q4_origin_x * t409);
+        let t412 = mul_add(p.a1_q4_origin_x, -t146, mul_add(c_a1_q4, -t407, -t265));
+        let t413 = mul_add(c_a1_q3, -t408, s_a1_q3 * t146);
+        let t414 = mul_add(c_a1_q3, -t146, -s_a1_q3 * t408);
+        let t415 = mul_add(s_a1_q3, -t411, c_a1_q3 * t410);
+        let t416 = mul_add(p.a1_q3_origin_x, -t409, mul_add(c_a1_q3, t411, s_a1_q3 * t410));
+        let t417 = mul_add(p.a1_q3_origin_x, t414, t412);
+        let t418 = mul_add(s_a1_q2, -t414, c_a1_q2 * t413);
+        let t419 = mul_add(c_a1_q2, t414, s_a1_q2 * t413);
+        let t420 = mul_add(c_a1_q2, t416, s_a1_q2 * t415);
+        let t421 = mul_add(p.a1_q2_origin_z, t409, mul_add(s_a1_q2, -t416, c_a1_q2 * t415));
+        let t422 = mul_add(p.a1_q2_origin_z, t418, -t417);
+        let t423 = mul_add(s_a1_q1, t409, c_a1_q1 * t418);
+        let t424 = mul_add(c_a1_q1, -t409, s_a1_q1 * t418);
+        let t425 = mul_add(s_a1_q1, -t422, c_a1_q1 * t421)
+            + mul_add(p.a1_mount_z, -t424, p.a1_mount_y * t419);
+        let t426 = mul_add(c_a1_q1, t422, s_a1_q1 * t421)
+            + mul_add(p.a1_mount_x, -t419, p.a1_mount_z * t423);
+        let t427 = t420 + mul_add(p.a1_mount_y, -t423, p.a1_mount_x * t424);
+        let t428 = mul_add(s_pitch, t419, c_pitch * t423);
+        let t429 = mul_add(s_pitch, -t423, c_pitch * t419);
+        let t430 = mul_add(s_roll, -t429, c_roll * t424);
+        let t431 = c_a1_q4 * t144;
+        let t432 = s_a1_q4 * t144;
+        let t433 = mul_add(s_a1_q3, -t143, -c_a1_q3 * t431);
+        let t434 = mul_add(s_a1_q3, -t431, c_a1_q3 * t143);
+        let t435 = mul_add(s_a1_q2, -t434, c_a1_q2 * t433);
+        let t436 = mul_add(c_a1_q2, t434, s_a1_q2 * t433);
+        let t437 = mul_add(s_a1_q1, t432, c_a1_q1 * t435);
+        let t438 = mul_add(c_a1_q1, -t432, s_a1_q1 * t435);
+        let t439 = -t232;
+        let t440 = t242;
+        let t441 = mul_add(p.a2_mount_z, t439, t237);
+        let t442 = t230 + mul_add(p.a2_mount_y, -t439, t238);
+        let t443 = mul_add(t439, t8, c_roll * t231);
+        let t444 = -t217;
+        let t445 = c_a2_q1 * t444;
+        let t446 = s_a2_q1 * t444;
+        let t447 = mul_add(p.a2_q2_origin_z, t444, -t208);
+        let t448 = mul_add(s_a2_q1, -t447, t235)
+            + mul_add(p.a2_mount_z, -t446, p.a2_mount_y * t216);
+        let t449 = mul_add(c_a2_q1, t447, t233) + mul_add(p.a2_mount_x, -t216, p.a2_mount_z * t445);
+        let t450 = t223 + mul_add(p.a2_mount_y, -t445, p.a2_mount_x * t446);
+        let t451 = mul_add(s_pitch, t216, c_pitch * t445);
+        let t452 = mul_add(s_pitch, -t445, c_pitch * t216);
+        let t453 = mul_add(s_roll, -t452, c_roll * t446);
+        let t454 = -t194;
+        let t455 = t188 + t201;
+        let t456 = mul_add(s_a2_q2, -t193, c_a2_q2 * t454);
+        let t457 = c_a2_q1 * t456;
+        let t458 = s_a2_q1 * t456;
+        let t459 = mul_add(c_a2_q2, t193, s_a2_q2 * t454);
+        let t460 = mul_add(s_a2_q2, -t200, c_a2_q2 * t199);
+        let t461 = mul_add(c_a2_q2, t200, s_a2_q2 * t199);
+        let t462 = mul_add(p.a2_q2_origin_z, t456, -t455);
+        let t463 = mul_add(s_a2_q1, -t462, c_a2_q1 * t460)
+            + mul_add(p.a2_mount_z, -t458, p.a2_mount_y * t459);
+        let t464 = mul_add(c_a2_q1, t462, s_a2_q1 * t460)
+            + mul_add(p.a2_mount_x, -t459, p.a2_mount_z * t457);
+        let t465 = t461 + mul_add(p.a2_mount_y, -t457, p.a2_mount_x * t458);
+        let t466 = mul_add(s_pitch, t459, c_pitch * t457);
+        let t467 = mul_add(s_pitch, -t457, c_pitch * t459);
+        let t468 = mul_add(s_roll, -t467, c_roll * t458);
+        let t469 = t168 + t180;
+        let t470 = c_a2_q3 * t158;
+        let t471 = s_a2_q3 * t158;
+        let t472 = mul_add(s_a2_q3, -t469, c_a2_q3 * t176);
+        let t473 = mul_add(p.a2_q3_origin_x, -t157, mul_add(c_a2_q3, t469, s_a2_q3 * t176));
+        let t474 = mul_add(p.a2_q3_origin_x, t471, t177);
+        let t475 = mul_add(s_a2_q2, -t471, c_a2_q2 * t470);
+        let t476 = mul_add(c_a2_q2, t471, s_a2_q2 * t470);
+        let t477 = mul_add(c_a2_q2, t473, s_a2_q2 * t472);
+        let t478 = mul_add(p.a2_q2_origin_z, t157, mul_add(s_a2_q2, -t473, c_a2_q2 * t472));
+        let t479 = mul_add(p.a2_q2_origin_z, t475, -t474);
+        let t480 = mul_add(s_a2_q1, t157, c_a2_q1 * t475);
+        let t481 = mul_add(c_a2_q1, -t157, s_a2_q1 * t475);
+        let t482 = mul_add(s_a2_q1, -t479, c_a2_q1 * t478)
+            + mul_add(p.a2_mount_z, -t481, p.a2_mount_y * t476);
+        let t483 = mul_add(c_a2_q1, t479, s_a2_q1 * t478)
+            + mul_add(p.a2_mount_x, -t476, p.a2_mount_z * t480);
+        let t484 = t477 + mul_add(p.a2_mount_y, -t480, p.a2_mount_x * t481);
+        let t485 = mul_add(s_pitch, t476, c_pitch * t480);
+        let t486 = mul_add(s_pitch, -t480, c_pitch * t476);
+        let t487 = mul_add(s_roll, -t486, c_roll * t481);
+        let t488 = -t153 - t163;
+        let t489 = mul_add(p.a2_q4_origin_z, t156, mul_add(s_a2_q4, -t488, t174));
+        let t490 = t162 + mul_add(p.a2_q4_origin_z, -t161, -p.a2_q4_origin_x * t160);
+        let t491 = mul_add(p.a2_q4_origin_x, -t156, mul_add(c_a2_q4, -t488, -t172));
+        let t492 = mul_add(c_a2_q3, -t161, s_a2_q3 * t156);
+        let t493 = mul_add(c_a2_q3, -t156, -s_a2_q3 * t161);
+        let t494 = mul_add(s_a2_q3, -t490, c_a2_q3 * t489);
+        let t495 = mul_add(p.a2_q3_origin_x, -t160, mul_add(c_a2_q3, t490, s_a2_q3 * t489));
+        let t496 = mul_add(p.a2_q3_origin_x, t493, t491);
+        let t497 = mul_add(s_a2_q2, -t493, c_a2_q2 * t492);
+        let t498 = mul_add(c_a2_q2, t493, s_a2_q2 * t492);
+        let t499 = mul_add(c_a2_q2, t495, s_a2_q2 * t494);
+        let t500 = mul_add(p.a2_q2_origin_z, t160, mul_add(s_a2_q2, -t495, c_a2_q2 * t494));
+        let t501 = mul_add(p.a2_q2_origin_z, t497, -t496);
+        let t502 = mul_add(s_a2_q1, t160, c_a2_q1 * t497);
+        let t503 = mul_add(c_a2_q1, -t160, s_a2_q1 * t497);
+        let t504 = mul_add(s_a2_q1, -t501, c_a2_q1 * t500)
+            + mul_add(p.a2_mount_z, -t503, p.a2_mount_y * t498);
+        let t505 = mul_add(c_a2_q1, t501, s_a2_q1 * t500)
+            + mul_add(p.a2_mount_x, -t498, p.a2_mount_z * t502);
+        let t506 = t499 + mul_add(p.a2_mount_y, -t502, p.a2_mount_x * t503);
         let t507 = mul_add(s_pitch, t498, c_pitch * t502);
         let t508 = mul_add(s_pitch, -t502, c_pitch * t498);
         let t509 = mul_add(s_roll, -t508, c_roll * t503);
-        let t510 = t354;
-        let t511 = 0.00000000000000006123233995736766 * t350;
-        let t512 = mul_add(0.00000000000000006123233995736766, -t351, -t511);
-        let t513 = -t352;
-        let t514 = mul_add(p.a1_q4_origin_z, -t512, t364);
-        let t515 = t367 + mul_add(p.a1_q4_origin_x, -t513, p.a1_q4_origin_z * t510);
-        let t516 = mul_add(p.a1_q4_origin_x, t512, t368);
-        let t517 = mul_add(s_a1_q3, -t512, c_a1_q3 * t510);
-        let t518 = s_a1_q2 * t517;
-        let t519 = mul_add(c_a1_q3, t512, s_a1_q3 * t510);
-        let t520 = c_a1_q2 * t519;
-        let t521 = mul_add(s_a1_q3, -t515, c_a1_q3 * t514);
-        let t522 = s_a1_q2 * t521;
-        let t523 = mul_add(p.a1_q3_origin_x, -t513, mul_add(c_a1_q3, t515, s_a1_q3 * t514));
-        let t524 = c_a1_q2 * t523;
-        let t525 = mul_add(p.a1_q3_origin_x, t519, t516);
-        let t526 = mul_add(s_a1_q2, -t519, c_a1_q2 * t517);
-        let t527 = mul_add(0.00000000000000006123233995736766, t518 + t520, -t513);
-        let t528 = mul_add(0.00000000000000006123233995736766, t513, t518) + t520;
-        let t529 = mul_add(0.00000000000000006123233995736766, t525, t522) + t524;
-        let t530 = mul_add(p.a1_q2_origin_z, -t527, mul_add(s_a1_q2, -t523, c_a1_q2 * t521));
-        let t531 = mul_add(
-            p.a1_q2_origin_z,
-            t526,
-            mul_add(0.00000000000000006123233995736766, t522 + t524, -t525),
-        );
-        let t532 = mul_add(s_a1_q1, -t527, c_a1_q1 * t526);
-        let t533 = mul_add(c_a1_q1, t527, s_a1_q1 * t526);
-        let t534 = mul_add(s_a1_q1, -t531, c_a1_q1 * t530)
-            + mul_add(p.a1_mount_z, -t533, p.a1_mount_y * t528);
-        let t535 = mul_add(c_a1_q1, t531, s_a1_q1 * t530)
-            + mul_add(p.a1_mount_x, -t528, p.a1_mount_z * t532);
-        let t536 = t529 + mul_add(p.a1_mount_y, -t532, p.a1_mount_x * t533);
-        let t537 = mul_add(s_pitch, t528, c_pitch * t532);
-        let t538 = mul_add(s_pitch, -t532, c_pitch * t528);
-        let t539 = mul_add(s_roll, -t538, c_roll * t533);
-        let t540 = mul_add(0.00000000000000006123233995736766, t337, t329);
-        let t541 = s_a1_q4 * t540;
-        let t542 = mul_add(p.a1_q5_origin_z, -t147, t332);
-        let t543 = c_a1_q4 * t542;
-        let t544 = mul_add(c_a1_q4, -t147, t355);
-        let t545 = s_a1_q4 * t147;
-        let t546 = mul_add(
-            0.00000000000000006123233995736766,
-            -t545,
-            mul_add(0.000000000000000000000000000000003749399456654644, -t350, -t319),
-        );
-        let t547 = mul_add(-0.00000000000000006123233995736766, t319, t511) + t545;
-        let t548 = mul_add(p.a1_q4_origin_z, -t546, mul_add(s_a1_q4, -t542, c_a1_q4 * t540));
-        let t549 = mul_add(0.00000000000000006123233995736766, t541 + t543, t333)
-            + mul_add(p.a1_q4_origin_x, -t547, p.a1_q4_origin_z * t544);
-        let t550 = mul_add(p.a1_q4_origin_x, t546, t335 - t541 - t543);
-        let t551 = mul_add(s_a1_q3, -t546, c_a1_q3 * t544);
-        let t552 = s_a1_q2 * t551;
-        let t553 = mul_add(c_a1_q3, t546, s_a1_q3 * t544);
-        let t554 = c_a1_q2 * t553;
-        let t555 = mul_add(s_a1_q3, -t549, c_a1_q3 * t548);
-        let t556 = s_a1_q2 * t555;
-        let t557 = mul_add(p.a1_q3_origin_x, -t547, mul_add(c_a1_q3, t549, s_a1_q3 * t548));
-        let t558 = c_a1_q2 * t557;
-        let t559 = mul_add(p.a1_q3_origin_x, t553, t550);
-        let t560 = mul_add(s_a1_q2, -t553, c_a1_q2 * t551);
-        let t561 = mul_add(0.00000000000000006123233995736766, t552 + t554, -t547);
-        let t562 = mul_add(0.00000000000000006123233995736766, t547, t552) + t554;
-        let t563 = mul_add(0.00000000000000006123233995736766, t559, t556) + t558;
-        let t564 = mul_add(p.a1_q2_origin_z, -t561, mul_add(s_a1_q2, -t557, c_a1_q2 * t555));
-        let t565 = mul_add(
-            p.a1_q2_origin_z,
-            t560,
-            mul_add(0.00000000000000006123233995736766, t556 + t558, -t559),
-        );
-        let t566 = mul_add(s_a1_q1, -t561, c_a1_q1 * t560);
-        let t567 = mul_add(c_a1_q1, t561, s_a1_q1 * t560);
-        let t568 = mul_add(s_a1_q1, -t565, c_a1_q1 * t564)
-            + mul_add(p.a1_mount_z, -t567, p.a1_mount_y * t562);
-        let t569 = mul_add(c_a1_q1, t565, s_a1_q1 * t564)
-            + mul_add(p.a1_mount_x, -t562, p.a1_mount_z * t566);
-        let t570 = t563 + mul_add(p.a1_mount_y, -t566, p.a1_mount_x * t567);
-        let t571 = mul_add(s_pitch, t562, c_pitch * t566);
-        let t572 = mul_add(s_pitch, -t566, c_pitch * t562);
-        let t573 = mul_add(s_roll, -t572, c_roll * t567);
-        let t574 = mul_add(0.00000000000000006123233995736766, t144, -t301);
-        let t575 = c_a1_q4 * t574;
-        let t576 = t311 + t144;
-        let t577 = mul_add(s_a1_q4, -t574, -c_a1_q4 * t145);
-        let t578 = s_a1_q4 * t145;
-        let t579 = mul_add(0.00000000000000006123233995736766, -(t578 - t575), t576);
-        let t580 = mul_add(0.00000000000000006123233995736766, t576, t578) - t575;
-        let t581 = mul_add(s_a1_q3, -t579, c_a1_q3 * t577);
-        let t582 = s_a1_q2 * t581;
-        let t583 = mul_add(c_a1_q3, t579, s_a1_q3 * t577);
-        let t584 = c_a1_q2 * t583;
-        let t585 = mul_add(s_a1_q2, -t583, c_a1_q2 * t581);
-        let t586 = mul_add(0.00000000000000006123233995736766, t582 + t584, -t580);
-        let t587 = mul_add(0.00000000000000006123233995736766, t580, t582) + t584;
-        let t588 = mul_add(s_a1_q1, -t586, c_a1_q1 * t585);
-        let t589 = mul_add(c_a1_q1, t586, s_a1_q1 * t585);
-        let t590 = -t290;
-        let t591 = t300;
-        let t592 = mul_add(p.a2_mount_z, t590, t295);
-        let t593 = t288 + mul_add(p.a2_mount_y, -t590, t296);
-        let t594 = mul_add(t590, t8, c_roll * t289);
-        let t595 = -t267;
-        let t596 = 0.00000000000000006123233995736766 * (t264 - t265);
-        let t597 = mul_add(p.a2_q2_origin_z, -t596, t276);
-        let t598 = mul_add(p.a2_q2_origin_z, t595, t279);
-        let t599 = mul_add(s_a2_q1, -t596, c_a2_q1 * t595);
-        let t600 = mul_add(c_a2_q1, t596, s_a2_q1 * t595);
-        let t601 = mul_add(s_a2_q1, -t598, c_a2_q1 * t597)
-            + mul_add(p.a2_mount_z, -t600, p.a2_mount_y * t266);
-        let t602 = mul_add(c_a2_q1, t598, s_a2_q1 * t597)
-            + mul_add(p.a2_mount_x, -t266, p.a2_mount_z * t599);
-        let t603 = t280 + mul_add(p.a2_mount_y, -t599, p.a2_mount_x * t600);
-        let t604 = mul_add(s_pitch, t266, c_pitch * t599);
-        let t605 = mul_add(s_pitch, -t599, c_pitch * t266);
-        let t606 = mul_add(s_roll, -t605, c_roll * t600);
-        let t607 = -t234;
-        let t608 = s_a2_q2 * t607;
-        let t609 = t227 + t243;
-        let t610 = mul_add(s_a2_q2, -t232, c_a2_q2 * t607);
-        let t611 = 0.00000000000000006123233995736766 * (t608 + t233);
-        let t612 = t608 + t233;
-        let t613 = mul_add(0.00000000000000006123233995736766, t609, t240) + t242;
-        let t614 = mul_add(p.a2_q2_origin_z, -t611, mul_add(s_a2_q2, -t241, c_a2_q2 * t239));
-        let t615 = mul_add(
-            p.a2_q2_origin_z,
-            t610,
-            mul_add(0.00000000000000006123233995736766, t240 + t242, -t609),
-        );
-        let t616 = mul_add(s_a2_q1, -t611, c_a2_q1 * t610);
-        let t617 = mul_add(c_a2_q1, t611, s_a2_q1 * t610);
-        let t618 = mul_add(s_a2_q1, -t615, c_a2_q1 * t614)
-            + mul_add(p.a2_mount_z, -t617, p.a2_mount_y * t612);
-        let t619 = mul_add(c_a2_q1, t615, s_a2_q1 * t614)
-            + mul_add(p.a2_mount_x, -t612, p.a2_mount_z * t616);
-        let t620 = t613 + mul_add(p.a2_mount_y, -t616, p.a2_mount_x * t617);
-        let t621 = mul_add(s_pitch, t612, c_pitch * t616);
-        let t622 = mul_add(s_pitch, -t616, c_pitch * t612);
-        let t623 = mul_add(s_roll, -t622, c_roll * t617);
-        let t624 = t203;
-        let t625 = 0.00000000000000006123233995736766 * t199;
-        let t626 = mul_add(0.00000000000000006123233995736766, -t200, -t625);
-        let t627 = -t201;
-        let t628 = mul_add(p.a2_q4_origin_z, -t626, t213);
-        let t629 = t216 + mul_add(p.a2_q4_origin_x, -t627, p.a2_q4_origin_z * t624);
-        let t630 = mul_add(p.a2_q4_origin_x, t626, t217);
-        let t631 = mul_add(s_a2_q3, -t626, c_a2_q3 * t624);
-        let t632 = s_a2_q2 * t631;
-        let t633 = mul_add(c_a2_q3, t626, s_a2_q3 * t624);
-        let t634 = c_a2_q2 * t633;
-        let t635 = mul_add(s_a2_q3, -t629, c_a2_q3 * t628);
-        let t636 = s_a2_q2 * t635;
-        let t637 = mul_add(p.a2_q3_origin_x, -t627, mul_add(c_a2_q3, t629, s_a2_q3 * t628));
-        let t638 = c_a2_q2 * t637;
-        let t639 = mul_add(p.a2_q3_origin_x, t633, t630);
-        let t640 = mul_add(s_a2_q2, -t633, c_a2_q2 * t631);
-        let t641 = mul_add(0.00000000000000006123233995736766, t632 + t634, -t627);
-        let t642 = mul_add(0.00000000000000006123233995736766, t627, t632) + t634;
-        let t643 = mul_add(0.00000000000000006123233995736766, t639, t636) + t638;
-        let t644 = mul_add(p.a2_q2_origin_z, -t641, mul_add(s_a2_q2, -t637, c_a2_q2 * t635));
-        let t645 = mul_add(
-            p.a2_q2_origin_z,
-            t640,
-            mul_add(0.00000000000000006123233995736766, t636 + t638, -t639),
-        );
-        let t646 = mul_add(s_a2_q1, -t641, c_a2_q1 * t640);
-        let t647 = mul_add(c_a2_q1, t641, s_a2_q1 * t640);
-        let t648 = mul_add(s_a2_q1, -t645, c_a2_q1 * t644)
-            + mul_add(p.a2_mount_z, -t647, p.a2_mount_y * t642);
-        let t649 = mul_add(c_a2_q1, t645, s_a2_q1 * t644)
-            + mul_add(p.a2_mount_x, -t642, p.a2_mount_z * t646);
-        let t650 = t643 + mul_add(p.a2_mount_y, -t646, p.a2_mount_x * t647);
-        let t651 = mul_add(s_pitch, t642, c_pitch * t646);
-        let t652 = mul_add(s_pitch, -t646, c_pitch * t642);
-        let t653 = mul_add(s_roll, -t652, c_roll * t647);
-        let t654 = mul_add(0.00000000000000006123233995736766, t186, t178);
-        let t655 = s_a2_q4 * t654;
-        let t656 = mul_add(p.a2_q5_origin_z, -t168, t181);
-        let t657 = c_a2_q4 * t656;
-        let t658 = mul_add(c_a2_q4, -t168, t204);
-        let t659 = s_a2_q4 * t168;
-        let t660 = mul_add(
-            0.00000000000000006123233995736766,
-            -t659,
-            mul_add(0.000000000000000000000000000000003749399456654644, -t199, -t167),
-        );
-        let t661 = mul_add(-0.00000000000000006123233995736766, t167, t625) + t659;
-        let t662 = mul_add(p.a2_q4_origin_z, -t660, mul_add(s_a2_q4, -t656, c_a2_q4 * t654));
-        let t663 = mul_add(0.00000000000000006123233995736766, t655 + t657, t182)
-            + mul_add(p.a2_q4_origin_x, -t661, p.a2_q4_origin_z * t658);
-        let t664 = mul_add(p.a2_q4_origin_x, t660, t184 - t655 - t657);
-        let t665 = mul_add(s_a2_q3, -t660, c_a2_q3 * t658);
-        let t666 = s_a2_q2 * t665;
-        let t667 = mul_add(c_a2_q3, t660, s_a2_q3 * t658);
-        let t668 = c_a2_q2 * t667;
-        let t669 = mul_add(s_a2_q3, -t663, c_a2_q3 * t662);
-        let t670 = s_a2_q2 * t669;
-        let t671 = mul_add(p.a2_q3_origin_x, -t661, mul_add(c_a2_q3, t663, s_a2_q3 * t662));
-        let t672 = c_a2_q2 * t671;
-        let t673 = mul_add(p.a2_q3_origin_x, t667, t664);
-        let t674 = mul_add(s_a2_q2, -t667, c_a2_q2 * t665);
-        let t675 = mul_add(0.00000000000000006123233995736766, t666 + t668, -t661);
-        let t676 = mul_add(0.00000000000000006123233995736766, t661, t666) + t668;
-        let t677 = mul_add(0.00000000000000006123233995736766, t673, t670) + t672;
-        let t678 = mul_add(p.a2_q2_origin_z, -t675, mul_add(s_a2_q2, -t671, c_a2_q2 * t669));
-        let t679 = mul_add(
-            p.a2_q2_origin_z,
-            t674,
-            mul_add(0.00000000000000006123233995736766, t670 + t672, -t673),
-        );
-        let t680 = mul_add(s_a2_q1, -t675, c_a2_q1 * t674);
-        let t681 = mul_add(c_a2_q1, t675, s_a2_q1 * t674);
-        let t682 = mul_add(s_a2_q1, -t679, c_a2_q1 * t678)
-            + mul_add(p.a2_mount_z, -t681, p.a2_mount_y * t676);
-        let t683 = mul_add(c_a2_q1, t679, s_a2_q1 * t678)
-            + mul_add(p.a2_mount_x, -t676, p.a2_mount_z * t680);
-        let t684 = t677 + mul_add(p.a2_mount_y, -t680, p.a2_mount_x * t681);
-        let t685 = mul_add(s_pitch, t676, c_pitch * t680);
-        let t686 = mul_add(s_pitch, -t680, c_pitch * t676);
-        let t687 = mul_add(s_roll, -t686, c_roll * t681);
-        let t688 = mul_add(0.00000000000000006123233995736766, t111, -t149);
-        let t689 = c_a2_q4 * t688;
-        let t690 = t159 + t111;
-        let t691 = mul_add(s_a2_q4, -t688, -c_a2_q4 * t112);
-        let t692 = s_a2_q4 * t112;
-        let t693 = mul_add(0.00000000000000006123233995736766, -(t692 - t689), t690);
-        let t694 = mul_add(0.00000000000000006123233995736766, t690, t692) - t689;
-        let t695 = mul_add(s_a2_q3, -t693, c_a2_q3 * t691);
-        let t696 = s_a2_q2 * t695;
-        let t697 = mul_add(c_a2_q3, t693, s_a2_q3 * t691);
-        let t698 = c_a2_q2 * t697;
-        let t699 = mul_add(s_a2_q2, -t697, c_a2_q2 * t695);
-        let t700 = mul_add(0.00000000000000006123233995736766, t696 + t698, -t694);
-        let t701 = mul_add(0.00000000000000006123233995736766, t694, t696) + t698;
-        let t702 = mul_add(s_a2_q1, -t700, c_a2_q1 * t699);
-        let t703 = mul_add(c_a2_q1, t700, s_a2_q1 * t699);
-        let t704 = yaw_dot * t0;
-        let t705 = roll_dot * t2;
-        let t706 = mul_add(pitch_dot, -w_platform_z, s_pitch * t705);
-        let t707 = mul_add(pitch_dot, w_platform_x, -c_pitch * t705);
-        let t708 = mul_add(p.a1_mount_y, -t707, p.a1_mount_z * t704)
+        let t510 = c_a2_q4 * t111;
+        let t511 = s_a2_q4 * t111;
+        let t512 = mul_add(s_a2_q3, -t110, -c_a2_q3 * t510);
+        let t513 = mul_add(s_a2_q3, -t510, c_a2_q3 * t110);
+        let t514 = mul_add(s_a2_q2, -t513, c_a2_q2 * t512);
+        let t515 = mul_add(c_a2_q2, t513, s_a2_q2 * t512);
+        let t516 = mul_add(s_a2_q1, t511, c_a2_q1 * t514);
+        let t517 = mul_add(c_a2_q1, -t511, s_a2_q1 * t514);
+        let t518 = yaw_dot * t0;
+        let t519 = roll_dot * t2;
+        let t520 = mul_add(pitch_dot, -w_platform_z, s_pitch * t519);
+        let t521 = mul_add(pitch_dot, w_platform_x, -c_pitch * t519);
+        let t522 = mul_add(p.a1_mount_y, -t521, p.a1_mount_z * t518)
             + mul_add(w_platform_z, -t16, w_platform_y * t17);
-        let t709 = mul_add(p.a1_mount_z, -t706, p.a1_mount_x * t707)
+        let t523 = mul_add(p.a1_mount_z, -t520, p.a1_mount_x * t521)
             + mul_add(w_platform_x, -t17, w_platform_z * t15);
-        let t710 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t704, c_a1_q1 * t706));
-        let t711 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t706, c_a1_q1 * t704));
-        let t712 = mul_add(
+        let t524 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t518, c_a1_q1 * t520));
+        let t525 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t520, c_a1_q1 * t518));
+        let t526 = mul_add(
             p.a1_q2_origin_z,
             t18,
-            mul_add(p.a1_q2_origin_z, t711, mul_add(s_a1_q1, t709, c_a1_q1 * t708)),
+            mul_add(p.a1_q2_origin_z, t525, mul_add(s_a1_q1, t523, c_a1_q1 * t522)),
         );
-        let t713 = mul_add(
+        let t527 = mul_add(
             p.a1_q2_origin_z,
             t19,
-            mul_add(p.a1_q2_origin_z, -t710, mul_add(s_a1_q1, -t708, c_a1_q1 * t709)),
+            mul_add(p.a1_q2_origin_z, -t524, mul_add(s_a1_q1, -t522, c_a1_q1 * t523)),
         );
-        let t714 = (mul_add(p.a1_mount_x, -t704, p.a1_mount_y * t706)
+        let t528 = (mul_add(p.a1_mount_x, -t518, p.a1_mount_y * t520)
                 + mul_add(w_platform_y, -t15, w_platform_x * t16))
             + mul_add(
                 w_a1_q1_x * w_a1_q1_x,
                 -p.a1_q2_origin_z,
                 -w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z,
             );
-        let t715 = 0.00000000000000006123233995736766 * t707;
-        let t716 = t715 - t711;
-        let t717 = mul_add(
-            a1_q2_dot,
-            w_a1_q2_y,
-            mul_add(
-                0.00000000000000006123233995736766 * s_a1_q2,
-                t711,
-                mul_add(s_a1_q2, t707, c_a1_q2 * t710),
-            ),
-        );
-        let t718 = mul_add(
-            a1_q2_dot,
-            -w_a1_q2_x,
-            mul_add(
-                0.00000000000000006123233995736766 * c_a1_q2,
-                t711,
-                mul_add(s_a1_q2, -t710, c_a1_q2 * t707),
-            ),
-        );
-        let t719 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q2,
-            t713,
-            mul_add(s_a1_q2, t714, c_a1_q2 * t712),
-        );
-        let t720 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q2,
-            t713,
-            mul_add(s_a1_q2, -t712, c_a1_q2 * t714),
-        );
-        let t721 = mul_add(0.00000000000000006123233995736766, t714, -t713);
-        let t722 = t719
+        let t529 = mul_add(a1_q2_dot, w_a1_q2_y, mul_add(s_a1_q2, t521, c_a1_q2 * t524));
+        let t530 = mul_add(a1_q2_dot, -w_a1_q2_x, mul_add(s_a1_q2, -t524, c_a1_q2 * t521));
+        let t531 = mul_add(s_a1_q2, t528, c_a1_q2 * t526);
+        let t532 = mul_add(s_a1_q2, -t526, c_a1_q2 * t528);
+        let t533 = t531
             + mul_add(
                 w_a1_q2_y * w_a1_q2_y,
                 -p.a1_q3_origin_x,
                 -w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x,
             );
-        let t723 = mul_add(p.a1_q3_origin_x, t22, mul_add(p.a1_q3_origin_x, t716, t720));
-        let t724 = mul_add(p.a1_q3_origin_x, t23, mul_add(p.a1_q3_origin_x, -t718, t721));
-        let t725 = mul_add(a1_q3_dot, w_a1_q3_y, mul_add(s_a1_q3, t718, c_a1_q3 * t717));
-        let t726 = mul_add(a1_q3_dot, -w_a1_q3_x, mul_add(s_a1_q3, -t717, c_a1_q3 * t718));
-        let t727 = mul_add(s_a1_q3, t723, c_a1_q3 * t722);
-        let t728 = mul_add(s_a1_q3, -t722, c_a1_q3 * t723);
-        let t729 = mul_add(p.a1_q4_origin_x, -t34, -w_a1_q3_z * t47)
-            + mul_add(p.a1_q4_origin_z, t726, t727);
-        let t730 = mul_add(p.a1_q4_origin_x, t33, p.a1_q4_origin_z * t36)
-            + (t728 + mul_add(p.a1_q4_origin_z, -t725, p.a1_q4_origin_x * t716));
-        let t731 = mul_add(p.a1_q4_origin_z, -t34, w_a1_q3_x * t47)
-            + mul_add(p.a1_q4_origin_x, -t726, t724);
-        let t732 = mul_add(0.00000000000000006123233995736766, t716, t726);
-        let t733 = mul_add(
-            a1_q4_dot,
-            w_a1_q4_y,
-            mul_add(
-                s_a1_q4,
-                -t716,
-                mul_add(0.00000000000000006123233995736766 * s_a1_q4, t726, c_a1_q4 * t725),
-            ),
+        let t534 = mul_add(p.a1_q3_origin_x, t22, mul_add(p.a1_q3_origin_x, -t525, t532));
+        let t535 = mul_add(p.a1_q3_origin_x, t23, mul_add(p.a1_q3_origin_x, -t530, -t527));
+        let t536 = mul_add(a1_q3_dot, w_a1_q3_y, mul_add(s_a1_q3, t530, c_a1_q3 * t529));
+        let t537 = mul_add(a1_q3_dot, -w_a1_q3_x, mul_add(s_a1_q3, -t529, c_a1_q3 * t530));
+        let t538 = mul_add(s_a1_q3, t534, c_a1_q3 * t533);
+        let t539 = mul_add(s_a1_q3, -t533, c_a1_q3 * t534);
+        let t540 = mul_add(p.a1_q4_origin_x, -t32, -w_a1_q3_z * t45)
+            + mul_add(p.a1_q4_origin_z, t537, t538);
+        let t541 = mul_add(p.a1_q4_origin_x, t31, p.a1_q4_origin_z * t34)
+            + (t539 + mul_add(p.a1_q4_origin_x, -t525, -p.a1_q4_origin_z * t536));
+        let t542 = mul_add(p.a1_q4_origin_z, -t32, w_a1_q3_x * t45)
+            + mul_add(p.a1_q4_origin_x, -t537, t535);
+        let t543 = mul_add(a1_q4_dot, w_a1_q4_y, mul_add(s_a1_q4, t525, c_a1_q4 * t536));
+        let t544 = mul_add(a1_q4_dot, -w_a1_q4_x, mul_add(s_a1_q4, -t536, c_a1_q4 * t525));
+        let t545 = mul_add(s_a1_q4, -t542, c_a1_q4 * t540);
+        let t546 = mul_add(c_a1_q4, -t542, -s_a1_q4 * t540);
+        let t547 = mul_add(p.a1_q5_origin_z, t43, mul_add(p.a1_q5_origin_z, t544, t545));
+        let t548 = mul_add(p.a1_q5_origin_z, t44, mul_add(p.a1_q5_origin_z, -t543, t546));
+        let t549 = t541 + mul_add(p.a1_q5_origin_z, -t40, -p.a1_q5_origin_z * t42);
+        let t550 = mul_add(a1_q5_dot, w_a1_q5_y, mul_add(s_a1_q5, t537, c_a1_q5 * t543));
+        let t551 = mul_add(a1_q5_dot, -w_a1_q5_x, mul_add(s_a1_q5, -t543, c_a1_q5 * t537));
+        let t552 = mul_add(s_a1_q5, t549, c_a1_q5 * t547);
+        let t553 = mul_add(s_a1_q5, -t547, c_a1_q5 * t549);
+        let t554 = mul_add(a1_q6_dot, w_a1_q6_y, mul_add(s_a1_q6, t544, c_a1_q6 * t550));
+        let t555 = mul_add(a1_q6_dot, -w_a1_q6_x, mul_add(s_a1_q6, -t550, c_a1_q6 * t544));
+        let t556 = mul_add(s_a1_q6, t548, c_a1_q6 * t552);
+        let t557 = mul_add(s_a1_q6, -t552, c_a1_q6 * t548);
+        let t558 = mul_add(p.a2_mount_y, -t521, p.a2_mount_z * t518)
+            + mul_add(w_platform_z, -t64, w_platform_y * t65);
+        let t559 = mul_add(p.a2_mount_z, -t520, p.a2_mount_x * t521)
+            + mul_add(w_platform_x, -t65, w_platform_z * t63);
+        let t560 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t518, c_a2_q1 * t520));
+        let t561 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t520, c_a2_q1 * t518));
+        let t562 = mul_add(
+            p.a2_q2_origin_z,
+            t66,
+            mul_add(p.a2_q2_origin_z, t561, mul_add(s_a2_q1, t559, c_a2_q1 * t558)),
         );
-        let t734 = mul_add(
-            a1_q4_dot,
-            -w_a1_q4_x,
-            mul_add(
-                c_a1_q4,
-                -t716,
-                mul_add(0.00000000000000006123233995736766 * c_a1_q4, t726, -s_a1_q4 * t725),
-            ),
-        );
-        let t735 = mul_add(
-            s_a1_q4,
-            -t731,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t730, c_a1_q4 * t729),
-        );
-        let t736 = mul_add(
-            c_a1_q4,
-            -t731,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t730, -s_a1_q4 * t729),
-        );
-        let t737 = mul_add(0.00000000000000006123233995736766, t731, t730);
-        let t738 = mul_add(p.a1_q5_origin_z, t45, mul_add(p.a1_q5_origin_z, t734, t735));
-        let t739 = mul_add(p.a1_q5_origin_z, t46, mul_add(p.a1_q5_origin_z, -t733, t736));
-        let t740 = t737 + mul_add(p.a1_q5_origin_z, -t42, -p.a1_q5_origin_z * t44);
-        let t741 = mul_add(0.00000000000000006123233995736766, t732, -t734);
-        let t742 = mul_add(
-            a1_q5_dot,
-            w_a1_q5_y,
-            mul_add(
-                0.00000000000000006123233995736766 * s_a1_q5,
-                t734,
-                mul_add(s_a1_q5, t732, c_a1_q5 * t733),
-            ),
-        );
-        let t743 = mul_add(
-            a1_q5_dot,
-            -w_a1_q5_x,
-            mul_add(
-                0.00000000000000006123233995736766 * c_a1_q5,
-                t734,
-                mul_add(s_a1_q5, -t733, c_a1_q5 * t732),
-            ),
-        );
-        let t744 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q5,
-            t739,
-            mul_add(s_a1_q5, t740, c_a1_q5 * t738),
-        );
-        let t745 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t739,
-            mul_add(s_a1_q5, -t738, c_a1_q5 * t740),
-        );
-        let t746 = mul_add(0.00000000000000006123233995736766, t740, -t739);
-        let t747 = mul_add(0.00000000000000006123233995736766, t741, t743);
-        let t748 = mul_add(
-            a1_q6_dot,
-            w_a1_q6_y,
-            mul_add(
-                s_a1_q6,
-                -t741,
-                mul_add(0.00000000000000006123233995736766 * s_a1_q6, t743, c_a1_q6 * t742),
-            ),
-        );
-        let t749 = mul_add(
-            a1_q6_dot,
-            -w_a1_q6_x,
-            mul_add(
-                c_a1_q6,
-                -t741,
-                mul_add(0.00000000000000006123233995736766 * c_a1_q6, t743, -s_a1_q6 * t742),
-            ),
-        );
-        let t750 = mul_add(
-            s_a1_q6,
-            -t746,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t745, c_a1_q6 * t744),
-        );
-        let t751 = mul_add(
-            c_a1_q6,
-            -t746,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t745, -s_a1_q6 * t744),
-        );
-        let t752 = mul_add(0.00000000000000006123233995736766, t746, t745);
-        let t753 = mul_add(p.a2_mount_y, -t707, p.a2_mount_z * t704)
-            + mul_add(w_platform_z, -t65, w_platform_y * t66);
-        let t754 = mul_add(p.a2_mount_z, -t706, p.a2_mount_x * t707)
-            + mul_add(w_platform_x, -t66, w_platform_z * t64);
-        let t755 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t704, c_a2_q1 * t706));
-        let t756 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t706, c_a2_q1 * t704));
-        let t757 = mul_add(
+        let t563 = mul_add(
             p.a2_q2_origin_z,
             t67,
-            mul_add(p.a2_q2_origin_z, t756, mul_add(s_a2_q1, t754, c_a2_q1 * t753)),
+            mul_add(p.a2_q2_origin_z, -t560, mul_add(s_a2_q1, -t558, c_a2_q1 * t559)),
         );
-        let t758 = mul_add(
-            p.a2_q2_origin_z,
-            t68,
-            mul_add(p.a2_q2_origin_z, -t755, mul_add(s_a2_q1, -t753, c_a2_q1 * t754)),
-        );
-        let t759 = (mul_add(p.a2_mount_x, -t704, p.a2_mount_y * t706)
-                + mul_add(w_platform_y, -t64, w_platform_x * t65))
+        let t564 = (mul_add(p.a2_mount_x, -t518, p.a2_mount_y * t520)
+                + mul_add(w_platform_y, -t63, w_platform_x * t64))
             + mul_add(
                 w_a2_q1_x * w_a2_q1_x,
                 -p.a2_q2_origin_z,
                 -w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z,
             );
-        let t760 = t715 - t756;
-        let t761 = mul_add(
-            a2_q2_dot,
-            w_a2_q2_y,
-            mul_add(
-                0.00000000000000006123233995736766 * s_a2_q2,
-                t756,
-                mul_add(s_a2_q2, t707, c_a2_q2 * t755),
-            ),
-        );
-        let t762 = mul_add(
-            a2_q2_dot,
-            -w_a2_q2_x,
-            mul_add(
-                0.00000000000000006123233995736766 * c_a2_q2,
-                t756,
-                mul_add(s_a2_q2, -t755, c_a2_q2 * t707),
-            ),
-        );
-        let t763 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q2,
-            t758,
-            mul_add(s_a2_q2, t759, c_a2_q2 * t757),
-        );
-        let t764 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q2,
-            t758,
-            mul_add(s_a2_q2, -t757, c_a2_q2 * t759),
-        );
-        let t765 = mul_add(0.00000000000000006123233995736766, t759, -t758);
-        let t766 = t763
+        let t565 = mul_add(a2_q2_dot, w_a2_q2_y, mul_add(s_a2_q2, t521, c_a2_q2 * t560));
+        let t566 = mul_add(a2_q2_dot, -w_a2_q2_x, mul_add(s_a2_q2, -t560, c_a2_q2 * t521));
+        let t567 = mul_add(s_a2_q2, t564, c_a2_q2 * t562);
+        let t568 = mul_add(s_a2_q2, -t562, c_a2_q2 * t564);
+        let t569 = t567
             + mul_add(
                 w_a2_q2_y * w_a2_q2_y,
                 -p.a2_q3_origin_x,
                 -w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x,
             );
-        let t767 = mul_add(p.a2_q3_origin_x, t71, mul_add(p.a2_q3_origin_x, t760, t764));
-        let t768 = mul_add(p.a2_q3_origin_x, t72, mul_add(p.a2_q3_origin_x, -t762, t765));
-        let t769 = mul_add(a2_q3_dot, w_a2_q3_y, mul_add(s_a2_q3, t762, c_a2_q3 * t761));
-        let t770 = mul_add(a2_q3_dot, -w_a2_q3_x, mul_add(s_a2_q3, -t761, c_a2_q3 * t762));
-        let t771 = mul_add(s_a2_q3, t767, c_a2_q3 * t766);
-        let t772 = mul_add(s_a2_q3, -t766, c_a2_q3 * t767);
-        let t773 = mul_add(p.a2_q4_origin_x, -t82, -w_a2_q3_z * t95)
-            + mul_add(p.a2_q4_origin_z, t770, t771);
-        let t774 = mul_add(p.a2_q4_origin_x, t81, p.a2_q4_origin_z * t84)
-            + (t772 + mul_add(p.a2_q4_origin_z, -t769, p.a2_q4_origin_x * t760));
-        let t775 = mul_add(p.a2_q4_origin_z, -t82, w_a2_q3_x * t95)
-            + mul_add(p.a2_q4_origin_x, -t770, t768);
-        let t776 = mul_add(0.00000000000000006123233995736766, t760, t770);
-        let t777 = mul_add(
-            a2_q4_dot,
-            w_a2_q4_y,
-            mul_add(
-                s_a2_q4,
-                -t760,
-                mul_add(0.00000000000000006123233995736766 * s_a2_q4, t770, c_a2_q4 * t769),
-            ),
+        let t570 = mul_add(p.a2_q3_origin_x, t70, mul_add(p.a2_q3_origin_x, -t561, t568));
+        let t571 = mul_add(p.a2_q3_origin_x, t71, mul_add(p.a2_q3_origin_x, -t566, -t563));
+        let t572 = mul_add(a2_q3_dot, w_a2_q3_y, mul_add(s_a2_q3, t566, c_a2_q3 * t565));
+        let t573 = mul_add(a2_q3_dot, -w_a2_q3_x, mul_add(s_a2_q3, -t565, c_a2_q3 * t566));
+        let t574 = mul_add(s_a2_q3, t570, c_a2_q3 * t569);
+        let t575 = mul_add(s_a2_q3, -t569, c_a2_q3 * t570);
+        let t576 = mul_add(p.a2_q4_origin_x, -t80, -w_a2_q3_z * t93)
+            + mul_add(p.a2_q4_origin_z, t573, t574);
+        let t577 = mul_add(p.a2_q4_origin_x, t79, p.a2_q4_origin_z * t82)
+            + (t575 + mul_add(p.a2_q4_origin_x, -t561, -p.a2_q4_origin_z * t572));
+        let t578 = mul_add(p.a2_q4_origin_z, -t80, w_a2_q3_x * t93)
+            + mul_add(p.a2_q4_origin_x, -t573, t571);
+        let t579 = mul_add(a2_q4_dot, w_a2_q4_y, mul_add(s_a2_q4, t561, c_a2_q4 * t572));
+        let t580 = mul_add(a2_q4_dot, -w_a2_q4_x, mul_add(s_a2_q4, -t572, c_a2_q4 * t561));
+        let t581 = mul_add(s_a2_q4, -t578, c_a2_q4 * t576);
+        let t582 = mul_add(c_a2_q4, -t578, -s_a2_q4 * t576);
+        let t583 = mul_add(p.a2_q5_origin_z, t91, mul_add(p.a2_q5_origin_z, t580, t581));
+        let t584 = mul_add(p.a2_q5_origin_z, t92, mul_add(p.a2_q5_origin_z, -t579, t582));
+        let t585 = t577 + mul_add(p.a2_q5_origin_z, -t88, -p.a2_q5_origin_z * t90);
+        let t586 = mul_add(a2_q5_dot, w_a2_q5_y, mul_add(s_a2_q5, t573, c_a2_q5 * t579));
+        let t587 = mul_add(a2_q5_dot, -w_a2_q5_x, mul_add(s_a2_q5, -t579, c_a2_q5 * t573));
+        let t588 = mul_add(s_a2_q5, t585, c_a2_q5 * t583);
+        let t589 = mul_add(s_a2_q5, -t583, c_a2_q5 * t585);
+        let t590 = mul_add(a2_q6_dot, w_a2_q6_y, mul_add(s_a2_q6, t580, c_a2_q6 * t586));
+        let t591 = mul_add(a2_q6_dot, -w_a2_q6_x, mul_add(s_a2_q6, -t586, c_a2_q6 * t580));
+        let t592 = mul_add(w_a1_q2_z, -t114, w_a1_q2_y * t115)
+            + (t531 + mul_add(p.a1_q2_com_y, t525, p.a1_q2_com_z * t530));
+        let t593 = mul_add(w_a1_q2_x, -t115, w_a1_q2_z * t113)
+            + (t532 + mul_add(p.a1_q2_com_x, -t525, -p.a1_q2_com_z * t529));
+        let t594 = mul_add(w_a1_q2_y, -t113, w_a1_q2_x * t114)
+            + (-t527 + mul_add(p.a1_q2_com_x, -t530, p.a1_q2_com_y * t529));
+        let t595 = mul_add(p.a1_q3_com_z, t33, p.a1_q3_com_y * t31)
+            + (t538 + mul_add(p.a1_q3_com_y, t525, p.a1_q3_com_z * t537));
+        let t596 = mul_add(p.a1_q3_com_y, -t30, w_a1_q3_z * t116)
+            + mul_add(p.a1_q3_com_z, -t536, t539);
+        let t597 = mul_add(p.a1_q3_com_z, -t30, -w_a1_q3_y * t116)
+            + mul_add(p.a1_q3_com_y, t536, t535);
+        let t598 = mul_add(p.a1_q4_com_z, t43, mul_add(p.a1_q4_com_z, t544, t545));
+        let t599 = mul_add(p.a1_q4_com_z, t44, mul_add(p.a1_q4_com_z, -t543, t546));
+        let t600 = mul_add(p.a1_q6_com_z, t59, mul_add(p.a1_q6_com_z, t555, t556));
+        let t601 = mul_add(p.a1_q6_com_z, t60, mul_add(p.a1_q6_com_z, -t554, t557));
+        let t602 = mul_add(w_a2_q2_z, -t118, w_a2_q2_y * t119)
+            + (t567 + mul_add(p.a2_q2_com_y, t561, p.a2_q2_com_z * t566));
+        let t603 = mul_add(w_a2_q2_x, -t119, w_a2_q2_z * t117)
+            + (t568 + mul_add(p.a2_q2_com_x, -t561, -p.a2_q2_com_z * t565));
+        let t604 = mul_add(w_a2_q2_y, -t117, w_a2_q2_x * t118)
+            + (-t563 + mul_add(p.a2_q2_com_x, -t566, p.a2_q2_com_y * t565));
+        let t605 = mul_add(p.a2_q3_com_z, t81, p.a2_q3_com_y * t79)
+            + (t574 + mul_add(p.a2_q3_com_y, t561, p.a2_q3_com_z * t573));
+        let t606 = mul_add(p.a2_q3_com_y, -t78, w_a2_q3_z * t120)
+            + mul_add(p.a2_q3_com_z, -t572, t575);
+        let t607 = mul_add(p.a2_q3_com_z, -t78, -w_a2_q3_y * t120)
+            + mul_add(p.a2_q3_com_y, t572, t571);
+        let t608 = mul_add(p.a2_q4_com_z, t91, mul_add(p.a2_q4_com_z, t580, t581));
+        let t609 = mul_add(p.a2_q4_com_z, t92, mul_add(p.a2_q4_com_z, -t579, t582));
+        let t610 = mul_add(
+            p.a2_q6_com_z,
+            t105,
+            mul_add(p.a2_q6_com_z, t591, mul_add(s_a2_q6, t584, c_a2_q6 * t588)),
         );
-        let t778 = mul_add(
-            a2_q4_dot,
-            -w_a2_q4_x,
-            mul_add(
-                c_a2_q4,
-                -t760,
-                mul_add(0.00000000000000006123233995736766 * c_a2_q4, t770, -s_a2_q4 * t769),
-            ),
-        );
-        let t779 = mul_add(
-            s_a2_q4,
-            -t775,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t774, c_a2_q4 * t773),
-        );
-        let t780 = mul_add(
-            c_a2_q4,
-            -t775,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t774, -s_a2_q4 * t773),
-        );
-        let t781 = mul_add(0.00000000000000006123233995736766, t775, t774);
-        let t782 = mul_add(p.a2_q5_origin_z, t93, mul_add(p.a2_q5_origin_z, t778, t779));
-        let t783 = mul_add(p.a2_q5_origin_z, t94, mul_add(p.a2_q5_origin_z, -t777, t780));
-        let t784 = t781 + mul_add(p.a2_q5_origin_z, -t90, -p.a2_q5_origin_z * t92);
-        let t785 = mul_add(0.00000000000000006123233995736766, t776, -t778);
-        let t786 = mul_add(
-            a2_q5_dot,
-            w_a2_q5_y,
-            mul_add(
-                0.00000000000000006123233995736766 * s_a2_q5,
-                t778,
-                mul_add(s_a2_q5, t776, c_a2_q5 * t777),
-            ),
-        );
-        let t787 = mul_add(
-            a2_q5_dot,
-            -w_a2_q5_x,
-            mul_add(
-                0.00000000000000006123233995736766 * c_a2_q5,
-                t778,
-                mul_add(s_a2_q5, -t777, c_a2_q5 * t776),
-            ),
-        );
-        let t788 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q5,
-            t783,
-            mul_add(s_a2_q5, t784, c_a2_q5 * t782),
-        );
-        let t789 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t783,
-            mul_add(s_a2_q5, -t782, c_a2_q5 * t784),
-        );
-        let t790 = mul_add(0.00000000000000006123233995736766, t784, -t783);
-        let t791 = mul_add(
-            a2_q6_dot,
-            w_a2_q6_y,
-            mul_add(
-                s_a2_q6,
-                -t785,
-                mul_add(0.00000000000000006123233995736766 * s_a2_q6, t787, c_a2_q6 * t786),
-            ),
-        );
-        let t792 = mul_add(
-            a2_q6_dot,
-            -w_a2_q6_x,
-            mul_add(
-                c_a2_q6,
-                -t785,
-                mul_add(0.00000000000000006123233995736766 * c_a2_q6, t787, -s_a2_q6 * t786),
-            ),
-        );
-        let t793 = mul_add(w_a1_q2_z, -t115, w_a1_q2_y * t116)
-            + (t719 + mul_add(p.a1_q2_com_y, -t716, p.a1_q2_com_z * t718));
-        let t794 = mul_add(w_a1_q2_x, -t116, w_a1_q2_z * t114)
-            + (t720 + mul_add(p.a1_q2_com_z, -t717, p.a1_q2_com_x * t716));
-        let t795 = mul_add(w_a1_q2_y, -t114, w_a1_q2_x * t115)
-            + (t721 + mul_add(p.a1_q2_com_x, -t718, p.a1_q2_com_y * t717));
-        let t796 = mul_add(p.a1_q3_com_z, t35, p.a1_q3_com_y * t33)
-            + (t727 + mul_add(p.a1_q3_com_y, -t716, p.a1_q3_com_z * t726));
-        let t797 = mul_add(p.a1_q3_com_y, -t32, w_a1_q3_z * t117)
-            + mul_add(p.a1_q3_com_z, -t725, t728);
-        let t798 = mul_add(p.a1_q3_com_z, -t32, -w_a1_q3_y * t117)
-            + mul_add(p.a1_q3_com_y, t725, t724);
-        let t799 = mul_add(p.a1_q4_com_z, t45, mul_add(p.a1_q4_com_z, t734, t735));
-        let t800 = mul_add(p.a1_q4_com_z, t46, mul_add(p.a1_q4_com_z, -t733, t736));
-        let t801 = mul_add(p.a1_q6_com_z, t60, mul_add(p.a1_q6_com_z, t749, t750));
-        let t802 = mul_add(p.a1_q6_com_z, t61, mul_add(p.a1_q6_com_z, -t748, t751));
-        let t803 = mul_add(w_a2_q2_z, -t119, w_a2_q2_y * t120)
-            + (t763 + mul_add(p.a2_q2_com_y, -t760, p.a2_q2_com_z * t762));
-        let t804 = mul_add(w_a2_q2_x, -t120, w_a2_q2_z * t118)
-            + (t764 + mul_add(p.a2_q2_com_z, -t761, p.a2_q2_com_x * t760));
-        let t805 = mul_add(w_a2_q2_y, -t118, w_a2_q2_x * t119)
-            + (t765 + mul_add(p.a2_q2_com_x, -t762, p.a2_q2_com_y * t761));
-        let t806 = mul_add(p.a2_q3_com_z, t83, p.a2_q3_com_y * t81)
-            + (t771 + mul_add(p.a2_q3_com_y, -t760, p.a2_q3_com_z * t770));
-        let t807 = mul_add(p.a2_q3_com_y, -t80, w_a2_q3_z * t121)
-            + mul_add(p.a2_q3_com_z, -t769, t772);
-        let t808 = mul_add(p.a2_q3_com_z, -t80, -w_a2_q3_y * t121)
-            + mul_add(p.a2_q3_com_y, t769, t768);
-        let t809 = mul_add(p.a2_q4_com_z, t93, mul_add(p.a2_q4_com_z, t778, t779));
-        let t810 = mul_add(p.a2_q4_com_z, t94, mul_add(p.a2_q4_com_z, -t777, t780));
-        let t811 = mul_add(
+        let t611 = mul_add(
             p.a2_q6_com_z,
             t106,
+            mul_add(p.a2_q6_com_z, -t590, mul_add(s_a2_q6, -t588, c_a2_q6 * t584)),
+        );
+        let t612 = mul_add(
+            p.a2_q6_inertia_zz,
+            t587,
+            mul_add(p.a2_q6_inertia_xx, -t104, p.a2_q6_inertia_yy * t104),
+        );
+        let t613 = mul_add(
+            -t611,
+            t109,
             mul_add(
-                p.a2_q6_com_z,
-                t792,
-                mul_add(
-                    s_a2_q6,
-                    -t790,
-                    mul_add(0.00000000000000006123233995736766 * s_a2_q6, t789, c_a2_q6 * t788),
-                ),
+                p.a2_q6_inertia_xx,
+                t590,
+                mul_add(p.a2_q6_inertia_yy, -t106, p.a2_q6_inertia_zz * t106),
             ),
         );
-        let t812 = mul_add(
-            p.a2_q6_com_z,
-            t107,
+        let t614 = mul_add(
+            t610,
+            t109,
             mul_add(
-                p.a2_q6_com_z,
-                -t791,
-                mul_add(
-                    c_a2_q6,
-                    -t790,
-                    mul_add(0.00000000000000006123233995736766 * c_a2_q6, t789, -s_a2_q6 * t788),
-                ),
+                p.a2_q6_inertia_yy,
+                t591,
+                mul_add(p.a2_q6_inertia_zz, -t105, p.a2_q6_inertia_xx * t105),
             ),
         );
-        let t813 = p.a2_q6_mass * (mul_add(0.00000000000000006123233995736766, t790, t789)
+        let t615 = mul_add(p.object_com_z, t59, mul_add(p.object_com_z, t555, t556));
+        let t616 = mul_add(p.object_com_z, t60, mul_add(p.object_com_z, -t554, t557));
+        let t617 = mul_add(p.object_mass, t615, p.a1_q6_mass * t600);
+        let t618 = mul_add(p.object_mass, t616, p.a1_q6_mass * t601);
+        let t619 = mul_add(
+            -t601,
+            t61,
+            mul_add(
+                p.a1_q6_inertia_xx,
+                t554,
+                mul_add(p.a1_q6_inertia_yy, -t60, p.a1_q6_inertia_zz * t60),
+            ),
+        )
+            + mul_add(
+                -t616,
+                t112,
+                mul_add(
+                    p.object_inertia_xx,
+                    t554,
+                    mul_add(p.object_inertia_yy, -t60, p.object_inertia_zz * t60),
+                ),
+            );
+        let t620 = mul_add(
+            t600,
+            t61,
+            mul_add(
+                p.a1_q6_inertia_yy,
+                t555,
+                mul_add(p.a1_q6_inertia_zz, -t59, p.a1_q6_inertia_xx * t59),
+            ),
+        )
+            + mul_add(
+                t615,
+                t112,
+                mul_add(
+                    p.object_inertia_yy,
+                    t555,
+                    mul_add(p.object_inertia_zz, -t59, p.object_inertia_xx * t59),
+                ),
+            );
+        let t621 = mul_add(
+            p.a1_q6_inertia_zz,
+            t551,
+            mul_add(p.a1_q6_inertia_xx, -t57, p.a1_q6_inertia_yy * t57),
+        )
+            + mul_add(
+                p.object_inertia_zz,
+                t551,
+                mul_add(p.object_inertia_xx, -t57, p.object_inertia_yy * t57),
+            );
+        let t622 = mul_add(p.a2_q5_mass, t588, mul_add(t611, -t108, t610 * t107));
+        let t623 = mul_add(
+            p.a2_q6_mass,
+            t589
                 + mul_add(
                     w_a2_q6_x * w_a2_q6_x,
                     -p.a2_q6_com_z,
                     -w_a2_q6_y * w_a2_q6_y * p.a2_q6_com_z,
-                ));
-        let t814 = mul_add(
-            p.a2_q6_inertia_zz,
-            mul_add(0.00000000000000006123233995736766, t785, t787),
-            mul_add(p.a2_q6_inertia_xx, -t105, p.a2_q6_inertia_yy * t105),
-        );
-        let t815 = mul_add(
-            -t812,
-            t110,
-            mul_add(
-                p.a2_q6_inertia_xx,
-                t791,
-                mul_add(p.a2_q6_inertia_yy, -t107, p.a2_q6_inertia_zz * t107),
-            ),
-        );
-        let t816 = s_a2_q6 * t815;
-        let t817 = mul_add(
-            t811,
-            t110,
-            mul_add(
-                p.a2_q6_inertia_yy,
-                t792,
-                mul_add(p.a2_q6_inertia_zz, -t106, p.a2_q6_inertia_xx * t106),
-            ),
-        );
-        let t818 = c_a2_q6 * t817;
-        let t819 = mul_add(p.object_com_z, t60, mul_add(p.object_com_z, t749, t750));
-        let t820 = mul_add(p.object_com_z, t61, mul_add(p.object_com_z, -t748, t751));
-        let t821 = mul_add(p.object_mass, t819, p.a1_q6_mass * t801);
-        let t822 = s_a1_q6 * t821;
-        let t823 = mul_add(p.object_mass, t820, p.a1_q6_mass * t802);
-        let t824 = c_a1_q6 * t823;
-        let t825 = mul_add(
-            p.object_mass,
-            t752 + mul_add(p.object_com_z, -t57, -p.object_com_z * t59),
-            p.a1_q6_mass * (t752 + mul_add(p.a1_q6_com_z, -t57, -p.a1_q6_com_z * t59)),
-        );
-        let t826 = mul_add(
-            -t802,
-            t62,
-            mul_add(
-                p.a1_q6_inertia_xx,
-                t748,
-                mul_add(p.a1_q6_inertia_yy, -t61, p.a1_q6_inertia_zz * t61),
-            ),
-        )
-            + mul_add(
-                -t820,
-                t113,
-                mul_add(
-                    p.object_inertia_xx,
-                    t748,
-                    mul_add(p.object_inertia_yy, -t61, p.object_inertia_zz * t61),
                 ),
-            );
-        let t827 = s_a1_q6 * t826;
-        let t828 = mul_add(
-            t801,
-            t62,
-            mul_add(
-                p.a1_q6_inertia_yy,
-                t749,
-                mul_add(p.a1_q6_inertia_zz, -t60, p.a1_q6_inertia_xx * t60),
-            ),
-        )
-            + mul_add(
-                t819,
-                t113,
-                mul_add(
-                    p.object_inertia_yy,
-                    t749,
-                    mul_add(p.object_inertia_zz, -t60, p.object_inertia_xx * t60),
-                ),
-            );
-        let t829 = c_a1_q6 * t828;
-        let t830 = mul_add(
-            p.a1_q6_inertia_zz,
-            t747,
-            mul_add(p.a1_q6_inertia_xx, -t58, p.a1_q6_inertia_yy * t58),
-        )
-            + mul_add(
-                p.object_inertia_zz,
-                t747,
-                mul_add(p.object_inertia_xx, -t58, p.object_inertia_yy * t58),
-            );
-        let t831 = t811 * t109;
-        let t832 = t812 * t108;
-        let t833 = mul_add(p.a2_q5_mass, t788, mul_add(t812, -t109, t811 * t108));
-        let t834 = s_a2_q5 * t833;
-        let t835 = mul_add(
-            p.a2_q5_mass,
-            t789,
-            mul_add(0.00000000000000006123233995736766, t831 + t832, t813),
+            p.a2_q5_mass * t589,
         );
-        let t836 = c_a2_q5 * t835;
-        let t837 = mul_add(
-            p.a2_q5_mass,
-            t790,
-            mul_add(0.00000000000000006123233995736766, t813, -t831) - t832,
-        );
-        let t838 = mul_add(
+        let t624 = mul_add(p.a2_q5_mass, -t584, mul_add(t611, -t107, -t610 * t108));
+        let t625 = mul_add(
             p.a2_q5_inertia_xx,
-            t786,
-            mul_add(p.a2_q5_inertia_yy, -t101, p.a2_q5_inertia_zz * t101),
+            t586,
+            mul_add(p.a2_q5_inertia_yy, -t100, p.a2_q5_inertia_zz * t100),
         )
-            + mul_add(s_a2_q6, -t817, c_a2_q6 * t815);
-        let t839 = s_a2_q5 * t838;
-        let t840 = mul_add(
+            + mul_add(s_a2_q6, -t614, c_a2_q6 * t613);
+        let t626 = mul_add(
             p.a2_q5_inertia_yy,
-            t787,
-            mul_add(p.a2_q5_inertia_zz, -t100, p.a2_q5_inertia_xx * t100),
+            t587,
+            mul_add(p.a2_q5_inertia_zz, -t99, p.a2_q5_inertia_xx * t99),
         )
-            + mul_add(0.00000000000000006123233995736766, t816 + t818, t814);
-        let t841 = c_a2_q5 * t840;
-        let t842 = mul_add(
-            p.a2_q5_inertia_zz,
-            t785,
-            mul_add(p.a2_q5_inertia_xx, -t99, p.a2_q5_inertia_yy * t99),
+            + t612;
+        let t627 = mul_add(
+            -p.a2_q5_inertia_zz,
+            t580,
+            mul_add(p.a2_q5_inertia_xx, -t98, p.a2_q5_inertia_yy * t98),
         )
-            + (mul_add(0.00000000000000006123233995736766, t814, -t816) - t818);
-        let t843 = mul_add(s_a2_q5, -t835, c_a2_q5 * t833);
-        let t844 = mul_add(0.00000000000000006123233995736766, t834 + t836, -t837);
-        let t845 = mul_add(p.a2_q4_mass, t809, t843);
-        let t846 = s_a2_q4 * t845;
-        let t847 = mul_add(p.a2_q4_mass, t810, t844);
-        let t848 = c_a2_q4 * t847;
-        let t849 = mul_add(
+            + mul_add(c_a2_q6, -t614, -s_a2_q6 * t613);
+        let t628 = mul_add(s_a2_q5, -t623, c_a2_q5 * t622);
+        let t629 = mul_add(p.a2_q4_mass, t608, t628);
+        let t630 = mul_add(p.a2_q4_mass, t609, -t624);
+        let t631 = mul_add(
             p.a2_q4_mass,
-            t781 + mul_add(p.a2_q4_com_z, -t90, -p.a2_q4_com_z * t92),
-            mul_add(0.00000000000000006123233995736766, t837, t834) + t836,
+            t577 + mul_add(p.a2_q4_com_z, -t88, -p.a2_q4_com_z * t90),
+            mul_add(c_a2_q5, t623, s_a2_q5 * t622),
         );
-        let t850 = mul_add(
-            -t810,
-            t98,
+        let t632 = mul_add(
+            -t609,
+            t94,
             mul_add(
                 p.a2_q4_inertia_xx,
-                t777,
-                mul_add(p.a2_q4_inertia_yy, -t94, p.a2_q4_inertia_zz * t94),
+                t579,
+                mul_add(p.a2_q4_inertia_yy, -t92, p.a2_q4_inertia_zz * t92),
             ),
         )
-            + mul_add(p.a2_q5_origin_z, -t844, mul_add(s_a2_q5, -t840, c_a2_q5 * t838));
-        let t851 = s_a2_q4 * t850;
-        let t852 = mul_add(
-            t809,
-            t98,
+            + mul_add(p.a2_q5_origin_z, t624, mul_add(s_a2_q5, -t626, c_a2_q5 * t625));
+        let t633 = mul_add(
+            t608,
+            t94,
             mul_add(
                 p.a2_q4_inertia_yy,
-                t778,
-                mul_add(p.a2_q4_inertia_zz, -t93, p.a2_q4_inertia_xx * t93),
+                t580,
+                mul_add(p.a2_q4_inertia_zz, -t91, p.a2_q4_inertia_xx * t91),
             ),
         )
-            + mul_add(
-                p.a2_q5_origin_z,
-                t843,
-                mul_add(0.00000000000000006123233995736766, t839 + t841, -t842),
-            );
-        let t853 = c_a2_q4 * t852;
-        let t854 = mul_add(
+            + mul_add(p.a2_q5_origin_z, t628, -t627);
+        let t634 = mul_add(
             p.a2_q4_inertia_zz,
-            t776,
-            mul_add(p.a2_q4_inertia_xx, -t91, p.a2_q4_inertia_yy * t91),
+            t573,
+            mul_add(p.a2_q4_inertia_xx, -t89, p.a2_q4_inertia_yy * t89),
         )
-            + (mul_add(0.00000000000000006123233995736766, t842, t839) + t841);
-        let t855 = mul_add(s_a2_q4, -t847, c_a2_q4 * t845);
-        let t856 = mul_add(0.00000000000000006123233995736766, t846 + t848, t849);
-        let t857 = mul_add(0.00000000000000006123233995736766, t849, -t846) - t848;
-        let t858 = mul_add(p.a2_q3_mass, t806, t855);
-        let t859 = mul_add(p.a2_q3_mass, t807, t856);
-        let t860 = mul_add(p.a2_q3_mass, t808, t857);
-        let t861 = (mul_add(t807, -t88, t808 * t87)
+            + mul_add(c_a2_q5, t626, s_a2_q5 * t625);
+        let t635 = mul_add(s_a2_q4, -t630, c_a2_q4 * t629);
+        let t636 = mul_add(c_a2_q4, -t630, -s_a2_q4 * t629);
+        let t637 = mul_add(p.a2_q3_mass, t605, t635);
+        let t638 = mul_add(p.a2_q3_mass, t606, t631);
+        let t639 = mul_add(p.a2_q3_mass, t607, t636);
+        let t640 = (mul_add(t606, -t86, t607 * t85)
                 + mul_add(
                     p.a2_q3_inertia_xx,
-                    t769,
-                    mul_add(p.a2_q3_inertia_yy, -t84, p.a2_q3_inertia_zz * t84),
+                    t572,
+                    mul_add(p.a2_q3_inertia_yy, -t82, p.a2_q3_inertia_zz * t82),
                 ))
-            + mul_add(p.a2_q4_origin_z, -t856, mul_add(s_a2_q4, -t852, c_a2_q4 * t850));
-        let t862 = mul_add(
-            t806,
-            t88,
+            + mul_add(p.a2_q4_origin_z, -t631, mul_add(s_a2_q4, -t633, c_a2_q4 * t632));
+        let t641 = mul_add(
+            t605,
+            t86,
             mul_add(
                 p.a2_q3_inertia_yy,
-                t770,
-                mul_add(p.a2_q3_inertia_zz, -t83, p.a2_q3_inertia_xx * t83),
+                t573,
+                mul_add(p.a2_q3_inertia_zz, -t81, p.a2_q3_inertia_xx * t81),
             ),
         )
-            + (mul_add(0.00000000000000006123233995736766, t851 + t853, t854)
-                    + mul_add(p.a2_q4_origin_x, -t857, p.a2_q4_origin_z * t855));
-        let t863 = mul_add(
-            -t806,
-            t87,
+            + (t634 + mul_add(p.a2_q4_origin_x, -t636, p.a2_q4_origin_z * t635));
+        let t642 = mul_add(
+            -t605,
+            t85,
             mul_add(
-                p.a2_q3_inertia_zz,
-                t760,
-                mul_add(p.a2_q3_inertia_xx, -t81, p.a2_q3_inertia_yy * t81),
+                -p.a2_q3_inertia_zz,
+                t561,
+                mul_add(p.a2_q3_inertia_xx, -t79, p.a2_q3_inertia_yy * t79),
             ),
         )
-            + mul_add(
-                p.a2_q4_origin_x,
-                t856,
-                mul_add(0.00000000000000006123233995736766, t854, -t851) - t853,
-            );
-        let t864 = mul_add(c_a2_q3, t859, s_a2_q3 * t858);
-        let t865 = mul_add(p.a2_q2_mass, t803, mul_add(s_a2_q3, -t859, c_a2_q3 * t858));
-        let t866 = s_a2_q2 * t865;
-        let t867 = mul_add(p.a2_q2_mass, t804, t864);
-        let t868 = c_a2_q2 * t867;
-        let t869 = mul_add(p.a2_q2_mass, t805, t860);
-        let t870 = (mul_add(t804, -t79, t805 * t78)
+            + mul_add(p.a2_q4_origin_x, t631, mul_add(c_a2_q4, -t633, -s_a2_q4 * t632));
+        let t643 = mul_add(c_a2_q3, t638, s_a2_q3 * t637);
+        let t644 = mul_add(p.a2_q2_mass, t602, mul_add(s_a2_q3, -t638, c_a2_q3 * t637));
+        let t645 = mul_add(p.a2_q2_mass, t603, t643);
+        let t646 = mul_add(p.a2_q2_mass, t604, t639);
+        let t647 = (mul_add(t603, -t77, t604 * t76)
                 + mul_add(
                     p.a2_q2_inertia_xx,
-                    t761,
-                    mul_add(p.a2_q2_inertia_yy, -t73, p.a2_q2_inertia_zz * t73),
+                    t565,
+                    mul_add(p.a2_q2_inertia_yy, -t72, p.a2_q2_inertia_zz * t72),
                 ))
-            + mul_add(s_a2_q3, -t862, c_a2_q3 * t861);
-        let t871 = s_a2_q2 * t870;
-        let t872 = (mul_add(t805, -t77, t803 * t79)
+            + mul_add(s_a2_q3, -t641, c_a2_q3 * t640);
+        let t648 = (mul_add(t604, -t75, t602 * t77)
                 + mul_add(
                     p.a2_q2_inertia_yy,
-                    t762,
-                    mul_add(p.a2_q2_inertia_zz, -t72, p.a2_q2_inertia_xx * t72),
+                    t566,
+                    mul_add(p.a2_q2_inertia_zz, -t71, p.a2_q2_inertia_xx * t71),
                 ))
-            + mul_add(p.a2_q3_origin_x, -t860, mul_add(c_a2_q3, t862, s_a2_q3 * t861));
-        let t873 = c_a2_q2 * t872;
-        let t874 = (mul_add(t803, -t78, t804 * t77)
+            + mul_add(p.a2_q3_origin_x, -t639, mul_add(c_a2_q3, t641, s_a2_q3 * t640));
+        let t649 = (mul_add(t602, -t76, t603 * t75)
                 + mul_add(
-                    p.a2_q2_inertia_zz,
-                    t760,
-                    mul_add(p.a2_q2_inertia_xx, -t71, p.a2_q2_inertia_yy * t71),
+                    -p.a2_q2_inertia_zz,
+                    t561,
+                    mul_add(p.a2_q2_inertia_xx, -t70, p.a2_q2_inertia_yy * t70),
                 ))
-            + mul_add(p.a2_q3_origin_x, t864, t863);
-        let t875 = mul_add(s_a2_q2, -t867, c_a2_q2 * t865);
-        let t876 = mul_add(0.00000000000000006123233995736766, t866 + t868, -t869);
-        let t877 = mul_add(0.00000000000000006123233995736766, t869, t866) + t868;
-        let t878 = mul_add(
+            + mul_add(p.a2_q3_origin_x, t643, t642);
+        let t650 = mul_add(s_a2_q2, -t645, c_a2_q2 * t644);
+        let t651 = mul_add(c_a2_q2, t645, s_a2_q2 * t644);
+        let t652 = mul_add(
             p.a2_q1_inertia_zz,
-            t68,
-            mul_add(p.a2_q2_origin_z, -t876, mul_add(s_a2_q2, -t872, c_a2_q2 * t870)),
-        );
-        let t879 = mul_add(
-            -p.a2_q1_inertia_zz,
             t67,
+            mul_add(p.a2_q2_origin_z, t646, mul_add(s_a2_q2, -t648, c_a2_q2 * t647)),
+        );
+        let t653 = mul_add(-p.a2_q1_inertia_zz, t66, mul_add(p.a2_q2_origin_z, t650, -t649));
+        let t654 = mul_add(p.a2_q1_inertia_zz, t521, mul_add(c_a2_q2, t648, s_a2_q2 * t647));
+        let t655 = mul_add(s_a2_q1, t646, c_a2_q1 * t650);
+        let t656 = mul_add(c_a2_q1, -t646, s_a2_q1 * t650);
+        let t657 = mul_add(p.a1_q5_mass, t552, mul_add(s_a1_q6, -t618, c_a1_q6 * t617));
+        let t658 = mul_add(
+            p.a1_q5_mass,
+            t553,
             mul_add(
-                p.a2_q2_origin_z,
-                t875,
-                mul_add(0.00000000000000006123233995736766, t871 + t873, -t874),
+                p.object_mass,
+                t553 + mul_add(p.object_com_z, -t56, -p.object_com_z * t58),
+                p.a1_q6_mass * (t553 + mul_add(p.a1_q6_com_z, -t56, -p.a1_q6_com_z * t58)),
             ),
         );
-        let t880 = mul_add(
-            p.a2_q1_inertia_zz,
-            t707,
-            mul_add(0.00000000000000006123233995736766, t874, t871) + t873,
+        let t659 = mul_add(p.a1_q5_mass, -t548, mul_add(c_a1_q6, -t618, -s_a1_q6 * t617));
+        let t660 = mul_add(
+            p.a1_q5_inertia_xx,
+            t550,
+            mul_add(p.a1_q5_inertia_yy, -t52, p.a1_q5_inertia_zz * t52),
+        )
+            + mul_add(s_a1_q6, -t620, c_a1_q6 * t619);
+        let t661 = mul_add(
+            p.a1_q5_inertia_yy,
+            t551,
+            mul_add(p.a1_q5_inertia_zz, -t51, p.a1_q5_inertia_xx * t51),
+        )
+            + t621;
+        let t662 = mul_add(
+            -p.a1_q5_inertia_zz,
+            t544,
+            mul_add(p.a1_q5_inertia_xx, -t50, p.a1_q5_inertia_yy * t50),
+        )
+            + mul_add(c_a1_q6, -t620, -s_a1_q6 * t619);
+        let t663 = mul_add(s_a1_q5, -t658, c_a1_q5 * t657);
+        let t664 = mul_add(p.a1_q4_mass, t598, t663);
+        let t665 = mul_add(p.a1_q4_mass, t599, -t659);
+        let t666 = mul_add(
+            p.a1_q4_mass,
+            t541 + mul_add(p.a1_q4_com_z, -t40, -p.a1_q4_com_z * t42),
+            mul_add(c_a1_q5, t658, s_a1_q5 * t657),
         );
-        let t881 = mul_add(s_a2_q1, -t876, c_a2_q1 * t875);
-        let t882 = mul_add(c_a2_q1, t876, s_a2_q1 * t875);
-        let t883 = mul_add(p.a1_q5_mass, t744, mul_add(s_a1_q6, -t823, c_a1_q6 * t821));
-        let t884 = s_a1_q5 * t883;
-        let t885 = mul_add(
-            p.a1_q5_mass,
-            t745,
-            mul_add(0.00000000000000006123233995736766, t822 + t824, t825),
+        let t667 = mul_add(
+            -t599,
+            t46,
+            mul_add(
+                p.a1_q4_inertia_xx,
+                t543,
+                mul_add(p.a1_q4_inertia_yy, -t44, p.a1_q4_inertia_zz * t44),
+            ),
+        )
+            + mul_add(p.a1_q5_origin_z, t659, mul_add(s_a1_q5, -t661, c_a1_q5 * t660));
+        let t668 = mul_add(
+            t598,
+            t46,
+            mul_add(
+                p.a1_q4_inertia_yy,
+                t544,
+                mul_add(p.a1_q4_inertia_zz, -t43, p.a1_q4_inertia_xx * t43),
+            ),
+        )
+            + mul_add(p.a1_q5_origin_z, t663, -t662);
+        let t669 = mul_add(
+            p.a1_q4_inertia_zz,
+            t537,
+            mul_add(p.a1_q4_inertia_xx, -t41, p.a1_q4_inertia_yy * t41),
+        )
+            + mul_add(c_a1_q5, t661, s_a1_q5 * t660);
+        let t670 = mul_add(s_a1_q4, -t665, c_a1_q4 * t664);
+        let t671 = mul_add(c_a1_q4, -t665, -s_a1_q4 * t664);
+        let t672 = mul_add(p.a1_q3_mass, t595, t670);
+        let t673 = mul_add(p.a1_q3_mass, t596, t666);
+        let t674 = mul_add(p.a1_q3_mass, t597, t671);
+        let t675 = (mul_add(t596, -t38, t597 * t37)
+                + mul_add(
+                    p.a1_q3_inertia_xx,
+                    t536,
+                    mul_add(p.a1_q3_inertia_yy, -t34, p.a1_q3_inertia_zz * t34),
+                ))
+            + mul_add(p.a1_q4_origin_z, -t666, mul_add(s_a1_q4, -t668, c_a1_q4 * t667));
+        let t676 = mul_add(
+            t595,
+            t38,
+            mul_add(
+                p.a1_q3_inertia_yy,
+                t537,
+                mul_add(p.a1_q3_inertia_zz, -t33, p.a1_q3_inertia_xx * t33),
+            ),
+        )
+            + (t669 + mul_add(p.a1_q4_origin_x, -t671, p.a1_q4_origin_z * t670));
+        let t677 = mul_add(
+            -t595,
+            t37,
+            mul_add(
+                -p.a1_q3_inertia_zz,
+                t525,
+                mul_add(p.a1_q3_inertia_xx, -t31, p.a1_q3_inertia_yy * t31),
+            ),
+        )
+            + mul_add(p.a1_q4_origin_x, t666, mul_add(c_a1_q4, -t668, -s_a1_q4 * t667));
+        let t678 = mul_add(c_a1_q3, t673, s_a1_q3 * t672);
+        let t679 = mul_add(p.a1_q2_mass, t592, mul_add(s_a1_q3, -t673, c_a1_q3 * t672));
+        let t680 = mul_add(p.a1_q2_mass, t593, t678);
+        let t681 = mul_add(p.a1_q2_mass, t594, t674);
+        let t682 = (mul_add(t593, -t29, t594 * t28)
+                + mul_add(
+                    p.a1_q2_inertia_xx,
+                    t529,
+                    mul_add(p.a1_q2_inertia_yy, -t24, p.a1_q2_inertia_zz * t24),
+                ))
+            + mul_add(s_a1_q3, -t676, c_a1_q3 * t675);
+        let t683 = (mul_add(t594, -t27, t592 * t29)
+                + mul_add(
+                    p.a1_q2_inertia_yy,
+                    t530,
+                    mul_add(p.a1_q2_inertia_zz, -t23, p.a1_q2_inertia_xx * t23),
+                ))
+            + mul_add(p.a1_q3_origin_x, -t674, mul_add(c_a1_q3, t676, s_a1_q3 * t675));
+        let t684 = (mul_add(t592, -t28, t593 * t27)
+                + mul_add(
+                    -p.a1_q2_inertia_zz,
+                    t525,
+                    mul_add(p.a1_q2_inertia_xx, -t22, p.a1_q2_inertia_yy * t22),
+                ))
+            + mul_add(p.a1_q3_origin_x, t678, t677);
+        let t685 = mul_add(s_a1_q2, -t680, c_a1_q2 * t679);
+        let t686 = mul_add(c_a1_q2, t680, s_a1_q2 * t679);
+        let t687 = mul_add(
+            p.a1_q1_inertia_zz,
+            t19,
+            mul_add(p.a1_q2_origin_z, t681, mul_add(s_a1_q2, -t683, c_a1_q2 * t682)),
         );
-        let t886 = c_a1_q5 * t885;
-        let t887 = mul_add(
-            p.a1_q5_mass,
-            t746,
-            mul_add(0.00000000000000006123233995736766, t825, -t822) - t824,
+        let t688 = mul_add(-p.a1_q1_inertia_zz, t18, mul_add(p.a1_q2_origin_z, t685, -t684));
+        let t689 = mul_add(p.a1_q1_inertia_zz, t521, mul_add(c_a1_q2, t683, s_a1_q2 * t682));
+        let t690 = mul_add(s_a1_q1, t681, c_a1_q1 * t685);
+        let t691 = mul_add(c_a1_q1, -t681, s_a1_q1 * t685);
+        let t692 = t655 + t690;
+        let t693 = t656 + t691;
+        let t694 = t651 + t686;
+        let t695 = (mul_add(
+                p.platform_inertia_xx,
+                t520,
+                mul_add(p.platform_inertia_yy, -t11, p.platform_inertia_zz * t11),
+            )
+                + (mul_add(s_a2_q1, -t653, c_a2_q1 * t652)
+                        + mul_add(p.a2_mount_z, -t656, p.a2_mount_y * t651)))
+            + (mul_add(s_a1_q1, -t688, c_a1_q1 * t687)
+                    + mul_add(p.a1_mount_z, -t691, p.a1_mount_y * t686));
+        let t696 = (mul_add(
+                p.platform_inertia_yy,
+                t518,
+                mul_add(p.platform_inertia_zz, -t9, p.platform_inertia_xx * t9),
+            )
+                + (mul_add(c_a2_q1, t653, s_a2_q1 * t652)
+                        + mul_add(p.a2_mount_x, -t651, p.a2_mount_z * t655)))
+            + (mul_add(c_a1_q1, t688, s_a1_q1 * t687)
+                    + mul_add(p.a1_mount_x, -t686, p.a1_mount_z * t690));
+        let t697 = (mul_add(
+                p.platform_inertia_zz,
+                t521,
+                mul_add(p.platform_inertia_xx, -t10, p.platform_inertia_yy * t10),
+            )
+                + (t654 + mul_add(p.a2_mount_y, -t655, p.a2_mount_x * t656)))
+            + (t689 + mul_add(p.a1_mount_y, -t690, p.a1_mount_x * t691));
+        let t698 = mul_add(s_pitch, t694, c_pitch * t692);
+        let t699 = mul_add(s_pitch, -t692, c_pitch * t694);
+        let t700 = mul_add(s_roll, -t699, c_roll * t693);
+        let mut h_0_0 = t342;
+        let mut h_1_0 = 0.0;
+        let mut h_1_1 = t342;
+        let mut h_2_0 = 0.0;
+        let mut h_2_1 = 0.0;
+        let mut h_2_2 = t342;
+        let mut h_3_0 = mul_add(c_yaw, -t355, -s_yaw * t347);
+        let mut h_3_1 = mul_add(s_yaw, -t355, c_yaw * t347);
+        let mut h_3_2 = 0.0;
+        let mut h_3_3 = mul_add(
+            c_roll,
+            mul_add(
+                c_roll,
+                mul_add(
+                    s_pitch,
+                    -mul_add(s_pitch, -t336, t352),
+                    c_pitch * mul_add(c_pitch, t341, -t349),
+                ),
+                s_roll * t354,
+            ),
+            s_roll * t356,
         );
+        let mut h_4_0 = -s_yaw * t357;
+        let mut h_4_1 = c_yaw * t357;
+        let mut h_4_2 = t355;
+        let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t350, c_pitch * t353), s_roll * t351);
+        let mut h_4_4 = mul_add(s_pitch, t353, c_pitch * t350);
+        let mut h_5_0 = mul_add(s_yaw, t359, c_yaw * t348);
+        let mut h_5_1 = mul_add(c_yaw, -t359, s_yaw * t348);
+        let mut h_5_2 = c_roll * t358;
+        let mut h_5_3 = t356;
+        let mut h_5_4 = t351;
+        let mut h_5_5 = t339;
+        let h_6_0 = mul_add(s_yaw, -t364, t360 * t5);
+        let h_6_1 = mul_add(c_yaw, t364, t360 * t6);
+        let h_6_2 = mul_add(t360, -t7, s_roll * t324);
+        let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t361, c_pitch * t363), s_roll * t362);
+        let mut h_6_4 = mul_add(s_pitch, t363, c_pitch * t361);
+        let mut h_6_5 = t362;
+        let mut h_6_6 = t323;
+        let h_7_0 = mul_add(s_yaw, -t374, c_yaw * t372);
+        let h_7_1 = mul_add(c_yaw, t374, s_yaw * t372);
+        let h_7_2 = mul_add(c_roll, t373, s_roll * t367);
+        let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t369, c_pitch * t371), s_roll * t370);
+        let mut h_7_4 = mul_add(s_pitch, t371, c_pitch * t369);
+        let mut h_7_5 = t370;
+        let mut h_7_6 = t316;
+        let mut h_7_7 = t301;
+        let h_8_0 = mul_add(s_yaw, -t389, c_yaw * t387);
+        let h_8_1 = mul_add(c_yaw, t389, s_yaw * t387);
+        let h_8_2 = mul_add(c_roll, t388, s_roll * t379);
+        let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t384, c_pitch * t386), s_roll * t385);
+        let mut h_8_4 = mul_add(s_pitch, t386, c_pitch * t384);
+        let mut h_8_5 = t385;
+        let mut h_8_6 = t382;
+        let mut h_8_7 = t376;
+        let mut h_8_8 = t281;
+        let h_9_0 = mul_add(s_yaw, -t406, c_yaw * t404);
+        let h_9_1 = mul_add(c_yaw, t406, s_yaw * t404);
+        let h_9_2 = mul_add(c_roll, t405, s_roll * t400);
+        let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t401, c_pitch * t403), s_roll * t402);
+        let mut h_9_4 = mul_add(s_pitch, t403, c_pitch * t401);
+        let mut h_9_5 = t402;
+        let mut h_9_6 = t396;
+        let mut h_9_7 = t393;
+        let mut h_9_8 = t270;
+        let mut h_9_9 = t257;
+        let h_10_0 = mul_add(s_yaw, -t430, c_yaw * t428);
+        let h_10_1 = mul_add(c_yaw, t430, s_yaw * t428);
+        let h_10_2 = mul_add(c_roll, t429, s_roll * t424);
+        let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t425, c_pitch * t427), s_roll * t426);
+        let h_10_4 = mul_add(s_pitch, t427, c_pitch * t425);
+        let h_10_5 = t426;
+        let h_10_6 = t420;
+        let h_10_7 = t417;
+        let h_10_8 = t412;
+        let h_10_9 = t251;
+        let h_10_10 = t248;
+        let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t437, c_pitch * t436), s_roll * t438);
+        let h_11_4 = mul_add(s_pitch, t436, c_pitch * t437);
+        let h_11_5 = t438;
+        let h_11_6 = t436;
+        let h_11_7 = t432;
+        let h_11_8 = t432;
+        let h_11_9 = t143;
+        let h_11_11 = t142;
+        let mut h_12_0 = mul_add(s_yaw, -t443, t439 * t5);
+        let mut h_12_1 = mul_add(c_yaw, t443, t439 * t6);
+        let mut h_12_2 = mul_add(t439, -t7, s_roll * t231);
+        let mut h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t440, c_pitch * t442), s_roll * t441);
+        let mut h_12_4 = mul_add(s_pitch, t442, c_pitch * t440);
+        let mut h_12_5 = t441;
+        let mut h_12_12 = t230;
+        let mut h_13_0 = mul_add(s_yaw, -t453, c_yaw * t451);
+        let mut h_13_1 = mul_add(c_yaw, t453, s_yaw * t451);
+        let mut h_13_2 = mul_add(c_roll, t452, s_roll * t446);
+        let mut h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t448, c_pitch * t450), s_roll * t449);
+        let mut h_13_4 = mul_add(s_pitch, t450, c_pitch * t448);
+        let mut h_13_5 = t449;
+        let mut h_13_12 = t223;
+        let mut h_13_13 = t208;
+        let mut h_14_0 = mul_add(s_yaw, -t468, c_yaw * t466);
+        let mut h_14_1 = mul_add(c_yaw, t468, s_yaw * t466);
+        let mut h_14_2 = mul_add(c_roll, t467, s_roll * t458);
+        let mut h_14_3 = mul_add(c_roll, mul_add(s_pitch, -t463, c_pitch * t465), s_roll * t464);
+        let mut h_14_4 = mul_add(s_pitch, t465, c_pitch * t463);
+        let mut h_14_5 = t464;
+        let mut h_14_12 = t461;
+        let mut h_14_13 = t455;
+        let mut h_14_14 = t188;
+        let mut h_15_0 = mul_add(s_yaw, -t487, c_yaw * t485);
+        let mut h_15_1 = mul_add(c_yaw, t487, s_yaw * t485);
+        let mut h_15_2 = mul_add(c_roll, t486, s_roll * t481);
+        let mut h_15_3 = mul_add(c_roll, mul_add(s_pitch, -t482, c_pitch * t484), s_roll * t483);
+        let mut h_15_4 = mul_add(s_pitch, t484, c_pitch * t482);
+        let mut h_15_5 = t483;
+        let mut h_15_12 = t477;
+        let mut h_15_13 = t474;
+        let mut h_15_14 = t177;
+        let mut h_15_15 = t168;
+        let h_16_0 = mul_add(s_yaw, -t509, c_yaw * t507);
+        let h_16_1 = mul_add(c_yaw, t509, s_yaw * t507);
+        let h_16_2 = mul_add(c_roll, t508, s_roll * t503);
+        let h_16_3 = mul_add(c_roll, mul_add(s_pitch, -t504, c_pitch * t506), s_roll * t505);
+        let h_16_4 = mul_add(s_pitch, t506, c_pitch * t504);
+        let h_16_5 = t505;
+        let h_16_12 = t499;
+        let h_16_13 = t496;
+        let h_16_14 = t491;
+        let h_16_15 = t162;
+        let h_16_16 = t153;
+        let h_17_3 = mul_add(c_roll, mul_add(s_pitch, -t516, c_pitch * t515), s_roll * t517);
+        let h_17_4 = mul_add(s_pitch, t515, c_pitch * t516);
+        let h_17_5 = t517;
+        let h_17_12 = t515;
+        let h_17_13 = t511;
+        let h_17_14 = t511;
+        let h_17_15 = t110;
+        let h_17_17 = p.a2_q6_inertia_zz;
+        let inv_d_17 = 1.0 / h_17_17;
+        let l_17_15 = h_17_15 * inv_d_17;
+        h_15_15 = mul_add(l_17_15, -h_17_15, h_15_15);
+        h_15_14 = mul_add(l_17_15, -h_17_14, h_15_14);
+        h_15_13 = mul_add(l_17_15, -h_17_13, h_15_13);
+        h_15_12 = mul_add(l_17_15, -h_17_12, h_15_12);
+        h_15_5 = mul_add(l_17_15, -h_17_5, h_15_5);
+        h_15_4 = mul_add(l_17_15, -h_17_4, h_15_4);
+        h_15_3 = mul_add(l_17_15, -h_17_3, h_15_3);
+        let l_17_14 = h_17_14 * inv_d_17;
+        h_14_14 = mul_add(l_17_14, -h_17_14, h_14_14);
+        h_14_13 = mul_add(l_17_14, -h_17_13, h_14_13);
+        h_14_12 = mul_add(l_17_14, -h_17_12, h_14_12);
+        h_14_5 = mul_add(l_17_14, -h_17_5, h_14_5);
+        h_14_4 = mul_add(l_17_14, -h_17_4, h_14_4);
+        h_14_3 = mul_add(l_17_14, -h_17_3, h_14_3);
+        let l_17_13 = h_17_13 * inv_d_17;
+        h_13_13 = mul_add(l_17_13, -h_17_13, h_13_13);
+        h_13_12 = mul_add(l_17_13, -h_17_12, h_13_12);
+        h_13_5 = mul_add(l_17_13, -h_17_5, h_13_5);
+        h_13_4 = mul_add(l_17_13, -h_17_4, h_13_4);
+        h_13_3 = mul_add(l_17_13, -h_17_3, h_13_3);
+        let l_17_12 = h_17_12 * inv_d_17;
+        h_12_12 = mul_add(l_17_12, -h_17_12, h_12_12);
+        h_12_5 = mul_add(l_17_12, -h_17_5, h_12_5);
+        h_12_4 = mul_add(l_17_12, -h_17_4, h_12_4);
+        h_12_3 = mul_add(l_17_12, -h_17_3, h_12_3);
+        let l_17_5 = h_17_5 * inv_d_17;
+        h_5_5 = mul_add(l_17_5, -h_17_5, h_5_5);
+        h_5_4 = mul_add(l_17_5, -h_17_4, h_5_4);
+        h_5_3 = mul_add(l_17_5, -h_17_3, h_5_3);
+        let l_17_4 = h_17_4 * inv_d_17;
+        h_4_4 = mul_add(l_17_4, -h_17_4, h_4_4);
+        h_4_3 = mul_add(l_17_4, -h_17_3, h_4_3);
+        let l_17_3 = h_17_3 * inv_d_17;
+        h_3_3 = mul_add(l_17_3, -h_17_3, h_3_3);
+        let inv_d_16 = 1.0 / h_16_16;
+        let l_16_15 = h_16_15 * inv_d_16;
+        h_15_15 = mul_add(l_16_15, -h_16_15, h_15_15);
+        h_15_14 = mul_add(l_16_15, -h_16_14, h_15_14);
+        h_15_13 = mul_add(l_16_15, -h_16_13, h_15_13);
+        h_15_12 = mul_add(l_16_15, -h_16_12, h_15_12);
+        h_15_5 = mul_add(l_16_15, -h_16_5, h_15_5);
+        h_15_4 = mul_add(l_16_15, -h_16_4, h_15_4);
+        h_15_3 = mul_add(l_16_15, -h_16_3, h_15_3);
+        h_15_2 = mul_add(l_16_15, -h_16_2, h_15_2);
+        h_15_1 = mul_add(l_16_15, -h_16_1, h_15_1);
+        h_15_0 = mul_add(l_16_15, -h_16_0, h_15_0);
+        let l_16_14 = h_16_14 * inv_d_16;
+        h_14_14 = mul_add(l_16_14, -h_16_14, h_14_14);
+        h_14_13 = mul_add(l_16_14, -h_16_13, h_14_13);
+        h_14_12 = mul_add(l_16_14, -h_16_12, h_14_12);
+        h_14_5 = mul_add(l_16_14, -h_16_5, h_14_5);
+        h_14_4 = mul_add(l_16_14, -h_16_4, h_14_4);
+        h_14_3 = mul_add(l_16_14, -h_16_3, h_14_3);
+        h_14_2 = mul_add(l_16_14, -h_16_2, h_14_2);
+        h_14_1 = mul_add(l_16_14, -h_16_1, h_14_1);
+        h_14_0 = mul_add(l_16_14, -h_16_0, h_14_0);
+        let l_16_13 = h_16_13 * inv_d_16;
+        h_13_13 = mul_add(l_16_13, -h_16_13, h_13_13);
+        h_13_12 = mul_add(l_16_13, -h_16_12, h_13_12);
+        h_13_5 = mul_add(l_16_13, -h_16_5, h_13_5);
+        h_13_4 = mul_add(l_16_13, -h_16_4, h_13_4);
+        h_13_3 = mul_add(l_16_13, -h_16_3, h_13_3);
+        h_13_2 = mul_add(l_16_13, -h_16_2, h_13_2);
+        h_13_1 = mul_add(l_16_13, -h_16_1, h_13_1);
+        h_13_0 = mul_add(l_16_13, -h_16_0, h_13_0);
+        let l_16_12 = h_16_12 * inv_d_16;
+        h_12_12 = mul_add(l_16_12, -h_16_12, h_12_12);
+        h_12_5 = mul_add(l_16_12, -h_16_5, h_12_5);
+        h_12_4 = mul_add(l_16_12, -h_16_4, h_12_4);
+        h_12_3 = mul_add(l_16_12, -h_16_3, h_12_3);
+        h_12_2 = mul_add(l_16_12, -h_16_2, h_12_2);
+        h_12_1 = mul_add(l_16_12, -h_16_1, h_12_1);
+        h_12_0 = mul_add(l_16_12, -h_16_0, h_12_0);
+        let l_16_5 = h_16_5 * inv_d_16;
+        h_5_5 = mul_add(l_16_5, -h_16_5, h_5_5);
+        h_5_4 = mul_add(l_16_5, -h_16_4, h_5_4);
+        h_5_3 = mul_add(l_16_5, -h_16_3, h_5_3);
+        h_5_2 = mul_add(l_16_5, -h_16_2, h_5_2);
+        h_5_1 = mul_add(l_16_5, -h_16_1, h_5_1);
+        h_5_0 = mul_add(l_16_5, -h_16_0, h_5_0);
+        let l_16_4 = h_16_4 * inv_d_16;
+        h_4_4 = mul_add(l_16_4, -h_16_4, h_4_4);
+        h_4_3 = mul_add(l_16_4, -h_16_3, h_4_3);
+        h_4_2 = mul_add(l_16_4, -h_16_2, h_4_2);
+        h_4_1 = mul_add(l_16_4, -h_16_1, h_4_1);
+        h_4_0 = mul_add(l_16_4, -h_16_0, h_4_0);
+        let l_16_3 = h_16_3 * inv_d_16;
+        h_3_3 = mul_add(l_16_3, -h_16_3, h_3_3);
+        h_3_2 = mul_add(l_16_3, -h_16_2, h_3_2);
+        h_3_1 = mul_add(l_16_3, -h_16_1, h_3_1);
+        h_3_0 = mul_add(l_16_3, -h_16_0, h_3_0);
+        let l_16_2 = h_16_2 * inv_d_16;
+        h_2_2 = mul_add(l_16_2, -h_16_2, h_2_2);
+        h_2_1 = mul_add(l_16_2, -h_16_1, h_2_1);
+        h_2_0 = mul_add(l_16_2, -h_16_0, h_2_0);
+        let l_16_1 = h_16_1 * inv_d_16;
+        h_1_1 = mul_add(l_16_1, -h_16_1, h_1_1);
+        h_1_0 = mul_add(l_16_1, -h_16_0, h_1_0);
+        let l_16_0 = h_16_0 * inv_d_16;
+        h_0_0 = mul_add(l_16_0, -h_16_0, h_0_0);
+        let inv_d_15 = 1.0 / h_15_15;
+        let l_15_14 = h_15_14 * inv_d_15;
+        h_14_14 = mul_add(l_15_14, -h_15_14, h_14_14);
+        h_14_13 = mul_add(l_15_14, -h_15_13, h_14_13);
+        h_14_12 = mul_add(l_15_14, -h_15_12, h_14_12);
+        h_14_5 = mul_add(l_15_14, -h_15_5, h_14_5);
+        h_14_4 = mul_add(l_15_14, -h_15_4, h_14_4);
+        h_14_3 = mul_add(l_15_14, -h_15_3, h_14_3);
+        h_14_2 = mul_add(l_15_14, -h_15_2, h_14_2);
+        h_14_1 = mul_add(l_15_14, -h_15_1, h_14_1);
+        h_14_0 = mul_add(l_15_14, -h_15_0, h_14_0);
+        let l_15_13 = h_15_13 * inv_d_15;
+        h_13_13 = mul_add(l_15_13, -h_15_13, h_13_13);
+        h_13_12 = mul_add(l_15_13, -h_15_12, h_13_12);
+        h_13_5 = mul_add(l_15_13, -h_15_5, h_13_5);
+        h_13_4 = mul_add(l_15_13, -h_15_4, h_13_4);
+        h_13_3 = mul_add(l_15_13, -h_15_3, h_13_3);
+        h_13_2 = mul_add(l_15_13, -h_15_2, h_13_2);
+        h_13_1 = mul_add(l_15_13, -h_15_1, h_13_1);
+        h_13_0 = mul_add(l_15_13, -h_15_0, h_13_0);
+        let l_15_12 = h_15_12 * inv_d_15;
+        h_12_12 = mul_add(l_15_12, -h_15_12, h_12_12);
+        h_12_5 = mul_add(l_15_12, -h_15_5, h_12_5);
+        h_12_4 = mul_add(l_15_12, -h_15_4, h_12_4);
+        h_12_3 = mul_add(l_15_12, -h_15_3, h_12_3);
+        h_12_2 = mul_add(l_15_12, -h_15_2, h_12_2);
+        h_12_1 = mul_add(l_15_12, -h_15_1, h_12_1);
+        h_12_0 = mul_add(l_15_12, -h_15_0, h_12_0);
+        let l_15_5 = h_15_5 * inv_d_15;
+        h_5_5 = mul_add(l_15_5, -h_15_5, h_5_5);
+        h_5_4 = mul_add(l_15_5, -h_15_4, h_5_4);
+        h_5_3 = mul_add(l_15_5, -h_15_3, h_5_3);
+        h_5_2 = mul_add(l_15_5, -h_15_2, h_5_2);
+        h_5_1 = mul_add(l_15_5, -h_15_1, h_5_1);
+        h_5_0 = mul_add(l_15_5, -h_15_0, h_5_0);
+        let l_15_4 = h_15_4 * inv_d_15;
+        h_4_4 = mul_add(l_15_4, -h_15_4, h_4_4);
+        h_4_3 = mul_add(l_15_4, -h_15_3, h_4_3);
+        h_4_2 = mul_add(l_15_4, -h_15_2, h_4_2);
+        h_4_1 = mul_add(l_15_4, -h_15_1, h_4_1);
+        h_4_0 = mul_add(l_15_4, -h_15_0, h_4_0);
+        let l_15_3 = h_15_3 * inv_d_15;
+        h_3_3 = mul_add(l_15_3, -h_15_3, h_3_3);
+        h_3_2 = mul_add(l_15_3, -h_15_2, h_3_2);
+        h_3_1 = mul_add(l_15_3, -h_15_1, h_3_1);
+        h_3_0 = mul_add(l_15_3, -h_15_0, h_3_0);
+        let l_15_2 = h_15_2 * inv_d_15;
+        h_2_2 = mul_add(l_15_2, -h_15_2, h_2_2);
+        h_2_1 = mul_add(l_15_2, -h_15_1, h_2_1);
+        h_2_0 = mul_add(l_15_2, -h_15_0, h_2_0);
+        let l_15_1 = h_15_1 * inv_d_15;
+        h_1_1 = mul_add(l_15_1, -h_15_1, h_1_1);
+        h_1_0 = mul_add(l_15_1, -h_15_0, h_1_0);
+        let l_15_0 = h_15_0 * inv_d_15;
+        h_0_0 = mul_add(l_15_0, -h_15_0, h_0_0);
+        let inv_d_14 = 1.0 / h_14_14;
+        let l_14_13 = h_14_13 * inv_d_14;
+        h_13_13 = mul_add(l_14_13, -h_14_13, h_13_13);
+        h_13_12 = mul_add(l_14_13, -h_14_12, h_13_12);
+        h_13_5 = mul_add(l_14_13, -h_14_5, h_13_5);
+        h_13_4 = mul_add(l_14_13, -h_14_4, h_13_4);
+        h_13_3 = mul_add(l_14_13, -h_14_3, h_13_3);
+        h_13_2 = mul_add(l_14_13, -h_14_2, h_13_2);
+        h_13_1 = mul_add(l_14_13, -h_14_1, h_13_1);
+        h_13_0 = mul_add(l_14_13, -h_14_0, h_13_0);
+        let l_14_12 = h_14_12 * inv_d_14;
+        h_12_12 = mul_add(l_14_12, -h_14_12, h_12_12);
+        h_12_5 = mul_add(l_14_12, -h_14_5, h_12_5);
+        h_12_4 = mul_add(l_14_12, -h_14_4, h_12_4);
+        h_12_3 = mul_add(l_14_12, -h_14_3, h_12_3);
+        h_12_2 = mul_add(l_14_12, -h_14_2, h_12_2);
+        h_12_1 = mul_add(l_14_12, -h_14_1, h_12_1);
+        h_12_0 = mul_add(l_14_12, -h_14_0, h_12_0);
+        let l_14_5 = h_14_5 * inv_d_14;
+        h_5_5 = mul_add(l_14_5, -h_14_5, h_5_5);
+        h_5_4 = mul_add(l_14_5, -h_14_4, h_5_4);
+        h_5_3 = mul_add(l_14_5, -h_14_3, h_5_3);
+        h_5_2 = mul_add(l_14_5, -h_14_2, h_5_2);
+        h_5_1 = mul_add(l_14_5, -h_14_1, h_5_1);
+        h_5_0 = mul_add(l_14_5, -h_14_0, h_5_0);
+        let l_14_4 = h_14_4 * inv_d_14;
+        h_4_4 = mul_add(l_14_4, -h_14_4, h_4_4);
+        h_4_3 = mul_add(l_14_4, -h_14_3, h_4_3);
+        h_4_2 = mul_add(l_14_4, -h_14_2, h_4_2);
+        h_4_1 = mul_add(l_14_4, -h_14_1, h_4_1);
+        h_4_0 = mul_add(l_14_4, -h_14_0, h_4_0);
+        let l_14_3 = h_14_3 * inv_d_14;
+        h_3_3 = mul_add(l_14_3, -h_14_3, h_3_3);
+        h_3_2 = mul_add(l_14_3, -h_14_2, h_3_2);
+        h_3_1 = mul_add(l_14_3, -h_14_1, h_3_1);
+        h_3_0 = mul_add(l_14_3, -h_14_0, h_3_0);
+        let l_14_2 = h_14_2 * inv_d_14;
+        h_2_2 = mul_add(l_14_2, -h_14_2, h_2_2);
+        h_2_1 = mul_add(l_14_2, -h_14_1, h_2_1);
+        h_2_0 = mul_add(l_14_2, -h_14_0, h_2_0);
+        let l_14_1 = h_14_1 * inv_d_14;
+        h_1_1 = mul_add(l_14_1, -h_14_1, h_1_1);
+        h_1_0 = mul_add(l_14_1, -h_14_0, h_1_0);
+        let l_14_0 = h_14_0 * inv_d_14;
+        h_0_0 = mul_add(l_14_0, -h_14_0, h_0_0);
+        let inv_d_13 = 1.0 / h_13_13;
+        let l_13_12 = h_13_12 * inv_d_13;
+        h_12_12 = mul_add(l_13_12, -h_13_12, h_12_12);
+        h_12_5 = mul_add(l_13_12, -h_13_5, h_12_5);
+        h_12_4 = mul_add(l_13_12, -h_13_4, h_12_4);
+        h_12_3 = mul_add(l_13_12, -h_13_3, h_12_3);
+        h_12_2 = mul_add(l_13_12, -h_13_2, h_12_2);
+        h_12_1 = mul_add(l_13_12, -h_13_1, h_12_1);
+        h_12_0 = mul_add(l_13_12, -h_13_0, h_12_0);
+        let l_13_5 = h_13_5 * inv_d_13;
+        h_5_5 = mul_add(l_13_5, -h_13_5, h_5_5);
+        h_5_4 = mul_add(l_13_5, -h_13_4, h_5_4);
+        h_5_3 = mul_add(l_13_5, -h_13_3, h_5_3);
+        h_5_2 = mul_add(l_13_5, -h_13_2, h_5_2);
+        h_5_1 = mul_add(l_13_5, -h_13_1, h_5_1);
+        h_5_0 = mul_add(l_13_5, -h_13_0, h_5_0);
+        let l_13_4 = h_13_4 * inv_d_13;
+        h_4_4 = mul_add(l_13_4, -h_13_4, h_4_4);
+        h_4_3 = mul_add(l_13_4, -h_13_3, h_4_3);
+        h_4_2 = mul_add(l_13_4, -h_13_2, h_4_2);
+        h_4_1 = mul_add(l_13_4, -h_13_1, h_4_1);
+        h_4_0 = mul_add(l_13_4, -h_13_0, h_4_0);
+        let l_13_3 = h_13_3 * inv_d_13;
+        h_3_3 = mul_add(l_13_3, -h_13_3, h_3_3);
+        h_3_2 = mul_add(l_13_3, -h_13_2, h_3_2);
+        h_3_1 = mul_add(l_13_3, -h_13_1, h_3_1);
+        h_3_0 = mul_add(l_13_3, -h_13_0, h_3_0);
+        let l_13_2 = h_13_2 * inv_d_13;
+        h_2_2 = mul_add(l_13_2, -h_13_2, h_2_2);
+        h_2_1 = mul_add(l_13_2, -h_13_1, h_2_1);
+        h_2_0 = mul_add(l_13_2, -h_13_0, h_2_0);
+        let l_13_1 = h_13_1 * inv_d_13;
+        h_1_1 = mul_add(l_13_1, -h_13_1, h_1_1);
+        h_1_0 = mul_add(l_13_1, -h_13_0, h_1_0);
+        let l_13_0 = h_13_0 * inv_d_13;
+        h_0_0 = mul_add(l_13_0, -h_13_0, h_0_0);
+        let inv_d_12 = 1.0 / h_12_12;
+        let l_12_5 = h_12_5 * inv_d_12;
+        h_5_5 = mul_add(l_12_5, -h_12_5, h_5_5);
+        h_5_4 = mul_add(l_12_5, -h_12_4, h_5_4);
+        h_5_3 = mul_add(l_12_5, -h_12_3, h_5_3);
+        h_5_2 = mul_add(l_12_5, -h_12_2, h_5_2);
+        h_5_1 = mul_add(l_12_5, -h_12_1, h_5_1);
+        h_5_0 = mul_add(l_12_5, -h_12_0, h_5_0);
+        let l_12_4 = h_12_4 * inv_d_12;
+        h_4_4 = mul_add(l_12_4, -h_12_4, h_4_4);
+        h_4_3 = mul_add(l_12_4, -h_12_3, h_4_3);
+        h_4_2 = mul_add(l_12_4, -h_12_2, h_4_2);
+        h_4_1 = mul_add(l_12_4, -h_12_1, h_4_1);
+        h_4_0 = mul_add(l_12_4, -h_12_0, h_4_0);
+        let l_12_3 = h_12_3 * inv_d_12;
+        h_3_3 = mul_add(l_12_3, -h_12_3, h_3_3);
+        h_3_2 = mul_add(l_12_3, -h_12_2, h_3_2);
+        h_3_1 = mul_add(l_12_3, -h_12_1, h_3_1);
+        h_3_0 = mul_add(l_12_3, -h_12_0, h_3_0);
+        let l_12_2 = h_12_2 * inv_d_12;
+        h_2_2 = mul_add(l_12_2, -h_12_2, h_2_2);
+        h_2_1 = mul_add(l_12_2, -h_12_1, h_2_1);
+        h_2_0 = mul_add(l_12_2, -h_12_0, h_2_0);
+        let l_12_1 = h_12_1 * inv_d_12;
+        h_1_1 = mul_add(l_12_1, -h_12_1, h_1_1);
+        h_1_0 = mul_add(l_12_1, -h_12_0, h_1_0);
+        let l_12_0 = h_12_0 * inv_d_12;
+        h_0_0 = mul_add(l_12_0, -h_12_0, h_0_0);
+        let inv_d_11 = 1.0 / h_11_11;
+        let l_11_9 = h_11_9 * inv_d_11;
+        h_9_9 = mul_add(l_11_9, -h_11_9, h_9_9);
+        h_9_8 = mul_add(l_11_9, -h_11_8, h_9_8);
+        h_9_7 = mul_add(l_11_9, -h_11_7, h_9_7);
+        h_9_6 = mul_add(l_11_9, -h_11_6, h_9_6);
+        h_9_5 = mul_add(l_11_9, -h_11_5, h_9_5);
+        h_9_4 = mul_add(l_11_9, -h_11_4, h_9_4);
+        h_9_3 = mul_add(l_11_9, -h_11_3, h_9_3);
+        let l_11_8 = h_11_8 * inv_d_11;
+        h_8_8 = mul_add(l_11_8, -h_11_8, h_8_8);
+        h_8_7 = mul_add(l_11_8, -h_11_7, h_8_7);
+        h_8_6 = mul_add(l_11_8, -h_11_6, h_8_6);
+        h_8_5 = mul_add(l_11_8, -h_11_5, h_8_5);
+        h_8_4 = mul_add(l_11_8, -h_11_4, h_8_4);
+        h_8_3 = mul_add(l_11_8, -h_11_3, h_8_3);
+        let l_11_7 = h_11_7 * inv_d_11;
+        h_7_7 = mul_add(l_11_7, -h_11_7, h_7_7);
+        h_7_6 = mul_add(l_11_7, -h_11_6, h_7_6);
+        h_7_5 = mul_add(l_11_7, -h_11_5, h_7_5);
+        h_7_4 = mul_add(l_11_7, -h_11_4, h_7_4);
+        h_7_3 = mul_add(l_11_7, -h_11_3, h_7_3);
+        let l_11_6 = h_11_6 * inv_d_11;
+        h_6_6 = mul_add(l_11_6, -h_11_6, h_6_6);
+        h_6_5 = mul_add(l_11_6, -h_11_5, h_6_5);
+        h_6_4 = mul_add(l_11_6, -h_11_4, h_6_4);
+        h_6_3 = mul_add(l_11_6, -h_11_3, h_6_3);
+        let l_11_5 = h_11_5 * inv_d_11;
+        h_5_5 = mul_add(l_11_5, -h_11_5, h_5_5);
+        h_5_4 = mul_add(l_11_5, -h_11_4, h_5_4);
+        h_5_3 = mul_add(l_11_5, -h_11_3, h_5_3);
+        let l_11_4 = h_11_4 * inv_d_11;
         (
             tau_x, tau_y, tau_z, tau_yaw, tau_roll, tau_pitch, tau_a1_q1, tau_a1_q2, tau_a1_q3,
             tau_a1_q4, tau_a1_q5, tau_a1_q6, tau_a2_q1, tau_a2_q2, tau_a2_q3, tau_a2_q4, tau_a2_q5,
-            tau_a2_q6, s_yaw, c_yaw, s_roll, c_roll, t1, s_pitch, c_pitch, t3, t4, t5, t6, t7, t8,
-            t9, t10, t11, t12, t13, s_a1_q1, c_a1_q1, t18, t19, t20, t21, s_a1_q2, c_a1_q2, t22,
-            t23, t24, t25, t26, t28, t29, t30, t31, s_a1_q3, c_a1_q3, t33, t35, t36, t37, t38, t39,
-            t40, s_a1_q4, c_a1_q4, t42, t43, t44, t45, t46, t48, t49, t50, s_a1_q5, c_a1_q5, t51,
-            t52, t53, s_a1_q6, c_a1_q6, s_a2_q1, c_a2_q1, t69, t70, t74, t75, t76, t85, t86, t96,
-            t97, s_a2_q5, c_a2_q5, t110, t122, t123, t124, t125, t126, t127, t128, t129, t143, t146,
-            t148, t149, t164, t167, t169, t182, t195, t223, t227, t230, t254, t259, t261, t266,
-            t268, t280, t288, t289, t301, t316, t320, t333, t346, t374, t378, t381, t405, t410,
-            t412, t417, t419, t431, t439, t440, t452, t455, t457, t458, t459, t461, t462, t463,
-            t464, t465, t466, t467, t468, t469, t470, t471, t472, t473, t474, t475, t476, t477,
-            t478, t479, t480, t486, t487, t488, t489, t490, t491, t492, t495, t499, t503, t504,
-            t505, t506, t507, t508, t509, t516, t525, t529, t533, t534, t535, t536, t537, t538,
-            t539, t550, t559, t563, t567, t568, t569, t570, t571, t572, t573, t576, t580, t587,
-            t588, t589, t590, t591, t592, t593, t594, t600, t601, t602, t603, t604, t605, t606,
-            t609, t613, t617, t618, t619, t620, t621, t622, t623, t630, t639, t643, t647, t648,
-            t649, t650, t651, t652, t653, t664, t673, t677, t681, t682, t683, t684, t685, t686,
-            t687, t690, t694, t701, t702, t703, t704, t706, t707, t716, t717, t718, t725, t726,
-            t732, t733, t734, t737, t741, t742, t743, t793, t794, t795, t796, t797, t798, t799,
-            t800, t814, t826, t827, t828, t829, t830, t842, t854, t863, t874, t877, t878, t879,
-            t880, t881, t882, t883, t884, t885, t886, t887,
+            tau_a2_q6, s_yaw, c_yaw, s_roll, c_roll, t1, s_pitch, c_pitch, t3, t4, t7, t8, t12, t13,
+            t20, t21, t25, t26, t35, t36, s_a1_q4, c_a1_q4, s_a1_q5, c_a1_q5, t68, t69, t73, t74,
+            t83, t84, s_a2_q4, c_a2_q4, s_a2_q5, c_a2_q5, t109, t121, t122, t123, t124, t125, t126,
+            t127, t128, t145, t146, t156, t184, t191, t213, t214, t215, t216, t277, t284, t306,
+            t307, t308, t309, t342, t343, t345, t346, t348, t612, t621, t627, t634, t642, t649,
+            t654, t662, t669, t677, t684, t689, t693, t695, t696, t697, t698, t699, t700, h_0_0,
+            h_1_0, h_1_1, h_2_0, h_2_1, h_2_2, h_3_0, h_3_1, h_3_2, h_3_3, h_4_0, h_4_1, h_4_2,
+            h_4_3, h_4_4, h_5_0, h_5_1, h_5_2, h_5_3, h_5_4, h_5_5, h_6_0, h_6_1, h_6_2, h_6_3,
+            h_6_4, h_6_5, h_6_6, h_7_0, h_7_1, h_7_2, h_7_3, h_7_4, h_7_5, h_7_6, h_7_7, h_8_0,
+            h_8_1, h_8_2, h_8_3, h_8_4, h_8_5, h_8_6, h_8_7, h_8_8, h_9_0, h_9_1, h_9_2, h_9_3,
+            h_9_4, h_9_5, h_9_6, h_9_7, h_9_8, h_9_9, h_10_0, h_10_1, h_10_2, h_10_3, h_10_4,
+            h_10_5, h_10_6, h_10_7, h_10_8, h_10_9, h_10_10, h_11_3, h_11_4, inv_d_17, l_17_15,
+            l_17_14, l_17_13, l_17_12, l_17_5, l_17_4, l_17_3, inv_d_16, l_16_15, l_16_14, l_16_13,
+            l_16_12, l_16_5, l_16_4, l_16_3, l_16_2, l_16_1, l_16_0, inv_d_15, l_15_14, l_15_13,
+            l_15_12, l_15_5, l_15_4, l_15_3, l_15_2, l_15_1, l_15_0, inv_d_14, l_14_13, l_14_12,
+            l_14_5, l_14_4, l_14_3, l_14_2, l_14_1, l_14_0, inv_d_13, l_13_12, l_13_5, l_13_4,
+            l_13_3, l_13_2, l_13_1, l_13_0, inv_d_12, l_12_5, l_12_4, l_12_3, l_12_2, l_12_1,
+            l_12_0, inv_d_11, l_11_9, l_11_8, l_11_7, l_11_6, l_11_5, l_11_4,
         )
     };
-    let t888 = mul_add(
-        p.a1_q5_inertia_xx,
-        t742,
-        mul_add(p.a1_q5_inertia_yy, -t53, p.a1_q5_inertia_zz * t53),
-    )
-        + mul_add(s_a1_q6, -t828, c_a1_q6 * t826);
-    let t889 = s_a1_q5 * t888;
-    let t890 = mul_add(
-        p.a1_q5_inertia_yy,
-        t743,
-        mul_add(p.a1_q5_inertia_zz, -t52, p.a1_q5_inertia_xx * t52),
-    )
-        + mul_add(0.00000000000000006123233995736766, t827 + t829, t830);
-    let t891 = c_a1_q5 * t890;
-    let t892 = mul_add(
-        p.a1_q5_inertia_zz,
-        t741,
-        mul_add(p.a1_q5_inertia_xx, -t51, p.a1_q5_inertia_yy * t51),
-    )
-        + (mul_add(0.00000000000000006123233995736766, t830, -t827) - t829);
-    let t893 = mul_add(s_a1_q5, -t885, c_a1_q5 * t883);
-    let t894 = mul_add(0.00000000000000006123233995736766, t884 + t886, -t887);
-    let t895 = mul_add(p.a1_q4_mass, t799, t893);
-    let t896 = s_a1_q4 * t895;
-    let t897 = mul_add(p.a1_q4_mass, t800, t894);
-    let t898 = c_a1_q4 * t897;
-    let t899 = mul_add(
-        p.a1_q4_mass,
-        t737 + mul_add(p.a1_q4_com_z, -t42, -p.a1_q4_com_z * t44),
-        mul_add(0.00000000000000006123233995736766, t887, t884) + t886,
-    );
-    let t900 = mul_add(
-        -t800,
-        t50,
-        mul_add(
-            p.a1_q4_inertia_xx,
-            t733,
-            mul_add(p.a1_q4_inertia_yy, -t46, p.a1_q4_inertia_zz * t46),
-        ),
-    )
-        + mul_add(p.a1_q5_origin_z, -t894, mul_add(s_a1_q5, -t890, c_a1_q5 * t888));
-    let t901 = s_a1_q4 * t900;
-    let t902 = mul_add(
-        t799,
-        t50,
-        mul_add(
-            p.a1_q4_inertia_yy,
-            t734,
-            mul_add(p.a1_q4_inertia_zz, -t45, p.a1_q4_inertia_xx * t45),
-        ),
-    )
-        + mul_add(
-            p.a1_q5_origin_z,
-            t893,
-            mul_add(0.00000000000000006123233995736766, t889 + t891, -t892),
-        );
-    let t903 = c_a1_q4 * t902;
-    let t904 = mul_add(
-        p.a1_q4_inertia_zz,
-        t732,
-        mul_add(p.a1_q4_inertia_xx, -t43, p.a1_q4_inertia_yy * t43),
-    )
-        + (mul_add(0.00000000000000006123233995736766, t892, t889) + t891);
-    let t905 = mul_add(s_a1_q4, -t897, c_a1_q4 * t895);
-    let t906 = mul_add(0.00000000000000006123233995736766, t896 + t898, t899);
-    let t907 = mul_add(0.00000000000000006123233995736766, t899, -t896) - t898;
-    let t908 = mul_add(p.a1_q3_mass, t796, t905);
-    let t909 = mul_add(p.a1_q3_mass, t797, t906);
-    let t910 = mul_add(p.a1_q3_mass, t798, t907);
-    let t911 = (mul_add(t797, -t40, t798 * t39)
-            + mul_add(
-                p.a1_q3_inertia_xx,
-                t725,
-                mul_add(p.a1_q3_inertia_yy, -t36, p.a1_q3_inertia_zz * t36),
-            ))
-        + mul_add(p.a1_q4_origin_z, -t906, mul_add(s_a1_q4, -t902, c_a1_q4 * t900));
-    let t912 = mul_add(
-        t796,
-        t40,
-        mul_add(
-            p.a1_q3_inertia_yy,
-            t726,
-            mul_add(p.a1_q3_inertia_zz, -t35, p.a1_q3_inertia_xx * t35),
-        ),
-    )
-        + (mul_add(0.00000000000000006123233995736766, t901 + t903, t904)
-                + mul_add(p.a1_q4_origin_x, -t907, p.a1_q4_origin_z * t905));
-    let t913 = mul_add(
-        -t796,
-        t39,
-        mul_add(
-            p.a1_q3_inertia_zz,
-            t716,
-            mul_add(p.a1_q3_inertia_xx, -t33, p.a1_q3_inertia_yy * t33),
-        ),
-    )
-        + mul_add(
-            p.a1_q4_origin_x,
-            t906,
-            mul_add(0.00000000000000006123233995736766, t904, -t901) - t903,
-        );
-    let t914 = mul_add(c_a1_q3, t909, s_a1_q3 * t908);
-    let t915 = mul_add(p.a1_q2_mass, t793, mul_add(s_a1_q3, -t909, c_a1_q3 * t908));
-    let t916 = s_a1_q2 * t915;
-    let t917 = mul_add(p.a1_q2_mass, t794, t914);
-    let t918 = c_a1_q2 * t917;
-    let t919 = mul_add(p.a1_q2_mass, t795, t910);
-    let t920 = (mul_add(t794, -t31, t795 * t30)
-            + mul_add(
-                p.a1_q2_inertia_xx,
-                t717,
-                mul_add(p.a1_q2_inertia_yy, -t24, p.a1_q2_inertia_zz * t24),
-            ))
-        + mul_add(s_a1_q3, -t912, c_a1_q3 * t911);
-    let t921 = s_a1_q2 * t920;
-    let t922 = (mul_add(t795, -t29, t793 * t31)
-            + mul_add(
-                p.a1_q2_inertia_yy,
-                t718,
-                mul_add(p.a1_q2_inertia_zz, -t23, p.a1_q2_inertia_xx * t23),
-            ))
-        + mul_add(p.a1_q3_origin_x, -t910, mul_add(c_a1_q3, t912, s_a1_q3 * t911));
-    let t923 = c_a1_q2 * t922;
-    let t924 = (mul_add(t793, -t30, t794 * t29)
-            + mul_add(
-                p.a1_q2_inertia_zz,
-                t716,
-                mul_add(p.a1_q2_inertia_xx, -t22, p.a1_q2_inertia_yy * t22),
-            ))
-        + mul_add(p.a1_q3_origin_x, t914, t913);
-    let t925 = mul_add(s_a1_q2, -t917, c_a1_q2 * t915);
-    let t926 = mul_add(0.00000000000000006123233995736766, t916 + t918, -t919);
-    let t927 = mul_add(0.00000000000000006123233995736766, t919, t916) + t918;
-    let t928 = mul_add(
-        p.a1_q1_inertia_zz,
-        t19,
-        mul_add(p.a1_q2_origin_z, -t926, mul_add(s_a1_q2, -t922, c_a1_q2 * t920)),
-    );
-    let t929 = mul_add(
-        -p.a1_q1_inertia_zz,
-        t18,
-        mul_add(
-            p.a1_q2_origin_z,
-            t925,
-            mul_add(0.00000000000000006123233995736766, t921 + t923, -t924),
-        ),
-    );
-    let t930 = mul_add(
-        p.a1_q1_inertia_zz,
-        t707,
-        mul_add(0.00000000000000006123233995736766, t924, t921) + t923,
-    );
-    let t931 = mul_add(s_a1_q1, -t926, c_a1_q1 * t925);
-    let t932 = mul_add(c_a1_q1, t926, s_a1_q1 * t925);
-    let t933 = t881 + t931;
-    let t934 = t882 + t932;
-    let t935 = t877 + t927;
-    let t936 = (mul_add(
-            p.platform_inertia_xx,
-            t706,
-            mul_add(p.platform_inertia_yy, -t11, p.platform_inertia_zz * t11),
-        )
-            + (mul_add(s_a2_q1, -t879, c_a2_q1 * t878)
-                    + mul_add(p.a2_mount_z, -t882, p.a2_mount_y * t877)))
-        + (mul_add(s_a1_q1, -t929, c_a1_q1 * t928)
-                + mul_add(p.a1_mount_z, -t932, p.a1_mount_y * t927));
-    let t937 = (mul_add(
-            p.platform_inertia_yy,
-            t704,
-            mul_add(p.platform_inertia_zz, -t9, p.platform_inertia_xx * t9),
-        )
-            + (mul_add(c_a2_q1, t879, s_a2_q1 * t878)
-                    + mul_add(p.a2_mount_x, -t877, p.a2_mount_z * t881)))
-        + (mul_add(c_a1_q1, t929, s_a1_q1 * t928)
-                + mul_add(p.a1_mount_x, -t927, p.a1_mount_z * t931));
-    let t938 = (mul_add(
-            p.platform_inertia_zz,
-            t707,
-            mul_add(p.platform_inertia_xx, -t10, p.platform_inertia_yy * t10),
-        )
-            + (t880 + mul_add(p.a2_mount_y, -t881, p.a2_mount_x * t882)))
-        + (t930 + mul_add(p.a1_mount_y, -t931, p.a1_mount_x * t932));
-    let t939 = mul_add(s_pitch, t935, c_pitch * t933);
-    let t940 = mul_add(s_pitch, -t933, c_pitch * t935);
-    let t941 = mul_add(s_roll, -t940, c_roll * t934);
-    let mut h_0_0 = t458;
-    let mut h_1_0 = 0.0;
-    let mut h_1_1 = t458;
-    let mut h_2_0 = 0.0;
-    let mut h_2_1 = 0.0;
-    let mut h_2_2 = t458;
-    let mut h_3_0 = mul_add(c_yaw, -t471, -s_yaw * t463);
-    let mut h_3_1 = mul_add(s_yaw, -t471, c_yaw * t463);
-    let mut h_3_2 = 0.0;
-    let mut h_3_3 = mul_add(
-        c_roll,
-        mul_add(
-            c_roll,
-            mul_add(
-                s_pitch,
-                -mul_add(s_pitch, -t452, t468),
-                c_pitch * mul_add(c_pitch, t457, -t465),
-            ),
-            s_roll * t470,
-        ),
-        s_roll * t472,
-    );
-    let mut h_4_0 = -s_yaw * t473;
-    let mut h_4_1 = c_yaw * t473;
-    let mut h_4_2 = t471;
-    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t466, c_pitch * t469), s_roll * t467);
-    let mut h_4_4 = mul_add(s_pitch, t469, c_pitch * t466);
-    let mut h_5_0 = mul_add(s_yaw, t475, c_yaw * t464);
-    let mut h_5_1 = mul_add(c_yaw, -t475, s_yaw * t464);
-    let mut h_5_2 = c_roll * t474;
-    let mut h_5_3 = t472;
-    let mut h_5_4 = t467;
-    let mut h_5_5 = t455;
-    let mut h_6_0 = mul_add(s_yaw, -t480, t476 * t5);
-    let mut h_6_1 = mul_add(c_yaw, t480, t476 * t6);
-    let mut h_6_2 = mul_add(t476, -t7, s_roll * t440);
-    let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t477, c_pitch * t479), s_roll * t478);
-    let mut h_6_4 = mul_add(s_pitch, t479, c_pitch * t477);
-    let mut h_6_5 = t478;
-    let mut h_6_6 = t439;
-    let mut h_7_0 = mul_add(s_yaw, -t492, c_yaw * t490);
-    let mut h_7_1 = mul_add(c_yaw, t492, s_yaw * t490);
-    let mut h_7_2 = mul_add(c_roll, t491, s_roll * t486);
-    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t487, c_pitch * t489), s_roll * t488);
-    let mut h_7_4 = mul_add(s_pitch, t489, c_pitch * t487);
-    let mut h_7_5 = t488;
-    let mut h_7_6 = t431;
-    let mut h_7_7 = t405;
-    let mut h_8_0 = mul_add(s_yaw, -t509, c_yaw * t507);
-    let mut h_8_1 = mul_add(c_yaw, t509, s_yaw * t507);
-    let mut h_8_2 = mul_add(c_roll, t508, s_roll * t503);
-    let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t504, c_pitch * t506), s_roll * t505);
-    let mut h_8_4 = mul_add(s_pitch, t506, c_pitch * t504);
-    let mut h_8_5 = t505;
-    let mut h_8_6 = t499;
-    let mut h_8_7 = t495;
-    let mut h_8_8 = t378;
-    let mut h_9_0 = mul_add(s_yaw, -t539, c_yaw * t537);
-    let mut h_9_1 = mul_add(c_yaw, t539, s_yaw * t537);
-    let mut h_9_2 = mul_add(c_roll, t538, s_roll * t533);
-    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t534, c_pitch * t536), s_roll * t535);
-    let mut h_9_4 = mul_add(s_pitch, t536, c_pitch * t534);
-    let mut h_9_5 = t535;
-    let mut h_9_6 = t529;
-    let mut h_9_7 = t525;
-    let mut h_9_8 = t516;
-    let mut h_9_9 = t346;
-    let h_10_0 = mul_add(s_yaw, -t573, c_yaw * t571);
-    let h_10_1 = mul_add(c_yaw, t573, s_yaw * t571);
-    let h_10_2 = mul_add(c_roll, t572, s_roll * t567);
-    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t568, c_pitch * t570), s_roll * t569);
-    let mut h_10_4 = mul_add(s_pitch, t570, c_pitch * t568);
-    let mut h_10_5 = t569;
-    let mut h_10_6 = t563;
-    let mut h_10_7 = t559;
-    let mut h_10_8 = t550;
-    let mut h_10_9 = t333;
-    let mut h_10_10 = t316;
-    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t588, c_pitch * t587), s_roll * t589);
-    let h_11_4 = mul_add(s_pitch, t587, c_pitch * t588);
-    let h_11_5 = t589;
-    let h_11_6 = t587;
-    let h_11_7 = t580;
-    let h_11_8 = t580;
-    let h_11_9 = t576;
-    let h_11_10 = t301;
-    let h_11_11 = t143;
-    let mut h_12_0 = mul_add(s_yaw, -t594, t590 * t5);
-    let mut h_12_1 = mul_add(c_yaw, t594, t590 * t6);
-    let mut h_12_2 = mul_add(t590, -t7, s_roll * t289);
-    let mut h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t591, c_pitch * t593), s_roll * t592);
-    let mut h_12_4 = mul_add(s_pitch, t593, c_pitch * t591);
-    let mut h_12_5 = t592;
-    let mut h_12_12 = t288;
-    let mut h_13_0 = mul_add(s_yaw, -t606, c_yaw * t604);
-    let mut h_13_1 = mul_add(c_yaw, t606, s_yaw * t604);
-    let mut h_13_2 = mul_add(c_roll, t605, s_roll * t600);
-    let mut h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t601, c_pitch * t603), s_roll * t602);
-    let mut h_13_4 = mul_add(s_pitch, t603, c_pitch * t601);
-    let mut h_13_5 = t602;
-    let mut h_13_12 = t280;
-    let mut h_13_13 = t254;
-    let mut h_14_0 = mul_add(s_yaw, -t623, c_yaw * t621);
-    let mut h_14_1 = mul_add(c_yaw, t623, s_yaw * t621);
-    let mut h_14_2 = mul_add(c_roll, t622, s_roll * t617);
-    let mut h_14_3 = mul_add(c_roll, mul_add(s_pitch, -t618, c_pitch * t620), s_roll * t619);
-    let mut h_14_4 = mul_add(s_pitch, t620, c_pitch * t618);
-    let mut h_14_5 = t619;
-    let mut h_14_12 = t613;
-    let mut h_14_13 = t609;
-    let mut h_14_14 = t227;
-    let mut h_15_0 = mul_add(s_yaw, -t653, c_yaw * t651);
-    let mut h_15_1 = mul_add(c_yaw, t653, s_yaw * t651);
-    let mut h_15_2 = mul_add(c_roll, t652, s_roll * t647);
-    let mut h_15_3 = mul_add(c_roll, mul_add(s_pitch, -t648, c_pitch * t650), s_roll * t649);
-    let mut h_15_4 = mul_add(s_pitch, t650, c_pitch * t648);
-    let mut h_15_5 = t649;
-    let mut h_15_12 = t643;
-    let mut h_15_13 = t639;
-    let mut h_15_14 = t630;
-    let mut h_15_15 = t195;
-    let h_16_0 = mul_add(s_yaw, -t687, c_yaw * t685);
-    let h_16_1 = mul_add(c_yaw, t687, s_yaw * t685);
-    let h_16_2 = mul_add(c_roll, t686, s_roll * t681);
-    let mut h_16_3 = mul_add(c_roll, mul_add(s_pitch, -t682, c_pitch * t684), s_roll * t683);
-    let mut h_16_4 = mul_add(s_pitch, t684, c_pitch * t682);
-    let mut h_16_5 = t683;
-    let mut h_16_12 = t677;
-    let mut h_16_13 = t673;
-    let mut h_16_14 = t664;
-    let mut h_16_15 = t182;
-    let mut h_16_16 = t164;
-    let h_17_3 = mul_add(c_roll, mul_add(s_pitch, -t702, c_pitch * t701), s_roll * t703);
-    let h_17_4 = mul_add(s_pitch, t701, c_pitch * t702);
-    let h_17_5 = t703;
-    let h_17_12 = t701;
-    let h_17_13 = t694;
-    let h_17_14 = t694;
-    let h_17_15 = t690;
-    let h_17_16 = t149;
-    let h_17_17 = p.a2_q6_inertia_zz;
-    let inv_d_17 = 1.0 / h_17_17;
-    let l_17_16 = h_17_16 * inv_d_17;
-    h_16_16 = mul_add(l_17_16, -h_17_16, h_16_16);
-    h_16_15 = mul_add(l_17_16, -h_17_15, h_16_15);
-    h_16_14 = mul_add(l_17_16, -h_17_14, h_16_14);
-    h_16_13 = mul_add(l_17_16, -h_17_13, h_16_13);
-    h_16_12 = mul_add(l_17_16, -h_17_12, h_16_12);
-    h_16_5 = mul_add(l_17_16, -h_17_5, h_16_5);
-    h_16_4 = mul_add(l_17_16, -h_17_4, h_16_4);
-    h_16_3 = mul_add(l_17_16, -h_17_3, h_16_3);
-    let l_17_15 = h_17_15 * inv_d_17;
-    h_15_15 = mul_add(l_17_15, -h_17_15, h_15_15);
-    h_15_14 = mul_add(l_17_15, -h_17_14, h_15_14);
-    h_15_13 = mul_add(l_17_15, -h_17_13, h_15_13);
-    h_15_12 = mul_add(l_17_15, -h_17_12, h_15_12);
-    h_15_5 = mul_add(l_17_15, -h_17_5, h_15_5);
-    h_15_4 = mul_add(l_17_15, -h_17_4, h_15_4);
-    h_15_3 = mul_add(l_17_15, -h_17_3, h_15_3);
-    let l_17_14 = h_17_14 * inv_d_17;
-    h_14_14 = mul_add(l_17_14, -h_17_14, h_14_14);
-    h_14_13 = mul_add(l_17_14, -h_17_13, h_14_13);
-    h_14_12 = mul_add(l_17_14, -h_17_12, h_14_12);
-    h_14_5 = mul_add(l_17_14, -h_17_5, h_14_5);
-    h_14_4 = mul_add(l_17_14, -h_17_4, h_14_4);
-    h_14_3 = mul_add(l_17_14, -h_17_3, h_14_3);
-    let l_17_13 = h_17_13 * inv_d_17;
-    h_13_13 = mul_add(l_17_13, -h_17_13, h_13_13);
-    h_13_12 = mul_add(l_17_13, -h_17_12, h_13_12);
-    h_13_5 = mul_add(l_17_13, -h_17_5, h_13_5);
-    h_13_4 = mul_add(l_17_13, -h_17_4, h_13_4);
-    h_13_3 = mul_add(l_17_13, -h_17_3, h_13_3);
-    let l_17_12 = h_17_12 * inv_d_17;
-    h_12_12 = mul_add(l_17_12, -h_17_12, h_12_12);
-    h_12_5 = mul_add(l_17_12, -h_17_5, h_12_5);
-    h_12_4 = mul_add(l_17_12, -h_17_4, h_12_4);
-    h_12_3 = mul_add(l_17_12, -h_17_3, h_12_3);
-    let l_17_5 = h_17_5 * inv_d_17;
-    h_5_5 = mul_add(l_17_5, -h_17_5, h_5_5);
-    h_5_4 = mul_add(l_17_5, -h_17_4, h_5_4);
-    h_5_3 = mul_add(l_17_5, -h_17_3, h_5_3);
-    let l_17_4 = h_17_4 * inv_d_17;
-    h_4_4 = mul_add(l_17_4, -h_17_4, h_4_4);
-    h_4_3 = mul_add(l_17_4, -h_17_3, h_4_3);
-    let l_17_3 = h_17_3 * inv_d_17;
-    h_3_3 = mul_add(l_17_3, -h_17_3, h_3_3);
-    let inv_d_16 = 1.0 / h_16_16;
-    let l_16_15 = h_16_15 * inv_d_16;
-    h_15_15 = mul_add(l_16_15, -h_16_15, h_15_15);
-    h_15_14 = mul_add(l_16_15, -h_16_14, h_15_14);
-    h_15_13 = mul_add(l_16_15, -h_16_13, h_15_13);
-    h_15_12 = mul_add(l_16_15, -h_16_12, h_15_12);
-    h_15_5 = mul_add(l_16_15, -h_16_5, h_15_5);
-    h_15_4 = mul_add(l_16_15, -h_16_4, h_15_4);
-    h_15_3 = mul_add(l_16_15, -h_16_3, h_15_3);
-    h_15_2 = mul_add(l_16_15, -h_16_2, h_15_2);
-    h_15_1 = mul_add(l_16_15, -h_16_1, h_15_1);
-    h_15_0 = mul_add(l_16_15, -h_16_0, h_15_0);
-    let l_16_14 = h_16_14 * inv_d_16;
-    h_14_14 = mul_add(l_16_14, -h_16_14, h_14_14);
-    h_14_13 = mul_add(l_16_14, -h_16_13, h_14_13);
-    h_14_12 = mul_add(l_16_14, -h_16_12, h_14_12);
-    h_14_5 = mul_add(l_16_14, -h_16_5, h_14_5);
-    h_14_4 = mul_add(l_16_14, -h_16_4, h_14_4);
-    h_14_3 = mul_add(l_16_14, -h_16_3, h_14_3);
-    h_14_2 = mul_add(l_16_14, -h_16_2, h_14_2);
-    h_14_1 = mul_add(l_16_14, -h_16_1, h_14_1);
-    h_14_0 = mul_add(l_16_14, -h_16_0, h_14_0);
-    let l_16_13 = h_16_13 * inv_d_16;
-    h_13_13 = mul_add(l_16_13, -h_16_13, h_13_13);
-    h_13_12 = mul_add(l_16_13, -h_16_12, h_13_12);
-    h_13_5 = mul_add(l_16_13, -h_16_5, h_13_5);
-    h_13_4 = mul_add(l_16_13, -h_16_4, h_13_4);
-    h_13_3 = mul_add(l_16_13, -h_16_3, h_13_3);
-    h_13_2 = mul_add(l_16_13, -h_16_2, h_13_2);
-    h_13_1 = mul_add(l_16_13, -h_16_1, h_13_1);
-    h_13_0 = mul_add(l_16_13, -h_16_0, h_13_0);
-    let l_16_12 = h_16_12 * inv_d_16;
-    h_12_12 = mul_add(l_16_12, -h_16_12, h_12_12);
-    h_12_5 = mul_add(l_16_12, -h_16_5, h_12_5);
-    h_12_4 = mul_add(l_16_12, -h_16_4, h_12_4);
-    h_12_3 = mul_add(l_16_12, -h_16_3, h_12_3);
-    h_12_2 = mul_add(l_16_12, -h_16_2, h_12_2);
-    h_12_1 = mul_add(l_16_12, -h_16_1, h_12_1);
-    h_12_0 = mul_add(l_16_12, -h_16_0, h_12_0);
-    let l_16_5 = h_16_5 * inv_d_16;
-    h_5_5 = mul_add(l_16_5, -h_16_5, h_5_5);
-    h_5_4 = mul_add(l_16_5, -h_16_4, h_5_4);
-    h_5_3 = mul_add(l_16_5, -h_16_3, h_5_3);
-    h_5_2 = mul_add(l_16_5, -h_16_2, h_5_2);
-    h_5_1 = mul_add(l_16_5, -h_16_1, h_5_1);
-    h_5_0 = mul_add(l_16_5, -h_16_0, h_5_0);
-    let l_16_4 = h_16_4 * inv_d_16;
-    h_4_4 = mul_add(l_16_4, -h_16_4, h_4_4);
-    h_4_3 = mul_add(l_16_4, -h_16_3, h_4_3);
-    h_4_2 = mul_add(l_16_4, -h_16_2, h_4_2);
-    h_4_1 = mul_add(l_16_4, -h_16_1, h_4_1);
-    h_4_0 = mul_add(l_16_4, -h_16_0, h_4_0);
-    let l_16_3 = h_16_3 * inv_d_16;
-    h_3_3 = mul_add(l_16_3, -h_16_3, h_3_3);
-    h_3_2 = mul_add(l_16_3, -h_16_2, h_3_2);
-    h_3_1 = mul_add(l_16_3, -h_16_1, h_3_1);
-    h_3_0 = mul_add(l_16_3, -h_16_0, h_3_0);
-    let l_16_2 = h_16_2 * inv_d_16;
-    h_2_2 = mul_add(l_16_2, -h_16_2, h_2_2);
-    h_2_1 = mul_add(l_16_2, -h_16_1, h_2_1);
-    h_2_0 = mul_add(l_16_2, -h_16_0, h_2_0);
-    let l_16_1 = h_16_1 * inv_d_16;
-    h_1_1 = mul_add(l_16_1, -h_16_1, h_1_1);
-    h_1_0 = mul_add(l_16_1, -h_16_0, h_1_0);
-    let l_16_0 = h_16_0 * inv_d_16;
-    h_0_0 = mul_add(l_16_0, -h_16_0, h_0_0);
-    let inv_d_15 = 1.0 / h_15_15;
-    let l_15_14 = h_15_14 * inv_d_15;
-    h_14_14 = mul_add(l_15_14, -h_15_14, h_14_14);
-    h_14_13 = mul_add(l_15_14, -h_15_13, h_14_13);
-    h_14_12 = mul_add(l_15_14, -h_15_12, h_14_12);
-    h_14_5 = mul_add(l_15_14, -h_15_5, h_14_5);
-    h_14_4 = mul_add(l_15_14, -h_15_4, h_14_4);
-    h_14_3 = mul_add(l_15_14, -h_15_3, h_14_3);
-    h_14_2 = mul_add(l_15_14, -h_15_2, h_14_2);
-    h_14_1 = mul_add(l_15_14, -h_15_1, h_14_1);
-    h_14_0 = mul_add(l_15_14, -h_15_0, h_14_0);
-    let l_15_13 = h_15_13 * inv_d_15;
-    h_13_13 = mul_add(l_15_13, -h_15_13, h_13_13);
-    h_13_12 = mul_add(l_15_13, -h_15_12, h_13_12);
-    h_13_5 = mul_add(l_15_13, -h_15_5, h_13_5);
-    h_13_4 = mul_add(l_15_13, -h_15_4, h_13_4);
-    h_13_3 = mul_add(l_15_13, -h_15_3, h_13_3);
-    h_13_2 = mul_add(l_15_13, -h_15_2, h_13_2);
-    h_13_1 = mul_add(l_15_13, -h_15_1, h_13_1);
-    h_13_0 = mul_add(l_15_13, -h_15_0, h_13_0);
-    let l_15_12 = h_15_12 * inv_d_15;
-    h_12_12 = mul_add(l_15_12, -h_15_12, h_12_12);
-    h_12_5 = mul_add(l_15_12, -h_15_5, h_12_5);
-    h_12_4 = mul_add(l_15_12, -h_15_4, h_12_4);
-    h_12_3 = mul_add(l_15_12, -h_15_3, h_12_3);
-    h_12_2 = mul_add(l_15_12, -h_15_2, h_12_2);
-    h_12_1 = mul_add(l_15_12, -h_15_1, h_12_1);
-    h_12_0 = mul_add(l_15_12, -h_15_0, h_12_0);
-    let l_15_5 = h_15_5 * inv_d_15;
-    h_5_5 = mul_add(l_15_5, -h_15_5, h_5_5);
-    h_5_4 = mul_add(l_15_5, -h_15_4, h_5_4);
-    h_5_3 = mul_add(l_15_5, -h_15_3, h_5_3);
-    h_5_2 = mul_add(l_15_5, -h_15_2, h_5_2);
-    h_5_1 = mul_add(l_15_5, -h_15_1, h_5_1);
-    h_5_0 = mul_add(l_15_5, -h_15_0, h_5_0);
-    let l_15_4 = h_15_4 * inv_d_15;
-    h_4_4 = mul_add(l_15_4, -h_15_4, h_4_4);
-    h_4_3 = mul_add(l_15_4, -h_15_3, h_4_3);
-    h_4_2 = mul_add(l_15_4, -h_15_2, h_4_2);
-    h_4_1 = mul_add(l_15_4, -h_15_1, h_4_1);
-    h_4_0 = mul_add(l_15_4, -h_15_0, h_4_0);
-    let l_15_3 = h_15_3 * inv_d_15;
-    h_3_3 = mul_add(l_15_3, -h_15_3, h_3_3);
-    h_3_2 = mul_add(l_15_3, -h_15_2, h_3_2);
-    h_3_1 = mul_add(l_15_3, -h_15_1, h_3_1);
-    h_3_0 = mul_add(l_15_3, -h_15_0, h_3_0);
-    let l_15_2 = h_15_2 * inv_d_15;
-    h_2_2 = mul_add(l_15_2, -h_15_2, h_2_2);
-    h_2_1 = mul_add(l_15_2, -h_15_1, h_2_1);
-    h_2_0 = mul_add(l_15_2, -h_15_0, h_2_0);
-    let l_15_1 = h_15_1 * inv_d_15;
-    h_1_1 = mul_add(l_15_1, -h_15_1, h_1_1);
-    h_1_0 = mul_add(l_15_1, -h_15_0, h_1_0);
-    let l_15_0 = h_15_0 * inv_d_15;
-    h_0_0 = mul_add(l_15_0, -h_15_0, h_0_0);
-    let inv_d_14 = 1.0 / h_14_14;
-    let l_14_13 = h_14_13 * inv_d_14;
-    h_13_13 = mul_add(l_14_13, -h_14_13, h_13_13);
-    h_13_12 = mul_add(l_14_13, -h_14_12, h_13_12);
-    h_13_5 = mul_add(l_14_13, -h_14_5, h_13_5);
-    h_13_4 = mul_add(l_14_13, -h_14_4, h_13_4);
-    h_13_3 = mul_add(l_14_13, -h_14_3, h_13_3);
-    h_13_2 = mul_add(l_14_13, -h_14_2, h_13_2);
-    h_13_1 = mul_add(l_14_13, -h_14_1, h_13_1);
-    h_13_0 = mul_add(l_14_13, -h_14_0, h_13_0);
-    let l_14_12 = h_14_12 * inv_d_14;
-    h_12_12 = mul_add(l_14_12, -h_14_12, h_12_12);
-    h_12_5 = mul_add(l_14_12, -h_14_5, h_12_5);
-    h_12_4 = mul_add(l_14_12, -h_14_4, h_12_4);
-    h_12_3 = mul_add(l_14_12, -h_14_3, h_12_3);
-    h_12_2 = mul_add(l_14_12, -h_14_2, h_12_2);
-    h_12_1 = mul_add(l_14_12, -h_14_1, h_12_1);
-    h_12_0 = mul_add(l_14_12, -h_14_0, h_12_0);
-    let l_14_5 = h_14_5 * inv_d_14;
-    h_5_5 = mul_add(l_14_5, -h_14_5, h_5_5);
-    h_5_4 = mul_add(l_14_5, -h_14_4, h_5_4);
-    h_5_3 = mul_add(l_14_5, -h_14_3, h_5_3);
-    h_5_2 = mul_add(l_14_5, -h_14_2, h_5_2);
-    h_5_1 = mul_add(l_14_5, -h_14_1, h_5_1);
-    h_5_0 = mul_add(l_14_5, -h_14_0, h_5_0);
-    let l_14_4 = h_14_4 * inv_d_14;
-    h_4_4 = mul_add(l_14_4, -h_14_4, h_4_4);
-    h_4_3 = mul_add(l_14_4, -h_14_3, h_4_3);
-    h_4_2 = mul_add(l_14_4, -h_14_2, h_4_2);
-    h_4_1 = mul_add(l_14_4, -h_14_1, h_4_1);
-    h_4_0 = mul_add(l_14_4, -h_14_0, h_4_0);
-    let l_14_3 = h_14_3 * inv_d_14;
-    h_3_3 = mul_add(l_14_3, -h_14_3, h_3_3);
-    h_3_2 = mul_add(l_14_3, -h_14_2, h_3_2);
-    h_3_1 = mul_add(l_14_3, -h_14_1, h_3_1);
-    h_3_0 = mul_add(l_14_3, -h_14_0, h_3_0);
-    let l_14_2 = h_14_2 * inv_d_14;
-    h_2_2 = mul_add(l_14_2, -h_14_2, h_2_2);
-    h_2_1 = mul_add(l_14_2, -h_14_1, h_2_1);
-    h_2_0 = mul_add(l_14_2, -h_14_0, h_2_0);
-    let l_14_1 = h_14_1 * inv_d_14;
-    h_1_1 = mul_add(l_14_1, -h_14_1, h_1_1);
-    h_1_0 = mul_add(l_14_1, -h_14_0, h_1_0);
-    let l_14_0 = h_14_0 * inv_d_14;
-    h_0_0 = mul_add(l_14_0, -h_14_0, h_0_0);
-    let inv_d_13 = 1.0 / h_13_13;
-    let l_13_12 = h_13_12 * inv_d_13;
-    h_12_12 = mul_add(l_13_12, -h_13_12, h_12_12);
-    h_12_5 = mul_add(l_13_12, -h_13_5, h_12_5);
-    h_12_4 = mul_add(l_13_12, -h_13_4, h_12_4);
-    h_12_3 = mul_add(l_13_12, -h_13_3, h_12_3);
-    h_12_2 = mul_add(l_13_12, -h_13_2, h_12_2);
-    h_12_1 = mul_add(l_13_12, -h_13_1, h_12_1);
-    h_12_0 = mul_add(l_13_12, -h_13_0, h_12_0);
-    let l_13_5 = h_13_5 * inv_d_13;
-    h_5_5 = mul_add(l_13_5, -h_13_5, h_5_5);
-    h_5_4 = mul_add(l_13_5, -h_13_4, h_5_4);
-    h_5_3 = mul_add(l_13_5, -h_13_3, h_5_3);
-    h_5_2 = mul_add(l_13_5, -h_13_2, h_5_2);
-    h_5_1 = mul_add(l_13_5, -h_13_1, h_5_1);
-    h_5_0 = mul_add(l_13_5, -h_13_0, h_5_0);
-    let l_13_4 = h_13_4 * inv_d_13;
-    h_4_4 = mul_add(l_13_4, -h_13_4, h_4_4);
-    h_4_3 = mul_add(l_13_4, -h_13_3, h_4_3);
-    h_4_2 = mul_add(l_13_4, -h_13_2, h_4_2);
-    h_4_1 = mul_add(l_13_4, -h_13_1, h_4_1);
-    h_4_0 = mul_add(l_13_4, -h_13_0, h_4_0);
-    let l_13_3 = h_13_3 * inv_d_13;
-    h_3_3 = mul_add(l_13_3, -h_13_3, h_3_3);
-    h_3_2 = mul_add(l_13_3, -h_13_2, h_3_2);
-    h_3_1 = mul_add(l_13_3, -h_13_1, h_3_1);
-    h_3_0 = mul_add(l_13_3, -h_13_0, h_3_0);
-    let l_13_2 = h_13_2 * inv_d_13;
-    h_2_2 = mul_add(l_13_2, -h_13_2, h_2_2);
-    h_2_1 = mul_add(l_13_2, -h_13_1, h_2_1);
-    h_2_0 = mul_add(l_13_2, -h_13_0, h_2_0);
-    let l_13_1 = h_13_1 * inv_d_13;
-    h_1_1 = mul_add(l_13_1, -h_13_1, h_1_1);
-    h_1_0 = mul_add(l_13_1, -h_13_0, h_1_0);
-    let l_13_0 = h_13_0 * inv_d_13;
-    h_0_0 = mul_add(l_13_0, -h_13_0, h_0_0);
-    let inv_d_12 = 1.0 / h_12_12;
-    let l_12_5 = h_12_5 * inv_d_12;
-    h_5_5 = mul_add(l_12_5, -h_12_5, h_5_5);
-    h_5_4 = mul_add(l_12_5, -h_12_4, h_5_4);
-    h_5_3 = mul_add(l_12_5, -h_12_3, h_5_3);
-    h_5_2 = mul_add(l_12_5, -h_12_2, h_5_2);
-    h_5_1 = mul_add(l_12_5, -h_12_1, h_5_1);
-    h_5_0 = mul_add(l_12_5, -h_12_0, h_5_0);
-    let l_12_4 = h_12_4 * inv_d_12;
-    h_4_4 = mul_add(l_12_4, -h_12_4, h_4_4);
-    h_4_3 = mul_add(l_12_4, -h_12_3, h_4_3);
-    h_4_2 = mul_add(l_12_4, -h_12_2, h_4_2);
-    h_4_1 = mul_add(l_12_4, -h_12_1, h_4_1);
-    h_4_0 = mul_add(l_12_4, -h_12_0, h_4_0);
-    let l_12_3 = h_12_3 * inv_d_12;
-    h_3_3 = mul_add(l_12_3, -h_12_3, h_3_3);
-    h_3_2 = mul_add(l_12_3, -h_12_2, h_3_2);
-    h_3_1 = mul_add(l_12_3, -h_12_1, h_3_1);
-    h_3_0 = mul_add(l_12_3, -h_12_0, h_3_0);
-    let l_12_2 = h_12_2 * inv_d_12;
-    h_2_2 = mul_add(l_12_2, -h_12_2, h_2_2);
-    h_2_1 = mul_add(l_12_2, -h_12_1, h_2_1);
-    h_2_0 = mul_add(l_12_2, -h_12_0, h_2_0);
-    let l_12_1 = h_12_1 * inv_d_12;
-    h_1_1 = mul_add(l_12_1, -h_12_1, h_1_1);
-    h_1_0 = mul_add(l_12_1, -h_12_0, h_1_0);
-    let l_12_0 = h_12_0 * inv_d_12;
-    h_0_0 = mul_add(l_12_0, -h_12_0, h_0_0);
-    let inv_d_11 = 1.0 / h_11_11;
-    let l_11_10 = h_11_10 * inv_d_11;
-    h_10_10 = mul_add(l_11_10, -h_11_10, h_10_10);
-    h_10_9 = mul_add(l_11_10, -h_11_9, h_10_9);
-    h_10_8 = mul_add(l_11_10, -h_11_8, h_10_8);
-    h_10_7 = mul_add(l_11_10, -h_11_7, h_10_7);
-    h_10_6 = mul_add(l_11_10, -h_11_6, h_10_6);
-    h_10_5 = mul_add(l_11_10, -h_11_5, h_10_5);
-    h_10_4 = mul_add(l_11_10, -h_11_4, h_10_4);
-    h_10_3 = mul_add(l_11_10, -h_11_3, h_10_3);
-    let l_11_9 = h_11_9 * inv_d_11;
-    h_9_9 = mul_add(l_11_9, -h_11_9, h_9_9);
-    h_9_8 = mul_add(l_11_9, -h_11_8, h_9_8);
-    h_9_7 = mul_add(l_11_9, -h_11_7, h_9_7);
-    h_9_6 = mul_add(l_11_9, -h_11_6, h_9_6);
-    h_9_5 = mul_add(l_11_9, -h_11_5, h_9_5);
-    h_9_4 = mul_add(l_11_9, -h_11_4, h_9_4);
-    h_9_3 = mul_add(l_11_9, -h_11_3, h_9_3);
-    let l_11_8 = h_11_8 * inv_d_11;
-    h_8_8 = mul_add(l_11_8, -h_11_8, h_8_8);
-    h_8_7 = mul_add(l_11_8, -h_11_7, h_8_7);
-    h_8_6 = mul_add(l_11_8, -h_11_6, h_8_6);
-    h_8_5 = mul_add(l_11_8, -h_11_5, h_8_5);
-    h_8_4 = mul_add(l_11_8, -h_11_4, h_8_4);
-    h_8_3 = mul_add(l_11_8, -h_11_3, h_8_3);
-    let l_11_7 = h_11_7 * inv_d_11;
-    h_7_7 = mul_add(l_11_7, -h_11_7, h_7_7);
-    h_7_6 = mul_add(l_11_7, -h_11_6, h_7_6);
-    h_7_5 = mul_add(l_11_7, -h_11_5, h_7_5);
-    h_7_4 = mul_add(l_11_7, -h_11_4, h_7_4);
-    h_7_3 = mul_add(l_11_7, -h_11_3, h_7_3);
-    let l_11_6 = h_11_6 * inv_d_11;
-    h_6_6 = mul_add(l_11_6, -h_11_6, h_6_6);
-    h_6_5 = mul_add(l_11_6, -h_11_5, h_6_5);
-    h_6_4 = mul_add(l_11_6, -h_11_4, h_6_4);
-    h_6_3 = mul_add(l_11_6, -h_11_3, h_6_3);
-    let l_11_5 = h_11_5 * inv_d_11;
-    h_5_5 = mul_add(l_11_5, -h_11_5, h_5_5);
-    h_5_4 = mul_add(l_11_5, -h_11_4, h_5_4);
-    h_5_3 = mul_add(l_11_5, -h_11_3, h_5_3);
-    let l_11_4 = h_11_4 * inv_d_11;
     h_4_4 = mul_add(l_11_4, -h_11_4, h_4_4);
     h_4_3 = mul_add(l_11_4, -h_11_3, h_4_3);
     let l_11_3 = h_11_3 * inv_d_11;
@@ -14234,173 +10522,164 @@ pub fn forward_dynamics_and_factor(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -mul_add(s_yaw, -t941, c_yaw * t939) + tau_x;
-    let mut x_1 = -mul_add(c_yaw, t941, s_yaw * t939) + tau_y;
-    let mut x_2 = -((-t129 - t127 - t125 - t123) + mul_add(c_roll, t940, s_roll * t934))
-        - mul_add(-p.gravity_z, t458, -t128 - t126 - t124 - t122) + tau_z;
-    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t936, c_pitch * t938), s_roll * t937)
+    let mut x_0 = -mul_add(s_yaw, -t700, c_yaw * t698) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t700, s_yaw * t698) + tau_y;
+    let mut x_2 = -((-t128 - t126 - t124 - t122) + mul_add(c_roll, t699, s_roll * t693))
+        - mul_add(-p.gravity_z, t342, -t127 - t125 - t123 - t121) + tau_z;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t695, c_pitch * t697), s_roll * t696)
         + tau_yaw;
     let mut x_4 = -((mul_add(
                 p.front_left_point_z * t4,
-                t123,
+                t122,
                 mul_add(
                     p.front_right_point_z * t4,
-                    t125,
-                    mul_add(p.rear_left_point_z * t4, t127, p.rear_right_point_z * t4 * t129),
+                    t124,
+                    mul_add(p.rear_left_point_z * t4, t126, p.rear_right_point_z * t4 * t128),
                 ),
             )
                 - mul_add(
                     c_roll * p.rear_left_point_y,
-                    t127,
+                    t126,
                     mul_add(
                         p.rear_left_point_x * t8,
-                        t127,
+                        t126,
                         mul_add(
                             c_roll * p.rear_right_point_y,
-                            t129,
-                            p.rear_right_point_x * t8 * t129,
+                            t128,
+                            p.rear_right_point_x * t8 * t128,
                         ),
                     ),
                 )
                 - mul_add(
                     c_roll * p.front_left_point_y,
-                    t123,
+                    t122,
                     mul_add(
                         p.front_left_point_x * t8,
-                        t123,
+                        t122,
                         mul_add(
                             c_roll * p.front_right_point_y,
-                            t125,
-                            p.front_right_point_x * t8 * t125,
+                            t124,
+                            p.front_right_point_x * t8 * t124,
                         ),
                     ),
                 ))
-            + mul_add(s_pitch, t938, c_pitch * t936))
-        - (-mul_add(t464, -t1, p.gravity_z * t461)
+            + mul_add(s_pitch, t697, c_pitch * t695))
+        - (-mul_add(t348, -t1, p.gravity_z * t345)
                 + mul_add(
                     s_roll,
                     -(mul_add(
                             s_pitch * p.front_left_point_x,
-                            t122,
+                            t121,
                             mul_add(
                                 s_pitch * p.front_right_point_x,
-                                t124,
+                                t123,
                                 mul_add(
                                     s_pitch * p.rear_left_point_x,
-                                    t126,
-                                    s_pitch * p.rear_right_point_x * t128,
+                                    t125,
+                                    s_pitch * p.rear_right_point_x * t127,
                                 ),
                             ),
                         )
                             - mul_add(
                                 c_pitch * p.front_left_point_z,
-                                t122,
+                                t121,
                                 mul_add(
                                     c_pitch * p.front_right_point_z,
-                                    t124,
+                                    t123,
                                     mul_add(
                                         c_pitch * p.rear_left_point_z,
-                                        t126,
-                                        c_pitch * p.rear_right_point_z * t128,
+                                        t125,
+                                        c_pitch * p.rear_right_point_z * t127,
                                     ),
                                 ),
                             )),
                     c_roll * mul_add(
                         p.front_left_point_y,
-                        -t122,
+                        -t121,
                         mul_add(
                             p.front_right_point_y,
-                            -t124,
-                            mul_add(p.rear_left_point_y, -t126, -p.rear_right_point_y * t128),
+                            -t123,
+                            mul_add(p.rear_left_point_y, -t125, -p.rear_right_point_y * t127),
                         ),
                     ),
                 ))
         + tau_roll;
     let mut x_5 = -((mul_add(
                 p.rear_left_point_z * t7,
-                t127,
+                t126,
                 mul_add(
                     p.rear_left_point_x * t3,
-                    t127,
-                    mul_add(p.rear_right_point_z * t7, t129, p.rear_right_point_x * t3 * t129),
+                    t126,
+                    mul_add(p.rear_right_point_z * t7, t128, p.rear_right_point_x * t3 * t128),
                 ),
             )
                 + mul_add(
                     p.front_left_point_z * t7,
-                    t123,
+                    t122,
                     mul_add(
                         p.front_left_point_x * t3,
-                        t123,
+                        t122,
                         mul_add(
                             p.front_right_point_z * t7,
-                            t125,
-                            p.front_right_point_x * t3 * t125,
+                            t124,
+                            p.front_right_point_x * t3 * t124,
                         ),
                     ),
                 ))
-            + t937)
-        - (-mul_add(t12, -t462, -t13 * t459)
+            + t696)
+        - (-mul_add(t12, -t346, -t13 * t343)
                 + mul_add(
                     s_pitch,
                     -mul_add(
                         c_roll * p.front_left_point_z,
-                        -t122,
+                        -t121,
                         mul_add(
                             c_roll * p.front_right_point_z,
-                            -t124,
+                            -t123,
                             mul_add(
                                 c_roll * p.rear_left_point_z,
-                                -t126,
-                                -c_roll * p.rear_right_point_z * t128,
+                                -t125,
+                                -c_roll * p.rear_right_point_z * t127,
                             ),
                         ),
                     ),
                     c_pitch * mul_add(
                         c_roll * p.front_left_point_x,
-                        t122,
+                        t121,
                         mul_add(
                             c_roll * p.front_right_point_x,
-                            t124,
+                            t123,
                             mul_add(
                                 c_roll * p.rear_left_point_x,
-                                t126,
-                                c_roll * p.rear_right_point_x * t128,
+                                t125,
+                                c_roll * p.rear_right_point_x * t127,
                             ),
                         ),
                     ),
                 ))
         + tau_pitch;
-    let mut x_6 = -t930 + mul_add(t20, -t419, t21 * t417) + tau_a1_q1;
-    let mut x_7 = -t924 + mul_add(t25, -t412, t26 * t410) + tau_a1_q2;
-    let mut x_8 = -t913 + mul_add(t37, -t381, t38 * t374) + tau_a1_q3;
-    let mut x_9 = -t904 + mul_add(t49, -t148, -t48 * t320) + tau_a1_q4;
+    let mut x_6 = -t689 + mul_add(t20, t308, t21 * t309) + tau_a1_q1;
+    let mut x_7 = -t684 + mul_add(t25, -t307, t26 * t306) + tau_a1_q2;
+    let mut x_8 = -t677 + mul_add(t35, -t284, t36 * t277) + tau_a1_q3;
+    let mut x_9 = mul_add(mul_add(t35, -s_a1_q4, t21 * c_a1_q4), -t146, -t669) + tau_a1_q4;
     let mut x_10 = mul_add(
-        mul_add(
-            0.00000000000000006123233995736766 * t49,
-            s_a1_q5,
-            mul_add(mul_add(0.00000000000000006123233995736766, t28, t38), s_a1_q5, t48 * c_a1_q5),
-        ),
-        -t146,
-        -t892,
+        mul_add(t36, s_a1_q5, mul_add(t21, s_a1_q4, t35 * c_a1_q4) * c_a1_q5),
+        -t145,
+        -t662,
     )
         + tau_a1_q5;
-    let mut x_11 = -t830 + tau_a1_q6;
-    let mut x_12 = -t880 + mul_add(t69, -t268, t70 * t266) + tau_a2_q1;
-    let mut x_13 = -t874 + mul_add(t74, -t261, t75 * t259) + tau_a2_q2;
-    let mut x_14 = -t863 + mul_add(t85, -t230, t86 * t223) + tau_a2_q3;
-    let mut x_15 = -t854 + mul_add(t97, -t167, -t96 * t169) + tau_a2_q4;
+    let mut x_11 = -t621 + tau_a1_q6;
+    let mut x_12 = -t654 + mul_add(t68, t215, t69 * t216) + tau_a2_q1;
+    let mut x_13 = -t649 + mul_add(t73, -t214, t74 * t213) + tau_a2_q2;
+    let mut x_14 = -t642 + mul_add(t83, -t191, t84 * t184) + tau_a2_q3;
+    let mut x_15 = mul_add(mul_add(t83, -s_a2_q4, t69 * c_a2_q4), -t156, -t634) + tau_a2_q4;
     let mut x_16 = mul_add(
-        mul_add(
-            0.00000000000000006123233995736766 * t97,
-            s_a2_q5,
-            mul_add(mul_add(0.00000000000000006123233995736766, t76, t86), s_a2_q5, t96 * c_a2_q5),
-        ),
-        -t110,
-        -t842,
+        mul_add(t84, s_a2_q5, mul_add(t69, s_a2_q4, t83 * c_a2_q4) * c_a2_q5),
+        -t109,
+        -t627,
     )
         + tau_a2_q5;
-    let mut x_17 = -t814 + tau_a2_q6;
-    x_16 = mul_add(l_17_16, -x_17, x_16);
+    let mut x_17 = -t612 + tau_a2_q6;
     x_15 = mul_add(l_17_15, -x_17, x_15);
     x_14 = mul_add(l_17_14, -x_17, x_14);
     x_13 = mul_add(l_17_13, -x_17, x_13);
@@ -14448,7 +10727,6 @@ pub fn forward_dynamics_and_factor(
     x_2 = mul_add(l_12_2, -x_12, x_2);
     x_1 = mul_add(l_12_1, -x_12, x_1);
     x_0 = mul_add(l_12_0, -x_12, x_0);
-    x_10 = mul_add(l_11_10, -x_11, x_10);
     x_9 = mul_add(l_11_9, -x_11, x_9);
     x_8 = mul_add(l_11_8, -x_11, x_8);
     x_7 = mul_add(l_11_7, -x_11, x_7);
@@ -14591,7 +10869,6 @@ pub fn forward_dynamics_and_factor(
     x_11 = mul_add(l_11_7, -x_7, x_11);
     x_11 = mul_add(l_11_8, -x_8, x_11);
     x_11 = mul_add(l_11_9, -x_9, x_11);
-    x_11 = mul_add(l_11_10, -x_10, x_11);
     x_12 = mul_add(l_12_0, -x_0, x_12);
     x_12 = mul_add(l_12_1, -x_1, x_12);
     x_12 = mul_add(l_12_2, -x_2, x_12);
@@ -14639,7 +10916,6 @@ pub fn forward_dynamics_and_factor(
     x_17 = mul_add(l_17_13, -x_13, x_17);
     x_17 = mul_add(l_17_14, -x_14, x_17);
     x_17 = mul_add(l_17_15, -x_15, x_17);
-    x_17 = mul_add(l_17_16, -x_16, x_17);
     qdd[0] = x_0;
     qdd[1] = x_1;
     qdd[2] = x_2;
@@ -14866,7 +11142,7 @@ pub fn forward_dynamics_and_factor(
     factor[11][7] = l_11_7;
     factor[11][8] = l_11_8;
     factor[11][9] = l_11_9;
-    factor[11][10] = l_11_10;
+    factor[11][10] = 0.0;
     factor[11][11] = inv_d_11;
     factor[11][12] = 0.0;
     factor[11][13] = 0.0;
@@ -14980,7 +11256,7 @@ pub fn forward_dynamics_and_factor(
     factor[17][13] = l_17_13;
     factor[17][14] = l_17_14;
     factor[17][15] = l_17_15;
-    factor[17][16] = l_17_16;
+    factor[17][16] = 0.0;
     factor[17][17] = inv_d_17;
 }
 

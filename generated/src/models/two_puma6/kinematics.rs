@@ -5,19 +5,19 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 108 fields of `Params`, structural zeros folded
 // Operation counts:
-//   frame_poses                    196 add   323 mul   0 div  30 sin/cos
-//   frame_jacobians                222 add   319 mul   0 div  26 sin/cos
-//   frame_velocities               229 add   352 mul   0 div  26 sin/cos
-//   frame_bias_accelerations       384 add   552 mul   0 div  26 sin/cos
-//   frame_kinematics               512 add   692 mul   0 div  30 sin/cos
-//   center_of_mass                 793 add   949 mul  50 div  26 sin/cos
-//   centroidal_angular_momentum   1961 add  2468 mul   3 div  30 sin/cos
+//   frame_poses                    124 add   206 mul   0 div  30 sin/cos
+//   frame_jacobians                168 add   238 mul   0 div  26 sin/cos
+//   frame_velocities               175 add   271 mul   0 div  26 sin/cos
+//   frame_bias_accelerations       330 add   471 mul   0 div  26 sin/cos
+//   frame_kinematics               440 add   575 mul   0 div  30 sin/cos
+//   center_of_mass                 739 add   868 mul  50 div  26 sin/cos
+//   centroidal_angular_momentum   1723 add  2201 mul   3 div  30 sin/cos
 //   corner_points                   40 add    50 mul   0 div   6 sin/cos
-//   balance_terms                 2146 add  2658 mul  50 div  30 sin/cos
+//   balance_terms                 1908 add  2391 mul  50 div  30 sin/cos
 //   total_mass                      11 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                     48 add    61 mul   0 div   4 sin/cos
-//   forward_dynamics_with_frames  2881 add  3694 mul  18 div  30 sin/cos
-// Content sha256: dd4944ce58cf58b8c642639a2ed002497376973d679532b772428509e6187c00
+//   forward_dynamics_with_frames  2409 add  3171 mul  18 div  30 sin/cos
+// Content sha256: ddc9ce4708b4ed4bb6b3ef50f5c7154b9428c66d5c22737c5f30401957f7cf4f
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -64,6 +64,7 @@ pub fn frame_poses(
     let t3 = s_yaw * s_roll;
     let (s_pitch, c_pitch) = sincos(pitch);
     let t4 = c_roll * c_pitch;
+    rotation[2][2][2] = t4;
     let t5 = c_roll * s_pitch;
     rotation[2][2][0] = -t5;
     let t6 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
@@ -74,44 +75,20 @@ pub fn frame_poses(
     rotation[2][1][0] = t8;
     let t9 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
     rotation[2][1][2] = t9;
-    let t10 = t4;
-    rotation[2][2][2] = t10;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t11 = mul_add(c_a1_q1, -t5, s_roll * s_a1_q1);
-    let t12 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t5);
+    let t10 = mul_add(c_a1_q1, -t5, s_roll * s_a1_q1);
+    let t11 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t5);
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t13 = mul_add(
-        0.00000000000000006123233995736766 * t12,
-        s_a1_q2,
-        mul_add(s_a1_q2, t4, t11 * c_a1_q2),
-    );
-    let t14 = mul_add(
-        0.00000000000000006123233995736766 * t12,
-        c_a1_q2,
-        mul_add(t11, -s_a1_q2, c_a1_q2 * t4),
-    );
-    let t15 = 0.00000000000000006123233995736766 * t10;
-    let t16 = t15 - t12;
+    let t12 = mul_add(s_a1_q2, t4, t10 * c_a1_q2);
+    let t13 = mul_add(t10, -s_a1_q2, c_a1_q2 * t4);
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t17 = mul_add(t14, s_a1_q3, t13 * c_a1_q3);
-    let t18 = mul_add(t13, -s_a1_q3, t14 * c_a1_q3);
-    let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-    let t19 = mul_add(
-        t16,
-        -s_a1_q4,
-        mul_add(0.00000000000000006123233995736766 * t18, s_a1_q4, t17 * c_a1_q4),
-    );
-    let t20 = mul_add(
-        t16,
-        -c_a1_q4,
-        mul_add(0.00000000000000006123233995736766 * t18, c_a1_q4, -t17 * s_a1_q4),
-    );
-    let t21 = mul_add(0.00000000000000006123233995736766, t16, t18);
+    let t14 = mul_add(t13, s_a1_q3, t12 * c_a1_q3);
+    let t15 = mul_add(t12, -s_a1_q3, t13 * c_a1_q3);
     position[0][2] = mul_add(
-        t21,
+        t15,
         p.a1_q5_origin_z,
         mul_add(
-            t13,
+            t12,
             p.a1_q3_origin_x,
             mul_add(
                 p.a1_q2_origin_z,
@@ -119,67 +96,31 @@ pub fn frame_poses(
                 z + mul_add(p.a1_mount_x, -t5, mul_add(p.a1_mount_z, t4, s_roll * p.a1_mount_y)),
             ),
         )
-            + mul_add(t16, p.a1_q4_origin_z, t17 * p.a1_q4_origin_x),
+            + mul_add(t11, -p.a1_q4_origin_z, t14 * p.a1_q4_origin_x),
     );
+    let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
+    let t16 = mul_add(t11, s_a1_q4, t14 * c_a1_q4);
+    let t17 = mul_add(t14, -s_a1_q4, t11 * c_a1_q4);
     let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-    let t22 = mul_add(
-        0.00000000000000006123233995736766 * t20,
-        s_a1_q5,
-        mul_add(t21, s_a1_q5, t19 * c_a1_q5),
-    );
-    let t23 = mul_add(
-        0.00000000000000006123233995736766 * t20,
-        c_a1_q5,
-        mul_add(t19, -s_a1_q5, t21 * c_a1_q5),
-    );
-    let t24 = mul_add(0.00000000000000006123233995736766, t21, -t20);
-    rotation[0][2][2] = mul_add(0.00000000000000006123233995736766, t24, t23);
+    rotation[0][2][2] = mul_add(t16, -s_a1_q5, t15 * c_a1_q5);
+    let t18 = mul_add(t15, s_a1_q5, t16 * c_a1_q5);
     let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
-    rotation[0][2][0] = mul_add(
-        t24,
-        -s_a1_q6,
-        mul_add(0.00000000000000006123233995736766 * t23, s_a1_q6, t22 * c_a1_q6),
-    );
-    rotation[0][2][1] = mul_add(
-        t24,
-        -c_a1_q6,
-        mul_add(0.00000000000000006123233995736766 * t23, c_a1_q6, -t22 * s_a1_q6),
-    );
+    rotation[0][2][0] = mul_add(t17, s_a1_q6, t18 * c_a1_q6);
+    rotation[0][2][1] = mul_add(t18, -s_a1_q6, t17 * c_a1_q6);
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t25 = mul_add(c_a2_q1, -t5, s_roll * s_a2_q1);
-    let t26 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t5);
+    let t19 = mul_add(c_a2_q1, -t5, s_roll * s_a2_q1);
+    let t20 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t5);
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t27 = mul_add(
-        0.00000000000000006123233995736766 * t26,
-        s_a2_q2,
-        mul_add(s_a2_q2, t4, t25 * c_a2_q2),
-    );
-    let t28 = mul_add(
-        0.00000000000000006123233995736766 * t26,
-        c_a2_q2,
-        mul_add(t25, -s_a2_q2, c_a2_q2 * t4),
-    );
-    let t29 = t15 - t26;
+    let t21 = mul_add(s_a2_q2, t4, t19 * c_a2_q2);
+    let t22 = mul_add(t19, -s_a2_q2, c_a2_q2 * t4);
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t30 = mul_add(t28, s_a2_q3, t27 * c_a2_q3);
-    let t31 = mul_add(t27, -s_a2_q3, t28 * c_a2_q3);
-    let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let t32 = mul_add(
-        t29,
-        -s_a2_q4,
-        mul_add(0.00000000000000006123233995736766 * t31, s_a2_q4, t30 * c_a2_q4),
-    );
-    let t33 = mul_add(
-        t29,
-        -c_a2_q4,
-        mul_add(0.00000000000000006123233995736766 * t31, c_a2_q4, -t30 * s_a2_q4),
-    );
-    let t34 = mul_add(0.00000000000000006123233995736766, t29, t31);
+    let t23 = mul_add(t22, s_a2_q3, t21 * c_a2_q3);
+    let t24 = mul_add(t21, -s_a2_q3, t22 * c_a2_q3);
     position[1][2] = mul_add(
-        t34,
+        t24,
         p.a2_q5_origin_z,
         mul_add(
-            t27,
+            t21,
             p.a2_q3_origin_x,
             mul_add(
                 p.a2_q2_origin_z,
@@ -187,282 +128,121 @@ pub fn frame_poses(
                 z + mul_add(p.a2_mount_x, -t5, mul_add(p.a2_mount_z, t4, s_roll * p.a2_mount_y)),
             ),
         )
-            + mul_add(t29, p.a2_q4_origin_z, t30 * p.a2_q4_origin_x),
+            + mul_add(t20, -p.a2_q4_origin_z, t23 * p.a2_q4_origin_x),
     );
+    let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
+    let t25 = mul_add(t20, s_a2_q4, t23 * c_a2_q4);
+    let t26 = mul_add(t23, -s_a2_q4, t20 * c_a2_q4);
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-    let t35 = mul_add(
-        0.00000000000000006123233995736766 * t33,
-        s_a2_q5,
-        mul_add(t34, s_a2_q5, t32 * c_a2_q5),
-    );
-    let t36 = mul_add(
-        0.00000000000000006123233995736766 * t33,
-        c_a2_q5,
-        mul_add(t32, -s_a2_q5, t34 * c_a2_q5),
-    );
-    let t37 = mul_add(0.00000000000000006123233995736766, t34, -t33);
-    rotation[1][2][2] = mul_add(0.00000000000000006123233995736766, t37, t36);
+    rotation[1][2][2] = mul_add(t25, -s_a2_q5, t24 * c_a2_q5);
+    let t27 = mul_add(t24, s_a2_q5, t25 * c_a2_q5);
     let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
-    rotation[1][2][0] = mul_add(
-        t37,
-        -s_a2_q6,
-        mul_add(0.00000000000000006123233995736766 * t36, s_a2_q6, t35 * c_a2_q6),
-    );
-    rotation[1][2][1] = mul_add(
-        t37,
-        -c_a2_q6,
-        mul_add(0.00000000000000006123233995736766 * t36, c_a2_q6, -t35 * s_a2_q6),
-    );
-    let t38 = mul_add(s_a1_q1, -t1, t6 * c_a1_q1);
-    let t39 = mul_add(c_a1_q1, -t1, -t6 * s_a1_q1);
-    let t40 = mul_add(s_a1_q1, t0, t8 * c_a1_q1);
-    let t41 = mul_add(t8, -s_a1_q1, c_a1_q1 * t0);
-    let t42 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q2,
-        t39,
-        mul_add(t7, s_a1_q2, c_a1_q2 * t38),
-    );
-    let t43 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t39,
-        mul_add(s_a1_q2, -t38, t7 * c_a1_q2),
-    );
-    let t44 = 0.00000000000000006123233995736766 * t7;
-    let t45 = t44 - t39;
-    let t46 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q2,
-        t41,
-        mul_add(t9, s_a1_q2, c_a1_q2 * t40),
-    );
-    let t47 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t41,
-        mul_add(s_a1_q2, -t40, t9 * c_a1_q2),
-    );
-    let t48 = 0.00000000000000006123233995736766 * t9;
-    let t49 = t48 - t41;
-    let t50 = mul_add(s_a1_q3, t43, c_a1_q3 * t42);
-    let t51 = mul_add(s_a1_q3, -t42, c_a1_q3 * t43);
-    let t52 = mul_add(s_a1_q3, t47, c_a1_q3 * t46);
-    let t53 = mul_add(s_a1_q3, -t46, c_a1_q3 * t47);
-    let t54 = mul_add(
-        s_a1_q4,
-        -t45,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t51, c_a1_q4 * t50),
-    );
-    let t55 = mul_add(
-        c_a1_q4,
-        -t45,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t51, -s_a1_q4 * t50),
-    );
-    let t56 = mul_add(0.00000000000000006123233995736766, t45, t51);
+    rotation[1][2][0] = mul_add(t26, s_a2_q6, t27 * c_a2_q6);
+    rotation[1][2][1] = mul_add(t27, -s_a2_q6, t26 * c_a2_q6);
+    let t28 = mul_add(s_a1_q1, -t1, t6 * c_a1_q1);
+    let t29 = mul_add(c_a1_q1, -t1, -t6 * s_a1_q1);
+    let t30 = mul_add(s_a1_q1, t0, t8 * c_a1_q1);
+    let t31 = mul_add(t8, -s_a1_q1, c_a1_q1 * t0);
+    let t32 = mul_add(t7, s_a1_q2, c_a1_q2 * t28);
+    let t33 = mul_add(s_a1_q2, -t28, t7 * c_a1_q2);
+    let t34 = mul_add(t9, s_a1_q2, c_a1_q2 * t30);
+    let t35 = mul_add(s_a1_q2, -t30, t9 * c_a1_q2);
+    let t36 = mul_add(s_a1_q3, t33, c_a1_q3 * t32);
+    let t37 = mul_add(s_a1_q3, -t32, c_a1_q3 * t33);
     position[0][0] = mul_add(
         p.a1_q5_origin_z,
-        t56,
+        t37,
         mul_add(
             p.a1_q3_origin_x,
-            t42,
+            t32,
             mul_add(
                 t7,
                 p.a1_q2_origin_z,
                 x + mul_add(p.a1_mount_y, -t1, mul_add(t7, p.a1_mount_z, t6 * p.a1_mount_x)),
             ),
         )
-            + mul_add(p.a1_q4_origin_z, t45, p.a1_q4_origin_x * t50),
+            + mul_add(p.a1_q4_origin_z, -t29, p.a1_q4_origin_x * t36),
     );
-    let t57 = mul_add(
-        s_a1_q4,
-        -t49,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t53, c_a1_q4 * t52),
-    );
-    let t58 = mul_add(
-        c_a1_q4,
-        -t49,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t53, -s_a1_q4 * t52),
-    );
-    let t59 = mul_add(0.00000000000000006123233995736766, t49, t53);
+    let t38 = mul_add(s_a1_q3, t35, c_a1_q3 * t34);
+    let t39 = mul_add(s_a1_q3, -t34, c_a1_q3 * t35);
     position[0][1] = mul_add(
         p.a1_q5_origin_z,
-        t59,
+        t39,
         mul_add(
             p.a1_q3_origin_x,
-            t46,
+            t34,
             mul_add(
                 t9,
                 p.a1_q2_origin_z,
                 y + mul_add(t9, p.a1_mount_z, mul_add(p.a1_mount_y, t0, t8 * p.a1_mount_x)),
             ),
         )
-            + mul_add(p.a1_q4_origin_z, t49, p.a1_q4_origin_x * t52),
+            + mul_add(p.a1_q4_origin_z, -t31, p.a1_q4_origin_x * t38),
     );
-    let t60 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q5,
-        t55,
-        mul_add(s_a1_q5, t56, c_a1_q5 * t54),
-    );
-    let t61 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q5,
-        t55,
-        mul_add(s_a1_q5, -t54, c_a1_q5 * t56),
-    );
-    let t62 = mul_add(0.00000000000000006123233995736766, t56, -t55);
-    rotation[0][0][0] = mul_add(
-        s_a1_q6,
-        -t62,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t61, c_a1_q6 * t60),
-    );
-    rotation[0][0][1] = mul_add(
-        c_a1_q6,
-        -t62,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t61, -s_a1_q6 * t60),
-    );
-    rotation[0][0][2] = mul_add(0.00000000000000006123233995736766, t62, t61);
-    let t63 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q5,
-        t58,
-        mul_add(s_a1_q5, t59, c_a1_q5 * t57),
-    );
-    let t64 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q5,
-        t58,
-        mul_add(s_a1_q5, -t57, c_a1_q5 * t59),
-    );
-    let t65 = mul_add(0.00000000000000006123233995736766, t59, -t58);
-    rotation[0][1][0] = mul_add(
-        s_a1_q6,
-        -t65,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t64, c_a1_q6 * t63),
-    );
-    rotation[0][1][1] = mul_add(
-        c_a1_q6,
-        -t65,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t64, -s_a1_q6 * t63),
-    );
-    rotation[0][1][2] = mul_add(0.00000000000000006123233995736766, t65, t64);
-    let t66 = mul_add(s_a2_q1, -t1, t6 * c_a2_q1);
-    let t67 = mul_add(c_a2_q1, -t1, -t6 * s_a2_q1);
-    let t68 = mul_add(s_a2_q1, t0, t8 * c_a2_q1);
-    let t69 = mul_add(t8, -s_a2_q1, c_a2_q1 * t0);
-    let t70 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t67,
-        mul_add(t7, s_a2_q2, c_a2_q2 * t66),
-    );
-    let t71 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t67,
-        mul_add(s_a2_q2, -t66, t7 * c_a2_q2),
-    );
-    let t72 = t44 - t67;
-    let t73 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t69,
-        mul_add(t9, s_a2_q2, c_a2_q2 * t68),
-    );
-    let t74 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t69,
-        mul_add(s_a2_q2, -t68, t9 * c_a2_q2),
-    );
-    let t75 = t48 - t69;
-    let t76 = mul_add(s_a2_q3, t71, c_a2_q3 * t70);
-    let t77 = mul_add(s_a2_q3, -t70, c_a2_q3 * t71);
-    let t78 = mul_add(s_a2_q3, t74, c_a2_q3 * t73);
-    let t79 = mul_add(s_a2_q3, -t73, c_a2_q3 * t74);
-    let t80 = mul_add(
-        s_a2_q4,
-        -t72,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t77, c_a2_q4 * t76),
-    );
-    let t81 = mul_add(
-        c_a2_q4,
-        -t72,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t77, -s_a2_q4 * t76),
-    );
-    let t82 = mul_add(0.00000000000000006123233995736766, t72, t77);
+    let t40 = mul_add(s_a1_q4, t29, c_a1_q4 * t36);
+    rotation[0][0][2] = mul_add(s_a1_q5, -t40, c_a1_q5 * t37);
+    let t41 = mul_add(s_a1_q4, -t36, c_a1_q4 * t29);
+    let t42 = mul_add(s_a1_q4, t31, c_a1_q4 * t38);
+    rotation[0][1][2] = mul_add(s_a1_q5, -t42, c_a1_q5 * t39);
+    let t43 = mul_add(s_a1_q4, -t38, c_a1_q4 * t31);
+    let t44 = mul_add(s_a1_q5, t37, c_a1_q5 * t40);
+    rotation[0][0][0] = mul_add(s_a1_q6, t41, c_a1_q6 * t44);
+    rotation[0][0][1] = mul_add(s_a1_q6, -t44, c_a1_q6 * t41);
+    let t45 = mul_add(s_a1_q5, t39, c_a1_q5 * t42);
+    rotation[0][1][0] = mul_add(s_a1_q6, t43, c_a1_q6 * t45);
+    rotation[0][1][1] = mul_add(s_a1_q6, -t45, c_a1_q6 * t43);
+    let t46 = mul_add(s_a2_q1, -t1, t6 * c_a2_q1);
+    let t47 = mul_add(c_a2_q1, -t1, -t6 * s_a2_q1);
+    let t48 = mul_add(s_a2_q1, t0, t8 * c_a2_q1);
+    let t49 = mul_add(t8, -s_a2_q1, c_a2_q1 * t0);
+    let t50 = mul_add(t7, s_a2_q2, c_a2_q2 * t46);
+    let t51 = mul_add(s_a2_q2, -t46, t7 * c_a2_q2);
+    let t52 = mul_add(t9, s_a2_q2, c_a2_q2 * t48);
+    let t53 = mul_add(s_a2_q2, -t48, t9 * c_a2_q2);
+    let t54 = mul_add(s_a2_q3, t51, c_a2_q3 * t50);
+    let t55 = mul_add(s_a2_q3, -t50, c_a2_q3 * t51);
     position[1][0] = mul_add(
         p.a2_q5_origin_z,
-        t82,
+        t55,
         mul_add(
             p.a2_q3_origin_x,
-            t70,
+            t50,
             mul_add(
                 t7,
                 p.a2_q2_origin_z,
                 x + mul_add(p.a2_mount_y, -t1, mul_add(t7, p.a2_mount_z, t6 * p.a2_mount_x)),
             ),
         )
-            + mul_add(p.a2_q4_origin_z, t72, p.a2_q4_origin_x * t76),
+            + mul_add(p.a2_q4_origin_z, -t47, p.a2_q4_origin_x * t54),
     );
-    let t83 = mul_add(
-        s_a2_q4,
-        -t75,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t79, c_a2_q4 * t78),
-    );
-    let t84 = mul_add(
-        c_a2_q4,
-        -t75,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t79, -s_a2_q4 * t78),
-    );
-    let t85 = mul_add(0.00000000000000006123233995736766, t75, t79);
+    let t56 = mul_add(s_a2_q3, t53, c_a2_q3 * t52);
+    let t57 = mul_add(s_a2_q3, -t52, c_a2_q3 * t53);
     position[1][1] = mul_add(
         p.a2_q5_origin_z,
-        t85,
+        t57,
         mul_add(
             p.a2_q3_origin_x,
-            t73,
+            t52,
             mul_add(
                 t9,
                 p.a2_q2_origin_z,
                 y + mul_add(t9, p.a2_mount_z, mul_add(p.a2_mount_y, t0, t8 * p.a2_mount_x)),
             ),
         )
-            + mul_add(p.a2_q4_origin_z, t75, p.a2_q4_origin_x * t78),
+            + mul_add(p.a2_q4_origin_z, -t49, p.a2_q4_origin_x * t56),
     );
-    let t86 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q5,
-        t81,
-        mul_add(s_a2_q5, t82, c_a2_q5 * t80),
-    );
-    let t87 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q5,
-        t81,
-        mul_add(s_a2_q5, -t80, c_a2_q5 * t82),
-    );
-    let t88 = mul_add(0.00000000000000006123233995736766, t82, -t81);
-    rotation[1][0][0] = mul_add(
-        s_a2_q6,
-        -t88,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q6, t87, c_a2_q6 * t86),
-    );
-    rotation[1][0][1] = mul_add(
-        c_a2_q6,
-        -t88,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q6, t87, -s_a2_q6 * t86),
-    );
-    rotation[1][0][2] = mul_add(0.00000000000000006123233995736766, t88, t87);
-    let t89 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q5,
-        t84,
-        mul_add(s_a2_q5, t85, c_a2_q5 * t83),
-    );
-    let t90 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q5,
-        t84,
-        mul_add(s_a2_q5, -t83, c_a2_q5 * t85),
-    );
-    let t91 = mul_add(0.00000000000000006123233995736766, t85, -t84);
-    rotation[1][1][0] = mul_add(
-        s_a2_q6,
-        -t91,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q6, t90, c_a2_q6 * t89),
-    );
-    rotation[1][1][1] = mul_add(
-        c_a2_q6,
-        -t91,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q6, t90, -s_a2_q6 * t89),
-    );
-    rotation[1][1][2] = mul_add(0.00000000000000006123233995736766, t91, t90);
+    let t58 = mul_add(s_a2_q4, t47, c_a2_q4 * t54);
+    rotation[1][0][2] = mul_add(s_a2_q5, -t58, c_a2_q5 * t55);
+    let t59 = mul_add(s_a2_q4, -t54, c_a2_q4 * t47);
+    let t60 = mul_add(s_a2_q4, t49, c_a2_q4 * t56);
+    rotation[1][1][2] = mul_add(s_a2_q5, -t60, c_a2_q5 * t57);
+    let t61 = mul_add(s_a2_q4, -t56, c_a2_q4 * t49);
+    let t62 = mul_add(s_a2_q5, t55, c_a2_q5 * t58);
+    rotation[1][0][0] = mul_add(s_a2_q6, t59, c_a2_q6 * t62);
+    rotation[1][0][1] = mul_add(s_a2_q6, -t62, c_a2_q6 * t59);
+    let t63 = mul_add(s_a2_q5, t57, c_a2_q5 * t60);
+    rotation[1][1][0] = mul_add(s_a2_q6, t61, c_a2_q6 * t63);
+    rotation[1][1][1] = mul_add(s_a2_q6, -t63, c_a2_q6 * t61);
 }
 
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
@@ -759,372 +539,183 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t14 = mul_add(c_a1_q1, -t7, s_roll * s_a1_q1);
     let t15 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t7);
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t16 = mul_add(
-        0.00000000000000006123233995736766 * t15,
-        s_a1_q2,
-        mul_add(s_a1_q2, t6, t14 * c_a1_q2),
-    );
-    let t17 = mul_add(
-        0.00000000000000006123233995736766 * t15,
-        c_a1_q2,
-        mul_add(t14, -s_a1_q2, c_a1_q2 * t6),
-    );
-    let t18 = 0.00000000000000006123233995736766 * t12;
-    let t19 = t18 - t15;
-    jacobian[0][5][7] = t19;
-    jacobian[0][5][8] = t19;
-    let t20 = mul_add(p.a1_q2_origin_z, t6, t13);
+    let t16 = mul_add(s_a1_q2, t6, t14 * c_a1_q2);
+    let t17 = mul_add(t14, -s_a1_q2, c_a1_q2 * t6);
+    let t18 = -t15;
+    jacobian[0][5][7] = t18;
+    jacobian[0][5][8] = t18;
+    let t19 = mul_add(p.a1_q2_origin_z, t6, t13);
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t21 = mul_add(t17, s_a1_q3, t16 * c_a1_q3);
-    let t22 = mul_add(t16, -s_a1_q3, t17 * c_a1_q3);
-    let t23 = mul_add(t16, p.a1_q3_origin_x, t20);
+    let t20 = mul_add(t17, s_a1_q3, t16 * c_a1_q3);
+    let t21 = mul_add(t16, -s_a1_q3, t17 * c_a1_q3);
+    jacobian[0][5][9] = t21;
+    let t22 = mul_add(t16, p.a1_q3_origin_x, t19);
     let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-    let t24 = mul_add(
-        t19,
-        -c_a1_q4,
-        mul_add(0.00000000000000006123233995736766 * t22, c_a1_q4, -t21 * s_a1_q4),
-    );
-    let t25 = mul_add(0.00000000000000006123233995736766, t19, t22);
-    jacobian[0][5][9] = t25;
-    let t26 = t23 + mul_add(t19, p.a1_q4_origin_z, t21 * p.a1_q4_origin_x);
+    jacobian[0][5][10] = -mul_add(t20, -s_a1_q4, t15 * c_a1_q4);
+    let t23 = t22 + mul_add(t15, -p.a1_q4_origin_z, t20 * p.a1_q4_origin_x);
     let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-    let t27 = mul_add(0.00000000000000006123233995736766, t25, -t24);
-    jacobian[0][5][10] = t27;
-    jacobian[0][5][11] = mul_add(
-        0.00000000000000006123233995736766,
-        t27,
-        mul_add(
-            0.00000000000000006123233995736766 * t24,
-            c_a1_q5,
-            mul_add(
-                mul_add(
-                    t19,
-                    -s_a1_q4,
-                    mul_add(0.00000000000000006123233995736766 * t22, s_a1_q4, t21 * c_a1_q4),
-                ),
-                -s_a1_q5,
-                t25 * c_a1_q5,
-            ),
-        ),
-    );
-    let t28 = mul_add(t25, p.a1_q5_origin_z, t26);
-    let t29 = z + mul_add(p.a2_mount_x, -t7, mul_add(p.a2_mount_z, t6, s_roll * p.a2_mount_y));
+    jacobian[0][5][11] = mul_add(mul_add(t15, s_a1_q4, t20 * c_a1_q4), -s_a1_q5, t21 * c_a1_q5);
+    let t24 = mul_add(t21, p.a1_q5_origin_z, t23);
+    let t25 = z + mul_add(p.a2_mount_x, -t7, mul_add(p.a2_mount_z, t6, s_roll * p.a2_mount_y));
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t30 = mul_add(c_a2_q1, -t7, s_roll * s_a2_q1);
-    let t31 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t7);
+    let t26 = mul_add(c_a2_q1, -t7, s_roll * s_a2_q1);
+    let t27 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t7);
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t32 = mul_add(
-        0.00000000000000006123233995736766 * t31,
-        s_a2_q2,
-        mul_add(s_a2_q2, t6, t30 * c_a2_q2),
-    );
-    let t33 = mul_add(
-        0.00000000000000006123233995736766 * t31,
-        c_a2_q2,
-        mul_add(t30, -s_a2_q2, c_a2_q2 * t6),
-    );
-    let t34 = t18 - t31;
-    jacobian[1][5][13] = t34;
-    jacobian[1][5][14] = t34;
-    let t35 = mul_add(p.a2_q2_origin_z, t6, t29);
+    let t28 = mul_add(s_a2_q2, t6, t26 * c_a2_q2);
+    let t29 = mul_add(t26, -s_a2_q2, c_a2_q2 * t6);
+    let t30 = -t27;
+    jacobian[1][5][13] = t30;
+    jacobian[1][5][14] = t30;
+    let t31 = mul_add(p.a2_q2_origin_z, t6, t25);
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t36 = mul_add(t33, s_a2_q3, t32 * c_a2_q3);
-    let t37 = mul_add(t32, -s_a2_q3, t33 * c_a2_q3);
-    let t38 = mul_add(t32, p.a2_q3_origin_x, t35);
+    let t32 = mul_add(t29, s_a2_q3, t28 * c_a2_q3);
+    let t33 = mul_add(t28, -s_a2_q3, t29 * c_a2_q3);
+    jacobian[1][5][15] = t33;
+    let t34 = mul_add(t28, p.a2_q3_origin_x, t31);
     let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let t39 = mul_add(
-        t34,
-        -c_a2_q4,
-        mul_add(0.00000000000000006123233995736766 * t37, c_a2_q4, -t36 * s_a2_q4),
-    );
-    let t40 = mul_add(0.00000000000000006123233995736766, t34, t37);
-    jacobian[1][5][15] = t40;
-    let t41 = t38 + mul_add(t34, p.a2_q4_origin_z, t36 * p.a2_q4_origin_x);
+    jacobian[1][5][16] = -mul_add(t32, -s_a2_q4, t27 * c_a2_q4);
+    let t35 = t34 + mul_add(t27, -p.a2_q4_origin_z, t32 * p.a2_q4_origin_x);
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-    let t42 = mul_add(0.00000000000000006123233995736766, t40, -t39);
-    jacobian[1][5][16] = t42;
-    jacobian[1][5][17] = mul_add(
-        0.00000000000000006123233995736766,
-        t42,
-        mul_add(
-            0.00000000000000006123233995736766 * t39,
-            c_a2_q5,
-            mul_add(
-                mul_add(
-                    t34,
-                    -s_a2_q4,
-                    mul_add(0.00000000000000006123233995736766 * t37, s_a2_q4, t36 * c_a2_q4),
-                ),
-                -s_a2_q5,
-                t40 * c_a2_q5,
-            ),
-        ),
-    );
-    let t43 = mul_add(t40, p.a2_q5_origin_z, t41);
-    let t44 = x + mul_add(p.a1_mount_y, -t1, mul_add(t9, p.a1_mount_z, t8 * p.a1_mount_x));
-    let t45 = y + mul_add(t11, p.a1_mount_z, mul_add(p.a1_mount_y, t0, t10 * p.a1_mount_x));
-    let t46 = mul_add(s_a1_q1, -t1, t8 * c_a1_q1);
-    let t47 = mul_add(c_a1_q1, -t1, -t8 * s_a1_q1);
-    let t48 = mul_add(s_a1_q1, t0, t10 * c_a1_q1);
-    let t49 = mul_add(t10, -s_a1_q1, c_a1_q1 * t0);
-    let t50 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q2,
-        t47,
-        mul_add(t9, s_a1_q2, c_a1_q2 * t46),
-    );
-    let t51 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t47,
-        mul_add(s_a1_q2, -t46, t9 * c_a1_q2),
-    );
-    let t52 = 0.00000000000000006123233995736766 * t9;
-    let t53 = t52 - t47;
-    jacobian[0][3][7] = t53;
-    jacobian[0][3][8] = t53;
-    let t54 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q2,
-        t49,
-        mul_add(t11, s_a1_q2, c_a1_q2 * t48),
-    );
-    let t55 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t49,
-        mul_add(s_a1_q2, -t48, t11 * c_a1_q2),
-    );
-    let t56 = 0.00000000000000006123233995736766 * t11;
-    let t57 = t56 - t49;
-    jacobian[0][4][7] = t57;
-    jacobian[0][4][8] = t57;
-    let t58 = mul_add(t9, p.a1_q2_origin_z, t44);
-    let t59 = mul_add(t11, p.a1_q2_origin_z, t45);
-    let t60 = mul_add(s_a1_q3, t51, c_a1_q3 * t50);
-    let t61 = mul_add(s_a1_q3, -t50, c_a1_q3 * t51);
-    let t62 = mul_add(s_a1_q3, t55, c_a1_q3 * t54);
-    let t63 = mul_add(s_a1_q3, -t54, c_a1_q3 * t55);
-    let t64 = mul_add(p.a1_q3_origin_x, t50, t58);
-    let t65 = mul_add(p.a1_q3_origin_x, t54, t59);
-    let t66 = mul_add(
-        c_a1_q4,
-        -t53,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t61, -s_a1_q4 * t60),
-    );
-    let t67 = mul_add(0.00000000000000006123233995736766, t53, t61);
-    jacobian[0][3][9] = t67;
-    let t68 = mul_add(
-        c_a1_q4,
-        -t57,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t63, -s_a1_q4 * t62),
-    );
-    let t69 = mul_add(0.00000000000000006123233995736766, t57, t63);
-    jacobian[0][4][9] = t69;
-    let t70 = t64 + mul_add(p.a1_q4_origin_z, t53, p.a1_q4_origin_x * t60);
-    let t71 = t65 + mul_add(p.a1_q4_origin_z, t57, p.a1_q4_origin_x * t62);
-    let t72 = mul_add(0.00000000000000006123233995736766, t67, -t66);
-    jacobian[0][3][10] = t72;
-    jacobian[0][3][11] = mul_add(
-        0.00000000000000006123233995736766,
-        t72,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t66,
-            mul_add(
-                s_a1_q5,
-                -mul_add(
-                    s_a1_q4,
-                    -t53,
-                    mul_add(0.00000000000000006123233995736766 * s_a1_q4, t61, c_a1_q4 * t60),
-                ),
-                c_a1_q5 * t67,
-            ),
-        ),
-    );
-    let t73 = mul_add(0.00000000000000006123233995736766, t69, -t68);
-    jacobian[0][4][10] = t73;
-    jacobian[0][4][11] = mul_add(
-        0.00000000000000006123233995736766,
-        t73,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t68,
-            mul_add(
-                s_a1_q5,
-                -mul_add(
-                    s_a1_q4,
-                    -t57,
-                    mul_add(0.00000000000000006123233995736766 * s_a1_q4, t63, c_a1_q4 * t62),
-                ),
-                c_a1_q5 * t69,
-            ),
-        ),
-    );
-    let t74 = mul_add(p.a1_q5_origin_z, t67, t70);
-    let t75 = mul_add(p.a1_q5_origin_z, t69, t71);
-    let t76 = x + mul_add(p.a2_mount_y, -t1, mul_add(t9, p.a2_mount_z, t8 * p.a2_mount_x));
-    let t77 = y + mul_add(t11, p.a2_mount_z, mul_add(p.a2_mount_y, t0, t10 * p.a2_mount_x));
-    let t78 = mul_add(s_a2_q1, -t1, t8 * c_a2_q1);
-    let t79 = mul_add(c_a2_q1, -t1, -t8 * s_a2_q1);
-    let t80 = mul_add(s_a2_q1, t0, t10 * c_a2_q1);
-    let t81 = mul_add(t10, -s_a2_q1, c_a2_q1 * t0);
-    let t82 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t79,
-        mul_add(t9, s_a2_q2, c_a2_q2 * t78),
-    );
-    let t83 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t79,
-        mul_add(s_a2_q2, -t78, t9 * c_a2_q2),
-    );
-    let t84 = t52 - t79;
-    jacobian[1][3][13] = t84;
-    jacobian[1][3][14] = t84;
-    let t85 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t81,
-        mul_add(t11, s_a2_q2, c_a2_q2 * t80),
-    );
-    let t86 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t81,
-        mul_add(s_a2_q2, -t80, t11 * c_a2_q2),
-    );
-    let t87 = t56 - t81;
-    jacobian[1][4][13] = t87;
-    jacobian[1][4][14] = t87;
-    let t88 = mul_add(t9, p.a2_q2_origin_z, t76);
-    let t89 = mul_add(t11, p.a2_q2_origin_z, t77);
-    let t90 = mul_add(s_a2_q3, t83, c_a2_q3 * t82);
-    let t91 = mul_add(s_a2_q3, -t82, c_a2_q3 * t83);
-    let t92 = mul_add(s_a2_q3, t86, c_a2_q3 * t85);
-    let t93 = mul_add(s_a2_q3, -t85, c_a2_q3 * t86);
-    let t94 = mul_add(p.a2_q3_origin_x, t82, t88);
-    let t95 = mul_add(p.a2_q3_origin_x, t85, t89);
-    let t96 = mul_add(
-        c_a2_q4,
-        -t84,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t91, -s_a2_q4 * t90),
-    );
-    let t97 = mul_add(0.00000000000000006123233995736766, t84, t91);
-    jacobian[1][3][15] = t97;
-    let t98 = mul_add(
-        c_a2_q4,
-        -t87,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t93, -s_a2_q4 * t92),
-    );
-    let t99 = mul_add(0.00000000000000006123233995736766, t87, t93);
-    jacobian[1][4][15] = t99;
-    let t100 = t94 + mul_add(p.a2_q4_origin_z, t84, p.a2_q4_origin_x * t90);
-    let t101 = t95 + mul_add(p.a2_q4_origin_z, t87, p.a2_q4_origin_x * t92);
-    let t102 = mul_add(0.00000000000000006123233995736766, t97, -t96);
-    jacobian[1][3][16] = t102;
-    jacobian[1][3][17] = mul_add(
-        0.00000000000000006123233995736766,
-        t102,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t96,
-            mul_add(
-                s_a2_q5,
-                -mul_add(
-                    s_a2_q4,
-                    -t84,
-                    mul_add(0.00000000000000006123233995736766 * s_a2_q4, t91, c_a2_q4 * t90),
-                ),
-                c_a2_q5 * t97,
-            ),
-        ),
-    );
-    let t103 = mul_add(0.00000000000000006123233995736766, t99, -t98);
-    jacobian[1][4][16] = t103;
-    jacobian[1][4][17] = mul_add(
-        0.00000000000000006123233995736766,
-        t103,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t98,
-            mul_add(
-                s_a2_q5,
-                -mul_add(
-                    s_a2_q4,
-                    -t87,
-                    mul_add(0.00000000000000006123233995736766 * s_a2_q4, t93, c_a2_q4 * t92),
-                ),
-                c_a2_q5 * t99,
-            ),
-        ),
-    );
-    let t104 = mul_add(p.a2_q5_origin_z, t97, t100);
-    let t105 = mul_add(p.a2_q5_origin_z, t99, t101);
-    let t106 = -t70 + t74;
-    let t107 = -t71 + t75;
-    jacobian[0][2][9] = mul_add(t69, -t106, t67 * t107);
-    let t108 = -t26 + t28;
-    jacobian[0][0][9] = mul_add(t25, -t107, t69 * t108);
-    jacobian[0][1][9] = mul_add(t67, -t108, t25 * t106);
-    let t109 = -t64 + t74;
-    let t110 = -t65 + t75;
-    jacobian[0][2][8] = mul_add(t57, -t109, t53 * t110);
-    let t111 = -t23 + t28;
-    jacobian[0][0][8] = mul_add(t19, -t110, t57 * t111);
-    jacobian[0][1][8] = mul_add(t53, -t111, t19 * t109);
-    let t112 = -t58 + t74;
-    let t113 = -t59 + t75;
-    jacobian[0][2][7] = mul_add(t57, -t112, t53 * t113);
-    let t114 = -t20 + t28;
-    jacobian[0][0][7] = mul_add(t19, -t113, t57 * t114);
-    jacobian[0][1][7] = mul_add(t53, -t114, t19 * t112);
-    let t115 = -t44 + t74;
-    let t116 = -t45 + t75;
-    jacobian[0][2][6] = mul_add(t11, -t115, t9 * t116);
-    let t117 = -t13 + t28;
-    jacobian[0][0][6] = mul_add(t116, -t6, t11 * t117);
-    jacobian[0][1][6] = mul_add(t9, -t117, t115 * t6);
-    let t118 = -x + t74;
-    jacobian[0][1][3] = t118;
-    let t119 = -y + t75;
-    jacobian[0][0][3] = -t119;
-    jacobian[0][2][4] = mul_add(s_yaw, -t118, c_yaw * t119);
-    jacobian[0][2][5] = mul_add(t119, -t1, -t118 * t0);
-    let t120 = -z + t28;
-    jacobian[0][0][4] = s_yaw * t120;
-    jacobian[0][0][5] = mul_add(s_roll, -t119, t120 * t0);
-    jacobian[0][1][4] = -c_yaw * t120;
-    jacobian[0][1][5] = mul_add(t120, t1, s_roll * t118);
-    let t121 = -t100 + t104;
-    let t122 = -t101 + t105;
-    jacobian[1][2][15] = mul_add(t99, -t121, t97 * t122);
-    let t123 = -t41 + t43;
-    jacobian[1][0][15] = mul_add(t40, -t122, t99 * t123);
-    jacobian[1][1][15] = mul_add(t97, -t123, t40 * t121);
-    let t124 = -t94 + t104;
-    let t125 = -t95 + t105;
-    jacobian[1][2][14] = mul_add(t87, -t124, t84 * t125);
-    let t126 = -t38 + t43;
-    jacobian[1][0][14] = mul_add(t34, -t125, t87 * t126);
-    jacobian[1][1][14] = mul_add(t84, -t126, t34 * t124);
-    let t127 = -t88 + t104;
-    let t128 = -t89 + t105;
-    jacobian[1][2][13] = mul_add(t87, -t127, t84 * t128);
-    let t129 = -t35 + t43;
-    jacobian[1][0][13] = mul_add(t34, -t128, t87 * t129);
-    jacobian[1][1][13] = mul_add(t84, -t129, t34 * t127);
-    let t130 = -t76 + t104;
-    let t131 = -t77 + t105;
-    jacobian[1][2][12] = mul_add(t11, -t130, t9 * t131);
-    let t132 = -t29 + t43;
-    jacobian[1][0][12] = mul_add(t131, -t6, t11 * t132);
-    jacobian[1][1][12] = mul_add(t9, -t132, t130 * t6);
-    let t133 = -x + t104;
-    jacobian[1][1][3] = t133;
-    let t134 = -y + t105;
-    jacobian[1][0][3] = -t134;
-    jacobian[1][2][4] = mul_add(s_yaw, -t133, c_yaw * t134);
-    jacobian[1][2][5] = mul_add(t134, -t1, -t133 * t0);
-    let t135 = -z + t43;
-    jacobian[1][0][4] = s_yaw * t135;
-    jacobian[1][0][5] = mul_add(s_roll, -t134, t135 * t0);
-    jacobian[1][1][4] = -c_yaw * t135;
-    jacobian[1][1][5] = mul_add(t135, t1, s_roll * t133);
+    jacobian[1][5][17] = mul_add(mul_add(t27, s_a2_q4, t32 * c_a2_q4), -s_a2_q5, t33 * c_a2_q5);
+    let t36 = mul_add(t33, p.a2_q5_origin_z, t35);
+    let t37 = x + mul_add(p.a1_mount_y, -t1, mul_add(t9, p.a1_mount_z, t8 * p.a1_mount_x));
+    let t38 = y + mul_add(t11, p.a1_mount_z, mul_add(p.a1_mount_y, t0, t10 * p.a1_mount_x));
+    let t39 = mul_add(s_a1_q1, -t1, t8 * c_a1_q1);
+    let t40 = mul_add(c_a1_q1, -t1, -t8 * s_a1_q1);
+    let t41 = mul_add(s_a1_q1, t0, t10 * c_a1_q1);
+    let t42 = mul_add(t10, -s_a1_q1, c_a1_q1 * t0);
+    let t43 = mul_add(t9, s_a1_q2, c_a1_q2 * t39);
+    let t44 = mul_add(s_a1_q2, -t39, t9 * c_a1_q2);
+    let t45 = -t40;
+    jacobian[0][3][7] = t45;
+    jacobian[0][3][8] = t45;
+    let t46 = mul_add(t11, s_a1_q2, c_a1_q2 * t41);
+    let t47 = mul_add(s_a1_q2, -t41, t11 * c_a1_q2);
+    let t48 = -t42;
+    jacobian[0][4][7] = t48;
+    jacobian[0][4][8] = t48;
+    let t49 = mul_add(t9, p.a1_q2_origin_z, t37);
+    let t50 = mul_add(t11, p.a1_q2_origin_z, t38);
+    let t51 = mul_add(s_a1_q3, t44, c_a1_q3 * t43);
+    jacobian[0][3][10] = -mul_add(s_a1_q4, -t51, c_a1_q4 * t40);
+    let t52 = mul_add(s_a1_q3, -t43, c_a1_q3 * t44);
+    jacobian[0][3][9] = t52;
+    jacobian[0][3][11] = mul_add(s_a1_q5, -mul_add(s_a1_q4, t40, c_a1_q4 * t51), c_a1_q5 * t52);
+    let t53 = mul_add(s_a1_q3, t47, c_a1_q3 * t46);
+    jacobian[0][4][10] = -mul_add(s_a1_q4, -t53, c_a1_q4 * t42);
+    let t54 = mul_add(s_a1_q3, -t46, c_a1_q3 * t47);
+    jacobian[0][4][9] = t54;
+    jacobian[0][4][11] = mul_add(s_a1_q5, -mul_add(s_a1_q4, t42, c_a1_q4 * t53), c_a1_q5 * t54);
+    let t55 = mul_add(p.a1_q3_origin_x, t43, t49);
+    let t56 = mul_add(p.a1_q3_origin_x, t46, t50);
+    let t57 = t55 + mul_add(p.a1_q4_origin_z, -t40, p.a1_q4_origin_x * t51);
+    let t58 = t56 + mul_add(p.a1_q4_origin_z, -t42, p.a1_q4_origin_x * t53);
+    let t59 = mul_add(p.a1_q5_origin_z, t52, t57);
+    let t60 = mul_add(p.a1_q5_origin_z, t54, t58);
+    let t61 = x + mul_add(p.a2_mount_y, -t1, mul_add(t9, p.a2_mount_z, t8 * p.a2_mount_x));
+    let t62 = y + mul_add(t11, p.a2_mount_z, mul_add(p.a2_mount_y, t0, t10 * p.a2_mount_x));
+    let t63 = mul_add(s_a2_q1, -t1, t8 * c_a2_q1);
+    let t64 = mul_add(c_a2_q1, -t1, -t8 * s_a2_q1);
+    let t65 = mul_add(s_a2_q1, t0, t10 * c_a2_q1);
+    let t66 = mul_add(t10, -s_a2_q1, c_a2_q1 * t0);
+    let t67 = mul_add(t9, s_a2_q2, c_a2_q2 * t63);
+    let t68 = mul_add(s_a2_q2, -t63, t9 * c_a2_q2);
+    let t69 = -t64;
+    jacobian[1][3][13] = t69;
+    jacobian[1][3][14] = t69;
+    let t70 = mul_add(t11, s_a2_q2, c_a2_q2 * t65);
+    let t71 = mul_add(s_a2_q2, -t65, t11 * c_a2_q2);
+    let t72 = -t66;
+    jacobian[1][4][13] = t72;
+    jacobian[1][4][14] = t72;
+    let t73 = mul_add(t9, p.a2_q2_origin_z, t61);
+    let t74 = mul_add(t11, p.a2_q2_origin_z, t62);
+    let t75 = mul_add(s_a2_q3, t68, c_a2_q3 * t67);
+    jacobian[1][3][16] = -mul_add(s_a2_q4, -t75, c_a2_q4 * t64);
+    let t76 = mul_add(s_a2_q3, -t67, c_a2_q3 * t68);
+    jacobian[1][3][15] = t76;
+    jacobian[1][3][17] = mul_add(s_a2_q5, -mul_add(s_a2_q4, t64, c_a2_q4 * t75), c_a2_q5 * t76);
+    let t77 = mul_add(s_a2_q3, t71, c_a2_q3 * t70);
+    jacobian[1][4][16] = -mul_add(s_a2_q4, -t77, c_a2_q4 * t66);
+    let t78 = mul_add(s_a2_q3, -t70, c_a2_q3 * t71);
+    jacobian[1][4][15] = t78;
+    jacobian[1][4][17] = mul_add(s_a2_q5, -mul_add(s_a2_q4, t66, c_a2_q4 * t77), c_a2_q5 * t78);
+    let t79 = mul_add(p.a2_q3_origin_x, t67, t73);
+    let t80 = mul_add(p.a2_q3_origin_x, t70, t74);
+    let t81 = t79 + mul_add(p.a2_q4_origin_z, -t64, p.a2_q4_origin_x * t75);
+    let t82 = t80 + mul_add(p.a2_q4_origin_z, -t66, p.a2_q4_origin_x * t77);
+    let t83 = mul_add(p.a2_q5_origin_z, t76, t81);
+    let t84 = mul_add(p.a2_q5_origin_z, t78, t82);
+    let t85 = -t57 + t59;
+    let t86 = -t58 + t60;
+    jacobian[0][2][9] = mul_add(t54, -t85, t52 * t86);
+    let t87 = -t23 + t24;
+    jacobian[0][0][9] = mul_add(t21, -t86, t54 * t87);
+    jacobian[0][1][9] = mul_add(t52, -t87, t21 * t85);
+    let t88 = -t55 + t59;
+    let t89 = -t56 + t60;
+    jacobian[0][2][8] = mul_add(t42, t88, -t40 * t89);
+    let t90 = -t22 + t24;
+    jacobian[0][0][8] = mul_add(t15, t89, -t42 * t90);
+    jacobian[0][1][8] = mul_add(t40, t90, -t15 * t88);
+    let t91 = -t49 + t59;
+    let t92 = -t50 + t60;
+    jacobian[0][2][7] = mul_add(t42, t91, -t40 * t92);
+    let t93 = -t19 + t24;
+    jacobian[0][0][7] = mul_add(t15, t92, -t42 * t93);
+    jacobian[0][1][7] = mul_add(t40, t93, -t15 * t91);
+    let t94 = -t37 + t59;
+    let t95 = -t38 + t60;
+    jacobian[0][2][6] = mul_add(t11, -t94, t9 * t95);
+    let t96 = -t13 + t24;
+    jacobian[0][0][6] = mul_add(t95, -t6, t11 * t96);
+    jacobian[0][1][6] = mul_add(t9, -t96, t94 * t6);
+    let t97 = -x + t59;
+    jacobian[0][1][3] = t97;
+    let t98 = -y + t60;
+    jacobian[0][0][3] = -t98;
+    jacobian[0][2][4] = mul_add(s_yaw, -t97, c_yaw * t98);
+    jacobian[0][2][5] = mul_add(t98, -t1, -t97 * t0);
+    let t99 = -z + t24;
+    jacobian[0][0][4] = s_yaw * t99;
+    jacobian[0][0][5] = mul_add(s_roll, -t98, t99 * t0);
+    jacobian[0][1][4] = -c_yaw * t99;
+    jacobian[0][1][5] = mul_add(t99, t1, s_roll * t97);
+    let t100 = -t81 + t83;
+    let t101 = -t82 + t84;
+    jacobian[1][2][15] = mul_add(t78, -t100, t76 * t101);
+    let t102 = -t35 + t36;
+    jacobian[1][0][15] = mul_add(t33, -t101, t78 * t102);
+    jacobian[1][1][15] = mul_add(t76, -t102, t33 * t100);
+    let t103 = -t79 + t83;
+    let t104 = -t80 + t84;
+    jacobian[1][2][14] = mul_add(t66, t103, -t64 * t104);
+    let t105 = -t34 + t36;
+    jacobian[1][0][14] = mul_add(t27, t104, -t66 * t105);
+    jacobian[1][1][14] = mul_add(t64, t105, -t27 * t103);
+    let t106 = -t73 + t83;
+    let t107 = -t74 + t84;
+    jacobian[1][2][13] = mul_add(t66, t106, -t64 * t107);
+    let t108 = -t31 + t36;
+    jacobian[1][0][13] = mul_add(t27, t107, -t66 * t108);
+    jacobian[1][1][13] = mul_add(t64, t108, -t27 * t106);
+    let t109 = -t61 + t83;
+    let t110 = -t62 + t84;
+    jacobian[1][2][12] = mul_add(t11, -t109, t9 * t110);
+    let t111 = -t25 + t36;
+    jacobian[1][0][12] = mul_add(t110, -t6, t11 * t111);
+    jacobian[1][1][12] = mul_add(t9, -t111, t109 * t6);
+    let t112 = -x + t83;
+    jacobian[1][1][3] = t112;
+    let t113 = -y + t84;
+    jacobian[1][0][3] = -t113;
+    jacobian[1][2][4] = mul_add(s_yaw, -t112, c_yaw * t113);
+    jacobian[1][2][5] = mul_add(t113, -t1, -t112 * t0);
+    let t114 = -z + t36;
+    jacobian[1][0][4] = s_yaw * t114;
+    jacobian[1][0][5] = mul_add(s_roll, -t113, t114 * t0);
+    jacobian[1][1][4] = -c_yaw * t114;
+    jacobian[1][1][5] = mul_add(t114, t1, s_roll * t112);
 }
 
 /// `[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.
@@ -1189,353 +780,158 @@ pub fn frame_velocities(
     let t13 = t7 * p.a1_q2_origin_z;
     let t14 = t9 * p.a1_q2_origin_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t15 = mul_add(
-        0.00000000000000006123233995736766 * t12,
-        s_a1_q2,
-        mul_add(s_a1_q2, t4, t11 * c_a1_q2),
-    );
-    let t16 = mul_add(
-        0.00000000000000006123233995736766 * t12,
-        c_a1_q2,
-        mul_add(t11, -s_a1_q2, c_a1_q2 * t4),
-    );
-    let t17 = 0.00000000000000006123233995736766 * t4;
-    let t18 = t17 - t12;
-    let t19 = p.a1_q2_origin_z * t4;
-    let t20 = t15 * p.a1_q3_origin_x;
+    let t15 = mul_add(s_a1_q2, t4, t11 * c_a1_q2);
+    let t16 = mul_add(t11, -s_a1_q2, c_a1_q2 * t4);
+    let t17 = p.a1_q2_origin_z * t4;
+    let t18 = t15 * p.a1_q3_origin_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t21 = mul_add(t16, s_a1_q3, t15 * c_a1_q3);
-    let t22 = mul_add(t15, -s_a1_q3, t16 * c_a1_q3);
+    let t19 = mul_add(t16, s_a1_q3, t15 * c_a1_q3);
+    let t20 = mul_add(t15, -s_a1_q3, t16 * c_a1_q3);
     let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-    let t23 = mul_add(
-        t18,
-        -c_a1_q4,
-        mul_add(0.00000000000000006123233995736766 * t22, c_a1_q4, -t21 * s_a1_q4),
-    );
-    let t24 = mul_add(0.00000000000000006123233995736766, t18, t22);
-    let t25 = mul_add(t18, p.a1_q4_origin_z, t21 * p.a1_q4_origin_x);
-    let t26 = t24 * p.a1_q5_origin_z;
+    let t21 = mul_add(t12, -p.a1_q4_origin_z, t19 * p.a1_q4_origin_x);
+    let t22 = t20 * p.a1_q5_origin_z;
     let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-    let t27 = mul_add(0.00000000000000006123233995736766, t24, -t23);
-    let t28 = mul_add(p.a2_mount_x, -t5, mul_add(p.a2_mount_z, t4, s_roll * p.a2_mount_y));
+    let t23 = mul_add(p.a2_mount_x, -t5, mul_add(p.a2_mount_z, t4, s_roll * p.a2_mount_y));
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t29 = mul_add(c_a2_q1, -t5, s_roll * s_a2_q1);
-    let t30 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t5);
-    let t31 = t7 * p.a2_q2_origin_z;
-    let t32 = t9 * p.a2_q2_origin_z;
+    let t24 = mul_add(c_a2_q1, -t5, s_roll * s_a2_q1);
+    let t25 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t5);
+    let t26 = t7 * p.a2_q2_origin_z;
+    let t27 = t9 * p.a2_q2_origin_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t33 = mul_add(
-        0.00000000000000006123233995736766 * t30,
-        s_a2_q2,
-        mul_add(s_a2_q2, t4, t29 * c_a2_q2),
-    );
-    let t34 = mul_add(
-        0.00000000000000006123233995736766 * t30,
-        c_a2_q2,
-        mul_add(t29, -s_a2_q2, c_a2_q2 * t4),
-    );
-    let t35 = t17 - t30;
-    let t36 = p.a2_q2_origin_z * t4;
-    let t37 = t33 * p.a2_q3_origin_x;
+    let t28 = mul_add(s_a2_q2, t4, t24 * c_a2_q2);
+    let t29 = mul_add(t24, -s_a2_q2, c_a2_q2 * t4);
+    let t30 = p.a2_q2_origin_z * t4;
+    let t31 = t28 * p.a2_q3_origin_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t38 = mul_add(t34, s_a2_q3, t33 * c_a2_q3);
-    let t39 = mul_add(t33, -s_a2_q3, t34 * c_a2_q3);
+    let t32 = mul_add(t29, s_a2_q3, t28 * c_a2_q3);
+    let t33 = mul_add(t28, -s_a2_q3, t29 * c_a2_q3);
     let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let t40 = mul_add(
-        t35,
-        -c_a2_q4,
-        mul_add(0.00000000000000006123233995736766 * t39, c_a2_q4, -t38 * s_a2_q4),
-    );
-    let t41 = mul_add(0.00000000000000006123233995736766, t35, t39);
-    let t42 = mul_add(t35, p.a2_q4_origin_z, t38 * p.a2_q4_origin_x);
-    let t43 = t41 * p.a2_q5_origin_z;
+    let t34 = mul_add(t25, -p.a2_q4_origin_z, t32 * p.a2_q4_origin_x);
+    let t35 = t33 * p.a2_q5_origin_z;
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-    let t44 = mul_add(0.00000000000000006123233995736766, t41, -t40);
-    let t45 = mul_add(p.a1_mount_y, -t1, mul_add(t7, p.a1_mount_z, t6 * p.a1_mount_x));
-    let t46 = mul_add(t9, p.a1_mount_z, mul_add(p.a1_mount_y, t0, t8 * p.a1_mount_x));
-    let t47 = mul_add(s_a1_q1, -t1, t6 * c_a1_q1);
-    let t48 = mul_add(c_a1_q1, -t1, -t6 * s_a1_q1);
-    let t49 = mul_add(s_a1_q1, t0, t8 * c_a1_q1);
-    let t50 = mul_add(t8, -s_a1_q1, c_a1_q1 * t0);
-    let t51 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q2,
-        t48,
-        mul_add(t7, s_a1_q2, c_a1_q2 * t47),
-    );
-    let t52 = p.a1_q3_origin_x * t51;
-    let t53 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t48,
-        mul_add(s_a1_q2, -t47, t7 * c_a1_q2),
-    );
-    let t54 = 0.00000000000000006123233995736766 * t7;
-    let t55 = t54 - t48;
-    let t56 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q2,
-        t50,
-        mul_add(t9, s_a1_q2, c_a1_q2 * t49),
-    );
-    let t57 = p.a1_q3_origin_x * t56;
-    let t58 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t50,
-        mul_add(s_a1_q2, -t49, t9 * c_a1_q2),
-    );
-    let t59 = 0.00000000000000006123233995736766 * t9;
-    let t60 = t59 - t50;
-    let t61 = mul_add(s_a1_q3, t53, c_a1_q3 * t51);
-    let t62 = mul_add(s_a1_q3, -t51, c_a1_q3 * t53);
-    let t63 = mul_add(s_a1_q3, t58, c_a1_q3 * t56);
-    let t64 = mul_add(s_a1_q3, -t56, c_a1_q3 * t58);
-    let t65 = mul_add(
-        c_a1_q4,
-        -t55,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t62, -s_a1_q4 * t61),
-    );
-    let t66 = mul_add(0.00000000000000006123233995736766, t55, t62);
-    let t67 = p.a1_q5_origin_z * t66;
-    let t68 = mul_add(
-        c_a1_q4,
-        -t60,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t64, -s_a1_q4 * t63),
-    );
-    let t69 = mul_add(0.00000000000000006123233995736766, t60, t64);
-    let t70 = p.a1_q5_origin_z * t69;
-    let t71 = mul_add(p.a1_q4_origin_z, t55, p.a1_q4_origin_x * t61);
-    let t72 = mul_add(p.a1_q4_origin_z, t60, p.a1_q4_origin_x * t63);
-    let t73 = mul_add(0.00000000000000006123233995736766, t66, -t65);
-    let t74 = mul_add(0.00000000000000006123233995736766, t69, -t68);
-    let t75 = mul_add(p.a2_mount_y, -t1, mul_add(t7, p.a2_mount_z, t6 * p.a2_mount_x));
-    let t76 = mul_add(t9, p.a2_mount_z, mul_add(p.a2_mount_y, t0, t8 * p.a2_mount_x));
-    let t77 = mul_add(s_a2_q1, -t1, t6 * c_a2_q1);
-    let t78 = mul_add(c_a2_q1, -t1, -t6 * s_a2_q1);
-    let t79 = mul_add(s_a2_q1, t0, t8 * c_a2_q1);
-    let t80 = mul_add(t8, -s_a2_q1, c_a2_q1 * t0);
-    let t81 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t78,
-        mul_add(t7, s_a2_q2, c_a2_q2 * t77),
-    );
-    let t82 = p.a2_q3_origin_x * t81;
-    let t83 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t78,
-        mul_add(s_a2_q2, -t77, t7 * c_a2_q2),
-    );
-    let t84 = t54 - t78;
-    let t85 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t80,
-        mul_add(t9, s_a2_q2, c_a2_q2 * t79),
-    );
-    let t86 = p.a2_q3_origin_x * t85;
-    let t87 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t80,
-        mul_add(s_a2_q2, -t79, t9 * c_a2_q2),
-    );
-    let t88 = t59 - t80;
-    let t89 = mul_add(s_a2_q3, t83, c_a2_q3 * t81);
-    let t90 = mul_add(s_a2_q3, -t81, c_a2_q3 * t83);
-    let t91 = mul_add(s_a2_q3, t87, c_a2_q3 * t85);
-    let t92 = mul_add(s_a2_q3, -t85, c_a2_q3 * t87);
-    let t93 = mul_add(
-        c_a2_q4,
-        -t84,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t90, -s_a2_q4 * t89),
-    );
-    let t94 = mul_add(0.00000000000000006123233995736766, t84, t90);
-    let t95 = p.a2_q5_origin_z * t94;
-    let t96 = mul_add(
-        c_a2_q4,
-        -t88,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t92, -s_a2_q4 * t91),
-    );
-    let t97 = mul_add(0.00000000000000006123233995736766, t88, t92);
-    let t98 = p.a2_q5_origin_z * t97;
-    let t99 = mul_add(p.a2_q4_origin_z, t84, p.a2_q4_origin_x * t89);
-    let t100 = mul_add(p.a2_q4_origin_z, t88, p.a2_q4_origin_x * t91);
-    let t101 = mul_add(0.00000000000000006123233995736766, t94, -t93);
-    let t102 = mul_add(0.00000000000000006123233995736766, t97, -t96);
-    let t103 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
-    velocity[2][3] = t103;
-    let t104 = mul_add(pitch_dot, t0, s_yaw * roll_dot);
-    velocity[2][4] = t104;
-    let t105 = mul_add(s_roll, pitch_dot, yaw_dot);
-    velocity[2][5] = t105;
-    let t106 = mul_add(t7, a1_q1_dot, t103);
-    let t107 = mul_add(t9, a1_q1_dot, t104);
-    let t108 = mul_add(a1_q1_dot, t4, t105);
-    let t109 = mul_add(a1_q2_dot, t55, t106);
-    let t110 = mul_add(a1_q2_dot, t60, t107);
-    let t111 = mul_add(a1_q2_dot, t18, t108);
-    let t112 = mul_add(a1_q3_dot, t55, t109);
-    let t113 = mul_add(a1_q3_dot, t60, t110);
-    let t114 = mul_add(t18, a1_q3_dot, t111);
-    let t115 = mul_add(a1_q4_dot, t66, t112);
+    let t36 = mul_add(p.a1_mount_y, -t1, mul_add(t7, p.a1_mount_z, t6 * p.a1_mount_x));
+    let t37 = mul_add(t9, p.a1_mount_z, mul_add(p.a1_mount_y, t0, t8 * p.a1_mount_x));
+    let t38 = mul_add(s_a1_q1, -t1, t6 * c_a1_q1);
+    let t39 = mul_add(c_a1_q1, -t1, -t6 * s_a1_q1);
+    let t40 = mul_add(s_a1_q1, t0, t8 * c_a1_q1);
+    let t41 = mul_add(t8, -s_a1_q1, c_a1_q1 * t0);
+    let t42 = mul_add(t7, s_a1_q2, c_a1_q2 * t38);
+    let t43 = p.a1_q3_origin_x * t42;
+    let t44 = mul_add(s_a1_q2, -t38, t7 * c_a1_q2);
+    let t45 = mul_add(t9, s_a1_q2, c_a1_q2 * t40);
+    let t46 = p.a1_q3_origin_x * t45;
+    let t47 = mul_add(s_a1_q2, -t40, t9 * c_a1_q2);
+    let t48 = mul_add(s_a1_q3, t44, c_a1_q3 * t42);
+    let t49 = mul_add(s_a1_q3, -t42, c_a1_q3 * t44);
+    let t50 = p.a1_q5_origin_z * t49;
+    let t51 = mul_add(s_a1_q3, t47, c_a1_q3 * t45);
+    let t52 = mul_add(s_a1_q3, -t45, c_a1_q3 * t47);
+    let t53 = p.a1_q5_origin_z * t52;
+    let t54 = mul_add(p.a1_q4_origin_z, -t39, p.a1_q4_origin_x * t48);
+    let t55 = mul_add(p.a1_q4_origin_z, -t41, p.a1_q4_origin_x * t51);
+    let t56 = mul_add(p.a2_mount_y, -t1, mul_add(t7, p.a2_mount_z, t6 * p.a2_mount_x));
+    let t57 = mul_add(t9, p.a2_mount_z, mul_add(p.a2_mount_y, t0, t8 * p.a2_mount_x));
+    let t58 = mul_add(s_a2_q1, -t1, t6 * c_a2_q1);
+    let t59 = mul_add(c_a2_q1, -t1, -t6 * s_a2_q1);
+    let t60 = mul_add(s_a2_q1, t0, t8 * c_a2_q1);
+    let t61 = mul_add(t8, -s_a2_q1, c_a2_q1 * t0);
+    let t62 = mul_add(t7, s_a2_q2, c_a2_q2 * t58);
+    let t63 = p.a2_q3_origin_x * t62;
+    let t64 = mul_add(s_a2_q2, -t58, t7 * c_a2_q2);
+    let t65 = mul_add(t9, s_a2_q2, c_a2_q2 * t60);
+    let t66 = p.a2_q3_origin_x * t65;
+    let t67 = mul_add(s_a2_q2, -t60, t9 * c_a2_q2);
+    let t68 = mul_add(s_a2_q3, t64, c_a2_q3 * t62);
+    let t69 = mul_add(s_a2_q3, -t62, c_a2_q3 * t64);
+    let t70 = p.a2_q5_origin_z * t69;
+    let t71 = mul_add(s_a2_q3, t67, c_a2_q3 * t65);
+    let t72 = mul_add(s_a2_q3, -t65, c_a2_q3 * t67);
+    let t73 = p.a2_q5_origin_z * t72;
+    let t74 = mul_add(p.a2_q4_origin_z, -t59, p.a2_q4_origin_x * t68);
+    let t75 = mul_add(p.a2_q4_origin_z, -t61, p.a2_q4_origin_x * t71);
+    let t76 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
+    velocity[2][3] = t76;
+    let t77 = mul_add(pitch_dot, t0, s_yaw * roll_dot);
+    velocity[2][4] = t77;
+    let t78 = mul_add(s_roll, pitch_dot, yaw_dot);
+    velocity[2][5] = t78;
+    let t79 = mul_add(t7, a1_q1_dot, t76);
+    let t80 = mul_add(t9, a1_q1_dot, t77);
+    let t81 = mul_add(a1_q1_dot, t4, t78);
+    let t82 = mul_add(a1_q2_dot, -t39, t79);
+    let t83 = mul_add(a1_q2_dot, -t41, t80);
+    let t84 = mul_add(t12, -a1_q2_dot, t81);
+    let t85 = mul_add(a1_q3_dot, -t39, t82);
+    let t86 = mul_add(a1_q3_dot, -t41, t83);
+    let t87 = mul_add(t12, -a1_q3_dot, t84);
+    let t88 = mul_add(a1_q4_dot, t49, t85);
     velocity[0][3] = mul_add(
         a1_q6_dot,
-        mul_add(
-            0.00000000000000006123233995736766,
-            t73,
-            mul_add(
-                0.00000000000000006123233995736766 * c_a1_q5,
-                t65,
-                mul_add(
-                    s_a1_q5,
-                    -mul_add(
-                        s_a1_q4,
-                        -t55,
-                        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t62, c_a1_q4 * t61),
-                    ),
-                    c_a1_q5 * t66,
-                ),
-            ),
-        ),
-        mul_add(a1_q5_dot, t73, t115),
+        mul_add(s_a1_q5, -mul_add(s_a1_q4, t39, c_a1_q4 * t48), c_a1_q5 * t49),
+        mul_add(a1_q5_dot, -mul_add(s_a1_q4, -t48, c_a1_q4 * t39), t88),
     );
-    let t116 = mul_add(a1_q4_dot, t69, t113);
-    velocity[0][2] = ((((z_dot + mul_add(t45, -t104, t46 * t103)) + mul_add(t107, -t13, t106 * t14))
-                + mul_add(t110, -t52, t109 * t57))
-            + mul_add(t71, -t113, t72 * t112))
-        + mul_add(t116, -t67, t115 * t70);
+    let t89 = mul_add(a1_q4_dot, t52, t86);
+    velocity[0][2] = ((((z_dot + mul_add(t36, -t77, t37 * t76)) + mul_add(t80, -t13, t79 * t14))
+                + mul_add(t83, -t43, t82 * t46))
+            + mul_add(t54, -t86, t55 * t85))
+        + mul_add(t89, -t50, t88 * t53);
     velocity[0][4] = mul_add(
         a1_q6_dot,
-        mul_add(
-            0.00000000000000006123233995736766,
-            t74,
-            mul_add(
-                0.00000000000000006123233995736766 * c_a1_q5,
-                t68,
-                mul_add(
-                    s_a1_q5,
-                    -mul_add(
-                        s_a1_q4,
-                        -t60,
-                        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t64, c_a1_q4 * t63),
-                    ),
-                    c_a1_q5 * t69,
-                ),
-            ),
-        ),
-        mul_add(a1_q5_dot, t74, t116),
+        mul_add(s_a1_q5, -mul_add(s_a1_q4, t41, c_a1_q4 * t51), c_a1_q5 * t52),
+        mul_add(a1_q5_dot, -mul_add(s_a1_q4, -t51, c_a1_q4 * t41), t89),
     );
-    let t117 = mul_add(a1_q4_dot, t24, t114);
-    velocity[0][0] = ((((x_dot + mul_add(t46, -t105, t10 * t104)) + mul_add(t108, -t14, t19 * t107))
-                + mul_add(t111, -t57, t110 * t20))
-            + mul_add(t72, -t114, t25 * t113))
-        + mul_add(t117, -t70, t116 * t26);
-    velocity[0][1] = ((((y_dot + mul_add(t10, -t103, t45 * t105)) + mul_add(t19, -t106, t108 * t13))
-                + mul_add(t109, -t20, t111 * t52))
-            + mul_add(t25, -t112, t71 * t114))
-        + mul_add(t115, -t26, t117 * t67);
+    let t90 = mul_add(t20, a1_q4_dot, t87);
+    velocity[0][0] = ((((x_dot + mul_add(t37, -t78, t10 * t77)) + mul_add(t81, -t14, t17 * t80))
+                + mul_add(t84, -t46, t83 * t18))
+            + mul_add(t55, -t87, t21 * t86))
+        + mul_add(t90, -t53, t89 * t22);
+    velocity[0][1] = ((((y_dot + mul_add(t10, -t76, t36 * t78)) + mul_add(t17, -t79, t81 * t13))
+                + mul_add(t82, -t18, t84 * t43))
+            + mul_add(t21, -t85, t54 * t87))
+        + mul_add(t88, -t22, t90 * t50);
     velocity[0][5] = mul_add(
+        mul_add(mul_add(t12, s_a1_q4, t19 * c_a1_q4), -s_a1_q5, t20 * c_a1_q5),
         a1_q6_dot,
-        mul_add(
-            0.00000000000000006123233995736766,
-            t27,
-            mul_add(
-                0.00000000000000006123233995736766 * t23,
-                c_a1_q5,
-                mul_add(
-                    mul_add(
-                        t18,
-                        -s_a1_q4,
-                        mul_add(0.00000000000000006123233995736766 * t22, s_a1_q4, t21 * c_a1_q4),
-                    ),
-                    -s_a1_q5,
-                    t24 * c_a1_q5,
-                ),
-            ),
-        ),
-        mul_add(a1_q5_dot, t27, t117),
+        mul_add(mul_add(t19, -s_a1_q4, t12 * c_a1_q4), -a1_q5_dot, t90),
     );
-    let t118 = mul_add(t7, a2_q1_dot, t103);
-    let t119 = mul_add(t9, a2_q1_dot, t104);
-    let t120 = mul_add(a2_q1_dot, t4, t105);
-    let t121 = mul_add(a2_q2_dot, t84, t118);
-    let t122 = mul_add(a2_q2_dot, t88, t119);
-    let t123 = mul_add(a2_q2_dot, t35, t120);
-    let t124 = mul_add(a2_q3_dot, t84, t121);
-    let t125 = mul_add(a2_q3_dot, t88, t122);
-    let t126 = mul_add(t35, a2_q3_dot, t123);
-    let t127 = mul_add(a2_q4_dot, t94, t124);
+    let t91 = mul_add(t7, a2_q1_dot, t76);
+    let t92 = mul_add(t9, a2_q1_dot, t77);
+    let t93 = mul_add(a2_q1_dot, t4, t78);
+    let t94 = mul_add(a2_q2_dot, -t59, t91);
+    let t95 = mul_add(a2_q2_dot, -t61, t92);
+    let t96 = mul_add(t25, -a2_q2_dot, t93);
+    let t97 = mul_add(a2_q3_dot, -t59, t94);
+    let t98 = mul_add(a2_q3_dot, -t61, t95);
+    let t99 = mul_add(t25, -a2_q3_dot, t96);
+    let t100 = mul_add(a2_q4_dot, t69, t97);
     velocity[1][3] = mul_add(
         a2_q6_dot,
-        mul_add(
-            0.00000000000000006123233995736766,
-            t101,
-            mul_add(
-                0.00000000000000006123233995736766 * c_a2_q5,
-                t93,
-                mul_add(
-                    s_a2_q5,
-                    -mul_add(
-                        s_a2_q4,
-                        -t84,
-                        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t90, c_a2_q4 * t89),
-                    ),
-                    c_a2_q5 * t94,
-                ),
-            ),
-        ),
-        mul_add(a2_q5_dot, t101, t127),
+        mul_add(s_a2_q5, -mul_add(s_a2_q4, t59, c_a2_q4 * t68), c_a2_q5 * t69),
+        mul_add(a2_q5_dot, -mul_add(s_a2_q4, -t68, c_a2_q4 * t59), t100),
     );
-    let t128 = mul_add(a2_q4_dot, t97, t125);
-    velocity[1][2] = ((((z_dot + mul_add(t75, -t104, t76 * t103)) + mul_add(t119, -t31, t118 * t32))
-                + mul_add(t122, -t82, t121 * t86))
-            + mul_add(t99, -t125, t100 * t124))
-        + mul_add(t128, -t95, t127 * t98);
+    let t101 = mul_add(a2_q4_dot, t72, t98);
+    velocity[1][2] = ((((z_dot + mul_add(t56, -t77, t57 * t76)) + mul_add(t92, -t26, t91 * t27))
+                + mul_add(t95, -t63, t94 * t66))
+            + mul_add(t74, -t98, t75 * t97))
+        + mul_add(t101, -t70, t100 * t73);
     velocity[1][4] = mul_add(
         a2_q6_dot,
-        mul_add(
-            0.00000000000000006123233995736766,
-            t102,
-            mul_add(
-                0.00000000000000006123233995736766 * c_a2_q5,
-                t96,
-                mul_add(
-                    s_a2_q5,
-                    -mul_add(
-                        s_a2_q4,
-                        -t88,
-                        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t92, c_a2_q4 * t91),
-                    ),
-                    c_a2_q5 * t97,
-                ),
-            ),
-        ),
-        mul_add(a2_q5_dot, t102, t128),
+        mul_add(s_a2_q5, -mul_add(s_a2_q4, t61, c_a2_q4 * t71), c_a2_q5 * t72),
+        mul_add(a2_q5_dot, -mul_add(s_a2_q4, -t71, c_a2_q4 * t61), t101),
     );
-    let t129 = mul_add(a2_q4_dot, t41, t126);
-    velocity[1][0] = ((((x_dot + mul_add(t76, -t105, t28 * t104)) + mul_add(t120, -t32, t36 * t119))
-                + mul_add(t123, -t86, t122 * t37))
-            + mul_add(t100, -t126, t42 * t125))
-        + mul_add(t129, -t98, t128 * t43);
-    velocity[1][1] = ((((y_dot + mul_add(t28, -t103, t75 * t105)) + mul_add(t36, -t118, t120 * t31))
-                + mul_add(t121, -t37, t123 * t82))
-            + mul_add(t42, -t124, t99 * t126))
-        + mul_add(t127, -t43, t129 * t95);
+    let t102 = mul_add(t33, a2_q4_dot, t99);
+    velocity[1][0] = ((((x_dot + mul_add(t57, -t78, t23 * t77)) + mul_add(t93, -t27, t30 * t92))
+                + mul_add(t96, -t66, t95 * t31))
+            + mul_add(t75, -t99, t34 * t98))
+        + mul_add(t102, -t73, t101 * t35);
+    velocity[1][1] = ((((y_dot + mul_add(t23, -t76, t56 * t78)) + mul_add(t30, -t91, t93 * t26))
+                + mul_add(t94, -t31, t96 * t63))
+            + mul_add(t34, -t97, t74 * t99))
+        + mul_add(t100, -t35, t102 * t70);
     velocity[1][5] = mul_add(
+        mul_add(mul_add(t25, s_a2_q4, t32 * c_a2_q4), -s_a2_q5, t33 * c_a2_q5),
         a2_q6_dot,
-        mul_add(
-            0.00000000000000006123233995736766,
-            t44,
-            mul_add(
-                0.00000000000000006123233995736766 * t40,
-                c_a2_q5,
-                mul_add(
-                    mul_add(
-                        t35,
-                        -s_a2_q4,
-                        mul_add(0.00000000000000006123233995736766 * t39, s_a2_q4, t38 * c_a2_q4),
-                    ),
-                    -s_a2_q5,
-                    t41 * c_a2_q5,
-                ),
-            ),
-        ),
-        mul_add(a2_q5_dot, t44, t129),
+        mul_add(mul_add(t32, -s_a2_q4, t25 * c_a2_q4), -a2_q5_dot, t102),
     );
 }
 
@@ -1600,438 +996,243 @@ pub fn frame_bias_accelerations(
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
     let t16 = mul_add(c_a1_q1, -t8, s_roll * s_a1_q1);
     let t17 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t8);
-    let t18 = t10 * p.a1_q2_origin_z;
-    let t19 = t12 * p.a1_q2_origin_z;
+    let t18 = t17 * a1_q2_dot;
+    let t19 = t10 * p.a1_q2_origin_z;
+    let t20 = t12 * p.a1_q2_origin_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t20 = mul_add(
-        0.00000000000000006123233995736766 * t17,
-        s_a1_q2,
-        mul_add(s_a1_q2, t7, t16 * c_a1_q2),
-    );
-    let t21 = mul_add(
-        0.00000000000000006123233995736766 * t17,
-        c_a1_q2,
-        mul_add(t16, -s_a1_q2, c_a1_q2 * t7),
-    );
-    let t22 = 0.00000000000000006123233995736766 * t7;
-    let t23 = t22 - t17;
-    let t24 = a1_q2_dot * t23;
-    let t25 = p.a1_q2_origin_z * t7;
-    let t26 = t23 * a1_q3_dot;
-    let t27 = t20 * p.a1_q3_origin_x;
+    let t21 = mul_add(s_a1_q2, t7, t16 * c_a1_q2);
+    let t22 = mul_add(t16, -s_a1_q2, c_a1_q2 * t7);
+    let t23 = p.a1_q2_origin_z * t7;
+    let t24 = t17 * a1_q3_dot;
+    let t25 = t21 * p.a1_q3_origin_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t28 = mul_add(t21, s_a1_q3, t20 * c_a1_q3);
-    let t29 = mul_add(t20, -s_a1_q3, t21 * c_a1_q3);
+    let t26 = mul_add(t22, s_a1_q3, t21 * c_a1_q3);
+    let t27 = mul_add(t21, -s_a1_q3, t22 * c_a1_q3);
+    let t28 = t27 * a1_q4_dot;
     let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-    let t30 = mul_add(
-        t23,
-        -c_a1_q4,
-        mul_add(0.00000000000000006123233995736766 * t29, c_a1_q4, -t28 * s_a1_q4),
-    );
-    let t31 = mul_add(0.00000000000000006123233995736766, t23, t29);
-    let t32 = a1_q4_dot * t31;
-    let t33 = mul_add(t23, p.a1_q4_origin_z, t28 * p.a1_q4_origin_x);
-    let t34 = t31 * p.a1_q5_origin_z;
+    let t29 = mul_add(t17, -p.a1_q4_origin_z, t26 * p.a1_q4_origin_x);
+    let t30 = mul_add(t26, -s_a1_q4, t17 * c_a1_q4) * a1_q5_dot;
+    let t31 = t27 * p.a1_q5_origin_z;
     let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-    let t35 = mul_add(0.00000000000000006123233995736766, t31, -t30);
-    let t36 = a1_q5_dot * t35;
-    let t37 = a1_q6_dot * mul_add(
-        0.00000000000000006123233995736766,
-        t35,
-        mul_add(
-            0.00000000000000006123233995736766 * t30,
-            c_a1_q5,
-            mul_add(
-                mul_add(
-                    t23,
-                    -s_a1_q4,
-                    mul_add(0.00000000000000006123233995736766 * t29, s_a1_q4, t28 * c_a1_q4),
-                ),
-                -s_a1_q5,
-                t31 * c_a1_q5,
-            ),
-        ),
-    );
-    let t38 = mul_add(p.a2_mount_x, -t8, mul_add(p.a2_mount_z, t7, s_roll * p.a2_mount_y));
-    let t39 = t10 * a2_q1_dot;
-    let t40 = t12 * a2_q1_dot;
+    let t32 = mul_add(mul_add(t17, s_a1_q4, t26 * c_a1_q4), -s_a1_q5, t27 * c_a1_q5) * a1_q6_dot;
+    let t33 = mul_add(p.a2_mount_x, -t8, mul_add(p.a2_mount_z, t7, s_roll * p.a2_mount_y));
+    let t34 = t10 * a2_q1_dot;
+    let t35 = t12 * a2_q1_dot;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t41 = mul_add(c_a2_q1, -t8, s_roll * s_a2_q1);
-    let t42 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t8);
-    let t43 = t10 * p.a2_q2_origin_z;
-    let t44 = t12 * p.a2_q2_origin_z;
+    let t36 = mul_add(c_a2_q1, -t8, s_roll * s_a2_q1);
+    let t37 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t8);
+    let t38 = t37 * a2_q2_dot;
+    let t39 = t10 * p.a2_q2_origin_z;
+    let t40 = t12 * p.a2_q2_origin_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t45 = mul_add(
-        0.00000000000000006123233995736766 * t42,
-        s_a2_q2,
-        mul_add(s_a2_q2, t7, t41 * c_a2_q2),
-    );
-    let t46 = mul_add(
-        0.00000000000000006123233995736766 * t42,
-        c_a2_q2,
-        mul_add(t41, -s_a2_q2, c_a2_q2 * t7),
-    );
-    let t47 = t22 - t42;
-    let t48 = a2_q2_dot * t47;
-    let t49 = p.a2_q2_origin_z * t7;
-    let t50 = t47 * a2_q3_dot;
-    let t51 = t45 * p.a2_q3_origin_x;
+    let t41 = mul_add(s_a2_q2, t7, t36 * c_a2_q2);
+    let t42 = mul_add(t36, -s_a2_q2, c_a2_q2 * t7);
+    let t43 = p.a2_q2_origin_z * t7;
+    let t44 = t37 * a2_q3_dot;
+    let t45 = t41 * p.a2_q3_origin_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t52 = mul_add(t46, s_a2_q3, t45 * c_a2_q3);
-    let t53 = mul_add(t45, -s_a2_q3, t46 * c_a2_q3);
+    let t46 = mul_add(t42, s_a2_q3, t41 * c_a2_q3);
+    let t47 = mul_add(t41, -s_a2_q3, t42 * c_a2_q3);
+    let t48 = t47 * a2_q4_dot;
     let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let t54 = mul_add(
-        t47,
-        -c_a2_q4,
-        mul_add(0.00000000000000006123233995736766 * t53, c_a2_q4, -t52 * s_a2_q4),
-    );
-    let t55 = mul_add(0.00000000000000006123233995736766, t47, t53);
-    let t56 = a2_q4_dot * t55;
-    let t57 = mul_add(t47, p.a2_q4_origin_z, t52 * p.a2_q4_origin_x);
-    let t58 = t55 * p.a2_q5_origin_z;
+    let t49 = mul_add(t37, -p.a2_q4_origin_z, t46 * p.a2_q4_origin_x);
+    let t50 = mul_add(t46, -s_a2_q4, t37 * c_a2_q4) * a2_q5_dot;
+    let t51 = t47 * p.a2_q5_origin_z;
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-    let t59 = mul_add(0.00000000000000006123233995736766, t55, -t54);
-    let t60 = a2_q5_dot * t59;
-    let t61 = a2_q6_dot * mul_add(
-        0.00000000000000006123233995736766,
-        t59,
-        mul_add(
-            0.00000000000000006123233995736766 * t54,
-            c_a2_q5,
-            mul_add(
-                mul_add(
-                    t47,
-                    -s_a2_q4,
-                    mul_add(0.00000000000000006123233995736766 * t53, s_a2_q4, t52 * c_a2_q4),
-                ),
-                -s_a2_q5,
-                t55 * c_a2_q5,
-            ),
-        ),
-    );
-    let t62 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
-    let t63 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
-    let t64 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
-    let t65 = mul_add(c_a1_q1, -t3, -t9 * s_a1_q1);
-    let t66 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
-    let t67 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
-    let t68 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q2,
-        t65,
-        mul_add(t10, s_a1_q2, c_a1_q2 * t64),
-    );
-    let t69 = p.a1_q3_origin_x * t68;
-    let t70 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t65,
-        mul_add(s_a1_q2, -t64, t10 * c_a1_q2),
-    );
-    let t71 = 0.00000000000000006123233995736766 * t10;
-    let t72 = t71 - t65;
-    let t73 = a1_q2_dot * t72;
-    let t74 = a1_q3_dot * t72;
-    let t75 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q2,
-        t67,
-        mul_add(t12, s_a1_q2, c_a1_q2 * t66),
-    );
-    let t76 = p.a1_q3_origin_x * t75;
-    let t77 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t67,
-        mul_add(s_a1_q2, -t66, t12 * c_a1_q2),
-    );
-    let t78 = 0.00000000000000006123233995736766 * t12;
-    let t79 = t78 - t67;
-    let t80 = a1_q2_dot * t79;
-    let t81 = a1_q3_dot * t79;
-    let t82 = mul_add(s_a1_q3, t70, c_a1_q3 * t68);
-    let t83 = mul_add(s_a1_q3, -t68, c_a1_q3 * t70);
-    let t84 = mul_add(s_a1_q3, t77, c_a1_q3 * t75);
-    let t85 = mul_add(s_a1_q3, -t75, c_a1_q3 * t77);
-    let t86 = mul_add(
-        c_a1_q4,
-        -t72,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t83, -s_a1_q4 * t82),
-    );
-    let t87 = mul_add(0.00000000000000006123233995736766, t72, t83);
-    let t88 = p.a1_q5_origin_z * t87;
-    let t89 = a1_q4_dot * t87;
-    let t90 = mul_add(
-        c_a1_q4,
-        -t79,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t85, -s_a1_q4 * t84),
-    );
-    let t91 = mul_add(0.00000000000000006123233995736766, t79, t85);
-    let t92 = p.a1_q5_origin_z * t91;
-    let t93 = a1_q4_dot * t91;
-    let t94 = mul_add(p.a1_q4_origin_z, t72, p.a1_q4_origin_x * t82);
-    let t95 = mul_add(p.a1_q4_origin_z, t79, p.a1_q4_origin_x * t84);
-    let t96 = mul_add(0.00000000000000006123233995736766, t87, -t86);
-    let t97 = a1_q5_dot * t96;
-    let t98 = mul_add(0.00000000000000006123233995736766, t91, -t90);
-    let t99 = a1_q5_dot * t98;
-    let t100 = a1_q6_dot * mul_add(
-        0.00000000000000006123233995736766,
-        t96,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t86,
-            mul_add(
-                s_a1_q5,
-                -mul_add(
-                    s_a1_q4,
-                    -t72,
-                    mul_add(0.00000000000000006123233995736766 * s_a1_q4, t83, c_a1_q4 * t82),
-                ),
-                c_a1_q5 * t87,
-            ),
-        ),
-    );
-    let t101 = a1_q6_dot * mul_add(
-        0.00000000000000006123233995736766,
-        t98,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t90,
-            mul_add(
-                s_a1_q5,
-                -mul_add(
-                    s_a1_q4,
-                    -t79,
-                    mul_add(0.00000000000000006123233995736766 * s_a1_q4, t85, c_a1_q4 * t84),
-                ),
-                c_a1_q5 * t91,
-            ),
-        ),
-    );
-    let t102 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
-    let t103 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
-    let t104 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
-    let t105 = mul_add(c_a2_q1, -t3, -t9 * s_a2_q1);
-    let t106 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
-    let t107 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
-    let t108 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t105,
-        mul_add(t10, s_a2_q2, c_a2_q2 * t104),
-    );
-    let t109 = p.a2_q3_origin_x * t108;
-    let t110 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t105,
-        mul_add(s_a2_q2, -t104, t10 * c_a2_q2),
-    );
-    let t111 = t71 - t105;
-    let t112 = a2_q2_dot * t111;
-    let t113 = a2_q3_dot * t111;
-    let t114 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t107,
-        mul_add(t12, s_a2_q2, c_a2_q2 * t106),
-    );
-    let t115 = p.a2_q3_origin_x * t114;
-    let t116 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t107,
-        mul_add(s_a2_q2, -t106, t12 * c_a2_q2),
-    );
-    let t117 = t78 - t107;
-    let t118 = a2_q2_dot * t117;
-    let t119 = a2_q3_dot * t117;
-    let t120 = mul_add(s_a2_q3, t110, c_a2_q3 * t108);
-    let t121 = mul_add(s_a2_q3, -t108, c_a2_q3 * t110);
-    let t122 = mul_add(s_a2_q3, t116, c_a2_q3 * t114);
-    let t123 = mul_add(s_a2_q3, -t114, c_a2_q3 * t116);
-    let t124 = mul_add(
-        c_a2_q4,
-        -t111,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t121, -s_a2_q4 * t120),
-    );
-    let t125 = mul_add(0.00000000000000006123233995736766, t111, t121);
-    let t126 = p.a2_q5_origin_z * t125;
-    let t127 = a2_q4_dot * t125;
-    let t128 = mul_add(
-        c_a2_q4,
-        -t117,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t123, -s_a2_q4 * t122),
-    );
-    let t129 = mul_add(0.00000000000000006123233995736766, t117, t123);
-    let t130 = p.a2_q5_origin_z * t129;
-    let t131 = a2_q4_dot * t129;
-    let t132 = mul_add(p.a2_q4_origin_z, t111, p.a2_q4_origin_x * t120);
-    let t133 = mul_add(p.a2_q4_origin_z, t117, p.a2_q4_origin_x * t122);
-    let t134 = mul_add(0.00000000000000006123233995736766, t125, -t124);
-    let t135 = a2_q5_dot * t134;
-    let t136 = mul_add(0.00000000000000006123233995736766, t129, -t128);
-    let t137 = a2_q5_dot * t136;
-    let t138 = a2_q6_dot * mul_add(
-        0.00000000000000006123233995736766,
-        t134,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t124,
-            mul_add(
-                s_a2_q5,
-                -mul_add(
-                    s_a2_q4,
-                    -t111,
-                    mul_add(0.00000000000000006123233995736766 * s_a2_q4, t121, c_a2_q4 * t120),
-                ),
-                c_a2_q5 * t125,
-            ),
-        ),
-    );
-    let t139 = a2_q6_dot * mul_add(
-        0.00000000000000006123233995736766,
-        t136,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t128,
-            mul_add(
-                s_a2_q5,
-                -mul_add(
-                    s_a2_q4,
-                    -t117,
-                    mul_add(0.00000000000000006123233995736766 * s_a2_q4, t123, c_a2_q4 * t122),
-                ),
-                c_a2_q5 * t129,
-            ),
-        ),
-    );
-    let t140 = pitch_dot * t2;
-    let t141 = pitch_dot * t3;
-    let t142 = mul_add(t141, t1, t140 * t0);
-    bias[2][5] = t142;
-    let t143 = t0 - t141;
-    let t144 = t1 + t140;
-    let t145 = yaw_dot + t6;
-    let t146 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t140, t1 * t6));
-    bias[2][3] = t146;
-    let t147 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t141, -t0 * t6));
-    bias[2][4] = t147;
-    let t148 = mul_add(t63, -t145, t13 * t144);
-    let t149 = mul_add(t13, -t143, t62 * t145);
-    let t150 = mul_add(t62, -t144, t63 * t143);
-    let t151 = a1_q1_dot * t7;
-    let t152 = t143 + t14;
-    let t153 = t144 + t15;
-    let t154 = t145 + t151;
-    let t155 = t146 + mul_add(t145, -t15, t144 * t151);
-    let t156 = t147 + mul_add(t143, -t151, t145 * t14);
-    let t157 = t142 + mul_add(t144, -t14, t143 * t15);
-    let t158 = mul_add(t154, -t19, t25 * t153);
-    let t159 = mul_add(t25, -t152, t154 * t18);
-    let t160 = mul_add(t153, -t18, t152 * t19);
-    let t161 = t152 + t73;
-    let t162 = t153 + t80;
-    let t163 = t154 + t24;
-    let t164 = t155 + mul_add(t154, -t80, t153 * t24);
-    let t165 = t156 + mul_add(t152, -t24, t154 * t73);
-    let t166 = t157 + mul_add(t153, -t73, t152 * t80);
-    let t167 = mul_add(t163, -t76, t162 * t27);
-    let t168 = mul_add(t161, -t27, t163 * t69);
-    let t169 = mul_add(t162, -t69, t161 * t76);
-    let t170 = t161 + t74;
-    let t171 = t162 + t81;
-    let t172 = t163 + t26;
-    let t173 = t164 + mul_add(t163, -t81, t162 * t26);
-    let t174 = t165 + mul_add(t161, -t26, t163 * t74);
-    let t175 = t166 + mul_add(t162, -t74, t161 * t81);
-    let t176 = mul_add(t95, -t172, t33 * t171);
-    let t177 = mul_add(t33, -t170, t94 * t172);
-    let t178 = mul_add(t94, -t171, t95 * t170);
-    let t179 = t170 + t89;
-    let t180 = t171 + t93;
-    let t181 = t172 + t32;
-    let t182 = t173 + mul_add(t172, -t93, t171 * t32);
-    let t183 = t174 + mul_add(t170, -t32, t172 * t89);
-    let t184 = t175 + mul_add(t171, -t89, t170 * t93);
-    let t185 = mul_add(t181, -t92, t180 * t34);
-    let t186 = mul_add(t179, -t34, t181 * t88);
-    bias[0][2] = ((((mul_add(t62, -t147, t63 * t146) + mul_add(t144, -t148, t143 * t149))
-                    + (mul_add(t156, -t18, t155 * t19) + mul_add(t153, -t158, t152 * t159)))
-                + (mul_add(t165, -t69, t164 * t76) + mul_add(t162, -t167, t161 * t168)))
-            + (mul_add(t94, -t174, t95 * t173) + mul_add(t171, -t176, t170 * t177)))
-        + (mul_add(t183, -t88, t182 * t92) + mul_add(t180, -t185, t179 * t186));
-    let t187 = mul_add(t180, -t88, t179 * t92);
-    bias[0][0] = ((((mul_add(t63, -t142, t13 * t147) + mul_add(t145, -t149, t144 * t150))
-                    + (mul_add(t157, -t19, t25 * t156) + mul_add(t154, -t159, t153 * t160)))
-                + (mul_add(t166, -t76, t165 * t27) + mul_add(t163, -t168, t162 * t169)))
-            + (mul_add(t95, -t175, t33 * t174) + mul_add(t172, -t177, t171 * t178)))
-        + (mul_add(t184, -t92, t183 * t34) + mul_add(t181, -t186, t180 * t187));
-    bias[0][1] = ((((mul_add(t13, -t146, t62 * t142) + mul_add(t143, -t150, t145 * t148))
-                    + (mul_add(t25, -t155, t157 * t18) + mul_add(t152, -t160, t154 * t158)))
-                + (mul_add(t164, -t27, t166 * t69) + mul_add(t161, -t169, t163 * t167)))
-            + (mul_add(t33, -t173, t94 * t175) + mul_add(t170, -t178, t172 * t176)))
-        + (mul_add(t182, -t34, t184 * t88) + mul_add(t179, -t187, t181 * t185));
-    let t188 = t179 + t97;
-    let t189 = t180 + t99;
-    bias[0][5] = (t184 + mul_add(t180, -t97, t179 * t99)) + mul_add(t189, -t100, t188 * t101);
-    let t190 = t181 + t36;
-    bias[0][3] = (t182 + mul_add(t181, -t99, t180 * t36)) + mul_add(t190, -t101, t189 * t37);
-    bias[0][4] = (t183 + mul_add(t179, -t36, t181 * t97)) + mul_add(t188, -t37, t190 * t100);
-    let t191 = mul_add(t103, -t145, t38 * t144);
-    let t192 = mul_add(t38, -t143, t102 * t145);
-    let t193 = mul_add(t102, -t144, t103 * t143);
-    let t194 = a2_q1_dot * t7;
-    let t195 = t143 + t39;
-    let t196 = t144 + t40;
-    let t197 = t145 + t194;
-    let t198 = t146 + mul_add(t145, -t40, t144 * t194);
-    let t199 = t147 + mul_add(t143, -t194, t145 * t39);
-    let t200 = t142 + mul_add(t144, -t39, t143 * t40);
-    let t201 = mul_add(t197, -t44, t49 * t196);
-    let t202 = mul_add(t49, -t195, t197 * t43);
-    let t203 = mul_add(t196, -t43, t195 * t44);
-    let t204 = t195 + t112;
-    let t205 = t196 + t118;
-    let t206 = t197 + t48;
-    let t207 = t198 + mul_add(t197, -t118, t196 * t48);
-    let t208 = t199 + mul_add(t195, -t48, t197 * t112);
-    let t209 = t200 + mul_add(t196, -t112, t195 * t118);
-    let t210 = mul_add(t206, -t115, t205 * t51);
-    let t211 = mul_add(t204, -t51, t206 * t109);
-    let t212 = mul_add(t205, -t109, t204 * t115);
-    let t213 = t204 + t113;
-    let t214 = t205 + t119;
-    let t215 = t206 + t50;
-    let t216 = t207 + mul_add(t206, -t119, t205 * t50);
-    let t217 = t208 + mul_add(t204, -t50, t206 * t113);
-    let t218 = t209 + mul_add(t205, -t113, t204 * t119);
-    let t219 = mul_add(t133, -t215, t57 * t214);
-    let t220 = mul_add(t57, -t213, t132 * t215);
-    let t221 = mul_add(t132, -t214, t133 * t213);
-    let t222 = t213 + t127;
-    let t223 = t214 + t131;
-    let t224 = t215 + t56;
-    let t225 = t216 + mul_add(t215, -t131, t214 * t56);
-    let t226 = t217 + mul_add(t213, -t56, t215 * t127);
-    let t227 = t218 + mul_add(t214, -t127, t213 * t131);
-    let t228 = mul_add(t224, -t130, t223 * t58);
-    let t229 = mul_add(t222, -t58, t224 * t126);
-    bias[1][2] = ((((mul_add(t102, -t147, t103 * t146) + mul_add(t144, -t191, t143 * t192))
-                    + (mul_add(t199, -t43, t198 * t44) + mul_add(t196, -t201, t195 * t202)))
-                + (mul_add(t208, -t109, t207 * t115) + mul_add(t205, -t210, t204 * t211)))
-            + (mul_add(t132, -t217, t133 * t216) + mul_add(t214, -t219, t213 * t220)))
-        + (mul_add(t226, -t126, t225 * t130) + mul_add(t223, -t228, t222 * t229));
-    let t230 = mul_add(t223, -t126, t222 * t130);
-    bias[1][0] = ((((mul_add(t103, -t142, t38 * t147) + mul_add(t145, -t192, t144 * t193))
-                    + (mul_add(t200, -t44, t49 * t199) + mul_add(t197, -t202, t196 * t203)))
-                + (mul_add(t209, -t115, t208 * t51) + mul_add(t206, -t211, t205 * t212)))
-            + (mul_add(t133, -t218, t57 * t217) + mul_add(t215, -t220, t214 * t221)))
-        + (mul_add(t227, -t130, t226 * t58) + mul_add(t224, -t229, t223 * t230));
-    bias[1][1] = ((((mul_add(t38, -t146, t102 * t142) + mul_add(t143, -t193, t145 * t191))
-                    + (mul_add(t49, -t198, t200 * t43) + mul_add(t195, -t203, t197 * t201)))
-                + (mul_add(t207, -t51, t209 * t109) + mul_add(t204, -t212, t206 * t210)))
-            + (mul_add(t57, -t216, t132 * t218) + mul_add(t213, -t221, t215 * t219)))
-        + (mul_add(t225, -t58, t227 * t126) + mul_add(t222, -t230, t224 * t228));
-    let t231 = t222 + t135;
-    let t232 = t223 + t137;
-    bias[1][5] = (t227 + mul_add(t223, -t135, t222 * t137)) + mul_add(t232, -t138, t231 * t139);
-    let t233 = t224 + t60;
-    bias[1][3] = (t225 + mul_add(t224, -t137, t223 * t60)) + mul_add(t233, -t139, t232 * t61);
-    bias[1][4] = (t226 + mul_add(t222, -t60, t224 * t135)) + mul_add(t231, -t61, t233 * t138);
+    let t52 = mul_add(mul_add(t37, s_a2_q4, t46 * c_a2_q4), -s_a2_q5, t47 * c_a2_q5) * a2_q6_dot;
+    let t53 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
+    let t54 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
+    let t55 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
+    let t56 = mul_add(c_a1_q1, -t3, -t9 * s_a1_q1);
+    let t57 = a1_q2_dot * t56;
+    let t58 = a1_q3_dot * t56;
+    let t59 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
+    let t60 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
+    let t61 = a1_q2_dot * t60;
+    let t62 = a1_q3_dot * t60;
+    let t63 = mul_add(t10, s_a1_q2, c_a1_q2 * t55);
+    let t64 = p.a1_q3_origin_x * t63;
+    let t65 = mul_add(s_a1_q2, -t55, t10 * c_a1_q2);
+    let t66 = mul_add(t12, s_a1_q2, c_a1_q2 * t59);
+    let t67 = p.a1_q3_origin_x * t66;
+    let t68 = mul_add(s_a1_q2, -t59, t12 * c_a1_q2);
+    let t69 = mul_add(s_a1_q3, t65, c_a1_q3 * t63);
+    let t70 = mul_add(s_a1_q3, -t63, c_a1_q3 * t65);
+    let t71 = p.a1_q5_origin_z * t70;
+    let t72 = a1_q4_dot * t70;
+    let t73 = mul_add(s_a1_q3, t68, c_a1_q3 * t66);
+    let t74 = mul_add(s_a1_q3, -t66, c_a1_q3 * t68);
+    let t75 = p.a1_q5_origin_z * t74;
+    let t76 = a1_q4_dot * t74;
+    let t77 = a1_q5_dot * mul_add(s_a1_q4, -t69, c_a1_q4 * t56);
+    let t78 = a1_q5_dot * mul_add(s_a1_q4, -t73, c_a1_q4 * t60);
+    let t79 = mul_add(p.a1_q4_origin_z, -t56, p.a1_q4_origin_x * t69);
+    let t80 = mul_add(p.a1_q4_origin_z, -t60, p.a1_q4_origin_x * t73);
+    let t81 = a1_q6_dot * mul_add(s_a1_q5, -mul_add(s_a1_q4, t56, c_a1_q4 * t69), c_a1_q5 * t70);
+    let t82 = a1_q6_dot * mul_add(s_a1_q5, -mul_add(s_a1_q4, t60, c_a1_q4 * t73), c_a1_q5 * t74);
+    let t83 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
+    let t84 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
+    let t85 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
+    let t86 = mul_add(c_a2_q1, -t3, -t9 * s_a2_q1);
+    let t87 = a2_q2_dot * t86;
+    let t88 = a2_q3_dot * t86;
+    let t89 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
+    let t90 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
+    let t91 = a2_q2_dot * t90;
+    let t92 = a2_q3_dot * t90;
+    let t93 = mul_add(t10, s_a2_q2, c_a2_q2 * t85);
+    let t94 = p.a2_q3_origin_x * t93;
+    let t95 = mul_add(s_a2_q2, -t85, t10 * c_a2_q2);
+    let t96 = mul_add(t12, s_a2_q2, c_a2_q2 * t89);
+    let t97 = p.a2_q3_origin_x * t96;
+    let t98 = mul_add(s_a2_q2, -t89, t12 * c_a2_q2);
+    let t99 = mul_add(s_a2_q3, t95, c_a2_q3 * t93);
+    let t100 = mul_add(s_a2_q3, -t93, c_a2_q3 * t95);
+    let t101 = p.a2_q5_origin_z * t100;
+    let t102 = a2_q4_dot * t100;
+    let t103 = mul_add(s_a2_q3, t98, c_a2_q3 * t96);
+    let t104 = mul_add(s_a2_q3, -t96, c_a2_q3 * t98);
+    let t105 = p.a2_q5_origin_z * t104;
+    let t106 = a2_q4_dot * t104;
+    let t107 = a2_q5_dot * mul_add(s_a2_q4, -t99, c_a2_q4 * t86);
+    let t108 = a2_q5_dot * mul_add(s_a2_q4, -t103, c_a2_q4 * t90);
+    let t109 = mul_add(p.a2_q4_origin_z, -t86, p.a2_q4_origin_x * t99);
+    let t110 = mul_add(p.a2_q4_origin_z, -t90, p.a2_q4_origin_x * t103);
+    let t111 = a2_q6_dot * mul_add(s_a2_q5, -mul_add(s_a2_q4, t86, c_a2_q4 * t99), c_a2_q5 * t100);
+    let t112 = a2_q6_dot * mul_add(s_a2_q5, -mul_add(s_a2_q4, t90, c_a2_q4 * t103), c_a2_q5 * t104);
+    let t113 = pitch_dot * t2;
+    let t114 = pitch_dot * t3;
+    let t115 = mul_add(t114, t1, t113 * t0);
+    bias[2][5] = t115;
+    let t116 = t0 - t114;
+    let t117 = t1 + t113;
+    let t118 = yaw_dot + t6;
+    let t119 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t113, t1 * t6));
+    bias[2][3] = t119;
+    let t120 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t114, -t0 * t6));
+    bias[2][4] = t120;
+    let t121 = mul_add(t54, -t118, t13 * t117);
+    let t122 = mul_add(t13, -t116, t53 * t118);
+    let t123 = mul_add(t53, -t117, t54 * t116);
+    let t124 = a1_q1_dot * t7;
+    let t125 = t116 + t14;
+    let t126 = t117 + t15;
+    let t127 = t118 + t124;
+    let t128 = t119 + mul_add(t118, -t15, t117 * t124);
+    let t129 = t120 + mul_add(t116, -t124, t118 * t14);
+    let t130 = t115 + mul_add(t117, -t14, t116 * t15);
+    let t131 = mul_add(t127, -t20, t23 * t126);
+    let t132 = mul_add(t23, -t125, t127 * t19);
+    let t133 = mul_add(t126, -t19, t125 * t20);
+    let t134 = t125 - t57;
+    let t135 = t126 - t61;
+    let t136 = t127 - t18;
+    let t137 = t128 + mul_add(t127, t61, -t126 * t18);
+    let t138 = t129 + mul_add(t125, t18, -t127 * t57);
+    let t139 = t130 + mul_add(t126, t57, -t125 * t61);
+    let t140 = mul_add(t136, -t67, t135 * t25);
+    let t141 = mul_add(t134, -t25, t136 * t64);
+    let t142 = mul_add(t135, -t64, t134 * t67);
+    let t143 = t134 - t58;
+    let t144 = t135 - t62;
+    let t145 = t136 - t24;
+    let t146 = t137 + mul_add(t136, t62, -t135 * t24);
+    let t147 = t138 + mul_add(t134, t24, -t136 * t58);
+    let t148 = t139 + mul_add(t135, t58, -t134 * t62);
+    let t149 = mul_add(t80, -t145, t29 * t144);
+    let t150 = mul_add(t29, -t143, t79 * t145);
+    let t151 = mul_add(t79, -t144, t80 * t143);
+    let t152 = t143 + t72;
+    let t153 = t144 + t76;
+    let t154 = t145 + t28;
+    let t155 = t146 + mul_add(t145, -t76, t144 * t28);
+    let t156 = t147 + mul_add(t143, -t28, t145 * t72);
+    let t157 = t148 + mul_add(t144, -t72, t143 * t76);
+    let t158 = mul_add(t154, -t75, t153 * t31);
+    let t159 = mul_add(t152, -t31, t154 * t71);
+    bias[0][2] = ((((mul_add(t53, -t120, t54 * t119) + mul_add(t117, -t121, t116 * t122))
+                    + (mul_add(t129, -t19, t128 * t20) + mul_add(t126, -t131, t125 * t132)))
+                + (mul_add(t138, -t64, t137 * t67) + mul_add(t135, -t140, t134 * t141)))
+            + (mul_add(t79, -t147, t80 * t146) + mul_add(t144, -t149, t143 * t150)))
+        + (mul_add(t156, -t71, t155 * t75) + mul_add(t153, -t158, t152 * t159));
+    let t160 = mul_add(t153, -t71, t152 * t75);
+    bias[0][0] = ((((mul_add(t54, -t115, t13 * t120) + mul_add(t118, -t122, t117 * t123))
+                    + (mul_add(t130, -t20, t23 * t129) + mul_add(t127, -t132, t126 * t133)))
+                + (mul_add(t139, -t67, t138 * t25) + mul_add(t136, -t141, t135 * t142)))
+            + (mul_add(t80, -t148, t29 * t147) + mul_add(t145, -t150, t144 * t151)))
+        + (mul_add(t157, -t75, t156 * t31) + mul_add(t154, -t159, t153 * t160));
+    bias[0][1] = ((((mul_add(t13, -t119, t53 * t115) + mul_add(t116, -t123, t118 * t121))
+                    + (mul_add(t23, -t128, t130 * t19) + mul_add(t125, -t133, t127 * t131)))
+                + (mul_add(t137, -t25, t139 * t64) + mul_add(t134, -t142, t136 * t140)))
+            + (mul_add(t29, -t146, t79 * t148) + mul_add(t143, -t151, t145 * t149)))
+        + (mul_add(t155, -t31, t157 * t71) + mul_add(t152, -t160, t154 * t158));
+    let t161 = t152 - t77;
+    let t162 = t153 - t78;
+    bias[0][5] = (t157 + mul_add(t153, t77, -t152 * t78)) + mul_add(t162, -t81, t161 * t82);
+    let t163 = t154 - t30;
+    bias[0][3] = (t155 + mul_add(t154, t78, -t153 * t30)) + mul_add(t163, -t82, t162 * t32);
+    bias[0][4] = (t156 + mul_add(t152, t30, -t154 * t77)) + mul_add(t161, -t32, t163 * t81);
+    let t164 = mul_add(t84, -t118, t33 * t117);
+    let t165 = mul_add(t33, -t116, t83 * t118);
+    let t166 = mul_add(t83, -t117, t84 * t116);
+    let t167 = a2_q1_dot * t7;
+    let t168 = t116 + t34;
+    let t169 = t117 + t35;
+    let t170 = t118 + t167;
+    let t171 = t119 + mul_add(t118, -t35, t117 * t167);
+    let t172 = t120 + mul_add(t116, -t167, t118 * t34);
+    let t173 = t115 + mul_add(t117, -t34, t116 * t35);
+    let t174 = mul_add(t170, -t40, t43 * t169);
+    let t175 = mul_add(t43, -t168, t170 * t39);
+    let t176 = mul_add(t169, -t39, t168 * t40);
+    let t177 = t168 - t87;
+    let t178 = t169 - t91;
+    let t179 = t170 - t38;
+    let t180 = t171 + mul_add(t170, t91, -t169 * t38);
+    let t181 = t172 + mul_add(t168, t38, -t170 * t87);
+    let t182 = t173 + mul_add(t169, t87, -t168 * t91);
+    let t183 = mul_add(t179, -t97, t178 * t45);
+    let t184 = mul_add(t177, -t45, t179 * t94);
+    let t185 = mul_add(t178, -t94, t177 * t97);
+    let t186 = t177 - t88;
+    let t187 = t178 - t92;
+    let t188 = t179 - t44;
+    let t189 = t180 + mul_add(t179, t92, -t178 * t44);
+    let t190 = t181 + mul_add(t177, t44, -t179 * t88);
+    let t191 = t182 + mul_add(t178, t88, -t177 * t92);
+    let t192 = mul_add(t110, -t188, t49 * t187);
+    let t193 = mul_add(t49, -t186, t109 * t188);
+    let t194 = mul_add(t109, -t187, t110 * t186);
+    let t195 = t186 + t102;
+    let t196 = t187 + t106;
+    let t197 = t188 + t48;
+    let t198 = t189 + mul_add(t188, -t106, t187 * t48);
+    let t199 = t190 + mul_add(t186, -t48, t188 * t102);
+    let t200 = t191 + mul_add(t187, -t102, t186 * t106);
+    let t201 = mul_add(t197, -t105, t196 * t51);
+    let t202 = mul_add(t195, -t51, t197 * t101);
+    bias[1][2] = ((((mul_add(t83, -t120, t84 * t119) + mul_add(t117, -t164, t116 * t165))
+                    + (mul_add(t172, -t39, t171 * t40) + mul_add(t169, -t174, t168 * t175)))
+                + (mul_add(t181, -t94, t180 * t97) + mul_add(t178, -t183, t177 * t184)))
+            + (mul_add(t109, -t190, t110 * t189) + mul_add(t187, -t192, t186 * t193)))
+        + (mul_add(t199, -t101, t198 * t105) + mul_add(t196, -t201, t195 * t202));
+    let t203 = mul_add(t196, -t101, t195 * t105);
+    bias[1][0] = ((((mul_add(t84, -t115, t33 * t120) + mul_add(t118, -t165, t117 * t166))
+                    + (mul_add(t173, -t40, t43 * t172) + mul_add(t170, -t175, t169 * t176)))
+                + (mul_add(t182, -t97, t181 * t45) + mul_add(t179, -t184, t178 * t185)))
+            + (mul_add(t110, -t191, t49 * t190) + mul_add(t188, -t193, t187 * t194)))
+        + (mul_add(t200, -t105, t199 * t51) + mul_add(t197, -t202, t196 * t203));
+    bias[1][1] = ((((mul_add(t33, -t119, t83 * t115) + mul_add(t116, -t166, t118 * t164))
+                    + (mul_add(t43, -t171, t173 * t39) + mul_add(t168, -t176, t170 * t174)))
+                + (mul_add(t180, -t45, t182 * t94) + mul_add(t177, -t185, t179 * t183)))
+            + (mul_add(t49, -t189, t109 * t191) + mul_add(t186, -t194, t188 * t192)))
+        + (mul_add(t198, -t51, t200 * t101) + mul_add(t195, -t203, t197 * t201));
+    let t204 = t195 - t107;
+    let t205 = t196 - t108;
+    bias[1][5] = (t200 + mul_add(t196, t107, -t195 * t108)) + mul_add(t205, -t111, t204 * t112);
+    let t206 = t197 - t50;
+    bias[1][3] = (t198 + mul_add(t197, t108, -t196 * t50)) + mul_add(t206, -t112, t205 * t52);
+    bias[1][4] = (t199 + mul_add(t195, t50, -t197 * t107)) + mul_add(t204, -t52, t206 * t111);
 }
 
 /// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
@@ -2373,641 +1574,428 @@ pub fn frame_kinematics(
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
     let t20 = mul_add(c_a1_q1, -t10, s_roll * s_a1_q1);
     let t21 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t10);
-    let t22 = t12 * p.a1_q2_origin_z;
-    let t23 = t14 * p.a1_q2_origin_z;
+    let t22 = t21 * a1_q2_dot;
+    let t23 = t12 * p.a1_q2_origin_z;
+    let t24 = t14 * p.a1_q2_origin_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t24 = mul_add(
-        0.00000000000000006123233995736766 * t21,
-        s_a1_q2,
-        mul_add(s_a1_q2, t9, t20 * c_a1_q2),
-    );
-    let t25 = mul_add(
-        0.00000000000000006123233995736766 * t21,
-        c_a1_q2,
-        mul_add(t20, -s_a1_q2, c_a1_q2 * t9),
-    );
-    let t26 = 0.00000000000000006123233995736766 * t15;
-    let t27 = t26 - t21;
+    let t25 = mul_add(s_a1_q2, t9, t20 * c_a1_q2);
+    let t26 = mul_add(t20, -s_a1_q2, c_a1_q2 * t9);
+    let t27 = -t21;
     jacobian[0][5][7] = t27;
     jacobian[0][5][8] = t27;
-    let t28 = a1_q2_dot * t27;
-    let t29 = p.a1_q2_origin_z * t9;
-    let t30 = t17 + t29;
-    let t31 = t27 * a1_q3_dot;
-    let t32 = t24 * p.a1_q3_origin_x;
+    let t28 = p.a1_q2_origin_z * t9;
+    let t29 = t17 + t28;
+    let t30 = t21 * a1_q3_dot;
+    let t31 = t25 * p.a1_q3_origin_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t33 = mul_add(t25, s_a1_q3, t24 * c_a1_q3);
-    let t34 = mul_add(t24, -s_a1_q3, t25 * c_a1_q3);
-    let t35 = t30 + t32;
+    let t32 = mul_add(t26, s_a1_q3, t25 * c_a1_q3);
+    let t33 = mul_add(t25, -s_a1_q3, t26 * c_a1_q3);
+    jacobian[0][5][9] = t33;
+    let t34 = t29 + t31;
+    let t35 = t33 * a1_q4_dot;
     let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-    let t36 = mul_add(
-        t27,
-        -s_a1_q4,
-        mul_add(0.00000000000000006123233995736766 * t34, s_a1_q4, t33 * c_a1_q4),
-    );
-    let t37 = mul_add(
-        t27,
-        -c_a1_q4,
-        mul_add(0.00000000000000006123233995736766 * t34, c_a1_q4, -t33 * s_a1_q4),
-    );
-    let t38 = mul_add(0.00000000000000006123233995736766, t27, t34);
-    jacobian[0][5][9] = t38;
-    let t39 = a1_q4_dot * t38;
-    let t40 = mul_add(t27, p.a1_q4_origin_z, t33 * p.a1_q4_origin_x);
-    let t41 = t35 + t40;
-    let t42 = t38 * p.a1_q5_origin_z;
+    let t36 = mul_add(t21, s_a1_q4, t32 * c_a1_q4);
+    let t37 = mul_add(t32, -s_a1_q4, t21 * c_a1_q4);
+    jacobian[0][5][10] = -t37;
+    let t38 = mul_add(t21, -p.a1_q4_origin_z, t32 * p.a1_q4_origin_x);
+    let t39 = t34 + t38;
+    let t40 = t37 * a1_q5_dot;
+    let t41 = t33 * p.a1_q5_origin_z;
     let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-    let t43 = mul_add(
-        0.00000000000000006123233995736766 * t37,
-        s_a1_q5,
-        mul_add(t38, s_a1_q5, t36 * c_a1_q5),
-    );
-    let t44 = mul_add(
-        0.00000000000000006123233995736766 * t37,
-        c_a1_q5,
-        mul_add(t36, -s_a1_q5, t38 * c_a1_q5),
-    );
-    let t45 = mul_add(0.00000000000000006123233995736766, t38, -t37);
-    jacobian[0][5][10] = t45;
-    let t46 = a1_q5_dot * t45;
-    let t47 = t41 + t42;
-    position[0][2] = t47;
+    let t42 = mul_add(t33, s_a1_q5, t36 * c_a1_q5);
+    let t43 = mul_add(t36, -s_a1_q5, t33 * c_a1_q5);
+    rotation[0][2][2] = t43;
+    jacobian[0][5][11] = t43;
+    let t44 = t39 + t41;
+    position[0][2] = t44;
+    let t45 = t43 * a1_q6_dot;
     let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
-    rotation[0][2][0] = mul_add(
-        t45,
-        -s_a1_q6,
-        mul_add(0.00000000000000006123233995736766 * t44, s_a1_q6, t43 * c_a1_q6),
-    );
-    rotation[0][2][1] = mul_add(
-        t45,
-        -c_a1_q6,
-        mul_add(0.00000000000000006123233995736766 * t44, c_a1_q6, -t43 * s_a1_q6),
-    );
-    let t48 = mul_add(0.00000000000000006123233995736766, t45, t44);
-    rotation[0][2][2] = t48;
-    jacobian[0][5][11] = t48;
-    let t49 = a1_q6_dot * t48;
-    let t50 = mul_add(p.a2_mount_x, -t10, mul_add(p.a2_mount_z, t9, s_roll * p.a2_mount_y));
-    let t51 = z + t50;
-    let t52 = t12 * a2_q1_dot;
-    let t53 = t14 * a2_q1_dot;
+    rotation[0][2][0] = mul_add(t37, s_a1_q6, t42 * c_a1_q6);
+    rotation[0][2][1] = mul_add(t42, -s_a1_q6, t37 * c_a1_q6);
+    let t46 = mul_add(p.a2_mount_x, -t10, mul_add(p.a2_mount_z, t9, s_roll * p.a2_mount_y));
+    let t47 = z + t46;
+    let t48 = t12 * a2_q1_dot;
+    let t49 = t14 * a2_q1_dot;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t54 = mul_add(c_a2_q1, -t10, s_roll * s_a2_q1);
-    let t55 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t10);
-    let t56 = t12 * p.a2_q2_origin_z;
-    let t57 = t14 * p.a2_q2_origin_z;
+    let t50 = mul_add(c_a2_q1, -t10, s_roll * s_a2_q1);
+    let t51 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t10);
+    let t52 = t51 * a2_q2_dot;
+    let t53 = t12 * p.a2_q2_origin_z;
+    let t54 = t14 * p.a2_q2_origin_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t58 = mul_add(
-        0.00000000000000006123233995736766 * t55,
-        s_a2_q2,
-        mul_add(s_a2_q2, t9, t54 * c_a2_q2),
-    );
-    let t59 = mul_add(
-        0.00000000000000006123233995736766 * t55,
-        c_a2_q2,
-        mul_add(t54, -s_a2_q2, c_a2_q2 * t9),
-    );
-    let t60 = t26 - t55;
-    jacobian[1][5][13] = t60;
-    jacobian[1][5][14] = t60;
-    let t61 = a2_q2_dot * t60;
-    let t62 = p.a2_q2_origin_z * t9;
-    let t63 = t51 + t62;
-    let t64 = t60 * a2_q3_dot;
-    let t65 = t58 * p.a2_q3_origin_x;
+    let t55 = mul_add(s_a2_q2, t9, t50 * c_a2_q2);
+    let t56 = mul_add(t50, -s_a2_q2, c_a2_q2 * t9);
+    let t57 = -t51;
+    jacobian[1][5][13] = t57;
+    jacobian[1][5][14] = t57;
+    let t58 = p.a2_q2_origin_z * t9;
+    let t59 = t47 + t58;
+    let t60 = t51 * a2_q3_dot;
+    let t61 = t55 * p.a2_q3_origin_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t66 = mul_add(t59, s_a2_q3, t58 * c_a2_q3);
-    let t67 = mul_add(t58, -s_a2_q3, t59 * c_a2_q3);
-    let t68 = t63 + t65;
+    let t62 = mul_add(t56, s_a2_q3, t55 * c_a2_q3);
+    let t63 = mul_add(t55, -s_a2_q3, t56 * c_a2_q3);
+    jacobian[1][5][15] = t63;
+    let t64 = t59 + t61;
+    let t65 = t63 * a2_q4_dot;
     let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let t69 = mul_add(
-        t60,
-        -s_a2_q4,
-        mul_add(0.00000000000000006123233995736766 * t67, s_a2_q4, t66 * c_a2_q4),
-    );
-    let t70 = mul_add(
-        t60,
-        -c_a2_q4,
-        mul_add(0.00000000000000006123233995736766 * t67, c_a2_q4, -t66 * s_a2_q4),
-    );
-    let t71 = mul_add(0.00000000000000006123233995736766, t60, t67);
-    jacobian[1][5][15] = t71;
-    let t72 = a2_q4_dot * t71;
-    let t73 = mul_add(t60, p.a2_q4_origin_z, t66 * p.a2_q4_origin_x);
-    let t74 = t68 + t73;
-    let t75 = t71 * p.a2_q5_origin_z;
+    let t66 = mul_add(t51, s_a2_q4, t62 * c_a2_q4);
+    let t67 = mul_add(t62, -s_a2_q4, t51 * c_a2_q4);
+    jacobian[1][5][16] = -t67;
+    let t68 = mul_add(t51, -p.a2_q4_origin_z, t62 * p.a2_q4_origin_x);
+    let t69 = t64 + t68;
+    let t70 = t67 * a2_q5_dot;
+    let t71 = t63 * p.a2_q5_origin_z;
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-    let t76 = mul_add(
-        0.00000000000000006123233995736766 * t70,
-        s_a2_q5,
-        mul_add(t71, s_a2_q5, t69 * c_a2_q5),
-    );
-    let t77 = mul_add(
-        0.00000000000000006123233995736766 * t70,
-        c_a2_q5,
-        mul_add(t69, -s_a2_q5, t71 * c_a2_q5),
-    );
-    let t78 = mul_add(0.00000000000000006123233995736766, t71, -t70);
-    jacobian[1][5][16] = t78;
-    let t79 = a2_q5_dot * t78;
-    let t80 = t74 + t75;
-    position[1][2] = t80;
+    let t72 = mul_add(t63, s_a2_q5, t66 * c_a2_q5);
+    let t73 = mul_add(t66, -s_a2_q5, t63 * c_a2_q5);
+    rotation[1][2][2] = t73;
+    jacobian[1][5][17] = t73;
+    let t74 = t69 + t71;
+    position[1][2] = t74;
+    let t75 = t73 * a2_q6_dot;
     let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
-    rotation[1][2][0] = mul_add(
-        t78,
-        -s_a2_q6,
-        mul_add(0.00000000000000006123233995736766 * t77, s_a2_q6, t76 * c_a2_q6),
-    );
-    rotation[1][2][1] = mul_add(
-        t78,
-        -c_a2_q6,
-        mul_add(0.00000000000000006123233995736766 * t77, c_a2_q6, -t76 * s_a2_q6),
-    );
-    let t81 = mul_add(0.00000000000000006123233995736766, t78, t77);
-    rotation[1][2][2] = t81;
-    jacobian[1][5][17] = t81;
-    let t82 = a2_q6_dot * t81;
-    let t83 = mul_add(p.a1_mount_y, -t3, mul_add(t12, p.a1_mount_z, t11 * p.a1_mount_x));
-    let t84 = mul_add(t14, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t13 * p.a1_mount_x));
-    let t85 = x + t83;
-    let t86 = y + t84;
-    let t87 = mul_add(s_a1_q1, -t3, t11 * c_a1_q1);
-    let t88 = mul_add(c_a1_q1, -t3, -t11 * s_a1_q1);
-    let t89 = mul_add(s_a1_q1, t2, t13 * c_a1_q1);
-    let t90 = mul_add(t13, -s_a1_q1, c_a1_q1 * t2);
-    let t91 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q2,
-        t88,
-        mul_add(t12, s_a1_q2, c_a1_q2 * t87),
-    );
-    let t92 = p.a1_q3_origin_x * t91;
-    let t93 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t88,
-        mul_add(s_a1_q2, -t87, t12 * c_a1_q2),
-    );
-    let t94 = 0.00000000000000006123233995736766 * t12;
-    let t95 = t94 - t88;
-    jacobian[0][3][7] = t95;
-    jacobian[0][3][8] = t95;
-    let t96 = a1_q2_dot * t95;
-    let t97 = a1_q3_dot * t95;
-    let t98 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q2,
-        t90,
-        mul_add(t14, s_a1_q2, c_a1_q2 * t89),
-    );
-    let t99 = p.a1_q3_origin_x * t98;
-    let t100 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t90,
-        mul_add(s_a1_q2, -t89, t14 * c_a1_q2),
-    );
-    let t101 = 0.00000000000000006123233995736766 * t14;
-    let t102 = t101 - t90;
-    jacobian[0][4][7] = t102;
-    jacobian[0][4][8] = t102;
-    let t103 = a1_q2_dot * t102;
-    let t104 = a1_q3_dot * t102;
-    let t105 = t85 + t22;
-    let t106 = t86 + t23;
-    let t107 = mul_add(s_a1_q3, t93, c_a1_q3 * t91);
-    let t108 = mul_add(s_a1_q3, -t91, c_a1_q3 * t93);
-    let t109 = mul_add(s_a1_q3, t100, c_a1_q3 * t98);
-    let t110 = mul_add(s_a1_q3, -t98, c_a1_q3 * t100);
-    let t111 = t105 + t92;
-    let t112 = t106 + t99;
-    let t113 = mul_add(
-        s_a1_q4,
-        -t95,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t108, c_a1_q4 * t107),
-    );
-    let t114 = mul_add(
-        c_a1_q4,
-        -t95,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t108, -s_a1_q4 * t107),
-    );
-    let t115 = mul_add(0.00000000000000006123233995736766, t95, t108);
-    jacobian[0][3][9] = t115;
-    let t116 = p.a1_q5_origin_z * t115;
-    let t117 = a1_q4_dot * t115;
-    let t118 = mul_add(
-        s_a1_q4,
-        -t102,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t110, c_a1_q4 * t109),
-    );
-    let t119 = mul_add(
-        c_a1_q4,
-        -t102,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t110, -s_a1_q4 * t109),
-    );
-    let t120 = mul_add(0.00000000000000006123233995736766, t102, t110);
-    jacobian[0][4][9] = t120;
-    let t121 = p.a1_q5_origin_z * t120;
-    let t122 = a1_q4_dot * t120;
-    let t123 = mul_add(p.a1_q4_origin_z, t95, p.a1_q4_origin_x * t107);
-    let t124 = mul_add(p.a1_q4_origin_z, t102, p.a1_q4_origin_x * t109);
-    let t125 = t111 + t123;
-    let t126 = t112 + t124;
-    let t127 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q5,
-        t114,
-        mul_add(s_a1_q5, t115, c_a1_q5 * t113),
-    );
-    let t128 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q5,
-        t114,
-        mul_add(s_a1_q5, -t113, c_a1_q5 * t115),
-    );
-    let t129 = mul_add(0.00000000000000006123233995736766, t115, -t114);
-    rotation[0][0][0] = mul_add(
-        s_a1_q6,
-        -t129,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t128, c_a1_q6 * t127),
-    );
-    rotation[0][0][1] = mul_add(
-        c_a1_q6,
-        -t129,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t128, -s_a1_q6 * t127),
-    );
-    jacobian[0][3][10] = t129;
-    let t130 = a1_q5_dot * t129;
-    let t131 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q5,
-        t119,
-        mul_add(s_a1_q5, t120, c_a1_q5 * t118),
-    );
-    let t132 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q5,
-        t119,
-        mul_add(s_a1_q5, -t118, c_a1_q5 * t120),
-    );
-    let t133 = mul_add(0.00000000000000006123233995736766, t120, -t119);
-    rotation[0][1][0] = mul_add(
-        s_a1_q6,
-        -t133,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t132, c_a1_q6 * t131),
-    );
-    rotation[0][1][1] = mul_add(
-        c_a1_q6,
-        -t133,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t132, -s_a1_q6 * t131),
-    );
-    jacobian[0][4][10] = t133;
-    let t134 = a1_q5_dot * t133;
-    let t135 = t125 + t116;
-    position[0][0] = t135;
-    let t136 = t126 + t121;
-    position[0][1] = t136;
-    let t137 = mul_add(0.00000000000000006123233995736766, t129, t128);
-    rotation[0][0][2] = t137;
-    jacobian[0][3][11] = t137;
-    let t138 = a1_q6_dot * t137;
-    let t139 = mul_add(0.00000000000000006123233995736766, t133, t132);
-    rotation[0][1][2] = t139;
-    jacobian[0][4][11] = t139;
-    let t140 = a1_q6_dot * t139;
-    let t141 = mul_add(p.a2_mount_y, -t3, mul_add(t12, p.a2_mount_z, t11 * p.a2_mount_x));
-    let t142 = mul_add(t14, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t13 * p.a2_mount_x));
-    let t143 = x + t141;
-    let t144 = y + t142;
-    let t145 = mul_add(s_a2_q1, -t3, t11 * c_a2_q1);
-    let t146 = mul_add(c_a2_q1, -t3, -t11 * s_a2_q1);
-    let t147 = mul_add(s_a2_q1, t2, t13 * c_a2_q1);
-    let t148 = mul_add(t13, -s_a2_q1, c_a2_q1 * t2);
-    let t149 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t146,
-        mul_add(t12, s_a2_q2, c_a2_q2 * t145),
-    );
-    let t150 = p.a2_q3_origin_x * t149;
-    let t151 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t146,
-        mul_add(s_a2_q2, -t145, t12 * c_a2_q2),
-    );
-    let t152 = t94 - t146;
-    jacobian[1][3][13] = t152;
-    jacobian[1][3][14] = t152;
-    let t153 = a2_q2_dot * t152;
-    let t154 = a2_q3_dot * t152;
-    let t155 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t148,
-        mul_add(t14, s_a2_q2, c_a2_q2 * t147),
-    );
-    let t156 = p.a2_q3_origin_x * t155;
-    let t157 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t148,
-        mul_add(s_a2_q2, -t147, t14 * c_a2_q2),
-    );
-    let t158 = t101 - t148;
-    jacobian[1][4][13] = t158;
-    jacobian[1][4][14] = t158;
-    let t159 = a2_q2_dot * t158;
-    let t160 = a2_q3_dot * t158;
-    let t161 = t143 + t56;
-    let t162 = t144 + t57;
-    let t163 = mul_add(s_a2_q3, t151, c_a2_q3 * t149);
-    let t164 = mul_add(s_a2_q3, -t149, c_a2_q3 * t151);
-    let t165 = mul_add(s_a2_q3, t157, c_a2_q3 * t155);
-    let t166 = mul_add(s_a2_q3, -t155, c_a2_q3 * t157);
-    let t167 = t161 + t150;
-    let t168 = t162 + t156;
-    let t169 = mul_add(
-        s_a2_q4,
-        -t152,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t164, c_a2_q4 * t163),
-    );
-    let t170 = mul_add(
-        c_a2_q4,
-        -t152,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t164, -s_a2_q4 * t163),
-    );
-    let t171 = mul_add(0.00000000000000006123233995736766, t152, t164);
-    jacobian[1][3][15] = t171;
-    let t172 = p.a2_q5_origin_z * t171;
-    let t173 = a2_q4_dot * t171;
-    let t174 = mul_add(
-        s_a2_q4,
-        -t158,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t166, c_a2_q4 * t165),
-    );
-    let t175 = mul_add(
-        c_a2_q4,
-        -t158,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t166, -s_a2_q4 * t165),
-    );
-    let t176 = mul_add(0.00000000000000006123233995736766, t158, t166);
-    jacobian[1][4][15] = t176;
-    let t177 = p.a2_q5_origin_z * t176;
-    let t178 = a2_q4_dot * t176;
-    let t179 = mul_add(p.a2_q4_origin_z, t152, p.a2_q4_origin_x * t163);
-    let t180 = mul_add(p.a2_q4_origin_z, t158, p.a2_q4_origin_x * t165);
-    let t181 = t167 + t179;
-    let t182 = t168 + t180;
-    let t183 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q5,
-        t170,
-        mul_add(s_a2_q5, t171, c_a2_q5 * t169),
-    );
-    let t184 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q5,
-        t170,
-        mul_add(s_a2_q5, -t169, c_a2_q5 * t171),
-    );
-    let t185 = mul_add(0.00000000000000006123233995736766, t171, -t170);
-    rotation[1][0][0] = mul_add(
-        s_a2_q6,
-        -t185,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q6, t184, c_a2_q6 * t183),
-    );
-    rotation[1][0][1] = mul_add(
-        c_a2_q6,
-        -t185,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q6, t184, -s_a2_q6 * t183),
-    );
-    jacobian[1][3][16] = t185;
-    let t186 = a2_q5_dot * t185;
-    let t187 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q5,
-        t175,
-        mul_add(s_a2_q5, t176, c_a2_q5 * t174),
-    );
-    let t188 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q5,
-        t175,
-        mul_add(s_a2_q5, -t174, c_a2_q5 * t176),
-    );
-    let t189 = mul_add(0.00000000000000006123233995736766, t176, -t175);
-    rotation[1][1][0] = mul_add(
-        s_a2_q6,
-        -t189,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q6, t188, c_a2_q6 * t187),
-    );
-    rotation[1][1][1] = mul_add(
-        c_a2_q6,
-        -t189,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q6, t188, -s_a2_q6 * t187),
-    );
-    jacobian[1][4][16] = t189;
-    let t190 = a2_q5_dot * t189;
-    let t191 = t181 + t172;
-    position[1][0] = t191;
-    let t192 = t182 + t177;
-    position[1][1] = t192;
-    let t193 = mul_add(0.00000000000000006123233995736766, t185, t184);
-    rotation[1][0][2] = t193;
-    jacobian[1][3][17] = t193;
-    let t194 = a2_q6_dot * t193;
-    let t195 = mul_add(0.00000000000000006123233995736766, t189, t188);
-    rotation[1][1][2] = t195;
-    jacobian[1][4][17] = t195;
-    let t196 = a2_q6_dot * t195;
-    let t197 = pitch_dot * t2;
-    let t198 = pitch_dot * t3;
-    let t199 = mul_add(t198, t1, t197 * t0);
-    bias[2][5] = t199;
-    let t200 = t0 - t198;
-    let t201 = t1 + t197;
-    let t202 = yaw_dot + t8;
-    let t203 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t197, t1 * t8));
-    bias[2][3] = t203;
-    let t204 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t198, -t0 * t8));
-    bias[2][4] = t204;
-    let t205 = mul_add(t84, -t202, t16 * t201);
-    let t206 = mul_add(t16, -t200, t83 * t202);
-    let t207 = mul_add(t83, -t201, t84 * t200);
-    let t208 = a1_q1_dot * t9;
-    let t209 = t200 + t18;
-    let t210 = t201 + t19;
-    let t211 = t202 + t208;
-    let t212 = t203 + mul_add(t202, -t19, t201 * t208);
-    let t213 = t204 + mul_add(t200, -t208, t202 * t18);
-    let t214 = t199 + mul_add(t201, -t18, t200 * t19);
-    let t215 = mul_add(t211, -t23, t29 * t210);
-    let t216 = mul_add(t29, -t209, t211 * t22);
-    let t217 = mul_add(t210, -t22, t209 * t23);
-    let t218 = t209 + t96;
-    let t219 = t210 + t103;
-    let t220 = t211 + t28;
-    let t221 = t212 + mul_add(t211, -t103, t210 * t28);
-    let t222 = t213 + mul_add(t209, -t28, t211 * t96);
-    let t223 = t214 + mul_add(t210, -t96, t209 * t103);
-    let t224 = mul_add(t220, -t99, t219 * t32);
-    let t225 = mul_add(t218, -t32, t220 * t92);
-    let t226 = mul_add(t219, -t92, t218 * t99);
-    let t227 = t218 + t97;
-    let t228 = t219 + t104;
-    let t229 = t220 + t31;
-    let t230 = t221 + mul_add(t220, -t104, t219 * t31);
-    let t231 = t222 + mul_add(t218, -t31, t220 * t97);
-    let t232 = t223 + mul_add(t219, -t97, t218 * t104);
-    let t233 = mul_add(t124, -t229, t40 * t228);
-    let t234 = mul_add(t40, -t227, t123 * t229);
-    let t235 = mul_add(t123, -t228, t124 * t227);
-    let t236 = t227 + t117;
-    let t237 = t228 + t122;
-    let t238 = t229 + t39;
-    let t239 = t230 + mul_add(t229, -t122, t228 * t39);
-    let t240 = t231 + mul_add(t227, -t39, t229 * t117);
-    let t241 = t232 + mul_add(t228, -t117, t227 * t122);
-    let t242 = mul_add(t238, -t121, t237 * t42);
-    let t243 = mul_add(t236, -t42, t238 * t116);
-    bias[0][2] = ((((mul_add(t83, -t204, t84 * t203) + mul_add(t201, -t205, t200 * t206))
-                    + (mul_add(t213, -t22, t212 * t23) + mul_add(t210, -t215, t209 * t216)))
-                + (mul_add(t222, -t92, t221 * t99) + mul_add(t219, -t224, t218 * t225)))
-            + (mul_add(t123, -t231, t124 * t230) + mul_add(t228, -t233, t227 * t234)))
-        + (mul_add(t240, -t116, t239 * t121) + mul_add(t237, -t242, t236 * t243));
-    let t244 = mul_add(t237, -t116, t236 * t121);
-    bias[0][0] = ((((mul_add(t84, -t199, t16 * t204) + mul_add(t202, -t206, t201 * t207))
-                    + (mul_add(t214, -t23, t29 * t213) + mul_add(t211, -t216, t210 * t217)))
-                + (mul_add(t223, -t99, t222 * t32) + mul_add(t220, -t225, t219 * t226)))
-            + (mul_add(t124, -t232, t40 * t231) + mul_add(t229, -t234, t228 * t235)))
-        + (mul_add(t241, -t121, t240 * t42) + mul_add(t238, -t243, t237 * t244));
-    bias[0][1] = ((((mul_add(t16, -t203, t83 * t199) + mul_add(t200, -t207, t202 * t205))
-                    + (mul_add(t29, -t212, t214 * t22) + mul_add(t209, -t217, t211 * t215)))
-                + (mul_add(t221, -t32, t223 * t92) + mul_add(t218, -t226, t220 * t224)))
-            + (mul_add(t40, -t230, t123 * t232) + mul_add(t227, -t235, t229 * t233)))
-        + (mul_add(t239, -t42, t241 * t116) + mul_add(t236, -t244, t238 * t242));
-    let t245 = t236 + t130;
-    let t246 = t237 + t134;
-    bias[0][5] = (t241 + mul_add(t237, -t130, t236 * t134)) + mul_add(t246, -t138, t245 * t140);
-    let t247 = t238 + t46;
-    bias[0][3] = (t239 + mul_add(t238, -t134, t237 * t46)) + mul_add(t247, -t140, t246 * t49);
-    bias[0][4] = (t240 + mul_add(t236, -t46, t238 * t130)) + mul_add(t245, -t49, t247 * t138);
-    let t248 = mul_add(t142, -t202, t50 * t201);
-    let t249 = mul_add(t50, -t200, t141 * t202);
-    let t250 = mul_add(t141, -t201, t142 * t200);
-    let t251 = a2_q1_dot * t9;
-    let t252 = t200 + t52;
-    let t253 = t201 + t53;
-    let t254 = t202 + t251;
-    let t255 = t203 + mul_add(t202, -t53, t201 * t251);
-    let t256 = t204 + mul_add(t200, -t251, t202 * t52);
-    let t257 = t199 + mul_add(t201, -t52, t200 * t53);
-    let t258 = mul_add(t254, -t57, t62 * t253);
-    let t259 = mul_add(t62, -t252, t254 * t56);
-    let t260 = mul_add(t253, -t56, t252 * t57);
-    let t261 = t252 + t153;
-    let t262 = t253 + t159;
-    let t263 = t254 + t61;
-    let t264 = t255 + mul_add(t254, -t159, t253 * t61);
-    let t265 = t256 + mul_add(t252, -t61, t254 * t153);
-    let t266 = t257 + mul_add(t253, -t153, t252 * t159);
-    let t267 = mul_add(t263, -t156, t262 * t65);
-    let t268 = mul_add(t261, -t65, t263 * t150);
-    let t269 = mul_add(t262, -t150, t261 * t156);
-    let t270 = t261 + t154;
-    let t271 = t262 + t160;
-    let t272 = t263 + t64;
-    let t273 = t264 + mul_add(t263, -t160, t262 * t64);
-    let t274 = t265 + mul_add(t261, -t64, t263 * t154);
-    let t275 = t266 + mul_add(t262, -t154, t261 * t160);
-    let t276 = mul_add(t180, -t272, t73 * t271);
-    let t277 = mul_add(t73, -t270, t179 * t272);
-    let t278 = mul_add(t179, -t271, t180 * t270);
-    let t279 = t270 + t173;
-    let t280 = t271 + t178;
-    let t281 = t272 + t72;
-    let t282 = t273 + mul_add(t272, -t178, t271 * t72);
-    let t283 = t274 + mul_add(t270, -t72, t272 * t173);
-    let t284 = t275 + mul_add(t271, -t173, t270 * t178);
-    let t285 = mul_add(t281, -t177, t280 * t75);
-    let t286 = mul_add(t279, -t75, t281 * t172);
-    bias[1][2] = ((((mul_add(t141, -t204, t142 * t203) + mul_add(t201, -t248, t200 * t249))
-                    + (mul_add(t256, -t56, t255 * t57) + mul_add(t253, -t258, t252 * t259)))
-                + (mul_add(t265, -t150, t264 * t156) + mul_add(t262, -t267, t261 * t268)))
-            + (mul_add(t179, -t274, t180 * t273) + mul_add(t271, -t276, t270 * t277)))
-        + (mul_add(t283, -t172, t282 * t177) + mul_add(t280, -t285, t279 * t286));
-    let t287 = mul_add(t280, -t172, t279 * t177);
-    bias[1][0] = ((((mul_add(t142, -t199, t50 * t204) + mul_add(t202, -t249, t201 * t250))
-                    + (mul_add(t257, -t57, t62 * t256) + mul_add(t254, -t259, t253 * t260)))
-                + (mul_add(t266, -t156, t265 * t65) + mul_add(t263, -t268, t262 * t269)))
-            + (mul_add(t180, -t275, t73 * t274) + mul_add(t272, -t277, t271 * t278)))
-        + (mul_add(t284, -t177, t283 * t75) + mul_add(t281, -t286, t280 * t287));
-    bias[1][1] = ((((mul_add(t50, -t203, t141 * t199) + mul_add(t200, -t250, t202 * t248))
-                    + (mul_add(t62, -t255, t257 * t56) + mul_add(t252, -t260, t254 * t258)))
-                + (mul_add(t264, -t65, t266 * t150) + mul_add(t261, -t269, t263 * t267)))
-            + (mul_add(t73, -t273, t179 * t275) + mul_add(t270, -t278, t272 * t276)))
-        + (mul_add(t282, -t75, t284 * t172) + mul_add(t279, -t287, t281 * t285));
-    let t288 = t279 + t186;
-    let t289 = t280 + t190;
-    bias[1][5] = (t284 + mul_add(t280, -t186, t279 * t190)) + mul_add(t289, -t194, t288 * t196);
-    let t290 = t281 + t79;
-    bias[1][3] = (t282 + mul_add(t281, -t190, t280 * t79)) + mul_add(t290, -t196, t289 * t82);
-    bias[1][4] = (t283 + mul_add(t279, -t79, t281 * t186)) + mul_add(t288, -t82, t290 * t194);
-    let t291 = -t125 + t135;
-    let t292 = -t126 + t136;
-    jacobian[0][2][9] = mul_add(t120, -t291, t115 * t292);
-    let t293 = -t41 + t47;
-    jacobian[0][0][9] = mul_add(t38, -t292, t120 * t293);
-    jacobian[0][1][9] = mul_add(t115, -t293, t38 * t291);
-    let t294 = -t111 + t135;
-    let t295 = -t112 + t136;
-    jacobian[0][2][8] = mul_add(t102, -t294, t95 * t295);
-    let t296 = -t35 + t47;
-    jacobian[0][0][8] = mul_add(t27, -t295, t102 * t296);
-    jacobian[0][1][8] = mul_add(t95, -t296, t27 * t294);
-    let t297 = -t105 + t135;
-    let t298 = -t106 + t136;
-    jacobian[0][2][7] = mul_add(t102, -t297, t95 * t298);
-    let t299 = -t30 + t47;
-    jacobian[0][0][7] = mul_add(t27, -t298, t102 * t299);
-    jacobian[0][1][7] = mul_add(t95, -t299, t27 * t297);
-    let t300 = -t85 + t135;
-    let t301 = -t86 + t136;
-    jacobian[0][2][6] = mul_add(t14, -t300, t12 * t301);
-    let t302 = -t17 + t47;
-    jacobian[0][0][6] = mul_add(t301, -t9, t14 * t302);
-    jacobian[0][1][6] = mul_add(t12, -t302, t300 * t9);
-    let t303 = -x + t135;
-    jacobian[0][1][3] = t303;
-    let t304 = -y + t136;
-    jacobian[0][0][3] = -t304;
-    jacobian[0][2][4] = mul_add(s_yaw, -t303, c_yaw * t304);
-    jacobian[0][2][5] = mul_add(t304, -t3, -t303 * t2);
-    let t305 = -z + t47;
-    jacobian[0][0][4] = s_yaw * t305;
-    jacobian[0][0][5] = mul_add(s_roll, -t304, t305 * t2);
-    jacobian[0][1][4] = -c_yaw * t305;
-    jacobian[0][1][5] = mul_add(t305, t3, s_roll * t303);
-    let t306 = -t181 + t191;
-    let t307 = -t182 + t192;
-    jacobian[1][2][15] = mul_add(t176, -t306, t171 * t307);
-    let t308 = -t74 + t80;
-    jacobian[1][0][15] = mul_add(t71, -t307, t176 * t308);
-    jacobian[1][1][15] = mul_add(t171, -t308, t71 * t306);
-    let t309 = -t167 + t191;
-    let t310 = -t168 + t192;
-    jacobian[1][2][14] = mul_add(t158, -t309, t152 * t310);
-    let t311 = -t68 + t80;
-    jacobian[1][0][14] = mul_add(t60, -t310, t158 * t311);
-    jacobian[1][1][14] = mul_add(t152, -t311, t60 * t309);
-    let t312 = -t161 + t191;
-    let t313 = -t162 + t192;
-    jacobian[1][2][13] = mul_add(t158, -t312, t152 * t313);
-    let t314 = -t63 + t80;
-    jacobian[1][0][13] = mul_add(t60, -t313, t158 * t314);
-    jacobian[1][1][13] = mul_add(t152, -t314, t60 * t312);
-    let t315 = -t143 + t191;
-    let t316 = -t144 + t192;
-    jacobian[1][2][12] = mul_add(t14, -t315, t12 * t316);
-    let t317 = -t51 + t80;
-    jacobian[1][0][12] = mul_add(t316, -t9, t14 * t317);
-    jacobian[1][1][12] = mul_add(t12, -t317, t315 * t9);
-    let t318 = -x + t191;
-    jacobian[1][1][3] = t318;
-    let t319 = -y + t192;
-    jacobian[1][0][3] = -t319;
-    jacobian[1][2][4] = mul_add(s_yaw, -t318, c_yaw * t319);
-    jacobian[1][2][5] = mul_add(t319, -t3, -t318 * t2);
-    let t320 = -z + t80;
-    jacobian[1][0][4] = s_yaw * t320;
-    jacobian[1][0][5] = mul_add(s_roll, -t319, t320 * t2);
-    jacobian[1][1][4] = -c_yaw * t320;
-    jacobian[1][1][5] = mul_add(t320, t3, s_roll * t318);
+    rotation[1][2][0] = mul_add(t67, s_a2_q6, t72 * c_a2_q6);
+    rotation[1][2][1] = mul_add(t72, -s_a2_q6, t67 * c_a2_q6);
+    let t76 = mul_add(p.a1_mount_y, -t3, mul_add(t12, p.a1_mount_z, t11 * p.a1_mount_x));
+    let t77 = mul_add(t14, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t13 * p.a1_mount_x));
+    let t78 = x + t76;
+    let t79 = y + t77;
+    let t80 = mul_add(s_a1_q1, -t3, t11 * c_a1_q1);
+    let t81 = mul_add(c_a1_q1, -t3, -t11 * s_a1_q1);
+    let t82 = a1_q2_dot * t81;
+    let t83 = a1_q3_dot * t81;
+    let t84 = mul_add(s_a1_q1, t2, t13 * c_a1_q1);
+    let t85 = mul_add(t13, -s_a1_q1, c_a1_q1 * t2);
+    let t86 = a1_q2_dot * t85;
+    let t87 = a1_q3_dot * t85;
+    let t88 = mul_add(t12, s_a1_q2, c_a1_q2 * t80);
+    let t89 = p.a1_q3_origin_x * t88;
+    let t90 = mul_add(s_a1_q2, -t80, t12 * c_a1_q2);
+    let t91 = -t81;
+    jacobian[0][3][7] = t91;
+    jacobian[0][3][8] = t91;
+    let t92 = mul_add(t14, s_a1_q2, c_a1_q2 * t84);
+    let t93 = p.a1_q3_origin_x * t92;
+    let t94 = mul_add(s_a1_q2, -t84, t14 * c_a1_q2);
+    let t95 = -t85;
+    jacobian[0][4][7] = t95;
+    jacobian[0][4][8] = t95;
+    let t96 = t78 + t23;
+    let t97 = t79 + t24;
+    let t98 = mul_add(s_a1_q3, t90, c_a1_q3 * t88);
+    let t99 = mul_add(s_a1_q3, -t88, c_a1_q3 * t90);
+    jacobian[0][3][9] = t99;
+    let t100 = p.a1_q5_origin_z * t99;
+    let t101 = a1_q4_dot * t99;
+    let t102 = mul_add(s_a1_q3, t94, c_a1_q3 * t92);
+    let t103 = mul_add(s_a1_q3, -t92, c_a1_q3 * t94);
+    jacobian[0][4][9] = t103;
+    let t104 = p.a1_q5_origin_z * t103;
+    let t105 = a1_q4_dot * t103;
+    let t106 = t96 + t89;
+    let t107 = t97 + t93;
+    let t108 = mul_add(s_a1_q4, t81, c_a1_q4 * t98);
+    let t109 = mul_add(s_a1_q4, -t98, c_a1_q4 * t81);
+    jacobian[0][3][10] = -t109;
+    let t110 = a1_q5_dot * t109;
+    let t111 = mul_add(s_a1_q4, t85, c_a1_q4 * t102);
+    let t112 = mul_add(s_a1_q4, -t102, c_a1_q4 * t85);
+    jacobian[0][4][10] = -t112;
+    let t113 = a1_q5_dot * t112;
+    let t114 = mul_add(p.a1_q4_origin_z, -t81, p.a1_q4_origin_x * t98);
+    let t115 = mul_add(p.a1_q4_origin_z, -t85, p.a1_q4_origin_x * t102);
+    let t116 = t106 + t114;
+    let t117 = t107 + t115;
+    let t118 = mul_add(s_a1_q5, t99, c_a1_q5 * t108);
+    rotation[0][0][0] = mul_add(s_a1_q6, t109, c_a1_q6 * t118);
+    rotation[0][0][1] = mul_add(s_a1_q6, -t118, c_a1_q6 * t109);
+    let t119 = mul_add(s_a1_q5, -t108, c_a1_q5 * t99);
+    rotation[0][0][2] = t119;
+    jacobian[0][3][11] = t119;
+    let t120 = a1_q6_dot * t119;
+    let t121 = mul_add(s_a1_q5, t103, c_a1_q5 * t111);
+    rotation[0][1][0] = mul_add(s_a1_q6, t112, c_a1_q6 * t121);
+    rotation[0][1][1] = mul_add(s_a1_q6, -t121, c_a1_q6 * t112);
+    let t122 = mul_add(s_a1_q5, -t111, c_a1_q5 * t103);
+    rotation[0][1][2] = t122;
+    jacobian[0][4][11] = t122;
+    let t123 = a1_q6_dot * t122;
+    let t124 = t116 + t100;
+    position[0][0] = t124;
+    let t125 = t117 + t104;
+    position[0][1] = t125;
+    let t126 = mul_add(p.a2_mount_y, -t3, mul_add(t12, p.a2_mount_z, t11 * p.a2_mount_x));
+    let t127 = mul_add(t14, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t13 * p.a2_mount_x));
+    let t128 = x + t126;
+    let t129 = y + t127;
+    let t130 = mul_add(s_a2_q1, -t3, t11 * c_a2_q1);
+    let t131 = mul_add(c_a2_q1, -t3, -t11 * s_a2_q1);
+    let t132 = a2_q2_dot * t131;
+    let t133 = a2_q3_dot * t131;
+    let t134 = mul_add(s_a2_q1, t2, t13 * c_a2_q1);
+    let t135 = mul_add(t13, -s_a2_q1, c_a2_q1 * t2);
+    let t136 = a2_q2_dot * t135;
+    let t137 = a2_q3_dot * t135;
+    let t138 = mul_add(t12, s_a2_q2, c_a2_q2 * t130);
+    let t139 = p.a2_q3_origin_x * t138;
+    let t140 = mul_add(s_a2_q2, -t130, t12 * c_a2_q2);
+    let t141 = -t131;
+    jacobian[1][3][13] = t141;
+    jacobian[1][3][14] = t141;
+    let t142 = mul_add(t14, s_a2_q2, c_a2_q2 * t134);
+    let t143 = p.a2_q3_origin_x * t142;
+    let t144 = mul_add(s_a2_q2, -t134, t14 * c_a2_q2);
+    let t145 = -t135;
+    jacobian[1][4][13] = t145;
+    jacobian[1][4][14] = t145;
+    let t146 = t128 + t53;
+    let t147 = t129 + t54;
+    let t148 = mul_add(s_a2_q3, t140, c_a2_q3 * t138);
+    let t149 = mul_add(s_a2_q3, -t138, c_a2_q3 * t140);
+    jacobian[1][3][15] = t149;
+    let t150 = p.a2_q5_origin_z * t149;
+    let t151 = a2_q4_dot * t149;
+    let t152 = mul_add(s_a2_q3, t144, c_a2_q3 * t142);
+    let t153 = mul_add(s_a2_q3, -t142, c_a2_q3 * t144);
+    jacobian[1][4][15] = t153;
+    let t154 = p.a2_q5_origin_z * t153;
+    let t155 = a2_q4_dot * t153;
+    let t156 = t146 + t139;
+    let t157 = t147 + t143;
+    let t158 = mul_add(s_a2_q4, t131, c_a2_q4 * t148);
+    let t159 = mul_add(s_a2_q4, -t148, c_a2_q4 * t131);
+    jacobian[1][3][16] = -t159;
+    let t160 = a2_q5_dot * t159;
+    let t161 = mul_add(s_a2_q4, t135, c_a2_q4 * t152);
+    let t162 = mul_add(s_a2_q4, -t152, c_a2_q4 * t135);
+    jacobian[1][4][16] = -t162;
+    let t163 = a2_q5_dot * t162;
+    let t164 = mul_add(p.a2_q4_origin_z, -t131, p.a2_q4_origin_x * t148);
+    let t165 = mul_add(p.a2_q4_origin_z, -t135, p.a2_q4_origin_x * t152);
+    let t166 = t156 + t164;
+    let t167 = t157 + t165;
+    let t168 = mul_add(s_a2_q5, t149, c_a2_q5 * t158);
+    rotation[1][0][0] = mul_add(s_a2_q6, t159, c_a2_q6 * t168);
+    rotation[1][0][1] = mul_add(s_a2_q6, -t168, c_a2_q6 * t159);
+    let t169 = mul_add(s_a2_q5, -t158, c_a2_q5 * t149);
+    rotation[1][0][2] = t169;
+    jacobian[1][3][17] = t169;
+    let t170 = a2_q6_dot * t169;
+    let t171 = mul_add(s_a2_q5, t153, c_a2_q5 * t161);
+    rotation[1][1][0] = mul_add(s_a2_q6, t162, c_a2_q6 * t171);
+    rotation[1][1][1] = mul_add(s_a2_q6, -t171, c_a2_q6 * t162);
+    let t172 = mul_add(s_a2_q5, -t161, c_a2_q5 * t153);
+    rotation[1][1][2] = t172;
+    jacobian[1][4][17] = t172;
+    let t173 = a2_q6_dot * t172;
+    let t174 = t166 + t150;
+    position[1][0] = t174;
+    let t175 = t167 + t154;
+    position[1][1] = t175;
+    let t176 = pitch_dot * t2;
+    let t177 = pitch_dot * t3;
+    let t178 = mul_add(t177, t1, t176 * t0);
+    bias[2][5] = t178;
+    let t179 = t0 - t177;
+    let t180 = t1 + t176;
+    let t181 = yaw_dot + t8;
+    let t182 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t176, t1 * t8));
+    bias[2][3] = t182;
+    let t183 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t177, -t0 * t8));
+    bias[2][4] = t183;
+    let t184 = mul_add(t77, -t181, t16 * t180);
+    let t185 = mul_add(t16, -t179, t76 * t181);
+    let t186 = mul_add(t76, -t180, t77 * t179);
+    let t187 = a1_q1_dot * t9;
+    let t188 = t179 + t18;
+    let t189 = t180 + t19;
+    let t190 = t181 + t187;
+    let t191 = t182 + mul_add(t181, -t19, t180 * t187);
+    let t192 = t183 + mul_add(t179, -t187, t181 * t18);
+    let t193 = t178 + mul_add(t180, -t18, t179 * t19);
+    let t194 = mul_add(t190, -t24, t28 * t189);
+    let t195 = mul_add(t28, -t188, t190 * t23);
+    let t196 = mul_add(t189, -t23, t188 * t24);
+    let t197 = t188 - t82;
+    let t198 = t189 - t86;
+    let t199 = t190 - t22;
+    let t200 = t191 + mul_add(t190, t86, -t189 * t22);
+    let t201 = t192 + mul_add(t188, t22, -t190 * t82);
+    let t202 = t193 + mul_add(t189, t82, -t188 * t86);
+    let t203 = mul_add(t199, -t93, t198 * t31);
+    let t204 = mul_add(t197, -t31, t199 * t89);
+    let t205 = mul_add(t198, -t89, t197 * t93);
+    let t206 = t197 - t83;
+    let t207 = t198 - t87;
+    let t208 = t199 - t30;
+    let t209 = t200 + mul_add(t199, t87, -t198 * t30);
+    let t210 = t201 + mul_add(t197, t30, -t199 * t83);
+    let t211 = t202 + mul_add(t198, t83, -t197 * t87);
+    let t212 = mul_add(t115, -t208, t38 * t207);
+    let t213 = mul_add(t38, -t206, t114 * t208);
+    let t214 = mul_add(t114, -t207, t115 * t206);
+    let t215 = t206 + t101;
+    let t216 = t207 + t105;
+    let t217 = t208 + t35;
+    let t218 = t209 + mul_add(t208, -t105, t207 * t35);
+    let t219 = t210 + mul_add(t206, -t35, t208 * t101);
+    let t220 = t211 + mul_add(t207, -t101, t206 * t105);
+    let t221 = mul_add(t217, -t104, t216 * t41);
+    let t222 = mul_add(t215, -t41, t217 * t100);
+    bias[0][2] = ((((mul_add(t76, -t183, t77 * t182) + mul_add(t180, -t184, t179 * t185))
+                    + (mul_add(t192, -t23, t191 * t24) + mul_add(t189, -t194, t188 * t195)))
+                + (mul_add(t201, -t89, t200 * t93) + mul_add(t198, -t203, t197 * t204)))
+            + (mul_add(t114, -t210, t115 * t209) + mul_add(t207, -t212, t206 * t213)))
+        + (mul_add(t219, -t100, t218 * t104) + mul_add(t216, -t221, t215 * t222));
+    let t223 = mul_add(t216, -t100, t215 * t104);
+    bias[0][0] = ((((mul_add(t77, -t178, t16 * t183) + mul_add(t181, -t185, t180 * t186))
+                    + (mul_add(t193, -t24, t28 * t192) + mul_add(t190, -t195, t189 * t196)))
+                + (mul_add(t202, -t93, t201 * t31) + mul_add(t199, -t204, t198 * t205)))
+            + (mul_add(t115, -t211, t38 * t210) + mul_add(t208, -t213, t207 * t214)))
+        + (mul_add(t220, -t104, t219 * t41) + mul_add(t217, -t222, t216 * t223));
+    bias[0][1] = ((((mul_add(t16, -t182, t76 * t178) + mul_add(t179, -t186, t181 * t184))
+                    + (mul_add(t28, -t191, t193 * t23) + mul_add(t188, -t196, t190 * t194)))
+                + (mul_add(t200, -t31, t202 * t89) + mul_add(t197, -t205, t199 * t203)))
+            + (mul_add(t38, -t209, t114 * t211) + mul_add(t206, -t214, t208 * t212)))
+        + (mul_add(t218, -t41, t220 * t100) + mul_add(t215, -t223, t217 * t221));
+    let t224 = t215 - t110;
+    let t225 = t216 - t113;
+    bias[0][5] = (t220 + mul_add(t216, t110, -t215 * t113)) + mul_add(t225, -t120, t224 * t123);
+    let t226 = t217 - t40;
+    bias[0][3] = (t218 + mul_add(t217, t113, -t216 * t40)) + mul_add(t226, -t123, t225 * t45);
+    bias[0][4] = (t219 + mul_add(t215, t40, -t217 * t110)) + mul_add(t224, -t45, t226 * t120);
+    let t227 = mul_add(t127, -t181, t46 * t180);
+    let t228 = mul_add(t46, -t179, t126 * t181);
+    let t229 = mul_add(t126, -t180, t127 * t179);
+    let t230 = a2_q1_dot * t9;
+    let t231 = t179 + t48;
+    let t232 = t180 + t49;
+    let t233 = t181 + t230;
+    let t234 = t182 + mul_add(t181, -t49, t180 * t230);
+    let t235 = t183 + mul_add(t179, -t230, t181 * t48);
+    let t236 = t178 + mul_add(t180, -t48, t179 * t49);
+    let t237 = mul_add(t233, -t54, t58 * t232);
+    let t238 = mul_add(t58, -t231, t233 * t53);
+    let t239 = mul_add(t232, -t53, t231 * t54);
+    let t240 = t231 - t132;
+    let t241 = t232 - t136;
+    let t242 = t233 - t52;
+    let t243 = t234 + mul_add(t233, t136, -t232 * t52);
+    let t244 = t235 + mul_add(t231, t52, -t233 * t132);
+    let t245 = t236 + mul_add(t232, t132, -t231 * t136);
+    let t246 = mul_add(t242, -t143, t241 * t61);
+    let t247 = mul_add(t240, -t61, t242 * t139);
+    let t248 = mul_add(t241, -t139, t240 * t143);
+    let t249 = t240 - t133;
+    let t250 = t241 - t137;
+    let t251 = t242 - t60;
+    let t252 = t243 + mul_add(t242, t137, -t241 * t60);
+    let t253 = t244 + mul_add(t240, t60, -t242 * t133);
+    let t254 = t245 + mul_add(t241, t133, -t240 * t137);
+    let t255 = mul_add(t165, -t251, t68 * t250);
+    let t256 = mul_add(t68, -t249, t164 * t251);
+    let t257 = mul_add(t164, -t250, t165 * t249);
+    let t258 = t249 + t151;
+    let t259 = t250 + t155;
+    let t260 = t251 + t65;
+    let t261 = t252 + mul_add(t251, -t155, t250 * t65);
+    let t262 = t253 + mul_add(t249, -t65, t251 * t151);
+    let t263 = t254 + mul_add(t250, -t151, t249 * t155);
+    let t264 = mul_add(t260, -t154, t259 * t71);
+    let t265 = mul_add(t258, -t71, t260 * t150);
+    bias[1][2] = ((((mul_add(t126, -t183, t127 * t182) + mul_add(t180, -t227, t179 * t228))
+                    + (mul_add(t235, -t53, t234 * t54) + mul_add(t232, -t237, t231 * t238)))
+                + (mul_add(t244, -t139, t243 * t143) + mul_add(t241, -t246, t240 * t247)))
+            + (mul_add(t164, -t253, t165 * t252) + mul_add(t250, -t255, t249 * t256)))
+        + (mul_add(t262, -t150, t261 * t154) + mul_add(t259, -t264, t258 * t265));
+    let t266 = mul_add(t259, -t150, t258 * t154);
+    bias[1][0] = ((((mul_add(t127, -t178, t46 * t183) + mul_add(t181, -t228, t180 * t229))
+                    + (mul_add(t236, -t54, t58 * t235) + mul_add(t233, -t238, t232 * t239)))
+                + (mul_add(t245, -t143, t244 * t61) + mul_add(t242, -t247, t241 * t248)))
+            + (mul_add(t165, -t254, t68 * t253) + mul_add(t251, -t256, t250 * t257)))
+        + (mul_add(t263, -t154, t262 * t71) + mul_add(t260, -t265, t259 * t266));
+    bias[1][1] = ((((mul_add(t46, -t182, t126 * t178) + mul_add(t179, -t229, t181 * t227))
+                    + (mul_add(t58, -t234, t236 * t53) + mul_add(t231, -t239, t233 * t237)))
+                + (mul_add(t243, -t61, t245 * t139) + mul_add(t240, -t248, t242 * t246)))
+            + (mul_add(t68, -t252, t164 * t254) + mul_add(t249, -t257, t251 * t255)))
+        + (mul_add(t261, -t71, t263 * t150) + mul_add(t258, -t266, t260 * t264));
+    let t267 = t258 - t160;
+    let t268 = t259 - t163;
+    bias[1][5] = (t263 + mul_add(t259, t160, -t258 * t163)) + mul_add(t268, -t170, t267 * t173);
+    let t269 = t260 - t70;
+    bias[1][3] = (t261 + mul_add(t260, t163, -t259 * t70)) + mul_add(t269, -t173, t268 * t75);
+    bias[1][4] = (t262 + mul_add(t258, t70, -t260 * t160)) + mul_add(t267, -t75, t269 * t170);
+    let t270 = -t116 + t124;
+    let t271 = -t117 + t125;
+    jacobian[0][2][9] = mul_add(t103, -t270, t99 * t271);
+    let t272 = -t39 + t44;
+    jacobian[0][0][9] = mul_add(t33, -t271, t103 * t272);
+    jacobian[0][1][9] = mul_add(t99, -t272, t33 * t270);
+    let t273 = -t106 + t124;
+    let t274 = -t107 + t125;
+    jacobian[0][2][8] = mul_add(t85, t273, -t81 * t274);
+    let t275 = -t34 + t44;
+    jacobian[0][0][8] = mul_add(t21, t274, -t85 * t275);
+    jacobian[0][1][8] = mul_add(t81, t275, -t21 * t273);
+    let t276 = -t96 + t124;
+    let t277 = -t97 + t125;
+    jacobian[0][2][7] = mul_add(t85, t276, -t81 * t277);
+    let t278 = -t29 + t44;
+    jacobian[0][0][7] = mul_add(t21, t277, -t85 * t278);
+    jacobian[0][1][7] = mul_add(t81, t278, -t21 * t276);
+    let t279 = -t78 + t124;
+    let t280 = -t79 + t125;
+    jacobian[0][2][6] = mul_add(t14, -t279, t12 * t280);
+    let t281 = -t17 + t44;
+    jacobian[0][0][6] = mul_add(t280, -t9, t14 * t281);
+    jacobian[0][1][6] = mul_add(t12, -t281, t279 * t9);
+    let t282 = -x + t124;
+    jacobian[0][1][3] = t282;
+    let t283 = -y + t125;
+    jacobian[0][0][3] = -t283;
+    jacobian[0][2][4] = mul_add(s_yaw, -t282, c_yaw * t283);
+    jacobian[0][2][5] = mul_add(t283, -t3, -t282 * t2);
+    let t284 = -z + t44;
+    jacobian[0][0][4] = s_yaw * t284;
+    jacobian[0][0][5] = mul_add(s_roll, -t283, t284 * t2);
+    jacobian[0][1][4] = -c_yaw * t284;
+    jacobian[0][1][5] = mul_add(t284, t3, s_roll * t282);
+    let t285 = -t166 + t174;
+    let t286 = -t167 + t175;
+    jacobian[1][2][15] = mul_add(t153, -t285, t149 * t286);
+    let t287 = -t69 + t74;
+    jacobian[1][0][15] = mul_add(t63, -t286, t153 * t287);
+    jacobian[1][1][15] = mul_add(t149, -t287, t63 * t285);
+    let t288 = -t156 + t174;
+    let t289 = -t157 + t175;
+    jacobian[1][2][14] = mul_add(t135, t288, -t131 * t289);
+    let t290 = -t64 + t74;
+    jacobian[1][0][14] = mul_add(t51, t289, -t135 * t290);
+    jacobian[1][1][14] = mul_add(t131, t290, -t51 * t288);
+    let t291 = -t146 + t174;
+    let t292 = -t147 + t175;
+    jacobian[1][2][13] = mul_add(t135, t291, -t131 * t292);
+    let t293 = -t59 + t74;
+    jacobian[1][0][13] = mul_add(t51, t292, -t135 * t293);
+    jacobian[1][1][13] = mul_add(t131, t293, -t51 * t291);
+    let t294 = -t128 + t174;
+    let t295 = -t129 + t175;
+    jacobian[1][2][12] = mul_add(t14, -t294, t12 * t295);
+    let t296 = -t47 + t74;
+    jacobian[1][0][12] = mul_add(t295, -t9, t14 * t296);
+    jacobian[1][1][12] = mul_add(t12, -t296, t294 * t9);
+    let t297 = -x + t174;
+    jacobian[1][1][3] = t297;
+    let t298 = -y + t175;
+    jacobian[1][0][3] = -t298;
+    jacobian[1][2][4] = mul_add(s_yaw, -t297, c_yaw * t298);
+    jacobian[1][2][5] = mul_add(t298, -t3, -t297 * t2);
+    let t299 = -z + t74;
+    jacobian[1][0][4] = s_yaw * t299;
+    jacobian[1][0][5] = mul_add(s_roll, -t298, t299 * t2);
+    jacobian[1][1][4] = -c_yaw * t299;
+    jacobian[1][1][5] = mul_add(t299, t3, s_roll * t297);
 }
 
 /// Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).
@@ -3084,793 +2072,604 @@ pub fn center_of_mass(
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
     let t17 = mul_add(c_a1_q1, -t8, s_roll * s_a1_q1);
     let t18 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t8);
-    let t19 = t10 * p.a1_q2_origin_z;
-    let t20 = t12 * p.a1_q2_origin_z;
+    let t19 = t18 * a1_q2_dot;
+    let t20 = t10 * p.a1_q2_origin_z;
+    let t21 = t12 * p.a1_q2_origin_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t21 = mul_add(
-        0.00000000000000006123233995736766 * t18,
-        s_a1_q2,
-        mul_add(s_a1_q2, t7, t17 * c_a1_q2),
-    );
-    let t22 = mul_add(
-        0.00000000000000006123233995736766 * t18,
-        c_a1_q2,
-        mul_add(t17, -s_a1_q2, c_a1_q2 * t7),
-    );
-    let t23 = 0.00000000000000006123233995736766 * t7;
-    let t24 = t23 - t18;
-    let t25 = a1_q2_dot * t24;
-    let t26 = p.a1_q2_origin_z * t7;
-    let t27 = t14 + t26;
-    let t28 = t24 * a1_q3_dot;
-    let t29 = t21 * p.a1_q3_origin_x;
+    let t22 = mul_add(s_a1_q2, t7, t17 * c_a1_q2);
+    let t23 = mul_add(t17, -s_a1_q2, c_a1_q2 * t7);
+    let t24 = p.a1_q2_origin_z * t7;
+    let t25 = t14 + t24;
+    let t26 = t18 * a1_q3_dot;
+    let t27 = t22 * p.a1_q3_origin_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t30 = mul_add(t22, s_a1_q3, t21 * c_a1_q3);
-    let t31 = mul_add(t21, -s_a1_q3, t22 * c_a1_q3);
-    let t32 = t27 + t29;
-    let t33 = p.a1_q2_mass + p.a1_q3_mass;
+    let t28 = mul_add(t23, s_a1_q3, t22 * c_a1_q3);
+    let t29 = mul_add(t22, -s_a1_q3, t23 * c_a1_q3);
+    let t30 = t25 + t27;
+    let t31 = p.a1_q2_mass + p.a1_q3_mass;
+    let t32 = t29 * a1_q4_dot;
     let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-    let t34 = mul_add(
-        t24,
-        -c_a1_q4,
-        mul_add(0.00000000000000006123233995736766 * t31, c_a1_q4, -t30 * s_a1_q4),
-    );
-    let t35 = mul_add(0.00000000000000006123233995736766, t24, t31);
-    let t36 = a1_q4_dot * t35;
-    let t37 = mul_add(t24, p.a1_q4_origin_z, t30 * p.a1_q4_origin_x);
-    let t38 = t32 + t37;
-    let t39 = t35 * p.a1_q4_com_z;
-    let t40 = t35 * p.a1_q5_origin_z;
+    let t33 = mul_add(t28, -s_a1_q4, t18 * c_a1_q4);
+    let t34 = mul_add(t18, -p.a1_q4_origin_z, t28 * p.a1_q4_origin_x);
+    let t35 = t30 + t34;
+    let t36 = t29 * p.a1_q4_com_z;
+    let t37 = t33 * a1_q5_dot;
+    let t38 = t29 * p.a1_q5_origin_z;
     let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-    let t41 = mul_add(0.00000000000000006123233995736766, t35, -t34);
-    let t42 = a1_q5_dot * t41;
-    let t43 = t38 + t40;
-    let t44 = p.a1_q4_mass + p.a1_q5_mass;
-    let t45 = mul_add(
-        0.00000000000000006123233995736766,
-        t41,
-        mul_add(
-            0.00000000000000006123233995736766 * t34,
-            c_a1_q5,
-            mul_add(
-                mul_add(
-                    t24,
-                    -s_a1_q4,
-                    mul_add(0.00000000000000006123233995736766 * t31, s_a1_q4, t30 * c_a1_q4),
-                ),
-                -s_a1_q5,
-                t35 * c_a1_q5,
-            ),
-        ),
-    );
-    let t46 = a1_q6_dot * t45;
-    let t47 = t45 * p.a1_q6_com_z;
-    let t48 = mul_add(p.a2_mount_x, -t8, mul_add(p.a2_mount_z, t7, s_roll * p.a2_mount_y));
-    let t49 = z + t48;
-    let t50 = t10 * a2_q1_dot;
-    let t51 = t12 * a2_q1_dot;
+    let t39 = mul_add(mul_add(t18, s_a1_q4, t28 * c_a1_q4), -s_a1_q5, t29 * c_a1_q5);
+    let t40 = t35 + t38;
+    let t41 = p.a1_q4_mass + p.a1_q5_mass;
+    let t42 = t39 * a1_q6_dot;
+    let t43 = t39 * p.a1_q6_com_z;
+    let t44 = mul_add(p.a2_mount_x, -t8, mul_add(p.a2_mount_z, t7, s_roll * p.a2_mount_y));
+    let t45 = z + t44;
+    let t46 = t10 * a2_q1_dot;
+    let t47 = t12 * a2_q1_dot;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t52 = mul_add(c_a2_q1, -t8, s_roll * s_a2_q1);
-    let t53 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t8);
-    let t54 = t10 * p.a2_q2_origin_z;
-    let t55 = t12 * p.a2_q2_origin_z;
+    let t48 = mul_add(c_a2_q1, -t8, s_roll * s_a2_q1);
+    let t49 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t8);
+    let t50 = t49 * a2_q2_dot;
+    let t51 = t10 * p.a2_q2_origin_z;
+    let t52 = t12 * p.a2_q2_origin_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t56 = mul_add(
-        0.00000000000000006123233995736766 * t53,
-        s_a2_q2,
-        mul_add(s_a2_q2, t7, t52 * c_a2_q2),
-    );
-    let t57 = mul_add(
-        0.00000000000000006123233995736766 * t53,
-        c_a2_q2,
-        mul_add(t52, -s_a2_q2, c_a2_q2 * t7),
-    );
-    let t58 = t23 - t53;
-    let t59 = a2_q2_dot * t58;
-    let t60 = p.a2_q2_origin_z * t7;
-    let t61 = t49 + t60;
-    let t62 = t58 * a2_q3_dot;
-    let t63 = t56 * p.a2_q3_origin_x;
+    let t53 = mul_add(s_a2_q2, t7, t48 * c_a2_q2);
+    let t54 = mul_add(t48, -s_a2_q2, c_a2_q2 * t7);
+    let t55 = p.a2_q2_origin_z * t7;
+    let t56 = t45 + t55;
+    let t57 = t49 * a2_q3_dot;
+    let t58 = t53 * p.a2_q3_origin_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t64 = mul_add(t57, s_a2_q3, t56 * c_a2_q3);
-    let t65 = mul_add(t56, -s_a2_q3, t57 * c_a2_q3);
-    let t66 = t61 + t63;
+    let t59 = mul_add(t54, s_a2_q3, t53 * c_a2_q3);
+    let t60 = mul_add(t53, -s_a2_q3, t54 * c_a2_q3);
+    let t61 = t56 + t58;
+    let t62 = t60 * a2_q4_dot;
     let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let t67 = mul_add(
-        t58,
-        -c_a2_q4,
-        mul_add(0.00000000000000006123233995736766 * t65, c_a2_q4, -t64 * s_a2_q4),
-    );
-    let t68 = mul_add(0.00000000000000006123233995736766, t58, t65);
-    let t69 = a2_q4_dot * t68;
-    let t70 = mul_add(t58, p.a2_q4_origin_z, t64 * p.a2_q4_origin_x);
-    let t71 = t66 + t70;
-    let t72 = p.a2_q3_mass + p.a2_q4_mass;
-    let t73 = t68 * p.a2_q4_com_z;
-    let t74 = t68 * p.a2_q5_origin_z;
+    let t63 = mul_add(t59, -s_a2_q4, t49 * c_a2_q4);
+    let t64 = mul_add(t49, -p.a2_q4_origin_z, t59 * p.a2_q4_origin_x);
+    let t65 = t61 + t64;
+    let t66 = p.a2_q3_mass + p.a2_q4_mass;
+    let t67 = t60 * p.a2_q4_com_z;
+    let t68 = t63 * a2_q5_dot;
+    let t69 = t60 * p.a2_q5_origin_z;
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-    let t75 = mul_add(0.00000000000000006123233995736766, t68, -t67);
-    let t76 = a2_q5_dot * t75;
-    let t77 = t71 + t74;
-    let t78 = mul_add(
-        0.00000000000000006123233995736766,
-        t75,
-        mul_add(
-            0.00000000000000006123233995736766 * t67,
-            c_a2_q5,
-            mul_add(
-                mul_add(
-                    t58,
-                    -s_a2_q4,
-                    mul_add(0.00000000000000006123233995736766 * t65, s_a2_q4, t64 * c_a2_q4),
-                ),
-                -s_a2_q5,
-                t68 * c_a2_q5,
-            ),
-        ),
-    );
-    let t79 = a2_q6_dot * t78;
-    let t80 = p.a2_q5_mass + p.a2_q6_mass;
-    let t81 = t78 * p.a2_q6_com_z;
-    let t82 = p.a1_q6_mass + p.object_mass;
-    let t83 = t45 * p.object_com_z;
-    let t84 = t82;
-    let t85 = t80;
-    let t86 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
-    let t87 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
-    let t88 = x + t86;
-    let t89 = y + t87;
-    let t90 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
-    let t91 = mul_add(c_a1_q1, -t3, -t9 * s_a1_q1);
-    let t92 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
-    let t93 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
-    let t94 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q2,
-        t91,
-        mul_add(t10, s_a1_q2, c_a1_q2 * t90),
-    );
+    let t70 = mul_add(mul_add(t49, s_a2_q4, t59 * c_a2_q4), -s_a2_q5, t60 * c_a2_q5);
+    let t71 = t65 + t69;
+    let t72 = t70 * a2_q6_dot;
+    let t73 = p.a2_q5_mass + p.a2_q6_mass;
+    let t74 = t70 * p.a2_q6_com_z;
+    let t75 = p.a1_q6_mass + p.object_mass;
+    let t76 = t39 * p.object_com_z;
+    let t77 = t75;
+    let t78 = t73;
+    let t79 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
+    let t80 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
+    let t81 = x + t79;
+    let t82 = y + t80;
+    let t83 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
+    let t84 = mul_add(c_a1_q1, -t3, -t9 * s_a1_q1);
+    let t85 = a1_q2_dot * t84;
+    let t86 = a1_q3_dot * t84;
+    let t87 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
+    let t88 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
+    let t89 = a1_q2_dot * t88;
+    let t90 = a1_q3_dot * t88;
+    let t91 = mul_add(t10, s_a1_q2, c_a1_q2 * t83);
+    let t92 = p.a1_q3_origin_x * t91;
+    let t93 = mul_add(s_a1_q2, -t83, t10 * c_a1_q2);
+    let t94 = mul_add(t12, s_a1_q2, c_a1_q2 * t87);
     let t95 = p.a1_q3_origin_x * t94;
-    let t96 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t91,
-        mul_add(s_a1_q2, -t90, t10 * c_a1_q2),
-    );
-    let t97 = 0.00000000000000006123233995736766 * t10;
-    let t98 = t97 - t91;
-    let t99 = a1_q2_dot * t98;
-    let t100 = a1_q3_dot * t98;
-    let t101 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q2,
-        t93,
-        mul_add(t12, s_a1_q2, c_a1_q2 * t92),
-    );
-    let t102 = p.a1_q3_origin_x * t101;
-    let t103 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t93,
-        mul_add(s_a1_q2, -t92, t12 * c_a1_q2),
-    );
-    let t104 = 0.00000000000000006123233995736766 * t12;
-    let t105 = t104 - t93;
-    let t106 = a1_q2_dot * t105;
-    let t107 = a1_q3_dot * t105;
-    let t108 = t88 + t19;
-    let t109 = t89 + t20;
-    let t110 = mul_add(s_a1_q3, t96, c_a1_q3 * t94);
-    let t111 = mul_add(s_a1_q3, -t94, c_a1_q3 * t96);
-    let t112 = mul_add(s_a1_q3, t103, c_a1_q3 * t101);
-    let t113 = mul_add(s_a1_q3, -t101, c_a1_q3 * t103);
-    let t114 = t108 + t95;
-    let t115 = t109 + t102;
-    let t116 = mul_add(
-        c_a1_q4,
-        -t98,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t111, -s_a1_q4 * t110),
-    );
-    let t117 = mul_add(0.00000000000000006123233995736766, t98, t111);
-    let t118 = p.a1_q4_com_z * t117;
-    let t119 = p.a1_q5_origin_z * t117;
-    let t120 = a1_q4_dot * t117;
-    let t121 = mul_add(
-        c_a1_q4,
-        -t105,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t113, -s_a1_q4 * t112),
-    );
-    let t122 = mul_add(0.00000000000000006123233995736766, t105, t113);
-    let t123 = p.a1_q4_com_z * t122;
-    let t124 = p.a1_q5_origin_z * t122;
-    let t125 = a1_q4_dot * t122;
-    let t126 = mul_add(p.a1_q4_origin_z, t98, p.a1_q4_origin_x * t110);
-    let t127 = mul_add(p.a1_q4_origin_z, t105, p.a1_q4_origin_x * t112);
-    let t128 = t114 + t126;
-    let t129 = t115 + t127;
-    let t130 = mul_add(0.00000000000000006123233995736766, t117, -t116);
-    let t131 = a1_q5_dot * t130;
-    let t132 = mul_add(0.00000000000000006123233995736766, t122, -t121);
-    let t133 = a1_q5_dot * t132;
-    let t134 = t128 + t119;
-    let t135 = t129 + t124;
-    let t136 = mul_add(
-        0.00000000000000006123233995736766,
-        t130,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t116,
-            mul_add(
-                s_a1_q5,
-                -mul_add(
-                    s_a1_q4,
-                    -t98,
-                    mul_add(0.00000000000000006123233995736766 * s_a1_q4, t111, c_a1_q4 * t110),
-                ),
-                c_a1_q5 * t117,
-            ),
-        ),
-    );
-    let t137 = p.a1_q6_com_z * t136;
-    let t138 = p.object_com_z * t136;
-    let t139 = a1_q6_dot * t136;
-    let t140 = mul_add(
-        0.00000000000000006123233995736766,
-        t132,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t121,
-            mul_add(
-                s_a1_q5,
-                -mul_add(
-                    s_a1_q4,
-                    -t105,
-                    mul_add(0.00000000000000006123233995736766 * s_a1_q4, t113, c_a1_q4 * t112),
-                ),
-                c_a1_q5 * t122,
-            ),
-        ),
-    );
-    let t141 = p.a1_q6_com_z * t140;
-    let t142 = p.object_com_z * t140;
-    let t143 = a1_q6_dot * t140;
-    let t144 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
-    let t145 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
-    let t146 = x + t144;
-    let t147 = y + t145;
-    let t148 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
-    let t149 = mul_add(c_a2_q1, -t3, -t9 * s_a2_q1);
-    let t150 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
-    let t151 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
-    let t152 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t149,
-        mul_add(t10, s_a2_q2, c_a2_q2 * t148),
-    );
-    let t153 = p.a2_q3_origin_x * t152;
-    let t154 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t149,
-        mul_add(s_a2_q2, -t148, t10 * c_a2_q2),
-    );
-    let t155 = t97 - t149;
-    let t156 = a2_q2_dot * t155;
-    let t157 = a2_q3_dot * t155;
-    let t158 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t151,
-        mul_add(t12, s_a2_q2, c_a2_q2 * t150),
-    );
-    let t159 = p.a2_q3_origin_x * t158;
-    let t160 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t151,
-        mul_add(s_a2_q2, -t150, t12 * c_a2_q2),
-    );
-    let t161 = t104 - t151;
-    let t162 = a2_q2_dot * t161;
-    let t163 = a2_q3_dot * t161;
-    let t164 = t146 + t54;
-    let t165 = t147 + t55;
-    let t166 = mul_add(s_a2_q3, t154, c_a2_q3 * t152);
-    let t167 = mul_add(s_a2_q3, -t152, c_a2_q3 * t154);
-    let t168 = mul_add(s_a2_q3, t160, c_a2_q3 * t158);
-    let t169 = mul_add(s_a2_q3, -t158, c_a2_q3 * t160);
-    let t170 = t164 + t153;
-    let t171 = t165 + t159;
-    let t172 = mul_add(
-        c_a2_q4,
-        -t155,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t167, -s_a2_q4 * t166),
-    );
-    let t173 = mul_add(0.00000000000000006123233995736766, t155, t167);
-    let t174 = p.a2_q4_com_z * t173;
-    let t175 = p.a2_q5_origin_z * t173;
-    let t176 = a2_q4_dot * t173;
-    let t177 = mul_add(
-        c_a2_q4,
-        -t161,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t169, -s_a2_q4 * t168),
-    );
-    let t178 = mul_add(0.00000000000000006123233995736766, t161, t169);
-    let t179 = p.a2_q4_com_z * t178;
-    let t180 = p.a2_q5_origin_z * t178;
-    let t181 = a2_q4_dot * t178;
-    let t182 = mul_add(p.a2_q4_origin_z, t155, p.a2_q4_origin_x * t166);
-    let t183 = mul_add(p.a2_q4_origin_z, t161, p.a2_q4_origin_x * t168);
-    let t184 = t170 + t182;
-    let t185 = t171 + t183;
-    let t186 = mul_add(0.00000000000000006123233995736766, t173, -t172);
-    let t187 = a2_q5_dot * t186;
-    let t188 = mul_add(0.00000000000000006123233995736766, t178, -t177);
-    let t189 = a2_q5_dot * t188;
-    let t190 = t184 + t175;
-    let t191 = t185 + t180;
-    let t192 = mul_add(
-        0.00000000000000006123233995736766,
-        t186,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t172,
-            mul_add(
-                s_a2_q5,
-                -mul_add(
-                    s_a2_q4,
-                    -t155,
-                    mul_add(0.00000000000000006123233995736766 * s_a2_q4, t167, c_a2_q4 * t166),
-                ),
-                c_a2_q5 * t173,
-            ),
-        ),
-    );
-    let t193 = p.a2_q6_com_z * t192;
-    let t194 = a2_q6_dot * t192;
-    let t195 = mul_add(
-        0.00000000000000006123233995736766,
-        t188,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t177,
-            mul_add(
-                s_a2_q5,
-                -mul_add(
-                    s_a2_q4,
-                    -t161,
-                    mul_add(0.00000000000000006123233995736766 * s_a2_q4, t169, c_a2_q4 * t168),
-                ),
-                c_a2_q5 * t178,
-            ),
-        ),
-    );
-    let t196 = p.a2_q6_com_z * t195;
-    let t197 = a2_q6_dot * t195;
-    let t198 = pitch_dot * t2;
-    let t199 = pitch_dot * t3;
-    let t200 = mul_add(t199, t1, t198 * t0);
-    let t201 = t0 - t199;
-    let t202 = t1 + t198;
-    let t203 = yaw_dot + t6;
-    let t204 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t198, t1 * t6));
-    let t205 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t199, -t0 * t6));
-    let t206 = mul_add(t87, -t203, t13 * t202);
-    let t207 = mul_add(t13, -t201, t86 * t203);
-    let t208 = mul_add(t86, -t202, t87 * t201);
-    let t209 = a1_q1_dot * t7;
-    let t210 = t201 + t15;
-    let t211 = t202 + t16;
-    let t212 = t203 + t209;
-    let t213 = t204 + mul_add(t203, -t16, t202 * t209);
-    let t214 = t205 + mul_add(t201, -t209, t203 * t15);
-    let t215 = t200 + mul_add(t202, -t15, t201 * t16);
-    let t216 = mul_add(t212, -t20, t26 * t211);
-    let t217 = mul_add(t26, -t210, t212 * t19);
-    let t218 = mul_add(t211, -t19, t210 * t20);
-    let t219 = (mul_add(t87, -t200, t13 * t205) + mul_add(t203, -t207, t202 * t208))
-        + (mul_add(t215, -t20, t26 * t214) + mul_add(t212, -t217, t211 * t218));
-    let t220 = (mul_add(t13, -t204, t86 * t200) + mul_add(t201, -t208, t203 * t206))
-        + (mul_add(t26, -t213, t215 * t19) + mul_add(t210, -t218, t212 * t216));
-    let t221 = (mul_add(t86, -t205, t87 * t204) + mul_add(t202, -t206, t201 * t207))
-        + (mul_add(t214, -t19, t213 * t20) + mul_add(t211, -t216, t210 * t217));
-    let t222 = t210 + t99;
-    let t223 = t211 + t106;
-    let t224 = t212 + t25;
-    let t225 = t213 + mul_add(t212, -t106, t211 * t25);
-    let t226 = t214 + mul_add(t210, -t25, t212 * t99);
-    let t227 = t215 + mul_add(t211, -t99, t210 * t106);
-    let t228 = mul_add(t224, -t102, t223 * t29);
-    let t229 = mul_add(t222, -t29, t224 * t95);
-    let t230 = mul_add(t223, -t95, t222 * t102);
-    let t231 = t219 + (mul_add(t227, -t102, t226 * t29) + mul_add(t224, -t229, t223 * t230));
-    let t232 = t220 + (mul_add(t225, -t29, t227 * t95) + mul_add(t222, -t230, t224 * t228));
-    let t233 = t221 + (mul_add(t226, -t95, t225 * t102) + mul_add(t223, -t228, t222 * t229));
-    let t234 = t222 + t100;
-    let t235 = t223 + t107;
-    let t236 = t224 + t28;
-    let t237 = t225 + mul_add(t224, -t107, t223 * t28);
-    let t238 = t226 + mul_add(t222, -t28, t224 * t100);
-    let t239 = t227 + mul_add(t223, -t100, t222 * t107);
-    let t240 = mul_add(t127, -t236, t37 * t235);
-    let t241 = mul_add(t37, -t234, t126 * t236);
-    let t242 = mul_add(t126, -t235, t127 * t234);
-    let t243 = t231 + (mul_add(t127, -t239, t37 * t238) + mul_add(t236, -t241, t235 * t242));
-    let t244 = t232 + (mul_add(t37, -t237, t126 * t239) + mul_add(t234, -t242, t236 * t240));
-    let t245 = t233 + (mul_add(t126, -t238, t127 * t237) + mul_add(t235, -t240, t234 * t241));
-    let t246 = t234 + t120;
-    let t247 = t235 + t125;
-    let t248 = t236 + t36;
-    let t249 = t237 + mul_add(t236, -t125, t235 * t36);
-    let t250 = t238 + mul_add(t234, -t36, t236 * t120);
-    let t251 = t239 + mul_add(t235, -t120, t234 * t125);
-    let t252 = mul_add(t248, -t124, t247 * t40);
-    let t253 = mul_add(t246, -t40, t248 * t119);
-    let t254 = mul_add(t247, -t119, t246 * t124);
-    let t255 = t243 + (mul_add(t251, -t124, t250 * t40) + mul_add(t248, -t253, t247 * t254));
-    let t256 = t244 + (mul_add(t249, -t40, t251 * t119) + mul_add(t246, -t254, t248 * t252));
-    let t257 = t245 + (mul_add(t250, -t119, t249 * t124) + mul_add(t247, -t252, t246 * t253));
-    let t258 = t246 + t131;
-    let t259 = t247 + t133;
-    let t260 = t248 + t42;
-    let t261 = t258 + t139;
-    let t262 = t259 + t143;
-    let t263 = t260 + t46;
-    let t264 = (t249 + mul_add(t248, -t133, t247 * t42)) + mul_add(t260, -t143, t259 * t46);
-    let t265 = (t250 + mul_add(t246, -t42, t248 * t131)) + mul_add(t258, -t46, t260 * t139);
-    let t266 = (t251 + mul_add(t247, -t131, t246 * t133)) + mul_add(t259, -t139, t258 * t143);
-    let t267 = mul_add(t145, -t203, t48 * t202);
-    let t268 = mul_add(t48, -t201, t144 * t203);
-    let t269 = mul_add(t144, -t202, t145 * t201);
-    let t270 = a2_q1_dot * t7;
-    let t271 = t201 + t50;
-    let t272 = t202 + t51;
-    let t273 = t203 + t270;
-    let t274 = t204 + mul_add(t203, -t51, t202 * t270);
-    let t275 = t205 + mul_add(t201, -t270, t203 * t50);
-    let t276 = t200 + mul_add(t202, -t50, t201 * t51);
-    let t277 = mul_add(t273, -t55, t60 * t272);
-    let t278 = mul_add(t60, -t271, t273 * t54);
-    let t279 = mul_add(t272, -t54, t271 * t55);
-    let t280 = (mul_add(t145, -t200, t48 * t205) + mul_add(t203, -t268, t202 * t269))
-        + (mul_add(t276, -t55, t60 * t275) + mul_add(t273, -t278, t272 * t279));
-    let t281 = (mul_add(t48, -t204, t144 * t200) + mul_add(t201, -t269, t203 * t267))
-        + (mul_add(t60, -t274, t276 * t54) + mul_add(t271, -t279, t273 * t277));
-    let t282 = (mul_add(t144, -t205, t145 * t204) + mul_add(t202, -t267, t201 * t268))
-        + (mul_add(t275, -t54, t274 * t55) + mul_add(t272, -t277, t271 * t278));
-    let t283 = t271 + t156;
-    let t284 = t272 + t162;
-    let t285 = t273 + t59;
-    let t286 = t274 + mul_add(t273, -t162, t272 * t59);
-    let t287 = t275 + mul_add(t271, -t59, t273 * t156);
-    let t288 = t276 + mul_add(t272, -t156, t271 * t162);
-    let t289 = mul_add(t285, -t159, t284 * t63);
-    let t290 = mul_add(t283, -t63, t285 * t153);
-    let t291 = mul_add(t284, -t153, t283 * t159);
-    let t292 = t280 + (mul_add(t288, -t159, t287 * t63) + mul_add(t285, -t290, t284 * t291));
-    let t293 = t281 + (mul_add(t286, -t63, t288 * t153) + mul_add(t283, -t291, t285 * t289));
-    let t294 = t282 + (mul_add(t287, -t153, t286 * t159) + mul_add(t284, -t289, t283 * t290));
-    let t295 = t283 + t157;
-    let t296 = t284 + t163;
-    let t297 = t285 + t62;
-    let t298 = t286 + mul_add(t285, -t163, t284 * t62);
-    let t299 = t287 + mul_add(t283, -t62, t285 * t157);
-    let t300 = t288 + mul_add(t284, -t157, t283 * t163);
-    let t301 = mul_add(t183, -t297, t70 * t296);
-    let t302 = mul_add(t70, -t295, t182 * t297);
-    let t303 = mul_add(t182, -t296, t183 * t295);
-    let t304 = t292 + (mul_add(t183, -t300, t70 * t299) + mul_add(t297, -t302, t296 * t303));
-    let t305 = t293 + (mul_add(t70, -t298, t182 * t300) + mul_add(t295, -t303, t297 * t301));
-    let t306 = t294 + (mul_add(t182, -t299, t183 * t298) + mul_add(t296, -t301, t295 * t302));
-    let t307 = t295 + t176;
-    let t308 = t296 + t181;
-    let t309 = t297 + t69;
-    let t310 = t298 + mul_add(t297, -t181, t296 * t69);
-    let t311 = t299 + mul_add(t295, -t69, t297 * t176);
-    let t312 = t300 + mul_add(t296, -t176, t295 * t181);
-    let t313 = mul_add(t309, -t180, t308 * t74);
-    let t314 = mul_add(t307, -t74, t309 * t175);
-    let t315 = mul_add(t308, -t175, t307 * t180);
-    let t316 = t304 + (mul_add(t312, -t180, t311 * t74) + mul_add(t309, -t314, t308 * t315));
-    let t317 = t305 + (mul_add(t310, -t74, t312 * t175) + mul_add(t307, -t315, t309 * t313));
-    let t318 = t306 + (mul_add(t311, -t175, t310 * t180) + mul_add(t308, -t313, t307 * t314));
-    let t319 = t307 + t187;
-    let t320 = t308 + t189;
-    let t321 = t309 + t76;
-    let t322 = t319 + t194;
-    let t323 = t320 + t197;
-    let t324 = t321 + t79;
-    let t325 = (t310 + mul_add(t309, -t189, t308 * t76)) + mul_add(t321, -t197, t320 * t79);
-    let t326 = (t311 + mul_add(t307, -t76, t309 * t187)) + mul_add(t319, -t79, t321 * t194);
-    let t327 = (t312 + mul_add(t308, -t187, t307 * t189)) + mul_add(t320, -t194, t319 * t197);
-    let t328 = mul_add(p.a1_q2_com_z, t98, mul_add(p.a1_q2_com_y, t96, p.a1_q2_com_x * t94));
-    let t329 = mul_add(p.a1_q2_com_z, t105, mul_add(p.a1_q2_com_y, t103, p.a1_q2_com_x * t101));
-    let t330 = mul_add(t24, p.a1_q2_com_z, mul_add(t22, p.a1_q2_com_y, t21 * p.a1_q2_com_x));
-    let t331 = mul_add(t224, -t329, t223 * t330);
-    let t332 = mul_add(t222, -t330, t224 * t328);
-    let t333 = mul_add(t223, -t328, t222 * t329);
-    let t334 = mul_add(p.a1_q3_com_z, t98, p.a1_q3_com_y * t111);
-    let t335 = mul_add(p.a1_q3_com_z, t105, p.a1_q3_com_y * t113);
-    let t336 = mul_add(t24, p.a1_q3_com_z, t31 * p.a1_q3_com_y);
-    let t337 = p.a1_q3_mass * (t114 + t334);
-    let t338 = mul_add(p.a1_q2_mass, t108 + t328, t337);
-    let t339 = p.a1_q3_mass * (t115 + t335);
-    let t340 = mul_add(p.a1_q2_mass, t109 + t329, t339);
-    let t341 = p.a1_q3_mass * (t32 + t336);
-    let t342 = mul_add(p.a1_q2_mass, t27 + t330, t341);
-    let t343 = mul_add(t236, -t335, t235 * t336);
-    let t344 = mul_add(t234, -t336, t236 * t334);
-    let t345 = mul_add(t235, -t334, t234 * t335);
-    let t346 = mul_add(t248, -t123, t247 * t39);
-    let t347 = mul_add(t246, -t39, t248 * t118);
-    let t348 = mul_add(t247, -t118, t246 * t123);
-    let t349 = p.a1_q5_mass * t134;
-    let t350 = mul_add(p.a1_q4_mass, t128 + t118, t349);
-    let t351 = p.a1_q5_mass * t135;
-    let t352 = mul_add(p.a1_q4_mass, t129 + t123, t351);
-    let t353 = t43 * p.a1_q5_mass;
-    let t354 = mul_add(p.a1_q4_mass, t38 + t39, t353);
-    let t355 = mul_add(t263, -t141, t262 * t47);
-    let t356 = mul_add(t261, -t47, t263 * t137);
-    let t357 = mul_add(t262, -t137, t261 * t141);
-    let t358 = mul_add(p.a2_q2_com_z, t155, mul_add(p.a2_q2_com_y, t154, p.a2_q2_com_x * t152));
-    let t359 = mul_add(p.a2_q2_com_z, t161, mul_add(p.a2_q2_com_y, t160, p.a2_q2_com_x * t158));
-    let t360 = mul_add(t58, p.a2_q2_com_z, mul_add(t57, p.a2_q2_com_y, t56 * p.a2_q2_com_x));
-    let t361 = p.a2_q2_mass * (t164 + t358);
-    let t362 = p.a2_q2_mass * (t165 + t359);
-    let t363 = p.a2_q2_mass * (t61 + t360);
-    let t364 = mul_add(t285, -t359, t284 * t360);
-    let t365 = mul_add(t283, -t360, t285 * t358);
-    let t366 = mul_add(t284, -t358, t283 * t359);
-    let t367 = mul_add(p.a2_q3_com_z, t155, p.a2_q3_com_y * t167);
-    let t368 = mul_add(p.a2_q3_com_z, t161, p.a2_q3_com_y * t169);
-    let t369 = mul_add(t58, p.a2_q3_com_z, t65 * p.a2_q3_com_y);
-    let t370 = mul_add(t297, -t368, t296 * t369);
-    let t371 = mul_add(t295, -t369, t297 * t367);
-    let t372 = mul_add(t296, -t367, t295 * t368);
-    let t373 = p.a2_q4_mass * (t184 + t174);
-    let t374 = mul_add(p.a2_q3_mass, t170 + t367, t373);
-    let t375 = p.a2_q4_mass * (t185 + t179);
-    let t376 = mul_add(p.a2_q3_mass, t171 + t368, t375);
-    let t377 = p.a2_q4_mass * (t71 + t73);
-    let t378 = mul_add(p.a2_q3_mass, t66 + t369, t377);
-    let t379 = mul_add(t309, -t179, t308 * t73);
-    let t380 = mul_add(t307, -t73, t309 * t174);
-    let t381 = mul_add(t308, -t174, t307 * t179);
-    let t382 = p.a2_q6_mass * (t190 + t193);
-    let t383 = mul_add(p.a2_q5_mass, t190, t382);
-    let t384 = p.a2_q6_mass * (t191 + t196);
-    let t385 = mul_add(p.a2_q5_mass, t191, t384);
-    let t386 = p.a2_q6_mass * (t77 + t81);
-    let t387 = mul_add(t77, p.a2_q5_mass, t386);
-    let t388 = mul_add(t324, -t196, t323 * t81);
-    let t389 = mul_add(t322, -t81, t324 * t193);
-    let t390 = mul_add(t323, -t193, t322 * t196);
-    let t391 = mul_add(p.object_mass, t134 + t138, p.a1_q6_mass * (t134 + t137));
-    let t392 = mul_add(p.object_mass, t135 + t142, p.a1_q6_mass * (t135 + t141));
-    let t393 = mul_add(p.object_mass, t43 + t83, p.a1_q6_mass * (t43 + t47));
-    let t394 = mul_add(t263, -t142, t262 * t83);
-    let t395 = mul_add(t261, -t83, t263 * t138);
-    let t396 = mul_add(t262, -t138, t261 * t142);
-    let t397 = p.platform_mass + p.a2_q2_mass + t82 + t80 + t44 + t72 + t33;
+    let t96 = mul_add(s_a1_q2, -t87, t12 * c_a1_q2);
+    let t97 = t81 + t20;
+    let t98 = t82 + t21;
+    let t99 = mul_add(s_a1_q3, t93, c_a1_q3 * t91);
+    let t100 = mul_add(s_a1_q3, -t91, c_a1_q3 * t93);
+    let t101 = p.a1_q4_com_z * t100;
+    let t102 = p.a1_q5_origin_z * t100;
+    let t103 = a1_q4_dot * t100;
+    let t104 = mul_add(s_a1_q3, t96, c_a1_q3 * t94);
+    let t105 = mul_add(s_a1_q3, -t94, c_a1_q3 * t96);
+    let t106 = p.a1_q4_com_z * t105;
+    let t107 = p.a1_q5_origin_z * t105;
+    let t108 = a1_q4_dot * t105;
+    let t109 = t97 + t92;
+    let t110 = t98 + t95;
+    let t111 = mul_add(s_a1_q4, -t99, c_a1_q4 * t84);
+    let t112 = a1_q5_dot * t111;
+    let t113 = mul_add(s_a1_q4, -t104, c_a1_q4 * t88);
+    let t114 = a1_q5_dot * t113;
+    let t115 = mul_add(p.a1_q4_origin_z, -t84, p.a1_q4_origin_x * t99);
+    let t116 = mul_add(p.a1_q4_origin_z, -t88, p.a1_q4_origin_x * t104);
+    let t117 = t109 + t115;
+    let t118 = t110 + t116;
+    let t119 = mul_add(s_a1_q5, -mul_add(s_a1_q4, t84, c_a1_q4 * t99), c_a1_q5 * t100);
+    let t120 = p.a1_q6_com_z * t119;
+    let t121 = p.object_com_z * t119;
+    let t122 = a1_q6_dot * t119;
+    let t123 = mul_add(s_a1_q5, -mul_add(s_a1_q4, t88, c_a1_q4 * t104), c_a1_q5 * t105);
+    let t124 = p.a1_q6_com_z * t123;
+    let t125 = p.object_com_z * t123;
+    let t126 = a1_q6_dot * t123;
+    let t127 = t117 + t102;
+    let t128 = t118 + t107;
+    let t129 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
+    let t130 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
+    let t131 = x + t129;
+    let t132 = y + t130;
+    let t133 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
+    let t134 = mul_add(c_a2_q1, -t3, -t9 * s_a2_q1);
+    let t135 = a2_q2_dot * t134;
+    let t136 = a2_q3_dot * t134;
+    let t137 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
+    let t138 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
+    let t139 = a2_q2_dot * t138;
+    let t140 = a2_q3_dot * t138;
+    let t141 = mul_add(t10, s_a2_q2, c_a2_q2 * t133);
+    let t142 = p.a2_q3_origin_x * t141;
+    let t143 = mul_add(s_a2_q2, -t133, t10 * c_a2_q2);
+    let t144 = mul_add(t12, s_a2_q2, c_a2_q2 * t137);
+    let t145 = p.a2_q3_origin_x * t144;
+    let t146 = mul_add(s_a2_q2, -t137, t12 * c_a2_q2);
+    let t147 = t131 + t51;
+    let t148 = t132 + t52;
+    let t149 = mul_add(s_a2_q3, t143, c_a2_q3 * t141);
+    let t150 = mul_add(s_a2_q3, -t141, c_a2_q3 * t143);
+    let t151 = p.a2_q4_com_z * t150;
+    let t152 = p.a2_q5_origin_z * t150;
+    let t153 = a2_q4_dot * t150;
+    let t154 = mul_add(s_a2_q3, t146, c_a2_q3 * t144);
+    let t155 = mul_add(s_a2_q3, -t144, c_a2_q3 * t146);
+    let t156 = p.a2_q4_com_z * t155;
+    let t157 = p.a2_q5_origin_z * t155;
+    let t158 = a2_q4_dot * t155;
+    let t159 = t147 + t142;
+    let t160 = t148 + t145;
+    let t161 = mul_add(s_a2_q4, -t149, c_a2_q4 * t134);
+    let t162 = a2_q5_dot * t161;
+    let t163 = mul_add(s_a2_q4, -t154, c_a2_q4 * t138);
+    let t164 = a2_q5_dot * t163;
+    let t165 = mul_add(p.a2_q4_origin_z, -t134, p.a2_q4_origin_x * t149);
+    let t166 = mul_add(p.a2_q4_origin_z, -t138, p.a2_q4_origin_x * t154);
+    let t167 = t159 + t165;
+    let t168 = t160 + t166;
+    let t169 = mul_add(s_a2_q5, -mul_add(s_a2_q4, t134, c_a2_q4 * t149), c_a2_q5 * t150);
+    let t170 = p.a2_q6_com_z * t169;
+    let t171 = a2_q6_dot * t169;
+    let t172 = mul_add(s_a2_q5, -mul_add(s_a2_q4, t138, c_a2_q4 * t154), c_a2_q5 * t155);
+    let t173 = p.a2_q6_com_z * t172;
+    let t174 = a2_q6_dot * t172;
+    let t175 = t167 + t152;
+    let t176 = t168 + t157;
+    let t177 = pitch_dot * t2;
+    let t178 = pitch_dot * t3;
+    let t179 = mul_add(t178, t1, t177 * t0);
+    let t180 = t0 - t178;
+    let t181 = t1 + t177;
+    let t182 = yaw_dot + t6;
+    let t183 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t177, t1 * t6));
+    let t184 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t178, -t0 * t6));
+    let t185 = mul_add(t80, -t182, t13 * t181);
+    let t186 = mul_add(t13, -t180, t79 * t182);
+    let t187 = mul_add(t79, -t181, t80 * t180);
+    let t188 = a1_q1_dot * t7;
+    let t189 = t180 + t15;
+    let t190 = t181 + t16;
+    let t191 = t182 + t188;
+    let t192 = t183 + mul_add(t182, -t16, t181 * t188);
+    let t193 = t184 + mul_add(t180, -t188, t182 * t15);
+    let t194 = t179 + mul_add(t181, -t15, t180 * t16);
+    let t195 = mul_add(t191, -t21, t24 * t190);
+    let t196 = mul_add(t24, -t189, t191 * t20);
+    let t197 = mul_add(t190, -t20, t189 * t21);
+    let t198 = (mul_add(t80, -t179, t13 * t184) + mul_add(t182, -t186, t181 * t187))
+        + (mul_add(t194, -t21, t24 * t193) + mul_add(t191, -t196, t190 * t197));
+    let t199 = (mul_add(t13, -t183, t79 * t179) + mul_add(t180, -t187, t182 * t185))
+        + (mul_add(t24, -t192, t194 * t20) + mul_add(t189, -t197, t191 * t195));
+    let t200 = (mul_add(t79, -t184, t80 * t183) + mul_add(t181, -t185, t180 * t186))
+        + (mul_add(t193, -t20, t192 * t21) + mul_add(t190, -t195, t189 * t196));
+    let t201 = t189 - t85;
+    let t202 = t190 - t89;
+    let t203 = t191 - t19;
+    let t204 = t192 + mul_add(t191, t89, -t190 * t19);
+    let t205 = t193 + mul_add(t189, t19, -t191 * t85);
+    let t206 = t194 + mul_add(t190, t85, -t189 * t89);
+    let t207 = mul_add(t203, -t95, t202 * t27);
+    let t208 = mul_add(t201, -t27, t203 * t92);
+    let t209 = mul_add(t202, -t92, t201 * t95);
+    let t210 = t198 + (mul_add(t206, -t95, t205 * t27) + mul_add(t203, -t208, t202 * t209));
+    let t211 = t199 + (mul_add(t204, -t27, t206 * t92) + mul_add(t201, -t209, t203 * t207));
+    let t212 = t200 + (mul_add(t205, -t92, t204 * t95) + mul_add(t202, -t207, t201 * t208));
+    let t213 = t201 - t86;
+    let t214 = t202 - t90;
+    let t215 = t203 - t26;
+    let t216 = t204 + mul_add(t203, t90, -t202 * t26);
+    let t217 = t205 + mul_add(t201, t26, -t203 * t86);
+    let t218 = t206 + mul_add(t202, t86, -t201 * t90);
+    let t219 = mul_add(t116, -t215, t34 * t214);
+    let t220 = mul_add(t34, -t213, t115 * t215);
+    let t221 = mul_add(t115, -t214, t116 * t213);
+    let t222 = t210 + (mul_add(t116, -t218, t34 * t217) + mul_add(t215, -t220, t214 * t221));
+    let t223 = t211 + (mul_add(t34, -t216, t115 * t218) + mul_add(t213, -t221, t215 * t219));
+    let t224 = t212 + (mul_add(t115, -t217, t116 * t216) + mul_add(t214, -t219, t213 * t220));
+    let t225 = t213 + t103;
+    let t226 = t214 + t108;
+    let t227 = t215 + t32;
+    let t228 = t216 + mul_add(t215, -t108, t214 * t32);
+    let t229 = t217 + mul_add(t213, -t32, t215 * t103);
+    let t230 = t218 + mul_add(t214, -t103, t213 * t108);
+    let t231 = mul_add(t227, -t107, t226 * t38);
+    let t232 = mul_add(t225, -t38, t227 * t102);
+    let t233 = mul_add(t226, -t102, t225 * t107);
+    let t234 = t222 + (mul_add(t230, -t107, t229 * t38) + mul_add(t227, -t232, t226 * t233));
+    let t235 = t223 + (mul_add(t228, -t38, t230 * t102) + mul_add(t225, -t233, t227 * t231));
+    let t236 = t224 + (mul_add(t229, -t102, t228 * t107) + mul_add(t226, -t231, t225 * t232));
+    let t237 = t225 - t112;
+    let t238 = t226 - t114;
+    let t239 = t227 - t37;
+    let t240 = t237 + t122;
+    let t241 = t238 + t126;
+    let t242 = t239 + t42;
+    let t243 = (t228 + mul_add(t227, t114, -t226 * t37)) + mul_add(t239, -t126, t238 * t42);
+    let t244 = (t229 + mul_add(t225, t37, -t227 * t112)) + mul_add(t237, -t42, t239 * t122);
+    let t245 = (t230 + mul_add(t226, t112, -t225 * t114)) + mul_add(t238, -t122, t237 * t126);
+    let t246 = mul_add(t130, -t182, t44 * t181);
+    let t247 = mul_add(t44, -t180, t129 * t182);
+    let t248 = mul_add(t129, -t181, t130 * t180);
+    let t249 = a2_q1_dot * t7;
+    let t250 = t180 + t46;
+    let t251 = t181 + t47;
+    let t252 = t182 + t249;
+    let t253 = t183 + mul_add(t182, -t47, t181 * t249);
+    let t254 = t184 + mul_add(t180, -t249, t182 * t46);
+    let t255 = t179 + mul_add(t181, -t46, t180 * t47);
+    let t256 = mul_add(t252, -t52, t55 * t251);
+    let t257 = mul_add(t55, -t250, t252 * t51);
+    let t258 = mul_add(t251, -t51, t250 * t52);
+    let t259 = (mul_add(t130, -t179, t44 * t184) + mul_add(t182, -t247, t181 * t248))
+        + (mul_add(t255, -t52, t55 * t254) + mul_add(t252, -t257, t251 * t258));
+    let t260 = (mul_add(t44, -t183, t129 * t179) + mul_add(t180, -t248, t182 * t246))
+        + (mul_add(t55, -t253, t255 * t51) + mul_add(t250, -t258, t252 * t256));
+    let t261 = (mul_add(t129, -t184, t130 * t183) + mul_add(t181, -t246, t180 * t247))
+        + (mul_add(t254, -t51, t253 * t52) + mul_add(t251, -t256, t250 * t257));
+    let t262 = t250 - t135;
+    let t263 = t251 - t139;
+    let t264 = t252 - t50;
+    let t265 = t253 + mul_add(t252, t139, -t251 * t50);
+    let t266 = t254 + mul_add(t250, t50, -t252 * t135);
+    let t267 = t255 + mul_add(t251, t135, -t250 * t139);
+    let t268 = mul_add(t264, -t145, t263 * t58);
+    let t269 = mul_add(t262, -t58, t264 * t142);
+    let t270 = mul_add(t263, -t142, t262 * t145);
+    let t271 = t259 + (mul_add(t267, -t145, t266 * t58) + mul_add(t264, -t269, t263 * t270));
+    let t272 = t260 + (mul_add(t265, -t58, t267 * t142) + mul_add(t262, -t270, t264 * t268));
+    let t273 = t261 + (mul_add(t266, -t142, t265 * t145) + mul_add(t263, -t268, t262 * t269));
+    let t274 = t262 - t136;
+    let t275 = t263 - t140;
+    let t276 = t264 - t57;
+    let t277 = t265 + mul_add(t264, t140, -t263 * t57);
+    let t278 = t266 + mul_add(t262, t57, -t264 * t136);
+    let t279 = t267 + mul_add(t263, t136, -t262 * t140);
+    let t280 = mul_add(t166, -t276, t64 * t275);
+    let t281 = mul_add(t64, -t274, t165 * t276);
+    let t282 = mul_add(t165, -t275, t166 * t274);
+    let t283 = t271 + (mul_add(t166, -t279, t64 * t278) + mul_add(t276, -t281, t275 * t282));
+    let t284 = t272 + (mul_add(t64, -t277, t165 * t279) + mul_add(t274, -t282, t276 * t280));
+    let t285 = t273 + (mul_add(t165, -t278, t166 * t277) + mul_add(t275, -t280, t274 * t281));
+    let t286 = t274 + t153;
+    let t287 = t275 + t158;
+    let t288 = t276 + t62;
+    let t289 = t277 + mul_add(t276, -t158, t275 * t62);
+    let t290 = t278 + mul_add(t274, -t62, t276 * t153);
+    let t291 = t279 + mul_add(t275, -t153, t274 * t158);
+    let t292 = mul_add(t288, -t157, t287 * t69);
+    let t293 = mul_add(t286, -t69, t288 * t152);
+    let t294 = mul_add(t287, -t152, t286 * t157);
+    let t295 = t283 + (mul_add(t291, -t157, t290 * t69) + mul_add(t288, -t293, t287 * t294));
+    let t296 = t284 + (mul_add(t289, -t69, t291 * t152) + mul_add(t286, -t294, t288 * t292));
+    let t297 = t285 + (mul_add(t290, -t152, t289 * t157) + mul_add(t287, -t292, t286 * t293));
+    let t298 = t286 - t162;
+    let t299 = t287 - t164;
+    let t300 = t288 - t68;
+    let t301 = t298 + t171;
+    let t302 = t299 + t174;
+    let t303 = t300 + t72;
+    let t304 = (t289 + mul_add(t288, t164, -t287 * t68)) + mul_add(t300, -t174, t299 * t72);
+    let t305 = (t290 + mul_add(t286, t68, -t288 * t162)) + mul_add(t298, -t72, t300 * t171);
+    let t306 = (t291 + mul_add(t287, t162, -t286 * t164)) + mul_add(t299, -t171, t298 * t174);
+    let t307 = mul_add(p.a1_q2_com_z, -t84, mul_add(p.a1_q2_com_y, t93, p.a1_q2_com_x * t91));
+    let t308 = mul_add(p.a1_q2_com_z, -t88, mul_add(p.a1_q2_com_y, t96, p.a1_q2_com_x * t94));
+    let t309 = mul_add(t18, -p.a1_q2_com_z, mul_add(t23, p.a1_q2_com_y, t22 * p.a1_q2_com_x));
+    let t310 = mul_add(t203, -t308, t202 * t309);
+    let t311 = mul_add(t201, -t309, t203 * t307);
+    let t312 = mul_add(t202, -t307, t201 * t308);
+    let t313 = mul_add(p.a1_q3_com_z, -t84, p.a1_q3_com_y * t100);
+    let t314 = mul_add(p.a1_q3_com_z, -t88, p.a1_q3_com_y * t105);
+    let t315 = mul_add(t18, -p.a1_q3_com_z, t29 * p.a1_q3_com_y);
+    let t316 = p.a1_q3_mass * (t109 + t313);
+    let t317 = mul_add(p.a1_q2_mass, t97 + t307, t316);
+    let t318 = p.a1_q3_mass * (t110 + t314);
+    let t319 = mul_add(p.a1_q2_mass, t98 + t308, t318);
+    let t320 = p.a1_q3_mass * (t30 + t315);
+    let t321 = mul_add(p.a1_q2_mass, t25 + t309, t320);
+    let t322 = mul_add(t215, -t314, t214 * t315);
+    let t323 = mul_add(t213, -t315, t215 * t313);
+    let t324 = mul_add(t214, -t313, t213 * t314);
+    let t325 = mul_add(t227, -t106, t226 * t36);
+    let t326 = mul_add(t225, -t36, t227 * t101);
+    let t327 = mul_add(t226, -t101, t225 * t106);
+    let t328 = p.a1_q5_mass * t127;
+    let t329 = mul_add(p.a1_q4_mass, t117 + t101, t328);
+    let t330 = p.a1_q5_mass * t128;
+    let t331 = mul_add(p.a1_q4_mass, t118 + t106, t330);
+    let t332 = t40 * p.a1_q5_mass;
+    let t333 = mul_add(p.a1_q4_mass, t35 + t36, t332);
+    let t334 = mul_add(t242, -t124, t241 * t43);
+    let t335 = mul_add(t240, -t43, t242 * t120);
+    let t336 = mul_add(t241, -t120, t240 * t124);
+    let t337 = mul_add(p.a2_q2_com_z, -t134, mul_add(p.a2_q2_com_y, t143, p.a2_q2_com_x * t141));
+    let t338 = mul_add(p.a2_q2_com_z, -t138, mul_add(p.a2_q2_com_y, t146, p.a2_q2_com_x * t144));
+    let t339 = mul_add(t49, -p.a2_q2_com_z, mul_add(t54, p.a2_q2_com_y, t53 * p.a2_q2_com_x));
+    let t340 = p.a2_q2_mass * (t147 + t337);
+    let t341 = p.a2_q2_mass * (t148 + t338);
+    let t342 = p.a2_q2_mass * (t56 + t339);
+    let t343 = mul_add(t264, -t338, t263 * t339);
+    let t344 = mul_add(t262, -t339, t264 * t337);
+    let t345 = mul_add(t263, -t337, t262 * t338);
+    let t346 = mul_add(p.a2_q3_com_z, -t134, p.a2_q3_com_y * t150);
+    let t347 = mul_add(p.a2_q3_com_z, -t138, p.a2_q3_com_y * t155);
+    let t348 = mul_add(t49, -p.a2_q3_com_z, t60 * p.a2_q3_com_y);
+    let t349 = mul_add(t276, -t347, t275 * t348);
+    let t350 = mul_add(t274, -t348, t276 * t346);
+    let t351 = mul_add(t275, -t346, t274 * t347);
+    let t352 = p.a2_q4_mass * (t167 + t151);
+    let t353 = mul_add(p.a2_q3_mass, t159 + t346, t352);
+    let t354 = p.a2_q4_mass * (t168 + t156);
+    let t355 = mul_add(p.a2_q3_mass, t160 + t347, t354);
+    let t356 = p.a2_q4_mass * (t65 + t67);
+    let t357 = mul_add(p.a2_q3_mass, t61 + t348, t356);
+    let t358 = mul_add(t288, -t156, t287 * t67);
+    let t359 = mul_add(t286, -t67, t288 * t151);
+    let t360 = mul_add(t287, -t151, t286 * t156);
+    let t361 = p.a2_q6_mass * (t175 + t170);
+    let t362 = mul_add(p.a2_q5_mass, t175, t361);
+    let t363 = p.a2_q6_mass * (t176 + t173);
+    let t364 = mul_add(p.a2_q5_mass, t176, t363);
+    let t365 = p.a2_q6_mass * (t71 + t74);
+    let t366 = mul_add(t71, p.a2_q5_mass, t365);
+    let t367 = mul_add(t303, -t173, t302 * t74);
+    let t368 = mul_add(t301, -t74, t303 * t170);
+    let t369 = mul_add(t302, -t170, t301 * t173);
+    let t370 = mul_add(p.object_mass, t127 + t121, p.a1_q6_mass * (t127 + t120));
+    let t371 = mul_add(p.object_mass, t128 + t125, p.a1_q6_mass * (t128 + t124));
+    let t372 = mul_add(p.object_mass, t40 + t76, p.a1_q6_mass * (t40 + t43));
+    let t373 = mul_add(t242, -t125, t241 * t76);
+    let t374 = mul_add(t240, -t76, t242 * t121);
+    let t375 = mul_add(t241, -t121, t240 * t125);
+    let t376 = p.platform_mass + p.a2_q2_mass + t75 + t73 + t41 + t66 + t31;
     com_bias[0] = (mul_add(
             p.a1_q5_mass,
-            t255,
+            t234,
             mul_add(
                 p.a1_q4_mass,
-                t243 + (mul_add(t251, -t123, t250 * t39) + mul_add(t248, -t347, t247 * t348)),
+                t222 + (mul_add(t230, -t106, t229 * t36) + mul_add(t227, -t326, t226 * t327)),
                 mul_add(
                     p.a1_q3_mass,
-                    t231 + (mul_add(t239, -t335, t238 * t336) + mul_add(t236, -t344, t235 * t345)),
-                    p.a1_q2_mass * (t219
-                            + (mul_add(t227, -t329, t226 * t330)
-                                    + mul_add(t224, -t332, t223 * t333))),
+                    t210 + (mul_add(t218, -t314, t217 * t315) + mul_add(t215, -t323, t214 * t324)),
+                    p.a1_q2_mass * (t198
+                            + (mul_add(t206, -t308, t205 * t309)
+                                    + mul_add(t203, -t311, t202 * t312))),
                 ),
             ),
         )
             + mul_add(
                 p.a2_q4_mass,
-                t304 + (mul_add(t312, -t179, t311 * t73) + mul_add(t309, -t380, t308 * t381)),
+                t283 + (mul_add(t291, -t156, t290 * t67) + mul_add(t288, -t359, t287 * t360)),
                 mul_add(
                     p.a2_q3_mass,
-                    t292 + (mul_add(t300, -t368, t299 * t369) + mul_add(t297, -t371, t296 * t372)),
+                    t271 + (mul_add(t279, -t347, t278 * t348) + mul_add(t276, -t350, t275 * t351)),
                     mul_add(
                         p.a2_q2_mass,
-                        t280
-                            + (mul_add(t288, -t359, t287 * t360)
-                                    + mul_add(t285, -t365, t284 * t366)),
-                        p.a1_q6_mass * (t255
-                                + (mul_add(t266, -t141, t265 * t47)
-                                        + mul_add(t263, -t356, t262 * t357))),
+                        t259
+                            + (mul_add(t267, -t338, t266 * t339)
+                                    + mul_add(t264, -t344, t263 * t345)),
+                        p.a1_q6_mass * (t234
+                                + (mul_add(t245, -t124, t244 * t43)
+                                        + mul_add(t242, -t335, t241 * t336))),
                     ),
                 ),
             )
             + mul_add(
                 p.object_mass,
-                t255 + (mul_add(t266, -t142, t265 * t83) + mul_add(t263, -t395, t262 * t396)),
+                t234 + (mul_add(t245, -t125, t244 * t76) + mul_add(t242, -t374, t241 * t375)),
                 mul_add(
                     p.a2_q6_mass,
-                    t316 + (mul_add(t327, -t196, t326 * t81) + mul_add(t324, -t389, t323 * t390)),
-                    p.a2_q5_mass * t316,
+                    t295 + (mul_add(t306, -t173, t305 * t74) + mul_add(t303, -t368, t302 * t369)),
+                    p.a2_q5_mass * t295,
                 ),
-            )) / t397;
+            )) / t376;
     com_bias[1] = (mul_add(
             p.a1_q5_mass,
-            t256,
+            t235,
             mul_add(
                 p.a1_q4_mass,
-                t244 + (mul_add(t249, -t39, t251 * t118) + mul_add(t246, -t348, t248 * t346)),
+                t223 + (mul_add(t228, -t36, t230 * t101) + mul_add(t225, -t327, t227 * t325)),
                 mul_add(
                     p.a1_q3_mass,
-                    t232 + (mul_add(t237, -t336, t239 * t334) + mul_add(t234, -t345, t236 * t343)),
-                    p.a1_q2_mass * (t220
-                            + (mul_add(t225, -t330, t227 * t328)
-                                    + mul_add(t222, -t333, t224 * t331))),
+                    t211 + (mul_add(t216, -t315, t218 * t313) + mul_add(t213, -t324, t215 * t322)),
+                    p.a1_q2_mass * (t199
+                            + (mul_add(t204, -t309, t206 * t307)
+                                    + mul_add(t201, -t312, t203 * t310))),
                 ),
             ),
         )
             + mul_add(
                 p.a2_q4_mass,
-                t305 + (mul_add(t310, -t73, t312 * t174) + mul_add(t307, -t381, t309 * t379)),
+                t284 + (mul_add(t289, -t67, t291 * t151) + mul_add(t286, -t360, t288 * t358)),
                 mul_add(
                     p.a2_q3_mass,
-                    t293 + (mul_add(t298, -t369, t300 * t367) + mul_add(t295, -t372, t297 * t370)),
+                    t272 + (mul_add(t277, -t348, t279 * t346) + mul_add(t274, -t351, t276 * t349)),
                     mul_add(
                         p.a2_q2_mass,
-                        t281
-                            + (mul_add(t286, -t360, t288 * t358)
-                                    + mul_add(t283, -t366, t285 * t364)),
-                        p.a1_q6_mass * (t256
-                                + (mul_add(t264, -t47, t266 * t137)
-                                        + mul_add(t261, -t357, t263 * t355))),
+                        t260
+                            + (mul_add(t265, -t339, t267 * t337)
+                                    + mul_add(t262, -t345, t264 * t343)),
+                        p.a1_q6_mass * (t235
+                                + (mul_add(t243, -t43, t245 * t120)
+                                        + mul_add(t240, -t336, t242 * t334))),
                     ),
                 ),
             )
             + mul_add(
                 p.object_mass,
-                t256 + (mul_add(t264, -t83, t266 * t138) + mul_add(t261, -t396, t263 * t394)),
+                t235 + (mul_add(t243, -t76, t245 * t121) + mul_add(t240, -t375, t242 * t373)),
                 mul_add(
                     p.a2_q6_mass,
-                    t317 + (mul_add(t325, -t81, t327 * t193) + mul_add(t322, -t390, t324 * t388)),
-                    p.a2_q5_mass * t317,
+                    t296 + (mul_add(t304, -t74, t306 * t170) + mul_add(t301, -t369, t303 * t367)),
+                    p.a2_q5_mass * t296,
                 ),
-            )) / t397;
+            )) / t376;
     com_bias[2] = (mul_add(
             p.a1_q5_mass,
-            t257,
+            t236,
             mul_add(
                 p.a1_q4_mass,
-                t245 + (mul_add(t250, -t118, t249 * t123) + mul_add(t247, -t346, t246 * t347)),
+                t224 + (mul_add(t229, -t101, t228 * t106) + mul_add(t226, -t325, t225 * t326)),
                 mul_add(
                     p.a1_q3_mass,
-                    t233 + (mul_add(t238, -t334, t237 * t335) + mul_add(t235, -t343, t234 * t344)),
-                    p.a1_q2_mass * (t221
-                            + (mul_add(t226, -t328, t225 * t329)
-                                    + mul_add(t223, -t331, t222 * t332))),
+                    t212 + (mul_add(t217, -t313, t216 * t314) + mul_add(t214, -t322, t213 * t323)),
+                    p.a1_q2_mass * (t200
+                            + (mul_add(t205, -t307, t204 * t308)
+                                    + mul_add(t202, -t310, t201 * t311))),
                 ),
             ),
         )
             + mul_add(
                 p.a2_q4_mass,
-                t306 + (mul_add(t311, -t174, t310 * t179) + mul_add(t308, -t379, t307 * t380)),
+                t285 + (mul_add(t290, -t151, t289 * t156) + mul_add(t287, -t358, t286 * t359)),
                 mul_add(
                     p.a2_q3_mass,
-                    t294 + (mul_add(t299, -t367, t298 * t368) + mul_add(t296, -t370, t295 * t371)),
+                    t273 + (mul_add(t278, -t346, t277 * t347) + mul_add(t275, -t349, t274 * t350)),
                     mul_add(
                         p.a2_q2_mass,
-                        t282
-                            + (mul_add(t287, -t358, t286 * t359)
-                                    + mul_add(t284, -t364, t283 * t365)),
-                        p.a1_q6_mass * (t257
-                                + (mul_add(t265, -t137, t264 * t141)
-                                        + mul_add(t262, -t355, t261 * t356))),
+                        t261
+                            + (mul_add(t266, -t337, t265 * t338)
+                                    + mul_add(t263, -t343, t262 * t344)),
+                        p.a1_q6_mass * (t236
+                                + (mul_add(t244, -t120, t243 * t124)
+                                        + mul_add(t241, -t334, t240 * t335))),
                     ),
                 ),
             )
             + mul_add(
                 p.object_mass,
-                t257 + (mul_add(t265, -t138, t264 * t142) + mul_add(t262, -t394, t261 * t395)),
+                t236 + (mul_add(t244, -t121, t243 * t125) + mul_add(t241, -t373, t240 * t374)),
                 mul_add(
                     p.a2_q6_mass,
-                    t318 + (mul_add(t326, -t193, t325 * t196) + mul_add(t323, -t388, t322 * t389)),
-                    p.a2_q5_mass * t318,
+                    t297 + (mul_add(t305, -t170, t304 * t173) + mul_add(t302, -t367, t301 * t368)),
+                    p.a2_q5_mass * t297,
                 ),
-            )) / t397;
-    let t398 = mul_add(x, p.platform_mass, t361) + t391 + t383 + (t350 + t374 + t338);
-    com[0] = t398 / t397;
-    let t399 = mul_add(y, p.platform_mass, t362) + t392 + t385 + (t352 + t376 + t340);
-    com[1] = t399 / t397;
-    let t400 = mul_add(z, p.platform_mass, t363) + t393 + t387 + (t354 + t378 + t342);
-    com[2] = t400 / t397;
-    let t401 = t391 + t350 + t338;
-    let t402 = t392 + t352 + t340;
-    let t403 = t393 + t354 + t342;
-    let t404 = t361 + t383 + t374;
-    let t405 = t362 + t385 + t376;
-    let t406 = t363 + t387 + t378;
-    let t407 = mul_add(x, -t397, t398);
-    com_jacobian[1][3] = t407 / t397;
-    let t408 = mul_add(y, -t397, t399);
-    com_jacobian[0][3] = -t408 / t397;
-    com_jacobian[2][4] = mul_add(s_yaw, -t407, c_yaw * t408) / t397;
-    com_jacobian[2][5] = mul_add(t408, -t3, -t407 * t2) / t397;
-    let t409 = mul_add(z, -t397, t400);
-    com_jacobian[0][4] = s_yaw * t409 / t397;
-    com_jacobian[0][5] = mul_add(s_roll, -t408, t409 * t2) / t397;
-    com_jacobian[1][4] = -c_yaw * t409 / t397;
-    com_jacobian[1][5] = mul_add(t409, t3, s_roll * t407) / t397;
-    let t410 = t82 + t44 + t33;
-    let t411 = mul_add(t88, -t410, t401);
-    let t412 = mul_add(t89, -t410, t402);
-    com_jacobian[2][6] = mul_add(t12, -t411, t10 * t412) / t397;
-    let t413 = mul_add(t14, -t410, t403);
-    com_jacobian[0][6] = mul_add(t412, -t7, t12 * t413) / t397;
-    com_jacobian[1][6] = mul_add(t10, -t413, t411 * t7) / t397;
-    let t414 = mul_add(t108, -t410, t401);
-    let t415 = mul_add(t109, -t410, t402);
-    com_jacobian[2][7] = mul_add(t105, -t414, t98 * t415) / t397;
-    let t416 = mul_add(t27, -t410, t403);
-    com_jacobian[0][7] = mul_add(t24, -t415, t105 * t416) / t397;
-    com_jacobian[1][7] = mul_add(t98, -t416, t24 * t414) / t397;
-    let t417 = p.a1_q3_mass + t82 + t44;
-    let t418 = mul_add(t114, -t417, t337 + t391 + t350);
-    let t419 = mul_add(t115, -t417, t339 + t392 + t352);
-    com_jacobian[2][8] = mul_add(t105, -t418, t98 * t419) / t397;
-    let t420 = mul_add(t32, -t417, t341 + t393 + t354);
-    com_jacobian[0][8] = mul_add(t24, -t419, t105 * t420) / t397;
-    com_jacobian[1][8] = mul_add(t98, -t420, t24 * t418) / t397;
-    let t421 = t82 + t44;
-    let t422 = mul_add(t128, -t421, t391 + t350);
-    let t423 = mul_add(t129, -t421, t392 + t352);
-    com_jacobian[2][9] = mul_add(t122, -t422, t117 * t423) / t397;
-    let t424 = mul_add(t38, -t421, t393 + t354);
-    com_jacobian[0][9] = mul_add(t35, -t423, t122 * t424) / t397;
-    com_jacobian[1][9] = mul_add(t117, -t424, t35 * t422) / t397;
-    let t425 = p.a1_q5_mass + t82;
-    let t426 = mul_add(t134, -t425, t349 + t391);
-    let t427 = mul_add(t135, -t425, t351 + t392);
-    com_jacobian[2][10] = mul_add(t132, -t426, t130 * t427) / t397;
-    let t428 = mul_add(t43, -t425, t353 + t393);
-    com_jacobian[0][10] = mul_add(t41, -t427, t132 * t428) / t397;
-    com_jacobian[1][10] = mul_add(t130, -t428, t41 * t426) / t397;
-    let t429 = mul_add(t84, -t134, t391);
-    let t430 = mul_add(t84, -t135, t392);
-    com_jacobian[2][11] = mul_add(t140, -t429, t136 * t430) / t397;
-    let t431 = mul_add(t43, -t84, t393);
-    com_jacobian[0][11] = mul_add(t45, -t430, t140 * t431) / t397;
-    com_jacobian[1][11] = mul_add(t136, -t431, t45 * t429) / t397;
-    let t432 = p.a2_q2_mass + t80 + t72;
-    let t433 = mul_add(t146, -t432, t404);
-    let t434 = mul_add(t147, -t432, t405);
-    com_jacobian[2][12] = mul_add(t12, -t433, t10 * t434) / t397;
-    let t435 = mul_add(t49, -t432, t406);
-    com_jacobian[0][12] = mul_add(t434, -t7, t12 * t435) / t397;
-    com_jacobian[1][12] = mul_add(t10, -t435, t433 * t7) / t397;
-    let t436 = mul_add(t164, -t432, t404);
-    let t437 = mul_add(t165, -t432, t405);
-    com_jacobian[2][13] = mul_add(t161, -t436, t155 * t437) / t397;
-    let t438 = mul_add(t61, -t432, t406);
-    com_jacobian[0][13] = mul_add(t58, -t437, t161 * t438) / t397;
-    com_jacobian[1][13] = mul_add(t155, -t438, t58 * t436) / t397;
-    let t439 = t80 + t72;
-    let t440 = mul_add(t170, -t439, t383 + t374);
-    let t441 = mul_add(t171, -t439, t385 + t376);
-    com_jacobian[2][14] = mul_add(t161, -t440, t155 * t441) / t397;
-    let t442 = mul_add(t66, -t439, t387 + t378);
-    com_jacobian[0][14] = mul_add(t58, -t441, t161 * t442) / t397;
-    com_jacobian[1][14] = mul_add(t155, -t442, t58 * t440) / t397;
-    let t443 = p.a2_q4_mass + t80;
-    let t444 = mul_add(t184, -t443, t373 + t383);
-    let t445 = mul_add(t185, -t443, t375 + t385);
-    com_jacobian[2][15] = mul_add(t178, -t444, t173 * t445) / t397;
-    let t446 = mul_add(t71, -t443, t377 + t387);
-    com_jacobian[0][15] = mul_add(t68, -t445, t178 * t446) / t397;
-    com_jacobian[1][15] = mul_add(t173, -t446, t68 * t444) / t397;
-    let t447 = mul_add(t85, -t190, t383);
-    let t448 = mul_add(t85, -t191, t385);
-    com_jacobian[2][16] = mul_add(t188, -t447, t186 * t448) / t397;
-    let t449 = mul_add(t77, -t85, t387);
-    com_jacobian[0][16] = mul_add(t75, -t448, t188 * t449) / t397;
-    com_jacobian[1][16] = mul_add(t186, -t449, t75 * t447) / t397;
-    let t450 = mul_add(p.a2_q6_mass, -t190, t382);
-    let t451 = mul_add(p.a2_q6_mass, -t191, t384);
-    com_jacobian[2][17] = mul_add(t195, -t450, t192 * t451) / t397;
-    let t452 = mul_add(t77, -p.a2_q6_mass, t386);
-    com_jacobian[0][17] = mul_add(t78, -t451, t195 * t452) / t397;
-    com_jacobian[1][17] = mul_add(t192, -t452, t78 * t450) / t397;
+            )) / t376;
+    let t377 = mul_add(x, p.platform_mass, t340) + t370 + t362 + (t329 + t353 + t317);
+    com[0] = t377 / t376;
+    let t378 = mul_add(y, p.platform_mass, t341) + t371 + t364 + (t331 + t355 + t319);
+    com[1] = t378 / t376;
+    let t379 = mul_add(z, p.platform_mass, t342) + t372 + t366 + (t333 + t357 + t321);
+    com[2] = t379 / t376;
+    let t380 = t370 + t329 + t317;
+    let t381 = t371 + t331 + t319;
+    let t382 = t372 + t333 + t321;
+    let t383 = t340 + t362 + t353;
+    let t384 = t341 + t364 + t355;
+    let t385 = t342 + t366 + t357;
+    let t386 = mul_add(x, -t376, t377);
+    com_jacobian[1][3] = t386 / t376;
+    let t387 = mul_add(y, -t376, t378);
+    com_jacobian[0][3] = -t387 / t376;
+    com_jacobian[2][4] = mul_add(s_yaw, -t386, c_yaw * t387) / t376;
+    com_jacobian[2][5] = mul_add(t387, -t3, -t386 * t2) / t376;
+    let t388 = mul_add(z, -t376, t379);
+    com_jacobian[0][4] = s_yaw * t388 / t376;
+    com_jacobian[0][5] = mul_add(s_roll, -t387, t388 * t2) / t376;
+    com_jacobian[1][4] = -c_yaw * t388 / t376;
+    com_jacobian[1][5] = mul_add(t388, t3, s_roll * t386) / t376;
+    let t389 = t75 + t41 + t31;
+    let t390 = mul_add(t81, -t389, t380);
+    let t391 = mul_add(t82, -t389, t381);
+    com_jacobian[2][6] = mul_add(t12, -t390, t10 * t391) / t376;
+    let t392 = mul_add(t14, -t389, t382);
+    com_jacobian[0][6] = mul_add(t391, -t7, t12 * t392) / t376;
+    com_jacobian[1][6] = mul_add(t10, -t392, t390 * t7) / t376;
+    let t393 = mul_add(t97, -t389, t380);
+    let t394 = mul_add(t98, -t389, t381);
+    com_jacobian[2][7] = mul_add(t88, t393, -t84 * t394) / t376;
+    let t395 = mul_add(t25, -t389, t382);
+    com_jacobian[0][7] = mul_add(t18, t394, -t88 * t395) / t376;
+    com_jacobian[1][7] = mul_add(t84, t395, -t18 * t393) / t376;
+    let t396 = p.a1_q3_mass + t75 + t41;
+    let t397 = mul_add(t109, -t396, t316 + t370 + t329);
+    let t398 = mul_add(t110, -t396, t318 + t371 + t331);
+    com_jacobian[2][8] = mul_add(t88, t397, -t84 * t398) / t376;
+    let t399 = mul_add(t30, -t396, t320 + t372 + t333);
+    com_jacobian[0][8] = mul_add(t18, t398, -t88 * t399) / t376;
+    com_jacobian[1][8] = mul_add(t84, t399, -t18 * t397) / t376;
+    let t400 = t75 + t41;
+    let t401 = mul_add(t117, -t400, t370 + t329);
+    let t402 = mul_add(t118, -t400, t371 + t331);
+    com_jacobian[2][9] = mul_add(t105, -t401, t100 * t402) / t376;
+    let t403 = mul_add(t35, -t400, t372 + t333);
+    com_jacobian[0][9] = mul_add(t29, -t402, t105 * t403) / t376;
+    com_jacobian[1][9] = mul_add(t100, -t403, t29 * t401) / t376;
+    let t404 = p.a1_q5_mass + t75;
+    let t405 = mul_add(t127, -t404, t328 + t370);
+    let t406 = mul_add(t128, -t404, t330 + t371);
+    com_jacobian[2][10] = mul_add(t113, t405, -t111 * t406) / t376;
+    let t407 = mul_add(t40, -t404, t332 + t372);
+    com_jacobian[0][10] = mul_add(t33, t406, -t113 * t407) / t376;
+    com_jacobian[1][10] = mul_add(t111, t407, -t33 * t405) / t376;
+    let t408 = mul_add(t77, -t127, t370);
+    let t409 = mul_add(t77, -t128, t371);
+    com_jacobian[2][11] = mul_add(t123, -t408, t119 * t409) / t376;
+    let t410 = mul_add(t40, -t77, t372);
+    com_jacobian[0][11] = mul_add(t39, -t409, t123 * t410) / t376;
+    com_jacobian[1][11] = mul_add(t119, -t410, t39 * t408) / t376;
+    let t411 = p.a2_q2_mass + t73 + t66;
+    let t412 = mul_add(t131, -t411, t383);
+    let t413 = mul_add(t132, -t411, t384);
+    com_jacobian[2][12] = mul_add(t12, -t412, t10 * t413) / t376;
+    let t414 = mul_add(t45, -t411, t385);
+    com_jacobian[0][12] = mul_add(t413, -t7, t12 * t414) / t376;
+    com_jacobian[1][12] = mul_add(t10, -t414, t412 * t7) / t376;
+    let t415 = mul_add(t147, -t411, t383);
+    let t416 = mul_add(t148, -t411, t384);
+    com_jacobian[2][13] = mul_add(t138, t415, -t134 * t416) / t376;
+    let t417 = mul_add(t56, -t411, t385);
+    com_jacobian[0][13] = mul_add(t49, t416, -t138 * t417) / t376;
+    com_jacobian[1][13] = mul_add(t134, t417, -t49 * t415) / t376;
+    let t418 = t73 + t66;
+    let t419 = mul_add(t159, -t418, t362 + t353);
+    let t420 = mul_add(t160, -t418, t364 + t355);
+    com_jacobian[2][14] = mul_add(t138, t419, -t134 * t420) / t376;
+    let t421 = mul_add(t61, -t418, t366 + t357);
+    com_jacobian[0][14] = mul_add(t49, t420, -t138 * t421) / t376;
+    com_jacobian[1][14] = mul_add(t134, t421, -t49 * t419) / t376;
+    let t422 = p.a2_q4_mass + t73;
+    let t423 = mul_add(t167, -t422, t352 + t362);
+    let t424 = mul_add(t168, -t422, t354 + t364);
+    com_jacobian[2][15] = mul_add(t155, -t423, t150 * t424) / t376;
+    let t425 = mul_add(t65, -t422, t356 + t366);
+    com_jacobian[0][15] = mul_add(t60, -t424, t155 * t425) / t376;
+    com_jacobian[1][15] = mul_add(t150, -t425, t60 * t423) / t376;
+    let t426 = mul_add(t78, -t175, t362);
+    let t427 = mul_add(t78, -t176, t364);
+    com_jacobian[2][16] = mul_add(t163, t426, -t161 * t427) / t376;
+    let t428 = mul_add(t71, -t78, t366);
+    com_jacobian[0][16] = mul_add(t63, t427, -t163 * t428) / t376;
+    com_jacobian[1][16] = mul_add(t161, t428, -t63 * t426) / t376;
+    let t429 = mul_add(p.a2_q6_mass, -t175, t361);
+    let t430 = mul_add(p.a2_q6_mass, -t176, t363);
+    com_jacobian[2][17] = mul_add(t172, -t429, t169 * t430) / t376;
+    let t431 = mul_add(t71, -p.a2_q6_mass, t365);
+    com_jacobian[0][17] = mul_add(t70, -t430, t172 * t431) / t376;
+    com_jacobian[1][17] = mul_add(t169, -t431, t70 * t429) / t376;
 }
 
 /// Angular momentum of the whole system about its centre of mass, inertial axes: `L_G = momentum_jacobian qd` (`A_G`, 3 x N, the angular rows of Pinocchio's centroidal momentum matrix) and `momentum_bias = Ȧ_G qd`, so that `L̇_G = A_G qdd + Ȧ_G qd`: with the centre of mass's acceleration, the net wrench on the system that the stability measures weigh.
@@ -3882,2112 +2681,1561 @@ pub fn centroidal_angular_momentum(
     momentum_jacobian: &mut [[f64; DOF]; 3],
     momentum_bias: &mut [f64; 3],
 ) {
-    let (
-        s_yaw, c_yaw, s_roll, t2, t3, t4, t5, t7, t8, t9, t10, t11, t12, t15, t18, t19, t22, t23,
-        t25, t28, t34, t35, t36, t40, t41, t42, t45, t49, t50, t51, t57, t58, t59, t65, t68, t69,
-        t72, t73, t74, t77, t83, t84, t85, t89, t90, t91, t94, t98, t99, t100, t106, t107, t108,
-        t111, t113, t131, t132, t137, t141, t147, t150, t152, t167, t169, t175, t178, t197, t198,
-        t201, t202, t205, t206, t217, t221, t223, t228, t230, t232, t233, t234, t249, t251, t252,
-        t253, t267, t271, t277, t280, t295, t297, t303, t306, t325, t326, t329, t330, t333, t334,
-        t345, t349, t351, t356, t358, t360, t361, t362, t377, t379, t380, t381, t393, t395, t396,
-        t398, t399, t400, t402, t405, t409, t410, t413, t415, t416, t420, t422, t424, t428, t429,
-        t430, t431, t432, t433, t434, t436, t438, t441, t443, t445, t448, t449, t450, t451, t452,
-        t453, t454, t455, t456, t457, t458, t462, t463, t464, t470, t471, t472, t473, t474, t476,
-        t477, t478, t482, t483, t484, t488, t489, t490, t496, t497, t498, t499, t500, t501, t502,
-        t504, t505, t508, t510, t511, t514, t515, t516, t517, t518, t519, t520, t521, t522, t523,
-        t524, t528, t529, t530, t536, t537, t538, t539, t540, t542, t543, t544, t548, t549, t550,
-        t553, t554, t555, t556, t559, t563, t564, t565, t572, t573, t574, t584, t585, t586, t596,
-        t597, t598, t608, t609, t610, t617, t618, t619, t620, t621, t622, t626, t627, t628, t636,
-        t637, t638, t648, t649, t650, t660, t661, t662, t672, t673, t674, t681, t682, t683, t684,
-        t685, t686, t690, t691, t692, t705, t706, t707, t717, t718, t719, t726, t727, t728, t735,
-        t736, t737, t747, t748, t749, t759, t760, t761, t768, t769, t770, t777, t778, t779, t782,
-        t786, t787, t788, t790, t791, t792, t796, t797, t798, t799, t800, t801, t802, t803, t804,
-        t806, t807, t808, t809, t813, t814, t815, t816, t817, t818, t819, t820, t821, t825, t826,
-        t827, t828, t829, t830, t831, t832, t833, t837, t838, t839, t840, t841, t842, t843, t844,
-        t845, t849, t850, t851, t852, t853, t854, t855, t856, t857, t867, t868, t869, t871, t872,
-        t874, t875, t877, t878, t879, t880, t881, t883, t884, t885, t886, t890, t891, t892, t893,
-        t894, t895, t896, t897, t898, t902, t903, t904, t905, t906, t907, t908, t909, t910, t914,
-        t915, t916, t917, t918, t919, t920, t921, t922, t926, t927, t928, t929, t930, t931, t932,
-        t933, t934, t938, t939, t940, t941, t942, t943, t944, t945, t946, t947, t948, t949, t950,
-        t951,
-    ) = {
-        // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
-        momentum_jacobian[0][0] = 0.0;
-        momentum_jacobian[0][1] = 0.0;
-        momentum_jacobian[0][2] = 0.0;
-        momentum_jacobian[1][0] = 0.0;
-        momentum_jacobian[1][1] = 0.0;
-        momentum_jacobian[1][2] = 0.0;
-        momentum_jacobian[2][0] = 0.0;
-        momentum_jacobian[2][1] = 0.0;
-        momentum_jacobian[2][2] = 0.0;
-        let x = q[0];
-        let y = q[1];
-        let z = q[2];
-        let yaw = q[3];
-        let roll = q[4];
-        let pitch = q[5];
-        let a1_q1 = q[6];
-        let a1_q2 = q[7];
-        let a1_q3 = q[8];
-        let a1_q4 = q[9];
-        let a1_q5 = q[10];
-        let a1_q6 = q[11];
-        let a2_q1 = q[12];
-        let a2_q2 = q[13];
-        let a2_q3 = q[14];
-        let a2_q4 = q[15];
-        let a2_q5 = q[16];
-        let a2_q6 = q[17];
-        let yaw_dot = qd[3];
-        let roll_dot = qd[4];
-        let pitch_dot = qd[5];
-        let a1_q1_dot = qd[6];
-        let a1_q2_dot = qd[7];
-        let a1_q3_dot = qd[8];
-        let a1_q4_dot = qd[9];
-        let a1_q5_dot = qd[10];
-        let a1_q6_dot = qd[11];
-        let a2_q1_dot = qd[12];
-        let a2_q2_dot = qd[13];
-        let a2_q3_dot = qd[14];
-        let a2_q4_dot = qd[15];
-        let a2_q5_dot = qd[16];
-        let a2_q6_dot = qd[17];
-        let (s_yaw, c_yaw) = sincos(yaw);
-        let t0 = c_yaw * roll_dot;
-        let t1 = s_yaw * roll_dot;
-        let (s_roll, c_roll) = sincos(roll);
-        let t2 = c_yaw * c_roll;
-        let t3 = s_yaw * c_roll;
-        let t4 = c_yaw * s_roll;
-        let t5 = s_yaw * s_roll;
-        let t6 = roll_dot * pitch_dot;
-        let (s_pitch, c_pitch) = sincos(pitch);
-        let t7 = c_roll * c_pitch;
-        let t8 = c_roll * s_pitch;
-        let t9 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
-        let t10 = mul_add(c_pitch, t5, c_yaw * s_pitch);
-        let t11 = mul_add(s_pitch, t4, s_yaw * c_pitch);
-        let t12 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
-        let t13 = p.a1_mount_z * p.a1_mount_z;
-        let t14 = mul_add(p.a1_mount_x, -t8, mul_add(p.a1_mount_z, t7, s_roll * p.a1_mount_y));
-        let t15 = z + t14;
-        let t16 = t10 * a1_q1_dot;
-        let t17 = t12 * a1_q1_dot;
-        let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-        let t18 = mul_add(c_a1_q1, -t8, s_roll * s_a1_q1);
-        let t19 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t8);
-        let t20 = t10 * p.a1_q2_origin_z;
-        let t21 = t12 * p.a1_q2_origin_z;
-        let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-        let t22 = mul_add(
-            0.00000000000000006123233995736766 * t19,
-            s_a1_q2,
-            mul_add(s_a1_q2, t7, t18 * c_a1_q2),
-        );
-        let t23 = mul_add(
-            0.00000000000000006123233995736766 * t19,
-            c_a1_q2,
-            mul_add(t18, -s_a1_q2, c_a1_q2 * t7),
-        );
-        let t24 = 0.00000000000000006123233995736766 * t7;
-        let t25 = t24 - t19;
-        let t26 = a1_q2_dot * t25;
-        let t27 = p.a1_q2_origin_z * t7;
-        let t28 = t15 + t27;
-        let t29 = p.a1_q2_mass * p.a1_q2_com_x;
-        let t30 = p.a1_q2_mass * p.a1_q2_com_y;
-        let t31 = p.a1_q2_mass * p.a1_q2_com_z;
-        let t32 = t25 * a1_q3_dot;
-        let t33 = t22 * p.a1_q3_origin_x;
-        let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-        let t34 = mul_add(t23, s_a1_q3, t22 * c_a1_q3);
-        let t35 = mul_add(t22, -s_a1_q3, t23 * c_a1_q3);
-        let t36 = t28 + t33;
-        let t37 = p.a1_q3_mass * p.a1_q3_com_y;
-        let t38 = p.a1_q3_mass * p.a1_q3_com_z;
-        let t39 = p.a1_q4_origin_z * p.a1_q4_origin_z;
-        let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-        let t40 = mul_add(
-            t25,
-            -s_a1_q4,
-            mul_add(0.00000000000000006123233995736766 * t35, s_a1_q4, t34 * c_a1_q4),
-        );
-        let t41 = mul_add(
-            t25,
-            -c_a1_q4,
-            mul_add(0.00000000000000006123233995736766 * t35, c_a1_q4, -t34 * s_a1_q4),
-        );
-        let t42 = mul_add(0.00000000000000006123233995736766, t25, t35);
-        let t43 = a1_q4_dot * t42;
-        let t44 = mul_add(t25, p.a1_q4_origin_z, t34 * p.a1_q4_origin_x);
-        let t45 = t36 + t44;
-        let t46 = t42 * p.a1_q4_com_z;
-        let t47 = p.a1_q4_mass * p.a1_q4_com_z;
-        let t48 = t42 * p.a1_q5_origin_z;
-        let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-        let t49 = mul_add(
-            0.00000000000000006123233995736766 * t41,
-            s_a1_q5,
-            mul_add(t42, s_a1_q5, t40 * c_a1_q5),
-        );
-        let t50 = mul_add(
-            0.00000000000000006123233995736766 * t41,
-            c_a1_q5,
-            mul_add(t40, -s_a1_q5, t42 * c_a1_q5),
-        );
-        let t51 = mul_add(0.00000000000000006123233995736766, t42, -t41);
-        let t52 = a1_q5_dot * t51;
-        let t53 = t45 + t48;
-        let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
-        let t54 = c_a1_q6 * c_a1_q6;
-        let t55 = s_a1_q6 * s_a1_q6;
-        let t56 = c_a1_q6 * s_a1_q6;
-        let t57 = mul_add(
-            t51,
-            -s_a1_q6,
-            mul_add(0.00000000000000006123233995736766 * t50, s_a1_q6, t49 * c_a1_q6),
-        );
-        let t58 = mul_add(
-            t51,
-            -c_a1_q6,
-            mul_add(0.00000000000000006123233995736766 * t50, c_a1_q6, -t49 * s_a1_q6),
-        );
-        let t59 = mul_add(0.00000000000000006123233995736766, t51, t50);
-        let t60 = a1_q6_dot * t59;
-        let t61 = t59 * p.a1_q6_com_z;
-        let t62 = p.a1_q6_mass * p.a1_q6_com_z;
-        let t63 = p.a2_mount_z * p.a2_mount_z;
-        let t64 = mul_add(p.a2_mount_x, -t8, mul_add(p.a2_mount_z, t7, s_roll * p.a2_mount_y));
-        let t65 = z + t64;
-        let t66 = t10 * a2_q1_dot;
-        let t67 = t12 * a2_q1_dot;
-        let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-        let t68 = mul_add(c_a2_q1, -t8, s_roll * s_a2_q1);
-        let t69 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t8);
-        let t70 = t10 * p.a2_q2_origin_z;
-        let t71 = t12 * p.a2_q2_origin_z;
-        let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-        let t72 = mul_add(
-            0.00000000000000006123233995736766 * t69,
-            s_a2_q2,
-            mul_add(s_a2_q2, t7, t68 * c_a2_q2),
-        );
-        let t73 = mul_add(
-            0.00000000000000006123233995736766 * t69,
-            c_a2_q2,
-            mul_add(t68, -s_a2_q2, c_a2_q2 * t7),
-        );
-        let t74 = t24 - t69;
-        let t75 = a2_q2_dot * t74;
-        let t76 = p.a2_q2_origin_z * t7;
-        let t77 = t65 + t76;
-        let t78 = p.a2_q2_mass * p.a2_q2_com_x;
-        let t79 = p.a2_q2_mass * p.a2_q2_com_y;
-        let t80 = p.a2_q2_mass * p.a2_q2_com_z;
-        let t81 = t74 * a2_q3_dot;
-        let t82 = t72 * p.a2_q3_origin_x;
-        let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-        let t83 = mul_add(t73, s_a2_q3, t72 * c_a2_q3);
-        let t84 = mul_add(t72, -s_a2_q3, t73 * c_a2_q3);
-        let t85 = t77 + t82;
-        let t86 = p.a2_q3_mass * p.a2_q3_com_y;
-        let t87 = p.a2_q3_mass * p.a2_q3_com_z;
-        let t88 = p.a2_q4_origin_z * p.a2_q4_origin_z;
-        let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-        let t89 = mul_add(
-            t74,
-            -s_a2_q4,
-            mul_add(0.00000000000000006123233995736766 * t84, s_a2_q4, t83 * c_a2_q4),
-        );
-        let t90 = mul_add(
-            t74,
-            -c_a2_q4,
-            mul_add(0.00000000000000006123233995736766 * t84, c_a2_q4, -t83 * s_a2_q4),
-        );
-        let t91 = mul_add(0.00000000000000006123233995736766, t74, t84);
-        let t92 = a2_q4_dot * t91;
-        let t93 = mul_add(t74, p.a2_q4_origin_z, t83 * p.a2_q4_origin_x);
-        let t94 = t85 + t93;
-        let t95 = t91 * p.a2_q4_com_z;
-        let t96 = p.a2_q4_mass * p.a2_q4_com_z;
-        let t97 = t91 * p.a2_q5_origin_z;
-        let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-        let t98 = mul_add(
-            0.00000000000000006123233995736766 * t90,
-            s_a2_q5,
-            mul_add(t91, s_a2_q5, t89 * c_a2_q5),
-        );
-        let t99 = mul_add(
-            0.00000000000000006123233995736766 * t90,
-            c_a2_q5,
-            mul_add(t89, -s_a2_q5, t91 * c_a2_q5),
-        );
-        let t100 = mul_add(0.00000000000000006123233995736766, t91, -t90);
-        let t101 = a2_q5_dot * t100;
-        let t102 = t94 + t97;
-        let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
-        let t103 = c_a2_q6 * c_a2_q6;
-        let t104 = s_a2_q6 * s_a2_q6;
-        let t105 = c_a2_q6 * s_a2_q6;
-        let t106 = mul_add(
-            t100,
-            -s_a2_q6,
-            mul_add(0.00000000000000006123233995736766 * t99, s_a2_q6, t98 * c_a2_q6),
-        );
-        let t107 = mul_add(
-            t100,
-            -c_a2_q6,
-            mul_add(0.00000000000000006123233995736766 * t99, c_a2_q6, -t98 * s_a2_q6),
-        );
-        let t108 = mul_add(0.00000000000000006123233995736766, t100, t99);
-        let t109 = a2_q6_dot * t108;
-        let t110 = p.a2_q5_mass + p.a2_q6_mass;
-        let t111 = p.a2_q6_mass * p.a2_q6_com_z;
-        let t112 = t108 * p.a2_q6_com_z;
-        let t113 = t108 * p.a2_q6_inertia_zz;
-        let t114 = p.a1_q6_mass + p.object_mass;
-        let t115 = t59 * p.object_com_z;
-        let t116 = p.object_mass * p.object_com_z;
-        let t117 = p.a1_q2_mass * mul_add(
-            p.a1_q2_com_z,
-            p.a1_q2_com_z,
-            mul_add(p.a1_q2_com_y, p.a1_q2_com_y, p.a1_q2_com_x * p.a1_q2_com_x),
-        );
-        let t118 = p.a1_q3_mass * mul_add(
-            p.a1_q3_com_z,
-            p.a1_q3_com_z,
-            p.a1_q3_com_y * p.a1_q3_com_y,
-        );
-        let t119 = p.a1_q4_com_z * t47;
-        let t120 = p.a1_q6_com_z * t62;
-        let t121 = p.a2_q2_mass * mul_add(
-            p.a2_q2_com_z,
-            p.a2_q2_com_z,
-            mul_add(p.a2_q2_com_y, p.a2_q2_com_y, p.a2_q2_com_x * p.a2_q2_com_x),
-        );
-        let t122 = p.a2_q3_mass * mul_add(
-            p.a2_q3_com_z,
-            p.a2_q3_com_z,
-            p.a2_q3_com_y * p.a2_q3_com_y,
-        );
-        let t123 = p.a2_q4_com_z * t96;
-        let t124 = p.a2_q6_com_z * t111;
-        let t125 = p.a2_q6_inertia_xx + t124;
-        let t126 = p.a2_q6_inertia_yy + t124;
-        let t127 = p.object_com_z * t116;
-        let t128 = (p.a1_q6_inertia_xx + t120) + (p.object_inertia_xx + t127);
-        let t129 = (p.a1_q6_inertia_yy + t120) + (p.object_inertia_yy + t127);
-        let t130 = p.a1_q6_inertia_zz + p.object_inertia_zz;
-        momentum_jacobian[2][11] = t59 * t130;
-        let t131 = t62 + t116;
-        let t132 = s_a1_q5 * t131;
-        let t133 = c_a1_q5 * t131;
-        let t134 = t125 * t105;
-        let t135 = t126 * t105;
-        let t136 = 0.00000000000000006123233995736766 * (t134 - t135);
-        let t137 = -t134 + t135;
-        let t138 = s_a2_q5 * t137;
-        let t139 = t125 * t104;
-        let t140 = t126 * t103;
-        let t141 = 0.00000000000000006123233995736766 * (p.a2_q6_inertia_zz - t139 - t140);
-        let t142 = c_a2_q5 * t141;
-        let t143 = p.a2_q5_inertia_xx + mul_add(t126, t104, t125 * t103);
-        let t144 = s_a2_q5 * t143;
-        let t145 = p.a2_q5_inertia_yy
-            + mul_add(
-                0.000000000000000000000000000000003749399456654644,
-                mul_add(t126, t103, t125 * t104),
-                p.a2_q6_inertia_zz,
-            );
-        let t146 = c_a2_q5 * t145;
-        let t147 = p.a2_q5_inertia_zz
-            + (mul_add(
-                    0.000000000000000000000000000000003749399456654644,
-                    p.a2_q6_inertia_zz,
-                    t139,
-                )
-                    + t140);
-        let t148 = t110;
-        let t149 = p.a2_q5_origin_z * t148;
-        let t150 = s_a2_q5 * t111;
-        let t151 = c_a2_q5 * t111;
-        let t152 = -0.00000000000000006123233995736766 * (t111 - t151);
-        let t153 = c_a2_q4 * t152;
-        let t154 = mul_add(0.000000000000000000000000000000003749399456654644, t111, t151);
-        let t155 = s_a2_q5 * t136;
-        let t156 = mul_add(c_a2_q5, t143, -t155);
-        let t157 = s_a2_q5 * t156;
-        let t158 = c_a2_q5 * t136;
-        let t159 = mul_add(s_a2_q5, -t145, t158);
-        let t160 = c_a2_q5 * t159;
-        let t161 = mul_add(s_a2_q5, -t141, c_a2_q5 * t137);
-        let t162 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t158 + t144, -t137);
-        let t163 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t155 + t146, -t141);
-        let t164 = mul_add(0.00000000000000006123233995736766, t138 + t142, -t147);
-        let t165 = mul_add(0.00000000000000006123233995736766, t157 + t160, -t161);
-        let t166 = mul_add(2.0 * p.a2_q5_origin_z, t154, p.a2_q5_origin_z * t149);
-        let t167 = mul_add(
-            p.a2_q5_origin_z,
-            t150,
-            mul_add(0.00000000000000006123233995736766, t161, t157) + t160,
-        );
-        let t168 = s_a2_q4 * t167;
-        let t169 = mul_add(
-            p.a2_q5_origin_z,
-            -t152,
-            mul_add(0.00000000000000006123233995736766, t164, t162) + t163,
-        );
-        let t170 = c_a2_q4 * t169;
-        let t171 = (p.a2_q4_inertia_xx + t123) + (mul_add(s_a2_q5, -t159, c_a2_q5 * t156) + t166);
-        let t172 = s_a2_q4 * t171;
-        let t173 = (p.a2_q4_inertia_yy + t123)
-            + (mul_add(0.00000000000000006123233995736766, t162 + t163, -t164) + t166);
-        let t174 = c_a2_q4 * t173;
-        let t175 = p.a2_q4_inertia_zz
-            + mul_add(
-                c_a2_q5,
-                mul_add(0.00000000000000006123233995736766, t141, t155) + t146,
-                mul_add(
-                    s_a2_q5,
-                    mul_add(0.00000000000000006123233995736766, t137, t158) + t144,
-                    0.00000000000000006123233995736766 * (mul_add(
-                            0.00000000000000006123233995736766,
-                            t147,
-                            t138,
-                        )
-                            + t142),
-                ),
-            );
-        let t176 = p.a2_q4_mass + t148;
-        let t177 = p.a2_q4_origin_x * t176;
-        let t178 = t96 + (t154 + t149);
-        let t179 = mul_add(s_a2_q4, -t152, -c_a2_q4 * t150);
-        let t180 = s_a2_q4 * t150;
-        let t181 = mul_add(0.00000000000000006123233995736766, -(t180 - t153), t178);
-        let t182 = mul_add(0.00000000000000006123233995736766, t178, t180) - t153;
-        let t183 = s_a2_q4 * t165;
-        let t184 = mul_add(c_a2_q4, t171, -t183);
-        let t185 = s_a2_q4 * t184;
-        let t186 = c_a2_q4 * t165;
-        let t187 = mul_add(s_a2_q4, -t173, t186);
-        let t188 = c_a2_q4 * t187;
-        let t189 = mul_add(s_a2_q4, -t169, c_a2_q4 * t167);
-        let t190 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t186 + t172, t167);
-        let t191 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t183 + t174, t169);
-        let t192 = mul_add(0.00000000000000006123233995736766, t168 + t170, t175);
-        let t193 = p.a2_q4_origin_x * t179;
-        let t194 = p.a2_q4_origin_z * t182;
-        let t195 = mul_add(
-            2.0,
-            t193 + t194,
-            t176 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t88),
-        );
-        let t196 = mul_add(
+    momentum_jacobian[0][0] = 0.0;
+    momentum_jacobian[0][1] = 0.0;
+    momentum_jacobian[0][2] = 0.0;
+    momentum_jacobian[1][0] = 0.0;
+    momentum_jacobian[1][1] = 0.0;
+    momentum_jacobian[1][2] = 0.0;
+    momentum_jacobian[2][0] = 0.0;
+    momentum_jacobian[2][1] = 0.0;
+    momentum_jacobian[2][2] = 0.0;
+    let x = q[0];
+    let y = q[1];
+    let z = q[2];
+    let yaw = q[3];
+    let roll = q[4];
+    let pitch = q[5];
+    let a1_q1 = q[6];
+    let a1_q2 = q[7];
+    let a1_q3 = q[8];
+    let a1_q4 = q[9];
+    let a1_q5 = q[10];
+    let a1_q6 = q[11];
+    let a2_q1 = q[12];
+    let a2_q2 = q[13];
+    let a2_q3 = q[14];
+    let a2_q4 = q[15];
+    let a2_q5 = q[16];
+    let a2_q6 = q[17];
+    let yaw_dot = qd[3];
+    let roll_dot = qd[4];
+    let pitch_dot = qd[5];
+    let a1_q1_dot = qd[6];
+    let a1_q2_dot = qd[7];
+    let a1_q3_dot = qd[8];
+    let a1_q4_dot = qd[9];
+    let a1_q5_dot = qd[10];
+    let a1_q6_dot = qd[11];
+    let a2_q1_dot = qd[12];
+    let a2_q2_dot = qd[13];
+    let a2_q3_dot = qd[14];
+    let a2_q4_dot = qd[15];
+    let a2_q5_dot = qd[16];
+    let a2_q6_dot = qd[17];
+    let (s_yaw, c_yaw) = sincos(yaw);
+    let t0 = c_yaw * roll_dot;
+    let t1 = s_yaw * roll_dot;
+    let (s_roll, c_roll) = sincos(roll);
+    let t2 = c_yaw * c_roll;
+    let t3 = s_yaw * c_roll;
+    let t4 = c_yaw * s_roll;
+    let t5 = s_yaw * s_roll;
+    let t6 = roll_dot * pitch_dot;
+    let (s_pitch, c_pitch) = sincos(pitch);
+    let t7 = c_roll * c_pitch;
+    let t8 = c_roll * s_pitch;
+    let t9 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, t5, c_yaw * s_pitch);
+    let t11 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
+    let t13 = p.a1_mount_z * p.a1_mount_z;
+    let t14 = mul_add(p.a1_mount_x, -t8, mul_add(p.a1_mount_z, t7, s_roll * p.a1_mount_y));
+    let t15 = z + t14;
+    let t16 = t10 * a1_q1_dot;
+    let t17 = t12 * a1_q1_dot;
+    let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
+    let t18 = mul_add(c_a1_q1, -t8, s_roll * s_a1_q1);
+    let t19 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t8);
+    let t20 = t19 * a1_q2_dot;
+    let t21 = t10 * p.a1_q2_origin_z;
+    let t22 = t12 * p.a1_q2_origin_z;
+    let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
+    let t23 = mul_add(s_a1_q2, t7, t18 * c_a1_q2);
+    let t24 = mul_add(t18, -s_a1_q2, c_a1_q2 * t7);
+    let t25 = p.a1_q2_origin_z * t7;
+    let t26 = t15 + t25;
+    let t27 = p.a1_q2_mass * p.a1_q2_com_x;
+    let t28 = p.a1_q2_mass * p.a1_q2_com_y;
+    let t29 = p.a1_q2_mass * p.a1_q2_com_z;
+    let t30 = t19 * a1_q3_dot;
+    let t31 = t23 * p.a1_q3_origin_x;
+    let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
+    let t32 = mul_add(t24, s_a1_q3, t23 * c_a1_q3);
+    let t33 = mul_add(t23, -s_a1_q3, t24 * c_a1_q3);
+    let t34 = t26 + t31;
+    let t35 = p.a1_q3_mass * p.a1_q3_com_y;
+    let t36 = p.a1_q3_mass * p.a1_q3_com_z;
+    let t37 = t33 * a1_q4_dot;
+    let t38 = p.a1_q4_origin_z * p.a1_q4_origin_z;
+    let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
+    let t39 = mul_add(t19, s_a1_q4, t32 * c_a1_q4);
+    let t40 = mul_add(t32, -s_a1_q4, t19 * c_a1_q4);
+    let t41 = mul_add(t19, -p.a1_q4_origin_z, t32 * p.a1_q4_origin_x);
+    let t42 = t34 + t41;
+    let t43 = t33 * p.a1_q4_com_z;
+    let t44 = p.a1_q4_mass * p.a1_q4_com_z;
+    let t45 = t40 * a1_q5_dot;
+    let t46 = t33 * p.a1_q5_origin_z;
+    let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
+    let t47 = c_a1_q5 * c_a1_q5;
+    let t48 = c_a1_q5 * s_a1_q5;
+    let t49 = s_a1_q5 * s_a1_q5;
+    let t50 = mul_add(t33, s_a1_q5, t39 * c_a1_q5);
+    let t51 = mul_add(t39, -s_a1_q5, t33 * c_a1_q5);
+    let t52 = t42 + t46;
+    let t53 = t51 * a1_q6_dot;
+    let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
+    let t54 = c_a1_q6 * c_a1_q6;
+    let t55 = c_a1_q6 * s_a1_q6;
+    let t56 = s_a1_q6 * s_a1_q6;
+    let t57 = mul_add(t40, s_a1_q6, t50 * c_a1_q6);
+    let t58 = mul_add(t50, -s_a1_q6, t40 * c_a1_q6);
+    let t59 = t51 * p.a1_q6_com_z;
+    let t60 = p.a1_q6_mass * p.a1_q6_com_z;
+    let t61 = p.a2_mount_z * p.a2_mount_z;
+    let t62 = mul_add(p.a2_mount_x, -t8, mul_add(p.a2_mount_z, t7, s_roll * p.a2_mount_y));
+    let t63 = z + t62;
+    let t64 = t10 * a2_q1_dot;
+    let t65 = t12 * a2_q1_dot;
+    let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
+    let t66 = mul_add(c_a2_q1, -t8, s_roll * s_a2_q1);
+    let t67 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t8);
+    let t68 = t67 * a2_q2_dot;
+    let t69 = t10 * p.a2_q2_origin_z;
+    let t70 = t12 * p.a2_q2_origin_z;
+    let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
+    let t71 = mul_add(s_a2_q2, t7, t66 * c_a2_q2);
+    let t72 = mul_add(t66, -s_a2_q2, c_a2_q2 * t7);
+    let t73 = p.a2_q2_origin_z * t7;
+    let t74 = t63 + t73;
+    let t75 = p.a2_q2_mass * p.a2_q2_com_x;
+    let t76 = p.a2_q2_mass * p.a2_q2_com_y;
+    let t77 = p.a2_q2_mass * p.a2_q2_com_z;
+    let t78 = t67 * a2_q3_dot;
+    let t79 = t71 * p.a2_q3_origin_x;
+    let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
+    let t80 = mul_add(t72, s_a2_q3, t71 * c_a2_q3);
+    let t81 = mul_add(t71, -s_a2_q3, t72 * c_a2_q3);
+    let t82 = t74 + t79;
+    let t83 = p.a2_q3_mass * p.a2_q3_com_y;
+    let t84 = p.a2_q3_mass * p.a2_q3_com_z;
+    let t85 = t81 * a2_q4_dot;
+    let t86 = p.a2_q4_origin_z * p.a2_q4_origin_z;
+    let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
+    let t87 = mul_add(t67, s_a2_q4, t80 * c_a2_q4);
+    let t88 = mul_add(t80, -s_a2_q4, t67 * c_a2_q4);
+    let t89 = mul_add(t67, -p.a2_q4_origin_z, t80 * p.a2_q4_origin_x);
+    let t90 = t82 + t89;
+    let t91 = t81 * p.a2_q4_com_z;
+    let t92 = p.a2_q4_mass * p.a2_q4_com_z;
+    let t93 = t88 * a2_q5_dot;
+    let t94 = t81 * p.a2_q5_origin_z;
+    let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
+    let t95 = c_a2_q5 * c_a2_q5;
+    let t96 = c_a2_q5 * s_a2_q5;
+    let t97 = s_a2_q5 * s_a2_q5;
+    let t98 = mul_add(t81, s_a2_q5, t87 * c_a2_q5);
+    let t99 = mul_add(t87, -s_a2_q5, t81 * c_a2_q5);
+    let t100 = t90 + t94;
+    let t101 = t99 * a2_q6_dot;
+    let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
+    let t102 = c_a2_q6 * c_a2_q6;
+    let t103 = c_a2_q6 * s_a2_q6;
+    let t104 = s_a2_q6 * s_a2_q6;
+    let t105 = mul_add(t88, s_a2_q6, t98 * c_a2_q6);
+    let t106 = mul_add(t98, -s_a2_q6, t88 * c_a2_q6);
+    let t107 = p.a2_q5_mass + p.a2_q6_mass;
+    let t108 = t99 * p.a2_q6_com_z;
+    let t109 = p.a2_q6_mass * p.a2_q6_com_z;
+    let t110 = t99 * p.a2_q6_inertia_zz;
+    let t111 = p.a1_q6_mass + p.object_mass;
+    let t112 = t51 * p.object_com_z;
+    let t113 = p.object_mass * p.object_com_z;
+    let t114 = p.a1_q2_mass * mul_add(
+        p.a1_q2_com_z,
+        p.a1_q2_com_z,
+        mul_add(p.a1_q2_com_y, p.a1_q2_com_y, p.a1_q2_com_x * p.a1_q2_com_x),
+    );
+    let t115 = p.a1_q3_mass * mul_add(p.a1_q3_com_z, p.a1_q3_com_z, p.a1_q3_com_y * p.a1_q3_com_y);
+    let t116 = p.a1_q4_com_z * t44;
+    let t117 = p.a1_q6_com_z * t60;
+    let t118 = p.a2_q2_mass * mul_add(
+        p.a2_q2_com_z,
+        p.a2_q2_com_z,
+        mul_add(p.a2_q2_com_y, p.a2_q2_com_y, p.a2_q2_com_x * p.a2_q2_com_x),
+    );
+    let t119 = p.a2_q3_mass * mul_add(p.a2_q3_com_z, p.a2_q3_com_z, p.a2_q3_com_y * p.a2_q3_com_y);
+    let t120 = p.a2_q4_com_z * t92;
+    let t121 = p.a2_q6_com_z * t109;
+    let t122 = p.a2_q6_inertia_xx + t121;
+    let t123 = p.a2_q6_inertia_yy + t121;
+    let t124 = p.object_com_z * t113;
+    let t125 = (p.a1_q6_inertia_xx + t117) + (p.object_inertia_xx + t124);
+    let t126 = (p.a1_q6_inertia_yy + t117) + (p.object_inertia_yy + t124);
+    let t127 = p.a1_q6_inertia_zz + p.object_inertia_zz;
+    momentum_jacobian[2][11] = t51 * t127;
+    let t128 = t60 + t113;
+    let t129 = s_a1_q5 * t128;
+    let t130 = t40 * t128;
+    let t131 = c_a1_q5 * t128;
+    let t132 = t51 * t128;
+    let t133 = mul_add(t122, -t103, t123 * t103);
+    let t134 = s_a2_q5 * t133;
+    let t135 = c_a2_q5 * t133;
+    let t136 = p.a2_q5_inertia_xx + mul_add(t123, t104, t122 * t102);
+    let t137 = p.a2_q5_inertia_yy + p.a2_q6_inertia_zz;
+    let t138 = p.a2_q5_inertia_zz + mul_add(t123, t102, t122 * t104);
+    let t139 = t107;
+    let t140 = p.a2_q5_origin_z * t139;
+    let t141 = s_a2_q5 * t109;
+    let t142 = c_a2_q4 * t141;
+    let t143 = s_a2_q4 * t141;
+    let t144 = c_a2_q5 * t109;
+    let t145 = mul_add(2.0 * p.a2_q5_origin_z, t144, p.a2_q5_origin_z * t140);
+    let t146 = mul_add(p.a2_q5_origin_z, t141, mul_add(t137, -t96, t136 * t96));
+    let t147 = (p.a2_q4_inertia_xx + t120) + (mul_add(t137, t97, t136 * t95) + t145);
+    let t148 = (p.a2_q4_inertia_yy + t120) + (t138 + t145);
+    let t149 = p.a2_q4_inertia_zz + mul_add(t137, t95, t136 * t97);
+    let t150 = p.a2_q4_mass + t139;
+    let t151 = p.a2_q4_origin_x * t150;
+    let t152 = t92 + (t144 + t140);
+    let t153 = s_a2_q4 * t135;
+    let t154 = mul_add(c_a2_q4, t147, t153);
+    let t155 = c_a2_q4 * t135;
+    let t156 = mul_add(s_a2_q4, -t148, -t155);
+    let t157 = p.a2_q4_origin_z * t143;
+    let t158 = p.a2_q4_origin_x * t142;
+    let t159 = mul_add(2.0, t157 - t158, t150 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t86));
+    let t160 = mul_add(p.a2_q4_origin_x, -t152, mul_add(s_a2_q4, t134, c_a2_q4 * t146));
+    let t161 = mul_add(
+        p.a2_q4_origin_z,
+        t142,
+        mul_add(
             p.a2_q4_origin_x,
-            -t181,
-            mul_add(0.00000000000000006123233995736766, t185 + t188, t189),
-        );
-        let t197 = mul_add(
-            p.a2_q4_origin_z,
-            -t179,
-            mul_add(
-                p.a2_q4_origin_x,
-                -t182,
+            -t143,
+            mul_add(p.a2_q4_origin_z, -t151, mul_add(c_a2_q4, -t156, -s_a2_q4 * t154)),
+        ),
+    );
+    let t162 = -t142 + t151;
+    let t163 = (p.a2_q3_inertia_xx + t119)
+        + (mul_add(
+                2.0,
+                t158,
+                mul_add(p.a2_q4_origin_x, -t151, mul_add(s_a2_q4, -t156, c_a2_q4 * t154)),
+            )
+                + t159);
+    let t164 = mul_add(p.a2_q3_com_y, -t83, p.a2_q3_inertia_yy + t119) + (t149 + t159);
+    let t165 = mul_add(
+        -p.a2_q3_com_z,
+        t83,
+        mul_add(p.a2_q4_origin_z, -t152, mul_add(s_a2_q4, -t146, c_a2_q4 * t134)),
+    );
+    let t166 = mul_add(p.a2_q3_com_z, -t84, p.a2_q3_inertia_zz + t119)
+        + (mul_add(
+                2.0,
+                -t157,
                 mul_add(
-                    p.a2_q4_origin_z,
-                    -t177,
-                    mul_add(0.00000000000000006123233995736766, t189, -t185) - t188,
-                ),
-            ),
-        );
-        let t198 = t179 + t177;
-        let t199 = (p.a2_q3_inertia_xx + t122)
-            + (mul_add(
-                    2.0,
-                    -t193,
-                    mul_add(p.a2_q4_origin_x, -t177, mul_add(s_a2_q4, -t187, c_a2_q4 * t184)),
-                )
-                    + t195);
-        let t200 = mul_add(p.a2_q3_com_y, -t86, p.a2_q3_inertia_yy + t122)
-            + (mul_add(0.00000000000000006123233995736766, t190 + t191, t192) + t195);
-        let t201 = mul_add(
-            -p.a2_q3_com_z,
-            t86,
-            mul_add(
-                p.a2_q4_origin_z,
-                -t181,
-                mul_add(0.00000000000000006123233995736766, t192, -t190) - t191,
-            ),
-        );
-        let t202 = mul_add(p.a2_q3_com_z, -t87, p.a2_q3_inertia_zz + t122)
-            + (mul_add(
-                    2.0,
-                    -t194,
+                    t150,
+                    -t86,
                     mul_add(
-                        t176,
-                        -t88,
-                        mul_add(
-                            c_a2_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t169, -t183) - t174),
-                            mul_add(
-                                s_a2_q4,
-                                -(mul_add(0.00000000000000006123233995736766, t167, -t186) - t172),
-                                0.00000000000000006123233995736766 * (mul_add(
-                                        0.00000000000000006123233995736766,
-                                        t175,
-                                        -t168,
-                                    )
-                                        - t170),
-                            ),
-                        ),
+                        c_a2_q4,
+                        -mul_add(c_a2_q4, -t148, t153),
+                        -s_a2_q4 * mul_add(s_a2_q4, -t147, t155),
                     ),
-                )
-                    + t195);
-        let t203 = p.a2_q3_mass + t176;
-        let t204 = p.a2_q3_origin_x * t203;
-        let t205 = t86 + t181;
-        let t206 = t87 + mul_add(p.a2_q4_origin_z, t176, t182);
-        let t207 = mul_add(s_a2_q3, -t205, c_a2_q3 * t198);
-        let t208 = mul_add(c_a2_q3, t205, s_a2_q3 * t198);
-        let t209 = s_a2_q3 * t196;
-        let t210 = mul_add(c_a2_q3, t199, -t209);
-        let t211 = c_a2_q3 * t196;
-        let t212 = mul_add(s_a2_q3, -t200, t211);
-        let t213 = mul_add(2.0 * p.a2_q3_origin_x, t207, p.a2_q3_origin_x * t204);
-        let t214 = (mul_add(p.a2_q2_com_x, -t78, p.a2_q2_inertia_xx) + t121)
-            + mul_add(s_a2_q3, -t212, c_a2_q3 * t210);
-        let t215 = s_a2_q2 * t214;
-        let t216 = mul_add(
-            -p.a2_q2_com_y,
-            t78,
-            mul_add(p.a2_q3_origin_x, -t208, mul_add(c_a2_q3, t212, s_a2_q3 * t210)),
-        );
-        let t217 = mul_add(
-            -p.a2_q2_com_z,
-            t78,
-            mul_add(p.a2_q3_origin_x, -t206, mul_add(s_a2_q3, -t201, c_a2_q3 * t197)),
-        );
-        let t218 = s_a2_q2 * t217;
-        let t219 = mul_add(p.a2_q2_com_y, -t79, p.a2_q2_inertia_yy + t121)
-            + (mul_add(
-                    c_a2_q3,
-                    mul_add(c_a2_q3, t200, t209),
-                    s_a2_q3 * mul_add(s_a2_q3, t199, t211),
-                )
-                    + t213);
-        let t220 = c_a2_q2 * t219;
-        let t221 = mul_add(-p.a2_q2_com_z, t79, mul_add(c_a2_q3, t201, s_a2_q3 * t197));
-        let t222 = c_a2_q2 * t221;
-        let t223 = mul_add(p.a2_q2_com_z, -t80, p.a2_q2_inertia_zz + t121) + (t202 + t213);
-        let t224 = p.a2_q2_mass + t203;
-        let t225 = p.a2_mount_x * t224;
-        let t226 = p.a2_mount_y * t224;
-        let t227 = p.a2_q2_origin_z * t224;
-        let t228 = t78 + (t207 + t204);
-        let t229 = s_a2_q2 * t228;
-        let t230 = t79 + t208;
-        let t231 = c_a2_q2 * t230;
-        let t232 = t80 + t206;
-        let t233 = mul_add(s_a2_q2, -t230, c_a2_q2 * t228);
-        let t234 = mul_add(0.00000000000000006123233995736766, t229 + t231, -t232);
-        let t235 = mul_add(0.00000000000000006123233995736766, t232, t229) + t231;
-        let t236 = s_a2_q2 * t216;
-        let t237 = mul_add(c_a2_q2, t214, -t236);
-        let t238 = s_a2_q2 * t237;
-        let t239 = c_a2_q2 * t216;
-        let t240 = mul_add(s_a2_q2, -t219, t239);
-        let t241 = c_a2_q2 * t240;
-        let t242 = mul_add(s_a2_q2, -t221, c_a2_q2 * t217);
-        let t243 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t239 + t215, -t217);
-        let t244 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t236 + t220, -t221);
-        let t245 = mul_add(0.00000000000000006123233995736766, t218 + t222, -t223);
-        let t246 = mul_add(0.00000000000000006123233995736766, t238 + t241, -t242);
-        let t247 = mul_add(2.0 * p.a2_q2_origin_z, t235, p.a2_q2_origin_z * t227);
-        let t248 = mul_add(s_a2_q2, -t240, c_a2_q2 * t237) + t247;
-        let t249 = mul_add(
-            p.a2_q2_origin_z,
-            -t233,
-            mul_add(0.00000000000000006123233995736766, t242, t238) + t241,
-        );
-        let t250 = mul_add(0.00000000000000006123233995736766, t243 + t244, -t245) + t247;
-        let t251 = mul_add(
-            p.a2_q2_origin_z,
-            -t234,
-            mul_add(0.00000000000000006123233995736766, t245, t243) + t244,
-        );
-        let t252 = t235 + t227;
-        let t253 = p.a2_q1_inertia_zz
-            + mul_add(
-                c_a2_q2,
-                mul_add(0.00000000000000006123233995736766, t221, t236) + t220,
-                mul_add(
-                    s_a2_q2,
-                    mul_add(0.00000000000000006123233995736766, t217, t239) + t215,
-                    0.00000000000000006123233995736766 * (mul_add(
-                            0.00000000000000006123233995736766,
-                            t223,
-                            t218,
-                        )
-                            + t222),
                 ),
-            );
-        let t254 = mul_add(s_a2_q1, -t234, c_a2_q1 * t233);
-        let t255 = mul_add(c_a2_q1, t234, s_a2_q1 * t233);
-        let t256 = s_a2_q1 * t246;
-        let t257 = mul_add(c_a2_q1, t248, -t256);
-        let t258 = c_a2_q1 * t246;
-        let t259 = mul_add(s_a2_q1, -t250, t258);
-        let t260 = p.a2_mount_x * t254;
-        let t261 = p.a2_mount_y * t255;
-        let t262 = p.a2_mount_z * t252;
-        let t263 = mul_add(
-            2.0,
-            t260 + t261 + t262,
-            t224 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t63)),
-        );
-        let t264 = t128 * t56;
-        let t265 = t129 * t56;
-        let t266 = 0.00000000000000006123233995736766 * (t264 - t265);
-        let t267 = -t264 + t265;
-        let t268 = s_a1_q5 * t267;
-        let t269 = t128 * t55;
-        let t270 = t129 * t54;
-        let t271 = 0.00000000000000006123233995736766 * (t130 - t269 - t270);
-        let t272 = c_a1_q5 * t271;
-        let t273 = p.a1_q5_inertia_xx + mul_add(t129, t55, t128 * t54);
-        let t274 = s_a1_q5 * t273;
-        let t275 = p.a1_q5_inertia_yy
-            + mul_add(
-                0.000000000000000000000000000000003749399456654644,
-                mul_add(t129, t54, t128 * t55),
-                t130,
-            );
-        let t276 = c_a1_q5 * t275;
-        let t277 = p.a1_q5_inertia_zz
-            + (mul_add(0.000000000000000000000000000000003749399456654644, t130, t269) + t270);
-        let t278 = p.a1_q5_mass + (t114);
-        let t279 = p.a1_q5_origin_z * t278;
-        let t280 = -0.00000000000000006123233995736766 * (t131 - t133);
-        let t281 = c_a1_q4 * t280;
-        let t282 = mul_add(0.000000000000000000000000000000003749399456654644, t131, t133);
-        let t283 = s_a1_q5 * t266;
-        let t284 = mul_add(c_a1_q5, t273, -t283);
-        let t285 = s_a1_q5 * t284;
-        let t286 = c_a1_q5 * t266;
-        let t287 = mul_add(s_a1_q5, -t275, t286);
-        let t288 = c_a1_q5 * t287;
-        let t289 = mul_add(s_a1_q5, -t271, c_a1_q5 * t267);
-        let t290 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t286 + t274, -t267);
-        let t291 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t283 + t276, -t271);
-        let t292 = mul_add(0.00000000000000006123233995736766, t268 + t272, -t277);
-        let t293 = mul_add(0.00000000000000006123233995736766, t285 + t288, -t289);
-        let t294 = mul_add(2.0 * p.a1_q5_origin_z, t282, p.a1_q5_origin_z * t279);
-        let t295 = mul_add(
-            p.a1_q5_origin_z,
-            t132,
-            mul_add(0.00000000000000006123233995736766, t289, t285) + t288,
-        );
-        let t296 = s_a1_q4 * t295;
-        let t297 = mul_add(
-            p.a1_q5_origin_z,
-            -t280,
-            mul_add(0.00000000000000006123233995736766, t292, t290) + t291,
-        );
-        let t298 = c_a1_q4 * t297;
-        let t299 = (p.a1_q4_inertia_xx + t119) + (mul_add(s_a1_q5, -t287, c_a1_q5 * t284) + t294);
-        let t300 = s_a1_q4 * t299;
-        let t301 = (p.a1_q4_inertia_yy + t119)
-            + (mul_add(0.00000000000000006123233995736766, t290 + t291, -t292) + t294);
-        let t302 = c_a1_q4 * t301;
-        let t303 = p.a1_q4_inertia_zz
-            + mul_add(
-                c_a1_q5,
-                mul_add(0.00000000000000006123233995736766, t271, t283) + t276,
-                mul_add(
-                    s_a1_q5,
-                    mul_add(0.00000000000000006123233995736766, t267, t286) + t274,
-                    0.00000000000000006123233995736766 * (mul_add(
-                            0.00000000000000006123233995736766,
-                            t277,
-                            t268,
-                        )
-                            + t272),
-                ),
-            );
-        let t304 = p.a1_q4_mass + t278;
-        let t305 = p.a1_q4_origin_x * t304;
-        let t306 = t47 + (t282 + t279);
-        let t307 = mul_add(s_a1_q4, -t280, -c_a1_q4 * t132);
-        let t308 = s_a1_q4 * t132;
-        let t309 = mul_add(0.00000000000000006123233995736766, -(t308 - t281), t306);
-        let t310 = mul_add(0.00000000000000006123233995736766, t306, t308) - t281;
-        let t311 = s_a1_q4 * t293;
-        let t312 = mul_add(c_a1_q4, t299, -t311);
-        let t313 = s_a1_q4 * t312;
-        let t314 = c_a1_q4 * t293;
-        let t315 = mul_add(s_a1_q4, -t301, t314);
-        let t316 = c_a1_q4 * t315;
-        let t317 = mul_add(s_a1_q4, -t297, c_a1_q4 * t295);
-        let t318 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t314 + t300, t295);
-        let t319 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t311 + t302, t297);
-        let t320 = mul_add(0.00000000000000006123233995736766, t296 + t298, t303);
-        let t321 = p.a1_q4_origin_x * t307;
-        let t322 = p.a1_q4_origin_z * t310;
-        let t323 = mul_add(
-            2.0,
-            t321 + t322,
-            t304 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t39),
-        );
-        let t324 = mul_add(
+            )
+                + t159);
+    let t167 = p.a2_q3_mass + t150;
+    let t168 = p.a2_q3_origin_x * t167;
+    let t169 = t83 + t152;
+    let t170 = t84 + mul_add(p.a2_q4_origin_z, t150, t143);
+    let t171 = mul_add(s_a2_q3, -t169, c_a2_q3 * t162);
+    let t172 = mul_add(c_a2_q3, t169, s_a2_q3 * t162);
+    let t173 = s_a2_q3 * t160;
+    let t174 = mul_add(c_a2_q3, t163, -t173);
+    let t175 = c_a2_q3 * t160;
+    let t176 = mul_add(s_a2_q3, -t164, t175);
+    let t177 = mul_add(2.0 * p.a2_q3_origin_x, t171, p.a2_q3_origin_x * t168);
+    let t178 = (mul_add(p.a2_q2_com_x, -t75, p.a2_q2_inertia_xx) + t118)
+        + mul_add(s_a2_q3, -t176, c_a2_q3 * t174);
+    let t179 = mul_add(
+        -p.a2_q2_com_y,
+        t75,
+        mul_add(p.a2_q3_origin_x, -t172, mul_add(c_a2_q3, t176, s_a2_q3 * t174)),
+    );
+    let t180 = mul_add(
+        -p.a2_q2_com_z,
+        t75,
+        mul_add(p.a2_q3_origin_x, -t170, mul_add(s_a2_q3, -t165, c_a2_q3 * t161)),
+    );
+    let t181 = mul_add(p.a2_q2_com_y, -t76, p.a2_q2_inertia_yy + t118)
+        + (mul_add(c_a2_q3, mul_add(c_a2_q3, t164, t173), s_a2_q3 * mul_add(s_a2_q3, t163, t175))
+                + t177);
+    let t182 = mul_add(-p.a2_q2_com_z, t76, mul_add(c_a2_q3, t165, s_a2_q3 * t161));
+    let t183 = mul_add(p.a2_q2_com_z, -t77, p.a2_q2_inertia_zz + t118) + (t166 + t177);
+    let t184 = p.a2_q2_mass + t167;
+    let t185 = p.a2_mount_x * t184;
+    let t186 = p.a2_mount_y * t184;
+    let t187 = p.a2_q2_origin_z * t184;
+    let t188 = t75 + (t171 + t168);
+    let t189 = t76 + t172;
+    let t190 = t77 + t170;
+    let t191 = mul_add(s_a2_q2, -t189, c_a2_q2 * t188);
+    let t192 = mul_add(c_a2_q2, t189, s_a2_q2 * t188);
+    let t193 = s_a2_q2 * t179;
+    let t194 = mul_add(c_a2_q2, t178, -t193);
+    let t195 = c_a2_q2 * t179;
+    let t196 = mul_add(s_a2_q2, -t181, t195);
+    let t197 = mul_add(s_a2_q2, -t182, c_a2_q2 * t180);
+    let t198 = mul_add(2.0 * p.a2_q2_origin_z, t192, p.a2_q2_origin_z * t187);
+    let t199 = mul_add(s_a2_q2, -t196, c_a2_q2 * t194) + t198;
+    let t200 = mul_add(p.a2_q2_origin_z, -t191, mul_add(c_a2_q2, t196, s_a2_q2 * t194));
+    let t201 = t183 + t198;
+    let t202 = mul_add(p.a2_q2_origin_z, t190, mul_add(c_a2_q2, -t182, -s_a2_q2 * t180));
+    let t203 = t192 + t187;
+    let t204 = p.a2_q1_inertia_zz
+        + mul_add(c_a2_q2, mul_add(c_a2_q2, t181, t193), s_a2_q2 * mul_add(s_a2_q2, t178, t195));
+    let t205 = mul_add(s_a2_q1, t190, c_a2_q1 * t191);
+    let t206 = mul_add(c_a2_q1, -t190, s_a2_q1 * t191);
+    let t207 = s_a2_q1 * t197;
+    let t208 = mul_add(c_a2_q1, t199, t207);
+    let t209 = c_a2_q1 * t197;
+    let t210 = mul_add(s_a2_q1, -t201, -t209);
+    let t211 = p.a2_mount_x * t205;
+    let t212 = p.a2_mount_y * t206;
+    let t213 = p.a2_mount_z * t203;
+    let t214 = mul_add(
+        2.0,
+        t211 + t212 + t213,
+        t184 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t61)),
+    );
+    let t215 = mul_add(t125, -t55, t126 * t55);
+    let t216 = s_a1_q5 * t215;
+    let t217 = c_a1_q5 * t215;
+    let t218 = p.a1_q5_inertia_xx + mul_add(t126, t56, t125 * t54);
+    let t219 = p.a1_q5_inertia_yy + t127;
+    let t220 = p.a1_q5_inertia_zz + mul_add(t126, t54, t125 * t56);
+    let t221 = p.a1_q5_mass + (t111);
+    let t222 = p.a1_q5_origin_z * t221;
+    let t223 = mul_add(2.0 * p.a1_q5_origin_z, t131, p.a1_q5_origin_z * t222);
+    let t224 = mul_add(p.a1_q5_origin_z, t129, mul_add(t219, -t48, t218 * t48));
+    let t225 = (p.a1_q4_inertia_xx + t116) + (mul_add(t219, t49, t218 * t47) + t223);
+    let t226 = (p.a1_q4_inertia_yy + t116) + (t220 + t223);
+    let t227 = p.a1_q4_inertia_zz + mul_add(t219, t47, t218 * t49);
+    let t228 = p.a1_q4_mass + t221;
+    let t229 = p.a1_q4_origin_x * t228;
+    let t230 = t44 + (t131 + t222);
+    let t231 = c_a1_q4 * t129;
+    let t232 = s_a1_q4 * t129;
+    let t233 = s_a1_q4 * t217;
+    let t234 = mul_add(c_a1_q4, t225, t233);
+    let t235 = c_a1_q4 * t217;
+    let t236 = mul_add(s_a1_q4, -t226, -t235);
+    let t237 = p.a1_q4_origin_z * t232;
+    let t238 = p.a1_q4_origin_x * t231;
+    let t239 = mul_add(2.0, t237 - t238, t228 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t38));
+    let t240 = mul_add(p.a1_q4_origin_x, -t230, mul_add(s_a1_q4, t216, c_a1_q4 * t224));
+    let t241 = mul_add(
+        p.a1_q4_origin_z,
+        t231,
+        mul_add(
             p.a1_q4_origin_x,
-            -t309,
-            mul_add(0.00000000000000006123233995736766, t313 + t316, t317),
-        );
-        let t325 = mul_add(
-            p.a1_q4_origin_z,
-            -t307,
-            mul_add(
-                p.a1_q4_origin_x,
-                -t310,
+            -t232,
+            mul_add(p.a1_q4_origin_z, -t229, mul_add(c_a1_q4, -t236, -s_a1_q4 * t234)),
+        ),
+    );
+    let t242 = -t231 + t229;
+    let t243 = (p.a1_q3_inertia_xx + t115)
+        + (mul_add(
+                2.0,
+                t238,
+                mul_add(p.a1_q4_origin_x, -t229, mul_add(s_a1_q4, -t236, c_a1_q4 * t234)),
+            )
+                + t239);
+    let t244 = mul_add(p.a1_q3_com_y, -t35, p.a1_q3_inertia_yy + t115) + (t227 + t239);
+    let t245 = mul_add(
+        -p.a1_q3_com_z,
+        t35,
+        mul_add(p.a1_q4_origin_z, -t230, mul_add(s_a1_q4, -t224, c_a1_q4 * t216)),
+    );
+    let t246 = mul_add(p.a1_q3_com_z, -t36, p.a1_q3_inertia_zz + t115)
+        + (mul_add(
+                2.0,
+                -t237,
                 mul_add(
-                    p.a1_q4_origin_z,
-                    -t305,
-                    mul_add(0.00000000000000006123233995736766, t317, -t313) - t316,
-                ),
-            ),
-        );
-        let t326 = t307 + t305;
-        let t327 = (p.a1_q3_inertia_xx + t118)
-            + (mul_add(
-                    2.0,
-                    -t321,
-                    mul_add(p.a1_q4_origin_x, -t305, mul_add(s_a1_q4, -t315, c_a1_q4 * t312)),
-                )
-                    + t323);
-        let t328 = mul_add(p.a1_q3_com_y, -t37, p.a1_q3_inertia_yy + t118)
-            + (mul_add(0.00000000000000006123233995736766, t318 + t319, t320) + t323);
-        let t329 = mul_add(
-            -p.a1_q3_com_z,
-            t37,
-            mul_add(
-                p.a1_q4_origin_z,
-                -t309,
-                mul_add(0.00000000000000006123233995736766, t320, -t318) - t319,
-            ),
-        );
-        let t330 = mul_add(p.a1_q3_com_z, -t38, p.a1_q3_inertia_zz + t118)
-            + (mul_add(
-                    2.0,
-                    -t322,
+                    t228,
+                    -t38,
                     mul_add(
-                        t304,
-                        -t39,
+                        c_a1_q4,
+                        -mul_add(c_a1_q4, -t226, t233),
+                        -s_a1_q4 * mul_add(s_a1_q4, -t225, t235),
+                    ),
+                ),
+            )
+                + t239);
+    let t247 = p.a1_q3_mass + t228;
+    let t248 = p.a1_q3_origin_x * t247;
+    let t249 = t35 + t230;
+    let t250 = t36 + mul_add(p.a1_q4_origin_z, t228, t232);
+    let t251 = mul_add(s_a1_q3, -t249, c_a1_q3 * t242);
+    let t252 = mul_add(c_a1_q3, t249, s_a1_q3 * t242);
+    let t253 = s_a1_q3 * t240;
+    let t254 = mul_add(c_a1_q3, t243, -t253);
+    let t255 = c_a1_q3 * t240;
+    let t256 = mul_add(s_a1_q3, -t244, t255);
+    let t257 = mul_add(2.0 * p.a1_q3_origin_x, t251, p.a1_q3_origin_x * t248);
+    let t258 = (mul_add(p.a1_q2_com_x, -t27, p.a1_q2_inertia_xx) + t114)
+        + mul_add(s_a1_q3, -t256, c_a1_q3 * t254);
+    let t259 = mul_add(
+        -p.a1_q2_com_y,
+        t27,
+        mul_add(p.a1_q3_origin_x, -t252, mul_add(c_a1_q3, t256, s_a1_q3 * t254)),
+    );
+    let t260 = mul_add(
+        -p.a1_q2_com_z,
+        t27,
+        mul_add(p.a1_q3_origin_x, -t250, mul_add(s_a1_q3, -t245, c_a1_q3 * t241)),
+    );
+    let t261 = mul_add(p.a1_q2_com_y, -t28, p.a1_q2_inertia_yy + t114)
+        + (mul_add(c_a1_q3, mul_add(c_a1_q3, t244, t253), s_a1_q3 * mul_add(s_a1_q3, t243, t255))
+                + t257);
+    let t262 = mul_add(-p.a1_q2_com_z, t28, mul_add(c_a1_q3, t245, s_a1_q3 * t241));
+    let t263 = mul_add(p.a1_q2_com_z, -t29, p.a1_q2_inertia_zz + t114) + (t246 + t257);
+    let t264 = p.a1_q2_mass + t247;
+    let t265 = p.a1_mount_x * t264;
+    let t266 = p.a1_mount_y * t264;
+    let t267 = p.a1_q2_origin_z * t264;
+    let t268 = t27 + (t251 + t248);
+    let t269 = t28 + t252;
+    let t270 = t29 + t250;
+    let t271 = mul_add(s_a1_q2, -t269, c_a1_q2 * t268);
+    let t272 = mul_add(c_a1_q2, t269, s_a1_q2 * t268);
+    let t273 = s_a1_q2 * t259;
+    let t274 = mul_add(c_a1_q2, t258, -t273);
+    let t275 = c_a1_q2 * t259;
+    let t276 = mul_add(s_a1_q2, -t261, t275);
+    let t277 = mul_add(s_a1_q2, -t262, c_a1_q2 * t260);
+    let t278 = mul_add(2.0 * p.a1_q2_origin_z, t272, p.a1_q2_origin_z * t267);
+    let t279 = mul_add(s_a1_q2, -t276, c_a1_q2 * t274) + t278;
+    let t280 = mul_add(p.a1_q2_origin_z, -t271, mul_add(c_a1_q2, t276, s_a1_q2 * t274));
+    let t281 = t263 + t278;
+    let t282 = mul_add(p.a1_q2_origin_z, t270, mul_add(c_a1_q2, -t262, -s_a1_q2 * t260));
+    let t283 = t272 + t267;
+    let t284 = p.a1_q1_inertia_zz
+        + mul_add(c_a1_q2, mul_add(c_a1_q2, t261, t273), s_a1_q2 * mul_add(s_a1_q2, t258, t275));
+    let t285 = mul_add(s_a1_q1, t270, c_a1_q1 * t271);
+    let t286 = mul_add(c_a1_q1, -t270, s_a1_q1 * t271);
+    let t287 = s_a1_q1 * t277;
+    let t288 = mul_add(c_a1_q1, t279, t287);
+    let t289 = c_a1_q1 * t277;
+    let t290 = mul_add(s_a1_q1, -t281, -t289);
+    let t291 = p.a1_mount_x * t285;
+    let t292 = p.a1_mount_y * t286;
+    let t293 = p.a1_mount_z * t283;
+    let t294 = mul_add(
+        2.0,
+        t291 + t292 + t293,
+        t264 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t13)),
+    );
+    let t295 = (p.platform_inertia_xx
+            + (mul_add(
+                    2.0,
+                    -t211,
+                    mul_add(p.a2_mount_x, -t185, mul_add(s_a2_q1, -t210, c_a2_q1 * t208)),
+                )
+                    + t214))
+        + (mul_add(
+                2.0,
+                -t291,
+                mul_add(p.a1_mount_x, -t265, mul_add(s_a1_q1, -t290, c_a1_q1 * t288)),
+            )
+                + t294);
+    let t296 = mul_add(
+        p.a2_mount_y,
+        -t205,
+        mul_add(
+            p.a2_mount_x,
+            -t206,
+            mul_add(p.a2_mount_y, -t185, mul_add(c_a2_q1, t210, s_a2_q1 * t208)),
+        ),
+    )
+        + mul_add(
+            p.a1_mount_y,
+            -t285,
+            mul_add(
+                p.a1_mount_x,
+                -t286,
+                mul_add(p.a1_mount_y, -t265, mul_add(c_a1_q1, t290, s_a1_q1 * t288)),
+            ),
+        );
+    let t297 = mul_add(
+        p.a2_mount_z,
+        -t205,
+        mul_add(
+            p.a2_mount_x,
+            -t203,
+            mul_add(p.a2_mount_z, -t185, mul_add(s_a2_q1, -t202, c_a2_q1 * t200)),
+        ),
+    )
+        + mul_add(
+            p.a1_mount_z,
+            -t285,
+            mul_add(
+                p.a1_mount_x,
+                -t283,
+                mul_add(p.a1_mount_z, -t265, mul_add(s_a1_q1, -t282, c_a1_q1 * t280)),
+            ),
+        );
+    let t298 = (p.platform_inertia_yy
+            + (mul_add(
+                    2.0,
+                    -t212,
+                    mul_add(
+                        p.a2_mount_y,
+                        -t186,
                         mul_add(
-                            c_a1_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t297, -t311) - t302),
-                            mul_add(
-                                s_a1_q4,
-                                -(mul_add(0.00000000000000006123233995736766, t295, -t314) - t300),
-                                0.00000000000000006123233995736766 * (mul_add(
-                                        0.00000000000000006123233995736766,
-                                        t303,
-                                        -t296,
-                                    )
-                                        - t298),
-                            ),
+                            c_a2_q1,
+                            mul_add(c_a2_q1, t201, -t207),
+                            s_a2_q1 * mul_add(s_a2_q1, t199, -t209),
                         ),
                     ),
                 )
-                    + t323);
-        let t331 = p.a1_q3_mass + t304;
-        let t332 = p.a1_q3_origin_x * t331;
-        let t333 = t37 + t309;
-        let t334 = t38 + mul_add(p.a1_q4_origin_z, t304, t310);
-        let t335 = mul_add(s_a1_q3, -t333, c_a1_q3 * t326);
-        let t336 = mul_add(c_a1_q3, t333, s_a1_q3 * t326);
-        let t337 = s_a1_q3 * t324;
-        let t338 = mul_add(c_a1_q3, t327, -t337);
-        let t339 = c_a1_q3 * t324;
-        let t340 = mul_add(s_a1_q3, -t328, t339);
-        let t341 = mul_add(2.0 * p.a1_q3_origin_x, t335, p.a1_q3_origin_x * t332);
-        let t342 = (mul_add(p.a1_q2_com_x, -t29, p.a1_q2_inertia_xx) + t117)
-            + mul_add(s_a1_q3, -t340, c_a1_q3 * t338);
-        let t343 = s_a1_q2 * t342;
-        let t344 = mul_add(
-            -p.a1_q2_com_y,
-            t29,
-            mul_add(p.a1_q3_origin_x, -t336, mul_add(c_a1_q3, t340, s_a1_q3 * t338)),
-        );
-        let t345 = mul_add(
-            -p.a1_q2_com_z,
-            t29,
-            mul_add(p.a1_q3_origin_x, -t334, mul_add(s_a1_q3, -t329, c_a1_q3 * t325)),
-        );
-        let t346 = s_a1_q2 * t345;
-        let t347 = mul_add(p.a1_q2_com_y, -t30, p.a1_q2_inertia_yy + t117)
-            + (mul_add(
-                    c_a1_q3,
-                    mul_add(c_a1_q3, t328, t337),
-                    s_a1_q3 * mul_add(s_a1_q3, t327, t339),
-                )
-                    + t341);
-        let t348 = c_a1_q2 * t347;
-        let t349 = mul_add(-p.a1_q2_com_z, t30, mul_add(c_a1_q3, t329, s_a1_q3 * t325));
-        let t350 = c_a1_q2 * t349;
-        let t351 = mul_add(p.a1_q2_com_z, -t31, p.a1_q2_inertia_zz + t117) + (t330 + t341);
-        let t352 = p.a1_q2_mass + t331;
-        let t353 = p.a1_mount_x * t352;
-        let t354 = p.a1_mount_y * t352;
-        let t355 = p.a1_q2_origin_z * t352;
-        let t356 = t29 + (t335 + t332);
-        let t357 = s_a1_q2 * t356;
-        let t358 = t30 + t336;
-        let t359 = c_a1_q2 * t358;
-        let t360 = t31 + t334;
-        let t361 = mul_add(s_a1_q2, -t358, c_a1_q2 * t356);
-        let t362 = mul_add(0.00000000000000006123233995736766, t357 + t359, -t360);
-        let t363 = mul_add(0.00000000000000006123233995736766, t360, t357) + t359;
-        let t364 = s_a1_q2 * t344;
-        let t365 = mul_add(c_a1_q2, t342, -t364);
-        let t366 = s_a1_q2 * t365;
-        let t367 = c_a1_q2 * t344;
-        let t368 = mul_add(s_a1_q2, -t347, t367);
-        let t369 = c_a1_q2 * t368;
-        let t370 = mul_add(s_a1_q2, -t349, c_a1_q2 * t345);
-        let t371 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t367 + t343, -t345);
-        let t372 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t364 + t348, -t349);
-        let t373 = mul_add(0.00000000000000006123233995736766, t346 + t350, -t351);
-        let t374 = mul_add(0.00000000000000006123233995736766, t366 + t369, -t370);
-        let t375 = mul_add(2.0 * p.a1_q2_origin_z, t363, p.a1_q2_origin_z * t355);
-        let t376 = mul_add(s_a1_q2, -t368, c_a1_q2 * t365) + t375;
-        let t377 = mul_add(
-            p.a1_q2_origin_z,
-            -t361,
-            mul_add(0.00000000000000006123233995736766, t370, t366) + t369,
-        );
-        let t378 = mul_add(0.00000000000000006123233995736766, t371 + t372, -t373) + t375;
-        let t379 = mul_add(
-            p.a1_q2_origin_z,
-            -t362,
-            mul_add(0.00000000000000006123233995736766, t373, t371) + t372,
-        );
-        let t380 = t363 + t355;
-        let t381 = p.a1_q1_inertia_zz
-            + mul_add(
-                c_a1_q2,
-                mul_add(0.00000000000000006123233995736766, t349, t364) + t348,
-                mul_add(
-                    s_a1_q2,
-                    mul_add(0.00000000000000006123233995736766, t345, t367) + t343,
-                    0.00000000000000006123233995736766 * (mul_add(
-                            0.00000000000000006123233995736766,
-                            t351,
-                            t346,
-                        )
-                            + t350),
-                ),
-            );
-        let t382 = mul_add(s_a1_q1, -t362, c_a1_q1 * t361);
-        let t383 = mul_add(c_a1_q1, t362, s_a1_q1 * t361);
-        let t384 = s_a1_q1 * t374;
-        let t385 = mul_add(c_a1_q1, t376, -t384);
-        let t386 = c_a1_q1 * t374;
-        let t387 = mul_add(s_a1_q1, -t378, t386);
-        let t388 = p.a1_mount_x * t382;
-        let t389 = p.a1_mount_y * t383;
-        let t390 = p.a1_mount_z * t380;
-        let t391 = mul_add(
-            2.0,
-            t388 + t389 + t390,
-            t352 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t13)),
-        );
-        let t392 = (p.platform_inertia_xx
-                + (mul_add(
-                        2.0,
-                        -t260,
-                        mul_add(p.a2_mount_x, -t225, mul_add(s_a2_q1, -t259, c_a2_q1 * t257)),
-                    )
-                        + t263))
-            + (mul_add(
-                    2.0,
-                    -t388,
-                    mul_add(p.a1_mount_x, -t353, mul_add(s_a1_q1, -t387, c_a1_q1 * t385)),
-                )
-                    + t391);
-        let t393 = mul_add(
-            p.a2_mount_y,
-            -t254,
-            mul_add(
-                p.a2_mount_x,
-                -t255,
-                mul_add(p.a2_mount_y, -t225, mul_add(c_a2_q1, t259, s_a2_q1 * t257)),
-            ),
-        )
-            + mul_add(
-                p.a1_mount_y,
-                -t382,
-                mul_add(
-                    p.a1_mount_x,
-                    -t383,
-                    mul_add(p.a1_mount_y, -t353, mul_add(c_a1_q1, t387, s_a1_q1 * t385)),
-                ),
-            );
-        let t394 = mul_add(
-            p.a2_mount_z,
-            -t254,
-            mul_add(
-                p.a2_mount_x,
-                -t252,
-                mul_add(p.a2_mount_z, -t225, mul_add(s_a2_q1, -t251, c_a2_q1 * t249)),
-            ),
-        )
-            + mul_add(
-                p.a1_mount_z,
-                -t382,
-                mul_add(
-                    p.a1_mount_x,
-                    -t380,
-                    mul_add(p.a1_mount_z, -t353, mul_add(s_a1_q1, -t379, c_a1_q1 * t377)),
-                ),
-            );
-        let t395 = (p.platform_inertia_yy
-                + (mul_add(
-                        2.0,
-                        -t261,
-                        mul_add(
-                            p.a2_mount_y,
-                            -t226,
-                            mul_add(
-                                c_a2_q1,
-                                mul_add(c_a2_q1, t250, t256),
-                                s_a2_q1 * mul_add(s_a2_q1, t248, t258),
-                            ),
-                        ),
-                    )
-                        + t263))
-            + (mul_add(
-                    2.0,
-                    -t389,
-                    mul_add(
-                        p.a1_mount_y,
-                        -t354,
-                        mul_add(
-                            c_a1_q1,
-                            mul_add(c_a1_q1, t378, t384),
-                            s_a1_q1 * mul_add(s_a1_q1, t376, t386),
-                        ),
-                    ),
-                )
-                    + t391);
-        let t396 = mul_add(
-            p.a2_mount_z,
-            -t255,
-            mul_add(
-                p.a2_mount_y,
-                -t252,
-                mul_add(p.a2_mount_z, -t226, mul_add(c_a2_q1, t251, s_a2_q1 * t249)),
-            ),
-        )
-            + mul_add(
-                p.a1_mount_z,
-                -t383,
+                    + t214))
+        + (mul_add(
+                2.0,
+                -t292,
                 mul_add(
                     p.a1_mount_y,
-                    -t380,
-                    mul_add(p.a1_mount_z, -t354, mul_add(c_a1_q1, t379, s_a1_q1 * t377)),
+                    -t266,
+                    mul_add(
+                        c_a1_q1,
+                        mul_add(c_a1_q1, t281, -t287),
+                        s_a1_q1 * mul_add(s_a1_q1, t279, -t289),
+                    ),
                 ),
-            );
-        let t397 = (p.platform_inertia_zz + (mul_add(2.0, -t262, mul_add(t224, -t63, t253)) + t263))
-            + (mul_add(2.0, -t390, mul_add(t352, -t13, t381)) + t391);
-        let t398 = (t254 + t225) + (t382 + t353);
-        let t399 = (t255 + t226) + (t383 + t354);
-        let t400 = mul_add(p.a2_mount_z, t224, t252) + mul_add(p.a1_mount_z, t352, t380);
-        let t401 = mul_add(s_pitch, t400, c_pitch * t398);
-        let t402 = mul_add(s_pitch, -t398, c_pitch * t400);
-        let t403 = s_pitch * t394;
-        let t404 = mul_add(c_pitch, t392, t403);
-        let t405 = mul_add(s_pitch, t396, c_pitch * t393);
-        let t406 = c_pitch * t394;
-        let t407 = mul_add(s_pitch, t397, t406);
-        let t408 = mul_add(s_pitch, -t393, c_pitch * t396);
-        let t409 = mul_add(s_pitch, t407, c_pitch * t404);
-        let t410 = mul_add(s_pitch, -t404, c_pitch * t407);
-        let t411 = mul_add(
-            s_pitch,
-            -mul_add(s_pitch, -t392, t406),
-            c_pitch * mul_add(c_pitch, t397, -t403),
-        );
-        let t412 = mul_add(s_roll, -t402, c_roll * t399);
-        let t413 = s_roll * t399;
-        let t414 = mul_add(c_roll, t402, t413);
-        let t415 = c_yaw * t414;
-        let t416 = s_yaw * t414;
-        let t417 = s_roll * t408;
-        let t418 = c_roll * t408;
-        let t419 = mul_add(c_roll, t410, s_roll * t405);
-        let t420 = s_roll * t395;
-        let t421 = mul_add(
-            c_roll,
-            mul_add(s_roll, -t411, t418),
-            s_roll * mul_add(c_roll, t395, -t417),
-        );
-        let t422 = c_yaw * t401;
-        let t423 = mul_add(s_yaw, -t412, t422);
-        let t424 = s_yaw * t401;
-        let t425 = mul_add(c_yaw, t412, t424);
-        let t426 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
-        let t427 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
-        let t428 = x + t426;
-        let t429 = y + t427;
-        let t430 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
-        let t431 = mul_add(c_a1_q1, -t3, -t9 * s_a1_q1);
-        let t432 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
-        let t433 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
-        let t434 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q2,
-            t431,
-            mul_add(t10, s_a1_q2, c_a1_q2 * t430),
-        );
-        let t435 = p.a1_q3_origin_x * t434;
-        let t436 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q2,
-            t431,
-            mul_add(s_a1_q2, -t430, t10 * c_a1_q2),
-        );
-        let t437 = 0.00000000000000006123233995736766 * t10;
-        let t438 = t437 - t431;
-        let t439 = a1_q2_dot * t438;
-        let t440 = a1_q3_dot * t438;
-        let t441 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q2,
-            t433,
-            mul_add(t12, s_a1_q2, c_a1_q2 * t432),
-        );
-        let t442 = p.a1_q3_origin_x * t441;
-        let t443 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q2,
-            t433,
-            mul_add(s_a1_q2, -t432, t12 * c_a1_q2),
-        );
-        let t444 = 0.00000000000000006123233995736766 * t12;
-        let t445 = t444 - t433;
-        let t446 = a1_q2_dot * t445;
-        let t447 = a1_q3_dot * t445;
-        let t448 = t428 + t20;
-        let t449 = t429 + t21;
-        let t450 = mul_add(s_a1_q3, t436, c_a1_q3 * t434);
-        let t451 = mul_add(s_a1_q3, -t434, c_a1_q3 * t436);
-        let t452 = mul_add(s_a1_q3, t443, c_a1_q3 * t441);
-        let t453 = mul_add(s_a1_q3, -t441, c_a1_q3 * t443);
-        let t454 = t448 + t435;
-        let t455 = t449 + t442;
-        let t456 = mul_add(
-            s_a1_q4,
-            -t438,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t451, c_a1_q4 * t450),
-        );
-        let t457 = mul_add(
-            c_a1_q4,
-            -t438,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t451, -s_a1_q4 * t450),
-        );
-        let t458 = mul_add(0.00000000000000006123233995736766, t438, t451);
-        let t459 = p.a1_q4_com_z * t458;
-        let t460 = p.a1_q5_origin_z * t458;
-        let t461 = a1_q4_dot * t458;
-        let t462 = mul_add(
-            s_a1_q4,
-            -t445,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t453, c_a1_q4 * t452),
-        );
-        let t463 = mul_add(
-            c_a1_q4,
-            -t445,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t453, -s_a1_q4 * t452),
-        );
-        let t464 = mul_add(0.00000000000000006123233995736766, t445, t453);
-        let t465 = p.a1_q4_com_z * t464;
-        let t466 = p.a1_q5_origin_z * t464;
-        let t467 = a1_q4_dot * t464;
-        let t468 = mul_add(p.a1_q4_origin_z, t438, p.a1_q4_origin_x * t450);
-        let t469 = mul_add(p.a1_q4_origin_z, t445, p.a1_q4_origin_x * t452);
-        let t470 = t454 + t468;
-        let t471 = t455 + t469;
-        let t472 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q5,
-            t457,
-            mul_add(s_a1_q5, t458, c_a1_q5 * t456),
-        );
-        let t473 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t457,
-            mul_add(s_a1_q5, -t456, c_a1_q5 * t458),
-        );
-        let t474 = mul_add(0.00000000000000006123233995736766, t458, -t457);
-        let t475 = a1_q5_dot * t474;
-        let t476 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q5,
-            t463,
-            mul_add(s_a1_q5, t464, c_a1_q5 * t462),
-        );
-        let t477 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t463,
-            mul_add(s_a1_q5, -t462, c_a1_q5 * t464),
-        );
-        let t478 = mul_add(0.00000000000000006123233995736766, t464, -t463);
-        let t479 = a1_q5_dot * t478;
-        let t480 = t470 + t460;
-        let t481 = t471 + t466;
-        let t482 = mul_add(
-            s_a1_q6,
-            -t474,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t473, c_a1_q6 * t472),
-        );
-        let t483 = mul_add(
-            c_a1_q6,
-            -t474,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t473, -s_a1_q6 * t472),
-        );
-        let t484 = mul_add(0.00000000000000006123233995736766, t474, t473);
-        momentum_jacobian[0][11] = t130 * t484;
-        let t485 = p.a1_q6_com_z * t484;
-        let t486 = p.object_com_z * t484;
-        let t487 = a1_q6_dot * t484;
-        let t488 = mul_add(
-            s_a1_q6,
-            -t478,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t477, c_a1_q6 * t476),
-        );
-        let t489 = mul_add(
-            c_a1_q6,
-            -t478,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t477, -s_a1_q6 * t476),
-        );
-        let t490 = mul_add(0.00000000000000006123233995736766, t478, t477);
-        momentum_jacobian[1][11] = t130 * t490;
-        let t491 = p.a1_q6_com_z * t490;
-        let t492 = p.object_com_z * t490;
-        let t493 = a1_q6_dot * t490;
-        let t494 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
-        let t495 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
-        let t496 = x + t494;
-        let t497 = y + t495;
-        let t498 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
-        let t499 = mul_add(c_a2_q1, -t3, -t9 * s_a2_q1);
-        let t500 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
-        let t501 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
-        let t502 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q2,
-            t499,
-            mul_add(t10, s_a2_q2, c_a2_q2 * t498),
-        );
-        let t503 = p.a2_q3_origin_x * t502;
-        let t504 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q2,
-            t499,
-            mul_add(s_a2_q2, -t498, t10 * c_a2_q2),
-        );
-        let t505 = t437 - t499;
-        let t506 = a2_q2_dot * t505;
-        let t507 = a2_q3_dot * t505;
-        let t508 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q2,
-            t501,
-            mul_add(t12, s_a2_q2, c_a2_q2 * t500),
-        );
-        let t509 = p.a2_q3_origin_x * t508;
-        let t510 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q2,
-            t501,
-            mul_add(s_a2_q2, -t500, t12 * c_a2_q2),
-        );
-        let t511 = t444 - t501;
-        let t512 = a2_q2_dot * t511;
-        let t513 = a2_q3_dot * t511;
-        let t514 = t496 + t70;
-        let t515 = t497 + t71;
-        let t516 = mul_add(s_a2_q3, t504, c_a2_q3 * t502);
-        let t517 = mul_add(s_a2_q3, -t502, c_a2_q3 * t504);
-        let t518 = mul_add(s_a2_q3, t510, c_a2_q3 * t508);
-        let t519 = mul_add(s_a2_q3, -t508, c_a2_q3 * t510);
-        let t520 = t514 + t503;
-        let t521 = t515 + t509;
-        let t522 = mul_add(
-            s_a2_q4,
-            -t505,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t517, c_a2_q4 * t516),
-        );
-        let t523 = mul_add(
-            c_a2_q4,
-            -t505,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t517, -s_a2_q4 * t516),
-        );
-        let t524 = mul_add(0.00000000000000006123233995736766, t505, t517);
-        let t525 = p.a2_q4_com_z * t524;
-        let t526 = p.a2_q5_origin_z * t524;
-        let t527 = a2_q4_dot * t524;
-        let t528 = mul_add(
-            s_a2_q4,
-            -t511,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t519, c_a2_q4 * t518),
-        );
-        let t529 = mul_add(
-            c_a2_q4,
-            -t511,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t519, -s_a2_q4 * t518),
-        );
-        let t530 = mul_add(0.00000000000000006123233995736766, t511, t519);
-        let t531 = p.a2_q4_com_z * t530;
-        let t532 = p.a2_q5_origin_z * t530;
-        let t533 = a2_q4_dot * t530;
-        let t534 = mul_add(p.a2_q4_origin_z, t505, p.a2_q4_origin_x * t516);
-        let t535 = mul_add(p.a2_q4_origin_z, t511, p.a2_q4_origin_x * t518);
-        let t536 = t520 + t534;
-        let t537 = t521 + t535;
-        let t538 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q5,
-            t523,
-            mul_add(s_a2_q5, t524, c_a2_q5 * t522),
-        );
-        let t539 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t523,
-            mul_add(s_a2_q5, -t522, c_a2_q5 * t524),
-        );
-        let t540 = mul_add(0.00000000000000006123233995736766, t524, -t523);
-        let t541 = a2_q5_dot * t540;
-        let t542 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q5,
-            t529,
-            mul_add(s_a2_q5, t530, c_a2_q5 * t528),
-        );
-        let t543 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t529,
-            mul_add(s_a2_q5, -t528, c_a2_q5 * t530),
-        );
-        let t544 = mul_add(0.00000000000000006123233995736766, t530, -t529);
-        let t545 = a2_q5_dot * t544;
-        let t546 = t536 + t526;
-        let t547 = t537 + t532;
-        let t548 = mul_add(
-            s_a2_q6,
-            -t540,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q6, t539, c_a2_q6 * t538),
-        );
-        let t549 = mul_add(
-            c_a2_q6,
-            -t540,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q6, t539, -s_a2_q6 * t538),
-        );
-        let t550 = mul_add(0.00000000000000006123233995736766, t540, t539);
-        let t551 = p.a2_q6_com_z * t550;
-        let t552 = a2_q6_dot * t550;
-        let t553 = p.a2_q6_inertia_zz * t550;
-        let t554 = mul_add(
-            s_a2_q6,
-            -t544,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q6, t543, c_a2_q6 * t542),
-        );
-        let t555 = mul_add(
-            c_a2_q6,
-            -t544,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q6, t543, -s_a2_q6 * t542),
-        );
-        let t556 = mul_add(0.00000000000000006123233995736766, t544, t543);
-        let t557 = p.a2_q6_com_z * t556;
-        let t558 = a2_q6_dot * t556;
-        let t559 = p.a2_q6_inertia_zz * t556;
-        let t560 = pitch_dot * t2;
-        let t561 = pitch_dot * t3;
-        let t562 = mul_add(t561, t1, t560 * t0);
-        let t563 = t0 - t561;
-        let t564 = t1 + t560;
-        let t565 = mul_add(s_roll, pitch_dot, yaw_dot);
-        let t566 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t560, t5 * t6));
-        let t567 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t561, -t4 * t6));
-        let t568 = mul_add(t427, -t565, t14 * t564);
-        let t569 = mul_add(t14, -t563, t426 * t565);
-        let t570 = mul_add(t426, -t564, t427 * t563);
-        let t571 = a1_q1_dot * t7;
-        let t572 = t563 + t16;
-        let t573 = t564 + t17;
-        let t574 = t565 + t571;
-        let t575 = t566 + mul_add(t565, -t17, t564 * t571);
-        let t576 = t567 + mul_add(t563, -t571, t565 * t16);
-        let t577 = t562 + mul_add(t564, -t16, t563 * t17);
-        let t578 = mul_add(t574, -t21, t27 * t573);
-        let t579 = mul_add(t27, -t572, t574 * t20);
-        let t580 = mul_add(t573, -t20, t572 * t21);
-        let t581 = (mul_add(t427, -t562, t14 * t567) + mul_add(t565, -t569, t564 * t570))
-            + (mul_add(t577, -t21, t27 * t576) + mul_add(t574, -t579, t573 * t580));
-        let t582 = (mul_add(t14, -t566, t426 * t562) + mul_add(t563, -t570, t565 * t568))
-            + (mul_add(t27, -t575, t577 * t20) + mul_add(t572, -t580, t574 * t578));
-        let t583 = (mul_add(t426, -t567, t427 * t566) + mul_add(t564, -t568, t563 * t569))
-            + (mul_add(t576, -t20, t575 * t21) + mul_add(t573, -t578, t572 * t579));
-        let t584 = t572 + t439;
-        let t585 = t573 + t446;
-        let t586 = t574 + t26;
-        let t587 = t575 + mul_add(t574, -t446, t573 * t26);
-        let t588 = t576 + mul_add(t572, -t26, t574 * t439);
-        let t589 = t577 + mul_add(t573, -t439, t572 * t446);
-        let t590 = mul_add(t586, -t442, t585 * t33);
-        let t591 = mul_add(t584, -t33, t586 * t435);
-        let t592 = mul_add(t585, -t435, t584 * t442);
-        let t593 = t581 + (mul_add(t589, -t442, t588 * t33) + mul_add(t586, -t591, t585 * t592));
-        let t594 = t582 + (mul_add(t587, -t33, t589 * t435) + mul_add(t584, -t592, t586 * t590));
-        let t595 = t583 + (mul_add(t588, -t435, t587 * t442) + mul_add(t585, -t590, t584 * t591));
-        let t596 = t584 + t440;
-        let t597 = t585 + t447;
-        let t598 = t586 + t32;
-        let t599 = t587 + mul_add(t586, -t447, t585 * t32);
-        let t600 = t588 + mul_add(t584, -t32, t586 * t440);
-        let t601 = t589 + mul_add(t585, -t440, t584 * t447);
-        let t602 = mul_add(t469, -t598, t44 * t597);
-        let t603 = mul_add(t44, -t596, t468 * t598);
-        let t604 = mul_add(t468, -t597, t469 * t596);
-        let t605 = t593 + (mul_add(t469, -t601, t44 * t600) + mul_add(t598, -t603, t597 * t604));
-        let t606 = t594 + (mul_add(t44, -t599, t468 * t601) + mul_add(t596, -t604, t598 * t602));
-        let t607 = t595 + (mul_add(t468, -t600, t469 * t599) + mul_add(t597, -t602, t596 * t603));
-        let t608 = t596 + t461;
-        let t609 = t597 + t467;
-        let t610 = t598 + t43;
-        let t611 = t599 + mul_add(t598, -t467, t597 * t43);
-        let t612 = t600 + mul_add(t596, -t43, t598 * t461);
-        let t613 = t601 + mul_add(t597, -t461, t596 * t467);
-        let t614 = mul_add(t610, -t466, t609 * t48);
-        let t615 = mul_add(t608, -t48, t610 * t460);
-        let t616 = mul_add(t609, -t460, t608 * t466);
-        let t617 = t605 + (mul_add(t613, -t466, t612 * t48) + mul_add(t610, -t615, t609 * t616));
-        let t618 = t606 + (mul_add(t611, -t48, t613 * t460) + mul_add(t608, -t616, t610 * t614));
-        let t619 = t607 + (mul_add(t612, -t460, t611 * t466) + mul_add(t609, -t614, t608 * t615));
-        let t620 = t608 + t475;
-        let t621 = t609 + t479;
-        let t622 = t610 + t52;
-        let t623 = t611 + mul_add(t610, -t479, t609 * t52);
-        let t624 = t612 + mul_add(t608, -t52, t610 * t475);
-        let t625 = t613 + mul_add(t609, -t475, t608 * t479);
-        let t626 = t620 + t487;
-        let t627 = t621 + t493;
-        let t628 = t622 + t60;
-        let t629 = t623 + mul_add(t622, -t493, t621 * t60);
-        let t630 = t624 + mul_add(t620, -t60, t622 * t487);
-        let t631 = t625 + mul_add(t621, -t487, t620 * t493);
-        let t632 = mul_add(t495, -t565, t64 * t564);
-        let t633 = mul_add(t64, -t563, t494 * t565);
-        let t634 = mul_add(t494, -t564, t495 * t563);
-        let t635 = a2_q1_dot * t7;
-        let t636 = t563 + t66;
-        let t637 = t564 + t67;
-        let t638 = t565 + t635;
-        let t639 = t566 + mul_add(t565, -t67, t564 * t635);
-        let t640 = t567 + mul_add(t563, -t635, t565 * t66);
-        let t641 = t562 + mul_add(t564, -t66, t563 * t67);
-        let t642 = mul_add(t638, -t71, t76 * t637);
-        let t643 = mul_add(t76, -t636, t638 * t70);
-        let t644 = mul_add(t637, -t70, t636 * t71);
-        let t645 = (mul_add(t495, -t562, t64 * t567) + mul_add(t565, -t633, t564 * t634))
-            + (mul_add(t641, -t71, t76 * t640) + mul_add(t638, -t643, t637 * t644));
-        let t646 = (mul_add(t64, -t566, t494 * t562) + mul_add(t563, -t634, t565 * t632))
-            + (mul_add(t76, -t639, t641 * t70) + mul_add(t636, -t644, t638 * t642));
-        let t647 = (mul_add(t494, -t567, t495 * t566) + mul_add(t564, -t632, t563 * t633))
-            + (mul_add(t640, -t70, t639 * t71) + mul_add(t637, -t642, t636 * t643));
-        let t648 = t636 + t506;
-        let t649 = t637 + t512;
-        let t650 = t638 + t75;
-        let t651 = t639 + mul_add(t638, -t512, t637 * t75);
-        let t652 = t640 + mul_add(t636, -t75, t638 * t506);
-        let t653 = t641 + mul_add(t637, -t506, t636 * t512);
-        let t654 = mul_add(t650, -t509, t649 * t82);
-        let t655 = mul_add(t648, -t82, t650 * t503);
-        let t656 = mul_add(t649, -t503, t648 * t509);
-        let t657 = t645 + (mul_add(t653, -t509, t652 * t82) + mul_add(t650, -t655, t649 * t656));
-        let t658 = t646 + (mul_add(t651, -t82, t653 * t503) + mul_add(t648, -t656, t650 * t654));
-        let t659 = t647 + (mul_add(t652, -t503, t651 * t509) + mul_add(t649, -t654, t648 * t655));
-        let t660 = t648 + t507;
-        let t661 = t649 + t513;
-        let t662 = t650 + t81;
-        let t663 = t651 + mul_add(t650, -t513, t649 * t81);
-        let t664 = t652 + mul_add(t648, -t81, t650 * t507);
-        let t665 = t653 + mul_add(t649, -t507, t648 * t513);
-        let t666 = mul_add(t535, -t662, t93 * t661);
-        let t667 = mul_add(t93, -t660, t534 * t662);
-        let t668 = mul_add(t534, -t661, t535 * t660);
-        let t669 = t657 + (mul_add(t535, -t665, t93 * t664) + mul_add(t662, -t667, t661 * t668));
-        let t670 = t658 + (mul_add(t93, -t663, t534 * t665) + mul_add(t660, -t668, t662 * t666));
-        let t671 = t659 + (mul_add(t534, -t664, t535 * t663) + mul_add(t661, -t666, t660 * t667));
-        let t672 = t660 + t527;
-        let t673 = t661 + t533;
-        let t674 = t662 + t92;
-        let t675 = t663 + mul_add(t662, -t533, t661 * t92);
-        let t676 = t664 + mul_add(t660, -t92, t662 * t527);
-        let t677 = t665 + mul_add(t661, -t527, t660 * t533);
-        let t678 = mul_add(t674, -t532, t673 * t97);
-        let t679 = mul_add(t672, -t97, t674 * t526);
-        let t680 = mul_add(t673, -t526, t672 * t532);
-        let t681 = t669 + (mul_add(t677, -t532, t676 * t97) + mul_add(t674, -t679, t673 * t680));
-        let t682 = t670 + (mul_add(t675, -t97, t677 * t526) + mul_add(t672, -t680, t674 * t678));
-        let t683 = t671 + (mul_add(t676, -t526, t675 * t532) + mul_add(t673, -t678, t672 * t679));
-        let t684 = t672 + t541;
-        let t685 = t673 + t545;
-        let t686 = t674 + t101;
-        let t687 = t675 + mul_add(t674, -t545, t673 * t101);
-        let t688 = t676 + mul_add(t672, -t101, t674 * t541);
-        let t689 = t677 + mul_add(t673, -t541, t672 * t545);
-        let t690 = t684 + t552;
-        let t691 = t685 + t558;
-        let t692 = t686 + t109;
-        let t693 = t687 + mul_add(t686, -t558, t685 * t109);
-        let t694 = t688 + mul_add(t684, -t109, t686 * t552);
-        let t695 = t689 + mul_add(t685, -t552, t684 * t558);
-        let t696 = mul_add(p.a1_q2_com_z, t438, mul_add(p.a1_q2_com_y, t436, p.a1_q2_com_x * t434));
-        let t697 = mul_add(p.a1_q2_com_z, t445, mul_add(p.a1_q2_com_y, t443, p.a1_q2_com_x * t441));
-        let t698 = mul_add(t25, p.a1_q2_com_z, mul_add(t23, p.a1_q2_com_y, t22 * p.a1_q2_com_x));
-        let t699 = t448 + t696;
-        let t700 = t449 + t697;
-        let t701 = t28 + t698;
-        let t702 = mul_add(t586, -t697, t585 * t698);
-        let t703 = mul_add(t584, -t698, t586 * t696);
-        let t704 = mul_add(t585, -t696, t584 * t697);
-        let t705 = t581 + (mul_add(t589, -t697, t588 * t698) + mul_add(t586, -t703, t585 * t704));
-        let t706 = t582 + (mul_add(t587, -t698, t589 * t696) + mul_add(t584, -t704, t586 * t702));
-        let t707 = t583 + (mul_add(t588, -t696, t587 * t697) + mul_add(t585, -t702, t584 * t703));
-        let t708 = mul_add(p.a1_q3_com_z, t438, p.a1_q3_com_y * t451);
-        let t709 = mul_add(p.a1_q3_com_z, t445, p.a1_q3_com_y * t453);
-        let t710 = mul_add(t25, p.a1_q3_com_z, t35 * p.a1_q3_com_y);
-        let t711 = t454 + t708;
-        let t712 = t455 + t709;
-        let t713 = t36 + t710;
-        let t714 = mul_add(t598, -t709, t597 * t710);
-        let t715 = mul_add(t596, -t710, t598 * t708);
-        let t716 = mul_add(t597, -t708, t596 * t709);
-        let t717 = t593 + (mul_add(t601, -t709, t600 * t710) + mul_add(t598, -t715, t597 * t716));
-        let t718 = t594 + (mul_add(t599, -t710, t601 * t708) + mul_add(t596, -t716, t598 * t714));
-        let t719 = t595 + (mul_add(t600, -t708, t599 * t709) + mul_add(t597, -t714, t596 * t715));
-        let t720 = t470 + t459;
-        let t721 = t471 + t465;
-        let t722 = t45 + t46;
-        let t723 = mul_add(t610, -t465, t609 * t46);
-        let t724 = mul_add(t608, -t46, t610 * t459);
-        let t725 = mul_add(t609, -t459, t608 * t465);
-        let t726 = t605 + (mul_add(t613, -t465, t612 * t46) + mul_add(t610, -t724, t609 * t725));
-        let t727 = t606 + (mul_add(t611, -t46, t613 * t459) + mul_add(t608, -t725, t610 * t723));
-        let t728 = t607 + (mul_add(t612, -t459, t611 * t465) + mul_add(t609, -t723, t608 * t724));
-        let t729 = t480 + t485;
-        let t730 = t481 + t491;
-        let t731 = t53 + t61;
-        let t732 = mul_add(t628, -t491, t627 * t61);
-        let t733 = mul_add(t626, -t61, t628 * t485);
-        let t734 = mul_add(t627, -t485, t626 * t491);
-        let t735 = t617 + (mul_add(t631, -t491, t630 * t61) + mul_add(t628, -t733, t627 * t734));
-        let t736 = t618 + (mul_add(t629, -t61, t631 * t485) + mul_add(t626, -t734, t628 * t732));
-        let t737 = t619 + (mul_add(t630, -t485, t629 * t491) + mul_add(t627, -t732, t626 * t733));
-        let t738 = mul_add(p.a2_q2_com_z, t505, mul_add(p.a2_q2_com_y, t504, p.a2_q2_com_x * t502));
-        let t739 = mul_add(p.a2_q2_com_z, t511, mul_add(p.a2_q2_com_y, t510, p.a2_q2_com_x * t508));
-        let t740 = mul_add(t74, p.a2_q2_com_z, mul_add(t73, p.a2_q2_com_y, t72 * p.a2_q2_com_x));
-        let t741 = t514 + t738;
-        let t742 = t515 + t739;
-        let t743 = t77 + t740;
-        let t744 = mul_add(t650, -t739, t649 * t740);
-        let t745 = mul_add(t648, -t740, t650 * t738);
-        let t746 = mul_add(t649, -t738, t648 * t739);
-        let t747 = t645 + (mul_add(t653, -t739, t652 * t740) + mul_add(t650, -t745, t649 * t746));
-        let t748 = t646 + (mul_add(t651, -t740, t653 * t738) + mul_add(t648, -t746, t650 * t744));
-        let t749 = t647 + (mul_add(t652, -t738, t651 * t739) + mul_add(t649, -t744, t648 * t745));
-        let t750 = mul_add(p.a2_q3_com_z, t505, p.a2_q3_com_y * t517);
-        let t751 = mul_add(p.a2_q3_com_z, t511, p.a2_q3_com_y * t519);
-        let t752 = mul_add(t74, p.a2_q3_com_z, t84 * p.a2_q3_com_y);
-        let t753 = t520 + t750;
-        let t754 = t521 + t751;
-        let t755 = t85 + t752;
-        let t756 = mul_add(t662, -t751, t661 * t752);
-        let t757 = mul_add(t660, -t752, t662 * t750);
-        let t758 = mul_add(t661, -t750, t660 * t751);
-        let t759 = t657 + (mul_add(t665, -t751, t664 * t752) + mul_add(t662, -t757, t661 * t758));
-        let t760 = t658 + (mul_add(t663, -t752, t665 * t750) + mul_add(t660, -t758, t662 * t756));
-        let t761 = t659 + (mul_add(t664, -t750, t663 * t751) + mul_add(t661, -t756, t660 * t757));
-        let t762 = t536 + t525;
-        let t763 = t537 + t531;
-        let t764 = t94 + t95;
-        let t765 = mul_add(t674, -t531, t673 * t95);
-        let t766 = mul_add(t672, -t95, t674 * t525);
-        let t767 = mul_add(t673, -t525, t672 * t531);
-        let t768 = t669 + (mul_add(t677, -t531, t676 * t95) + mul_add(t674, -t766, t673 * t767));
-        let t769 = t670 + (mul_add(t675, -t95, t677 * t525) + mul_add(t672, -t767, t674 * t765));
-        let t770 = t671 + (mul_add(t676, -t525, t675 * t531) + mul_add(t673, -t765, t672 * t766));
-        let t771 = t546 + t551;
-        let t772 = t547 + t557;
-        let t773 = t102 + t112;
-        let t774 = mul_add(t692, -t557, t691 * t112);
-        let t775 = mul_add(t690, -t112, t692 * t551);
-        let t776 = mul_add(t691, -t551, t690 * t557);
-        let t777 = t681 + (mul_add(t695, -t557, t694 * t112) + mul_add(t692, -t775, t691 * t776));
-        let t778 = t682 + (mul_add(t693, -t112, t695 * t551) + mul_add(t690, -t776, t692 * t774));
-        let t779 = t683 + (mul_add(t694, -t551, t693 * t557) + mul_add(t691, -t774, t690 * t775));
-        let t780 = t480 + t486;
-        let t781 = t481 + t492;
-        let t782 = t53 + t115;
-        let t783 = mul_add(t628, -t492, t627 * t115);
-        let t784 = mul_add(t626, -t115, t628 * t486);
-        let t785 = mul_add(t627, -t486, t626 * t492);
-        let t786 = t617 + (mul_add(t631, -t492, t630 * t115) + mul_add(t628, -t784, t627 * t785));
-        let t787 = t618 + (mul_add(t629, -t115, t631 * t486) + mul_add(t626, -t785, t628 * t783));
-        let t788 = t619 + (mul_add(t630, -t486, t629 * t492) + mul_add(t627, -t783, t626 * t784));
-        let t789 = p.platform_mass + p.a1_q2_mass + p.a1_q3_mass + p.a1_q4_mass + p.a1_q5_mass
-            + p.a2_q2_mass + p.a2_q3_mass + p.a2_q4_mass + t114 + t110;
-        let t790 = (mul_add(
-                p.a1_q4_mass,
-                t720,
-                mul_add(p.a1_q3_mass, t711, mul_add(p.a1_q2_mass, t699, x * p.platform_mass)),
             )
-                + mul_add(
-                    p.a2_q3_mass,
-                    t753,
-                    mul_add(p.a2_q2_mass, t741, mul_add(p.a1_q6_mass, t729, p.a1_q5_mass * t480)),
-                )
-                + mul_add(
-                    p.object_mass,
-                    t780,
-                    mul_add(p.a2_q6_mass, t771, mul_add(p.a2_q5_mass, t546, p.a2_q4_mass * t762)),
-                )) / t789;
-        let t791 = (mul_add(
-                p.a1_q4_mass,
-                t721,
-                mul_add(p.a1_q3_mass, t712, mul_add(p.a1_q2_mass, t700, y * p.platform_mass)),
-            )
-                + mul_add(
-                    p.a2_q3_mass,
-                    t754,
-                    mul_add(p.a2_q2_mass, t742, mul_add(p.a1_q6_mass, t730, p.a1_q5_mass * t481)),
-                )
-                + mul_add(
-                    p.object_mass,
-                    t781,
-                    mul_add(p.a2_q6_mass, t772, mul_add(p.a2_q5_mass, t547, p.a2_q4_mass * t763)),
-                )) / t789;
-        let t792 = (mul_add(
-                p.a1_q4_mass,
-                t722,
-                mul_add(p.a1_q3_mass, t713, mul_add(p.a1_q2_mass, t701, z * p.platform_mass)),
-            )
-                + mul_add(
-                    p.a2_q3_mass,
-                    t755,
-                    mul_add(p.a2_q2_mass, t743, mul_add(p.a1_q6_mass, t731, t53 * p.a1_q5_mass)),
-                )
-                + mul_add(
-                    p.object_mass,
-                    t782,
-                    mul_add(p.a2_q6_mass, t773, mul_add(t102, p.a2_q5_mass, p.a2_q4_mass * t764)),
-                )) / t789;
-        let t793 = p.platform_inertia_xx * mul_add(t565, -t8, mul_add(t11, t564, t9 * t563));
-        let t794 = p.platform_inertia_yy * mul_add(t563, -t3, mul_add(s_roll, t565, t564 * t2));
-        let t795 = p.platform_inertia_zz * mul_add(t565, t7, mul_add(t12, t564, t10 * t563));
-        let t796 = mul_add(t3, -t794, mul_add(t10, t795, t9 * t793));
-        let t797 = mul_add(t12, t795, mul_add(t2, t794, t11 * t793));
-        let t798 = mul_add(t8, -t793, mul_add(t7, t795, s_roll * t794));
-        let t799 = p.platform_inertia_xx * mul_add(t562, -t8, mul_add(t11, t567, t9 * t566));
-        let t800 = p.platform_inertia_yy * mul_add(t566, -t3, mul_add(s_roll, t562, t567 * t2));
-        let t801 = p.platform_inertia_zz * mul_add(t562, t7, mul_add(t12, t567, t10 * t566));
-        let t802 = x - t790;
-        let t803 = y - t791;
-        momentum_jacobian[2][3] = mul_add(
-            c_roll,
-            mul_add(c_roll, t411, t417),
-            s_roll * (t418 + t420),
+                + t294);
+    let t299 = mul_add(
+        p.a2_mount_z,
+        -t206,
+        mul_add(
+            p.a2_mount_y,
+            -t203,
+            mul_add(p.a2_mount_z, -t186, mul_add(c_a2_q1, t202, s_a2_q1 * t200)),
+        ),
+    )
+        + mul_add(
+            p.a1_mount_z,
+            -t286,
+            mul_add(
+                p.a1_mount_y,
+                -t283,
+                mul_add(p.a1_mount_z, -t266, mul_add(c_a1_q1, t282, s_a1_q1 * t280)),
+            ),
+        );
+    let t300 = (p.platform_inertia_zz + (mul_add(2.0, -t213, mul_add(t184, -t61, t204)) + t214))
+        + (mul_add(2.0, -t293, mul_add(t264, -t13, t284)) + t294);
+    let t301 = (t205 + t185) + (t285 + t265);
+    let t302 = (t206 + t186) + (t286 + t266);
+    let t303 = mul_add(p.a2_mount_z, t184, t203) + mul_add(p.a1_mount_z, t264, t283);
+    let t304 = mul_add(s_pitch, t303, c_pitch * t301);
+    let t305 = mul_add(s_pitch, -t301, c_pitch * t303);
+    let t306 = s_pitch * t297;
+    let t307 = mul_add(c_pitch, t295, t306);
+    let t308 = mul_add(s_pitch, t299, c_pitch * t296);
+    let t309 = c_pitch * t297;
+    let t310 = mul_add(s_pitch, t300, t309);
+    let t311 = mul_add(s_pitch, -t296, c_pitch * t299);
+    let t312 = mul_add(s_pitch, t310, c_pitch * t307);
+    let t313 = mul_add(s_pitch, -t307, c_pitch * t310);
+    let t314 = mul_add(
+        s_pitch,
+        -mul_add(s_pitch, -t295, t309),
+        c_pitch * mul_add(c_pitch, t300, -t306),
+    );
+    let t315 = mul_add(s_roll, -t305, c_roll * t302);
+    let t316 = s_roll * t302;
+    let t317 = mul_add(c_roll, t305, t316);
+    let t318 = c_yaw * t317;
+    let t319 = s_yaw * t317;
+    let t320 = s_roll * t311;
+    let t321 = c_roll * t311;
+    let t322 = mul_add(c_roll, t313, s_roll * t308);
+    let t323 = s_roll * t298;
+    let t324 = mul_add(c_roll, mul_add(s_roll, -t314, t321), s_roll * mul_add(c_roll, t298, -t320));
+    let t325 = c_yaw * t304;
+    let t326 = mul_add(s_yaw, -t315, t325);
+    let t327 = s_yaw * t304;
+    let t328 = mul_add(c_yaw, t315, t327);
+    let t329 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
+    let t330 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
+    let t331 = x + t329;
+    let t332 = y + t330;
+    let t333 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
+    let t334 = mul_add(c_a1_q1, -t3, -t9 * s_a1_q1);
+    let t335 = a1_q2_dot * t334;
+    let t336 = a1_q3_dot * t334;
+    let t337 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
+    let t338 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
+    let t339 = a1_q2_dot * t338;
+    let t340 = a1_q3_dot * t338;
+    let t341 = mul_add(t10, s_a1_q2, c_a1_q2 * t333);
+    let t342 = p.a1_q3_origin_x * t341;
+    let t343 = mul_add(s_a1_q2, -t333, t10 * c_a1_q2);
+    let t344 = mul_add(t12, s_a1_q2, c_a1_q2 * t337);
+    let t345 = p.a1_q3_origin_x * t344;
+    let t346 = mul_add(s_a1_q2, -t337, t12 * c_a1_q2);
+    let t347 = t331 + t21;
+    let t348 = t332 + t22;
+    let t349 = mul_add(s_a1_q3, t343, c_a1_q3 * t341);
+    let t350 = mul_add(s_a1_q3, -t341, c_a1_q3 * t343);
+    let t351 = p.a1_q4_com_z * t350;
+    let t352 = p.a1_q5_origin_z * t350;
+    let t353 = a1_q4_dot * t350;
+    let t354 = mul_add(s_a1_q3, t346, c_a1_q3 * t344);
+    let t355 = mul_add(s_a1_q3, -t344, c_a1_q3 * t346);
+    let t356 = p.a1_q4_com_z * t355;
+    let t357 = p.a1_q5_origin_z * t355;
+    let t358 = a1_q4_dot * t355;
+    let t359 = t347 + t342;
+    let t360 = t348 + t345;
+    let t361 = mul_add(s_a1_q4, t334, c_a1_q4 * t349);
+    let t362 = mul_add(s_a1_q4, -t349, c_a1_q4 * t334);
+    let t363 = a1_q5_dot * t362;
+    let t364 = mul_add(s_a1_q4, t338, c_a1_q4 * t354);
+    let t365 = mul_add(s_a1_q4, -t354, c_a1_q4 * t338);
+    let t366 = a1_q5_dot * t365;
+    let t367 = mul_add(p.a1_q4_origin_z, -t334, p.a1_q4_origin_x * t349);
+    let t368 = mul_add(p.a1_q4_origin_z, -t338, p.a1_q4_origin_x * t354);
+    let t369 = t359 + t367;
+    let t370 = t360 + t368;
+    let t371 = mul_add(s_a1_q5, t350, c_a1_q5 * t361);
+    let t372 = mul_add(s_a1_q5, -t361, c_a1_q5 * t350);
+    momentum_jacobian[0][11] = t127 * t372;
+    let t373 = p.a1_q6_com_z * t372;
+    let t374 = p.object_com_z * t372;
+    let t375 = a1_q6_dot * t372;
+    let t376 = mul_add(s_a1_q5, t355, c_a1_q5 * t364);
+    let t377 = mul_add(s_a1_q5, -t364, c_a1_q5 * t355);
+    momentum_jacobian[1][11] = t127 * t377;
+    let t378 = p.a1_q6_com_z * t377;
+    let t379 = p.object_com_z * t377;
+    let t380 = a1_q6_dot * t377;
+    let t381 = t369 + t352;
+    let t382 = t370 + t357;
+    let t383 = mul_add(s_a1_q6, t362, c_a1_q6 * t371);
+    let t384 = mul_add(s_a1_q6, -t371, c_a1_q6 * t362);
+    let t385 = mul_add(s_a1_q6, t365, c_a1_q6 * t376);
+    let t386 = mul_add(s_a1_q6, -t376, c_a1_q6 * t365);
+    let t387 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
+    let t388 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
+    let t389 = x + t387;
+    let t390 = y + t388;
+    let t391 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
+    let t392 = mul_add(c_a2_q1, -t3, -t9 * s_a2_q1);
+    let t393 = a2_q2_dot * t392;
+    let t394 = a2_q3_dot * t392;
+    let t395 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
+    let t396 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
+    let t397 = a2_q2_dot * t396;
+    let t398 = a2_q3_dot * t396;
+    let t399 = mul_add(t10, s_a2_q2, c_a2_q2 * t391);
+    let t400 = p.a2_q3_origin_x * t399;
+    let t401 = mul_add(s_a2_q2, -t391, t10 * c_a2_q2);
+    let t402 = mul_add(t12, s_a2_q2, c_a2_q2 * t395);
+    let t403 = p.a2_q3_origin_x * t402;
+    let t404 = mul_add(s_a2_q2, -t395, t12 * c_a2_q2);
+    let t405 = t389 + t69;
+    let t406 = t390 + t70;
+    let t407 = mul_add(s_a2_q3, t401, c_a2_q3 * t399);
+    let t408 = mul_add(s_a2_q3, -t399, c_a2_q3 * t401);
+    let t409 = p.a2_q4_com_z * t408;
+    let t410 = p.a2_q5_origin_z * t408;
+    let t411 = a2_q4_dot * t408;
+    let t412 = mul_add(s_a2_q3, t404, c_a2_q3 * t402);
+    let t413 = mul_add(s_a2_q3, -t402, c_a2_q3 * t404);
+    let t414 = p.a2_q4_com_z * t413;
+    let t415 = p.a2_q5_origin_z * t413;
+    let t416 = a2_q4_dot * t413;
+    let t417 = t405 + t400;
+    let t418 = t406 + t403;
+    let t419 = mul_add(s_a2_q4, t392, c_a2_q4 * t407);
+    let t420 = mul_add(s_a2_q4, -t407, c_a2_q4 * t392);
+    let t421 = a2_q5_dot * t420;
+    let t422 = mul_add(s_a2_q4, t396, c_a2_q4 * t412);
+    let t423 = mul_add(s_a2_q4, -t412, c_a2_q4 * t396);
+    let t424 = a2_q5_dot * t423;
+    let t425 = mul_add(p.a2_q4_origin_z, -t392, p.a2_q4_origin_x * t407);
+    let t426 = mul_add(p.a2_q4_origin_z, -t396, p.a2_q4_origin_x * t412);
+    let t427 = t417 + t425;
+    let t428 = t418 + t426;
+    let t429 = mul_add(s_a2_q5, t408, c_a2_q5 * t419);
+    let t430 = mul_add(s_a2_q5, -t419, c_a2_q5 * t408);
+    let t431 = p.a2_q6_com_z * t430;
+    let t432 = a2_q6_dot * t430;
+    let t433 = p.a2_q6_inertia_zz * t430;
+    let t434 = mul_add(s_a2_q5, t413, c_a2_q5 * t422);
+    let t435 = mul_add(s_a2_q5, -t422, c_a2_q5 * t413);
+    let t436 = p.a2_q6_com_z * t435;
+    let t437 = a2_q6_dot * t435;
+    let t438 = p.a2_q6_inertia_zz * t435;
+    let t439 = t427 + t410;
+    let t440 = t428 + t415;
+    let t441 = mul_add(s_a2_q6, t420, c_a2_q6 * t429);
+    let t442 = mul_add(s_a2_q6, -t429, c_a2_q6 * t420);
+    let t443 = mul_add(s_a2_q6, t423, c_a2_q6 * t434);
+    let t444 = mul_add(s_a2_q6, -t434, c_a2_q6 * t423);
+    let t445 = pitch_dot * t2;
+    let t446 = pitch_dot * t3;
+    let t447 = mul_add(t446, t1, t445 * t0);
+    let t448 = t0 - t446;
+    let t449 = t1 + t445;
+    let t450 = mul_add(s_roll, pitch_dot, yaw_dot);
+    let t451 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t445, t5 * t6));
+    let t452 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t446, -t4 * t6));
+    let t453 = mul_add(t330, -t450, t14 * t449);
+    let t454 = mul_add(t14, -t448, t329 * t450);
+    let t455 = mul_add(t329, -t449, t330 * t448);
+    let t456 = a1_q1_dot * t7;
+    let t457 = t448 + t16;
+    let t458 = t449 + t17;
+    let t459 = t450 + t456;
+    let t460 = t451 + mul_add(t450, -t17, t449 * t456);
+    let t461 = t452 + mul_add(t448, -t456, t450 * t16);
+    let t462 = t447 + mul_add(t449, -t16, t448 * t17);
+    let t463 = mul_add(t459, -t22, t25 * t458);
+    let t464 = mul_add(t25, -t457, t459 * t21);
+    let t465 = mul_add(t458, -t21, t457 * t22);
+    let t466 = (mul_add(t330, -t447, t14 * t452) + mul_add(t450, -t454, t449 * t455))
+        + (mul_add(t462, -t22, t25 * t461) + mul_add(t459, -t464, t458 * t465));
+    let t467 = (mul_add(t14, -t451, t329 * t447) + mul_add(t448, -t455, t450 * t453))
+        + (mul_add(t25, -t460, t462 * t21) + mul_add(t457, -t465, t459 * t463));
+    let t468 = (mul_add(t329, -t452, t330 * t451) + mul_add(t449, -t453, t448 * t454))
+        + (mul_add(t461, -t21, t460 * t22) + mul_add(t458, -t463, t457 * t464));
+    let t469 = t457 - t335;
+    let t470 = t458 - t339;
+    let t471 = t459 - t20;
+    let t472 = t460 + mul_add(t459, t339, -t458 * t20);
+    let t473 = t461 + mul_add(t457, t20, -t459 * t335);
+    let t474 = t462 + mul_add(t458, t335, -t457 * t339);
+    let t475 = mul_add(t471, -t345, t470 * t31);
+    let t476 = mul_add(t469, -t31, t471 * t342);
+    let t477 = mul_add(t470, -t342, t469 * t345);
+    let t478 = t466 + (mul_add(t474, -t345, t473 * t31) + mul_add(t471, -t476, t470 * t477));
+    let t479 = t467 + (mul_add(t472, -t31, t474 * t342) + mul_add(t469, -t477, t471 * t475));
+    let t480 = t468 + (mul_add(t473, -t342, t472 * t345) + mul_add(t470, -t475, t469 * t476));
+    let t481 = t469 - t336;
+    let t482 = t470 - t340;
+    let t483 = t471 - t30;
+    let t484 = t472 + mul_add(t471, t340, -t470 * t30);
+    let t485 = t473 + mul_add(t469, t30, -t471 * t336);
+    let t486 = t474 + mul_add(t470, t336, -t469 * t340);
+    let t487 = mul_add(t368, -t483, t41 * t482);
+    let t488 = mul_add(t41, -t481, t367 * t483);
+    let t489 = mul_add(t367, -t482, t368 * t481);
+    let t490 = t478 + (mul_add(t368, -t486, t41 * t485) + mul_add(t483, -t488, t482 * t489));
+    let t491 = t479 + (mul_add(t41, -t484, t367 * t486) + mul_add(t481, -t489, t483 * t487));
+    let t492 = t480 + (mul_add(t367, -t485, t368 * t484) + mul_add(t482, -t487, t481 * t488));
+    let t493 = t481 + t353;
+    let t494 = t482 + t358;
+    let t495 = t483 + t37;
+    let t496 = t484 + mul_add(t483, -t358, t482 * t37);
+    let t497 = t485 + mul_add(t481, -t37, t483 * t353);
+    let t498 = t486 + mul_add(t482, -t353, t481 * t358);
+    let t499 = mul_add(t495, -t357, t494 * t46);
+    let t500 = mul_add(t493, -t46, t495 * t352);
+    let t501 = mul_add(t494, -t352, t493 * t357);
+    let t502 = t490 + (mul_add(t498, -t357, t497 * t46) + mul_add(t495, -t500, t494 * t501));
+    let t503 = t491 + (mul_add(t496, -t46, t498 * t352) + mul_add(t493, -t501, t495 * t499));
+    let t504 = t492 + (mul_add(t497, -t352, t496 * t357) + mul_add(t494, -t499, t493 * t500));
+    let t505 = t493 - t363;
+    let t506 = t494 - t366;
+    let t507 = t495 - t45;
+    let t508 = t496 + mul_add(t495, t366, -t494 * t45);
+    let t509 = t497 + mul_add(t493, t45, -t495 * t363);
+    let t510 = t498 + mul_add(t494, t363, -t493 * t366);
+    let t511 = t505 + t375;
+    let t512 = t506 + t380;
+    let t513 = t507 + t53;
+    let t514 = t508 + mul_add(t507, -t380, t506 * t53);
+    let t515 = t509 + mul_add(t505, -t53, t507 * t375);
+    let t516 = t510 + mul_add(t506, -t375, t505 * t380);
+    let t517 = mul_add(t388, -t450, t62 * t449);
+    let t518 = mul_add(t62, -t448, t387 * t450);
+    let t519 = mul_add(t387, -t449, t388 * t448);
+    let t520 = a2_q1_dot * t7;
+    let t521 = t448 + t64;
+    let t522 = t449 + t65;
+    let t523 = t450 + t520;
+    let t524 = t451 + mul_add(t450, -t65, t449 * t520);
+    let t525 = t452 + mul_add(t448, -t520, t450 * t64);
+    let t526 = t447 + mul_add(t449, -t64, t448 * t65);
+    let t527 = mul_add(t523, -t70, t73 * t522);
+    let t528 = mul_add(t73, -t521, t523 * t69);
+    let t529 = mul_add(t522, -t69, t521 * t70);
+    let t530 = (mul_add(t388, -t447, t62 * t452) + mul_add(t450, -t518, t449 * t519))
+        + (mul_add(t526, -t70, t73 * t525) + mul_add(t523, -t528, t522 * t529));
+    let t531 = (mul_add(t62, -t451, t387 * t447) + mul_add(t448, -t519, t450 * t517))
+        + (mul_add(t73, -t524, t526 * t69) + mul_add(t521, -t529, t523 * t527));
+    let t532 = (mul_add(t387, -t452, t388 * t451) + mul_add(t449, -t517, t448 * t518))
+        + (mul_add(t525, -t69, t524 * t70) + mul_add(t522, -t527, t521 * t528));
+    let t533 = t521 - t393;
+    let t534 = t522 - t397;
+    let t535 = t523 - t68;
+    let t536 = t524 + mul_add(t523, t397, -t522 * t68);
+    let t537 = t525 + mul_add(t521, t68, -t523 * t393);
+    let t538 = t526 + mul_add(t522, t393, -t521 * t397);
+    let t539 = mul_add(t535, -t403, t534 * t79);
+    let t540 = mul_add(t533, -t79, t535 * t400);
+    let t541 = mul_add(t534, -t400, t533 * t403);
+    let t542 = t530 + (mul_add(t538, -t403, t537 * t79) + mul_add(t535, -t540, t534 * t541));
+    let t543 = t531 + (mul_add(t536, -t79, t538 * t400) + mul_add(t533, -t541, t535 * t539));
+    let t544 = t532 + (mul_add(t537, -t400, t536 * t403) + mul_add(t534, -t539, t533 * t540));
+    let t545 = t533 - t394;
+    let t546 = t534 - t398;
+    let t547 = t535 - t78;
+    let t548 = t536 + mul_add(t535, t398, -t534 * t78);
+    let t549 = t537 + mul_add(t533, t78, -t535 * t394);
+    let t550 = t538 + mul_add(t534, t394, -t533 * t398);
+    let t551 = mul_add(t426, -t547, t89 * t546);
+    let t552 = mul_add(t89, -t545, t425 * t547);
+    let t553 = mul_add(t425, -t546, t426 * t545);
+    let t554 = t542 + (mul_add(t426, -t550, t89 * t549) + mul_add(t547, -t552, t546 * t553));
+    let t555 = t543 + (mul_add(t89, -t548, t425 * t550) + mul_add(t545, -t553, t547 * t551));
+    let t556 = t544 + (mul_add(t425, -t549, t426 * t548) + mul_add(t546, -t551, t545 * t552));
+    let t557 = t545 + t411;
+    let t558 = t546 + t416;
+    let t559 = t547 + t85;
+    let t560 = t548 + mul_add(t547, -t416, t546 * t85);
+    let t561 = t549 + mul_add(t545, -t85, t547 * t411);
+    let t562 = t550 + mul_add(t546, -t411, t545 * t416);
+    let t563 = mul_add(t559, -t415, t558 * t94);
+    let t564 = mul_add(t557, -t94, t559 * t410);
+    let t565 = mul_add(t558, -t410, t557 * t415);
+    let t566 = t554 + (mul_add(t562, -t415, t561 * t94) + mul_add(t559, -t564, t558 * t565));
+    let t567 = t555 + (mul_add(t560, -t94, t562 * t410) + mul_add(t557, -t565, t559 * t563));
+    let t568 = t556 + (mul_add(t561, -t410, t560 * t415) + mul_add(t558, -t563, t557 * t564));
+    let t569 = t557 - t421;
+    let t570 = t558 - t424;
+    let t571 = t559 - t93;
+    let t572 = t560 + mul_add(t559, t424, -t558 * t93);
+    let t573 = t561 + mul_add(t557, t93, -t559 * t421);
+    let t574 = t562 + mul_add(t558, t421, -t557 * t424);
+    let t575 = t569 + t432;
+    let t576 = t570 + t437;
+    let t577 = t571 + t101;
+    let t578 = t572 + mul_add(t571, -t437, t570 * t101);
+    let t579 = t573 + mul_add(t569, -t101, t571 * t432);
+    let t580 = t574 + mul_add(t570, -t432, t569 * t437);
+    let t581 = mul_add(p.a1_q2_com_z, -t334, mul_add(p.a1_q2_com_y, t343, p.a1_q2_com_x * t341));
+    let t582 = mul_add(p.a1_q2_com_z, -t338, mul_add(p.a1_q2_com_y, t346, p.a1_q2_com_x * t344));
+    let t583 = mul_add(t19, -p.a1_q2_com_z, mul_add(t24, p.a1_q2_com_y, t23 * p.a1_q2_com_x));
+    let t584 = t347 + t581;
+    let t585 = t348 + t582;
+    let t586 = t26 + t583;
+    let t587 = mul_add(t471, -t582, t470 * t583);
+    let t588 = mul_add(t469, -t583, t471 * t581);
+    let t589 = mul_add(t470, -t581, t469 * t582);
+    let t590 = t466 + (mul_add(t474, -t582, t473 * t583) + mul_add(t471, -t588, t470 * t589));
+    let t591 = t467 + (mul_add(t472, -t583, t474 * t581) + mul_add(t469, -t589, t471 * t587));
+    let t592 = t468 + (mul_add(t473, -t581, t472 * t582) + mul_add(t470, -t587, t469 * t588));
+    let t593 = mul_add(p.a1_q3_com_z, -t334, p.a1_q3_com_y * t350);
+    let t594 = mul_add(p.a1_q3_com_z, -t338, p.a1_q3_com_y * t355);
+    let t595 = mul_add(t19, -p.a1_q3_com_z, t33 * p.a1_q3_com_y);
+    let t596 = t359 + t593;
+    let t597 = t360 + t594;
+    let t598 = t34 + t595;
+    let t599 = mul_add(t483, -t594, t482 * t595);
+    let t600 = mul_add(t481, -t595, t483 * t593);
+    let t601 = mul_add(t482, -t593, t481 * t594);
+    let t602 = t478 + (mul_add(t486, -t594, t485 * t595) + mul_add(t483, -t600, t482 * t601));
+    let t603 = t479 + (mul_add(t484, -t595, t486 * t593) + mul_add(t481, -t601, t483 * t599));
+    let t604 = t480 + (mul_add(t485, -t593, t484 * t594) + mul_add(t482, -t599, t481 * t600));
+    let t605 = t369 + t351;
+    let t606 = t370 + t356;
+    let t607 = t42 + t43;
+    let t608 = mul_add(t495, -t356, t494 * t43);
+    let t609 = mul_add(t493, -t43, t495 * t351);
+    let t610 = mul_add(t494, -t351, t493 * t356);
+    let t611 = t490 + (mul_add(t498, -t356, t497 * t43) + mul_add(t495, -t609, t494 * t610));
+    let t612 = t491 + (mul_add(t496, -t43, t498 * t351) + mul_add(t493, -t610, t495 * t608));
+    let t613 = t492 + (mul_add(t497, -t351, t496 * t356) + mul_add(t494, -t608, t493 * t609));
+    let t614 = t381 + t373;
+    let t615 = t382 + t378;
+    let t616 = t52 + t59;
+    let t617 = mul_add(t513, -t378, t512 * t59);
+    let t618 = mul_add(t511, -t59, t513 * t373);
+    let t619 = mul_add(t512, -t373, t511 * t378);
+    let t620 = t502 + (mul_add(t516, -t378, t515 * t59) + mul_add(t513, -t618, t512 * t619));
+    let t621 = t503 + (mul_add(t514, -t59, t516 * t373) + mul_add(t511, -t619, t513 * t617));
+    let t622 = t504 + (mul_add(t515, -t373, t514 * t378) + mul_add(t512, -t617, t511 * t618));
+    let t623 = mul_add(p.a2_q2_com_z, -t392, mul_add(p.a2_q2_com_y, t401, p.a2_q2_com_x * t399));
+    let t624 = mul_add(p.a2_q2_com_z, -t396, mul_add(p.a2_q2_com_y, t404, p.a2_q2_com_x * t402));
+    let t625 = mul_add(t67, -p.a2_q2_com_z, mul_add(t72, p.a2_q2_com_y, t71 * p.a2_q2_com_x));
+    let t626 = t405 + t623;
+    let t627 = t406 + t624;
+    let t628 = t74 + t625;
+    let t629 = mul_add(t535, -t624, t534 * t625);
+    let t630 = mul_add(t533, -t625, t535 * t623);
+    let t631 = mul_add(t534, -t623, t533 * t624);
+    let t632 = t530 + (mul_add(t538, -t624, t537 * t625) + mul_add(t535, -t630, t534 * t631));
+    let t633 = t531 + (mul_add(t536, -t625, t538 * t623) + mul_add(t533, -t631, t535 * t629));
+    let t634 = t532 + (mul_add(t537, -t623, t536 * t624) + mul_add(t534, -t629, t533 * t630));
+    let t635 = mul_add(p.a2_q3_com_z, -t392, p.a2_q3_com_y * t408);
+    let t636 = mul_add(p.a2_q3_com_z, -t396, p.a2_q3_com_y * t413);
+    let t637 = mul_add(t67, -p.a2_q3_com_z, t81 * p.a2_q3_com_y);
+    let t638 = t417 + t635;
+    let t639 = t418 + t636;
+    let t640 = t82 + t637;
+    let t641 = mul_add(t547, -t636, t546 * t637);
+    let t642 = mul_add(t545, -t637, t547 * t635);
+    let t643 = mul_add(t546, -t635, t545 * t636);
+    let t644 = t542 + (mul_add(t550, -t636, t549 * t637) + mul_add(t547, -t642, t546 * t643));
+    let t645 = t543 + (mul_add(t548, -t637, t550 * t635) + mul_add(t545, -t643, t547 * t641));
+    let t646 = t544 + (mul_add(t549, -t635, t548 * t636) + mul_add(t546, -t641, t545 * t642));
+    let t647 = t427 + t409;
+    let t648 = t428 + t414;
+    let t649 = t90 + t91;
+    let t650 = mul_add(t559, -t414, t558 * t91);
+    let t651 = mul_add(t557, -t91, t559 * t409);
+    let t652 = mul_add(t558, -t409, t557 * t414);
+    let t653 = t554 + (mul_add(t562, -t414, t561 * t91) + mul_add(t559, -t651, t558 * t652));
+    let t654 = t555 + (mul_add(t560, -t91, t562 * t409) + mul_add(t557, -t652, t559 * t650));
+    let t655 = t556 + (mul_add(t561, -t409, t560 * t414) + mul_add(t558, -t650, t557 * t651));
+    let t656 = t439 + t431;
+    let t657 = t440 + t436;
+    let t658 = t100 + t108;
+    let t659 = mul_add(t577, -t436, t576 * t108);
+    let t660 = mul_add(t575, -t108, t577 * t431);
+    let t661 = mul_add(t576, -t431, t575 * t436);
+    let t662 = t566 + (mul_add(t580, -t436, t579 * t108) + mul_add(t577, -t660, t576 * t661));
+    let t663 = t567 + (mul_add(t578, -t108, t580 * t431) + mul_add(t575, -t661, t577 * t659));
+    let t664 = t568 + (mul_add(t579, -t431, t578 * t436) + mul_add(t576, -t659, t575 * t660));
+    let t665 = t381 + t374;
+    let t666 = t382 + t379;
+    let t667 = t52 + t112;
+    let t668 = mul_add(t513, -t379, t512 * t112);
+    let t669 = mul_add(t511, -t112, t513 * t374);
+    let t670 = mul_add(t512, -t374, t511 * t379);
+    let t671 = t502 + (mul_add(t516, -t379, t515 * t112) + mul_add(t513, -t669, t512 * t670));
+    let t672 = t503 + (mul_add(t514, -t112, t516 * t374) + mul_add(t511, -t670, t513 * t668));
+    let t673 = t504 + (mul_add(t515, -t374, t514 * t379) + mul_add(t512, -t668, t511 * t669));
+    let t674 = p.platform_mass + p.a1_q2_mass + p.a1_q3_mass + p.a1_q4_mass + p.a1_q5_mass
+        + p.a2_q2_mass + p.a2_q3_mass + p.a2_q4_mass + t111 + t107;
+    let t675 = (mul_add(
+            p.a1_q4_mass,
+            t605,
+            mul_add(p.a1_q3_mass, t596, mul_add(p.a1_q2_mass, t584, x * p.platform_mass)),
         )
-            + mul_add(t425, t803, t423 * t802);
-        momentum_jacobian[2][4] = t419 + mul_add(t802, -t415, -t803 * t416);
-        let t804 = z - t792;
-        momentum_jacobian[0][3] = mul_add(t423, -t804, mul_add(s_yaw, -t421, c_yaw * t419));
-        momentum_jacobian[1][3] = mul_add(t425, -t804, mul_add(c_yaw, t421, s_yaw * t419));
-        let t805 = p.a1_q1_inertia_zz * mul_add(t574, t7, mul_add(t12, t573, t10 * t572));
-        let t806 = t10 * t805;
-        let t807 = t12 * t805;
-        let t808 = t7 * t805;
-        let t809 = p.a1_q1_inertia_zz * mul_add(t577, t7, mul_add(t12, t576, t10 * t575));
-        let t810 = p.a1_q2_inertia_xx * mul_add(t22, t586, mul_add(t441, t585, t434 * t584));
-        let t811 = p.a1_q2_inertia_yy * mul_add(t23, t586, mul_add(t443, t585, t436 * t584));
-        let t812 = p.a1_q2_inertia_zz * mul_add(t25, t586, mul_add(t445, t585, t438 * t584));
-        let t813 = mul_add(t438, t812, mul_add(t436, t811, t434 * t810));
-        let t814 = mul_add(t445, t812, mul_add(t443, t811, t441 * t810));
-        let t815 = mul_add(t25, t812, mul_add(t23, t811, t22 * t810));
-        let t816 = p.a1_q2_inertia_xx * mul_add(t22, t589, mul_add(t441, t588, t434 * t587));
-        let t817 = p.a1_q2_inertia_yy * mul_add(t23, t589, mul_add(t443, t588, t436 * t587));
-        let t818 = p.a1_q2_inertia_zz * mul_add(t25, t589, mul_add(t445, t588, t438 * t587));
-        let t819 = t699 - t790;
-        let t820 = t700 - t791;
-        let t821 = t701 - t792;
-        let t822 = p.a1_q3_inertia_xx * mul_add(t34, t598, mul_add(t452, t597, t450 * t596));
-        let t823 = p.a1_q3_inertia_yy * mul_add(t35, t598, mul_add(t453, t597, t451 * t596));
-        let t824 = p.a1_q3_inertia_zz * mul_add(t25, t598, mul_add(t445, t597, t438 * t596));
-        let t825 = mul_add(t438, t824, mul_add(t451, t823, t450 * t822));
-        let t826 = mul_add(t445, t824, mul_add(t453, t823, t452 * t822));
-        let t827 = mul_add(t25, t824, mul_add(t35, t823, t34 * t822));
-        let t828 = p.a1_q3_inertia_xx * mul_add(t34, t601, mul_add(t452, t600, t450 * t599));
-        let t829 = p.a1_q3_inertia_yy * mul_add(t35, t601, mul_add(t453, t600, t451 * t599));
-        let t830 = p.a1_q3_inertia_zz * mul_add(t25, t601, mul_add(t445, t600, t438 * t599));
-        let t831 = t711 - t790;
-        let t832 = t712 - t791;
-        let t833 = t713 - t792;
-        let t834 = p.a1_q4_inertia_xx * mul_add(t40, t610, mul_add(t462, t609, t456 * t608));
-        let t835 = p.a1_q4_inertia_yy * mul_add(t41, t610, mul_add(t463, t609, t457 * t608));
-        let t836 = p.a1_q4_inertia_zz * mul_add(t42, t610, mul_add(t464, t609, t458 * t608));
-        let t837 = mul_add(t458, t836, mul_add(t457, t835, t456 * t834));
-        let t838 = mul_add(t464, t836, mul_add(t463, t835, t462 * t834));
-        let t839 = mul_add(t42, t836, mul_add(t41, t835, t40 * t834));
-        let t840 = p.a1_q4_inertia_xx * mul_add(t40, t613, mul_add(t462, t612, t456 * t611));
-        let t841 = p.a1_q4_inertia_yy * mul_add(t41, t613, mul_add(t463, t612, t457 * t611));
-        let t842 = p.a1_q4_inertia_zz * mul_add(t42, t613, mul_add(t464, t612, t458 * t611));
-        let t843 = t720 - t790;
-        let t844 = t721 - t791;
-        let t845 = t722 - t792;
-        let t846 = p.a1_q5_inertia_xx * mul_add(t49, t622, mul_add(t476, t621, t472 * t620));
-        let t847 = p.a1_q5_inertia_yy * mul_add(t50, t622, mul_add(t477, t621, t473 * t620));
-        let t848 = p.a1_q5_inertia_zz * mul_add(t51, t622, mul_add(t478, t621, t474 * t620));
-        let t849 = mul_add(t474, t848, mul_add(t473, t847, t472 * t846));
-        let t850 = mul_add(t478, t848, mul_add(t477, t847, t476 * t846));
-        let t851 = mul_add(t51, t848, mul_add(t50, t847, t49 * t846));
-        let t852 = p.a1_q5_inertia_xx * mul_add(t49, t625, mul_add(t476, t624, t472 * t623));
-        let t853 = p.a1_q5_inertia_yy * mul_add(t50, t625, mul_add(t477, t624, t473 * t623));
-        let t854 = p.a1_q5_inertia_zz * mul_add(t51, t625, mul_add(t478, t624, t474 * t623));
-        let t855 = t480 - t790;
-        let t856 = t481 - t791;
-        let t857 = t53 - t792;
-        let t858 = mul_add(t57, t628, mul_add(t488, t627, t482 * t626));
-        let t859 = p.a1_q6_inertia_xx * t858;
-        let t860 = p.object_inertia_xx * t858;
-        let t861 = mul_add(t58, t628, mul_add(t489, t627, t483 * t626));
-        let t862 = p.a1_q6_inertia_yy * t861;
-        let t863 = p.object_inertia_yy * t861;
-        let t864 = mul_add(t59, t628, mul_add(t490, t627, t484 * t626));
-        let t865 = p.a1_q6_inertia_zz * t864;
-        let t866 = p.object_inertia_zz * t864;
-        let t867 = mul_add(t484, t865, mul_add(t483, t862, t482 * t859));
-        let t868 = mul_add(t490, t865, mul_add(t489, t862, t488 * t859));
-        let t869 = mul_add(t59, t865, mul_add(t58, t862, t57 * t859));
-        let t870 = mul_add(t57, t631, mul_add(t488, t630, t482 * t629));
-        let t871 = p.a1_q6_inertia_xx * t870;
-        let t872 = p.object_inertia_xx * t870;
-        let t873 = mul_add(t58, t631, mul_add(t489, t630, t483 * t629));
-        let t874 = p.a1_q6_inertia_yy * t873;
-        let t875 = p.object_inertia_yy * t873;
-        let t876 = mul_add(t59, t631, mul_add(t490, t630, t484 * t629));
-        let t877 = p.a1_q6_inertia_zz * t876;
-        let t878 = p.object_inertia_zz * t876;
-        let t879 = t729 - t790;
-        let t880 = t730 - t791;
-        let t881 = t731 - t792;
-        let t882 = p.a2_q1_inertia_zz * mul_add(t638, t7, mul_add(t12, t637, t10 * t636));
-        let t883 = t10 * t882;
-        let t884 = t12 * t882;
-        let t885 = t7 * t882;
-        let t886 = p.a2_q1_inertia_zz * mul_add(t641, t7, mul_add(t12, t640, t10 * t639));
-        let t887 = p.a2_q2_inertia_xx * mul_add(t72, t650, mul_add(t508, t649, t502 * t648));
-        let t888 = p.a2_q2_inertia_yy * mul_add(t73, t650, mul_add(t510, t649, t504 * t648));
-        let t889 = p.a2_q2_inertia_zz * mul_add(t74, t650, mul_add(t511, t649, t505 * t648));
-        let t890 = mul_add(t505, t889, mul_add(t504, t888, t502 * t887));
-        let t891 = mul_add(t511, t889, mul_add(t510, t888, t508 * t887));
-        let t892 = mul_add(t74, t889, mul_add(t73, t888, t72 * t887));
-        let t893 = p.a2_q2_inertia_xx * mul_add(t72, t653, mul_add(t508, t652, t502 * t651));
-        let t894 = p.a2_q2_inertia_yy * mul_add(t73, t653, mul_add(t510, t652, t504 * t651));
-        let t895 = p.a2_q2_inertia_zz * mul_add(t74, t653, mul_add(t511, t652, t505 * t651));
-        let t896 = t741 - t790;
-        let t897 = t742 - t791;
-        let t898 = t743 - t792;
-        let t899 = p.a2_q3_inertia_xx * mul_add(t83, t662, mul_add(t518, t661, t516 * t660));
-        let t900 = p.a2_q3_inertia_yy * mul_add(t84, t662, mul_add(t519, t661, t517 * t660));
-        let t901 = p.a2_q3_inertia_zz * mul_add(t74, t662, mul_add(t511, t661, t505 * t660));
-        let t902 = mul_add(t505, t901, mul_add(t517, t900, t516 * t899));
-        let t903 = mul_add(t511, t901, mul_add(t519, t900, t518 * t899));
-        let t904 = mul_add(t74, t901, mul_add(t84, t900, t83 * t899));
-        let t905 = p.a2_q3_inertia_xx * mul_add(t83, t665, mul_add(t518, t664, t516 * t663));
-        let t906 = p.a2_q3_inertia_yy * mul_add(t84, t665, mul_add(t519, t664, t517 * t663));
-        let t907 = p.a2_q3_inertia_zz * mul_add(t74, t665, mul_add(t511, t664, t505 * t663));
-        let t908 = t753 - t790;
-        let t909 = t754 - t791;
-        let t910 = t755 - t792;
-        let t911 = p.a2_q4_inertia_xx * mul_add(t89, t674, mul_add(t528, t673, t522 * t672));
-        let t912 = p.a2_q4_inertia_yy * mul_add(t90, t674, mul_add(t529, t673, t523 * t672));
-        let t913 = p.a2_q4_inertia_zz * mul_add(t91, t674, mul_add(t530, t673, t524 * t672));
-        let t914 = mul_add(t524, t913, mul_add(t523, t912, t522 * t911));
-        let t915 = mul_add(t530, t913, mul_add(t529, t912, t528 * t911));
-        let t916 = mul_add(t91, t913, mul_add(t90, t912, t89 * t911));
-        let t917 = p.a2_q4_inertia_xx * mul_add(t89, t677, mul_add(t528, t676, t522 * t675));
-        let t918 = p.a2_q4_inertia_yy * mul_add(t90, t677, mul_add(t529, t676, t523 * t675));
-        let t919 = p.a2_q4_inertia_zz * mul_add(t91, t677, mul_add(t530, t676, t524 * t675));
-        let t920 = t762 - t790;
-        let t921 = t763 - t791;
-        let t922 = t764 - t792;
-        let t923 = p.a2_q5_inertia_xx * mul_add(t98, t686, mul_add(t542, t685, t538 * t684));
-        let t924 = p.a2_q5_inertia_yy * mul_add(t99, t686, mul_add(t543, t685, t539 * t684));
-        let t925 = p.a2_q5_inertia_zz * mul_add(t100, t686, mul_add(t544, t685, t540 * t684));
-        let t926 = mul_add(t540, t925, mul_add(t539, t924, t538 * t923));
-        let t927 = mul_add(t544, t925, mul_add(t543, t924, t542 * t923));
-        let t928 = mul_add(t100, t925, mul_add(t99, t924, t98 * t923));
-        let t929 = p.a2_q5_inertia_xx * mul_add(t98, t689, mul_add(t542, t688, t538 * t687));
-        let t930 = p.a2_q5_inertia_yy * mul_add(t99, t689, mul_add(t543, t688, t539 * t687));
-        let t931 = p.a2_q5_inertia_zz * mul_add(t100, t689, mul_add(t544, t688, t540 * t687));
-        let t932 = t546 - t790;
-        let t933 = t547 - t791;
-        let t934 = t102 - t792;
-        let t935 = p.a2_q6_inertia_xx * mul_add(t106, t692, mul_add(t554, t691, t548 * t690));
-        let t936 = p.a2_q6_inertia_yy * mul_add(t107, t692, mul_add(t555, t691, t549 * t690));
-        let t937 = mul_add(t108, t692, mul_add(t556, t691, t550 * t690));
-        let t938 = mul_add(t937, t553, mul_add(t549, t936, t548 * t935));
-        let t939 = mul_add(t937, t559, mul_add(t555, t936, t554 * t935));
-        let t940 = mul_add(t937, t113, mul_add(t107, t936, t106 * t935));
-        let t941 = p.a2_q6_inertia_xx * mul_add(t106, t695, mul_add(t554, t694, t548 * t693));
-        let t942 = p.a2_q6_inertia_yy * mul_add(t107, t695, mul_add(t555, t694, t549 * t693));
-        let t943 = mul_add(t108, t695, mul_add(t556, t694, t550 * t693));
-        let t944 = t771 - t790;
-        let t945 = t772 - t791;
-        let t946 = t773 - t792;
-        let t947 = mul_add(t484, t866, mul_add(t483, t863, t482 * t860));
-        let t948 = mul_add(t490, t866, mul_add(t489, t863, t488 * t860));
-        let t949 = mul_add(t59, t866, mul_add(t58, t863, t57 * t860));
-        let t950 = t780 - t790;
-        let t951 = t781 - t791;
-        (
-            s_yaw, c_yaw, s_roll, t2, t3, t4, t5, t7, t8, t9, t10, t11, t12, t15, t18, t19, t22,
-            t23, t25, t28, t34, t35, t36, t40, t41, t42, t45, t49, t50, t51, t57, t58, t59, t65,
-            t68, t69, t72, t73, t74, t77, t83, t84, t85, t89, t90, t91, t94, t98, t99, t100, t106,
-            t107, t108, t111, t113, t131, t132, t137, t141, t147, t150, t152, t167, t169, t175,
-            t178, t197, t198, t201, t202, t205, t206, t217, t221, t223, t228, t230, t232, t233,
-            t234, t249, t251, t252, t253, t267, t271, t277, t280, t295, t297, t303, t306, t325,
-            t326, t329, t330, t333, t334, t345, t349, t351, t356, t358, t360, t361, t362, t377,
-            t379, t380, t381, t393, t395, t396, t398, t399, t400, t402, t405, t409, t410, t413,
-            t415, t416, t420, t422, t424, t428, t429, t430, t431, t432, t433, t434, t436, t438,
-            t441, t443, t445, t448, t449, t450, t451, t452, t453, t454, t455, t456, t457, t458,
-            t462, t463, t464, t470, t471, t472, t473, t474, t476, t477, t478, t482, t483, t484,
-            t488, t489, t490, t496, t497, t498, t499, t500, t501, t502, t504, t505, t508, t510,
-            t511, t514, t515, t516, t517, t518, t519, t520, t521, t522, t523, t524, t528, t529,
-            t530, t536, t537, t538, t539, t540, t542, t543, t544, t548, t549, t550, t553, t554,
-            t555, t556, t559, t563, t564, t565, t572, t573, t574, t584, t585, t586, t596, t597,
-            t598, t608, t609, t610, t617, t618, t619, t620, t621, t622, t626, t627, t628, t636,
-            t637, t638, t648, t649, t650, t660, t661, t662, t672, t673, t674, t681, t682, t683,
-            t684, t685, t686, t690, t691, t692, t705, t706, t707, t717, t718, t719, t726, t727,
-            t728, t735, t736, t737, t747, t748, t749, t759, t760, t761, t768, t769, t770, t777,
-            t778, t779, t782, t786, t787, t788, t790, t791, t792, t796, t797, t798, t799, t800,
-            t801, t802, t803, t804, t806, t807, t808, t809, t813, t814, t815, t816, t817, t818,
-            t819, t820, t821, t825, t826, t827, t828, t829, t830, t831, t832, t833, t837, t838,
-            t839, t840, t841, t842, t843, t844, t845, t849, t850, t851, t852, t853, t854, t855,
-            t856, t857, t867, t868, t869, t871, t872, t874, t875, t877, t878, t879, t880, t881,
-            t883, t884, t885, t886, t890, t891, t892, t893, t894, t895, t896, t897, t898, t902,
-            t903, t904, t905, t906, t907, t908, t909, t910, t914, t915, t916, t917, t918, t919,
-            t920, t921, t922, t926, t927, t928, t929, t930, t931, t932, t933, t934, t938, t939,
-            t940, t941, t942, t943, t944, t945, t946, t947, t948, t949, t950, t951,
+            + mul_add(
+                p.a2_q3_mass,
+                t638,
+                mul_add(p.a2_q2_mass, t626, mul_add(p.a1_q6_mass, t614, p.a1_q5_mass * t381)),
+            )
+            + mul_add(
+                p.object_mass,
+                t665,
+                mul_add(p.a2_q6_mass, t656, mul_add(p.a2_q5_mass, t439, p.a2_q4_mass * t647)),
+            )) / t674;
+    let t676 = (mul_add(
+            p.a1_q4_mass,
+            t606,
+            mul_add(p.a1_q3_mass, t597, mul_add(p.a1_q2_mass, t585, y * p.platform_mass)),
         )
-    };
+            + mul_add(
+                p.a2_q3_mass,
+                t639,
+                mul_add(p.a2_q2_mass, t627, mul_add(p.a1_q6_mass, t615, p.a1_q5_mass * t382)),
+            )
+            + mul_add(
+                p.object_mass,
+                t666,
+                mul_add(p.a2_q6_mass, t657, mul_add(p.a2_q5_mass, t440, p.a2_q4_mass * t648)),
+            )) / t674;
+    let t677 = (mul_add(
+            p.a1_q4_mass,
+            t607,
+            mul_add(p.a1_q3_mass, t598, mul_add(p.a1_q2_mass, t586, z * p.platform_mass)),
+        )
+            + mul_add(
+                p.a2_q3_mass,
+                t640,
+                mul_add(p.a2_q2_mass, t628, mul_add(p.a1_q6_mass, t616, t52 * p.a1_q5_mass)),
+            )
+            + mul_add(
+                p.object_mass,
+                t667,
+                mul_add(p.a2_q6_mass, t658, mul_add(t100, p.a2_q5_mass, p.a2_q4_mass * t649)),
+            )) / t674;
+    let t678 = p.platform_inertia_xx * mul_add(t450, -t8, mul_add(t11, t449, t9 * t448));
+    let t679 = p.platform_inertia_yy * mul_add(t448, -t3, mul_add(s_roll, t450, t449 * t2));
+    let t680 = p.platform_inertia_zz * mul_add(t450, t7, mul_add(t12, t449, t10 * t448));
+    let t681 = mul_add(t3, -t679, mul_add(t10, t680, t9 * t678));
+    let t682 = mul_add(t12, t680, mul_add(t2, t679, t11 * t678));
+    let t683 = mul_add(t8, -t678, mul_add(t7, t680, s_roll * t679));
+    let t684 = p.platform_inertia_xx * mul_add(t447, -t8, mul_add(t11, t452, t9 * t451));
+    let t685 = p.platform_inertia_yy * mul_add(t451, -t3, mul_add(s_roll, t447, t452 * t2));
+    let t686 = p.platform_inertia_zz * mul_add(t447, t7, mul_add(t12, t452, t10 * t451));
+    let t687 = x - t675;
+    let t688 = y - t676;
+    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t314, t320), s_roll * (t321 + t323))
+        + mul_add(t328, t688, t326 * t687);
+    momentum_jacobian[2][4] = t322 + mul_add(t687, -t318, -t688 * t319);
+    let t689 = z - t677;
+    momentum_jacobian[0][3] = mul_add(t326, -t689, mul_add(s_yaw, -t324, c_yaw * t322));
+    momentum_jacobian[1][3] = mul_add(t328, -t689, mul_add(c_yaw, t324, s_yaw * t322));
+    let t690 = p.a1_q1_inertia_zz * mul_add(t459, t7, mul_add(t12, t458, t10 * t457));
+    let t691 = t10 * t690;
+    let t692 = t12 * t690;
+    let t693 = t7 * t690;
+    let t694 = p.a1_q1_inertia_zz * mul_add(t462, t7, mul_add(t12, t461, t10 * t460));
+    let t695 = p.a1_q2_inertia_xx * mul_add(t23, t471, mul_add(t344, t470, t341 * t469));
+    let t696 = p.a1_q2_inertia_yy * mul_add(t24, t471, mul_add(t346, t470, t343 * t469));
+    let t697 = p.a1_q2_inertia_zz * mul_add(t19, -t471, mul_add(t338, -t470, -t334 * t469));
+    let t698 = mul_add(t334, -t697, mul_add(t343, t696, t341 * t695));
+    let t699 = mul_add(t338, -t697, mul_add(t346, t696, t344 * t695));
+    let t700 = mul_add(t19, -t697, mul_add(t24, t696, t23 * t695));
+    let t701 = p.a1_q2_inertia_xx * mul_add(t23, t474, mul_add(t344, t473, t341 * t472));
+    let t702 = p.a1_q2_inertia_yy * mul_add(t24, t474, mul_add(t346, t473, t343 * t472));
+    let t703 = p.a1_q2_inertia_zz * mul_add(t19, -t474, mul_add(t338, -t473, -t334 * t472));
+    let t704 = t584 - t675;
+    let t705 = t585 - t676;
+    let t706 = t586 - t677;
+    let t707 = p.a1_q3_inertia_xx * mul_add(t32, t483, mul_add(t354, t482, t349 * t481));
+    let t708 = p.a1_q3_inertia_yy * mul_add(t33, t483, mul_add(t355, t482, t350 * t481));
+    let t709 = p.a1_q3_inertia_zz * mul_add(t19, -t483, mul_add(t338, -t482, -t334 * t481));
+    let t710 = mul_add(t334, -t709, mul_add(t350, t708, t349 * t707));
+    let t711 = mul_add(t338, -t709, mul_add(t355, t708, t354 * t707));
+    let t712 = mul_add(t19, -t709, mul_add(t33, t708, t32 * t707));
+    let t713 = p.a1_q3_inertia_xx * mul_add(t32, t486, mul_add(t354, t485, t349 * t484));
+    let t714 = p.a1_q3_inertia_yy * mul_add(t33, t486, mul_add(t355, t485, t350 * t484));
+    let t715 = p.a1_q3_inertia_zz * mul_add(t19, -t486, mul_add(t338, -t485, -t334 * t484));
+    let t716 = t596 - t675;
+    let t717 = t597 - t676;
+    let t718 = t598 - t677;
+    let t719 = p.a1_q4_inertia_xx * mul_add(t39, t495, mul_add(t364, t494, t361 * t493));
+    let t720 = p.a1_q4_inertia_yy * mul_add(t40, t495, mul_add(t365, t494, t362 * t493));
+    let t721 = p.a1_q4_inertia_zz * mul_add(t33, t495, mul_add(t355, t494, t350 * t493));
+    let t722 = mul_add(t350, t721, mul_add(t362, t720, t361 * t719));
+    let t723 = mul_add(t355, t721, mul_add(t365, t720, t364 * t719));
+    let t724 = mul_add(t33, t721, mul_add(t40, t720, t39 * t719));
+    let t725 = p.a1_q4_inertia_xx * mul_add(t39, t498, mul_add(t364, t497, t361 * t496));
+    let t726 = p.a1_q4_inertia_yy * mul_add(t40, t498, mul_add(t365, t497, t362 * t496));
+    let t727 = p.a1_q4_inertia_zz * mul_add(t33, t498, mul_add(t355, t497, t350 * t496));
+    let t728 = t605 - t675;
+    let t729 = t606 - t676;
+    let t730 = t607 - t677;
+    let t731 = p.a1_q5_inertia_xx * mul_add(t50, t507, mul_add(t376, t506, t371 * t505));
+    let t732 = p.a1_q5_inertia_yy * mul_add(t51, t507, mul_add(t377, t506, t372 * t505));
+    let t733 = p.a1_q5_inertia_zz * mul_add(t40, -t507, mul_add(t365, -t506, -t362 * t505));
+    let t734 = mul_add(t362, -t733, mul_add(t372, t732, t371 * t731));
+    let t735 = mul_add(t365, -t733, mul_add(t377, t732, t376 * t731));
+    let t736 = mul_add(t40, -t733, mul_add(t51, t732, t50 * t731));
+    let t737 = p.a1_q5_inertia_xx * mul_add(t50, t510, mul_add(t376, t509, t371 * t508));
+    let t738 = p.a1_q5_inertia_yy * mul_add(t51, t510, mul_add(t377, t509, t372 * t508));
+    let t739 = p.a1_q5_inertia_zz * mul_add(t40, -t510, mul_add(t365, -t509, -t362 * t508));
+    let t740 = t381 - t675;
+    let t741 = t382 - t676;
+    let t742 = t52 - t677;
+    let t743 = mul_add(t57, t513, mul_add(t385, t512, t383 * t511));
+    let t744 = p.a1_q6_inertia_xx * t743;
+    let t745 = p.object_inertia_xx * t743;
+    let t746 = mul_add(t58, t513, mul_add(t386, t512, t384 * t511));
+    let t747 = p.a1_q6_inertia_yy * t746;
+    let t748 = p.object_inertia_yy * t746;
+    let t749 = mul_add(t51, t513, mul_add(t377, t512, t372 * t511));
+    let t750 = p.a1_q6_inertia_zz * t749;
+    let t751 = p.object_inertia_zz * t749;
+    let t752 = mul_add(t372, t750, mul_add(t384, t747, t383 * t744));
+    let t753 = mul_add(t377, t750, mul_add(t386, t747, t385 * t744));
+    let t754 = mul_add(t51, t750, mul_add(t58, t747, t57 * t744));
+    let t755 = mul_add(t57, t516, mul_add(t385, t515, t383 * t514));
+    let t756 = p.a1_q6_inertia_xx * t755;
+    let t757 = p.object_inertia_xx * t755;
+    let t758 = mul_add(t58, t516, mul_add(t386, t515, t384 * t514));
+    let t759 = p.a1_q6_inertia_yy * t758;
+    let t760 = p.object_inertia_yy * t758;
+    let t761 = mul_add(t51, t516, mul_add(t377, t515, t372 * t514));
+    let t762 = p.a1_q6_inertia_zz * t761;
+    let t763 = p.object_inertia_zz * t761;
+    let t764 = t614 - t675;
+    let t765 = t615 - t676;
+    let t766 = t616 - t677;
+    let t767 = p.a2_q1_inertia_zz * mul_add(t523, t7, mul_add(t12, t522, t10 * t521));
+    let t768 = t10 * t767;
+    let t769 = t12 * t767;
+    let t770 = t7 * t767;
+    let t771 = p.a2_q1_inertia_zz * mul_add(t526, t7, mul_add(t12, t525, t10 * t524));
+    let t772 = p.a2_q2_inertia_xx * mul_add(t71, t535, mul_add(t402, t534, t399 * t533));
+    let t773 = p.a2_q2_inertia_yy * mul_add(t72, t535, mul_add(t404, t534, t401 * t533));
+    let t774 = p.a2_q2_inertia_zz * mul_add(t67, -t535, mul_add(t396, -t534, -t392 * t533));
+    let t775 = mul_add(t392, -t774, mul_add(t401, t773, t399 * t772));
+    let t776 = mul_add(t396, -t774, mul_add(t404, t773, t402 * t772));
+    let t777 = mul_add(t67, -t774, mul_add(t72, t773, t71 * t772));
+    let t778 = p.a2_q2_inertia_xx * mul_add(t71, t538, mul_add(t402, t537, t399 * t536));
+    let t779 = p.a2_q2_inertia_yy * mul_add(t72, t538, mul_add(t404, t537, t401 * t536));
+    let t780 = p.a2_q2_inertia_zz * mul_add(t67, -t538, mul_add(t396, -t537, -t392 * t536));
+    let t781 = t626 - t675;
+    let t782 = t627 - t676;
+    let t783 = t628 - t677;
+    let t784 = p.a2_q3_inertia_xx * mul_add(t80, t547, mul_add(t412, t546, t407 * t545));
+    let t785 = p.a2_q3_inertia_yy * mul_add(t81, t547, mul_add(t413, t546, t408 * t545));
+    let t786 = p.a2_q3_inertia_zz * mul_add(t67, -t547, mul_add(t396, -t546, -t392 * t545));
+    let t787 = mul_add(t392, -t786, mul_add(t408, t785, t407 * t784));
+    let t788 = mul_add(t396, -t786, mul_add(t413, t785, t412 * t784));
+    let t789 = mul_add(t67, -t786, mul_add(t81, t785, t80 * t784));
+    let t790 = p.a2_q3_inertia_xx * mul_add(t80, t550, mul_add(t412, t549, t407 * t548));
+    let t791 = p.a2_q3_inertia_yy * mul_add(t81, t550, mul_add(t413, t549, t408 * t548));
+    let t792 = p.a2_q3_inertia_zz * mul_add(t67, -t550, mul_add(t396, -t549, -t392 * t548));
+    let t793 = t638 - t675;
+    let t794 = t639 - t676;
+    let t795 = t640 - t677;
+    let t796 = p.a2_q4_inertia_xx * mul_add(t87, t559, mul_add(t422, t558, t419 * t557));
+    let t797 = p.a2_q4_inertia_yy * mul_add(t88, t559, mul_add(t423, t558, t420 * t557));
+    let t798 = p.a2_q4_inertia_zz * mul_add(t81, t559, mul_add(t413, t558, t408 * t557));
+    let t799 = mul_add(t408, t798, mul_add(t420, t797, t419 * t796));
+    let t800 = mul_add(t413, t798, mul_add(t423, t797, t422 * t796));
+    let t801 = mul_add(t81, t798, mul_add(t88, t797, t87 * t796));
+    let t802 = p.a2_q4_inertia_xx * mul_add(t87, t562, mul_add(t422, t561, t419 * t560));
+    let t803 = p.a2_q4_inertia_yy * mul_add(t88, t562, mul_add(t423, t561, t420 * t560));
+    let t804 = p.a2_q4_inertia_zz * mul_add(t81, t562, mul_add(t413, t561, t408 * t560));
+    let t805 = t647 - t675;
+    let t806 = t648 - t676;
+    let t807 = t649 - t677;
+    let t808 = p.a2_q5_inertia_xx * mul_add(t98, t571, mul_add(t434, t570, t429 * t569));
+    let t809 = p.a2_q5_inertia_yy * mul_add(t99, t571, mul_add(t435, t570, t430 * t569));
+    let t810 = p.a2_q5_inertia_zz * mul_add(t88, -t571, mul_add(t423, -t570, -t420 * t569));
+    let t811 = mul_add(t420, -t810, mul_add(t430, t809, t429 * t808));
+    let t812 = mul_add(t423, -t810, mul_add(t435, t809, t434 * t808));
+    let t813 = mul_add(t88, -t810, mul_add(t99, t809, t98 * t808));
+    let t814 = p.a2_q5_inertia_xx * mul_add(t98, t574, mul_add(t434, t573, t429 * t572));
+    let t815 = p.a2_q5_inertia_yy * mul_add(t99, t574, mul_add(t435, t573, t430 * t572));
+    let t816 = p.a2_q5_inertia_zz * mul_add(t88, -t574, mul_add(t423, -t573, -t420 * t572));
+    let t817 = t439 - t675;
+    let t818 = t440 - t676;
+    let t819 = t100 - t677;
+    let t820 = p.a2_q6_inertia_xx * mul_add(t105, t577, mul_add(t443, t576, t441 * t575));
+    let t821 = p.a2_q6_inertia_yy * mul_add(t106, t577, mul_add(t444, t576, t442 * t575));
+    let t822 = mul_add(t99, t577, mul_add(t435, t576, t430 * t575));
+    let t823 = mul_add(t822, t433, mul_add(t442, t821, t441 * t820));
+    let t824 = mul_add(t822, t438, mul_add(t444, t821, t443 * t820));
+    let t825 = mul_add(t822, t110, mul_add(t106, t821, t105 * t820));
+    let t826 = p.a2_q6_inertia_xx * mul_add(t105, t580, mul_add(t443, t579, t441 * t578));
+    let t827 = p.a2_q6_inertia_yy * mul_add(t106, t580, mul_add(t444, t579, t442 * t578));
+    let t828 = mul_add(t99, t580, mul_add(t435, t579, t430 * t578));
+    let t829 = t656 - t675;
+    let t830 = t657 - t676;
+    let t831 = t658 - t677;
+    let t832 = mul_add(t372, t751, mul_add(t384, t748, t383 * t745));
+    let t833 = mul_add(t377, t751, mul_add(t386, t748, t385 * t745));
+    let t834 = mul_add(t51, t751, mul_add(t58, t748, t57 * t745));
+    let t835 = t665 - t675;
+    let t836 = t666 - t676;
     momentum_bias[2] = mul_add(
         t7,
-        t809,
-        mul_add(t8, -t799, mul_add(t7, t801, s_roll * t800)) + mul_add(t564, -t796, t563 * t797),
+        t694,
+        mul_add(t8, -t684, mul_add(t7, t686, s_roll * t685)) + mul_add(t449, -t681, t448 * t682),
     )
-        + mul_add(t573, -t806, t572 * t807)
+        + mul_add(t458, -t691, t457 * t692)
         + (mul_add(
                 p.a1_q2_mass,
-                mul_add(t705, -t820, t706 * t819),
-                mul_add(t25, t818, mul_add(t23, t817, t22 * t816))
-                    + mul_add(t585, -t813, t584 * t814),
+                mul_add(t590, -t705, t591 * t704),
+                mul_add(t19, -t703, mul_add(t24, t702, t23 * t701))
+                    + mul_add(t470, -t698, t469 * t699),
             )
-                + mul_add(t25, t830, mul_add(t35, t829, t34 * t828)))
+                + mul_add(t19, -t715, mul_add(t33, t714, t32 * t713)))
         + (mul_add(
                 p.a1_q3_mass,
-                mul_add(t717, -t832, t718 * t831),
-                mul_add(t597, -t825, t596 * t826),
+                mul_add(t602, -t717, t603 * t716),
+                mul_add(t482, -t710, t481 * t711),
             )
-                + mul_add(t42, t842, mul_add(t41, t841, t40 * t840))
-                + mul_add(t609, -t837, t608 * t838))
+                + mul_add(t33, t727, mul_add(t40, t726, t39 * t725))
+                + mul_add(t494, -t722, t493 * t723))
         + mul_add(
             p.a1_q5_mass,
-            mul_add(t617, -t856, t618 * t855),
+            mul_add(t502, -t741, t503 * t740),
             mul_add(
                 p.a1_q4_mass,
-                mul_add(t726, -t844, t727 * t843),
-                mul_add(t51, t854, mul_add(t50, t853, t49 * t852)),
+                mul_add(t611, -t729, t612 * t728),
+                mul_add(t40, -t739, mul_add(t51, t738, t50 * t737)),
             )
-                + mul_add(t621, -t849, t620 * t850),
+                + mul_add(t506, -t734, t505 * t735),
         )
         + mul_add(
             t7,
-            t886,
+            t771,
             mul_add(
                 p.a1_q6_mass,
-                mul_add(t735, -t880, t736 * t879),
-                mul_add(t59, t877, mul_add(t58, t874, t57 * t871))
-                    + mul_add(t627, -t867, t626 * t868),
+                mul_add(t620, -t765, t621 * t764),
+                mul_add(t51, t762, mul_add(t58, t759, t57 * t756))
+                    + mul_add(t512, -t752, t511 * t753),
             ),
         )
         + mul_add(
             p.a2_q2_mass,
-            mul_add(t747, -t897, t748 * t896),
-            mul_add(t637, -t883, t636 * t884) + mul_add(t74, t895, mul_add(t73, t894, t72 * t893))
-                + mul_add(t649, -t890, t648 * t891),
+            mul_add(t632, -t782, t633 * t781),
+            mul_add(t522, -t768, t521 * t769) + mul_add(t67, -t780, mul_add(t72, t779, t71 * t778))
+                + mul_add(t534, -t775, t533 * t776),
         )
         + (mul_add(
                 p.a2_q3_mass,
-                mul_add(t759, -t909, t760 * t908),
-                mul_add(t74, t907, mul_add(t84, t906, t83 * t905))
-                    + mul_add(t661, -t902, t660 * t903),
+                mul_add(t644, -t794, t645 * t793),
+                mul_add(t67, -t792, mul_add(t81, t791, t80 * t790))
+                    + mul_add(t546, -t787, t545 * t788),
             )
-                + mul_add(t91, t919, mul_add(t90, t918, t89 * t917)))
+                + mul_add(t81, t804, mul_add(t88, t803, t87 * t802)))
         + (mul_add(
                 p.a2_q4_mass,
-                mul_add(t768, -t921, t769 * t920),
-                mul_add(t673, -t914, t672 * t915),
+                mul_add(t653, -t806, t654 * t805),
+                mul_add(t558, -t799, t557 * t800),
             )
-                + mul_add(t100, t931, mul_add(t99, t930, t98 * t929))
-                + mul_add(t685, -t926, t684 * t927))
+                + mul_add(t88, -t816, mul_add(t99, t815, t98 * t814))
+                + mul_add(t570, -t811, t569 * t812))
         + mul_add(
             p.a2_q6_mass,
-            mul_add(t777, -t945, t778 * t944),
+            mul_add(t662, -t830, t663 * t829),
             mul_add(
                 p.a2_q5_mass,
-                mul_add(t681, -t933, t682 * t932),
-                mul_add(t943, t113, mul_add(t107, t942, t106 * t941)),
+                mul_add(t566, -t818, t567 * t817),
+                mul_add(t828, t110, mul_add(t106, t827, t105 * t826)),
             )
-                + mul_add(t691, -t938, t690 * t939),
+                + mul_add(t576, -t823, t575 * t824),
         )
         + mul_add(
             p.object_mass,
-            mul_add(t786, -t951, t787 * t950),
-            mul_add(t59, t878, mul_add(t58, t875, t57 * t872)) + mul_add(t627, -t947, t626 * t948),
+            mul_add(t671, -t836, t672 * t835),
+            mul_add(t51, t763, mul_add(t58, t760, t57 * t757)) + mul_add(t512, -t832, t511 * t833),
         );
-    let t952 = t782 - t792;
+    let t837 = t667 - t677;
     momentum_bias[0] = mul_add(
         t10,
-        t809,
-        mul_add(t3, -t800, mul_add(t10, t801, t9 * t799)) + mul_add(t565, -t797, t564 * t798),
+        t694,
+        mul_add(t3, -t685, mul_add(t10, t686, t9 * t684)) + mul_add(t450, -t682, t449 * t683),
     )
-        + mul_add(t574, -t807, t573 * t808)
+        + mul_add(t459, -t692, t458 * t693)
         + (mul_add(
                 p.a1_q2_mass,
-                mul_add(t706, -t821, t707 * t820),
-                mul_add(t438, t818, mul_add(t436, t817, t434 * t816))
-                    + mul_add(t586, -t814, t585 * t815),
+                mul_add(t591, -t706, t592 * t705),
+                mul_add(t334, -t703, mul_add(t343, t702, t341 * t701))
+                    + mul_add(t471, -t699, t470 * t700),
             )
-                + mul_add(t438, t830, mul_add(t451, t829, t450 * t828)))
+                + mul_add(t334, -t715, mul_add(t350, t714, t349 * t713)))
         + (mul_add(
                 p.a1_q3_mass,
-                mul_add(t718, -t833, t719 * t832),
-                mul_add(t598, -t826, t597 * t827),
+                mul_add(t603, -t718, t604 * t717),
+                mul_add(t483, -t711, t482 * t712),
             )
-                + mul_add(t458, t842, mul_add(t457, t841, t456 * t840))
-                + mul_add(t610, -t838, t609 * t839))
+                + mul_add(t350, t727, mul_add(t362, t726, t361 * t725))
+                + mul_add(t495, -t723, t494 * t724))
         + mul_add(
             p.a1_q5_mass,
-            mul_add(t618, -t857, t619 * t856),
+            mul_add(t503, -t742, t504 * t741),
             mul_add(
                 p.a1_q4_mass,
-                mul_add(t727, -t845, t728 * t844),
-                mul_add(t474, t854, mul_add(t473, t853, t472 * t852)),
+                mul_add(t612, -t730, t613 * t729),
+                mul_add(t362, -t739, mul_add(t372, t738, t371 * t737)),
             )
-                + mul_add(t622, -t850, t621 * t851),
+                + mul_add(t507, -t735, t506 * t736),
         )
         + mul_add(
             t10,
-            t886,
+            t771,
             mul_add(
                 p.a1_q6_mass,
-                mul_add(t736, -t881, t737 * t880),
-                mul_add(t484, t877, mul_add(t483, t874, t482 * t871))
-                    + mul_add(t628, -t868, t627 * t869),
+                mul_add(t621, -t766, t622 * t765),
+                mul_add(t372, t762, mul_add(t384, t759, t383 * t756))
+                    + mul_add(t513, -t753, t512 * t754),
             ),
         )
         + mul_add(
             p.a2_q2_mass,
-            mul_add(t748, -t898, t749 * t897),
-            mul_add(t638, -t884, t637 * t885)
-                + mul_add(t505, t895, mul_add(t504, t894, t502 * t893))
-                + mul_add(t650, -t891, t649 * t892),
+            mul_add(t633, -t783, t634 * t782),
+            mul_add(t523, -t769, t522 * t770)
+                + mul_add(t392, -t780, mul_add(t401, t779, t399 * t778))
+                + mul_add(t535, -t776, t534 * t777),
         )
         + (mul_add(
                 p.a2_q3_mass,
-                mul_add(t760, -t910, t761 * t909),
-                mul_add(t505, t907, mul_add(t517, t906, t516 * t905))
-                    + mul_add(t662, -t903, t661 * t904),
+                mul_add(t645, -t795, t646 * t794),
+                mul_add(t392, -t792, mul_add(t408, t791, t407 * t790))
+                    + mul_add(t547, -t788, t546 * t789),
             )
-                + mul_add(t524, t919, mul_add(t523, t918, t522 * t917)))
+                + mul_add(t408, t804, mul_add(t420, t803, t419 * t802)))
         + (mul_add(
                 p.a2_q4_mass,
-                mul_add(t769, -t922, t770 * t921),
-                mul_add(t674, -t915, t673 * t916),
+                mul_add(t654, -t807, t655 * t806),
+                mul_add(t559, -t800, t558 * t801),
             )
-                + mul_add(t540, t931, mul_add(t539, t930, t538 * t929))
-                + mul_add(t686, -t927, t685 * t928))
+                + mul_add(t420, -t816, mul_add(t430, t815, t429 * t814))
+                + mul_add(t571, -t812, t570 * t813))
         + mul_add(
             p.a2_q6_mass,
-            mul_add(t778, -t946, t779 * t945),
+            mul_add(t663, -t831, t664 * t830),
             mul_add(
                 p.a2_q5_mass,
-                mul_add(t682, -t934, t683 * t933),
-                mul_add(t943, t553, mul_add(t549, t942, t548 * t941)),
+                mul_add(t567, -t819, t568 * t818),
+                mul_add(t828, t433, mul_add(t442, t827, t441 * t826)),
             )
-                + mul_add(t692, -t939, t691 * t940),
+                + mul_add(t577, -t824, t576 * t825),
         )
         + mul_add(
             p.object_mass,
-            mul_add(t787, -t952, t788 * t951),
-            mul_add(t484, t878, mul_add(t483, t875, t482 * t872))
-                + mul_add(t628, -t948, t627 * t949),
+            mul_add(t672, -t837, t673 * t836),
+            mul_add(t372, t763, mul_add(t384, t760, t383 * t757))
+                + mul_add(t513, -t833, t512 * t834),
         );
     momentum_bias[1] = mul_add(
         t12,
-        t809,
-        mul_add(t12, t801, mul_add(t2, t800, t11 * t799)) + mul_add(t563, -t798, t565 * t796),
+        t694,
+        mul_add(t12, t686, mul_add(t2, t685, t11 * t684)) + mul_add(t448, -t683, t450 * t681),
     )
-        + mul_add(t572, -t808, t574 * t806)
+        + mul_add(t457, -t693, t459 * t691)
         + (mul_add(
                 p.a1_q2_mass,
-                mul_add(t707, -t819, t705 * t821),
-                mul_add(t445, t818, mul_add(t443, t817, t441 * t816))
-                    + mul_add(t584, -t815, t586 * t813),
+                mul_add(t592, -t704, t590 * t706),
+                mul_add(t338, -t703, mul_add(t346, t702, t344 * t701))
+                    + mul_add(t469, -t700, t471 * t698),
             )
-                + mul_add(t445, t830, mul_add(t453, t829, t452 * t828)))
+                + mul_add(t338, -t715, mul_add(t355, t714, t354 * t713)))
         + (mul_add(
                 p.a1_q3_mass,
-                mul_add(t719, -t831, t717 * t833),
-                mul_add(t596, -t827, t598 * t825),
+                mul_add(t604, -t716, t602 * t718),
+                mul_add(t481, -t712, t483 * t710),
             )
-                + mul_add(t464, t842, mul_add(t463, t841, t462 * t840))
-                + mul_add(t608, -t839, t610 * t837))
+                + mul_add(t355, t727, mul_add(t365, t726, t364 * t725))
+                + mul_add(t493, -t724, t495 * t722))
         + mul_add(
             p.a1_q5_mass,
-            mul_add(t619, -t855, t617 * t857),
+            mul_add(t504, -t740, t502 * t742),
             mul_add(
                 p.a1_q4_mass,
-                mul_add(t728, -t843, t726 * t845),
-                mul_add(t478, t854, mul_add(t477, t853, t476 * t852)),
+                mul_add(t613, -t728, t611 * t730),
+                mul_add(t365, -t739, mul_add(t377, t738, t376 * t737)),
             )
-                + mul_add(t620, -t851, t622 * t849),
+                + mul_add(t505, -t736, t507 * t734),
         )
         + mul_add(
             t12,
-            t886,
+            t771,
             mul_add(
                 p.a1_q6_mass,
-                mul_add(t737, -t879, t735 * t881),
-                mul_add(t490, t877, mul_add(t489, t874, t488 * t871))
-                    + mul_add(t626, -t869, t628 * t867),
+                mul_add(t622, -t764, t620 * t766),
+                mul_add(t377, t762, mul_add(t386, t759, t385 * t756))
+                    + mul_add(t511, -t754, t513 * t752),
             ),
         )
         + mul_add(
             p.a2_q2_mass,
-            mul_add(t749, -t896, t747 * t898),
-            mul_add(t636, -t885, t638 * t883)
-                + mul_add(t511, t895, mul_add(t510, t894, t508 * t893))
-                + mul_add(t648, -t892, t650 * t890),
+            mul_add(t634, -t781, t632 * t783),
+            mul_add(t521, -t770, t523 * t768)
+                + mul_add(t396, -t780, mul_add(t404, t779, t402 * t778))
+                + mul_add(t533, -t777, t535 * t775),
         )
         + (mul_add(
                 p.a2_q3_mass,
-                mul_add(t761, -t908, t759 * t910),
-                mul_add(t511, t907, mul_add(t519, t906, t518 * t905))
-                    + mul_add(t660, -t904, t662 * t902),
+                mul_add(t646, -t793, t644 * t795),
+                mul_add(t396, -t792, mul_add(t413, t791, t412 * t790))
+                    + mul_add(t545, -t789, t547 * t787),
             )
-                + mul_add(t530, t919, mul_add(t529, t918, t528 * t917)))
+                + mul_add(t413, t804, mul_add(t423, t803, t422 * t802)))
         + (mul_add(
                 p.a2_q4_mass,
-                mul_add(t770, -t920, t768 * t922),
-                mul_add(t672, -t916, t674 * t914),
+                mul_add(t655, -t805, t653 * t807),
+                mul_add(t557, -t801, t559 * t799),
             )
-                + mul_add(t544, t931, mul_add(t543, t930, t542 * t929))
-                + mul_add(t684, -t928, t686 * t926))
+                + mul_add(t423, -t816, mul_add(t435, t815, t434 * t814))
+                + mul_add(t569, -t813, t571 * t811))
         + mul_add(
             p.a2_q6_mass,
-            mul_add(t779, -t944, t777 * t946),
+            mul_add(t664, -t829, t662 * t831),
             mul_add(
                 p.a2_q5_mass,
-                mul_add(t683, -t932, t681 * t934),
-                mul_add(t943, t559, mul_add(t555, t942, t554 * t941)),
+                mul_add(t568, -t817, t566 * t819),
+                mul_add(t828, t438, mul_add(t444, t827, t443 * t826)),
             )
-                + mul_add(t690, -t940, t692 * t938),
+                + mul_add(t575, -t825, t577 * t823),
         )
         + mul_add(
             p.object_mass,
-            mul_add(t788, -t950, t786 * t952),
-            mul_add(t490, t878, mul_add(t489, t875, t488 * t872))
-                + mul_add(t626, -t949, t628 * t947),
+            mul_add(t673, -t835, t671 * t837),
+            mul_add(t377, t763, mul_add(t386, t760, t385 * t757))
+                + mul_add(t511, -t834, t513 * t832),
         );
-    let t953 = t399 * t3;
-    let t954 = t399 * t2;
-    let t955 = mul_add(
+    let t838 = t302 * t3;
+    let t839 = t302 * t2;
+    let t840 = mul_add(
         s_yaw,
-        -(mul_add(t402, t5, t422) - t953),
-        c_yaw * mul_add(t402, -t4, t424 + t954),
+        -(mul_add(t305, t5, t325) - t838),
+        c_yaw * mul_add(t305, -t4, t327 + t839),
     );
-    momentum_jacobian[0][4] = mul_add(t405, -t3, mul_add(t410, t5, c_yaw * t409))
-        + mul_add(t804, t415, t803 * t955);
-    momentum_jacobian[1][4] = mul_add(t410, -t4, mul_add(t405, t2, s_yaw * t409))
-        + mul_add(t802, -t955, t804 * t416);
-    let t956 = mul_add(t10, t400, mul_add(t9, t398, -t953));
-    let t957 = mul_add(t12, t400, mul_add(t11, t398, t954));
-    let t958 = mul_add(t398, -t8, mul_add(t400, t7, t413));
-    let t959 = mul_add(s_roll, -t957, t958 * t2);
-    let t960 = mul_add(t958, t3, s_roll * t956);
-    momentum_jacobian[2][5] = mul_add(t393, -t8, mul_add(t396, t7, t420))
-        + mul_add(t803, -t959, t802 * t960);
-    let t961 = mul_add(t957, -t3, -t956 * t2);
-    momentum_jacobian[0][5] = mul_add(t395, -t3, mul_add(t10, t396, t9 * t393))
-        + mul_add(t804, -t960, t803 * t961);
-    momentum_jacobian[1][5] = mul_add(t12, t396, mul_add(t395, t2, t11 * t393))
-        + mul_add(t802, -t961, t804 * t959);
-    let t962 = mul_add(t10, t380, mul_add(t362, t431, t361 * t430));
-    let t963 = mul_add(t12, t380, mul_add(t362, t433, t361 * t432));
-    let t964 = mul_add(t380, t7, mul_add(t19, t362, t18 * t361));
-    let t965 = t428 - t790;
-    let t966 = t429 - t791;
-    let t967 = t15 - t792;
-    let t968 = mul_add(t963, -t7, t12 * t964);
-    let t969 = mul_add(t10, -t964, t962 * t7);
-    momentum_jacobian[2][6] = mul_add(t381, t7, mul_add(t19, t379, t18 * t377))
-        + mul_add(t966, -t968, t965 * t969);
-    let t970 = mul_add(t12, -t962, t10 * t963);
-    momentum_jacobian[0][6] = mul_add(t10, t381, mul_add(t379, t431, t377 * t430))
-        + mul_add(t967, -t969, t966 * t970);
-    momentum_jacobian[1][6] = mul_add(t12, t381, mul_add(t379, t433, t377 * t432))
-        + mul_add(t965, -t970, t967 * t968);
-    let t971 = mul_add(t360, t438, mul_add(t358, t436, t356 * t434));
-    let t972 = mul_add(t360, t445, mul_add(t358, t443, t356 * t441));
-    let t973 = mul_add(t25, t360, mul_add(t23, t358, t22 * t356));
-    let t974 = t448 - t790;
-    let t975 = t449 - t791;
-    let t976 = t28 - t792;
-    let t977 = mul_add(t25, -t972, t445 * t973);
-    let t978 = mul_add(t438, -t973, t25 * t971);
-    momentum_jacobian[2][7] = mul_add(t25, t351, mul_add(t23, t349, t22 * t345))
-        + mul_add(t975, -t977, t974 * t978);
-    let t979 = mul_add(t445, -t971, t438 * t972);
-    momentum_jacobian[0][7] = mul_add(t351, t438, mul_add(t349, t436, t345 * t434))
-        + mul_add(t976, -t978, t975 * t979);
-    momentum_jacobian[1][7] = mul_add(t351, t445, mul_add(t349, t443, t345 * t441))
-        + mul_add(t974, -t979, t976 * t977);
-    let t980 = mul_add(t334, t438, mul_add(t333, t451, t326 * t450));
-    let t981 = mul_add(t334, t445, mul_add(t333, t453, t326 * t452));
-    let t982 = mul_add(t25, t334, mul_add(t35, t333, t34 * t326));
-    let t983 = t454 - t790;
-    let t984 = t455 - t791;
-    let t985 = t36 - t792;
-    let t986 = mul_add(t25, -t981, t445 * t982);
-    let t987 = mul_add(t438, -t982, t25 * t980);
-    momentum_jacobian[2][8] = mul_add(t25, t330, mul_add(t35, t329, t34 * t325))
-        + mul_add(t984, -t986, t983 * t987);
-    let t988 = mul_add(t445, -t980, t438 * t981);
-    momentum_jacobian[0][8] = mul_add(t330, t438, mul_add(t329, t451, t325 * t450))
-        + mul_add(t985, -t987, t984 * t988);
-    momentum_jacobian[1][8] = mul_add(t330, t445, mul_add(t329, t453, t325 * t452))
-        + mul_add(t983, -t988, t985 * t986);
-    let t989 = mul_add(t456, -t132, mul_add(t306, t458, t280 * t457));
-    let t990 = mul_add(t462, -t132, mul_add(t306, t464, t280 * t463));
-    let t991 = mul_add(t40, -t132, mul_add(t42, t306, t41 * t280));
-    let t992 = t470 - t790;
-    let t993 = t471 - t791;
-    let t994 = t45 - t792;
-    let t995 = mul_add(t42, -t990, t464 * t991);
-    let t996 = mul_add(t458, -t991, t42 * t989);
-    momentum_jacobian[2][9] = mul_add(t42, t303, mul_add(t41, t297, t40 * t295))
-        + mul_add(t993, -t995, t992 * t996);
-    let t997 = mul_add(t464, -t989, t458 * t990);
-    momentum_jacobian[0][9] = mul_add(t303, t458, mul_add(t297, t457, t295 * t456))
-        + mul_add(t994, -t996, t993 * t997);
-    momentum_jacobian[1][9] = mul_add(t303, t464, mul_add(t297, t463, t295 * t462))
-        + mul_add(t992, -t997, t994 * t995);
-    let t998 = mul_add(0.00000000000000006123233995736766 * t131, t474, t131 * t473);
-    let t999 = mul_add(0.00000000000000006123233995736766 * t131, t478, t131 * t477);
-    let t1000 = mul_add(0.00000000000000006123233995736766 * t51, t131, t50 * t131);
-    let t1001 = mul_add(t51, -t999, t478 * t1000);
-    let t1002 = mul_add(t474, -t1000, t51 * t998);
-    momentum_jacobian[2][10] = mul_add(t51, t277, mul_add(t50, t271, t49 * t267))
-        + mul_add(t856, -t1001, t855 * t1002);
-    let t1003 = mul_add(t478, -t998, t474 * t999);
-    momentum_jacobian[0][10] = mul_add(t277, t474, mul_add(t271, t473, t267 * t472))
-        + mul_add(t857, -t1002, t856 * t1003);
-    momentum_jacobian[1][10] = mul_add(t277, t478, mul_add(t271, t477, t267 * t476))
-        + mul_add(t855, -t1003, t857 * t1001);
-    let t1004 = mul_add(t10, t252, mul_add(t234, t499, t233 * t498));
-    let t1005 = mul_add(t12, t252, mul_add(t234, t501, t233 * t500));
-    let t1006 = mul_add(t252, t7, mul_add(t69, t234, t68 * t233));
-    let t1007 = t496 - t790;
-    let t1008 = t497 - t791;
-    let t1009 = t65 - t792;
-    let t1010 = mul_add(t1005, -t7, t12 * t1006);
-    let t1011 = mul_add(t10, -t1006, t1004 * t7);
-    momentum_jacobian[2][12] = mul_add(t253, t7, mul_add(t69, t251, t68 * t249))
-        + mul_add(t1008, -t1010, t1007 * t1011);
-    let t1012 = mul_add(t12, -t1004, t10 * t1005);
-    momentum_jacobian[0][12] = mul_add(t10, t253, mul_add(t251, t499, t249 * t498))
-        + mul_add(t1009, -t1011, t1008 * t1012);
-    momentum_jacobian[1][12] = mul_add(t12, t253, mul_add(t251, t501, t249 * t500))
-        + mul_add(t1007, -t1012, t1009 * t1010);
-    let t1013 = mul_add(t232, t505, mul_add(t230, t504, t228 * t502));
-    let t1014 = mul_add(t232, t511, mul_add(t230, t510, t228 * t508));
-    let t1015 = mul_add(t74, t232, mul_add(t73, t230, t72 * t228));
-    let t1016 = t514 - t790;
-    let t1017 = t515 - t791;
-    let t1018 = t77 - t792;
-    let t1019 = mul_add(t74, -t1014, t511 * t1015);
-    let t1020 = mul_add(t505, -t1015, t74 * t1013);
-    momentum_jacobian[2][13] = mul_add(t74, t223, mul_add(t73, t221, t72 * t217))
-        + mul_add(t1017, -t1019, t1016 * t1020);
-    let t1021 = mul_add(t511, -t1013, t505 * t1014);
-    momentum_jacobian[0][13] = mul_add(t223, t505, mul_add(t221, t504, t217 * t502))
-        + mul_add(t1018, -t1020, t1017 * t1021);
-    momentum_jacobian[1][13] = mul_add(t223, t511, mul_add(t221, t510, t217 * t508))
-        + mul_add(t1016, -t1021, t1018 * t1019);
-    let t1022 = mul_add(t206, t505, mul_add(t205, t517, t198 * t516));
-    let t1023 = mul_add(t206, t511, mul_add(t205, t519, t198 * t518));
-    let t1024 = mul_add(t74, t206, mul_add(t84, t205, t83 * t198));
-    let t1025 = t520 - t790;
-    let t1026 = t521 - t791;
-    let t1027 = t85 - t792;
-    let t1028 = mul_add(t74, -t1023, t511 * t1024);
-    let t1029 = mul_add(t505, -t1024, t74 * t1022);
-    momentum_jacobian[2][14] = mul_add(t74, t202, mul_add(t84, t201, t83 * t197))
-        + mul_add(t1026, -t1028, t1025 * t1029);
-    let t1030 = mul_add(t511, -t1022, t505 * t1023);
-    momentum_jacobian[0][14] = mul_add(t202, t505, mul_add(t201, t517, t197 * t516))
-        + mul_add(t1027, -t1029, t1026 * t1030);
-    momentum_jacobian[1][14] = mul_add(t202, t511, mul_add(t201, t519, t197 * t518))
-        + mul_add(t1025, -t1030, t1027 * t1028);
-    let t1031 = mul_add(t150, -t522, mul_add(t178, t524, t152 * t523));
-    let t1032 = mul_add(t150, -t528, mul_add(t178, t530, t152 * t529));
-    let t1033 = mul_add(t89, -t150, mul_add(t91, t178, t90 * t152));
-    let t1034 = t536 - t790;
-    let t1035 = t537 - t791;
-    let t1036 = t94 - t792;
-    let t1037 = mul_add(t91, -t1032, t530 * t1033);
-    let t1038 = mul_add(t524, -t1033, t91 * t1031);
-    momentum_jacobian[2][15] = mul_add(t91, t175, mul_add(t90, t169, t89 * t167))
-        + mul_add(t1035, -t1037, t1034 * t1038);
-    let t1039 = mul_add(t530, -t1031, t524 * t1032);
-    momentum_jacobian[0][15] = mul_add(t175, t524, mul_add(t169, t523, t167 * t522))
-        + mul_add(t1036, -t1038, t1035 * t1039);
-    momentum_jacobian[1][15] = mul_add(t175, t530, mul_add(t169, t529, t167 * t528))
-        + mul_add(t1034, -t1039, t1036 * t1037);
-    let t1040 = mul_add(0.00000000000000006123233995736766 * t540, t111, t539 * t111);
-    let t1041 = mul_add(0.00000000000000006123233995736766 * t544, t111, t543 * t111);
-    let t1042 = mul_add(0.00000000000000006123233995736766 * t100, t111, t99 * t111);
-    let t1043 = mul_add(t100, -t1041, t544 * t1042);
-    let t1044 = mul_add(t540, -t1042, t100 * t1040);
-    momentum_jacobian[2][16] = mul_add(t100, t147, mul_add(t99, t141, t98 * t137))
-        + mul_add(t933, -t1043, t932 * t1044);
-    let t1045 = mul_add(t544, -t1040, t540 * t1041);
-    momentum_jacobian[0][16] = mul_add(t147, t540, mul_add(t141, t539, t137 * t538))
-        + mul_add(t934, -t1044, t933 * t1045);
-    momentum_jacobian[1][16] = mul_add(t147, t544, mul_add(t141, t543, t137 * t542))
-        + mul_add(t932, -t1045, t934 * t1043);
-    let t1046 = t550 * t111;
-    let t1047 = t556 * t111;
-    let t1048 = t108 * t111;
-    let t1049 = mul_add(t108, -t1047, t556 * t1048);
-    let t1050 = mul_add(t550, -t1048, t108 * t1046);
-    momentum_jacobian[2][17] = t113 + mul_add(t933, -t1049, t932 * t1050);
-    let t1051 = mul_add(t556, -t1046, t550 * t1047);
-    momentum_jacobian[0][17] = t553 + mul_add(t934, -t1050, t933 * t1051);
-    momentum_jacobian[1][17] = t559 + mul_add(t932, -t1051, t934 * t1049);
+    momentum_jacobian[0][4] = mul_add(t308, -t3, mul_add(t313, t5, c_yaw * t312))
+        + mul_add(t689, t318, t688 * t840);
+    momentum_jacobian[1][4] = mul_add(t313, -t4, mul_add(t308, t2, s_yaw * t312))
+        + mul_add(t687, -t840, t689 * t319);
+    let t841 = mul_add(t10, t303, mul_add(t9, t301, -t838));
+    let t842 = mul_add(t12, t303, mul_add(t11, t301, t839));
+    let t843 = mul_add(t301, -t8, mul_add(t303, t7, t316));
+    let t844 = mul_add(s_roll, -t842, t843 * t2);
+    let t845 = mul_add(t843, t3, s_roll * t841);
+    momentum_jacobian[2][5] = mul_add(t296, -t8, mul_add(t299, t7, t323))
+        + mul_add(t688, -t844, t687 * t845);
+    let t846 = mul_add(t842, -t3, -t841 * t2);
+    momentum_jacobian[0][5] = mul_add(t298, -t3, mul_add(t10, t299, t9 * t296))
+        + mul_add(t689, -t845, t688 * t846);
+    momentum_jacobian[1][5] = mul_add(t12, t299, mul_add(t298, t2, t11 * t296))
+        + mul_add(t687, -t846, t689 * t844);
+    let t847 = t270 * t334;
+    let t848 = mul_add(t10, t283, mul_add(t271, t333, -t847));
+    let t849 = t270 * t338;
+    let t850 = mul_add(t12, t283, mul_add(t271, t337, -t849));
+    let t851 = t19 * t270;
+    let t852 = mul_add(t283, t7, mul_add(t18, t271, -t851));
+    let t853 = t331 - t675;
+    let t854 = t332 - t676;
+    let t855 = t15 - t677;
+    let t856 = mul_add(t850, -t7, t12 * t852);
+    let t857 = mul_add(t10, -t852, t848 * t7);
+    momentum_jacobian[2][6] = mul_add(t284, t7, mul_add(t19, t282, t18 * t280))
+        + mul_add(t854, -t856, t853 * t857);
+    let t858 = mul_add(t12, -t848, t10 * t850);
+    momentum_jacobian[0][6] = mul_add(t10, t284, mul_add(t282, t334, t280 * t333))
+        + mul_add(t855, -t857, t854 * t858);
+    momentum_jacobian[1][6] = mul_add(t12, t284, mul_add(t282, t338, t280 * t337))
+        + mul_add(t853, -t858, t855 * t856);
+    let t859 = mul_add(t269, t343, mul_add(t268, t341, -t847));
+    let t860 = mul_add(t269, t346, mul_add(t268, t344, -t849));
+    let t861 = mul_add(t24, t269, mul_add(t23, t268, -t851));
+    let t862 = t347 - t675;
+    let t863 = t348 - t676;
+    let t864 = t26 - t677;
+    let t865 = mul_add(t19, t860, -t338 * t861);
+    let t866 = mul_add(t334, t861, -t19 * t859);
+    momentum_jacobian[2][7] = mul_add(t19, -t263, mul_add(t24, t262, t23 * t260))
+        + mul_add(t863, -t865, t862 * t866);
+    let t867 = mul_add(t338, t859, -t334 * t860);
+    momentum_jacobian[0][7] = mul_add(t263, -t334, mul_add(t262, t343, t260 * t341))
+        + mul_add(t864, -t866, t863 * t867);
+    momentum_jacobian[1][7] = mul_add(t263, -t338, mul_add(t262, t346, t260 * t344))
+        + mul_add(t862, -t867, t864 * t865);
+    let t868 = mul_add(t250, -t334, mul_add(t249, t350, t242 * t349));
+    let t869 = mul_add(t250, -t338, mul_add(t249, t355, t242 * t354));
+    let t870 = mul_add(t19, -t250, mul_add(t33, t249, t32 * t242));
+    let t871 = t359 - t675;
+    let t872 = t360 - t676;
+    let t873 = t34 - t677;
+    let t874 = mul_add(t19, t869, -t338 * t870);
+    let t875 = mul_add(t334, t870, -t19 * t868);
+    momentum_jacobian[2][8] = mul_add(t19, -t246, mul_add(t33, t245, t32 * t241))
+        + mul_add(t872, -t874, t871 * t875);
+    let t876 = mul_add(t338, t868, -t334 * t869);
+    momentum_jacobian[0][8] = mul_add(t246, -t334, mul_add(t245, t350, t241 * t349))
+        + mul_add(t873, -t875, t872 * t876);
+    momentum_jacobian[1][8] = mul_add(t246, -t338, mul_add(t245, t355, t241 * t354))
+        + mul_add(t871, -t876, t873 * t874);
+    let t877 = mul_add(t361, -t129, t230 * t350);
+    let t878 = mul_add(t364, -t129, t230 * t355);
+    let t879 = mul_add(t39, -t129, t33 * t230);
+    let t880 = t369 - t675;
+    let t881 = t370 - t676;
+    let t882 = t42 - t677;
+    let t883 = mul_add(t33, -t878, t355 * t879);
+    let t884 = mul_add(t350, -t879, t33 * t877);
+    momentum_jacobian[2][9] = mul_add(t40, -t216, mul_add(t33, t227, t39 * t224))
+        + mul_add(t881, -t883, t880 * t884);
+    let t885 = mul_add(t355, -t877, t350 * t878);
+    momentum_jacobian[0][9] = mul_add(t362, -t216, mul_add(t227, t350, t224 * t361))
+        + mul_add(t882, -t884, t881 * t885);
+    momentum_jacobian[1][9] = mul_add(t365, -t216, mul_add(t227, t355, t224 * t364))
+        + mul_add(t880, -t885, t882 * t883);
+    let t886 = mul_add(t377, t130, -t365 * t132);
+    let t887 = mul_add(t362, t132, -t372 * t130);
+    momentum_jacobian[2][10] = mul_add(t40, -t220, t50 * t215) + mul_add(t741, -t886, t740 * t887);
+    let t888 = mul_add(t128 * t365, t372, -t128 * t362 * t377);
+    momentum_jacobian[0][10] = mul_add(t220, -t362, t215 * t371)
+        + mul_add(t742, -t887, t741 * t888);
+    momentum_jacobian[1][10] = mul_add(t220, -t365, t215 * t376)
+        + mul_add(t740, -t888, t742 * t886);
+    let t889 = t190 * t392;
+    let t890 = mul_add(t10, t203, mul_add(t191, t391, -t889));
+    let t891 = t190 * t396;
+    let t892 = mul_add(t12, t203, mul_add(t191, t395, -t891));
+    let t893 = t67 * t190;
+    let t894 = mul_add(t203, t7, mul_add(t66, t191, -t893));
+    let t895 = t389 - t675;
+    let t896 = t390 - t676;
+    let t897 = t63 - t677;
+    let t898 = mul_add(t892, -t7, t12 * t894);
+    let t899 = mul_add(t10, -t894, t890 * t7);
+    momentum_jacobian[2][12] = mul_add(t204, t7, mul_add(t67, t202, t66 * t200))
+        + mul_add(t896, -t898, t895 * t899);
+    let t900 = mul_add(t12, -t890, t10 * t892);
+    momentum_jacobian[0][12] = mul_add(t10, t204, mul_add(t202, t392, t200 * t391))
+        + mul_add(t897, -t899, t896 * t900);
+    momentum_jacobian[1][12] = mul_add(t12, t204, mul_add(t202, t396, t200 * t395))
+        + mul_add(t895, -t900, t897 * t898);
+    let t901 = mul_add(t189, t401, mul_add(t188, t399, -t889));
+    let t902 = mul_add(t189, t404, mul_add(t188, t402, -t891));
+    let t903 = mul_add(t72, t189, mul_add(t71, t188, -t893));
+    let t904 = t405 - t675;
+    let t905 = t406 - t676;
+    let t906 = t74 - t677;
+    let t907 = mul_add(t67, t902, -t396 * t903);
+    let t908 = mul_add(t392, t903, -t67 * t901);
+    momentum_jacobian[2][13] = mul_add(t67, -t183, mul_add(t72, t182, t71 * t180))
+        + mul_add(t905, -t907, t904 * t908);
+    let t909 = mul_add(t396, t901, -t392 * t902);
+    momentum_jacobian[0][13] = mul_add(t183, -t392, mul_add(t182, t401, t180 * t399))
+        + mul_add(t906, -t908, t905 * t909);
+    momentum_jacobian[1][13] = mul_add(t183, -t396, mul_add(t182, t404, t180 * t402))
+        + mul_add(t904, -t909, t906 * t907);
+    let t910 = mul_add(t170, -t392, mul_add(t169, t408, t162 * t407));
+    let t911 = mul_add(t170, -t396, mul_add(t169, t413, t162 * t412));
+    let t912 = mul_add(t67, -t170, mul_add(t81, t169, t80 * t162));
+    let t913 = t417 - t675;
+    let t914 = t418 - t676;
+    let t915 = t82 - t677;
+    let t916 = mul_add(t67, t911, -t396 * t912);
+    let t917 = mul_add(t392, t912, -t67 * t910);
+    momentum_jacobian[2][14] = mul_add(t67, -t166, mul_add(t81, t165, t80 * t161))
+        + mul_add(t914, -t916, t913 * t917);
+    let t918 = mul_add(t396, t910, -t392 * t911);
+    momentum_jacobian[0][14] = mul_add(t166, -t392, mul_add(t165, t408, t161 * t407))
+        + mul_add(t915, -t917, t914 * t918);
+    momentum_jacobian[1][14] = mul_add(t166, -t396, mul_add(t165, t413, t161 * t412))
+        + mul_add(t913, -t918, t915 * t916);
+    let t919 = mul_add(t141, -t419, t152 * t408);
+    let t920 = mul_add(t141, -t422, t152 * t413);
+    let t921 = mul_add(t87, -t141, t81 * t152);
+    let t922 = t427 - t675;
+    let t923 = t428 - t676;
+    let t924 = t90 - t677;
+    let t925 = mul_add(t81, -t920, t413 * t921);
+    let t926 = mul_add(t408, -t921, t81 * t919);
+    momentum_jacobian[2][15] = mul_add(t88, -t134, mul_add(t81, t149, t87 * t146))
+        + mul_add(t923, -t925, t922 * t926);
+    let t927 = mul_add(t413, -t919, t408 * t920);
+    momentum_jacobian[0][15] = mul_add(t420, -t134, mul_add(t149, t408, t146 * t419))
+        + mul_add(t924, -t926, t923 * t927);
+    momentum_jacobian[1][15] = mul_add(t423, -t134, mul_add(t149, t413, t146 * t422))
+        + mul_add(t922, -t927, t924 * t925);
+    let t928 = p.a2_q6_mass * t431;
+    let t929 = p.a2_q6_mass * t436;
+    let t930 = p.a2_q6_mass * t108;
+    let t931 = mul_add(t88, t929, -t423 * t930);
+    let t932 = mul_add(t420, t930, -t88 * t928);
+    momentum_jacobian[2][16] = mul_add(t88, -t138, t98 * t133) + mul_add(t818, -t931, t817 * t932);
+    let t933 = mul_add(t423, t928, -t420 * t929);
+    momentum_jacobian[0][16] = mul_add(t138, -t420, t133 * t429)
+        + mul_add(t819, -t932, t818 * t933);
+    momentum_jacobian[1][16] = mul_add(t138, -t423, t133 * t434)
+        + mul_add(t817, -t933, t819 * t931);
+    let t934 = mul_add(t99, -t929, t435 * t930);
+    let t935 = mul_add(t430, -t930, t99 * t928);
+    momentum_jacobian[2][17] = t110 + mul_add(t818, -t934, t817 * t935);
+    let t936 = mul_add(t435, -t928, t430 * t929);
+    momentum_jacobian[0][17] = t433 + mul_add(t819, -t935, t818 * t936);
+    momentum_jacobian[1][17] = t438 + mul_add(t817, -t936, t819 * t934);
 }
 
 /// Each suspension corner's upper point in the inertial frame, m. Its spring-damper is vertical: the wheel touches the road straight below it, at the road's height.
@@ -6102,31 +4350,16 @@ pub fn balance_terms(
     gravity: &mut [f64; 3],
 ) {
     let (
-        s_yaw, c_yaw, s_roll, t2, t3, t4, t5, t7, t8, t9, t10, t11, t12, t15, t18, t19, t22, t23,
-        t25, t28, t34, t35, t36, t41, t42, t43, t46, t50, t51, t52, t59, t60, t61, t67, t70, t71,
-        t74, t75, t76, t79, t85, t86, t87, t91, t92, t93, t96, t101, t102, t103, t105, t109, t110,
-        t111, t114, t116, t135, t136, t141, t145, t151, t154, t156, t171, t173, t179, t182, t201,
-        t202, t205, t206, t209, t210, t221, t225, t227, t232, t234, t236, t237, t238, t253, t255,
-        t256, t257, t271, t275, t281, t284, t299, t301, t307, t310, t329, t330, t333, t334, t337,
-        t338, t349, t353, t355, t360, t362, t364, t365, t366, t381, t383, t384, t385, t397, t399,
-        t400, t402, t403, t404, t406, t409, t413, t414, t417, t419, t420, t424, t426, t428, t432,
-        t433, t434, t435, t436, t437, t438, t440, t442, t445, t447, t449, t452, t453, t454, t455,
-        t456, t457, t458, t459, t460, t461, t462, t466, t467, t468, t474, t475, t476, t477, t478,
-        t480, t481, t482, t486, t487, t488, t492, t493, t494, t500, t501, t502, t503, t504, t505,
-        t506, t508, t509, t512, t514, t515, t518, t519, t520, t521, t522, t523, t524, t525, t526,
-        t527, t528, t532, t533, t534, t540, t541, t542, t543, t544, t546, t547, t548, t550, t551,
-        t552, t553, t554, t557, t558, t559, t560, t563, t567, t568, t569, t576, t577, t578, t588,
-        t589, t590, t600, t601, t602, t612, t613, t614, t621, t622, t623, t624, t625, t626, t630,
-        t631, t632, t633, t634, t635, t640, t641, t642, t643, t644, t645, t652, t653, t654, t655,
-        t656, t657, t664, t665, t666, t667, t668, t669, t676, t677, t678, t679, t680, t681, t685,
-        t686, t687, t688, t689, t690, t691, t692, t693, t694, t695, t696, t697, t698, t699, t709,
-        t710, t711, t727, t728, t729, t736, t737, t738, t745, t746, t747, t751, t752, t753, t757,
-        t758, t759, t766, t767, t768, t772, t773, t774, t778, t779, t780, t781, t782, t783, t793,
-        t794, t795, t796, t797, t798, t808, t809, t810, t811, t812, t813, t820, t821, t822, t833,
-        t834, t835, t885, t886, t887, t888, t889, t890, t891, t892, t893, t895, t896, t897, t898,
-        t902, t903, t904, t905, t906, t907, t908, t909, t910, t914, t915, t916, t917, t918, t919,
-        t920, t921, t922, t926, t927, t928, t929, t930, t931, t932, t933, t934, t938, t939, t940,
-        t941, t942, t943, t944, t945, t946, t948, t949, t950, t951,
+        t7, t10, t12, t19, t23, t24, t26, t32, t33, t34, t40, t41, t43, t51, t65, t68, t69, t73,
+        t74, t76, t82, t83, t84, t89, t90, t92, t101, t102, t111, t113, t132, t133, t134, t136,
+        t137, t138, t142, t145, t150, t153, t156, t165, t166, t169, t170, t173, t174, t184, t186,
+        t187, t192, t193, t194, t195, t204, t206, t207, t208, t219, t220, t224, t228, t231, t234,
+        t245, t246, t249, t250, t253, t254, t264, t266, t267, t338, t342, t345, t347, t348, t350,
+        t352, t353, t354, t358, t359, t363, t364, t365, t366, t368, t369, t373, t374, t375, t376,
+        t380, t381, t393, t394, t395, t396, t399, t400, t403, t405, t406, t408, t409, t410, t411,
+        t412, t416, t417, t421, t422, t423, t424, t426, t427, t431, t432, t433, t434, t435, t437,
+        t438, t439, t440, t442, t718, t719, t720, t829, t830, t831, t906, t907, t908, t948, t949,
+        t950, t951,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
         com_jacobian[0][0] = 1.0;
@@ -6280,2142 +4513,1694 @@ pub fn balance_terms(
         let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
         let t18 = mul_add(c_a1_q1, -t8, s_roll * s_a1_q1);
         let t19 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t8);
-        let t20 = t10 * p.a1_q2_origin_z;
-        let t21 = t12 * p.a1_q2_origin_z;
+        let t20 = t19 * a1_q2_dot;
+        let t21 = t10 * p.a1_q2_origin_z;
+        let t22 = t12 * p.a1_q2_origin_z;
         let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-        let t22 = mul_add(
-            0.00000000000000006123233995736766 * t19,
-            s_a1_q2,
-            mul_add(s_a1_q2, t7, t18 * c_a1_q2),
-        );
-        let t23 = mul_add(
-            0.00000000000000006123233995736766 * t19,
-            c_a1_q2,
-            mul_add(t18, -s_a1_q2, c_a1_q2 * t7),
-        );
-        let t24 = 0.00000000000000006123233995736766 * t7;
-        let t25 = t24 - t19;
-        let t26 = a1_q2_dot * t25;
-        let t27 = p.a1_q2_origin_z * t7;
-        let t28 = t15 + t27;
-        let t29 = p.a1_q2_mass * p.a1_q2_com_x;
-        let t30 = p.a1_q2_mass * p.a1_q2_com_y;
-        let t31 = p.a1_q2_mass * p.a1_q2_com_z;
-        let t32 = t25 * a1_q3_dot;
-        let t33 = t22 * p.a1_q3_origin_x;
+        let t23 = mul_add(s_a1_q2, t7, t18 * c_a1_q2);
+        let t24 = mul_add(t18, -s_a1_q2, c_a1_q2 * t7);
+        let t25 = p.a1_q2_origin_z * t7;
+        let t26 = t15 + t25;
+        let t27 = p.a1_q2_mass * p.a1_q2_com_x;
+        let t28 = p.a1_q2_mass * p.a1_q2_com_y;
+        let t29 = p.a1_q2_mass * p.a1_q2_com_z;
+        let t30 = t19 * a1_q3_dot;
+        let t31 = t23 * p.a1_q3_origin_x;
         let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-        let t34 = mul_add(t23, s_a1_q3, t22 * c_a1_q3);
-        let t35 = mul_add(t22, -s_a1_q3, t23 * c_a1_q3);
-        let t36 = t28 + t33;
-        let t37 = p.a1_q2_mass + p.a1_q3_mass;
-        let t38 = p.a1_q3_mass * p.a1_q3_com_y;
-        let t39 = p.a1_q3_mass * p.a1_q3_com_z;
-        let t40 = p.a1_q4_origin_z * p.a1_q4_origin_z;
+        let t32 = mul_add(t24, s_a1_q3, t23 * c_a1_q3);
+        let t33 = mul_add(t23, -s_a1_q3, t24 * c_a1_q3);
+        let t34 = t26 + t31;
+        let t35 = p.a1_q2_mass + p.a1_q3_mass;
+        let t36 = p.a1_q3_mass * p.a1_q3_com_y;
+        let t37 = p.a1_q3_mass * p.a1_q3_com_z;
+        let t38 = t33 * a1_q4_dot;
+        let t39 = p.a1_q4_origin_z * p.a1_q4_origin_z;
         let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-        let t41 = mul_add(
-            t25,
-            -s_a1_q4,
-            mul_add(0.00000000000000006123233995736766 * t35, s_a1_q4, t34 * c_a1_q4),
-        );
-        let t42 = mul_add(
-            t25,
-            -c_a1_q4,
-            mul_add(0.00000000000000006123233995736766 * t35, c_a1_q4, -t34 * s_a1_q4),
-        );
-        let t43 = mul_add(0.00000000000000006123233995736766, t25, t35);
-        let t44 = a1_q4_dot * t43;
-        let t45 = mul_add(t25, p.a1_q4_origin_z, t34 * p.a1_q4_origin_x);
-        let t46 = t36 + t45;
-        let t47 = t43 * p.a1_q4_com_z;
-        let t48 = p.a1_q4_mass * p.a1_q4_com_z;
-        let t49 = t43 * p.a1_q5_origin_z;
+        let t40 = mul_add(t19, s_a1_q4, t32 * c_a1_q4);
+        let t41 = mul_add(t32, -s_a1_q4, t19 * c_a1_q4);
+        let t42 = mul_add(t19, -p.a1_q4_origin_z, t32 * p.a1_q4_origin_x);
+        let t43 = t34 + t42;
+        let t44 = t33 * p.a1_q4_com_z;
+        let t45 = p.a1_q4_mass * p.a1_q4_com_z;
+        let t46 = t41 * a1_q5_dot;
+        let t47 = t33 * p.a1_q5_origin_z;
         let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-        let t50 = mul_add(
-            0.00000000000000006123233995736766 * t42,
-            s_a1_q5,
-            mul_add(t43, s_a1_q5, t41 * c_a1_q5),
-        );
-        let t51 = mul_add(
-            0.00000000000000006123233995736766 * t42,
-            c_a1_q5,
-            mul_add(t41, -s_a1_q5, t43 * c_a1_q5),
-        );
-        let t52 = mul_add(0.00000000000000006123233995736766, t43, -t42);
-        let t53 = a1_q5_dot * t52;
-        let t54 = t46 + t49;
-        let t55 = p.a1_q4_mass + p.a1_q5_mass;
+        let t48 = c_a1_q5 * c_a1_q5;
+        let t49 = c_a1_q5 * s_a1_q5;
+        let t50 = s_a1_q5 * s_a1_q5;
+        let t51 = mul_add(t33, s_a1_q5, t40 * c_a1_q5);
+        let t52 = mul_add(t40, -s_a1_q5, t33 * c_a1_q5);
+        let t53 = t43 + t47;
+        let t54 = p.a1_q4_mass + p.a1_q5_mass;
+        let t55 = t52 * a1_q6_dot;
         let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
         let t56 = c_a1_q6 * c_a1_q6;
-        let t57 = s_a1_q6 * s_a1_q6;
-        let t58 = c_a1_q6 * s_a1_q6;
-        let t59 = mul_add(
-            t52,
-            -s_a1_q6,
-            mul_add(0.00000000000000006123233995736766 * t51, s_a1_q6, t50 * c_a1_q6),
-        );
-        let t60 = mul_add(
-            t52,
-            -c_a1_q6,
-            mul_add(0.00000000000000006123233995736766 * t51, c_a1_q6, -t50 * s_a1_q6),
-        );
-        let t61 = mul_add(0.00000000000000006123233995736766, t52, t51);
-        let t62 = a1_q6_dot * t61;
-        let t63 = t61 * p.a1_q6_com_z;
-        let t64 = p.a1_q6_mass * p.a1_q6_com_z;
-        let t65 = p.a2_mount_z * p.a2_mount_z;
-        let t66 = mul_add(p.a2_mount_x, -t8, mul_add(p.a2_mount_z, t7, s_roll * p.a2_mount_y));
-        let t67 = z + t66;
-        let t68 = t10 * a2_q1_dot;
-        let t69 = t12 * a2_q1_dot;
+        let t57 = c_a1_q6 * s_a1_q6;
+        let t58 = s_a1_q6 * s_a1_q6;
+        let t59 = mul_add(t41, s_a1_q6, t51 * c_a1_q6);
+        let t60 = mul_add(t51, -s_a1_q6, t41 * c_a1_q6);
+        let t61 = t52 * p.a1_q6_com_z;
+        let t62 = p.a1_q6_mass * p.a1_q6_com_z;
+        let t63 = p.a2_mount_z * p.a2_mount_z;
+        let t64 = mul_add(p.a2_mount_x, -t8, mul_add(p.a2_mount_z, t7, s_roll * p.a2_mount_y));
+        let t65 = z + t64;
+        let t66 = t10 * a2_q1_dot;
+        let t67 = t12 * a2_q1_dot;
         let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-        let t70 = mul_add(c_a2_q1, -t8, s_roll * s_a2_q1);
-        let t71 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t8);
-        let t72 = t10 * p.a2_q2_origin_z;
-        let t73 = t12 * p.a2_q2_origin_z;
+        let t68 = mul_add(c_a2_q1, -t8, s_roll * s_a2_q1);
+        let t69 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t8);
+        let t70 = t69 * a2_q2_dot;
+        let t71 = t10 * p.a2_q2_origin_z;
+        let t72 = t12 * p.a2_q2_origin_z;
         let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-        let t74 = mul_add(
-            0.00000000000000006123233995736766 * t71,
-            s_a2_q2,
-            mul_add(s_a2_q2, t7, t70 * c_a2_q2),
-        );
-        let t75 = mul_add(
-            0.00000000000000006123233995736766 * t71,
-            c_a2_q2,
-            mul_add(t70, -s_a2_q2, c_a2_q2 * t7),
-        );
-        let t76 = t24 - t71;
-        let t77 = a2_q2_dot * t76;
-        let t78 = p.a2_q2_origin_z * t7;
-        let t79 = t67 + t78;
-        let t80 = p.a2_q2_mass * p.a2_q2_com_x;
-        let t81 = p.a2_q2_mass * p.a2_q2_com_y;
-        let t82 = p.a2_q2_mass * p.a2_q2_com_z;
-        let t83 = t76 * a2_q3_dot;
-        let t84 = t74 * p.a2_q3_origin_x;
+        let t73 = mul_add(s_a2_q2, t7, t68 * c_a2_q2);
+        let t74 = mul_add(t68, -s_a2_q2, c_a2_q2 * t7);
+        let t75 = p.a2_q2_origin_z * t7;
+        let t76 = t65 + t75;
+        let t77 = p.a2_q2_mass * p.a2_q2_com_x;
+        let t78 = p.a2_q2_mass * p.a2_q2_com_y;
+        let t79 = p.a2_q2_mass * p.a2_q2_com_z;
+        let t80 = t69 * a2_q3_dot;
+        let t81 = t73 * p.a2_q3_origin_x;
         let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-        let t85 = mul_add(t75, s_a2_q3, t74 * c_a2_q3);
-        let t86 = mul_add(t74, -s_a2_q3, t75 * c_a2_q3);
-        let t87 = t79 + t84;
-        let t88 = p.a2_q3_mass * p.a2_q3_com_y;
-        let t89 = p.a2_q3_mass * p.a2_q3_com_z;
-        let t90 = p.a2_q4_origin_z * p.a2_q4_origin_z;
+        let t82 = mul_add(t74, s_a2_q3, t73 * c_a2_q3);
+        let t83 = mul_add(t73, -s_a2_q3, t74 * c_a2_q3);
+        let t84 = t76 + t81;
+        let t85 = p.a2_q3_mass * p.a2_q3_com_y;
+        let t86 = p.a2_q3_mass * p.a2_q3_com_z;
+        let t87 = t83 * a2_q4_dot;
+        let t88 = p.a2_q4_origin_z * p.a2_q4_origin_z;
         let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-        let t91 = mul_add(
-            t76,
-            -s_a2_q4,
-            mul_add(0.00000000000000006123233995736766 * t86, s_a2_q4, t85 * c_a2_q4),
-        );
-        let t92 = mul_add(
-            t76,
-            -c_a2_q4,
-            mul_add(0.00000000000000006123233995736766 * t86, c_a2_q4, -t85 * s_a2_q4),
-        );
-        let t93 = mul_add(0.00000000000000006123233995736766, t76, t86);
-        let t94 = a2_q4_dot * t93;
-        let t95 = mul_add(t76, p.a2_q4_origin_z, t85 * p.a2_q4_origin_x);
-        let t96 = t87 + t95;
-        let t97 = p.a2_q3_mass + p.a2_q4_mass;
-        let t98 = t93 * p.a2_q4_com_z;
-        let t99 = p.a2_q4_mass * p.a2_q4_com_z;
-        let t100 = t93 * p.a2_q5_origin_z;
+        let t89 = mul_add(t69, s_a2_q4, t82 * c_a2_q4);
+        let t90 = mul_add(t82, -s_a2_q4, t69 * c_a2_q4);
+        let t91 = mul_add(t69, -p.a2_q4_origin_z, t82 * p.a2_q4_origin_x);
+        let t92 = t84 + t91;
+        let t93 = p.a2_q3_mass + p.a2_q4_mass;
+        let t94 = t83 * p.a2_q4_com_z;
+        let t95 = p.a2_q4_mass * p.a2_q4_com_z;
+        let t96 = t90 * a2_q5_dot;
+        let t97 = t83 * p.a2_q5_origin_z;
         let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-        let t101 = mul_add(
-            0.00000000000000006123233995736766 * t92,
-            s_a2_q5,
-            mul_add(t93, s_a2_q5, t91 * c_a2_q5),
-        );
-        let t102 = mul_add(
-            0.00000000000000006123233995736766 * t92,
-            c_a2_q5,
-            mul_add(t91, -s_a2_q5, t93 * c_a2_q5),
-        );
-        let t103 = mul_add(0.00000000000000006123233995736766, t93, -t92);
-        let t104 = a2_q5_dot * t103;
-        let t105 = t96 + t100;
+        let t98 = c_a2_q5 * c_a2_q5;
+        let t99 = c_a2_q5 * s_a2_q5;
+        let t100 = s_a2_q5 * s_a2_q5;
+        let t101 = mul_add(t83, s_a2_q5, t89 * c_a2_q5);
+        let t102 = mul_add(t89, -s_a2_q5, t83 * c_a2_q5);
+        let t103 = t92 + t97;
+        let t104 = t102 * a2_q6_dot;
         let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
-        let t106 = c_a2_q6 * c_a2_q6;
+        let t105 = c_a2_q6 * c_a2_q6;
+        let t106 = c_a2_q6 * s_a2_q6;
         let t107 = s_a2_q6 * s_a2_q6;
-        let t108 = c_a2_q6 * s_a2_q6;
-        let t109 = mul_add(
-            t103,
-            -s_a2_q6,
-            mul_add(0.00000000000000006123233995736766 * t102, s_a2_q6, t101 * c_a2_q6),
-        );
-        let t110 = mul_add(
-            t103,
-            -c_a2_q6,
-            mul_add(0.00000000000000006123233995736766 * t102, c_a2_q6, -t101 * s_a2_q6),
-        );
-        let t111 = mul_add(0.00000000000000006123233995736766, t103, t102);
-        let t112 = a2_q6_dot * t111;
-        let t113 = p.a2_q5_mass + p.a2_q6_mass;
-        let t114 = p.a2_q6_mass * p.a2_q6_com_z;
-        let t115 = t111 * p.a2_q6_com_z;
-        let t116 = t111 * p.a2_q6_inertia_zz;
-        let t117 = p.a1_q6_mass + p.object_mass;
-        let t118 = t61 * p.object_com_z;
-        let t119 = p.object_mass * p.object_com_z;
-        let t120 = p.a1_q2_mass * mul_add(
+        let t108 = mul_add(t90, s_a2_q6, t101 * c_a2_q6);
+        let t109 = mul_add(t101, -s_a2_q6, t90 * c_a2_q6);
+        let t110 = p.a2_q5_mass + p.a2_q6_mass;
+        let t111 = t102 * p.a2_q6_com_z;
+        let t112 = p.a2_q6_mass * p.a2_q6_com_z;
+        let t113 = t102 * p.a2_q6_inertia_zz;
+        let t114 = p.a1_q6_mass + p.object_mass;
+        let t115 = t52 * p.object_com_z;
+        let t116 = p.object_mass * p.object_com_z;
+        let t117 = p.a1_q2_mass * mul_add(
             p.a1_q2_com_z,
             p.a1_q2_com_z,
             mul_add(p.a1_q2_com_y, p.a1_q2_com_y, p.a1_q2_com_x * p.a1_q2_com_x),
         );
-        let t121 = p.a1_q3_mass * mul_add(
+        let t118 = p.a1_q3_mass * mul_add(
             p.a1_q3_com_z,
             p.a1_q3_com_z,
             p.a1_q3_com_y * p.a1_q3_com_y,
         );
-        let t122 = p.a1_q4_com_z * t48;
-        let t123 = p.a1_q6_com_z * t64;
-        let t124 = p.a2_q2_mass * mul_add(
+        let t119 = p.a1_q4_com_z * t45;
+        let t120 = p.a1_q6_com_z * t62;
+        let t121 = p.a2_q2_mass * mul_add(
             p.a2_q2_com_z,
             p.a2_q2_com_z,
             mul_add(p.a2_q2_com_y, p.a2_q2_com_y, p.a2_q2_com_x * p.a2_q2_com_x),
         );
-        let t125 = p.a2_q3_mass * mul_add(
+        let t122 = p.a2_q3_mass * mul_add(
             p.a2_q3_com_z,
             p.a2_q3_com_z,
             p.a2_q3_com_y * p.a2_q3_com_y,
         );
-        let t126 = p.a2_q4_com_z * t99;
-        let t127 = p.a2_q6_com_z * t114;
-        let t128 = p.a2_q6_inertia_xx + t127;
-        let t129 = p.a2_q6_inertia_yy + t127;
-        let t130 = p.object_com_z * t119;
-        let t131 = (p.a1_q6_inertia_xx + t123) + (p.object_inertia_xx + t130);
-        let t132 = (p.a1_q6_inertia_yy + t123) + (p.object_inertia_yy + t130);
-        let t133 = p.a1_q6_inertia_zz + p.object_inertia_zz;
-        momentum_jacobian[2][11] = t61 * t133;
-        let t134 = t117;
-        let t135 = t64 + t119;
-        let t136 = s_a1_q5 * t135;
-        let t137 = c_a1_q5 * t135;
-        let t138 = t128 * t108;
-        let t139 = t129 * t108;
-        let t140 = 0.00000000000000006123233995736766 * (t138 - t139);
-        let t141 = -t138 + t139;
-        let t142 = s_a2_q5 * t141;
-        let t143 = t128 * t107;
-        let t144 = t129 * t106;
-        let t145 = 0.00000000000000006123233995736766 * (p.a2_q6_inertia_zz - t143 - t144);
-        let t146 = c_a2_q5 * t145;
-        let t147 = p.a2_q5_inertia_xx + mul_add(t129, t107, t128 * t106);
-        let t148 = s_a2_q5 * t147;
-        let t149 = p.a2_q5_inertia_yy
-            + mul_add(
-                0.000000000000000000000000000000003749399456654644,
-                mul_add(t129, t106, t128 * t107),
-                p.a2_q6_inertia_zz,
-            );
-        let t150 = c_a2_q5 * t149;
-        let t151 = p.a2_q5_inertia_zz
-            + (mul_add(
-                    0.000000000000000000000000000000003749399456654644,
-                    p.a2_q6_inertia_zz,
-                    t143,
-                )
-                    + t144);
-        let t152 = t113;
-        let t153 = p.a2_q5_origin_z * t152;
-        let t154 = s_a2_q5 * t114;
-        let t155 = c_a2_q5 * t114;
-        let t156 = -0.00000000000000006123233995736766 * (t114 - t155);
-        let t157 = c_a2_q4 * t156;
-        let t158 = mul_add(0.000000000000000000000000000000003749399456654644, t114, t155);
-        let t159 = s_a2_q5 * t140;
-        let t160 = mul_add(c_a2_q5, t147, -t159);
-        let t161 = s_a2_q5 * t160;
-        let t162 = c_a2_q5 * t140;
-        let t163 = mul_add(s_a2_q5, -t149, t162);
-        let t164 = c_a2_q5 * t163;
-        let t165 = mul_add(s_a2_q5, -t145, c_a2_q5 * t141);
-        let t166 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t162 + t148, -t141);
-        let t167 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t159 + t150, -t145);
-        let t168 = mul_add(0.00000000000000006123233995736766, t142 + t146, -t151);
-        let t169 = mul_add(0.00000000000000006123233995736766, t161 + t164, -t165);
-        let t170 = mul_add(2.0 * p.a2_q5_origin_z, t158, p.a2_q5_origin_z * t153);
-        let t171 = mul_add(
-            p.a2_q5_origin_z,
-            t154,
-            mul_add(0.00000000000000006123233995736766, t165, t161) + t164,
-        );
-        let t172 = s_a2_q4 * t171;
-        let t173 = mul_add(
-            p.a2_q5_origin_z,
-            -t156,
-            mul_add(0.00000000000000006123233995736766, t168, t166) + t167,
-        );
-        let t174 = c_a2_q4 * t173;
-        let t175 = (p.a2_q4_inertia_xx + t126) + (mul_add(s_a2_q5, -t163, c_a2_q5 * t160) + t170);
-        let t176 = s_a2_q4 * t175;
-        let t177 = (p.a2_q4_inertia_yy + t126)
-            + (mul_add(0.00000000000000006123233995736766, t166 + t167, -t168) + t170);
-        let t178 = c_a2_q4 * t177;
-        let t179 = p.a2_q4_inertia_zz
-            + mul_add(
-                c_a2_q5,
-                mul_add(0.00000000000000006123233995736766, t145, t159) + t150,
-                mul_add(
-                    s_a2_q5,
-                    mul_add(0.00000000000000006123233995736766, t141, t162) + t148,
-                    0.00000000000000006123233995736766 * (mul_add(
-                            0.00000000000000006123233995736766,
-                            t151,
-                            t142,
-                        )
-                            + t146),
-                ),
-            );
-        let t180 = p.a2_q4_mass + t152;
-        let t181 = p.a2_q4_origin_x * t180;
-        let t182 = t99 + (t158 + t153);
-        let t183 = mul_add(s_a2_q4, -t156, -c_a2_q4 * t154);
-        let t184 = s_a2_q4 * t154;
-        let t185 = mul_add(0.00000000000000006123233995736766, -(t184 - t157), t182);
-        let t186 = mul_add(0.00000000000000006123233995736766, t182, t184) - t157;
-        let t187 = s_a2_q4 * t169;
-        let t188 = mul_add(c_a2_q4, t175, -t187);
-        let t189 = s_a2_q4 * t188;
-        let t190 = c_a2_q4 * t169;
-        let t191 = mul_add(s_a2_q4, -t177, t190);
-        let t192 = c_a2_q4 * t191;
-        let t193 = mul_add(s_a2_q4, -t173, c_a2_q4 * t171);
-        let t194 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t190 + t176, t171);
-        let t195 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t187 + t178, t173);
-        let t196 = mul_add(0.00000000000000006123233995736766, t172 + t174, t179);
-        let t197 = p.a2_q4_origin_x * t183;
-        let t198 = p.a2_q4_origin_z * t186;
-        let t199 = mul_add(
+        let t123 = p.a2_q4_com_z * t95;
+        let t124 = p.a2_q6_com_z * t112;
+        let t125 = p.a2_q6_inertia_xx + t124;
+        let t126 = p.a2_q6_inertia_yy + t124;
+        let t127 = p.object_com_z * t116;
+        let t128 = (p.a1_q6_inertia_xx + t120) + (p.object_inertia_xx + t127);
+        let t129 = (p.a1_q6_inertia_yy + t120) + (p.object_inertia_yy + t127);
+        let t130 = p.a1_q6_inertia_zz + p.object_inertia_zz;
+        momentum_jacobian[2][11] = t52 * t130;
+        let t131 = t114;
+        let t132 = t62 + t116;
+        let t133 = s_a1_q5 * t132;
+        let t134 = t41 * t132;
+        let t135 = c_a1_q5 * t132;
+        let t136 = t52 * t132;
+        let t137 = mul_add(t125, -t106, t126 * t106);
+        let t138 = s_a2_q5 * t137;
+        let t139 = c_a2_q5 * t137;
+        let t140 = p.a2_q5_inertia_xx + mul_add(t126, t107, t125 * t105);
+        let t141 = p.a2_q5_inertia_yy + p.a2_q6_inertia_zz;
+        let t142 = p.a2_q5_inertia_zz + mul_add(t126, t105, t125 * t107);
+        let t143 = t110;
+        let t144 = p.a2_q5_origin_z * t143;
+        let t145 = s_a2_q5 * t112;
+        let t146 = c_a2_q4 * t145;
+        let t147 = s_a2_q4 * t145;
+        let t148 = c_a2_q5 * t112;
+        let t149 = mul_add(2.0 * p.a2_q5_origin_z, t148, p.a2_q5_origin_z * t144);
+        let t150 = mul_add(p.a2_q5_origin_z, t145, mul_add(t141, -t99, t140 * t99));
+        let t151 = (p.a2_q4_inertia_xx + t123) + (mul_add(t141, t100, t140 * t98) + t149);
+        let t152 = (p.a2_q4_inertia_yy + t123) + (t142 + t149);
+        let t153 = p.a2_q4_inertia_zz + mul_add(t141, t98, t140 * t100);
+        let t154 = p.a2_q4_mass + t143;
+        let t155 = p.a2_q4_origin_x * t154;
+        let t156 = t95 + (t148 + t144);
+        let t157 = s_a2_q4 * t139;
+        let t158 = mul_add(c_a2_q4, t151, t157);
+        let t159 = c_a2_q4 * t139;
+        let t160 = mul_add(s_a2_q4, -t152, -t159);
+        let t161 = p.a2_q4_origin_z * t147;
+        let t162 = p.a2_q4_origin_x * t146;
+        let t163 = mul_add(
             2.0,
-            t197 + t198,
-            t180 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t90),
+            t161 - t162,
+            t154 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t88),
         );
-        let t200 = mul_add(
-            p.a2_q4_origin_x,
-            -t185,
-            mul_add(0.00000000000000006123233995736766, t189 + t192, t193),
-        );
-        let t201 = mul_add(
+        let t164 = mul_add(p.a2_q4_origin_x, -t156, mul_add(s_a2_q4, t138, c_a2_q4 * t150));
+        let t165 = mul_add(
             p.a2_q4_origin_z,
-            -t183,
+            t146,
             mul_add(
                 p.a2_q4_origin_x,
-                -t186,
-                mul_add(
-                    p.a2_q4_origin_z,
-                    -t181,
-                    mul_add(0.00000000000000006123233995736766, t193, -t189) - t192,
-                ),
+                -t147,
+                mul_add(p.a2_q4_origin_z, -t155, mul_add(c_a2_q4, -t160, -s_a2_q4 * t158)),
             ),
         );
-        let t202 = t183 + t181;
-        let t203 = (p.a2_q3_inertia_xx + t125)
+        let t166 = -t146 + t155;
+        let t167 = (p.a2_q3_inertia_xx + t122)
             + (mul_add(
                     2.0,
-                    -t197,
-                    mul_add(p.a2_q4_origin_x, -t181, mul_add(s_a2_q4, -t191, c_a2_q4 * t188)),
+                    t162,
+                    mul_add(p.a2_q4_origin_x, -t155, mul_add(s_a2_q4, -t160, c_a2_q4 * t158)),
                 )
-                    + t199);
-        let t204 = mul_add(p.a2_q3_com_y, -t88, p.a2_q3_inertia_yy + t125)
-            + (mul_add(0.00000000000000006123233995736766, t194 + t195, t196) + t199);
-        let t205 = mul_add(
+                    + t163);
+        let t168 = mul_add(p.a2_q3_com_y, -t85, p.a2_q3_inertia_yy + t122) + (t153 + t163);
+        let t169 = mul_add(
             -p.a2_q3_com_z,
-            t88,
-            mul_add(
-                p.a2_q4_origin_z,
-                -t185,
-                mul_add(0.00000000000000006123233995736766, t196, -t194) - t195,
-            ),
+            t85,
+            mul_add(p.a2_q4_origin_z, -t156, mul_add(s_a2_q4, -t150, c_a2_q4 * t138)),
         );
-        let t206 = mul_add(p.a2_q3_com_z, -t89, p.a2_q3_inertia_zz + t125)
+        let t170 = mul_add(p.a2_q3_com_z, -t86, p.a2_q3_inertia_zz + t122)
             + (mul_add(
                     2.0,
-                    -t198,
+                    -t161,
                     mul_add(
-                        t180,
-                        -t90,
+                        t154,
+                        -t88,
                         mul_add(
                             c_a2_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t173, -t187) - t178),
-                            mul_add(
-                                s_a2_q4,
-                                -(mul_add(0.00000000000000006123233995736766, t171, -t190) - t176),
-                                0.00000000000000006123233995736766 * (mul_add(
-                                        0.00000000000000006123233995736766,
-                                        t179,
-                                        -t172,
-                                    )
-                                        - t174),
-                            ),
+                            -mul_add(c_a2_q4, -t152, t157),
+                            -s_a2_q4 * mul_add(s_a2_q4, -t151, t159),
                         ),
                     ),
                 )
-                    + t199);
-        let t207 = p.a2_q3_mass + t180;
-        let t208 = p.a2_q3_origin_x * t207;
-        let t209 = t88 + t185;
-        let t210 = t89 + mul_add(p.a2_q4_origin_z, t180, t186);
-        let t211 = mul_add(s_a2_q3, -t209, c_a2_q3 * t202);
-        let t212 = mul_add(c_a2_q3, t209, s_a2_q3 * t202);
-        let t213 = s_a2_q3 * t200;
-        let t214 = mul_add(c_a2_q3, t203, -t213);
-        let t215 = c_a2_q3 * t200;
-        let t216 = mul_add(s_a2_q3, -t204, t215);
-        let t217 = mul_add(2.0 * p.a2_q3_origin_x, t211, p.a2_q3_origin_x * t208);
-        let t218 = (mul_add(p.a2_q2_com_x, -t80, p.a2_q2_inertia_xx) + t124)
-            + mul_add(s_a2_q3, -t216, c_a2_q3 * t214);
-        let t219 = s_a2_q2 * t218;
-        let t220 = mul_add(
+                    + t163);
+        let t171 = p.a2_q3_mass + t154;
+        let t172 = p.a2_q3_origin_x * t171;
+        let t173 = t85 + t156;
+        let t174 = t86 + mul_add(p.a2_q4_origin_z, t154, t147);
+        let t175 = mul_add(s_a2_q3, -t173, c_a2_q3 * t166);
+        let t176 = mul_add(c_a2_q3, t173, s_a2_q3 * t166);
+        let t177 = s_a2_q3 * t164;
+        let t178 = mul_add(c_a2_q3, t167, -t177);
+        let t179 = c_a2_q3 * t164;
+        let t180 = mul_add(s_a2_q3, -t168, t179);
+        let t181 = mul_add(2.0 * p.a2_q3_origin_x, t175, p.a2_q3_origin_x * t172);
+        let t182 = (mul_add(p.a2_q2_com_x, -t77, p.a2_q2_inertia_xx) + t121)
+            + mul_add(s_a2_q3, -t180, c_a2_q3 * t178);
+        let t183 = mul_add(
             -p.a2_q2_com_y,
-            t80,
-            mul_add(p.a2_q3_origin_x, -t212, mul_add(c_a2_q3, t216, s_a2_q3 * t214)),
+            t77,
+            mul_add(p.a2_q3_origin_x, -t176, mul_add(c_a2_q3, t180, s_a2_q3 * t178)),
         );
-        let t221 = mul_add(
+        let t184 = mul_add(
             -p.a2_q2_com_z,
-            t80,
-            mul_add(p.a2_q3_origin_x, -t210, mul_add(s_a2_q3, -t205, c_a2_q3 * t201)),
+            t77,
+            mul_add(p.a2_q3_origin_x, -t174, mul_add(s_a2_q3, -t169, c_a2_q3 * t165)),
         );
-        let t222 = s_a2_q2 * t221;
-        let t223 = mul_add(p.a2_q2_com_y, -t81, p.a2_q2_inertia_yy + t124)
+        let t185 = mul_add(p.a2_q2_com_y, -t78, p.a2_q2_inertia_yy + t121)
             + (mul_add(
                     c_a2_q3,
-                    mul_add(c_a2_q3, t204, t213),
-                    s_a2_q3 * mul_add(s_a2_q3, t203, t215),
+                    mul_add(c_a2_q3, t168, t177),
+                    s_a2_q3 * mul_add(s_a2_q3, t167, t179),
                 )
-                    + t217);
-        let t224 = c_a2_q2 * t223;
-        let t225 = mul_add(-p.a2_q2_com_z, t81, mul_add(c_a2_q3, t205, s_a2_q3 * t201));
-        let t226 = c_a2_q2 * t225;
-        let t227 = mul_add(p.a2_q2_com_z, -t82, p.a2_q2_inertia_zz + t124) + (t206 + t217);
-        let t228 = p.a2_q2_mass + t207;
-        let t229 = p.a2_mount_x * t228;
-        let t230 = p.a2_mount_y * t228;
-        let t231 = p.a2_q2_origin_z * t228;
-        let t232 = t80 + (t211 + t208);
-        let t233 = s_a2_q2 * t232;
-        let t234 = t81 + t212;
-        let t235 = c_a2_q2 * t234;
-        let t236 = t82 + t210;
-        let t237 = mul_add(s_a2_q2, -t234, c_a2_q2 * t232);
-        let t238 = mul_add(0.00000000000000006123233995736766, t233 + t235, -t236);
-        let t239 = mul_add(0.00000000000000006123233995736766, t236, t233) + t235;
-        let t240 = s_a2_q2 * t220;
-        let t241 = mul_add(c_a2_q2, t218, -t240);
-        let t242 = s_a2_q2 * t241;
-        let t243 = c_a2_q2 * t220;
-        let t244 = mul_add(s_a2_q2, -t223, t243);
-        let t245 = c_a2_q2 * t244;
-        let t246 = mul_add(s_a2_q2, -t225, c_a2_q2 * t221);
-        let t247 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t243 + t219, -t221);
-        let t248 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t240 + t224, -t225);
-        let t249 = mul_add(0.00000000000000006123233995736766, t222 + t226, -t227);
-        let t250 = mul_add(0.00000000000000006123233995736766, t242 + t245, -t246);
-        let t251 = mul_add(2.0 * p.a2_q2_origin_z, t239, p.a2_q2_origin_z * t231);
-        let t252 = mul_add(s_a2_q2, -t244, c_a2_q2 * t241) + t251;
-        let t253 = mul_add(
-            p.a2_q2_origin_z,
-            -t237,
-            mul_add(0.00000000000000006123233995736766, t246, t242) + t245,
-        );
-        let t254 = mul_add(0.00000000000000006123233995736766, t247 + t248, -t249) + t251;
-        let t255 = mul_add(
-            p.a2_q2_origin_z,
-            -t238,
-            mul_add(0.00000000000000006123233995736766, t249, t247) + t248,
-        );
-        let t256 = t239 + t231;
-        let t257 = p.a2_q1_inertia_zz
+                    + t181);
+        let t186 = mul_add(-p.a2_q2_com_z, t78, mul_add(c_a2_q3, t169, s_a2_q3 * t165));
+        let t187 = mul_add(p.a2_q2_com_z, -t79, p.a2_q2_inertia_zz + t121) + (t170 + t181);
+        let t188 = p.a2_q2_mass + t171;
+        let t189 = p.a2_mount_x * t188;
+        let t190 = p.a2_mount_y * t188;
+        let t191 = p.a2_q2_origin_z * t188;
+        let t192 = t77 + (t175 + t172);
+        let t193 = t78 + t176;
+        let t194 = t79 + t174;
+        let t195 = mul_add(s_a2_q2, -t193, c_a2_q2 * t192);
+        let t196 = mul_add(c_a2_q2, t193, s_a2_q2 * t192);
+        let t197 = s_a2_q2 * t183;
+        let t198 = mul_add(c_a2_q2, t182, -t197);
+        let t199 = c_a2_q2 * t183;
+        let t200 = mul_add(s_a2_q2, -t185, t199);
+        let t201 = mul_add(s_a2_q2, -t186, c_a2_q2 * t184);
+        let t202 = mul_add(2.0 * p.a2_q2_origin_z, t196, p.a2_q2_origin_z * t191);
+        let t203 = mul_add(s_a2_q2, -t200, c_a2_q2 * t198) + t202;
+        let t204 = mul_add(p.a2_q2_origin_z, -t195, mul_add(c_a2_q2, t200, s_a2_q2 * t198));
+        let t205 = t187 + t202;
+        let t206 = mul_add(p.a2_q2_origin_z, t194, mul_add(c_a2_q2, -t186, -s_a2_q2 * t184));
+        let t207 = t196 + t191;
+        let t208 = p.a2_q1_inertia_zz
             + mul_add(
                 c_a2_q2,
-                mul_add(0.00000000000000006123233995736766, t225, t240) + t224,
-                mul_add(
-                    s_a2_q2,
-                    mul_add(0.00000000000000006123233995736766, t221, t243) + t219,
-                    0.00000000000000006123233995736766 * (mul_add(
-                            0.00000000000000006123233995736766,
-                            t227,
-                            t222,
-                        )
-                            + t226),
-                ),
+                mul_add(c_a2_q2, t185, t197),
+                s_a2_q2 * mul_add(s_a2_q2, t182, t199),
             );
-        let t258 = mul_add(s_a2_q1, -t238, c_a2_q1 * t237);
-        let t259 = mul_add(c_a2_q1, t238, s_a2_q1 * t237);
-        let t260 = s_a2_q1 * t250;
-        let t261 = mul_add(c_a2_q1, t252, -t260);
-        let t262 = c_a2_q1 * t250;
-        let t263 = mul_add(s_a2_q1, -t254, t262);
-        let t264 = p.a2_mount_x * t258;
-        let t265 = p.a2_mount_y * t259;
-        let t266 = p.a2_mount_z * t256;
-        let t267 = mul_add(
+        let t209 = mul_add(s_a2_q1, t194, c_a2_q1 * t195);
+        let t210 = mul_add(c_a2_q1, -t194, s_a2_q1 * t195);
+        let t211 = s_a2_q1 * t201;
+        let t212 = mul_add(c_a2_q1, t203, t211);
+        let t213 = c_a2_q1 * t201;
+        let t214 = mul_add(s_a2_q1, -t205, -t213);
+        let t215 = p.a2_mount_x * t209;
+        let t216 = p.a2_mount_y * t210;
+        let t217 = p.a2_mount_z * t207;
+        let t218 = mul_add(
             2.0,
-            t264 + t265 + t266,
-            t228 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t65)),
+            t215 + t216 + t217,
+            t188 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t63)),
         );
-        let t268 = t131 * t58;
-        let t269 = t132 * t58;
-        let t270 = 0.00000000000000006123233995736766 * (t268 - t269);
-        let t271 = -t268 + t269;
-        let t272 = s_a1_q5 * t271;
-        let t273 = t131 * t57;
-        let t274 = t132 * t56;
-        let t275 = 0.00000000000000006123233995736766 * (t133 - t273 - t274);
-        let t276 = c_a1_q5 * t275;
-        let t277 = p.a1_q5_inertia_xx + mul_add(t132, t57, t131 * t56);
-        let t278 = s_a1_q5 * t277;
-        let t279 = p.a1_q5_inertia_yy
-            + mul_add(
-                0.000000000000000000000000000000003749399456654644,
-                mul_add(t132, t56, t131 * t57),
-                t133,
-            );
-        let t280 = c_a1_q5 * t279;
-        let t281 = p.a1_q5_inertia_zz
-            + (mul_add(0.000000000000000000000000000000003749399456654644, t133, t273) + t274);
-        let t282 = p.a1_q5_mass + t134;
-        let t283 = p.a1_q5_origin_z * t282;
-        let t284 = -0.00000000000000006123233995736766 * (t135 - t137);
-        let t285 = c_a1_q4 * t284;
-        let t286 = mul_add(0.000000000000000000000000000000003749399456654644, t135, t137);
-        let t287 = s_a1_q5 * t270;
-        let t288 = mul_add(c_a1_q5, t277, -t287);
-        let t289 = s_a1_q5 * t288;
-        let t290 = c_a1_q5 * t270;
-        let t291 = mul_add(s_a1_q5, -t279, t290);
-        let t292 = c_a1_q5 * t291;
-        let t293 = mul_add(s_a1_q5, -t275, c_a1_q5 * t271);
-        let t294 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t290 + t278, -t271);
-        let t295 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t287 + t280, -t275);
-        let t296 = mul_add(0.00000000000000006123233995736766, t272 + t276, -t281);
-        let t297 = mul_add(0.00000000000000006123233995736766, t289 + t292, -t293);
-        let t298 = mul_add(2.0 * p.a1_q5_origin_z, t286, p.a1_q5_origin_z * t283);
-        let t299 = mul_add(
-            p.a1_q5_origin_z,
-            t136,
-            mul_add(0.00000000000000006123233995736766, t293, t289) + t292,
-        );
-        let t300 = s_a1_q4 * t299;
-        let t301 = mul_add(
-            p.a1_q5_origin_z,
-            -t284,
-            mul_add(0.00000000000000006123233995736766, t296, t294) + t295,
-        );
-        let t302 = c_a1_q4 * t301;
-        let t303 = (p.a1_q4_inertia_xx + t122) + (mul_add(s_a1_q5, -t291, c_a1_q5 * t288) + t298);
-        let t304 = s_a1_q4 * t303;
-        let t305 = (p.a1_q4_inertia_yy + t122)
-            + (mul_add(0.00000000000000006123233995736766, t294 + t295, -t296) + t298);
-        let t306 = c_a1_q4 * t305;
-        let t307 = p.a1_q4_inertia_zz
-            + mul_add(
-                c_a1_q5,
-                mul_add(0.00000000000000006123233995736766, t275, t287) + t280,
-                mul_add(
-                    s_a1_q5,
-                    mul_add(0.00000000000000006123233995736766, t271, t290) + t278,
-                    0.00000000000000006123233995736766 * (mul_add(
-                            0.00000000000000006123233995736766,
-                            t281,
-                            t272,
-                        )
-                            + t276),
-                ),
-            );
-        let t308 = p.a1_q4_mass + t282;
-        let t309 = p.a1_q4_origin_x * t308;
-        let t310 = t48 + (t286 + t283);
-        let t311 = mul_add(s_a1_q4, -t284, -c_a1_q4 * t136);
-        let t312 = s_a1_q4 * t136;
-        let t313 = mul_add(0.00000000000000006123233995736766, -(t312 - t285), t310);
-        let t314 = mul_add(0.00000000000000006123233995736766, t310, t312) - t285;
-        let t315 = s_a1_q4 * t297;
-        let t316 = mul_add(c_a1_q4, t303, -t315);
-        let t317 = s_a1_q4 * t316;
-        let t318 = c_a1_q4 * t297;
-        let t319 = mul_add(s_a1_q4, -t305, t318);
-        let t320 = c_a1_q4 * t319;
-        let t321 = mul_add(s_a1_q4, -t301, c_a1_q4 * t299);
-        let t322 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t318 + t304, t299);
-        let t323 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t315 + t306, t301);
-        let t324 = mul_add(0.00000000000000006123233995736766, t300 + t302, t307);
-        let t325 = p.a1_q4_origin_x * t311;
-        let t326 = p.a1_q4_origin_z * t314;
-        let t327 = mul_add(
+        let t219 = mul_add(t128, -t57, t129 * t57);
+        let t220 = s_a1_q5 * t219;
+        let t221 = c_a1_q5 * t219;
+        let t222 = p.a1_q5_inertia_xx + mul_add(t129, t58, t128 * t56);
+        let t223 = p.a1_q5_inertia_yy + t130;
+        let t224 = p.a1_q5_inertia_zz + mul_add(t129, t56, t128 * t58);
+        let t225 = p.a1_q5_mass + t131;
+        let t226 = p.a1_q5_origin_z * t225;
+        let t227 = mul_add(2.0 * p.a1_q5_origin_z, t135, p.a1_q5_origin_z * t226);
+        let t228 = mul_add(p.a1_q5_origin_z, t133, mul_add(t223, -t49, t222 * t49));
+        let t229 = (p.a1_q4_inertia_xx + t119) + (mul_add(t223, t50, t222 * t48) + t227);
+        let t230 = (p.a1_q4_inertia_yy + t119) + (t224 + t227);
+        let t231 = p.a1_q4_inertia_zz + mul_add(t223, t48, t222 * t50);
+        let t232 = p.a1_q4_mass + t225;
+        let t233 = p.a1_q4_origin_x * t232;
+        let t234 = t45 + (t135 + t226);
+        let t235 = c_a1_q4 * t133;
+        let t236 = s_a1_q4 * t133;
+        let t237 = s_a1_q4 * t221;
+        let t238 = mul_add(c_a1_q4, t229, t237);
+        let t239 = c_a1_q4 * t221;
+        let t240 = mul_add(s_a1_q4, -t230, -t239);
+        let t241 = p.a1_q4_origin_z * t236;
+        let t242 = p.a1_q4_origin_x * t235;
+        let t243 = mul_add(
             2.0,
-            t325 + t326,
-            t308 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t40),
+            t241 - t242,
+            t232 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t39),
         );
-        let t328 = mul_add(
-            p.a1_q4_origin_x,
-            -t313,
-            mul_add(0.00000000000000006123233995736766, t317 + t320, t321),
-        );
-        let t329 = mul_add(
+        let t244 = mul_add(p.a1_q4_origin_x, -t234, mul_add(s_a1_q4, t220, c_a1_q4 * t228));
+        let t245 = mul_add(
             p.a1_q4_origin_z,
-            -t311,
+            t235,
             mul_add(
                 p.a1_q4_origin_x,
-                -t314,
-                mul_add(
-                    p.a1_q4_origin_z,
-                    -t309,
-                    mul_add(0.00000000000000006123233995736766, t321, -t317) - t320,
-                ),
+                -t236,
+                mul_add(p.a1_q4_origin_z, -t233, mul_add(c_a1_q4, -t240, -s_a1_q4 * t238)),
             ),
         );
-        let t330 = t311 + t309;
-        let t331 = (p.a1_q3_inertia_xx + t121)
+        let t246 = -t235 + t233;
+        let t247 = (p.a1_q3_inertia_xx + t118)
             + (mul_add(
                     2.0,
-                    -t325,
-                    mul_add(p.a1_q4_origin_x, -t309, mul_add(s_a1_q4, -t319, c_a1_q4 * t316)),
+                    t242,
+                    mul_add(p.a1_q4_origin_x, -t233, mul_add(s_a1_q4, -t240, c_a1_q4 * t238)),
                 )
-                    + t327);
-        let t332 = mul_add(p.a1_q3_com_y, -t38, p.a1_q3_inertia_yy + t121)
-            + (mul_add(0.00000000000000006123233995736766, t322 + t323, t324) + t327);
-        let t333 = mul_add(
+                    + t243);
+        let t248 = mul_add(p.a1_q3_com_y, -t36, p.a1_q3_inertia_yy + t118) + (t231 + t243);
+        let t249 = mul_add(
             -p.a1_q3_com_z,
-            t38,
-            mul_add(
-                p.a1_q4_origin_z,
-                -t313,
-                mul_add(0.00000000000000006123233995736766, t324, -t322) - t323,
-            ),
+            t36,
+            mul_add(p.a1_q4_origin_z, -t234, mul_add(s_a1_q4, -t228, c_a1_q4 * t220)),
         );
-        let t334 = mul_add(p.a1_q3_com_z, -t39, p.a1_q3_inertia_zz + t121)
+        let t250 = mul_add(p.a1_q3_com_z, -t37, p.a1_q3_inertia_zz + t118)
             + (mul_add(
                     2.0,
-                    -t326,
+                    -t241,
                     mul_add(
-                        t308,
-                        -t40,
+                        t232,
+                        -t39,
                         mul_add(
                             c_a1_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t301, -t315) - t306),
-                            mul_add(
-                                s_a1_q4,
-                                -(mul_add(0.00000000000000006123233995736766, t299, -t318) - t304),
-                                0.00000000000000006123233995736766 * (mul_add(
-                                        0.00000000000000006123233995736766,
-                                        t307,
-                                        -t300,
-                                    )
-                                        - t302),
-                            ),
+                            -mul_add(c_a1_q4, -t230, t237),
+                            -s_a1_q4 * mul_add(s_a1_q4, -t229, t239),
                         ),
                     ),
                 )
-                    + t327);
-        let t335 = p.a1_q3_mass + t308;
-        let t336 = p.a1_q3_origin_x * t335;
-        let t337 = t38 + t313;
-        let t338 = t39 + mul_add(p.a1_q4_origin_z, t308, t314);
-        let t339 = mul_add(s_a1_q3, -t337, c_a1_q3 * t330);
-        let t340 = mul_add(c_a1_q3, t337, s_a1_q3 * t330);
-        let t341 = s_a1_q3 * t328;
-        let t342 = mul_add(c_a1_q3, t331, -t341);
-        let t343 = c_a1_q3 * t328;
-        let t344 = mul_add(s_a1_q3, -t332, t343);
-        let t345 = mul_add(2.0 * p.a1_q3_origin_x, t339, p.a1_q3_origin_x * t336);
-        let t346 = (mul_add(p.a1_q2_com_x, -t29, p.a1_q2_inertia_xx) + t120)
-            + mul_add(s_a1_q3, -t344, c_a1_q3 * t342);
-        let t347 = s_a1_q2 * t346;
-        let t348 = mul_add(
+                    + t243);
+        let t251 = p.a1_q3_mass + t232;
+        let t252 = p.a1_q3_origin_x * t251;
+        let t253 = t36 + t234;
+        let t254 = t37 + mul_add(p.a1_q4_origin_z, t232, t236);
+        let t255 = mul_add(s_a1_q3, -t253, c_a1_q3 * t246);
+        let t256 = mul_add(c_a1_q3, t253, s_a1_q3 * t246);
+        let t257 = s_a1_q3 * t244;
+        let t258 = mul_add(c_a1_q3, t247, -t257);
+        let t259 = c_a1_q3 * t244;
+        let t260 = mul_add(s_a1_q3, -t248, t259);
+        let t261 = mul_add(2.0 * p.a1_q3_origin_x, t255, p.a1_q3_origin_x * t252);
+        let t262 = (mul_add(p.a1_q2_com_x, -t27, p.a1_q2_inertia_xx) + t117)
+            + mul_add(s_a1_q3, -t260, c_a1_q3 * t258);
+        let t263 = mul_add(
             -p.a1_q2_com_y,
-            t29,
-            mul_add(p.a1_q3_origin_x, -t340, mul_add(c_a1_q3, t344, s_a1_q3 * t342)),
+            t27,
+            mul_add(p.a1_q3_origin_x, -t256, mul_add(c_a1_q3, t260, s_a1_q3 * t258)),
         );
-        let t349 = mul_add(
+        let t264 = mul_add(
             -p.a1_q2_com_z,
-            t29,
-            mul_add(p.a1_q3_origin_x, -t338, mul_add(s_a1_q3, -t333, c_a1_q3 * t329)),
+            t27,
+            mul_add(p.a1_q3_origin_x, -t254, mul_add(s_a1_q3, -t249, c_a1_q3 * t245)),
         );
-        let t350 = s_a1_q2 * t349;
-        let t351 = mul_add(p.a1_q2_com_y, -t30, p.a1_q2_inertia_yy + t120)
+        let t265 = mul_add(p.a1_q2_com_y, -t28, p.a1_q2_inertia_yy + t117)
             + (mul_add(
                     c_a1_q3,
-                    mul_add(c_a1_q3, t332, t341),
-                    s_a1_q3 * mul_add(s_a1_q3, t331, t343),
+                    mul_add(c_a1_q3, t248, t257),
+                    s_a1_q3 * mul_add(s_a1_q3, t247, t259),
                 )
-                    + t345);
-        let t352 = c_a1_q2 * t351;
-        let t353 = mul_add(-p.a1_q2_com_z, t30, mul_add(c_a1_q3, t333, s_a1_q3 * t329));
-        let t354 = c_a1_q2 * t353;
-        let t355 = mul_add(p.a1_q2_com_z, -t31, p.a1_q2_inertia_zz + t120) + (t334 + t345);
-        let t356 = p.a1_q2_mass + t335;
-        let t357 = p.a1_mount_x * t356;
-        let t358 = p.a1_mount_y * t356;
-        let t359 = p.a1_q2_origin_z * t356;
-        let t360 = t29 + (t339 + t336);
-        let t361 = s_a1_q2 * t360;
-        let t362 = t30 + t340;
-        let t363 = c_a1_q2 * t362;
-        let t364 = t31 + t338;
-        let t365 = mul_add(s_a1_q2, -t362, c_a1_q2 * t360);
-        let t366 = mul_add(0.00000000000000006123233995736766, t361 + t363, -t364);
-        let t367 = mul_add(0.00000000000000006123233995736766, t364, t361) + t363;
-        let t368 = s_a1_q2 * t348;
-        let t369 = mul_add(c_a1_q2, t346, -t368);
-        let t370 = s_a1_q2 * t369;
-        let t371 = c_a1_q2 * t348;
-        let t372 = mul_add(s_a1_q2, -t351, t371);
-        let t373 = c_a1_q2 * t372;
-        let t374 = mul_add(s_a1_q2, -t353, c_a1_q2 * t349);
-        let t375 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t371 + t347, -t349);
-        let t376 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t368 + t352, -t353);
-        let t377 = mul_add(0.00000000000000006123233995736766, t350 + t354, -t355);
-        let t378 = mul_add(0.00000000000000006123233995736766, t370 + t373, -t374);
-        let t379 = mul_add(2.0 * p.a1_q2_origin_z, t367, p.a1_q2_origin_z * t359);
-        let t380 = mul_add(s_a1_q2, -t372, c_a1_q2 * t369) + t379;
-        let t381 = mul_add(
-            p.a1_q2_origin_z,
-            -t365,
-            mul_add(0.00000000000000006123233995736766, t374, t370) + t373,
-        );
-        let t382 = mul_add(0.00000000000000006123233995736766, t375 + t376, -t377) + t379;
-        let t383 = mul_add(
-            p.a1_q2_origin_z,
-            -t366,
-            mul_add(0.00000000000000006123233995736766, t377, t375) + t376,
-        );
-        let t384 = t367 + t359;
-        let t385 = p.a1_q1_inertia_zz
+                    + t261);
+        let t266 = mul_add(-p.a1_q2_com_z, t28, mul_add(c_a1_q3, t249, s_a1_q3 * t245));
+        let t267 = mul_add(p.a1_q2_com_z, -t29, p.a1_q2_inertia_zz + t117) + (t250 + t261);
+        let t268 = p.a1_q2_mass + t251;
+        let t269 = p.a1_mount_x * t268;
+        let t270 = p.a1_mount_y * t268;
+        let t271 = p.a1_q2_origin_z * t268;
+        let t272 = t27 + (t255 + t252);
+        let t273 = t28 + t256;
+        let t274 = t29 + t254;
+        let t275 = mul_add(s_a1_q2, -t273, c_a1_q2 * t272);
+        let t276 = mul_add(c_a1_q2, t273, s_a1_q2 * t272);
+        let t277 = s_a1_q2 * t263;
+        let t278 = mul_add(c_a1_q2, t262, -t277);
+        let t279 = c_a1_q2 * t263;
+        let t280 = mul_add(s_a1_q2, -t265, t279);
+        let t281 = mul_add(s_a1_q2, -t266, c_a1_q2 * t264);
+        let t282 = mul_add(2.0 * p.a1_q2_origin_z, t276, p.a1_q2_origin_z * t271);
+        let t283 = mul_add(s_a1_q2, -t280, c_a1_q2 * t278) + t282;
+        let t284 = mul_add(p.a1_q2_origin_z, -t275, mul_add(c_a1_q2, t280, s_a1_q2 * t278));
+        let t285 = t267 + t282;
+        let t286 = mul_add(p.a1_q2_origin_z, t274, mul_add(c_a1_q2, -t266, -s_a1_q2 * t264));
+        let t287 = t276 + t271;
+        let t288 = p.a1_q1_inertia_zz
             + mul_add(
                 c_a1_q2,
-                mul_add(0.00000000000000006123233995736766, t353, t368) + t352,
-                mul_add(
-                    s_a1_q2,
-                    mul_add(0.00000000000000006123233995736766, t349, t371) + t347,
-                    0.00000000000000006123233995736766 * (mul_add(
-                            0.00000000000000006123233995736766,
-                            t355,
-                            t350,
-                        )
-                            + t354),
-                ),
+                mul_add(c_a1_q2, t265, t277),
+                s_a1_q2 * mul_add(s_a1_q2, t262, t279),
             );
-        let t386 = mul_add(s_a1_q1, -t366, c_a1_q1 * t365);
-        let t387 = mul_add(c_a1_q1, t366, s_a1_q1 * t365);
-        let t388 = s_a1_q1 * t378;
-        let t389 = mul_add(c_a1_q1, t380, -t388);
-        let t390 = c_a1_q1 * t378;
-        let t391 = mul_add(s_a1_q1, -t382, t390);
-        let t392 = p.a1_mount_x * t386;
-        let t393 = p.a1_mount_y * t387;
-        let t394 = p.a1_mount_z * t384;
-        let t395 = mul_add(
+        let t289 = mul_add(s_a1_q1, t274, c_a1_q1 * t275);
+        let t290 = mul_add(c_a1_q1, -t274, s_a1_q1 * t275);
+        let t291 = s_a1_q1 * t281;
+        let t292 = mul_add(c_a1_q1, t283, t291);
+        let t293 = c_a1_q1 * t281;
+        let t294 = mul_add(s_a1_q1, -t285, -t293);
+        let t295 = p.a1_mount_x * t289;
+        let t296 = p.a1_mount_y * t290;
+        let t297 = p.a1_mount_z * t287;
+        let t298 = mul_add(
             2.0,
-            t392 + t393 + t394,
-            t356 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t13)),
+            t295 + t296 + t297,
+            t268 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t13)),
         );
-        let t396 = (p.platform_inertia_xx
+        let t299 = (p.platform_inertia_xx
                 + (mul_add(
                         2.0,
-                        -t264,
-                        mul_add(p.a2_mount_x, -t229, mul_add(s_a2_q1, -t263, c_a2_q1 * t261)),
+                        -t215,
+                        mul_add(p.a2_mount_x, -t189, mul_add(s_a2_q1, -t214, c_a2_q1 * t212)),
                     )
-                        + t267))
+                        + t218))
             + (mul_add(
                     2.0,
-                    -t392,
-                    mul_add(p.a1_mount_x, -t357, mul_add(s_a1_q1, -t391, c_a1_q1 * t389)),
+                    -t295,
+                    mul_add(p.a1_mount_x, -t269, mul_add(s_a1_q1, -t294, c_a1_q1 * t292)),
                 )
-                    + t395);
-        let t397 = mul_add(
+                    + t298);
+        let t300 = mul_add(
             p.a2_mount_y,
-            -t258,
+            -t209,
             mul_add(
                 p.a2_mount_x,
-                -t259,
-                mul_add(p.a2_mount_y, -t229, mul_add(c_a2_q1, t263, s_a2_q1 * t261)),
+                -t210,
+                mul_add(p.a2_mount_y, -t189, mul_add(c_a2_q1, t214, s_a2_q1 * t212)),
             ),
         )
             + mul_add(
                 p.a1_mount_y,
-                -t386,
+                -t289,
                 mul_add(
                     p.a1_mount_x,
-                    -t387,
-                    mul_add(p.a1_mount_y, -t357, mul_add(c_a1_q1, t391, s_a1_q1 * t389)),
+                    -t290,
+                    mul_add(p.a1_mount_y, -t269, mul_add(c_a1_q1, t294, s_a1_q1 * t292)),
                 ),
             );
-        let t398 = mul_add(
+        let t301 = mul_add(
             p.a2_mount_z,
-            -t258,
+            -t209,
             mul_add(
                 p.a2_mount_x,
-                -t256,
-                mul_add(p.a2_mount_z, -t229, mul_add(s_a2_q1, -t255, c_a2_q1 * t253)),
+                -t207,
+                mul_add(p.a2_mount_z, -t189, mul_add(s_a2_q1, -t206, c_a2_q1 * t204)),
             ),
         )
             + mul_add(
                 p.a1_mount_z,
-                -t386,
+                -t289,
                 mul_add(
                     p.a1_mount_x,
-                    -t384,
-                    mul_add(p.a1_mount_z, -t357, mul_add(s_a1_q1, -t383, c_a1_q1 * t381)),
+                    -t287,
+                    mul_add(p.a1_mount_z, -t269, mul_add(s_a1_q1, -t286, c_a1_q1 * t284)),
                 ),
             );
-        let t399 = (p.platform_inertia_yy
+        let t302 = (p.platform_inertia_yy
                 + (mul_add(
                         2.0,
-                        -t265,
+                        -t216,
                         mul_add(
                             p.a2_mount_y,
-                            -t230,
+                            -t190,
                             mul_add(
                                 c_a2_q1,
-                                mul_add(c_a2_q1, t254, t260),
-                                s_a2_q1 * mul_add(s_a2_q1, t252, t262),
+                                mul_add(c_a2_q1, t205, -t211),
+                                s_a2_q1 * mul_add(s_a2_q1, t203, -t213),
                             ),
                         ),
                     )
-                        + t267))
+                        + t218))
             + (mul_add(
                     2.0,
-                    -t393,
+                    -t296,
                     mul_add(
                         p.a1_mount_y,
-                        -t358,
+                        -t270,
                         mul_add(
                             c_a1_q1,
-                            mul_add(c_a1_q1, t382, t388),
-                            s_a1_q1 * mul_add(s_a1_q1, t380, t390),
+                            mul_add(c_a1_q1, t285, -t291),
+                            s_a1_q1 * mul_add(s_a1_q1, t283, -t293),
                         ),
                     ),
                 )
-                    + t395);
-        let t400 = mul_add(
+                    + t298);
+        let t303 = mul_add(
             p.a2_mount_z,
-            -t259,
+            -t210,
             mul_add(
                 p.a2_mount_y,
-                -t256,
-                mul_add(p.a2_mount_z, -t230, mul_add(c_a2_q1, t255, s_a2_q1 * t253)),
+                -t207,
+                mul_add(p.a2_mount_z, -t190, mul_add(c_a2_q1, t206, s_a2_q1 * t204)),
             ),
         )
             + mul_add(
                 p.a1_mount_z,
-                -t387,
+                -t290,
                 mul_add(
                     p.a1_mount_y,
-                    -t384,
-                    mul_add(p.a1_mount_z, -t358, mul_add(c_a1_q1, t383, s_a1_q1 * t381)),
+                    -t287,
+                    mul_add(p.a1_mount_z, -t270, mul_add(c_a1_q1, t286, s_a1_q1 * t284)),
                 ),
             );
-        let t401 = (p.platform_inertia_zz + (mul_add(2.0, -t266, mul_add(t228, -t65, t257)) + t267))
-            + (mul_add(2.0, -t394, mul_add(t356, -t13, t385)) + t395);
-        let t402 = (t258 + t229) + (t386 + t357);
-        let t403 = (t259 + t230) + (t387 + t358);
-        let t404 = mul_add(p.a2_mount_z, t228, t256) + mul_add(p.a1_mount_z, t356, t384);
-        let t405 = mul_add(s_pitch, t404, c_pitch * t402);
-        let t406 = mul_add(s_pitch, -t402, c_pitch * t404);
-        let t407 = s_pitch * t398;
-        let t408 = mul_add(c_pitch, t396, t407);
-        let t409 = mul_add(s_pitch, t400, c_pitch * t397);
-        let t410 = c_pitch * t398;
-        let t411 = mul_add(s_pitch, t401, t410);
-        let t412 = mul_add(s_pitch, -t397, c_pitch * t400);
-        let t413 = mul_add(s_pitch, t411, c_pitch * t408);
-        let t414 = mul_add(s_pitch, -t408, c_pitch * t411);
-        let t415 = mul_add(
+        let t304 = (p.platform_inertia_zz + (mul_add(2.0, -t217, mul_add(t188, -t63, t208)) + t218))
+            + (mul_add(2.0, -t297, mul_add(t268, -t13, t288)) + t298);
+        let t305 = (t209 + t189) + (t289 + t269);
+        let t306 = (t210 + t190) + (t290 + t270);
+        let t307 = mul_add(p.a2_mount_z, t188, t207) + mul_add(p.a1_mount_z, t268, t287);
+        let t308 = mul_add(s_pitch, t307, c_pitch * t305);
+        let t309 = mul_add(s_pitch, -t305, c_pitch * t307);
+        let t310 = s_pitch * t301;
+        let t311 = mul_add(c_pitch, t299, t310);
+        let t312 = mul_add(s_pitch, t303, c_pitch * t300);
+        let t313 = c_pitch * t301;
+        let t314 = mul_add(s_pitch, t304, t313);
+        let t315 = mul_add(s_pitch, -t300, c_pitch * t303);
+        let t316 = mul_add(s_pitch, t314, c_pitch * t311);
+        let t317 = mul_add(s_pitch, -t311, c_pitch * t314);
+        let t318 = mul_add(
             s_pitch,
-            -mul_add(s_pitch, -t396, t410),
-            c_pitch * mul_add(c_pitch, t401, -t407),
+            -mul_add(s_pitch, -t299, t313),
+            c_pitch * mul_add(c_pitch, t304, -t310),
         );
-        let t416 = mul_add(s_roll, -t406, c_roll * t403);
-        let t417 = s_roll * t403;
-        let t418 = mul_add(c_roll, t406, t417);
-        let t419 = c_yaw * t418;
-        let t420 = s_yaw * t418;
-        let t421 = s_roll * t412;
-        let t422 = c_roll * t412;
-        let t423 = mul_add(c_roll, t414, s_roll * t409);
-        let t424 = s_roll * t399;
-        let t425 = mul_add(
+        let t319 = mul_add(s_roll, -t309, c_roll * t306);
+        let t320 = s_roll * t306;
+        let t321 = mul_add(c_roll, t309, t320);
+        let t322 = c_yaw * t321;
+        let t323 = s_yaw * t321;
+        let t324 = s_roll * t315;
+        let t325 = c_roll * t315;
+        let t326 = mul_add(c_roll, t317, s_roll * t312);
+        let t327 = s_roll * t302;
+        let t328 = mul_add(
             c_roll,
-            mul_add(s_roll, -t415, t422),
-            s_roll * mul_add(c_roll, t399, -t421),
+            mul_add(s_roll, -t318, t325),
+            s_roll * mul_add(c_roll, t302, -t324),
         );
-        let t426 = c_yaw * t405;
-        let t427 = mul_add(s_yaw, -t416, t426);
-        let t428 = s_yaw * t405;
-        let t429 = mul_add(c_yaw, t416, t428);
-        let t430 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
-        let t431 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
-        let t432 = x + t430;
-        let t433 = y + t431;
-        let t434 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
-        let t435 = mul_add(c_a1_q1, -t3, -t9 * s_a1_q1);
-        let t436 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
-        let t437 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
-        let t438 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q2,
-            t435,
-            mul_add(t10, s_a1_q2, c_a1_q2 * t434),
+        let t329 = c_yaw * t308;
+        let t330 = mul_add(s_yaw, -t319, t329);
+        let t331 = s_yaw * t308;
+        let t332 = mul_add(c_yaw, t319, t331);
+        let t333 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
+        let t334 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
+        let t335 = x + t333;
+        let t336 = y + t334;
+        let t337 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
+        let t338 = mul_add(c_a1_q1, -t3, -t9 * s_a1_q1);
+        let t339 = a1_q2_dot * t338;
+        let t340 = a1_q3_dot * t338;
+        let t341 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
+        let t342 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
+        let t343 = a1_q2_dot * t342;
+        let t344 = a1_q3_dot * t342;
+        let t345 = mul_add(t10, s_a1_q2, c_a1_q2 * t337);
+        let t346 = p.a1_q3_origin_x * t345;
+        let t347 = mul_add(s_a1_q2, -t337, t10 * c_a1_q2);
+        let t348 = mul_add(t12, s_a1_q2, c_a1_q2 * t341);
+        let t349 = p.a1_q3_origin_x * t348;
+        let t350 = mul_add(s_a1_q2, -t341, t12 * c_a1_q2);
+        let t351 = t335 + t21;
+        let t352 = t336 + t22;
+        let t353 = mul_add(s_a1_q3, t347, c_a1_q3 * t345);
+        let t354 = mul_add(s_a1_q3, -t345, c_a1_q3 * t347);
+        let t355 = p.a1_q4_com_z * t354;
+        let t356 = p.a1_q5_origin_z * t354;
+        let t357 = a1_q4_dot * t354;
+        let t358 = mul_add(s_a1_q3, t350, c_a1_q3 * t348);
+        let t359 = mul_add(s_a1_q3, -t348, c_a1_q3 * t350);
+        let t360 = p.a1_q4_com_z * t359;
+        let t361 = p.a1_q5_origin_z * t359;
+        let t362 = a1_q4_dot * t359;
+        let t363 = t351 + t346;
+        let t364 = t352 + t349;
+        let t365 = mul_add(s_a1_q4, t338, c_a1_q4 * t353);
+        let t366 = mul_add(s_a1_q4, -t353, c_a1_q4 * t338);
+        let t367 = a1_q5_dot * t366;
+        let t368 = mul_add(s_a1_q4, t342, c_a1_q4 * t358);
+        let t369 = mul_add(s_a1_q4, -t358, c_a1_q4 * t342);
+        let t370 = a1_q5_dot * t369;
+        let t371 = mul_add(p.a1_q4_origin_z, -t338, p.a1_q4_origin_x * t353);
+        let t372 = mul_add(p.a1_q4_origin_z, -t342, p.a1_q4_origin_x * t358);
+        let t373 = t363 + t371;
+        let t374 = t364 + t372;
+        let t375 = mul_add(s_a1_q5, t354, c_a1_q5 * t365);
+        let t376 = mul_add(s_a1_q5, -t365, c_a1_q5 * t354);
+        momentum_jacobian[0][11] = t130 * t376;
+        let t377 = p.a1_q6_com_z * t376;
+        let t378 = p.object_com_z * t376;
+        let t379 = a1_q6_dot * t376;
+        let t380 = mul_add(s_a1_q5, t359, c_a1_q5 * t368);
+        let t381 = mul_add(s_a1_q5, -t368, c_a1_q5 * t359);
+        momentum_jacobian[1][11] = t130 * t381;
+        let t382 = p.a1_q6_com_z * t381;
+        let t383 = p.object_com_z * t381;
+        let t384 = a1_q6_dot * t381;
+        let t385 = t373 + t356;
+        let t386 = t374 + t361;
+        let t387 = mul_add(s_a1_q6, t366, c_a1_q6 * t375);
+        let t388 = mul_add(s_a1_q6, -t375, c_a1_q6 * t366);
+        let t389 = mul_add(s_a1_q6, t369, c_a1_q6 * t380);
+        let t390 = mul_add(s_a1_q6, -t380, c_a1_q6 * t369);
+        let t391 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
+        let t392 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
+        let t393 = x + t391;
+        let t394 = y + t392;
+        let t395 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
+        let t396 = mul_add(c_a2_q1, -t3, -t9 * s_a2_q1);
+        let t397 = a2_q2_dot * t396;
+        let t398 = a2_q3_dot * t396;
+        let t399 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
+        let t400 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
+        let t401 = a2_q2_dot * t400;
+        let t402 = a2_q3_dot * t400;
+        let t403 = mul_add(t10, s_a2_q2, c_a2_q2 * t395);
+        let t404 = p.a2_q3_origin_x * t403;
+        let t405 = mul_add(s_a2_q2, -t395, t10 * c_a2_q2);
+        let t406 = mul_add(t12, s_a2_q2, c_a2_q2 * t399);
+        let t407 = p.a2_q3_origin_x * t406;
+        let t408 = mul_add(s_a2_q2, -t399, t12 * c_a2_q2);
+        let t409 = t393 + t71;
+        let t410 = t394 + t72;
+        let t411 = mul_add(s_a2_q3, t405, c_a2_q3 * t403);
+        let t412 = mul_add(s_a2_q3, -t403, c_a2_q3 * t405);
+        let t413 = p.a2_q4_com_z * t412;
+        let t414 = p.a2_q5_origin_z * t412;
+        let t415 = a2_q4_dot * t412;
+        let t416 = mul_add(s_a2_q3, t408, c_a2_q3 * t406);
+        let t417 = mul_add(s_a2_q3, -t406, c_a2_q3 * t408);
+        let t418 = p.a2_q4_com_z * t417;
+        let t419 = p.a2_q5_origin_z * t417;
+        let t420 = a2_q4_dot * t417;
+        let t421 = t409 + t404;
+        let t422 = t410 + t407;
+        let t423 = mul_add(s_a2_q4, t396, c_a2_q4 * t411);
+        let t424 = mul_add(s_a2_q4, -t411, c_a2_q4 * t396);
+        let t425 = a2_q5_dot * t424;
+        let t426 = mul_add(s_a2_q4, t400, c_a2_q4 * t416);
+        let t427 = mul_add(s_a2_q4, -t416, c_a2_q4 * t400);
+        let t428 = a2_q5_dot * t427;
+        let t429 = mul_add(p.a2_q4_origin_z, -t396, p.a2_q4_origin_x * t411);
+        let t430 = mul_add(p.a2_q4_origin_z, -t400, p.a2_q4_origin_x * t416);
+        let t431 = t421 + t429;
+        let t432 = t422 + t430;
+        let t433 = mul_add(s_a2_q5, t412, c_a2_q5 * t423);
+        let t434 = mul_add(s_a2_q5, -t423, c_a2_q5 * t412);
+        let t435 = p.a2_q6_com_z * t434;
+        let t436 = a2_q6_dot * t434;
+        let t437 = p.a2_q6_inertia_zz * t434;
+        let t438 = mul_add(s_a2_q5, t417, c_a2_q5 * t426);
+        let t439 = mul_add(s_a2_q5, -t426, c_a2_q5 * t417);
+        let t440 = p.a2_q6_com_z * t439;
+        let t441 = a2_q6_dot * t439;
+        let t442 = p.a2_q6_inertia_zz * t439;
+        let t443 = t431 + t414;
+        let t444 = t432 + t419;
+        let t445 = mul_add(s_a2_q6, t424, c_a2_q6 * t433);
+        let t446 = mul_add(s_a2_q6, -t433, c_a2_q6 * t424);
+        let t447 = mul_add(s_a2_q6, t427, c_a2_q6 * t438);
+        let t448 = mul_add(s_a2_q6, -t438, c_a2_q6 * t427);
+        let t449 = pitch_dot * t2;
+        let t450 = pitch_dot * t3;
+        let t451 = mul_add(t450, t1, t449 * t0);
+        let t452 = t0 - t450;
+        let t453 = t1 + t449;
+        let t454 = mul_add(s_roll, pitch_dot, yaw_dot);
+        let t455 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t449, t5 * t6));
+        let t456 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t450, -t4 * t6));
+        let t457 = mul_add(t334, -t454, t14 * t453);
+        let t458 = mul_add(t14, -t452, t333 * t454);
+        let t459 = mul_add(t333, -t453, t334 * t452);
+        let t460 = a1_q1_dot * t7;
+        let t461 = t452 + t16;
+        let t462 = t453 + t17;
+        let t463 = t454 + t460;
+        let t464 = t455 + mul_add(t454, -t17, t453 * t460);
+        let t465 = t456 + mul_add(t452, -t460, t454 * t16);
+        let t466 = t451 + mul_add(t453, -t16, t452 * t17);
+        let t467 = mul_add(t463, -t22, t25 * t462);
+        let t468 = mul_add(t25, -t461, t463 * t21);
+        let t469 = mul_add(t462, -t21, t461 * t22);
+        let t470 = (mul_add(t334, -t451, t14 * t456) + mul_add(t454, -t458, t453 * t459))
+            + (mul_add(t466, -t22, t25 * t465) + mul_add(t463, -t468, t462 * t469));
+        let t471 = (mul_add(t14, -t455, t333 * t451) + mul_add(t452, -t459, t454 * t457))
+            + (mul_add(t25, -t464, t466 * t21) + mul_add(t461, -t469, t463 * t467));
+        let t472 = (mul_add(t333, -t456, t334 * t455) + mul_add(t453, -t457, t452 * t458))
+            + (mul_add(t465, -t21, t464 * t22) + mul_add(t462, -t467, t461 * t468));
+        let t473 = t461 - t339;
+        let t474 = t462 - t343;
+        let t475 = t463 - t20;
+        let t476 = t464 + mul_add(t463, t343, -t462 * t20);
+        let t477 = t465 + mul_add(t461, t20, -t463 * t339);
+        let t478 = t466 + mul_add(t462, t339, -t461 * t343);
+        let t479 = mul_add(t475, -t349, t474 * t31);
+        let t480 = mul_add(t473, -t31, t475 * t346);
+        let t481 = mul_add(t474, -t346, t473 * t349);
+        let t482 = t470 + (mul_add(t478, -t349, t477 * t31) + mul_add(t475, -t480, t474 * t481));
+        let t483 = t471 + (mul_add(t476, -t31, t478 * t346) + mul_add(t473, -t481, t475 * t479));
+        let t484 = t472 + (mul_add(t477, -t346, t476 * t349) + mul_add(t474, -t479, t473 * t480));
+        let t485 = t473 - t340;
+        let t486 = t474 - t344;
+        let t487 = t475 - t30;
+        let t488 = t476 + mul_add(t475, t344, -t474 * t30);
+        let t489 = t477 + mul_add(t473, t30, -t475 * t340);
+        let t490 = t478 + mul_add(t474, t340, -t473 * t344);
+        let t491 = mul_add(t372, -t487, t42 * t486);
+        let t492 = mul_add(t42, -t485, t371 * t487);
+        let t493 = mul_add(t371, -t486, t372 * t485);
+        let t494 = t482 + (mul_add(t372, -t490, t42 * t489) + mul_add(t487, -t492, t486 * t493));
+        let t495 = t483 + (mul_add(t42, -t488, t371 * t490) + mul_add(t485, -t493, t487 * t491));
+        let t496 = t484 + (mul_add(t371, -t489, t372 * t488) + mul_add(t486, -t491, t485 * t492));
+        let t497 = t485 + t357;
+        let t498 = t486 + t362;
+        let t499 = t487 + t38;
+        let t500 = t488 + mul_add(t487, -t362, t486 * t38);
+        let t501 = t489 + mul_add(t485, -t38, t487 * t357);
+        let t502 = t490 + mul_add(t486, -t357, t485 * t362);
+        let t503 = mul_add(t499, -t361, t498 * t47);
+        let t504 = mul_add(t497, -t47, t499 * t356);
+        let t505 = mul_add(t498, -t356, t497 * t361);
+        let t506 = t494 + (mul_add(t502, -t361, t501 * t47) + mul_add(t499, -t504, t498 * t505));
+        let t507 = t495 + (mul_add(t500, -t47, t502 * t356) + mul_add(t497, -t505, t499 * t503));
+        let t508 = t496 + (mul_add(t501, -t356, t500 * t361) + mul_add(t498, -t503, t497 * t504));
+        let t509 = t497 - t367;
+        let t510 = t498 - t370;
+        let t511 = t499 - t46;
+        let t512 = t500 + mul_add(t499, t370, -t498 * t46);
+        let t513 = t501 + mul_add(t497, t46, -t499 * t367);
+        let t514 = t502 + mul_add(t498, t367, -t497 * t370);
+        let t515 = t509 + t379;
+        let t516 = t510 + t384;
+        let t517 = t511 + t55;
+        let t518 = t512 + mul_add(t511, -t384, t510 * t55);
+        let t519 = t513 + mul_add(t509, -t55, t511 * t379);
+        let t520 = t514 + mul_add(t510, -t379, t509 * t384);
+        let t521 = mul_add(t392, -t454, t64 * t453);
+        let t522 = mul_add(t64, -t452, t391 * t454);
+        let t523 = mul_add(t391, -t453, t392 * t452);
+        let t524 = a2_q1_dot * t7;
+        let t525 = t452 + t66;
+        let t526 = t453 + t67;
+        let t527 = t454 + t524;
+        let t528 = t455 + mul_add(t454, -t67, t453 * t524);
+        let t529 = t456 + mul_add(t452, -t524, t454 * t66);
+        let t530 = t451 + mul_add(t453, -t66, t452 * t67);
+        let t531 = mul_add(t527, -t72, t75 * t526);
+        let t532 = mul_add(t75, -t525, t527 * t71);
+        let t533 = mul_add(t526, -t71, t525 * t72);
+        let t534 = (mul_add(t392, -t451, t64 * t456) + mul_add(t454, -t522, t453 * t523))
+            + (mul_add(t530, -t72, t75 * t529) + mul_add(t527, -t532, t526 * t533));
+        let t535 = (mul_add(t64, -t455, t391 * t451) + mul_add(t452, -t523, t454 * t521))
+            + (mul_add(t75, -t528, t530 * t71) + mul_add(t525, -t533, t527 * t531));
+        let t536 = (mul_add(t391, -t456, t392 * t455) + mul_add(t453, -t521, t452 * t522))
+            + (mul_add(t529, -t71, t528 * t72) + mul_add(t526, -t531, t525 * t532));
+        let t537 = t525 - t397;
+        let t538 = t526 - t401;
+        let t539 = t527 - t70;
+        let t540 = t528 + mul_add(t527, t401, -t526 * t70);
+        let t541 = t529 + mul_add(t525, t70, -t527 * t397);
+        let t542 = t530 + mul_add(t526, t397, -t525 * t401);
+        let t543 = mul_add(t539, -t407, t538 * t81);
+        let t544 = mul_add(t537, -t81, t539 * t404);
+        let t545 = mul_add(t538, -t404, t537 * t407);
+        let t546 = t534 + (mul_add(t542, -t407, t541 * t81) + mul_add(t539, -t544, t538 * t545));
+        let t547 = t535 + (mul_add(t540, -t81, t542 * t404) + mul_add(t537, -t545, t539 * t543));
+        let t548 = t536 + (mul_add(t541, -t404, t540 * t407) + mul_add(t538, -t543, t537 * t544));
+        let t549 = t537 - t398;
+        let t550 = t538 - t402;
+        let t551 = t539 - t80;
+        let t552 = t540 + mul_add(t539, t402, -t538 * t80);
+        let t553 = t541 + mul_add(t537, t80, -t539 * t398);
+        let t554 = t542 + mul_add(t538, t398, -t537 * t402);
+        let t555 = mul_add(t430, -t551, t91 * t550);
+        let t556 = mul_add(t91, -t549, t429 * t551);
+        let t557 = mul_add(t429, -t550, t430 * t549);
+        let t558 = t546 + (mul_add(t430, -t554, t91 * t553) + mul_add(t551, -t556, t550 * t557));
+        let t559 = t547 + (mul_add(t91, -t552, t429 * t554) + mul_add(t549, -t557, t551 * t555));
+        let t560 = t548 + (mul_add(t429, -t553, t430 * t552) + mul_add(t550, -t555, t549 * t556));
+        let t561 = t549 + t415;
+        let t562 = t550 + t420;
+        let t563 = t551 + t87;
+        let t564 = t552 + mul_add(t551, -t420, t550 * t87);
+        let t565 = t553 + mul_add(t549, -t87, t551 * t415);
+        let t566 = t554 + mul_add(t550, -t415, t549 * t420);
+        let t567 = mul_add(t563, -t419, t562 * t97);
+        let t568 = mul_add(t561, -t97, t563 * t414);
+        let t569 = mul_add(t562, -t414, t561 * t419);
+        let t570 = t558 + (mul_add(t566, -t419, t565 * t97) + mul_add(t563, -t568, t562 * t569));
+        let t571 = t559 + (mul_add(t564, -t97, t566 * t414) + mul_add(t561, -t569, t563 * t567));
+        let t572 = t560 + (mul_add(t565, -t414, t564 * t419) + mul_add(t562, -t567, t561 * t568));
+        let t573 = t561 - t425;
+        let t574 = t562 - t428;
+        let t575 = t563 - t96;
+        let t576 = t564 + mul_add(t563, t428, -t562 * t96);
+        let t577 = t565 + mul_add(t561, t96, -t563 * t425);
+        let t578 = t566 + mul_add(t562, t425, -t561 * t428);
+        let t579 = t573 + t436;
+        let t580 = t574 + t441;
+        let t581 = t575 + t104;
+        let t582 = t576 + mul_add(t575, -t441, t574 * t104);
+        let t583 = t577 + mul_add(t573, -t104, t575 * t436);
+        let t584 = t578 + mul_add(t574, -t436, t573 * t441);
+        let t585 = mul_add(
+            p.a1_q2_com_z,
+            -t338,
+            mul_add(p.a1_q2_com_y, t347, p.a1_q2_com_x * t345),
         );
-        let t439 = p.a1_q3_origin_x * t438;
-        let t440 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q2,
-            t435,
-            mul_add(s_a1_q2, -t434, t10 * c_a1_q2),
+        let t586 = mul_add(
+            p.a1_q2_com_z,
+            -t342,
+            mul_add(p.a1_q2_com_y, t350, p.a1_q2_com_x * t348),
         );
-        let t441 = 0.00000000000000006123233995736766 * t10;
-        let t442 = t441 - t435;
-        let t443 = a1_q2_dot * t442;
-        let t444 = a1_q3_dot * t442;
-        let t445 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q2,
-            t437,
-            mul_add(t12, s_a1_q2, c_a1_q2 * t436),
+        let t587 = mul_add(t19, -p.a1_q2_com_z, mul_add(t24, p.a1_q2_com_y, t23 * p.a1_q2_com_x));
+        let t588 = t351 + t585;
+        let t589 = t352 + t586;
+        let t590 = t26 + t587;
+        let t591 = mul_add(t475, -t586, t474 * t587);
+        let t592 = mul_add(t473, -t587, t475 * t585);
+        let t593 = mul_add(t474, -t585, t473 * t586);
+        let t594 = t470 + (mul_add(t478, -t586, t477 * t587) + mul_add(t475, -t592, t474 * t593));
+        let t595 = t471 + (mul_add(t476, -t587, t478 * t585) + mul_add(t473, -t593, t475 * t591));
+        let t596 = t472 + (mul_add(t477, -t585, t476 * t586) + mul_add(t474, -t591, t473 * t592));
+        let t597 = mul_add(p.a1_q3_com_z, -t338, p.a1_q3_com_y * t354);
+        let t598 = mul_add(p.a1_q3_com_z, -t342, p.a1_q3_com_y * t359);
+        let t599 = mul_add(t19, -p.a1_q3_com_z, t33 * p.a1_q3_com_y);
+        let t600 = t363 + t597;
+        let t601 = t364 + t598;
+        let t602 = t34 + t599;
+        let t603 = p.a1_q3_mass * t600;
+        let t604 = mul_add(p.a1_q2_mass, t588, t603);
+        let t605 = p.a1_q3_mass * t601;
+        let t606 = mul_add(p.a1_q2_mass, t589, t605);
+        let t607 = p.a1_q3_mass * t602;
+        let t608 = mul_add(p.a1_q2_mass, t590, t607);
+        let t609 = mul_add(t487, -t598, t486 * t599);
+        let t610 = mul_add(t485, -t599, t487 * t597);
+        let t611 = mul_add(t486, -t597, t485 * t598);
+        let t612 = t482 + (mul_add(t490, -t598, t489 * t599) + mul_add(t487, -t610, t486 * t611));
+        let t613 = t483 + (mul_add(t488, -t599, t490 * t597) + mul_add(t485, -t611, t487 * t609));
+        let t614 = t484 + (mul_add(t489, -t597, t488 * t598) + mul_add(t486, -t609, t485 * t610));
+        let t615 = t373 + t355;
+        let t616 = t374 + t360;
+        let t617 = t43 + t44;
+        let t618 = mul_add(t499, -t360, t498 * t44);
+        let t619 = mul_add(t497, -t44, t499 * t355);
+        let t620 = mul_add(t498, -t355, t497 * t360);
+        let t621 = t494 + (mul_add(t502, -t360, t501 * t44) + mul_add(t499, -t619, t498 * t620));
+        let t622 = t495 + (mul_add(t500, -t44, t502 * t355) + mul_add(t497, -t620, t499 * t618));
+        let t623 = t496 + (mul_add(t501, -t355, t500 * t360) + mul_add(t498, -t618, t497 * t619));
+        let t624 = p.a1_q5_mass * t385;
+        let t625 = mul_add(p.a1_q4_mass, t615, t624);
+        let t626 = p.a1_q5_mass * t386;
+        let t627 = mul_add(p.a1_q4_mass, t616, t626);
+        let t628 = t53 * p.a1_q5_mass;
+        let t629 = mul_add(p.a1_q4_mass, t617, t628);
+        let t630 = t385 + t377;
+        let t631 = t386 + t382;
+        let t632 = t53 + t61;
+        let t633 = mul_add(t517, -t382, t516 * t61);
+        let t634 = mul_add(t515, -t61, t517 * t377);
+        let t635 = mul_add(t516, -t377, t515 * t382);
+        let t636 = t506 + (mul_add(t520, -t382, t519 * t61) + mul_add(t517, -t634, t516 * t635));
+        let t637 = t507 + (mul_add(t518, -t61, t520 * t377) + mul_add(t515, -t635, t517 * t633));
+        let t638 = t508 + (mul_add(t519, -t377, t518 * t382) + mul_add(t516, -t633, t515 * t634));
+        let t639 = mul_add(
+            p.a2_q2_com_z,
+            -t396,
+            mul_add(p.a2_q2_com_y, t405, p.a2_q2_com_x * t403),
         );
-        let t446 = p.a1_q3_origin_x * t445;
-        let t447 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q2,
-            t437,
-            mul_add(s_a1_q2, -t436, t12 * c_a1_q2),
+        let t640 = mul_add(
+            p.a2_q2_com_z,
+            -t400,
+            mul_add(p.a2_q2_com_y, t408, p.a2_q2_com_x * t406),
         );
-        let t448 = 0.00000000000000006123233995736766 * t12;
-        let t449 = t448 - t437;
-        let t450 = a1_q2_dot * t449;
-        let t451 = a1_q3_dot * t449;
-        let t452 = t432 + t20;
-        let t453 = t433 + t21;
-        let t454 = mul_add(s_a1_q3, t440, c_a1_q3 * t438);
-        let t455 = mul_add(s_a1_q3, -t438, c_a1_q3 * t440);
-        let t456 = mul_add(s_a1_q3, t447, c_a1_q3 * t445);
-        let t457 = mul_add(s_a1_q3, -t445, c_a1_q3 * t447);
-        let t458 = t452 + t439;
-        let t459 = t453 + t446;
-        let t460 = mul_add(
-            s_a1_q4,
-            -t442,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t455, c_a1_q4 * t454),
-        );
-        let t461 = mul_add(
-            c_a1_q4,
-            -t442,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t455, -s_a1_q4 * t454),
-        );
-        let t462 = mul_add(0.00000000000000006123233995736766, t442, t455);
-        let t463 = p.a1_q4_com_z * t462;
-        let t464 = p.a1_q5_origin_z * t462;
-        let t465 = a1_q4_dot * t462;
-        let t466 = mul_add(
-            s_a1_q4,
-            -t449,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t457, c_a1_q4 * t456),
-        );
-        let t467 = mul_add(
-            c_a1_q4,
-            -t449,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t457, -s_a1_q4 * t456),
-        );
-        let t468 = mul_add(0.00000000000000006123233995736766, t449, t457);
-        let t469 = p.a1_q4_com_z * t468;
-        let t470 = p.a1_q5_origin_z * t468;
-        let t471 = a1_q4_dot * t468;
-        let t472 = mul_add(p.a1_q4_origin_z, t442, p.a1_q4_origin_x * t454);
-        let t473 = mul_add(p.a1_q4_origin_z, t449, p.a1_q4_origin_x * t456);
-        let t474 = t458 + t472;
-        let t475 = t459 + t473;
-        let t476 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q5,
-            t461,
-            mul_add(s_a1_q5, t462, c_a1_q5 * t460),
-        );
-        let t477 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t461,
-            mul_add(s_a1_q5, -t460, c_a1_q5 * t462),
-        );
-        let t478 = mul_add(0.00000000000000006123233995736766, t462, -t461);
-        let t479 = a1_q5_dot * t478;
-        let t480 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q5,
-            t467,
-            mul_add(s_a1_q5, t468, c_a1_q5 * t466),
-        );
-        let t481 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t467,
-            mul_add(s_a1_q5, -t466, c_a1_q5 * t468),
-        );
-        let t482 = mul_add(0.00000000000000006123233995736766, t468, -t467);
-        let t483 = a1_q5_dot * t482;
-        let t484 = t474 + t464;
-        let t485 = t475 + t470;
-        let t486 = mul_add(
-            s_a1_q6,
-            -t478,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t477, c_a1_q6 * t476),
-        );
-        let t487 = mul_add(
-            c_a1_q6,
-            -t478,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t477, -s_a1_q6 * t476),
-        );
-        let t488 = mul_add(0.00000000000000006123233995736766, t478, t477);
-        momentum_jacobian[0][11] = t133 * t488;
-        let t489 = p.a1_q6_com_z * t488;
-        let t490 = p.object_com_z * t488;
-        let t491 = a1_q6_dot * t488;
-        let t492 = mul_add(
-            s_a1_q6,
-            -t482,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t481, c_a1_q6 * t480),
-        );
-        let t493 = mul_add(
-            c_a1_q6,
-            -t482,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t481, -s_a1_q6 * t480),
-        );
-        let t494 = mul_add(0.00000000000000006123233995736766, t482, t481);
-        momentum_jacobian[1][11] = t133 * t494;
-        let t495 = p.a1_q6_com_z * t494;
-        let t496 = p.object_com_z * t494;
-        let t497 = a1_q6_dot * t494;
-        let t498 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
-        let t499 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
-        let t500 = x + t498;
-        let t501 = y + t499;
-        let t502 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
-        let t503 = mul_add(c_a2_q1, -t3, -t9 * s_a2_q1);
-        let t504 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
-        let t505 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
-        let t506 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q2,
-            t503,
-            mul_add(t10, s_a2_q2, c_a2_q2 * t502),
-        );
-        let t507 = p.a2_q3_origin_x * t506;
-        let t508 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q2,
-            t503,
-            mul_add(s_a2_q2, -t502, t10 * c_a2_q2),
-        );
-        let t509 = t441 - t503;
-        let t510 = a2_q2_dot * t509;
-        let t511 = a2_q3_dot * t509;
-        let t512 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q2,
-            t505,
-            mul_add(t12, s_a2_q2, c_a2_q2 * t504),
-        );
-        let t513 = p.a2_q3_origin_x * t512;
-        let t514 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q2,
-            t505,
-            mul_add(s_a2_q2, -t504, t12 * c_a2_q2),
-        );
-        let t515 = t448 - t505;
-        let t516 = a2_q2_dot * t515;
-        let t517 = a2_q3_dot * t515;
-        let t518 = t500 + t72;
-        let t519 = t501 + t73;
-        let t520 = mul_add(s_a2_q3, t508, c_a2_q3 * t506);
-        let t521 = mul_add(s_a2_q3, -t506, c_a2_q3 * t508);
-        let t522 = mul_add(s_a2_q3, t514, c_a2_q3 * t512);
-        let t523 = mul_add(s_a2_q3, -t512, c_a2_q3 * t514);
-        let t524 = t518 + t507;
-        let t525 = t519 + t513;
-        let t526 = mul_add(
-            s_a2_q4,
-            -t509,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t521, c_a2_q4 * t520),
-        );
-        let t527 = mul_add(
-            c_a2_q4,
-            -t509,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t521, -s_a2_q4 * t520),
-        );
-        let t528 = mul_add(0.00000000000000006123233995736766, t509, t521);
-        let t529 = p.a2_q4_com_z * t528;
-        let t530 = p.a2_q5_origin_z * t528;
-        let t531 = a2_q4_dot * t528;
-        let t532 = mul_add(
-            s_a2_q4,
-            -t515,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t523, c_a2_q4 * t522),
-        );
-        let t533 = mul_add(
-            c_a2_q4,
-            -t515,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t523, -s_a2_q4 * t522),
-        );
-        let t534 = mul_add(0.00000000000000006123233995736766, t515, t523);
-        let t535 = p.a2_q4_com_z * t534;
-        let t536 = p.a2_q5_origin_z * t534;
-        let t537 = a2_q4_dot * t534;
-        let t538 = mul_add(p.a2_q4_origin_z, t509, p.a2_q4_origin_x * t520);
-        let t539 = mul_add(p.a2_q4_origin_z, t515, p.a2_q4_origin_x * t522);
-        let t540 = t524 + t538;
-        let t541 = t525 + t539;
-        let t542 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q5,
-            t527,
-            mul_add(s_a2_q5, t528, c_a2_q5 * t526),
-        );
-        let t543 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t527,
-            mul_add(s_a2_q5, -t526, c_a2_q5 * t528),
-        );
-        let t544 = mul_add(0.00000000000000006123233995736766, t528, -t527);
-        let t545 = a2_q5_dot * t544;
-        let t546 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q5,
-            t533,
-            mul_add(s_a2_q5, t534, c_a2_q5 * t532),
-        );
-        let t547 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t533,
-            mul_add(s_a2_q5, -t532, c_a2_q5 * t534),
-        );
-        let t548 = mul_add(0.00000000000000006123233995736766, t534, -t533);
-        let t549 = a2_q5_dot * t548;
-        let t550 = t540 + t530;
-        let t551 = t541 + t536;
-        let t552 = mul_add(
-            s_a2_q6,
-            -t544,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q6, t543, c_a2_q6 * t542),
-        );
-        let t553 = mul_add(
-            c_a2_q6,
-            -t544,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q6, t543, -s_a2_q6 * t542),
-        );
-        let t554 = mul_add(0.00000000000000006123233995736766, t544, t543);
-        let t555 = p.a2_q6_com_z * t554;
-        let t556 = a2_q6_dot * t554;
-        let t557 = p.a2_q6_inertia_zz * t554;
-        let t558 = mul_add(
-            s_a2_q6,
-            -t548,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q6, t547, c_a2_q6 * t546),
-        );
-        let t559 = mul_add(
-            c_a2_q6,
-            -t548,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q6, t547, -s_a2_q6 * t546),
-        );
-        let t560 = mul_add(0.00000000000000006123233995736766, t548, t547);
-        let t561 = p.a2_q6_com_z * t560;
-        let t562 = a2_q6_dot * t560;
-        let t563 = p.a2_q6_inertia_zz * t560;
-        let t564 = pitch_dot * t2;
-        let t565 = pitch_dot * t3;
-        let t566 = mul_add(t565, t1, t564 * t0);
-        let t567 = t0 - t565;
-        let t568 = t1 + t564;
-        let t569 = mul_add(s_roll, pitch_dot, yaw_dot);
-        let t570 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t564, t5 * t6));
-        let t571 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t565, -t4 * t6));
-        let t572 = mul_add(t431, -t569, t14 * t568);
-        let t573 = mul_add(t14, -t567, t430 * t569);
-        let t574 = mul_add(t430, -t568, t431 * t567);
-        let t575 = a1_q1_dot * t7;
-        let t576 = t567 + t16;
-        let t577 = t568 + t17;
-        let t578 = t569 + t575;
-        let t579 = t570 + mul_add(t569, -t17, t568 * t575);
-        let t580 = t571 + mul_add(t567, -t575, t569 * t16);
-        let t581 = t566 + mul_add(t568, -t16, t567 * t17);
-        let t582 = mul_add(t578, -t21, t27 * t577);
-        let t583 = mul_add(t27, -t576, t578 * t20);
-        let t584 = mul_add(t577, -t20, t576 * t21);
-        let t585 = (mul_add(t431, -t566, t14 * t571) + mul_add(t569, -t573, t568 * t574))
-            + (mul_add(t581, -t21, t27 * t580) + mul_add(t578, -t583, t577 * t584));
-        let t586 = (mul_add(t14, -t570, t430 * t566) + mul_add(t567, -t574, t569 * t572))
-            + (mul_add(t27, -t579, t581 * t20) + mul_add(t576, -t584, t578 * t582));
-        let t587 = (mul_add(t430, -t571, t431 * t570) + mul_add(t568, -t572, t567 * t573))
-            + (mul_add(t580, -t20, t579 * t21) + mul_add(t577, -t582, t576 * t583));
-        let t588 = t576 + t443;
-        let t589 = t577 + t450;
-        let t590 = t578 + t26;
-        let t591 = t579 + mul_add(t578, -t450, t577 * t26);
-        let t592 = t580 + mul_add(t576, -t26, t578 * t443);
-        let t593 = t581 + mul_add(t577, -t443, t576 * t450);
-        let t594 = mul_add(t590, -t446, t589 * t33);
-        let t595 = mul_add(t588, -t33, t590 * t439);
-        let t596 = mul_add(t589, -t439, t588 * t446);
-        let t597 = t585 + (mul_add(t593, -t446, t592 * t33) + mul_add(t590, -t595, t589 * t596));
-        let t598 = t586 + (mul_add(t591, -t33, t593 * t439) + mul_add(t588, -t596, t590 * t594));
-        let t599 = t587 + (mul_add(t592, -t439, t591 * t446) + mul_add(t589, -t594, t588 * t595));
-        let t600 = t588 + t444;
-        let t601 = t589 + t451;
-        let t602 = t590 + t32;
-        let t603 = t591 + mul_add(t590, -t451, t589 * t32);
-        let t604 = t592 + mul_add(t588, -t32, t590 * t444);
-        let t605 = t593 + mul_add(t589, -t444, t588 * t451);
-        let t606 = mul_add(t473, -t602, t45 * t601);
-        let t607 = mul_add(t45, -t600, t472 * t602);
-        let t608 = mul_add(t472, -t601, t473 * t600);
-        let t609 = t597 + (mul_add(t473, -t605, t45 * t604) + mul_add(t602, -t607, t601 * t608));
-        let t610 = t598 + (mul_add(t45, -t603, t472 * t605) + mul_add(t600, -t608, t602 * t606));
-        let t611 = t599 + (mul_add(t472, -t604, t473 * t603) + mul_add(t601, -t606, t600 * t607));
-        let t612 = t600 + t465;
-        let t613 = t601 + t471;
-        let t614 = t602 + t44;
-        let t615 = t603 + mul_add(t602, -t471, t601 * t44);
-        let t616 = t604 + mul_add(t600, -t44, t602 * t465);
-        let t617 = t605 + mul_add(t601, -t465, t600 * t471);
-        let t618 = mul_add(t614, -t470, t613 * t49);
-        let t619 = mul_add(t612, -t49, t614 * t464);
-        let t620 = mul_add(t613, -t464, t612 * t470);
-        let t621 = t609 + (mul_add(t617, -t470, t616 * t49) + mul_add(t614, -t619, t613 * t620));
-        let t622 = t610 + (mul_add(t615, -t49, t617 * t464) + mul_add(t612, -t620, t614 * t618));
-        let t623 = t611 + (mul_add(t616, -t464, t615 * t470) + mul_add(t613, -t618, t612 * t619));
-        let t624 = t612 + t479;
-        let t625 = t613 + t483;
-        let t626 = t614 + t53;
-        let t627 = t615 + mul_add(t614, -t483, t613 * t53);
-        let t628 = t616 + mul_add(t612, -t53, t614 * t479);
-        let t629 = t617 + mul_add(t613, -t479, t612 * t483);
-        let t630 = t624 + t491;
-        let t631 = t625 + t497;
-        let t632 = t626 + t62;
-        let t633 = t627 + mul_add(t626, -t497, t625 * t62);
-        let t634 = t628 + mul_add(t624, -t62, t626 * t491);
-        let t635 = t629 + mul_add(t625, -t491, t624 * t497);
-        let t636 = mul_add(t499, -t569, t66 * t568);
-        let t637 = mul_add(t66, -t567, t498 * t569);
-        let t638 = mul_add(t498, -t568, t499 * t567);
-        let t639 = a2_q1_dot * t7;
-        let t640 = t567 + t68;
-        let t641 = t568 + t69;
-        let t642 = t569 + t639;
-        let t643 = t570 + mul_add(t569, -t69, t568 * t639);
-        let t644 = t571 + mul_add(t567, -t639, t569 * t68);
-        let t645 = t566 + mul_add(t568, -t68, t567 * t69);
-        let t646 = mul_add(t642, -t73, t78 * t641);
-        let t647 = mul_add(t78, -t640, t642 * t72);
-        let t648 = mul_add(t641, -t72, t640 * t73);
-        let t649 = (mul_add(t499, -t566, t66 * t571) + mul_add(t569, -t637, t568 * t638))
-            + (mul_add(t645, -t73, t78 * t644) + mul_add(t642, -t647, t641 * t648));
-        let t650 = (mul_add(t66, -t570, t498 * t566) + mul_add(t567, -t638, t569 * t636))
-            + (mul_add(t78, -t643, t645 * t72) + mul_add(t640, -t648, t642 * t646));
-        let t651 = (mul_add(t498, -t571, t499 * t570) + mul_add(t568, -t636, t567 * t637))
-            + (mul_add(t644, -t72, t643 * t73) + mul_add(t641, -t646, t640 * t647));
-        let t652 = t640 + t510;
-        let t653 = t641 + t516;
-        let t654 = t642 + t77;
-        let t655 = t643 + mul_add(t642, -t516, t641 * t77);
-        let t656 = t644 + mul_add(t640, -t77, t642 * t510);
-        let t657 = t645 + mul_add(t641, -t510, t640 * t516);
-        let t658 = mul_add(t654, -t513, t653 * t84);
-        let t659 = mul_add(t652, -t84, t654 * t507);
-        let t660 = mul_add(t653, -t507, t652 * t513);
-        let t661 = t649 + (mul_add(t657, -t513, t656 * t84) + mul_add(t654, -t659, t653 * t660));
-        let t662 = t650 + (mul_add(t655, -t84, t657 * t507) + mul_add(t652, -t660, t654 * t658));
-        let t663 = t651 + (mul_add(t656, -t507, t655 * t513) + mul_add(t653, -t658, t652 * t659));
-        let t664 = t652 + t511;
-        let t665 = t653 + t517;
-        let t666 = t654 + t83;
-        let t667 = t655 + mul_add(t654, -t517, t653 * t83);
-        let t668 = t656 + mul_add(t652, -t83, t654 * t511);
-        let t669 = t657 + mul_add(t653, -t511, t652 * t517);
-        let t670 = mul_add(t539, -t666, t95 * t665);
-        let t671 = mul_add(t95, -t664, t538 * t666);
-        let t672 = mul_add(t538, -t665, t539 * t664);
-        let t673 = t661 + (mul_add(t539, -t669, t95 * t668) + mul_add(t666, -t671, t665 * t672));
-        let t674 = t662 + (mul_add(t95, -t667, t538 * t669) + mul_add(t664, -t672, t666 * t670));
-        let t675 = t663 + (mul_add(t538, -t668, t539 * t667) + mul_add(t665, -t670, t664 * t671));
-        let t676 = t664 + t531;
-        let t677 = t665 + t537;
-        let t678 = t666 + t94;
-        let t679 = t667 + mul_add(t666, -t537, t665 * t94);
-        let t680 = t668 + mul_add(t664, -t94, t666 * t531);
-        let t681 = t669 + mul_add(t665, -t531, t664 * t537);
-        let t682 = mul_add(t678, -t536, t677 * t100);
-        let t683 = mul_add(t676, -t100, t678 * t530);
-        let t684 = mul_add(t677, -t530, t676 * t536);
-        let t685 = t673 + (mul_add(t681, -t536, t680 * t100) + mul_add(t678, -t683, t677 * t684));
-        let t686 = t674 + (mul_add(t679, -t100, t681 * t530) + mul_add(t676, -t684, t678 * t682));
-        let t687 = t675 + (mul_add(t680, -t530, t679 * t536) + mul_add(t677, -t682, t676 * t683));
-        let t688 = t676 + t545;
-        let t689 = t677 + t549;
-        let t690 = t678 + t104;
-        let t691 = t679 + mul_add(t678, -t549, t677 * t104);
-        let t692 = t680 + mul_add(t676, -t104, t678 * t545);
-        let t693 = t681 + mul_add(t677, -t545, t676 * t549);
-        let t694 = t688 + t556;
-        let t695 = t689 + t562;
-        let t696 = t690 + t112;
-        let t697 = t691 + mul_add(t690, -t562, t689 * t112);
-        let t698 = t692 + mul_add(t688, -t112, t690 * t556);
-        let t699 = t693 + mul_add(t689, -t556, t688 * t562);
-        let t700 = mul_add(p.a1_q2_com_z, t442, mul_add(p.a1_q2_com_y, t440, p.a1_q2_com_x * t438));
-        let t701 = mul_add(p.a1_q2_com_z, t449, mul_add(p.a1_q2_com_y, t447, p.a1_q2_com_x * t445));
-        let t702 = mul_add(t25, p.a1_q2_com_z, mul_add(t23, p.a1_q2_com_y, t22 * p.a1_q2_com_x));
-        let t703 = t452 + t700;
-        let t704 = t453 + t701;
-        let t705 = t28 + t702;
-        let t706 = mul_add(t590, -t701, t589 * t702);
-        let t707 = mul_add(t588, -t702, t590 * t700);
-        let t708 = mul_add(t589, -t700, t588 * t701);
-        let t709 = t585 + (mul_add(t593, -t701, t592 * t702) + mul_add(t590, -t707, t589 * t708));
-        let t710 = t586 + (mul_add(t591, -t702, t593 * t700) + mul_add(t588, -t708, t590 * t706));
-        let t711 = t587 + (mul_add(t592, -t700, t591 * t701) + mul_add(t589, -t706, t588 * t707));
-        let t712 = mul_add(p.a1_q3_com_z, t442, p.a1_q3_com_y * t455);
-        let t713 = mul_add(p.a1_q3_com_z, t449, p.a1_q3_com_y * t457);
-        let t714 = mul_add(t25, p.a1_q3_com_z, t35 * p.a1_q3_com_y);
-        let t715 = t458 + t712;
-        let t716 = t459 + t713;
-        let t717 = t36 + t714;
-        let t718 = p.a1_q3_mass * t715;
-        let t719 = mul_add(p.a1_q2_mass, t703, t718);
-        let t720 = p.a1_q3_mass * t716;
-        let t721 = mul_add(p.a1_q2_mass, t704, t720);
-        let t722 = p.a1_q3_mass * t717;
-        let t723 = mul_add(p.a1_q2_mass, t705, t722);
-        let t724 = mul_add(t602, -t713, t601 * t714);
-        let t725 = mul_add(t600, -t714, t602 * t712);
-        let t726 = mul_add(t601, -t712, t600 * t713);
-        let t727 = t597 + (mul_add(t605, -t713, t604 * t714) + mul_add(t602, -t725, t601 * t726));
-        let t728 = t598 + (mul_add(t603, -t714, t605 * t712) + mul_add(t600, -t726, t602 * t724));
-        let t729 = t599 + (mul_add(t604, -t712, t603 * t713) + mul_add(t601, -t724, t600 * t725));
-        let t730 = t474 + t463;
-        let t731 = t475 + t469;
-        let t732 = t46 + t47;
-        let t733 = mul_add(t614, -t469, t613 * t47);
-        let t734 = mul_add(t612, -t47, t614 * t463);
-        let t735 = mul_add(t613, -t463, t612 * t469);
-        let t736 = t609 + (mul_add(t617, -t469, t616 * t47) + mul_add(t614, -t734, t613 * t735));
-        let t737 = t610 + (mul_add(t615, -t47, t617 * t463) + mul_add(t612, -t735, t614 * t733));
-        let t738 = t611 + (mul_add(t616, -t463, t615 * t469) + mul_add(t613, -t733, t612 * t734));
-        let t739 = p.a1_q5_mass * t484;
-        let t740 = mul_add(p.a1_q4_mass, t730, t739);
-        let t741 = p.a1_q5_mass * t485;
-        let t742 = mul_add(p.a1_q4_mass, t731, t741);
-        let t743 = t54 * p.a1_q5_mass;
-        let t744 = mul_add(p.a1_q4_mass, t732, t743);
-        let t745 = t484 + t489;
-        let t746 = t485 + t495;
-        let t747 = t54 + t63;
-        let t748 = mul_add(t632, -t495, t631 * t63);
-        let t749 = mul_add(t630, -t63, t632 * t489);
-        let t750 = mul_add(t631, -t489, t630 * t495);
-        let t751 = t621 + (mul_add(t635, -t495, t634 * t63) + mul_add(t632, -t749, t631 * t750));
-        let t752 = t622 + (mul_add(t633, -t63, t635 * t489) + mul_add(t630, -t750, t632 * t748));
-        let t753 = t623 + (mul_add(t634, -t489, t633 * t495) + mul_add(t631, -t748, t630 * t749));
-        let t754 = mul_add(p.a2_q2_com_z, t509, mul_add(p.a2_q2_com_y, t508, p.a2_q2_com_x * t506));
-        let t755 = mul_add(p.a2_q2_com_z, t515, mul_add(p.a2_q2_com_y, t514, p.a2_q2_com_x * t512));
-        let t756 = mul_add(t76, p.a2_q2_com_z, mul_add(t75, p.a2_q2_com_y, t74 * p.a2_q2_com_x));
-        let t757 = t518 + t754;
-        let t758 = t519 + t755;
-        let t759 = t79 + t756;
-        let t760 = p.a2_q2_mass * t757;
-        let t761 = p.a2_q2_mass * t758;
-        let t762 = p.a2_q2_mass * t759;
-        let t763 = mul_add(t654, -t755, t653 * t756);
-        let t764 = mul_add(t652, -t756, t654 * t754);
-        let t765 = mul_add(t653, -t754, t652 * t755);
-        let t766 = t649 + (mul_add(t657, -t755, t656 * t756) + mul_add(t654, -t764, t653 * t765));
-        let t767 = t650 + (mul_add(t655, -t756, t657 * t754) + mul_add(t652, -t765, t654 * t763));
-        let t768 = t651 + (mul_add(t656, -t754, t655 * t755) + mul_add(t653, -t763, t652 * t764));
-        let t769 = mul_add(p.a2_q3_com_z, t509, p.a2_q3_com_y * t521);
-        let t770 = mul_add(p.a2_q3_com_z, t515, p.a2_q3_com_y * t523);
-        let t771 = mul_add(t76, p.a2_q3_com_z, t86 * p.a2_q3_com_y);
-        let t772 = t524 + t769;
-        let t773 = t525 + t770;
-        let t774 = t87 + t771;
-        let t775 = mul_add(t666, -t770, t665 * t771);
-        let t776 = mul_add(t664, -t771, t666 * t769);
-        let t777 = mul_add(t665, -t769, t664 * t770);
-        let t778 = t661 + (mul_add(t669, -t770, t668 * t771) + mul_add(t666, -t776, t665 * t777));
-        let t779 = t662 + (mul_add(t667, -t771, t669 * t769) + mul_add(t664, -t777, t666 * t775));
-        let t780 = t663 + (mul_add(t668, -t769, t667 * t770) + mul_add(t665, -t775, t664 * t776));
-        let t781 = t540 + t529;
-        let t782 = t541 + t535;
-        let t783 = t96 + t98;
-        let t784 = p.a2_q4_mass * t781;
-        let t785 = mul_add(p.a2_q3_mass, t772, t784);
-        let t786 = p.a2_q4_mass * t782;
-        let t787 = mul_add(p.a2_q3_mass, t773, t786);
-        let t788 = p.a2_q4_mass * t783;
-        let t789 = mul_add(p.a2_q3_mass, t774, t788);
-        let t790 = mul_add(t678, -t535, t677 * t98);
-        let t791 = mul_add(t676, -t98, t678 * t529);
-        let t792 = mul_add(t677, -t529, t676 * t535);
-        let t793 = t673 + (mul_add(t681, -t535, t680 * t98) + mul_add(t678, -t791, t677 * t792));
-        let t794 = t674 + (mul_add(t679, -t98, t681 * t529) + mul_add(t676, -t792, t678 * t790));
-        let t795 = t675 + (mul_add(t680, -t529, t679 * t535) + mul_add(t677, -t790, t676 * t791));
-        let t796 = t550 + t555;
-        let t797 = t551 + t561;
-        let t798 = t105 + t115;
-        let t799 = p.a2_q6_mass * t796;
-        let t800 = mul_add(p.a2_q5_mass, t550, t799);
-        let t801 = p.a2_q6_mass * t797;
-        let t802 = mul_add(p.a2_q5_mass, t551, t801);
-        let t803 = p.a2_q6_mass * t798;
-        let t804 = mul_add(t105, p.a2_q5_mass, t803);
-        let t805 = mul_add(t696, -t561, t695 * t115);
-        let t806 = mul_add(t694, -t115, t696 * t555);
-        let t807 = mul_add(t695, -t555, t694 * t561);
-        let t808 = t685 + (mul_add(t699, -t561, t698 * t115) + mul_add(t696, -t806, t695 * t807));
-        let t809 = t686 + (mul_add(t697, -t115, t699 * t555) + mul_add(t694, -t807, t696 * t805));
-        let t810 = t687 + (mul_add(t698, -t555, t697 * t561) + mul_add(t695, -t805, t694 * t806));
-        let t811 = t484 + t490;
-        let t812 = t485 + t496;
-        let t813 = t54 + t118;
-        let t814 = mul_add(p.object_mass, t811, p.a1_q6_mass * t745);
-        let t815 = mul_add(p.object_mass, t812, p.a1_q6_mass * t746);
-        let t816 = mul_add(p.object_mass, t813, p.a1_q6_mass * t747);
-        let t817 = mul_add(t632, -t496, t631 * t118);
-        let t818 = mul_add(t630, -t118, t632 * t490);
-        let t819 = mul_add(t631, -t490, t630 * t496);
-        let t820 = t621 + (mul_add(t635, -t496, t634 * t118) + mul_add(t632, -t818, t631 * t819));
-        let t821 = t622 + (mul_add(t633, -t118, t635 * t490) + mul_add(t630, -t819, t632 * t817));
-        let t822 = t623 + (mul_add(t634, -t490, t633 * t496) + mul_add(t631, -t817, t630 * t818));
-        let t823 = p.platform_mass + p.a2_q2_mass + t117 + t113 + t55 + t97 + t37;
+        let t641 = mul_add(t69, -p.a2_q2_com_z, mul_add(t74, p.a2_q2_com_y, t73 * p.a2_q2_com_x));
+        let t642 = t409 + t639;
+        let t643 = t410 + t640;
+        let t644 = t76 + t641;
+        let t645 = p.a2_q2_mass * t642;
+        let t646 = p.a2_q2_mass * t643;
+        let t647 = p.a2_q2_mass * t644;
+        let t648 = mul_add(t539, -t640, t538 * t641);
+        let t649 = mul_add(t537, -t641, t539 * t639);
+        let t650 = mul_add(t538, -t639, t537 * t640);
+        let t651 = t534 + (mul_add(t542, -t640, t541 * t641) + mul_add(t539, -t649, t538 * t650));
+        let t652 = t535 + (mul_add(t540, -t641, t542 * t639) + mul_add(t537, -t650, t539 * t648));
+        let t653 = t536 + (mul_add(t541, -t639, t540 * t640) + mul_add(t538, -t648, t537 * t649));
+        let t654 = mul_add(p.a2_q3_com_z, -t396, p.a2_q3_com_y * t412);
+        let t655 = mul_add(p.a2_q3_com_z, -t400, p.a2_q3_com_y * t417);
+        let t656 = mul_add(t69, -p.a2_q3_com_z, t83 * p.a2_q3_com_y);
+        let t657 = t421 + t654;
+        let t658 = t422 + t655;
+        let t659 = t84 + t656;
+        let t660 = mul_add(t551, -t655, t550 * t656);
+        let t661 = mul_add(t549, -t656, t551 * t654);
+        let t662 = mul_add(t550, -t654, t549 * t655);
+        let t663 = t546 + (mul_add(t554, -t655, t553 * t656) + mul_add(t551, -t661, t550 * t662));
+        let t664 = t547 + (mul_add(t552, -t656, t554 * t654) + mul_add(t549, -t662, t551 * t660));
+        let t665 = t548 + (mul_add(t553, -t654, t552 * t655) + mul_add(t550, -t660, t549 * t661));
+        let t666 = t431 + t413;
+        let t667 = t432 + t418;
+        let t668 = t92 + t94;
+        let t669 = p.a2_q4_mass * t666;
+        let t670 = mul_add(p.a2_q3_mass, t657, t669);
+        let t671 = p.a2_q4_mass * t667;
+        let t672 = mul_add(p.a2_q3_mass, t658, t671);
+        let t673 = p.a2_q4_mass * t668;
+        let t674 = mul_add(p.a2_q3_mass, t659, t673);
+        let t675 = mul_add(t563, -t418, t562 * t94);
+        let t676 = mul_add(t561, -t94, t563 * t413);
+        let t677 = mul_add(t562, -t413, t561 * t418);
+        let t678 = t558 + (mul_add(t566, -t418, t565 * t94) + mul_add(t563, -t676, t562 * t677));
+        let t679 = t559 + (mul_add(t564, -t94, t566 * t413) + mul_add(t561, -t677, t563 * t675));
+        let t680 = t560 + (mul_add(t565, -t413, t564 * t418) + mul_add(t562, -t675, t561 * t676));
+        let t681 = t443 + t435;
+        let t682 = t444 + t440;
+        let t683 = t103 + t111;
+        let t684 = p.a2_q6_mass * t681;
+        let t685 = mul_add(p.a2_q5_mass, t443, t684);
+        let t686 = p.a2_q6_mass * t682;
+        let t687 = mul_add(p.a2_q5_mass, t444, t686);
+        let t688 = p.a2_q6_mass * t683;
+        let t689 = mul_add(t103, p.a2_q5_mass, t688);
+        let t690 = mul_add(t581, -t440, t580 * t111);
+        let t691 = mul_add(t579, -t111, t581 * t435);
+        let t692 = mul_add(t580, -t435, t579 * t440);
+        let t693 = t570 + (mul_add(t584, -t440, t583 * t111) + mul_add(t581, -t691, t580 * t692));
+        let t694 = t571 + (mul_add(t582, -t111, t584 * t435) + mul_add(t579, -t692, t581 * t690));
+        let t695 = t572 + (mul_add(t583, -t435, t582 * t440) + mul_add(t580, -t690, t579 * t691));
+        let t696 = t385 + t378;
+        let t697 = t386 + t383;
+        let t698 = t53 + t115;
+        let t699 = mul_add(p.object_mass, t696, p.a1_q6_mass * t630);
+        let t700 = mul_add(p.object_mass, t697, p.a1_q6_mass * t631);
+        let t701 = mul_add(p.object_mass, t698, p.a1_q6_mass * t632);
+        let t702 = mul_add(t517, -t383, t516 * t115);
+        let t703 = mul_add(t515, -t115, t517 * t378);
+        let t704 = mul_add(t516, -t378, t515 * t383);
+        let t705 = t506 + (mul_add(t520, -t383, t519 * t115) + mul_add(t517, -t703, t516 * t704));
+        let t706 = t507 + (mul_add(t518, -t115, t520 * t378) + mul_add(t515, -t704, t517 * t702));
+        let t707 = t508 + (mul_add(t519, -t378, t518 * t383) + mul_add(t516, -t702, t515 * t703));
+        let t708 = p.platform_mass + p.a2_q2_mass + t114 + t110 + t54 + t93 + t35;
         com_bias[0] = (mul_add(
                 p.a1_q5_mass,
-                t621,
-                mul_add(p.a1_q4_mass, t736, mul_add(p.a1_q3_mass, t727, p.a1_q2_mass * t709)),
+                t506,
+                mul_add(p.a1_q4_mass, t621, mul_add(p.a1_q3_mass, t612, p.a1_q2_mass * t594)),
             )
                 + mul_add(
                     p.a2_q4_mass,
-                    t793,
-                    mul_add(p.a2_q3_mass, t778, mul_add(p.a2_q2_mass, t766, p.a1_q6_mass * t751)),
+                    t678,
+                    mul_add(p.a2_q3_mass, t663, mul_add(p.a2_q2_mass, t651, p.a1_q6_mass * t636)),
                 )
-                + mul_add(p.object_mass, t820, mul_add(p.a2_q6_mass, t808, p.a2_q5_mass * t685))) / t823;
+                + mul_add(p.object_mass, t705, mul_add(p.a2_q6_mass, t693, p.a2_q5_mass * t570))) / t708;
         com_bias[1] = (mul_add(
                 p.a1_q5_mass,
-                t622,
-                mul_add(p.a1_q4_mass, t737, mul_add(p.a1_q3_mass, t728, p.a1_q2_mass * t710)),
+                t507,
+                mul_add(p.a1_q4_mass, t622, mul_add(p.a1_q3_mass, t613, p.a1_q2_mass * t595)),
             )
                 + mul_add(
                     p.a2_q4_mass,
-                    t794,
-                    mul_add(p.a2_q3_mass, t779, mul_add(p.a2_q2_mass, t767, p.a1_q6_mass * t752)),
+                    t679,
+                    mul_add(p.a2_q3_mass, t664, mul_add(p.a2_q2_mass, t652, p.a1_q6_mass * t637)),
                 )
-                + mul_add(p.object_mass, t821, mul_add(p.a2_q6_mass, t809, p.a2_q5_mass * t686))) / t823;
+                + mul_add(p.object_mass, t706, mul_add(p.a2_q6_mass, t694, p.a2_q5_mass * t571))) / t708;
         com_bias[2] = (mul_add(
                 p.a1_q5_mass,
-                t623,
-                mul_add(p.a1_q4_mass, t738, mul_add(p.a1_q3_mass, t729, p.a1_q2_mass * t711)),
+                t508,
+                mul_add(p.a1_q4_mass, t623, mul_add(p.a1_q3_mass, t614, p.a1_q2_mass * t596)),
             )
                 + mul_add(
                     p.a2_q4_mass,
-                    t795,
-                    mul_add(p.a2_q3_mass, t780, mul_add(p.a2_q2_mass, t768, p.a1_q6_mass * t753)),
+                    t680,
+                    mul_add(p.a2_q3_mass, t665, mul_add(p.a2_q2_mass, t653, p.a1_q6_mass * t638)),
                 )
-                + mul_add(p.object_mass, t822, mul_add(p.a2_q6_mass, t810, p.a2_q5_mass * t687))) / t823;
-        let t824 = mul_add(x, p.platform_mass, t760) + t814 + t800 + (t740 + t785 + t719);
-        let t825 = mul_add(y, p.platform_mass, t761) + t815 + t802 + (t742 + t787 + t721);
-        let t826 = mul_add(z, p.platform_mass, t762) + t816 + t804 + (t744 + t789 + t723);
-        let t827 = t814 + t740 + t719;
-        let t828 = t815 + t742 + t721;
-        let t829 = t816 + t744 + t723;
-        let t830 = t760 + t800 + t785;
-        let t831 = t761 + t802 + t787;
-        let t832 = t762 + t804 + t789;
-        let t833 = t824 / t823;
-        com[0] = t833;
-        let t834 = t825 / t823;
-        com[1] = t834;
-        let t835 = t826 / t823;
-        com[2] = t835;
-        let t836 = mul_add(x, -t823, t824);
-        com_jacobian[1][3] = t836 / t823;
-        let t837 = mul_add(y, -t823, t825);
-        com_jacobian[0][3] = -t837 / t823;
-        com_jacobian[2][4] = mul_add(s_yaw, -t836, c_yaw * t837) / t823;
-        com_jacobian[2][5] = mul_add(t837, -t3, -t836 * t2) / t823;
-        let t838 = mul_add(z, -t823, t826);
-        com_jacobian[0][4] = s_yaw * t838 / t823;
-        com_jacobian[0][5] = mul_add(s_roll, -t837, t838 * t2) / t823;
-        com_jacobian[1][4] = -c_yaw * t838 / t823;
-        com_jacobian[1][5] = mul_add(t838, t3, s_roll * t836) / t823;
-        let t839 = t117 + t55 + t37;
-        let t840 = mul_add(t432, -t839, t827);
-        let t841 = mul_add(t433, -t839, t828);
-        com_jacobian[2][6] = mul_add(t12, -t840, t10 * t841) / t823;
-        let t842 = mul_add(t15, -t839, t829);
-        com_jacobian[0][6] = mul_add(t841, -t7, t12 * t842) / t823;
-        com_jacobian[1][6] = mul_add(t10, -t842, t840 * t7) / t823;
-        let t843 = mul_add(t452, -t839, t827);
-        let t844 = mul_add(t453, -t839, t828);
-        com_jacobian[2][7] = mul_add(t449, -t843, t442 * t844) / t823;
-        let t845 = mul_add(t28, -t839, t829);
-        com_jacobian[0][7] = mul_add(t25, -t844, t449 * t845) / t823;
-        com_jacobian[1][7] = mul_add(t442, -t845, t25 * t843) / t823;
-        let t846 = p.a1_q3_mass + t117 + t55;
-        let t847 = mul_add(t458, -t846, t718 + t814 + t740);
-        let t848 = mul_add(t459, -t846, t720 + t815 + t742);
-        com_jacobian[2][8] = mul_add(t449, -t847, t442 * t848) / t823;
-        let t849 = mul_add(t36, -t846, t722 + t816 + t744);
-        com_jacobian[0][8] = mul_add(t25, -t848, t449 * t849) / t823;
-        com_jacobian[1][8] = mul_add(t442, -t849, t25 * t847) / t823;
-        let t850 = t117 + t55;
-        let t851 = mul_add(t474, -t850, t814 + t740);
-        let t852 = mul_add(t475, -t850, t815 + t742);
-        com_jacobian[2][9] = mul_add(t468, -t851, t462 * t852) / t823;
-        let t853 = mul_add(t46, -t850, t816 + t744);
-        com_jacobian[0][9] = mul_add(t43, -t852, t468 * t853) / t823;
-        com_jacobian[1][9] = mul_add(t462, -t853, t43 * t851) / t823;
-        let t854 = p.a1_q5_mass + t117;
-        let t855 = mul_add(t484, -t854, t739 + t814);
-        let t856 = mul_add(t485, -t854, t741 + t815);
-        com_jacobian[2][10] = mul_add(t482, -t855, t478 * t856) / t823;
-        let t857 = mul_add(t54, -t854, t743 + t816);
-        com_jacobian[0][10] = mul_add(t52, -t856, t482 * t857) / t823;
-        com_jacobian[1][10] = mul_add(t478, -t857, t52 * t855) / t823;
-        let t858 = mul_add(t134, -t484, t814);
-        let t859 = mul_add(t134, -t485, t815);
-        com_jacobian[2][11] = mul_add(t494, -t858, t488 * t859) / t823;
-        let t860 = mul_add(t54, -t134, t816);
-        com_jacobian[0][11] = mul_add(t61, -t859, t494 * t860) / t823;
-        com_jacobian[1][11] = mul_add(t488, -t860, t61 * t858) / t823;
-        let t861 = p.a2_q2_mass + t113 + t97;
-        let t862 = mul_add(t500, -t861, t830);
-        let t863 = mul_add(t501, -t861, t831);
-        com_jacobian[2][12] = mul_add(t12, -t862, t10 * t863) / t823;
-        let t864 = mul_add(t67, -t861, t832);
-        com_jacobian[0][12] = mul_add(t863, -t7, t12 * t864) / t823;
-        com_jacobian[1][12] = mul_add(t10, -t864, t862 * t7) / t823;
-        let t865 = mul_add(t518, -t861, t830);
-        let t866 = mul_add(t519, -t861, t831);
-        com_jacobian[2][13] = mul_add(t515, -t865, t509 * t866) / t823;
-        let t867 = mul_add(t79, -t861, t832);
-        com_jacobian[0][13] = mul_add(t76, -t866, t515 * t867) / t823;
-        com_jacobian[1][13] = mul_add(t509, -t867, t76 * t865) / t823;
-        let t868 = t113 + t97;
-        let t869 = mul_add(t524, -t868, t800 + t785);
-        let t870 = mul_add(t525, -t868, t802 + t787);
-        com_jacobian[2][14] = mul_add(t515, -t869, t509 * t870) / t823;
-        let t871 = mul_add(t87, -t868, t804 + t789);
-        com_jacobian[0][14] = mul_add(t76, -t870, t515 * t871) / t823;
-        com_jacobian[1][14] = mul_add(t509, -t871, t76 * t869) / t823;
-        let t872 = p.a2_q4_mass + t113;
-        let t873 = mul_add(t540, -t872, t784 + t800);
-        let t874 = mul_add(t541, -t872, t786 + t802);
-        com_jacobian[2][15] = mul_add(t534, -t873, t528 * t874) / t823;
-        let t875 = mul_add(t96, -t872, t788 + t804);
-        com_jacobian[0][15] = mul_add(t93, -t874, t534 * t875) / t823;
-        com_jacobian[1][15] = mul_add(t528, -t875, t93 * t873) / t823;
-        let t876 = mul_add(t152, -t550, t800);
-        let t877 = mul_add(t152, -t551, t802);
-        com_jacobian[2][16] = mul_add(t548, -t876, t544 * t877) / t823;
-        let t878 = mul_add(t105, -t152, t804);
-        com_jacobian[0][16] = mul_add(t103, -t877, t548 * t878) / t823;
-        com_jacobian[1][16] = mul_add(t544, -t878, t103 * t876) / t823;
-        let t879 = mul_add(p.a2_q6_mass, -t550, t799);
-        let t880 = mul_add(p.a2_q6_mass, -t551, t801);
-        com_jacobian[2][17] = mul_add(t560, -t879, t554 * t880) / t823;
-        let t881 = mul_add(t105, -p.a2_q6_mass, t803);
-        com_jacobian[0][17] = mul_add(t111, -t880, t560 * t881) / t823;
-        com_jacobian[1][17] = mul_add(t554, -t881, t111 * t879) / t823;
-        let t882 = p.platform_inertia_xx * mul_add(t569, -t8, mul_add(t11, t568, t9 * t567));
-        let t883 = p.platform_inertia_yy * mul_add(t567, -t3, mul_add(s_roll, t569, t568 * t2));
-        let t884 = p.platform_inertia_zz * mul_add(t569, t7, mul_add(t12, t568, t10 * t567));
-        let t885 = mul_add(t3, -t883, mul_add(t10, t884, t9 * t882));
-        let t886 = mul_add(t12, t884, mul_add(t2, t883, t11 * t882));
-        let t887 = mul_add(t8, -t882, mul_add(t7, t884, s_roll * t883));
-        let t888 = p.platform_inertia_xx * mul_add(t566, -t8, mul_add(t11, t571, t9 * t570));
-        let t889 = p.platform_inertia_yy * mul_add(t570, -t3, mul_add(s_roll, t566, t571 * t2));
-        let t890 = p.platform_inertia_zz * mul_add(t566, t7, mul_add(t12, t571, t10 * t570));
-        let t891 = x - t833;
-        let t892 = y - t834;
+                + mul_add(p.object_mass, t707, mul_add(p.a2_q6_mass, t695, p.a2_q5_mass * t572))) / t708;
+        let t709 = mul_add(x, p.platform_mass, t645) + t699 + t685 + (t625 + t670 + t604);
+        let t710 = mul_add(y, p.platform_mass, t646) + t700 + t687 + (t627 + t672 + t606);
+        let t711 = mul_add(z, p.platform_mass, t647) + t701 + t689 + (t629 + t674 + t608);
+        let t712 = t699 + t625 + t604;
+        let t713 = t700 + t627 + t606;
+        let t714 = t701 + t629 + t608;
+        let t715 = t645 + t685 + t670;
+        let t716 = t646 + t687 + t672;
+        let t717 = t647 + t689 + t674;
+        let t718 = t709 / t708;
+        com[0] = t718;
+        let t719 = t710 / t708;
+        com[1] = t719;
+        let t720 = t711 / t708;
+        com[2] = t720;
+        let t721 = mul_add(x, -t708, t709);
+        com_jacobian[1][3] = t721 / t708;
+        let t722 = mul_add(y, -t708, t710);
+        com_jacobian[0][3] = -t722 / t708;
+        com_jacobian[2][4] = mul_add(s_yaw, -t721, c_yaw * t722) / t708;
+        com_jacobian[2][5] = mul_add(t722, -t3, -t721 * t2) / t708;
+        let t723 = mul_add(z, -t708, t711);
+        com_jacobian[0][4] = s_yaw * t723 / t708;
+        com_jacobian[0][5] = mul_add(s_roll, -t722, t723 * t2) / t708;
+        com_jacobian[1][4] = -c_yaw * t723 / t708;
+        com_jacobian[1][5] = mul_add(t723, t3, s_roll * t721) / t708;
+        let t724 = t114 + t54 + t35;
+        let t725 = mul_add(t335, -t724, t712);
+        let t726 = mul_add(t336, -t724, t713);
+        com_jacobian[2][6] = mul_add(t12, -t725, t10 * t726) / t708;
+        let t727 = mul_add(t15, -t724, t714);
+        com_jacobian[0][6] = mul_add(t726, -t7, t12 * t727) / t708;
+        com_jacobian[1][6] = mul_add(t10, -t727, t725 * t7) / t708;
+        let t728 = mul_add(t351, -t724, t712);
+        let t729 = mul_add(t352, -t724, t713);
+        com_jacobian[2][7] = mul_add(t342, t728, -t338 * t729) / t708;
+        let t730 = mul_add(t26, -t724, t714);
+        com_jacobian[0][7] = mul_add(t19, t729, -t342 * t730) / t708;
+        com_jacobian[1][7] = mul_add(t338, t730, -t19 * t728) / t708;
+        let t731 = p.a1_q3_mass + t114 + t54;
+        let t732 = mul_add(t363, -t731, t603 + t699 + t625);
+        let t733 = mul_add(t364, -t731, t605 + t700 + t627);
+        com_jacobian[2][8] = mul_add(t342, t732, -t338 * t733) / t708;
+        let t734 = mul_add(t34, -t731, t607 + t701 + t629);
+        com_jacobian[0][8] = mul_add(t19, t733, -t342 * t734) / t708;
+        com_jacobian[1][8] = mul_add(t338, t734, -t19 * t732) / t708;
+        let t735 = t114 + t54;
+        let t736 = mul_add(t373, -t735, t699 + t625);
+        let t737 = mul_add(t374, -t735, t700 + t627);
+        com_jacobian[2][9] = mul_add(t359, -t736, t354 * t737) / t708;
+        let t738 = mul_add(t43, -t735, t701 + t629);
+        com_jacobian[0][9] = mul_add(t33, -t737, t359 * t738) / t708;
+        com_jacobian[1][9] = mul_add(t354, -t738, t33 * t736) / t708;
+        let t739 = p.a1_q5_mass + t114;
+        let t740 = mul_add(t385, -t739, t624 + t699);
+        let t741 = mul_add(t386, -t739, t626 + t700);
+        com_jacobian[2][10] = mul_add(t369, t740, -t366 * t741) / t708;
+        let t742 = mul_add(t53, -t739, t628 + t701);
+        com_jacobian[0][10] = mul_add(t41, t741, -t369 * t742) / t708;
+        com_jacobian[1][10] = mul_add(t366, t742, -t41 * t740) / t708;
+        let t743 = mul_add(t131, -t385, t699);
+        let t744 = mul_add(t131, -t386, t700);
+        com_jacobian[2][11] = mul_add(t381, -t743, t376 * t744) / t708;
+        let t745 = mul_add(t53, -t131, t701);
+        com_jacobian[0][11] = mul_add(t52, -t744, t381 * t745) / t708;
+        com_jacobian[1][11] = mul_add(t376, -t745, t52 * t743) / t708;
+        let t746 = p.a2_q2_mass + t110 + t93;
+        let t747 = mul_add(t393, -t746, t715);
+        let t748 = mul_add(t394, -t746, t716);
+        com_jacobian[2][12] = mul_add(t12, -t747, t10 * t748) / t708;
+        let t749 = mul_add(t65, -t746, t717);
+        com_jacobian[0][12] = mul_add(t748, -t7, t12 * t749) / t708;
+        com_jacobian[1][12] = mul_add(t10, -t749, t747 * t7) / t708;
+        let t750 = mul_add(t409, -t746, t715);
+        let t751 = mul_add(t410, -t746, t716);
+        com_jacobian[2][13] = mul_add(t400, t750, -t396 * t751) / t708;
+        let t752 = mul_add(t76, -t746, t717);
+        com_jacobian[0][13] = mul_add(t69, t751, -t400 * t752) / t708;
+        com_jacobian[1][13] = mul_add(t396, t752, -t69 * t750) / t708;
+        let t753 = t110 + t93;
+        let t754 = mul_add(t421, -t753, t685 + t670);
+        let t755 = mul_add(t422, -t753, t687 + t672);
+        com_jacobian[2][14] = mul_add(t400, t754, -t396 * t755) / t708;
+        let t756 = mul_add(t84, -t753, t689 + t674);
+        com_jacobian[0][14] = mul_add(t69, t755, -t400 * t756) / t708;
+        com_jacobian[1][14] = mul_add(t396, t756, -t69 * t754) / t708;
+        let t757 = p.a2_q4_mass + t110;
+        let t758 = mul_add(t431, -t757, t669 + t685);
+        let t759 = mul_add(t432, -t757, t671 + t687);
+        com_jacobian[2][15] = mul_add(t417, -t758, t412 * t759) / t708;
+        let t760 = mul_add(t92, -t757, t673 + t689);
+        com_jacobian[0][15] = mul_add(t83, -t759, t417 * t760) / t708;
+        com_jacobian[1][15] = mul_add(t412, -t760, t83 * t758) / t708;
+        let t761 = mul_add(t143, -t443, t685);
+        let t762 = mul_add(t143, -t444, t687);
+        com_jacobian[2][16] = mul_add(t427, t761, -t424 * t762) / t708;
+        let t763 = mul_add(t103, -t143, t689);
+        com_jacobian[0][16] = mul_add(t90, t762, -t427 * t763) / t708;
+        com_jacobian[1][16] = mul_add(t424, t763, -t90 * t761) / t708;
+        let t764 = mul_add(p.a2_q6_mass, -t443, t684);
+        let t765 = mul_add(p.a2_q6_mass, -t444, t686);
+        com_jacobian[2][17] = mul_add(t439, -t764, t434 * t765) / t708;
+        let t766 = mul_add(t103, -p.a2_q6_mass, t688);
+        com_jacobian[0][17] = mul_add(t102, -t765, t439 * t766) / t708;
+        com_jacobian[1][17] = mul_add(t434, -t766, t102 * t764) / t708;
+        let t767 = p.platform_inertia_xx * mul_add(t454, -t8, mul_add(t11, t453, t9 * t452));
+        let t768 = p.platform_inertia_yy * mul_add(t452, -t3, mul_add(s_roll, t454, t453 * t2));
+        let t769 = p.platform_inertia_zz * mul_add(t454, t7, mul_add(t12, t453, t10 * t452));
+        let t770 = mul_add(t3, -t768, mul_add(t10, t769, t9 * t767));
+        let t771 = mul_add(t12, t769, mul_add(t2, t768, t11 * t767));
+        let t772 = mul_add(t8, -t767, mul_add(t7, t769, s_roll * t768));
+        let t773 = p.platform_inertia_xx * mul_add(t451, -t8, mul_add(t11, t456, t9 * t455));
+        let t774 = p.platform_inertia_yy * mul_add(t455, -t3, mul_add(s_roll, t451, t456 * t2));
+        let t775 = p.platform_inertia_zz * mul_add(t451, t7, mul_add(t12, t456, t10 * t455));
+        let t776 = x - t718;
+        let t777 = y - t719;
         momentum_jacobian[2][3] = mul_add(
             c_roll,
-            mul_add(c_roll, t415, t421),
-            s_roll * (t422 + t424),
+            mul_add(c_roll, t318, t324),
+            s_roll * (t325 + t327),
         )
-            + mul_add(t429, t892, t427 * t891);
-        momentum_jacobian[2][4] = t423 + mul_add(t891, -t419, -t892 * t420);
-        let t893 = z - t835;
-        momentum_jacobian[0][3] = mul_add(t427, -t893, mul_add(s_yaw, -t425, c_yaw * t423));
-        momentum_jacobian[1][3] = mul_add(t429, -t893, mul_add(c_yaw, t425, s_yaw * t423));
-        let t894 = p.a1_q1_inertia_zz * mul_add(t578, t7, mul_add(t12, t577, t10 * t576));
-        let t895 = t10 * t894;
-        let t896 = t12 * t894;
-        let t897 = t7 * t894;
-        let t898 = p.a1_q1_inertia_zz * mul_add(t581, t7, mul_add(t12, t580, t10 * t579));
-        let t899 = p.a1_q2_inertia_xx * mul_add(t22, t590, mul_add(t445, t589, t438 * t588));
-        let t900 = p.a1_q2_inertia_yy * mul_add(t23, t590, mul_add(t447, t589, t440 * t588));
-        let t901 = p.a1_q2_inertia_zz * mul_add(t25, t590, mul_add(t449, t589, t442 * t588));
-        let t902 = mul_add(t442, t901, mul_add(t440, t900, t438 * t899));
-        let t903 = mul_add(t449, t901, mul_add(t447, t900, t445 * t899));
-        let t904 = mul_add(t25, t901, mul_add(t23, t900, t22 * t899));
-        let t905 = p.a1_q2_inertia_xx * mul_add(t22, t593, mul_add(t445, t592, t438 * t591));
-        let t906 = p.a1_q2_inertia_yy * mul_add(t23, t593, mul_add(t447, t592, t440 * t591));
-        let t907 = p.a1_q2_inertia_zz * mul_add(t25, t593, mul_add(t449, t592, t442 * t591));
-        let t908 = t703 - t833;
-        let t909 = t704 - t834;
-        let t910 = t705 - t835;
-        let t911 = p.a1_q3_inertia_xx * mul_add(t34, t602, mul_add(t456, t601, t454 * t600));
-        let t912 = p.a1_q3_inertia_yy * mul_add(t35, t602, mul_add(t457, t601, t455 * t600));
-        let t913 = p.a1_q3_inertia_zz * mul_add(t25, t602, mul_add(t449, t601, t442 * t600));
-        let t914 = mul_add(t442, t913, mul_add(t455, t912, t454 * t911));
-        let t915 = mul_add(t449, t913, mul_add(t457, t912, t456 * t911));
-        let t916 = mul_add(t25, t913, mul_add(t35, t912, t34 * t911));
-        let t917 = p.a1_q3_inertia_xx * mul_add(t34, t605, mul_add(t456, t604, t454 * t603));
-        let t918 = p.a1_q3_inertia_yy * mul_add(t35, t605, mul_add(t457, t604, t455 * t603));
-        let t919 = p.a1_q3_inertia_zz * mul_add(t25, t605, mul_add(t449, t604, t442 * t603));
-        let t920 = t715 - t833;
-        let t921 = t716 - t834;
-        let t922 = t717 - t835;
-        let t923 = p.a1_q4_inertia_xx * mul_add(t41, t614, mul_add(t466, t613, t460 * t612));
-        let t924 = p.a1_q4_inertia_yy * mul_add(t42, t614, mul_add(t467, t613, t461 * t612));
-        let t925 = p.a1_q4_inertia_zz * mul_add(t43, t614, mul_add(t468, t613, t462 * t612));
-        let t926 = mul_add(t462, t925, mul_add(t461, t924, t460 * t923));
-        let t927 = mul_add(t468, t925, mul_add(t467, t924, t466 * t923));
-        let t928 = mul_add(t43, t925, mul_add(t42, t924, t41 * t923));
-        let t929 = p.a1_q4_inertia_xx * mul_add(t41, t617, mul_add(t466, t616, t460 * t615));
-        let t930 = p.a1_q4_inertia_yy * mul_add(t42, t617, mul_add(t467, t616, t461 * t615));
-        let t931 = p.a1_q4_inertia_zz * mul_add(t43, t617, mul_add(t468, t616, t462 * t615));
-        let t932 = t730 - t833;
-        let t933 = t731 - t834;
-        let t934 = t732 - t835;
-        let t935 = p.a1_q5_inertia_xx * mul_add(t50, t626, mul_add(t480, t625, t476 * t624));
-        let t936 = p.a1_q5_inertia_yy * mul_add(t51, t626, mul_add(t481, t625, t477 * t624));
-        let t937 = p.a1_q5_inertia_zz * mul_add(t52, t626, mul_add(t482, t625, t478 * t624));
-        let t938 = mul_add(t478, t937, mul_add(t477, t936, t476 * t935));
-        let t939 = mul_add(t482, t937, mul_add(t481, t936, t480 * t935));
-        let t940 = mul_add(t52, t937, mul_add(t51, t936, t50 * t935));
-        let t941 = p.a1_q5_inertia_xx * mul_add(t50, t629, mul_add(t480, t628, t476 * t627));
-        let t942 = p.a1_q5_inertia_yy * mul_add(t51, t629, mul_add(t481, t628, t477 * t627));
-        let t943 = p.a1_q5_inertia_zz * mul_add(t52, t629, mul_add(t482, t628, t478 * t627));
-        let t944 = t484 - t833;
-        let t945 = t485 - t834;
-        let t946 = t54 - t835;
-        let t947 = mul_add(t59, t632, mul_add(t492, t631, t486 * t630));
-        let t948 = p.a1_q6_inertia_xx * t947;
-        let t949 = p.object_inertia_xx * t947;
-        let t950 = mul_add(t60, t632, mul_add(t493, t631, t487 * t630));
-        let t951 = p.a1_q6_inertia_yy * t950;
+            + mul_add(t332, t777, t330 * t776);
+        momentum_jacobian[2][4] = t326 + mul_add(t776, -t322, -t777 * t323);
+        let t778 = z - t720;
+        momentum_jacobian[0][3] = mul_add(t330, -t778, mul_add(s_yaw, -t328, c_yaw * t326));
+        momentum_jacobian[1][3] = mul_add(t332, -t778, mul_add(c_yaw, t328, s_yaw * t326));
+        let t779 = p.a1_q1_inertia_zz * mul_add(t463, t7, mul_add(t12, t462, t10 * t461));
+        let t780 = t10 * t779;
+        let t781 = t12 * t779;
+        let t782 = t7 * t779;
+        let t783 = p.a1_q1_inertia_zz * mul_add(t466, t7, mul_add(t12, t465, t10 * t464));
+        let t784 = p.a1_q2_inertia_xx * mul_add(t23, t475, mul_add(t348, t474, t345 * t473));
+        let t785 = p.a1_q2_inertia_yy * mul_add(t24, t475, mul_add(t350, t474, t347 * t473));
+        let t786 = p.a1_q2_inertia_zz * mul_add(t19, -t475, mul_add(t342, -t474, -t338 * t473));
+        let t787 = mul_add(t338, -t786, mul_add(t347, t785, t345 * t784));
+        let t788 = mul_add(t342, -t786, mul_add(t350, t785, t348 * t784));
+        let t789 = mul_add(t19, -t786, mul_add(t24, t785, t23 * t784));
+        let t790 = p.a1_q2_inertia_xx * mul_add(t23, t478, mul_add(t348, t477, t345 * t476));
+        let t791 = p.a1_q2_inertia_yy * mul_add(t24, t478, mul_add(t350, t477, t347 * t476));
+        let t792 = p.a1_q2_inertia_zz * mul_add(t19, -t478, mul_add(t342, -t477, -t338 * t476));
+        let t793 = t588 - t718;
+        let t794 = t589 - t719;
+        let t795 = t590 - t720;
+        let t796 = p.a1_q3_inertia_xx * mul_add(t32, t487, mul_add(t358, t486, t353 * t485));
+        let t797 = p.a1_q3_inertia_yy * mul_add(t33, t487, mul_add(t359, t486, t354 * t485));
+        let t798 = p.a1_q3_inertia_zz * mul_add(t19, -t487, mul_add(t342, -t486, -t338 * t485));
+        let t799 = mul_add(t338, -t798, mul_add(t354, t797, t353 * t796));
+        let t800 = mul_add(t342, -t798, mul_add(t359, t797, t358 * t796));
+        let t801 = mul_add(t19, -t798, mul_add(t33, t797, t32 * t796));
+        let t802 = p.a1_q3_inertia_xx * mul_add(t32, t490, mul_add(t358, t489, t353 * t488));
+        let t803 = p.a1_q3_inertia_yy * mul_add(t33, t490, mul_add(t359, t489, t354 * t488));
+        let t804 = p.a1_q3_inertia_zz * mul_add(t19, -t490, mul_add(t342, -t489, -t338 * t488));
+        let t805 = t600 - t718;
+        let t806 = t601 - t719;
+        let t807 = t602 - t720;
+        let t808 = p.a1_q4_inertia_xx * mul_add(t40, t499, mul_add(t368, t498, t365 * t497));
+        let t809 = p.a1_q4_inertia_yy * mul_add(t41, t499, mul_add(t369, t498, t366 * t497));
+        let t810 = p.a1_q4_inertia_zz * mul_add(t33, t499, mul_add(t359, t498, t354 * t497));
+        let t811 = mul_add(t354, t810, mul_add(t366, t809, t365 * t808));
+        let t812 = mul_add(t359, t810, mul_add(t369, t809, t368 * t808));
+        let t813 = mul_add(t33, t810, mul_add(t41, t809, t40 * t808));
+        let t814 = p.a1_q4_inertia_xx * mul_add(t40, t502, mul_add(t368, t501, t365 * t500));
+        let t815 = p.a1_q4_inertia_yy * mul_add(t41, t502, mul_add(t369, t501, t366 * t500));
+        let t816 = p.a1_q4_inertia_zz * mul_add(t33, t502, mul_add(t359, t501, t354 * t500));
+        let t817 = t615 - t718;
+        let t818 = t616 - t719;
+        let t819 = t617 - t720;
+        let t820 = p.a1_q5_inertia_xx * mul_add(t51, t511, mul_add(t380, t510, t375 * t509));
+        let t821 = p.a1_q5_inertia_yy * mul_add(t52, t511, mul_add(t381, t510, t376 * t509));
+        let t822 = p.a1_q5_inertia_zz * mul_add(t41, -t511, mul_add(t369, -t510, -t366 * t509));
+        let t823 = mul_add(t366, -t822, mul_add(t376, t821, t375 * t820));
+        let t824 = mul_add(t369, -t822, mul_add(t381, t821, t380 * t820));
+        let t825 = mul_add(t41, -t822, mul_add(t52, t821, t51 * t820));
+        let t826 = p.a1_q5_inertia_xx * mul_add(t51, t514, mul_add(t380, t513, t375 * t512));
+        let t827 = p.a1_q5_inertia_yy * mul_add(t52, t514, mul_add(t381, t513, t376 * t512));
+        let t828 = p.a1_q5_inertia_zz * mul_add(t41, -t514, mul_add(t369, -t513, -t366 * t512));
+        let t829 = t385 - t718;
+        let t830 = t386 - t719;
+        let t831 = t53 - t720;
+        let t832 = mul_add(t59, t517, mul_add(t389, t516, t387 * t515));
+        let t833 = p.a1_q6_inertia_xx * t832;
+        let t834 = p.object_inertia_xx * t832;
+        let t835 = mul_add(t60, t517, mul_add(t390, t516, t388 * t515));
+        let t836 = p.a1_q6_inertia_yy * t835;
+        let t837 = p.object_inertia_yy * t835;
+        let t838 = mul_add(t52, t517, mul_add(t381, t516, t376 * t515));
+        let t839 = p.a1_q6_inertia_zz * t838;
+        let t840 = p.object_inertia_zz * t838;
+        let t841 = mul_add(t376, t839, mul_add(t388, t836, t387 * t833));
+        let t842 = mul_add(t381, t839, mul_add(t390, t836, t389 * t833));
+        let t843 = mul_add(t52, t839, mul_add(t60, t836, t59 * t833));
+        let t844 = mul_add(t59, t520, mul_add(t389, t519, t387 * t518));
+        let t845 = p.a1_q6_inertia_xx * t844;
+        let t846 = p.object_inertia_xx * t844;
+        let t847 = mul_add(t60, t520, mul_add(t390, t519, t388 * t518));
+        let t848 = p.a1_q6_inertia_yy * t847;
+        let t849 = p.object_inertia_yy * t847;
+        let t850 = mul_add(t52, t520, mul_add(t381, t519, t376 * t518));
+        let t851 = p.a1_q6_inertia_zz * t850;
+        let t852 = p.object_inertia_zz * t850;
+        let t853 = t630 - t718;
+        let t854 = t631 - t719;
+        let t855 = t632 - t720;
+        let t856 = p.a2_q1_inertia_zz * mul_add(t527, t7, mul_add(t12, t526, t10 * t525));
+        let t857 = t10 * t856;
+        let t858 = t12 * t856;
+        let t859 = t7 * t856;
+        let t860 = p.a2_q1_inertia_zz * mul_add(t530, t7, mul_add(t12, t529, t10 * t528));
+        let t861 = p.a2_q2_inertia_xx * mul_add(t73, t539, mul_add(t406, t538, t403 * t537));
+        let t862 = p.a2_q2_inertia_yy * mul_add(t74, t539, mul_add(t408, t538, t405 * t537));
+        let t863 = p.a2_q2_inertia_zz * mul_add(t69, -t539, mul_add(t400, -t538, -t396 * t537));
+        let t864 = mul_add(t396, -t863, mul_add(t405, t862, t403 * t861));
+        let t865 = mul_add(t400, -t863, mul_add(t408, t862, t406 * t861));
+        let t866 = mul_add(t69, -t863, mul_add(t74, t862, t73 * t861));
+        let t867 = p.a2_q2_inertia_xx * mul_add(t73, t542, mul_add(t406, t541, t403 * t540));
+        let t868 = p.a2_q2_inertia_yy * mul_add(t74, t542, mul_add(t408, t541, t405 * t540));
+        let t869 = p.a2_q2_inertia_zz * mul_add(t69, -t542, mul_add(t400, -t541, -t396 * t540));
+        let t870 = t642 - t718;
+        let t871 = t643 - t719;
+        let t872 = t644 - t720;
+        let t873 = p.a2_q3_inertia_xx * mul_add(t82, t551, mul_add(t416, t550, t411 * t549));
+        let t874 = p.a2_q3_inertia_yy * mul_add(t83, t551, mul_add(t417, t550, t412 * t549));
+        let t875 = p.a2_q3_inertia_zz * mul_add(t69, -t551, mul_add(t400, -t550, -t396 * t549));
+        let t876 = mul_add(t396, -t875, mul_add(t412, t874, t411 * t873));
+        let t877 = mul_add(t400, -t875, mul_add(t417, t874, t416 * t873));
+        let t878 = mul_add(t69, -t875, mul_add(t83, t874, t82 * t873));
+        let t879 = p.a2_q3_inertia_xx * mul_add(t82, t554, mul_add(t416, t553, t411 * t552));
+        let t880 = p.a2_q3_inertia_yy * mul_add(t83, t554, mul_add(t417, t553, t412 * t552));
+        let t881 = p.a2_q3_inertia_zz * mul_add(t69, -t554, mul_add(t400, -t553, -t396 * t552));
+        let t882 = t657 - t718;
+        let t883 = t658 - t719;
+        let t884 = t659 - t720;
+        let t885 = p.a2_q4_inertia_xx * mul_add(t89, t563, mul_add(t426, t562, t423 * t561));
+        let t886 = p.a2_q4_inertia_yy * mul_add(t90, t563, mul_add(t427, t562, t424 * t561));
+        let t887 = p.a2_q4_inertia_zz * mul_add(t83, t563, mul_add(t417, t562, t412 * t561));
+        let t888 = mul_add(t412, t887, mul_add(t424, t886, t423 * t885));
+        let t889 = mul_add(t417, t887, mul_add(t427, t886, t426 * t885));
+        let t890 = mul_add(t83, t887, mul_add(t90, t886, t89 * t885));
+        let t891 = p.a2_q4_inertia_xx * mul_add(t89, t566, mul_add(t426, t565, t423 * t564));
+        let t892 = p.a2_q4_inertia_yy * mul_add(t90, t566, mul_add(t427, t565, t424 * t564));
+        let t893 = p.a2_q4_inertia_zz * mul_add(t83, t566, mul_add(t417, t565, t412 * t564));
+        let t894 = t666 - t718;
+        let t895 = t667 - t719;
+        let t896 = t668 - t720;
+        let t897 = p.a2_q5_inertia_xx * mul_add(t101, t575, mul_add(t438, t574, t433 * t573));
+        let t898 = p.a2_q5_inertia_yy * mul_add(t102, t575, mul_add(t439, t574, t434 * t573));
+        let t899 = p.a2_q5_inertia_zz * mul_add(t90, -t575, mul_add(t427, -t574, -t424 * t573));
+        let t900 = mul_add(t424, -t899, mul_add(t434, t898, t433 * t897));
+        let t901 = mul_add(t427, -t899, mul_add(t439, t898, t438 * t897));
+        let t902 = mul_add(t90, -t899, mul_add(t102, t898, t101 * t897));
+        let t903 = p.a2_q5_inertia_xx * mul_add(t101, t578, mul_add(t438, t577, t433 * t576));
+        let t904 = p.a2_q5_inertia_yy * mul_add(t102, t578, mul_add(t439, t577, t434 * t576));
+        let t905 = p.a2_q5_inertia_zz * mul_add(t90, -t578, mul_add(t427, -t577, -t424 * t576));
+        let t906 = t443 - t718;
+        let t907 = t444 - t719;
+        let t908 = t103 - t720;
+        let t909 = p.a2_q6_inertia_xx * mul_add(t108, t581, mul_add(t447, t580, t445 * t579));
+        let t910 = p.a2_q6_inertia_yy * mul_add(t109, t581, mul_add(t448, t580, t446 * t579));
+        let t911 = mul_add(t102, t581, mul_add(t439, t580, t434 * t579));
+        let t912 = mul_add(t911, t437, mul_add(t446, t910, t445 * t909));
+        let t913 = mul_add(t911, t442, mul_add(t448, t910, t447 * t909));
+        let t914 = mul_add(t911, t113, mul_add(t109, t910, t108 * t909));
+        let t915 = p.a2_q6_inertia_xx * mul_add(t108, t584, mul_add(t447, t583, t445 * t582));
+        let t916 = p.a2_q6_inertia_yy * mul_add(t109, t584, mul_add(t448, t583, t446 * t582));
+        let t917 = mul_add(t102, t584, mul_add(t439, t583, t434 * t582));
+        let t918 = t681 - t718;
+        let t919 = t682 - t719;
+        let t920 = t683 - t720;
+        let t921 = mul_add(t376, t840, mul_add(t388, t837, t387 * t834));
+        let t922 = mul_add(t381, t840, mul_add(t390, t837, t389 * t834));
+        let t923 = mul_add(t52, t840, mul_add(t60, t837, t59 * t834));
+        let t924 = t696 - t718;
+        let t925 = t697 - t719;
+        momentum_bias[2] = mul_add(
+            t7,
+            t783,
+            mul_add(t8, -t773, mul_add(t7, t775, s_roll * t774))
+                + mul_add(t453, -t770, t452 * t771),
+        )
+            + mul_add(t462, -t780, t461 * t781)
+            + (mul_add(
+                    p.a1_q2_mass,
+                    mul_add(t594, -t794, t595 * t793),
+                    mul_add(t19, -t792, mul_add(t24, t791, t23 * t790))
+                        + mul_add(t474, -t787, t473 * t788),
+                )
+                    + mul_add(t19, -t804, mul_add(t33, t803, t32 * t802)))
+            + (mul_add(
+                    p.a1_q3_mass,
+                    mul_add(t612, -t806, t613 * t805),
+                    mul_add(t486, -t799, t485 * t800),
+                )
+                    + mul_add(t33, t816, mul_add(t41, t815, t40 * t814))
+                    + mul_add(t498, -t811, t497 * t812))
+            + mul_add(
+                p.a1_q5_mass,
+                mul_add(t506, -t830, t507 * t829),
+                mul_add(
+                    p.a1_q4_mass,
+                    mul_add(t621, -t818, t622 * t817),
+                    mul_add(t41, -t828, mul_add(t52, t827, t51 * t826)),
+                )
+                    + mul_add(t510, -t823, t509 * t824),
+            )
+            + mul_add(
+                t7,
+                t860,
+                mul_add(
+                    p.a1_q6_mass,
+                    mul_add(t636, -t854, t637 * t853),
+                    mul_add(t52, t851, mul_add(t60, t848, t59 * t845))
+                        + mul_add(t516, -t841, t515 * t842),
+                ),
+            )
+            + mul_add(
+                p.a2_q2_mass,
+                mul_add(t651, -t871, t652 * t870),
+                mul_add(t526, -t857, t525 * t858)
+                    + mul_add(t69, -t869, mul_add(t74, t868, t73 * t867))
+                    + mul_add(t538, -t864, t537 * t865),
+            )
+            + (mul_add(
+                    p.a2_q3_mass,
+                    mul_add(t663, -t883, t664 * t882),
+                    mul_add(t69, -t881, mul_add(t83, t880, t82 * t879))
+                        + mul_add(t550, -t876, t549 * t877),
+                )
+                    + mul_add(t83, t893, mul_add(t90, t892, t89 * t891)))
+            + (mul_add(
+                    p.a2_q4_mass,
+                    mul_add(t678, -t895, t679 * t894),
+                    mul_add(t562, -t888, t561 * t889),
+                )
+                    + mul_add(t90, -t905, mul_add(t102, t904, t101 * t903))
+                    + mul_add(t574, -t900, t573 * t901))
+            + mul_add(
+                p.a2_q6_mass,
+                mul_add(t693, -t919, t694 * t918),
+                mul_add(
+                    p.a2_q5_mass,
+                    mul_add(t570, -t907, t571 * t906),
+                    mul_add(t917, t113, mul_add(t109, t916, t108 * t915)),
+                )
+                    + mul_add(t580, -t912, t579 * t913),
+            )
+            + mul_add(
+                p.object_mass,
+                mul_add(t705, -t925, t706 * t924),
+                mul_add(t52, t852, mul_add(t60, t849, t59 * t846))
+                    + mul_add(t516, -t921, t515 * t922),
+            );
+        let t926 = t698 - t720;
+        momentum_bias[0] = mul_add(
+            t10,
+            t783,
+            mul_add(t3, -t774, mul_add(t10, t775, t9 * t773)) + mul_add(t454, -t771, t453 * t772),
+        )
+            + mul_add(t463, -t781, t462 * t782)
+            + (mul_add(
+                    p.a1_q2_mass,
+                    mul_add(t595, -t795, t596 * t794),
+                    mul_add(t338, -t792, mul_add(t347, t791, t345 * t790))
+                        + mul_add(t475, -t788, t474 * t789),
+                )
+                    + mul_add(t338, -t804, mul_add(t354, t803, t353 * t802)))
+            + (mul_add(
+                    p.a1_q3_mass,
+                    mul_add(t613, -t807, t614 * t806),
+                    mul_add(t487, -t800, t486 * t801),
+                )
+                    + mul_add(t354, t816, mul_add(t366, t815, t365 * t814))
+                    + mul_add(t499, -t812, t498 * t813))
+            + mul_add(
+                p.a1_q5_mass,
+                mul_add(t507, -t831, t508 * t830),
+                mul_add(
+                    p.a1_q4_mass,
+                    mul_add(t622, -t819, t623 * t818),
+                    mul_add(t366, -t828, mul_add(t376, t827, t375 * t826)),
+                )
+                    + mul_add(t511, -t824, t510 * t825),
+            )
+            + mul_add(
+                t10,
+                t860,
+                mul_add(
+                    p.a1_q6_mass,
+                    mul_add(t637, -t855, t638 * t854),
+                    mul_add(t376, t851, mul_add(t388, t848, t387 * t845))
+                        + mul_add(t517, -t842, t516 * t843),
+                ),
+            )
+            + mul_add(
+                p.a2_q2_mass,
+                mul_add(t652, -t872, t653 * t871),
+                mul_add(t527, -t858, t526 * t859)
+                    + mul_add(t396, -t869, mul_add(t405, t868, t403 * t867))
+                    + mul_add(t539, -t865, t538 * t866),
+            )
+            + (mul_add(
+                    p.a2_q3_mass,
+                    mul_add(t664, -t884, t665 * t883),
+                    mul_add(t396, -t881, mul_add(t412, t880, t411 * t879))
+                        + mul_add(t551, -t877, t550 * t878),
+                )
+                    + mul_add(t412, t893, mul_add(t424, t892, t423 * t891)))
+            + (mul_add(
+                    p.a2_q4_mass,
+                    mul_add(t679, -t896, t680 * t895),
+                    mul_add(t563, -t889, t562 * t890),
+                )
+                    + mul_add(t424, -t905, mul_add(t434, t904, t433 * t903))
+                    + mul_add(t575, -t901, t574 * t902))
+            + mul_add(
+                p.a2_q6_mass,
+                mul_add(t694, -t920, t695 * t919),
+                mul_add(
+                    p.a2_q5_mass,
+                    mul_add(t571, -t908, t572 * t907),
+                    mul_add(t917, t437, mul_add(t446, t916, t445 * t915)),
+                )
+                    + mul_add(t581, -t913, t580 * t914),
+            )
+            + mul_add(
+                p.object_mass,
+                mul_add(t706, -t926, t707 * t925),
+                mul_add(t376, t852, mul_add(t388, t849, t387 * t846))
+                    + mul_add(t517, -t922, t516 * t923),
+            );
+        momentum_bias[1] = mul_add(
+            t12,
+            t783,
+            mul_add(t12, t775, mul_add(t2, t774, t11 * t773)) + mul_add(t452, -t772, t454 * t770),
+        )
+            + mul_add(t461, -t782, t463 * t780)
+            + (mul_add(
+                    p.a1_q2_mass,
+                    mul_add(t596, -t793, t594 * t795),
+                    mul_add(t342, -t792, mul_add(t350, t791, t348 * t790))
+                        + mul_add(t473, -t789, t475 * t787),
+                )
+                    + mul_add(t342, -t804, mul_add(t359, t803, t358 * t802)))
+            + (mul_add(
+                    p.a1_q3_mass,
+                    mul_add(t614, -t805, t612 * t807),
+                    mul_add(t485, -t801, t487 * t799),
+                )
+                    + mul_add(t359, t816, mul_add(t369, t815, t368 * t814))
+                    + mul_add(t497, -t813, t499 * t811))
+            + mul_add(
+                p.a1_q5_mass,
+                mul_add(t508, -t829, t506 * t831),
+                mul_add(
+                    p.a1_q4_mass,
+                    mul_add(t623, -t817, t621 * t819),
+                    mul_add(t369, -t828, mul_add(t381, t827, t380 * t826)),
+                )
+                    + mul_add(t509, -t825, t511 * t823),
+            )
+            + mul_add(
+                t12,
+                t860,
+                mul_add(
+                    p.a1_q6_mass,
+                    mul_add(t638, -t853, t636 * t855),
+                    mul_add(t381, t851, mul_add(t390, t848, t389 * t845))
+                        + mul_add(t515, -t843, t517 * t841),
+                ),
+            )
+            + mul_add(
+                p.a2_q2_mass,
+                mul_add(t653, -t870, t651 * t872),
+                mul_add(t525, -t859, t527 * t857)
+                    + mul_add(t400, -t869, mul_add(t408, t868, t406 * t867))
+                    + mul_add(t537, -t866, t539 * t864),
+            )
+            + (mul_add(
+                    p.a2_q3_mass,
+                    mul_add(t665, -t882, t663 * t884),
+                    mul_add(t400, -t881, mul_add(t417, t880, t416 * t879))
+                        + mul_add(t549, -t878, t551 * t876),
+                )
+                    + mul_add(t417, t893, mul_add(t427, t892, t426 * t891)))
+            + (mul_add(
+                    p.a2_q4_mass,
+                    mul_add(t680, -t894, t678 * t896),
+                    mul_add(t561, -t890, t563 * t888),
+                )
+                    + mul_add(t427, -t905, mul_add(t439, t904, t438 * t903))
+                    + mul_add(t573, -t902, t575 * t900))
+            + mul_add(
+                p.a2_q6_mass,
+                mul_add(t695, -t918, t693 * t920),
+                mul_add(
+                    p.a2_q5_mass,
+                    mul_add(t572, -t906, t570 * t908),
+                    mul_add(t917, t442, mul_add(t448, t916, t447 * t915)),
+                )
+                    + mul_add(t579, -t914, t581 * t912),
+            )
+            + mul_add(
+                p.object_mass,
+                mul_add(t707, -t924, t705 * t926),
+                mul_add(t381, t852, mul_add(t390, t849, t389 * t846))
+                    + mul_add(t515, -t923, t517 * t921),
+            );
+        let t927 = t306 * t3;
+        let t928 = t306 * t2;
+        let t929 = mul_add(
+            s_yaw,
+            -(mul_add(t309, t5, t329) - t927),
+            c_yaw * mul_add(t309, -t4, t331 + t928),
+        );
+        momentum_jacobian[0][4] = mul_add(t312, -t3, mul_add(t317, t5, c_yaw * t316))
+            + mul_add(t778, t322, t777 * t929);
+        momentum_jacobian[1][4] = mul_add(t317, -t4, mul_add(t312, t2, s_yaw * t316))
+            + mul_add(t776, -t929, t778 * t323);
+        let t930 = mul_add(t10, t307, mul_add(t9, t305, -t927));
+        let t931 = mul_add(t12, t307, mul_add(t11, t305, t928));
+        let t932 = mul_add(t305, -t8, mul_add(t307, t7, t320));
+        let t933 = mul_add(s_roll, -t931, t932 * t2);
+        let t934 = mul_add(t932, t3, s_roll * t930);
+        momentum_jacobian[2][5] = mul_add(t300, -t8, mul_add(t303, t7, t327))
+            + mul_add(t777, -t933, t776 * t934);
+        let t935 = mul_add(t931, -t3, -t930 * t2);
+        momentum_jacobian[0][5] = mul_add(t302, -t3, mul_add(t10, t303, t9 * t300))
+            + mul_add(t778, -t934, t777 * t935);
+        momentum_jacobian[1][5] = mul_add(t12, t303, mul_add(t302, t2, t11 * t300))
+            + mul_add(t776, -t935, t778 * t933);
+        let t936 = t274 * t338;
+        let t937 = mul_add(t10, t287, mul_add(t275, t337, -t936));
+        let t938 = t274 * t342;
+        let t939 = mul_add(t12, t287, mul_add(t275, t341, -t938));
+        let t940 = t19 * t274;
+        let t941 = mul_add(t287, t7, mul_add(t18, t275, -t940));
+        let t942 = t335 - t718;
+        let t943 = t336 - t719;
+        let t944 = t15 - t720;
+        let t945 = mul_add(t939, -t7, t12 * t941);
+        let t946 = mul_add(t10, -t941, t937 * t7);
+        momentum_jacobian[2][6] = mul_add(t288, t7, mul_add(t19, t286, t18 * t284))
+            + mul_add(t943, -t945, t942 * t946);
+        let t947 = mul_add(t12, -t937, t10 * t939);
+        momentum_jacobian[0][6] = mul_add(t10, t288, mul_add(t286, t338, t284 * t337))
+            + mul_add(t944, -t946, t943 * t947);
+        momentum_jacobian[1][6] = mul_add(t12, t288, mul_add(t286, t342, t284 * t341))
+            + mul_add(t942, -t947, t944 * t945);
+        let t948 = mul_add(t273, t347, mul_add(t272, t345, -t936));
+        let t949 = mul_add(t273, t350, mul_add(t272, t348, -t938));
+        let t950 = mul_add(t24, t273, mul_add(t23, t272, -t940));
+        let t951 = t351 - t718;
         (
-            s_yaw, c_yaw, s_roll, t2, t3, t4, t5, t7, t8, t9, t10, t11, t12, t15, t18, t19, t22,
-            t23, t25, t28, t34, t35, t36, t41, t42, t43, t46, t50, t51, t52, t59, t60, t61, t67,
-            t70, t71, t74, t75, t76, t79, t85, t86, t87, t91, t92, t93, t96, t101, t102, t103, t105,
-            t109, t110, t111, t114, t116, t135, t136, t141, t145, t151, t154, t156, t171, t173,
-            t179, t182, t201, t202, t205, t206, t209, t210, t221, t225, t227, t232, t234, t236,
-            t237, t238, t253, t255, t256, t257, t271, t275, t281, t284, t299, t301, t307, t310,
-            t329, t330, t333, t334, t337, t338, t349, t353, t355, t360, t362, t364, t365, t366,
-            t381, t383, t384, t385, t397, t399, t400, t402, t403, t404, t406, t409, t413, t414,
-            t417, t419, t420, t424, t426, t428, t432, t433, t434, t435, t436, t437, t438, t440,
-            t442, t445, t447, t449, t452, t453, t454, t455, t456, t457, t458, t459, t460, t461,
-            t462, t466, t467, t468, t474, t475, t476, t477, t478, t480, t481, t482, t486, t487,
-            t488, t492, t493, t494, t500, t501, t502, t503, t504, t505, t506, t508, t509, t512,
-            t514, t515, t518, t519, t520, t521, t522, t523, t524, t525, t526, t527, t528, t532,
-            t533, t534, t540, t541, t542, t543, t544, t546, t547, t548, t550, t551, t552, t553,
-            t554, t557, t558, t559, t560, t563, t567, t568, t569, t576, t577, t578, t588, t589,
-            t590, t600, t601, t602, t612, t613, t614, t621, t622, t623, t624, t625, t626, t630,
-            t631, t632, t633, t634, t635, t640, t641, t642, t643, t644, t645, t652, t653, t654,
-            t655, t656, t657, t664, t665, t666, t667, t668, t669, t676, t677, t678, t679, t680,
-            t681, t685, t686, t687, t688, t689, t690, t691, t692, t693, t694, t695, t696, t697,
-            t698, t699, t709, t710, t711, t727, t728, t729, t736, t737, t738, t745, t746, t747,
-            t751, t752, t753, t757, t758, t759, t766, t767, t768, t772, t773, t774, t778, t779,
-            t780, t781, t782, t783, t793, t794, t795, t796, t797, t798, t808, t809, t810, t811,
-            t812, t813, t820, t821, t822, t833, t834, t835, t885, t886, t887, t888, t889, t890,
-            t891, t892, t893, t895, t896, t897, t898, t902, t903, t904, t905, t906, t907, t908,
-            t909, t910, t914, t915, t916, t917, t918, t919, t920, t921, t922, t926, t927, t928,
-            t929, t930, t931, t932, t933, t934, t938, t939, t940, t941, t942, t943, t944, t945,
-            t946, t948, t949, t950, t951,
+            t7, t10, t12, t19, t23, t24, t26, t32, t33, t34, t40, t41, t43, t51, t65, t68, t69, t73,
+            t74, t76, t82, t83, t84, t89, t90, t92, t101, t102, t111, t113, t132, t133, t134, t136,
+            t137, t138, t142, t145, t150, t153, t156, t165, t166, t169, t170, t173, t174, t184,
+            t186, t187, t192, t193, t194, t195, t204, t206, t207, t208, t219, t220, t224, t228,
+            t231, t234, t245, t246, t249, t250, t253, t254, t264, t266, t267, t338, t342, t345,
+            t347, t348, t350, t352, t353, t354, t358, t359, t363, t364, t365, t366, t368, t369,
+            t373, t374, t375, t376, t380, t381, t393, t394, t395, t396, t399, t400, t403, t405,
+            t406, t408, t409, t410, t411, t412, t416, t417, t421, t422, t423, t424, t426, t427,
+            t431, t432, t433, t434, t435, t437, t438, t439, t440, t442, t718, t719, t720, t829,
+            t830, t831, t906, t907, t908, t948, t949, t950, t951,
         )
     };
-    let t952 = p.object_inertia_yy * t950;
-    let t953 = mul_add(t61, t632, mul_add(t494, t631, t488 * t630));
-    let t954 = p.a1_q6_inertia_zz * t953;
-    let t955 = p.object_inertia_zz * t953;
-    let t956 = mul_add(t488, t954, mul_add(t487, t951, t486 * t948));
-    let t957 = mul_add(t494, t954, mul_add(t493, t951, t492 * t948));
-    let t958 = mul_add(t61, t954, mul_add(t60, t951, t59 * t948));
-    let t959 = mul_add(t59, t635, mul_add(t492, t634, t486 * t633));
-    let t960 = p.a1_q6_inertia_xx * t959;
-    let t961 = p.object_inertia_xx * t959;
-    let t962 = mul_add(t60, t635, mul_add(t493, t634, t487 * t633));
-    let t963 = p.a1_q6_inertia_yy * t962;
-    let t964 = p.object_inertia_yy * t962;
-    let t965 = mul_add(t61, t635, mul_add(t494, t634, t488 * t633));
-    let t966 = p.a1_q6_inertia_zz * t965;
-    let t967 = p.object_inertia_zz * t965;
-    let t968 = t745 - t833;
-    let t969 = t746 - t834;
-    let t970 = t747 - t835;
-    let t971 = p.a2_q1_inertia_zz * mul_add(t642, t7, mul_add(t12, t641, t10 * t640));
-    let t972 = t10 * t971;
-    let t973 = t12 * t971;
-    let t974 = t7 * t971;
-    let t975 = p.a2_q1_inertia_zz * mul_add(t645, t7, mul_add(t12, t644, t10 * t643));
-    let t976 = p.a2_q2_inertia_xx * mul_add(t74, t654, mul_add(t512, t653, t506 * t652));
-    let t977 = p.a2_q2_inertia_yy * mul_add(t75, t654, mul_add(t514, t653, t508 * t652));
-    let t978 = p.a2_q2_inertia_zz * mul_add(t76, t654, mul_add(t515, t653, t509 * t652));
-    let t979 = mul_add(t509, t978, mul_add(t508, t977, t506 * t976));
-    let t980 = mul_add(t515, t978, mul_add(t514, t977, t512 * t976));
-    let t981 = mul_add(t76, t978, mul_add(t75, t977, t74 * t976));
-    let t982 = p.a2_q2_inertia_xx * mul_add(t74, t657, mul_add(t512, t656, t506 * t655));
-    let t983 = p.a2_q2_inertia_yy * mul_add(t75, t657, mul_add(t514, t656, t508 * t655));
-    let t984 = p.a2_q2_inertia_zz * mul_add(t76, t657, mul_add(t515, t656, t509 * t655));
-    let t985 = t757 - t833;
-    let t986 = t758 - t834;
-    let t987 = t759 - t835;
-    let t988 = p.a2_q3_inertia_xx * mul_add(t85, t666, mul_add(t522, t665, t520 * t664));
-    let t989 = p.a2_q3_inertia_yy * mul_add(t86, t666, mul_add(t523, t665, t521 * t664));
-    let t990 = p.a2_q3_inertia_zz * mul_add(t76, t666, mul_add(t515, t665, t509 * t664));
-    let t991 = mul_add(t509, t990, mul_add(t521, t989, t520 * t988));
-    let t992 = mul_add(t515, t990, mul_add(t523, t989, t522 * t988));
-    let t993 = mul_add(t76, t990, mul_add(t86, t989, t85 * t988));
-    let t994 = p.a2_q3_inertia_xx * mul_add(t85, t669, mul_add(t522, t668, t520 * t667));
-    let t995 = p.a2_q3_inertia_yy * mul_add(t86, t669, mul_add(t523, t668, t521 * t667));
-    let t996 = p.a2_q3_inertia_zz * mul_add(t76, t669, mul_add(t515, t668, t509 * t667));
-    let t997 = t772 - t833;
-    let t998 = t773 - t834;
-    let t999 = t774 - t835;
-    let t1000 = p.a2_q4_inertia_xx * mul_add(t91, t678, mul_add(t532, t677, t526 * t676));
-    let t1001 = p.a2_q4_inertia_yy * mul_add(t92, t678, mul_add(t533, t677, t527 * t676));
-    let t1002 = p.a2_q4_inertia_zz * mul_add(t93, t678, mul_add(t534, t677, t528 * t676));
-    let t1003 = mul_add(t528, t1002, mul_add(t527, t1001, t526 * t1000));
-    let t1004 = mul_add(t534, t1002, mul_add(t533, t1001, t532 * t1000));
-    let t1005 = mul_add(t93, t1002, mul_add(t92, t1001, t91 * t1000));
-    let t1006 = p.a2_q4_inertia_xx * mul_add(t91, t681, mul_add(t532, t680, t526 * t679));
-    let t1007 = p.a2_q4_inertia_yy * mul_add(t92, t681, mul_add(t533, t680, t527 * t679));
-    let t1008 = p.a2_q4_inertia_zz * mul_add(t93, t681, mul_add(t534, t680, t528 * t679));
-    let t1009 = t781 - t833;
-    let t1010 = t782 - t834;
-    let t1011 = t783 - t835;
-    let t1012 = p.a2_q5_inertia_xx * mul_add(t101, t690, mul_add(t546, t689, t542 * t688));
-    let t1013 = p.a2_q5_inertia_yy * mul_add(t102, t690, mul_add(t547, t689, t543 * t688));
-    let t1014 = p.a2_q5_inertia_zz * mul_add(t103, t690, mul_add(t548, t689, t544 * t688));
-    let t1015 = mul_add(t544, t1014, mul_add(t543, t1013, t542 * t1012));
-    let t1016 = mul_add(t548, t1014, mul_add(t547, t1013, t546 * t1012));
-    let t1017 = mul_add(t103, t1014, mul_add(t102, t1013, t101 * t1012));
-    let t1018 = p.a2_q5_inertia_xx * mul_add(t101, t693, mul_add(t546, t692, t542 * t691));
-    let t1019 = p.a2_q5_inertia_yy * mul_add(t102, t693, mul_add(t547, t692, t543 * t691));
-    let t1020 = p.a2_q5_inertia_zz * mul_add(t103, t693, mul_add(t548, t692, t544 * t691));
-    let t1021 = t550 - t833;
-    let t1022 = t551 - t834;
-    let t1023 = t105 - t835;
-    let t1024 = p.a2_q6_inertia_xx * mul_add(t109, t696, mul_add(t558, t695, t552 * t694));
-    let t1025 = p.a2_q6_inertia_yy * mul_add(t110, t696, mul_add(t559, t695, t553 * t694));
-    let t1026 = mul_add(t111, t696, mul_add(t560, t695, t554 * t694));
-    let t1027 = mul_add(t1026, t557, mul_add(t553, t1025, t552 * t1024));
-    let t1028 = mul_add(t1026, t563, mul_add(t559, t1025, t558 * t1024));
-    let t1029 = mul_add(t1026, t116, mul_add(t110, t1025, t109 * t1024));
-    let t1030 = p.a2_q6_inertia_xx * mul_add(t109, t699, mul_add(t558, t698, t552 * t697));
-    let t1031 = p.a2_q6_inertia_yy * mul_add(t110, t699, mul_add(t559, t698, t553 * t697));
-    let t1032 = mul_add(t111, t699, mul_add(t560, t698, t554 * t697));
-    let t1033 = t796 - t833;
-    let t1034 = t797 - t834;
-    let t1035 = t798 - t835;
-    let t1036 = mul_add(t488, t955, mul_add(t487, t952, t486 * t949));
-    let t1037 = mul_add(t494, t955, mul_add(t493, t952, t492 * t949));
-    let t1038 = mul_add(t61, t955, mul_add(t60, t952, t59 * t949));
-    let t1039 = t811 - t833;
-    let t1040 = t812 - t834;
-    momentum_bias[2] = mul_add(
-        t7,
-        t898,
-        mul_add(t8, -t888, mul_add(t7, t890, s_roll * t889)) + mul_add(t568, -t885, t567 * t886),
-    )
-        + mul_add(t577, -t895, t576 * t896)
-        + (mul_add(
-                p.a1_q2_mass,
-                mul_add(t709, -t909, t710 * t908),
-                mul_add(t25, t907, mul_add(t23, t906, t22 * t905))
-                    + mul_add(t589, -t902, t588 * t903),
-            )
-                + mul_add(t25, t919, mul_add(t35, t918, t34 * t917)))
-        + (mul_add(
-                p.a1_q3_mass,
-                mul_add(t727, -t921, t728 * t920),
-                mul_add(t601, -t914, t600 * t915),
-            )
-                + mul_add(t43, t931, mul_add(t42, t930, t41 * t929))
-                + mul_add(t613, -t926, t612 * t927))
-        + mul_add(
-            p.a1_q5_mass,
-            mul_add(t621, -t945, t622 * t944),
-            mul_add(
-                p.a1_q4_mass,
-                mul_add(t736, -t933, t737 * t932),
-                mul_add(t52, t943, mul_add(t51, t942, t50 * t941)),
-            )
-                + mul_add(t625, -t938, t624 * t939),
-        )
-        + mul_add(
-            t7,
-            t975,
-            mul_add(
-                p.a1_q6_mass,
-                mul_add(t751, -t969, t752 * t968),
-                mul_add(t61, t966, mul_add(t60, t963, t59 * t960))
-                    + mul_add(t631, -t956, t630 * t957),
-            ),
-        )
-        + mul_add(
-            p.a2_q2_mass,
-            mul_add(t766, -t986, t767 * t985),
-            mul_add(t641, -t972, t640 * t973) + mul_add(t76, t984, mul_add(t75, t983, t74 * t982))
-                + mul_add(t653, -t979, t652 * t980),
-        )
-        + (mul_add(
-                p.a2_q3_mass,
-                mul_add(t778, -t998, t779 * t997),
-                mul_add(t76, t996, mul_add(t86, t995, t85 * t994))
-                    + mul_add(t665, -t991, t664 * t992),
-            )
-                + mul_add(t93, t1008, mul_add(t92, t1007, t91 * t1006)))
-        + (mul_add(
-                p.a2_q4_mass,
-                mul_add(t793, -t1010, t794 * t1009),
-                mul_add(t677, -t1003, t676 * t1004),
-            )
-                + mul_add(t103, t1020, mul_add(t102, t1019, t101 * t1018))
-                + mul_add(t689, -t1015, t688 * t1016))
-        + mul_add(
-            p.a2_q6_mass,
-            mul_add(t808, -t1034, t809 * t1033),
-            mul_add(
-                p.a2_q5_mass,
-                mul_add(t685, -t1022, t686 * t1021),
-                mul_add(t1032, t116, mul_add(t110, t1031, t109 * t1030)),
-            )
-                + mul_add(t695, -t1027, t694 * t1028),
-        )
-        + mul_add(
-            p.object_mass,
-            mul_add(t820, -t1040, t821 * t1039),
-            mul_add(t61, t967, mul_add(t60, t964, t59 * t961))
-                + mul_add(t631, -t1036, t630 * t1037),
-        );
-    let t1041 = t813 - t835;
-    momentum_bias[0] = mul_add(
-        t10,
-        t898,
-        mul_add(t3, -t889, mul_add(t10, t890, t9 * t888)) + mul_add(t569, -t886, t568 * t887),
-    )
-        + mul_add(t578, -t896, t577 * t897)
-        + (mul_add(
-                p.a1_q2_mass,
-                mul_add(t710, -t910, t711 * t909),
-                mul_add(t442, t907, mul_add(t440, t906, t438 * t905))
-                    + mul_add(t590, -t903, t589 * t904),
-            )
-                + mul_add(t442, t919, mul_add(t455, t918, t454 * t917)))
-        + (mul_add(
-                p.a1_q3_mass,
-                mul_add(t728, -t922, t729 * t921),
-                mul_add(t602, -t915, t601 * t916),
-            )
-                + mul_add(t462, t931, mul_add(t461, t930, t460 * t929))
-                + mul_add(t614, -t927, t613 * t928))
-        + mul_add(
-            p.a1_q5_mass,
-            mul_add(t622, -t946, t623 * t945),
-            mul_add(
-                p.a1_q4_mass,
-                mul_add(t737, -t934, t738 * t933),
-                mul_add(t478, t943, mul_add(t477, t942, t476 * t941)),
-            )
-                + mul_add(t626, -t939, t625 * t940),
-        )
-        + mul_add(
-            t10,
-            t975,
-            mul_add(
-                p.a1_q6_mass,
-                mul_add(t752, -t970, t753 * t969),
-                mul_add(t488, t966, mul_add(t487, t963, t486 * t960))
-                    + mul_add(t632, -t957, t631 * t958),
-            ),
-        )
-        + mul_add(
-            p.a2_q2_mass,
-            mul_add(t767, -t987, t768 * t986),
-            mul_add(t642, -t973, t641 * t974)
-                + mul_add(t509, t984, mul_add(t508, t983, t506 * t982))
-                + mul_add(t654, -t980, t653 * t981),
-        )
-        + (mul_add(
-                p.a2_q3_mass,
-                mul_add(t779, -t999, t780 * t998),
-                mul_add(t509, t996, mul_add(t521, t995, t520 * t994))
-                    + mul_add(t666, -t992, t665 * t993),
-            )
-                + mul_add(t528, t1008, mul_add(t527, t1007, t526 * t1006)))
-        + (mul_add(
-                p.a2_q4_mass,
-                mul_add(t794, -t1011, t795 * t1010),
-                mul_add(t678, -t1004, t677 * t1005),
-            )
-                + mul_add(t544, t1020, mul_add(t543, t1019, t542 * t1018))
-                + mul_add(t690, -t1016, t689 * t1017))
-        + mul_add(
-            p.a2_q6_mass,
-            mul_add(t809, -t1035, t810 * t1034),
-            mul_add(
-                p.a2_q5_mass,
-                mul_add(t686, -t1023, t687 * t1022),
-                mul_add(t1032, t557, mul_add(t553, t1031, t552 * t1030)),
-            )
-                + mul_add(t696, -t1028, t695 * t1029),
-        )
-        + mul_add(
-            p.object_mass,
-            mul_add(t821, -t1041, t822 * t1040),
-            mul_add(t488, t967, mul_add(t487, t964, t486 * t961))
-                + mul_add(t632, -t1037, t631 * t1038),
-        );
-    momentum_bias[1] = mul_add(
-        t12,
-        t898,
-        mul_add(t12, t890, mul_add(t2, t889, t11 * t888)) + mul_add(t567, -t887, t569 * t885),
-    )
-        + mul_add(t576, -t897, t578 * t895)
-        + (mul_add(
-                p.a1_q2_mass,
-                mul_add(t711, -t908, t709 * t910),
-                mul_add(t449, t907, mul_add(t447, t906, t445 * t905))
-                    + mul_add(t588, -t904, t590 * t902),
-            )
-                + mul_add(t449, t919, mul_add(t457, t918, t456 * t917)))
-        + (mul_add(
-                p.a1_q3_mass,
-                mul_add(t729, -t920, t727 * t922),
-                mul_add(t600, -t916, t602 * t914),
-            )
-                + mul_add(t468, t931, mul_add(t467, t930, t466 * t929))
-                + mul_add(t612, -t928, t614 * t926))
-        + mul_add(
-            p.a1_q5_mass,
-            mul_add(t623, -t944, t621 * t946),
-            mul_add(
-                p.a1_q4_mass,
-                mul_add(t738, -t932, t736 * t934),
-                mul_add(t482, t943, mul_add(t481, t942, t480 * t941)),
-            )
-                + mul_add(t624, -t940, t626 * t938),
-        )
-        + mul_add(
-            t12,
-            t975,
-            mul_add(
-                p.a1_q6_mass,
-                mul_add(t753, -t968, t751 * t970),
-                mul_add(t494, t966, mul_add(t493, t963, t492 * t960))
-                    + mul_add(t630, -t958, t632 * t956),
-            ),
-        )
-        + mul_add(
-            p.a2_q2_mass,
-            mul_add(t768, -t985, t766 * t987),
-            mul_add(t640, -t974, t642 * t972)
-                + mul_add(t515, t984, mul_add(t514, t983, t512 * t982))
-                + mul_add(t652, -t981, t654 * t979),
-        )
-        + (mul_add(
-                p.a2_q3_mass,
-                mul_add(t780, -t997, t778 * t999),
-                mul_add(t515, t996, mul_add(t523, t995, t522 * t994))
-                    + mul_add(t664, -t993, t666 * t991),
-            )
-                + mul_add(t534, t1008, mul_add(t533, t1007, t532 * t1006)))
-        + (mul_add(
-                p.a2_q4_mass,
-                mul_add(t795, -t1009, t793 * t1011),
-                mul_add(t676, -t1005, t678 * t1003),
-            )
-                + mul_add(t548, t1020, mul_add(t547, t1019, t546 * t1018))
-                + mul_add(t688, -t1017, t690 * t1015))
-        + mul_add(
-            p.a2_q6_mass,
-            mul_add(t810, -t1033, t808 * t1035),
-            mul_add(
-                p.a2_q5_mass,
-                mul_add(t687, -t1021, t685 * t1023),
-                mul_add(t1032, t563, mul_add(t559, t1031, t558 * t1030)),
-            )
-                + mul_add(t694, -t1029, t696 * t1027),
-        )
-        + mul_add(
-            p.object_mass,
-            mul_add(t822, -t1039, t820 * t1041),
-            mul_add(t494, t967, mul_add(t493, t964, t492 * t961))
-                + mul_add(t630, -t1038, t632 * t1036),
-        );
-    let t1042 = t403 * t3;
-    let t1043 = t403 * t2;
-    let t1044 = mul_add(
-        s_yaw,
-        -(mul_add(t406, t5, t426) - t1042),
-        c_yaw * mul_add(t406, -t4, t428 + t1043),
-    );
-    momentum_jacobian[0][4] = mul_add(t409, -t3, mul_add(t414, t5, c_yaw * t413))
-        + mul_add(t893, t419, t892 * t1044);
-    momentum_jacobian[1][4] = mul_add(t414, -t4, mul_add(t409, t2, s_yaw * t413))
-        + mul_add(t891, -t1044, t893 * t420);
-    let t1045 = mul_add(t10, t404, mul_add(t9, t402, -t1042));
-    let t1046 = mul_add(t12, t404, mul_add(t11, t402, t1043));
-    let t1047 = mul_add(t402, -t8, mul_add(t404, t7, t417));
-    let t1048 = mul_add(s_roll, -t1046, t1047 * t2);
-    let t1049 = mul_add(t1047, t3, s_roll * t1045);
-    momentum_jacobian[2][5] = mul_add(t397, -t8, mul_add(t400, t7, t424))
-        + mul_add(t892, -t1048, t891 * t1049);
-    let t1050 = mul_add(t1046, -t3, -t1045 * t2);
-    momentum_jacobian[0][5] = mul_add(t399, -t3, mul_add(t10, t400, t9 * t397))
-        + mul_add(t893, -t1049, t892 * t1050);
-    momentum_jacobian[1][5] = mul_add(t12, t400, mul_add(t399, t2, t11 * t397))
-        + mul_add(t891, -t1050, t893 * t1048);
-    let t1051 = mul_add(t10, t384, mul_add(t366, t435, t365 * t434));
-    let t1052 = mul_add(t12, t384, mul_add(t366, t437, t365 * t436));
-    let t1053 = mul_add(t384, t7, mul_add(t19, t366, t18 * t365));
-    let t1054 = t432 - t833;
-    let t1055 = t433 - t834;
-    let t1056 = t15 - t835;
-    let t1057 = mul_add(t1052, -t7, t12 * t1053);
-    let t1058 = mul_add(t10, -t1053, t1051 * t7);
-    momentum_jacobian[2][6] = mul_add(t385, t7, mul_add(t19, t383, t18 * t381))
-        + mul_add(t1055, -t1057, t1054 * t1058);
-    let t1059 = mul_add(t12, -t1051, t10 * t1052);
-    momentum_jacobian[0][6] = mul_add(t10, t385, mul_add(t383, t435, t381 * t434))
-        + mul_add(t1056, -t1058, t1055 * t1059);
-    momentum_jacobian[1][6] = mul_add(t12, t385, mul_add(t383, t437, t381 * t436))
-        + mul_add(t1054, -t1059, t1056 * t1057);
-    let t1060 = mul_add(t364, t442, mul_add(t362, t440, t360 * t438));
-    let t1061 = mul_add(t364, t449, mul_add(t362, t447, t360 * t445));
-    let t1062 = mul_add(t25, t364, mul_add(t23, t362, t22 * t360));
-    let t1063 = t452 - t833;
-    let t1064 = t453 - t834;
-    let t1065 = t28 - t835;
-    let t1066 = mul_add(t25, -t1061, t449 * t1062);
-    let t1067 = mul_add(t442, -t1062, t25 * t1060);
-    momentum_jacobian[2][7] = mul_add(t25, t355, mul_add(t23, t353, t22 * t349))
-        + mul_add(t1064, -t1066, t1063 * t1067);
-    let t1068 = mul_add(t449, -t1060, t442 * t1061);
-    momentum_jacobian[0][7] = mul_add(t355, t442, mul_add(t353, t440, t349 * t438))
-        + mul_add(t1065, -t1067, t1064 * t1068);
-    momentum_jacobian[1][7] = mul_add(t355, t449, mul_add(t353, t447, t349 * t445))
-        + mul_add(t1063, -t1068, t1065 * t1066);
-    let t1069 = mul_add(t338, t442, mul_add(t337, t455, t330 * t454));
-    let t1070 = mul_add(t338, t449, mul_add(t337, t457, t330 * t456));
-    let t1071 = mul_add(t25, t338, mul_add(t35, t337, t34 * t330));
-    let t1072 = t458 - t833;
-    let t1073 = t459 - t834;
-    let t1074 = t36 - t835;
-    let t1075 = mul_add(t25, -t1070, t449 * t1071);
-    let t1076 = mul_add(t442, -t1071, t25 * t1069);
-    momentum_jacobian[2][8] = mul_add(t25, t334, mul_add(t35, t333, t34 * t329))
-        + mul_add(t1073, -t1075, t1072 * t1076);
-    let t1077 = mul_add(t449, -t1069, t442 * t1070);
-    momentum_jacobian[0][8] = mul_add(t334, t442, mul_add(t333, t455, t329 * t454))
-        + mul_add(t1074, -t1076, t1073 * t1077);
-    momentum_jacobian[1][8] = mul_add(t334, t449, mul_add(t333, t457, t329 * t456))
-        + mul_add(t1072, -t1077, t1074 * t1075);
-    let t1078 = mul_add(t460, -t136, mul_add(t310, t462, t284 * t461));
-    let t1079 = mul_add(t466, -t136, mul_add(t310, t468, t284 * t467));
-    let t1080 = mul_add(t41, -t136, mul_add(t43, t310, t42 * t284));
-    let t1081 = t474 - t833;
-    let t1082 = t475 - t834;
-    let t1083 = t46 - t835;
-    let t1084 = mul_add(t43, -t1079, t468 * t1080);
-    let t1085 = mul_add(t462, -t1080, t43 * t1078);
-    momentum_jacobian[2][9] = mul_add(t43, t307, mul_add(t42, t301, t41 * t299))
-        + mul_add(t1082, -t1084, t1081 * t1085);
-    let t1086 = mul_add(t468, -t1078, t462 * t1079);
-    momentum_jacobian[0][9] = mul_add(t307, t462, mul_add(t301, t461, t299 * t460))
-        + mul_add(t1083, -t1085, t1082 * t1086);
-    momentum_jacobian[1][9] = mul_add(t307, t468, mul_add(t301, t467, t299 * t466))
-        + mul_add(t1081, -t1086, t1083 * t1084);
-    let t1087 = mul_add(0.00000000000000006123233995736766 * t135, t478, t135 * t477);
-    let t1088 = mul_add(0.00000000000000006123233995736766 * t135, t482, t135 * t481);
-    let t1089 = mul_add(0.00000000000000006123233995736766 * t52, t135, t51 * t135);
-    let t1090 = mul_add(t52, -t1088, t482 * t1089);
-    let t1091 = mul_add(t478, -t1089, t52 * t1087);
-    momentum_jacobian[2][10] = mul_add(t52, t281, mul_add(t51, t275, t50 * t271))
-        + mul_add(t945, -t1090, t944 * t1091);
-    let t1092 = mul_add(t482, -t1087, t478 * t1088);
-    momentum_jacobian[0][10] = mul_add(t281, t478, mul_add(t275, t477, t271 * t476))
-        + mul_add(t946, -t1091, t945 * t1092);
-    momentum_jacobian[1][10] = mul_add(t281, t482, mul_add(t275, t481, t271 * t480))
-        + mul_add(t944, -t1092, t946 * t1090);
-    let t1093 = mul_add(t10, t256, mul_add(t238, t503, t237 * t502));
-    let t1094 = mul_add(t12, t256, mul_add(t238, t505, t237 * t504));
-    let t1095 = mul_add(t256, t7, mul_add(t71, t238, t70 * t237));
-    let t1096 = t500 - t833;
-    let t1097 = t501 - t834;
-    let t1098 = t67 - t835;
-    let t1099 = mul_add(t1094, -t7, t12 * t1095);
-    let t1100 = mul_add(t10, -t1095, t1093 * t7);
-    momentum_jacobian[2][12] = mul_add(t257, t7, mul_add(t71, t255, t70 * t253))
-        + mul_add(t1097, -t1099, t1096 * t1100);
-    let t1101 = mul_add(t12, -t1093, t10 * t1094);
-    momentum_jacobian[0][12] = mul_add(t10, t257, mul_add(t255, t503, t253 * t502))
-        + mul_add(t1098, -t1100, t1097 * t1101);
-    momentum_jacobian[1][12] = mul_add(t12, t257, mul_add(t255, t505, t253 * t504))
-        + mul_add(t1096, -t1101, t1098 * t1099);
-    let t1102 = mul_add(t236, t509, mul_add(t234, t508, t232 * t506));
-    let t1103 = mul_add(t236, t515, mul_add(t234, t514, t232 * t512));
-    let t1104 = mul_add(t76, t236, mul_add(t75, t234, t74 * t232));
-    let t1105 = t518 - t833;
-    let t1106 = t519 - t834;
-    let t1107 = t79 - t835;
-    let t1108 = mul_add(t76, -t1103, t515 * t1104);
-    let t1109 = mul_add(t509, -t1104, t76 * t1102);
-    momentum_jacobian[2][13] = mul_add(t76, t227, mul_add(t75, t225, t74 * t221))
-        + mul_add(t1106, -t1108, t1105 * t1109);
-    let t1110 = mul_add(t515, -t1102, t509 * t1103);
-    momentum_jacobian[0][13] = mul_add(t227, t509, mul_add(t225, t508, t221 * t506))
-        + mul_add(t1107, -t1109, t1106 * t1110);
-    momentum_jacobian[1][13] = mul_add(t227, t515, mul_add(t225, t514, t221 * t512))
-        + mul_add(t1105, -t1110, t1107 * t1108);
-    let t1111 = mul_add(t210, t509, mul_add(t209, t521, t202 * t520));
-    let t1112 = mul_add(t210, t515, mul_add(t209, t523, t202 * t522));
-    let t1113 = mul_add(t76, t210, mul_add(t86, t209, t85 * t202));
-    let t1114 = t524 - t833;
-    let t1115 = t525 - t834;
-    let t1116 = t87 - t835;
-    let t1117 = mul_add(t76, -t1112, t515 * t1113);
-    let t1118 = mul_add(t509, -t1113, t76 * t1111);
-    momentum_jacobian[2][14] = mul_add(t76, t206, mul_add(t86, t205, t85 * t201))
-        + mul_add(t1115, -t1117, t1114 * t1118);
-    let t1119 = mul_add(t515, -t1111, t509 * t1112);
-    momentum_jacobian[0][14] = mul_add(t206, t509, mul_add(t205, t521, t201 * t520))
-        + mul_add(t1116, -t1118, t1115 * t1119);
-    momentum_jacobian[1][14] = mul_add(t206, t515, mul_add(t205, t523, t201 * t522))
-        + mul_add(t1114, -t1119, t1116 * t1117);
-    let t1120 = mul_add(t154, -t526, mul_add(t182, t528, t156 * t527));
-    let t1121 = mul_add(t154, -t532, mul_add(t182, t534, t156 * t533));
-    let t1122 = mul_add(t91, -t154, mul_add(t93, t182, t92 * t156));
-    let t1123 = t540 - t833;
-    let t1124 = t541 - t834;
-    let t1125 = t96 - t835;
-    let t1126 = mul_add(t93, -t1121, t534 * t1122);
-    let t1127 = mul_add(t528, -t1122, t93 * t1120);
-    momentum_jacobian[2][15] = mul_add(t93, t179, mul_add(t92, t173, t91 * t171))
-        + mul_add(t1124, -t1126, t1123 * t1127);
-    let t1128 = mul_add(t534, -t1120, t528 * t1121);
-    momentum_jacobian[0][15] = mul_add(t179, t528, mul_add(t173, t527, t171 * t526))
-        + mul_add(t1125, -t1127, t1124 * t1128);
-    momentum_jacobian[1][15] = mul_add(t179, t534, mul_add(t173, t533, t171 * t532))
-        + mul_add(t1123, -t1128, t1125 * t1126);
-    let t1129 = mul_add(0.00000000000000006123233995736766 * t544, t114, t543 * t114);
-    let t1130 = mul_add(0.00000000000000006123233995736766 * t548, t114, t547 * t114);
-    let t1131 = mul_add(0.00000000000000006123233995736766 * t103, t114, t102 * t114);
-    let t1132 = mul_add(t103, -t1130, t548 * t1131);
-    let t1133 = mul_add(t544, -t1131, t103 * t1129);
-    momentum_jacobian[2][16] = mul_add(t103, t151, mul_add(t102, t145, t101 * t141))
-        + mul_add(t1022, -t1132, t1021 * t1133);
-    let t1134 = mul_add(t548, -t1129, t544 * t1130);
-    momentum_jacobian[0][16] = mul_add(t151, t544, mul_add(t145, t543, t141 * t542))
-        + mul_add(t1023, -t1133, t1022 * t1134);
-    momentum_jacobian[1][16] = mul_add(t151, t548, mul_add(t145, t547, t141 * t546))
-        + mul_add(t1021, -t1134, t1023 * t1132);
-    let t1135 = t554 * t114;
-    let t1136 = t560 * t114;
-    let t1137 = t111 * t114;
-    let t1138 = mul_add(t111, -t1136, t560 * t1137);
-    let t1139 = mul_add(t554, -t1137, t111 * t1135);
-    momentum_jacobian[2][17] = t116 + mul_add(t1022, -t1138, t1021 * t1139);
-    let t1140 = mul_add(t560, -t1135, t554 * t1136);
-    momentum_jacobian[0][17] = t557 + mul_add(t1023, -t1139, t1022 * t1140);
-    momentum_jacobian[1][17] = t563 + mul_add(t1021, -t1140, t1023 * t1138);
+    let t952 = t352 - t719;
+    let t953 = t26 - t720;
+    let t954 = mul_add(t19, t949, -t342 * t950);
+    let t955 = mul_add(t338, t950, -t19 * t948);
+    momentum_jacobian[2][7] = mul_add(t19, -t267, mul_add(t24, t266, t23 * t264))
+        + mul_add(t952, -t954, t951 * t955);
+    let t956 = mul_add(t342, t948, -t338 * t949);
+    momentum_jacobian[0][7] = mul_add(t267, -t338, mul_add(t266, t347, t264 * t345))
+        + mul_add(t953, -t955, t952 * t956);
+    momentum_jacobian[1][7] = mul_add(t267, -t342, mul_add(t266, t350, t264 * t348))
+        + mul_add(t951, -t956, t953 * t954);
+    let t957 = mul_add(t254, -t338, mul_add(t253, t354, t246 * t353));
+    let t958 = mul_add(t254, -t342, mul_add(t253, t359, t246 * t358));
+    let t959 = mul_add(t19, -t254, mul_add(t33, t253, t32 * t246));
+    let t960 = t363 - t718;
+    let t961 = t364 - t719;
+    let t962 = t34 - t720;
+    let t963 = mul_add(t19, t958, -t342 * t959);
+    let t964 = mul_add(t338, t959, -t19 * t957);
+    momentum_jacobian[2][8] = mul_add(t19, -t250, mul_add(t33, t249, t32 * t245))
+        + mul_add(t961, -t963, t960 * t964);
+    let t965 = mul_add(t342, t957, -t338 * t958);
+    momentum_jacobian[0][8] = mul_add(t250, -t338, mul_add(t249, t354, t245 * t353))
+        + mul_add(t962, -t964, t961 * t965);
+    momentum_jacobian[1][8] = mul_add(t250, -t342, mul_add(t249, t359, t245 * t358))
+        + mul_add(t960, -t965, t962 * t963);
+    let t966 = mul_add(t365, -t133, t234 * t354);
+    let t967 = mul_add(t368, -t133, t234 * t359);
+    let t968 = mul_add(t40, -t133, t33 * t234);
+    let t969 = t373 - t718;
+    let t970 = t374 - t719;
+    let t971 = t43 - t720;
+    let t972 = mul_add(t33, -t967, t359 * t968);
+    let t973 = mul_add(t354, -t968, t33 * t966);
+    momentum_jacobian[2][9] = mul_add(t41, -t220, mul_add(t33, t231, t40 * t228))
+        + mul_add(t970, -t972, t969 * t973);
+    let t974 = mul_add(t359, -t966, t354 * t967);
+    momentum_jacobian[0][9] = mul_add(t366, -t220, mul_add(t231, t354, t228 * t365))
+        + mul_add(t971, -t973, t970 * t974);
+    momentum_jacobian[1][9] = mul_add(t369, -t220, mul_add(t231, t359, t228 * t368))
+        + mul_add(t969, -t974, t971 * t972);
+    let t975 = mul_add(t381, t134, -t369 * t136);
+    let t976 = mul_add(t366, t136, -t376 * t134);
+    momentum_jacobian[2][10] = mul_add(t41, -t224, t51 * t219) + mul_add(t830, -t975, t829 * t976);
+    let t977 = mul_add(t132 * t369, t376, -t132 * t366 * t381);
+    momentum_jacobian[0][10] = mul_add(t224, -t366, t219 * t375)
+        + mul_add(t831, -t976, t830 * t977);
+    momentum_jacobian[1][10] = mul_add(t224, -t369, t219 * t380)
+        + mul_add(t829, -t977, t831 * t975);
+    let t978 = t194 * t396;
+    let t979 = mul_add(t10, t207, mul_add(t195, t395, -t978));
+    let t980 = t194 * t400;
+    let t981 = mul_add(t12, t207, mul_add(t195, t399, -t980));
+    let t982 = t69 * t194;
+    let t983 = mul_add(t207, t7, mul_add(t68, t195, -t982));
+    let t984 = t393 - t718;
+    let t985 = t394 - t719;
+    let t986 = t65 - t720;
+    let t987 = mul_add(t981, -t7, t12 * t983);
+    let t988 = mul_add(t10, -t983, t979 * t7);
+    momentum_jacobian[2][12] = mul_add(t208, t7, mul_add(t69, t206, t68 * t204))
+        + mul_add(t985, -t987, t984 * t988);
+    let t989 = mul_add(t12, -t979, t10 * t981);
+    momentum_jacobian[0][12] = mul_add(t10, t208, mul_add(t206, t396, t204 * t395))
+        + mul_add(t986, -t988, t985 * t989);
+    momentum_jacobian[1][12] = mul_add(t12, t208, mul_add(t206, t400, t204 * t399))
+        + mul_add(t984, -t989, t986 * t987);
+    let t990 = mul_add(t193, t405, mul_add(t192, t403, -t978));
+    let t991 = mul_add(t193, t408, mul_add(t192, t406, -t980));
+    let t992 = mul_add(t74, t193, mul_add(t73, t192, -t982));
+    let t993 = t409 - t718;
+    let t994 = t410 - t719;
+    let t995 = t76 - t720;
+    let t996 = mul_add(t69, t991, -t400 * t992);
+    let t997 = mul_add(t396, t992, -t69 * t990);
+    momentum_jacobian[2][13] = mul_add(t69, -t187, mul_add(t74, t186, t73 * t184))
+        + mul_add(t994, -t996, t993 * t997);
+    let t998 = mul_add(t400, t990, -t396 * t991);
+    momentum_jacobian[0][13] = mul_add(t187, -t396, mul_add(t186, t405, t184 * t403))
+        + mul_add(t995, -t997, t994 * t998);
+    momentum_jacobian[1][13] = mul_add(t187, -t400, mul_add(t186, t408, t184 * t406))
+        + mul_add(t993, -t998, t995 * t996);
+    let t999 = mul_add(t174, -t396, mul_add(t173, t412, t166 * t411));
+    let t1000 = mul_add(t174, -t400, mul_add(t173, t417, t166 * t416));
+    let t1001 = mul_add(t69, -t174, mul_add(t83, t173, t82 * t166));
+    let t1002 = t421 - t718;
+    let t1003 = t422 - t719;
+    let t1004 = t84 - t720;
+    let t1005 = mul_add(t69, t1000, -t400 * t1001);
+    let t1006 = mul_add(t396, t1001, -t69 * t999);
+    momentum_jacobian[2][14] = mul_add(t69, -t170, mul_add(t83, t169, t82 * t165))
+        + mul_add(t1003, -t1005, t1002 * t1006);
+    let t1007 = mul_add(t400, t999, -t396 * t1000);
+    momentum_jacobian[0][14] = mul_add(t170, -t396, mul_add(t169, t412, t165 * t411))
+        + mul_add(t1004, -t1006, t1003 * t1007);
+    momentum_jacobian[1][14] = mul_add(t170, -t400, mul_add(t169, t417, t165 * t416))
+        + mul_add(t1002, -t1007, t1004 * t1005);
+    let t1008 = mul_add(t145, -t423, t156 * t412);
+    let t1009 = mul_add(t145, -t426, t156 * t417);
+    let t1010 = mul_add(t89, -t145, t83 * t156);
+    let t1011 = t431 - t718;
+    let t1012 = t432 - t719;
+    let t1013 = t92 - t720;
+    let t1014 = mul_add(t83, -t1009, t417 * t1010);
+    let t1015 = mul_add(t412, -t1010, t83 * t1008);
+    momentum_jacobian[2][15] = mul_add(t90, -t138, mul_add(t83, t153, t89 * t150))
+        + mul_add(t1012, -t1014, t1011 * t1015);
+    let t1016 = mul_add(t417, -t1008, t412 * t1009);
+    momentum_jacobian[0][15] = mul_add(t424, -t138, mul_add(t153, t412, t150 * t423))
+        + mul_add(t1013, -t1015, t1012 * t1016);
+    momentum_jacobian[1][15] = mul_add(t427, -t138, mul_add(t153, t417, t150 * t426))
+        + mul_add(t1011, -t1016, t1013 * t1014);
+    let t1017 = p.a2_q6_mass * t435;
+    let t1018 = p.a2_q6_mass * t440;
+    let t1019 = p.a2_q6_mass * t111;
+    let t1020 = mul_add(t90, t1018, -t427 * t1019);
+    let t1021 = mul_add(t424, t1019, -t90 * t1017);
+    momentum_jacobian[2][16] = mul_add(t90, -t142, t101 * t137)
+        + mul_add(t907, -t1020, t906 * t1021);
+    let t1022 = mul_add(t427, t1017, -t424 * t1018);
+    momentum_jacobian[0][16] = mul_add(t142, -t424, t137 * t433)
+        + mul_add(t908, -t1021, t907 * t1022);
+    momentum_jacobian[1][16] = mul_add(t142, -t427, t137 * t438)
+        + mul_add(t906, -t1022, t908 * t1020);
+    let t1023 = mul_add(t102, -t1018, t439 * t1019);
+    let t1024 = mul_add(t434, -t1019, t102 * t1017);
+    momentum_jacobian[2][17] = t113 + mul_add(t907, -t1023, t906 * t1024);
+    let t1025 = mul_add(t439, -t1017, t434 * t1018);
+    momentum_jacobian[0][17] = t437 + mul_add(t908, -t1024, t907 * t1025);
+    momentum_jacobian[1][17] = t442 + mul_add(t906, -t1025, t908 * t1023);
 }
 
 /// Total mass of the platform and every link, kg.
@@ -8580,37 +6365,33 @@ pub fn forward_dynamics_with_frames(
     bias: &mut [[f64; 6]; FRAMES],
 ) {
     let (
-        x, y, z, yaw_dot, pitch_dot, a1_q1_dot, a1_q2_dot, a1_q3_dot, a1_q4_dot, a1_q5_dot,
-        a1_q6_dot, a2_q1_dot, a2_q2_dot, a2_q3_dot, a2_q4_dot, a2_q5_dot, a2_q6_dot, tau_x, tau_y,
-        tau_z, tau_yaw, tau_roll, tau_pitch, tau_a1_q1, tau_a1_q2, tau_a1_q3, tau_a1_q4, tau_a1_q5,
-        tau_a1_q6, tau_a2_q1, tau_a2_q2, tau_a2_q3, tau_a2_q4, tau_a2_q5, tau_a2_q6, s_yaw, c_yaw,
-        t0, t1, s_roll, c_roll, t2, t3, t5, t7, t8, t9, s_pitch, c_pitch, t10, t11, t12, t13, t14,
-        t15, t16, t17, t18, t19, t20, t21, t22, t23, t24, t25, t30, t31, t32, t33, s_a1_q1, c_a1_q1,
-        t34, t35, t36, t37, t40, t41, s_a1_q2, c_a1_q2, t42, t43, t44, t45, t46, t48, t52, t53, t54,
-        t55, t56, t57, t58, t59, t60, s_a1_q3, c_a1_q3, t62, t64, t65, t66, t67, t70, t71, t72,
-        s_a1_q4, c_a1_q4, t74, t75, t76, t77, t78, t80, t81, t84, t85, t86, t87, t88, t89, s_a1_q5,
-        c_a1_q5, t90, t91, t92, t93, t94, t95, t96, t97, s_a1_q6, c_a1_q6, t101, t102, t103, t104,
-        t105, t106, t107, t108, t113, t114, t115, t116, s_a2_q1, c_a2_q1, t117, t118, t119, t120,
-        t123, t124, s_a2_q2, c_a2_q2, t125, t126, t127, t128, t129, t130, t133, t134, t135, t136,
-        t137, t138, t139, t140, t141, s_a2_q3, c_a2_q3, t142, w_a2_q3_y, t143, w_a2_q3_z, t145,
-        t146, t147, t148, t151, t152, t153, s_a2_q4, c_a2_q4, t155, t156, t157, t158, t159, t161,
-        t162, t165, t166, t167, t168, t169, t170, s_a2_q5, c_a2_q5, t171, t172, t173, t174, t175,
-        t176, t177, t178, s_a2_q6, c_a2_q6, w_a2_q6_x, w_a2_q6_y, t182, t183, t184, t185, t186,
-        t187, t188, t189, t192, t200, t201, t202, t203, t204, t205, t206, t207, t208, t222, t225,
-        t227, t228, t243, t246, t248, t261, t274, t302, t306, t309, t333, t338, t340, t345, t347,
-        t359, t367, t368, t380, t395, t399, t412, t425, t453, t457, t460, t484, t489, t491, t496,
-        t498, t510, t518, t519, t531, t534, t536, t537, t538, t540, t541, t542, t543, t544, t545,
-        t546, t547, t548, t549, t550, t551, t552, t553, t554, t555, t556, t557, t558, t559, t565,
-        t566, t567, t568, t569, t570, t571, t574, t578, t582, t583, t584, t585, t586, t587, t588,
-        t595, t604, t608, t612, t613, t614, t615, t616, t617, t618, t629, t638, t642, t646, t647,
-        t648, t649, t650, t651, t652, t655, t659, t666, t667, t668, t669, t670, t671, t672, t673,
-        t679, t680, t681, t682, t683, t684, t685, t688, t692, t696, t697, t698, t699, t700, t701,
-        t702, t709, t718, t722, t726, t727, t728, t729, t730, t731, t732, t743, t752, t756, t760,
-        t761, t762, t763, t764, t765, t766, t769, t773, t780, t781, t782, t783, t785, t786, t795,
-        t796, t797, t804, t805, t811, t812, t813, t816, t820, t821, t822, t823, t824, t825, t826,
-        t827, t828, t829, t830, t831, t839, t840, t841, t847, t848, t849, t851, t855, t856, t857,
-        t858, t859, t860, t864, t865, t866, t867, t868, t869, t870, t871, t872, t873, t874, t875,
-        t876, t877, t878, t879, t880, t881, t882, t883, t884, t885,
+        x, y, z, a2_q1_dot, tau_x, tau_y, tau_z, tau_yaw, tau_roll, tau_pitch, tau_a1_q1, tau_a1_q2,
+        tau_a1_q3, tau_a1_q4, tau_a1_q5, tau_a1_q6, tau_a2_q1, tau_a2_q2, tau_a2_q3, tau_a2_q4,
+        tau_a2_q5, tau_a2_q6, s_yaw, c_yaw, s_roll, c_roll, t2, t3, t5, t7, t8, s_pitch, c_pitch,
+        t10, t11, t12, t13, t14, t15, t16, t17, t18, t19, t20, t24, t25, t30, t31, t32, t33, t36,
+        t37, t39, t40, t41, t42, t46, t47, t50, t51, t52, t56, t57, t63, t64, t66, t67, t70,
+        s_a1_q4, c_a1_q4, t79, t80, t81, t83, t84, s_a1_q5, c_a1_q5, t91, t92, t93, t94, s_a1_q6,
+        c_a1_q6, t108, t109, t110, t111, t114, t115, t117, t118, t119, t120, t124, t125, t128, t129,
+        t130, t134, t135, t141, t142, t144, t145, t148, s_a2_q4, c_a2_q4, t157, t158, t159, t161,
+        t162, s_a2_q5, c_a2_q5, t169, t170, t171, t172, s_a2_q6, c_a2_q6, t181, t182, t193, t194,
+        t195, t196, t197, t198, t199, t200, t214, t215, t217, t218, t225, t228, t234, t240, t249,
+        t256, t260, t263, t280, t285, t286, t287, t288, t295, t302, t303, t320, t323, t329, t342,
+        t349, t353, t356, t373, t378, t379, t380, t381, t388, t395, t396, t408, t411, t413, t414,
+        t415, t417, t418, t419, t420, t421, t422, t423, t424, t425, t426, t427, t428, t429, t430,
+        t431, t432, t433, t434, t435, t436, t439, t441, t442, t443, t444, t445, t446, t448, t451,
+        t454, t456, t457, t458, t459, t460, t461, t465, t468, t472, t473, t474, t475, t476, t477,
+        t478, t484, t489, t492, t496, t497, t498, t499, t500, t501, t502, t504, t508, t509, t510,
+        t511, t512, t513, t514, t515, t518, t520, t521, t522, t523, t524, t525, t527, t530, t533,
+        t535, t536, t537, t538, t539, t540, t546, t549, t553, t554, t555, t556, t557, t558, t559,
+        t563, t568, t571, t575, t576, t577, t578, t579, t580, t581, t583, t587, t588, t589, t684,
+        t693, t699, t706, t714, t721, t726, t734, t741, t749, t756, t761, t765, t767, t768, t769,
+        t770, t771, t772, t773, t774, t775, t776, t778, t779, t780, t782, t783, t784, t786, t788,
+        t790, t792, t793, t794, t796, t797, t798, t800, t801, t802, t803, t804, t806, t807, t809,
+        t810, t811, t812, t813, t814, t815, t816, t817, t818, t819, t820, t821, t822, t823, t824,
+        t825, t826, t828, t829, t830, t832, t833, t834, t836, t838, t840, t842, t843, t844, t846,
+        t847, t848, t850, t851, t852, t853, t854, t856, t857, t859, t860, t861, t862, t863, t864,
+        t865, t866, t867, t868, t869, t870, t871, t872, t875, t876, t877, t878, t879, t880, t881,
+        t882, t883, t884, t885,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
         let x = q[0];
@@ -8723,371 +6504,211 @@ pub fn forward_dynamics_with_frames(
         let t37 = mul_add(c_a1_q1, t5, t24 * s_a1_q1);
         let t38 = mul_add(c_a1_q1, -t14, s_roll * s_a1_q1);
         let t39 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t14);
-        let t40 = t17 * p.a1_q2_origin_z;
-        let t41 = t19 * p.a1_q2_origin_z;
+        let t40 = t39 * a1_q2_dot;
+        let t41 = t17 * p.a1_q2_origin_z;
+        let t42 = t19 * p.a1_q2_origin_z;
         let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-        let w_a1_q2_x = mul_add(
-            0.00000000000000006123233995736766 * w_a1_q1_y,
-            s_a1_q2,
-            mul_add(w_a1_q1_z, s_a1_q2, w_a1_q1_x * c_a1_q2),
-        );
-        let w_a1_q2_y = mul_add(
-            0.00000000000000006123233995736766 * w_a1_q1_y,
-            c_a1_q2,
-            mul_add(w_a1_q1_x, -s_a1_q2, w_a1_q1_z * c_a1_q2),
-        );
-        let t42 = w_a1_q2_x * w_a1_q2_y;
-        let w_a1_q2_z = a1_q2_dot
-            + mul_add(0.00000000000000006123233995736766, w_a1_q1_z, -w_a1_q1_y);
-        let t43 = w_a1_q2_x * w_a1_q2_z;
-        let t44 = w_a1_q2_y * w_a1_q2_z;
-        let t45 = mul_add(
-            0.00000000000000006123233995736766 * t37,
-            s_a1_q2,
-            mul_add(t25, s_a1_q2, t36 * c_a1_q2),
-        );
-        let t46 = mul_add(
-            0.00000000000000006123233995736766 * t37,
-            c_a1_q2,
-            mul_add(t36, -s_a1_q2, t25 * c_a1_q2),
-        );
-        let t47 = 0.00000000000000006123233995736766 * t25;
-        let t48 = t47 - t37;
-        let t49 = mul_add(
-            0.00000000000000006123233995736766 * t39,
-            s_a1_q2,
-            mul_add(s_a1_q2, t10, t38 * c_a1_q2),
-        );
-        let t50 = mul_add(
-            0.00000000000000006123233995736766 * t39,
-            c_a1_q2,
-            mul_add(t38, -s_a1_q2, c_a1_q2 * t10),
-        );
-        let t51 = 0.00000000000000006123233995736766 * t20;
-        let t52 = t51 - t39;
-        let t53 = a1_q2_dot * t52;
-        let t54 = p.a1_q2_origin_z * t10;
-        let t55 = t31 + t54;
-        let t56 = p.a1_q2_mass * p.a1_q2_com_x;
-        let t57 = p.a1_q2_mass * p.a1_q2_com_y;
-        let t58 = p.a1_q2_mass * p.a1_q2_com_z;
-        let t59 = t52 * a1_q3_dot;
-        let t60 = t49 * p.a1_q3_origin_x;
+        let w_a1_q2_x = mul_add(w_a1_q1_z, s_a1_q2, w_a1_q1_x * c_a1_q2);
+        let w_a1_q2_y = mul_add(w_a1_q1_x, -s_a1_q2, w_a1_q1_z * c_a1_q2);
+        let t43 = w_a1_q2_x * w_a1_q2_y;
+        let w_a1_q2_z = -w_a1_q1_y + a1_q2_dot;
+        let t44 = w_a1_q2_x * w_a1_q2_z;
+        let t45 = w_a1_q2_y * w_a1_q2_z;
+        let t46 = mul_add(t25, s_a1_q2, t36 * c_a1_q2);
+        let t47 = mul_add(t36, -s_a1_q2, t25 * c_a1_q2);
+        let t48 = mul_add(s_a1_q2, t10, t38 * c_a1_q2);
+        let t49 = mul_add(t38, -s_a1_q2, c_a1_q2 * t10);
+        let t50 = -t39;
+        let t51 = p.a1_q2_origin_z * t10;
+        let t52 = t31 + t51;
+        let t53 = p.a1_q2_mass * p.a1_q2_com_x;
+        let t54 = p.a1_q2_mass * p.a1_q2_com_y;
+        let t55 = p.a1_q2_mass * p.a1_q2_com_z;
+        let t56 = t39 * a1_q3_dot;
+        let t57 = t48 * p.a1_q3_origin_x;
         let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
         let w_a1_q3_x = mul_add(w_a1_q2_y, s_a1_q3, w_a1_q2_x * c_a1_q3);
-        let t61 = w_a1_q3_x * w_a1_q3_x;
+        let t58 = w_a1_q3_x * w_a1_q3_x;
         let w_a1_q3_y = mul_add(w_a1_q2_x, -s_a1_q3, w_a1_q2_y * c_a1_q3);
-        let t62 = w_a1_q3_x * w_a1_q3_y;
-        let t63 = w_a1_q3_y * w_a1_q3_y;
+        let t59 = w_a1_q3_x * w_a1_q3_y;
+        let t60 = w_a1_q3_y * w_a1_q3_y;
         let w_a1_q3_z = w_a1_q2_z + a1_q3_dot;
-        let t64 = w_a1_q3_x * w_a1_q3_z;
-        let t65 = w_a1_q3_y * w_a1_q3_z;
-        let t66 = mul_add(t46, s_a1_q3, t45 * c_a1_q3);
-        let t67 = mul_add(t45, -s_a1_q3, t46 * c_a1_q3);
-        let t68 = mul_add(t50, s_a1_q3, t49 * c_a1_q3);
-        let t69 = mul_add(t49, -s_a1_q3, t50 * c_a1_q3);
-        let t70 = t55 + t60;
-        let t71 = p.a1_q3_mass * p.a1_q3_com_y;
-        let t72 = p.a1_q3_mass * p.a1_q3_com_z;
-        let t73 = p.a1_q4_origin_z * p.a1_q4_origin_z;
+        let t61 = w_a1_q3_x * w_a1_q3_z;
+        let t62 = w_a1_q3_y * w_a1_q3_z;
+        let t63 = mul_add(t47, s_a1_q3, t46 * c_a1_q3);
+        let t64 = mul_add(t46, -s_a1_q3, t47 * c_a1_q3);
+        let t65 = mul_add(t49, s_a1_q3, t48 * c_a1_q3);
+        let t66 = mul_add(t48, -s_a1_q3, t49 * c_a1_q3);
+        let t67 = t52 + t57;
+        let t68 = p.a1_q3_mass * p.a1_q3_com_y;
+        let t69 = p.a1_q3_mass * p.a1_q3_com_z;
+        let t70 = t66 * a1_q4_dot;
+        let t71 = p.a1_q4_origin_z * p.a1_q4_origin_z;
         let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-        let w_a1_q4_x = mul_add(
-            w_a1_q3_z,
-            -s_a1_q4,
-            mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, s_a1_q4, w_a1_q3_x * c_a1_q4),
-        );
-        let t74 = w_a1_q4_x * w_a1_q4_x;
-        let w_a1_q4_y = mul_add(
-            w_a1_q3_z,
-            -c_a1_q4,
-            mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, c_a1_q4, -w_a1_q3_x * s_a1_q4),
-        );
-        let t75 = w_a1_q4_x * w_a1_q4_y;
-        let t76 = w_a1_q4_y * w_a1_q4_y;
-        let w_a1_q4_z = a1_q4_dot
-            + mul_add(0.00000000000000006123233995736766, w_a1_q3_z, w_a1_q3_y);
-        let t77 = w_a1_q4_x * w_a1_q4_z;
-        let t78 = w_a1_q4_y * w_a1_q4_z;
-        let t79 = mul_add(w_a1_q3_x, -p.a1_q4_origin_z, w_a1_q3_z * p.a1_q4_origin_x);
-        let t80 = mul_add(
-            t48,
-            -s_a1_q4,
-            mul_add(0.00000000000000006123233995736766 * t67, s_a1_q4, t66 * c_a1_q4),
-        );
-        let t81 = mul_add(
-            t48,
-            -c_a1_q4,
-            mul_add(0.00000000000000006123233995736766 * t67, c_a1_q4, -t66 * s_a1_q4),
-        );
-        let t82 = mul_add(
-            t52,
-            -s_a1_q4,
-            mul_add(0.00000000000000006123233995736766 * t69, s_a1_q4, t68 * c_a1_q4),
-        );
-        let t83 = mul_add(
-            t52,
-            -c_a1_q4,
-            mul_add(0.00000000000000006123233995736766 * t69, c_a1_q4, -t68 * s_a1_q4),
-        );
-        let t84 = mul_add(0.00000000000000006123233995736766, t52, t69);
-        let t85 = a1_q4_dot * t84;
-        let t86 = mul_add(t52, p.a1_q4_origin_z, t68 * p.a1_q4_origin_x);
-        let t87 = t70 + t86;
-        let t88 = p.a1_q4_mass * p.a1_q4_com_z;
-        let t89 = t84 * p.a1_q5_origin_z;
+        let w_a1_q4_x = mul_add(w_a1_q3_z, -s_a1_q4, w_a1_q3_x * c_a1_q4);
+        let t72 = w_a1_q4_x * w_a1_q4_x;
+        let w_a1_q4_y = mul_add(w_a1_q3_z, -c_a1_q4, -w_a1_q3_x * s_a1_q4);
+        let t73 = w_a1_q4_x * w_a1_q4_y;
+        let t74 = w_a1_q4_y * w_a1_q4_y;
+        let w_a1_q4_z = w_a1_q3_y + a1_q4_dot;
+        let t75 = w_a1_q4_x * w_a1_q4_z;
+        let t76 = w_a1_q4_y * w_a1_q4_z;
+        let t77 = mul_add(w_a1_q3_x, -p.a1_q4_origin_z, w_a1_q3_z * p.a1_q4_origin_x);
+        let t78 = mul_add(t39, s_a1_q4, t65 * c_a1_q4);
+        let t79 = mul_add(t65, -s_a1_q4, t39 * c_a1_q4);
+        let t80 = mul_add(t39, -p.a1_q4_origin_z, t65 * p.a1_q4_origin_x);
+        let t81 = t67 + t80;
+        let t82 = p.a1_q4_mass * p.a1_q4_com_z;
+        let t83 = t79 * a1_q5_dot;
+        let t84 = t66 * p.a1_q5_origin_z;
         let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-        let w_a1_q5_x = mul_add(
-            0.00000000000000006123233995736766 * w_a1_q4_y,
-            s_a1_q5,
-            mul_add(w_a1_q4_z, s_a1_q5, w_a1_q4_x * c_a1_q5),
-        );
-        let w_a1_q5_y = mul_add(
-            0.00000000000000006123233995736766 * w_a1_q4_y,
-            c_a1_q5,
-            mul_add(w_a1_q4_x, -s_a1_q5, w_a1_q4_z * c_a1_q5),
-        );
-        let t90 = w_a1_q5_x * w_a1_q5_y;
-        let w_a1_q5_z = a1_q5_dot
-            + mul_add(0.00000000000000006123233995736766, w_a1_q4_z, -w_a1_q4_y);
-        let t91 = w_a1_q5_x * w_a1_q5_z;
-        let t92 = w_a1_q5_y * w_a1_q5_z;
-        let t93 = mul_add(
-            0.00000000000000006123233995736766 * t83,
-            s_a1_q5,
-            mul_add(t84, s_a1_q5, t82 * c_a1_q5),
-        );
-        let t94 = mul_add(
-            0.00000000000000006123233995736766 * t83,
-            c_a1_q5,
-            mul_add(t82, -s_a1_q5, t84 * c_a1_q5),
-        );
-        let t95 = mul_add(0.00000000000000006123233995736766, t84, -t83);
-        let t96 = a1_q5_dot * t95;
-        let t97 = t87 + t89;
+        let t85 = c_a1_q5 * c_a1_q5;
+        let t86 = c_a1_q5 * s_a1_q5;
+        let t87 = s_a1_q5 * s_a1_q5;
+        let w_a1_q5_x = mul_add(w_a1_q4_z, s_a1_q5, w_a1_q4_x * c_a1_q5);
+        let w_a1_q5_y = mul_add(w_a1_q4_x, -s_a1_q5, w_a1_q4_z * c_a1_q5);
+        let t88 = w_a1_q5_x * w_a1_q5_y;
+        let w_a1_q5_z = -w_a1_q4_y + a1_q5_dot;
+        let t89 = w_a1_q5_x * w_a1_q5_z;
+        let t90 = w_a1_q5_y * w_a1_q5_z;
+        let t91 = mul_add(t66, s_a1_q5, t78 * c_a1_q5);
+        let t92 = mul_add(t78, -s_a1_q5, t66 * c_a1_q5);
+        let t93 = t81 + t84;
+        let t94 = t92 * a1_q6_dot;
         let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
-        let t98 = c_a1_q6 * c_a1_q6;
-        let t99 = s_a1_q6 * s_a1_q6;
-        let t100 = c_a1_q6 * s_a1_q6;
-        let w_a1_q6_x = mul_add(
-            w_a1_q5_z,
-            -s_a1_q6,
-            mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, s_a1_q6, w_a1_q5_x * c_a1_q6),
-        );
-        let t101 = w_a1_q6_x * w_a1_q6_x;
-        let w_a1_q6_y = mul_add(
-            w_a1_q5_z,
-            -c_a1_q6,
-            mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, c_a1_q6, -w_a1_q5_x * s_a1_q6),
-        );
-        let t102 = w_a1_q6_x * w_a1_q6_y;
-        let t103 = w_a1_q6_y * w_a1_q6_y;
-        let w_a1_q6_z = a1_q6_dot
-            + mul_add(0.00000000000000006123233995736766, w_a1_q5_z, w_a1_q5_y);
-        let t104 = w_a1_q6_x * w_a1_q6_z;
-        let t105 = w_a1_q6_y * w_a1_q6_z;
-        let t106 = mul_add(0.00000000000000006123233995736766, t95, t94);
-        let t107 = a1_q6_dot * t106;
-        let t108 = p.a1_q6_mass * p.a1_q6_com_z;
-        let t109 = p.a2_mount_z * p.a2_mount_z;
-        let t110 = mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
-        let t111 = mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
-        let t112 = mul_add(w_platform_y, -p.a2_mount_x, w_platform_x * p.a2_mount_y);
-        let t113 = mul_add(p.a2_mount_x, -t14, mul_add(p.a2_mount_z, t10, s_roll * p.a2_mount_y));
-        let t114 = z + t113;
-        let t115 = t17 * a2_q1_dot;
-        let t116 = t19 * a2_q1_dot;
+        let t95 = c_a1_q6 * c_a1_q6;
+        let t96 = c_a1_q6 * s_a1_q6;
+        let t97 = s_a1_q6 * s_a1_q6;
+        let w_a1_q6_x = mul_add(w_a1_q5_z, -s_a1_q6, w_a1_q5_x * c_a1_q6);
+        let t98 = w_a1_q6_x * w_a1_q6_x;
+        let w_a1_q6_y = mul_add(w_a1_q5_z, -c_a1_q6, -w_a1_q5_x * s_a1_q6);
+        let t99 = w_a1_q6_x * w_a1_q6_y;
+        let t100 = w_a1_q6_y * w_a1_q6_y;
+        let w_a1_q6_z = w_a1_q5_y + a1_q6_dot;
+        let t101 = w_a1_q6_x * w_a1_q6_z;
+        let t102 = w_a1_q6_y * w_a1_q6_z;
+        let t103 = p.a1_q6_mass * p.a1_q6_com_z;
+        let t104 = p.a2_mount_z * p.a2_mount_z;
+        let t105 = mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
+        let t106 = mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
+        let t107 = mul_add(w_platform_y, -p.a2_mount_x, w_platform_x * p.a2_mount_y);
+        let t108 = mul_add(p.a2_mount_x, -t14, mul_add(p.a2_mount_z, t10, s_roll * p.a2_mount_y));
+        let t109 = z + t108;
+        let t110 = t17 * a2_q1_dot;
+        let t111 = t19 * a2_q1_dot;
         let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
         let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
         let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
         let w_a2_q1_z = w_platform_z + a2_q1_dot;
-        let t117 = w_a2_q1_x * w_a2_q1_z;
-        let t118 = w_a2_q1_y * w_a2_q1_z;
-        let t119 = mul_add(t24, -c_a2_q1, s_a2_q1 * t5);
-        let t120 = mul_add(c_a2_q1, t5, t24 * s_a2_q1);
-        let t121 = mul_add(c_a2_q1, -t14, s_roll * s_a2_q1);
-        let t122 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t14);
-        let t123 = t17 * p.a2_q2_origin_z;
-        let t124 = t19 * p.a2_q2_origin_z;
+        let t112 = w_a2_q1_x * w_a2_q1_z;
+        let t113 = w_a2_q1_y * w_a2_q1_z;
+        let t114 = mul_add(t24, -c_a2_q1, s_a2_q1 * t5);
+        let t115 = mul_add(c_a2_q1, t5, t24 * s_a2_q1);
+        let t116 = mul_add(c_a2_q1, -t14, s_roll * s_a2_q1);
+        let t117 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t14);
+        let t118 = t117 * a2_q2_dot;
+        let t119 = t17 * p.a2_q2_origin_z;
+        let t120 = t19 * p.a2_q2_origin_z;
         let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-        let w_a2_q2_x = mul_add(
-            0.00000000000000006123233995736766 * w_a2_q1_y,
-            s_a2_q2,
-            mul_add(w_a2_q1_z, s_a2_q2, w_a2_q1_x * c_a2_q2),
-        );
-        let w_a2_q2_y = mul_add(
-            0.00000000000000006123233995736766 * w_a2_q1_y,
-            c_a2_q2,
-            mul_add(w_a2_q1_x, -s_a2_q2, w_a2_q1_z * c_a2_q2),
-        );
-        let t125 = w_a2_q2_x * w_a2_q2_y;
-        let w_a2_q2_z = a2_q2_dot
-            + mul_add(0.00000000000000006123233995736766, w_a2_q1_z, -w_a2_q1_y);
-        let t126 = w_a2_q2_x * w_a2_q2_z;
-        let t127 = w_a2_q2_y * w_a2_q2_z;
-        let t128 = mul_add(
-            0.00000000000000006123233995736766 * t120,
-            s_a2_q2,
-            mul_add(t25, s_a2_q2, t119 * c_a2_q2),
-        );
-        let t129 = mul_add(
-            0.00000000000000006123233995736766 * t120,
-            c_a2_q2,
-            mul_add(t119, -s_a2_q2, t25 * c_a2_q2),
-        );
-        let t130 = t47 - t120;
-        let t131 = mul_add(
-            0.00000000000000006123233995736766 * t122,
-            s_a2_q2,
-            mul_add(s_a2_q2, t10, t121 * c_a2_q2),
-        );
-        let t132 = mul_add(
-            0.00000000000000006123233995736766 * t122,
-            c_a2_q2,
-            mul_add(t121, -s_a2_q2, c_a2_q2 * t10),
-        );
-        let t133 = t51 - t122;
-        let t134 = a2_q2_dot * t133;
-        let t135 = p.a2_q2_origin_z * t10;
-        let t136 = t114 + t135;
-        let t137 = p.a2_q2_mass * p.a2_q2_com_x;
-        let t138 = p.a2_q2_mass * p.a2_q2_com_y;
-        let t139 = p.a2_q2_mass * p.a2_q2_com_z;
-        let t140 = t133 * a2_q3_dot;
-        let t141 = t131 * p.a2_q3_origin_x;
+        let w_a2_q2_x = mul_add(w_a2_q1_z, s_a2_q2, w_a2_q1_x * c_a2_q2);
+        let w_a2_q2_y = mul_add(w_a2_q1_x, -s_a2_q2, w_a2_q1_z * c_a2_q2);
+        let t121 = w_a2_q2_x * w_a2_q2_y;
+        let w_a2_q2_z = -w_a2_q1_y + a2_q2_dot;
+        let t122 = w_a2_q2_x * w_a2_q2_z;
+        let t123 = w_a2_q2_y * w_a2_q2_z;
+        let t124 = mul_add(t25, s_a2_q2, t114 * c_a2_q2);
+        let t125 = mul_add(t114, -s_a2_q2, t25 * c_a2_q2);
+        let t126 = mul_add(s_a2_q2, t10, t116 * c_a2_q2);
+        let t127 = mul_add(t116, -s_a2_q2, c_a2_q2 * t10);
+        let t128 = -t117;
+        let t129 = p.a2_q2_origin_z * t10;
+        let t130 = t109 + t129;
+        let t131 = p.a2_q2_mass * p.a2_q2_com_x;
+        let t132 = p.a2_q2_mass * p.a2_q2_com_y;
+        let t133 = p.a2_q2_mass * p.a2_q2_com_z;
+        let t134 = t117 * a2_q3_dot;
+        let t135 = t126 * p.a2_q3_origin_x;
         let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
         let w_a2_q3_x = mul_add(w_a2_q2_y, s_a2_q3, w_a2_q2_x * c_a2_q3);
-        let t142 = w_a2_q3_x * w_a2_q3_x;
+        let t136 = w_a2_q3_x * w_a2_q3_x;
         let w_a2_q3_y = mul_add(w_a2_q2_x, -s_a2_q3, w_a2_q2_y * c_a2_q3);
-        let t143 = w_a2_q3_x * w_a2_q3_y;
-        let t144 = w_a2_q3_y * w_a2_q3_y;
+        let t137 = w_a2_q3_x * w_a2_q3_y;
+        let t138 = w_a2_q3_y * w_a2_q3_y;
         let w_a2_q3_z = w_a2_q2_z + a2_q3_dot;
-        let t145 = w_a2_q3_x * w_a2_q3_z;
-        let t146 = w_a2_q3_y * w_a2_q3_z;
-        let t147 = mul_add(t129, s_a2_q3, t128 * c_a2_q3);
-        let t148 = mul_add(t128, -s_a2_q3, t129 * c_a2_q3);
-        let t149 = mul_add(t132, s_a2_q3, t131 * c_a2_q3);
-        let t150 = mul_add(t131, -s_a2_q3, t132 * c_a2_q3);
-        let t151 = t136 + t141;
-        let t152 = p.a2_q3_mass * p.a2_q3_com_y;
-        let t153 = p.a2_q3_mass * p.a2_q3_com_z;
-        let t154 = p.a2_q4_origin_z * p.a2_q4_origin_z;
+        let t139 = w_a2_q3_x * w_a2_q3_z;
+        let t140 = w_a2_q3_y * w_a2_q3_z;
+        let t141 = mul_add(t125, s_a2_q3, t124 * c_a2_q3);
+        let t142 = mul_add(t124, -s_a2_q3, t125 * c_a2_q3);
+        let t143 = mul_add(t127, s_a2_q3, t126 * c_a2_q3);
+        let t144 = mul_add(t126, -s_a2_q3, t127 * c_a2_q3);
+        let t145 = t130 + t135;
+        let t146 = p.a2_q3_mass * p.a2_q3_com_y;
+        let t147 = p.a2_q3_mass * p.a2_q3_com_z;
+        let t148 = t144 * a2_q4_dot;
+        let t149 = p.a2_q4_origin_z * p.a2_q4_origin_z;
         let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-        let w_a2_q4_x = mul_add(
-            w_a2_q3_z,
-            -s_a2_q4,
-            mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, s_a2_q4, w_a2_q3_x * c_a2_q4),
-        );
-        let t155 = w_a2_q4_x * w_a2_q4_x;
-        let w_a2_q4_y = mul_add(
-            w_a2_q3_z,
-            -c_a2_q4,
-            mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, c_a2_q4, -w_a2_q3_x * s_a2_q4),
-        );
-        let t156 = w_a2_q4_x * w_a2_q4_y;
-        let t157 = w_a2_q4_y * w_a2_q4_y;
-        let w_a2_q4_z = a2_q4_dot
-            + mul_add(0.00000000000000006123233995736766, w_a2_q3_z, w_a2_q3_y);
-        let t158 = w_a2_q4_x * w_a2_q4_z;
-        let t159 = w_a2_q4_y * w_a2_q4_z;
-        let t160 = mul_add(w_a2_q3_x, -p.a2_q4_origin_z, w_a2_q3_z * p.a2_q4_origin_x);
-        let t161 = mul_add(
-            t130,
-            -s_a2_q4,
-            mul_add(0.00000000000000006123233995736766 * t148, s_a2_q4, t147 * c_a2_q4),
-        );
-        let t162 = mul_add(
-            t130,
-            -c_a2_q4,
-            mul_add(0.00000000000000006123233995736766 * t148, c_a2_q4, -t147 * s_a2_q4),
-        );
-        let t163 = mul_add(
-            t133,
-            -s_a2_q4,
-            mul_add(0.00000000000000006123233995736766 * t150, s_a2_q4, t149 * c_a2_q4),
-        );
-        let t164 = mul_add(
-            t133,
-            -c_a2_q4,
-            mul_add(0.00000000000000006123233995736766 * t150, c_a2_q4, -t149 * s_a2_q4),
-        );
-        let t165 = mul_add(0.00000000000000006123233995736766, t133, t150);
-        let t166 = a2_q4_dot * t165;
-        let t167 = mul_add(t133, p.a2_q4_origin_z, t149 * p.a2_q4_origin_x);
-        let t168 = t151 + t167;
-        let t169 = p.a2_q4_mass * p.a2_q4_com_z;
-        let t170 = t165 * p.a2_q5_origin_z;
+        let w_a2_q4_x = mul_add(w_a2_q3_z, -s_a2_q4, w_a2_q3_x * c_a2_q4);
+        let t150 = w_a2_q4_x * w_a2_q4_x;
+        let w_a2_q4_y = mul_add(w_a2_q3_z, -c_a2_q4, -w_a2_q3_x * s_a2_q4);
+        let t151 = w_a2_q4_x * w_a2_q4_y;
+        let t152 = w_a2_q4_y * w_a2_q4_y;
+        let w_a2_q4_z = w_a2_q3_y + a2_q4_dot;
+        let t153 = w_a2_q4_x * w_a2_q4_z;
+        let t154 = w_a2_q4_y * w_a2_q4_z;
+        let t155 = mul_add(w_a2_q3_x, -p.a2_q4_origin_z, w_a2_q3_z * p.a2_q4_origin_x);
+        let t156 = mul_add(t117, s_a2_q4, t143 * c_a2_q4);
+        let t157 = mul_add(t143, -s_a2_q4, t117 * c_a2_q4);
+        let t158 = mul_add(t117, -p.a2_q4_origin_z, t143 * p.a2_q4_origin_x);
+        let t159 = t145 + t158;
+        let t160 = p.a2_q4_mass * p.a2_q4_com_z;
+        let t161 = t157 * a2_q5_dot;
+        let t162 = t144 * p.a2_q5_origin_z;
         let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-        let w_a2_q5_x = mul_add(
-            0.00000000000000006123233995736766 * w_a2_q4_y,
-            s_a2_q5,
-            mul_add(w_a2_q4_z, s_a2_q5, w_a2_q4_x * c_a2_q5),
-        );
-        let w_a2_q5_y = mul_add(
-            0.00000000000000006123233995736766 * w_a2_q4_y,
-            c_a2_q5,
-            mul_add(w_a2_q4_x, -s_a2_q5, w_a2_q4_z * c_a2_q5),
-        );
-        let t171 = w_a2_q5_x * w_a2_q5_y;
-        let w_a2_q5_z = a2_q5_dot
-            + mul_add(0.00000000000000006123233995736766, w_a2_q4_z, -w_a2_q4_y);
-        let t172 = w_a2_q5_x * w_a2_q5_z;
-        let t173 = w_a2_q5_y * w_a2_q5_z;
-        let t174 = mul_add(
-            0.00000000000000006123233995736766 * t164,
-            s_a2_q5,
-            mul_add(t165, s_a2_q5, t163 * c_a2_q5),
-        );
-        let t175 = mul_add(
-            0.00000000000000006123233995736766 * t164,
-            c_a2_q5,
-            mul_add(t163, -s_a2_q5, t165 * c_a2_q5),
-        );
-        let t176 = mul_add(0.00000000000000006123233995736766, t165, -t164);
-        let t177 = a2_q5_dot * t176;
-        let t178 = t168 + t170;
+        let t163 = c_a2_q5 * c_a2_q5;
+        let t164 = c_a2_q5 * s_a2_q5;
+        let t165 = s_a2_q5 * s_a2_q5;
+        let w_a2_q5_x = mul_add(w_a2_q4_z, s_a2_q5, w_a2_q4_x * c_a2_q5);
+        let w_a2_q5_y = mul_add(w_a2_q4_x, -s_a2_q5, w_a2_q4_z * c_a2_q5);
+        let t166 = w_a2_q5_x * w_a2_q5_y;
+        let w_a2_q5_z = -w_a2_q4_y + a2_q5_dot;
+        let t167 = w_a2_q5_x * w_a2_q5_z;
+        let t168 = w_a2_q5_y * w_a2_q5_z;
+        let t169 = mul_add(t144, s_a2_q5, t156 * c_a2_q5);
+        let t170 = mul_add(t156, -s_a2_q5, t144 * c_a2_q5);
+        let t171 = t159 + t162;
+        let t172 = t170 * a2_q6_dot;
         let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
-        let t179 = c_a2_q6 * c_a2_q6;
-        let t180 = s_a2_q6 * s_a2_q6;
-        let t181 = c_a2_q6 * s_a2_q6;
-        let w_a2_q6_x = mul_add(
-            w_a2_q5_z,
-            -s_a2_q6,
-            mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, s_a2_q6, w_a2_q5_x * c_a2_q6),
-        );
-        let w_a2_q6_y = mul_add(
-            w_a2_q5_z,
-            -c_a2_q6,
-            mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, c_a2_q6, -w_a2_q5_x * s_a2_q6),
-        );
-        let t182 = w_a2_q6_x * w_a2_q6_y;
-        let w_a2_q6_z = a2_q6_dot
-            + mul_add(0.00000000000000006123233995736766, w_a2_q5_z, w_a2_q5_y);
-        let t183 = w_a2_q6_x * w_a2_q6_z;
-        let t184 = w_a2_q6_y * w_a2_q6_z;
-        let t185 = mul_add(0.00000000000000006123233995736766, t176, t175);
-        let t186 = a2_q6_dot * t185;
-        let t187 = c_a2_q6 * p.a2_q6_mass;
-        let t188 = s_a2_q6 * p.a2_q6_mass;
-        let t189 = p.a2_q6_mass * p.a2_q6_com_z;
-        let t190 = c_a2_q5 * p.a2_q6_inertia_zz;
-        let t191 = s_a2_q5 * p.a2_q6_inertia_zz;
-        let t192 = p.object_mass * p.object_com_z;
-        let t193 = mul_add(w_a1_q2_z, -p.a1_q2_com_y, w_a1_q2_y * p.a1_q2_com_z);
-        let t194 = mul_add(w_a1_q2_x, -p.a1_q2_com_z, w_a1_q2_z * p.a1_q2_com_x);
-        let t195 = mul_add(w_a1_q2_y, -p.a1_q2_com_x, w_a1_q2_x * p.a1_q2_com_y);
-        let t196 = mul_add(w_a1_q3_z, -p.a1_q3_com_y, w_a1_q3_y * p.a1_q3_com_z);
-        let t197 = mul_add(w_a2_q2_z, -p.a2_q2_com_y, w_a2_q2_y * p.a2_q2_com_z);
-        let t198 = mul_add(w_a2_q2_x, -p.a2_q2_com_z, w_a2_q2_z * p.a2_q2_com_x);
-        let t199 = mul_add(w_a2_q2_y, -p.a2_q2_com_x, w_a2_q2_x * p.a2_q2_com_y);
-        let t200 = mul_add(w_a2_q3_z, -p.a2_q3_com_y, w_a2_q3_y * p.a2_q3_com_z);
-        let t201 = p.front_left_stiffness * (-(z
+        let t173 = c_a2_q6 * c_a2_q6;
+        let t174 = c_a2_q6 * s_a2_q6;
+        let t175 = s_a2_q6 * s_a2_q6;
+        let w_a2_q6_x = mul_add(w_a2_q5_z, -s_a2_q6, w_a2_q5_x * c_a2_q6);
+        let w_a2_q6_y = mul_add(w_a2_q5_z, -c_a2_q6, -w_a2_q5_x * s_a2_q6);
+        let t176 = w_a2_q6_x * w_a2_q6_y;
+        let w_a2_q6_z = w_a2_q5_y + a2_q6_dot;
+        let t177 = w_a2_q6_x * w_a2_q6_z;
+        let t178 = w_a2_q6_y * w_a2_q6_z;
+        let t179 = c_a2_q6 * p.a2_q6_mass;
+        let t180 = s_a2_q6 * p.a2_q6_mass;
+        let t181 = p.a2_q6_mass * p.a2_q6_com_z;
+        let t182 = c_a2_q5 * p.a2_q6_inertia_zz;
+        let t183 = s_a2_q5 * p.a2_q6_inertia_zz;
+        let t184 = p.object_mass * p.object_com_z;
+        let t185 = mul_add(w_a1_q2_z, -p.a1_q2_com_y, w_a1_q2_y * p.a1_q2_com_z);
+        let t186 = mul_add(w_a1_q2_x, -p.a1_q2_com_z, w_a1_q2_z * p.a1_q2_com_x);
+        let t187 = mul_add(w_a1_q2_y, -p.a1_q2_com_x, w_a1_q2_x * p.a1_q2_com_y);
+        let t188 = mul_add(w_a1_q3_z, -p.a1_q3_com_y, w_a1_q3_y * p.a1_q3_com_z);
+        let t189 = mul_add(w_a2_q2_z, -p.a2_q2_com_y, w_a2_q2_y * p.a2_q2_com_z);
+        let t190 = mul_add(w_a2_q2_x, -p.a2_q2_com_z, w_a2_q2_z * p.a2_q2_com_x);
+        let t191 = mul_add(w_a2_q2_y, -p.a2_q2_com_x, w_a2_q2_x * p.a2_q2_com_y);
+        let t192 = mul_add(w_a2_q3_z, -p.a2_q3_com_y, w_a2_q3_y * p.a2_q3_com_z);
+        let t193 = p.front_left_stiffness * (-(z
                     + mul_add(
                         p.front_left_point_x,
                         -t14,
                         mul_add(p.front_left_point_z, t10, s_roll * p.front_left_point_y),
                     ))
                 + p.front_left_free_length + h_front_left);
-        let t202 = p.front_left_damping * (hd_front_left
+        let t194 = p.front_left_damping * (hd_front_left
                 - (z_dot
                         + (mul_add(
                                 p.front_left_point_y,
@@ -9103,14 +6724,14 @@ pub fn forward_dynamics_with_frames(
                                     -t15,
                                     pitch_dot * p.front_left_point_x * t10,
                                 ))));
-        let t203 = p.front_right_stiffness * (-(z
+        let t195 = p.front_right_stiffness * (-(z
                     + mul_add(
                         p.front_right_point_x,
                         -t14,
                         mul_add(p.front_right_point_z, t10, s_roll * p.front_right_point_y),
                     ))
                 + p.front_right_free_length + h_front_right);
-        let t204 = p.front_right_damping * (hd_front_right
+        let t196 = p.front_right_damping * (hd_front_right
                 - (z_dot
                         + (mul_add(
                                 p.front_right_point_y,
@@ -9126,14 +6747,14 @@ pub fn forward_dynamics_with_frames(
                                     -t15,
                                     pitch_dot * p.front_right_point_x * t10,
                                 ))));
-        let t205 = p.rear_left_stiffness * (-(z
+        let t197 = p.rear_left_stiffness * (-(z
                     + mul_add(
                         p.rear_left_point_x,
                         -t14,
                         mul_add(p.rear_left_point_z, t10, s_roll * p.rear_left_point_y),
                     ))
                 + p.rear_left_free_length + h_rear_left);
-        let t206 = p.rear_left_damping * (hd_rear_left
+        let t198 = p.rear_left_damping * (hd_rear_left
                 - (z_dot
                         + (mul_add(
                                 p.rear_left_point_y,
@@ -9149,14 +6770,14 @@ pub fn forward_dynamics_with_frames(
                                     -t15,
                                     pitch_dot * p.rear_left_point_x * t10,
                                 ))));
-        let t207 = p.rear_right_stiffness * (-(z
+        let t199 = p.rear_right_stiffness * (-(z
                     + mul_add(
                         p.rear_right_point_x,
                         -t14,
                         mul_add(p.rear_right_point_z, t10, s_roll * p.rear_right_point_y),
                     ))
                 + p.rear_right_free_length + h_rear_right);
-        let t208 = p.rear_right_damping * (hd_rear_right
+        let t200 = p.rear_right_damping * (hd_rear_right
                 - (z_dot
                         + (mul_add(
                                 p.rear_right_point_y,
@@ -9172,2130 +6793,1381 @@ pub fn forward_dynamics_with_frames(
                                     -t15,
                                     pitch_dot * p.rear_right_point_x * t10,
                                 ))));
-        let t209 = p.a1_q2_mass * mul_add(
+        let t201 = p.a1_q2_mass * mul_add(
             p.a1_q2_com_z,
             p.a1_q2_com_z,
             mul_add(p.a1_q2_com_y, p.a1_q2_com_y, p.a1_q2_com_x * p.a1_q2_com_x),
         );
-        let t210 = p.a1_q3_mass * mul_add(
+        let t202 = p.a1_q3_mass * mul_add(
             p.a1_q3_com_z,
             p.a1_q3_com_z,
             p.a1_q3_com_y * p.a1_q3_com_y,
         );
-        let t211 = p.a1_q4_com_z * t88;
-        let t212 = p.a1_q6_com_z * t108;
-        let t213 = p.a2_q2_mass * mul_add(
+        let t203 = p.a1_q4_com_z * t82;
+        let t204 = p.a1_q6_com_z * t103;
+        let t205 = p.a2_q2_mass * mul_add(
             p.a2_q2_com_z,
             p.a2_q2_com_z,
             mul_add(p.a2_q2_com_y, p.a2_q2_com_y, p.a2_q2_com_x * p.a2_q2_com_x),
         );
-        let t214 = p.a2_q3_mass * mul_add(
+        let t206 = p.a2_q3_mass * mul_add(
             p.a2_q3_com_z,
             p.a2_q3_com_z,
             p.a2_q3_com_y * p.a2_q3_com_y,
         );
-        let t215 = p.a2_q4_com_z * t169;
-        let t216 = p.a2_q6_com_z * t189;
-        let t217 = p.a2_q6_inertia_xx + t216;
-        let t218 = p.a2_q6_inertia_yy + t216;
-        let t219 = p.object_com_z * t192;
-        let t220 = (p.a1_q6_inertia_xx + t212) + (p.object_inertia_xx + t219);
-        let t221 = (p.a1_q6_inertia_yy + t212) + (p.object_inertia_yy + t219);
-        let t222 = p.a1_q6_inertia_zz + p.object_inertia_zz;
-        let t223 = c_a1_q5 * t222;
-        let t224 = s_a1_q5 * t222;
-        let t225 = t108 + t192;
-        let t226 = c_a1_q5 * t225;
-        let t227 = s_a1_q5 * t225;
-        let t228 = 0.00000000000000006123233995736766 * p.a2_q6_inertia_zz;
-        let t229 = t217 * t181;
-        let t230 = t218 * t181;
-        let t231 = 0.00000000000000006123233995736766 * (t229 - t230);
-        let t232 = -t229 + t230;
-        let t233 = s_a2_q5 * t232;
-        let t234 = t217 * t180;
-        let t235 = t218 * t179;
-        let t236 = mul_add(0.00000000000000006123233995736766, -(t234 + t235), t228);
-        let t237 = c_a2_q5 * t236;
-        let t238 = 0.000000000000000000000000000000003749399456654644 * p.a2_q6_inertia_zz;
-        let t239 = p.a2_q5_inertia_xx + mul_add(t218, t180, t217 * t179);
-        let t240 = s_a2_q5 * t239;
-        let t241 = p.a2_q5_inertia_yy
-            + mul_add(
-                0.000000000000000000000000000000003749399456654644,
-                mul_add(t218, t179, t217 * t180),
-                p.a2_q6_inertia_zz,
-            );
-        let t242 = c_a2_q5 * t241;
-        let t243 = p.a2_q5_inertia_zz + (t238 + t234 + t235);
-        let t244 = p.a2_q5_mass + p.a2_q6_mass;
-        let t245 = p.a2_q5_origin_z * t244;
-        let t246 = s_a2_q5 * t189;
-        let t247 = c_a2_q5 * t189;
-        let t248 = -0.00000000000000006123233995736766 * (t189 - t247);
-        let t249 = c_a2_q4 * t248;
-        let t250 = mul_add(0.000000000000000000000000000000003749399456654644, t189, t247);
-        let t251 = s_a2_q5 * t231;
-        let t252 = mul_add(c_a2_q5, t239, -t251);
-        let t253 = s_a2_q5 * t252;
-        let t254 = c_a2_q5 * t231;
-        let t255 = mul_add(s_a2_q5, -t241, t254);
-        let t256 = c_a2_q5 * t255;
-        let t257 = mul_add(s_a2_q5, -t236, c_a2_q5 * t232);
-        let t258 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t254 + t240, -t232);
-        let t259 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t251 + t242, -t236);
-        let t260 = mul_add(0.00000000000000006123233995736766, t233 + t237, -t243);
-        let t261 = mul_add(0.00000000000000006123233995736766, t243, t233) + t237;
-        let t262 = mul_add(0.00000000000000006123233995736766, t253 + t256, -t257);
-        let t263 = 0.00000000000000006123233995736766 * t261;
-        let t264 = mul_add(2.0 * p.a2_q5_origin_z, t250, p.a2_q5_origin_z * t245);
-        let t265 = p.a2_q5_origin_z * t246;
-        let t266 = (mul_add(0.00000000000000006123233995736766, t257, t253) + t256) + t265;
-        let t267 = s_a2_q4 * t266;
-        let t268 = mul_add(
-            p.a2_q5_origin_z,
-            -t248,
-            mul_add(0.00000000000000006123233995736766, t260, t258) + t259,
-        );
-        let t269 = c_a2_q4 * t268;
-        let t270 = (p.a2_q4_inertia_xx + t215) + (mul_add(s_a2_q5, -t255, c_a2_q5 * t252) + t264);
-        let t271 = s_a2_q4 * t270;
-        let t272 = (p.a2_q4_inertia_yy + t215)
-            + (mul_add(0.00000000000000006123233995736766, t258 + t259, -t260) + t264);
-        let t273 = c_a2_q4 * t272;
-        let t274 = p.a2_q4_inertia_zz
-            + mul_add(
-                c_a2_q5,
-                mul_add(0.00000000000000006123233995736766, t236, t251) + t242,
-                mul_add(
-                    s_a2_q5,
-                    mul_add(0.00000000000000006123233995736766, t232, t254) + t240,
-                    t263,
-                ),
-            );
-        let t275 = p.a2_q4_mass + t244;
-        let t276 = p.a2_q4_origin_x * t275;
-        let t277 = t169 + (t250 + t245);
-        let t278 = c_a2_q4 * t246;
-        let t279 = s_a2_q4 * t248;
-        let t280 = -t278 - t279;
-        let t281 = s_a2_q4 * t246;
-        let t282 = t281 - t249;
-        let t283 = 0.00000000000000006123233995736766 * t281;
-        let t284 = mul_add(0.00000000000000006123233995736766, t249, t277 - t283);
-        let t285 = mul_add(0.00000000000000006123233995736766, t277, t282);
-        let t286 = s_a2_q4 * t262;
-        let t287 = mul_add(c_a2_q4, t270, -t286);
-        let t288 = s_a2_q4 * t287;
-        let t289 = c_a2_q4 * t262;
-        let t290 = mul_add(s_a2_q4, -t272, t289);
-        let t291 = c_a2_q4 * t290;
-        let t292 = mul_add(s_a2_q4, -t268, c_a2_q4 * t266);
-        let t293 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t289 + t271, t266);
-        let t294 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t286 + t273, t268);
-        let t295 = mul_add(0.00000000000000006123233995736766, t267 + t269, t274);
-        let t296 = mul_add(0.00000000000000006123233995736766, t274, -t267) - t269;
-        let t297 = p.a2_q4_origin_x * t280;
-        let t298 = p.a2_q4_origin_z * t285;
-        let t299 = mul_add(
-            2.0,
-            t297 + t298,
-            t275 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t154),
-        );
-        let t300 = mul_add(
-            p.a2_q4_origin_x,
-            -t284,
-            mul_add(0.00000000000000006123233995736766, t288 + t291, t292),
-        );
-        let t301 = mul_add(
+        let t207 = p.a2_q4_com_z * t160;
+        let t208 = p.a2_q6_com_z * t181;
+        let t209 = p.a2_q6_inertia_xx + t208;
+        let t210 = p.a2_q6_inertia_yy + t208;
+        let t211 = p.object_com_z * t184;
+        let t212 = (p.a1_q6_inertia_xx + t204) + (p.object_inertia_xx + t211);
+        let t213 = (p.a1_q6_inertia_yy + t204) + (p.object_inertia_yy + t211);
+        let t214 = p.a1_q6_inertia_zz + p.object_inertia_zz;
+        let t215 = c_a1_q5 * t214;
+        let t216 = s_a1_q5 * t214;
+        let t217 = t103 + t184;
+        let t218 = s_a1_q5 * t217;
+        let t219 = c_a1_q5 * t217;
+        let t220 = mul_add(t209, -t174, t210 * t174);
+        let t221 = s_a2_q5 * t220;
+        let t222 = c_a2_q5 * t220;
+        let t223 = p.a2_q5_inertia_xx + mul_add(t210, t175, t209 * t173);
+        let t224 = p.a2_q5_inertia_yy + p.a2_q6_inertia_zz;
+        let t225 = p.a2_q5_inertia_zz + mul_add(t210, t173, t209 * t175);
+        let t226 = p.a2_q5_mass + p.a2_q6_mass;
+        let t227 = p.a2_q5_origin_z * t226;
+        let t228 = s_a2_q5 * t181;
+        let t229 = c_a2_q4 * t228;
+        let t230 = s_a2_q4 * t228;
+        let t231 = c_a2_q5 * t181;
+        let t232 = s_a2_q4 * t231;
+        let t233 = c_a2_q4 * t231;
+        let t234 = t221;
+        let t235 = p.a2_q5_origin_z * t231;
+        let t236 = mul_add(2.0, t235, p.a2_q5_origin_z * t227);
+        let t237 = mul_add(p.a2_q5_origin_z, t228, mul_add(t224, -t164, t223 * t164));
+        let t238 = (p.a2_q4_inertia_xx + t207) + (mul_add(t224, t165, t223 * t163) + t236);
+        let t239 = (p.a2_q4_inertia_yy + t207) + (t225 + t236);
+        let t240 = p.a2_q4_inertia_zz + mul_add(t224, t163, t223 * t165);
+        let t241 = p.a2_q4_mass + t226;
+        let t242 = p.a2_q4_origin_x * t241;
+        let t243 = t160 + (t231 + t227);
+        let t244 = s_a2_q4 * t222;
+        let t245 = mul_add(c_a2_q4, t238, t244);
+        let t246 = c_a2_q4 * t222;
+        let t247 = mul_add(s_a2_q4, -t239, -t246);
+        let t248 = mul_add(s_a2_q4, t221, c_a2_q4 * t237);
+        let t249 = mul_add(s_a2_q4, -t237, c_a2_q4 * t221);
+        let t250 = p.a2_q4_origin_z * t230;
+        let t251 = p.a2_q4_origin_x * t229;
+        let t252 = t250 - t251;
+        let t253 = mul_add(2.0, t252, t241 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t149));
+        let t254 = mul_add(p.a2_q4_origin_x, -t243, t248);
+        let t255 = mul_add(
             p.a2_q4_origin_z,
-            -t280,
+            t229,
             mul_add(
                 p.a2_q4_origin_x,
-                -t285,
-                mul_add(
-                    p.a2_q4_origin_z,
-                    -t276,
-                    mul_add(0.00000000000000006123233995736766, t292, -t288) - t291,
-                ),
+                -t230,
+                mul_add(p.a2_q4_origin_z, -t242, mul_add(c_a2_q4, -t247, -s_a2_q4 * t245)),
             ),
         );
-        let t302 = t280 + t276;
-        let t303 = (p.a2_q3_inertia_xx + t214)
+        let t256 = -t229 + t242;
+        let t257 = (p.a2_q3_inertia_xx + t206)
             + (mul_add(
                     2.0,
-                    -t297,
-                    mul_add(p.a2_q4_origin_x, -t276, mul_add(s_a2_q4, -t290, c_a2_q4 * t287)),
+                    t251,
+                    mul_add(p.a2_q4_origin_x, -t242, mul_add(s_a2_q4, -t247, c_a2_q4 * t245)),
                 )
-                    + t299);
-        let t304 = mul_add(p.a2_q3_com_y, -t152, p.a2_q3_inertia_yy + t214)
-            + (mul_add(0.00000000000000006123233995736766, t293 + t294, t295) + t299);
-        let t305 = mul_add(
-            -p.a2_q3_com_z,
-            t152,
-            mul_add(
-                p.a2_q4_origin_z,
-                -t284,
-                mul_add(0.00000000000000006123233995736766, t295, -t293) - t294,
-            ),
-        );
-        let t306 = mul_add(p.a2_q3_com_z, -t153, p.a2_q3_inertia_zz + t214)
+                    + t253);
+        let t258 = mul_add(p.a2_q3_com_y, -t146, p.a2_q3_inertia_yy + t206) + (t240 + t253);
+        let t259 = mul_add(-p.a2_q3_com_z, t146, mul_add(p.a2_q4_origin_z, -t243, t249));
+        let t260 = mul_add(p.a2_q3_com_z, -t147, p.a2_q3_inertia_zz + t206)
             + (mul_add(
                     2.0,
-                    -t298,
+                    -t250,
                     mul_add(
-                        t275,
-                        -t154,
+                        t241,
+                        -t149,
                         mul_add(
                             c_a2_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t268, -t286) - t273),
-                            mul_add(
-                                s_a2_q4,
-                                -(mul_add(0.00000000000000006123233995736766, t266, -t289) - t271),
-                                0.00000000000000006123233995736766 * t296,
-                            ),
+                            -mul_add(c_a2_q4, -t239, t244),
+                            -s_a2_q4 * mul_add(s_a2_q4, -t238, t246),
                         ),
                     ),
                 )
-                    + t299);
-        let t307 = p.a2_q3_mass + t275;
-        let t308 = p.a2_q3_origin_x * t307;
-        let t309 = t152 + t284;
-        let t310 = t153 + mul_add(p.a2_q4_origin_z, t275, t285);
-        let t311 = mul_add(s_a2_q3, -t309, c_a2_q3 * t302);
-        let t312 = c_a2_q2 * t311;
-        let t313 = mul_add(c_a2_q3, t309, s_a2_q3 * t302);
-        let t314 = s_a2_q3 * t300;
-        let t315 = mul_add(c_a2_q3, t303, -t314);
-        let t316 = c_a2_q3 * t300;
-        let t317 = mul_add(s_a2_q3, -t304, t316);
-        let t318 = mul_add(s_a2_q3, -t305, c_a2_q3 * t301);
-        let t319 = s_a2_q2 * t318;
-        let t320 = mul_add(c_a2_q3, t305, s_a2_q3 * t301);
-        let t321 = c_a2_q2 * t320;
-        let t322 = p.a2_q3_origin_x * t311;
-        let t323 = mul_add(2.0, t322, p.a2_q3_origin_x * t308);
-        let t324 = (mul_add(p.a2_q2_com_x, -t137, p.a2_q2_inertia_xx) + t213)
-            + mul_add(s_a2_q3, -t317, c_a2_q3 * t315);
-        let t325 = s_a2_q2 * t324;
-        let t326 = mul_add(
+                    + t253);
+        let t261 = p.a2_q3_mass + t241;
+        let t262 = p.a2_q3_origin_x * t261;
+        let t263 = t146 + t243;
+        let t264 = t147 + mul_add(p.a2_q4_origin_z, t241, t230);
+        let t265 = mul_add(s_a2_q3, -t263, c_a2_q3 * t256);
+        let t266 = mul_add(c_a2_q3, t263, s_a2_q3 * t256);
+        let t267 = s_a2_q3 * t254;
+        let t268 = mul_add(c_a2_q3, t257, -t267);
+        let t269 = c_a2_q3 * t254;
+        let t270 = mul_add(s_a2_q3, -t258, t269);
+        let t271 = mul_add(s_a2_q3, -t259, c_a2_q3 * t255);
+        let t272 = mul_add(c_a2_q3, t259, s_a2_q3 * t255);
+        let t273 = p.a2_q3_origin_x * t265;
+        let t274 = mul_add(2.0, t273, p.a2_q3_origin_x * t262);
+        let t275 = (mul_add(p.a2_q2_com_x, -t131, p.a2_q2_inertia_xx) + t205)
+            + mul_add(s_a2_q3, -t270, c_a2_q3 * t268);
+        let t276 = mul_add(
             -p.a2_q2_com_y,
-            t137,
-            mul_add(p.a2_q3_origin_x, -t313, mul_add(c_a2_q3, t317, s_a2_q3 * t315)),
+            t131,
+            mul_add(p.a2_q3_origin_x, -t266, mul_add(c_a2_q3, t270, s_a2_q3 * t268)),
         );
-        let t327 = mul_add(-p.a2_q2_com_z, t137, mul_add(p.a2_q3_origin_x, -t310, t318));
-        let t328 = s_a2_q2 * t327;
-        let t329 = mul_add(p.a2_q2_com_y, -t138, p.a2_q2_inertia_yy + t213)
+        let t277 = mul_add(-p.a2_q2_com_z, t131, mul_add(p.a2_q3_origin_x, -t264, t271));
+        let t278 = mul_add(p.a2_q2_com_y, -t132, p.a2_q2_inertia_yy + t205)
             + (mul_add(
                     c_a2_q3,
-                    mul_add(c_a2_q3, t304, t314),
-                    s_a2_q3 * mul_add(s_a2_q3, t303, t316),
+                    mul_add(c_a2_q3, t258, t267),
+                    s_a2_q3 * mul_add(s_a2_q3, t257, t269),
                 )
-                    + t323);
-        let t330 = c_a2_q2 * t329;
-        let t331 = mul_add(-p.a2_q2_com_z, t138, t320);
-        let t332 = c_a2_q2 * t331;
-        let t333 = mul_add(p.a2_q2_com_z, -t139, p.a2_q2_inertia_zz + t213) + (t306 + t323);
-        let t334 = p.a2_q2_mass + t307;
-        let t335 = p.a2_mount_x * t334;
-        let t336 = p.a2_mount_y * t334;
-        let t337 = p.a2_q2_origin_z * t334;
-        let t338 = t137 + (t311 + t308);
-        let t339 = s_a2_q2 * t338;
-        let t340 = t138 + t313;
-        let t341 = c_a2_q2 * t340;
-        let t342 = t139 + t310;
-        let t343 = c_a2_q2 * t338;
-        let t344 = s_a2_q2 * t340;
-        let t345 = t343 - t344;
-        let t346 = t339 + t341;
-        let t347 = mul_add(0.00000000000000006123233995736766, t339 + t341, -t342);
-        let t348 = mul_add(0.00000000000000006123233995736766, t342, t346);
-        let t349 = s_a2_q2 * t326;
-        let t350 = mul_add(c_a2_q2, t324, -t349);
-        let t351 = s_a2_q2 * t350;
-        let t352 = c_a2_q2 * t326;
-        let t353 = mul_add(s_a2_q2, -t329, t352);
-        let t354 = c_a2_q2 * t353;
-        let t355 = mul_add(s_a2_q2, -t331, c_a2_q2 * t327);
-        let t356 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t352 + t325, -t327);
-        let t357 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t349 + t330, -t331);
-        let t358 = mul_add(0.00000000000000006123233995736766, t328 + t332, -t333);
-        let t359 = mul_add(0.00000000000000006123233995736766, t333, t328) + t332;
-        let t360 = mul_add(0.00000000000000006123233995736766, t351 + t354, -t355);
-        let t361 = mul_add(2.0 * p.a2_q2_origin_z, t348, p.a2_q2_origin_z * t337);
-        let t362 = mul_add(s_a2_q2, -t353, c_a2_q2 * t350) + t361;
-        let t363 = mul_add(
-            p.a2_q2_origin_z,
-            -t345,
-            mul_add(0.00000000000000006123233995736766, t355, t351) + t354,
-        );
-        let t364 = mul_add(0.00000000000000006123233995736766, t356 + t357, -t358) + t361;
-        let t365 = mul_add(
-            p.a2_q2_origin_z,
-            -t347,
-            mul_add(0.00000000000000006123233995736766, t358, t356) + t357,
-        );
-        let t366 = t348 + t337;
-        let t367 = p.a2_q1_inertia_zz
+                    + t274);
+        let t279 = mul_add(-p.a2_q2_com_z, t132, t272);
+        let t280 = mul_add(p.a2_q2_com_z, -t133, p.a2_q2_inertia_zz + t205) + (t260 + t274);
+        let t281 = p.a2_q2_mass + t261;
+        let t282 = p.a2_mount_x * t281;
+        let t283 = p.a2_mount_y * t281;
+        let t284 = p.a2_q2_origin_z * t281;
+        let t285 = t131 + (t265 + t262);
+        let t286 = t132 + t266;
+        let t287 = t133 + t264;
+        let t288 = mul_add(s_a2_q2, -t286, c_a2_q2 * t285);
+        let t289 = mul_add(c_a2_q2, t286, s_a2_q2 * t285);
+        let t290 = s_a2_q2 * t276;
+        let t291 = mul_add(c_a2_q2, t275, -t290);
+        let t292 = c_a2_q2 * t276;
+        let t293 = mul_add(s_a2_q2, -t278, t292);
+        let t294 = mul_add(s_a2_q2, -t279, c_a2_q2 * t277);
+        let t295 = mul_add(c_a2_q2, t279, s_a2_q2 * t277);
+        let t296 = mul_add(2.0 * p.a2_q2_origin_z, t289, p.a2_q2_origin_z * t284);
+        let t297 = mul_add(s_a2_q2, -t293, c_a2_q2 * t291) + t296;
+        let t298 = mul_add(p.a2_q2_origin_z, -t288, mul_add(c_a2_q2, t293, s_a2_q2 * t291));
+        let t299 = t280 + t296;
+        let t300 = mul_add(p.a2_q2_origin_z, t287, -t295);
+        let t301 = t289 + t284;
+        let t302 = p.a2_q1_inertia_zz
             + mul_add(
                 c_a2_q2,
-                mul_add(0.00000000000000006123233995736766, t331, t349) + t330,
-                mul_add(
-                    s_a2_q2,
-                    mul_add(0.00000000000000006123233995736766, t327, t352) + t325,
-                    0.00000000000000006123233995736766 * t359,
-                ),
+                mul_add(c_a2_q2, t278, t290),
+                s_a2_q2 * mul_add(s_a2_q2, t275, t292),
             );
-        let t368 = mul_add(s_a2_q1, -t347, c_a2_q1 * t345);
-        let t369 = mul_add(c_a2_q1, t347, s_a2_q1 * t345);
-        let t370 = s_a2_q1 * t360;
-        let t371 = mul_add(c_a2_q1, t362, -t370);
-        let t372 = c_a2_q1 * t360;
-        let t373 = mul_add(s_a2_q1, -t364, t372);
-        let t374 = mul_add(c_a2_q1, t365, s_a2_q1 * t363);
-        let t375 = p.a2_mount_x * t368;
-        let t376 = p.a2_mount_y * t369;
-        let t377 = p.a2_mount_z * t366;
-        let t378 = mul_add(
+        let t303 = mul_add(s_a2_q1, t287, c_a2_q1 * t288);
+        let t304 = mul_add(c_a2_q1, -t287, s_a2_q1 * t288);
+        let t305 = s_a2_q1 * t294;
+        let t306 = mul_add(c_a2_q1, t297, t305);
+        let t307 = c_a2_q1 * t294;
+        let t308 = mul_add(s_a2_q1, -t299, -t307);
+        let t309 = mul_add(c_a2_q1, t300, s_a2_q1 * t298);
+        let t310 = p.a2_mount_x * t303;
+        let t311 = p.a2_mount_y * t304;
+        let t312 = p.a2_mount_z * t301;
+        let t313 = mul_add(
             2.0,
-            t375 + t376 + t377,
-            t334 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t109)),
+            t310 + t311 + t312,
+            t281 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t104)),
         );
-        let t379 = mul_add(p.a2_mount_z, -t368, mul_add(s_a2_q1, -t365, c_a2_q1 * t363));
-        let t380 = 0.00000000000000006123233995736766 * t222;
-        let t381 = t220 * t100;
-        let t382 = t221 * t100;
-        let t383 = 0.00000000000000006123233995736766 * (t381 - t382);
-        let t384 = -t381 + t382;
-        let t385 = s_a1_q5 * t384;
-        let t386 = t220 * t99;
-        let t387 = t221 * t98;
-        let t388 = mul_add(0.00000000000000006123233995736766, -(t386 + t387), t380);
-        let t389 = c_a1_q5 * t388;
-        let t390 = 0.000000000000000000000000000000003749399456654644 * t222;
-        let t391 = p.a1_q5_inertia_xx + mul_add(t221, t99, t220 * t98);
-        let t392 = s_a1_q5 * t391;
-        let t393 = p.a1_q5_inertia_yy
-            + mul_add(
-                0.000000000000000000000000000000003749399456654644,
-                mul_add(t221, t98, t220 * t99),
-                t222,
-            );
-        let t394 = c_a1_q5 * t393;
-        let t395 = p.a1_q5_inertia_zz + (t390 + t386 + t387);
-        let t396 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
-        let t397 = p.a1_q5_origin_z * t396;
-        let t398 = t227;
-        let t399 = -0.00000000000000006123233995736766 * (t225 - t226);
-        let t400 = c_a1_q4 * t399;
-        let t401 = mul_add(0.000000000000000000000000000000003749399456654644, t225, t226);
-        let t402 = s_a1_q5 * t383;
-        let t403 = mul_add(c_a1_q5, t391, -t402);
-        let t404 = s_a1_q5 * t403;
-        let t405 = c_a1_q5 * t383;
-        let t406 = mul_add(s_a1_q5, -t393, t405);
-        let t407 = c_a1_q5 * t406;
-        let t408 = mul_add(s_a1_q5, -t388, c_a1_q5 * t384);
-        let t409 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t405 + t392, -t384);
-        let t410 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t402 + t394, -t388);
-        let t411 = mul_add(0.00000000000000006123233995736766, t385 + t389, -t395);
-        let t412 = mul_add(0.00000000000000006123233995736766, t395, t385) + t389;
-        let t413 = mul_add(0.00000000000000006123233995736766, t404 + t407, -t408);
-        let t414 = 0.00000000000000006123233995736766 * t412;
-        let t415 = mul_add(2.0 * p.a1_q5_origin_z, t401, p.a1_q5_origin_z * t397);
-        let t416 = p.a1_q5_origin_z * t227;
-        let t417 = (mul_add(0.00000000000000006123233995736766, t408, t404) + t407) + t416;
-        let t418 = s_a1_q4 * t417;
-        let t419 = mul_add(
-            p.a1_q5_origin_z,
-            -t399,
-            mul_add(0.00000000000000006123233995736766, t411, t409) + t410,
-        );
-        let t420 = c_a1_q4 * t419;
-        let t421 = (p.a1_q4_inertia_xx + t211) + (mul_add(s_a1_q5, -t406, c_a1_q5 * t403) + t415);
-        let t422 = s_a1_q4 * t421;
-        let t423 = (p.a1_q4_inertia_yy + t211)
-            + (mul_add(0.00000000000000006123233995736766, t409 + t410, -t411) + t415);
-        let t424 = c_a1_q4 * t423;
-        let t425 = p.a1_q4_inertia_zz
-            + mul_add(
-                c_a1_q5,
-                mul_add(0.00000000000000006123233995736766, t388, t402) + t394,
-                mul_add(
-                    s_a1_q5,
-                    mul_add(0.00000000000000006123233995736766, t384, t405) + t392,
-                    t414,
-                ),
-            );
-        let t426 = p.a1_q4_mass + t396;
-        let t427 = p.a1_q4_origin_x * t426;
-        let t428 = t88 + (t401 + t397);
-        let t429 = c_a1_q4 * t227;
-        let t430 = s_a1_q4 * t399;
-        let t431 = -t429 - t430;
-        let t432 = s_a1_q4 * t227;
-        let t433 = t432 - t400;
-        let t434 = 0.00000000000000006123233995736766 * t432;
-        let t435 = mul_add(0.00000000000000006123233995736766, t400, t428 - t434);
-        let t436 = mul_add(0.00000000000000006123233995736766, t428, t433);
-        let t437 = s_a1_q4 * t413;
-        let t438 = mul_add(c_a1_q4, t421, -t437);
-        let t439 = s_a1_q4 * t438;
-        let t440 = c_a1_q4 * t413;
-        let t441 = mul_add(s_a1_q4, -t423, t440);
-        let t442 = c_a1_q4 * t441;
-        let t443 = mul_add(s_a1_q4, -t419, c_a1_q4 * t417);
-        let t444 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t440 + t422, t417);
-        let t445 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t437 + t424, t419);
-        let t446 = mul_add(0.00000000000000006123233995736766, t418 + t420, t425);
-        let t447 = mul_add(0.00000000000000006123233995736766, t425, -t418) - t420;
-        let t448 = p.a1_q4_origin_x * t431;
-        let t449 = p.a1_q4_origin_z * t436;
-        let t450 = mul_add(
-            2.0,
-            t448 + t449,
-            t426 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t73),
-        );
-        let t451 = mul_add(
-            p.a1_q4_origin_x,
-            -t435,
-            mul_add(0.00000000000000006123233995736766, t439 + t442, t443),
-        );
-        let t452 = mul_add(
+        let t314 = mul_add(p.a2_mount_z, -t303, mul_add(s_a2_q1, -t300, c_a2_q1 * t298));
+        let t315 = mul_add(t212, -t96, t213 * t96);
+        let t316 = s_a1_q5 * t315;
+        let t317 = c_a1_q5 * t315;
+        let t318 = p.a1_q5_inertia_xx + mul_add(t213, t97, t212 * t95);
+        let t319 = p.a1_q5_inertia_yy + t214;
+        let t320 = p.a1_q5_inertia_zz + mul_add(t213, t95, t212 * t97);
+        let t321 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
+        let t322 = p.a1_q5_origin_z * t321;
+        let t323 = t316;
+        let t324 = p.a1_q5_origin_z * t219;
+        let t325 = mul_add(2.0, t324, p.a1_q5_origin_z * t322);
+        let t326 = mul_add(p.a1_q5_origin_z, t218, mul_add(t319, -t86, t318 * t86));
+        let t327 = (p.a1_q4_inertia_xx + t203) + (mul_add(t319, t87, t318 * t85) + t325);
+        let t328 = (p.a1_q4_inertia_yy + t203) + (t320 + t325);
+        let t329 = p.a1_q4_inertia_zz + mul_add(t319, t85, t318 * t87);
+        let t330 = p.a1_q4_mass + t321;
+        let t331 = p.a1_q4_origin_x * t330;
+        let t332 = t82 + (t219 + t322);
+        let t333 = c_a1_q4 * t218;
+        let t334 = s_a1_q4 * t218;
+        let t335 = s_a1_q3 * t334;
+        let t336 = c_a1_q3 * t334;
+        let t337 = s_a1_q4 * t317;
+        let t338 = mul_add(c_a1_q4, t327, t337);
+        let t339 = c_a1_q4 * t317;
+        let t340 = mul_add(s_a1_q4, -t328, -t339);
+        let t341 = mul_add(s_a1_q4, t316, c_a1_q4 * t326);
+        let t342 = mul_add(s_a1_q4, -t326, c_a1_q4 * t316);
+        let t343 = p.a1_q4_origin_z * t334;
+        let t344 = p.a1_q4_origin_x * t333;
+        let t345 = t343 - t344;
+        let t346 = mul_add(2.0, t345, t330 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t71));
+        let t347 = mul_add(p.a1_q4_origin_x, -t332, t341);
+        let t348 = mul_add(
             p.a1_q4_origin_z,
-            -t431,
+            t333,
             mul_add(
                 p.a1_q4_origin_x,
-                -t436,
-                mul_add(
-                    p.a1_q4_origin_z,
-                    -t427,
-                    mul_add(0.00000000000000006123233995736766, t443, -t439) - t442,
-                ),
+                -t334,
+                mul_add(p.a1_q4_origin_z, -t331, mul_add(c_a1_q4, -t340, -s_a1_q4 * t338)),
             ),
         );
-        let t453 = t431 + t427;
-        let t454 = (p.a1_q3_inertia_xx + t210)
+        let t349 = -t333 + t331;
+        let t350 = (p.a1_q3_inertia_xx + t202)
             + (mul_add(
                     2.0,
-                    -t448,
-                    mul_add(p.a1_q4_origin_x, -t427, mul_add(s_a1_q4, -t441, c_a1_q4 * t438)),
+                    t344,
+                    mul_add(p.a1_q4_origin_x, -t331, mul_add(s_a1_q4, -t340, c_a1_q4 * t338)),
                 )
-                    + t450);
-        let t455 = mul_add(p.a1_q3_com_y, -t71, p.a1_q3_inertia_yy + t210)
-            + (mul_add(0.00000000000000006123233995736766, t444 + t445, t446) + t450);
-        let t456 = mul_add(
-            -p.a1_q3_com_z,
-            t71,
-            mul_add(
-                p.a1_q4_origin_z,
-                -t435,
-                mul_add(0.00000000000000006123233995736766, t446, -t444) - t445,
-            ),
-        );
-        let t457 = mul_add(p.a1_q3_com_z, -t72, p.a1_q3_inertia_zz + t210)
+                    + t346);
+        let t351 = mul_add(p.a1_q3_com_y, -t68, p.a1_q3_inertia_yy + t202) + (t329 + t346);
+        let t352 = mul_add(-p.a1_q3_com_z, t68, mul_add(p.a1_q4_origin_z, -t332, t342));
+        let t353 = mul_add(p.a1_q3_com_z, -t69, p.a1_q3_inertia_zz + t202)
             + (mul_add(
                     2.0,
-                    -t449,
+                    -t343,
                     mul_add(
-                        t426,
-                        -t73,
+                        t330,
+                        -t71,
                         mul_add(
                             c_a1_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t419, -t437) - t424),
-                            mul_add(
-                                s_a1_q4,
-                                -(mul_add(0.00000000000000006123233995736766, t417, -t440) - t422),
-                                0.00000000000000006123233995736766 * t447,
-                            ),
+                            -mul_add(c_a1_q4, -t328, t337),
+                            -s_a1_q4 * mul_add(s_a1_q4, -t327, t339),
                         ),
                     ),
                 )
-                    + t450);
-        let t458 = p.a1_q3_mass + t426;
-        let t459 = p.a1_q3_origin_x * t458;
-        let t460 = t71 + t435;
-        let t461 = t72 + mul_add(p.a1_q4_origin_z, t426, t436);
-        let t462 = mul_add(s_a1_q3, -t460, c_a1_q3 * t453);
-        let t463 = c_a1_q2 * t462;
-        let t464 = mul_add(c_a1_q3, t460, s_a1_q3 * t453);
-        let t465 = s_a1_q3 * t451;
-        let t466 = mul_add(c_a1_q3, t454, -t465);
-        let t467 = c_a1_q3 * t451;
-        let t468 = mul_add(s_a1_q3, -t455, t467);
-        let t469 = mul_add(s_a1_q3, -t456, c_a1_q3 * t452);
-        let t470 = s_a1_q2 * t469;
-        let t471 = mul_add(c_a1_q3, t456, s_a1_q3 * t452);
-        let t472 = c_a1_q2 * t471;
-        let t473 = p.a1_q3_origin_x * t462;
-        let t474 = mul_add(2.0, t473, p.a1_q3_origin_x * t459);
-        let t475 = (mul_add(p.a1_q2_com_x, -t56, p.a1_q2_inertia_xx) + t209)
-            + mul_add(s_a1_q3, -t468, c_a1_q3 * t466);
-        let t476 = s_a1_q2 * t475;
-        let t477 = mul_add(
+                    + t346);
+        let t354 = p.a1_q3_mass + t330;
+        let t355 = p.a1_q3_origin_x * t354;
+        let t356 = t68 + t332;
+        let t357 = t69 + mul_add(p.a1_q4_origin_z, t330, t334);
+        let t358 = mul_add(s_a1_q3, -t356, c_a1_q3 * t349);
+        let t359 = mul_add(c_a1_q3, t356, s_a1_q3 * t349);
+        let t360 = s_a1_q3 * t347;
+        let t361 = mul_add(c_a1_q3, t350, -t360);
+        let t362 = c_a1_q3 * t347;
+        let t363 = mul_add(s_a1_q3, -t351, t362);
+        let t364 = mul_add(s_a1_q3, -t352, c_a1_q3 * t348);
+        let t365 = mul_add(c_a1_q3, t352, s_a1_q3 * t348);
+        let t366 = p.a1_q3_origin_x * t358;
+        let t367 = mul_add(2.0, t366, p.a1_q3_origin_x * t355);
+        let t368 = (mul_add(p.a1_q2_com_x, -t53, p.a1_q2_inertia_xx) + t201)
+            + mul_add(s_a1_q3, -t363, c_a1_q3 * t361);
+        let t369 = mul_add(
             -p.a1_q2_com_y,
-            t56,
-            mul_add(p.a1_q3_origin_x, -t464, mul_add(c_a1_q3, t468, s_a1_q3 * t466)),
+            t53,
+            mul_add(p.a1_q3_origin_x, -t359, mul_add(c_a1_q3, t363, s_a1_q3 * t361)),
         );
-        let t478 = mul_add(-p.a1_q2_com_z, t56, mul_add(p.a1_q3_origin_x, -t461, t469));
-        let t479 = s_a1_q2 * t478;
-        let t480 = mul_add(p.a1_q2_com_y, -t57, p.a1_q2_inertia_yy + t209)
+        let t370 = mul_add(-p.a1_q2_com_z, t53, mul_add(p.a1_q3_origin_x, -t357, t364));
+        let t371 = mul_add(p.a1_q2_com_y, -t54, p.a1_q2_inertia_yy + t201)
             + (mul_add(
                     c_a1_q3,
-                    mul_add(c_a1_q3, t455, t465),
-                    s_a1_q3 * mul_add(s_a1_q3, t454, t467),
+                    mul_add(c_a1_q3, t351, t360),
+                    s_a1_q3 * mul_add(s_a1_q3, t350, t362),
                 )
-                    + t474);
-        let t481 = c_a1_q2 * t480;
-        let t482 = mul_add(-p.a1_q2_com_z, t57, t471);
-        let t483 = c_a1_q2 * t482;
-        let t484 = mul_add(p.a1_q2_com_z, -t58, p.a1_q2_inertia_zz + t209) + (t457 + t474);
-        let t485 = p.a1_q2_mass + t458;
-        let t486 = p.a1_mount_x * t485;
-        let t487 = p.a1_mount_y * t485;
-        let t488 = p.a1_q2_origin_z * t485;
-        let t489 = t56 + (t462 + t459);
-        let t490 = s_a1_q2 * t489;
-        let t491 = t57 + t464;
-        let t492 = c_a1_q2 * t491;
-        let t493 = t58 + t461;
-        let t494 = c_a1_q2 * t489;
-        let t495 = s_a1_q2 * t491;
-        let t496 = t494 - t495;
-        let t497 = t490 + t492;
-        let t498 = mul_add(0.00000000000000006123233995736766, t490 + t492, -t493);
-        let t499 = mul_add(0.00000000000000006123233995736766, t493, t497);
-        let t500 = s_a1_q2 * t477;
-        let t501 = mul_add(c_a1_q2, t475, -t500);
-        let t502 = s_a1_q2 * t501;
-        let t503 = c_a1_q2 * t477;
-        let t504 = mul_add(s_a1_q2, -t480, t503);
-        let t505 = c_a1_q2 * t504;
-        let t506 = mul_add(s_a1_q2, -t482, c_a1_q2 * t478);
-        let t507 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t503 + t476, -t478);
-        let t508 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t500 + t481, -t482);
-        let t509 = mul_add(0.00000000000000006123233995736766, t479 + t483, -t484);
-        let t510 = mul_add(0.00000000000000006123233995736766, t484, t479) + t483;
-        let t511 = mul_add(0.00000000000000006123233995736766, t502 + t505, -t506);
-        let t512 = mul_add(2.0 * p.a1_q2_origin_z, t499, p.a1_q2_origin_z * t488);
-        let t513 = mul_add(s_a1_q2, -t504, c_a1_q2 * t501) + t512;
-        let t514 = mul_add(
-            p.a1_q2_origin_z,
-            -t496,
-            mul_add(0.00000000000000006123233995736766, t506, t502) + t505,
-        );
-        let t515 = mul_add(0.00000000000000006123233995736766, t507 + t508, -t509) + t512;
-        let t516 = mul_add(
-            p.a1_q2_origin_z,
-            -t498,
-            mul_add(0.00000000000000006123233995736766, t509, t507) + t508,
-        );
-        let t517 = t499 + t488;
-        let t518 = p.a1_q1_inertia_zz
+                    + t367);
+        let t372 = mul_add(-p.a1_q2_com_z, t54, t365);
+        let t373 = mul_add(p.a1_q2_com_z, -t55, p.a1_q2_inertia_zz + t201) + (t353 + t367);
+        let t374 = p.a1_q2_mass + t354;
+        let t375 = p.a1_mount_x * t374;
+        let t376 = p.a1_mount_y * t374;
+        let t377 = p.a1_q2_origin_z * t374;
+        let t378 = t53 + (t358 + t355);
+        let t379 = t54 + t359;
+        let t380 = t55 + t357;
+        let t381 = mul_add(s_a1_q2, -t379, c_a1_q2 * t378);
+        let t382 = mul_add(c_a1_q2, t379, s_a1_q2 * t378);
+        let t383 = s_a1_q2 * t369;
+        let t384 = mul_add(c_a1_q2, t368, -t383);
+        let t385 = c_a1_q2 * t369;
+        let t386 = mul_add(s_a1_q2, -t371, t385);
+        let t387 = mul_add(s_a1_q2, -t372, c_a1_q2 * t370);
+        let t388 = mul_add(c_a1_q2, t372, s_a1_q2 * t370);
+        let t389 = mul_add(2.0 * p.a1_q2_origin_z, t382, p.a1_q2_origin_z * t377);
+        let t390 = mul_add(s_a1_q2, -t386, c_a1_q2 * t384) + t389;
+        let t391 = mul_add(p.a1_q2_origin_z, -t381, mul_add(c_a1_q2, t386, s_a1_q2 * t384));
+        let t392 = t373 + t389;
+        let t393 = mul_add(p.a1_q2_origin_z, t380, -t388);
+        let t394 = t382 + t377;
+        let t395 = p.a1_q1_inertia_zz
             + mul_add(
                 c_a1_q2,
-                mul_add(0.00000000000000006123233995736766, t482, t500) + t481,
-                mul_add(
-                    s_a1_q2,
-                    mul_add(0.00000000000000006123233995736766, t478, t503) + t476,
-                    0.00000000000000006123233995736766 * t510,
-                ),
+                mul_add(c_a1_q2, t371, t383),
+                s_a1_q2 * mul_add(s_a1_q2, t368, t385),
             );
-        let t519 = mul_add(s_a1_q1, -t498, c_a1_q1 * t496);
-        let t520 = mul_add(c_a1_q1, t498, s_a1_q1 * t496);
-        let t521 = s_a1_q1 * t511;
-        let t522 = mul_add(c_a1_q1, t513, -t521);
-        let t523 = c_a1_q1 * t511;
-        let t524 = mul_add(s_a1_q1, -t515, t523);
-        let t525 = mul_add(c_a1_q1, t516, s_a1_q1 * t514);
-        let t526 = p.a1_mount_x * t519;
-        let t527 = p.a1_mount_y * t520;
-        let t528 = p.a1_mount_z * t517;
-        let t529 = mul_add(
+        let t396 = mul_add(s_a1_q1, t380, c_a1_q1 * t381);
+        let t397 = mul_add(c_a1_q1, -t380, s_a1_q1 * t381);
+        let t398 = s_a1_q1 * t387;
+        let t399 = mul_add(c_a1_q1, t390, t398);
+        let t400 = c_a1_q1 * t387;
+        let t401 = mul_add(s_a1_q1, -t392, -t400);
+        let t402 = mul_add(c_a1_q1, t393, s_a1_q1 * t391);
+        let t403 = p.a1_mount_x * t396;
+        let t404 = p.a1_mount_y * t397;
+        let t405 = p.a1_mount_z * t394;
+        let t406 = mul_add(
             2.0,
-            t526 + t527 + t528,
-            t485 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t26)),
+            t403 + t404 + t405,
+            t374 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t26)),
         );
-        let t530 = mul_add(p.a1_mount_z, -t519, mul_add(s_a1_q1, -t516, c_a1_q1 * t514));
-        let t531 = (p.platform_inertia_xx
+        let t407 = mul_add(p.a1_mount_z, -t396, mul_add(s_a1_q1, -t393, c_a1_q1 * t391));
+        let t408 = (p.platform_inertia_xx
                 + (mul_add(
                         2.0,
-                        -t375,
-                        mul_add(p.a2_mount_x, -t335, mul_add(s_a2_q1, -t373, c_a2_q1 * t371)),
+                        -t310,
+                        mul_add(p.a2_mount_x, -t282, mul_add(s_a2_q1, -t308, c_a2_q1 * t306)),
                     )
-                        + t378))
+                        + t313))
             + (mul_add(
                     2.0,
-                    -t526,
-                    mul_add(p.a1_mount_x, -t486, mul_add(s_a1_q1, -t524, c_a1_q1 * t522)),
+                    -t403,
+                    mul_add(p.a1_mount_x, -t375, mul_add(s_a1_q1, -t401, c_a1_q1 * t399)),
                 )
-                    + t529);
-        let t532 = mul_add(
+                    + t406);
+        let t409 = mul_add(
             p.a2_mount_y,
-            -t368,
+            -t303,
             mul_add(
                 p.a2_mount_x,
-                -t369,
-                mul_add(p.a2_mount_y, -t335, mul_add(c_a2_q1, t373, s_a2_q1 * t371)),
+                -t304,
+                mul_add(p.a2_mount_y, -t282, mul_add(c_a2_q1, t308, s_a2_q1 * t306)),
             ),
         )
             + mul_add(
                 p.a1_mount_y,
-                -t519,
+                -t396,
                 mul_add(
                     p.a1_mount_x,
-                    -t520,
-                    mul_add(p.a1_mount_y, -t486, mul_add(c_a1_q1, t524, s_a1_q1 * t522)),
+                    -t397,
+                    mul_add(p.a1_mount_y, -t375, mul_add(c_a1_q1, t401, s_a1_q1 * t399)),
                 ),
             );
-        let t533 = mul_add(p.a2_mount_x, -t366, mul_add(-p.a2_mount_z, t335, t379))
-            + mul_add(p.a1_mount_x, -t517, mul_add(-p.a1_mount_z, t486, t530));
-        let t534 = (p.platform_inertia_yy
+        let t410 = mul_add(p.a2_mount_x, -t301, mul_add(-p.a2_mount_z, t282, t314))
+            + mul_add(p.a1_mount_x, -t394, mul_add(-p.a1_mount_z, t375, t407));
+        let t411 = (p.platform_inertia_yy
                 + (mul_add(
                         2.0,
-                        -t376,
+                        -t311,
                         mul_add(
                             p.a2_mount_y,
-                            -t336,
+                            -t283,
                             mul_add(
                                 c_a2_q1,
-                                mul_add(c_a2_q1, t364, t370),
-                                s_a2_q1 * mul_add(s_a2_q1, t362, t372),
+                                mul_add(c_a2_q1, t299, -t305),
+                                s_a2_q1 * mul_add(s_a2_q1, t297, -t307),
                             ),
                         ),
                     )
-                        + t378))
+                        + t313))
             + (mul_add(
                     2.0,
-                    -t527,
+                    -t404,
                     mul_add(
                         p.a1_mount_y,
-                        -t487,
+                        -t376,
                         mul_add(
                             c_a1_q1,
-                            mul_add(c_a1_q1, t515, t521),
-                            s_a1_q1 * mul_add(s_a1_q1, t513, t523),
+                            mul_add(c_a1_q1, t392, -t398),
+                            s_a1_q1 * mul_add(s_a1_q1, t390, -t400),
                         ),
                     ),
                 )
-                    + t529);
-        let t535 = mul_add(
+                    + t406);
+        let t412 = mul_add(
             p.a2_mount_z,
-            -t369,
-            mul_add(p.a2_mount_y, -t366, mul_add(p.a2_mount_z, -t336, t374)),
+            -t304,
+            mul_add(p.a2_mount_y, -t301, mul_add(p.a2_mount_z, -t283, t309)),
         )
             + mul_add(
                 p.a1_mount_z,
-                -t520,
-                mul_add(p.a1_mount_y, -t517, mul_add(p.a1_mount_z, -t487, t525)),
+                -t397,
+                mul_add(p.a1_mount_y, -t394, mul_add(p.a1_mount_z, -t376, t402)),
             );
-        let t536 = (p.platform_inertia_zz + (mul_add(2.0, -t377, mul_add(t334, -t109, t367)) + t378))
-            + (mul_add(2.0, -t528, mul_add(t485, -t26, t518)) + t529);
-        let t537 = (p.platform_mass + t334) + t485;
-        let t538 = (t368 + t335) + (t519 + t486);
-        let t539 = (t369 + t336) + (t520 + t487);
-        let t540 = c_roll * t539;
-        let t541 = mul_add(p.a2_mount_z, t334, t366) + mul_add(p.a1_mount_z, t485, t517);
-        let t542 = mul_add(s_pitch, t541, c_pitch * t538);
-        let t543 = mul_add(s_pitch, -t538, c_pitch * t541);
-        let t544 = s_pitch * t533;
-        let t545 = mul_add(c_pitch, t531, t544);
-        let t546 = mul_add(s_pitch, t535, c_pitch * t532);
-        let t547 = c_pitch * t533;
-        let t548 = mul_add(s_pitch, t536, t547);
-        let t549 = mul_add(s_pitch, -t532, c_pitch * t535);
-        let t550 = mul_add(s_roll, -t543, t540);
-        let t551 = mul_add(s_roll, t534, c_roll * t549);
-        let t552 = mul_add(c_roll, -t543, -s_roll * t539);
-        let t553 = -t542;
-        let t554 = s_roll * t553;
-        let t555 = -t520;
-        let t556 = t530;
-        let t557 = mul_add(p.a1_mount_z, t555, t525);
-        let t558 = t518 + mul_add(p.a1_mount_y, -t555, t526);
-        let t559 = mul_add(t555, t15, c_roll * t519);
-        let t560 = -t497;
-        let t561 = 0.00000000000000006123233995736766 * (t494 - t495);
-        let t562 = mul_add(p.a1_q2_origin_z, -t561, t506);
-        let t563 = mul_add(p.a1_q2_origin_z, t560, t509);
-        let t564 = mul_add(s_a1_q1, -t561, c_a1_q1 * t560);
-        let t565 = mul_add(c_a1_q1, t561, s_a1_q1 * t560);
-        let t566 = mul_add(s_a1_q1, -t563, c_a1_q1 * t562)
-            + mul_add(p.a1_mount_z, -t565, p.a1_mount_y * t496);
-        let t567 = mul_add(c_a1_q1, t563, s_a1_q1 * t562)
-            + mul_add(p.a1_mount_x, -t496, p.a1_mount_z * t564);
-        let t568 = t510 + mul_add(p.a1_mount_y, -t564, p.a1_mount_x * t565);
-        let t569 = mul_add(s_pitch, t496, c_pitch * t564);
-        let t570 = mul_add(s_pitch, -t564, c_pitch * t496);
-        let t571 = mul_add(s_roll, -t570, c_roll * t565);
-        let t572 = -t464;
-        let t573 = s_a1_q2 * t572;
-        let t574 = t457 + t473;
-        let t575 = mul_add(s_a1_q2, -t462, c_a1_q2 * t572);
-        let t576 = 0.00000000000000006123233995736766 * (t573 + t463);
-        let t577 = t573 + t463;
-        let t578 = mul_add(0.00000000000000006123233995736766, t574, t470) + t472;
-        let t579 = mul_add(p.a1_q2_origin_z, -t576, mul_add(s_a1_q2, -t471, c_a1_q2 * t469));
-        let t580 = mul_add(
-            p.a1_q2_origin_z,
-            t575,
-            mul_add(0.00000000000000006123233995736766, t470 + t472, -t574),
-        );
-        let t581 = mul_add(s_a1_q1, -t576, c_a1_q1 * t575);
-        let t582 = mul_add(c_a1_q1, t576, s_a1_q1 * t575);
-        let t583 = mul_add(s_a1_q1, -t580, c_a1_q1 * t579)
-            + mul_add(p.a1_mount_z, -t582, p.a1_mount_y * t577);
-        let t584 = mul_add(c_a1_q1, t580, s_a1_q1 * t579)
-            + mul_add(p.a1_mount_x, -t577, p.a1_mount_z * t581);
-        let t585 = t578 + mul_add(p.a1_mount_y, -t581, p.a1_mount_x * t582);
-        let t586 = mul_add(s_pitch, t577, c_pitch * t581);
-        let t587 = mul_add(s_pitch, -t581, c_pitch * t577);
-        let t588 = mul_add(s_roll, -t587, c_roll * t582);
-        let t589 = t433;
-        let t590 = 0.00000000000000006123233995736766 * t429;
-        let t591 = mul_add(0.00000000000000006123233995736766, -t430, -t590);
-        let t592 = -t431;
-        let t593 = mul_add(p.a1_q4_origin_z, -t591, t443);
-        let t594 = t446 + mul_add(p.a1_q4_origin_x, -t592, p.a1_q4_origin_z * t589);
-        let t595 = mul_add(p.a1_q4_origin_x, t591, t447);
-        let t596 = mul_add(s_a1_q3, -t591, c_a1_q3 * t589);
-        let t597 = s_a1_q2 * t596;
-        let t598 = mul_add(c_a1_q3, t591, s_a1_q3 * t589);
-        let t599 = c_a1_q2 * t598;
-        let t600 = mul_add(s_a1_q3, -t594, c_a1_q3 * t593);
-        let t601 = s_a1_q2 * t600;
-        let t602 = mul_add(p.a1_q3_origin_x, -t592, mul_add(c_a1_q3, t594, s_a1_q3 * t593));
-        let t603 = c_a1_q2 * t602;
-        let t604 = mul_add(p.a1_q3_origin_x, t598, t595);
-        let t605 = mul_add(s_a1_q2, -t598, c_a1_q2 * t596);
-        let t606 = mul_add(0.00000000000000006123233995736766, t597 + t599, -t592);
-        let t607 = mul_add(0.00000000000000006123233995736766, t592, t597) + t599;
-        let t608 = mul_add(0.00000000000000006123233995736766, t604, t601) + t603;
-        let t609 = mul_add(p.a1_q2_origin_z, -t606, mul_add(s_a1_q2, -t602, c_a1_q2 * t600));
-        let t610 = mul_add(
-            p.a1_q2_origin_z,
-            t605,
-            mul_add(0.00000000000000006123233995736766, t601 + t603, -t604),
-        );
-        let t611 = mul_add(s_a1_q1, -t606, c_a1_q1 * t605);
-        let t612 = mul_add(c_a1_q1, t606, s_a1_q1 * t605);
-        let t613 = mul_add(s_a1_q1, -t610, c_a1_q1 * t609)
-            + mul_add(p.a1_mount_z, -t612, p.a1_mount_y * t607);
-        let t614 = mul_add(c_a1_q1, t610, s_a1_q1 * t609)
-            + mul_add(p.a1_mount_x, -t607, p.a1_mount_z * t611);
-        let t615 = t608 + mul_add(p.a1_mount_y, -t611, p.a1_mount_x * t612);
-        let t616 = mul_add(s_pitch, t607, c_pitch * t611);
-        let t617 = mul_add(s_pitch, -t611, c_pitch * t607);
-        let t618 = mul_add(s_roll, -t617, c_roll * t612);
-        let t619 = mul_add(0.00000000000000006123233995736766, t416, t408);
-        let t620 = s_a1_q4 * t619;
-        let t621 = mul_add(p.a1_q5_origin_z, -t226, t411);
-        let t622 = c_a1_q4 * t621;
-        let t623 = mul_add(c_a1_q4, -t226, t434);
-        let t624 = s_a1_q4 * t226;
-        let t625 = mul_add(
-            0.00000000000000006123233995736766,
-            -t624,
-            mul_add(0.000000000000000000000000000000003749399456654644, -t429, -t398),
-        );
-        let t626 = mul_add(-0.00000000000000006123233995736766, t398, t590) + t624;
-        let t627 = mul_add(p.a1_q4_origin_z, -t625, mul_add(s_a1_q4, -t621, c_a1_q4 * t619));
-        let t628 = mul_add(0.00000000000000006123233995736766, t620 + t622, t412)
-            + mul_add(p.a1_q4_origin_x, -t626, p.a1_q4_origin_z * t623);
-        let t629 = mul_add(p.a1_q4_origin_x, t625, t414 - t620 - t622);
-        let t630 = mul_add(s_a1_q3, -t625, c_a1_q3 * t623);
-        let t631 = s_a1_q2 * t630;
-        let t632 = mul_add(c_a1_q3, t625, s_a1_q3 * t623);
-        let t633 = c_a1_q2 * t632;
-        let t634 = mul_add(s_a1_q3, -t628, c_a1_q3 * t627);
-        let t635 = s_a1_q2 * t634;
-        let t636 = mul_add(p.a1_q3_origin_x, -t626, mul_add(c_a1_q3, t628, s_a1_q3 * t627));
-        let t637 = c_a1_q2 * t636;
-        let t638 = mul_add(p.a1_q3_origin_x, t632, t629);
-        let t639 = mul_add(s_a1_q2, -t632, c_a1_q2 * t630);
-        let t640 = mul_add(0.00000000000000006123233995736766, t631 + t633, -t626);
-        let t641 = mul_add(0.00000000000000006123233995736766, t626, t631) + t633;
-        let t642 = mul_add(0.00000000000000006123233995736766, t638, t635) + t637;
-        let t643 = mul_add(p.a1_q2_origin_z, -t640, mul_add(s_a1_q2, -t636, c_a1_q2 * t634));
-        let t644 = mul_add(
-            p.a1_q2_origin_z,
-            t639,
-            mul_add(0.00000000000000006123233995736766, t635 + t637, -t638),
-        );
-        let t645 = mul_add(s_a1_q1, -t640, c_a1_q1 * t639);
-        let t646 = mul_add(c_a1_q1, t640, s_a1_q1 * t639);
-        let t647 = mul_add(s_a1_q1, -t644, c_a1_q1 * t643)
-            + mul_add(p.a1_mount_z, -t646, p.a1_mount_y * t641);
-        let t648 = mul_add(c_a1_q1, t644, s_a1_q1 * t643)
-            + mul_add(p.a1_mount_x, -t641, p.a1_mount_z * t645);
-        let t649 = t642 + mul_add(p.a1_mount_y, -t645, p.a1_mount_x * t646);
-        let t650 = mul_add(s_pitch, t641, c_pitch * t645);
-        let t651 = mul_add(s_pitch, -t645, c_pitch * t641);
-        let t652 = mul_add(s_roll, -t651, c_roll * t646);
-        let t653 = mul_add(0.00000000000000006123233995736766, t223, -t380);
-        let t654 = c_a1_q4 * t653;
-        let t655 = t390 + t223;
-        let t656 = mul_add(s_a1_q4, -t653, -c_a1_q4 * t224);
-        let t657 = s_a1_q4 * t224;
-        let t658 = mul_add(0.00000000000000006123233995736766, -(t657 - t654), t655);
-        let t659 = mul_add(0.00000000000000006123233995736766, t655, t657) - t654;
-        let t660 = mul_add(s_a1_q3, -t658, c_a1_q3 * t656);
-        let t661 = s_a1_q2 * t660;
-        let t662 = mul_add(c_a1_q3, t658, s_a1_q3 * t656);
-        let t663 = c_a1_q2 * t662;
-        let t664 = mul_add(s_a1_q2, -t662, c_a1_q2 * t660);
-        let t665 = mul_add(0.00000000000000006123233995736766, t661 + t663, -t659);
-        let t666 = mul_add(0.00000000000000006123233995736766, t659, t661) + t663;
-        let t667 = mul_add(s_a1_q1, -t665, c_a1_q1 * t664);
-        let t668 = mul_add(c_a1_q1, t665, s_a1_q1 * t664);
-        let t669 = -t369;
-        let t670 = t379;
-        let t671 = mul_add(p.a2_mount_z, t669, t374);
-        let t672 = t367 + mul_add(p.a2_mount_y, -t669, t375);
-        let t673 = mul_add(t669, t15, c_roll * t368);
-        let t674 = -t346;
-        let t675 = 0.00000000000000006123233995736766 * (t343 - t344);
-        let t676 = mul_add(p.a2_q2_origin_z, -t675, t355);
-        let t677 = mul_add(p.a2_q2_origin_z, t674, t358);
-        let t678 = mul_add(s_a2_q1, -t675, c_a2_q1 * t674);
-        let t679 = mul_add(c_a2_q1, t675, s_a2_q1 * t674);
-        let t680 = mul_add(s_a2_q1, -t677, c_a2_q1 * t676)
-            + mul_add(p.a2_mount_z, -t679, p.a2_mount_y * t345);
-        let t681 = mul_add(c_a2_q1, t677, s_a2_q1 * t676)
-            + mul_add(p.a2_mount_x, -t345, p.a2_mount_z * t678);
-        let t682 = t359 + mul_add(p.a2_mount_y, -t678, p.a2_mount_x * t679);
-        let t683 = mul_add(s_pitch, t345, c_pitch * t678);
-        let t684 = mul_add(s_pitch, -t678, c_pitch * t345);
-        let t685 = mul_add(s_roll, -t684, c_roll * t679);
-        let t686 = -t313;
-        let t687 = s_a2_q2 * t686;
-        let t688 = t306 + t322;
-        let t689 = mul_add(s_a2_q2, -t311, c_a2_q2 * t686);
-        let t690 = 0.00000000000000006123233995736766 * (t687 + t312);
-        let t691 = t687 + t312;
-        let t692 = mul_add(0.00000000000000006123233995736766, t688, t319) + t321;
-        let t693 = mul_add(p.a2_q2_origin_z, -t690, mul_add(s_a2_q2, -t320, c_a2_q2 * t318));
-        let t694 = mul_add(
-            p.a2_q2_origin_z,
-            t689,
-            mul_add(0.00000000000000006123233995736766, t319 + t321, -t688),
-        );
-        let t695 = mul_add(s_a2_q1, -t690, c_a2_q1 * t689);
-        let t696 = mul_add(c_a2_q1, t690, s_a2_q1 * t689);
-        let t697 = mul_add(s_a2_q1, -t694, c_a2_q1 * t693)
-            + mul_add(p.a2_mount_z, -t696, p.a2_mount_y * t691);
-        let t698 = mul_add(c_a2_q1, t694, s_a2_q1 * t693)
-            + mul_add(p.a2_mount_x, -t691, p.a2_mount_z * t695);
-        let t699 = t692 + mul_add(p.a2_mount_y, -t695, p.a2_mount_x * t696);
-        let t700 = mul_add(s_pitch, t691, c_pitch * t695);
-        let t701 = mul_add(s_pitch, -t695, c_pitch * t691);
-        let t702 = mul_add(s_roll, -t701, c_roll * t696);
-        let t703 = t282;
-        let t704 = 0.00000000000000006123233995736766 * t278;
-        let t705 = mul_add(0.00000000000000006123233995736766, -t279, -t704);
-        let t706 = -t280;
-        let t707 = mul_add(p.a2_q4_origin_z, -t705, t292);
-        let t708 = t295 + mul_add(p.a2_q4_origin_x, -t706, p.a2_q4_origin_z * t703);
-        let t709 = mul_add(p.a2_q4_origin_x, t705, t296);
-        let t710 = mul_add(s_a2_q3, -t705, c_a2_q3 * t703);
-        let t711 = s_a2_q2 * t710;
-        let t712 = mul_add(c_a2_q3, t705, s_a2_q3 * t703);
-        let t713 = c_a2_q2 * t712;
-        let t714 = mul_add(s_a2_q3, -t708, c_a2_q3 * t707);
-        let t715 = s_a2_q2 * t714;
-        let t716 = mul_add(p.a2_q3_origin_x, -t706, mul_add(c_a2_q3, t708, s_a2_q3 * t707));
-        let t717 = c_a2_q2 * t716;
-        let t718 = mul_add(p.a2_q3_origin_x, t712, t709);
-        let t719 = mul_add(s_a2_q2, -t712, c_a2_q2 * t710);
-        let t720 = mul_add(0.00000000000000006123233995736766, t711 + t713, -t706);
-        let t721 = mul_add(0.00000000000000006123233995736766, t706, t711) + t713;
-        let t722 = mul_add(0.00000000000000006123233995736766, t718, t715) + t717;
-        let t723 = mul_add(p.a2_q2_origin_z, -t720, mul_add(s_a2_q2, -t716, c_a2_q2 * t714));
-        let t724 = mul_add(
-            p.a2_q2_origin_z,
-            t719,
-            mul_add(0.00000000000000006123233995736766, t715 + t717, -t718),
-        );
-        let t725 = mul_add(s_a2_q1, -t720, c_a2_q1 * t719);
-        let t726 = mul_add(c_a2_q1, t720, s_a2_q1 * t719);
-        let t727 = mul_add(s_a2_q1, -t724, c_a2_q1 * t723)
-            + mul_add(p.a2_mount_z, -t726, p.a2_mount_y * t721);
-        let t728 = mul_add(c_a2_q1, t724, s_a2_q1 * t723)
-            + mul_add(p.a2_mount_x, -t721, p.a2_mount_z * t725);
-        let t729 = t722 + mul_add(p.a2_mount_y, -t725, p.a2_mount_x * t726);
-        let t730 = mul_add(s_pitch, t721, c_pitch * t725);
-        let t731 = mul_add(s_pitch, -t725, c_pitch * t721);
-        let t732 = mul_add(s_roll, -t731, c_roll * t726);
-        let t733 = mul_add(0.00000000000000006123233995736766, t265, t257);
-        let t734 = s_a2_q4 * t733;
-        let t735 = mul_add(p.a2_q5_origin_z, -t247, t260);
-        let t736 = c_a2_q4 * t735;
-        let t737 = mul_add(c_a2_q4, -t247, t283);
-        let t738 = s_a2_q4 * t247;
-        let t739 = mul_add(
-            0.00000000000000006123233995736766,
-            -t738,
-            mul_add(0.000000000000000000000000000000003749399456654644, -t278, -t246),
-        );
-        let t740 = mul_add(-0.00000000000000006123233995736766, t246, t704) + t738;
-        let t741 = mul_add(p.a2_q4_origin_z, -t739, mul_add(s_a2_q4, -t735, c_a2_q4 * t733));
-        let t742 = mul_add(0.00000000000000006123233995736766, t734 + t736, t261)
-            + mul_add(p.a2_q4_origin_x, -t740, p.a2_q4_origin_z * t737);
-        let t743 = mul_add(p.a2_q4_origin_x, t739, t263 - t734 - t736);
-        let t744 = mul_add(s_a2_q3, -t739, c_a2_q3 * t737);
-        let t745 = s_a2_q2 * t744;
-        let t746 = mul_add(c_a2_q3, t739, s_a2_q3 * t737);
-        let t747 = c_a2_q2 * t746;
-        let t748 = mul_add(s_a2_q3, -t742, c_a2_q3 * t741);
-        let t749 = s_a2_q2 * t748;
-        let t750 = mul_add(p.a2_q3_origin_x, -t740, mul_add(c_a2_q3, t742, s_a2_q3 * t741));
-        let t751 = c_a2_q2 * t750;
-        let t752 = mul_add(p.a2_q3_origin_x, t746, t743);
-        let t753 = mul_add(s_a2_q2, -t746, c_a2_q2 * t744);
-        let t754 = mul_add(0.00000000000000006123233995736766, t745 + t747, -t740);
-        let t755 = mul_add(0.00000000000000006123233995736766, t740, t745) + t747;
-        let t756 = mul_add(0.00000000000000006123233995736766, t752, t749) + t751;
-        let t757 = mul_add(p.a2_q2_origin_z, -t754, mul_add(s_a2_q2, -t750, c_a2_q2 * t748));
-        let t758 = mul_add(
-            p.a2_q2_origin_z,
-            t753,
-            mul_add(0.00000000000000006123233995736766, t749 + t751, -t752),
-        );
-        let t759 = mul_add(s_a2_q1, -t754, c_a2_q1 * t753);
-        let t760 = mul_add(c_a2_q1, t754, s_a2_q1 * t753);
-        let t761 = mul_add(s_a2_q1, -t758, c_a2_q1 * t757)
-            + mul_add(p.a2_mount_z, -t760, p.a2_mount_y * t755);
-        let t762 = mul_add(c_a2_q1, t758, s_a2_q1 * t757)
-            + mul_add(p.a2_mount_x, -t755, p.a2_mount_z * t759);
-        let t763 = t756 + mul_add(p.a2_mount_y, -t759, p.a2_mount_x * t760);
-        let t764 = mul_add(s_pitch, t755, c_pitch * t759);
-        let t765 = mul_add(s_pitch, -t759, c_pitch * t755);
-        let t766 = mul_add(s_roll, -t765, c_roll * t760);
-        let t767 = mul_add(0.00000000000000006123233995736766, t190, -t228);
-        let t768 = c_a2_q4 * t767;
-        let t769 = t238 + t190;
-        let t770 = mul_add(s_a2_q4, -t767, -c_a2_q4 * t191);
-        let t771 = s_a2_q4 * t191;
-        let t772 = mul_add(0.00000000000000006123233995736766, -(t771 - t768), t769);
-        let t773 = mul_add(0.00000000000000006123233995736766, t769, t771) - t768;
-        let t774 = mul_add(s_a2_q3, -t772, c_a2_q3 * t770);
-        let t775 = s_a2_q2 * t774;
-        let t776 = mul_add(c_a2_q3, t772, s_a2_q3 * t770);
-        let t777 = c_a2_q2 * t776;
-        let t778 = mul_add(s_a2_q2, -t776, c_a2_q2 * t774);
-        let t779 = mul_add(0.00000000000000006123233995736766, t775 + t777, -t773);
-        let t780 = mul_add(0.00000000000000006123233995736766, t773, t775) + t777;
-        let t781 = mul_add(s_a2_q1, -t779, c_a2_q1 * t778);
-        let t782 = mul_add(c_a2_q1, t779, s_a2_q1 * t778);
-        let t783 = yaw_dot * t4;
-        let t784 = roll_dot * t6;
-        let t785 = mul_add(pitch_dot, -w_platform_z, s_pitch * t784);
-        let t786 = mul_add(pitch_dot, w_platform_x, -c_pitch * t784);
-        let t787 = mul_add(p.a1_mount_y, -t786, p.a1_mount_z * t783)
+        let t413 = (p.platform_inertia_zz + (mul_add(2.0, -t312, mul_add(t281, -t104, t302)) + t313))
+            + (mul_add(2.0, -t405, mul_add(t374, -t26, t395)) + t406);
+        let t414 = (p.platform_mass + t281) + t374;
+        let t415 = (t303 + t282) + (t396 + t375);
+        let t416 = (t304 + t283) + (t397 + t376);
+        let t417 = c_roll * t416;
+        let t418 = mul_add(p.a2_mount_z, t281, t301) + mul_add(p.a1_mount_z, t374, t394);
+        let t419 = mul_add(s_pitch, t418, c_pitch * t415);
+        let t420 = mul_add(s_pitch, -t415, c_pitch * t418);
+        let t421 = s_pitch * t410;
+        let t422 = mul_add(c_pitch, t408, t421);
+        let t423 = mul_add(s_pitch, t412, c_pitch * t409);
+        let t424 = c_pitch * t410;
+        let t425 = mul_add(s_pitch, t413, t424);
+        let t426 = mul_add(s_pitch, -t409, c_pitch * t412);
+        let t427 = mul_add(s_roll, -t420, t417);
+        let t428 = mul_add(s_roll, t411, c_roll * t426);
+        let t429 = mul_add(c_roll, -t420, -s_roll * t416);
+        let t430 = -t419;
+        let t431 = s_roll * t430;
+        let t432 = -t397;
+        let t433 = t407;
+        let t434 = mul_add(p.a1_mount_z, t432, t402);
+        let t435 = t395 + mul_add(p.a1_mount_y, -t432, t403);
+        let t436 = mul_add(t432, t15, c_roll * t396);
+        let t437 = -t382;
+        let t438 = c_a1_q1 * t437;
+        let t439 = s_a1_q1 * t437;
+        let t440 = mul_add(p.a1_q2_origin_z, t437, -t373);
+        let t441 = mul_add(s_a1_q1, -t440, t400)
+            + mul_add(p.a1_mount_z, -t439, p.a1_mount_y * t381);
+        let t442 = mul_add(c_a1_q1, t440, t398) + mul_add(p.a1_mount_x, -t381, p.a1_mount_z * t438);
+        let t443 = t388 + mul_add(p.a1_mount_y, -t438, p.a1_mount_x * t439);
+        let t444 = mul_add(s_pitch, t381, c_pitch * t438);
+        let t445 = mul_add(s_pitch, -t438, c_pitch * t381);
+        let t446 = mul_add(s_roll, -t445, c_roll * t439);
+        let t447 = -t359;
+        let t448 = t353 + t366;
+        let t449 = mul_add(s_a1_q2, -t358, c_a1_q2 * t447);
+        let t450 = c_a1_q1 * t449;
+        let t451 = s_a1_q1 * t449;
+        let t452 = mul_add(c_a1_q2, t358, s_a1_q2 * t447);
+        let t453 = mul_add(s_a1_q2, -t365, c_a1_q2 * t364);
+        let t454 = mul_add(c_a1_q2, t365, s_a1_q2 * t364);
+        let t455 = mul_add(p.a1_q2_origin_z, t449, -t448);
+        let t456 = mul_add(s_a1_q1, -t455, c_a1_q1 * t453)
+            + mul_add(p.a1_mount_z, -t451, p.a1_mount_y * t452);
+        let t457 = mul_add(c_a1_q1, t455, s_a1_q1 * t453)
+            + mul_add(p.a1_mount_x, -t452, p.a1_mount_z * t450);
+        let t458 = t454 + mul_add(p.a1_mount_y, -t450, p.a1_mount_x * t451);
+        let t459 = mul_add(s_pitch, t452, c_pitch * t450);
+        let t460 = mul_add(s_pitch, -t450, c_pitch * t452);
+        let t461 = mul_add(s_roll, -t460, c_roll * t451);
+        let t462 = t329 + t345;
+        let t463 = mul_add(s_a1_q3, -t462, c_a1_q3 * t341);
+        let t464 = mul_add(p.a1_q3_origin_x, -t333, mul_add(c_a1_q3, t462, s_a1_q3 * t341));
+        let t465 = mul_add(p.a1_q3_origin_x, t335, t342);
+        let t466 = mul_add(s_a1_q2, -t335, c_a1_q2 * t336);
+        let t467 = mul_add(c_a1_q2, t335, s_a1_q2 * t336);
+        let t468 = mul_add(c_a1_q2, t464, s_a1_q2 * t463);
+        let t469 = mul_add(p.a1_q2_origin_z, t333, mul_add(s_a1_q2, -t464, c_a1_q2 * t463));
+        let t470 = mul_add(p.a1_q2_origin_z, t466, -t465);
+        let t471 = mul_add(s_a1_q1, t333, c_a1_q1 * t466);
+        let t472 = mul_add(c_a1_q1, -t333, s_a1_q1 * t466);
+        let t473 = mul_add(s_a1_q1, -t470, c_a1_q1 * t469)
+            + mul_add(p.a1_mount_z, -t472, p.a1_mount_y * t467);
+        let t474 = mul_add(c_a1_q1, t470, s_a1_q1 * t469)
+            + mul_add(p.a1_mount_x, -t467, p.a1_mount_z * t471);
+        let t475 = t468 + mul_add(p.a1_mount_y, -t471, p.a1_mount_x * t472);
+        let t476 = mul_add(s_pitch, t467, c_pitch * t471);
+        let t477 = mul_add(s_pitch, -t471, c_pitch * t467);
+        let t478 = mul_add(s_roll, -t477, c_roll * t472);
+        let t479 = -t320 - t324;
+        let t480 = c_a1_q4 * t219;
+        let t481 = s_a1_q4 * t219;
+        let t482 = mul_add(p.a1_q4_origin_z, t218, mul_add(s_a1_q4, -t479, t339));
+        let t483 = t323 + mul_add(p.a1_q4_origin_z, -t480, -p.a1_q4_origin_x * t481);
+        let t484 = mul_add(p.a1_q4_origin_x, -t218, mul_add(c_a1_q4, -t479, -t337));
+        let t485 = mul_add(c_a1_q3, -t480, s_a1_q3 * t218);
+        let t486 = mul_add(c_a1_q3, -t218, -s_a1_q3 * t480);
+        let t487 = mul_add(s_a1_q3, -t483, c_a1_q3 * t482);
+        let t488 = mul_add(p.a1_q3_origin_x, -t481, mul_add(c_a1_q3, t483, s_a1_q3 * t482));
+        let t489 = mul_add(p.a1_q3_origin_x, t486, t484);
+        let t490 = mul_add(s_a1_q2, -t486, c_a1_q2 * t485);
+        let t491 = mul_add(c_a1_q2, t486, s_a1_q2 * t485);
+        let t492 = mul_add(c_a1_q2, t488, s_a1_q2 * t487);
+        let t493 = mul_add(p.a1_q2_origin_z, t481, mul_add(s_a1_q2, -t488, c_a1_q2 * t487));
+        let t494 = mul_add(p.a1_q2_origin_z, t490, -t489);
+        let t495 = mul_add(s_a1_q1, t481, c_a1_q1 * t490);
+        let t496 = mul_add(c_a1_q1, -t481, s_a1_q1 * t490);
+        let t497 = mul_add(s_a1_q1, -t494, c_a1_q1 * t493)
+            + mul_add(p.a1_mount_z, -t496, p.a1_mount_y * t491);
+        let t498 = mul_add(c_a1_q1, t494, s_a1_q1 * t493)
+            + mul_add(p.a1_mount_x, -t491, p.a1_mount_z * t495);
+        let t499 = t492 + mul_add(p.a1_mount_y, -t495, p.a1_mount_x * t496);
+        let t500 = mul_add(s_pitch, t491, c_pitch * t495);
+        let t501 = mul_add(s_pitch, -t495, c_pitch * t491);
+        let t502 = mul_add(s_roll, -t501, c_roll * t496);
+        let t503 = c_a1_q4 * t216;
+        let t504 = s_a1_q4 * t216;
+        let t505 = mul_add(s_a1_q3, -t215, -c_a1_q3 * t503);
+        let t506 = mul_add(s_a1_q3, -t503, c_a1_q3 * t215);
+        let t507 = mul_add(s_a1_q2, -t506, c_a1_q2 * t505);
+        let t508 = mul_add(c_a1_q2, t506, s_a1_q2 * t505);
+        let t509 = mul_add(s_a1_q1, t504, c_a1_q1 * t507);
+        let t510 = mul_add(c_a1_q1, -t504, s_a1_q1 * t507);
+        let t511 = -t304;
+        let t512 = t314;
+        let t513 = mul_add(p.a2_mount_z, t511, t309);
+        let t514 = t302 + mul_add(p.a2_mount_y, -t511, t310);
+        let t515 = mul_add(t511, t15, c_roll * t303);
+        let t516 = -t289;
+        let t517 = c_a2_q1 * t516;
+        let t518 = s_a2_q1 * t516;
+        let t519 = mul_add(p.a2_q2_origin_z, t516, -t280);
+        let t520 = mul_add(s_a2_q1, -t519, t307)
+            + mul_add(p.a2_mount_z, -t518, p.a2_mount_y * t288);
+        let t521 = mul_add(c_a2_q1, t519, t305) + mul_add(p.a2_mount_x, -t288, p.a2_mount_z * t517);
+        let t522 = t295 + mul_add(p.a2_mount_y, -t517, p.a2_mount_x * t518);
+        let t523 = mul_add(s_pitch, t288, c_pitch * t517);
+        let t524 = mul_add(s_pitch, -t517, c_pitch * t288);
+        let t525 = mul_add(s_roll, -t524, c_roll * t518);
+        let t526 = -t266;
+        let t527 = t260 + t273;
+        let t528 = mul_add(s_a2_q2, -t265, c_a2_q2 * t526);
+        let t529 = c_a2_q1 * t528;
+        let t530 = s_a2_q1 * t528;
+        let t531 = mul_add(c_a2_q2, t265, s_a2_q2 * t526);
+        let t532 = mul_add(s_a2_q2, -t272, c_a2_q2 * t271);
+        let t533 = mul_add(c_a2_q2, t272, s_a2_q2 * t271);
+        let t534 = mul_add(p.a2_q2_origin_z, t528, -t527);
+        let t535 = mul_add(s_a2_q1, -t534, c_a2_q1 * t532)
+            + mul_add(p.a2_mount_z, -t530, p.a2_mount_y * t531);
+        let t536 = mul_add(c_a2_q1, t534, s_a2_q1 * t532)
+            + mul_add(p.a2_mount_x, -t531, p.a2_mount_z * t529);
+        let t537 = t533 + mul_add(p.a2_mount_y, -t529, p.a2_mount_x * t530);
+        let t538 = mul_add(s_pitch, t531, c_pitch * t529);
+        let t539 = mul_add(s_pitch, -t529, c_pitch * t531);
+        let t540 = mul_add(s_roll, -t539, c_roll * t530);
+        let t541 = t240 + t252;
+        let t542 = c_a2_q3 * t230;
+        let t543 = s_a2_q3 * t230;
+        let t544 = mul_add(s_a2_q3, -t541, c_a2_q3 * t248);
+        let t545 = mul_add(p.a2_q3_origin_x, -t229, mul_add(c_a2_q3, t541, s_a2_q3 * t248));
+        let t546 = mul_add(p.a2_q3_origin_x, t543, t249);
+        let t547 = mul_add(s_a2_q2, -t543, c_a2_q2 * t542);
+        let t548 = mul_add(c_a2_q2, t543, s_a2_q2 * t542);
+        let t549 = mul_add(c_a2_q2, t545, s_a2_q2 * t544);
+        let t550 = mul_add(p.a2_q2_origin_z, t229, mul_add(s_a2_q2, -t545, c_a2_q2 * t544));
+        let t551 = mul_add(p.a2_q2_origin_z, t547, -t546);
+        let t552 = mul_add(s_a2_q1, t229, c_a2_q1 * t547);
+        let t553 = mul_add(c_a2_q1, -t229, s_a2_q1 * t547);
+        let t554 = mul_add(s_a2_q1, -t551, c_a2_q1 * t550)
+            + mul_add(p.a2_mount_z, -t553, p.a2_mount_y * t548);
+        let t555 = mul_add(c_a2_q1, t551, s_a2_q1 * t550)
+            + mul_add(p.a2_mount_x, -t548, p.a2_mount_z * t552);
+        let t556 = t549 + mul_add(p.a2_mount_y, -t552, p.a2_mount_x * t553);
+        let t557 = mul_add(s_pitch, t548, c_pitch * t552);
+        let t558 = mul_add(s_pitch, -t552, c_pitch * t548);
+        let t559 = mul_add(s_roll, -t558, c_roll * t553);
+        let t560 = -t225 - t235;
+        let t561 = mul_add(p.a2_q4_origin_z, t228, mul_add(s_a2_q4, -t560, t246));
+        let t562 = t234 + mul_add(p.a2_q4_origin_z, -t233, -p.a2_q4_origin_x * t232);
+        let t563 = mul_add(p.a2_q4_origin_x, -t228, mul_add(c_a2_q4, -t560, -t244));
+        let t564 = mul_add(c_a2_q3, -t233, s_a2_q3 * t228);
+        let t565 = mul_add(c_a2_q3, -t228, -s_a2_q3 * t233);
+        let t566 = mul_add(s_a2_q3, -t562, c_a2_q3 * t561);
+        let t567 = mul_add(p.a2_q3_origin_x, -t232, mul_add(c_a2_q3, t562, s_a2_q3 * t561));
+        let t568 = mul_add(p.a2_q3_origin_x, t565, t563);
+        let t569 = mul_add(s_a2_q2, -t565, c_a2_q2 * t564);
+        let t570 = mul_add(c_a2_q2, t565, s_a2_q2 * t564);
+        let t571 = mul_add(c_a2_q2, t567, s_a2_q2 * t566);
+        let t572 = mul_add(p.a2_q2_origin_z, t232, mul_add(s_a2_q2, -t567, c_a2_q2 * t566));
+        let t573 = mul_add(p.a2_q2_origin_z, t569, -t568);
+        let t574 = mul_add(s_a2_q1, t232, c_a2_q1 * t569);
+        let t575 = mul_add(c_a2_q1, -t232, s_a2_q1 * t569);
+        let t576 = mul_add(s_a2_q1, -t573, c_a2_q1 * t572)
+            + mul_add(p.a2_mount_z, -t575, p.a2_mount_y * t570);
+        let t577 = mul_add(c_a2_q1, t573, s_a2_q1 * t572)
+            + mul_add(p.a2_mount_x, -t570, p.a2_mount_z * t574);
+        let t578 = t571 + mul_add(p.a2_mount_y, -t574, p.a2_mount_x * t575);
+        let t579 = mul_add(s_pitch, t570, c_pitch * t574);
+        let t580 = mul_add(s_pitch, -t574, c_pitch * t570);
+        let t581 = mul_add(s_roll, -t580, c_roll * t575);
+        let t582 = c_a2_q4 * t183;
+        let t583 = s_a2_q4 * t183;
+        let t584 = mul_add(s_a2_q3, -t182, -c_a2_q3 * t582);
+        let t585 = mul_add(s_a2_q3, -t582, c_a2_q3 * t182);
+        let t586 = mul_add(s_a2_q2, -t585, c_a2_q2 * t584);
+        let t587 = mul_add(c_a2_q2, t585, s_a2_q2 * t584);
+        let t588 = mul_add(s_a2_q1, t583, c_a2_q1 * t586);
+        let t589 = mul_add(c_a2_q1, -t583, s_a2_q1 * t586);
+        let t590 = yaw_dot * t4;
+        let t591 = roll_dot * t6;
+        let t592 = mul_add(pitch_dot, -w_platform_z, s_pitch * t591);
+        let t593 = mul_add(pitch_dot, w_platform_x, -c_pitch * t591);
+        let t594 = mul_add(p.a1_mount_y, -t593, p.a1_mount_z * t590)
             + mul_add(w_platform_z, -t28, w_platform_y * t29);
-        let t788 = mul_add(p.a1_mount_z, -t785, p.a1_mount_x * t786)
+        let t595 = mul_add(p.a1_mount_z, -t592, p.a1_mount_x * t593)
             + mul_add(w_platform_x, -t29, w_platform_z * t27);
-        let t789 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t783, c_a1_q1 * t785));
-        let t790 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t785, c_a1_q1 * t783));
-        let t791 = mul_add(
+        let t596 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t590, c_a1_q1 * t592));
+        let t597 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t592, c_a1_q1 * t590));
+        let t598 = mul_add(
             p.a1_q2_origin_z,
             t34,
-            mul_add(p.a1_q2_origin_z, t790, mul_add(s_a1_q1, t788, c_a1_q1 * t787)),
+            mul_add(p.a1_q2_origin_z, t597, mul_add(s_a1_q1, t595, c_a1_q1 * t594)),
         );
-        let t792 = mul_add(
+        let t599 = mul_add(
             p.a1_q2_origin_z,
             t35,
-            mul_add(p.a1_q2_origin_z, -t789, mul_add(s_a1_q1, -t787, c_a1_q1 * t788)),
+            mul_add(p.a1_q2_origin_z, -t596, mul_add(s_a1_q1, -t594, c_a1_q1 * t595)),
         );
-        let t793 = (mul_add(p.a1_mount_x, -t783, p.a1_mount_y * t785)
+        let t600 = (mul_add(p.a1_mount_x, -t590, p.a1_mount_y * t592)
                 + mul_add(w_platform_y, -t27, w_platform_x * t28))
             + mul_add(
                 w_a1_q1_x * w_a1_q1_x,
                 -p.a1_q2_origin_z,
                 -w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z,
             );
-        let t794 = 0.00000000000000006123233995736766 * t786;
-        let t795 = t794 - t790;
-        let t796 = mul_add(
-            a1_q2_dot,
-            w_a1_q2_y,
-            mul_add(
-                0.00000000000000006123233995736766 * s_a1_q2,
-                t790,
-                mul_add(s_a1_q2, t786, c_a1_q2 * t789),
-            ),
-        );
-        let t797 = mul_add(
-            a1_q2_dot,
-            -w_a1_q2_x,
-            mul_add(
-                0.00000000000000006123233995736766 * c_a1_q2,
-                t790,
-                mul_add(s_a1_q2, -t789, c_a1_q2 * t786),
-            ),
-        );
-        let t798 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q2,
-            t792,
-            mul_add(s_a1_q2, t793, c_a1_q2 * t791),
-        );
-        let t799 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q2,
-            t792,
-            mul_add(s_a1_q2, -t791, c_a1_q2 * t793),
-        );
-        let t800 = mul_add(0.00000000000000006123233995736766, t793, -t792);
-        let t801 = t798
+        let t601 = mul_add(a1_q2_dot, w_a1_q2_y, mul_add(s_a1_q2, t593, c_a1_q2 * t596));
+        let t602 = mul_add(a1_q2_dot, -w_a1_q2_x, mul_add(s_a1_q2, -t596, c_a1_q2 * t593));
+        let t603 = mul_add(s_a1_q2, t600, c_a1_q2 * t598);
+        let t604 = mul_add(s_a1_q2, -t598, c_a1_q2 * t600);
+        let t605 = t603
             + mul_add(
                 w_a1_q2_y * w_a1_q2_y,
                 -p.a1_q3_origin_x,
                 -w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x,
             );
-        let t802 = mul_add(p.a1_q3_origin_x, t42, mul_add(p.a1_q3_origin_x, t795, t799));
-        let t803 = mul_add(p.a1_q3_origin_x, t43, mul_add(p.a1_q3_origin_x, -t797, t800));
-        let t804 = mul_add(a1_q3_dot, w_a1_q3_y, mul_add(s_a1_q3, t797, c_a1_q3 * t796));
-        let t805 = mul_add(a1_q3_dot, -w_a1_q3_x, mul_add(s_a1_q3, -t796, c_a1_q3 * t797));
-        let t806 = mul_add(s_a1_q3, t802, c_a1_q3 * t801);
-        let t807 = mul_add(s_a1_q3, -t801, c_a1_q3 * t802);
-        let t808 = mul_add(p.a1_q4_origin_x, -t63, -w_a1_q3_z * t79)
-            + mul_add(p.a1_q4_origin_z, t805, t806);
-        let t809 = mul_add(p.a1_q4_origin_x, t62, p.a1_q4_origin_z * t65)
-            + (t807 + mul_add(p.a1_q4_origin_z, -t804, p.a1_q4_origin_x * t795));
-        let t810 = mul_add(p.a1_q4_origin_z, -t63, w_a1_q3_x * t79)
-            + mul_add(p.a1_q4_origin_x, -t805, t803);
-        let t811 = mul_add(0.00000000000000006123233995736766, t795, t805);
-        let t812 = mul_add(
-            a1_q4_dot,
-            w_a1_q4_y,
-            mul_add(
-                s_a1_q4,
-                -t795,
-                mul_add(0.00000000000000006123233995736766 * s_a1_q4, t805, c_a1_q4 * t804),
-            ),
-        );
-        let t813 = mul_add(
-            a1_q4_dot,
-            -w_a1_q4_x,
-            mul_add(
-                c_a1_q4,
-                -t795,
-                mul_add(0.00000000000000006123233995736766 * c_a1_q4, t805, -s_a1_q4 * t804),
-            ),
-        );
-        let t814 = mul_add(
-            s_a1_q4,
-            -t810,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t809, c_a1_q4 * t808),
-        );
-        let t815 = mul_add(
-            c_a1_q4,
-            -t810,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t809, -s_a1_q4 * t808),
-        );
-        let t816 = mul_add(0.00000000000000006123233995736766, t810, t809);
-        let t817 = mul_add(p.a1_q5_origin_z, t77, mul_add(p.a1_q5_origin_z, t813, t814));
-        let t818 = mul_add(p.a1_q5_origin_z, t78, mul_add(p.a1_q5_origin_z, -t812, t815));
-        let t819 = t816 + mul_add(p.a1_q5_origin_z, -t74, -p.a1_q5_origin_z * t76);
-        let t820 = mul_add(0.00000000000000006123233995736766, t811, -t813);
-        let t821 = mul_add(
-            a1_q5_dot,
-            w_a1_q5_y,
-            mul_add(
-                0.00000000000000006123233995736766 * s_a1_q5,
-                t813,
-                mul_add(s_a1_q5, t811, c_a1_q5 * t812),
-            ),
-        );
-        let t822 = mul_add(
-            a1_q5_dot,
-            -w_a1_q5_x,
-            mul_add(
-                0.00000000000000006123233995736766 * c_a1_q5,
-                t813,
-                mul_add(s_a1_q5, -t812, c_a1_q5 * t811),
-            ),
-        );
-        let t823 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q5,
-            t818,
-            mul_add(s_a1_q5, t819, c_a1_q5 * t817),
-        );
-        let t824 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t818,
-            mul_add(s_a1_q5, -t817, c_a1_q5 * t819),
-        );
-        let t825 = mul_add(0.00000000000000006123233995736766, t819, -t818);
-        let t826 = mul_add(0.00000000000000006123233995736766, t820, t822);
-        let t827 = mul_add(
-            a1_q6_dot,
-            w_a1_q6_y,
-            mul_add(
-                s_a1_q6,
-                -t820,
-                mul_add(0.00000000000000006123233995736766 * s_a1_q6, t822, c_a1_q6 * t821),
-            ),
-        );
-        let t828 = mul_add(
-            a1_q6_dot,
-            -w_a1_q6_x,
-            mul_add(
-                c_a1_q6,
-                -t820,
-                mul_add(0.00000000000000006123233995736766 * c_a1_q6, t822, -s_a1_q6 * t821),
-            ),
-        );
-        let t829 = mul_add(
-            s_a1_q6,
-            -t825,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t824, c_a1_q6 * t823),
-        );
-        let t830 = mul_add(
-            c_a1_q6,
-            -t825,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t824, -s_a1_q6 * t823),
-        );
-        let t831 = mul_add(0.00000000000000006123233995736766, t825, t824);
-        let t832 = mul_add(p.a2_mount_y, -t786, p.a2_mount_z * t783)
-            + mul_add(w_platform_z, -t111, w_platform_y * t112);
-        let t833 = mul_add(p.a2_mount_z, -t785, p.a2_mount_x * t786)
-            + mul_add(w_platform_x, -t112, w_platform_z * t110);
-        let t834 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t783, c_a2_q1 * t785));
-        let t835 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t785, c_a2_q1 * t783));
-        let t836 = mul_add(
+        let t606 = mul_add(p.a1_q3_origin_x, t43, mul_add(p.a1_q3_origin_x, -t597, t604));
+        let t607 = mul_add(p.a1_q3_origin_x, t44, mul_add(p.a1_q3_origin_x, -t602, -t599));
+        let t608 = mul_add(a1_q3_dot, w_a1_q3_y, mul_add(s_a1_q3, t602, c_a1_q3 * t601));
+        let t609 = mul_add(a1_q3_dot, -w_a1_q3_x, mul_add(s_a1_q3, -t601, c_a1_q3 * t602));
+        let t610 = mul_add(s_a1_q3, t606, c_a1_q3 * t605);
+        let t611 = mul_add(s_a1_q3, -t605, c_a1_q3 * t606);
+        let t612 = mul_add(p.a1_q4_origin_x, -t60, -w_a1_q3_z * t77)
+            + mul_add(p.a1_q4_origin_z, t609, t610);
+        let t613 = mul_add(p.a1_q4_origin_x, t59, p.a1_q4_origin_z * t62)
+            + (t611 + mul_add(p.a1_q4_origin_x, -t597, -p.a1_q4_origin_z * t608));
+        let t614 = mul_add(p.a1_q4_origin_z, -t60, w_a1_q3_x * t77)
+            + mul_add(p.a1_q4_origin_x, -t609, t607);
+        let t615 = mul_add(a1_q4_dot, w_a1_q4_y, mul_add(s_a1_q4, t597, c_a1_q4 * t608));
+        let t616 = mul_add(a1_q4_dot, -w_a1_q4_x, mul_add(s_a1_q4, -t608, c_a1_q4 * t597));
+        let t617 = mul_add(s_a1_q4, -t614, c_a1_q4 * t612);
+        let t618 = mul_add(c_a1_q4, -t614, -s_a1_q4 * t612);
+        let t619 = mul_add(p.a1_q5_origin_z, t75, mul_add(p.a1_q5_origin_z, t616, t617));
+        let t620 = mul_add(p.a1_q5_origin_z, t76, mul_add(p.a1_q5_origin_z, -t615, t618));
+        let t621 = t613 + mul_add(p.a1_q5_origin_z, -t72, -p.a1_q5_origin_z * t74);
+        let t622 = mul_add(a1_q5_dot, w_a1_q5_y, mul_add(s_a1_q5, t609, c_a1_q5 * t615));
+        let t623 = mul_add(a1_q5_dot, -w_a1_q5_x, mul_add(s_a1_q5, -t615, c_a1_q5 * t609));
+        let t624 = mul_add(s_a1_q5, t621, c_a1_q5 * t619);
+        let t625 = mul_add(s_a1_q5, -t619, c_a1_q5 * t621);
+        let t626 = mul_add(a1_q6_dot, w_a1_q6_y, mul_add(s_a1_q6, t616, c_a1_q6 * t622));
+        let t627 = mul_add(a1_q6_dot, -w_a1_q6_x, mul_add(s_a1_q6, -t622, c_a1_q6 * t616));
+        let t628 = mul_add(s_a1_q6, t620, c_a1_q6 * t624);
+        let t629 = mul_add(s_a1_q6, -t624, c_a1_q6 * t620);
+        let t630 = mul_add(p.a2_mount_y, -t593, p.a2_mount_z * t590)
+            + mul_add(w_platform_z, -t106, w_platform_y * t107);
+        let t631 = mul_add(p.a2_mount_z, -t592, p.a2_mount_x * t593)
+            + mul_add(w_platform_x, -t107, w_platform_z * t105);
+        let t632 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t590, c_a2_q1 * t592));
+        let t633 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t592, c_a2_q1 * t590));
+        let t634 = mul_add(
             p.a2_q2_origin_z,
-            t117,
-            mul_add(p.a2_q2_origin_z, t835, mul_add(s_a2_q1, t833, c_a2_q1 * t832)),
+            t112,
+            mul_add(p.a2_q2_origin_z, t633, mul_add(s_a2_q1, t631, c_a2_q1 * t630)),
         );
-        let t837 = mul_add(
+        let t635 = mul_add(
             p.a2_q2_origin_z,
-            t118,
-            mul_add(p.a2_q2_origin_z, -t834, mul_add(s_a2_q1, -t832, c_a2_q1 * t833)),
+            t113,
+            mul_add(p.a2_q2_origin_z, -t632, mul_add(s_a2_q1, -t630, c_a2_q1 * t631)),
         );
-        let t838 = (mul_add(p.a2_mount_x, -t783, p.a2_mount_y * t785)
-                + mul_add(w_platform_y, -t110, w_platform_x * t111))
+        let t636 = (mul_add(p.a2_mount_x, -t590, p.a2_mount_y * t592)
+                + mul_add(w_platform_y, -t105, w_platform_x * t106))
             + mul_add(
                 w_a2_q1_x * w_a2_q1_x,
                 -p.a2_q2_origin_z,
                 -w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z,
             );
-        let t839 = t794 - t835;
-        let t840 = mul_add(
-            a2_q2_dot,
-            w_a2_q2_y,
-            mul_add(
-                0.00000000000000006123233995736766 * s_a2_q2,
-                t835,
-                mul_add(s_a2_q2, t786, c_a2_q2 * t834),
-            ),
-        );
-        let t841 = mul_add(
-            a2_q2_dot,
-            -w_a2_q2_x,
-            mul_add(
-                0.00000000000000006123233995736766 * c_a2_q2,
-                t835,
-                mul_add(s_a2_q2, -t834, c_a2_q2 * t786),
-            ),
-        );
-        let t842 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q2,
-            t837,
-            mul_add(s_a2_q2, t838, c_a2_q2 * t836),
-        );
-        let t843 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q2,
-            t837,
-            mul_add(s_a2_q2, -t836, c_a2_q2 * t838),
-        );
-        let t844 = mul_add(0.00000000000000006123233995736766, t838, -t837);
-        let t845 = t842
+        let t637 = mul_add(a2_q2_dot, w_a2_q2_y, mul_add(s_a2_q2, t593, c_a2_q2 * t632));
+        let t638 = mul_add(a2_q2_dot, -w_a2_q2_x, mul_add(s_a2_q2, -t632, c_a2_q2 * t593));
+        let t639 = mul_add(s_a2_q2, t636, c_a2_q2 * t634);
+        let t640 = mul_add(s_a2_q2, -t634, c_a2_q2 * t636);
+        let t641 = t639
             + mul_add(
                 w_a2_q2_y * w_a2_q2_y,
                 -p.a2_q3_origin_x,
                 -w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x,
             );
-        let t846 = mul_add(p.a2_q3_origin_x, t125, mul_add(p.a2_q3_origin_x, t839, t843));
-        let t847 = mul_add(p.a2_q3_origin_x, t126, mul_add(p.a2_q3_origin_x, -t841, t844));
-        let t848 = mul_add(a2_q3_dot, w_a2_q3_y, mul_add(s_a2_q3, t841, c_a2_q3 * t840));
-        let t849 = mul_add(a2_q3_dot, -w_a2_q3_x, mul_add(s_a2_q3, -t840, c_a2_q3 * t841));
-        let t850 = mul_add(s_a2_q3, t846, c_a2_q3 * t845);
-        let t851 = mul_add(s_a2_q3, -t845, c_a2_q3 * t846);
-        let t852 = mul_add(p.a2_q4_origin_x, -t144, -w_a2_q3_z * t160)
-            + mul_add(p.a2_q4_origin_z, t849, t850);
-        let t853 = mul_add(p.a2_q4_origin_x, t143, p.a2_q4_origin_z * t146)
-            + (t851 + mul_add(p.a2_q4_origin_z, -t848, p.a2_q4_origin_x * t839));
-        let t854 = mul_add(p.a2_q4_origin_z, -t144, w_a2_q3_x * t160)
-            + mul_add(p.a2_q4_origin_x, -t849, t847);
-        let t855 = mul_add(0.00000000000000006123233995736766, t839, t849);
-        let t856 = mul_add(
-            a2_q4_dot,
-            w_a2_q4_y,
+        let t642 = mul_add(p.a2_q3_origin_x, t121, mul_add(p.a2_q3_origin_x, -t633, t640));
+        let t643 = mul_add(p.a2_q3_origin_x, t122, mul_add(p.a2_q3_origin_x, -t638, -t635));
+        let t644 = mul_add(a2_q3_dot, w_a2_q3_y, mul_add(s_a2_q3, t638, c_a2_q3 * t637));
+        let t645 = mul_add(a2_q3_dot, -w_a2_q3_x, mul_add(s_a2_q3, -t637, c_a2_q3 * t638));
+        let t646 = mul_add(s_a2_q3, t642, c_a2_q3 * t641);
+        let t647 = mul_add(s_a2_q3, -t641, c_a2_q3 * t642);
+        let t648 = mul_add(p.a2_q4_origin_x, -t138, -w_a2_q3_z * t155)
+            + mul_add(p.a2_q4_origin_z, t645, t646);
+        let t649 = mul_add(p.a2_q4_origin_x, t137, p.a2_q4_origin_z * t140)
+            + (t647 + mul_add(p.a2_q4_origin_x, -t633, -p.a2_q4_origin_z * t644));
+        let t650 = mul_add(p.a2_q4_origin_z, -t138, w_a2_q3_x * t155)
+            + mul_add(p.a2_q4_origin_x, -t645, t643);
+        let t651 = mul_add(a2_q4_dot, w_a2_q4_y, mul_add(s_a2_q4, t633, c_a2_q4 * t644));
+        let t652 = mul_add(a2_q4_dot, -w_a2_q4_x, mul_add(s_a2_q4, -t644, c_a2_q4 * t633));
+        let t653 = mul_add(s_a2_q4, -t650, c_a2_q4 * t648);
+        let t654 = mul_add(c_a2_q4, -t650, -s_a2_q4 * t648);
+        let t655 = mul_add(p.a2_q5_origin_z, t153, mul_add(p.a2_q5_origin_z, t652, t653));
+        let t656 = mul_add(p.a2_q5_origin_z, t154, mul_add(p.a2_q5_origin_z, -t651, t654));
+        let t657 = t649 + mul_add(p.a2_q5_origin_z, -t150, -p.a2_q5_origin_z * t152);
+        let t658 = mul_add(a2_q5_dot, w_a2_q5_y, mul_add(s_a2_q5, t645, c_a2_q5 * t651));
+        let t659 = mul_add(a2_q5_dot, -w_a2_q5_x, mul_add(s_a2_q5, -t651, c_a2_q5 * t645));
+        let t660 = mul_add(s_a2_q5, t657, c_a2_q5 * t655);
+        let t661 = mul_add(s_a2_q5, -t655, c_a2_q5 * t657);
+        let t662 = mul_add(a2_q6_dot, w_a2_q6_y, mul_add(s_a2_q6, t652, c_a2_q6 * t658));
+        let t663 = mul_add(a2_q6_dot, -w_a2_q6_x, mul_add(s_a2_q6, -t658, c_a2_q6 * t652));
+        let t664 = mul_add(w_a1_q2_z, -t186, w_a1_q2_y * t187)
+            + (t603 + mul_add(p.a1_q2_com_y, t597, p.a1_q2_com_z * t602));
+        let t665 = mul_add(w_a1_q2_x, -t187, w_a1_q2_z * t185)
+            + (t604 + mul_add(p.a1_q2_com_x, -t597, -p.a1_q2_com_z * t601));
+        let t666 = mul_add(w_a1_q2_y, -t185, w_a1_q2_x * t186)
+            + (-t599 + mul_add(p.a1_q2_com_x, -t602, p.a1_q2_com_y * t601));
+        let t667 = mul_add(p.a1_q3_com_z, t61, p.a1_q3_com_y * t59)
+            + (t610 + mul_add(p.a1_q3_com_y, t597, p.a1_q3_com_z * t609));
+        let t668 = mul_add(p.a1_q3_com_y, -t58, w_a1_q3_z * t188)
+            + mul_add(p.a1_q3_com_z, -t608, t611);
+        let t669 = mul_add(p.a1_q3_com_z, -t58, -w_a1_q3_y * t188)
+            + mul_add(p.a1_q3_com_y, t608, t607);
+        let t670 = mul_add(p.a1_q4_com_z, t75, mul_add(p.a1_q4_com_z, t616, t617));
+        let t671 = mul_add(p.a1_q4_com_z, t76, mul_add(p.a1_q4_com_z, -t615, t618));
+        let t672 = mul_add(p.a1_q6_com_z, t101, mul_add(p.a1_q6_com_z, t627, t628));
+        let t673 = mul_add(p.a1_q6_com_z, t102, mul_add(p.a1_q6_com_z, -t626, t629));
+        let t674 = mul_add(w_a2_q2_z, -t190, w_a2_q2_y * t191)
+            + (t639 + mul_add(p.a2_q2_com_y, t633, p.a2_q2_com_z * t638));
+        let t675 = mul_add(w_a2_q2_x, -t191, w_a2_q2_z * t189)
+            + (t640 + mul_add(p.a2_q2_com_x, -t633, -p.a2_q2_com_z * t637));
+        let t676 = mul_add(w_a2_q2_y, -t189, w_a2_q2_x * t190)
+            + (-t635 + mul_add(p.a2_q2_com_x, -t638, p.a2_q2_com_y * t637));
+        let t677 = mul_add(p.a2_q3_com_z, t139, p.a2_q3_com_y * t137)
+            + (t646 + mul_add(p.a2_q3_com_y, t633, p.a2_q3_com_z * t645));
+        let t678 = mul_add(p.a2_q3_com_y, -t136, w_a2_q3_z * t192)
+            + mul_add(p.a2_q3_com_z, -t644, t647);
+        let t679 = mul_add(p.a2_q3_com_z, -t136, -w_a2_q3_y * t192)
+            + mul_add(p.a2_q3_com_y, t644, t643);
+        let t680 = mul_add(p.a2_q4_com_z, t153, mul_add(p.a2_q4_com_z, t652, t653));
+        let t681 = mul_add(p.a2_q4_com_z, t154, mul_add(p.a2_q4_com_z, -t651, t654));
+        let t682 = mul_add(
+            p.a2_q6_com_z,
+            t177,
+            mul_add(p.a2_q6_com_z, t663, mul_add(s_a2_q6, t656, c_a2_q6 * t660)),
+        );
+        let t683 = mul_add(
+            p.a2_q6_com_z,
+            t178,
+            mul_add(p.a2_q6_com_z, -t662, mul_add(s_a2_q6, -t660, c_a2_q6 * t656)),
+        );
+        let t684 = mul_add(
+            p.a2_q6_inertia_zz,
+            t659,
+            mul_add(p.a2_q6_inertia_xx, -t176, p.a2_q6_inertia_yy * t176),
+        );
+        let t685 = mul_add(
+            -t683,
+            t181,
             mul_add(
-                s_a2_q4,
-                -t839,
-                mul_add(0.00000000000000006123233995736766 * s_a2_q4, t849, c_a2_q4 * t848),
+                p.a2_q6_inertia_xx,
+                t662,
+                mul_add(p.a2_q6_inertia_yy, -t178, p.a2_q6_inertia_zz * t178),
             ),
         );
-        let t857 = mul_add(
-            a2_q4_dot,
-            -w_a2_q4_x,
+        let t686 = mul_add(
+            t682,
+            t181,
             mul_add(
-                c_a2_q4,
-                -t839,
-                mul_add(0.00000000000000006123233995736766 * c_a2_q4, t849, -s_a2_q4 * t848),
+                p.a2_q6_inertia_yy,
+                t663,
+                mul_add(p.a2_q6_inertia_zz, -t177, p.a2_q6_inertia_xx * t177),
             ),
         );
-        let t858 = mul_add(
-            s_a2_q4,
-            -t854,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t853, c_a2_q4 * t852),
-        );
-        let t859 = mul_add(
-            c_a2_q4,
-            -t854,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t853, -s_a2_q4 * t852),
-        );
-        let t860 = mul_add(0.00000000000000006123233995736766, t854, t853);
-        let t861 = mul_add(p.a2_q5_origin_z, t158, mul_add(p.a2_q5_origin_z, t857, t858));
-        let t862 = mul_add(p.a2_q5_origin_z, t159, mul_add(p.a2_q5_origin_z, -t856, t859));
-        let t863 = t860 + mul_add(p.a2_q5_origin_z, -t155, -p.a2_q5_origin_z * t157);
-        let t864 = mul_add(0.00000000000000006123233995736766, t855, -t857);
-        let t865 = mul_add(
-            a2_q5_dot,
-            w_a2_q5_y,
+        let t687 = mul_add(p.object_com_z, t101, mul_add(p.object_com_z, t627, t628));
+        let t688 = mul_add(p.object_com_z, t102, mul_add(p.object_com_z, -t626, t629));
+        let t689 = mul_add(p.object_mass, t687, p.a1_q6_mass * t672);
+        let t690 = mul_add(p.object_mass, t688, p.a1_q6_mass * t673);
+        let t691 = mul_add(
+            -t673,
+            t103,
             mul_add(
-                0.00000000000000006123233995736766 * s_a2_q5,
-                t857,
-                mul_add(s_a2_q5, t855, c_a2_q5 * t856),
+                p.a1_q6_inertia_xx,
+                t626,
+                mul_add(p.a1_q6_inertia_yy, -t102, p.a1_q6_inertia_zz * t102),
+            ),
+        )
+            + mul_add(
+                -t688,
+                t184,
+                mul_add(
+                    p.object_inertia_xx,
+                    t626,
+                    mul_add(p.object_inertia_yy, -t102, p.object_inertia_zz * t102),
+                ),
+            );
+        let t692 = mul_add(
+            t672,
+            t103,
+            mul_add(
+                p.a1_q6_inertia_yy,
+                t627,
+                mul_add(p.a1_q6_inertia_zz, -t101, p.a1_q6_inertia_xx * t101),
+            ),
+        )
+            + mul_add(
+                t687,
+                t184,
+                mul_add(
+                    p.object_inertia_yy,
+                    t627,
+                    mul_add(p.object_inertia_zz, -t101, p.object_inertia_xx * t101),
+                ),
+            );
+        let t693 = mul_add(
+            p.a1_q6_inertia_zz,
+            t623,
+            mul_add(p.a1_q6_inertia_xx, -t99, p.a1_q6_inertia_yy * t99),
+        )
+            + mul_add(
+                p.object_inertia_zz,
+                t623,
+                mul_add(p.object_inertia_xx, -t99, p.object_inertia_yy * t99),
+            );
+        let t694 = mul_add(p.a2_q5_mass, t660, mul_add(t683, -t180, t682 * t179));
+        let t695 = mul_add(
+            p.a2_q6_mass,
+            t661
+                + mul_add(
+                    w_a2_q6_x * w_a2_q6_x,
+                    -p.a2_q6_com_z,
+                    -w_a2_q6_y * w_a2_q6_y * p.a2_q6_com_z,
+                ),
+            p.a2_q5_mass * t661,
+        );
+        let t696 = mul_add(p.a2_q5_mass, -t656, mul_add(t683, -t179, -t682 * t180));
+        let t697 = mul_add(
+            p.a2_q5_inertia_xx,
+            t658,
+            mul_add(p.a2_q5_inertia_yy, -t168, p.a2_q5_inertia_zz * t168),
+        )
+            + mul_add(s_a2_q6, -t686, c_a2_q6 * t685);
+        let t698 = mul_add(
+            p.a2_q5_inertia_yy,
+            t659,
+            mul_add(p.a2_q5_inertia_zz, -t167, p.a2_q5_inertia_xx * t167),
+        )
+            + t684;
+        let t699 = mul_add(
+            -p.a2_q5_inertia_zz,
+            t652,
+            mul_add(p.a2_q5_inertia_xx, -t166, p.a2_q5_inertia_yy * t166),
+        )
+            + mul_add(c_a2_q6, -t686, -s_a2_q6 * t685);
+        let t700 = mul_add(s_a2_q5, -t695, c_a2_q5 * t694);
+        let t701 = mul_add(p.a2_q4_mass, t680, t700);
+        let t702 = mul_add(p.a2_q4_mass, t681, -t696);
+        let t703 = mul_add(
+            p.a2_q4_mass,
+            t649 + mul_add(p.a2_q4_com_z, -t150, -p.a2_q4_com_z * t152),
+            mul_add(c_a2_q5, t695, s_a2_q5 * t694),
+        );
+        let t704 = mul_add(
+            -t681,
+            t160,
+            mul_add(
+                p.a2_q4_inertia_xx,
+                t651,
+                mul_add(p.a2_q4_inertia_yy, -t154, p.a2_q4_inertia_zz * t154),
+            ),
+        )
+            + mul_add(p.a2_q5_origin_z, t696, mul_add(s_a2_q5, -t698, c_a2_q5 * t697));
+        let t705 = mul_add(
+            t680,
+            t160,
+            mul_add(
+                p.a2_q4_inertia_yy,
+                t652,
+                mul_add(p.a2_q4_inertia_zz, -t153, p.a2_q4_inertia_xx * t153),
+            ),
+        )
+            + mul_add(p.a2_q5_origin_z, t700, -t699);
+        let t706 = mul_add(
+            p.a2_q4_inertia_zz,
+            t645,
+            mul_add(p.a2_q4_inertia_xx, -t151, p.a2_q4_inertia_yy * t151),
+        )
+            + mul_add(c_a2_q5, t698, s_a2_q5 * t697);
+        let t707 = mul_add(s_a2_q4, -t702, c_a2_q4 * t701);
+        let t708 = mul_add(c_a2_q4, -t702, -s_a2_q4 * t701);
+        let t709 = mul_add(p.a2_q3_mass, t677, t707);
+        let t710 = mul_add(p.a2_q3_mass, t678, t703);
+        let t711 = mul_add(p.a2_q3_mass, t679, t708);
+        let t712 = (mul_add(t678, -t147, t679 * t146)
+                + mul_add(
+                    p.a2_q3_inertia_xx,
+                    t644,
+                    mul_add(p.a2_q3_inertia_yy, -t140, p.a2_q3_inertia_zz * t140),
+                ))
+            + mul_add(p.a2_q4_origin_z, -t703, mul_add(s_a2_q4, -t705, c_a2_q4 * t704));
+        let t713 = mul_add(
+            t677,
+            t147,
+            mul_add(
+                p.a2_q3_inertia_yy,
+                t645,
+                mul_add(p.a2_q3_inertia_zz, -t139, p.a2_q3_inertia_xx * t139),
+            ),
+        )
+            + (t706 + mul_add(p.a2_q4_origin_x, -t708, p.a2_q4_origin_z * t707));
+        let t714 = mul_add(
+            -t677,
+            t146,
+            mul_add(
+                -p.a2_q3_inertia_zz,
+                t633,
+                mul_add(p.a2_q3_inertia_xx, -t137, p.a2_q3_inertia_yy * t137),
+            ),
+        )
+            + mul_add(p.a2_q4_origin_x, t703, mul_add(c_a2_q4, -t705, -s_a2_q4 * t704));
+        let t715 = mul_add(c_a2_q3, t710, s_a2_q3 * t709);
+        let t716 = mul_add(p.a2_q2_mass, t674, mul_add(s_a2_q3, -t710, c_a2_q3 * t709));
+        let t717 = mul_add(p.a2_q2_mass, t675, t715);
+        let t718 = mul_add(p.a2_q2_mass, t676, t711);
+        let t719 = (mul_add(t675, -t133, t676 * t132)
+                + mul_add(
+                    p.a2_q2_inertia_xx,
+                    t637,
+                    mul_add(p.a2_q2_inertia_yy, -t123, p.a2_q2_inertia_zz * t123),
+                ))
+            + mul_add(s_a2_q3, -t713, c_a2_q3 * t712);
+        let t720 = (mul_add(t676, -t131, t674 * t133)
+                + mul_add(
+                    p.a2_q2_inertia_yy,
+                    t638,
+                    mul_add(p.a2_q2_inertia_zz, -t122, p.a2_q2_inertia_xx * t122),
+                ))
+            + mul_add(p.a2_q3_origin_x, -t711, mul_add(c_a2_q3, t713, s_a2_q3 * t712));
+        let t721 = (mul_add(t674, -t132, t675 * t131)
+                + mul_add(
+                    -p.a2_q2_inertia_zz,
+                    t633,
+                    mul_add(p.a2_q2_inertia_xx, -t121, p.a2_q2_inertia_yy * t121),
+                ))
+            + mul_add(p.a2_q3_origin_x, t715, t714);
+        let t722 = mul_add(s_a2_q2, -t717, c_a2_q2 * t716);
+        let t723 = mul_add(c_a2_q2, t717, s_a2_q2 * t716);
+        let t724 = mul_add(
+            p.a2_q1_inertia_zz,
+            t113,
+            mul_add(p.a2_q2_origin_z, t718, mul_add(s_a2_q2, -t720, c_a2_q2 * t719)),
+        );
+        let t725 = mul_add(-p.a2_q1_inertia_zz, t112, mul_add(p.a2_q2_origin_z, t722, -t721));
+        let t726 = mul_add(p.a2_q1_inertia_zz, t593, mul_add(c_a2_q2, t720, s_a2_q2 * t719));
+        let t727 = mul_add(s_a2_q1, t718, c_a2_q1 * t722);
+        let t728 = mul_add(c_a2_q1, -t718, s_a2_q1 * t722);
+        let t729 = mul_add(p.a1_q5_mass, t624, mul_add(s_a1_q6, -t690, c_a1_q6 * t689));
+        let t730 = mul_add(
+            p.a1_q5_mass,
+            t625,
+            mul_add(
+                p.object_mass,
+                t625 + mul_add(p.object_com_z, -t98, -p.object_com_z * t100),
+                p.a1_q6_mass * (t625 + mul_add(p.a1_q6_com_z, -t98, -p.a1_q6_com_z * t100)),
             ),
         );
-        let t866 = mul_add(
-            a2_q5_dot,
-            -w_a2_q5_x,
+        let t731 = mul_add(p.a1_q5_mass, -t620, mul_add(c_a1_q6, -t690, -s_a1_q6 * t689));
+        let t732 = mul_add(
+            p.a1_q5_inertia_xx,
+            t622,
+            mul_add(p.a1_q5_inertia_yy, -t90, p.a1_q5_inertia_zz * t90),
+        )
+            + mul_add(s_a1_q6, -t692, c_a1_q6 * t691);
+        let t733 = mul_add(
+            p.a1_q5_inertia_yy,
+            t623,
+            mul_add(p.a1_q5_inertia_zz, -t89, p.a1_q5_inertia_xx * t89),
+        )
+            + t693;
+        let t734 = mul_add(
+            -p.a1_q5_inertia_zz,
+            t616,
+            mul_add(p.a1_q5_inertia_xx, -t88, p.a1_q5_inertia_yy * t88),
+        )
+            + mul_add(c_a1_q6, -t692, -s_a1_q6 * t691);
+        let t735 = mul_add(s_a1_q5, -t730, c_a1_q5 * t729);
+        let t736 = mul_add(p.a1_q4_mass, t670, t735);
+        let t737 = mul_add(p.a1_q4_mass, t671, -t731);
+        let t738 = mul_add(
+            p.a1_q4_mass,
+            t613 + mul_add(p.a1_q4_com_z, -t72, -p.a1_q4_com_z * t74),
+            mul_add(c_a1_q5, t730, s_a1_q5 * t729),
+        );
+        let t739 = mul_add(
+            -t671,
+            t82,
             mul_add(
-                0.00000000000000006123233995736766 * c_a2_q5,
-                t857,
-                mul_add(s_a2_q5, -t856, c_a2_q5 * t855),
+                p.a1_q4_inertia_xx,
+                t615,
+                mul_add(p.a1_q4_inertia_yy, -t76, p.a1_q4_inertia_zz * t76),
             ),
-        );
-        let t867 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q5,
-            t862,
-            mul_add(s_a2_q5, t863, c_a2_q5 * t861),
-        );
-        let t868 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t862,
-            mul_add(s_a2_q5, -t861, c_a2_q5 * t863),
-        );
-        let t869 = mul_add(0.00000000000000006123233995736766, t863, -t862);
-        let t870 = mul_add(
-            a2_q6_dot,
-            w_a2_q6_y,
+        )
+            + mul_add(p.a1_q5_origin_z, t731, mul_add(s_a1_q5, -t733, c_a1_q5 * t732));
+        let t740 = mul_add(
+            t670,
+            t82,
             mul_add(
-                s_a2_q6,
-                -t864,
-                mul_add(0.00000000000000006123233995736766 * s_a2_q6, t866, c_a2_q6 * t865),
+                p.a1_q4_inertia_yy,
+                t616,
+                mul_add(p.a1_q4_inertia_zz, -t75, p.a1_q4_inertia_xx * t75),
             ),
-        );
-        let t871 = mul_add(
-            a2_q6_dot,
-            -w_a2_q6_x,
+        )
+            + mul_add(p.a1_q5_origin_z, t735, -t734);
+        let t741 = mul_add(
+            p.a1_q4_inertia_zz,
+            t609,
+            mul_add(p.a1_q4_inertia_xx, -t73, p.a1_q4_inertia_yy * t73),
+        )
+            + mul_add(c_a1_q5, t733, s_a1_q5 * t732);
+        let t742 = mul_add(s_a1_q4, -t737, c_a1_q4 * t736);
+        let t743 = mul_add(c_a1_q4, -t737, -s_a1_q4 * t736);
+        let t744 = mul_add(p.a1_q3_mass, t667, t742);
+        let t745 = mul_add(p.a1_q3_mass, t668, t738);
+        let t746 = mul_add(p.a1_q3_mass, t669, t743);
+        let t747 = (mul_add(t668, -t69, t669 * t68)
+                + mul_add(
+                    p.a1_q3_inertia_xx,
+                    t608,
+                    mul_add(p.a1_q3_inertia_yy, -t62, p.a1_q3_inertia_zz * t62),
+                ))
+            + mul_add(p.a1_q4_origin_z, -t738, mul_add(s_a1_q4, -t740, c_a1_q4 * t739));
+        let t748 = mul_add(
+            t667,
+            t69,
             mul_add(
-                c_a2_q6,
-                -t864,
-                mul_add(0.00000000000000006123233995736766 * c_a2_q6, t866, -s_a2_q6 * t865),
+                p.a1_q3_inertia_yy,
+                t609,
+                mul_add(p.a1_q3_inertia_zz, -t61, p.a1_q3_inertia_xx * t61),
             ),
+        )
+            + (t741 + mul_add(p.a1_q4_origin_x, -t743, p.a1_q4_origin_z * t742));
+        let t749 = mul_add(
+            -t667,
+            t68,
+            mul_add(
+                -p.a1_q3_inertia_zz,
+                t597,
+                mul_add(p.a1_q3_inertia_xx, -t59, p.a1_q3_inertia_yy * t59),
+            ),
+        )
+            + mul_add(p.a1_q4_origin_x, t738, mul_add(c_a1_q4, -t740, -s_a1_q4 * t739));
+        let t750 = mul_add(c_a1_q3, t745, s_a1_q3 * t744);
+        let t751 = mul_add(p.a1_q2_mass, t664, mul_add(s_a1_q3, -t745, c_a1_q3 * t744));
+        let t752 = mul_add(p.a1_q2_mass, t665, t750);
+        let t753 = mul_add(p.a1_q2_mass, t666, t746);
+        let t754 = (mul_add(t665, -t55, t666 * t54)
+                + mul_add(
+                    p.a1_q2_inertia_xx,
+                    t601,
+                    mul_add(p.a1_q2_inertia_yy, -t45, p.a1_q2_inertia_zz * t45),
+                ))
+            + mul_add(s_a1_q3, -t748, c_a1_q3 * t747);
+        let t755 = (mul_add(t666, -t53, t664 * t55)
+                + mul_add(
+                    p.a1_q2_inertia_yy,
+                    t602,
+                    mul_add(p.a1_q2_inertia_zz, -t44, p.a1_q2_inertia_xx * t44),
+                ))
+            + mul_add(p.a1_q3_origin_x, -t746, mul_add(c_a1_q3, t748, s_a1_q3 * t747));
+        let t756 = (mul_add(t664, -t54, t665 * t53)
+                + mul_add(
+                    -p.a1_q2_inertia_zz,
+                    t597,
+                    mul_add(p.a1_q2_inertia_xx, -t43, p.a1_q2_inertia_yy * t43),
+                ))
+            + mul_add(p.a1_q3_origin_x, t750, t749);
+        let t757 = mul_add(s_a1_q2, -t752, c_a1_q2 * t751);
+        let t758 = mul_add(c_a1_q2, t752, s_a1_q2 * t751);
+        let t759 = mul_add(
+            p.a1_q1_inertia_zz,
+            t35,
+            mul_add(p.a1_q2_origin_z, t753, mul_add(s_a1_q2, -t755, c_a1_q2 * t754)),
         );
-        let t872 = mul_add(w_a1_q2_z, -t194, w_a1_q2_y * t195)
-            + (t798 + mul_add(p.a1_q2_com_y, -t795, p.a1_q2_com_z * t797));
-        let t873 = mul_add(w_a1_q2_x, -t195, w_a1_q2_z * t193)
-            + (t799 + mul_add(p.a1_q2_com_z, -t796, p.a1_q2_com_x * t795));
-        let t874 = mul_add(w_a1_q2_y, -t193, w_a1_q2_x * t194)
-            + (t800 + mul_add(p.a1_q2_com_x, -t797, p.a1_q2_com_y * t796));
-        let t875 = mul_add(p.a1_q3_com_z, t64, p.a1_q3_com_y * t62)
-            + (t806 + mul_add(p.a1_q3_com_y, -t795, p.a1_q3_com_z * t805));
-        let t876 = mul_add(p.a1_q3_com_y, -t61, w_a1_q3_z * t196)
-            + mul_add(p.a1_q3_com_z, -t804, t807);
-        let t877 = mul_add(p.a1_q3_com_z, -t61, -w_a1_q3_y * t196)
-            + mul_add(p.a1_q3_com_y, t804, t803);
-        let t878 = mul_add(p.a1_q4_com_z, t77, mul_add(p.a1_q4_com_z, t813, t814));
-        let t879 = mul_add(p.a1_q4_com_z, t78, mul_add(p.a1_q4_com_z, -t812, t815));
-        let t880 = mul_add(p.a1_q6_com_z, t104, mul_add(p.a1_q6_com_z, t828, t829));
-        let t881 = mul_add(p.a1_q6_com_z, t105, mul_add(p.a1_q6_com_z, -t827, t830));
-        let t882 = mul_add(w_a2_q2_z, -t198, w_a2_q2_y * t199)
-            + (t842 + mul_add(p.a2_q2_com_y, -t839, p.a2_q2_com_z * t841));
-        let t883 = mul_add(w_a2_q2_x, -t199, w_a2_q2_z * t197)
-            + (t843 + mul_add(p.a2_q2_com_z, -t840, p.a2_q2_com_x * t839));
-        let t884 = mul_add(w_a2_q2_y, -t197, w_a2_q2_x * t198)
-            + (t844 + mul_add(p.a2_q2_com_x, -t841, p.a2_q2_com_y * t840));
-        let t885 = mul_add(p.a2_q3_com_z, t145, p.a2_q3_com_y * t143)
-            + (t850 + mul_add(p.a2_q3_com_y, -t839, p.a2_q3_com_z * t849));
+        let t760 = mul_add(-p.a1_q1_inertia_zz, t34, mul_add(p.a1_q2_origin_z, t757, -t756));
+        let t761 = mul_add(p.a1_q1_inertia_zz, t593, mul_add(c_a1_q2, t755, s_a1_q2 * t754));
+        let t762 = mul_add(s_a1_q1, t753, c_a1_q1 * t757);
+        let t763 = mul_add(c_a1_q1, -t753, s_a1_q1 * t757);
+        let t764 = t727 + t762;
+        let t765 = t728 + t763;
+        let t766 = t723 + t758;
+        let t767 = (mul_add(
+                p.platform_inertia_xx,
+                t592,
+                mul_add(p.platform_inertia_yy, -t23, p.platform_inertia_zz * t23),
+            )
+                + (mul_add(s_a2_q1, -t725, c_a2_q1 * t724)
+                        + mul_add(p.a2_mount_z, -t728, p.a2_mount_y * t723)))
+            + (mul_add(s_a1_q1, -t760, c_a1_q1 * t759)
+                    + mul_add(p.a1_mount_z, -t763, p.a1_mount_y * t758));
+        let t768 = (mul_add(
+                p.platform_inertia_yy,
+                t590,
+                mul_add(p.platform_inertia_zz, -t21, p.platform_inertia_xx * t21),
+            )
+                + (mul_add(c_a2_q1, t725, s_a2_q1 * t724)
+                        + mul_add(p.a2_mount_x, -t723, p.a2_mount_z * t727)))
+            + (mul_add(c_a1_q1, t760, s_a1_q1 * t759)
+                    + mul_add(p.a1_mount_x, -t758, p.a1_mount_z * t762));
+        let t769 = (mul_add(
+                p.platform_inertia_zz,
+                t593,
+                mul_add(p.platform_inertia_xx, -t22, p.platform_inertia_yy * t22),
+            )
+                + (t726 + mul_add(p.a2_mount_y, -t727, p.a2_mount_x * t728)))
+            + (t761 + mul_add(p.a1_mount_y, -t762, p.a1_mount_x * t763));
+        let t770 = mul_add(s_pitch, t766, c_pitch * t764);
+        let t771 = mul_add(s_pitch, -t764, c_pitch * t766);
+        let t772 = mul_add(s_roll, -t771, c_roll * t765);
+        let t773 = mul_add(p.a1_mount_y, -t3, mul_add(t17, p.a1_mount_z, t16 * p.a1_mount_x));
+        let t774 = mul_add(t19, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t18 * p.a1_mount_x));
+        let t775 = x + t773;
+        let t776 = y + t774;
+        let t777 = mul_add(s_a1_q1, -t3, t16 * c_a1_q1);
+        let t778 = mul_add(c_a1_q1, -t3, -t16 * s_a1_q1);
+        let t779 = a1_q2_dot * t778;
+        let t780 = a1_q3_dot * t778;
+        let t781 = mul_add(s_a1_q1, t2, t18 * c_a1_q1);
+        let t782 = mul_add(t18, -s_a1_q1, c_a1_q1 * t2);
+        let t783 = a1_q2_dot * t782;
+        let t784 = a1_q3_dot * t782;
+        let t785 = mul_add(t17, s_a1_q2, c_a1_q2 * t777);
+        let t786 = p.a1_q3_origin_x * t785;
+        let t787 = mul_add(s_a1_q2, -t777, t17 * c_a1_q2);
+        let t788 = -t778;
+        let t789 = mul_add(t19, s_a1_q2, c_a1_q2 * t781);
+        let t790 = p.a1_q3_origin_x * t789;
+        let t791 = mul_add(s_a1_q2, -t781, t19 * c_a1_q2);
+        let t792 = -t782;
+        let t793 = t775 + t41;
+        let t794 = t776 + t42;
+        let t795 = mul_add(s_a1_q3, t787, c_a1_q3 * t785);
+        let t796 = mul_add(s_a1_q3, -t785, c_a1_q3 * t787);
+        let t797 = p.a1_q5_origin_z * t796;
+        let t798 = a1_q4_dot * t796;
+        let t799 = mul_add(s_a1_q3, t791, c_a1_q3 * t789);
+        let t800 = mul_add(s_a1_q3, -t789, c_a1_q3 * t791);
+        let t801 = p.a1_q5_origin_z * t800;
+        let t802 = a1_q4_dot * t800;
+        let t803 = t793 + t786;
+        let t804 = t794 + t790;
+        let t805 = mul_add(s_a1_q4, t778, c_a1_q4 * t795);
+        let t806 = mul_add(s_a1_q4, -t795, c_a1_q4 * t778);
+        let t807 = a1_q5_dot * t806;
+        let t808 = mul_add(s_a1_q4, t782, c_a1_q4 * t799);
+        let t809 = mul_add(s_a1_q4, -t799, c_a1_q4 * t782);
+        let t810 = a1_q5_dot * t809;
+        let t811 = mul_add(p.a1_q4_origin_z, -t778, p.a1_q4_origin_x * t795);
+        let t812 = mul_add(p.a1_q4_origin_z, -t782, p.a1_q4_origin_x * t799);
+        let t813 = t803 + t811;
+        let t814 = t804 + t812;
+        let t815 = mul_add(s_a1_q5, t796, c_a1_q5 * t805);
+        let t816 = mul_add(s_a1_q5, -t805, c_a1_q5 * t796);
+        let t817 = a1_q6_dot * t816;
+        let t818 = mul_add(s_a1_q5, t800, c_a1_q5 * t808);
+        let t819 = mul_add(s_a1_q5, -t808, c_a1_q5 * t800);
+        let t820 = a1_q6_dot * t819;
+        let t821 = t813 + t797;
+        let t822 = t814 + t801;
+        let t823 = mul_add(p.a2_mount_y, -t3, mul_add(t17, p.a2_mount_z, t16 * p.a2_mount_x));
+        let t824 = mul_add(t19, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t18 * p.a2_mount_x));
+        let t825 = x + t823;
+        let t826 = y + t824;
+        let t827 = mul_add(s_a2_q1, -t3, t16 * c_a2_q1);
+        let t828 = mul_add(c_a2_q1, -t3, -t16 * s_a2_q1);
+        let t829 = a2_q2_dot * t828;
+        let t830 = a2_q3_dot * t828;
+        let t831 = mul_add(s_a2_q1, t2, t18 * c_a2_q1);
+        let t832 = mul_add(t18, -s_a2_q1, c_a2_q1 * t2);
+        let t833 = a2_q2_dot * t832;
+        let t834 = a2_q3_dot * t832;
+        let t835 = mul_add(t17, s_a2_q2, c_a2_q2 * t827);
+        let t836 = p.a2_q3_origin_x * t835;
+        let t837 = mul_add(s_a2_q2, -t827, t17 * c_a2_q2);
+        let t838 = -t828;
+        let t839 = mul_add(t19, s_a2_q2, c_a2_q2 * t831);
+        let t840 = p.a2_q3_origin_x * t839;
+        let t841 = mul_add(s_a2_q2, -t831, t19 * c_a2_q2);
+        let t842 = -t832;
+        let t843 = t825 + t119;
+        let t844 = t826 + t120;
+        let t845 = mul_add(s_a2_q3, t837, c_a2_q3 * t835);
+        let t846 = mul_add(s_a2_q3, -t835, c_a2_q3 * t837);
+        let t847 = p.a2_q5_origin_z * t846;
+        let t848 = a2_q4_dot * t846;
+        let t849 = mul_add(s_a2_q3, t841, c_a2_q3 * t839);
+        let t850 = mul_add(s_a2_q3, -t839, c_a2_q3 * t841);
+        let t851 = p.a2_q5_origin_z * t850;
+        let t852 = a2_q4_dot * t850;
+        let t853 = t843 + t836;
+        let t854 = t844 + t840;
+        let t855 = mul_add(s_a2_q4, t828, c_a2_q4 * t845);
+        let t856 = mul_add(s_a2_q4, -t845, c_a2_q4 * t828);
+        let t857 = a2_q5_dot * t856;
+        let t858 = mul_add(s_a2_q4, t832, c_a2_q4 * t849);
+        let t859 = mul_add(s_a2_q4, -t849, c_a2_q4 * t832);
+        let t860 = a2_q5_dot * t859;
+        let t861 = mul_add(p.a2_q4_origin_z, -t828, p.a2_q4_origin_x * t845);
+        let t862 = mul_add(p.a2_q4_origin_z, -t832, p.a2_q4_origin_x * t849);
+        let t863 = t853 + t861;
+        let t864 = t854 + t862;
+        let t865 = mul_add(s_a2_q5, t846, c_a2_q5 * t855);
+        let t866 = mul_add(s_a2_q5, -t855, c_a2_q5 * t846);
+        let t867 = a2_q6_dot * t866;
+        let t868 = mul_add(s_a2_q5, t850, c_a2_q5 * t858);
+        let t869 = mul_add(s_a2_q5, -t858, c_a2_q5 * t850);
+        let t870 = a2_q6_dot * t869;
+        let t871 = t863 + t847;
+        let t872 = t864 + t851;
+        let t873 = pitch_dot * t2;
+        let t874 = pitch_dot * t3;
+        let t875 = mul_add(t874, t1, t873 * t0);
+        let t876 = t0 - t874;
+        let t877 = t1 + t873;
+        let t878 = yaw_dot + t9;
+        let t879 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t873, t1 * t9));
+        let t880 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t874, -t0 * t9));
+        let t881 = mul_add(t774, -t878, t30 * t877);
+        let t882 = mul_add(t30, -t876, t773 * t878);
+        let t883 = mul_add(t773, -t877, t774 * t876);
+        let t884 = a1_q1_dot * t10;
+        let t885 = t876 + t32;
         (
-            x, y, z, yaw_dot, pitch_dot, a1_q1_dot, a1_q2_dot, a1_q3_dot, a1_q4_dot, a1_q5_dot,
-            a1_q6_dot, a2_q1_dot, a2_q2_dot, a2_q3_dot, a2_q4_dot, a2_q5_dot, a2_q6_dot, tau_x,
-            tau_y, tau_z, tau_yaw, tau_roll, tau_pitch, tau_a1_q1, tau_a1_q2, tau_a1_q3, tau_a1_q4,
-            tau_a1_q5, tau_a1_q6, tau_a2_q1, tau_a2_q2, tau_a2_q3, tau_a2_q4, tau_a2_q5, tau_a2_q6,
-            s_yaw, c_yaw, t0, t1, s_roll, c_roll, t2, t3, t5, t7, t8, t9, s_pitch, c_pitch, t10,
-            t11, t12, t13, t14, t15, t16, t17, t18, t19, t20, t21, t22, t23, t24, t25, t30, t31,
-            t32, t33, s_a1_q1, c_a1_q1, t34, t35, t36, t37, t40, t41, s_a1_q2, c_a1_q2, t42, t43,
-            t44, t45, t46, t48, t52, t53, t54, t55, t56, t57, t58, t59, t60, s_a1_q3, c_a1_q3, t62,
-            t64, t65, t66, t67, t70, t71, t72, s_a1_q4, c_a1_q4, t74, t75, t76, t77, t78, t80, t81,
-            t84, t85, t86, t87, t88, t89, s_a1_q5, c_a1_q5, t90, t91, t92, t93, t94, t95, t96, t97,
-            s_a1_q6, c_a1_q6, t101, t102, t103, t104, t105, t106, t107, t108, t113, t114, t115,
-            t116, s_a2_q1, c_a2_q1, t117, t118, t119, t120, t123, t124, s_a2_q2, c_a2_q2, t125,
-            t126, t127, t128, t129, t130, t133, t134, t135, t136, t137, t138, t139, t140, t141,
-            s_a2_q3, c_a2_q3, t142, w_a2_q3_y, t143, w_a2_q3_z, t145, t146, t147, t148, t151, t152,
-            t153, s_a2_q4, c_a2_q4, t155, t156, t157, t158, t159, t161, t162, t165, t166, t167,
-            t168, t169, t170, s_a2_q5, c_a2_q5, t171, t172, t173, t174, t175, t176, t177, t178,
-            s_a2_q6, c_a2_q6, w_a2_q6_x, w_a2_q6_y, t182, t183, t184, t185, t186, t187, t188, t189,
-            t192, t200, t201, t202, t203, t204, t205, t206, t207, t208, t222, t225, t227, t228,
-            t243, t246, t248, t261, t274, t302, t306, t309, t333, t338, t340, t345, t347, t359,
-            t367, t368, t380, t395, t399, t412, t425, t453, t457, t460, t484, t489, t491, t496,
-            t498, t510, t518, t519, t531, t534, t536, t537, t538, t540, t541, t542, t543, t544,
-            t545, t546, t547, t548, t549, t550, t551, t552, t553, t554, t555, t556, t557, t558,
-            t559, t565, t566, t567, t568, t569, t570, t571, t574, t578, t582, t583, t584, t585,
-            t586, t587, t588, t595, t604, t608, t612, t613, t614, t615, t616, t617, t618, t629,
-            t638, t642, t646, t647, t648, t649, t650, t651, t652, t655, t659, t666, t667, t668,
-            t669, t670, t671, t672, t673, t679, t680, t681, t682, t683, t684, t685, t688, t692,
-            t696, t697, t698, t699, t700, t701, t702, t709, t718, t722, t726, t727, t728, t729,
-            t730, t731, t732, t743, t752, t756, t760, t761, t762, t763, t764, t765, t766, t769,
-            t773, t780, t781, t782, t783, t785, t786, t795, t796, t797, t804, t805, t811, t812,
-            t813, t816, t820, t821, t822, t823, t824, t825, t826, t827, t828, t829, t830, t831,
-            t839, t840, t841, t847, t848, t849, t851, t855, t856, t857, t858, t859, t860, t864,
-            t865, t866, t867, t868, t869, t870, t871, t872, t873, t874, t875, t876, t877, t878,
-            t879, t880, t881, t882, t883, t884, t885,
+            x, y, z, a2_q1_dot, tau_x, tau_y, tau_z, tau_yaw, tau_roll, tau_pitch, tau_a1_q1,
+            tau_a1_q2, tau_a1_q3, tau_a1_q4, tau_a1_q5, tau_a1_q6, tau_a2_q1, tau_a2_q2, tau_a2_q3,
+            tau_a2_q4, tau_a2_q5, tau_a2_q6, s_yaw, c_yaw, s_roll, c_roll, t2, t3, t5, t7, t8,
+            s_pitch, c_pitch, t10, t11, t12, t13, t14, t15, t16, t17, t18, t19, t20, t24, t25, t30,
+            t31, t32, t33, t36, t37, t39, t40, t41, t42, t46, t47, t50, t51, t52, t56, t57, t63,
+            t64, t66, t67, t70, s_a1_q4, c_a1_q4, t79, t80, t81, t83, t84, s_a1_q5, c_a1_q5, t91,
+            t92, t93, t94, s_a1_q6, c_a1_q6, t108, t109, t110, t111, t114, t115, t117, t118, t119,
+            t120, t124, t125, t128, t129, t130, t134, t135, t141, t142, t144, t145, t148, s_a2_q4,
+            c_a2_q4, t157, t158, t159, t161, t162, s_a2_q5, c_a2_q5, t169, t170, t171, t172,
+            s_a2_q6, c_a2_q6, t181, t182, t193, t194, t195, t196, t197, t198, t199, t200, t214,
+            t215, t217, t218, t225, t228, t234, t240, t249, t256, t260, t263, t280, t285, t286,
+            t287, t288, t295, t302, t303, t320, t323, t329, t342, t349, t353, t356, t373, t378,
+            t379, t380, t381, t388, t395, t396, t408, t411, t413, t414, t415, t417, t418, t419,
+            t420, t421, t422, t423, t424, t425, t426, t427, t428, t429, t430, t431, t432, t433,
+            t434, t435, t436, t439, t441, t442, t443, t444, t445, t446, t448, t451, t454, t456,
+            t457, t458, t459, t460, t461, t465, t468, t472, t473, t474, t475, t476, t477, t478,
+            t484, t489, t492, t496, t497, t498, t499, t500, t501, t502, t504, t508, t509, t510,
+            t511, t512, t513, t514, t515, t518, t520, t521, t522, t523, t524, t525, t527, t530,
+            t533, t535, t536, t537, t538, t539, t540, t546, t549, t553, t554, t555, t556, t557,
+            t558, t559, t563, t568, t571, t575, t576, t577, t578, t579, t580, t581, t583, t587,
+            t588, t589, t684, t693, t699, t706, t714, t721, t726, t734, t741, t749, t756, t761,
+            t765, t767, t768, t769, t770, t771, t772, t773, t774, t775, t776, t778, t779, t780,
+            t782, t783, t784, t786, t788, t790, t792, t793, t794, t796, t797, t798, t800, t801,
+            t802, t803, t804, t806, t807, t809, t810, t811, t812, t813, t814, t815, t816, t817,
+            t818, t819, t820, t821, t822, t823, t824, t825, t826, t828, t829, t830, t832, t833,
+            t834, t836, t838, t840, t842, t843, t844, t846, t847, t848, t850, t851, t852, t853,
+            t854, t856, t857, t859, t860, t861, t862, t863, t864, t865, t866, t867, t868, t869,
+            t870, t871, t872, t875, t876, t877, t878, t879, t880, t881, t882, t883, t884, t885,
         )
     };
-    let t886 = mul_add(p.a2_q3_com_y, -t142, w_a2_q3_z * t200)
-        + mul_add(p.a2_q3_com_z, -t848, t851);
-    let t887 = mul_add(p.a2_q3_com_z, -t142, -w_a2_q3_y * t200)
-        + mul_add(p.a2_q3_com_y, t848, t847);
-    let t888 = mul_add(p.a2_q4_com_z, t158, mul_add(p.a2_q4_com_z, t857, t858));
-    let t889 = mul_add(p.a2_q4_com_z, t159, mul_add(p.a2_q4_com_z, -t856, t859));
-    let t890 = mul_add(
-        p.a2_q6_com_z,
-        t183,
-        mul_add(
-            p.a2_q6_com_z,
-            t871,
-            mul_add(
-                s_a2_q6,
-                -t869,
-                mul_add(0.00000000000000006123233995736766 * s_a2_q6, t868, c_a2_q6 * t867),
-            ),
-        ),
-    );
-    let t891 = mul_add(
-        p.a2_q6_com_z,
-        t184,
-        mul_add(
-            p.a2_q6_com_z,
-            -t870,
-            mul_add(
-                c_a2_q6,
-                -t869,
-                mul_add(0.00000000000000006123233995736766 * c_a2_q6, t868, -s_a2_q6 * t867),
-            ),
-        ),
-    );
-    let t892 = p.a2_q6_mass * (mul_add(0.00000000000000006123233995736766, t869, t868)
-            + mul_add(w_a2_q6_x * w_a2_q6_x, -p.a2_q6_com_z, -w_a2_q6_y * w_a2_q6_y * p.a2_q6_com_z));
-    let t893 = mul_add(
-        p.a2_q6_inertia_zz,
-        mul_add(0.00000000000000006123233995736766, t864, t866),
-        mul_add(p.a2_q6_inertia_xx, -t182, p.a2_q6_inertia_yy * t182),
-    );
-    let t894 = mul_add(
-        -t891,
-        t189,
-        mul_add(
-            p.a2_q6_inertia_xx,
-            t870,
-            mul_add(p.a2_q6_inertia_yy, -t184, p.a2_q6_inertia_zz * t184),
-        ),
-    );
-    let t895 = s_a2_q6 * t894;
-    let t896 = mul_add(
-        t890,
-        t189,
-        mul_add(
-            p.a2_q6_inertia_yy,
-            t871,
-            mul_add(p.a2_q6_inertia_zz, -t183, p.a2_q6_inertia_xx * t183),
-        ),
-    );
-    let t897 = c_a2_q6 * t896;
-    let t898 = mul_add(p.object_com_z, t104, mul_add(p.object_com_z, t828, t829));
-    let t899 = mul_add(p.object_com_z, t105, mul_add(p.object_com_z, -t827, t830));
-    let t900 = mul_add(p.object_mass, t898, p.a1_q6_mass * t880);
-    let t901 = s_a1_q6 * t900;
-    let t902 = mul_add(p.object_mass, t899, p.a1_q6_mass * t881);
-    let t903 = c_a1_q6 * t902;
-    let t904 = mul_add(
-        p.object_mass,
-        t831 + mul_add(p.object_com_z, -t101, -p.object_com_z * t103),
-        p.a1_q6_mass * (t831 + mul_add(p.a1_q6_com_z, -t101, -p.a1_q6_com_z * t103)),
-    );
-    let t905 = mul_add(
-        -t881,
-        t108,
-        mul_add(
-            p.a1_q6_inertia_xx,
-            t827,
-            mul_add(p.a1_q6_inertia_yy, -t105, p.a1_q6_inertia_zz * t105),
-        ),
-    )
-        + mul_add(
-            -t899,
-            t192,
-            mul_add(
-                p.object_inertia_xx,
-                t827,
-                mul_add(p.object_inertia_yy, -t105, p.object_inertia_zz * t105),
-            ),
-        );
-    let t906 = s_a1_q6 * t905;
-    let t907 = mul_add(
-        t880,
-        t108,
-        mul_add(
-            p.a1_q6_inertia_yy,
-            t828,
-            mul_add(p.a1_q6_inertia_zz, -t104, p.a1_q6_inertia_xx * t104),
-        ),
-    )
-        + mul_add(
-            t898,
-            t192,
-            mul_add(
-                p.object_inertia_yy,
-                t828,
-                mul_add(p.object_inertia_zz, -t104, p.object_inertia_xx * t104),
-            ),
-        );
-    let t908 = c_a1_q6 * t907;
-    let t909 = mul_add(
-        p.a1_q6_inertia_zz,
-        t826,
-        mul_add(p.a1_q6_inertia_xx, -t102, p.a1_q6_inertia_yy * t102),
-    )
-        + mul_add(
-            p.object_inertia_zz,
-            t826,
-            mul_add(p.object_inertia_xx, -t102, p.object_inertia_yy * t102),
-        );
-    let t910 = t890 * t188;
-    let t911 = t891 * t187;
-    let t912 = mul_add(p.a2_q5_mass, t867, mul_add(t891, -t188, t890 * t187));
-    let t913 = s_a2_q5 * t912;
-    let t914 = mul_add(
-        p.a2_q5_mass,
-        t868,
-        mul_add(0.00000000000000006123233995736766, t910 + t911, t892),
-    );
-    let t915 = c_a2_q5 * t914;
-    let t916 = mul_add(
-        p.a2_q5_mass,
-        t869,
-        mul_add(0.00000000000000006123233995736766, t892, -t910) - t911,
-    );
-    let t917 = mul_add(
-        p.a2_q5_inertia_xx,
-        t865,
-        mul_add(p.a2_q5_inertia_yy, -t173, p.a2_q5_inertia_zz * t173),
-    )
-        + mul_add(s_a2_q6, -t896, c_a2_q6 * t894);
-    let t918 = s_a2_q5 * t917;
-    let t919 = mul_add(
-        p.a2_q5_inertia_yy,
-        t866,
-        mul_add(p.a2_q5_inertia_zz, -t172, p.a2_q5_inertia_xx * t172),
-    )
-        + mul_add(0.00000000000000006123233995736766, t895 + t897, t893);
-    let t920 = c_a2_q5 * t919;
-    let t921 = mul_add(
-        p.a2_q5_inertia_zz,
-        t864,
-        mul_add(p.a2_q5_inertia_xx, -t171, p.a2_q5_inertia_yy * t171),
-    )
-        + (mul_add(0.00000000000000006123233995736766, t893, -t895) - t897);
-    let t922 = mul_add(s_a2_q5, -t914, c_a2_q5 * t912);
-    let t923 = mul_add(0.00000000000000006123233995736766, t913 + t915, -t916);
-    let t924 = mul_add(p.a2_q4_mass, t888, t922);
-    let t925 = s_a2_q4 * t924;
-    let t926 = mul_add(p.a2_q4_mass, t889, t923);
-    let t927 = c_a2_q4 * t926;
-    let t928 = mul_add(
-        p.a2_q4_mass,
-        t860 + mul_add(p.a2_q4_com_z, -t155, -p.a2_q4_com_z * t157),
-        mul_add(0.00000000000000006123233995736766, t916, t913) + t915,
-    );
-    let t929 = mul_add(
-        -t889,
-        t169,
-        mul_add(
-            p.a2_q4_inertia_xx,
-            t856,
-            mul_add(p.a2_q4_inertia_yy, -t159, p.a2_q4_inertia_zz * t159),
-        ),
-    )
-        + mul_add(p.a2_q5_origin_z, -t923, mul_add(s_a2_q5, -t919, c_a2_q5 * t917));
-    let t930 = s_a2_q4 * t929;
-    let t931 = mul_add(
-        t888,
-        t169,
-        mul_add(
-            p.a2_q4_inertia_yy,
-            t857,
-            mul_add(p.a2_q4_inertia_zz, -t158, p.a2_q4_inertia_xx * t158),
-        ),
-    )
-        + mul_add(
-            p.a2_q5_origin_z,
-            t922,
-            mul_add(0.00000000000000006123233995736766, t918 + t920, -t921),
-        );
-    let t932 = c_a2_q4 * t931;
-    let t933 = mul_add(
-        p.a2_q4_inertia_zz,
-        t855,
-        mul_add(p.a2_q4_inertia_xx, -t156, p.a2_q4_inertia_yy * t156),
-    )
-        + (mul_add(0.00000000000000006123233995736766, t921, t918) + t920);
-    let t934 = mul_add(s_a2_q4, -t926, c_a2_q4 * t924);
-    let t935 = mul_add(0.00000000000000006123233995736766, t925 + t927, t928);
-    let t936 = mul_add(0.00000000000000006123233995736766, t928, -t925) - t927;
-    let t937 = mul_add(p.a2_q3_mass, t885, t934);
-    let t938 = mul_add(p.a2_q3_mass, t886, t935);
-    let t939 = mul_add(p.a2_q3_mass, t887, t936);
-    let t940 = (mul_add(t886, -t153, t887 * t152)
-            + mul_add(
-                p.a2_q3_inertia_xx,
-                t848,
-                mul_add(p.a2_q3_inertia_yy, -t146, p.a2_q3_inertia_zz * t146),
-            ))
-        + mul_add(p.a2_q4_origin_z, -t935, mul_add(s_a2_q4, -t931, c_a2_q4 * t929));
-    let t941 = mul_add(
-        t885,
-        t153,
-        mul_add(
-            p.a2_q3_inertia_yy,
-            t849,
-            mul_add(p.a2_q3_inertia_zz, -t145, p.a2_q3_inertia_xx * t145),
-        ),
-    )
-        + (mul_add(0.00000000000000006123233995736766, t930 + t932, t933)
-                + mul_add(p.a2_q4_origin_x, -t936, p.a2_q4_origin_z * t934));
-    let t942 = mul_add(
-        -t885,
-        t152,
-        mul_add(
-            p.a2_q3_inertia_zz,
-            t839,
-            mul_add(p.a2_q3_inertia_xx, -t143, p.a2_q3_inertia_yy * t143),
-        ),
-    )
-        + mul_add(
-            p.a2_q4_origin_x,
-            t935,
-            mul_add(0.00000000000000006123233995736766, t933, -t930) - t932,
-        );
-    let t943 = mul_add(c_a2_q3, t938, s_a2_q3 * t937);
-    let t944 = mul_add(p.a2_q2_mass, t882, mul_add(s_a2_q3, -t938, c_a2_q3 * t937));
-    let t945 = s_a2_q2 * t944;
-    let t946 = mul_add(p.a2_q2_mass, t883, t943);
-    let t947 = c_a2_q2 * t946;
-    let t948 = mul_add(p.a2_q2_mass, t884, t939);
-    let t949 = (mul_add(t883, -t139, t884 * t138)
-            + mul_add(
-                p.a2_q2_inertia_xx,
-                t840,
-                mul_add(p.a2_q2_inertia_yy, -t127, p.a2_q2_inertia_zz * t127),
-            ))
-        + mul_add(s_a2_q3, -t941, c_a2_q3 * t940);
-    let t950 = s_a2_q2 * t949;
-    let t951 = (mul_add(t884, -t137, t882 * t139)
-            + mul_add(
-                p.a2_q2_inertia_yy,
-                t841,
-                mul_add(p.a2_q2_inertia_zz, -t126, p.a2_q2_inertia_xx * t126),
-            ))
-        + mul_add(p.a2_q3_origin_x, -t939, mul_add(c_a2_q3, t941, s_a2_q3 * t940));
-    let t952 = c_a2_q2 * t951;
-    let t953 = (mul_add(t882, -t138, t883 * t137)
-            + mul_add(
-                p.a2_q2_inertia_zz,
-                t839,
-                mul_add(p.a2_q2_inertia_xx, -t125, p.a2_q2_inertia_yy * t125),
-            ))
-        + mul_add(p.a2_q3_origin_x, t943, t942);
-    let t954 = mul_add(s_a2_q2, -t946, c_a2_q2 * t944);
-    let t955 = mul_add(0.00000000000000006123233995736766, t945 + t947, -t948);
-    let t956 = mul_add(0.00000000000000006123233995736766, t948, t945) + t947;
-    let t957 = mul_add(
-        p.a2_q1_inertia_zz,
-        t118,
-        mul_add(p.a2_q2_origin_z, -t955, mul_add(s_a2_q2, -t951, c_a2_q2 * t949)),
-    );
-    let t958 = mul_add(
-        -p.a2_q1_inertia_zz,
-        t117,
-        mul_add(
-            p.a2_q2_origin_z,
-            t954,
-            mul_add(0.00000000000000006123233995736766, t950 + t952, -t953),
-        ),
-    );
-    let t959 = mul_add(
-        p.a2_q1_inertia_zz,
-        t786,
-        mul_add(0.00000000000000006123233995736766, t953, t950) + t952,
-    );
-    let t960 = mul_add(s_a2_q1, -t955, c_a2_q1 * t954);
-    let t961 = mul_add(c_a2_q1, t955, s_a2_q1 * t954);
-    let t962 = mul_add(p.a1_q5_mass, t823, mul_add(s_a1_q6, -t902, c_a1_q6 * t900));
-    let t963 = s_a1_q5 * t962;
-    let t964 = mul_add(
-        p.a1_q5_mass,
-        t824,
-        mul_add(0.00000000000000006123233995736766, t901 + t903, t904),
-    );
-    let t965 = c_a1_q5 * t964;
-    let t966 = mul_add(
-        p.a1_q5_mass,
-        t825,
-        mul_add(0.00000000000000006123233995736766, t904, -t901) - t903,
-    );
-    let t967 = mul_add(
-        p.a1_q5_inertia_xx,
-        t821,
-        mul_add(p.a1_q5_inertia_yy, -t92, p.a1_q5_inertia_zz * t92),
-    )
-        + mul_add(s_a1_q6, -t907, c_a1_q6 * t905);
-    let t968 = s_a1_q5 * t967;
-    let t969 = mul_add(
-        p.a1_q5_inertia_yy,
-        t822,
-        mul_add(p.a1_q5_inertia_zz, -t91, p.a1_q5_inertia_xx * t91),
-    )
-        + mul_add(0.00000000000000006123233995736766, t906 + t908, t909);
-    let t970 = c_a1_q5 * t969;
-    let t971 = mul_add(
-        p.a1_q5_inertia_zz,
-        t820,
-        mul_add(p.a1_q5_inertia_xx, -t90, p.a1_q5_inertia_yy * t90),
-    )
-        + (mul_add(0.00000000000000006123233995736766, t909, -t906) - t908);
-    let t972 = mul_add(s_a1_q5, -t964, c_a1_q5 * t962);
-    let t973 = mul_add(0.00000000000000006123233995736766, t963 + t965, -t966);
-    let t974 = mul_add(p.a1_q4_mass, t878, t972);
-    let t975 = s_a1_q4 * t974;
-    let t976 = mul_add(p.a1_q4_mass, t879, t973);
-    let t977 = c_a1_q4 * t976;
-    let t978 = mul_add(
-        p.a1_q4_mass,
-        t816 + mul_add(p.a1_q4_com_z, -t74, -p.a1_q4_com_z * t76),
-        mul_add(0.00000000000000006123233995736766, t966, t963) + t965,
-    );
-    let t979 = mul_add(
-        -t879,
-        t88,
-        mul_add(
-            p.a1_q4_inertia_xx,
-            t812,
-            mul_add(p.a1_q4_inertia_yy, -t78, p.a1_q4_inertia_zz * t78),
-        ),
-    )
-        + mul_add(p.a1_q5_origin_z, -t973, mul_add(s_a1_q5, -t969, c_a1_q5 * t967));
-    let t980 = s_a1_q4 * t979;
-    let t981 = mul_add(
-        t878,
-        t88,
-        mul_add(
-            p.a1_q4_inertia_yy,
-            t813,
-            mul_add(p.a1_q4_inertia_zz, -t77, p.a1_q4_inertia_xx * t77),
-        ),
-    )
-        + mul_add(
-            p.a1_q5_origin_z,
-            t972,
-            mul_add(0.00000000000000006123233995736766, t968 + t970, -t971),
-        );
-    let t982 = c_a1_q4 * t981;
-    let t983 = mul_add(
-        p.a1_q4_inertia_zz,
-        t811,
-        mul_add(p.a1_q4_inertia_xx, -t75, p.a1_q4_inertia_yy * t75),
-    )
-        + (mul_add(0.00000000000000006123233995736766, t971, t968) + t970);
-    let t984 = mul_add(s_a1_q4, -t976, c_a1_q4 * t974);
-    let t985 = mul_add(0.00000000000000006123233995736766, t975 + t977, t978);
-    let t986 = mul_add(0.00000000000000006123233995736766, t978, -t975) - t977;
-    let t987 = mul_add(p.a1_q3_mass, t875, t984);
-    let t988 = mul_add(p.a1_q3_mass, t876, t985);
-    let t989 = mul_add(p.a1_q3_mass, t877, t986);
-    let t990 = (mul_add(t876, -t72, t877 * t71)
-            + mul_add(
-                p.a1_q3_inertia_xx,
-                t804,
-                mul_add(p.a1_q3_inertia_yy, -t65, p.a1_q3_inertia_zz * t65),
-            ))
-        + mul_add(p.a1_q4_origin_z, -t985, mul_add(s_a1_q4, -t981, c_a1_q4 * t979));
-    let t991 = mul_add(
-        t875,
-        t72,
-        mul_add(
-            p.a1_q3_inertia_yy,
-            t805,
-            mul_add(p.a1_q3_inertia_zz, -t64, p.a1_q3_inertia_xx * t64),
-        ),
-    )
-        + (mul_add(0.00000000000000006123233995736766, t980 + t982, t983)
-                + mul_add(p.a1_q4_origin_x, -t986, p.a1_q4_origin_z * t984));
-    let t992 = mul_add(
-        -t875,
-        t71,
-        mul_add(
-            p.a1_q3_inertia_zz,
-            t795,
-            mul_add(p.a1_q3_inertia_xx, -t62, p.a1_q3_inertia_yy * t62),
-        ),
-    )
-        + mul_add(
-            p.a1_q4_origin_x,
-            t985,
-            mul_add(0.00000000000000006123233995736766, t983, -t980) - t982,
-        );
-    let t993 = mul_add(c_a1_q3, t988, s_a1_q3 * t987);
-    let t994 = mul_add(p.a1_q2_mass, t872, mul_add(s_a1_q3, -t988, c_a1_q3 * t987));
-    let t995 = s_a1_q2 * t994;
-    let t996 = mul_add(p.a1_q2_mass, t873, t993);
-    let t997 = c_a1_q2 * t996;
-    let t998 = mul_add(p.a1_q2_mass, t874, t989);
-    let t999 = (mul_add(t873, -t58, t874 * t57)
-            + mul_add(
-                p.a1_q2_inertia_xx,
-                t796,
-                mul_add(p.a1_q2_inertia_yy, -t44, p.a1_q2_inertia_zz * t44),
-            ))
-        + mul_add(s_a1_q3, -t991, c_a1_q3 * t990);
-    let t1000 = s_a1_q2 * t999;
-    let t1001 = (mul_add(t874, -t56, t872 * t58)
-            + mul_add(
-                p.a1_q2_inertia_yy,
-                t797,
-                mul_add(p.a1_q2_inertia_zz, -t43, p.a1_q2_inertia_xx * t43),
-            ))
-        + mul_add(p.a1_q3_origin_x, -t989, mul_add(c_a1_q3, t991, s_a1_q3 * t990));
-    let t1002 = c_a1_q2 * t1001;
-    let t1003 = (mul_add(t872, -t57, t873 * t56)
-            + mul_add(
-                p.a1_q2_inertia_zz,
-                t795,
-                mul_add(p.a1_q2_inertia_xx, -t42, p.a1_q2_inertia_yy * t42),
-            ))
-        + mul_add(p.a1_q3_origin_x, t993, t992);
-    let t1004 = mul_add(s_a1_q2, -t996, c_a1_q2 * t994);
-    let t1005 = mul_add(0.00000000000000006123233995736766, t995 + t997, -t998);
-    let t1006 = mul_add(0.00000000000000006123233995736766, t998, t995) + t997;
-    let t1007 = mul_add(
-        p.a1_q1_inertia_zz,
-        t35,
-        mul_add(p.a1_q2_origin_z, -t1005, mul_add(s_a1_q2, -t1001, c_a1_q2 * t999)),
-    );
-    let t1008 = mul_add(
-        -p.a1_q1_inertia_zz,
-        t34,
-        mul_add(
-            p.a1_q2_origin_z,
-            t1004,
-            mul_add(0.00000000000000006123233995736766, t1000 + t1002, -t1003),
-        ),
-    );
-    let t1009 = mul_add(
-        p.a1_q1_inertia_zz,
-        t786,
-        mul_add(0.00000000000000006123233995736766, t1003, t1000) + t1002,
-    );
-    let t1010 = mul_add(s_a1_q1, -t1005, c_a1_q1 * t1004);
-    let t1011 = mul_add(c_a1_q1, t1005, s_a1_q1 * t1004);
-    let t1012 = t960 + t1010;
-    let t1013 = t961 + t1011;
-    let t1014 = t956 + t1006;
-    let t1015 = (mul_add(
-            p.platform_inertia_xx,
-            t785,
-            mul_add(p.platform_inertia_yy, -t23, p.platform_inertia_zz * t23),
-        )
-            + (mul_add(s_a2_q1, -t958, c_a2_q1 * t957)
-                    + mul_add(p.a2_mount_z, -t961, p.a2_mount_y * t956)))
-        + (mul_add(s_a1_q1, -t1008, c_a1_q1 * t1007)
-                + mul_add(p.a1_mount_z, -t1011, p.a1_mount_y * t1006));
-    let t1016 = (mul_add(
-            p.platform_inertia_yy,
-            t783,
-            mul_add(p.platform_inertia_zz, -t21, p.platform_inertia_xx * t21),
-        )
-            + (mul_add(c_a2_q1, t958, s_a2_q1 * t957)
-                    + mul_add(p.a2_mount_x, -t956, p.a2_mount_z * t960)))
-        + (mul_add(c_a1_q1, t1008, s_a1_q1 * t1007)
-                + mul_add(p.a1_mount_x, -t1006, p.a1_mount_z * t1010));
-    let t1017 = (mul_add(
-            p.platform_inertia_zz,
-            t786,
-            mul_add(p.platform_inertia_xx, -t22, p.platform_inertia_yy * t22),
-        )
-            + (t959 + mul_add(p.a2_mount_y, -t960, p.a2_mount_x * t961)))
-        + (t1009 + mul_add(p.a1_mount_y, -t1010, p.a1_mount_x * t1011));
-    let t1018 = mul_add(s_pitch, t1014, c_pitch * t1012);
-    let t1019 = mul_add(s_pitch, -t1012, c_pitch * t1014);
-    let t1020 = mul_add(s_roll, -t1019, c_roll * t1013);
-    let t1021 = mul_add(p.a1_mount_y, -t3, mul_add(t17, p.a1_mount_z, t16 * p.a1_mount_x));
-    let t1022 = mul_add(t19, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t18 * p.a1_mount_x));
-    let t1023 = x + t1021;
-    let t1024 = y + t1022;
-    let t1025 = mul_add(s_a1_q1, -t3, t16 * c_a1_q1);
-    let t1026 = mul_add(c_a1_q1, -t3, -t16 * s_a1_q1);
-    let t1027 = mul_add(s_a1_q1, t2, t18 * c_a1_q1);
-    let t1028 = mul_add(t18, -s_a1_q1, c_a1_q1 * t2);
-    let t1029 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q2,
-        t1026,
-        mul_add(t17, s_a1_q2, c_a1_q2 * t1025),
-    );
-    let t1030 = p.a1_q3_origin_x * t1029;
-    let t1031 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t1026,
-        mul_add(s_a1_q2, -t1025, t17 * c_a1_q2),
-    );
-    let t1032 = 0.00000000000000006123233995736766 * t17;
-    let t1033 = t1032 - t1026;
-    let t1034 = a1_q2_dot * t1033;
-    let t1035 = a1_q3_dot * t1033;
-    let t1036 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q2,
-        t1028,
-        mul_add(t19, s_a1_q2, c_a1_q2 * t1027),
-    );
-    let t1037 = p.a1_q3_origin_x * t1036;
-    let t1038 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t1028,
-        mul_add(s_a1_q2, -t1027, t19 * c_a1_q2),
-    );
-    let t1039 = 0.00000000000000006123233995736766 * t19;
-    let t1040 = t1039 - t1028;
-    let t1041 = a1_q2_dot * t1040;
-    let t1042 = a1_q3_dot * t1040;
-    let t1043 = t1023 + t40;
-    let t1044 = t1024 + t41;
-    let t1045 = mul_add(s_a1_q3, t1031, c_a1_q3 * t1029);
-    let t1046 = mul_add(s_a1_q3, -t1029, c_a1_q3 * t1031);
-    let t1047 = mul_add(s_a1_q3, t1038, c_a1_q3 * t1036);
-    let t1048 = mul_add(s_a1_q3, -t1036, c_a1_q3 * t1038);
-    let t1049 = t1043 + t1030;
-    let t1050 = t1044 + t1037;
-    let t1051 = mul_add(
-        s_a1_q4,
-        -t1033,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t1046, c_a1_q4 * t1045),
-    );
-    let t1052 = mul_add(
-        c_a1_q4,
-        -t1033,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t1046, -s_a1_q4 * t1045),
-    );
-    let t1053 = mul_add(0.00000000000000006123233995736766, t1033, t1046);
-    let t1054 = p.a1_q5_origin_z * t1053;
-    let t1055 = a1_q4_dot * t1053;
-    let t1056 = mul_add(
-        s_a1_q4,
-        -t1040,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t1048, c_a1_q4 * t1047),
-    );
-    let t1057 = mul_add(
-        c_a1_q4,
-        -t1040,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t1048, -s_a1_q4 * t1047),
-    );
-    let t1058 = mul_add(0.00000000000000006123233995736766, t1040, t1048);
-    let t1059 = p.a1_q5_origin_z * t1058;
-    let t1060 = a1_q4_dot * t1058;
-    let t1061 = mul_add(p.a1_q4_origin_z, t1033, p.a1_q4_origin_x * t1045);
-    let t1062 = mul_add(p.a1_q4_origin_z, t1040, p.a1_q4_origin_x * t1047);
-    let t1063 = t1049 + t1061;
-    let t1064 = t1050 + t1062;
-    let t1065 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q5,
-        t1052,
-        mul_add(s_a1_q5, t1053, c_a1_q5 * t1051),
-    );
-    let t1066 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q5,
-        t1052,
-        mul_add(s_a1_q5, -t1051, c_a1_q5 * t1053),
-    );
-    let t1067 = mul_add(0.00000000000000006123233995736766, t1053, -t1052);
-    let t1068 = a1_q5_dot * t1067;
-    let t1069 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q5,
-        t1057,
-        mul_add(s_a1_q5, t1058, c_a1_q5 * t1056),
-    );
-    let t1070 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q5,
-        t1057,
-        mul_add(s_a1_q5, -t1056, c_a1_q5 * t1058),
-    );
-    let t1071 = mul_add(0.00000000000000006123233995736766, t1058, -t1057);
-    let t1072 = a1_q5_dot * t1071;
-    let t1073 = t1063 + t1054;
-    let t1074 = t1064 + t1059;
-    let t1075 = mul_add(0.00000000000000006123233995736766, t1067, t1066);
-    let t1076 = a1_q6_dot * t1075;
-    let t1077 = mul_add(0.00000000000000006123233995736766, t1071, t1070);
-    let t1078 = a1_q6_dot * t1077;
-    let t1079 = mul_add(p.a2_mount_y, -t3, mul_add(t17, p.a2_mount_z, t16 * p.a2_mount_x));
-    let t1080 = mul_add(t19, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t18 * p.a2_mount_x));
-    let t1081 = x + t1079;
-    let t1082 = y + t1080;
-    let t1083 = mul_add(s_a2_q1, -t3, t16 * c_a2_q1);
-    let t1084 = mul_add(c_a2_q1, -t3, -t16 * s_a2_q1);
-    let t1085 = mul_add(s_a2_q1, t2, t18 * c_a2_q1);
-    let t1086 = mul_add(t18, -s_a2_q1, c_a2_q1 * t2);
-    let t1087 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t1084,
-        mul_add(t17, s_a2_q2, c_a2_q2 * t1083),
-    );
-    let t1088 = p.a2_q3_origin_x * t1087;
-    let t1089 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t1084,
-        mul_add(s_a2_q2, -t1083, t17 * c_a2_q2),
-    );
-    let t1090 = t1032 - t1084;
-    let t1091 = a2_q2_dot * t1090;
-    let t1092 = a2_q3_dot * t1090;
-    let t1093 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t1086,
-        mul_add(t19, s_a2_q2, c_a2_q2 * t1085),
-    );
-    let t1094 = p.a2_q3_origin_x * t1093;
-    let t1095 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t1086,
-        mul_add(s_a2_q2, -t1085, t19 * c_a2_q2),
-    );
-    let t1096 = t1039 - t1086;
-    let t1097 = a2_q2_dot * t1096;
-    let t1098 = a2_q3_dot * t1096;
-    let t1099 = t1081 + t123;
-    let t1100 = t1082 + t124;
-    let t1101 = mul_add(s_a2_q3, t1089, c_a2_q3 * t1087);
-    let t1102 = mul_add(s_a2_q3, -t1087, c_a2_q3 * t1089);
-    let t1103 = mul_add(s_a2_q3, t1095, c_a2_q3 * t1093);
-    let t1104 = mul_add(s_a2_q3, -t1093, c_a2_q3 * t1095);
-    let t1105 = t1099 + t1088;
-    let t1106 = t1100 + t1094;
-    let t1107 = mul_add(
-        s_a2_q4,
-        -t1090,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t1102, c_a2_q4 * t1101),
-    );
-    let t1108 = mul_add(
-        c_a2_q4,
-        -t1090,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t1102, -s_a2_q4 * t1101),
-    );
-    let t1109 = mul_add(0.00000000000000006123233995736766, t1090, t1102);
-    let t1110 = p.a2_q5_origin_z * t1109;
-    let t1111 = a2_q4_dot * t1109;
-    let t1112 = mul_add(
-        s_a2_q4,
-        -t1096,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t1104, c_a2_q4 * t1103),
-    );
-    let t1113 = mul_add(
-        c_a2_q4,
-        -t1096,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t1104, -s_a2_q4 * t1103),
-    );
-    let t1114 = mul_add(0.00000000000000006123233995736766, t1096, t1104);
-    let t1115 = p.a2_q5_origin_z * t1114;
-    let t1116 = a2_q4_dot * t1114;
-    let t1117 = mul_add(p.a2_q4_origin_z, t1090, p.a2_q4_origin_x * t1101);
-    let t1118 = mul_add(p.a2_q4_origin_z, t1096, p.a2_q4_origin_x * t1103);
-    let t1119 = t1105 + t1117;
-    let t1120 = t1106 + t1118;
-    let t1121 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q5,
-        t1108,
-        mul_add(s_a2_q5, t1109, c_a2_q5 * t1107),
-    );
-    let t1122 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q5,
-        t1108,
-        mul_add(s_a2_q5, -t1107, c_a2_q5 * t1109),
-    );
-    let t1123 = mul_add(0.00000000000000006123233995736766, t1109, -t1108);
-    let t1124 = a2_q5_dot * t1123;
-    let t1125 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q5,
-        t1113,
-        mul_add(s_a2_q5, t1114, c_a2_q5 * t1112),
-    );
-    let t1126 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q5,
-        t1113,
-        mul_add(s_a2_q5, -t1112, c_a2_q5 * t1114),
-    );
-    let t1127 = mul_add(0.00000000000000006123233995736766, t1114, -t1113);
-    let t1128 = a2_q5_dot * t1127;
-    let t1129 = t1119 + t1110;
-    let t1130 = t1120 + t1115;
-    let t1131 = mul_add(0.00000000000000006123233995736766, t1123, t1122);
-    let t1132 = a2_q6_dot * t1131;
-    let t1133 = mul_add(0.00000000000000006123233995736766, t1127, t1126);
-    let t1134 = a2_q6_dot * t1133;
-    let t1135 = pitch_dot * t2;
-    let t1136 = pitch_dot * t3;
-    let t1137 = mul_add(t1136, t1, t1135 * t0);
-    let t1138 = t0 - t1136;
-    let t1139 = t1 + t1135;
-    let t1140 = yaw_dot + t9;
-    let t1141 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t1135, t1 * t9));
-    let t1142 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t1136, -t0 * t9));
-    let t1143 = mul_add(t1022, -t1140, t30 * t1139);
-    let t1144 = mul_add(t30, -t1138, t1021 * t1140);
-    let t1145 = mul_add(t1021, -t1139, t1022 * t1138);
-    let t1146 = a1_q1_dot * t10;
-    let t1147 = t1138 + t32;
-    let t1148 = t1139 + t33;
-    let t1149 = t1140 + t1146;
-    let t1150 = t1141 + mul_add(t1140, -t33, t1139 * t1146);
-    let t1151 = t1142 + mul_add(t1138, -t1146, t1140 * t32);
-    let t1152 = t1137 + mul_add(t1139, -t32, t1138 * t33);
-    let t1153 = mul_add(t1149, -t41, t54 * t1148);
-    let t1154 = mul_add(t54, -t1147, t1149 * t40);
-    let t1155 = mul_add(t1148, -t40, t1147 * t41);
-    let t1156 = t1147 + t1034;
-    let t1157 = t1148 + t1041;
-    let t1158 = t1149 + t53;
-    let t1159 = t1150 + mul_add(t1149, -t1041, t1148 * t53);
-    let t1160 = t1151 + mul_add(t1147, -t53, t1149 * t1034);
-    let t1161 = t1152 + mul_add(t1148, -t1034, t1147 * t1041);
-    let t1162 = mul_add(t1158, -t1037, t1157 * t60);
-    let t1163 = mul_add(t1156, -t60, t1158 * t1030);
-    let t1164 = mul_add(t1157, -t1030, t1156 * t1037);
-    let t1165 = t1156 + t1035;
-    let t1166 = t1157 + t1042;
-    let t1167 = t1158 + t59;
-    let t1168 = t1159 + mul_add(t1158, -t1042, t1157 * t59);
-    let t1169 = t1160 + mul_add(t1156, -t59, t1158 * t1035);
-    let t1170 = t1161 + mul_add(t1157, -t1035, t1156 * t1042);
-    let t1171 = mul_add(t1062, -t1167, t86 * t1166);
-    let t1172 = mul_add(t86, -t1165, t1061 * t1167);
-    let t1173 = mul_add(t1061, -t1166, t1062 * t1165);
-    let t1174 = t1165 + t1055;
-    let t1175 = t1166 + t1060;
-    let t1176 = t1167 + t85;
-    let t1177 = t1168 + mul_add(t1167, -t1060, t1166 * t85);
-    let t1178 = t1169 + mul_add(t1165, -t85, t1167 * t1055);
-    let t1179 = t1170 + mul_add(t1166, -t1055, t1165 * t1060);
-    let t1180 = mul_add(t1176, -t1059, t1175 * t89);
-    let t1181 = mul_add(t1174, -t89, t1176 * t1054);
-    let t1182 = mul_add(t1175, -t1054, t1174 * t1059);
-    let t1183 = t1174 + t1068;
-    let t1184 = t1175 + t1072;
-    let t1185 = t1176 + t96;
-    let t1186 = mul_add(t1080, -t1140, t113 * t1139);
-    let t1187 = mul_add(t113, -t1138, t1079 * t1140);
-    let t1188 = mul_add(t1079, -t1139, t1080 * t1138);
-    let t1189 = a2_q1_dot * t10;
-    let t1190 = t1138 + t115;
-    let t1191 = t1139 + t116;
-    let t1192 = t1140 + t1189;
-    let t1193 = t1141 + mul_add(t1140, -t116, t1139 * t1189);
-    let t1194 = t1142 + mul_add(t1138, -t1189, t1140 * t115);
-    let t1195 = t1137 + mul_add(t1139, -t115, t1138 * t116);
-    let t1196 = mul_add(t1192, -t124, t135 * t1191);
-    let t1197 = mul_add(t135, -t1190, t1192 * t123);
-    let t1198 = mul_add(t1191, -t123, t1190 * t124);
-    let t1199 = t1190 + t1091;
-    let t1200 = t1191 + t1097;
-    let t1201 = t1192 + t134;
-    let t1202 = t1193 + mul_add(t1192, -t1097, t1191 * t134);
-    let t1203 = t1194 + mul_add(t1190, -t134, t1192 * t1091);
-    let t1204 = t1195 + mul_add(t1191, -t1091, t1190 * t1097);
-    let t1205 = mul_add(t1201, -t1094, t1200 * t141);
-    let t1206 = mul_add(t1199, -t141, t1201 * t1088);
-    let t1207 = mul_add(t1200, -t1088, t1199 * t1094);
-    let t1208 = t1199 + t1092;
-    let t1209 = t1200 + t1098;
-    let t1210 = t1201 + t140;
-    let t1211 = t1202 + mul_add(t1201, -t1098, t1200 * t140);
-    let t1212 = t1203 + mul_add(t1199, -t140, t1201 * t1092);
-    let t1213 = t1204 + mul_add(t1200, -t1092, t1199 * t1098);
-    let t1214 = mul_add(t1118, -t1210, t167 * t1209);
-    let t1215 = mul_add(t167, -t1208, t1117 * t1210);
-    let t1216 = mul_add(t1117, -t1209, t1118 * t1208);
-    let t1217 = t1208 + t1111;
-    let t1218 = t1209 + t1116;
-    let t1219 = t1210 + t166;
-    let t1220 = t1211 + mul_add(t1210, -t1116, t1209 * t166);
-    let t1221 = t1212 + mul_add(t1208, -t166, t1210 * t1111);
-    let t1222 = t1213 + mul_add(t1209, -t1111, t1208 * t1116);
-    let t1223 = mul_add(t1219, -t1115, t1218 * t170);
-    let t1224 = mul_add(t1217, -t170, t1219 * t1110);
-    let t1225 = mul_add(t1218, -t1110, t1217 * t1115);
-    let t1226 = t1217 + t1124;
-    let t1227 = t1218 + t1128;
-    let t1228 = t1219 + t177;
-    let t1229 = -t1063 + t1073;
-    let t1230 = -t1064 + t1074;
-    let t1231 = -t87 + t97;
-    let t1232 = -t1049 + t1073;
-    let t1233 = -t1050 + t1074;
-    let t1234 = -t70 + t97;
-    let t1235 = -t1043 + t1073;
-    let t1236 = -t1044 + t1074;
-    let t1237 = -t55 + t97;
-    let t1238 = -t1023 + t1073;
-    let t1239 = -t1024 + t1074;
-    let t1240 = -t31 + t97;
-    let t1241 = -x + t1073;
-    let t1242 = -y + t1074;
-    let t1243 = -z + t97;
-    let t1244 = -t1119 + t1129;
-    let t1245 = -t1120 + t1130;
-    let t1246 = -t168 + t178;
-    let t1247 = -t1105 + t1129;
-    let t1248 = -t1106 + t1130;
-    let t1249 = -t151 + t178;
-    let t1250 = -t1099 + t1129;
-    let t1251 = -t1100 + t1130;
-    let t1252 = -t136 + t178;
-    let t1253 = -t1081 + t1129;
-    let t1254 = -t1082 + t1130;
-    let t1255 = -t114 + t178;
-    let t1256 = -x + t1129;
-    let t1257 = -y + t1130;
-    let t1258 = -z + t178;
-    let mut h_0_0 = t537;
+    let t886 = t877 + t33;
+    let t887 = t878 + t884;
+    let t888 = t879 + mul_add(t878, -t33, t877 * t884);
+    let t889 = t880 + mul_add(t876, -t884, t878 * t32);
+    let t890 = t875 + mul_add(t877, -t32, t876 * t33);
+    let t891 = mul_add(t887, -t42, t51 * t886);
+    let t892 = mul_add(t51, -t885, t887 * t41);
+    let t893 = mul_add(t886, -t41, t885 * t42);
+    let t894 = t885 - t779;
+    let t895 = t886 - t783;
+    let t896 = t887 - t40;
+    let t897 = t888 + mul_add(t887, t783, -t886 * t40);
+    let t898 = t889 + mul_add(t885, t40, -t887 * t779);
+    let t899 = t890 + mul_add(t886, t779, -t885 * t783);
+    let t900 = mul_add(t896, -t790, t895 * t57);
+    let t901 = mul_add(t894, -t57, t896 * t786);
+    let t902 = mul_add(t895, -t786, t894 * t790);
+    let t903 = t894 - t780;
+    let t904 = t895 - t784;
+    let t905 = t896 - t56;
+    let t906 = t897 + mul_add(t896, t784, -t895 * t56);
+    let t907 = t898 + mul_add(t894, t56, -t896 * t780);
+    let t908 = t899 + mul_add(t895, t780, -t894 * t784);
+    let t909 = mul_add(t812, -t905, t80 * t904);
+    let t910 = mul_add(t80, -t903, t811 * t905);
+    let t911 = mul_add(t811, -t904, t812 * t903);
+    let t912 = t903 + t798;
+    let t913 = t904 + t802;
+    let t914 = t905 + t70;
+    let t915 = t906 + mul_add(t905, -t802, t904 * t70);
+    let t916 = t907 + mul_add(t903, -t70, t905 * t798);
+    let t917 = t908 + mul_add(t904, -t798, t903 * t802);
+    let t918 = mul_add(t914, -t801, t913 * t84);
+    let t919 = mul_add(t912, -t84, t914 * t797);
+    let t920 = mul_add(t913, -t797, t912 * t801);
+    let t921 = t912 - t807;
+    let t922 = t913 - t810;
+    let t923 = t914 - t83;
+    let t924 = mul_add(t824, -t878, t108 * t877);
+    let t925 = mul_add(t108, -t876, t823 * t878);
+    let t926 = mul_add(t823, -t877, t824 * t876);
+    let t927 = a2_q1_dot * t10;
+    let t928 = t876 + t110;
+    let t929 = t877 + t111;
+    let t930 = t878 + t927;
+    let t931 = t879 + mul_add(t878, -t111, t877 * t927);
+    let t932 = t880 + mul_add(t876, -t927, t878 * t110);
+    let t933 = t875 + mul_add(t877, -t110, t876 * t111);
+    let t934 = mul_add(t930, -t120, t129 * t929);
+    let t935 = mul_add(t129, -t928, t930 * t119);
+    let t936 = mul_add(t929, -t119, t928 * t120);
+    let t937 = t928 - t829;
+    let t938 = t929 - t833;
+    let t939 = t930 - t118;
+    let t940 = t931 + mul_add(t930, t833, -t929 * t118);
+    let t941 = t932 + mul_add(t928, t118, -t930 * t829);
+    let t942 = t933 + mul_add(t929, t829, -t928 * t833);
+    let t943 = mul_add(t939, -t840, t938 * t135);
+    let t944 = mul_add(t937, -t135, t939 * t836);
+    let t945 = mul_add(t938, -t836, t937 * t840);
+    let t946 = t937 - t830;
+    let t947 = t938 - t834;
+    let t948 = t939 - t134;
+    let t949 = t940 + mul_add(t939, t834, -t938 * t134);
+    let t950 = t941 + mul_add(t937, t134, -t939 * t830);
+    let t951 = t942 + mul_add(t938, t830, -t937 * t834);
+    let t952 = mul_add(t862, -t948, t158 * t947);
+    let t953 = mul_add(t158, -t946, t861 * t948);
+    let t954 = mul_add(t861, -t947, t862 * t946);
+    let t955 = t946 + t848;
+    let t956 = t947 + t852;
+    let t957 = t948 + t148;
+    let t958 = t949 + mul_add(t948, -t852, t947 * t148);
+    let t959 = t950 + mul_add(t946, -t148, t948 * t848);
+    let t960 = t951 + mul_add(t947, -t848, t946 * t852);
+    let t961 = mul_add(t957, -t851, t956 * t162);
+    let t962 = mul_add(t955, -t162, t957 * t847);
+    let t963 = mul_add(t956, -t847, t955 * t851);
+    let t964 = t955 - t857;
+    let t965 = t956 - t860;
+    let t966 = t957 - t161;
+    let t967 = -t813 + t821;
+    let t968 = -t814 + t822;
+    let t969 = -t81 + t93;
+    let t970 = -t803 + t821;
+    let t971 = -t804 + t822;
+    let t972 = -t67 + t93;
+    let t973 = -t793 + t821;
+    let t974 = -t794 + t822;
+    let t975 = -t52 + t93;
+    let t976 = -t775 + t821;
+    let t977 = -t776 + t822;
+    let t978 = -t31 + t93;
+    let t979 = -x + t821;
+    let t980 = -y + t822;
+    let t981 = -z + t93;
+    let t982 = -t863 + t871;
+    let t983 = -t864 + t872;
+    let t984 = -t159 + t171;
+    let t985 = -t853 + t871;
+    let t986 = -t854 + t872;
+    let t987 = -t145 + t171;
+    let t988 = -t843 + t871;
+    let t989 = -t844 + t872;
+    let t990 = -t130 + t171;
+    let t991 = -t825 + t871;
+    let t992 = -t826 + t872;
+    let t993 = -t109 + t171;
+    let t994 = -x + t871;
+    let t995 = -y + t872;
+    let t996 = -z + t171;
+    let mut h_0_0 = t414;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t537;
+    let mut h_1_1 = t414;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t537;
-    let mut h_3_0 = mul_add(c_yaw, -t550, -s_yaw * t542);
-    let mut h_3_1 = mul_add(s_yaw, -t550, c_yaw * t542);
+    let mut h_2_2 = t414;
+    let mut h_3_0 = mul_add(c_yaw, -t427, -s_yaw * t419);
+    let mut h_3_1 = mul_add(s_yaw, -t427, c_yaw * t419);
     let mut h_3_2 = 0.0;
     let mut h_3_3 = mul_add(
         c_roll,
@@ -11303,142 +8175,131 @@ pub fn forward_dynamics_with_frames(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t531, t547),
-                c_pitch * mul_add(c_pitch, t536, -t544),
+                -mul_add(s_pitch, -t408, t424),
+                c_pitch * mul_add(c_pitch, t413, -t421),
             ),
-            s_roll * t549,
+            s_roll * t426,
         ),
-        s_roll * t551,
+        s_roll * t428,
     );
-    let mut h_4_0 = -s_yaw * t552;
-    let mut h_4_1 = c_yaw * t552;
-    let mut h_4_2 = t550;
-    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t545, c_pitch * t548), s_roll * t546);
-    let mut h_4_4 = mul_add(s_pitch, t548, c_pitch * t545);
-    let mut h_5_0 = mul_add(s_yaw, t554, c_yaw * t543);
-    let mut h_5_1 = mul_add(c_yaw, -t554, s_yaw * t543);
-    let mut h_5_2 = c_roll * t553;
-    let mut h_5_3 = t551;
-    let mut h_5_4 = t546;
-    let mut h_5_5 = t534;
-    let mut h_6_0 = mul_add(s_yaw, -t559, t555 * t12);
-    let mut h_6_1 = mul_add(c_yaw, t559, t555 * t13);
-    let mut h_6_2 = mul_add(t555, -t14, s_roll * t519);
-    let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t556, c_pitch * t558), s_roll * t557);
-    let mut h_6_4 = mul_add(s_pitch, t558, c_pitch * t556);
-    let mut h_6_5 = t557;
-    let mut h_6_6 = t518;
-    let mut h_7_0 = mul_add(s_yaw, -t571, c_yaw * t569);
-    let mut h_7_1 = mul_add(c_yaw, t571, s_yaw * t569);
-    let mut h_7_2 = mul_add(c_roll, t570, s_roll * t565);
-    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t566, c_pitch * t568), s_roll * t567);
-    let mut h_7_4 = mul_add(s_pitch, t568, c_pitch * t566);
-    let mut h_7_5 = t567;
-    let mut h_7_6 = t510;
-    let mut h_7_7 = t484;
-    let mut h_8_0 = mul_add(s_yaw, -t588, c_yaw * t586);
-    let mut h_8_1 = mul_add(c_yaw, t588, s_yaw * t586);
-    let mut h_8_2 = mul_add(c_roll, t587, s_roll * t582);
-    let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t583, c_pitch * t585), s_roll * t584);
-    let mut h_8_4 = mul_add(s_pitch, t585, c_pitch * t583);
-    let mut h_8_5 = t584;
-    let mut h_8_6 = t578;
-    let mut h_8_7 = t574;
-    let mut h_8_8 = t457;
-    let mut h_9_0 = mul_add(s_yaw, -t618, c_yaw * t616);
-    let mut h_9_1 = mul_add(c_yaw, t618, s_yaw * t616);
-    let mut h_9_2 = mul_add(c_roll, t617, s_roll * t612);
-    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t613, c_pitch * t615), s_roll * t614);
-    let mut h_9_4 = mul_add(s_pitch, t615, c_pitch * t613);
-    let mut h_9_5 = t614;
-    let mut h_9_6 = t608;
-    let mut h_9_7 = t604;
-    let mut h_9_8 = t595;
-    let mut h_9_9 = t425;
-    let h_10_0 = mul_add(s_yaw, -t652, c_yaw * t650);
-    let h_10_1 = mul_add(c_yaw, t652, s_yaw * t650);
-    let h_10_2 = mul_add(c_roll, t651, s_roll * t646);
-    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t647, c_pitch * t649), s_roll * t648);
-    let mut h_10_4 = mul_add(s_pitch, t649, c_pitch * t647);
-    let mut h_10_5 = t648;
-    let mut h_10_6 = t642;
-    let mut h_10_7 = t638;
-    let mut h_10_8 = t629;
-    let mut h_10_9 = t412;
-    let mut h_10_10 = t395;
-    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t667, c_pitch * t666), s_roll * t668);
-    let h_11_4 = mul_add(s_pitch, t666, c_pitch * t667);
-    let h_11_5 = t668;
-    let h_11_6 = t666;
-    let h_11_7 = t659;
-    let h_11_8 = t659;
-    let h_11_9 = t655;
-    let h_11_10 = t380;
-    let h_11_11 = t222;
-    let mut h_12_0 = mul_add(s_yaw, -t673, t669 * t12);
-    let mut h_12_1 = mul_add(c_yaw, t673, t669 * t13);
-    let mut h_12_2 = mul_add(t669, -t14, s_roll * t368);
-    let mut h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t670, c_pitch * t672), s_roll * t671);
-    let mut h_12_4 = mul_add(s_pitch, t672, c_pitch * t670);
-    let mut h_12_5 = t671;
-    let mut h_12_12 = t367;
-    let mut h_13_0 = mul_add(s_yaw, -t685, c_yaw * t683);
-    let mut h_13_1 = mul_add(c_yaw, t685, s_yaw * t683);
-    let mut h_13_2 = mul_add(c_roll, t684, s_roll * t679);
-    let mut h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t680, c_pitch * t682), s_roll * t681);
-    let mut h_13_4 = mul_add(s_pitch, t682, c_pitch * t680);
-    let mut h_13_5 = t681;
-    let mut h_13_12 = t359;
-    let mut h_13_13 = t333;
-    let mut h_14_0 = mul_add(s_yaw, -t702, c_yaw * t700);
-    let mut h_14_1 = mul_add(c_yaw, t702, s_yaw * t700);
-    let mut h_14_2 = mul_add(c_roll, t701, s_roll * t696);
-    let mut h_14_3 = mul_add(c_roll, mul_add(s_pitch, -t697, c_pitch * t699), s_roll * t698);
-    let mut h_14_4 = mul_add(s_pitch, t699, c_pitch * t697);
-    let mut h_14_5 = t698;
-    let mut h_14_12 = t692;
-    let mut h_14_13 = t688;
-    let mut h_14_14 = t306;
-    let mut h_15_0 = mul_add(s_yaw, -t732, c_yaw * t730);
-    let mut h_15_1 = mul_add(c_yaw, t732, s_yaw * t730);
-    let mut h_15_2 = mul_add(c_roll, t731, s_roll * t726);
-    let mut h_15_3 = mul_add(c_roll, mul_add(s_pitch, -t727, c_pitch * t729), s_roll * t728);
-    let mut h_15_4 = mul_add(s_pitch, t729, c_pitch * t727);
-    let mut h_15_5 = t728;
-    let mut h_15_12 = t722;
-    let mut h_15_13 = t718;
-    let mut h_15_14 = t709;
-    let mut h_15_15 = t274;
-    let h_16_0 = mul_add(s_yaw, -t766, c_yaw * t764);
-    let h_16_1 = mul_add(c_yaw, t766, s_yaw * t764);
-    let h_16_2 = mul_add(c_roll, t765, s_roll * t760);
-    let mut h_16_3 = mul_add(c_roll, mul_add(s_pitch, -t761, c_pitch * t763), s_roll * t762);
-    let mut h_16_4 = mul_add(s_pitch, t763, c_pitch * t761);
-    let mut h_16_5 = t762;
-    let mut h_16_12 = t756;
-    let mut h_16_13 = t752;
-    let mut h_16_14 = t743;
-    let mut h_16_15 = t261;
-    let mut h_16_16 = t243;
-    let h_17_3 = mul_add(c_roll, mul_add(s_pitch, -t781, c_pitch * t780), s_roll * t782);
-    let h_17_4 = mul_add(s_pitch, t780, c_pitch * t781);
-    let h_17_5 = t782;
-    let h_17_12 = t780;
-    let h_17_13 = t773;
-    let h_17_14 = t773;
-    let h_17_15 = t769;
-    let h_17_16 = t228;
+    let mut h_4_0 = -s_yaw * t429;
+    let mut h_4_1 = c_yaw * t429;
+    let mut h_4_2 = t427;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t422, c_pitch * t425), s_roll * t423);
+    let mut h_4_4 = mul_add(s_pitch, t425, c_pitch * t422);
+    let mut h_5_0 = mul_add(s_yaw, t431, c_yaw * t420);
+    let mut h_5_1 = mul_add(c_yaw, -t431, s_yaw * t420);
+    let mut h_5_2 = c_roll * t430;
+    let mut h_5_3 = t428;
+    let mut h_5_4 = t423;
+    let mut h_5_5 = t411;
+    let mut h_6_0 = mul_add(s_yaw, -t436, t432 * t12);
+    let mut h_6_1 = mul_add(c_yaw, t436, t432 * t13);
+    let mut h_6_2 = mul_add(t432, -t14, s_roll * t396);
+    let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t433, c_pitch * t435), s_roll * t434);
+    let mut h_6_4 = mul_add(s_pitch, t435, c_pitch * t433);
+    let mut h_6_5 = t434;
+    let mut h_6_6 = t395;
+    let mut h_7_0 = mul_add(s_yaw, -t446, c_yaw * t444);
+    let mut h_7_1 = mul_add(c_yaw, t446, s_yaw * t444);
+    let mut h_7_2 = mul_add(c_roll, t445, s_roll * t439);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t441, c_pitch * t443), s_roll * t442);
+    let mut h_7_4 = mul_add(s_pitch, t443, c_pitch * t441);
+    let mut h_7_5 = t442;
+    let mut h_7_6 = t388;
+    let mut h_7_7 = t373;
+    let mut h_8_0 = mul_add(s_yaw, -t461, c_yaw * t459);
+    let mut h_8_1 = mul_add(c_yaw, t461, s_yaw * t459);
+    let mut h_8_2 = mul_add(c_roll, t460, s_roll * t451);
+    let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t456, c_pitch * t458), s_roll * t457);
+    let mut h_8_4 = mul_add(s_pitch, t458, c_pitch * t456);
+    let mut h_8_5 = t457;
+    let mut h_8_6 = t454;
+    let mut h_8_7 = t448;
+    let mut h_8_8 = t353;
+    let mut h_9_0 = mul_add(s_yaw, -t478, c_yaw * t476);
+    let mut h_9_1 = mul_add(c_yaw, t478, s_yaw * t476);
+    let mut h_9_2 = mul_add(c_roll, t477, s_roll * t472);
+    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t473, c_pitch * t475), s_roll * t474);
+    let mut h_9_4 = mul_add(s_pitch, t475, c_pitch * t473);
+    let mut h_9_5 = t474;
+    let mut h_9_6 = t468;
+    let mut h_9_7 = t465;
+    let mut h_9_8 = t342;
+    let mut h_9_9 = t329;
+    let h_10_0 = mul_add(s_yaw, -t502, c_yaw * t500);
+    let h_10_1 = mul_add(c_yaw, t502, s_yaw * t500);
+    let h_10_2 = mul_add(c_roll, t501, s_roll * t496);
+    let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t497, c_pitch * t499), s_roll * t498);
+    let h_10_4 = mul_add(s_pitch, t499, c_pitch * t497);
+    let h_10_5 = t498;
+    let h_10_6 = t492;
+    let h_10_7 = t489;
+    let h_10_8 = t484;
+    let h_10_9 = t323;
+    let h_10_10 = t320;
+    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t509, c_pitch * t508), s_roll * t510);
+    let h_11_4 = mul_add(s_pitch, t508, c_pitch * t509);
+    let h_11_5 = t510;
+    let h_11_6 = t508;
+    let h_11_7 = t504;
+    let h_11_8 = t504;
+    let h_11_9 = t215;
+    let h_11_11 = t214;
+    let mut h_12_0 = mul_add(s_yaw, -t515, t511 * t12);
+    let mut h_12_1 = mul_add(c_yaw, t515, t511 * t13);
+    let mut h_12_2 = mul_add(t511, -t14, s_roll * t303);
+    let mut h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t512, c_pitch * t514), s_roll * t513);
+    let mut h_12_4 = mul_add(s_pitch, t514, c_pitch * t512);
+    let mut h_12_5 = t513;
+    let mut h_12_12 = t302;
+    let mut h_13_0 = mul_add(s_yaw, -t525, c_yaw * t523);
+    let mut h_13_1 = mul_add(c_yaw, t525, s_yaw * t523);
+    let mut h_13_2 = mul_add(c_roll, t524, s_roll * t518);
+    let mut h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t520, c_pitch * t522), s_roll * t521);
+    let mut h_13_4 = mul_add(s_pitch, t522, c_pitch * t520);
+    let mut h_13_5 = t521;
+    let mut h_13_12 = t295;
+    let mut h_13_13 = t280;
+    let mut h_14_0 = mul_add(s_yaw, -t540, c_yaw * t538);
+    let mut h_14_1 = mul_add(c_yaw, t540, s_yaw * t538);
+    let mut h_14_2 = mul_add(c_roll, t539, s_roll * t530);
+    let mut h_14_3 = mul_add(c_roll, mul_add(s_pitch, -t535, c_pitch * t537), s_roll * t536);
+    let mut h_14_4 = mul_add(s_pitch, t537, c_pitch * t535);
+    let mut h_14_5 = t536;
+    let mut h_14_12 = t533;
+    let mut h_14_13 = t527;
+    let mut h_14_14 = t260;
+    let mut h_15_0 = mul_add(s_yaw, -t559, c_yaw * t557);
+    let mut h_15_1 = mul_add(c_yaw, t559, s_yaw * t557);
+    let mut h_15_2 = mul_add(c_roll, t558, s_roll * t553);
+    let mut h_15_3 = mul_add(c_roll, mul_add(s_pitch, -t554, c_pitch * t556), s_roll * t555);
+    let mut h_15_4 = mul_add(s_pitch, t556, c_pitch * t554);
+    let mut h_15_5 = t555;
+    let mut h_15_12 = t549;
+    let mut h_15_13 = t546;
+    let mut h_15_14 = t249;
+    let mut h_15_15 = t240;
+    let h_16_0 = mul_add(s_yaw, -t581, c_yaw * t579);
+    let h_16_1 = mul_add(c_yaw, t581, s_yaw * t579);
+    let h_16_2 = mul_add(c_roll, t580, s_roll * t575);
+    let h_16_3 = mul_add(c_roll, mul_add(s_pitch, -t576, c_pitch * t578), s_roll * t577);
+    let h_16_4 = mul_add(s_pitch, t578, c_pitch * t576);
+    let h_16_5 = t577;
+    let h_16_12 = t571;
+    let h_16_13 = t568;
+    let h_16_14 = t563;
+    let h_16_15 = t234;
+    let h_16_16 = t225;
+    let h_17_3 = mul_add(c_roll, mul_add(s_pitch, -t588, c_pitch * t587), s_roll * t589);
+    let h_17_4 = mul_add(s_pitch, t587, c_pitch * t588);
+    let h_17_5 = t589;
+    let h_17_12 = t587;
+    let h_17_13 = t583;
+    let h_17_14 = t583;
+    let h_17_15 = t182;
     let h_17_17 = p.a2_q6_inertia_zz;
     let inv_d_17 = 1.0 / h_17_17;
-    let l_17_16 = h_17_16 * inv_d_17;
-    h_16_16 = mul_add(l_17_16, -h_17_16, h_16_16);
-    h_16_15 = mul_add(l_17_16, -h_17_15, h_16_15);
-    h_16_14 = mul_add(l_17_16, -h_17_14, h_16_14);
-    h_16_13 = mul_add(l_17_16, -h_17_13, h_16_13);
-    h_16_12 = mul_add(l_17_16, -h_17_12, h_16_12);
-    h_16_5 = mul_add(l_17_16, -h_17_5, h_16_5);
-    h_16_4 = mul_add(l_17_16, -h_17_4, h_16_4);
-    h_16_3 = mul_add(l_17_16, -h_17_3, h_16_3);
     let l_17_15 = h_17_15 * inv_d_17;
     h_15_15 = mul_add(l_17_15, -h_17_15, h_15_15);
     h_15_14 = mul_add(l_17_15, -h_17_14, h_15_14);
@@ -11705,15 +8566,6 @@ pub fn forward_dynamics_with_frames(
     let l_12_0 = h_12_0 * inv_d_12;
     h_0_0 = mul_add(l_12_0, -h_12_0, h_0_0);
     let inv_d_11 = 1.0 / h_11_11;
-    let l_11_10 = h_11_10 * inv_d_11;
-    h_10_10 = mul_add(l_11_10, -h_11_10, h_10_10);
-    h_10_9 = mul_add(l_11_10, -h_11_9, h_10_9);
-    h_10_8 = mul_add(l_11_10, -h_11_8, h_10_8);
-    h_10_7 = mul_add(l_11_10, -h_11_7, h_10_7);
-    h_10_6 = mul_add(l_11_10, -h_11_6, h_10_6);
-    h_10_5 = mul_add(l_11_10, -h_11_5, h_10_5);
-    h_10_4 = mul_add(l_11_10, -h_11_4, h_10_4);
-    h_10_3 = mul_add(l_11_10, -h_11_3, h_10_3);
     let l_11_9 = h_11_9 * inv_d_11;
     h_9_9 = mul_add(l_11_9, -h_11_9, h_9_9);
     h_9_8 = mul_add(l_11_9, -h_11_8, h_9_8);
@@ -12035,177 +8887,164 @@ pub fn forward_dynamics_with_frames(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -mul_add(s_yaw, -t1020, c_yaw * t1018) + tau_x;
-    let mut x_1 = -mul_add(c_yaw, t1020, s_yaw * t1018) + tau_y;
-    let mut x_2 = -((-t208 - t206 - t204 - t202) + mul_add(c_roll, t1019, s_roll * t1013))
-        - mul_add(-p.gravity_z, t537, -t207 - t205 - t203 - t201) + tau_z;
-    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t1015, c_pitch * t1017), s_roll * t1016)
+    let mut x_0 = -mul_add(s_yaw, -t772, c_yaw * t770) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t772, s_yaw * t770) + tau_y;
+    let mut x_2 = -((-t200 - t198 - t196 - t194) + mul_add(c_roll, t771, s_roll * t765))
+        - mul_add(-p.gravity_z, t414, -t199 - t197 - t195 - t193) + tau_z;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t767, c_pitch * t769), s_roll * t768)
         + tau_yaw;
     let mut x_4 = -((mul_add(
                 p.front_left_point_z * t11,
-                t202,
+                t194,
                 mul_add(
                     p.front_right_point_z * t11,
-                    t204,
-                    mul_add(p.rear_left_point_z * t11, t206, p.rear_right_point_z * t11 * t208),
+                    t196,
+                    mul_add(p.rear_left_point_z * t11, t198, p.rear_right_point_z * t11 * t200),
                 ),
             )
                 - mul_add(
                     c_roll * p.rear_left_point_y,
-                    t206,
+                    t198,
                     mul_add(
                         p.rear_left_point_x * t15,
-                        t206,
+                        t198,
                         mul_add(
                             c_roll * p.rear_right_point_y,
-                            t208,
-                            p.rear_right_point_x * t15 * t208,
+                            t200,
+                            p.rear_right_point_x * t15 * t200,
                         ),
                     ),
                 )
                 - mul_add(
                     c_roll * p.front_left_point_y,
-                    t202,
+                    t194,
                     mul_add(
                         p.front_left_point_x * t15,
-                        t202,
+                        t194,
                         mul_add(
                             c_roll * p.front_right_point_y,
-                            t204,
-                            p.front_right_point_x * t15 * t204,
+                            t196,
+                            p.front_right_point_x * t15 * t196,
                         ),
                     ),
                 ))
-            + mul_add(s_pitch, t1017, c_pitch * t1015))
-        - (-mul_add(t543, -t5, p.gravity_z * t540)
+            + mul_add(s_pitch, t769, c_pitch * t767))
+        - (-mul_add(t420, -t5, p.gravity_z * t417)
                 + mul_add(
                     s_roll,
                     -(mul_add(
                             s_pitch * p.front_left_point_x,
-                            t201,
+                            t193,
                             mul_add(
                                 s_pitch * p.front_right_point_x,
-                                t203,
+                                t195,
                                 mul_add(
                                     s_pitch * p.rear_left_point_x,
-                                    t205,
-                                    s_pitch * p.rear_right_point_x * t207,
+                                    t197,
+                                    s_pitch * p.rear_right_point_x * t199,
                                 ),
                             ),
                         )
                             - mul_add(
                                 c_pitch * p.front_left_point_z,
-                                t201,
+                                t193,
                                 mul_add(
                                     c_pitch * p.front_right_point_z,
-                                    t203,
+                                    t195,
                                     mul_add(
                                         c_pitch * p.rear_left_point_z,
-                                        t205,
-                                        c_pitch * p.rear_right_point_z * t207,
+                                        t197,
+                                        c_pitch * p.rear_right_point_z * t199,
                                     ),
                                 ),
                             )),
                     c_roll * mul_add(
                         p.front_left_point_y,
-                        -t201,
+                        -t193,
                         mul_add(
                             p.front_right_point_y,
-                            -t203,
-                            mul_add(p.rear_left_point_y, -t205, -p.rear_right_point_y * t207),
+                            -t195,
+                            mul_add(p.rear_left_point_y, -t197, -p.rear_right_point_y * t199),
                         ),
                     ),
                 ))
         + tau_roll;
     let mut x_5 = -((mul_add(
                 p.rear_left_point_z * t14,
-                t206,
+                t198,
                 mul_add(
                     p.rear_left_point_x * t10,
-                    t206,
-                    mul_add(p.rear_right_point_z * t14, t208, p.rear_right_point_x * t10 * t208),
+                    t198,
+                    mul_add(p.rear_right_point_z * t14, t200, p.rear_right_point_x * t10 * t200),
                 ),
             )
                 + mul_add(
                     p.front_left_point_z * t14,
-                    t202,
+                    t194,
                     mul_add(
                         p.front_left_point_x * t10,
-                        t202,
+                        t194,
                         mul_add(
                             p.front_right_point_z * t14,
-                            t204,
-                            p.front_right_point_x * t10 * t204,
+                            t196,
+                            p.front_right_point_x * t10 * t196,
                         ),
                     ),
                 ))
-            + t1016)
-        - (-mul_add(t24, -t541, -t25 * t538)
+            + t768)
+        - (-mul_add(t24, -t418, -t25 * t415)
                 + mul_add(
                     s_pitch,
                     -mul_add(
                         c_roll * p.front_left_point_z,
-                        -t201,
+                        -t193,
                         mul_add(
                             c_roll * p.front_right_point_z,
-                            -t203,
+                            -t195,
                             mul_add(
                                 c_roll * p.rear_left_point_z,
-                                -t205,
-                                -c_roll * p.rear_right_point_z * t207,
+                                -t197,
+                                -c_roll * p.rear_right_point_z * t199,
                             ),
                         ),
                     ),
                     c_pitch * mul_add(
                         c_roll * p.front_left_point_x,
-                        t201,
+                        t193,
                         mul_add(
                             c_roll * p.front_right_point_x,
-                            t203,
+                            t195,
                             mul_add(
                                 c_roll * p.rear_left_point_x,
-                                t205,
-                                c_roll * p.rear_right_point_x * t207,
+                                t197,
+                                c_roll * p.rear_right_point_x * t199,
                             ),
                         ),
                     ),
                 ))
         + tau_pitch;
-    let mut x_6 = -t1009 + mul_add(t36, -t498, t37 * t496) + tau_a1_q1;
-    let mut x_7 = -t1003 + mul_add(t45, -t491, t46 * t489) + tau_a1_q2;
-    let mut x_8 = -t992 + mul_add(t66, -t460, t67 * t453) + tau_a1_q3;
-    let mut x_9 = -t983 + mul_add(t81, -t227, -t80 * t399) + tau_a1_q4;
+    let mut x_6 = -t761 + mul_add(t36, t380, t37 * t381) + tau_a1_q1;
+    let mut x_7 = -t756 + mul_add(t46, -t379, t47 * t378) + tau_a1_q2;
+    let mut x_8 = -t749 + mul_add(t63, -t356, t64 * t349) + tau_a1_q3;
+    let mut x_9 = mul_add(mul_add(t63, -s_a1_q4, t37 * c_a1_q4), -t218, -t741) + tau_a1_q4;
     let mut x_10 = mul_add(
-        mul_add(
-            0.00000000000000006123233995736766 * t81,
-            s_a1_q5,
-            mul_add(mul_add(0.00000000000000006123233995736766, t48, t67), s_a1_q5, t80 * c_a1_q5),
-        ),
-        -t225,
-        -t971,
+        mul_add(t64, s_a1_q5, mul_add(t37, s_a1_q4, t63 * c_a1_q4) * c_a1_q5),
+        -t217,
+        -t734,
     )
         + tau_a1_q5;
-    let mut x_11 = -t909 + tau_a1_q6;
-    let mut x_12 = -t959 + mul_add(t119, -t347, t120 * t345) + tau_a2_q1;
-    let mut x_13 = -t953 + mul_add(t128, -t340, t129 * t338) + tau_a2_q2;
-    let mut x_14 = -t942 + mul_add(t147, -t309, t148 * t302) + tau_a2_q3;
-    let mut x_15 = -t933 + mul_add(t162, -t246, -t161 * t248) + tau_a2_q4;
+    let mut x_11 = -t693 + tau_a1_q6;
+    let mut x_12 = -t726 + mul_add(t114, t287, t115 * t288) + tau_a2_q1;
+    let mut x_13 = -t721 + mul_add(t124, -t286, t125 * t285) + tau_a2_q2;
+    let mut x_14 = -t714 + mul_add(t141, -t263, t142 * t256) + tau_a2_q3;
+    let mut x_15 = mul_add(mul_add(t141, -s_a2_q4, t115 * c_a2_q4), -t228, -t706) + tau_a2_q4;
     let mut x_16 = mul_add(
-        mul_add(
-            0.00000000000000006123233995736766 * t162,
-            s_a2_q5,
-            mul_add(
-                mul_add(0.00000000000000006123233995736766, t130, t148),
-                s_a2_q5,
-                t161 * c_a2_q5,
-            ),
-        ),
-        -t189,
-        -t921,
+        mul_add(t142, s_a2_q5, mul_add(t115, s_a2_q4, t141 * c_a2_q4) * c_a2_q5),
+        -t181,
+        -t699,
     )
         + tau_a2_q5;
-    let mut x_17 = -t893 + tau_a2_q6;
-    x_16 = mul_add(l_17_16, -x_17, x_16);
+    let mut x_17 = -t684 + tau_a2_q6;
     x_15 = mul_add(l_17_15, -x_17, x_15);
     x_14 = mul_add(l_17_14, -x_17, x_14);
     x_13 = mul_add(l_17_13, -x_17, x_13);
@@ -12253,7 +9092,6 @@ pub fn forward_dynamics_with_frames(
     x_2 = mul_add(l_12_2, -x_12, x_2);
     x_1 = mul_add(l_12_1, -x_12, x_1);
     x_0 = mul_add(l_12_0, -x_12, x_0);
-    x_10 = mul_add(l_11_10, -x_11, x_10);
     x_9 = mul_add(l_11_9, -x_11, x_9);
     x_8 = mul_add(l_11_8, -x_11, x_8);
     x_7 = mul_add(l_11_7, -x_11, x_7);
@@ -12396,7 +9234,6 @@ pub fn forward_dynamics_with_frames(
     x_11 = mul_add(l_11_7, -x_7, x_11);
     x_11 = mul_add(l_11_8, -x_8, x_11);
     x_11 = mul_add(l_11_9, -x_9, x_11);
-    x_11 = mul_add(l_11_10, -x_10, x_11);
     x_12 = mul_add(l_12_0, -x_0, x_12);
     x_12 = mul_add(l_12_1, -x_1, x_12);
     x_12 = mul_add(l_12_2, -x_2, x_12);
@@ -12444,7 +9281,6 @@ pub fn forward_dynamics_with_frames(
     x_17 = mul_add(l_17_13, -x_13, x_17);
     x_17 = mul_add(l_17_14, -x_14, x_17);
     x_17 = mul_add(l_17_15, -x_15, x_17);
-    x_17 = mul_add(l_17_16, -x_16, x_17);
     qdd[0] = x_0;
     qdd[1] = x_1;
     qdd[2] = x_2;
@@ -12671,7 +9507,7 @@ pub fn forward_dynamics_with_frames(
     factor[11][7] = l_11_7;
     factor[11][8] = l_11_8;
     factor[11][9] = l_11_9;
-    factor[11][10] = l_11_10;
+    factor[11][10] = 0.0;
     factor[11][11] = inv_d_11;
     factor[11][12] = 0.0;
     factor[11][13] = 0.0;
@@ -12785,83 +9621,35 @@ pub fn forward_dynamics_with_frames(
     factor[17][13] = l_17_13;
     factor[17][14] = l_17_14;
     factor[17][15] = l_17_15;
-    factor[17][16] = l_17_16;
+    factor[17][16] = 0.0;
     factor[17][17] = inv_d_17;
-    position[0][0] = t1073;
-    position[0][1] = t1074;
-    position[0][2] = t97;
-    position[1][0] = t1129;
-    position[1][1] = t1130;
-    position[1][2] = t178;
+    position[0][0] = t821;
+    position[0][1] = t822;
+    position[0][2] = t93;
+    position[1][0] = t871;
+    position[1][1] = t872;
+    position[1][2] = t171;
     position[2][0] = x;
     position[2][1] = y;
     position[2][2] = z;
-    rotation[0][0][0] = mul_add(
-        s_a1_q6,
-        -t1067,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t1066, c_a1_q6 * t1065),
-    );
-    rotation[0][0][1] = mul_add(
-        c_a1_q6,
-        -t1067,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t1066, -s_a1_q6 * t1065),
-    );
-    rotation[0][0][2] = t1075;
-    rotation[0][1][0] = mul_add(
-        s_a1_q6,
-        -t1071,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t1070, c_a1_q6 * t1069),
-    );
-    rotation[0][1][1] = mul_add(
-        c_a1_q6,
-        -t1071,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t1070, -s_a1_q6 * t1069),
-    );
-    rotation[0][1][2] = t1077;
-    rotation[0][2][0] = mul_add(
-        t95,
-        -s_a1_q6,
-        mul_add(0.00000000000000006123233995736766 * t94, s_a1_q6, t93 * c_a1_q6),
-    );
-    rotation[0][2][1] = mul_add(
-        t95,
-        -c_a1_q6,
-        mul_add(0.00000000000000006123233995736766 * t94, c_a1_q6, -t93 * s_a1_q6),
-    );
-    rotation[0][2][2] = t106;
-    rotation[1][0][0] = mul_add(
-        s_a2_q6,
-        -t1123,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q6, t1122, c_a2_q6 * t1121),
-    );
-    rotation[1][0][1] = mul_add(
-        c_a2_q6,
-        -t1123,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q6, t1122, -s_a2_q6 * t1121),
-    );
-    rotation[1][0][2] = t1131;
-    rotation[1][1][0] = mul_add(
-        s_a2_q6,
-        -t1127,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q6, t1126, c_a2_q6 * t1125),
-    );
-    rotation[1][1][1] = mul_add(
-        c_a2_q6,
-        -t1127,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q6, t1126, -s_a2_q6 * t1125),
-    );
-    rotation[1][1][2] = t1133;
-    rotation[1][2][0] = mul_add(
-        t176,
-        -s_a2_q6,
-        mul_add(0.00000000000000006123233995736766 * t175, s_a2_q6, t174 * c_a2_q6),
-    );
-    rotation[1][2][1] = mul_add(
-        t176,
-        -c_a2_q6,
-        mul_add(0.00000000000000006123233995736766 * t175, c_a2_q6, -t174 * s_a2_q6),
-    );
-    rotation[1][2][2] = t185;
+    rotation[0][0][0] = mul_add(s_a1_q6, t806, c_a1_q6 * t815);
+    rotation[0][0][1] = mul_add(s_a1_q6, -t815, c_a1_q6 * t806);
+    rotation[0][0][2] = t816;
+    rotation[0][1][0] = mul_add(s_a1_q6, t809, c_a1_q6 * t818);
+    rotation[0][1][1] = mul_add(s_a1_q6, -t818, c_a1_q6 * t809);
+    rotation[0][1][2] = t819;
+    rotation[0][2][0] = mul_add(t79, s_a1_q6, t91 * c_a1_q6);
+    rotation[0][2][1] = mul_add(t91, -s_a1_q6, t79 * c_a1_q6);
+    rotation[0][2][2] = t92;
+    rotation[1][0][0] = mul_add(s_a2_q6, t856, c_a2_q6 * t865);
+    rotation[1][0][1] = mul_add(s_a2_q6, -t865, c_a2_q6 * t856);
+    rotation[1][0][2] = t866;
+    rotation[1][1][0] = mul_add(s_a2_q6, t859, c_a2_q6 * t868);
+    rotation[1][1][1] = mul_add(s_a2_q6, -t868, c_a2_q6 * t859);
+    rotation[1][1][2] = t869;
+    rotation[1][2][0] = mul_add(t157, s_a2_q6, t169 * c_a2_q6);
+    rotation[1][2][1] = mul_add(t169, -s_a2_q6, t157 * c_a2_q6);
+    rotation[1][2][2] = t170;
     rotation[2][0][0] = t16;
     rotation[2][0][1] = t7;
     rotation[2][0][2] = t17;
@@ -12874,13 +9662,13 @@ pub fn forward_dynamics_with_frames(
     jacobian[0][0][0] = 1.0;
     jacobian[0][0][1] = 0.0;
     jacobian[0][0][2] = 0.0;
-    jacobian[0][0][3] = -t1242;
-    jacobian[0][0][4] = s_yaw * t1243;
-    jacobian[0][0][5] = mul_add(s_roll, -t1242, t1243 * t2);
-    jacobian[0][0][6] = mul_add(t1239, -t10, t19 * t1240);
-    jacobian[0][0][7] = mul_add(t52, -t1236, t1040 * t1237);
-    jacobian[0][0][8] = mul_add(t52, -t1233, t1040 * t1234);
-    jacobian[0][0][9] = mul_add(t84, -t1230, t1058 * t1231);
+    jacobian[0][0][3] = -t980;
+    jacobian[0][0][4] = s_yaw * t981;
+    jacobian[0][0][5] = mul_add(s_roll, -t980, t981 * t2);
+    jacobian[0][0][6] = mul_add(t977, -t10, t19 * t978);
+    jacobian[0][0][7] = mul_add(t39, t974, -t782 * t975);
+    jacobian[0][0][8] = mul_add(t39, t971, -t782 * t972);
+    jacobian[0][0][9] = mul_add(t66, -t968, t800 * t969);
     jacobian[0][0][10] = 0.0;
     jacobian[0][0][11] = 0.0;
     jacobian[0][0][12] = 0.0;
@@ -12892,13 +9680,13 @@ pub fn forward_dynamics_with_frames(
     jacobian[0][1][0] = 0.0;
     jacobian[0][1][1] = 1.0;
     jacobian[0][1][2] = 0.0;
-    jacobian[0][1][3] = t1241;
-    jacobian[0][1][4] = -c_yaw * t1243;
-    jacobian[0][1][5] = mul_add(t1243, t3, s_roll * t1241);
-    jacobian[0][1][6] = mul_add(t17, -t1240, t1238 * t10);
-    jacobian[0][1][7] = mul_add(t1033, -t1237, t52 * t1235);
-    jacobian[0][1][8] = mul_add(t1033, -t1234, t52 * t1232);
-    jacobian[0][1][9] = mul_add(t1053, -t1231, t84 * t1229);
+    jacobian[0][1][3] = t979;
+    jacobian[0][1][4] = -c_yaw * t981;
+    jacobian[0][1][5] = mul_add(t981, t3, s_roll * t979);
+    jacobian[0][1][6] = mul_add(t17, -t978, t976 * t10);
+    jacobian[0][1][7] = mul_add(t778, t975, -t39 * t973);
+    jacobian[0][1][8] = mul_add(t778, t972, -t39 * t970);
+    jacobian[0][1][9] = mul_add(t796, -t969, t66 * t967);
     jacobian[0][1][10] = 0.0;
     jacobian[0][1][11] = 0.0;
     jacobian[0][1][12] = 0.0;
@@ -12911,12 +9699,12 @@ pub fn forward_dynamics_with_frames(
     jacobian[0][2][1] = 0.0;
     jacobian[0][2][2] = 1.0;
     jacobian[0][2][3] = 0.0;
-    jacobian[0][2][4] = mul_add(s_yaw, -t1241, c_yaw * t1242);
-    jacobian[0][2][5] = mul_add(t1242, -t3, -t1241 * t2);
-    jacobian[0][2][6] = mul_add(t19, -t1238, t17 * t1239);
-    jacobian[0][2][7] = mul_add(t1040, -t1235, t1033 * t1236);
-    jacobian[0][2][8] = mul_add(t1040, -t1232, t1033 * t1233);
-    jacobian[0][2][9] = mul_add(t1058, -t1229, t1053 * t1230);
+    jacobian[0][2][4] = mul_add(s_yaw, -t979, c_yaw * t980);
+    jacobian[0][2][5] = mul_add(t980, -t3, -t979 * t2);
+    jacobian[0][2][6] = mul_add(t19, -t976, t17 * t977);
+    jacobian[0][2][7] = mul_add(t782, t973, -t778 * t974);
+    jacobian[0][2][8] = mul_add(t782, t970, -t778 * t971);
+    jacobian[0][2][9] = mul_add(t800, -t967, t796 * t968);
     jacobian[0][2][10] = 0.0;
     jacobian[0][2][11] = 0.0;
     jacobian[0][2][12] = 0.0;
@@ -12932,11 +9720,11 @@ pub fn forward_dynamics_with_frames(
     jacobian[0][3][4] = c_yaw;
     jacobian[0][3][5] = t7;
     jacobian[0][3][6] = t17;
-    jacobian[0][3][7] = t1033;
-    jacobian[0][3][8] = t1033;
-    jacobian[0][3][9] = t1053;
-    jacobian[0][3][10] = t1067;
-    jacobian[0][3][11] = t1075;
+    jacobian[0][3][7] = t788;
+    jacobian[0][3][8] = t788;
+    jacobian[0][3][9] = t796;
+    jacobian[0][3][10] = -t806;
+    jacobian[0][3][11] = t816;
     jacobian[0][3][12] = 0.0;
     jacobian[0][3][13] = 0.0;
     jacobian[0][3][14] = 0.0;
@@ -12950,11 +9738,11 @@ pub fn forward_dynamics_with_frames(
     jacobian[0][4][4] = s_yaw;
     jacobian[0][4][5] = t8;
     jacobian[0][4][6] = t19;
-    jacobian[0][4][7] = t1040;
-    jacobian[0][4][8] = t1040;
-    jacobian[0][4][9] = t1058;
-    jacobian[0][4][10] = t1071;
-    jacobian[0][4][11] = t1077;
+    jacobian[0][4][7] = t792;
+    jacobian[0][4][8] = t792;
+    jacobian[0][4][9] = t800;
+    jacobian[0][4][10] = -t809;
+    jacobian[0][4][11] = t819;
     jacobian[0][4][12] = 0.0;
     jacobian[0][4][13] = 0.0;
     jacobian[0][4][14] = 0.0;
@@ -12968,11 +9756,11 @@ pub fn forward_dynamics_with_frames(
     jacobian[0][5][4] = 0.0;
     jacobian[0][5][5] = s_roll;
     jacobian[0][5][6] = t20;
-    jacobian[0][5][7] = t52;
-    jacobian[0][5][8] = t52;
-    jacobian[0][5][9] = t84;
-    jacobian[0][5][10] = t95;
-    jacobian[0][5][11] = t106;
+    jacobian[0][5][7] = t50;
+    jacobian[0][5][8] = t50;
+    jacobian[0][5][9] = t66;
+    jacobian[0][5][10] = -t79;
+    jacobian[0][5][11] = t92;
     jacobian[0][5][12] = 0.0;
     jacobian[0][5][13] = 0.0;
     jacobian[0][5][14] = 0.0;
@@ -12982,55 +9770,55 @@ pub fn forward_dynamics_with_frames(
     jacobian[1][0][0] = 1.0;
     jacobian[1][0][1] = 0.0;
     jacobian[1][0][2] = 0.0;
-    jacobian[1][0][3] = -t1257;
-    jacobian[1][0][4] = s_yaw * t1258;
-    jacobian[1][0][5] = mul_add(s_roll, -t1257, t1258 * t2);
+    jacobian[1][0][3] = -t995;
+    jacobian[1][0][4] = s_yaw * t996;
+    jacobian[1][0][5] = mul_add(s_roll, -t995, t996 * t2);
     jacobian[1][0][6] = 0.0;
     jacobian[1][0][7] = 0.0;
     jacobian[1][0][8] = 0.0;
     jacobian[1][0][9] = 0.0;
     jacobian[1][0][10] = 0.0;
     jacobian[1][0][11] = 0.0;
-    jacobian[1][0][12] = mul_add(t1254, -t10, t19 * t1255);
-    jacobian[1][0][13] = mul_add(t133, -t1251, t1096 * t1252);
-    jacobian[1][0][14] = mul_add(t133, -t1248, t1096 * t1249);
-    jacobian[1][0][15] = mul_add(t165, -t1245, t1114 * t1246);
+    jacobian[1][0][12] = mul_add(t992, -t10, t19 * t993);
+    jacobian[1][0][13] = mul_add(t117, t989, -t832 * t990);
+    jacobian[1][0][14] = mul_add(t117, t986, -t832 * t987);
+    jacobian[1][0][15] = mul_add(t144, -t983, t850 * t984);
     jacobian[1][0][16] = 0.0;
     jacobian[1][0][17] = 0.0;
     jacobian[1][1][0] = 0.0;
     jacobian[1][1][1] = 1.0;
     jacobian[1][1][2] = 0.0;
-    jacobian[1][1][3] = t1256;
-    jacobian[1][1][4] = -c_yaw * t1258;
-    jacobian[1][1][5] = mul_add(t1258, t3, s_roll * t1256);
+    jacobian[1][1][3] = t994;
+    jacobian[1][1][4] = -c_yaw * t996;
+    jacobian[1][1][5] = mul_add(t996, t3, s_roll * t994);
     jacobian[1][1][6] = 0.0;
     jacobian[1][1][7] = 0.0;
     jacobian[1][1][8] = 0.0;
     jacobian[1][1][9] = 0.0;
     jacobian[1][1][10] = 0.0;
     jacobian[1][1][11] = 0.0;
-    jacobian[1][1][12] = mul_add(t17, -t1255, t1253 * t10);
-    jacobian[1][1][13] = mul_add(t1090, -t1252, t133 * t1250);
-    jacobian[1][1][14] = mul_add(t1090, -t1249, t133 * t1247);
-    jacobian[1][1][15] = mul_add(t1109, -t1246, t165 * t1244);
+    jacobian[1][1][12] = mul_add(t17, -t993, t991 * t10);
+    jacobian[1][1][13] = mul_add(t828, t990, -t117 * t988);
+    jacobian[1][1][14] = mul_add(t828, t987, -t117 * t985);
+    jacobian[1][1][15] = mul_add(t846, -t984, t144 * t982);
     jacobian[1][1][16] = 0.0;
     jacobian[1][1][17] = 0.0;
     jacobian[1][2][0] = 0.0;
     jacobian[1][2][1] = 0.0;
     jacobian[1][2][2] = 1.0;
     jacobian[1][2][3] = 0.0;
-    jacobian[1][2][4] = mul_add(s_yaw, -t1256, c_yaw * t1257);
-    jacobian[1][2][5] = mul_add(t1257, -t3, -t1256 * t2);
+    jacobian[1][2][4] = mul_add(s_yaw, -t994, c_yaw * t995);
+    jacobian[1][2][5] = mul_add(t995, -t3, -t994 * t2);
     jacobian[1][2][6] = 0.0;
     jacobian[1][2][7] = 0.0;
     jacobian[1][2][8] = 0.0;
     jacobian[1][2][9] = 0.0;
     jacobian[1][2][10] = 0.0;
     jacobian[1][2][11] = 0.0;
-    jacobian[1][2][12] = mul_add(t19, -t1253, t17 * t1254);
-    jacobian[1][2][13] = mul_add(t1096, -t1250, t1090 * t1251);
-    jacobian[1][2][14] = mul_add(t1096, -t1247, t1090 * t1248);
-    jacobian[1][2][15] = mul_add(t1114, -t1244, t1109 * t1245);
+    jacobian[1][2][12] = mul_add(t19, -t991, t17 * t992);
+    jacobian[1][2][13] = mul_add(t832, t988, -t828 * t989);
+    jacobian[1][2][14] = mul_add(t832, t985, -t828 * t986);
+    jacobian[1][2][15] = mul_add(t850, -t982, t846 * t983);
     jacobian[1][2][16] = 0.0;
     jacobian[1][2][17] = 0.0;
     jacobian[1][3][0] = 0.0;
@@ -13046,11 +9834,11 @@ pub fn forward_dynamics_with_frames(
     jacobian[1][3][10] = 0.0;
     jacobian[1][3][11] = 0.0;
     jacobian[1][3][12] = t17;
-    jacobian[1][3][13] = t1090;
-    jacobian[1][3][14] = t1090;
-    jacobian[1][3][15] = t1109;
-    jacobian[1][3][16] = t1123;
-    jacobian[1][3][17] = t1131;
+    jacobian[1][3][13] = t838;
+    jacobian[1][3][14] = t838;
+    jacobian[1][3][15] = t846;
+    jacobian[1][3][16] = -t856;
+    jacobian[1][3][17] = t866;
     jacobian[1][4][0] = 0.0;
     jacobian[1][4][1] = 0.0;
     jacobian[1][4][2] = 0.0;
@@ -13064,11 +9852,11 @@ pub fn forward_dynamics_with_frames(
     jacobian[1][4][10] = 0.0;
     jacobian[1][4][11] = 0.0;
     jacobian[1][4][12] = t19;
-    jacobian[1][4][13] = t1096;
-    jacobian[1][4][14] = t1096;
-    jacobian[1][4][15] = t1114;
-    jacobian[1][4][16] = t1127;
-    jacobian[1][4][17] = t1133;
+    jacobian[1][4][13] = t842;
+    jacobian[1][4][14] = t842;
+    jacobian[1][4][15] = t850;
+    jacobian[1][4][16] = -t859;
+    jacobian[1][4][17] = t869;
     jacobian[1][5][0] = 0.0;
     jacobian[1][5][1] = 0.0;
     jacobian[1][5][2] = 0.0;
@@ -13082,11 +9870,11 @@ pub fn forward_dynamics_with_frames(
     jacobian[1][5][10] = 0.0;
     jacobian[1][5][11] = 0.0;
     jacobian[1][5][12] = t20;
-    jacobian[1][5][13] = t133;
-    jacobian[1][5][14] = t133;
-    jacobian[1][5][15] = t165;
-    jacobian[1][5][16] = t176;
-    jacobian[1][5][17] = t185;
+    jacobian[1][5][13] = t128;
+    jacobian[1][5][14] = t128;
+    jacobian[1][5][15] = t144;
+    jacobian[1][5][16] = -t157;
+    jacobian[1][5][17] = t170;
     jacobian[2][0][0] = 1.0;
     jacobian[2][0][1] = 0.0;
     jacobian[2][0][2] = 0.0;
@@ -13195,52 +9983,46 @@ pub fn forward_dynamics_with_frames(
     jacobian[2][5][15] = 0.0;
     jacobian[2][5][16] = 0.0;
     jacobian[2][5][17] = 0.0;
-    bias[0][0] = ((((mul_add(t1022, -t1137, t30 * t1142) + mul_add(t1140, -t1144, t1139 * t1145))
-                    + (mul_add(t1152, -t41, t54 * t1151) + mul_add(t1149, -t1154, t1148 * t1155)))
-                + (mul_add(t1161, -t1037, t1160 * t60) + mul_add(t1158, -t1163, t1157 * t1164)))
-            + (mul_add(t1062, -t1170, t86 * t1169) + mul_add(t1167, -t1172, t1166 * t1173)))
-        + (mul_add(t1179, -t1059, t1178 * t89) + mul_add(t1176, -t1181, t1175 * t1182));
-    bias[0][1] = ((((mul_add(t30, -t1141, t1021 * t1137) + mul_add(t1138, -t1145, t1140 * t1143))
-                    + (mul_add(t54, -t1150, t1152 * t40) + mul_add(t1147, -t1155, t1149 * t1153)))
-                + (mul_add(t1159, -t60, t1161 * t1030) + mul_add(t1156, -t1164, t1158 * t1162)))
-            + (mul_add(t86, -t1168, t1061 * t1170) + mul_add(t1165, -t1173, t1167 * t1171)))
-        + (mul_add(t1177, -t89, t1179 * t1054) + mul_add(t1174, -t1182, t1176 * t1180));
-    bias[0][2] = ((((mul_add(t1021, -t1142, t1022 * t1141) + mul_add(t1139, -t1143, t1138 * t1144))
-                    + (mul_add(t1151, -t40, t1150 * t41) + mul_add(t1148, -t1153, t1147 * t1154)))
-                + (mul_add(t1160, -t1030, t1159 * t1037) + mul_add(t1157, -t1162, t1156 * t1163)))
-            + (mul_add(t1061, -t1169, t1062 * t1168) + mul_add(t1166, -t1171, t1165 * t1172)))
-        + (mul_add(t1178, -t1054, t1177 * t1059) + mul_add(t1175, -t1180, t1174 * t1181));
-    bias[0][3] = (t1177 + mul_add(t1176, -t1072, t1175 * t96))
-        + mul_add(t1185, -t1078, t1184 * t107);
-    bias[0][4] = (t1178 + mul_add(t1174, -t96, t1176 * t1068))
-        + mul_add(t1183, -t107, t1185 * t1076);
-    bias[0][5] = (t1179 + mul_add(t1175, -t1068, t1174 * t1072))
-        + mul_add(t1184, -t1076, t1183 * t1078);
-    bias[1][0] = ((((mul_add(t1080, -t1137, t113 * t1142) + mul_add(t1140, -t1187, t1139 * t1188))
-                    + (mul_add(t1195, -t124, t135 * t1194) + mul_add(t1192, -t1197, t1191 * t1198)))
-                + (mul_add(t1204, -t1094, t1203 * t141) + mul_add(t1201, -t1206, t1200 * t1207)))
-            + (mul_add(t1118, -t1213, t167 * t1212) + mul_add(t1210, -t1215, t1209 * t1216)))
-        + (mul_add(t1222, -t1115, t1221 * t170) + mul_add(t1219, -t1224, t1218 * t1225));
-    bias[1][1] = ((((mul_add(t113, -t1141, t1079 * t1137) + mul_add(t1138, -t1188, t1140 * t1186))
-                    + (mul_add(t135, -t1193, t1195 * t123) + mul_add(t1190, -t1198, t1192 * t1196)))
-                + (mul_add(t1202, -t141, t1204 * t1088) + mul_add(t1199, -t1207, t1201 * t1205)))
-            + (mul_add(t167, -t1211, t1117 * t1213) + mul_add(t1208, -t1216, t1210 * t1214)))
-        + (mul_add(t1220, -t170, t1222 * t1110) + mul_add(t1217, -t1225, t1219 * t1223));
-    bias[1][2] = ((((mul_add(t1079, -t1142, t1080 * t1141) + mul_add(t1139, -t1186, t1138 * t1187))
-                    + (mul_add(t1194, -t123, t1193 * t124) + mul_add(t1191, -t1196, t1190 * t1197)))
-                + (mul_add(t1203, -t1088, t1202 * t1094) + mul_add(t1200, -t1205, t1199 * t1206)))
-            + (mul_add(t1117, -t1212, t1118 * t1211) + mul_add(t1209, -t1214, t1208 * t1215)))
-        + (mul_add(t1221, -t1110, t1220 * t1115) + mul_add(t1218, -t1223, t1217 * t1224));
-    bias[1][3] = (t1220 + mul_add(t1219, -t1128, t1218 * t177))
-        + mul_add(t1228, -t1134, t1227 * t186);
-    bias[1][4] = (t1221 + mul_add(t1217, -t177, t1219 * t1124))
-        + mul_add(t1226, -t186, t1228 * t1132);
-    bias[1][5] = (t1222 + mul_add(t1218, -t1124, t1217 * t1128))
-        + mul_add(t1227, -t1132, t1226 * t1134);
+    bias[0][0] = ((((mul_add(t774, -t875, t30 * t880) + mul_add(t878, -t882, t877 * t883))
+                    + (mul_add(t890, -t42, t51 * t889) + mul_add(t887, -t892, t886 * t893)))
+                + (mul_add(t899, -t790, t898 * t57) + mul_add(t896, -t901, t895 * t902)))
+            + (mul_add(t812, -t908, t80 * t907) + mul_add(t905, -t910, t904 * t911)))
+        + (mul_add(t917, -t801, t916 * t84) + mul_add(t914, -t919, t913 * t920));
+    bias[0][1] = ((((mul_add(t30, -t879, t773 * t875) + mul_add(t876, -t883, t878 * t881))
+                    + (mul_add(t51, -t888, t890 * t41) + mul_add(t885, -t893, t887 * t891)))
+                + (mul_add(t897, -t57, t899 * t786) + mul_add(t894, -t902, t896 * t900)))
+            + (mul_add(t80, -t906, t811 * t908) + mul_add(t903, -t911, t905 * t909)))
+        + (mul_add(t915, -t84, t917 * t797) + mul_add(t912, -t920, t914 * t918));
+    bias[0][2] = ((((mul_add(t773, -t880, t774 * t879) + mul_add(t877, -t881, t876 * t882))
+                    + (mul_add(t889, -t41, t888 * t42) + mul_add(t886, -t891, t885 * t892)))
+                + (mul_add(t898, -t786, t897 * t790) + mul_add(t895, -t900, t894 * t901)))
+            + (mul_add(t811, -t907, t812 * t906) + mul_add(t904, -t909, t903 * t910)))
+        + (mul_add(t916, -t797, t915 * t801) + mul_add(t913, -t918, t912 * t919));
+    bias[0][3] = (t915 + mul_add(t914, t810, -t913 * t83)) + mul_add(t923, -t820, t922 * t94);
+    bias[0][4] = (t916 + mul_add(t912, t83, -t914 * t807)) + mul_add(t921, -t94, t923 * t817);
+    bias[0][5] = (t917 + mul_add(t913, t807, -t912 * t810)) + mul_add(t922, -t817, t921 * t820);
+    bias[1][0] = ((((mul_add(t824, -t875, t108 * t880) + mul_add(t878, -t925, t877 * t926))
+                    + (mul_add(t933, -t120, t129 * t932) + mul_add(t930, -t935, t929 * t936)))
+                + (mul_add(t942, -t840, t941 * t135) + mul_add(t939, -t944, t938 * t945)))
+            + (mul_add(t862, -t951, t158 * t950) + mul_add(t948, -t953, t947 * t954)))
+        + (mul_add(t960, -t851, t959 * t162) + mul_add(t957, -t962, t956 * t963));
+    bias[1][1] = ((((mul_add(t108, -t879, t823 * t875) + mul_add(t876, -t926, t878 * t924))
+                    + (mul_add(t129, -t931, t933 * t119) + mul_add(t928, -t936, t930 * t934)))
+                + (mul_add(t940, -t135, t942 * t836) + mul_add(t937, -t945, t939 * t943)))
+            + (mul_add(t158, -t949, t861 * t951) + mul_add(t946, -t954, t948 * t952)))
+        + (mul_add(t958, -t162, t960 * t847) + mul_add(t955, -t963, t957 * t961));
+    bias[1][2] = ((((mul_add(t823, -t880, t824 * t879) + mul_add(t877, -t924, t876 * t925))
+                    + (mul_add(t932, -t119, t931 * t120) + mul_add(t929, -t934, t928 * t935)))
+                + (mul_add(t941, -t836, t940 * t840) + mul_add(t938, -t943, t937 * t944)))
+            + (mul_add(t861, -t950, t862 * t949) + mul_add(t947, -t952, t946 * t953)))
+        + (mul_add(t959, -t847, t958 * t851) + mul_add(t956, -t961, t955 * t962));
+    bias[1][3] = (t958 + mul_add(t957, t860, -t956 * t161)) + mul_add(t966, -t870, t965 * t172);
+    bias[1][4] = (t959 + mul_add(t955, t161, -t957 * t857)) + mul_add(t964, -t172, t966 * t867);
+    bias[1][5] = (t960 + mul_add(t956, t857, -t955 * t860)) + mul_add(t965, -t867, t964 * t870);
     bias[2][0] = 0.0;
     bias[2][1] = 0.0;
     bias[2][2] = 0.0;
-    bias[2][3] = t1141;
-    bias[2][4] = t1142;
-    bias[2][5] = t1137;
+    bias[2][3] = t879;
+    bias[2][4] = t880;
+    bias[2][5] = t875;
 }
