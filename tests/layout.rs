@@ -315,7 +315,6 @@ const FUNCTION_LINES: usize = 150;
 /// Files and functions written before the limits, with the size they had then: each may shrink
 /// but not grow, and leaves this list once it is within the limit (the test says so).
 const OVER_THE_LIMIT: &[(&str, usize)] = &[
-    ("codegen/src/python.rs", 1155),
     ("codegen/src/standalone.rs", 934),
     ("codegen/src/urdf.rs", 995),
     ("xtask/lab/src/run/constrained.rs::simulate", 184),

@@ -224,6 +224,8 @@ mod tests {
     use super::*;
     use std::f64::consts::{FRAC_PI_2, PI};
 
+    // The literals are the point: angles as files write them.
+    #[allow(clippy::approx_constant)]
     #[test]
     fn quarter_turns_have_an_exact_sine_and_cosine() {
         for k in -8i32..=8 {
@@ -241,6 +243,7 @@ mod tests {
         assert_eq!(sin_cos(-1.5707963267948966), (-1.0, 0.0));
     }
 
+    #[allow(clippy::approx_constant)]
     #[test]
     fn other_angles_keep_their_value() {
         for angle in [1.5708, 1.57079632679, FRAC_PI_2 + 1e-12, 0.3, -2.0, 1e-12] {
