@@ -1,5 +1,5 @@
 //! Wheels that leave the road and tip-over, from sources independent of the code: the tip angle
-//! of two_puma on a slope in closed form (MODEL.md's masses), the momentum balances of the whole
+//! of two_puma on a slope in closed form (docs/paper-system.md's masses), the momentum balances of the whole
 //! system (the wheel loads against the centre of mass's acceleration and the angular momentum's
 //! rate), and the angular momentum's bias against finite differences of `A_G qd`.
 
@@ -8,7 +8,7 @@ use generated::runtime::stability;
 use generated::{Dynamics, Kinematics};
 use verification::Rng;
 
-/// two_puma's centre of mass above the platform's CM with the arms at `q = 0`, from MODEL.md:
+/// two_puma's centre of mass above the platform's CM with the arms at `q = 0`, from docs/paper-system.md:
 /// the platform (3000 kg) at the origin; per arm, link 1 (80 kg) at z = 0.6, links 2 and 3
 /// (50 kg each) at z = 1.1; x = 0.5, 1.0, 2.0; the arms side by side at y = ±0.25.
 fn centre_of_mass_in_closed_form() -> [f64; 3] {

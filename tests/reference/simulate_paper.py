@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Reference trajectory of the paper's verification scenario, made without our code.
 
-The scenario is read from shared/MODEL.md ("Verification scenario"), written out here by hand:
+The scenario is read from docs/paper-system.md ("The verification scenario"), written out here by hand:
 - arms prescribed: q1 = 0, q2 = 0.15 sin(8t), q3 = 0.2 sin(4t), both arms;
 - the platform's six coordinates free under gravity, springs, dampers and the road
   h_i(t) = a_i sin(2 pi / lambda (v t + s_i)), s = +1 front, -1 rear, v = 2, lambda = 0.6,

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Reference of the paper's scenario with unilateral wheels, made without our code.
 
-The scenario is simulate_paper.py's (shared/MODEL.md, "Verification scenario") with every corner's
+The scenario is simulate_paper.py's (docs/paper-system.md, "The verification scenario") with every corner's
 force max(0, K delta + C delta'), the paper's spring-damper where it pushes and nothing where it
 would pull (models/two_puma.unilateral.toml). The rigid-body terms are Pinocchio's, the springs
 and dampers simulate_paper.Platform's; each wheel is on the road or off it, and scipy's solve_ivp
