@@ -104,10 +104,46 @@ fn commands(text: &str) -> Vec<Vec<String>> {
             continue;
         }
         for command in line.split("&&") {
-            out.push(command.split_whitespace().map(String::from).collect());
+            out.push(words(command));
         }
     }
     out
+}
+
+/// A command's words as a shell splits them: at whitespace, a "double-quoted" stretch one word.
+fn words(command: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut word: Option<String> = None;
+    let mut quoted = false;
+    for c in command.chars() {
+        match c {
+            '"' => {
+                quoted = !quoted;
+                word.get_or_insert_with(String::new);
+            }
+            c if c.is_whitespace() && !quoted => out.extend(word.take()),
+            c => word.get_or_insert_with(String::new).push(c),
+        }
+    }
+    out.extend(word);
+    out
+}
+
+#[test]
+fn commands_split_as_a_shell_splits_them() {
+    assert_eq!(
+        words(r#"cargo xtask sim a.toml --name "computed law"  --out x"#),
+        [
+            "cargo",
+            "xtask",
+            "sim",
+            "a.toml",
+            "--name",
+            "computed law",
+            "--out",
+            "x"
+        ]
+    );
 }
 
 /// A path a command names that must exist: one of this workspace, not a scratch folder.

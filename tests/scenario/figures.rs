@@ -8,7 +8,9 @@ fn the_figures_compare_every_plotted_column_with_the_reference() {
     let table = reference_table();
     let model = codegen::model::load(&verification::root().join("models/two_puma.toml")).unwrap();
     let out = scratch("figures");
-    let figures = lab::pictures::figures::plot_report(&ours, &model, &out, Some(&table)).unwrap();
+    let runs = lab::pictures::plot::Runs::DEFAULT;
+    let figures =
+        lab::pictures::figures::plot_report(&ours, &model, &out, Some(&table), runs).unwrap();
     // The reference has t, x, y (not plotted), then z, the angles and the torques.
     let expected: Vec<&str> = table.columns[3..].iter().map(String::as_str).collect();
     assert_eq!(figures.compared, expected);
@@ -88,4 +90,33 @@ fn a_reference_that_is_not_a_table_of_numbers_is_refused_with_the_place() {
         let e = simulation::Table::parse(text).unwrap_err().to_string();
         assert!(e.starts_with(message), "{text:?}: {e}");
     }
+}
+
+#[test]
+fn two_laws_errors_are_drawn_by_size_on_a_log_scale_and_named() {
+    let computed = shortened_carry("two_puma6.carry.toml", 0.3, &[]);
+    let impedance = shortened_carry("two_puma6.carry_impedance.toml", 0.3, &[]);
+    let table = lab::run::Table::parse(&impedance.csv()).unwrap();
+    let model = codegen::model::load(&verification::root().join("models/two_puma6.toml")).unwrap();
+    let out = scratch("two_laws");
+    let runs = lab::pictures::plot::Runs {
+        ours: "computed law",
+        reference: "impedance law",
+    };
+    let figures =
+        lab::pictures::figures::plot_report(&computed, &model, &out, Some(&table), runs).unwrap();
+    for column in ["object_error_x", "object_error_angle", "grip_squeeze"] {
+        assert!(figures.compared.iter().any(|c| c == column), "{column}");
+    }
+    // The errors' figure is two log panels (position, orientation) with no difference axis;
+    // the squeeze's a compared figure with one.
+    let (_, errors) = png_size(&out.join("object_error.png"));
+    let (_, squeeze) = png_size(&out.join("grip_squeeze.png"));
+    assert_eq!(
+        errors,
+        64 + 2 * 300 + 20,
+        "two panels under a one-row legend"
+    );
+    assert!(squeeze > errors, "{squeeze} px against {errors} px");
+    let _ = std::fs::remove_dir_all(&out);
 }

@@ -53,6 +53,13 @@ pub enum Command {
         /// series whose column it has too is drawn against it, with the difference below.
         #[arg(long, value_name = "FILE.csv")]
         reference: Option<PathBuf>,
+        /// What the figures call this run against the reference.
+        #[arg(long, value_name = "NAME", default_value = "ours")]
+        name: String,
+        /// What the figures call the reference run (`reference` for an independent one; name
+        /// another law's run by its law).
+        #[arg(long, value_name = "NAME", default_value = "reference")]
+        reference_name: String,
         /// Also write animation.gif: the side and top views of the model over the run.
         #[arg(long)]
         animate: bool,

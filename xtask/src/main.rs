@@ -74,6 +74,8 @@ fn run(cli: Cli) -> Result<ExitCode> {
             files,
             out,
             reference,
+            name,
+            reference_name,
             animate,
         } => {
             let mut args: Vec<std::ffi::OsString> =
@@ -84,6 +86,8 @@ fn run(cli: Cli) -> Result<ExitCode> {
             if let Some(reference) = reference {
                 args.extend(["--reference".into(), reference.into_os_string()]);
             }
+            args.extend(["--name".into(), name.into()]);
+            args.extend(["--reference-name".into(), reference_name.into()]);
             if animate {
                 args.push("--animate".into());
             }

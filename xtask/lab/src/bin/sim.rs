@@ -25,6 +25,13 @@ struct Cli {
     /// whose column it has too is drawn against it, with the difference below.
     #[arg(long, value_name = "FILE.csv")]
     reference: Option<PathBuf>,
+    /// What the figures call this run against the reference.
+    #[arg(long, value_name = "NAME", default_value = "ours")]
+    name: String,
+    /// What the figures call the reference run (`reference` for an independent one; name
+    /// another law's run by its law).
+    #[arg(long, value_name = "NAME", default_value = "reference")]
+    reference_name: String,
     /// Also write animation.gif: the side and top views of the model over the run.
     #[arg(long)]
     animate: bool,
@@ -139,8 +146,17 @@ fn simulate(root: &Path, cli: &Cli) -> Result<()> {
     for warning in &report.warnings {
         eprintln!("warning: {warning}");
     }
-    let figures =
-        lab::pictures::figures::plot_report(&report, &generated.model, &out, reference.as_ref())?;
+    let runs = lab::pictures::plot::Runs {
+        ours: &cli.name,
+        reference: &cli.reference_name,
+    };
+    let figures = lab::pictures::figures::plot_report(
+        &report,
+        &generated.model,
+        &out,
+        reference.as_ref(),
+        runs,
+    )?;
     summarize(&report, &generated.model);
     if let Some(file) = &cli.reference {
         if figures.compared.is_empty() {

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 
+use super::plot::Runs;
 use crate::run::{Report, Table};
 
 /// What the time-series figures are drawn from: the run, and the reference it is compared with.
@@ -12,12 +13,14 @@ struct Curves<'a> {
     report: &'a Report,
     t: Vec<f64>,
     reference: Option<(&'a Table, Vec<f64>)>,
+    /// What the run and the reference are called in the figures.
+    runs: Runs<'a>,
     /// The columns that the reference had too, as they are found.
     compared: std::cell::RefCell<Vec<String>>,
 }
 
 impl<'a> Curves<'a> {
-    fn new(report: &'a Report, reference: Option<&'a Table>) -> Result<Self> {
+    fn new(report: &'a Report, reference: Option<&'a Table>, runs: Runs<'a>) -> Result<Self> {
         let reference = match reference {
             Some(table) => {
                 // Table::parse refuses a reference without one.
@@ -30,6 +33,7 @@ impl<'a> Curves<'a> {
             report,
             t: report.column("t")?,
             reference,
+            runs,
             compared: Default::default(),
         })
     }
@@ -85,7 +89,8 @@ impl<'a> Curves<'a> {
             ours.push(self.ours(name, label, f)?);
             reference.extend(self.reference(name, label, f));
         }
-        super::plot::line_plot_against(path, title, "time (s)", unit, &ours, &reference)
+        let runs = self.runs;
+        super::plot::line_plot_against(path, title, "time (s)", unit, &ours, &reference, runs)
     }
 }
 
@@ -125,15 +130,17 @@ pub struct Figures {
 /// Draws the paper's figures into `out`: the platform's height and each Euler angle against
 /// time (Figs 4-6: pitch, roll, z), the forces of the prescribed coordinates, the paths of the
 /// named frames (side view), the wheel loads and the stability margins. With a `reference` table, every time series
-/// whose column the reference has too is drawn against it, with the difference below.
+/// whose column the reference has too is drawn against it, with the difference below, the two
+/// runs named by `runs`.
 pub fn plot_report(
     report: &Report,
     model: &codegen::Model,
     out: &Path,
     reference: Option<&Table>,
+    runs: Runs,
 ) -> Result<Figures> {
     use super::plot::{Series, line_plot};
-    let curves = Curves::new(report, reference)?;
+    let curves = Curves::new(report, reference, runs)?;
     let mut written = Vec::new();
     if let Some(platform) = &model.platform {
         let names = &platform.coordinate_names;
@@ -231,6 +238,64 @@ pub fn plot_report(
     })
 }
 
+/// The size of the object's errors in a carry run and in the run it is compared with, on a
+/// logarithmic axis (two laws' errors differ by orders of magnitude): the position error's
+/// length in mm and the orientation error's angle in mrad, each run's named.
+fn plot_error_magnitudes(curves: &Curves, path: &Path) -> Result<()> {
+    use super::plot::{Series, log_plot};
+    let Some((table, t_reference)) = &curves.reference else {
+        return Ok(());
+    };
+    let position = |x: &[f64], y: &[f64], z: &[f64]| -> Vec<f64> {
+        (0..x.len())
+            .map(|i| 1e3 * (x[i] * x[i] + y[i] * y[i] + z[i] * z[i]).sqrt())
+            .collect()
+    };
+    let ours = |name: &str| curves.report.column(name);
+    let theirs = |name: &str| {
+        curves.compared.borrow_mut().push(name.to_string());
+        table
+            .column(name)
+            .ok_or_else(|| anyhow::anyhow!("the reference has no column `{name}`"))
+    };
+    let [x, y, z, angle] = [
+        "object_error_x",
+        "object_error_y",
+        "object_error_z",
+        "object_error_angle",
+    ];
+    let our_position = position(&ours(x)?, &ours(y)?, &ours(z)?);
+    let their_position = position(&theirs(x)?, &theirs(y)?, &theirs(z)?);
+    let milli = |v: Vec<f64>| -> Vec<f64> { v.into_iter().map(|a| 1e3 * a).collect() };
+    let (our_angle, their_angle) = (milli(ours(angle)?), milli(theirs(angle)?));
+    let on = |t: &[f64], v: Vec<f64>| t.iter().copied().zip(v).collect::<Vec<_>>();
+    let Runs { ours, reference } = curves.runs;
+    let pair = |a: Vec<(f64, f64)>, b: Vec<(f64, f64)>| {
+        vec![
+            Series {
+                label: ours,
+                points: a,
+            },
+            Series {
+                label: reference,
+                points: b,
+            },
+        ]
+    };
+    let panels = [
+        (
+            "position error (mm)",
+            pair(on(&curves.t, our_position), on(t_reference, their_position)),
+        ),
+        (
+            "orientation error (mrad)",
+            pair(on(&curves.t, our_angle), on(t_reference, their_angle)),
+        ),
+    ];
+    let title = "Size of the object's position and orientation errors";
+    log_plot(path, title, "time (s)", &panels)
+}
+
 /// The figures of a carry run (crate::controllers::carry): the platform's path in the plane against the
 /// path's reference, the object's position and orientation errors, and each constraint's squeeze
 /// against its command; with a reference run (another law on the same run, say), the errors and
@@ -289,9 +354,7 @@ fn plot_carry(
     ];
     let labels = ["x (mm)", "y (mm)", "z (mm)", "angle (mrad)"];
     if curves.reference.is_some() {
-        curves.plot(&path, title, "error (mm, mrad)", &errors, &labels, |x| {
-            1e3 * x
-        })?;
+        plot_error_magnitudes(curves, &path)?;
         written.push(path);
     } else {
         let series: Vec<Series> = errors

@@ -9,6 +9,10 @@ use plotters::style::FontStyle;
 
 use crate::pictures::glyphs::Glyphs;
 
+mod log;
+
+pub use log::log_plot;
+
 /// One named curve of `(x, y)` points.
 pub struct Series<'a> {
     /// Legend label.
@@ -138,14 +142,32 @@ pub fn line_plot(
     y_label: &str,
     series: &[Series],
 ) -> Result<()> {
-    line_plot_against(path, title, x_label, y_label, series, &[])
+    line_plot_against(path, title, x_label, y_label, series, &[], Runs::DEFAULT)
+}
+
+/// What the two runs of a compared figure are called in its legend and on its difference axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Runs<'a> {
+    /// The run drawn as lines.
+    pub ours: &'a str,
+    /// The run drawn as bands under them.
+    pub reference: &'a str,
+}
+
+impl Runs<'_> {
+    /// "ours" against "reference".
+    pub const DEFAULT: Runs<'static> = Runs {
+        ours: "ours",
+        reference: "reference",
+    };
 }
 
 /// [`line_plot`] with the curves of `reference` that share a label with one of `series` drawn
 /// under it (a wide pale band of the same colour), and each difference `ours − reference`
-/// on a second axis below (the reference interpolated linearly at our x values): the paper's
-/// Figures 4-6 overlay Adams and Maple so. Without a matching reference curve the figure is the
-/// plain one.
+/// on a second axis below (the reference interpolated linearly at our x values), the two runs
+/// named by `runs`: the paper's Figures 4-6 overlay Adams and Maple so. Without a matching
+/// reference curve the figure is the plain one.
+#[allow(clippy::too_many_arguments)]
 pub fn line_plot_against(
     path: &Path,
     title: &str,
@@ -153,6 +175,7 @@ pub fn line_plot_against(
     y_label: &str,
     series: &[Series],
     reference: &[Series],
+    runs: Runs,
 ) -> Result<()> {
     register_font();
     // A value a run could not define (a stability measure without a support polygon) is not
@@ -191,7 +214,7 @@ pub fn line_plot_against(
         _ => Vec::new(),
     };
     let same_as = coincident(series);
-    let legend = legend(series, &pairs, &same_as, !undefined.is_empty());
+    let legend = legend(series, &pairs, &same_as, !undefined.is_empty(), runs);
     let legend_rows = legend_rows(&legend, WIDTH - 110);
     let header = 40 + 24 * legend_rows.len() as u32;
     let plot_height = 460 + header;
@@ -260,7 +283,8 @@ pub fn line_plot_against(
         }
     }
     if let Some(bottom) = bottom {
-        draw_differences(&bottom, x_label, (x_min, x_max), &differences).map_err(draw)?;
+        let label = format!("{} − {}", runs.ours, runs.reference);
+        draw_differences(&bottom, (x_label, &label), (x_min, x_max), &differences).map_err(draw)?;
     }
     root.present().map_err(draw)?;
     Ok(())
@@ -274,6 +298,7 @@ fn legend(
     pairs: &[(usize, &Series)],
     same_as: &[Option<usize>],
     undefined: bool,
+    runs: Runs,
 ) -> Vec<Entry> {
     let mut legend: Vec<Entry> = series
         .iter()
@@ -298,10 +323,10 @@ fn legend(
     if !pairs.is_empty() {
         let grey = RGBColor(110, 110, 110);
         legend.push((
-            "reference".into(),
+            runs.reference.into(),
             vec![Sample::Solid(grey.mix(0.3).stroke_width(7))],
         ));
-        legend.push(("ours".into(), vec![Sample::Solid(grey.stroke_width(2))]));
+        legend.push((runs.ours.into(), vec![Sample::Solid(grey.stroke_width(2))]));
     }
     if undefined {
         legend.push((
@@ -450,10 +475,11 @@ fn difference(ours: &[(f64, f64)], reference: &[(f64, f64)]) -> Vec<(f64, f64)> 
     out
 }
 
-/// The second axis of a compared figure: each curve's difference from its reference.
+/// The second axis of a compared figure: each curve's difference from its reference, the axes
+/// labelled `(x, y)`.
 fn draw_differences<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
-    x_label: &str,
+    (x_label, y_label): (&str, &str),
     x: (f64, f64),
     differences: &[(usize, Vec<(f64, f64)>)],
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
@@ -469,7 +495,7 @@ fn draw_differences<DB: DrawingBackend>(
     chart
         .configure_mesh()
         .x_desc(x_label)
-        .y_desc("ours − reference")
+        .y_desc(y_label)
         .x_label_formatter(&|t| tick(on_axis(*t, x.1 - x.0)))
         .y_label_formatter(&|y| tick(on_axis(*y, 2.0 * half)))
         .y_labels(5)
