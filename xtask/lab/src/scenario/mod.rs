@@ -407,14 +407,18 @@ impl Scenario {
             Drives::ClosedChain if !closed => Err(self.error(
                 span,
                 format!(
-                    "the `{kind}` controller drives a closed chain: it needs the [[constraint]] tables that close its loops (the controllers that drive a tree: {})",
+                    "the `{kind}` controller drives {}: it needs the [[constraint]] tables that close its loops (the controllers that drive {}: {})",
+                    Drives::ClosedChain.words(),
+                    Drives::Tree.words(),
                     kinds_driving(Drives::Tree)
                 ),
             )),
             Drives::Tree if closed => Err(self.error(
                 span,
                 format!(
-                    "the `{kind}` controller drives a tree: a scenario with [[constraint]] tables takes a controller that drives a closed chain: {}",
+                    "the `{kind}` controller drives {}: a scenario with [[constraint]] tables takes a controller that drives {}: {}",
+                    Drives::Tree.words(),
+                    Drives::ClosedChain.words(),
                     kinds_driving(Drives::ClosedChain)
                 ),
             )),
