@@ -203,6 +203,12 @@ impl<'a, P, const N: usize, const R: usize> Moment<'a, P, N, R> {
     }
 }
 
+/// The time between a controller's ticks, s, for its `rate` (ticks per second): infinite, no
+/// ticks, for one that acts at every evaluation (or for no controller).
+pub fn tick_period(rate: Option<f64>) -> f64 {
+    rate.map_or(f64::INFINITY, |rate| 1.0 / rate)
+}
+
 /// What a run measured at an output sample, for a controller that learns from it.
 #[derive(Clone, Copy, Debug)]
 pub struct Measured<'a> {

@@ -18,7 +18,7 @@ use generated::runtime::{
 use generated::{Kinematics, Parameters, generalized_forces};
 
 use super::report::{KEPT_ROWS, Report, TimeGrid, applied, csv_line, unique_columns};
-use crate::controllers::{Controller, Measured, Moment};
+use crate::controllers::{Controller, Measured, Moment, tick_period};
 use crate::scenario::{Resolved, Start};
 
 /// Position errors below this are left to the Baumgarte terms; above, [`project`] corrects.
@@ -93,10 +93,7 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
             .map_err(|e| StepError::Sim(SimError::from(e)))
     };
     // The controller's period; without one (or continuous), no ticks.
-    let period = match controller.as_ref().and_then(|c| c.rate()) {
-        Some(rate) => 1.0 / rate,
-        None => f64::INFINITY,
-    };
+    let period = tick_period(controller.as_ref().and_then(|c| c.rate()));
     let mut held = control(&controller, 0.0, &state)?;
     let mut ticks = 0u64;
 

@@ -8,7 +8,7 @@ use std::cell::{Cell, RefCell};
 use generated::Kinematics;
 use generated::runtime::{Applied, Road, State};
 
-use crate::controllers::{Controller, Measured, Moment};
+use crate::controllers::{Controller, Measured, Moment, tick_period};
 
 /// The controller of a run without constraints, once it is built.
 pub(super) struct Controlled<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize>
@@ -43,10 +43,7 @@ impl<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize>
 
     /// Its tick period, s: infinite for none (no controller, or one without a rate).
     pub(super) fn period(&self) -> f64 {
-        match self.controller.borrow().as_ref().and_then(|c| c.rate()) {
-            Some(rate) => 1.0 / rate,
-            None => f64::INFINITY,
-        }
+        tick_period(self.controller.borrow().as_ref().and_then(|c| c.rate()))
     }
 
     /// Its columns in the run's table.
